@@ -1,0 +1,29 @@
+# Two commands on a fresh machine:
+#   make run    a whole grasping session on the built-in mock workcell (no hardware, no weights)
+#   make test   the test suite
+# Both create the virtual environment in .venv on first use.
+
+VENV ?= .venv
+PY := $(VENV)/bin/python
+# The CPU set-up path pins torch, so pip does not fetch a multi-GB CUDA build.
+TORCH_SPEC ?= torch==2.13.0
+
+.PHONY: run test install clean-logs
+
+$(VENV)/.installed: pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet "$(TORCH_SPEC)"
+	$(PY) -m pip install --quiet -e ".[dev]"
+	touch $@
+
+install: $(VENV)/.installed
+
+run: $(VENV)/.installed
+	$(VENV)/bin/rtgrasp-robot run --objects household.yaml
+
+test: $(VENV)/.installed
+	$(PY) -m pytest
+
+clean-logs:
+	find logs -mindepth 1 -not -name .gitkeep -delete

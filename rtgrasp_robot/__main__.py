@@ -1,0 +1,3 @@
+from rtgrasp_robot.cli.main import main
+
+raise SystemExit(main())

@@ -1,0 +1,154 @@
+"""The camera interface: RGB + aligned depth, and the workcell's 400x400 crop."""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rtgrasp_robot.config.loader import Tagged, setting
+from rtgrasp_robot.errors import CaptureError
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.config.calibration import Intrinsics
+    from rtgrasp_robot.trials.context import BuildContext, TrialSpec
+
+
+@dataclass(frozen=True, kw_only=True)
+class CropConfig:
+    """The crop box the predictor sees, in full-image pixels."""
+
+    u0_px: int = setting(440, help="left column of the crop [px]", ge=0)
+    v0_px: int = setting(165, help="top row of the crop [px]", ge=0)
+    width_px: int = setting(400, help="crop width [px]", gt=0)
+    height_px: int = setting(400, help="crop height [px]", gt=0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class CameraConfig(Tagged):
+    """Settings shared by every camera backend."""
+
+    kind = "camera"
+    calibration: str = setting(
+        "calibration/mock.yaml", help="calibration file with intrinsics and base_T_camera"
+    )
+    crop: CropConfig = field(default_factory=CropConfig)
+
+    def make(self, context: BuildContext) -> Camera:  # pragma: no cover - abstract
+        """Build the camera backend this config describes."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One capture: colour and depth aligned to colour.
+
+    Attributes:
+        color_rgb: Colour image, (H, W, 3) uint8, RGB order.
+        depth_m: Depth along the optical axis, (H, W) float32 [m]; 0 marks an invalid pixel.
+        timestamp_s: Capture time on the camera's clock [s].
+    """
+
+    color_rgb: NDArray[np.uint8]
+    depth_m: NDArray[np.float32]
+    timestamp_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.color_rgb.ndim != 3 or self.color_rgb.shape[2] != 3:
+            raise ValueError(f"color_rgb must be (H, W, 3), got {self.color_rgb.shape}")
+        if self.depth_m.shape != self.color_rgb.shape[:2]:
+            raise ValueError(
+                f"depth_m {self.depth_m.shape} is not aligned to color {self.color_rgb.shape[:2]}"
+            )
+
+
+@dataclass(frozen=True)
+class CropView:
+    """The crop the predictor sees, with the intrinsics that belong to it.
+
+    Attributes:
+        color_rgb: (h, w, 3) uint8.
+        depth_m: (h, w) float32 [m], 0 = invalid.
+        intrinsics: Intrinsics of the crop (principal point shifted by the crop origin).
+        u0_px: Crop origin column in the full image [px].
+        v0_px: Crop origin row in the full image [px].
+    """
+
+    color_rgb: NDArray[np.uint8]
+    depth_m: NDArray[np.float32]
+    intrinsics: Intrinsics
+    u0_px: int
+    v0_px: int
+
+    def to_full_px(self, x_norm: float, y_norm: float) -> tuple[float, float]:
+        """Normalised crop coordinates to full-image pixel coordinates [px]."""
+        h, w = self.depth_m.shape
+        return self.u0_px + x_norm * w, self.v0_px + y_norm * h
+
+
+def crop_frame(frame: Frame, crop: CropConfig, intrinsics: Intrinsics) -> CropView:
+    """Cut the workcell's crop out of a frame.
+
+    Raises:
+        CaptureError: The frame does not match the calibrated resolution.
+    """
+    h, w = frame.depth_m.shape
+    if (w, h) != (intrinsics.width_px, intrinsics.height_px):
+        raise CaptureError(
+            f"frame is {w}x{h} but the calibration is for "
+            f"{intrinsics.width_px}x{intrinsics.height_px}"
+        )
+    rows = slice(crop.v0_px, crop.v0_px + crop.height_px)
+    cols = slice(crop.u0_px, crop.u0_px + crop.width_px)
+    return CropView(
+        color_rgb=np.ascontiguousarray(frame.color_rgb[rows, cols]),
+        depth_m=np.ascontiguousarray(frame.depth_m[rows, cols]),
+        intrinsics=intrinsics.cropped(crop.u0_px, crop.v0_px, crop.width_px, crop.height_px),
+        u0_px=crop.u0_px,
+        v0_px=crop.v0_px,
+    )
+
+
+class Camera(abc.ABC):
+    """An RGB-D camera. Use as a context manager, or call :meth:`connect` first."""
+
+    def __init__(self) -> None:
+        self._connected = False
+
+    @property
+    def is_connected(self) -> bool:
+        """Whether :meth:`connect` has been called (and not :meth:`disconnect`)."""
+        return self._connected
+
+    def connect(self) -> None:
+        """Open the device."""
+        self._connected = True
+
+    def disconnect(self) -> None:
+        """Close the device."""
+        self._connected = False
+
+    def prepare(self, trial: TrialSpec) -> None:  # noqa: B027 - optional hook
+        """Hook called when a trial starts; file replays use it to pick the trial's frame."""
+
+    @abc.abstractmethod
+    def capture(self) -> Frame:
+        """Return the latest frame.
+
+        Raises:
+            CaptureError: No frame could be delivered.
+        """
+
+    def __enter__(self) -> Camera:
+        self.connect()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.disconnect()
+
+    def _require_connected(self) -> None:
+        if not self._connected:
+            raise CaptureError(f"{type(self).__name__} is not connected; call .connect() first")

@@ -1,0 +1,1 @@
+"""The ``files`` camera: replays recorded RGB + depth frames from a folder."""

@@ -1,0 +1,1 @@
+"""The ``synthetic`` camera: ray-casts the mock workcell's table scene."""

@@ -1,0 +1,1 @@
+"""The ``rtgrasp-robot`` command."""

@@ -1,0 +1,72 @@
+"""``rtgrasp-robot``: the command-line entry point.
+
+Exit codes: 0 success; 1 a runtime failure; 2 a usage or configuration error (one line, no
+traceback); 130 interrupted by Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from rtgrasp_robot import __version__
+from rtgrasp_robot.errors import ConfigError, MissingExtraError, RtGraspError, SessionError, TrialLogError
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+USAGE_ERRORS = (ConfigError, MissingExtraError, SessionError, TrialLogError)
+
+
+class UsageError(RtGraspError):
+    """The command line is wrong."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser with every verb."""
+    from rtgrasp_robot.cli import replay, run
+
+    parser = _Parser(
+        prog="rtgrasp-robot",
+        description="RT-Grasp on a Franka arm: predict, plan, execute and log grasping trials.",
+    )
+    parser.add_argument("--version", action="version", version=f"rtgrasp-robot {__version__}")
+    verbs = parser.add_subparsers(dest="verb", metavar="VERB", parser_class=_Parser)
+    verbs.required = True
+    run.add_parser(verbs)
+    replay.add_parser(verbs)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        return int(args.handler(args) or EXIT_OK)
+    except UsageError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except USAGE_ERRORS as err:
+        print(f"error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except RtGraspError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

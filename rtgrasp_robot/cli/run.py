@@ -1,0 +1,143 @@
+"""``rtgrasp-robot run``: a grasping session, every object in every placement."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rtgrasp_robot.errors import SessionError
+
+
+def add_parser(verbs: argparse._SubParsersAction) -> None:
+    """Register the ``run`` verb."""
+    parser = verbs.add_parser(
+        "run",
+        help="run a grasping session: every object of the object file in each of its placements",
+        description="Run a grasping session. Without --config it runs the built-in mock workcell "
+        "(mock driver, synthetic camera, geometric predictor), which needs no hardware.",
+    )
+    parser.add_argument("--objects", type=Path, metavar="FILE", help="object file, e.g. household.yaml (required unless --resume)")
+    parser.add_argument("--config", type=Path, metavar="FILE", help="workcell YAML (default: the built-in mock workcell)")
+    parser.add_argument("--driver", metavar="NAME", help="driver backend (overrides driver.type)")
+    parser.add_argument("--camera", metavar="NAME", help="camera backend (overrides camera.type)")
+    parser.add_argument("--predictor", metavar="NAME", help="predictor backend (overrides predictor.type)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override one workcell value, e.g. --set motion.speed_scale=0.3 (repeatable)")
+    parser.add_argument("--limit", type=int, metavar="N", help="stop after N trials")
+    parser.add_argument("--logs", type=Path, default=Path("logs"), metavar="DIR", help="where session folders go (default: logs)")
+    parser.add_argument("--resume", type=Path, metavar="DIR", help="continue the session in DIR after its last finished trial")
+    parser.add_argument("--yes", action="store_true", help="answer operator prompts with yes (unattended runs)")
+    parser.set_defaults(handler=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Run the ``run`` verb."""
+    from tqdm import tqdm
+
+    from rtgrasp_robot.cli.main import EXIT_INTERRUPTED, UsageError
+    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.config.workcell import build_raw, load_workcell
+    from rtgrasp_robot.trials import outcome as O
+    from rtgrasp_robot.trials.journal import SessionDir
+    from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell, go_home
+    from rtgrasp_robot.trials.operator import Operator
+    from rtgrasp_robot.trials.summary import format_summary
+
+    if args.limit is not None and args.limit < 1:
+        raise UsageError(f"--limit must be at least 1, got {args.limit}")
+    session: SessionDir | None = None
+    if args.resume is not None:
+        overriding = [f for f in ("config", "driver", "camera", "predictor") if getattr(args, f)] + (["set"] if args.set else [])
+        if overriding:
+            raise UsageError(
+                f"--resume continues a session with the workcell it recorded; drop --{', --'.join(overriding)}"
+            )
+        session = SessionDir.open(args.resume)
+        raw = session.meta["workcell"]
+        source = f"{session.path}/session.json"
+        objects_path = Path(session.meta["objects_path"])
+        objects = load_objects(args.objects or objects_path)
+        if objects.sha256 != session.meta["objects_sha256"]:
+            raise SessionError(
+                f"{objects.path} has changed since the session started; resume with the same object file"
+            )
+    else:
+        if args.objects is None:
+            raise UsageError("run needs --objects FILE (e.g. --objects household.yaml), or --resume DIR")
+        objects = load_objects(args.objects)
+        backends = {"driver": args.driver, "camera": args.camera, "predictor": args.predictor}
+        raw = build_raw(args.config, args.set, backends)
+        source = str(args.config) if args.config else "<built-in workcell>"
+    config = load_workcell(raw, source)
+    cell = build_workcell(config, source)
+    operator = Operator(assume_yes=args.yes)
+    if not cell.driver.simulated and not args.yes and not sys.stdin.isatty():
+        raise UsageError("this driver moves a real robot and needs an operator at a terminal; pass --yes for an unattended run")
+
+    if session is None:
+        session = SessionDir.create(
+            args.logs,
+            objects.path.stem,
+            {
+                "objects_path": str(objects.path.resolve()),
+                "objects_sha256": objects.sha256,
+                "workcell": raw | {"base_dir": config.base_dir},
+                "workcell_source": source,
+                "predictor": config.predictor.type,
+                "driver": config.driver.type,
+                "camera": config.camera.type,
+            },
+        )
+    journal = session.journal
+    journal.repair()
+    trials = all_trials(objects)
+    done = journal.finished()
+    pending = [t for t in trials if t.trial_id not in done]
+    if args.limit is not None:
+        pending = pending[: args.limit]
+    method = cell.predictor.name
+    print(
+        f"session {session.path}  ({len(done)}/{len(trials)} trials done; running {len(pending)}; "
+        f"driver {config.driver.type}, camera {config.camera.type}, predictor {method})",
+        file=sys.stderr,
+    )
+
+    runner = TrialRunner(cell, session, operator)
+    interrupted = False
+    with cell.camera, cell.driver:
+        if not cell.driver.simulated and pending and not operator.confirm("The robot will move. Is the workspace clear?"):
+            print("stopped before moving the robot", file=sys.stderr)
+            return 1
+        if pending:
+            cell.driver.gripper_move(cell.driver.max_width_m)
+            go_home(cell)
+        bar = tqdm(total=len(trials), initial=len(done), unit="trial", desc="trials", file=sys.stderr, dynamic_ncols=True)
+        try:
+            for trial in pending:
+                bar.set_postfix_str(trial.trial_id)
+                outcome = runner.run(trial)
+                mark = "ok " if outcome.status == O.SUCCESS else "-- "
+                bar.write(f"{mark}{trial.trial_id:<24} {outcome.status:<8} {outcome.reason}: {outcome.detail}", file=sys.stderr)
+                bar.update(1)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            bar.close()
+
+    records = journal.records()
+    summary = format_summary(method, records, [o.name for o in objects.objects], placements=5)
+    (session.path / "summary.txt").write_text(summary + "\n", encoding="utf-8")
+    print()
+    print(summary)
+    print(f"\nlogs: {session.path}")
+    if interrupted:
+        print(
+            f"\nInterrupted: the robot was stopped and the trial in progress recorded as aborted.\n"
+            f"Resume with: rtgrasp-robot run --resume {session.path}",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    remaining = len(trials) - len(journal.finished())
+    if remaining:
+        print(f"{remaining} trials remain; continue with: rtgrasp-robot run --resume {session.path}", file=sys.stderr)
+    return 0

@@ -1,0 +1,1 @@
+"""Configuration: the workcell, the household objects and camera calibrations."""

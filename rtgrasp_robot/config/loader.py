@@ -1,0 +1,330 @@
+"""Strict loading of frozen dataclasses from YAML-shaped data.
+
+Every configuration in the project (workcell, objects, calibration) is a tree of frozen
+dataclasses. :func:`load` turns plain data into that tree and refuses anything it does not
+understand: unknown keys, wrong types, out-of-range values and missing required keys all raise
+:class:`~rtgrasp_robot.errors.ConfigError` naming the file and the dotted key.
+
+Constraints live next to the field, in its metadata (see :func:`setting`), so the dataclass is
+the single description of a setting: its type, default, range and meaning.
+
+Polymorphic sections (the driver, the camera, a shape part) derive from :class:`Tagged`: their
+``type`` key picks the subclass from a registry filled by ``@Base.register("name")``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any, ClassVar, Literal, TypeVar, Union
+
+import yaml
+
+from rtgrasp_robot.errors import ConfigError, UnknownBackendError
+
+T = TypeVar("T")
+
+_MISSING = dataclasses.MISSING
+
+
+def setting(
+    default: Any = _MISSING,
+    *,
+    help: str = "",
+    ge: float | None = None,
+    gt: float | None = None,
+    le: float | None = None,
+    lt: float | None = None,
+    length: int | None = None,
+    pattern: Callable[[str], bool] | None = None,
+    pattern_help: str = "",
+) -> Any:
+    """Declare a dataclass field with its documentation and constraints.
+
+    Args:
+        default: Default value; omit for a required key.
+        help: One line that says what the setting means, with its unit.
+        ge: Inclusive lower bound for numbers (each element, for sequences).
+        gt: Exclusive lower bound.
+        le: Inclusive upper bound.
+        lt: Exclusive upper bound.
+        length: Exact length for tuple-valued settings.
+        pattern: Predicate a string value must satisfy.
+        pattern_help: What ``pattern`` demands, in words, for the error message.
+
+    Returns:
+        A ``dataclasses.field`` carrying the constraints in its metadata.
+    """
+    metadata = {
+        "help": help,
+        "ge": ge,
+        "gt": gt,
+        "le": le,
+        "lt": lt,
+        "length": length,
+        "pattern": pattern,
+        "pattern_help": pattern_help,
+    }
+    if default is _MISSING:
+        return dataclasses.field(metadata=metadata)
+    return dataclasses.field(default=default, metadata=metadata)
+
+
+class Tagged:
+    """Base for polymorphic sections chosen by their ``type`` key.
+
+    Each direct subclass of ``Tagged`` is a *kind* (e.g. ``DriverConfig``) with its own registry;
+    its subclasses register under a name with ``@DriverConfig.register("mock")``.
+    """
+
+    kind: ClassVar[str] = "section"
+    _registry: ClassVar[dict[str, type]]
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if Tagged in cls.__bases__:
+            cls._registry = {}
+
+    @classmethod
+    def register(cls, name: str) -> Callable[[type[T]], type[T]]:
+        """Class decorator that registers a backend config under ``name``."""
+
+        def decorate(sub: type[T]) -> type[T]:
+            if name in cls._registry:
+                raise ValueError(f"{cls.kind} '{name}' is registered twice")
+            cls._registry[name] = sub
+            sub.type_name = name  # type: ignore[attr-defined]
+            return sub
+
+        return decorate
+
+    @classmethod
+    def choices(cls) -> list[str]:
+        """Registered names, sorted."""
+        return sorted(cls._registry)
+
+    @classmethod
+    def lookup(cls, name: str, source: str = "<code>", key: str = "type") -> type:
+        """Return the registered subclass for ``name``.
+
+        Raises:
+            UnknownBackendError: ``name`` is not registered.
+        """
+        try:
+            return cls._registry[name]
+        except KeyError:
+            raise UnknownBackendError(source, key, cls.kind, name, cls.choices()) from None
+
+    @property
+    def type(self) -> str:
+        """The registered name of this section's backend."""
+        return type(self).type_name  # type: ignore[attr-defined]
+
+
+def load(cls: type[T], data: Any, source: str, key: str = "") -> T:
+    """Build a dataclass tree from plain data, strictly.
+
+    Args:
+        cls: The dataclass (or :class:`Tagged` kind) to build.
+        data: A mapping, as parsed from YAML or JSON.
+        source: Where the data came from, for error messages (usually a file path).
+        key: Dotted prefix of ``data`` inside the source, for error messages.
+
+    Returns:
+        An instance of ``cls`` (or of the registered subclass its ``type`` names).
+
+    Raises:
+        ConfigError: Unknown or missing keys, wrong types or values out of range.
+    """
+    return _convert(data, cls, source, key, None)
+
+
+def load_yaml_file(path: Path) -> Any:
+    """Parse a YAML file, turning I/O and syntax problems into :class:`ConfigError`.
+
+    Args:
+        path: The file to read.
+
+    Returns:
+        The parsed document (``{}`` for an empty file).
+
+    Raises:
+        ConfigError: The file is missing, unreadable or not valid YAML.
+    """
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(str(path), "", "file does not exist") from None
+    except OSError as err:
+        raise ConfigError(str(path), "", f"cannot be read: {err.strerror}") from None
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "somewhere"
+        problem = getattr(err, "problem", None) or str(err)
+        raise ConfigError(str(path), "", f"is not valid YAML ({where}): {problem}") from None
+    return {} if doc is None else doc
+
+
+def to_plain(obj: Any) -> Any:
+    """Turn a dataclass tree back into plain data (the inverse of :func:`load`)."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        out: dict[str, Any] = {}
+        if isinstance(obj, Tagged):
+            out["type"] = obj.type
+        for f in dataclasses.fields(obj):
+            out[f.name] = to_plain(getattr(obj, f.name))
+        return out
+    if isinstance(obj, (tuple, list)):
+        return [to_plain(v) for v in obj]
+    return obj
+
+
+def _join(key: str, name: str) -> str:
+    return f"{key}.{name}" if key else name
+
+
+def _describe(value: Any) -> str:
+    if value is None:
+        return "nothing (null)"
+    return f"{type(value).__name__} {value!r}"
+
+
+def _convert(value: Any, tp: Any, source: str, key: str, meta: Mapping[str, Any] | None) -> Any:
+    origin = typing.get_origin(tp)
+    if origin in (Union, types.UnionType):
+        args = typing.get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        non_none = [a for a in args if a is not type(None)]
+        if len(non_none) != 1:
+            raise TypeError(f"unsupported union {tp!r} at {key}")
+        return _convert(value, non_none[0], source, key, meta)
+    if origin is Literal:
+        choices = typing.get_args(tp)
+        if value not in choices:
+            raise ConfigError(
+                source, key, f"got {_describe(value)}; choose one of: {', '.join(map(str, choices))}"
+            )
+        return value
+    if origin is tuple:
+        return _convert_tuple(value, tp, source, key, meta)
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
+        return _convert_dataclass(value, tp, source, key)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(source, key, f"expected true or false, got {_describe(value)}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(source, key, f"expected a whole number, got {_describe(value)}")
+        _check_range(float(value), source, key, meta)
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(source, key, f"expected a number, got {_describe(value)}")
+        number = float(value)
+        if not math.isfinite(number):
+            raise ConfigError(source, key, f"expected a finite number, got {value!r}")
+        _check_range(number, source, key, meta)
+        return number
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(source, key, f"expected text, got {_describe(value)}")
+        if meta and meta.get("pattern") and not meta["pattern"](value):
+            raise ConfigError(source, key, f"{value!r} is not valid: {meta['pattern_help']}")
+        return value
+    raise TypeError(f"unsupported setting type {tp!r} at {key}")
+
+
+def _check_range(number: float, source: str, key: str, meta: Mapping[str, Any] | None) -> None:
+    if not meta:
+        return
+    checks = (
+        ("ge", lambda b: number >= b, ">="),
+        ("gt", lambda b: number > b, ">"),
+        ("le", lambda b: number <= b, "<="),
+        ("lt", lambda b: number < b, "<"),
+    )
+    for name, ok, symbol in checks:
+        bound = meta.get(name)
+        if bound is not None and not ok(bound):
+            raise ConfigError(source, key, f"{number:g} is out of range: it must be {symbol} {bound:g}")
+
+
+def _convert_tuple(
+    value: Any, tp: Any, source: str, key: str, meta: Mapping[str, Any] | None
+) -> tuple:
+    if not isinstance(value, (list, tuple)):
+        raise ConfigError(source, key, f"expected a list, got {_describe(value)}")
+    args = typing.get_args(tp)
+    if len(args) == 2 and args[1] is Ellipsis:
+        item_types = [args[0]] * len(value)
+        expected = meta.get("length") if meta else None
+    else:
+        item_types = list(args)
+        expected = len(args)
+    if expected is not None and len(value) != expected:
+        raise ConfigError(
+            source, key, f"expected exactly {expected} values, got {len(value)}"
+        )
+    out = []
+    for i, (item, item_tp) in enumerate(zip(value, item_types)):
+        item_key = f"{key}[{i}]"
+        if isinstance(item, Mapping) and isinstance(item.get("name"), str):
+            item_key += f" ({item['name']})"
+        out.append(_convert(item, item_tp, source, item_key, meta))
+    return tuple(out)
+
+
+def _default_of(f: dataclasses.Field) -> Any:
+    if f.default is not _MISSING:
+        return f.default
+    if f.default_factory is not _MISSING:  # type: ignore[misc]
+        return f.default_factory()  # type: ignore[misc]
+    return None
+
+
+def _convert_dataclass(value: Any, cls: type, source: str, key: str) -> Any:
+    if not isinstance(value, Mapping):
+        raise ConfigError(source, key or "<top>", f"expected a mapping of keys, got {_describe(value)}")
+    data = dict(value)
+    if issubclass(cls, Tagged) and not hasattr(cls, "type_name"):
+        if "type" not in data:
+            raise ConfigError(
+                source, _join(key, "type"), f"is required; choose one of: {', '.join(cls.choices())}"
+            )
+        cls = cls.lookup(data.pop("type"), source, _join(key, "type"))
+    elif issubclass(cls, Tagged):
+        tag = data.pop("type", cls.type_name)
+        if tag != cls.type_name:
+            raise ConfigError(source, _join(key, "type"), f"expected '{cls.type_name}', got {tag!r}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(data) - set(fields), key=str)
+    if unknown:
+        raise ConfigError(
+            source,
+            _join(key, str(unknown[0])),
+            f"unknown key; valid keys here are: {', '.join(sorted(fields))}",
+        )
+    kwargs = {}
+    for name, f in fields.items():
+        if name in data:
+            item = data[name]
+            if isinstance(item, Mapping) and "type" not in item:
+                default = _default_of(f)
+                if isinstance(default, Tagged):
+                    item = {"type": default.type, **item}
+            kwargs[name] = _convert(item, hints[name], source, _join(key, name), f.metadata)
+        elif f.default is _MISSING and f.default_factory is _MISSING:  # type: ignore[misc]
+            raise ConfigError(source, _join(key, name), "is required but missing")
+    try:
+        return cls(**kwargs)
+    except ValueError as err:
+        raise ConfigError(source, key or "<top>", str(err)) from None

@@ -1,0 +1,208 @@
+"""The workcell: one YAML file that describes robot, camera, driver, predictor and safety.
+
+Every key has a default that describes the mock workcell that runs on any machine, so a workcell
+file only lists what differs. ``rtgrasp-robot run --config FILE`` selects a file; flags such as
+``--driver`` and ``--set KEY=VALUE`` override single values on top of it.
+
+Relative paths in a workcell file are resolved against that file's folder; the built-in defaults
+are resolved against the project folder (the one holding ``calibration/``).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from rtgrasp_robot.cameras import CameraConfig
+from rtgrasp_robot.cameras.synthetic.config_synthetic import SyntheticCameraConfig
+from rtgrasp_robot.config.loader import load, load_yaml_file, setting, to_plain
+from rtgrasp_robot.drivers import DriverConfig
+from rtgrasp_robot.drivers.mock.config_mock import MockDriverConfig
+from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.predictors import PredictorConfig
+from rtgrasp_robot.predictors.geometric.config_geometric import GeometricPredictorConfig
+
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+"""The folder that holds ``pyproject.toml``, ``calibration/`` and ``logs/``."""
+
+PANDA_HOME_Q_RAD = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobotConfig:
+    """Which arm, and where it rests between trials."""
+
+    model: Literal["panda", "fr3"] = setting("panda", help="robot model")
+    home_q_rad: tuple[float, ...] = setting(
+        PANDA_HOME_Q_RAD, help="home joint configuration [rad]", length=7
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class TableConfig:
+    """The table the objects stand on; its frame has axes parallel to the base frame."""
+
+    origin_m: tuple[float, float, float] = setting(
+        (0.5, 0.0, 0.0), help="origin of the table frame in the base frame [m]; z is the table top"
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorkspaceConfig:
+    """Bounds the TCP must stay inside, in the base frame [m]."""
+
+    x_m: tuple[float, float] = setting((0.15, 0.85), help="TCP x range [m]")
+    y_m: tuple[float, float] = setting((-0.5, 0.5), help="TCP y range [m]")
+    z_m: tuple[float, float] = setting((0.0, 0.8), help="TCP z range [m]")
+    table_clearance_m: float = setting(
+        0.005, help="how far every hand and finger frame stays above the table [m]", ge=0.0, le=0.1
+    )
+
+    def __post_init__(self) -> None:
+        for name in ("x_m", "y_m", "z_m"):
+            low, high = getattr(self, name)
+            if not low < high:
+                raise ValueError(f"workspace.{name}: the lower bound {low} must be below {high}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MotionConfig:
+    """How fast the arm may move."""
+
+    speed_scale: float = setting(
+        0.5, help="fraction of the robot's velocity, acceleration and jerk limits", gt=0.0, le=1.0
+    )
+    dt_s: float = setting(0.001, help="trajectory sample period [s] (libfranka runs at 1 kHz)", gt=0.0, le=0.01)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GraspConfig:
+    """The pick sequence and how its outcome is judged."""
+
+    pregrasp_height_m: float = setting(0.10, help="pre-grasp height above the grasp [m]", gt=0.0, le=0.3)
+    lift_height_m: float = setting(0.15, help="lift height after closing [m]", gt=0.0, le=0.4)
+    depth_below_top_m: float = setting(
+        0.02, help="how far below the measured top surface the TCP closes [m]", ge=0.0, le=0.1
+    )
+    min_tcp_height_m: float = setting(
+        0.015, help="lowest TCP height above the table [m]", ge=0.0, le=0.1
+    )
+    depth_window_px: int = setting(
+        4, help="radius of the window for the median grasp depth [px]", ge=1, le=50
+    )
+    force_n: float = setting(20.0, help="grasp force [N]", gt=0.0, le=70.0)
+    success_min_width_m: float = setting(
+        0.003, help="finger width after the lift above which the object is held [m]", ge=0.0, le=0.08
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorkcellConfig:
+    """The whole workcell."""
+
+    name: str = setting("mock", help="workcell name, recorded in every session")
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    camera: CameraConfig = field(default_factory=SyntheticCameraConfig)
+    driver: DriverConfig = field(default_factory=MockDriverConfig)
+    predictor: PredictorConfig = field(default_factory=GeometricPredictorConfig)
+    table: TableConfig = field(default_factory=TableConfig)
+    workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    grasp: GraspConfig = field(default_factory=GraspConfig)
+    base_dir: str = setting(str(PROJECT_ROOT), help="folder that relative paths are resolved against")
+
+    def resolve(self, path: str) -> Path:
+        """Resolve a path from this workcell against :attr:`base_dir`."""
+        candidate = Path(path).expanduser()
+        return candidate if candidate.is_absolute() else Path(self.base_dir) / candidate
+
+
+def apply_override(raw: dict[str, Any], assignment: str) -> None:
+    """Apply one ``KEY=VALUE`` override to raw workcell data, in place.
+
+    Args:
+        raw: Raw workcell data (nested dicts).
+        assignment: ``dotted.key=value``; the value is parsed as YAML (``0.3``, ``true``, ``[1, 2]``).
+
+    Raises:
+        ConfigError: The assignment has no ``=`` or its key walks through a non-mapping.
+    """
+    key, sep, text = assignment.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ConfigError("<command line>", "--set", f"expected KEY=VALUE, got {assignment!r}")
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError:
+        value = text
+    node = raw
+    parts = key.split(".")
+    for part in parts[:-1]:
+        child = node.setdefault(part, {})
+        if not isinstance(child, dict):
+            raise ConfigError("<command line>", key, f"'{part}' is not a section")
+        node = child
+    node[parts[-1]] = value
+
+
+def select_backend(raw: dict[str, Any], section: str, name: str) -> None:
+    """Make ``section`` use backend ``name``, keeping its settings only if the type is unchanged."""
+    current = raw.get(section)
+    if isinstance(current, dict) and current.get("type", None) in (name, None):
+        current["type"] = name
+    else:
+        raw[section] = {"type": name}
+
+
+def default_raw() -> dict[str, Any]:
+    """The built-in workcell as plain data."""
+    return to_plain(WorkcellConfig())
+
+
+def build_raw(config_path: Path | None, overrides: list[str], backends: dict[str, str | None]) -> dict[str, Any]:
+    """Merge a workcell file and command-line overrides into raw data.
+
+    Args:
+        config_path: A workcell YAML, or ``None`` for the built-in mock workcell.
+        overrides: ``KEY=VALUE`` strings from ``--set``.
+        backends: Section name to backend name from ``--driver``/``--camera``/``--predictor``
+            (``None`` values are ignored).
+
+    Returns:
+        Raw data ready for :func:`load_workcell`.
+    """
+    if config_path is None:
+        raw: dict[str, Any] = {}
+    else:
+        doc = load_yaml_file(config_path)
+        if not isinstance(doc, dict):
+            raise ConfigError(str(config_path), "", "a workcell file must be a mapping of sections")
+        raw = copy.deepcopy(doc)
+        raw.setdefault("base_dir", str(Path(config_path).resolve().parent))
+    for section, name in backends.items():
+        if name is not None:
+            select_backend(raw, section, name)
+    for assignment in overrides:
+        apply_override(raw, assignment)
+    return raw
+
+
+def load_workcell(raw: dict[str, Any], source: str) -> WorkcellConfig:
+    """Validate raw workcell data.
+
+    Args:
+        raw: Data from :func:`build_raw` (or a session snapshot).
+        source: What to name in error messages (the workcell file, or ``<defaults>``).
+
+    Returns:
+        The workcell.
+
+    Raises:
+        ConfigError: Naming the source and the key.
+    """
+    return load(WorkcellConfig, raw, source)

@@ -1,0 +1,155 @@
+"""The driver interface: execute checked joint trajectories and operate the gripper."""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rtgrasp_robot.config.loader import Tagged
+from rtgrasp_robot.errors import DriverNotConnectedError
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.planning.trajectory import JointTrajectory
+    from rtgrasp_robot.scene import TableScene
+    from rtgrasp_robot.trials.context import BuildContext
+
+
+@dataclass(frozen=True, kw_only=True)
+class DriverConfig(Tagged):
+    """Settings shared by every driver backend."""
+
+    kind = "driver"
+
+    def make(self, context: BuildContext) -> Driver:  # pragma: no cover - abstract
+        """Build the driver this config describes."""
+        raise NotImplementedError
+
+    def make_scene(self, context_without_scene: Any) -> TableScene | None:
+        """The simulated world this driver acts in, or ``None`` for real hardware."""
+        return None
+
+
+@dataclass(frozen=True)
+class ExecutionRecord:
+    """What the robot did during one trajectory.
+
+    Attributes:
+        name: The trajectory's name.
+        robot_time_s: Robot clock at each sample [s].
+        q_rad: Measured joint positions at each sample (N, 7) [rad].
+        completed: False when the motion was stopped early.
+    """
+
+    name: str
+    robot_time_s: NDArray[np.float64]
+    q_rad: NDArray[np.float64]
+    completed: bool
+
+
+@dataclass(frozen=True)
+class GripperEvent:
+    """A gripper action and its result.
+
+    Attributes:
+        action: ``"move"``, ``"grasp"`` or ``"open"``.
+        start_time_s: Robot clock when it began [s].
+        end_time_s: Robot clock when it finished [s].
+        width_m: Finger width afterwards [m].
+        success: For ``grasp``: libfranka's verdict (width within tolerance of the target).
+    """
+
+    action: str
+    start_time_s: float
+    end_time_s: float
+    width_m: float
+    success: bool
+
+
+class Driver(abc.ABC):
+    """A Franka arm with its gripper. Use as a context manager, or call :meth:`connect` first.
+
+    Drivers check every trajectory against the robot's limits and the measured state before
+    moving, and refuse it otherwise, as libfranka would.
+    """
+
+    name = "driver"
+    simulated = False
+    max_width_m = 0.08
+    """The gripper's full opening [m]."""
+
+    def __init__(self) -> None:
+        self._connected = False
+
+    @property
+    def is_connected(self) -> bool:
+        """Whether :meth:`connect` has been called (and not :meth:`disconnect`)."""
+        return self._connected
+
+    def connect(self) -> None:
+        """Open the connection to the robot."""
+        self._connected = True
+
+    def disconnect(self) -> None:
+        """Stop any motion and close the connection."""
+        self._connected = False
+
+    def _require_connected(self) -> None:
+        if not self._connected:
+            raise DriverNotConnectedError(self.name)
+
+    @property
+    @abc.abstractmethod
+    def q_rad(self) -> NDArray[np.float64]:
+        """The measured joint positions (7,) [rad]."""
+
+    @property
+    @abc.abstractmethod
+    def robot_time_s(self) -> float:
+        """The robot's clock [s]."""
+
+    @property
+    @abc.abstractmethod
+    def gripper_width_m(self) -> float:
+        """The measured finger width [m]."""
+
+    @abc.abstractmethod
+    def execute(self, trajectory: JointTrajectory) -> ExecutionRecord:
+        """Check and follow a joint trajectory.
+
+        Raises:
+            TrajectoryRejectedError: The trajectory fails the limit or start checks; the robot
+                did not move.
+            MotionStoppedError: :meth:`stop` interrupted it.
+        """
+
+    @abc.abstractmethod
+    def stop(self) -> ExecutionRecord | None:
+        """Bring the arm to rest within its limits, from wherever it is."""
+
+    @abc.abstractmethod
+    def gripper_move(self, width_m: float, speed_m_s: float = 0.1) -> GripperEvent:
+        """Move the fingers to ``width_m`` [m] at ``speed_m_s`` [m/s]."""
+
+    @abc.abstractmethod
+    def gripper_grasp(
+        self,
+        width_m: float,
+        force_n: float,
+        *,
+        speed_m_s: float = 0.1,
+        epsilon_inner_m: float = 0.005,
+        epsilon_outer_m: float = 0.08,
+    ) -> GripperEvent:
+        """Close on an object with ``force_n`` [N]; succeeds when the final width lies within
+        ``[width - epsilon_inner, width + epsilon_outer]`` (libfranka's semantics)."""
+
+    def __enter__(self) -> Driver:
+        self.connect()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.disconnect()

@@ -1,0 +1,1 @@
+"""The ``mock`` driver: kinematic execution in the mock workcell's table scene."""

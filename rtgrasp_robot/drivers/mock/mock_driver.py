@@ -1,0 +1,197 @@
+"""A kinematic Franka: follows checked trajectories exactly and closes its fingers on the scene."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
+from rtgrasp_robot.errors import DriverError, MotionStoppedError
+from rtgrasp_robot.planning.trajectory import JointTrajectory
+from rtgrasp_robot.planning.validation import check_limits
+from rtgrasp_robot.robot.model import RobotModel
+from rtgrasp_robot.scene import TableScene
+
+PACE_CHUNK_S = 0.01
+
+
+class MockDriver(Driver):
+    """A kinematic arm with a parallel gripper in a :class:`TableScene`.
+
+    Args:
+        robot: Kinematics and limits; trajectories are checked against these limits.
+        scene: The world the fingers close on (``None``: they always close on air).
+        q_start_rad: Initial configuration (7,) [rad].
+        time_scale: 1 = real time, 0 = as fast as possible.
+        max_width_m: Full opening of the gripper [m].
+    """
+
+    name = "mock"
+    simulated = True
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        scene: TableScene | None,
+        *,
+        q_start_rad: NDArray,
+        time_scale: float = 0.0,
+        max_width_m: float = 0.08,
+    ) -> None:
+        super().__init__()
+        self.robot = robot
+        self.scene = scene
+        self.time_scale = time_scale
+        self.max_width_m = max_width_m
+        self._q = np.asarray(q_start_rad, dtype=float).copy()
+        self._dq = np.zeros_like(self._q)
+        self._ddq = np.zeros_like(self._q)
+        self._time_s = 0.0
+        self._width_m = max_width_m
+        self._stop = threading.Event()
+        self.last_grasp_note = ""
+
+    @property
+    def q_rad(self) -> NDArray[np.float64]:
+        return self._q.copy()
+
+    @property
+    def robot_time_s(self) -> float:
+        return self._time_s
+
+    @property
+    def gripper_width_m(self) -> float:
+        return self._width_m
+
+    def _advance(self, duration_s: float) -> None:
+        if self.time_scale > 0 and duration_s > 0:
+            time.sleep(duration_s * self.time_scale)
+        self._time_s += duration_s
+
+    def execute(self, trajectory: JointTrajectory) -> ExecutionRecord:
+        """Check the trajectory like libfranka, then follow it sample by sample.
+
+        Raises:
+            TrajectoryRejectedError: Limits or start state violated; nothing moved.
+            MotionStoppedError: :meth:`stop` was requested during the motion.
+        """
+        self._require_connected()
+        check_limits(trajectory, self.robot.limits, self._q)
+        self._stop.clear()
+        start_time = self._time_s
+        n = len(trajectory.q_rad)
+        if self.time_scale == 0:
+            done = n
+        else:
+            done = 0
+            chunk = max(1, int(round(PACE_CHUNK_S / trajectory.dt_s)))
+            wall_start = time.monotonic()
+            while done < n:
+                if self._stop.is_set():
+                    break
+                done = min(n, done + chunk)
+                self._set_state(trajectory, done - 1)
+                self._time_s = start_time + (done - 1) * trajectory.dt_s
+                lag = wall_start + (done - 1) * trajectory.dt_s * self.time_scale - time.monotonic()
+                if lag > 0:
+                    time.sleep(lag)
+        self._set_state(trajectory, done - 1)
+        self._time_s = start_time + (done - 1) * trajectory.dt_s
+        record = ExecutionRecord(
+            name=trajectory.name,
+            robot_time_s=start_time + trajectory.times_s[:done],
+            q_rad=trajectory.q_rad[:done].copy(),
+            completed=done == n,
+        )
+        if done < n:
+            raise MotionStoppedError((done - 1) * trajectory.dt_s)
+        self._dq[:] = 0.0
+        self._ddq[:] = 0.0
+        return record
+
+    def _set_state(self, trajectory: JointTrajectory, k: int) -> None:
+        self._q = trajectory.q_rad[k].copy()
+        self._dq = trajectory.dq_rad_s[k].copy()
+        self._ddq = trajectory.ddq_rad_s2[k].copy()
+
+    def request_stop(self) -> None:
+        """Ask a running :meth:`execute` to stop at its next sample (thread-safe)."""
+        self._stop.set()
+
+    def stop(self) -> ExecutionRecord | None:
+        """Brake to rest with a jerk-limited profile within the robot's limits."""
+        self._stop.set()
+        if not np.any(np.abs(self._dq) > 1e-9) and not np.any(np.abs(self._ddq) > 1e-9):
+            return None
+        import ruckig
+
+        dof = len(self._q)
+        otg = ruckig.Ruckig(dof, 0.001)
+        inp = ruckig.InputParameter(dof)
+        inp.control_interface = ruckig.ControlInterface.Velocity
+        inp.current_position = self._q.tolist()
+        inp.current_velocity = self._dq.tolist()
+        inp.current_acceleration = self._ddq.tolist()
+        inp.target_velocity = [0.0] * dof
+        inp.target_acceleration = [0.0] * dof
+        inp.max_velocity = self.robot.limits.dq_max_rad_s.tolist()
+        inp.max_acceleration = self.robot.limits.ddq_max_rad_s2.tolist()
+        inp.max_jerk = self.robot.limits.dddq_max_rad_s3.tolist()
+        brake = ruckig.Trajectory(dof)
+        result = otg.calculate(inp, brake)
+        if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+            raise DriverError(f"could not compute a braking trajectory: {result}")
+        times = np.arange(0.0, brake.duration + 1e-9, 0.001)
+        q = np.array([brake.at_time(t)[0] for t in times])
+        start = self._time_s
+        self._advance(brake.duration)
+        self._q = q[-1].copy()
+        self._dq[:] = 0.0
+        self._ddq[:] = 0.0
+        return ExecutionRecord("stop", start + times, q, completed=True)
+
+    def gripper_move(self, width_m: float, speed_m_s: float = 0.1) -> GripperEvent:
+        """Move the fingers; releasing a held object drops it out of the scene."""
+        self._require_connected()
+        if not 0.0 <= width_m <= self.max_width_m:
+            raise ValueError(f"width must be within [0, {self.max_width_m}] m, got {width_m}")
+        start = self._time_s
+        self._advance(abs(width_m - self._width_m) / speed_m_s)
+        self._width_m = width_m
+        if self.scene is not None and self.scene.held:
+            self.scene.clear()
+        return GripperEvent("move", start, self._time_s, self._width_m, True)
+
+    def gripper_grasp(
+        self,
+        width_m: float,
+        force_n: float,
+        *,
+        speed_m_s: float = 0.1,
+        epsilon_inner_m: float = 0.005,
+        epsilon_outer_m: float = 0.08,
+    ) -> GripperEvent:
+        """Close the fingers at the current TCP pose on whatever lies between them."""
+        self._require_connected()
+        if force_n <= 0:
+            raise ValueError(f"force must be positive, got {force_n} N")
+        start = self._time_s
+        span = None if self.scene is None else self.scene.finger_span_m(self.robot.fk(self._q), self._width_m)
+        half = self._width_m / 2
+        if span is None:
+            final = 0.0
+            self.last_grasp_note = "the fingers closed on nothing"
+        elif span[0] <= -half + 1e-6 or span[1] >= half - 1e-6:
+            final = 0.0
+            self.last_grasp_note = "the object is wider than the open fingers; they pushed it aside"
+        else:
+            final = span[1] - span[0]
+            self.scene.held = True  # type: ignore[union-attr]
+            self.last_grasp_note = f"the fingers closed on the object at {final * 1000:.1f} mm"
+        self._advance(abs(self._width_m - final) / speed_m_s)
+        self._width_m = final
+        success = width_m - epsilon_inner_m <= final <= width_m + epsilon_outer_m
+        return GripperEvent("grasp", start, self._time_s, final, success)

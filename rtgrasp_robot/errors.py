@@ -1,0 +1,264 @@
+"""The exception tree of rtgrasp-robot.
+
+Every error the package raises on purpose derives from :class:`RtGraspError`. Subclasses keep
+the data that explains the failure in attributes, so callers (the trial loop, the CLI, tests)
+can act on it without parsing messages.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+
+class RtGraspError(Exception):
+    """Root of all rtgrasp-robot errors."""
+
+
+# --------------------------------------------------------------------------- configuration
+
+
+class ConfigError(RtGraspError):
+    """A configuration, calibration or object file is invalid.
+
+    Attributes:
+        source: The file (or ``"<command line>"``) the bad value came from.
+        key: Dotted path of the offending key, e.g. ``"driver.time_scale"`` or
+            ``"objects[3] (red_mug).placements"``.
+        problem: What is wrong and, where possible, how to fix it.
+    """
+
+    def __init__(self, source: str, key: str, problem: str) -> None:
+        self.source = source
+        self.key = key
+        self.problem = problem
+        where = f"{source}: {key}" if key else source
+        super().__init__(f"{where}: {problem}")
+
+
+class MissingFileError(ConfigError):
+    """A file named by the configuration does not exist.
+
+    Attributes:
+        path: The path that was looked for.
+        hint: How to make the file.
+    """
+
+    def __init__(self, source: str, key: str, path: str, hint: str) -> None:
+        self.path = path
+        self.hint = hint
+        super().__init__(source, key, f"file '{path}' does not exist. {hint}")
+
+
+class UnknownBackendError(ConfigError):
+    """A backend name is not in its registry.
+
+    Attributes:
+        kind: The pluggable kind, e.g. ``"driver"``.
+        name: The requested name.
+        choices: The registered names.
+    """
+
+    def __init__(self, source: str, key: str, kind: str, name: str, choices: Sequence[str]) -> None:
+        self.kind = kind
+        self.name = name
+        self.choices = tuple(choices)
+        super().__init__(
+            source, key, f"unknown {kind} '{name}'; choose one of: {', '.join(self.choices)}"
+        )
+
+
+class MissingExtraError(RtGraspError):
+    """An optional dependency is not installed.
+
+    Attributes:
+        module: The module that failed to import.
+        extra: The ``pip install 'rtgrasp-robot[extra]'`` extra that provides it.
+    """
+
+    def __init__(self, module: str, extra: str) -> None:
+        self.module = module
+        self.extra = extra
+        super().__init__(
+            f"'{module}' is not installed; install it with: pip install 'rtgrasp-robot[{extra}]'"
+        )
+
+
+# --------------------------------------------------------------------------- perception
+
+
+class CaptureError(RtGraspError):
+    """The camera could not deliver a frame."""
+
+
+class NoDepthError(RtGraspError):
+    """No valid depth pixel lies near the grasp centre.
+
+    Attributes:
+        u_px: Column of the grasp centre in the full image [px].
+        v_px: Row of the grasp centre in the full image [px].
+        radius_px: Radius of the window that was searched [px].
+    """
+
+    def __init__(self, u_px: float, v_px: float, radius_px: int) -> None:
+        self.u_px = u_px
+        self.v_px = v_px
+        self.radius_px = radius_px
+        super().__init__(
+            f"no valid depth within {radius_px} px of the grasp centre ({u_px:.1f}, {v_px:.1f})"
+        )
+
+
+class NoGraspError(RtGraspError):
+    """The predictor found no grasp it can stand behind.
+
+    Attributes:
+        reason: Why, in words.
+    """
+
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+        super().__init__(reason)
+
+
+# --------------------------------------------------------------------------- planning
+
+
+class PlanningError(RtGraspError):
+    """A motion could not be planned."""
+
+
+class UnreachableError(PlanningError):
+    """Inverse kinematics found no valid configuration for a target.
+
+    Attributes:
+        target: Name of the target, e.g. ``"pregrasp"``.
+        why: ``"out_of_reach"``, ``"joint_limits"`` or ``"workspace"``.
+        position_error_m: Best residual position error reached [m].
+        rotation_error_rad: Best residual rotation error reached [rad].
+    """
+
+    def __init__(
+        self, target: str, why: str, position_error_m: float, rotation_error_rad: float
+    ) -> None:
+        self.target = target
+        self.why = why
+        self.position_error_m = position_error_m
+        self.rotation_error_rad = rotation_error_rad
+        super().__init__(
+            f"{target} is unreachable ({why}): best residual {position_error_m * 1000:.1f} mm, "
+            f"{rotation_error_rad * 180 / 3.141592653589793:.2f} deg"
+        )
+
+
+class TrajectoryGenerationError(PlanningError):
+    """Ruckig could not compute a trajectory."""
+
+
+class TrajectoryRejectedError(PlanningError):
+    """A trajectory failed validation and must not be sent to the robot."""
+
+
+class TrajectoryLimitError(TrajectoryRejectedError):
+    """A trajectory exceeds a joint limit, as libfranka would report it.
+
+    Attributes:
+        joint: 1-based joint number.
+        limit: ``"position"``, ``"velocity"``, ``"acceleration"`` or ``"jerk"``.
+        value: The offending value [rad, rad/s, rad/s^2 or rad/s^3].
+        bound: The bound it crossed, in the same unit.
+        time_s: Time from the start of the trajectory [s].
+    """
+
+    UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "jerk": "rad/s^3"}
+
+    def __init__(self, joint: int, limit: str, value: float, bound: float, time_s: float) -> None:
+        self.joint = joint
+        self.limit = limit
+        self.value = value
+        self.bound = bound
+        self.time_s = time_s
+        unit = self.UNITS[limit]
+        super().__init__(
+            f"joint {joint} violates its {limit} limit at t={time_s:.3f} s: "
+            f"{value:.4g} {unit} beyond the bound {bound:.4g} {unit}"
+        )
+
+
+class TrajectoryStartError(TrajectoryRejectedError):
+    """A trajectory does not start at the robot's current state.
+
+    Attributes:
+        joint: 1-based joint number with the largest discrepancy.
+        error_rad: Its discrepancy [rad].
+        tolerance_rad: The accepted discrepancy [rad].
+    """
+
+    def __init__(self, joint: int, error_rad: float, tolerance_rad: float) -> None:
+        self.joint = joint
+        self.error_rad = error_rad
+        self.tolerance_rad = tolerance_rad
+        super().__init__(
+            f"trajectory does not start at the current state: joint {joint} is off by "
+            f"{error_rad:.4g} rad (tolerance {tolerance_rad:.1g} rad)"
+        )
+
+
+class WorkspaceError(TrajectoryRejectedError):
+    """The TCP or a link leaves the workspace bounds or dips below the table.
+
+    Attributes:
+        frame: The frame that left, e.g. ``"panda_hand_tcp"``.
+        position_m: Its position in the base frame [m].
+        time_s: Time from the start of the trajectory [s].
+        bound: Which bound was crossed, e.g. ``"z >= 0.005"``.
+    """
+
+    def __init__(
+        self, frame: str, position_m: Sequence[float], time_s: float, bound: str
+    ) -> None:
+        self.frame = frame
+        self.position_m = tuple(float(p) for p in position_m)
+        self.time_s = time_s
+        self.bound = bound
+        x, y, z = self.position_m
+        super().__init__(
+            f"{frame} leaves the workspace at t={time_s:.3f} s: at ({x:.3f}, {y:.3f}, {z:.3f}) m, "
+            f"violating {bound}"
+        )
+
+
+# --------------------------------------------------------------------------- execution
+
+
+class DriverError(RtGraspError):
+    """The driver failed to execute a command."""
+
+
+class DriverNotConnectedError(DriverError):
+    """A driver method was called before ``connect()``."""
+
+    def __init__(self, driver: str) -> None:
+        super().__init__(f"{driver} driver is not connected; call .connect() first")
+
+
+class MotionStoppedError(DriverError):
+    """A motion was stopped before it finished (e.g. by Ctrl-C).
+
+    Attributes:
+        time_s: How far into the trajectory the robot came to rest [s].
+    """
+
+    def __init__(self, time_s: float) -> None:
+        self.time_s = time_s
+        super().__init__(f"motion stopped at t={time_s:.3f} s")
+
+
+# --------------------------------------------------------------------------- sessions
+
+
+class SessionError(RtGraspError):
+    """A session directory cannot be created or resumed."""
+
+
+class TrialLogError(RtGraspError):
+    """A trial's ``.rrd`` log cannot be read."""

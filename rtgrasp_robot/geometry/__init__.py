@@ -1,0 +1,1 @@
+"""Rigid transforms and the deprojection of image grasps into the robot's base frame."""

@@ -1,0 +1,154 @@
+"""From a grasp in the crop, p = {x, y, theta}, to a top-down TCP pose in the base frame.
+
+Pixel convention: ``u = x * crop_width`` and ``v = y * crop_height`` in the crop, with pixel
+centres at whole numbers (OpenCV's convention). theta is the angle of the closing axis from the
+crop's +u axis, counter-clockwise on screen (towards -v).
+
+The chain is: (x, y) -> crop pixel -> robust depth -> camera point (intrinsics) -> base point
+(``base_T_camera``); theta -> a second pixel along the closing axis -> its ray meets the
+horizontal plane through the grasp point -> the closing axis' yaw in the base frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rtgrasp_robot.config.calibration import Intrinsics
+from rtgrasp_robot.errors import NoDepthError
+from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation, transform_points
+
+AXIS_PROBE_PX = 20.0
+
+
+@dataclass(frozen=True)
+class GraspTarget:
+    """A top-down grasp in the base frame.
+
+    Attributes:
+        base_T_grasp: TCP pose at which the fingers close (z axis pointing down) [m].
+        surface_point_base_m: The deprojected point on the object's top surface [m].
+        yaw_rad: Yaw of the closing axis in the base frame [rad]; the gripper is symmetric
+            under yaw + pi, and the planner picks whichever suits the arm.
+        depth_m: The robust depth at the grasp centre [m].
+        u_px: Grasp centre column in the crop [px].
+        v_px: Grasp centre row in the crop [px].
+    """
+
+    base_T_grasp: NDArray[np.float64]
+    surface_point_base_m: NDArray[np.float64]
+    yaw_rad: float
+    depth_m: float
+    u_px: float
+    v_px: float
+
+
+def pixel_ray_camera(intrinsics: Intrinsics, u_px: float, v_px: float) -> NDArray[np.float64]:
+    """Ray through a pixel in the camera frame, scaled to unit z (so ``depth * ray`` is the point)."""
+    return np.array([(u_px - intrinsics.cx_px) / intrinsics.fx_px, (v_px - intrinsics.cy_px) / intrinsics.fy_px, 1.0])
+
+
+def crop_points_camera(depth_m: NDArray, intrinsics: Intrinsics) -> NDArray[np.float64]:
+    """Back-project every pixel of a depth image into the camera frame.
+
+    Args:
+        depth_m: (h, w) z-depth [m]; invalid pixels give points at the camera origin.
+        intrinsics: Intrinsics of this image.
+
+    Returns:
+        (h, w, 3) points in the camera frame [m].
+    """
+    h, w = depth_m.shape
+    u, v = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
+    z = depth_m.astype(float)
+    return np.stack([(u - intrinsics.cx_px) / intrinsics.fx_px * z, (v - intrinsics.cy_px) / intrinsics.fy_px * z, z], axis=-1)
+
+
+def project_to_crop(camera_T_base: NDArray, intrinsics: Intrinsics, point_base_m: NDArray) -> tuple[float, float]:
+    """Project a base-frame point into the image described by ``intrinsics`` [px]."""
+    x, y, z = transform_points(camera_T_base, point_base_m)
+    if z <= 0:
+        raise ValueError(f"point {point_base_m} is behind the camera")
+    return intrinsics.fx_px * x / z + intrinsics.cx_px, intrinsics.fy_px * y / z + intrinsics.cy_px
+
+
+def robust_depth_m(depth_m: NDArray, u_px: float, v_px: float, radius_px: int) -> float:
+    """Median of the valid depths within ``radius_px`` of (u, v).
+
+    Raises:
+        NoDepthError: No valid pixel in the window.
+    """
+    h, w = depth_m.shape
+    u_lo, u_hi = max(0, math.floor(u_px - radius_px)), min(w - 1, math.ceil(u_px + radius_px))
+    v_lo, v_hi = max(0, math.floor(v_px - radius_px)), min(h - 1, math.ceil(v_px + radius_px))
+    if u_lo > u_hi or v_lo > v_hi:
+        raise NoDepthError(u_px, v_px, radius_px)
+    uu, vv = np.meshgrid(np.arange(u_lo, u_hi + 1), np.arange(v_lo, v_hi + 1))
+    window = depth_m[v_lo : v_hi + 1, u_lo : u_hi + 1]
+    near = (uu - u_px) ** 2 + (vv - v_px) ** 2 <= radius_px**2
+    valid = window[near & np.isfinite(window) & (window > 0)]
+    if valid.size == 0:
+        raise NoDepthError(u_px, v_px, radius_px)
+    return float(np.median(valid))
+
+
+def deproject_grasp(
+    x: float,
+    y: float,
+    theta_rad: float,
+    depth_m: NDArray,
+    intrinsics: Intrinsics,
+    base_T_camera: NDArray,
+    *,
+    depth_window_px: int = 4,
+    depth_below_top_m: float = 0.0,
+    min_tcp_z_m: float = -math.inf,
+) -> GraspTarget:
+    """Deproject a crop grasp into a top-down TCP pose.
+
+    Args:
+        x: Normalised column of the grasp centre in the crop, in [0, 1].
+        y: Normalised row in [0, 1].
+        theta_rad: Closing-axis angle in the crop [rad] (see the module docstring).
+        depth_m: The crop's depth image [m], 0 = invalid.
+        intrinsics: The crop's intrinsics.
+        base_T_camera: Camera pose in the base frame.
+        depth_window_px: Radius of the median window [px].
+        depth_below_top_m: The TCP closes this far below the measured surface [m].
+        min_tcp_z_m: Lowest allowed TCP height in the base frame [m].
+
+    Returns:
+        The grasp target.
+
+    Raises:
+        NoDepthError: No valid depth near the grasp centre.
+    """
+    h, w = depth_m.shape
+    u, v = x * w, y * h
+    depth = robust_depth_m(depth_m, u, v, depth_window_px)
+    base_T_camera = np.asarray(base_T_camera, dtype=float)
+    surface = transform_points(base_T_camera, depth * pixel_ray_camera(intrinsics, u, v))
+
+    u2 = u + AXIS_PROBE_PX * math.cos(theta_rad)
+    v2 = v - AXIS_PROBE_PX * math.sin(theta_rad)
+    origin = base_T_camera[:3, 3]
+    ray2 = base_T_camera[:3, :3] @ pixel_ray_camera(intrinsics, u2, v2)
+    if abs(ray2[2]) < 1e-9:
+        raise ValueError("the camera looks parallel to the table; a top-down grasp cannot be deprojected")
+    along = (surface[2] - origin[2]) / ray2[2]
+    axis_point = origin + along * ray2
+    yaw = math.atan2(axis_point[1] - surface[1], axis_point[0] - surface[0])
+
+    tcp = surface.copy()
+    tcp[2] = max(surface[2] - depth_below_top_m, min_tcp_z_m)
+    return GraspTarget(
+        base_T_grasp=make_transform(top_down_rotation(yaw), tcp),
+        surface_point_base_m=surface,
+        yaw_rad=yaw,
+        depth_m=depth,
+        u_px=u,
+        v_px=v,
+    )

@@ -1,0 +1,112 @@
+"""Time-optimal, jerk-limited joint trajectories from Ruckig, sampled for a 1 kHz controller."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rtgrasp_robot.errors import TrajectoryGenerationError
+from rtgrasp_robot.robot.limits import JointLimits
+
+
+@dataclass(frozen=True)
+class JointTrajectory:
+    """A joint trajectory sampled at a fixed period.
+
+    Attributes:
+        name: What the motion is for, e.g. ``"home->pregrasp"``.
+        dt_s: Sample period [s].
+        q_rad: Positions (N, 7) [rad]; sample k is at time ``k * dt_s``.
+        dq_rad_s: Velocities (N, 7) [rad/s].
+        ddq_rad_s2: Accelerations (N, 7) [rad/s^2].
+    """
+
+    name: str
+    dt_s: float
+    q_rad: NDArray[np.float64]
+    dq_rad_s: NDArray[np.float64]
+    ddq_rad_s2: NDArray[np.float64]
+
+    @property
+    def times_s(self) -> NDArray[np.float64]:
+        """Sample times from the start [s]."""
+        return np.arange(len(self.q_rad)) * self.dt_s
+
+    @property
+    def duration_s(self) -> float:
+        """Time of the last sample [s]."""
+        return (len(self.q_rad) - 1) * self.dt_s
+
+    @property
+    def start_rad(self) -> NDArray[np.float64]:
+        """First configuration [rad]."""
+        return self.q_rad[0]
+
+    @property
+    def goal_rad(self) -> NDArray[np.float64]:
+        """Last configuration [rad]."""
+        return self.q_rad[-1]
+
+
+def plan_joint_motion(
+    q_start_rad: NDArray,
+    q_goal_rad: NDArray,
+    limits: JointLimits,
+    *,
+    dt_s: float = 0.001,
+    name: str = "motion",
+) -> JointTrajectory:
+    """Plan a rest-to-rest motion with Ruckig within ``limits``.
+
+    Args:
+        q_start_rad: Start configuration (7,) [rad].
+        q_goal_rad: Goal configuration (7,) [rad].
+        limits: Limits to plan within (already scaled by the speed factor).
+        dt_s: Sample period [s].
+        name: Name of the motion.
+
+    Returns:
+        The sampled trajectory; its last sample is exactly the goal.
+
+    Raises:
+        TrajectoryGenerationError: Ruckig rejected the input.
+    """
+    import ruckig
+
+    dof = len(q_start_rad)
+    otg = ruckig.Ruckig(dof, dt_s)
+    inp = ruckig.InputParameter(dof)
+    # A duration that is a whole number of controller cycles keeps every sample on the grid.
+    inp.duration_discretization = ruckig.DurationDiscretization.Discrete
+    inp.current_position = list(map(float, q_start_rad))
+    inp.current_velocity = [0.0] * dof
+    inp.current_acceleration = [0.0] * dof
+    inp.target_position = list(map(float, q_goal_rad))
+    inp.target_velocity = [0.0] * dof
+    inp.target_acceleration = [0.0] * dof
+    inp.max_velocity = limits.dq_max_rad_s.tolist()
+    inp.max_acceleration = limits.ddq_max_rad_s2.tolist()
+    inp.max_jerk = limits.dddq_max_rad_s3.tolist()
+    trajectory = ruckig.Trajectory(dof)
+    result = otg.calculate(inp, trajectory)
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise TrajectoryGenerationError(f"Ruckig could not plan '{name}': {result}")
+    steps = int(np.ceil(trajectory.duration / dt_s - 1e-9))
+    q = np.empty((steps + 1, dof))
+    dq = np.empty_like(q)
+    ddq = np.empty_like(q)
+    for k in range(steps + 1):
+        q[k], dq[k], ddq[k] = trajectory.at_time(min(k * dt_s, trajectory.duration))
+    q[-1], dq[-1], ddq[-1] = np.asarray(q_goal_rad, dtype=float), 0.0, 0.0
+    return JointTrajectory(name=name, dt_s=dt_s, q_rad=q, dq_rad_s=dq, ddq_rad_s2=ddq)
+
+
+def concatenate_times(trajectories: list[JointTrajectory], gaps_s: list[float]) -> list[float]:
+    """Start times of trajectories played back to back with pauses between them [s]."""
+    starts, t = [], 0.0
+    for trajectory, gap in zip(trajectories, gaps_s):
+        starts.append(t)
+        t += trajectory.duration_s + gap
+    return starts

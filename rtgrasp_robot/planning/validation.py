@@ -1,0 +1,142 @@
+"""Checks every trajectory passes before it may reach a robot.
+
+:func:`check_limits` is what libfranka itself would enforce: it differentiates the commanded
+positions at the sample period, as the controller sees them, with the robot at rest before the
+first and after the last sample, and compares position, velocity, acceleration and jerk with
+the robot's limits. :func:`check_workspace` adds the workcell's safety envelope: the TCP inside
+the workspace box and the hand, fingers and wrist links above the table, every 10 ms.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rtgrasp_robot.errors import TrajectoryLimitError, TrajectoryStartError, WorkspaceError
+from rtgrasp_robot.planning.trajectory import JointTrajectory
+from rtgrasp_robot.robot.limits import JointLimits
+from rtgrasp_robot.robot.model import TCP_FRAME, RobotModel
+
+LIMIT_RTOL = 1e-6
+START_TOLERANCE_RAD = 1e-3
+WORKSPACE_CHECK_PERIOD_S = 0.01
+
+
+def derivatives(q_rad: NDArray, dt_s: float) -> tuple[NDArray, NDArray, NDArray]:
+    """Backward differences of positions held at rest before and after.
+
+    Args:
+        q_rad: Positions (N, dof) [rad].
+        dt_s: Sample period [s].
+
+    Returns:
+        Velocity, acceleration and jerk, each (N + 3, dof), in rad/s, rad/s^2 and rad/s^3;
+        row k belongs to about time ``(k - 2) * dt_s`` relative to the first sample.
+    """
+    padded = np.vstack([q_rad[:1], q_rad[:1], q_rad[:1], q_rad, q_rad[-1:], q_rad[-1:], q_rad[-1:]])
+    dq = np.diff(padded, axis=0) / dt_s
+    ddq = np.diff(dq, axis=0) / dt_s
+    dddq = np.diff(ddq, axis=0) / dt_s
+    return dq[2:], ddq[1:], dddq
+
+
+def check_limits(
+    trajectory: JointTrajectory,
+    limits: JointLimits,
+    q_current_rad: NDArray | None = None,
+    *,
+    start_tolerance_rad: float = START_TOLERANCE_RAD,
+) -> None:
+    """Refuse a trajectory that a Franka controller would abort.
+
+    Args:
+        trajectory: The trajectory to check.
+        limits: The robot's (unscaled) limits.
+        q_current_rad: The measured configuration; the trajectory must start there.
+        start_tolerance_rad: Accepted start discrepancy per joint [rad].
+
+    Raises:
+        TrajectoryStartError: It does not start at ``q_current_rad``.
+        TrajectoryLimitError: The first violation in time, naming joint, limit, value and time.
+        ValueError: The samples are not finite or the shape is wrong.
+    """
+    q = np.asarray(trajectory.q_rad, dtype=float)
+    if q.ndim != 2 or q.shape[1] != len(limits.q_min_rad) or len(q) < 1:
+        raise ValueError(f"trajectory '{trajectory.name}' has shape {q.shape}; expected (N, {len(limits.q_min_rad)})")
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"trajectory '{trajectory.name}' contains non-finite positions")
+    if q_current_rad is not None:
+        offset = np.abs(q[0] - np.asarray(q_current_rad, dtype=float))
+        joint = int(np.argmax(offset))
+        if offset[joint] > start_tolerance_rad:
+            raise TrajectoryStartError(joint + 1, float(offset[joint]), start_tolerance_rad)
+
+    dt = trajectory.dt_s
+    dq, ddq, dddq = derivatives(q, dt)
+    times = np.clip((np.arange(len(dq)) - 2) * dt, 0.0, trajectory.duration_s)
+    candidates = []
+    below = q < limits.q_min_rad - 1e-9
+    above = q > limits.q_max_rad + 1e-9
+    for mask, bound_of in ((below, limits.q_min_rad), (above, limits.q_max_rad)):
+        if mask.any():
+            k, j = np.argwhere(mask)[0]
+            candidates.append((k * dt, TrajectoryLimitError(j + 1, "position", q[k, j], bound_of[j], k * dt)))
+    for name, values, bound in (
+        ("velocity", dq, limits.dq_max_rad_s),
+        ("acceleration", ddq, limits.ddq_max_rad_s2),
+        ("jerk", dddq, limits.dddq_max_rad_s3),
+    ):
+        over = np.abs(values) > bound * (1 + LIMIT_RTOL)
+        if over.any():
+            k, j = np.argwhere(over)[0]
+            t = float(times[k])
+            candidates.append((t, TrajectoryLimitError(j + 1, name, float(values[k, j]), float(bound[j]), t)))
+    if candidates:
+        raise min(candidates, key=lambda c: c[0])[1]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SafetyEnvelope:
+    """Where the arm may go, in the base frame.
+
+    Attributes:
+        x_m: TCP x range [m].
+        y_m: TCP y range [m].
+        z_m: TCP z range [m].
+        table_z_m: Height of the table top [m].
+        table_clearance_m: How far the hand, fingers and wrist links stay above the table [m].
+    """
+
+    x_m: tuple[float, float]
+    y_m: tuple[float, float]
+    z_m: tuple[float, float]
+    table_z_m: float
+    table_clearance_m: float
+
+
+def check_workspace(trajectory: JointTrajectory, robot: RobotModel, envelope: SafetyEnvelope) -> None:
+    """Refuse a trajectory that leaves the workspace or brings the arm down onto the table.
+
+    The TCP must stay inside the workspace box; the TCP, hand, finger and wrist-link frames must
+    stay ``table_clearance_m`` above the table. Samples are checked every 10 ms and at the end.
+
+    Raises:
+        WorkspaceError: The first frame and time that violates the envelope.
+    """
+    stride = max(1, int(round(WORKSPACE_CHECK_PERIOD_S / trajectory.dt_s)))
+    indices = list(range(0, len(trajectory.q_rad), stride))
+    if indices[-1] != len(trajectory.q_rad) - 1:
+        indices.append(len(trajectory.q_rad) - 1)
+    floor = envelope.table_z_m + envelope.table_clearance_m
+    for k in indices:
+        t = k * trajectory.dt_s
+        frames = robot.frame_positions(trajectory.q_rad[k])
+        tcp = frames[TCP_FRAME]
+        for axis, (low, high) in enumerate((envelope.x_m, envelope.y_m, envelope.z_m)):
+            if not low <= tcp[axis] <= high:
+                raise WorkspaceError(TCP_FRAME, tcp, t, f"{low:g} <= {'xyz'[axis]} <= {high:g} m")
+        for name, position in frames.items():
+            if position[2] < floor:
+                raise WorkspaceError(name, position, t, f"z >= {floor:g} m (table + clearance)")

@@ -1,0 +1,6 @@
+"""Grasp predictors: one :class:`GraspPredictor` interface, backends chosen by ``predictor.type``."""
+
+from rtgrasp_robot.predictors.predictor import GraspPrediction, GraspPredictor, Observation, PredictorConfig
+from rtgrasp_robot.predictors.geometric import config_geometric as _geometric  # noqa: F401
+
+__all__ = ["GraspPrediction", "GraspPredictor", "Observation", "PredictorConfig"]

@@ -1,0 +1,78 @@
+"""The predictor interface: a 400x400 crop and an instruction in, a grasp p = {x, y, theta} out."""
+
+from __future__ import annotations
+
+import abc
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from rtgrasp_robot.config.loader import Tagged
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.cameras.camera import CropView
+    from rtgrasp_robot.trials.context import BuildContext
+
+
+@dataclass(frozen=True, kw_only=True)
+class PredictorConfig(Tagged):
+    """Settings shared by every predictor backend."""
+
+    kind = "predictor"
+
+    def make(self, context: BuildContext) -> GraspPredictor:  # pragma: no cover - abstract
+        """Build the predictor this config describes."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a predictor sees.
+
+    Attributes:
+        crop: The workcell's colour and depth crop with its intrinsics.
+        instruction: The operator's instruction for this trial.
+    """
+
+    crop: CropView
+    instruction: str
+
+
+@dataclass(frozen=True)
+class GraspPrediction:
+    """A grasp in the crop, as RT-Grasp writes it.
+
+    Attributes:
+        x: Grasp centre column, normalised by the crop width (0 = left edge, 1 = right edge).
+        y: Grasp centre row, normalised by the crop height (0 = top, 1 = bottom).
+        theta_rad: Angle of the closing axis (the line between the finger pads) from the crop's
+            +x axis, counter-clockwise as seen on screen, in [-pi/2, pi/2) [rad].
+        text: The predictor's full answer (reasoning and pose).
+    """
+
+    x: float
+    y: float
+    theta_rad: float
+    text: str = ""
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+                raise ValueError(f"{name} must be a normalised coordinate in [0, 1], got {value}")
+        if not (math.isfinite(self.theta_rad) and -math.pi / 2 <= self.theta_rad < math.pi / 2):
+            raise ValueError(f"theta_rad must lie in [-pi/2, pi/2), got {self.theta_rad}")
+
+
+class GraspPredictor(abc.ABC):
+    """Predicts one grasp per observation."""
+
+    name: str = "predictor"
+
+    @abc.abstractmethod
+    def predict(self, observation: Observation) -> GraspPrediction:
+        """Predict a grasp.
+
+        Raises:
+            NoGraspError: The predictor finds no grasp it can stand behind.
+        """

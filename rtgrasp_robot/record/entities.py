@@ -1,0 +1,26 @@
+"""Entity paths of a trial log. They follow the transform tree: ``world`` is the robot base."""
+
+WORLD = "world"
+CAMERA = "world/camera"
+CROP = "world/camera/crop"
+CROP_RGB = "world/camera/crop/rgb"
+CROP_DEPTH = "world/camera/crop/depth"
+CROP_GRASP = "world/camera/crop/grasp"
+GRASP = "world/grasp"
+GRASP_GRIPPER = "world/grasp/gripper"
+PREGRASP = "world/pregrasp"
+PLANNED_TCP = "world/plan/tcp_path"
+PREDICTOR_TEXT = "predictor/text"
+PLANNED_Q = "robot/planned/q"
+EXECUTED_Q = "robot/executed/q"
+GRIPPER_WIDTH = "robot/gripper/width_m"
+EVENTS = "trial/events"
+INFO = "trial/info"
+OUTCOME = "trial/outcome"
+
+TRIAL_TIME = "trial_time"
+"""Wall-clock seconds since the trial started."""
+ROBOT_TIME = "robot_time"
+"""Robot-clock seconds since the trial's first motion; planned and executed data share it."""
+
+PHASES = ("captured", "predicted", "planned", "executed", "outcome")

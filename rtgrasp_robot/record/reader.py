@@ -1,0 +1,161 @@
+"""Reading trial logs back with Rerun's own reader, including files cut short by a crash.
+
+An ``.rrd`` stream is a 12-byte file header followed by frames, each a little-endian u64 kind,
+a u64 payload length and the payload. A process killed mid-write can leave a partial last
+frame, which Rerun's reader refuses; :func:`complete_prefix` finds the end of the last whole
+frame so the rest of the file still reads.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+import tempfile
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from rtgrasp_robot.errors import TrialLogError
+from rtgrasp_robot.record import entities as E
+
+FILE_HEADER_BYTES = 12
+FRAME_HEADER = struct.Struct("<QQ")
+
+
+def complete_prefix(data: bytes) -> int:
+    """Length of the longest prefix of an ``.rrd`` stream made of whole frames [bytes]."""
+    if len(data) < FILE_HEADER_BYTES or not data.startswith(b"RRF"):
+        return 0
+    offset = FILE_HEADER_BYTES
+    while offset + FRAME_HEADER.size <= len(data):
+        _, length = FRAME_HEADER.unpack_from(data, offset)
+        end = offset + FRAME_HEADER.size + length
+        if end > len(data):
+            break
+        offset = end
+    return offset
+
+
+@dataclass
+class TrialReadout:
+    """What a trial log holds.
+
+    Attributes:
+        path: The file.
+        batches: Entity path (without the leading slash) to the Arrow record batches of the
+            chunks logged there; columns are named like ``"TextDocument:text"`` or, for
+            ``AnyValues``, by their key.
+        truncated: Whether the file ended mid-frame and was read up to its last whole frame.
+    """
+
+    path: Path
+    batches: dict[str, list[Any]] = field(default_factory=dict)
+    truncated: bool = False
+
+    @property
+    def entities(self) -> set[str]:
+        """Entity paths present."""
+        return set(self.batches)
+
+    def columns(self, entity: str) -> set[str]:
+        """Column names logged at ``entity``."""
+        return {name for batch in self.batches.get(entity, []) for name in batch.schema.names}
+
+    def values(self, entity: str, column: str) -> list[Any]:
+        """Every non-null value of ``column`` at ``entity``, as Python objects, in log order."""
+        out = []
+        for batch in self.batches.get(entity, []):
+            if column not in batch.schema.names:
+                continue
+            array = batch.column(column)
+            for i in range(len(array)):
+                if array[i].is_valid:
+                    out.append(array[i].as_py())
+        return out
+
+    def first(self, entity: str, column: str) -> Any:
+        """The first value of ``column`` at ``entity``, unwrapped from a 1-element list, or ``None``."""
+        found = self.values(entity, column)
+        if not found:
+            return None
+        value = found[0]
+        return value[0] if isinstance(value, list) and len(value) == 1 else value
+
+    def count(self, entity: str) -> int:
+        """Number of rows at ``entity``."""
+        return sum(batch.num_rows for batch in self.batches.get(entity, []))
+
+    def summary(self) -> dict[str, Any]:
+        """Object, placement, predictor text and outcome of the trial (``None`` where absent)."""
+        width = self.first(E.OUTCOME, "gripper_width_m")
+        return {
+            "trial": self.first(E.INFO, "trial_id"),
+            "object": self.first(E.INFO, "object"),
+            "category": self.first(E.INFO, "category"),
+            "placement": self.first(E.INFO, "placement"),
+            "pose": {
+                "x_m": self.first(E.INFO, "placement_x_m"),
+                "y_m": self.first(E.INFO, "placement_y_m"),
+                "yaw_rad": self.first(E.INFO, "placement_yaw_rad"),
+            },
+            "instruction": self.first(E.INFO, "instruction"),
+            "predictor": self.first(E.INFO, "predictor"),
+            "text": self.first(E.PREDICTOR_TEXT, "TextDocument:text"),
+            "status": self.first(E.OUTCOME, "status"),
+            "reason": self.first(E.OUTCOME, "reason"),
+            "detail": self.first(E.OUTCOME, "detail"),
+            "gripper_width_m": None if width is None or (isinstance(width, float) and math.isnan(width)) else width,
+            "events": [v[0] if isinstance(v, list) else v for v in self.values(E.EVENTS, "TextLog:text")],
+        }
+
+
+def _read_chunks(path: Path) -> list[Any]:
+    from rerun.chunk import RrdReader
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return list(RrdReader(path).stream().collect().stream())
+
+
+def read_trial_log(path: Path) -> TrialReadout:
+    """Read a trial's ``.rrd`` with Rerun's reader.
+
+    Args:
+        path: The file.
+
+    Returns:
+        Its rows by entity.
+
+    Raises:
+        TrialLogError: The file is missing or holds no readable Rerun data.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise TrialLogError(f"'{path}' does not exist")
+    readout = TrialReadout(path)
+    try:
+        chunks = _read_chunks(path)
+    except (RuntimeError, ValueError, OSError) as first_error:
+        data = path.read_bytes()
+        if data == b"" or (complete_prefix(data) == FILE_HEADER_BYTES and data.startswith(b"RRF")):
+            # The process stopped before its first flush reached the disk: an empty log.
+            readout.truncated = True
+            return readout
+        end = complete_prefix(data)
+        if end <= FILE_HEADER_BYTES:
+            raise TrialLogError(f"'{path}' is not a readable Rerun file: {first_error}") from None
+        with tempfile.TemporaryDirectory() as tmp:
+            prefix = Path(tmp) / path.name
+            prefix.write_bytes(data[:end])
+            try:
+                chunks = _read_chunks(prefix)
+            except (RuntimeError, ValueError, OSError) as err:
+                raise TrialLogError(f"'{path}' is not a readable Rerun file: {err}") from None
+        readout.truncated = True
+    for chunk in chunks:
+        entity = chunk.entity_path.lstrip("/")
+        if entity.startswith("__"):
+            continue
+        readout.batches.setdefault(entity, []).append(chunk.to_record_batch())
+    return readout

@@ -1,0 +1,212 @@
+"""Writing one trial's Rerun log.
+
+The recording streams to ``<session>/<trial>.rrd``. Rerun writes the file's footer only on a
+clean exit and its file sink batches for about 200 ms, so :meth:`TrialLog.phase` flushes at
+every phase boundary: a killed process loses at most the phase in progress, and the file reads
+back up to the cut (see :mod:`rtgrasp_robot.record.reader`). Time series go through
+``send_columns``, one call per series.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from rtgrasp_robot.record import entities as E
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.cameras.camera import CropView
+    from rtgrasp_robot.config.calibration import Calibration
+    from rtgrasp_robot.drivers.driver import ExecutionRecord, GripperEvent
+    from rtgrasp_robot.geometry.deprojection import GraspTarget
+    from rtgrasp_robot.planning.pick import PickPlan
+    from rtgrasp_robot.predictors.predictor import GraspPrediction
+    from rtgrasp_robot.robot.model import RobotModel
+
+FINGER_LENGTH_M = 0.05
+GRASP_COLOR = (255, 60, 200)
+
+
+def _rr():
+    import rerun as rr
+
+    return rr
+
+
+def gripper_outline_crop(x_px: float, y_px: float, theta_rad: float, opening_px: float, finger_px: float) -> list[list[list[float]]]:
+    """Line strips that draw a parallel gripper on the crop: two finger bars and the closing axis."""
+    c, s = math.cos(theta_rad), -math.sin(theta_rad)
+    axis = np.array([c, s])
+    across = np.array([-s, c])
+    centre = np.array([x_px, y_px])
+    strips = []
+    for side in (-1.0, 1.0):
+        base = centre + side * axis * opening_px / 2
+        strips.append([(base - across * finger_px / 2).tolist(), (base + across * finger_px / 2).tolist()])
+    strips.append([(centre - axis * opening_px / 2).tolist(), (centre + axis * opening_px / 2).tolist()])
+    return strips
+
+
+class TrialLog:
+    """A trial's recording.
+
+    Args:
+        path: The ``.rrd`` file to write.
+        trial_id: ``<object>-<placement>``.
+        session: Session name, for the recording's id.
+    """
+
+    def __init__(self, path: Path, trial_id: str, session: str) -> None:
+        rr = _rr()
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.rec = rr.RecordingStream("rtgrasp_robot", recording_id=f"{session}/{trial_id}")
+        self.rec.save(str(self.path))
+        self.rec.send_recording_name(trial_id)
+        self._t0 = time.monotonic()
+        self._robot_t0: float | None = None
+
+    def _trial_time(self) -> None:
+        self.rec.set_time(E.TRIAL_TIME, duration=time.monotonic() - self._t0)
+
+    def phase(self, name: str, detail: str = "") -> None:
+        """Mark a phase boundary on the event log and flush the file."""
+        rr = _rr()
+        self._trial_time()
+        self.rec.log(E.EVENTS, rr.TextLog(f"{name}: {detail}" if detail else name, level=rr.TextLogLevel.INFO))
+        self.rec.flush()
+
+    def info(self, *, trial_id: str, object_name: str, category: str, placement: int, x_m: float, y_m: float, yaw_rad: float, instruction: str, predictor: str, driver: str) -> None:
+        """Log what the trial is, statically."""
+        rr = _rr()
+        self.rec.log(
+            E.INFO,
+            rr.AnyValues(
+                trial_id=trial_id, object=object_name, category=category, placement=placement,
+                placement_x_m=x_m, placement_y_m=y_m, placement_yaw_rad=yaw_rad,
+                instruction=instruction, predictor=predictor, driver=driver,
+            ),
+            static=True,
+        )
+
+    def camera(self, calibration: Calibration, crop: CropView) -> None:
+        """Log ``base_T_camera`` and the crop's pinhole, statically."""
+        rr = _rr()
+        T = calibration.base_T_camera
+        self.rec.log(E.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self.rec.log(
+            E.CAMERA,
+            rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3], relation=rr.TransformRelation.ParentFromChild),
+            static=True,
+        )
+        k = crop.intrinsics
+        self.rec.log(
+            E.CROP,
+            rr.Pinhole(
+                focal_length=[k.fx_px, k.fy_px], principal_point=[k.cx_px, k.cy_px],
+                resolution=[k.width_px, k.height_px], camera_xyz=rr.ViewCoordinates.RDF, image_plane_distance=0.1,
+            ),
+            static=True,
+        )
+
+    def capture(self, crop: CropView) -> None:
+        """Log the colour and depth crop."""
+        rr = _rr()
+        self._trial_time()
+        self.rec.log(E.CROP_RGB, rr.Image(crop.color_rgb))
+        depth_mm = np.clip(np.round(crop.depth_m * 1000.0), 0, 65535).astype(np.uint16)
+        self.rec.log(E.CROP_DEPTH, rr.DepthImage(depth_mm, meter=1000.0))
+
+    def prediction(self, prediction: GraspPrediction, crop: CropView, opening_px: float = 40.0) -> None:
+        """Log the predictor's text and draw its grasp on the crop."""
+        rr = _rr()
+        self._trial_time()
+        h, w = crop.depth_m.shape
+        strips = gripper_outline_crop(prediction.x * w, prediction.y * h, prediction.theta_rad, opening_px, opening_px / 3)
+        self.rec.log(E.CROP_GRASP, rr.LineStrips2D(strips, colors=[GRASP_COLOR], radii=1.5))
+        self.rec.log(E.PREDICTOR_TEXT, rr.TextDocument(prediction.text or "(no text)"))
+
+    def predictor_text(self, text: str) -> None:
+        """Log the predictor's text when it produced no grasp."""
+        rr = _rr()
+        self._trial_time()
+        self.rec.log(E.PREDICTOR_TEXT, rr.TextDocument(text))
+
+    def grasp(self, target: GraspTarget, base_T_grasp: np.ndarray | None = None, width_m: float = 0.08) -> None:
+        """Log the 3D grasp pose with a gripper drawn in its frame."""
+        rr = _rr()
+        self._trial_time()
+        T = target.base_T_grasp if base_T_grasp is None else base_T_grasp
+        self.rec.log(E.GRASP, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), rr.TransformAxes3D(0.05))
+        half = width_m / 2
+        fingers = [
+            [[0, -half, -FINGER_LENGTH_M], [0, -half, 0]],
+            [[0, half, -FINGER_LENGTH_M], [0, half, 0]],
+            [[0, -half, -FINGER_LENGTH_M], [0, half, -FINGER_LENGTH_M]],
+            [[0, 0, -FINGER_LENGTH_M], [0, 0, -FINGER_LENGTH_M - 0.05]],
+        ]
+        self.rec.log(E.GRASP_GRIPPER, rr.LineStrips3D(fingers, colors=[GRASP_COLOR], radii=0.002))
+
+    def plan(self, plan: PickPlan, robot: RobotModel, gripper_gap_s: float) -> None:
+        """Log the planned joint trajectories on the robot timeline, and the TCP path in 3D."""
+        rr = _rr()
+        self._trial_time()
+        self.rec.log(E.PREGRASP, rr.Transform3D(translation=plan.base_T_pregrasp[:3, 3], mat3x3=plan.base_T_pregrasp[:3, :3]), rr.TransformAxes3D(0.03))
+        times, qs, tcp = [], [], []
+        t = 0.0
+        for trajectory in plan.trajectories:
+            times.append(t + trajectory.times_s)
+            qs.append(trajectory.q_rad)
+            stride = max(1, len(trajectory.q_rad) // 50)
+            tcp.extend(robot.fk(q)[:3, 3] for q in trajectory.q_rad[::stride])
+            t += trajectory.duration_s + gripper_gap_s
+        self._send_q(E.PLANNED_Q, np.concatenate(times), np.concatenate(qs))
+        self.rec.log(E.PLANNED_TCP, rr.LineStrips3D([np.array(tcp)], radii=0.002, colors=[(80, 160, 255)]))
+
+    def executed(self, records: list[ExecutionRecord], gripper: list[GripperEvent]) -> None:
+        """Log the executed joint trajectories and the gripper width on the robot timeline."""
+        rr = _rr()
+        self._trial_time()
+        if records:
+            t0 = records[0].robot_time_s[0]
+            times = np.concatenate([r.robot_time_s for r in records]) - t0
+            self._send_q(E.EXECUTED_Q, times, np.concatenate([r.q_rad for r in records]))
+        else:
+            t0 = gripper[0].start_time_s if gripper else 0.0
+        if gripper:
+            t = np.array([[g.start_time_s, g.end_time_s] for g in gripper]).ravel() - t0
+            widths = []
+            previous = None
+            for g in gripper:
+                widths.extend([g.width_m if previous is None else previous, g.width_m])
+                previous = g.width_m
+            self.rec.send_columns(
+                E.GRIPPER_WIDTH,
+                indexes=[rr.TimeColumn(E.ROBOT_TIME, duration=t)],
+                columns=rr.Scalars.columns(scalars=np.array(widths)),
+            )
+
+    def _send_q(self, entity: str, times_s: np.ndarray, q_rad: np.ndarray) -> None:
+        rr = _rr()
+        n, dof = q_rad.shape
+        self.rec.send_columns(
+            entity,
+            indexes=[rr.TimeColumn(E.ROBOT_TIME, duration=times_s)],
+            columns=rr.Scalars.columns(scalars=q_rad.reshape(-1)).partition([dof] * n),
+        )
+
+    def outcome(self, *, status: str, reason: str, detail: str, gripper_width_m: float | None) -> None:
+        """Log the outcome with its failure reason."""
+        rr = _rr()
+        self._trial_time()
+        width = float("nan") if gripper_width_m is None else float(gripper_width_m)
+        self.rec.log(E.OUTCOME, rr.AnyValues(status=status, success=status == "success", reason=reason, detail=detail, gripper_width_m=width))
+
+    def close(self) -> None:
+        """Flush and finish the file (writing its footer)."""
+        self.rec.flush()
+        self.rec.disconnect()

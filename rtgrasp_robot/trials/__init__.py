@@ -1,0 +1,1 @@
+"""Grasping sessions: the trial loop, its journal and its summary."""

@@ -1,0 +1,58 @@
+"""What the parts of a workcell are built from, and what identifies a trial."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.config.calibration import Calibration
+    from rtgrasp_robot.config.objects import ObjectSpec, Placement
+    from rtgrasp_robot.config.workcell import WorkcellConfig
+    from rtgrasp_robot.robot.model import RobotModel
+    from rtgrasp_robot.scene import TableScene
+
+
+@dataclass(frozen=True)
+class BuildContext:
+    """Everything a backend may need to build itself.
+
+    Attributes:
+        workcell: The validated workcell.
+        calibration: The camera calibration it names.
+        robot: The kinematic model and limits of the arm.
+        scene: The mock workcell's world, when the driver simulates one; ``None`` on hardware.
+    """
+
+    workcell: WorkcellConfig
+    calibration: Calibration
+    robot: RobotModel
+    scene: TableScene | None
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One object in one of its placements.
+
+    Attributes:
+        obj: The object.
+        placement_index: 1-based placement number.
+    """
+
+    obj: ObjectSpec
+    placement_index: int
+
+    @property
+    def placement(self) -> Placement:
+        """The placement in the table frame."""
+        return self.obj.placements[self.placement_index - 1]
+
+    @property
+    def trial_id(self) -> str:
+        """``<object>-<placement>``, the stem of the trial's log file."""
+        return f"{self.obj.name}-{self.placement_index}"
+
+    @property
+    def instruction(self) -> str:
+        """The object's instruction, or a generic one."""
+        return self.obj.instruction or "Predict a grasp pose for the object in the image."

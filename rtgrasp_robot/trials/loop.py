@@ -1,0 +1,314 @@
+"""The trial loop behind ``rtgrasp-robot run``.
+
+For each object and placement: place the object, capture, predict, deproject, plan, execute,
+judge the outcome and log it, phase by phase, to the trial's ``.rrd``; then journal the trial.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from rtgrasp_robot.cameras.camera import Camera, crop_frame
+from rtgrasp_robot.config.calibration import Calibration, check_crop_fits, load_calibration
+from rtgrasp_robot.config.objects import LoadedObjects
+from rtgrasp_robot.config.workcell import WorkcellConfig
+from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
+from rtgrasp_robot.errors import (
+    CaptureError,
+    DriverError,
+    NoDepthError,
+    NoGraspError,
+    TrajectoryRejectedError,
+    UnreachableError,
+)
+from rtgrasp_robot.geometry.deprojection import deproject_grasp
+from rtgrasp_robot.planning.pick import GripperStep, MoveStep, PickPlan, PickSettings, plan_pick
+from rtgrasp_robot.planning.trajectory import plan_joint_motion
+from rtgrasp_robot.planning.validation import SafetyEnvelope, check_limits, check_workspace
+from rtgrasp_robot.predictors.predictor import GraspPredictor, Observation
+from rtgrasp_robot.record.trial_log import TrialLog
+from rtgrasp_robot.robot.model import RobotModel, load_robot
+from rtgrasp_robot.scene import TableScene
+from rtgrasp_robot.trials import outcome as O
+from rtgrasp_robot.trials.context import BuildContext, TrialSpec
+from rtgrasp_robot.trials.journal import SessionDir, now_iso
+from rtgrasp_robot.trials.operator import Operator
+
+HOME_TOLERANCE_RAD = 1e-3
+GRIPPER_GAP_S = 0.4
+
+
+@dataclass
+class Workcell:
+    """The built parts of a workcell."""
+
+    config: WorkcellConfig
+    calibration: Calibration
+    robot: RobotModel
+    scene: TableScene | None
+    camera: Camera
+    driver: Driver
+    predictor: GraspPredictor
+
+    @property
+    def envelope(self) -> SafetyEnvelope:
+        """The workspace bounds and table clearance."""
+        ws = self.config.workspace
+        return SafetyEnvelope(
+            x_m=ws.x_m, y_m=ws.y_m, z_m=ws.z_m,
+            table_z_m=self.config.table.origin_m[2], table_clearance_m=ws.table_clearance_m,
+        )
+
+    @property
+    def pick_settings(self) -> PickSettings:
+        """Heights, force and speed of the pick."""
+        g, m = self.config.grasp, self.config.motion
+        return PickSettings(
+            pregrasp_height_m=g.pregrasp_height_m, lift_height_m=g.lift_height_m,
+            grasp_force_n=g.force_n, speed_scale=m.speed_scale, dt_s=m.dt_s,
+        )
+
+
+def build_workcell(config: WorkcellConfig, source: str) -> Workcell:
+    """Load the calibration and robot model, and build camera, driver and predictor.
+
+    Raises:
+        ConfigError: The calibration is missing or malformed, or the crop leaves the image.
+    """
+    calibration = load_calibration(config.resolve(config.camera.calibration), source)
+    check_crop_fits(calibration.intrinsics, config.camera.crop, source)
+    robot = load_robot(config.robot.model)
+    partial = BuildContext(config, calibration, robot, None)
+    scene = config.driver.make_scene(partial)
+    context = BuildContext(config, calibration, robot, scene)
+    return Workcell(
+        config=config, calibration=calibration, robot=robot, scene=scene,
+        camera=config.camera.make(context), driver=config.driver.make(context),
+        predictor=config.predictor.make(context),
+    )
+
+
+def all_trials(objects: LoadedObjects) -> list[TrialSpec]:
+    """Every object in every placement, in file order."""
+    return [TrialSpec(obj, k + 1) for obj in objects.objects for k in range(len(obj.placements))]
+
+
+class _Stopwatch:
+    def __init__(self) -> None:
+        self.durations: dict[str, float] = {}
+
+    @contextmanager
+    def stage(self, name: str) -> Iterator[None]:
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.durations[name] = self.durations.get(name, 0.0) + time.perf_counter() - start
+
+
+def go_home(cell: Workcell) -> None:
+    """Move to the home configuration if the arm is not there (planned and checked)."""
+    home = np.array(cell.config.robot.home_q_rad)
+    q = cell.driver.q_rad
+    if np.max(np.abs(q - home)) <= HOME_TOLERANCE_RAD:
+        return
+    limits = cell.robot.limits.scaled(cell.config.motion.speed_scale)
+    trajectory = plan_joint_motion(q, home, limits, dt_s=cell.config.motion.dt_s, name="current->home")
+    check_limits(trajectory, cell.robot.limits, q)
+    check_workspace(trajectory, cell.robot, cell.envelope)
+    cell.driver.execute(trajectory)
+
+
+class TrialRunner:
+    """Runs single trials on a connected workcell.
+
+    Args:
+        cell: The workcell, connected.
+        session: The session folder.
+        operator: Who places objects and confirms lifts on real hardware.
+    """
+
+    def __init__(self, cell: Workcell, session: SessionDir, operator: Operator) -> None:
+        self.cell = cell
+        self.session = session
+        self.operator = operator
+        self.crop_intrinsics = None
+
+    def run(self, trial: TrialSpec) -> O.TrialOutcome:
+        """Run one trial and journal it.
+
+        Raises:
+            KeyboardInterrupt: After stopping the driver and journaling the trial as aborted.
+        """
+        cell = self.cell
+        log = TrialLog(self.session.rrd_path(trial.trial_id), trial.trial_id, self.session.name)
+        p = trial.placement
+        log.info(
+            trial_id=trial.trial_id, object_name=trial.obj.name, category=trial.obj.category,
+            placement=trial.placement_index, x_m=p.x, y_m=p.y, yaw_rad=p.yaw, instruction=trial.instruction,
+            predictor=cell.predictor.name, driver=cell.driver.name,
+        )
+        log.phase("started")
+        watch = _Stopwatch()
+        state: dict[str, Any] = {"records": [], "gripper": []}
+        try:
+            outcome = self._run(trial, log, watch, state)
+        except KeyboardInterrupt:
+            stopped = cell.driver.stop()
+            if stopped is not None:
+                state["records"].append(stopped)
+            outcome = O.TrialOutcome(O.ABORTED, O.INTERRUPTED, "stopped by Ctrl-C; the robot was brought to rest")
+            self._finish(trial, log, watch, state, outcome)
+            raise
+        self._finish(trial, log, watch, state, outcome)
+        return outcome
+
+    def _finish(self, trial: TrialSpec, log: TrialLog, watch: _Stopwatch, state: dict[str, Any], outcome: O.TrialOutcome) -> None:
+        with watch.stage("log"):
+            if state["records"] or state["gripper"]:
+                if not state.get("executed_logged"):
+                    log.executed(state["records"], state["gripper"])
+            log.outcome(status=outcome.status, reason=outcome.reason, detail=outcome.detail, gripper_width_m=outcome.gripper_width_m)
+            log.phase("outcome", f"{outcome.status} ({outcome.reason})")
+            log.close()
+        outcome.durations_s = {k: round(v, 6) for k, v in watch.durations.items()}
+        self.session.journal.append(
+            {
+                "trial": trial.trial_id,
+                "object": trial.obj.name,
+                "category": trial.obj.category,
+                "placement": trial.placement_index,
+                "status": outcome.status,
+                "reason": outcome.reason,
+                "detail": outcome.detail,
+                "gripper_width_m": outcome.gripper_width_m,
+                "prediction": outcome.prediction,
+                "grasp_base": outcome.grasp_base,
+                "durations_s": outcome.durations_s,
+                "rrd": self.session.rrd_path(trial.trial_id).name,
+                "finished_at": now_iso(),
+            }
+        )
+
+    def _run(self, trial: TrialSpec, log: TrialLog, watch: _Stopwatch, state: dict[str, Any]) -> O.TrialOutcome:
+        cell = self.cell
+        cfg = cell.config
+        if cell.scene is not None:
+            cell.scene.place(trial.obj, trial.placement)
+        else:
+            self.operator.place(trial)
+
+        with watch.stage("capture"):
+            cell.camera.prepare(trial)
+            try:
+                frame = cell.camera.capture()
+                crop = crop_frame(frame, cfg.camera.crop, cell.calibration.intrinsics)
+            except CaptureError as err:
+                return O.TrialOutcome(O.FAILURE, O.CAPTURE_FAILED, str(err))
+        with watch.stage("log"):
+            log.camera(cell.calibration, crop)
+            log.capture(crop)
+            log.phase("captured")
+
+        with watch.stage("predict"):
+            try:
+                prediction = cell.predictor.predict(Observation(crop, trial.instruction))
+            except NoGraspError as err:
+                failed: O.TrialOutcome | None = O.TrialOutcome(O.FAILURE, O.NO_GRASP, err.reason)
+            else:
+                failed = None
+        if failed is not None:
+            with watch.stage("log"):
+                log.predictor_text(f"no grasp: {failed.detail}")
+                log.phase("predicted", "no grasp")
+            return failed
+        predicted = {"x": prediction.x, "y": prediction.y, "theta_rad": prediction.theta_rad, "text": prediction.text}
+        with watch.stage("log"):
+            log.prediction(prediction, crop)
+            log.phase("predicted")
+
+        with watch.stage("deproject"):
+            try:
+                target = deproject_grasp(
+                    prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics,
+                    cell.calibration.base_T_camera,
+                    depth_window_px=cfg.grasp.depth_window_px,
+                    depth_below_top_m=cfg.grasp.depth_below_top_m,
+                    min_tcp_z_m=cfg.table.origin_m[2] + cfg.grasp.min_tcp_height_m,
+                )
+            except NoDepthError as err:
+                return O.TrialOutcome(O.FAILURE, O.NO_DEPTH, str(err), prediction=predicted)
+
+        with watch.stage("plan"):
+            try:
+                plan = plan_pick(cell.robot, target, cell.driver.q_rad, np.array(cfg.robot.home_q_rad), cell.envelope, cell.pick_settings)
+            except UnreachableError as err:
+                return O.TrialOutcome(O.FAILURE, O.UNREACHABLE, str(err), prediction=predicted)
+            except TrajectoryRejectedError as err:
+                return O.TrialOutcome(O.FAILURE, O.PLAN_REJECTED, str(err), prediction=predicted)
+        grasp_p = plan.base_T_grasp[:3, 3]
+        grasp_base = {"x_m": float(grasp_p[0]), "y_m": float(grasp_p[1]), "z_m": float(grasp_p[2]), "yaw_rad": plan.yaw_rad}
+        with watch.stage("log"):
+            log.grasp(target, plan.base_T_grasp)
+            log.plan(plan, cell.robot, GRIPPER_GAP_S)
+            log.phase("planned", f"{plan.motion_duration_s:.2f} s of motion")
+
+        with watch.stage("execute"):
+            try:
+                width_after_lift = self._execute(plan, state)
+            except (DriverError, TrajectoryRejectedError) as err:
+                return O.TrialOutcome(O.FAILURE, O.DRIVER_ERROR, str(err), prediction=predicted, grasp_base=grasp_base)
+        with watch.stage("log"):
+            log.executed(state["records"], state["gripper"])
+            state["executed_logged"] = True
+            log.phase("executed")
+
+        held = width_after_lift > cfg.grasp.success_min_width_m
+        note = getattr(cell.driver, "last_grasp_note", "")
+        if not held:
+            detail = f"gripper width after the lift is {width_after_lift * 1000:.1f} mm"
+            detail += f"; {note}" if note else ""
+            return O.TrialOutcome(O.FAILURE, O.EMPTY_GRASP, detail, width_after_lift, predicted, grasp_base)
+        if cell.scene is None and not self.operator.confirm(f"Was '{trial.obj.name}' lifted?"):
+            return O.TrialOutcome(O.FAILURE, O.OPERATOR_REJECTED, "the operator saw no lift", width_after_lift, predicted, grasp_base)
+        return O.TrialOutcome(
+            O.SUCCESS, O.LIFTED, f"held at {width_after_lift * 1000:.1f} mm after the lift", width_after_lift, predicted, grasp_base
+        )
+
+    def _execute(self, plan: PickPlan, state: dict[str, Any]) -> float:
+        driver = self.cell.driver
+        records: list[ExecutionRecord] = state["records"]
+        gripper: list[GripperEvent] = state["gripper"]
+        width_after_lift = math.nan
+        for step in plan.steps:
+            if isinstance(step, MoveStep):
+                records.append(driver.execute(step.trajectory))
+                if step.trajectory.name.endswith("->lift"):
+                    width_after_lift = driver.gripper_width_m
+            elif isinstance(step, GripperStep) and step.action == "grasp":
+                gripper.append(driver.gripper_grasp(step.width_m, step.force_n))
+            else:
+                gripper.append(driver.gripper_move(step.width_m))
+        return width_after_lift
+
+
+def run_trials(
+    runner: TrialRunner,
+    trials: list[TrialSpec],
+    *,
+    on_result: Callable[[TrialSpec, O.TrialOutcome], None] = lambda trial, outcome: None,
+) -> list[O.TrialOutcome]:
+    """Run trials in order, reporting each result."""
+    outcomes = []
+    for trial in trials:
+        outcome = runner.run(trial)
+        outcomes.append(outcome)
+        on_result(trial, outcome)
+    return outcomes

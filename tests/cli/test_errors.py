@@ -1,0 +1,73 @@
+"""Usage and configuration errors exit 2 with one line and no traceback."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+
+from rtgrasp_robot.cli.main import main
+from tests.conftest import HOUSEHOLD, python_cli, subprocess_env
+
+
+def run_main(capsys, *args: str) -> tuple[int, str]:
+    rc = main(list(args))
+    return rc, capsys.readouterr().err
+
+
+def test_a_malformed_object_file_names_the_object_and_field(tmp_path: Path, household_doc: dict) -> None:
+    doc = yaml.safe_load(yaml.safe_dump(household_doc))
+    doc["objects"][4]["placements"].pop()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(doc))
+    result = subprocess.run(python_cli() + ["run", "--objects", str(bad), "--logs", str(tmp_path)], capture_output=True, text=True, env=subprocess_env())
+    assert result.returncode == 2
+    assert "Traceback" not in result.stderr
+    line = result.stderr.strip()
+    assert "\n" not in line
+    assert str(bad) in line and "objects[4] (scissors).placements" in line and "exactly 5" in line
+
+
+def test_a_malformed_config_names_the_key(tmp_path: Path, capsys) -> None:
+    cell = tmp_path / "cell.yaml"
+    cell.write_text("motion:\n  speed_scale: 3\n")
+    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--config", str(cell), "--logs", str(tmp_path))
+    assert rc == 2
+    assert f"{cell}: motion.speed_scale" in err and "<= 1" in err
+    assert not list(tmp_path.glob("*-household")), "no session is created for a bad config"
+
+
+def test_a_missing_calibration_says_how_to_make_one(tmp_path: Path, capsys) -> None:
+    cell = tmp_path / "cell.yaml"
+    cell.write_text("camera:\n  calibration: lab.yaml\n")
+    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--config", str(cell), "--logs", str(tmp_path))
+    assert rc == 2
+    assert str(tmp_path / "lab.yaml") in err and "calibration/README.md" in err
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["run"], "needs --objects"),
+        (["run", "--objects", str(HOUSEHOLD), "--limit", "0"], "--limit"),
+        (["run", "--objects", str(HOUSEHOLD), "--driver", "franka"], "unknown driver 'franka'"),
+        (["run", "--objects", str(HOUSEHOLD), "--bogus"], "unrecognized arguments"),
+        (["fly"], "invalid choice"),
+        (["run", "--resume", "/nonexistent/session"], "not a session folder"),
+        (["replay", "/nonexistent/trial.rrd", "--summary"], "does not exist"),
+    ],
+)
+def test_usage_errors_are_one_line(capsys, args: list[str], words: str) -> None:
+    rc, err = run_main(capsys, *args)
+    assert rc == 2
+    assert words in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_resume_refuses_a_different_workcell(tmp_path: Path, capsys, screwdriver_objects) -> None:
+    assert main(["run", "--objects", str(screwdriver_objects), "--limit", "1", "--logs", str(tmp_path)]) == 0
+    session = next(p for p in tmp_path.iterdir() if p.is_dir())
+    rc, err = run_main(capsys, "run", "--resume", str(session), "--driver", "mock")
+    assert rc == 2 and "drop --driver" in err

@@ -1,0 +1,87 @@
+"""The workcell file: defaults, overrides, and errors that name the file and key."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from rtgrasp_robot.cameras.files.config_files import FilesCameraConfig
+from rtgrasp_robot.config.loader import to_plain
+from rtgrasp_robot.config.workcell import PROJECT_ROOT, WorkcellConfig, build_raw, default_raw, load_workcell
+from rtgrasp_robot.errors import ConfigError, UnknownBackendError
+
+
+def load_file(tmp_path: Path, text: str, overrides: list[str] | None = None, **backends) -> WorkcellConfig:
+    path = tmp_path / "cell.yaml"
+    path.write_text(text)
+    return load_workcell(build_raw(path, overrides or [], backends), str(path))
+
+
+def test_defaults_describe_the_mock_workcell() -> None:
+    cell = load_workcell({}, "<built-in>")
+    assert (cell.robot.model, cell.driver.type, cell.camera.type, cell.predictor.type) == ("panda", "mock", "synthetic", "geometric")
+    assert (cell.camera.crop.width_px, cell.camera.crop.height_px) == (400, 400)
+    assert cell.resolve(cell.camera.calibration) == PROJECT_ROOT / "calibration" / "mock.yaml"
+    assert 0 < cell.motion.speed_scale <= 1
+
+
+def test_plain_data_round_trips() -> None:
+    assert to_plain(load_workcell(default_raw(), "<x>")) == default_raw()
+
+
+def test_a_partial_file_keeps_the_other_defaults_and_resolves_paths_next_to_it(tmp_path: Path) -> None:
+    cell = load_file(tmp_path, "robot: {model: fr3}\ncamera: {calibration: cal.yaml}\nmotion: {speed_scale: 0.3}\n")
+    assert cell.robot.model == "fr3"
+    assert cell.camera.type == "synthetic"
+    assert cell.resolve(cell.camera.calibration) == tmp_path / "cal.yaml"
+    assert cell.motion.speed_scale == 0.3
+    assert cell.grasp.pregrasp_height_m == 0.10
+
+
+def test_flags_override_single_values(tmp_path: Path) -> None:
+    cell = load_file(tmp_path, "driver: {type: mock, time_scale: 0.5}\n", ["driver.time_scale=0", "grasp.force_n=30"], camera="files")
+    assert cell.driver.time_scale == 0.0
+    assert cell.grasp.force_n == 30.0
+    assert isinstance(cell.camera, FilesCameraConfig)
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "words"),
+    [
+        ("robot: {modle: panda}\n", "robot.modle", "unknown key"),
+        ("robot: {model: ur5}\n", "robot.model", "panda, fr3"),
+        ("motion: {speed_scale: 1.5}\n", "motion.speed_scale", "<= 1"),
+        ("motion: {speed_scale: fast}\n", "motion.speed_scale", "expected a number"),
+        ("driver: {type: franka}\n", "driver.type", "choose one of: mock"),
+        ("camera: {crop: {width_px: 400, height_px: -1}}\n", "camera.crop.height_px", "> 0"),
+        ("workspace: {x_m: [0.8, 0.2]}\n", "workspace", "lower bound"),
+        ("robot: {home_q_rad: [0, 0, 0]}\n", "robot.home_q_rad", "exactly 7"),
+        ("grasp: {force_n: true}\n", "grasp.force_n", "expected a number"),
+    ],
+)
+def test_bad_values_name_the_file_and_key(tmp_path: Path, text: str, key: str, words: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        load_file(tmp_path, text)
+    err = info.value
+    assert err.source == str(tmp_path / "cell.yaml")
+    assert err.key == key
+    assert words in str(err)
+
+
+def test_unknown_backends_list_the_choices() -> None:
+    with pytest.raises(UnknownBackendError) as info:
+        load_workcell({"predictor": {"type": "gpt"}}, "<x>")
+    assert "geometric" in info.value.choices
+
+
+def test_broken_yaml_names_the_line(tmp_path: Path) -> None:
+    path = tmp_path / "cell.yaml"
+    path.write_text("robot:\n  model: [panda\n")
+    with pytest.raises(ConfigError, match="line"):
+        build_raw(path, [], {})
+
+
+def test_a_set_without_equals_is_an_error() -> None:
+    with pytest.raises(ConfigError, match="KEY=VALUE"):
+        build_raw(None, ["motion.speed_scale"], {})

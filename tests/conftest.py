@@ -1,0 +1,77 @@
+"""Shared fixtures: the real household objects, small object files, and recorded frames."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+HOUSEHOLD = REPO / "household.yaml"
+
+
+def python_cli() -> list[str]:
+    """The command that runs ``rtgrasp-robot`` with this interpreter."""
+    return [sys.executable, "-m", "rtgrasp_robot"]
+
+
+def subprocess_env() -> dict[str, str]:
+    """Environment for CLI subprocesses: unbuffered, and the repo importable."""
+    env = dict(os.environ)
+    env["PYTHONUNBUFFERED"] = "1"
+    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+@pytest.fixture(scope="session")
+def household_doc() -> dict:
+    """The parsed household.yaml."""
+    return yaml.safe_load(HOUSEHOLD.read_text())
+
+
+def write_objects(path: Path, household_doc: dict, names: list[str]) -> Path:
+    """Write an object file holding the named household objects."""
+    by_name = {o["name"]: o for o in household_doc["objects"]}
+    path.write_text(yaml.safe_dump({"objects": [by_name[n] for n in names]}, sort_keys=False))
+    return path
+
+
+@pytest.fixture
+def screwdriver_objects(tmp_path: Path, household_doc: dict) -> Path:
+    """An object file with only the screwdriver (5 trials, all graspable)."""
+    return write_objects(tmp_path / "screwdriver.yaml", household_doc, ["screwdriver"])
+
+
+@pytest.fixture(scope="session")
+def mock_cell():
+    """The built-in mock workcell, built once."""
+    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.trials.loop import build_workcell
+
+    return build_workcell(load_workcell({}, "<test>"), "<test>")
+
+
+def record_frames(cell, objects_path: Path, folder: Path, count: int) -> list[str]:
+    """Render the first ``count`` trials of an object file with the synthetic camera into a
+    ``files``-camera folder. Returns the trial ids."""
+    from rtgrasp_robot.cameras.files.files_camera import write_frame
+    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.trials.loop import all_trials
+
+    trials = all_trials(load_objects(objects_path))[:count]
+    cell.camera.connect()
+    for trial in trials:
+        cell.scene.place(trial.obj, trial.placement)
+        write_frame(folder / trial.trial_id, cell.camera.capture())
+    cell.scene.clear()
+    return [t.trial_id for t in trials]
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A seeded generator."""
+    return np.random.default_rng(1234)

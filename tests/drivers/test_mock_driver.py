@@ -1,0 +1,133 @@
+"""The mock driver: checks like libfranka, executes exactly, brakes within limits, grasps the scene."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from rtgrasp_robot.config.objects import BoxPart, ObjectSpec, Placement
+from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
+from rtgrasp_robot.errors import DriverNotConnectedError, MotionStoppedError, TrajectoryLimitError, TrajectoryStartError
+from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
+from rtgrasp_robot.planning.ik import solve_ik
+from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
+from rtgrasp_robot.planning.validation import derivatives
+from rtgrasp_robot.robot.model import load_robot
+from rtgrasp_robot.scene import TableScene
+
+HOME = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
+GOAL = HOME + np.array([0.5, 0.2, -0.3, 0.4, 0.3, -0.2, 0.6])
+
+
+@pytest.fixture
+def robot():
+    return load_robot("panda")
+
+
+@pytest.fixture
+def driver(robot):
+    scene = TableScene(make_transform(np.eye(3), [0.5, 0.0, 0.0]))
+    with MockDriver(robot, scene, q_start_rad=HOME) as d:
+        yield d
+
+
+def test_it_follows_a_checked_trajectory_exactly(driver, robot) -> None:
+    trajectory = plan_joint_motion(HOME, GOAL, robot.limits.scaled(0.5))
+    record = driver.execute(trajectory)
+    np.testing.assert_allclose(driver.q_rad, GOAL)
+    np.testing.assert_allclose(record.q_rad, trajectory.q_rad)
+    assert record.completed
+    assert driver.robot_time_s == pytest.approx(trajectory.duration_s)
+
+
+def test_it_refuses_a_trajectory_that_starts_elsewhere_and_does_not_move(driver, robot) -> None:
+    trajectory = plan_joint_motion(GOAL, HOME, robot.limits.scaled(0.5))
+    with pytest.raises(TrajectoryStartError):
+        driver.execute(trajectory)
+    np.testing.assert_allclose(driver.q_rad, HOME)
+
+
+def test_it_refuses_a_trajectory_over_the_velocity_limit(driver, robot) -> None:
+    fast = plan_joint_motion(HOME, GOAL, robot.limits.scaled(1.0))
+    too_fast = JointTrajectory("too fast", 0.0005, fast.q_rad, fast.dq_rad_s, fast.ddq_rad_s2)
+    with pytest.raises(TrajectoryLimitError) as info:
+        driver.execute(too_fast)
+    assert info.value.limit in ("velocity", "acceleration", "jerk")
+    np.testing.assert_allclose(driver.q_rad, HOME)
+
+
+def test_commands_before_connect_are_refused(robot) -> None:
+    driver = MockDriver(robot, None, q_start_rad=HOME)
+    with pytest.raises(DriverNotConnectedError, match="connect"):
+        driver.gripper_move(0.04)
+
+
+def test_time_scale_paces_execution(robot) -> None:
+    trajectory = plan_joint_motion(HOME, GOAL, robot.limits.scaled(0.5))
+    with MockDriver(robot, None, q_start_rad=HOME, time_scale=0.2) as driver:
+        start = time.monotonic()
+        driver.execute(trajectory)
+        elapsed = time.monotonic() - start
+    assert elapsed >= 0.8 * 0.2 * trajectory.duration_s
+
+
+def test_a_stop_brakes_to_rest_within_the_limits(robot) -> None:
+    trajectory = plan_joint_motion(HOME, GOAL, robot.limits.scaled(1.0))
+    with MockDriver(robot, None, q_start_rad=HOME, time_scale=1.0) as driver:
+        timer = threading.Timer(0.4 * trajectory.duration_s, driver.request_stop)
+        timer.start()
+        with pytest.raises(MotionStoppedError) as info:
+            driver.execute(trajectory)
+        timer.join()
+        moving = driver._dq.copy()
+        brake = driver.stop()
+    assert 0 < info.value.time_s < trajectory.duration_s
+    assert np.abs(moving).max() > 0.05
+    assert brake is not None
+    k = int(round(info.value.time_s / trajectory.dt_s))
+    joined = np.vstack([trajectory.q_rad[: k + 1], brake.q_rad[1:]])
+    dq, ddq, _ = derivatives(joined, 0.001)
+    assert np.all(np.abs(dq) <= robot.limits.dq_max_rad_s * 1.001)
+    assert np.all(np.abs(ddq) <= robot.limits.ddq_max_rad_s2 * 1.01)
+    np.testing.assert_allclose(driver._dq, 0.0)
+
+
+def box(width_m: float) -> ObjectSpec:
+    return ObjectSpec(
+        name="box", category="box", mass_kg=0.1, rgba=(1, 0, 0, 1),
+        shape=(BoxPart(pos=(0.0, 0.0, 0.03), size=(0.1, width_m, 0.06)),),
+        placements=tuple(Placement(x=0.0, y=0.0, yaw=0.0) for _ in range(5)),
+    )
+
+
+def move_to_grasp(driver: MockDriver, robot, yaw: float = 0.0) -> None:
+    target = make_transform(top_down_rotation(yaw), [0.5, 0.0, 0.04])
+    pre = solve_ik(robot, target @ make_transform(np.eye(3), [0, 0, -0.1]), HOME)
+    q = solve_ik(robot, target, pre.q_rad).q_rad
+    driver.execute(plan_joint_motion(HOME, pre.q_rad, robot.limits.scaled(0.5)))
+    driver.execute(plan_joint_motion(pre.q_rad, q, robot.limits.scaled(0.5)))
+
+
+@pytest.mark.parametrize(("width_m", "held"), [(0.05, True), (0.07, True), (0.09, False)])
+def test_the_fingers_close_on_the_scene_object(driver, robot, width_m: float, held: bool) -> None:
+    driver.scene.place(box(width_m), box(width_m).placements[0])
+    move_to_grasp(driver, robot, yaw=math.pi / 2)  # closing along base y, across the box's width
+    event = driver.gripper_grasp(0.0, 20.0)
+    if held:
+        assert driver.gripper_width_m == pytest.approx(width_m, abs=0.001)
+        assert driver.scene.held
+    else:
+        assert driver.gripper_width_m == 0.0
+        assert "wider" in driver.last_grasp_note
+    assert event.end_time_s > event.start_time_s
+
+
+def test_closing_on_air_ends_at_zero_width(driver, robot) -> None:
+    move_to_grasp(driver, robot)
+    event = driver.gripper_grasp(0.0, 20.0, epsilon_outer_m=0.08)
+    assert event.width_m == 0.0
+    assert event.success, "libfranka's grasp succeeds whenever the final width is within tolerance"

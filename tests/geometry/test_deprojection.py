@@ -1,0 +1,92 @@
+"""Deprojection: crop grasp -> base-frame TCP pose, and its exact inverse."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rtgrasp_robot.config.calibration import Intrinsics
+from rtgrasp_robot.errors import NoDepthError
+from rtgrasp_robot.geometry.deprojection import deproject_grasp, project_to_crop, robust_depth_m
+from rtgrasp_robot.geometry.transforms import invert, transform_points, wrap_half_pi
+
+POSITION_ATOL_M = 0.001
+YAW_ATOL_DEG = 0.5
+
+BASE_T_CAMERA = np.array(
+    [
+        [0.0, -0.959365502, -0.282166324, 0.75],
+        [-1.0, 0.0, 0.0, 0.0],
+        [0.0, 0.282166324, -0.959365502, 0.85],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
+)
+FULL = Intrinsics(width_px=1280, height_px=720, fx_px=607.5, fy_px=607.5, cx_px=639.5, cy_px=365.5)
+CROP = FULL.cropped(440, 165, 400, 400)
+
+
+def plane_depth(height_m: float) -> np.ndarray:
+    """z-depth image of the horizontal plane z = height_m seen through the crop."""
+    camera_T_base = invert(BASE_T_CAMERA)
+    normal_c = camera_T_base[:3, :3] @ np.array([0.0, 0.0, 1.0])
+    point_c = transform_points(camera_T_base, [0.0, 0.0, height_m])
+    u, v = np.meshgrid(np.arange(400.0), np.arange(400.0))
+    rays = np.stack([(u - CROP.cx_px) / CROP.fx_px, (v - CROP.cy_px) / CROP.fy_px, np.ones_like(u)], axis=-1)
+    return (normal_c @ point_c / (rays @ normal_c)).astype(np.float64)
+
+
+def yaw_difference_deg(a: float, b: float) -> float:
+    """Difference of two closing-axis yaws, which are equal modulo pi [deg]."""
+    return abs(math.degrees(wrap_half_pi(a - b)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    x=st.floats(0.35, 0.65),
+    y=st.floats(-0.2, 0.2),
+    z=st.floats(0.0, 0.25),
+    yaw=st.floats(-math.pi, math.pi),
+)
+def test_projected_grasps_deproject_back(x: float, y: float, z: float, yaw: float) -> None:
+    camera_T_base = invert(BASE_T_CAMERA)
+    point = np.array([x, y, z])
+    axis = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    u0, v0 = project_to_crop(camera_T_base, CROP, point)
+    u1, v1 = project_to_crop(camera_T_base, CROP, point + 0.02 * axis)
+    theta = wrap_half_pi(math.atan2(-(v1 - v0), u1 - u0))
+
+    target = deproject_grasp(u0 / 400, v0 / 400, theta, plane_depth(z), CROP, BASE_T_CAMERA)
+
+    np.testing.assert_allclose(target.base_T_grasp[:3, 3], point, atol=POSITION_ATOL_M)
+    assert yaw_difference_deg(target.yaw_rad, yaw) < YAW_ATOL_DEG
+    rotation = target.base_T_grasp[:3, :3]
+    np.testing.assert_allclose(rotation[:, 2], [0.0, 0.0, -1.0], atol=1e-12)
+    np.testing.assert_allclose(rotation.T @ rotation, np.eye(3), atol=1e-12)
+    assert yaw_difference_deg(math.atan2(rotation[1, 1], rotation[0, 1]), yaw) < YAW_ATOL_DEG
+
+
+def test_tcp_goes_below_the_surface_but_not_below_the_floor() -> None:
+    target = deproject_grasp(0.5, 0.5, 0.0, plane_depth(0.03), CROP, BASE_T_CAMERA, depth_below_top_m=0.02, min_tcp_z_m=0.015)
+    assert target.surface_point_base_m[2] == pytest.approx(0.03, abs=1e-6)
+    assert target.base_T_grasp[2, 3] == pytest.approx(0.015)
+    deeper = deproject_grasp(0.5, 0.5, 0.0, plane_depth(0.10), CROP, BASE_T_CAMERA, depth_below_top_m=0.02, min_tcp_z_m=0.015)
+    assert deeper.base_T_grasp[2, 3] == pytest.approx(0.08, abs=1e-6)
+
+
+def test_median_ignores_invalid_pixels_and_outliers() -> None:
+    depth = np.full((50, 50), 0.8)
+    depth[20:30, 20:30] = 0.0
+    depth[25, 31] = 5.0
+    assert robust_depth_m(depth, 25.0, 25.0, 7) == pytest.approx(0.8)
+
+
+def test_a_hole_at_the_grasp_centre_is_no_depth() -> None:
+    depth = plane_depth(0.0)
+    depth[190:211, 190:211] = 0.0
+    with pytest.raises(NoDepthError) as info:
+        deproject_grasp(0.5, 0.5, 0.0, depth, CROP, BASE_T_CAMERA, depth_window_px=4)
+    assert info.value.radius_px == 4

@@ -1,0 +1,66 @@
+"""The pick plan: checked, continuous motions through pre-grasp, grasp and lift."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rtgrasp_robot.errors import UnreachableError, WorkspaceError
+from rtgrasp_robot.geometry.deprojection import GraspTarget
+from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation, wrap_half_pi
+from rtgrasp_robot.planning.pick import GripperStep, MoveStep, PickSettings, plan_pick
+from rtgrasp_robot.planning.validation import SafetyEnvelope, check_limits
+from rtgrasp_robot.robot.model import load_robot
+
+HOME = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
+ENVELOPE = SafetyEnvelope(x_m=(0.15, 0.85), y_m=(-0.5, 0.5), z_m=(0.0, 0.8), table_z_m=0.0, table_clearance_m=0.005)
+
+
+def target_at(x: float, y: float, z: float, yaw: float) -> GraspTarget:
+    return GraspTarget(make_transform(top_down_rotation(yaw), [x, y, z]), np.array([x, y, z + 0.02]), yaw, 0.8, 200.0, 200.0)
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return load_robot("panda")
+
+
+def test_the_sequence_is_home_pregrasp_grasp_close_lift_home_open(panda) -> None:
+    plan = plan_pick(panda, target_at(0.5, 0.1, 0.03, 0.4), HOME, HOME, ENVELOPE, PickSettings())
+    kinds = [type(s).__name__ if isinstance(s, MoveStep) else s.action for s in plan.steps]
+    assert kinds == ["MoveStep", "MoveStep", "grasp", "MoveStep", "MoveStep", "open"]
+    names = [t.name for t in plan.trajectories]
+    assert names == ["start->pregrasp", "pregrasp->grasp", "grasp->lift", "lift->home"]
+    for before, after in zip(plan.trajectories, plan.trajectories[1:]):
+        np.testing.assert_allclose(before.goal_rad, after.start_rad)
+    for trajectory in plan.trajectories:
+        check_limits(trajectory, panda.limits, trajectory.start_rad)
+    np.testing.assert_allclose(plan.trajectories[-1].goal_rad, HOME)
+    grasp_tcp = panda.fk(plan.waypoints_q_rad["grasp"])
+    np.testing.assert_allclose(grasp_tcp[:3, 3], [0.5, 0.1, 0.03], atol=2e-4)
+    assert panda.fk(plan.waypoints_q_rad["pregrasp"])[2, 3] == pytest.approx(0.13, abs=2e-4)
+    assert panda.fk(plan.waypoints_q_rad["lift"])[2, 3] == pytest.approx(0.18, abs=2e-4)
+    grasp_step = next(s for s in plan.steps if isinstance(s, GripperStep) and s.action == "grasp")
+    assert grasp_step.force_n == PickSettings().grasp_force_n
+
+
+@pytest.mark.parametrize("yaw", [-3.0, -1.5, 0.0, 1.5, 3.0])
+def test_either_symmetric_yaw_is_used_and_the_wrist_stays_in_range(panda, yaw: float) -> None:
+    plan = plan_pick(panda, target_at(0.45, -0.1, 0.05, yaw), HOME, HOME, ENVELOPE, PickSettings())
+    assert abs(wrap_half_pi(plan.yaw_rad - yaw)) < 1e-9
+    q7 = [plan.waypoints_q_rad[k][6] for k in ("pregrasp", "grasp", "lift")]
+    assert max(abs(q) for q in q7) < panda.limits.q_max_rad[6] - 0.02
+    assert max(q7) - min(q7) < 0.5  # no wrist flip (a flip is about pi)
+
+
+def test_an_unreachable_grasp_is_a_typed_error(panda) -> None:
+    with pytest.raises(UnreachableError):
+        plan_pick(panda, target_at(1.3, 0.0, 0.05, 0.0), HOME, HOME, ENVELOPE, PickSettings())
+
+
+def test_a_grasp_outside_the_workspace_box_is_refused(panda) -> None:
+    narrow = SafetyEnvelope(x_m=(0.15, 0.45), y_m=(-0.5, 0.5), z_m=(0.0, 0.8), table_z_m=0.0, table_clearance_m=0.005)
+    with pytest.raises(WorkspaceError):
+        plan_pick(panda, target_at(0.6, 0.0, 0.05, 0.0), HOME, HOME, narrow, PickSettings())

@@ -1,0 +1,83 @@
+"""The geometric baseline closes across the narrow axis, tries the long one, or says no_grasp."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rtgrasp_robot.cameras.camera import crop_frame
+from rtgrasp_robot.config.objects import BoxPart, ObjectSpec, Placement
+from rtgrasp_robot.errors import NoGraspError
+from rtgrasp_robot.geometry.deprojection import deproject_grasp
+from rtgrasp_robot.geometry.transforms import wrap_half_pi
+from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
+
+
+def box(size: tuple[float, float, float], yaw: float, x: float = 0.03, y: float = -0.05) -> tuple[ObjectSpec, Placement]:
+    placement = Placement(x=x, y=y, yaw=yaw)
+    obj = ObjectSpec(
+        name="box", category="box", mass_kg=0.1, rgba=(0.2, 0.4, 0.9, 1.0),
+        shape=(BoxPart(pos=(0.0, 0.0, size[2] / 2), size=size),), placements=(placement,) * 5,
+    )
+    return obj, placement
+
+
+def predict(cell, obj, placement) -> tuple[GraspPrediction, object]:
+    cell.scene.place(obj, placement)
+    with cell.camera as camera:
+        crop = crop_frame(camera.capture(), cell.config.camera.crop, cell.calibration.intrinsics)
+    return cell.predictor.predict(Observation(crop, "grasp it")), crop
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.7, -1.2, 2.5])
+def test_it_closes_across_the_narrow_axis_at_the_centre(mock_cell, yaw: float) -> None:
+    obj, placement = box((0.16, 0.04, 0.05), yaw)
+    prediction, crop = predict(mock_cell, obj, placement)
+    target = deproject_grasp(prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics, mock_cell.calibration.base_T_camera)
+    centre = np.array(mock_cell.config.table.origin_m[:2]) + [placement.x, placement.y]
+    np.testing.assert_allclose(target.surface_point_base_m[:2], centre, atol=0.006)
+    assert target.surface_point_base_m[2] == pytest.approx(0.05, abs=0.003)
+    narrow_axis_yaw = yaw + math.pi / 2
+    assert abs(math.degrees(wrap_half_pi(target.yaw_rad - narrow_axis_yaw))) < 3.0
+    assert "narrow" in prediction.text
+
+
+def test_when_the_narrow_axis_is_too_wide_it_tries_the_other(mock_cell) -> None:
+    # A cross: a 7.2 x 3 cm bar along x and a thin 8.5 cm bar along y. The thin bar adds little
+    # variance, so y stays the minor principal axis, yet its extent is 8.5 cm; along x, 7.2 cm.
+    placement = Placement(x=0.02, y=0.0, yaw=0.3)
+    obj = ObjectSpec(
+        name="t_piece", category="toy", mass_kg=0.1, rgba=(0.2, 0.8, 0.2, 1.0),
+        shape=(
+            BoxPart(pos=(0.0, 0.0, 0.02), size=(0.072, 0.03, 0.04)),
+            BoxPart(pos=(0.0, 0.0, 0.02), size=(0.006, 0.085, 0.04)),
+        ),
+        placements=(placement,) * 5,
+    )
+    prediction, crop = predict(mock_cell, obj, placement)
+    target = deproject_grasp(prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics, mock_cell.calibration.base_T_camera)
+    assert abs(math.degrees(wrap_half_pi(target.yaw_rad - 0.3))) < 5.0
+    assert "long" in prediction.text
+
+
+def test_too_wide_both_ways_is_no_grasp(mock_cell) -> None:
+    obj, placement = box((0.12, 0.10, 0.04), 0.0)
+    with pytest.raises(NoGraspError, match="exceed"):
+        predict(mock_cell, obj, placement)
+
+
+def test_an_empty_table_is_no_grasp(mock_cell) -> None:
+    mock_cell.scene.clear()
+    with mock_cell.camera as camera:
+        crop = crop_frame(camera.capture(), mock_cell.config.camera.crop, mock_cell.calibration.intrinsics)
+    with pytest.raises(NoGraspError, match="nothing"):
+        mock_cell.predictor.predict(Observation(crop, "grasp it"))
+
+
+def test_predictions_are_validated() -> None:
+    with pytest.raises(ValueError, match="normalised"):
+        GraspPrediction(x=1.2, y=0.5, theta_rad=0.0)
+    with pytest.raises(ValueError, match="theta"):
+        GraspPrediction(x=0.5, y=0.5, theta_rad=2.0)

@@ -1,0 +1,53 @@
+"""The table scene: ray casts agree with point containment; the finger check measures widths."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, Placement, SpherePart
+from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
+from rtgrasp_robot.scene import TableScene
+
+
+def thing(*parts) -> ObjectSpec:
+    return ObjectSpec(name="thing", category="toy", mass_kg=0.1, rgba=(0.5, 0.5, 0.5, 1), shape=parts,
+                      placements=tuple(Placement(x=0.0, y=0.0, yaw=0.0) for _ in range(5)))
+
+
+PARTS = [
+    BoxPart(pos=(0.0, 0.0, 0.03), size=(0.08, 0.04, 0.06)),
+    CylinderPart(pos=(0.0, 0.0, 0.05), radius=0.03, height=0.1),
+    CylinderPart(pos=(0.0, 0.0, 0.02), radius=0.02, height=0.15, axis="x"),
+    SpherePart(pos=(0.0, 0.0, 0.035), radius=0.035),
+]
+
+
+@pytest.mark.parametrize("part", PARTS, ids=lambda p: type(p).__name__)
+def test_ray_hits_lie_on_the_surface(part, rng) -> None:
+    scene = TableScene(make_transform(np.eye(3), [0.5, 0.0, 0.0]))
+    scene.place(thing(part), Placement(x=0.01, y=-0.02, yaw=0.7))
+    origin = np.array([0.7, 0.1, 0.8])
+    targets = np.array([0.51, -0.02, 0.0]) + rng.uniform(-0.08, 0.08, (400, 3)) * [1, 1, 0]
+    dirs = targets - origin
+    t, _ = scene.render(origin, dirs)
+    hits = origin + dirs * t[:, None]
+    on_object = hits[:, 2] > 1e-6
+    assert on_object.any() and (~on_object).any()
+    placed = scene.parts[0]
+    just_inside = origin + dirs * (t[:, None] + 1e-6)
+    just_before = origin + dirs * (t[:, None] - 1e-6)
+    assert placed.contains(just_inside[on_object]).all()
+    assert not placed.contains(just_before[on_object]).any()
+
+
+def test_the_finger_span_is_the_objects_width_across_the_closing_axis() -> None:
+    scene = TableScene(make_transform(np.eye(3), [0.5, 0.0, 0.0]))
+    scene.place(thing(PARTS[0]), Placement(x=0.0, y=0.0, yaw=0.0))
+    across_y = make_transform(top_down_rotation(math.pi / 2), [0.5, 0.0, 0.03])
+    s_min, s_max = scene.finger_span_m(across_y, 0.08)
+    assert s_max - s_min == pytest.approx(0.04, abs=0.001)
+    above = make_transform(top_down_rotation(math.pi / 2), [0.5, 0.0, 0.09])
+    assert scene.finger_span_m(above, 0.08) is None

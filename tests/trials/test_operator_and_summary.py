@@ -1,0 +1,44 @@
+"""Operator prompts and the summary table."""
+
+from __future__ import annotations
+
+from rtgrasp_robot.config.objects import load_objects
+from rtgrasp_robot.trials.context import TrialSpec
+from rtgrasp_robot.trials.operator import Operator
+from rtgrasp_robot.trials.summary import format_summary
+from tests.conftest import HOUSEHOLD
+
+
+def test_the_operator_is_asked_until_they_answer() -> None:
+    answers = iter(["maybe", "Y"])
+    said: list[str] = []
+    operator = Operator(assume_yes=False, ask=lambda prompt: next(answers), say=said.append)
+    assert operator.confirm("Lifted?") is True
+    assert said == ["please answer y or n"]
+    assert Operator(assume_yes=False, ask=lambda p: "", say=said.append).confirm("Lifted?") is False
+
+
+def test_yes_answers_everything_and_placing_names_the_pose() -> None:
+    said: list[str] = []
+    operator = Operator(assume_yes=True, ask=lambda p: (_ for _ in ()).throw(AssertionError("asked")), say=said.append)
+    assert operator.confirm("Clear?")
+    obj = load_objects(HOUSEHOLD).objects[0]
+    operator.place(TrialSpec(obj, 2))
+    assert f"Place '{obj.name}' at placement 2" in said[-1]
+
+
+def test_the_summary_is_in_the_papers_format() -> None:
+    records = [
+        {"trial": "mug-1", "status": "success", "reason": "lifted"},
+        {"trial": "mug-2", "status": "failure", "reason": "no_grasp"},
+        {"trial": "mug-3", "status": "aborted", "reason": "interrupted"},
+        {"trial": "mug-3", "status": "success", "reason": "lifted"},
+        {"trial": "cup-1", "status": "failure", "reason": "empty_grasp"},
+    ]
+    text = format_summary("geometric", records, ["mug", "cup", "pen"])
+    lines = text.splitlines()
+    assert lines[1].split() == ["geometric", "50.00%", "(2/4)"]
+    mug = next(line for line in lines if line.startswith("mug"))
+    assert mug.endswith("2/3")
+    assert not any(line.startswith("pen") for line in lines)
+    assert "no_grasp 1" in text and "empty_grasp 1" in text
