@@ -7,6 +7,7 @@ can act on it without parsing messages.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 
@@ -146,7 +147,7 @@ class UnreachableError(PlanningError):
         self.rotation_error_rad = rotation_error_rad
         super().__init__(
             f"{target} is unreachable ({why}): best residual {position_error_m * 1000:.1f} mm, "
-            f"{rotation_error_rad * 180 / 3.141592653589793:.2f} deg"
+            f"{math.degrees(rotation_error_rad):.2f} deg"
         )
 
 

@@ -41,6 +41,7 @@ def handle(args: argparse.Namespace) -> int:
     from rtgrasp_robot.trials.journal import SessionDir
     from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell, go_home
     from rtgrasp_robot.trials.operator import Operator
+    from rtgrasp_robot.trials.plot import plot_success
     from rtgrasp_robot.trials.summary import format_summary
 
     if args.limit is not None and args.limit < 1:
@@ -127,9 +128,10 @@ def handle(args: argparse.Namespace) -> int:
     records = journal.records()
     summary = format_summary(method, records, [o.name for o in objects.objects], placements=5)
     (session.path / "summary.txt").write_text(summary + "\n", encoding="utf-8")
+    chart = plot_success(method, records, [o.name for o in objects.objects], session.path / "summary.png")
     print()
     print(summary)
-    print(f"\nlogs: {session.path}")
+    print(f"\nlogs: {session.path}  (chart: {chart.name})")
     if interrupted:
         print(
             f"\nInterrupted: the robot was stopped and the trial in progress recorded as aborted.\n"

@@ -20,12 +20,16 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.config.loader import load, load_yaml_file, setting
 from rtgrasp_robot.errors import ConfigError, MissingFileError
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.cameras.camera import CropConfig
 
 CALIBRATION_FORMAT = "rtgrasp-calibration/1"
 
@@ -134,10 +138,9 @@ def load_calibration(path: Path, source: str = "<workcell>", key: str = "camera.
     )
 
 
-def check_crop_fits(intrinsics: Intrinsics, crop: object, source: str) -> None:
+def check_crop_fits(intrinsics: Intrinsics, crop: CropConfig, source: str) -> None:
     """Raise :class:`ConfigError` unless the crop box lies inside the image."""
-    u0, v0 = crop.u0_px, crop.v0_px  # type: ignore[attr-defined]
-    w, h = crop.width_px, crop.height_px  # type: ignore[attr-defined]
+    u0, v0, w, h = crop.u0_px, crop.v0_px, crop.width_px, crop.height_px
     if u0 + w > intrinsics.width_px or v0 + h > intrinsics.height_px:
         raise ConfigError(
             source,

@@ -77,7 +77,6 @@ class MotionConfig:
     speed_scale: float = setting(
         0.5, help="fraction of the robot's velocity, acceleration and jerk limits", gt=0.0, le=1.0
     )
-    dt_s: float = setting(0.001, help="trajectory sample period [s] (libfranka runs at 1 kHz)", gt=0.0, le=0.01)
 
 
 @dataclass(frozen=True, kw_only=True)

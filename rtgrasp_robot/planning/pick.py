@@ -87,7 +87,6 @@ class PickSettings:
     grasp_force_n: float = 20.0
     open_width_m: float = 0.08
     speed_scale: float = 0.5
-    dt_s: float = 0.001
 
 
 def _ik_chain(robot: RobotModel, q_home: NDArray, poses: dict[str, NDArray]) -> dict[str, IkSolution]:
@@ -166,7 +165,7 @@ def plan_pick(
     ]
     motions = []
     for (a, qa), (b, qb) in zip(waypoints, waypoints[1:]):
-        trajectory = plan_joint_motion(qa, qb, limits, dt_s=settings.dt_s, name=f"{a}->{b}")
+        trajectory = plan_joint_motion(qa, qb, limits, name=f"{a}->{b}")
         check_limits(trajectory, robot.limits, qa)
         check_workspace(trajectory, robot, envelope)
         motions.append(trajectory)

@@ -10,6 +10,9 @@ from numpy.typing import NDArray
 from rtgrasp_robot.errors import TrajectoryGenerationError
 from rtgrasp_robot.robot.limits import JointLimits
 
+CONTROL_PERIOD_S = 0.001
+"""libfranka's control period: trajectories are sampled at 1 kHz."""
+
 
 @dataclass(frozen=True)
 class JointTrajectory:
@@ -55,7 +58,7 @@ def plan_joint_motion(
     q_goal_rad: NDArray,
     limits: JointLimits,
     *,
-    dt_s: float = 0.001,
+    dt_s: float = CONTROL_PERIOD_S,
     name: str = "motion",
 ) -> JointTrajectory:
     """Plan a rest-to-rest motion with Ruckig within ``limits``.

@@ -72,7 +72,7 @@ class Workcell:
         g, m = self.config.grasp, self.config.motion
         return PickSettings(
             pregrasp_height_m=g.pregrasp_height_m, lift_height_m=g.lift_height_m,
-            grasp_force_n=g.force_n, speed_scale=m.speed_scale, dt_s=m.dt_s,
+            grasp_force_n=g.force_n, speed_scale=m.speed_scale,
         )
 
 
@@ -120,7 +120,7 @@ def go_home(cell: Workcell) -> None:
     if np.max(np.abs(q - home)) <= HOME_TOLERANCE_RAD:
         return
     limits = cell.robot.limits.scaled(cell.config.motion.speed_scale)
-    trajectory = plan_joint_motion(q, home, limits, dt_s=cell.config.motion.dt_s, name="current->home")
+    trajectory = plan_joint_motion(q, home, limits, name="current->home")
     check_limits(trajectory, cell.robot.limits, q)
     check_workspace(trajectory, cell.robot, cell.envelope)
     cell.driver.execute(trajectory)
@@ -139,7 +139,6 @@ class TrialRunner:
         self.cell = cell
         self.session = session
         self.operator = operator
-        self.crop_intrinsics = None
 
     def run(self, trial: TrialSpec) -> O.TrialOutcome:
         """Run one trial and journal it.

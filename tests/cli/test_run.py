@@ -65,6 +65,10 @@ def test_a_mock_run_with_recorded_frames_logs_every_trial(tmp_path, mock_cell, s
     out = capsys.readouterr().out
     assert "geometric" in out and "100.00% (3/3)" in out
     assert (session / "summary.txt").read_text().startswith("Method")
+    import cv2
+
+    chart = cv2.imread(str(session / "summary.png"))
+    assert chart is not None and chart.shape[0] > 300
 
 
 def test_a_depth_hole_at_the_grasp_fails_that_trial_and_the_session_goes_on(tmp_path, mock_cell, household_doc) -> None:
@@ -172,3 +176,10 @@ def test_ctrl_c_stops_the_robot_records_the_abort_and_says_how_to_resume(tmp_pat
     assert main(["run", "--resume", str(session), "--limit", "1"]) == 0
     redone = journal(session)[-1]
     assert redone["trial"] == aborted[0]["trial"] and redone["status"] == "success"
+
+
+def test_the_fr3_runs_with_its_own_limits(tmp_path, screwdriver_objects) -> None:
+    assert main(["run", "--objects", str(screwdriver_objects), "--set", "robot.model=fr3", "--limit", "2", "--logs", str(tmp_path)]) == 0
+    session = only_session(tmp_path)
+    assert json.loads((session / "session.json").read_text())["workcell"]["robot"]["model"] == "fr3"
+    assert [r["status"] for r in journal(session)] == ["success", "success"]

@@ -11,7 +11,13 @@ import pytest
 
 from rtgrasp_robot.config.objects import BoxPart, ObjectSpec, Placement
 from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
-from rtgrasp_robot.errors import DriverNotConnectedError, MotionStoppedError, TrajectoryLimitError, TrajectoryStartError
+from rtgrasp_robot.errors import (
+    DriverNotConnectedError,
+    MotionStoppedError,
+    TrajectoryLimitError,
+    TrajectoryRejectedError,
+    TrajectoryStartError,
+)
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
 from rtgrasp_robot.planning.ik import solve_ik
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
@@ -51,13 +57,19 @@ def test_it_refuses_a_trajectory_that_starts_elsewhere_and_does_not_move(driver,
     np.testing.assert_allclose(driver.q_rad, HOME)
 
 
-def test_it_refuses_a_trajectory_over_the_velocity_limit(driver, robot) -> None:
+def test_it_refuses_a_trajectory_over_the_limits(driver, robot) -> None:
     fast = plan_joint_motion(HOME, GOAL, robot.limits.scaled(1.0))
-    too_fast = JointTrajectory("too fast", 0.0005, fast.q_rad, fast.dq_rad_s, fast.ddq_rad_s2)
+    twice_as_fast = JointTrajectory("too fast", 0.001, fast.q_rad[::2], fast.dq_rad_s[::2], fast.ddq_rad_s2[::2])
     with pytest.raises(TrajectoryLimitError) as info:
-        driver.execute(too_fast)
+        driver.execute(twice_as_fast)
     assert info.value.limit in ("velocity", "acceleration", "jerk")
     np.testing.assert_allclose(driver.q_rad, HOME)
+
+
+def test_it_refuses_a_trajectory_not_sampled_at_1_khz(driver, robot) -> None:
+    slow = plan_joint_motion(HOME, GOAL, robot.limits.scaled(0.5), dt_s=0.002)
+    with pytest.raises(TrajectoryRejectedError, match="1 kHz"):
+        driver.execute(slow)
 
 
 def test_commands_before_connect_are_refused(robot) -> None:

@@ -9,8 +9,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
-from rtgrasp_robot.errors import DriverError, MotionStoppedError
-from rtgrasp_robot.planning.trajectory import JointTrajectory
+from rtgrasp_robot.errors import DriverError, MotionStoppedError, TrajectoryRejectedError
+from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory
 from rtgrasp_robot.planning.validation import check_limits
 from rtgrasp_robot.robot.model import RobotModel
 from rtgrasp_robot.scene import TableScene
@@ -79,6 +79,11 @@ class MockDriver(Driver):
             MotionStoppedError: :meth:`stop` was requested during the motion.
         """
         self._require_connected()
+        if abs(trajectory.dt_s - CONTROL_PERIOD_S) > 1e-12:
+            raise TrajectoryRejectedError(
+                f"trajectory '{trajectory.name}' is sampled every {trajectory.dt_s * 1000:g} ms; "
+                f"the controller runs at 1 kHz, so resample it to dt_s={CONTROL_PERIOD_S}"
+            )
         check_limits(trajectory, self.robot.limits, self._q)
         self._stop.clear()
         start_time = self._time_s
@@ -129,7 +134,7 @@ class MockDriver(Driver):
         import ruckig
 
         dof = len(self._q)
-        otg = ruckig.Ruckig(dof, 0.001)
+        otg = ruckig.Ruckig(dof, CONTROL_PERIOD_S)
         inp = ruckig.InputParameter(dof)
         inp.control_interface = ruckig.ControlInterface.Velocity
         inp.current_position = self._q.tolist()
@@ -144,7 +149,7 @@ class MockDriver(Driver):
         result = otg.calculate(inp, brake)
         if result not in (ruckig.Result.Working, ruckig.Result.Finished):
             raise DriverError(f"could not compute a braking trajectory: {result}")
-        times = np.arange(0.0, brake.duration + 1e-9, 0.001)
+        times = np.arange(0.0, brake.duration + 1e-9, CONTROL_PERIOD_S)
         q = np.array([brake.at_time(t)[0] for t in times])
         start = self._time_s
         self._advance(brake.duration)
