@@ -238,9 +238,6 @@ class DriverError(RtGraspError):
 class DriverNotConnectedError(DriverError):
     """A driver method was called before ``connect()``."""
 
-    def __init__(self, driver: str) -> None:
-        super().__init__(f"{driver} driver is not connected; call .connect() first")
-
 
 class MotionStoppedError(DriverError):
     """A motion was stopped before it finished (e.g. by Ctrl-C).

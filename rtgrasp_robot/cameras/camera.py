@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.config.loader import Tagged, setting
+from rtgrasp_robot.device import Device
 from rtgrasp_robot.errors import CaptureError
 
 if TYPE_CHECKING:
@@ -112,24 +113,10 @@ def crop_frame(frame: Frame, crop: CropConfig, intrinsics: Intrinsics) -> CropVi
     )
 
 
-class Camera(abc.ABC):
+class Camera(Device):
     """An RGB-D camera. Use as a context manager, or call :meth:`connect` first."""
 
-    def __init__(self) -> None:
-        self._connected = False
-
-    @property
-    def is_connected(self) -> bool:
-        """Whether :meth:`connect` has been called (and not :meth:`disconnect`)."""
-        return self._connected
-
-    def connect(self) -> None:
-        """Open the device."""
-        self._connected = True
-
-    def disconnect(self) -> None:
-        """Close the device."""
-        self._connected = False
+    not_connected_error = CaptureError
 
     def prepare(self, trial: TrialSpec) -> None:  # noqa: B027 - optional hook
         """Hook called when a trial starts; file replays use it to pick the trial's frame."""
@@ -141,14 +128,3 @@ class Camera(abc.ABC):
         Raises:
             CaptureError: No frame could be delivered.
         """
-
-    def __enter__(self) -> Camera:
-        self.connect()
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        self.disconnect()
-
-    def _require_connected(self) -> None:
-        if not self._connected:
-            raise CaptureError(f"{type(self).__name__} is not connected; call .connect() first")

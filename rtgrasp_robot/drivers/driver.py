@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.config.loader import Tagged
+from rtgrasp_robot.device import Device
 from rtgrasp_robot.errors import DriverNotConnectedError
 
 if TYPE_CHECKING:
@@ -69,7 +70,7 @@ class GripperEvent:
     success: bool
 
 
-class Driver(abc.ABC):
+class Driver(Device):
     """A Franka arm with its gripper. Use as a context manager, or call :meth:`connect` first.
 
     Drivers check every trajectory against the robot's limits and the measured state before
@@ -81,25 +82,7 @@ class Driver(abc.ABC):
     max_width_m = 0.08
     """The gripper's full opening [m]."""
 
-    def __init__(self) -> None:
-        self._connected = False
-
-    @property
-    def is_connected(self) -> bool:
-        """Whether :meth:`connect` has been called (and not :meth:`disconnect`)."""
-        return self._connected
-
-    def connect(self) -> None:
-        """Open the connection to the robot."""
-        self._connected = True
-
-    def disconnect(self) -> None:
-        """Stop any motion and close the connection."""
-        self._connected = False
-
-    def _require_connected(self) -> None:
-        if not self._connected:
-            raise DriverNotConnectedError(self.name)
+    not_connected_error = DriverNotConnectedError
 
     @property
     @abc.abstractmethod
@@ -146,10 +129,3 @@ class Driver(abc.ABC):
     ) -> GripperEvent:
         """Close on an object with ``force_n`` [N]; succeeds when the final width lies within
         ``[width - epsilon_inner, width + epsilon_outer]`` (libfranka's semantics)."""
-
-    def __enter__(self) -> Driver:
-        self.connect()
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        self.disconnect()
