@@ -1,5 +1,5 @@
 # Two commands on a fresh machine:
-#   make run    a whole grasping session on the built-in mock workcell (no hardware, no weights)
+#   make run    a whole grasping session in the simulated workcell (no hardware, no weights)
 #   make test   the test suite
 # Both create the virtual environment in .venv on first use.
 
@@ -14,7 +14,7 @@ $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet "$(TORCH_SPEC)"
-	$(PY) -m pip install --quiet -e ".[dev]"
+	$(PY) -m pip install --quiet -e ".[sim,dev]"
 	touch $@
 
 install: $(VENV)/.installed

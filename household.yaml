@@ -39,28 +39,14 @@
 #   yaw = rotation of the object frame about table z, |yaw| <= 3.1416.
 #   The 5 placements of an object are distinct (different positions and yaws).
 #
-# Graspability: 23 of 27 objects have a part narrower than 0.075 m across (in some
-# horizontal direction) that a top-down parallel gripper can close on. Deliberately wide
-# objects (realistic failures, wider than the 0.08 m opening in both directions):
-# cereal_box (lying flat), tissue_box, tape_roll (lying flat), small_bowl.
+# Graspability: 25 of 27 objects have a part narrower than 0.075 m across (in some
+# horizontal direction) that a top-down parallel gripper can close on. Two are wider than the
+# 0.08 m opening in every direction at their body, as real ones are: red_mug (its handle is
+# the way to hold it) and small_bowl (its rim).
 # Thin flat items (scissors, spoon, spatula) use 6-12 mm thickness because every part
 # size must exceed 5 mm.
 
 objects:
-  - name: red_mug
-    category: mug
-    instruction: "Pick up the red mug by its handle."
-    mass_kg: 0.32
-    rgba: [0.80, 0.10, 0.10, 1.00]
-    shape:
-      - {type: cylinder, radius: 0.04, height: 0.1, pos: [0.0, 0.0, 0.05]}
-      - {type: box, size: [0.018, 0.012, 0.065], pos: [0.049, 0.0, 0.0525]}
-    placements:
-      - {x: 0.102, y: 0.062, yaw: -1.20}
-      - {x: 0.049, y: -0.062, yaw: -2.36}
-      - {x: -0.093, y: 0.088, yaw: 0.74}
-      - {x: 0.014, y: 0.049, yaw: 2.78}
-      - {x: -0.088, y: -0.021, yaw: 1.66}
   - name: blue_cup
     category: cup
     instruction: "Grasp the blue plastic cup around its middle."
@@ -89,6 +75,20 @@ objects:
       - {x: 0.065, y: -0.071, yaw: 1.63}
       - {x: 0.106, y: 0.025, yaw: -0.54}
       - {x: -0.076, y: 0.054, yaw: -2.52}
+  - name: red_mug
+    category: mug
+    instruction: "Pick up the red mug by its handle."
+    mass_kg: 0.32
+    rgba: [0.80, 0.10, 0.10, 1.00]
+    shape:
+      - {type: cylinder, radius: 0.04, height: 0.1, pos: [0.0, 0.0, 0.05]}
+      - {type: box, size: [0.018, 0.012, 0.065], pos: [0.049, 0.0, 0.0525]}
+    placements:
+      - {x: 0.102, y: 0.062, yaw: -1.20}
+      - {x: 0.049, y: -0.062, yaw: -2.36}
+      - {x: -0.093, y: 0.088, yaw: 0.74}
+      - {x: 0.014, y: 0.049, yaw: 2.78}
+      - {x: -0.088, y: -0.021, yaw: 1.66}
   - name: screwdriver
     category: screwdriver
     instruction: "Grasp the screwdriver by its handle, never the tip."
@@ -235,26 +235,26 @@ objects:
       - {x: -0.039, y: 0.014, yaw: 1.44}
       - {x: -0.003, y: 0.079, yaw: -2.13}
       - {x: 0.096, y: 0.103, yaw: -0.97}
-  - name: cereal_box
+  - name: juice_box
     category: box
-    instruction: "Pick up the cereal box lying flat on the table."
-    mass_kg: 0.35
+    instruction: "Pick up the juice carton standing on the table."
+    mass_kg: 0.22
     rgba: [0.85, 0.20, 0.35, 1.00]
     shape:
-      - {type: box, size: [0.2, 0.14, 0.05], pos: [0.0, 0.0, 0.025]}
+      - {type: box, size: [0.063, 0.04, 0.105], pos: [0.0, 0.0, 0.0525]}
     placements:
       - {x: -0.040, y: 0.097, yaw: -0.04}
       - {x: -0.029, y: 0.023, yaw: -1.30}
       - {x: 0.063, y: -0.046, yaw: 3.04}
       - {x: 0.100, y: 0.074, yaw: -2.01}
       - {x: -0.090, y: -0.015, yaw: 1.38}
-  - name: tissue_box
+  - name: tissue_pack
     category: box
-    instruction: "Lift the tissue box."
-    mass_kg: 0.2
+    instruction: "Lift the pocket pack of tissues."
+    mass_kg: 0.03
     rgba: [0.55, 0.82, 0.62, 1.00]
     shape:
-      - {type: box, size: [0.2, 0.11, 0.09], pos: [0.0, 0.0, 0.045]}
+      - {type: box, size: [0.105, 0.053, 0.025], pos: [0.0, 0.0, 0.0125]}
     placements:
       - {x: -0.079, y: -0.101, yaw: 2.93}
       - {x: -0.039, y: 0.020, yaw: -2.75}
@@ -396,7 +396,7 @@ objects:
     mass_kg: 0.12
     rgba: [0.90, 0.82, 0.62, 1.00]
     shape:
-      - {type: cylinder, radius: 0.048, height: 0.048, pos: [0.0, 0.0, 0.024]}
+      - {type: cylinder, radius: 0.033, height: 0.024, pos: [0.0, 0.0, 0.012]}
     placements:
       - {x: -0.083, y: 0.021, yaw: 2.20}
       - {x: 0.007, y: -0.021, yaw: 1.35}

@@ -1,11 +1,11 @@
 """Per-trial time outside robot motion, by stage: capture, predict, deproject, plan, log.
 
-Runs trials of the built-in mock workcell with the driver executing instantly
-(``driver.time_scale=0``), so what is left is the controller's own overhead. It also times, in
-the same run, logging a trial's joint trajectories with per-sample ``log`` calls against the
-columnar ``send_columns`` the recorder uses.
+Runs trials of the built-in simulated workcell. ``execute`` (the simulated motion and its
+physics, which on hardware is robot time) is reported apart from the overhead. In the same run
+it times two baselines: ray-casting every pixel against the kinematic world's windowed render,
+and logging a joint trajectory with per-sample ``log`` calls against ``send_columns``.
 
-    .venv/bin/python benchmarks/trial_overhead.py [--trials N] [--objects FILE]
+    .venv/bin/python benchmarks/trial_overhead.py [--trials N] [--world mujoco|kinematic]
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ from rtgrasp_robot.trials.operator import Operator
 STAGES = ("capture", "predict", "deproject", "plan", "log")
 
 
-def percentile(values: list[float], q: float) -> float:
-    return float(np.percentile(np.array(values), q))
+def ms(values: list[float], q: float | None = None) -> float:
+    return 1000 * (statistics.median(values) if q is None else float(np.percentile(values, q)))
 
 
 def time_logging_styles(q_rad: np.ndarray, repeats: int) -> tuple[float, float]:
@@ -65,17 +65,16 @@ def time_logging_styles(q_rad: np.ndarray, repeats: int) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=40)
+    parser.add_argument("--world", default="mujoco", choices=["mujoco", "kinematic"])
     parser.add_argument("--objects", type=Path, default=PROJECT_ROOT / "household.yaml")
     args = parser.parse_args()
 
-    config = load_workcell({"driver": {"type": "mock", "time_scale": 0.0}}, "<benchmark>")
+    config = load_workcell({"driver": {"type": "mock", "time_scale": 0.0, "world": {"type": args.world}}}, "<benchmark>")
     cell = build_workcell(config, "<benchmark>")
     trials = all_trials(load_objects(args.objects))
     step = max(1, len(trials) // args.trials)
     chosen = trials[::step][: args.trials]
-    durations: dict[str, list[float]] = {s: [] for s in STAGES}
-    executed = 0
-    first_plan_q = None
+    durations: dict[str, list[float]] = {s: [] for s in STAGES + ("execute",)}
     with tempfile.TemporaryDirectory() as tmp:
         session = SessionDir.create(Path(tmp), "bench", {})
         runner = TrialRunner(cell, session, Operator(assume_yes=True, say=lambda text: None))
@@ -85,34 +84,41 @@ def main() -> None:
             for trial in chosen:
                 outcome = runner.run(trial)
                 if "execute" not in outcome.durations_s:
-                    continue  # stopped before motion (e.g. no_grasp): not a full trial
-                executed += 1
-                for stage in STAGES:
+                    continue  # stopped before motion (no_grasp): not a full trial
+                for stage in durations:
                     durations[stage].append(outcome.durations_s.get(stage, 0.0))
-        records = session.journal.records()
-    print(f"trial overhead outside robot motion, {executed} full trials of {len(chosen)} "
-          f"({args.objects.name}, every {step}th trial), mock driver at time_scale=0")
+    n = len(durations["plan"])
+    print(f"trial time by stage, {n} full trials of {len(chosen)} ({args.objects.name}, every {step}th), "
+          f"{args.world} world, mock driver at time_scale=0")
     print(f"{'stage':<10} {'median ms':>10} {'p95 ms':>8}")
-    totals = [sum(durations[s][i] for s in STAGES) for i in range(executed)]
     for stage in STAGES:
-        print(f"{stage:<10} {1000 * statistics.median(durations[stage]):>10.1f} {1000 * percentile(durations[stage], 95):>8.1f}")
-    print(f"{'total':<10} {1000 * statistics.median(totals):>10.1f} {1000 * percentile(totals, 95):>8.1f}")
+        print(f"{stage:<10} {ms(durations[stage]):>10.1f} {ms(durations[stage], 95):>8.1f}")
+    totals = [sum(durations[s][i] for s in STAGES) for i in range(n)]
+    print(f"{'overhead':<10} {ms(totals):>10.1f} {ms(totals, 95):>8.1f}")
+    print(f"{'execute':<10} {ms(durations['execute']):>10.1f} {ms(durations['execute'], 95):>8.1f}   (simulated motion and physics)")
 
-    camera = cell.camera
-    obj = chosen[0].obj
-    cell.scene.place(obj, chosen[0].placement)
+    obj, placement = chosen[0].obj, chosen[0].placement
+    home_tcp = cell.robot.fk(np.array(config.robot.home_q_rad))
+    cell.world.place(obj, placement, home_tcp, 0.08)
+    renders = []
+    for _ in range(10):
+        start = time.perf_counter()
+        cell.world.render(cell.calibration)
+        renders.append(time.perf_counter() - start)
+    print(f"\n{args.world} render of one 1280x720 RGB-D frame: {ms(renders):.1f} ms median of 10")
+
+    kinematic = build_workcell(load_workcell({"driver": {"world": {"type": "kinematic"}}}, "<benchmark>"), "<benchmark>")
+    kinematic.world.place(obj, placement, home_tcp, 0.08)
     full, windowed = [], []
-    with camera:
-        for _ in range(5):
-            start = time.perf_counter()
-            camera._encode(*cell.scene.render(camera._origin_base, camera._dirs_base))
-            full.append(time.perf_counter() - start)
-            start = time.perf_counter()
-            camera.capture()
-            windowed.append(time.perf_counter() - start)
-    print(f"\nsynthetic capture of '{obj.name}', 1280x720 (median of 5):")
-    print(f"  ray-cast every pixel      {1000 * statistics.median(full):8.1f} ms")
-    print(f"  cached table + object box {1000 * statistics.median(windowed):8.1f} ms")
+    for _ in range(5):
+        start = time.perf_counter()
+        kinematic.world.render_full(kinematic.calibration)
+        full.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        kinematic.world.render(kinematic.calibration)
+        windowed.append(time.perf_counter() - start)
+    print(f"kinematic render of '{obj.name}' (median of 5): ray-cast every pixel {ms(full):.1f} ms, "
+          f"cached table + object box {ms(windowed):.1f} ms")
 
     from rtgrasp_robot.planning.trajectory import plan_joint_motion
 

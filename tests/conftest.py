@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 REPO = Path(__file__).resolve().parents[1]
 HOUSEHOLD = REPO / "household.yaml"
 
@@ -46,28 +48,44 @@ def screwdriver_objects(tmp_path: Path, household_doc: dict) -> Path:
     return write_objects(tmp_path / "screwdriver.yaml", household_doc, ["screwdriver"])
 
 
-@pytest.fixture(scope="session")
-def mock_cell():
-    """The built-in mock workcell, built once."""
+def build_cell(world: str):
     from rtgrasp_robot.config.workcell import load_workcell
     from rtgrasp_robot.trials.loop import build_workcell
 
-    return build_workcell(load_workcell({}, "<test>"), "<test>")
+    return build_workcell(load_workcell({"driver": {"world": {"type": world}}}, "<test>"), "<test>")
+
+
+@pytest.fixture(scope="session")
+def sim_cell():
+    """The built-in simulated workcell (MuJoCo world), built once."""
+    return build_cell("mujoco")
+
+
+@pytest.fixture(scope="session")
+def kinematic_cell():
+    """The simulated workcell with the kinematic world, built once."""
+    return build_cell("kinematic")
+
+
+def place(cell, obj, placement) -> None:
+    """Put an object in the cell's world with the hand at home, out of the camera's view."""
+    import numpy as np
+
+    cell.world.place(obj, placement, cell.robot.fk(np.array(cell.config.robot.home_q_rad)), 0.08)
 
 
 def record_frames(cell, objects_path: Path, folder: Path, count: int) -> list[str]:
-    """Render the first ``count`` trials of an object file with the synthetic camera into a
+    """Render the first ``count`` trials of an object file with the cell's sim camera into a
     ``files``-camera folder. Returns the trial ids."""
     from rtgrasp_robot.cameras.files.files_camera import write_frame
     from rtgrasp_robot.config.objects import load_objects
     from rtgrasp_robot.trials.loop import all_trials
 
     trials = all_trials(load_objects(objects_path))[:count]
-    cell.camera.connect()
-    for trial in trials:
-        cell.scene.place(trial.obj, trial.placement)
-        write_frame(folder / trial.trial_id, cell.camera.capture())
-    cell.scene.clear()
+    with cell.camera as camera:
+        for trial in trials:
+            place(cell, trial.obj, trial.placement)
+            write_frame(folder / trial.trial_id, camera.capture())
     return [t.trial_id for t in trials]
 
 

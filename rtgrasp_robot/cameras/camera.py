@@ -34,7 +34,7 @@ class CameraConfig(Tagged):
 
     kind = "camera"
     calibration: str = setting(
-        "calibration/mock.yaml", help="calibration file with intrinsics and base_T_camera"
+        "calibration/sim.yaml", help="calibration file with intrinsics and base_T_camera"
     )
     crop: CropConfig = field(default_factory=CropConfig)
 

@@ -14,11 +14,11 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser = verbs.add_parser(
         "run",
         help="run a grasping session: every object of the object file in each of its placements",
-        description="Run a grasping session. Without --config it runs the built-in mock workcell "
-        "(mock driver, synthetic camera, geometric predictor), which needs no hardware.",
+        description="Run a grasping session. Without --config it runs the built-in simulated workcell "
+        "(MuJoCo world, sim camera, mock driver, geometric predictor), which needs no hardware.",
     )
     parser.add_argument("--objects", type=Path, metavar="FILE", help="object file, e.g. household.yaml (required unless --resume)")
-    parser.add_argument("--config", type=Path, metavar="FILE", help="workcell YAML (default: the built-in mock workcell)")
+    parser.add_argument("--config", type=Path, metavar="FILE", help="workcell YAML (default: the built-in simulated workcell)")
     parser.add_argument("--driver", metavar="NAME", help="driver backend (overrides driver.type)")
     parser.add_argument("--camera", metavar="NAME", help="camera backend (overrides camera.type)")
     parser.add_argument("--predictor", metavar="NAME", help="predictor backend (overrides predictor.type)")

@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 CALIBRATION_FORMAT = "rtgrasp-calibration/1"
 
 HOW_TO_MAKE = (
-    "Write one in the format of calibration/README.md (calibration/mock.yaml is an example), "
+    "Write one in the format of calibration/README.md (calibration/sim.yaml is an example), "
     "or set camera.calibration in the workcell file to an existing calibration."
 )
 

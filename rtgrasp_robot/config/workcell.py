@@ -1,6 +1,6 @@
 """The workcell: one YAML file that describes robot, camera, driver, predictor and safety.
 
-Every key has a default that describes the mock workcell that runs on any machine, so a workcell
+Every key has a default that describes the simulated workcell that runs on any machine, so a workcell
 file only lists what differs. ``rtgrasp-robot run --config FILE`` selects a file; flags such as
 ``--driver`` and ``--set KEY=VALUE`` override single values on top of it.
 
@@ -19,7 +19,7 @@ from typing import Any, Literal
 import yaml
 
 from rtgrasp_robot.cameras import CameraConfig
-from rtgrasp_robot.cameras.synthetic.config_synthetic import SyntheticCameraConfig
+from rtgrasp_robot.cameras.sim.config_sim import SimCameraConfig
 from rtgrasp_robot.config.loader import load, load_yaml_file, setting, to_plain
 from rtgrasp_robot.drivers import DriverConfig
 from rtgrasp_robot.drivers.mock.config_mock import MockDriverConfig
@@ -86,10 +86,10 @@ class GraspConfig:
     pregrasp_height_m: float = setting(0.10, help="pre-grasp height above the grasp [m]", gt=0.0, le=0.3)
     lift_height_m: float = setting(0.15, help="lift height after closing [m]", gt=0.0, le=0.4)
     depth_below_top_m: float = setting(
-        0.02, help="how far below the measured top surface the TCP closes [m]", ge=0.0, le=0.1
+        0.035, help="how far below the measured top surface the TCP closes, at most half the object's height [m]", ge=0.0, le=0.1
     )
     min_tcp_height_m: float = setting(
-        0.015, help="lowest TCP height above the table [m]", ge=0.0, le=0.1
+        0.006, help="lowest TCP height above the table [m]; the pads reach 5 mm below the TCP", ge=0.0, le=0.1
     )
     depth_window_px: int = setting(
         4, help="radius of the window for the median grasp depth [px]", ge=1, le=50
@@ -98,15 +98,19 @@ class GraspConfig:
     success_min_width_m: float = setting(
         0.003, help="finger width after the lift above which the object is held [m]", ge=0.0, le=0.08
     )
+    hold_s: float = setting(1.0, help="pause at the lift height before judging the outcome [s]", ge=0.0, le=10.0)
+    min_lift_m: float = setting(
+        0.05, help="in simulation: how far above its rest height the object must be, after the hold [m]", gt=0.0, le=0.4
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
 class WorkcellConfig:
     """The whole workcell."""
 
-    name: str = setting("mock", help="workcell name, recorded in every session")
+    name: str = setting("sim", help="workcell name, recorded in every session")
     robot: RobotConfig = field(default_factory=RobotConfig)
-    camera: CameraConfig = field(default_factory=SyntheticCameraConfig)
+    camera: CameraConfig = field(default_factory=SimCameraConfig)
     driver: DriverConfig = field(default_factory=MockDriverConfig)
     predictor: PredictorConfig = field(default_factory=GeometricPredictorConfig)
     table: TableConfig = field(default_factory=TableConfig)
@@ -167,7 +171,7 @@ def build_raw(config_path: Path | None, overrides: list[str], backends: dict[str
     """Merge a workcell file and command-line overrides into raw data.
 
     Args:
-        config_path: A workcell YAML, or ``None`` for the built-in mock workcell.
+        config_path: A workcell YAML, or ``None`` for the built-in simulated workcell.
         overrides: ``KEY=VALUE`` strings from ``--set``.
         backends: Section name to backend name from ``--driver``/``--camera``/``--predictor``
             (``None`` values are ignored).

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,7 +15,7 @@ from rtgrasp_robot.errors import DriverNotConnectedError
 
 if TYPE_CHECKING:
     from rtgrasp_robot.planning.trajectory import JointTrajectory
-    from rtgrasp_robot.scene import TableScene
+    from rtgrasp_robot.sim import World
     from rtgrasp_robot.trials.context import BuildContext
 
 
@@ -29,7 +29,7 @@ class DriverConfig(Tagged):
         """Build the driver this config describes."""
         raise NotImplementedError
 
-    def make_scene(self, context_without_scene: Any) -> TableScene | None:
+    def make_world(self, context_without_world: BuildContext) -> World | None:
         """The simulated world this driver acts in, or ``None`` for real hardware."""
         return None
 
@@ -112,6 +112,10 @@ class Driver(Device):
     @abc.abstractmethod
     def stop(self) -> ExecutionRecord | None:
         """Bring the arm to rest within its limits, from wherever it is."""
+
+    @abc.abstractmethod
+    def wait(self, duration_s: float) -> None:
+        """Hold still for ``duration_s`` [s]."""
 
     @abc.abstractmethod
     def gripper_move(self, width_m: float, speed_m_s: float = 0.1) -> GripperEvent:

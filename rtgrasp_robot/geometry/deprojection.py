@@ -106,6 +106,7 @@ def deproject_grasp(
     depth_window_px: int = 4,
     depth_below_top_m: float = 0.0,
     min_tcp_z_m: float = -math.inf,
+    table_z_m: float | None = None,
 ) -> GraspTarget:
     """Deproject a crop grasp into a top-down TCP pose.
 
@@ -117,8 +118,12 @@ def deproject_grasp(
         intrinsics: The crop's intrinsics.
         base_T_camera: Camera pose in the base frame.
         depth_window_px: Radius of the median window [px].
-        depth_below_top_m: The TCP closes this far below the measured surface [m].
+        depth_below_top_m: The TCP closes this far below the measured surface [m], but
+            never below half the surface's height above the table (when ``table_z_m`` is
+            given): fingers closing below an object's middle squeeze a round object upwards
+            out of the hand.
         min_tcp_z_m: Lowest allowed TCP height in the base frame [m].
+        table_z_m: Height of the table top in the base frame [m].
 
     Returns:
         The grasp target.
@@ -143,7 +148,8 @@ def deproject_grasp(
     yaw = math.atan2(axis_point[1] - surface[1], axis_point[0] - surface[0])
 
     tcp = surface.copy()
-    tcp[2] = max(surface[2] - depth_below_top_m, min_tcp_z_m)
+    half_height = -math.inf if table_z_m is None else (surface[2] + table_z_m) / 2
+    tcp[2] = max(surface[2] - depth_below_top_m, half_height, min_tcp_z_m)
     return GraspTarget(
         base_T_grasp=make_transform(top_down_rotation(yaw), tcp),
         surface_point_base_m=surface,

@@ -1,4 +1,4 @@
-"""The pick sequence: home -> pre-grasp -> grasp -> close -> lift -> home -> open.
+"""The pick sequence: home -> pre-grasp -> grasp -> close -> lift -> hold -> home -> open.
 
 :func:`plan_pick` returns a :class:`PickPlan` whose every motion has already passed
 :func:`~rtgrasp_robot.planning.validation.check_limits` and
@@ -44,7 +44,18 @@ class GripperStep:
     force_n: float = 0.0
 
 
-Step = MoveStep | GripperStep
+@dataclass(frozen=True)
+class WaitStep:
+    """Hold still (at the lift, so the outcome can be judged on a held object).
+
+    Attributes:
+        duration_s: How long [s].
+    """
+
+    duration_s: float
+
+
+Step = MoveStep | GripperStep | WaitStep
 
 
 @dataclass(frozen=True)
@@ -86,6 +97,7 @@ class PickSettings:
     lift_height_m: float = 0.15
     grasp_force_n: float = 20.0
     open_width_m: float = 0.08
+    hold_s: float = 1.0
     speed_scale: float = 0.5
 
 
@@ -174,6 +186,7 @@ def plan_pick(
         MoveStep(motions[1]),
         GripperStep("grasp", 0.0, settings.grasp_force_n),
         MoveStep(motions[2]),
+        WaitStep(settings.hold_s),
         MoveStep(motions[3]),
         GripperStep("open", settings.open_width_m),
     )

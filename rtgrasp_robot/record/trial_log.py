@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from rtgrasp_robot.planning.pick import PickPlan
     from rtgrasp_robot.predictors.predictor import GraspPrediction
     from rtgrasp_robot.robot.model import RobotModel
+    from rtgrasp_robot.sim.world import LiftEvidence
 
 FINGER_LENGTH_M = 0.05
 GRASP_COLOR = (255, 60, 200)
@@ -173,6 +174,7 @@ class TrialLog:
         self._trial_time()
         if records:
             t0 = records[0].robot_time_s[0]
+            self._robot_t0 = float(t0)
             times = np.concatenate([r.robot_time_s for r in records]) - t0
             self._send_q(E.EXECUTED_Q, times, np.concatenate([r.q_rad for r in records]))
         else:
@@ -189,6 +191,30 @@ class TrialLog:
                 indexes=[rr.TimeColumn(E.ROBOT_TIME, duration=t)],
                 columns=rr.Scalars.columns(scalars=np.array(widths)),
             )
+
+    def object_pose(self, base_T_object: np.ndarray | None, name: str) -> None:
+        """Log the simulated object's ground-truth pose (the frame at the table under it)."""
+        rr = _rr()
+        self._trial_time()
+        if base_T_object is None:
+            return
+        T = base_T_object
+        self.rec.log(E.OBJECT, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), rr.TransformAxes3D(0.04))
+        self.rec.log(E.OBJECT, rr.AnyValues(object=name))
+
+    def world_evidence(self, evidence: LiftEvidence) -> None:
+        """Log the object's height above its rest height over robot time: the physical evidence."""
+        rr = _rr()
+        self._trial_time()
+        if evidence.times_s:
+            t0 = self._robot_t0 if self._robot_t0 is not None else evidence.times_s[0]
+            self.rec.send_columns(
+                E.LIFT,
+                indexes=[rr.TimeColumn(E.ROBOT_TIME, duration=np.array(evidence.times_s) - t0)],
+                columns=rr.Scalars.columns(scalars=np.array(evidence.lift_m)),
+            )
+        if evidence.collision:
+            self.rec.log(E.EVENTS, rr.TextLog(f"collision: {evidence.collision}", level=rr.TextLogLevel.WARN))
 
     def _send_q(self, entity: str, times_s: np.ndarray, q_rad: np.ndarray) -> None:
         rr = _rr()

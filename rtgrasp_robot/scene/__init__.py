@@ -1,7 +1,6 @@
-"""The mock workcell's world: a table and the current object, known exactly.
+"""Exact primitive geometry of a table with one object: ray casting and point containment.
 
-The ``synthetic`` camera renders it and the ``mock`` driver's gripper closes on it, so a
-session on the mock workcell needs no hardware and no operator.
+The ``kinematic`` world (:mod:`rtgrasp_robot.sim.kinematic`) is built on it.
 """
 
 from rtgrasp_robot.scene.table_scene import PlacedPart, TableScene

@@ -10,7 +10,7 @@ if TYPE_CHECKING:
     from rtgrasp_robot.config.objects import ObjectSpec, Placement
     from rtgrasp_robot.config.workcell import WorkcellConfig
     from rtgrasp_robot.robot.model import RobotModel
-    from rtgrasp_robot.scene import TableScene
+    from rtgrasp_robot.sim import World
 
 
 @dataclass(frozen=True)
@@ -21,13 +21,13 @@ class BuildContext:
         workcell: The validated workcell.
         calibration: The camera calibration it names.
         robot: The kinematic model and limits of the arm.
-        scene: The mock workcell's world, when the driver simulates one; ``None`` on hardware.
+        world: The simulated world, when the driver acts in one; ``None`` on hardware.
     """
 
     workcell: WorkcellConfig
     calibration: Calibration
     robot: RobotModel
-    scene: TableScene | None
+    world: World | None
 
 
 @dataclass(frozen=True)

@@ -29,13 +29,13 @@ from rtgrasp_robot.errors import (
     UnreachableError,
 )
 from rtgrasp_robot.geometry.deprojection import deproject_grasp
-from rtgrasp_robot.planning.pick import GripperStep, MoveStep, PickPlan, PickSettings, plan_pick
+from rtgrasp_robot.planning.pick import MoveStep, PickPlan, PickSettings, WaitStep, plan_pick
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
 from rtgrasp_robot.planning.validation import SafetyEnvelope, check_limits, check_workspace
 from rtgrasp_robot.predictors.predictor import GraspPredictor, Observation
 from rtgrasp_robot.record.trial_log import TrialLog
 from rtgrasp_robot.robot.model import RobotModel, load_robot
-from rtgrasp_robot.scene import TableScene
+from rtgrasp_robot.sim import World
 from rtgrasp_robot.trials import outcome as O
 from rtgrasp_robot.trials.context import BuildContext, TrialSpec
 from rtgrasp_robot.trials.journal import SessionDir, now_iso
@@ -52,7 +52,7 @@ class Workcell:
     config: WorkcellConfig
     calibration: Calibration
     robot: RobotModel
-    scene: TableScene | None
+    world: World | None
     camera: Camera
     driver: Driver
     predictor: GraspPredictor
@@ -72,7 +72,7 @@ class Workcell:
         g, m = self.config.grasp, self.config.motion
         return PickSettings(
             pregrasp_height_m=g.pregrasp_height_m, lift_height_m=g.lift_height_m,
-            grasp_force_n=g.force_n, speed_scale=m.speed_scale,
+            grasp_force_n=g.force_n, hold_s=g.hold_s, speed_scale=m.speed_scale,
         )
 
 
@@ -86,10 +86,10 @@ def build_workcell(config: WorkcellConfig, source: str) -> Workcell:
     check_crop_fits(calibration.intrinsics, config.camera.crop, source)
     robot = load_robot(config.robot.model)
     partial = BuildContext(config, calibration, robot, None)
-    scene = config.driver.make_scene(partial)
-    context = BuildContext(config, calibration, robot, scene)
+    world = config.driver.make_world(partial)
+    context = BuildContext(config, calibration, robot, world)
     return Workcell(
-        config=config, calibration=calibration, robot=robot, scene=scene,
+        config=config, calibration=calibration, robot=robot, world=world,
         camera=config.camera.make(context), driver=config.driver.make(context),
         predictor=config.predictor.make(context),
     )
@@ -199,8 +199,8 @@ class TrialRunner:
     def _run(self, trial: TrialSpec, log: TrialLog, watch: _Stopwatch, state: dict[str, Any]) -> O.TrialOutcome:
         cell = self.cell
         cfg = cell.config
-        if cell.scene is not None:
-            cell.scene.place(trial.obj, trial.placement)
+        if cell.world is not None:
+            cell.world.place(trial.obj, trial.placement, cell.robot.fk(cell.driver.q_rad), cell.driver.gripper_width_m)
         else:
             self.operator.place(trial)
 
@@ -213,6 +213,8 @@ class TrialRunner:
                 return O.TrialOutcome(O.FAILURE, O.CAPTURE_FAILED, str(err))
         with watch.stage("log"):
             log.camera(cell.calibration, crop)
+            if cell.world is not None:
+                log.object_pose(cell.world.object_pose(), trial.obj.name)
             log.capture(crop)
             log.phase("captured")
 
@@ -241,6 +243,7 @@ class TrialRunner:
                     depth_window_px=cfg.grasp.depth_window_px,
                     depth_below_top_m=cfg.grasp.depth_below_top_m,
                     min_tcp_z_m=cfg.table.origin_m[2] + cfg.grasp.min_tcp_height_m,
+                    table_z_m=cfg.table.origin_m[2],
                 )
             except NoDepthError as err:
                 return O.TrialOutcome(O.FAILURE, O.NO_DEPTH, str(err), prediction=predicted)
@@ -261,53 +264,58 @@ class TrialRunner:
 
         with watch.stage("execute"):
             try:
-                width_after_lift = self._execute(plan, state)
+                evidence = self._execute(plan, state)
             except (DriverError, TrajectoryRejectedError) as err:
                 return O.TrialOutcome(O.FAILURE, O.DRIVER_ERROR, str(err), prediction=predicted, grasp_base=grasp_base)
         with watch.stage("log"):
             log.executed(state["records"], state["gripper"])
             state["executed_logged"] = True
+            if cell.world is not None:
+                log.world_evidence(cell.world.evidence)
             log.phase("executed")
 
-        held = width_after_lift > cfg.grasp.success_min_width_m
-        note = getattr(cell.driver, "last_grasp_note", "")
-        if not held:
-            detail = f"gripper width after the lift is {width_after_lift * 1000:.1f} mm"
-            detail += f"; {note}" if note else ""
-            return O.TrialOutcome(O.FAILURE, O.EMPTY_GRASP, detail, width_after_lift, predicted, grasp_base)
-        if cell.scene is None and not self.operator.confirm(f"Was '{trial.obj.name}' lifted?"):
-            return O.TrialOutcome(O.FAILURE, O.OPERATOR_REJECTED, "the operator saw no lift", width_after_lift, predicted, grasp_base)
-        return O.TrialOutcome(
-            O.SUCCESS, O.LIFTED, f"held at {width_after_lift * 1000:.1f} mm after the lift", width_after_lift, predicted, grasp_base
-        )
+        width = evidence["width_after_lift_m"]
+        if cell.world is not None:
+            status, reason, detail = O.judge_simulated(
+                lift_at_end_m=evidence["lift_at_end_m"],
+                lift_after_hold_m=evidence["lift_after_hold_m"],
+                width_after_close_m=evidence["width_after_close_m"],
+                collision=cell.world.evidence.collision,
+                min_lift_m=cfg.grasp.min_lift_m,
+                min_width_m=cfg.grasp.success_min_width_m,
+            )
+            return O.TrialOutcome(status, reason, detail, width, predicted, grasp_base)
+        if width <= cfg.grasp.success_min_width_m:
+            detail = f"gripper width after the lift is {width * 1000:.1f} mm: nothing between the fingers"
+            return O.TrialOutcome(O.FAILURE, O.MISSED, detail, width, predicted, grasp_base)
+        if not self.operator.confirm(f"Was '{trial.obj.name}' lifted?"):
+            return O.TrialOutcome(O.FAILURE, O.OPERATOR_REJECTED, "the operator saw no lift", width, predicted, grasp_base)
+        return O.TrialOutcome(O.SUCCESS, O.LIFTED, f"held at {width * 1000:.1f} mm after the lift", width, predicted, grasp_base)
 
-    def _execute(self, plan: PickPlan, state: dict[str, Any]) -> float:
+    def _execute(self, plan: PickPlan, state: dict[str, Any]) -> dict[str, float]:
+        """Run the plan's steps; returns the widths and lifts the outcome is judged on."""
         driver = self.cell.driver
+        world = self.cell.world
         records: list[ExecutionRecord] = state["records"]
         gripper: list[GripperEvent] = state["gripper"]
-        width_after_lift = math.nan
+        evidence = {"width_after_close_m": math.nan, "width_after_lift_m": math.nan, "lift_at_end_m": math.nan, "lift_after_hold_m": math.nan}
+
+        def lift() -> float:
+            value = world.object_lift_m() if world is not None else None
+            return math.nan if value is None else value
+
         for step in plan.steps:
             if isinstance(step, MoveStep):
                 records.append(driver.execute(step.trajectory))
                 if step.trajectory.name.endswith("->lift"):
-                    width_after_lift = driver.gripper_width_m
-            elif isinstance(step, GripperStep) and step.action == "grasp":
+                    evidence["width_after_lift_m"] = driver.gripper_width_m
+                    evidence["lift_at_end_m"] = lift()
+            elif isinstance(step, WaitStep):
+                driver.wait(step.duration_s)
+                evidence["lift_after_hold_m"] = lift()
+            elif step.action == "grasp":
                 gripper.append(driver.gripper_grasp(step.width_m, step.force_n))
+                evidence["width_after_close_m"] = gripper[-1].width_m
             else:
                 gripper.append(driver.gripper_move(step.width_m))
-        return width_after_lift
-
-
-def run_trials(
-    runner: TrialRunner,
-    trials: list[TrialSpec],
-    *,
-    on_result: Callable[[TrialSpec, O.TrialOutcome], None] = lambda trial, outcome: None,
-) -> list[O.TrialOutcome]:
-    """Run trials in order, reporting each result."""
-    outcomes = []
-    for trial in trials:
-        outcome = runner.run(trial)
-        outcomes.append(outcome)
-        on_result(trial, outcome)
-    return outcomes
+        return evidence

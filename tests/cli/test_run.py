@@ -34,9 +34,9 @@ def journal(session: Path) -> list[dict]:
     return [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
 
 
-def test_a_mock_run_with_recorded_frames_logs_every_trial(tmp_path, mock_cell, screwdriver_objects, capsys) -> None:
+def test_a_mock_run_with_recorded_frames_logs_every_trial(tmp_path, sim_cell, screwdriver_objects, capsys) -> None:
     frames = tmp_path / "frames"
-    trial_ids = record_frames(mock_cell, screwdriver_objects, frames, 3)
+    trial_ids = record_frames(sim_cell, screwdriver_objects, frames, 3)
     rc = main([
         "run", "--objects", str(screwdriver_objects), "--camera", "files", "--set", f"camera.folder={frames}",
         "--limit", "3", "--logs", str(tmp_path / "logs"),
@@ -71,7 +71,7 @@ def test_a_mock_run_with_recorded_frames_logs_every_trial(tmp_path, mock_cell, s
     assert chart is not None and chart.shape[0] > 300
 
 
-def test_a_depth_hole_at_the_grasp_fails_that_trial_and_the_session_goes_on(tmp_path, mock_cell, household_doc) -> None:
+def test_a_depth_hole_at_the_grasp_fails_that_trial_and_the_session_goes_on(tmp_path, sim_cell, household_doc) -> None:
     import cv2
 
     from tests.conftest import write_objects
@@ -80,11 +80,11 @@ def test_a_depth_hole_at_the_grasp_fails_that_trial_and_the_session_goes_on(tmp_
     # where it was: on pixels with no depth.
     objects = write_objects(tmp_path / "box.yaml", household_doc, ["toothpaste_box"])
     frames = tmp_path / "frames"
-    first, second = record_frames(mock_cell, objects, frames, 2)
+    first, second = record_frames(sim_cell, objects, frames, 2)
     rc = main(["run", "--objects", str(objects), "--limit", "1", "--logs", str(tmp_path / "probe")])
     assert rc == 0
     prediction = journal(only_session(tmp_path / "probe"))[0]["prediction"]
-    crop = mock_cell.config.camera.crop
+    crop = sim_cell.config.camera.crop
     depth = cv2.imread(str(frames / first / DEPTH_NAME), cv2.IMREAD_UNCHANGED)
     u = int(round(crop.u0_px + prediction["x"] * crop.width_px))
     v = int(round(crop.v0_px + prediction["y"] * crop.height_px))
@@ -107,11 +107,11 @@ def test_a_depth_hole_at_the_grasp_fails_that_trial_and_the_session_goes_on(tmp_
 def test_the_default_run_covers_every_placement(tmp_path, household_doc) -> None:
     from tests.conftest import write_objects
 
-    objects = write_objects(tmp_path / "two.yaml", household_doc, ["soda_can", "cereal_box"])
+    objects = write_objects(tmp_path / "two.yaml", household_doc, ["soda_can", "small_bowl"])
     assert main(["run", "--objects", str(objects), "--logs", str(tmp_path / "logs")]) == 0
     records = journal(only_session(tmp_path / "logs"))
-    assert [r["trial"] for r in records] == [f"{n}-{k}" for n in ("soda_can", "cereal_box") for k in range(1, 6)]
-    assert {r["reason"] for r in records if r["trial"].startswith("cereal_box")} == {"no_grasp"}
+    assert [r["trial"] for r in records] == [f"{n}-{k}" for n in ("soda_can", "small_bowl") for k in range(1, 6)]
+    assert {r["reason"] for r in records if r["trial"].startswith("small_bowl")} == {"no_grasp"}
 
 
 def wait_for_journal(session_parent: Path, lines: int, timeout_s: float = 90.0) -> Path:

@@ -12,10 +12,10 @@ from rtgrasp_robot.config.calibration import load_calibration
 from rtgrasp_robot.config.workcell import PROJECT_ROOT
 from rtgrasp_robot.errors import ConfigError, MissingFileError
 
-MOCK = PROJECT_ROOT / "calibration" / "mock.yaml"
+MOCK = PROJECT_ROOT / "calibration" / "sim.yaml"
 
 
-def test_the_mock_calibration_loads() -> None:
+def test_the_sim_calibration_loads() -> None:
     cal = load_calibration(MOCK)
     assert cal.intrinsics.width_px == 1280 and cal.intrinsics.height_px == 720
     R = cal.base_T_camera[:3, :3]

@@ -18,11 +18,12 @@ def load_file(tmp_path: Path, text: str, overrides: list[str] | None = None, **b
     return load_workcell(build_raw(path, overrides or [], backends), str(path))
 
 
-def test_defaults_describe_the_mock_workcell() -> None:
+def test_defaults_describe_the_simulated_workcell() -> None:
     cell = load_workcell({}, "<built-in>")
-    assert (cell.robot.model, cell.driver.type, cell.camera.type, cell.predictor.type) == ("panda", "mock", "synthetic", "geometric")
+    assert (cell.robot.model, cell.driver.type, cell.camera.type, cell.predictor.type) == ("panda", "mock", "sim", "geometric")
+    assert cell.driver.world.type == "mujoco"
     assert (cell.camera.crop.width_px, cell.camera.crop.height_px) == (400, 400)
-    assert cell.resolve(cell.camera.calibration) == PROJECT_ROOT / "calibration" / "mock.yaml"
+    assert cell.resolve(cell.camera.calibration) == PROJECT_ROOT / "calibration" / "sim.yaml"
     assert 0 < cell.motion.speed_scale <= 1
 
 
@@ -33,7 +34,7 @@ def test_plain_data_round_trips() -> None:
 def test_a_partial_file_keeps_the_other_defaults_and_resolves_paths_next_to_it(tmp_path: Path) -> None:
     cell = load_file(tmp_path, "robot: {model: fr3}\ncamera: {calibration: cal.yaml}\nmotion: {speed_scale: 0.3}\n")
     assert cell.robot.model == "fr3"
-    assert cell.camera.type == "synthetic"
+    assert cell.camera.type == "sim"
     assert cell.resolve(cell.camera.calibration) == tmp_path / "cal.yaml"
     assert cell.motion.speed_scale == 0.3
     assert cell.grasp.pregrasp_height_m == 0.10
@@ -54,6 +55,8 @@ def test_flags_override_single_values(tmp_path: Path) -> None:
         ("motion: {speed_scale: 1.5}\n", "motion.speed_scale", "<= 1"),
         ("motion: {speed_scale: fast}\n", "motion.speed_scale", "expected a number"),
         ("driver: {type: franka}\n", "driver.type", "choose one of: mock"),
+        ("driver: {world: {type: bullet}}\n", "driver.world.type", "choose one of: kinematic, mujoco"),
+        ("driver: {world: {timestep_s: 0.5}}\n", "driver.world.timestep_s", "<= 0.01"),
         ("camera: {crop: {width_px: 400, height_px: -1}}\n", "camera.crop.height_px", "> 0"),
         ("workspace: {x_m: [0.8, 0.2]}\n", "workspace", "lower bound"),
         ("robot: {home_q_rad: [0, 0, 0]}\n", "robot.home_q_rad", "exactly 7"),

@@ -23,7 +23,7 @@ from rtgrasp_robot.planning.ik import solve_ik
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
 from rtgrasp_robot.planning.validation import derivatives
 from rtgrasp_robot.robot.model import load_robot
-from rtgrasp_robot.scene import TableScene
+from rtgrasp_robot.sim.kinematic import KinematicWorld
 
 HOME = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
 GOAL = HOME + np.array([0.5, 0.2, -0.3, 0.4, 0.3, -0.2, 0.6])
@@ -36,8 +36,8 @@ def robot():
 
 @pytest.fixture
 def driver(robot):
-    scene = TableScene(make_transform(np.eye(3), [0.5, 0.0, 0.0]))
-    with MockDriver(robot, scene, q_start_rad=HOME) as d:
+    world = KinematicWorld(make_transform(np.eye(3), [0.5, 0.0, 0.0]))
+    with MockDriver(robot, world, q_start_rad=HOME) as d:
         yield d
 
 
@@ -126,15 +126,15 @@ def move_to_grasp(driver: MockDriver, robot, yaw: float = 0.0) -> None:
 
 @pytest.mark.parametrize(("width_m", "held"), [(0.05, True), (0.07, True), (0.09, False)])
 def test_the_fingers_close_on_the_scene_object(driver, robot, width_m: float, held: bool) -> None:
-    driver.scene.place(box(width_m), box(width_m).placements[0])
+    driver.world.place(box(width_m), box(width_m).placements[0], robot.fk(HOME), 0.08)
     move_to_grasp(driver, robot, yaw=math.pi / 2)  # closing along base y, across the box's width
     event = driver.gripper_grasp(0.0, 20.0)
     if held:
         assert driver.gripper_width_m == pytest.approx(width_m, abs=0.001)
-        assert driver.scene.held
+        assert driver.world.scene.held
     else:
         assert driver.gripper_width_m == 0.0
-        assert "wider" in driver.last_grasp_note
+        assert "wider" in driver.world.last_grasp_note
     assert event.end_time_s > event.start_time_s
 
 

@@ -1,1 +1,1 @@
-"""The ``mock`` driver: kinematic execution in the mock workcell's table scene."""
+"""The ``mock`` driver: kinematic execution, with the hand acting in a simulated world."""

@@ -1,4 +1,4 @@
-"""A kinematic Franka: follows checked trajectories exactly and closes its fingers on the scene."""
+"""A kinematic Franka: follows checked trajectories exactly; its hand acts in a simulated world."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from rtgrasp_robot.errors import DriverError, MotionStoppedError, TrajectoryReje
 from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory
 from rtgrasp_robot.planning.validation import check_limits
 from rtgrasp_robot.robot.model import RobotModel
-from rtgrasp_robot.scene import TableScene
+from rtgrasp_robot.sim import World
 
 PACE_CHUNK_S = 0.01
 
@@ -23,7 +23,7 @@ class MockDriver(Driver):
 
     Args:
         robot: Kinematics and limits; trajectories are checked against these limits.
-        scene: The world the fingers close on (``None``: they always close on air).
+        world: The simulated world the hand acts in (``None``: the fingers close on air).
         q_start_rad: Initial configuration (7,) [rad].
         time_scale: 1 = real time, 0 = as fast as possible.
         max_width_m: Full opening of the gripper [m].
@@ -35,7 +35,7 @@ class MockDriver(Driver):
     def __init__(
         self,
         robot: RobotModel,
-        scene: TableScene | None,
+        world: World | None,
         *,
         q_start_rad: NDArray,
         time_scale: float = 0.0,
@@ -43,7 +43,7 @@ class MockDriver(Driver):
     ) -> None:
         super().__init__()
         self.robot = robot
-        self.scene = scene
+        self.world = world
         self.time_scale = time_scale
         self.max_width_m = max_width_m
         self._q = np.asarray(q_start_rad, dtype=float).copy()
@@ -52,7 +52,6 @@ class MockDriver(Driver):
         self._time_s = 0.0
         self._width_m = max_width_m
         self._stop = threading.Event()
-        self.last_grasp_note = ""
 
     @property
     def q_rad(self) -> NDArray[np.float64]:
@@ -61,10 +60,6 @@ class MockDriver(Driver):
     @property
     def robot_time_s(self) -> float:
         return self._time_s
-
-    @property
-    def gripper_width_m(self) -> float:
-        return self._width_m
 
     def _advance(self, duration_s: float) -> None:
         if self.time_scale > 0 and duration_s > 0:
@@ -97,12 +92,15 @@ class MockDriver(Driver):
             while done < n:
                 if self._stop.is_set():
                     break
-                done = min(n, done + chunk)
+                begin, done = done, min(n, done + chunk)
                 self._set_state(trajectory, done - 1)
                 self._time_s = start_time + (done - 1) * trajectory.dt_s
+                self._move_hand(trajectory, start_time, begin, done)
                 lag = wall_start + (done - 1) * trajectory.dt_s * self.time_scale - time.monotonic()
                 if lag > 0:
                     time.sleep(lag)
+        if self.time_scale == 0:
+            self._move_hand(trajectory, start_time, 0, done)
         self._set_state(trajectory, done - 1)
         self._time_s = start_time + (done - 1) * trajectory.dt_s
         record = ExecutionRecord(
@@ -116,6 +114,18 @@ class MockDriver(Driver):
         self._dq[:] = 0.0
         self._ddq[:] = 0.0
         return record
+
+    def _move_hand(self, trajectory: JointTrajectory, start_time_s: float, begin: int, end: int) -> None:
+        """Show the world the TCP path of samples [begin, end), at the world's sample period."""
+        if self.world is None or end <= begin:
+            return
+        stride = max(1, int(round(self.world.sample_period_s / trajectory.dt_s)))
+        first = begin + (-begin) % stride
+        indices = np.arange(first, end, stride)
+        if not len(indices):
+            return
+        poses = np.array([self.robot.fk(trajectory.q_rad[k]) for k in indices])
+        self.world.follow(start_time_s + indices * trajectory.dt_s, poses)
 
     def _set_state(self, trajectory: JointTrajectory, k: int) -> None:
         self._q = trajectory.q_rad[k].copy()
@@ -152,22 +162,34 @@ class MockDriver(Driver):
         times = np.arange(0.0, brake.duration + 1e-9, CONTROL_PERIOD_S)
         q = np.array([brake.at_time(t)[0] for t in times])
         start = self._time_s
+        if self.world is not None:
+            stride = max(1, int(round(self.world.sample_period_s / CONTROL_PERIOD_S)))
+            self.world.follow(start + times[::stride], np.array([self.robot.fk(qk) for qk in q[::stride]]))
         self._advance(brake.duration)
         self._q = q[-1].copy()
         self._dq[:] = 0.0
         self._ddq[:] = 0.0
         return ExecutionRecord("stop", start + times, q, completed=True)
 
+    def wait(self, duration_s: float) -> None:
+        """Hold still; the world goes on (a held object may slip)."""
+        self._require_connected()
+        if self.world is not None:
+            self.world.wait(duration_s, self._time_s)
+        self._advance(duration_s)
+
     def gripper_move(self, width_m: float, speed_m_s: float = 0.1) -> GripperEvent:
-        """Move the fingers; releasing a held object drops it out of the scene."""
+        """Move the fingers; releasing a held object lets it fall."""
         self._require_connected()
         if not 0.0 <= width_m <= self.max_width_m:
             raise ValueError(f"width must be within [0, {self.max_width_m}] m, got {width_m}")
         start = self._time_s
-        self._advance(abs(width_m - self._width_m) / speed_m_s)
-        self._width_m = width_m
-        if self.scene is not None and self.scene.held:
-            self.scene.clear()
+        if self.world is not None:
+            self._advance(self.world.open_fingers(width_m, speed_m_s, start))
+            self._width_m = self.world.finger_width_m()
+        else:
+            self._advance(abs(width_m - self._width_m) / speed_m_s)
+            self._width_m = width_m
         return GripperEvent("move", start, self._time_s, self._width_m, True)
 
     def gripper_grasp(
@@ -179,24 +201,20 @@ class MockDriver(Driver):
         epsilon_inner_m: float = 0.005,
         epsilon_outer_m: float = 0.08,
     ) -> GripperEvent:
-        """Close the fingers at the current TCP pose on whatever lies between them."""
+        """Close the fingers with ``force_n`` on whatever the world puts between them."""
         self._require_connected()
         if force_n <= 0:
             raise ValueError(f"force must be positive, got {force_n} N")
         start = self._time_s
-        span = None if self.scene is None else self.scene.finger_span_m(self.robot.fk(self._q), self._width_m)
-        half = self._width_m / 2
-        if span is None:
-            final = 0.0
-            self.last_grasp_note = "the fingers closed on nothing"
-        elif span[0] <= -half + 1e-6 or span[1] >= half - 1e-6:
-            final = 0.0
-            self.last_grasp_note = "the object is wider than the open fingers; they pushed it aside"
+        if self.world is not None:
+            final, duration = self.world.close_fingers(force_n, speed_m_s, start)
         else:
-            final = span[1] - span[0]
-            self.scene.held = True  # type: ignore[union-attr]
-            self.last_grasp_note = f"the fingers closed on the object at {final * 1000:.1f} mm"
-        self._advance(abs(self._width_m - final) / speed_m_s)
+            final, duration = 0.0, self._width_m / speed_m_s
+        self._advance(duration)
         self._width_m = final
         success = width_m - epsilon_inner_m <= final <= width_m + epsilon_outer_m
         return GripperEvent("grasp", start, self._time_s, final, success)
+
+    @property
+    def gripper_width_m(self) -> float:
+        return self.world.finger_width_m() if self.world is not None else self._width_m

@@ -1,8 +1,8 @@
-# Calibration of the built-in mock workcell (format: calibration/README.md).
-# The synthetic camera sits exactly here, so this calibration is the ground truth: a Kinect-like
+# Calibration of the simulated workcell (format: calibration/README.md): the ground truth.
+# The sim camera sits exactly here: a Kinect-like
 # 1280x720 colour camera 0.85 m above the table, 0.25 m beyond its centre, looking at the centre.
 format: rtgrasp-calibration/1
-name: mock
+name: sim
 # p_base = base_T_camera @ p_camera  (camera: OpenCV optical frame, x right, y down, z forward)
 base_T_camera:
   - [0.000000000, -0.959365502, -0.282166324, 0.750000000]

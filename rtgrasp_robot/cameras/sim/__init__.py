@@ -1,0 +1,1 @@
+"""The ``sim`` camera: a Kinect-like view of the simulated world."""

@@ -1,1 +1,0 @@
-"""The ``synthetic`` camera: ray-casts the mock workcell's table scene."""

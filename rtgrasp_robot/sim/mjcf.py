@@ -1,0 +1,161 @@
+"""MJCF for the simulated workcell: a table, one object from its primitives, a Franka hand, a camera.
+
+The world frame is the robot's base frame. The hand is a free body welded to a mocap target that
+is placed at the TCP (z along the approach, y along the closing axis, as ``panda_hand_tcp``).
+A mocap body itself has no velocity, so friction could not drag an object with it; the welded
+hand is dynamic and can. Its two fingers slide along y and are driven by force-limited position
+servos, so they press with the grasp force.
+"""
+
+from __future__ import annotations
+
+import math
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rtgrasp_robot.config.calibration import Calibration
+from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, PartSpec, SpherePart
+
+TABLE_HALF_M = (0.6, 0.8, 0.02)
+PALM_HALF_M = (0.03, 0.10, 0.029)
+PALM_CENTRE_Z_M = -0.074  # the hand body spans 0.1034 m above the TCP down to where the fingers start
+FINGER_HALF_M = (0.009, 0.006, 0.0225)
+FINGER_CENTRE_Z_M = -0.0175  # pads reach 5 mm past the TCP along the approach
+FINGER_MASS_KG = 0.05
+HAND_MASS_KG = 0.73
+FINGER_TRAVEL_M = 0.04
+FINGER_DAMPING_NS_M = 200.0  # with a 20 N force limit the fingers close at about 0.1 m/s
+FINGER_KP_N_M = 3000.0
+PAD_FRICTION = (1.2, 0.01, 0.0002)
+OBJECT_FRICTION = (1.0, 0.005, 0.0001)
+
+
+def _vec(values) -> str:
+    return " ".join(f"{float(v):.9g}" for v in values)
+
+
+def _quat_wxyz(rotation: NDArray) -> NDArray:
+    import mujoco
+
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.asarray(rotation, dtype=float).reshape(-1))
+    return quat
+
+
+def part_volume_m3(part: PartSpec) -> float:
+    """Volume of a primitive part [m^3]."""
+    if isinstance(part, BoxPart):
+        return float(np.prod(part.size))
+    if isinstance(part, CylinderPart):
+        return math.pi * part.radius**2 * part.height
+    if isinstance(part, SpherePart):
+        return 4.0 / 3.0 * math.pi * part.radius**3
+    raise TypeError(f"unsupported part {type(part).__name__}")
+
+
+def _part_geom(part: PartSpec, index: int, mass_kg: float, rgba) -> str:
+    common = f'name="object_{index}" pos="{_vec(part.pos)}" mass="{mass_kg:.9g}" rgba="{_vec(rgba)}" friction="{_vec(OBJECT_FRICTION)}"'
+    if isinstance(part, BoxPart):
+        return f'<geom type="box" size="{_vec(np.array(part.size) / 2)}" {common}/>'
+    if isinstance(part, SpherePart):
+        return f'<geom type="sphere" size="{part.radius:.9g}" {common}/>'
+    if isinstance(part, CylinderPart):
+        euler = {"x": "0 90 0", "y": "90 0 0", "z": "0 0 0"}[part.axis]
+        return f'<geom type="cylinder" size="{part.radius:.9g} {part.height / 2:.9g}" euler="{euler}" {common}/>'
+    raise TypeError(f"unsupported part {type(part).__name__}")
+
+
+def camera_element(calibration: Calibration) -> str:
+    """A MuJoCo camera with the calibration's pose and pinhole intrinsics.
+
+    MuJoCo cameras look along their -z with y up; the optical frame looks along +z with y down,
+    so the two differ by a half turn about x. ``principalpixel`` is the principal point's offset
+    from the image centre, with y up.
+    """
+    k = calibration.intrinsics
+    T = calibration.base_T_camera
+    rotation_mj = T[:3, :3] @ np.diag([1.0, -1.0, -1.0])
+    offset_u = k.cx_px - (k.width_px - 1) / 2
+    offset_v = (k.height_px - 1) / 2 - k.cy_px
+    return (
+        f'<camera name="kinect" pos="{_vec(T[:3, 3])}" quat="{_vec(_quat_wxyz(rotation_mj))}" '
+        f'resolution="{k.width_px} {k.height_px}" focalpixel="{k.fx_px:.9g} {k.fy_px:.9g}" '
+        f'principalpixel="{offset_u:.9g} {offset_v:.9g}" sensorsize="1 1"/>'
+    )
+
+
+def build_mjcf(
+    obj: ObjectSpec | None,
+    base_T_table: NDArray,
+    calibration: Calibration,
+    *,
+    timestep_s: float = 0.002,
+    table_rgba=(0.74, 0.64, 0.50, 1.0),
+) -> str:
+    """The workcell as an MJCF document.
+
+    Args:
+        obj: The object on the table (``None``: an empty table).
+        base_T_table: Table pose; its origin is on the top surface [m].
+        calibration: Where the camera is and how it images.
+        timestep_s: Physics step [s].
+        table_rgba: Table colour.
+
+    Returns:
+        The MJCF XML text.
+    """
+    k = calibration.intrinsics
+    table_pos = np.asarray(base_T_table)[:3, 3] - [0.0, 0.0, TABLE_HALF_M[2]]
+    object_xml = ""
+    if obj is not None:
+        volumes = [part_volume_m3(p) for p in obj.shape]
+        masses = [obj.mass_kg * v / sum(volumes) for v in volumes]
+        geoms = "\n      ".join(_part_geom(p, i, m, obj.rgba) for i, (p, m) in enumerate(zip(obj.shape, masses)))
+        object_xml = f"""
+    <body name="object" pos="0 0 1">
+      <freejoint name="object"/>
+      {geoms}
+    </body>"""
+    fx, fy, fz = FINGER_HALF_M
+    return f"""<mujoco model={quoteattr('rtgrasp-sim-' + (obj.name if obj else 'empty'))}>
+  <compiler angle="degree"/>
+  <option timestep="{timestep_s:.9g}" integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <visual>
+    <global offwidth="{k.width_px}" offheight="{k.height_px}"/>
+    <quality shadowsize="2048"/>
+    <map znear="0.02" zfar="4"/>
+    <headlight ambient="0.3 0.3 0.3" diffuse="0.25 0.25 0.25" specular="0 0 0"/>
+  </visual>
+  <statistic extent="1.5" center="0.5 0 0.2"/>
+  <worldbody>
+    <light name="top" pos="0.5 -0.3 1.8" dir="-0.1 0.15 -1" diffuse="0.55 0.55 0.55" specular="0.05 0.05 0.05" castshadow="true"/>
+    <geom name="table" type="box" pos="{_vec(table_pos)}" size="{_vec(TABLE_HALF_M)}" rgba="{_vec(table_rgba)}" friction="0.8 0.005 0.0001"/>
+    {camera_element(calibration)}{object_xml}
+    <body name="hand_target" mocap="true" pos="0.3 0 0.5"/>
+    <body name="hand" pos="0.3 0 0.5" gravcomp="1">
+      <freejoint name="hand"/>
+      <geom name="palm" type="box" pos="0 0 {PALM_CENTRE_Z_M}" size="{_vec(PALM_HALF_M)}" mass="{HAND_MASS_KG}" rgba="0.9 0.9 0.9 1"/>
+      <body name="finger_left" gravcomp="1">
+        <joint name="finger_left" type="slide" axis="0 1 0" range="0 {FINGER_TRAVEL_M}" damping="{FINGER_DAMPING_NS_M}" armature="0.01"/>
+        <geom name="pad_left" type="box" pos="0 {fy:.9g} {FINGER_CENTRE_Z_M}" size="{fx:.9g} {fy:.9g} {fz:.9g}" mass="{FINGER_MASS_KG}" condim="4" friction="{_vec(PAD_FRICTION)}" rgba="0.2 0.2 0.2 1"/>
+      </body>
+      <body name="finger_right" gravcomp="1">
+        <joint name="finger_right" type="slide" axis="0 -1 0" range="0 {FINGER_TRAVEL_M}" damping="{FINGER_DAMPING_NS_M}" armature="0.01"/>
+        <geom name="pad_right" type="box" pos="0 {-fy:.9g} {FINGER_CENTRE_Z_M}" size="{fx:.9g} {fy:.9g} {fz:.9g}" mass="{FINGER_MASS_KG}" condim="4" friction="{_vec(PAD_FRICTION)}" rgba="0.2 0.2 0.2 1"/>
+      </body>
+    </body>
+  </worldbody>
+  <equality>
+    <weld name="hand_to_target" body1="hand" body2="hand_target" solref="0.005 1" solimp="0.95 0.99 0.001"/>
+  </equality>
+  <contact>
+    <exclude body1="finger_left" body2="finger_right"/>
+  </contact>
+  <actuator>
+    <position name="finger_left" joint="finger_left" kp="{FINGER_KP_N_M}" ctrlrange="0 {FINGER_TRAVEL_M}" forcerange="-20 20"/>
+    <position name="finger_right" joint="finger_right" kp="{FINGER_KP_N_M}" ctrlrange="0 {FINGER_TRAVEL_M}" forcerange="-20 20"/>
+  </actuator>
+</mujoco>
+"""

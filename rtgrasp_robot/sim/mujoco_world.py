@@ -1,0 +1,231 @@
+"""The ``mujoco`` world: physics decides whether a grasp lifts the object.
+
+A Franka-sized hand (palm and two pads) is a mocap body moved along the TCP path of the executed
+joint trajectories; its fingers are force-limited servos, and their contacts with the object,
+and the object's with the table, are physical. Rendering is MuJoCo's, headless via EGL.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rtgrasp_robot.cameras.camera import Frame
+from rtgrasp_robot.config.loader import setting
+from rtgrasp_robot.errors import MissingExtraError
+from rtgrasp_robot.geometry.transforms import make_transform, rot_z
+from rtgrasp_robot.sim.mjcf import FINGER_TRAVEL_M, build_mjcf
+from rtgrasp_robot.sim.world import World, WorldConfig
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.config.calibration import Calibration
+    from rtgrasp_robot.config.objects import ObjectSpec, Placement
+    from rtgrasp_robot.trials.context import BuildContext
+
+EVIDENCE_PERIOD_S = 0.01
+SETTLED_SPEED_M_S = 0.002
+FINGERS_STILL_M_S = 0.002
+HAND_GEOMS = ("palm", "pad_left", "pad_right")
+
+
+def _mujoco():
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    try:
+        import mujoco
+    except ImportError:
+        raise MissingExtraError("mujoco", "sim") from None
+    return mujoco
+
+
+@WorldConfig.register("mujoco")
+@dataclass(frozen=True, kw_only=True)
+class MujocoWorldConfig(WorldConfig):
+    """Physics with MuJoCo."""
+
+    timestep_s: float = setting(0.002, help="physics step [s]", gt=0.0, le=0.01)
+    settle_s: float = setting(0.4, help="time the object is left to settle before the capture [s]", ge=0.0, le=5.0)
+    max_gripper_s: float = setting(1.5, help="longest a finger motion may take [s]", gt=0.0, le=10.0)
+
+    def make(self, context: BuildContext) -> MujocoWorld:
+        """Build the world at the workcell's table pose, seen by the calibrated camera."""
+        origin = context.workcell.table.origin_m
+        return MujocoWorld(make_transform(np.eye(3), origin), context.calibration, self)
+
+
+class MujocoWorld(World):
+    """The MuJoCo workcell; one compiled model per object.
+
+    Args:
+        base_T_table: Table pose [m].
+        calibration: The camera, placed and configured as calibrated.
+        config: Physics settings.
+    """
+
+    name = "mujoco"
+
+    def __init__(self, base_T_table: NDArray[np.float64], calibration: Calibration, config: MujocoWorldConfig) -> None:
+        super().__init__(base_T_table)
+        self.calibration = calibration
+        self.config = config
+        self._mj = _mujoco()
+        self._models: dict[ObjectSpec | None, object] = {}
+        self.model = None
+        self.data = None
+        self._renderer = None
+        self._object: ObjectSpec | None = None
+        self._time_s = 0.0
+        self._next_evidence_s = 0.0
+        self._load(None)
+
+    # ------------------------------------------------------------------ model
+    def _load(self, obj: ObjectSpec | None) -> None:
+        mj = self._mj
+        key = obj  # the whole (frozen) description: two objects may share a name
+        if key not in self._models:
+            self._models[key] = mj.MjModel.from_xml_string(build_mjcf(obj, self.base_T_table, self.calibration, timestep_s=self.config.timestep_s))
+        model = self._models[key]
+        if model is not self.model:
+            if self._renderer is not None:
+                self._renderer.close()
+            self.model = model
+            self.data = mj.MjData(model)
+            k = self.calibration.intrinsics
+            self._renderer = mj.Renderer(model, k.height_px, k.width_px)
+        mj.mj_resetData(self.model, self.data)
+        m = self.model
+        self._geom = {name: mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, name) for name in HAND_GEOMS + ("table",)}
+        self._hand_geoms = {self._geom[n] for n in HAND_GEOMS}
+        self._table_geom = self._geom["table"]
+        self._object_body = mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, "object") if obj else -1
+        self._fingers = [m.jnt_qposadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, n)] for n in ("finger_left", "finger_right")]
+        self._finger_dofs = [m.jnt_dofadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, n)] for n in ("finger_left", "finger_right")]
+        self._object = obj
+
+    def _set_hand(self, base_T_tcp: NDArray) -> None:
+        quat = np.zeros(4)
+        self._mj.mju_mat2Quat(quat, np.ascontiguousarray(base_T_tcp[:3, :3]).reshape(-1))
+        self.data.mocap_pos[0] = base_T_tcp[:3, 3]
+        self.data.mocap_quat[0] = quat
+
+    def _step(self) -> None:
+        self._mj.mj_step(self.model, self.data)
+        self._time_s += self.model.opt.timestep
+        if self.evidence.collision is None:
+            for i in range(self.data.ncon):
+                contact = self.data.contact[i]
+                pair = {contact.geom1, contact.geom2}
+                if self._table_geom in pair and pair & self._hand_geoms:
+                    other = (pair - {self._table_geom}).pop()
+                    name = self._mj.mj_id2name(self.model, self._mj.mjtObj.mjOBJ_GEOM, other)
+                    self.evidence.collision = f"{name}/table at t={self._time_s:.3f} s"
+                    break
+        if self._object_body >= 0 and self._time_s >= self._next_evidence_s:
+            self.evidence.times_s.append(self._time_s)
+            self.evidence.lift_m.append(float(self.data.xpos[self._object_body][2] - self.rest_z_m))
+            self._next_evidence_s = self._time_s + EVIDENCE_PERIOD_S
+
+    # ------------------------------------------------------------------ World
+    @property
+    def sample_period_s(self) -> float:
+        """The physics step: the period at which :meth:`follow` wants poses [s]."""
+        return float(self.model.opt.timestep)
+
+    def place(self, obj: ObjectSpec, placement: Placement, base_T_tcp: NDArray[np.float64], width_m: float) -> None:
+        """Rebuild the scene with ``obj`` just above its placement and let it settle."""
+        self._load(obj)
+        d = self.data
+        table_T_object = make_transform(rot_z(placement.yaw), [placement.x, placement.y, 0.0005])
+        base_T_object = self.base_T_table @ table_T_object
+        quat = np.zeros(4)
+        self._mj.mju_mat2Quat(quat, np.ascontiguousarray(base_T_object[:3, :3]).reshape(-1))
+        adr = self.model.jnt_qposadr[self._mj.mj_name2id(self.model, self._mj.mjtObj.mjOBJ_JOINT, "object")]
+        d.qpos[adr : adr + 3] = base_T_object[:3, 3]
+        d.qpos[adr + 3 : adr + 7] = quat
+        half = min(width_m / 2, FINGER_TRAVEL_M)
+        d.qpos[self._fingers[0]] = d.qpos[self._fingers[1]] = half
+        d.ctrl[:] = half
+        self._set_hand(base_T_tcp)
+        hand = self.model.jnt_qposadr[self._mj.mj_name2id(self.model, self._mj.mjtObj.mjOBJ_JOINT, "hand")]
+        d.qpos[hand : hand + 3] = base_T_tcp[:3, 3]
+        d.qpos[hand + 3 : hand + 7] = d.mocap_quat[0]
+        self._mj.mj_forward(self.model, d)
+        self.rest_z_m = float(d.xpos[self._object_body][2])
+        dof = self.model.jnt_dofadr[self._mj.mj_name2id(self.model, self._mj.mjtObj.mjOBJ_JOINT, "object")]
+        steps = int(round(self.config.settle_s / self.model.opt.timestep))
+        for step in range(steps):
+            self._mj.mj_step(self.model, d)
+            if step > 20 and np.linalg.norm(d.qvel[dof : dof + 3]) < SETTLED_SPEED_M_S:
+                break
+        self.rest_z_m = float(d.xpos[self._object_body][2])
+        self.start_evidence()
+        self._next_evidence_s = -np.inf
+
+    def follow(self, times_s: NDArray[np.float64], base_T_tcp: NDArray[np.float64]) -> None:
+        """One physics step per pose; pass poses at :attr:`sample_period_s`."""
+        for t, pose in zip(times_s, base_T_tcp):
+            self._time_s = float(t)
+            self._set_hand(pose)
+            self._step()
+
+    def _move_fingers(self, target_half_m: float, force_n: float) -> float:
+        m, d = self.model, self.data
+        m.actuator_forcerange[:, 0] = -force_n
+        m.actuator_forcerange[:, 1] = force_n
+        d.ctrl[:] = target_half_m
+        steps_max = int(round(self.config.max_gripper_s / m.opt.timestep))
+        still = 0
+        for step in range(steps_max):
+            self._step()
+            speed = max(abs(d.qvel[j]) for j in self._finger_dofs)
+            reached = all(abs(d.qpos[j] - target_half_m) < 2e-4 for j in self._fingers)
+            still = still + 1 if (speed < FINGERS_STILL_M_S and step > 10) else 0
+            if reached or still * m.opt.timestep > 0.05:
+                return (step + 1) * m.opt.timestep
+        return steps_max * m.opt.timestep
+
+    def close_fingers(self, force_n: float, speed_m_s: float, time_s: float) -> tuple[float, float]:
+        """Close with ``force_n`` per finger until they stop."""
+        self._time_s = time_s
+        duration = self._move_fingers(0.0, force_n)
+        return self.finger_width_m(), duration
+
+    def open_fingers(self, width_m: float, speed_m_s: float, time_s: float) -> float:
+        """Open to ``width_m``; a held object falls."""
+        self._time_s = time_s
+        return self._move_fingers(min(width_m / 2, FINGER_TRAVEL_M), 70.0)
+
+    def wait(self, duration_s: float, time_s: float) -> None:
+        """Step physics with the hand where it is."""
+        self._time_s = time_s
+        for _ in range(int(round(duration_s / self.model.opt.timestep))):
+            self._step()
+
+    def finger_width_m(self) -> float:
+        return float(self.data.qpos[self._fingers[0]] + self.data.qpos[self._fingers[1]])
+
+    def object_pose(self) -> NDArray[np.float64] | None:
+        if self._object_body < 0:
+            return None
+        pose = np.eye(4)
+        pose[:3, :3] = self.data.xmat[self._object_body].reshape(3, 3)
+        pose[:3, 3] = self.data.xpos[self._object_body]
+        return pose
+
+    def render(self, calibration: Calibration) -> Frame:
+        """Render colour and z-depth from the model's calibrated camera."""
+        if calibration is not self.calibration:
+            raise ValueError("the MuJoCo world renders the calibration it was built with")
+        r = self._renderer
+        r.disable_depth_rendering()
+        r.update_scene(self.data, camera="kinect")
+        color = r.render().copy()
+        r.enable_depth_rendering()
+        r.update_scene(self.data, camera="kinect")
+        depth = r.render().astype(np.float32)
+        r.disable_depth_rendering()
+        depth[(depth <= 0) | (depth > 3.0)] = 0.0
+        return Frame(color_rgb=color, depth_m=np.round(depth * 1000.0).astype(np.float32) / 1000.0, timestamp_s=self._time_s)

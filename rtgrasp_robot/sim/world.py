@@ -1,0 +1,109 @@
+"""The interface of a simulated world: place objects, move the hand, close the fingers, judge."""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rtgrasp_robot.config.loader import Tagged
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.cameras.camera import Frame
+    from rtgrasp_robot.config.calibration import Calibration
+    from rtgrasp_robot.config.objects import ObjectSpec, Placement
+    from rtgrasp_robot.trials.context import BuildContext
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorldConfig(Tagged):
+    """Settings shared by every simulated world."""
+
+    kind = "world"
+
+    def make(self, context: BuildContext) -> World:  # pragma: no cover - abstract
+        """Build the world this config describes."""
+        raise NotImplementedError
+
+
+@dataclass
+class LiftEvidence:
+    """What the world saw of the object during a trial.
+
+    Attributes:
+        times_s: Robot-clock times of the samples [s].
+        lift_m: Height of the object above its rest height at each time [m].
+        collision: The first hand-table contact, as ``"<hand geom>/<table> at t=..."``, if any.
+    """
+
+    times_s: list[float] = field(default_factory=list)
+    lift_m: list[float] = field(default_factory=list)
+    collision: str | None = None
+
+
+class World(abc.ABC):
+    """A table with one object, a parallel gripper moved along TCP poses, and a camera view.
+
+    Args:
+        base_T_table: Pose of the table frame (origin on the top surface, z up) [m].
+    """
+
+    name = "world"
+    sample_period_s = 0.01
+    """The spacing of the poses :meth:`follow` wants [s]."""
+
+    def __init__(self, base_T_table: NDArray[np.float64]) -> None:
+        self.base_T_table = np.asarray(base_T_table, dtype=float)
+        self.evidence = LiftEvidence()
+        self.rest_z_m = 0.0
+        """Height of the object's frame after it settled [m]."""
+
+    def object_lift_m(self) -> float | None:
+        """How far the object is above its rest height now [m], if there is an object."""
+        pose = self.object_pose()
+        return None if pose is None else float(pose[2, 3] - self.rest_z_m)
+
+    @property
+    def table_z_m(self) -> float:
+        """Height of the table top in the base frame [m]."""
+        return float(self.base_T_table[2, 3])
+
+    @abc.abstractmethod
+    def place(self, obj: ObjectSpec, placement: Placement, base_T_tcp: NDArray[np.float64], width_m: float) -> None:
+        """Put ``obj`` on the table at ``placement`` and let it settle; the hand waits at
+        ``base_T_tcp`` with its fingers ``width_m`` apart."""
+
+    @abc.abstractmethod
+    def follow(self, times_s: NDArray[np.float64], base_T_tcp: NDArray[np.float64]) -> None:
+        """Move the hand through TCP poses (N, 4, 4) at robot-clock times (N,) [s]."""
+
+    @abc.abstractmethod
+    def close_fingers(self, force_n: float, speed_m_s: float, time_s: float) -> tuple[float, float]:
+        """Close the fingers with ``force_n`` [N]; returns (final width [m], duration [s])."""
+
+    @abc.abstractmethod
+    def open_fingers(self, width_m: float, speed_m_s: float, time_s: float) -> float:
+        """Open the fingers to ``width_m``; returns the duration [s]."""
+
+    @abc.abstractmethod
+    def wait(self, duration_s: float, time_s: float) -> None:
+        """Let ``duration_s`` pass with the hand still."""
+
+    @abc.abstractmethod
+    def render(self, calibration: Calibration) -> Frame:
+        """Colour and aligned z-depth from the calibrated camera (depth 0 = invalid)."""
+
+    @abc.abstractmethod
+    def object_pose(self) -> NDArray[np.float64] | None:
+        """Ground-truth pose of the object in the base frame, if there is one."""
+
+    @abc.abstractmethod
+    def finger_width_m(self) -> float:
+        """The distance between the finger pads [m]."""
+
+    def start_evidence(self) -> None:
+        """Forget what was seen of the previous trial."""
+        self.evidence = LiftEvidence()
