@@ -68,6 +68,18 @@ class UnknownBackendError(ConfigError):
         )
 
 
+class ModelLoadError(ConfigError):
+    """A model or adapter directory is missing or unusable.
+
+    Attributes:
+        path: The directory.
+    """
+
+    def __init__(self, path: str, key: str, problem: str) -> None:
+        self.path = path
+        super().__init__(path, key, problem)
+
+
 class MissingExtraError(RtGraspError):
     """An optional dependency is not installed.
 
@@ -109,16 +121,36 @@ class NoDepthError(RtGraspError):
         )
 
 
-class NoGraspError(RtGraspError):
-    """The predictor found no grasp it can stand behind.
+class PredictionError(RtGraspError):
+    """The predictor gave no usable grasp; ``code`` is the trial's failure reason.
 
     Attributes:
         reason: Why, in words.
     """
 
+    code = "no_grasp"
+
     def __init__(self, reason: str) -> None:
         self.reason = reason
         super().__init__(reason)
+
+
+class NoGraspError(PredictionError):
+    """The predictor found no grasp it can stand behind."""
+
+
+class AnswerParseError(PredictionError):
+    """A model's answer holds no well-formed pose.
+
+    Attributes:
+        text: The answer.
+    """
+
+    code = "unparseable"
+
+    def __init__(self, text: str, reason: str) -> None:
+        self.text = text
+        super().__init__(f"{reason}: {text[-120:]!r}")
 
 
 # --------------------------------------------------------------------------- planning

@@ -34,7 +34,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every verb."""
-    from rtgrasp_robot.cli import replay, run
+    from rtgrasp_robot.cli import model, replay, run
 
     parser = _Parser(
         prog="rtgrasp-robot",
@@ -45,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     verbs.required = True
     run.add_parser(verbs)
     replay.add_parser(verbs)
+    model.add_parser(verbs)
     return parser
 
 

@@ -22,6 +22,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--driver", metavar="NAME", help="driver backend (overrides driver.type)")
     parser.add_argument("--camera", metavar="NAME", help="camera backend (overrides camera.type)")
     parser.add_argument("--predictor", metavar="NAME", help="predictor backend (overrides predictor.type)")
+    parser.add_argument("--model", metavar="DIR", help="model folder for the rtgrasp predictor (implies --predictor rtgrasp)")
+    parser.add_argument("--adapter", metavar="DIR", help="with --predictor rtgrasp: a LoRA adapter folder (sets predictor.adapter)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override one workcell value, e.g. --set motion.speed_scale=0.3 (repeatable)")
     parser.add_argument("--limit", type=int, metavar="N", help="stop after N trials")
     parser.add_argument("--logs", type=Path, default=Path("logs"), metavar="DIR", help="where session folders go (default: logs)")
@@ -48,7 +50,7 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"--limit must be at least 1, got {args.limit}")
     session: SessionDir | None = None
     if args.resume is not None:
-        overriding = [f for f in ("config", "driver", "camera", "predictor") if getattr(args, f)] + (["set"] if args.set else [])
+        overriding = [f for f in ("config", "driver", "camera", "predictor", "model", "adapter") if getattr(args, f)] + (["set"] if args.set else [])
         if overriding:
             raise UsageError(
                 f"--resume continues a session with the workcell it recorded; drop --{', --'.join(overriding)}"
@@ -66,8 +68,10 @@ def handle(args: argparse.Namespace) -> int:
         if args.objects is None:
             raise UsageError("run needs --objects FILE (e.g. --objects household.yaml), or --resume DIR")
         objects = load_objects(args.objects)
-        backends = {"driver": args.driver, "camera": args.camera, "predictor": args.predictor}
-        raw = build_raw(args.config, args.set, backends)
+        predictor_name = args.predictor or ("rtgrasp" if args.model or args.adapter else None)
+        backends = {"driver": args.driver, "camera": args.camera, "predictor": predictor_name}
+        model_flags = [f"predictor.{name}={Path(value).resolve()}" for name, value in (("model", args.model), ("adapter", args.adapter)) if value]
+        raw = build_raw(args.config, model_flags + args.set, backends)
         source = str(args.config) if args.config else "<built-in workcell>"
     config = load_workcell(raw, source)
     cell = build_workcell(config, source)

@@ -89,7 +89,12 @@ def top_down_rotation(yaw_rad: float) -> NDArray[np.float64]:
 
 
 def wrap_half_pi(angle_rad: float) -> float:
-    """Wrap an axis angle into [-pi/2, pi/2): a line is the same under a half turn."""
+    """Wrap an axis angle into [-pi/2, pi/2): a line is the same under a half turn.
+
+    Angles already in range are returned exactly.
+    """
+    if -math.pi / 2 <= angle_rad < math.pi / 2:
+        return angle_rad
     return (angle_rad + math.pi / 2) % math.pi - math.pi / 2
 
 

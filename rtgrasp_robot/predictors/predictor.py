@@ -48,12 +48,14 @@ class GraspPrediction:
         theta_rad: Angle of the closing axis (the line between the finger pads) from the crop's
             +x axis, counter-clockwise as seen on screen, in [-pi/2, pi/2) [rad].
         text: The predictor's full answer (reasoning and pose).
+        timings_s: Time spent per phase of the prediction [s], where the predictor measures it.
     """
 
     x: float
     y: float
     theta_rad: float
     text: str = ""
+    timings_s: dict[str, float] | None = None
 
     def __post_init__(self) -> None:
         for name in ("x", "y"):

@@ -130,6 +130,8 @@ class TrialLog:
         strips = gripper_outline_crop(prediction.x * w, prediction.y * h, prediction.theta_rad, opening_px, opening_px / 3)
         self.rec.log(E.CROP_GRASP, rr.LineStrips2D(strips, colors=[GRASP_COLOR], radii=1.5))
         self.rec.log(E.PREDICTOR_TEXT, rr.TextDocument(prediction.text or "(no text)"))
+        if prediction.timings_s:
+            self.rec.log(E.PREDICTOR_TIMING, rr.AnyValues(**{f"{k}_s": float(v) for k, v in prediction.timings_s.items()}))
 
     def predictor_text(self, text: str) -> None:
         """Log the predictor's text when it produced no grasp."""

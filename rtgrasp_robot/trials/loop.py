@@ -24,7 +24,7 @@ from rtgrasp_robot.errors import (
     CaptureError,
     DriverError,
     NoDepthError,
-    NoGraspError,
+    PredictionError,
     TrajectoryRejectedError,
     UnreachableError,
 )
@@ -221,13 +221,13 @@ class TrialRunner:
         with watch.stage("predict"):
             try:
                 prediction = cell.predictor.predict(Observation(crop, trial.instruction))
-            except NoGraspError as err:
-                failed: O.TrialOutcome | None = O.TrialOutcome(O.FAILURE, O.NO_GRASP, err.reason)
+            except PredictionError as err:
+                failed: O.TrialOutcome | None = O.TrialOutcome(O.FAILURE, err.code, err.reason)
             else:
                 failed = None
         if failed is not None:
             with watch.stage("log"):
-                log.predictor_text(f"no grasp: {failed.detail}")
+                log.predictor_text(f"{failed.reason}: {failed.detail}")
                 log.phase("predicted", "no grasp")
             return failed
         predicted = {"x": prediction.x, "y": prediction.y, "theta_rad": prediction.theta_rad, "text": prediction.text}

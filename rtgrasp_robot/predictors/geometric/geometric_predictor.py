@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from rtgrasp_robot.answer import Pose, format_answer
 from rtgrasp_robot.errors import NoGraspError
 from rtgrasp_robot.geometry.deprojection import crop_points_camera, project_to_crop
 from rtgrasp_robot.geometry.transforms import invert, transform_points, wrap_half_pi
@@ -79,9 +80,10 @@ class GeometricPredictor(GraspPredictor):
         h, w = crop.depth_m.shape
         x = min(max(u0 / w, 0.0), 1.0)
         y = min(max(v0 / h, 0.0), 1.0)
-        text = (
+        reasoning = (
             f"The object's top surface is {extent['minor'] * 100:.1f} cm x {extent['major'] * 100:.1f} cm and "
             f"stands {top_h * 100:.1f} cm above the table. Strategy: close across its {chosen} axis at the "
-            f"centroid of the top surface.\nGrasp: [x={x:.3f}, y={y:.3f}, theta={theta:.3f}]"
+            f"centroid of the top surface."
         )
+        text = format_answer(reasoning, Pose(x, y, theta))
         return GraspPrediction(x=x, y=y, theta_rad=theta, text=text)

@@ -1,0 +1,1 @@
+"""Model construction and loading for the RT-Grasp predictor (torch and transformers load lazily)."""

@@ -1,0 +1,130 @@
+"""Loading a LLaVA-family model and its processor from a local folder; nothing is fetched."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from rtgrasp_robot.errors import MissingExtraError, ModelLoadError
+
+LLAVA_MODEL_TYPES = ("llava", "llava_next", "llava_onevision", "vipllava")
+
+
+@dataclass
+class LoadedVLM:
+    """A model ready to generate.
+
+    Attributes:
+        processor: The processor (image processor + tokenizer + chat template).
+        model: The model, in eval mode, on ``device``.
+        device: ``"cpu"`` or ``"cuda"``.
+        dtype: The torch dtype of the weights.
+        path: The base model folder.
+        adapter: The LoRA adapter folder, if one was applied.
+    """
+
+    processor: Any
+    model: Any
+    device: str
+    dtype: Any
+    path: Path
+    adapter: Path | None
+
+
+def _torch():
+    try:
+        import torch
+        import transformers  # noqa: F401
+    except ImportError:
+        raise MissingExtraError("torch/transformers", "core") from None
+    return torch
+
+
+def choose_device_dtype(device: str = "auto", dtype: str = "auto") -> tuple[str, Any]:
+    """Pick the device and dtype: CUDA with bf16 (fp16 without bf16 support), else CPU with fp32."""
+    torch = _torch()
+    if device == "auto":
+        device = "cuda" if torch.cuda.is_available() else "cpu"
+    if dtype == "auto":
+        if device.startswith("cuda"):
+            dtype = "bfloat16" if torch.cuda.is_bf16_supported() else "float16"
+        else:
+            dtype = "float32"
+    return device, getattr(torch, dtype)
+
+
+def load_vlm(
+    model_dir: Path,
+    adapter_dir: Path | None = None,
+    *,
+    device: str = "auto",
+    dtype: str = "auto",
+    quantization: str = "none",
+    key: str = "predictor.model",
+) -> LoadedVLM:
+    """Load processor and model from ``model_dir``, optionally with a PEFT LoRA adapter.
+
+    Args:
+        model_dir: A folder saved with ``save_pretrained`` (e.g. LLaVA-1.5-7B in HF format).
+        adapter_dir: A PEFT adapter folder trained for this base.
+        device: ``auto``, ``cpu`` or ``cuda[:N]``.
+        dtype: ``auto``, ``float32``, ``bfloat16`` or ``float16``.
+        quantization: ``none``, ``8bit`` or ``4bit`` (CUDA with bitsandbytes only).
+        key: The configuration key that named ``model_dir``, for errors.
+
+    Returns:
+        The loaded model.
+
+    Raises:
+        ModelLoadError: The folder is missing, not a LLaVA-family model, or the adapter does
+            not fit it.
+    """
+    torch = _torch()
+    from transformers import AutoProcessor, LlavaForConditionalGeneration
+
+    model_dir = Path(model_dir)
+    config_path = model_dir / "config.json"
+    if not config_path.is_file():
+        raise ModelLoadError(str(model_dir), key, "no config.json there; point it at a folder written by save_pretrained")
+    try:
+        model_type = json.loads(config_path.read_text()).get("model_type")
+    except json.JSONDecodeError as err:
+        raise ModelLoadError(str(model_dir), key, f"config.json is not valid JSON ({err})") from None
+    if model_type not in LLAVA_MODEL_TYPES:
+        raise ModelLoadError(str(model_dir), key, f"model_type is {model_type!r}; expected a LLaVA-family model ({', '.join(LLAVA_MODEL_TYPES)})")
+    device, torch_dtype = choose_device_dtype(device, dtype)
+    kwargs: dict[str, Any] = {"local_files_only": True, "dtype": torch_dtype}
+    if quantization != "none":
+        if not device.startswith("cuda"):
+            raise ModelLoadError(str(model_dir), "predictor.quantization", f"{quantization} loading needs CUDA")
+        try:
+            from transformers import BitsAndBytesConfig
+            import bitsandbytes  # noqa: F401
+        except ImportError:
+            raise MissingExtraError("bitsandbytes", "gpu") from None
+        kwargs["quantization_config"] = BitsAndBytesConfig(load_in_8bit=quantization == "8bit", load_in_4bit=quantization == "4bit")
+    try:
+        processor = AutoProcessor.from_pretrained(model_dir, local_files_only=True)
+        model = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)
+    except (OSError, ValueError, KeyError) as err:
+        raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {err}") from None
+    adapter = None
+    if adapter_dir is not None:
+        adapter = Path(adapter_dir)
+        if not (adapter / "adapter_config.json").is_file():
+            raise ModelLoadError(str(adapter), "predictor.adapter", "no adapter_config.json there; pass a PEFT adapter folder")
+        try:
+            from peft import PeftModel
+        except ImportError:
+            raise MissingExtraError("peft", "core") from None
+        try:
+            model = PeftModel.from_pretrained(model, adapter, is_trainable=False)
+        except (RuntimeError, ValueError, KeyError) as err:
+            raise ModelLoadError(str(adapter), "predictor.adapter", f"the adapter does not fit the base model ({str(err).splitlines()[0][:200]})") from None
+    if quantization == "none":
+        model = model.to(device)
+    model.eval()
+    torch.set_grad_enabled(False)
+    return LoadedVLM(processor=processor, model=model, device=device, dtype=torch_dtype, path=model_dir, adapter=adapter)

@@ -1,0 +1,123 @@
+"""A tiny LLaVA built in code, for tests and demos: CLIP-style vision tower, Llama-style text
+model, a byte-level BPE tokenizer trained here on the answer vocabulary, and a processor.
+
+It is saved with ``save_pretrained`` and loaded through the same code path as real weights
+(:func:`rtgrasp_robot.models.loading.load_vlm`). Nothing is downloaded.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from dataclasses import dataclass
+from pathlib import Path
+
+from rtgrasp_robot.answer import INSTRUCTIONS, Pose, format_answer
+
+IMAGE_TOKEN = "<image>"
+CHAT_TEMPLATE = (
+    "{% for message in messages %}"
+    "{% if message['role'] == 'user' %}USER: "
+    "{% for part in message['content'] %}{% if part['type'] == 'image' %}<image>\n{% else %}{{ part['text'] }}{% endif %}{% endfor %}"
+    " {% else %}ASSISTANT: {% for part in message['content'] %}{{ part['text'] }}{% endfor %}</s>{% endif %}"
+    "{% endfor %}{% if add_generation_prompt %}ASSISTANT:{% endif %}"
+)
+"""Vicuna-style turns, as LLaVA-1.5 uses: ``USER: <image>\\n... ASSISTANT: ...</s>``."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TinySpec:
+    """Sizes of the tiny model."""
+
+    image_size_px: int = 400
+    patch_size_px: int = 40
+    vision_hidden: int = 32
+    vision_layers: int = 2
+    text_hidden: int = 64
+    text_layers: int = 2
+    heads: int = 4
+    vocab_size: int = 400
+    seed: int = 0
+
+
+def tokenizer_corpus(seed: int = 0, samples: int = 400) -> list[str]:
+    """Text covering the answer vocabulary: instructions, reasoning words and poses."""
+    rng = random.Random(seed)
+    words = (
+        "The object is a cup mug bottle box tool toy fruit. Its shape is round long flat thin. "
+        "Grasp it by the handle rim middle edge, across its narrow side, never the tip."
+    )
+    corpus = list(INSTRUCTIONS) + [words, "0123456789 .,-=:[]() xy theta USER ASSISTANT"]
+    for _ in range(samples):
+        pose = Pose(rng.random(), rng.random(), rng.uniform(-math.pi / 2, math.pi / 2))
+        corpus.append(format_answer(words, pose))
+    return corpus
+
+
+def build_tiny_vlm(out: Path, spec: TinySpec | None = None) -> Path:
+    """Build, randomly initialise and save a tiny LLaVA with its processor.
+
+    Args:
+        out: Folder to write (``config.json``, weights, tokenizer and processor files).
+        spec: Sizes.
+
+    Returns:
+        ``out``.
+    """
+    import torch
+    from tokenizers import Tokenizer, decoders, models, pre_tokenizers, trainers
+    from transformers import (
+        CLIPImageProcessorPil,
+        CLIPVisionConfig,
+        LlamaConfig,
+        LlavaConfig,
+        LlavaForConditionalGeneration,
+        LlavaProcessor,
+        PreTrainedTokenizerFast,
+    )
+
+    spec = spec or TinySpec()
+    torch.manual_seed(spec.seed)
+    raw = Tokenizer(models.BPE())
+    raw.pre_tokenizer = pre_tokenizers.ByteLevel(add_prefix_space=False)
+    raw.decoder = decoders.ByteLevel()
+    trainer = trainers.BpeTrainer(
+        vocab_size=spec.vocab_size,
+        special_tokens=["<pad>", "<s>", "</s>", IMAGE_TOKEN],
+        initial_alphabet=pre_tokenizers.ByteLevel.alphabet(),
+        show_progress=False,
+    )
+    raw.train_from_iterator(tokenizer_corpus(spec.seed), trainer)
+    tokenizer = PreTrainedTokenizerFast(
+        tokenizer_object=raw, bos_token="<s>", eos_token="</s>", pad_token="<pad>",
+        extra_special_tokens={"image_token": IMAGE_TOKEN},
+    )
+    vision = CLIPVisionConfig(
+        hidden_size=spec.vision_hidden, intermediate_size=2 * spec.vision_hidden, num_hidden_layers=spec.vision_layers,
+        num_attention_heads=2, image_size=spec.image_size_px, patch_size=spec.patch_size_px, projection_dim=spec.vision_hidden,
+    )
+    text = LlamaConfig(
+        vocab_size=len(tokenizer), hidden_size=spec.text_hidden, intermediate_size=2 * spec.text_hidden,
+        num_hidden_layers=spec.text_layers, num_attention_heads=spec.heads, num_key_value_heads=spec.heads,
+        max_position_embeddings=1024, pad_token_id=tokenizer.pad_token_id, bos_token_id=tokenizer.bos_token_id,
+        eos_token_id=tokenizer.eos_token_id,
+    )
+    config = LlavaConfig(
+        vision_config=vision, text_config=text, image_token_id=tokenizer.convert_tokens_to_ids(IMAGE_TOKEN),
+        vision_feature_select_strategy="default", vision_feature_layer=-2,
+    )
+    model = LlavaForConditionalGeneration(config)
+    image_processor = CLIPImageProcessorPil(
+        size={"shortest_edge": spec.image_size_px}, crop_size={"height": spec.image_size_px, "width": spec.image_size_px},
+    )
+    # The CLIP tower prepends a class token that the "default" feature strategy drops again:
+    # the prompt gets one <image> token per patch.
+    processor = LlavaProcessor(
+        image_processor=image_processor, tokenizer=tokenizer, patch_size=spec.patch_size_px,
+        vision_feature_select_strategy="default", num_additional_image_tokens=1, chat_template=CHAT_TEMPLATE,
+    )
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    model.save_pretrained(out)
+    processor.save_pretrained(out)
+    return out

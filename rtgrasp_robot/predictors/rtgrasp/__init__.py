@@ -1,0 +1,1 @@
+"""The ``rtgrasp`` predictor: a LLaVA-family model that reasons, then writes a pose."""

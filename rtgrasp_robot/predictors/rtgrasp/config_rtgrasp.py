@@ -1,0 +1,46 @@
+"""Config of the ``rtgrasp`` predictor."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
+
+from rtgrasp_robot.config.loader import setting
+from rtgrasp_robot.predictors.predictor import PredictorConfig
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
+    from rtgrasp_robot.trials.context import BuildContext
+
+
+@PredictorConfig.register("rtgrasp")
+@dataclass(frozen=True, kw_only=True)
+class RtGraspPredictorConfig(PredictorConfig):
+    """A LLaVA-family model from a local folder, optionally with a LoRA adapter."""
+
+    model: str = setting("", help="folder of the model (save_pretrained format); required")
+    adapter: str | None = setting(None, help="folder of a PEFT LoRA adapter for that model")
+    device: str = setting("auto", help="auto, cpu or cuda[:N]")
+    dtype: Literal["auto", "float32", "bfloat16", "float16"] = setting("auto", help="weights dtype; auto: bf16/fp16 on CUDA, fp32 on CPU")
+    quantization: Literal["none", "8bit", "4bit"] = setting("none", help="bitsandbytes loading on CUDA")
+    constrained: bool = setting(True, help="constrain the pose so that every answer parses")
+    max_reasoning_tokens: int = setting(96, help="token budget of the reasoning phase", ge=0, le=2048)
+    max_pose_tokens: int = setting(48, help="token budget of the pose, without constraints", ge=8, le=256)
+    sample: bool = setting(False, help="sample instead of greedy decoding")
+    temperature: float = setting(0.7, help="sampling temperature", gt=0.0, le=5.0)
+    top_p: float = setting(0.9, help="nucleus sampling mass", gt=0.0, le=1.0)
+    seed: int = setting(0, help="seed for sampling")
+
+    def make(self, context: BuildContext) -> RtGraspPredictor:
+        """Load the model (this takes a while for a 7B model)."""
+        from rtgrasp_robot.errors import ConfigError
+        from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
+
+        if not self.model:
+            raise ConfigError("<workcell>", "predictor.model", "the rtgrasp predictor needs a model folder: pass --model DIR")
+        workcell = context.workcell
+        return RtGraspPredictor(
+            self,
+            model_dir=workcell.resolve(self.model),
+            adapter_dir=workcell.resolve(self.adapter) if self.adapter else None,
+        )

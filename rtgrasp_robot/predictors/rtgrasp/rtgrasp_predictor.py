@@ -1,0 +1,108 @@
+"""RT-Grasp as a :class:`GraspPredictor`: reasoning first, then a pose that always parses."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rtgrasp_robot.answer import POSE_MARKER, POSE_REGEX, parse_pose, split_answer
+from rtgrasp_robot.errors import PredictionError
+from rtgrasp_robot.models.loading import load_vlm
+from rtgrasp_robot.predictors.predictor import GraspPrediction, GraspPredictor, Observation
+from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
+from rtgrasp_robot.predictors.rtgrasp.constrained import RegexLogitsProcessor, regex_index
+
+
+class BadObservationError(PredictionError):
+    """The crop is not what the model takes."""
+
+    code = "bad_input"
+
+
+class RtGraspPredictor(GraspPredictor):
+    """Generates ``reasoning\\nGrasp: [x=..., y=..., theta=...]`` for a crop and an instruction.
+
+    With ``constrained`` (the default) decoding runs in two phases: the reasoning is free text
+    within its token budget and stops where the model starts the pose; the pose is then decoded
+    under :data:`~rtgrasp_robot.answer.POSE_REGEX`, so every answer ends in a well-formed pose
+    within range, whatever the weights.
+
+    Args:
+        config: Decoding settings.
+        model_dir: The model folder.
+        adapter_dir: An optional LoRA adapter folder.
+    """
+
+    name = "rtgrasp"
+
+    def __init__(self, config: RtGraspPredictorConfig, *, model_dir: Path, adapter_dir: Path | None = None) -> None:
+        self.config = config
+        self.vlm = load_vlm(model_dir, adapter_dir, device=config.device, dtype=config.dtype, quantization=config.quantization)
+        self.tokenizer = self.vlm.processor.tokenizer
+        self._index = regex_index(self.tokenizer, POSE_REGEX) if config.constrained else None
+        self.last_timing_s: dict[str, float] = {}
+
+    def prompt(self, instruction: str) -> str:
+        """The chat prompt for one image and instruction, ending where the answer starts."""
+        messages = [{"role": "user", "content": [{"type": "image"}, {"type": "text", "text": instruction}]}]
+        return self.vlm.processor.apply_chat_template(messages, add_generation_prompt=True)
+
+    def _inputs(self, image: np.ndarray, text: str) -> Any:
+        import torch
+
+        inputs = self.vlm.processor(images=image, text=text, return_tensors="pt")
+        return {k: (v.to(self.vlm.device, self.vlm.dtype) if torch.is_floating_point(v) else v.to(self.vlm.device)) for k, v in inputs.items()}
+
+    def _generate(self, inputs: Any, max_new_tokens: int, **kwargs: Any) -> str:
+        import torch
+
+        cfg = self.config
+        if cfg.sample:
+            torch.manual_seed(cfg.seed)
+        sampling = {"do_sample": True, "temperature": cfg.temperature, "top_p": cfg.top_p} if cfg.sample else {"do_sample": False}
+        output = self.vlm.model.generate(
+            **inputs, max_new_tokens=max_new_tokens, pad_token_id=self.tokenizer.pad_token_id, **sampling, **kwargs
+        )
+        return self.tokenizer.decode(output[0, inputs["input_ids"].shape[1] :], skip_special_tokens=True)
+
+    def predict(self, observation: Observation) -> GraspPrediction:
+        """Ask the model.
+
+        Raises:
+            BadObservationError: The crop is not an (H, W, 3) uint8 image.
+            AnswerParseError: Without constraints, the answer holds no valid pose.
+        """
+        image = observation.crop.color_rgb
+        if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
+            raise BadObservationError(f"the crop must be an (H, W, 3) uint8 RGB image, got {image.shape} {image.dtype}")
+        cfg = self.config
+        timing: dict[str, float] = {}
+        start = time.perf_counter()
+        prompt = self.prompt(observation.instruction)
+        inputs = self._inputs(image, prompt)
+        timing["preprocess"] = time.perf_counter() - start
+        if self._index is None:
+            start = time.perf_counter()
+            text = self._generate(inputs, cfg.max_reasoning_tokens + cfg.max_pose_tokens)
+            timing["decode"] = time.perf_counter() - start
+        else:
+            start = time.perf_counter()
+            reasoning = ""
+            if cfg.max_reasoning_tokens:
+                generated = self._generate(
+                    inputs, cfg.max_reasoning_tokens, stop_strings=[POSE_MARKER], tokenizer=self.tokenizer
+                )
+                reasoning, _ = split_answer(generated)
+            timing["reasoning"] = time.perf_counter() - start
+            start = time.perf_counter()
+            pose_inputs = self._inputs(image, prompt + (" " + reasoning + "\n" if reasoning else " "))
+            processor = RegexLogitsProcessor(self._index, self.tokenizer.eos_token_id)
+            pose_text = self._generate(pose_inputs, 64, logits_processor=[processor])
+            timing["pose"] = time.perf_counter() - start
+            text = f"{reasoning}\n{pose_text.strip()}" if reasoning else pose_text.strip()
+        self.last_timing_s = timing
+        pose = parse_pose(text)
+        return GraspPrediction(x=pose.x, y=pose.y, theta_rad=pose.theta_rad, text=text.strip(), timings_s=dict(timing))

@@ -1,0 +1,147 @@
+"""The rtgrasp predictor on tiny LLaVA models built in code: loading, constraints, training, the loop."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rtgrasp_robot.answer import Pose, format_answer, parse_pose
+from rtgrasp_robot.cameras.camera import CropView
+from rtgrasp_robot.config.calibration import Intrinsics
+from rtgrasp_robot.errors import AnswerParseError, ModelLoadError
+from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+from rtgrasp_robot.predictors.predictor import Observation
+from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
+from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import BadObservationError, RtGraspPredictor
+
+CROP_K = Intrinsics(width_px=400, height_px=400, fx_px=600.0, fy_px=600.0, cx_px=200.0, cy_px=200.0)
+INSTRUCTION = "Predict a grasp pose for the object in the image."
+
+
+def observation(image: np.ndarray) -> Observation:
+    return Observation(CropView(image, np.zeros(image.shape[:2], np.float32), CROP_K, 0, 0), INSTRUCTION)
+
+
+def predictor(model_dir: Path, **settings) -> RtGraspPredictor:
+    return RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir), **settings), model_dir=model_dir)
+
+
+@pytest.fixture(scope="module")
+def tiny_dir(tmp_path_factory) -> Path:
+    return build_tiny_vlm(tmp_path_factory.mktemp("tiny") / "model")
+
+
+def test_with_constraints_every_answer_of_a_random_model_parses(tiny_dir: Path) -> None:
+    model = predictor(tiny_dir, max_reasoning_tokens=24)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        prediction = model.predict(observation(rng.integers(0, 256, (400, 400, 3), dtype=np.uint8)))
+        assert 0 <= prediction.x <= 1 and 0 <= prediction.y <= 1
+        assert -math.pi / 2 <= prediction.theta_rad < math.pi / 2
+        assert parse_pose(prediction.text) == Pose(prediction.x, prediction.y, prediction.theta_rad)
+        assert set(prediction.timings_s) == {"preprocess", "reasoning", "pose"}
+
+
+def test_without_constraints_a_random_model_fails_with_a_typed_error(tiny_dir: Path) -> None:
+    model = predictor(tiny_dir, constrained=False, max_reasoning_tokens=24, max_pose_tokens=16)
+    with pytest.raises(AnswerParseError):
+        model.predict(observation(np.zeros((400, 400, 3), np.uint8)))
+
+
+def train_on_one_answer(model_dir: Path, image: np.ndarray, answer: str, steps: int) -> None:
+    """Fit the tiny model to one (image, instruction, answer), loss on the answer tokens only."""
+    import torch
+    from transformers import AutoProcessor, LlavaForConditionalGeneration
+
+    processor = AutoProcessor.from_pretrained(model_dir, local_files_only=True)
+    model = LlavaForConditionalGeneration.from_pretrained(model_dir, local_files_only=True)
+    user = {"role": "user", "content": [{"type": "image"}, {"type": "text", "text": INSTRUCTION}]}
+    prompt = processor.apply_chat_template([user], add_generation_prompt=True)
+    full = processor(images=image, text=prompt + " " + answer + processor.tokenizer.eos_token, return_tensors="pt")
+    prompt_len = processor(images=image, text=prompt, return_tensors="pt")["input_ids"].shape[1]
+    labels = full["input_ids"].clone()
+    labels[:, :prompt_len] = -100
+    torch.manual_seed(0)
+    optimiser = torch.optim.AdamW(model.parameters(), lr=3e-3)
+    model.train()
+    with torch.enable_grad():
+        for _ in range(steps):
+            loss = model(**full, labels=labels).loss
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+    assert loss.item() < 0.05
+    model.save_pretrained(model_dir)
+
+
+def test_a_trained_tiny_model_reproduces_its_answer_through_the_predictor(tiny_dir: Path, tmp_path: Path) -> None:
+    trained = tmp_path / "trained"
+    shutil.copytree(tiny_dir, trained)
+    image = np.random.default_rng(5).integers(0, 256, (400, 400, 3), dtype=np.uint8)
+    answer = format_answer("The object is a mug. Grasp it by the handle.", Pose(0.512, 0.433, -0.785))
+    train_on_one_answer(trained, image, answer, steps=300)
+    for constrained in (True, False):
+        prediction = predictor(trained, constrained=constrained).predict(observation(image))
+        assert prediction.text == answer
+        assert (prediction.x, prediction.y) == (0.512, 0.433) and prediction.theta_rad == pytest.approx(-0.785)
+
+
+def test_a_missing_or_foreign_folder_is_a_clear_error(tmp_path: Path) -> None:
+    with pytest.raises(ModelLoadError, match="no config.json"):
+        predictor(tmp_path / "nothing")
+    (tmp_path / "bert").mkdir()
+    (tmp_path / "bert" / "config.json").write_text(json.dumps({"model_type": "bert"}))
+    with pytest.raises(ModelLoadError, match="LLaVA-family"):
+        predictor(tmp_path / "bert")
+
+
+def test_an_adapter_for_another_base_is_refused(tiny_dir: Path, tmp_path: Path) -> None:
+    from peft import LoraConfig, get_peft_model
+    from transformers import LlavaForConditionalGeneration
+
+    other = build_tiny_vlm(tmp_path / "other", TinySpec(text_hidden=32))
+    lora = get_peft_model(
+        LlavaForConditionalGeneration.from_pretrained(other, local_files_only=True),
+        LoraConfig(r=4, lora_alpha=8, target_modules=["q_proj", "v_proj"]),
+    )
+    lora.save_pretrained(tmp_path / "adapter")
+    with pytest.raises(ModelLoadError, match="does not fit"):
+        RtGraspPredictor(RtGraspPredictorConfig(model=str(tiny_dir)), model_dir=tiny_dir, adapter_dir=tmp_path / "adapter")
+
+
+def test_a_crop_of_the_wrong_dtype_is_refused(tiny_dir: Path) -> None:
+    with pytest.raises(BadObservationError, match="uint8"):
+        predictor(tiny_dir).predict(observation(np.zeros((400, 400, 3), np.float32)))
+
+
+def test_run_uses_the_model_in_the_simulated_workcell(tiny_dir: Path, tmp_path: Path, screwdriver_objects: Path) -> None:
+    from rtgrasp_robot.cli.main import main
+    from rtgrasp_robot.record import entities as E
+    from rtgrasp_robot.record.reader import read_trial_log
+
+    rc = main(["run", "--objects", str(screwdriver_objects), "--model", str(tiny_dir), "--limit", "2",
+               "--set", "predictor.max_reasoning_tokens=16", "--logs", str(tmp_path)])
+    assert rc == 0
+    session = next(p for p in tmp_path.iterdir() if p.is_dir())
+    records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
+    assert len(records) == 2
+    for record in records:
+        assert record["status"] in ("success", "failure") and record["reason"] != "unparseable"
+        readout = read_trial_log(session / record["rrd"])
+        assert "Grasp: [x=" in readout.first(E.PREDICTOR_TEXT, "TextDocument:text")
+        assert readout.first(E.PREDICTOR_TIMING, "pose_s") > 0
+    assert json.loads((session / "session.json").read_text())["predictor"] == "rtgrasp"
+
+
+def test_the_model_verb_builds_a_loadable_tiny_model(tmp_path: Path, capsys) -> None:
+    from rtgrasp_robot.cli.main import main
+
+    assert main(["model", "tiny", "--out", str(tmp_path / "tiny")]) == 0
+    assert "--model" in capsys.readouterr().out
+    prediction = predictor(tmp_path / "tiny", max_reasoning_tokens=4).predict(observation(np.zeros((400, 400, 3), np.uint8)))
+    assert prediction.text.splitlines()[-1].startswith("Grasp: [x=")
