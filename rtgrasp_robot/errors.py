@@ -153,6 +153,21 @@ class AnswerParseError(PredictionError):
         super().__init__(f"{reason}: {text[-120:]!r}")
 
 
+class ModelServerError(PredictionError):
+    """The model server could not be reached, or answered something that is not a chat completion.
+
+    Attributes:
+        url: The server's address.
+    """
+
+    code = "server_error"
+
+    def __init__(self, url: str, reason: str) -> None:
+        self.url = url
+        super().__init__(f"model server {url}: {reason}")
+
+
+
 # --------------------------------------------------------------------------- planning
 
 

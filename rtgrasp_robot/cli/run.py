@@ -24,11 +24,17 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--predictor", metavar="NAME", help="predictor backend (overrides predictor.type)")
     parser.add_argument("--model", metavar="DIR", help="model folder for the rtgrasp predictor (implies --predictor rtgrasp)")
     parser.add_argument("--adapter", metavar="DIR", help="with --predictor rtgrasp: a LoRA adapter folder (sets predictor.adapter)")
+    parser.add_argument("--model-server", metavar="URL", help="an OpenAI-compatible server running RT-Grasp (implies --predictor rtgrasp-server)")
+    parser.add_argument("--model-name", metavar="NAME", help="with --model-server: the served model's name")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override one workcell value, e.g. --set motion.speed_scale=0.3 (repeatable)")
     parser.add_argument("--limit", type=int, metavar="N", help="stop after N trials")
     parser.add_argument("--logs", type=Path, default=Path("logs"), metavar="DIR", help="where session folders go (default: logs)")
     parser.add_argument("--resume", type=Path, metavar="DIR", help="continue the session in DIR after its last finished trial")
     parser.add_argument("--yes", action="store_true", help="answer operator prompts with yes (unattended runs)")
+    parser.add_argument(
+        "--interactive", action="store_true",
+        help="show each prediction (text, and the grasp in the live Rerun viewer) to accept, refine in words, or skip",
+    )
     parser.set_defaults(handler=handle)
 
 
@@ -50,10 +56,10 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"--limit must be at least 1, got {args.limit}")
     session: SessionDir | None = None
     if args.resume is not None:
-        overriding = [f for f in ("config", "driver", "camera", "predictor", "model", "adapter") if getattr(args, f)] + (["set"] if args.set else [])
+        overriding = [f for f in ("config", "driver", "camera", "predictor", "model", "adapter", "model_server", "model_name") if getattr(args, f)] + (["set"] if args.set else [])
         if overriding:
             raise UsageError(
-                f"--resume continues a session with the workcell it recorded; drop --{', --'.join(overriding)}"
+                f"--resume continues a session with the workcell it recorded; drop --{', --'.join(o.replace('_', '-') for o in overriding)}"
             )
         session = SessionDir.open(args.resume)
         raw = session.meta["workcell"]
@@ -68,9 +74,13 @@ def handle(args: argparse.Namespace) -> int:
         if args.objects is None:
             raise UsageError("run needs --objects FILE (e.g. --objects household.yaml), or --resume DIR")
         objects = load_objects(args.objects)
-        predictor_name = args.predictor or ("rtgrasp" if args.model or args.adapter else None)
+        if (args.model or args.adapter) and args.model_server:
+            raise UsageError("choose a local model (--model) or a model server (--model-server), not both")
+        implied = "rtgrasp" if args.model or args.adapter else "rtgrasp-server" if args.model_server or args.model_name else None
+        predictor_name = args.predictor or implied
         backends = {"driver": args.driver, "camera": args.camera, "predictor": predictor_name}
         model_flags = [f"predictor.{name}={Path(value).resolve()}" for name, value in (("model", args.model), ("adapter", args.adapter)) if value]
+        model_flags += [f"predictor.{name}={value}" for name, value in (("url", args.model_server), ("model_name", args.model_name)) if value]
         raw = build_raw(args.config, model_flags + args.set, backends)
         source = str(args.config) if args.config else "<built-in workcell>"
     config = load_workcell(raw, source)
@@ -78,6 +88,8 @@ def handle(args: argparse.Namespace) -> int:
     operator = Operator(assume_yes=args.yes)
     if not cell.driver.simulated and not args.yes and not sys.stdin.isatty():
         raise UsageError("this driver moves a real robot and needs an operator at a terminal; pass --yes for an unattended run")
+    if args.interactive and not args.yes and not sys.stdin.isatty():
+        raise UsageError("--interactive needs an operator at a terminal")
 
     if session is None:
         session = SessionDir.create(
@@ -107,7 +119,8 @@ def handle(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
 
-    runner = TrialRunner(cell, session, operator)
+    live_url = live_viewer_url() if args.interactive else None
+    runner = TrialRunner(cell, session, operator, interactive=args.interactive, live_url=live_url)
     interrupted = False
     with cell.camera, cell.driver:
         if not cell.driver.simulated and pending and not operator.confirm("The robot will move. Is the workspace clear?"):
@@ -147,3 +160,23 @@ def handle(args: argparse.Namespace) -> int:
     if remaining:
         print(f"{remaining} trials remain; continue with: rtgrasp-robot run --resume {session.path}", file=sys.stderr)
     return 0
+
+
+VIEWER_PORT = 9876
+
+
+def live_viewer_url() -> str | None:
+    """Start the Rerun viewer for ``--interactive`` when there is a display; its gRPC URL."""
+    import os
+
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        print("no display: predictions are shown as text; open the trial logs later with 'rtgrasp-robot replay'", file=sys.stderr)
+        return None
+    import rerun as rr
+
+    try:
+        rr.spawn(port=VIEWER_PORT, connect=False)
+    except Exception as err:  # the viewer is a convenience; the session goes on without it
+        print(f"could not start the Rerun viewer ({err}); predictions are shown as text", file=sys.stderr)
+        return None
+    return f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"

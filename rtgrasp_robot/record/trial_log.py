@@ -59,14 +59,18 @@ class TrialLog:
         path: The ``.rrd`` file to write.
         trial_id: ``<object>-<placement>``.
         session: Session name, for the recording's id.
+        live_url: Also stream to the Rerun viewer listening there (``--interactive``).
     """
 
-    def __init__(self, path: Path, trial_id: str, session: str) -> None:
+    def __init__(self, path: Path, trial_id: str, session: str, live_url: str | None = None) -> None:
         rr = _rr()
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rec = rr.RecordingStream("rtgrasp_robot", recording_id=f"{session}/{trial_id}")
-        self.rec.save(str(self.path))
+        if live_url:
+            self.rec.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink(live_url))
+        else:
+            self.rec.save(str(self.path))
         self.rec.send_recording_name(trial_id)
         self._t0 = time.monotonic()
         self._robot_t0: float | None = None
@@ -132,6 +136,13 @@ class TrialLog:
         self.rec.log(E.PREDICTOR_TEXT, rr.TextDocument(prediction.text or "(no text)"))
         if prediction.timings_s:
             self.rec.log(E.PREDICTOR_TIMING, rr.AnyValues(**{f"{k}_s": float(v) for k, v in prediction.timings_s.items()}))
+
+    def turn(self, index: int, role: str, text: str) -> None:
+        """Log one turn of the conversation with the predictor, and flush."""
+        rr = _rr()
+        self._trial_time()
+        self.rec.log(E.CONVERSATION, rr.TextLog(f"[{index}] {role}: {text}", level=rr.TextLogLevel.INFO))
+        self.rec.flush()
 
     def predictor_text(self, text: str) -> None:
         """Log the predictor's text when it produced no grasp."""

@@ -135,10 +135,14 @@ class TrialRunner:
         operator: Who places objects and confirms lifts on real hardware.
     """
 
-    def __init__(self, cell: Workcell, session: SessionDir, operator: Operator) -> None:
+    def __init__(
+        self, cell: Workcell, session: SessionDir, operator: Operator, *, interactive: bool = False, live_url: str | None = None
+    ) -> None:
         self.cell = cell
         self.session = session
         self.operator = operator
+        self.interactive = interactive
+        self.live_url = live_url
 
     def run(self, trial: TrialSpec) -> O.TrialOutcome:
         """Run one trial and journal it.
@@ -147,7 +151,7 @@ class TrialRunner:
             KeyboardInterrupt: After stopping the driver and journaling the trial as aborted.
         """
         cell = self.cell
-        log = TrialLog(self.session.rrd_path(trial.trial_id), trial.trial_id, self.session.name)
+        log = TrialLog(self.session.rrd_path(trial.trial_id), trial.trial_id, self.session.name, self.live_url)
         p = trial.placement
         log.info(
             trial_id=trial.trial_id, object_name=trial.obj.name, category=trial.obj.category,
@@ -218,9 +222,14 @@ class TrialRunner:
             log.capture(crop)
             log.phase("captured")
 
+        observation = Observation(crop, trial.instruction)
+        conversation = None
         with watch.stage("predict"):
             try:
-                prediction = cell.predictor.predict(Observation(crop, trial.instruction))
+                if self.interactive and hasattr(cell.predictor, "start"):
+                    conversation, prediction = cell.predictor.start(observation)
+                else:
+                    prediction = cell.predictor.predict(observation)
             except PredictionError as err:
                 failed: O.TrialOutcome | None = O.TrialOutcome(O.FAILURE, err.code, err.reason)
             else:
@@ -234,6 +243,12 @@ class TrialRunner:
         with watch.stage("log"):
             log.prediction(prediction, crop)
             log.phase("predicted")
+        if self.interactive:
+            reviewed = self._review(trial, crop, prediction, conversation, log)
+            if reviewed is None:
+                return O.TrialOutcome(O.FAILURE, O.SKIPPED, "the operator skipped the trial", prediction=predicted)
+            prediction = reviewed
+            predicted = {"x": prediction.x, "y": prediction.y, "theta_rad": prediction.theta_rad, "text": prediction.text}
 
         with watch.stage("deproject"):
             try:
@@ -291,6 +306,32 @@ class TrialRunner:
         if not self.operator.confirm(f"Was '{trial.obj.name}' lifted?"):
             return O.TrialOutcome(O.FAILURE, O.OPERATOR_REJECTED, "the operator saw no lift", width, predicted, grasp_base)
         return O.TrialOutcome(O.SUCCESS, O.LIFTED, f"held at {width * 1000:.1f} mm after the lift", width, predicted, grasp_base)
+
+    def _review(self, trial: TrialSpec, crop: Any, prediction: Any, conversation: Any, log: TrialLog) -> Any:
+        """Let the operator accept, refine or skip a prediction; every turn goes into the log."""
+        predictor = self.cell.predictor
+        index = 0
+        log.turn(index, "user", trial.instruction)
+        while True:
+            index += 1
+            log.turn(index, "assistant", prediction.text)
+            choice = self.operator.review(f"--- {trial.trial_id}, {predictor.name}:\n{prediction.text}")
+            if choice == "":
+                return prediction
+            if choice.lower() in ("s", "skip"):
+                return None
+            if conversation is None or not hasattr(predictor, "refine"):
+                self.operator.say(f"the {predictor.name} predictor cannot take refinements; accept or skip")
+                index -= 1
+                continue
+            index += 1
+            log.turn(index, "user", choice)
+            try:
+                prediction = predictor.refine(conversation, choice)
+            except PredictionError as err:
+                self.operator.say(f"the refinement gave no usable pose ({err}); try again, accept the last one or skip")
+                continue
+            log.prediction(prediction, crop)
 
     def _execute(self, plan: PickPlan, state: dict[str, Any]) -> dict[str, float]:
         """Run the plan's steps; returns the widths and lifts the outcome is judged on."""

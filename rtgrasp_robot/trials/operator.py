@@ -45,6 +45,18 @@ class Operator:
                 return False
             self._say("please answer y or n")
 
+    def review(self, text: str) -> str:
+        """Show a prediction; returns ``""`` to accept, ``"s"`` to skip, or a refinement text."""
+        self._say(text)
+        if self.assume_yes:
+            self._say("accepted (--yes)")
+            return ""
+        return self._ask("[Enter] accept, [s] skip, or type a refinement: ").strip()
+
+    def say(self, text: str) -> None:
+        """Tell the operator something."""
+        self._say(text)
+
     def place(self, trial: TrialSpec) -> None:
         """Ask the operator to place the trial's object, and wait for Enter."""
         p = trial.placement

@@ -22,6 +22,7 @@ MISSED = "missed"
 SLIPPED = "slipped"
 COLLISION = "collision"
 OPERATOR_REJECTED = "operator_rejected"
+SKIPPED = "skipped"
 INTERRUPTED = "interrupted"
 
 

@@ -145,3 +145,53 @@ def test_the_model_verb_builds_a_loadable_tiny_model(tmp_path: Path, capsys) -> 
     assert "--model" in capsys.readouterr().out
     prediction = predictor(tmp_path / "tiny", max_reasoning_tokens=4).predict(observation(np.zeros((400, 400, 3), np.uint8)))
     assert prediction.text.splitlines()[-1].startswith("Grasp: [x=")
+
+
+def test_a_refinement_reaches_the_model_with_the_whole_history(tiny_dir: Path) -> None:
+    model = predictor(tiny_dir, max_reasoning_tokens=8)
+    conversation, first = model.start(observation(np.zeros((400, 400, 3), np.uint8)))
+    second = model.refine(conversation, "Rotate the grasp by 90 degrees.")
+    assert [t.role for t in conversation.turns] == ["user", "assistant", "user", "assistant"]
+    prompt = model.last_prompt
+    assert prompt.count("<image>") == 1
+    assert prompt.index(INSTRUCTION) < prompt.index(first.text) < prompt.index("Rotate the grasp by 90 degrees.")
+    assert prompt.endswith("ASSISTANT:")
+    assert conversation.turns[-1].text == second.text and "Grasp: [x=" in second.text
+    with pytest.raises(ValueError):
+        model.refine(conversation, "  ")
+
+
+def test_a_crop_of_the_wrong_size_is_refused(tiny_dir: Path) -> None:
+    with pytest.raises(BadObservationError, match="400x400"):
+        predictor(tiny_dir).predict(observation(np.zeros((300, 400, 3), np.uint8)))
+
+
+def test_interactive_trials_take_refinements_and_log_every_turn(tiny_dir: Path, tmp_path: Path, household_doc) -> None:
+    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.record import entities as E
+    from rtgrasp_robot.record.reader import read_trial_log
+    from rtgrasp_robot.trials.context import TrialSpec
+    from rtgrasp_robot.trials.journal import SessionDir
+    from rtgrasp_robot.trials.loop import TrialRunner, build_workcell, go_home
+    from rtgrasp_robot.trials.operator import Operator
+    from tests.conftest import write_objects
+
+    config = load_workcell({"predictor": {"type": "rtgrasp", "model": str(tiny_dir), "max_reasoning_tokens": 8}}, "<test>")
+    cell = build_workcell(config, "<test>")
+    obj = load_objects(write_objects(tmp_path / "can.yaml", household_doc, ["soda_can"])).objects[0]
+    answers = iter(["Grasp it lower.", "", "s"])
+    said: list[str] = []
+    operator = Operator(assume_yes=False, ask=lambda prompt: next(answers), say=said.append)
+    session = SessionDir.create(tmp_path, "interactive", {})
+    runner = TrialRunner(cell, session, operator, interactive=True)
+    with cell.camera, cell.driver:
+        go_home(cell)
+        first = runner.run(TrialSpec(obj, 1))
+        second = runner.run(TrialSpec(obj, 2))
+    assert first.reason != "skipped" and second.reason == "skipped"
+    turns = read_trial_log(session.rrd_path("soda_can-1")).values(E.CONVERSATION, "TextLog:text")
+    roles = [t[0].split("] ")[1].split(":")[0] for t in turns]
+    assert roles == ["user", "assistant", "user", "assistant"]
+    assert "Grasp it lower." in turns[2][0]
+    assert any("Grasp: [x=" in line for line in said)

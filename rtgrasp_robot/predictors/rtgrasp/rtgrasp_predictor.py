@@ -14,6 +14,7 @@ from rtgrasp_robot.models.loading import load_vlm
 from rtgrasp_robot.predictors.predictor import GraspPrediction, GraspPredictor, Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.constrained import RegexLogitsProcessor, regex_index
+from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, Turn
 
 
 class BadObservationError(PredictionError):
@@ -44,11 +45,11 @@ class RtGraspPredictor(GraspPredictor):
         self.tokenizer = self.vlm.processor.tokenizer
         self._index = regex_index(self.tokenizer, POSE_REGEX) if config.constrained else None
         self.last_timing_s: dict[str, float] = {}
+        self.last_prompt = ""
 
-    def prompt(self, instruction: str) -> str:
-        """The chat prompt for one image and instruction, ending where the answer starts."""
-        messages = [{"role": "user", "content": [{"type": "image"}, {"type": "text", "text": instruction}]}]
-        return self.vlm.processor.apply_chat_template(messages, add_generation_prompt=True)
+    def prompt(self, conversation: Conversation) -> str:
+        """The chat prompt for a conversation, ending where the next answer starts."""
+        return self.vlm.processor.apply_chat_template(conversation.messages(), add_generation_prompt=True)
 
     def _inputs(self, image: np.ndarray, text: str) -> Any:
         import torch
@@ -68,20 +69,29 @@ class RtGraspPredictor(GraspPredictor):
         )
         return self.tokenizer.decode(output[0, inputs["input_ids"].shape[1] :], skip_special_tokens=True)
 
-    def predict(self, observation: Observation) -> GraspPrediction:
-        """Ask the model.
-
-        Raises:
-            BadObservationError: The crop is not an (H, W, 3) uint8 image.
-            AnswerParseError: Without constraints, the answer holds no valid pose.
-        """
-        image = observation.crop.color_rgb
+    def _check_image(self, image: np.ndarray) -> None:
         if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
             raise BadObservationError(f"the crop must be an (H, W, 3) uint8 RGB image, got {image.shape} {image.dtype}")
+        size = getattr(self.vlm.processor.image_processor, "crop_size", None) or {}
+        expected = (size.get("height"), size.get("width"))
+        if None not in expected and image.shape[:2] != expected:
+            raise BadObservationError(
+                f"the crop is {image.shape[1]}x{image.shape[0]} px but the model takes {expected[1]}x{expected[0]}; "
+                "set camera.crop to that size"
+            )
+
+    def answer(self, conversation: Conversation) -> GraspPrediction:
+        """Generate the next answer of a conversation and append it.
+
+        Raises:
+            AnswerParseError: Without constraints, the answer holds no valid pose.
+        """
         cfg = self.config
+        image = conversation.image
         timing: dict[str, float] = {}
         start = time.perf_counter()
-        prompt = self.prompt(observation.instruction)
+        prompt = self.prompt(conversation)
+        self.last_prompt = prompt
         inputs = self._inputs(image, prompt)
         timing["preprocess"] = time.perf_counter() - start
         if self._index is None:
@@ -104,5 +114,32 @@ class RtGraspPredictor(GraspPredictor):
             timing["pose"] = time.perf_counter() - start
             text = f"{reasoning}\n{pose_text.strip()}" if reasoning else pose_text.strip()
         self.last_timing_s = timing
+        text = text.strip()
+        conversation.add("assistant", text)
         pose = parse_pose(text)
-        return GraspPrediction(x=pose.x, y=pose.y, theta_rad=pose.theta_rad, text=text.strip(), timings_s=dict(timing))
+        return GraspPrediction(x=pose.x, y=pose.y, theta_rad=pose.theta_rad, text=text, timings_s=dict(timing))
+
+    def start(self, observation: Observation) -> tuple[Conversation, GraspPrediction]:
+        """Begin a conversation about an observation and answer it.
+
+        Raises:
+            BadObservationError: The crop is not what the model takes.
+        """
+        self._check_image(observation.crop.color_rgb)
+        conversation = Conversation(observation.crop.color_rgb, [Turn("user", observation.instruction)])
+        return conversation, self.answer(conversation)
+
+    def predict(self, observation: Observation) -> GraspPrediction:
+        """Answer one observation (a conversation of one turn)."""
+        return self.start(observation)[1]
+
+    def refine(self, conversation: Conversation, text: str) -> GraspPrediction:
+        """Ask again with the history, e.g. "grasp the handle instead" or "rotate 90 degrees".
+
+        Raises:
+            ValueError: Empty text.
+        """
+        if not text.strip():
+            raise ValueError("a refinement needs some text")
+        conversation.add("user", text.strip())
+        return self.answer(conversation)

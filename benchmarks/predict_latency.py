@@ -1,0 +1,95 @@
+"""Latency of the rtgrasp predictor on the tiny model, CPU, with and without pose constraints.
+
+Per prediction: preprocessing, prefill, reasoning decode and pose decode, and decode tokens/s.
+Then the parse rate on a randomly initialised tiny model over N random crops, with and without
+constraints (the constraint's effect).
+
+    .venv/bin/python benchmarks/predict_latency.py [--images 200] [--repeats 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rtgrasp_robot.cameras.camera import CropView
+from rtgrasp_robot.config.calibration import Intrinsics
+from rtgrasp_robot.errors import AnswerParseError
+from rtgrasp_robot.models.tiny import build_tiny_vlm
+from rtgrasp_robot.predictors.predictor import Observation
+from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
+from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
+
+K = Intrinsics(width_px=400, height_px=400, fx_px=600.0, fy_px=600.0, cx_px=200.0, cy_px=200.0)
+
+
+def observation(image: np.ndarray) -> Observation:
+    return Observation(CropView(image, np.zeros(image.shape[:2], np.float32), K, 0, 0), "Predict a grasp pose for the object in the image.")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--images", type=int, default=200)
+    parser.add_argument("--repeats", type=int, default=10)
+    parser.add_argument("--reasoning-tokens", type=int, default=64)
+    args = parser.parse_args()
+    import torch
+
+    torch.set_num_threads(2)
+    rng = np.random.default_rng(0)
+    with tempfile.TemporaryDirectory() as tmp:
+        model_dir = build_tiny_vlm(Path(tmp) / "tiny")
+        for constrained in (True, False):
+            predictor = RtGraspPredictor(
+                RtGraspPredictorConfig(model=str(model_dir), constrained=constrained, max_reasoning_tokens=args.reasoning_tokens),
+                model_dir=model_dir,
+            )
+            model, tokenizer = predictor.vlm.model, predictor.tokenizer
+            image = rng.integers(0, 256, (400, 400, 3), dtype=np.uint8)
+            from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, Turn
+
+            inputs = predictor._inputs(image, predictor.prompt(Conversation(image, [Turn("user", "Predict a grasp pose.")])))
+            prefill = []
+            for _ in range(args.repeats):
+                start = time.perf_counter()
+                model(**inputs)
+                prefill.append(time.perf_counter() - start)
+            phases: dict[str, list[float]] = {}
+            tokens = []
+            for _ in range(args.repeats):
+                try:
+                    prediction = predictor.predict(observation(image))
+                    text = prediction.text
+                except AnswerParseError as err:
+                    text = err.text
+                for name, value in predictor.last_timing_s.items():
+                    phases.setdefault(name, []).append(value)
+                tokens.append(len(tokenizer(text)["input_ids"]))
+            label = "with constraints" if constrained else "without constraints"
+            p = statistics.median(prefill)
+            print(f"\ntiny model, CPU, {label} (median of {args.repeats}):")
+            print(f"  prefill ({inputs['input_ids'].shape[1]} tokens incl. 100 image tokens): {1000 * p:.1f} ms")
+            for name, values in phases.items():
+                print(f"  {name:<10} {1000 * statistics.median(values):8.1f} ms")
+            decode_s = sum(statistics.median(v) for k, v in phases.items() if k != "preprocess") - p * (2 if constrained else 1)
+            print(f"  answer tokens {statistics.median(tokens):.0f}, decode {statistics.median(tokens) / max(decode_s, 1e-9):.0f} tokens/s")
+
+            parsed = 0
+            start = time.perf_counter()
+            for _ in range(args.images):
+                try:
+                    predictor.predict(observation(rng.integers(0, 256, (400, 400, 3), dtype=np.uint8)))
+                    parsed += 1
+                except AnswerParseError:
+                    pass
+            print(f"  parse rate over {args.images} random crops: {parsed}/{args.images} ({100 * parsed / args.images:.1f}%), "
+                  f"{(time.perf_counter() - start) / args.images * 1000:.0f} ms per prediction")
+
+
+if __name__ == "__main__":
+    main()
