@@ -195,3 +195,25 @@ def test_interactive_trials_take_refinements_and_log_every_turn(tiny_dir: Path, 
     assert roles == ["user", "assistant", "user", "assistant"]
     assert "Grasp it lower." in turns[2][0]
     assert any("Grasp: [x=" in line for line in said)
+
+
+def test_run_records_an_unparseable_answer_as_a_failed_trial_and_goes_on(tiny_dir: Path, tmp_path: Path, screwdriver_objects: Path) -> None:
+    from rtgrasp_robot.cli.main import main
+
+    rc = main(["run", "--objects", str(screwdriver_objects), "--model", str(tiny_dir), "--limit", "2",
+               "--set", "predictor.constrained=false", "--set", "predictor.max_reasoning_tokens=8",
+               "--set", "predictor.max_pose_tokens=8", "--logs", str(tmp_path)])
+    assert rc == 0
+    session = next(p for p in tmp_path.iterdir() if p.is_dir())
+    records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
+    assert [(r["status"], r["reason"]) for r in records] == [("failure", "unparseable")] * 2
+
+
+def test_model_flags_are_checked(capsys, tmp_path: Path) -> None:
+    from rtgrasp_robot.cli.main import main
+    from tests.conftest import HOUSEHOLD
+
+    assert main(["run", "--objects", str(HOUSEHOLD), "--model", str(tmp_path / "none"), "--logs", str(tmp_path)]) == 2
+    assert "no config.json" in capsys.readouterr().err
+    assert main(["run", "--objects", str(HOUSEHOLD), "--model", "x", "--model-server", "http://h:1"]) == 2
+    assert "not both" in capsys.readouterr().err

@@ -69,3 +69,42 @@ def test_garbage_is_a_clear_error(tmp_path: Path) -> None:
         read_trial_log(path)
     with pytest.raises(TrialLogError, match="does not exist"):
         read_trial_log(tmp_path / "missing.rrd")
+
+
+def test_a_live_sink_streams_the_trial_to_a_viewer_while_the_file_is_written(tmp_path: Path) -> None:
+    """``--interactive`` streams each trial to the viewer over gRPC; a headless ``rerun``
+    server that saves what it receives stands in for the viewer."""
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    received = tmp_path / "received.rrd"
+    rerun_cli = Path(sys.executable).parent / "rerun"
+    server = subprocess.Popen([str(rerun_cli), "--bind", "127.0.0.1", "--port", str(port), "--save", str(received)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.1)
+        log = TrialLog(tmp_path / "thing-1.rrd", "thing-1", "test", live_url=f"rerun+http://127.0.0.1:{port}/proxy")
+        log.info(trial_id="thing-1", object_name="thing", category="toy", placement=1, x_m=0.0, y_m=0.0, yaw_rad=0.0,
+                 instruction="grab", predictor="p", driver="d")
+        log.turn(0, "user", "grab it by the handle")
+        log.phase("started")
+        log.close()
+        for _ in range(50):
+            if received.exists() and read_trial_log(received).count(E.CONVERSATION):
+                break
+            time.sleep(0.1)
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+    assert read_trial_log(tmp_path / "thing-1.rrd").summary()["object"] == "thing"
+    assert read_trial_log(received).values(E.CONVERSATION, "TextLog:text") == [["[0] user: grab it by the handle"]]

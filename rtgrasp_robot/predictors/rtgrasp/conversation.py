@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import abc
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
+
+from rtgrasp_robot.predictors.predictor import GraspPredictor
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
 
 
 @dataclass(frozen=True)
@@ -52,3 +58,35 @@ class Conversation:
                 content.insert(0, {"type": "image"})
             out.append({"role": turn.role, "content": content})
         return out
+
+
+class ConversationalPredictor(GraspPredictor):
+    """A predictor that answers conversations, so a grasp can be refined in words."""
+
+    @abc.abstractmethod
+    def answer(self, conversation: Conversation) -> GraspPrediction:
+        """Generate the next answer of a conversation, append it, and return its pose."""
+
+    def check(self, observation: Observation) -> None:  # noqa: B027 - optional hook
+        """Refuse an observation the model cannot take (raise a ``PredictionError``)."""
+
+    def start(self, observation: Observation) -> tuple[Conversation, GraspPrediction]:
+        """Begin a conversation about an observation and answer it."""
+        self.check(observation)
+        conversation = Conversation(observation.crop.color_rgb, [Turn("user", observation.instruction)])
+        return conversation, self.answer(conversation)
+
+    def predict(self, observation: Observation) -> GraspPrediction:
+        """Answer one observation (a conversation of one turn)."""
+        return self.start(observation)[1]
+
+    def refine(self, conversation: Conversation, text: str) -> GraspPrediction:
+        """Ask again with the history, e.g. "grasp the handle instead" or "rotate 90 degrees".
+
+        Raises:
+            ValueError: Empty text.
+        """
+        if not text.strip():
+            raise ValueError("a refinement needs some text")
+        conversation.add("user", text.strip())
+        return self.answer(conversation)

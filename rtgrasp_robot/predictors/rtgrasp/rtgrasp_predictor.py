@@ -11,10 +11,10 @@ import numpy as np
 from rtgrasp_robot.answer import POSE_MARKER, POSE_REGEX, parse_pose, split_answer
 from rtgrasp_robot.errors import PredictionError
 from rtgrasp_robot.models.loading import load_vlm
-from rtgrasp_robot.predictors.predictor import GraspPrediction, GraspPredictor, Observation
+from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.constrained import RegexLogitsProcessor, regex_index
-from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, Turn
+from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, ConversationalPredictor
 
 
 class BadObservationError(PredictionError):
@@ -23,7 +23,7 @@ class BadObservationError(PredictionError):
     code = "bad_input"
 
 
-class RtGraspPredictor(GraspPredictor):
+class RtGraspPredictor(ConversationalPredictor):
     """Generates ``reasoning\\nGrasp: [x=..., y=..., theta=...]`` for a crop and an instruction.
 
     With ``constrained`` (the default) decoding runs in two phases: the reasoning is free text
@@ -69,7 +69,13 @@ class RtGraspPredictor(GraspPredictor):
         )
         return self.tokenizer.decode(output[0, inputs["input_ids"].shape[1] :], skip_special_tokens=True)
 
-    def _check_image(self, image: np.ndarray) -> None:
+    def check(self, observation: Observation) -> None:
+        """Refuse a crop that is not an RGB uint8 image of the model's input size.
+
+        Raises:
+            BadObservationError: With what was wrong and how to fix it.
+        """
+        image = observation.crop.color_rgb
         if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
             raise BadObservationError(f"the crop must be an (H, W, 3) uint8 RGB image, got {image.shape} {image.dtype}")
         size = getattr(self.vlm.processor.image_processor, "crop_size", None) or {}
@@ -118,28 +124,3 @@ class RtGraspPredictor(GraspPredictor):
         conversation.add("assistant", text)
         pose = parse_pose(text)
         return GraspPrediction(x=pose.x, y=pose.y, theta_rad=pose.theta_rad, text=text, timings_s=dict(timing))
-
-    def start(self, observation: Observation) -> tuple[Conversation, GraspPrediction]:
-        """Begin a conversation about an observation and answer it.
-
-        Raises:
-            BadObservationError: The crop is not what the model takes.
-        """
-        self._check_image(observation.crop.color_rgb)
-        conversation = Conversation(observation.crop.color_rgb, [Turn("user", observation.instruction)])
-        return conversation, self.answer(conversation)
-
-    def predict(self, observation: Observation) -> GraspPrediction:
-        """Answer one observation (a conversation of one turn)."""
-        return self.start(observation)[1]
-
-    def refine(self, conversation: Conversation, text: str) -> GraspPrediction:
-        """Ask again with the history, e.g. "grasp the handle instead" or "rotate 90 degrees".
-
-        Raises:
-            ValueError: Empty text.
-        """
-        if not text.strip():
-            raise ValueError("a refinement needs some text")
-        conversation.add("user", text.strip())
-        return self.answer(conversation)

@@ -20,8 +20,8 @@ import numpy as np
 
 from rtgrasp_robot.answer import POSE_REGEX, parse_pose
 from rtgrasp_robot.errors import ModelServerError
-from rtgrasp_robot.predictors.predictor import GraspPrediction, GraspPredictor, Observation
-from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, Turn
+from rtgrasp_robot.predictors.predictor import GraspPrediction
+from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, ConversationalPredictor
 from rtgrasp_robot.predictors.rtgrasp_server.config_server import ServerPredictorConfig
 
 ANSWER_REGEX = rf"[^\n]{{0,1500}}\n{POSE_REGEX}"
@@ -50,7 +50,7 @@ def openai_messages(conversation: Conversation) -> list[dict[str, Any]]:
     return out
 
 
-class ServerPredictor(GraspPredictor):
+class ServerPredictor(ConversationalPredictor):
     """A :class:`GraspPredictor` whose model runs on a chat-completions server."""
 
     name = "rtgrasp-server"
@@ -117,19 +117,3 @@ class ServerPredictor(GraspPredictor):
         conversation.add("assistant", text.strip())
         pose = parse_pose(text)
         return GraspPrediction(x=pose.x, y=pose.y, theta_rad=pose.theta_rad, text=text.strip(), timings_s={"request": elapsed})
-
-    def start(self, observation: Observation) -> tuple[Conversation, GraspPrediction]:
-        """Begin a conversation about an observation and answer it."""
-        conversation = Conversation(observation.crop.color_rgb, [Turn("user", observation.instruction)])
-        return conversation, self.answer(conversation)
-
-    def predict(self, observation: Observation) -> GraspPrediction:
-        """Answer one observation."""
-        return self.start(observation)[1]
-
-    def refine(self, conversation: Conversation, text: str) -> GraspPrediction:
-        """Ask again with the history."""
-        if not text.strip():
-            raise ValueError("a refinement needs some text")
-        conversation.add("user", text.strip())
-        return self.answer(conversation)
