@@ -34,7 +34,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every verb."""
-    from rtgrasp_robot.cli import model, replay, run
+    from rtgrasp_robot.cli import dataset, evaluate, model, replay, run
 
     parser = _Parser(
         prog="rtgrasp-robot",
@@ -46,6 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_parser(verbs)
     replay.add_parser(verbs)
     model.add_parser(verbs)
+    dataset.add_parser(verbs)
+    evaluate.add_parser(verbs)
     return parser
 
 

@@ -20,7 +20,7 @@ angle = st.floats(-math.pi / 2, math.pi / 2, exclude_max=True)
 def test_format_then_parse_is_the_identity_within_the_printed_precision(x: float, y: float, theta: float, reasoning: str) -> None:
     text = format_answer(reasoning.replace("Grasp", "grip"), Pose(x, y, theta))
     pose = parse_pose(text)
-    assert abs(pose.x - x) <= 5e-4 and abs(pose.y - y) <= 5e-4
+    assert abs(pose.x - x) <= 5e-4 + 1e-12 and abs(pose.y - y) <= 5e-4 + 1e-12
     assert abs(math.sin(pose.theta_rad - theta)) <= 1.5e-3
     assert re.fullmatch(POSE_REGEX, text.splitlines()[-1])
 

@@ -31,6 +31,7 @@ class GeometricPredictor(GraspPredictor):
     """
 
     name = "geometric"
+    needs_depth = True
 
     def __init__(self, config: GeometricPredictorConfig, *, base_T_camera: NDArray, table_z_m: float) -> None:
         self.config = config

@@ -1,0 +1,53 @@
+"""``rtgrasp-robot eval``: a predictor's rectangle-metric accuracy on the dataset's folds."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
+
+
+def add_parser(verbs: argparse._SubParsersAction) -> None:
+    """Register the ``eval`` verb."""
+    parser = verbs.add_parser("eval", help="score a predictor on a fold (or all folds) of the built dataset")
+    parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
+    parser.add_argument("--split", choices=SPLITS, required=True)
+    folds = parser.add_mutually_exclusive_group(required=True)
+    folds.add_argument("--fold", type=int, choices=range(FOLDS), metavar="K", help=f"the fold to test, 0..{FOLDS - 1}")
+    folds.add_argument("--all-folds", action="store_true", help="every fold, with mean and std")
+    parser.add_argument("--predictor", default="rtgrasp", metavar="NAME")
+    parser.add_argument("--model", metavar="DIR")
+    parser.add_argument("--adapter", metavar="DIR")
+    parser.add_argument("--model-server", metavar="URL")
+    parser.add_argument("--model-name", metavar="NAME")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a predictor setting, e.g. --set predictor.max_reasoning_tokens=64")
+    parser.add_argument("--limit", type=int, metavar="N", help="only the first N samples of each fold")
+    parser.add_argument("--out", type=Path, metavar="DIR", help="where prediction files go (default: DIR/predictions)")
+    parser.set_defaults(handler=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Run ``eval``."""
+    from rtgrasp_robot.config.calibration import load_calibration
+    from rtgrasp_robot.config.workcell import build_raw, load_workcell
+    from rtgrasp_robot.evaluation.evaluate import evaluate_fold, table
+    from rtgrasp_robot.robot.model import load_robot
+    from rtgrasp_robot.trials.context import BuildContext
+
+    predictor_name = "rtgrasp-server" if args.model_server and args.predictor == "rtgrasp" else args.predictor
+    flags = [f"predictor.{k}={Path(v).resolve()}" for k, v in (("model", args.model), ("adapter", args.adapter)) if v]
+    flags += [f"predictor.{k}={v}" for k, v in (("url", args.model_server), ("model_name", args.model_name)) if v]
+    config = load_workcell(build_raw(None, flags + args.set, {"predictor": predictor_name}), "<command line>")
+    context = BuildContext(config, load_calibration(config.resolve(config.camera.calibration)), load_robot(config.robot.model), None)
+    predictor = config.predictor.make(context)
+    out_dir = args.out or args.data / "predictions"
+    folds = range(FOLDS) if args.all_folds else [args.fold]
+    results = [
+        evaluate_fold(predictor, args.data, args.split, k, out_dir / f"{predictor.name}-{args.split}-fold{k}.jsonl", limit=args.limit, progress=sys.stderr.isatty())
+        for k in folds
+    ]
+    print(table(predictor.name, results))
+    print(f"\npredictions: {out_dir}")
+    return 0

@@ -1,0 +1,1 @@
+"""The Reasoning Tuning VLM Grasp dataset, built from the Cornell Grasp dataset."""

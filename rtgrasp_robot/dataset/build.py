@@ -1,0 +1,185 @@
+"""``rtgrasp-robot dataset build``: augmented samples, three answer variants, ten folds.
+
+Output folder::
+
+    images/<image>_<k>.png                       400x400 augmented crops
+    samples.jsonl                                one line per sample: its rectangles, target, answers
+    <variant>/<image-wise|object-wise>/fold<K>.json
+                                                 the samples of fold K in LLaVA's conversation format,
+                                                 each with every ground-truth rectangle kept alongside
+    build.json                                   settings, counts and the dataset's hash
+
+Samples are deterministic for a seed: each one draws from its own generator, seeded by the build
+seed, the image and the sample index, so the result does not depend on the number of workers.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import random
+from dataclasses import asdict, dataclass, field
+from multiprocessing import Pool
+from pathlib import Path
+from typing import Any
+
+import cv2
+
+from rtgrasp_robot.answer import Pose, instruction
+from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, augment
+from rtgrasp_robot.dataset.cornell import CornellImage, load_cornell
+from rtgrasp_robot.dataset.objects import ObjectEntry, read_object_map
+from rtgrasp_robot.dataset.splits import FOLDS, SPLITS, fold_of_images
+from rtgrasp_robot.dataset.templates import VARIANTS, ReasoningTemplates, build_answer, load_templates
+from rtgrasp_robot.errors import ConfigError
+
+MAX_TRIES = 10
+
+
+@dataclass(frozen=True, kw_only=True)
+class BuildSettings:
+    """How the dataset is built."""
+
+    samples_per_image: int = 86
+    seed: int = 0
+    workers: int = field(default_factory=lambda: os.cpu_count() or 1)
+    augment: AugmentSettings = field(default_factory=AugmentSettings)
+
+
+def _sample_seed(seed: int, image_id: str, k: int) -> int:
+    return int.from_bytes(hashlib.sha256(f"{seed}/{image_id}/{k}".encode()).digest()[:8], "little")
+
+
+def _build_image(task: tuple[CornellImage, ObjectEntry, ReasoningTemplates, BuildSettings, str]) -> list[dict[str, Any]]:
+    image, entry, templates, settings, out = task
+    source = cv2.imread(str(image.rgb_path), cv2.IMREAD_COLOR)
+    if source is None:
+        raise ConfigError(str(image.rgb_path), "", "cannot be read as an image")
+    records = []
+    for k in range(settings.samples_per_image):
+        rng = random.Random(_sample_seed(settings.seed, image.image_id, k))
+        for _ in range(MAX_TRIES):
+            crop, rects, _m = augment(source, list(image.positives), rng, settings.augment)
+            if rects:
+                break
+        else:
+            continue
+        sample_id = f"{image.image_id}_{k:03d}"
+        name = f"images/{sample_id}.png"
+        cv2.imwrite(str(Path(out) / name), crop)
+        target = rng.choice(rects)
+        pose = Pose(target.x / CROP_PX, target.y / CROP_PX, target.theta_rad)
+        text = instruction(rng)
+        answers = {variant: build_answer(variant, pose, entry.category, templates, random.Random(rng.random())) for variant in VARIANTS}
+        records.append({
+            "id": sample_id, "image": name, "source_image": image.image_id, "object": entry.object_id,
+            "category": entry.category, "instruction": text, "target": target.as_list(),
+            "rectangles": [r.as_list() for r in rects], "answers": answers,
+        })
+    return records
+
+
+def llava_entry(record: dict[str, Any], variant: str) -> dict[str, Any]:
+    """A sample in LLaVA's conversation format, with its rectangles kept alongside."""
+    return {
+        "id": record["id"],
+        "image": record["image"],
+        "conversations": [
+            {"from": "human", "value": "<image>\n" + record["instruction"]},
+            {"from": "gpt", "value": record["answers"][variant]},
+        ],
+        "rectangles": record["rectangles"],
+        "object": record["object"],
+        "category": record["category"],
+    }
+
+
+def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: BuildSettings, *, progress: bool = True) -> dict[str, Any]:
+    """Build the dataset.
+
+    Args:
+        cornell_dir: The Cornell root (folders ``01``...).
+        out_dir: Where to write (created; must be empty or absent).
+        object_map: The reviewed image -> object -> category CSV.
+        settings: Counts, seed and workers.
+        progress: Show a progress bar.
+
+    Returns:
+        The build report (also written as ``build.json``).
+
+    Raises:
+        ConfigError: Missing inputs, unmapped images, categories without templates, or a
+            non-empty output folder.
+    """
+    from tqdm import tqdm
+
+    images, report = load_cornell(cornell_dir)
+    mapping = read_object_map(object_map)
+    templates = load_templates()
+    missing = [i.image_id for i in images if i.image_id not in mapping]
+    if missing:
+        raise ConfigError(str(object_map), "", f"{len(missing)} images are not mapped, e.g. {', '.join(missing[:5])}")
+    unknown = sorted({mapping[i.image_id].category for i in images} - set(templates.by_category))
+    if unknown:
+        raise ConfigError(str(object_map), "category", f"no reasoning templates for: {', '.join(unknown)} (fill in the categories; see reasoning_templates.yaml)")
+    out = Path(out_dir)
+    if out.exists() and any(out.iterdir()):
+        raise ConfigError(str(out), "", "the output folder is not empty; choose a new one")
+    (out / "images").mkdir(parents=True, exist_ok=True)
+    print(report.summary(len({mapping[i.image_id].object_id for i in images})))
+
+    tasks = [(image, mapping[image.image_id], templates, settings, str(out)) for image in images]
+    records: list[dict[str, Any]] = []
+    bar = tqdm(total=len(tasks), unit="image", desc="building", disable=not progress)
+    if settings.workers > 1:
+        with Pool(settings.workers) as pool:
+            for batch in pool.imap(_build_image, tasks, chunksize=1):
+                records.extend(batch)
+                bar.update(1)
+    else:
+        for task in tasks:
+            records.extend(_build_image(task))
+            bar.update(1)
+    bar.close()
+
+    digest = hashlib.sha256()
+    with open(out / "samples.jsonl", "w", encoding="utf-8") as handle:
+        for record in records:
+            line = json.dumps(record, sort_keys=True)
+            digest.update(line.encode())
+            handle.write(line + "\n")
+    folds = fold_of_images([i.image_id for i in images], {i.image_id: mapping[i.image_id].object_id for i in images}, settings.seed)
+    for variant in VARIANTS:
+        for split in SPLITS:
+            folder = out / variant / split
+            folder.mkdir(parents=True, exist_ok=True)
+            for k in range(FOLDS):
+                entries = [llava_entry(r, variant) for r in records if folds[split][r["source_image"]] == k]
+                (folder / f"fold{k}.json").write_text(json.dumps(entries, indent=1))
+    summary = {
+        "format": "rtgrasp-dataset/1",
+        "cornell_dir": str(Path(cornell_dir).resolve()),
+        "object_map": str(Path(object_map).resolve()),
+        "settings": {**asdict(settings), "augment": {**asdict(settings.augment), "max_rotation_deg": math.degrees(settings.augment.max_rotation_rad)}},
+        "images": len(images),
+        "samples": len(records),
+        "sha256": digest.hexdigest(),
+        "folds": {split: {image: fold for image, fold in sorted(folds[split].items())} for split in SPLITS},
+        "cornell": {"positives": report.positives, "negatives": report.negatives, "skipped_nan": report.skipped_nan},
+    }
+    (out / "build.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def load_fold(data_dir: Path, split: str, fold: int, variant: str = "rt") -> list[dict[str, Any]]:
+    """The samples of one fold (the test set of fold ``fold``).
+
+    Raises:
+        ConfigError: The dataset folder or the fold file is missing.
+    """
+    path = Path(data_dir) / variant / split / f"fold{fold}.json"
+    if not path.is_file():
+        raise ConfigError(str(path), "", "no such fold; build the dataset with `rtgrasp-robot dataset build` first")
+    return json.loads(path.read_text())

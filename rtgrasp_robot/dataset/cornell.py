@@ -1,0 +1,170 @@
+"""Reading the Cornell Grasp dataset in its original layout.
+
+The root holds folders ``01`` to ``10``; each holds, per image ``XXXX``:
+``pcdXXXXr.png`` (the RGB image, 640x480), ``pcdXXXXcpos.txt`` and ``pcdXXXXcneg.txt``
+(positive and negative grasp rectangles, four ``x y`` lines each, see
+:mod:`rtgrasp_robot.dataset.rectangles`) and ``pcdXXXX.txt`` (the point cloud, in PCD ASCII:
+a header, then ``x y z rgb index`` per point, ``index`` being ``row * 640 + col``).
+Rectangles with a NaN coordinate are skipped and counted.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rtgrasp_robot.dataset.rectangles import GraspRect
+from rtgrasp_robot.errors import ConfigError
+
+IMAGE_WIDTH_PX = 640
+IMAGE_HEIGHT_PX = 480
+_RGB = re.compile(r"^pcd(\d{4})r\.png$")
+
+
+@dataclass(frozen=True)
+class CornellImage:
+    """One Cornell image and its grasps.
+
+    Attributes:
+        image_id: The four-digit id, e.g. ``"0123"``.
+        rgb_path: The colour image.
+        positives: Positive grasp rectangles.
+        negatives: Negative grasp rectangles.
+        pcd_path: The point-cloud file, if present.
+    """
+
+    image_id: str
+    rgb_path: Path
+    positives: tuple[GraspRect, ...]
+    negatives: tuple[GraspRect, ...]
+    pcd_path: Path | None
+
+
+@dataclass
+class CornellReport:
+    """What the loader found.
+
+    Attributes:
+        images: Images with at least one positive rectangle.
+        positives: Positive rectangles kept.
+        negatives: Negative rectangles kept.
+        skipped_nan: Rectangles skipped for a NaN coordinate.
+        skipped_images: Image ids skipped (no rectangle file or no valid positive), with why.
+    """
+
+    images: int = 0
+    positives: int = 0
+    negatives: int = 0
+    skipped_nan: int = 0
+    skipped_images: dict[str, str] = field(default_factory=dict)
+
+    def summary(self, objects: int | None = None) -> str:
+        """One line for the terminal."""
+        objects_text = f", {objects} objects" if objects is not None else ""
+        return (
+            f"Cornell: {self.images} images{objects_text}, {self.positives} positive and {self.negatives} negative grasps; "
+            f"skipped {self.skipped_nan} rectangles with NaN and {len(self.skipped_images)} images"
+        )
+
+
+def read_rectangles(path: Path) -> tuple[list[GraspRect], int]:
+    """Read a rectangle file; returns the rectangles and how many had a NaN.
+
+    Raises:
+        ConfigError: The file is not a multiple of four ``x y`` lines.
+    """
+    rows = []
+    for number, line in enumerate(path.read_text().splitlines(), start=1):
+        if not line.strip():
+            continue
+        parts = line.split()
+        if len(parts) != 2:
+            raise ConfigError(str(path), f"line {number}", f"expected 'x y', got {line!r}")
+        try:
+            rows.append((float(parts[0]), float(parts[1])))
+        except ValueError:
+            raise ConfigError(str(path), f"line {number}", f"not numbers: {line!r}") from None
+    if len(rows) % 4:
+        raise ConfigError(str(path), "", f"{len(rows)} vertices is not a multiple of 4")
+    rects, nan = [], 0
+    for k in range(0, len(rows), 4):
+        vertices = np.array(rows[k : k + 4])
+        if not np.all(np.isfinite(vertices)):
+            nan += 1
+            continue
+        rects.append(GraspRect.from_vertices(vertices))
+    return rects, nan
+
+
+def load_cornell(root: Path) -> tuple[list[CornellImage], CornellReport]:
+    """Find every image of a Cornell tree.
+
+    Args:
+        root: The folder holding ``01`` ... ``10``.
+
+    Returns:
+        The images, sorted by id, and the loader's report.
+
+    Raises:
+        ConfigError: The folder is missing or holds no Cornell image.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise ConfigError(str(root), "", "the Cornell folder does not exist; pass the folder that holds 01 ... 10")
+    report = CornellReport()
+    images = []
+    for rgb in sorted(root.glob("[0-9][0-9]/pcd*r.png")):
+        match = _RGB.match(rgb.name)
+        if not match:
+            continue
+        image_id = match.group(1)
+        pos_path = rgb.with_name(f"pcd{image_id}cpos.txt")
+        if not pos_path.is_file():
+            report.skipped_images[image_id] = "no cpos.txt"
+            continue
+        positives, nan_pos = read_rectangles(pos_path)
+        neg_path = rgb.with_name(f"pcd{image_id}cneg.txt")
+        negatives, nan_neg = read_rectangles(neg_path) if neg_path.is_file() else ([], 0)
+        report.skipped_nan += nan_pos + nan_neg
+        if not positives:
+            report.skipped_images[image_id] = "no valid positive rectangle"
+            continue
+        pcd = rgb.with_name(f"pcd{image_id}.txt")
+        images.append(CornellImage(image_id, rgb, tuple(positives), tuple(negatives), pcd if pcd.is_file() else None))
+        report.images += 1
+        report.positives += len(positives)
+        report.negatives += len(negatives)
+    if not images:
+        raise ConfigError(str(root), "", "no Cornell image found (expected 01/pcd0100r.png and its pcd0100cpos.txt, ...)")
+    return images, report
+
+
+def read_depth(pcd_path: Path) -> NDArray[np.float32]:
+    """Depth image (480, 640) from a Cornell point-cloud file: each point's z at its pixel index
+    (the PCD's units, millimetres in Cornell), NaN where no point.
+
+    Raises:
+        ConfigError: The file has no DATA section.
+    """
+    depth = np.full(IMAGE_HEIGHT_PX * IMAGE_WIDTH_PX, np.nan, dtype=np.float32)
+    lines = pcd_path.read_text().splitlines()
+    try:
+        start = next(i for i, line in enumerate(lines) if line.startswith("DATA")) + 1
+    except StopIteration:
+        raise ConfigError(str(pcd_path), "", "not a PCD file: no DATA line") from None
+    data = np.loadtxt(lines[start:], ndmin=2) if len(lines) > start else np.zeros((0, 5))
+    if len(data):
+        index = data[:, 4].astype(int)
+        ok = (index >= 0) & (index < depth.size)
+        depth[index[ok]] = data[ok, 2]
+    return depth.reshape(IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX)
+
+
+def angle_degrees(rect: GraspRect) -> float:
+    """The rectangle's theta in degrees (for reports)."""
+    return math.degrees(rect.theta_rad)

@@ -1,0 +1,1 @@
+"""Evaluation: the rectangle metric and the harness behind ``rtgrasp-robot eval``."""

@@ -1,0 +1,101 @@
+"""Running a predictor over a fold's test samples and scoring it with the rectangle metric."""
+
+from __future__ import annotations
+
+import json
+import statistics
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from rtgrasp_robot.cameras.camera import CropView
+from rtgrasp_robot.config.calibration import Intrinsics
+from rtgrasp_robot.dataset.augment import CROP_PX
+from rtgrasp_robot.dataset.build import load_fold
+from rtgrasp_robot.errors import ConfigError, PredictionError
+from rtgrasp_robot.evaluation.metric import grasp_correct
+from rtgrasp_robot.predictors.predictor import GraspPredictor, Observation
+
+# The dataset has no camera; predictors that read only the image ignore these intrinsics.
+NOMINAL_INTRINSICS = Intrinsics(width_px=CROP_PX, height_px=CROP_PX, fx_px=600.0, fy_px=600.0, cx_px=CROP_PX / 2, cy_px=CROP_PX / 2)
+
+
+@dataclass(frozen=True)
+class FoldResult:
+    """Accuracy on one fold.
+
+    Attributes:
+        split: ``image-wise`` or ``object-wise``.
+        fold: The fold.
+        correct: Correct predictions.
+        total: Samples evaluated.
+        predictions_path: The predictions file.
+    """
+
+    split: str
+    fold: int
+    correct: int
+    total: int
+    predictions_path: Path
+
+    @property
+    def accuracy(self) -> float:
+        """Fraction correct."""
+        return self.correct / self.total if self.total else 0.0
+
+
+def evaluate_fold(
+    predictor: GraspPredictor, data_dir: Path, split: str, fold: int, predictions_path: Path, *, limit: int | None = None, progress: bool = True
+) -> FoldResult:
+    """Predict every test sample of a fold and score it; write one JSON line per prediction.
+
+    Raises:
+        ConfigError: The fold is missing, or the predictor needs depth (the dataset has none).
+    """
+    from tqdm import tqdm
+
+    if getattr(predictor, "needs_depth", False):
+        raise ConfigError("<eval>", "--predictor", f"the {predictor.name} predictor needs depth and a calibrated camera; evaluate a model predictor")
+    samples = load_fold(data_dir, split, fold)[:limit]
+    predictions_path.parent.mkdir(parents=True, exist_ok=True)
+    correct = 0
+    with open(predictions_path, "w", encoding="utf-8") as out:
+        for sample in tqdm(samples, unit="sample", desc=f"{split} fold {fold}", disable=not progress):
+            bgr = cv2.imread(str(Path(data_dir) / sample["image"]), cv2.IMREAD_COLOR)
+            if bgr is None:
+                raise ConfigError(str(Path(data_dir) / sample["image"]), "", "missing image; rebuild the dataset")
+            rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+            text = sample["conversations"][0]["value"].replace("<image>\n", "", 1)
+            observation = Observation(CropView(rgb, np.zeros(rgb.shape[:2], np.float32), NOMINAL_INTRINSICS, 0, 0), text)
+            row: dict[str, Any] = {"id": sample["id"]}
+            try:
+                p = predictor.predict(observation)
+            except PredictionError as err:
+                row.update(correct=False, error=err.code, detail=err.reason)
+            else:
+                h, w = rgb.shape[:2]
+                ok = grasp_correct([p.x * w, p.y * h, p.theta_rad], np.array(sample["rectangles"]))
+                row.update(correct=ok, x=p.x, y=p.y, theta_rad=p.theta_rad, text=p.text)
+            correct += bool(row["correct"])
+            out.write(json.dumps(row) + "\n")
+    return FoldResult(split, fold, correct, len(samples), predictions_path)
+
+
+def table(method: str, results: list[FoldResult]) -> str:
+    """Per-fold accuracies and mean +- std in the layout of the paper's Table I."""
+    by_split: dict[str, list[float]] = {}
+    for r in results:
+        by_split.setdefault(r.split, []).append(100 * r.accuracy)
+    columns = [s for s in ("image-wise", "object-wise") if s in by_split]
+    header = f"{'Method':<20}" + "".join(f"{('Image-Wise (IW)' if c == 'image-wise' else 'Object-Wise (OW)'):>22}" for c in columns)
+    cells = []
+    for c in columns:
+        values = by_split[c]
+        std = statistics.stdev(values) if len(values) > 1 else 0.0
+        cells.append(f"{statistics.mean(values):>14.2f} ± {std:5.2f}" if len(values) > 1 else f"{values[0]:>22.2f}")
+    lines = [header, f"{method:<20}" + "".join(f"{cell:>22}" for cell in cells), ""]
+    lines += [f"  {r.split} fold {r.fold}: {100 * r.accuracy:.2f}% ({r.correct}/{r.total})" for r in results]
+    return "\n".join(lines)

@@ -1,0 +1,130 @@
+"""``dataset build`` on a synthetic Cornell tree: three variants, valid LLaVA JSON, disjoint folds."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rtgrasp_robot.answer import POSE_REGEX, parse_pose
+from rtgrasp_robot.cli.main import main
+from rtgrasp_robot.dataset.build import BuildSettings, build_dataset, load_fold
+from rtgrasp_robot.dataset.cornell import load_cornell
+from rtgrasp_robot.dataset.objects import ObjectEntry, propose_objects, read_object_map, write_object_map
+from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
+from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
+from rtgrasp_robot.dataset.templates import VARIANTS, load_templates
+from rtgrasp_robot.errors import ConfigError
+
+SAMPLES = 4
+
+
+@pytest.fixture(scope="module")
+def cornell(tmp_path_factory) -> tuple[Path, list]:
+    root = tmp_path_factory.mktemp("cornell")
+    return root, write_synthetic_cornell(root, objects=10, images_per_object=3, seed=1)
+
+
+@pytest.fixture(scope="module")
+def object_map(cornell, tmp_path_factory) -> Path:
+    root, truth = cornell
+    path = tmp_path_factory.mktemp("map") / "objects.csv"
+    write_object_map(path, {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
+    return path
+
+
+@pytest.fixture(scope="module")
+def built(cornell, object_map, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("built") / "data"
+    build_dataset(cornell[0], out, object_map, BuildSettings(samples_per_image=SAMPLES, seed=7, workers=2), progress=False)
+    return out
+
+
+def test_the_shipped_templates_cover_74_categories_with_5_each() -> None:
+    templates = load_templates()
+    assert len(templates.by_category) >= 74
+    assert all(len(t) >= 5 for t in templates.by_category.values())
+    for key in ("mug", "cup", "screwdriver", "knife", "scissors"):
+        assert key in templates.by_category
+    assert all("handle" in t for t in templates.by_category["screwdriver"] + templates.by_category["knife"])
+    assert all("handle" in t or "rim" in t or "edge" in t for t in templates.by_category["mug"])
+
+
+def test_all_variants_and_folds_are_written_as_llava_conversations(built: Path) -> None:
+    records = [json.loads(line) for line in (built / "samples.jsonl").read_text().splitlines()]
+    assert 0 < len(records) <= 30 * SAMPLES
+    for variant in VARIANTS:
+        for split in SPLITS:
+            total = 0
+            for k in range(FOLDS):
+                entries = load_fold(built, split, k, variant)
+                total += len(entries)
+                for entry in entries:
+                    human, gpt = entry["conversations"]
+                    assert human["from"] == "human" and human["value"].startswith("<image>\n")
+                    assert gpt["from"] == "gpt" and re.fullmatch(POSE_REGEX, gpt["value"].splitlines()[-1])
+                    assert (built / entry["image"]).is_file() and entry["rectangles"]
+            assert total == len(records)
+    rt, bare, labelled = (load_fold(built, "image-wise", 0, v)[0]["conversations"][1]["value"] for v in VARIANTS)
+    assert len(rt.splitlines()) == 2 and "lies in" in rt
+    assert "\n" not in bare and bare.startswith("Grasp: [")
+    assert "theta is the gripper's angle" in labelled
+
+
+def test_the_answer_pose_is_one_of_the_samples_rectangles(built: Path) -> None:
+    for line in (built / "samples.jsonl").read_text().splitlines()[:20]:
+        record = json.loads(line)
+        pose = parse_pose(record["answers"]["rt"])
+        target = record["target"]
+        assert target in record["rectangles"]
+        assert abs(pose.x * 400 - target[0]) < 0.25 and abs(pose.y * 400 - target[1]) < 0.25
+        assert all(0 <= v <= 399 for r in record["rectangles"] for v in np.array(r)[:2])
+
+
+def test_object_wise_folds_are_disjoint_by_object(built: Path) -> None:
+    objects = [{e["object"] for e in load_fold(built, "object-wise", k)} for k in range(FOLDS)]
+    for k in range(FOLDS):
+        train = set().union(*(objects[j] for j in range(FOLDS) if j != k))
+        assert not (objects[k] & train), f"fold {k} shares objects with its training folds"
+    images = [{e["id"].split("_")[0] for e in load_fold(built, "image-wise", k)} for k in range(FOLDS)]
+    assert all(not (images[a] & images[b]) for a in range(FOLDS) for b in range(a + 1, FOLDS))
+
+
+def test_the_build_is_deterministic_for_a_seed(cornell, object_map, built: Path, tmp_path: Path) -> None:
+    again = tmp_path / "again"
+    summary = build_dataset(cornell[0], again, object_map, BuildSettings(samples_per_image=SAMPLES, seed=7, workers=1), progress=False)
+    assert summary["sha256"] == json.loads((built / "build.json").read_text())["sha256"]
+
+
+def test_bad_inputs_are_named(cornell, object_map, tmp_path: Path) -> None:
+    lines = object_map.read_text().splitlines()
+    partial = tmp_path / "partial.csv"
+    partial.write_text("\n".join(lines[:-3]) + "\n")
+    with pytest.raises(ConfigError, match="not mapped"):
+        build_dataset(cornell[0], tmp_path / "x", partial, BuildSettings(samples_per_image=1, workers=1), progress=False)
+    unknown = tmp_path / "unknown.csv"
+    unknown.write_text(object_map.read_text().replace(",mug", ",flux_capacitor"))
+    with pytest.raises(ConfigError, match="flux_capacitor"):
+        build_dataset(cornell[0], tmp_path / "y", unknown, BuildSettings(samples_per_image=1, workers=1), progress=False)
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "z"), "--objects", str(tmp_path / "none.csv")]) == 2
+
+
+def test_the_object_proposal_groups_consecutive_similar_images(cornell, tmp_path: Path, capsys) -> None:
+    root, truth = cornell
+    assert main(["dataset", "objects", str(root), "--out", str(tmp_path / "proposal.csv")]) == 0
+    out = capsys.readouterr().out
+    assert "PROPOSED" in out and "30 images" in out
+    text = (tmp_path / "proposal.csv").read_text()
+    assert text.startswith("# PROPOSAL")
+    proposal = read_object_map(tmp_path / "proposal.csv")
+    by_object: dict[str, set[int]] = {}
+    for t in truth:
+        by_object.setdefault(proposal[t.image_id].object_id, set()).add(t.object_id)
+    assert all(len(true_ids) == 1 for true_ids in by_object.values()), "no proposed object mixes two true objects"
+    assert len(by_object) == 10
+    assert {e.category for e in proposal.values()} == {"unknown"}
+    images, _ = load_cornell(root)
+    assert propose_objects(images) == proposal
