@@ -26,6 +26,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     build.add_argument("--samples-per-image", type=int, default=86, help="augmented samples per Cornell image (86 gives about 76k)")
     build.add_argument("--seed", type=int, default=0)
     build.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    build.add_argument("--depth", action="store_true", help="also write depth crops from the point-cloud files")
     build.set_defaults(handler=handle_build)
 
     templates = actions.add_parser("templates", help="draft reasoning templates with an LLM (OpenAI-compatible) for review")
@@ -58,7 +59,7 @@ def handle_build(args: argparse.Namespace) -> int:
 
     if args.samples_per_image < 1:
         raise UsageError("--samples-per-image must be at least 1")
-    settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, **({"workers": args.workers} if args.workers else {}))
+    settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, **({"workers": args.workers} if args.workers else {}))
     summary = build_dataset(args.cornell, args.out, args.objects, settings, progress=sys.stderr.isatty())
     print(f"wrote {summary['samples']} samples from {summary['images']} images to {args.out} (sha256 {summary['sha256'][:12]})")
     return 0

@@ -3,6 +3,7 @@
 Output folder::
 
     images/<image>_<k>.png                       400x400 augmented crops
+    depth/<image>_<k>.png                        with --depth: the point cloud's depth, moved alike (16-bit)
     samples.jsonl                                one line per sample: its rectangles, target, answers
     <variant>/<image-wise|object-wise>/fold<K>.json
                                                  the samples of fold K in LLaVA's conversation format,
@@ -26,10 +27,11 @@ from pathlib import Path
 from typing import Any
 
 import cv2
+import numpy as np
 
 from rtgrasp_robot.answer import Pose, instruction
 from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, augment
-from rtgrasp_robot.dataset.cornell import CornellImage, load_cornell
+from rtgrasp_robot.dataset.cornell import CornellImage, load_cornell, read_depth
 from rtgrasp_robot.dataset.objects import ObjectEntry, read_object_map
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS, fold_of_images
 from rtgrasp_robot.dataset.templates import VARIANTS, ReasoningTemplates, build_answer, load_templates
@@ -44,6 +46,7 @@ class BuildSettings:
 
     samples_per_image: int = 86
     seed: int = 0
+    depth: bool = False
     workers: int = field(default_factory=lambda: os.cpu_count() or 1)
     augment: AugmentSettings = field(default_factory=AugmentSettings)
 
@@ -57,6 +60,11 @@ def _build_image(task: tuple[CornellImage, ObjectEntry, ReasoningTemplates, Buil
     source = cv2.imread(str(image.rgb_path), cv2.IMREAD_COLOR)
     if source is None:
         raise ConfigError(str(image.rgb_path), "", "cannot be read as an image")
+    depth = None
+    if settings.depth:
+        if image.pcd_path is None:
+            raise ConfigError(str(image.rgb_path.parent), "", f"--depth needs pcd{image.image_id}.txt next to the image")
+        depth = np.nan_to_num(read_depth(image.pcd_path), nan=0.0)
     records = []
     for k in range(settings.samples_per_image):
         rng = random.Random(_sample_seed(settings.seed, image.image_id, k))
@@ -69,6 +77,9 @@ def _build_image(task: tuple[CornellImage, ObjectEntry, ReasoningTemplates, Buil
         sample_id = f"{image.image_id}_{k:03d}"
         name = f"images/{sample_id}.png"
         cv2.imwrite(str(Path(out) / name), crop)
+        if depth is not None:
+            moved = cv2.warpAffine(depth, _m, (CROP_PX, CROP_PX), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+            cv2.imwrite(str(Path(out) / f"depth/{sample_id}.png"), np.clip(np.round(moved), 0, 65535).astype(np.uint16))
         target = rng.choice(rects)
         pose = Pose(target.x / CROP_PX, target.y / CROP_PX, target.theta_rad)
         text = instruction(rng)
@@ -128,6 +139,8 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
     if out.exists() and any(out.iterdir()):
         raise ConfigError(str(out), "", "the output folder is not empty; choose a new one")
     (out / "images").mkdir(parents=True, exist_ok=True)
+    if settings.depth:
+        (out / "depth").mkdir(exist_ok=True)
     print(report.summary(len({mapping[i.image_id].object_id for i in images})))
 
     tasks = [(image, mapping[image.image_id], templates, settings, str(out)) for image in images]

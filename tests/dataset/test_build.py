@@ -128,3 +128,19 @@ def test_the_object_proposal_groups_consecutive_similar_images(cornell, tmp_path
     assert {e.category for e in proposal.values()} == {"unknown"}
     images, _ = load_cornell(root)
     assert propose_objects(images) == proposal
+
+
+def test_depth_crops_follow_the_colour_crops(cornell, object_map, tmp_path: Path) -> None:
+    import cv2
+
+    out = tmp_path / "with-depth"
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--objects", str(object_map),
+                 "--samples-per-image", "1", "--workers", "1", "--depth"]) == 0
+    for image_path in sorted((out / "images").glob("*.png"))[:5]:
+        depth = cv2.imread(str(out / "depth" / image_path.name), cv2.IMREAD_UNCHANGED)
+        colour = cv2.imread(str(image_path))
+        assert depth.dtype == np.uint16 and depth.shape == (400, 400)
+        on_object = depth > 0
+        assert on_object.sum() > 20
+        background = colour[5, 5].astype(int)
+        assert np.abs(colour[on_object].astype(int) - background).sum(axis=1).mean() > 30, "depth points lie on the object"
