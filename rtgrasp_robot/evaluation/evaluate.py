@@ -84,6 +84,21 @@ def evaluate_fold(
     return FoldResult(split, fold, correct, len(samples), predictions_path)
 
 
+def evaluate_entries(predictor: GraspPredictor, entries: list[dict[str, Any]], data_dir: Path) -> tuple[int, int]:
+    """Correct predictions and total over dataset entries (no file written)."""
+    correct = 0
+    for sample in entries:
+        rgb = cv2.cvtColor(cv2.imread(str(Path(data_dir) / sample["image"]), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+        text = sample["conversations"][0]["value"].replace("<image>\n", "", 1)
+        try:
+            p = predictor.predict(Observation(CropView(rgb, np.zeros(rgb.shape[:2], np.float32), NOMINAL_INTRINSICS, 0, 0), text))
+        except PredictionError:
+            continue
+        h, w = rgb.shape[:2]
+        correct += grasp_correct([p.x * w, p.y * h, p.theta_rad], np.array(sample["rectangles"]))
+    return correct, len(entries)
+
+
 def table(method: str, results: list[FoldResult]) -> str:
     """Per-fold accuracies and mean +- std in the layout of the paper's Table I."""
     by_split: dict[str, list[float]] = {}

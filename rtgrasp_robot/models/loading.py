@@ -10,6 +10,19 @@ from typing import Any
 from rtgrasp_robot.errors import MissingExtraError, ModelLoadError
 
 LLAVA_MODEL_TYPES = ("llava", "llava_next", "llava_onevision", "vipllava")
+PROJECTOR_FILE = "projector.safetensors"
+"""What a pre-training run saves: the trained projector's weights."""
+
+
+def _load_projector(model: Any, path: Path) -> None:
+    from safetensors.torch import load_file
+
+    projector = model.model.multi_modal_projector
+    state = load_file(str(path))
+    try:
+        projector.load_state_dict(state)
+    except RuntimeError as err:
+        raise ModelLoadError(str(path), "predictor.adapter", f"the projector does not fit the base model ({str(err).splitlines()[0][:160]})") from None
 
 
 @dataclass
@@ -111,10 +124,15 @@ def load_vlm(
     except (OSError, ValueError, KeyError) as err:
         raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {err}") from None
     adapter = None
-    if adapter_dir is not None:
+    if adapter_dir is not None and (Path(adapter_dir) / PROJECTOR_FILE).is_file():
         adapter = Path(adapter_dir)
+        _load_projector(model, adapter / PROJECTOR_FILE)
+    elif adapter_dir is not None:
+        adapter = Path(adapter_dir)
+        if (adapter / "adapter" / "adapter_config.json").is_file():
+            adapter = adapter / "adapter"
         if not (adapter / "adapter_config.json").is_file():
-            raise ModelLoadError(str(adapter), "predictor.adapter", "no adapter_config.json there; pass a PEFT adapter folder")
+            raise ModelLoadError(str(adapter), "predictor.adapter", f"no adapter_config.json or {PROJECTOR_FILE} there; pass a PEFT adapter or a training run folder")
         try:
             from peft import PeftModel
         except ImportError:

@@ -10,7 +10,7 @@ import numpy as np
 
 from rtgrasp_robot.answer import POSE_MARKER, POSE_REGEX, parse_pose, split_answer
 from rtgrasp_robot.errors import PredictionError
-from rtgrasp_robot.models.loading import load_vlm
+from rtgrasp_robot.models.loading import LoadedVLM, load_vlm
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.constrained import RegexLogitsProcessor, regex_index
@@ -34,14 +34,15 @@ class RtGraspPredictor(ConversationalPredictor):
     Args:
         config: Decoding settings.
         model_dir: The model folder.
-        adapter_dir: An optional LoRA adapter folder.
+        adapter_dir: An optional LoRA adapter, or a training run's folder.
+        vlm: An already loaded model, instead of the folders (training uses this to validate).
     """
 
     name = "rtgrasp"
 
-    def __init__(self, config: RtGraspPredictorConfig, *, model_dir: Path, adapter_dir: Path | None = None) -> None:
+    def __init__(self, config: RtGraspPredictorConfig, *, model_dir: Path | None = None, adapter_dir: Path | None = None, vlm: LoadedVLM | None = None) -> None:
         self.config = config
-        self.vlm = load_vlm(model_dir, adapter_dir, device=config.device, dtype=config.dtype, quantization=config.quantization)
+        self.vlm = vlm or load_vlm(model_dir, adapter_dir, device=config.device, dtype=config.dtype, quantization=config.quantization)
         self.tokenizer = self.vlm.processor.tokenizer
         self._index = regex_index(self.tokenizer, POSE_REGEX) if config.constrained else None
         self.last_timing_s: dict[str, float] = {}

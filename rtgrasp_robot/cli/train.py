@@ -1,0 +1,55 @@
+"""``rtgrasp-robot train``: Reasoning Tuning of a LLaVA-family model on the built dataset."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
+from rtgrasp_robot.dataset.templates import VARIANTS
+from rtgrasp_robot.training.strategies import STRATEGIES
+
+
+def add_parser(verbs: argparse._SubParsersAction) -> None:
+    """Register the ``train`` verb."""
+    parser = verbs.add_parser(
+        "train", help="pre-train the projector or LoRA fine-tune on a fold of the dataset",
+        description="Train on every fold but --fold (the paper's defaults: pretrain batch 32, lr 2e-3; lora r 64, alpha 32, batch 32, lr 5e-4).",
+    )
+    parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
+    parser.add_argument("--variant", choices=VARIANTS, default="rt")
+    parser.add_argument("--split", choices=SPLITS, default="image-wise")
+    parser.add_argument("--fold", type=int, choices=range(FOLDS), default=0, metavar="K", help="the held-out fold")
+    parser.add_argument("--base", type=Path, required=True, metavar="MODEL_DIR")
+    parser.add_argument("--strategy", choices=STRATEGIES, default="lora")
+    parser.add_argument("--out", type=Path, required=True, metavar="RUN_DIR")
+    parser.add_argument("--lr", type=float, dest="learning_rate", help="learning rate (default: the paper's)")
+    parser.add_argument("--batch-size", type=int, help="effective batch (default 32), reached by gradient accumulation")
+    parser.add_argument("--per-device-batch", type=int, default=4)
+    parser.add_argument("--epochs", type=float, default=1.0)
+    parser.add_argument("--max-steps", type=int, default=-1)
+    parser.add_argument("--lora-r", type=int)
+    parser.add_argument("--lora-alpha", type=int)
+    parser.add_argument("--save-steps", type=int, default=200)
+    parser.add_argument("--validate-every", type=int, default=200, help="steps between validation-accuracy points")
+    parser.add_argument("--validation-samples", type=int, default=64)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--report-to", default="none", help="none, tensorboard or wandb")
+    parser.add_argument("--merge", action="store_true", help="also export a merged full model to RUN_DIR/merged")
+    parser.add_argument("--resume", action="store_true", help="continue from the last checkpoint in RUN_DIR")
+    parser.set_defaults(handler=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Run ``train``."""
+    from rtgrasp_robot.training.train import TrainSettings, train
+
+    fields = ("data", "variant", "split", "fold", "base", "strategy", "out", "learning_rate", "batch_size", "per_device_batch",
+              "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "report_to", "merge")
+    values = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k in fields}
+    card = train(TrainSettings(**values), resume=args.resume)
+    accuracy = card["final_validation_accuracy"]
+    print(f"trained {card['steps']} steps; final loss {card['final_train_loss']:.4f}; validation accuracy "
+          f"{'n/a' if accuracy is None else f'{100 * accuracy:.1f}%'}; run card: {Path(args.out) / 'run_card.json'}")
+    print(f"use it: rtgrasp-robot run --objects household.yaml --model {args.base} --adapter {args.out}")
+    return 0

@@ -1,0 +1,1 @@
+"""Reasoning Tuning: projector pre-training and LoRA fine-tuning on the built dataset."""

@@ -1,0 +1,81 @@
+"""Training samples: the chat prompt with the image, the answer as the only supervised tokens."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import cv2
+
+from rtgrasp_robot.dataset.build import load_fold
+from rtgrasp_robot.dataset.splits import FOLDS
+
+IGNORE = -100
+
+
+def training_entries(data_dir: Path, variant: str, split: str, fold: int) -> list[dict[str, Any]]:
+    """The samples to train on for fold ``fold``: every other fold."""
+    out = []
+    for k in range(FOLDS):
+        if k != fold:
+            out.extend(load_fold(data_dir, split, k, variant))
+    return out
+
+
+class GraspSamples:
+    """A map-style dataset of LLaVA conversation entries (a torch ``Dataset`` by duck typing).
+
+    Args:
+        entries: From :func:`training_entries` or :func:`load_fold`.
+        data_dir: Where their images are.
+    """
+
+    def __init__(self, entries: list[dict[str, Any]], data_dir: Path) -> None:
+        self.entries = entries
+        self.data_dir = Path(data_dir)
+
+    def __len__(self) -> int:
+        return len(self.entries)
+
+    def __getitem__(self, index: int) -> dict[str, Any]:
+        entry = self.entries[index]
+        bgr = cv2.imread(str(self.data_dir / entry["image"]), cv2.IMREAD_COLOR)
+        return {
+            "image": cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB),
+            "instruction": entry["conversations"][0]["value"].replace("<image>\n", "", 1),
+            "answer": entry["conversations"][1]["value"],
+        }
+
+
+class Collator:
+    """Tokenises a batch: ``USER: <image>\\n{instruction} ASSISTANT: {answer}</s>``, with labels
+    only on the answer and its end token; the prompt, the image tokens and padding are masked.
+
+    Args:
+        processor: The model's processor (chat template, image processor, tokenizer).
+    """
+
+    def __init__(self, processor: Any) -> None:
+        self.processor = processor
+        self.tokenizer = processor.tokenizer
+
+    def prompt(self, instruction: str) -> str:
+        """The generation prompt, exactly as the predictor builds it."""
+        user = {"role": "user", "content": [{"type": "image"}, {"type": "text", "text": instruction}]}
+        return self.processor.apply_chat_template([user], add_generation_prompt=True)
+
+    def __call__(self, batch: list[dict[str, Any]]) -> dict[str, Any]:
+        import torch
+
+        prompts = [self.prompt(b["instruction"]) for b in batch]
+        texts = [p + " " + b["answer"] + self.tokenizer.eos_token for p, b in zip(prompts, batch)]
+        images = [b["image"] for b in batch]
+        self.tokenizer.padding_side = "right"
+        full = self.processor(images=images, text=texts, return_tensors="pt", padding=True)
+        labels = full["input_ids"].clone()
+        for i, prompt in enumerate(prompts):
+            prompt_len = len(self.processor(images=images[i], text=prompt, return_tensors="pt")["input_ids"][0])
+            labels[i, :prompt_len] = IGNORE
+        labels[full["attention_mask"] == 0] = IGNORE
+        full["labels"] = labels
+        return dict(full) | {"labels": torch.as_tensor(labels)}

@@ -1,0 +1,52 @@
+"""The paper's two training strategies.
+
+- ``pretrain``: the vision tower and the language model are frozen; only the projector trains.
+- ``lora``: LoRA on every linear layer of the language model, plus the projector; the vision
+  tower stays frozen.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+STRATEGIES = ("pretrain", "lora")
+PROJECTOR = "multi_modal_projector"
+PAPER_DEFAULTS = {
+    "pretrain": {"learning_rate": 2e-3, "batch_size": 32},
+    "lora": {"learning_rate": 5e-4, "batch_size": 32, "lora_r": 64, "lora_alpha": 32},
+}
+
+
+def language_linear_modules(model: Any) -> list[str]:
+    """Names of the language model's linear layers (every one gets LoRA)."""
+    import torch
+
+    names = set()
+    for name, module in model.named_modules():
+        if isinstance(module, torch.nn.Linear) and ".language_model." in f".{name}" and "lm_head" not in name:
+            names.add(name.split(".")[-1])
+    return sorted(names)
+
+
+def apply_strategy(model: Any, strategy: str, *, lora_r: int = 64, lora_alpha: int = 32, lora_dropout: float = 0.05) -> Any:
+    """Set what trains; returns the model to train (a PEFT model for ``lora``).
+
+    Raises:
+        ValueError: Unknown strategy.
+    """
+    if strategy not in STRATEGIES:
+        raise ValueError(f"unknown strategy {strategy!r}; choose one of: {', '.join(STRATEGIES)}")
+    for parameter in model.parameters():
+        parameter.requires_grad = False
+    if strategy == "pretrain":
+        for parameter in getattr(model.model, PROJECTOR).parameters():
+            parameter.requires_grad = True
+        return model
+    from peft import LoraConfig, get_peft_model
+
+    config = LoraConfig(
+        r=lora_r, lora_alpha=lora_alpha, lora_dropout=lora_dropout,
+        target_modules=r".*language_model.*\.(" + "|".join(language_linear_modules(model)) + r")$",
+        modules_to_save=[PROJECTOR],
+    )
+    return get_peft_model(model, config)

@@ -1,0 +1,221 @@
+"""``rtgrasp-robot train``: pre-training or LoRA fine-tuning with the transformers ``Trainer``.
+
+The run folder gets ``checkpoint-*`` folders (``--resume`` continues from the last one, with the
+same data order), ``validation.csv`` and ``validation.png`` (rectangle-metric accuracy on a
+held-out part of the training folds, at intervals), the trained weights (``adapter/`` for LoRA,
+``projector.safetensors`` for pre-training), optionally ``merged/`` (a full model), and
+``run_card.json``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import random
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.training.data import Collator, GraspSamples, training_entries
+from rtgrasp_robot.training.strategies import PAPER_DEFAULTS, PROJECTOR, apply_strategy
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainSettings:
+    """One training run; ``None`` means the paper's default for the strategy."""
+
+    data: str
+    variant: str = "rt"
+    split: str = "image-wise"
+    fold: int = 0
+    base: str
+    strategy: str = "lora"
+    out: str
+    learning_rate: float | None = None
+    batch_size: int | None = None
+    per_device_batch: int = 4
+    epochs: float = 1.0
+    max_steps: int = -1
+    lora_r: int | None = None
+    lora_alpha: int | None = None
+    save_steps: int = 200
+    validate_every: int = 200
+    validation_samples: int = 64
+    seed: int = 0
+    report_to: str = "none"
+    merge: bool = False
+
+    def resolved(self) -> TrainSettings:
+        """With the paper's defaults filled in."""
+        defaults = PAPER_DEFAULTS[self.strategy]
+        values = asdict(self)
+        for key in ("learning_rate", "batch_size", "lora_r", "lora_alpha"):
+            if values[key] is None and key in defaults:
+                values[key] = defaults[key]
+        return TrainSettings(**values)
+
+
+def _plot_curve(rows: list[tuple[int, float]], path: Path) -> None:
+    import cv2
+
+    w, h, m = 640, 360, 50
+    image = np.full((h, w, 3), 255, np.uint8)
+    cv2.rectangle(image, (m, m // 2), (w - m // 2, h - m), (200, 200, 200), 1)
+    cv2.putText(image, "validation accuracy (rectangle metric)", (m, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (40, 40, 40), 1, cv2.LINE_AA)
+    if rows:
+        steps = np.array([r[0] for r in rows], float)
+        acc = np.array([r[1] for r in rows], float)
+        span = max(steps.max() - steps.min(), 1.0)
+        xs = m + (steps - steps.min()) / span * (w - 1.5 * m)
+        ys = (h - m) - acc * (h - 1.5 * m)
+        points = np.stack([xs, ys], 1).astype(np.int32)
+        cv2.polylines(image, [points], False, (244, 133, 66), 2, cv2.LINE_AA)
+        for (x, y), a in zip(points, acc):
+            cv2.circle(image, (int(x), int(y)), 3, (244, 133, 66), -1)
+        cv2.putText(image, f"step {int(steps[-1])}: {100 * acc[-1]:.1f}%", (w - 220, 40), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (40, 40, 40), 1, cv2.LINE_AA)
+    for frac in (0.0, 0.5, 1.0):
+        y = int((h - m) - frac * (h - 1.5 * m))
+        cv2.putText(image, f"{int(frac * 100)}%", (8, y + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (40, 40, 40), 1, cv2.LINE_AA)
+    cv2.imwrite(str(path), image)
+
+
+def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any) -> float:
+    """Rectangle-metric accuracy of the model, decoded as the predictor does, on ``entries``."""
+    from rtgrasp_robot.evaluation.evaluate import evaluate_entries
+    from rtgrasp_robot.models.loading import LoadedVLM
+    from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
+    from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
+
+    was_training = model.training
+    model.eval()
+    vlm = LoadedVLM(processor=processor, model=model, device=device, dtype=dtype, path=Path("."), adapter=None)
+    predictor = RtGraspPredictor(RtGraspPredictorConfig(model="<in memory>", max_reasoning_tokens=96), vlm=vlm)
+    correct, total = evaluate_entries(predictor, entries, data_dir)
+    if was_training:
+        model.train()
+    return correct / total if total else 0.0
+
+
+def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any] | None = None) -> dict[str, Any]:
+    """Run training; returns the run card (also written to ``run_card.json``).
+
+    Args:
+        settings: The run.
+        resume: Continue from the last checkpoint in the run folder.
+        callbacks: Extra ``TrainerCallback`` objects.
+
+    Raises:
+        ConfigError: Missing dataset or base model, or a run folder already in use without ``resume``.
+    """
+    import torch
+    from transformers import Trainer, TrainerCallback, TrainingArguments
+
+    from rtgrasp_robot.models.loading import load_vlm
+
+    s = settings.resolved()
+    out = Path(s.out)
+    if out.exists() and any(out.glob("checkpoint-*")) and not resume:
+        raise ConfigError(str(out), "--out", "this run folder already has checkpoints; pass --resume to continue it, or choose a new folder")
+    out.mkdir(parents=True, exist_ok=True)
+    data_dir = Path(s.data)
+    entries = training_entries(data_dir, s.variant, s.split, s.fold)
+    if not entries:
+        raise ConfigError(str(data_dir), "--data", "no training samples for this split and fold")
+    rng = random.Random(s.seed)
+    order = list(range(len(entries)))
+    rng.shuffle(order)
+    n_val = min(s.validation_samples, max(1, len(entries) // 10))
+    validation = [entries[i] for i in order[:n_val]]
+    train_entries = [entries[i] for i in sorted(order[n_val:])]
+
+    torch.manual_seed(s.seed)
+    vlm = load_vlm(Path(s.base), key="--base")
+    processor, model = vlm.processor, vlm.model
+    torch.set_grad_enabled(True)
+    model = apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
+    model.train()
+    cuda = vlm.device.startswith("cuda")
+    bf16 = cuda and torch.cuda.is_bf16_supported()
+    accumulation = max(1, s.batch_size // s.per_device_batch)
+    args = TrainingArguments(
+        output_dir=str(out),
+        per_device_train_batch_size=s.per_device_batch,
+        gradient_accumulation_steps=accumulation,
+        learning_rate=s.learning_rate,
+        num_train_epochs=s.epochs,
+        max_steps=s.max_steps,
+        lr_scheduler_type="cosine",
+        warmup_steps=0.03,  # a fraction of the run, below 1
+        logging_steps=1,
+        save_steps=s.save_steps,
+        save_total_limit=3,
+        seed=s.seed,
+        data_seed=s.seed,
+        report_to=[] if s.report_to == "none" else [s.report_to],
+        bf16=bf16,
+        fp16=cuda and not bf16,
+        gradient_checkpointing=cuda,
+        remove_unused_columns=False,
+        dataloader_num_workers=0,
+        use_cpu=not cuda,
+        disable_tqdm=False,
+    )
+    curve_path = out / "validation.csv"
+    curve: list[tuple[int, float]] = []
+    if resume and curve_path.exists():
+        curve = [(int(r["step"]), float(r["accuracy"])) for r in csv.DictReader(curve_path.open())]
+
+    class Validate(TrainerCallback):
+        def on_step_end(self, args_, state, control, **kwargs):  # noqa: ANN001
+            if s.validate_every and state.global_step % s.validate_every == 0:
+                self._record(state.global_step)
+
+        def on_train_end(self, args_, state, control, **kwargs):  # noqa: ANN001
+            if not curve or curve[-1][0] != state.global_step:
+                self._record(state.global_step)
+
+        def _record(self, step: int) -> None:
+            accuracy = validation_accuracy(model, processor, validation, data_dir, vlm.device, vlm.dtype)
+            curve[:] = [r for r in curve if r[0] != step] + [(step, accuracy)]
+            with curve_path.open("w", newline="") as handle:
+                writer = csv.writer(handle)
+                writer.writerow(["step", "accuracy"])
+                writer.writerows(curve)
+            _plot_curve(curve, out / "validation.png")
+
+    trainer = Trainer(
+        model=model, args=args, train_dataset=GraspSamples(train_entries, data_dir), data_collator=Collator(processor),
+        callbacks=[Validate(), *(callbacks or [])],
+    )
+    result = trainer.train(resume_from_checkpoint=bool(resume and any(out.glob("checkpoint-*"))))
+    if s.strategy == "lora":
+        model.save_pretrained(out / "adapter")
+    else:
+        from safetensors.torch import save_file
+
+        projector = getattr(model.model, PROJECTOR)
+        save_file({k: v.detach().cpu().contiguous() for k, v in projector.state_dict().items()}, str(out / "projector.safetensors"))
+    if s.merge:
+        merged = model.merge_and_unload() if s.strategy == "lora" else model
+        merged.save_pretrained(out / "merged")
+        processor.save_pretrained(out / "merged")
+    card = {
+        "format": "rtgrasp-run/1",
+        "settings": asdict(s),
+        "base_model": str(Path(s.base).resolve()),
+        "dataset_sha256": json.loads((data_dir / "build.json").read_text()).get("sha256") if (data_dir / "build.json").exists() else None,
+        "train_samples": len(train_entries),
+        "validation_samples": len(validation),
+        "steps": trainer.state.global_step,
+        "final_train_loss": result.training_loss,
+        "losses": [h["loss"] for h in trainer.state.log_history if "loss" in h],
+        "validation": [{"step": k, "accuracy": a} for k, a in curve],
+        "final_validation_accuracy": curve[-1][1] if curve else None,
+        "device": vlm.device,
+    }
+    (out / "run_card.json").write_text(json.dumps(card, indent=2))
+    return card
+

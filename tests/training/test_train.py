@@ -1,0 +1,168 @@
+"""Reasoning Tuning on the tiny model: what each strategy trains, the loss mask, resume, end to end."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from rtgrasp_robot.cli.main import main
+from rtgrasp_robot.dataset.build import BuildSettings, build_dataset, load_fold
+from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
+from rtgrasp_robot.evaluation.evaluate import evaluate_entries
+from rtgrasp_robot.models.tiny import build_tiny_vlm
+from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
+from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
+from rtgrasp_robot.training.data import IGNORE, Collator, GraspSamples, training_entries
+from rtgrasp_robot.training.strategies import apply_strategy
+from rtgrasp_robot.training.train import TrainSettings, train
+
+
+@pytest.fixture(scope="module")
+def workspace(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("training")
+    truth = write_synthetic_cornell(root / "cornell", objects=10, images_per_object=3)
+    write_object_map(root / "map.csv", {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
+    build_dataset(root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=4, workers=1), progress=False)
+    build_tiny_vlm(root / "tiny")
+    return root
+
+
+def load_model(workspace: Path):
+    from transformers import AutoProcessor, LlavaForConditionalGeneration
+
+    return (AutoProcessor.from_pretrained(workspace / "tiny", local_files_only=True),
+            LlavaForConditionalGeneration.from_pretrained(workspace / "tiny", local_files_only=True))
+
+
+def a_batch(workspace: Path, processor, n: int = 2):
+    samples = GraspSamples(training_entries(workspace / "data", "rt", "image-wise", 0)[:n], workspace / "data")
+    return Collator(processor)([samples[i] for i in range(n)])
+
+
+def steps(model, batch, count: int = 3) -> None:
+    import torch
+
+    optimiser = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad], lr=1e-2)
+    with torch.enable_grad():
+        for _ in range(count):
+            loss = model(**batch).loss
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+
+
+def snapshot(model) -> dict:
+    return {name: p.detach().clone() for name, p in model.named_parameters()}
+
+
+def test_pretraining_changes_only_the_projector(workspace: Path) -> None:
+    import torch
+
+    processor, model = load_model(workspace)
+    before = snapshot(model)
+    steps(apply_strategy(model, "pretrain"), a_batch(workspace, processor))
+    for name, p in model.named_parameters():
+        same = torch.equal(p, before[name])
+        assert same != ("multi_modal_projector" in name), name
+
+
+def test_lora_changes_only_lora_and_the_projector(workspace: Path) -> None:
+    import torch
+
+    processor, model = load_model(workspace)
+    before = snapshot(model)
+    peft_model = apply_strategy(model, "lora", lora_r=4, lora_alpha=8)
+    steps(peft_model, a_batch(workspace, processor))
+    changed = []
+    for name, p in peft_model.named_parameters():
+        base = name.replace("base_model.model.", "", 1).replace(".base_layer", "").replace(".original_module", "")
+        if "lora_" in name or "modules_to_save" in name:
+            changed.append(name)
+            continue
+        assert torch.equal(p, before[base]), f"{name} changed"
+    assert any("lora_A" in n for n in changed) and any("modules_to_save" in n for n in changed)
+    linear = {n.split(".")[-4] for n in changed if "lora_A" in n}
+    assert linear == {"q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "down_proj"}
+
+
+def test_the_loss_covers_the_answer_tokens_only(workspace: Path) -> None:
+    import torch
+
+    processor, model = load_model(workspace)
+    batch = a_batch(workspace, processor, n=1)
+    labels = batch["labels"][0]
+    ids = batch["input_ids"][0]
+    answer = (labels != IGNORE).nonzero().flatten()
+    assert (ids == model.config.image_token_id).sum() == 100 and torch.all(labels[ids == model.config.image_token_id] == IGNORE)
+    assert torch.equal(labels[answer], ids[answer]) and answer.min() > (ids == model.config.image_token_id).nonzero().max()
+    assert processor.tokenizer.decode(ids[answer]).strip().endswith("]" + processor.tokenizer.eos_token) or ids[answer][-1] == processor.tokenizer.eos_token_id
+    with torch.no_grad():
+        logits = model(**{k: v for k, v in batch.items() if k != "labels"}).logits[0]
+        manual = torch.nn.functional.cross_entropy(logits[answer - 1], ids[answer])
+        loss = model(**batch).loss
+        assert loss.item() == pytest.approx(manual.item(), rel=1e-5), "prompt and image tokens add nothing to the loss"
+        changed = batch["labels"].clone()
+        changed[0, answer[3]] = (changed[0, answer[3]] + 1) % len(processor.tokenizer)
+        assert model(**(batch | {"labels": changed})).loss.item() != pytest.approx(loss.item(), rel=1e-6)
+
+
+def settings(workspace: Path, out: str, **extra) -> TrainSettings:
+    values = dict(data=str(workspace / "data"), base=str(workspace / "tiny"), out=str(workspace / out), strategy="lora",
+                  max_steps=6, batch_size=4, per_device_batch=2, save_steps=3, validate_every=3, validation_samples=2, lora_r=4, lora_alpha=8)
+    return TrainSettings(**(values | extra))
+
+
+def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path) -> None:
+    from transformers import TrainerCallback
+
+    whole = train(settings(workspace, "whole"))
+
+    class StopAtThree(TrainerCallback):
+        def on_step_end(self, args, state, control, **kwargs):
+            if state.global_step == 3:
+                control.should_training_stop = True
+                control.should_save = True
+
+    train(settings(workspace, "split"), callbacks=[StopAtThree()])
+    with pytest.raises(Exception, match="--resume"):
+        train(settings(workspace, "split"))
+    resumed = train(settings(workspace, "split"), resume=True)
+    assert resumed["steps"] == whole["steps"] == 6
+    assert resumed["losses"] == pytest.approx(whole["losses"], rel=1e-5)
+    run = workspace / "split"
+    assert (run / "adapter" / "adapter_config.json").is_file() and (run / "validation.png").is_file()
+    assert [r["step"] for r in json.loads((run / "run_card.json").read_text())["validation"]] == [3, 6]
+
+
+def test_train_then_load_through_the_predictor_beats_the_untrained_model(workspace: Path) -> None:
+    data = workspace / "data"
+    test_set = load_fold(data, "image-wise", 0, "no-reasoning-a")
+    config = RtGraspPredictorConfig(model=str(workspace / "tiny"), max_reasoning_tokens=0)
+    before, total = evaluate_entries(RtGraspPredictor(config, model_dir=workspace / "tiny"), test_set, data)
+    rc = main(["train", "--data", str(data), "--variant", "no-reasoning-a", "--base", str(workspace / "tiny"), "--out", str(workspace / "e2e"),
+               "--strategy", "lora", "--max-steps", "200", "--batch-size", "8", "--per-device-batch", "8", "--lr", "2e-2",
+               "--lora-r", "32", "--lora-alpha", "64", "--save-steps", "1000", "--validate-every", "0", "--validation-samples", "4"])
+    assert rc == 0
+    after, _ = evaluate_entries(RtGraspPredictor(config, model_dir=workspace / "tiny", adapter_dir=workspace / "e2e"), test_set, data)
+    assert after > before, f"{after}/{total} after training vs {before}/{total} before"
+    card = json.loads((workspace / "e2e" / "run_card.json").read_text())
+    assert card["settings"]["lora_r"] == 32 and card["dataset_sha256"] and card["base_model"].endswith("tiny")
+    assert card["losses"][-1] < card["losses"][0]
+
+
+def test_a_pretraining_run_saves_and_reloads_its_projector(workspace: Path) -> None:
+    card = train(settings(workspace, "pre", strategy="pretrain", max_steps=2, save_steps=100, validate_every=0, merge=True))
+    run = workspace / "pre"
+    assert (run / "projector.safetensors").is_file() and (run / "merged" / "config.json").is_file()
+    assert card["settings"]["learning_rate"] == 2e-3 and card["settings"]["batch_size"] == 4
+    config = RtGraspPredictorConfig(model=str(workspace / "tiny"), max_reasoning_tokens=2)
+    predictor = RtGraspPredictor(config, model_dir=workspace / "tiny", adapter_dir=run)
+    import torch
+    from safetensors.torch import load_file
+
+    saved = load_file(str(run / "projector.safetensors"))
+    for name, value in predictor.vlm.model.model.multi_modal_projector.state_dict().items():
+        assert torch.equal(value, saved[name])
