@@ -34,7 +34,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every verb."""
-    from rtgrasp_robot.cli import dataset, evaluate, model, replay, run, train
+    from rtgrasp_robot.cli import dataset, evaluate, experiment, model, replay, run, train
 
     parser = _Parser(
         prog="rtgrasp-robot",
@@ -49,6 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     dataset.add_parser(verbs)
     evaluate.add_parser(verbs)
     train.add_parser(verbs)
+    experiment.add_parser(verbs)
     return parser
 
 

@@ -166,3 +166,24 @@ def test_a_pretraining_run_saves_and_reloads_its_projector(workspace: Path) -> N
     saved = load_file(str(run / "projector.safetensors"))
     for name, value in predictor.vlm.model.model.multi_modal_projector.state_dict().items():
         assert torch.equal(value, saved[name])
+
+
+def test_table1_runs_every_cell_end_to_end_and_resumes(workspace: Path, capsys) -> None:
+    import time
+
+    args = ["experiment", "table1", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "table1"),
+            "--max-steps", "1", "--batch-size", "2", "--per-device-batch", "2", "--eval-limit", "1"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    for row in ("RT-Grasp (Pre-training)", "RT-Grasp (LoRA)", "No reasoning A (LoRA)", "No reasoning B (Pre-training)"):
+        assert row in out
+    assert "Image-Wise (IW)" in out and "Object-Wise (OW)" in out
+    results = json.loads((workspace / "table1" / "table1.json").read_text())
+    assert len(results) == 2 * 3 * 2 * 5
+    assert (workspace / "table1" / "lora" / "rt" / "object-wise" / "fold4" / "adapter" / "adapter_config.json").is_file()
+    assert (workspace / "table1" / "pretrain" / "no-reasoning-a" / "image-wise" / "fold0" / "projector.safetensors").is_file()
+    start = time.perf_counter()
+    assert main(args) == 0
+    assert time.perf_counter() - start < 15, "a finished experiment resumes without retraining"
+    table = (workspace / "table1" / "table1.txt").read_text().strip()
+    assert table in capsys.readouterr().out and table in out
