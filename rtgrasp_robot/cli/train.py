@@ -48,6 +48,8 @@ def handle(args: argparse.Namespace) -> int:
               "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "report_to", "merge")
     values = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k in fields}
     card = train(TrainSettings(**values), resume=args.resume)
+    if not card:  # not the main process of a distributed run
+        return 0
     accuracy = card["final_validation_accuracy"]
     print(f"trained {card['steps']} steps; final loss {card['final_train_loss']:.4f}; validation accuracy "
           f"{'n/a' if accuracy is None else f'{100 * accuracy:.1f}%'}; run card: {Path(args.out) / 'run_card.json'}")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import random
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -100,7 +101,8 @@ def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]
 
 
 def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any] | None = None) -> dict[str, Any]:
-    """Run training; returns the run card (also written to ``run_card.json``).
+    """Run training; returns the run card (also written to ``run_card.json``), or ``{}`` in the
+    processes other than the main one of a distributed run.
 
     Args:
         settings: The run.
@@ -139,7 +141,8 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     model.train()
     cuda = vlm.device.startswith("cuda")
     bf16 = cuda and torch.cuda.is_bf16_supported()
-    accumulation = max(1, s.batch_size // s.per_device_batch)
+    world_size = int(os.environ.get("WORLD_SIZE", "1"))
+    accumulation = max(1, s.batch_size // (s.per_device_batch * world_size))
     args = TrainingArguments(
         output_dir=str(out),
         per_device_train_batch_size=s.per_device_batch,
@@ -178,6 +181,8 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
                 self._record(state.global_step)
 
         def _record(self, step: int) -> None:
+            if int(os.environ.get("RANK", "0")) != 0:
+                return
             accuracy = validation_accuracy(model, processor, validation, data_dir, vlm.device, vlm.dtype)
             curve[:] = [r for r in curve if r[0] != step] + [(step, accuracy)]
             with curve_path.open("w", newline="") as handle:
@@ -191,6 +196,8 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         callbacks=[Validate(), *(callbacks or [])],
     )
     result = trainer.train(resume_from_checkpoint=bool(resume and any(out.glob("checkpoint-*"))))
+    if not trainer.is_world_process_zero():
+        return {}
     if s.strategy == "lora":
         model.save_pretrained(out / "adapter")
     else:
@@ -215,6 +222,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         "validation": [{"step": k, "accuracy": a} for k, a in curve],
         "final_validation_accuracy": curve[-1][1] if curve else None,
         "device": vlm.device,
+        "processes": world_size,
     }
     (out / "run_card.json").write_text(json.dumps(card, indent=2))
     return card

@@ -187,3 +187,42 @@ def test_table1_runs_every_cell_end_to_end_and_resumes(workspace: Path, capsys) 
     assert time.perf_counter() - start < 15, "a finished experiment resumes without retraining"
     table = (workspace / "table1" / "table1.txt").read_text().strip()
     assert table in capsys.readouterr().out and table in out
+
+
+def test_ddp_with_two_cpu_processes_matches_one_process_with_the_same_effective_batch(workspace: Path) -> None:
+    import socket
+    import subprocess
+    import sys
+
+    import torch
+    from safetensors.torch import load_file
+
+    from tests.conftest import subprocess_env
+
+    common = ["--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--strategy", "lora", "--lora-r", "4", "--lora-alpha", "8",
+              "--max-steps", "3", "--batch-size", "4", "--validate-every", "0", "--save-steps", "1000", "--validation-samples", "2"]
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    torchrun = Path(sys.executable).parent / "torchrun"
+    result = subprocess.run(
+        [str(torchrun), "--nproc_per_node=2", f"--master_port={port}", "--master_addr=127.0.0.1", "-m", "rtgrasp_robot", "train",
+         "--out", str(workspace / "ddp"), "--per-device-batch", "2", *common],
+        capture_output=True, text=True, env=subprocess_env(), timeout=600,
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert main(["train", "--out", str(workspace / "one"), "--per-device-batch", "4", *common]) == 0
+    ddp = json.loads((workspace / "ddp" / "run_card.json").read_text())
+    one = json.loads((workspace / "one" / "run_card.json").read_text())
+    assert ddp["processes"] == 2 and one["processes"] == 1
+    assert ddp["losses"] == pytest.approx(one["losses"], rel=1e-4)
+    a = load_file(str(workspace / "ddp" / "adapter" / "adapter_model.safetensors"))
+    b = load_file(str(workspace / "one" / "adapter" / "adapter_model.safetensors"))
+    assert a.keys() == b.keys()
+    # Adam normalises each update to about the learning rate, so an element whose gradient is
+    # nearly zero can move by up to lr per step in one run and not the other: compare weights
+    # within steps * lr (3 * 5e-4), after the losses matched to 1e-4.
+    for key in a:
+        torch.testing.assert_close(a[key], b[key], atol=3 * 5e-4, rtol=0.0)
+    mean_gap = sum((a[k] - b[k]).abs().mean().item() for k in a) / len(a)
+    assert mean_gap < 1e-4, "on average the weights agree far more closely than one update"
