@@ -47,6 +47,29 @@ class FoldResult:
         return self.correct / self.total if self.total else 0.0
 
 
+def score_sample(predictor: GraspPredictor, sample: dict[str, Any], data_dir: Path) -> dict[str, Any]:
+    """Predict one dataset sample and judge it; returns its predictions-file row.
+
+    Raises:
+        ConfigError: The sample's image is missing.
+    """
+    path = Path(data_dir) / sample["image"]
+    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise ConfigError(str(path), "", "missing image; rebuild the dataset")
+    rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    text = sample["conversations"][0]["value"].replace("<image>\n", "", 1)
+    observation = Observation(CropView(rgb, np.zeros(rgb.shape[:2], np.float32), NOMINAL_INTRINSICS, 0, 0), text)
+    row: dict[str, Any] = {"id": sample["id"]}
+    try:
+        p = predictor.predict(observation)
+    except PredictionError as err:
+        return row | {"correct": False, "error": err.code, "detail": err.reason}
+    h, w = rgb.shape[:2]
+    ok = grasp_correct([p.x * w, p.y * h, p.theta_rad], np.array(sample["rectangles"]))
+    return row | {"correct": ok, "x": p.x, "y": p.y, "theta_rad": p.theta_rad, "text": p.text}
+
+
 def evaluate_fold(
     predictor: GraspPredictor, data_dir: Path, split: str, fold: int, predictions_path: Path, *, limit: int | None = None, progress: bool = True
 ) -> FoldResult:
@@ -64,21 +87,7 @@ def evaluate_fold(
     correct = 0
     with open(predictions_path, "w", encoding="utf-8") as out:
         for sample in tqdm(samples, unit="sample", desc=f"{split} fold {fold}", disable=not progress):
-            bgr = cv2.imread(str(Path(data_dir) / sample["image"]), cv2.IMREAD_COLOR)
-            if bgr is None:
-                raise ConfigError(str(Path(data_dir) / sample["image"]), "", "missing image; rebuild the dataset")
-            rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-            text = sample["conversations"][0]["value"].replace("<image>\n", "", 1)
-            observation = Observation(CropView(rgb, np.zeros(rgb.shape[:2], np.float32), NOMINAL_INTRINSICS, 0, 0), text)
-            row: dict[str, Any] = {"id": sample["id"]}
-            try:
-                p = predictor.predict(observation)
-            except PredictionError as err:
-                row.update(correct=False, error=err.code, detail=err.reason)
-            else:
-                h, w = rgb.shape[:2]
-                ok = grasp_correct([p.x * w, p.y * h, p.theta_rad], np.array(sample["rectangles"]))
-                row.update(correct=ok, x=p.x, y=p.y, theta_rad=p.theta_rad, text=p.text)
+            row = score_sample(predictor, sample, data_dir)
             correct += bool(row["correct"])
             out.write(json.dumps(row) + "\n")
     return FoldResult(split, fold, correct, len(samples), predictions_path)
@@ -86,17 +95,7 @@ def evaluate_fold(
 
 def evaluate_entries(predictor: GraspPredictor, entries: list[dict[str, Any]], data_dir: Path) -> tuple[int, int]:
     """Correct predictions and total over dataset entries (no file written)."""
-    correct = 0
-    for sample in entries:
-        rgb = cv2.cvtColor(cv2.imread(str(Path(data_dir) / sample["image"]), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
-        text = sample["conversations"][0]["value"].replace("<image>\n", "", 1)
-        try:
-            p = predictor.predict(Observation(CropView(rgb, np.zeros(rgb.shape[:2], np.float32), NOMINAL_INTRINSICS, 0, 0), text))
-        except PredictionError:
-            continue
-        h, w = rgb.shape[:2]
-        correct += grasp_correct([p.x * w, p.y * h, p.theta_rad], np.array(sample["rectangles"]))
-    return correct, len(entries)
+    return sum(bool(score_sample(predictor, e, data_dir)["correct"]) for e in entries), len(entries)
 
 
 def table(method: str, results: list[FoldResult]) -> str:
