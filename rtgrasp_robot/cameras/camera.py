@@ -9,13 +9,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.config.loader import Tagged, setting
+from rtgrasp_robot.config.loader import BackendConfig, setting
 from rtgrasp_robot.device import Device
 from rtgrasp_robot.errors import CaptureError
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.calibration import Intrinsics
-    from rtgrasp_robot.trials.context import BuildContext, TrialSpec
+    from rtgrasp_robot.trials.context import TrialSpec
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -29,7 +29,7 @@ class CropConfig:
 
 
 @dataclass(frozen=True, kw_only=True)
-class CameraConfig(Tagged):
+class CameraConfig(BackendConfig):
     """Settings shared by every camera backend."""
 
     kind = "camera"
@@ -37,10 +37,6 @@ class CameraConfig(Tagged):
         "calibration/sim.yaml", help="calibration file with intrinsics and base_T_camera"
     )
     crop: CropConfig = field(default_factory=CropConfig)
-
-    def make(self, context: BuildContext) -> Camera:  # pragma: no cover - abstract
-        """Build the camera backend this config describes."""
-        raise NotImplementedError
 
 
 @dataclass(frozen=True)

@@ -77,8 +77,8 @@ def setting(
 class Tagged:
     """Base for polymorphic sections chosen by their ``type`` key.
 
-    Each direct subclass of ``Tagged`` is a *kind* (e.g. ``DriverConfig``) with its own registry;
-    its subclasses register under a name with ``@DriverConfig.register("mock")``.
+    A subclass that sets ``kind`` in its own body is a *kind* (e.g. ``DriverConfig``) with its
+    own registry; its subclasses register under a name with ``@DriverConfig.register("mock")``.
     """
 
     kind: ClassVar[str] = "section"
@@ -86,7 +86,7 @@ class Tagged:
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
-        if Tagged in cls.__bases__:
+        if "kind" in cls.__dict__:
             cls._registry = {}
 
     @classmethod
@@ -123,6 +123,15 @@ class Tagged:
     def type(self) -> str:
         """The registered name of this section's backend."""
         return type(self).type_name  # type: ignore[attr-defined]
+
+
+class BackendConfig(Tagged):
+    """Base of the pluggable kinds' configs (camera, driver, predictor, world): a config builds
+    its backend with :meth:`make`."""
+
+    def make(self, context: Any) -> Any:  # pragma: no cover - abstract
+        """Build the backend this config describes from a ``BuildContext``."""
+        raise NotImplementedError(f"{type(self).__name__} does not build a backend")
 
 
 def load(cls: type[T], data: Any, source: str, key: str = "") -> T:

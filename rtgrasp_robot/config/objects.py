@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Literal
 
 from rtgrasp_robot.config.loader import Tagged, load, load_yaml_file, setting
-from rtgrasp_robot.errors import ConfigError
 
 PLACEMENTS_PER_OBJECT = 5
 REST_TOLERANCE_M = 0.002

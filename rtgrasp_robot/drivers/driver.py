@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.config.loader import Tagged
+from rtgrasp_robot.config.loader import BackendConfig
 from rtgrasp_robot.device import Device
 from rtgrasp_robot.errors import DriverNotConnectedError
 
@@ -20,14 +20,10 @@ if TYPE_CHECKING:
 
 
 @dataclass(frozen=True, kw_only=True)
-class DriverConfig(Tagged):
+class DriverConfig(BackendConfig):
     """Settings shared by every driver backend."""
 
     kind = "driver"
-
-    def make(self, context: BuildContext) -> Driver:  # pragma: no cover - abstract
-        """Build the driver this config describes."""
-        raise NotImplementedError
 
     def make_world(self, context_without_world: BuildContext) -> World | None:
         """The simulated world this driver acts in, or ``None`` for real hardware."""

@@ -7,23 +7,17 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from rtgrasp_robot.config.loader import Tagged
+from rtgrasp_robot.config.loader import BackendConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.cameras.camera import CropView
-    from rtgrasp_robot.trials.context import BuildContext
 
 
 @dataclass(frozen=True, kw_only=True)
-class PredictorConfig(Tagged):
+class PredictorConfig(BackendConfig):
     """Settings shared by every predictor backend."""
 
     kind = "predictor"
-
-    def make(self, context: BuildContext) -> GraspPredictor:  # pragma: no cover - abstract
-        """Build the predictor this config describes."""
-        raise NotImplementedError
-
 
 @dataclass(frozen=True)
 class Observation:

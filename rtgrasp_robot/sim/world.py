@@ -9,25 +9,19 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.config.loader import Tagged
+from rtgrasp_robot.config.loader import BackendConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.cameras.camera import Frame
     from rtgrasp_robot.config.calibration import Calibration
     from rtgrasp_robot.config.objects import ObjectSpec, Placement
-    from rtgrasp_robot.trials.context import BuildContext
 
 
 @dataclass(frozen=True, kw_only=True)
-class WorldConfig(Tagged):
+class WorldConfig(BackendConfig):
     """Settings shared by every simulated world."""
 
     kind = "world"
-
-    def make(self, context: BuildContext) -> World:  # pragma: no cover - abstract
-        """Build the world this config describes."""
-        raise NotImplementedError
-
 
 @dataclass
 class LiftEvidence:

@@ -65,8 +65,6 @@ class Collator:
         return self.processor.apply_chat_template([user], add_generation_prompt=True)
 
     def __call__(self, batch: list[dict[str, Any]]) -> dict[str, Any]:
-        import torch
-
         prompts = [self.prompt(b["instruction"]) for b in batch]
         texts = [p + " " + b["answer"] + self.tokenizer.eos_token for p, b in zip(prompts, batch)]
         images = [b["image"] for b in batch]
@@ -77,5 +75,4 @@ class Collator:
             prompt_len = len(self.processor(images=images[i], text=prompt, return_tensors="pt")["input_ids"][0])
             labels[i, :prompt_len] = IGNORE
         labels[full["attention_mask"] == 0] = IGNORE
-        full["labels"] = labels
-        return dict(full) | {"labels": torch.as_tensor(labels)}
+        return dict(full) | {"labels": labels}
