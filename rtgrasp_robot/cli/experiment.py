@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import VARIANTS
-from rtgrasp_robot.training.strategies import STRATEGIES
+from rtgrasp_robot.training.strategies import PAPER_STRATEGIES
 
 
 def _names(choices: tuple[str, ...]):
@@ -41,7 +41,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     table.add_argument("--data", type=Path, required=True, metavar="DIR")
     table.add_argument("--base", type=Path, required=True, metavar="MODEL_DIR")
     table.add_argument("--out", type=Path, required=True, metavar="DIR")
-    table.add_argument("--strategies", type=_names(STRATEGIES), default=STRATEGIES)
+    table.add_argument("--strategies", type=_names(PAPER_STRATEGIES), default=PAPER_STRATEGIES)
     table.add_argument("--variants", type=_names(VARIANTS), default=VARIANTS)
     table.add_argument("--splits", type=_names(SPLITS), default=SPLITS)
     table.add_argument("--folds", type=_folds, default=tuple(range(FOLDS)))
@@ -51,6 +51,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     table.add_argument("--per-device-batch", type=int)
     table.add_argument("--eval-limit", type=int, help="evaluate only the first N samples of each fold")
     table.add_argument("--launcher", choices=("inline", "accelerate"), default="inline", help="run each training here or under `accelerate launch`")
+    table.add_argument("--accelerate-config", type=Path, metavar="FILE",
+                       help="config for `accelerate launch`, e.g. rtgrasp_robot/training/configs/accelerate_fsdp.yaml (implies --launcher accelerate)")
     table.set_defaults(handler=handle)
 
 
@@ -58,10 +60,15 @@ def handle(args: argparse.Namespace) -> int:
     """Run ``experiment table1``."""
     from rtgrasp_robot.training.experiment import ExperimentSettings, run_table1
 
+    from rtgrasp_robot.cli.main import UsageError
+
+    if args.accelerate_config and not args.accelerate_config.is_file():
+        raise UsageError(f"--accelerate-config: no such file {args.accelerate_config}; shipped ones are in rtgrasp_robot/training/configs/")
     train = {k: v for k, v in (("max_steps", args.max_steps), ("epochs", args.epochs), ("batch_size", args.batch_size), ("per_device_batch", args.per_device_batch)) if v is not None}
     settings = ExperimentSettings(
         data=str(args.data), base=str(args.base), out=str(args.out), strategies=args.strategies, variants=args.variants,
-        splits=args.splits, folds=args.folds, train=train | {"validate_every": 0, "save_steps": 10_000}, eval_limit=args.eval_limit, launcher=args.launcher,
+        splits=args.splits, folds=args.folds, train=train | {"validate_every": 0, "save_steps": 10_000}, eval_limit=args.eval_limit,
+        launcher="accelerate" if args.accelerate_config else args.launcher, accelerate_config=str(args.accelerate_config) if args.accelerate_config else None,
     )
     print(run_table1(settings, progress=sys.stderr.isatty()))
     print(f"\nsaved: {args.out / 'table1.txt'}")

@@ -8,6 +8,7 @@ from pathlib import Path
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import VARIANTS
 from rtgrasp_robot.training.strategies import STRATEGIES
+from rtgrasp_robot.training.train import CONFIGS_DIR
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
@@ -21,7 +22,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--split", choices=SPLITS, default="image-wise")
     parser.add_argument("--fold", type=int, choices=range(FOLDS), default=0, metavar="K", help="the held-out fold")
     parser.add_argument("--base", type=Path, required=True, metavar="MODEL_DIR")
-    parser.add_argument("--strategy", choices=STRATEGIES, default="lora")
+    parser.add_argument("--strategy", choices=STRATEGIES, default="lora", help="pretrain or lora: the paper's; full: every weight trains, for small models trained from scratch")
     parser.add_argument("--out", type=Path, required=True, metavar="RUN_DIR")
     parser.add_argument("--lr", type=float, dest="learning_rate", help="learning rate (default: the paper's)")
     parser.add_argument("--batch-size", type=int, help="effective batch (default 32), reached by gradient accumulation")
@@ -37,6 +38,11 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--report-to", default="none", help="none, tensorboard or wandb")
     parser.add_argument("--merge", action="store_true", help="also export a merged full model to RUN_DIR/merged")
     parser.add_argument("--resume", action="store_true", help="continue from the last checkpoint in RUN_DIR")
+    sharding = parser.add_mutually_exclusive_group()
+    sharding.add_argument("--fsdp", nargs="?", const=str(CONFIGS_DIR / "fsdp.json"), metavar="CONFIG.json",
+                          help="shard with FSDP2 under torchrun or accelerate launch (default config: the shipped fsdp.json)")
+    sharding.add_argument("--deepspeed", nargs="?", const=str(CONFIGS_DIR / "deepspeed_zero2.json"), metavar="CONFIG.json",
+                          help="use DeepSpeed (pip install deepspeed; default config: the shipped ZeRO-2 one; deepspeed_zero3.json is next to it)")
     parser.set_defaults(handler=handle)
 
 
@@ -45,7 +51,7 @@ def handle(args: argparse.Namespace) -> int:
     from rtgrasp_robot.training.train import TrainSettings, train
 
     fields = ("data", "variant", "split", "fold", "base", "strategy", "out", "learning_rate", "batch_size", "per_device_batch",
-              "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "report_to", "merge")
+              "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "report_to", "merge", "fsdp", "deepspeed")
     values = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k in fields}
     card = train(TrainSettings(**values), resume=args.resume)
     if not card:  # not the main process of a distributed run

@@ -72,7 +72,8 @@ def write_synthetic_cornell(root: Path, *, objects: int = 6, images_per_object: 
             box = ((cx, cy), (length, width), -math.degrees(axis))
             corners = cv2.boxPoints(box).astype(np.int32)
             cv2.fillConvexPoly(image, corners, colour)
-            cv2.imwrite(str(folder / f"pcd{image_id}r.png"), image)
+            mask = np.zeros((IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX), np.uint8)
+            cv2.fillConvexPoly(mask, corners, 1)
             across = axis + math.pi / 2
             positives = [
                 GraspRect(cx + t * math.cos(axis), cy - t * math.sin(axis), wrap_half_pi(across), width + 30, 20.0)
@@ -80,20 +81,32 @@ def write_synthetic_cornell(root: Path, *, objects: int = 6, images_per_object: 
             ]
             negatives = [GraspRect(cx, cy, wrap_half_pi(axis), length + 20, 20.0)]
             nan = rng.randint(0, 1)
-            _write_rects(folder / f"pcd{image_id}cpos.txt", positives, nan)
-            _write_rects(folder / f"pcd{image_id}cneg.txt", negatives, 0)
-            _write_pcd(folder / f"pcd{image_id}.txt", corners)
+            write_cornell_files(folder, image_id, image, positives, negatives, mask, nan_rectangles=nan)
             written.append(SyntheticImage(image_id, object_id, category, tuple(positives), tuple(negatives), nan))
             image_index += 1
     return written
 
 
-def _write_pcd(path: Path, corners: np.ndarray) -> None:
-    mask = np.zeros((IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX), np.uint8)
-    cv2.fillConvexPoly(mask, corners, 1)
+def write_cornell_files(folder: Path, image_id: str, image: np.ndarray, positives: list[GraspRect], negatives: list[GraspRect],
+                        mask: np.ndarray, *, nan_rectangles: int = 0) -> None:
+    """Write one Cornell image: ``pcdNNNNr.png``, ``cpos``/``cneg`` rectangles and a point cloud.
+
+    Args:
+        folder: The Cornell folder (created if needed).
+        image_id: The four-digit id.
+        image: BGR image, 640x480.
+        positives: Good grasps [px].
+        negatives: Bad grasps [px].
+        mask: Object pixels (non-zero), 640x480; the point cloud samples them.
+        nan_rectangles: Positive rectangles to write with a NaN vertex, as the real data has.
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(folder / f"pcd{image_id}r.png"), image)
+    _write_rects(folder / f"pcd{image_id}cpos.txt", positives, nan_rectangles)
+    _write_rects(folder / f"pcd{image_id}cneg.txt", negatives, 0)
     rows, cols = np.nonzero(mask[::8, ::8])
     rows, cols = rows * 8, cols * 8
     lines = ["# .PCD v.7 - Point Cloud Data file format", "FIELDS x y z rgb index", "SIZE 4 4 4 4 4", "TYPE F F F F U",
              "COUNT 1 1 1 1 1", f"WIDTH {len(rows)}", "HEIGHT 1", f"POINTS {len(rows)}", "DATA ascii"]
     lines += [f"{c * 0.5:.3f} {r * 0.5:.3f} {1200.0 - 40.0:.1f} 4.2108e+06 {r * IMAGE_WIDTH_PX + c}" for r, c in zip(rows, cols)]
-    path.write_text("\n".join(lines) + "\n")
+    (folder / f"pcd{image_id}.txt").write_text("\n".join(lines) + "\n")

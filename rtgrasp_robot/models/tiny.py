@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,12 +55,14 @@ def tokenizer_corpus(seed: int = 0, samples: int = 400) -> list[str]:
     return corpus
 
 
-def build_tiny_vlm(out: Path, spec: TinySpec | None = None) -> Path:
+def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Sequence[str] = ()) -> Path:
     """Build, randomly initialise and save a tiny LLaVA with its processor.
 
     Args:
         out: Folder to write (``config.json``, weights, tokenizer and processor files).
         spec: Sizes.
+        extra_corpus: More text for the tokenizer to learn, e.g. the reasoning templates that
+            training will use, so that they take fewer tokens.
 
     Returns:
         ``out``.
@@ -87,7 +90,7 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None) -> Path:
         initial_alphabet=pre_tokenizers.ByteLevel.alphabet(),
         show_progress=False,
     )
-    raw.train_from_iterator(tokenizer_corpus(spec.seed), trainer)
+    raw.train_from_iterator([*tokenizer_corpus(spec.seed), *extra_corpus], trainer)
     tokenizer = PreTrainedTokenizerFast(
         tokenizer_object=raw, bos_token="<s>", eos_token="</s>", pad_token="<pad>",
         extra_special_tokens={"image_token": IMAGE_TOKEN},

@@ -19,7 +19,7 @@ from typing import Any
 from rtgrasp_robot.dataset.build import load_fold
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import VARIANTS
-from rtgrasp_robot.training.strategies import STRATEGIES
+from rtgrasp_robot.training.strategies import PAPER_STRATEGIES
 
 ROW_NAMES = {
     ("pretrain", "rt"): "RT-Grasp (Pre-training)",
@@ -38,7 +38,7 @@ class ExperimentSettings:
     data: str
     base: str
     out: str
-    strategies: tuple[str, ...] = STRATEGIES
+    strategies: tuple[str, ...] = PAPER_STRATEGIES
     variants: tuple[str, ...] = VARIANTS
     splits: tuple[str, ...] = SPLITS
     folds: tuple[int, ...] = tuple(range(FOLDS))
@@ -46,6 +46,7 @@ class ExperimentSettings:
     eval_limit: int | None = None
     max_reasoning_tokens: int = 96
     launcher: str = "inline"
+    accelerate_config: str | None = None
 
 
 def _cell_dir(s: ExperimentSettings, strategy: str, variant: str, split: str, fold: int) -> Path:
@@ -55,7 +56,8 @@ def _cell_dir(s: ExperimentSettings, strategy: str, variant: str, split: str, fo
 def _train_cell(s: ExperimentSettings, run_dir: Path, strategy: str, variant: str, split: str, fold: int) -> None:
     resume = any(run_dir.glob("checkpoint-*"))
     if s.launcher == "accelerate":
-        command = [sys.executable, "-m", "accelerate.commands.launch", "-m", "rtgrasp_robot", "train", "--data", s.data, "--base", s.base,
+        config = ["--config_file", s.accelerate_config] if s.accelerate_config else []
+        command = [sys.executable, "-m", "accelerate.commands.launch", *config, "-m", "rtgrasp_robot", "train", "--data", s.data, "--base", s.base,
                    "--out", str(run_dir), "--strategy", strategy, "--variant", variant, "--split", split, "--fold", str(fold)]
         for key, value in s.train.items():
             command += [f"--{key.replace('_', '-')}", str(value)]

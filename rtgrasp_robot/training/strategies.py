@@ -3,17 +3,23 @@
 - ``pretrain``: the vision tower and the language model are frozen; only the projector trains.
 - ``lora``: LoRA on every linear layer of the language model, plus the projector; the vision
   tower stays frozen.
+
+``full`` is not one of the paper's: every parameter trains. It is for small models trained from
+scratch (``benchmarks/learnability.py``), where a frozen random language model cannot fit
+anything; do not use it on a 7B model.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-STRATEGIES = ("pretrain", "lora")
+PAPER_STRATEGIES = ("pretrain", "lora")
+STRATEGIES = (*PAPER_STRATEGIES, "full")
 PROJECTOR = "multi_modal_projector"
 PAPER_DEFAULTS = {
     "pretrain": {"learning_rate": 2e-3, "batch_size": 32},
     "lora": {"learning_rate": 5e-4, "batch_size": 32, "lora_r": 64, "lora_alpha": 32},
+    "full": {"learning_rate": 1e-3, "batch_size": 32},  # ours, for training from scratch
 }
 
 
@@ -37,7 +43,9 @@ def apply_strategy(model: Any, strategy: str, *, lora_r: int = 64, lora_alpha: i
     if strategy not in STRATEGIES:
         raise ValueError(f"unknown strategy {strategy!r}; choose one of: {', '.join(STRATEGIES)}")
     for parameter in model.parameters():
-        parameter.requires_grad = False
+        parameter.requires_grad = strategy == "full"
+    if strategy == "full":
+        return model
     if strategy == "pretrain":
         for parameter in getattr(model.model, PROJECTOR).parameters():
             parameter.requires_grad = True

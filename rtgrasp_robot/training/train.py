@@ -3,7 +3,7 @@
 The run folder gets ``checkpoint-*`` folders (``--resume`` continues from the last one, with the
 same data order), ``validation.csv`` and ``validation.png`` (rectangle-metric accuracy on a
 held-out part of the training folds, at intervals), the trained weights (``adapter/`` for LoRA,
-``projector.safetensors`` for pre-training), optionally ``merged/`` (a full model), and
+``projector.safetensors`` for pre-training, a whole ``model/`` for ``full``), optionally ``merged/`` (a full model), and
 ``run_card.json``.
 """
 
@@ -22,6 +22,9 @@ import numpy as np
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.training.data import Collator, GraspSamples, training_entries
 from rtgrasp_robot.training.strategies import PAPER_DEFAULTS, PROJECTOR, apply_strategy
+
+CONFIGS_DIR = Path(__file__).parent / "configs"
+"""The shipped FSDP, DeepSpeed and accelerate configurations."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -48,6 +51,8 @@ class TrainSettings:
     seed: int = 0
     report_to: str = "none"
     merge: bool = False
+    fsdp: str | None = None
+    deepspeed: str | None = None
 
     def resolved(self) -> TrainSettings:
         """With the paper's defaults filled in."""
@@ -133,6 +138,9 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     validation = [entries[i] for i in order[:n_val]]
     train_entries = [entries[i] for i in sorted(order[n_val:])]
 
+    for key, path in (("--fsdp", s.fsdp), ("--deepspeed", s.deepspeed)):
+        if path and not Path(path).is_file():
+            raise ConfigError(path, key, f"no such config file; the shipped ones are in {CONFIGS_DIR}")
     torch.manual_seed(s.seed)
     vlm = load_vlm(Path(s.base), key="--base")
     processor, model = vlm.processor, vlm.model
@@ -140,8 +148,12 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     model = apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
     model.train()
     cuda = vlm.device.startswith("cuda")
+    for key, path in (("--fsdp", s.fsdp), ("--deepspeed", s.deepspeed)):
+        if path and not cuda:
+            raise ConfigError(path, key, "FSDP and DeepSpeed need GPUs (accelerate has no CPU FSDP); on CPU leave it out: torchrun and accelerate launch give DDP")
     bf16 = cuda and torch.cuda.is_bf16_supported()
     world_size = int(os.environ.get("WORLD_SIZE", "1"))
+    fsdp = bool(s.fsdp) or os.environ.get("ACCELERATE_USE_FSDP", "").lower() == "true"
     accumulation = max(1, s.batch_size // (s.per_device_batch * world_size))
     args = TrainingArguments(
         output_dir=str(out),
@@ -160,7 +172,11 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         report_to=[] if s.report_to == "none" else [s.report_to],
         bf16=bf16,
         fp16=cuda and not bf16,
-        gradient_checkpointing=cuda,
+        # Under FSDP the shard units checkpoint themselves (the config's activation_checkpointing).
+        activation_checkpointing=cuda and not fsdp,
+        fsdp=True if s.fsdp else None,
+        fsdp_config=s.fsdp,
+        deepspeed=s.deepspeed,
         remove_unused_columns=False,
         dataloader_num_workers=0,
         use_cpu=not cuda,
@@ -200,6 +216,9 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         return {}
     if s.strategy == "lora":
         model.save_pretrained(out / "adapter")
+    elif s.strategy == "full":
+        model.save_pretrained(out / "model")
+        processor.save_pretrained(out / "model")
     else:
         from safetensors.torch import save_file
 

@@ -88,6 +88,24 @@ def test_lora_changes_only_lora_and_the_projector(workspace: Path) -> None:
     assert linear == {"q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "down_proj"}
 
 
+def test_full_training_changes_every_tensor_that_gets_a_gradient(workspace: Path) -> None:
+    import torch
+
+    processor, model = load_model(workspace)
+    before = snapshot(model)
+    steps(apply_strategy(model, "full"), a_batch(workspace, processor))
+    unchanged = [n for n, p in model.named_parameters() if torch.equal(p, before[n])]
+    # the vision tower's last layer feeds nothing (LLaVA takes the second-to-last layer's output)
+    assert unchanged and all(".vision_tower." in n and ".layers.1." in n or "post_layernorm" in n for n in unchanged), unchanged
+    assert all(p.requires_grad for p in model.parameters())
+
+
+def test_a_full_run_saves_a_whole_model(workspace: Path) -> None:
+    train(settings(workspace, "full", strategy="full", max_steps=1, save_steps=100, validate_every=0))
+    config = RtGraspPredictorConfig(model=str(workspace / "full" / "model"), max_reasoning_tokens=2)
+    RtGraspPredictor(config, model_dir=workspace / "full" / "model")
+
+
 def test_the_loss_covers_the_answer_tokens_only(workspace: Path) -> None:
     import torch
 
@@ -137,20 +155,72 @@ def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path)
     assert [r["step"] for r in json.loads((run / "run_card.json").read_text())["validation"]] == [3, 6]
 
 
-def test_train_then_load_through_the_predictor_beats_the_untrained_model(workspace: Path) -> None:
-    data = workspace / "data"
+@pytest.fixture(scope="module")
+def centred_sticks(tmp_path_factory) -> Path:
+    """A dataset whose every grasp is the same pose, crossing a stick at the image centre: a model
+    that learns anything gets it right, so it checks the chain, not what a tiny model can learn
+    (benchmarks/learnability.py measures that)."""
+    import math
+    import random
+
+    import cv2
+    import numpy as np
+
+    from rtgrasp_robot.dataset.augment import AugmentSettings
+    from rtgrasp_robot.dataset.shapes import make_shape
+    from rtgrasp_robot.dataset.synthetic import write_cornell_files
+
+    root = tmp_path_factory.mktemp("sticks")
+    rng = random.Random(0)
+    entries = {}
+    for k in range(20):
+        shape = make_shape("stick", 320.0, 240.0, math.pi / 2 + rng.uniform(-0.05, 0.05), rng)  # grasp theta near 0
+        image = np.full((480, 640, 3), rng.randint(170, 230), np.uint8)
+        mask = np.zeros((480, 640), np.uint8)
+        cv2.fillPoly(image, [np.round(shape.polygons[0]).astype(np.int32)], tuple(rng.randint(30, 150) for _ in range(3)))
+        cv2.fillPoly(mask, [np.round(shape.polygons[0]).astype(np.int32)], 1)
+        write_cornell_files(root / "cornell" / "01", f"{100 + k:04d}", image, list(shape.positives), list(shape.negatives), mask)
+        entries[f"{100 + k:04d}"] = ObjectEntry(f"stick-{k}", "stick")
+    write_object_map(root / "map.csv", entries)
+    still = AugmentSettings(max_rotation_rad=0.0, zoom_range=(1.0, 1.0), max_shift_px=0.0)
+    build_dataset(root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=2, workers=1, augment=still), progress=False)
+    return root / "data"
+
+
+def test_train_then_load_through_the_predictor_beats_the_untrained_model(workspace: Path, centred_sticks: Path) -> None:
+    data = centred_sticks
     test_set = load_fold(data, "image-wise", 0, "no-reasoning-a")
-    config = RtGraspPredictorConfig(model=str(workspace / "tiny"), max_reasoning_tokens=0)
-    before, total = evaluate_entries(RtGraspPredictor(config, model_dir=workspace / "tiny"), test_set, data)
+    before, total = evaluate_entries(RtGraspPredictor(RtGraspPredictorConfig(model=str(workspace / "tiny"), max_reasoning_tokens=0),
+                                                      model_dir=workspace / "tiny"), test_set, data)
     rc = main(["train", "--data", str(data), "--variant", "no-reasoning-a", "--base", str(workspace / "tiny"), "--out", str(workspace / "e2e"),
-               "--strategy", "lora", "--max-steps", "200", "--batch-size", "8", "--per-device-batch", "8", "--lr", "2e-2",
-               "--lora-r", "32", "--lora-alpha", "64", "--save-steps", "1000", "--validate-every", "0", "--validation-samples", "4"])
+               "--strategy", "full", "--max-steps", "100", "--batch-size", "8", "--per-device-batch", "8", "--lr", "3e-3",
+               "--save-steps", "1000", "--validate-every", "0", "--validation-samples", "4"])
     assert rc == 0
-    after, _ = evaluate_entries(RtGraspPredictor(config, model_dir=workspace / "tiny", adapter_dir=workspace / "e2e"), test_set, data)
-    assert after > before, f"{after}/{total} after training vs {before}/{total} before"
+    trained = workspace / "e2e" / "model"
+    after, _ = evaluate_entries(RtGraspPredictor(RtGraspPredictorConfig(model=str(trained), max_reasoning_tokens=0), model_dir=trained), test_set, data)
+    print(f"accuracy {before}/{total} before training, {after}/{total} after")
+    assert after >= before + total // 2, f"{after}/{total} after training vs {before}/{total} before"
     card = json.loads((workspace / "e2e" / "run_card.json").read_text())
-    assert card["settings"]["lora_r"] == 32 and card["dataset_sha256"] and card["base_model"].endswith("tiny")
-    assert card["losses"][-1] < card["losses"][0]
+    assert card["dataset_sha256"] and card["base_model"].endswith("tiny")
+    assert card["losses"][-1] < 0.5 * card["losses"][0]
+
+
+def test_a_lora_run_reloads_through_the_predictor_as_its_merged_model(workspace: Path) -> None:
+    import torch
+
+    card = train(settings(workspace, "lora-e2e", max_steps=4, lora_r=32, lora_alpha=64, learning_rate=2e-2, save_steps=100, validate_every=0, merge=True))
+    assert card["settings"]["lora_r"] == 32 and card["dataset_sha256"]
+    processor, _ = load_model(workspace)
+    batch = a_batch(workspace, processor, n=1)
+    config = RtGraspPredictorConfig(model=str(workspace / "tiny"), max_reasoning_tokens=0)
+    adapted = RtGraspPredictor(config, model_dir=workspace / "tiny", adapter_dir=workspace / "lora-e2e").vlm.model
+    base = RtGraspPredictor(config, model_dir=workspace / "tiny").vlm.model
+    merged = RtGraspPredictor(config, model_dir=workspace / "lora-e2e" / "merged").vlm.model
+    inputs = {k: batch[k] for k in ("input_ids", "attention_mask", "pixel_values")}
+    with torch.no_grad():
+        a, b, m = (model(**inputs).logits for model in (adapted, base, merged))
+    assert (a - b).abs().max() > 1e-2, "the adapter changed nothing"
+    torch.testing.assert_close(a, m, atol=1e-4, rtol=1e-4)
 
 
 def test_a_pretraining_run_saves_and_reloads_its_projector(workspace: Path) -> None:

@@ -1,0 +1,137 @@
+"""Learnability in miniature: does a tiny LLaVA, trained from scratch on CPU, learn to grasp?
+
+The task is :mod:`rtgrasp_robot.dataset.shapes` (sticks, balls, hammers and mugs, whose grasp
+rules depend on the category). The script writes it in Cornell's format, builds the Reasoning
+Tuning dataset with ``dataset build``'s code, builds one randomly initialised tiny LLaVA, then
+trains the ``rt`` and ``no-reasoning-a`` variants from that same model with the same settings
+and the same CPU-time budget. Every weight trains (the ``full`` strategy): the paper's two
+strategies freeze a pre-trained language model, and a frozen random one cannot fit anything. It prints the held-out rectangle-metric accuracy of both, of the
+untrained model, and of a baseline that always answers the image centre.
+
+    .venv/bin/python benchmarks/learnability.py                 # 15 CPU minutes per variant
+    .venv/bin/python benchmarks/learnability.py --cpu-minutes 1 --test-samples 40   # a quick look
+
+The budget is CPU time of this process (all its threads), measured with ``time.process_time``;
+training stops at the budget or at ``--max-steps``, whichever comes first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def centre_baseline(samples: list[dict], theta_rad: float) -> float:
+    """Accuracy of always answering (0.5, 0.5, theta) on 400x400 crops."""
+    from rtgrasp_robot.evaluation.metric import grasp_correct
+
+    return float(np.mean([grasp_correct([200.0, 200.0, theta_rad], np.array(s["rectangles"])) for s in samples]))
+
+
+def held_out_accuracy(model_dir: Path, data_dir: Path, split: str, fold: int, variant: str, limit: int) -> float:
+    """Rectangle-metric accuracy on the fold's test samples, through the rtgrasp predictor."""
+    from rtgrasp_robot.evaluation.evaluate import evaluate_fold
+    from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
+    from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
+
+    predictor = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir), max_reasoning_tokens=128), model_dir=model_dir)
+    out = data_dir.parent / "predictions" / f"{variant}-{model_dir.parent.name}.jsonl"
+    return evaluate_fold(predictor, data_dir, split, fold, out, limit=limit, progress=True).accuracy
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cpu-minutes", type=float, default=15.0, help="training budget per variant [CPU min]")
+    parser.add_argument("--max-steps", type=int, default=100_000)
+    parser.add_argument("--objects-per-category", type=int, default=16)
+    parser.add_argument("--images-per-object", type=int, default=4)
+    parser.add_argument("--samples-per-image", type=int, default=12)
+    parser.add_argument("--split", default="image-wise")
+    parser.add_argument("--fold", type=int, default=0)
+    parser.add_argument("--test-samples", type=int, default=300)
+    parser.add_argument("--learning-rate", type=float, default=1e-3, help="the same for both variants")
+    parser.add_argument("--batch", type=int, default=16, help="effective batch, for both variants")
+    parser.add_argument("--text-hidden", type=int, default=128)
+    parser.add_argument("--text-layers", type=int, default=4)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--keep", type=Path, help="keep the data, model and runs here instead of a temporary folder")
+    args = parser.parse_args()
+
+    from transformers import TrainerCallback
+
+    from rtgrasp_robot.dataset.build import BuildSettings, build_dataset, load_fold
+    from rtgrasp_robot.dataset.shapes import SHAPE_CATEGORIES, write_shapes_cornell
+    from rtgrasp_robot.dataset.templates import load_templates, position_sentence
+    from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+    from rtgrasp_robot.training.train import TrainSettings, train
+
+    budget_s = args.cpu_minutes * 60
+
+    class CpuBudget(TrainerCallback):
+        """Stops training once this process has used the budget; records CPU time per step."""
+
+        def __init__(self) -> None:
+            self.start = time.process_time()
+            self.step_times: list[float] = []
+
+        def on_step_end(self, args_, state, control, **kwargs):
+            self.step_times.append(time.process_time())
+            if time.process_time() - self.start > budget_s:
+                control.should_training_stop = True
+
+    with tempfile.TemporaryDirectory() as tmp:
+        root = args.keep or Path(tmp)
+        root.mkdir(parents=True, exist_ok=True)
+        write_shapes_cornell(root, objects_per_category=args.objects_per_category, images_per_object=args.images_per_object, seed=args.seed)
+        summary = build_dataset(root / "cornell", root / "data", root / "objects.csv",
+                                BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, workers=2), progress=True)
+        templates = load_templates()
+        corpus = [t for c in SHAPE_CATEGORIES for t in templates.by_category[c]]
+        corpus += [position_sentence(x, y) for x in (0.1, 0.5, 0.9) for y in (0.1, 0.5, 0.9)]
+        spec = TinySpec(text_hidden=args.text_hidden, text_layers=args.text_layers, vision_hidden=64, vocab_size=1000, seed=args.seed)
+        base = build_tiny_vlm(root / "tiny", spec, extra_corpus=corpus)
+        test = load_fold(root / "data", args.split, args.fold)[: args.test_samples]
+        print(f"dataset: {summary['samples']} samples from {summary['images']} images; test: {len(test)} samples of {args.split} fold {args.fold}")
+
+        results: dict[str, dict] = {}
+        best_theta = max(np.linspace(-math.pi / 2, math.pi / 2, 12, endpoint=False), key=lambda t: centre_baseline(test, t))
+        results["centre, theta=0"] = {"accuracy": centre_baseline(test, 0.0)}
+        results[f"centre, best constant theta={best_theta:.2f}"] = {"accuracy": centre_baseline(test, best_theta)}
+        results["untrained model"] = {"accuracy": held_out_accuracy(base, root / "data", args.split, args.fold, "rt", args.test_samples)}
+        for variant in ("rt", "no-reasoning-a"):
+            def settings(out: str, max_steps: int, variant: str = variant) -> TrainSettings:
+                return TrainSettings(
+                    data=str(root / "data"), base=str(base), out=str(root / out), variant=variant, split=args.split, fold=args.fold,
+                    strategy="full", learning_rate=args.learning_rate, batch_size=args.batch, per_device_batch=args.batch, epochs=1000.0,
+                    max_steps=max_steps, save_steps=10**9, validate_every=0, validation_samples=16, seed=args.seed,
+                )
+
+            # The learning-rate schedule needs the number of steps: measure what a step costs first.
+            probe = CpuBudget()
+            train(settings(f"probe-{variant}", 8), callbacks=[probe])
+            step_cpu_s = (probe.step_times[-1] - probe.step_times[1]) / (len(probe.step_times) - 2)
+            budget = CpuBudget()
+            wall = time.perf_counter()
+            card = train(settings(f"run-{variant}", min(args.max_steps, int(budget_s / step_cpu_s))), callbacks=[budget])
+            cpu_s, wall_s = time.process_time() - budget.start, time.perf_counter() - wall
+            accuracy = held_out_accuracy(root / f"run-{variant}" / "model", root / "data", args.split, args.fold, variant, args.test_samples)
+            results[f"trained {variant}"] = {
+                "accuracy": accuracy, "steps": card["steps"], "samples_seen": card["steps"] * args.batch,
+                "train_cpu_min": cpu_s / 60, "train_wall_min": wall_s / 60, "final_loss": card["losses"][-1] if card["losses"] else None,
+            }
+        print(f"\nheld-out rectangle-metric accuracy, {args.split} fold {args.fold}, {len(test)} samples")
+        for name, r in results.items():
+            extra = "" if "steps" not in r else (f"  ({r['steps']} steps, {r['samples_seen']} samples, {r['train_cpu_min']:.1f} CPU min, "
+                                                 f"{r['train_wall_min']:.1f} wall min, last loss {r['final_loss']:.3f})")
+            print(f"  {name:<38} {100 * r['accuracy']:6.1f}%{extra}")
+        (root / "learnability.json").write_text(json.dumps(results, indent=2))
+
+
+if __name__ == "__main__":
+    main()
