@@ -63,3 +63,23 @@ def test_fsdp_on_a_cpu_is_a_usage_error(tmp_path: Path, capsys) -> None:
     assert "need GPUs" in capsys.readouterr().err
     assert main([*common, "--deepspeed", str(tmp_path / "nope.json")]) == 2
     assert "no such config file" in capsys.readouterr().err
+
+
+def test_table1_hands_a_cell_to_accelerate_launch_with_a_config(tmp_path: Path, monkeypatch) -> None:
+    from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
+    from rtgrasp_robot.dataset.shapes import write_shapes_cornell
+    from rtgrasp_robot.models.tiny import build_tiny_vlm
+
+    write_shapes_cornell(tmp_path, objects_per_category=2, images_per_object=2)
+    build_dataset(tmp_path / "cornell", tmp_path / "data", tmp_path / "objects.csv", BuildSettings(samples_per_image=1, workers=1), progress=False)
+    build_tiny_vlm(tmp_path / "tiny")
+    config = tmp_path / "cpu.yaml"
+    config.write_text("compute_environment: LOCAL_MACHINE\ndistributed_type: 'NO'\nnum_processes: 1\nnum_machines: 1\nmachine_rank: 0\nuse_cpu: true\nmixed_precision: 'no'\n")
+    monkeypatch.setenv("PYTHONPATH", str(REPO))
+    args = ["experiment", "table1", "--data", str(tmp_path / "data"), "--base", str(tmp_path / "tiny"), "--out", str(tmp_path / "t1"),
+            "--strategies", "lora", "--variants", "no-reasoning-a", "--splits", "image-wise", "--folds", "0",
+            "--max-steps", "1", "--batch-size", "2", "--per-device-batch", "2", "--eval-limit", "1"]
+    assert main([*args, "--accelerate-config", str(tmp_path / "missing.yaml")]) == 2
+    assert main([*args, "--accelerate-config", str(config)]) == 0
+    card = json.loads((tmp_path / "t1" / "lora" / "no-reasoning-a" / "image-wise" / "fold0" / "run_card.json").read_text())
+    assert card["steps"] == 1 and card["processes"] == 1
