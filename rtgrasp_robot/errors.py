@@ -307,3 +307,84 @@ class SessionError(RtGraspError):
 
 class TrialLogError(RtGraspError):
     """A trial's ``.rrd`` log cannot be read."""
+
+
+# --------------------------------------------------------------------------- hand-eye calibration
+
+
+class CalibrationError(RtGraspError):
+    """Hand-eye calibration could not produce a result that can be trusted."""
+
+
+class BoardNotFoundError(CalibrationError):
+    """The calibration board is not (or not well enough) visible in an image.
+
+    Attributes:
+        markers_found: ArUco markers detected.
+        corners_found: ChArUco corners interpolated.
+        corners_needed: The fewest corners a usable view has.
+        hint: What to do about it.
+    """
+
+    def __init__(self, markers_found: int, corners_found: int, corners_needed: int, hint: str) -> None:
+        self.markers_found = markers_found
+        self.corners_found = corners_found
+        self.corners_needed = corners_needed
+        self.hint = hint
+        super().__init__(
+            f"calibration board not found: {markers_found} markers and {corners_found} ChArUco corners "
+            f"detected, at least {corners_needed} corners are needed. {hint}"
+        )
+
+
+class TooFewSamplesError(CalibrationError):
+    """Not enough usable samples to solve.
+
+    Attributes:
+        usable: Samples left after rejection.
+        needed: The fewest the solver accepts.
+        rejected: ``(sample index, reason)`` for each rejected sample.
+    """
+
+    def __init__(self, usable: int, needed: int, rejected: Sequence[tuple[int, str]] = ()) -> None:
+        self.usable = usable
+        self.needed = needed
+        self.rejected = tuple(rejected)
+        why = "".join(f"\n  sample {i}: {reason}" for i, reason in self.rejected)
+        super().__init__(
+            f"only {usable} usable samples, at least {needed} are needed: collect more "
+            f"(rtgrasp-robot calibrate --poses {max(15, needed + 5)}) with the board fully in view"
+            + (f"; rejected:{why}" if why else "")
+        )
+
+
+class DegeneratePoseSetError(CalibrationError):
+    """The sample poses do not vary rotation enough for hand-eye calibration.
+
+    Attributes:
+        reason: What is degenerate, in words.
+    """
+
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+        super().__init__(
+            f"degenerate pose set: {reason}. Hand-eye calibration needs rotations about at least two "
+            "non-parallel axes (tilt the board or camera about different axes, 15-40 degrees apart), "
+            "as the automatic pose set of 'rtgrasp-robot calibrate' does"
+        )
+
+
+class CalibrationCheckError(CalibrationError):
+    """A calibration failed its check against the scene.
+
+    Attributes:
+        error_mm: The error measured [mm].
+        limit_mm: The accepted error [mm].
+        diagnosis: The most likely cause, in words.
+    """
+
+    def __init__(self, error_mm: float, limit_mm: float, diagnosis: str) -> None:
+        self.error_mm = error_mm
+        self.limit_mm = limit_mm
+        self.diagnosis = diagnosis
+        super().__init__(f"calibration check FAILED: error {error_mm:.1f} mm > {limit_mm:.1f} mm. {diagnosis}")

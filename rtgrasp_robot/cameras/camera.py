@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,6 +37,14 @@ class CameraConfig(BackendConfig):
         "calibration/sim.yaml", help="calibration file with intrinsics and base_T_camera"
     )
     crop: CropConfig = field(default_factory=CropConfig)
+    crop_source: Literal["calibration", "workcell"] = setting(
+        "calibration", help="calibration: the crop saved in the calibration file (`calibrate crop`), else camera.crop; workcell: always camera.crop"
+    )
+
+    def scene_calibration(self) -> str | None:
+        """For a simulated camera: the calibration file of where it really is (``None``: where the
+        workcell's calibration says). Real cameras are where they are."""
+        return None
 
 
 @dataclass(frozen=True)
@@ -116,6 +124,11 @@ class Camera(Device):
 
     def prepare(self, trial: TrialSpec) -> None:  # noqa: B027 - optional hook
         """Hook called when a trial starts; file replays use it to pick the trial's frame."""
+
+    def factory_intrinsics(self) -> tuple[Intrinsics, tuple[float, ...]] | None:
+        """The colour camera's intrinsics and distortion as the device reports them (``None``:
+        the device does not report them; the calibration file's are used)."""
+        return None
 
     @abc.abstractmethod
     def capture(self) -> Frame:

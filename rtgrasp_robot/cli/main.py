@@ -34,7 +34,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every verb."""
-    from rtgrasp_robot.cli import dataset, evaluate, experiment, model, replay, run, train
+    from rtgrasp_robot.cli import calibrate, dataset, evaluate, experiment, model, replay, run, train
 
     parser = _Parser(
         prog="rtgrasp-robot",
@@ -44,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     verbs = parser.add_subparsers(dest="verb", metavar="VERB", parser_class=_Parser)
     verbs.required = True
     run.add_parser(verbs)
+    calibrate.add_parser(verbs)
     replay.add_parser(verbs)
     model.add_parser(verbs)
     dataset.add_parser(verbs)

@@ -194,6 +194,23 @@ def to_plain(obj: Any) -> Any:
     return obj
 
 
+class _FlowDumper(yaml.SafeDumper):
+    """Writes lists of plain values on one line (``[1, 2, 3]``), everything else in block style."""
+
+
+def _represent_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
+    flow = all(isinstance(v, (int, float, str, bool)) and not (isinstance(v, str) and len(v) > 40) for v in data)
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow and len(data) > 0)
+
+
+_FlowDumper.add_representer(list, _represent_list)
+
+
+def dump_yaml(doc: Any) -> str:
+    """YAML text for plain data, in file order, with short lists of values on one line."""
+    return yaml.dump(doc, Dumper=_FlowDumper, sort_keys=False, width=120, allow_unicode=True)
+
+
 def _join(key: str, name: str) -> str:
     return f"{key}.{name}" if key else name
 

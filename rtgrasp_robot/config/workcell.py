@@ -18,6 +18,7 @@ from typing import Any, Literal
 
 import yaml
 
+from rtgrasp_robot.calibration.config import HandEyeConfig
 from rtgrasp_robot.cameras import CameraConfig
 from rtgrasp_robot.cameras.sim.config_sim import SimCameraConfig
 from rtgrasp_robot.config.loader import load, load_yaml_file, setting, to_plain
@@ -117,6 +118,7 @@ class WorkcellConfig:
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
     grasp: GraspConfig = field(default_factory=GraspConfig)
+    handeye: HandEyeConfig = field(default_factory=HandEyeConfig)
     base_dir: str = setting(str(PROJECT_ROOT), help="folder that relative paths are resolved against")
 
     def resolve(self, path: str) -> Path:

@@ -10,11 +10,13 @@ servos, so they press with the grasp force.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 from numpy.typing import NDArray
 
+from rtgrasp_robot.calibration.board import BoardConfig, board_image
 from rtgrasp_robot.config.calibration import Calibration
 from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, PartSpec, SpherePart
 
@@ -86,6 +88,60 @@ def camera_element(calibration: Calibration) -> str:
     )
 
 
+BOARD_TEXTURE = "board.png"
+BOARD_PX_PER_SQUARE = 96
+BOARD_MARGIN_SQUARES = 0.5
+
+
+@dataclass(frozen=True)
+class BoardPlacement:
+    """A calibration board in the scene: on the hand (``parent_T_board`` is ``tcp_T_board``) or
+    lying still (``parent_T_board`` is ``base_T_board``), as a flat textured plate.
+
+    Attributes:
+        board: The board.
+        on_hand: Whether it moves with the TCP (rigidly: it is attached to the mocap target).
+        parent_T_board: Its pose in the TCP or base frame, as a tuple of rows [m].
+    """
+
+    board: BoardConfig
+    on_hand: bool
+    parent_T_board: tuple[tuple[float, ...], ...]
+
+
+def board_texture_png(board: BoardConfig) -> bytes:
+    """The board's texture: the pattern with a white margin, :data:`BOARD_PX_PER_SQUARE` px per square."""
+    import cv2
+
+    margin_px = int(round(BOARD_MARGIN_SQUARES * BOARD_PX_PER_SQUARE))
+    ok, png = cv2.imencode(".png", board_image(board, BOARD_PX_PER_SQUARE, margin_px=margin_px))
+    if not ok:
+        raise OSError("could not encode the board texture")
+    return png.tobytes()
+
+
+def _board_xml(placement: BoardPlacement) -> tuple[str, str]:
+    """The board's asset and geom elements."""
+    b = placement.board
+    m = BOARD_MARGIN_SQUARES * b.square_m
+    x0, y0, x1, y1 = -m, -m, b.width_m + m, b.height_m + m
+    # A flat quad in the board frame, both windings so either side renders; the texture's first
+    # row is the board's top edge (board y = 0).
+    vertex = f"{x0} {y0} 0  {x1} {y0} 0  {x1} {y1} 0  {x0} {y1} 0"
+    texcoord = "0 0  1 0  1 1  0 1"
+    asset = (
+        f'<texture name="board" type="2d" file="{BOARD_TEXTURE}"/>\n'
+        '    <material name="board" texture="board" specular="0" shininess="0" reflectance="0" emission="0.35"/>\n'
+        f'    <mesh name="board" vertex="{vertex}" texcoord="{texcoord}" face="0 1 2  0 2 3  0 2 1  0 3 2" inertia="shell"/>'
+    )
+    T = np.array(placement.parent_T_board)
+    geom = (
+        f'<geom name="board" type="mesh" mesh="board" material="board" pos="{_vec(T[:3, 3])}" '
+        f'quat="{_vec(_quat_wxyz(T[:3, :3]))}" contype="0" conaffinity="0" mass="0.001"/>'
+    )
+    return asset, geom
+
+
 def build_mjcf(
     obj: ObjectSpec | None,
     base_T_table: NDArray,
@@ -93,6 +149,7 @@ def build_mjcf(
     *,
     timestep_s: float = 0.002,
     table_rgba=(0.74, 0.64, 0.50, 1.0),
+    board: BoardPlacement | None = None,
 ) -> str:
     """The workcell as an MJCF document.
 
@@ -102,10 +159,19 @@ def build_mjcf(
         calibration: Where the camera is and how it images.
         timestep_s: Physics step [s].
         table_rgba: Table colour.
+        board: A calibration board to show; its texture is the asset :data:`BOARD_TEXTURE`
+            (:func:`board_texture_png`), which the caller passes to MuJoCo.
 
     Returns:
         The MJCF XML text.
     """
+    board_asset, hand_board, world_board = "", "", ""
+    if board is not None:
+        board_asset, geom = _board_xml(board)
+        if board.on_hand:
+            hand_board = geom
+        else:
+            world_board = geom
     k = calibration.intrinsics
     table_pos = np.asarray(base_T_table)[:3, 3] - [0.0, 0.0, TABLE_HALF_M[2]]
     object_xml = ""
@@ -129,11 +195,15 @@ def build_mjcf(
     <headlight ambient="0.3 0.3 0.3" diffuse="0.25 0.25 0.25" specular="0 0 0"/>
   </visual>
   <statistic extent="1.5" center="0.5 0 0.2"/>
+  <asset>
+    {board_asset}
+  </asset>
   <worldbody>
     <light name="top" pos="0.5 -0.3 1.8" dir="-0.1 0.15 -1" diffuse="0.55 0.55 0.55" specular="0.05 0.05 0.05" castshadow="true"/>
     <geom name="table" type="box" pos="{_vec(table_pos)}" size="{_vec(TABLE_HALF_M)}" rgba="{_vec(table_rgba)}" friction="0.8 0.005 0.0001"/>
     {camera_element(calibration)}{object_xml}
-    <body name="hand_target" mocap="true" pos="0.3 0 0.5"/>
+    {world_board}
+    <body name="hand_target" mocap="true" pos="0.3 0 0.5">{hand_board}</body>
     <body name="hand" pos="0.3 0 0.5" gravcomp="1">
       <freejoint name="hand"/>
       <geom name="palm" type="box" pos="0 0 {PALM_CENTRE_Z_M}" size="{_vec(PALM_HALF_M)}" mass="{HAND_MASS_KG}" rgba="0.9 0.9 0.9 1"/>

@@ -18,7 +18,7 @@ from rtgrasp_robot.cameras.camera import Frame
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.errors import MissingExtraError
 from rtgrasp_robot.geometry.transforms import make_transform, rot_z
-from rtgrasp_robot.sim.mjcf import FINGER_TRAVEL_M, build_mjcf
+from rtgrasp_robot.sim.mjcf import BOARD_TEXTURE, FINGER_TRAVEL_M, BoardPlacement, board_texture_png, build_mjcf
 from rtgrasp_robot.sim.world import World, WorldConfig
 
 if TYPE_CHECKING:
@@ -53,7 +53,7 @@ class MujocoWorldConfig(WorldConfig):
     def make(self, context: BuildContext) -> MujocoWorld:
         """Build the world at the workcell's table pose, seen by the calibrated camera."""
         origin = context.workcell.table.origin_m
-        return MujocoWorld(make_transform(np.eye(3), origin), context.calibration, self)
+        return MujocoWorld(make_transform(np.eye(3), origin), context.scene_calibration or context.calibration, self)
 
 
 class MujocoWorld(World):
@@ -77,6 +77,7 @@ class MujocoWorld(World):
         self.data = None
         self._renderer = None
         self._object: ObjectSpec | None = None
+        self.board: BoardPlacement | None = None
         self._time_s = 0.0
         self._next_evidence_s = 0.0
         self._load(None)
@@ -84,9 +85,11 @@ class MujocoWorld(World):
     # ------------------------------------------------------------------ model
     def _load(self, obj: ObjectSpec | None) -> None:
         mj = self._mj
-        key = obj  # the whole (frozen) description: two objects may share a name
+        key = (obj, self.board)  # the whole (frozen) description: two objects may share a name
         if key not in self._models:
-            self._models[key] = mj.MjModel.from_xml_string(build_mjcf(obj, self.base_T_table, self.calibration, timestep_s=self.config.timestep_s))
+            xml = build_mjcf(obj, self.base_T_table, self.calibration, timestep_s=self.config.timestep_s, board=self.board)
+            assets = {BOARD_TEXTURE: board_texture_png(self.board.board)} if self.board is not None else None
+            self._models[key] = mj.MjModel.from_xml_string(xml, assets)
         model = self._models[key]
         if model is not self.model:
             if self._renderer is not None:
@@ -128,6 +131,31 @@ class MujocoWorld(World):
             self.evidence.lift_m.append(float(self.data.xpos[self._object_body][2] - self.rest_z_m))
             self._next_evidence_s = self._time_s + EVIDENCE_PERIOD_S
 
+    # ------------------------------------------------------------------ calibration board
+    def show_board(self, placement: BoardPlacement | None, base_T_tcp: NDArray[np.float64]) -> None:
+        """Show a calibration board (``None``: remove it), in an empty scene, with the hand at ``base_T_tcp``."""
+        self.board = placement
+        self._load(None)
+        self._set_hand(base_T_tcp)
+        hand = self.model.jnt_qposadr[self._mj.mj_name2id(self.model, self._mj.mjtObj.mjOBJ_JOINT, "hand")]
+        self.data.qpos[hand : hand + 3] = base_T_tcp[:3, 3]
+        self.data.qpos[hand + 3 : hand + 7] = self.data.mocap_quat[0]
+        self._mj.mj_forward(self.model, self.data)
+
+    def board_in_base(self) -> NDArray[np.float64] | None:
+        """Where the board is now, ``base_T_board`` [m] (ground truth), if one is shown."""
+        if self.board is None:
+            return None
+        parent_T_board = np.array(self.board.parent_T_board)
+        if not self.board.on_hand:
+            return parent_T_board
+        base_T_tcp = np.eye(4)
+        base_T_tcp[:3, 3] = self.data.mocap_pos[0]
+        rotation = np.zeros(9)
+        self._mj.mju_quat2Mat(rotation, self.data.mocap_quat[0])
+        base_T_tcp[:3, :3] = rotation.reshape(3, 3)
+        return base_T_tcp @ parent_T_board
+
     # ------------------------------------------------------------------ World
     @property
     def sample_period_s(self) -> float:
@@ -135,7 +163,8 @@ class MujocoWorld(World):
         return float(self.model.opt.timestep)
 
     def place(self, obj: ObjectSpec, placement: Placement, base_T_tcp: NDArray[np.float64], width_m: float) -> None:
-        """Rebuild the scene with ``obj`` just above its placement and let it settle."""
+        """Rebuild the scene with ``obj`` just above its placement and let it settle (no board)."""
+        self.board = None
         self._load(obj)
         d = self.data
         table_T_object = make_transform(rot_z(placement.yaw), [placement.x, placement.y, 0.0005])
@@ -219,6 +248,8 @@ class MujocoWorld(World):
         """Render colour and z-depth from the model's calibrated camera."""
         if calibration is not self.calibration:
             raise ValueError("the MuJoCo world renders the calibration it was built with")
+        if self.board is not None:
+            self._mj.mj_kinematics(self.model, self.data)  # the board sits on the mocap target: draw it where it was last sent
         r = self._renderer
         r.disable_depth_rendering()
         r.update_scene(self.data, camera="kinect")

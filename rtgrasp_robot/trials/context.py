@@ -22,12 +22,15 @@ class BuildContext:
         calibration: The camera calibration it names.
         robot: The kinematic model and limits of the arm.
         world: The simulated world, when the driver acts in one; ``None`` on hardware.
+        scene_calibration: In simulation, where the camera really is (its ground truth), when
+            that differs from ``calibration``, the estimate the pipeline works with.
     """
 
     workcell: WorkcellConfig
     calibration: Calibration
     robot: RobotModel
     world: World | None
+    scene_calibration: Calibration | None = None
 
 
 @dataclass(frozen=True)

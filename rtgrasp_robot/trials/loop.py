@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from rtgrasp_robot.cameras.camera import Camera, crop_frame
+from rtgrasp_robot.cameras.camera import Camera, CropConfig, crop_frame
 from rtgrasp_robot.config.calibration import Calibration, check_crop_fits, load_calibration
 from rtgrasp_robot.config.objects import LoadedObjects
 from rtgrasp_robot.config.workcell import WorkcellConfig
@@ -51,6 +51,7 @@ class Workcell:
 
     config: WorkcellConfig
     calibration: Calibration
+    crop: CropConfig
     robot: RobotModel
     world: World | None
     camera: Camera
@@ -83,13 +84,20 @@ def build_workcell(config: WorkcellConfig, source: str) -> Workcell:
         ConfigError: The calibration is missing or malformed, or the crop leaves the image.
     """
     calibration = load_calibration(config.resolve(config.camera.calibration), source)
-    check_crop_fits(calibration.intrinsics, config.camera.crop, source)
+    crop = config.camera.crop
+    if config.camera.crop_source == "calibration" and calibration.crop is not None:
+        crop = calibration.crop
+        check_crop_fits(calibration.intrinsics, crop, str(calibration.path), "crop")
+    else:
+        check_crop_fits(calibration.intrinsics, crop, source)
+    truth = config.camera.scene_calibration()
+    scene = load_calibration(config.resolve(truth), source, "camera.truth") if truth else None
     robot = load_robot(config.robot.model)
-    partial = BuildContext(config, calibration, robot, None)
+    partial = BuildContext(config, calibration, robot, None, scene)
     world = config.driver.make_world(partial)
-    context = BuildContext(config, calibration, robot, world)
+    context = BuildContext(config, calibration, robot, world, scene)
     return Workcell(
-        config=config, calibration=calibration, robot=robot, world=world,
+        config=config, calibration=calibration, crop=crop, robot=robot, world=world,
         camera=config.camera.make(context), driver=config.driver.make(context),
         predictor=config.predictor.make(context),
     )
@@ -212,7 +220,7 @@ class TrialRunner:
             cell.camera.prepare(trial)
             try:
                 frame = cell.camera.capture()
-                crop = crop_frame(frame, cfg.camera.crop, cell.calibration.intrinsics)
+                crop = crop_frame(frame, cell.crop, cell.calibration.intrinsics)
             except CaptureError as err:
                 return O.TrialOutcome(O.FAILURE, O.CAPTURE_FAILED, str(err))
         with watch.stage("log"):

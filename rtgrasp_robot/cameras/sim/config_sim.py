@@ -29,6 +29,13 @@ class SimCameraConfig(CameraConfig):
     light_variation: float = setting(0.0, help="random brightness gain, +- this fraction per capture", ge=0.0, le=0.5)
     texture_variation: float = setting(0.0, help="per-pixel colour noise, std in 8-bit levels", ge=0.0, le=50.0)
     seed: int = setting(0, help="seed of the realism noise")
+    truth: str = setting(
+        "", help="calibration file of where the simulated camera really is; empty: exactly where camera.calibration says (a perfect calibration)"
+    )
+
+    def scene_calibration(self) -> str | None:
+        """The file named by :attr:`truth`, if any."""
+        return self.truth or None
 
     def make(self, context: BuildContext) -> SimCamera:
         """Build the camera; it needs a simulated world (driver ``mock``)."""
@@ -36,4 +43,4 @@ class SimCameraConfig(CameraConfig):
 
         if context.world is None:
             raise ValueError("the sim camera looks at a simulated world; use it with driver 'mock'")
-        return SimCamera(context.world, context.calibration, self)
+        return SimCamera(context.world, context.scene_calibration or context.calibration, self)
