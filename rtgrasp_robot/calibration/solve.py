@@ -17,6 +17,11 @@ frame; and the RMS distance between the detected corners and the corners the sol
 Levenberg-Marquardt refinement of the best of them on the corner reprojection error; the
 solution with the smallest RMS corner reprojection residual wins (it weighs every corner of every
 view, where the board-centre residual mixes in each view's PnP depth error).
+
+Outliers are removed one at a time before the refinement: while the worst sample of the linear
+solution with the smallest median reprojection residual stands out from the others (by five
+median absolute deviations, three times the median and 1.5 px of corner reprojection), it is
+rejected with its numbers, and everything is solved again, up to 30 % of the samples.
 """
 
 from __future__ import annotations
@@ -38,8 +43,7 @@ ROBOT_WORLD_METHODS = ("li", "shah")
 REFINED = "refined"
 MIN_SAMPLES = 10
 WARN_RESIDUAL_MM = 5.0
-OUTLIER_FLOOR_MM = 2.0
-OUTLIER_FLOOR_DEG = 0.3
+OUTLIER_FLOOR_PX = 1.5
 OUTLIER_MADS = 5.0
 MAX_REJECTED_FRACTION = 0.3
 
@@ -316,25 +320,32 @@ def refine(
     return X, Y
 
 
+def _robust_limit(values: NDArray, floor: float) -> tuple[float, float]:
+    """(median, limit): a value beyond the limit stands out from the others."""
+    median = float(np.median(values))
+    mad = 1.4826 * float(np.median(np.abs(values - median)))
+    return median, max(floor, median + OUTLIER_MADS * mad, 3 * median)
+
+
 def _outlier(residuals: tuple[SampleResidual, ...]) -> tuple[int, str] | None:
-    """The worst sample if it stands out from the rest, with the reason."""
+    """The worst sample if it stands out from the rest, with the reason.
+
+    Judged on the corner reprojection residual [px]: the board-centre [mm] and orientation [deg]
+    residuals are reported but not judged, since they carry each view's own PnP error (depth
+    along the line of sight, a fraction of a degree for a frontal board) where the reprojection
+    of every corner does not.
+    """
     t = np.array([r.translation_mm for r in residuals])
-    a = np.array([r.rotation_deg for r in residuals])
-    med_t, med_a = float(np.median(t)), float(np.median(a))
-    mad_t = 1.4826 * float(np.median(np.abs(t - med_t)))
-    mad_a = 1.4826 * float(np.median(np.abs(a - med_a)))
-    limit_t = max(OUTLIER_FLOOR_MM, med_t + OUTLIER_MADS * mad_t, 3 * med_t)
-    limit_a = max(OUTLIER_FLOOR_DEG, med_a + OUTLIER_MADS * mad_a, 3 * med_a)
-    score = np.maximum(t / limit_t, a / limit_a)
-    worst = int(np.argmax(score))
-    if score[worst] <= 1.0:
+    px = np.array([r.reprojection_px for r in residuals])
+    med_px, limit_px = _robust_limit(px, OUTLIER_FLOOR_PX)
+    worst = int(np.argmax(px))
+    if px[worst] <= limit_px:
         return None
     r = residuals[worst]
     return r.index, (
-        f"residual {r.translation_mm:.1f} mm / {r.rotation_deg:.2f} deg against a median of "
-        f"{med_t:.1f} mm / {med_a:.2f} deg (limits {limit_t:.1f} mm / {limit_a:.2f} deg): its robot pose and "
-        "its board view disagree with the other samples (the board shifted on its mount, a stale joint "
-        "reading, or motion blur)"
+        f"residual {r.reprojection_px:.1f} px ({r.translation_mm:.1f} mm, {r.rotation_deg:.2f} deg) against a median of "
+        f"{med_px:.1f} px ({float(np.median(t)):.1f} mm; limit {limit_px:.1f} px): its robot pose and its board view "
+        "disagree with the other samples (the board shifted on its mount, a stale joint reading, or motion blur)"
     )
 
 
@@ -396,13 +407,15 @@ def solve_hand_eye(
         if not found:
             raise CalibrationError("no hand-eye solver gave an answer: " + "; ".join(f"{m}: {r}" for m, r in failed))
         candidates = [Solution(m, mount, X, Y, sample_residuals(mount, X, Y, used, board, K, dist)) for m, X, Y in found]
-        start = min(candidates, key=lambda c: c.reprojection_rms_px)
-        X, Y = refine(mount, start.result_T, start.other_T, used, board, K, dist)
-        candidates.append(Solution(REFINED, mount, X, Y, sample_residuals(mount, X, Y, used, board, K, dist)))
-        candidates.sort(key=lambda c: c.reprojection_rms_px)
-        best = candidates[0]
-        outlier = _outlier(best.residuals) if reject_outliers else None
+        # Outliers are judged on the linear solution with the smallest median reprojection
+        # residual: least squares (the refinement) would spread one bad sample over all others.
+        start = min(candidates, key=lambda c: float(np.median([r.reprojection_px for r in c.residuals])))
+        outlier = _outlier(start.residuals) if reject_outliers else None
         if outlier is None or outliers >= max_outliers or len(used) - 1 < min_samples:
+            X, Y = refine(mount, start.result_T, start.other_T, used, board, K, dist)
+            candidates.append(Solution(REFINED, mount, X, Y, sample_residuals(mount, X, Y, used, board, K, dist)))
+            candidates.sort(key=lambda c: c.reprojection_rms_px)
+            best = candidates[0]
             break
         rejected.append(outlier)
         outliers += 1
