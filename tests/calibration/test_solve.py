@@ -105,3 +105,23 @@ def test_a_degenerate_pose_set_is_refused(robot, handeye, truth, workcell) -> No
     samples = synthetic_samples(robot, poses, handeye.board, truth.intrinsics.matrix, base_T_camera=base_T_camera, tcp_T_board=tcp_T_board)
     with pytest.raises(DegeneratePoseSetError, match="rotate about one axis"):
         solve_hand_eye(samples, handeye.board, truth.intrinsics.matrix, np.zeros(5))
+
+
+def test_an_eye_in_hand_result_is_written_at_the_capture_pose(robot, pose_set, handeye, truth, workcell, tmp_path) -> None:
+    from rtgrasp_robot.calibration.record import write_result
+    from rtgrasp_robot.config.calibration import load_calibration
+
+    tcp_T_camera = make_transform(rotation_about([0, 1, 0], 0.2), [0.06, 0.0, -0.05])
+    base_T_board = pose_set[0].base_T_tcp @ tcp_T_camera @ make_transform(np.eye(3), [-0.1, -0.07, 0.5])
+    samples = synthetic_samples(robot, pose_set, handeye.board, truth.intrinsics.matrix, base_T_camera=None, tcp_T_board=None,
+                                mount="eye-in-hand", base_T_board=base_T_board, tcp_T_camera=tcp_T_camera)
+    result = solve_hand_eye(samples, handeye.board, truth.intrinsics.matrix, np.zeros(5), mount="eye-in-hand")
+    home = np.array(workcell.robot.home_q_rad)
+    path = write_result(tmp_path / "arm.yaml", name="arm", result=result, board=handeye.board, intrinsics=truth.intrinsics,
+                        distortion=(0.0,) * 5, crop=None, samples_dir="arm-samples", date="2026-12-12T00:00:00Z",
+                        base_T_tcp_capture=robot.fk(home), capture_q_rad=home)
+    cal = load_calibration(path)
+    np.testing.assert_allclose(cal.base_T_camera, robot.fk(home) @ tcp_T_camera, atol=1e-4)
+    assert cal.hand_eye.mount == "eye-in-hand" and cal.hand_eye.tcp_T_board is None
+    np.testing.assert_allclose(np.array(cal.hand_eye.tcp_T_camera), tcp_T_camera, atol=1e-4)
+    assert cal.hand_eye.capture_q_rad == pytest.approx(tuple(home))
