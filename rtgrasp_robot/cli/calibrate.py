@@ -175,8 +175,8 @@ def handle_collect(args: argparse.Namespace) -> int:
     config, cell, _ = _cell(args, extra)
     he = config.handeye
     path = _output(config, args.name, args.force)
-    if args.manual and not args.yes and not sys.stdin.isatty():
-        raise UsageError("--manual needs an operator at a terminal")
+    if args.manual and (args.yes or not sys.stdin.isatty()):
+        raise UsageError("--manual needs an operator at a terminal to hand-guide the arm and press Enter; drop --yes")
     if not cell.driver.simulated and not args.yes and not sys.stdin.isatty():
         raise UsageError("this driver moves a real robot and needs an operator at a terminal; pass --yes for an unattended run")
     board = he.board
@@ -187,12 +187,10 @@ def handle_collect(args: argparse.Namespace) -> int:
         if cell.world is not None:
             if he.mount == "eye-in-hand":
                 raise UsageError("the simulated camera is fixed: eye-in-hand needs a camera on the flange (real hardware)")
-            if not hasattr(cell.world, "show_board"):
-                raise UsageError(f"the {cell.world.name} world cannot show a calibration board; use --set driver.world.type=mujoco")
             cell.world.show_board(BoardPlacement(board, True, tuple(map(tuple, he.tcp_T_mounted()))), cell.robot.fk(cell.driver.q_rad))
         if args.manual:
             count = args.poses or he.poses
-            samples = collect_manual(cell, board, K, distortion, ask=input if not args.yes else (lambda prompt: ""), report=_say, count=count, settle_s=he.settle_s)
+            samples = collect_manual(cell, board, K, distortion, ask=input, report=_say, count=count, settle_s=he.settle_s)
         else:
             fixed = cell.calibration.base_T_camera if he.mount == "eye-to-hand" else he.base_T_board_still()
             poses = generate_pose_set(
@@ -289,8 +287,6 @@ def handle_check(args: argparse.Namespace) -> int:
         intrinsics, distortion = _intrinsics(cell)
         go_home(cell)
         if cell.world is not None:
-            if not hasattr(cell.world, "show_board"):
-                raise UsageError(f"the {cell.world.name} world cannot show a calibration board; use --set driver.world.type=mujoco")
             centre = np.array([config.table.origin_m[0], config.table.origin_m[1], table_z + 0.0005])
             base_T_board = make_transform(rot_x(np.pi), centre - rot_x(np.pi) @ board.centre_board_m)
             cell.world.show_board(BoardPlacement(board, False, tuple(map(tuple, base_T_board))), cell.robot.fk(cell.driver.q_rad))

@@ -10,11 +10,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.config.loader import BackendConfig
+from rtgrasp_robot.errors import ConfigError
 
 if TYPE_CHECKING:
     from rtgrasp_robot.cameras.camera import Frame
     from rtgrasp_robot.config.calibration import Calibration
     from rtgrasp_robot.config.objects import ObjectSpec, Placement
+    from rtgrasp_robot.sim.mjcf import BoardPlacement
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -97,6 +99,21 @@ class World(abc.ABC):
     @abc.abstractmethod
     def finger_width_m(self) -> float:
         """The distance between the finger pads [m]."""
+
+    def show_board(self, placement: BoardPlacement | None, base_T_tcp: NDArray[np.float64]) -> None:
+        """Show a calibration board on the hand or lying still (``None``: remove it), in an empty
+        scene with the hand at ``base_T_tcp``.
+
+        Raises:
+            ConfigError: This world cannot draw a board.
+        """
+        raise ConfigError(
+            "<workcell>", "driver.world.type", f"the {self.name} world cannot show a calibration board; use the mujoco world"
+        )
+
+    def board_in_base(self) -> NDArray[np.float64] | None:
+        """Where the shown board is, ``base_T_board`` [m], if there is one."""
+        return None
 
     def start_evidence(self) -> None:
         """Forget what was seen of the previous trial."""

@@ -145,3 +145,10 @@ def test_end_to_end_run_with_the_written_calibration_does_no_worse(calibrated: P
     print(f"success with the ground-truth calibration {truth_ok}/{n}, with the calibrated one {estimate_ok}/{m}")
     assert n == m == 15
     assert estimate_ok >= truth_ok
+
+
+def test_the_kinematic_world_and_eye_in_hand_in_the_sim_are_usage_errors(capsys) -> None:
+    assert main(["calibrate", "--name", "k", "--set", "driver.world.type=kinematic"]) == EXIT_USAGE
+    assert "cannot show a calibration board" in capsys.readouterr().err
+    assert main(["calibrate", "--name", "e", "--eye-in-hand"]) == EXIT_USAGE
+    assert "eye-in-hand needs a camera on the flange" in capsys.readouterr().err
