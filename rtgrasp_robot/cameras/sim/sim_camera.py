@@ -6,7 +6,7 @@ import numpy as np
 
 from rtgrasp_robot.cameras.camera import Camera, Frame
 from rtgrasp_robot.cameras.sim.config_sim import SimCameraConfig
-from rtgrasp_robot.config.calibration import Calibration
+from rtgrasp_robot.config.calibration import Calibration, Intrinsics
 from rtgrasp_robot.sim import World
 
 
@@ -25,6 +25,10 @@ class SimCamera(Camera):
         self.calibration = calibration
         self.config = config
         self._rng = np.random.default_rng(config.seed)
+
+    def factory_intrinsics(self) -> tuple[Intrinsics, tuple[float, ...]]:
+        """The simulated sensor's own intrinsics (those of where it really is)."""
+        return self.calibration.intrinsics, tuple(self.calibration.distortion)
 
     def capture(self) -> Frame:
         """Render the world as it is now."""
