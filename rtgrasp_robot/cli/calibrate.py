@@ -93,15 +93,17 @@ def _intrinsics(cell: Any) -> tuple[Any, tuple[float, ...]]:
     return cell.calibration.intrinsics, tuple(cell.calibration.distortion)
 
 
-def _output(config: Any, name: str, force: bool) -> Path:
+def _output(config: Any, cell: Any, name: str, force: bool) -> Path:
+    """``calibration/NAME.yaml``, refusing to overwrite a file by accident or the sim's ground truth."""
     from rtgrasp_robot.cli.main import UsageError
 
     if not name or "/" in name or name.startswith("."):
         raise UsageError(f"--name must be a plain name like 'lab-2026-12', got {name!r}")
     path = config.resolve(f"calibration/{name}.yaml")
-    protected = {config.resolve(config.camera.scene_calibration())} if config.camera.scene_calibration() else set()
-    if path in protected:
-        raise UsageError(f"{path} is the simulated camera's ground truth (camera.truth); choose another --name")
+    if cell.world is not None:
+        truth = config.resolve(config.camera.scene_calibration() or config.camera.calibration)
+        if path.resolve() == truth.resolve():
+            raise UsageError(f"{path} is where the simulated camera really is (its ground truth); choose another --name")
     if path.exists() and not force:
         raise UsageError(f"{path} exists; choose another --name or pass --force to overwrite it")
     return path
@@ -174,7 +176,7 @@ def handle_collect(args: argparse.Namespace) -> int:
     extra = ["handeye.mount=eye-in-hand"] if args.eye_in_hand else []
     config, cell, _ = _cell(args, extra)
     he = config.handeye
-    path = _output(config, args.name, args.force)
+    path = _output(config, cell, args.name, args.force)
     if args.manual and (args.yes or not sys.stdin.isatty()):
         raise UsageError("--manual needs an operator at a terminal to hand-guide the arm and press Enter; drop --yes")
     if not cell.driver.simulated and not args.yes and not sys.stdin.isatty():
@@ -238,7 +240,7 @@ def handle_solve(args: argparse.Namespace) -> int:
     from rtgrasp_robot.calibration.solve import solve_hand_eye
 
     config, cell, _ = _cell(args)
-    path = _output(config, args.name, args.force)
+    path = _output(config, cell, args.name, args.force)
     loaded = load_samples(args.samples, redetect=args.redetect)
     result = solve_hand_eye(loaded.samples, loaded.board, loaded.intrinsics.matrix, loaded.distortion, mount=loaded.mount)
     missing = tuple((i, f"no board: {why}") for i, why in loaded.without_board)

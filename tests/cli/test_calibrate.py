@@ -152,3 +152,22 @@ def test_the_kinematic_world_and_eye_in_hand_in_the_sim_are_usage_errors(capsys)
     assert "cannot show a calibration board" in capsys.readouterr().err
     assert main(["calibrate", "--name", "e", "--eye-in-hand"]) == EXIT_USAGE
     assert "eye-in-hand needs a camera on the flange" in capsys.readouterr().err
+
+
+def test_the_sims_ground_truth_is_never_overwritten(capsys) -> None:
+    assert main(["calibrate", "--name", "sim", "--force"]) == EXIT_USAGE
+    assert "ground truth" in capsys.readouterr().err
+
+
+def test_the_crop_can_be_chosen_at_the_terminal(tmp_path: Path, monkeypatch, capsys) -> None:
+    cal = tmp_path / "lab.yaml"
+    cal.write_text(TRUTH.read_text())
+    answers = iter(["500,200,400,400", "not a box", ""])
+    prompts: list[str] = []
+    monkeypatch.setattr("sys.stdin.isatty", lambda: True)
+    monkeypatch.setattr("builtins.input", lambda prompt: prompts.append(prompt) or next(answers))
+    assert main(["calibrate", "crop", "--calibration", str(cal)]) == 0
+    saved = load_calibration(cal).crop
+    assert (saved.u0_px, saved.v0_px) == (500, 200)
+    assert "(440, 165)" in prompts[0] and "(500, 200)" in prompts[1] and "lab-crop.png" in prompts[0]
+    assert "U0,V0" in capsys.readouterr().err, "a bad answer is explained and asked again"
