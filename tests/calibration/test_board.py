@@ -62,3 +62,18 @@ def test_no_board_in_view_says_what_to_do() -> None:
     with pytest.raises(BoardNotFoundError, match="No board markers are visible") as info:
         detect_board(np.full((720, 1280, 3), 128, np.uint8), BoardConfig(), K, np.zeros(5))
     assert info.value.markers_found == 0 and info.value.corners_needed >= 4
+
+
+def test_projection_with_distortion_matches_opencv() -> None:
+    import cv2
+
+    from rtgrasp_robot.calibration.board import project_points
+    from rtgrasp_robot.geometry.transforms import make_transform
+
+    rng = np.random.default_rng(3)
+    points = rng.uniform([-0.2, -0.15, 0.0], [0.2, 0.15, 0.05], (50, 3))
+    rvec = np.array([0.3, -0.2, 0.1])
+    T = make_transform(cv2.Rodrigues(rvec)[0], [0.02, -0.03, 0.7])
+    dist = np.array([0.09, -0.2, 0.001, -0.0015, 0.05])
+    expected, _ = cv2.projectPoints(points, rvec, T[:3, 3], K, dist)
+    np.testing.assert_allclose(project_points(T, points, K, dist), expected.reshape(-1, 2), atol=1e-6)
