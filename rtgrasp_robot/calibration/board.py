@@ -225,7 +225,7 @@ def detect_board(
     corners, ids, markers = _charuco_corners(gray, board)
     if len(ids) < min_corners:
         hint = "Bring the whole board into view, closer and less oblique, with even light."
-        if markers >= 2 and len(ids) < min_corners:
+        if markers >= 2:
             other = dataclasses.replace(board, legacy_pattern=not board.legacy_pattern)
             _, other_ids, _ = _charuco_corners(gray, other)
             if len(other_ids) >= min_corners:
@@ -234,10 +234,10 @@ def detect_board(
                     f"legacy_pattern: {str(other.legacy_pattern).lower()} in the board configuration "
                     "(boards from OpenCV < 4.6 or calib.io with an even row count use the legacy layout)."
                 )
-            elif markers >= 2:
+            else:
                 hint = (
-                    f"{markers} markers were found but no board corners: check the board configuration "
-                    f"({board.describe()}) matches the printed board."
+                    f"{markers} markers but only {len(ids)} corners were found: bring more of the board into view, "
+                    f"or check the board configuration ({board.describe()}) matches the printed board."
                 )
         else:
             hint = "No board markers are visible: " + hint[0].lower() + hint[1:] + f" Expected: {board.describe()}."
