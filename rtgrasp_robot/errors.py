@@ -180,7 +180,7 @@ class UnreachableError(PlanningError):
 
     Attributes:
         target: Name of the target, e.g. ``"pregrasp"``.
-        why: ``"out_of_reach"``, ``"joint_limits"`` or ``"workspace"``.
+        why: ``"out_of_reach"``, ``"joint_limits"``, ``"collision"`` or ``"workspace"``.
         position_error_m: Best residual position error reached [m].
         rotation_error_rad: Best residual rotation error reached [rad].
     """
@@ -272,6 +272,45 @@ class WorkspaceError(TrajectoryRejectedError):
         super().__init__(
             f"{frame} leaves the workspace at t={time_s:.3f} s: at ({x:.3f}, {y:.3f}, {z:.3f}) m, "
             f"violating {bound}"
+        )
+
+
+class CollisionError(TrajectoryRejectedError):
+    """Two bodies of the plan touch: a robot link and the table, or two robot links.
+
+    Attributes:
+        first: The robot link, e.g. ``"panda_leftfinger"``.
+        second: What it touches: another link, or ``"table"``.
+        time_s: Time from the start of the trajectory [s].
+        trajectory: The trajectory's name.
+    """
+
+    def __init__(self, first: str, second: str, time_s: float, trajectory: str) -> None:
+        self.first = first
+        self.second = second
+        self.time_s = time_s
+        self.trajectory = trajectory
+        super().__init__(f"'{trajectory}' collides at t={time_s:.3f} s: {first} touches {second}")
+
+
+class PathDeviationError(TrajectoryRejectedError):
+    """A straight Cartesian segment strays from its line or turns the hand.
+
+    Attributes:
+        trajectory: The trajectory's name.
+        position_error_m: Largest TCP distance from the segment [m].
+        rotation_error_rad: Largest TCP rotation from the segment's orientation [rad].
+        time_s: Time of the worst sample [s].
+    """
+
+    def __init__(self, trajectory: str, position_error_m: float, rotation_error_rad: float, time_s: float) -> None:
+        self.trajectory = trajectory
+        self.position_error_m = position_error_m
+        self.rotation_error_rad = rotation_error_rad
+        self.time_s = time_s
+        super().__init__(
+            f"'{trajectory}' leaves its straight line at t={time_s:.3f} s: "
+            f"{position_error_m * 1000:.2f} mm off, {math.degrees(rotation_error_rad):.2f} deg turned"
         )
 
 

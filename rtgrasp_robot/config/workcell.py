@@ -50,6 +50,9 @@ class TableConfig:
     origin_m: tuple[float, float, float] = setting(
         (0.5, 0.0, 0.0), help="origin of the table frame in the base frame [m]; z is the table top"
     )
+    size_m: tuple[float, float] = setting(
+        (1.6, 1.6), help="edge lengths of the table top, centred on the origin, for collision checks [m]", gt=0.0, length=2
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -61,6 +64,9 @@ class WorkspaceConfig:
     z_m: tuple[float, float] = setting((0.0, 0.8), help="TCP z range [m]")
     table_clearance_m: float = setting(
         0.005, help="how far every hand and finger frame stays above the table [m]", ge=0.0, le=0.1
+    )
+    collision_margin_m: float = setting(
+        0.002, help="how close the arm's, hand's and fingers' collision geometry may come to the table [m]", ge=0.0, le=0.1
     )
 
     def __post_init__(self) -> None:
@@ -89,7 +95,7 @@ class GraspConfig:
         0.035, help="how far below the measured top surface the TCP closes, at most half the object's height [m]", ge=0.0, le=0.1
     )
     min_tcp_height_m: float = setting(
-        0.006, help="lowest TCP height above the table [m]; the pads reach 5 mm below the TCP", ge=0.0, le=0.1
+        0.012, help="lowest TCP height above the table [m]; the Franka finger pads reach 9.5 mm below the TCP", ge=0.0, le=0.1
     )
     depth_window_px: int = setting(
         4, help="radius of the window for the median grasp depth [px]", ge=1, le=50

@@ -69,8 +69,9 @@ class GripperEvent:
 class Driver(Device):
     """A Franka arm with its gripper. Use as a context manager, or call :meth:`connect` first.
 
-    Drivers check every trajectory against the robot's limits and the measured state before
-    moving, and refuse it otherwise, as libfranka would.
+    Drivers run :class:`~rtgrasp_robot.planning.check.PlanChecker` on every trajectory before
+    moving (measured start state, limits, collisions, workspace) and refuse it when a check
+    fails, as libfranka would for the limits.
     """
 
     name = "driver"

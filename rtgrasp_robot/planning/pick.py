@@ -1,25 +1,32 @@
 """The pick sequence: home -> pre-grasp -> grasp -> close -> lift -> hold -> home -> open.
 
-:func:`plan_pick` returns a :class:`PickPlan` whose every motion has already passed
-:func:`~rtgrasp_robot.planning.validation.check_limits` and
-:func:`~rtgrasp_robot.planning.validation.check_workspace`; executing it is the driver's job.
+The moves to the pre-grasp and back home are joint-space Ruckig motions; the approach
+(pre-grasp -> grasp) and the lift are straight vertical TCP lines
+(:mod:`~rtgrasp_robot.planning.cartesian`). :func:`plan_pick` returns a :class:`PickPlan` whose
+every motion has already passed the plan check (:mod:`~rtgrasp_robot.planning.check`: start
+state, limits, collisions, workspace), whose reports it keeps; executing it is the driver's job.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.errors import UnreachableError
+from rtgrasp_robot.errors import PlanningError, UnreachableError
 from rtgrasp_robot.geometry.deprojection import GraspTarget
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
-from rtgrasp_robot.planning.ik import IkSolution, solve_ik
+from rtgrasp_robot.planning.cartesian import StraightPath, StraightSettings, plan_straight_motion
+from rtgrasp_robot.planning.check import PlanReport, plan_checker
+from rtgrasp_robot.planning.ik import solve_ik
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
-from rtgrasp_robot.planning.validation import SafetyEnvelope, check_limits, check_workspace
+from rtgrasp_robot.planning.validation import SafetyEnvelope
 from rtgrasp_robot.robot.model import RobotModel
+
+WRIST_MARGIN_RAD = 0.3
+"""Joint 7 is kept this far from its limits when either symmetric yaw allows it [rad]."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +76,8 @@ class PickPlan:
         base_T_lift: TCP pose after lifting [m].
         waypoints_q_rad: Joint configurations by name (home, pregrasp, grasp, lift) [rad].
         steps: The motions and gripper actions, in order.
+        paths: The straight approach and lift paths, by trajectory name.
+        reports: The plan check of every motion, in order.
     """
 
     yaw_rad: float
@@ -77,6 +86,8 @@ class PickPlan:
     base_T_lift: NDArray[np.float64]
     waypoints_q_rad: dict[str, NDArray[np.float64]]
     steps: tuple[Step, ...]
+    paths: dict[str, StraightPath] = field(default_factory=dict)
+    reports: tuple[PlanReport, ...] = ()
 
     @property
     def trajectories(self) -> list[JointTrajectory]:
@@ -99,15 +110,11 @@ class PickSettings:
     open_width_m: float = 0.08
     hold_s: float = 1.0
     speed_scale: float = 0.5
+    straight: StraightSettings = field(default_factory=StraightSettings)
 
 
-def _ik_chain(robot: RobotModel, q_home: NDArray, poses: dict[str, NDArray]) -> dict[str, IkSolution]:
-    solutions: dict[str, IkSolution] = {}
-    seed = q_home
-    for name, pose in poses.items():
-        solutions[name] = solve_ik(robot, pose, seed, target_name=name, extra_seeds=[q_home])
-        seed = solutions[name].q_rad
-    return solutions
+def _wrap(angle_rad: float) -> float:
+    return math.atan2(math.sin(angle_rad), math.cos(angle_rad))
 
 
 def plan_pick(
@@ -120,15 +127,19 @@ def plan_pick(
 ) -> PickPlan:
     """Plan and check the whole pick for a grasp target.
 
-    Both closing-axis yaws (``yaw`` and ``yaw + pi``) are solved; the one whose joint path from
-    home is shorter wins, which keeps joint 7 away from its limits and the wrist from flipping.
+    The pre-grasp is solved for both closing-axis yaws (``yaw`` and ``yaw + pi``), from the
+    current configuration first, then home; collisions make a solution invalid. The yaws are
+    ranked by joint distance from the current configuration, with a penalty when joint 7 comes
+    within :data:`WRIST_MARGIN_RAD` of a limit; the best one whose whole sequence plans and
+    passes the checks wins. The approach and the lift follow the IK solutions continuously from
+    the pre-grasp, so the wrist cannot flip between pre-grasp, grasp and lift.
 
     Args:
         robot: The arm.
         target: The deprojected grasp.
         q_current_rad: Where the arm is now (7,) [rad].
         q_home_rad: Where it returns to (7,) [rad].
-        envelope: Workspace bounds and table clearance.
+        envelope: Workspace bounds and the table.
         settings: Heights, force and speed.
 
     Returns:
@@ -136,51 +147,58 @@ def plan_pick(
 
     Raises:
         UnreachableError: Neither yaw gives reachable pre-grasp, grasp and lift poses.
-        TrajectoryRejectedError: A motion fails the limit or workspace checks.
+        TrajectoryRejectedError: A motion fails a check (limits, collision, workspace, or the
+            straightness of the approach or lift), for both yaws.
     """
     q_current = np.asarray(q_current_rad, dtype=float)
     q_home = np.asarray(q_home_rad, dtype=float)
+    checker = plan_checker(robot, envelope)
     grasp_p = target.base_T_grasp[:3, 3]
-    best: tuple[float, float, dict[str, IkSolution], dict[str, NDArray]] | None = None
-    failure: UnreachableError | None = None
-    for yaw in (target.yaw_rad, target.yaw_rad + math.pi):
-        yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+    up = np.array([0.0, 0.0, 1.0])
+    q7_low, q7_high = robot.limits.q_min_rad[6], robot.limits.q_max_rad[6]
+    candidates = []
+    failures: list[PlanningError] = []
+    for yaw in (_wrap(target.yaw_rad), _wrap(target.yaw_rad + math.pi)):
         rotation = top_down_rotation(yaw)
-        poses = {
-            "pregrasp": make_transform(rotation, grasp_p + [0.0, 0.0, settings.pregrasp_height_m]),
-            "grasp": make_transform(rotation, grasp_p),
-            "lift": make_transform(rotation, grasp_p + [0.0, 0.0, settings.lift_height_m]),
-        }
+        pregrasp = make_transform(rotation, grasp_p + settings.pregrasp_height_m * up)
         try:
-            solutions = _ik_chain(robot, q_home, poses)
+            solution = solve_ik(robot, pregrasp, q_current, target_name="pregrasp", extra_seeds=[q_home], collisions=checker.collisions)
         except UnreachableError as err:
-            failure = err
+            failures.append(err)
             continue
-        cost = float(
-            np.linalg.norm(solutions["pregrasp"].q_rad - q_home)
-            + np.linalg.norm(solutions["grasp"].q_rad - solutions["pregrasp"].q_rad)
-            + np.linalg.norm(solutions["lift"].q_rad - solutions["grasp"].q_rad)
-        )
-        if best is None or cost < best[0]:
-            best = (cost, yaw, solutions, poses)
-    if best is None:
-        raise failure  # type: ignore[misc]  # set whenever no yaw succeeded
-    _, yaw, solutions, poses = best
+        q7 = solution.q_rad[6]
+        wrist_margin = min(q7 - q7_low, q7_high - q7)
+        cost = float(np.linalg.norm(solution.q_rad - q_current)) + (10.0 if wrist_margin < WRIST_MARGIN_RAD else 0.0)
+        candidates.append((cost, yaw, solution.q_rad, rotation))
+    for _, yaw, q_pregrasp, rotation in sorted(candidates, key=lambda c: c[0]):
+        try:
+            return _plan_sequence(robot, checker, yaw, rotation, grasp_p, q_current, q_pregrasp, q_home, settings)
+        except PlanningError as err:
+            failures.append(err)
+    raise failures[0]
 
+
+def _plan_sequence(robot, checker, yaw, rotation, grasp_p, q_current, q_pregrasp, q_home, settings: PickSettings) -> PickPlan:
     limits = robot.limits.scaled(settings.speed_scale)
-    waypoints = [
-        ("start", q_current),
-        ("pregrasp", solutions["pregrasp"].q_rad),
-        ("grasp", solutions["grasp"].q_rad),
-        ("lift", solutions["lift"].q_rad),
-        ("home", q_home),
+    up = np.array([0.0, 0.0, 1.0])
+    poses = {
+        "pregrasp": make_transform(rotation, grasp_p + settings.pregrasp_height_m * up),
+        "grasp": make_transform(rotation, grasp_p),
+        "lift": make_transform(rotation, grasp_p + settings.lift_height_m * up),
+    }
+    approach, approach_path = plan_straight_motion(robot, poses["grasp"], q_pregrasp, limits, name="pregrasp->grasp", settings=settings.straight)
+    lift, lift_path = plan_straight_motion(robot, poses["lift"], approach_path.goal_rad, limits, name="grasp->lift", settings=settings.straight)
+    motions = [
+        plan_joint_motion(q_current, q_pregrasp, limits, name="start->pregrasp"),
+        approach,
+        lift,
+        plan_joint_motion(lift_path.goal_rad, q_home, limits, name="lift->home"),
     ]
-    motions = []
-    for (a, qa), (b, qb) in zip(waypoints, waypoints[1:]):
-        trajectory = plan_joint_motion(qa, qb, limits, name=f"{a}->{b}")
-        check_limits(trajectory, robot.limits, qa)
-        check_workspace(trajectory, robot, envelope)
-        motions.append(trajectory)
+    reports = []
+    for trajectory in motions:
+        report = checker.check(trajectory, trajectory.start_rad)
+        report.raise_for_failure()
+        reports.append(report)
     steps: tuple[Step, ...] = (
         MoveStep(motions[0]),
         MoveStep(motions[1]),
@@ -195,6 +213,8 @@ def plan_pick(
         base_T_pregrasp=poses["pregrasp"],
         base_T_grasp=poses["grasp"],
         base_T_lift=poses["lift"],
-        waypoints_q_rad={"home": q_home, **{k: v.q_rad for k, v in solutions.items()}},
+        waypoints_q_rad={"home": q_home, "pregrasp": q_pregrasp, "grasp": approach_path.goal_rad, "lift": lift_path.goal_rad},
         steps=steps,
+        paths={approach.name: approach_path, lift.name: lift_path},
+        reports=tuple(reports),
     )

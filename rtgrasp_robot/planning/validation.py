@@ -10,6 +10,7 @@ the workspace box and the hand, fingers and wrist links above the table, every 1
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -17,7 +18,11 @@ from numpy.typing import NDArray
 from rtgrasp_robot.errors import TrajectoryLimitError, TrajectoryStartError, WorkspaceError
 from rtgrasp_robot.planning.trajectory import JointTrajectory
 from rtgrasp_robot.robot.limits import JointLimits
-from rtgrasp_robot.robot.model import TCP_FRAME, RobotModel
+from rtgrasp_robot.robot.model import RobotModel, _pinocchio
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.config.workcell import WorkcellConfig
+    from rtgrasp_robot.planning.collision import TableBox
 
 LIMIT_RTOL = 1e-6
 START_TOLERANCE_RAD = 1e-3
@@ -106,7 +111,10 @@ class SafetyEnvelope:
         y_m: TCP y range [m].
         z_m: TCP z range [m].
         table_z_m: Height of the table top [m].
-        table_clearance_m: How far the hand, fingers and wrist links stay above the table [m].
+        table_clearance_m: How far the hand, fingers and wrist-link frames stay above the table [m].
+        table_center_xy_m: Centre of the table top [m].
+        table_size_xy_m: Edge lengths of the table top [m].
+        collision_margin_m: How close the collision geometry may come to the table [m].
     """
 
     x_m: tuple[float, float]
@@ -114,6 +122,27 @@ class SafetyEnvelope:
     z_m: tuple[float, float]
     table_z_m: float
     table_clearance_m: float
+    table_center_xy_m: tuple[float, float] = (0.5, 0.0)
+    table_size_xy_m: tuple[float, float] = (1.6, 1.6)
+    collision_margin_m: float = 0.002
+
+    @classmethod
+    def from_workcell(cls, config: WorkcellConfig) -> SafetyEnvelope:
+        """The envelope a workcell's ``workspace`` and ``table`` sections describe."""
+        ws, table = config.workspace, config.table
+        return cls(
+            x_m=tuple(ws.x_m), y_m=tuple(ws.y_m), z_m=tuple(ws.z_m),
+            table_z_m=table.origin_m[2], table_clearance_m=ws.table_clearance_m,
+            table_center_xy_m=(table.origin_m[0], table.origin_m[1]), table_size_xy_m=tuple(table.size_m),
+            collision_margin_m=ws.collision_margin_m,
+        )
+
+    @property
+    def table(self) -> TableBox:
+        """The table as a collision box."""
+        from rtgrasp_robot.planning.collision import TableBox
+
+        return TableBox(top_z_m=self.table_z_m, center_xy_m=self.table_center_xy_m, size_xy_m=self.table_size_xy_m)
 
 
 def check_workspace(trajectory: JointTrajectory, robot: RobotModel, envelope: SafetyEnvelope) -> None:
@@ -125,18 +154,29 @@ def check_workspace(trajectory: JointTrajectory, robot: RobotModel, envelope: Sa
     Raises:
         WorkspaceError: The first frame and time that violates the envelope.
     """
-    stride = max(1, int(round(WORKSPACE_CHECK_PERIOD_S / trajectory.dt_s)))
-    indices = list(range(0, len(trajectory.q_rad), stride))
-    if indices[-1] != len(trajectory.q_rad) - 1:
-        indices.append(len(trajectory.q_rad) - 1)
+    from rtgrasp_robot.planning.collision import sample_indices
+
+    indices = sample_indices(len(trajectory.q_rad), trajectory.dt_s, WORKSPACE_CHECK_PERIOD_S)
+    pin = _pinocchio()
     floor = envelope.table_z_m + envelope.table_clearance_m
+    names = list(robot.frame_ids)
+    ids = [robot.frame_ids[n] for n in names]
+    tcp_index = names.index(robot.tcp_frame)
+    low = np.array([envelope.x_m[0], envelope.y_m[0], envelope.z_m[0]])
+    high = np.array([envelope.x_m[1], envelope.y_m[1], envelope.z_m[1]])
+    data = robot.model.createData()
+    model, update = robot.model, pin.updateFramePlacement
     for k in indices:
+        pin.forwardKinematics(model, data, trajectory.q_rad[k])
+        positions = np.array([update(model, data, i).translation for i in ids])
+        tcp = positions[tcp_index]
+        outside = (tcp < low) | (tcp > high)
+        below = positions[:, 2] < floor
+        if not outside.any() and not below.any():
+            continue
         t = k * trajectory.dt_s
-        frames = robot.frame_positions(trajectory.q_rad[k])
-        tcp = frames[TCP_FRAME]
-        for axis, (low, high) in enumerate((envelope.x_m, envelope.y_m, envelope.z_m)):
-            if not low <= tcp[axis] <= high:
-                raise WorkspaceError(TCP_FRAME, tcp, t, f"{low:g} <= {'xyz'[axis]} <= {high:g} m")
-        for name, position in frames.items():
-            if position[2] < floor:
-                raise WorkspaceError(name, position, t, f"z >= {floor:g} m (table + clearance)")
+        if outside.any():
+            axis = int(np.argmax(outside))
+            raise WorkspaceError(robot.tcp_frame, tcp, t, f"{low[axis]:g} <= {'xyz'[axis]} <= {high[axis]:g} m")
+        index = int(np.argmax(below))
+        raise WorkspaceError(names[index], positions[index], t, f"z >= {floor:g} m (table + clearance)")

@@ -31,7 +31,8 @@ from rtgrasp_robot.errors import (
 from rtgrasp_robot.geometry.deprojection import deproject_grasp
 from rtgrasp_robot.planning.pick import MoveStep, PickPlan, PickSettings, WaitStep, plan_pick
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
-from rtgrasp_robot.planning.validation import SafetyEnvelope, check_limits, check_workspace
+from rtgrasp_robot.planning.check import plan_checker
+from rtgrasp_robot.planning.validation import SafetyEnvelope
 from rtgrasp_robot.predictors.predictor import GraspPredictor, Observation
 from rtgrasp_robot.record.trial_log import TrialLog
 from rtgrasp_robot.robot.model import RobotModel, load_robot
@@ -60,11 +61,7 @@ class Workcell:
     @property
     def envelope(self) -> SafetyEnvelope:
         """The workspace bounds and table clearance."""
-        ws = self.config.workspace
-        return SafetyEnvelope(
-            x_m=ws.x_m, y_m=ws.y_m, z_m=ws.z_m,
-            table_z_m=self.config.table.origin_m[2], table_clearance_m=ws.table_clearance_m,
-        )
+        return SafetyEnvelope.from_workcell(self.config)
 
     @property
     def pick_settings(self) -> PickSettings:
@@ -121,8 +118,7 @@ def go_home(cell: Workcell) -> None:
         return
     limits = cell.robot.limits.scaled(cell.config.motion.speed_scale)
     trajectory = plan_joint_motion(q, home, limits, name="current->home")
-    check_limits(trajectory, cell.robot.limits, q)
-    check_workspace(trajectory, cell.robot, cell.envelope)
+    plan_checker(cell.robot, cell.envelope).check(trajectory, q).raise_for_failure()
     cell.driver.execute(trajectory)
 
 

@@ -30,8 +30,10 @@ class MockDriverConfig(DriverConfig):
     world: WorldConfig = field(default_factory=MujocoWorldConfig)
 
     def make(self, context: BuildContext) -> MockDriver:
-        """Build the driver, starting at the workcell's home configuration."""
+        """Build the driver, starting at the workcell's home configuration, checking plans against its workspace and table."""
         from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
+        from rtgrasp_robot.planning.check import plan_checker
+        from rtgrasp_robot.planning.validation import SafetyEnvelope
 
         return MockDriver(
             context.robot,
@@ -39,6 +41,7 @@ class MockDriverConfig(DriverConfig):
             q_start_rad=np.array(context.workcell.robot.home_q_rad),
             time_scale=self.time_scale,
             max_width_m=self.max_width_m,
+            plan_checker=plan_checker(context.robot, SafetyEnvelope.from_workcell(context.workcell)),
         )
 
     def make_world(self, context_without_world: BuildContext) -> World:

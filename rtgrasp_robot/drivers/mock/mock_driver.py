@@ -10,8 +10,8 @@ from numpy.typing import NDArray
 
 from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
 from rtgrasp_robot.errors import DriverError, MotionStoppedError, TrajectoryRejectedError
+from rtgrasp_robot.planning.check import PlanChecker, PlanReport
 from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory
-from rtgrasp_robot.planning.validation import check_limits
 from rtgrasp_robot.robot.model import RobotModel
 from rtgrasp_robot.sim import World
 
@@ -27,6 +27,8 @@ class MockDriver(Driver):
         q_start_rad: Initial configuration (7,) [rad].
         time_scale: 1 = real time, 0 = as fast as possible.
         max_width_m: Full opening of the gripper [m].
+        plan_checker: The checks every trajectory must pass before the arm moves; default:
+            start state, limits and self-collision (no workspace or table).
     """
 
     name = "mock"
@@ -40,9 +42,12 @@ class MockDriver(Driver):
         q_start_rad: NDArray,
         time_scale: float = 0.0,
         max_width_m: float = 0.08,
+        plan_checker: PlanChecker | None = None,
     ) -> None:
         super().__init__()
         self.robot = robot
+        self.plan_checker = plan_checker or PlanChecker(robot)
+        self.last_report: PlanReport | None = None
         self.world = world
         self.time_scale = time_scale
         self.max_width_m = max_width_m
@@ -67,10 +72,11 @@ class MockDriver(Driver):
         self._time_s += duration_s
 
     def execute(self, trajectory: JointTrajectory) -> ExecutionRecord:
-        """Check the trajectory like libfranka, then follow it sample by sample.
+        """Run the plan check (start state, limits, collisions, workspace), then follow the
+        trajectory sample by sample. The check's report is kept in :attr:`last_report`.
 
         Raises:
-            TrajectoryRejectedError: Limits or start state violated; nothing moved.
+            TrajectoryRejectedError: A check failed (the subclass says which); nothing moved.
             MotionStoppedError: :meth:`stop` was requested during the motion.
         """
         self._require_connected()
@@ -79,7 +85,8 @@ class MockDriver(Driver):
                 f"trajectory '{trajectory.name}' is sampled every {trajectory.dt_s * 1000:g} ms; "
                 f"the controller runs at 1 kHz, so resample it to dt_s={CONTROL_PERIOD_S}"
             )
-        check_limits(trajectory, self.robot.limits, self._q)
+        self.last_report = self.plan_checker.check(trajectory, self._q)
+        self.last_report.raise_for_failure()
         self._stop.clear()
         start_time = self._time_s
         n = len(trajectory.q_rad)

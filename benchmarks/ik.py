@@ -1,0 +1,128 @@
+"""IK success rate and solve time on fixed-seed targets, against frankik (analytic) in the same run.
+
+Two target sets, each solved from the home configuration (the arm's usual current state):
+
+- top-down grasps: x 0.3-0.7 m, y +-0.3 m, z 0.02-0.30 m above the table, any yaw;
+- random reachable 6-DoF poses: FK of uniform random configurations inside the joint limits
+  (minus the solver's 0.02 rad margin, so every target has an in-margin solution).
+
+A solve succeeds when FK of the returned configuration is within 0.1 mm and 1 mrad of the target
+and inside the joint limits. frankik takes the flange pose; the TCP sits 0.1034 m along the
+flange's z, turned -pi/4 about it, so ``base_T_flange = base_T_tcp @ inv(flange_T_tcp)``. Its
+joint-7 angle is searched over the full range (``FrankaKinematics.inverse`` with
+``q7_sample_interval=360`` degrees, 60 samples, ``global_solution=True``).
+
+    pip install -e ".[bench]"      # frankik, the reference
+    .venv/bin/python benchmarks/ik.py [--targets 10000] [--robot panda|fr3] [--no-reference]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+from rtgrasp_robot.config.workcell import PANDA_HOME_Q_RAD
+from rtgrasp_robot.errors import UnreachableError
+from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad, top_down_rotation
+from rtgrasp_robot.planning.ik import IkSettings, solve_ik
+from rtgrasp_robot.robot.model import load_robot
+
+POSITION_TOL_M = 1e-4
+ROTATION_TOL_RAD = 1e-3
+Q7_SPAN_DEG = 360.0
+"""frankik samples joint 7 over this span [deg]: the full range (its default, 40, solves only ~40%)."""
+Q7_SAMPLES = 60
+FLANGE_T_TCP = make_transform(
+    np.array([[math.cos(-math.pi / 4), -math.sin(-math.pi / 4), 0.0], [math.sin(-math.pi / 4), math.cos(-math.pi / 4), 0.0], [0.0, 0.0, 1.0]]),
+    [0.0, 0.0, 0.1034],
+)
+
+
+def top_down_targets(rng: np.random.Generator, n: int) -> list[np.ndarray]:
+    """Top-down TCP poses over the table (table top at z = 0)."""
+    return [
+        make_transform(top_down_rotation(rng.uniform(-math.pi, math.pi)), [rng.uniform(0.3, 0.7), rng.uniform(-0.3, 0.3), rng.uniform(0.02, 0.30)])
+        for _ in range(n)
+    ]
+
+
+def random_targets(robot, rng: np.random.Generator, n: int, margin_rad: float) -> list[np.ndarray]:
+    """FK of random in-limit configurations."""
+    low, high = robot.limits.q_min_rad + margin_rad, robot.limits.q_max_rad - margin_rad
+    return [robot.fk(rng.uniform(low, high)) for _ in range(n)]
+
+
+def accurate(robot, q: np.ndarray, target: np.ndarray) -> bool:
+    reached = robot.fk(q)
+    inside = np.all(q >= robot.limits.q_min_rad - 1e-9) and np.all(q <= robot.limits.q_max_rad + 1e-9)
+    return bool(
+        inside
+        and np.linalg.norm(reached[:3, 3] - target[:3, 3]) < POSITION_TOL_M
+        and rotation_angle_rad(reached[:3, :3], target[:3, :3]) < ROTATION_TOL_RAD
+    )
+
+
+def run_ours(robot, targets: list[np.ndarray], home: np.ndarray, settings: IkSettings) -> tuple[float, np.ndarray]:
+    ok, times = 0, []
+    for target in targets:
+        start = time.perf_counter()
+        try:
+            q = solve_ik(robot, target, home, settings=settings).q_rad
+        except UnreachableError:
+            q = None
+        times.append(time.perf_counter() - start)
+        ok += q is not None and accurate(robot, q, target)
+    return ok / len(targets), np.array(times)
+
+
+def run_frankik(robot, targets: list[np.ndarray], home: np.ndarray) -> tuple[float, np.ndarray]:
+    import frankik
+
+    kinematics = frankik.FrankaKinematics(robot.name)
+    tcp_T_flange = np.linalg.inv(FLANGE_T_TCP)
+    ok, times = 0, []
+    for target in targets:
+        flange = target @ tcp_T_flange
+        start = time.perf_counter()
+        q = kinematics.inverse(flange, q0=home, global_solution=True, q7_sample_interval=Q7_SPAN_DEG, q7_sample_size=Q7_SAMPLES)
+        times.append(time.perf_counter() - start)
+        ok += q is not None and accurate(robot, np.asarray(q), target)
+    return ok / len(targets), np.array(times)
+
+
+def describe(name: str, rate: float, times: np.ndarray) -> str:
+    ms = times * 1000
+    return (f"  {name:<9} success {rate * 100:7.3f}%  median {np.median(ms):.3f} ms  p95 {np.percentile(ms, 95):.3f} ms  "
+            f"p99 {np.percentile(ms, 99):.3f} ms  max {ms.max():.2f} ms")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--targets", type=int, default=10_000)
+    parser.add_argument("--robot", default="panda", choices=("panda", "fr3"))
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--no-reference", action="store_true", help="skip frankik")
+    args = parser.parse_args()
+    robot = load_robot(args.robot)
+    home = np.array(PANDA_HOME_Q_RAD)
+    settings = IkSettings()
+    sets = {
+        "top-down": top_down_targets(np.random.default_rng(args.seed), args.targets),
+        "random": random_targets(robot, np.random.default_rng(args.seed + 1), args.targets, settings.limit_margin_rad),
+    }
+    print(f"IK on {args.robot}, {args.targets} targets per set, seed {args.seed}; success = within {POSITION_TOL_M * 1000:g} mm and {ROTATION_TOL_RAD * 1000:g} mrad")
+    for name, targets in sets.items():
+        print(f"{name}:")
+        rate, times = run_ours(robot, targets, home, settings)
+        print(describe("ours", rate, times))
+        if not args.no_reference:
+            ref_rate, ref_times = run_frankik(robot, targets, home)
+            print(describe("frankik", ref_rate, ref_times))
+            print(f"  ours / frankik: median x{np.median(times) / np.median(ref_times):.2f}, p99 x{np.percentile(times, 99) / np.percentile(ref_times, 99):.2f}")
+
+
+if __name__ == "__main__":
+    main()
