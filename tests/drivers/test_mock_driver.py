@@ -143,3 +143,22 @@ def test_closing_on_air_ends_at_zero_width(driver, robot) -> None:
     event = driver.gripper_grasp(0.0, 20.0, epsilon_outer_m=0.08)
     assert event.width_m == 0.0
     assert event.success, "libfranka's grasp succeeds whenever the final width is within tolerance"
+
+
+def test_it_runs_the_plan_check_and_refuses_a_collision_without_moving(robot) -> None:
+    from rtgrasp_robot.config.workcell import WorkcellConfig
+    from rtgrasp_robot.errors import CollisionError
+    from rtgrasp_robot.planning.check import PlanChecker
+    from rtgrasp_robot.planning.validation import SafetyEnvelope
+
+    checker = PlanChecker(robot, SafetyEnvelope.from_workcell(WorkcellConfig()))
+    below = solve_ik(robot, make_transform(top_down_rotation(0.0), [0.5, 0.0, -0.02]), HOME).q_rad
+    with MockDriver(robot, None, q_start_rad=HOME, plan_checker=checker) as driver:
+        with pytest.raises(CollisionError) as info:
+            driver.execute(plan_joint_motion(HOME, below, robot.limits.scaled(0.5), name="dive"))
+        np.testing.assert_allclose(driver.q_rad, HOME)
+        report = driver.last_report
+    assert info.value.second == "table"
+    assert [r.name for r in report.results] == ["start", "limits", "collision", "workspace"]
+    assert [r.status for r in report.results] == ["passed", "passed", "failed", "failed"]
+    assert not report.ok and report["collision"].error is info.value

@@ -57,3 +57,101 @@ def test_a_target_out_of_reach_is_a_typed_error(panda) -> None:
     assert info.value.why == "out_of_reach"
     assert info.value.target == "pregrasp"
     assert info.value.position_error_m > 0.3
+
+
+# ---------------------------------------------------------------- both robots, properties, typed errors
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from rtgrasp_robot.planning.collision import CollisionChecker, TableBox  # noqa: E402
+from rtgrasp_robot.robot.model import RobotModel  # noqa: E402
+
+unit7 = st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7)
+
+
+def assert_reaches(robot, q: np.ndarray, target: np.ndarray) -> None:
+    reached = robot.fk(q)
+    assert np.linalg.norm(reached[:3, 3] - target[:3, 3]) < 1e-4
+    assert rotation_angle_rad(reached[:3, :3], target[:3, :3]) < 1e-3
+    assert np.all(q >= robot.limits.q_min_rad + 0.02 - 1e-12) and np.all(q <= robot.limits.q_max_rad - 0.02 + 1e-12)
+
+
+@pytest.mark.parametrize("name", ["panda", "fr3"])
+def test_fk_ik_round_trip_property(name: str) -> None:
+    robot = load_robot(name)
+    # Configurations 0.05 rad inside the limits: the solver keeps a 0.02 rad margin, and a
+    # target whose only solutions lie on that margin's boundary needs no more than it.
+    low, high = robot.limits.q_min_rad + 0.05, robot.limits.q_max_rad - 0.05
+
+    @settings(max_examples=60, deadline=None, derandomize=True)
+    @given(unit7)
+    def round_trip(fractions) -> None:
+        target = robot.fk(low + np.array(fractions) * (high - low))
+        assert_reaches(robot, solve_ik(robot, target, HOME).q_rad, target)
+
+    round_trip()
+
+
+@pytest.mark.parametrize("name", ["panda", "fr3"])
+def test_top_down_round_trip_property(name: str) -> None:
+    robot = load_robot(name)
+
+    @settings(max_examples=60, deadline=None, derandomize=True)
+    @given(st.floats(0.3, 0.7), st.floats(-0.3, 0.3), st.floats(0.02, 0.3), st.floats(-math.pi, math.pi))
+    def round_trip(x, y, z, yaw) -> None:
+        target = make_transform(top_down_rotation(yaw), [x, y, z])
+        assert_reaches(robot, solve_ik(robot, target, HOME).q_rad, target)
+
+    round_trip()
+
+
+@pytest.mark.parametrize("name", ["panda", "fr3"])
+@pytest.mark.parametrize("side", [-1, 1])
+def test_a_joint_7_target_near_its_limit_is_solved_inside_the_margin(name: str, side: int) -> None:
+    robot = load_robot(name)
+    q = HOME.copy()
+    q[6] = (robot.limits.q_max_rad[6] if side > 0 else robot.limits.q_min_rad[6]) - side * 0.03
+    target = robot.fk(q)
+    solution = solve_ik(robot, target, HOME)
+    assert_reaches(robot, solution.q_rad, target)
+
+
+@pytest.mark.parametrize("yaw", [math.pi, -math.pi])
+def test_a_yaw_of_plus_or_minus_pi_is_the_same_pose(panda, yaw: float) -> None:
+    target = make_transform(top_down_rotation(yaw), [0.5, -0.1, 0.1])
+    q = solve_ik(panda, target, HOME).q_rad
+    assert_reaches(panda, q, make_transform(top_down_rotation(-yaw), [0.5, -0.1, 0.1]))
+
+
+def test_the_current_configuration_is_the_first_seed(panda) -> None:
+    near = HOME + 0.05
+    solution = solve_ik(panda, panda.fk(near), HOME)
+    assert solution.seed_index == 0
+    # seven joints for six constraints: it may slide along the null space, but stays near
+    assert np.linalg.norm(solution.q_rad - HOME) <= np.linalg.norm(near - HOME) + 0.01
+
+
+def test_a_target_blocked_by_the_joint_limits_says_so() -> None:
+    limits = load_robot("panda").limits
+    from dataclasses import replace
+
+    narrow = replace(limits, q_min_rad=np.r_[-0.1, limits.q_min_rad[1:]], q_max_rad=np.r_[0.1, limits.q_max_rad[1:]])
+    robot = RobotModel("panda", limits=narrow)
+    with pytest.raises(UnreachableError) as info:
+        solve_ik(robot, make_transform(top_down_rotation(0.0), [0.0, 0.5, 0.2]), HOME, target_name="grasp")
+    assert info.value.why == "joint_limits"
+
+
+def test_a_target_whose_solutions_all_collide_says_so(panda) -> None:
+    checker = CollisionChecker(panda, TableBox(top_z_m=0.0, center_xy_m=(0.5, 0.0), size_xy_m=(1.6, 1.6)))
+    with pytest.raises(UnreachableError) as info:
+        solve_ik(panda, make_transform(top_down_rotation(0.0), [0.5, 0.0, -0.02]), HOME, collisions=checker)
+    assert info.value.why == "collision"
+
+
+def test_a_malformed_target_is_a_value_error(panda) -> None:
+    with pytest.raises(ValueError, match="4x4"):
+        solve_ik(panda, np.eye(3), HOME)
+    with pytest.raises(ValueError, match="finite"):
+        solve_ik(panda, np.full((4, 4), np.nan), HOME)

@@ -65,3 +65,79 @@ def test_a_grasp_outside_the_workspace_box_is_refused(panda) -> None:
     narrow = SafetyEnvelope(x_m=(0.15, 0.45), y_m=(-0.5, 0.5), z_m=(0.0, 0.8), table_z_m=0.0, table_clearance_m=0.005)
     with pytest.raises(WorkspaceError):
         plan_pick(panda, target_at(0.6, 0.0, 0.05, 0.0), HOME, HOME, narrow, PickSettings())
+
+
+# ---------------------------------------------------------------- straight, limit-exact, collision-free
+
+
+@pytest.fixture(scope="module", params=["panda", "fr3"])
+def robot(request):
+    return load_robot(request.param)
+
+
+def random_grasps(seed: int, count: int) -> list[GraspTarget]:
+    rng = np.random.default_rng(seed)
+    return [
+        target_at(rng.uniform(0.3, 0.7), rng.uniform(-0.3, 0.3), rng.uniform(0.012, 0.25), rng.uniform(-math.pi, math.pi))
+        for _ in range(count)
+    ]
+
+
+def test_random_grasps_are_straight_within_the_scaled_limits_and_collision_free(robot) -> None:
+    from rtgrasp_robot.planning.cartesian import path_deviation
+    from rtgrasp_robot.planning.collision import CollisionChecker
+
+    settings = PickSettings(speed_scale=0.5)
+    scaled = robot.limits.scaled(settings.speed_scale)
+    audit = CollisionChecker(robot, ENVELOPE.table, table_margin_m=0.0)
+    for target in random_grasps(7, 20):
+        plan = plan_pick(robot, target, HOME, HOME, ENVELOPE, settings)
+        previous = HOME
+        for trajectory in plan.trajectories:
+            np.testing.assert_array_equal(trajectory.start_rad, previous)  # exactly the current state
+            check_limits(trajectory, scaled, previous, start_tolerance_rad=0.0)
+            assert not trajectory.dq_rad_s[-1].any() and not trajectory.ddq_rad_s2[-1].any()  # ends at rest
+            audit.check_trajectory(trajectory, period_s=0.001)  # every 1 kHz sample
+            previous = trajectory.goal_rad
+        assert set(plan.paths) == {"pregrasp->grasp", "grasp->lift"}
+        for name, path in plan.paths.items():
+            trajectory = next(t for t in plan.trajectories if t.name == name)
+            position_m, rotation_rad, _ = path_deviation(robot, trajectory, path, period_s=0.001)
+            assert position_m < 0.005 and rotation_rad < math.radians(1.0)
+            start, goal = robot.fk(trajectory.start_rad), robot.fk(trajectory.goal_rad)
+            np.testing.assert_allclose(goal[:2, 3], start[:2, 3], atol=2e-4)  # vertical
+        assert [r.ok for r in plan.reports] == [True] * 4
+
+
+def test_a_grasp_below_the_table_is_refused_naming_the_pair_and_the_time(robot) -> None:
+    from rtgrasp_robot.errors import CollisionError
+
+    with pytest.raises(CollisionError) as info:
+        plan_pick(robot, target_at(0.5, 0.0, -0.02, 0.3), HOME, HOME, ENVELOPE, PickSettings())
+    err = info.value
+    assert err.trajectory == "pregrasp->grasp"
+    assert err.first.endswith("finger") and err.second == "table"
+    assert err.time_s > 0
+
+
+@pytest.mark.parametrize("yaw", [math.pi, -math.pi, math.pi - 1e-9, -math.pi + 1e-9])
+def test_a_yaw_at_plus_or_minus_pi_plans_the_same_grasp(robot, yaw: float) -> None:
+    plan = plan_pick(robot, target_at(0.5, 0.1, 0.05, yaw), HOME, HOME, ENVELOPE, PickSettings())
+    reference = plan_pick(robot, target_at(0.5, 0.1, 0.05, math.pi), HOME, HOME, ENVELOPE, PickSettings())
+    np.testing.assert_allclose(robot.fk(plan.waypoints_q_rad["grasp"]), robot.fk(reference.waypoints_q_rad["grasp"]), atol=1e-3)
+    np.testing.assert_allclose(plan.waypoints_q_rad["grasp"], reference.waypoints_q_rad["grasp"], atol=1e-3)
+
+
+def test_joint_7_is_kept_away_from_its_limits_through_the_symmetric_yaw(robot) -> None:
+    from rtgrasp_robot.planning.pick import WRIST_MARGIN_RAD
+
+    low, high = robot.limits.q_min_rad[6], robot.limits.q_max_rad[6]
+    rng = np.random.default_rng(11)
+    for _ in range(12):
+        yaw = rng.uniform(-math.pi, math.pi)
+        plan = plan_pick(robot, target_at(0.5, rng.uniform(-0.2, 0.2), 0.05, yaw), HOME, HOME, ENVELOPE, PickSettings())
+        for name in ("pregrasp", "grasp", "lift"):
+            q7 = plan.waypoints_q_rad[name][6]
+            assert low + WRIST_MARGIN_RAD - 0.05 < q7 < high - WRIST_MARGIN_RAD + 0.05, (yaw, name, q7)
+        q7s = [plan.waypoints_q_rad[k][6] for k in ("pregrasp", "grasp", "lift")]
+        assert max(q7s) - min(q7s) < 0.3  # no wrist flip
