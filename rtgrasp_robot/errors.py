@@ -180,7 +180,8 @@ class UnreachableError(PlanningError):
 
     Attributes:
         target: Name of the target, e.g. ``"pregrasp"``.
-        why: ``"out_of_reach"``, ``"joint_limits"``, ``"collision"`` or ``"workspace"``.
+        why: ``"out_of_reach"``, ``"joint_limits"``, ``"collision"``, or ``"discontinuity"``
+            (a straight path's joints would jump between two waypoints, e.g. a wrist flip).
         position_error_m: Best residual position error reached [m].
         rotation_error_rad: Best residual rotation error reached [rad].
     """

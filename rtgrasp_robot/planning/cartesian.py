@@ -22,19 +22,22 @@ a straight TCP line cannot be handed to it as such. Instead:
    limits. The sampled trajectory is then checked with
    :func:`~rtgrasp_robot.planning.validation.check_limits`; if rounding makes it fail, the bounds
    shrink by 10 % and it is planned again.
-4. **Check.** Every sample is mapped through FK, and the TCP's distance from the segment and its
-   rotation from the segment's orientation must stay below 5 mm and 1 deg.
+4. **Check.** Every 10 ms sample is mapped through FK, and the TCP's distance from the segment
+   and its rotation from the segment's orientation must stay below 5 mm and 1 deg. Where the
+   joint path bends sharply (the arm folded close to its base) and the fit strays more than
+   0.5 mm, the path is built again with denser waypoints and a higher degree.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.errors import PathDeviationError, TrajectoryGenerationError, TrajectoryLimitError, UnreachableError
+from rtgrasp_robot.planning.collision import sample_indices
 from rtgrasp_robot.planning.ik import IkSettings, solve_ik
 from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory
 from rtgrasp_robot.planning.validation import check_limits
@@ -53,6 +56,9 @@ class StraightSettings:
         position_tolerance_m: Largest TCP distance from the segment [m].
         rotation_tolerance_rad: Largest TCP rotation from the segment's orientation [rad].
         waypoint_tolerance_m: IK tolerance of each waypoint [m].
+        fit_tolerance_m: A path whose TCP strays further than this from the line is built again
+            with half the waypoint spacing and a polynomial 4 degrees higher [m].
+        refinements: How many times a path may be built again [-].
     """
 
     waypoint_spacing_m: float = 0.01
@@ -61,6 +67,8 @@ class StraightSettings:
     position_tolerance_m: float = 0.005
     rotation_tolerance_rad: float = math.radians(1.0)
     waypoint_tolerance_m: float = 1e-6
+    fit_tolerance_m: float = 0.0005
+    refinements: int = 2
 
 
 @dataclass(frozen=True)
@@ -214,7 +222,8 @@ def _sample(path: StraightPath, v: float, a: float, j: float, dt_s: float) -> Jo
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
         raise TrajectoryGenerationError(f"Ruckig could not plan '{path.name}': {result}")
     steps = int(np.ceil(profile.duration / dt_s - 1e-9))
-    states = np.array([profile.at_time(min(k * dt_s, profile.duration)) for k in range(steps + 1)])[:, :, 0]
+    at_time = profile.at_time
+    states = np.array([at_time(k * dt_s) for k in range(steps)] + [at_time(profile.duration)])[:, :, 0]
     s, sd, sdd = np.clip(states[:, 0], 0.0, 1.0), states[:, 1], states[:, 2]
     d1 = path.q_at(s, 1)
     q = path.q_at(s)
@@ -232,8 +241,6 @@ def path_deviation(robot: RobotModel, trajectory: JointTrajectory, path: Straigh
         ``(position error [m], rotation error [rad], time of the worst sample [s])``, over
         samples ``period_s`` apart and the last one.
     """
-    from rtgrasp_robot.planning.collision import sample_indices
-
     pin = _pinocchio()
     a, b = path.base_T_start[:3, 3], path.base_T_goal[:3, 3]
     axis = b - a
@@ -274,9 +281,15 @@ def plan_straight_motion(
         PathDeviationError: The TCP strays more than the tolerances from the segment.
     """
     cfg = settings or StraightSettings()
-    path = straight_path(robot, base_T_goal, q_start_rad, name=name, settings=cfg)
-    trajectory = time_straight_path(path, limits)
-    position, rotation, t = path_deviation(robot, trajectory, path)
+    for refinement in range(cfg.refinements + 1):
+        finer = replace(
+            cfg, waypoint_spacing_m=cfg.waypoint_spacing_m / 2**refinement, polynomial_degree=cfg.polynomial_degree + 4 * refinement
+        )
+        path = straight_path(robot, base_T_goal, q_start_rad, name=name, settings=finer)
+        trajectory = time_straight_path(path, limits)
+        position, rotation, t = path_deviation(robot, trajectory, path)
+        if position <= cfg.fit_tolerance_m and rotation <= cfg.rotation_tolerance_rad / 4:
+            break
     if position > cfg.position_tolerance_m or rotation > cfg.rotation_tolerance_rad:
         raise PathDeviationError(name, position, rotation, t)
     return trajectory, path

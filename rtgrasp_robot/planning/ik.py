@@ -1,16 +1,20 @@
 """Inverse kinematics on the TCP frame: damped least squares with joint limits and seeds.
 
 Each seed runs a Levenberg-Marquardt-damped least-squares iteration on the SE(3) log error,
-with every step projected back inside the joint limits minus a margin. A seed that stalls (its
+with every step projected back inside the joint limits minus a margin; joints already pressed
+against a limit are taken out of the step (active set), so the others do the work. A seed that stalls (its
 error stops shrinking) is abandoned early, which is what keeps the slow tail short: the failures
 of plain DLS are local minima against a joint limit, and a fresh seed escapes them faster than
 more iterations do.
 
 Seeds are tried in order: the caller's (usually the current configuration), then the caller's
-extra seeds, then random in-limit configurations from a fixed generator. When the caller's seed
-converges its solution is taken (it is the one reached continuously from where the arm is);
-otherwise the converged solution closest to the caller's seed wins. Solutions that collide, when
-a :class:`~rtgrasp_robot.planning.collision.CollisionChecker` is given, are not valid.
+extra seeds, then random ones from a fixed generator, alternately the caller's seed plus
+Gaussian noise (solutions near it) and uniform in the limits (escapes). When the caller's seed
+converges its solution is taken: it is the one reached continuously from where the arm is, and
+the nearest in practice. Otherwise seeds are tried until ``max_solutions`` have converged
+(default 1, for a bounded solve time) and the one closest to the caller's seed wins. Solutions
+that collide, when a :class:`~rtgrasp_robot.planning.collision.CollisionChecker` is given, are
+not valid.
 """
 
 from __future__ import annotations
@@ -185,6 +189,12 @@ def _descend(robot: RobotModel, target, seed: NDArray, low: NDArray, high: NDArr
         elif iteration - best_at > cfg.stall_iterations:
             break
         jac = pin.getFrameJacobian(model, data, frame, local)
-        dq = jac.T @ np.linalg.solve(jac @ jac.T + (cfg.damping * norm + 1e-9) * eye, error)
+        damping = (cfg.damping * norm + 1e-9) * eye
+        dq = jac.T @ np.linalg.solve(jac @ jac.T + damping, error)
+        blocked = ((q <= low) & (dq < 0)) | ((q >= high) & (dq > 0))
+        if blocked.any():
+            # Joints pressed against a limit cannot help: solve with the others only.
+            jac = jac * ~blocked
+            dq = jac.T @ np.linalg.solve(jac @ jac.T + damping, error)
         q = np.minimum(np.maximum(q + dq, low), high)
     return None, math.sqrt(pos2), math.sqrt(rot2)

@@ -97,11 +97,10 @@ def plan_joint_motion(
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
         raise TrajectoryGenerationError(f"Ruckig could not plan '{name}': {result}")
     steps = int(np.ceil(trajectory.duration / dt_s - 1e-9))
-    q = np.empty((steps + 1, dof))
-    dq = np.empty_like(q)
-    ddq = np.empty_like(q)
-    for k in range(steps + 1):
-        q[k], dq[k], ddq[k] = trajectory.at_time(min(k * dt_s, trajectory.duration))
+    at_time = trajectory.at_time
+    states = np.array([at_time(k * dt_s) for k in range(steps)] + [at_time(trajectory.duration)])
+    q, dq, ddq = states[:, 0].copy(), states[:, 1].copy(), states[:, 2].copy()
+    q[0] = np.asarray(q_start_rad, dtype=float)
     q[-1], dq[-1], ddq[-1] = np.asarray(q_goal_rad, dtype=float), 0.0, 0.0
     return JointTrajectory(name=name, dt_s=dt_s, q_rad=q, dq_rad_s=dq, ddq_rad_s2=ddq)
 

@@ -16,13 +16,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.errors import TrajectoryLimitError, TrajectoryStartError, WorkspaceError
+from rtgrasp_robot.planning.collision import TableBox, sample_indices
 from rtgrasp_robot.planning.trajectory import JointTrajectory
 from rtgrasp_robot.robot.limits import JointLimits
 from rtgrasp_robot.robot.model import RobotModel, _pinocchio
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.workcell import WorkcellConfig
-    from rtgrasp_robot.planning.collision import TableBox
 
 LIMIT_RTOL = 1e-6
 START_TOLERANCE_RAD = 1e-3
@@ -140,8 +140,6 @@ class SafetyEnvelope:
     @property
     def table(self) -> TableBox:
         """The table as a collision box."""
-        from rtgrasp_robot.planning.collision import TableBox
-
         return TableBox(top_z_m=self.table_z_m, center_xy_m=self.table_center_xy_m, size_xy_m=self.table_size_xy_m)
 
 
@@ -154,8 +152,6 @@ def check_workspace(trajectory: JointTrajectory, robot: RobotModel, envelope: Sa
     Raises:
         WorkspaceError: The first frame and time that violates the envelope.
     """
-    from rtgrasp_robot.planning.collision import sample_indices
-
     indices = sample_indices(len(trajectory.q_rad), trajectory.dt_s, WORKSPACE_CHECK_PERIOD_S)
     pin = _pinocchio()
     floor = envelope.table_z_m + envelope.table_clearance_m

@@ -31,7 +31,6 @@ FINGER_OPEN_M = 0.04
 """Each finger's travel when open [m]; the collision model holds the fingers there."""
 NEAR_TABLE_LINKS = ("link5", "link6", "link7", "hand", "leftfinger", "rightfinger", "hand_tcp")
 PANDA_DESCRIPTION_PARTS = ("cmeel.prefix", "share", "example-robot-data", "robots", "panda_description")
-ARM_FRAMES_NEAR_TABLE = tuple(f"panda_{link}" for link in NEAR_TABLE_LINKS)
 
 
 def _pinocchio():

@@ -24,6 +24,7 @@ from rtgrasp_robot.errors import (
     CaptureError,
     DriverError,
     NoDepthError,
+    PlanningError,
     PredictionError,
     TrajectoryRejectedError,
     UnreachableError,
@@ -264,7 +265,7 @@ class TrialRunner:
                 plan = plan_pick(cell.robot, target, cell.driver.q_rad, np.array(cfg.robot.home_q_rad), cell.envelope, cell.pick_settings)
             except UnreachableError as err:
                 return O.TrialOutcome(O.FAILURE, O.UNREACHABLE, str(err), prediction=predicted)
-            except TrajectoryRejectedError as err:
+            except (TrajectoryRejectedError, PlanningError) as err:
                 return O.TrialOutcome(O.FAILURE, O.PLAN_REJECTED, str(err), prediction=predicted)
         grasp_p = plan.base_T_grasp[:3, 3]
         grasp_base = {"x_m": float(grasp_p[0]), "y_m": float(grasp_p[1]), "z_m": float(grasp_p[2]), "yaw_rad": plan.yaw_rad}

@@ -84,7 +84,7 @@ def test_fk_ik_round_trip_property(name: str) -> None:
     # target whose only solutions lie on that margin's boundary needs no more than it.
     low, high = robot.limits.q_min_rad + 0.05, robot.limits.q_max_rad - 0.05
 
-    @settings(max_examples=60, deadline=None, derandomize=True)
+    @settings(max_examples=60, deadline=None, derandomize=True, database=None)
     @given(unit7)
     def round_trip(fractions) -> None:
         target = robot.fk(low + np.array(fractions) * (high - low))
@@ -97,7 +97,7 @@ def test_fk_ik_round_trip_property(name: str) -> None:
 def test_top_down_round_trip_property(name: str) -> None:
     robot = load_robot(name)
 
-    @settings(max_examples=60, deadline=None, derandomize=True)
+    @settings(max_examples=60, deadline=None, derandomize=True, database=None)
     @given(st.floats(0.3, 0.7), st.floats(-0.3, 0.3), st.floats(0.02, 0.3), st.floats(-math.pi, math.pi))
     def round_trip(x, y, z, yaw) -> None:
         target = make_transform(top_down_rotation(yaw), [x, y, z])
