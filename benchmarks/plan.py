@@ -86,7 +86,7 @@ def main() -> None:
     targets = [grasp(rng, args.z_min) for _ in range(args.plans)]
     plan_pick(robot, targets[0], home, home, envelope, settings)  # warm the caches
 
-    times, outcomes, problems = [], Counter(), Counter()
+    times, outcomes, problems, examples = [], Counter(), Counter(), []
     worst_deviation_m = 0.0
     for target in tqdm(targets, desc="plans", unit="plan"):
         start = time.perf_counter()
@@ -95,6 +95,9 @@ def main() -> None:
         except PlanningError as err:
             times.append(time.perf_counter() - start)
             outcomes[type(err).__name__ + (f"({err.why})" if hasattr(err, "why") else "")] += 1
+            if len(examples) < 5:
+                p = target.base_T_grasp[:3, 3]
+                examples.append(f"({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, yaw {target.yaw_rad:+.2f} rad: {err}")
             continue
         times.append(time.perf_counter() - start)
         outcomes["planned"] += 1
@@ -107,6 +110,8 @@ def main() -> None:
     ms = np.array(times) * 1000
     print(f"pick plans on {args.robot}: {args.plans} grasps, seed {args.seed}, TCP {args.z_min:g}-0.30 m above the table, speed scale {settings.speed_scale}")
     print(f"  outcomes: {dict(outcomes)}")
+    for example in examples:
+        print(f"    refused {example}")
     print(f"  plan time: median {np.median(ms):.2f} ms, p95 {np.percentile(ms, 95):.2f} ms, p99 {np.percentile(ms, 99):.2f} ms, max {ms.max():.1f} ms")
     if not args.no_audit:
         print(f"  audit of {outcomes['planned']} plans at {args.audit_period_ms:g} ms: {sum(problems.values())} problems {dict(problems)}; "
