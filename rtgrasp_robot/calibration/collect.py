@@ -68,13 +68,12 @@ def move_to(cell: Workcell, q_goal_rad: NDArray, name: str) -> None:
     Raises:
         PlanningError: The motion could not be planned or failed a check; the robot did not move.
     """
+    from rtgrasp_robot.planning.check import plan_checker
     from rtgrasp_robot.planning.trajectory import plan_joint_motion
-    from rtgrasp_robot.planning.validation import check_limits, check_workspace
 
     q = cell.driver.q_rad
     trajectory = plan_joint_motion(q, q_goal_rad, cell.robot.limits.scaled(cell.config.motion.speed_scale), name=name)
-    check_limits(trajectory, cell.robot.limits, q)
-    check_workspace(trajectory, cell.robot, cell.envelope)
+    plan_checker(cell.robot, cell.envelope).check(trajectory, q).raise_for_failure()
     cell.driver.execute(trajectory)
 
 

@@ -20,12 +20,16 @@ from numpy.typing import NDArray
 from rtgrasp_robot.calibration.board import BoardConfig, project_points
 from rtgrasp_robot.errors import CalibrationError, DegeneratePoseSetError, UnreachableError
 from rtgrasp_robot.geometry.transforms import invert, make_transform
+from rtgrasp_robot.robot.limits import JointLimits
 
 MIN_POSES = 15
 MIN_ROTATION_SPAN_DEG = 10.0
 MIN_AXIS_SPREAD = 0.05
 GOLDEN_ANGLE_RAD = math.pi * (3.0 - math.sqrt(5.0))
 IMAGE_MARGIN_PX = 25.0
+POSE_TABLE_MARGIN_M = 0.03
+"""Clearance every collision body of the arm keeps from the table at a calibration pose [m], so
+that the joint motions between poses and home stay clear of it too."""
 
 
 def rotation_about(axis: NDArray, angle_rad: float) -> NDArray[np.float64]:
@@ -118,6 +122,7 @@ def generate_pose_set(
     distance_m: tuple[float, float] = (0.45, 0.75),
     tilt_deg: tuple[float, float] = (15.0, 35.0),
     max_candidates: int = 300,
+    limits: JointLimits | None = None,
 ) -> list[CalibrationPose]:
     """Generate ``count`` reachable poses that show the board and vary rotation well.
 
@@ -135,6 +140,9 @@ def generate_pose_set(
         distance_m: Range of camera-to-board distances [m].
         tilt_deg: Range of board tilts away from facing the camera [deg].
         max_candidates: Views tried before giving up.
+        limits: The limits motions will be planned with (default: the robot's); every pose must
+            be reachable from ``q_seed_rad`` by a motion that passes the plan check, so that the
+            collection can always go by way of home.
 
     Returns:
         The poses, ordered to keep joint motions short.
@@ -143,7 +151,10 @@ def generate_pose_set(
         ValueError: ``count`` below :data:`MIN_POSES` or an unknown mount.
         CalibrationError: Fewer than ``count`` candidate views were reachable.
     """
+    from rtgrasp_robot.planning.check import plan_checker
+    from rtgrasp_robot.planning.collision import CollisionChecker
     from rtgrasp_robot.planning.ik import solve_ik
+    from rtgrasp_robot.planning.trajectory import plan_joint_motion
 
     if count < MIN_POSES:
         raise ValueError(f"the pose set needs at least {MIN_POSES} poses, got {count}")
@@ -156,7 +167,8 @@ def generate_pose_set(
     floor = envelope.table_z_m + envelope.table_clearance_m
     poses: list[CalibrationPose] = []
     q_prev = np.asarray(q_seed_rad, dtype=float)
-    skipped = {"outside the workspace": 0, "unreachable": 0, "board leaves the image": 0, "too low": 0}
+    skipped = {"outside the workspace": 0, "unreachable": 0, "board leaves the image": 0, "too low": 0, "close to the table or itself": 0, "no clear path from home": 0}
+    collisions = CollisionChecker(robot, envelope.table, table_margin_m=POSE_TABLE_MARGIN_M)
     for index in range(max_candidates):
         if len(poses) == count:
             break
@@ -190,6 +202,13 @@ def generate_pose_set(
         solution = found
         if min(pos[2] for pos in robot.frame_positions(solution.q_rad).values()) < floor:
             skipped["too low"] += 1
+            continue
+        if collisions.contact(solution.q_rad) is not None:
+            skipped["close to the table or itself"] += 1
+            continue
+        from_home = plan_joint_motion(np.asarray(q_seed_rad, dtype=float), solution.q_rad, limits or robot.limits, name=f"home to calibration view {index}")
+        if not plan_checker(robot, envelope).check(from_home).ok:
+            skipped["no clear path from home"] += 1
             continue
         poses.append(CalibrationPose(base_T_tcp, solution.q_rad, camera_T_board))
         q_prev = solution.q_rad

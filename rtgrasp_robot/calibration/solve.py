@@ -20,7 +20,7 @@ view, where the board-centre residual mixes in each view's PnP depth error).
 
 Outliers are removed one at a time before the refinement: while the worst sample of the linear
 solution with the smallest median reprojection residual stands out from the others (by five
-median absolute deviations, three times the median and 1.5 px of corner reprojection), it is
+median absolute deviations, three times the median and 2.5 px of corner reprojection), it is
 rejected with its numbers, and everything is solved again, up to 30 % of the samples.
 """
 
@@ -43,7 +43,7 @@ ROBOT_WORLD_METHODS = ("li", "shah")
 REFINED = "refined"
 MIN_SAMPLES = 10
 WARN_RESIDUAL_MM = 5.0
-OUTLIER_FLOOR_PX = 1.5
+OUTLIER_FLOOR_PX = 2.5
 OUTLIER_MADS = 5.0
 MAX_REJECTED_FRACTION = 0.3
 

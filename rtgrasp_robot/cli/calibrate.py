@@ -198,7 +198,7 @@ def handle_collect(args: argparse.Namespace) -> int:
             poses = generate_pose_set(
                 cell.robot, mount=he.mount, count=args.poses or he.poses, fixed_T=fixed, mount_T=he.tcp_T_mounted(), board=board,
                 camera_matrix=K, image_size_px=(intrinsics.width_px, intrinsics.height_px), envelope=cell.envelope, q_seed_rad=home,
-                distance_m=he.distance_m, tilt_deg=he.tilt_deg,
+                distance_m=he.distance_m, tilt_deg=he.tilt_deg, limits=cell.robot.limits.scaled(config.motion.speed_scale),
             )
             if not cell.driver.simulated:
                 from rtgrasp_robot.trials.operator import Operator

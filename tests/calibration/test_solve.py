@@ -56,7 +56,7 @@ def test_one_corrupted_sample_is_rejected_with_its_reason(robot, pose_set, hande
     moved = bad.base_T_tcp @ make_transform(rotation_about([1, 1, 0], math.radians(3.0)), [0.02, -0.01, 0.0])
     samples[7] = dataclasses.replace(bad, base_T_tcp=moved)
     result = solve_hand_eye(samples, handeye.board, truth.intrinsics.matrix, np.zeros(5))
-    assert [i for i, _ in result.rejected] == [7]
+    assert [i for i, _ in result.rejected] == [7], [r for _, r in result.rejected[1:]]
     assert "disagree with the other samples" in result.rejected[0][1] and "mm" in result.rejected[0][1]
     t_mm, r_deg = errors(result.best.result_T, truth.base_T_camera)
     assert t_mm < 2.0 and r_deg < 0.2
