@@ -298,6 +298,37 @@ class MotionStoppedError(DriverError):
         super().__init__(f"motion stopped at t={time_s:.3f} s")
 
 
+class BridgeError(DriverError):
+    """The franka bridge refused or failed a command.
+
+    Attributes:
+        code: The protocol's error code, e.g. ``"BUSY"`` or ``"ROBOT_ERROR"``.
+        detail: The bridge's message.
+    """
+
+    def __init__(self, code: str, detail: str) -> None:
+        self.code = code
+        self.detail = detail
+        super().__init__(f"bridge error {code}: {detail}")
+
+
+class BridgeConnectionError(DriverError):
+    """The franka bridge did not answer: it is down, unreachable, or refused our keys.
+
+    Attributes:
+        endpoint: The command endpoint, e.g. ``"tcp://10.0.0.2:5555"``.
+        reason: What happened.
+    """
+
+    def __init__(self, endpoint: str, reason: str) -> None:
+        self.endpoint = endpoint
+        self.reason = reason
+        super().__init__(
+            f"lost the franka bridge at {endpoint}: {reason}; check that the bridge runs "
+            "(python -m franka_bridge --robot-ip ...), the address and the CurveZMQ keys, then connect again"
+        )
+
+
 # --------------------------------------------------------------------------- sessions
 
 

@@ -1,0 +1,281 @@
+"""The robot SDK behind the bridge: one abstract base, one implementation per SDK.
+
+Only :class:`PylibfrankaBackend` exists (FR3 and newer systems, libfranka >= 0.18, robot server
+version 10). A Panda with system 4.x needs libfranka 0.9.x (server version 5), which pylibfranka
+does not speak; see the compatibility matrix in ``drivers/README.md``.
+"""
+
+from __future__ import annotations
+
+import abc
+import multiprocessing
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+COMPATIBILITY = (
+    "libfranka compatibility: Panda (FER, system 4.x) needs libfranka 0.9.x (robot server version 5, "
+    "e.g. the panda-python wheel); Franka Research 3 needs libfranka >= 0.18 (robot server version 10, pylibfranka)"
+)
+
+
+class BackendError(Exception):
+    """The SDK refused or failed a command; the message is the SDK's."""
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One robot state.
+
+    Attributes:
+        time_s: Robot clock [s].
+        q_rad: Measured joint positions (7,) [rad].
+        dq_rad_s: Measured joint velocities (7,) [rad/s].
+        base_T_tcp: TCP pose in the base frame, 4x4 column-major as 16 floats (libfranka O_T_EE).
+        mode: Robot mode (``"Idle"``, ``"Move"``, ``"Reflex"``, ...).
+    """
+
+    time_s: float
+    q_rad: NDArray[np.float64]
+    dq_rad_s: NDArray[np.float64]
+    base_T_tcp: tuple[float, ...]
+    mode: str
+
+
+class ControlSession(abc.ABC):
+    """An active 1 kHz joint-position control loop."""
+
+    @abc.abstractmethod
+    def read(self) -> tuple[Sample, float]:
+        """Block until the next robot state; returns it and the time since the previous one [s]."""
+
+    @abc.abstractmethod
+    def write(self, q_rad: NDArray[np.float64], finished: bool) -> None:
+        """Command joint positions (7,) [rad]; ``finished`` ends the motion after this cycle."""
+
+
+class Backend(abc.ABC):
+    """A Franka arm and gripper through one SDK."""
+
+    @abc.abstractmethod
+    def connect(self) -> None:
+        """Connect to the robot and gripper; checks the server versions.
+
+        Raises:
+            BackendError: Unreachable, or an incompatible server version (with the matrix).
+        """
+
+    @abc.abstractmethod
+    def read_once(self) -> Sample:
+        """The current state while no motion runs."""
+
+    @abc.abstractmethod
+    def start_joint_position_control(self) -> ControlSession:
+        """Start a joint-position motion."""
+
+    def close(self) -> None:
+        """Release the SDK's resources."""
+
+    @abc.abstractmethod
+    def recover(self) -> None:
+        """Clear a reflex (libfranka automatic error recovery)."""
+
+    @abc.abstractmethod
+    def gripper_width_m(self) -> float:
+        """The measured finger width [m]."""
+
+    @abc.abstractmethod
+    def gripper_homing(self) -> tuple[bool, float]:
+        """Calibrate the fingers; returns (success, settled width [m])."""
+
+    @abc.abstractmethod
+    def gripper_move(self, width_m: float, speed_m_s: float) -> tuple[bool, float]:
+        """Move the fingers to ``width_m`` [m]; returns (success, settled width [m])."""
+
+    @abc.abstractmethod
+    def gripper_grasp(self, width_m: float, speed_m_s: float, force_n: float, epsilon_inner_m: float, epsilon_outer_m: float) -> tuple[bool, float]:
+        """Grasp; success when the final width is within the tolerances (libfranka's semantics), and the width [m]."""
+
+    @property
+    @abc.abstractmethod
+    def versions(self) -> dict[str, object]:
+        """SDK and server versions, for the handshake."""
+
+
+GRIPPER_SETTLE_PERIOD_S = 0.01
+GRIPPER_SETTLE_TOLERANCE_M = 1e-4
+GRIPPER_SETTLE_TIMEOUT_S = 2.0
+
+
+def _settled_width(gripper) -> float:
+    """Read the width until it stops changing: a returned command may report a stale width."""
+    previous = gripper.read_once().width
+    still = 0
+    deadline = time.monotonic() + GRIPPER_SETTLE_TIMEOUT_S
+    while still < 3 and time.monotonic() < deadline:
+        time.sleep(GRIPPER_SETTLE_PERIOD_S)
+        width = gripper.read_once().width
+        still = still + 1 if abs(width - previous) < GRIPPER_SETTLE_TOLERANCE_M else 0
+        previous = width
+    return float(previous)
+
+
+def _gripper_process(robot_ip: str, connection) -> None:
+    """Own the pylibfranka ``Gripper`` in a child process: its blocking calls hold the GIL, and
+    they must not freeze the control loop or the state stream."""
+    import pylibfranka
+
+    try:
+        gripper = pylibfranka.Gripper(robot_ip)
+        connection.send(("ok", int(gripper.server_version())))
+    except Exception as error:  # sent to the parent, which reports it
+        connection.send(("error", str(error)))
+        return
+    while True:
+        try:
+            operation, args = connection.recv()
+        except EOFError:
+            return
+        try:
+            if operation == "width":
+                result = (True, float(gripper.read_once().width))
+            elif operation == "homing":
+                result = (bool(gripper.homing()), _settled_width(gripper))
+            elif operation == "move":
+                result = (bool(gripper.move(*args)), _settled_width(gripper))
+            elif operation == "grasp":
+                result = (bool(gripper.grasp(*args)), _settled_width(gripper))
+            else:
+                connection.send(("error", f"unknown gripper operation {operation!r}"))
+                continue
+            connection.send(("ok", result))
+        except Exception as error:  # the SDK's gripper exceptions, sent to the parent
+            connection.send(("error", f"{type(error).__name__}: {error}"))
+
+
+class _GripperChild:
+    """The parent's end of :func:`_gripper_process`; one call at a time."""
+
+    def __init__(self, robot_ip: str) -> None:
+        context = multiprocessing.get_context("spawn")
+        self._connection, child_end = context.Pipe()
+        self._process = context.Process(target=_gripper_process, args=(robot_ip, child_end), name="franka-bridge-gripper", daemon=True)
+        self._process.start()
+        self._lock = threading.Lock()
+        if not self._connection.poll(30.0):
+            self.close()
+            raise BackendError(f"the gripper at {robot_ip} did not answer within 30 s")
+        status, value = self._connection.recv()
+        if status != "ok":
+            self.close()
+            raise BackendError(f"cannot connect to the gripper at {robot_ip}: {value}")
+        self.server_version = value
+
+    def call(self, operation: str, *args: float):
+        with self._lock:
+            self._connection.send((operation, args))
+            status, value = self._connection.recv()
+        if status != "ok":
+            raise BackendError(value)
+        return value
+
+    def close(self) -> None:
+        self._connection.close()
+        self._process.join(timeout=2.0)
+        if self._process.is_alive():
+            self._process.kill()
+
+
+class _PylibfrankaSession(ControlSession):
+    def __init__(self, control, joint_positions_type) -> None:
+        self._control = control
+        self._joint_positions = joint_positions_type
+
+    def read(self) -> tuple[Sample, float]:
+        state, period = self._control.readOnce()
+        return PylibfrankaBackend.sample(state), period.to_sec()
+
+    def write(self, q_rad: NDArray[np.float64], finished: bool) -> None:
+        command = self._joint_positions(q_rad.tolist())
+        command.motion_finished = finished
+        self._control.writeOnce(command)
+
+
+class PylibfrankaBackend(Backend):
+    """libfranka >= 0.18 through pylibfranka.
+
+    Args:
+        robot_ip: The robot's (or franky-sim's) address.
+        enforce_realtime: Refuse to run without real-time scheduling (a PREEMPT_RT kernel).
+    """
+
+    def __init__(self, robot_ip: str, *, enforce_realtime: bool) -> None:
+        self.robot_ip = robot_ip
+        self.enforce_realtime = enforce_realtime
+        self._robot = None
+        self._gripper = None
+        self._pylibfranka = None
+
+    def connect(self) -> None:
+        try:
+            import pylibfranka
+        except ImportError as error:
+            raise BackendError(f"pylibfranka is not installed ({error}); pip install pylibfranka, or the bridge's own package") from None
+        self._pylibfranka = pylibfranka
+        config = pylibfranka.RealtimeConfig.kEnforce if self.enforce_realtime else pylibfranka.RealtimeConfig.kIgnore
+        try:
+            self._robot = pylibfranka.Robot(self.robot_ip, config)
+        except Exception as error:  # pylibfranka's exceptions share no base we can name portably
+            raise BackendError(f"cannot connect to the robot at {self.robot_ip}: {error}. {COMPATIBILITY}") from None
+        self._gripper = _GripperChild(self.robot_ip)
+
+    def close(self) -> None:
+        """Stop the gripper process."""
+        if self._gripper is not None:
+            self._gripper.close()
+
+    @staticmethod
+    def sample(state) -> Sample:
+        """A :class:`Sample` from a pylibfranka ``RobotState``."""
+        return Sample(
+            time_s=state.time.to_sec(),
+            q_rad=np.array(state.q),
+            dq_rad_s=np.array(state.dq),
+            base_T_tcp=tuple(state.O_T_EE),
+            mode=str(state.robot_mode).rsplit(".", 1)[-1],
+        )
+
+    def read_once(self) -> Sample:
+        return self.sample(self._robot.read_once())
+
+    def start_joint_position_control(self) -> ControlSession:
+        control = self._robot.start_joint_position_control(self._pylibfranka.ControllerMode.JointImpedance)
+        return _PylibfrankaSession(control, self._pylibfranka.JointPositions)
+
+    def recover(self) -> None:
+        self._robot.automatic_error_recovery()
+
+    def gripper_width_m(self) -> float:
+        return self._gripper.call("width")[1]
+
+    def gripper_homing(self) -> tuple[bool, float]:
+        return self._gripper.call("homing")
+
+    def gripper_move(self, width_m: float, speed_m_s: float) -> tuple[bool, float]:
+        return self._gripper.call("move", width_m, speed_m_s)
+
+    def gripper_grasp(self, width_m: float, speed_m_s: float, force_n: float, epsilon_inner_m: float, epsilon_outer_m: float) -> tuple[bool, float]:
+        return self._gripper.call("grasp", width_m, speed_m_s, force_n, epsilon_inner_m, epsilon_outer_m)
+
+    @property
+    def versions(self) -> dict[str, object]:
+        import importlib.metadata
+
+        return {
+            "sdk": "pylibfranka",
+            "sdk_version": importlib.metadata.version("pylibfranka"),
+            "gripper_server_version": self._gripper.server_version,
+        }

@@ -1,0 +1,218 @@
+"""The ``bridge`` driver: executes checked trajectories on a real (or franky-sim) arm through the bridge."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from franka_bridge.protocol import Command, MotionPhase, pack_array, unpack_array
+from rtgrasp_robot.drivers.bridge.client import BridgeClient, CurveKeys, StateSubscriber
+from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
+from rtgrasp_robot.errors import BridgeError, DriverError, MotionStoppedError, TrajectoryRejectedError
+from rtgrasp_robot.planning.trajectory import JointTrajectory
+
+UPLOAD_TIMEOUT_S = 5.0
+GRIPPER_MARGIN_S = 3.0
+REJECTION_CODES = frozenset({"REJECTED_LIMIT", "REJECTED_START", "REJECTED_SHAPE"})
+FINISHED_PHASES = frozenset({MotionPhase.DONE.value, MotionPhase.STOPPED.value, MotionPhase.FAILED.value})
+
+
+def default_state_endpoint(endpoint: str) -> str:
+    """The command endpoint's port + 1 on the same host, the bridge's default.
+
+    Raises:
+        ValueError: ``endpoint`` has no numeric port.
+    """
+    head, _, port = endpoint.rpartition(":")
+    if not port.isdigit():
+        raise ValueError(f"cannot derive the state endpoint from {endpoint!r}; set state_endpoint")
+    return f"{head}:{int(port) + 1}"
+
+
+class BridgeDriver(Driver):
+    """A Franka arm behind the franka bridge.
+
+    Args:
+        endpoint: The bridge's command endpoint.
+        state_endpoint: Its state stream (default: command port + 1).
+        timeout_s: Per-attempt reply timeout [s].
+        retries: Attempts per request (Lazy Pirate).
+        heartbeat_period_s: Heartbeat period while a motion runs [s].
+        server_public_key_file: The bridge's public key (CurveZMQ), or ``None``.
+        client_secret_key_file: This client's secret key (CurveZMQ), or ``None``.
+        max_width_m: The gripper's full opening [m].
+    """
+
+    name = "bridge"
+    simulated = False
+
+    def __init__(
+        self,
+        endpoint: str,
+        *,
+        state_endpoint: str | None = None,
+        timeout_s: float = 1.0,
+        retries: int = 3,
+        heartbeat_period_s: float = 0.05,
+        server_public_key_file: str | Path | None = None,
+        client_secret_key_file: str | Path | None = None,
+        max_width_m: float = 0.08,
+    ) -> None:
+        super().__init__()
+        if (server_public_key_file is None) != (client_secret_key_file is None):
+            raise ValueError("CurveZMQ needs both the bridge's public key file and this client's secret key file")
+        self.endpoint = endpoint
+        self.state_endpoint = state_endpoint or default_state_endpoint(endpoint)
+        self.timeout_s = timeout_s
+        self.retries = retries
+        self.heartbeat_period_s = heartbeat_period_s
+        self.max_width_m = max_width_m
+        self._key_files = (server_public_key_file, client_secret_key_file)
+        self._client: BridgeClient | None = None
+        self._state: StateSubscriber | None = None
+        self._next_seq = 1
+        self.description: dict = {}
+        """The bridge's handshake reply: robot model, limits, versions."""
+        self.last_record: ExecutionRecord | None = None
+        """The measured q(t) of the last motion, also when it was stopped."""
+        self.last_missed_cycles = 0
+        """1 kHz cycles the bridge missed during the last motion."""
+
+    def connect(self) -> None:
+        """Handshake with the bridge and subscribe to its state stream.
+
+        Raises:
+            BridgeConnectionError: The bridge does not answer.
+            BridgeError: It speaks another protocol version.
+        """
+        keys = None
+        if self._key_files[0] is not None:
+            keys = CurveKeys(Path(self._key_files[0]), Path(self._key_files[1]))
+        self._client = BridgeClient(self.endpoint, timeout_s=self.timeout_s, retries=self.retries, keys=keys)
+        self._client.open()
+        try:
+            self.description = self._client.hello()
+            self._next_seq = int(self.description["next_seq"])
+            self._state = StateSubscriber(self.state_endpoint, keys=keys)
+        except BaseException:
+            self._client.close()
+            raise
+        super().connect()
+
+    def disconnect(self) -> None:
+        """Close the sockets (the bridge keeps the arm holding)."""
+        if self._client is not None:
+            self._client.close()
+        if self._state is not None:
+            self._state.close()
+        self._client = self._state = None
+        super().disconnect()
+
+    @property
+    def client(self) -> BridgeClient:
+        """The request/reply client (after :meth:`connect`)."""
+        self._require_connected()
+        return self._client
+
+    def state(self, timeout_s: float = 1.0) -> dict:
+        """The latest message of the state stream (see ``drivers/franka_bridge/PROTOCOL.md``)."""
+        self._require_connected()
+        return self._state.latest(timeout_s)
+
+    @property
+    def q_rad(self) -> NDArray[np.float64]:
+        return np.array(self.state()["q_rad"])
+
+    @property
+    def robot_time_s(self) -> float:
+        return float(self.state()["time_s"])
+
+    @property
+    def gripper_width_m(self) -> float:
+        return float(self.state()["gripper_width_m"])
+
+    def execute(self, trajectory: JointTrajectory) -> ExecutionRecord:
+        """Upload the trajectory, heartbeat while the bridge runs it, and return what the arm did.
+
+        Raises:
+            TrajectoryRejectedError: The bridge's plan check refused it; nothing moved.
+            MotionStoppedError: A stop (or the bridge's watchdog) braked it.
+            BridgeConnectionError: The bridge stopped answering.
+            DriverError: The robot failed the motion (e.g. a reflex).
+        """
+        client = self.client
+        seq = self._next_seq
+        self._next_seq += 1
+        args = {"seq": seq, "name": trajectory.name, "dt_s": float(trajectory.dt_s), "q_rad": pack_array(trajectory.q_rad)}
+        try:
+            client.call(Command.EXECUTE, args, timeout_s=max(self.timeout_s, UPLOAD_TIMEOUT_S))
+        except BridgeError as error:
+            if error.code in REJECTION_CODES:
+                raise TrajectoryRejectedError(f"the bridge refused '{trajectory.name}': {error.detail}") from None
+            raise
+        status = None
+        while status is None or status["phase"] not in FINISHED_PHASES:
+            time.sleep(self.heartbeat_period_s)
+            status = client.call(Command.HEARTBEAT)["motion"]
+            if status is None or status["seq"] != seq:
+                raise DriverError(f"the bridge lost motion {seq} ('{trajectory.name}'); it reports {status}")
+        result = client.call(Command.RESULT, {"seq": seq}, timeout_s=max(self.timeout_s, UPLOAD_TIMEOUT_S))
+        t = unpack_array(result["t_s"], columns=1, max_rows=10**7)[:, 0]
+        q = unpack_array(result["q_rad"], columns=7, max_rows=10**7)
+        phase = result["motion"]["phase"]
+        record = ExecutionRecord(trajectory.name, t, q, completed=phase == MotionPhase.DONE.value)
+        self.last_record = record
+        self.last_missed_cycles = int(result["missed_cycles"])
+        if phase == MotionPhase.STOPPED.value:
+            raise MotionStoppedError(float(t[-1] - t[0]) if len(t) else 0.0)
+        if phase == MotionPhase.FAILED.value:
+            raise DriverError(f"the robot failed '{trajectory.name}': {result['motion']['reason']}")
+        return record
+
+    def stop(self) -> ExecutionRecord | None:
+        """Ask the bridge to brake a running motion to rest within the limits; returns ``None``."""
+        self.client.call(Command.STOP, timeout_s=max(self.timeout_s, 2.0))
+        return None
+
+    def wait(self, duration_s: float) -> None:
+        """Hold still for ``duration_s`` [s]; the bridge holds the arm."""
+        self._require_connected()
+        time.sleep(duration_s)
+
+    def _gripper(self, command: Command, args: dict, action: str, expected_s: float) -> GripperEvent:
+        start = self.robot_time_s
+        data = self.client.call(command, args, timeout_s=expected_s + GRIPPER_MARGIN_S)
+        return GripperEvent(action, start, self.robot_time_s, float(data["width_m"]), bool(data["success"]))
+
+    def gripper_homing(self) -> GripperEvent:
+        """Calibrate the fingers (they open fully)."""
+        return self._gripper(Command.GRIPPER_HOMING, {}, "homing", 5.0)
+
+    def gripper_move(self, width_m: float, speed_m_s: float = 0.1) -> GripperEvent:
+        """Move the fingers to ``width_m`` [m] at ``speed_m_s`` [m/s]."""
+        if not 0.0 <= width_m <= self.max_width_m:
+            raise ValueError(f"width must be within [0, {self.max_width_m}] m, got {width_m}")
+        if speed_m_s <= 0:
+            raise ValueError(f"speed must be positive, got {speed_m_s} m/s")
+        return self._gripper(Command.GRIPPER_MOVE, {"width_m": width_m, "speed_m_s": speed_m_s}, "move", self.max_width_m / speed_m_s)
+
+    def gripper_grasp(
+        self,
+        width_m: float,
+        force_n: float,
+        *,
+        speed_m_s: float = 0.1,
+        epsilon_inner_m: float = 0.005,
+        epsilon_outer_m: float = 0.08,
+    ) -> GripperEvent:
+        """Close on an object with ``force_n`` [N] (libfranka's grasp semantics)."""
+        if force_n <= 0:
+            raise ValueError(f"force must be positive, got {force_n} N")
+        args = {"width_m": width_m, "speed_m_s": speed_m_s, "force_n": force_n, "epsilon_inner_m": epsilon_inner_m, "epsilon_outer_m": epsilon_outer_m}
+        return self._gripper(Command.GRIPPER_GRASP, args, "grasp", self.max_width_m / speed_m_s)
+
+
+__all__ = ["BridgeDriver"]

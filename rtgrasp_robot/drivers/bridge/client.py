@@ -1,0 +1,199 @@
+"""A Lazy Pirate REQ client and a conflated state subscriber for the franka bridge."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import zmq
+import zmq.auth
+
+from franka_bridge.protocol import (
+    PROTOCOL_VERSION,
+    Command,
+    ErrorCode,
+    ProtocolError,
+    Reply,
+    Request,
+    decode_reply,
+    decode_state,
+    encode_request,
+    new_request,
+)
+from rtgrasp_robot.errors import BridgeConnectionError, BridgeError
+
+log = logging.getLogger(__name__)
+
+
+class CurveKeys:
+    """The client side of CurveZMQ.
+
+    Args:
+        server_public_key_file: The bridge's public key file (``*.key``).
+        client_secret_key_file: This client's secret key file (``*.key_secret``); its public key
+            must be in the bridge's authorised keys folder.
+
+    Raises:
+        FileNotFoundError: A key file is missing or holds no secret key.
+    """
+
+    def __init__(self, server_public_key_file: Path, client_secret_key_file: Path) -> None:
+        self.server_public_key, _ = zmq.auth.load_certificate(str(server_public_key_file))
+        self.public_key, self.secret_key = zmq.auth.load_certificate(str(client_secret_key_file))
+        if self.secret_key is None:
+            raise FileNotFoundError(f"{client_secret_key_file} holds no secret key; pass the .key_secret file")
+
+    def apply(self, socket: zmq.Socket) -> None:
+        """Make ``socket`` a CURVE client of the bridge."""
+        socket.curve_serverkey = self.server_public_key
+        socket.curve_publickey = self.public_key
+        socket.curve_secretkey = self.secret_key
+
+
+class BridgeClient:
+    """Request/reply with the bridge, Lazy Pirate style.
+
+    A REQ socket whose peer died is stuck waiting for a reply, so on a timeout the client closes
+    it, opens a new one and resends the same request (same id, same motion sequence number: the
+    bridge never runs a motion twice). After ``retries`` timeouts the connection counts as lost and
+    every later call raises :class:`BridgeConnectionError` until :meth:`open` is called again.
+
+    Args:
+        endpoint: The bridge's command endpoint, e.g. ``"tcp://127.0.0.1:5555"``.
+        timeout_s: How long one attempt waits for a reply [s].
+        retries: Attempts per request.
+        keys: CurveZMQ keys, or ``None`` for a plain connection.
+        context: ZeroMQ context (the process's shared one by default).
+    """
+
+    def __init__(
+        self, endpoint: str, *, timeout_s: float = 1.0, retries: int = 3, keys: CurveKeys | None = None, context: zmq.Context | None = None
+    ) -> None:
+        if timeout_s <= 0 or retries < 1:
+            raise ValueError(f"timeout_s must be positive and retries at least 1; got {timeout_s}, {retries}")
+        self.endpoint = endpoint
+        self.timeout_s = timeout_s
+        self.retries = retries
+        self.keys = keys
+        self.context = context or zmq.Context.instance()
+        self._socket: zmq.Socket | None = None
+        self._lost_reason: str | None = None
+        self.rebuilds = 0
+        """How often the REQ socket was closed and reopened after a timeout."""
+
+    def open(self) -> None:
+        """Open the REQ socket (it connects lazily; the first request tells whether anyone answers)."""
+        self.close()
+        socket = self.context.socket(zmq.REQ)
+        socket.setsockopt(zmq.LINGER, 0)
+        if self.keys is not None:
+            self.keys.apply(socket)
+        socket.connect(self.endpoint)
+        self._socket = socket
+        self._lost_reason = None
+
+    def close(self) -> None:
+        """Close the socket; queued requests are dropped."""
+        if self._socket is not None:
+            self._socket.close(linger=0)
+            self._socket = None
+
+    @property
+    def lost(self) -> bool:
+        """Whether the last request ran out of retries."""
+        return self._lost_reason is not None
+
+    def call(self, command: Command, args: dict[str, Any] | None = None, *, timeout_s: float | None = None) -> dict[str, Any]:
+        """Send one request and return its reply's data.
+
+        Args:
+            command: What to do.
+            args: Its arguments.
+            timeout_s: Per-attempt timeout [s] (the client's default when ``None``).
+
+        Raises:
+            BridgeConnectionError: No reply after all retries, now or on an earlier call.
+            BridgeError: The bridge answered with an error code.
+        """
+        attempt_s = self.timeout_s if timeout_s is None else timeout_s
+        request = new_request(command, args, timeout_s=attempt_s * self.retries)
+        return self.send(request, attempt_s).data
+
+    def send(self, request: Request, attempt_s: float) -> Reply:
+        """Send ``request`` with retries; returns the successful reply.
+
+        Raises:
+            BridgeConnectionError: No reply after all retries.
+            BridgeError: The bridge answered with an error code.
+        """
+        if self._lost_reason is not None:
+            raise BridgeConnectionError(self.endpoint, f"an earlier request got no reply ({self._lost_reason})")
+        if self._socket is None:
+            raise BridgeConnectionError(self.endpoint, "the client is not open")
+        frame = encode_request(request)
+        for attempt in range(1, self.retries + 1):
+            self._socket.send(frame)
+            if self._socket.poll(int(attempt_s * 1000), zmq.POLLIN):
+                try:
+                    reply = decode_reply(self._socket.recv())
+                except ProtocolError as error:
+                    raise BridgeError(error.code.value, str(error)) from None
+                if reply.code is not ErrorCode.OK:
+                    raise BridgeError(reply.code.value, reply.message)
+                return reply
+            log.warning("no reply to %s from %s within %.3g s (attempt %d of %d); reopening the socket", request.command.value, self.endpoint, attempt_s, attempt, self.retries)
+            self.rebuilds += 1
+            self.open()
+        self._lost_reason = f"{request.command.value} unanswered after {self.retries} attempts of {attempt_s:g} s"
+        raise BridgeConnectionError(self.endpoint, self._lost_reason)
+
+    def hello(self) -> dict[str, Any]:
+        """The handshake: checks the protocol version and returns the bridge's description.
+
+        Raises:
+            BridgeError: ``VERSION_MISMATCH`` with the bridge's message.
+        """
+        data = self.call(Command.HELLO, {"protocol_version": PROTOCOL_VERSION, "client": "rtgrasp-robot"})
+        if data.get("protocol_version") != PROTOCOL_VERSION:
+            raise BridgeError(ErrorCode.VERSION_MISMATCH.value, f"the bridge speaks protocol {data.get('protocol_version')!r}, this client {PROTOCOL_VERSION}")
+        return data
+
+
+class StateSubscriber:
+    """The bridge's state stream; keeps only the latest message (ZMQ_CONFLATE).
+
+    Args:
+        endpoint: The bridge's state endpoint.
+        keys: CurveZMQ keys, or ``None``.
+        context: ZeroMQ context.
+    """
+
+    def __init__(self, endpoint: str, *, keys: CurveKeys | None = None, context: zmq.Context | None = None) -> None:
+        self.endpoint = endpoint
+        self.context = context or zmq.Context.instance()
+        socket = self.context.socket(zmq.SUB)
+        socket.setsockopt(zmq.CONFLATE, 1)
+        socket.setsockopt(zmq.LINGER, 0)
+        if keys is not None:
+            keys.apply(socket)
+        socket.setsockopt(zmq.SUBSCRIBE, b"")
+        socket.connect(endpoint)
+        self._socket = socket
+
+    def latest(self, timeout_s: float = 1.0) -> dict[str, Any]:
+        """The newest state, waiting up to ``timeout_s`` [s] for one.
+
+        Raises:
+            BridgeConnectionError: No state within the timeout.
+        """
+        if not self._socket.poll(int(timeout_s * 1000), zmq.POLLIN):
+            raise BridgeConnectionError(self.endpoint, f"no state message within {timeout_s:g} s")
+        try:
+            return decode_state(self._socket.recv())
+        except ProtocolError as error:
+            raise BridgeError(error.code.value, str(error)) from None
+
+    def close(self) -> None:
+        """Close the socket."""
+        self._socket.close(linger=0)

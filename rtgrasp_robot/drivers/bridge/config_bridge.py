@@ -1,0 +1,47 @@
+"""Config of the ``bridge`` driver."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from rtgrasp_robot.config.loader import setting
+from rtgrasp_robot.drivers.driver import DriverConfig
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
+    from rtgrasp_robot.trials.context import BuildContext
+
+
+def _is_endpoint(value: str) -> bool:
+    return value.startswith(("tcp://", "ipc://")) and ":" in value[6:]
+
+
+@DriverConfig.register("bridge")
+@dataclass(frozen=True, kw_only=True)
+class BridgeDriverConfig(DriverConfig):
+    """A Franka arm behind the franka bridge, over ZeroMQ."""
+
+    endpoint: str = setting("tcp://127.0.0.1:5555", help="the bridge's command endpoint", pattern=_is_endpoint, pattern_help="tcp://HOST:PORT")
+    state_endpoint: str = setting("", help="the bridge's state stream endpoint (empty: the command port + 1 on the same host)")
+    timeout_s: float = setting(1.0, help="how long one request waits for a reply before the socket is rebuilt [s]", gt=0.0, le=60.0)
+    retries: int = setting(3, help="attempts per request before the bridge counts as lost", ge=1, le=20)
+    heartbeat_period_s: float = setting(0.05, help="heartbeat period during a motion; the bridge brakes after 250 ms of silence [s]", gt=0.0, le=0.2)
+    server_public_key: str = setting("", help="the bridge's zmq.auth public key file (enables CurveZMQ)")
+    client_secret_key: str = setting("", help="this client's zmq.auth secret key file (with server_public_key)")
+    max_width_m: float = setting(0.08, help="the gripper's full opening [m]", gt=0.0, le=0.2)
+
+    def make(self, context: BuildContext) -> BridgeDriver:
+        """Build the driver; it talks to the bridge only on ``connect()``."""
+        from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
+
+        return BridgeDriver(
+            self.endpoint,
+            state_endpoint=self.state_endpoint or None,
+            timeout_s=self.timeout_s,
+            retries=self.retries,
+            heartbeat_period_s=self.heartbeat_period_s,
+            server_public_key_file=self.server_public_key or None,
+            client_secret_key_file=self.client_secret_key or None,
+            max_width_m=self.max_width_m,
+        )
