@@ -14,6 +14,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 REPO = Path(__file__).resolve().parents[1]
 HOUSEHOLD = REPO / "household.yaml"
+BRIDGE_PACKAGE_ROOT = REPO / "drivers" / "franka_bridge"
+if str(BRIDGE_PACKAGE_ROOT) not in sys.path:
+    sys.path.append(str(BRIDGE_PACKAGE_ROOT))  # franka_bridge, when the checkout is not pip-installed
 
 
 def python_cli() -> list[str]:
@@ -25,7 +28,7 @@ def subprocess_env() -> dict[str, str]:
     """Environment for CLI subprocesses: unbuffered, and the repo importable."""
     env = dict(os.environ)
     env["PYTHONUNBUFFERED"] = "1"
-    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), str(BRIDGE_PACKAGE_ROOT), env.get("PYTHONPATH", "")])
     return env
 
 

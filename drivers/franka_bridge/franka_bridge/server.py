@@ -100,6 +100,7 @@ class Motion:
         self.t_s = np.zeros(rows)
         self.q_measured_rad = np.zeros((rows, DOF))
         self.dq_measured_rad_s = np.zeros((rows, DOF))
+        self.q_commanded_rad = np.zeros((rows, DOF))
         self.cycles = 0
         self.missed_cycles = 0
         self.index = 0
@@ -264,6 +265,7 @@ class BridgeServer:
                     finished = motion.index >= last
                     commanded = q_traj[motion.index]
                 history = [history[1], history[2], commanded]
+                motion.q_commanded_rad[row] = commanded
                 session.write(commanded, finished)
                 if finished:
                     break
@@ -466,6 +468,7 @@ class BridgeServer:
             "t_s": pack_array(motion.t_s[:n, None]),
             "q_rad": pack_array(motion.q_measured_rad[:n]),
             "dq_rad_s": pack_array(motion.dq_measured_rad_s[:n]),
+            "q_commanded_rad": pack_array(motion.q_commanded_rad[:n]),
             "missed_cycles": motion.missed_cycles,
         }
 

@@ -1,0 +1,157 @@
+"""Fixtures that run franky-sim and the franka bridge as real subprocesses on 127.0.0.1.
+
+One simulator serves the whole session (it binds the libfranka ports 1337/1338 on its own
+loopback address); each module starts its own bridge on free ports and always kills it.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import subprocess_env
+
+pytest.importorskip("franky_sim", reason="franky-sim is in the sim extra")
+pytest.importorskip("pylibfranka", reason="pylibfranka is in the sim extra")
+
+START_TIMEOUT_S = 60.0
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that was free a moment ago."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@dataclass
+class Child:
+    """A subprocess whose output is collected by a thread.
+
+    Attributes:
+        process: The process (its own session, so it can be killed with its children).
+        lines: Everything it printed so far.
+    """
+
+    process: subprocess.Popen
+    lines: list[str] = field(default_factory=list)
+
+    def wait_for_line(self, marker: str, timeout_s: float) -> None:
+        """Wait until the child prints ``marker``; fail with its output otherwise."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if any(marker in line for line in self.lines):
+                return
+            if self.process.poll() is not None:
+                break
+            time.sleep(0.05)
+        self.kill()
+        pytest.fail(f"child {self.process.args} did not print {marker!r}:\n" + "".join(self.lines[-40:]))
+
+    @property
+    def output(self) -> str:
+        """What it printed."""
+        return "".join(self.lines)
+
+    def kill(self, sig: int = signal.SIGKILL) -> None:
+        """Signal the child's whole process group and reap it."""
+        if self.process.poll() is None:
+            try:
+                os.killpg(self.process.pid, sig)
+            except ProcessLookupError:
+                pass
+        try:
+            self.process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait(timeout=10)
+
+    def terminate(self) -> None:
+        """SIGTERM, then SIGKILL after 5 s."""
+        if self.process.poll() is None:
+            os.killpg(self.process.pid, signal.SIGTERM)
+            try:
+                self.process.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                pass
+        self.kill()
+
+
+def spawn(args: list[str]) -> Child:
+    """Start ``args`` in its own session with merged output."""
+    env = subprocess_env()
+    env["MUJOCO_GL"] = "egl"
+    process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True)
+    child = Child(process)
+
+    def pump() -> None:
+        for line in process.stdout:
+            child.lines.append(line)
+
+    threading.Thread(target=pump, daemon=True).start()
+    return child
+
+
+@dataclass(frozen=True)
+class Bridge:
+    """A running bridge: its endpoints and process."""
+
+    endpoint: str
+    state_endpoint: str
+    child: Child
+    robot_ip: str
+
+
+def start_bridge(robot_ip: str, *extra: str) -> Bridge:
+    """Start ``python -m franka_bridge`` against ``robot_ip`` on free loopback ports."""
+    port = free_port()
+    state_port = free_port()
+    endpoint, state_endpoint = f"tcp://127.0.0.1:{port}", f"tcp://127.0.0.1:{state_port}"
+    args = [sys.executable, "-m", "franka_bridge", "--robot-ip", robot_ip, "--bind", endpoint, "--state-bind", state_endpoint, "--realtime", "ignore", *extra]
+    child = spawn(args)
+    child.wait_for_line("franka-bridge ready", START_TIMEOUT_S)
+    return Bridge(endpoint, state_endpoint, child, robot_ip)
+
+
+@pytest.fixture(scope="session")
+def franky_sim() -> str:
+    """franky-sim (MuJoCo) on a loopback address of its own; yields that address."""
+    host = f"127.{random.randint(100, 250)}.{random.randint(1, 250)}.{random.randint(1, 250)}"
+    child = spawn([sys.executable, "-m", "franky_sim.run_server", "-s", "mujoco", "--hostname", host])
+    try:
+        child.wait_for_line("Connect to the server", START_TIMEOUT_S)
+        yield host
+    finally:
+        child.kill()
+
+
+@pytest.fixture(scope="module")
+def bridge(franky_sim: str) -> Bridge:
+    """A bridge on franky-sim for one test module."""
+    running = start_bridge(franky_sim)
+    try:
+        yield running
+    finally:
+        running.child.terminate()
+
+
+def driver_for(bridge: Bridge, **kwargs):
+    """A connected :class:`BridgeDriver` for ``bridge``."""
+    from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
+
+    driver = BridgeDriver(bridge.endpoint, state_endpoint=bridge.state_endpoint, **kwargs)
+    driver.connect()
+    return driver
+
+
+REPO = Path(__file__).resolve().parents[3]
