@@ -181,16 +181,22 @@ class BridgeServer:
         self._gripper_jobs: queue.Queue[tuple[Callable[[], Any], concurrent.futures.Future]] = queue.Queue(maxsize=1)
         self._last_seq = 0
         self._threads: list[threading.Thread] = []
-        self._ready = threading.Event()
+        self._command_socket: zmq.Socket | None = None
+        self._state_socket: zmq.Socket | None = None
 
     # ---------------------------------------------------------------- lifecycle
 
     def start(self) -> None:
-        """Connect to the robot and start the control, gripper and publisher threads.
+        """Bind the sockets, connect to the robot and start the control, gripper and publisher threads.
 
         Raises:
-            BackendError: The robot is unreachable or speaks an incompatible server version.
+            BackendError: An endpoint is taken, or the robot is unreachable or speaks an
+                incompatible server version.
         """
+        self._command_socket = self._bind(zmq.REP, self.config.command_endpoint)
+        self._command_socket.setsockopt(zmq.MAXMSGSIZE, 2 * MAX_REQUEST_BYTES)
+        self._state_socket = self._bind(zmq.PUB, self.config.state_endpoint)
+        self._state_socket.setsockopt(zmq.SNDHWM, 2)
         self.backend.connect()
         self._sample = self.backend.read_once()
         self._gripper_width_m = self.backend.gripper_width_m()
@@ -199,6 +205,17 @@ class BridgeServer:
             thread = threading.Thread(target=target, name=f"bridge-{name}", daemon=True)
             thread.start()
             self._threads.append(thread)
+
+    def _bind(self, kind: int, endpoint: str) -> zmq.Socket:
+        socket = self.context.socket(kind)
+        socket.setsockopt(zmq.LINGER, 0)
+        self._secure(socket)
+        try:
+            socket.bind(endpoint)
+        except zmq.ZMQError as error:
+            socket.close()
+            raise BackendError(f"cannot bind {endpoint}: {error}") from None
+        return socket
 
     def close(self) -> None:
         """Stop the threads (a running motion brakes first)."""
@@ -324,11 +341,7 @@ class BridgeServer:
         }
 
     def _publish_loop(self) -> None:
-        socket = self.context.socket(zmq.PUB)
-        socket.setsockopt(zmq.SNDHWM, 2)
-        socket.setsockopt(zmq.LINGER, 0)
-        self._secure(socket)
-        socket.bind(self.config.state_endpoint)
+        socket = self._state_socket  # bound in start(); used by this thread only from here on
         period = 1.0 / self.config.state_rate_hz
         next_time = time.monotonic()
         try:
@@ -349,13 +362,8 @@ class BridgeServer:
     # ---------------------------------------------------------------- command thread
 
     def serve(self, *, until: threading.Event | None = None) -> None:
-        """Answer requests until ``until`` is set (forever by default)."""
-        socket = self.context.socket(zmq.REP)
-        socket.setsockopt(zmq.LINGER, 0)
-        socket.setsockopt(zmq.MAXMSGSIZE, 2 * MAX_REQUEST_BYTES)
-        self._secure(socket)
-        socket.bind(self.config.command_endpoint)
-        self._ready.set()
+        """Answer requests until ``until`` is set (forever by default); call after :meth:`start`."""
+        socket = self._command_socket
         poller = zmq.Poller()
         poller.register(socket, zmq.POLLIN)
         try:

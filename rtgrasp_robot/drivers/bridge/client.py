@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -81,6 +82,7 @@ class BridgeClient:
         self._lost_reason: str | None = None
         self.rebuilds = 0
         """How often the REQ socket was closed and reopened after a timeout."""
+        self._lock = threading.Lock()  # a REQ socket carries one request at a time
 
     def open(self) -> None:
         """Open the REQ socket (it connects lazily; the first request tells whether anyone answers)."""
@@ -121,12 +123,17 @@ class BridgeClient:
         return self.send(request, attempt_s).data
 
     def send(self, request: Request, attempt_s: float) -> Reply:
-        """Send ``request`` with retries; returns the successful reply.
+        """Send ``request`` with retries; returns the successful reply. Thread-safe: requests
+        from several threads (a stop during an execute) go one after the other.
 
         Raises:
             BridgeConnectionError: No reply after all retries.
             BridgeError: The bridge answered with an error code.
         """
+        with self._lock:
+            return self._send(request, attempt_s)
+
+    def _send(self, request: Request, attempt_s: float) -> Reply:
         if self._lost_reason is not None:
             raise BridgeConnectionError(self.endpoint, f"an earlier request got no reply ({self._lost_reason})")
         if self._socket is None:

@@ -133,6 +133,8 @@ def franky_sim() -> str:
         yield host
     finally:
         child.kill()
+        if os.environ.get("BRIDGE_TEST_SIM_LOG"):
+            Path(os.environ["BRIDGE_TEST_SIM_LOG"]).write_text(child.output)
 
 
 @pytest.fixture(scope="module")
