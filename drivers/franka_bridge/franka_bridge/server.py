@@ -17,6 +17,7 @@ commanded state and holds at rest.
 
 from __future__ import annotations
 
+import collections
 import concurrent.futures
 import logging
 import queue
@@ -56,6 +57,8 @@ CONTROL_PERIOD_S = 0.001
 IDLE_READ_PERIOD_S = 0.005
 GRIPPER_POLL_PERIOD_S = 0.05
 BRAKE_MARGIN_CYCLES = 10_000
+SESSIONS_KEPT = 32
+"""Clients whose last motion sequence number the bridge remembers."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -92,7 +95,8 @@ class Motion:
     ``finished`` is set, apart from ``cycle``/``phase`` (single attribute reads).
     """
 
-    def __init__(self, seq: int, name: str, q_rad: np.ndarray) -> None:
+    def __init__(self, session: str, seq: int, name: str, q_rad: np.ndarray) -> None:
+        self.session = session
         self.seq = seq
         self.name = name
         self.q_rad = q_rad
@@ -116,7 +120,7 @@ class Motion:
 
     def status(self) -> dict[str, Any]:
         """What the state stream and heartbeat replies say about this motion."""
-        return {"seq": self.seq, "name": self.name, "phase": self.phase.value, "progress": self.progress, "reason": self.reason}
+        return {"session": self.session, "seq": self.seq, "name": self.name, "phase": self.phase.value, "progress": self.progress, "reason": self.reason}
 
 
 def brake_profile(q_rad: np.ndarray, dq_rad_s: np.ndarray, ddq_rad_s2: np.ndarray, limits: Limits):
@@ -179,7 +183,7 @@ class BridgeServer:
         self._motion: Motion | None = None
         self._mailbox: queue.Queue[Motion] = queue.Queue(maxsize=1)
         self._gripper_jobs: queue.Queue[tuple[Callable[[], Any], concurrent.futures.Future]] = queue.Queue(maxsize=1)
-        self._last_seq = 0
+        self._last_seq_by_session: collections.OrderedDict[str, int] = collections.OrderedDict()
         self._threads: list[threading.Thread] = []
         self._command_socket: zmq.Socket | None = None
         self._state_socket: zmq.Socket | None = None
@@ -431,7 +435,6 @@ class BridgeServer:
             "watchdog_s": self.config.watchdog_s,
             "start_tolerance_rad": self.config.start_tolerance_rad,
             "state_endpoint": self.config.state_endpoint,
-            "next_seq": self._last_seq + 1,
         }
 
     def _on_heartbeat(self, request: Request) -> dict[str, Any]:
@@ -442,12 +445,14 @@ class BridgeServer:
         return self.state()
 
     def _on_execute(self, request: Request) -> dict[str, Any]:
+        session = self._arg(request, "session", str)[:MAX_NAME_CHARS]
         seq = self._arg(request, "seq", int)
         motion = self._motion
-        if motion is not None and seq == motion.seq:
+        if motion is not None and (session, seq) == (motion.session, motion.seq):
             return {"duplicate": True, "motion": motion.status()}
-        if seq <= self._last_seq:
-            raise ProtocolError(ErrorCode.STALE_SEQUENCE, f"sequence number {seq} is not after the last one, {self._last_seq}")
+        last_seq = self._last_seq_by_session.get(session, 0)
+        if seq <= last_seq:
+            raise ProtocolError(ErrorCode.STALE_SEQUENCE, f"sequence number {seq} of session {session} is not after its last one, {last_seq}")
         if self._busy():
             raise ProtocolError(ErrorCode.BUSY, f"motion {motion.seq} ('{motion.name}') is still running")
         name = self._arg(request, "name", str)[:MAX_NAME_CHARS]
@@ -457,8 +462,11 @@ class BridgeServer:
         except ProtocolError as error:
             raise CheckFailed(error.code, str(error)) from None
         check_trajectory(q_rad, dt_s, self.config.limits, self._sample.q_rad, start_tolerance_rad=self.config.start_tolerance_rad)
-        motion = Motion(seq, name, q_rad)
-        self._last_seq = seq
+        motion = Motion(session, seq, name, q_rad)
+        self._last_seq_by_session[session] = seq
+        self._last_seq_by_session.move_to_end(session)
+        while len(self._last_seq_by_session) > SESSIONS_KEPT:
+            self._last_seq_by_session.popitem(last=False)
         self._motion = motion
         self._mailbox.put_nowait(motion)
         return {"duplicate": False, "motion": motion.status()}

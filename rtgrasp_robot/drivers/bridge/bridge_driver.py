@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -73,6 +74,7 @@ class BridgeDriver(Driver):
         self._key_files = (server_public_key_file, client_secret_key_file)
         self._client: BridgeClient | None = None
         self._state: StateSubscriber | None = None
+        self._session = ""
         self._next_seq = 1
         self.description: dict = {}
         """The bridge's handshake reply: robot model, limits, versions."""
@@ -95,7 +97,8 @@ class BridgeDriver(Driver):
         self._client.open()
         try:
             self.description = self._client.hello()
-            self._next_seq = int(self.description["next_seq"])
+            self._session = uuid.uuid4().hex
+            self._next_seq = 1
             self._state = StateSubscriber(self.state_endpoint, keys=keys)
         except BaseException:
             self._client.close()
@@ -146,7 +149,7 @@ class BridgeDriver(Driver):
         client = self.client
         seq = self._next_seq
         self._next_seq += 1
-        args = {"seq": seq, "name": trajectory.name, "dt_s": float(trajectory.dt_s), "q_rad": pack_array(trajectory.q_rad)}
+        args = {"session": self._session, "seq": seq, "name": trajectory.name, "dt_s": float(trajectory.dt_s), "q_rad": pack_array(trajectory.q_rad)}
         try:
             client.call(Command.EXECUTE, args, timeout_s=max(self.timeout_s, UPLOAD_TIMEOUT_S))
         except BridgeError as error:
@@ -157,7 +160,7 @@ class BridgeDriver(Driver):
         while status is None or status["phase"] not in FINISHED_PHASES:
             time.sleep(self.heartbeat_period_s)
             status = client.call(Command.HEARTBEAT)["motion"]
-            if status is None or status["seq"] != seq:
+            if status is None or (status["session"], status["seq"]) != (self._session, seq):
                 raise DriverError(f"the bridge lost motion {seq} ('{trajectory.name}'); it reports {status}")
         result = client.call(Command.RESULT, {"seq": seq}, timeout_s=max(self.timeout_s, UPLOAD_TIMEOUT_S))
         t = unpack_array(result["t_s"], columns=1, max_rows=10**7)[:, 0]

@@ -131,7 +131,7 @@ def test_a_retried_motion_request_never_runs_twice(driver):
     trajectory = plan_joint_motion(q0, q0 + np.array([0, 0, 0, 0, 0, 0, 0.05]), FR3_LIMITS.scaled(0.1), name="once")
     seq = driver._next_seq
     driver._next_seq += 1
-    request = new_request(Command.EXECUTE, {"seq": seq, "name": "once", "dt_s": 0.001, "q_rad": pack_array(trajectory.q_rad)}, timeout_s=10)
+    request = new_request(Command.EXECUTE, {"session": driver._session, "seq": seq, "name": "once", "dt_s": 0.001, "q_rad": pack_array(trajectory.q_rad)}, timeout_s=10)
     first = driver.client.send(request, 5.0)
     second = driver.client.send(request, 5.0)
     assert first.data["duplicate"] is False
@@ -204,6 +204,9 @@ def test_killing_the_client_mid_motion_brakes_to_rest(driver, bridge):
     # robot clock (franky-sim's clock runs slower than the wall clock when the machine is loaded).
     brake_end_s = t[-1] - robot_time_before_kill_s
     assert brake_end_s < STOP_DEADLINE_S, f"the commanded brake ended {brake_end_s:.3f} s (robot clock) after the kill"
+    # A live client moves the arm again.
+    back = driver.execute(plan_joint_motion(settle(driver), q_before, FR3_LIMITS.scaled(0.15), name="back"))
+    assert back.completed
 
 
 def _raw_call(endpoint: str, frames: list[bytes], timeout_s: float = 3.0):
