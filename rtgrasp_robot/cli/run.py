@@ -20,6 +20,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--objects", type=Path, metavar="FILE", help="object file, e.g. household.yaml (required unless --resume)")
     parser.add_argument("--config", type=Path, metavar="FILE", help="workcell YAML (default: the built-in simulated workcell)")
     parser.add_argument("--driver", metavar="NAME", help="driver backend (overrides driver.type)")
+    parser.add_argument("--bridge", metavar="ENDPOINT", help="drive the arm through the franka bridge at ENDPOINT, e.g. tcp://10.0.0.2:5555 (implies --driver bridge)")
+    parser.add_argument("--bridge-server-key", type=Path, metavar="FILE", help="with --bridge: the bridge's CurveZMQ public key file")
+    parser.add_argument("--bridge-client-key", type=Path, metavar="FILE", help="with --bridge: this client's CurveZMQ secret key file")
     parser.add_argument("--camera", metavar="NAME", help="camera backend (overrides camera.type)")
     parser.add_argument("--predictor", metavar="NAME", help="predictor backend (overrides predictor.type)")
     parser.add_argument("--model", metavar="DIR", help="model folder for the rtgrasp predictor (implies --predictor rtgrasp)")
@@ -56,7 +59,7 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"--limit must be at least 1, got {args.limit}")
     session: SessionDir | None = None
     if args.resume is not None:
-        overriding = [f for f in ("config", "driver", "camera", "predictor", "model", "adapter", "model_server", "model_name") if getattr(args, f)] + (["set"] if args.set else [])
+        overriding = [f for f in ("config", "driver", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name") if getattr(args, f)] + (["set"] if args.set else [])
         if overriding:
             raise UsageError(
                 f"--resume continues a session with the workcell it recorded; drop --{', --'.join(o.replace('_', '-') for o in overriding)}"
@@ -78,13 +81,27 @@ def handle(args: argparse.Namespace) -> int:
             raise UsageError("choose a local model (--model) or a model server (--model-server), not both")
         implied = "rtgrasp" if args.model or args.adapter else "rtgrasp-server" if args.model_server or args.model_name else None
         predictor_name = args.predictor or implied
-        backends = {"driver": args.driver, "camera": args.camera, "predictor": predictor_name}
+        if args.bridge and args.driver not in (None, "bridge"):
+            raise UsageError(f"--bridge drives the arm with the bridge driver; drop --driver {args.driver}")
+        if (args.bridge_server_key or args.bridge_client_key) and not args.bridge:
+            raise UsageError("--bridge-server-key and --bridge-client-key go with --bridge ENDPOINT")
+        if (args.bridge_server_key is None) != (args.bridge_client_key is None):
+            raise UsageError("CurveZMQ needs both --bridge-server-key and --bridge-client-key")
+        backends = {"driver": args.driver or ("bridge" if args.bridge else None), "camera": args.camera, "predictor": predictor_name}
         model_flags = [f"predictor.{name}={Path(value).resolve()}" for name, value in (("model", args.model), ("adapter", args.adapter)) if value]
         model_flags += [f"predictor.{name}={value}" for name, value in (("url", args.model_server), ("model_name", args.model_name)) if value]
+        if args.bridge:
+            model_flags.append(f"driver.endpoint={args.bridge}")
+            if args.bridge_server_key:
+                model_flags.append(f"driver.server_public_key={args.bridge_server_key.resolve()}")
+                model_flags.append(f"driver.client_secret_key={args.bridge_client_key.resolve()}")
         raw = build_raw(args.config, model_flags + args.set, backends)
         source = str(args.config) if args.config else "<built-in workcell>"
     config = load_workcell(raw, source)
-    cell = build_workcell(config, source)
+    try:
+        cell = build_workcell(config, source)
+    except ValueError as error:  # a backend refusing this combination of settings
+        raise UsageError(str(error)) from None
     operator = Operator(assume_yes=args.yes)
     if not cell.driver.simulated and not args.yes and not sys.stdin.isatty():
         raise UsageError("this driver moves a real robot and needs an operator at a terminal; pass --yes for an unattended run")

@@ -34,6 +34,7 @@ class Sample:
         time_s: Robot clock [s].
         q_rad: Measured joint positions (7,) [rad].
         dq_rad_s: Measured joint velocities (7,) [rad/s].
+        q_desired_rad: The position the robot was last commanded to hold (7,) [rad] (libfranka q_d).
         base_T_tcp: TCP pose in the base frame, 4x4 column-major as 16 floats (libfranka O_T_EE).
         mode: Robot mode (``"Idle"``, ``"Move"``, ``"Reflex"``, ...).
     """
@@ -41,6 +42,7 @@ class Sample:
     time_s: float
     q_rad: NDArray[np.float64]
     dq_rad_s: NDArray[np.float64]
+    q_desired_rad: NDArray[np.float64]
     base_T_tcp: tuple[float, ...]
     mode: str
 
@@ -244,6 +246,7 @@ class PylibfrankaBackend(Backend):
             time_s=state.time.to_sec(),
             q_rad=np.array(state.q),
             dq_rad_s=np.array(state.dq),
+            q_desired_rad=np.array(state.q_d),
             base_T_tcp=tuple(state.O_T_EE),
             mode=str(state.robot_mode).rsplit(".", 1)[-1],
         )

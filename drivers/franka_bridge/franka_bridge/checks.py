@@ -17,6 +17,7 @@ from franka_bridge.protocol import ErrorCode
 
 LIMIT_RTOL = 1e-6
 START_TOLERANCE_RAD = 1e-3
+TRACKING_TOLERANCE_RAD = 0.05
 
 
 @dataclass(frozen=True)
@@ -91,16 +92,31 @@ def derivatives(q_rad: NDArray, dt_s: float) -> tuple[NDArray, NDArray, NDArray]
 
 
 def check_trajectory(
-    q_rad: NDArray, dt_s: float, limits: Limits, q_measured_rad: NDArray, *, start_tolerance_rad: float = START_TOLERANCE_RAD
+    q_rad: NDArray,
+    dt_s: float,
+    limits: Limits,
+    q_measured_rad: NDArray,
+    *,
+    q_desired_rad: NDArray | None = None,
+    start_tolerance_rad: float = START_TOLERANCE_RAD,
+    tracking_tolerance_rad: float = TRACKING_TOLERANCE_RAD,
 ) -> None:
-    """Refuse a trajectory that is not finite, does not start at the measured state, or breaks a limit.
+    """Refuse a trajectory that is not finite, does not start at the robot's state, or breaks a limit.
+
+    The first sample must continue the robot's last command (libfranka's ``q_d``) within
+    ``start_tolerance_rad``, as libfranka demands of a motion generator, and lie within
+    ``tracking_tolerance_rad`` of the measured ``q`` (an arm that has not caught up with its last
+    command, or was pushed, does not start). Without ``q_desired_rad`` the measured ``q`` must
+    satisfy the start tolerance.
 
     Args:
         q_rad: Commanded positions (N, 7) [rad], one per control cycle.
         dt_s: Sample period [s]; must be the 1 kHz control period.
         limits: The robot's limits.
         q_measured_rad: The measured configuration (7,) [rad].
-        start_tolerance_rad: Accepted start discrepancy per joint [rad].
+        q_desired_rad: The last commanded configuration (7,) [rad], or ``None``.
+        start_tolerance_rad: Accepted start discrepancy from the last command, per joint [rad].
+        tracking_tolerance_rad: Accepted start discrepancy from the measured q, per joint [rad].
 
     Raises:
         CheckFailed: The first problem found, with its code.
@@ -112,13 +128,17 @@ def check_trajectory(
         raise CheckFailed(ErrorCode.REJECTED_SHAPE, f"trajectory is sampled every {dt_s * 1000:g} ms; the controller runs at 1 kHz")
     if not np.all(np.isfinite(q)):
         raise CheckFailed(ErrorCode.REJECTED_SHAPE, "trajectory contains non-finite positions")
-    offset = np.abs(q[0] - np.asarray(q_measured_rad, dtype=float))
-    joint = int(np.argmax(offset))
-    if offset[joint] > start_tolerance_rad:
-        raise CheckFailed(
-            ErrorCode.REJECTED_START,
-            f"trajectory starts {offset[joint]:.4g} rad from the measured joint {joint + 1} (tolerance {start_tolerance_rad:g} rad)",
-        )
+    references = [("measured", q_measured_rad, tracking_tolerance_rad if q_desired_rad is not None else start_tolerance_rad)]
+    if q_desired_rad is not None:
+        references.insert(0, ("last commanded", q_desired_rad, start_tolerance_rad))
+    for label, reference, tolerance in references:
+        offset = np.abs(q[0] - np.asarray(reference, dtype=float))
+        joint = int(np.argmax(offset))
+        if offset[joint] > tolerance:
+            raise CheckFailed(
+                ErrorCode.REJECTED_START,
+                f"trajectory starts {offset[joint]:.4g} rad from the {label} joint {joint + 1} (tolerance {tolerance:g} rad)",
+            )
     below = np.argwhere(q < limits.q_min_rad - 1e-9)
     above = np.argwhere(q > limits.q_max_rad + 1e-9)
     candidates = []

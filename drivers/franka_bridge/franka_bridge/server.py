@@ -74,7 +74,7 @@ class BridgeConfig:
         allow_recovery: Whether ``recover`` (libfranka automatic error recovery) may run.
         watchdog_s: Longest silence from the client during a motion before braking [s].
         state_rate_hz: State stream rate [Hz].
-        start_tolerance_rad: Accepted distance of a trajectory's start from the measured q [rad].
+        start_tolerance_rad: Accepted distance of a trajectory's start from the last commanded q [rad].
     """
 
     command_endpoint: str = "tcp://127.0.0.1:5555"
@@ -335,6 +335,7 @@ class BridgeServer:
             "time_s": sample.time_s,
             "q_rad": sample.q_rad.tolist(),
             "dq_rad_s": sample.dq_rad_s.tolist(),
+            "q_desired_rad": sample.q_desired_rad.tolist(),
             "base_T_tcp": list(sample.base_T_tcp),
             "gripper_width_m": self._gripper_width_m,
             "robot_mode": sample.mode,
@@ -461,7 +462,10 @@ class BridgeServer:
             q_rad = unpack_array(request.args.get("q_rad"), columns=DOF, max_rows=MAX_TRAJECTORY_SAMPLES)
         except ProtocolError as error:
             raise CheckFailed(error.code, str(error)) from None
-        check_trajectory(q_rad, dt_s, self.config.limits, self._sample.q_rad, start_tolerance_rad=self.config.start_tolerance_rad)
+        sample = self._sample
+        check_trajectory(
+            q_rad, dt_s, self.config.limits, sample.q_rad, q_desired_rad=sample.q_desired_rad, start_tolerance_rad=self.config.start_tolerance_rad
+        )
         motion = Motion(session, seq, name, q_rad)
         self._last_seq_by_session[session] = seq
         self._last_seq_by_session.move_to_end(session)

@@ -45,6 +45,8 @@ class BridgeDriver(Driver):
         server_public_key_file: The bridge's public key (CurveZMQ), or ``None``.
         client_secret_key_file: This client's secret key (CurveZMQ), or ``None``.
         max_width_m: The gripper's full opening [m].
+        settle_timeout_s: How long :meth:`execute` waits for the measured q to reach the
+            trajectory's start (the arm trails its last command a little) before uploading [s].
     """
 
     name = "bridge"
@@ -61,8 +63,10 @@ class BridgeDriver(Driver):
         server_public_key_file: str | Path | None = None,
         client_secret_key_file: str | Path | None = None,
         max_width_m: float = 0.08,
+        settle_timeout_s: float = 2.0,
     ) -> None:
         super().__init__()
+        self.settle_timeout_s = settle_timeout_s
         if (server_public_key_file is None) != (client_secret_key_file is None):
             raise ValueError("CurveZMQ needs both the bridge's public key file and this client's secret key file")
         self.endpoint = endpoint
@@ -147,6 +151,7 @@ class BridgeDriver(Driver):
             DriverError: The robot failed the motion (e.g. a reflex).
         """
         client = self.client
+        self._settle_at(trajectory.q_rad[0])
         seq = self._next_seq
         self._next_seq += 1
         args = {"session": self._session, "seq": seq, "name": trajectory.name, "dt_s": float(trajectory.dt_s), "q_rad": pack_array(trajectory.q_rad)}
@@ -174,6 +179,14 @@ class BridgeDriver(Driver):
         if phase == MotionPhase.FAILED.value:
             raise DriverError(f"the robot failed '{trajectory.name}': {result['motion']['reason']}")
         return record
+
+    def _settle_at(self, q_start_rad: NDArray) -> None:
+        """Wait until the measured q is within 1 mrad of ``q_start_rad`` (the arm trails its last
+        command), for at most ``settle_timeout_s``; the bridge's own check decides after that."""
+        tolerance = float(self.description.get("start_tolerance_rad", 1e-3))
+        deadline = time.monotonic() + self.settle_timeout_s
+        while np.abs(self.q_rad - q_start_rad).max() > tolerance and time.monotonic() < deadline:
+            time.sleep(0.01)
 
     def stop(self) -> ExecutionRecord | None:
         """Ask the bridge to brake a running motion to rest within the limits; returns ``None``."""

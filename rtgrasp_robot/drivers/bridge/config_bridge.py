@@ -30,6 +30,7 @@ class BridgeDriverConfig(DriverConfig):
     server_public_key: str = setting("", help="the bridge's zmq.auth public key file (enables CurveZMQ)")
     client_secret_key: str = setting("", help="this client's zmq.auth secret key file (with server_public_key)")
     max_width_m: float = setting(0.08, help="the gripper's full opening [m]", gt=0.0, le=0.2)
+    settle_timeout_s: float = setting(2.0, help="how long a motion waits for the arm to reach its start before uploading [s]", ge=0.0, le=10.0)
 
     def make(self, context: BuildContext) -> BridgeDriver:
         """Build the driver; it talks to the bridge only on ``connect()``."""
@@ -44,4 +45,5 @@ class BridgeDriverConfig(DriverConfig):
             server_public_key_file=self.server_public_key or None,
             client_secret_key_file=self.client_secret_key or None,
             max_width_m=self.max_width_m,
+            settle_timeout_s=self.settle_timeout_s,
         )
