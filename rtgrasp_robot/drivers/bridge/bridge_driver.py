@@ -17,6 +17,7 @@ from rtgrasp_robot.planning.trajectory import JointTrajectory
 
 UPLOAD_TIMEOUT_S = 5.0
 GRIPPER_MARGIN_S = 3.0
+SETTLE_TOLERANCE_RAD = 0.01
 REJECTION_CODES = frozenset({"REJECTED_LIMIT", "REJECTED_START", "REJECTED_SHAPE"})
 FINISHED_PHASES = frozenset({MotionPhase.DONE.value, MotionPhase.STOPPED.value, MotionPhase.FAILED.value})
 
@@ -131,6 +132,13 @@ class BridgeDriver(Driver):
 
     @property
     def q_rad(self) -> NDArray[np.float64]:
+        """The position the arm holds (7,) [rad]: libfranka's last command ``q_d``, which the next
+        motion must continue; the measured q, a little off it, is ``state()["q_rad"]``."""
+        return np.array(self.state()["q_desired_rad"])
+
+    @property
+    def q_measured_rad(self) -> NDArray[np.float64]:
+        """The measured joint positions (7,) [rad]."""
         return np.array(self.state()["q_rad"])
 
     @property
@@ -181,11 +189,10 @@ class BridgeDriver(Driver):
         return record
 
     def _settle_at(self, q_start_rad: NDArray) -> None:
-        """Wait until the measured q is within 1 mrad of ``q_start_rad`` (the arm trails its last
-        command), for at most ``settle_timeout_s``; the bridge's own check decides after that."""
-        tolerance = float(self.description.get("start_tolerance_rad", 1e-3))
+        """Wait until the measured q is within ``SETTLE_TOLERANCE_RAD`` of ``q_start_rad`` (the arm
+        trails its last command), for at most ``settle_timeout_s``; the bridge's check decides after."""
         deadline = time.monotonic() + self.settle_timeout_s
-        while np.abs(self.q_rad - q_start_rad).max() > tolerance and time.monotonic() < deadline:
+        while np.abs(self.q_measured_rad - q_start_rad).max() > SETTLE_TOLERANCE_RAD and time.monotonic() < deadline:
             time.sleep(0.01)
 
     def stop(self) -> ExecutionRecord | None:

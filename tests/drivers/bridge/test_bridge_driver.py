@@ -47,11 +47,13 @@ def driver(bridge):
 def settle(driver, timeout_s: float = 5.0) -> np.ndarray:
     """Wait until franky-sim's PD has caught up with the last command; returns q [rad]."""
     deadline = time.monotonic() + timeout_s
+    previous = driver.q_measured_rad
     while time.monotonic() < deadline:
-        state = driver.state()
-        if np.abs(state["dq_rad_s"]).max() < 1e-3:
-            break
         time.sleep(0.05)
+        q = driver.q_measured_rad
+        if np.abs(q - previous).max() < 5e-5:  # rad per 50 ms
+            break
+        previous = q
     return driver.q_rad
 
 
@@ -86,7 +88,7 @@ def test_uploaded_trajectory_tracks_and_streams_q(driver, bridge):
     tracking = np.abs(record.q_rad - trajectory.q_rad[rows]).max()
     assert tracking < JOINT_TRACKING_ATOL, f"tracking error {tracking:.4f} rad"
     assert elapsed_s[-1] >= trajectory.duration_s - 2 * trajectory.dt_s
-    assert np.abs(driver.q_rad - goal).max() < JOINT_TRACKING_ATOL
+    assert np.abs(driver.q_measured_rad - goal).max() < JOINT_TRACKING_ATOL
     running = [s for s in streamed if s["motion"] and s["motion"]["phase"] == "running" and s["motion"]["name"] == "track"]
     assert len(running) >= MIN_STREAM_RATE_HZ * trajectory.duration_s, f"{len(running)} states in {trajectory.duration_s:.2f} s"
     streamed_q = np.array([s["q_rad"] for s in running])
@@ -113,7 +115,8 @@ def test_bad_trajectory_is_refused_before_any_motion(driver, problem):
     with pytest.raises(TrajectoryRejectedError, match=expected):
         driver.execute(trajectory)
     time.sleep(0.2)
-    assert np.abs(driver.q_rad - q0).max() < 1e-3
+    assert np.abs(driver.q_rad - q0).max() < 1e-6, "the command did not change"
+    assert np.abs(driver.q_measured_rad - q0).max() < 2e-3
     assert driver.state()["motion"]["name"] not in ("too-fast", "off-start")
 
 
@@ -140,7 +143,8 @@ def test_a_retried_motion_request_never_runs_twice(driver):
         time.sleep(0.05)
     result = driver.client.call(Command.RESULT, {"seq": seq})
     assert result["motion"]["phase"] == "done"
-    assert np.abs(settle(driver) - trajectory.q_rad[-1]).max() < JOINT_TRACKING_ATOL
+    settle(driver)
+    assert np.abs(driver.q_measured_rad - trajectory.q_rad[-1]).max() < JOINT_TRACKING_ATOL
 
 
 KILLED_CLIENT = """
