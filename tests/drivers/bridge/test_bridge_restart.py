@@ -5,6 +5,7 @@ from __future__ import annotations
 import signal
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -56,3 +57,52 @@ def test_a_bridge_killed_mid_request_is_a_clear_error_and_a_restarted_one_serves
             restarted.child.terminate()
     finally:
         bridge.child.kill()
+
+
+def _keys(folder, name):
+    """A zmq.auth key pair in ``folder``; returns the public and secret key files."""
+    import zmq.auth
+
+    folder.mkdir(parents=True, exist_ok=True)
+    public, secret = zmq.auth.create_certificates(str(folder), name)
+    return Path(public), Path(secret)
+
+
+def test_curve_admits_only_authorised_clients_and_logs_the_others(franky_sim, tmp_path):
+    from franka_bridge.protocol import Command
+
+    from rtgrasp_robot.drivers.bridge.client import BridgeClient, CurveKeys
+
+    server_public, server_secret = _keys(tmp_path / "server", "bridge")
+    authorised = tmp_path / "authorized"
+    authorised.mkdir()
+    client_public, client_secret = _keys(tmp_path / "client", "workstation")
+    (authorised / "workstation.key").write_bytes(client_public.read_bytes())
+    _, stranger_secret = _keys(tmp_path / "stranger", "stranger")
+    impostor_public, _ = _keys(tmp_path / "impostor", "impostor")
+
+    bridge = start_bridge(franky_sim, "--curve-secret-key", str(server_secret), "--authorized-keys", str(authorised))
+    try:
+        good = BridgeClient(bridge.endpoint, timeout_s=3.0, retries=1, keys=CurveKeys(server_public, client_secret))
+        good.open()
+        assert good.hello()["protocol_version"] == 1
+        good.close()
+        attempts = {
+            "unknown client key": CurveKeys(server_public, stranger_secret),
+            "wrong server key": CurveKeys(impostor_public, client_secret),
+            "no encryption": None,
+        }
+        for label, keys in attempts.items():
+            client = BridgeClient(bridge.endpoint, timeout_s=1.0, retries=1, keys=keys)
+            client.open()
+            with pytest.raises(BridgeConnectionError):
+                client.call(Command.STOP)
+            client.close()
+        time.sleep(0.5)
+    finally:
+        bridge.child.terminate()
+    refused = [line for line in bridge.child.lines if "refused a client" in line]
+    events = {name for line in refused for name in ("FAILED_AUTH", "FAILED_NO_DETAIL", "FAILED_PROTOCOL") if name in line}
+    # unknown client key -> ZAP denies (AUTH); wrong server key -> the server cannot read the
+    # client's HELLO (NO_DETAIL); no encryption -> mechanism mismatch (PROTOCOL).
+    assert events == {"FAILED_AUTH", "FAILED_NO_DETAIL", "FAILED_PROTOCOL"}, bridge.child.output[-3000:]
