@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from franka_bridge.protocol import PROTOCOL_VERSION, Command, ErrorCode, decode_reply, encode_request, new_request, pack_array, unpack_array
 from rtgrasp_robot.drivers.bridge.client import StateSubscriber
-from rtgrasp_robot.errors import TrajectoryRejectedError
+from rtgrasp_robot.errors import MotionStoppedError, TrajectoryRejectedError
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
 from rtgrasp_robot.robot.limits import FR3_LIMITS
 from tests.drivers.bridge.conftest import driver_for, spawn
@@ -127,6 +127,49 @@ def test_gripper_move_reports_width(driver):
     time.sleep(0.2)
     assert abs(driver.gripper_width_m - event.width_m) < 0.002
     assert event.end_time_s > event.start_time_s
+
+
+@pytest.mark.parametrize("epsilon_m", [0.005])  # tighter: franky-sim answers kFail, which libfranka raises as CommandException
+def test_gripper_grasp_reports_the_width_and_libfrankas_verdict(driver, epsilon_m):
+    driver.gripper_move(0.06, 0.05)
+    event = driver.gripper_grasp(0.03, 20.0, speed_m_s=0.05, epsilon_inner_m=epsilon_m, epsilon_outer_m=epsilon_m)
+    assert event.width_m < 0.06 - 0.01, "the fingers closed"
+    # franky-sim's world has nothing between the fingers; its verdict follows libfranka's rule.
+    assert event.success == (0.03 - epsilon_m <= event.width_m <= 0.03 + epsilon_m), event
+
+
+def test_stop_brakes_a_running_motion_within_the_limits(driver):
+    q0 = settle(driver)
+    trajectory = plan_joint_motion(q0, q0 + np.array([0.0, 0.0, 0.4, 0.0, 0.0, 0.0, 0.0]), FR3_LIMITS.scaled(0.2), name="to-stop")
+    outcome: dict = {}
+
+    def run() -> None:
+        try:
+            driver.execute(trajectory)
+        except MotionStoppedError as error:
+            outcome["stopped"] = error
+
+    mover = threading.Thread(target=run)
+    mover.start()
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        motion = driver.state()["motion"]
+        if motion and motion["name"] == "to-stop" and motion["progress"] > 0.3:
+            break
+        time.sleep(0.01)
+    driver.stop()
+    mover.join(timeout=30)
+    assert "stopped" in outcome, "execute raised MotionStoppedError"
+    record = driver.last_record
+    assert not record.completed
+    result = driver.client.call(Command.RESULT, {"seq": driver._next_seq - 1})
+    assert result["motion"]["reason"] == "stop requested"
+    t = unpack_array(result["t_s"], columns=1, max_rows=10**6)[:, 0]
+    commanded = unpack_array(result["q_commanded_rad"], columns=7, max_rows=10**6)
+    dq = np.diff(commanded, axis=0) / np.diff(t)[:, None]
+    assert np.all(np.abs(dq) <= FR3_LIMITS.dq_max_rad_s * (1 + 1e-6))
+    assert np.abs(dq[-1]).max() < 1e-3, "the command ends at rest"
+    assert commanded[-1, 2] - q0[2] < 0.4 - 0.05, "it stopped well short of the goal"
 
 
 def test_a_retried_motion_request_never_runs_twice(driver):

@@ -106,3 +106,27 @@ def test_curve_admits_only_authorised_clients_and_logs_the_others(franky_sim, tm
     # unknown client key -> ZAP denies (AUTH); wrong server key -> the server cannot read the
     # client's HELLO (NO_DETAIL); no encryption -> mechanism mismatch (PROTOCOL).
     assert events == {"FAILED_AUTH", "FAILED_NO_DETAIL", "FAILED_PROTOCOL"}, bridge.child.output[-3000:]
+
+
+def test_a_read_only_bridge_serves_state_and_refuses_motion(franky_sim):
+    from rtgrasp_robot.errors import BridgeError
+    from rtgrasp_robot.planning.trajectory import plan_joint_motion
+    from rtgrasp_robot.robot.limits import FR3_LIMITS
+
+    bridge = start_bridge(franky_sim, "--read-only")
+    driver = None
+    try:
+        driver = driver_for(bridge)
+        assert driver.description["read_only"] is True
+        q0 = driver.q_rad
+        assert driver.state()["read_only"] is True
+        with pytest.raises(BridgeError, match="READ_ONLY"):
+            driver.execute(plan_joint_motion(q0, q0 + 0.05, FR3_LIMITS.scaled(0.2)))
+        with pytest.raises(BridgeError, match="READ_ONLY"):
+            driver.gripper_move(0.05, 0.05)
+        time.sleep(0.2)
+        assert np.abs(driver.q_rad - q0).max() < 1e-6
+    finally:
+        if driver is not None:
+            driver.disconnect()
+        bridge.child.terminate()
