@@ -54,7 +54,7 @@ def test_flags_override_single_values(tmp_path: Path) -> None:
         ("robot: {model: ur5}\n", "robot.model", "panda, fr3"),
         ("motion: {speed_scale: 1.5}\n", "motion.speed_scale", "<= 1"),
         ("motion: {speed_scale: fast}\n", "motion.speed_scale", "expected a number"),
-        ("driver: {type: franka}\n", "driver.type", "choose one of: mock"),
+        ("driver: {type: franka}\n", "driver.type", "choose one of: bridge, mock"),
         ("driver: {world: {type: bullet}}\n", "driver.world.type", "choose one of: kinematic, mujoco"),
         ("driver: {world: {timestep_s: 0.5}}\n", "driver.world.timestep_s", "<= 0.01"),
         ("camera: {crop: {width_px: 400, height_px: -1}}\n", "camera.crop.height_px", "> 0"),
