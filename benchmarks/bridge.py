@@ -23,8 +23,9 @@ import zmq
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO), str(REPO / "drivers" / "franka_bridge")]
 
-from franka_bridge.protocol import Command, pack_array  # noqa: E402
-from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver  # noqa: E402
+from franka_bridge.protocol import Command, pack_array
+
+from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
 
 ECHO_SERVER = """
 import sys, zmq

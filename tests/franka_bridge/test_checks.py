@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from franka_bridge.checks import LIMITS_BY_MODEL, CheckFailed, check_trajectory
 from franka_bridge.protocol import (
     Command,
@@ -19,6 +18,7 @@ from franka_bridge.protocol import (
     pack_array,
     unpack_array,
 )
+
 from rtgrasp_robot.errors import TrajectoryRejectedError
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
 from rtgrasp_robot.planning.validation import check_limits

@@ -23,7 +23,7 @@ def test_the_bridge_imports_nothing_heavy():
 def test_bad_usage_exits_2_with_one_line():
     out = subprocess.run(
         [sys.executable, "-m", "franka_bridge", "--robot-ip", "127.0.0.1", "--state-rate-hz", "10"],
-        capture_output=True, text=True, env=subprocess_env(), timeout=60,
+        capture_output=True, text=True, env=subprocess_env(), timeout=60, check=False,
     )
     assert out.returncode == 2
     assert "--state-rate-hz must be at least 100" in out.stderr
@@ -33,7 +33,7 @@ def test_an_unreachable_robot_exits_3_with_the_compatibility_matrix():
     # Nothing listens on the libfranka port of this loopback address.
     out = subprocess.run(
         [sys.executable, "-m", "franka_bridge", "--robot-ip", "127.0.0.254", "--bind", "tcp://127.0.0.1:0", "--state-bind", "tcp://127.0.0.1:0", "--realtime", "ignore"],
-        capture_output=True, text=True, env=subprocess_env(), timeout=60,
+        capture_output=True, text=True, env=subprocess_env(), timeout=60, check=False,
     )
     assert out.returncode == 3, out.stderr
     assert "cannot connect to the robot at 127.0.0.254" in out.stderr

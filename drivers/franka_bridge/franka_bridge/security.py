@@ -47,7 +47,6 @@ class CurveSecurity:
         self._authenticator.start()
         self._authenticator.configure_curve(domain="*", location=str(authorized_keys_dir))
         self._monitors: list[threading.Thread] = []
-        self._context = context
 
     def __call__(self, socket: zmq.Socket) -> None:
         """Make ``socket`` a CURVE server and log its failed handshakes."""

@@ -23,8 +23,9 @@ import logging
 import queue
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import zmq
@@ -38,7 +39,6 @@ from franka_bridge.protocol import (
     MAX_TRAJECTORY_SAMPLES,
     MOVING_COMMANDS,
     PROTOCOL_VERSION,
-    Command,
     ErrorCode,
     MotionPhase,
     ProtocolError,
@@ -263,7 +263,7 @@ class BridgeServer:
                 sample, period_s = session.read()
                 self._sample = sample
                 if motion.cycles and period_s > 1.5 * CONTROL_PERIOD_S:
-                    motion.missed_cycles += int(round(period_s / CONTROL_PERIOD_S)) - 1
+                    motion.missed_cycles += round(period_s / CONTROL_PERIOD_S) - 1
                 t += period_s
                 row = min(motion.cycles, len(motion.t_s) - 1)
                 motion.t_s[row] = sample.time_s
@@ -282,7 +282,7 @@ class BridgeServer:
                     finished = brake_t >= brake.duration
                     commanded = np.asarray(brake.at_time(min(brake_t, brake.duration))[0])
                 else:
-                    motion.index = min(last, int(round(t / CONTROL_PERIOD_S)))
+                    motion.index = min(last, round(t / CONTROL_PERIOD_S))
                     finished = motion.index >= last
                     commanded = q_traj[motion.index]
                 history = [history[1], history[2], commanded]

@@ -7,12 +7,17 @@ import uuid
 from pathlib import Path
 
 import numpy as np
+from franka_bridge.protocol import Command, MotionPhase, pack_array, unpack_array
 from numpy.typing import NDArray
 
-from franka_bridge.protocol import Command, MotionPhase, pack_array, unpack_array
 from rtgrasp_robot.drivers.bridge.client import BridgeClient, CurveKeys, StateSubscriber
 from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
-from rtgrasp_robot.errors import BridgeError, DriverError, MotionStoppedError, TrajectoryRejectedError
+from rtgrasp_robot.errors import (
+    BridgeError,
+    DriverError,
+    MotionStoppedError,
+    TrajectoryRejectedError,
+)
 from rtgrasp_robot.planning.trajectory import JointTrajectory
 
 UPLOAD_TIMEOUT_S = 5.0

@@ -9,7 +9,6 @@ from typing import Any
 
 import zmq
 import zmq.auth
-
 from franka_bridge.protocol import (
     PROTOCOL_VERSION,
     Command,
@@ -22,6 +21,7 @@ from franka_bridge.protocol import (
     encode_request,
     new_request,
 )
+
 from rtgrasp_robot.errors import BridgeConnectionError, BridgeError
 
 log = logging.getLogger(__name__)

@@ -1,6 +1,6 @@
 """Fixtures that run franky-sim and the franka bridge as real subprocesses on 127.0.0.1.
 
-One simulator serves the whole session (it binds the libfranka ports 1337/1338 on its own
+One simulator serves this whole package (it binds the libfranka ports 1337/1338 on its own
 loopback address); each module starts its own bridge on free ports and always kills it.
 """
 
@@ -123,9 +123,10 @@ def start_bridge(robot_ip: str, *extra: str) -> Bridge:
     return Bridge(endpoint, state_endpoint, child, robot_ip)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def franky_sim() -> str:
-    """franky-sim (MuJoCo) on a loopback address of its own; yields that address."""
+    """franky-sim (MuJoCo) on a loopback address of its own, for the tests of this package (it
+    runs a 1 kHz loop, so it stops before the rest of the suite); yields that address."""
     host = f"127.{random.randint(100, 250)}.{random.randint(1, 250)}.{random.randint(1, 250)}"
     child = spawn([sys.executable, "-m", "franky_sim.run_server", "-s", "mujoco", "--hostname", host])
     try:
@@ -155,5 +156,3 @@ def driver_for(bridge: Bridge, **kwargs):
     driver.connect()
     return driver
 
-
-REPO = Path(__file__).resolve().parents[3]

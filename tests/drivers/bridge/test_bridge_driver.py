@@ -11,10 +11,19 @@ import msgpack
 import numpy as np
 import pytest
 import zmq
+from franka_bridge.protocol import (
+    PROTOCOL_VERSION,
+    Command,
+    ErrorCode,
+    decode_reply,
+    encode_request,
+    new_request,
+    pack_array,
+    unpack_array,
+)
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from franka_bridge.protocol import PROTOCOL_VERSION, Command, ErrorCode, decode_reply, encode_request, new_request, pack_array, unpack_array
 from rtgrasp_robot.drivers.bridge.client import StateSubscriber
 from rtgrasp_robot.errors import MotionStoppedError, TrajectoryRejectedError
 from rtgrasp_robot.planning.trajectory import plan_joint_motion

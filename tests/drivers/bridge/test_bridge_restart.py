@@ -92,7 +92,7 @@ def test_curve_admits_only_authorised_clients_and_logs_the_others(franky_sim, tm
             "wrong server key": CurveKeys(impostor_public, client_secret),
             "no encryption": None,
         }
-        for label, keys in attempts.items():
+        for keys in attempts.values():
             client = BridgeClient(bridge.endpoint, timeout_s=1.0, retries=1, keys=keys)
             client.open()
             with pytest.raises(BridgeConnectionError):
