@@ -71,3 +71,18 @@ def test_resume_refuses_a_different_workcell(tmp_path: Path, capsys, screwdriver
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     rc, err = run_main(capsys, "run", "--resume", str(session), "--driver", "mock")
     assert rc == 2 and "drop --driver" in err
+
+
+@pytest.mark.parametrize(
+    "flags, words",
+    [
+        (["--bridge", "tcp://127.0.0.1:5555", "--driver", "mock"], "drop --driver mock"),
+        (["--bridge-server-key", "a.key", "--bridge-client-key", "b.key_secret"], "go with --bridge ENDPOINT"),
+        (["--bridge", "tcp://127.0.0.1:5555", "--bridge-server-key", "a.key"], "needs both"),
+        (["--bridge", "tcp://127.0.0.1:5555"], "the sim camera looks at a simulated world"),
+    ],
+)
+def test_bad_bridge_flags_are_one_line_usage_errors(tmp_path: Path, capsys, flags, words) -> None:
+    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--logs", str(tmp_path), "--yes", *flags)
+    assert rc == 2
+    assert words in err and "Traceback" not in err
