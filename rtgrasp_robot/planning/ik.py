@@ -11,8 +11,10 @@ Seeds are tried in order: the caller's (usually the current configuration), then
 extra seeds, then random ones from a fixed generator, alternately the caller's seed plus
 Gaussian noise (solutions near it) and uniform in the limits (escapes). When the caller's seed
 converges its solution is taken: it is the one reached continuously from where the arm is, and
-the nearest in practice. Otherwise seeds are tried until ``max_solutions`` have converged
-(default 1, for a bounded solve time) and the one closest to the caller's seed wins. Solutions
+the nearest in practice. Otherwise seeds are tried until ``max_solutions`` valid solutions
+have been found (or the seeds run out) and the one closest to the caller's seed wins. The
+default is 1, for the solve-time tail: on 10,000 random reachable targets, p99 3.96 ms with 1
+against 7.44 ms with 3 (``benchmarks/ik.py``, same machine, 2026-12-13). Solutions
 that collide, when a :class:`~rtgrasp_robot.planning.collision.CollisionChecker` is given, are
 not valid.
 """

@@ -126,9 +126,12 @@ def wait_for_journal(session_parent: Path, lines: int, timeout_s: float = 90.0) 
 
 
 def start_run(tmp_path: Path, objects: Path, time_scale: float) -> subprocess.Popen:
+    # A shell's background job (`cmd &`) inherits SIGINT ignored, and Python keeps an ignored
+    # SIGINT ignored: give the run the default, as an operator's terminal does.
     return subprocess.Popen(
         python_cli() + ["run", "--objects", str(objects), "--logs", str(tmp_path / "logs"), "--set", f"driver.time_scale={time_scale}"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=subprocess_env(),
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
 
 

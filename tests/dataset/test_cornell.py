@@ -49,7 +49,10 @@ def test_the_first_edge_is_the_closing_axis_and_sets_theta(tmp_path: Path) -> No
 def test_vertices_round_trip(x, y, theta, w, h) -> None:
     rect = GraspRect(x, y, theta, w, h)
     back = GraspRect.from_vertices(rect.vertices())
-    np.testing.assert_allclose(back.as_list(), rect.as_list(), atol=1e-6)
+    np.testing.assert_allclose([back.x, back.y, back.w, back.h], [rect.x, rect.y, rect.w, rect.h], atol=1e-6)
+    # a closing axis at theta and at theta - pi is the same rectangle: just below +pi/2 may read back as -pi/2
+    assert abs(math.sin(back.theta_rad - rect.theta_rad)) < 1e-6
+    assert -math.pi / 2 <= back.theta_rad < math.pi / 2
 
 
 def test_depth_comes_from_the_point_cloud(tmp_path: Path) -> None:

@@ -51,6 +51,22 @@ def test_the_solution_closest_to_the_seed_wins(panda) -> None:
     assert solution.seed_index == 0
 
 
+def test_when_the_current_seed_fails_the_closest_of_the_valid_solutions_wins(panda, monkeypatch) -> None:
+    import rtgrasp_robot.planning.ik as ik
+
+    far, near, middle = HOME + 1.0, HOME + 0.1, HOME + 0.5
+    outcomes = iter([None, far, near, middle, HOME])  # the caller's seed fails, then three converge
+
+    def descend(robot, target, seed, low, high, cfg):
+        q = next(outcomes)
+        return (None if q is None else (q, 5)), 0.0, 0.0
+
+    monkeypatch.setattr(ik, "_descend", descend)
+    solution = solve_ik(panda, panda.fk(HOME), HOME, settings=ik.IkSettings(max_solutions=3))
+    np.testing.assert_array_equal(solution.q_rad, near)
+    assert solution.seed_index == 2  # and it stopped at three: the fourth (HOME itself) was never tried
+
+
 def test_a_target_out_of_reach_is_a_typed_error(panda) -> None:
     with pytest.raises(UnreachableError) as info:
         solve_ik(panda, make_transform(np.eye(3), [1.5, 0.0, 0.3]), HOME, target_name="pregrasp")
