@@ -372,6 +372,20 @@ class BridgeConnectionError(DriverError):
 # --------------------------------------------------------------------------- sessions
 
 
+class SimulatorProcessError(RtGraspError):
+    """A child process of the physics workcell (simulator or bridge) failed to start or died.
+
+    Attributes:
+        process: Which one (``"physics simulator"``, ``"franka bridge"``).
+        reason: What went wrong, with the tail of its output.
+    """
+
+    def __init__(self, process: str, reason: str) -> None:
+        super().__init__(f"the {process} {reason}")
+        self.process = process
+        self.reason = reason
+
+
 class SessionError(RtGraspError):
     """A session directory cannot be created or resumed."""
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -23,6 +24,11 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--bridge", metavar="ENDPOINT", help="drive the arm through the franka bridge at ENDPOINT, e.g. tcp://10.0.0.2:5555 (implies --driver bridge)")
     parser.add_argument("--bridge-server-key", type=Path, metavar="FILE", help="with --bridge: the bridge's CurveZMQ public key file")
     parser.add_argument("--bridge-client-key", type=Path, metavar="FILE", help="with --bridge: this client's CurveZMQ secret key file")
+    parser.add_argument(
+        "--world", metavar="NAME",
+        help="the simulated world: mujoco or kinematic (the mock driver moves a hand in it), or physics (franky-sim's "
+        "FR3 behind the real bridge and pylibfranka, started as child processes; implies --driver bridge and robot.model=fr3)",
+    )
     parser.add_argument("--camera", metavar="NAME", help="camera backend (overrides camera.type)")
     parser.add_argument("--predictor", metavar="NAME", help="predictor backend (overrides predictor.type)")
     parser.add_argument("--model", metavar="DIR", help="model folder for the rtgrasp predictor (implies --predictor rtgrasp)")
@@ -45,7 +51,7 @@ def handle(args: argparse.Namespace) -> int:
     """Run the ``run`` verb."""
     from tqdm import tqdm
 
-    from rtgrasp_robot.cli.main import EXIT_INTERRUPTED, UsageError
+    from rtgrasp_robot.cli.main import EXIT_FAILURE, EXIT_INTERRUPTED, UsageError
     from rtgrasp_robot.config.objects import load_objects
     from rtgrasp_robot.config.workcell import build_raw, load_workcell
     from rtgrasp_robot.trials import outcome as O
@@ -59,7 +65,7 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"--limit must be at least 1, got {args.limit}")
     session: SessionDir | None = None
     if args.resume is not None:
-        overriding = [f for f in ("config", "driver", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name") if getattr(args, f)] + (["set"] if args.set else [])
+        overriding = [f for f in ("config", "driver", "world", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name") if getattr(args, f)] + (["set"] if args.set else [])
         if overriding:
             raise UsageError(
                 f"--resume continues a session with the workcell it recorded; drop --{', --'.join(o.replace('_', '-') for o in overriding)}"
@@ -87,7 +93,8 @@ def handle(args: argparse.Namespace) -> int:
             raise UsageError("--bridge-server-key and --bridge-client-key go with --bridge ENDPOINT")
         if (args.bridge_server_key is None) != (args.bridge_client_key is None):
             raise UsageError("CurveZMQ needs both --bridge-server-key and --bridge-client-key")
-        backends = {"driver": args.driver or ("bridge" if args.bridge else None), "camera": args.camera, "predictor": predictor_name}
+        world_flags, world_driver = _world_flags(args)
+        backends = {"driver": args.driver or world_driver or ("bridge" if args.bridge else None), "camera": args.camera, "predictor": predictor_name}
         model_flags = [f"predictor.{name}={Path(value).resolve()}" for name, value in (("model", args.model), ("adapter", args.adapter)) if value]
         model_flags += [f"predictor.{name}={value}" for name, value in (("url", args.model_server), ("model_name", args.model_name)) if value]
         if args.bridge:
@@ -95,11 +102,11 @@ def handle(args: argparse.Namespace) -> int:
             if args.bridge_server_key:
                 model_flags.append(f"driver.server_public_key={args.bridge_server_key.resolve()}")
                 model_flags.append(f"driver.client_secret_key={args.bridge_client_key.resolve()}")
-        raw = build_raw(args.config, model_flags + args.set, backends)
+        raw = build_raw(args.config, world_flags + model_flags + args.set, backends)
         source = str(args.config) if args.config else "<built-in workcell>"
     config = load_workcell(raw, source)
     try:
-        cell = build_workcell(config, source)
+        cell = build_workcell(config, source, objects.objects)
     except ValueError as error:  # a backend refusing this combination of settings
         raise UsageError(str(error)) from None
     operator = Operator(assume_yes=args.yes)
@@ -139,7 +146,8 @@ def handle(args: argparse.Namespace) -> int:
     live_url = live_viewer_url() if args.interactive else None
     runner = TrialRunner(cell, session, operator, interactive=args.interactive, live_url=live_url)
     interrupted = False
-    with cell.camera, cell.driver:
+    lost = None
+    with cell.world or contextlib.nullcontext(), cell.camera, cell.driver:
         if not cell.driver.simulated and pending and not operator.confirm("The robot will move. Is the workspace clear?"):
             print("stopped before moving the robot", file=sys.stderr)
             return 1
@@ -154,6 +162,9 @@ def handle(args: argparse.Namespace) -> int:
                 mark = "ok " if outcome.status == O.SUCCESS else "-- "
                 bar.write(f"{mark}{trial.trial_id:<24} {outcome.status:<8} {outcome.reason}: {outcome.detail}", file=sys.stderr)
                 bar.update(1)
+                if outcome.reason == O.CONNECTION_LOST:
+                    lost = outcome.detail
+                    break
         except KeyboardInterrupt:
             interrupted = True
         finally:
@@ -173,10 +184,42 @@ def handle(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
+    if lost is not None:
+        print(
+            f"\nThe session stopped: the robot connection was lost ({lost}).\n"
+            f"The trial in progress is recorded as aborted. Check the bridge, then resume with: "
+            f"rtgrasp-robot run --resume {session.path}",
+            file=sys.stderr,
+        )
+        return EXIT_FAILURE
     remaining = len(trials) - len(journal.finished())
     if remaining:
         print(f"{remaining} trials remain; continue with: rtgrasp-robot run --resume {session.path}", file=sys.stderr)
     return 0
+
+
+def _world_flags(args: argparse.Namespace) -> tuple[list[str], str | None]:
+    """``--world``'s overrides and the driver it implies.
+
+    Raises:
+        UsageError: An unknown world, or one that contradicts ``--driver`` or ``--bridge``.
+    """
+    from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.sim import WorldConfig
+
+    if args.world is None:
+        return [], None
+    if args.world not in WorldConfig.choices():
+        raise UsageError(f"--world must be one of {', '.join(WorldConfig.choices())}, got {args.world!r}")
+    if args.world == "physics":
+        if args.bridge:
+            raise UsageError("--world physics starts its own bridge; drop --bridge")
+        if args.driver not in (None, "bridge"):
+            raise UsageError(f"--world physics is driven through the bridge; drop --driver {args.driver}")
+        return ["robot.model=fr3", "driver.world.type=physics"], "bridge"
+    if args.bridge or args.driver not in (None, "mock"):
+        raise UsageError(f"the {args.world} world is moved by the mock driver; drop --driver/--bridge, or use --world physics")
+    return [f"driver.world.type={args.world}"], "mock"
 
 
 VIEWER_PORT = 9876

@@ -16,7 +16,7 @@ from rtgrasp_robot.cameras.camera import Frame
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.geometry.transforms import invert, make_transform, transform_points
 from rtgrasp_robot.scene import TableScene
-from rtgrasp_robot.sim.world import World, WorldConfig
+from rtgrasp_robot.sim.world import HandWorld, WorldConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.calibration import Calibration
@@ -39,7 +39,7 @@ class KinematicWorldConfig(WorldConfig):
         return KinematicWorld(make_transform(np.eye(3), origin), max_depth_m=self.max_depth_m)
 
 
-class KinematicWorld(World):
+class KinematicWorld(HandWorld):
     """A :class:`TableScene` with a hand that closes on exact geometry.
 
     Args:

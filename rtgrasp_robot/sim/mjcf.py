@@ -57,15 +57,17 @@ def part_volume_m3(part: PartSpec) -> float:
     raise TypeError(f"unsupported part {type(part).__name__}")
 
 
-def _part_geom(part: PartSpec, index: int, mass_kg: float, rgba) -> str:
+def part_geom(part: PartSpec, index: int, mass_kg: float, rgba) -> str:
+    """The MJCF ``geom`` element of one primitive part, named ``object_<index>``."""
     common = f'name="object_{index}" pos="{_vec(part.pos)}" mass="{mass_kg:.9g}" rgba="{_vec(rgba)}" friction="{_vec(OBJECT_FRICTION)}"'
     if isinstance(part, BoxPart):
         return f'<geom type="box" size="{_vec(np.array(part.size) / 2)}" {common}/>'
     if isinstance(part, SpherePart):
         return f'<geom type="sphere" size="{part.radius:.9g}" {common}/>'
     if isinstance(part, CylinderPart):
-        euler = {"x": "0 90 0", "y": "90 0 0", "z": "0 0 0"}[part.axis]
-        return f'<geom type="cylinder" size="{part.radius:.9g} {part.height / 2:.9g}" euler="{euler}" {common}/>'
+        # a quaternion, not Euler angles, so the element reads the same under either compiler angle unit
+        quat = {"x": "0.70710678 0 0.70710678 0", "y": "0.70710678 0.70710678 0 0", "z": "1 0 0 0"}[part.axis]
+        return f'<geom type="cylinder" size="{part.radius:.9g} {part.height / 2:.9g}" quat="{quat}" {common}/>'
     raise TypeError(f"unsupported part {type(part).__name__}")
 
 
@@ -178,7 +180,7 @@ def build_mjcf(
     if obj is not None:
         volumes = [part_volume_m3(p) for p in obj.shape]
         masses = [obj.mass_kg * v / sum(volumes) for v in volumes]
-        geoms = "\n      ".join(_part_geom(p, i, m, obj.rgba) for i, (p, m) in enumerate(zip(obj.shape, masses)))
+        geoms = "\n      ".join(part_geom(p, i, m, obj.rgba) for i, (p, m) in enumerate(zip(obj.shape, masses)))
         object_xml = f"""
     <body name="object" pos="0 0 1">
       <freejoint name="object"/>

@@ -19,7 +19,7 @@ from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.errors import MissingExtraError
 from rtgrasp_robot.geometry.transforms import make_transform, rot_z
 from rtgrasp_robot.sim.mjcf import BOARD_TEXTURE, FINGER_TRAVEL_M, BoardPlacement, board_texture_png, build_mjcf
-from rtgrasp_robot.sim.world import World, WorldConfig
+from rtgrasp_robot.sim.world import HandWorld, WorldConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.calibration import Calibration
@@ -56,7 +56,7 @@ class MujocoWorldConfig(WorldConfig):
         return MujocoWorld(make_transform(np.eye(3), origin), context.scene_calibration or context.calibration, self)
 
 
-class MujocoWorld(World):
+class MujocoWorld(HandWorld):
     """The MuJoCo workcell; one compiled model per object.
 
     Args:

@@ -1,4 +1,4 @@
-"""The interface of a simulated world: place objects, move the hand, close the fingers, judge."""
+"""The interface of a simulated world: place objects, render them, judge; and move a hand (:class:`HandWorld`)."""
 
 from __future__ import annotations
 
@@ -41,21 +41,42 @@ class LiftEvidence:
 
 
 class World(abc.ABC):
-    """A table with one object, a parallel gripper moved along TCP poses, and a camera view.
+    """A table with one object at a time, seen by a camera; what judges a simulated grasp.
+
+    Worlds whose hand the mock driver moves are :class:`HandWorld`; a world whose arm is
+    driven through a real robot interface (the ``physics`` world) only places, renders and
+    reports. A world is a context manager: :meth:`open` starts what it runs (child processes,
+    say), :meth:`close` stops it.
 
     Args:
         base_T_table: Pose of the table frame (origin on the top surface, z up) [m].
     """
 
     name = "world"
-    sample_period_s = 0.01
-    """The spacing of the poses :meth:`follow` wants [s]."""
 
     def __init__(self, base_T_table: NDArray[np.float64]) -> None:
         self.base_T_table = np.asarray(base_T_table, dtype=float)
-        self.evidence = LiftEvidence()
+        self._evidence = LiftEvidence()
         self.rest_z_m = 0.0
         """Height of the object's frame after it settled [m]."""
+
+    @property
+    def evidence(self) -> LiftEvidence:
+        """What was seen of the object since the last :meth:`place`."""
+        return self._evidence
+
+    def open(self) -> None:
+        """Start what the world needs to run; the in-process worlds need nothing."""
+
+    def close(self) -> None:
+        """Stop what :meth:`open` started."""
+
+    def __enter__(self) -> World:
+        self.open()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
     def object_lift_m(self) -> float | None:
         """How far the object is above its rest height now [m], if there is an object."""
@@ -73,32 +94,12 @@ class World(abc.ABC):
         ``base_T_tcp`` with its fingers ``width_m`` apart."""
 
     @abc.abstractmethod
-    def follow(self, times_s: NDArray[np.float64], base_T_tcp: NDArray[np.float64]) -> None:
-        """Move the hand through TCP poses (N, 4, 4) at robot-clock times (N,) [s]."""
-
-    @abc.abstractmethod
-    def close_fingers(self, force_n: float, speed_m_s: float, time_s: float) -> tuple[float, float]:
-        """Close the fingers with ``force_n`` [N]; returns (final width [m], duration [s])."""
-
-    @abc.abstractmethod
-    def open_fingers(self, width_m: float, speed_m_s: float, time_s: float) -> float:
-        """Open the fingers to ``width_m``; returns the duration [s]."""
-
-    @abc.abstractmethod
-    def wait(self, duration_s: float, time_s: float) -> None:
-        """Let ``duration_s`` pass with the hand still."""
-
-    @abc.abstractmethod
     def render(self, calibration: Calibration) -> Frame:
         """Colour and aligned z-depth from the calibrated camera (depth 0 = invalid)."""
 
     @abc.abstractmethod
     def object_pose(self) -> NDArray[np.float64] | None:
         """Ground-truth pose of the object in the base frame, if there is one."""
-
-    @abc.abstractmethod
-    def finger_width_m(self) -> float:
-        """The distance between the finger pads [m]."""
 
     def show_board(self, placement: BoardPlacement | None, base_T_tcp: NDArray[np.float64]) -> None:
         """Show a calibration board on the hand or lying still (``None``: remove it), in an empty
@@ -117,4 +118,31 @@ class World(abc.ABC):
 
     def start_evidence(self) -> None:
         """Forget what was seen of the previous trial."""
-        self.evidence = LiftEvidence()
+        self._evidence = LiftEvidence()
+
+
+class HandWorld(World):
+    """A world with a free Franka-sized hand that the ``mock`` driver moves along TCP poses."""
+
+    sample_period_s = 0.01
+    """The spacing of the poses :meth:`follow` wants [s]."""
+
+    @abc.abstractmethod
+    def follow(self, times_s: NDArray[np.float64], base_T_tcp: NDArray[np.float64]) -> None:
+        """Move the hand through TCP poses (N, 4, 4) at robot-clock times (N,) [s]."""
+
+    @abc.abstractmethod
+    def close_fingers(self, force_n: float, speed_m_s: float, time_s: float) -> tuple[float, float]:
+        """Close the fingers with ``force_n`` [N]; returns (final width [m], duration [s])."""
+
+    @abc.abstractmethod
+    def open_fingers(self, width_m: float, speed_m_s: float, time_s: float) -> float:
+        """Open the fingers to ``width_m``; returns the duration [s]."""
+
+    @abc.abstractmethod
+    def wait(self, duration_s: float, time_s: float) -> None:
+        """Let ``duration_s`` pass with the hand still."""
+
+    @abc.abstractmethod
+    def finger_width_m(self) -> float:
+        """The distance between the finger pads [m]."""

@@ -24,6 +24,8 @@ class BuildContext:
         world: The simulated world, when the driver acts in one; ``None`` on hardware.
         scene_calibration: In simulation, where the camera really is (its ground truth), when
             that differs from ``calibration``, the estimate the pipeline works with.
+        objects: The objects the session will place (a world that compiles its scene once
+            needs them all up front).
     """
 
     workcell: WorkcellConfig
@@ -31,6 +33,7 @@ class BuildContext:
     robot: RobotModel
     world: World | None
     scene_calibration: Calibration | None = None
+    objects: tuple[ObjectSpec, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
@@ -17,10 +17,11 @@ import numpy as np
 
 from rtgrasp_robot.cameras.camera import Camera, CropConfig, crop_frame
 from rtgrasp_robot.config.calibration import Calibration, check_crop_fits, load_calibration
-from rtgrasp_robot.config.objects import LoadedObjects
+from rtgrasp_robot.config.objects import LoadedObjects, ObjectSpec
 from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
 from rtgrasp_robot.errors import (
+    BridgeConnectionError,
     CaptureError,
     DriverError,
     NoDepthError,
@@ -75,8 +76,13 @@ class Workcell:
         )
 
 
-def build_workcell(config: WorkcellConfig, source: str) -> Workcell:
+def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[ObjectSpec] = ()) -> Workcell:
     """Load the calibration and robot model, and build camera, driver and predictor.
+
+    Args:
+        config: The workcell.
+        source: Where it came from, for error messages.
+        objects: The objects the session will place.
 
     Raises:
         ConfigError: The calibration is missing or malformed, or the crop leaves the image.
@@ -91,9 +97,9 @@ def build_workcell(config: WorkcellConfig, source: str) -> Workcell:
     truth = config.camera.scene_calibration()
     scene = load_calibration(config.resolve(truth), source, "camera.truth") if truth else None
     robot = load_robot(config.robot.model)
-    partial = BuildContext(config, calibration, robot, None, scene)
+    partial = BuildContext(config, calibration, robot, None, scene, tuple(objects))
     world = config.driver.make_world(partial)
-    context = BuildContext(config, calibration, robot, world, scene)
+    context = BuildContext(config, calibration, robot, world, scene, tuple(objects))
     return Workcell(
         config=config, calibration=calibration, crop=crop, robot=robot, world=world,
         camera=config.camera.make(context), driver=config.driver.make(context),
@@ -152,6 +158,8 @@ class TrialRunner:
     def run(self, trial: TrialSpec) -> O.TrialOutcome:
         """Run one trial and journal it.
 
+        A lost bridge connection ends the trial as ``aborted`` (``connection_lost``).
+
         Raises:
             KeyboardInterrupt: After stopping the driver and journaling the trial as aborted.
         """
@@ -175,6 +183,8 @@ class TrialRunner:
             outcome = O.TrialOutcome(O.ABORTED, O.INTERRUPTED, "stopped by Ctrl-C; the robot was brought to rest")
             self._finish(trial, log, watch, state, outcome)
             raise
+        except BridgeConnectionError as err:
+            outcome = O.TrialOutcome(O.ABORTED, O.CONNECTION_LOST, f"{err}; the bridge's watchdog brings the arm to rest on its own")
         self._finish(trial, log, watch, state, outcome)
         return outcome
 
@@ -285,6 +295,9 @@ class TrialRunner:
         with watch.stage("execute"):
             try:
                 evidence = self._execute(plan, state)
+            except BridgeConnectionError as err:
+                detail = f"{err}; the bridge's watchdog brings the arm to rest on its own"
+                return O.TrialOutcome(O.ABORTED, O.CONNECTION_LOST, detail, prediction=predicted, grasp_base=grasp_base)
             except (DriverError, TrajectoryRejectedError) as err:
                 return O.TrialOutcome(O.FAILURE, O.DRIVER_ERROR, str(err), prediction=predicted, grasp_base=grasp_base)
         with watch.stage("log"):

@@ -24,6 +24,7 @@ COLLISION = "collision"
 OPERATOR_REJECTED = "operator_rejected"
 SKIPPED = "skipped"
 INTERRUPTED = "interrupted"
+CONNECTION_LOST = "connection_lost"
 
 
 @dataclass

@@ -86,3 +86,21 @@ def test_bad_bridge_flags_are_one_line_usage_errors(tmp_path: Path, capsys, flag
     rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--logs", str(tmp_path), "--yes", *flags)
     assert rc == 2
     assert words in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("flags", "expected"),
+    [
+        (["--world", "moon"], "--world must be one of"),
+        (["--world", "physics", "--driver", "mock"], "drop --driver mock"),
+        (["--world", "physics", "--bridge", "tcp://127.0.0.1:5555"], "drop --bridge"),
+        (["--world", "kinematic", "--bridge", "tcp://127.0.0.1:5555"], "moved by the mock driver"),
+        (["--world", "physics", "--set", "robot.model=panda"], "set robot.model=fr3"),
+        (["--set", "driver.world.type=physics", "--set", "robot.model=fr3"], "use run --world physics"),
+    ],
+)
+def test_world_choices_that_cannot_work_exit_2(tmp_path: Path, capsys, flags: list[str], expected: str) -> None:
+    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--logs", str(tmp_path), *flags)
+    assert rc == 2, err
+    assert expected in err and "Traceback" not in err
+    assert not list(tmp_path.glob("*-household")), "nothing starts for a world that cannot run"

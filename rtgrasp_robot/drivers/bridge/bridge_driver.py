@@ -181,9 +181,11 @@ class BridgeDriver(Driver):
             if status is None or (status["session"], status["seq"]) != (self._session, seq):
                 raise DriverError(f"the bridge lost motion {seq} ('{trajectory.name}'); it reports {status}")
         result = client.call(Command.RESULT, {"seq": seq}, timeout_s=max(self.timeout_s, UPLOAD_TIMEOUT_S))
+        phase = result["motion"]["phase"]
+        if phase == MotionPhase.FAILED.value and not result["t_s"].get("shape", [0])[0]:
+            raise DriverError(f"the robot failed '{trajectory.name}' before its first cycle: {result['motion']['reason']}")
         t = unpack_array(result["t_s"], columns=1, max_rows=10**7)[:, 0]
         q = unpack_array(result["q_rad"], columns=7, max_rows=10**7)
-        phase = result["motion"]["phase"]
         record = ExecutionRecord(trajectory.name, t, q, completed=phase == MotionPhase.DONE.value)
         self.last_record = record
         self.last_missed_cycles = int(result["missed_cycles"])

@@ -7,9 +7,11 @@ from typing import TYPE_CHECKING
 
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.drivers.driver import DriverConfig
+from rtgrasp_robot.sim import WorldConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
+    from rtgrasp_robot.sim import World
     from rtgrasp_robot.trials.context import BuildContext
 
 
@@ -20,7 +22,7 @@ def _is_endpoint(value: str) -> bool:
 @DriverConfig.register("bridge")
 @dataclass(frozen=True, kw_only=True)
 class BridgeDriverConfig(DriverConfig):
-    """A Franka arm behind the franka bridge, over ZeroMQ."""
+    """A Franka arm behind the franka bridge, over ZeroMQ; or franky-sim's, with a ``physics`` world."""
 
     endpoint: str = setting("tcp://127.0.0.1:5555", help="the bridge's command endpoint", pattern=_is_endpoint, pattern_help="tcp://HOST:PORT")
     state_endpoint: str = setting("", help="the bridge's state stream endpoint (empty: the command port + 1 on the same host)")
@@ -31,13 +33,23 @@ class BridgeDriverConfig(DriverConfig):
     client_secret_key: str = setting("", help="this client's zmq.auth secret key file (with server_public_key)")
     max_width_m: float = setting(0.08, help="the gripper's full opening [m]", gt=0.0, le=0.2)
     settle_timeout_s: float = setting(2.0, help="how long a motion waits for the arm to reach its start before uploading [s]", ge=0.0, le=10.0)
+    world: WorldConfig | None = setting(None, help="a simulated world that runs the bridge itself (physics: run --world physics); none on hardware")
+
+    def make_world(self, context_without_world: BuildContext) -> World | None:
+        """The physics world, when configured; ``None`` for a real arm."""
+        return None if self.world is None else self.world.make(context_without_world)
 
     def make(self, context: BuildContext) -> BridgeDriver:
-        """Build the driver; it talks to the bridge only on ``connect()``."""
+        """Build the driver; it talks to the bridge only on ``connect()``. With a simulated world it
+        talks to the bridge that world starts."""
         from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
 
-        return BridgeDriver(
-            self.endpoint,
+        world = context.world
+        simulated_endpoint = getattr(world, "bridge_endpoint", None)
+        if world is not None and simulated_endpoint is None:
+            raise ValueError(f"the bridge driver cannot drive the {world.name} world; use --world physics, or the mock driver")
+        driver = BridgeDriver(
+            simulated_endpoint or self.endpoint,
             state_endpoint=self.state_endpoint or None,
             timeout_s=self.timeout_s,
             retries=self.retries,
@@ -47,3 +59,5 @@ class BridgeDriverConfig(DriverConfig):
             max_width_m=self.max_width_m,
             settle_timeout_s=self.settle_timeout_s,
         )
+        driver.simulated = world is not None
+        return driver

@@ -9,12 +9,11 @@ import numpy as np
 
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.drivers.driver import DriverConfig
-from rtgrasp_robot.sim import WorldConfig
+from rtgrasp_robot.sim import HandWorld, WorldConfig
 from rtgrasp_robot.sim.mujoco_world import MujocoWorldConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
-    from rtgrasp_robot.sim import World
     from rtgrasp_robot.trials.context import BuildContext
 
 
@@ -44,6 +43,17 @@ class MockDriverConfig(DriverConfig):
             plan_checker=plan_checker(context.robot, SafetyEnvelope.from_workcell(context.workcell)),
         )
 
-    def make_world(self, context_without_world: BuildContext) -> World:
-        """The simulated world the mock acts in."""
-        return self.world.make(context_without_world)
+    def make_world(self, context_without_world: BuildContext) -> HandWorld:
+        """The simulated world the mock acts in.
+
+        Raises:
+            ValueError: The world has no hand for the mock to move (the ``physics`` world is driven
+                through the bridge: ``run --world physics``).
+        """
+        world = self.world.make(context_without_world)
+        if not isinstance(world, HandWorld):
+            raise ValueError(
+                f"the mock driver moves the hand of a mujoco or kinematic world; the {world.name} world moves a "
+                "simulated arm through the bridge: use run --world physics"
+            )
+        return world

@@ -1,0 +1,40 @@
+"""Config of the ``physics`` world (imports nothing heavy: the world loads on ``make``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from rtgrasp_robot.config.loader import setting
+from rtgrasp_robot.geometry.transforms import make_transform
+from rtgrasp_robot.sim.world import WorldConfig
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.sim.physics.world import PhysicsWorld
+    from rtgrasp_robot.trials.context import BuildContext
+
+
+@WorldConfig.register("physics")
+@dataclass(frozen=True, kw_only=True)
+class PhysicsWorldConfig(WorldConfig):
+    """franky-sim's MuJoCo FR3 with the workcell, driven through the real bridge (``run --world physics``)."""
+
+    settle_s: float = setting(0.4, help="longest an object is left to settle before the capture [s]", gt=0.0, le=5.0)
+    start_timeout_s: float = setting(90.0, help="how long the simulator and the bridge may take to start [s]", gt=0.0, le=600.0)
+    request_timeout_s: float = setting(10.0, help="how long a request to the simulator process may take [s]", gt=0.0, le=120.0)
+
+    def make(self, context: BuildContext) -> PhysicsWorld:
+        """The world for this session's objects; its processes start on ``open()``."""
+        from rtgrasp_robot.sim.physics.world import PhysicsWorld
+
+        if context.workcell.robot.model != "fr3":
+            raise ValueError(f"the physics world simulates an FR3 (franky-sim); set robot.model=fr3, not {context.workcell.robot.model}")
+        return PhysicsWorld(
+            make_transform(np.eye(3), context.workcell.table.origin_m),
+            context.scene_calibration or context.calibration,
+            list(context.objects),
+            self,
+            home_q_rad=tuple(context.workcell.robot.home_q_rad),
+        )

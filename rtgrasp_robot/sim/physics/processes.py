@@ -1,0 +1,137 @@
+"""Child processes that die with their parent: the physics simulator and the franka bridge.
+
+Each child runs in its own session, so a Ctrl-C in the terminal reaches only the application,
+which brakes the arm before it stops the children in order. Each child also asks the kernel to
+kill it when the application dies (``PR_SET_PDEATHSIG``), so a crash leaves no orphan.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import re
+import signal
+import socket
+import subprocess
+import threading
+import time
+from collections import deque
+from pathlib import Path
+
+from rtgrasp_robot.errors import SimulatorProcessError
+
+PR_SET_PDEATHSIG = 1
+TAIL_LINES = 30
+
+
+def _die_with_parent() -> None:  # runs in the child between fork and exec
+    ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
+def free_port_pair() -> int:
+    """A TCP port ``p`` on 127.0.0.1 such that ``p`` and ``p + 1`` were free a moment ago."""
+    for _ in range(50):
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = probe.getsockname()[1]
+        try:
+            with socket.socket() as second:
+                second.bind(("127.0.0.1", port + 1))
+            return port
+        except OSError:
+            continue
+    raise OSError("no two adjacent free TCP ports on 127.0.0.1")
+
+
+class ChildProcess:
+    """One child, its output copied to a log file and kept for error messages.
+
+    Args:
+        name: What it is, for messages (``"physics simulator"``).
+        argv: Its command line.
+        log_path: Where its output goes.
+        env: Its environment.
+    """
+
+    def __init__(self, name: str, argv: list[str], log_path: Path, env: dict[str, str] | None = None) -> None:
+        self.name = name
+        self.argv = argv
+        self.log_path = log_path
+        self.env = env
+        self.process: subprocess.Popen | None = None
+        self._lines: deque[str] = deque(maxlen=2000)
+        self._reader: threading.Thread | None = None
+
+    def start(self) -> None:
+        """Start it (own session, killed with the parent)."""
+        self.process = subprocess.Popen(
+            self.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, text=True, bufsize=1,
+            start_new_session=True, preexec_fn=_die_with_parent, env=self.env,
+        )
+        self._reader = threading.Thread(target=self._read, name=f"{self.name} output", daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        with open(self.log_path, "a", encoding="utf-8") as log:
+            for line in self.process.stdout:
+                self._lines.append(line)
+                log.write(line)
+                log.flush()
+
+    @property
+    def pid(self) -> int | None:
+        """Its process id, once started."""
+        return None if self.process is None else self.process.pid
+
+    def tail(self) -> str:
+        """The last lines it printed."""
+        return "".join(list(self._lines)[-TAIL_LINES:])
+
+    def wait_for(self, pattern: str, timeout_s: float) -> re.Match:
+        """Wait until it prints a line matching ``pattern``.
+
+        Raises:
+            SimulatorProcessError: It exited or stayed silent for ``timeout_s`` [s].
+        """
+        expression = re.compile(pattern)
+        deadline = time.monotonic() + timeout_s
+        seen = 0
+        while time.monotonic() < deadline:
+            lines = list(self._lines)
+            for line in lines[seen:]:
+                match = expression.search(line)
+                if match:
+                    return match
+            seen = len(lines)
+            if self.process.poll() is not None:
+                time.sleep(0.1)  # let the reader catch the last lines
+                raise SimulatorProcessError(self.name, f"exited with code {self.process.returncode} while starting:\n{self.tail()}")
+            time.sleep(0.05)
+        raise SimulatorProcessError(self.name, f"was not ready after {timeout_s:.0f} s:\n{self.tail()}")
+
+    def alive(self) -> bool:
+        """Whether it still runs."""
+        return self.process is not None and self.process.poll() is None
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """SIGTERM its process group, then SIGKILL after ``timeout_s`` [s]; reap it."""
+        if self.process is None:
+            return
+        for sig, wait_s in ((signal.SIGTERM, timeout_s), (signal.SIGKILL, 5.0)):
+            if self.process.poll() is not None:
+                break
+            try:
+                os.killpg(self.process.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.process.wait(timeout=wait_s)
+            except subprocess.TimeoutExpired:
+                continue
+        try:  # whatever it started in its group (the bridge's gripper process)
+            os.killpg(self.process.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        self.process.wait()
+        if self._reader is not None:
+            self._reader.join(timeout=2.0)

@@ -1,0 +1,235 @@
+"""``python -m rtgrasp_robot.sim.physics.server SPEC.json``: the physics workcell's simulator process.
+
+It runs franky-sim (the libfranka robot and gripper servers over MuJoCo, in real time at 1 kHz)
+with the workcell added to its scene, and answers the application on a ZeroMQ REP socket:
+``place`` an object, ``render`` the camera, report the object's ``pose`` and the trial's
+``evidence``. Every request is served between two physics steps of the same thread, so the
+MuJoCo data is never touched concurrently; a render holds the simulation for its duration
+(tens of ms) and is only asked for while the arm rests.
+
+It prints ``physics-sim ready robot_ip=<address> rpc=<endpoint>`` once both servers listen, and
+exits on SIGTERM or SIGINT; its parent starts it so that it also dies with the parent
+(:mod:`rtgrasp_robot.sim.physics.processes`).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rtgrasp_robot.sim.physics import protocol as P
+
+log = logging.getLogger("rtgrasp_robot.sim.physics")
+
+POLL_EVERY_STEPS = 5
+SETTLED_SPEED_M_S = 0.002
+EVIDENCE_PERIOD_S = 0.01
+PLACE_CLEARANCE_M = 0.0005
+
+
+class PhysicsServer:
+    """franky-sim with the workcell, plus the application's RPC socket.
+
+    Args:
+        spec: The session's :class:`~rtgrasp_robot.sim.physics.protocol.SceneSpec` as a dict.
+    """
+
+    def __init__(self, spec: dict[str, Any]) -> None:
+        import franky_sim
+        from franky_sim.mujoco_simulator import MujocoSimulator
+
+        from rtgrasp_robot.sim.physics.scene import extend_scene
+
+        scene = P.SceneSpec.from_dict(spec)
+        self.scene = scene
+        self.sim = MujocoSimulator()
+        self.sim.init()
+        self.robot = self.sim.add_robot(initial_q=scene.home_q_rad, initial_hand_width=scene.hand_width_m)
+        extend_scene(self.sim.scene, self.sim.worldbody, scene.objects, scene.base_T_table, scene.calibration)
+        self.server = franky_sim.SimulationServer(self.sim, hostname_candidates=scene.hostname_candidates)
+        self._renderer = None
+        self._slots = None
+        self._pending: dict[str, Any] | None = None
+        self._evidence = P.new_evidence()
+        self._next_evidence_s = math.inf
+        self.rest_z_m = 0.0
+
+    @property
+    def robot_ip(self) -> str:
+        """The loopback address franky-sim's robot server bound."""
+        return self.server.robot_servers[0].hostname
+
+    def start(self) -> None:
+        """Bind the libfranka servers and compile the scene."""
+        import mujoco
+
+        from rtgrasp_robot.sim.physics.scene import TABLE_GEOM, ObjectSlots
+
+        self.server.init()
+        m, d = self.sim.model, self.sim.data
+        self._mj = mujoco
+        self._slots = ObjectSlots(m, d, len(self.scene.objects))
+        self._table_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, TABLE_GEOM)
+        robot_bodies = {b for b in range(m.nbody) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or "").startswith("robot0_")}
+        self._robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in robot_bodies and (m.geom_contype[g] or m.geom_conaffinity[g])}
+        mujoco.mj_forward(m, d)
+
+    # ------------------------------------------------------------------ the loop
+    def serve(self, socket, should_stop) -> None:
+        """Step in real time, answering requests between steps, until ``should_stop()``."""
+        import zmq
+
+        step = 0
+        while not should_stop():
+            self.server.run_once(realtime=True)
+            self._observe()
+            step += 1
+            if self._pending is not None:
+                reply = self._advance_pending()
+                if reply is not None:
+                    socket.send(P.pack(reply))
+            elif step % POLL_EVERY_STEPS == 0 and socket.poll(0, zmq.POLLIN):
+                reply = self.handle(socket.recv())
+                if reply is not None:
+                    socket.send(P.pack(reply))
+
+    @property
+    def time_s(self) -> float:
+        """Simulation time [s]."""
+        return float(self.sim.data.time)
+
+    def _observe(self) -> None:
+        """Record the object's lift and the first arm-table contact, every 10 ms of sim time."""
+        if self._slots.active is None or self.time_s < self._next_evidence_s:
+            return
+        self._next_evidence_s = self.time_s + EVIDENCE_PERIOD_S
+        pose = self._slots.pose()
+        self._evidence["times_s"].append(self.time_s)
+        self._evidence["lift_m"].append(float(pose[2, 3] - self.rest_z_m))
+        if self._evidence["collision"] is None:
+            d = self.sim.data
+            for i in range(d.ncon):
+                contact = d.contact[i]
+                pair = {int(contact.geom1), int(contact.geom2)}
+                if self._table_geom in pair and pair & self._robot_geoms:
+                    other = (pair - {self._table_geom}).pop()
+                    name = self._mj.mj_id2name(self.sim.model, self._mj.mjtObj.mjOBJ_GEOM, other) or f"geom {other}"
+                    self._evidence["collision"] = f"{name}/table at t={self.time_s:.3f} s"
+                    break
+
+    # ------------------------------------------------------------------ requests
+    def handle(self, message: bytes) -> dict[str, Any] | None:
+        """Answer one request; ``None`` when the reply comes later (``place`` settles first)."""
+        try:
+            request = P.unpack_request(message)
+            op = request["op"]
+            if op == "place":
+                return self._on_place(request)
+            if op == "render":
+                return self._on_render()
+            if op == "pose":
+                pose = self._slots.pose()
+                return P.ok(pose=None if pose is None else pose.tolist(), rest_z_m=self.rest_z_m, time_s=self.time_s)
+            if op == "evidence":
+                return P.ok(**self._evidence)
+            if op == "ping":
+                return P.ok(robot_ip=self.robot_ip, time_s=self.time_s)
+            return P.error(f"unknown operation {op!r}")
+        except (P.ProtocolError, ValueError, KeyError, TypeError) as error:
+            return P.error(str(error))
+
+    def _on_place(self, request: dict[str, Any]) -> None:
+        index = int(request["index"])
+        base_T_object = np.array(request["base_T_object"], dtype=float).reshape(4, 4)
+        base_T_object[2, 3] += PLACE_CLEARANCE_M
+        self._slots.place(index, base_T_object)
+        self._mj.mj_forward(self.sim.model, self.sim.data)
+        self._evidence = P.new_evidence()
+        self._next_evidence_s = math.inf
+        self._pending = {"op": "place", "until_s": self.time_s + float(request.get("settle_s", 0.4)), "min_s": self.time_s + 0.02}
+        return None
+
+    def _advance_pending(self) -> dict[str, Any] | None:
+        pending = self._pending
+        settled = self.time_s >= pending["min_s"] and self._slots.speed_m_s() < SETTLED_SPEED_M_S
+        if not settled and self.time_s < pending["until_s"]:
+            return None
+        self._pending = None
+        self.rest_z_m = float(self._slots.pose()[2, 3])
+        self._evidence = P.new_evidence()
+        self._next_evidence_s = self.time_s
+        return P.ok(rest_z_m=self.rest_z_m, time_s=self.time_s)
+
+    def _on_render(self) -> dict[str, Any]:
+        mj = self._mj
+        k = self.scene.calibration.intrinsics
+        if self._renderer is None:
+            self._renderer = mj.Renderer(self.sim.model, k.height_px, k.width_px)
+        r = self._renderer
+        r.disable_depth_rendering()
+        r.update_scene(self.sim.data, camera="kinect")
+        color = r.render().copy()
+        r.enable_depth_rendering()
+        r.update_scene(self.sim.data, camera="kinect")
+        depth = r.render().astype(np.float32)
+        r.disable_depth_rendering()
+        depth[(depth <= 0) | (depth > 3.0)] = 0.0
+        depth = np.round(depth * 1000.0).astype(np.float32) / 1000.0
+        return P.ok(color=P.pack_image(color), depth=P.pack_image(depth), time_s=self.time_s)
+
+    def close(self) -> None:
+        """Stop the libfranka servers and free the renderer."""
+        if self._renderer is not None:
+            self._renderer.close()
+        self.server.cleanup()
+        self.sim.cleanup()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the simulator process from a scene spec file."""
+    import zmq
+
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 1:
+        print("usage: python -m rtgrasp_robot.sim.physics.server SPEC.json", file=sys.stderr)
+        return 2
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    logging.basicConfig(level=logging.WARNING, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    spec = json.loads(Path(args[0]).read_text(encoding="utf-8"))
+    stop = {"now": False}
+
+    def request_stop(*_: object) -> None:
+        stop["now"] = True
+
+    signal.signal(signal.SIGTERM, request_stop)
+    signal.signal(signal.SIGINT, request_stop)
+    server = PhysicsServer(spec)
+    context = zmq.Context()
+    socket = context.socket(zmq.REP)
+    socket.setsockopt(zmq.LINGER, 0)
+    socket.bind(spec.get("rpc_bind", "tcp://127.0.0.1:*"))
+    endpoint = socket.getsockopt_string(zmq.LAST_ENDPOINT)
+    try:
+        server.start()
+        print(f"physics-sim ready robot_ip={server.robot_ip} rpc={endpoint}", flush=True)
+        started = time.monotonic()
+        server.serve(socket, lambda: stop["now"])
+        log.info("stopped after %.1f s", time.monotonic() - started)
+    finally:
+        server.close()
+        socket.close()
+        context.term()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,225 @@
+"""The physics workcell: franky-sim's FR3 with the table, objects and camera, behind the real bridge.
+
+``run --world physics`` starts the simulator process and the franka bridge as children, and the
+whole chain runs: app -> ZeroMQ -> bridge -> pylibfranka -> libfranka protocol -> MuJoCo.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import psutil
+import pytest
+
+from tests.conftest import HOUSEHOLD, REPO, subprocess_env, write_objects
+
+pytest.importorskip("franky_sim", reason="franky-sim is in the sim extra")
+pytest.importorskip("pylibfranka", reason="pylibfranka is in the sim extra")
+pytestmark = pytest.mark.timeout(400)
+
+CHILD_MARKERS = ("rtgrasp_robot.sim.physics.server", "franka_bridge")
+
+
+# ---------------------------------------------------------------------------- the scene, in process
+def test_scene_parks_every_object_and_places_one_on_the_table(household_doc, tmp_path):
+    import mujoco
+    from franky_sim.mujoco_simulator import MujocoSimulator
+
+    from rtgrasp_robot.config.calibration import load_calibration
+    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.geometry.transforms import make_transform, rot_z
+    from rtgrasp_robot.sim.physics.scene import ObjectSlots, extend_scene, park_position_m
+
+    objects = load_objects(write_objects(tmp_path / "o.yaml", household_doc, ["blue_cup", "banana"])).objects
+    base_T_table = make_transform(np.eye(3), (0.5, 0.0, 0.0))
+    sim = MujocoSimulator()
+    sim.init()
+    sim.add_robot()
+    extend_scene(sim.scene, sim.worldbody, objects, base_T_table, load_calibration(REPO / "calibration" / "sim.yaml"))
+    sim.start()
+    try:
+        m, d = sim.model, sim.data
+        for body in range(m.nbody):  # no controller runs here: keep the arm from collapsing onto the table
+            if m.body(body).name.startswith("robot0_"):
+                m.body_gravcomp[body] = 1.0
+        slots = ObjectSlots(m, d, len(objects))
+        base_T_object = base_T_table @ make_transform(rot_z(0.3), (0.05, -0.1, 0.0005))
+        slots.place(1, base_T_object)
+        for _ in range(600):
+            mujoco.mj_step(m, d)
+        rest = slots.pose()
+        assert abs(rest[2, 3] - 0.0) < 0.003, "the banana rests on the table top (z = 0)"
+        assert np.allclose(rest[:2, 3], base_T_object[:2, 3], atol=0.005)
+        parked = m.body(slots.slots[0].body).id
+        assert np.allclose(d.xpos[parked], park_position_m(0), atol=1e-6), "a parked object floats still"
+        parked_geoms = set(slots.slots[0].geoms)
+        assert not any({d.contact[i].geom1, d.contact[i].geom2} & parked_geoms for i in range(d.ncon))
+        slots.place(0, base_T_object)  # swap: the banana goes back to its parking place
+        for _ in range(300):
+            mujoco.mj_step(m, d)
+        assert np.allclose(d.xpos[slots.slots[1].body], park_position_m(1), atol=1e-6)
+        assert abs(slots.pose()[2, 3]) < 0.003
+    finally:
+        sim.cleanup()
+
+
+def test_simulator_requests_that_are_malformed_get_error_replies(household_doc, tmp_path):
+    import msgpack
+
+    from rtgrasp_robot.sim.physics import protocol as P
+    from rtgrasp_robot.sim.physics.server import PhysicsServer
+
+    spec = {
+        "objects": [], "calibration": str(REPO / "calibration" / "sim.yaml"), "base_T_table": np.eye(4).tolist(),
+        "home_q_rad": [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785], "hand_width_m": 0.08, "hostname_candidates": ["127.0.0.1"],
+    }
+    server = PhysicsServer(spec)
+    for message in (b"\xc1", msgpack.packb([1, 2]), msgpack.packb({"v": 99, "op": "ping"}), P.request("fly")):
+        reply = server.handle(message)
+        assert reply["ok"] is False and reply["error"], message
+
+
+# ---------------------------------------------------------------------------- the chain, as children
+def _physics_run(tmp_path: Path, limit: int, *extra: str) -> subprocess.Popen:
+    command = [
+        sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(HOUSEHOLD), "--world", "physics",
+        "--limit", str(limit), "--yes", "--logs", str(tmp_path / "logs"), *extra,
+    ]
+    env = subprocess_env() | {"MUJOCO_GL": "egl"}
+    return subprocess.Popen(command, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+class _Lines:
+    """Collects a process's stderr (tqdm writes carriage returns) as lines."""
+
+    def __init__(self, stream) -> None:
+        self.text = ""
+        self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
+        self._thread.start()
+
+    def _read(self, stream) -> None:
+        for chunk in iter(lambda: stream.read(1), ""):
+            self.text += chunk
+
+    def wait_for(self, prefix: str, count: int, timeout_s: float) -> None:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if sum(line.startswith(prefix) for line in self.text.replace("\r", "\n").splitlines()) >= count:
+                return
+            time.sleep(0.1)
+        pytest.fail(f"no {count} lines starting with {prefix!r} in {timeout_s} s:\n{self.text[-3000:]}")
+
+    def trial_lines(self) -> list[str]:
+        self._thread.join(timeout=5.0)
+        return [line for line in self.text.replace("\r", "\n").splitlines() if line.startswith(("ok ", "-- "))]
+
+
+def _children(pid: int) -> list[psutil.Process]:
+    """The simulator and bridge processes below ``pid``."""
+    found = []
+    for child in psutil.Process(pid).children(recursive=True):
+        try:
+            if any(marker in " ".join(child.cmdline()) for marker in CHILD_MARKERS):
+                found.append(child)
+        except psutil.NoSuchProcess:
+            continue
+    return found
+
+
+def _wait_for_children(pid: int, timeout_s: float = 60.0) -> list[psutil.Process]:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        children = _children(pid)
+        if len({m for c in children for m in CHILD_MARKERS if m in " ".join(c.cmdline())}) == 2:
+            return psutil.Process(pid).children(recursive=True)
+        time.sleep(0.1)
+    pytest.fail("the simulator and the bridge did not both start")
+
+
+def _assert_all_gone(processes: list[psutil.Process], timeout_s: float = 15.0) -> None:
+    gone, alive = psutil.wait_procs(processes, timeout=timeout_s)
+    assert not alive, f"orphans left behind: {[(p.pid, p.cmdline()) for p in alive]}"
+
+
+def _journal(tmp_path: Path) -> list[dict]:
+    session = next(p for p in (tmp_path / "logs").iterdir() if p.is_dir())
+    return [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
+
+
+def test_ten_trial_physics_session_grasps_physically_with_one_log_per_trial(tmp_path):
+    process = _physics_run(tmp_path, 10)
+    lines = _Lines(process.stderr)
+    descendants = _wait_for_children(process.pid)
+    try:
+        process.wait(timeout=360)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 0, lines.text[-3000:]
+    _assert_all_gone(descendants, 5.0)
+    records = _journal(tmp_path)
+    assert len(records) == 10 and all(r["status"] in ("success", "failure") for r in records), lines.text[-2000:]
+    session = next(p for p in (tmp_path / "logs").iterdir() if p.is_dir())
+    assert sorted(p.stem for p in session.glob("*.rrd")) == sorted(r["trial"] for r in records)
+    successes = [r for r in records if r["status"] == "success"]
+    # blue_cup and paper_cup, 5 placements each: the FR3 in MuJoCo lifts them by friction alone.
+    assert len(successes) >= 8, [(r["trial"], r["reason"], r["detail"]) for r in records]
+    assert all(r["reason"] == "lifted" and r["gripper_width_m"] > 0.003 for r in successes)
+
+    from rtgrasp_robot.record import entities as E
+    from rtgrasp_robot.record.reader import read_trial_log
+
+    readout = read_trial_log(session / f"{successes[0]['trial']}.rrd")
+    assert readout.count(E.EXECUTED_Q) > 0.9 * readout.count(E.PLANNED_Q) > 1000, "q(t) measured by the bridge is in the log"
+
+
+def test_ctrl_c_brakes_records_the_trial_as_aborted_and_stops_both_children(tmp_path):
+    process = _physics_run(tmp_path, 5)
+    lines = _Lines(process.stderr)
+    descendants = _wait_for_children(process.pid)
+    lines.wait_for("ok ", 1, 120)
+    time.sleep(2.5)  # into the second trial's motion
+    process.send_signal(signal.SIGINT)
+    process.wait(timeout=60)
+    assert process.returncode == 130, lines.text[-3000:]
+    _assert_all_gone(descendants)
+    last = _journal(tmp_path)[-1]
+    assert (last["status"], last["reason"]) == ("aborted", "interrupted"), last
+    assert "--resume" in lines.text
+
+
+def test_a_crashed_application_leaves_no_orphans(tmp_path):
+    process = _physics_run(tmp_path, 5)
+    lines = _Lines(process.stderr)
+    descendants = _wait_for_children(process.pid)
+    lines.wait_for("ok ", 1, 120)
+    process.kill()
+    process.wait(timeout=10)
+    _assert_all_gone(descendants, 10.0)
+
+
+def test_a_dead_bridge_aborts_the_trial_with_the_reason_and_stops_the_session(tmp_path):
+    process = _physics_run(tmp_path, 5)
+    lines = _Lines(process.stderr)
+    descendants = _wait_for_children(process.pid)
+    lines.wait_for("ok ", 1, 120)
+    time.sleep(2.5)  # into the second trial's motion, with heartbeats in flight
+    bridge = next(c for c in _children(process.pid) if "franka_bridge" in " ".join(c.cmdline()))
+    os.killpg(bridge.pid, signal.SIGKILL)
+    process.wait(timeout=60)
+    assert process.returncode == 1, lines.text[-3000:]
+    _assert_all_gone(descendants)
+    records = _journal(tmp_path)
+    last = records[-1]
+    assert (last["status"], last["reason"]) == ("aborted", "connection_lost"), last
+    assert "lost the franka bridge" in last["detail"], last["detail"]
+    assert len(lines.trial_lines()) == len(records) == 2, "the session stops at the lost connection"
+    assert "resume" in lines.text
