@@ -372,6 +372,20 @@ class BridgeConnectionError(DriverError):
 # --------------------------------------------------------------------------- sessions
 
 
+class RobotModelMismatchError(DriverError):
+    """The robot's own (served) model disagrees with the one the planner uses.
+
+    Attributes:
+        model: The planner's model name (``"fr3"``).
+        reason: How they differ.
+    """
+
+    def __init__(self, model: str, reason: str) -> None:
+        super().__init__(f"the connected robot does not match the {model} model: {reason}")
+        self.model = model
+        self.reason = reason
+
+
 class SimulatorProcessError(RtGraspError):
     """A child process of the physics workcell (simulator or bridge) failed to start or died.
 

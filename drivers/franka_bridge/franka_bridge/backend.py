@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from franka_bridge.robot_urdf import fetch_robot_urdf
+
 COMPATIBILITY = (
     "libfranka compatibility: Panda (FER, system 4.x) needs libfranka 0.9.x (robot server version 5, "
     "e.g. the panda-python wheel); Franka Research 3 needs libfranka >= 0.18 (robot server version 10, pylibfranka)"
@@ -60,7 +62,15 @@ class ControlSession(abc.ABC):
 
 
 class Backend(abc.ABC):
-    """A Franka arm and gripper through one SDK."""
+    """A Franka arm and gripper through one SDK.
+
+    Attributes:
+        urdf: The URDF the robot serves (libfranka >= 0.15), after :meth:`connect`, or ``None``.
+        urdf_note: Why there is none.
+    """
+
+    urdf: str | None = None
+    urdf_note: str = "this backend does not ask the robot for its URDF"
 
     @abc.abstractmethod
     def connect(self) -> None:
@@ -227,6 +237,8 @@ class PylibfrankaBackend(Backend):
         except ImportError as error:
             raise BackendError(f"pylibfranka is not installed ({error}); pip install pylibfranka, or the bridge's own package") from None
         self._pylibfranka = pylibfranka
+        # before the SDK connects: the robot serves one client at a time
+        self.urdf, self.urdf_note = fetch_robot_urdf(self.robot_ip)
         config = pylibfranka.RealtimeConfig.kEnforce if self.enforce_realtime else pylibfranka.RealtimeConfig.kIgnore
         try:
             self._robot = pylibfranka.Robot(self.robot_ip, config)

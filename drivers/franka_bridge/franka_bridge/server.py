@@ -430,7 +430,8 @@ class BridgeServer:
             "protocol_version": PROTOCOL_VERSION,
             "robot_model": self.config.robot_model,
             "limits": self.config.limits.as_dict(),
-            "urdf": None,  # pylibfranka does not expose the robot's URDF
+            "urdf": self.backend.urdf,
+            "urdf_note": self.backend.urdf_note,
             "versions": self.backend.versions,
             "read_only": self.config.read_only,
             "watchdog_s": self.config.watchdog_s,

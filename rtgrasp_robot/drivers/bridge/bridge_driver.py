@@ -19,6 +19,8 @@ from rtgrasp_robot.errors import (
     TrajectoryRejectedError,
 )
 from rtgrasp_robot.planning.trajectory import JointTrajectory
+from rtgrasp_robot.robot.model import RobotModel
+from rtgrasp_robot.robot.served import check_served_urdf
 
 UPLOAD_TIMEOUT_S = 5.0
 GRIPPER_MARGIN_S = 3.0
@@ -53,6 +55,8 @@ class BridgeDriver(Driver):
         max_width_m: The gripper's full opening [m].
         settle_timeout_s: How long :meth:`execute` waits for the measured q to reach the
             trajectory's start (the arm trails its last command a little) before uploading [s].
+        robot: The planner's model; when the robot serves its URDF, :meth:`connect` checks that
+            the two agree.
     """
 
     name = "bridge"
@@ -70,8 +74,10 @@ class BridgeDriver(Driver):
         client_secret_key_file: str | Path | None = None,
         max_width_m: float = 0.08,
         settle_timeout_s: float = 2.0,
+        robot: RobotModel | None = None,
     ) -> None:
         super().__init__()
+        self.robot = robot
         self.settle_timeout_s = settle_timeout_s
         if (server_public_key_file is None) != (client_secret_key_file is None):
             raise ValueError("CurveZMQ needs both the bridge's public key file and this client's secret key file")
@@ -92,6 +98,8 @@ class BridgeDriver(Driver):
         """The measured q(t) of the last motion, also when it was stopped."""
         self.last_missed_cycles = 0
         """1 kHz cycles the bridge missed during the last motion."""
+        self.served_model_error_m: float | None = None
+        """How far the robot's served URDF puts the flange from the planner's model [m], if it serves one."""
 
     def connect(self) -> None:
         """Handshake with the bridge and subscribe to its state stream.
@@ -99,6 +107,7 @@ class BridgeDriver(Driver):
         Raises:
             BridgeConnectionError: The bridge does not answer.
             BridgeError: It speaks another protocol version.
+            RobotModelMismatchError: The robot's served URDF disagrees with the planner's model.
         """
         keys = None
         if self._key_files[0] is not None:
@@ -107,6 +116,8 @@ class BridgeDriver(Driver):
         self._client.open()
         try:
             self.description = self._client.hello()
+            if self.robot is not None and self.description.get("urdf"):
+                self.served_model_error_m = check_served_urdf(self.robot, self.description["urdf"])
             self._session = uuid.uuid4().hex
             self._next_seq = 1
             self._state = StateSubscriber(self.state_endpoint, keys=keys)

@@ -58,6 +58,7 @@ class BridgeDriverConfig(DriverConfig):
             client_secret_key_file=self.client_secret_key or None,
             max_width_m=self.max_width_m,
             settle_timeout_s=self.settle_timeout_s,
+            robot=context.robot,
         )
         driver.simulated = world is not None
         return driver
