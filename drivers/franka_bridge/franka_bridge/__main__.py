@@ -1,7 +1,7 @@
 """``python -m franka_bridge``: serve one Franka arm over ZeroMQ.
 
-Exit codes: 0 on Ctrl-C or SIGTERM, 2 on bad usage, 3 when the robot cannot be reached or speaks an
-incompatible server version.
+Exit codes: 0 on Ctrl-C or SIGTERM, 2 on bad usage, 3 when the SDK is missing, or the robot cannot
+be reached or speaks an incompatible server version.
 """
 
 from __future__ import annotations
@@ -15,9 +15,16 @@ from pathlib import Path
 
 import zmq
 
-from franka_bridge.backend import BackendError, PylibfrankaBackend
+from franka_bridge.backend import Backend, BackendError, PylibfrankaBackend
 from franka_bridge.checks import LIMITS_BY_MODEL
+from franka_bridge.panda_py_backend import PandaPyBackend
 from franka_bridge.server import BridgeConfig, BridgeServer
+
+BACKENDS: dict[str, type[Backend]] = {"pylibfranka": PylibfrankaBackend, "panda-py": PandaPyBackend}
+"""The robot SDKs, by ``--sdk`` name; each class takes ``(robot_ip, *, enforce_realtime)``."""
+DEFAULT_SDK_BY_MODEL = {"fr3": "pylibfranka", "panda": "panda-py"}
+"""The SDK when ``--sdk`` is not given: a Panda (system 4.x) speaks robot server version 5, which
+only libfranka 0.9 (panda-py) speaks; an FR3 speaks 10 (pylibfranka)."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -25,6 +32,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="franka-bridge", description=__doc__.splitlines()[0])
     parser.add_argument("--robot-ip", required=True, help="address of the robot (or of franky-sim)")
     parser.add_argument("--model", choices=sorted(LIMITS_BY_MODEL), default="fr3", help="robot model: selects the limits (default fr3)")
+    parser.add_argument(
+        "--sdk",
+        choices=sorted(BACKENDS),
+        default=None,
+        help="robot SDK: pylibfranka (libfranka >= 0.18, FR3, robot server version 10) or panda-py (libfranka 0.9.2, "
+        "Panda system 4.x, server version 5); default: panda-py with --model panda, pylibfranka with --model fr3",
+    )
     parser.add_argument("--bind", default="tcp://127.0.0.1:5555", help="command endpoint (default loopback: tcp://127.0.0.1:5555)")
     parser.add_argument("--state-bind", default=None, help="state stream endpoint (default: the command port + 1)")
     parser.add_argument("--read-only", action="store_true", help="serve state only; refuse every motion")
@@ -72,7 +86,8 @@ def main(argv: list[str] | None = None) -> int:
         watchdog_s=args.watchdog_ms / 1000.0,
         state_rate_hz=args.state_rate_hz,
     )
-    server = BridgeServer(config, PylibfrankaBackend(args.robot_ip, enforce_realtime=args.realtime == "enforce"), context=context, secure_socket=security)
+    backend = BACKENDS[args.sdk or DEFAULT_SDK_BY_MODEL[args.model]](args.robot_ip, enforce_realtime=args.realtime == "enforce")
+    server = BridgeServer(config, backend, context=context, secure_socket=security)
     try:
         server.start()
     except BackendError as error:

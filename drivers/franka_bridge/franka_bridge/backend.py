@@ -1,16 +1,19 @@
 """The robot SDK behind the bridge: one abstract base, one implementation per SDK.
 
-Only :class:`PylibfrankaBackend` exists (FR3 and newer systems, libfranka >= 0.18, robot server
-version 10). A Panda with system 4.x needs libfranka 0.9.x (server version 5), which pylibfranka
-does not speak; see the compatibility matrix in ``drivers/README.md``.
+:class:`PylibfrankaBackend` drives an FR3 (libfranka >= 0.18, robot server version 10) here;
+:class:`franka_bridge.panda_py_backend.PandaPyBackend` drives a Panda with system 4.x (libfranka
+0.9.2 inside the panda-python wheel, server version 5). See the compatibility matrix in
+``drivers/README.md``.
 """
 
 from __future__ import annotations
 
 import abc
+import importlib
 import multiprocessing
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +50,11 @@ class Sample:
     mode: str
 
 
+Cycle = Callable[[Sample, float], tuple[NDArray[np.float64], bool]]
+"""One control cycle: called with the robot state and the time since the previous one [s], returns
+the joint positions to command (7,) [rad] and whether the motion ends with that command."""
+
+
 class ControlSession(abc.ABC):
     """An active 1 kHz joint-position control loop."""
 
@@ -74,9 +82,37 @@ class Backend(abc.ABC):
     def read_once(self) -> Sample:
         """The current state while no motion runs."""
 
-    @abc.abstractmethod
     def start_joint_position_control(self) -> ControlSession:
-        """Start a joint-position motion."""
+        """Start a joint-position motion (libfranka >= 0.10 active control: the caller reads and writes).
+
+        Raises:
+            NotImplementedError: The SDK has callback control only and overrides
+                :meth:`run_joint_position_control` instead.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has callback control only; use run_joint_position_control")
+
+    def run_joint_position_control(self, cycle: Cycle) -> None:
+        """Run one joint-position motion inside the SDK's 1 kHz loop.
+
+        ``cycle`` is called once per robot state, from inside the loop, and what it returns is
+        commanded in that cycle; the motion ends after the cycle that returns ``finished``. This
+        default drives :meth:`start_joint_position_control`'s read/write session; an SDK with
+        callback control only (libfranka 0.9) overrides it and calls ``cycle`` from its callback.
+
+        Args:
+            cycle: The bridge's control cycle.
+
+        Raises:
+            Exception: The SDK's error (a reflex, a network error) or ``cycle``'s; the motion has
+                ended.
+        """
+        session = self.start_joint_position_control()
+        while True:
+            sample, period_s = session.read()
+            q_rad, finished = cycle(sample, period_s)
+            session.write(q_rad, finished)
+            if finished:
+                return
 
     def close(self) -> None:
         """Release the SDK's resources."""
@@ -125,13 +161,36 @@ def _settled_width(gripper) -> float:
     return float(previous)
 
 
-def _gripper_process(robot_ip: str, connection) -> None:
-    """Own the pylibfranka ``Gripper`` in a child process: its blocking calls hold the GIL, and
-    they must not freeze the control loop or the state stream."""
-    import pylibfranka
+def _gripper_operation(gripper, operation: str, args: tuple[float, ...]) -> tuple[bool, float]:
+    """Run one gripper operation on a libfranka ``Gripper`` (pylibfranka's or panda-py's).
 
+    Returns:
+        (success, settled width [m]); for ``"width"``, (True, the measured width [m]).
+
+    Raises:
+        BackendError: An unknown operation.
+    """
+    if operation == "width":
+        return True, float(gripper.read_once().width)
+    if operation == "homing":
+        return bool(gripper.homing()), _settled_width(gripper)
+    if operation == "move":
+        return bool(gripper.move(*args)), _settled_width(gripper)
+    if operation == "grasp":
+        return bool(gripper.grasp(*args)), _settled_width(gripper)
+    raise BackendError(f"unknown gripper operation {operation!r}")
+
+
+def _gripper_connect_error(robot_ip: str, message: str) -> BackendError:
+    return BackendError(f"cannot connect to the gripper at {robot_ip}: {message}. {COMPATIBILITY}")
+
+
+def _gripper_process(robot_ip: str, connection, sdk_module: str) -> None:
+    """Own the SDK's ``Gripper`` in a child process: its blocking calls (all of pylibfranka's,
+    panda-py's ``read_once``) hold the GIL, and they must not freeze the control loop or the
+    state stream."""
     try:
-        gripper = pylibfranka.Gripper(robot_ip)
+        gripper = importlib.import_module(sdk_module).Gripper(robot_ip)
         connection.send(("ok", int(gripper.server_version())))
     except Exception as error:  # sent to the parent, which reports it
         connection.send(("error", str(error)))
@@ -142,29 +201,24 @@ def _gripper_process(robot_ip: str, connection) -> None:
         except EOFError:
             return
         try:
-            if operation == "width":
-                result = (True, float(gripper.read_once().width))
-            elif operation == "homing":
-                result = (bool(gripper.homing()), _settled_width(gripper))
-            elif operation == "move":
-                result = (bool(gripper.move(*args)), _settled_width(gripper))
-            elif operation == "grasp":
-                result = (bool(gripper.grasp(*args)), _settled_width(gripper))
-            else:
-                connection.send(("error", f"unknown gripper operation {operation!r}"))
-                continue
-            connection.send(("ok", result))
+            connection.send(("ok", _gripper_operation(gripper, operation, args)))
         except Exception as error:  # the SDK's gripper exceptions, sent to the parent
             connection.send(("error", f"{type(error).__name__}: {error}"))
 
 
 class _GripperChild:
-    """The parent's end of :func:`_gripper_process`; one call at a time."""
+    """The parent's end of :func:`_gripper_process`; one call at a time.
 
-    def __init__(self, robot_ip: str) -> None:
+    Args:
+        robot_ip: The robot's address.
+        sdk_module: The module whose ``Gripper`` the child imports (``"pylibfranka"``,
+            ``"panda_py.libfranka"``).
+    """
+
+    def __init__(self, robot_ip: str, sdk_module: str = "pylibfranka") -> None:
         context = multiprocessing.get_context("spawn")
         self._connection, child_end = context.Pipe()
-        self._process = context.Process(target=_gripper_process, args=(robot_ip, child_end), name="franka-bridge-gripper", daemon=True)
+        self._process = context.Process(target=_gripper_process, args=(robot_ip, child_end, sdk_module), name="franka-bridge-gripper", daemon=True)
         self._process.start()
         self._lock = threading.Lock()
         if not self._connection.poll(30.0):
@@ -173,7 +227,7 @@ class _GripperChild:
         status, value = self._connection.recv()
         if status != "ok":
             self.close()
-            raise BackendError(f"cannot connect to the gripper at {robot_ip}: {value}")
+            raise _gripper_connect_error(robot_ip, value)
         self.server_version = value
 
     def call(self, operation: str, *args: float):
@@ -189,6 +243,41 @@ class _GripperChild:
         self._process.join(timeout=2.0)
         if self._process.is_alive():
             self._process.kill()
+
+
+class GripperInThread:
+    """The SDK's ``Gripper`` called in the caller's thread (the bridge's gripper thread); the same
+    interface as the child process.
+
+    Right only for an SDK whose every blocking gripper call releases the GIL; panda-py's
+    ``Gripper.read_once`` does not, so the bridge runs the gripper in a child process and the tests
+    pass this one (a fake SDK cannot cross into a spawned process).
+
+    Args:
+        robot_ip: The robot's address.
+        sdk_module: The module whose ``Gripper`` to use.
+
+    Raises:
+        BackendError: The gripper is unreachable or speaks another server version.
+    """
+
+    def __init__(self, robot_ip: str, sdk_module: str) -> None:
+        try:
+            self._gripper = importlib.import_module(sdk_module).Gripper(robot_ip)
+            self.server_version = int(self._gripper.server_version())
+        except RuntimeError as error:  # libfranka's exceptions reach Python as RuntimeError
+            raise _gripper_connect_error(robot_ip, str(error)) from None
+        self._lock = threading.Lock()
+
+    def call(self, operation: str, *args: float):
+        with self._lock:
+            try:
+                return _gripper_operation(self._gripper, operation, args)
+            except RuntimeError as error:  # the SDK's gripper exceptions, as the child reports them
+                raise BackendError(f"{type(error).__name__}: {error}") from None
+
+    def close(self) -> None:
+        """Nothing to release."""
 
 
 class _PylibfrankaSession(ControlSession):

@@ -251,45 +251,46 @@ class BridgeServer:
         q_traj = motion.q_rad
         last = len(q_traj) - 1
         watchdog_s = self.config.watchdog_s
-        commanded = np.array(q_traj[0])
-        history = [commanded.copy(), commanded.copy(), commanded.copy()]
+        start = np.array(q_traj[0])
+        history = [start.copy(), start.copy(), start.copy()]
         brake = None
         brake_t = 0.0
         t = 0.0
+
+        def cycle(sample: Sample, period_s: float) -> tuple[np.ndarray, bool]:
+            """One 1 kHz cycle, called from inside the SDK's loop."""
+            nonlocal history, brake, brake_t, t
+            self._sample = sample
+            if motion.cycles and period_s > 1.5 * CONTROL_PERIOD_S:
+                motion.missed_cycles += round(period_s / CONTROL_PERIOD_S) - 1
+            t += period_s
+            row = min(motion.cycles, len(motion.t_s) - 1)
+            motion.t_s[row] = sample.time_s
+            motion.q_measured_rad[row] = sample.q_rad
+            motion.dq_measured_rad_s[row] = sample.dq_rad_s
+            motion.cycles += 1
+            if brake is None and (motion.stop_requested or time.monotonic() - self._last_request_monotonic > watchdog_s):
+                motion.reason = "stop requested" if motion.stop_requested else f"no request from the client for {watchdog_s * 1000:g} ms (watchdog)"
+                dq = (history[2] - history[1]) / CONTROL_PERIOD_S
+                ddq = (history[2] - 2 * history[1] + history[0]) / CONTROL_PERIOD_S**2
+                brake = brake_profile(history[2], dq, ddq, self.config.limits)
+                brake_t = 0.0
+                motion.phase = MotionPhase.BRAKING
+            if brake is not None:
+                brake_t += period_s
+                finished = brake_t >= brake.duration
+                commanded = np.asarray(brake.at_time(min(brake_t, brake.duration))[0])
+            else:
+                motion.index = min(last, round(t / CONTROL_PERIOD_S))
+                finished = motion.index >= last
+                commanded = q_traj[motion.index]
+            history = [history[1], history[2], commanded]
+            motion.q_commanded_rad[row] = commanded
+            return commanded, finished
+
         motion.phase = MotionPhase.RUNNING
         try:
-            session = self.backend.start_joint_position_control()
-            while True:
-                sample, period_s = session.read()
-                self._sample = sample
-                if motion.cycles and period_s > 1.5 * CONTROL_PERIOD_S:
-                    motion.missed_cycles += round(period_s / CONTROL_PERIOD_S) - 1
-                t += period_s
-                row = min(motion.cycles, len(motion.t_s) - 1)
-                motion.t_s[row] = sample.time_s
-                motion.q_measured_rad[row] = sample.q_rad
-                motion.dq_measured_rad_s[row] = sample.dq_rad_s
-                motion.cycles += 1
-                if brake is None and (motion.stop_requested or time.monotonic() - self._last_request_monotonic > watchdog_s):
-                    motion.reason = "stop requested" if motion.stop_requested else f"no request from the client for {watchdog_s * 1000:g} ms (watchdog)"
-                    dq = (history[2] - history[1]) / CONTROL_PERIOD_S
-                    ddq = (history[2] - 2 * history[1] + history[0]) / CONTROL_PERIOD_S**2
-                    brake = brake_profile(history[2], dq, ddq, self.config.limits)
-                    brake_t = 0.0
-                    motion.phase = MotionPhase.BRAKING
-                if brake is not None:
-                    brake_t += period_s
-                    finished = brake_t >= brake.duration
-                    commanded = np.asarray(brake.at_time(min(brake_t, brake.duration))[0])
-                else:
-                    motion.index = min(last, round(t / CONTROL_PERIOD_S))
-                    finished = motion.index >= last
-                    commanded = q_traj[motion.index]
-                history = [history[1], history[2], commanded]
-                motion.q_commanded_rad[row] = commanded
-                session.write(commanded, finished)
-                if finished:
-                    break
+            self.backend.run_joint_position_control(cycle)
             motion.phase = MotionPhase.STOPPED if brake is not None else MotionPhase.DONE
         except Exception as error:  # a reflex or network error from the SDK ends the motion
             motion.phase = MotionPhase.FAILED
