@@ -30,12 +30,18 @@ def served_model_error_m(robot: RobotModel, urdf_text: str, *, samples: int = SA
         served = pin.buildModelFromXML(urdf_text)
     except (RuntimeError, ValueError) as error:
         raise RobotModelMismatchError(robot.name, f"its URDF does not parse: {error}") from None
-    names = [f"{robot.prefix}joint{i}" for i in range(1, 8)]
-    missing = [n for n in names if not served.existJointName(n)]
+    ours, theirs, missing = [], [], []
+    for i in range(1, 8):
+        name = f"{robot.prefix}joint{i}"
+        ours.append(robot.model.getJointId(name))
+        # a robot names its joints without the description's prefix (joint1 for fr3_joint1)
+        served_name = next((n for n in (name, f"joint{i}") if served.existJointName(n)), None)
+        if served_name is None:
+            missing.append(name)
+        else:
+            theirs.append(served.getJointId(served_name))
     if missing:
-        raise RobotModelMismatchError(robot.name, f"its URDF has no joints {', '.join(missing)}")
-    ours = [robot.model.getJointId(n) for n in names]
-    theirs = [served.getJointId(n) for n in names]
+        raise RobotModelMismatchError(robot.name, f"its URDF has no joints {', '.join(missing)} (nor without the prefix)")
     served_data = served.createData()
     rng = np.random.default_rng(seed)
     worst = 0.0

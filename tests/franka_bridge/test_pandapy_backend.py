@@ -223,6 +223,25 @@ def test_a_reflex_fails_the_motion_and_recovers_when_allowed(world, serve):
     assert world.recoveries == 1
 
 
+def test_without_allow_recovery_a_reflex_stays_until_the_operator_clears_it(world, serve):
+    world.reflex_at_cycle = 50
+    server = serve()
+    upload(server, quintic(0.3))
+    data = result(server)
+
+    assert data["motion"]["phase"] == "failed"
+    assert world.recoveries == 0, "recovery runs only when the config allows it"
+    refused = ask(server, Command.RECOVER)
+    assert refused.code == ErrorCode.READ_ONLY and "--allow-recovery" in refused.message
+    assert world.recoveries == 0
+
+
+def test_with_allow_recovery_the_client_may_ask_for_it(world, serve):
+    server = serve(allow_recovery=True)
+    assert ask(server, Command.RECOVER).code == ErrorCode.OK
+    assert world.recoveries == 1
+
+
 def test_the_handshake_names_panda_py_and_the_server_versions(world, serve):
     server = serve()
     versions = ask(
