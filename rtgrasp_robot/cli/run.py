@@ -162,7 +162,7 @@ def handle(args: argparse.Namespace) -> int:
                 mark = "ok " if outcome.status == O.SUCCESS else "-- "
                 bar.write(f"{mark}{trial.trial_id:<24} {outcome.status:<8} {outcome.reason}: {outcome.detail}", file=sys.stderr)
                 bar.update(1)
-                if outcome.reason == O.CONNECTION_LOST:
+                if outcome.reason in (O.CONNECTION_LOST, O.NOT_HOME):
                     lost = outcome.detail
                     break
         except KeyboardInterrupt:
@@ -186,8 +186,8 @@ def handle(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
     if lost is not None:
         print(
-            f"\nThe session stopped: the robot connection was lost ({lost}).\n"
-            f"The trial in progress is recorded as aborted. Check the bridge, then resume with: "
+            f"\nThe session stopped: {lost}.\n"
+            f"The trial in progress is recorded as aborted. Check the robot and the bridge, then resume with: "
             f"rtgrasp-robot run --resume {session.path}",
             file=sys.stderr,
         )

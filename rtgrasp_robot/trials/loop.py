@@ -46,6 +46,7 @@ from rtgrasp_robot.trials.operator import Operator
 
 HOME_TOLERANCE_RAD = 1e-3
 GRIPPER_GAP_S = 0.4
+GRIPPER_OPEN_TOLERANCE_M = 0.005
 
 
 @dataclass
@@ -218,6 +219,13 @@ class TrialRunner:
     def _run(self, trial: TrialSpec, log: TrialLog, watch: _Stopwatch, state: dict[str, Any]) -> O.TrialOutcome:
         cell = self.cell
         cfg = cell.config
+        with watch.stage("home"):
+            try:
+                self._ready_arm()
+            except BridgeConnectionError:
+                raise
+            except (PlanningError, DriverError) as err:
+                return O.TrialOutcome(O.ABORTED, O.NOT_HOME, f"the arm cannot return home before the trial: {err}")
         if cell.world is not None:
             cell.world.place(trial.obj, trial.placement, cell.robot.fk(cell.driver.q_rad), cell.driver.gripper_width_m)
         else:
@@ -324,6 +332,15 @@ class TrialRunner:
         if not self.operator.confirm(f"Was '{trial.obj.name}' lifted?"):
             return O.TrialOutcome(O.FAILURE, O.OPERATOR_REJECTED, "the operator saw no lift", width, predicted, grasp_base)
         return O.TrialOutcome(O.SUCCESS, O.LIFTED, f"held at {width * 1000:.1f} mm after the lift", width, predicted, grasp_base)
+
+    def _ready_arm(self) -> None:
+        """Out of the camera's view and open before a trial: an earlier trial that failed part-way
+        may have left the arm at the object, or the fingers closed. Home first, so a held object is
+        not dropped where the next one goes."""
+        driver = self.cell.driver
+        go_home(self.cell)
+        if driver.gripper_width_m < driver.max_width_m - GRIPPER_OPEN_TOLERANCE_M:
+            driver.gripper_move(driver.max_width_m)
 
     def _review(self, trial: TrialSpec, crop: Any, prediction: Any, conversation: Any, log: TrialLog) -> Any:
         """Let the operator accept, refine or skip a prediction; every turn goes into the log."""

@@ -25,6 +25,7 @@ OPERATOR_REJECTED = "operator_rejected"
 SKIPPED = "skipped"
 INTERRUPTED = "interrupted"
 CONNECTION_LOST = "connection_lost"
+NOT_HOME = "not_home"
 
 
 @dataclass
