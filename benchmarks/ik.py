@@ -13,7 +13,7 @@ joint-7 angle is searched over the full range (``FrankaKinematics.inverse`` with
 ``q7_sample_interval=360`` degrees, 60 samples, ``global_solution=True``).
 
     pip install -e ".[bench]"      # frankik, the reference
-    .venv/bin/python benchmarks/ik.py [--targets 10000] [--robot panda|fr3] [--no-reference]
+    .venv/bin/python benchmarks/ik.py [--targets 10000] [--robot panda|fr3] [--no-reference] [--baseline]
 """
 
 from __future__ import annotations
@@ -21,12 +21,14 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from rtgrasp_robot.config.workcell import PANDA_HOME_Q_RAD
 from rtgrasp_robot.errors import UnreachableError
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad, top_down_rotation
+from rtgrasp_robot.planning.analytic_ik import franka_ik
 from rtgrasp_robot.planning.ik import IkSettings, solve_ik
 from rtgrasp_robot.robot.model import load_robot
 
@@ -65,8 +67,9 @@ def accurate(robot, q: np.ndarray, target: np.ndarray) -> bool:
     )
 
 
-def run_ours(robot, targets: list[np.ndarray], home: np.ndarray, settings: IkSettings) -> tuple[float, np.ndarray]:
-    ok, times = 0, []
+def run_ours(robot, targets: list[np.ndarray], home: np.ndarray, settings: IkSettings) -> tuple[float, np.ndarray, np.ndarray]:
+    """Success rate, solve times [s] and each solution's joint distance from ``home`` [rad] (nan: failed)."""
+    ok, times, distances = 0, [], []
     for target in targets:
         start = time.perf_counter()
         try:
@@ -74,8 +77,23 @@ def run_ours(robot, targets: list[np.ndarray], home: np.ndarray, settings: IkSet
         except UnreachableError:
             q = None
         times.append(time.perf_counter() - start)
-        ok += q is not None and accurate(robot, q, target)
-    return ok / len(targets), np.array(times)
+        good = q is not None and accurate(robot, q, target)
+        ok += good
+        distances.append(float(np.linalg.norm(q - home)) if good else math.nan)
+    return ok / len(targets), np.array(times), np.array(distances)
+
+
+def closest_possible(robot, targets: list[np.ndarray], home: np.ndarray, margin_rad: float, samples: int = 720) -> np.ndarray:
+    """The joint distance from ``home`` of the closest in-margin solution on a fine joint-7 grid
+    (every branch of the closed form at ``samples`` angles) [rad] (nan: none)."""
+    low, high = robot.limits.q_min_rad + margin_rad, robot.limits.q_max_rad - margin_rad
+    grid = np.linspace(low[6], high[6], samples)
+    best = []
+    for target in targets:
+        candidates = franka_ik(target @ robot.tcp_T_flange, grid)
+        candidates = candidates[np.all((candidates >= low) & (candidates <= high), axis=1)]
+        best.append(float(np.linalg.norm(candidates - home, axis=1).min()) if len(candidates) else math.nan)
+    return np.array(best)
 
 
 def run_frankik(robot, targets: list[np.ndarray], home: np.ndarray) -> tuple[float, np.ndarray]:
@@ -105,6 +123,7 @@ def main() -> None:
     parser.add_argument("--robot", default="panda", choices=("panda", "fr3"))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-reference", action="store_true", help="skip frankik")
+    parser.add_argument("--baseline", action="store_true", help="also run the descent-only solver, and compare each solution's distance from home with the closest possible")
     args = parser.parse_args()
     robot = load_robot(args.robot)
     home = np.array(PANDA_HOME_Q_RAD)
@@ -116,8 +135,16 @@ def main() -> None:
     print(f"IK on {args.robot}, {args.targets} targets per set, seed {args.seed}; success = within {POSITION_TOL_M * 1000:g} mm and {ROTATION_TOL_RAD * 1000:g} mrad")
     for name, targets in sets.items():
         print(f"{name}:")
-        rate, times = run_ours(robot, targets, home, settings)
+        rate, times, distances = run_ours(robot, targets, home, settings)
         print(describe("ours", rate, times))
+        if args.baseline:
+            base_rate, base_times, base_distances = run_ours(robot, targets, home, replace(settings, joint7_samples=0))
+            print(describe("descent", base_rate, base_times) + "  (descents only, the solver before the closed form)")
+            best = closest_possible(robot, targets, home, settings.limit_margin_rad)
+            for label, d in (("ours", distances), ("descent", base_distances)):
+                excess = d - best
+                print(f"  {label:<9} distance from home: mean {np.nanmean(d):.3f} rad; within 0.05 rad of the closest on a "
+                      f"720-angle joint-7 grid: {np.nanmean(excess < 0.05) * 100:.2f}%, excess p99 {np.nanpercentile(excess, 99):.3f} rad")
         if not args.no_reference:
             ref_rate, ref_times = run_frankik(robot, targets, home)
             print(describe("frankik", ref_rate, ref_times))

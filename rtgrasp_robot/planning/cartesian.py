@@ -131,7 +131,12 @@ def straight_path(
     goal = pin.SE3(np.asarray(base_T_goal, dtype=float))
     length = float(np.linalg.norm(goal.translation - start.translation))
     count = max(2, int(math.ceil(length / cfg.waypoint_spacing_m)) + 1)
-    ik = IkSettings(position_tolerance_m=cfg.waypoint_tolerance_m, rotation_tolerance_rad=cfg.waypoint_tolerance_m, random_seeds=0, max_iterations=30)
+    # Each waypoint continues from its neighbour by descent alone: the closed form's nearest branch
+    # sample could still sit a grid step away along the self-motion, and a path must not jump.
+    ik = IkSettings(
+        position_tolerance_m=cfg.waypoint_tolerance_m, rotation_tolerance_rad=cfg.waypoint_tolerance_m,
+        random_seeds=0, max_iterations=30, joint7_samples=0,
+    )
     waypoints = [q_start]
     for index in range(1, count):
         s = index / (count - 1)

@@ -1,22 +1,27 @@
-"""Inverse kinematics on the TCP frame: damped least squares with joint limits and seeds.
+"""Inverse kinematics on the TCP frame: damped least squares, the closed form, joint limits, seeds.
 
-Each seed runs a Levenberg-Marquardt-damped least-squares iteration on the SE(3) log error,
-with every step projected back inside the joint limits minus a margin; joints already pressed
-against a limit are taken out of the step (active set), so the others do the work. A seed that stalls (its
-error stops shrinking) is abandoned early, which is what keeps the slow tail short: the failures
-of plain DLS are local minima against a joint limit, and a fresh seed escapes them faster than
-more iterations do.
+Three sources of solutions, in this order:
 
-Seeds are tried in order: the caller's (usually the current configuration), then the caller's
-extra seeds, then random ones from a fixed generator, alternately the caller's seed plus
-Gaussian noise (solutions near it) and uniform in the limits (escapes). When the caller's seed
-converges its solution is taken: it is the one reached continuously from where the arm is, and
-the nearest in practice. Otherwise seeds are tried until ``max_solutions`` valid solutions
-have been found (or the seeds run out) and the one closest to the caller's seed wins. The
-default is 1, for the solve-time tail: on 10,000 random reachable targets, p99 3.96 ms with 1
-against 7.44 ms with 3 (``benchmarks/ik.py``, same machine, 2026-12-13). Solutions
-that collide, when a :class:`~rtgrasp_robot.planning.collision.CollisionChecker` is given, are
-not valid.
+1. The caller's seed (usually the current configuration) runs a Levenberg-Marquardt-damped
+   least-squares iteration on the SE(3) log error, with every step projected back inside the
+   joint limits minus a margin; joints already pressed against a limit are taken out of the
+   step (active set), so the others do the work.
+2. The closed-form Franka solver (:mod:`~rtgrasp_robot.planning.analytic_ik`) gives every
+   branch (shoulder, elbow, wrist) at a set of joint-7 angles: the seed's, the one the
+   descent found, and ``joint7_samples`` spread over joint 7's range. Among these and the
+   descent's solution, the valid one (inside the margin, within tolerance, collision-free)
+   closest to the seed wins: the wrist does not flip and the elbow does not swap sides when a
+   nearer solution exists.
+3. Only if none is valid: more descents from the caller's extra seeds, then from random ones
+   (alternately the caller's seed plus Gaussian noise and uniform in the limits). A seed that
+   stalls is abandoned early: the failures of plain DLS are local minima against a joint
+   limit, and a fresh seed escapes them faster than more iterations do. These stop after
+   ``max_solutions`` valid solutions, and the closest wins.
+
+The closed form is what keeps both the choice and the tail good: on 10,000 random reachable
+targets the descent-only solver's p99 was 3.96 ms keeping the first solution and 7.44 ms keeping
+the closest of three (``benchmarks/ik.py``, 2026-12-13); the figures with the closed form are
+in ``BENCHMARKS.md``.
 """
 
 from __future__ import annotations
@@ -29,11 +34,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.errors import UnreachableError
+from rtgrasp_robot.planning.analytic_ik import franka_ik
 from rtgrasp_robot.robot.model import RobotModel, _pinocchio
 
 if TYPE_CHECKING:
     from rtgrasp_robot.planning.collision import CollisionChecker
 
+JOINT7_REFINE_SAMPLES = 9
+"""Joint-7 angles of the second, finer closed-form pass around the first pass's winner [-]."""
+CLOSED_FORM = -1
+"""``IkSolution.seed_index`` of a closed-form solution."""
 PANDA_REACH_M = 0.855
 """Distance from the shoulder (joint 2) to the farthest TCP position [m]."""
 SHOULDER_Z_M = 0.333
@@ -47,8 +57,9 @@ class IkSolution:
         q_rad: Joint configuration (7,) [rad].
         position_error_m: Residual TCP position error [m].
         rotation_error_rad: Residual TCP rotation error [rad].
-        iterations: Iterations used by the winning seed.
-        seed_index: Which seed converged (0 = the caller's seed).
+        iterations: Iterations used by the winning seed (0 for a closed-form solution).
+        seed_index: Which seed converged (0 = the caller's seed; :data:`CLOSED_FORM` for a
+            solution of the closed-form solver).
     """
 
     q_rad: NDArray[np.float64]
@@ -73,6 +84,10 @@ class IkSettings:
         max_solutions: Stop once this many seeds converged (the closest of them wins) [-].
         local_seed_spread_rad: When positive, every other random seed is the caller's seed
             plus Gaussian noise of this spread, which finds solutions nearer to it [rad].
+        joint7_samples: Joint-7 angles, spread over its range, at which the closed-form solver
+            offers every branch (0: descents only) [-].
+        closed_form_collision_checks: Most closed-form candidates checked for collisions before
+            falling back to more descents [-].
     """
 
     max_iterations: int = 60
@@ -84,6 +99,8 @@ class IkSettings:
     stall_iterations: int = 10
     max_solutions: int = 1
     local_seed_spread_rad: float = 1.0
+    joint7_samples: int = 16
+    closed_form_collision_checks: int = 8
 
 
 def solve_ik(
@@ -131,6 +148,11 @@ def solve_ik(
     solutions: list[IkSolution] = []
     collided = 0
     best_pos, best_rot = np.inf, np.inf
+    if cfg.joint7_samples > 0:
+        chosen, checked_collisions = _closest_closed_form(robot, target, target_matrix, first, low, high, cfg, collisions)
+        if chosen is not None:
+            return chosen
+        collided += checked_collisions
     for index in range(len(fixed) + cfg.random_seeds):
         if index < len(fixed):
             seed = fixed[index]
@@ -159,6 +181,79 @@ def solve_ik(
             why = "out_of_reach" if reach > PANDA_REACH_M else "joint_limits"
         raise UnreachableError(target_name, why, best_pos, best_rot)
     return min(solutions, key=lambda s: float(np.linalg.norm(s.q_rad - first)))
+
+
+def _closest_closed_form(
+    robot: RobotModel,
+    target,
+    target_matrix: NDArray,
+    seed: NDArray,
+    low: NDArray,
+    high: NDArray,
+    cfg: IkSettings,
+    collisions: CollisionChecker | None,
+) -> tuple[IkSolution | None, int]:
+    """The valid closed-form solution closest to ``seed``: every branch at the seed's joint-7
+    angle and at ``joint7_samples`` across the range, then again on a finer grid around the
+    winner's joint-7 angle.
+
+    Returns:
+        ``(solution or None, how many candidates collided)``.
+    """
+    base_T_flange = target_matrix @ robot.tcp_T_flange
+    spacing = (high[6] - low[6]) / max(cfg.joint7_samples - 1, 1)
+    q7 = np.concatenate([[seed[6]], np.linspace(low[6], high[6], cfg.joint7_samples)])
+    best, collided = _closest_of(robot, target, franka_ik(base_T_flange, q7), seed, low, high, cfg, collisions)
+    if best is None:
+        return None, collided
+    # the closest point of the winner's branch lies within half a grid step of its joint-7 angle
+    fine = np.clip(best.q_rad[6] + np.linspace(-0.5, 0.5, JOINT7_REFINE_SAMPLES) * spacing, low[6], high[6])
+    finer, more = _closest_of(robot, target, franka_ik(base_T_flange, fine), seed, low, high, cfg, collisions, budget=1)
+    if finer is not None and np.linalg.norm(finer.q_rad - seed) < np.linalg.norm(best.q_rad - seed):
+        best = finer
+    return best, collided + more
+
+
+def _closest_of(
+    robot: RobotModel,
+    target,
+    candidates: NDArray,
+    seed: NDArray,
+    low: NDArray,
+    high: NDArray,
+    cfg: IkSettings,
+    collisions: CollisionChecker | None,
+    budget: int | None = None,
+) -> tuple[IkSolution | None, int]:
+    """The candidate closest to ``seed`` that is inside the margin, within tolerance and
+    collision-free, checking at most ``budget`` (default ``closed_form_collision_checks``)
+    candidates for collisions."""
+    candidates = candidates[np.all((candidates >= low) & (candidates <= high), axis=1)]
+    order = np.argsort(np.linalg.norm(candidates - seed, axis=1), kind="stable")
+    limit = cfg.closed_form_collision_checks if budget is None else budget
+    collided = 0
+    for k in order:
+        q = candidates[k]
+        pos_err, rot_err = _errors(robot, target, q)
+        if pos_err > cfg.position_tolerance_m or rot_err > cfg.rotation_tolerance_rad:
+            continue
+        if collisions is not None:
+            if collided >= limit:
+                break
+            if collisions.contact(q) is not None:
+                collided += 1
+                continue
+        return IkSolution(q, pos_err, rot_err, 0, CLOSED_FORM), collided
+    return None, collided
+
+
+def _errors(robot: RobotModel, target, q: NDArray) -> tuple[float, float]:
+    """TCP position [m] and rotation [rad] errors of ``q`` from ``target``."""
+    pin = _pinocchio()
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    current = robot.data.oMf[robot.tcp_frame_id]
+    error = pin.log6(current.actInv(target)).vector
+    return float(np.linalg.norm(current.translation - target.translation)), float(np.linalg.norm(error[3:]))
 
 
 def _descend(robot: RobotModel, target, seed: NDArray, low: NDArray, high: NDArray, cfg: IkSettings):

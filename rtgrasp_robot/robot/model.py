@@ -148,6 +148,10 @@ class RobotModel:
         self.data = self.model.createData()
         self.tcp_frame = f"{self.prefix}hand_tcp"
         self.tcp_frame_id = self.model.getFrameId(self.tcp_frame)
+        pin.framesForwardKinematics(self.model, self.data, pin.neutral(self.model))
+        flange = self.data.oMf[self.model.getFrameId(f"{self.prefix}link8")]
+        self.tcp_T_flange = (self.data.oMf[self.tcp_frame_id].inverse() * flange).homogeneous
+        """The flange (``link8``) in the TCP frame: ``base_T_flange = base_T_tcp @ tcp_T_flange`` [m]."""
         self.frame_ids = {f"{self.prefix}{link}": self.model.getFrameId(f"{self.prefix}{link}") for link in NEAR_TABLE_LINKS}
         self.dof = self.model.nq
 

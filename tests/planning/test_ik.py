@@ -48,7 +48,35 @@ def test_the_solution_closest_to_the_seed_wins(panda) -> None:
     target = panda.fk(HOME)
     solution = solve_ik(panda, target, HOME)
     np.testing.assert_allclose(solution.q_rad, HOME, atol=1e-6)
-    assert solution.seed_index == 0
+
+
+def test_a_nearer_branch_wins_over_the_one_the_descent_from_the_seed_reaches(panda) -> None:
+    import rtgrasp_robot.planning.ik as ik
+
+    target = panda.fk(np.array([-2.6275, 0.6883, -0.7036, -2.7172, 0.8979, 3.4078, -1.6381]))
+    descent = solve_ik(panda, target, HOME, settings=ik.IkSettings(joint7_samples=0))
+    assert descent.seed_index == 0, "the descent from the seed converges, to a far solution"
+    solution = solve_ik(panda, target, HOME)
+    assert solution.seed_index == ik.CLOSED_FORM
+    assert np.linalg.norm(solution.q_rad - HOME) < np.linalg.norm(descent.q_rad - HOME) - 1.0
+    assert_reaches(panda, solution.q_rad, target)
+
+
+def test_the_closed_form_choice_is_near_the_closest_solution_there_is(panda, rng) -> None:
+    from rtgrasp_robot.planning.analytic_ik import franka_ik
+
+    low, high = panda.limits.q_min_rad + 0.02, panda.limits.q_max_rad - 0.02
+    grid = np.linspace(low[6], high[6], 720)
+    excess = []
+    for _ in range(40):
+        target = panda.fk(rng.uniform(low, high))
+        every = franka_ik(target @ panda.tcp_T_flange, grid)
+        every = every[np.all((every >= low) & (every <= high), axis=1)]
+        closest = np.linalg.norm(every - HOME, axis=1).min()
+        excess.append(np.linalg.norm(solve_ik(panda, target, HOME).q_rad - HOME) - closest)
+    excess = np.array(excess)
+    assert np.all(excess > -0.01), "nothing beats a 720-angle search by more than its step"
+    assert np.mean(excess < 0.05) >= 0.75 and np.median(excess) < 0.02, np.round(np.sort(excess), 3)
 
 
 def test_when_the_current_seed_fails_the_closest_of_the_valid_solutions_wins(panda, monkeypatch) -> None:
@@ -62,7 +90,7 @@ def test_when_the_current_seed_fails_the_closest_of_the_valid_solutions_wins(pan
         return (None if q is None else (q, 5)), 0.0, 0.0
 
     monkeypatch.setattr(ik, "_descend", descend)
-    solution = solve_ik(panda, panda.fk(HOME), HOME, settings=ik.IkSettings(max_solutions=3))
+    solution = solve_ik(panda, panda.fk(HOME), HOME, settings=ik.IkSettings(max_solutions=3, joint7_samples=0))
     np.testing.assert_array_equal(solution.q_rad, near)
     assert solution.seed_index == 2  # and it stopped at three: the fourth (HOME itself) was never tried
 
@@ -140,10 +168,9 @@ def test_a_yaw_of_plus_or_minus_pi_is_the_same_pose(panda, yaw: float) -> None:
     assert_reaches(panda, q, make_transform(top_down_rotation(-yaw), [0.5, -0.1, 0.1]))
 
 
-def test_the_current_configuration_is_the_first_seed(panda) -> None:
+def test_a_target_near_the_seed_is_solved_near_it(panda) -> None:
     near = HOME + 0.05
     solution = solve_ik(panda, panda.fk(near), HOME)
-    assert solution.seed_index == 0
     # seven joints for six constraints: it may slide along the null space, but stays near
     assert np.linalg.norm(solution.q_rad - HOME) <= np.linalg.norm(near - HOME) + 0.01
 
