@@ -38,7 +38,7 @@ _PHI = math.atan2(_Q, _P)
 
 
 def _dot(a: NDArray, b: NDArray) -> NDArray:
-    return (a * b).sum(axis=-1)
+    return np.einsum("...i,...i->...", a, b)
 
 
 def _cross(a: NDArray, b: NDArray) -> NDArray:
@@ -73,10 +73,9 @@ def franka_ik(base_T_flange: NDArray, q7_rad: NDArray) -> NDArray[np.float64]:
     x7, y7, z7 = T[:3, 0], T[:3, 1], T[:3, 2]
     o7 = T[:3, 3] - FLANGE_M * z7
     c7, s7 = np.cos(q7)[:, None], np.sin(q7)[:, None]
-    x6 = c7 * x7 - s7 * y7  # (K, 3): joint 6's frame, known once q7 is
-    z6 = _cross(x6, -z7)
-    v = o7 - A6_M * x6
-    v[:, 2] -= D1_M  # from the shoulder to the wrist point
+    x6 = c7 * x7 - s7 * y7  # (K, 3): joint 6's frame, known once q7 is (y6 = -z7)
+    z6 = s7 * x7 + c7 * y7
+    v = (o7 - [0.0, 0.0, D1_M]) - A6_M * x6  # from the shoulder to the wrist point
     d2 = _dot(v, v)
     cos_q4_phi = (d2 - _K) / _R
     reachable = np.abs(cos_q4_phi) <= 1.0
@@ -86,8 +85,12 @@ def franka_ik(base_T_flange: NDArray, q7_rad: NDArray) -> NDArray[np.float64]:
         q7, x6, z6, v, d2, cos_q4_phi = (a[reachable] for a in (q7, x6, z6, v, d2, cos_q4_phi))
     d = np.sqrt(d2)[:, None]
     u = v / d
-    reference = np.where(np.abs(u[:, 2:3]) < 0.9, np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]))
-    n0 = _cross(u, reference)
+    # a unit normal of u: u x z, or u x x where u is nearly vertical
+    n0 = np.zeros_like(u)
+    n0[:, 0], n0[:, 1] = u[:, 1], -u[:, 0]
+    steep = np.abs(u[:, 2]) >= 0.9
+    if steep.any():
+        n0[steep] = np.stack([np.zeros(steep.sum()), u[steep, 2], -u[steep, 1]], axis=1)
     n0 /= np.sqrt(_dot(n0, n0))[:, None]
     m0 = _cross(u, n0)
     m0_z6, n0_z6, u_z6 = _dot(m0, z6), _dot(n0, z6), _dot(u, z6)

@@ -26,6 +26,7 @@ in ``BENCHMARKS.md``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -201,17 +202,24 @@ def _closest_closed_form(
         ``(solution or None, how many candidates collided)``.
     """
     base_T_flange = target_matrix @ robot.tcp_T_flange
-    spacing = (high[6] - low[6]) / max(cfg.joint7_samples - 1, 1)
-    q7 = np.concatenate([[seed[6]], np.linspace(low[6], high[6], cfg.joint7_samples)])
+    coarse, fine_offsets = _joint7_grids(float(low[6]), float(high[6]), cfg.joint7_samples)
+    q7 = np.concatenate([[seed[6]], coarse])
     best, collided = _closest_of(robot, target, franka_ik(base_T_flange, q7), seed, low, high, cfg, collisions)
     if best is None:
         return None, collided
     # the closest point of the winner's branch lies within half a grid step of its joint-7 angle
-    fine = np.clip(best.q_rad[6] + np.linspace(-0.5, 0.5, JOINT7_REFINE_SAMPLES) * spacing, low[6], high[6])
+    fine = np.clip(best.q_rad[6] + fine_offsets, low[6], high[6])
     finer, more = _closest_of(robot, target, franka_ik(base_T_flange, fine), seed, low, high, cfg, collisions, budget=1)
     if finer is not None and np.linalg.norm(finer.q_rad - seed) < np.linalg.norm(best.q_rad - seed):
         best = finer
     return best, collided + more
+
+
+@functools.lru_cache(maxsize=8)
+def _joint7_grids(low_rad: float, high_rad: float, samples: int) -> tuple[NDArray, NDArray]:
+    """The coarse joint-7 grid and the offsets of the fine one around a coarse winner [rad]."""
+    spacing = (high_rad - low_rad) / max(samples - 1, 1)
+    return np.linspace(low_rad, high_rad, samples), np.linspace(-0.5, 0.5, JOINT7_REFINE_SAMPLES) * spacing
 
 
 def _closest_of(

@@ -50,3 +50,14 @@ def test_solutions_for_several_joint_7_angles_keep_their_angle() -> None:
     assert set(np.round(solutions[:, 6], 9)) <= set(np.round(angles, 9))
     for solution in solutions:
         np.testing.assert_allclose(_flange(robot, solution), pose, atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["panda", "fr3"])
+def test_a_wrist_point_straight_above_the_shoulder_is_solved(name: str) -> None:
+    robot = load_robot(name)
+    q = np.array([0.3, 0.02, 0.1, -0.08, 0.2, 0.3, 0.4])  # the arm almost upright
+    pose = _flange(robot, q)
+    solutions = franka_ik(pose, [q[6]])
+    assert np.min(np.abs(np.angle(np.exp(1j * (solutions - q)))).max(axis=1)) < 1e-6
+    for solution in solutions:
+        np.testing.assert_allclose(_flange(robot, solution), pose, atol=1e-8)
