@@ -59,6 +59,10 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=16, help="effective batch, for both variants")
     parser.add_argument("--text-hidden", type=int, default=128)
     parser.add_argument("--text-layers", type=int, default=4)
+    parser.add_argument("--image-size", type=int, default=400, help="the vision tower's input size [px]; the 400 px crops are resized to it")
+    parser.add_argument("--patch-size", type=int, default=40, help="the vision tower's patch size [px]")
+    parser.add_argument("--vision-hidden", type=int, default=64)
+    parser.add_argument("--vision-layers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--keep", type=Path, help="keep the data, model and runs here instead of a temporary folder")
     args = parser.parse_args()
@@ -94,7 +98,10 @@ def main() -> None:
         templates = load_templates()
         corpus = [t for c in SHAPE_CATEGORIES for t in templates.by_category[c]]
         corpus += [position_sentence(x, y) for x in (0.1, 0.5, 0.9) for y in (0.1, 0.5, 0.9)]
-        spec = TinySpec(text_hidden=args.text_hidden, text_layers=args.text_layers, vision_hidden=64, vocab_size=1000, seed=args.seed)
+        spec = TinySpec(
+            text_hidden=args.text_hidden, text_layers=args.text_layers, vision_hidden=args.vision_hidden, vision_layers=args.vision_layers,
+            image_size_px=args.image_size, patch_size_px=args.patch_size, vocab_size=1000, seed=args.seed,
+        )
         base = build_tiny_vlm(root / "tiny", spec, extra_corpus=corpus)
         test = load_fold(root / "data", args.split, args.fold)[: args.test_samples]
         print(f"dataset: {summary['samples']} samples from {summary['images']} images; test: {len(test)} samples of {args.split} fold {args.fold}")

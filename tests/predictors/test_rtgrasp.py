@@ -161,9 +161,15 @@ def test_a_refinement_reaches_the_model_with_the_whole_history(tiny_dir: Path) -
         model.refine(conversation, "  ")
 
 
-def test_a_crop_of_the_wrong_size_is_refused(tiny_dir: Path) -> None:
-    with pytest.raises(BadObservationError, match="400x400"):
+def test_a_crop_that_is_not_square_is_refused(tiny_dir: Path) -> None:
+    with pytest.raises(BadObservationError, match="400x300 px.*square.*400x400"):
         predictor(tiny_dir).predict(observation(np.zeros((300, 400, 3), np.uint8)))
+
+
+def test_a_square_crop_of_another_size_is_resized_by_the_processor_as_the_papers_crops_are(tmp_path: Path) -> None:
+    small = build_tiny_vlm(tmp_path / "small-input", TinySpec(image_size_px=100, patch_size_px=10))
+    prediction = predictor(small, max_reasoning_tokens=4).predict(observation(np.zeros((400, 400, 3), np.uint8)))
+    assert prediction.text.splitlines()[-1].startswith("Grasp: [x=")
 
 
 def test_interactive_trials_take_refinements_and_log_every_turn(tiny_dir: Path, tmp_path: Path, household_doc) -> None:

@@ -71,7 +71,11 @@ class RtGraspPredictor(ConversationalPredictor):
         return self.tokenizer.decode(output[0, inputs["input_ids"].shape[1] :], skip_special_tokens=True)
 
     def check(self, observation: Observation) -> None:
-        """Refuse a crop that is not an RGB uint8 image of the model's input size.
+        """Refuse a crop that is not a square RGB uint8 image.
+
+        The processor resizes the crop to the model's input (336 px for LLaVA-1.5, whatever a tiny
+        model was built with), as the paper's 400x400 crops were; but it centre-crops a
+        non-square image, and then x and y, normalised by the crop's size, would not map back.
 
         Raises:
             BadObservationError: With what was wrong and how to fix it.
@@ -81,7 +85,13 @@ class RtGraspPredictor(ConversationalPredictor):
             raise BadObservationError(f"the crop must be an (H, W, 3) uint8 RGB image, got {image.shape} {image.dtype}")
         size = getattr(self.vlm.processor.image_processor, "crop_size", None) or {}
         expected = (size.get("height"), size.get("width"))
-        if None not in expected and image.shape[:2] != expected:
+        square = None in expected or expected[0] == expected[1]
+        if square and image.shape[0] != image.shape[1]:
+            raise BadObservationError(
+                f"the crop is {image.shape[1]}x{image.shape[0]} px; the model's processor centre-crops to a square, "
+                "so the grasp would not map back: set camera.crop to a square, e.g. the paper's 400x400"
+            )
+        if not square and image.shape[:2] != expected:
             raise BadObservationError(
                 f"the crop is {image.shape[1]}x{image.shape[0]} px but the model takes {expected[1]}x{expected[0]}; "
                 "set camera.crop to that size"
