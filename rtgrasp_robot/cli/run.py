@@ -129,6 +129,8 @@ def handle(args: argparse.Namespace) -> int:
                 "camera": config.camera.type,
             },
         )
+    if cell.world is not None:
+        cell.world.log_dir = session.path
     journal = session.journal
     journal.repair()
     trials = all_trials(objects)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -55,6 +56,9 @@ class World(abc.ABC):
     name = "world"
 
     def __init__(self, base_T_table: NDArray[np.float64]) -> None:
+        self.log_dir: Path | None = None
+        """Where a world that runs processes keeps their output (set before :meth:`open`; a
+        temporary folder otherwise)."""
         self.base_T_table = np.asarray(base_T_table, dtype=float)
         self._evidence = LiftEvidence()
         self.rest_z_m = 0.0

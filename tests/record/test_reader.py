@@ -74,6 +74,8 @@ def test_garbage_is_a_clear_error(tmp_path: Path) -> None:
 def test_a_live_sink_streams_the_trial_to_a_viewer_while_the_file_is_written(tmp_path: Path) -> None:
     """``--interactive`` streams each trial to the viewer over gRPC; a headless ``rerun``
     server that saves what it receives stands in for the viewer."""
+    import os
+    import signal
     import socket
     import subprocess
     import sys
@@ -85,7 +87,7 @@ def test_a_live_sink_streams_the_trial_to_a_viewer_while_the_file_is_written(tmp
     received = tmp_path / "received.rrd"
     rerun_cli = Path(sys.executable).parent / "rerun"
     server = subprocess.Popen([str(rerun_cli), "--bind", "127.0.0.1", "--port", str(port), "--save", str(received)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:
         deadline = time.monotonic() + 20
         while time.monotonic() < deadline:
@@ -104,7 +106,8 @@ def test_a_live_sink_streams_the_trial_to_a_viewer_while_the_file_is_written(tmp
                 break
             time.sleep(0.1)
     finally:
-        server.terminate()
+        # the rerun script starts the viewer binary as its child: stop the whole group
+        os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
     assert read_trial_log(tmp_path / "thing-1.rrd").summary()["object"] == "thing"
     assert read_trial_log(received).values(E.CONVERSATION, "TextLog:text") == [["[0] user: grab it by the handle"]]

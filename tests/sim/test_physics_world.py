@@ -87,10 +87,55 @@ def test_simulator_requests_that_are_malformed_get_error_replies(household_doc, 
         assert reply["ok"] is False and reply["error"], message
 
 
+def test_the_simulation_keeps_stepping_while_a_frame_renders(household_doc, tmp_path, monkeypatch):
+    """libfranka drops a robot that sends no state for about a second, so a slow render (the
+    first frame of an EGL context on a loaded machine) must not hold the 1 kHz loop."""
+    import random
+
+    import mujoco
+
+    from rtgrasp_robot.config.loader import to_plain
+    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.sim.physics import protocol as P
+    from rtgrasp_robot.sim.physics.server import PhysicsServer
+
+    objects = load_objects(write_objects(tmp_path / "o.yaml", household_doc, ["juice_box"])).objects
+    host = f"127.{random.randint(2, 99)}.{random.randint(1, 250)}.{random.randint(1, 250)}"
+    spec = {
+        "objects": [to_plain(o) for o in objects], "calibration": str(REPO / "calibration" / "sim.yaml"),
+        "base_T_table": [[1, 0, 0, 0.5], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
+        "home_q_rad": [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785], "hand_width_m": 0.08, "hostname_candidates": [host],
+    }
+    real_renderer = mujoco.Renderer
+
+    class SlowRenderer(real_renderer):
+        def render(self, *args, **kwargs):
+            time.sleep(0.25)
+            return super().render(*args, **kwargs)
+
+    monkeypatch.setattr(mujoco, "Renderer", SlowRenderer)
+    server = PhysicsServer(spec)
+    server.start()
+    try:
+        assert server.handle(P.request("render")) is None, "a render is answered when the frame is done"
+        started, steps = server.time_s, 0
+        reply = None
+        while reply is None:
+            server.server.run_once(realtime=True)
+            steps += 1
+            reply = server._advance_pending()
+        assert reply["ok"], reply
+        assert steps > 200 and server.time_s - started > 0.2, "the loop went on for the whole render"
+        color = P.unpack_image(reply["color"])
+        assert color.shape == (720, 1280, 3) and color.std() > 5
+    finally:
+        server.close()
+
+
 # ---------------------------------------------------------------------------- the chain, as children
-def _physics_run(tmp_path: Path, limit: int, *extra: str) -> subprocess.Popen:
+def _physics_run(tmp_path: Path, limit: int, *extra: str, objects: Path = HOUSEHOLD) -> subprocess.Popen:
     command = [
-        sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(HOUSEHOLD), "--world", "physics",
+        sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(objects), "--world", "physics",
         "--limit", str(limit), "--yes", "--logs", str(tmp_path / "logs"), *extra,
     ]
     env = subprocess_env() | {"MUJOCO_GL": "egl"}
@@ -154,8 +199,9 @@ def _journal(tmp_path: Path) -> list[dict]:
     return [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
 
 
-def test_ten_trial_physics_session_grasps_physically_with_one_log_per_trial(tmp_path):
-    process = _physics_run(tmp_path, 10)
+def test_ten_trial_physics_session_grasps_boxes_physically_with_one_log_per_trial(tmp_path, household_doc):
+    boxes = write_objects(tmp_path / "boxes.yaml", household_doc, ["toothpaste_box", "juice_box"])
+    process = _physics_run(tmp_path, 10, objects=boxes)
     lines = _Lines(process.stderr)
     descendants = _wait_for_children(process.pid)
     try:
@@ -170,9 +216,10 @@ def test_ten_trial_physics_session_grasps_physically_with_one_log_per_trial(tmp_
     session = next(p for p in (tmp_path / "logs").iterdir() if p.is_dir())
     assert sorted(p.stem for p in session.glob("*.rrd")) == sorted(r["trial"] for r in records)
     successes = [r for r in records if r["status"] == "success"]
-    # blue_cup and paper_cup, 5 placements each: the FR3 in MuJoCo lifts them by friction alone.
+    # two boxes, 5 placements each: the FR3's fingers in MuJoCo hold them by friction alone, and the
+    # width the gripper reports is the box's
     assert len(successes) >= 8, [(r["trial"], r["reason"], r["detail"]) for r in records]
-    assert all(r["reason"] == "lifted" and r["gripper_width_m"] > 0.003 for r in successes)
+    assert all(r["reason"] == "lifted" and abs(r["gripper_width_m"] - 0.040) < 0.003 for r in successes), successes
 
     from rtgrasp_robot.record import entities as E
     from rtgrasp_robot.record.reader import read_trial_log

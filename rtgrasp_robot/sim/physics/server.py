@@ -3,9 +3,12 @@
 It runs franky-sim (the libfranka robot and gripper servers over MuJoCo, in real time at 1 kHz)
 with the workcell added to its scene, and answers the application on a ZeroMQ REP socket:
 ``place`` an object, ``render`` the camera, report the object's ``pose`` and the trial's
-``evidence``. Every request is served between two physics steps of the same thread, so the
-MuJoCo data is never touched concurrently; a render holds the simulation for its duration
-(tens of ms) and is only asked for while the arm rests.
+``evidence``. Requests are read between two physics steps of the simulation thread, which owns
+the MuJoCo data. The 1 kHz loop must not stall: libfranka drops a robot that sends no state
+for about a second, and the first render of an EGL context takes that long on a loaded
+machine. So a render thread owns the renderer (made and warmed up before the process reports
+ready) and draws a copy of the data while the simulation goes on; its reply is sent when the
+image is done.
 
 It prints ``physics-sim ready robot_ip=<address> rpc=<endpoint>`` once both servers listen, and
 exits on SIGTERM or SIGINT; its parent starts it so that it also dies with the parent
@@ -14,12 +17,15 @@ exits on SIGTERM or SIGINT; its parent starts it so that it also dies with the p
 
 from __future__ import annotations
 
+import concurrent.futures
 import json
 import logging
 import math
 import os
+import queue
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -34,6 +40,7 @@ POLL_EVERY_STEPS = 5
 SETTLED_SPEED_M_S = 0.002
 EVIDENCE_PERIOD_S = 0.01
 PLACE_CLEARANCE_M = 0.0005
+RENDER_WARMUP_TIMEOUT_S = 120.0
 
 
 class PhysicsServer:
@@ -57,6 +64,8 @@ class PhysicsServer:
         extend_scene(self.sim.scene, self.sim.worldbody, scene.objects, scene.base_T_table, scene.calibration)
         self.server = franky_sim.SimulationServer(self.sim, hostname_candidates=scene.hostname_candidates)
         self._renderer = None
+        self._render_jobs: queue.Queue = queue.Queue(maxsize=1)
+        self._snapshot = None
         self._slots = None
         self._pending: dict[str, Any] | None = None
         self._evidence = P.new_evidence()
@@ -82,6 +91,9 @@ class PhysicsServer:
         robot_bodies = {b for b in range(m.nbody) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or "").startswith("robot0_")}
         self._robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in robot_bodies and (m.geom_contype[g] or m.geom_conaffinity[g])}
         mujoco.mj_forward(m, d)
+        self._snapshot = mujoco.MjData(m)
+        threading.Thread(target=self._render_loop, name="physics-render", daemon=True).start()
+        self._render_now().result(timeout=RENDER_WARMUP_TIMEOUT_S)  # the EGL context's slow first frame
 
     # ------------------------------------------------------------------ the loop
     def serve(self, socket, should_stop) -> None:
@@ -160,6 +172,15 @@ class PhysicsServer:
 
     def _advance_pending(self) -> dict[str, Any] | None:
         pending = self._pending
+        if pending["op"] == "render":
+            if not pending["future"].done():
+                return None
+            self._pending = None
+            try:
+                color, depth, time_s = pending["future"].result()
+            except Exception as error:  # reported to the application, which raises it
+                return P.error(f"render failed: {error}")
+            return P.ok(color=P.pack_image(color), depth=P.pack_image(depth), time_s=time_s)
         settled = self.time_s >= pending["min_s"] and self._slots.speed_m_s() < SETTLED_SPEED_M_S
         if not settled and self.time_s < pending["until_s"]:
             return None
@@ -169,27 +190,49 @@ class PhysicsServer:
         self._next_evidence_s = self.time_s
         return P.ok(rest_z_m=self.rest_z_m, time_s=self.time_s)
 
-    def _on_render(self) -> dict[str, Any]:
+    def _on_render(self) -> None:
+        self._pending = {"op": "render", "future": self._render_now()}
+        return None
+
+    def _render_now(self) -> concurrent.futures.Future:
+        """Copy the data as it is now and hand it to the render thread."""
+        self._mj.mj_copyData(self._snapshot, self.sim.model, self.sim.data)
+        future: concurrent.futures.Future = concurrent.futures.Future()
+        self._render_jobs.put((future, self.time_s))
+        return future
+
+    def _render_loop(self) -> None:
+        """The render thread: owns the renderer (an EGL context belongs to one thread)."""
         mj = self._mj
         k = self.scene.calibration.intrinsics
-        if self._renderer is None:
-            self._renderer = mj.Renderer(self.sim.model, k.height_px, k.width_px)
-        r = self._renderer
-        r.disable_depth_rendering()
-        r.update_scene(self.sim.data, camera="kinect")
-        color = r.render().copy()
-        r.enable_depth_rendering()
-        r.update_scene(self.sim.data, camera="kinect")
-        depth = r.render().astype(np.float32)
-        r.disable_depth_rendering()
-        depth[(depth <= 0) | (depth > 3.0)] = 0.0
-        depth = np.round(depth * 1000.0).astype(np.float32) / 1000.0
-        return P.ok(color=P.pack_image(color), depth=P.pack_image(depth), time_s=self.time_s)
-
-    def close(self) -> None:
-        """Stop the libfranka servers and free the renderer."""
+        while True:
+            future, time_s = self._render_jobs.get()
+            if future is None:
+                break
+            try:
+                if self._renderer is None:
+                    self._renderer = mj.Renderer(self.sim.model, k.height_px, k.width_px)
+                r = self._renderer
+                r.disable_depth_rendering()
+                r.update_scene(self._snapshot, camera="kinect")
+                color = r.render().copy()
+                r.enable_depth_rendering()
+                r.update_scene(self._snapshot, camera="kinect")
+                depth = r.render().astype(np.float32)
+                r.disable_depth_rendering()
+                depth[(depth <= 0) | (depth > 3.0)] = 0.0
+                future.set_result((color, np.round(depth * 1000.0).astype(np.float32) / 1000.0, time_s))
+            except Exception as error:  # handed to the waiting request
+                future.set_exception(error)
         if self._renderer is not None:
             self._renderer.close()
+
+    def close(self) -> None:
+        """Stop the libfranka servers and the render thread."""
+        try:
+            self._render_jobs.put((None, 0.0), timeout=2.0)
+        except queue.Full:
+            pass
         self.server.cleanup()
         self.sim.cleanup()
 

@@ -5,7 +5,8 @@ process (:mod:`rtgrasp_robot.sim.physics.server`: franky-sim's FR3 with the tabl
 and the camera) and the franka bridge connected to it through pylibfranka. The bridge driver
 then moves the arm as it would a real one (app → ZeroMQ → bridge → pylibfranka → libfranka
 protocol → MuJoCo), while this world places objects, serves the camera's frames and reports
-what the object did. ``close()`` stops the bridge, then the simulator.
+what the object did. ``close()`` stops the bridge, then the simulator. Their output goes to
+``simulator.log`` and ``bridge.log`` in :attr:`log_dir` (the session folder, under ``run``).
 """
 
 from __future__ import annotations
@@ -93,6 +94,8 @@ class PhysicsWorld(World):
 
         self._folder = tempfile.TemporaryDirectory(prefix="rtgrasp-physics-")
         folder = Path(self._folder.name)
+        logs = Path(self.log_dir) if self.log_dir is not None else folder
+        logs.mkdir(parents=True, exist_ok=True)
         spec = P.SceneSpec(
             self.objects, self.calibration, self.base_T_table, self.home_q_rad, HAND_OPEN_WIDTH_M,
             _loopback_candidates(random.Random(os.getpid())),
@@ -103,7 +106,7 @@ class PhysicsWorld(World):
         env.setdefault("MUJOCO_GL", "egl")
         try:
             self.simulator = ChildProcess(
-                "physics simulator", [sys.executable, "-m", "rtgrasp_robot.sim.physics.server", str(spec_path)], folder / "simulator.log", env
+                "physics simulator", [sys.executable, "-m", "rtgrasp_robot.sim.physics.server", str(spec_path)], logs / "simulator.log", env
             )
             self.simulator.start()
             ready = self.simulator.wait_for(r"physics-sim ready robot_ip=(\S+) rpc=(\S+)", self.config.start_timeout_s)
@@ -113,7 +116,7 @@ class PhysicsWorld(World):
             self.bridge = ChildProcess(
                 "franka bridge",
                 [sys.executable, "-m", "franka_bridge", "--robot-ip", self.robot_ip, "--model", "fr3", "--bind", self.bridge_endpoint, "--realtime", "ignore"],
-                folder / "bridge.log", env,
+                logs / "bridge.log", env,
             )
             self.bridge.start()
             self.bridge.wait_for(r"franka-bridge ready", self.config.start_timeout_s)
