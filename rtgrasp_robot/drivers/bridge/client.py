@@ -141,9 +141,17 @@ class BridgeClient:
         frame = encode_request(request)
         for attempt in range(1, self.retries + 1):
             self._socket.send(frame)
-            if self._socket.poll(int(attempt_s * 1000), zmq.POLLIN):
+            try:
+                raw = self._socket.recv() if self._socket.poll(int(attempt_s * 1000), zmq.POLLIN) else None
+            except BaseException:
+                # Interrupted between the request and its reply (Ctrl-C): a REQ socket in that
+                # state cannot send again, and the stop that follows must get through.
+                self.rebuilds += 1
+                self.open()
+                raise
+            if raw is not None:
                 try:
-                    reply = decode_reply(self._socket.recv())
+                    reply = decode_reply(raw)
                 except ProtocolError as error:
                     raise BridgeError(error.code.value, str(error)) from None
                 if reply.code is not ErrorCode.OK:
