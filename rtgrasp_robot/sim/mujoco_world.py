@@ -41,6 +41,33 @@ def _mujoco():
     return mujoco
 
 
+MAX_DEPTH_M = 3.0
+"""Depth beyond this reads as invalid (0), like the Kinect's range [m]."""
+
+
+def render_rgbd(renderer, data, camera: str) -> tuple[NDArray[np.uint8], NDArray[np.float32]]:
+    """Colour and aligned z-depth from a MuJoCo camera, depth rounded to the millimetre as a
+    depth sensor reports it, 0 where there is nothing within :data:`MAX_DEPTH_M`.
+
+    Args:
+        renderer: A ``mujoco.Renderer`` of the camera's resolution.
+        data: The ``MjData`` to draw.
+        camera: The camera's name.
+
+    Returns:
+        ``(colour (H, W, 3) uint8, depth (H, W) float32 [m])``.
+    """
+    renderer.disable_depth_rendering()
+    renderer.update_scene(data, camera=camera)
+    color = renderer.render().copy()
+    renderer.enable_depth_rendering()
+    renderer.update_scene(data, camera=camera)
+    depth = renderer.render().astype(np.float32)
+    renderer.disable_depth_rendering()
+    depth[(depth <= 0) | (depth > MAX_DEPTH_M)] = 0.0
+    return color, np.round(depth * 1000.0).astype(np.float32) / 1000.0
+
+
 @WorldConfig.register("mujoco")
 @dataclass(frozen=True, kw_only=True)
 class MujocoWorldConfig(WorldConfig):
@@ -250,13 +277,5 @@ class MujocoWorld(HandWorld):
             raise ValueError("the MuJoCo world renders the calibration it was built with")
         if self.board is not None:
             self._mj.mj_kinematics(self.model, self.data)  # the board sits on the mocap target: draw it where it was last sent
-        r = self._renderer
-        r.disable_depth_rendering()
-        r.update_scene(self.data, camera="kinect")
-        color = r.render().copy()
-        r.enable_depth_rendering()
-        r.update_scene(self.data, camera="kinect")
-        depth = r.render().astype(np.float32)
-        r.disable_depth_rendering()
-        depth[(depth <= 0) | (depth > 3.0)] = 0.0
-        return Frame(color_rgb=color, depth_m=np.round(depth * 1000.0).astype(np.float32) / 1000.0, timestamp_s=self._time_s)
+        color, depth = render_rgbd(self._renderer, self.data, "kinect")
+        return Frame(color_rgb=color, depth_m=depth, timestamp_s=self._time_s)

@@ -290,6 +290,29 @@ class GripperInThread:
         """Nothing to release."""
 
 
+class LibfrankaDelegation:
+    """What both SDKs do alike: libfranka's error recovery on ``self._robot``, and the gripper
+    calls through ``self._gripper`` (a :class:`_GripperChild` or :class:`GripperInThread`)."""
+
+    _robot = None
+    _gripper = None
+
+    def recover(self) -> None:
+        self._robot.automatic_error_recovery()
+
+    def gripper_width_m(self) -> float:
+        return self._gripper.call("width")[1]
+
+    def gripper_homing(self) -> tuple[bool, float]:
+        return self._gripper.call("homing")
+
+    def gripper_move(self, width_m: float, speed_m_s: float) -> tuple[bool, float]:
+        return self._gripper.call("move", width_m, speed_m_s)
+
+    def gripper_grasp(self, width_m: float, speed_m_s: float, force_n: float, epsilon_inner_m: float, epsilon_outer_m: float) -> tuple[bool, float]:
+        return self._gripper.call("grasp", width_m, speed_m_s, force_n, epsilon_inner_m, epsilon_outer_m)
+
+
 class _PylibfrankaSession(ControlSession):
     def __init__(self, control, joint_positions_type) -> None:
         self._control = control
@@ -305,7 +328,7 @@ class _PylibfrankaSession(ControlSession):
         self._control.writeOnce(command)
 
 
-class PylibfrankaBackend(Backend):
+class PylibfrankaBackend(LibfrankaDelegation, Backend):
     """libfranka >= 0.18 through pylibfranka.
 
     Args:
@@ -358,21 +381,6 @@ class PylibfrankaBackend(Backend):
     def start_joint_position_control(self) -> ControlSession:
         control = self._robot.start_joint_position_control(self._pylibfranka.ControllerMode.JointImpedance)
         return _PylibfrankaSession(control, self._pylibfranka.JointPositions)
-
-    def recover(self) -> None:
-        self._robot.automatic_error_recovery()
-
-    def gripper_width_m(self) -> float:
-        return self._gripper.call("width")[1]
-
-    def gripper_homing(self) -> tuple[bool, float]:
-        return self._gripper.call("homing")
-
-    def gripper_move(self, width_m: float, speed_m_s: float) -> tuple[bool, float]:
-        return self._gripper.call("move", width_m, speed_m_s)
-
-    def gripper_grasp(self, width_m: float, speed_m_s: float, force_n: float, epsilon_inner_m: float, epsilon_outer_m: float) -> tuple[bool, float]:
-        return self._gripper.call("grasp", width_m, speed_m_s, force_n, epsilon_inner_m, epsilon_outer_m)
 
     @property
     def versions(self) -> dict[str, object]:

@@ -31,6 +31,7 @@ from franka_bridge.backend import (
     Backend,
     BackendError,
     Cycle,
+    LibfrankaDelegation,
     Sample,
     _GripperChild,
 )
@@ -79,7 +80,7 @@ def sample_from_state(state: Any) -> Sample:
     )
 
 
-class PandaPyBackend(Backend):
+class PandaPyBackend(LibfrankaDelegation, Backend):
     """A Panda with system 4.x through panda-py (libfranka 0.9.2).
 
     Args:
@@ -181,29 +182,6 @@ class PandaPyBackend(Backend):
             cutoff_frequency=NO_CUTOFF_HZ,
         )
 
-    def recover(self) -> None:
-        self._robot.automatic_error_recovery()
-
-    def gripper_width_m(self) -> float:
-        return self._gripper.call("width")[1]
-
-    def gripper_homing(self) -> tuple[bool, float]:
-        return self._gripper.call("homing")
-
-    def gripper_move(self, width_m: float, speed_m_s: float) -> tuple[bool, float]:
-        return self._gripper.call("move", width_m, speed_m_s)
-
-    def gripper_grasp(
-        self,
-        width_m: float,
-        speed_m_s: float,
-        force_n: float,
-        epsilon_inner_m: float,
-        epsilon_outer_m: float,
-    ) -> tuple[bool, float]:
-        return self._gripper.call(
-            "grasp", width_m, speed_m_s, force_n, epsilon_inner_m, epsilon_outer_m
-        )
 
     @property
     def versions(self) -> dict[str, object]:

@@ -80,7 +80,7 @@ def extend_scene(
         worldbody, "geom", name=TABLE_GEOM, type="box", pos=_vec(table_pos), size=_vec(TABLE_HALF_M),
         rgba="0.74 0.64 0.50 1", friction="0.8 0.005 0.0001",
     )
-    worldbody.append(ET.fromstring(camera_element(calibration).replace('name="kinect"', f'name="{CAMERA}"')))
+    worldbody.append(ET.fromstring(camera_element(calibration)))  # named CAMERA
     for index, obj in enumerate(objects):
         # gravcomp in the XML, not only at run time: MuJoCo applies it only if the model had some when compiled
         body = ET.SubElement(worldbody, "body", name=object_body_name(index), pos=_vec(park_position_m(index)), gravcomp="1")

@@ -203,6 +203,9 @@ class PhysicsServer:
 
     def _render_loop(self) -> None:
         """The render thread: owns the renderer (an EGL context belongs to one thread)."""
+        from rtgrasp_robot.sim.mujoco_world import render_rgbd
+        from rtgrasp_robot.sim.physics.scene import CAMERA
+
         mj = self._mj
         k = self.scene.calibration.intrinsics
         while True:
@@ -212,16 +215,8 @@ class PhysicsServer:
             try:
                 if self._renderer is None:
                     self._renderer = mj.Renderer(self.sim.model, k.height_px, k.width_px)
-                r = self._renderer
-                r.disable_depth_rendering()
-                r.update_scene(self._snapshot, camera="kinect")
-                color = r.render().copy()
-                r.enable_depth_rendering()
-                r.update_scene(self._snapshot, camera="kinect")
-                depth = r.render().astype(np.float32)
-                r.disable_depth_rendering()
-                depth[(depth <= 0) | (depth > 3.0)] = 0.0
-                future.set_result((color, np.round(depth * 1000.0).astype(np.float32) / 1000.0, time_s))
+                color, depth = render_rgbd(self._renderer, self._snapshot, CAMERA)
+                future.set_result((color, depth, time_s))
             except Exception as error:  # handed to the waiting request
                 future.set_exception(error)
         if self._renderer is not None:
