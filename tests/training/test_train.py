@@ -238,7 +238,7 @@ def test_a_pretraining_run_saves_and_reloads_its_projector(workspace: Path) -> N
         assert torch.equal(value, saved[name])
 
 
-@pytest.mark.timeout(900)  # 60 train-and-evaluate cells: about 4 minutes alone on 2 cores, longer beside other work
+@pytest.mark.timeout(900)  # 60 train-and-evaluate cells; it ran past 300 s in CI with a benchmark beside it
 def test_table1_runs_every_cell_end_to_end_and_resumes(workspace: Path, capsys) -> None:
     import time
 
