@@ -57,6 +57,23 @@ Cycle = Callable[[Sample, float], tuple[NDArray[np.float64], bool]]
 the joint positions to command (7,) [rad] and whether the motion ends with that command."""
 
 
+def libfranka_sample(state, mode: str) -> Sample:
+    """A :class:`Sample` from a libfranka ``RobotState`` of either SDK's bindings.
+
+    Args:
+        state: The robot state (its fields are libfranka's in both SDKs).
+        mode: The robot mode's name, as each SDK spells it after normalising (``"Idle"``).
+    """
+    return Sample(
+        time_s=state.time.to_sec(),
+        q_rad=np.array(state.q),
+        dq_rad_s=np.array(state.dq),
+        q_desired_rad=np.array(state.q_d),
+        base_T_tcp=tuple(state.O_T_EE),
+        mode=mode,
+    )
+
+
 class ControlSession(abc.ABC):
     """An active 1 kHz joint-position control loop."""
 
@@ -366,14 +383,7 @@ class PylibfrankaBackend(LibfrankaDelegation, Backend):
     @staticmethod
     def sample(state) -> Sample:
         """A :class:`Sample` from a pylibfranka ``RobotState``."""
-        return Sample(
-            time_s=state.time.to_sec(),
-            q_rad=np.array(state.q),
-            dq_rad_s=np.array(state.dq),
-            q_desired_rad=np.array(state.q_d),
-            base_T_tcp=tuple(state.O_T_EE),
-            mode=str(state.robot_mode).rsplit(".", 1)[-1],
-        )
+        return libfranka_sample(state, str(state.robot_mode).rsplit(".", 1)[-1])
 
     def read_once(self) -> Sample:
         return self.sample(self._robot.read_once())

@@ -24,7 +24,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, Protocol
 
-import numpy as np
 
 from franka_bridge.backend import (
     COMPATIBILITY,
@@ -32,6 +31,7 @@ from franka_bridge.backend import (
     BackendError,
     Cycle,
     LibfrankaDelegation,
+    libfranka_sample,
     Sample,
     _GripperChild,
 )
@@ -70,14 +70,7 @@ def sample_from_state(state: Any) -> Sample:
     Returns:
         The sample; the mode without libfranka's ``k`` prefix (``"Idle"``), as pylibfranka names it.
     """
-    return Sample(
-        time_s=state.time.to_sec(),
-        q_rad=np.array(state.q),
-        dq_rad_s=np.array(state.dq),
-        q_desired_rad=np.array(state.q_d),
-        base_T_tcp=tuple(state.O_T_EE),
-        mode=state.robot_mode.name.removeprefix("k"),
-    )
+    return libfranka_sample(state, state.robot_mode.name.removeprefix("k"))
 
 
 class PandaPyBackend(LibfrankaDelegation, Backend):
