@@ -3,16 +3,26 @@
 The task is :mod:`rtgrasp_robot.dataset.shapes` (sticks, balls, hammers and mugs, whose grasp
 rules depend on the category). The script writes it in Cornell's format, builds the Reasoning
 Tuning dataset with ``dataset build``'s code, builds one randomly initialised tiny LLaVA, then
-trains the ``rt`` and ``no-reasoning-a`` variants from that same model with the same settings
-and the same CPU-time budget. Every weight trains (the ``full`` strategy): the paper's two
-strategies freeze a pre-trained language model, and a frozen random one cannot fit anything. It prints the held-out rectangle-metric accuracy of both, of the
-untrained model, and of a baseline that always answers the image centre.
+trains the chosen variants (``rt`` and ``no-reasoning-a`` by default) from that same model with
+the same settings and the same CPU-time budget. Every weight trains (the ``full`` strategy):
+the paper's two strategies freeze a pre-trained language model, and a frozen random one cannot
+fit anything. It prints, on held-out samples, the rectangle-metric accuracy and the median
+distance of the answered grasp centre to the nearest ground-truth one, for each trained
+variant, the untrained model and a baseline that always answers the image centre; for answers
+with reasoning, also how often the reasoning is one of the right category's templates.
 
     .venv/bin/python benchmarks/learnability.py                 # 15 CPU minutes per variant
     .venv/bin/python benchmarks/learnability.py --cpu-minutes 1 --test-samples 40   # a quick look
+    # the two variants side by side, one core each:
+    .venv/bin/python benchmarks/learnability.py --variants rt --keep /tmp/learn-rt &
+    .venv/bin/python benchmarks/learnability.py --variants no-reasoning-a --skip-untrained --keep /tmp/learn-a
+
+The defaults are the settings under which the model does learn: a 100 px input in 10 px
+patches, sine-cosine patch positions and a width-aware initialisation of the language model
+(``--no-sincos-positions`` and ``--no-fan-in-init`` turn them off, for comparison).
 
 The budget is CPU time of this process (all its threads), measured with ``time.process_time``;
-training stops at the budget or at ``--max-steps``, whichever comes first.
+training stops before the next step would pass the budget, or at ``--max-steps``.
 """
 
 from __future__ import annotations
@@ -20,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -34,35 +45,70 @@ def centre_baseline(samples: list[dict], theta_rad: float) -> float:
     return float(np.mean([grasp_correct([200.0, 200.0, theta_rad], np.array(s["rectangles"])) for s in samples]))
 
 
-def held_out_accuracy(model_dir: Path, data_dir: Path, split: str, fold: int, variant: str, limit: int) -> float:
-    """Rectangle-metric accuracy on the fold's test samples, through the rtgrasp predictor."""
+def nearest_centre_px(sample: dict, x_px: float, y_px: float) -> float:
+    """Distance from (x, y) to the sample's nearest ground-truth grasp centre [px]."""
+    return float(np.min(np.linalg.norm(np.array(sample["rectangles"])[:, :2] - [x_px, y_px], axis=1)))
+
+
+def reasoning_category(text: str, templates: dict[str, tuple[str, ...]]) -> str:
+    """The category whose reasoning template the answer follows: the longest common prefix wins."""
+    return max(((len(os.path.commonprefix([text, t])), c) for c, ts in templates.items() for t in ts))[1]
+
+
+def answer_figures(predictions: Path, samples: list[dict], templates: dict[str, tuple[str, ...]]) -> dict[str, float]:
+    """From a predictions file: the median distance of the answered grasp centres to the nearest
+    ground-truth centre [px], and the share of answers whose reasoning follows a template of the
+    object's own category (0 for answers without reasoning)."""
+    by_id = {s["id"]: s for s in samples}
+    errors, named = [], []
+    for line in predictions.read_text().splitlines():
+        row = json.loads(line)
+        sample = by_id[row["id"]]
+        text = row.get("text") or ""
+        reasoning = text.rsplit("\n", 1)[0] if "\n" in text else ""
+        named.append(bool(reasoning) and reasoning_category(reasoning, templates) == sample["category"])
+        if row.get("x") is not None:
+            errors.append(nearest_centre_px(sample, 400.0 * row["x"], 400.0 * row["y"]))
+    return {"centre_error_px": float(np.median(errors)) if errors else float("nan"), "category_named": float(np.mean(named))}
+
+
+def held_out_accuracy(model_dir: Path, data_dir: Path, split: str, fold: int, variant: str, limit: int) -> tuple[float, Path]:
+    """Rectangle-metric accuracy on the fold's test samples, through the rtgrasp predictor, and
+    the predictions file."""
     from rtgrasp_robot.evaluation.evaluate import evaluate_fold
     from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
     from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 
     predictor = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir), max_reasoning_tokens=128), model_dir=model_dir)
     out = data_dir.parent / "predictions" / f"{variant}-{model_dir.parent.name}.jsonl"
-    return evaluate_fold(predictor, data_dir, split, fold, out, limit=limit, progress=True).accuracy
+    return evaluate_fold(predictor, data_dir, split, fold, out, limit=limit, progress=True).accuracy, out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cpu-minutes", type=float, default=15.0, help="training budget per variant [CPU min]")
     parser.add_argument("--max-steps", type=int, default=100_000)
-    parser.add_argument("--objects-per-category", type=int, default=16)
+    parser.add_argument("--objects-per-category", type=int, default=48)
     parser.add_argument("--images-per-object", type=int, default=4)
-    parser.add_argument("--samples-per-image", type=int, default=12)
+    parser.add_argument("--samples-per-image", type=int, default=6)
+    parser.add_argument("--jaw-px", type=float, default=20.0, help="jaw size of every ground-truth rectangle, on the 640x480 image [px]")
+    parser.add_argument("--variants", nargs="+", default=["rt", "no-reasoning-a"], choices=["rt", "no-reasoning-a", "no-reasoning-b"])
     parser.add_argument("--split", default="image-wise")
     parser.add_argument("--fold", type=int, default=0)
-    parser.add_argument("--test-samples", type=int, default=300)
+    parser.add_argument("--test-samples", type=int, default=200)
     parser.add_argument("--learning-rate", type=float, default=1e-3, help="the same for both variants")
     parser.add_argument("--batch", type=int, default=16, help="effective batch, for both variants")
     parser.add_argument("--text-hidden", type=int, default=128)
     parser.add_argument("--text-layers", type=int, default=4)
-    parser.add_argument("--image-size", type=int, default=400, help="the vision tower's input size [px]; the 400 px crops are resized to it")
-    parser.add_argument("--patch-size", type=int, default=40, help="the vision tower's patch size [px]")
+    parser.add_argument("--image-size", type=int, default=100, help="the vision tower's input size [px]; the 400 px crops are resized to it")
+    parser.add_argument("--patch-size", type=int, default=10, help="the vision tower's patch size [px]")
     parser.add_argument("--vision-hidden", type=int, default=64)
     parser.add_argument("--vision-layers", type=int, default=2)
+    parser.add_argument("--sincos-positions", action=argparse.BooleanOptionalAction, default=True,
+                        help="start the vision tower's position embeddings at 2-D sine-cosine values")
+    parser.add_argument("--fan-in-init", action=argparse.BooleanOptionalAction, default=True,
+                        help="start the language model and projector at std 1/sqrt(fan-in) rather than transformers' 0.02")
+    parser.add_argument("--skip-untrained", action="store_true", help="do not evaluate the untrained model (a quicker look)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--keep", type=Path, help="keep the data, model and runs here instead of a temporary folder")
     args = parser.parse_args()
@@ -78,29 +124,35 @@ def main() -> None:
     budget_s = args.cpu_minutes * 60
 
     class CpuBudget(TrainerCallback):
-        """Stops training once this process has used the budget; records CPU time per step."""
+        """Stops training before the next step would take this process past the budget; records
+        the CPU time at each step's end."""
 
         def __init__(self) -> None:
             self.start = time.process_time()
             self.step_times: list[float] = []
 
         def on_step_end(self, args_, state, control, **kwargs):
-            self.step_times.append(time.process_time())
-            if time.process_time() - self.start > budget_s:
+            now = time.process_time()
+            self.step_times.append(now)
+            step_cost = (now - self.start) / len(self.step_times)
+            if now - self.start + 2 * step_cost > budget_s:
                 control.should_training_stop = True
 
     with tempfile.TemporaryDirectory() as tmp:
         root = args.keep or Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
-        write_shapes_cornell(root, objects_per_category=args.objects_per_category, images_per_object=args.images_per_object, seed=args.seed)
+        write_shapes_cornell(root, objects_per_category=args.objects_per_category, images_per_object=args.images_per_object,
+                             jaw_px=args.jaw_px, seed=args.seed)
         summary = build_dataset(root / "cornell", root / "data", root / "objects.csv",
                                 BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, workers=2), progress=True)
         templates = load_templates()
+        categories = {c: templates.by_category[c] for c in SHAPE_CATEGORIES}
         corpus = [t for c in SHAPE_CATEGORIES for t in templates.by_category[c]]
         corpus += [position_sentence(x, y) for x in (0.1, 0.5, 0.9) for y in (0.1, 0.5, 0.9)]
         spec = TinySpec(
             text_hidden=args.text_hidden, text_layers=args.text_layers, vision_hidden=args.vision_hidden, vision_layers=args.vision_layers,
-            image_size_px=args.image_size, patch_size_px=args.patch_size, vocab_size=1000, seed=args.seed,
+            image_size_px=args.image_size, patch_size_px=args.patch_size, vocab_size=1000, sincos_positions=args.sincos_positions,
+            fan_in_init=args.fan_in_init, seed=args.seed,
         )
         base = build_tiny_vlm(root / "tiny", spec, extra_corpus=corpus)
         test = load_fold(root / "data", args.split, args.fold)[: args.test_samples]
@@ -108,10 +160,13 @@ def main() -> None:
 
         results: dict[str, dict] = {}
         best_theta = max(np.linspace(-math.pi / 2, math.pi / 2, 12, endpoint=False), key=lambda t: centre_baseline(test, t))
-        results["centre, theta=0"] = {"accuracy": centre_baseline(test, 0.0)}
+        centre_error = float(np.median([nearest_centre_px(s, 200.0, 200.0) for s in test]))
+        results["centre, theta=0"] = {"accuracy": centre_baseline(test, 0.0), "centre_error_px": centre_error}
         results[f"centre, best constant theta={best_theta:.2f}"] = {"accuracy": centre_baseline(test, best_theta)}
-        results["untrained model"] = {"accuracy": held_out_accuracy(base, root / "data", args.split, args.fold, "rt", args.test_samples)}
-        for variant in ("rt", "no-reasoning-a"):
+        if not args.skip_untrained:
+            accuracy, predictions = held_out_accuracy(base, root / "data", args.split, args.fold, "rt", args.test_samples)
+            results["untrained model"] = {"accuracy": accuracy, **answer_figures(predictions, test, categories)}
+        for variant in args.variants:
             def settings(out: str, max_steps: int, variant: str = variant) -> TrainSettings:
                 return TrainSettings(
                     data=str(root / "data"), base=str(base), out=str(root / out), variant=variant, split=args.split, fold=args.fold,
@@ -127,14 +182,16 @@ def main() -> None:
             wall = time.perf_counter()
             card = train(settings(f"run-{variant}", min(args.max_steps, int(budget_s / step_cpu_s))), callbacks=[budget])
             cpu_s, wall_s = time.process_time() - budget.start, time.perf_counter() - wall
-            accuracy = held_out_accuracy(root / f"run-{variant}" / "model", root / "data", args.split, args.fold, variant, args.test_samples)
+            accuracy, predictions = held_out_accuracy(root / f"run-{variant}" / "model", root / "data", args.split, args.fold, variant, args.test_samples)
             results[f"trained {variant}"] = {
-                "accuracy": accuracy, "steps": card["steps"], "samples_seen": card["steps"] * args.batch,
+                "accuracy": accuracy, **answer_figures(predictions, test, categories), "steps": card["steps"], "samples_seen": card["steps"] * args.batch,
                 "train_cpu_min": cpu_s / 60, "train_wall_min": wall_s / 60, "final_loss": card["losses"][-1] if card["losses"] else None,
             }
         print(f"\nheld-out rectangle-metric accuracy, {args.split} fold {args.fold}, {len(test)} samples")
         for name, r in results.items():
-            extra = "" if "steps" not in r else (f"  ({r['steps']} steps, {r['samples_seen']} samples, {r['train_cpu_min']:.1f} CPU min, "
+            extra = "" if "centre_error_px" not in r else f"  median centre error {r['centre_error_px']:.0f} px"
+            extra += f", reasoning of the right category in {100 * r['category_named']:.0f}%" if r.get("category_named") else ""
+            extra += "" if "steps" not in r else (f"  ({r['steps']} steps, {r['samples_seen']} samples, {r['train_cpu_min']:.1f} CPU min, "
                                                  f"{r['train_wall_min']:.1f} wall min, last loss {r['final_loss']:.3f})")
             print(f"  {name:<38} {100 * r['accuracy']:6.1f}%{extra}")
         (root / "learnability.json").write_text(json.dumps(results, indent=2))

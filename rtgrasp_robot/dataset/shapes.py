@@ -34,7 +34,7 @@ from rtgrasp_robot.geometry.transforms import wrap_half_pi
 
 SHAPE_CATEGORIES = ("stick", "ball", "hammer", "mug")
 JAW_PX = 20.0
-"""Jaw size of every rectangle, across the closing axis [px]."""
+"""Default jaw size of every rectangle, across the closing axis [px]."""
 MAX_OFFSET_PX = 110.0
 """Largest distance of a shape's centre from the image centre [px]; with the builder's crop and
 rotation the shapes stay inside the 400x400 crops."""
@@ -72,17 +72,19 @@ def _disc(cx: float, cy: float, radius: float) -> NDArray[np.float64]:
     return np.stack([cx + radius * np.cos(angles), cy + radius * np.sin(angles)], 1)
 
 
-def _across(cx: float, cy: float, axis_rad: float, width: float) -> GraspRect:
+def _across(cx: float, cy: float, axis_rad: float, width: float, jaw_px: float) -> GraspRect:
     """A grasp closing across a part whose long axis is ``axis_rad`` and whose width is ``width``."""
-    return GraspRect(cx, cy, wrap_half_pi(axis_rad + math.pi / 2), width + 30.0, JAW_PX)
+    return GraspRect(cx, cy, wrap_half_pi(axis_rad + math.pi / 2), width + 30.0, jaw_px)
 
 
-def _along(cx: float, cy: float, axis_rad: float, length: float) -> GraspRect:
-    return GraspRect(cx, cy, wrap_half_pi(axis_rad), length + 20.0, JAW_PX)
+def _along(cx: float, cy: float, axis_rad: float, length: float, jaw_px: float) -> GraspRect:
+    return GraspRect(cx, cy, wrap_half_pi(axis_rad), length + 20.0, jaw_px)
 
 
-def make_shape(category: str, cx: float, cy: float, axis_rad: float, rng: random.Random) -> Shape:
+def make_shape(category: str, cx: float, cy: float, axis_rad: float, rng: random.Random, *, jaw_px: float = JAW_PX) -> Shape:
     """Draw one shape of ``category`` centred near (cx, cy) [px] with its main axis at ``axis_rad``.
+
+    ``jaw_px`` is the jaw size of every grasp rectangle [px].
 
     Raises:
         ValueError: Unknown category.
@@ -90,13 +92,13 @@ def make_shape(category: str, cx: float, cy: float, axis_rad: float, rng: random
     u = np.array([math.cos(axis_rad), -math.sin(axis_rad)])
     if category == "stick":
         length, width = rng.uniform(150, 220), rng.uniform(24, 40)
-        positives = [_across(cx + t * u[0], cy + t * u[1], axis_rad, width) for t in np.linspace(-length / 8, length / 8, 3)]
-        negatives = [_along(cx, cy, axis_rad, length), _across(cx + 0.45 * length * u[0], cy + 0.45 * length * u[1], axis_rad + 0.9, width)]
+        positives = [_across(cx + t * u[0], cy + t * u[1], axis_rad, width, jaw_px) for t in np.linspace(-length / 8, length / 8, 3)]
+        negatives = [_along(cx, cy, axis_rad, length, jaw_px), _across(cx + 0.45 * length * u[0], cy + 0.45 * length * u[1], axis_rad + 0.9, width, jaw_px)]
         return Shape(category, (_box(cx, cy, length, width, axis_rad),), tuple(positives), tuple(negatives), 0)
     if category == "ball":
         radius = rng.uniform(24, 34)
-        positives = [GraspRect(cx, cy, wrap_half_pi(a), 2 * radius + 30.0, JAW_PX) for a in np.arange(-math.pi / 2, math.pi / 2, math.pi / 6)]
-        negatives = [GraspRect(cx + 2.2 * radius, cy, 0.0, 2 * radius, JAW_PX)]
+        positives = [GraspRect(cx, cy, wrap_half_pi(a), 2 * radius + 30.0, jaw_px) for a in np.arange(-math.pi / 2, math.pi / 2, math.pi / 6)]
+        negatives = [GraspRect(cx + 2.2 * radius, cy, 0.0, 2 * radius, jaw_px)]
         return Shape(category, (_disc(cx, cy, radius),), tuple(positives), tuple(negatives), 0)
     if category == "hammer":
         length, width = rng.uniform(150, 200), rng.uniform(20, 28)
@@ -105,9 +107,9 @@ def make_shape(category: str, cx: float, cy: float, axis_rad: float, rng: random
         head_c = np.array([cx, cy]) + (length / 2 + head_width / 2) * u
         head = _box(*head_c, head_length, head_width, axis_rad + math.pi / 2)
         below_head = [np.array([cx, cy]) + t * u for t in (0.22 * length, 0.30 * length, 0.38 * length)]
-        positives = [_across(*p, axis_rad, width) for p in below_head]
+        positives = [_across(*p, axis_rad, width, jaw_px) for p in below_head]
         far_end = np.array([cx, cy]) - 0.4 * length * u
-        negatives = [_across(*far_end, axis_rad, width), _along(*head_c, axis_rad + math.pi / 2, head_length)]
+        negatives = [_across(*far_end, axis_rad, width, jaw_px), _along(*head_c, axis_rad + math.pi / 2, head_length, jaw_px)]
         return Shape(category, (handle, head), tuple(positives), tuple(negatives), 0)
     if category == "mug":
         radius = rng.uniform(50, 62)
@@ -115,13 +117,15 @@ def make_shape(category: str, cx: float, cy: float, axis_rad: float, rng: random
         body = _disc(cx, cy, radius)
         handle_c = np.array([cx, cy]) + (radius + handle_length / 2 - 4) * u
         handle = _box(*handle_c, handle_length, handle_width, axis_rad)
-        positives = [_across(*(handle_c + t * u), axis_rad, handle_width) for t in (-6.0, 0.0, 6.0)]
-        negatives = [GraspRect(cx, cy, wrap_half_pi(axis_rad + math.pi / 2), 2 * radius + 20, JAW_PX)]
+        positives = [_across(*(handle_c + t * u), axis_rad, handle_width, jaw_px) for t in (-6.0, 0.0, 6.0)]
+        negatives = [GraspRect(cx, cy, wrap_half_pi(axis_rad + math.pi / 2), 2 * radius + 20, jaw_px)]
         return Shape(category, (body, handle), tuple(positives), tuple(negatives), 1)
     raise ValueError(f"unknown shape category {category!r}; choose one of: {', '.join(SHAPE_CATEGORIES)}")
 
 
-def write_shapes_cornell(root: Path, *, objects_per_category: int = 12, images_per_object: int = 4, seed: int = 0) -> list[tuple[str, Shape]]:
+def write_shapes_cornell(
+    root: Path, *, objects_per_category: int = 12, images_per_object: int = 4, jaw_px: float = JAW_PX, seed: int = 0
+) -> list[tuple[str, Shape]]:
     """Write the task under ``root/cornell`` and its object map to ``root/objects.csv``.
 
     Every object has its own colour and size; each of its images places it somewhere else,
@@ -131,6 +135,7 @@ def write_shapes_cornell(root: Path, *, objects_per_category: int = 12, images_p
         root: Where to write.
         objects_per_category: Distinct objects per category.
         images_per_object: Images of each object.
+        jaw_px: Jaw size of every grasp rectangle [px].
         seed: Random seed.
 
     Returns:
@@ -150,7 +155,7 @@ def write_shapes_cornell(root: Path, *, objects_per_category: int = 12, images_p
                 image_id = f"{index:04d}"
                 r, a = MAX_OFFSET_PX * math.sqrt(rng.random()), rng.uniform(0, 2 * math.pi)
                 cx, cy = IMAGE_WIDTH_PX / 2 + r * math.cos(a), IMAGE_HEIGHT_PX / 2 + r * math.sin(a)
-                shape = make_shape(category, cx, cy, rng.uniform(-math.pi, math.pi), random.Random(shape_seed))
+                shape = make_shape(category, cx, cy, rng.uniform(-math.pi, math.pi), random.Random(shape_seed), jaw_px=jaw_px)
                 background = rng.randint(170, 235)
                 image = np.full((IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX, 3), background, np.uint8)
                 mask = np.zeros((IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX), np.uint8)

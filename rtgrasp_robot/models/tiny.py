@@ -12,6 +12,7 @@ import random
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from rtgrasp_robot.answer import INSTRUCTIONS, Pose, format_answer
 
@@ -38,6 +39,14 @@ class TinySpec:
     text_layers: int = 2
     heads: int = 4
     vocab_size: int = 400
+    sincos_positions: bool = False
+    """Start the vision tower's patch position embeddings at 2-D sine-cosine values (as MAE does)
+    instead of random ones; a tower trained from scratch then knows where each patch lies."""
+    fan_in_init: bool = False
+    """Start the language model's and the projector's weights at a width-aware scale: linear
+    layers with std 1/sqrt(fan-in), embeddings with std 1. transformers' std 0.02 suits
+    4096-wide models; in a 128-wide one it leaves the answer tokens all but deaf to the image
+    tokens, and training from scratch then learns the text and never the image."""
     seed: int = 0
 
 
@@ -53,6 +62,39 @@ def tokenizer_corpus(seed: int = 0, samples: int = 400) -> list[str]:
         pose = Pose(rng.random(), rng.random(), rng.uniform(-math.pi / 2, math.pi / 2))
         corpus.append(format_answer(words, pose))
     return corpus
+
+
+def _sincos_positions(table: Any) -> None:
+    """Fill a CLIP position table (class token first, then the patches row by row) in place."""
+    import torch
+
+    count, width = table.shape
+    side = math.isqrt(count - 1)
+    if side * side != count - 1 or width % 4:
+        raise ValueError(f"a {count}x{width} position table is not a square grid of patches with a width divisible by 4")
+    rows, cols = torch.meshgrid(torch.arange(side, dtype=torch.float32), torch.arange(side, dtype=torch.float32), indexing="ij")
+    frequencies = 1.0 / 100.0 ** (torch.arange(width // 4, dtype=torch.float32) / (width // 4))
+    waves = [f(c.reshape(-1, 1) * frequencies) for c in (cols, rows) for f in (torch.sin, torch.cos)]
+    with torch.no_grad():
+        table[0] = 0.0
+        table[1:] = torch.cat(waves, 1)
+
+
+def _fan_in_init(modules: Sequence[Any]) -> None:
+    """Re-draw the linear and embedding weights under ``modules`` in place (see ``TinySpec``)."""
+    import torch
+
+    with torch.no_grad():
+        for root in modules:
+            for module in root.modules() if isinstance(root, torch.nn.Module) else ():
+                if isinstance(module, torch.nn.Linear):
+                    module.weight.normal_(0.0, module.in_features**-0.5)
+                    if module.bias is not None:
+                        module.bias.zero_()
+                elif isinstance(module, torch.nn.Embedding):
+                    module.weight.normal_(0.0, 1.0)
+                    if module.padding_idx is not None:
+                        module.weight[module.padding_idx].zero_()
 
 
 def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Sequence[str] = ()) -> Path:
@@ -82,7 +124,11 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
     spec = spec or TinySpec()
     torch.manual_seed(spec.seed)
     raw = Tokenizer(models.BPE())
-    raw.pre_tokenizer = pre_tokenizers.ByteLevel(add_prefix_space=False)
+    # One token per digit, as Llama's tokenizer does: a number's leading digit is then a token of
+    # its own, so a coarse position is one choice among ten rather than a merge BPE happened to learn.
+    raw.pre_tokenizer = pre_tokenizers.Sequence(
+        [pre_tokenizers.Digits(individual_digits=True), pre_tokenizers.ByteLevel(add_prefix_space=False)]
+    )
     raw.decoder = decoders.ByteLevel()
     trainer = trainers.BpeTrainer(
         vocab_size=spec.vocab_size,
@@ -110,6 +156,10 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
         vision_feature_select_strategy="default", vision_feature_layer=-2,
     )
     model = LlavaForConditionalGeneration(config)
+    if spec.sincos_positions:
+        _sincos_positions(model.model.vision_tower.embeddings.position_embedding.weight)
+    if spec.fan_in_init:
+        _fan_in_init([model.model.language_model, model.model.multi_modal_projector, model.lm_head])
     image_processor = CLIPImageProcessorPil(
         size={"shortest_edge": spec.image_size_px}, crop_size={"height": spec.image_size_px, "width": spec.image_size_px},
     )

@@ -63,3 +63,9 @@ def test_tree_reads_back_with_its_object_map(tmp_path) -> None:
     mapping = read_object_map(tmp_path / "objects.csv")
     assert {e.category for e in mapping.values()} == set(SHAPE_CATEGORIES)
     assert len({e.object_id for e in mapping.values()}) == 8
+
+
+def test_jaw_size_sets_every_rectangle_of_every_category() -> None:
+    for category in SHAPE_CATEGORIES:
+        shape = make_shape(category, 320.0, 240.0, 0.4, random.Random(1), jaw_px=36.0)
+        assert {r.h for r in (*shape.positives, *shape.negatives)} == {36.0}
