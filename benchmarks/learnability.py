@@ -174,13 +174,15 @@ def main() -> None:
                     max_steps=max_steps, save_steps=10**9, validate_every=0, validation_samples=16, seed=args.seed,
                 )
 
-            # The learning-rate schedule needs the number of steps: measure what a step costs first.
+            # The learning-rate schedule needs the number of steps: measure what a step costs first
+            # (after the first few, which are dearer), and plan a little over the budget, which
+            # then stops the run: an estimate from a short probe is easily 20% off.
             probe = CpuBudget()
-            train(settings(f"probe-{variant}", 8), callbacks=[probe])
-            step_cpu_s = (probe.step_times[-1] - probe.step_times[1]) / (len(probe.step_times) - 2)
+            train(settings(f"probe-{variant}", 24), callbacks=[probe])
+            step_cpu_s = (probe.step_times[-1] - probe.step_times[4]) / (len(probe.step_times) - 5)
             budget = CpuBudget()
             wall = time.perf_counter()
-            card = train(settings(f"run-{variant}", min(args.max_steps, int(budget_s / step_cpu_s))), callbacks=[budget])
+            card = train(settings(f"run-{variant}", min(args.max_steps, int(1.1 * budget_s / step_cpu_s))), callbacks=[budget])
             cpu_s, wall_s = time.process_time() - budget.start, time.perf_counter() - wall
             accuracy, predictions = held_out_accuracy(root / f"run-{variant}" / "model", root / "data", args.split, args.fold, variant, args.test_samples)
             results[f"trained {variant}"] = {
