@@ -57,19 +57,36 @@ def reasoning_category(text: str, templates: dict[str, tuple[str, ...]]) -> str:
 
 def answer_figures(predictions: Path, samples: list[dict], templates: dict[str, tuple[str, ...]]) -> dict[str, float]:
     """From a predictions file: the median distance of the answered grasp centres to the nearest
-    ground-truth centre [px], and the share of answers whose reasoning follows a template of the
-    object's own category (0 for answers without reasoning)."""
+    ground-truth centre [px], the share of answers whose reasoning follows a template of the
+    object's own category (0 for answers without reasoning), the correct answers per category, and
+    the correlation of the answered x and y with the mean ground-truth centre's."""
     by_id = {s["id"]: s for s in samples}
-    errors, named = [], []
+    errors, named, answered, truth = [], [], [], []
+    by_category: dict[str, list[bool]] = {}
     for line in predictions.read_text().splitlines():
         row = json.loads(line)
         sample = by_id[row["id"]]
+        by_category.setdefault(sample["category"], []).append(bool(row["correct"]))
         text = row.get("text") or ""
         reasoning = text.rsplit("\n", 1)[0] if "\n" in text else ""
         named.append(bool(reasoning) and reasoning_category(reasoning, templates) == sample["category"])
         if row.get("x") is not None:
             errors.append(nearest_centre_px(sample, 400.0 * row["x"], 400.0 * row["y"]))
-    return {"centre_error_px": float(np.median(errors)) if errors else float("nan"), "category_named": float(np.mean(named))}
+            answered.append((row["x"], row["y"]))
+            truth.append(np.array(sample["rectangles"])[:, :2].mean(0) / 400.0)
+    return {
+        "centre_error_px": float(np.median(errors)) if errors else float("nan"),
+        "category_named": float(np.mean(named)),
+        "correct_by_category": {c: f"{sum(v)}/{len(v)}" for c, v in sorted(by_category.items())},
+        "correlation_xy": [_correlation([a[i] for a in answered], [t[i] for t in truth]) for i in (0, 1)],
+    }
+
+
+def _correlation(a: list[float], b: list[float]) -> float:
+    """Pearson correlation; 0 where either side does not vary."""
+    if len(a) < 2 or np.std(a) == 0 or np.std(b) == 0:
+        return 0.0
+    return float(np.corrcoef(a, b)[0, 1])
 
 
 def held_out_accuracy(model_dir: Path, data_dir: Path, split: str, fold: int, variant: str, limit: int) -> tuple[float, Path]:
@@ -193,9 +210,12 @@ def main() -> None:
         for name, r in results.items():
             extra = "" if "centre_error_px" not in r else f"  median centre error {r['centre_error_px']:.0f} px"
             extra += f", reasoning of the right category in {100 * r['category_named']:.0f}%" if r.get("category_named") else ""
+            extra += ", correlation with the true x {:.2f}, y {:.2f}".format(*r["correlation_xy"]) if "correlation_xy" in r else ""
             extra += "" if "steps" not in r else (f"  ({r['steps']} steps, {r['samples_seen']} samples, {r['train_cpu_min']:.1f} CPU min, "
                                                  f"{r['train_wall_min']:.1f} wall min, last loss {r['final_loss']:.3f})")
             print(f"  {name:<38} {100 * r['accuracy']:6.1f}%{extra}")
+            if "correct_by_category" in r:
+                print(" " * 48 + "correct by category: " + ", ".join(f"{c} {n}" for c, n in r["correct_by_category"].items()))
         (root / "learnability.json").write_text(json.dumps(results, indent=2))
 
 
