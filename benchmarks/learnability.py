@@ -50,9 +50,12 @@ def nearest_centre_px(sample: dict, x_px: float, y_px: float) -> float:
     return float(np.min(np.linalg.norm(np.array(sample["rectangles"])[:, :2] - [x_px, y_px], axis=1)))
 
 
-def reasoning_category(text: str, templates: dict[str, tuple[str, ...]]) -> str:
-    """The category whose reasoning template the answer follows: the longest common prefix wins."""
-    return max(((len(os.path.commonprefix([text, t])), c) for c, ts in templates.items() for t in ts))[1]
+def reasoning_category(text: str, templates: dict[str, tuple[str, ...]]) -> str | None:
+    """The category whose reasoning template the answer follows: the one with the longest common
+    prefix, or ``None`` where two categories tie (gibberish shares no prefix with any)."""
+    best = {c: max(len(os.path.commonprefix([text, t])) for t in ts) for c, ts in templates.items()}
+    ranked = sorted(best.items(), key=lambda item: -item[1])
+    return ranked[0][0] if ranked[0][1] > ranked[1][1] else None
 
 
 def answer_figures(predictions: Path, samples: list[dict], templates: dict[str, tuple[str, ...]]) -> dict[str, float]:
