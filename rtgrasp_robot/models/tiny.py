@@ -86,7 +86,7 @@ def _fan_in_init(modules: Sequence[Any]) -> None:
 
     with torch.no_grad():
         for root in modules:
-            for module in root.modules() if isinstance(root, torch.nn.Module) else ():
+            for module in root.modules():
                 if isinstance(module, torch.nn.Linear):
                     module.weight.normal_(0.0, module.in_features**-0.5)
                     if module.bias is not None:
