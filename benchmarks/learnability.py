@@ -34,6 +34,7 @@ import os
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -58,7 +59,7 @@ def reasoning_category(text: str, templates: dict[str, tuple[str, ...]]) -> str 
     return ranked[0][0] if ranked[0][1] > ranked[1][1] else None
 
 
-def answer_figures(predictions: Path, samples: list[dict], templates: dict[str, tuple[str, ...]]) -> dict[str, float]:
+def answer_figures(predictions: Path, samples: list[dict], templates: dict[str, tuple[str, ...]]) -> dict[str, Any]:
     """From a predictions file: the median distance of the answered grasp centres to the nearest
     ground-truth centre [px], the share of answers whose reasoning follows a template of the
     object's own category (0 for answers without reasoning), the correct answers per category, and
