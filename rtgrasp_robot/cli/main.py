@@ -34,7 +34,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every verb."""
-    from rtgrasp_robot.cli import calibrate, dataset, evaluate, experiment, model, replay, run, train
+    from rtgrasp_robot.cli import calibrate, dataset, evaluate, experiment, model, replay, report, run, train
 
     parser = _Parser(
         prog="rtgrasp-robot",
@@ -51,6 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_parser(verbs)
     train.add_parser(verbs)
     experiment.add_parser(verbs)
+    report.add_parser(verbs)
     return parser
 
 

@@ -1,0 +1,48 @@
+"""``rtgrasp-robot report``: sessions side by side, as the paper's Table II and per-object figure."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+REPORT_TXT, REPORT_CSV, CHART_PNG, CHART_SVG = "report.txt", "report.csv", "per_object.png", "per_object.svg"
+
+
+def add_parser(verbs: argparse._SubParsersAction) -> None:
+    """Register the ``report`` verb."""
+    parser = verbs.add_parser(
+        "report", help="compare sessions: success per object and per method, with 95%% Wilson intervals",
+        description="Put sessions written by `run` side by side: one row per object, one column per session, each "
+        "method's success with a 95%% Wilson interval, and failures by reason. Only finished trials count, and only "
+        "the trials every session planned alike.",
+    )
+    parser.add_argument("sessions", nargs="+", type=Path, metavar="SESSION_DIR", help="session folders under logs/")
+    parser.add_argument("--out", type=Path, metavar="DIR", help=f"also write {REPORT_TXT}, {REPORT_CSV}, {CHART_PNG} and {CHART_SVG} into DIR")
+    parser.add_argument("--force", action="store_true", help="overwrite a report already in --out")
+    parser.set_defaults(handler=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Run ``report``."""
+    from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.trials.report import compare, format_report, open_sessions, write_csv
+    from rtgrasp_robot.trials.report_chart import plot_comparison
+
+    names = (REPORT_TXT, REPORT_CSV, CHART_PNG, CHART_SVG)
+    existing = [name for name in names if args.out is not None and (args.out / name).exists()]
+    if existing and not args.force:
+        raise UsageError(f"{args.out} already holds {', '.join(existing)}; choose another --out or pass --force to overwrite")
+    comparison = compare(open_sessions(args.sessions))
+    text = format_report(comparison)
+    print(text)
+    if args.out is None:
+        return 0
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / REPORT_TXT).write_text(text + "\n", encoding="utf-8")
+        write_csv(comparison, args.out / REPORT_CSV)
+        plot_comparison(comparison, args.out / CHART_PNG, args.out / CHART_SVG)
+    except OSError as err:
+        raise UsageError(f"cannot write the report into {args.out}: {err.strerror or err}") from None
+    print(f"\nreport: {args.out}  ({', '.join(names)})")
+    return 0

@@ -1,0 +1,364 @@
+"""Sessions side by side: the paper's Table II (success per method) and its per-object results.
+
+A comparison counts each session's *finished* trials (success or failure; an aborted attempt is
+left out, and a trial run again after a resume counts by its finished run), and only the trials
+every session planned alike: same object (shape, mass, colour, instruction) in the same
+placement. Where the object files differ, the trials they do not share are left out and a note
+says so.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections import Counter
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from rtgrasp_robot.errors import ConfigError, SessionError
+from rtgrasp_robot.trials.journal import SESSION_FILE, SessionDir
+from rtgrasp_robot.trials.outcome import ABORTED, SUCCESS
+
+WILSON_Z_95 = 1.959964
+NOTE_LIST_MAX = 6
+ALL_OBJECTS = "all objects"  # the CSV's total row; object names have no spaces
+
+
+@dataclass(frozen=True)
+class PlannedTrial:
+    """One trial of a session's object file.
+
+    Attributes:
+        trial_id: ``<object>-<placement>``.
+        object_name: The object.
+        signature: The object (without its other placements) and this placement; ``None`` when
+            the object file is not available as recorded, so the trial can be matched by id only.
+    """
+
+    trial_id: str
+    object_name: str
+    signature: tuple[Any, ...] | None
+
+
+@dataclass(frozen=True)
+class Tally:
+    """Successes out of finished trials, with a 95% Wilson score interval.
+
+    Attributes:
+        successes: Successful trials.
+        trials: Finished trials.
+    """
+
+    successes: int
+    trials: int
+
+    @property
+    def rate(self) -> float | None:
+        """The success rate in [0, 1], or ``None`` without trials."""
+        return self.successes / self.trials if self.trials else None
+
+    @property
+    def interval(self) -> tuple[float, float] | None:
+        """The 95% Wilson score interval of the rate, or ``None`` without trials."""
+        return wilson_interval(self.successes, self.trials)
+
+
+@dataclass
+class Column:
+    """One session in the comparison.
+
+    Attributes:
+        session: The session folder.
+        label: Its column heading: the method, with the folder's name when two sessions share it.
+        method: The predictor named in ``session.json``.
+        finished: The last finished record of each compared trial, by trial id.
+        aborted: Aborted attempts in its journal (interrupted, or a lost connection).
+        resumed: Whether it went on after an aborted attempt.
+    """
+
+    session: SessionDir
+    label: str
+    method: str
+    finished: dict[str, dict[str, Any]]
+    aborted: int
+    resumed: bool
+
+
+@dataclass
+class Comparison:
+    """Sessions compared over the trials they share.
+
+    Attributes:
+        columns: One per session, in the order given.
+        trials: The compared trials, in object-file order.
+        notes: What the reader must know: trials left out, unfinished or resumed sessions.
+    """
+
+    columns: list[Column]
+    trials: list[PlannedTrial]
+    notes: list[str]
+
+    def object_names(self) -> list[str]:
+        """The compared objects that some session finished a trial of, in object-file order."""
+        done = {t.object_name for t in self.trials if any(t.trial_id in c.finished for c in self.columns)}
+        return [name for name in dict.fromkeys(t.object_name for t in self.trials) if name in done]
+
+    def per_object(self, column: Column, object_name: str) -> Tally:
+        """A session's finished trials of one object."""
+        records = [column.finished[t.trial_id] for t in self.trials if t.object_name == object_name and t.trial_id in column.finished]
+        return Tally(sum(r["status"] == SUCCESS for r in records), len(records))
+
+    @staticmethod
+    def overall(column: Column) -> Tally:
+        """A session's compared finished trials."""
+        return Tally(sum(r["status"] == SUCCESS for r in column.finished.values()), len(column.finished))
+
+    def failure_reasons(self) -> dict[str, list[int]]:
+        """Failure counts by reason, one count per column, the most frequent reason first."""
+        counts = [Counter(r["reason"] for r in c.finished.values() if r["status"] != SUCCESS) for c in self.columns]
+        total = sum(counts, Counter())
+        return {reason: [c[reason] for c in counts] for reason, _ in total.most_common()}
+
+
+def wilson_interval(successes: int, trials: int, z: float = WILSON_Z_95) -> tuple[float, float] | None:
+    """The Wilson score interval of a binomial proportion.
+
+    Args:
+        successes: Successes, ``0 <= successes <= trials``.
+        trials: Trials.
+        z: The normal quantile (1.96 for 95%).
+
+    Returns:
+        ``(low, high)`` in [0, 1], or ``None`` when ``trials`` is 0.
+
+    Raises:
+        ValueError: Counts out of range.
+    """
+    if trials < 0 or not 0 <= successes <= max(trials, 0):
+        raise ValueError(f"need 0 <= successes <= trials, got {successes}/{trials}")
+    if trials == 0:
+        return None
+    p = successes / trials
+    scale = 1.0 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / scale
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / scale
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def open_sessions(paths: list[Path]) -> list[SessionDir]:
+    """Open every session folder.
+
+    Raises:
+        SessionError: No folder, one named twice, or one that is not a session.
+    """
+    if not paths:
+        raise SessionError("no session folders given; pass one or more folders under logs/ that `run` wrote")
+    seen: set[Path] = set()
+    sessions = []
+    for path in paths:
+        resolved = Path(path).resolve()
+        if resolved in seen:
+            raise SessionError(f"'{path}' is given twice; pass each session once")
+        seen.add(resolved)
+        if Path(path).is_dir() and not (Path(path) / SESSION_FILE).is_file():
+            inner = sorted(p.name for p in Path(path).iterdir() if (p / SESSION_FILE).is_file())
+            if inner:
+                raise SessionError(
+                    f"'{path}' is not a session folder (no {SESSION_FILE}) but holds {len(inner)} session folder{'s' * (len(inner) > 1)}; "
+                    f"pass them instead, e.g. {Path(path) / inner[0]}"
+                )
+        sessions.append(SessionDir.open(Path(path)))
+    return sessions
+
+
+def compare(sessions: list[SessionDir]) -> Comparison:
+    """Put sessions side by side over the trials they share.
+
+    Args:
+        sessions: Open session folders (see :func:`open_sessions`).
+
+    Returns:
+        The comparison, with its notes.
+    """
+    notes: list[str] = []
+    trials = _shared_trials(sessions, notes)
+    shared = {t.trial_id for t in trials}
+    labels = _labels(sessions)
+    columns = []
+    for session, label in zip(sessions, labels):
+        records = session.journal.records()
+        finished = {k: r for k, r in session.journal.finished().items() if k in shared}
+        aborted_at = [i for i, r in enumerate(records) if r.get("status") == ABORTED]
+        column = Column(session, label, _method(session), finished, len(aborted_at), bool(aborted_at) and aborted_at[-1] < len(records) - 1)
+        columns.append(column)
+        notes.extend(_session_notes(column, len(trials)))
+    return Comparison(columns, trials, notes)
+
+
+def _method(session: SessionDir) -> str:
+    return str(session.meta.get("predictor") or "unknown")
+
+
+def _labels(sessions: list[SessionDir]) -> list[str]:
+    methods = Counter(_method(s) for s in sessions)
+    labels = [_method(s) if methods[_method(s)] == 1 else f"{_method(s)} ({s.name})" for s in sessions]
+    if len(set(labels)) < len(labels):
+        labels = [f"{_method(s)} ({s.path})" for s in sessions]
+    return labels
+
+
+def _plan(session: SessionDir) -> list[PlannedTrial] | None:
+    """The trials of a session's object file, if that file is still there as recorded."""
+    from rtgrasp_robot.config.objects import load_objects
+
+    path = session.meta.get("objects_path")
+    if not path or not Path(path).is_file():
+        return None
+    try:
+        objects = load_objects(Path(path))
+    except ConfigError:
+        return None
+    if objects.sha256 != session.meta.get("objects_sha256"):
+        return None
+    plan = []
+    for obj in objects.objects:
+        spec = tuple(getattr(obj, f.name) for f in fields(obj) if f.name != "placements")
+        plan.extend(PlannedTrial(f"{obj.name}-{k}", obj.name, spec + (p,)) for k, p in enumerate(obj.placements, start=1))
+    return plan
+
+
+def _journal_plan(sessions: list[SessionDir]) -> list[PlannedTrial]:
+    """The trials some session of a group recorded, matched by id only."""
+    seen: dict[str, PlannedTrial] = {}
+    for session in sessions:
+        for record in session.journal.records():
+            seen.setdefault(record["trial"], PlannedTrial(record["trial"], record.get("object", record["trial"].rsplit("-", 1)[0]), None))
+    return list(seen.values())
+
+
+def _shared_trials(sessions: list[SessionDir], notes: list[str]) -> list[PlannedTrial]:
+    """The trials planned alike in every session, in the first plan's order; notes say what was left out."""
+    groups: dict[str, list[SessionDir]] = {}
+    for session in sessions:
+        groups.setdefault(str(session.meta.get("objects_sha256")), []).append(session)
+    plans = []
+    for group in groups.values():
+        plan = _plan(group[0])
+        if plan is None:
+            plan = _journal_plan(group)
+            notes.append(
+                f"the object file of {', '.join(s.name for s in group)} ({group[0].meta.get('objects_path')}) is gone or "
+                "has changed since: its trials are those its journal names, matched by object and placement number only"
+            )
+        plans.append(plan)
+    if len(plans) == 1:
+        return plans[0]
+    others = [{t.trial_id: t.signature for t in plan} for plan in plans[1:]]
+    every = [t for plan in plans for t in plan]
+    shared = [
+        t for t in plans[0]
+        if all(t.trial_id in other and (t.signature is None or other[t.trial_id] is None or other[t.trial_id] == t.signature) for other in others)
+    ]
+    kept = {t.trial_id for t in shared}
+    left_out = list(dict.fromkeys(t.trial_id for t in every if t.trial_id not in kept))
+    if left_out:
+        listed = ", ".join(left_out[:NOTE_LIST_MAX]) + (f" and {len(left_out) - NOTE_LIST_MAX} more" if len(left_out) > NOTE_LIST_MAX else "")
+        notes.append(
+            f"the sessions' object files differ: only the {len(shared)} trials they share (same object in the same placement) "
+            f"are compared; left out: {listed}"
+        )
+    else:
+        notes.append("the sessions' object files differ in bytes but plan the same trials: all of them are compared")
+    return shared
+
+
+def _session_notes(column: Column, planned: int) -> list[str]:
+    notes = []
+    if column.resumed:
+        times = "once" if column.aborted == 1 else f"{column.aborted} times"
+        notes.append(f"{column.label} was interrupted {times} and resumed: aborted attempts are not counted, a trial run again counts by its finished run")
+    if len(column.finished) < planned:
+        notes.append(f"{column.label} is unfinished: {len(column.finished)} of {planned} trials finished, and its figures count those")
+    return notes
+
+
+def _percent(tally: Tally) -> str:
+    return "n/a" if tally.rate is None else f"{100 * tally.rate:.2f}% ({tally.successes}/{tally.trials})"
+
+
+def _interval(tally: Tally) -> str:
+    interval = tally.interval
+    return "n/a" if interval is None else f"[{100 * interval[0]:.1f}%, {100 * interval[1]:.1f}%]"
+
+
+def _table(header: list[str], rows: list[list[str]], left: int = 1) -> list[str]:
+    """Columns padded to their widest cell: the first ``left`` aligned left, the others right."""
+    widths = [max(len(row[i]) for row in [header] + rows) for i in range(len(header))]
+    return ["  ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in enumerate(zip(row, widths))).rstrip() for row in [header] + rows]
+
+
+def format_report(comparison: Comparison) -> str:
+    """Render the sessions, the per-object table, each method's success and the failure reasons.
+
+    Args:
+        comparison: What :func:`compare` returned.
+
+    Returns:
+        The report as text.
+    """
+    columns = comparison.columns
+    lines = ["Sessions"]
+    lines += _table(
+        ["Method", "Folder", "Driver", "Camera", "Finished"],
+        [[c.label, str(c.session.path), str(c.session.meta.get("driver")), str(c.session.meta.get("camera")), f"{len(c.finished)}/{len(comparison.trials)}"] for c in columns],
+        left=4,
+    )
+    lines.append("")
+    per_object = [[name] + [_cell(comparison.per_object(c, name)) for c in columns] for name in comparison.object_names()]
+    lines += _table(["Object"] + [c.label for c in columns], per_object)
+    lines.append("")
+    lines += _table(["Method", "Success", "95% CI (Wilson)"], [[c.label, _percent(comparison.overall(c)), _interval(comparison.overall(c))] for c in columns])
+    reasons = comparison.failure_reasons()
+    lines.append("")
+    if reasons:
+        lines.append("Failures by reason")
+        lines += _table(["Reason"] + [c.label for c in columns], [[reason] + [str(n) for n in counts] for reason, counts in reasons.items()])
+    else:
+        lines.append("Failures by reason: none")
+    if comparison.notes:
+        lines.append("")
+        lines.append("Notes")
+        lines += [f"- {note}" for note in comparison.notes]
+    return "\n".join(lines)
+
+
+def _cell(tally: Tally) -> str:
+    return f"{tally.successes}/{tally.trials}" if tally.trials else "-"
+
+
+def write_csv(comparison: Comparison, path: Path) -> Path:
+    """Write the per-object table: one row per object and an ``all objects`` row, two columns per session.
+
+    Args:
+        comparison: What :func:`compare` returned.
+        path: The CSV file.
+
+    Returns:
+        ``path``.
+    """
+    header = ["object"]
+    for column in comparison.columns:
+        header += [f"{column.label} successes", f"{column.label} trials"]
+    rows = []
+    for name in comparison.object_names() + [ALL_OBJECTS]:
+        row: list[Any] = [name]
+        for column in comparison.columns:
+            tally = comparison.overall(column) if name == ALL_OBJECTS else comparison.per_object(column, name)
+            row += [tally.successes, tally.trials]
+        rows.append(row)
+    with open(path, "w", newline="", encoding="utf-8") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        writer.writerows(rows)
+    return path

@@ -1,0 +1,70 @@
+"""``rtgrasp-robot report`` on sessions that ``run`` wrote: the table, the files, and refusals."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from rtgrasp_robot.cli.main import main
+from tests.conftest import write_objects
+
+
+@pytest.fixture(scope="module")
+def sessions(tmp_path_factory: pytest.TempPathFactory, household_doc: dict) -> list[Path]:
+    """Two kinematic-world sessions of the screwdriver: a whole one and one stopped after 3 trials."""
+    root = tmp_path_factory.mktemp("report")
+    objects = write_objects(root / "screwdriver.yaml", household_doc, ["screwdriver"])
+    folders = []
+    for logs, limit in ((root / "whole", []), (root / "cut", ["--limit", "3"])):
+        assert main(["run", "--objects", str(objects), "--world", "kinematic", "--logs", str(logs), "--yes", *limit]) == 0
+        (folder,) = logs.iterdir()
+        folders.append(folder)
+    return folders
+
+
+def test_report_prints_the_table_and_writes_its_files(sessions: list[Path], tmp_path: Path, capsys) -> None:
+    whole, cut = sessions
+    out = tmp_path / "report"
+    assert main(["report", str(whole), str(cut), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    labels = [f"geometric ({whole.name})", f"geometric ({cut.name})"]
+    assert all(label in text for label in labels)
+    assert next(line for line in text.splitlines() if line.startswith("screwdriver")).split()[1:] == ["5/5", "3/3"]
+    assert "100.00% (5/5)" in text and "100.00% (3/3)" in text and "[56.6%, 100.0%]" in text
+    assert f"geometric ({cut.name}) is unfinished: 3 of 5 trials finished" in text
+    assert sorted(p.name for p in out.iterdir()) == ["per_object.png", "per_object.svg", "report.csv", "report.txt"]
+    rows = list(csv.reader((out / "report.csv").open()))
+    assert rows[1] == ["screwdriver", "5", "5", "3", "3"]
+    assert (out / "report.txt").read_text().strip() == text.split("\nreport:")[0].strip()
+
+
+def test_report_does_not_overwrite_without_force(sessions: list[Path], tmp_path: Path, capsys) -> None:
+    out = tmp_path / "report"
+    assert main(["report", str(sessions[0]), "--out", str(out)]) == 0
+    before = (out / "report.txt").read_text()
+    capsys.readouterr()
+    assert main(["report", *map(str, sessions), "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1 and "--force" in captured.err
+    assert (out / "report.txt").read_text() == before
+    assert main(["report", *map(str, sessions), "--out", str(out), "--force"]) == 0
+    assert (out / "report.txt").read_text() != before
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        ([], "the following arguments are required: SESSION_DIR"),
+        (["{tmp}"], "is not a session folder (no session.json); pass a folder under logs/"),
+        (["{logs}"], "holds 1 session folder; pass them instead"),
+        (["{session}", "{session}"], "is given twice"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(sessions: list[Path], tmp_path: Path, capsys, args: list[str], words: str) -> None:
+    names = {"tmp": str(tmp_path), "logs": str(sessions[0].parent), "session": str(sessions[0])}
+    assert main(["report", *(a.format(**names) for a in args)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.count("\n") == 1 and words in captured.err and "Traceback" not in captured.err

@@ -1,0 +1,152 @@
+"""Sessions side by side: shared trials, finished trials, Wilson intervals, the CSV and the chart."""
+
+from __future__ import annotations
+
+import csv
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+import yaml
+
+from rtgrasp_robot.config.objects import load_objects
+from rtgrasp_robot.errors import SessionError
+from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.trials.report import ALL_OBJECTS, compare, format_report, open_sessions, wilson_interval, write_csv
+from rtgrasp_robot.trials.report_chart import PLOT_H_PX, Rect, layout, plot_comparison
+from tests.conftest import write_objects
+
+INTERVAL_ATOL = 5e-4  # the reference values below (Wilson 1927's formula, worked by hand) have 4 decimals
+
+
+def make_session(logs: Path, objects_path: Path, predictor: str, outcomes: dict[str, str]) -> SessionDir:
+    """A session of ``objects_path`` whose journal holds ``trial id -> status[:reason]`` lines, in order."""
+    objects = load_objects(objects_path)
+    session = SessionDir.create(logs, objects_path.stem, {
+        "objects_path": str(objects_path.resolve()), "objects_sha256": objects.sha256,
+        "predictor": predictor, "driver": "mock", "camera": "sim", "workcell": {},
+    })
+    for trial_id, outcome in outcomes.items():
+        for attempt in outcome.split(","):
+            status, _, reason = attempt.partition(":")
+            session.journal.append({
+                "trial": trial_id, "object": trial_id.rsplit("-", 1)[0], "placement": int(trial_id.rsplit("-", 1)[1]),
+                "status": status, "reason": reason or ("lifted" if status == "success" else "missed"),
+            })
+    return session
+
+
+@pytest.fixture
+def two_objects(tmp_path: Path, household_doc: dict) -> Path:
+    return write_objects(tmp_path / "pair.yaml", household_doc, ["screwdriver", "red_mug"])
+
+
+def every_trial(outcome: str, *names: str) -> dict[str, str]:
+    return {f"{name}-{k}": outcome for name in names for k in range(1, 6)}
+
+
+@pytest.mark.parametrize(
+    ("successes", "trials", "low", "high"),
+    [(0, 10, 0.0, 0.2775), (5, 10, 0.2366, 0.7634), (10, 10, 0.7225, 1.0), (115, 135, 0.7822, 0.9020)],
+)
+def test_the_wilson_interval_matches_textbook_values(successes: int, trials: int, low: float, high: float) -> None:
+    interval = wilson_interval(successes, trials)
+    assert interval == pytest.approx((low, high), abs=INTERVAL_ATOL)
+
+
+def test_the_wilson_interval_needs_trials_and_sane_counts() -> None:
+    assert wilson_interval(0, 0) is None
+    with pytest.raises(ValueError, match="successes <= trials"):
+        wilson_interval(3, 2)
+
+
+def test_sessions_of_one_object_file_compare_per_object_and_overall(tmp_path: Path, two_objects: Path) -> None:
+    first = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver") | every_trial("failure:no_grasp", "red_mug"))
+    second = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver", "red_mug") | {"red_mug-2": "failure:slipped"})
+    third = make_session(tmp_path, two_objects, "grconvnet", every_trial("failure:missed", "screwdriver", "red_mug"))
+    comparison = compare([first, second, third])
+    assert [c.label for c in comparison.columns] == [f"geometric ({first.name})", f"geometric ({second.name})", "grconvnet"]
+    assert comparison.object_names() == ["screwdriver", "red_mug"]
+    tallies = [(t.successes, t.trials) for t in (comparison.per_object(c, "red_mug") for c in comparison.columns)]
+    assert tallies == [(0, 5), (4, 5), (0, 5)]
+    assert [(t.successes, t.trials) for t in map(comparison.overall, comparison.columns)] == [(5, 10), (9, 10), (0, 10)]
+    assert comparison.failure_reasons() == {"missed": [0, 0, 10], "no_grasp": [5, 0, 0], "slipped": [0, 1, 0]}
+    assert comparison.notes == []
+    text = format_report(comparison)
+    overall = next(line for line in text.splitlines() if line.startswith("grconvnet ") and "%" in line)
+    assert overall.split()[1:] == ["0.00%", "(0/10)", "[0.0%,", "27.8%]"]
+    assert "red_mug" in text and "no_grasp" in text
+
+
+def test_different_object_files_compare_only_the_trials_they_share(tmp_path: Path, two_objects: Path, household_doc: dict) -> None:
+    doc = yaml.safe_load(two_objects.read_text())
+    doc["objects"][1]["placements"][2]["x"] += 0.02  # red_mug-3 stands elsewhere
+    doc["objects"].append(next(o for o in household_doc["objects"] if o["name"] == "apple"))
+    moved = tmp_path / "moved.yaml"
+    moved.write_text(yaml.safe_dump(doc, sort_keys=False))
+    first = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver", "red_mug"))
+    second = make_session(tmp_path, moved, "grconvnet", every_trial("failure", "screwdriver", "red_mug", "apple"))
+    comparison = compare([first, second])
+    ids = [t.trial_id for t in comparison.trials]
+    assert len(ids) == 9 and "red_mug-3" not in ids and not any(i.startswith("apple") for i in ids)
+    assert [(t.successes, t.trials) for t in map(comparison.overall, comparison.columns)] == [(9, 9), (0, 9)]
+    note = comparison.notes[0]
+    assert "object files differ" in note and "9 trials they share" in note and "red_mug-3" in note and "apple-1" in note
+
+
+def test_an_object_file_changed_since_is_matched_by_trial_id_and_said(tmp_path: Path, two_objects: Path) -> None:
+    first = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver"))
+    two_objects.write_text(two_objects.read_text() + "\n# edited\n")
+    second = make_session(tmp_path, two_objects, "grconvnet", every_trial("success", "screwdriver", "red_mug"))
+    comparison = compare([first, second])
+    assert {t.trial_id for t in comparison.trials} == set(every_trial("", "screwdriver"))
+    assert any("has changed since" in note and first.name in note for note in comparison.notes)
+
+
+def test_unfinished_and_resumed_sessions_count_their_finished_trials_and_say_so(tmp_path: Path, two_objects: Path) -> None:
+    whole = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver", "red_mug"))
+    outcomes = every_trial("success", "screwdriver") | {"red_mug-1": "aborted:interrupted,failure:slipped", "red_mug-2": "success"}
+    resumed = make_session(tmp_path, two_objects, "grconvnet", outcomes)
+    cut = make_session(tmp_path, two_objects, "rtgrasp", {"screwdriver-1": "success", "screwdriver-2": "aborted:interrupted"})
+    comparison = compare([whole, resumed, cut])
+    _, column, last = comparison.columns
+    assert (column.aborted, column.resumed) == (1, True)
+    assert (last.aborted, last.resumed) == (1, False)
+    assert [(t.successes, t.trials) for t in map(comparison.overall, comparison.columns)] == [(10, 10), (6, 7), (1, 1)]
+    assert comparison.failure_reasons() == {"slipped": [0, 1, 0]}
+    notes = "\n".join(comparison.notes)
+    assert "grconvnet was interrupted once and resumed" in notes
+    assert "grconvnet is unfinished: 7 of 10 trials finished" in notes
+    assert "rtgrasp is unfinished: 1 of 10" in notes and "rtgrasp was interrupted" not in notes
+
+
+def test_the_csv_holds_the_table_and_the_chart_its_bars(tmp_path: Path, two_objects: Path) -> None:
+    first = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver") | {"red_mug-1": "success", "red_mug-2": "failure"})
+    second = make_session(tmp_path, two_objects, "grconvnet", every_trial("failure", "screwdriver"))
+    comparison = compare([first, second])
+    rows = list(csv.reader(write_csv(comparison, tmp_path / "report.csv").open()))
+    assert rows[0] == ["object", "geometric successes", "geometric trials", "grconvnet successes", "grconvnet trials"]
+    assert rows[1:] == [["screwdriver", "5", "5", "0", "5"], ["red_mug", "1", "2", "0", "0"], [ALL_OBJECTS, "6", "7", "0", "5"]]
+    _, _, shapes = layout(comparison)
+    bars = sorted((r.x, r.h) for r in shapes if isinstance(r, Rect) and r.w < 12)
+    # screwdriver: 100% and a sliver for 0%; red_mug: 50%, and no bar where grconvnet never tried it
+    assert [h for _, h in bars] == [PLOT_H_PX, 2, PLOT_H_PX // 2]
+    png, svg = plot_comparison(comparison, tmp_path / "chart.png", tmp_path / "chart.svg")
+    import cv2
+
+    assert cv2.imread(str(png)).shape[0] > PLOT_H_PX
+    root = ET.parse(svg).getroot()
+    texts = [t.text for t in root.iter("{http://www.w3.org/2000/svg}text")]
+    assert "screwdriver" in texts and "grconvnet" in texts
+
+
+def test_bad_input_is_refused_with_what_to_pass(tmp_path: Path, two_objects: Path) -> None:
+    with pytest.raises(SessionError, match="no session folders given"):
+        open_sessions([])
+    with pytest.raises(SessionError, match="not a session folder"):
+        open_sessions([tmp_path / "nowhere"])
+    session = make_session(tmp_path / "logs", two_objects, "geometric", {})
+    with pytest.raises(SessionError, match=f"holds 1 session folder; pass them instead, e.g. {session.path}"):
+        open_sessions([tmp_path / "logs"])
+    with pytest.raises(SessionError, match="given twice"):
+        open_sessions([session.path, session.path])
