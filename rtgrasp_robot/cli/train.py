@@ -1,10 +1,12 @@
-"""``rtgrasp-robot train``: Reasoning Tuning of a LLaVA-family model on the built dataset."""
+"""``rtgrasp-robot train``: Reasoning Tuning of a LLaVA-family model on the built dataset, or
+(``--arch grconvnet``) the GR-ConvNet baseline."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
+from rtgrasp_robot.cli import train_grconvnet
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import VARIANTS
 from rtgrasp_robot.training.strategies import STRATEGIES
@@ -17,11 +19,12 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         "train", help="pre-train the projector or LoRA fine-tune on a fold of the dataset",
         description="Train on every fold but --fold (the paper's defaults: pretrain batch 32, lr 2e-3; lora r 64, alpha 32, batch 32, lr 5e-4).",
     )
+    parser.add_argument("--arch", choices=("llava", "grconvnet"), default="llava", help="llava: Reasoning Tuning of --base (default); grconvnet: the GR-ConvNet baseline, from scratch")
     parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
     parser.add_argument("--variant", choices=VARIANTS, default="rt")
     parser.add_argument("--split", choices=SPLITS, default="image-wise")
     parser.add_argument("--fold", type=int, choices=range(FOLDS), default=0, metavar="K", help="the held-out fold")
-    parser.add_argument("--base", type=Path, required=True, metavar="MODEL_DIR")
+    parser.add_argument("--base", type=Path, metavar="MODEL_DIR", help="the LLaVA model to tune (required with --arch llava)")
     parser.add_argument("--strategy", choices=STRATEGIES, default="lora", help="pretrain or lora: the paper's; full: every weight trains, for small models trained from scratch")
     parser.add_argument("--out", type=Path, required=True, metavar="RUN_DIR")
     parser.add_argument("--lr", type=float, dest="learning_rate", help="learning rate (default: the paper's)")
@@ -43,12 +46,20 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
                           help="shard with FSDP2 under torchrun or accelerate launch (default config: the shipped fsdp.json)")
     sharding.add_argument("--deepspeed", nargs="?", const=str(CONFIGS_DIR / "deepspeed_zero2.json"), metavar="CONFIG.json",
                           help="use DeepSpeed (pip install deepspeed; default config: the shipped ZeRO-2 one; deepspeed_zero3.json is next to it)")
+    train_grconvnet.add_options(parser)
     parser.set_defaults(handler=handle)
 
 
 def handle(args: argparse.Namespace) -> int:
     """Run ``train``."""
+    from rtgrasp_robot.cli.main import UsageError
     from rtgrasp_robot.training.train import TrainSettings, train
+
+    train_grconvnet.check_options(args)
+    if args.arch == "grconvnet":
+        return train_grconvnet.handle(args)
+    if args.base is None:
+        raise UsageError("train needs --base MODEL_DIR, the LLaVA model to tune (or --arch grconvnet)")
 
     fields = ("data", "variant", "split", "fold", "base", "strategy", "out", "learning_rate", "batch_size", "per_device_batch",
               "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "report_to", "merge", "fsdp", "deepspeed")

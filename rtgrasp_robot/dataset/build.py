@@ -38,6 +38,8 @@ from rtgrasp_robot.dataset.templates import VARIANTS, ReasoningTemplates, build_
 from rtgrasp_robot.errors import ConfigError
 
 MAX_TRIES = 10
+DEPTH_UNIT_M = 0.001
+"""What one count of a ``depth/*.png`` stands for [m]: Cornell's point clouds are in millimetres."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -196,3 +198,19 @@ def load_fold(data_dir: Path, split: str, fold: int, variant: str = "rt") -> lis
     if not path.is_file():
         raise ConfigError(str(path), "", "no such fold; build the dataset with `rtgrasp-robot dataset build` first")
     return json.loads(path.read_text())
+
+
+def load_depth_m(data_dir: Path, sample_id: str) -> np.ndarray | None:
+    """A sample's depth crop [m] (0 where there was no point), or ``None`` when the dataset was
+    built without ``--depth``.
+
+    Raises:
+        ConfigError: The file is there but cannot be read.
+    """
+    path = Path(data_dir) / "depth" / f"{sample_id}.png"
+    if not path.is_file():
+        return None
+    depth = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if depth is None or depth.ndim != 2:
+        raise ConfigError(str(path), "", "not a 16-bit depth image; rebuild the dataset with --depth")
+    return depth.astype(np.float32) * DEPTH_UNIT_M

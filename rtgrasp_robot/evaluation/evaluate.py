@@ -14,7 +14,7 @@ import numpy as np
 from rtgrasp_robot.cameras.camera import CropView
 from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.dataset.augment import CROP_PX
-from rtgrasp_robot.dataset.build import load_fold
+from rtgrasp_robot.dataset.build import load_depth_m, load_fold
 from rtgrasp_robot.errors import ConfigError, PredictionError
 from rtgrasp_robot.evaluation.metric import grasp_correct
 from rtgrasp_robot.predictors.predictor import GraspPredictor, Observation
@@ -48,18 +48,25 @@ class FoldResult:
 
 
 def score_sample(predictor: GraspPredictor, sample: dict[str, Any], data_dir: Path) -> dict[str, Any]:
-    """Predict one dataset sample and judge it; returns its predictions-file row.
+    """Predict one dataset sample and judge it; returns its predictions-file row (with the
+    predicted opening width in crop pixels, ``width_px``, for a predictor that predicts one).
 
     Raises:
-        ConfigError: The sample's image is missing.
+        ConfigError: The sample's image is missing, or the predictor reads depth and the dataset
+            was built without it.
     """
     path = Path(data_dir) / sample["image"]
     bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if bgr is None:
         raise ConfigError(str(path), "", "missing image; rebuild the dataset")
     rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    depth_m = load_depth_m(data_dir, sample["id"])
+    if depth_m is None:
+        if getattr(predictor, "reads_depth_image", False):
+            raise ConfigError(str(data_dir), "--data", f"the {predictor.name} predictor reads depth: build the dataset with `dataset build --depth`")
+        depth_m = np.zeros(rgb.shape[:2], np.float32)
     text = sample["conversations"][0]["value"].replace("<image>\n", "", 1)
-    observation = Observation(CropView(rgb, np.zeros(rgb.shape[:2], np.float32), NOMINAL_INTRINSICS, 0, 0), text)
+    observation = Observation(CropView(rgb, depth_m, NOMINAL_INTRINSICS, 0, 0), text)
     row: dict[str, Any] = {"id": sample["id"]}
     try:
         p = predictor.predict(observation)
@@ -67,7 +74,8 @@ def score_sample(predictor: GraspPredictor, sample: dict[str, Any], data_dir: Pa
         return row | {"correct": False, "error": err.code, "detail": err.reason}
     h, w = rgb.shape[:2]
     ok = grasp_correct([p.x * w, p.y * h, p.theta_rad], np.array(sample["rectangles"]))
-    return row | {"correct": ok, "x": p.x, "y": p.y, "theta_rad": p.theta_rad, "text": p.text}
+    width = {} if p.width_px is None else {"width_px": p.width_px}
+    return row | {"correct": ok, "x": p.x, "y": p.y, "theta_rad": p.theta_rad, "text": p.text} | width
 
 
 def evaluate_fold(

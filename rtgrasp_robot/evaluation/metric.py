@@ -6,6 +6,11 @@ ground truth's size: compared with a ground-truth rectangle (x', y', theta', w',
 prediction is the rectangle (x, y, theta, w', h'), i.e. that same rectangle's opening width w'
 and jaw size h'.
 
+Width: every predictor is scored this way, GR-ConvNet too, so all are compared on centre and
+angle alike. GR-ConvNet's own predicted opening width is reported (``width_px`` in the
+predictions file, and in its prediction text) but not scored; Kumra et al. scored it with its
+predicted width, so its figures here are not theirs.
+
 IoU is exact: rotated rectangles are intersected as polygons with shapely 2, vectorised over
 all pairs at once.
 """

@@ -43,6 +43,8 @@ class GraspPrediction:
             +x axis, counter-clockwise as seen on screen, in [-pi/2, pi/2) [rad].
         text: The predictor's full answer (reasoning and pose).
         timings_s: Time spent per phase of the prediction [s], where the predictor measures it.
+        width_px: The predicted opening width in crop pixels, where the predictor predicts one
+            (RT-Grasp does not) [px].
     """
 
     x: float
@@ -50,6 +52,7 @@ class GraspPrediction:
     theta_rad: float
     text: str = ""
     timings_s: dict[str, float] | None = None
+    width_px: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("x", "y"):

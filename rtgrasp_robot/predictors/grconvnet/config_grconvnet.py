@@ -1,0 +1,35 @@
+"""Config of the ``grconvnet`` predictor."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from rtgrasp_robot.config.loader import setting
+from rtgrasp_robot.predictors.predictor import PredictorConfig
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.predictors.grconvnet.grconvnet_predictor import GrConvNetPredictor
+    from rtgrasp_robot.trials.context import BuildContext
+
+
+@PredictorConfig.register("grconvnet")
+@dataclass(frozen=True, kw_only=True)
+class GrConvNetPredictorConfig(PredictorConfig):
+    """GR-ConvNet (Kumra et al. 2020) on the RGB-D crop, with weights from a local folder."""
+
+    weights: str = setting("", help="a run folder of `train --arch grconvnet` (or its grconvnet.safetensors); required")
+    device: str = setting("auto", help="auto (CUDA when there is one), cpu or cuda[:N]")
+    min_quality: float = setting(0.2, help="the filtered quality map must peak at least this high, else no grasp", ge=0.0, le=1.0)
+
+    def make(self, context: BuildContext) -> GrConvNetPredictor:
+        """Load the weights."""
+        from rtgrasp_robot.errors import ConfigError
+        from rtgrasp_robot.predictors.grconvnet.grconvnet_predictor import GrConvNetPredictor
+
+        if not self.weights:
+            raise ConfigError(
+                "<workcell>", "predictor.weights",
+                "the grconvnet predictor needs weights: pass --set predictor.weights=RUN_DIR, a folder `rtgrasp-robot train --arch grconvnet` wrote",
+            )
+        return GrConvNetPredictor(self, weights_path=context.workcell.resolve(self.weights))

@@ -1,0 +1,218 @@
+"""``rtgrasp-robot train --arch grconvnet``: GR-ConvNet on the built dataset, with a plain torch loop.
+
+It reads the same dataset as the RT-Grasp path (``dataset build --depth``: each sample's 400x400
+crop, its depth and its positive rectangles) and the same folds: training on fold K uses the
+other four, less a held-out validation part. The loss is the reference's: smooth L1 on each of
+the four maps (quality, cos 2θ, sin 2θ, width), summed; the optimiser is Adam.
+
+The run folder holds ``grconvnet.safetensors`` (the weights, with the architecture in its
+metadata), ``validation.csv`` and ``validation.png`` (rectangle-metric accuracy of the decoded
+peak on the held-out part, every ``validate_every`` steps) and ``run_card.json``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import random
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from rtgrasp_robot.dataset.build import load_depth_m
+from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.predictors.grconvnet.maps import network_input, target_maps
+from rtgrasp_robot.training.data import training_entries
+
+RUN_FORMAT = "rtgrasp-run/1"
+
+
+@dataclass(frozen=True, kw_only=True)
+class GrConvNetSettings:
+    """One GR-ConvNet training run (defaults: the reference's batch 8 and Adam at 1e-3)."""
+
+    data: str
+    split: str = "image-wise"
+    fold: int = 0
+    out: str
+    input_px: int = 224
+    channels: int = 32
+    batch_size: int = 8
+    learning_rate: float = 1e-3
+    epochs: float = 1.0
+    max_steps: int = -1
+    validate_every: int = 200
+    validation_samples: int = 64
+    seed: int = 0
+    device: str = "auto"
+
+
+class MapSamples:
+    """A map-style dataset (a torch ``Dataset`` by duck typing) of network inputs and target maps.
+
+    Args:
+        entries: Dataset entries (from :func:`training_entries`).
+        data_dir: The dataset folder.
+        input_px: The network's input size [px].
+    """
+
+    def __init__(self, entries: list[dict[str, Any]], data_dir: Path, input_px: int) -> None:
+        self.entries = entries
+        self.data_dir = Path(data_dir)
+        self.input_px = input_px
+
+    def __len__(self) -> int:
+        return len(self.entries)
+
+    def __getitem__(self, index: int) -> tuple[Any, Any]:
+        import torch
+
+        entry = self.entries[index]
+        path = self.data_dir / entry["image"]
+        bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if bgr is None:
+            raise ConfigError(str(path), "", "missing image; rebuild the dataset")
+        depth_m = load_depth_m(self.data_dir, entry["id"])
+        if depth_m is None:
+            raise ConfigError(str(self.data_dir), "--data", "GR-ConvNet trains on RGB-D: build the dataset with `dataset build --depth`")
+        image = network_input(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), depth_m, self.input_px)
+        maps = target_maps(np.array(entry["rectangles"], dtype=float), bgr.shape[1], self.input_px)
+        return torch.from_numpy(image), torch.from_numpy(maps)
+
+
+def map_loss(predicted: Any, target: Any) -> Any:
+    """Smooth L1 on each map, summed over the four maps."""
+    import torch.nn.functional as F
+
+    return sum(F.smooth_l1_loss(predicted[:, k], target[:, k]) for k in range(predicted.shape[1]))
+
+
+def validation_accuracy(network: Any, entries: list[dict[str, Any]], data_dir: Path) -> float:
+    """Rectangle-metric accuracy of the network, decoded as the predictor decodes it, on ``entries``."""
+    from rtgrasp_robot.evaluation.evaluate import evaluate_entries
+    from rtgrasp_robot.predictors.grconvnet.config_grconvnet import GrConvNetPredictorConfig
+    from rtgrasp_robot.predictors.grconvnet.grconvnet_predictor import GrConvNetPredictor
+
+    was_training = network.training
+    network.eval()
+    predictor = GrConvNetPredictor(GrConvNetPredictorConfig(weights="<in memory>"), network=network)
+    correct, total = evaluate_entries(predictor, entries, data_dir)
+    network.train(was_training)
+    return correct / total if total else 0.0
+
+
+def _split_validation(entries: list[dict[str, Any]], samples: int, seed: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """``(train, validation)``: a seeded draw of at most a tenth of the entries is held out."""
+    order = list(range(len(entries)))
+    random.Random(seed).shuffle(order)
+    n_val = min(samples, max(1, len(entries) // 10))
+    return [entries[i] for i in sorted(order[n_val:])], [entries[i] for i in order[:n_val]]
+
+
+def _write_curve(curve: list[tuple[int, float]], out: Path) -> None:
+    from rtgrasp_robot.training.train import _plot_curve
+
+    with (out / "validation.csv").open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["step", "accuracy"])
+        writer.writerows(curve)
+    _plot_curve(curve, out / "validation.png")
+
+
+def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> dict[str, Any]:
+    """Train GR-ConvNet; returns the run card (also written to ``run_card.json``).
+
+    Args:
+        settings: The run.
+        progress: Show a progress bar.
+
+    Raises:
+        ConfigError: A missing dataset or depth, no training samples, or a run folder that
+            already holds a trained run.
+    """
+    import torch
+    from tqdm import tqdm
+
+    from rtgrasp_robot.predictors.grconvnet.model import WEIGHTS_FILE, Architecture, GrConvNet, choose_device, parameter_count, save_weights
+
+    s = settings
+    out = Path(s.out)
+    if (out / WEIGHTS_FILE).exists() or (out / "run_card.json").exists():
+        raise ConfigError(str(out), "--out", "this run folder already holds a trained run; choose a new folder")
+    data_dir = Path(s.data)
+    entries = training_entries(data_dir, "rt", s.split, s.fold)
+    if not entries:
+        raise ConfigError(str(data_dir), "--data", "no training samples for this split and fold")
+    train_entries, validation = _split_validation(entries, s.validation_samples, s.seed)
+    try:
+        architecture = Architecture(input_px=s.input_px, channels=s.channels)
+    except ValueError as err:
+        raise ConfigError("<command line>", "--input-px/--channels", str(err)) from None
+    out.mkdir(parents=True, exist_ok=True)
+    device = choose_device(s.device)
+    torch.manual_seed(s.seed)
+    network = GrConvNet(architecture).to(device).train()
+    optimizer = torch.optim.Adam(network.parameters(), lr=s.learning_rate)
+    loader = torch.utils.data.DataLoader(
+        MapSamples(train_entries, data_dir, s.input_px), batch_size=s.batch_size, shuffle=True,
+        generator=torch.Generator().manual_seed(s.seed), num_workers=0,
+    )
+    total = s.max_steps if s.max_steps > 0 else max(1, math.ceil(s.epochs * len(loader)))
+    losses: list[float] = []
+    curve: list[tuple[int, float]] = []
+
+    validation_s = 0.0
+
+    def record(step: int) -> None:
+        nonlocal validation_s
+        started = time.perf_counter()
+        curve.append((step, validation_accuracy(network, validation, data_dir)))
+        _write_curve(curve, out)
+        validation_s += time.perf_counter() - started
+
+    start = time.perf_counter()
+    bar = tqdm(total=total, unit="step", desc="grconvnet", disable=not progress)
+    while len(losses) < total:
+        for image, target in loader:
+            loss = map_loss(network(image.to(device)), target.to(device))
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            losses.append(float(loss.detach()))
+            bar.update(1)
+            bar.set_postfix(loss=f"{losses[-1]:.4f}")
+            if s.validate_every and len(losses) % s.validate_every == 0:
+                record(len(losses))
+            if len(losses) == total:
+                break
+    bar.close()
+    if not curve or curve[-1][0] != total:
+        record(total)
+    train_s = time.perf_counter() - start
+    save_weights(network, out / WEIGHTS_FILE)
+    build = data_dir / "build.json"
+    card = {
+        "format": RUN_FORMAT,
+        "arch": "grconvnet",
+        "settings": asdict(s),
+        "architecture": asdict(architecture),
+        "parameters": parameter_count(network),
+        "dataset_sha256": json.loads(build.read_text()).get("sha256") if build.exists() else None,
+        "train_samples": len(train_entries),
+        "validation_samples": len(validation),
+        "steps": total,
+        "train_s": round(train_s - validation_s, 3),
+        "validation_s": round(validation_s, 3),
+        "final_train_loss": losses[-1],
+        "losses": losses,
+        "validation": [{"step": k, "accuracy": a} for k, a in curve],
+        "final_validation_accuracy": curve[-1][1],
+        "device": device,
+    }
+    (out / "run_card.json").write_text(json.dumps(card, indent=2))
+    return card
