@@ -1,31 +1,69 @@
-"""``rtgrasp-robot model tiny --out DIR``: build a tiny LLaVA for demos and tests."""
+"""``rtgrasp-robot model tiny --out DIR``: build a tiny LLaVA for demos, tests and CPU training."""
 
 from __future__ import annotations
 
 import argparse
+from dataclasses import fields
 from pathlib import Path
+
+_SIZES = (
+    ("image_size_px", "--image-size", "the vision tower's input [px]; crops are resized to it"),
+    ("patch_size_px", "--patch-size", "the vision tower's patch [px]"),
+    ("vision_hidden", "--vision-hidden", "vision tower width"),
+    ("vision_layers", "--vision-layers", "vision tower layers"),
+    ("text_hidden", "--text-hidden", "language model width"),
+    ("text_layers", "--text-layers", "language model layers"),
+    ("vocab_size", "--vocab-size", "BPE vocabulary size"),
+)
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``model`` verb."""
+    from rtgrasp_robot.models.tiny import TinySpec
+
+    defaults = {f.name: f.default for f in fields(TinySpec)}
     parser = verbs.add_parser("model", help="model utilities")
     actions = parser.add_subparsers(dest="action", metavar="ACTION")
     actions.required = True
     tiny = actions.add_parser(
         "tiny",
-        help="build a tiny, randomly initialised LLaVA (with a tokenizer trained here) to try the rtgrasp predictor",
-        description="Build a tiny LLaVA-family model in code and save it. Its answers are valid but meaningless; "
-        "use it to exercise `run --predictor rtgrasp --model DIR` without real weights.",
+        help="build a tiny, randomly initialised LLaVA (with a tokenizer trained here) to try or train the rtgrasp predictor",
+        description="Build a tiny LLaVA-family model in code and save it. Untrained, its answers are valid but meaningless; "
+        "use it to exercise `run --model DIR` without real weights, or as the base of `train --strategy full` on a CPU "
+        "(the sizes and initialisation below; models/README.md has the recipe of the shipped model).",
     )
     tiny.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder to write")
     tiny.add_argument("--seed", type=int, default=0, help="initialisation seed")
+    for name, flag, text in _SIZES:
+        tiny.add_argument(flag, dest=name, type=int, default=defaults[name], help=f"{text} (default {defaults[name]})")
+    tiny.add_argument("--fan-in-init", action=argparse.BooleanOptionalAction, default=False,
+                      help="start the language model and projector at std 1/sqrt(fan-in), which a model trained from scratch needs")
+    tiny.add_argument("--sincos-positions", action=argparse.BooleanOptionalAction, default=False,
+                      help="start the vision tower's patch positions at 2-D sine-cosine values")
+    tiny.add_argument("--templates-corpus", action="store_true",
+                      help="train the tokenizer on the reasoning templates too, so `rt` answers take fewer tokens")
     tiny.set_defaults(handler=handle_tiny)
 
 
 def handle_tiny(args: argparse.Namespace) -> int:
     """Run ``model tiny``."""
+    from rtgrasp_robot.cli.main import UsageError
     from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
 
-    out = build_tiny_vlm(args.out, TinySpec(seed=args.seed))
+    values = {name: getattr(args, name) for name, _, _ in _SIZES}
+    bad = [flag for name, flag, _ in _SIZES if values[name] < 1]
+    if bad:
+        raise UsageError(f"{', '.join(bad)} must be at least 1")
+    if values["image_size_px"] % values["patch_size_px"]:
+        raise UsageError(f"--image-size {values['image_size_px']} is not a multiple of --patch-size {values['patch_size_px']}; choose sizes that divide")
+    if args.sincos_positions and values["vision_hidden"] % 4:
+        raise UsageError(f"--sincos-positions needs a --vision-hidden divisible by 4, got {values['vision_hidden']}")
+    spec = TinySpec(**values, fan_in_init=args.fan_in_init, sincos_positions=args.sincos_positions, seed=args.seed)
+    corpus: list[str] = []
+    if args.templates_corpus:
+        from rtgrasp_robot.dataset.templates import load_templates
+
+        corpus = [t for texts in load_templates().by_category.values() for t in texts]
+    out = build_tiny_vlm(args.out, spec, extra_corpus=corpus)
     print(f"wrote a tiny LLaVA to {out}; try: rtgrasp-robot run --objects household.yaml --model {out} --limit 3")
     return 0

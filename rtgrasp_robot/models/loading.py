@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from rtgrasp_robot.errors import MissingExtraError, ModelLoadError
+from rtgrasp_robot.models.checksums import verify_checksums
 
 LLAVA_MODEL_TYPES = ("llava", "llava_next", "llava_onevision", "vipllava")
 PROJECTOR_FILE = "projector.safetensors"
@@ -23,6 +24,17 @@ def _load_projector(model: Any, path: Path) -> None:
         projector.load_state_dict(state)
     except RuntimeError as err:
         raise ModelLoadError(str(path), "predictor.adapter", f"the projector does not fit the base model ({str(err).splitlines()[0][:160]})") from None
+
+
+def _refuse_missing_weights(model_dir: Path, key: str, info: dict[str, Any]) -> None:
+    """Refuse weights files that leave parameters out: transformers would start them at random."""
+    missing = sorted(info.get("missing_keys") or [])
+    if missing:
+        weights = ", ".join(sorted(p.name for p in model_dir.glob("*.safetensors"))) or "no *.safetensors file"
+        raise ModelLoadError(
+            str(model_dir), key, f"the weights ({weights}) lack {len(missing)} parameters, e.g. {missing[0]}; "
+            "the model would start them at random: restore the weights file"
+        )
 
 
 @dataclass
@@ -95,6 +107,7 @@ def load_vlm(
             not fit it.
     """
     torch = _torch()
+    from safetensors import SafetensorError
     from transformers import AutoProcessor, LlavaForConditionalGeneration
 
     model_dir = Path(model_dir)
@@ -107,8 +120,9 @@ def load_vlm(
         raise ModelLoadError(str(model_dir), key, f"config.json is not valid JSON ({err})") from None
     if model_type not in LLAVA_MODEL_TYPES:
         raise ModelLoadError(str(model_dir), key, f"model_type is {model_type!r}; expected a LLaVA-family model ({', '.join(LLAVA_MODEL_TYPES)})")
+    verify_checksums(model_dir, key)
     device, torch_dtype = choose_device_dtype(device, dtype)
-    kwargs: dict[str, Any] = {"local_files_only": True, "dtype": torch_dtype}
+    kwargs: dict[str, Any] = {"local_files_only": True, "dtype": torch_dtype, "output_loading_info": True}
     if quantization != "none":
         if not device.startswith("cuda"):
             raise ModelLoadError(str(model_dir), "predictor.quantization", f"{quantization} loading needs CUDA")
@@ -120,9 +134,12 @@ def load_vlm(
         kwargs["quantization_config"] = BitsAndBytesConfig(load_in_8bit=quantization == "8bit", load_in_4bit=quantization == "4bit")
     try:
         processor = AutoProcessor.from_pretrained(model_dir, local_files_only=True)
-        model = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)
-    except (OSError, ValueError, KeyError) as err:
+        model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)
+    except (OSError, ValueError, KeyError, RuntimeError) as err:
         raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {err}") from None
+    except SafetensorError as err:
+        raise ModelLoadError(str(model_dir), key, f"a weights file is damaged ({err}); restore it") from None
+    _refuse_missing_weights(model_dir, key, info)
     adapter = None
     if adapter_dir is not None and (Path(adapter_dir) / PROJECTOR_FILE).is_file():
         adapter = Path(adapter_dir)
