@@ -44,6 +44,16 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
                       help="train the tokenizer on the reasoning templates too, so `rt` answers take fewer tokens")
     tiny.set_defaults(handler=handle_tiny)
 
+    export = actions.add_parser(
+        "export", help="copy a training run's whole model, with its run card and checksums, into a model folder",
+        description="Make a self-contained model folder from a `train` run (its model/ or merged/ folder), with the run card "
+        "and checksums.sha256, so that `run --model DIR` loads it and refuses it if a file goes missing or is damaged.",
+    )
+    export.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a folder written by `train`")
+    export.add_argument("--out", type=Path, required=True, metavar="DIR", help="the model folder to write, e.g. models/NAME")
+    export.add_argument("--force", action="store_true", help="replace a non-empty --out")
+    export.set_defaults(handler=handle_export)
+
 
 def handle_tiny(args: argparse.Namespace) -> int:
     """Run ``model tiny``."""
@@ -66,4 +76,13 @@ def handle_tiny(args: argparse.Namespace) -> int:
         corpus = [t for texts in load_templates().by_category.values() for t in texts]
     out = build_tiny_vlm(args.out, spec, extra_corpus=corpus)
     print(f"wrote a tiny LLaVA to {out}; try: rtgrasp-robot run --objects household.yaml --model {out} --limit 3")
+    return 0
+
+
+def handle_export(args: argparse.Namespace) -> int:
+    """Run ``model export``."""
+    from rtgrasp_robot.models.export import export_run
+
+    out = export_run(args.run_dir, args.out, force=args.force)
+    print(f"wrote {out} (with run_card.json and checksums.sha256); run it: rtgrasp-robot run --objects household.yaml --model {out}")
     return 0
