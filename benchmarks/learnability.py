@@ -100,7 +100,8 @@ def held_out_accuracy(model_dir: Path, data_dir: Path, split: str, fold: int, va
     from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
     from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 
-    predictor = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir), max_reasoning_tokens=128), model_dir=model_dir)
+    config = RtGraspPredictorConfig(model=str(model_dir), max_reasoning_tokens=128, variant=variant)
+    predictor = RtGraspPredictor(config, model_dir=model_dir)
     out = data_dir.parent / "predictions" / f"{variant}-{model_dir.parent.name}.jsonl"
     return evaluate_fold(predictor, data_dir, split, fold, out, limit=limit, progress=True).accuracy, out
 
@@ -113,7 +114,7 @@ def main() -> None:
     parser.add_argument("--images-per-object", type=int, default=4)
     parser.add_argument("--samples-per-image", type=int, default=6)
     parser.add_argument("--jaw-px", type=float, default=20.0, help="jaw size of every ground-truth rectangle, on the 640x480 image [px]")
-    parser.add_argument("--variants", nargs="+", default=["rt", "no-reasoning-a"], choices=["rt", "no-reasoning-a", "no-reasoning-b"])
+    parser.add_argument("--variants", nargs="+", default=["rt", "no-reasoning-a"], choices=["rt", "rt-located", "no-reasoning-a", "no-reasoning-b"])
     parser.add_argument("--split", default="image-wise")
     parser.add_argument("--fold", type=int, default=0)
     parser.add_argument("--test-samples", type=int, default=200)
@@ -164,12 +165,14 @@ def main() -> None:
         root.mkdir(parents=True, exist_ok=True)
         write_shapes_cornell(root, objects_per_category=args.objects_per_category, images_per_object=args.images_per_object,
                              jaw_px=args.jaw_px, seed=args.seed)
-        summary = build_dataset(root / "cornell", root / "data", root / "objects.csv",
-                                BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, workers=2), progress=True)
+        variants = tuple(dict.fromkeys(["rt", *args.variants]))  # the untrained model and the test set read rt's folds
+        build = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, workers=2, variants=variants)
+        summary = build_dataset(root / "cornell", root / "data", root / "objects.csv", build, progress=True)
         templates = load_templates()
         categories = {c: templates.by_category[c] for c in SHAPE_CATEGORIES}
         corpus = [t for c in SHAPE_CATEGORIES for t in templates.by_category[c]]
-        corpus += [position_sentence(x, y) for x in (0.1, 0.5, 0.9) for y in (0.1, 0.5, 0.9)]
+        if "rt-located" in args.variants:
+            corpus += [position_sentence(x, y) for x in (0.1, 0.5, 0.9) for y in (0.1, 0.5, 0.9)]
         spec = TinySpec(
             text_hidden=args.text_hidden, text_layers=args.text_layers, vision_hidden=args.vision_hidden, vision_layers=args.vision_layers,
             image_size_px=args.image_size, patch_size_px=args.patch_size, vocab_size=1000, sincos_positions=args.sincos_positions,

@@ -1,25 +1,51 @@
 """The RT-Grasp answer format, shared by the dataset builder, the trainer and the predictor."""
 
 from rtgrasp_robot.answer.format import (
+    ANSWER_SEPARATOR,
+    BARE_POSE_REGEX,
     INSTRUCTIONS,
     POSE_MARKER,
     POSE_REGEX,
     Pose,
+    answer_separator,
     format_answer,
+    format_bare_pose,
     format_pose,
     instruction,
+    parse_bare_pose,
     parse_pose,
     split_answer,
 )
+from rtgrasp_robot.answer.variants import (
+    ANSWER_FORMATS,
+    POSE_LABELS,
+    VARIANT_FILE,
+    AnswerFormat,
+    answer_format,
+    read_variant_file,
+    write_variant_file,
+)
 
 __all__ = [
+    "ANSWER_FORMATS",
+    "ANSWER_SEPARATOR",
+    "BARE_POSE_REGEX",
     "INSTRUCTIONS",
+    "POSE_LABELS",
     "POSE_MARKER",
     "POSE_REGEX",
+    "VARIANT_FILE",
+    "AnswerFormat",
     "Pose",
+    "answer_format",
+    "answer_separator",
     "format_answer",
+    "format_bare_pose",
     "format_pose",
     "instruction",
+    "parse_bare_pose",
     "parse_pose",
+    "read_variant_file",
     "split_answer",
+    "write_variant_file",
 ]

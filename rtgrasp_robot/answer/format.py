@@ -1,9 +1,13 @@
 """What RT-Grasp reads and writes: instructions, and answers that end in a pose.
 
-An answer is a reasoning phase (free text about the object's type, shape, position and a grasp
-strategy), a newline, then the pose written as::
+An answer is a reasoning phase (free text about the object's type, shape and a grasp strategy),
+a newline, then the pose written as::
 
     Grasp: [x=0.512, y=0.433, theta=-0.785]
+
+The ablation's No-Reasoning-A answer is the bare pose, ``[0.512, 0.433, -0.785]``
+(:func:`format_bare_pose`, :func:`parse_bare_pose`); :mod:`rtgrasp_robot.answer.variants` says
+which variant writes what.
 
 ``x`` and ``y`` are the grasp centre normalised by the crop's width and height, in [0, 1];
 ``theta`` is the closing axis' angle in radians, counter-clockwise on screen from the crop's +x
@@ -52,10 +56,20 @@ _PARSE = re.compile(
     re.IGNORECASE,
 )
 
+_PARSE_BARE = re.compile(
+    rf"[\[\(\{{]\s*(?P<x>{_NUMBER})\s*[,;]\s*(?P<y>{_NUMBER})\s*[,;]\s*(?P<theta>{_NUMBER})\s*(?:rad)?\s*[\]\)\}}]"
+)
+
 _UNIT = r"(?:0\.[0-9]{3}|1\.000)"
 _THETA = r"-?(?:0\.[0-9]{3}|1\.(?:[0-4][0-9]{2}|5[0-6][0-9]|570))"
 POSE_REGEX = rf"Grasp: \[x={_UNIT}, y={_UNIT}, theta={_THETA}\]"
 """Every well-formed, in-range pose in the canonical form; constrained decoding enforces it."""
+BARE_POSE_REGEX = rf"\[{_UNIT}, {_UNIT}, {_THETA}\]"
+"""Every well-formed, in-range bare pose (No-Reasoning-A), in its canonical form."""
+
+ANSWER_SEPARATOR = " "
+"""What joins a chat prompt that ends in a word (``ASSISTANT:``) to its answer, in training text
+and at inference alike (:func:`answer_separator`)."""
 
 
 @dataclass(frozen=True)
@@ -73,8 +87,8 @@ class Pose:
     theta_rad: float
 
 
-def format_pose(pose: Pose) -> str:
-    """The canonical pose text, e.g. ``Grasp: [x=0.512, y=0.433, theta=-0.785]``.
+def _pose_numbers(pose: Pose) -> tuple[str, str, str]:
+    """x, y and theta written with three decimals, theta folded into the written range.
 
     Raises:
         ValueError: x or y outside [0, 1], or a non-finite value.
@@ -86,7 +100,26 @@ def format_pose(pose: Pose) -> str:
     theta = wrap_half_pi(pose.theta_rad)
     # Three decimals cannot write -pi/2 itself; its line is the same as +1.570's within 0.001 rad.
     theta = min(max(theta, -1.570), 1.570)
-    return f"{POSE_MARKER} [x={pose.x:.{DECIMALS}f}, y={pose.y:.{DECIMALS}f}, theta={theta:.{DECIMALS}f}]"
+    return f"{pose.x:.{DECIMALS}f}", f"{pose.y:.{DECIMALS}f}", f"{theta:.{DECIMALS}f}"
+
+
+def format_pose(pose: Pose) -> str:
+    """The canonical pose text, e.g. ``Grasp: [x=0.512, y=0.433, theta=-0.785]``.
+
+    Raises:
+        ValueError: x or y outside [0, 1], or a non-finite value.
+    """
+    x, y, theta = _pose_numbers(pose)
+    return f"{POSE_MARKER} [x={x}, y={y}, theta={theta}]"
+
+
+def format_bare_pose(pose: Pose) -> str:
+    """The bare pose text of No-Reasoning-A, e.g. ``[0.512, 0.433, -0.785]``.
+
+    Raises:
+        ValueError: x or y outside [0, 1], or a non-finite value.
+    """
+    return "[" + ", ".join(_pose_numbers(pose)) + "]"
 
 
 def format_answer(reasoning: str, pose: Pose) -> str:
@@ -110,7 +143,26 @@ def parse_pose(text: str) -> Pose:
     matches = list(_PARSE.finditer(text))
     if not matches:
         raise AnswerParseError(text, "no 'Grasp: [x=..., y=..., theta=...]' in the answer")
-    found = matches[-1]
+    return _checked_pose(text, matches[-1])
+
+
+def parse_bare_pose(text: str) -> Pose:
+    """Read the last bare pose, ``[x, y, theta]``, in an answer (No-Reasoning-A's form).
+
+    Round or curly brackets, ``;`` for ``,``, other spacing and any angle (folded modulo pi) are
+    accepted, as in :func:`parse_pose`.
+
+    Raises:
+        AnswerParseError: No bracketed triple of numbers, a non-finite value, or x or y
+            outside [0, 1].
+    """
+    matches = list(_PARSE_BARE.finditer(text))
+    if not matches:
+        raise AnswerParseError(text, "no '[x, y, theta]' in the answer")
+    return _checked_pose(text, matches[-1])
+
+
+def _checked_pose(text: str, found: re.Match) -> Pose:
     values = {k: float(found.group(k)) for k in ("x", "y", "theta")}
     for name, value in values.items():
         if not math.isfinite(value):
@@ -127,6 +179,13 @@ def split_answer(text: str) -> tuple[str, str]:
     if index < 0:
         return text.strip(), ""
     return text[:index].strip(), text[index:]
+
+
+def answer_separator(prompt: str) -> str:
+    """What goes between a generation prompt and its answer: :data:`ANSWER_SEPARATOR` after a
+    prompt that ends in a word (LLaVA's ``ASSISTANT:``), nothing after one that ends in
+    whitespace (chat templates that end the assistant header with a newline)."""
+    return "" if not prompt or prompt[-1].isspace() else ANSWER_SEPARATOR
 
 
 def instruction(rng: random.Random | None = None) -> str:

@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS
+
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``dataset`` verb."""
@@ -19,7 +21,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     objects.add_argument("--similarity", type=float, default=0.8, help="histogram correlation that keeps consecutive images together")
     objects.set_defaults(handler=handle_objects)
 
-    build = actions.add_parser("build", help="augment Cornell into the dataset: 3 variants, image- and object-wise folds")
+    build = actions.add_parser("build", help="augment Cornell into the dataset: the paper's 3 variants, image- and object-wise folds")
     build.add_argument("cornell", type=Path, metavar="CORNELL_DIR")
     build.add_argument("--out", type=Path, required=True, metavar="DIR")
     build.add_argument("--objects", type=Path, required=True, metavar="MAP.csv", help="the reviewed object map")
@@ -27,6 +29,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     build.add_argument("--seed", type=int, default=0)
     build.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     build.add_argument("--depth", action="store_true", help="also write depth crops from the point-cloud files")
+    build.add_argument("--variants", default=",".join(VARIANTS), metavar="NAMES",
+                       help=f"answer variants to write folds for, comma-separated, from {', '.join(ALL_VARIANTS)} (default: the paper's {', '.join(VARIANTS)})")
     build.set_defaults(handler=handle_build)
 
     templates = actions.add_parser("templates", help="draft reasoning templates with an LLM (OpenAI-compatible) for review")
@@ -59,7 +63,12 @@ def handle_build(args: argparse.Namespace) -> int:
 
     if args.samples_per_image < 1:
         raise UsageError("--samples-per-image must be at least 1")
-    settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, **({"workers": args.workers} if args.workers else {}))
+    variants = tuple(v.strip() for v in args.variants.split(",") if v.strip())
+    unknown = [v for v in variants if v not in ALL_VARIANTS]
+    if unknown or not variants:
+        raise UsageError(f"--variants: choose from {', '.join(ALL_VARIANTS)}, got {args.variants!r}")
+    settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, variants=variants,
+                             **({"workers": args.workers} if args.workers else {}))
     summary = build_dataset(args.cornell, args.out, args.objects, settings, progress=sys.stderr.isatty())
     print(f"wrote {summary['samples']} samples from {summary['images']} images to {args.out} (sha256 {summary['sha256'][:12]})")
     return 0

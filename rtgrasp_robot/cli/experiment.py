@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
-from rtgrasp_robot.dataset.templates import VARIANTS
+from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS
 from rtgrasp_robot.training.strategies import PAPER_STRATEGIES
 
 
@@ -42,7 +42,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     table.add_argument("--base", type=Path, required=True, metavar="MODEL_DIR")
     table.add_argument("--out", type=Path, required=True, metavar="DIR")
     table.add_argument("--strategies", type=_names(PAPER_STRATEGIES), default=PAPER_STRATEGIES)
-    table.add_argument("--variants", type=_names(VARIANTS), default=VARIANTS)
+    table.add_argument("--variants", type=_names(ALL_VARIANTS), default=VARIANTS, help=f"default: the paper's {','.join(VARIANTS)}")
     table.add_argument("--splits", type=_names(SPLITS), default=SPLITS)
     table.add_argument("--folds", type=_folds, default=tuple(range(FOLDS)))
     table.add_argument("--max-steps", type=int, help="training steps per cell (default: one epoch)")

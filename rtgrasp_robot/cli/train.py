@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
-from rtgrasp_robot.dataset.templates import VARIANTS
+from rtgrasp_robot.dataset.templates import ALL_VARIANTS
 from rtgrasp_robot.training.strategies import STRATEGIES
 from rtgrasp_robot.training.train import CONFIGS_DIR
 
@@ -18,7 +18,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         description="Train on every fold but --fold (the paper's defaults: pretrain batch 32, lr 2e-3; lora r 64, alpha 32, batch 32, lr 5e-4).",
     )
     parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
-    parser.add_argument("--variant", choices=VARIANTS, default="rt")
+    parser.add_argument("--variant", choices=ALL_VARIANTS, default="rt", help="the answer variant to train on (rt-located: only if the dataset was built with it)")
     parser.add_argument("--split", choices=SPLITS, default="image-wise")
     parser.add_argument("--fold", type=int, choices=range(FOLDS), default=0, metavar="K", help="the held-out fold")
     parser.add_argument("--base", type=Path, required=True, metavar="MODEL_DIR")

@@ -1,10 +1,11 @@
-"""``rtgrasp-robot dataset build``: augmented samples, three answer variants, ten folds.
+"""``rtgrasp-robot dataset build``: augmented samples, the answer variants, five folds per split.
 
 Output folder::
 
     images/<image>_<k>.png                       400x400 augmented crops
     depth/<image>_<k>.png                        with --depth: the point cloud's depth, moved alike (16-bit)
-    samples.jsonl                                one line per sample: its rectangles, target, answers
+    samples.jsonl                                one line per sample: its rectangles, target, the
+                                                 answers of every variant
     <variant>/<image-wise|object-wise>/fold<K>.json
                                                  the samples of fold K in LLaVA's conversation format,
                                                  each with every ground-truth rectangle kept alongside
@@ -34,7 +35,7 @@ from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, augment
 from rtgrasp_robot.dataset.cornell import CornellImage, load_cornell, read_depth
 from rtgrasp_robot.dataset.objects import ObjectEntry, read_object_map
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS, fold_of_images
-from rtgrasp_robot.dataset.templates import VARIANTS, ReasoningTemplates, build_answer, load_templates
+from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS, ReasoningTemplates, build_answer, load_templates
 from rtgrasp_robot.errors import ConfigError
 
 MAX_TRIES = 10
@@ -47,6 +48,8 @@ class BuildSettings:
     samples_per_image: int = 86
     seed: int = 0
     depth: bool = False
+    variants: tuple[str, ...] = VARIANTS
+    """The variants whose fold files are written (``samples.jsonl`` holds every variant's answer)."""
     workers: int = field(default_factory=lambda: os.cpu_count() or 1)
     augment: AugmentSettings = field(default_factory=AugmentSettings)
 
@@ -83,7 +86,8 @@ def _build_image(task: tuple[CornellImage, ObjectEntry, ReasoningTemplates, Buil
         target = rng.choice(rects)
         pose = Pose(target.x / CROP_PX, target.y / CROP_PX, target.theta_rad)
         text = instruction(rng)
-        answers = {variant: build_answer(variant, pose, entry.category, templates, random.Random(rng.random())) for variant in VARIANTS}
+        template = templates.draw(entry.category, rng)
+        answers = {variant: build_answer(variant, pose, template) for variant in ALL_VARIANTS}
         records.append({
             "id": sample_id, "image": name, "source_image": image.image_id, "object": entry.object_id,
             "category": entry.category, "instruction": text, "target": target.as_list(),
@@ -129,6 +133,9 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
     images, report = load_cornell(cornell_dir)
     mapping = read_object_map(object_map)
     templates = load_templates()
+    unknown_variants = [v for v in settings.variants if v not in ALL_VARIANTS]
+    if unknown_variants or not settings.variants:
+        raise ConfigError("<build>", "--variants", f"choose from {', '.join(ALL_VARIANTS)}, got {', '.join(unknown_variants) or 'none'}")
     missing = [i.image_id for i in images if i.image_id not in mapping]
     if missing:
         raise ConfigError(str(object_map), "", f"{len(missing)} images are not mapped, e.g. {', '.join(missing[:5])}")
@@ -164,7 +171,7 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
             digest.update(line.encode())
             handle.write(line + "\n")
     folds = fold_of_images([i.image_id for i in images], {i.image_id: mapping[i.image_id].object_id for i in images}, settings.seed)
-    for variant in VARIANTS:
+    for variant in settings.variants:
         for split in SPLITS:
             folder = out / variant / split
             folder.mkdir(parents=True, exist_ok=True)
@@ -193,6 +200,8 @@ def load_fold(data_dir: Path, split: str, fold: int, variant: str = "rt") -> lis
         ConfigError: The dataset folder or the fold file is missing.
     """
     path = Path(data_dir) / variant / split / f"fold{fold}.json"
+    if not path.is_file() and (Path(data_dir) / "build.json").is_file() and not (Path(data_dir) / variant).is_dir():
+        raise ConfigError(str(data_dir), "", f"the dataset has no {variant} variant; build it with `dataset build ... --variants` naming it")
     if not path.is_file():
         raise ConfigError(str(path), "", "no such fold; build the dataset with `rtgrasp-robot dataset build` first")
     return json.loads(path.read_text())

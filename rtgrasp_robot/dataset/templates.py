@@ -1,28 +1,36 @@
-"""Reasoning templates and the three answer variants of the dataset.
+"""Reasoning templates and the answer variants of the dataset.
 
 ``reasoning_templates.yaml`` (next to this module) holds, per household category, templates
 written for this project that describe the shape and give a grasp strategy. A sample's answer is
-built by :func:`build_answer`:
+built by :func:`build_answer` from one template drawn for it:
 
-- ``rt``: a template drawn at random for the category, a sentence on where the object lies, the pose;
-- ``no-reasoning-a``: the pose only;
-- ``no-reasoning-b``: the pose, after simple labels saying what x, y and theta are.
+- ``rt``: the template, then the pose (the paper's RT-Grasp);
+- ``no-reasoning-a``: the bare pose, numbers only;
+- ``no-reasoning-b``: the pose, after simple labels saying what x, y and theta are;
+- ``rt-located`` (opt-in, this project's addition): the template, a sentence on where the grasp
+  lies in the image (derived from the ground truth, so it gives coarse location supervision
+  the other variants lack), then the pose.
 """
 
 from __future__ import annotations
 
 import random
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from rtgrasp_robot.answer import Pose, format_answer, format_pose
+from rtgrasp_robot.answer import Pose, answer_format
 from rtgrasp_robot.config.loader import load_yaml_file
 from rtgrasp_robot.errors import ConfigError
 
 TEMPLATES_PATH = Path(__file__).with_name("reasoning_templates.yaml")
 TEMPLATES_FORMAT = "rtgrasp-reasoning-templates/1"
 VARIANTS = ("rt", "no-reasoning-a", "no-reasoning-b")
+"""The paper's variants, which ``dataset build`` writes by default."""
+EXTRA_VARIANTS = ("rt-located",)
+"""This project's variants, written when asked for."""
+ALL_VARIANTS = VARIANTS + EXTRA_VARIANTS
 _KEY = re.compile(r"^[a-z0-9_]+$")
 
 
@@ -75,18 +83,31 @@ def position_sentence(x: float, y: float) -> str:
     return f"The part to grasp lies in {where} of the image."
 
 
-def build_answer(variant: str, pose: Pose, category: str, templates: ReasoningTemplates, rng: random.Random) -> str:
+def _located(template: str, pose: Pose) -> str:
+    return f"{template} {position_sentence(pose.x, pose.y)}"
+
+
+_REASONING: dict[str, Callable[[str, Pose], str]] = {
+    "rt": lambda template, pose: template,
+    "rt-located": _located,
+    "no-reasoning-a": lambda template, pose: "",
+    "no-reasoning-b": lambda template, pose: "",
+}
+"""Each variant's reasoning, from the sample's drawn template and its pose."""
+
+
+def build_answer(variant: str, pose: Pose, template: str) -> str:
     """The target answer of one sample.
+
+    Args:
+        variant: One of :data:`ALL_VARIANTS`.
+        pose: The target grasp.
+        template: The reasoning template drawn for the sample (every variant of a sample shares
+            it, so ``rt`` and ``rt-located`` differ only by the location sentence).
 
     Raises:
         ValueError: Unknown variant.
     """
-    if variant == "rt":
-        reasoning = f"{templates.draw(category, rng)} {position_sentence(pose.x, pose.y)}"
-        return format_answer(reasoning, pose)
-    if variant == "no-reasoning-a":
-        return format_pose(pose)
-    if variant == "no-reasoning-b":
-        labels = "x is the grasp centre's horizontal position and y its vertical position, both as fractions of the image size; theta is the gripper's angle in radians."
-        return format_answer(labels, pose)
-    raise ValueError(f"unknown variant {variant!r}; choose one of: {', '.join(VARIANTS)}")
+    if variant not in _REASONING:
+        raise ValueError(f"unknown variant {variant!r}; choose one of: {', '.join(ALL_VARIANTS)}")
+    return answer_format(variant).format(pose, _REASONING[variant](template, pose))

@@ -1,5 +1,6 @@
 """A tiny LLaVA built in code, for tests and demos: CLIP-style vision tower, Llama-style text
-model, a byte-level BPE tokenizer trained here on the answer vocabulary, and a processor.
+model, a tokenizer trained here on the answer vocabulary (byte-level BPE, or a Llama-style
+SentencePiece-like one), and a processor.
 
 It is saved with ``save_pretrained`` and loaded through the same code path as real weights
 (:func:`rtgrasp_robot.models.loading.load_vlm`). Nothing is downloaded.
@@ -12,9 +13,9 @@ import random
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
-from rtgrasp_robot.answer import INSTRUCTIONS, Pose, format_answer
+from rtgrasp_robot.answer import ANSWER_FORMATS, INSTRUCTIONS, Pose
 
 IMAGE_TOKEN = "<image>"
 CHAT_TEMPLATE = (
@@ -39,6 +40,10 @@ class TinySpec:
     text_layers: int = 2
     heads: int = 4
     vocab_size: int = 400
+    tokenizer: Literal["byte-level", "llama"] = "byte-level"
+    """``byte-level``: GPT-2-style byte-level BPE. ``llama``: BPE over SentencePiece-style words, as
+    Llama's tokenizer is (a space becomes ``▁`` at the start of the next word, one is prepended
+    to the text, newlines stand alone, the BOS token starts every text)."""
     sincos_positions: bool = False
     """Start the vision tower's patch position embeddings at 2-D sine-cosine values (as MAE does)
     instead of random ones; a tower trained from scratch then knows where each patch lies."""
@@ -58,10 +63,37 @@ def tokenizer_corpus(seed: int = 0, samples: int = 400) -> list[str]:
         "Grasp it by the handle rim middle edge, across its narrow side, never the tip."
     )
     corpus = list(INSTRUCTIONS) + [words, "0123456789 .,-=:[]() xy theta USER ASSISTANT"]
-    for _ in range(samples):
+    for k in range(samples):
         pose = Pose(rng.random(), rng.random(), rng.uniform(-math.pi / 2, math.pi / 2))
-        corpus.append(format_answer(words, pose))
+        fmt = list(ANSWER_FORMATS.values())[k % len(ANSWER_FORMATS)]
+        corpus.append(fmt.format(pose, words if fmt.reasoning else ""))
     return corpus
+
+
+def _train_tokenizer(spec: TinySpec, corpus: Sequence[str]) -> Any:
+    """Train the tiny model's tokenizer on ``corpus`` (a ``tokenizers.Tokenizer``)."""
+    from tokenizers import Tokenizer, decoders, models, pre_tokenizers, processors, trainers
+
+    special = ["<pad>", "<s>", "</s>", IMAGE_TOKEN]
+    raw = Tokenizer(models.BPE(unk_token="<unk>" if spec.tokenizer == "llama" else None))
+    # One token per digit, as Llama's tokenizer does: a number's leading digit is then a token of
+    # its own, so a coarse position is one choice among ten rather than a merge BPE happened to learn.
+    digits = pre_tokenizers.Digits(individual_digits=True)
+    if spec.tokenizer == "byte-level":
+        raw.pre_tokenizer = pre_tokenizers.Sequence([digits, pre_tokenizers.ByteLevel(add_prefix_space=False)])
+        raw.decoder = decoders.ByteLevel()
+        alphabet = pre_tokenizers.ByteLevel.alphabet()
+    else:
+        raw.pre_tokenizer = pre_tokenizers.Sequence([
+            pre_tokenizers.Split("\n", behavior="isolated"), digits, pre_tokenizers.Metaspace(replacement="▁", prepend_scheme="first"),
+        ])
+        raw.decoder = decoders.Metaspace(replacement="▁", prepend_scheme="first")
+        raw.post_processor = processors.TemplateProcessing(single="<s> $A", pair="<s> $A <s> $B", special_tokens=[("<s>", 1)])
+        special.append("<unk>")
+        alphabet = sorted(set("".join(corpus)) | {"▁"})
+    trainer = trainers.BpeTrainer(vocab_size=spec.vocab_size, special_tokens=special, initial_alphabet=alphabet, show_progress=False)
+    raw.train_from_iterator(corpus, trainer)
+    return raw
 
 
 def _sincos_positions(table: Any) -> None:
@@ -110,7 +142,6 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
         ``out``.
     """
     import torch
-    from tokenizers import Tokenizer, decoders, models, pre_tokenizers, trainers
     from transformers import (
         CLIPImageProcessorPil,
         CLIPVisionConfig,
@@ -123,22 +154,9 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
 
     spec = spec or TinySpec()
     torch.manual_seed(spec.seed)
-    raw = Tokenizer(models.BPE())
-    # One token per digit, as Llama's tokenizer does: a number's leading digit is then a token of
-    # its own, so a coarse position is one choice among ten rather than a merge BPE happened to learn.
-    raw.pre_tokenizer = pre_tokenizers.Sequence(
-        [pre_tokenizers.Digits(individual_digits=True), pre_tokenizers.ByteLevel(add_prefix_space=False)]
-    )
-    raw.decoder = decoders.ByteLevel()
-    trainer = trainers.BpeTrainer(
-        vocab_size=spec.vocab_size,
-        special_tokens=["<pad>", "<s>", "</s>", IMAGE_TOKEN],
-        initial_alphabet=pre_tokenizers.ByteLevel.alphabet(),
-        show_progress=False,
-    )
-    raw.train_from_iterator([*tokenizer_corpus(spec.seed), *extra_corpus], trainer)
+    raw = _train_tokenizer(spec, [*tokenizer_corpus(spec.seed), *extra_corpus])
     tokenizer = PreTrainedTokenizerFast(
-        tokenizer_object=raw, bos_token="<s>", eos_token="</s>", pad_token="<pad>",
+        tokenizer_object=raw, bos_token="<s>", eos_token="</s>", pad_token="<pad>", **({"unk_token": "<unk>"} if spec.tokenizer == "llama" else {}),
         extra_special_tokens={"image_token": IMAGE_TOKEN},
     )
     vision = CLIPVisionConfig(

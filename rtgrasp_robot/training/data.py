@@ -7,6 +7,7 @@ from typing import Any
 
 import cv2
 
+from rtgrasp_robot.answer import answer_separator
 from rtgrasp_robot.dataset.build import load_fold
 from rtgrasp_robot.dataset.splits import FOLDS
 
@@ -51,6 +52,12 @@ class Collator:
     """Tokenises a batch: ``USER: <image>\\n{instruction} ASSISTANT: {answer}</s>``, with labels
     only on the answer and its end token; the prompt, the image tokens and padding are masked.
 
+    The text is the generation prompt exactly as the predictor builds it, the separator of
+    :func:`~rtgrasp_robot.answer.answer_separator`, the answer and the end token. The labels
+    start where generation starts: at the first token after the prompt's own tokens, which
+    must be a prefix of the whole text's tokens (a tokenizer that merged the prompt's end with
+    the answer's start would teach tokens that inference never continues from).
+
     Args:
         processor: The model's processor (chat template, image processor, tokenizer).
     """
@@ -64,15 +71,22 @@ class Collator:
         user = {"role": "user", "content": [{"type": "image"}, {"type": "text", "text": instruction}]}
         return self.processor.apply_chat_template([user], add_generation_prompt=True)
 
+    def text(self, prompt: str, answer: str) -> str:
+        """The training text of one sample."""
+        return prompt + answer_separator(prompt) + answer + self.tokenizer.eos_token
+
     def __call__(self, batch: list[dict[str, Any]]) -> dict[str, Any]:
         prompts = [self.prompt(b["instruction"]) for b in batch]
-        texts = [p + " " + b["answer"] + self.tokenizer.eos_token for p, b in zip(prompts, batch)]
+        texts = [self.text(p, b["answer"]) for p, b in zip(prompts, batch)]
         images = [b["image"] for b in batch]
         self.tokenizer.padding_side = "right"
         full = self.processor(images=images, text=texts, return_tensors="pt", padding=True)
         labels = full["input_ids"].clone()
         for i, prompt in enumerate(prompts):
-            prompt_len = len(self.processor(images=images[i], text=prompt, return_tensors="pt")["input_ids"][0])
-            labels[i, :prompt_len] = IGNORE
+            prompt_ids = self.processor(images=images[i], text=prompt, return_tensors="pt")["input_ids"][0]
+            if not bool((full["input_ids"][i, : len(prompt_ids)] == prompt_ids).all()):
+                raise ValueError(f"the tokenizer merges the prompt's end with the answer's start in {texts[i][-80:]!r}; "
+                                 "training and generation would see different tokens")
+            labels[i, : len(prompt_ids)] = IGNORE
         labels[full["attention_mask"] == 0] = IGNORE
         return dict(full) | {"labels": labels}

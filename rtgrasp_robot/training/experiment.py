@@ -28,6 +28,8 @@ ROW_NAMES = {
     ("lora", "no-reasoning-a"): "No reasoning A (LoRA)",
     ("pretrain", "no-reasoning-b"): "No reasoning B (Pre-training)",
     ("lora", "no-reasoning-b"): "No reasoning B (LoRA)",
+    ("pretrain", "rt-located"): "RT-Grasp located (Pre-training)",
+    ("lora", "rt-located"): "RT-Grasp located (LoRA)",
 }
 
 
@@ -76,8 +78,8 @@ def _evaluate_cell(s: ExperimentSettings, run_dir: Path, variant: str, split: st
     from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 
     entries = load_fold(Path(s.data), split, fold, variant)[: s.eval_limit]
-    tokens = 0 if variant == "no-reasoning-a" else s.max_reasoning_tokens
-    predictor = RtGraspPredictor(RtGraspPredictorConfig(model=s.base, max_reasoning_tokens=tokens), model_dir=Path(s.base), adapter_dir=run_dir)
+    config = RtGraspPredictorConfig(model=s.base, max_reasoning_tokens=s.max_reasoning_tokens, variant=variant)
+    predictor = RtGraspPredictor(config, model_dir=Path(s.base), adapter_dir=run_dir)
     correct, total = evaluate_entries(predictor, entries, Path(s.data))
     return {"correct": correct, "total": total, "accuracy": correct / total if total else 0.0}
 

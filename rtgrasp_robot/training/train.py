@@ -3,8 +3,9 @@
 The run folder gets ``checkpoint-*`` folders (``--resume`` continues from the last one, with the
 same data order), ``validation.csv`` and ``validation.png`` (rectangle-metric accuracy on a
 held-out part of the training folds, at intervals), the trained weights (``adapter/`` for LoRA,
-``projector.safetensors`` for pre-training, a whole ``model/`` for ``full``), optionally ``merged/`` (a full model), and
-``run_card.json``.
+``projector.safetensors`` for pre-training, a whole ``model/`` for ``full``), optionally ``merged/`` (a full model),
+``answer_variant.json`` (the answer variant trained on, also in ``adapter/``, ``model/`` and ``merged/``, so that the
+predictor decodes that variant's answers), and ``run_card.json``.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from rtgrasp_robot.answer import write_variant_file
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.training.data import Collator, GraspSamples, training_entries
 from rtgrasp_robot.training.strategies import PAPER_DEFAULTS, PROJECTOR, apply_strategy
@@ -88,8 +90,8 @@ def _plot_curve(rows: list[tuple[int, float]], path: Path) -> None:
     cv2.imwrite(str(path), image)
 
 
-def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any) -> float:
-    """Rectangle-metric accuracy of the model, decoded as the predictor does, on ``entries``."""
+def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any, variant: str) -> float:
+    """Rectangle-metric accuracy of the model, decoded as the predictor does for ``variant``, on ``entries``."""
     from rtgrasp_robot.evaluation.evaluate import evaluate_entries
     from rtgrasp_robot.models.loading import LoadedVLM
     from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
@@ -98,7 +100,7 @@ def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]
     was_training = model.training
     model.eval()
     vlm = LoadedVLM(processor=processor, model=model, device=device, dtype=dtype, path=Path("."), adapter=None)
-    predictor = RtGraspPredictor(RtGraspPredictorConfig(model="<in memory>", max_reasoning_tokens=96), vlm=vlm)
+    predictor = RtGraspPredictor(RtGraspPredictorConfig(model="<in memory>", max_reasoning_tokens=96, variant=variant), vlm=vlm)
     correct, total = evaluate_entries(predictor, entries, data_dir)
     if was_training:
         model.train()
@@ -199,7 +201,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         def _record(self, step: int) -> None:
             if int(os.environ.get("RANK", "0")) != 0:
                 return
-            accuracy = validation_accuracy(model, processor, validation, data_dir, vlm.device, vlm.dtype)
+            accuracy = validation_accuracy(model, processor, validation, data_dir, vlm.device, vlm.dtype, s.variant)
             curve[:] = [r for r in curve if r[0] != step] + [(step, accuracy)]
             with curve_path.open("w", newline="") as handle:
                 writer = csv.writer(handle)
@@ -214,11 +216,14 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     result = trainer.train(resume_from_checkpoint=bool(resume and any(out.glob("checkpoint-*"))))
     if not trainer.is_world_process_zero():
         return {}
+    write_variant_file(out, s.variant)
     if s.strategy == "lora":
         model.save_pretrained(out / "adapter")
+        write_variant_file(out / "adapter", s.variant)
     elif s.strategy == "full":
         model.save_pretrained(out / "model")
         processor.save_pretrained(out / "model")
+        write_variant_file(out / "model", s.variant)
     else:
         from safetensors.torch import save_file
 
@@ -228,6 +233,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         merged = model.merge_and_unload() if s.strategy == "lora" else model
         merged.save_pretrained(out / "merged")
         processor.save_pretrained(out / "merged")
+        write_variant_file(out / "merged", s.variant)
     card = {
         "format": "rtgrasp-run/1",
         "settings": asdict(s),

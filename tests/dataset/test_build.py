@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rtgrasp_robot.answer import POSE_REGEX, parse_pose
+from rtgrasp_robot.answer import POSE_LABELS, answer_format, parse_bare_pose, parse_pose
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.dataset.build import BuildSettings, build_dataset, load_fold
 from rtgrasp_robot.dataset.cornell import load_cornell
@@ -57,6 +57,7 @@ def test_all_variants_and_folds_are_written_as_llava_conversations(built: Path) 
     records = [json.loads(line) for line in (built / "samples.jsonl").read_text().splitlines()]
     assert 0 < len(records) <= 30 * SAMPLES
     for variant in VARIANTS:
+        fmt = answer_format(variant)
         for split in SPLITS:
             total = 0
             for k in range(FOLDS):
@@ -65,13 +66,37 @@ def test_all_variants_and_folds_are_written_as_llava_conversations(built: Path) 
                 for entry in entries:
                     human, gpt = entry["conversations"]
                     assert human["from"] == "human" and human["value"].startswith("<image>\n")
-                    assert gpt["from"] == "gpt" and re.fullmatch(POSE_REGEX, gpt["value"].splitlines()[-1])
+                    whole = gpt["value"] if not fmt.reasoning else gpt["value"].splitlines()[-1]
+                    assert gpt["from"] == "gpt" and re.fullmatch(fmt.regex, whole)
                     assert (built / entry["image"]).is_file() and entry["rectangles"]
             assert total == len(records)
     rt, bare, labelled = (load_fold(built, "image-wise", 0, v)[0]["conversations"][1]["value"] for v in VARIANTS)
-    assert len(rt.splitlines()) == 2 and "lies in" in rt
-    assert "\n" not in bare and bare.startswith("Grasp: [")
-    assert "theta is the gripper's angle" in labelled
+    assert len(rt.splitlines()) == 2 and "lies in" not in rt and rt.splitlines()[-1].startswith("Grasp: [x=")
+    assert re.fullmatch(r"\[\d\.\d{3}, \d\.\d{3}, -?\d\.\d{3}\]", bare), "No Reasoning-A is numbers only"
+    assert labelled.startswith(POSE_LABELS) and labelled.splitlines()[-1].startswith("Grasp: [x=")
+    assert not (built / "rt-located").exists(), "the project's own variant is written only when asked for"
+
+
+def test_rt_is_the_category_template_then_the_pose_and_rt_located_adds_the_location(built: Path) -> None:
+    templates = load_templates()
+    for line in (built / "samples.jsonl").read_text().splitlines()[:20]:
+        record = json.loads(line)
+        reasoning, pose = record["answers"]["rt"].split("\n")
+        assert reasoning in templates.by_category[record["category"]]
+        located, located_pose = record["answers"]["rt-located"].split("\n")
+        assert located.startswith(reasoning + " The part to grasp lies in ") and located_pose == pose
+        assert parse_pose(record["answers"]["no-reasoning-b"]) == parse_bare_pose(record["answers"]["no-reasoning-a"]) == parse_pose(pose)
+
+
+def test_the_located_variant_is_written_when_asked_for(cornell, object_map, tmp_path: Path) -> None:
+    out = tmp_path / "located"
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--objects", str(object_map), "--samples-per-image", "1",
+                 "--workers", "1", "--variants", "rt,rt-located"]) == 0
+    entry = load_fold(out, "object-wise", 0, "rt-located")[0]
+    assert "lies in" in entry["conversations"][1]["value"]
+    with pytest.raises(ConfigError, match="no no-reasoning-a variant.*--variants"):
+        load_fold(out, "object-wise", 0, "no-reasoning-a")
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "bad"), "--objects", str(object_map), "--variants", "rt,nope"]) == 2
 
 
 def test_the_answer_pose_is_one_of_the_samples_rectangles(built: Path) -> None:

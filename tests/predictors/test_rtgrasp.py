@@ -10,7 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rtgrasp_robot.answer import Pose, format_answer, parse_pose
+import re
+
+from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format, format_answer, parse_pose, write_variant_file
 from rtgrasp_robot.cameras.camera import CropView
 from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError, ModelLoadError
@@ -47,6 +49,32 @@ def test_with_constraints_every_answer_of_a_random_model_parses(tiny_dir: Path) 
         assert set(prediction.timings_s) == {"preprocess", "reasoning", "pose"}
 
 
+@pytest.mark.parametrize("variant", list(ANSWER_FORMATS))
+def test_with_constraints_a_random_model_writes_each_variants_own_answer(tiny_dir: Path, variant: str) -> None:
+    model = predictor(tiny_dir, max_reasoning_tokens=8, variant=variant)
+    fmt = answer_format(variant)
+    assert model.variant == variant and model.answer_format is fmt
+    for seed in range(3):
+        prediction = model.predict(observation(np.random.default_rng(seed).integers(0, 256, (400, 400, 3), dtype=np.uint8)))
+        assert re.fullmatch(fmt.regex, prediction.text.splitlines()[-1] if fmt.reasoning else prediction.text), prediction.text
+        assert fmt.parse(prediction.text) == Pose(prediction.x, prediction.y, prediction.theta_rad)
+        assert ("reasoning" in prediction.timings_s) == fmt.reasoning
+
+
+def test_the_predictor_reads_the_variant_a_trained_model_recorded(tiny_dir: Path, tmp_path: Path) -> None:
+    assert predictor(tiny_dir).variant == "rt", "a model without a record answers rt"
+    model = tmp_path / "model"
+    shutil.copytree(tiny_dir, model)
+    write_variant_file(model, "no-reasoning-a")
+    assert predictor(model).variant == "no-reasoning-a"
+    assert predictor(model, variant="no-reasoning-b").variant == "no-reasoning-b", "a setting wins over the record"
+    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="predictor.variant"):
+        load_workcell({"predictor": {"type": "rtgrasp", "model": str(model), "variant": "located"}}, "<test>")
+
+
 def test_without_constraints_a_random_model_fails_with_a_typed_error(tiny_dir: Path) -> None:
     model = predictor(tiny_dir, constrained=False, max_reasoning_tokens=24, max_pose_tokens=16)
     with pytest.raises(AnswerParseError):
@@ -54,24 +82,22 @@ def test_without_constraints_a_random_model_fails_with_a_typed_error(tiny_dir: P
 
 
 def train_on_one_answer(model_dir: Path, image: np.ndarray, answer: str, steps: int) -> None:
-    """Fit the tiny model to one (image, instruction, answer), loss on the answer tokens only."""
+    """Fit the tiny model to one (image, instruction, answer) through the training collator,
+    loss on the answer tokens only."""
     import torch
     from transformers import AutoProcessor, LlavaForConditionalGeneration
 
+    from rtgrasp_robot.training.data import Collator
+
     processor = AutoProcessor.from_pretrained(model_dir, local_files_only=True)
     model = LlavaForConditionalGeneration.from_pretrained(model_dir, local_files_only=True)
-    user = {"role": "user", "content": [{"type": "image"}, {"type": "text", "text": INSTRUCTION}]}
-    prompt = processor.apply_chat_template([user], add_generation_prompt=True)
-    full = processor(images=image, text=prompt + " " + answer + processor.tokenizer.eos_token, return_tensors="pt")
-    prompt_len = processor(images=image, text=prompt, return_tensors="pt")["input_ids"].shape[1]
-    labels = full["input_ids"].clone()
-    labels[:, :prompt_len] = -100
+    batch = Collator(processor)([{"image": image, "instruction": INSTRUCTION, "answer": answer}])
     torch.manual_seed(0)
     optimiser = torch.optim.AdamW(model.parameters(), lr=3e-3)
     model.train()
     with torch.enable_grad():
         for _ in range(steps):
-            loss = model(**full, labels=labels).loss
+            loss = model(**batch).loss
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
@@ -79,14 +105,16 @@ def train_on_one_answer(model_dir: Path, image: np.ndarray, answer: str, steps: 
     model.save_pretrained(model_dir)
 
 
-def test_a_trained_tiny_model_reproduces_its_answer_through_the_predictor(tiny_dir: Path, tmp_path: Path) -> None:
-    trained = tmp_path / "trained"
-    shutil.copytree(tiny_dir, trained)
+@pytest.mark.parametrize(("variant", "tokenizer"), [("rt", "byte-level"), ("no-reasoning-a", "byte-level"), ("no-reasoning-b", "byte-level"),
+                                                    ("rt", "llama"), ("no-reasoning-a", "llama")])
+def test_a_trained_tiny_model_reproduces_its_answer_through_the_predictor(tmp_path: Path, variant: str, tokenizer: str) -> None:
+    trained = build_tiny_vlm(tmp_path / "trained", TinySpec(tokenizer=tokenizer))
     image = np.random.default_rng(5).integers(0, 256, (400, 400, 3), dtype=np.uint8)
-    answer = format_answer("The object is a mug. Grasp it by the handle.", Pose(0.512, 0.433, -0.785))
+    fmt = answer_format(variant)
+    answer = fmt.format(Pose(0.512, 0.433, -0.785), "The object is a mug. Grasp it by the handle." if fmt.reasoning else "")
     train_on_one_answer(trained, image, answer, steps=300)
     for constrained in (True, False):
-        prediction = predictor(trained, constrained=constrained).predict(observation(image))
+        prediction = predictor(trained, constrained=constrained, variant=variant).predict(observation(image))
         assert prediction.text == answer
         assert (prediction.x, prediction.y) == (0.512, 0.433) and prediction.theta_rad == pytest.approx(-0.785)
 

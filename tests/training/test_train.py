@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from rtgrasp_robot.answer import read_variant_file
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.dataset.build import BuildSettings, build_dataset, load_fold
 from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
@@ -152,6 +153,7 @@ def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path)
     assert resumed["losses"] == pytest.approx(whole["losses"], rel=1e-5)
     run = workspace / "split"
     assert (run / "adapter" / "adapter_config.json").is_file() and (run / "validation.png").is_file()
+    assert read_variant_file(run) == read_variant_file(run / "adapter") == "rt"
     assert [r["step"] for r in json.loads((run / "run_card.json").read_text())["validation"]] == [3, 6]
 
 
@@ -190,14 +192,16 @@ def centred_sticks(tmp_path_factory) -> Path:
 def test_train_then_load_through_the_predictor_beats_the_untrained_model(workspace: Path, centred_sticks: Path) -> None:
     data = centred_sticks
     test_set = load_fold(data, "image-wise", 0, "no-reasoning-a")
-    before, total = evaluate_entries(RtGraspPredictor(RtGraspPredictorConfig(model=str(workspace / "tiny"), max_reasoning_tokens=0),
-                                                      model_dir=workspace / "tiny"), test_set, data)
+    untrained = RtGraspPredictorConfig(model=str(workspace / "tiny"), variant="no-reasoning-a")
+    before, total = evaluate_entries(RtGraspPredictor(untrained, model_dir=workspace / "tiny"), test_set, data)
     rc = main(["train", "--data", str(data), "--variant", "no-reasoning-a", "--base", str(workspace / "tiny"), "--out", str(workspace / "e2e"),
                "--strategy", "full", "--max-steps", "100", "--batch-size", "8", "--per-device-batch", "8", "--lr", "3e-3",
                "--save-steps", "1000", "--validate-every", "0", "--validation-samples", "4"])
     assert rc == 0
     trained = workspace / "e2e" / "model"
-    after, _ = evaluate_entries(RtGraspPredictor(RtGraspPredictorConfig(model=str(trained), max_reasoning_tokens=0), model_dir=trained), test_set, data)
+    loaded = RtGraspPredictor(RtGraspPredictorConfig(model=str(trained)), model_dir=trained)
+    assert loaded.variant == "no-reasoning-a", "the trained model's answer variant is found without being set"
+    after, _ = evaluate_entries(loaded, test_set, data)
     print(f"accuracy {before}/{total} before training, {after}/{total} after")
     assert after >= before + total // 2, f"{after}/{total} after training vs {before}/{total} before"
     card = json.loads((workspace / "e2e" / "run_card.json").read_text())
@@ -208,8 +212,10 @@ def test_train_then_load_through_the_predictor_beats_the_untrained_model(workspa
 def test_a_lora_run_reloads_through_the_predictor_as_its_merged_model(workspace: Path) -> None:
     import torch
 
-    card = train(settings(workspace, "lora-e2e", max_steps=4, lora_r=32, lora_alpha=64, learning_rate=2e-2, save_steps=100, validate_every=0, merge=True))
+    card = train(settings(workspace, "lora-e2e", max_steps=4, lora_r=32, lora_alpha=64, learning_rate=2e-2, save_steps=100, validate_every=0, merge=True,
+                          variant="no-reasoning-b"))
     assert card["settings"]["lora_r"] == 32 and card["dataset_sha256"]
+    assert read_variant_file(workspace / "lora-e2e" / "merged") == "no-reasoning-b"
     processor, _ = load_model(workspace)
     batch = a_batch(workspace, processor, n=1)
     config = RtGraspPredictorConfig(model=str(workspace / "tiny"), max_reasoning_tokens=0)
@@ -230,6 +236,7 @@ def test_a_pretraining_run_saves_and_reloads_its_projector(workspace: Path) -> N
     assert card["settings"]["learning_rate"] == 2e-3 and card["settings"]["batch_size"] == 4
     config = RtGraspPredictorConfig(model=str(workspace / "tiny"), max_reasoning_tokens=2)
     predictor = RtGraspPredictor(config, model_dir=workspace / "tiny", adapter_dir=run)
+    assert predictor.variant == "rt"
     import torch
     from safetensors.torch import load_file
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
+from rtgrasp_robot.answer import ANSWER_FORMATS
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.predictors.predictor import PredictorConfig
 
@@ -23,6 +24,10 @@ class RtGraspPredictorConfig(PredictorConfig):
     device: str = setting("auto", help="auto, cpu or cuda[:N]")
     dtype: Literal["auto", "float32", "bfloat16", "float16"] = setting("auto", help="weights dtype; auto: bf16/fp16 on CUDA, fp32 on CPU")
     quantization: Literal["none", "8bit", "4bit"] = setting("none", help="bitsandbytes loading on CUDA")
+    variant: str = setting(
+        "auto", help="the answer variant the model was trained on; auto: the one its training run recorded (answer_variant.json), else rt",
+        pattern=lambda v: v == "auto" or v in ANSWER_FORMATS, pattern_help=f"auto or one of {', '.join(ANSWER_FORMATS)}",
+    )
     constrained: bool = setting(True, help="constrain the pose so that every answer parses")
     max_reasoning_tokens: int = setting(96, help="token budget of the reasoning phase", ge=0, le=2048)
     max_pose_tokens: int = setting(48, help="token budget of the pose, without constraints", ge=8, le=256)

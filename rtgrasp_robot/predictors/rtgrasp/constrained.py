@@ -1,5 +1,6 @@
-"""Constrained decoding of the pose with outlines-core: only tokens that keep the text on a path
-to a string matching :data:`~rtgrasp_robot.answer.POSE_REGEX` are allowed."""
+"""Constrained decoding with outlines-core: only tokens that keep the text on a path to a string
+matching the answer format's regular expression (e.g. :data:`~rtgrasp_robot.answer.POSE_REGEX`)
+are allowed."""
 
 from __future__ import annotations
 
@@ -16,18 +17,31 @@ def _outlines_core():
     return outlines_core
 
 
+def token_texts(tokenizer: Any) -> dict[str, list[int]]:
+    """The text each token adds when it follows other text, keyed by that text.
+
+    Every token is decoded after an anchor token and the anchor's own text is cut off, so a
+    SentencePiece-style token such as ``▁y`` reads `` y``, as it does inside a sentence; decoded
+    alone, a Llama tokenizer drops that space, and a regex that needs it would then be steered to
+    tokens the model never saw in training. Special tokens and tokens that add no text are left
+    out.
+    """
+    anchor = tokenizer.encode("a", add_special_tokens=False)[-1:]
+    anchor_text = tokenizer.decode(anchor, clean_up_tokenization_spaces=False)
+    special = set(tokenizer.all_special_ids)
+    ids = [i for i in range(len(tokenizer)) if i not in special]
+    decoded = tokenizer.batch_decode([anchor + [i] for i in ids], clean_up_tokenization_spaces=False)
+    by_text: dict[str, list[int]] = {}
+    for token_id, text in zip(ids, decoded):
+        if text.startswith(anchor_text) and len(text) > len(anchor_text):
+            by_text.setdefault(text[len(anchor_text) :], []).append(token_id)
+    return by_text
+
+
 def regex_index(tokenizer: Any, regex: str) -> Any:
     """Compile ``regex`` against a tokenizer's vocabulary (an outlines-core ``Index``)."""
     oc = _outlines_core()
-    special = set(tokenizer.all_special_ids)
-    by_text: dict[str, list[int]] = {}
-    for token_id in range(len(tokenizer)):
-        if token_id in special:
-            continue
-        text = tokenizer.convert_tokens_to_string([tokenizer.convert_ids_to_tokens(token_id)])
-        if text:
-            by_text.setdefault(text, []).append(token_id)
-    vocabulary = oc.Vocabulary(tokenizer.eos_token_id, by_text)
+    vocabulary = oc.Vocabulary(tokenizer.eos_token_id, token_texts(tokenizer))
     return oc.Index(regex, vocabulary)
 
 

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import re
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from rtgrasp_robot.answer import POSE_MARKER, POSE_REGEX, parse_pose, split_answer
+from rtgrasp_robot.answer import AnswerFormat, answer_format, answer_separator, read_variant_file
 from rtgrasp_robot.errors import PredictionError
 from rtgrasp_robot.models.loading import LoadedVLM, load_vlm
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
@@ -23,13 +24,53 @@ class BadObservationError(PredictionError):
     code = "bad_input"
 
 
-class RtGraspPredictor(ConversationalPredictor):
-    """Generates ``reasoning\\nGrasp: [x=..., y=..., theta=...]`` for a crop and an instruction.
+CONSTRAINED_TOKENS = 256
+"""Token budget of a constrained phase: every allowed token writes at least one character, no
+answer format's regex matches more than 200, and the guide ends the text once it is complete."""
 
-    With ``constrained`` (the default) decoding runs in two phases: the reasoning is free text
-    within its token budget and stops where the model starts the pose; the pose is then decoded
-    under :data:`~rtgrasp_robot.answer.POSE_REGEX`, so every answer ends in a well-formed pose
-    within range, whatever the weights.
+
+def pose_phase(fmt: AnswerFormat, prompt: str, reasoning: str) -> tuple[str, str]:
+    """What the constrained phase continues and what it enforces.
+
+    Args:
+        fmt: The answer format.
+        prompt: The chat prompt, ending where the answer starts (``... ASSISTANT:``).
+        reasoning: The reasoning decoded before, stripped; empty for none.
+
+    Returns:
+        The text to continue (the prompt, then with reasoning the separator, the reasoning and
+        a newline, as in the training text) and the regex of the rest of the answer (without
+        reasoning it starts with the separator, which the model learnt as part of the answer's
+        first token).
+    """
+    separator = answer_separator(prompt)
+    if reasoning:
+        return prompt + separator + reasoning + "\n", fmt.regex
+    return prompt, re.escape(separator) + fmt.regex
+
+
+def trained_variant(vlm: LoadedVLM) -> str | None:
+    """The answer variant recorded with a trained model: in its adapter or run folder, or in the
+    model folder (a ``full`` run's ``model/``, a ``merged/`` export); ``None`` where none is."""
+    folders = [vlm.adapter, vlm.adapter.parent if vlm.adapter is not None else None, vlm.path]
+    for folder in folders:
+        if folder is not None and (variant := read_variant_file(folder)) is not None:
+            return variant
+    return None
+
+
+class RtGraspPredictor(ConversationalPredictor):
+    """Generates the answer of the variant the model was trained on, e.g. for ``rt``
+    ``reasoning\\nGrasp: [x=..., y=..., theta=...]``, for a crop and an instruction.
+
+    With ``constrained`` (the default) decoding runs in two phases for a variant with reasoning:
+    the reasoning is free text within its token budget and stops where the model starts the
+    pose; the pose is then decoded under the variant's regex (for ``rt``
+    :data:`~rtgrasp_robot.answer.POSE_REGEX`). A variant without reasoning is decoded whole under
+    its regex. Every answer then ends in a well-formed pose within range, whatever the weights.
+    Generation starts right after the chat prompt (``... ASSISTANT:``), and the separator that
+    training put between prompt and answer is part of what is decoded, so the model meets the
+    same tokens as in training.
 
     Args:
         config: Decoding settings.
@@ -44,9 +85,16 @@ class RtGraspPredictor(ConversationalPredictor):
         self.config = config
         self.vlm = vlm or load_vlm(model_dir, adapter_dir, device=config.device, dtype=config.dtype, quantization=config.quantization)
         self.tokenizer = self.vlm.processor.tokenizer
-        self._index = regex_index(self.tokenizer, POSE_REGEX) if config.constrained else None
+        self.variant = config.variant if config.variant != "auto" else trained_variant(self.vlm) or "rt"
+        self.answer_format: AnswerFormat = answer_format(self.variant)
+        self._indexes: dict[str, Any] = {}
         self.last_timing_s: dict[str, float] = {}
         self.last_prompt = ""
+
+    def _index(self, regex: str) -> Any:
+        if regex not in self._indexes:
+            self._indexes[regex] = regex_index(self.tokenizer, regex)
+        return self._indexes[regex]
 
     def prompt(self, conversation: Conversation) -> str:
         """The chat prompt for a conversation, ending where the next answer starts."""
@@ -104,6 +152,7 @@ class RtGraspPredictor(ConversationalPredictor):
             AnswerParseError: Without constraints, the answer holds no valid pose.
         """
         cfg = self.config
+        fmt = self.answer_format
         image = conversation.image
         timing: dict[str, float] = {}
         start = time.perf_counter()
@@ -111,27 +160,27 @@ class RtGraspPredictor(ConversationalPredictor):
         self.last_prompt = prompt
         inputs = self._inputs(image, prompt)
         timing["preprocess"] = time.perf_counter() - start
-        if self._index is None:
+        if not cfg.constrained:
             start = time.perf_counter()
             text = self._generate(inputs, cfg.max_reasoning_tokens + cfg.max_pose_tokens)
             timing["decode"] = time.perf_counter() - start
         else:
-            start = time.perf_counter()
             reasoning = ""
-            if cfg.max_reasoning_tokens:
-                generated = self._generate(
-                    inputs, cfg.max_reasoning_tokens, stop_strings=[POSE_MARKER], tokenizer=self.tokenizer
-                )
-                reasoning, _ = split_answer(generated)
-            timing["reasoning"] = time.perf_counter() - start
+            if fmt.reasoning:
+                start = time.perf_counter()
+                if cfg.max_reasoning_tokens:
+                    generated = self._generate(inputs, cfg.max_reasoning_tokens, stop_strings=[fmt.marker], tokenizer=self.tokenizer)
+                    reasoning = fmt.split(generated)
+                timing["reasoning"] = time.perf_counter() - start
             start = time.perf_counter()
-            pose_inputs = self._inputs(image, prompt + (" " + reasoning + "\n" if reasoning else " "))
-            processor = RegexLogitsProcessor(self._index, self.tokenizer.eos_token_id)
-            pose_text = self._generate(pose_inputs, 64, logits_processor=[processor])
+            continued, regex = pose_phase(fmt, prompt, reasoning)
+            pose_inputs = self._inputs(image, continued) if reasoning else inputs
+            processor = RegexLogitsProcessor(self._index(regex), self.tokenizer.eos_token_id)
+            pose_text = self._generate(pose_inputs, CONSTRAINED_TOKENS, logits_processor=[processor]).strip()
             timing["pose"] = time.perf_counter() - start
-            text = f"{reasoning}\n{pose_text.strip()}" if reasoning else pose_text.strip()
+            text = f"{reasoning}\n{pose_text}" if reasoning else pose_text
         self.last_timing_s = timing
         text = text.strip()
         conversation.add("assistant", text)
-        pose = parse_pose(text)
+        pose = fmt.parse(text)
         return GraspPrediction(x=pose.x, y=pose.y, theta_rad=pose.theta_rad, text=text, timings_s=dict(timing))

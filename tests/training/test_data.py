@@ -1,0 +1,75 @@
+"""The same tokens at training and inference, for every variant, with a byte-level BPE and a
+Llama-style (SentencePiece-like) tokenizer: the training labels start where generation starts,
+and the tokens the model is taught are the tokens constrained decoding allows."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format
+from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+from rtgrasp_robot.predictors.rtgrasp.constrained import regex_index, token_texts
+from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import pose_phase
+from rtgrasp_robot.training.data import IGNORE, Collator
+
+INSTRUCTION = "Predict a grasp pose for the object in the image."
+REASONING = "The object is a mug. Grasp it by the handle, never the rim."
+IMAGE = np.zeros((400, 400, 3), np.uint8)
+
+
+@pytest.fixture(scope="module", params=["byte-level", "llama"])
+def processor(request, tmp_path_factory):
+    from transformers import AutoProcessor
+
+    folder = build_tiny_vlm(tmp_path_factory.mktemp(request.param) / "model", TinySpec(tokenizer=request.param))
+    return AutoProcessor.from_pretrained(folder, local_files_only=True)
+
+
+def ids_of(processor, text: str) -> list[int]:
+    return processor(images=IMAGE, text=text, return_tensors="pt")["input_ids"][0].tolist()
+
+
+@pytest.mark.parametrize("variant", list(ANSWER_FORMATS))
+def test_training_tokens_are_the_tokens_inference_continues_with(processor, variant: str) -> None:
+    from outlines_core import Guide
+
+    fmt = answer_format(variant)
+    answer = fmt.format(Pose(0.512, 0.433, -0.785), REASONING if fmt.reasoning else "")
+    collator = Collator(processor)
+    batch = collator([{"image": IMAGE, "instruction": INSTRUCTION, "answer": answer}])
+    ids, labels = batch["input_ids"][0].tolist(), batch["labels"][0].tolist()
+    first_label = next(i for i, label in enumerate(labels) if label != IGNORE)
+    prompt = collator.prompt(INSTRUCTION)
+    assert prompt.endswith("ASSISTANT:")
+    assert ids[:first_label] == ids_of(processor, prompt), "the labels start where generation starts"
+    assert ids[-1] == processor.tokenizer.eos_token_id and labels[first_label:] == ids[first_label:]
+
+    continued, regex = pose_phase(fmt, prompt, fmt.split(answer) if fmt.reasoning else "")
+    prefix = ids_of(processor, continued)
+    assert ids[: len(prefix)] == prefix, "what the constrained phase continues is a prefix of the training text"
+    guide = Guide(regex_index(processor.tokenizer, regex))
+    for token in ids[len(prefix) : -1]:
+        assert token in guide.get_tokens(), f"{processor.tokenizer.convert_ids_to_tokens(token)!r} was taught but is not allowed"
+        guide.advance(token)
+    assert guide.is_finished()
+
+
+def test_a_prompt_that_ends_in_the_separator_would_not_be_a_prefix_of_the_training_text(processor) -> None:
+    """What the predictor did before: generate after ``ASSISTANT: `` (a lone space token)."""
+    collator = Collator(processor)
+    prompt = collator.prompt(INSTRUCTION)
+    training = ids_of(processor, collator.text(prompt, answer_format("no-reasoning-a").format(Pose(0.5, 0.5, 0.0))))
+    spaced = ids_of(processor, prompt + " ")
+    assert training[: len(spaced)] != spaced
+
+
+def test_a_sentencepiece_word_token_reads_with_its_space(tmp_path: Path) -> None:
+    from transformers import AutoTokenizer
+
+    tokenizer = AutoTokenizer.from_pretrained(build_tiny_vlm(tmp_path / "llama", TinySpec(tokenizer="llama")))
+    word = tokenizer.convert_tokens_to_ids("▁y=")
+    assert word != tokenizer.unk_token_id and tokenizer.convert_tokens_to_string(["▁y="]) == "y=", "decoded alone it loses its space"
+    assert word in token_texts(tokenizer)[" y="]
