@@ -36,6 +36,11 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--model-server", metavar="URL", help="an OpenAI-compatible server running RT-Grasp (implies --predictor rtgrasp-server)")
     parser.add_argument("--model-name", metavar="NAME", help="with --model-server: the served model's name")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override one workcell value, e.g. --set motion.speed_scale=0.3 (repeatable)")
+    parser.add_argument(
+        "--instruction-source", choices=("task", "object"), metavar="SOURCE",
+        help="task (default): each trial's instruction is a training phrasing drawn for it, as in the paper's test; "
+        "object: the object's instruction hint from the object file",
+    )
     parser.add_argument("--limit", type=int, metavar="N", help="stop after N trials")
     parser.add_argument("--logs", type=Path, default=Path("logs"), metavar="DIR", help="where session folders go (default: logs)")
     parser.add_argument("--resume", type=Path, metavar="DIR", help="continue the session in DIR after its last finished trial")
@@ -55,6 +60,7 @@ def handle(args: argparse.Namespace) -> int:
     from rtgrasp_robot.config.objects import load_objects
     from rtgrasp_robot.config.workcell import build_raw, load_workcell
     from rtgrasp_robot.trials import outcome as O
+    from rtgrasp_robot.trials.context import InstructionSource
     from rtgrasp_robot.trials.journal import SessionDir
     from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell, go_home
     from rtgrasp_robot.trials.operator import Operator
@@ -65,13 +71,16 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"--limit must be at least 1, got {args.limit}")
     session: SessionDir | None = None
     if args.resume is not None:
-        overriding = [f for f in ("config", "driver", "world", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name") if getattr(args, f)] + (["set"] if args.set else [])
+        overriding = [f for f in ("config", "driver", "world", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name",
+                                  "instruction_source") if getattr(args, f)] + (["set"] if args.set else [])
         if overriding:
             raise UsageError(
                 f"--resume continues a session with the workcell it recorded; drop --{', --'.join(o.replace('_', '-') for o in overriding)}"
             )
         session = SessionDir.open(args.resume)
         raw = session.meta["workcell"]
+        # sessions recorded before the source was a choice gave the predictor the objects' hints
+        instruction_source = InstructionSource(session.meta.get("instruction_source", InstructionSource.OBJECT.value))
         source = f"{session.path}/session.json"
         objects_path = Path(session.meta["objects_path"])
         objects = load_objects(args.objects or objects_path)
@@ -104,6 +113,7 @@ def handle(args: argparse.Namespace) -> int:
                 model_flags.append(f"driver.client_secret_key={args.bridge_client_key.resolve()}")
         raw = build_raw(args.config, world_flags + model_flags + args.set, backends)
         source = str(args.config) if args.config else "<built-in workcell>"
+        instruction_source = InstructionSource(args.instruction_source or InstructionSource.TASK.value)
     config = load_workcell(raw, source)
     try:
         cell = build_workcell(config, source, objects.objects)
@@ -127,13 +137,14 @@ def handle(args: argparse.Namespace) -> int:
                 "predictor": config.predictor.type,
                 "driver": config.driver.type,
                 "camera": config.camera.type,
+                "instruction_source": instruction_source.value,
             },
         )
     if cell.world is not None:
         cell.world.log_dir = session.path
     journal = session.journal
     journal.repair()
-    trials = all_trials(objects)
+    trials = all_trials(objects, instruction_source)
     done = journal.finished()
     pending = [t for t in trials if t.trial_id not in done]
     if args.limit is not None:

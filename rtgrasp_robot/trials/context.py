@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import enum
+import random
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
+
+from rtgrasp_robot.answer import instruction
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.calibration import Calibration
@@ -36,6 +40,16 @@ class BuildContext:
     objects: tuple[ObjectSpec, ...] = ()
 
 
+class InstructionSource(str, enum.Enum):
+    """Where a trial's instruction comes from."""
+
+    TASK = "task"
+    """One of the training instruction phrasings, drawn per trial (the paper's real-world test:
+    the task's instruction, no hints)."""
+    OBJECT = "object"
+    """The object's own ``instruction`` hint from the object file, where it has one."""
+
+
 @dataclass(frozen=True)
 class TrialSpec:
     """One object in one of its placements.
@@ -43,10 +57,12 @@ class TrialSpec:
     Attributes:
         obj: The object.
         placement_index: 1-based placement number.
+        instruction_source: Where :attr:`instruction` comes from.
     """
 
     obj: ObjectSpec
     placement_index: int
+    instruction_source: InstructionSource = InstructionSource.TASK
 
     @property
     def placement(self) -> Placement:
@@ -60,5 +76,14 @@ class TrialSpec:
 
     @property
     def instruction(self) -> str:
-        """The object's instruction, or a generic one."""
-        return self.obj.instruction or "Predict a grasp pose for the object in the image."
+        """The instruction the predictor gets: with ``TASK`` a training phrasing drawn with the
+        trial's id as seed (the same on every run and resume), with ``OBJECT`` the object's hint
+        (the drawn phrasing where it has none)."""
+        if self.instruction_source is InstructionSource.OBJECT and self.obj.instruction:
+            return self.obj.instruction
+        return instruction(random.Random(f"instruction/{self.trial_id}"))
+
+    @property
+    def hint(self) -> str | None:
+        """The object's instruction hint, which the operator may give as a refinement."""
+        return self.obj.instruction

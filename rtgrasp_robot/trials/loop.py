@@ -40,7 +40,7 @@ from rtgrasp_robot.record.trial_log import TrialLog
 from rtgrasp_robot.robot.model import RobotModel, load_robot
 from rtgrasp_robot.sim import World
 from rtgrasp_robot.trials import outcome as O
-from rtgrasp_robot.trials.context import BuildContext, TrialSpec
+from rtgrasp_robot.trials.context import BuildContext, InstructionSource, TrialSpec
 from rtgrasp_robot.trials.journal import SessionDir, now_iso
 from rtgrasp_robot.trials.operator import Operator
 
@@ -108,9 +108,9 @@ def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[Object
     )
 
 
-def all_trials(objects: LoadedObjects) -> list[TrialSpec]:
-    """Every object in every placement, in file order."""
-    return [TrialSpec(obj, k + 1) for obj in objects.objects for k in range(len(obj.placements))]
+def all_trials(objects: LoadedObjects, instruction_source: InstructionSource = InstructionSource.TASK) -> list[TrialSpec]:
+    """Every object in every placement, in file order, with instructions from ``instruction_source``."""
+    return [TrialSpec(obj, k + 1, instruction_source) for obj in objects.objects for k in range(len(obj.placements))]
 
 
 class _Stopwatch:
@@ -350,7 +350,8 @@ class TrialRunner:
         while True:
             index += 1
             log.turn(index, "assistant", prediction.text)
-            choice = self.operator.review(f"--- {trial.trial_id}, {predictor.name}:\n{prediction.text}")
+            hint = f"\n(the object's hint, to type as a refinement: {trial.hint})" if trial.hint and trial.hint != trial.instruction else ""
+            choice = self.operator.review(f"--- {trial.trial_id}, {predictor.name}:\n{prediction.text}{hint}")
             if choice == "":
                 return prediction
             if choice.lower() in ("s", "skip"):
