@@ -1,4 +1,5 @@
-"""``rtgrasp-robot eval``: a predictor's rectangle-metric accuracy on the dataset's folds."""
+"""``rtgrasp-robot eval``: a predictor's rectangle-metric accuracy on the dataset's folds, on the
+original images and the augmented crops, with constrained and unconstrained decoding."""
 
 from __future__ import annotations
 
@@ -23,6 +24,10 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--model-server", metavar="URL")
     parser.add_argument("--model-name", metavar="NAME")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a predictor setting, e.g. --set predictor.max_reasoning_tokens=64")
+    parser.add_argument("--sets", default="original,augmented", metavar="NAMES",
+                        help="which crops of the fold's images to score: original (one centre crop per image) and/or augmented")
+    parser.add_argument("--decodings", default="constrained,unconstrained", metavar="NAMES",
+                        help="for a model predictor: constrained and/or unconstrained (an unparseable answer counts as wrong)")
     parser.add_argument("--limit", type=int, metavar="N", help="only the first N samples of each fold")
     parser.add_argument("--out", type=Path, metavar="DIR", help="where prediction files go (default: DIR/predictions)")
     parser.set_defaults(handler=handle)
@@ -30,11 +35,19 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Run ``eval``."""
+    from rtgrasp_robot.cli.main import UsageError
     from rtgrasp_robot.config.calibration import load_calibration
     from rtgrasp_robot.config.workcell import build_raw, load_workcell
-    from rtgrasp_robot.evaluation.evaluate import evaluate_fold, table
+    from rtgrasp_robot.dataset.build import SampleSet
+    from rtgrasp_robot.dataset.templates import ALL_VARIANTS
+    from rtgrasp_robot.evaluation.evaluate import DECODINGS, PAPER_FIGURE, decodings, evaluate_fold, figure_name, table
     from rtgrasp_robot.robot.model import load_robot
     from rtgrasp_robot.trials.context import BuildContext
+
+    sets = _names(args.sets, tuple(s.value for s in SampleSet), "--sets")
+    wanted = _names(args.decodings, DECODINGS, "--decodings")
+    if args.limit is not None and args.limit < 1:
+        raise UsageError(f"--limit must be at least 1, got {args.limit}")
 
     predictor_name = "rtgrasp-server" if args.model_server and args.predictor == "rtgrasp" else args.predictor
     flags = [f"predictor.{k}={Path(v).resolve()}" for k, v in (("model", args.model), ("adapter", args.adapter)) if v]
@@ -42,12 +55,35 @@ def handle(args: argparse.Namespace) -> int:
     config = load_workcell(build_raw(None, flags + args.set, {"predictor": predictor_name}), "<command line>")
     context = BuildContext(config, load_calibration(config.resolve(config.camera.calibration)), load_robot(config.robot.model), None)
     predictor = config.predictor.make(context)
+    # every variant's fold files hold the same images, instructions and rectangles: read the model's, or one that was built
+    variant = next((v for v in (getattr(predictor, "variant", "rt"), *ALL_VARIANTS) if (args.data / v).is_dir()), "rt")
+    decoded_predictors = decodings(predictor, wanted)
     out_dir = args.out or args.data / "predictions"
     folds = range(FOLDS) if args.all_folds else [args.fold]
     results = [
-        evaluate_fold(predictor, args.data, args.split, k, out_dir / f"{predictor.name}-{args.split}-fold{k}.jsonl", limit=args.limit, progress=sys.stderr.isatty())
+        evaluate_fold(
+            decoded, args.data, args.split, k, out_dir / f"{predictor.name}-{args.split}-fold{k}-{sample_set}-{decoding.replace(' ', '-')}.jsonl",
+            limit=args.limit, progress=sys.stderr.isatty(), variant=variant, sample_set=SampleSet(sample_set), decoding=decoding,
+        )
+        for sample_set in sets
+        for decoding, decoded in decoded_predictors.items()
         for k in folds
     ]
     print(table(predictor.name, results))
-    print(f"\npredictions: {out_dir}")
+    print(f"\nThe paper's Table I matches ({figure_name(*PAPER_FIGURE)}): it splits its augmented samples into folds and decodes freely.")
+    print(f"predictions: {out_dir}")
     return 0
+
+
+def _names(text: str, choices: tuple[str, ...], flag: str) -> tuple[str, ...]:
+    """A comma-separated subset of ``choices``.
+
+    Raises:
+        UsageError: An unknown or empty list.
+    """
+    from rtgrasp_robot.cli.main import UsageError
+
+    names = tuple(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
+    if not names or any(n not in choices for n in names):
+        raise UsageError(f"{flag}: choose from {', '.join(choices)}, comma-separated; got {text!r}")
+    return names

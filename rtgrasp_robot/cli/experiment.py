@@ -37,7 +37,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser = verbs.add_parser("experiment", help="reproduce the paper's experiments")
     actions = parser.add_subparsers(dest="action", metavar="ACTION")
     actions.required = True
-    table = actions.add_parser("table1", help="both strategies x three variants x two splits x five folds; resumable")
+    table = actions.add_parser("table1", help="both strategies x three variants x two splits x five folds, each on original and augmented crops, decoded freely and constrained; resumable")
     table.add_argument("--data", type=Path, required=True, metavar="DIR")
     table.add_argument("--base", type=Path, required=True, metavar="MODEL_DIR")
     table.add_argument("--out", type=Path, required=True, metavar="DIR")
@@ -50,6 +50,10 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     table.add_argument("--batch-size", type=int)
     table.add_argument("--per-device-batch", type=int)
     table.add_argument("--eval-limit", type=int, help="evaluate only the first N samples of each fold")
+    table.add_argument("--sets", type=_names(("augmented", "original")), default=("augmented", "original"),
+                       help="score each fold's augmented crops and/or original images (default: both)")
+    table.add_argument("--decodings", type=_names(("unconstrained", "constrained")), default=("unconstrained", "constrained"),
+                       help="decode freely and/or under the answer's regex (default: both)")
     table.add_argument("--launcher", choices=("inline", "accelerate"), default="inline", help="run each training here or under `accelerate launch`")
     table.add_argument("--accelerate-config", type=Path, metavar="FILE",
                        help="config for `accelerate launch`, e.g. rtgrasp_robot/training/configs/accelerate_fsdp.yaml (implies --launcher accelerate)")
@@ -58,6 +62,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Run ``experiment table1``."""
+    from rtgrasp_robot.dataset.build import SampleSet
     from rtgrasp_robot.training.experiment import ExperimentSettings, run_table1
 
     from rtgrasp_robot.cli.main import UsageError
@@ -68,6 +73,7 @@ def handle(args: argparse.Namespace) -> int:
     settings = ExperimentSettings(
         data=str(args.data), base=str(args.base), out=str(args.out), strategies=args.strategies, variants=args.variants,
         splits=args.splits, folds=args.folds, train=train | {"validate_every": 0, "save_steps": 10_000}, eval_limit=args.eval_limit,
+        sample_sets=tuple(SampleSet(name) for name in args.sets), decodings=args.decodings,
         launcher="accelerate" if args.accelerate_config else args.launcher, accelerate_config=str(args.accelerate_config) if args.accelerate_config else None,
     )
     print(run_table1(settings, progress=sys.stderr.isatty()))

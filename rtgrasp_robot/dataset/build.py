@@ -3,12 +3,16 @@
 Output folder::
 
     images/<image>_<k>.png                       400x400 augmented crops
-    depth/<image>_<k>.png                        with --depth: the point cloud's depth, moved alike (16-bit)
+    images/<image>_original.png                  the un-augmented centre 400x400 crop of each image
+    depth/<image>_<k|original>.png               with --depth: the point cloud's depth, moved alike (16-bit)
     samples.jsonl                                one line per sample: its rectangles, target, the
                                                  answers of every variant
+    originals.jsonl                              the same for the centre crops
     <variant>/<image-wise|object-wise>/fold<K>.json
                                                  the samples of fold K in LLaVA's conversation format,
                                                  each with every ground-truth rectangle kept alongside
+    <variant>/<image-wise|object-wise>/fold<K>-original.json
+                                                 the centre crops of fold K's images, alike
     build.json                                   settings, counts and the dataset's hash
 
 Samples are deterministic for a seed: each one draws from its own generator, seeded by the build
@@ -17,6 +21,8 @@ seed, the image and the sample index, so the result does not depend on the numbe
 
 from __future__ import annotations
 
+import contextlib
+import enum
 import hashlib
 import json
 import math
@@ -31,7 +37,7 @@ import cv2
 import numpy as np
 
 from rtgrasp_robot.answer import Pose, instruction
-from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, augment
+from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, affine, augment, transform_rects
 from rtgrasp_robot.dataset.cornell import CornellImage, load_cornell, read_depth
 from rtgrasp_robot.dataset.objects import ObjectEntry, read_object_map
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS, fold_of_images
@@ -58,8 +64,47 @@ def _sample_seed(seed: int, image_id: str, k: int) -> int:
     return int.from_bytes(hashlib.sha256(f"{seed}/{image_id}/{k}".encode()).digest()[:8], "little")
 
 
-def _build_image(task: tuple[CornellImage, ObjectEntry, ReasoningTemplates, BuildSettings, str]) -> list[dict[str, Any]]:
-    image, entry, templates, settings, out = task
+class SampleSet(str, enum.Enum):
+    """Which crops of the source images a fold file holds."""
+
+    AUGMENTED = "augmented"
+    """Rotated, zoomed and randomly cropped samples, ``--samples-per-image`` per image."""
+    ORIGINAL = "original"
+    """One un-augmented centre crop per image (the usual Cornell protocol)."""
+
+
+def centre_crop_map(source_size: tuple[int, int]) -> np.ndarray:
+    """The 2x3 map of the un-augmented centre 400x400 crop of a ``(width, height)`` image."""
+    return affine(0.0, 1.0, (0.0, 0.0), source_size)
+
+
+_Task = tuple[CornellImage, ObjectEntry, ReasoningTemplates, BuildSettings, str]
+
+
+def _write_sample(task: _Task, sample_id: str, crop: np.ndarray, m: np.ndarray, rects: list, depth: np.ndarray | None, rng: random.Random) -> dict[str, Any]:
+    """Write one sample's crop (and depth) and return its record."""
+    image, entry, templates, _settings, out = task
+    name = f"images/{sample_id}.png"
+    cv2.imwrite(str(Path(out) / name), crop)
+    if depth is not None:
+        moved = cv2.warpAffine(depth, m, (CROP_PX, CROP_PX), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        cv2.imwrite(str(Path(out) / f"depth/{sample_id}.png"), np.clip(np.round(moved), 0, 65535).astype(np.uint16))
+    target = rng.choice(rects)
+    pose = Pose(target.x / CROP_PX, target.y / CROP_PX, target.theta_rad)
+    text = instruction(rng)
+    template = templates.draw(entry.category, rng)
+    answers = {variant: build_answer(variant, pose, template) for variant in ALL_VARIANTS}
+    return {
+        "id": sample_id, "image": name, "source_image": image.image_id, "object": entry.object_id,
+        "category": entry.category, "instruction": text, "target": target.as_list(),
+        "rectangles": [r.as_list() for r in rects], "answers": answers,
+    }
+
+
+def _build_image(task: _Task) -> tuple[list[dict[str, Any]], dict[str, Any] | None]:
+    """The augmented samples of one image, and its un-augmented centre crop (``None`` where no
+    rectangle lies inside it)."""
+    image, _entry, _templates, settings, _out = task
     source = cv2.imread(str(image.rgb_path), cv2.IMREAD_COLOR)
     if source is None:
         raise ConfigError(str(image.rgb_path), "", "cannot be read as an image")
@@ -72,28 +117,20 @@ def _build_image(task: tuple[CornellImage, ObjectEntry, ReasoningTemplates, Buil
     for k in range(settings.samples_per_image):
         rng = random.Random(_sample_seed(settings.seed, image.image_id, k))
         for _ in range(MAX_TRIES):
-            crop, rects, _m = augment(source, list(image.positives), rng, settings.augment)
+            crop, rects, m = augment(source, list(image.positives), rng, settings.augment)
             if rects:
                 break
         else:
             continue
-        sample_id = f"{image.image_id}_{k:03d}"
-        name = f"images/{sample_id}.png"
-        cv2.imwrite(str(Path(out) / name), crop)
-        if depth is not None:
-            moved = cv2.warpAffine(depth, _m, (CROP_PX, CROP_PX), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-            cv2.imwrite(str(Path(out) / f"depth/{sample_id}.png"), np.clip(np.round(moved), 0, 65535).astype(np.uint16))
-        target = rng.choice(rects)
-        pose = Pose(target.x / CROP_PX, target.y / CROP_PX, target.theta_rad)
-        text = instruction(rng)
-        template = templates.draw(entry.category, rng)
-        answers = {variant: build_answer(variant, pose, template) for variant in ALL_VARIANTS}
-        records.append({
-            "id": sample_id, "image": name, "source_image": image.image_id, "object": entry.object_id,
-            "category": entry.category, "instruction": text, "target": target.as_list(),
-            "rectangles": [r.as_list() for r in rects], "answers": answers,
-        })
-    return records
+        records.append(_write_sample(task, f"{image.image_id}_{k:03d}", crop, m, rects, depth, rng))
+    m = centre_crop_map((source.shape[1], source.shape[0]))
+    rects = transform_rects(list(image.positives), m)
+    original = None
+    if rects:
+        crop = cv2.warpAffine(source, m, (CROP_PX, CROP_PX), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        rng = random.Random(_sample_seed(settings.seed, image.image_id, -1))
+        original = _write_sample(task, f"{image.image_id}_{SampleSet.ORIGINAL.value}", crop, m, rects, depth, rng)
+    return records, original
 
 
 def llava_entry(record: dict[str, Any], variant: str) -> dict[str, Any]:
@@ -106,6 +143,7 @@ def llava_entry(record: dict[str, Any], variant: str) -> dict[str, Any]:
             {"from": "gpt", "value": record["answers"][variant]},
         ],
         "rectangles": record["rectangles"],
+        "source_image": record["source_image"],
         "object": record["object"],
         "category": record["category"],
     }
@@ -152,32 +190,31 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
 
     tasks = [(image, mapping[image.image_id], templates, settings, str(out)) for image in images]
     records: list[dict[str, Any]] = []
+    originals: list[dict[str, Any]] = []
     bar = tqdm(total=len(tasks), unit="image", desc="building", disable=not progress)
-    if settings.workers > 1:
-        with Pool(settings.workers) as pool:
-            for batch in pool.imap(_build_image, tasks, chunksize=1):
-                records.extend(batch)
-                bar.update(1)
-    else:
-        for task in tasks:
-            records.extend(_build_image(task))
+    with Pool(settings.workers) if settings.workers > 1 else contextlib.nullcontext() as pool:
+        for batch, original in (pool.imap(_build_image, tasks, chunksize=1) if pool else map(_build_image, tasks)):
+            records.extend(batch)
+            originals.extend([original] if original else [])
             bar.update(1)
     bar.close()
 
     digest = hashlib.sha256()
-    with open(out / "samples.jsonl", "w", encoding="utf-8") as handle:
-        for record in records:
-            line = json.dumps(record, sort_keys=True)
-            digest.update(line.encode())
-            handle.write(line + "\n")
+    for name, sample_set in (("samples.jsonl", records), ("originals.jsonl", originals)):
+        with open(out / name, "w", encoding="utf-8") as handle:
+            for record in sample_set:
+                line = json.dumps(record, sort_keys=True)
+                digest.update(line.encode())
+                handle.write(line + "\n")
     folds = fold_of_images([i.image_id for i in images], {i.image_id: mapping[i.image_id].object_id for i in images}, settings.seed)
     for variant in settings.variants:
         for split in SPLITS:
             folder = out / variant / split
             folder.mkdir(parents=True, exist_ok=True)
             for k in range(FOLDS):
-                entries = [llava_entry(r, variant) for r in records if folds[split][r["source_image"]] == k]
-                (folder / f"fold{k}.json").write_text(json.dumps(entries, indent=1))
+                for sample_set, chosen in ((SampleSet.AUGMENTED, records), (SampleSet.ORIGINAL, originals)):
+                    entries = [llava_entry(r, variant) for r in chosen if folds[split][r["source_image"]] == k]
+                    (folder / fold_file_name(k, sample_set)).write_text(json.dumps(entries, indent=1))
     summary = {
         "format": "rtgrasp-dataset/1",
         "cornell_dir": str(Path(cornell_dir).resolve()),
@@ -185,6 +222,8 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
         "settings": {**asdict(settings), "augment": {**asdict(settings.augment), "max_rotation_deg": math.degrees(settings.augment.max_rotation_rad)}},
         "images": len(images),
         "samples": len(records),
+        "originals": len(originals),
+        "originals_without_rectangles": len(images) - len(originals),
         "sha256": digest.hexdigest(),
         "folds": {split: {image: fold for image, fold in sorted(folds[split].items())} for split in SPLITS},
         "cornell": {"positives": report.positives, "negatives": report.negatives, "skipped_nan": report.skipped_nan},
@@ -193,13 +232,20 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
     return summary
 
 
-def load_fold(data_dir: Path, split: str, fold: int, variant: str = "rt") -> list[dict[str, Any]]:
-    """The samples of one fold (the test set of fold ``fold``).
+def fold_file_name(fold: int, sample_set: SampleSet = SampleSet.AUGMENTED) -> str:
+    """``fold<K>.json`` for the augmented samples, ``fold<K>-original.json`` for the originals."""
+    return f"fold{fold}.json" if sample_set is SampleSet.AUGMENTED else f"fold{fold}-{sample_set.value}.json"
+
+
+def load_fold(data_dir: Path, split: str, fold: int, variant: str = "rt", sample_set: SampleSet = SampleSet.AUGMENTED) -> list[dict[str, Any]]:
+    """The samples of one fold (the test set of fold ``fold``), augmented or original.
 
     Raises:
         ConfigError: The dataset folder or the fold file is missing.
     """
-    path = Path(data_dir) / variant / split / f"fold{fold}.json"
+    path = Path(data_dir) / variant / split / fold_file_name(fold, sample_set)
+    if not path.is_file() and sample_set is SampleSet.ORIGINAL and (Path(data_dir) / variant / split / fold_file_name(fold)).is_file():
+        raise ConfigError(str(path), "", "this dataset has no original-image set (it was built before they were written); rebuild it")
     if not path.is_file() and (Path(data_dir) / "build.json").is_file() and not (Path(data_dir) / variant).is_dir():
         raise ConfigError(str(data_dir), "", f"the dataset has no {variant} variant; build it with `dataset build ... --variants` naming it")
     if not path.is_file():

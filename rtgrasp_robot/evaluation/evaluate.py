@@ -1,4 +1,10 @@
-"""Running a predictor over a fold's test samples and scoring it with the rectangle metric."""
+"""Running a predictor over a fold's test samples and scoring it with the rectangle metric.
+
+A fold is scored on its original images (one un-augmented centre crop per Cornell image) and on
+its augmented crops, and a model predictor under both decodings: constrained (the answer's
+regex enforced) and unconstrained (free generation; an answer without a valid pose counts as
+wrong, and the rate of those is reported).
+"""
 
 from __future__ import annotations
 
@@ -14,10 +20,17 @@ import numpy as np
 from rtgrasp_robot.cameras.camera import CropView
 from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.dataset.augment import CROP_PX
-from rtgrasp_robot.dataset.build import load_fold
-from rtgrasp_robot.errors import ConfigError, PredictionError
+from rtgrasp_robot.dataset.build import SampleSet, load_fold
+from rtgrasp_robot.errors import AnswerParseError, ConfigError, PredictionError
 from rtgrasp_robot.evaluation.metric import grasp_correct
 from rtgrasp_robot.predictors.predictor import GraspPredictor, Observation
+
+DECODINGS = ("constrained", "unconstrained")
+AS_CONFIGURED = "as configured"
+"""The decoding of a predictor that offers no choice."""
+PAPER_FIGURE = (SampleSet.AUGMENTED, "unconstrained")
+"""The figure that matches the paper's Table I: it partitions its augmented samples into folds,
+and LLaVA's generation is unconstrained."""
 
 # The dataset has no camera; predictors that read only the image ignore these intrinsics.
 NOMINAL_INTRINSICS = Intrinsics(width_px=CROP_PX, height_px=CROP_PX, fx_px=600.0, fy_px=600.0, cx_px=CROP_PX / 2, cy_px=CROP_PX / 2)
@@ -33,6 +46,9 @@ class FoldResult:
         correct: Correct predictions.
         total: Samples evaluated.
         predictions_path: The predictions file.
+        sample_set: The original images or the augmented crops.
+        decoding: ``constrained``, ``unconstrained``, or ``as configured``.
+        unparseable: Answers without a valid pose (counted as wrong).
     """
 
     split: str
@@ -40,11 +56,23 @@ class FoldResult:
     correct: int
     total: int
     predictions_path: Path
+    sample_set: SampleSet = SampleSet.AUGMENTED
+    decoding: str = AS_CONFIGURED
+    unparseable: int = 0
 
     @property
     def accuracy(self) -> float:
         """Fraction correct."""
         return self.correct / self.total if self.total else 0.0
+
+
+def decodings(predictor: GraspPredictor, names: tuple[str, ...] = DECODINGS) -> dict[str, GraspPredictor]:
+    """The predictor under each of the decodings ``names``, for a predictor that offers them
+    (``with_decoding(constrained=...)``, sharing its weights); otherwise itself, as configured."""
+    with_decoding = getattr(predictor, "with_decoding", None)
+    if with_decoding is None:
+        return {AS_CONFIGURED: predictor}
+    return {name: with_decoding(constrained=name == "constrained") for name in names}
 
 
 def score_sample(predictor: GraspPredictor, sample: dict[str, Any], data_dir: Path) -> dict[str, Any]:
@@ -71,9 +99,32 @@ def score_sample(predictor: GraspPredictor, sample: dict[str, Any], data_dir: Pa
 
 
 def evaluate_fold(
-    predictor: GraspPredictor, data_dir: Path, split: str, fold: int, predictions_path: Path, *, limit: int | None = None, progress: bool = True
+    predictor: GraspPredictor,
+    data_dir: Path,
+    split: str,
+    fold: int,
+    predictions_path: Path,
+    *,
+    limit: int | None = None,
+    progress: bool = True,
+    variant: str = "rt",
+    sample_set: SampleSet = SampleSet.AUGMENTED,
+    decoding: str = AS_CONFIGURED,
 ) -> FoldResult:
     """Predict every test sample of a fold and score it; write one JSON line per prediction.
+
+    Args:
+        predictor: The predictor, decoding as ``decoding`` says (see :func:`decodings`).
+        data_dir: The built dataset.
+        split: ``image-wise`` or ``object-wise``.
+        fold: The fold to test.
+        predictions_path: The predictions file to write.
+        limit: Only the first ``limit`` samples.
+        progress: Show a progress bar.
+        variant: Which variant's fold files to read (images, instructions and rectangles are
+            the same in every variant).
+        sample_set: The original images or the augmented crops.
+        decoding: The name of the predictor's decoding, for the result.
 
     Raises:
         ConfigError: The fold is missing, or the predictor needs depth (the dataset has none).
@@ -82,15 +133,16 @@ def evaluate_fold(
 
     if getattr(predictor, "needs_depth", False):
         raise ConfigError("<eval>", "--predictor", f"the {predictor.name} predictor needs depth and a calibrated camera; evaluate a model predictor")
-    samples = load_fold(data_dir, split, fold)[:limit]
+    samples = load_fold(data_dir, split, fold, variant, sample_set)[:limit]
     predictions_path.parent.mkdir(parents=True, exist_ok=True)
-    correct = 0
+    correct = unparseable = 0
     with open(predictions_path, "w", encoding="utf-8") as out:
-        for sample in tqdm(samples, unit="sample", desc=f"{split} fold {fold}", disable=not progress):
+        for sample in tqdm(samples, unit="sample", desc=f"{split} fold {fold} {sample_set.value} {decoding}", disable=not progress):
             row = score_sample(predictor, sample, data_dir)
             correct += bool(row["correct"])
+            unparseable += row.get("error") == AnswerParseError.code
             out.write(json.dumps(row) + "\n")
-    return FoldResult(split, fold, correct, len(samples), predictions_path)
+    return FoldResult(split, fold, correct, len(samples), predictions_path, sample_set, decoding, unparseable)
 
 
 def evaluate_entries(predictor: GraspPredictor, entries: list[dict[str, Any]], data_dir: Path) -> tuple[int, int]:
@@ -98,18 +150,41 @@ def evaluate_entries(predictor: GraspPredictor, entries: list[dict[str, Any]], d
     return sum(bool(score_sample(predictor, e, data_dir)["correct"]) for e in entries), len(entries)
 
 
+def score_entries(predictor: GraspPredictor, entries: list[dict[str, Any]], data_dir: Path) -> dict[str, Any]:
+    """``correct``, ``total``, ``unparseable`` and ``accuracy`` over dataset entries (no file written)."""
+    rows = [score_sample(predictor, e, data_dir) for e in entries]
+    correct = sum(bool(r["correct"]) for r in rows)
+    unparseable = sum(r.get("error") == AnswerParseError.code for r in rows)
+    return {"correct": correct, "total": len(rows), "unparseable": unparseable, "accuracy": correct / len(rows) if rows else 0.0}
+
+
+def figure_name(sample_set: SampleSet, decoding: str) -> str:
+    """How a figure is named in tables and files, e.g. ``original, unconstrained``."""
+    return f"{sample_set.value}, {decoding}"
+
+
 def table(method: str, results: list[FoldResult]) -> str:
-    """Per-fold accuracies and mean +- std in the layout of the paper's Table I."""
-    by_split: dict[str, list[float]] = {}
-    for r in results:
-        by_split.setdefault(r.split, []).append(100 * r.accuracy)
-    columns = [s for s in ("image-wise", "object-wise") if s in by_split]
-    header = f"{'Method':<20}" + "".join(f"{('Image-Wise (IW)' if c == 'image-wise' else 'Object-Wise (OW)'):>22}" for c in columns)
-    cells = []
-    for c in columns:
-        values = by_split[c]
-        std = statistics.stdev(values) if len(values) > 1 else 0.0
-        cells.append(f"{statistics.mean(values):>14.2f} ± {std:5.2f}" if len(values) > 1 else f"{values[0]:>22.2f}")
-    lines = [header, f"{method:<20}" + "".join(f"{cell:>22}" for cell in cells), ""]
-    lines += [f"  {r.split} fold {r.fold}: {100 * r.accuracy:.2f}% ({r.correct}/{r.total})" for r in results]
+    """Per-fold accuracies and mean +- std in the layout of the paper's Table I, one row per
+    sample set and decoding, with the share of unparseable answers."""
+    columns = [s for s in ("image-wise", "object-wise") if any(r.split == s for r in results)]
+    rows = list(dict.fromkeys((r.sample_set, r.decoding) for r in results))
+    name_width = max(len(f"{method} ({figure_name(*row)})") for row in rows) + 2
+    header = f"{'Method':<{name_width}}" + "".join(f"{('Image-Wise (IW)' if c == 'image-wise' else 'Object-Wise (OW)'):>22}" for c in columns)
+    lines = [header + f"{'unparseable':>14}"]
+    for row in rows:
+        chosen = [r for r in results if (r.sample_set, r.decoding) == row]
+        cells = []
+        for c in columns:
+            values = [100 * r.accuracy for r in chosen if r.split == c]
+            std = statistics.stdev(values) if len(values) > 1 else 0.0
+            cells.append("" if not values else f"{statistics.mean(values):>14.2f} ± {std:5.2f}" if len(values) > 1 else f"{values[0]:>22.2f}")
+        total = sum(r.total for r in chosen)
+        rate = f"{100 * sum(r.unparseable for r in chosen) / total:.1f}%" if total else "n/a"
+        lines.append(f"{f'{method} ({figure_name(*row)})':<{name_width}}" + "".join(f"{cell:>22}" for cell in cells) + f"{rate:>14}")
+    lines.append("")
+    lines += [
+        f"  {r.split} fold {r.fold} {figure_name(r.sample_set, r.decoding)}: {100 * r.accuracy:.2f}% ({r.correct}/{r.total}"
+        + (f", {r.unparseable} unparseable)" if r.unparseable else ")")
+        for r in results
+    ]
     return "\n".join(lines)

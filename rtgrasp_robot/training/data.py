@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import random
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +22,31 @@ def training_entries(data_dir: Path, variant: str, split: str, fold: int) -> lis
         if k != fold:
             out.extend(load_fold(data_dir, split, k, variant))
     return out
+
+
+def source_image(entry: dict[str, Any]) -> str:
+    """The Cornell image a sample was cut from (datasets built before it was recorded: its id's prefix)."""
+    return entry.get("source_image") or entry["id"].split("_")[0]
+
+
+def hold_out_images(entries: list[dict[str, Any]], count: int, seed: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Split training entries into training and validation by whole source images.
+
+    ``count`` images, drawn with ``seed``, give one sample each to the validation set, and none of
+    their samples is trained on: the validation curve then measures images the model has not
+    seen, not augmentations of training images.
+
+    Returns:
+        The training entries (in their order) and the validation entries.
+    """
+    rng = random.Random(seed)
+    images = sorted({source_image(e) for e in entries})
+    held = set(rng.sample(images, min(count, len(images) - 1))) if len(images) > 1 else set()
+    by_image: dict[str, list[dict[str, Any]]] = {}
+    for entry in entries:
+        by_image.setdefault(source_image(entry), []).append(entry)
+    validation = [rng.choice(by_image[image]) for image in sorted(held)]
+    return [e for e in entries if source_image(e) not in held], validation
 
 
 class GraspSamples:

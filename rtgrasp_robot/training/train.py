@@ -2,7 +2,7 @@
 
 The run folder gets ``checkpoint-*`` folders (``--resume`` continues from the last one, with the
 same data order), ``validation.csv`` and ``validation.png`` (rectangle-metric accuracy on a
-held-out part of the training folds, at intervals), the trained weights (``adapter/`` for LoRA,
+held-out part of the training folds, whole images the run does not train on, at intervals), the trained weights (``adapter/`` for LoRA,
 ``projector.safetensors`` for pre-training, a whole ``model/`` for ``full``), optionally ``merged/`` (a full model),
 ``answer_variant.json`` (the answer variant trained on, also in ``adapter/``, ``model/`` and ``merged/``, so that the
 predictor decodes that variant's answers), and ``run_card.json``.
@@ -13,7 +13,6 @@ from __future__ import annotations
 import csv
 import json
 import os
-import random
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -22,7 +21,7 @@ import numpy as np
 
 from rtgrasp_robot.answer import write_variant_file
 from rtgrasp_robot.errors import ConfigError
-from rtgrasp_robot.training.data import Collator, GraspSamples, training_entries
+from rtgrasp_robot.training.data import Collator, GraspSamples, hold_out_images, source_image, training_entries
 from rtgrasp_robot.training.strategies import PAPER_DEFAULTS, PROJECTOR, apply_strategy
 
 CONFIGS_DIR = Path(__file__).parent / "configs"
@@ -133,12 +132,8 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     entries = training_entries(data_dir, s.variant, s.split, s.fold)
     if not entries:
         raise ConfigError(str(data_dir), "--data", "no training samples for this split and fold")
-    rng = random.Random(s.seed)
-    order = list(range(len(entries)))
-    rng.shuffle(order)
-    n_val = min(s.validation_samples, max(1, len(entries) // 10))
-    validation = [entries[i] for i in order[:n_val]]
-    train_entries = [entries[i] for i in sorted(order[n_val:])]
+    images = len({source_image(e) for e in entries})
+    train_entries, validation = hold_out_images(entries, min(s.validation_samples, max(1, images // 10)), s.seed)
 
     for key, path in (("--fsdp", s.fsdp), ("--deepspeed", s.deepspeed)):
         if path and not Path(path).is_file():
@@ -241,6 +236,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         "dataset_sha256": json.loads((data_dir / "build.json").read_text()).get("sha256") if (data_dir / "build.json").exists() else None,
         "train_samples": len(train_entries),
         "validation_samples": len(validation),
+        "validation_images": sorted(source_image(e) for e in validation),
         "steps": trainer.state.global_step,
         "final_train_loss": result.training_loss,
         "losses": [h["loss"] for h in trainer.state.log_history if "loss" in h],

@@ -11,7 +11,7 @@ import pytest
 
 from rtgrasp_robot.answer import POSE_LABELS, answer_format, parse_bare_pose, parse_pose
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.dataset.build import BuildSettings, build_dataset, load_fold
+from rtgrasp_robot.dataset.build import BuildSettings, SampleSet, build_dataset, load_fold
 from rtgrasp_robot.dataset.cornell import load_cornell
 from rtgrasp_robot.dataset.objects import ObjectEntry, propose_objects, read_object_map, write_object_map
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
@@ -107,6 +107,25 @@ def test_the_answer_pose_is_one_of_the_samples_rectangles(built: Path) -> None:
         assert target in record["rectangles"]
         assert abs(pose.x * 400 - target[0]) < 0.25 and abs(pose.y * 400 - target[1]) < 0.25
         assert all(0 <= v <= 399 for r in record["rectangles"] for v in np.array(r)[:2])
+
+
+def test_each_image_has_its_un_augmented_centre_crop_with_its_rectangles_moved(cornell, built: Path) -> None:
+    import cv2
+
+    root, truth = cornell
+    images = {i.image_id: i for i in load_cornell(root)[0]}
+    originals = [json.loads(line) for line in (built / "originals.jsonl").read_text().splitlines()]
+    assert len(originals) == json.loads((built / "build.json").read_text())["originals"] == len(truth), "every synthetic grasp lies inside the centre crop"
+    for record in originals[:6]:
+        source = cv2.imread(str(images[record["source_image"]].rgb_path))
+        assert np.array_equal(cv2.imread(str(built / record["image"])), source[40:440, 120:520]), "640x480 -> the centre 400x400, unchanged"
+        inside = [r for r in images[record["source_image"]].positives if np.all((r.vertices() - [120, 40] >= 0) & (r.vertices() - [120, 40] <= 399))]
+        assert np.allclose(np.array(record["rectangles"])[:, :2], [[r.x - 120, r.y - 40] for r in inside], atol=1e-6)
+    for split in SPLITS:
+        for k in range(FOLDS):
+            augmented = {e["source_image"] for e in load_fold(built, split, k)}
+            original = load_fold(built, split, k, "rt", SampleSet.ORIGINAL)
+            assert {e["source_image"] for e in original} == augmented and all(e["id"].endswith("_original") for e in original)
 
 
 def test_object_wise_folds_are_disjoint_by_object(built: Path) -> None:

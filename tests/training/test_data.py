@@ -13,7 +13,7 @@ from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format
 from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.rtgrasp.constrained import regex_index, token_texts
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import pose_phase
-from rtgrasp_robot.training.data import IGNORE, Collator
+from rtgrasp_robot.training.data import IGNORE, Collator, hold_out_images, source_image
 
 INSTRUCTION = "Predict a grasp pose for the object in the image."
 REASONING = "The object is a mug. Grasp it by the handle, never the rim."
@@ -73,3 +73,14 @@ def test_a_sentencepiece_word_token_reads_with_its_space(tmp_path: Path) -> None
     word = tokenizer.convert_tokens_to_ids("▁y=")
     assert word != tokenizer.unk_token_id and tokenizer.convert_tokens_to_string(["▁y="]) == "y=", "decoded alone it loses its space"
     assert word in token_texts(tokenizer)[" y="]
+
+
+def test_validation_holds_out_whole_source_images() -> None:
+    entries = [{"id": f"{i:04d}_{k:03d}", "source_image": f"{i:04d}"} for i in range(20) for k in range(5)]
+    train, validation = hold_out_images(entries, 4, seed=3)
+    held = {source_image(e) for e in validation}
+    assert len(validation) == len(held) == 4, "one sample from each held-out image"
+    assert not held & {source_image(e) for e in train} and len(train) == 80
+    assert train == [e for e in entries if source_image(e) not in held]
+    assert hold_out_images(entries, 4, seed=3) == (train, validation)
+    assert source_image({"id": "0123_004"}) == "0123", "datasets built before source_image was recorded"

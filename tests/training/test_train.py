@@ -154,7 +154,12 @@ def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path)
     run = workspace / "split"
     assert (run / "adapter" / "adapter_config.json").is_file() and (run / "validation.png").is_file()
     assert read_variant_file(run) == read_variant_file(run / "adapter") == "rt"
-    assert [r["step"] for r in json.loads((run / "run_card.json").read_text())["validation"]] == [3, 6]
+    card = json.loads((run / "run_card.json").read_text())
+    assert [r["step"] for r in card["validation"]] == [3, 6]
+    entries = training_entries(workspace / "data", "rt", "image-wise", 0)
+    held = set(card["validation_images"])
+    assert len(held) == card["validation_samples"] == 2
+    assert card["train_samples"] == sum(e["source_image"] not in held for e in entries), "no sample of a validation image is trained on"
 
 
 @pytest.fixture(scope="module")
@@ -258,6 +263,12 @@ def test_table1_runs_every_cell_end_to_end_and_resumes(workspace: Path, capsys) 
     assert "Image-Wise (IW)" in out and "Object-Wise (OW)" in out
     results = json.loads((workspace / "table1" / "table1.json").read_text())
     assert len(results) == 2 * 3 * 2 * 5
+    figures = ["augmented, unconstrained", "augmented, constrained", "original, unconstrained", "original, constrained"]
+    assert all(list(r["figures"]) == figures and all(f["total"] == 1 for f in r["figures"].values()) for r in results.values())
+    assert out.index("augmented, unconstrained  (the figure that matches the paper's Table I)") < out.index("original, constrained")
+    assert all(r["figures"]["augmented, constrained"]["unparseable"] == 0 for r in results.values()), "constrained answers always parse"
+    for variant in ("rt", "no-reasoning-a", "no-reasoning-b"):
+        assert read_variant_file(workspace / "table1" / "lora" / variant / "image-wise" / "fold2" / "adapter") == variant
     assert (workspace / "table1" / "lora" / "rt" / "object-wise" / "fold4" / "adapter" / "adapter_config.json").is_file()
     assert (workspace / "table1" / "pretrain" / "no-reasoning-a" / "image-wise" / "fold0" / "projector.safetensors").is_file()
     start = time.perf_counter()

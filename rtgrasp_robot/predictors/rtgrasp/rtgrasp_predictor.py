@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import time
 from pathlib import Path
@@ -90,6 +91,12 @@ class RtGraspPredictor(ConversationalPredictor):
         self._indexes: dict[str, Any] = {}
         self.last_timing_s: dict[str, float] = {}
         self.last_prompt = ""
+
+    def with_decoding(self, *, constrained: bool) -> RtGraspPredictor:
+        """The same model (shared, not loaded again) and variant, decoding with or without constraints."""
+        other = RtGraspPredictor(dataclasses.replace(self.config, constrained=constrained, variant=self.variant), vlm=self.vlm)
+        other._indexes = self._indexes
+        return other
 
     def _index(self, regex: str) -> Any:
         if regex not in self._indexes:
