@@ -18,7 +18,10 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     objects = actions.add_parser("objects", help="propose an image -> object -> category map for a person to review")
     objects.add_argument("cornell", type=Path, metavar="CORNELL_DIR")
     objects.add_argument("--out", type=Path, required=True, metavar="MAP.csv")
-    objects.add_argument("--similarity", type=float, default=0.8, help="histogram correlation that keeps consecutive images together")
+    objects.add_argument("--z-file", type=Path, metavar="FILE",
+                         help="Cornell's z.txt (image id, object id, description); default: CORNELL_DIR/z.txt when it is there")
+    objects.add_argument("--similarity", type=float, default=0.8,
+                         help="without z.txt: histogram correlation that keeps consecutive images together")
     objects.set_defaults(handler=handle_objects)
 
     build = actions.add_parser("build", help="augment Cornell into the dataset: the paper's 3 variants, image- and object-wise folds")
@@ -45,14 +48,28 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 def handle_objects(args: argparse.Namespace) -> int:
     """Run ``dataset objects``."""
     from rtgrasp_robot.dataset.cornell import load_cornell
-    from rtgrasp_robot.dataset.objects import PROPOSAL_NOTE, propose_objects, write_object_map
+    from rtgrasp_robot.dataset.objects import PROPOSAL_NOTE, Z_FILE, objects_from_z, propose_objects, read_z_file, write_object_map
+    from rtgrasp_robot.dataset.templates import load_templates
 
     images, report = load_cornell(args.cornell)
-    proposal = propose_objects(images, similarity=args.similarity)
-    write_object_map(args.out, proposal, PROPOSAL_NOTE)
+    z_path = args.z_file or (args.cornell / Z_FILE if (args.cornell / Z_FILE).is_file() else None)
+    if z_path is None:
+        proposal, note, how = propose_objects(images, similarity=args.similarity), PROPOSAL_NOTE, "consecutive ids and colour similarity (no z.txt)"
+    else:
+        from_z = objects_from_z(images, read_z_file(z_path), load_templates().by_category, similarity=args.similarity)
+        proposal, note, how = from_z.entries, from_z.note(), f"{z_path}"
+    write_object_map(args.out, proposal, note)
     objects = len({e.object_id for e in proposal.values()})
     print(report.summary(objects))
-    print(f"wrote a PROPOSED map of {len(proposal)} images to {objects} objects to {args.out}; review it and fill in the categories")
+    print(f"wrote a PROPOSED map of {len(proposal)} images to {objects} objects, from {how}, to {args.out}")
+    if z_path is None:
+        print("review it and fill in the categories")
+    else:
+        for text, ids in sorted(from_z.unmapped.items()):
+            print(f"  no template key for {text!r} ({len(ids)} images): set their category by hand")
+        if from_z.missing:
+            print(f"  {len(from_z.missing)} images are not in z.txt; they were grouped by colour similarity")
+        print("review it; the comment block at its top lists what needs a hand")
     return 0
 
 

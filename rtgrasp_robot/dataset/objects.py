@@ -1,6 +1,6 @@
 """Which object, and which category, each Cornell image shows.
 
-Cornell ships no reliable map, so the object-wise split reads one from a CSV file::
+The object-wise split reads the map from a CSV file::
 
     # lines starting with '#' are comments
     image_id,object_id,category
@@ -9,15 +9,20 @@ Cornell ships no reliable map, so the object-wise split reads one from a CSV fil
     0102,1,screwdriver
 
 ``image_id`` is the four-digit Cornell id, ``object_id`` any label shared by the images of one
-physical object, ``category`` a key of the reasoning templates. :func:`propose_objects` writes a
-first guess from consecutive ids and image similarity, for a person to correct.
+physical object, ``category`` a key of the reasoning templates. :func:`objects_from_z` proposes it
+from Cornell's own ``z.txt`` (image id, object id, description, background, one line per
+rectangle): its object ids, and categories mapped from its descriptions, with the descriptions
+it could not map listed. Without ``z.txt``, :func:`propose_objects` guesses from consecutive ids
+and image similarity. Either way a person reviews the proposal.
 """
 
 from __future__ import annotations
 
 import csv
 import io
-from dataclasses import dataclass
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
@@ -27,6 +32,10 @@ from rtgrasp_robot.dataset.cornell import CornellImage
 from rtgrasp_robot.errors import ConfigError
 
 HEADER = ("image_id", "object_id", "category")
+Z_FILE = "z.txt"
+"""Cornell's map of rectangles to images, objects and descriptions, in its processed data."""
+UNKNOWN = "unknown"
+_BACKGROUND = re.compile(r"^(?:pcdb_?)?\d+(?:r?\.png)?$", re.IGNORECASE)
 PROPOSAL_NOTE = (
     "# PROPOSAL written by `rtgrasp-robot dataset objects`: images were grouped by consecutive ids and\n"
     "# colour-histogram similarity, and every category is 'unknown'. Review every line, merge or split\n"
@@ -102,6 +111,125 @@ def propose_objects(images: list[CornellImage], *, similarity: float = 0.8) -> d
         consecutive = previous_id is not None and int(image.image_id) == int(previous_id) + 1
         if not (consecutive and cv2.compareHist(previous, hist, cv2.HISTCMP_CORREL) >= similarity):
             object_index += 1
-        out[image.image_id] = ObjectEntry(f"{object_index:03d}", "unknown")
+        out[image.image_id] = ObjectEntry(f"{object_index:03d}", UNKNOWN)
         previous, previous_id = hist, image.image_id
     return out
+
+
+@dataclass(frozen=True)
+class ZProposal:
+    """What ``z.txt`` gives for a set of images.
+
+    Attributes:
+        entries: Image id to Cornell's object id and the proposed category (``unknown`` where
+            the description maps to no template key).
+        descriptions: Image id to Cornell's description.
+        unmapped: Descriptions without a template key, with their images.
+        missing: Images that ``z.txt`` does not list.
+    """
+
+    entries: dict[str, ObjectEntry]
+    descriptions: dict[str, str]
+    unmapped: dict[str, list[str]] = field(default_factory=dict)
+    missing: list[str] = field(default_factory=list)
+
+    def note(self) -> str:
+        """The comment block that opens the proposed map."""
+        lines = [
+            "# PROPOSAL written by `rtgrasp-robot dataset objects` from Cornell's z.txt: object ids are Cornell's own,",
+            "# categories were mapped from its descriptions to keys of the reasoning templates. Review every line.",
+        ]
+        if self.unmapped:
+            lines.append(f"# {len(self.unmapped)} descriptions map to no template key and are '{UNKNOWN}'; fill them in:")
+            lines += [f"#   {text!r}: images {', '.join(images)}" for text, images in sorted(self.unmapped.items())]
+        if self.missing:
+            lines.append(f"# {len(self.missing)} images are not in z.txt and were grouped by colour similarity: {', '.join(self.missing)}")
+        return "\n".join(lines) + "\n"
+
+
+def read_z_file(path: Path) -> dict[str, tuple[str, str]]:
+    """Read Cornell's ``z.txt``: image id to (object id, description).
+
+    Lines are ``image_id object_id description [background]``, one per rectangle, so an image
+    repeats; the description may hold spaces.
+
+    Raises:
+        ConfigError: Missing file, a malformed line (named by number), or an image listed with two
+            objects.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(str(path), "", "no such file; Cornell's processed data ships it as z.txt (image id, object id, description)")
+    out: dict[str, tuple[str, str]] = {}
+    for number, line in enumerate(path.read_text().splitlines(), start=1):
+        fields = line.split()
+        if not fields:
+            continue
+        if len(fields) >= 4 and _BACKGROUND.match(fields[-1]):
+            fields = fields[:-1]
+        if len(fields) < 3 or not fields[0].isdigit():
+            raise ConfigError(str(path), f"line {number}", f"expected 'image_id object_id description [background]', got {line.strip()!r}")
+        image_id, object_id, description = fields[0].zfill(4), fields[1], " ".join(fields[2:])
+        if image_id in out and out[image_id][0] != object_id:
+            raise ConfigError(str(path), f"line {number}", f"image {image_id} is listed with objects {out[image_id][0]} and {object_id}")
+        out.setdefault(image_id, (object_id, description))
+    return out
+
+
+def _words(description: str) -> list[str]:
+    return [w for w in re.split(r"[^a-z0-9]+", description.lower()) if w]
+
+
+def _singular(word: str) -> str:
+    for plural, single in (("ies", "y"), ("ives", "ife"), ("ches", "ch"), ("shes", "sh"), ("xes", "x"), ("oes", "o"), ("s", "")):
+        if word.endswith(plural) and len(word) > len(plural) + 1 and not word.endswith("ss"):
+            return word[: -len(plural)] + single
+    return word
+
+
+def propose_category(description: str, categories: Iterable[str]) -> str | None:
+    """The template key a Cornell description names, or ``None``.
+
+    Runs of consecutive words are tried longest first (``spray bottle`` before ``bottle``), as
+    written and in the singular; among single words the last one wins, the head noun of
+    descriptions like ``plastic cup``.
+    """
+    keys = set(categories)
+    words = _words(description)
+    for n in range(len(words), 0, -1):
+        for start in range(len(words) - n, -1, -1):
+            run = words[start : start + n]
+            for candidate in ("_".join(run), "_".join([*run[:-1], _singular(run[-1])])):
+                if candidate in keys:
+                    return candidate
+    return None
+
+
+def objects_from_z(images: list[CornellImage], z: dict[str, tuple[str, str]], categories: Iterable[str], *, similarity: float = 0.8) -> ZProposal:
+    """Propose the map from ``z.txt``: Cornell's object ids, categories from its descriptions.
+
+    Images ``z.txt`` does not list are grouped by :func:`propose_objects` (object ids ``x000``...).
+
+    Args:
+        images: The loaded Cornell images.
+        z: From :func:`read_z_file`.
+        categories: The template keys.
+        similarity: For the images without a line in ``z.txt``.
+    """
+    categories = list(categories)
+    entries: dict[str, ObjectEntry] = {}
+    descriptions: dict[str, str] = {}
+    unmapped: dict[str, list[str]] = {}
+    missing = [i for i in images if i.image_id not in z]
+    for image in images:
+        if image.image_id not in z:
+            continue
+        object_id, description = z[image.image_id]
+        category = propose_category(description, categories)
+        if category is None:
+            unmapped.setdefault(description, []).append(image.image_id)
+        entries[image.image_id] = ObjectEntry(object_id, category or UNKNOWN)
+        descriptions[image.image_id] = description
+    for image_id, entry in propose_objects(missing, similarity=similarity).items():
+        entries[image_id] = ObjectEntry(f"x{entry.object_id}", entry.category)
+    return ZProposal(entries, descriptions, unmapped, sorted(i.image_id for i in missing))
