@@ -11,7 +11,7 @@
 #     category:           str, household category, lowercase letters and underscores
 #                         (mug, cup, screwdriver, scissors, bottle, can, fruit, ball, box,
 #                         sponge, toy, marker, spoon, spatula, case, remote, tape, bowl, brush)
-#     instruction:        str, OPTIONAL; free-text instruction given to the model
+#     instruction:        str, OPTIONAL; a hint, given to the model with run --instruction-source object, shown for refinement
 #     mass_kg:            float, total object mass, 0 < mass_kg <= 2.0
 #     rgba:               [r, g, b, a], four floats each in [0, 1]
 #     shape:              list of 1..6 primitive parts, all in the OBJECT frame

@@ -44,6 +44,9 @@ class TinySpec:
     """``byte-level``: GPT-2-style byte-level BPE. ``llama``: BPE over SentencePiece-style words, as
     Llama's tokenizer is (a space becomes ``▁`` at the start of the next word, one is prepended
     to the text, newlines stand alone, the BOS token starts every text)."""
+    linear_projector: bool = False
+    """A v0-style linear projector, as the paper's LLaVA-7B v0 had, instead of LLaVA-1.5's MLP
+    (see :mod:`rtgrasp_robot.models.projector`)."""
     sincos_positions: bool = False
     """Start the vision tower's patch position embeddings at 2-D sine-cosine values (as MAE does)
     instead of random ones; a tower trained from scratch then knows where each patch lies."""
@@ -178,6 +181,10 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
         _sincos_positions(model.model.vision_tower.embeddings.position_embedding.weight)
     if spec.fan_in_init:
         _fan_in_init([model.model.language_model, model.model.multi_modal_projector, model.lm_head])
+    if spec.linear_projector:
+        from rtgrasp_robot.models.projector import make_linear_projector
+
+        make_linear_projector(model)
     image_processor = CLIPImageProcessorPil(
         size={"shortest_edge": spec.image_size_px}, crop_size={"height": spec.image_size_px, "width": spec.image_size_px},
     )

@@ -4,6 +4,9 @@
 - ``lora``: LoRA on every linear layer of the language model, plus the projector; the vision
   tower stays frozen.
 
+A v0-style linear projector (:mod:`rtgrasp_robot.models.projector`) trains its one linear layer;
+its second layer stays the identity.
+
 ``full`` is not one of the paper's: every parameter trains. It is for small models trained from
 scratch (``benchmarks/learnability.py``), where a frozen random language model cannot fit
 anything; do not use it on a 7B model.
@@ -12,6 +15,8 @@ anything; do not use it on a 7B model.
 from __future__ import annotations
 
 from typing import Any
+
+from rtgrasp_robot.models.projector import frozen_projector_parameters
 
 PAPER_STRATEGIES = ("pretrain", "lora")
 STRATEGIES = (*PAPER_STRATEGIES, "full")
@@ -49,6 +54,8 @@ def apply_strategy(model: Any, strategy: str, *, lora_r: int = 64, lora_alpha: i
     if strategy == "pretrain":
         for parameter in getattr(model.model, PROJECTOR).parameters():
             parameter.requires_grad = True
+        for parameter in frozen_projector_parameters(model):
+            parameter.requires_grad = False
         return model
     from peft import LoraConfig, get_peft_model
 
@@ -57,4 +64,7 @@ def apply_strategy(model: Any, strategy: str, *, lora_r: int = 64, lora_alpha: i
         target_modules=r".*language_model.*\.(" + "|".join(language_linear_modules(model)) + r")$",
         modules_to_save=[PROJECTOR],
     )
-    return get_peft_model(model, config)
+    peft_model = get_peft_model(model, config)
+    for parameter in frozen_projector_parameters(peft_model):
+        parameter.requires_grad = False
+    return peft_model

@@ -122,6 +122,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     from transformers import Trainer, TrainerCallback, TrainingArguments
 
     from rtgrasp_robot.models.loading import load_vlm
+    from rtgrasp_robot.models.projector import describe_base
 
     s = settings.resolved()
     out = Path(s.out)
@@ -141,6 +142,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     torch.manual_seed(s.seed)
     vlm = load_vlm(Path(s.base), key="--base")
     processor, model = vlm.processor, vlm.model
+    base_info = describe_base(model, processor)
     torch.set_grad_enabled(True)
     model = apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
     model.train()
@@ -233,6 +235,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         "format": "rtgrasp-run/1",
         "settings": asdict(s),
         "base_model": str(Path(s.base).resolve()),
+        "base_model_info": base_info,
         "dataset_sha256": json.loads((data_dir / "build.json").read_text()).get("sha256") if (data_dir / "build.json").exists() else None,
         "train_samples": len(train_entries),
         "validation_samples": len(validation),

@@ -211,6 +211,7 @@ def test_train_then_load_through_the_predictor_beats_the_untrained_model(workspa
     assert after >= before + total // 2, f"{after}/{total} after training vs {before}/{total} before"
     card = json.loads((workspace / "e2e" / "run_card.json").read_text())
     assert card["dataset_sha256"] and card["base_model"].endswith("tiny")
+    assert card["base_model_info"]["projector"].startswith("MLP") and "LLaVA-7B v0" in card["base_model_info"]["paper_base_model"]
     assert card["losses"][-1] < 0.5 * card["losses"][0]
 
 
