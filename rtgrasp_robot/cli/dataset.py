@@ -1,4 +1,4 @@
-"""``rtgrasp-robot dataset objects|build|templates``: the Reasoning Tuning VLM Grasp dataset."""
+"""``rtgrasp-robot dataset objects|build|templates|sim``: the Reasoning Tuning VLM Grasp dataset."""
 
 from __future__ import annotations
 
@@ -28,6 +28,18 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     build.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     build.add_argument("--depth", action="store_true", help="also write depth crops from the point-cloud files")
     build.set_defaults(handler=handle_build)
+
+    sim = actions.add_parser("sim", help="render training data in the simulated workcell, in Cornell's layout")
+    sim.add_argument("--out", type=Path, required=True, metavar="DIR")
+    sim.add_argument("--objects-per-category", type=int, default=20, metavar="N", help="objects generated per category")
+    sim.add_argument("--images-per-object", type=int, default=6, metavar="K", help="placements rendered per object")
+    sim.add_argument("--seed", type=int, default=0)
+    sim.add_argument("--categories", default="", metavar="A,B,...", help="comma-separated categories (default: all)")
+    sim.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    sim.add_argument("--depth", action="store_true", help="also write the depth as point clouds (about 7 MB per image), for `dataset build --depth`")
+    sim.add_argument("--held-out", type=Path, default=None, metavar="OBJECTS.yaml", help="objects kept out of the data by shape (default: household.yaml)")
+    sim.add_argument("--force", action="store_true", help="replace a previous `dataset sim` output in --out")
+    sim.set_defaults(handler=handle_sim)
 
     templates = actions.add_parser("templates", help="draft reasoning templates with an LLM (OpenAI-compatible) for review")
     templates.add_argument("--llm", required=True, metavar="URL", help="an OpenAI-compatible server")
@@ -72,4 +84,31 @@ def handle_templates(args: argparse.Namespace) -> int:
     categories = [c.strip() for c in args.categories.split(",") if c.strip()]
     path = draft_templates(args.llm, args.model_name, categories, args.per_category, args.out)
     print(f"wrote draft templates for {len(categories)} categories to {path}; accept or edit each one before use")
+    return 0
+
+
+def handle_sim(args: argparse.Namespace) -> int:
+    """Run ``dataset sim``."""
+    from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.dataset.sim_cornell import SimSettings, default_workers, write_sim_dataset
+    from rtgrasp_robot.dataset.sim_inputs import workcell_inputs
+    from rtgrasp_robot.dataset.sim_objects import families
+
+    for flag, value in (("--objects-per-category", args.objects_per_category), ("--images-per-object", args.images_per_object)):
+        if value < 1:
+            raise UsageError(f"{flag} must be at least 1, got {value}")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    known = families()
+    chosen = tuple(c.strip() for c in args.categories.split(",") if c.strip()) or tuple(known)
+    unknown = [c for c in chosen if c not in known]
+    if unknown:
+        raise UsageError(f"--categories: unknown {', '.join(unknown)}; known: {', '.join(known)}")
+    settings = SimSettings(families=tuple(dict.fromkeys(chosen)), objects_per_family=args.objects_per_category,
+                           images_per_object=args.images_per_object, seed=args.seed, depth=args.depth,
+                           workers=args.workers or default_workers())
+    inputs, sources = workcell_inputs(args.held_out)
+    manifest = write_sim_dataset(args.out, settings, inputs, force=args.force, progress=sys.stderr.isatty(), sources=sources)
+    print(f"wrote {manifest['images']} images of {len(manifest['objects'])} objects to {args.out} "
+          f"(objects.csv, manifest.json; objects sha256 {manifest['objects_sha256'][:12]})")
     return 0
