@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.dataset.augment import AugmentSettings
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
@@ -32,6 +36,10 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     build.add_argument("--seed", type=int, default=0)
     build.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     build.add_argument("--depth", action="store_true", help="also write depth crops from the point-cloud files")
+    build.add_argument("--max-rotation-deg", type=float, default=180.0, metavar="DEG",
+                       help="largest random rotation of a sample (default 180, as for Cornell; a fixed camera's data may want less)")
+    build.add_argument("--zoom", default="0.8,1.2", metavar="MIN,MAX", help="range of the random zoom (default 0.8,1.2)")
+    build.add_argument("--max-shift-px", type=float, default=50.0, metavar="PX", help="largest random shift of the crop window (default 50)")
     build.add_argument("--variants", default=",".join(VARIANTS), metavar="NAMES",
                        help=f"answer variants to write folds for, comma-separated, from {', '.join(ALL_VARIANTS)} (default: the paper's {', '.join(VARIANTS)})")
     build.set_defaults(handler=handle_build)
@@ -85,6 +93,26 @@ def handle_objects(args: argparse.Namespace) -> int:
     return 0
 
 
+def _augment_settings(args: argparse.Namespace) -> AugmentSettings:
+    """The augmentation ranges of ``dataset build``'s options."""
+    import math
+
+    from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.dataset.augment import AugmentSettings
+
+    try:
+        low, high = (float(v) for v in args.zoom.split(","))
+    except ValueError:
+        raise UsageError(f"--zoom takes MIN,MAX, e.g. 0.9,1.1; got {args.zoom!r}") from None
+    if not 0.0 < low <= high:
+        raise UsageError(f"--zoom needs 0 < MIN <= MAX, got {args.zoom}")
+    if not 0.0 <= args.max_rotation_deg <= 180.0:
+        raise UsageError(f"--max-rotation-deg must lie in [0, 180], got {args.max_rotation_deg}")
+    if args.max_shift_px < 0.0:
+        raise UsageError(f"--max-shift-px must be at least 0, got {args.max_shift_px}")
+    return AugmentSettings(max_rotation_rad=math.radians(args.max_rotation_deg), zoom_range=(low, high), max_shift_px=args.max_shift_px)
+
+
 def handle_build(args: argparse.Namespace) -> int:
     """Run ``dataset build``."""
     from rtgrasp_robot.cli.main import UsageError
@@ -97,7 +125,7 @@ def handle_build(args: argparse.Namespace) -> int:
     if unknown or not variants:
         raise UsageError(f"--variants: choose from {', '.join(ALL_VARIANTS)}, got {args.variants!r}")
     settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, variants=variants,
-                             **({"workers": args.workers} if args.workers else {}))
+                             augment=_augment_settings(args), **({"workers": args.workers} if args.workers else {}))
     summary = build_dataset(args.cornell, args.out, args.objects, settings, progress=sys.stderr.isatty())
     print(f"wrote {summary['samples']} samples from {summary['images']} images to {args.out} (sha256 {summary['sha256'][:12]})")
     return 0
