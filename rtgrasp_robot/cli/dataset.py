@@ -1,10 +1,16 @@
-"""``rtgrasp-robot dataset objects|build|templates``: the Reasoning Tuning VLM Grasp dataset."""
+"""``rtgrasp-robot dataset objects|build|templates|sim``: the Reasoning Tuning VLM Grasp dataset."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.dataset.augment import AugmentSettings
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
@@ -16,10 +22,13 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     objects = actions.add_parser("objects", help="propose an image -> object -> category map for a person to review")
     objects.add_argument("cornell", type=Path, metavar="CORNELL_DIR")
     objects.add_argument("--out", type=Path, required=True, metavar="MAP.csv")
-    objects.add_argument("--similarity", type=float, default=0.8, help="histogram correlation that keeps consecutive images together")
+    objects.add_argument("--z-file", type=Path, metavar="FILE",
+                         help="Cornell's z.txt (image id, object id, description); default: CORNELL_DIR/z.txt when it is there")
+    objects.add_argument("--similarity", type=float, default=0.8,
+                         help="without z.txt: histogram correlation that keeps consecutive images together")
     objects.set_defaults(handler=handle_objects)
 
-    build = actions.add_parser("build", help="augment Cornell into the dataset: 3 variants, image- and object-wise folds")
+    build = actions.add_parser("build", help="augment Cornell into the dataset: the paper's 3 variants, image- and object-wise folds")
     build.add_argument("cornell", type=Path, metavar="CORNELL_DIR")
     build.add_argument("--out", type=Path, required=True, metavar="DIR")
     build.add_argument("--objects", type=Path, required=True, metavar="MAP.csv", help="the reviewed object map")
@@ -27,7 +36,25 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     build.add_argument("--seed", type=int, default=0)
     build.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     build.add_argument("--depth", action="store_true", help="also write depth crops from the point-cloud files")
+    build.add_argument("--max-rotation-deg", type=float, default=180.0, metavar="DEG",
+                       help="largest random rotation of a sample (default 180, as for Cornell; a fixed camera's data may want less)")
+    build.add_argument("--zoom", default="0.8,1.2", metavar="MIN,MAX", help="range of the random zoom (default 0.8,1.2)")
+    build.add_argument("--max-shift-px", type=float, default=50.0, metavar="PX", help="largest random shift of the crop window (default 50)")
+    build.add_argument("--variants", default=",".join(VARIANTS), metavar="NAMES",
+                       help=f"answer variants to write folds for, comma-separated, from {', '.join(ALL_VARIANTS)} (default: the paper's {', '.join(VARIANTS)})")
     build.set_defaults(handler=handle_build)
+
+    sim = actions.add_parser("sim", help="render training data in the simulated workcell, in Cornell's layout")
+    sim.add_argument("--out", type=Path, required=True, metavar="DIR")
+    sim.add_argument("--objects-per-category", type=int, default=20, metavar="N", help="objects generated per category")
+    sim.add_argument("--images-per-object", type=int, default=6, metavar="K", help="placements rendered per object")
+    sim.add_argument("--seed", type=int, default=0)
+    sim.add_argument("--categories", default="", metavar="A,B,...", help="comma-separated categories (default: all)")
+    sim.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    sim.add_argument("--depth", action="store_true", help="also write the depth as point clouds (about 7 MB per image), for `dataset build --depth`")
+    sim.add_argument("--held-out", type=Path, default=None, metavar="OBJECTS.yaml", help="objects kept out of the data by shape (default: household.yaml)")
+    sim.add_argument("--force", action="store_true", help="replace a previous `dataset sim` output in --out")
+    sim.set_defaults(handler=handle_sim)
 
     templates = actions.add_parser("templates", help="draft reasoning templates with an LLM (OpenAI-compatible) for review")
     templates.add_argument("--llm", required=True, metavar="URL", help="an OpenAI-compatible server")
@@ -41,15 +68,49 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 def handle_objects(args: argparse.Namespace) -> int:
     """Run ``dataset objects``."""
     from rtgrasp_robot.dataset.cornell import load_cornell
-    from rtgrasp_robot.dataset.objects import PROPOSAL_NOTE, propose_objects, write_object_map
+    from rtgrasp_robot.dataset.objects import PROPOSAL_NOTE, Z_FILE, objects_from_z, propose_objects, read_z_file, write_object_map
+    from rtgrasp_robot.dataset.templates import load_templates
 
     images, report = load_cornell(args.cornell)
-    proposal = propose_objects(images, similarity=args.similarity)
-    write_object_map(args.out, proposal, PROPOSAL_NOTE)
+    z_path = args.z_file or (args.cornell / Z_FILE if (args.cornell / Z_FILE).is_file() else None)
+    if z_path is None:
+        proposal, note, how = propose_objects(images, similarity=args.similarity), PROPOSAL_NOTE, "consecutive ids and colour similarity (no z.txt)"
+    else:
+        from_z = objects_from_z(images, read_z_file(z_path), load_templates().by_category, similarity=args.similarity)
+        proposal, note, how = from_z.entries, from_z.note(), f"{z_path}"
+    write_object_map(args.out, proposal, note)
     objects = len({e.object_id for e in proposal.values()})
     print(report.summary(objects))
-    print(f"wrote a PROPOSED map of {len(proposal)} images to {objects} objects to {args.out}; review it and fill in the categories")
+    print(f"wrote a PROPOSED map of {len(proposal)} images to {objects} objects, from {how}, to {args.out}")
+    if z_path is None:
+        print("review it and fill in the categories")
+    else:
+        for text, ids in sorted(from_z.unmapped.items()):
+            print(f"  no template key for {text!r} ({len(ids)} images): set their category by hand")
+        if from_z.missing:
+            print(f"  {len(from_z.missing)} images are not in z.txt; they were grouped by colour similarity")
+        print("review it; the comment block at its top lists what needs a hand")
     return 0
+
+
+def _augment_settings(args: argparse.Namespace) -> AugmentSettings:
+    """The augmentation ranges of ``dataset build``'s options."""
+    import math
+
+    from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.dataset.augment import AugmentSettings
+
+    try:
+        low, high = (float(v) for v in args.zoom.split(","))
+    except ValueError:
+        raise UsageError(f"--zoom takes MIN,MAX, e.g. 0.9,1.1; got {args.zoom!r}") from None
+    if not 0.0 < low <= high:
+        raise UsageError(f"--zoom needs 0 < MIN <= MAX, got {args.zoom}")
+    if not 0.0 <= args.max_rotation_deg <= 180.0:
+        raise UsageError(f"--max-rotation-deg must lie in [0, 180], got {args.max_rotation_deg}")
+    if args.max_shift_px < 0.0:
+        raise UsageError(f"--max-shift-px must be at least 0, got {args.max_shift_px}")
+    return AugmentSettings(max_rotation_rad=math.radians(args.max_rotation_deg), zoom_range=(low, high), max_shift_px=args.max_shift_px)
 
 
 def handle_build(args: argparse.Namespace) -> int:
@@ -59,7 +120,12 @@ def handle_build(args: argparse.Namespace) -> int:
 
     if args.samples_per_image < 1:
         raise UsageError("--samples-per-image must be at least 1")
-    settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, **({"workers": args.workers} if args.workers else {}))
+    variants = tuple(v.strip() for v in args.variants.split(",") if v.strip())
+    unknown = [v for v in variants if v not in ALL_VARIANTS]
+    if unknown or not variants:
+        raise UsageError(f"--variants: choose from {', '.join(ALL_VARIANTS)}, got {args.variants!r}")
+    settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, variants=variants,
+                             augment=_augment_settings(args), **({"workers": args.workers} if args.workers else {}))
     summary = build_dataset(args.cornell, args.out, args.objects, settings, progress=sys.stderr.isatty())
     print(f"wrote {summary['samples']} samples from {summary['images']} images to {args.out} (sha256 {summary['sha256'][:12]})")
     return 0
@@ -72,4 +138,31 @@ def handle_templates(args: argparse.Namespace) -> int:
     categories = [c.strip() for c in args.categories.split(",") if c.strip()]
     path = draft_templates(args.llm, args.model_name, categories, args.per_category, args.out)
     print(f"wrote draft templates for {len(categories)} categories to {path}; accept or edit each one before use")
+    return 0
+
+
+def handle_sim(args: argparse.Namespace) -> int:
+    """Run ``dataset sim``."""
+    from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.dataset.sim_cornell import SimSettings, default_workers, write_sim_dataset
+    from rtgrasp_robot.dataset.sim_inputs import workcell_inputs
+    from rtgrasp_robot.dataset.sim_objects import families
+
+    for flag, value in (("--objects-per-category", args.objects_per_category), ("--images-per-object", args.images_per_object)):
+        if value < 1:
+            raise UsageError(f"{flag} must be at least 1, got {value}")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    known = families()
+    chosen = tuple(c.strip() for c in args.categories.split(",") if c.strip()) or tuple(known)
+    unknown = [c for c in chosen if c not in known]
+    if unknown:
+        raise UsageError(f"--categories: unknown {', '.join(unknown)}; known: {', '.join(known)}")
+    settings = SimSettings(families=tuple(dict.fromkeys(chosen)), objects_per_family=args.objects_per_category,
+                           images_per_object=args.images_per_object, seed=args.seed, depth=args.depth,
+                           workers=args.workers or default_workers())
+    inputs, sources = workcell_inputs(args.held_out)
+    manifest = write_sim_dataset(args.out, settings, inputs, force=args.force, progress=sys.stderr.isatty(), sources=sources)
+    print(f"wrote {manifest['images']} images of {len(manifest['objects'])} objects to {args.out} "
+          f"(objects.csv, manifest.json; objects sha256 {manifest['objects_sha256'][:12]})")
     return 0

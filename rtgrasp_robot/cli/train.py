@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rtgrasp_robot.cli import train_grconvnet
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
-from rtgrasp_robot.dataset.templates import VARIANTS
+from rtgrasp_robot.dataset.templates import ALL_VARIANTS
 from rtgrasp_robot.training.strategies import STRATEGIES
 from rtgrasp_robot.training.train import CONFIGS_DIR
 
@@ -21,7 +21,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--arch", choices=("llava", "grconvnet"), default="llava", help="llava: Reasoning Tuning of --base (default); grconvnet: the GR-ConvNet baseline, from scratch")
     parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
-    parser.add_argument("--variant", choices=VARIANTS, default="rt")
+    parser.add_argument("--variant", choices=ALL_VARIANTS, default="rt", help="the answer variant to train on (rt-located: only if the dataset was built with it)")
     parser.add_argument("--split", choices=SPLITS, default="image-wise")
     parser.add_argument("--fold", type=int, choices=range(FOLDS), default=0, metavar="K", help="the held-out fold")
     parser.add_argument("--base", type=Path, metavar="MODEL_DIR", help="the LLaVA model to tune (required with --arch llava)")

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import random
 from pathlib import Path
 from typing import Any
 
 import cv2
 
+from rtgrasp_robot.answer import answer_separator
 from rtgrasp_robot.dataset.build import load_fold
 from rtgrasp_robot.dataset.splits import FOLDS
 
@@ -20,6 +22,31 @@ def training_entries(data_dir: Path, variant: str, split: str, fold: int) -> lis
         if k != fold:
             out.extend(load_fold(data_dir, split, k, variant))
     return out
+
+
+def source_image(entry: dict[str, Any]) -> str:
+    """The Cornell image a sample was cut from (datasets built before it was recorded: its id's prefix)."""
+    return entry.get("source_image") or entry["id"].split("_")[0]
+
+
+def hold_out_images(entries: list[dict[str, Any]], count: int, seed: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Split training entries into training and validation by whole source images.
+
+    ``count`` images, drawn with ``seed``, give one sample each to the validation set, and none of
+    their samples is trained on: the validation curve then measures images the model has not
+    seen, not augmentations of training images.
+
+    Returns:
+        The training entries (in their order) and the validation entries.
+    """
+    rng = random.Random(seed)
+    images = sorted({source_image(e) for e in entries})
+    held = set(rng.sample(images, min(count, len(images) - 1))) if len(images) > 1 else set()
+    by_image: dict[str, list[dict[str, Any]]] = {}
+    for entry in entries:
+        by_image.setdefault(source_image(entry), []).append(entry)
+    validation = [rng.choice(by_image[image]) for image in sorted(held)]
+    return [e for e in entries if source_image(e) not in held], validation
 
 
 class GraspSamples:
@@ -51,6 +78,12 @@ class Collator:
     """Tokenises a batch: ``USER: <image>\\n{instruction} ASSISTANT: {answer}</s>``, with labels
     only on the answer and its end token; the prompt, the image tokens and padding are masked.
 
+    The text is the generation prompt exactly as the predictor builds it, the separator of
+    :func:`~rtgrasp_robot.answer.answer_separator`, the answer and the end token. The labels
+    start where generation starts: at the first token after the prompt's own tokens, which
+    must be a prefix of the whole text's tokens (a tokenizer that merged the prompt's end with
+    the answer's start would teach tokens that inference never continues from).
+
     Args:
         processor: The model's processor (chat template, image processor, tokenizer).
     """
@@ -64,15 +97,22 @@ class Collator:
         user = {"role": "user", "content": [{"type": "image"}, {"type": "text", "text": instruction}]}
         return self.processor.apply_chat_template([user], add_generation_prompt=True)
 
+    def text(self, prompt: str, answer: str) -> str:
+        """The training text of one sample."""
+        return prompt + answer_separator(prompt) + answer + self.tokenizer.eos_token
+
     def __call__(self, batch: list[dict[str, Any]]) -> dict[str, Any]:
         prompts = [self.prompt(b["instruction"]) for b in batch]
-        texts = [p + " " + b["answer"] + self.tokenizer.eos_token for p, b in zip(prompts, batch)]
+        texts = [self.text(p, b["answer"]) for p, b in zip(prompts, batch)]
         images = [b["image"] for b in batch]
         self.tokenizer.padding_side = "right"
         full = self.processor(images=images, text=texts, return_tensors="pt", padding=True)
         labels = full["input_ids"].clone()
         for i, prompt in enumerate(prompts):
-            prompt_len = len(self.processor(images=images[i], text=prompt, return_tensors="pt")["input_ids"][0])
-            labels[i, :prompt_len] = IGNORE
+            prompt_ids = self.processor(images=images[i], text=prompt, return_tensors="pt")["input_ids"][0]
+            if not bool((full["input_ids"][i, : len(prompt_ids)] == prompt_ids).all()):
+                raise ValueError(f"the tokenizer merges the prompt's end with the answer's start in {texts[i][-80:]!r}; "
+                                 "training and generation would see different tokens")
+            labels[i, : len(prompt_ids)] = IGNORE
         labels[full["attention_mask"] == 0] = IGNORE
         return dict(full) | {"labels": labels}

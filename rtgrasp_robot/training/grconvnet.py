@@ -2,7 +2,7 @@
 
 It reads the same dataset as the RT-Grasp path (``dataset build --depth``: each sample's 400x400
 crop, its depth and its positive rectangles) and the same folds: training on fold K uses the
-other four, less a held-out validation part. The loss is the reference's: smooth L1 on each of
+other four, less whole source images held out for validation, as the RT-Grasp path holds them. The loss is the reference's: smooth L1 on each of
 the four maps (quality, cos 2θ, sin 2θ, width), summed; the optimiser is Adam.
 
 The run folder holds ``grconvnet.safetensors`` (the weights, with the architecture in its
@@ -15,7 +15,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import random
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -27,7 +26,8 @@ import numpy as np
 from rtgrasp_robot.dataset.build import load_depth_m
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.predictors.grconvnet.maps import network_input, target_maps
-from rtgrasp_robot.training.data import training_entries
+from rtgrasp_robot.dataset.templates import ALL_VARIANTS
+from rtgrasp_robot.training.data import hold_out_images, source_image, training_entries
 
 RUN_FORMAT = "rtgrasp-run/1"
 
@@ -106,12 +106,9 @@ def validation_accuracy(network: Any, entries: list[dict[str, Any]], data_dir: P
     return correct / total if total else 0.0
 
 
-def _split_validation(entries: list[dict[str, Any]], samples: int, seed: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """``(train, validation)``: a seeded draw of at most a tenth of the entries is held out."""
-    order = list(range(len(entries)))
-    random.Random(seed).shuffle(order)
-    n_val = min(samples, max(1, len(entries) // 10))
-    return [entries[i] for i in sorted(order[n_val:])], [entries[i] for i in order[:n_val]]
+def rectangle_variant(data_dir: Path) -> str:
+    """A variant whose fold files the dataset has: images and rectangles are the same in every one."""
+    return next((v for v in ALL_VARIANTS if (Path(data_dir) / v).is_dir()), ALL_VARIANTS[0])
 
 
 def _write_curve(curve: list[tuple[int, float]], out: Path) -> None:
@@ -145,10 +142,11 @@ def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> di
     if (out / WEIGHTS_FILE).exists() or (out / "run_card.json").exists():
         raise ConfigError(str(out), "--out", "this run folder already holds a trained run; choose a new folder")
     data_dir = Path(s.data)
-    entries = training_entries(data_dir, "rt", s.split, s.fold)
+    entries = training_entries(data_dir, rectangle_variant(data_dir), s.split, s.fold)
     if not entries:
         raise ConfigError(str(data_dir), "--data", "no training samples for this split and fold")
-    train_entries, validation = _split_validation(entries, s.validation_samples, s.seed)
+    images = len({source_image(e) for e in entries})
+    train_entries, validation = hold_out_images(entries, min(s.validation_samples, max(1, images // 10)), s.seed)
     try:
         architecture = Architecture(input_px=s.input_px, channels=s.channels)
     except ValueError as err:
@@ -205,6 +203,7 @@ def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> di
         "dataset_sha256": json.loads(build.read_text()).get("sha256") if build.exists() else None,
         "train_samples": len(train_entries),
         "validation_samples": len(validation),
+        "validation_images": sorted(source_image(e) for e in validation),
         "steps": total,
         "train_s": round(train_s - validation_s, 3),
         "validation_s": round(validation_s, 3),

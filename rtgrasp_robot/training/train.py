@@ -2,9 +2,10 @@
 
 The run folder gets ``checkpoint-*`` folders (``--resume`` continues from the last one, with the
 same data order), ``validation.csv`` and ``validation.png`` (rectangle-metric accuracy on a
-held-out part of the training folds, at intervals), the trained weights (``adapter/`` for LoRA,
-``projector.safetensors`` for pre-training, a whole ``model/`` for ``full``), optionally ``merged/`` (a full model), and
-``run_card.json``.
+held-out part of the training folds, whole images the run does not train on, at intervals), the trained weights (``adapter/`` for LoRA,
+``projector.safetensors`` for pre-training, a whole ``model/`` for ``full``), optionally ``merged/`` (a full model),
+``answer_variant.json`` (the answer variant trained on, also in ``adapter/``, ``model/`` and ``merged/``, so that the
+predictor decodes that variant's answers), and ``run_card.json``.
 """
 
 from __future__ import annotations
@@ -12,15 +13,15 @@ from __future__ import annotations
 import csv
 import json
 import os
-import random
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from rtgrasp_robot.answer import write_variant_file
 from rtgrasp_robot.errors import ConfigError
-from rtgrasp_robot.training.data import Collator, GraspSamples, training_entries
+from rtgrasp_robot.training.data import Collator, GraspSamples, hold_out_images, source_image, training_entries
 from rtgrasp_robot.training.strategies import PAPER_DEFAULTS, PROJECTOR, apply_strategy
 
 CONFIGS_DIR = Path(__file__).parent / "configs"
@@ -88,8 +89,8 @@ def _plot_curve(rows: list[tuple[int, float]], path: Path) -> None:
     cv2.imwrite(str(path), image)
 
 
-def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any) -> float:
-    """Rectangle-metric accuracy of the model, decoded as the predictor does, on ``entries``."""
+def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any, variant: str) -> float:
+    """Rectangle-metric accuracy of the model, decoded as the predictor does for ``variant``, on ``entries``."""
     from rtgrasp_robot.evaluation.evaluate import evaluate_entries
     from rtgrasp_robot.models.loading import LoadedVLM
     from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
@@ -98,7 +99,7 @@ def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]
     was_training = model.training
     model.eval()
     vlm = LoadedVLM(processor=processor, model=model, device=device, dtype=dtype, path=Path("."), adapter=None)
-    predictor = RtGraspPredictor(RtGraspPredictorConfig(model="<in memory>", max_reasoning_tokens=96), vlm=vlm)
+    predictor = RtGraspPredictor(RtGraspPredictorConfig(model="<in memory>", max_reasoning_tokens=96, variant=variant), vlm=vlm)
     correct, total = evaluate_entries(predictor, entries, data_dir)
     if was_training:
         model.train()
@@ -121,6 +122,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     from transformers import Trainer, TrainerCallback, TrainingArguments
 
     from rtgrasp_robot.models.loading import load_vlm
+    from rtgrasp_robot.models.projector import describe_base
 
     s = settings.resolved()
     out = Path(s.out)
@@ -131,12 +133,8 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     entries = training_entries(data_dir, s.variant, s.split, s.fold)
     if not entries:
         raise ConfigError(str(data_dir), "--data", "no training samples for this split and fold")
-    rng = random.Random(s.seed)
-    order = list(range(len(entries)))
-    rng.shuffle(order)
-    n_val = min(s.validation_samples, max(1, len(entries) // 10))
-    validation = [entries[i] for i in order[:n_val]]
-    train_entries = [entries[i] for i in sorted(order[n_val:])]
+    images = len({source_image(e) for e in entries})
+    train_entries, validation = hold_out_images(entries, min(s.validation_samples, max(1, images // 10)), s.seed)
 
     for key, path in (("--fsdp", s.fsdp), ("--deepspeed", s.deepspeed)):
         if path and not Path(path).is_file():
@@ -144,6 +142,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     torch.manual_seed(s.seed)
     vlm = load_vlm(Path(s.base), key="--base")
     processor, model = vlm.processor, vlm.model
+    base_info = describe_base(model, processor)
     torch.set_grad_enabled(True)
     model = apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
     model.train()
@@ -199,7 +198,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         def _record(self, step: int) -> None:
             if int(os.environ.get("RANK", "0")) != 0:
                 return
-            accuracy = validation_accuracy(model, processor, validation, data_dir, vlm.device, vlm.dtype)
+            accuracy = validation_accuracy(model, processor, validation, data_dir, vlm.device, vlm.dtype, s.variant)
             curve[:] = [r for r in curve if r[0] != step] + [(step, accuracy)]
             with curve_path.open("w", newline="") as handle:
                 writer = csv.writer(handle)
@@ -214,11 +213,14 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     result = trainer.train(resume_from_checkpoint=bool(resume and any(out.glob("checkpoint-*"))))
     if not trainer.is_world_process_zero():
         return {}
+    write_variant_file(out, s.variant)
     if s.strategy == "lora":
         model.save_pretrained(out / "adapter")
+        write_variant_file(out / "adapter", s.variant)
     elif s.strategy == "full":
         model.save_pretrained(out / "model")
         processor.save_pretrained(out / "model")
+        write_variant_file(out / "model", s.variant)
     else:
         from safetensors.torch import save_file
 
@@ -228,13 +230,16 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         merged = model.merge_and_unload() if s.strategy == "lora" else model
         merged.save_pretrained(out / "merged")
         processor.save_pretrained(out / "merged")
+        write_variant_file(out / "merged", s.variant)
     card = {
         "format": "rtgrasp-run/1",
         "settings": asdict(s),
         "base_model": str(Path(s.base).resolve()),
+        "base_model_info": base_info,
         "dataset_sha256": json.loads((data_dir / "build.json").read_text()).get("sha256") if (data_dir / "build.json").exists() else None,
         "train_samples": len(train_entries),
         "validation_samples": len(validation),
+        "validation_images": sorted(source_image(e) for e in validation),
         "steps": trainer.state.global_step,
         "final_train_loss": result.training_loss,
         "losses": [h["loss"] for h in trainer.state.log_history if "loss" in h],

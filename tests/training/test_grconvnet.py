@@ -45,7 +45,8 @@ def test_training_writes_weights_curve_and_run_card(run: Path, data: Path) -> No
     assert card["arch"] == "grconvnet" and card["steps"] == 4 and len(card["losses"]) == 4
     assert card["architecture"] == {"input_px": 32, "channels": 4, "residual_blocks": 5}
     assert card["dataset_sha256"] == json.loads((data / "build.json").read_text())["sha256"]
-    assert card["validation_samples"] == 2 and card["train_samples"] > 10  # a tenth of the four training folds
+    assert card["validation_samples"] == len(card["validation_images"]) == 1  # a tenth of the training folds' images, one sample each
+    assert card["train_samples"] > 10
     assert [row["step"] for row in csv.DictReader((run / "validation.csv").open())] == ["2", "4"]
     assert card["final_validation_accuracy"] == card["validation"][-1]["accuracy"]
     assert load_weights(run).architecture.input_px == 32
@@ -60,9 +61,9 @@ def test_the_loss_falls_when_it_trains_longer(data: Path, tmp_path: Path) -> Non
 
 def test_eval_scores_it_and_reports_its_width(run: Path, data: Path, tmp_path: Path, capsys) -> None:
     assert main(["eval", "--data", str(data), "--split", "image-wise", "--fold", "0", "--predictor", "grconvnet",
-                 "--set", f"predictor.weights={run}", "--set", "predictor.min_quality=0", "--limit", "3", "--out", str(tmp_path)]) == 0
+                 "--set", f"predictor.weights={run}", "--set", "predictor.min_quality=0", "--sets", "augmented", "--limit", "3", "--out", str(tmp_path)]) == 0
     assert "grconvnet" in capsys.readouterr().out
-    rows = [json.loads(line) for line in (tmp_path / "grconvnet-image-wise-fold0.jsonl").read_text().splitlines()]
+    rows = [json.loads(line) for line in (tmp_path / "grconvnet-image-wise-fold0-augmented-as-configured.jsonl").read_text().splitlines()]
     assert len(rows) == 3 and all(row["width_px"] >= 0 and "GR-ConvNet" in row["text"] for row in rows)
 
 
@@ -107,6 +108,6 @@ def test_it_learns_the_synthetic_grasps(tmp_path: Path, capsys) -> None:
     assert main(["train", "--arch", "grconvnet", "--data", str(data), "--fold", "0", "--out", str(out), "--input-px", "64", "--channels", "8",
                  "--max-steps", "300", "--validate-every", "0"]) == 0
     assert main(["eval", "--data", str(data), "--split", "image-wise", "--fold", "0", "--predictor", "grconvnet",
-                 "--set", f"predictor.weights={out}", "--out", str(tmp_path / "predictions")]) == 0
-    rows = [json.loads(line) for line in (tmp_path / "predictions" / "grconvnet-image-wise-fold0.jsonl").read_text().splitlines()]
+                 "--set", f"predictor.weights={out}", "--sets", "augmented", "--out", str(tmp_path / "predictions")]) == 0
+    rows = [json.loads(line) for line in (tmp_path / "predictions" / "grconvnet-image-wise-fold0-augmented-as-configured.jsonl").read_text().splitlines()]
     assert sum(r["correct"] for r in rows) >= 0.5 * len(rows), capsys.readouterr().out
