@@ -24,9 +24,9 @@ import cv2
 import numpy as np
 
 from rtgrasp_robot.dataset.build import load_depth_m
+from rtgrasp_robot.dataset.templates import ALL_VARIANTS
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.predictors.grconvnet.maps import network_input, target_maps
-from rtgrasp_robot.dataset.templates import ALL_VARIANTS
 from rtgrasp_robot.training.data import hold_out_images, source_image, training_entries
 
 RUN_FORMAT = "rtgrasp-run/1"
@@ -50,6 +50,22 @@ class GrConvNetSettings:
     validation_samples: int = 64
     seed: int = 0
     device: str = "auto"
+
+    def check(self) -> None:
+        """Refuse counts and rates that cannot train.
+
+        Raises:
+            ConfigError: Naming the option.
+        """
+        for flag, ok, need in (
+            ("--batch-size", self.batch_size >= 1, "at least 1"),
+            ("--lr", self.learning_rate > 0, "above 0"),
+            ("--epochs", self.max_steps > 0 or self.epochs > 0, "above 0 (or give --max-steps)"),
+            ("--validate-every", self.validate_every >= 0, "0 (off) or more"),
+            ("--validation-samples", self.validation_samples >= 1, "at least 1"),
+        ):
+            if not ok:
+                raise ConfigError("<command line>", flag, f"must be {need}")
 
 
 class MapSamples:
@@ -138,6 +154,7 @@ def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> di
     from rtgrasp_robot.predictors.grconvnet.model import WEIGHTS_FILE, Architecture, GrConvNet, choose_device, parameter_count, save_weights
 
     s = settings
+    s.check()
     out = Path(s.out)
     if (out / WEIGHTS_FILE).exists() or (out / "run_card.json").exists():
         raise ConfigError(str(out), "--out", "this run folder already holds a trained run; choose a new folder")

@@ -154,3 +154,5 @@ def test_the_predictor_needs_weights_and_says_how_to_get_them(tmp_path: Path) ->
         predictor_for("")
     with pytest.raises(ModelLoadError, match=f"{tmp_path / WEIGHTS_FILE}: predictor.weights: no such weights file; train one"):
         predictor_for(tmp_path)
+    with pytest.raises(ConfigError, match="predictor.device.*use auto, cpu, cuda or cuda:N"):
+        predictor_for(tmp_path, device="gpu0")

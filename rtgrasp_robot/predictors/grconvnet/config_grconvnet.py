@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.predictors.predictor import PredictorConfig
+
+_DEVICE = re.compile(r"^(auto|cpu|cuda(:\d+)?)$")
 
 if TYPE_CHECKING:
     from rtgrasp_robot.predictors.grconvnet.grconvnet_predictor import GrConvNetPredictor
@@ -19,7 +22,10 @@ class GrConvNetPredictorConfig(PredictorConfig):
     """GR-ConvNet (Kumra et al. 2020) on the RGB-D crop, with weights from a local folder."""
 
     weights: str = setting("", help="a run folder of `train --arch grconvnet` (or its grconvnet.safetensors); required")
-    device: str = setting("auto", help="auto (CUDA when there is one), cpu or cuda[:N]")
+    device: str = setting(
+        "auto", help="auto (CUDA when there is one), cpu or cuda[:N]", pattern=lambda text: bool(_DEVICE.match(text)),
+        pattern_help="use auto, cpu, cuda or cuda:N",
+    )
     min_quality: float = setting(0.2, help="the filtered quality map must peak at least this high, else no grasp", ge=0.0, le=1.0)
 
     def make(self, context: BuildContext) -> GrConvNetPredictor:

@@ -19,7 +19,7 @@ from pathlib import Path
 import torch
 from torch import nn
 
-from rtgrasp_robot.errors import ModelLoadError
+from rtgrasp_robot.errors import ConfigError, ModelLoadError
 
 WEIGHTS_FILE = "grconvnet.safetensors"
 WEIGHTS_FORMAT = "rtgrasp-grconvnet/1"
@@ -95,10 +95,16 @@ class GrConvNet(nn.Module):
         return self.heads(self.up(self.residual(self.down(x))))
 
 
-def choose_device(name: str) -> str:
-    """``auto``: CUDA when there is a GPU, else the CPU; any other name as given."""
+def choose_device(name: str, key: str = "predictor.device") -> str:
+    """``auto``: CUDA when there is a GPU, else the CPU; ``cpu`` or ``cuda[:N]`` as given.
+
+    Raises:
+        ConfigError: CUDA asked for where there is none.
+    """
     if name == "auto":
         return "cuda" if torch.cuda.is_available() else "cpu"
+    if name.startswith("cuda") and not torch.cuda.is_available():
+        raise ConfigError("<workcell>", key, f"{name} asked for, but torch sees no CUDA device; use cpu or auto")
     return name
 
 
