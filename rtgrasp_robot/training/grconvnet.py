@@ -127,70 +127,34 @@ def rectangle_variant(data_dir: Path) -> str:
     return next((v for v in ALL_VARIANTS if (Path(data_dir) / v).is_dir()), ALL_VARIANTS[0])
 
 
-def _write_curve(curve: list[tuple[int, float]], out: Path) -> None:
-    from rtgrasp_robot.training.train import _plot_curve
+class _Validation:
+    """The validation curve: accuracy at steps, written to ``validation.csv`` and ``.png`` as it grows."""
 
-    with (out / "validation.csv").open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["step", "accuracy"])
-        writer.writerows(curve)
-    _plot_curve(curve, out / "validation.png")
+    def __init__(self, network: Any, entries: list[dict[str, Any]], data_dir: Path, out: Path) -> None:
+        self.network, self.entries, self.data_dir, self.out = network, entries, data_dir, out
+        self.curve: list[tuple[int, float]] = []
+        self.seconds = 0.0
+
+    def record(self, step: int) -> None:
+        from rtgrasp_robot.training.train import _plot_curve
+
+        started = time.perf_counter()
+        self.curve.append((step, validation_accuracy(self.network, self.entries, self.data_dir)))
+        with (self.out / "validation.csv").open("w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["step", "accuracy"])
+            writer.writerows(self.curve)
+        _plot_curve(self.curve, self.out / "validation.png")
+        self.seconds += time.perf_counter() - started
 
 
-def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> dict[str, Any]:
-    """Train GR-ConvNet; returns the run card (also written to ``run_card.json``).
-
-    Args:
-        settings: The run.
-        progress: Show a progress bar.
-
-    Raises:
-        ConfigError: A missing dataset or depth, no training samples, or a run folder that
-            already holds a trained run.
-    """
+def _fit(network: Any, loader: Any, s: GrConvNetSettings, total: int, device: str, validation: _Validation, progress: bool) -> list[float]:
+    """Adam on :func:`map_loss` for ``total`` steps, validating every ``validate_every``; the losses."""
     import torch
     from tqdm import tqdm
 
-    from rtgrasp_robot.predictors.grconvnet.model import WEIGHTS_FILE, Architecture, GrConvNet, choose_device, parameter_count, save_weights
-
-    s = settings
-    s.check()
-    out = Path(s.out)
-    if (out / WEIGHTS_FILE).exists() or (out / "run_card.json").exists():
-        raise ConfigError(str(out), "--out", "this run folder already holds a trained run; choose a new folder")
-    data_dir = Path(s.data)
-    entries = training_entries(data_dir, rectangle_variant(data_dir), s.split, s.fold)
-    if not entries:
-        raise ConfigError(str(data_dir), "--data", "no training samples for this split and fold")
-    images = len({source_image(e) for e in entries})
-    train_entries, validation = hold_out_images(entries, min(s.validation_samples, max(1, images // 10)), s.seed)
-    try:
-        architecture = Architecture(input_px=s.input_px, channels=s.channels)
-    except ValueError as err:
-        raise ConfigError("<command line>", "--input-px/--channels", str(err)) from None
-    out.mkdir(parents=True, exist_ok=True)
-    device = choose_device(s.device)
-    torch.manual_seed(s.seed)
-    network = GrConvNet(architecture).to(device).train()
     optimizer = torch.optim.Adam(network.parameters(), lr=s.learning_rate)
-    loader = torch.utils.data.DataLoader(
-        MapSamples(train_entries, data_dir, s.input_px), batch_size=s.batch_size, shuffle=True,
-        generator=torch.Generator().manual_seed(s.seed), num_workers=0,
-    )
-    total = s.max_steps if s.max_steps > 0 else max(1, math.ceil(s.epochs * len(loader)))
     losses: list[float] = []
-    curve: list[tuple[int, float]] = []
-
-    validation_s = 0.0
-
-    def record(step: int) -> None:
-        nonlocal validation_s
-        started = time.perf_counter()
-        curve.append((step, validation_accuracy(network, validation, data_dir)))
-        _write_curve(curve, out)
-        validation_s += time.perf_counter() - started
-
-    start = time.perf_counter()
     bar = tqdm(total=total, unit="step", desc="grconvnet", disable=not progress)
     while len(losses) < total:
         for image, target in loader:
@@ -202,13 +166,67 @@ def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> di
             bar.update(1)
             bar.set_postfix(loss=f"{losses[-1]:.4f}")
             if s.validate_every and len(losses) % s.validate_every == 0:
-                record(len(losses))
+                validation.record(len(losses))
             if len(losses) == total:
                 break
     bar.close()
-    if not curve or curve[-1][0] != total:
-        record(total)
-    train_s = time.perf_counter() - start
+    if not validation.curve or validation.curve[-1][0] != total:
+        validation.record(total)
+    return losses
+
+
+def _split(s: GrConvNetSettings) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The training folds' entries less the validation images, and one sample of each of those.
+
+    Raises:
+        ConfigError: No training samples.
+    """
+    data_dir = Path(s.data)
+    entries = training_entries(data_dir, rectangle_variant(data_dir), s.split, s.fold)
+    if not entries:
+        raise ConfigError(str(data_dir), "--data", "no training samples for this split and fold")
+    images = len({source_image(e) for e in entries})
+    return hold_out_images(entries, min(s.validation_samples, max(1, images // 10)), s.seed)
+
+
+def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> dict[str, Any]:
+    """Train GR-ConvNet; returns the run card (also written to ``run_card.json``).
+
+    Args:
+        settings: The run.
+        progress: Show a progress bar.
+
+    Raises:
+        ConfigError: A missing dataset or depth, no training samples, settings that cannot train,
+            or a run folder that already holds a trained run.
+    """
+    import torch
+
+    from rtgrasp_robot.predictors.grconvnet.model import WEIGHTS_FILE, Architecture, GrConvNet, choose_device, parameter_count, save_weights
+
+    s = settings
+    s.check()
+    out, data_dir = Path(s.out), Path(s.data)
+    if (out / WEIGHTS_FILE).exists() or (out / "run_card.json").exists():
+        raise ConfigError(str(out), "--out", "this run folder already holds a trained run; choose a new folder")
+    train_entries, validation_entries = _split(s)
+    try:
+        architecture = Architecture(input_px=s.input_px, channels=s.channels)
+    except ValueError as err:
+        raise ConfigError("<command line>", "--input-px/--channels", str(err)) from None
+    out.mkdir(parents=True, exist_ok=True)
+    device = choose_device(s.device)
+    torch.manual_seed(s.seed)
+    network = GrConvNet(architecture).to(device).train()
+    loader = torch.utils.data.DataLoader(
+        MapSamples(train_entries, data_dir, s.input_px), batch_size=s.batch_size, shuffle=True,
+        generator=torch.Generator().manual_seed(s.seed), num_workers=0,
+    )
+    total = s.max_steps if s.max_steps > 0 else max(1, math.ceil(s.epochs * len(loader)))
+    validation = _Validation(network, validation_entries, data_dir, out)
+    start = time.perf_counter()
+    losses = _fit(network, loader, s, total, device, validation, progress)
+    train_s = time.perf_counter() - start - validation.seconds
     save_weights(network, out / WEIGHTS_FILE)
     build = data_dir / "build.json"
     card = {
@@ -219,15 +237,15 @@ def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> di
         "parameters": parameter_count(network),
         "dataset_sha256": json.loads(build.read_text()).get("sha256") if build.exists() else None,
         "train_samples": len(train_entries),
-        "validation_samples": len(validation),
-        "validation_images": sorted(source_image(e) for e in validation),
+        "validation_samples": len(validation_entries),
+        "validation_images": sorted(source_image(e) for e in validation_entries),
         "steps": total,
-        "train_s": round(train_s - validation_s, 3),
-        "validation_s": round(validation_s, 3),
+        "train_s": round(train_s, 3),
+        "validation_s": round(validation.seconds, 3),
         "final_train_loss": losses[-1],
         "losses": losses,
-        "validation": [{"step": k, "accuracy": a} for k, a in curve],
-        "final_validation_accuracy": curve[-1][1],
+        "validation": [{"step": k, "accuracy": a} for k, a in validation.curve],
+        "final_validation_accuracy": validation.curve[-1][1],
         "device": device,
     }
     (out / "run_card.json").write_text(json.dumps(card, indent=2))
