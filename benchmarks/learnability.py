@@ -4,7 +4,7 @@ The task is :mod:`rtgrasp_robot.dataset.shapes` (sticks, balls, hammers and mugs
 rules depend on the category). The script writes it in Cornell's format, builds the Reasoning
 Tuning dataset with ``dataset build``'s code, builds one randomly initialised tiny LLaVA, then
 trains the chosen variants (``rt`` and ``no-reasoning-a`` by default) from that same model with
-the same settings and the same CPU-time budget. Every weight trains (the ``full`` strategy):
+the same settings and the same number of steps. Every weight trains (the ``full`` strategy):
 the paper's two strategies freeze a pre-trained language model, and a frozen random one cannot
 fit anything. It prints, on held-out samples, the rectangle-metric accuracy and the median
 distance of the answered grasp centre to the nearest ground-truth one, for each trained
@@ -12,7 +12,7 @@ variant, the untrained model and a baseline that always answers the image centre
 with reasoning, also how often the reasoning is one of the right category's templates.
 
     .venv/bin/python benchmarks/learnability.py                 # 15 CPU minutes per variant
-    .venv/bin/python benchmarks/learnability.py --cpu-minutes 1 --test-samples 40   # a quick look
+    .venv/bin/python benchmarks/learnability.py --steps 100 --test-samples 40   # a quick look
     # the two variants side by side, one core each:
     .venv/bin/python benchmarks/learnability.py --variants rt --keep /tmp/learn-rt &
     .venv/bin/python benchmarks/learnability.py --variants no-reasoning-a --skip-untrained --keep /tmp/learn-a
@@ -21,8 +21,10 @@ The defaults are the settings under which the model does learn: a 100 px input i
 patches, sine-cosine patch positions and a width-aware initialisation of the language model
 (``--no-sincos-positions`` and ``--no-fan-in-init`` turn them off, for comparison).
 
-The budget is CPU time of this process (all its threads), measured with ``time.process_time``;
-training stops before the next step would pass the budget, or at ``--max-steps``.
+The budget is a number of optimiser steps (``--steps``, the same for every variant), so the result
+does not depend on how fast the machine is that day; the CPU time each run took (all its threads,
+``time.process_time``) is reported beside it. (The figures in BENCHMARKS.md before 2026-12-15 were
+measured under a 15 CPU-minute budget instead.)
 """
 
 from __future__ import annotations
@@ -108,8 +110,7 @@ def held_out_accuracy(model_dir: Path, data_dir: Path, split: str, fold: int, va
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--cpu-minutes", type=float, default=15.0, help="training budget per variant [CPU min]")
-    parser.add_argument("--max-steps", type=int, default=100_000)
+    parser.add_argument("--steps", type=int, default=1800, help="optimiser steps per variant (the budget; default 1800)")
     parser.add_argument("--objects-per-category", type=int, default=48)
     parser.add_argument("--images-per-object", type=int, default=4)
     parser.add_argument("--samples-per-image", type=int, default=6)
@@ -135,30 +136,11 @@ def main() -> None:
     parser.add_argument("--keep", type=Path, help="keep the data, model and runs here instead of a temporary folder")
     args = parser.parse_args()
 
-    from transformers import TrainerCallback
-
     from rtgrasp_robot.dataset.build import BuildSettings, build_dataset, load_fold
     from rtgrasp_robot.dataset.shapes import SHAPE_CATEGORIES, write_shapes_cornell
     from rtgrasp_robot.dataset.templates import load_templates, position_sentence
     from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
     from rtgrasp_robot.training.train import TrainSettings, train
-
-    budget_s = args.cpu_minutes * 60
-
-    class CpuBudget(TrainerCallback):
-        """Stops training before the next step would take this process past the budget; records
-        the CPU time at each step's end."""
-
-        def __init__(self) -> None:
-            self.start = time.process_time()
-            self.step_times: list[float] = []
-
-        def on_step_end(self, args_, state, control, **kwargs):
-            now = time.process_time()
-            self.step_times.append(now)
-            step_cost = (now - self.start) / len(self.step_times)
-            if now - self.start + 2 * step_cost > budget_s:
-                control.should_training_stop = True
 
     with tempfile.TemporaryDirectory() as tmp:
         root = args.keep or Path(tmp)
@@ -198,16 +180,10 @@ def main() -> None:
                     max_steps=max_steps, save_steps=10**9, validate_every=0, validation_samples=16, seed=args.seed,
                 )
 
-            # The learning-rate schedule needs the number of steps: measure what a step costs first
-            # (after the first few, which are dearer), and plan a little over the budget, which
-            # then stops the run: an estimate from a short probe is easily 20% off.
-            probe = CpuBudget()
-            train(settings(f"probe-{variant}", 24), callbacks=[probe])
-            step_cpu_s = (probe.step_times[-1] - probe.step_times[4]) / (len(probe.step_times) - 5)
-            budget = CpuBudget()
+            cpu = time.process_time()
             wall = time.perf_counter()
-            card = train(settings(f"run-{variant}", min(args.max_steps, int(1.1 * budget_s / step_cpu_s))), callbacks=[budget])
-            cpu_s, wall_s = time.process_time() - budget.start, time.perf_counter() - wall
+            card = train(settings(f"run-{variant}", args.steps))
+            cpu_s, wall_s = time.process_time() - cpu, time.perf_counter() - wall
             accuracy, predictions = held_out_accuracy(root / f"run-{variant}" / "model", root / "data", args.split, args.fold, variant, args.test_samples)
             results[f"trained {variant}"] = {
                 "accuracy": accuracy, **answer_figures(predictions, test, categories), "steps": card["steps"], "samples_seen": card["steps"] * args.batch,
