@@ -137,7 +137,7 @@ def _jar(rng: np.random.Generator) -> Draft:
 def _bowl(rng: np.random.Generator) -> Draft:
     """A bowl wider than the gripper: a floor and a wall of overlapping posts, grasped at the rim."""
     outer, height = _u(rng, 0.05, 0.075), _u(rng, 0.04, 0.07)
-    t = _u(rng, 0.0045, 0.0065)
+    t = _u(rng, 0.0052, 0.007)
     ring = outer - t
     posts = int(math.ceil(2 * math.pi * ring / (WALL_POST_SPACING * t)))
     phase = _u(rng, 0.0, 2 * math.pi)
@@ -223,7 +223,8 @@ def _spoon(rng: np.random.Generator) -> Draft:
     stretch = _u(rng, 0.0, 0.012)
     x0 = -(l_handle + 2 * r_bowl + stretch) / 2
     x_bowl = x0 + l_handle + r_bowl
-    parts = (box((l_handle, w_handle, 0.006), (x0 + l_handle / 2, 0.0)),
+    t_handle = _u(rng, 0.006, 0.009)
+    parts = (box((l_handle, w_handle, t_handle), (x0 + l_handle / 2, 0.0)),
              upright(r_bowl, t_bowl, (x_bowl, 0.0)), upright(r_bowl, t_bowl, (x_bowl + stretch, 0.0)))
     positives = (along_x(x0 + 0.35 * l_handle, x0 + 0.9 * l_handle),)
     negatives = (GraspSite((x_bowl + stretch / 2, 0.0), (x_bowl + stretch / 2, 0.0), math.pi / 2, forbidden=True), across_x(x0 + l_handle / 2))
@@ -265,7 +266,7 @@ def _hammer(rng: np.random.Generator) -> Draft:
 @generator("scissors")
 def _scissors(rng: np.random.Generator) -> Draft:
     l_blade, w_blade = _u(rng, 0.07, 0.12), _u(rng, 0.008, 0.012)
-    r_ring, t_ring = _u(rng, 0.012, 0.022), _u(rng, 0.006, 0.009)
+    r_ring, t_ring = _u(rng, 0.012, 0.022), _u(rng, 0.008, 0.012)
     y_ring = r_ring + _u(rng, 0.0, 0.004)
     x_ring = -r_ring - _u(rng, 0.0, 0.01)
     parts = (box((l_blade, w_blade, 0.006), (l_blade / 2, w_blade / 2)), box((l_blade, w_blade, 0.006), (l_blade / 2, -w_blade / 2)),

@@ -24,7 +24,7 @@ import math
 import os
 import shutil
 from dataclasses import asdict, dataclass, field
-from multiprocessing import Pool
+from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -178,16 +178,18 @@ def _write_rects(path: Path, rects: list[GraspRect]) -> None:
 
 
 def write_point_cloud(path: Path, depth_m: np.ndarray, window: Window) -> None:
-    """Write measured depth as Cornell's point cloud: ``x y z rgb index``, mm, camera frame."""
+    """Write measured depth as Cornell's point cloud: ``x y z rgb index``, whole mm (the depth is
+    measured to the mm), camera frame, no colour."""
     k = window.calibration.intrinsics
     v, u = np.nonzero(depth_m > 0)
     z_mm = depth_m[v, u].astype(np.float64) * 1000.0
     x_mm, y_mm = (u - k.cx_px) / k.fx_px * z_mm, (v - k.cy_px) / k.fy_px * z_mm
+    rows = np.round(np.column_stack([x_mm, y_mm, z_mm, v * IMAGE_WIDTH_PX + u])).astype(np.int64).tolist()
     header = ["# .PCD v.7 - Point Cloud Data file format", "FIELDS x y z rgb index", "SIZE 4 4 4 4 4", "TYPE F F F F U",
               "COUNT 1 1 1 1 1", f"WIDTH {len(u)}", "HEIGHT 1", f"POINTS {len(u)}", "DATA ascii"]
     with open(path, "w", encoding="ascii") as handle:
         handle.write("\n".join(header) + "\n")
-        np.savetxt(handle, np.column_stack([x_mm, y_mm, z_mm, np.zeros(len(u)), v * IMAGE_WIDTH_PX + u]), fmt="%.1f %.1f %.0f %d %d")
+        handle.write("".join(f"{x} {y} {z} 0 {index}\n" for x, y, z, index in rows))
 
 
 def _extent_px(depth_m: np.ndarray, table_m: np.ndarray, crop_origin: tuple[int, int], crop: CropConfig) -> int:
@@ -331,7 +333,8 @@ def write_sim_dataset(out: Path, settings: SimSettings, inputs: SimInputs, *, fo
     objects: list[dict[str, Any]] = []
     bar = tqdm(total=len(tasks) * settings.images_per_object, unit="image", desc="rendering", disable=not progress)
     if settings.workers > 1:
-        with Pool(settings.workers, initializer=_start_worker, initargs=(inputs,)) as pool:
+        # spawned, not forked: a parent that has rendered holds an EGL context a fork cannot share
+        with get_context("spawn").Pool(settings.workers, initializer=_start_worker, initargs=(inputs,)) as pool:
             for entry in pool.imap(render_object, jobs, chunksize=1):
                 objects.append(entry)
                 bar.update(len(entry["images"]))

@@ -30,6 +30,7 @@ from rtgrasp_robot.sim.mjcf import part_volume_m3
 
 MAX_FOOTPRINT_M = 0.25
 """Every object fits a square of this side at any yaw, as ``household.yaml``'s do [m]."""
+MAX_FOOTPRINT_DRAWS = 100
 MIN_PART_SIZE_M = 0.005
 """Every edge, radius and height is larger than this, as ``household.yaml`` requires [m]."""
 
@@ -121,31 +122,34 @@ def make_object(family: str, name: str, rng: np.random.Generator) -> SimObject:
         name: Its unique name (lowercase letters, digits and ``_``).
         rng: The generator to draw from.
 
+    Draws that do not fit a :data:`MAX_FOOTPRINT_M` square at every yaw are drawn again.
+
     Raises:
         KeyError: Unknown family.
     """
     families()
-    draft = GENERATORS[family](rng)
+    for _ in range(MAX_FOOTPRINT_DRAWS):
+        draft = GENERATORS[family](rng)
+        if footprint_radius_m(draft.parts) <= MAX_FOOTPRINT_M / 2:
+            break
+    else:
+        raise RuntimeError(f"the {family} generator drew nothing that fits a {MAX_FOOTPRINT_M} m square")
     volume_m3 = sum(part_volume_m3(p) for p in draft.parts)
     spec = ObjectSpec(
         name=name,
         category=draft.category,
         mass_kg=float(np.clip(volume_m3 * draft.density_kg_m3, 0.005, 2.0)),
         rgba=(*(round(c, 3) for c in draft.rgb), draft.alpha),
-        shape=tuple(_rounded(p) for p in draft.parts),
+        shape=draft.parts,
         placements=(),
     )
     return SimObject(spec, family, draft.kind, draft.positives, draft.negatives)
 
 
-def _rounded(part: PartSpec) -> PartSpec:
-    """The part with every length rounded to 0.1 mm, so the manifest reads cleanly."""
-    pos = tuple(round(float(v), 4) for v in part.pos)
-    if isinstance(part, BoxPart):
-        return BoxPart(pos=pos, size=tuple(round(float(v), 4) for v in part.size))
-    if isinstance(part, CylinderPart):
-        return CylinderPart(pos=pos, radius=round(float(part.radius), 4), height=round(float(part.height), 4), axis=part.axis)
-    return SpherePart(pos=pos, radius=round(float(part.radius), 4))
+def footprint_radius_m(parts: tuple[PartSpec, ...]) -> float:
+    """The farthest any part's footprint corner is from the object origin [m]."""
+    return max(math.hypot(p.pos[0] + sx * p.half_extents_m()[0], p.pos[1] + sy * p.half_extents_m()[1])
+               for p in parts for sx in (-1, 1) for sy in (-1, 1))
 
 
 # ---------------------------------------------------------------------- helpers for the generators

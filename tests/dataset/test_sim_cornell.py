@@ -1,0 +1,120 @@
+"""``dataset sim`` writes a Cornell tree that ``dataset build`` reads unchanged, with an exact object-wise split."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
+from rtgrasp_robot.dataset.cornell import load_cornell, read_depth
+from rtgrasp_robot.dataset.objects import read_object_map
+from rtgrasp_robot.dataset.sim_cornell import MANIFEST_FORMAT, SimSettings, check_output, plan_objects, write_sim_dataset
+from rtgrasp_robot.dataset.sim_inputs import workcell_inputs
+from rtgrasp_robot.errors import ConfigError
+
+FAMILIES = ("mug", "bowl", "screwdriver")
+
+
+@pytest.fixture(scope="module")
+def inputs():
+    return workcell_inputs()
+
+
+@pytest.fixture(scope="module")
+def tree(inputs, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("sim") / "tree"
+    settings = SimSettings(families=FAMILIES, objects_per_family=2, images_per_object=2, seed=5, depth=True)
+    write_sim_dataset(out, settings, inputs[0], progress=False, sources=inputs[1])
+    return out
+
+
+def test_cornell_reads_every_image_with_its_object_and_category(tree: Path) -> None:
+    images, report = load_cornell(tree)
+    mapping = read_object_map(tree / "objects.csv")
+    assert [i.image_id for i in images] == [f"{k:04d}" for k in range(100, 112)]
+    assert report.skipped_images == {} and report.skipped_nan == 0
+    assert all(i.positives and i.pcd_path is not None for i in images)
+    assert {mapping[i.image_id].category for i in images} == {"mug", "bowl", "screwdriver"}
+    assert len({mapping[i.image_id].object_id for i in images}) == 6
+    assert mapping["0100"] == mapping["0101"] and mapping["0101"] != mapping["0102"]
+
+
+def test_the_manifest_holds_every_object_and_image(tree: Path) -> None:
+    manifest = json.loads((tree / "manifest.json").read_text())
+    assert manifest["format"] == MANIFEST_FORMAT and manifest["images"] == 12
+    assert set(manifest["sources"]) == {"calibration", "held_out"} and len(manifest["objects_sha256"]) == 64
+    for entry in manifest["objects"]:
+        assert entry["spec"]["shape"] and entry["nearest_held_out"]["distance_m"] > manifest["held_out_tolerance_m"]
+        for image in entry["images"]:
+            assert abs(image["placement"]["x"]) <= 0.12 and abs(image["placement"]["y"]) <= 0.12
+            assert image["positives"] >= 1 and image["extent_px"] > 20
+            assert set(image["realism"]) >= {"depth_noise_m", "edge_holes", "light_variation", "texture_variation", "seed"}
+    assert len({json.dumps(i["realism"]) for e in manifest["objects"] for i in e["images"]}) == 12, "every image looks different"
+
+
+def test_the_point_cloud_is_the_measured_depth_in_mm(tree: Path) -> None:
+    depth = read_depth(tree / "01" / "pcd0100.txt")
+    valid = np.isfinite(depth)
+    assert valid.mean() > 0.95, "only edge holes are missing"
+    assert 700 < np.nanmedian(depth) < 1100, "the table is about 0.9 m away"
+
+
+def test_dataset_build_reads_it_unchanged_and_keeps_each_object_in_one_fold(tree: Path, tmp_path: Path) -> None:
+    out = tmp_path / "data"
+    summary = build_dataset(tree, out, tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, depth=True, workers=1), progress=False)
+    assert summary["images"] == 12 and summary["samples"] == 24
+    mapping = read_object_map(tree / "objects.csv")
+    folds: dict[str, set[int]] = {}
+    for image, fold in summary["folds"]["object-wise"].items():
+        folds.setdefault(mapping[image].object_id, set()).add(fold)
+    assert all(len(f) == 1 for f in folds.values()) and len(folds) == 6
+    assert (out / "depth").is_dir() and len(list((out / "depth").iterdir())) == 24
+
+
+def test_an_output_is_never_overwritten_without_force(tree: Path, tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="not empty"):
+        check_output(tree, force=False)
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    with pytest.raises(ConfigError, match="no `dataset sim` output"):
+        check_output(other, force=True)
+    assert (other / "notes.txt").read_text() == "mine"
+    with pytest.raises(ConfigError, match="is a file"):
+        check_output(other / "notes.txt", force=True)
+
+
+def test_force_replaces_only_what_dataset_sim_wrote(inputs, tmp_path: Path) -> None:
+    out = tmp_path / "tree"
+    settings = SimSettings(families=("ball",), objects_per_family=1, images_per_object=2, seed=0)
+    write_sim_dataset(out, settings, inputs[0], progress=False)
+    (out / "README.txt").write_text("kept")
+    write_sim_dataset(out, SimSettings(families=("ball",), objects_per_family=1, images_per_object=1, seed=1), inputs[0], force=True, progress=False)
+    assert sorted(p.name for p in (out / "01").iterdir()) == ["pcd0100cneg.txt", "pcd0100cpos.txt", "pcd0100r.png"]
+    assert (out / "README.txt").read_text() == "kept"
+
+
+def test_too_many_images_for_cornell_ids_are_refused() -> None:
+    with pytest.raises(ConfigError, match="four-digit ids"):
+        plan_objects(SimSettings(families=("mug", "cup"), objects_per_family=1000, images_per_object=6))
+
+
+@pytest.mark.slow
+def test_the_output_does_not_depend_on_the_workers(inputs, tmp_path: Path) -> None:
+    trees = []
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        write_sim_dataset(out, SimSettings(families=("can", "spoon"), objects_per_family=1, images_per_object=2, seed=3, workers=workers),
+                          inputs[0], progress=False)
+        trees.append(out)
+    files = sorted(p.relative_to(trees[0]) for p in trees[0].rglob("*") if p.is_file() and p.name != "manifest.json")
+    assert len(files) == 13
+    for path in files:
+        assert (trees[0] / path).read_bytes() == (trees[1] / path).read_bytes(), path
+    manifests = [json.loads((t / "manifest.json").read_text()) for t in trees]
+    for manifest in manifests:
+        manifest["settings"].pop("workers")
+    assert manifests[0] == manifests[1]
