@@ -404,6 +404,38 @@ class SessionError(RtGraspError):
     """A session directory cannot be created or resumed."""
 
 
+class SessionLockedError(SessionError):
+    """Another process runs the session.
+
+    Attributes:
+        path: The session folder.
+        pid: The process that holds it, when its lock file names one.
+    """
+
+    def __init__(self, path: object, pid: int | None) -> None:
+        self.path = path
+        self.pid = pid
+        holder = f"process {pid}" if pid is not None else "another process"
+        super().__init__(f"session {path} is in use by {holder}; wait for that run to end, or stop it, then resume")
+
+
+class SessionStorageError(SessionError):
+    """The session folder cannot be written (a full disk, no permission): the session stops.
+
+    Attributes:
+        path: The session folder.
+        reason: The operating system's reason.
+    """
+
+    def __init__(self, path: object, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(
+            f"cannot write to the session folder {path}: {reason}; make room (df -h {path}), "
+            f"then resume with: rtgrasp-robot run --resume {path}"
+        )
+
+
 class TrialLogError(RtGraspError):
     """A trial's ``.rrd`` log cannot be read."""
 

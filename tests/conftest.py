@@ -9,8 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hypothesis import settings
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+# A busy CI machine makes example times meaningless: no deadline, and a fixed example budget.
+settings.register_profile("ci", deadline=None, max_examples=60, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 REPO = Path(__file__).resolve().parents[1]
 HOUSEHOLD = REPO / "household.yaml"

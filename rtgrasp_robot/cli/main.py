@@ -1,7 +1,7 @@
 """``rtgrasp-robot``: the command-line entry point.
 
 Exit codes: 0 success; 1 a runtime failure; 2 a usage or configuration error (one line, no
-traceback); 130 interrupted by Ctrl-C.
+traceback); 130 interrupted by Ctrl-C; 143 and 129 stopped by SIGTERM and SIGHUP (``run``).
 """
 
 from __future__ import annotations
@@ -69,9 +69,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RtGraspError as err:
         print(f"error: {err}", file=sys.stderr)
         return EXIT_FAILURE
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as interrupt:  # Ctrl-C, or SIGTERM/SIGHUP during `run` (trials/signals.py)
+        code = getattr(interrupt, "exit_code", EXIT_INTERRUPTED)
+        print("interrupted" if code == EXIT_INTERRUPTED else f"stopped by {interrupt}", file=sys.stderr)
+        return code
 
 
 if __name__ == "__main__":

@@ -49,20 +49,28 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Run the ``run`` verb."""
+    from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.trials.signals import StopSignals
+
+    if args.limit is not None and args.limit < 1:
+        raise UsageError(f"--limit must be at least 1, got {args.limit}")
+    with StopSignals() as stops, contextlib.ExitStack() as owned:
+        return _run_session(args, stops, owned)
+
+
+def _run_session(args: argparse.Namespace, stops, owned: contextlib.ExitStack) -> int:
+    """Open or create the session, own it, and run its plan's unfinished trials."""
     from tqdm import tqdm
 
     from rtgrasp_robot.cli.main import EXIT_FAILURE, EXIT_INTERRUPTED, UsageError
     from rtgrasp_robot.config.objects import load_objects
-    from rtgrasp_robot.config.workcell import build_raw, load_workcell
+    from rtgrasp_robot.config.workcell import load_workcell
     from rtgrasp_robot.trials import outcome as O
-    from rtgrasp_robot.trials.journal import SessionDir
+    from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
     from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell, go_home
     from rtgrasp_robot.trials.operator import Operator
-    from rtgrasp_robot.trials.plot import plot_success
-    from rtgrasp_robot.trials.summary import format_summary
+    from rtgrasp_robot.trials.signals import StopSignal, interrupt_name
 
-    if args.limit is not None and args.limit < 1:
-        raise UsageError(f"--limit must be at least 1, got {args.limit}")
     session: SessionDir | None = None
     if args.resume is not None:
         overriding = [f for f in ("config", "driver", "world", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name") if getattr(args, f)] + (["set"] if args.set else [])
@@ -71,39 +79,26 @@ def handle(args: argparse.Namespace) -> int:
                 f"--resume continues a session with the workcell it recorded; drop --{', --'.join(o.replace('_', '-') for o in overriding)}"
             )
         session = SessionDir.open(args.resume)
+        previous_owner = owned.enter_context(session.lock())
+        if previous_owner is not None:
+            print(f"note: process {previous_owner} ended without releasing {session.path}; taking the session over", file=sys.stderr)
         raw = session.meta["workcell"]
         source = f"{session.path}/session.json"
-        objects_path = Path(session.meta["objects_path"])
-        objects = load_objects(args.objects or objects_path)
+        objects = load_objects(args.objects or Path(session.meta["objects_path"]))
         if objects.sha256 != session.meta["objects_sha256"]:
             raise SessionError(
                 f"{objects.path} has changed since the session started; resume with the same object file"
             )
+        trials = all_trials(objects)
+        plan = _resumed_plan(session, [t.trial_id for t in trials], args.limit)
     else:
         if args.objects is None:
             raise UsageError("run needs --objects FILE (e.g. --objects household.yaml), or --resume DIR")
         objects = load_objects(args.objects)
-        if (args.model or args.adapter) and args.model_server:
-            raise UsageError("choose a local model (--model) or a model server (--model-server), not both")
-        implied = "rtgrasp" if args.model or args.adapter else "rtgrasp-server" if args.model_server or args.model_name else None
-        predictor_name = args.predictor or implied
-        if args.bridge and args.driver not in (None, "bridge"):
-            raise UsageError(f"--bridge drives the arm with the bridge driver; drop --driver {args.driver}")
-        if (args.bridge_server_key or args.bridge_client_key) and not args.bridge:
-            raise UsageError("--bridge-server-key and --bridge-client-key go with --bridge ENDPOINT")
-        if (args.bridge_server_key is None) != (args.bridge_client_key is None):
-            raise UsageError("CurveZMQ needs both --bridge-server-key and --bridge-client-key")
-        world_flags, world_driver = _world_flags(args)
-        backends = {"driver": args.driver or world_driver or ("bridge" if args.bridge else None), "camera": args.camera, "predictor": predictor_name}
-        model_flags = [f"predictor.{name}={Path(value).resolve()}" for name, value in (("model", args.model), ("adapter", args.adapter)) if value]
-        model_flags += [f"predictor.{name}={value}" for name, value in (("url", args.model_server), ("model_name", args.model_name)) if value]
-        if args.bridge:
-            model_flags.append(f"driver.endpoint={args.bridge}")
-            if args.bridge_server_key:
-                model_flags.append(f"driver.server_public_key={args.bridge_server_key.resolve()}")
-                model_flags.append(f"driver.client_secret_key={args.bridge_client_key.resolve()}")
-        raw = build_raw(args.config, world_flags + model_flags + args.set, backends)
+        raw = _fresh_workcell(args)
         source = str(args.config) if args.config else "<built-in workcell>"
+        trials = all_trials(objects)
+        plan = SessionPlan.choose([t.trial_id for t in trials], args.limit)
     config = load_workcell(raw, source)
     try:
         cell = build_workcell(config, source, objects.objects)
@@ -115,6 +110,7 @@ def handle(args: argparse.Namespace) -> int:
     if args.interactive and not args.yes and not sys.stdin.isatty():
         raise UsageError("--interactive needs an operator at a terminal")
 
+    fresh = session is None
     if session is None:
         session = SessionDir.create(
             args.logs,
@@ -122,6 +118,7 @@ def handle(args: argparse.Namespace) -> int:
             {
                 "objects_path": str(objects.path.resolve()),
                 "objects_sha256": objects.sha256,
+                "plan": plan.to_dict(),
                 "workcell": raw | {"base_dir": config.base_dir},
                 "workcell_source": source,
                 "predictor": config.predictor.type,
@@ -129,75 +126,182 @@ def handle(args: argparse.Namespace) -> int:
                 "camera": config.camera.type,
             },
         )
+        owned.enter_context(session.lock())
+    elif plan != session.plan:
+        session.save_plan(plan)
     if cell.world is not None:
         cell.world.log_dir = session.path
     journal = session.journal
+    readout = journal.read()
+    for skipped in readout.skipped:
+        print(f"warning: {journal.path}: {skipped}; skipped, every other record counts", file=sys.stderr)
     journal.repair()
-    trials = all_trials(objects)
-    done = journal.finished()
-    pending = [t for t in trials if t.trial_id not in done]
-    if args.limit is not None:
-        pending = pending[: args.limit]
+    by_id = {t.trial_id: t for t in trials}
+    planned = [by_id[trial_id] for trial_id in plan.trial_ids]
+    done = readout.finished()
+    pending = [t for t in planned if t.trial_id not in done]
     method = cell.predictor.name
     print(
-        f"session {session.path}  ({len(done)}/{len(trials)} trials done; running {len(pending)}; "
+        f"session {session.path}  ({len(planned) - len(pending)}/{len(planned)} planned trials done; running {len(pending)}; "
         f"driver {config.driver.type}, camera {config.camera.type}, predictor {method})",
         file=sys.stderr,
     )
 
     live_url = live_viewer_url() if args.interactive else None
     runner = TrialRunner(cell, session, operator, interactive=args.interactive, live_url=live_url)
-    interrupted = False
+    interrupted: KeyboardInterrupt | None = None
     lost = None
-    with cell.world or contextlib.nullcontext(), cell.camera, cell.driver:
+    try:
+        devices = contextlib.ExitStack()
+        devices.enter_context(cell.world or contextlib.nullcontext())
+        devices.enter_context(cell.camera)
+        devices.enter_context(cell.driver)
+    except BaseException:
+        devices.close()
+        if fresh:
+            session.discard_unused()
+        raise
+    with devices:
         if not cell.driver.simulated and pending and not operator.confirm("The robot will move. Is the workspace clear?"):
             print("stopped before moving the robot", file=sys.stderr)
             return 1
-        if pending:
-            cell.driver.gripper_move(cell.driver.max_width_m)
-            go_home(cell)
-        bar = tqdm(total=len(trials), initial=len(done), unit="trial", desc="trials", file=sys.stderr, dynamic_ncols=True)
+        bar = tqdm(total=len(planned), initial=len(planned) - len(pending), unit="trial", desc="trials", file=sys.stderr, dynamic_ncols=True)
+        in_trial = False
         try:
+            if pending:
+                cell.driver.gripper_move(cell.driver.max_width_m)
+                go_home(cell)
             for trial in pending:
                 bar.set_postfix_str(trial.trial_id)
+                in_trial = True
                 outcome = runner.run(trial)
+                in_trial = False
                 mark = "ok " if outcome.status == O.SUCCESS else "-- "
                 bar.write(f"{mark}{trial.trial_id:<24} {outcome.status:<8} {outcome.reason}: {outcome.detail}", file=sys.stderr)
                 bar.update(1)
                 if outcome.reason in (O.CONNECTION_LOST, O.NOT_HOME):
                     lost = outcome.detail
                     break
-        except KeyboardInterrupt:
-            interrupted = True
+        except KeyboardInterrupt as interrupt:
+            interrupted = interrupt
+            if not in_trial:  # between trials: the trial loop has not braked
+                runner.brake()
         finally:
+            stops.armed = False  # from here on a stop signal waits for the summary
             bar.close()
 
-    records = journal.records()
-    summary = format_summary(method, records, [o.name for o in objects.objects], placements=5)
-    (session.path / "summary.txt").write_text(summary + "\n", encoding="utf-8")
-    chart = plot_success(method, records, [o.name for o in objects.objects], session.path / "summary.png")
-    print()
-    print(summary)
-    print(f"\nlogs: {session.path}  (chart: {chart.name})")
-    if interrupted:
-        print(
-            f"\nInterrupted: the robot was stopped and the trial in progress recorded as aborted.\n"
+    finished = _write_summary(session, method, objects)
+    if interrupted is None and stops.received is not None:
+        interrupted = stops.received
+    if interrupted is not None:
+        _report(
+            f"\nInterrupted by {interrupt_name(interrupted)}: the robot was stopped and the trial in progress recorded as aborted.\n"
             f"Resume with: rtgrasp-robot run --resume {session.path}",
-            file=sys.stderr,
         )
-        return EXIT_INTERRUPTED
+        return interrupted.exit_code if isinstance(interrupted, StopSignal) else EXIT_INTERRUPTED
     if lost is not None:
-        print(
+        _report(
             f"\nThe session stopped: {lost}.\n"
             f"The trial in progress is recorded as aborted. Check the robot and the bridge, then resume with: "
             f"rtgrasp-robot run --resume {session.path}",
-            file=sys.stderr,
         )
         return EXIT_FAILURE
-    remaining = len(trials) - len(journal.finished())
+    remaining = [t for t in plan.trial_ids if t not in finished]
     if remaining:
-        print(f"{remaining} trials remain; continue with: rtgrasp-robot run --resume {session.path}", file=sys.stderr)
+        _report(f"{len(remaining)} planned trials remain; continue with: rtgrasp-robot run --resume {session.path}")
+    elif len(plan.trial_ids) < len(trials):
+        _report(
+            f"the plan ({len(plan.trial_ids)} of the object file's {len(trials)} trials) is done; run more with: "
+            f"rtgrasp-robot run --resume {session.path} --limit N (up to {len(trials)})"
+        )
     return 0
+
+
+def _resumed_plan(session, all_ids: list[str], limit: int | None):
+    """The plan a resume runs: the recorded one, extended by ``--limit``.
+
+    Raises:
+        SessionError: The plan names trials the object file lacks, ``--limit`` would shrink it,
+            or every planned trial is finished already.
+    """
+    plan = session.plan
+    unknown = [t for t in plan.trial_ids if t not in set(all_ids)]
+    if unknown:
+        raise SessionError(f"{session.path}/session.json plans trials the object file does not hold: {', '.join(unknown[:3])}")
+    if limit is not None:
+        plan = plan.extended(all_ids, limit, session.path)
+    finished = session.journal.read().finished()
+    if all(t in finished for t in plan.trial_ids):
+        more = f"; run more with --limit N (up to {len(all_ids)})" if len(plan.trial_ids) < len(all_ids) else ""
+        raise SessionError(f"nothing to resume: all {len(plan.trial_ids)} planned trials of {session.path} are finished{more}")
+    return plan
+
+
+def _fresh_workcell(args: argparse.Namespace) -> dict:
+    """The raw workcell a new session runs with, from ``--config``, the backend flags and ``--set``.
+
+    Raises:
+        UsageError: Flags that contradict each other.
+    """
+    from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.config.workcell import build_raw
+
+    if (args.model or args.adapter) and args.model_server:
+        raise UsageError("choose a local model (--model) or a model server (--model-server), not both")
+    implied = "rtgrasp" if args.model or args.adapter else "rtgrasp-server" if args.model_server or args.model_name else None
+    predictor_name = args.predictor or implied
+    if args.bridge and args.driver not in (None, "bridge"):
+        raise UsageError(f"--bridge drives the arm with the bridge driver; drop --driver {args.driver}")
+    if (args.bridge_server_key or args.bridge_client_key) and not args.bridge:
+        raise UsageError("--bridge-server-key and --bridge-client-key go with --bridge ENDPOINT")
+    if (args.bridge_server_key is None) != (args.bridge_client_key is None):
+        raise UsageError("CurveZMQ needs both --bridge-server-key and --bridge-client-key")
+    world_flags, world_driver = _world_flags(args)
+    backends = {"driver": args.driver or world_driver or ("bridge" if args.bridge else None), "camera": args.camera, "predictor": predictor_name}
+    model_flags = [f"predictor.{name}={Path(value).resolve()}" for name, value in (("model", args.model), ("adapter", args.adapter)) if value]
+    model_flags += [f"predictor.{name}={value}" for name, value in (("url", args.model_server), ("model_name", args.model_name)) if value]
+    if args.bridge:
+        model_flags.append(f"driver.endpoint={args.bridge}")
+        if args.bridge_server_key:
+            model_flags.append(f"driver.server_public_key={args.bridge_server_key.resolve()}")
+            model_flags.append(f"driver.client_secret_key={args.bridge_client_key.resolve()}")
+    return build_raw(args.config, world_flags + model_flags + args.set, backends)
+
+
+def _write_summary(session, method: str, objects) -> dict:
+    """Write ``summary.txt`` and ``summary.png`` from the journal and print the table.
+
+    Returns:
+        The journal's finished records, by trial id.
+
+    Raises:
+        SessionStorageError: The files cannot be written.
+    """
+    from rtgrasp_robot.errors import SessionStorageError
+    from rtgrasp_robot.trials.plot import plot_success
+    from rtgrasp_robot.trials.summary import format_summary
+
+    readout = session.journal.read()
+    names = [o.name for o in objects.objects]
+    summary = format_summary(method, readout.records, names, placements=5)
+    try:
+        (session.path / "summary.txt").write_text(summary + "\n", encoding="utf-8")
+        chart = plot_success(method, readout.records, names, session.path / "summary.png")
+    except OSError as err:
+        raise SessionStorageError(session.path, err.strerror or str(err)) from None
+    _report("", sys.stdout)
+    _report(summary, sys.stdout)
+    _report(f"\nlogs: {session.path}  (chart: {chart.name})", sys.stdout)
+    return readout.finished()
+
+
+def _report(text: str, stream=None) -> None:
+    """Print a line of the session's report; a terminal that hung up (SIGHUP) loses it quietly,
+    as the files in the session folder hold it."""
+    try:
+        print(text, file=stream or sys.stderr, flush=True)
+    except OSError:
+        pass
 
 
 def _world_flags(args: argparse.Namespace) -> tuple[list[str], str | None]:

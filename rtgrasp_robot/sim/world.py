@@ -75,6 +75,10 @@ class World(abc.ABC):
     def close(self) -> None:
         """Stop what :meth:`open` started."""
 
+    def fault(self) -> str | None:
+        """Why the world stopped working (a process it started died), or ``None`` while it works."""
+        return None
+
     def __enter__(self) -> World:
         self.open()
         return self

@@ -1,41 +1,138 @@
-"""The session folder: ``session.json`` (what was run) and ``journal.jsonl`` (what happened).
+"""The session folder: ``session.json`` (what was planned) and ``journal.jsonl`` (what happened).
 
 Each finished or aborted trial appends one JSON line to the journal with a single ``write``,
 then flushes and fsyncs, so a crash can at worst leave a partial *last* line, which readers
-skip and :meth:`Journal.repair` cuts off before appending again.
+skip and :meth:`Journal.repair` cuts off before appending again. Every line carries a CRC-32
+of its record, so a line altered on disk is told apart from a record: a line that is not a
+whole, intact record is skipped with its line number, and every record after it still counts.
+
+``session.json`` holds the plan: the object file's hash, the trial ids in the order they run
+and the ``--limit`` that chose them. A session folder belongs to one process at a time: a
+resume takes :meth:`SessionDir.lock` for as long as it runs.
 """
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import json
 import os
-from dataclasses import dataclass
+import zlib
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from rtgrasp_robot.errors import SessionError
+from rtgrasp_robot.errors import SessionError, SessionLockedError, SessionStorageError
+from rtgrasp_robot.trials.outcome import ABORTED, FAILURE, SUCCESS
 
-SESSION_FORMAT = "rtgrasp-session/1"
+SESSION_FORMAT = "rtgrasp-session/2"
 SESSION_FILE = "session.json"
 JOURNAL_FILE = "journal.jsonl"
-FINISHED = ("success", "failure")
+LOCK_FILE = "session.lock"
+FINISHED = (SUCCESS, FAILURE)
+STATUSES = (SUCCESS, FAILURE, ABORTED)
+CHECKSUM_KEY = "crc32"
+REQUIRED_TEXT_KEYS = ("trial", "status", "reason")
 
 
 def atomic_write_json(path: Path, data: Any) -> None:
-    """Write JSON to ``path`` via a temporary file and a rename, fsynced."""
+    """Write JSON to ``path`` via a temporary file and a rename, fsynced.
+
+    Raises:
+        SessionStorageError: The folder cannot be written (a full disk, no permission).
+    """
     tmp = path.with_suffix(path.suffix + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as handle:
-        json.dump(data, handle, indent=2, sort_keys=True)
-        handle.write("\n")
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w", encoding="utf-8") as handle:
+            json.dump(data, handle, indent=2, sort_keys=True)
+            handle.write("\n")
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except OSError as err:
+        raise SessionStorageError(path.parent, err.strerror or str(err)) from None
 
 
 def now_iso() -> str:
     """The current UTC time in ISO 8601."""
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def _checksum(record: dict[str, Any]) -> str:
+    """CRC-32 of a record's canonical JSON, as 8 hex digits."""
+    return f"{zlib.crc32(json.dumps(record, sort_keys=True).encode('utf-8')):08x}"
+
+
+def encode_record(record: dict[str, Any]) -> bytes:
+    """One journal line: the record with its checksum, newline-terminated."""
+    body = {k: v for k, v in record.items() if k != CHECKSUM_KEY}
+    return (json.dumps({**body, CHECKSUM_KEY: _checksum(body)}, sort_keys=True) + "\n").encode("utf-8")
+
+
+def decode_record(raw: bytes) -> dict[str, Any]:
+    """Parse and check one journal line (without its newline).
+
+    Returns:
+        The record, without its checksum.
+
+    Raises:
+        ValueError: The line is not a whole, intact trial record; the message says why.
+    """
+    try:
+        value = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise ValueError("not UTF-8 text") from None
+    except json.JSONDecodeError as err:
+        raise ValueError(f"not JSON ({err.msg} at column {err.colno})") from None
+    if not isinstance(value, dict):
+        raise ValueError(f"a JSON {type(value).__name__}, not a trial record")
+    check = value.pop(CHECKSUM_KEY, None)
+    if check is None:
+        raise ValueError(f"no '{CHECKSUM_KEY}' checksum")
+    if check != _checksum(value):
+        raise ValueError("its checksum does not match: the line was altered after it was written")
+    for key in REQUIRED_TEXT_KEYS:
+        if not isinstance(value.get(key), str):
+            raise ValueError(f"'{key}' is {value.get(key)!r}, not text")
+    if value["status"] not in STATUSES:
+        raise ValueError(f"'status' is {value['status']!r}; expected one of {', '.join(STATUSES)}")
+    return value
+
+
+@dataclass(frozen=True)
+class SkippedLine:
+    """A journal line that holds no usable record.
+
+    Attributes:
+        number: 1-based line number.
+        problem: Why it was skipped.
+    """
+
+    number: int
+    problem: str
+
+    def __str__(self) -> str:
+        return f"line {self.number}: {self.problem}"
+
+
+@dataclass(frozen=True)
+class JournalReadout:
+    """What a journal holds.
+
+    Attributes:
+        records: Every intact record, in file order.
+        skipped: The lines that were not intact records.
+    """
+
+    records: list[dict[str, Any]] = field(default_factory=list)
+    skipped: list[SkippedLine] = field(default_factory=list)
+
+    def finished(self) -> dict[str, dict[str, Any]]:
+        """The last finished (success or failure) record of each trial, by trial id."""
+        return {r["trial"]: r for r in self.records if r["status"] in FINISHED}
 
 
 @dataclass
@@ -44,45 +141,142 @@ class Journal:
 
     path: Path
 
-    def records(self) -> list[dict[str, Any]]:
-        """All complete records, in order (a torn last line is skipped)."""
-        if not self.path.exists():
-            return []
-        out = []
-        for line in self.path.read_text(encoding="utf-8").splitlines():
-            if not line.strip():
+    def read(self) -> JournalReadout:
+        """Every intact record, and every line skipped with its reason.
+
+        Raises:
+            SessionError: The file exists but cannot be read.
+        """
+        try:
+            data = self.path.read_bytes()
+        except FileNotFoundError:
+            return JournalReadout()
+        except OSError as err:
+            raise SessionError(f"cannot read {self.path}: {err.strerror}") from None
+        readout = JournalReadout()
+        lines = data.split(b"\n")
+        for number, raw in enumerate(lines, start=1):
+            if not raw.strip():
                 continue
             try:
-                out.append(json.loads(line))
-            except json.JSONDecodeError:
-                break
-        return out
+                readout.records.append(decode_record(raw))
+            except ValueError as err:
+                torn = number == len(lines)
+                problem = "an unfinished last line (a write cut short by a crash)" if torn else str(err)
+                readout.skipped.append(SkippedLine(number, problem))
+        return readout
+
+    def records(self) -> list[dict[str, Any]]:
+        """Every intact record, in order (lines that are not are skipped; see :meth:`read`)."""
+        return self.read().records
 
     def finished(self) -> dict[str, dict[str, Any]]:
         """The last finished (success or failure) record of each trial, by trial id."""
-        return {r["trial"]: r for r in self.records() if r.get("status") in FINISHED}
+        return self.read().finished()
 
     def repair(self) -> None:
-        """Cut a torn last line left by a crash, so appends start on a fresh line."""
-        if not self.path.exists():
+        """End the file on a line break before appending again: a torn last line left by a
+        crash is cut off; an intact record that only lost its line break gets it back.
+
+        Raises:
+            SessionStorageError: The file cannot be written.
+        """
+        try:
+            data = self.path.read_bytes()
+        except FileNotFoundError:
             return
-        data = self.path.read_bytes()
-        if data and not data.endswith(b"\n"):
-            keep = data.rfind(b"\n") + 1
+        except OSError as err:
+            raise SessionStorageError(self.path.parent, err.strerror) from None
+        if not data or data.endswith(b"\n"):
+            return
+        start = data.rfind(b"\n") + 1
+        try:
+            decode_record(data[start:])
+        except ValueError:
+            intact = False
+        else:
+            intact = True
+        try:
             with open(self.path, "r+b") as handle:
-                handle.truncate(keep)
+                if intact:
+                    handle.seek(0, os.SEEK_END)
+                    handle.write(b"\n")
+                else:
+                    handle.truncate(start)
                 handle.flush()
                 os.fsync(handle.fileno())
+        except OSError as err:
+            raise SessionStorageError(self.path.parent, err.strerror) from None
 
     def append(self, record: dict[str, Any]) -> None:
-        """Append one record durably (one write, flush, fsync)."""
-        line = (json.dumps(record, sort_keys=True) + "\n").encode("utf-8")
-        fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+        """Append one record durably (one write, flush, fsync).
+
+        Raises:
+            SessionStorageError: The file cannot be written (a full disk, no permission).
+        """
+        line = encode_record(record)
         try:
-            os.write(fd, line)
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+            fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+            try:
+                written = os.write(fd, line)
+                if written != len(line):
+                    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+        except OSError as err:
+            raise SessionStorageError(self.path.parent, err.strerror or str(err)) from None
+
+
+@dataclass(frozen=True)
+class SessionPlan:
+    """The trials a session runs, in order.
+
+    Attributes:
+        trial_ids: ``<object>-<placement>`` ids, in the order they run.
+        limit: The ``--limit`` that chose them (``None``: every trial of the object file).
+    """
+
+    trial_ids: tuple[str, ...]
+    limit: int | None
+
+    @classmethod
+    def choose(cls, all_ids: Sequence[str], limit: int | None) -> SessionPlan:
+        """The first ``limit`` trials of the object file (all of them without a limit)."""
+        return cls(tuple(all_ids[:limit] if limit is not None else all_ids), limit)
+
+    def extended(self, all_ids: Sequence[str], limit: int, session: Path) -> SessionPlan:
+        """The plan that ``--limit`` on a resume asks for: the first ``limit`` trials of the
+        object file, which must hold at least the trials already planned.
+
+        Raises:
+            SessionError: ``limit`` would shrink the plan.
+        """
+        if limit < len(self.trial_ids):
+            raise SessionError(
+                f"the plan of {session} holds {len(self.trial_ids)} trials; --limit on a resume extends it to the first "
+                f"N trials of the object file, so give at least {len(self.trial_ids)}, or leave --limit out to finish the plan"
+            )
+        return SessionPlan.choose(all_ids, limit)
+
+    def to_dict(self) -> dict[str, Any]:
+        """As stored in ``session.json``."""
+        return {"trials": list(self.trial_ids), "limit": self.limit}
+
+
+def _plan_from(meta: dict[str, Any], meta_path: Path) -> SessionPlan:
+    plan = meta.get("plan")
+    if not isinstance(plan, dict):
+        raise SessionError(f"{meta_path}: 'plan' is missing or not a mapping; this file is written by 'run' and must not be edited")
+    trials, limit = plan.get("trials"), plan.get("limit")
+    if not isinstance(trials, list) or not trials or not all(isinstance(t, str) for t in trials) or len(set(trials)) != len(trials):
+        raise SessionError(f"{meta_path}: 'plan.trials' must be a non-empty list of distinct trial ids")
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
+        raise SessionError(f"{meta_path}: 'plan.limit' must be a whole number of at least 1, or null")
+    return SessionPlan(tuple(trials), limit)
+
+
+_REQUIRED_META = {"objects_path": str, "objects_sha256": str, "workcell": dict}
 
 
 @dataclass
@@ -107,9 +301,70 @@ class SessionDir:
         """The session's journal."""
         return Journal(self.path / JOURNAL_FILE)
 
+    @property
+    def plan(self) -> SessionPlan:
+        """The trials the session runs (from ``session.json``).
+
+        Raises:
+            SessionError: ``session.json`` holds no valid plan.
+        """
+        return _plan_from(self.meta, self.path / SESSION_FILE)
+
+    def save_plan(self, plan: SessionPlan) -> None:
+        """Record a new plan in ``session.json`` (atomically).
+
+        Raises:
+            SessionStorageError: The folder cannot be written.
+        """
+        self.meta = {**self.meta, "plan": plan.to_dict()}
+        atomic_write_json(self.path / SESSION_FILE, self.meta)
+
+    def discard_unused(self) -> None:
+        """Remove a new session's folder when nothing but its own bookkeeping was written to it
+        (its devices failed to start), so a failed start leaves no empty session behind."""
+        try:
+            if {p.name for p in self.path.iterdir()} <= {SESSION_FILE, LOCK_FILE}:
+                for name in (SESSION_FILE, LOCK_FILE):
+                    (self.path / name).unlink(missing_ok=True)
+                self.path.rmdir()
+        except OSError:
+            pass  # left as it is: the next run makes a new folder anyway
+
     def rrd_path(self, trial_id: str) -> Path:
         """Where a trial's log goes."""
         return self.path / f"{trial_id}.rrd"
+
+    @contextmanager
+    def lock(self) -> Iterator[int | None]:
+        """Own the session for the ``with`` block: an exclusive ``flock`` on ``session.lock``,
+        which the kernel releases when this process ends, however it ends.
+
+        Yields:
+            The PID a previous owner left in the lock file when it died without releasing it
+            (its lock was taken over), or ``None``.
+
+        Raises:
+            SessionLockedError: A live process holds the session.
+            SessionStorageError: The lock file cannot be created.
+        """
+        path = self.path / LOCK_FILE
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as err:
+            raise SessionStorageError(self.path, err.strerror or str(err)) from None
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise SessionLockedError(self.path, _read_pid(fd)) from None
+            previous = _read_pid(fd)
+            _write_pid(fd, os.getpid())
+            try:
+                yield previous
+            finally:
+                _write_pid(fd, None)
+        finally:
+            os.close(fd)  # releases the lock
 
     @classmethod
     def create(cls, logs_dir: Path, stem: str, meta: dict[str, Any]) -> SessionDir:
@@ -133,7 +388,11 @@ class SessionDir:
         except OSError as err:
             raise SessionError(f"cannot create a session under '{logs_dir}': {err.strerror}") from None
         meta = {"format": SESSION_FORMAT, "name": path.name, "created": now_iso(), **meta}
-        atomic_write_json(path / SESSION_FILE, meta)
+        try:
+            atomic_write_json(path / SESSION_FILE, meta)
+        except SessionStorageError as err:
+            _remove_empty(path)
+            raise SessionError(f"cannot create a session under '{logs_dir}': {err.reason}") from None
         return cls(path, meta)
 
     @classmethod
@@ -141,15 +400,48 @@ class SessionDir:
         """Open an existing session for ``--resume``.
 
         Raises:
-            SessionError: It is not a session folder, or its ``session.json`` is unreadable.
+            SessionError: It is not a session folder, or its ``session.json`` is unreadable or
+                not what ``run`` writes.
         """
         meta_path = Path(path) / SESSION_FILE
         if not meta_path.is_file():
             raise SessionError(f"'{path}' is not a session folder (no {SESSION_FILE}); pass a folder under logs/ that a run created")
         try:
-            meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as err:
+            meta = json.loads(meta_path.read_bytes().decode("utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
             raise SessionError(f"cannot read {meta_path}: {err}") from None
+        if not isinstance(meta, dict):
+            raise SessionError(f"{meta_path} holds a JSON {type(meta).__name__}, not a session's record")
         if meta.get("format") != SESSION_FORMAT:
-            raise SessionError(f"{meta_path} has format {meta.get('format')!r}; this version resumes {SESSION_FORMAT!r}")
-        return cls(Path(path), meta)
+            raise SessionError(
+                f"{meta_path} has format {meta.get('format')!r}; this version resumes {SESSION_FORMAT!r} (sessions that "
+                "record their plan): start a new session"
+            )
+        for key, kind in _REQUIRED_META.items():
+            if not isinstance(meta.get(key), kind):
+                raise SessionError(f"{meta_path}: '{key}' is missing or not a {kind.__name__}; this file is written by 'run' and must not be edited")
+        session = cls(Path(path), meta)
+        _plan_from(meta, meta_path)
+        return session
+
+
+def _read_pid(fd: int) -> int | None:
+    os.lseek(fd, 0, os.SEEK_SET)
+    text = os.read(fd, 64).decode("ascii", errors="replace").strip()
+    return int(text) if text.isdigit() else None
+
+
+def _write_pid(fd: int, pid: int | None) -> None:
+    os.ftruncate(fd, 0)
+    if pid is not None:
+        os.pwrite(fd, f"{pid}\n".encode("ascii"), 0)
+    os.fsync(fd)
+
+
+def _remove_empty(path: Path) -> None:
+    """Remove a session folder that holds nothing (or only a failed temporary file)."""
+    for child in path.iterdir():
+        if not child.name.endswith(".tmp"):
+            return
+        child.unlink(missing_ok=True)
+    path.rmdir()

@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterator, Sequence
+import traceback
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,6 +29,9 @@ from rtgrasp_robot.errors import (
     NoDepthError,
     PlanningError,
     PredictionError,
+    SessionError,
+    SessionStorageError,
+    SimulatorProcessError,
     TrajectoryRejectedError,
     UnreachableError,
 )
@@ -43,10 +48,12 @@ from rtgrasp_robot.trials import outcome as O
 from rtgrasp_robot.trials.context import BuildContext, TrialSpec
 from rtgrasp_robot.trials.journal import SessionDir, now_iso
 from rtgrasp_robot.trials.operator import Operator
+from rtgrasp_robot.trials.signals import interrupt_name
 
 HOME_TOLERANCE_RAD = 1e-3
 GRIPPER_GAP_S = 0.4
 GRIPPER_OPEN_TOLERANCE_M = 0.005
+CRASH_MESSAGE_CHARS = 200
 
 
 @dataclass
@@ -159,13 +166,17 @@ class TrialRunner:
     def run(self, trial: TrialSpec) -> O.TrialOutcome:
         """Run one trial and journal it.
 
-        A lost bridge connection ends the trial as ``aborted`` (``connection_lost``).
+        A backend that raises ends the trial as a ``backend_error`` failure and the session goes
+        on. A lost bridge connection, or a dead child of the simulated world, ends it as
+        ``aborted`` (``connection_lost``): the arm's state is in doubt.
 
         Raises:
-            KeyboardInterrupt: After stopping the driver and journaling the trial as aborted.
+            KeyboardInterrupt: Ctrl-C, or a stop signal (:mod:`rtgrasp_robot.trials.signals`),
+                after braking the arm and journaling the trial as aborted.
+            SessionStorageError: The trial's log or the journal cannot be written.
         """
         cell = self.cell
-        log = TrialLog(self.session.rrd_path(trial.trial_id), trial.trial_id, self.session.name, self.live_url)
+        log = _StorageGuard.open(self.session, trial.trial_id, self.live_url)
         p = trial.placement
         log.info(
             trial_id=trial.trial_id, object_name=trial.obj.name, category=trial.obj.category,
@@ -177,19 +188,62 @@ class TrialRunner:
         state: dict[str, Any] = {"records": [], "gripper": []}
         try:
             outcome = self._run(trial, log, watch, state)
-        except KeyboardInterrupt:
-            stopped = cell.driver.stop()
-            if stopped is not None:
-                state["records"].append(stopped)
-            outcome = O.TrialOutcome(O.ABORTED, O.INTERRUPTED, "stopped by Ctrl-C; the robot was brought to rest")
+        except KeyboardInterrupt as interrupt:
+            rest = self.brake(state)
+            outcome = O.TrialOutcome(O.ABORTED, O.INTERRUPTED, f"stopped by {interrupt_name(interrupt)}; {rest}")
             self._finish(trial, log, watch, state, outcome)
             raise
-        except BridgeConnectionError as err:
-            outcome = O.TrialOutcome(O.ABORTED, O.CONNECTION_LOST, f"{err}; the bridge's watchdog brings the arm to rest on its own")
+        except (BridgeConnectionError, SimulatorProcessError) as err:
+            outcome = O.TrialOutcome(O.ABORTED, O.CONNECTION_LOST, self._connection_lost(err))
+        except SessionError:
+            raise
+        except Exception as err:  # a backend's bug or a value it cannot handle: this trial fails, the session goes on
+            log.phase("error", "".join(traceback.format_exception(err)))
+            try:
+                rest = self.brake(state, lost_is_fatal=True)
+            except BridgeConnectionError as lost:
+                outcome = O.TrialOutcome(O.ABORTED, O.CONNECTION_LOST, self._connection_lost(lost))
+            else:
+                outcome = O.TrialOutcome(O.FAILURE, O.BACKEND_ERROR, f"{crash_detail(err)}; {rest}")
+        if outcome.status != O.SUCCESS and outcome.reason != O.CONNECTION_LOST:
+            fault = cell.world.fault() if cell.world is not None else None
+            if fault is not None:  # the failure was a child of the world dying
+                outcome = O.TrialOutcome(O.ABORTED, O.CONNECTION_LOST, fault, prediction=outcome.prediction, grasp_base=outcome.grasp_base)
         self._finish(trial, log, watch, state, outcome)
         return outcome
 
-    def _finish(self, trial: TrialSpec, log: TrialLog, watch: _Stopwatch, state: dict[str, Any], outcome: O.TrialOutcome) -> None:
+    def brake(self, state: dict[str, Any] | None = None, *, lost_is_fatal: bool = False) -> str:
+        """Bring the arm to rest after an interruption; what happened, in words.
+
+        Args:
+            state: The trial's records, which get the braking motion (a mock arm's).
+            lost_is_fatal: Raise when the bridge does not answer, instead of saying so.
+
+        Raises:
+            BridgeConnectionError: With ``lost_is_fatal``, the bridge did not answer the stop.
+        """
+        try:
+            stopped = self.cell.driver.stop()
+        except BridgeConnectionError:
+            if lost_is_fatal:
+                raise
+            return "the bridge did not answer the stop; its watchdog brings the arm to rest on its own"
+        except DriverError as err:
+            return f"braking failed ({err})"
+        if stopped is not None and state is not None:
+            state["records"].append(stopped)
+        return "the robot was brought to rest"
+
+    def _connection_lost(self, err: Exception) -> str:
+        """Why the arm is out of reach: the world's dead child when there is one, else the error."""
+        fault = self.cell.world.fault() if self.cell.world is not None else None
+        if fault is not None:
+            return fault
+        if isinstance(err, BridgeConnectionError):
+            return f"{err}; the bridge's watchdog brings the arm to rest on its own"
+        return str(err)
+
+    def _finish(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: dict[str, Any], outcome: O.TrialOutcome) -> None:
         with watch.stage("log"):
             if state["records"] or state["gripper"]:
                 if not state.get("executed_logged"):
@@ -216,7 +270,7 @@ class TrialRunner:
             }
         )
 
-    def _run(self, trial: TrialSpec, log: TrialLog, watch: _Stopwatch, state: dict[str, Any]) -> O.TrialOutcome:
+    def _run(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: dict[str, Any]) -> O.TrialOutcome:
         cell = self.cell
         cfg = cell.config
         with watch.stage("home"):
@@ -304,7 +358,7 @@ class TrialRunner:
             try:
                 evidence = self._execute(plan, state)
             except BridgeConnectionError as err:
-                detail = f"{err}; the bridge's watchdog brings the arm to rest on its own"
+                detail = self._connection_lost(err)
                 return O.TrialOutcome(O.ABORTED, O.CONNECTION_LOST, detail, prediction=predicted, grasp_base=grasp_base)
             except (DriverError, TrajectoryRejectedError) as err:
                 return O.TrialOutcome(O.FAILURE, O.DRIVER_ERROR, str(err), prediction=predicted, grasp_base=grasp_base)
@@ -342,7 +396,7 @@ class TrialRunner:
         if driver.gripper_width_m < driver.max_width_m - GRIPPER_OPEN_TOLERANCE_M:
             driver.gripper_move(driver.max_width_m)
 
-    def _review(self, trial: TrialSpec, crop: Any, prediction: Any, conversation: Any, log: TrialLog) -> Any:
+    def _review(self, trial: TrialSpec, crop: Any, prediction: Any, conversation: Any, log: _StorageGuard) -> Any:
         """Let the operator accept, refine or skip a prediction; every turn goes into the log."""
         predictor = self.cell.predictor
         index = 0
@@ -395,3 +449,45 @@ class TrialRunner:
             else:
                 gripper.append(driver.gripper_move(step.width_m))
         return evidence
+
+
+def crash_detail(err: BaseException) -> str:
+    """A backend exception in one line: its type, where it was raised and its message's start."""
+    frames = traceback.extract_tb(err.__traceback__)
+    where = f" at {Path(frames[-1].filename).name}:{frames[-1].lineno}" if frames else ""
+    lines = str(err).strip().splitlines()
+    message = lines[0][:CRASH_MESSAGE_CHARS] if lines else "(no message)"
+    return f"{type(err).__name__}{where}: {message}"
+
+
+class _StorageGuard:
+    """A trial's :class:`TrialLog` whose write failures stop the session.
+
+    Rerun reports a file it cannot write (a full disk) as a ``RuntimeError`` from its writer
+    thread; every call through the guard turns that, and an ``OSError``, into
+    :class:`SessionStorageError`, which ends the session with the command that resumes it.
+    """
+
+    def __init__(self, log: TrialLog, folder: Path) -> None:
+        self._log = log
+        self._folder = folder
+
+    @classmethod
+    def open(cls, session: SessionDir, trial_id: str, live_url: str | None) -> _StorageGuard:
+        """Start the trial's log in the session folder."""
+        try:
+            log = TrialLog(session.rrd_path(trial_id), trial_id, session.name, live_url)
+        except (RuntimeError, OSError) as err:
+            raise SessionStorageError(session.path, f"the trial log cannot be written ({err})") from None
+        return cls(log, session.path)
+
+    def __getattr__(self, name: str) -> Callable[..., Any]:
+        method = getattr(self._log, name)
+
+        def guarded(*args: Any, **kwargs: Any) -> Any:
+            try:
+                return method(*args, **kwargs)
+            except (RuntimeError, OSError) as err:
+                raise SessionStorageError(self._folder, f"the trial log cannot be written ({err})") from None
+
+        return guarded

@@ -26,6 +26,7 @@ SKIPPED = "skipped"
 INTERRUPTED = "interrupted"
 CONNECTION_LOST = "connection_lost"
 NOT_HOME = "not_home"
+BACKEND_ERROR = "backend_error"
 
 
 @dataclass

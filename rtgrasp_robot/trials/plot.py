@@ -27,6 +27,9 @@ def plot_success(method: str, records: Iterable[dict[str, Any]], object_order: l
 
     Returns:
         ``path``.
+
+    Raises:
+        OSError: The file cannot be written.
     """
     import cv2
 
@@ -59,5 +62,6 @@ def plot_success(method: str, records: Iterable[dict[str, Any]], object_order: l
         rotated = cv2.rotate(label, cv2.ROTATE_90_CLOCKWISE)
         image[top + plot_h + 8 : top + plot_h + 8 + rotated.shape[0], x0 : x0 + bar_w] = rotated
     path.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+    if not cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
+        raise OSError(f"could not write {path}")
     return path

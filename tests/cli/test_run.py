@@ -176,9 +176,10 @@ def test_ctrl_c_stops_the_robot_records_the_abort_and_says_how_to_resume(tmp_pat
     assert len(aborted) == 1 and aborted[0]["reason"] == "interrupted"
     assert read_trial_log(session / aborted[0]["rrd"]).summary()["status"] == "aborted"
 
-    assert main(["run", "--resume", str(session), "--limit", "1"]) == 0
-    redone = journal(session)[-1]
-    assert redone["trial"] == aborted[0]["trial"] and redone["status"] == "success"
+    assert main(["run", "--resume", str(session)]) == 0
+    redone = next(r for r in journal(session) if r["trial"] == aborted[0]["trial"] and r["status"] != "aborted")
+    assert redone["status"] == "success"
+    assert sorted(r["trial"] for r in journal(session) if r["status"] == "success") == [f"screwdriver-{k}" for k in range(1, 6)]
 
 
 def test_the_fr3_runs_with_its_own_limits(tmp_path, screwdriver_objects) -> None:
