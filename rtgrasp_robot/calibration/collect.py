@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from rtgrasp_robot.calibration.board import BoardConfig, BoardDetection, board_pose, detect_board
 from rtgrasp_robot.calibration.solve import Sample
-from rtgrasp_robot.errors import BoardNotFoundError, CalibrationError, PlanningError
+from rtgrasp_robot.errors import BoardNotFoundError, ConfigError, PlanningError
 
 if TYPE_CHECKING:
     from rtgrasp_robot.calibration.poses import CalibrationPose
@@ -244,7 +244,7 @@ def load_samples(folder: Path, *, redetect: bool = False) -> SampleSet:
         redetect: Detect the board again in the saved images instead of using the saved corners.
 
     Raises:
-        CalibrationError: The folder or its ``samples.yaml`` is missing or malformed.
+        ConfigError: The folder or its ``samples.yaml`` is missing or malformed.
     """
     import cv2
     import yaml
@@ -254,7 +254,7 @@ def load_samples(folder: Path, *, redetect: bool = False) -> SampleSet:
 
     path = Path(folder) / SAMPLES_FILE
     if not path.is_file():
-        raise CalibrationError(f"{path} does not exist: point --samples at a folder written by 'rtgrasp-robot calibrate'")
+        raise ConfigError(str(path), "", "does not exist: point --samples at a folder written by 'rtgrasp-robot calibrate'")
     try:
         doc = yaml.safe_load(path.read_text(encoding="utf-8"))
         if doc.get("format") != SAMPLES_FORMAT:
@@ -282,8 +282,13 @@ def load_samples(folder: Path, *, redetect: bool = False) -> SampleSet:
                 samples.append(Sample(int(e["sample"]), base_T_tcp, ids, corners, camera_T_board, rms))
             else:
                 without.append((int(e["sample"]), str(e.get("problem", "no board"))))
-    except (KeyError, TypeError, ValueError, AttributeError) as err:
-        raise CalibrationError(f"{path} is malformed ({err}); collect the samples again with 'rtgrasp-robot calibrate'") from None
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError, yaml.YAMLError, cv2.error) as err:
+        mark = getattr(err, "problem_mark", None)
+        if mark is not None:  # a YAML syntax error: where, and what
+            problem = f"not valid YAML at line {mark.line + 1}: {getattr(err, 'problem', '')}"
+        else:
+            problem = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ConfigError(str(path), "", f"is malformed ({problem}); collect the samples again with 'rtgrasp-robot calibrate'") from None
     return SampleSet(str(doc.get("mount", "eye-to-hand")), board, intrinsics, distortion, samples, without)
 
 

@@ -17,6 +17,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     objects.add_argument("cornell", type=Path, metavar="CORNELL_DIR")
     objects.add_argument("--out", type=Path, required=True, metavar="MAP.csv")
     objects.add_argument("--similarity", type=float, default=0.8, help="histogram correlation that keeps consecutive images together")
+    objects.add_argument("--force", action="store_true", help="replace an existing map (a reviewed one loses its corrections)")
     objects.set_defaults(handler=handle_objects)
 
     build = actions.add_parser("build", help="augment Cornell into the dataset: 3 variants, image- and object-wise folds")
@@ -40,9 +41,11 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle_objects(args: argparse.Namespace) -> int:
     """Run ``dataset objects``."""
+    from rtgrasp_robot.config.outputs import check_output_file
     from rtgrasp_robot.dataset.cornell import load_cornell
     from rtgrasp_robot.dataset.objects import PROPOSAL_NOTE, propose_objects, write_object_map
 
+    check_output_file(args.out, force=args.force)
     images, report = load_cornell(args.cornell)
     proposal = propose_objects(images, similarity=args.similarity)
     write_object_map(args.out, proposal, PROPOSAL_NOTE)
@@ -55,10 +58,12 @@ def handle_objects(args: argparse.Namespace) -> int:
 def handle_build(args: argparse.Namespace) -> int:
     """Run ``dataset build``."""
     from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.config.outputs import check_output_folder
     from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
 
     if args.samples_per_image < 1:
         raise UsageError("--samples-per-image must be at least 1")
+    check_output_folder(args.out, force=None)
     settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, **({"workers": args.workers} if args.workers else {}))
     summary = build_dataset(args.cornell, args.out, args.objects, settings, progress=sys.stderr.isatty())
     print(f"wrote {summary['samples']} samples from {summary['images']} images to {args.out} (sha256 {summary['sha256'][:12]})")

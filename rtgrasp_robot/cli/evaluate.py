@@ -25,29 +25,35 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a predictor setting, e.g. --set predictor.max_reasoning_tokens=64")
     parser.add_argument("--limit", type=int, metavar="N", help="only the first N samples of each fold")
     parser.add_argument("--out", type=Path, metavar="DIR", help="where prediction files go (default: DIR/predictions)")
+    parser.add_argument("--force", action="store_true", help="replace prediction files an earlier run wrote")
     parser.set_defaults(handler=handle)
 
 
 def handle(args: argparse.Namespace) -> int:
     """Run ``eval``."""
+    from rtgrasp_robot.cli.main import UsageError
     from rtgrasp_robot.config.calibration import load_calibration
+    from rtgrasp_robot.config.outputs import check_output_file, check_output_folder
     from rtgrasp_robot.config.workcell import build_raw, load_workcell
     from rtgrasp_robot.evaluation.evaluate import evaluate_fold, table
     from rtgrasp_robot.robot.model import load_robot
     from rtgrasp_robot.trials.context import BuildContext
 
+    if args.limit is not None and args.limit < 1:
+        raise UsageError(f"--limit must be at least 1, got {args.limit}")
+    out_dir = check_output_folder(args.out or args.data / "predictions", force=None)
     predictor_name = "rtgrasp-server" if args.model_server and args.predictor == "rtgrasp" else args.predictor
     flags = [f"predictor.{k}={Path(v).resolve()}" for k, v in (("model", args.model), ("adapter", args.adapter)) if v]
     flags += [f"predictor.{k}={v}" for k, v in (("url", args.model_server), ("model_name", args.model_name)) if v]
     config = load_workcell(build_raw(None, flags + args.set, {"predictor": predictor_name}), "<command line>")
     context = BuildContext(config, load_calibration(config.resolve(config.camera.calibration)), load_robot(config.robot.model), None)
     predictor = config.predictor.make(context)
-    out_dir = args.out or args.data / "predictions"
     folds = range(FOLDS) if args.all_folds else [args.fold]
-    results = [
-        evaluate_fold(predictor, args.data, args.split, k, out_dir / f"{predictor.name}-{args.split}-fold{k}.jsonl", limit=args.limit, progress=sys.stderr.isatty())
-        for k in folds
-    ]
+    paths = {k: out_dir / f"{predictor.name}-{args.split}-fold{k}.jsonl" for k in folds}
+    for path in paths.values():
+        if path.exists():
+            check_output_file(path, force=args.force)
+    results = [evaluate_fold(predictor, args.data, args.split, k, paths[k], limit=args.limit, progress=sys.stderr.isatty()) for k in folds]
     print(table(predictor.name, results))
     print(f"\npredictions: {out_dir}")
     return 0

@@ -62,6 +62,9 @@ def handle(args: argparse.Namespace) -> int:
 
     from rtgrasp_robot.cli.main import UsageError
 
+    from rtgrasp_robot.config.outputs import check_output_folder
+
+    check_output_folder(args.out, force=None)  # a second run skips the finished cells
     if args.accelerate_config and not args.accelerate_config.is_file():
         raise UsageError(f"--accelerate-config: no such file {args.accelerate_config}; shipped ones are in rtgrasp_robot/training/configs/")
     train = {k: v for k, v in (("max_steps", args.max_steps), ("epochs", args.epochs), ("batch_size", args.batch_size), ("per_device_batch", args.per_device_batch)) if v is not None}

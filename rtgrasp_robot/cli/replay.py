@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
-from rtgrasp_robot.errors import RtGraspError
-from rtgrasp_robot.record.reader import read_trial_log
+from rtgrasp_robot.errors import RtGraspError, TrialLogError
+from rtgrasp_robot.record.reader import summarize_isolated
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
@@ -19,6 +20,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("file", type=Path, metavar="FILE.rrd", help="a trial log written by 'run'")
     parser.add_argument("--summary", action="store_true", help="print the trial's object, pose, text and outcome instead of opening the viewer")
     parser.add_argument("--json", action="store_true", help="with --summary: print JSON")
+    parser.add_argument("--bind", default="127.0.0.1", metavar="ADDRESS", help="where the viewer's server listens (default: 127.0.0.1, this machine only)")
     parser.set_defaults(handler=handle)
 
 
@@ -47,19 +49,26 @@ def format_readout(summary: dict) -> str:
 
 def handle(args: argparse.Namespace) -> int:
     """Run the ``replay`` verb."""
-    readout = read_trial_log(args.file)
+    from rtgrasp_robot.cli.main import UsageError
+
+    readout = summarize_isolated(args.file)  # before any viewer starts: a corrupt file is named here
+    if not readout.entities:
+        raise TrialLogError(
+            f"'{args.file}' holds no trial data ({args.file.stat().st_size} bytes): it ends before its first complete write, as when a run stops at a trial's start"
+        )
     if args.summary:
-        summary = readout.summary()
         if args.json:
-            print(json.dumps(summary, indent=2))
+            print(json.dumps(readout.summary, indent=2))
         else:
             if readout.truncated:
                 print("(this log was cut short; showing everything up to its last complete write)")
-            print(format_readout(summary))
+            print(format_readout(readout.summary))
         return 0
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise UsageError(f"there is no display for the Rerun viewer; print the trial instead: rtgrasp-robot replay {args.file} --summary")
     viewer = shutil.which("rerun") or shutil.which("rerun", path=str(Path(sys.executable).parent))
-    command = [viewer, str(args.file)] if viewer else [sys.executable, "-m", "rerun", str(args.file)]
+    command = [viewer] if viewer else [sys.executable, "-m", "rerun"]
     try:
-        return subprocess.call(command)
+        return subprocess.call(command + ["--bind", args.bind, str(args.file)])
     except OSError as err:
         raise RtGraspError(f"could not start the Rerun viewer ({err}); try --summary on a machine without a display") from None

@@ -48,7 +48,16 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Run ``train``."""
+    from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.config.outputs import check_output_folder
     from rtgrasp_robot.training.train import TrainSettings, train
+
+    if args.learning_rate is not None and not args.learning_rate > 0:
+        raise UsageError(f"--lr must be a positive learning rate, got {args.learning_rate:g}")
+    for option, value in (("--batch-size", args.batch_size), ("--per-device-batch", args.per_device_batch)):
+        if value is not None and value < 1:
+            raise UsageError(f"{option} must be at least 1, got {value}")
+    check_output_folder(args.out, force=None)  # an existing run folder is for --resume, which train checks
 
     fields = ("data", "variant", "split", "fold", "base", "strategy", "out", "learning_rate", "batch_size", "per_device_batch",
               "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "report_to", "merge", "fsdp", "deepspeed")

@@ -170,6 +170,8 @@ def load_yaml_file(path: Path) -> Any:
         raise ConfigError(str(path), "", "file does not exist") from None
     except OSError as err:
         raise ConfigError(str(path), "", f"cannot be read: {err.strerror}") from None
+    except UnicodeDecodeError as err:
+        raise ConfigError(str(path), "", f"is not UTF-8 text (byte {err.object[err.start]:#04x} at offset {err.start}); is it the right file?") from None
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as err:

@@ -195,4 +195,10 @@ def load_fold(data_dir: Path, split: str, fold: int, variant: str = "rt") -> lis
     path = Path(data_dir) / variant / split / f"fold{fold}.json"
     if not path.is_file():
         raise ConfigError(str(path), "", "no such fold; build the dataset with `rtgrasp-robot dataset build` first")
-    return json.loads(path.read_text())
+    try:
+        samples = json.loads(path.read_bytes().decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ConfigError(str(path), "", f"is not a readable fold ({err}); build the dataset again with `rtgrasp-robot dataset build`") from None
+    if not isinstance(samples, list):
+        raise ConfigError(str(path), "", "is not a fold (a JSON list of samples); build the dataset again with `rtgrasp-robot dataset build`")
+    return samples

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import yaml
 
+from rtgrasp_robot.config.outputs import SOURCE, check_output_file
+from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.net.chat import ChatClient
 
 DRAFT_PROMPT = (
@@ -34,12 +36,19 @@ def _lines(text: str) -> list[str]:
 def draft_templates(url: str, model_name: str, categories: list[str], per_category: int, out: Path, *, client: ChatClient | None = None) -> Path:
     """Ask the server for drafts and refinements; write ``out`` for review.
 
+    ``out`` is checked before the first request, so a path that cannot be written fails at once,
+    not after the server has answered.
+
     Returns:
         ``out``.
 
     Raises:
+        ConfigError: ``url`` is not an http(s) URL, or ``out`` cannot be written.
         ModelServerError: The server fails.
     """
+    if not url.startswith(("http://", "https://")):
+        raise ConfigError(SOURCE, "--llm", f"use an http:// or https:// URL of an OpenAI-compatible server, got {url!r}")
+    check_output_file(Path(out), force=None)
     client = client or ChatClient(url)
     review: dict = {
         "format": "rtgrasp-template-review/1",

@@ -51,7 +51,11 @@ def read_object_map(path: Path) -> dict[str, ObjectEntry]:
     path = Path(path)
     if not path.is_file():
         raise ConfigError(str(path), "", "the object map does not exist; write one with `rtgrasp-robot dataset objects` and review it")
-    lines = [line for line in path.read_text().splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(str(path), "", f"is not UTF-8 text (byte {err.object[err.start]:#04x} at offset {err.start}); is it the object map?") from None
+    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
     rows = list(csv.reader(lines))
     if not rows or tuple(c.strip() for c in rows[0]) != HEADER:
         raise ConfigError(str(path), "header", f"the first line must be {','.join(HEADER)}")

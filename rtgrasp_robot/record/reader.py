@@ -4,12 +4,20 @@ An ``.rrd`` stream is a 12-byte file header followed by frames, each a little-en
 a u64 payload length and the payload. A process killed mid-write can leave a partial last
 frame, which Rerun's reader refuses; :func:`complete_prefix` finds the end of the last whole
 frame so the rest of the file still reads.
+
+A file damaged inside a frame (a flipped bit) can make Rerun's reader panic, which aborts the
+whole process. :func:`summarize_isolated` therefore reads in a child process
+(``python -m rtgrasp_robot.record.reader FILE``) and reports such a file as corrupt.
 """
 
 from __future__ import annotations
 
+import json
 import math
+import signal
 import struct
+import subprocess
+import sys
 import tempfile
 import warnings
 from dataclasses import dataclass, field
@@ -159,3 +167,80 @@ def read_trial_log(path: Path) -> TrialReadout:
             continue
         readout.batches.setdefault(entity, []).append(chunk.to_record_batch())
     return readout
+
+
+EXIT_UNREADABLE = 2
+CHILD_TIMEOUT_S = 300.0
+
+
+@dataclass(frozen=True)
+class IsolatedReadout:
+    """What :func:`summarize_isolated` learnt from a trial log.
+
+    Attributes:
+        summary: :meth:`TrialReadout.summary`.
+        truncated: Whether the file ended mid-frame.
+        entities: How many entity paths hold data (0: nothing was logged).
+    """
+
+    summary: dict[str, Any]
+    truncated: bool
+    entities: int
+
+
+def _panic_message(stderr: str) -> str:
+    """The line after Rust's ``thread '...' panicked at FILE:LINE:``, or ``""``."""
+    lines = stderr.splitlines()
+    for i, line in enumerate(lines):
+        if " panicked at " in line and i + 1 < len(lines):
+            return lines[i + 1].strip()[:160]
+    return ""
+
+
+def summarize_isolated(path: Path, timeout_s: float = CHILD_TIMEOUT_S) -> IsolatedReadout:
+    """Read a trial log in a child process and return its summary.
+
+    Args:
+        path: The ``.rrd`` file.
+        timeout_s: Longest the child may take [s].
+
+    Raises:
+        TrialLogError: The file is missing, unreadable, or crashes Rerun's reader.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise TrialLogError(f"'{path}' does not exist")
+    command = [sys.executable, "-m", "rtgrasp_robot.record.reader", str(path)]
+    try:
+        result = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        raise TrialLogError(f"'{path}' could not be read within {timeout_s:.0f} s; is it a trial log?") from None
+    if result.returncode == 0:
+        doc = json.loads(result.stdout)
+        return IsolatedReadout(doc["summary"], doc["truncated"], doc["entities"])
+    if result.returncode == EXIT_UNREADABLE and result.stderr.strip():
+        raise TrialLogError(result.stderr.strip().splitlines()[-1])
+    if result.returncode < 0:
+        panic = _panic_message(result.stderr)
+        why = f"{signal.Signals(-result.returncode).name}" + (f": {panic}" if panic else "")
+        raise TrialLogError(f"'{path}' is corrupt: Rerun's reader crashed on it ({why})")
+    raise TrialLogError(f"'{path}' could not be read: the reader exited with code {result.returncode}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m rtgrasp_robot.record.reader FILE``: print the trial's summary as JSON."""
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 1:
+        print("usage: python -m rtgrasp_robot.record.reader FILE.rrd", file=sys.stderr)
+        return EXIT_UNREADABLE
+    try:
+        readout = read_trial_log(Path(args[0]))
+    except TrialLogError as err:
+        print(err, file=sys.stderr)
+        return EXIT_UNREADABLE
+    print(json.dumps({"summary": readout.summary(), "truncated": readout.truncated, "entities": len(readout.entities)}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -9,7 +9,7 @@ import pytest
 from rtgrasp_robot.calibration.collect import collect_automatic, collect_manual, load_samples, move_to, save_samples
 from rtgrasp_robot.calibration.poses import CalibrationPose
 from rtgrasp_robot.config.workcell import load_workcell
-from rtgrasp_robot.errors import CalibrationError, PlanningError
+from rtgrasp_robot.errors import ConfigError, PlanningError
 from rtgrasp_robot.sim.mjcf import BoardPlacement
 from rtgrasp_robot.trials.loop import build_workcell, go_home
 
@@ -73,7 +73,7 @@ def test_motions_are_checked_before_the_driver_moves(cell) -> None:
 
 
 def test_a_missing_samples_folder_says_what_to_do(tmp_path) -> None:
-    with pytest.raises(CalibrationError, match="written by 'rtgrasp-robot calibrate'"):
+    with pytest.raises(ConfigError, match="written by 'rtgrasp-robot calibrate'"):
         load_samples(tmp_path / "nothing")
 
 
