@@ -8,11 +8,12 @@
 # objects:                list of objects (this file: 27); names must be unique
 #   - name:               str, unique; lowercase letters, digits and underscores only
 #                         (regex ^[a-z0-9_]+$; used in log file names)
-#     category:           str, household category, lowercase letters and underscores
-#                         (mug, cup, screwdriver, scissors, bottle, can, fruit, ball, box,
-#                         sponge, toy, marker, spoon, spatula, case, remote, tape, bowl, brush)
+#     category:           str, household category; lowercase letters, digits and underscores
+#                         (regex ^[a-z0-9_]+$): mug, cup, screwdriver, scissors, bottle, can,
+#                         fruit, ball, box, sponge, toy, marker, spoon, spatula, case, remote,
+#                         tape, bowl, brush
 #     instruction:        str, OPTIONAL; free-text instruction given to the model
-#     mass_kg:            float, total object mass, 0 < mass_kg <= 2.0
+#     mass_kg:            float, total object mass, 0.005 <= mass_kg <= 2.0
 #     rgba:               [r, g, b, a], four floats each in [0, 1]
 #     shape:              list of 1..6 primitive parts, all in the OBJECT frame
 #     placements:         list of EXACTLY 5 poses of the object on the table
@@ -37,7 +38,8 @@
 # placements: each entry {x: float, y: float, yaw: float} in the TABLE frame:
 #   x, y = position of the object-frame origin on the table, |x| <= 0.12, |y| <= 0.12;
 #   yaw = rotation of the object frame about table z, |yaw| <= 3.1416.
-#   The 5 placements of an object are distinct (different positions and yaws).
+#   The 5 placements of an object are distinct: any two are at least 0.01 m apart and
+#   differ in yaw by at least 0.05 rad.
 #
 # Graspability: 25 of 27 objects have a part narrower than 0.075 m across (in some
 # horizontal direction) that a top-down parallel gripper can close on. Two are wider than the

@@ -16,8 +16,20 @@ from typing import Literal
 
 from rtgrasp_robot.config.loader import Tagged, load, load_yaml_file, setting
 
+# The limits of the schema in household.yaml's header (tests/config/test_objects.py reads both):
+# within them MuJoCo builds and steps every object, and the gripper can reach every placement.
 PLACEMENTS_PER_OBJECT = 5
-REST_TOLERANCE_M = 0.002
+MAX_PARTS = 6
+MIN_MASS_KG = 0.005
+MAX_MASS_KG = 2.0
+MIN_PART_SIZE_M = 0.005
+MAX_FOOTPRINT_M = 0.25
+MAX_HEIGHT_M = 0.30
+REST_TOLERANCE_M = 0.001
+MAX_PLACEMENT_XY_M = 0.12
+MAX_YAW_RAD = 3.1416
+MIN_PLACEMENT_GAP_M = 0.01
+MIN_YAW_GAP_RAD = 0.05
 _NAME = re.compile(r"^[a-z0-9_]+$")
 
 
@@ -46,7 +58,7 @@ class PartSpec(Tagged):
 class BoxPart(PartSpec):
     """An axis-aligned box."""
 
-    size: tuple[float, float, float] = setting(help="full edge lengths along x, y, z [m]", gt=0.0)
+    size: tuple[float, float, float] = setting(help="full edge lengths along x, y, z [m]", gt=MIN_PART_SIZE_M)
 
     def half_extents_m(self) -> tuple[float, float, float]:
         return (self.size[0] / 2, self.size[1] / 2, self.size[2] / 2)
@@ -60,8 +72,8 @@ class BoxPart(PartSpec):
 class CylinderPart(PartSpec):
     """A cylinder along one of the object's axes."""
 
-    radius: float = setting(help="radius [m]", gt=0.0)
-    height: float = setting(help="length along the axis [m]", gt=0.0)
+    radius: float = setting(help="radius [m]", gt=MIN_PART_SIZE_M)
+    height: float = setting(help="length along the axis [m]", gt=MIN_PART_SIZE_M)
     axis: Literal["x", "y", "z"] = setting("z", help="the object axis the cylinder lies along")
 
     def half_extents_m(self) -> tuple[float, float, float]:
@@ -78,7 +90,7 @@ class CylinderPart(PartSpec):
 class SpherePart(PartSpec):
     """A sphere."""
 
-    radius: float = setting(help="radius [m]", gt=0.0)
+    radius: float = setting(help="radius [m]", gt=MIN_PART_SIZE_M)
 
     def half_extents_m(self) -> tuple[float, float, float]:
         return (self.radius, self.radius, self.radius)
@@ -91,9 +103,15 @@ class SpherePart(PartSpec):
 class Placement:
     """Where an object stands for one trial, in the table frame."""
 
-    x: float = setting(help="x of the object origin in the table frame [m]", ge=-0.3, le=0.3)
-    y: float = setting(help="y of the object origin in the table frame [m]", ge=-0.3, le=0.3)
-    yaw: float = setting(help="rotation about the table's z axis [rad]", ge=-math.pi - 1e-3, le=math.pi + 1e-3)
+    x: float = setting(help="x of the object origin in the table frame [m]", ge=-MAX_PLACEMENT_XY_M, le=MAX_PLACEMENT_XY_M)
+    y: float = setting(help="y of the object origin in the table frame [m]", ge=-MAX_PLACEMENT_XY_M, le=MAX_PLACEMENT_XY_M)
+    yaw: float = setting(help="rotation about the table's z axis [rad]", ge=-MAX_YAW_RAD, le=MAX_YAW_RAD)
+
+    def differs_from(self, other: Placement) -> bool:
+        """Whether the two are distinct placements: apart in position and in yaw."""
+        gap_m = math.hypot(self.x - other.x, self.y - other.y)
+        yaw_gap_rad = abs(math.remainder(self.yaw - other.yaw, 2 * math.pi))
+        return gap_m >= MIN_PLACEMENT_GAP_M and yaw_gap_rad >= MIN_YAW_GAP_RAD
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -103,20 +121,40 @@ class ObjectSpec:
     name: str = setting(help="unique name", pattern=_is_name, pattern_help="use lowercase letters, digits and _")
     category: str = setting(help="household category", pattern=_is_name, pattern_help="use lowercase letters, digits and _")
     instruction: str | None = setting(None, help="instruction given to the predictor")
-    mass_kg: float = setting(help="mass [kg]", gt=0.0, le=5.0)
+    mass_kg: float = setting(help="mass [kg]", ge=MIN_MASS_KG, le=MAX_MASS_KG)
     rgba: tuple[float, float, float, float] = setting(help="colour, each channel in [0, 1]", ge=0.0, le=1.0)
-    shape: tuple[PartSpec, ...] = setting(help="primitive parts in the object frame")
+    shape: tuple[PartSpec, ...] = setting(help=f"1 to {MAX_PARTS} primitive parts in the object frame")
     placements: tuple[Placement, ...] = setting(help="exactly 5 placements", length=PLACEMENTS_PER_OBJECT)
 
     def __post_init__(self) -> None:
-        if not self.shape:
-            raise ValueError("shape: give at least one part")
-        lowest = min(part.lowest_z_m() for part in self.shape)
-        if abs(lowest) > REST_TOLERANCE_M:
+        if not 1 <= len(self.shape) <= MAX_PARTS:
+            raise ValueError(f"shape: give 1 to {MAX_PARTS} parts, not {len(self.shape)}")
+        low, high = self.extents_m()
+        if abs(low[2]) > REST_TOLERANCE_M:
             raise ValueError(
-                f"shape: the lowest point is at z={lowest:.4f} m; move the parts so the object "
-                "rests on the table (lowest point at z=0)"
+                f"shape: the lowest point is at z={low[2]:.4f} m; move the parts so the object "
+                f"rests on the table (lowest point at z=0, within {REST_TOLERANCE_M * 1000:g} mm)"
             )
+        footprint = max(high[0] - low[0], high[1] - low[1])
+        if footprint > MAX_FOOTPRINT_M:
+            raise ValueError(f"shape: the footprint is {footprint:.3f} m across; it must fit {MAX_FOOTPRINT_M} m x {MAX_FOOTPRINT_M} m")
+        if high[2] > MAX_HEIGHT_M:
+            raise ValueError(f"shape: the object is {high[2]:.3f} m tall; at most {MAX_HEIGHT_M} m")
+        for i, first in enumerate(self.placements):
+            for j in range(i + 1, len(self.placements)):
+                if not first.differs_from(self.placements[j]):
+                    raise ValueError(
+                        f"placements: {i + 1} and {j + 1} are not distinct; they must be {MIN_PLACEMENT_GAP_M} m apart "
+                        f"and differ in yaw by {MIN_YAW_GAP_RAD} rad"
+                    )
+
+    def extents_m(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """The lowest and highest corner of the parts' axis-aligned bounds in the object frame [m]."""
+        lows = [[p.pos[k] - p.half_extents_m()[k] for k in range(3)] for p in self.shape]
+        highs = [[p.pos[k] + p.half_extents_m()[k] for k in range(3)] for p in self.shape]
+        low = tuple(min(v[k] for v in lows) for k in range(3))
+        high = tuple(max(v[k] for v in highs) for k in range(3))
+        return (low[0], low[1], low[2]), (high[0], high[1], high[2])
 
 
 @dataclass(frozen=True, kw_only=True)

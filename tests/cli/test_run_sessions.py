@@ -167,3 +167,24 @@ def test_a_full_disk_stops_the_session_with_one_line_that_says_how_to_resume(tmp
     assert f"cannot write to the session folder {session}" in line and f"rtgrasp-robot run --resume {session}" in line
     assert main(["run", "--resume", str(session)]) == 0
     assert finished(session) == ["screwdriver-1", "screwdriver-2"]
+
+
+def test_objects_at_the_schemas_limits_run_without_crashing_the_simulator(tmp_path) -> None:
+    from rtgrasp_robot.config import objects as schema
+
+    edge = schema.MAX_PLACEMENT_XY_M
+    placements = [{"x": edge * sx, "y": edge * sy, "yaw": yaw} for sx, sy, yaw in ((1, 1, 0.0), (-1, 1, 1.0), (1, -1, -1.0), (-1, -1, 2.0), (0, 0, schema.MAX_YAW_RAD))]
+    radius = schema.MIN_PART_SIZE_M * 1.02
+    side = schema.MAX_FOOTPRINT_M
+    doc = {"objects": [
+        {"name": "bead", "category": "ball", "mass_kg": schema.MIN_MASS_KG, "rgba": [1, 0, 0, 1],
+         "shape": [{"type": "sphere", "radius": radius, "pos": [0, 0, radius]}], "placements": placements},
+        {"name": "slab", "category": "box", "mass_kg": schema.MAX_MASS_KG, "rgba": [0, 0, 1, 1],
+         "shape": [{"type": "box", "size": [side, side, schema.MAX_HEIGHT_M], "pos": [0, 0, schema.MAX_HEIGHT_M / 2]}], "placements": placements},
+    ]}
+    objects = tmp_path / "limits.yaml"
+    objects.write_text(json.dumps(doc))
+    assert main(["run", "--objects", str(objects), "--limit", "6", "--logs", str(tmp_path / "logs")]) == 0
+    records = journal(only_session(tmp_path / "logs"))
+    assert len(records) == 6 and all(r["status"] in ("success", "failure") for r in records)
+    assert not [r for r in records if r["reason"] == "backend_error"], [r["detail"] for r in records]
