@@ -26,6 +26,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
                          help="Cornell's z.txt (image id, object id, description); default: CORNELL_DIR/z.txt when it is there")
     objects.add_argument("--similarity", type=float, default=0.8,
                          help="without z.txt: histogram correlation that keeps consecutive images together")
+    objects.add_argument("--force", action="store_true", help="replace an existing map (a reviewed one loses its corrections)")
     objects.set_defaults(handler=handle_objects)
 
     build = actions.add_parser("build", help="augment Cornell into the dataset: the paper's 3 variants, image- and object-wise folds")
@@ -67,10 +68,12 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle_objects(args: argparse.Namespace) -> int:
     """Run ``dataset objects``."""
+    from rtgrasp_robot.config.outputs import check_output_file
     from rtgrasp_robot.dataset.cornell import load_cornell
     from rtgrasp_robot.dataset.objects import PROPOSAL_NOTE, Z_FILE, objects_from_z, propose_objects, read_z_file, write_object_map
     from rtgrasp_robot.dataset.templates import load_templates
 
+    check_output_file(args.out, force=args.force)
     images, report = load_cornell(args.cornell)
     z_path = args.z_file or (args.cornell / Z_FILE if (args.cornell / Z_FILE).is_file() else None)
     if z_path is None:
@@ -116,10 +119,12 @@ def _augment_settings(args: argparse.Namespace) -> AugmentSettings:
 def handle_build(args: argparse.Namespace) -> int:
     """Run ``dataset build``."""
     from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.config.outputs import check_output_folder
     from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
 
     if args.samples_per_image < 1:
         raise UsageError("--samples-per-image must be at least 1")
+    check_output_folder(args.out, force=None)
     variants = tuple(v.strip() for v in args.variants.split(",") if v.strip())
     unknown = [v for v in variants if v not in ALL_VARIANTS]
     if unknown or not variants:

@@ -33,6 +33,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         "(the sizes and initialisation below; models/README.md has the recipe of the shipped model).",
     )
     tiny.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder to write")
+    tiny.add_argument("--force", action="store_true", help="write over a folder that already holds files")
     tiny.add_argument("--seed", type=int, default=0, help="initialisation seed")
     for name, flag, text in _SIZES:
         tiny.add_argument(flag, dest=name, type=int, default=defaults[name], help=f"{text} (default {defaults[name]})")
@@ -58,6 +59,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 def handle_tiny(args: argparse.Namespace) -> int:
     """Run ``model tiny``."""
     from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.config.outputs import check_output_folder
     from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
 
     values = {name: getattr(args, name) for name, _, _ in _SIZES}
@@ -68,6 +70,7 @@ def handle_tiny(args: argparse.Namespace) -> int:
         raise UsageError(f"--image-size {values['image_size_px']} is not a multiple of --patch-size {values['patch_size_px']}; choose sizes that divide")
     if args.sincos_positions and values["vision_hidden"] % 4:
         raise UsageError(f"--sincos-positions needs a --vision-hidden divisible by 4, got {values['vision_hidden']}")
+    check_output_folder(args.out, force=args.force)
     spec = TinySpec(**values, fan_in_init=args.fan_in_init, sincos_positions=args.sincos_positions, seed=args.seed)
     corpus: list[str] = []
     if args.templates_corpus:
