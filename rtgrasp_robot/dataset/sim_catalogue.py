@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from rtgrasp_robot.config.objects import BoxPart, CylinderPart, PartSpec
+from rtgrasp_robot.config.objects import BoxPart, CylinderPart, PartSpec, SpherePart
 from rtgrasp_robot.dataset.sim_objects import (
     Draft,
     GraspSite,
@@ -439,7 +439,9 @@ def _moved(part: PartSpec, dx: float) -> PartSpec:
         return BoxPart(pos=pos, size=part.size)
     if isinstance(part, CylinderPart):
         return CylinderPart(pos=pos, radius=part.radius, height=part.height, axis=part.axis)
-    return type(part)(pos=pos, radius=part.radius)  # type: ignore[call-arg]
+    if isinstance(part, SpherePart):
+        return SpherePart(pos=pos, radius=part.radius)
+    raise TypeError(f"unsupported part {type(part).__name__}")
 
 
 def _recentre(parts: tuple[PartSpec, ...]) -> tuple[PartSpec, ...]:

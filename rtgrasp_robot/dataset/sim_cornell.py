@@ -162,7 +162,8 @@ def draw_object(task: ObjectTask, seed: int, held_out: HeldOut) -> tuple[SimObje
     raise RtGraspError(f"no {task.family} object in {MAX_DRAWS} draws was both new and graspable; this is a bug in its generator")
 
 
-def _draw_realism(rng: np.random.Generator, ranges: RealismRanges) -> SimCameraConfig:
+def draw_realism(rng: np.random.Generator, ranges: RealismRanges) -> SimCameraConfig:
+    """One image's sensor-realism options, drawn within ``ranges``."""
     return SimCameraConfig(
         depth_noise_m=round(float(rng.uniform(*ranges.depth_noise_m)), 5),
         edge_holes=bool(rng.random() < ranges.edge_holes_probability),
@@ -239,9 +240,9 @@ def render_object(job: tuple[ObjectTask, SimSettings, str]) -> dict[str, Any]:
                                   y=round(float(rng.uniform(-PLACEMENT_HALF_M, PLACEMENT_HALF_M)), 4),
                                   yaw=round(float(rng.uniform(-math.pi, math.pi)), 4))
             clean, base_T_object = renderer.render(placement)
-            realism = _draw_realism(rng, settings.realism)
+            realism = draw_realism(rng, settings.realism)
             frame = add_realism(clean, realism, np.random.default_rng(realism.seed))
-            positives, negatives = _image_rects(grasps, clean.depth_m, base_T_object, camera_T_base, inputs.window)
+            positives, negatives = image_rects(grasps, clean.depth_m, base_T_object, camera_T_base, inputs.window)
             folder = Path(out) / f"{int(image_id) // 100:02d}"
             folder.mkdir(exist_ok=True)
             cv2.imwrite(str(folder / f"pcd{image_id}r.png"), frame.color_rgb[:, :, ::-1])
@@ -264,7 +265,7 @@ def render_object(job: tuple[ObjectTask, SimSettings, str]) -> dict[str, Any]:
     }
 
 
-def _image_rects(grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.ndarray, camera_T_base: np.ndarray,
+def image_rects(grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.ndarray, camera_T_base: np.ndarray,
                  window: Window) -> tuple[list[GraspRect], list[GraspRect]]:
     """The rectangles of an image: inside it, and (positives) with their centre in view."""
     k = window.calibration.intrinsics
@@ -283,6 +284,14 @@ def _image_rects(grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.nd
     return out
 
 
+def _is_sim_output(folder: Path) -> bool:
+    try:
+        manifest = json.loads((folder / "manifest.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(manifest, dict) and manifest.get("format") == MANIFEST_FORMAT
+
+
 def check_output(out: Path, force: bool) -> None:
     """Refuse an output that is a file, or a non-empty folder (``--force``: one this verb wrote,
     which is then emptied of what it wrote).
@@ -295,11 +304,9 @@ def check_output(out: Path, force: bool) -> None:
         raise ConfigError(str(out), "--out", "is a file; give a folder")
     if not out.exists() or not any(out.iterdir()):
         return
-    manifest = out / "manifest.json"
-    ours = manifest.is_file() and json.loads(manifest.read_text() or "{}").get("format") == MANIFEST_FORMAT
     if not force:
         raise ConfigError(str(out), "--out", "the folder is not empty; choose a new one, or pass --force to replace the dataset in it")
-    if not ours:
+    if not _is_sim_output(out):
         raise ConfigError(str(out), "--out", "the folder is not empty and holds no `dataset sim` output; --force replaces only that")
     for child in out.iterdir():
         if child.is_dir() and len(child.name) == 2 and child.name.isdigit():

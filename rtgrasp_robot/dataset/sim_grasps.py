@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, PartSpec, SpherePart
 from rtgrasp_robot.config.workcell import GraspConfig
 from rtgrasp_robot.dataset.rectangles import GraspRect
@@ -221,7 +222,7 @@ def object_grasps(obj: SimObject, rng: np.random.Generator, grasp: GraspConfig |
     return ObjectGrasps(tuple(positives), tuple(negatives))
 
 
-def grasp_rect(g: Grasp, base_T_object: NDArray[np.float64], camera_T_base: NDArray[np.float64], intrinsics) -> GraspRect:
+def grasp_rect(g: Grasp, base_T_object: NDArray[np.float64], camera_T_base: NDArray[np.float64], intrinsics: Intrinsics) -> GraspRect:
     """A grasp's rectangle in the image, projected from the plane of its top surface.
 
     Args:
