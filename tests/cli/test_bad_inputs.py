@@ -72,10 +72,11 @@ def test_eval_keeps_an_earlier_predictions_file_and_a_truncated_fold_is_named(ca
     fold = tmp_path / "data" / "rt" / "image-wise" / "fold0.json"
     fold.parent.mkdir(parents=True)
     fold.write_text(json.dumps([{"id": "0100_000", "image": "images/0100_000.png"}])[:25])
-    earlier = tmp_path / "pred" / "rtgrasp-server-image-wise-fold0.jsonl"
+    earlier = tmp_path / "pred" / "rtgrasp-server-image-wise-fold0-augmented-as-configured.jsonl"
     earlier.parent.mkdir()
     earlier.write_text('{"id": "0100_000", "success": true}\n')
-    command = ["eval", "--data", str(tmp_path / "data"), "--split", "image-wise", "--fold", "0", "--model-server", "http://127.0.0.1:9"]
+    command = ["eval", "--data", str(tmp_path / "data"), "--split", "image-wise", "--fold", "0", "--model-server", "http://127.0.0.1:9",
+               "--sets", "augmented"]
     err = one_line_error(capsys, *command, "--out", str(tmp_path / "pred"))
     assert f"'{earlier}' exists; pass --force" in err
     err = one_line_error(capsys, *command, "--out", str(tmp_path / "pred"), "--force")
