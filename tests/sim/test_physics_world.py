@@ -228,18 +228,20 @@ def test_ten_trial_physics_session_grasps_boxes_physically_with_one_log_per_tria
     assert readout.count(E.EXECUTED_Q) > 0.9 * readout.count(E.PLANNED_Q) > 1000, "q(t) measured by the bridge is in the log"
 
 
-def test_ctrl_c_brakes_records_the_trial_as_aborted_and_stops_both_children(tmp_path):
+@pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_and_sigterm_brake_record_the_trial_as_aborted_and_stop_both_children(tmp_path, signum, code):
     process = _physics_run(tmp_path, 5)
     lines = _Lines(process.stderr)
     descendants = _wait_for_children(process.pid)
     lines.wait_for("ok ", 1, 120)
     time.sleep(2.5)  # into the second trial's motion
-    process.send_signal(signal.SIGINT)
+    process.send_signal(signum)
     process.wait(timeout=60)
-    assert process.returncode == 130, lines.text[-3000:]
+    assert process.returncode == code, lines.text[-3000:]
     _assert_all_gone(descendants)
     last = _journal(tmp_path)[-1]
     assert (last["status"], last["reason"]) == ("aborted", "interrupted"), last
+    assert "the robot was brought to rest" in last["detail"], last["detail"]
     assert "--resume" in lines.text
 
 
@@ -253,20 +255,66 @@ def test_a_crashed_application_leaves_no_orphans(tmp_path):
     _assert_all_gone(descendants, 10.0)
 
 
-def test_a_dead_bridge_aborts_the_trial_with_the_reason_and_stops_the_session(tmp_path):
+@pytest.mark.parametrize(("marker", "child"), [("franka_bridge", "franka bridge"), ("rtgrasp_robot.sim.physics.server", "physics simulator")])
+def test_a_dead_child_aborts_the_trial_naming_the_child_its_signal_and_its_log(tmp_path, marker, child):
     process = _physics_run(tmp_path, 5)
     lines = _Lines(process.stderr)
     descendants = _wait_for_children(process.pid)
     lines.wait_for("ok ", 1, 120)
     time.sleep(2.5)  # into the second trial's motion, with heartbeats in flight
-    bridge = next(c for c in _children(process.pid) if "franka_bridge" in " ".join(c.cmdline()))
-    os.killpg(bridge.pid, signal.SIGKILL)
+    victim = next(c for c in _children(process.pid) if marker in " ".join(c.cmdline()))
+    os.killpg(victim.pid, signal.SIGKILL)
     process.wait(timeout=60)
     assert process.returncode == 1, lines.text[-3000:]
     _assert_all_gone(descendants)
     records = _journal(tmp_path)
     last = records[-1]
     assert (last["status"], last["reason"]) == ("aborted", "connection_lost"), last
-    assert "lost the franka bridge" in last["detail"], last["detail"]
+    assert last["detail"].startswith(f"the {child} (pid {victim.pid}) was killed by SIGKILL; the last lines of "), last["detail"]
+    assert "CurveZMQ" not in last["detail"], "the bridge hint is for a bridge that cannot be reached, not a dead child"
     assert len(lines.trial_lines()) == len(records) == 2, "the session stops at the lost connection"
     assert "resume" in lines.text
+
+
+class _HeldFingers:
+    """franky-sim's robot as its gripper server sees it: the fingers stop where something holds them."""
+
+    def __init__(self, width_m: float) -> None:
+        self.hand_width = width_m
+
+    def set_hand_goal(self, width: float, speed: float, force: float) -> None:
+        pass
+
+
+def _grasp_answer(width_m: float, held_at_m: float):
+    """What franky-sim's gripper server answers a grasp for ``width_m`` whose fingers settle at ``held_at_m``."""
+    import socket
+    import struct
+
+    from franky_sim.franka_gripper_protocol import GripperCommandStatus
+    from franky_sim.franka_gripper_server import _SETTLE_STEPS, FrankaGripperServer
+    from franky_sim.franka_server import MessageHeader
+
+    server = FrankaGripperServer(_HeldFingers(held_at_m), "127.0.0.1")  # binds nothing until init()
+    ours, theirs = socket.socketpair()
+    with ours, theirs:
+        server.start_grasp(width_m, 0.1, 20.0, 0.005, 0.005, 7, ours)
+        for _ in range(_SETTLE_STEPS + 1):
+            server._check_motion_state()
+        reply = theirs.recv(64)
+    return GripperCommandStatus(struct.unpack_from("<H", reply, MessageHeader.get_header_size("H"))[0])
+
+
+def test_a_grasp_outside_tolerance_is_unsuccessful_as_on_the_hand_not_a_failure(monkeypatch):
+    from franky_sim import franka_gripper_server as gripper
+    from franky_sim.franka_gripper_protocol import GripperCommandStatus as Status
+
+    from rtgrasp_robot.sim.physics.server import answer_grasps_as_the_hand_does
+
+    monkeypatch.setattr(gripper, "BaseCommand", gripper.BaseCommand)  # restored after the test
+    assert _grasp_answer(0.04, 0.041) == Status.kSuccess
+    assert _grasp_answer(0.04, 0.0) == Status.kFail, "franky-sim's own answer, which libfranka raises as an error"
+    answer_grasps_as_the_hand_does()
+    answer_grasps_as_the_hand_does()
+    assert _grasp_answer(0.04, 0.0) == Status.kUnsuccessful, "the simulator process answers as the hand: grasp() returns false"
+    assert _grasp_answer(0.04, 0.041) == Status.kSuccess

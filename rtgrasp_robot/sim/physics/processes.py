@@ -22,10 +22,17 @@ from rtgrasp_robot.errors import SimulatorProcessError
 
 PR_SET_PDEATHSIG = 1
 TAIL_LINES = 30
+DEATH_TAIL_LINES = 5
+READER_JOIN_S = 2.0
 
 
 def _die_with_parent() -> None:  # runs in the child between fork and exec
     ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
+def how_it_ended(returncode: int) -> str:
+    """``"was killed by SIGKILL"`` or ``"exited with code 1"``, from a ``Popen.returncode``."""
+    return f"was killed by {signal.Signals(-returncode).name}" if returncode < 0 else f"exited with code {returncode}"
 
 
 def free_port_pair() -> int:
@@ -83,9 +90,23 @@ class ChildProcess:
         """Its process id, once started."""
         return None if self.process is None else self.process.pid
 
-    def tail(self) -> str:
-        """The last lines it printed."""
-        return "".join(list(self._lines)[-TAIL_LINES:])
+    def tail(self, lines: int = TAIL_LINES) -> str:
+        """The last ``lines`` lines it printed."""
+        return "".join(list(self._lines)[-lines:])
+
+    def ending(self) -> str | None:
+        """How it ended, in words, with its log's last lines; ``None`` while it runs.
+
+        Example: ``(pid 4242) was killed by SIGKILL; the last lines of simulator.log: ...``,
+        which follows its name in a message.
+        """
+        if self.process is None or self.process.poll() is None:
+            return None
+        if self._reader is not None:
+            self._reader.join(timeout=READER_JOIN_S)  # its last lines, up to the end of its output
+        last = self.tail(DEATH_TAIL_LINES).strip()
+        lines = f"; the last lines of {self.log_path.name}:\n{last}" if last else f"; {self.log_path.name} is empty"
+        return f"(pid {self.process.pid}) {how_it_ended(self.process.returncode)}{lines}"
 
     def wait_for(self, pattern: str, timeout_s: float) -> re.Match:
         """Wait until it prints a line matching ``pattern``.
@@ -104,8 +125,9 @@ class ChildProcess:
                     return match
             seen = len(lines)
             if self.process.poll() is not None:
-                time.sleep(0.1)  # let the reader catch the last lines
-                raise SimulatorProcessError(self.name, f"exited with code {self.process.returncode} while starting:\n{self.tail()}")
+                if self._reader is not None:
+                    self._reader.join(timeout=READER_JOIN_S)  # its last lines
+                raise SimulatorProcessError(self.name, f"{how_it_ended(self.process.returncode)} while starting:\n{self.tail()}")
             time.sleep(0.05)
         raise SimulatorProcessError(self.name, f"was not ready after {timeout_s:.0f} s:\n{self.tail()}")
 

@@ -13,6 +13,11 @@ image is done.
 It prints ``physics-sim ready robot_ip=<address> rpc=<endpoint>`` once both servers listen, and
 exits on SIGTERM or SIGINT; its parent starts it so that it also dies with the parent
 (:mod:`rtgrasp_robot.sim.physics.processes`).
+
+A grasp whose fingers settle outside ``[width - epsilon_inner, width + epsilon_outer]`` is
+answered as a Franka Hand answers it, ``kUnsuccessful`` (libfranka's ``grasp()`` returns
+false), where franky-sim says ``kFail``, which libfranka raises as an error
+(:func:`answer_grasps_as_the_hand_does`).
 """
 
 from __future__ import annotations
@@ -43,6 +48,35 @@ PLACE_CLEARANCE_M = 0.0005
 RENDER_WARMUP_TIMEOUT_S = 120.0
 
 
+def answer_grasps_as_the_hand_does() -> None:
+    """Make franky-sim's gripper server answer a grasp outside its tolerance with
+    ``kUnsuccessful``, as the Franka Hand does, instead of ``kFail``.
+
+    libfranka raises on ``kFail`` (a command the gripper could not carry out), so the bridge
+    reported a grasp that closed on nothing, or on something of another width, as a driver
+    error rather than as a grasp that did not hold. The gripper server sends every reply through
+    its module's ``BaseCommand.send_response``; the replacement changes only that one answer.
+    Installing it twice changes nothing.
+    """
+    from franky_sim import franka_gripper_server as gripper
+    from franky_sim.franka_gripper_protocol import GripperCommand, GripperCommandStatus
+
+    base = gripper.BaseCommand
+    if getattr(base, "answers_as_the_hand", False):
+        return
+
+    class HandCommand(base):  # type: ignore[misc, valid-type]
+        answers_as_the_hand = True
+
+        @classmethod
+        def send_response(cls, client_socket, command_type, command_id, status, *args, **kwargs):  # type: ignore[no-untyped-def]
+            if command_type == GripperCommand.kGrasp and status == GripperCommandStatus.kFail:
+                status = GripperCommandStatus.kUnsuccessful
+            return base.send_response(client_socket, command_type, command_id, status, *args, **kwargs)
+
+    gripper.BaseCommand = HandCommand
+
+
 class PhysicsServer:
     """franky-sim with the workcell, plus the application's RPC socket.
 
@@ -56,6 +90,7 @@ class PhysicsServer:
 
         from rtgrasp_robot.sim.physics.scene import extend_scene
 
+        answer_grasps_as_the_hand_does()
         scene = P.SceneSpec.from_dict(spec)
         self.scene = scene
         self.sim = MujocoSimulator()

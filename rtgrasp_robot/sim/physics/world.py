@@ -148,6 +148,15 @@ class PhysicsWorld(World):
             self._folder.cleanup()
             self._folder = None
 
+    def fault(self) -> str | None:
+        """Which child died, how (its signal or exit code) and its log's last lines; ``None``
+        while both run (or before :meth:`open`)."""
+        for child in (self.simulator, self.bridge):
+            ending = child.ending() if child is not None else None
+            if ending is not None:
+                return f"the {child.name} {ending}"
+        return None
+
     @property
     def child_pids(self) -> list[int]:
         """The process ids of the simulator and the bridge (while they run)."""
@@ -168,8 +177,10 @@ class PhysicsWorld(World):
         if not self._socket.poll(timeout_ms, zmq.POLLIN):
             endpoint = self._rpc_endpoint
             self._connect(endpoint)  # a REQ socket whose request went unanswered cannot send again
-            state = "has exited" if not self.simulator.alive() else f"did not answer '{op}' within {timeout_ms / 1000:.0f} s"
-            raise SimulatorProcessError("physics simulator", f"{state}:\n{self.simulator.tail()}")
+            ending = self.simulator.ending()
+            if ending is not None:
+                raise SimulatorProcessError(self.simulator.name, ending)
+            raise SimulatorProcessError("physics simulator", f"did not answer '{op}' within {timeout_ms / 1000:.0f} s:\n{self.simulator.tail()}")
         try:
             reply = P.unpack_reply(self._socket.recv())
         except P.ProtocolError as error:
