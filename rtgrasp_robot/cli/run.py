@@ -1,4 +1,9 @@
-"""``rtgrasp-robot run``: a grasping session, every object in every placement."""
+"""``rtgrasp-robot run``: a grasping session, every object in every placement.
+
+A session is a plan (``session.json``): ``--resume`` runs the plan's unfinished trials, and
+``--limit`` on a resume extends the plan. The process that runs a session holds its lock, and
+SIGTERM and SIGHUP stop it as Ctrl-C does (:mod:`rtgrasp_robot.trials.signals`).
+"""
 
 from __future__ import annotations
 
@@ -6,8 +11,15 @@ import argparse
 import contextlib
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, TextIO
 
 from rtgrasp_robot.errors import SessionError
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.config.objects import LoadedObjects
+    from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
+    from rtgrasp_robot.trials.loop import TrialRunner
+    from rtgrasp_robot.trials.signals import StopSignals
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
@@ -36,9 +48,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--model-server", metavar="URL", help="an OpenAI-compatible server running RT-Grasp (implies --predictor rtgrasp-server)")
     parser.add_argument("--model-name", metavar="NAME", help="with --model-server: the served model's name")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override one workcell value, e.g. --set motion.speed_scale=0.3 (repeatable)")
-    parser.add_argument("--limit", type=int, metavar="N", help="stop after N trials")
+    parser.add_argument("--limit", type=int, metavar="N", help="plan the first N trials of the object file; with --resume, extend the plan to them")
     parser.add_argument("--logs", type=Path, default=Path("logs"), metavar="DIR", help="where session folders go (default: logs)")
-    parser.add_argument("--resume", type=Path, metavar="DIR", help="continue the session in DIR after its last finished trial")
+    parser.add_argument("--resume", type=Path, metavar="DIR", help="run the unfinished trials of the plan of the session in DIR")
     parser.add_argument("--yes", action="store_true", help="answer operator prompts with yes (unattended runs)")
     parser.add_argument(
         "--interactive", action="store_true",
@@ -58,16 +70,13 @@ def handle(args: argparse.Namespace) -> int:
         return _run_session(args, stops, owned)
 
 
-def _run_session(args: argparse.Namespace, stops, owned: contextlib.ExitStack) -> int:
+def _run_session(args: argparse.Namespace, stops: StopSignals, owned: contextlib.ExitStack) -> int:
     """Open or create the session, own it, and run its plan's unfinished trials."""
-    from tqdm import tqdm
-
     from rtgrasp_robot.cli.main import EXIT_FAILURE, EXIT_INTERRUPTED, UsageError
     from rtgrasp_robot.config.objects import load_objects
     from rtgrasp_robot.config.workcell import load_workcell
-    from rtgrasp_robot.trials import outcome as O
     from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
-    from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell, go_home
+    from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell
     from rtgrasp_robot.trials.operator import Operator
     from rtgrasp_robot.trials.signals import StopSignal, interrupt_name
 
@@ -149,8 +158,6 @@ def _run_session(args: argparse.Namespace, stops, owned: contextlib.ExitStack) -
 
     live_url = live_viewer_url() if args.interactive else None
     runner = TrialRunner(cell, session, operator, interactive=args.interactive, live_url=live_url)
-    interrupted: KeyboardInterrupt | None = None
-    lost = None
     try:
         devices = contextlib.ExitStack()
         devices.enter_context(cell.world or contextlib.nullcontext())
@@ -165,30 +172,7 @@ def _run_session(args: argparse.Namespace, stops, owned: contextlib.ExitStack) -
         if not cell.driver.simulated and pending and not operator.confirm("The robot will move. Is the workspace clear?"):
             print("stopped before moving the robot", file=sys.stderr)
             return 1
-        bar = tqdm(total=len(planned), initial=len(planned) - len(pending), unit="trial", desc="trials", file=sys.stderr, dynamic_ncols=True)
-        in_trial = False
-        try:
-            if pending:
-                cell.driver.gripper_move(cell.driver.max_width_m)
-                go_home(cell)
-            for trial in pending:
-                bar.set_postfix_str(trial.trial_id)
-                in_trial = True
-                outcome = runner.run(trial)
-                in_trial = False
-                mark = "ok " if outcome.status == O.SUCCESS else "-- "
-                bar.write(f"{mark}{trial.trial_id:<24} {outcome.status:<8} {outcome.reason}: {outcome.detail}", file=sys.stderr)
-                bar.update(1)
-                if outcome.reason in (O.CONNECTION_LOST, O.NOT_HOME):
-                    lost = outcome.detail
-                    break
-        except KeyboardInterrupt as interrupt:
-            interrupted = interrupt
-            if not in_trial:  # between trials: the trial loop has not braked
-                runner.brake()
-        finally:
-            stops.armed = False  # from here on a stop signal waits for the summary
-            bar.close()
+        interrupted, lost = _run_trials(runner, len(planned), pending, stops)
 
     finished = _write_summary(session, method, objects)
     if interrupted is None and stops.received is not None:
@@ -217,7 +201,46 @@ def _run_session(args: argparse.Namespace, stops, owned: contextlib.ExitStack) -
     return 0
 
 
-def _resumed_plan(session, all_ids: list[str], limit: int | None):
+def _run_trials(runner: TrialRunner, planned: int, pending: list, stops: StopSignals) -> tuple[KeyboardInterrupt | None, str | None]:
+    """Run the pending trials on the connected workcell.
+
+    Returns:
+        The interruption that stopped them (Ctrl-C or a stop signal), and why the session
+        stopped when the arm is in doubt (a lost connection, an arm that cannot go home).
+    """
+    from tqdm import tqdm
+
+    from rtgrasp_robot.trials import outcome as O
+    from rtgrasp_robot.trials.loop import go_home
+
+    cell = runner.cell
+    bar = tqdm(total=planned, initial=planned - len(pending), unit="trial", desc="trials", file=sys.stderr, dynamic_ncols=True)
+    in_trial = False
+    try:
+        if pending:
+            cell.driver.gripper_move(cell.driver.max_width_m)
+            go_home(cell)
+        for trial in pending:
+            bar.set_postfix_str(trial.trial_id)
+            in_trial = True
+            outcome = runner.run(trial)
+            in_trial = False
+            mark = "ok " if outcome.status == O.SUCCESS else "-- "
+            bar.write(f"{mark}{trial.trial_id:<24} {outcome.status:<8} {outcome.reason}: {outcome.detail}", file=sys.stderr)
+            bar.update(1)
+            if outcome.reason in (O.CONNECTION_LOST, O.NOT_HOME):
+                return None, outcome.detail
+    except KeyboardInterrupt as interrupt:
+        if not in_trial:  # between trials: the trial loop has not braked
+            runner.brake()
+        return interrupt, None
+    finally:
+        stops.armed = False  # from here on a stop signal waits for the summary
+        bar.close()
+    return None, None
+
+
+def _resumed_plan(session: SessionDir, all_ids: list[str], limit: int | None) -> SessionPlan:
     """The plan a resume runs: the recorded one, extended by ``--limit``.
 
     Raises:
@@ -268,7 +291,7 @@ def _fresh_workcell(args: argparse.Namespace) -> dict:
     return build_raw(args.config, world_flags + model_flags + args.set, backends)
 
 
-def _write_summary(session, method: str, objects) -> dict:
+def _write_summary(session: SessionDir, method: str, objects: LoadedObjects) -> dict:
     """Write ``summary.txt`` and ``summary.png`` from the journal and print the table.
 
     Returns:
@@ -295,7 +318,7 @@ def _write_summary(session, method: str, objects) -> dict:
     return readout.finished()
 
 
-def _report(text: str, stream=None) -> None:
+def _report(text: str, stream: TextIO | None = None) -> None:
     """Print a line of the session's report; a terminal that hung up (SIGHUP) loses it quietly,
     as the files in the session folder hold it."""
     try:
