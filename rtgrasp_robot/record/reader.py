@@ -238,6 +238,9 @@ def main(argv: list[str] | None = None) -> int:
     except TrialLogError as err:
         print(err, file=sys.stderr)
         return EXIT_UNREADABLE
+    except OSError as err:
+        print(f"'{args[0]}' cannot be read: {err.strerror or err}", file=sys.stderr)
+        return EXIT_UNREADABLE
     print(json.dumps({"summary": readout.summary(), "truncated": readout.truncated, "entities": len(readout.entities)}))
     return 0
 
