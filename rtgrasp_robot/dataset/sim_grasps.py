@@ -29,8 +29,7 @@ from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, Part
 from rtgrasp_robot.config.workcell import GraspConfig
 from rtgrasp_robot.dataset.rectangles import GraspRect
 from rtgrasp_robot.dataset.sim_objects import GraspSite, SimObject
-from rtgrasp_robot.geometry.transforms import make_transform, transform_points
-from rtgrasp_robot.scene.table_scene import PlacedPart
+from rtgrasp_robot.geometry.transforms import transform_points
 from rtgrasp_robot.sim.mjcf import FINGER_CENTRE_Z_M, FINGER_HALF_M, FINGER_TRAVEL_M, PALM_CENTRE_Z_M, PALM_HALF_M
 
 OPENING_M = 2 * FINGER_TRAVEL_M
@@ -126,14 +125,38 @@ class GraspChecker:
     def __init__(self, spec: ObjectSpec, grasp: GraspConfig | None = None) -> None:
         self.spec = spec
         self.grasp = grasp or GraspConfig()
-        rgb = np.zeros(3)
-        self._parts = [PlacedPart(p, make_transform(np.eye(3), p.pos), rgb) for p in spec.shape]
         self._height_m = object_height_m(spec)
+        boxes = [p for p in spec.shape if isinstance(p, BoxPart)]
+        self._boxes = (np.array([p.pos for p in boxes]).reshape(-1, 3), np.array([p.size for p in boxes]).reshape(-1, 3) / 2)
+        spheres = [p for p in spec.shape if isinstance(p, SpherePart)]
+        self._spheres = (np.array([p.pos for p in spheres]).reshape(-1, 3), np.array([p.radius**2 for p in spheres]))
+        self._cylinders = {}
+        for axis in range(3):
+            parts = [p for p in spec.shape if isinstance(p, CylinderPart) and "xyz".index(p.axis) == axis]
+            self._cylinders[axis] = (np.array([p.pos for p in parts]).reshape(-1, 3), np.array([p.radius**2 for p in parts]),
+                                     np.array([p.height / 2 for p in parts]))
+        low = np.min([np.asarray(p.pos) - p.half_extents_m() for p in spec.shape], axis=0)
+        high = np.max([np.asarray(p.pos) + p.half_extents_m() for p in spec.shape], axis=0)
+        self._bounds = (low, high)
 
     def _inside(self, points: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Which points (N, 3) lie inside any part, the parts of a type at once."""
         inside = np.zeros(len(points), dtype=bool)
-        for placed in self._parts:
-            inside |= placed.contains(points)
+        near = np.all((points >= self._bounds[0]) & (points <= self._bounds[1]), axis=1)
+        p = points[near]
+        hit = np.zeros(len(p), dtype=bool)
+        centres, halves = self._boxes
+        if len(centres):
+            hit |= np.all(np.abs(p[:, None, :] - centres) <= halves, axis=2).any(axis=1)
+        centres, radii2 = self._spheres
+        if len(centres):
+            hit |= (((p[:, None, :] - centres) ** 2).sum(axis=2) <= radii2).any(axis=1)
+        for axis, (centres, radii2, half_heights) in self._cylinders.items():
+            if len(centres):
+                a, b = (k for k in range(3) if k != axis)
+                da, db = p[:, a, None] - centres[:, a], p[:, b, None] - centres[:, b]
+                hit |= ((da * da + db * db <= radii2) & (np.abs(p[:, axis, None] - centres[:, axis]) <= half_heights)).any(axis=1)
+        inside[near] = hit
         return inside
 
     def _points(self, centre: NDArray, yaw: float, s: NDArray, e: NDArray, z: NDArray) -> tuple[NDArray, NDArray]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 
@@ -26,25 +27,32 @@ def inputs():
 @pytest.fixture(scope="module")
 def tree(inputs, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("sim") / "tree"
-    settings = SimSettings(families=FAMILIES, objects_per_family=2, images_per_object=2, seed=5, depth=True)
+    settings = SimSettings(families=FAMILIES, objects_per_family=1, images_per_object=2, seed=5)
     write_sim_dataset(out, settings, inputs[0], progress=False, sources=inputs[1])
+    return out
+
+
+@pytest.fixture(scope="module")
+def depth_tree(inputs, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("sim") / "depth"
+    write_sim_dataset(out, SimSettings(families=("can",), objects_per_family=1, images_per_object=1, seed=2, depth=True), inputs[0], progress=False)
     return out
 
 
 def test_cornell_reads_every_image_with_its_object_and_category(tree: Path) -> None:
     images, report = load_cornell(tree)
     mapping = read_object_map(tree / "objects.csv")
-    assert [i.image_id for i in images] == [f"{k:04d}" for k in range(100, 112)]
+    assert [i.image_id for i in images] == [f"{k:04d}" for k in range(100, 106)]
     assert report.skipped_images == {} and report.skipped_nan == 0
-    assert all(i.positives and i.pcd_path is not None for i in images)
+    assert all(i.positives and i.pcd_path is None for i in images), "no point clouds without --depth"
     assert {mapping[i.image_id].category for i in images} == {"mug", "bowl", "screwdriver"}
-    assert len({mapping[i.image_id].object_id for i in images}) == 6
+    assert len({mapping[i.image_id].object_id for i in images}) == 3
     assert mapping["0100"] == mapping["0101"] and mapping["0101"] != mapping["0102"]
 
 
 def test_the_manifest_holds_every_object_and_image(tree: Path) -> None:
     manifest = json.loads((tree / "manifest.json").read_text())
-    assert manifest["format"] == MANIFEST_FORMAT and manifest["images"] == 12
+    assert manifest["format"] == MANIFEST_FORMAT and manifest["images"] == 6
     assert set(manifest["sources"]) == {"calibration", "held_out"} and len(manifest["objects_sha256"]) == 64
     for entry in manifest["objects"]:
         assert entry["spec"]["shape"] and entry["nearest_held_out"]["distance_m"] > manifest["held_out_tolerance_m"]
@@ -52,26 +60,31 @@ def test_the_manifest_holds_every_object_and_image(tree: Path) -> None:
             assert abs(image["placement"]["x"]) <= 0.12 and abs(image["placement"]["y"]) <= 0.12
             assert image["positives"] >= 1 and image["extent_px"] > 20
             assert set(image["realism"]) >= {"depth_noise_m", "edge_holes", "light_variation", "texture_variation", "seed"}
-    assert len({json.dumps(i["realism"]) for e in manifest["objects"] for i in e["images"]}) == 12, "every image looks different"
+    assert len({json.dumps(i["realism"]) for e in manifest["objects"] for i in e["images"]}) == 6, "every image looks different"
 
 
-def test_the_point_cloud_is_the_measured_depth_in_mm(tree: Path) -> None:
-    depth = read_depth(tree / "01" / "pcd0100.txt")
+def test_the_point_cloud_is_the_measured_depth_in_mm(depth_tree: Path) -> None:
+    depth = read_depth(depth_tree / "01" / "pcd0100.txt")
     valid = np.isfinite(depth)
     assert valid.mean() > 0.95, "only edge holes are missing"
     assert 700 < np.nanmedian(depth) < 1100, "the table is about 0.9 m away"
 
 
 def test_dataset_build_reads_it_unchanged_and_keeps_each_object_in_one_fold(tree: Path, tmp_path: Path) -> None:
-    out = tmp_path / "data"
-    summary = build_dataset(tree, out, tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, depth=True, workers=1), progress=False)
-    assert summary["images"] == 12 and summary["samples"] == 24
+    summary = build_dataset(tree, tmp_path / "data", tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, workers=1), progress=False)
+    assert summary["images"] == 6 and summary["samples"] == 12
     mapping = read_object_map(tree / "objects.csv")
     folds: dict[str, set[int]] = {}
     for image, fold in summary["folds"]["object-wise"].items():
         folds.setdefault(mapping[image].object_id, set()).add(fold)
-    assert all(len(f) == 1 for f in folds.values()) and len(folds) == 6
-    assert (out / "depth").is_dir() and len(list((out / "depth").iterdir())) == 24
+    assert all(len(f) == 1 for f in folds.values()) and len(folds) == 3
+
+
+def test_dataset_build_depth_reads_the_point_clouds(depth_tree: Path, tmp_path: Path) -> None:
+    out = tmp_path / "data"
+    build_dataset(depth_tree, out, depth_tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, depth=True, workers=1), progress=False)
+    depth = [cv2.imread(str(path), cv2.IMREAD_UNCHANGED) for path in sorted((out / "depth").iterdir())]
+    assert len(depth) == 2 and all(d.dtype == np.uint16 and 700 < np.median(d[d > 0]) < 1100 for d in depth)
 
 
 def test_an_output_is_never_overwritten_without_force(tree: Path, tmp_path: Path) -> None:
