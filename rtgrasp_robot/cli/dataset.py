@@ -36,7 +36,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     sim.add_argument("--seed", type=int, default=0)
     sim.add_argument("--categories", default="", metavar="A,B,...", help="comma-separated categories (default: all)")
     sim.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    sim.add_argument("--depth", action="store_true", help="also write the depth as point clouds (about 7 MB per image), for `dataset build --depth`")
+    sim.add_argument("--depth", action="store_true", help="also write the depth as point clouds (about 6.5 MB per image), for `dataset build --depth`")
     sim.add_argument("--held-out", type=Path, default=None, metavar="OBJECTS.yaml", help="objects kept out of the data by shape (default: household.yaml)")
     sim.add_argument("--force", action="store_true", help="replace a previous `dataset sim` output in --out")
     sim.set_defaults(handler=handle_sim)
