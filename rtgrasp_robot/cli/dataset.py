@@ -41,8 +41,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
                        help="largest random rotation of a sample (default 180, as for Cornell; a fixed camera's data may want less)")
     build.add_argument("--zoom", default="0.8,1.2", metavar="MIN,MAX", help="range of the random zoom (default 0.8,1.2)")
     build.add_argument("--max-shift-px", type=float, default=50.0, metavar="PX", help="largest random shift of the crop window (default 50)")
-    build.add_argument("--variants", default=",".join(VARIANTS), metavar="NAMES",
-                       help=f"answer variants to write folds for, comma-separated, from {', '.join(ALL_VARIANTS)} (default: the paper's {', '.join(VARIANTS)})")
+    build.add_argument("--variants", metavar="NAMES",
+                       help=f"answer variants to write folds for, comma-separated, from {', '.join(ALL_VARIANTS)} (default: the paper's {', '.join(VARIANTS)}, "
+                       "less rt where the object map has unfilled categories)")
     build.set_defaults(handler=handle_build)
 
     sim = actions.add_parser("sim", help="render training data in the simulated workcell, in Cornell's layout")
@@ -125,14 +126,15 @@ def handle_build(args: argparse.Namespace) -> int:
     if args.samples_per_image < 1:
         raise UsageError("--samples-per-image must be at least 1")
     check_output_folder(args.out, force=None)
-    variants = tuple(v.strip() for v in args.variants.split(",") if v.strip())
-    unknown = [v for v in variants if v not in ALL_VARIANTS]
-    if unknown or not variants:
+    variants = None if args.variants is None else tuple(v.strip() for v in args.variants.split(",") if v.strip())
+    unknown = [v for v in variants or () if v not in ALL_VARIANTS]
+    if unknown or variants == ():
         raise UsageError(f"--variants: choose from {', '.join(ALL_VARIANTS)}, got {args.variants!r}")
     settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, variants=variants,
                              augment=_augment_settings(args), **({"workers": args.workers} if args.workers else {}))
     summary = build_dataset(args.cornell, args.out, args.objects, settings, progress=sys.stderr.isatty())
-    print(f"wrote {summary['samples']} samples from {summary['images']} images to {args.out} (sha256 {summary['sha256'][:12]})")
+    print(f"wrote {summary['samples']} samples from {summary['images']} images to {args.out}, variants {', '.join(summary['variants'])} "
+          f"(sha256 {summary['sha256'][:12]})")
     return 0
 
 

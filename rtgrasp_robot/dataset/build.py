@@ -6,7 +6,8 @@ Output folder::
     images/<image>_original.png                  the un-augmented centre 400x400 crop of each image
     depth/<image>_<k|original>.png               with --depth: the point cloud's depth, moved alike (16-bit)
     samples.jsonl                                one line per sample: its rectangles, target, the
-                                                 answers of every variant
+                                                 answers of every variant (of those without a
+                                                 reasoning template where its category is unfilled)
     originals.jsonl                              the same for the centre crops
     <variant>/<image-wise|object-wise>/fold<K>.json
                                                  the samples of fold K in LLaVA's conversation format,
@@ -39,12 +40,14 @@ import numpy as np
 from rtgrasp_robot.answer import Pose, instruction
 from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, affine, augment, transform_rects
 from rtgrasp_robot.dataset.cornell import CornellImage, load_cornell, read_depth
-from rtgrasp_robot.dataset.objects import ObjectEntry, read_object_map
+from rtgrasp_robot.dataset.objects import UNKNOWN, ObjectEntry, read_object_map
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS, fold_of_images
-from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS, ReasoningTemplates, build_answer, load_templates
+from rtgrasp_robot.dataset.templates import ALL_VARIANTS, TEMPLATE_VARIANTS, VARIANTS, ReasoningTemplates, build_answer, load_templates
 from rtgrasp_robot.errors import ConfigError
 
 MAX_TRIES = 10
+UNFILLED = ("", UNKNOWN)
+"""Categories of an object map that nobody has filled in yet."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -54,8 +57,9 @@ class BuildSettings:
     samples_per_image: int = 86
     seed: int = 0
     depth: bool = False
-    variants: tuple[str, ...] = VARIANTS
-    """The variants whose fold files are written (``samples.jsonl`` holds every variant's answer)."""
+    variants: tuple[str, ...] | None = None
+    """The variants whose fold files are written; ``None``: the paper's :data:`VARIANTS`, less those
+    that need categories where the map has unfilled ones (``samples.jsonl`` holds every variant's answer)."""
     workers: int = field(default_factory=lambda: os.cpu_count() or 1)
     augment: AugmentSettings = field(default_factory=AugmentSettings)
 
@@ -92,8 +96,11 @@ def _write_sample(task: _Task, sample_id: str, crop: np.ndarray, m: np.ndarray, 
     target = rng.choice(rects)
     pose = Pose(target.x / CROP_PX, target.y / CROP_PX, target.theta_rad)
     text = instruction(rng)
-    template = templates.draw(entry.category, rng)
-    answers = {variant: build_answer(variant, pose, template) for variant in ALL_VARIANTS}
+    if entry.category in templates.by_category:
+        template = templates.draw(entry.category, rng)
+        answers = {variant: build_answer(variant, pose, template) for variant in ALL_VARIANTS}
+    else:
+        answers = {variant: build_answer(variant, pose, "") for variant in ALL_VARIANTS if variant not in TEMPLATE_VARIANTS}
     return {
         "id": sample_id, "image": name, "source_image": image.image_id, "object": entry.object_id,
         "category": entry.category, "instruction": text, "target": target.as_list(),
@@ -149,6 +156,41 @@ def llava_entry(record: dict[str, Any], variant: str) -> dict[str, Any]:
     }
 
 
+def choose_variants(
+    requested: tuple[str, ...] | None, categories: list[tuple[str, str]], templates: ReasoningTemplates, object_map: str
+) -> tuple[tuple[str, ...], dict[str, str]]:
+    """The variants a map can give: those that need categories are skipped where some are unfilled.
+
+    Args:
+        requested: The variants asked for, or ``None`` for the paper's, less those the map cannot give.
+        categories: Each image's id and category.
+        templates: The reasoning templates.
+        object_map: The map's path, for error messages.
+
+    Returns:
+        The variants to build, and each skipped one with the reason.
+
+    Raises:
+        ConfigError: A variant asked for by name needs categories the map leaves unfilled, or a
+            variant that needs categories meets one without templates (a typing mistake).
+    """
+    wanted = requested or VARIANTS
+    needing = [v for v in wanted if v in TEMPLATE_VARIANTS]
+    if not needing:
+        return tuple(wanted), {}
+    unfilled = [image for image, category in categories if category in UNFILLED]
+    misspelt = sorted({category for _, category in categories if category not in UNFILLED} - set(templates.by_category))
+    if misspelt:
+        raise ConfigError(object_map, "category", f"no reasoning templates for: {', '.join(misspelt)} (correct them, see reasoning_templates.yaml, "
+                          f"or build only --variants no-reasoning-a,no-reasoning-b)")
+    if not unfilled:
+        return tuple(wanted), {}
+    why = f"{len(unfilled)} of {len(categories)} images have no category ('{UNKNOWN}' or empty), e.g. {', '.join(unfilled[:3])}"
+    if requested is not None:
+        raise ConfigError(object_map, "category", f"--variants {','.join(needing)} needs every image's category: {why}; fill them in, or leave {','.join(needing)} out")
+    return tuple(v for v in wanted if v not in needing), {v: f"{why}; fill them in and build again to get it" for v in needing}
+
+
 def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: BuildSettings, *, progress: bool = True) -> dict[str, Any]:
     """Build the dataset.
 
@@ -163,23 +205,23 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
         The build report (also written as ``build.json``).
 
     Raises:
-        ConfigError: Missing inputs, unmapped images, categories without templates, or a
-            non-empty output folder.
+        ConfigError: Missing inputs, unmapped images, categories without templates (or unfilled
+            ones for a variant asked for by name that needs them), or a non-empty output folder.
     """
     from tqdm import tqdm
 
     images, report = load_cornell(cornell_dir)
     mapping = read_object_map(object_map)
     templates = load_templates()
-    unknown_variants = [v for v in settings.variants if v not in ALL_VARIANTS]
-    if unknown_variants or not settings.variants:
+    unknown_variants = [v for v in settings.variants or VARIANTS if v not in ALL_VARIANTS]
+    if unknown_variants or settings.variants == ():
         raise ConfigError("<build>", "--variants", f"choose from {', '.join(ALL_VARIANTS)}, got {', '.join(unknown_variants) or 'none'}")
     missing = [i.image_id for i in images if i.image_id not in mapping]
     if missing:
         raise ConfigError(str(object_map), "", f"{len(missing)} images are not mapped, e.g. {', '.join(missing[:5])}")
-    unknown = sorted({mapping[i.image_id].category for i in images} - set(templates.by_category))
-    if unknown:
-        raise ConfigError(str(object_map), "category", f"no reasoning templates for: {', '.join(unknown)} (fill in the categories; see reasoning_templates.yaml)")
+    variants, skipped = choose_variants(settings.variants, [(i.image_id, mapping[i.image_id].category) for i in images], templates, str(object_map))
+    for variant, reason in skipped.items():
+        print(f"skipped the {variant} variant: {reason}")
     out = Path(out_dir)
     if out.exists() and any(out.iterdir()):
         raise ConfigError(str(out), "", "the output folder is not empty; choose a new one")
@@ -207,7 +249,7 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
                 digest.update(line.encode())
                 handle.write(line + "\n")
     folds = fold_of_images([i.image_id for i in images], {i.image_id: mapping[i.image_id].object_id for i in images}, settings.seed)
-    for variant in settings.variants:
+    for variant in variants:
         for split in SPLITS:
             folder = out / variant / split
             folder.mkdir(parents=True, exist_ok=True)
@@ -220,6 +262,8 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
         "cornell_dir": str(Path(cornell_dir).resolve()),
         "object_map": str(Path(object_map).resolve()),
         "settings": {**asdict(settings), "augment": {**asdict(settings.augment), "max_rotation_deg": math.degrees(settings.augment.max_rotation_rad)}},
+        "variants": list(variants),
+        "skipped_variants": skipped,
         "images": len(images),
         "samples": len(records),
         "originals": len(originals),

@@ -70,7 +70,7 @@ def read_object_map(path: Path) -> dict[str, ObjectEntry]:
         raise ConfigError(str(path), "header", f"the first line must be {','.join(HEADER)}")
     out = {}
     for number, row in enumerate(rows[1:], start=2):
-        if len(row) != 3 or not all(c.strip() for c in row):
+        if len(row) != 3 or not all(c.strip() for c in row[:2]):  # an empty category is one still to fill in
             raise ConfigError(str(path), f"row {number}", f"expected image_id,object_id,category, got {','.join(row)!r}")
         image_id, object_id, category = (c.strip() for c in row)
         out[image_id.zfill(4)] = ObjectEntry(object_id, category)

@@ -31,6 +31,8 @@ VARIANTS = ("rt", "no-reasoning-a", "no-reasoning-b")
 EXTRA_VARIANTS = ("rt-located",)
 """This project's variants, written when asked for."""
 ALL_VARIANTS = VARIANTS + EXTRA_VARIANTS
+TEMPLATE_VARIANTS = ("rt", "rt-located")
+"""The variants whose answers hold a reasoning template, so they need each image's category."""
 _KEY = re.compile(r"^[a-z0-9_]+$")
 
 

@@ -74,7 +74,8 @@ def _train_cell(s: ExperimentSettings, run_dir: Path, strategy: str, variant: st
         return
     from rtgrasp_robot.training.train import TrainSettings, train
 
-    train(TrainSettings(data=s.data, base=s.base, out=str(run_dir), strategy=strategy, variant=variant, split=split, fold=fold, **s.train), resume=resume)
+    train(TrainSettings(data=s.data, base=s.base, out=str(run_dir), strategy=strategy, variant=variant, split=split, fold=fold, **s.train), resume=resume,
+          label=f"{strategy}/{variant}/{split}/fold{fold}")
 
 
 def _figures(s: ExperimentSettings) -> list[tuple[SampleSet, str]]:

@@ -5,7 +5,8 @@ same data order), ``validation.csv`` and ``validation.png`` (rectangle-metric ac
 held-out part of the training folds, whole images the run does not train on, at intervals), the trained weights (``adapter/`` for LoRA,
 ``projector.safetensors`` for pre-training, a whole ``model/`` for ``full``), optionally ``merged/`` (a full model),
 ``answer_variant.json`` (the answer variant trained on, also in ``adapter/``, ``model/`` and ``merged/``, so that the
-predictor decodes that variant's answers), and ``run_card.json``.
+predictor decodes that variant's answers), ``train_log.jsonl`` (every record the Trainer logs, one JSON
+line a step; the console shows one progress bar instead), and ``run_card.json``.
 """
 
 from __future__ import annotations
@@ -106,14 +107,18 @@ def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]
     return correct / total if total else 0.0
 
 
-def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any] | None = None) -> dict[str, Any]:
+def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any] | None = None, label: str = "train") -> dict[str, Any]:
     """Run training; returns the run card (also written to ``run_card.json``), or ``{}`` in the
     processes other than the main one of a distributed run.
+
+    The console shows one progress bar (loss, learning rate, samples per second); the Trainer's
+    records go to the run folder's ``train_log.jsonl``.
 
     Args:
         settings: The run.
         resume: Continue from the last checkpoint in the run folder.
         callbacks: Extra ``TrainerCallback`` objects.
+        label: The progress bar's description.
 
     Raises:
         ConfigError: Missing dataset or base model, or a run folder already in use without ``resume``.
@@ -123,6 +128,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
 
     from rtgrasp_robot.models.loading import load_vlm
     from rtgrasp_robot.models.projector import describe_base
+    from rtgrasp_robot.training.progress import LOG_NAME, TrainingConsole, console_callback, quiet_trainer
 
     s = settings.resolved()
     out = Path(s.out)
@@ -179,7 +185,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         remove_unused_columns=False,
         dataloader_num_workers=0,
         use_cpu=not cuda,
-        disable_tqdm=False,
+        disable_tqdm=True,
     )
     curve_path = out / "validation.csv"
     curve: list[tuple[int, float]] = []
@@ -208,8 +214,9 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
 
     trainer = Trainer(
         model=model, args=args, train_dataset=GraspSamples(train_entries, data_dir), data_collator=Collator(processor),
-        callbacks=[Validate(), *(callbacks or [])],
+        callbacks=[Validate(), console_callback(TrainingConsole(out / LOG_NAME, label=label)), *(callbacks or [])],
     )
+    quiet_trainer(trainer)
     result = trainer.train(resume_from_checkpoint=bool(resume and any(out.glob("checkpoint-*"))))
     if not trainer.is_world_process_zero():
         return {}

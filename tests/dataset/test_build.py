@@ -156,6 +156,51 @@ def test_bad_inputs_are_named(cornell, object_map, tmp_path: Path) -> None:
     assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "z"), "--objects", str(tmp_path / "none.csv")]) == 2
 
 
+def unfilled_map(cornell, path: Path) -> Path:
+    """The object map with every category unfilled: ``unknown``, and one empty."""
+    entries = {t.image_id: ObjectEntry(str(t.object_id), "unknown") for t in cornell[1]}
+    first = min(entries)
+    entries[first] = ObjectEntry(entries[first].object_id, "")
+    write_object_map(path, entries)
+    return path
+
+
+def test_unfilled_categories_build_the_variants_that_need_none_and_say_what_was_skipped(cornell, tmp_path: Path, capsys) -> None:
+    objects = unfilled_map(cornell, tmp_path / "objects.csv")
+    out = tmp_path / "data"
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--objects", str(objects), "--samples-per-image", "1", "--workers", "1"]) == 0
+    said = capsys.readouterr().out
+    assert "skipped the rt variant: 30 of 30 images have no category ('unknown' or empty)" in said
+    assert "variants no-reasoning-a, no-reasoning-b" in said
+    assert not (out / "rt").exists()
+    for variant in ("no-reasoning-a", "no-reasoning-b"):
+        for split in SPLITS:
+            assert sum(len(load_fold(out, split, k, variant)) for k in range(FOLDS)) == 30
+    summary = json.loads((out / "build.json").read_text())
+    assert summary["variants"] == ["no-reasoning-a", "no-reasoning-b"] and list(summary["skipped_variants"]) == ["rt"]
+    record = json.loads((out / "samples.jsonl").read_text().splitlines()[0])
+    assert set(record["answers"]) == {"no-reasoning-a", "no-reasoning-b"}
+    assert parse_bare_pose(record["answers"]["no-reasoning-a"]) is not None
+
+
+def test_a_variant_asked_for_that_needs_categories_is_still_refused(cornell, tmp_path: Path, capsys) -> None:
+    objects = unfilled_map(cornell, tmp_path / "objects.csv")
+    rc = main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "data"), "--objects", str(objects), "--variants", "rt,no-reasoning-a", "--workers", "1"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "\n" not in err
+    assert "--variants rt needs every image's category" in err and "'unknown' or empty" in err
+    assert not (tmp_path / "data").exists() or not any((tmp_path / "data").iterdir())
+
+
+def test_variants_without_reasoning_need_no_templates(cornell, object_map, tmp_path: Path) -> None:
+    misspelt = tmp_path / "misspelt.csv"
+    misspelt.write_text(object_map.read_text().replace(",mug", ",mugg"))
+    summary = build_dataset(cornell[0], tmp_path / "data", misspelt, BuildSettings(samples_per_image=1, workers=1, variants=("no-reasoning-b",)), progress=False)
+    assert summary["variants"] == ["no-reasoning-b"] and summary["skipped_variants"] == {}
+    with pytest.raises(ConfigError, match="mugg"):
+        build_dataset(cornell[0], tmp_path / "all", misspelt, BuildSettings(samples_per_image=1, workers=1), progress=False)
+
+
 def test_the_object_proposal_groups_consecutive_similar_images(cornell, tmp_path: Path, capsys) -> None:
     root, truth = cornell
     assert main(["dataset", "objects", str(root), "--out", str(tmp_path / "proposal.csv")]) == 0

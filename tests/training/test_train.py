@@ -134,6 +134,24 @@ def settings(workspace: Path, out: str, **extra) -> TrainSettings:
     return TrainSettings(**(values | extra))
 
 
+def test_train_shows_one_bar_and_logs_every_step_to_the_run_folder(workspace: Path, capsys) -> None:
+    rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "quiet"),
+               "--max-steps", "4", "--batch-size", "2", "--per-device-batch", "2", "--lora-r", "4", "--lora-alpha", "8",
+               "--save-steps", "100", "--validate-every", "0", "--validation-samples", "2"])
+    captured = capsys.readouterr()
+    assert rc == 0
+    console = captured.out + captured.err
+    assert "{'loss'" not in console and "'learning_rate'" not in console and "train_runtime" not in console, console
+    assert "train: step 4/4, loss " in captured.err and "samples/s" in captured.err
+    records = [json.loads(line) for line in (workspace / "quiet" / "train_log.jsonl").read_text().splitlines()]
+    steps = [r for r in records if "loss" in r]
+    assert [r["step"] for r in steps] == [1, 2, 3, 4]
+    assert all("learning_rate" in r and "grad_norm" in r for r in steps)
+    card = json.loads((workspace / "quiet" / "run_card.json").read_text())
+    assert [r["loss"] for r in steps] == card["losses"]
+    assert any("train_runtime" in r for r in records), "the Trainer's closing summary is logged too"
+
+
 def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path) -> None:
     from transformers import TrainerCallback
 
