@@ -21,7 +21,37 @@ def _workcell_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--camera", metavar="NAME", help="camera backend (overrides camera.type)")
     parser.add_argument("--calibration", metavar="FILE", help="calibration file to use (overrides camera.calibration)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override one workcell value, e.g. --set handeye.board.square_m=0.025 (repeatable)")
+    add_sim_truth_option(parser)
     parser.add_argument("--yes", action="store_true", help="answer operator prompts with yes (unattended runs)")
+
+
+def add_sim_truth_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--sim-truth``, which :func:`sim_truth_overrides` turns into ``camera.truth``."""
+    parser.add_argument(
+        "--sim-truth", action="store_true",
+        help="in the simulator, keep the camera where the built-in workcell's calibration puts it (its ground truth), so a calibration "
+        "written there is tried against it; the same as --set camera.truth=<that file>, which an explicit --set overrides",
+    )
+
+
+def sim_truth_overrides(args: argparse.Namespace) -> list[str]:
+    """``camera.truth`` set to the built-in simulated workcell's calibration where ``--sim-truth`` asks for it.
+
+    Args:
+        args: Parsed arguments with ``sim_truth``.
+
+    Returns:
+        The ``KEY=VALUE`` overrides to put before the user's ``--set`` ones (none without the flag).
+    """
+    return [f"camera.truth={sim_truth_file()}"] if args.sim_truth else []
+
+
+def sim_truth_file() -> Path:
+    """The built-in simulated workcell's calibration: where its camera really is."""
+    from rtgrasp_robot.config.workcell import load_workcell
+
+    defaults = load_workcell({}, "<built-in workcell>")
+    return Path(defaults.resolve(defaults.camera.calibration)).resolve()
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
@@ -75,7 +105,7 @@ def _cell(args: argparse.Namespace, extra: list[str] | None = None) -> tuple[Any
     overrides = list(extra or [])
     if args.calibration:
         overrides.append(f"camera.calibration={Path(args.calibration).resolve()}")
-    raw = build_raw(args.config, overrides + args.set, {"driver": args.driver, "camera": args.camera})
+    raw = build_raw(args.config, overrides + sim_truth_overrides(args) + args.set, {"driver": args.driver, "camera": args.camera})
     source = str(args.config) if args.config else "<built-in workcell>"
     config = load_workcell(raw, source)
     return config, build_workcell(config, source), source
@@ -147,9 +177,11 @@ def _write(config: Any, cell: Any, path: Path, result: Any, board: Any, intrinsi
         base_T_tcp_capture=cell.robot.fk(home), capture_q_rad=home,
     )
     print(f"\nwrote {path}  (base_T_camera: p_base = base_T_camera @ p_camera)")
-    truth = config.camera.scene_calibration() or config.camera.calibration
+    truth = config.resolve(config.camera.scene_calibration() or config.camera.calibration)
     if cell.world is not None:
-        print(f"use it in the simulation with: rtgrasp-robot run --objects household.yaml --set camera.calibration={path} --set camera.truth={config.resolve(truth)}")
+        where = "--sim-truth" if Path(truth).resolve() == sim_truth_file() else f"--set camera.truth={truth}"
+        print(f"check it in the simulation with: rtgrasp-robot calibrate check --calibration {path} {where}")
+        print(f"use it in the simulation with: rtgrasp-robot run --objects household.yaml --set camera.calibration={path} {where}")
     else:
         print(f"use it with: rtgrasp-robot run --objects household.yaml --config WORKCELL --set camera.calibration={path}")
 

@@ -24,6 +24,8 @@ if TYPE_CHECKING:
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``run`` verb."""
+    from rtgrasp_robot.cli.calibrate import add_sim_truth_option
+
     parser = verbs.add_parser(
         "run",
         help="run a grasping session: every object of the object file in each of its placements",
@@ -53,6 +55,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         help="task (default): each trial's instruction is a training phrasing drawn for it, as in the paper's test; "
         "object: the object's instruction hint from the object file",
     )
+    add_sim_truth_option(parser)
     parser.add_argument("--limit", type=int, metavar="N", help="plan the first N trials of the object file; with --resume, extend the plan to them")
     parser.add_argument("--logs", type=Path, default=Path("logs"), metavar="DIR", help="where session folders go (default: logs)")
     parser.add_argument("--resume", type=Path, metavar="DIR", help="run the unfinished trials of the plan of the session in DIR")
@@ -89,7 +92,7 @@ def _run_session(args: argparse.Namespace, stops: StopSignals, owned: contextlib
     session: SessionDir | None = None
     if args.resume is not None:
         overriding = [f for f in ("config", "driver", "world", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name",
-                                  "instruction_source") if getattr(args, f)] + (["set"] if args.set else [])
+                                  "instruction_source", "sim_truth") if getattr(args, f)] + (["set"] if args.set else [])
         if overriding:
             raise UsageError(
                 f"--resume continues a session with the workcell it recorded; drop --{', --'.join(o.replace('_', '-') for o in overriding)}"
@@ -277,6 +280,7 @@ def _fresh_workcell(args: argparse.Namespace) -> dict:
     Raises:
         UsageError: Flags that contradict each other.
     """
+    from rtgrasp_robot.cli.calibrate import sim_truth_overrides
     from rtgrasp_robot.cli.main import UsageError
     from rtgrasp_robot.config.workcell import build_raw
 
@@ -299,7 +303,7 @@ def _fresh_workcell(args: argparse.Namespace) -> dict:
         if args.bridge_server_key:
             model_flags.append(f"driver.server_public_key={args.bridge_server_key.resolve()}")
             model_flags.append(f"driver.client_secret_key={args.bridge_client_key.resolve()}")
-    return build_raw(args.config, world_flags + model_flags + args.set, backends)
+    return build_raw(args.config, world_flags + model_flags + sim_truth_overrides(args) + args.set, backends)
 
 
 def _write_summary(session: SessionDir, method: str, objects: LoadedObjects) -> dict:

@@ -22,11 +22,42 @@ TRUTH = PROJECT_ROOT / "calibration" / "sim.yaml"
 
 @pytest.fixture(scope="module")
 def calibrated(tmp_path_factory) -> Path:
-    """A workcell folder in which ``calibrate --name lab`` has run once."""
+    """A workcell folder in which ``calibrate --name lab`` has run once; what it printed is in ``printed.txt``."""
+    import contextlib
+    import io
+
     folder = tmp_path_factory.mktemp("cell")
     (folder / "cell.yaml").write_text(f"camera:\n  type: sim\n  calibration: {TRUTH}\n  texture_variation: 3.0\n")
-    assert main(["calibrate", "--config", str(folder / "cell.yaml"), "--name", "lab"]) == 0
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(["calibrate", "--config", str(folder / "cell.yaml"), "--name", "lab"]) == 0
+    (folder / "printed.txt").write_text(printed.getvalue())
     return folder
+
+
+def test_calibrate_prints_how_to_try_it_against_the_sims_ground_truth(calibrated: Path) -> None:
+    lab = calibrated / "calibration" / "lab.yaml"
+    printed = (calibrated / "printed.txt").read_text()
+    assert f"rtgrasp-robot calibrate check --calibration {lab} --sim-truth" in printed
+    assert f"rtgrasp-robot run --objects household.yaml --set camera.calibration={lab} --sim-truth" in printed
+    assert "camera.truth" not in printed
+
+
+def test_sim_truth_is_the_built_in_calibration_and_an_explicit_set_wins(tmp_path: Path) -> None:
+    import argparse
+
+    from rtgrasp_robot.cli.calibrate import sim_truth_overrides
+    from rtgrasp_robot.config.workcell import build_raw, load_workcell
+
+    assert sim_truth_overrides(argparse.Namespace(sim_truth=False)) == []
+    overrides = sim_truth_overrides(argparse.Namespace(sim_truth=True))
+    assert overrides == [f"camera.truth={TRUTH.resolve()}"]
+    assert load_workcell(build_raw(None, overrides, {}), "<test>").camera.scene_calibration() == str(TRUTH.resolve())
+    other = tmp_path / "other.yaml"
+    explicit = load_workcell(build_raw(None, [*overrides, f"camera.truth={other}"], {}), "<test>")
+    assert explicit.camera.scene_calibration() == str(other)
+
+
 
 
 def test_calibrate_writes_a_calibration_run_can_read(calibrated: Path) -> None:
@@ -65,7 +96,7 @@ def test_saved_samples_solve_again(calibrated: Path, capsys) -> None:
 
 
 def test_check_passes_for_the_calibration_and_measures_against_the_scene(calibrated: Path, capsys) -> None:
-    rc = main(["calibrate", "check", "--config", str(calibrated / "cell.yaml"), "--calibration", str(calibrated / "calibration" / "lab.yaml"), "--set", f"camera.truth={TRUTH}"])
+    rc = main(["calibrate", "check", "--config", str(calibrated / "cell.yaml"), "--calibration", str(calibrated / "calibration" / "lab.yaml"), "--sim-truth"])
     out = capsys.readouterr().out
     assert rc == 0, out
     assert "measured by scene" in out
@@ -139,7 +170,7 @@ def test_end_to_end_run_with_the_written_calibration_does_no_worse(calibrated: P
     assert main(["run", "--config", cell, "--objects", str(objects), "--logs", str(tmp_path / "truth")]) == 0
     estimate = calibrated / "calibration" / "lab.yaml"
     assert main(["run", "--config", cell, "--objects", str(objects), "--logs", str(tmp_path / "estimate"),
-                 "--set", f"camera.calibration={estimate}", "--set", f"camera.truth={TRUTH}"]) == 0
+                 "--set", f"camera.calibration={estimate}", "--sim-truth"]) == 0
     truth_ok, n = success_rate(tmp_path / "truth")
     estimate_ok, m = success_rate(tmp_path / "estimate")
     print(f"success with the ground-truth calibration {truth_ok}/{n}, with the calibrated one {estimate_ok}/{m}")
