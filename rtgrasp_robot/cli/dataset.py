@@ -26,6 +26,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
                          help="Cornell's z.txt (image id, object id, description); default: CORNELL_DIR/z.txt when it is there")
     objects.add_argument("--similarity", type=float, default=0.8,
                          help="without z.txt: histogram correlation that keeps consecutive images together")
+    objects.add_argument("--force", action="store_true", help="replace an existing map (a reviewed one loses its corrections)")
     objects.set_defaults(handler=handle_objects)
 
     build = actions.add_parser("build", help="augment Cornell into the dataset: the paper's 3 variants, image- and object-wise folds")
@@ -40,8 +41,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
                        help="largest random rotation of a sample (default 180, as for Cornell; a fixed camera's data may want less)")
     build.add_argument("--zoom", default="0.8,1.2", metavar="MIN,MAX", help="range of the random zoom (default 0.8,1.2)")
     build.add_argument("--max-shift-px", type=float, default=50.0, metavar="PX", help="largest random shift of the crop window (default 50)")
-    build.add_argument("--variants", default=",".join(VARIANTS), metavar="NAMES",
-                       help=f"answer variants to write folds for, comma-separated, from {', '.join(ALL_VARIANTS)} (default: the paper's {', '.join(VARIANTS)})")
+    build.add_argument("--variants", metavar="NAMES",
+                       help=f"answer variants to write folds for, comma-separated, from {', '.join(ALL_VARIANTS)} (default: the paper's {', '.join(VARIANTS)}, "
+                       "less rt where the object map has unfilled categories)")
     build.set_defaults(handler=handle_build)
 
     sim = actions.add_parser("sim", help="render training data in the simulated workcell, in Cornell's layout")
@@ -51,7 +53,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     sim.add_argument("--seed", type=int, default=0)
     sim.add_argument("--categories", default="", metavar="A,B,...", help="comma-separated categories (default: all)")
     sim.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    sim.add_argument("--depth", action="store_true", help="also write the depth as point clouds (about 7 MB per image), for `dataset build --depth`")
+    sim.add_argument("--depth", action="store_true", help="also write the depth as point clouds (about 6.5 MB per image), for `dataset build --depth`")
     sim.add_argument("--held-out", type=Path, default=None, metavar="OBJECTS.yaml", help="objects kept out of the data by shape (default: household.yaml)")
     sim.add_argument("--force", action="store_true", help="replace a previous `dataset sim` output in --out")
     sim.set_defaults(handler=handle_sim)
@@ -67,10 +69,12 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle_objects(args: argparse.Namespace) -> int:
     """Run ``dataset objects``."""
+    from rtgrasp_robot.config.outputs import check_output_file
     from rtgrasp_robot.dataset.cornell import load_cornell
     from rtgrasp_robot.dataset.objects import PROPOSAL_NOTE, Z_FILE, objects_from_z, propose_objects, read_z_file, write_object_map
     from rtgrasp_robot.dataset.templates import load_templates
 
+    check_output_file(args.out, force=args.force)
     images, report = load_cornell(args.cornell)
     z_path = args.z_file or (args.cornell / Z_FILE if (args.cornell / Z_FILE).is_file() else None)
     if z_path is None:
@@ -116,18 +120,21 @@ def _augment_settings(args: argparse.Namespace) -> AugmentSettings:
 def handle_build(args: argparse.Namespace) -> int:
     """Run ``dataset build``."""
     from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.config.outputs import check_output_folder
     from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
 
     if args.samples_per_image < 1:
         raise UsageError("--samples-per-image must be at least 1")
-    variants = tuple(v.strip() for v in args.variants.split(",") if v.strip())
-    unknown = [v for v in variants if v not in ALL_VARIANTS]
-    if unknown or not variants:
+    check_output_folder(args.out, force=None)
+    variants = None if args.variants is None else tuple(v.strip() for v in args.variants.split(",") if v.strip())
+    unknown = [v for v in variants or () if v not in ALL_VARIANTS]
+    if unknown or variants == ():
         raise UsageError(f"--variants: choose from {', '.join(ALL_VARIANTS)}, got {args.variants!r}")
     settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, variants=variants,
                              augment=_augment_settings(args), **({"workers": args.workers} if args.workers else {}))
     summary = build_dataset(args.cornell, args.out, args.objects, settings, progress=sys.stderr.isatty())
-    print(f"wrote {summary['samples']} samples from {summary['images']} images to {args.out} (sha256 {summary['sha256'][:12]})")
+    print(f"wrote {summary['samples']} samples from {summary['images']} images to {args.out}, variants {', '.join(summary['variants'])} "
+          f"(sha256 {summary['sha256'][:12]})")
     return 0
 
 

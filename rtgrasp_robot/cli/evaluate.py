@@ -30,6 +30,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
                         help="for a model predictor: constrained and/or unconstrained (an unparseable answer counts as wrong)")
     parser.add_argument("--limit", type=int, metavar="N", help="only the first N samples of each fold")
     parser.add_argument("--out", type=Path, metavar="DIR", help="where prediction files go (default: DIR/predictions)")
+    parser.add_argument("--force", action="store_true", help="replace prediction files an earlier run wrote")
     parser.set_defaults(handler=handle)
 
 
@@ -37,6 +38,7 @@ def handle(args: argparse.Namespace) -> int:
     """Run ``eval``."""
     from rtgrasp_robot.cli.main import UsageError
     from rtgrasp_robot.config.calibration import load_calibration
+    from rtgrasp_robot.config.outputs import check_output_file, check_output_folder
     from rtgrasp_robot.config.workcell import build_raw, load_workcell
     from rtgrasp_robot.dataset.build import SampleSet
     from rtgrasp_robot.dataset.templates import ALL_VARIANTS
@@ -48,7 +50,7 @@ def handle(args: argparse.Namespace) -> int:
     wanted = _names(args.decodings, DECODINGS, "--decodings")
     if args.limit is not None and args.limit < 1:
         raise UsageError(f"--limit must be at least 1, got {args.limit}")
-
+    out_dir = check_output_folder(args.out or args.data / "predictions", force=None)
     predictor_name = "rtgrasp-server" if args.model_server and args.predictor == "rtgrasp" else args.predictor
     flags = [f"predictor.{k}={Path(v).resolve()}" for k, v in (("model", args.model), ("adapter", args.adapter)) if v]
     flags += [f"predictor.{k}={v}" for k, v in (("url", args.model_server), ("model_name", args.model_name)) if v]
@@ -58,16 +60,18 @@ def handle(args: argparse.Namespace) -> int:
     # every variant's fold files hold the same images, instructions and rectangles: read the model's, or one that was built
     variant = next((v for v in (getattr(predictor, "variant", "rt"), *ALL_VARIANTS) if (args.data / v).is_dir()), "rt")
     decoded_predictors = decodings(predictor, wanted)
-    out_dir = args.out or args.data / "predictions"
     folds = range(FOLDS) if args.all_folds else [args.fold]
+    runs = [(sample_set, decoding, decoded, k) for sample_set in sets for decoding, decoded in decoded_predictors.items() for k in folds]
+    paths = {run[:2] + run[3:]: out_dir / f"{predictor.name}-{args.split}-fold{run[3]}-{run[0]}-{run[1].replace(' ', '-')}.jsonl" for run in runs}
+    for path in paths.values():
+        if path.exists():
+            check_output_file(path, force=args.force)
     results = [
         evaluate_fold(
-            decoded, args.data, args.split, k, out_dir / f"{predictor.name}-{args.split}-fold{k}-{sample_set}-{decoding.replace(' ', '-')}.jsonl",
+            decoded, args.data, args.split, k, paths[(sample_set, decoding, k)],
             limit=args.limit, progress=sys.stderr.isatty(), variant=variant, sample_set=SampleSet(sample_set), decoding=decoding,
         )
-        for sample_set in sets
-        for decoding, decoded in decoded_predictors.items()
-        for k in folds
+        for sample_set, decoding, decoded, k in runs
     ]
     print(table(predictor.name, results))
     print(f"\nThe paper's Table I matches ({figure_name(*PAPER_FIGURE)}): it splits its augmented samples into folds and decodes freely.")

@@ -25,13 +25,16 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 def handle(args: argparse.Namespace) -> int:
     """Run ``report``."""
     from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.config.outputs import check_output_file, check_output_folder
     from rtgrasp_robot.trials.report import compare, format_report, open_sessions, write_csv
     from rtgrasp_robot.trials.report_chart import plot_comparison
 
     names = (REPORT_TXT, REPORT_CSV, CHART_PNG, CHART_SVG)
-    existing = [name for name in names if args.out is not None and (args.out / name).exists()]
-    if existing and not args.force:
-        raise UsageError(f"{args.out} already holds {', '.join(existing)}; choose another --out or pass --force to overwrite")
+    if args.out is not None:
+        check_output_folder(args.out, force=None)  # a report folder may hold other reports
+        if args.out.is_dir():
+            for name in names:
+                check_output_file(args.out / name, force=args.force)
     comparison = compare(open_sessions(args.sessions))
     text = format_report(comparison)
     print(text)

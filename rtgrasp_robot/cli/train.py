@@ -53,8 +53,15 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 def handle(args: argparse.Namespace) -> int:
     """Run ``train``."""
     from rtgrasp_robot.cli.main import UsageError
+    from rtgrasp_robot.config.outputs import check_output_folder
     from rtgrasp_robot.training.train import TrainSettings, train
 
+    if args.learning_rate is not None and not args.learning_rate > 0:
+        raise UsageError(f"--lr must be a positive learning rate, got {args.learning_rate:g}")
+    for option, value in (("--batch-size", args.batch_size), ("--per-device-batch", args.per_device_batch)):
+        if value is not None and value < 1:
+            raise UsageError(f"{option} must be at least 1, got {value}")
+    check_output_folder(args.out, force=None)  # an existing run folder is for --resume, which train checks
     train_grconvnet.check_options(args)
     if args.arch == "grconvnet":
         return train_grconvnet.handle(args)

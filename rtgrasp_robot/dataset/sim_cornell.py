@@ -24,7 +24,7 @@ import math
 import os
 import shutil
 from dataclasses import asdict, dataclass, field
-from multiprocessing import Pool
+from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -162,7 +162,8 @@ def draw_object(task: ObjectTask, seed: int, held_out: HeldOut) -> tuple[SimObje
     raise RtGraspError(f"no {task.family} object in {MAX_DRAWS} draws was both new and graspable; this is a bug in its generator")
 
 
-def _draw_realism(rng: np.random.Generator, ranges: RealismRanges) -> SimCameraConfig:
+def draw_realism(rng: np.random.Generator, ranges: RealismRanges) -> SimCameraConfig:
+    """One image's sensor-realism options, drawn within ``ranges``."""
     return SimCameraConfig(
         depth_noise_m=round(float(rng.uniform(*ranges.depth_noise_m)), 5),
         edge_holes=bool(rng.random() < ranges.edge_holes_probability),
@@ -178,16 +179,18 @@ def _write_rects(path: Path, rects: list[GraspRect]) -> None:
 
 
 def write_point_cloud(path: Path, depth_m: np.ndarray, window: Window) -> None:
-    """Write measured depth as Cornell's point cloud: ``x y z rgb index``, mm, camera frame."""
+    """Write measured depth as Cornell's point cloud: ``x y z rgb index``, whole mm (the depth is
+    measured to the mm), camera frame, no colour."""
     k = window.calibration.intrinsics
     v, u = np.nonzero(depth_m > 0)
     z_mm = depth_m[v, u].astype(np.float64) * 1000.0
     x_mm, y_mm = (u - k.cx_px) / k.fx_px * z_mm, (v - k.cy_px) / k.fy_px * z_mm
+    rows = np.round(np.column_stack([x_mm, y_mm, z_mm, v * IMAGE_WIDTH_PX + u])).astype(np.int64).tolist()
     header = ["# .PCD v.7 - Point Cloud Data file format", "FIELDS x y z rgb index", "SIZE 4 4 4 4 4", "TYPE F F F F U",
               "COUNT 1 1 1 1 1", f"WIDTH {len(u)}", "HEIGHT 1", f"POINTS {len(u)}", "DATA ascii"]
     with open(path, "w", encoding="ascii") as handle:
         handle.write("\n".join(header) + "\n")
-        np.savetxt(handle, np.column_stack([x_mm, y_mm, z_mm, np.zeros(len(u)), v * IMAGE_WIDTH_PX + u]), fmt="%.1f %.1f %.0f %d %d")
+        handle.write("".join(f"{x} {y} {z} 0 {index}\n" for x, y, z, index in rows))
 
 
 def _extent_px(depth_m: np.ndarray, table_m: np.ndarray, crop_origin: tuple[int, int], crop: CropConfig) -> int:
@@ -237,9 +240,9 @@ def render_object(job: tuple[ObjectTask, SimSettings, str]) -> dict[str, Any]:
                                   y=round(float(rng.uniform(-PLACEMENT_HALF_M, PLACEMENT_HALF_M)), 4),
                                   yaw=round(float(rng.uniform(-math.pi, math.pi)), 4))
             clean, base_T_object = renderer.render(placement)
-            realism = _draw_realism(rng, settings.realism)
+            realism = draw_realism(rng, settings.realism)
             frame = add_realism(clean, realism, np.random.default_rng(realism.seed))
-            positives, negatives = _image_rects(grasps, clean.depth_m, base_T_object, camera_T_base, inputs.window)
+            positives, negatives = image_rects(grasps, clean.depth_m, base_T_object, camera_T_base, inputs.window)
             folder = Path(out) / f"{int(image_id) // 100:02d}"
             folder.mkdir(exist_ok=True)
             cv2.imwrite(str(folder / f"pcd{image_id}r.png"), frame.color_rgb[:, :, ::-1])
@@ -262,7 +265,7 @@ def render_object(job: tuple[ObjectTask, SimSettings, str]) -> dict[str, Any]:
     }
 
 
-def _image_rects(grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.ndarray, camera_T_base: np.ndarray,
+def image_rects(grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.ndarray, camera_T_base: np.ndarray,
                  window: Window) -> tuple[list[GraspRect], list[GraspRect]]:
     """The rectangles of an image: inside it, and (positives) with their centre in view."""
     k = window.calibration.intrinsics
@@ -281,6 +284,14 @@ def _image_rects(grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.nd
     return out
 
 
+def _is_sim_output(folder: Path) -> bool:
+    try:
+        manifest = json.loads((folder / "manifest.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(manifest, dict) and manifest.get("format") == MANIFEST_FORMAT
+
+
 def check_output(out: Path, force: bool) -> None:
     """Refuse an output that is a file, or a non-empty folder (``--force``: one this verb wrote,
     which is then emptied of what it wrote).
@@ -293,11 +304,9 @@ def check_output(out: Path, force: bool) -> None:
         raise ConfigError(str(out), "--out", "is a file; give a folder")
     if not out.exists() or not any(out.iterdir()):
         return
-    manifest = out / "manifest.json"
-    ours = manifest.is_file() and json.loads(manifest.read_text() or "{}").get("format") == MANIFEST_FORMAT
     if not force:
         raise ConfigError(str(out), "--out", "the folder is not empty; choose a new one, or pass --force to replace the dataset in it")
-    if not ours:
+    if not _is_sim_output(out):
         raise ConfigError(str(out), "--out", "the folder is not empty and holds no `dataset sim` output; --force replaces only that")
     for child in out.iterdir():
         if child.is_dir() and len(child.name) == 2 and child.name.isdigit():
@@ -331,7 +340,8 @@ def write_sim_dataset(out: Path, settings: SimSettings, inputs: SimInputs, *, fo
     objects: list[dict[str, Any]] = []
     bar = tqdm(total=len(tasks) * settings.images_per_object, unit="image", desc="rendering", disable=not progress)
     if settings.workers > 1:
-        with Pool(settings.workers, initializer=_start_worker, initargs=(inputs,)) as pool:
+        # spawned, not forked: a parent that has rendered holds an EGL context a fork cannot share
+        with get_context("spawn").Pool(settings.workers, initializer=_start_worker, initargs=(inputs,)) as pool:
             for entry in pool.imap(render_object, jobs, chunksize=1):
                 objects.append(entry)
                 bar.update(len(entry["images"]))

@@ -2,9 +2,10 @@
 
 A comparison counts each session's *finished* trials (success or failure; an aborted attempt is
 left out, and a trial run again after a resume counts by its finished run), and only the trials
-every session planned alike: same object (shape, mass, colour, instruction) in the same
-placement. Where the object files differ, the trials they do not share are left out and a note
-says so.
+every session planned alike: in its plan (``session.json``), and the same object (shape, mass,
+colour, instruction) in the same placement. Where the object files or the plans differ, the
+trials they do not share are left out and a note says so; so are journal lines that are not
+intact records.
 """
 
 from __future__ import annotations
@@ -182,16 +183,21 @@ def compare(sessions: list[SessionDir]) -> Comparison:
         The comparison, with its notes.
     """
     notes: list[str] = []
-    trials = _shared_trials(sessions, notes)
+    trials = _planned_everywhere(sessions, _shared_trials(sessions, notes), notes)
     shared = {t.trial_id for t in trials}
-    labels = _labels(sessions)
+    sources = {str(s.meta.get("instruction_source", "task")) for s in sessions}
+    if len(sources) > 1:
+        notes.append(f"the sessions gave the predictor instructions from different sources ({', '.join(sorted(sources))}; see run --instruction-source)")
     columns = []
-    for session, label in zip(sessions, labels):
-        records = session.journal.records()
-        finished = {k: r for k, r in session.journal.finished().items() if k in shared}
+    for session, label in zip(sessions, _labels(sessions)):
+        readout = session.journal.read()
+        records = readout.records
+        finished = {k: r for k, r in readout.finished().items() if k in shared}
         aborted_at = [i for i, r in enumerate(records) if r.get("status") == ABORTED]
         column = Column(session, label, _method(session), finished, len(aborted_at), bool(aborted_at) and aborted_at[-1] < len(records) - 1)
         columns.append(column)
+        if readout.skipped:
+            notes.append(f"{label}: {len(readout.skipped)} journal line(s) are not intact records and are left out ({readout.skipped[0]})")
         notes.extend(_session_notes(column, len(trials)))
     return Comparison(columns, trials, notes)
 
@@ -271,6 +277,22 @@ def _shared_trials(sessions: list[SessionDir], notes: list[str]) -> list[Planned
     else:
         notes.append("the sessions' object files differ in bytes but plan the same trials: all of them are compared")
     return shared
+
+
+def _planned_everywhere(sessions: list[SessionDir], trials: list[PlannedTrial], notes: list[str]) -> list[PlannedTrial]:
+    """The trials that every session's plan holds; a note names the plans that leave some out.
+
+    Raises:
+        SessionError: A ``session.json`` holds no valid plan.
+    """
+    plans = [{t.trial_id for t in trials} & set(s.plan.trial_ids) for s in sessions]
+    kept = [t for t in trials if all(t.trial_id in plan for plan in plans)]
+    if any(plan != plans[0] for plan in plans):
+        each = [f"{s.name} plans {len(s.plan.trial_ids)}" + (f" (--limit {s.plan.limit})" if s.plan.limit else "") for s in sessions]
+        notes.append(f"the sessions plan different trials ({'; '.join(each)}): only the {len(kept)} trials every one planned are compared")
+    elif len(kept) < len(trials):
+        notes.append(f"the sessions plan {len(kept)} of the {len(trials)} trials of their object file")
+    return kept
 
 
 def _session_notes(column: Column, planned: int) -> list[str]:

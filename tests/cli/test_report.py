@@ -13,7 +13,7 @@ from tests.conftest import write_objects
 
 @pytest.fixture(scope="module")
 def sessions(tmp_path_factory: pytest.TempPathFactory, household_doc: dict) -> list[Path]:
-    """Two kinematic-world sessions of the screwdriver: a whole one and one stopped after 3 trials."""
+    """Two kinematic-world sessions of the screwdriver: a whole one and one that plans 3 trials."""
     root = tmp_path_factory.mktemp("report")
     objects = write_objects(root / "screwdriver.yaml", household_doc, ["screwdriver"])
     folders = []
@@ -31,12 +31,12 @@ def test_report_prints_the_table_and_writes_its_files(sessions: list[Path], tmp_
     text = capsys.readouterr().out
     labels = [f"geometric ({whole.name})", f"geometric ({cut.name})"]
     assert all(label in text for label in labels)
-    assert next(line for line in text.splitlines() if line.startswith("screwdriver")).split()[1:] == ["5/5", "3/3"]
-    assert "100.00% (5/5)" in text and "100.00% (3/3)" in text and "[56.6%, 100.0%]" in text
-    assert f"geometric ({cut.name}) is unfinished: 3 of 5 trials finished" in text
+    assert next(line for line in text.splitlines() if line.startswith("screwdriver")).split()[1:] == ["3/3", "3/3"]
+    assert text.count("100.00% (3/3)") == 2 and "[43.9%, 100.0%]" in text
+    assert f"{cut.name} plans 3 (--limit 3)" in text and "only the 3 trials every one planned are compared" in text
     assert sorted(p.name for p in out.iterdir()) == ["per_object.png", "per_object.svg", "report.csv", "report.txt"]
     rows = list(csv.reader((out / "report.csv").open()))
-    assert rows[1] == ["screwdriver", "5", "5", "3", "3"]
+    assert rows[1] == ["screwdriver", "3", "3", "3", "3"]
     assert (out / "report.txt").read_text().strip() == text.split("\nreport:")[0].strip()
 
 
@@ -47,7 +47,7 @@ def test_report_does_not_overwrite_without_force(sessions: list[Path], tmp_path:
     capsys.readouterr()
     assert main(["report", *map(str, sessions), "--out", str(out)]) == 2
     captured = capsys.readouterr()
-    assert captured.out == "" and captured.err.count("\n") == 1 and "--force" in captured.err
+    assert captured.out == "" and captured.err.count("\n") == 1 and "exists; pass --force" in captured.err
     assert (out / "report.txt").read_text() == before
     assert main(["report", *map(str, sessions), "--out", str(out), "--force"]) == 0
     assert (out / "report.txt").read_text() != before

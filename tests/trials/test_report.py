@@ -11,7 +11,7 @@ import yaml
 
 from rtgrasp_robot.config.objects import load_objects
 from rtgrasp_robot.errors import SessionError
-from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
 from rtgrasp_robot.trials.report import ALL_OBJECTS, compare, format_report, open_sessions, wilson_interval, write_csv
 from rtgrasp_robot.trials.report_chart import PLOT_H_PX, Rect, layout, plot_comparison
 from tests.conftest import write_objects
@@ -19,12 +19,15 @@ from tests.conftest import write_objects
 INTERVAL_ATOL = 5e-4  # the reference values below (Wilson 1927's formula, worked by hand) have 4 decimals
 
 
-def make_session(logs: Path, objects_path: Path, predictor: str, outcomes: dict[str, str]) -> SessionDir:
-    """A session of ``objects_path`` whose journal holds ``trial id -> status[:reason]`` lines, in order."""
+def make_session(logs: Path, objects_path: Path, predictor: str, outcomes: dict[str, str], limit: int | None = None, **meta: str) -> SessionDir:
+    """A session of ``objects_path`` (planning its first ``limit`` trials) whose journal holds
+    ``trial id -> status[:reason]`` lines, in order."""
     objects = load_objects(objects_path)
+    trial_ids = [f"{o.name}-{k}" for o in objects.objects for k in range(1, len(o.placements) + 1)]
     session = SessionDir.create(logs, objects_path.stem, {
         "objects_path": str(objects_path.resolve()), "objects_sha256": objects.sha256,
-        "predictor": predictor, "driver": "mock", "camera": "sim", "workcell": {},
+        "plan": SessionPlan.choose(trial_ids, limit).to_dict(),
+        "predictor": predictor, "driver": "mock", "camera": "sim", "workcell": {}, **meta,
     })
     for trial_id, outcome in outcomes.items():
         for attempt in outcome.split(","):
@@ -118,6 +121,23 @@ def test_unfinished_and_resumed_sessions_count_their_finished_trials_and_say_so(
     assert "grconvnet was interrupted once and resumed" in notes
     assert "grconvnet is unfinished: 7 of 10 trials finished" in notes
     assert "rtgrasp is unfinished: 1 of 10" in notes and "rtgrasp was interrupted" not in notes
+
+
+def test_only_trials_every_plan_holds_are_compared_and_torn_lines_are_said(tmp_path: Path, two_objects: Path) -> None:
+    whole = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver", "red_mug"))
+    short = make_session(tmp_path, two_objects, "grconvnet", every_trial("failure", "screwdriver"), limit=5, instruction_source="object")
+    with open(short.journal.path, "ab") as handle:
+        handle.write(b'{"trial": "red_mug-1", "status": "success"}\n')  # no checksum: not a record
+    comparison = compare([whole, short])
+    assert [t.trial_id for t in comparison.trials] == [f"screwdriver-{k}" for k in range(1, 6)]
+    assert [(t.successes, t.trials) for t in map(comparison.overall, comparison.columns)] == [(5, 5), (0, 5)]
+    notes = "\n".join(comparison.notes)
+    assert f"{short.name} plans 5 (--limit 5)" in notes and "only the 5 trials every one planned are compared" in notes
+    assert "grconvnet: 1 journal line(s) are not intact records" in notes and "line 6" in notes
+    assert "instructions from different sources (object, task" in notes
+    assert "unfinished" not in notes
+    alike = make_session(tmp_path, two_objects, "rtgrasp", every_trial("success", "screwdriver"), limit=5)
+    assert compare([short, alike]).notes[0] == "the sessions plan 5 of the 10 trials of their object file"
 
 
 def test_the_csv_holds_the_table_and_the_chart_its_bars(tmp_path: Path, two_objects: Path) -> None:
