@@ -68,5 +68,9 @@ def handle(args: argparse.Namespace) -> int:
     accuracy = card["final_validation_accuracy"]
     print(f"trained {card['steps']} steps; final loss {card['final_train_loss']:.4f}; validation accuracy "
           f"{'n/a' if accuracy is None else f'{100 * accuracy:.1f}%'}; run card: {Path(args.out) / 'run_card.json'}")
-    print(f"use it: rtgrasp-robot run --objects household.yaml --model {args.base} --adapter {args.out}")
+    if args.strategy == "full":  # a whole model: run it as it is, or export it with its card and checksums
+        print(f"use it: rtgrasp-robot run --objects household.yaml --model {Path(args.out) / 'model'}"
+              f"  (or: rtgrasp-robot model export {args.out} --out models/NAME)")
+    else:
+        print(f"use it: rtgrasp-robot run --objects household.yaml --model {args.base} --adapter {args.out}")
     return 0

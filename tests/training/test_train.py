@@ -150,6 +150,16 @@ def test_train_shows_one_bar_and_logs_every_step_to_the_run_folder(workspace: Pa
     card = json.loads((workspace / "quiet" / "run_card.json").read_text())
     assert [r["loss"] for r in steps] == card["losses"]
     assert any("train_runtime" in r for r in records), "the Trainer's closing summary is logged too"
+    assert f"--model {workspace / 'tiny'} --adapter {workspace / 'quiet'}" in captured.out, "a LoRA run is used with its base"
+
+
+def test_a_full_run_says_to_use_its_whole_model(workspace: Path, capsys) -> None:
+    rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "whole-model"),
+               "--strategy", "full", "--max-steps", "1", "--batch-size", "2", "--per-device-batch", "2", "--save-steps", "100",
+               "--validate-every", "0", "--validation-samples", "2"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert f"--model {workspace / 'whole-model' / 'model'}" in out and "--adapter" not in out and "model export" in out
 
 
 def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path) -> None:
