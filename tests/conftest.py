@@ -43,6 +43,13 @@ def household_doc() -> dict:
     return yaml.safe_load(HOUSEHOLD.read_text())
 
 
+def five_placements(first):
+    """Five distinct placements (as the object schema wants), the first one given."""
+    from rtgrasp_robot.config.objects import Placement
+
+    return (first, *(Placement(x=first.x + 0.02 * k, y=first.y, yaw=first.yaw + 0.1 * k) for k in range(1, 5)))
+
+
 def write_objects(path: Path, household_doc: dict, names: list[str]) -> Path:
     """Write an object file holding the named household objects."""
     by_name = {o["name"]: o for o in household_doc["objects"]}

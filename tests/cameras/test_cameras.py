@@ -16,7 +16,7 @@ from rtgrasp_robot.errors import CaptureError
 from rtgrasp_robot.geometry.deprojection import pixel_ray_camera, project_to_crop
 from rtgrasp_robot.geometry.transforms import invert, transform_points
 from rtgrasp_robot.trials.context import TrialSpec
-from tests.conftest import HOUSEHOLD, place
+from tests.conftest import HOUSEHOLD, place, five_placements
 
 PIXEL_ATOL = 2.0
 DEPTH_ATOL_M = 0.002
@@ -31,7 +31,7 @@ def marker(x: float, y: float) -> tuple[ObjectSpec, Placement]:
     """A small red sphere on the table: its top is a world point we know exactly."""
     placement = Placement(x=x, y=y, yaw=0.0)
     obj = ObjectSpec(name="marker", category="toy", mass_kg=0.05, rgba=(1.0, 0.0, 0.0, 1.0),
-                     shape=(SpherePart(pos=(0.0, 0.0, 0.015), radius=0.015),), placements=(placement,) * 5)
+                     shape=(SpherePart(pos=(0.0, 0.0, 0.015), radius=0.015),), placements=five_placements(placement))
     return obj, placement
 
 
@@ -140,7 +140,7 @@ def test_files_camera_needs_its_folder(tmp_path: Path) -> None:
 def test_a_box_the_same_size_renders_the_same_in_both_worlds(sim_cell, kinematic_cell) -> None:
     placement = Placement(x=0.03, y=-0.02, yaw=0.4)
     box = ObjectSpec(name="box", category="box", mass_kg=0.1, rgba=(0.2, 0.4, 0.9, 1.0),
-                     shape=(BoxPart(pos=(0.0, 0.0, 0.03), size=(0.1, 0.05, 0.06)),), placements=(placement,) * 5)
+                     shape=(BoxPart(pos=(0.0, 0.0, 0.03), size=(0.1, 0.05, 0.06)),), placements=five_placements(placement))
     masks = []
     for cell in (sim_cell, kinematic_cell):
         place(cell, box, placement)

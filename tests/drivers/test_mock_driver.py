@@ -24,6 +24,7 @@ from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
 from rtgrasp_robot.planning.validation import derivatives
 from rtgrasp_robot.robot.model import load_robot
 from rtgrasp_robot.sim.kinematic import KinematicWorld
+from tests.conftest import five_placements
 
 HOME = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
 GOAL = HOME + np.array([0.5, 0.2, -0.3, 0.4, 0.3, -0.2, 0.6])
@@ -112,7 +113,7 @@ def box(width_m: float) -> ObjectSpec:
     return ObjectSpec(
         name="box", category="box", mass_kg=0.1, rgba=(1, 0, 0, 1),
         shape=(BoxPart(pos=(0.0, 0.0, 0.03), size=(0.1, width_m, 0.06)),),
-        placements=tuple(Placement(x=0.0, y=0.0, yaw=0.0) for _ in range(5)),
+        placements=five_placements(Placement(x=0.0, y=0.0, yaw=0.0)),
     )
 
 

@@ -13,14 +13,14 @@ from rtgrasp_robot.errors import NoGraspError
 from rtgrasp_robot.geometry.deprojection import deproject_grasp
 from rtgrasp_robot.geometry.transforms import wrap_half_pi
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
-from tests.conftest import place
+from tests.conftest import place, five_placements
 
 
 def box(size: tuple[float, float, float], yaw: float, x: float = 0.03, y: float = -0.05) -> tuple[ObjectSpec, Placement]:
     placement = Placement(x=x, y=y, yaw=yaw)
     obj = ObjectSpec(
         name="box", category="box", mass_kg=0.1, rgba=(0.2, 0.4, 0.9, 1.0),
-        shape=(BoxPart(pos=(0.0, 0.0, size[2] / 2), size=size),), placements=(placement,) * 5,
+        shape=(BoxPart(pos=(0.0, 0.0, size[2] / 2), size=size),), placements=five_placements(placement),
     )
     return obj, placement
 
@@ -55,7 +55,7 @@ def test_when_the_narrow_axis_is_too_wide_it_tries_the_other(kinematic_cell) -> 
             BoxPart(pos=(0.0, 0.0, 0.02), size=(0.072, 0.03, 0.04)),
             BoxPart(pos=(0.0, 0.0, 0.02), size=(0.006, 0.085, 0.04)),
         ),
-        placements=(placement,) * 5,
+        placements=five_placements(placement),
     )
     prediction, crop = predict(kinematic_cell, obj, placement)
     target = deproject_grasp(prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics, kinematic_cell.calibration.base_T_camera)

@@ -10,11 +10,12 @@ import pytest
 from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, Placement, SpherePart
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
 from rtgrasp_robot.scene import TableScene
+from tests.conftest import five_placements
 
 
 def thing(*parts) -> ObjectSpec:
     return ObjectSpec(name="thing", category="toy", mass_kg=0.1, rgba=(0.5, 0.5, 0.5, 1), shape=parts,
-                      placements=tuple(Placement(x=0.0, y=0.0, yaw=0.0) for _ in range(5)))
+                      placements=five_placements(Placement(x=0.0, y=0.0, yaw=0.0)))
 
 
 PARTS = [
