@@ -1,10 +1,10 @@
-"""The shipped, CPU-trained RT-Grasp model (models/rt-sim-tiny) grasps in the simulated workcell.
+"""The shipped, CPU-trained models grasp in the simulated workcell (models/README.md).
 
-The closed-loop figure in BENCHMARKS.md is measured on all 135 held-out trials; this test runs a
-fixed subset (every third object of household.yaml, in all five placements: 45 trials, chosen by
-that rule before the figure was known) and asserts the success rate measured on that subset minus
-a margin, so a regression in any stage of the model path (loading, prompt, decoding, parsing,
-deprojection, planning) fails CI.
+The closed-loop figures in BENCHMARKS.md are measured on all 135 held-out trials; this test runs
+a fixed subset (every third object of household.yaml, in all five placements: 45 trials, chosen
+by that rule before any figure was known) and asserts each model's success count measured on that
+subset, less a margin, so a regression in any stage of the model path (loading, prompt, decoding,
+parsing, deprojection, planning) fails CI.
 """
 
 from __future__ import annotations
@@ -20,27 +20,29 @@ from rtgrasp_robot.models.checksums import verify_checksums
 from rtgrasp_robot.models.loading import load_vlm
 from tests.conftest import REPO, write_objects
 
-MODEL = REPO / "models" / "rt-sim-tiny"
+MODELS = REPO / "models"
 SUBSET_STEP = 3
 """Every third object of household.yaml."""
-MEASURED_SUCCESSES = None
-"""Successes of the shipped model on the subset's 45 trials, measured on 2026-12-15 (BENCHMARKS.md)."""
+MEASURED_SUCCESSES = {"no-reasoning-a-sim-tiny": 31, "rt-sim-tiny": 23}
+"""Successes of each shipped model on the subset's 45 trials, measured on 2026-12-15 (BENCHMARKS.md)."""
 MARGIN = 5
 """Trials the test allows below the measured count: decoding is greedy and the world
 deterministic, so the margin covers only float differences between machines."""
 
 
-def test_the_shipped_model_is_intact_and_records_its_variant() -> None:
-    assert verify_checksums(MODEL) >= 5, "every file of the shipped model is listed and intact"
-    card = json.loads((MODEL / "run_card.json").read_text())
-    assert card["settings"]["variant"] == "rt" and card["settings"]["strategy"] == "full"
-    assert json.loads((MODEL / "answer_variant.json").read_text())["variant"] == "rt"
+@pytest.mark.parametrize(("name", "variant"), [("rt-sim-tiny", "rt"), ("no-reasoning-a-sim-tiny", "no-reasoning-a")])
+def test_a_shipped_model_is_intact_and_records_its_variant(name: str, variant: str) -> None:
+    model = MODELS / name
+    assert verify_checksums(model) >= 5, "every file of the shipped model is listed and intact"
+    card = json.loads((model / "run_card.json").read_text())
+    assert card["settings"]["variant"] == variant and card["settings"]["strategy"] == "full"
+    assert json.loads((model / "answer_variant.json").read_text())["variant"] == variant
 
 
 def test_a_damaged_copy_of_the_shipped_model_is_refused_by_name(tmp_path: Path) -> None:
     import shutil
 
-    copy = Path(shutil.copytree(MODEL, tmp_path / "copy"))
+    copy = Path(shutil.copytree(MODELS / "rt-sim-tiny", tmp_path / "copy"))
     weights = copy / "model.safetensors"
     data = bytearray(weights.read_bytes())
     data[-1] ^= 0x01
@@ -49,12 +51,14 @@ def test_a_damaged_copy_of_the_shipped_model_is_refused_by_name(tmp_path: Path) 
         load_vlm(copy)
 
 
-def test_the_shipped_model_grasps_unseen_household_objects(tmp_path: Path, household_doc: dict) -> None:
+@pytest.mark.parametrize("name", sorted(MEASURED_SUCCESSES))
+def test_a_shipped_model_grasps_unseen_household_objects(tmp_path: Path, household_doc: dict, name: str) -> None:
     names = [o["name"] for o in household_doc["objects"]][::SUBSET_STEP]
     objects = write_objects(tmp_path / "subset.yaml", household_doc, names)
-    assert main(["run", "--objects", str(objects), "--model", str(MODEL), "--yes", "--logs", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--objects", str(objects), "--model", str(MODELS / name), "--yes", "--logs", str(tmp_path / "logs")]) == 0
     session = next((tmp_path / "logs").iterdir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
     assert len(records) == 5 * len(names)
     successes = sum(r["status"] == "success" for r in records)
-    assert successes >= MEASURED_SUCCESSES - MARGIN, f"{successes}/{len(records)} grasps, measured {MEASURED_SUCCESSES}"
+    measured = MEASURED_SUCCESSES[name]
+    assert successes >= measured - MARGIN, f"{successes}/{len(records)} grasps, measured {measured}"
