@@ -40,6 +40,7 @@ def setting(
     le: float | None = None,
     lt: float | None = None,
     length: int | None = None,
+    max_length: int | None = None,
     pattern: Callable[[str], bool] | None = None,
     pattern_help: str = "",
 ) -> Any:
@@ -53,6 +54,8 @@ def setting(
         le: Inclusive upper bound.
         lt: Exclusive upper bound.
         length: Exact length for tuple-valued settings.
+        max_length: Largest length for tuple-valued settings read from a file (objects built in
+            code may exceed it).
         pattern: Predicate a string value must satisfy.
         pattern_help: What ``pattern`` demands, in words, for the error message.
 
@@ -66,6 +69,7 @@ def setting(
         "le": le,
         "lt": lt,
         "length": length,
+        "max_length": max_length,
         "pattern": pattern,
         "pattern_help": pattern_help,
     }
@@ -301,6 +305,9 @@ def _convert_tuple(
         raise ConfigError(
             source, key, f"expected exactly {expected} values, got {len(value)}"
         )
+    longest = meta.get("max_length") if meta else None
+    if longest is not None and len(value) > longest:
+        raise ConfigError(source, key, f"give at most {longest} values, not {len(value)}")
     out = []
     for i, (item, item_tp) in enumerate(zip(value, item_types)):
         item_key = f"{key}[{i}]"

@@ -123,12 +123,15 @@ class ObjectSpec:
     instruction: str | None = setting(None, help="instruction given to the predictor")
     mass_kg: float = setting(help="mass [kg]", ge=MIN_MASS_KG, le=MAX_MASS_KG)
     rgba: tuple[float, float, float, float] = setting(help="colour, each channel in [0, 1]", ge=0.0, le=1.0)
-    shape: tuple[PartSpec, ...] = setting(help=f"1 to {MAX_PARTS} primitive parts in the object frame")
+    shape: tuple[PartSpec, ...] = setting(help=f"1 to {MAX_PARTS} primitive parts in the object frame (objects built in code may have more)",
+                                          max_length=MAX_PARTS)
     placements: tuple[Placement, ...] = setting(help="exactly 5 placements", length=PLACEMENTS_PER_OBJECT)
 
     def __post_init__(self) -> None:
-        if not 1 <= len(self.shape) <= MAX_PARTS:
-            raise ValueError(f"shape: give 1 to {MAX_PARTS} parts, not {len(self.shape)}")
+        # MAX_PARTS binds object files (the loader checks it); generated training objects, such as
+        # a bowl built as a wall of posts, may have more parts.
+        if not self.shape:
+            raise ValueError("shape: give at least one part")
         low, high = self.extents_m()
         if abs(low[2]) > REST_TOLERANCE_M:
             raise ValueError(

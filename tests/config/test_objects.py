@@ -39,7 +39,7 @@ def break_object(doc: dict, index: int, **changes) -> dict:
         ({"mass_kg": 5.0}, "mass_kg", "<= 2"),
         ({"shape": [{"type": "sphere", "radius": 1e-6, "pos": [0, 0, 1e-6]}]}, "shape[0].radius", "> 0.005"),
         ({"shape": [{"type": "box", "size": [0.05, 0.004, 0.05], "pos": [0, 0, 0.025]}]}, "shape[0].size[1]", "> 0.005"),
-        ({"shape": [{"type": "box", "size": [0.02, 0.02, 0.02], "pos": [0, 0, 0.01]}] * 7}, "", "give 1 to 6 parts, not 7"),
+        ({"shape": [{"type": "box", "size": [0.02, 0.02, 0.02], "pos": [0, 0, 0.01]}] * 7}, "shape", "give at most 6 values, not 7"),
         ({"shape": [{"type": "box", "size": [0.3, 0.02, 0.02], "pos": [0, 0, 0.01]}]}, "", "must fit 0.25 m x 0.25 m"),
         ({"shape": [{"type": "cylinder", "radius": 0.02, "height": 0.4, "pos": [0, 0, 0.2]}]}, "", "at most 0.3 m"),
         ({"shape": [{"type": "box", "size": [0.02, 0.02, 0.02], "pos": [0, 0, 0.0115]}]}, "", "within 1 mm"),

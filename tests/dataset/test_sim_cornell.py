@@ -84,7 +84,8 @@ def test_dataset_build_depth_reads_the_point_clouds(depth_tree: Path, tmp_path: 
     out = tmp_path / "data"
     build_dataset(depth_tree, out, depth_tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, depth=True, workers=1), progress=False)
     depth = [cv2.imread(str(path), cv2.IMREAD_UNCHANGED) for path in sorted((out / "depth").iterdir())]
-    assert len(depth) == 2 and all(d.dtype == np.uint16 and 700 < np.median(d[d > 0]) < 1100 for d in depth)
+    assert len(depth) == 3, "two augmented samples and the image's original centre crop"
+    assert all(d.dtype == np.uint16 and 700 < np.median(d[d > 0]) < 1100 for d in depth)
 
 
 def test_an_output_is_never_overwritten_without_force(tree: Path, tmp_path: Path) -> None:

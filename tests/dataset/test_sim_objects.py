@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.config.loader import load, to_plain
-from rtgrasp_robot.config.objects import ObjectSpec, load_objects
+from rtgrasp_robot.config.objects import MAX_PARTS, ObjectSpec, load_objects
 from rtgrasp_robot.dataset.sim_objects import MAX_FOOTPRINT_M, MIN_PART_SIZE_M, families, make_object
 from rtgrasp_robot.dataset.templates import load_templates
 from tests.conftest import HOUSEHOLD
@@ -40,7 +40,10 @@ def test_objects_follow_the_household_schema_and_have_templates(family: str) -> 
         assert max(corners) <= MAX_FOOTPRINT_M / 2, f"{obj.kind} does not fit a {MAX_FOOTPRINT_M} m square at every yaw"
         assert max(p.pos[2] + p.half_extents_m()[2] for p in obj.spec.shape) <= 0.3
         assert 0.0 < obj.spec.mass_kg <= 2.0 and obj.positives
-        plain = to_plain(obj.spec) | {"placements": [{"x": 0.0, "y": 0.0, "yaw": 0.0}] * 5}
+        if len(obj.spec.shape) > MAX_PARTS:
+            assert family == "bowl", f"only a bowl (a wall of posts) has more parts than an object file's {MAX_PARTS}"
+            continue
+        plain = to_plain(obj.spec) | {"placements": [{"x": 0.02 * k, "y": 0.0, "yaw": 0.1 * k} for k in range(5)]}
         assert load(ObjectSpec, plain, "<test>") == ObjectSpec(**{**obj.spec.__dict__, "placements": load(ObjectSpec, plain, "<test>").placements})
 
 
