@@ -14,7 +14,7 @@ import csv
 import math
 from collections import Counter
 from dataclasses import dataclass, fields
-from pathlib import Path
+from pathlib import Path, PurePath
 from typing import Any
 
 from rtgrasp_robot.errors import ConfigError, SessionError
@@ -203,7 +203,15 @@ def compare(sessions: list[SessionDir]) -> Comparison:
 
 
 def _method(session: SessionDir) -> str:
-    return str(session.meta.get("predictor") or "unknown")
+    """The predictor named in ``session.json``, with the model folder it loaded, if any (a run's
+    ``model/`` or ``merged/`` folder goes by its run's name)."""
+    method = str(session.meta.get("predictor") or "unknown")
+    predictor = (session.meta.get("workcell") or {}).get("predictor")
+    model = predictor.get("model") if isinstance(predictor, dict) else None
+    if not isinstance(model, str) or not model:
+        return method
+    folder = PurePath(model)
+    return f"{method} {folder.parent.name if folder.name in ('model', 'merged') else folder.name}"
 
 
 def _labels(sessions: list[SessionDir]) -> list[str]:

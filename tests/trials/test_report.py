@@ -170,3 +170,12 @@ def test_bad_input_is_refused_with_what_to_pass(tmp_path: Path, two_objects: Pat
         open_sessions([tmp_path / "logs"])
     with pytest.raises(SessionError, match="given twice"):
         open_sessions([session.path, session.path])
+
+
+def test_a_model_session_is_named_by_the_model_it_loaded(tmp_path: Path, two_objects: Path) -> None:
+    shipped = {"predictor": {"type": "rtgrasp", "model": "/repo/models/rt-sim-tiny"}}
+    trained = {"predictor": {"type": "rtgrasp", "model": "/runs/run-no-reasoning-a-s0/model"}}
+    sessions = [make_session(tmp_path / name, two_objects, "rtgrasp", every_trial("success", "screwdriver"), workcell=workcell)
+                for name, workcell in (("a", shipped), ("b", trained))]
+    comparison = compare(sessions)
+    assert [c.label for c in comparison.columns] == ["rtgrasp rt-sim-tiny", "rtgrasp run-no-reasoning-a-s0"]
