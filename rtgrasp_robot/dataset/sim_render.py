@@ -11,7 +11,6 @@ is exactly the crop ``run`` gives the model.
 from __future__ import annotations
 
 import dataclasses
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,19 +20,10 @@ from rtgrasp_robot.cameras.camera import CropConfig, Frame
 from rtgrasp_robot.config.calibration import Calibration
 from rtgrasp_robot.config.objects import ObjectSpec, Placement
 from rtgrasp_robot.dataset.cornell import IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX
-from rtgrasp_robot.errors import ConfigError, MissingExtraError
+from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.geometry.transforms import make_transform, rot_z
 from rtgrasp_robot.sim.mjcf import FINGER_TRAVEL_M, build_mjcf
-from rtgrasp_robot.sim.mujoco_world import render_rgbd
-
-
-def _mujoco():
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    try:
-        import mujoco
-    except ImportError:
-        raise MissingExtraError("mujoco", "sim") from None
-    return mujoco
+from rtgrasp_robot.sim.mujoco_world import load_mujoco, render_rgbd
 
 
 @dataclass(frozen=True)
@@ -101,7 +91,7 @@ class SceneRenderer:
         self.base_T_table = np.asarray(base_T_table, dtype=float)
         self.base_T_tcp = np.asarray(base_T_tcp, dtype=float)
         self.finger_width_m = finger_width_m
-        self._mj = _mujoco()
+        self._mj = load_mujoco()
         self._model = self._data = self._renderer = None
 
     def load(self, spec: ObjectSpec, table_rgba: tuple[float, float, float, float] = (0.74, 0.64, 0.50, 1.0)) -> None:

@@ -32,7 +32,12 @@ FINGERS_STILL_M_S = 0.002
 HAND_GEOMS = ("palm", "pad_left", "pad_right")
 
 
-def _mujoco():
+def load_mujoco():  # noqa: ANN201 - the mujoco module
+    """Import MuJoCo, rendering headless through EGL unless MUJOCO_GL says otherwise.
+
+    Raises:
+        MissingExtraError: MuJoCo is not installed (the ``sim`` extra).
+    """
     os.environ.setdefault("MUJOCO_GL", "egl")
     try:
         import mujoco
@@ -98,7 +103,7 @@ class MujocoWorld(HandWorld):
         super().__init__(base_T_table)
         self.calibration = calibration
         self.config = config
-        self._mj = _mujoco()
+        self._mj = load_mujoco()
         self._models: dict[ObjectSpec | None, object] = {}
         self.model = None
         self.data = None
