@@ -29,8 +29,10 @@ def test_report_prints_the_table_and_writes_its_files(sessions: list[Path], tmp_
     out = tmp_path / "report"
     assert main(["report", str(whole), str(cut), "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    labels = [f"geometric ({whole.name})", f"geometric ({cut.name})"]
-    assert all(label in text for label in labels)
+    # two sessions of one method are told apart by folder name, or by path when both started in
+    # the same second (their names are timestamps)
+    folders = [whole.name, cut.name] if whole.name != cut.name else [str(whole), str(cut)]
+    assert all(f"geometric ({folder})" in text for folder in folders)
     assert next(line for line in text.splitlines() if line.startswith("screwdriver")).split()[1:] == ["3/3", "3/3"]
     assert text.count("100.00% (3/3)") == 2 and "[43.9%, 100.0%]" in text
     assert f"{cut.name} plans 3 (--limit 3)" in text and "only the 3 trials every one planned are compared" in text
