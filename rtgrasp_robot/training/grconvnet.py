@@ -216,6 +216,7 @@ def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> di
         raise ConfigError("<command line>", "--input-px/--channels", str(err)) from None
     out.mkdir(parents=True, exist_ok=True)
     device = choose_device(s.device)
+    torch.set_grad_enabled(True)  # loading a model for inference in this process turns it off (load_vlm)
     torch.manual_seed(s.seed)
     network = GrConvNet(architecture).to(device).train()
     loader = torch.utils.data.DataLoader(

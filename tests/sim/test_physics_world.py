@@ -139,7 +139,13 @@ def _physics_run(tmp_path: Path, limit: int, *extra: str, objects: Path = HOUSEH
         "--limit", str(limit), "--yes", "--logs", str(tmp_path / "logs"), *extra,
     ]
     env = subprocess_env() | {"MUJOCO_GL": "egl"}
-    return subprocess.Popen(command, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    # A shell's background job inherits SIGINT ignored, and an ignored signal stays ignored across
+    # exec: with a handler here instead, the run starts with the default, as at a terminal.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        return subprocess.Popen(command, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 class _Lines:
@@ -311,7 +317,10 @@ def test_a_grasp_outside_tolerance_is_unsuccessful_as_on_the_hand_not_a_failure(
 
     from rtgrasp_robot.sim.physics.server import answer_grasps_as_the_hand_does
 
-    monkeypatch.setattr(gripper, "BaseCommand", gripper.BaseCommand)  # restored after the test
+    pristine = gripper.BaseCommand
+    while getattr(pristine, "answers_as_the_hand", False):  # a simulator built earlier in this process installed it
+        pristine = pristine.__mro__[1]
+    monkeypatch.setattr(gripper, "BaseCommand", pristine)  # restored after the test
     assert _grasp_answer(0.04, 0.041) == Status.kSuccess
     assert _grasp_answer(0.04, 0.0) == Status.kFail, "franky-sim's own answer, which libfranka raises as an error"
     answer_grasps_as_the_hand_does()
