@@ -17,16 +17,7 @@ import pytest
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.trials.journal import Journal, SessionDir
 from tests.conftest import python_cli, subprocess_env, write_objects
-
-
-def only_session(logs: Path) -> Path:
-    sessions = [p for p in logs.iterdir() if p.is_dir()]
-    assert len(sessions) == 1, sessions
-    return sessions[0]
-
-
-def journal(session: Path) -> list[dict]:
-    return [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
+from tests.cli.test_run import journal, only_session
 
 
 def finished(session: Path) -> list[str]:
