@@ -22,10 +22,11 @@ from rtgrasp_robot.config.loader import Tagged, load, load_yaml_file, setting
 # The limits of the schema in household.yaml's header (tests/config/test_objects.py reads both):
 # within them MuJoCo builds and steps every object, and the gripper can reach every placement.
 PLACEMENTS_PER_OBJECT = 5
-MAX_PARTS = 6
+MAX_PARTS = 12
 MIN_MASS_KG = 0.005
 MAX_MASS_KG = 2.0
 MIN_PART_SIZE_M = 0.005
+MIN_WALL_M = 0.003
 MAX_FOOTPRINT_M = 0.25
 MAX_HEIGHT_M = 0.30
 REST_TOLERANCE_M = 0.001
@@ -46,6 +47,10 @@ class PartSpec(Tagged):
 
     kind = "shape part"
     pos: tuple[float, float, float] = setting(help="centre of the part in the object frame [m]")
+    name: str | None = setting(
+        None, help="what the part is (handle, body, rim, lid, blade, ...): the trial records the named parts the fingers held",
+        pattern=_is_name, pattern_help="use lowercase letters, digits and _",
+    )
 
     def lowest_z_m(self) -> float:  # pragma: no cover - abstract
         """Height of the part's lowest point in the object frame [m]."""
@@ -102,6 +107,38 @@ class SpherePart(PartSpec):
         return self.pos[2] - self.radius
 
 
+@PartSpec.register("hollow_cylinder")
+@dataclass(frozen=True, kw_only=True)
+class HollowCylinderPart(PartSpec):
+    """An upright cylinder with a wall and a floor, open at the top: a bowl, a pot, a cup.
+
+    ``radius`` is the outer radius; the hollow inside is ``radius - wall`` wide and reaches down
+    to ``floor`` above the part's bottom.
+    """
+
+    radius: float = setting(help="outer radius [m]", gt=MIN_PART_SIZE_M)
+    height: float = setting(help="height from the bottom to the rim [m]", gt=MIN_PART_SIZE_M)
+    wall: float = setting(help="wall thickness [m]; at least 3 mm, and less than the radius less 5 mm", ge=MIN_WALL_M)
+    floor: float = setting(help="floor thickness [m]; at least 3 mm, and less than the height less 5 mm", ge=MIN_WALL_M)
+
+    def __post_init__(self) -> None:
+        if self.radius - self.wall < MIN_PART_SIZE_M:
+            raise ValueError(f"wall: {self.wall} m leaves a hollow under {MIN_PART_SIZE_M} m across; make it thinner than the radius less {MIN_PART_SIZE_M} m")
+        if self.height - self.floor < MIN_PART_SIZE_M:
+            raise ValueError(f"floor: {self.floor} m leaves a hollow under {MIN_PART_SIZE_M} m deep; make it thinner than the height less {MIN_PART_SIZE_M} m")
+
+    @property
+    def inner_radius_m(self) -> float:
+        """Radius of the hollow [m]."""
+        return self.radius - self.wall
+
+    def half_extents_m(self) -> tuple[float, float, float]:
+        return (self.radius, self.radius, self.height / 2)
+
+    def lowest_z_m(self) -> float:
+        return self.pos[2] - self.height / 2
+
+
 @dataclass(frozen=True, kw_only=True)
 class Placement:
     """Where an object stands for one trial, in the table frame."""
@@ -128,11 +165,15 @@ class ObjectSpec:
     rgba: tuple[float, float, float, float] = setting(help="colour, each channel in [0, 1]", ge=0.0, le=1.0)
     shape: tuple[PartSpec, ...] = setting(help=f"1 to {MAX_PARTS} primitive parts in the object frame (objects built in code may have more)",
                                           max_length=MAX_PARTS)
+    target_part: str | None = setting(
+        None, help="the named part the object is held by (a mug's handle, a bowl's rim); report counts the trials held by it",
+        pattern=_is_name, pattern_help="use lowercase letters, digits and _",
+    )
     placements: tuple[Placement, ...] = setting(help="exactly 5 placements", length=PLACEMENTS_PER_OBJECT)
 
     def __post_init__(self) -> None:
         # MAX_PARTS binds object files (the loader checks it); generated training objects, such as
-        # a bowl built as a wall of posts, may have more parts.
+        # a toy of many blocks, may have more parts.
         if not self.shape:
             raise ValueError("shape: give at least one part")
         low, high = self.extents_m()
@@ -146,6 +187,10 @@ class ObjectSpec:
             raise ValueError(f"shape: the footprint is {footprint:.3f} m across; it must fit {MAX_FOOTPRINT_M} m x {MAX_FOOTPRINT_M} m")
         if high[2] > MAX_HEIGHT_M:
             raise ValueError(f"shape: the object is {high[2]:.3f} m tall; at most {MAX_HEIGHT_M} m")
+        names = [part.name for part in self.shape if part.name is not None]
+        if self.target_part is not None and self.target_part not in names:
+            known = ", ".join(sorted(set(names))) or "none"
+            raise ValueError(f"target_part: '{self.target_part}' names no part of the shape (named parts: {known}); give a part that name")
         for i, first in enumerate(self.placements):
             for j in range(i + 1, len(self.placements)):
                 if not first.differs_from(self.placements[j]):
@@ -192,6 +237,12 @@ class LoadedObjects:
     objects: tuple[ObjectSpec, ...]
     path: Path
     sha256: str
+
+
+def part_label(obj: ObjectSpec, index: int) -> str:
+    """What a trial calls part ``index`` (0-based) of ``obj``: its ``name``, or ``part<n>`` (1-based)."""
+    name = obj.shape[index].name
+    return name if name is not None else f"part{index + 1}"
 
 
 def load_objects(path: Path) -> LoadedObjects:

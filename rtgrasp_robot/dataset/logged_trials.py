@@ -37,7 +37,7 @@ from rtgrasp_robot.record import entities as E
 from rtgrasp_robot.trials.outcome import Reason, Status
 from rtgrasp_robot.trials.journal import SessionDir
 
-NEGATIVE_REASONS = (Reason.MISSED, Reason.SLIPPED, Reason.OPERATOR_REJECTED)
+NEGATIVE_REASONS = (Reason.MISSED, Reason.SLIPPED, Reason.IMPOSSIBLE_GRASP, Reason.OPERATOR_REJECTED)
 """Failures judged on the object after the grasp was executed: the grasp itself was bad. The
 others (no grasp, unreachable, a rejected plan, a collision with the table, a backend error) say
 nothing about the rectangle, and give none."""

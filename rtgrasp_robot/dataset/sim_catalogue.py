@@ -12,11 +12,12 @@ Whether the Franka Hand can really make a grasp there is checked afterwards, fro
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
-from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, PartSpec, SpherePart
+from rtgrasp_robot.config.objects import CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec
 from rtgrasp_robot.dataset.sim_objects import (
     GENERATORS,
     MAX_FOOTPRINT_DRAWS,
@@ -37,9 +38,6 @@ from rtgrasp_robot.dataset.sim_objects import (
     upright,
 )
 from rtgrasp_robot.sim.mjcf import part_volume_m3
-
-WALL_POST_SPACING = 1.2
-"""Centre spacing of a bowl's wall posts, in post radii (below 2, so the posts overlap)."""
 
 
 def _u(rng: np.random.Generator, low: float, high: float) -> float:
@@ -142,16 +140,11 @@ def _jar(rng: np.random.Generator) -> Draft:
 
 @generator("bowl")
 def _bowl(rng: np.random.Generator) -> Draft:
-    """A bowl wider than the gripper: a floor and a wall of overlapping posts, grasped at the rim."""
+    """A bowl wider than the gripper, hollow, grasped at the rim: one pad inside the wall, one outside."""
     outer, height = _u(rng, 0.05, 0.075), _u(rng, 0.04, 0.07)
     t = _u(rng, 0.0052, 0.007)
-    ring = outer - t
-    posts = int(math.ceil(2 * math.pi * ring / (WALL_POST_SPACING * t)))
-    phase = _u(rng, 0.0, 2 * math.pi)
-    parts: list[PartSpec] = [upright(ring, 0.006)]
-    for k in range(posts):
-        a = phase + 2 * math.pi * k / posts
-        parts.append(upright(t, height, (ring * math.cos(a), ring * math.sin(a))))
+    ring = outer - t / 2
+    parts: list[PartSpec] = [HollowCylinderPart(pos=(0.0, 0.0, height / 2), radius=outer, height=height, wall=t, floor=0.006, name="rim")]
     rim_phase = _u(rng, 0.0, 2 * math.pi)
     positives = tuple(
         GraspSite((ring * math.cos(a), ring * math.sin(a)), (ring * math.cos(a), ring * math.sin(a)), a)
@@ -441,14 +434,7 @@ def _footprint_centre_x(parts: tuple[PartSpec, ...]) -> float:
 
 
 def _moved(part: PartSpec, dx: float) -> PartSpec:
-    pos = (part.pos[0] + dx, part.pos[1], part.pos[2])
-    if isinstance(part, BoxPart):
-        return BoxPart(pos=pos, size=part.size)
-    if isinstance(part, CylinderPart):
-        return CylinderPart(pos=pos, radius=part.radius, height=part.height, axis=part.axis)
-    if isinstance(part, SpherePart):
-        return SpherePart(pos=pos, radius=part.radius)
-    raise TypeError(f"unsupported part {type(part).__name__}")
+    return dataclasses.replace(part, pos=(part.pos[0] + dx, part.pos[1], part.pos[2]))
 
 
 def _recentre(parts: tuple[PartSpec, ...]) -> tuple[PartSpec, ...]:

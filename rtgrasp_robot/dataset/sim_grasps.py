@@ -25,17 +25,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.config.calibration import Intrinsics
-from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, PartSpec, SpherePart
+from rtgrasp_robot.config.objects import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, SpherePart
 from rtgrasp_robot.config.workcell import GraspConfig
 from rtgrasp_robot.dataset.rectangles import GraspRect
 from rtgrasp_robot.dataset.sim_objects import GraspSite, SimObject
 from rtgrasp_robot.geometry.transforms import transform_points
-from rtgrasp_robot.sim.mjcf import FINGER_CENTRE_Z_M, FINGER_HALF_M, FINGER_TRAVEL_M, PALM_CENTRE_Z_M, PALM_HALF_M
+from rtgrasp_robot.sim.hand_rules import LABEL_CLEARANCE_M, STROKE_M, fits_between_fingers
+from rtgrasp_robot.sim.mjcf import FINGER_CENTRE_Z_M, FINGER_HALF_M, PALM_CENTRE_Z_M, PALM_HALF_M
 
-OPENING_M = 2 * FINGER_TRAVEL_M
-"""The simulated hand's full opening, the Franka Hand's 8 cm [m]."""
-CLEARANCE_M = 0.003
-"""Free space each side between the object and a fully open pad [m]."""
+OPENING_M = STROKE_M
+"""The hand's full opening, the Franka Hand's 8 cm [m]."""
+CLEARANCE_M = LABEL_CLEARANCE_M
+"""Free space each side between the object and a fully open pad [m] (the judge's rule)."""
 MIN_HELD_M = 0.005
 """The least width of material between the pads for a grasp to hold anything [m]."""
 PALM_TOLERANCE_M = 0.006
@@ -83,6 +84,12 @@ class Grasp:
 def _top_z(part: PartSpec, x: float, y: float) -> float:
     """Height of a part's top above (x, y), or -inf where it is not [m]."""
     dx, dy = x - part.pos[0], y - part.pos[1]
+    if isinstance(part, HollowCylinderPart):
+        r2 = dx * dx + dy * dy
+        if r2 > part.radius**2:
+            return -math.inf
+        bottom = part.pos[2] - part.height / 2
+        return bottom + part.height if r2 >= part.inner_radius_m**2 else bottom + part.floor
     if isinstance(part, BoxPart):
         inside = abs(dx) <= part.size[0] / 2 and abs(dy) <= part.size[1] / 2
         return part.pos[2] + part.size[2] / 2 if inside else -math.inf
@@ -135,6 +142,7 @@ class GraspChecker:
             parts = [p for p in spec.shape if isinstance(p, CylinderPart) and "xyz".index(p.axis) == axis]
             self._cylinders[axis] = (np.array([p.pos for p in parts]).reshape(-1, 3), np.array([p.radius**2 for p in parts]),
                                      np.array([p.height / 2 for p in parts]))
+        self._hollow = [p for p in spec.shape if isinstance(p, HollowCylinderPart)]
         low = np.min([np.asarray(p.pos) - p.half_extents_m() for p in spec.shape], axis=0)
         high = np.max([np.asarray(p.pos) + p.half_extents_m() for p in spec.shape], axis=0)
         self._bounds = (low, high)
@@ -156,6 +164,11 @@ class GraspChecker:
                 a, b = (k for k in range(3) if k != axis)
                 da, db = p[:, a, None] - centres[:, a], p[:, b, None] - centres[:, b]
                 hit |= ((da * da + db * db <= radii2) & (np.abs(p[:, axis, None] - centres[:, axis]) <= half_heights)).any(axis=1)
+        for part in self._hollow:
+            local = p - np.asarray(part.pos)
+            radial2 = local[:, 0] ** 2 + local[:, 1] ** 2
+            within = (np.abs(local[:, 2]) <= part.height / 2) & (radial2 <= part.radius**2)
+            hit |= within & ((radial2 >= part.inner_radius_m**2) | (local[:, 2] <= -part.height / 2 + part.floor))
         inside[near] = hit
         return inside
 
@@ -187,7 +200,7 @@ class GraspChecker:
         held = s[self._inside(points)]
         span = float(held.max() - held.min()) if held.size else 0.0
         valid = bool(held.size) and held.min() < 0.0 < held.max() and span >= MIN_HELD_M
-        valid = valid and np.abs(held).max() <= half - CLEARANCE_M
+        valid = valid and fits_between_fingers(float(np.abs(held).max()))
         if valid:
             column = np.arange(max(tcp - PAD_BELOW_TCP_M, 1e-4), self._height_m + 0.003, 0.003)
             outer = np.concatenate([np.linspace(-half - 2 * FINGER_HALF_M[1], -half + CLEARANCE_M, 6),

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, PartSpec, SpherePart
+from rtgrasp_robot.config.objects import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, SpherePart
 
 HELD_OUT_TOLERANCE_M = 0.005
 """Objects closer than this to a household object count as that object [m]."""
@@ -74,6 +74,12 @@ def _sphere_surface(centre: NDArray, radius: float) -> NDArray[np.float64]:
 def surface_points(part: PartSpec) -> NDArray[np.float64]:
     """Sample points on a part's surface, about :data:`SAMPLE_STEP_M` apart, in the object frame [m]."""
     centre = np.asarray(part.pos, dtype=float)
+    if isinstance(part, HollowCylinderPart):
+        cavity_centre, cavity_height = _cavity(part)
+        inner = _cylinder_surface(cavity_centre, part.inner_radius_m, cavity_height, 2)
+        inner = inner[inner[:, 2] < centre[2] + part.height / 2 - 1e-9]  # the open top is no surface
+        outer = _cylinder_surface(centre, part.radius, part.height, 2)
+        return np.concatenate([outer[np.linalg.norm(outer[:, :2] - centre[:2], axis=1) >= part.inner_radius_m - 1e-9], inner])
     if isinstance(part, BoxPart):
         return _box_surface(centre, np.asarray(part.size) / 2)
     if isinstance(part, CylinderPart):
@@ -83,8 +89,21 @@ def surface_points(part: PartSpec) -> NDArray[np.float64]:
     raise TypeError(f"unsupported part {type(part).__name__}")
 
 
+def _cavity(part: HollowCylinderPart) -> tuple[NDArray[np.float64], float]:
+    """The centre and height of a hollow cylinder's hollow, from the floor's top to the rim [m]."""
+    centre = np.asarray(part.pos, dtype=float)
+    floor_top = centre[2] - part.height / 2 + part.floor
+    return np.array([centre[0], centre[1], (floor_top + centre[2] + part.height / 2) / 2]), part.height - part.floor
+
+
 def signed_distance_m(part: PartSpec, points: NDArray[np.float64]) -> NDArray[np.float64]:
     """Signed distance from points (N, 3) to a part, negative inside [m]."""
+    if isinstance(part, HollowCylinderPart):
+        solid = CylinderPart(pos=part.pos, radius=part.radius, height=part.height)
+        cavity_centre, cavity_height = _cavity(part)
+        # the hollow reaches a little past the rim, so the rim's top is open
+        cavity = CylinderPart(pos=tuple(cavity_centre + [0.0, 0.0, 0.001]), radius=part.inner_radius_m, height=cavity_height + 0.002)
+        return np.maximum(signed_distance_m(solid, points), -signed_distance_m(cavity, points))
     local = points - np.asarray(part.pos, dtype=float)
     if isinstance(part, SpherePart):
         return np.linalg.norm(local, axis=1) - part.radius

@@ -105,7 +105,7 @@ def logged_camera(session: SessionDir) -> tuple[NDArray[np.float64], CropView, P
     """
     records = [r for r in finished_records(session) if grasp_label(r) is not GraspLabel.NONE]
     if not records:
-        raise SessionError(f"'{session.path}' finished no trial whose executed grasp can be judged (none lifted, missed or slipped); "
+        raise SessionError(f"'{session.path}' finished no trial whose executed grasp can be judged (none lifted, missed, slipped or was impossible); "
                            "nothing to compare a predictor with")
     trial = load_trial(session, records[0])
     return trial.base_T_camera, trial.crop, trial.session / str(records[0].get("rrd"))

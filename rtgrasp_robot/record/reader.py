@@ -114,8 +114,17 @@ class TrialReadout:
             "reason": self.first(E.OUTCOME, "reason"),
             "detail": self.first(E.OUTCOME, "detail"),
             "gripper_width_m": None if width is None or (isinstance(width, float) and math.isnan(width)) else width,
+            "target_part": self.first(E.OUTCOME, "target_part"),
+            "held_parts": _parts(self.first(E.OUTCOME, "held_parts")),
             "events": [v[0] if isinstance(v, list) else v for v in self.values(E.EVENTS, "TextLog:text")],
         }
+
+
+def _parts(joined: Any) -> list[str] | None:
+    """The logged ``held_parts`` (comma-joined) as a list; ``None`` where none were logged."""
+    if joined is None:
+        return None
+    return [part for part in str(joined).split(",") if part]
 
 
 def _read_chunks(path: Path) -> list[Any]:

@@ -346,12 +346,39 @@ class TrialLog:
             columns=rr.Scalars.columns(scalars=q_rad.reshape(-1)).partition([dof] * n),
         )
 
-    def outcome(self, *, status: str, reason: str, detail: str, gripper_width_m: float | None) -> None:
-        """Log the outcome with its failure reason."""
+    def outcome(
+        self,
+        *,
+        status: str,
+        reason: str,
+        detail: str,
+        gripper_width_m: float | None,
+        held_parts: tuple[str, ...] | None = None,
+        target_part: str | None = None,
+    ) -> None:
+        """Log the outcome with its failure reason, and the object's parts the pads held at the
+        end of the hold where the world could tell (``held_parts``; absent otherwise).
+
+        Args:
+            status: The trial's status.
+            reason: Why it ended so.
+            detail: One line of explanation.
+            gripper_width_m: Finger width after the lift [m].
+            held_parts: The parts a pad touched at the end of the hold, by name (``None``: unknown).
+            target_part: The part the object is held by, if its object names one.
+        """
         rr = _rr()
         self._trial_time()
         width = float("nan") if gripper_width_m is None else float(gripper_width_m)
-        self.rec.log(E.OUTCOME, rr.AnyValues(status=status, success=status == "success", reason=reason, detail=detail, gripper_width_m=width))
+        extra: dict[str, object] = {}
+        if held_parts is not None:
+            extra["held_parts"] = ",".join(held_parts)
+        if target_part is not None:
+            extra["target_part"] = target_part
+        self.rec.log(
+            E.OUTCOME,
+            rr.AnyValues(status=status, success=status == "success", reason=reason, detail=detail, gripper_width_m=width, **extra),
+        )
 
     def close(self) -> None:
         """Add the viewer's default layout, flush and finish the file (writing its footer).

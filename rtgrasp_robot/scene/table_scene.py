@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, PartSpec, Placement, SpherePart
+from rtgrasp_robot.config.objects import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, Placement, SpherePart
 from rtgrasp_robot.geometry.transforms import make_transform, rot_z, transform_points
 
 TABLE_RGB = np.array([0.74, 0.64, 0.50])
@@ -36,6 +36,8 @@ class PlacedPart:
         """Which of the points (N, 3) [m] lie inside the part."""
         local = self._to_local(points_base)
         part = self.part
+        if isinstance(part, HollowCylinderPart):
+            return _inside_hollow(local, part)
         if isinstance(part, BoxPart):
             return np.all(np.abs(local) <= np.array(part.size) / 2, axis=-1)
         if isinstance(part, SpherePart):
@@ -65,7 +67,9 @@ class PlacedPart:
         o = (origin_base - self.base_T_part[:3, 3]) @ rotation
         d = dirs_base @ rotation
         part = self.part
-        if isinstance(part, BoxPart):
+        if isinstance(part, HollowCylinderPart):
+            t, n = _ray_hollow(o, d, part)
+        elif isinstance(part, BoxPart):
             t, n = _ray_box(o, d, np.array(part.size) / 2)
         elif isinstance(part, SpherePart):
             t, n = _ray_sphere(o, d, part.radius)
@@ -74,6 +78,49 @@ class PlacedPart:
         else:
             raise TypeError(f"unsupported part {type(part).__name__}")
         return t, n @ rotation.T
+
+
+def _inside_hollow(local: NDArray, part: HollowCylinderPart) -> NDArray[np.bool_]:
+    """Which points (part frame) lie in the wall or the floor of a hollow cylinder."""
+    radial = np.linalg.norm(local[..., :2], axis=-1)
+    bottom = -part.height / 2
+    within = (local[..., 2] >= bottom) & (local[..., 2] <= part.height / 2) & (radial <= part.radius)
+    return within & ((radial >= part.inner_radius_m) | (local[..., 2] <= bottom + part.floor))
+
+
+def _ray_hollow(o: NDArray, d: NDArray, part: HollowCylinderPart) -> tuple[NDArray, NDArray]:
+    """First hit of rays with a hollow cylinder's surfaces: the outer and inner wall faces (both
+    roots of each), the rim, the bottom and the floor's top; the nearest true surface point wins."""
+    top, bottom, floor_top = part.height / 2, -part.height / 2, -part.height / 2 + part.floor
+    outer, inner = part.radius, part.inner_radius_m
+    candidates: list[tuple[NDArray, NDArray]] = []
+    a = d[:, 0] ** 2 + d[:, 1] ** 2
+    b = 2.0 * (d[:, 0] * o[0] + d[:, 1] * o[1])
+    for radius, sign, z_low in ((outer, 1.0, bottom), (inner, -1.0, floor_top)):
+        disc = b * b - 4 * a * (o[0] ** 2 + o[1] ** 2 - radius * radius)
+        for root in (-1.0, 1.0):
+            with np.errstate(invalid="ignore", divide="ignore"):
+                t = (-b + root * np.sqrt(disc)) / (2 * a)
+            z = o[2] + d[:, 2] * t
+            ok = (disc >= 0) & (t > 0) & (z >= z_low) & (z <= top)
+            points = o + d * np.where(ok, t, 0.0)[:, None]
+            normal = np.zeros_like(d)
+            normal[:, :2] = sign * points[:, :2] / radius
+            candidates.append((np.where(ok, t, NO_HIT), normal))
+    for z_plane, r_low, r_high, nz in ((top, inner, outer, 1.0), (bottom, 0.0, outer, -1.0), (floor_top, 0.0, inner, 1.0)):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = (z_plane - o[2]) / d[:, 2]
+        points = o + d * np.where(np.isfinite(t), t, 0.0)[:, None]
+        radial = np.hypot(points[:, 0], points[:, 1])
+        ok = np.isfinite(t) & (t > 0) & (radial >= r_low) & (radial <= r_high)
+        normal = np.zeros_like(d)
+        normal[:, 2] = nz
+        candidates.append((np.where(ok, t, NO_HIT), normal))
+    ts = np.stack([c[0] for c in candidates])
+    best = ts.argmin(axis=0)
+    rows = np.arange(len(d))
+    normals = np.stack([c[1] for c in candidates])
+    return ts[best, rows], normals[best, rows]
 
 
 def _ray_box(o: NDArray, d: NDArray, half: NDArray) -> tuple[NDArray, NDArray]:

@@ -19,7 +19,8 @@ from numpy.typing import NDArray
 
 from rtgrasp_robot.calibration.board import BoardConfig, board_image
 from rtgrasp_robot.config.calibration import Calibration
-from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, PartSpec, SpherePart
+from rtgrasp_robot.config.objects import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, SpherePart
+from rtgrasp_robot.sim.hand_rules import FINGER_ARMATURE_KG, solimp_attr, solref_attr
 
 TABLE_HALF_M = (0.6, 0.8, 0.02)
 PALM_HALF_M = (0.03, 0.10, 0.029)
@@ -47,8 +48,15 @@ def _quat_wxyz(rotation: NDArray) -> NDArray:
     return quat
 
 
+WALL_SEGMENTS = 24
+"""Boxes around a hollow cylinder's wall in MuJoCo (the wall is round to 0.9% of its radius)."""
+
+
 def part_volume_m3(part: PartSpec) -> float:
     """Volume of a primitive part [m^3]."""
+    if isinstance(part, HollowCylinderPart):
+        inner = part.inner_radius_m
+        return math.pi * (part.radius**2 - inner**2) * part.height + math.pi * inner**2 * part.floor
     if isinstance(part, BoxPart):
         return float(np.prod(part.size))
     if isinstance(part, CylinderPart):
@@ -58,17 +66,61 @@ def part_volume_m3(part: PartSpec) -> float:
     raise TypeError(f"unsupported part {type(part).__name__}")
 
 
-def part_geom(part: PartSpec, index: int, mass_kg: float, rgba) -> str:
-    """The MJCF ``geom`` element of one primitive part, named ``object_<index>``."""
-    common = f'name="object_{index}" pos="{_vec(part.pos)}" mass="{mass_kg:.9g}" rgba="{_vec(rgba)}" friction="{_vec(OBJECT_FRICTION)}"'
+def geom_name(index: int, piece: int | None = None) -> str:
+    """The MJCF name of part ``index``'s geom (``object_<index>``), or of one piece of a part
+    built from several (``object_<index>_<piece>``); :func:`part_of_geom` reads it back."""
+    return f"object_{index}" if piece is None else f"object_{index}_{piece}"
+
+
+def part_of_geom(name: str) -> int | None:
+    """The part index a geom named by :func:`geom_name` belongs to (``None``: not a part's geom)."""
+    fields = name.split("_")
+    if len(fields) < 2 or fields[0] != "object" or not fields[1].isdigit():
+        return None
+    return int(fields[1])
+
+
+def _hollow_geoms(part: HollowCylinderPart, index: int, mass_kg: float, rgba) -> list[str]:
+    """A hollow cylinder as a floor disc and :data:`WALL_SEGMENTS` wall boxes, the outer corners
+    of neighbouring boxes meeting on the outer radius."""
+    inner, x, y, z = part.inner_radius_m, *part.pos
+    bottom = z - part.height / 2
+    volume = part_volume_m3(part)
+    floor_volume = math.pi * inner**2 * part.floor
+    common = f'rgba="{_vec(rgba)}" friction="{_vec(OBJECT_FRICTION)}" solref="{solref_attr()}" solimp="{solimp_attr()}"'
+    geoms = [
+        f'<geom name="{geom_name(index, 0)}" type="cylinder" size="{inner:.9g} {part.floor / 2:.9g}" '
+        f'pos="{_vec((x, y, bottom + part.floor / 2))}" mass="{mass_kg * floor_volume / volume:.9g}" {common}/>'
+    ]
+    half_chord = part.radius * math.tan(math.pi / WALL_SEGMENTS)
+    wall_mass = mass_kg * (1 - floor_volume / volume) / WALL_SEGMENTS
+    mid = part.radius - part.wall / 2
+    for k in range(WALL_SEGMENTS):
+        angle = 2 * math.pi * k / WALL_SEGMENTS
+        pos = (x + mid * math.cos(angle), y + mid * math.sin(angle), z)
+        quat = (math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2))
+        geoms.append(
+            f'<geom name="{geom_name(index, k + 1)}" type="box" size="{part.wall / 2:.9g} {half_chord:.9g} {part.height / 2:.9g}" '
+            f'pos="{_vec(pos)}" quat="{_vec(quat)}" mass="{wall_mass:.9g}" {common}/>'
+        )
+    return geoms
+
+
+def part_geoms(part: PartSpec, index: int, mass_kg: float, rgba) -> list[str]:
+    """The MJCF ``geom`` elements of one part, named by :func:`geom_name`, with the stiff contacts
+    of :mod:`rtgrasp_robot.sim.hand_rules`."""
+    if isinstance(part, HollowCylinderPart):
+        return _hollow_geoms(part, index, mass_kg, rgba)
+    common = (f'name="{geom_name(index)}" pos="{_vec(part.pos)}" mass="{mass_kg:.9g}" rgba="{_vec(rgba)}" '
+              f'friction="{_vec(OBJECT_FRICTION)}" solref="{solref_attr()}" solimp="{solimp_attr()}"')
     if isinstance(part, BoxPart):
-        return f'<geom type="box" size="{_vec(np.array(part.size) / 2)}" {common}/>'
+        return [f'<geom type="box" size="{_vec(np.array(part.size) / 2)}" {common}/>']
     if isinstance(part, SpherePart):
-        return f'<geom type="sphere" size="{part.radius:.9g}" {common}/>'
+        return [f'<geom type="sphere" size="{part.radius:.9g}" {common}/>']
     if isinstance(part, CylinderPart):
         # a quaternion, not Euler angles, so the element reads the same under either compiler angle unit
         quat = {"x": "0.70710678 0 0.70710678 0", "y": "0.70710678 0.70710678 0 0", "z": "1 0 0 0"}[part.axis]
-        return f'<geom type="cylinder" size="{part.radius:.9g} {part.height / 2:.9g}" quat="{quat}" {common}/>'
+        return [f'<geom type="cylinder" size="{part.radius:.9g} {part.height / 2:.9g}" quat="{quat}" {common}/>']
     raise TypeError(f"unsupported part {type(part).__name__}")
 
 
@@ -181,7 +233,7 @@ def build_mjcf(
     if obj is not None:
         volumes = [part_volume_m3(p) for p in obj.shape]
         masses = [obj.mass_kg * v / sum(volumes) for v in volumes]
-        geoms = "\n      ".join(part_geom(p, i, m, obj.rgba) for i, (p, m) in enumerate(zip(obj.shape, masses)))
+        geoms = "\n      ".join(g for i, (p, m) in enumerate(zip(obj.shape, masses)) for g in part_geoms(p, i, m, obj.rgba))
         object_xml = f"""
     <body name="object" pos="0 0 1">
       <freejoint name="object"/>
@@ -211,12 +263,12 @@ def build_mjcf(
       <freejoint name="hand"/>
       <geom name="palm" type="box" pos="0 0 {PALM_CENTRE_Z_M}" size="{_vec(PALM_HALF_M)}" mass="{HAND_MASS_KG}" rgba="0.9 0.9 0.9 1"/>
       <body name="finger_left" gravcomp="1">
-        <joint name="finger_left" type="slide" axis="0 1 0" range="0 {FINGER_TRAVEL_M}" damping="{FINGER_DAMPING_NS_M}" armature="0.01"/>
-        <geom name="pad_left" type="box" pos="0 {fy:.9g} {FINGER_CENTRE_Z_M}" size="{fx:.9g} {fy:.9g} {fz:.9g}" mass="{FINGER_MASS_KG}" condim="4" friction="{_vec(PAD_FRICTION)}" rgba="0.2 0.2 0.2 1"/>
+        <joint name="finger_left" type="slide" axis="0 1 0" range="0 {FINGER_TRAVEL_M}" damping="{FINGER_DAMPING_NS_M}" armature="{FINGER_ARMATURE_KG}" solreflimit="{solref_attr()}" solimplimit="{solimp_attr()}"/>
+        <geom name="pad_left" type="box" pos="0 {fy:.9g} {FINGER_CENTRE_Z_M}" size="{fx:.9g} {fy:.9g} {fz:.9g}" mass="{FINGER_MASS_KG}" condim="4" friction="{_vec(PAD_FRICTION)}" solref="{solref_attr()}" solimp="{solimp_attr()}" rgba="0.2 0.2 0.2 1"/>
       </body>
       <body name="finger_right" gravcomp="1">
-        <joint name="finger_right" type="slide" axis="0 -1 0" range="0 {FINGER_TRAVEL_M}" damping="{FINGER_DAMPING_NS_M}" armature="0.01"/>
-        <geom name="pad_right" type="box" pos="0 {-fy:.9g} {FINGER_CENTRE_Z_M}" size="{fx:.9g} {fy:.9g} {fz:.9g}" mass="{FINGER_MASS_KG}" condim="4" friction="{_vec(PAD_FRICTION)}" rgba="0.2 0.2 0.2 1"/>
+        <joint name="finger_right" type="slide" axis="0 -1 0" range="0 {FINGER_TRAVEL_M}" damping="{FINGER_DAMPING_NS_M}" armature="{FINGER_ARMATURE_KG}" solreflimit="{solref_attr()}" solimplimit="{solimp_attr()}"/>
+        <geom name="pad_right" type="box" pos="0 {-fy:.9g} {FINGER_CENTRE_Z_M}" size="{fx:.9g} {fy:.9g} {fz:.9g}" mass="{FINGER_MASS_KG}" condim="4" friction="{_vec(PAD_FRICTION)}" solref="{solref_attr()}" solimp="{solimp_attr()}" rgba="0.2 0.2 0.2 1"/>
       </body>
     </body>
   </worldbody>

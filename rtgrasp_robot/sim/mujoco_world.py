@@ -19,7 +19,8 @@ from rtgrasp_robot.cameras.camera import Frame
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.errors import MissingExtraError
 from rtgrasp_robot.geometry.transforms import make_transform, rot_z
-from rtgrasp_robot.sim.mjcf import BOARD_TEXTURE, FINGER_TRAVEL_M, BoardPlacement, board_texture_png, build_mjcf
+from rtgrasp_robot.config.objects import part_label
+from rtgrasp_robot.sim.mjcf import BOARD_TEXTURE, FINGER_TRAVEL_M, BoardPlacement, board_texture_png, build_mjcf, part_of_geom
 from rtgrasp_robot.sim.world import HandWorld, WorldConfig
 
 if TYPE_CHECKING:
@@ -136,6 +137,13 @@ class MujocoWorld(HandWorld):
         self._hand_geoms = {self._geom[n] for n in HAND_GEOMS}
         self._table_geom = self._geom["table"]
         self._object_body = mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, "object") if obj else -1
+        self._pads = {self._geom["pad_left"]: "pad_left", self._geom["pad_right"]: "pad_right"}
+        self._part_of_geom: dict[int, str] = {}
+        if obj is not None:
+            for g in range(m.ngeom):
+                index = part_of_geom(mj.mj_id2name(m, mj.mjtObj.mjOBJ_GEOM, g) or "")
+                if index is not None:
+                    self._part_of_geom[g] = part_label(obj, index)
         self._fingers = [m.jnt_qposadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, n)] for n in ("finger_left", "finger_right")]
         self._finger_dofs = [m.jnt_dofadr[mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, n)] for n in ("finger_left", "finger_right")]
 
@@ -145,9 +153,32 @@ class MujocoWorld(HandWorld):
         self.data.mocap_pos[0] = base_T_tcp[:3, 3]
         self.data.mocap_quat[0] = quat
 
+    def _pad_contacts(self):  # noqa: ANN202 - yields (pad name, part label, depth [m])
+        """The contacts between a finger pad and the object now."""
+        d = self.data
+        for i in range(d.ncon):
+            contact = d.contact[i]
+            pad = self._pads.get(contact.geom1) or self._pads.get(contact.geom2)
+            part = self._part_of_geom.get(contact.geom1) or self._part_of_geom.get(contact.geom2)
+            if pad is not None and part is not None:
+                yield pad, part, -float(contact.dist)
+
+    def _observe_hand(self) -> None:
+        hand = self.evidence.hand
+        hand.observe_width(self.finger_width_m())
+        for pad, part, depth in self._pad_contacts():
+            if depth > hand.max_sink_m:
+                hand.observe_sink(depth, f"{pad} on the {part} at t={self._time_s:.3f} s")
+
+    def held_parts(self) -> tuple[str, ...] | None:
+        """The object's parts a pad touches now, by name."""
+        return tuple(sorted({part for _, part, _ in self._pad_contacts()}))
+
     def _step(self) -> None:
         self._mj.mj_step(self.model, self.data)
         self._time_s += self.model.opt.timestep
+        if self._object_body >= 0:
+            self._observe_hand()
         if self.evidence.collision is None:
             for i in range(self.data.ncon):
                 contact = self.data.contact[i]

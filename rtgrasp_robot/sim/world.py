@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from rtgrasp_robot.config.loader import BackendConfig
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.sim.hand_rules import HandContact
 
 if TYPE_CHECKING:
     from rtgrasp_robot.cameras.camera import Frame
@@ -36,12 +37,28 @@ class LiftEvidence:
         collision: The first hand-table contact, as ``"<hand geom>/<table> at t=..."``, if any.
         base_T_object: The object's pose at each time (4, 4) [m], where the world records it
             (the MuJoCo and kinematic worlds; empty otherwise).
+        hand: The fingers' widest opening and deepest sink into the object so far.
     """
 
     times_s: list[float] = field(default_factory=list)
     lift_m: list[float] = field(default_factory=list)
     collision: str | None = None
     base_T_object: list[NDArray[np.float64]] = field(default_factory=list)
+    hand: HandContact = field(default_factory=HandContact)
+
+
+@dataclass(frozen=True)
+class GraspSnapshot:
+    """What the fingers did up to now, taken at the end of the hold, which the judge reads.
+
+    Attributes:
+        hand: The widest opening and the deepest sink since the object was placed.
+        held_parts: The object's parts a pad touches now, by name (``None``: the world has no
+            contacts to tell, as the kinematic world and hardware).
+    """
+
+    hand: HandContact
+    held_parts: tuple[str, ...] | None
 
 
 class World(abc.ABC):
@@ -130,6 +147,15 @@ class World(abc.ABC):
     def start_evidence(self) -> None:
         """Forget what was seen of the previous trial."""
         self._evidence = LiftEvidence()
+
+    def held_parts(self) -> tuple[str, ...] | None:
+        """The object's parts a finger pad touches now, by name (``None``: this world cannot tell)."""
+        return None
+
+    def grasp_snapshot(self) -> GraspSnapshot:
+        """The fingers' record so far and the parts they hold now."""
+        hand = self.evidence.hand
+        return GraspSnapshot(HandContact(hand.max_width_m, hand.max_sink_m, hand.sink_where), self.held_parts())
 
 
 class HandWorld(World):

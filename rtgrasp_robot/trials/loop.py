@@ -43,6 +43,7 @@ from rtgrasp_robot.predictors.predictor import GraspPrediction, GraspPredictor, 
 from rtgrasp_robot.record.trial_log import TrialLog
 from rtgrasp_robot.robot.model import RobotModel, load_robot
 from rtgrasp_robot.sim import World
+from rtgrasp_robot.sim.world import GraspSnapshot
 from rtgrasp_robot.trials.build_context import build_context, safety_envelope
 from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, judge_simulated
 from rtgrasp_robot.trials.journal import SessionDir, now_iso
@@ -154,12 +155,15 @@ class Evidence:
         width_after_lift_m: Finger width at the end of the lift [m].
         lift_at_end_m: Object height above rest at the end of the lift [m] (NaN without a world).
         lift_after_hold_m: The same after the hold [m].
+        grasp: The fingers' record and the parts they held at the end of the hold (``None``
+            without a world, or when the pick did not get that far).
     """
 
     width_after_close_m: float = math.nan
     width_after_lift_m: float = math.nan
     lift_at_end_m: float = math.nan
     lift_after_hold_m: float = math.nan
+    grasp: GraspSnapshot | None = None
 
 
 @dataclass
@@ -330,7 +334,8 @@ class TrialRunner:
         with watch.stage("log"):
             if (state.records or state.gripper) and not state.executed_logged:
                 log.executed(state.records, state.gripper)
-            log.outcome(status=outcome.status, reason=outcome.reason, detail=outcome.detail, gripper_width_m=outcome.gripper_width_m)
+            log.outcome(status=outcome.status, reason=outcome.reason, detail=outcome.detail, gripper_width_m=outcome.gripper_width_m,
+                        held_parts=outcome.held_parts, target_part=trial.obj.target_part)
             log.phase("outcome", f"{outcome.status} ({outcome.reason})")
             log.close()
         outcome.durations_s = {k: round(v, 6) for k, v in watch.durations.items()}
@@ -349,7 +354,7 @@ class TrialRunner:
                 "durations_s": outcome.durations_s,
                 "rrd": self.session.rrd_path(trial.trial_id).name,
                 "finished_at": now_iso(),
-            } | ({"turns": state.turns} if state.turns is not None else {})
+            } | ({"turns": state.turns} if state.turns is not None else {}) | _hand_fields(trial.obj, outcome)
         )
 
     def _run(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome:
@@ -483,6 +488,7 @@ class TrialRunner:
         evidence = state.require_evidence()
         width = evidence.width_after_lift_m
         if cell.world is not None:
+            snapshot = evidence.grasp
             status, reason, detail = judge_simulated(
                 lift_at_end_m=evidence.lift_at_end_m,
                 lift_after_hold_m=evidence.lift_after_hold_m,
@@ -490,8 +496,12 @@ class TrialRunner:
                 collision=cell.world.evidence.collision,
                 min_lift_m=grasp.min_lift_m,
                 min_width_m=grasp.success_min_width_m,
+                hand=snapshot.hand if snapshot is not None else None,
             )
-            return state.outcome(status, reason, detail, width)
+            outcome = state.outcome(status, reason, detail, width)
+            if snapshot is not None:
+                outcome.held_parts, outcome.hand = snapshot.held_parts, snapshot.hand
+            return outcome
         if width <= grasp.success_min_width_m:
             detail = f"gripper width after the lift is {width * 1000:.1f} mm: nothing between the fingers"
             return state.outcome(Status.FAILURE, Reason.MISSED, detail, width)
@@ -559,12 +569,28 @@ class TrialRunner:
             elif isinstance(step, WaitStep):
                 driver.wait(step.duration_s)
                 evidence.lift_after_hold_m = lift()
+                if world is not None:
+                    evidence.grasp = world.grasp_snapshot()
             elif step.action is GripperAction.GRASP:
                 state.gripper.append(driver.gripper_grasp(step.width_m, step.force_n))
                 evidence.width_after_close_m = state.gripper[-1].width_m
             else:
                 state.gripper.append(driver.gripper_move(step.width_m))
         return evidence
+
+
+def _hand_fields(obj: ObjectSpec, outcome: TrialOutcome) -> dict[str, Any]:
+    """The journal's part and finger fields: the object's ``target_part``, the ``held_parts``
+    where the world's contacts tell them, and the fingers' widest opening and deepest sink."""
+    fields: dict[str, Any] = {}
+    if obj.target_part is not None:
+        fields["target_part"] = obj.target_part
+    if outcome.held_parts is not None:
+        fields["held_parts"] = list(outcome.held_parts)
+    if outcome.hand is not None:
+        width = outcome.hand.max_width_m
+        fields["hand"] = {"max_width_m": None if math.isnan(width) else round(width, 6), "max_sink_m": round(outcome.hand.max_sink_m, 6)}
+    return fields
 
 
 def crash_detail(err: BaseException) -> str:

@@ -8,6 +8,7 @@ from enum import StrEnum
 from typing import Any
 
 from rtgrasp_robot.errors import PredictionError
+from rtgrasp_robot.sim.hand_rules import HandContact, impossible_grasp
 
 
 class Status(StrEnum):
@@ -33,6 +34,7 @@ class Reason(StrEnum):
     MISSED = "missed"
     SLIPPED = "slipped"
     COLLISION = "collision"
+    IMPOSSIBLE_GRASP = "impossible_grasp"
     OPERATOR_REJECTED = "operator_rejected"
     SKIPPED = "skipped"
     INTERRUPTED = "interrupted"
@@ -58,6 +60,10 @@ class TrialOutcome:
         prediction: The predicted grasp (x, y, theta_rad, text), when there was one.
         grasp_base: The executed grasp (x_m, y_m, z_m, yaw_rad), when one was planned.
         durations_s: Time spent per stage [s].
+        held_parts: The object's parts a pad touched at the end of the hold, by name, where the
+            world has contacts to tell (``None`` on hardware, or when the trial ended sooner).
+        hand: The fingers' widest opening and deepest sink up to the end of the hold, in a
+            simulated world.
     """
 
     status: Status
@@ -67,6 +73,8 @@ class TrialOutcome:
     prediction: dict[str, Any] | None = None
     grasp_base: dict[str, float] | None = None
     durations_s: dict[str, float] = field(default_factory=dict)
+    held_parts: tuple[str, ...] | None = None
+    hand: HandContact | None = None
 
 
 def judge_simulated(
@@ -77,13 +85,17 @@ def judge_simulated(
     collision: str | None,
     min_lift_m: float,
     min_width_m: float,
+    hand: HandContact | None = None,
 ) -> tuple[Status, Reason, str]:
     """Decide a simulated trial from physical evidence.
 
-    Success: the object is at least ``min_lift_m`` above its rest height at the end of the lift
-    and still after the hold. Otherwise the reason is ``collision`` if the hand touched the table,
-    ``missed`` if the fingers closed on nothing, and ``slipped`` if they held it but it did not
-    stay up.
+    A trial whose hand touched the table is a ``collision``; one whose fingers did what a real
+    Franka Hand cannot (opened past the stroke, sank into the object, closed on an object that
+    filled the opening: :func:`~rtgrasp_robot.sim.hand_rules.impossible_grasp`) is an
+    ``impossible_grasp``, whatever the object did. Otherwise it is a success when the object is
+    at least ``min_lift_m`` above its rest height at the end of the lift and still after the
+    hold, ``missed`` if the fingers closed on nothing, and ``slipped`` if they held it but it did
+    not stay up.
 
     Args:
         lift_at_end_m: Object height above rest at the end of the lift [m] (NaN: not reached).
@@ -92,6 +104,8 @@ def judge_simulated(
         collision: The first hand-table contact, if any.
         min_lift_m: Lift that counts as success [m].
         min_width_m: Finger width above which something is between the fingers [m].
+        hand: The fingers' widest opening and deepest sink up to the end of the hold (``None``:
+            not measured).
 
     Returns:
         ``(status, reason, detail)``.
@@ -99,11 +113,14 @@ def judge_simulated(
     def cm(value: float) -> str:
         return "n/a" if math.isnan(value) else f"{value * 100:.1f} cm"
 
+    if collision:
+        return Status.FAILURE, Reason.COLLISION, f"the hand hit the table ({collision}); lift {cm(lift_after_hold_m)}"
+    violation = impossible_grasp(hand, width_after_close_m) if hand is not None else None
+    if violation is not None:
+        return Status.FAILURE, Reason.IMPOSSIBLE_GRASP, f"{violation}; lift {cm(lift_after_hold_m)}"
     lifted = lift_at_end_m >= min_lift_m and lift_after_hold_m >= min_lift_m
     if lifted:
         return Status.SUCCESS, Reason.LIFTED, f"lifted {cm(lift_at_end_m)}, {cm(lift_after_hold_m)} after the hold; fingers at {width_after_close_m * 1000:.1f} mm"
-    if collision:
-        return Status.FAILURE, Reason.COLLISION, f"the hand hit the table ({collision}); lift {cm(lift_after_hold_m)}"
     if not width_after_close_m > min_width_m:
         return Status.FAILURE, Reason.MISSED, f"the fingers closed on nothing ({width_after_close_m * 1000:.1f} mm)"
     return Status.FAILURE, Reason.SLIPPED, (

@@ -115,6 +115,25 @@ class Comparison:
         """A session's compared finished trials."""
         return Tally(sum(r["status"] == Status.SUCCESS for r in column.finished.values()), len(column.finished))
 
+    def by_named_part(self, column: Column, object_name: str | None = None) -> Tally | None:
+        """A session's finished trials of the objects that name a ``target_part`` (of one object,
+        with ``object_name``), and how many of them lifted it held by that part.
+
+        Returns:
+            The tally, or ``None`` where no trial recorded the parts it held (hardware, or
+            journals written before the parts were recorded).
+        """
+        records = [r for r in column.finished.values() if r.get("target_part") and (object_name is None or r.get("object") == object_name)]
+        if not any("held_parts" in r for r in records):
+            return None
+        held = sum(r["status"] == Status.SUCCESS and r["target_part"] in (r.get("held_parts") or ()) for r in records)
+        return Tally(held, len(records))
+
+    def part_objects(self) -> list[str]:
+        """The compared objects whose trials name a ``target_part``, in object-file order."""
+        named = {r["object"] for c in self.columns for r in c.finished.values() if r.get("target_part")}
+        return [name for name in self.object_names() if name in named]
+
     def failure_reasons(self) -> dict[str, list[int]]:
         """Failure counts by reason, one count per column, the most frequent reason first."""
         counts = [Counter(r["reason"] for r in c.finished.values() if r["status"] != Status.SUCCESS) for c in self.columns]
@@ -401,6 +420,7 @@ def format_report(comparison: Comparison, offline: list[OfflineColumn] | None = 
                         [[o.label, _percent(o.lifted[ALL_OBJECTS]), _percent(o.failed), o.session] for o in offline])
         compared = {str(c.session.path.resolve()) for c in columns}
         lines += [f"  {o.label} ran on the crops of {o.session}, which is not among the compared sessions" for o in offline if o.session not in compared]
+    lines += _part_section(comparison)
     reasons = comparison.failure_reasons()
     lines.append("")
     if reasons:
@@ -417,6 +437,26 @@ def format_report(comparison: Comparison, offline: list[OfflineColumn] | None = 
 
 def _cell(tally: Tally) -> str:
     return f"{tally.successes}/{tally.trials}" if tally.trials else "-"
+
+
+def _part_section(comparison: Comparison) -> list[str]:
+    """The trials of objects held by one part: lifted and held by that part, overall and per object."""
+    objects = comparison.part_objects()
+    if not objects:
+        return []
+    columns = comparison.columns
+    lines = ["", "Held by the named part (successes whose fingers held the object's target_part at the end of the hold)"]
+    overall = [comparison.by_named_part(c) for c in columns]
+    lines += _table(["Method", "By the named part", "95% CI (Wilson)"],
+                    [[c.label, "n/a (no contacts recorded)" if t is None else _percent(t), "n/a" if t is None else _interval(t)]
+                     for c, t in zip(columns, overall)])
+    rows = []
+    for name in objects:
+        target = next(r["target_part"] for c in columns for r in c.finished.values() if r.get("object") == name and r.get("target_part"))
+        tallies = [comparison.by_named_part(c, name) for c in columns]
+        rows.append([f"{name} ({target})"] + ["n/a" if t is None else _cell(t) for t in tallies])
+    lines += [""] + _table(["Object (part)"] + [c.label for c in columns], rows)
+    return lines
 
 
 def write_csv(comparison: Comparison, path: Path, offline: list[OfflineColumn] | None = None) -> Path:

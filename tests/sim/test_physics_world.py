@@ -332,3 +332,47 @@ def test_a_grasp_outside_tolerance_is_unsuccessful_as_on_the_hand_not_a_failure(
     answer_grasps_as_the_hand_does()
     assert _grasp_answer(0.04, 0.0) == Status.kUnsuccessful, "the simulator process answers as the hand: grasp() returns false"
     assert _grasp_answer(0.04, 0.041) == Status.kSuccess
+
+
+def test_the_physics_scene_stiffens_franky_sims_fingers_and_names_the_parts(household_doc, tmp_path):
+    from franky_sim.mujoco_simulator import MujocoSimulator
+
+    from rtgrasp_robot.config.calibration import load_calibration
+    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.geometry.transforms import make_transform
+    from rtgrasp_robot.sim.hand_rules import FINGER_ARMATURE_KG, solref_attr
+    from rtgrasp_robot.sim.physics.scene import extend_scene, scene_part_of_geom
+
+    objects = load_objects(write_objects(tmp_path / "o.yaml", household_doc, ["red_mug", "small_bowl"])).objects
+    sim = MujocoSimulator()
+    sim.init()
+    sim.add_robot()
+    extend_scene(sim.scene, sim.worldbody, objects, make_transform(np.eye(3), (0.5, 0.0, 0.0)), load_calibration(REPO / "calibration" / "sim.yaml"))
+    joints = [j for j in sim.worldbody.iter("joint") if "finger_joint" in (j.get("name") or "")]
+    assert len(joints) == 2 and all(j.get("solreflimit") == solref_attr() and float(j.get("armature")) == FINGER_ARMATURE_KG for j in joints)
+    pads = [g for b in sim.worldbody.iter("body") if (b.get("name") or "").endswith("finger") for g in b.findall("geom") if g.get("class") != "visual"]
+    assert pads and all(g.get("solref") == solref_attr() for g in pads)
+    names = [g.get("name") for b in sim.worldbody.iter("body") if b.get("name") == "object1" for g in b.findall("geom")]
+    assert len(names) == 2 + 24, "the bowl's foot, its floor and 24 wall pieces"
+    assert {scene_part_of_geom(n) for n in names} == {0, 1}
+
+
+@pytest.mark.slow
+def test_a_physics_session_records_the_part_held_and_judges_the_fingers(tmp_path, household_doc):
+    block = write_objects(tmp_path / "block.yaml", household_doc, ["toy_block"])
+    process = _physics_run(tmp_path, 3, objects=block)
+    lines = _Lines(process.stderr)
+    try:
+        process.wait(timeout=300)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 0, lines.text[-3000:]
+    records = _journal(tmp_path)
+    assert len(records) == 3
+    for record in records:
+        assert "held_parts" in record and record["hand"]["max_width_m"] is not None, record
+        if record["status"] == "success":
+            assert record["held_parts"] == ["body"]
+            assert record["hand"]["max_width_m"] <= 0.0805 and record["hand"]["max_sink_m"] <= 0.001
+    assert sum(r["status"] == "success" for r in records) >= 2, [(r["trial"], r["reason"], r["detail"]) for r in records]

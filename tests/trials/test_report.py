@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -179,3 +180,37 @@ def test_a_model_session_is_named_by_the_model_it_loaded(tmp_path: Path, two_obj
                 for name, workcell in (("a", shipped), ("b", trained))]
     comparison = compare(sessions)
     assert [c.label for c in comparison.columns] == ["rtgrasp rt-sim-tiny", "rtgrasp run-no-reasoning-a-s0"]
+
+
+def _with_parts(logs: Path, objects_path: Path, predictor: str, outcomes: dict[str, str], held: dict[str, list[str]]) -> SessionDir:
+    """A made session whose records carry ``target_part`` (the mug's handle) and, for the trials in
+    ``held``, the ``held_parts`` a simulated run records."""
+    made = make_session(logs / "made", objects_path, predictor, {})
+    session = SessionDir.create(logs, objects_path.stem, dict(made.meta))
+    for trial_id, outcome in outcomes.items():
+        status, _, reason = outcome.partition(":")
+        name = trial_id.rsplit("-", 1)[0]
+        session.journal.append({
+            "trial": trial_id, "object": name, "placement": int(trial_id.rsplit("-", 1)[1]),
+            "status": status, "reason": reason or ("lifted" if status == "success" else "missed"),
+        } | ({"target_part": "handle"} if name == "red_mug" else {}) | ({"held_parts": held[trial_id]} if trial_id in held else {}))
+    return session
+
+
+def test_the_report_counts_the_successes_held_by_the_named_part_with_an_interval(tmp_path: Path, two_objects: Path) -> None:
+    outcomes = every_trial("success", "screwdriver", "red_mug") | {"red_mug-5": "failure:slipped"}
+    held = {f"red_mug-{k}": ["handle"] for k in (1, 2)} | {"red_mug-3": ["body", "handle"], "red_mug-4": ["body"], "red_mug-5": ["handle"]}
+    sim = _with_parts(tmp_path / "sim", two_objects, "geometric", outcomes, held | {f"screwdriver-{k}": ["handle"] for k in range(1, 6)})
+    hardware = _with_parts(tmp_path / "hw", two_objects, "grconvnet", every_trial("success", "screwdriver", "red_mug"), {})
+    comparison = compare([sim, hardware])
+    sim_column, hw_column = comparison.columns
+    tally = comparison.by_named_part(sim_column)
+    assert (tally.successes, tally.trials) == (3, 5), "a slipped grasp on the handle and a lift by the body do not count"
+    assert comparison.by_named_part(hw_column) is None, "without recorded contacts the figure is absent, not guessed"
+    assert comparison.part_objects() == ["red_mug"]
+    text = format_report(comparison)
+    assert "Held by the named part" in text and "red_mug (handle)" in text
+    line = next(line for line in text.splitlines() if line.startswith(sim_column.label) and "60.00%" in line)
+    low, high = wilson_interval(3, 5)
+    assert f"[{100 * low:.1f}%, {100 * high:.1f}%]" in line
+    assert "n/a (no contacts recorded)" in text

@@ -68,3 +68,22 @@ def test_the_operator_is_made_from_every_trial_of_the_object_file(tmp_path: Path
 
     run_session(NewSession(screwdriver_objects, KINEMATIC, logs_dir=tmp_path, limit=1), operator_for, say=lambda text: None)
     assert seen == [[f"screwdriver-{k}" for k in range(1, 6)]]
+
+
+def test_a_simulated_trial_records_the_parts_held_and_hardware_like_worlds_leave_them_out(tmp_path: Path, household_doc: dict) -> None:
+    from rtgrasp_robot.record.reader import read_trial_log
+    from tests.conftest import write_objects
+
+    block = write_objects(tmp_path / "block.yaml", household_doc, ["toy_block"])
+    result = run_session(NewSession(block, {}, logs_dir=tmp_path / "mujoco", limit=1), _yes, say=lambda text: None)
+    (record,) = _records(result.path)
+    assert (record["status"], record["held_parts"]) == ("success", ["body"]), record
+    assert "target_part" not in record
+    assert record["hand"]["max_width_m"] <= 0.0805 and 0.0 <= record["hand"]["max_sink_m"] <= 0.001
+    summary = read_trial_log(result.path / record["rrd"]).summary()
+    assert summary["held_parts"] == ["body"] and summary["target_part"] is None
+    mug = write_objects(tmp_path / "mug.yaml", household_doc, ["red_mug"])
+    kinematic = run_session(NewSession(mug, KINEMATIC, logs_dir=tmp_path / "kinematic", limit=1), _yes, say=lambda text: None)
+    (record,) = _records(kinematic.path)
+    assert "held_parts" not in record and record["target_part"] == "handle"
+    assert read_trial_log(kinematic.path / record["rrd"]).summary()["held_parts"] is None

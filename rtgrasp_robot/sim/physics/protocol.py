@@ -131,7 +131,7 @@ def error(text: str) -> dict[str, Any]:
 
 def new_evidence() -> dict[str, Any]:
     """Empty trial evidence."""
-    return {"times_s": [], "lift_m": [], "collision": None}
+    return {"times_s": [], "lift_m": [], "collision": None, "max_width_m": None, "max_sink_m": 0.0, "sink_where": None}
 
 
 def pack_image(image: NDArray) -> dict[str, Any]:

@@ -17,7 +17,8 @@ from numpy.typing import NDArray
 
 from rtgrasp_robot.config.calibration import Calibration
 from rtgrasp_robot.config.objects import ObjectSpec
-from rtgrasp_robot.sim.mjcf import TABLE_HALF_M, camera_element, part_geom, part_volume_m3
+from rtgrasp_robot.sim.hand_rules import FINGER_ARMATURE_KG, solimp_attr, solref_attr
+from rtgrasp_robot.sim.mjcf import TABLE_HALF_M, camera_element, part_geoms, part_of_geom, part_volume_m3
 
 FLOOR_DEPTH_M = 0.75
 """How far the floor lies below the table top [m]."""
@@ -37,9 +38,35 @@ def park_position_m(index: int) -> NDArray[np.float64]:
     return np.array(PARK_ORIGIN_M) + [column * PARK_SPACING_M, -row * PARK_SPACING_M, 0.0]
 
 
+FINGER_BODIES = ("left_finger", "right_finger")
+"""franky-sim's Franka Hand finger bodies (their names end so, after the robot's prefix)."""
+
+
 def object_body_name(index: int) -> str:
     """The MuJoCo body (and free joint) of object ``index``."""
     return f"object{index}"
+
+
+def scene_part_of_geom(name: str) -> int | None:
+    """The part index of an object geom :func:`extend_scene` named (``None``: not one)."""
+    _, _, local = name.partition("_")
+    return part_of_geom(local)
+
+
+def stiffen_fingers(worldbody: ET.Element) -> None:
+    """Give franky-sim's finger joints, limits and pads the stiff contacts of
+    :mod:`rtgrasp_robot.sim.hand_rules`, as the mock world's hand has."""
+    for body in worldbody.iter("body"):
+        if not (body.get("name") or "").endswith(FINGER_BODIES):
+            continue
+        for joint in body.findall("joint"):
+            joint.set("armature", f"{FINGER_ARMATURE_KG:g}")
+            joint.set("solreflimit", solref_attr())
+            joint.set("solimplimit", solimp_attr())
+        for geom in body.findall("geom"):
+            if geom.get("class") != "visual":
+                geom.set("solref", solref_attr())
+                geom.set("solimp", solimp_attr())
 
 
 def extend_scene(
@@ -87,9 +114,11 @@ def extend_scene(
         ET.SubElement(body, "freejoint", name=object_body_name(index))
         volumes = [part_volume_m3(p) for p in obj.shape]
         for i, (part, volume) in enumerate(zip(obj.shape, volumes)):
-            geom = ET.fromstring(part_geom(part, i, obj.mass_kg * volume / sum(volumes), obj.rgba))
-            geom.set("name", f"{object_body_name(index)}_{i}")
-            body.append(geom)
+            for xml in part_geoms(part, i, obj.mass_kg * volume / sum(volumes), obj.rgba):
+                geom = ET.fromstring(xml)
+                geom.set("name", f"{object_body_name(index)}_{geom.get('name')}")
+                body.append(geom)
+    stiffen_fingers(worldbody)
 
 
 @dataclass

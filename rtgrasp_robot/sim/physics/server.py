@@ -117,7 +117,8 @@ class PhysicsServer:
         """Bind the libfranka servers and compile the scene."""
         import mujoco
 
-        from rtgrasp_robot.sim.physics.scene import TABLE_GEOM, ObjectSlots
+        from rtgrasp_robot.config.objects import part_label
+        from rtgrasp_robot.sim.physics.scene import FINGER_BODIES, TABLE_GEOM, ObjectSlots, scene_part_of_geom
 
         self.server.init()
         m, d = self.sim.model, self.sim.data
@@ -126,6 +127,17 @@ class PhysicsServer:
         self._table_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, TABLE_GEOM)
         robot_bodies = {b for b in range(m.nbody) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or "").startswith("robot0_")}
         self._robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in robot_bodies and (m.geom_contype[g] or m.geom_conaffinity[g])}
+        body_name = lambda g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or ""  # noqa: E731
+        self._pads = {g: body_name(g).removeprefix("robot0_") for g in self._robot_geoms if body_name(g).endswith(FINGER_BODIES)}
+        self._fingers = [int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"robot0_finger_joint{k}")]) for k in (1, 2)]
+        self._part_of_geom: list[dict[int, str]] = []
+        for index, obj in enumerate(self.scene.objects):
+            labels = {}
+            for g in self._slots.slots[index].geoms:
+                part = scene_part_of_geom(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "")
+                if part is not None:
+                    labels[g] = part_label(obj, part)
+            self._part_of_geom.append(labels)
         mujoco.mj_forward(m, d)
         self._snapshot = mujoco.MjData(m)
         threading.Thread(target=self._render_loop, name="physics-render", daemon=True).start()
@@ -155,9 +167,40 @@ class PhysicsServer:
         """Simulation time [s]."""
         return float(self.sim.data.time)
 
+    def _pad_contacts(self):  # noqa: ANN202 - yields (pad, part label, depth [m])
+        """The contacts between a finger pad and the object on the table now."""
+        if self._slots.active is None:
+            return
+        parts = self._part_of_geom[self._slots.active]
+        d = self.sim.data
+        for i in range(d.ncon):
+            contact = d.contact[i]
+            pad = self._pads.get(int(contact.geom1)) or self._pads.get(int(contact.geom2))
+            part = parts.get(int(contact.geom1)) or parts.get(int(contact.geom2))
+            if pad is not None and part is not None:
+                yield pad, part, -float(contact.dist)
+
+    def _observe_hand(self) -> None:
+        """The fingers' widest opening and deepest sink into the object, every physics step."""
+        hand = self._evidence
+        width_m = float(sum(self.sim.data.qpos[a] for a in self._fingers))
+        if hand["max_width_m"] is None or width_m > hand["max_width_m"]:
+            hand["max_width_m"] = width_m
+        for pad, part, depth in self._pad_contacts():
+            if depth > hand["max_sink_m"]:
+                hand["max_sink_m"], hand["sink_where"] = depth, f"{pad} on the {part} at t={self.time_s:.3f} s"
+
+    def held_parts(self) -> list[str]:
+        """The parts of the object on the table that a pad touches now, by name."""
+        return sorted({part for _, part, _ in self._pad_contacts()})
+
     def _observe(self) -> None:
-        """Record the object's lift and the first arm-table contact, every 10 ms of sim time."""
-        if self._slots.active is None or self.time_s < self._next_evidence_s:
+        """Record the object's lift and the first arm-table contact every 10 ms of sim time, and
+        the fingers' opening and sink every step."""
+        if self._slots.active is None or math.isinf(self._next_evidence_s):
+            return
+        self._observe_hand()
+        if self.time_s < self._next_evidence_s:
             return
         self._next_evidence_s = self.time_s + EVIDENCE_PERIOD_S
         pose = self._slots.pose()
@@ -189,6 +232,8 @@ class PhysicsServer:
                 return P.ok(pose=None if pose is None else pose.tolist(), rest_z_m=self.rest_z_m, time_s=self.time_s)
             if op == "evidence":
                 return P.ok(**self._evidence)
+            if op == "grasp":
+                return P.ok(**self._evidence, held_parts=self.held_parts())
             if op == "ping":
                 return P.ok(robot_ip=self.robot_ip, time_s=self.time_s)
             return P.error(f"unknown operation {op!r}")

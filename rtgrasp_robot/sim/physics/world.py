@@ -12,6 +12,7 @@ what the object did. ``close()`` stops the bridge, then the simulator. Their out
 from __future__ import annotations
 
 import json
+import math
 import os
 import random
 import shutil
@@ -31,7 +32,8 @@ from rtgrasp_robot.geometry.transforms import make_transform, rot_z
 from rtgrasp_robot.net.zmq_request import request_reply
 from rtgrasp_robot.sim.physics import protocol as P
 from rtgrasp_robot.sim.physics.processes import ChildProcess
-from rtgrasp_robot.sim.world import LiftEvidence, World
+from rtgrasp_robot.sim.hand_rules import HandContact
+from rtgrasp_robot.sim.world import GraspSnapshot, LiftEvidence, World
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.calibration import Calibration
@@ -44,6 +46,11 @@ HAND_OPEN_WIDTH_M = FRANKA_HAND.max_width_m
 def _loopback_candidates(rng: random.Random, count: int = 64) -> list[str]:
     """Random 127.x.y.z addresses: franky-sim binds the fixed libfranka ports on one of them."""
     return [f"127.{rng.randrange(1, 255)}.{rng.randrange(0, 256)}.{rng.randrange(1, 255)}" for _ in range(count)]
+
+
+def _hand(reply: dict) -> HandContact:
+    width = reply.get("max_width_m")
+    return HandContact(math.nan if width is None else float(width), float(reply.get("max_sink_m") or 0.0), reply.get("sink_where"))
 
 
 class PhysicsWorld(World):
@@ -226,7 +233,12 @@ class PhysicsWorld(World):
         if self._socket is None:
             return LiftEvidence()
         reply = self._call("evidence")
-        return LiftEvidence(times_s=list(reply["times_s"]), lift_m=list(reply["lift_m"]), collision=reply["collision"])
+        return LiftEvidence(times_s=list(reply["times_s"]), lift_m=list(reply["lift_m"]), collision=reply["collision"], hand=_hand(reply))
+
+    def grasp_snapshot(self) -> GraspSnapshot:
+        """The fingers' record so far and the parts they touch now, from the simulator's contacts."""
+        reply = self._call("grasp")
+        return GraspSnapshot(_hand(reply), tuple(reply["held_parts"]))
 
     def start_evidence(self) -> None:
         """Nothing to do: the simulator starts a trial's evidence when the object has settled."""
