@@ -454,7 +454,7 @@ def _part_section(comparison: Comparison) -> list[str]:
     for name in objects:
         target = next(r["target_part"] for c in columns for r in c.finished.values() if r.get("object") == name and r.get("target_part"))
         tallies = [comparison.by_named_part(c, name) for c in columns]
-        rows.append([f"{name} ({target})"] + ["n/a" if t is None else _cell(t) for t in tallies])
+        rows.append([f"{name} ({target})"] + ["n/a" if t is None else f"{_cell(t)} {_interval(t)}" for t in tallies])
     lines += [""] + _table(["Object (part)"] + [c.label for c in columns], rows)
     return lines
 

@@ -57,12 +57,13 @@ def test_a_mugs_positives_all_lie_on_its_handle_across_it() -> None:
 def test_a_bowls_positives_all_lie_on_its_rim_closing_through_the_wall() -> None:
     for k in range(DRAWS):
         bowl, grasps = grasps_of("bowl", k)
-        post = bowl.spec.shape[1]
-        ring = math.hypot(*post.pos[:2])
+        (wall,) = bowl.spec.shape
+        ring = wall.radius - wall.wall / 2
         assert len(grasps.positives) >= 6
         for g in grasps.positives:
             x, y = g.centre_xy_m
-            assert math.hypot(x, y) == pytest.approx(ring, abs=post.radius)
+            assert math.hypot(x, y) == pytest.approx(ring, abs=wall.wall / 2)
+            assert g.span_m == pytest.approx(wall.wall, abs=0.002), "the wall between the pads"
             assert abs(math.sin(g.closing_yaw_rad - math.atan2(y, x))) < 1e-9, "radial"
         assert all(not g.valid for g in grasps.negatives if g.centre_xy_m == (0.0, 0.0)), "a bowl is too wide across"
 
@@ -119,8 +120,10 @@ def test_the_household_objects_that_the_hand_cannot_span_are_refused() -> None:
     assert not mug.check((0.049, 0.0), 0.0).valid, "along the handle one finger lands in the mug"
     assert not mug.check((0.0, 0.0), math.pi / 2).valid, "the 8 cm body"
     bowl = GraspChecker(household["small_bowl"])
-    for rc, yaw in ((0.0, 0.0), (0.065, 0.0), (0.06, math.pi / 2)):
-        assert not bowl.check((rc, 0.0), yaw).valid, "the solid 13 cm bowl has no rim to pinch"
+    for rc, yaw in ((0.0, 0.0), (0.0, math.pi / 2), (0.062, math.pi / 2)):
+        assert not bowl.check((rc, 0.0), yaw).valid, "across the 13 cm bowl, or along its rim"
+    rim = bowl.check((0.062, 0.0), 0.0)
+    assert rim.valid and rim.span_m == pytest.approx(0.006, abs=0.002), "one pad inside the hollow bowl, one outside its rim"
     box = GraspChecker(household["toothpaste_box"])
     assert box.check((0.03, 0.0), math.pi / 2).valid and not box.check((0.0, 0.0), 0.0).valid
     can = GraspChecker(household["soda_can"])

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, Placement, SpherePart
+from rtgrasp_robot.config.objects import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, Placement, SpherePart
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
 from rtgrasp_robot.scene import TableScene
 from tests.conftest import five_placements
@@ -23,6 +23,7 @@ PARTS = [
     CylinderPart(pos=(0.0, 0.0, 0.05), radius=0.03, height=0.1),
     CylinderPart(pos=(0.0, 0.0, 0.02), radius=0.02, height=0.15, axis="x"),
     SpherePart(pos=(0.0, 0.0, 0.035), radius=0.035),
+    HollowCylinderPart(pos=(0.0, 0.0, 0.03), radius=0.065, height=0.06, wall=0.006, floor=0.006),
 ]
 
 
@@ -52,3 +53,22 @@ def test_the_finger_span_is_the_objects_width_across_the_closing_axis() -> None:
     assert s_max - s_min == pytest.approx(0.04, abs=0.001)
     above = make_transform(top_down_rotation(math.pi / 2), [0.5, 0.0, 0.09])
     assert scene.finger_span_m(above, 0.08) is None
+
+
+def test_a_hollow_cylinder_is_seen_into_and_the_fingers_close_on_its_wall() -> None:
+    bowl = HollowCylinderPart(pos=(0.0, 0.0, 0.03), radius=0.065, height=0.06, wall=0.006, floor=0.006)
+    scene = TableScene(make_transform(np.eye(3), [0.5, 0.0, 0.0]))
+    scene.place(thing(bowl), Placement(x=0.0, y=0.0, yaw=0.0))
+    def height_below(x_m: float) -> float:
+        t, _ = scene.render(np.array([0.5 + x_m, 0.0, 0.8]), np.array([[0.0, 0.0, -1.0]]))
+        return float(0.8 - t[0])
+
+    assert height_below(0.0) == pytest.approx(0.006), "straight down the middle: the floor's top"
+    assert height_below(0.062) == pytest.approx(0.06), "onto the wall: the rim"
+    assert height_below(0.03) == pytest.approx(0.006), "inside the wall: the floor"
+    assert height_below(0.07) == pytest.approx(0.0), "beside it: the table"
+    side, _ = scene.render(np.array([0.3, 0.0, 0.03]), np.array([[1.0, 0.0, 0.0]]))
+    assert side[0] == pytest.approx(0.2 - 0.065), "from the side: the outer wall"
+    rim_x = 0.5 + bowl.radius - bowl.wall / 2
+    span = scene.finger_span_m(make_transform(top_down_rotation(0.0), [rim_x, 0.0, 0.03]), 0.08)
+    assert span is not None and span[1] - span[0] == pytest.approx(bowl.wall, abs=0.001), "one pad in the hollow, one outside"

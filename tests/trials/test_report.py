@@ -214,3 +214,5 @@ def test_the_report_counts_the_successes_held_by_the_named_part_with_an_interval
     low, high = wilson_interval(3, 5)
     assert f"[{100 * low:.1f}%, {100 * high:.1f}%]" in line
     assert "n/a (no contacts recorded)" in text
+    mug_row = next(line for line in text.splitlines() if line.startswith("red_mug (handle)"))
+    assert f"3/5 [{100 * low:.1f}%, {100 * high:.1f}%]" in mug_row, "per object, with its interval too"
