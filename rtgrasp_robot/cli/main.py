@@ -2,6 +2,10 @@
 
 Exit codes: 0 success; 1 a runtime failure; 2 a usage or configuration error (one line, no
 traceback); 130 interrupted by Ctrl-C; 143 and 129 stopped by SIGTERM and SIGHUP (``run``).
+
+Stop signals are recorded from the first line of :func:`main` (:mod:`rtgrasp_robot.stops`), before
+the backends are imported: ``run`` raises a stop at its checkpoints, so none is lost however early
+it comes; the other verbs get the previous handlers back once their options are read.
 """
 
 from __future__ import annotations
@@ -10,10 +14,10 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-import rtgrasp_robot.backends  # noqa: F401 - the composition root: fills the backend registries
 from rtgrasp_robot import __version__
 from rtgrasp_robot.cli.exit_codes import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from rtgrasp_robot.errors import ConfigError, MissingExtraError, RtGraspError, SessionError, TrialLogError, UsageError
+from rtgrasp_robot.stops import StopSignals
 
 USAGE_ERRORS = (ConfigError, MissingExtraError, SessionError, TrialLogError)
 
@@ -52,23 +56,28 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
-    try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        return int(args.handler(args) or EXIT_OK)
-    except UsageError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return EXIT_USAGE
-    except USAGE_ERRORS as err:
-        print(f"error: {err}", file=sys.stderr)
-        return EXIT_USAGE
-    except RtGraspError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return EXIT_FAILURE
-    except KeyboardInterrupt as interrupt:  # Ctrl-C, or SIGTERM/SIGHUP during `run` (trials/signals.py)
-        code = getattr(interrupt, "exit_code", EXIT_INTERRUPTED)
-        print("interrupted" if code == EXIT_INTERRUPTED else f"stopped by {interrupt}", file=sys.stderr)
-        return code
+    with StopSignals() as stops:
+        try:
+            import rtgrasp_robot.backends  # noqa: F401 - the composition root: fills the backend registries
+
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if not getattr(args, "stops_at_checkpoints", False):
+                stops.restore()  # a verb without checkpoints: a signal raises (or ends it) where it lands
+            return int(args.handler(args) or EXIT_OK)
+        except UsageError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return EXIT_USAGE
+        except USAGE_ERRORS as err:
+            print(f"error: {err}", file=sys.stderr)
+            return EXIT_USAGE
+        except RtGraspError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return EXIT_FAILURE
+        except KeyboardInterrupt as interrupt:  # Ctrl-C, or a stop signal (rtgrasp_robot/stops.py)
+            code = getattr(interrupt, "exit_code", EXIT_INTERRUPTED)
+            print("interrupted" if code == EXIT_INTERRUPTED else f"stopped by {interrupt}", file=sys.stderr)
+            return code
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 
 A session is a plan (``session.json``): ``--resume`` runs the plan's unfinished trials, and
 ``--limit`` on a resume extends the plan. The process that runs a session holds its lock, and
-SIGTERM and SIGHUP stop it as Ctrl-C does (:mod:`rtgrasp_robot.trials.signals`). The handler
+Ctrl-C, SIGTERM and SIGHUP stop it at its next checkpoint (:mod:`rtgrasp_robot.stops`). The handler
 checks the options and calls :func:`rtgrasp_robot.trials.session.run_session`.
 """
 
@@ -61,7 +61,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         help="answer as the operator from a YAML file: per trial or object the instruction, the refinements and accept/skip, "
         "and every yes/no prompt (reviews each prediction like --interactive, unattended; see trials/operator_script.py)",
     )
-    parser.set_defaults(handler=handle)
+    parser.set_defaults(handler=handle, stops_at_checkpoints=True)
 
 
 def handle(args: argparse.Namespace) -> int:
@@ -130,6 +130,11 @@ def _report_end(result: SessionResult) -> int:
     from rtgrasp_robot.trials.signals import StopSignal, interrupt_name
 
     resume = f"rtgrasp-robot run --resume {result.path}"
+    if result.end is SessionEnd.INTERRUPTED and not result.summary:  # stopped before the first trial
+        interrupt = result.interrupt
+        again = f"Resume with: {resume}" if result.path is not None else "Nothing was recorded; start it again with the same command."
+        _report(f"Interrupted by {interrupt_name(interrupt)} before the first trial; the robot did not move.\n{again}")
+        return interrupt.exit_code if isinstance(interrupt, StopSignal) else EXIT_INTERRUPTED
     if result.end is SessionEnd.DECLINED:
         _report("stopped before moving the robot")
         return EXIT_FAILURE

@@ -9,6 +9,7 @@ from typing import Any
 
 from rtgrasp_robot.errors import MissingExtraError, ModelLoadError
 from rtgrasp_robot.models.checksums import verify_checksums
+from rtgrasp_robot.stops import checkpoint, wait_for
 
 LLAVA_MODEL_TYPES = ("llava", "llava_next", "llava_onevision", "vipllava")
 PROJECTOR_FILE = "projector.safetensors"
@@ -105,7 +106,9 @@ def load_vlm(
     Raises:
         ModelLoadError: The folder is missing, not a LLaVA-family model, or the adapter does
             not fit it.
+        StopSignal: A stop request arrived (:mod:`rtgrasp_robot.stops`); the load ends at once.
     """
+    checkpoint()
     torch = _torch()
     from safetensors import SafetensorError
     from transformers import AutoProcessor, LlavaForConditionalGeneration
@@ -132,14 +135,16 @@ def load_vlm(
         except ImportError:
             raise MissingExtraError("bitsandbytes", "gpu") from None
         kwargs["quantization_config"] = BitsAndBytesConfig(load_in_8bit=quantization == "8bit", load_in_4bit=quantization == "4bit")
+    checkpoint()
     try:
-        processor = AutoProcessor.from_pretrained(model_dir, local_files_only=True)
-        model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)
+        processor = wait_for(lambda: AutoProcessor.from_pretrained(model_dir, local_files_only=True), "load processor")
+        model, info = wait_for(lambda: LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs), "load model")
     except (OSError, ValueError, KeyError, RuntimeError) as err:
         raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {err}") from None
     except SafetensorError as err:
         raise ModelLoadError(str(model_dir), key, f"a weights file is damaged ({err}); restore it") from None
     _refuse_missing_weights(model_dir, key, info)
+    checkpoint()
     adapter = None
     if adapter_dir is not None and (Path(adapter_dir) / PROJECTOR_FILE).is_file():
         adapter = Path(adapter_dir)
@@ -155,11 +160,12 @@ def load_vlm(
         except ImportError:
             raise MissingExtraError("peft", "core") from None
         try:
-            model = PeftModel.from_pretrained(model, adapter, is_trainable=False)
+            model = wait_for(lambda: PeftModel.from_pretrained(model, adapter, is_trainable=False), "load adapter")
         except (RuntimeError, ValueError, KeyError) as err:
             raise ModelLoadError(str(adapter), "predictor.adapter", f"the adapter does not fit the base model ({str(err).splitlines()[0][:200]})") from None
+    checkpoint()
     if quantization == "none":
-        model = model.to(device)
+        model = wait_for(lambda: model.to(device), "move model")
     model.eval()
     torch.set_grad_enabled(False)
     return LoadedVLM(processor=processor, model=model, device=device, dtype=torch_dtype, path=model_dir, adapter=adapter)

@@ -47,7 +47,7 @@ from rtgrasp_robot.trials.build_context import build_context, safety_envelope
 from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, judge_simulated
 from rtgrasp_robot.trials.journal import SessionDir, now_iso
 from rtgrasp_robot.trials.operator import ACCEPT, SKIP, BaseOperator
-from rtgrasp_robot.trials.signals import interrupt_name
+from rtgrasp_robot.trials.signals import checkpoint, interrupt_name
 
 HOME_TOLERANCE_RAD = 1e-3
 GRIPPER_GAP_S = 0.4
@@ -97,6 +97,7 @@ def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[Object
         ConfigError: The calibration is missing or malformed, or the crop leaves the image.
     """
     calibration = load_calibration(config.resolve(config.camera.calibration), source)
+    checkpoint()
     crop = config.camera.crop
     if config.camera.crop_source == "calibration" and calibration.crop is not None:
         crop = calibration.crop
@@ -106,13 +107,17 @@ def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[Object
     truth = config.camera.scene_calibration()
     scene = load_calibration(config.resolve(truth), source, "camera.truth") if truth else None
     robot = load_robot(config.robot.model)
+    checkpoint()
     world = config.driver.make_world(build_context(config, calibration, robot, scene_calibration=scene, objects=objects))
+    checkpoint()
     context = build_context(config, calibration, robot, world=world, scene_calibration=scene, objects=objects)
-    return Workcell(
-        config=config, calibration=calibration, crop=crop, robot=robot, world=world,
-        camera=config.camera.make(context), driver=config.driver.make(context),
-        predictor=config.predictor.make(context),
-    )
+    camera = config.camera.make(context)
+    checkpoint()
+    driver = config.driver.make(context)
+    checkpoint()
+    predictor = config.predictor.make(context)
+    checkpoint()
+    return Workcell(config=config, calibration=calibration, crop=crop, robot=robot, world=world, camera=camera, driver=driver, predictor=predictor)
 
 
 def all_trials(objects: LoadedObjects, instruction_source: InstructionSource = InstructionSource.TASK) -> list[TrialSpec]:
@@ -355,9 +360,11 @@ class TrialRunner:
     def _run(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome:
         phases = (self._prepare, self._capture, self._predict, self._deproject, self._plan, self._execute)
         for phase in phases:
+            checkpoint()
             failed = phase(trial, log, watch, state)
             if failed is not None:
                 return failed
+        checkpoint()
         return self._judge(trial, state)
 
     def _prepare(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome | None:

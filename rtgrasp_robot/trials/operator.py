@@ -14,6 +14,7 @@ import sys
 from collections.abc import Callable
 
 from rtgrasp_robot.config.objects import TrialSpec
+from rtgrasp_robot.stops import interruptible
 
 ACCEPT = ""
 """The review answer that accepts the prediction."""
@@ -86,7 +87,7 @@ class Operator(BaseOperator):
     ) -> None:
         super().__init__(say=say)
         self.assume_yes = assume_yes
-        self._ask = ask or (lambda prompt: input(prompt))
+        self._ask = ask or _read_answer
 
     def can_answer(self) -> bool:
         """``--yes`` answers, or an operator at a terminal."""
@@ -127,3 +128,9 @@ class Operator(BaseOperator):
             self._say(f"{text} (--yes: not waiting)")
             return
         self._ask(f"{text}, then press Enter ")
+
+
+def _read_answer(prompt: str) -> str:
+    """``input(prompt)``, where a stop signal ends the wait at once (:func:`rtgrasp_robot.stops.interruptible`)."""
+    with interruptible():
+        return input(prompt)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
@@ -22,7 +22,7 @@ from rtgrasp_robot.trials import loop
 from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
 from rtgrasp_robot.trials.operator import BaseOperator
 from rtgrasp_robot.trials.outcome import Reason, Status
-from rtgrasp_robot.trials.signals import StopSignals
+from rtgrasp_robot.trials.signals import StopSignals, active, checkpoint
 
 BUILT_IN_SOURCE = "<built-in workcell>"
 """The ``workcell_source`` of a session run with the built-in simulated workcell."""
@@ -82,7 +82,7 @@ class SessionResult:
     """How a session ended, and what is left of its plan.
 
     Attributes:
-        path: The session's folder.
+        path: The session's folder (``None``: stopped before it was created, nothing recorded).
         end: How it ended.
         planned: Trials in the plan.
         remaining: Planned trials not finished.
@@ -93,7 +93,7 @@ class SessionResult:
         lost_detail: Why the arm is in doubt (:attr:`SessionEnd.LOST`).
     """
 
-    path: Path
+    path: Path | None
     end: SessionEnd
     planned: int
     remaining: int
@@ -146,24 +146,56 @@ def run_session(
         ConfigError: A bad object file or workcell.
     """
     tell = say or (lambda text: print(text, file=sys.stderr, flush=True))
-    with StopSignals() as stops, contextlib.ExitStack() as owned:
-        opened = _open(request, owned, tell)
-        operator = operator_for(opened.trials)
-        config = load_workcell(opened.raw, opened.source)
-        if not config.driver.simulated and not operator.can_answer():
-            raise UsageError("this driver moves a real robot and needs an operator at a terminal; pass --yes for an unattended run")
+    with _stop_signals() as stops, contextlib.ExitStack() as owned:
+        made: list[SessionDir] = []
         try:
-            cell = loop.build_workcell(config, opened.source, opened.objects.objects)
-        except ValueError as error:  # a backend refusing this combination of settings
-            raise UsageError(str(error)) from None
-        fresh = opened.session is None
-        if opened.session is None:
-            session = _create(opened.logs_dir, opened, config, owned)
-        else:
-            session = opened.session
-            if opened.plan != session.plan:
-                session.save_plan(opened.plan)
-        return _run_built(session, fresh, opened, config, cell, operator, stops, review=review, live_viewer=live_viewer, tell=tell)
+            return _start(request, operator_for, owned, stops, made, review=review, live_viewer=live_viewer, tell=tell)
+        except KeyboardInterrupt as interrupt:  # before the first trial: the arm has not moved
+            stops.armed = False
+            kept = made[-1].path if made and made[-1].path.is_dir() else None
+            return SessionResult(kept, SessionEnd.INTERRUPTED, 0, 0, 0, interrupt=interrupt)
+
+
+@contextlib.contextmanager
+def _stop_signals() -> Iterator[StopSignals]:
+    """The installed :class:`StopSignals` (the command line installs them first), or new ones."""
+    installed = active()
+    if installed is not None:
+        yield installed
+        return
+    with StopSignals() as stops:
+        yield stops
+
+
+def _start(
+    request: NewSession | ResumedSession, operator_for: Callable[[Sequence[TrialSpec]], BaseOperator], owned: contextlib.ExitStack,
+    stops: StopSignals, made: list[SessionDir], *, review: bool, live_viewer: Callable[[], str | None] | None, tell: Callable[[str], None],
+) -> SessionResult:
+    """Check and build everything, then run the trials; a stop request is raised between the steps."""
+    checkpoint()
+    opened = _open(request, owned, tell)
+    if opened.session is not None:
+        made.append(opened.session)
+    checkpoint()
+    operator = operator_for(opened.trials)
+    config = load_workcell(opened.raw, opened.source)
+    if not config.driver.simulated and not operator.can_answer():
+        raise UsageError("this driver moves a real robot and needs an operator at a terminal; pass --yes for an unattended run")
+    checkpoint()
+    try:
+        cell = loop.build_workcell(config, opened.source, opened.objects.objects)
+    except ValueError as error:  # a backend refusing this combination of settings
+        raise UsageError(str(error)) from None
+    checkpoint()
+    fresh = opened.session is None
+    if opened.session is None:
+        session = _create(opened.logs_dir, opened, config, owned)
+        made.append(session)
+    else:
+        session = opened.session
+        if opened.plan != session.plan:
+            session.save_plan(opened.plan)
+    return _run_built(session, fresh, opened, config, cell, operator, stops, review=review, live_viewer=live_viewer, tell=tell)
 
 
 def _open(request: NewSession | ResumedSession, owned: contextlib.ExitStack, tell: Callable[[str], None]) -> _Opened:
@@ -226,8 +258,11 @@ def _run_built(
     devices = contextlib.ExitStack()
     try:
         devices.enter_context(cell.world or contextlib.nullcontext())
+        checkpoint()
         devices.enter_context(cell.camera)
+        checkpoint()
         devices.enter_context(cell.driver)
+        checkpoint()
     except BaseException:
         devices.close()
         if fresh:
@@ -275,8 +310,10 @@ def _run_trials(
     try:
         if pending:
             cell.driver.gripper_move(cell.driver.max_width_m)
+            checkpoint()
             loop.go_home(cell)
         for trial in pending:
+            checkpoint()
             bar.set_postfix_str(trial.trial_id)
             in_trial = True
             outcome = runner.run(trial)

@@ -22,6 +22,7 @@ from rtgrasp_robot.errors import (
 from rtgrasp_robot.planning.trajectory import JointTrajectory
 from rtgrasp_robot.robot.model import RobotModel
 from rtgrasp_robot.robot.served import check_served_urdf
+from rtgrasp_robot.stops import pause
 
 UPLOAD_TIMEOUT_S = 5.0
 GRIPPER_MARGIN_S = 3.0
@@ -195,7 +196,7 @@ class BridgeDriver(Driver):
             raise
         status = None
         while status is None or status["phase"] not in FINISHED_PHASES:
-            time.sleep(self.heartbeat_period_s)
+            pause(self.heartbeat_period_s)  # a stop request leaves here, and the trial loop brakes the arm
             status = client.call(Command.HEARTBEAT)["motion"]
             if status is None or (status["session"], status["seq"]) != (self._session, seq):
                 raise DriverError(f"the bridge lost motion {seq} ('{trajectory.name}'); it reports {status}")
@@ -229,7 +230,7 @@ class BridgeDriver(Driver):
     def wait(self, duration_s: float) -> None:
         """Hold still for ``duration_s`` [s]; the bridge holds the arm."""
         self._require_connected()
-        time.sleep(duration_s)
+        pause(duration_s)
 
     def _gripper(self, command: Command, args: dict, action: str, expected_s: float) -> GripperEvent:
         client = self._commander()
