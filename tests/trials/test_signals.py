@@ -1,34 +1,92 @@
-"""SIGTERM and SIGHUP arrive as interrupts, once, and only while armed."""
+"""A stop signal is recorded where it lands and raised, once, at the next checkpoint; inside an
+``interruptible`` block (a prompt) it raises at once; a long helper-thread wait ends with it."""
 
 from __future__ import annotations
 
 import os
 import signal
+import threading
 
 import pytest
 
-from rtgrasp_robot.trials.signals import StopSignal, StopSignals, interrupt_name
+from rtgrasp_robot.stops import StopSignal, StopSignals, checkpoint, interruptible, pause, wait_for
+from rtgrasp_robot.trials.signals import interrupt_name
 
 
-@pytest.mark.parametrize(("signum", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
-def test_a_stop_signal_raises_an_interrupt_with_the_shells_exit_code(signum: int, code: int) -> None:
+def deliver(signum: int) -> None:
+    os.kill(os.getpid(), signum)
+    signal.sigtimedwait([], 0)  # give the interpreter a bytecode boundary to run the handler
+
+
+@pytest.mark.parametrize(("signum", "code", "name"), [(signal.SIGINT, 130, "Ctrl-C"), (signal.SIGTERM, 143, "SIGTERM"), (signal.SIGHUP, 129, "SIGHUP")])
+def test_a_stop_signal_is_recorded_and_raised_at_the_next_checkpoint_with_the_shells_exit_code(signum: int, code: int, name: str) -> None:
     before = signal.getsignal(signum)
-    with pytest.raises(KeyboardInterrupt) as caught, StopSignals():
-        os.kill(os.getpid(), signum)
-        signal.sigtimedwait([], 0)  # give the interpreter a bytecode boundary to run the handler
-    assert isinstance(caught.value, StopSignal)
-    assert caught.value.exit_code == code and interrupt_name(caught.value) == signal.Signals(signum).name
+    with StopSignals() as stops:
+        deliver(signum)  # the handler itself raises nothing
+        assert stops.received is not None and stops.received.signum == signum
+        with pytest.raises(StopSignal) as caught:
+            checkpoint()
+        checkpoint()  # raised once: the cleanup it starts is not cut short
+    assert caught.value.exit_code == code and interrupt_name(caught.value) == name
     assert signal.getsignal(signum) is before, "the previous handler is back"
 
 
-def test_only_the_first_signal_raises_and_a_disarmed_one_is_only_noted() -> None:
+class _Swallowing:
+    def __del__(self) -> None:
+        deliver(signal.SIGTERM)  # Python discards what a __del__ raises; the request must outlive it
+
+
+def test_a_signal_that_lands_in_a_del_is_not_lost() -> None:
     with StopSignals() as stops:
-        stops.armed = False
-        os.kill(os.getpid(), signal.SIGTERM)
-        signal.sigtimedwait([], 0)
-        assert stops.received is not None and stops.received.name == "SIGTERM"
-        stops.armed = True
-        os.kill(os.getpid(), signal.SIGHUP)  # the cleanup the first one started is not cut short
-        signal.sigtimedwait([], 0)
+        _Swallowing()
+        with pytest.raises(StopSignal):
+            checkpoint()
     assert stops.received.name == "SIGTERM"
-    assert interrupt_name(KeyboardInterrupt()) == "Ctrl-C"
+
+
+def test_only_the_first_signal_counts() -> None:
+    with StopSignals() as stops:
+        deliver(signal.SIGTERM)
+        deliver(signal.SIGHUP)
+        with pytest.raises(StopSignal) as caught:
+            checkpoint()
+    assert caught.value.name == "SIGTERM" and stops.received is caught.value
+
+
+def test_a_prompt_ends_at_once() -> None:
+    with StopSignals(), pytest.raises(StopSignal) as caught, interruptible():
+        deliver(signal.SIGINT)
+        raise AssertionError("the handler raises inside an interruptible block")
+    assert caught.value.exit_code == 130
+
+
+def test_waits_end_with_the_request_and_run_plainly_without_one() -> None:
+    release = threading.Event()
+    with StopSignals():
+        deliver(signal.SIGTERM)
+        with pytest.raises(StopSignal):
+            wait_for(release.wait, "blocked")  # the helper would block for ever
+    release.set()
+    with StopSignals():
+        deliver(signal.SIGTERM)
+        with pytest.raises(StopSignal):
+            pause(3600.0)
+    assert wait_for(lambda: 42) == 42
+    pause(0.0)
+
+
+def test_a_helper_threads_failure_is_raised_in_the_waiting_thread() -> None:
+    def broken() -> None:
+        raise ValueError("a damaged weights file")
+
+    with StopSignals(), pytest.raises(ValueError, match="damaged"):
+        wait_for(broken)
+
+
+def test_restore_gives_the_signals_back_and_raises_what_came_first() -> None:
+    before = signal.getsignal(signal.SIGTERM)
+    with StopSignals() as stops:
+        deliver(signal.SIGTERM)
+        with pytest.raises(StopSignal):
+            stops.restore()
+        assert signal.getsignal(signal.SIGTERM) is before
