@@ -4,8 +4,8 @@ While :class:`StopSignals` is installed, the handler of each stop signal only re
 request; it raises nothing where the program happens to be (Python discards an exception raised
 inside a ``__del__`` or a weakref callback, and the program would run on). The request is turned
 into a :class:`StopSignal`, a ``KeyboardInterrupt``, at the program's own checkpoints: every step
-boundary of a session calls :func:`checkpoint`, long waits use :func:`pause` or
-:func:`wait_for`, and a blocking read of the terminal runs in :func:`interruptible`, the one
+boundary of a session calls :func:`checkpoint` (model loading between its steps), long waits
+use :func:`pause`, and a blocking read of the terminal runs in :func:`interruptible`, the one
 place where the handler raises (inside a C call, where nothing can swallow it).
 
 The first request is raised once, at the first checkpoint after it; later checkpoints are quiet,
@@ -20,16 +20,14 @@ from __future__ import annotations
 import signal
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType, TracebackType
-from typing import Any, TypeVar
+from typing import Any
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 POLL_S = 0.05
 """How often a wait looks at the stop request [s]."""
-
-_T = TypeVar("_T")
 
 
 class StopSignal(KeyboardInterrupt):
@@ -150,47 +148,6 @@ def pause(duration_s: float) -> None:
     while (left := deadline - time.monotonic()) > 0:
         time.sleep(min(left, POLL_S))
         checkpoint()
-
-
-def wait_for(work: Callable[[], _T], what: str = "work") -> _T:
-    """Run ``work`` in a helper thread and wait for it, ending the wait with the stop request.
-
-    For a long call made of Python code (loading a model), where a stop must not wait for the end:
-    the helper is a daemon thread, left to finish or to end with the process.
-
-    Args:
-        work: The call.
-        what: Its name, for the thread.
-
-    Returns:
-        What ``work`` returned.
-
-    Raises:
-        StopSignal: A stop signal arrived before ``work`` finished.
-        Exception: What ``work`` raised.
-    """
-    checkpoint()
-    if _active is None:
-        return work()
-    done = threading.Event()
-    result: list[Any] = []
-    failure: list[BaseException] = []
-
-    def run() -> None:
-        try:
-            result.append(work())
-        except BaseException as err:  # handed to the waiting thread, which raises it
-            failure.append(err)
-        finally:
-            done.set()
-
-    threading.Thread(target=run, name=what, daemon=True).start()
-    while not done.wait(POLL_S):
-        checkpoint()
-    if failure:
-        raise failure[0]
-    checkpoint()
-    return result[0]
 
 
 @contextmanager

@@ -9,7 +9,8 @@ from typing import Any
 
 from rtgrasp_robot.errors import MissingExtraError, ModelLoadError
 from rtgrasp_robot.models.checksums import verify_checksums
-from rtgrasp_robot.stops import checkpoint, wait_for
+from rtgrasp_robot.models.shapes import check_model_shapes
+from rtgrasp_robot.stops import checkpoint
 
 LLAVA_MODEL_TYPES = ("llava", "llava_next", "llava_onevision", "vipllava")
 PROJECTOR_FILE = "projector.safetensors"
@@ -106,7 +107,9 @@ def load_vlm(
     Raises:
         ModelLoadError: The folder is missing, not a LLaVA-family model, or the adapter does
             not fit it.
-        StopSignal: A stop request arrived (:mod:`rtgrasp_robot.stops`); the load ends at once.
+        StopSignal: A stop request arrived (:mod:`rtgrasp_robot.stops`); it is raised between the
+            load's steps (the loads run in this thread: a helper thread left in native code
+            aborts the process at exit).
     """
     checkpoint()
     torch = _torch()
@@ -124,6 +127,7 @@ def load_vlm(
     if model_type not in LLAVA_MODEL_TYPES:
         raise ModelLoadError(str(model_dir), key, f"model_type is {model_type!r}; expected a LLaVA-family model ({', '.join(LLAVA_MODEL_TYPES)})")
     verify_checksums(model_dir, key)
+    check_model_shapes(model_dir, key)  # before anything is built: a partial config must not mean a 7B default
     device, torch_dtype = choose_device_dtype(device, dtype)
     kwargs: dict[str, Any] = {"local_files_only": True, "dtype": torch_dtype, "output_loading_info": True}
     if quantization != "none":
@@ -137,8 +141,9 @@ def load_vlm(
         kwargs["quantization_config"] = BitsAndBytesConfig(load_in_8bit=quantization == "8bit", load_in_4bit=quantization == "4bit")
     checkpoint()
     try:
-        processor = wait_for(lambda: AutoProcessor.from_pretrained(model_dir, local_files_only=True), "load processor")
-        model, info = wait_for(lambda: LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs), "load model")
+        processor = AutoProcessor.from_pretrained(model_dir, local_files_only=True)
+        checkpoint()
+        model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)
     except (OSError, ValueError, KeyError, RuntimeError) as err:
         raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {err}") from None
     except SafetensorError as err:
@@ -160,12 +165,12 @@ def load_vlm(
         except ImportError:
             raise MissingExtraError("peft", "core") from None
         try:
-            model = wait_for(lambda: PeftModel.from_pretrained(model, adapter, is_trainable=False), "load adapter")
+            model = PeftModel.from_pretrained(model, adapter, is_trainable=False)
         except (RuntimeError, ValueError, KeyError) as err:
             raise ModelLoadError(str(adapter), "predictor.adapter", f"the adapter does not fit the base model ({str(err).splitlines()[0][:200]})") from None
     checkpoint()
     if quantization == "none":
-        model = wait_for(lambda: model.to(device), "move model")
+        model = model.to(device)
     model.eval()
     torch.set_grad_enabled(False)
     return LoadedVLM(processor=processor, model=model, device=device, dtype=torch_dtype, path=model_dir, adapter=adapter)

@@ -1,15 +1,14 @@
 """A stop signal is recorded where it lands and raised, once, at the next checkpoint; inside an
-``interruptible`` block (a prompt) it raises at once; a long helper-thread wait ends with it."""
+``interruptible`` block (a prompt) it raises at once; a pause ends with it."""
 
 from __future__ import annotations
 
 import os
 import signal
-import threading
 
 import pytest
 
-from rtgrasp_robot.stops import StopSignal, StopSignals, checkpoint, interruptible, pause, wait_for
+from rtgrasp_robot.stops import StopSignal, StopSignals, checkpoint, interruptible, pause
 from rtgrasp_robot.trials.signals import interrupt_name
 
 
@@ -60,27 +59,12 @@ def test_a_prompt_ends_at_once() -> None:
     assert caught.value.exit_code == 130
 
 
-def test_waits_end_with_the_request_and_run_plainly_without_one() -> None:
-    release = threading.Event()
-    with StopSignals():
-        deliver(signal.SIGTERM)
-        with pytest.raises(StopSignal):
-            wait_for(release.wait, "blocked")  # the helper would block for ever
-    release.set()
+def test_a_pause_ends_with_the_request_and_runs_plainly_without_one() -> None:
     with StopSignals():
         deliver(signal.SIGTERM)
         with pytest.raises(StopSignal):
             pause(3600.0)
-    assert wait_for(lambda: 42) == 42
     pause(0.0)
-
-
-def test_a_helper_threads_failure_is_raised_in_the_waiting_thread() -> None:
-    def broken() -> None:
-        raise ValueError("a damaged weights file")
-
-    with StopSignals(), pytest.raises(ValueError, match="damaged"):
-        wait_for(broken)
 
 
 def test_restore_gives_the_signals_back_and_raises_what_came_first() -> None:
