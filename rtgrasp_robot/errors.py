@@ -7,6 +7,7 @@ can act on it without parsing messages.
 
 from __future__ import annotations
 
+import errno
 import math
 from collections.abc import Sequence
 
@@ -446,15 +447,35 @@ class SessionStorageError(SessionError):
     Attributes:
         path: The session folder.
         reason: The operating system's reason.
+        fix: What to do about it (by default: make room).
     """
 
-    def __init__(self, path: object, reason: str) -> None:
+    def __init__(self, path: object, reason: str, fix: str | None = None) -> None:
         self.path = path
         self.reason = reason
-        super().__init__(
-            f"cannot write to the session folder {path}: {reason}; make room (df -h {path}), "
-            f"then resume with: rtgrasp-robot run --resume {path}"
-        )
+        self.fix = fix or f"make room (df -h {path})"
+        super().__init__(f"cannot write to the session folder {path}: {reason}; {self.fix}, then resume with: rtgrasp-robot run --resume {path}")
+
+    @classmethod
+    def of(cls, path: object, err: OSError, what: str | None = None) -> SessionStorageError:
+        """The error for ``err``, with the fix its cause calls for.
+
+        Args:
+            path: The session folder.
+            err: The operating system's error.
+            what: What could not be written, when ``err`` does not name it.
+        """
+        target = err.filename or what or path
+        reason = f"{target}: {err.strerror or err}"
+        fixes = {
+            errno.EISDIR: "a file belongs there: move that directory away",
+            errno.EACCES: f"the folder is not writable for this user; fix its permissions (ls -ld {path})",
+            errno.EPERM: f"the folder is not writable for this user; fix its permissions (ls -ld {path})",
+            errno.EROFS: "the file system is read-only; put the logs on a writable one (run --logs DIR)",
+            errno.ENAMETOOLONG: "a file name is longer than the file system allows; shorten the object names in the object file",
+            errno.ELOOP: "remove the symbolic link loop",
+        }
+        return cls(path, reason, fixes.get(err.errno or 0))
 
 
 class TrialLogError(RtGraspError):

@@ -56,6 +56,11 @@ def handle(args: argparse.Namespace) -> int:
         raise TrialLogError(
             f"'{args.file}' holds no trial data ({args.file.stat().st_size} bytes): it ends before its first complete write, as when a run stops at a trial's start"
         )
+    if readout.summary["trial"] is None:
+        raise TrialLogError(
+            f"'{args.file}' is a Rerun recording but not a trial log: it has no trial information ('run' writes it first); "
+            "open it with the Rerun viewer (rerun FILE) instead"
+        )
     if args.summary:
         if args.json:
             print(json.dumps(readout.summary, indent=2))

@@ -234,12 +234,40 @@ def load_yaml_file(path: Path) -> Any:
     Raises:
         ConfigError: The file is missing, unreadable or not valid YAML.
     """
+    return parse_yaml(read_config_bytes(path), path)
+
+
+def read_config_bytes(path: Path) -> bytes:
+    """A configuration file's bytes, read once (a pipe such as ``<(cat file)`` has them only once).
+
+    Raises:
+        ConfigError: The file is missing, a directory or unreadable.
+    """
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        return Path(path).read_bytes()
     except FileNotFoundError:
         raise ConfigError(str(path), "", "file does not exist") from None
+    except IsADirectoryError:
+        raise ConfigError(str(path), "", "is a directory; pass the file") from None
     except OSError as err:
         raise ConfigError(str(path), "", f"cannot be read: {err.strerror}") from None
+
+
+def parse_yaml(data: bytes, path: Path | str) -> Any:
+    """Parse a configuration file's bytes as YAML.
+
+    Args:
+        data: The file's bytes.
+        path: Where they came from, for errors.
+
+    Returns:
+        The parsed document (``{}`` for an empty file).
+
+    Raises:
+        ConfigError: Not UTF-8 text, or not valid YAML.
+    """
+    try:
+        text = data.decode("utf-8")
     except UnicodeDecodeError as err:
         raise ConfigError(str(path), "", f"is not UTF-8 text (byte {err.object[err.start]:#04x} at offset {err.start}); is it the right file?") from None
     try:

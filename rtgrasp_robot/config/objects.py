@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Literal
 
 from rtgrasp_robot.answer import instruction
-from rtgrasp_robot.config.loader import Tagged, load, load_yaml_file, setting
+from rtgrasp_robot.config.loader import Tagged, load, parse_yaml, read_config_bytes, setting
 
 # The limits of the schema in household.yaml's header (tests/config/test_objects.py reads both):
 # within them MuJoCo builds and steps every object, and the gripper can reach every placement.
@@ -34,10 +34,17 @@ MAX_YAW_RAD = 3.1416
 MIN_PLACEMENT_GAP_M = 0.01
 MIN_YAW_GAP_RAD = 0.05
 _NAME = re.compile(r"^[a-z0-9_]+$")
+MAX_OBJECT_NAME_CHARS = 64
+"""The longest object name: a trial's log is named ``<name>-<placement>.rrd``, and a file system's
+name limit (255 bytes) must never be what refuses a trial."""
 
 
 def _is_name(text: str) -> bool:
     return bool(_NAME.match(text))
+
+
+def _is_object_name(text: str) -> bool:
+    return _is_name(text) and len(text) <= MAX_OBJECT_NAME_CHARS
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -121,7 +128,8 @@ class Placement:
 class ObjectSpec:
     """One test object."""
 
-    name: str = setting(help="unique name", pattern=_is_name, pattern_help="use lowercase letters, digits and _")
+    name: str = setting(help=f"unique name, at most {MAX_OBJECT_NAME_CHARS} characters", pattern=_is_object_name,
+                        pattern_help=f"use lowercase letters, digits and _, at most {MAX_OBJECT_NAME_CHARS} characters")
     category: str = setting(help="household category", pattern=_is_name, pattern_help="use lowercase letters, digits and _")
     instruction: str | None = setting(None, help="instruction given to the predictor")
     mass_kg: float = setting(help="mass [kg]", ge=MIN_MASS_KG, le=MAX_MASS_KG)
@@ -207,9 +215,9 @@ def load_objects(path: Path) -> LoadedObjects:
         ConfigError: Naming the file, the object and the field.
     """
     path = Path(path)
-    doc = load_yaml_file(path)
-    objects = load(ObjectSet, doc, str(path))
-    return LoadedObjects(objects=objects.objects, path=path, sha256=hashlib.sha256(path.read_bytes()).hexdigest())
+    data = read_config_bytes(path)  # read once: a pipe (<(cat household.yaml)) gives its bytes only once
+    objects = load(ObjectSet, parse_yaml(data, path), str(path))
+    return LoadedObjects(objects=objects.objects, path=path, sha256=hashlib.sha256(data).hexdigest())
 
 
 class InstructionSource(str, enum.Enum):

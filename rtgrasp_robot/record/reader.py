@@ -126,6 +126,23 @@ def _read_chunks(path: Path) -> list[Any]:
         return list(RrdReader(path).stream().collect().stream())
 
 
+def check_log_path(path: Path) -> None:
+    """Refuse a path that is not a file, naming what it is.
+
+    Raises:
+        TrialLogError: ``path`` is missing, a directory (a session folder: its logs are named) or
+            not a regular file.
+    """
+    if path.is_dir():
+        logs = sorted(p.name for p in path.glob("*.rrd"))
+        example = f", e.g. {path / logs[0]}" if logs else ""
+        raise TrialLogError(f"'{path}' is a directory; pass one trial log (.rrd) in it{example}")
+    if not path.exists():
+        raise TrialLogError(f"'{path}' does not exist")
+    if not path.is_file():
+        raise TrialLogError(f"'{path}' is not a regular file; pass a trial log (.rrd) that 'run' wrote")
+
+
 def read_trial_log(path: Path) -> TrialReadout:
     """Read a trial's ``.rrd`` with Rerun's reader.
 
@@ -139,8 +156,7 @@ def read_trial_log(path: Path) -> TrialReadout:
         TrialLogError: The file is missing or holds no readable Rerun data.
     """
     path = Path(path)
-    if not path.is_file():
-        raise TrialLogError(f"'{path}' does not exist")
+    check_log_path(path)
     readout = TrialReadout(path)
     try:
         chunks = _read_chunks(path)
@@ -208,8 +224,7 @@ def summarize_isolated(path: Path, timeout_s: float = CHILD_TIMEOUT_S) -> Isolat
         TrialLogError: The file is missing, unreadable, or crashes Rerun's reader.
     """
     path = Path(path)
-    if not path.is_file():
-        raise TrialLogError(f"'{path}' does not exist")
+    check_log_path(path)
     command = [sys.executable, "-m", "rtgrasp_robot.record.reader", str(path)]
     try:
         result = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s)

@@ -53,7 +53,7 @@ def atomic_write_json(path: Path, data: Any) -> None:
             os.fsync(handle.fileno())
         os.replace(tmp, path)
     except OSError as err:
-        raise SessionStorageError(path.parent, err.strerror or str(err)) from None
+        raise SessionStorageError.of(path.parent, err, str(path)) from None
 
 
 def now_iso() -> str:
@@ -186,7 +186,7 @@ class Journal:
         except FileNotFoundError:
             return
         except OSError as err:
-            raise SessionStorageError(self.path.parent, err.strerror) from None
+            raise SessionStorageError.of(self.path.parent, err, str(self.path)) from None
         if not data or data.endswith(b"\n"):
             return
         start = data.rfind(b"\n") + 1
@@ -206,7 +206,7 @@ class Journal:
                 handle.flush()
                 os.fsync(handle.fileno())
         except OSError as err:
-            raise SessionStorageError(self.path.parent, err.strerror) from None
+            raise SessionStorageError.of(self.path.parent, err, str(self.path)) from None
 
     def append(self, record: dict[str, Any]) -> None:
         """Append one record durably (one write, flush, fsync).
@@ -225,7 +225,7 @@ class Journal:
             finally:
                 os.close(fd)
         except OSError as err:
-            raise SessionStorageError(self.path.parent, err.strerror or str(err)) from None
+            raise SessionStorageError.of(self.path.parent, err, str(self.path)) from None
 
 
 @dataclass(frozen=True)
@@ -351,7 +351,7 @@ class SessionDir:
         try:
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as err:
-            raise SessionStorageError(self.path, err.strerror or str(err)) from None
+            raise SessionStorageError.of(self.path, err, str(path)) from None
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)

@@ -600,7 +600,9 @@ class _StorageGuard:
         """Start the trial's log in the session folder."""
         try:
             log = TrialLog(session.rrd_path(trial_id), trial_id, session.name, live_url)
-        except (RuntimeError, OSError) as err:
+        except OSError as err:
+            raise SessionStorageError.of(session.path, err, str(session.rrd_path(trial_id))) from None
+        except RuntimeError as err:
             raise SessionStorageError(session.path, f"the trial log cannot be written ({err})") from None
         return cls(log, session.path)
 
@@ -610,7 +612,9 @@ class _StorageGuard:
         def guarded(*args: Any, **kwargs: Any) -> Any:
             try:
                 return method(*args, **kwargs)
-            except (RuntimeError, OSError) as err:
+            except OSError as err:
+                raise SessionStorageError.of(self._folder, err, "the trial log") from None
+            except RuntimeError as err:
                 raise SessionStorageError(self._folder, f"the trial log cannot be written ({err})") from None
 
         return guarded

@@ -373,5 +373,5 @@ def write_summary(session: SessionDir, method: str, objects: LoadedObjects) -> t
         (session.path / "summary.txt").write_text(summary + "\n", encoding="utf-8")
         chart = plot_success(method, readout.records, names, session.path / "summary.png")
     except OSError as err:
-        raise SessionStorageError(session.path, err.strerror or str(err)) from None
+        raise SessionStorageError.of(session.path, err) from None
     return summary, chart, readout.finished()
