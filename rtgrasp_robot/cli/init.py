@@ -45,6 +45,9 @@ def handle(args: argparse.Namespace) -> int:
     folders = [path for path in targets if path.is_dir()]
     if folders:
         raise UsageError(f"init: '{folders[0]}' is a folder; move it away or choose another DIR")
+    files = [parent for path in targets for parent in _parents_inside(path, args.dir) if parent.exists() and not parent.is_dir()]
+    if files:
+        raise UsageError(f"init: '{files[0]}' is a file where init puts a folder; move it away or choose another DIR")
     existing = [str(path) for path in targets if path.exists()]
     if existing and not args.force:
         raise UsageError(f"init: {', '.join(existing)} already exist; pass --force to replace them, or choose another DIR")
@@ -53,9 +56,14 @@ def handle(args: argparse.Namespace) -> int:
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_bytes(builtin_file(name).read_bytes())
     except OSError as err:
-        raise UsageError(f"init: cannot write into {args.dir}: {err.strerror or err}") from None
+        raise UsageError(f"init: cannot write {err.filename or args.dir}: {err.strerror or err}") from None
     for path in targets:
         print(f"wrote {path}")
     where = "" if args.dir.resolve() == Path.cwd() else f"cd {args.dir} && "
     print(f"next: {where}rtgrasp-robot run --objects household.yaml --config workcell.yaml --limit 3")
     return 0
+
+
+def _parents_inside(path: Path, top: Path) -> list[Path]:
+    """The folders between ``top`` and ``path`` that ``init`` makes, e.g. ``DIR/calibration``."""
+    return [parent for parent in path.parents if parent != top and top in parent.parents]

@@ -39,6 +39,19 @@ def _refuse_missing_weights(model_dir: Path, key: str, info: dict[str, Any]) -> 
         )
 
 
+def _check_adapter_config(path: Path) -> None:
+    """Refuse an ``adapter_config.json`` that is not a JSON object, naming the file (PEFT's own
+    error reads as if the adapter did not fit the base model)."""
+    try:
+        doc = json.loads(path.read_bytes())
+    except OSError as err:
+        raise ModelLoadError(str(path), "predictor.adapter", f"cannot be read ({err.strerror or err})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ModelLoadError(str(path), "predictor.adapter", f"is not valid JSON ({err}); restore the adapter folder or train it again") from None
+    if not isinstance(doc, dict):
+        raise ModelLoadError(str(path), "predictor.adapter", f"holds a JSON {type(doc).__name__}, not an adapter's settings; restore the adapter folder")
+
+
 @dataclass
 class LoadedVLM:
     """A model ready to generate.
@@ -160,6 +173,7 @@ def load_vlm(
             adapter = adapter / "adapter"
         if not (adapter / "adapter_config.json").is_file():
             raise ModelLoadError(str(adapter), "predictor.adapter", f"no adapter_config.json or {PROJECTOR_FILE} there; pass a PEFT adapter or a training run folder")
+        _check_adapter_config(adapter / "adapter_config.json")
         try:
             from peft import PeftModel
         except ImportError:

@@ -386,7 +386,7 @@ class SessionDir:
             else:
                 raise SessionError(f"could not find a free session name under {logs_dir}")
         except OSError as err:
-            raise SessionError(f"cannot create a session under '{logs_dir}': {err.strerror}") from None
+            raise SessionError(f"cannot create a session under '{logs_dir}': {_folder_problem(logs_dir, err)}") from None
         meta = {"format": SESSION_FORMAT, "name": path.name, "created": now_iso(), **meta}
         try:
             atomic_write_json(path / SESSION_FILE, meta)
@@ -445,3 +445,19 @@ def _remove_empty(path: Path) -> None:
             return
         child.unlink(missing_ok=True)
     path.rmdir()
+
+
+def _folder_problem(folder: Path, err: OSError) -> str:
+    """Why ``folder`` cannot be made or used, in words, with what to do (``err``: the failure)."""
+    try:
+        os.stat(folder)
+    except OSError as stat_err:
+        if stat_err.errno == errno.ELOOP:
+            return "it is a symbolic link loop; remove the link or pass another --logs"
+        if folder.is_symlink():
+            return f"it is a symbolic link to '{os.readlink(folder)}', which does not exist; fix the link or pass another --logs"
+    if folder.exists() and not folder.is_dir():
+        return "it is a file, not a folder; pass another --logs"
+    if err.errno in (errno.EACCES, errno.EPERM, errno.EROFS):
+        return f"{err.filename or folder}: {err.strerror}; pass a folder this user can write (--logs DIR)"
+    return f"{err.filename or folder}: {err.strerror or err}"
