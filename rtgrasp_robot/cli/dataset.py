@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rtgrasp_robot.cli.options import force_option
+from rtgrasp_robot.net.urls import server_url
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS
 
 if TYPE_CHECKING:
@@ -68,7 +69,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     trials.set_defaults(handler=handle_from_trials)
 
     templates = actions.add_parser("templates", help="draft reasoning templates with an LLM (OpenAI-compatible) for review", parents=[force_option("replace an existing review file (one a person may have reviewed)")])
-    templates.add_argument("--llm", required=True, metavar="URL", help="an OpenAI-compatible server")
+    templates.add_argument("--llm", required=True, type=server_url, metavar="URL", help="an OpenAI-compatible server")
     templates.add_argument("--model-name", default="default", help="the model name the server knows")
     templates.add_argument("--categories", required=True, help="comma-separated categories, e.g. mug,bottle")
     templates.add_argument("--per-category", type=int, default=6)

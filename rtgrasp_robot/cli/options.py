@@ -8,6 +8,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from rtgrasp_robot.net.urls import server_url
+
 
 def _parent() -> argparse.ArgumentParser:
     return argparse.ArgumentParser(add_help=False)
@@ -45,7 +47,7 @@ def model_options(*, implies: bool = True) -> argparse.ArgumentParser:
     parser.add_argument("--predictor", metavar="NAME", help="predictor backend (overrides predictor.type)")
     parser.add_argument("--model", metavar="DIR", help=f"model folder for the rtgrasp predictor{local}")
     parser.add_argument("--adapter", metavar="DIR", help="with --predictor rtgrasp: a LoRA adapter folder (sets predictor.adapter)")
-    parser.add_argument("--model-server", metavar="URL", help=f"an OpenAI-compatible server running RT-Grasp{served}")
+    parser.add_argument("--model-server", type=server_url, metavar="URL", help=f"an OpenAI-compatible server running RT-Grasp{served}")
     parser.add_argument("--model-name", metavar="NAME", help="with --model-server: the served model's name")
     return parser
 

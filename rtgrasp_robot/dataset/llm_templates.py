@@ -11,6 +11,7 @@ import yaml
 from rtgrasp_robot.config.outputs import SOURCE, check_output_file
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.net.chat import ChatClient
+from rtgrasp_robot.net.urls import url_problem
 
 DRAFT_PROMPT = (
     "Write {n} different short reasoning templates for a robot that must grasp a {category} from above with a "
@@ -49,8 +50,9 @@ def draft_templates(
             cannot be written.
         ModelServerError: The server fails.
     """
-    if not url.startswith(("http://", "https://")):
-        raise ConfigError(SOURCE, "--llm", f"use an http:// or https:// URL of an OpenAI-compatible server, got {url!r}")
+    problem = url_problem(url)
+    if problem is not None:
+        raise ConfigError(SOURCE, "--llm", f"{problem} (an OpenAI-compatible server)")
     check_output_file(Path(out), force=force)
     client = client or ChatClient(url)
     review: dict = {

@@ -21,6 +21,7 @@ import urllib.request
 from typing import Any
 
 from rtgrasp_robot.errors import ModelServerError
+from rtgrasp_robot.net.urls import url_problem
 
 
 class _Deadline:
@@ -103,8 +104,9 @@ class ChatClient:
     """
 
     def __init__(self, url: str, *, timeout_s: float = 30.0, retries: int = 2, backoff_s: float = 0.5) -> None:
-        if not url.startswith(("http://", "https://")):
-            raise ValueError(f"the server's URL must start with http:// or https://, got {url!r}")
+        problem = url_problem(url)
+        if problem is not None:
+            raise ValueError(f"the server's URL is unusable: {problem}")
         self.url = url
         self.endpoint = url.rstrip("/") + "/v1/chat/completions"
         self.timeout_s = timeout_s

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from rtgrasp_robot.config.loader import setting
+from rtgrasp_robot.net.urls import is_server_url
 from rtgrasp_robot.predictors.predictor import PredictorConfig
 
 if TYPE_CHECKING:
@@ -13,16 +14,13 @@ if TYPE_CHECKING:
     from rtgrasp_robot.config.context import BuildContext
 
 
-def _is_http_url(text: str) -> bool:
-    return text.startswith(("http://", "https://"))
-
-
 @PredictorConfig.register("rtgrasp-server")
 @dataclass(frozen=True, kw_only=True)
 class ServerPredictorConfig(PredictorConfig):
     """A chat-completions server (vLLM, SGLang, ...) serving LLaVA with the RT-Grasp adapter."""
 
-    url: str = setting("http://127.0.0.1:8000", help="server base URL; /v1/chat/completions is appended", pattern=_is_http_url, pattern_help="use an http:// or https:// URL")
+    url: str = setting("http://127.0.0.1:8000", help="server base URL; /v1/chat/completions is appended", pattern=is_server_url,
+                         pattern_help="use an http:// or https:// URL with a host and a port from 1 to 65535, e.g. http://127.0.0.1:8000")
     model_name: str = setting("rtgrasp", help="the model name the server knows the model by")
     timeout_s: float = setting(30.0, help="time allowed for one request [s]", gt=0.0, le=600.0)
     retries: int = setting(2, help="further attempts after a timeout, a refused connection or a 5xx", ge=0, le=10)
