@@ -107,6 +107,8 @@ class StopSignals:
         global _active
         if threading.current_thread() is threading.main_thread():  # only the main thread may set handlers
             for signum in self.signums:
+                if signal.getsignal(signum) is signal.SIG_IGN:
+                    continue  # ignored by who started us (nohup, a background job): it stays ignored
                 self._previous[signum] = signal.signal(signum, self._handle)
         self._outer, _active = _active, self
         return self

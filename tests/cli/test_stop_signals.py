@@ -13,24 +13,33 @@ from pathlib import Path
 import pytest
 
 from tests.cli.test_run import journal
-from tests.conftest import HANG_GUARD_S, REPO, python_cli, subprocess_env, wait_for_motion
+from tests.conftest import HANG_GUARD_S, REPO, python_cli, subprocess_env
 
 TINY_MODEL = REPO / "models" / "rt-sim-tiny"
 HANDLERS_SET = "handlers set"
 """The point where the process has taken SIGTERM over (``/proc/PID/status``)."""
+IN_MOTION = "trial in motion"
+"""A trial's arm motion (run with the geometric predictor, whose screwdriver grasps all move the arm)."""
 SIGNALS = [(signal.SIGINT, "Ctrl-C"), (signal.SIGTERM, "SIGTERM")]
 
 
 class _Run:
     """A ``run`` child whose stderr is gathered as it comes, with events for the markers."""
 
-    def __init__(self, logs: Path, objects: Path) -> None:
+    def __init__(self, logs: Path, objects: Path, *, model: bool = True) -> None:
         self.logs = logs
-        self.process = subprocess.Popen(
-            python_cli() + ["run", "--objects", str(objects), "--model", str(TINY_MODEL), "--world", "kinematic", "--limit", "2",
-                            "--logs", str(logs), "--set", "driver.time_scale=0.5"],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=subprocess_env(),
-        )
+        predictor = ["--model", str(TINY_MODEL)] if model else []  # without: the geometric predictor, which surely moves the arm
+        # a background job inherits SIGINT ignored, and the run leaves an ignored signal ignored:
+        # start it with the default, as at a terminal (no preexec_fn, unsafe in a parent with threads)
+        previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+        try:
+            self.process = subprocess.Popen(
+                python_cli() + ["run", "--objects", str(objects), *predictor, "--world", "kinematic", "--limit", "2",
+                                "--logs", str(logs), "--set", "driver.time_scale=0.5"],
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=subprocess_env(),
+            )
+        finally:
+            signal.signal(signal.SIGINT, previous)
         self.err = b""
         self.changed = threading.Condition()
         self._reader = threading.Thread(target=self._read, daemon=True)
@@ -60,6 +69,23 @@ class _Run:
             pause.wait(0.005)  # no event says when a handler is set; the guard below bounds the wait
         pytest.fail("the run ended before it took SIGTERM over")
 
+    def wait_for_motion(self) -> None:
+        """Until a trial's log shows ``planned`` and not yet ``executed``; fails if the run ends first."""
+        from rtgrasp_robot.errors import TrialLogError
+        from rtgrasp_robot.record.reader import read_trial_log
+
+        pause = threading.Event()
+        while self.process.poll() is None:
+            for rrd in self.logs.glob("*/*.rrd"):
+                try:
+                    events = read_trial_log(rrd).summary()["events"]
+                except TrialLogError:  # created, and nothing flushed yet
+                    continue
+                if any(e.startswith("planned") for e in events) and not any(e.startswith("executed") for e in events):
+                    return
+            pause.wait(0.02)  # a log file gives no event; the run ending bounds the wait
+        pytest.fail(f"the run ended before a trial moved: {self.err[-1500:]!r}")
+
     def stop(self, signum: int) -> tuple[int, str]:
         self.process.send_signal(signum)
         self.process.wait(HANG_GUARD_S)
@@ -74,8 +100,8 @@ def _reach(run: _Run, point: str) -> None:
         return
     if point.startswith("+"):  # a delay after the handlers were set, where no marker says more
         threading.Event().wait(float(point[1:]))
-    elif point == "trial in motion":
-        wait_for_motion(run.logs)
+    elif point == IN_MOTION:
+        run.wait_for_motion()
     else:
         run.wait_for_text(point)
 
@@ -99,18 +125,18 @@ def _check_stopped(run: _Run, signum: int, name: str, code: int, err: str) -> No
     assert len(records) < 2 or not unfinished or records[-1] in unfinished, "the stop ended the session"
 
 
-POINTS = [HANDLERS_SET, "+0.5", "+1.5", "Loading weights", "session ", "trial in motion"]
+POINTS = [HANDLERS_SET, "+0.5", "+1.5", "Loading weights", "session ", IN_MOTION]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("point", POINTS)
 @pytest.mark.parametrize(("signum", "name"), SIGNALS, ids=["SIGINT", "SIGTERM"])
 def test_a_stop_signal_at_any_point_of_start_up_stops_the_run(tmp_path, point, signum, name, screwdriver_objects) -> None:
-    run = _Run(tmp_path / "logs", screwdriver_objects)
+    run = _Run(tmp_path / "logs", screwdriver_objects, model=point != IN_MOTION)
     _reach(run, point)
     code, err = run.stop(signum)
     _check_stopped(run, signum, name, code, err)
-    if point == "trial in motion":
+    if point == IN_MOTION:
         assert journal(next((tmp_path / "logs").iterdir()))[-1]["status"] == "aborted"
 
 

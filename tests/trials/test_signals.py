@@ -74,3 +74,15 @@ def test_restore_gives_the_signals_back_and_raises_what_came_first() -> None:
         with pytest.raises(StopSignal):
             stops.restore()
         assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_a_signal_ignored_by_who_started_us_stays_ignored() -> None:
+    previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)  # as under nohup
+    try:
+        with StopSignals() as stops:
+            assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+            deliver(signal.SIGHUP)
+            checkpoint()
+            assert stops.received is None
+    finally:
+        signal.signal(signal.SIGHUP, previous)
