@@ -78,8 +78,8 @@ class StopSignals:
     def _handle(self, signum: int, frame: FrameType | None) -> None:
         if self.received is None:
             self.received = StopSignal(signum)
-        if self._raising:
-            self.check()
+        if self._raising and self.armed:
+            raise self.received  # counted as delivered only once it leaves the block (see interruptible)
 
     def check(self) -> None:
         """Raise the recorded stop request, once.
@@ -167,5 +167,10 @@ def interruptible() -> Iterator[None]:
     stops._raising += 1
     try:
         yield
+    except StopSignal as stop:
+        if stop is stops.received:
+            stops.armed = False  # delivered: it leaves the block
+        raise
     finally:
         stops._raising -= 1
+    stops.check()  # a raise that something inside swallowed is raised here

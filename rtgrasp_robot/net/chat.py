@@ -22,6 +22,7 @@ from typing import Any
 
 from rtgrasp_robot.errors import ModelServerError
 from rtgrasp_robot.net.urls import url_problem
+from rtgrasp_robot.stops import pause
 
 
 class _Deadline:
@@ -124,7 +125,7 @@ class ChatClient:
         last = "no attempt made"
         for attempt in range(self.retries + 1):
             if attempt:
-                time.sleep(delay)
+                pause(delay)  # a stop request ends the back-off (rtgrasp_robot.stops)
                 delay *= 2
             deadline = _Deadline(self.timeout_s)
             opener = urllib.request.build_opener(_DeadlineHTTPHandler(deadline), _DeadlineHTTPSHandler(deadline))

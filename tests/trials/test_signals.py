@@ -86,3 +86,14 @@ def test_a_signal_ignored_by_who_started_us_stays_ignored() -> None:
             assert stops.received is None
     finally:
         signal.signal(signal.SIGHUP, previous)
+
+
+def test_a_raise_swallowed_inside_a_prompt_is_raised_as_it_ends() -> None:
+    with StopSignals() as stops, pytest.raises(StopSignal):
+        with interruptible():
+            try:
+                deliver(signal.SIGTERM)
+            except StopSignal:
+                pass  # as a __del__ would drop it
+        raise AssertionError("the block's end raises what was swallowed")
+    assert not stops.armed
