@@ -16,7 +16,7 @@ from rtgrasp_robot.planning.check import PlanChecker, PlanReport
 from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory
 from rtgrasp_robot.robot.model import RobotModel
 from rtgrasp_robot.sim import World
-from rtgrasp_robot.stops import pause
+from rtgrasp_robot.stops import checkpoint
 
 PACE_CHUNK_S = 0.01
 
@@ -108,7 +108,8 @@ class MockDriver(Driver):
                 self._move_hand(trajectory, start_time, begin, done)
                 lag = wall_start + (done - 1) * trajectory.dt_s * self.time_scale - time.monotonic()
                 if lag > 0:
-                    pause(lag)  # a stop request ends the motion here, as a stop from the operator would
+                    time.sleep(lag)
+                checkpoint()  # a stop request ends the motion here (within a chunk), as the operator's stop would
         if self.time_scale == 0:
             self._move_hand(trajectory, start_time, 0, done)
         self._set_state(trajectory, done - 1)
