@@ -395,6 +395,23 @@ class SessionDir:
             raise SessionError(f"cannot create a session under '{logs_dir}': {err.reason}") from None
         return cls(path, meta)
 
+    @staticmethod
+    def check_parent(logs_dir: Path) -> None:
+        """Refuse, before anything is built, a ``logs_dir`` that can never hold a session folder:
+        a file, a symbolic link loop or a link to nothing (a missing folder is made later).
+
+        Raises:
+            SessionError: Naming what ``logs_dir`` is.
+        """
+        logs_dir = Path(logs_dir)
+        if logs_dir.is_symlink() or (logs_dir.exists() and not logs_dir.is_dir()):
+            try:
+                os.stat(logs_dir)
+            except OSError as err:
+                raise SessionError(f"cannot create a session under '{logs_dir}': {_folder_problem(logs_dir, err)}") from None
+            if not logs_dir.is_dir():
+                raise SessionError(f"cannot create a session under '{logs_dir}': it is a file, not a folder; pass another --logs")
+
     @classmethod
     def open(cls, path: Path) -> SessionDir:
         """Open an existing session for ``--resume``.

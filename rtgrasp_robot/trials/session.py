@@ -201,6 +201,7 @@ def _start(
 def _open(request: NewSession | ResumedSession, owned: contextlib.ExitStack, tell: Callable[[str], None]) -> _Opened:
     """Read what the session runs; a resumed session is locked for this process."""
     if isinstance(request, NewSession):
+        SessionDir.check_parent(request.logs_dir)  # before the model loads, not after
         objects = load_objects(request.objects_path)
         trials = loop.all_trials(objects, request.instruction_source)
         plan = SessionPlan.choose([t.trial_id for t in trials], request.limit)

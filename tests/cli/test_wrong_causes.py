@@ -131,12 +131,13 @@ def test_init_where_calibration_is_a_file_names_it(tmp_path, capsys) -> None:
     (lambda p: p.symlink_to(p.parent / "nowhere"), "which does not exist"),
     (lambda p: p.write_text("a file\n"), "it is a file, not a folder"),
 ])
-def test_a_logs_path_that_cannot_be_a_folder_says_why(tmp_path, household_doc_module, make, words: str, capsys) -> None:
+def test_a_logs_path_that_cannot_be_a_folder_says_why_before_the_model_loads(tmp_path, household_doc_module, make, words: str, capsys) -> None:
     objects = write_objects(tmp_path / "one.yaml", household_doc_module, ["screwdriver"])
     logs = tmp_path / "logs"
     make(logs)
-    err = one_line_error(capsys, "run", "--objects", str(objects), "--limit", "1", "--logs", str(logs), *KINEMATIC)
-    assert f"'{logs}'" in err and words in err and "File exists" not in err
+    unloadable = tmp_path / "no-model"  # the model would fail if it were loaded first
+    err = one_line_error(capsys, "run", "--objects", str(objects), "--limit", "1", "--logs", str(logs), "--model", str(unloadable), *KINEMATIC)
+    assert f"'{logs}'" in err and words in err and "File exists" not in err, err
 
 
 def _piped(data: bytes) -> str:
