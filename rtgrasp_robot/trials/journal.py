@@ -29,6 +29,8 @@ from rtgrasp_robot.errors import SessionError, SessionLockedError, SessionStorag
 from rtgrasp_robot.trials.outcome import Status
 
 SESSION_FORMAT = "rtgrasp-session/2"
+MAX_STEM_CHARS = 64
+"""The most of the object file's name a session folder's name takes (a file system allows 255 bytes)."""
 SESSION_FILE = "session.json"
 JOURNAL_FILE = "journal.jsonl"
 LOCK_FILE = "session.lock"
@@ -374,6 +376,7 @@ class SessionDir:
             SessionError: The folder cannot be created.
         """
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        stem = stem[:MAX_STEM_CHARS]
         try:
             logs_dir.mkdir(parents=True, exist_ok=True)
             for suffix in [""] + [f"-{i}" for i in range(2, 100)]:

@@ -82,10 +82,11 @@ def test_an_object_name_too_long_for_a_file_name_is_refused_by_the_schema(tmp_pa
     assert not (tmp_path / "logs").exists(), "refused before a session was made"
 
 
-def test_a_name_of_the_longest_length_runs(tmp_path, household_doc_module) -> None:
-    objects = write_objects(tmp_path / "long.yaml", household_doc_module, ["screwdriver"])
+def test_a_name_of_the_longest_length_in_a_file_of_the_longest_name_runs(tmp_path, household_doc_module) -> None:
+    objects = write_objects(tmp_path / ("o" * 250 + ".yaml"), household_doc_module, ["screwdriver"])
     objects.write_text(objects.read_text().replace("name: screwdriver", "name: " + "s" * 64))
     assert main(["run", "--objects", str(objects), "--limit", "1", "--logs", str(tmp_path / "logs"), *KINEMATIC]) == 0
+    assert (only_session(tmp_path / "logs") / f"{'s' * 64}-1.rrd").is_file()
 
 
 def test_replay_of_a_directory_names_its_logs(session, capsys) -> None:
