@@ -12,6 +12,19 @@ from rtgrasp_robot.stops import StopSignal, StopSignals, checkpoint, interruptib
 from rtgrasp_robot.trials.signals import interrupt_name
 
 
+@pytest.fixture(autouse=True)
+def signals_not_ignored():
+    """The stop signals as at a terminal: a background job inherits SIGINT ignored, and StopSignals
+    leaves an ignored signal ignored."""
+    previous = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    yield
+    for signum, handler in previous.items():
+        signal.signal(signum, handler)
+
+
 def deliver(signum: int) -> None:
     os.kill(os.getpid(), signum)
     signal.sigtimedwait([], 0)  # give the interpreter a bytecode boundary to run the handler
