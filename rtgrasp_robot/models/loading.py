@@ -9,6 +9,8 @@ from typing import Any
 
 from rtgrasp_robot.errors import MissingExtraError, ModelLoadError
 from rtgrasp_robot.models.checksums import verify_checksums
+from rtgrasp_robot.models.shapes import check_model_shapes
+from rtgrasp_robot.stops import checkpoint
 
 LLAVA_MODEL_TYPES = ("llava", "llava_next", "llava_onevision", "vipllava")
 PROJECTOR_FILE = "projector.safetensors"
@@ -35,6 +37,19 @@ def _refuse_missing_weights(model_dir: Path, key: str, info: dict[str, Any]) -> 
             str(model_dir), key, f"the weights ({weights}) lack {len(missing)} parameters, e.g. {missing[0]}; "
             "the model would start them at random: restore the weights file"
         )
+
+
+def _check_adapter_config(path: Path) -> None:
+    """Refuse an ``adapter_config.json`` that is not a JSON object, naming the file (PEFT's own
+    error reads as if the adapter did not fit the base model)."""
+    try:
+        doc = json.loads(path.read_bytes())
+    except OSError as err:
+        raise ModelLoadError(str(path), "predictor.adapter", f"cannot be read ({err.strerror or err})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ModelLoadError(str(path), "predictor.adapter", f"is not valid JSON ({err}); restore the adapter folder or train it again") from None
+    if not isinstance(doc, dict):
+        raise ModelLoadError(str(path), "predictor.adapter", f"holds a JSON {type(doc).__name__}, not an adapter's settings; restore the adapter folder")
 
 
 @dataclass
@@ -105,7 +120,11 @@ def load_vlm(
     Raises:
         ModelLoadError: The folder is missing, not a LLaVA-family model, or the adapter does
             not fit it.
+        StopSignal: A stop request arrived (:mod:`rtgrasp_robot.stops`); it is raised between the
+            load's steps (the loads run in this thread: a helper thread left in native code
+            aborts the process at exit).
     """
+    checkpoint()
     torch = _torch()
     from safetensors import SafetensorError
     from transformers import AutoProcessor, LlavaForConditionalGeneration
@@ -121,6 +140,7 @@ def load_vlm(
     if model_type not in LLAVA_MODEL_TYPES:
         raise ModelLoadError(str(model_dir), key, f"model_type is {model_type!r}; expected a LLaVA-family model ({', '.join(LLAVA_MODEL_TYPES)})")
     verify_checksums(model_dir, key)
+    check_model_shapes(model_dir, key)  # before anything is built: a partial config must not mean a 7B default
     device, torch_dtype = choose_device_dtype(device, dtype)
     kwargs: dict[str, Any] = {"local_files_only": True, "dtype": torch_dtype, "output_loading_info": True}
     if quantization != "none":
@@ -132,14 +152,17 @@ def load_vlm(
         except ImportError:
             raise MissingExtraError("bitsandbytes", "gpu") from None
         kwargs["quantization_config"] = BitsAndBytesConfig(load_in_8bit=quantization == "8bit", load_in_4bit=quantization == "4bit")
+    checkpoint()
     try:
         processor = AutoProcessor.from_pretrained(model_dir, local_files_only=True)
+        checkpoint()
         model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)
     except (OSError, ValueError, KeyError, RuntimeError) as err:
         raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {err}") from None
     except SafetensorError as err:
         raise ModelLoadError(str(model_dir), key, f"a weights file is damaged ({err}); restore it") from None
     _refuse_missing_weights(model_dir, key, info)
+    checkpoint()
     adapter = None
     if adapter_dir is not None and (Path(adapter_dir) / PROJECTOR_FILE).is_file():
         adapter = Path(adapter_dir)
@@ -150,6 +173,7 @@ def load_vlm(
             adapter = adapter / "adapter"
         if not (adapter / "adapter_config.json").is_file():
             raise ModelLoadError(str(adapter), "predictor.adapter", f"no adapter_config.json or {PROJECTOR_FILE} there; pass a PEFT adapter or a training run folder")
+        _check_adapter_config(adapter / "adapter_config.json")
         try:
             from peft import PeftModel
         except ImportError:
@@ -158,6 +182,7 @@ def load_vlm(
             model = PeftModel.from_pretrained(model, adapter, is_trainable=False)
         except (RuntimeError, ValueError, KeyError) as err:
             raise ModelLoadError(str(adapter), "predictor.adapter", f"the adapter does not fit the base model ({str(err).splitlines()[0][:200]})") from None
+    checkpoint()
     if quantization == "none":
         model = model.to(device)
     model.eval()

@@ -21,6 +21,8 @@ import urllib.request
 from typing import Any
 
 from rtgrasp_robot.errors import ModelServerError
+from rtgrasp_robot.net.urls import url_problem
+from rtgrasp_robot.stops import pause
 
 
 class _Deadline:
@@ -103,8 +105,9 @@ class ChatClient:
     """
 
     def __init__(self, url: str, *, timeout_s: float = 30.0, retries: int = 2, backoff_s: float = 0.5) -> None:
-        if not url.startswith(("http://", "https://")):
-            raise ValueError(f"the server's URL must start with http:// or https://, got {url!r}")
+        problem = url_problem(url)
+        if problem is not None:
+            raise ValueError(f"the server's URL is unusable: {problem}")
         self.url = url
         self.endpoint = url.rstrip("/") + "/v1/chat/completions"
         self.timeout_s = timeout_s
@@ -122,7 +125,7 @@ class ChatClient:
         last = "no attempt made"
         for attempt in range(self.retries + 1):
             if attempt:
-                time.sleep(delay)
+                pause(delay)  # a stop request ends the back-off (rtgrasp_robot.stops)
                 delay *= 2
             deadline = _Deadline(self.timeout_s)
             opener = urllib.request.build_opener(_DeadlineHTTPHandler(deadline), _DeadlineHTTPSHandler(deadline))
