@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+import rtgrasp_robot.backends  # noqa: F401 - fills the registries, as the command line does
 from rtgrasp_robot.cameras.sim.sim_camera import add_realism
 from rtgrasp_robot.config.objects import Placement
 from rtgrasp_robot.dataset.sim_cornell import (
@@ -40,6 +41,7 @@ from rtgrasp_robot.dataset.sim_inputs import workcell_inputs
 from rtgrasp_robot.dataset.sim_catalogue import families, make_object
 from rtgrasp_robot.dataset.sim_render import SceneRenderer
 from rtgrasp_robot.geometry.transforms import invert, make_transform, top_down_rotation
+from rtgrasp_robot.sim.hand_rules import impossible_grasp
 
 LIFT_M = 0.05
 
@@ -86,7 +88,8 @@ def stage_split(inputs, images_per_object: int, depth: bool) -> dict[str, list[f
 
 
 def lifts(world, spec, g: Grasp) -> bool:
-    """Execute one grasp in the MuJoCo world, as the mock driver's session does."""
+    """Execute one grasp in the MuJoCo world, as the mock driver's session does; whether the
+    honest judge counts it a success (lifted, no collision, and a grasp the hand can make)."""
     rotation = top_down_rotation(g.closing_yaw_rad)
     x, y = world.base_T_table[0, 3] + g.centre_xy_m[0], world.base_T_table[1, 3] + g.centre_xy_m[1]
     world.place(spec, Placement(x=0.0, y=0.0, yaw=0.0), make_transform(rotation, [x, y, g.tcp_z_m + 0.1]), 0.08)
@@ -94,11 +97,13 @@ def lifts(world, spec, g: Grasp) -> bool:
     down = np.array([make_transform(rotation, [x, y, z]) for z in np.linspace(g.tcp_z_m + 0.1, g.tcp_z_m, steps)])
     world.follow(np.arange(steps) * dt, down)
     t = steps * dt
-    t += world.close_fingers(20.0, 0.1, t)[1]
+    width_m, duration_s = world.close_fingers(20.0, 0.1, t)
+    t += duration_s
     up = np.array([make_transform(rotation, [x, y, z]) for z in np.linspace(g.tcp_z_m, g.tcp_z_m + 0.15, steps)])
     world.follow(t + np.arange(steps) * dt, up)
     world.wait(1.0, t + steps * dt)
-    return world.object_lift_m() >= LIFT_M and world.evidence.collision is None
+    honest = impossible_grasp(world.grasp_snapshot().hand, width_m) is None
+    return world.object_lift_m() >= LIFT_M and world.evidence.collision is None and honest
 
 
 def physics_check(inputs, per_family: int) -> None:

@@ -1,0 +1,75 @@
+"""Two sessions of the same trials, trial by trial: which verdicts changed, and the honest judge's checks.
+
+    python benchmarks/verdicts.py BEFORE_SESSION AFTER_SESSION [--markdown]
+
+Prints each session's success count, the successes held by the object's ``target_part`` (where
+the session recorded ``held_parts``), every trial whose status or reason differs with both
+details, and, for the second session, whether any success has fingers past the stroke or a sink
+deeper than the bound (there should be none: the judge refuses them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rtgrasp_robot.sim.hand_rules import SINK_BOUND_M, STROKE_M, STROKE_TOLERANCE_M
+from rtgrasp_robot.trials.journal import SessionDir
+
+
+def finished(path: Path) -> dict[str, dict]:
+    """The last finished record of each trial of a session."""
+    return SessionDir.open(path).journal.read().finished()
+
+
+def held_by_part(records: dict[str, dict]) -> tuple[int, int] | None:
+    """Successes held by the target part, of the trials whose object names one (``None``: no parts recorded)."""
+    named = [r for r in records.values() if r.get("target_part")]
+    if not any("held_parts" in r for r in named):
+        return None
+    return sum(r["status"] == "success" and r["target_part"] in (r.get("held_parts") or ()) for r in named), len(named)
+
+
+def dishonest(records: dict[str, dict]) -> list[str]:
+    """Successes whose fingers went past the stroke or sank deeper than the bound."""
+    bad = []
+    for trial, r in records.items():
+        hand = r.get("hand") or {}
+        width, sink = hand.get("max_width_m"), hand.get("max_sink_m")
+        if r["status"] == "success" and ((width is not None and width > STROKE_M + STROKE_TOLERANCE_M) or (sink or 0.0) > SINK_BOUND_M):
+            bad.append(f"{trial}: width {width}, sink {sink}")
+    return bad
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("before", type=Path, help="the first session folder")
+    parser.add_argument("after", type=Path, help="the second session folder, of the same trials")
+    parser.add_argument("--markdown", action="store_true", help="the changed trials as a Markdown table")
+    args = parser.parse_args(argv)
+    before, after = finished(args.before), finished(args.after)
+    for name, records in (("before", before), ("after", after)):
+        wins = sum(r["status"] == "success" for r in records.values())
+        part = held_by_part(records)
+        part_text = "no parts recorded" if part is None else f"{part[0]}/{part[1]} held by the named part"
+        print(f"{name}: {wins}/{len(records)} success; {part_text}")
+    changed = [t for t in after if t in before and (before[t]["status"], before[t]["reason"]) != (after[t]["status"], after[t]["reason"])]
+    print(f"{len(changed)} of {len(set(before) & set(after))} shared trials changed verdict")
+    if args.markdown:
+        print("\n| trial | before | after | after's detail |\n| --- | --- | --- | --- |")
+    for t in changed:
+        b, a = before[t], after[t]
+        if args.markdown:
+            print(f"| {t} | {b['status']} ({b['reason']}) | {a['status']} ({a['reason']}) | {a.get('detail', '')[:150]} |")
+        else:
+            print(f"  {t}: {b['status']}/{b['reason']} -> {a['status']}/{a['reason']}: {a.get('detail', '')[:150]}")
+    bad = dishonest(after)
+    print(f"successes past the stroke or the sink bound in 'after': {len(bad)}")
+    for line in bad:
+        print(f"  {line}")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
