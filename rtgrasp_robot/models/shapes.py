@@ -73,7 +73,7 @@ def _header(path: Path, key: str) -> dict[str, tuple[str, tuple[int, ...]]]:
     except OSError as err:
         raise ModelLoadError(str(path), key, f"cannot be read ({err.strerror or err})") from None
     except (ValueError, KeyError, TypeError, AttributeError) as err:
-        raise ModelLoadError(str(path), key, f"is not a safetensors weights file ({err}); restore it") from None
+        raise ModelLoadError(str(path), key, f"is damaged: not a safetensors weights file ({err}); restore it") from None
 
 
 def _first(tensors: dict[str, tuple[str, tuple[int, ...], str]], suffix: str, part: str, ndim: int) -> tuple[str, tuple[int, ...], str] | None:

@@ -59,7 +59,7 @@ def test_every_verb_that_builds_a_workcell_takes_the_same_workcell_options(verb:
     [
         ["calibrate"], ["calibrate", "solve", "--samples", "s", "--name", "n"], ["dataset", "objects", "c", "--out", "m.csv"],
         ["dataset", "sim", "--out", "o"], ["dataset", "from-trials", "s", "--out", "o"],
-        ["dataset", "templates", "--llm", "u", "--categories", "mug", "--out", "r.yaml"],
+        ["dataset", "templates", "--llm", "http://127.0.0.1:9", "--categories", "mug", "--out", "r.yaml"],
         ["model", "tiny", "--out", "o"], ["model", "export", "r", "--out", "o"], ["report", "s"], ["init", "d"],
         ["eval", "--data", "d", "--split", "image-wise", "--fold", "0"], ["reevaluate", "s", "--predictor", "geometric"],
     ],

@@ -79,5 +79,5 @@ def test_one_size_that_differs_from_the_weights_is_named_with_both_values(tmp_pa
 def test_a_weights_file_that_is_no_safetensors_file_is_named(tmp_path, damage: bytes) -> None:
     copy = _copy(tmp_path)
     (copy / "model.safetensors").write_bytes(damage)
-    with pytest.raises(ModelLoadError, match=r"model\.safetensors: predictor\.model: is not a safetensors weights file"):
+    with pytest.raises(ModelLoadError, match=r"model\.safetensors: predictor\.model: is damaged: not a safetensors weights file"):
         check_model_shapes(copy)

@@ -27,8 +27,9 @@ from tests.conftest import write_objects
 SHIPPED_PARAMETERS = 478_964
 SUBSET_STEP = 9
 """Every ninth object of household.yaml."""
-MEASURED_SUCCESSES = 15
-"""Successes of the shipped weights on the subset's 15 trials, measured on 2026-12-15 (BENCHMARKS.md)."""
+MEASURED_SUCCESSES = 14
+"""Successes of the shipped weights on the subset's 15 trials under the honest judge (issue 25),
+measured on 2026-12-23 (BENCHMARKS.md; 15 before the judge refused impossible grasps)."""
 MARGIN = 2
 """Trials the test allows below the measured count: the network and the world are deterministic,
 so the margin covers only float differences between machines."""
