@@ -16,7 +16,9 @@ Polymorphic sections (the driver, the camera, a shape part) derive from :class:`
 from __future__ import annotations
 
 import dataclasses
+import enum
 import math
+import re
 import types
 import typing
 from collections.abc import Callable, Mapping
@@ -140,6 +142,8 @@ class Tagged:
         Raises:
             UnknownBackendError: ``name`` is not registered.
         """
+        if not isinstance(name, str):
+            raise ConfigError(source, key, f"expected the name of a {cls.kind} (text), got {_describe(name)}; choose one of: {', '.join(cls.choices())}")
         try:
             return cls._registry[name]
         except KeyError:
@@ -201,7 +205,8 @@ def field_at(cls: type, data: Mapping[str, Any], dotted_key: str) -> dataclasses
             return None
         section = section if isinstance(section, Mapping) else {}
         if issubclass(cls, Tagged) and not hasattr(cls, "type_name"):
-            cls = cls._registry.get(section.get("type", getattr(default, "type", None)))
+            tag = section.get("type", getattr(default, "type", None))
+            cls = cls._registry.get(tag) if isinstance(tag, str) else None
             if cls is None:
                 return None
         found = next((f for f in dataclasses.fields(cls) if f.name == name), None)
@@ -290,7 +295,40 @@ def _join(key: str, name: str) -> str:
 def _describe(value: Any) -> str:
     if value is None:
         return "nothing (null)"
-    return f"{type(value).__name__} {value!r}"
+    text = _show(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else repr(value)
+    return f"{type(value).__name__} {text[:80]}"
+
+
+def _show(number: float) -> str:
+    """A number for a message; a whole number too long to print is shortened to its size."""
+    if isinstance(number, int) and abs(number) >= 10**16:
+        return f"{'-' if number < 0 else ''}a {len(str(abs(number)))}-digit number"
+    return f"{number:g}"
+
+
+# A number as YAML 1.2 writes it: PyYAML (YAML 1.1) reads ``5e-1`` or ``1e3`` as text.
+_NUMBER_TEXT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
+
+
+def load_enum(enum_cls: type[enum.Enum], value: Any, source: str, key: str) -> Any:
+    """The member of ``enum_cls`` whose value is ``value``, or a :class:`ConfigError` naming the choices.
+
+    Args:
+        enum_cls: The enumeration.
+        value: Its value as read from a file.
+        source: The file, for the message.
+        key: The key, for the message.
+
+    Raises:
+        ConfigError: ``value`` is no member's value.
+    """
+    choices = [m.value for m in enum_cls]
+    try:
+        if value in choices:
+            return enum_cls(value)
+    except TypeError:  # an unhashable value
+        pass
+    raise ConfigError(source, key, f"got {_describe(value)}; choose one of: {', '.join(map(str, choices))}")
 
 
 def _convert(value: Any, tp: Any, source: str, key: str, meta: Mapping[str, Any] | None) -> Any:
@@ -312,6 +350,8 @@ def _convert(value: Any, tp: Any, source: str, key: str, meta: Mapping[str, Any]
         return value
     if origin is tuple:
         return _convert_tuple(value, tp, source, key, meta)
+    if isinstance(tp, type) and issubclass(tp, enum.Enum):
+        return load_enum(tp, value, source, key)
     if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         return _convert_dataclass(value, tp, source, key)
     if tp is bool:
@@ -321,12 +361,17 @@ def _convert(value: Any, tp: Any, source: str, key: str, meta: Mapping[str, Any]
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ConfigError(source, key, f"expected a whole number, got {_describe(value)}")
-        _check_range(float(value), source, key, meta)
+        _check_range(value, source, key, meta)
         return value
     if tp is float:
+        if isinstance(value, str) and _NUMBER_TEXT.fullmatch(value.strip()):
+            value = float(value)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(source, key, f"expected a number, got {_describe(value)}")
-        number = float(value)
+        try:
+            number = float(value)
+        except OverflowError:
+            raise ConfigError(source, key, f"{_show(value)} is too large for a number; give a value within the setting's range") from None
         if not math.isfinite(number):
             raise ConfigError(source, key, f"expected a finite number, got {value!r}")
         _check_range(number, source, key, meta)
@@ -340,7 +385,7 @@ def _convert(value: Any, tp: Any, source: str, key: str, meta: Mapping[str, Any]
     raise TypeError(f"unsupported setting type {tp!r} at {key}")
 
 
-def _check_range(number: float, source: str, key: str, meta: Mapping[str, Any] | None) -> None:
+def _check_range(number: float | int, source: str, key: str, meta: Mapping[str, Any] | None) -> None:
     if not meta:
         return
     checks = (
@@ -352,7 +397,7 @@ def _check_range(number: float, source: str, key: str, meta: Mapping[str, Any] |
     for name, ok, symbol in checks:
         bound = meta.get(name)
         if bound is not None and not ok(bound):
-            raise ConfigError(source, key, f"{number:g} is out of range: it must be {symbol} {bound:g}")
+            raise ConfigError(source, key, f"{_show(number)} is out of range: it must be {symbol} {bound:g}")
 
 
 def _convert_tuple(

@@ -15,6 +15,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+from rtgrasp_robot.config.loader import load_enum
 from rtgrasp_robot.config.objects import InstructionSource, LoadedObjects, TrialSpec, load_objects
 from rtgrasp_robot.config.workcell import WorkcellConfig, load_workcell
 from rtgrasp_robot.errors import SessionError, UsageError
@@ -178,7 +179,8 @@ def _open(request: NewSession | ResumedSession, owned: contextlib.ExitStack, tel
     if previous_owner is not None:
         tell(f"note: process {previous_owner} ended without releasing {session.path}; taking the session over")
     # sessions recorded before the source was a choice gave the predictor the objects' hints
-    instruction_source = InstructionSource(session.meta.get("instruction_source", InstructionSource.OBJECT.value))
+    instruction_source = load_enum(InstructionSource, session.meta.get("instruction_source", InstructionSource.OBJECT.value),
+                                   f"{session.path}/session.json", "instruction_source")
     objects = load_objects(request.objects_path or Path(session.meta["objects_path"]))
     if objects.sha256 != session.meta["objects_sha256"]:
         raise SessionError(f"{objects.path} has changed since the session started; resume with the same object file")
