@@ -12,7 +12,23 @@ from collections.abc import Sequence
 
 
 class RtGraspError(Exception):
-    """Root of all rtgrasp-robot errors."""
+    """Root of all rtgrasp-robot errors.
+
+    Every error survives pickling (a worker process's error reaches its parent whole): it is
+    rebuilt from its message and attributes, without calling the subclass's ``__init__``, whose
+    arguments differ from ``Exception.args``.
+    """
+
+    def __reduce__(self) -> tuple:
+        return (_rebuild, (type(self), self.args, self.__dict__.copy()))
+
+
+def _rebuild(cls: type[RtGraspError], args: tuple, state: dict) -> RtGraspError:
+    """An error of ``cls`` with ``args`` and attributes ``state``, as pickled by :meth:`RtGraspError.__reduce__`."""
+    error = cls.__new__(cls)
+    Exception.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
 
 
 class UsageError(RtGraspError):
@@ -82,6 +98,21 @@ class ModelLoadError(ConfigError):
     def __init__(self, path: str, key: str, problem: str) -> None:
         self.path = path
         super().__init__(path, key, problem)
+
+
+class OutputWriteError(ConfigError):
+    """What a command writes could not be written (a full disk, a folder that went away, no
+    permission); the partial output was removed.
+
+    Attributes:
+        path: The output.
+        reason: The operating system's reason.
+    """
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(path, "", f"could not be written ({reason}); nothing was left there. Make room (df -h) or choose another path, then run again")
 
 
 class MissingExtraError(RtGraspError):
