@@ -28,6 +28,8 @@ DICTIONARY_SIZES = {
 } | {"DICT_ARUCO_ORIGINAL": 1024}
 MIN_CORNERS = 6
 MAX_DETECTION_REPROJECTION_PX = 3.0
+LARGEST_PAGE_MM = (1189.0, 841.0)
+"""The largest page a board is written on: A0, the largest common printer paper [mm]."""
 PRINT_PX_PER_MM = 10
 """Printed boards are rasterised at 10 px/mm (254 dpi), so every square is a whole number of pixels."""
 MM_PER_INCH = 25.4
@@ -277,9 +279,12 @@ def write_printable(board: BoardConfig, out: Path) -> Path:
         The path written.
 
     Raises:
-        ValueError: The suffix is neither ``.pdf`` nor ``.png``.
+        ValueError: The suffix is neither ``.pdf`` nor ``.png``, or the page would be larger than
+            :data:`LARGEST_PAGE_MM` (no printer takes it, and its raster would need gigabytes).
     """
     from PIL import Image, ImageDraw, ImageFont
+
+    from rtgrasp_robot.config.outputs import atomic_file
 
     suffix = out.suffix.lower()
     if suffix not in (".pdf", ".png"):
@@ -294,6 +299,11 @@ def write_printable(board: BoardConfig, out: Path) -> Path:
     page_w_mm, page_h_mm = (297.0, 210.0) if landscape else (210.0, 297.0)
     if board_w_mm + 2 * margin_mm > page_w_mm or board_h_mm + 2 * margin_mm + text_mm > page_h_mm:
         page_w_mm, page_h_mm = board_w_mm + 2 * margin_mm, board_h_mm + 2 * margin_mm + text_mm
+    if max(page_w_mm, page_h_mm) > max(LARGEST_PAGE_MM) or min(page_w_mm, page_h_mm) > min(LARGEST_PAGE_MM):
+        raise ValueError(
+            f"the board needs a {page_w_mm:.0f} x {page_h_mm:.0f} mm page, larger than A0 ({LARGEST_PAGE_MM[0]:.0f} x {LARGEST_PAGE_MM[1]:.0f} mm); "
+            "choose fewer squares (handeye.board.squares_x/squares_y) or smaller ones (handeye.board.square_m)"
+        )
     s = PRINT_PX_PER_MM
     page = Image.new("L", (int(round(page_w_mm * s)), int(round(page_h_mm * s))), 255)
     pattern = Image.fromarray(board_image(board, int(round(px_per_square))))
@@ -311,8 +321,9 @@ def write_printable(board: BoardConfig, out: Path) -> Path:
         draw.line([x0 + mm * s - (1 if mm == 100 else 0), bar_y - int(1.5 * s), x0 + mm * s - (1 if mm == 100 else 0), bar_y], fill=0, width=2)
     dpi = s * MM_PER_INCH
     out.parent.mkdir(parents=True, exist_ok=True)
-    if suffix == ".pdf":
-        page.save(out, "PDF", resolution=dpi)
-    else:
-        page.save(out, "PNG", dpi=(dpi, dpi))
+    with atomic_file(out) as partial:
+        if suffix == ".pdf":
+            page.save(partial, "PDF", resolution=dpi)
+        else:
+            page.save(partial, "PNG", dpi=(dpi, dpi))
     return out

@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from rtgrasp_robot.cli.numbers import Whole
 from rtgrasp_robot.cli.options import force_option, sim_truth_file, sim_truth_overrides, workcell_options
 
 if TYPE_CHECKING:
@@ -42,13 +43,13 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         parents=[common, force_option("overwrite an existing calibration/NAME.yaml")],
     )
     parser.add_argument("--name", metavar="NAME", help="write calibration/NAME.yaml and calibration/NAME-samples/")
-    parser.add_argument("--poses", type=int, metavar="N", help="poses in the automatic set (default: handeye.poses, at least 15)")
+    parser.add_argument("--poses", type=Whole(ge=1), metavar="N", help="poses in the automatic set (default: handeye.poses, at least 15)")
     parser.add_argument("--eye-in-hand", action="store_true", help="the camera is on the flange and the board lies still")
     parser.add_argument("--manual", action="store_true", help="hand-guide the arm and press Enter for each sample")
     parser.set_defaults(handler=handle_collect)
     actions = parser.add_subparsers(dest="action", metavar="ACTION", parser_class=type(parser))
 
-    board = actions.add_parser("board", help="write the printable board (PDF or PNG) at its exact size", parents=[common])
+    board = actions.add_parser("board", help="write the printable board (PDF or PNG) at its exact size", parents=[common, force_option("replace an existing board file")])
     board.add_argument("--out", type=Path, required=True, metavar="FILE", help="board.pdf or board.png")
     board.set_defaults(handler=handle_board)
 
@@ -162,8 +163,10 @@ def handle_solve(args: argparse.Namespace) -> int:
 def handle_board(args: argparse.Namespace) -> int:
     """Write the printable board."""
     from rtgrasp_robot.calibration.workflow import write_board
+    from rtgrasp_robot.config.outputs import check_output_file
     from rtgrasp_robot.config.workcell import build_raw, load_workcell
 
+    check_output_file(args.out, force=args.force, parents=True)
     raw = build_raw(args.config, args.set, {})
     result = write_board(load_workcell(raw, str(args.config) if args.config else "<built-in workcell>"), args.out)
     print(f"wrote {result.path}: {result.description}")

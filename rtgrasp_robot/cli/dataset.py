@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from rtgrasp_robot.cli.numbers import COUNT, FRACTION, Real, SEED
 from rtgrasp_robot.cli.options import force_option
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS
 
@@ -25,7 +26,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     objects.add_argument("--out", type=Path, required=True, metavar="MAP.csv")
     objects.add_argument("--z-file", type=Path, metavar="FILE",
                          help="Cornell's z.txt (image id, object id, description); default: CORNELL_DIR/z.txt when it is there")
-    objects.add_argument("--similarity", type=float, default=0.8,
+    objects.add_argument("--similarity", type=Real(ge=-1.0, le=1.0), default=0.8,
                          help="without z.txt: histogram correlation that keeps consecutive images together")
     objects.set_defaults(handler=handle_objects)
 
@@ -33,29 +34,29 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     build.add_argument("cornell", type=Path, metavar="CORNELL_DIR")
     build.add_argument("--out", type=Path, required=True, metavar="DIR")
     build.add_argument("--objects", type=Path, required=True, metavar="MAP.csv", help="the reviewed object map")
-    build.add_argument("--samples-per-image", type=int, default=86, help="augmented samples per Cornell image (86 gives about 76k)")
-    build.add_argument("--seed", type=int, default=0)
-    build.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    build.add_argument("--samples-per-image", type=COUNT, default=86, help="augmented samples per Cornell image (86 gives about 76k)")
+    build.add_argument("--seed", type=SEED, default=0)
+    build.add_argument("--workers", type=COUNT, default=None, help="processes (default: all cores)")
     build.add_argument("--depth", action="store_true", help="also write depth crops from the point-cloud files")
-    build.add_argument("--max-rotation-deg", type=float, default=180.0, metavar="DEG",
+    build.add_argument("--max-rotation-deg", type=Real(ge=0.0, le=180.0), default=180.0, metavar="DEG",
                        help="largest random rotation of a sample (default 180, as for Cornell; a fixed camera's data may want less)")
     build.add_argument("--zoom", default="0.8,1.2", metavar="MIN,MAX", help="range of the random zoom (default 0.8,1.2)")
-    build.add_argument("--max-shift-px", type=float, default=50.0, metavar="PX", help="largest random shift of the crop window (default 50)")
+    build.add_argument("--max-shift-px", type=Real(ge=0.0), default=50.0, metavar="PX", help="largest random shift of the crop window (default 50)")
     build.add_argument("--variants", metavar="NAMES",
                        help=f"answer variants to write folds for, comma-separated, from {', '.join(ALL_VARIANTS)} (default: the paper's {', '.join(VARIANTS)}, "
                        "less rt where the object map has unfilled categories)")
-    build.add_argument("--refinement-fraction", type=float, default=0.0, metavar="F",
+    build.add_argument("--refinement-fraction", type=FRACTION, default=0.0, metavar="F",
                        help="share of samples (of categories with a named part, with a negative rectangle in the crop) that become "
                        "two-turn refinement dialogues: a wrong grasp, 'grasp the handle instead', a right one (default 0)")
     build.set_defaults(handler=handle_build)
 
     sim = actions.add_parser("sim", help="render training data in the simulated workcell, in Cornell's layout", parents=[force_option("replace a previous `dataset sim` output in --out")])
     sim.add_argument("--out", type=Path, required=True, metavar="DIR")
-    sim.add_argument("--objects-per-category", type=int, default=20, metavar="N", help="objects generated per category")
-    sim.add_argument("--images-per-object", type=int, default=6, metavar="K", help="placements rendered per object")
-    sim.add_argument("--seed", type=int, default=0)
+    sim.add_argument("--objects-per-category", type=COUNT, default=20, metavar="N", help="objects generated per category")
+    sim.add_argument("--images-per-object", type=COUNT, default=6, metavar="K", help="placements rendered per object")
+    sim.add_argument("--seed", type=SEED, default=0)
     sim.add_argument("--categories", default="", metavar="A,B,...", help="comma-separated categories (default: all)")
-    sim.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    sim.add_argument("--workers", type=COUNT, default=None, help="processes (default: all cores)")
     sim.add_argument("--depth", action="store_true", help="also write the depth as point clouds (about 6.5 MB per image), for `dataset build --depth`")
     sim.add_argument("--held-out", type=Path, default=None, metavar="OBJECTS.yaml", help="objects kept out of the data by shape (default: household.yaml)")
     sim.set_defaults(handler=handle_sim)
@@ -71,7 +72,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     templates.add_argument("--llm", required=True, metavar="URL", help="an OpenAI-compatible server")
     templates.add_argument("--model-name", default="default", help="the model name the server knows")
     templates.add_argument("--categories", required=True, help="comma-separated categories, e.g. mug,bottle")
-    templates.add_argument("--per-category", type=int, default=6)
+    templates.add_argument("--per-category", type=COUNT, default=6)
     templates.add_argument("--out", type=Path, required=True, metavar="REVIEW.yaml")
     templates.set_defaults(handler=handle_templates)
 
@@ -117,8 +118,8 @@ def _augment_settings(args: argparse.Namespace) -> AugmentSettings:
         low, high = (float(v) for v in args.zoom.split(","))
     except ValueError:
         raise UsageError(f"--zoom takes MIN,MAX, e.g. 0.9,1.1; got {args.zoom!r}") from None
-    if not 0.0 < low <= high:
-        raise UsageError(f"--zoom needs 0 < MIN <= MAX, got {args.zoom}")
+    if not (math.isfinite(low) and math.isfinite(high) and 0.0 < low <= high):
+        raise UsageError(f"--zoom needs finite 0 < MIN <= MAX, e.g. 0.9,1.1; got {args.zoom}")
     if not 0.0 <= args.max_rotation_deg <= 180.0:
         raise UsageError(f"--max-rotation-deg must lie in [0, 180], got {args.max_rotation_deg}")
     if args.max_shift_px < 0.0:
@@ -172,7 +173,9 @@ def handle_sim(args: argparse.Namespace) -> int:
     from rtgrasp_robot.dataset.sim_cornell import SimSettings, default_workers, write_sim_dataset
     from rtgrasp_robot.dataset.sim_inputs import workcell_inputs
     from rtgrasp_robot.dataset.sim_catalogue import families
+    from rtgrasp_robot.config.outputs import check_output_folder
 
+    check_output_folder(args.out, force=None)  # a previous output is replaced only with --force, which write_sim_dataset checks
     for flag, value in (("--objects-per-category", args.objects_per_category), ("--images-per-object", args.images_per_object)):
         if value < 1:
             raise UsageError(f"{flag} must be at least 1, got {value}")
@@ -200,8 +203,11 @@ def handle_from_trials(args: argparse.Namespace) -> int:
     from rtgrasp_robot.dataset.templates import load_templates
     from rtgrasp_robot.trials.report import open_sessions
 
+    from rtgrasp_robot.config.outputs import check_output_folder
+
     if args.merge_objects is not None and args.merge is None:
         raise UsageError("--merge-objects names the object map of the --merge tree; give --merge TREE too")
+    check_output_folder(args.out, force=None)  # a previous output is replaced only with --force, which write_trials_dataset checks
     report = write_trials_dataset(open_sessions(args.sessions), args.out, set(load_templates().by_category), merge=args.merge,
                                   merge_objects=args.merge_objects, force=args.force)
     print("\n".join(report.lines(args.out)))

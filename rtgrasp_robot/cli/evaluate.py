@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from rtgrasp_robot.cli.numbers import COUNT, Whole
 from rtgrasp_robot.cli.options import force_option, model_options, predictor_overrides
 
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
@@ -21,14 +22,14 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
     parser.add_argument("--split", choices=SPLITS, required=True)
     folds = parser.add_mutually_exclusive_group(required=True)
-    folds.add_argument("--fold", type=int, choices=range(FOLDS), metavar="K", help=f"the fold to test, 0..{FOLDS - 1}")
+    folds.add_argument("--fold", type=Whole(ge=0, le=FOLDS - 1), metavar="K", help=f"the fold to test, 0..{FOLDS - 1}")
     folds.add_argument("--all-folds", action="store_true", help="every fold, with mean and std")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a predictor setting, e.g. --set predictor.max_reasoning_tokens=64")
     parser.add_argument("--sets", default="original,augmented", metavar="NAMES",
                         help="which crops of the fold's images to score: original (one centre crop per image) and/or augmented")
     parser.add_argument("--decodings", default="constrained,unconstrained", metavar="NAMES",
                         help="for a model predictor: constrained and/or unconstrained (an unparseable answer counts as wrong)")
-    parser.add_argument("--limit", type=int, metavar="N", help="only the first N samples of each fold")
+    parser.add_argument("--limit", type=COUNT, metavar="N", help="only the first N samples of each fold")
     parser.add_argument("--out", type=Path, metavar="DIR", help="where prediction files go (default: DIR/predictions)")
     parser.set_defaults(handler=handle)
 

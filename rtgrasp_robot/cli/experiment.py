@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from rtgrasp_robot.cli.numbers import COUNT, POSITIVE, Whole
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS
 from rtgrasp_robot.training.launchers import Launcher
@@ -101,11 +102,11 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     table.add_argument("--variants", type=_names(ALL_VARIANTS), default=VARIANTS, help=f"default: the paper's {','.join(VARIANTS)}")
     table.add_argument("--splits", type=_names(SPLITS), default=SPLITS)
     table.add_argument("--folds", type=_folds, default=tuple(range(FOLDS)))
-    table.add_argument("--max-steps", type=int, help="training steps per LLaVA cell (default: one epoch)")
-    table.add_argument("--epochs", type=float)
-    table.add_argument("--batch-size", type=int)
-    table.add_argument("--per-device-batch", type=int)
-    table.add_argument("--eval-limit", type=int, help="evaluate only the first N samples of each fold")
+    table.add_argument("--max-steps", type=COUNT, help="training steps per LLaVA cell (default: one epoch)")
+    table.add_argument("--epochs", type=POSITIVE)
+    table.add_argument("--batch-size", type=COUNT)
+    table.add_argument("--per-device-batch", type=COUNT)
+    table.add_argument("--eval-limit", type=COUNT, help="evaluate only the first N samples of each fold")
     table.add_argument("--sets", type=_names(("augmented", "original")), default=("augmented", "original"),
                        help="score each fold's augmented crops and/or original images (default: both)")
     table.add_argument("--decodings", type=_names(("unconstrained", "constrained")), default=("unconstrained", "constrained"),
@@ -116,10 +117,10 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     table.add_argument("--accelerate-config", type=Path, metavar="FILE",
                        help="config for `accelerate launch`, e.g. rtgrasp_robot/training/configs/accelerate_fsdp.yaml (implies --launcher accelerate)")
     grconvnet = table.add_argument_group("the GR-ConvNet row")
-    grconvnet.add_argument("--grconvnet-input-px", type=int, help="its input size (default 224, the paper's)")
-    grconvnet.add_argument("--grconvnet-channels", type=int, help="its base channels (default 32)")
-    grconvnet.add_argument("--grconvnet-max-steps", type=int, help="its training steps per cell (default: one epoch)")
-    grconvnet.add_argument("--grconvnet-batch-size", type=int, help="its batch (default 8)")
+    grconvnet.add_argument("--grconvnet-input-px", type=Whole(ge=4), help="its input size (default 224, the paper's)")
+    grconvnet.add_argument("--grconvnet-channels", type=COUNT, help="its base channels (default 32)")
+    grconvnet.add_argument("--grconvnet-max-steps", type=COUNT, help="its training steps per cell (default: one epoch)")
+    grconvnet.add_argument("--grconvnet-batch-size", type=COUNT, help="its batch (default 8)")
     _add_cluster_options(table)
     table.set_defaults(handler=handle, cluster_defaults={name: table.get_default(name) for name in CLUSTER_OPTIONS})
 

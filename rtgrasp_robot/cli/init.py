@@ -36,22 +36,28 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Run ``init``."""
-    from rtgrasp_robot.errors import UsageError
+    from rtgrasp_robot.errors import OutputWriteError, UsageError
     from rtgrasp_robot.config.builtin import builtin_file
-    from rtgrasp_robot.config.outputs import check_output_folder
+    from rtgrasp_robot.config.outputs import check_output_folder, write_bytes_atomic
 
     check_output_folder(args.dir, option="DIR", force=None)  # a folder with other files in it is fine
     targets = {args.dir / inside: name for inside, name in COPIES.items()}
     folders = [path for path in targets if path.is_dir()]
     if folders:
         raise UsageError(f"init: '{folders[0]}' is a folder; move it away or choose another DIR")
-    existing = [str(path) for path in targets if path.exists()]
+    root = args.dir.resolve()
+    outside = [path for path in targets if not path.resolve().is_relative_to(root)]
+    if outside:
+        raise UsageError(f"init: '{outside[0]}' leads outside {args.dir} (a symbolic link to {outside[0].resolve()}); remove the link or choose another DIR")
+    existing = [str(path) for path in targets if path.exists() or path.is_symlink()]
     if existing and not args.force:
         raise UsageError(f"init: {', '.join(existing)} already exist; pass --force to replace them, or choose another DIR")
     try:
         for path, name in targets.items():
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_bytes(builtin_file(name).read_bytes())
+            write_bytes_atomic(path, builtin_file(name).read_bytes())
+    except OutputWriteError as err:
+        raise UsageError(f"init: cannot write into {args.dir}: {err.reason}") from None
     except OSError as err:
         raise UsageError(f"init: cannot write into {args.dir}: {err.strerror or err}") from None
     for path in targets:

@@ -6,6 +6,7 @@ import argparse
 from dataclasses import fields
 from pathlib import Path
 
+from rtgrasp_robot.cli.numbers import COUNT, SEED
 from rtgrasp_robot.cli.options import force_option
 
 _SIZES = (
@@ -36,9 +37,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         parents=[force_option("write over a folder that already holds files")],
     )
     tiny.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder to write")
-    tiny.add_argument("--seed", type=int, default=0, help="initialisation seed")
+    tiny.add_argument("--seed", type=SEED, default=0, help="initialisation seed")
     for name, flag, text in _SIZES:
-        tiny.add_argument(flag, dest=name, type=int, default=defaults[name], help=f"{text} (default {defaults[name]})")
+        tiny.add_argument(flag, dest=name, type=COUNT, default=defaults[name], help=f"{text} (default {defaults[name]})")
     tiny.add_argument("--fan-in-init", action=argparse.BooleanOptionalAction, default=False,
                       help="start the language model and projector at std 1/sqrt(fan-in), which a model trained from scratch needs")
     tiny.add_argument("--sincos-positions", action=argparse.BooleanOptionalAction, default=False,
@@ -61,13 +62,11 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 def handle_tiny(args: argparse.Namespace) -> int:
     """Run ``model tiny``."""
     from rtgrasp_robot.errors import UsageError
-    from rtgrasp_robot.config.outputs import check_output_folder
+    from rtgrasp_robot.config.outputs import atomic_folder, check_output_folder
     from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
 
     values = {name: getattr(args, name) for name, _, _ in _SIZES}
-    bad = [flag for name, flag, _ in _SIZES if values[name] < 1]
-    if bad:
-        raise UsageError(f"{', '.join(bad)} must be at least 1")
+    _check_sizes(values)
     if values["image_size_px"] % values["patch_size_px"]:
         raise UsageError(f"--image-size {values['image_size_px']} is not a multiple of --patch-size {values['patch_size_px']}; choose sizes that divide")
     if args.sincos_positions and values["vision_hidden"] % 4:
@@ -79,9 +78,39 @@ def handle_tiny(args: argparse.Namespace) -> int:
         from rtgrasp_robot.dataset.templates import load_templates
 
         corpus = [t for texts in load_templates().by_category.values() for t in texts]
-    out = build_tiny_vlm(args.out, spec, extra_corpus=corpus)
+    with atomic_folder(args.out) as partial:
+        build_tiny_vlm(partial, spec, extra_corpus=corpus)
+    out = args.out
     print(f"wrote a tiny LLaVA to {out}; try: rtgrasp-robot run --objects household.yaml --model {out} --limit 3")
     return 0
+
+
+VISION_HEADS = 2
+"""Attention heads of the tiny model's vision tower (``build_tiny_vlm``'s CLIP config)."""
+SPECIAL_TOKENS = 4
+"""Special tokens of the tiny model's byte-level tokenizer: padding, BOS, EOS and the image token."""
+
+
+def _check_sizes(values: dict[str, int]) -> None:
+    """Refuse sizes the tiny model cannot take: widths its attention heads do not divide (rotary
+    positions need an even head width), and a vocabulary smaller than the byte alphabet.
+
+    Raises:
+        UsageError: Naming the option and the sizes that work.
+    """
+    from rtgrasp_robot.errors import UsageError
+    from rtgrasp_robot.models.tiny import TinySpec
+
+    text_step = 2 * TinySpec().heads
+    if values["vision_hidden"] % VISION_HEADS:
+        raise UsageError(f"--vision-hidden must be a multiple of {VISION_HEADS} (its attention heads), got {values['vision_hidden']}")
+    if values["text_hidden"] % text_step:
+        raise UsageError(f"--text-hidden must be a multiple of {text_step} (its {TinySpec().heads} attention heads of even width), got {values['text_hidden']}")
+    from tokenizers import pre_tokenizers
+
+    smallest = len(pre_tokenizers.ByteLevel.alphabet()) + SPECIAL_TOKENS
+    if values["vocab_size"] < smallest:
+        raise UsageError(f"--vocab-size must be at least {smallest} (the 256 byte tokens and {SPECIAL_TOKENS} special ones), got {values['vocab_size']}")
 
 
 def handle_export(args: argparse.Namespace) -> int:

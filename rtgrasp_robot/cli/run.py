@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
+from rtgrasp_robot.cli.numbers import COUNT
 from rtgrasp_robot.cli.options import model_options, predictor_overrides, sim_truth_overrides, workcell_options
 
 if TYPE_CHECKING:
@@ -49,7 +50,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         help="task (default): each trial's instruction is a training phrasing drawn for it, as in the paper's test; "
         "object: the object's instruction hint from the object file",
     )
-    parser.add_argument("--limit", type=int, metavar="N", help="plan the first N trials of the object file; with --resume, extend the plan to them")
+    parser.add_argument("--limit", type=COUNT, metavar="N", help="plan the first N trials of the object file; with --resume, extend the plan to them")
     parser.add_argument("--logs", type=Path, default=Path("logs"), metavar="DIR", help="where session folders go (default: logs)")
     parser.add_argument("--resume", type=Path, metavar="DIR", help="run the unfinished trials of the plan of the session in DIR")
     parser.add_argument(

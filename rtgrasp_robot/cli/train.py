@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from rtgrasp_robot.cli.numbers import COUNT, POSITIVE, SEED, Whole
 from rtgrasp_robot.cli import train_grconvnet
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS
@@ -23,22 +24,22 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
     parser.add_argument("--variant", choices=ALL_VARIANTS, default="rt", help="the answer variant to train on (rt-located: only if the dataset was built with it)")
     parser.add_argument("--split", choices=SPLITS, default="image-wise")
-    parser.add_argument("--fold", type=int, choices=range(FOLDS), default=0, metavar="K", help="the held-out fold")
+    parser.add_argument("--fold", type=Whole(ge=0, le=FOLDS - 1), default=0, metavar="K", help="the held-out fold")
     parser.add_argument("--base", type=Path, metavar="MODEL_DIR", help="the LLaVA model to tune (required with --arch llava)")
     parser.add_argument("--strategy", choices=STRATEGIES, default="lora", help="pretrain or lora: the paper's; full: every weight trains, for small models trained from scratch")
     parser.add_argument("--out", type=Path, required=True, metavar="RUN_DIR")
-    parser.add_argument("--lr", type=float, dest="learning_rate", help="learning rate (default: the paper's)")
-    parser.add_argument("--batch-size", type=int, help="effective batch (default 32), reached by gradient accumulation")
-    parser.add_argument("--per-device-batch", type=int, default=4)
-    parser.add_argument("--epochs", type=float, default=1.0)
-    parser.add_argument("--max-steps", type=int, default=-1)
-    parser.add_argument("--lora-r", type=int)
-    parser.add_argument("--lora-alpha", type=int)
-    parser.add_argument("--save-steps", type=int, default=200)
-    parser.add_argument("--validate-every", type=int, default=200, help="steps between validation-accuracy points")
-    parser.add_argument("--validation-samples", type=int, default=64)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--report-to", default="none", help="none, tensorboard or wandb")
+    parser.add_argument("--lr", type=POSITIVE, dest="learning_rate", help="learning rate (default: the paper's)")
+    parser.add_argument("--batch-size", type=COUNT, help="effective batch (default 32), reached by gradient accumulation")
+    parser.add_argument("--per-device-batch", type=COUNT, default=4)
+    parser.add_argument("--epochs", type=POSITIVE, default=1.0)
+    parser.add_argument("--max-steps", type=COUNT, default=-1, help="stop after N optimiser steps (default: --epochs decides)")
+    parser.add_argument("--lora-r", type=COUNT)
+    parser.add_argument("--lora-alpha", type=COUNT)
+    parser.add_argument("--save-steps", type=COUNT, default=200)
+    parser.add_argument("--validate-every", type=Whole(ge=0), default=200, help="steps between validation-accuracy points")
+    parser.add_argument("--validation-samples", type=COUNT, default=64)
+    parser.add_argument("--seed", type=SEED, default=0)
+    parser.add_argument("--report-to", choices=("none", "tensorboard", "wandb"), default="none", help="none, tensorboard or wandb")
     parser.add_argument("--merge", action="store_true", help="also export a merged full model to RUN_DIR/merged")
     parser.add_argument("--resume", action="store_true", help="continue from the last checkpoint in RUN_DIR")
     sharding = parser.add_mutually_exclusive_group()

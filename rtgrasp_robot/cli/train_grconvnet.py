@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from rtgrasp_robot.cli.numbers import COUNT, Whole
+
 LLAVA_ONLY = ("base", "variant", "strategy", "per_device_batch", "lora_r", "lora_alpha", "save_steps", "report_to", "merge", "resume", "fsdp", "deepspeed")
 """``train`` options that tune a LLaVA model and mean nothing to GR-ConvNet."""
 GRCONVNET_ONLY = ("input_px", "channels")
@@ -13,8 +15,8 @@ GRCONVNET_ONLY = ("input_px", "channels")
 def add_options(parser: argparse.ArgumentParser) -> None:
     """Add the GR-ConvNet options to the ``train`` parser, and remember the LLaVA options' defaults."""
     group = parser.add_argument_group("--arch grconvnet")
-    group.add_argument("--input-px", type=int, default=224, help="GR-ConvNet's input size, a multiple of 4 (default 224, the paper's)")
-    group.add_argument("--channels", type=int, default=32, help="GR-ConvNet's base channels (default 32: about 1.9 M parameters)")
+    group.add_argument("--input-px", type=Whole(ge=4), default=224, help="GR-ConvNet's input size, a multiple of 4 (default 224, the paper's)")
+    group.add_argument("--channels", type=COUNT, default=32, help="GR-ConvNet's base channels (default 32: about 1.9 M parameters)")
     parser.set_defaults(arch_defaults={name: parser.get_default(name) for name in LLAVA_ONLY + GRCONVNET_ONLY})
 
 

@@ -239,14 +239,9 @@ def load_yaml_file(path: Path) -> Any:
     Raises:
         ConfigError: The file is missing, unreadable or not valid YAML.
     """
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(str(path), "", "file does not exist") from None
-    except OSError as err:
-        raise ConfigError(str(path), "", f"cannot be read: {err.strerror}") from None
-    except UnicodeDecodeError as err:
-        raise ConfigError(str(path), "", f"is not UTF-8 text (byte {err.object[err.start]:#04x} at offset {err.start}); is it the right file?") from None
+    from rtgrasp_robot.config.inputs import read_text
+
+    text = read_text(path, "YAML file")
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as err:

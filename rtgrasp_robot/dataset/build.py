@@ -39,13 +39,15 @@ import cv2
 import numpy as np
 
 from rtgrasp_robot.answer import Pose, instruction
+from rtgrasp_robot.config.inputs import read_image
+from rtgrasp_robot.config.outputs import atomic_folder
 from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, affine, augment, transform_rects
 from rtgrasp_robot.dataset.cornell import CornellImage, load_cornell, read_depth
 from rtgrasp_robot.dataset.objects import UNKNOWN, ObjectEntry, read_object_map
 from rtgrasp_robot.dataset.refinement import refinement_text
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS, fold_of_images
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, TEMPLATE_VARIANTS, VARIANTS, ReasoningTemplates, build_answer, load_templates
-from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.errors import ConfigError, OutputWriteError
 
 MAX_TRIES = 10
 DEPTH_UNIT_M = 0.001
@@ -117,16 +119,22 @@ def _refinement(task: _Task, sample_id: str, negatives: list) -> dict[str, Any] 
     return {"instruction": text, "target": wrong.as_list(), "answers": _answers(entry, templates, pose, rng)}
 
 
+def _write_png(path: Path, image: np.ndarray) -> None:
+    """Write a PNG; OpenCV only returns ``False`` where it cannot (a full disk), so say so."""
+    if not cv2.imwrite(str(path), image):
+        raise OutputWriteError(str(path), "OpenCV could not write the image; is the disk full (df -h)?")
+
+
 def _write_sample(task: _Task, sample_id: str, crop: np.ndarray, m: np.ndarray, rects: list, depth: np.ndarray | None,
                   rng: random.Random, negatives: list | None = None) -> dict[str, Any]:
     """Write one sample's crop (and depth) and return its record; ``negatives`` (in the crop) may
     make it a refinement dialogue."""
     image, entry, templates, _settings, out = task
     name = f"images/{sample_id}.png"
-    cv2.imwrite(str(Path(out) / name), crop)
+    _write_png(Path(out) / name, crop)
     if depth is not None:
         moved = cv2.warpAffine(depth, m, (CROP_PX, CROP_PX), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-        cv2.imwrite(str(Path(out) / f"depth/{sample_id}.png"), np.clip(np.round(moved), 0, 65535).astype(np.uint16))
+        _write_png(Path(out) / f"depth/{sample_id}.png", np.clip(np.round(moved), 0, 65535).astype(np.uint16))
     target = rng.choice(rects)
     pose = Pose(target.x / CROP_PX, target.y / CROP_PX, target.theta_rad)
     text = instruction(rng)
@@ -143,9 +151,7 @@ def _build_image(task: _Task) -> tuple[list[dict[str, Any]], dict[str, Any] | No
     """The augmented samples of one image, and its un-augmented centre crop (``None`` where no
     rectangle lies inside it)."""
     image, _entry, _templates, settings, _out = task
-    source = cv2.imread(str(image.rgb_path), cv2.IMREAD_COLOR)
-    if source is None:
-        raise ConfigError(str(image.rgb_path), "", "cannot be read as an image")
+    source = read_image(image.rgb_path, cv2.IMREAD_COLOR, "Cornell image")
     depth = None
     if settings.depth:
         if image.pcd_path is None:
@@ -244,9 +250,8 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
     Raises:
         ConfigError: Missing inputs, unmapped images, categories without templates (or unfilled
             ones for a variant asked for by name that needs them), or a non-empty output folder.
+        OutputWriteError: The dataset could not be written (a full disk); nothing is left in ``out_dir``.
     """
-    from tqdm import tqdm
-
     images, report = load_cornell(cornell_dir)
     mapping = read_object_map(object_map)
     templates = load_templates()
@@ -262,6 +267,16 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
     out = Path(out_dir)
     if out.exists() and any(out.iterdir()):
         raise ConfigError(str(out), "", "the output folder is not empty; choose a new one")
+    with atomic_folder(out) as partial:  # a Ctrl-C, an error or a full disk leaves no half-built dataset
+        summary = _write_dataset(images, report, mapping, templates, variants, skipped, settings, partial, cornell_dir, object_map, progress)
+    return summary
+
+
+def _write_dataset(images: list[CornellImage], report: Any, mapping: dict[str, ObjectEntry], templates: ReasoningTemplates, variants: tuple[str, ...],
+                   skipped: dict[str, str], settings: BuildSettings, out: Path, cornell_dir: Path, object_map: Path, progress: bool) -> dict[str, Any]:
+    """Write the samples, folds and ``build.json`` of a checked build into ``out``; returns the report."""
+    from tqdm import tqdm
+
     (out / "images").mkdir(parents=True, exist_ok=True)
     if settings.depth:
         (out / "depth").mkdir(exist_ok=True)

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from rtgrasp_robot.config.inputs import read_number_table, read_text
 from rtgrasp_robot.dataset.rectangles import GraspRect
 from rtgrasp_robot.errors import ConfigError
 
@@ -87,7 +88,7 @@ def read_rectangles(path: Path) -> tuple[list[GraspRect], int]:
         ConfigError: The file is not a multiple of four ``x y`` lines.
     """
     rows = []
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
+    for number, line in enumerate(read_text(path, "rectangle file").splitlines(), start=1):
         if not line.strip():
             continue
         parts = line.split()
@@ -157,15 +158,18 @@ def read_depth(pcd_path: Path) -> NDArray[np.float32]:
     (the PCD's units, millimetres in Cornell), NaN where no point.
 
     Raises:
-        ConfigError: The file has no DATA section.
+        ConfigError: The file is missing, binary, has no DATA section, or its points are not
+            rows of five numbers (x y z rgb index).
     """
     depth = np.full(IMAGE_HEIGHT_PX * IMAGE_WIDTH_PX, np.nan, dtype=np.float32)
-    lines = pcd_path.read_text().splitlines()
+    lines = read_text(pcd_path, "point cloud").splitlines()
     try:
         start = next(i for i, line in enumerate(lines) if line.startswith("DATA")) + 1
     except StopIteration:
         raise ConfigError(str(pcd_path), "", "not a PCD file: no DATA line") from None
-    data = np.loadtxt(lines[start:], ndmin=2) if len(lines) > start else np.zeros((0, 5))
+    if lines[start - 1].split()[1:2] not in ([], ["ascii"]):
+        raise ConfigError(str(pcd_path), f"line {start}", f"only ASCII point clouds are read, not {lines[start - 1].strip()!r}; save it as 'DATA ascii'")
+    data = read_number_table("\n".join(lines[start:]), str(pcd_path), min_columns=5, first_line=start + 1, what="point cloud")
     if len(data):
         index = data[:, 4].astype(int)
         ok = (index >= 0) & (index < depth.size)

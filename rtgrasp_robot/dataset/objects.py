@@ -28,6 +28,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from rtgrasp_robot.config.inputs import read_image, read_text
 from rtgrasp_robot.dataset.cornell import CornellImage
 from rtgrasp_robot.errors import ConfigError
 
@@ -61,10 +62,7 @@ def read_object_map(path: Path) -> dict[str, ObjectEntry]:
     path = Path(path)
     if not path.is_file():
         raise ConfigError(str(path), "", "the object map does not exist; write one with `rtgrasp-robot dataset objects` and review it")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise ConfigError(str(path), "", f"is not UTF-8 text (byte {err.object[err.start]:#04x} at offset {err.start}); is it the object map?") from None
+    text = read_text(path, "object map")
     rows = [
         (number, next(csv.reader([line])))
         for number, line in enumerate(text.splitlines(), start=1)
@@ -102,7 +100,7 @@ def write_object_map(path: Path, entries: dict[str, ObjectEntry], note: str = ""
 def _histogram(path: Path) -> np.ndarray:
     """Hue-saturation histogram of the foreground: pixels far from the border's median colour
     (the table), so that the background, which fills most of a Cornell image, does not decide."""
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    image = read_image(path, cv2.IMREAD_COLOR, "Cornell image")
     border = np.concatenate([image[:8].reshape(-1, 3), image[-8:].reshape(-1, 3), image[:, :8].reshape(-1, 3), image[:, -8:].reshape(-1, 3)])
     distance = np.linalg.norm(image.astype(np.float32) - np.median(border, axis=0), axis=2)
     mask = (distance > 40).astype(np.uint8)
@@ -177,7 +175,7 @@ def read_z_file(path: Path) -> dict[str, tuple[str, str]]:
     if not path.is_file():
         raise ConfigError(str(path), "", "no such file; Cornell's processed data ships it as z.txt (image id, object id, description)")
     out: dict[str, tuple[str, str]] = {}
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
+    for number, line in enumerate(read_text(path, "z.txt").splitlines(), start=1):
         fields = line.split()
         if not fields:
             continue

@@ -128,6 +128,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     from transformers import Trainer, TrainerCallback, TrainingArguments
 
     from rtgrasp_robot.models.loading import load_vlm
+    from rtgrasp_robot.training.checkpoints import mark_complete_callback, resume_checkpoint
     from rtgrasp_robot.models.projector import describe_base
     from rtgrasp_robot.training.progress import LOG_NAME, TrainingConsole, console_callback, quiet_trainer
 
@@ -135,6 +136,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     out = Path(s.out)
     if out.exists() and any(out.glob("checkpoint-*")) and not resume:
         raise ConfigError(str(out), "--out", "this run folder already has checkpoints; pass --resume to continue it, or choose a new folder")
+    checkpoint = resume_checkpoint(out) if resume else None  # the last complete one; refuses a run with none
     out.mkdir(parents=True, exist_ok=True)
     data_dir = Path(s.data)
     entries = training_entries(data_dir, s.variant, s.split, s.fold)
@@ -215,10 +217,10 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
 
     trainer = Trainer(
         model=model, args=args, train_dataset=GraspSamples(train_entries, data_dir), data_collator=Collator(processor),
-        callbacks=[Validate(), console_callback(TrainingConsole(out / LOG_NAME, label=label)), *(callbacks or [])],
+        callbacks=[Validate(), console_callback(TrainingConsole(out / LOG_NAME, label=label)), mark_complete_callback(), *(callbacks or [])],
     )
     quiet_trainer(trainer)
-    result = trainer.train(resume_from_checkpoint=bool(resume and any(out.glob("checkpoint-*"))))
+    result = trainer.train(resume_from_checkpoint=str(checkpoint) if checkpoint else None)
     if not trainer.is_world_process_zero():
         return {}
     write_variant_file(out, s.variant)
