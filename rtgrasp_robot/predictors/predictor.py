@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import abc
 import math
+import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
@@ -11,6 +12,15 @@ from rtgrasp_robot.config.loader import BackendConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.cameras.camera import CropView
+
+_DEVICE = re.compile(r"auto|cpu|cuda(:\d+)?")
+DEVICE_HELP = "use auto, cpu, cuda or cuda:N"
+"""What a predictor's ``device`` setting takes, in words."""
+
+
+def is_device_name(text: str) -> bool:
+    """Whether ``text`` names a device a predictor can run on: ``auto``, ``cpu``, ``cuda`` or ``cuda:N``."""
+    return bool(_DEVICE.fullmatch(text))
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -8,7 +8,6 @@ from pathlib import Path
 from typing import Any
 
 import zmq
-import zmq.auth
 from franka_bridge.protocol import (
     PROTOCOL_VERSION,
     Command,
@@ -22,6 +21,7 @@ from franka_bridge.protocol import (
     new_request,
 )
 
+from rtgrasp_robot.config.inputs import read_curve_key
 from rtgrasp_robot.errors import BridgeConnectionError, BridgeError
 from rtgrasp_robot.net.zmq_request import request_reply
 
@@ -37,14 +37,12 @@ class CurveKeys:
             must be in the bridge's authorised keys folder.
 
     Raises:
-        FileNotFoundError: A key file is missing or holds no secret key.
+        ConfigError: A key file is missing, not a key file, or (the client's) holds no secret key.
     """
 
     def __init__(self, server_public_key_file: Path, client_secret_key_file: Path) -> None:
-        self.server_public_key, _ = zmq.auth.load_certificate(str(server_public_key_file))
-        self.public_key, self.secret_key = zmq.auth.load_certificate(str(client_secret_key_file))
-        if self.secret_key is None:
-            raise FileNotFoundError(f"{client_secret_key_file} holds no secret key; pass the .key_secret file")
+        self.server_public_key, _ = read_curve_key(server_public_key_file, secret=False, key="driver.server_public_key")
+        self.public_key, self.secret_key = read_curve_key(client_secret_key_file, secret=True, key="driver.client_secret_key")
 
     def apply(self, socket: zmq.Socket) -> None:
         """Make ``socket`` a CURVE client of the bridge."""

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Literal
 
 from rtgrasp_robot.answer import ANSWER_FORMATS
 from rtgrasp_robot.config.loader import setting
-from rtgrasp_robot.predictors.predictor import PredictorConfig
+from rtgrasp_robot.predictors.predictor import DEVICE_HELP, PredictorConfig, is_device_name
 
 if TYPE_CHECKING:
     from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
@@ -21,7 +21,7 @@ class RtGraspPredictorConfig(PredictorConfig):
 
     model: str = setting("", help="folder of the model (save_pretrained format); required", path=True)
     adapter: str | None = setting(None, help="folder of a PEFT LoRA adapter for that model", path=True)
-    device: str = setting("auto", help="auto, cpu or cuda[:N]")
+    device: str = setting("auto", help="auto, cpu or cuda[:N]", pattern=is_device_name, pattern_help=DEVICE_HELP)
     dtype: Literal["auto", "float32", "bfloat16", "float16"] = setting("auto", help="weights dtype; auto: bf16/fp16 on CUDA, fp32 on CPU")
     quantization: Literal["none", "8bit", "4bit"] = setting("none", help="bitsandbytes loading on CUDA")
     variant: str = setting(
