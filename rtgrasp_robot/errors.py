@@ -488,6 +488,24 @@ class SessionStorageError(SessionError):
         )
 
 
+class JournalContentError(SessionError):
+    """A journal record is intact (its checksum holds) but a value in it is not what ``run`` writes.
+
+    Attributes:
+        path: The journal file.
+        trial: The record's trial id.
+        key: The offending key, e.g. ``"prediction.x"``.
+        problem: What is wrong with it.
+    """
+
+    def __init__(self, path: str, trial: str, key: str, problem: str) -> None:
+        self.path = path
+        self.trial = trial
+        self.key = key
+        self.problem = problem
+        super().__init__(f"{path}: trial {trial}: {key} {problem}; the line was not written by `run` (restore the journal, or leave that session out)")
+
+
 class TrialLogError(RtGraspError):
     """A trial's ``.rrd`` log cannot be read."""
 

@@ -353,7 +353,31 @@ def load_fold(data_dir: Path, split: str, fold: int, variant: str = "rt", sample
         raise ConfigError(str(path), "", f"is not a readable fold ({err}); build the dataset again with `rtgrasp-robot dataset build`") from None
     if not isinstance(samples, list):
         raise ConfigError(str(path), "", "is not a fold (a JSON list of samples); build the dataset again with `rtgrasp-robot dataset build`")
+    for index, sample in enumerate(samples):
+        problem = _sample_problem(sample)
+        if problem:
+            raise ConfigError(str(path), f"sample {index}", f"{problem}; it is not what `dataset build` writes: build the dataset again")
     return samples
+
+
+def _sample_problem(sample: Any) -> str:
+    """What makes a fold's entry unusable (``""``: nothing): the keys ``eval`` and ``train`` read."""
+    if not isinstance(sample, dict):
+        return f"is a JSON {type(sample).__name__}, not a sample"
+    for key in ("id", "image"):
+        if not isinstance(sample.get(key), str):
+            return f"'{key}' is {sample.get(key)!r}, not text"
+    turns = sample.get("conversations")
+    if not (isinstance(turns, list) and turns and all(isinstance(t, dict) and isinstance(t.get("value"), str) and t.get("from") in ("human", "gpt") for t in turns)):
+        return "'conversations' is not a list of {from: human|gpt, value: text} turns"
+    rects = sample.get("rectangles")
+    if not (isinstance(rects, list) and rects and all(isinstance(r, list) and len(r) == 5 and all(_finite(v) for v in r) for r in rects)):
+        return "'rectangles' is not a list of [x, y, theta, w, h] numbers"
+    return ""
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def load_depth_m(data_dir: Path, sample_id: str) -> np.ndarray | None:

@@ -31,7 +31,7 @@ from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.config.workcell import GraspConfig
 from rtgrasp_robot.dataset.rectangles import GraspRect
 from rtgrasp_robot.dataset.sim_grasps import OPENING_M, PAD_WIDTH_M, RECT_MARGIN_M
-from rtgrasp_robot.errors import NoDepthError, SessionError, TrialLogError
+from rtgrasp_robot.errors import JournalContentError, NoDepthError, SessionError, TrialLogError
 from rtgrasp_robot.geometry.deprojection import robust_depth_m
 from rtgrasp_robot.record import entities as E
 from rtgrasp_robot.trials.outcome import Reason, Status
@@ -196,4 +196,38 @@ def finished_records(session: SessionDir) -> list[dict[str, Any]]:
     finished = session.journal.finished()
     if not finished:
         raise SessionError(f"'{session.path}' holds no finished trial; run it first (rtgrasp-robot run --resume {session.path})")
+    for record in finished.values():
+        _check_record(session, record)
     return list(finished.values())
+
+
+def _check_record(session: SessionDir, record: dict[str, Any]) -> None:
+    """Refuse a finished record whose grasp fields are not what ``run`` writes.
+
+    The journal checks each line's checksum and text keys; this checks what a labelled grasp is
+    made of: the prediction's crop fractions ``x``, ``y`` in [0, 1] and its angle, and the
+    gripper's width, as finite numbers.
+
+    Raises:
+        JournalContentError: Naming the trial and the key.
+    """
+    where = (str(session.journal.path), str(record.get("trial")))
+    prediction = record.get("prediction")
+    if prediction is not None:
+        if not isinstance(prediction, dict):
+            raise JournalContentError(*where, "prediction", f"is {_kind(prediction)}, not a mapping of x, y and theta_rad")
+        for key, low, high in (("x", 0.0, 1.0), ("y", 0.0, 1.0), ("theta_rad", -4 * math.pi, 4 * math.pi)):
+            value = prediction.get(key)
+            if not _is_number(value) or not low <= value <= high:
+                raise JournalContentError(*where, f"prediction.{key}", f"is {_kind(value)}, not a number in [{low:g}, {high:g}]")
+    width = record.get("gripper_width_m")
+    if width is not None and (not _is_number(width) or width < 0.0):
+        raise JournalContentError(*where, "gripper_width_m", f"is {_kind(width)}, not a width of at least 0 m")
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _kind(value: Any) -> str:
+    return "missing" if value is None else f"{type(value).__name__} {str(value)[:40]!r}"

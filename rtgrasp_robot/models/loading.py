@@ -16,14 +16,37 @@ PROJECTOR_FILE = "projector.safetensors"
 
 
 def _load_projector(model: Any, path: Path) -> None:
+    from safetensors import SafetensorError
     from safetensors.torch import load_file
 
     projector = model.model.multi_modal_projector
-    state = load_file(str(path))
+    try:
+        state = load_file(str(path))
+    except (SafetensorError, OSError) as err:
+        raise ModelLoadError(str(path), "predictor.adapter", f"the projector's weights file is damaged ({str(err)[:160]}); restore it or train again") from None
     try:
         projector.load_state_dict(state)
     except RuntimeError as err:
         raise ModelLoadError(str(path), "predictor.adapter", f"the projector does not fit the base model ({str(err).splitlines()[0][:160]})") from None
+
+
+_SETTINGS_SECTIONS = ("image_processor", "video_processor", "feature_extractor", "vision_config", "text_config")
+"""Keys of a model folder's JSON files whose values are settings of their own (mappings)."""
+
+
+def _refuse_json_that_is_no_mapping(model_dir: Path, key: str) -> None:
+    """Refuse a settings file of the folder (``processor_config.json``, ...) that is not a JSON
+    object, or holds a section that is not one: transformers fails on them deep inside."""
+    for path in sorted(model_dir.glob("*.json")):
+        try:
+            doc = json.loads(path.read_bytes().decode("utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+            raise ModelLoadError(str(model_dir), key, f"{path.name} is not readable JSON ({err}); restore it") from None
+        sections = {k: v for k, v in doc.items() if k in _SETTINGS_SECTIONS} if isinstance(doc, dict) else {}
+        bad = next((k for k, v in sections.items() if v is not None and not isinstance(v, dict)), None)
+        if not isinstance(doc, dict) or bad:
+            what = f"its '{bad}' is {type(sections[bad]).__name__}" if bad else f"it is a JSON {type(doc).__name__}"
+            raise ModelLoadError(str(model_dir), key, f"{path.name} is not a settings file ({what}, not a mapping); restore it")
 
 
 def _refuse_missing_weights(model_dir: Path, key: str, info: dict[str, Any]) -> None:
@@ -132,11 +155,12 @@ def load_vlm(
         except ImportError:
             raise MissingExtraError("bitsandbytes", "gpu") from None
         kwargs["quantization_config"] = BitsAndBytesConfig(load_in_8bit=quantization == "8bit", load_in_4bit=quantization == "4bit")
+    _refuse_json_that_is_no_mapping(model_dir, key)
     try:
         processor = AutoProcessor.from_pretrained(model_dir, local_files_only=True)
         model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)
-    except (OSError, ValueError, KeyError, RuntimeError) as err:
-        raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {err}") from None
+    except (OSError, ValueError, KeyError, RuntimeError, TypeError) as err:  # TypeError: a processor_config.json of the wrong shape
+        raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {str(err).splitlines()[0][:300] if str(err) else ''}") from None
     except SafetensorError as err:
         raise ModelLoadError(str(model_dir), key, f"a weights file is damaged ({err}); restore it") from None
     _refuse_missing_weights(model_dir, key, info)

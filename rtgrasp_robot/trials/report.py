@@ -159,8 +159,11 @@ def read_reevaluation(path: Path) -> OfflineColumn:
     try:
         lifted = {row["object"]: Tally(int(row["lifted_matched"]), int(row["lifted"])) for row in rows}
         failed = Tally(int(rows[-1]["failed_matched"]), int(rows[-1]["failed"]))
-    except ValueError as err:
-        raise ConfigError(str(path), "--reevaluation", f"holds a count that is not a whole number ({err})") from None
+    except (ValueError, TypeError) as err:  # a short row reads its missing cells as None
+        raise ConfigError(str(path), "--reevaluation", f"holds a count that is missing or not a whole number ({err})") from None
+    for name, tally in [*lifted.items(), (f"{ALL_OBJECTS} (failed)", failed)]:
+        if not 0 <= tally.successes <= tally.trials:
+            raise ConfigError(str(path), "--reevaluation", f"{name}: {tally.successes} matches of {tally.trials} trials is not a count; pass a folder that `reevaluate` wrote")
     return OfflineColumn(f"{rows[0]['predictor']} offline", rows[0]["session"], lifted, failed)
 
 
