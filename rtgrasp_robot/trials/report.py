@@ -156,6 +156,9 @@ def read_reevaluation(path: Path) -> OfflineColumn:
         raise ConfigError(str(path), "--reevaluation", f"cannot be read ({getattr(err, 'strerror', None) or err}); pass a folder that `reevaluate` wrote") from None
     if not rows or any(key not in rows[0] for key in REEVALUATION_COLUMNS) or rows[-1]["object"] != ALL_OBJECTS:
         raise ConfigError(str(path), "--reevaluation", f"is not a reevaluation (columns {', '.join(REEVALUATION_COLUMNS)}); pass a folder that `reevaluate` wrote")
+    short = next((number for number, row in enumerate(rows, start=2) if None in row.values() or None in row), None)
+    if short is not None:
+        raise ConfigError(str(path), "--reevaluation", f"line {short} does not hold the {sum(k is not None for k in rows[0])} columns of its header; pass a folder that `reevaluate` wrote")
     try:
         lifted = {row["object"]: Tally(int(row["lifted_matched"]), int(row["lifted"])) for row in rows}
         failed = Tally(int(rows[-1]["failed_matched"]), int(rows[-1]["failed"]))

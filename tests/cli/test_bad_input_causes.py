@@ -272,3 +272,104 @@ def test_any_wrong_value_of_any_numeric_option_is_refused_naming_it(data) -> Non
     with pytest.raises(UsageError) as caught:
         build_parser().parse_args(args)
     assert (option or action.dest) in str(caught.value) and "\n" not in str(caught.value)
+
+
+# --------------------------------------------------------------------------- content behind intact JSON
+
+
+@pytest.mark.parametrize(
+    ("fold", "words"),
+    [
+        ([["0100_000", "images/0100_000.png"]], "sample 0: is a JSON list, not a sample"),
+        ([{"id": "0100_000"}], "sample 0: 'image' is None, not text"),
+        ([{"id": "0100_000", "image": "images/0100_000.png", "conversations": "hi"}], "'conversations' is not a list"),
+        ([{"id": "a", "image": "b", "conversations": [{"from": "human", "value": "x"}], "rectangles": [[1, 2, "3", 4, 5]]}], "'rectangles' is not a list"),
+    ],
+)
+def test_eval_on_a_fold_of_the_wrong_shape_is_one_line(capsys, tmp_path: Path, fold: list, words: str) -> None:
+    import json
+
+    path = tmp_path / "data" / "rt" / "image-wise" / "fold0.json"
+    path.parent.mkdir(parents=True)
+    path.write_text(json.dumps(fold))
+    err = one_line_error(capsys, "eval", "--data", str(tmp_path / "data"), "--split", "image-wise", "--fold", "0", "--sets", "augmented",
+                         "--model-server", "http://127.0.0.1:9", "--out", str(tmp_path / "pred"))
+    assert words in err
+
+
+REEVALUATION_HEADER = "session,predictor,object,lifted,lifted_matched,failed,failed_matched,no_grasp\n"
+
+
+@pytest.mark.parametrize(
+    ("rows", "words"),
+    [
+        ("s,geometric,cup,2,1\ns,geometric,all objects,2,1,0,0,0\n", "line 2 does not hold the 8 columns of its header"),
+        ("s,geometric,all objects,2,1,0,0,0,9\n", "line 2 does not hold the 8 columns"),
+        ("s,geometric,all objects,2,one,0,0,0\n", "holds a count that is missing or not a whole number"),
+        ("s,geometric,all objects,2,9,0,0,0\n", "all objects: 9 matches of 2 trials is not a count"),
+        ("s,geometric,all objects,2,1,1,5,0\n", "5 matches of 1 trials"),
+        ("s,geometric,all objects,2,-1,0,0,0\n", "-1 matches of 2 trials"),
+    ],
+)
+def test_report_on_a_wrong_reevaluation_table_is_one_line(capsys, trial_sessions, tmp_path: Path, rows: str, words: str) -> None:
+    (tmp_path / "reevaluation.csv").write_text(REEVALUATION_HEADER + rows)
+    err = one_line_error(capsys, "report", str(trial_sessions[0]), "--reevaluation", str(tmp_path))
+    assert words in err
+
+
+def _session_with(tmp_path: Path, source: Path, change) -> Path:
+    """A copy of a session whose first labelled finished record is changed by ``change``, checksum intact."""
+    import json
+    import shutil
+
+    from rtgrasp_robot.trials.journal import encode_record
+
+    session = Path(shutil.copytree(source, tmp_path / source.name))
+    journal = next(p for p in session.iterdir() if p.suffix == ".jsonl")
+    lines = journal.read_bytes().splitlines()
+    for i, raw in enumerate(lines):
+        record = json.loads(raw)
+        if isinstance(record.get("prediction"), dict) and record.get("status") in ("success", "failure"):
+            record.pop("crc32", None)
+            change(record)
+            lines[i] = encode_record({k: v for k, v in record.items() if k != "checksum"}).rstrip(b"\n")
+            break
+    else:
+        raise AssertionError("the session has no finished trial with a prediction")
+    journal.write_bytes(b"\n".join(lines) + b"\n")
+    return session
+
+
+def _set(path: str, value):
+    def change(record: dict) -> None:
+        *parents, last = path.split(".")
+        node = record
+        for part in parents:
+            node = node[part]
+        if value is KeyError:
+            node.pop(last)
+        else:
+            node[last] = value
+    return change
+
+
+JOURNAL_CASES = [
+    ("prediction.x", "a quarter", "prediction.x is str 'a quarter', not a number in [0, 1]"),
+    ("prediction.x", KeyError, "prediction.x is missing, not a number in [0, 1]"),
+    ("prediction.y", 7.5, "prediction.y is float '7.5', not a number in [0, 1]"),
+    ("prediction.theta_rad", True, "prediction.theta_rad is bool"),
+    ("gripper_width_m", "wide", "gripper_width_m is str 'wide', not a width"),
+    ("prediction", [0.5, 0.5, 0.0], "prediction is list"),
+]
+
+
+@pytest.mark.parametrize(("key", "value", "words"), JOURNAL_CASES, ids=[c[0] + "-" + str(c[1]) for c in JOURNAL_CASES])
+@pytest.mark.parametrize("verb", ["reevaluate", "from-trials"])
+def test_a_journal_line_of_the_right_json_but_wrong_content_is_one_line(capsys, trial_sessions, tmp_path: Path, verb: str, key: str,
+                                                                         value, words: str) -> None:
+    session = _session_with(tmp_path, trial_sessions[0], _set(key, value))
+    args = (["reevaluate", str(session), "--predictor", "geometric", "--out", str(tmp_path / "out")] if verb == "reevaluate"
+            else ["dataset", "from-trials", str(session), "--out", str(tmp_path / "out")])
+    err = one_line_error(capsys, *args)
+    assert words in err and "trial " in err
+    assert not (tmp_path / "out").exists()
