@@ -78,6 +78,9 @@ def handle_tiny(args: argparse.Namespace) -> int:
         from rtgrasp_robot.dataset.templates import load_templates
 
         corpus = [t for texts in load_templates().by_category.values() for t in texts]
+    from transformers.utils import logging as transformers_logging
+
+    transformers_logging.disable_progress_bar()  # a bar for a one-file save is noise, and would split an error's one line
     with atomic_folder(args.out) as partial:
         build_tiny_vlm(partial, spec, extra_corpus=corpus)
     out = args.out

@@ -9,6 +9,8 @@ server), or that would silently replace a reviewed file, fails here at once inst
 from __future__ import annotations
 
 import contextlib
+import errno
+import glob
 import os
 import shutil
 from collections.abc import Iterator
@@ -99,14 +101,44 @@ def _partial_name(path: Path) -> Path:
     return path.with_name(f".{path.name}{_PARTIAL}{os.getpid()}")
 
 
+_REASONS = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "the disk quota is exceeded"}
+
+
+def _remove_stale_partials(path: Path) -> None:
+    """Remove what a killed earlier run left beside ``path``: temporary outputs of processes that are gone."""
+    parent = path.absolute().parent
+    if not parent.is_dir():
+        return
+    for stale in parent.glob(f".{glob.escape(path.name)}{_PARTIAL}*"):
+        pid = stale.name.rsplit(_PARTIAL, 1)[1]
+        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+            if stale.is_dir() and not stale.is_symlink():
+                shutil.rmtree(stale, ignore_errors=True)
+            else:
+                with contextlib.suppress(OSError):
+                    stale.unlink()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
 def _write_failure(path: Path, err: BaseException) -> OutputWriteError | None:
     """The :class:`OutputWriteError` for a failed write, or ``None`` where ``err`` is no I/O failure.
 
     Libraries wrap a full disk in their own errors (safetensors' ``SafetensorError``, OpenCV's
     ``cv2.error``); those that say so are I/O failures too.
     """
+    if isinstance(err, OutputWriteError):  # a file inside a folder being written: name the folder
+        return OutputWriteError(str(path), err.reason)
     if isinstance(err, OSError):
-        return OutputWriteError(str(path), err.strerror or str(err))
+        return OutputWriteError(str(path), _REASONS.get(err.errno, err.strerror or str(err)))
     text = str(err)
     for words, reason in (("No space left", "no space left on the device"), ("Disk quota", "the disk quota is exceeded"),
                           ("Permission denied", "permission denied")):
@@ -133,6 +165,7 @@ def atomic_file(path: Path) -> Iterator[Path]:
     """
     path = Path(path)
     partial = _partial_name(path)
+    _remove_stale_partials(path)
     try:
         yield partial
         os.replace(partial, path)
@@ -178,8 +211,7 @@ def atomic_folder(path: Path) -> Iterator[Path]:
     """
     path = Path(path)
     partial = _partial_name(path)
-    if partial.exists():
-        shutil.rmtree(partial)
+    _remove_stale_partials(path)
     try:
         path.absolute().parent.mkdir(parents=True, exist_ok=True)
         partial.mkdir()

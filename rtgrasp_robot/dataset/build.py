@@ -120,9 +120,12 @@ def _refinement(task: _Task, sample_id: str, negatives: list) -> dict[str, Any] 
 
 
 def _write_png(path: Path, image: np.ndarray) -> None:
-    """Write a PNG; OpenCV only returns ``False`` where it cannot (a full disk), so say so."""
-    if not cv2.imwrite(str(path), image):
-        raise OutputWriteError(str(path), "OpenCV could not write the image; is the disk full (df -h)?")
+    """Write a PNG: encoded here and written by Python, so a full disk is an ``OSError`` (``cv2.imwrite``
+    only returns ``False``)."""
+    encoded, data = cv2.imencode(".png", image)
+    if not encoded:
+        raise OutputWriteError(str(path), "OpenCV could not encode the image")
+    path.write_bytes(data.tobytes())
 
 
 def _write_sample(task: _Task, sample_id: str, crop: np.ndarray, m: np.ndarray, rects: list, depth: np.ndarray | None,
