@@ -193,6 +193,42 @@ def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path)
     assert card["train_samples"] == sum(e["source_image"] not in held for e in entries), "no sample of a validation image is trained on"
 
 
+@pytest.mark.slow
+def test_resume_skips_a_half_written_checkpoint_and_continues_from_the_last_complete_one(workspace: Path, capsys) -> None:
+    import shutil
+
+    from transformers import TrainerCallback
+
+    from rtgrasp_robot.training.checkpoints import COMPLETE_MARK, is_complete
+
+    class StopAtThree(TrainerCallback):
+        def on_step_end(self, args, state, control, **kwargs):
+            if state.global_step == 3:
+                control.should_training_stop = True
+                control.should_save = True
+
+    whole = train(settings(workspace, "whole-for-torn"))
+    run = workspace / "torn"
+    train(settings(workspace, "torn"), callbacks=[StopAtThree()])
+    assert is_complete(run / "checkpoint-3")
+    # a kill during the next save: checkpoint-6 has some of its files, half of one, and no mark
+    shutil.copytree(run / "checkpoint-3", run / "checkpoint-6")
+    (run / "checkpoint-6" / COMPLETE_MARK).unlink()
+    (run / "checkpoint-6" / "trainer_state.json").write_text('{"global_st')
+    assert not is_complete(run / "checkpoint-6")
+    resumed = train(settings(workspace, "torn"), resume=True)
+    assert "removed the incomplete checkpoint-6" in capsys.readouterr().out
+    assert resumed["steps"] == whole["steps"] == 6
+    assert resumed["losses"] == pytest.approx(whole["losses"], rel=1e-5), "it resumed from checkpoint-3, not the torn checkpoint-6"
+    assert is_complete(run / "checkpoint-6"), "the step-6 checkpoint was written again, whole"
+
+
+def test_train_resume_with_no_checkpoint_is_one_line(workspace: Path, capsys) -> None:
+    rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "never-run"), "--resume"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "holds no checkpoint, so there is nothing to resume" in err and len(err.strip().splitlines()) == 1, err
+
+
 @pytest.fixture(scope="module")
 def centred_sticks(tmp_path_factory) -> Path:
     """A dataset whose every grasp is the same pose, crossing a stick at the image centre: a model
