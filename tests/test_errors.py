@@ -18,6 +18,9 @@ import typing
 import pytest
 
 import rtgrasp_robot.backends  # noqa: F401,E402 - registers the backends, with the errors their modules define
+import rtgrasp_robot.predictors.grconvnet.grconvnet_predictor  # noqa: F401,E402 - BadCropError
+import rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor  # noqa: F401,E402 - BadObservationError
+from rtgrasp_robot.training.launchers import CellsFailedError  # noqa: E402
 import rtgrasp_robot.errors as errors_module
 from rtgrasp_robot.errors import ConfigError, RtGraspError, TooFewSamplesError, TrajectoryLimitError
 
@@ -38,6 +41,8 @@ def _instance(cls: type[RtGraspError]) -> RtGraspError:
         return cls(2, "jerk", 9.0, 5.0, 0.1)
     if cls is TooFewSamplesError:
         return cls(3, 8, [(1, "blurred")])
+    if cls is CellsFailedError:
+        return cls([("lora/rt/image-wise/fold0", "jobs/1.err")], 60)
     hints = typing.get_type_hints(cls.__init__, vars(errors_module)) if cls.__init__ is not Exception.__init__ else {}
     params = [p for p in inspect.signature(cls.__init__).parameters.values() if p.name != "self" and p.kind is p.POSITIONAL_OR_KEYWORD]
     if cls.__init__ is Exception.__init__ or not params:

@@ -1,6 +1,6 @@
 """Numeric command-line options, checked when they are parsed: every number a verb takes is a
 :class:`Whole` or a :class:`Real` with its range, so a wrong one is refused in one line
-("argument --workers: must be a whole number >= 1, got '0'") before any work starts."""
+("argument --workers: must be a whole number, at least 1, got '0'") before any work starts."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ SEED_MAX = 2**32 - 1
 
 
 def _bounds(ge: float | None, gt: float | None, le: float | None) -> str:
-    parts = [f">= {ge:g}" if ge is not None else "", f"> {gt:g}" if gt is not None else "", f"<= {le:g}" if le is not None else ""]
+    parts = [f"at least {ge:g}" if ge is not None else "", f"above {gt:g}" if gt is not None else "", f"at most {le:g}" if le is not None else ""]
     return " and ".join(p for p in parts if p)
 
 
@@ -31,7 +31,7 @@ class Whole:
 
     def __call__(self, text: str) -> int:
         bounds = _bounds(self.ge, None, self.le)
-        wanted = f"a whole number{' ' + bounds if bounds else ''}"
+        wanted = f"a whole number{', ' + bounds if bounds else ''}"
         try:
             value = int(text.strip())
         except ValueError:
@@ -61,7 +61,7 @@ class Real:
 
     def __call__(self, text: str) -> float:
         bounds = _bounds(self.ge, self.gt, self.le)
-        wanted = f"a finite number{' ' + bounds if bounds else ''}"
+        wanted = f"a finite number{', ' + bounds if bounds else ''}"
         try:
             value = float(text.strip())
         except ValueError:

@@ -30,8 +30,8 @@ def handle(args: argparse.Namespace) -> int:
     """Run ``report``."""
     from dataclasses import replace
 
-    from rtgrasp_robot.errors import UsageError
-    from rtgrasp_robot.config.outputs import check_output_file, check_output_folder
+    from rtgrasp_robot.errors import OutputWriteError, UsageError
+    from rtgrasp_robot.config.outputs import atomic_file, check_output_file, check_output_folder, write_text_atomic
     from rtgrasp_robot.trials.report import compare, format_report, open_sessions, read_reevaluation, write_csv
     from rtgrasp_robot.trials.report_chart import plot_comparison
 
@@ -51,9 +51,13 @@ def handle(args: argparse.Namespace) -> int:
         return 0
     try:
         args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / REPORT_TXT).write_text(text + "\n", encoding="utf-8")
-        write_csv(comparison, args.out / REPORT_CSV, offline)
-        plot_comparison(comparison, args.out / CHART_PNG, args.out / CHART_SVG)
+        write_text_atomic(args.out / REPORT_TXT, text + "\n")
+        with atomic_file(args.out / REPORT_CSV) as partial:
+            write_csv(comparison, partial, offline)
+        with atomic_file(args.out / CHART_PNG) as png, atomic_file(args.out / CHART_SVG) as svg:
+            plot_comparison(comparison, png, svg)
+    except OutputWriteError as err:
+        raise UsageError(f"cannot write the report into {args.out}: {err.reason}") from None
     except OSError as err:
         raise UsageError(f"cannot write the report into {args.out}: {err.strerror or err}") from None
     print(f"\nreport: {args.out}  ({', '.join(names)})")

@@ -96,9 +96,10 @@ def check_output_folder(path: Path, *, option: str = "--out", force: bool | None
 _PARTIAL = ".partial-"
 
 
-def _partial_name(path: Path) -> Path:
-    """A temporary sibling of ``path``: in the same folder, so the final rename stays on one filesystem."""
-    return path.with_name(f".{path.name}{_PARTIAL}{os.getpid()}")
+def _partial_name(path: Path, pid: int | None = None) -> Path:
+    """A temporary sibling of ``path``: in the same folder, so the final rename stays on one
+    filesystem, hidden, and with the same suffix, so writers that choose a format by it still do."""
+    return path.with_name(f".{path.stem}{_PARTIAL}{os.getpid() if pid is None else pid}{path.suffix}")
 
 
 _REASONS = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "the disk quota is exceeded"}
@@ -109,9 +110,10 @@ def _remove_stale_partials(path: Path) -> None:
     parent = path.absolute().parent
     if not parent.is_dir():
         return
-    for stale in parent.glob(f".{glob.escape(path.name)}{_PARTIAL}*"):
-        pid = stale.name.rsplit(_PARTIAL, 1)[1]
-        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+    prefix = f".{path.stem}{_PARTIAL}"
+    for stale in parent.glob(f"{glob.escape(prefix)}*{glob.escape(path.suffix)}"):
+        pid = stale.name[len(prefix):len(stale.name) - len(path.suffix)]
+        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)) and stale == _partial_name(path, int(pid)):
             if stale.is_dir() and not stale.is_symlink():
                 shutil.rmtree(stale, ignore_errors=True)
             else:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import yaml
 
-from rtgrasp_robot.config.outputs import SOURCE, check_output_file
+from rtgrasp_robot.config.outputs import SOURCE, check_output_file, write_text_atomic
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.net.chat import ChatClient
 
@@ -66,5 +66,5 @@ def draft_templates(
         refined = client.complete({"model": model_name, "messages": [{"role": "user", "content": REFINE_PROMPT.format(drafts=drafts)}], "temperature": 0.0})
         review["categories"][category] = [{"text": t, "accepted": False} for t in _lines(refined)]
     out = Path(out)
-    out.write_text(yaml.safe_dump(review, sort_keys=False, allow_unicode=True, width=120))
+    write_text_atomic(out, yaml.safe_dump(review, sort_keys=False, allow_unicode=True, width=120))
     return out

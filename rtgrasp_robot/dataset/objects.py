@@ -29,6 +29,7 @@ import cv2
 import numpy as np
 
 from rtgrasp_robot.config.inputs import read_image, read_text
+from rtgrasp_robot.config.outputs import write_text_atomic
 from rtgrasp_robot.dataset.cornell import CornellImage
 from rtgrasp_robot.errors import ConfigError
 
@@ -94,7 +95,7 @@ def write_object_map(path: Path, entries: dict[str, ObjectEntry], note: str = ""
     writer.writerow(HEADER)
     for image_id in sorted(entries):
         writer.writerow([image_id, entries[image_id].object_id, entries[image_id].category])
-    Path(path).write_text(note + buffer.getvalue())
+    write_text_atomic(Path(path), note + buffer.getvalue())
 
 
 def _histogram(path: Path) -> np.ndarray:

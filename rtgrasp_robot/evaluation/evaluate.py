@@ -139,12 +139,14 @@ def evaluate_fold(
     """
     from tqdm import tqdm
 
+    from rtgrasp_robot.config.outputs import atomic_file
+
     if getattr(predictor, "needs_depth", False):
         raise ConfigError("<eval>", "--predictor", f"the {predictor.name} predictor needs depth and a calibrated camera; evaluate a model predictor")
     samples = load_fold(data_dir, split, fold, variant, sample_set)[:limit]
     predictions_path.parent.mkdir(parents=True, exist_ok=True)
     correct = unparseable = 0
-    with open(predictions_path, "w", encoding="utf-8") as out:
+    with atomic_file(predictions_path) as partial, open(partial, "w", encoding="utf-8") as out:
         for sample in tqdm(samples, unit="sample", desc=f"{split} fold {fold} {sample_set.value} {decoding}", disable=not progress):
             row = score_sample(predictor, sample, data_dir)
             correct += bool(row["correct"])

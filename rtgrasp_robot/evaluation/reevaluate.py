@@ -189,13 +189,14 @@ def format_table(result: Reevaluation) -> str:
 
 def write_outputs(result: Reevaluation, out: Path) -> list[Path]:
     """Write the CSV, the table and the predictions into ``out`` (created); returns the files."""
+    from rtgrasp_robot.config.outputs import atomic_file, write_text_atomic
+
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / CSV_FILE, "w", newline="", encoding="utf-8") as handle:
+    with atomic_file(out / CSV_FILE) as partial, open(partial, "w", newline="", encoding="utf-8") as handle:
         writer = csv.writer(handle)
         writer.writerow(CSV_HEADER)
         for name, tally in [*result.objects.items(), (ALL_OBJECTS, result.overall())]:
             writer.writerow([str(result.session.resolve()), result.predictor, name, *(getattr(tally, k) for k in CSV_HEADER[3:])])
-    (out / TABLE_FILE).write_text(format_table(result) + "\n", encoding="utf-8")
-    with open(out / PREDICTIONS_FILE, "w", encoding="utf-8") as handle:
-        handle.writelines(json.dumps(row) + "\n" for row in result.rows)
+    write_text_atomic(out / TABLE_FILE, format_table(result) + "\n")
+    write_text_atomic(out / PREDICTIONS_FILE, "".join(json.dumps(row) + "\n" for row in result.rows))
     return [out / CSV_FILE, out / TABLE_FILE, out / PREDICTIONS_FILE]

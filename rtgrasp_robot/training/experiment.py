@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from rtgrasp_robot.config.outputs import write_text_atomic
 from rtgrasp_robot.training.experiment_settings import ExperimentSettings
 from rtgrasp_robot.training.launchers import Launcher
 from rtgrasp_robot.training.table1_rows import Row, figures, table_rows
@@ -46,7 +47,7 @@ def run_cell(s: ExperimentSettings, cell: Cell) -> dict[str, Any]:
     if not cell.row.trained(run_dir):
         cell.row.train(s, run_dir, cell.split, cell.fold)
     result = cell.row.evaluate(s, run_dir, cell.split, cell.fold)
-    (run_dir / "eval.json").write_text(json.dumps(result))
+    write_text_atomic(run_dir / "eval.json", json.dumps(result))  # a cell counts as done only once this is whole
     return result
 
 
@@ -108,6 +109,6 @@ def run_table1(s: ExperimentSettings, *, progress: bool = True) -> str:
     if todo:
         results |= launcher.run(todo, functools.partial(run_cell, s), progress=progress)
     table = format_table(results, s)
-    (out / "table1.txt").write_text(table + "\n")
-    (out / "table1.json").write_text(json.dumps({cell.key: results[cell.key] for cell in cells}, indent=1))
+    write_text_atomic(out / "table1.txt", table + "\n")
+    write_text_atomic(out / "table1.json", json.dumps({cell.key: results[cell.key] for cell in cells}, indent=1))
     return table

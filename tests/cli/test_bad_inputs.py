@@ -60,10 +60,10 @@ def paths(tmp_path: Path) -> dict[str, Path]:
         (["dataset", "templates", "--llm", "http://127.0.0.1:9", "--categories", "mug", "--out", "{full}"], "is a folder"),
         (["dataset", "templates", "--llm", "ftp://x", "--categories", "mug", "--out", "{tmp}/review.yaml"], "--llm: use an http:// or https:// URL"),
         (["eval", "--data", "{tmp}", "--split", "image-wise", "--fold", "0", "--model-server", "http://127.0.0.1:9", "--out", "{a_file}"], "is a file, not a folder"),
-        (["eval", "--data", "{tmp}", "--split", "image-wise", "--fold", "0", "--model-server", "http://127.0.0.1:9", "--limit", "0"], "argument --limit: must be a whole number >= 1, got '0'"),
+        (["eval", "--data", "{tmp}", "--split", "image-wise", "--fold", "0", "--model-server", "http://127.0.0.1:9", "--limit", "0"], "argument --limit: must be a whole number, at least 1, got '0'"),
         (["train", "--data", "{tmp}", "--base", "{tmp}", "--out", "{a_file}"], "is a file, not a folder"),
-        (["train", "--data", "{tmp}", "--base", "{tmp}", "--out", "{tmp}/run", "--lr", "-1"], "argument --lr: must be a finite number > 0, got '-1'"),
-        (["train", "--data", "{tmp}", "--base", "{tmp}", "--out", "{tmp}/run", "--batch-size", "0"], "argument --batch-size: must be a whole number >= 1"),
+        (["train", "--data", "{tmp}", "--base", "{tmp}", "--out", "{tmp}/run", "--lr", "-1"], "argument --lr: must be a finite number, above 0, got '-1'"),
+        (["train", "--data", "{tmp}", "--base", "{tmp}", "--out", "{tmp}/run", "--batch-size", "0"], "argument --batch-size: must be a whole number, at least 1"),
         (["experiment", "table1", "--data", "{tmp}", "--base", "{tmp}", "--out", "{a_file}"], "is a file, not a folder"),
     ],
 )

@@ -50,10 +50,10 @@ def test_the_default_ranges_are_cornells(cornell, tmp_path) -> None:
 
 @pytest.mark.parametrize(
     ("flags", "message"),
-    [(["--zoom", "1.2"], "MIN,MAX"), (["--zoom", "1.2,0.9"], "MIN <= MAX"), (["--max-rotation-deg", "200"], ">= 0 and <= 180"),
-     (["--max-shift-px", "-1"], "--max-shift-px: must be a finite number >= 0"), (["--zoom", "0.9,inf"], "finite 0 < MIN <= MAX"),
-     (["--max-shift-px", "nan"], "got 'nan'"), (["--workers", "0"], "--workers: must be a whole number >= 1"),
-     (["--workers", "-1"], "got '-1'"), (["--seed", "-1"], "--seed: must be a whole number >= 0")],
+    [(["--zoom", "1.2"], "MIN,MAX"), (["--zoom", "1.2,0.9"], "MIN <= MAX"), (["--max-rotation-deg", "200"], "at least 0 and at most 180"),
+     (["--max-shift-px", "-1"], "--max-shift-px: must be a finite number, at least 0"), (["--zoom", "0.9,inf"], "finite 0 < MIN <= MAX"),
+     (["--max-shift-px", "nan"], "got 'nan'"), (["--workers", "0"], "--workers: must be a whole number, at least 1"),
+     (["--workers", "-1"], "got '-1'"), (["--seed", "-1"], "--seed: must be a whole number, at least 0")],
 )
 def test_impossible_ranges_exit_2_with_one_line(cornell, tmp_path, capsys, flags, message) -> None:
     root, object_map = cornell

@@ -110,4 +110,4 @@ def test_world_choices_that_cannot_work_exit_2(tmp_path: Path, capsys, flags: li
 def test_the_cli_module_run_as_a_script_exits_2_on_a_usage_error() -> None:
     result = subprocess.run([sys.executable, "-m", "rtgrasp_robot.cli.main", "run", "--objects", str(HOUSEHOLD), "--limit", "0"],
                             capture_output=True, text=True, env=subprocess_env())
-    assert result.returncode == 2 and "--limit must be at least 1" in result.stderr, result.stderr
+    assert result.returncode == 2 and "--limit: must be a whole number, at least 1" in result.stderr, result.stderr

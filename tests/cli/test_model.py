@@ -37,11 +37,11 @@ def test_the_templates_corpus_makes_reasoning_shorter(tmp_path) -> None:
     ("args", "message"),
     [
         (["--image-size", "100", "--patch-size", "30"], "not a multiple"),
-        (["--text-layers", "0"], "--text-layers: must be a whole number >= 1"),
+        (["--text-layers", "0"], "--text-layers: must be a whole number, at least 1"),
         (["--vocab-size", "1"], "--vocab-size must be at least 260"),
         (["--text-hidden", "3"], "--text-hidden must be a multiple of 8"),
         (["--vision-hidden", "3"], "--vision-hidden must be a multiple of 2"),
-        (["--seed", "-1"], "--seed: must be a whole number >= 0"),
+        (["--seed", "-1"], "--seed: must be a whole number, at least 0"),
         (["--vision-hidden", "30", "--sincos-positions"], "divisible by 4"),
     ],
 )
