@@ -23,6 +23,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from rtgrasp_robot.config.outputs import atomic_file, write_text_atomic
 from rtgrasp_robot.dataset.build import load_depth_m
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS
 from rtgrasp_robot.errors import ConfigError
@@ -228,7 +229,8 @@ def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> di
     start = time.perf_counter()
     losses = _fit(network, loader, s, total, device, validation, progress)
     train_s = time.perf_counter() - start - validation.seconds
-    save_weights(network, out / WEIGHTS_FILE)
+    with atomic_file(out / WEIGHTS_FILE) as partial:  # a full disk or a kill leaves no half-written weights
+        save_weights(network, partial)
     build = data_dir / "build.json"
     card = {
         "format": RUN_FORMAT,
@@ -249,5 +251,5 @@ def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> di
         "final_validation_accuracy": validation.curve[-1][1],
         "device": device,
     }
-    (out / "run_card.json").write_text(json.dumps(card, indent=2))
+    write_text_atomic(out / "run_card.json", json.dumps(card, indent=2))
     return card
