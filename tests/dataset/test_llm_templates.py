@@ -84,7 +84,7 @@ def test_force_replaces_a_review_file(tmp_path: Path, llm) -> None:
     assert len(seen) == 2 and set(yaml.safe_load((tmp_path / "review.yaml").read_text())["categories"]) == {"mug"}
 
 
-@pytest.mark.parametrize(("flags", "words"), [(["--categories", " , "], "--categories names no category"), (["--categories", "mug", "--per-category", "0"], "--per-category must be at least 1")])
+@pytest.mark.parametrize(("flags", "words"), [(["--categories", " , "], "--categories names no category"), (["--categories", "mug", "--per-category", "0"], "--per-category: must be a whole number, at least 1")])
 def test_no_categories_or_templates_to_draft_is_a_usage_error(tmp_path: Path, capsys, llm, flags: list[str], words: str) -> None:
     url, seen = llm
     assert main(["dataset", "templates", "--llm", url, *flags, "--out", str(tmp_path / "review.yaml")]) == 2
