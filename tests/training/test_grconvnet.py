@@ -86,8 +86,8 @@ def test_refusals_exit_2_with_one_line(run: Path, data: Path, tmp_path: Path, ca
         (["--data", str(rgb_only), "--out", str(tmp_path / "a")], "build the dataset with `dataset build --depth`"),
         (["--data", str(data), "--out", str(tmp_path / "b"), "--strategy", "pretrain"], "--strategy does not apply to --arch grconvnet"),
         (["--data", str(data), "--out", str(tmp_path / "c"), "--input-px", "30"], "multiple of 4"),
-        (["--data", str(data), "--out", str(tmp_path / "c"), "--batch-size", "0"], "--batch-size must be at least 1"),
-        (["--data", str(data), "--out", str(tmp_path / "c"), "--validate-every", "-1"], "--validate-every: must be 0 (off) or more"),
+        (["--data", str(data), "--out", str(tmp_path / "c"), "--batch-size", "0"], "--batch-size: must be a whole number, at least 1"),
+        (["--data", str(data), "--out", str(tmp_path / "c"), "--validate-every", "-1"], "--validate-every: must be a whole number, at least 0"),
     ]
     for args, words in cases:
         assert main(["train", "--arch", "grconvnet", *TINY[2:], *args, "--max-steps", "1"]) == 2, args
