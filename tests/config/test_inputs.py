@@ -131,3 +131,17 @@ def test_a_public_key_where_the_secret_one_belongs_is_named(key_pair) -> None:
 def test_a_missing_key_file_is_named(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="the CurveZMQ key file does not exist"):
         read_curve_key(tmp_path / "none.key", secret=False)
+
+
+def test_the_bridge_clients_keys_are_read_through_one_reader(key_pair, tmp_path: Path) -> None:
+    from rtgrasp_robot.drivers.bridge.client import CurveKeys
+
+    (tmp_path / "bridge.key").write_bytes(b"\x00\x01garbage")
+    with pytest.raises(ConfigError) as caught:
+        CurveKeys(tmp_path / "bridge.key", key_pair[1])
+    assert caught.value.key == "driver.server_public_key"
+    with pytest.raises(ConfigError, match="holds no secret key") as caught:
+        CurveKeys(key_pair[0], key_pair[0])
+    assert caught.value.key == "driver.client_secret_key"
+    keys = CurveKeys(key_pair[0], key_pair[1])
+    assert keys.secret_key is not None and len(keys.server_public_key) == 40
