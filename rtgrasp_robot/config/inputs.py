@@ -152,7 +152,7 @@ def read_curve_key(path: Path | str, *, secret: bool, key: str = "") -> tuple[by
     import zmq.auth
 
     text = read_text(path, "CurveZMQ key file", key=key)
-    hint = "make a key pair with zmq.auth.create_certificates (python -m franka_bridge --help says how)"
+    hint = "make a key pair with zmq.auth.create_certificates (see drivers/franka_bridge/PROTOCOL.md)"
     try:
         public, secret_key = zmq.auth.load_certificate(str(path))
     except (ValueError, OSError, zmq.ZMQError) as err:
