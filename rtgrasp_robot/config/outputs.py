@@ -103,6 +103,8 @@ def _partial_name(path: Path, pid: int | None = None) -> Path:
 
 
 _REASONS = {errno.ENOSPC: "no space left on the device", errno.EDQUOT: "the disk quota is exceeded"}
+_WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EACCES, errno.EPERM, errno.EIO)
+"""Why a write fails for reasons of its place (full, read-only, forbidden, broken), not of the program."""
 
 
 def _remove_stale_partials(path: Path) -> None:
@@ -139,7 +141,7 @@ def _write_failure(path: Path, err: BaseException) -> OutputWriteError | None:
     """
     if isinstance(err, OutputWriteError):  # a file inside a folder being written: name the folder
         return OutputWriteError(str(path), err.reason)
-    if isinstance(err, OSError):
+    if isinstance(err, OSError) and (err.errno in _WRITE_ERRNOS or err.errno is None):
         return OutputWriteError(str(path), _REASONS.get(err.errno, err.strerror or str(err)))
     text = str(err)
     for words, reason in (("No space left", "no space left on the device"), ("Disk quota", "the disk quota is exceeded"),
