@@ -11,8 +11,13 @@ SEED_MAX = 2**32 - 1
 """The largest seed numpy's and torch's generators all take."""
 
 
+def _number(value: float) -> str:
+    return str(value) if isinstance(value, int) else f"{value:g}"
+
+
 def _bounds(ge: float | None, gt: float | None, le: float | None) -> str:
-    parts = [f"at least {ge:g}" if ge is not None else "", f"above {gt:g}" if gt is not None else "", f"at most {le:g}" if le is not None else ""]
+    parts = [f"at least {_number(ge)}" if ge is not None else "", f"above {_number(gt)}" if gt is not None else "",
+             f"at most {_number(le)}" if le is not None else ""]
     return " and ".join(p for p in parts if p)
 
 
