@@ -13,7 +13,23 @@ from collections.abc import Sequence
 
 
 class RtGraspError(Exception):
-    """Root of all rtgrasp-robot errors."""
+    """Root of all rtgrasp-robot errors.
+
+    Every error survives pickling (a worker process's error reaches its parent whole): it is
+    rebuilt from its message and attributes, without calling the subclass's ``__init__``, whose
+    arguments differ from ``Exception.args``.
+    """
+
+    def __reduce__(self) -> tuple:
+        return (_rebuild, (type(self), self.args, self.__dict__.copy()))
+
+
+def _rebuild(cls: type[RtGraspError], args: tuple, state: dict) -> RtGraspError:
+    """An error of ``cls`` with ``args`` and attributes ``state``, as pickled by :meth:`RtGraspError.__reduce__`."""
+    error = cls.__new__(cls)
+    Exception.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
 
 
 class UsageError(RtGraspError):
@@ -83,6 +99,21 @@ class ModelLoadError(ConfigError):
     def __init__(self, path: str, key: str, problem: str) -> None:
         self.path = path
         super().__init__(path, key, problem)
+
+
+class OutputWriteError(ConfigError):
+    """What a command writes could not be written (a full disk, a folder that went away, no
+    permission); the partial output was removed.
+
+    Attributes:
+        path: The output.
+        reason: The operating system's reason.
+    """
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(path, "", f"could not be written ({reason}); nothing was left there. Make room (df -h) or choose another path, then run again")
 
 
 class MissingExtraError(RtGraspError):
@@ -476,6 +507,24 @@ class SessionStorageError(SessionError):
             errno.ELOOP: "remove the symbolic link loop",
         }
         return cls(path, reason, fixes.get(err.errno or 0))
+
+
+class JournalContentError(SessionError):
+    """A journal record is intact (its checksum holds) but a value in it is not what ``run`` writes.
+
+    Attributes:
+        path: The journal file.
+        trial: The record's trial id.
+        key: The offending key, e.g. ``"prediction.x"``.
+        problem: What is wrong with it.
+    """
+
+    def __init__(self, path: str, trial: str, key: str, problem: str) -> None:
+        self.path = path
+        self.trial = trial
+        self.key = key
+        self.problem = problem
+        super().__init__(f"{path}: trial {trial}: {key} {problem}; the line was not written by `run` (restore the journal, or leave that session out)")
 
 
 class TrialLogError(RtGraspError):

@@ -175,11 +175,17 @@ def read_reevaluation(path: Path) -> OfflineColumn:
         raise ConfigError(str(path), "--reevaluation", f"cannot be read ({getattr(err, 'strerror', None) or err}); pass a folder that `reevaluate` wrote") from None
     if not rows or any(key not in rows[0] for key in REEVALUATION_COLUMNS) or rows[-1]["object"] != ALL_OBJECTS:
         raise ConfigError(str(path), "--reevaluation", f"is not a reevaluation (columns {', '.join(REEVALUATION_COLUMNS)}); pass a folder that `reevaluate` wrote")
+    short = next((number for number, row in enumerate(rows, start=2) if None in row.values() or None in row), None)
+    if short is not None:
+        raise ConfigError(str(path), "--reevaluation", f"line {short} does not hold the {sum(k is not None for k in rows[0])} columns of its header; pass a folder that `reevaluate` wrote")
     try:
         lifted = {row["object"]: Tally(int(row["lifted_matched"]), int(row["lifted"])) for row in rows}
         failed = Tally(int(rows[-1]["failed_matched"]), int(rows[-1]["failed"]))
-    except ValueError as err:
-        raise ConfigError(str(path), "--reevaluation", f"holds a count that is not a whole number ({err})") from None
+    except (ValueError, TypeError) as err:  # a short row reads its missing cells as None
+        raise ConfigError(str(path), "--reevaluation", f"holds a count that is missing or not a whole number ({err})") from None
+    for name, tally in [*lifted.items(), (f"{ALL_OBJECTS} (failed)", failed)]:
+        if not 0 <= tally.successes <= tally.trials:
+            raise ConfigError(str(path), "--reevaluation", f"{name}: {tally.successes} matches of {tally.trials} trials is not a count; pass a folder that `reevaluate` wrote")
     return OfflineColumn(f"{rows[0]['predictor']} offline", rows[0]["session"], lifted, failed)
 
 
