@@ -68,15 +68,13 @@ def _read_pipe(path: Path, what: str, key: str, timeout_s: float) -> bytes:
     deadline = time.monotonic() + timeout_s
     try:
         while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                raise ConfigError(str(path), key, f"the {what} is a pipe that gave no end of data within {timeout_s:.0f} s; save it to a file first")
-            ready, _, _ = select.select([fd], [], [], remaining)
-            if not ready:
-                continue
             try:
-                chunk = os.read(fd, 1 << 16)
-            except BlockingIOError:
+                chunk = os.read(fd, 1 << 16)  # no writer (a bare FIFO): the end, at once
+            except BlockingIOError:  # a writer that has not written yet
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise ConfigError(str(path), key, f"the {what} is a pipe that gave no end of data within {timeout_s:.0f} s; save it to a file first") from None
+                select.select([fd], [], [], remaining)
                 continue
             if not chunk:
                 return b"".join(chunks)
