@@ -120,12 +120,13 @@ class Comparison:
         with ``object_name``), and how many of them lifted it held by that part.
 
         Returns:
-            The tally, or ``None`` where no trial recorded the parts it held (hardware, or
-            journals written before the parts were recorded).
+            The tally, or ``None`` where no trial of the session recorded the parts it held
+            (hardware, or journals written before the parts were recorded); a trial that ended
+            before its hold counts as not held.
         """
-        records = [r for r in column.finished.values() if r.get("target_part") and (object_name is None or r.get("object") == object_name)]
-        if not any("held_parts" in r for r in records):
+        if not any("held_parts" in r for r in column.finished.values()):
             return None
+        records = [r for r in column.finished.values() if r.get("target_part") and (object_name is None or r.get("object") == object_name)]
         held = sum(r["status"] == Status.SUCCESS and r["target_part"] in (r.get("held_parts") or ()) for r in records)
         return Tally(held, len(records))
 

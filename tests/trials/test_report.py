@@ -208,6 +208,10 @@ def test_the_report_counts_the_successes_held_by_the_named_part_with_an_interval
     assert (tally.successes, tally.trials) == (3, 5), "a slipped grasp on the handle and a lift by the body do not count"
     assert comparison.by_named_part(hw_column) is None, "without recorded contacts the figure is absent, not guessed"
     assert comparison.part_objects() == ["red_mug"]
+    no_hold = _with_parts(tmp_path / "nohold", two_objects, "geometric", outcomes | every_trial("failure:no_grasp", "red_mug"),
+                          {f"screwdriver-{k}": ["handle"] for k in range(1, 6)})
+    tally = compare([no_hold]).by_named_part(compare([no_hold]).columns[0], "red_mug")
+    assert (tally.successes, tally.trials) == (0, 5), "trials that never reached the hold count, as not held"
     text = format_report(comparison)
     assert "Held by the named part" in text and "red_mug (handle)" in text
     line = next(line for line in text.splitlines() if line.startswith(sim_column.label) and "60.00%" in line)
