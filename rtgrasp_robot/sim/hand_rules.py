@@ -11,15 +11,17 @@ The bounds, and why:
 
 - **Stroke.** The fingers may open no wider than the hand's stroke, ``FRANKA_HAND.max_width_m``
   (80 mm), plus :data:`STROKE_TOLERANCE_M`: the stiffened limit still yields a little under the
-  inertia of a fast approach (0.3 mm measured; ``tests/sim/test_hand_rules.py``).
+  inertia of the approach (0.15 mm at most over the 354 honest successes of four predictors'
+  135-trial sessions, BENCHMARKS.md).
 - **Sink.** The Franka Hand's fingers are rigid, and the objects are rigid primitives, so any
   interpenetration is the contact model's compliance. With :data:`CONTACT_SOLREF` and
   :data:`CONTACT_SOLIMP` and the finger's :data:`FINGER_ARMATURE_KG`, a grasp at the hand's
-  *maximum* force, ``FRANKA_HAND.max_force_n`` (140 N), sinks about 0.6 mm into a can; no force
-  the hand can exert sinks an honest grasp deeper. :data:`SINK_BOUND_M` is 1 mm: deeper than
-  that, the pad is not pressing on the object's surface but was driven into it (a pad landing
-  on a rim, a body wider than the opening squeezed), which a real hand would meet as a collision.
-  The test holds the compliance at the maximum force under the bound.
+  *maximum* force, ``FRANKA_HAND.max_force_n`` (140 N), sinks 0.6 mm into a flat face (a can),
+  0.9 mm at a box's edge and 1.0 mm at a ball's point (``tests/sim/test_hand_rules.py`` holds
+  all three under two thirds of the bound). No force the hand can exert sinks an honest grasp
+  deeper, whatever the contact's shape, so :data:`SINK_BOUND_M` is 2 mm: deeper than that, the
+  pad is not pressing on the object's surface but was driven into it (a pad landing on a rim, a
+  body wider than the opening squeezed), which a real hand would meet as a collision.
 - **Closing.** A hand that closes by less than :data:`MIN_CLOSING_M` from its full opening never
   had room to come down around the object: the object filled the opening (a body as wide as the
   stroke), and the pads touched it on the way down.
@@ -39,7 +41,7 @@ STROKE_M = FRANKA_HAND.max_width_m
 """The widest the fingers open [m]."""
 STROKE_TOLERANCE_M = 0.0005
 """How far past :data:`STROKE_M` the stiffened finger limit may yield [m]."""
-SINK_BOUND_M = 0.001
+SINK_BOUND_M = 0.002
 """The deepest a pad may sink into the object [m]."""
 MIN_CLOSING_M = 0.001
 """How far the fingers must close from the full opening for the hand to have come down around the object [m]."""
@@ -107,7 +109,7 @@ def impossible_grasp(contact: HandContact, width_after_close_m: float) -> str | 
                 "the object was pushed between them")
     if contact.max_sink_m > SINK_BOUND_M:
         return (f"a pad sank {contact.max_sink_m * 1000:.1f} mm into the object ({contact.sink_where}), "
-                f"deeper than the {SINK_BOUND_M * 1000:.0f} mm a rigid finger can")
+                f"deeper than the {SINK_BOUND_M * 1000:.0f} mm the contacts yield to any force the hand can exert")
     if not math.isnan(width_after_close_m) and width_after_close_m > STROKE_M - MIN_CLOSING_M:
         return (f"the fingers closed only to {width_after_close_m * 1000:.1f} mm of the {STROKE_M * 1000:.0f} mm opening: "
                 "the object filled it, so the hand could not have come down around it")

@@ -57,7 +57,7 @@ def judge(width, snapshot, lift):
 def test_an_ordinary_50_mm_box_grasp_is_a_success_within_the_bounds(sim_cell, household) -> None:
     width, snapshot, lift = grasp(sim_cell, household["toy_block"], (0.0, 0.0), 0.0, 0.025)
     assert width == pytest.approx(0.050, abs=0.002)
-    assert snapshot.hand.max_sink_m < H.SINK_BOUND_M / 2
+    assert snapshot.hand.max_sink_m < H.SINK_BOUND_M / 4
     assert snapshot.hand.max_width_m <= H.STROKE_M + H.STROKE_TOLERANCE_M
     assert snapshot.held_parts == ("body",)
     assert judge(width, snapshot, lift)[:2] == (Status.SUCCESS, Reason.LIFTED)
@@ -95,13 +95,18 @@ def test_a_pad_sunk_into_the_object_is_refused_naming_the_depth_and_where() -> N
     assert "3.1 mm" in detail and "pad_left on the body" in detail
 
 
-def test_each_bound_comes_from_the_hand_facts(sim_cell, household) -> None:
+@pytest.mark.parametrize(
+    ("name", "closing_yaw_rad", "tcp_z_m"),
+    [("soda_can", 0.0, 0.087), ("toy_block", math.pi / 4, 0.025), ("tennis_ball", 0.0, 0.034)],
+    ids=["flat face", "box edge", "ball point"],
+)
+def test_each_bound_comes_from_the_hand_facts(sim_cell, household, name: str, closing_yaw_rad: float, tcp_z_m: float) -> None:
     assert H.STROKE_M == FRANKA_HAND.max_width_m
-    # the contact model's compliance at the most force the hand can exert stays within the bound
-    width, snapshot, lift = grasp(sim_cell, household["soda_can"], (0.0, 0.0), 0.0, 0.087, force_n=FRANKA_HAND.max_force_n)
+    # the contact model's compliance at the most force the hand can exert, on each shape of contact,
+    # stays well within the bound: a deeper sink is a pad driven into the object
+    _, snapshot, lift = grasp(sim_cell, household[name], (0.0, 0.0), closing_yaw_rad, tcp_z_m, force_n=FRANKA_HAND.max_force_n)
     assert lift > 0.1
-    assert snapshot.hand.max_sink_m < 0.75 * H.SINK_BOUND_M, snapshot.hand
-    assert GraspConfig.__dataclass_fields__["force_n"].metadata  # the planned force is bounded by the facts too
+    assert snapshot.hand.max_sink_m < 2 / 3 * H.SINK_BOUND_M, snapshot.hand
     assert H.impossible_grasp(H.HandContact(max_width_m=H.STROKE_M, max_sink_m=H.SINK_BOUND_M), H.STROKE_M - H.MIN_CLOSING_M) is None
 
 

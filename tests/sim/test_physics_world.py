@@ -374,5 +374,5 @@ def test_a_physics_session_records_the_part_held_and_judges_the_fingers(tmp_path
         assert "held_parts" in record and record["hand"]["max_width_m"] is not None, record
         if record["status"] == "success":
             assert record["held_parts"] == ["body"]
-            assert record["hand"]["max_width_m"] <= 0.0805 and record["hand"]["max_sink_m"] <= 0.001
+            assert record["hand"]["max_width_m"] <= 0.0805 and record["hand"]["max_sink_m"] <= 0.002
     assert sum(r["status"] == "success" for r in records) >= 2, [(r["trial"], r["reason"], r["detail"]) for r in records]

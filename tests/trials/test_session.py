@@ -79,7 +79,7 @@ def test_a_simulated_trial_records_the_parts_held_and_hardware_like_worlds_leave
     (record,) = _records(result.path)
     assert (record["status"], record["held_parts"]) == ("success", ["body"]), record
     assert "target_part" not in record
-    assert record["hand"]["max_width_m"] <= 0.0805 and 0.0 <= record["hand"]["max_sink_m"] <= 0.001
+    assert record["hand"]["max_width_m"] <= 0.0805 and 0.0 <= record["hand"]["max_sink_m"] <= 0.002
     summary = read_trial_log(result.path / record["rrd"]).summary()
     assert summary["held_parts"] == ["body"] and summary["target_part"] is None
     mug = write_objects(tmp_path / "mug.yaml", household_doc, ["red_mug"])
