@@ -22,6 +22,7 @@ _SIZES = (
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``model`` verb."""
     from rtgrasp_robot.models.tiny import TinySpec
+    from rtgrasp_robot.models.vision_towers import VISION_TOWERS
 
     defaults = {f.name: f.default for f in fields(TinySpec)}
     parser = verbs.add_parser("model", help="model utilities")
@@ -39,6 +40,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     tiny.add_argument("--seed", type=int, default=0, help="initialisation seed")
     for name, flag, text in _SIZES:
         tiny.add_argument(flag, dest=name, type=int, default=defaults[name], help=f"{text} (default {defaults[name]})")
+    tiny.add_argument("--vision-tower", choices=VISION_TOWERS, default=defaults["vision_tower"],
+                      help="; ".join(f"{name}: {tower.summary}" for name, tower in VISION_TOWERS.items())
+                      + f" (default {defaults['vision_tower']})")
     tiny.add_argument("--fan-in-init", action=argparse.BooleanOptionalAction, default=False,
                       help="start the language model and projector at std 1/sqrt(fan-in), which a model trained from scratch needs")
     tiny.add_argument("--sincos-positions", action=argparse.BooleanOptionalAction, default=False,
@@ -63,17 +67,17 @@ def handle_tiny(args: argparse.Namespace) -> int:
     from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.config.outputs import check_output_folder
     from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+    from rtgrasp_robot.models.vision_towers import vision_tower
 
     values = {name: getattr(args, name) for name, _, _ in _SIZES}
     bad = [flag for name, flag, _ in _SIZES if values[name] < 1]
     if bad:
         raise UsageError(f"{', '.join(bad)} must be at least 1")
-    if values["image_size_px"] % values["patch_size_px"]:
-        raise UsageError(f"--image-size {values['image_size_px']} is not a multiple of --patch-size {values['patch_size_px']}; choose sizes that divide")
-    if args.sincos_positions and values["vision_hidden"] % 4:
-        raise UsageError(f"--sincos-positions needs a --vision-hidden divisible by 4, got {values['vision_hidden']}")
+    spec = TinySpec(**values, vision_tower=args.vision_tower, fan_in_init=args.fan_in_init, sincos_positions=args.sincos_positions, seed=args.seed)
+    problem = vision_tower(spec.vision_tower).check(spec)
+    if problem:
+        raise UsageError(problem)
     check_output_folder(args.out, force=args.force)
-    spec = TinySpec(**values, fan_in_init=args.fan_in_init, sincos_positions=args.sincos_positions, seed=args.seed)
     corpus: list[str] = []
     if args.templates_corpus:
         from rtgrasp_robot.dataset.templates import load_templates

@@ -1,4 +1,4 @@
-"""A tiny LLaVA built in code, for tests and demos: CLIP-style vision tower, Llama-style text
+"""A tiny LLaVA built in code, for tests and demos: a CLIP or conv-stem vision tower, Llama-style text
 model, a tokenizer trained here on the answer vocabulary (byte-level BPE, or a Llama-style
 SentencePiece-like one), and a processor.
 
@@ -55,6 +55,9 @@ class TinySpec:
     layers with std 1/sqrt(fan-in), embeddings with std 1. transformers' std 0.02 suits
     4096-wide models; in a 128-wide one it leaves the answer tokens all but deaf to the image
     tokens, and training from scratch then learns the text and never the image."""
+    vision_tower: str = "clip"
+    """The vision tower's kind, a name in :data:`rtgrasp_robot.models.vision_towers.VISION_TOWERS`:
+    ``clip`` (a linear patch embedding) or ``conv-stem`` (convolutions before the ViT)."""
     seed: int = 0
 
 
@@ -147,7 +150,6 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
     import torch
     from transformers import (
         CLIPImageProcessorPil,
-        CLIPVisionConfig,
         LlamaConfig,
         LlavaConfig,
         LlavaForConditionalGeneration,
@@ -155,17 +157,20 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
         PreTrainedTokenizerFast,
     )
 
+    from rtgrasp_robot.models.vision_towers import vision_tower
+
     spec = spec or TinySpec()
+    tower = vision_tower(spec.vision_tower)
+    problem = tower.check(spec)
+    if problem:
+        raise ValueError(problem)
     torch.manual_seed(spec.seed)
     raw = _train_tokenizer(spec, [*tokenizer_corpus(spec.seed), *extra_corpus])
     tokenizer = PreTrainedTokenizerFast(
         tokenizer_object=raw, bos_token="<s>", eos_token="</s>", pad_token="<pad>", **({"unk_token": "<unk>"} if spec.tokenizer == "llama" else {}),
         extra_special_tokens={"image_token": IMAGE_TOKEN},
     )
-    vision = CLIPVisionConfig(
-        hidden_size=spec.vision_hidden, intermediate_size=2 * spec.vision_hidden, num_hidden_layers=spec.vision_layers,
-        num_attention_heads=2, image_size=spec.image_size_px, patch_size=spec.patch_size_px, projection_dim=spec.vision_hidden,
-    )
+    vision = tower.config(spec)
     text = LlamaConfig(
         vocab_size=len(tokenizer), hidden_size=spec.text_hidden, intermediate_size=2 * spec.text_hidden,
         num_hidden_layers=spec.text_layers, num_attention_heads=spec.heads, num_key_value_heads=spec.heads,
@@ -174,11 +179,11 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
     )
     config = LlavaConfig(
         vision_config=vision, text_config=text, image_token_id=tokenizer.convert_tokens_to_ids(IMAGE_TOKEN),
-        vision_feature_select_strategy="default", vision_feature_layer=-2,
+        vision_feature_select_strategy=tower.feature_strategy, vision_feature_layer=tower.feature_layer,
     )
     model = LlavaForConditionalGeneration(config)
     if spec.sincos_positions:
-        _sincos_positions(model.model.vision_tower.embeddings.position_embedding.weight)
+        _sincos_positions(tower.position_table(model.model.vision_tower))
     if spec.fan_in_init:
         _fan_in_init([model.model.language_model, model.model.multi_modal_projector, model.lm_head])
     if spec.linear_projector:
@@ -188,11 +193,11 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
     image_processor = CLIPImageProcessorPil(
         size={"shortest_edge": spec.image_size_px}, crop_size={"height": spec.image_size_px, "width": spec.image_size_px},
     )
-    # The CLIP tower prepends a class token that the "default" feature strategy drops again:
+    # Every tower prepends a class token that the "default" feature strategy drops again:
     # the prompt gets one <image> token per patch.
     processor = LlavaProcessor(
         image_processor=image_processor, tokenizer=tokenizer, patch_size=spec.patch_size_px,
-        vision_feature_select_strategy="default", num_additional_image_tokens=1, chat_template=CHAT_TEMPLATE,
+        vision_feature_select_strategy=tower.feature_strategy, num_additional_image_tokens=1, chat_template=CHAT_TEMPLATE,
     )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
