@@ -38,6 +38,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--validate-every", type=int, default=200, help="steps between validation-accuracy points")
     parser.add_argument("--validation-samples", type=int, default=64)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--pose-weight", type=float, default=1.0, metavar="W",
+                        help="loss weight of each pose token relative to a reasoning token, so the template text does not starve the pose (default 1)")
     parser.add_argument("--report-to", default="none", help="none, tensorboard or wandb")
     parser.add_argument("--merge", action="store_true", help="also export a merged full model to RUN_DIR/merged")
     parser.add_argument("--resume", action="store_true", help="continue from the last checkpoint in RUN_DIR")
@@ -62,6 +64,8 @@ def handle(args: argparse.Namespace) -> int:
     for option, value in (("--batch-size", args.batch_size), ("--per-device-batch", args.per_device_batch)):
         if value is not None and value < 1:
             raise UsageError(f"{option} must be at least 1, got {value}")
+    if not args.pose_weight > 0:
+        raise UsageError(f"--pose-weight must be a positive weight, got {args.pose_weight:g}")
     check_output_folder(args.out, force=None)  # an existing run folder is for --resume, which train checks
     train_grconvnet.check_options(args)
     if args.arch == "grconvnet":
@@ -70,7 +74,7 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError("train needs --base MODEL_DIR, the LLaVA model to tune (or --arch grconvnet)")
 
     fields = ("data", "variant", "split", "fold", "base", "strategy", "out", "learning_rate", "batch_size", "per_device_batch",
-              "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "report_to", "merge", "fsdp", "deepspeed")
+              "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "pose_weight", "report_to", "merge", "fsdp", "deepspeed")
     values = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k in fields}
     try:
         card = train(TrainSettings(**values), resume=args.resume)

@@ -98,13 +98,19 @@ class Collator:
     must be a prefix of the whole text's tokens (a tokenizer that merged the prompt's end with
     the answer's start would teach tokens that inference never continues from).
 
+    With ``pose_weight`` other than 1 the batch also carries per-token loss weights
+    (:data:`~rtgrasp_robot.training.loss.LOSS_WEIGHTS`): each pose token weighs ``pose_weight``
+    times a reasoning token (:mod:`rtgrasp_robot.training.loss`).
+
     Args:
         processor: The model's processor (chat template, image processor, tokenizer).
+        pose_weight: The loss weight of a pose token relative to a reasoning token.
     """
 
-    def __init__(self, processor: Any) -> None:
+    def __init__(self, processor: Any, pose_weight: float = 1.0) -> None:
         self.processor = processor
         self.tokenizer = processor.tokenizer
+        self.pose_weight = pose_weight
 
     def prompt(self, instruction: str, history: Sequence[Turn] = ()) -> str:
         """The generation prompt, exactly as the predictor builds it.
@@ -134,4 +140,10 @@ class Collator:
                                  "training and generation would see different tokens")
             labels[i, : len(prompt_ids)] = IGNORE
         labels[full["attention_mask"] == 0] = IGNORE
-        return dict(full) | {"labels": labels}
+        batch_out = dict(full) | {"labels": labels}
+        if self.pose_weight != 1.0:
+            from rtgrasp_robot.training.loss import LOSS_WEIGHTS, pose_token_count, token_weights
+
+            counts = [pose_token_count(self.tokenizer, t, b["answer"]) for t, b in zip(texts, batch)]
+            batch_out[LOSS_WEIGHTS] = token_weights(labels, full["attention_mask"], counts, self.pose_weight)
+        return batch_out

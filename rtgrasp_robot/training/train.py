@@ -52,6 +52,8 @@ class TrainSettings:
     validate_every: int = 200
     validation_samples: int = 64
     seed: int = 0
+    pose_weight: float = 1.0
+    """Loss weight of a pose token relative to a reasoning token (:mod:`rtgrasp_robot.training.loss`)."""
     report_to: str = "none"
     merge: bool = False
     fsdp: str | None = None
@@ -213,8 +215,13 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
                 writer.writerows(curve)
             _plot_curve(curve, out / "validation.png")
 
+    if s.pose_weight != 1.0:
+        from rtgrasp_robot.training.loss import weighted_trainer_class
+
+        Trainer = weighted_trainer_class()  # noqa: N806
     trainer = Trainer(
-        model=model, args=args, train_dataset=GraspSamples(train_entries, data_dir), data_collator=Collator(processor),
+        model=model, args=args, train_dataset=GraspSamples(train_entries, data_dir),
+        data_collator=Collator(processor, pose_weight=s.pose_weight),
         callbacks=[Validate(), console_callback(TrainingConsole(out / LOG_NAME, label=label)), *(callbacks or [])],
     )
     quiet_trainer(trainer)
