@@ -4,6 +4,7 @@
 # LLaVA built in code, training through `train` (two stages), and the export with checksums.
 # Every step is seeded. Run from the repository root:
 #   bash models/rebuild-sim-tiny.sh [WORK_DIR]        (default WORK_DIR: ./work-sim-tiny)
+#   bash models/rebuild-sim-tiny.sh WORK_DIR --next-recipe   (a draft of issue 26's recipe: see below)
 # On the 2-core development machine, shared with other jobs, it took about 2 hours (BENCHMARKS.md).
 set -euo pipefail
 export MUJOCO_GL="${MUJOCO_GL:-egl}" OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
@@ -17,6 +18,22 @@ $R dataset sim --out "$W/sim-cornell" --objects-per-category 28 --images-per-obj
 # 2. 4 samples per image; a fixed camera's images, so little rotation and zoom (11,200 samples).
 $R dataset build "$W/sim-cornell" --out "$W/data" --objects "$W/sim-cornell/objects.csv" --samples-per-image 4 \
   --variants rt,no-reasoning-a --max-rotation-deg 15 --zoom 0.95,1.05 --max-shift-px 40 --seed 0 --workers 2
+# ---------------------------------------------------------------------------------------------
+# DRAFT, issue 26: the next recipe, behind a flag; not the shipped models, which the other steps
+# reproduce. `bash models/rebuild-sim-tiny.sh WORK_DIR --next-recipe` runs steps 1-2 (the data),
+# then these two, and stops. The model stays in WORK_DIR: export it with `model export` only once
+# it has been measured in the closed loop against `geometric`. A 400-step comparison of the two
+# recipes on a small dataset is in BENCHMARKS.md ("A model that can see a handle").
+# NEXT-RECIPE 1. The base: a convolutional stem (BiT, one token per 16 px) feeding the ViT, at a
+#    160 px input: still 10x10 image tokens, but convolutions see every pixel of each 40 px of the crop.
+# NEXT-RECIPE 2. rt from that base, each pose token weighing 4 reasoning tokens in the loss.
+if [ "${2:-}" = "--next-recipe" ]; then
+  $R model tiny --out "$W/base-conv" --vision-tower conv-stem --image-size 160 --patch-size 16 --vision-hidden 64 \
+    --vision-layers 2 --text-hidden 128 --text-layers 4 --vocab-size 1000 --fan-in-init --sincos-positions --templates-corpus --seed 0
+  $R train "${COMMON[@]}" --variant rt --base "$W/base-conv" --lr 1e-3 --max-steps 5000 --pose-weight 4 --seed 0 \
+    --out "$W/run-rt-conv-pw4-s0"
+  exit 0
+fi
 # 3. The tiny LLaVA: 100 px input in 10 px patches, CLIP 64x2, Llama 128x4, a 1,000-token BPE.
 $R model tiny --out "$W/base" --image-size 100 --patch-size 10 --vision-hidden 64 --vision-layers 2 \
   --text-hidden 128 --text-layers 4 --vocab-size 1000 --fan-in-init --sincos-positions --templates-corpus --seed 0
@@ -43,3 +60,4 @@ $R train --data "$W/data-refine" --split object-wise --fold 0 --strategy full --
   --save-steps 400 --validate-every 400 --validation-samples 16 --variant rt --base "$W/run-rt-from-nra-stage2/model" \
   --lr 5e-4 --max-steps 400 --seed 2 --out "$W/run-rt-refine"
 $R model export "$W/run-rt-refine" --out models/rt-sim-tiny --force
+

@@ -1,0 +1,73 @@
+"""Score `eval` predictions files by object category: the rectangle metric, and whether the
+reasoning names the object's category.
+
+An answer names a category when its reasoning follows one of that category's templates
+(``rtgrasp_robot/dataset/reasoning_templates.yaml``, every category there, not only those in the
+data) more closely than any other category's: the longest common prefix decides, and a tie names
+none. Answers without reasoning name none.
+
+    .venv/bin/rtgrasp-robot eval --data DATA --split object-wise --fold 0 --model RUN/model --sets original --out PRED
+    .venv/bin/python benchmarks/reasoning_categories.py --data DATA --split object-wise --fold 0 PRED/*.jsonl
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from collections import defaultdict
+from pathlib import Path
+
+
+def reasoning_category(reasoning: str, templates: dict[str, list[str]]) -> str | None:
+    """The category whose template the reasoning follows, or ``None`` on a tie or no reasoning."""
+    if not reasoning.strip():
+        return None
+    best = {c: max(len(os.path.commonprefix([reasoning, t])) for t in ts) for c, ts in templates.items()}
+    ranked = sorted(best.values(), reverse=True)
+    top = max(best, key=best.__getitem__)
+    return top if ranked[0] > ranked[1] else None
+
+
+def score(predictions: Path, samples: dict[str, dict], templates: dict[str, list[str]]) -> dict:
+    """Per category and in all: answers, rectangle-metric correct, reasoning naming the category."""
+    from rtgrasp_robot.answer import split_answer
+
+    counts: dict[str, list[int]] = defaultdict(lambda: [0, 0, 0])
+    for line in predictions.read_text().splitlines():
+        row = json.loads(line)
+        category = samples[row["id"]]["category"]
+        reasoning = split_answer(row.get("text") or "")[0]
+        for key in (category, "all"):
+            counts[key][0] += 1
+            counts[key][1] += bool(row["correct"])
+            counts[key][2] += reasoning_category(reasoning, templates) == category
+    return {k: {"answers": n, "correct": c, "named": m} for k, (n, c, m) in sorted(counts.items())}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--data", type=Path, required=True, help="the `dataset build` folder the predictions are on")
+    parser.add_argument("--split", default="object-wise")
+    parser.add_argument("--fold", type=int, default=0)
+    parser.add_argument("--set", default="original", choices=("original", "augmented"), help="the sample set that eval scored")
+    parser.add_argument("predictions", type=Path, nargs="+", help="predictions files written by `eval`")
+    args = parser.parse_args()
+
+    from rtgrasp_robot.dataset.build import load_fold
+    from rtgrasp_robot.dataset.templates import load_templates
+    from rtgrasp_robot.evaluation.evaluate import SampleSet
+
+    samples = {s["id"]: s for s in load_fold(args.data, args.split, args.fold, "rt", SampleSet(args.set))}
+    templates = {c: list(ts) for c, ts in load_templates().by_category.items()}
+    for path in args.predictions:
+        table = score(path, samples, templates)
+        print(path)
+        for category, row in table.items():
+            n = row["answers"]
+            print(f"  {category:>8}: correct {row['correct']}/{n} ({100 * row['correct'] / n:.1f}%), "
+                  f"reasoning names the category {row['named']}/{n} ({100 * row['named'] / n:.1f}%)")
+
+
+if __name__ == "__main__":
+    main()
