@@ -14,6 +14,8 @@ built by :func:`build_answer` from one template drawn for it:
 
 from __future__ import annotations
 
+import os
+
 import random
 import re
 from collections.abc import Callable
@@ -114,3 +116,13 @@ def build_answer(variant: str, pose: Pose, template: str) -> str:
     if variant not in _REASONING:
         raise ValueError(f"unknown variant {variant!r}; choose one of: {', '.join(ALL_VARIANTS)}")
     return answer_format(variant).format(pose, _REASONING[variant](template, pose))
+
+
+def reasoning_category(reasoning: str, templates: dict[str, list[str]]) -> str | None:
+    """The category whose template the reasoning follows, or ``None`` on a tie or no reasoning."""
+    if not reasoning.strip():
+        return None
+    best = {c: max(len(os.path.commonprefix([reasoning, t])) for t in ts) for c, ts in templates.items()}
+    ranked = sorted(best.values(), reverse=True)
+    top = max(best, key=best.__getitem__)
+    return top if ranked[0] > ranked[1] else None
