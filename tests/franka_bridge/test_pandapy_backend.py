@@ -249,6 +249,44 @@ def test_with_allow_recovery_the_client_may_ask_for_it(world, serve):
     assert world.recoveries == 1
 
 
+def _pushed(server: BridgeServer, world: FakeFranka, offset_rad: np.ndarray) -> np.ndarray:
+    """Push the fake arm off the command it holds, as contact does; returns where it is now."""
+    world.q_rad = np.array(HOME_RAD) + offset_rad
+    deadline = time.monotonic() + RESULT_TIMEOUT_S
+    while not np.allclose(server.state().q_rad, world.q_rad):  # the control thread reads it
+        assert time.monotonic() < deadline, "the bridge never read the pushed state"
+        time.sleep(0.005)
+    return world.q_rad.copy()
+
+
+def test_recover_moves_the_hold_of_a_pushed_arm_onto_where_it_is_and_a_motion_may_start_there(world, serve):
+    server = serve(allow_recovery=True)
+    pushed = _pushed(server, world, np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.17, 0.0]))
+    refused = ask(server, Command.EXECUTE, session="test", seq=1, name="from the hold", dt_s=0.001, q_rad=pack_array(quintic(0.3)))
+    assert refused.code == ErrorCode.REJECTED_START and "measured joint 6" in refused.message, refused.message
+
+    reply = ask(server, Command.RECOVER)
+
+    assert reply.ok, reply.message
+    assert reply.data["joint"] == 6 and abs(reply.data["relaxed_rad"] - 0.17) < 1e-9, reply.data
+    assert world.recoveries == 1
+    commanded = np.array([q for q, _ in world.commands])
+    np.testing.assert_allclose(commanded[0], HOME_RAD, atol=1e-12)  # it starts at the hold, as libfranka demands
+    np.testing.assert_allclose(commanded[-1], pushed, atol=1e-12)  # and ends where the arm was pushed to
+    steps = np.abs(np.diff(commanded, axis=0)).max(axis=0) / 0.001
+    assert np.all(steps <= 0.1 * np.array(LIMITS_BY_MODEL["panda"].dq_max_rad_s) * (1 + 1e-6)), "within a tenth of the speed limits"
+    np.testing.assert_allclose(world.q_desired_rad, pushed, atol=1e-12)
+    upload(server, quintic(0.3) - np.array(HOME_RAD) + pushed, seq=2)
+    assert result(server, seq=2)["motion"]["phase"] == "done"
+
+
+def test_recover_on_an_arm_at_its_hold_moves_nothing(world, serve):
+    server = serve(allow_recovery=True)
+    reply = ask(server, Command.RECOVER)
+    assert reply.ok and reply.data == {"relaxed_rad": 0.0, "joint": 0}, reply
+    assert world.commands == [] and world.control_calls == []
+
+
 def test_the_handshake_names_panda_py_and_the_server_versions(world, serve):
     server = serve()
     versions = ask(

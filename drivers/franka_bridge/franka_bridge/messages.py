@@ -194,8 +194,17 @@ class StopReply(Struct, frozen=True):
     was_moving: bool
 
 
-class Empty(Struct, frozen=True):
-    """A result without fields (``recover``)."""
+class RecoverReply(Struct, frozen=True):
+    """``recover``: how far the bridge moved its hold onto the measured state afterwards.
+
+    Attributes:
+        relaxed_rad: The largest joint distance between the last command and the measured q
+            that the bridge's relaxing motion closed [rad]; 0 when the arm was where it was held.
+        joint: The joint it was measured at, 1 to 7 (0 with ``relaxed_rad`` 0).
+    """
+
+    relaxed_rad: float
+    joint: int
 
 
 class GripperReply(Struct, frozen=True):

@@ -35,10 +35,9 @@ from msgspec import Struct
 from numpy.typing import NDArray
 
 from franka_bridge.backend import Backend, BackendError, Sample
-from franka_bridge.checks import CheckFailed, Limits, check_trajectory
-from franka_bridge.control import Heartbeat, Motion, MotionControl
+from franka_bridge.checks import CheckFailed, Limits, check_trajectory, first_limit_violation
+from franka_bridge.control import CONTROL_PERIOD_S, Heartbeat, Motion, MotionControl
 from franka_bridge.messages import (
-    Empty,
     ExecuteArgs,
     ExecuteReply,
     GripperGraspArgs,
@@ -48,6 +47,7 @@ from franka_bridge.messages import (
     HelloArgs,
     HelloReply,
     MotionStatus,
+    RecoverReply,
     ResultArgs,
     ResultReply,
     State,
@@ -82,6 +82,11 @@ IDLE_READ_PERIOD_S = 0.005
 GRIPPER_POLL_PERIOD_S = 0.05
 SESSIONS_KEPT = 32
 """Clients whose last motion sequence number the bridge remembers."""
+RELAX_LIMIT_FRACTION = 0.1
+"""The share of the velocity, acceleration and jerk limits the relaxing motion of ``recover`` uses."""
+RELAX_SESSION = "bridge-recover"
+"""The session name of the bridge's own relaxing motions."""
+RELAX_BEAT_PERIOD_S = 0.02
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -142,6 +147,7 @@ class BridgeServer:
         self._mailbox: queue.Queue[Motion] = queue.Queue(maxsize=1)
         self._gripper_jobs: queue.Queue[tuple[Callable[[], Any], concurrent.futures.Future]] = queue.Queue(maxsize=1)
         self._last_seq_by_session: collections.OrderedDict[str, int] = collections.OrderedDict()
+        self._relax_count = 0
         self._threads: list[threading.Thread] = []
         self._command_socket: zmq.Socket | None = None
         self._state_socket: zmq.Socket | None = None
@@ -431,14 +437,61 @@ class BridgeServer:
         motion.finished.wait(max(0.0, request.deadline_unix_s - time.time()))
         return StopReply(motion.status(), was_moving=True)
 
-    def _on_recover(self, request: Request, args: Struct) -> Empty:
+    def _on_recover(self, request: Request, args: Struct) -> RecoverReply:
+        """libfranka's automatic error recovery, then :meth:`_relax_onto_measured`."""
         if not self.config.allow_recovery:
             raise ProtocolError(ErrorCode.READ_ONLY, "automatic error recovery is disabled in this bridge's config (--allow-recovery)")
         if self._busy():
             raise ProtocolError(ErrorCode.BUSY, "a motion is running")
         self.backend.recover()
         self._last_error = ""
-        return Empty()
+        return self._relax_onto_measured(request)
+
+    def _relax_onto_measured(self, request: Request) -> RecoverReply:
+        """Move the held command onto the measured q when contact has pushed the arm off it.
+
+        A pushed arm holds a command it cannot reach, and every trajectory must start at that
+        command and near the measured q: none can. This motion starts at the command (libfranka's
+        start condition) and ends at rest at the measured q, within a tenth of the limits, so the
+        contact force eases and the arm stays where it is; the next trajectory is then planned from
+        there. The command thread beats the watchdog while it runs, up to the request's deadline.
+
+        Raises:
+            CheckFailed: The relaxing motion breaks a limit (``REJECTED_LIMIT``).
+            BackendError: The robot failed it.
+        """
+        from franka_bridge.profiles import rest_to_rest
+
+        sample = self._sample
+        q_held = np.asarray(sample.q_desired_rad, dtype=float)
+        q_measured = np.asarray(sample.q_rad, dtype=float)
+        offset = np.abs(q_measured - q_held)
+        joint = int(np.argmax(offset))
+        if offset[joint] <= self.config.start_tolerance_rad:
+            return RecoverReply(relaxed_rad=0.0, joint=0)
+        limits, share = self.config.limits, RELAX_LIMIT_FRACTION
+        profile = rest_to_rest(
+            q_held, q_measured, np.asarray(limits.dq_max_rad_s) * share, np.asarray(limits.ddq_max_rad_s2) * share,
+            np.asarray(limits.dddq_max_rad_s3) * share, CONTROL_PERIOD_S,
+        )
+        cycles = int(round(profile.duration / CONTROL_PERIOD_S))
+        q_rad = np.array([profile.at_time(k * CONTROL_PERIOD_S)[0] for k in range(cycles + 1)])
+        q_rad[0], q_rad[-1] = q_held, q_measured
+        violation = first_limit_violation(q_rad, CONTROL_PERIOD_S, limits)
+        if violation is not None:
+            raise CheckFailed(ErrorCode.REJECTED_LIMIT, f"the relaxing motion of recover: {violation.message()}")
+        self._relax_count += 1
+        motion = Motion(RELAX_SESSION, self._relax_count, "relax onto the measured state", q_rad)
+        self._motion = motion
+        self._mailbox.put_nowait(motion)
+        while not motion.finished.wait(RELAX_BEAT_PERIOD_S):
+            self._heartbeat.beat()
+            if time.time() > request.deadline_unix_s:
+                motion.stop_requested = True
+        if motion.phase is MotionPhase.FAILED:
+            raise BackendError(f"the relaxing motion of recover failed: {motion.reason}")
+        log.info("recover: relaxed the hold by %.4g rad at joint %d onto the measured state", offset[joint], joint + 1)
+        return RecoverReply(relaxed_rad=float(offset[joint]), joint=joint + 1)
 
     def _gripper(self, request: Request, job: Callable[[], tuple[bool, float]]) -> GripperReply:
         if self._busy():
