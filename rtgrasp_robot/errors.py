@@ -342,6 +342,23 @@ class MotionStoppedError(DriverError):
         super().__init__(f"motion stopped at t={time_s:.3f} s")
 
 
+class ArmNotHomeError(DriverError):
+    """The arm could not be brought home, even after the recovery; the session stops.
+
+    Attributes:
+        joint: The joint furthest from home, 1 to 7.
+        offset_rad: How far it is from home [rad].
+        tried: What the recovery did and what failed, in order, in words.
+    """
+
+    def __init__(self, joint: int, offset_rad: float, tried: Sequence[str]) -> None:
+        self.joint = joint
+        self.offset_rad = offset_rad
+        self.tried = tuple(tried)
+        steps = "; ".join(self.tried) or "nothing"
+        super().__init__(f"the arm cannot be brought home: joint {joint} is {offset_rad:.4g} rad from home after the recovery (tried: {steps})")
+
+
 class BridgeError(DriverError):
     """The franka bridge refused or failed a command.
 

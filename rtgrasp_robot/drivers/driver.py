@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from rtgrasp_robot.config.loader import BackendConfig
 from rtgrasp_robot.device import Device
-from rtgrasp_robot.errors import DriverNotConnectedError
+from rtgrasp_robot.errors import DriverError, DriverNotConnectedError
 
 if TYPE_CHECKING:
     from rtgrasp_robot.planning.trajectory import JointTrajectory
@@ -54,6 +54,25 @@ class ExecutionRecord:
 
 
 @dataclass(frozen=True)
+class RecoveryResult:
+    """What a driver's error recovery did.
+
+    Attributes:
+        relaxed_rad: How far the held command was moved onto the measured joint positions,
+            at the joint where that was largest [rad]; 0 when the arm was where it was held.
+        joint: That joint, 1 to 7 (0 when nothing moved).
+    """
+
+    relaxed_rad: float
+    joint: int
+
+    def __str__(self) -> str:
+        if self.joint == 0:
+            return "the arm was where it was held"
+        return f"the hold moved {self.relaxed_rad:.4g} rad at joint {self.joint} onto where the arm was pushed"
+
+
+@dataclass(frozen=True)
 class GripperEvent:
     """A gripper action and its result.
 
@@ -91,6 +110,29 @@ class Driver(Device):
     @abc.abstractmethod
     def q_rad(self) -> NDArray[np.float64]:
         """The measured joint positions (7,) [rad]."""
+
+    @property
+    def q_measured_rad(self) -> NDArray[np.float64]:
+        """The measured joint positions (7,) [rad]; :attr:`q_rad` is the position the arm holds,
+        which contact can push it off."""
+        return self.q_rad
+
+    @property
+    def fault(self) -> str | None:
+        """The robot's error that has not been cleared (a reflex), or ``None``."""
+        return None
+
+    def settle(self, timeout_s: float = 2.0) -> NDArray[np.float64]:
+        """Wait until the arm stops moving, for at most ``timeout_s`` [s]; returns the measured q (7,) [rad]."""
+        return self.q_measured_rad
+
+    def recover(self) -> RecoveryResult:
+        """Clear a reflex or controller error and move the hold onto the measured state.
+
+        Raises:
+            DriverError: The driver or the robot cannot recover (or does not allow it).
+        """
+        raise DriverError(f"the {self.name} driver has no error recovery")
 
     @property
     @abc.abstractmethod

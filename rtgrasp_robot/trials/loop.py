@@ -23,6 +23,7 @@ from rtgrasp_robot.config.objects import InstructionSource, LoadedObjects, Objec
 from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
 from rtgrasp_robot.errors import (
+    ArmNotHomeError,
     CaptureError,
     ConnectionLostError,
     DriverError,
@@ -44,6 +45,7 @@ from rtgrasp_robot.record.trial_log import TrialLog
 from rtgrasp_robot.robot.model import RobotModel, load_robot
 from rtgrasp_robot.sim import World
 from rtgrasp_robot.trials.build_context import build_context, safety_envelope
+from rtgrasp_robot.trials.recovery import Readiness, ready_arm
 from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, judge_simulated
 from rtgrasp_robot.trials.journal import SessionDir, now_iso
 from rtgrasp_robot.trials.operator import ACCEPT, SKIP, BaseOperator
@@ -51,7 +53,6 @@ from rtgrasp_robot.trials.signals import interrupt_name
 
 HOME_TOLERANCE_RAD = 1e-3
 GRIPPER_GAP_S = 0.4
-GRIPPER_OPEN_TOLERANCE_M = 0.005
 CRASH_MESSAGE_CHARS = 200
 
 _T = TypeVar("_T")
@@ -361,15 +362,15 @@ class TrialRunner:
         return self._judge(trial, state)
 
     def _prepare(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome | None:
-        """Home the arm and place the object."""
+        """Ready the arm (release, retreat up, home) and place the object."""
         cell = self.cell
         with watch.stage("home"):
             try:
-                self._ready_arm()
-            except ConnectionLostError:
-                raise
-            except (PlanningError, DriverError) as err:
-                return TrialOutcome(Status.ABORTED, Reason.NOT_HOME, f"the arm cannot return home before the trial: {err}")
+                readiness = self._ready_arm()
+            except ArmNotHomeError as err:
+                return TrialOutcome(Status.ABORTED, Reason.NOT_HOME, f"before the trial: {err}")
+        if readiness.steps:
+            log.phase("readied", readiness.summary())
         if cell.world is not None:
             cell.world.place(trial.obj, trial.placement, cell.robot.fk(cell.driver.q_rad), cell.driver.gripper_width_m)
         else:
@@ -461,6 +462,7 @@ class TrialRunner:
         return None
 
     def _execute(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome | None:
+        """Run the plan; a step that fails ends the trial with the arm readied from where it is."""
         world = self.cell.world
         with watch.stage("execute"):
             try:
@@ -468,7 +470,12 @@ class TrialRunner:
             except ConnectionLostError as err:
                 return state.outcome(Status.ABORTED, Reason.CONNECTION_LOST, self._connection_lost(err))
             except (DriverError, TrajectoryRejectedError) as err:
-                return state.outcome(Status.FAILURE, Reason.DRIVER_ERROR, str(err))
+                failed = str(err)
+            else:
+                failed = None
+        if failed is not None:
+            with watch.stage("recover"):
+                return self._recover_after(failed, log, state)
         with watch.stage("log"):
             log.executed(state.records, state.gripper)
             state.executed_logged = True
@@ -476,6 +483,23 @@ class TrialRunner:
                 log.world_evidence(world.evidence)
             log.phase("executed")
         return None
+
+    def _recover_after(self, failed: str, log: _StorageGuard, state: TrialState) -> TrialOutcome:
+        """End a trial whose step failed: ready the arm from where it is, and say what happened.
+
+        Raises:
+            ConnectionLostError: The arm stopped answering during the recovery.
+        """
+        log.phase("step failed", failed)
+        try:
+            readiness = self._ready_arm()
+        except ArmNotHomeError as err:
+            log.phase("recovery failed", str(err))
+            return state.outcome(Status.ABORTED, Reason.NOT_HOME, f"{failed}; then {err}")
+        state.records.extend(readiness.records)
+        state.gripper.extend(readiness.gripper)
+        log.phase("recovered", readiness.summary())
+        return state.outcome(Status.FAILURE, Reason.DRIVER_ERROR, f"{failed}; recovery: {readiness.summary()}")
 
     def _judge(self, trial: TrialSpec, state: TrialState) -> TrialOutcome:
         """Success or failure from the world's evidence, or from the fingers and the operator."""
@@ -499,14 +523,15 @@ class TrialRunner:
             return state.outcome(Status.FAILURE, Reason.OPERATOR_REJECTED, "the operator saw no lift", width)
         return state.outcome(Status.SUCCESS, Reason.LIFTED, f"held at {width * 1000:.1f} mm after the lift", width)
 
-    def _ready_arm(self) -> None:
-        """Out of the camera's view and open before a trial: an earlier trial that failed part-way
-        may have left the arm at the object, or the fingers closed. Home first, so a held object is
-        not dropped where the next one goes."""
-        driver = self.cell.driver
-        go_home(self.cell)
-        if driver.gripper_width_m < driver.max_width_m - GRIPPER_OPEN_TOLERANCE_M:
-            driver.gripper_move(driver.max_width_m)
+    def _ready_arm(self) -> Readiness:
+        """Release, retreat up, home (:mod:`rtgrasp_robot.trials.recovery`): before every trial,
+        and after every failed step, the hand may hold or press on something.
+
+        Raises:
+            ArmNotHomeError: The arm is not home after the recovery.
+            ConnectionLostError: The arm stopped answering.
+        """
+        return ready_arm(self.cell)
 
     def _review(self, trial: TrialSpec, state: TrialState, crop: Any, prediction: Any, conversation: Any, log: _StorageGuard) -> Any:
         """Let the operator accept, refine or skip a prediction; every turn goes into the log and,

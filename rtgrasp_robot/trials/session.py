@@ -269,14 +269,10 @@ def _run_trials(
     """
     from tqdm import tqdm
 
-    cell = runner.cell
     bar = tqdm(total=planned, initial=planned - len(pending), unit="trial", desc="trials", file=sys.stderr, dynamic_ncols=True)
     in_trial = False
     try:
-        if pending:
-            cell.driver.gripper_move(cell.driver.max_width_m)
-            loop.go_home(cell)
-        for trial in pending:
+        for trial in pending:  # each trial readies the arm first (trials/recovery.py)
             bar.set_postfix_str(trial.trial_id)
             in_trial = True
             outcome = runner.run(trial)

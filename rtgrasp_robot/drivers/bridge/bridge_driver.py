@@ -12,7 +12,7 @@ from franka_bridge.protocol import Command, MotionPhase, pack_array, unpack_arra
 from numpy.typing import NDArray
 
 from rtgrasp_robot.drivers.bridge.client import BridgeClient, CurveKeys, StateSubscriber
-from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
+from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent, RecoveryResult
 from rtgrasp_robot.errors import (
     BridgeError,
     DriverError,
@@ -27,6 +27,13 @@ UPLOAD_TIMEOUT_S = 5.0
 GRIPPER_MARGIN_S = 3.0
 SETTLE_TOLERANCE_RAD = 0.01
 REJECTION_CODES = frozenset({"REJECTED_LIMIT", "REJECTED_START", "REJECTED_SHAPE"})
+RECOVER_TIMEOUT_S = 10.0
+"""How long ``recover`` may take: libfranka's recovery and the bridge's relaxing motion [s]."""
+SETTLED_SPEED_RAD_S = 1e-3
+"""A joint slower than this counts as still [rad/s]."""
+SETTLED_READS = 5
+"""Successive state messages with every joint still that count as settled."""
+FAULT_MODES = frozenset({"Reflex", "UserStopped"})
 FINISHED_PHASES = frozenset({MotionPhase.DONE.value, MotionPhase.STOPPED.value, MotionPhase.FAILED.value})
 
 
@@ -220,6 +227,40 @@ class BridgeDriver(Driver):
         deadline = time.monotonic() + self.settle_timeout_s
         while np.abs(self.q_measured_rad - q_start_rad).max() > SETTLE_TOLERANCE_RAD and time.monotonic() < deadline:
             time.sleep(0.01)
+
+    @property
+    def fault(self) -> str | None:
+        """The bridge's last robot error, or the robot's mode when it is in a reflex; ``None`` if neither."""
+        state = self.state()
+        if state["last_error"]:
+            return state["last_error"]
+        return f"the robot is in {state['robot_mode']} mode" if state["robot_mode"] in FAULT_MODES else None
+
+    def settle(self, timeout_s: float = 2.0) -> NDArray[np.float64]:
+        """Wait until :data:`SETTLED_READS` successive state messages show every joint slower than
+        :data:`SETTLED_SPEED_RAD_S`, for at most ``timeout_s`` [s]; returns the measured q (7,) [rad]."""
+        deadline = time.monotonic() + timeout_s
+        still, last_time = 0, None
+        state = self.state()
+        while still < SETTLED_READS and time.monotonic() < deadline:
+            state = self.state()
+            if state["time_s"] == last_time:
+                time.sleep(0.002)  # the next message of the 200 Hz stream
+                continue
+            last_time = state["time_s"]
+            still = still + 1 if np.abs(state["dq_rad_s"]).max() < SETTLED_SPEED_RAD_S else 0
+        return np.array(state["q_rad"])
+
+    def recover(self) -> RecoveryResult:
+        """libfranka's automatic error recovery through the bridge, which then moves its hold onto
+        the measured q when contact pushed the arm off it.
+
+        Raises:
+            BridgeError: The bridge does not allow recovery (``READ_ONLY``: started without
+                ``--allow-recovery``), or the robot failed it.
+        """
+        data = self._commander().call(Command.RECOVER, timeout_s=max(self.timeout_s, RECOVER_TIMEOUT_S))
+        return RecoveryResult(float(data["relaxed_rad"]), int(data["joint"]))
 
     def stop(self) -> ExecutionRecord | None:
         """Ask the bridge to brake a running motion to rest within the limits; returns ``None``."""

@@ -6,12 +6,13 @@ import threading
 import time
 
 import numpy as np
+from franka_bridge.checks import TRACKING_TOLERANCE_RAD
 from franka_bridge.facts import FRANKA_HAND
 from franka_bridge.profiles import ProfileFailed, to_rest
 from numpy.typing import NDArray
 
-from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
-from rtgrasp_robot.errors import DriverError, MotionStoppedError, TrajectoryRejectedError
+from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent, RecoveryResult
+from rtgrasp_robot.errors import DriverError, MotionStoppedError, TrajectoryRejectedError, TrajectoryStartError
 from rtgrasp_robot.planning.check import PlanChecker, PlanReport
 from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory
 from rtgrasp_robot.robot.model import RobotModel
@@ -59,14 +60,54 @@ class MockDriver(Driver):
         self._time_s = 0.0
         self._width_m = max_width_m
         self._stop = threading.Event()
+        self._deflection_rad = np.zeros_like(self._q)
+        self._released_by_opening = False
+        self._fault: str | None = None
+        self.recoveries = 0
+        """How often :meth:`recover` ran."""
 
     @property
     def q_rad(self) -> NDArray[np.float64]:
         return self._q.copy()
 
     @property
+    def q_measured_rad(self) -> NDArray[np.float64]:
+        """Where the arm is: the held position, plus what :meth:`deflect` pushed it by."""
+        return self._q + self._deflection_rad
+
+    @property
+    def fault(self) -> str | None:
+        return self._fault
+
+    @property
     def robot_time_s(self) -> float:
         return self._time_s
+
+    def deflect(self, offset_rad: NDArray, *, until_opened: bool = False, fault: str | None = None) -> None:
+        """Push the arm off the position it holds, as contact does (for tests).
+
+        The bridge refuses motions that start more than its tracking tolerance from the measured
+        q, and so does :meth:`execute` until :meth:`recover` moves the hold onto the measured q.
+
+        Args:
+            offset_rad: Measured minus held joint positions (7,) [rad].
+            until_opened: The push ends when the fingers open (they held what pushed the arm).
+            fault: A robot error to report (a reflex) until :meth:`recover` clears it.
+        """
+        self._deflection_rad = np.asarray(offset_rad, dtype=float).copy()
+        self._released_by_opening = until_opened
+        self._fault = fault
+
+    def recover(self) -> RecoveryResult:
+        """Clear the fault and move the hold onto the measured q, as the bridge's ``recover`` does."""
+        self._require_connected()
+        self.recoveries += 1
+        offset = np.abs(self._deflection_rad)
+        joint = int(np.argmax(offset))
+        self._q = self.q_measured_rad
+        self._deflection_rad[:] = 0.0
+        self._fault = None
+        return RecoveryResult(float(offset[joint]), joint + 1) if offset[joint] > 0 else RecoveryResult(0.0, 0)
 
     def _advance(self, duration_s: float) -> None:
         if self.time_scale > 0 and duration_s > 0:
@@ -89,6 +130,13 @@ class MockDriver(Driver):
             )
         self.last_report = self.plan_checker.check(trajectory, self._q)
         self.last_report.raise_for_failure()
+        if self._fault is not None:
+            raise DriverError(f"the robot refused '{trajectory.name}': {self._fault} (recover first)")
+        pushed = np.abs(trajectory.q_rad[0] - self.q_measured_rad)
+        if pushed.max() > TRACKING_TOLERANCE_RAD:
+            joint = int(np.argmax(pushed))
+            raise TrajectoryStartError(joint + 1, float(pushed[joint]), TRACKING_TOLERANCE_RAD)
+        self._deflection_rad[:] = 0.0  # the arm moves away from what pushed it
         self._stop.clear()
         start_time = self._time_s
         n = len(trajectory.q_rad)
@@ -180,6 +228,8 @@ class MockDriver(Driver):
         if not 0.0 <= width_m <= self.max_width_m:
             raise ValueError(f"width must be within [0, {self.max_width_m}] m, got {width_m}")
         start = self._time_s
+        if self._released_by_opening and width_m > self.gripper_width_m:
+            self._deflection_rad[:] = 0.0
         if self.world is not None:
             self._advance(self.world.open_fingers(width_m, speed_m_s, start))
             self._width_m = self.world.finger_width_m()

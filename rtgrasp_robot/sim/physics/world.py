@@ -126,6 +126,7 @@ class PhysicsWorld(World):
                 [
                     sys.executable, "-m", "franka_bridge", "--robot-ip", self.robot_ip, "--model", "fr3", "--realtime", "ignore",
                     "--bind", self.bridge_endpoint, "--state-bind", self.bridge_state_endpoint, "--parent-pid", str(os.getpid()),
+                    "--allow-recovery",  # a failed trial's recovery clears errors and unpushes the arm (trials/recovery.py)
                 ],
                 logs / "bridge.log", env,
             )
