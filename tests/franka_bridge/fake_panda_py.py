@@ -63,6 +63,7 @@ class FakeFranka:
         late_cycles_ms: Control cycle index -> period libfranka reports for it [ms] (a late
             packet); 1 ms otherwise, 0 ms for the first.
         reflex_at_cycle: Raise libfranka's reflex ControlException at this cycle, if set.
+        reflex_once: Only in the first motion that reaches ``reflex_at_cycle``.
         cycle_sleep_s: Wall-clock wait before each control cycle [s] (0: as fast as Python runs).
         gil_held_wait_s: A wait before each cycle that keeps the GIL [s], as panda-py's
             ``control_joint_position`` keeps it while libfranka waits for the next state.
@@ -84,6 +85,7 @@ class FakeFranka:
     time_ms: int = 0
     late_cycles_ms: dict[int, int] = field(default_factory=dict)
     reflex_at_cycle: int | None = None
+    reflex_once: bool = False
     cycle_sleep_s: float = 0.0
     gil_held_wait_s: float = 0.0
     object_width_m: float | None = None
@@ -198,6 +200,9 @@ def modules(world: FakeFranka) -> tuple[types.ModuleType, types.ModuleType]:
                 world.time_ms += period_ms
                 if cycle == world.reflex_at_cycle:
                     world.mode = "kReflex"
+                    world.dq_rad_s = np.zeros(7)  # a reflex stops the arm
+                    if world.reflex_once:
+                        world.reflex_at_cycle = None
                     raise RuntimeError(
                         "libfranka: Motion aborted by reflex! ['joint_reflex']"
                     )

@@ -240,14 +240,10 @@ class BridgeDriver(Driver):
         """Wait until :data:`SETTLED_READS` successive state messages show every joint slower than
         :data:`SETTLED_SPEED_RAD_S`, for at most ``timeout_s`` [s]; returns the measured q (7,) [rad]."""
         deadline = time.monotonic() + timeout_s
-        still, last_time = 0, None
+        still = 0
         state = self.state()
         while still < SETTLED_READS and time.monotonic() < deadline:
-            state = self.state()
-            if state["time_s"] == last_time:
-                time.sleep(0.002)  # the next message of the 200 Hz stream
-                continue
-            last_time = state["time_s"]
+            state = self.state()  # each read waits for the stream's next message
             still = still + 1 if np.abs(state["dq_rad_s"]).max() < SETTLED_SPEED_RAD_S else 0
         return np.array(state["q_rad"])
 
