@@ -106,6 +106,7 @@ class ArmReadier:
             if not self._attempt("the retreat up", self._retreat, done):
                 self._raise_not_home(done)
             self._attempt("the way home", self._home, done)
+            self.driver.settle(SETTLE_TIMEOUT_S)  # the arm trails its last command
         joint, offset = self._home_offset()
         if offset > HOME_TOLERANCE_RAD or self._pushed()[1] > PUSHED_RAD:
             self._raise_not_home(done)
