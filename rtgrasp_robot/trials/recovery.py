@@ -38,8 +38,9 @@ HOME_TOLERANCE_RAD = 1e-3
 """The held position counts as home within this, per joint [rad]."""
 PUSHED_RAD = 0.01
 """A measured q further than this from the held one, per joint, is pushed off its hold [rad]."""
-OPEN_TOLERANCE_M = 0.005
-"""Fingers within this of the full opening count as open [m]."""
+OPEN_TOLERANCE_M = 0.001
+"""Fingers within this of the full opening count as open [m]: fingers that closed on something
+nearly as wide as the hand (a mug's body) must still open first."""
 MIN_RETREAT_M = 0.005
 """A retreat shorter than this is not worth a motion [m]."""
 SETTLE_TIMEOUT_S = 2.0

@@ -4,6 +4,8 @@ bridge -> pylibfranka -> franky-sim, with a scripted grasp that presses the hand
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -16,6 +18,7 @@ from rtgrasp_robot.predictors.predictor import GraspPrediction
 from rtgrasp_robot.trials.journal import SessionDir
 from rtgrasp_robot.trials.operator import Operator
 from rtgrasp_robot.trials.outcome import Status
+from tests.conftest import REPO, subprocess_env, write_objects
 
 pytest.importorskip("franky_sim", reason="franky-sim is in the sim extra")
 pytest.importorskip("pylibfranka", reason="pylibfranka is in the sim extra")
@@ -97,3 +100,21 @@ def test_a_hand_pressed_on_a_wide_box_fails_its_trial_with_a_reason_and_the_next
     q_held, q_measured, width_m = at_capture[1]
     assert np.abs(q_held - home).max() < 1e-3 and np.abs(q_measured - home).max() < 0.01, "the second trial starts from home"
     assert width_m > cell.driver.max_width_m - 0.005, "with open fingers"
+
+
+@pytest.mark.slow
+def test_the_shipped_learned_model_runs_the_red_mug_trials_that_used_to_stop_the_session_to_the_end(tmp_path, household_doc):
+    """red_mug-2 closed the fingers on the mug's body and the arm was pushed off its plan; the
+    session used to stop at red_mug-3 (issue 31)."""
+    mugs = write_objects(tmp_path / "mugs.yaml", household_doc, ["red_mug"])
+    command = [
+        sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(mugs), "--model", str(REPO / "models" / "no-reasoning-a-sim-tiny"),
+        "--world", "physics", "--limit", "3", "--yes", "--logs", str(tmp_path / "logs"),
+    ]
+    done = subprocess.run(command, cwd=tmp_path, env=subprocess_env() | {"MUJOCO_GL": "egl"}, capture_output=True, text=True, timeout=360)
+    assert done.returncode == 0, done.stderr[-3000:]
+    session = next(p for p in (tmp_path / "logs").iterdir() if p.is_dir())
+    records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
+    assert [r["trial"] for r in records] == ["red_mug-1", "red_mug-2", "red_mug-3"], done.stderr[-3000:]
+    assert all(r["status"] in ("success", "failure") for r in records), [(r["trial"], r["reason"], r["detail"]) for r in records]
+    assert any("; recovery: " in r["detail"] for r in records), "a pushed arm was recovered on the way"
