@@ -2,7 +2,7 @@
 
 A session is a plan (``session.json``): ``--resume`` runs the plan's unfinished trials, and
 ``--limit`` on a resume extends the plan. The process that runs a session holds its lock, and
-SIGTERM and SIGHUP stop it as Ctrl-C does (:mod:`rtgrasp_robot.trials.signals`). The handler
+Ctrl-C, SIGTERM and SIGHUP stop it at its next checkpoint (:mod:`rtgrasp_robot.stops`). The handler
 checks the options and calls :func:`rtgrasp_robot.trials.session.run_session`.
 """
 
@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
+from rtgrasp_robot.cli.numbers import COUNT
 from rtgrasp_robot.cli.options import model_options, predictor_overrides, sim_truth_overrides, workcell_options
 
 if TYPE_CHECKING:
@@ -49,7 +50,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         help="task (default): each trial's instruction is a training phrasing drawn for it, as in the paper's test; "
         "object: the object's instruction hint from the object file",
     )
-    parser.add_argument("--limit", type=int, metavar="N", help="plan the first N trials of the object file; with --resume, extend the plan to them")
+    parser.add_argument("--limit", type=COUNT, metavar="N", help="plan the first N trials of the object file; with --resume, extend the plan to them")
     parser.add_argument("--logs", type=Path, default=Path("logs"), metavar="DIR", help="where session folders go (default: logs)")
     parser.add_argument("--resume", type=Path, metavar="DIR", help="run the unfinished trials of the plan of the session in DIR")
     parser.add_argument(
@@ -61,7 +62,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         help="answer as the operator from a YAML file: per trial or object the instruction, the refinements and accept/skip, "
         "and every yes/no prompt (reviews each prediction like --interactive, unattended; see trials/operator_script.py)",
     )
-    parser.set_defaults(handler=handle)
+    parser.set_defaults(handler=handle, stops_at_checkpoints=True)
 
 
 def handle(args: argparse.Namespace) -> int:
@@ -130,6 +131,11 @@ def _report_end(result: SessionResult) -> int:
     from rtgrasp_robot.trials.signals import StopSignal, interrupt_name
 
     resume = f"rtgrasp-robot run --resume {result.path}"
+    if result.end is SessionEnd.INTERRUPTED and not result.summary:  # stopped before the first trial
+        interrupt = result.interrupt
+        again = f"Resume with: {resume}" if result.path is not None else "Nothing was recorded; start it again with the same command."
+        _report(f"Interrupted by {interrupt_name(interrupt)} before the first trial; the robot did not move.\n{again}")
+        return interrupt.exit_code if isinstance(interrupt, StopSignal) else EXIT_INTERRUPTED
     if result.end is SessionEnd.DECLINED:
         _report("stopped before moving the robot")
         return EXIT_FAILURE

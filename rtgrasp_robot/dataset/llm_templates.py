@@ -8,9 +8,10 @@ from pathlib import Path
 
 import yaml
 
-from rtgrasp_robot.config.outputs import SOURCE, check_output_file
+from rtgrasp_robot.config.outputs import SOURCE, check_output_file, write_text_atomic
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.net.chat import ChatClient
+from rtgrasp_robot.net.urls import url_problem
 
 DRAFT_PROMPT = (
     "Write {n} different short reasoning templates for a robot that must grasp a {category} from above with a "
@@ -49,8 +50,9 @@ def draft_templates(
             cannot be written.
         ModelServerError: The server fails.
     """
-    if not url.startswith(("http://", "https://")):
-        raise ConfigError(SOURCE, "--llm", f"use an http:// or https:// URL of an OpenAI-compatible server, got {url!r}")
+    problem = url_problem(url)
+    if problem is not None:
+        raise ConfigError(SOURCE, "--llm", f"{problem} (an OpenAI-compatible server)")
     check_output_file(Path(out), force=force)
     client = client or ChatClient(url)
     review: dict = {
@@ -66,5 +68,5 @@ def draft_templates(
         refined = client.complete({"model": model_name, "messages": [{"role": "user", "content": REFINE_PROMPT.format(drafts=drafts)}], "temperature": 0.0})
         review["categories"][category] = [{"text": t, "accepted": False} for t in _lines(refined)]
     out = Path(out)
-    out.write_text(yaml.safe_dump(review, sort_keys=False, allow_unicode=True, width=120))
+    write_text_atomic(out, yaml.safe_dump(review, sort_keys=False, allow_unicode=True, width=120))
     return out

@@ -29,6 +29,8 @@ from rtgrasp_robot.errors import SessionError, SessionLockedError, SessionStorag
 from rtgrasp_robot.trials.outcome import Status
 
 SESSION_FORMAT = "rtgrasp-session/2"
+MAX_STEM_CHARS = 64
+"""The most of the object file's name a session folder's name takes (a file system allows 255 bytes)."""
 SESSION_FILE = "session.json"
 JOURNAL_FILE = "journal.jsonl"
 LOCK_FILE = "session.lock"
@@ -53,7 +55,7 @@ def atomic_write_json(path: Path, data: Any) -> None:
             os.fsync(handle.fileno())
         os.replace(tmp, path)
     except OSError as err:
-        raise SessionStorageError(path.parent, err.strerror or str(err)) from None
+        raise SessionStorageError.of(path.parent, err, str(path)) from None
 
 
 def now_iso() -> str:
@@ -186,7 +188,7 @@ class Journal:
         except FileNotFoundError:
             return
         except OSError as err:
-            raise SessionStorageError(self.path.parent, err.strerror) from None
+            raise SessionStorageError.of(self.path.parent, err, str(self.path)) from None
         if not data or data.endswith(b"\n"):
             return
         start = data.rfind(b"\n") + 1
@@ -206,7 +208,7 @@ class Journal:
                 handle.flush()
                 os.fsync(handle.fileno())
         except OSError as err:
-            raise SessionStorageError(self.path.parent, err.strerror) from None
+            raise SessionStorageError.of(self.path.parent, err, str(self.path)) from None
 
     def append(self, record: dict[str, Any]) -> None:
         """Append one record durably (one write, flush, fsync).
@@ -225,7 +227,7 @@ class Journal:
             finally:
                 os.close(fd)
         except OSError as err:
-            raise SessionStorageError(self.path.parent, err.strerror or str(err)) from None
+            raise SessionStorageError.of(self.path.parent, err, str(self.path)) from None
 
 
 @dataclass(frozen=True)
@@ -351,7 +353,7 @@ class SessionDir:
         try:
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as err:
-            raise SessionStorageError(self.path, err.strerror or str(err)) from None
+            raise SessionStorageError.of(self.path, err, str(path)) from None
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -374,6 +376,7 @@ class SessionDir:
             SessionError: The folder cannot be created.
         """
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        stem = stem[:MAX_STEM_CHARS]
         try:
             logs_dir.mkdir(parents=True, exist_ok=True)
             for suffix in [""] + [f"-{i}" for i in range(2, 100)]:
@@ -386,7 +389,7 @@ class SessionDir:
             else:
                 raise SessionError(f"could not find a free session name under {logs_dir}")
         except OSError as err:
-            raise SessionError(f"cannot create a session under '{logs_dir}': {err.strerror}") from None
+            raise SessionError(f"cannot create a session under '{logs_dir}': {_folder_problem(logs_dir, err)}") from None
         meta = {"format": SESSION_FORMAT, "name": path.name, "created": now_iso(), **meta}
         try:
             atomic_write_json(path / SESSION_FILE, meta)
@@ -394,6 +397,23 @@ class SessionDir:
             _remove_empty(path)
             raise SessionError(f"cannot create a session under '{logs_dir}': {err.reason}") from None
         return cls(path, meta)
+
+    @staticmethod
+    def check_parent(logs_dir: Path) -> None:
+        """Refuse, before anything is built, a ``logs_dir`` that can never hold a session folder:
+        a file, a symbolic link loop or a link to nothing (a missing folder is made later).
+
+        Raises:
+            SessionError: Naming what ``logs_dir`` is.
+        """
+        logs_dir = Path(logs_dir)
+        if logs_dir.is_symlink() or (logs_dir.exists() and not logs_dir.is_dir()):
+            try:
+                os.stat(logs_dir)
+            except OSError as err:
+                raise SessionError(f"cannot create a session under '{logs_dir}': {_folder_problem(logs_dir, err)}") from None
+            if not logs_dir.is_dir():
+                raise SessionError(f"cannot create a session under '{logs_dir}': it is a file, not a folder; pass another --logs")
 
     @classmethod
     def open(cls, path: Path) -> SessionDir:
@@ -445,3 +465,19 @@ def _remove_empty(path: Path) -> None:
             return
         child.unlink(missing_ok=True)
     path.rmdir()
+
+
+def _folder_problem(folder: Path, err: OSError) -> str:
+    """Why ``folder`` cannot be made or used, in words, with what to do (``err``: the failure)."""
+    try:
+        os.stat(folder)
+    except OSError as stat_err:
+        if stat_err.errno == errno.ELOOP:
+            return "it is a symbolic link loop; remove the link or pass another --logs"
+        if folder.is_symlink():
+            return f"it is a symbolic link to '{os.readlink(folder)}', which does not exist; fix the link or pass another --logs"
+    if folder.exists() and not folder.is_dir():
+        return "it is a file, not a folder; pass another --logs"
+    if err.errno in (errno.EACCES, errno.EPERM, errno.EROFS):
+        return f"{err.filename or folder}: {err.strerror}; pass a folder this user can write (--logs DIR)"
+    return f"{err.filename or folder}: {err.strerror or err}"
