@@ -378,11 +378,9 @@ class TrialRunner:
         cell = self.cell
         with watch.stage("home"):
             try:
-                readiness = self._ready_arm()
+                self._ready_arm()
             except ArmNotHomeError as err:
                 return TrialOutcome(Status.ABORTED, Reason.NOT_HOME, f"before the trial: {err}")
-        if readiness.steps:
-            log.phase("readied", readiness.summary())
         if cell.world is not None:
             cell.world.place(trial.obj, trial.placement, cell.robot.fk(cell.driver.q_rad), cell.driver.gripper_width_m)
         else:
