@@ -24,9 +24,9 @@ from tests.conftest import REPO, write_objects
 MODELS = REPO / "models"
 SUBSET_STEP = 3
 """Every third object of household.yaml."""
-MEASURED_SUCCESSES = {"no-reasoning-a-sim-tiny": 31, "rt-sim-tiny": 11}
+MEASURED_SUCCESSES = {"no-reasoning-a-sim-tiny": 32, "rt-sim-tiny": 13}
 """Successes of each shipped model on the subset's 45 trials under the honest judge (issue 25), measured on
-2026-12-23 (BENCHMARKS.md; 32 and 23 before the judge refused impossible grasps)."""
+2026-12-23 (BENCHMARKS.md; 32 and 23 before: the stiff fingers and the refusals changed 45 and 61 trials' verdicts on all 135)."""
 MARGIN = 5
 """Trials the test allows below the measured count: decoding is greedy and the world
 deterministic, so the margin covers only float differences between machines."""
