@@ -11,8 +11,8 @@ The bounds, and why:
 
 - **Stroke.** The fingers may open no wider than the hand's stroke, ``FRANKA_HAND.max_width_m``
   (80 mm), plus :data:`STROKE_TOLERANCE_M`: the stiffened limit still yields a little under the
-  inertia of the approach (0.15 mm at most over the 354 honest successes of four predictors'
-  135-trial sessions, BENCHMARKS.md).
+  inertia of the approach (0.15 mm at most over the 362 successes of four predictors' 135-trial
+  sessions, BENCHMARKS.md).
 - **Sink.** The Franka Hand's fingers are rigid, and the objects are rigid primitives, so any
   interpenetration is the contact model's compliance. With :data:`CONTACT_SOLREF` and
   :data:`CONTACT_SOLIMP` and the finger's :data:`FINGER_ARMATURE_KG`, a grasp at the hand's
