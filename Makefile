@@ -7,6 +7,9 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 # The CPU set-up path pins torch, so pip does not fetch a multi-GB CUDA build.
 TORCH_SPEC ?= torch==2.13.0
+# pytest-xdist workers: one per core by default (tests that must not overlap share an xdist_group).
+TEST_WORKERS ?= auto
+PYTEST := $(PY) -m pytest -n $(TEST_WORKERS) --dist loadgroup
 
 .PHONY: run test test-fast install clean-logs
 
@@ -23,10 +26,10 @@ run: $(VENV)/.installed
 	$(VENV)/bin/rtgrasp-robot run --objects household.yaml
 
 test: $(VENV)/.installed
-	$(PY) -m pytest
+	$(PYTEST)
 
 test-fast: $(VENV)/.installed
-	$(PY) -m pytest -m "not slow"
+	$(PYTEST) -m "not slow"
 
 clean-logs:
 	find logs -mindepth 1 -not -name .gitkeep -delete

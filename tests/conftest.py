@@ -23,9 +23,57 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.ge
 
 REPO = Path(__file__).resolve().parents[1]
 HOUSEHOLD = REPO / "household.yaml"
+TIME_FACTOR_ENV = "RTGRASP_TEST_TIME_FACTOR"
+
+
+def machine_time_factor() -> float:
+    """How much longer than on an idle machine a test may take here: the runnable processes per
+    core once this run's workers start (the 1-minute load average plus the pytest-xdist workers,
+    over the cores), at least 1, times ``RTGRASP_TEST_TIME_FACTOR`` when that is set (e.g. 3 for
+    a slow emulated machine).
+
+    Raises:
+        pytest.UsageError: The variable is not a number of at least 1.
+    """
+    text = os.environ.get(TIME_FACTOR_ENV, "1")
+    try:
+        asked = float(text)
+    except ValueError:
+        asked = float("nan")
+    if not asked >= 1.0:  # also NaN
+        raise pytest.UsageError(f"{TIME_FACTOR_ENV}={text!r} is not a number of at least 1; set it to e.g. 2, or unset it")
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    return asked * max(1.0, (os.getloadavg()[0] + workers) / cores)
+
+
+# Measured once per test process (each pytest-xdist worker measures its own).
+TIME_FACTOR = machine_time_factor()
+
+
+def guard_s(idle_s: float) -> float:
+    """A time guard [s] (a subprocess timeout, a wait for a line) sized for an idle machine,
+    scaled by :data:`TIME_FACTOR` so that a loaded machine does not fire it: a guard against a
+    hang, never a measure."""
+    return idle_s * TIME_FACTOR
+
+
 # How long a test waits on a child process before calling it hung [s]: a guard against a hang on a
-# loaded machine, not a measure, and under pytest's 300 s timeout so the failure names the wait.
-HANG_GUARD_S = 240.0
+# loaded machine, not a measure, and under pytest's timeout (both scale alike) so the failure names the wait.
+HANG_GUARD_S = guard_s(240.0)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Scale every test's pytest-timeout (its own ``timeout`` mark, or the configured default) by
+    :data:`TIME_FACTOR`."""
+    option = config.getoption("timeout", None)
+    default_s = float(option if option is not None else (config.getini("timeout") or 0))
+    for item in items:
+        mark = item.get_closest_marker("timeout")
+        base_s = float(mark.args[0] if mark and mark.args else (mark.kwargs.get("timeout", default_s) if mark else default_s))
+        if base_s > 0:
+            kept = {k: v for k, v in (mark.kwargs if mark else {}).items() if k != "timeout"}  # e.g. method
+            item.add_marker(pytest.mark.timeout(guard_s(base_s), **kept), append=False)
 BRIDGE_PACKAGE_ROOT = REPO / "drivers" / "franka_bridge"
 if str(BRIDGE_PACKAGE_ROOT) not in sys.path:
     sys.path.append(str(BRIDGE_PACKAGE_ROOT))  # franka_bridge, when the checkout is not pip-installed

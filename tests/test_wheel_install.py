@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import REPO
+from tests.conftest import REPO, guard_s
 
 pytestmark = pytest.mark.slow
 
@@ -39,7 +39,7 @@ def build_wheel(tmp_path: Path) -> Path:
     (source / "logs" / "20260101-000000-household" / "journal.jsonl").write_text("{}\n")
     subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation", "--wheel-dir", str(tmp_path / "dist"), str(source)],
-        check=True, timeout=300,
+        check=True, timeout=guard_s(300),
     )
     (wheel,) = (tmp_path / "dist").glob("rtgrasp_robot-*.whl")
     return wheel
@@ -70,7 +70,7 @@ def fresh_venv(tmp_path: Path, wheel: Path) -> Path:
     purelib = subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                              check=True, capture_output=True, text=True).stdout.strip()
     (Path(purelib) / "zz_ci_third_party.pth").write_text(third_party_pth())
-    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps", str(wheel)], check=True, timeout=300)
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps", str(wheel)], check=True, timeout=guard_s(300))
     return root / "bin"
 
 
@@ -90,10 +90,10 @@ def test_a_wheel_install_runs_a_session_from_a_folder_of_its_own(tmp_path: Path)
                            cwd=work, env=env, check=True, capture_output=True, text=True).stdout.split()
     assert all(Path(path).is_relative_to(tmp_path / "venv") for path in where), where
 
-    subprocess.run([bin_dir / "rtgrasp-robot", "init", "."], cwd=work, env=env, check=True, capture_output=True, timeout=120)
+    subprocess.run([bin_dir / "rtgrasp-robot", "init", "."], cwd=work, env=env, check=True, capture_output=True, timeout=guard_s(120))
     (work / "workcell.yaml").unlink()  # the built-in workcell: its calibration comes from the package
     done = subprocess.run([bin_dir / "rtgrasp-robot", "run", "--objects", "household.yaml", "--limit", "3", "--yes"],
-                          cwd=work, env=env, capture_output=True, text=True, timeout=300)
+                          cwd=work, env=env, capture_output=True, text=True, timeout=guard_s(300))
     assert done.returncode == 0, done.stderr[-2000:]
     (session,) = (work / "logs").iterdir()
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]

@@ -39,7 +39,7 @@ from franka_bridge.protocol import (
 )
 from franka_bridge.server import BridgeConfig, BridgeServer
 
-from tests.conftest import subprocess_env
+from tests.conftest import guard_s, subprocess_env
 from tests.franka_bridge import fake_panda_py
 from tests.franka_bridge.fake_panda_py import HOME_RAD, FakeFranka
 
@@ -422,7 +422,7 @@ def test_the_cli_without_panda_py_exits_3_with_the_install_hint():
         capture_output=True,
         text=True,
         env=subprocess_env(),
-        timeout=60,
+        timeout=guard_s(60),
         check=False,
     )
     assert out.returncode == 3, out.stderr

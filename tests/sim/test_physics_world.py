@@ -19,7 +19,7 @@ import numpy as np
 import psutil
 import pytest
 
-from tests.conftest import HANG_GUARD_S, HOUSEHOLD, REPO, subprocess_env, wait_for_motion, write_objects
+from tests.conftest import HANG_GUARD_S, guard_s, HOUSEHOLD, REPO, subprocess_env, wait_for_motion, write_objects
 
 pytest.importorskip("franky_sim", reason="franky-sim is in the sim extra")
 pytest.importorskip("pylibfranka", reason="pylibfranka is in the sim extra")
@@ -213,7 +213,7 @@ def test_ten_trial_physics_session_grasps_boxes_physically_with_one_log_per_tria
     lines = _Lines(process.stderr)
     descendants = _wait_for_children(process.pid)
     try:
-        process.wait(timeout=360)
+        process.wait(timeout=guard_s(360))
     finally:
         if process.poll() is None:
             process.kill()

@@ -292,35 +292,48 @@ def cell_files(out: Path) -> dict[Path, int]:
     return {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file() and p not in table}
 
 
+# The test's grid: every row on both splits, one fold (14 cells). The paper's full grid (5 folds,
+# 70 cells) is `benchmarks/table1_grid.py`.
+TEST_FOLD = 3
+TABLE1_TINY = ["--max-steps", "1", "--batch-size", "2", "--per-device-batch", "2", "--eval-limit", "1",
+               "--grconvnet-input-px", "16", "--grconvnet-channels", "2", "--grconvnet-max-steps", "1", "--grconvnet-batch-size", "2"]
+
+
 @pytest.mark.slow
-@pytest.mark.timeout(900)  # 60 train-and-evaluate cells; it ran past 300 s in CI with a benchmark beside it
 def test_table1_runs_every_cell_end_to_end_and_resumes(workspace: Path, capsys) -> None:
     args = ["experiment", "table1", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "table1"),
-            "--max-steps", "1", "--batch-size", "2", "--per-device-batch", "2", "--eval-limit", "1",
-            "--grconvnet-input-px", "16", "--grconvnet-channels", "2", "--grconvnet-max-steps", "1", "--grconvnet-batch-size", "2"]
+            "--folds", str(TEST_FOLD), *TABLE1_TINY]
     assert main(args) == 0
     out = capsys.readouterr().out
     for row in ("GR-ConvNet", "RT-Grasp (Pre-training)", "RT-Grasp (LoRA)", "No reasoning A (LoRA)", "No reasoning B (Pre-training)"):
         assert row in out
     assert "Image-Wise (IW)" in out and "Object-Wise (OW)" in out
     results = json.loads((workspace / "table1" / "table1.json").read_text())
-    assert len(results) == (1 + 2 * 3) * 2 * 5, "GR-ConvNet and each strategy x variant, on every split and fold"
-    grconvnet = workspace / "table1" / "grconvnet" / "object-wise" / "fold3"
-    assert json.loads((grconvnet / "run_card.json").read_text())["settings"]["fold"] == 3
-    assert results["grconvnet/object-wise/fold3"]["figures"]["original, constrained"] == results["grconvnet/object-wise/fold3"]["figures"]["original, unconstrained"]
+    assert len(results) == (1 + 2 * 3) * 2, "GR-ConvNet and each strategy x variant, on both splits"
+    fold = f"fold{TEST_FOLD}"
+    grconvnet = workspace / "table1" / "grconvnet" / "object-wise" / fold
+    assert json.loads((grconvnet / "run_card.json").read_text())["settings"]["fold"] == TEST_FOLD
+    assert results[f"grconvnet/object-wise/{fold}"]["figures"]["original, constrained"] == results[f"grconvnet/object-wise/{fold}"]["figures"]["original, unconstrained"]
     figures = ["augmented, unconstrained", "augmented, constrained", "original, unconstrained", "original, constrained"]
     assert all(list(r["figures"]) == figures and all(f["total"] == 1 for f in r["figures"].values()) for r in results.values())
     assert out.index("augmented, unconstrained  (the figure that matches the paper's Table I)") < out.index("original, constrained")
     assert all(r["figures"]["augmented, constrained"]["unparseable"] == 0 for r in results.values()), "constrained answers always parse"
     for variant in ("rt", "no-reasoning-a", "no-reasoning-b"):
-        assert read_variant_file(workspace / "table1" / "lora" / variant / "image-wise" / "fold2" / "adapter") == variant
-    assert (workspace / "table1" / "lora" / "rt" / "object-wise" / "fold4" / "adapter" / "adapter_config.json").is_file()
-    assert (workspace / "table1" / "pretrain" / "no-reasoning-a" / "image-wise" / "fold0" / "projector.safetensors").is_file()
+        assert read_variant_file(workspace / "table1" / "lora" / variant / "image-wise" / fold / "adapter") == variant
+    assert (workspace / "table1" / "lora" / "rt" / "object-wise" / fold / "adapter" / "adapter_config.json").is_file()
+    assert (workspace / "table1" / "pretrain" / "no-reasoning-a" / "image-wise" / fold / "projector.safetensors").is_file()
     cells = cell_files(workspace / "table1")
     assert main(args) == 0
     assert cell_files(workspace / "table1") == cells, "a finished experiment resumes without retraining: no cell's file is new or rewritten"
     table = (workspace / "table1" / "table1.txt").read_text().strip()
     assert table in capsys.readouterr().out and table in out
+
+
+def test_table1_grid_is_the_papers_five_folds_of_both_splits_by_default() -> None:
+    from rtgrasp_robot.cli.main import build_parser
+
+    args = build_parser().parse_args(["experiment", "table1", "--data", "d", "--out", "o"])
+    assert (tuple(args.splits), tuple(args.folds)) == (("image-wise", "object-wise"), (0, 1, 2, 3, 4))
 
 
 @pytest.mark.slow
@@ -332,7 +345,7 @@ def test_ddp_with_two_cpu_processes_matches_one_process_with_the_same_effective_
     import torch
     from safetensors.torch import load_file
 
-    from tests.conftest import subprocess_env
+    from tests.conftest import HANG_GUARD_S, subprocess_env
 
     common = ["--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--strategy", "lora", "--lora-r", "4", "--lora-alpha", "8",
               "--max-steps", "3", "--batch-size", "4", "--validate-every", "0", "--save-steps", "1000", "--validation-samples", "2"]
@@ -343,7 +356,7 @@ def test_ddp_with_two_cpu_processes_matches_one_process_with_the_same_effective_
     result = subprocess.run(
         [str(torchrun), "--nproc_per_node=2", f"--master_port={port}", "--master_addr=127.0.0.1", "-m", "rtgrasp_robot", "train",
          "--out", str(workspace / "ddp"), "--per-device-batch", "2", *common],
-        capture_output=True, text=True, env=subprocess_env(), timeout=600,
+        capture_output=True, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
     )
     assert result.returncode == 0, result.stderr[-8000:]  # the ranks' own lines come before torchrun's report
     assert main(["train", "--out", str(workspace / "one"), "--per-device-batch", "4", *common]) == 0

@@ -22,7 +22,7 @@ from rtgrasp_robot.trials.journal import (
     decode_record,
     encode_record,
 )
-from tests.conftest import subprocess_env
+from tests.conftest import guard_s, subprocess_env
 
 PLAN = tuple(f"cup-{k}" for k in range(1, 9))
 META = {"objects_path": "/x/objects.yaml", "objects_sha256": "abc", "workcell": {}, "plan": SessionPlan(PLAN, None).to_dict()}
@@ -226,7 +226,7 @@ def test_a_session_is_owned_by_one_process_and_a_dead_owners_lock_is_taken_over(
                 pass
     finally:
         holder.send_signal(signal.SIGKILL)
-        holder.wait(timeout=30)
+        holder.wait(timeout=guard_s(30))
     with session.lock() as previous:
         assert previous == holder.pid, "the dead owner is named, and its lock is taken over"
         assert (session.path / "session.lock").read_text().strip() == str(os.getpid())

@@ -19,12 +19,12 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import subprocess_env
+from tests.conftest import guard_s, subprocess_env
 
 pytest.importorskip("franky_sim", reason="franky-sim is in the sim extra")
 pytest.importorskip("pylibfranka", reason="pylibfranka is in the sim extra")
 
-START_TIMEOUT_S = 60.0
+START_TIMEOUT_S = guard_s(60.0)  # a hang guard, scaled to the machine
 
 
 @dataclass
@@ -96,9 +96,10 @@ def spawn(args: list[str]) -> Child:
     return child
 
 
-def wait_until(condition, timeout_s: float = 30.0) -> bool:
-    """Poll ``condition()`` until it holds or ``timeout_s`` [s] pass (a hang guard); returns whether it held."""
-    deadline = time.monotonic() + timeout_s
+def wait_until(condition, timeout_s: float | None = None) -> bool:
+    """Poll ``condition()`` until it holds or ``timeout_s`` [s] pass (a hang guard; 30 s scaled to
+    the machine by default); returns whether it held."""
+    deadline = time.monotonic() + (guard_s(30.0) if timeout_s is None else timeout_s)
     while not condition():
         if time.monotonic() > deadline:
             return False

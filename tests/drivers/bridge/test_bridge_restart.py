@@ -12,6 +12,7 @@ import pytest
 from franka_bridge.protocol import PROTOCOL_VERSION
 
 from rtgrasp_robot.errors import BridgeConnectionError
+from tests.conftest import guard_s
 from tests.drivers.bridge.conftest import driver_for, start_bridge, wait_until, watch_robot_time
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]  # franky-sim and a bridge, as children
@@ -109,7 +110,7 @@ def test_curve_admits_only_authorised_clients_and_logs_the_others(franky_sim, tm
             with pytest.raises(BridgeConnectionError):
                 client.call(Command.STOP)
             client.close()
-        wait_until(lambda: refusals(bridge) == REFUSALS, timeout_s=10.0)  # the bridge logs them as it refuses
+        wait_until(lambda: refusals(bridge) == REFUSALS, timeout_s=guard_s(10.0))  # the bridge logs them as it refuses
     finally:
         bridge.child.terminate()
     events = refusals(bridge)
