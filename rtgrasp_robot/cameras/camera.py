@@ -125,3 +125,16 @@ class Camera(Device):
         Raises:
             CaptureError: No frame could be delivered.
         """
+
+    def capture_crop(self, crop: CropConfig, intrinsics: Intrinsics) -> CropView:
+        """The workcell's crop of the latest frame; a camera that can deliver the crop alone
+        (a simulated one renders only its pixels) overrides this.
+
+        Args:
+            crop: Where the crop lies in the full image [px].
+            intrinsics: The calibrated intrinsics of the full image.
+
+        Raises:
+            CaptureError: No frame could be delivered, or it does not match the calibrated resolution.
+        """
+        return crop_frame(self.capture(), crop, intrinsics)

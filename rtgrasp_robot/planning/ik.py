@@ -44,7 +44,7 @@ if TYPE_CHECKING:
     from rtgrasp_robot.planning.collision import CollisionChecker
 
 JOINT7_REFINE_SAMPLES = 9
-"""Joint-7 angles of the second, finer closed-form pass around the first pass's winner [-]."""
+"""Joint-7 angles of each finer closed-form pass around a candidate (odd: the candidate's own included) [-]."""
 CLOSED_FORM = -1
 """``IkSolution.seed_index`` of a closed-form solution."""
 PANDA_REACH_M = 0.855
@@ -89,6 +89,8 @@ class IkSettings:
             plus Gaussian noise of this spread, which finds solutions nearer to it [rad].
         joint7_samples: Joint-7 angles, spread over its range, at which the closed-form solver
             offers every branch (0: descents only) [-].
+        joint7_basins: Candidates apart in joint space around which the closed-form search
+            refines joint 7 [-].
         closed_form_collision_checks: Most closed-form candidates checked for collisions before
             falling back to more descents [-].
         closed_form: Which closed-form solver offers the branches, a key of
@@ -106,6 +108,7 @@ class IkSettings:
     max_solutions: int = 1
     local_seed_spread_rad: float = 1.0
     joint7_samples: int = 16
+    joint7_basins: int = 3
     closed_form_collision_checks: int = 8
     closed_form: str = "auto"
 
@@ -200,9 +203,15 @@ def _closest_closed_form(
     cfg: IkSettings,
     collisions: CollisionChecker | None,
 ) -> tuple[IkSolution | None, int]:
-    """The valid closed-form solution closest to ``seed``: every branch at the seed's joint-7
-    angle and at ``joint7_samples`` across the range, then again on a finer grid around the
-    winner's joint-7 angle.
+    """The valid closed-form solution closest to ``seed``, searched coarse to fine over joint 7.
+
+    1. Every branch at the seed's joint-7 angle and at ``joint7_samples`` across the range.
+    2. Around each of the ``joint7_basins`` closest candidates that lie apart in joint space
+       (the closest of another branch, or of another stretch of the same branch), every branch
+       at :data:`JOINT7_REFINE_SAMPLES` angles within one coarse step either side: the closest
+       point of a branch lies within a step of its closest coarse sample unless a limit cuts
+       the branch between samples.
+    3. Around the winner, :data:`JOINT7_REFINE_SAMPLES` angles within one fine step either side.
 
     Returns:
         ``(solution or None, how many candidates collided)``.
@@ -212,24 +221,40 @@ def _closest_closed_form(
     if name == "auto":
         name = default_closed_form(tuple(robot.limits.q_min_rad), tuple(robot.limits.q_max_rad))
     closed_form = CLOSED_FORMS[name]
-    coarse, fine_offsets = _joint7_grids(float(low[6]), float(high[6]), cfg.joint7_samples)
-    q7 = np.concatenate([[seed[6]], coarse])
-    best, collided = _closest_of(robot, target, closed_form(base_T_flange, q7), seed, low, high, cfg, collisions)
-    if best is None:
-        return None, collided
-    # the closest point of the winner's branch lies within half a grid step of its joint-7 angle
-    fine = np.clip(best.q_rad[6] + fine_offsets, low[6], high[6])
-    finer, more = _closest_of(robot, target, closed_form(base_T_flange, fine), seed, low, high, cfg, collisions, budget=1)
-    if finer is not None and np.linalg.norm(finer.q_rad - seed) < np.linalg.norm(best.q_rad - seed):
-        best = finer
-    return best, collided + more
+    low7, high7 = float(low[6]), float(high[6])
+    coarse, step = _joint7_grid(low7, high7, cfg.joint7_samples)
+    candidates = within_limits(closed_form(base_T_flange, np.concatenate([[seed[6]], coarse])), low, high)
+    if not len(candidates):
+        return None, 0
+    distances = np.linalg.norm(candidates - seed, axis=1)
+    centres = _basin_joint7(candidates, distances, cfg.joint7_basins, 2.0 * step)
+    offsets = np.linspace(-step, step, JOINT7_REFINE_SAMPLES)
+    fine = np.clip((centres[:, None] + offsets).ravel(), low7, high7)
+    candidates = np.concatenate([candidates, within_limits(closed_form(base_T_flange, fine), low, high)])
+    distances = np.linalg.norm(candidates - seed, axis=1)
+    fine_step = 2.0 * step / (JOINT7_REFINE_SAMPLES - 1)
+    finest = np.clip(candidates[int(np.argmin(distances)), 6] + offsets * (fine_step / step), low7, high7)
+    candidates = np.concatenate([candidates, within_limits(closed_form(base_T_flange, finest), low, high)])
+    return _closest_of(robot, target, candidates, seed, cfg, collisions)
 
 
 @functools.lru_cache(maxsize=8)
-def _joint7_grids(low_rad: float, high_rad: float, samples: int) -> tuple[NDArray, NDArray]:
-    """The coarse joint-7 grid and the offsets of the fine one around a coarse winner [rad]."""
-    spacing = (high_rad - low_rad) / max(samples - 1, 1)
-    return np.linspace(low_rad, high_rad, samples), np.linspace(-0.5, 0.5, JOINT7_REFINE_SAMPLES) * spacing
+def _joint7_grid(low_rad: float, high_rad: float, samples: int) -> tuple[NDArray, float]:
+    """The coarse joint-7 grid over the range, and its spacing [rad]."""
+    return np.linspace(low_rad, high_rad, samples), (high_rad - low_rad) / max(samples - 1, 1)
+
+
+def _basin_joint7(candidates: NDArray, distances: NDArray, count: int, apart_rad: float) -> NDArray:
+    """The joint-7 angles [rad] of up to ``count`` candidates, closest first, each at least
+    ``apart_rad`` from every one taken before it in joint space."""
+    taken: list[NDArray] = []
+    for k in np.argsort(distances, kind="stable"):
+        q = candidates[k]
+        if all(float(np.linalg.norm(q - t)) >= apart_rad for t in taken):
+            taken.append(q)
+            if len(taken) == count:
+                break
+    return np.array([t[6] for t in taken])
 
 
 def _closest_of(
@@ -237,18 +262,13 @@ def _closest_of(
     target,
     candidates: NDArray,
     seed: NDArray,
-    low: NDArray,
-    high: NDArray,
     cfg: IkSettings,
     collisions: CollisionChecker | None,
-    budget: int | None = None,
 ) -> tuple[IkSolution | None, int]:
-    """The candidate closest to ``seed`` that is inside the margin, within tolerance and
-    collision-free, checking at most ``budget`` (default ``closed_form_collision_checks``)
-    candidates for collisions."""
-    candidates = within_limits(candidates, low, high)
+    """The candidate (already inside the margin) closest to ``seed`` that is within tolerance
+    and collision-free, checking at most ``closed_form_collision_checks`` candidates for collisions."""
     order = np.argsort(np.linalg.norm(candidates - seed, axis=1), kind="stable")
-    limit = cfg.closed_form_collision_checks if budget is None else budget
+    limit = cfg.closed_form_collision_checks
     collided = 0
     for k in order:
         q = candidates[k]

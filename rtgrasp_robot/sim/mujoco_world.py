@@ -23,7 +23,7 @@ from rtgrasp_robot.sim.mjcf import BOARD_TEXTURE, FINGER_TRAVEL_M, BoardPlacemen
 from rtgrasp_robot.sim.world import HandWorld, WorldConfig
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.config.calibration import Calibration
+    from rtgrasp_robot.config.calibration import Calibration, CropConfig
     from rtgrasp_robot.config.objects import ObjectSpec, Placement
     from rtgrasp_robot.config.context import BuildContext
 
@@ -74,6 +74,40 @@ def render_rgbd(renderer, data, camera: str) -> tuple[NDArray[np.uint8], NDArray
     return color, np.round(depth * 1000.0).astype(np.float32) / 1000.0
 
 
+def window_camera(
+    crop: CropConfig, resolution_px: NDArray, sensorsize: NDArray, intrinsic: NDArray
+) -> tuple[NDArray, NDArray, NDArray]:
+    """The MuJoCo camera parameters that image only ``crop`` of a camera's image.
+
+    MuJoCo builds a camera's frustum from its sensor size and its intrinsics in length units
+    (focal lengths, then the principal point's offsets), whatever the resolution. The window
+    keeps the pixel pitch and focal lengths; its sensor is the crop's part of the full one, so
+    the principal point's offsets change by how far the window's centre lies from the full
+    sensor's. MuJoCo renders the x offset as the sensor centre's from the principal point and
+    the y offset as the principal point's from the centre, y up (measured: the other x sign
+    mirrors the window about the image centre), so the window moves them in opposite senses.
+
+    Args:
+        crop: The window in the full image [px].
+        resolution_px: The camera's ``cam_resolution`` (width, height) [px].
+        sensorsize: Its ``cam_sensorsize`` (width, height) [length].
+        intrinsic: Its ``cam_intrinsic`` (fx, fy, principal x, principal y) [length].
+
+    Returns:
+        ``(cam_resolution, cam_sensorsize, cam_intrinsic)`` of the window.
+    """
+    width_px, height_px = float(resolution_px[0]), float(resolution_px[1])
+    pitch_x, pitch_y = sensorsize[0] / width_px, sensorsize[1] / height_px
+    # the window centre's offset from the full image's centre, x right and y down [px]
+    right_px = crop.u0_px + (crop.width_px - 1) / 2 - (width_px - 1) / 2
+    down_px = crop.v0_px + (crop.height_px - 1) / 2 - (height_px - 1) / 2
+    return (
+        np.array([crop.width_px, crop.height_px]),
+        np.array([crop.width_px * pitch_x, crop.height_px * pitch_y]),
+        np.array([intrinsic[0], intrinsic[1], intrinsic[2] + right_px * pitch_x, intrinsic[3] + down_px * pitch_y]),
+    )
+
+
 @WorldConfig.register("mujoco")
 @dataclass(frozen=True, kw_only=True)
 class MujocoWorldConfig(WorldConfig):
@@ -99,6 +133,8 @@ class MujocoWorld(HandWorld):
     """
 
     name = "mujoco"
+    _window: tuple[tuple[int, int, int], object] | None = None
+    """The crop renderer and what it was made for (model id, width, height)."""
 
     def __init__(self, base_T_table: NDArray[np.float64], calibration: Calibration, config: MujocoWorldConfig) -> None:
         super().__init__(base_T_table)
@@ -284,3 +320,30 @@ class MujocoWorld(HandWorld):
             self._mj.mj_kinematics(self.model, self.data)  # the board sits on the mocap target: draw it where it was last sent
         color, depth = render_rgbd(self._renderer, self.data, "kinect")
         return Frame(color_rgb=color, depth_m=depth, timestamp_s=self._time_s)
+
+    def render_window(self, calibration: Calibration, crop: CropConfig) -> Frame:
+        """Render only the crop's pixels: the camera's sensor cut down to the window (the same
+        pixel pitch and focal length, the principal point moved), at the window's resolution,
+        so the pixels are the full frame's there for a fraction of the time."""
+        if calibration is not self.calibration:
+            raise ValueError("the MuJoCo world renders the calibration it was built with")
+        if self.board is not None:
+            self._mj.mj_kinematics(self.model, self.data)
+        m = self.model
+        camera = self._mj.mj_name2id(m, self._mj.mjtObj.mjOBJ_CAMERA, "kinect")
+        saved = (m.cam_resolution[camera].copy(), m.cam_sensorsize[camera].copy(), m.cam_intrinsic[camera].copy())
+        m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = window_camera(crop, *saved)
+        try:
+            color, depth = render_rgbd(self._window_renderer(crop), self.data, "kinect")
+        finally:
+            m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = saved
+        return Frame(color_rgb=color, depth_m=depth, timestamp_s=self._time_s)
+
+    def _window_renderer(self, crop: CropConfig):  # noqa: ANN202 - a mujoco.Renderer
+        """A renderer of the crop's size for the current model, made once per model and size."""
+        key = (id(self.model), crop.width_px, crop.height_px)
+        if self._window is None or self._window[0] != key:
+            if self._window is not None:
+                self._window[1].close()
+            self._window = (key, self._mj.Renderer(self.model, crop.height_px, crop.width_px))
+        return self._window[1]

@@ -15,7 +15,7 @@ from rtgrasp_robot.errors import ConfigError
 
 if TYPE_CHECKING:
     from rtgrasp_robot.cameras.camera import Frame
-    from rtgrasp_robot.config.calibration import Calibration
+    from rtgrasp_robot.config.calibration import Calibration, CropConfig
     from rtgrasp_robot.config.objects import ObjectSpec, Placement
     from rtgrasp_robot.sim.mjcf import BoardPlacement
 
@@ -107,6 +107,17 @@ class World(abc.ABC):
     @abc.abstractmethod
     def render(self, calibration: Calibration) -> Frame:
         """Colour and aligned z-depth from the calibrated camera (depth 0 = invalid)."""
+
+    def render_window(self, calibration: Calibration, crop: CropConfig) -> Frame:
+        """Colour and z-depth of only the pixels of ``crop``, a window of the calibrated image,
+        as :meth:`render` gives them there; a world that can draw a window alone overrides this
+        (here: the whole image, cut)."""
+        from rtgrasp_robot.cameras.camera import Frame
+
+        frame = self.render(calibration)
+        rows = slice(crop.v0_px, crop.v0_px + crop.height_px)
+        cols = slice(crop.u0_px, crop.u0_px + crop.width_px)
+        return Frame(np.ascontiguousarray(frame.color_rgb[rows, cols]), np.ascontiguousarray(frame.depth_m[rows, cols]), frame.timestamp_s)
 
     @abc.abstractmethod
     def object_pose(self) -> NDArray[np.float64] | None:

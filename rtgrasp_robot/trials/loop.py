@@ -17,7 +17,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from rtgrasp_robot.cameras.camera import Camera, CropView, crop_frame
+from rtgrasp_robot.cameras.camera import Camera, CropView
 from rtgrasp_robot.config.calibration import Calibration, CropConfig, check_crop_fits, load_calibration
 from rtgrasp_robot.config.objects import InstructionSource, LoadedObjects, ObjectSpec, TrialSpec
 from rtgrasp_robot.config.workcell import WorkcellConfig
@@ -381,8 +381,7 @@ class TrialRunner:
         with watch.stage("capture"):
             cell.camera.prepare(trial)
             try:
-                frame = cell.camera.capture()
-                state.crop = crop = crop_frame(frame, cell.crop, cell.calibration.intrinsics)
+                state.crop = crop = cell.camera.capture_crop(cell.crop, cell.calibration.intrinsics)
             except CaptureError as err:
                 return TrialOutcome(Status.FAILURE, Reason.CAPTURE_FAILED, str(err))
         with watch.stage("log"):

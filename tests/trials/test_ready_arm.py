@@ -24,18 +24,18 @@ def test_a_trial_after_one_that_stopped_at_the_object_starts_from_home_with_open
         cell.driver.execute(plan_joint_motion(home, away, cell.robot.limits.scaled(0.5), name="home->away"))
         cell.driver.gripper_move(0.0)
         at_capture = []
-        capture = cell.camera.capture
+        capture = cell.camera.capture_crop
 
-        def watched_capture():
+        def watched_capture(*args):
             at_capture.append((cell.driver.q_rad.copy(), cell.driver.gripper_width_m))
-            return capture()
+            return capture(*args)
 
-        cell.camera.capture = watched_capture
+        cell.camera.capture_crop = watched_capture
         session = SessionDir.create(tmp_path, "ready", {"workcell": {}})
         try:
             outcome = TrialRunner(cell, session, Operator(assume_yes=True)).run(trial)
         finally:
-            del cell.camera.capture
+            del cell.camera.capture_crop
         assert outcome.status == Status.SUCCESS, (outcome.reason, outcome.detail)
         (q_rad, width_m), = at_capture
         assert np.abs(q_rad - home).max() < 1e-3, "the camera sees the table with the arm at home"

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from rtgrasp_robot.cameras.camera import Camera, Frame
+from rtgrasp_robot.cameras.camera import Camera, CropView, Frame, crop_frame
 from rtgrasp_robot.cameras.sim.config_sim import SimCameraConfig
-from rtgrasp_robot.config.calibration import Calibration, Intrinsics
+from rtgrasp_robot.config.calibration import Calibration, CropConfig, Intrinsics
 from rtgrasp_robot.sim import World
 
 
@@ -35,6 +35,28 @@ class SimCamera(Camera):
         self._require_connected()
         return add_realism(self.world.render(self.calibration), self.config, self._rng)
 
+    def capture_crop(self, crop: CropConfig, intrinsics: Intrinsics) -> CropView:
+        """Render only the crop's pixels (the world draws that window alone where it can).
+
+        With a realism option on, the whole frame is rendered and cut as before: the noise is
+        drawn over the whole frame and the edge holes look at the crop's outside neighbours, so
+        a seeded session gives the same frames either way.
+        """
+        if realism_on(self.config):
+            return super().capture_crop(crop, intrinsics)
+        self._require_connected()
+        k = self.calibration.intrinsics
+        if (k.width_px, k.height_px) != (intrinsics.width_px, intrinsics.height_px):
+            return crop_frame(self.capture(), crop, intrinsics)  # crop_frame names the mismatch
+        window = self.world.render_window(self.calibration, crop)
+        return CropView(window.color_rgb, window.depth_m, intrinsics.cropped(crop.u0_px, crop.v0_px, crop.width_px, crop.height_px),
+                        crop.u0_px, crop.v0_px)
+
+
+def realism_on(config: SimCameraConfig) -> bool:
+    """Whether any sensor-realism option changes the rendered frame."""
+    return bool(config.depth_noise_m or config.edge_holes or config.light_variation or config.texture_variation)
+
 
 def add_realism(frame: Frame, config: SimCameraConfig, rng: np.random.Generator) -> Frame:
     """A frame as a real sensor would give it: the config's depth noise, edge holes, lighting
@@ -46,7 +68,7 @@ def add_realism(frame: Frame, config: SimCameraConfig, rng: np.random.Generator)
         rng: Where the noise comes from.
     """
     cfg = config
-    if not (cfg.depth_noise_m or cfg.edge_holes or cfg.light_variation or cfg.texture_variation):
+    if not realism_on(cfg):
         return frame
     depth = frame.depth_m.copy()
     valid = depth > 0
