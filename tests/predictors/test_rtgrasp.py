@@ -253,3 +253,28 @@ def test_model_flags_are_checked(capsys, tmp_path: Path) -> None:
     assert "no config.json" in capsys.readouterr().err
     assert main(["run", "--objects", str(HOUSEHOLD), "--model", "x", "--model-server", "http://h:1"]) == 2
     assert "not both" in capsys.readouterr().err
+
+
+SHIPPED_RT = Path(__file__).resolve().parents[2] / "models" / "rt-sim-tiny"
+
+
+def test_the_pose_continues_from_the_reasonings_cache_with_the_same_answer() -> None:
+    """The pose phase reuses the reasoning phase's key-value cache: the image is encoded once a
+    prediction, not twice, and the answers are those of a fresh prefill."""
+    reused = predictor(SHIPPED_RT)
+    fresh = RtGraspPredictor(RtGraspPredictorConfig(model=str(SHIPPED_RT), reuse_cache=False), vlm=reused.vlm)
+    encoded = []
+    tower = reused.vlm.model.model.vision_tower
+    hook = tower.register_forward_hook(lambda *_: encoded.append(1))
+    try:
+        rng = np.random.default_rng(3)
+        for image in (np.full((400, 400, 3), 90, np.uint8), rng.integers(0, 256, (400, 400, 3), dtype=np.uint8)):
+            encoded.clear()
+            answer = reused.predict(observation(image))
+            assert len(encoded) == 1, "the pose phase encoded the image again"
+            assert "\n" in answer.text, "the shipped rt model reasons before the pose"
+            encoded.clear()
+            assert fresh.predict(observation(image)).text == answer.text
+            assert len(encoded) == 2
+    finally:
+        hook.remove()

@@ -30,6 +30,7 @@ class RtGraspPredictorConfig(PredictorConfig):
     )
     constrained: bool = setting(True, help="constrain the pose so that every answer parses")
     max_reasoning_tokens: int = setting(96, help="token budget of the reasoning phase", ge=0, le=2048)
+    reuse_cache: bool = setting(True, help="continue the pose from the reasoning's key-value cache instead of encoding the image and prompt again")
     max_pose_tokens: int = setting(48, help="token budget of the pose, without constraints", ge=8, le=256)
     sample: bool = setting(False, help="sample instead of greedy decoding")
     temperature: float = setting(0.7, help="sampling temperature", gt=0.0, le=5.0)

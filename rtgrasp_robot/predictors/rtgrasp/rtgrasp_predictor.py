@@ -114,6 +114,10 @@ class RtGraspPredictor(ConversationalPredictor):
         return {k: (v.to(self.vlm.device, self.vlm.dtype) if torch.is_floating_point(v) else v.to(self.vlm.device)) for k, v in inputs.items()}
 
     def _generate(self, inputs: Any, max_new_tokens: int, **kwargs: Any) -> str:
+        return self._generate_cached(inputs, max_new_tokens, **kwargs)[0]
+
+    def _generate_cached(self, inputs: Any, max_new_tokens: int, **kwargs: Any) -> tuple[str, Any, Any]:
+        """Generate; returns the new text, the key-value cache and every token id (prompt and new)."""
         import torch
 
         cfg = self.config
@@ -121,9 +125,33 @@ class RtGraspPredictor(ConversationalPredictor):
             torch.manual_seed(cfg.seed)
         sampling = {"do_sample": True, "temperature": cfg.temperature, "top_p": cfg.top_p} if cfg.sample else {"do_sample": False}
         output = self.vlm.model.generate(
-            **inputs, max_new_tokens=max_new_tokens, pad_token_id=self.tokenizer.pad_token_id, **sampling, **kwargs
+            **inputs, max_new_tokens=max_new_tokens, pad_token_id=self.tokenizer.pad_token_id, return_dict_in_generate=True, **sampling, **kwargs
         )
-        return self.tokenizer.decode(output[0, inputs["input_ids"].shape[1] :], skip_special_tokens=True)
+        sequences = output.sequences
+        text = self.tokenizer.decode(sequences[0, inputs["input_ids"].shape[1] :], skip_special_tokens=True)
+        return text, output.past_key_values, sequences
+
+    def _stop_at(self, marker: str) -> Any:
+        """The stopping criterion at ``marker``, built once (it scans the whole vocabulary)."""
+        from transformers import StopStringCriteria
+
+        key = f"stop:{marker}"
+        if key not in self._indexes:
+            self._indexes[key] = StopStringCriteria(self.tokenizer, [marker])
+        return self._indexes[key]
+
+    def _continue_from(self, inputs: Any, cache: Any, sequences: Any) -> dict[str, Any]:
+        """The pose phase's inputs with the reasoning phase's cache: the tokens both phases share
+        (the prompt with its image, the reasoning as far as it tokenises the same) are not
+        computed again, so the image is not encoded again either."""
+        ids = inputs["input_ids"][0]
+        seen = sequences[0, : cache.get_seq_length()]
+        n = min(len(ids) - 1, len(seen))  # at least one new token for generate to start from
+        differs = (ids[:n] != seen[:n]).nonzero()
+        shared = int(differs[0, 0]) if len(differs) else n
+        if shared < cache.get_seq_length():
+            cache.crop(shared - cache.get_seq_length())  # a negative count: drop that many from the end
+        return {"input_ids": inputs["input_ids"], "attention_mask": inputs["attention_mask"], "cache": cache}
 
     def check(self, observation: Observation) -> None:
         """Refuse a crop that is not a square RGB uint8 image.
@@ -173,15 +201,20 @@ class RtGraspPredictor(ConversationalPredictor):
             timing["decode"] = time.perf_counter() - start
         else:
             reasoning = ""
+            cache = None
             if fmt.reasoning:
                 start = time.perf_counter()
                 if cfg.max_reasoning_tokens:
-                    generated = self._generate(inputs, cfg.max_reasoning_tokens, stop_strings=[fmt.marker], tokenizer=self.tokenizer)
+                    generated, cache, sequences = self._generate_cached(inputs, cfg.max_reasoning_tokens, stopping_criteria=[self._stop_at(fmt.marker)])
                     reasoning = fmt.split(generated)
                 timing["reasoning"] = time.perf_counter() - start
             start = time.perf_counter()
             continued, regex = pose_phase(fmt, prompt, reasoning)
-            pose_inputs = self._inputs(image, continued) if reasoning else inputs
+            pose_inputs = inputs
+            if reasoning:
+                pose_inputs = self._inputs(image, continued)
+                if cfg.reuse_cache:
+                    pose_inputs = self._continue_from(pose_inputs, cache, sequences)
             processor = RegexLogitsProcessor(self._index(regex), self.tokenizer.eos_token_id)
             pose_text = self._generate(pose_inputs, CONSTRAINED_TOKENS, logits_processor=[processor]).strip()
             timing["pose"] = time.perf_counter() - start
