@@ -8,12 +8,12 @@ Three sources of solutions, in this order:
    step (active set), so the others do the work.
 2. The closed-form Franka solver (:mod:`~rtgrasp_robot.planning.analytic_ik`, in numpy, or
    frankik's C++ one where it is installed and offers every solution within the robot's
-   limits) gives every branch (shoulder, elbow, wrist) at a set of joint-7 angles: the seed's,
-   the one the descent found, and ``joint7_samples`` spread over joint 7's range; joint 6 is
-   also offered as q6 + 2 pi, since its range reaches past pi. Among these and the
-   descent's solution, the valid one (inside the margin, within tolerance, collision-free)
-   closest to the seed wins: the wrist does not flip and the elbow does not swap sides when a
-   nearer solution exists.
+   limits) gives every branch (shoulder, elbow, wrist) at a set of joint-7 angles: the seed's
+   and ``joint7_samples`` spread over joint 7's range, then finer grids around the closest
+   candidates of ``joint7_basins`` apart stretches of the branches, then around the winner;
+   joint 6 is also offered as q6 + 2 pi, since its range reaches past pi. The valid one
+   (inside the margin, within tolerance, collision-free) closest to the seed wins: the wrist
+   does not flip and the elbow does not swap sides when a nearer solution exists.
 3. Only if none is valid: more descents from the caller's extra seeds, then from random ones
    (alternately the caller's seed plus Gaussian noise and uniform in the limits). A seed that
    stalls is abandoned early: the failures of plain DLS are local minima against a joint

@@ -164,8 +164,7 @@ class MujocoWorld(HandWorld):
                 self._renderer.close()
             self.model = model
             self.data = mj.MjData(model)
-            k = self.calibration.intrinsics
-            self._renderer = mj.Renderer(model, k.height_px, k.width_px)
+            self._renderer = None  # made on the first whole-frame render: a trial renders only its crop
         mj.mj_resetData(self.model, self.data)
         m = self.model
         self._geom = {name: mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, name) for name in HAND_GEOMS + ("table",)}
@@ -318,6 +317,9 @@ class MujocoWorld(HandWorld):
             raise ValueError("the MuJoCo world renders the calibration it was built with")
         if self.board is not None:
             self._mj.mj_kinematics(self.model, self.data)  # the board sits on the mocap target: draw it where it was last sent
+        if self._renderer is None:
+            k = self.calibration.intrinsics
+            self._renderer = self._mj.Renderer(self.model, k.height_px, k.width_px)
         color, depth = render_rgbd(self._renderer, self.data, "kinect")
         return Frame(color_rgb=color, depth_m=depth, timestamp_s=self._time_s)
 

@@ -81,7 +81,7 @@ def test_the_closed_form_choice_is_near_the_closest_solution_there_is(panda, rng
         excess.append(np.linalg.norm(solution.q_rad - HOME) - closest)
     excess = np.array(excess)
     assert np.all(excess > -0.01), "nothing beats a 720-angle search by more than its step"
-    assert np.mean(excess < 0.05) >= 0.75 and np.median(excess) < 0.02, np.round(np.sort(excess), 3)
+    assert np.mean(excess < 0.05) >= 0.9 and np.median(excess) < 0.02, np.round(np.sort(excess), 3)
 
 
 def test_when_the_current_seed_fails_the_closest_of_the_valid_solutions_wins(panda, monkeypatch) -> None:
