@@ -5,6 +5,7 @@ Then the parse rate on a randomly initialised tiny model over N random crops, wi
 constraints (the constraint's effect).
 
     .venv/bin/python benchmarks/predict_latency.py [--images 200] [--repeats 10]
+    .venv/bin/python benchmarks/predict_latency.py --shipped [--repeats 10]   # the shipped models' time to pose
 """
 
 from __future__ import annotations
@@ -32,14 +33,48 @@ def observation(image: np.ndarray) -> Observation:
     return Observation(CropView(image, np.zeros(image.shape[:2], np.float32), K, 0, 0), "Predict a grasp pose for the object in the image.")
 
 
+SHIPPED = (Path(__file__).resolve().parents[1] / "models" / "rt-sim-tiny", Path(__file__).resolve().parents[1] / "models" / "no-reasoning-a-sim-tiny")
+
+
+def time_to_pose(model_dir: Path, repeats: int) -> None:
+    """One shipped model on one thread: the time to a pose with the pose phase continuing from
+    the reasoning's cache (the default) and with a fresh prefill (the baseline), interleaved on
+    the same crops, and the answer's tokens per second."""
+    predictor = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir)), model_dir=model_dir)
+    fresh = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir), reuse_cache=False), vlm=predictor.vlm)
+    rng = np.random.default_rng(1)
+    times: dict[str, list[float]] = {"cache": [], "fresh": []}
+    tokens, same = [], 0
+    predictor.predict(observation(rng.integers(0, 256, (400, 400, 3), dtype=np.uint8)))  # first call: lazy set-up
+    for _ in range(repeats):
+        image = rng.integers(0, 256, (400, 400, 3), dtype=np.uint8)
+        answers = []
+        for name, p in (("cache", predictor), ("fresh", fresh)):
+            start = time.perf_counter()
+            answers.append(p.predict(observation(image)).text)
+            times[name].append(time.perf_counter() - start)
+        same += answers[0] == answers[1]
+        tokens.append(len(predictor.tokenizer(answers[0], add_special_tokens=False)["input_ids"]))
+    cache_s, fresh_s = statistics.median(times["cache"]), statistics.median(times["fresh"])
+    print(f"{model_dir.name} ({predictor.variant}), 1 thread, median of {repeats}: time to pose {1000 * cache_s:.0f} ms "
+          f"(fresh prefill for the pose: {1000 * fresh_s:.0f} ms), {statistics.median(tokens):.0f} answer tokens, "
+          f"{statistics.median(tokens) / cache_s:.0f} tokens/s; same answer both ways {same}/{repeats}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--images", type=int, default=200)
     parser.add_argument("--repeats", type=int, default=10)
     parser.add_argument("--reasoning-tokens", type=int, default=64)
+    parser.add_argument("--shipped", action="store_true", help="only the shipped models' time to pose, on one thread")
     args = parser.parse_args()
     import torch
 
+    if args.shipped:
+        torch.set_num_threads(1)
+        for model_dir in SHIPPED:
+            time_to_pose(model_dir, args.repeats)
+        return
     torch.set_num_threads(2)
     rng = np.random.default_rng(0)
     with tempfile.TemporaryDirectory() as tmp:

@@ -2,8 +2,9 @@
 
 Runs trials of the built-in simulated workcell. ``execute`` (the simulated motion and its
 physics, which on hardware is robot time) is reported apart from the overhead. In the same run
-it times two baselines: ray-casting every pixel against the kinematic world's windowed render,
-and logging a joint trajectory with per-sample ``log`` calls against ``send_columns``.
+it times three baselines: rendering the whole frame and cutting the crop against rendering the
+crop alone (what a trial does), ray-casting every pixel against the kinematic world's windowed
+render, and logging a joint trajectory with per-sample ``log`` calls against ``send_columns``.
 
     .venv/bin/python benchmarks/trial_overhead.py [--trials N] [--world mujoco|kinematic]
 """
@@ -19,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import rtgrasp_robot.backends  # noqa: F401 - fills the backend registries, as the command line does
+from rtgrasp_robot.cameras.camera import crop_frame
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
 from rtgrasp_robot.config.objects import load_objects
 from rtgrasp_robot.config.workcell import load_workcell
@@ -108,6 +110,18 @@ def main() -> None:
         cell.world.render(cell.calibration)
         renders.append(time.perf_counter() - start)
     print(f"\n{args.world} render of one 1280x720 RGB-D frame: {ms(renders):.1f} ms median of 10")
+    whole, alone = [], []
+    with cell.camera as camera:
+        for _ in range(10):  # interleaved, so both see the same load
+            start = time.perf_counter()
+            crop_frame(camera.capture(), cell.crop, cell.calibration.intrinsics)
+            whole.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            camera.capture_crop(cell.crop, cell.calibration.intrinsics)
+            alone.append(time.perf_counter() - start)
+    c = cell.crop
+    print(f"capture of the {c.width_px}x{c.height_px} crop (median of 10, interleaved): the whole frame rendered and cut "
+          f"{ms(whole):.1f} ms, the crop alone (the trial's capture) {ms(alone):.1f} ms")
 
     kinematic = build_workcell(load_workcell({"driver": {"world": {"type": "kinematic"}}}, "<benchmark>"), "<benchmark>")
     kinematic.world.place(obj, placement, home_tcp, 0.08)
