@@ -26,7 +26,16 @@ import abc
 from typing import TYPE_CHECKING, Any, ClassVar
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.models.tiny import TinySpec
+    from typing import Protocol
+
+    class TinySpec(Protocol):
+        """The sizes of a tiny LLaVA that a tower reads (``rtgrasp_robot.models.tiny.TinySpec`` has them)."""
+
+        image_size_px: int
+        patch_size_px: int
+        vision_hidden: int
+        vision_layers: int
+        sincos_positions: bool
 
 
 class VisionTower(abc.ABC):

@@ -17,11 +17,11 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from rtgrasp_robot.cameras.camera import Camera, CropView
-from rtgrasp_robot.config.calibration import Calibration, CropConfig, check_crop_fits, load_calibration
+from rtgrasp_robot.cameras.camera import CropView
+from rtgrasp_robot.config.calibration import check_crop_fits, load_calibration
 from rtgrasp_robot.config.objects import InstructionSource, LoadedObjects, ObjectSpec, TrialSpec
 from rtgrasp_robot.config.workcell import WorkcellConfig
-from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
+from rtgrasp_robot.drivers.driver import ExecutionRecord, GripperEvent
 from rtgrasp_robot.errors import (
     ArmNotHomeError,
     CaptureError,
@@ -36,17 +36,16 @@ from rtgrasp_robot.errors import (
     UnreachableError,
 )
 from rtgrasp_robot.geometry.deprojection import GraspTarget, deproject_grasp
-from rtgrasp_robot.planning.pick import GripperAction, MoveStep, PickPlan, PickSettings, StepRole, WaitStep, plan_pick
+from rtgrasp_robot.planning.pick import GripperAction, MoveStep, PickPlan, StepRole, WaitStep, plan_pick
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
 from rtgrasp_robot.planning.check import plan_checker
-from rtgrasp_robot.planning.validation import SafetyEnvelope
-from rtgrasp_robot.predictors.predictor import GraspPrediction, GraspPredictor, Observation, RefinablePredictor
+from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation, RefinablePredictor
 from rtgrasp_robot.record.trial_log import TrialLog
-from rtgrasp_robot.robot.model import RobotModel, load_robot
-from rtgrasp_robot.sim import World
+from rtgrasp_robot.robot.model import load_robot
 from rtgrasp_robot.sim.world import GraspSnapshot
-from rtgrasp_robot.trials.build_context import build_context, safety_envelope
+from rtgrasp_robot.trials.build_context import build_context
 from rtgrasp_robot.trials.recovery import Readiness, ready_arm
+from rtgrasp_robot.trials.workcell import Workcell
 from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, judge_simulated
 from rtgrasp_robot.trials.journal import SessionDir, now_iso
 from rtgrasp_robot.trials.operator import ACCEPT, SKIP, BaseOperator
@@ -57,34 +56,6 @@ GRIPPER_GAP_S = 0.4
 CRASH_MESSAGE_CHARS = 200
 
 _T = TypeVar("_T")
-
-
-@dataclass
-class Workcell:
-    """The built parts of a workcell."""
-
-    config: WorkcellConfig
-    calibration: Calibration
-    crop: CropConfig
-    robot: RobotModel
-    world: World | None
-    camera: Camera
-    driver: Driver
-    predictor: GraspPredictor
-
-    @property
-    def envelope(self) -> SafetyEnvelope:
-        """The workspace bounds and table clearance."""
-        return safety_envelope(self.config)
-
-    @property
-    def pick_settings(self) -> PickSettings:
-        """Heights, force and speed of the pick."""
-        g, m = self.config.grasp, self.config.motion
-        return PickSettings(
-            pregrasp_height_m=g.pregrasp_height_m, lift_height_m=g.lift_height_m,
-            grasp_force_n=g.force_n, hold_s=g.hold_s, speed_scale=m.speed_scale,
-        )
 
 
 def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[ObjectSpec] = ()) -> Workcell:

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
 from rtgrasp_robot.config.loader import load, to_plain
-from rtgrasp_robot.config.objects import MAX_PARTS, ObjectSpec, load_objects
+from rtgrasp_robot.config.objects import MAX_PARTS, HollowCylinderPart, ObjectSpec, load_objects
 from rtgrasp_robot.dataset.sim_catalogue import families, make_object
 from rtgrasp_robot.dataset.sim_objects import MAX_FOOTPRINT_M, MIN_PART_SIZE_M
 from rtgrasp_robot.dataset.templates import load_templates
@@ -65,7 +63,7 @@ def test_mugs_have_handles_and_some_bodies_are_wider_than_the_gripper() -> None:
 def test_bowls_are_wider_than_the_gripper_and_hollow() -> None:
     for k in range(10):
         bowl = make_object("bowl", "b", np.random.default_rng(k)).spec
-        outer = max(math.hypot(*p.pos[:2]) + p.half_extents_m()[0] for p in bowl.shape)
-        assert 2 * outer > 0.09
-        floor = bowl.shape[0]
-        assert floor.pos[2] + floor.height / 2 < 0.01, "the floor is low, the wall stands around it"
+        (wall,) = bowl.shape
+        assert isinstance(wall, HollowCylinderPart) and wall.name == "rim"
+        assert 2 * wall.radius > 0.09
+        assert wall.floor < 0.01 and wall.height - wall.floor > 0.03, "the floor is low, the wall stands around it"

@@ -1,0 +1,44 @@
+"""The built parts of a workcell, which the trial loop and the arm's readying share."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rtgrasp_robot.cameras.camera import Camera
+from rtgrasp_robot.config.calibration import Calibration, CropConfig
+from rtgrasp_robot.config.workcell import WorkcellConfig
+from rtgrasp_robot.drivers.driver import Driver
+from rtgrasp_robot.planning.pick import PickSettings
+from rtgrasp_robot.planning.validation import SafetyEnvelope
+from rtgrasp_robot.predictors.predictor import GraspPredictor
+from rtgrasp_robot.robot.model import RobotModel
+from rtgrasp_robot.sim import World
+from rtgrasp_robot.trials.build_context import safety_envelope
+
+
+@dataclass
+class Workcell:
+    """The built parts of a workcell."""
+
+    config: WorkcellConfig
+    calibration: Calibration
+    crop: CropConfig
+    robot: RobotModel
+    world: World | None
+    camera: Camera
+    driver: Driver
+    predictor: GraspPredictor
+
+    @property
+    def envelope(self) -> SafetyEnvelope:
+        """The workspace bounds and table clearance."""
+        return safety_envelope(self.config)
+
+    @property
+    def pick_settings(self) -> PickSettings:
+        """Heights, force and speed of the pick."""
+        g, m = self.config.grasp, self.config.motion
+        return PickSettings(
+            pregrasp_height_m=g.pregrasp_height_m, lift_height_m=g.lift_height_m,
+            grasp_force_n=g.force_n, hold_s=g.hold_s, speed_scale=m.speed_scale,
+        )
