@@ -55,8 +55,10 @@ the step, so a coarser step is softer)."""
 CONTACT_SOLIMP = (0.99, 0.999, 0.0005)
 """MuJoCo ``solimp`` (d0, d_width, width [m]) of the same contacts: full impedance within 0.5 mm."""
 FINGER_ARMATURE_KG = 1.0
-"""Reflected inertia of each finger's drive [kg]: the soft constraints' stiffness scales with the
-effective mass they act on, so a heavier finger drive makes the contacts and limits stiffer."""
+"""Reflected inertia of each finger's drive in the MuJoCo world's hand [kg]: the soft constraints'
+stiffness scales with the effective mass they act on, so a heavier finger drive makes the contacts
+and limits stiffer. franky-sim's FR3 fingers keep their own armature (0.195 kg), which its gripper
+controller is tuned for; their pads sank at most 0.36 mm in the physics world's honest grasps."""
 
 
 def solref_attr() -> str:

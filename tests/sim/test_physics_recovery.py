@@ -72,13 +72,13 @@ def test_a_hand_pressed_on_a_wide_box_fails_its_trial_with_a_reason_and_the_next
     home = np.array(config.robot.home_q_rad)
     at_capture = []
     with cell.world, cell.camera, cell.driver:
-        capture = cell.camera.capture
+        capture = cell.camera.capture_crop  # what a trial's capture calls
 
-        def watched_capture():
+        def watched_capture(*args):
             at_capture.append((cell.driver.q_rad.copy(), cell.driver.q_measured_rad.copy(), cell.driver.gripper_width_m))
-            return capture()
+            return capture(*args)
 
-        cell.camera.capture = watched_capture
+        cell.camera.capture_crop = watched_capture
         runner = TrialRunner(cell, session, Operator(assume_yes=True, say=lambda text: None))
         outcomes = []
         for trial in trials:

@@ -340,7 +340,7 @@ def test_the_physics_scene_stiffens_franky_sims_fingers_and_names_the_parts(hous
     from rtgrasp_robot.config.calibration import load_calibration
     from rtgrasp_robot.config.objects import load_objects
     from rtgrasp_robot.geometry.transforms import make_transform
-    from rtgrasp_robot.sim.hand_rules import FINGER_ARMATURE_KG, solref_attr
+    from rtgrasp_robot.sim.hand_rules import solref_attr
     from rtgrasp_robot.sim.physics.scene import extend_scene, scene_part_of_geom
 
     objects = load_objects(write_objects(tmp_path / "o.yaml", household_doc, ["red_mug", "small_bowl"])).objects
@@ -349,7 +349,7 @@ def test_the_physics_scene_stiffens_franky_sims_fingers_and_names_the_parts(hous
     sim.add_robot()
     extend_scene(sim.scene, sim.worldbody, objects, make_transform(np.eye(3), (0.5, 0.0, 0.0)), load_calibration(REPO / "calibration" / "sim.yaml"))
     joints = [j for j in sim.worldbody.iter("joint") if "finger_joint" in (j.get("name") or "")]
-    assert len(joints) == 2 and all(j.get("solreflimit") == solref_attr() and float(j.get("armature")) == FINGER_ARMATURE_KG for j in joints)
+    assert len(joints) == 2 and all(j.get("solreflimit") == solref_attr() for j in joints)
     pads = [g for b in sim.worldbody.iter("body") if (b.get("name") or "").endswith("finger") for g in b.findall("geom") if g.get("class") != "visual"]
     assert pads and all(g.get("solref") == solref_attr() for g in pads)
     names = [g.get("name") for b in sim.worldbody.iter("body") if b.get("name") == "object1" for g in b.findall("geom")]

@@ -61,20 +61,20 @@ def test_a_lift_refused_because_contact_pushed_the_arm_fails_the_trial_and_the_n
         return event
 
     at_capture = []
-    capture = cell.camera.capture
+    capture = cell.camera.capture_crop  # what a trial's capture calls
 
-    def watched_capture():
+    def watched_capture(*args):
         at_capture.append((driver.q_rad.copy(), driver.q_measured_rad.copy(), driver.gripper_width_m))
-        return capture()
+        return capture(*args)
 
-    driver.gripper_grasp, cell.camera.capture = grasp_that_pushes, watched_capture
+    driver.gripper_grasp, cell.camera.capture_crop = grasp_that_pushes, watched_capture
     session = SessionDir.create(tmp_path, "pushed", {"workcell": {}})
     try:
         with cell.camera, driver:
             runner = TrialRunner(cell, session, Operator(assume_yes=True))
             failed, next_one = runner.run(first), runner.run(second)
     finally:
-        del driver.gripper_grasp, cell.camera.capture
+        del driver.gripper_grasp, cell.camera.capture_crop
     assert (failed.status, failed.reason) == (Status.FAILURE, "driver_error"), failed.detail
     refused, recovery = failed.detail.split("; recovery: ")
     assert refused == "trajectory does not start at the current state: joint 6 is off by 0.17 rad (tolerance 0.05 rad)"

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from rtgrasp_robot.config.calibration import Calibration
 from rtgrasp_robot.config.objects import ObjectSpec
-from rtgrasp_robot.sim.hand_rules import FINGER_ARMATURE_KG, solimp_attr, solref_attr
+from rtgrasp_robot.sim.hand_rules import solimp_attr, solref_attr
 from rtgrasp_robot.sim.mjcf import TABLE_HALF_M, camera_element, part_geoms, part_of_geom, part_volume_m3
 
 FLOOR_DEPTH_M = 0.75
@@ -54,13 +54,17 @@ def scene_part_of_geom(name: str) -> int | None:
 
 
 def stiffen_fingers(worldbody: ET.Element) -> None:
-    """Give franky-sim's finger joints, limits and pads the stiff contacts of
-    :mod:`rtgrasp_robot.sim.hand_rules`, as the mock world's hand has."""
+    """Give franky-sim's finger limits and pads the stiff contacts of
+    :mod:`rtgrasp_robot.sim.hand_rules`, as the mock world's hand has.
+
+    The fingers keep franky-sim's own armature: its gripper controller (a PD law on the finger
+    joints) is tuned for it, and a heavier finger rings under that law, so a gripper move took so
+    long to settle that the bridge's next request expired (toothpaste_box, 3 of 5 trials).
+    """
     for body in worldbody.iter("body"):
         if not (body.get("name") or "").endswith(FINGER_BODIES):
             continue
         for joint in body.findall("joint"):
-            joint.set("armature", f"{FINGER_ARMATURE_KG:g}")
             joint.set("solreflimit", solref_attr())
             joint.set("solimplimit", solimp_attr())
         for geom in body.findall("geom"):
