@@ -222,3 +222,14 @@ def wait_for_motion(logs: Path, trial_id: str = "*", timeout_s: float = HANG_GUA
                 return rrd.stem
         time.sleep(0.02)
     pytest.fail(f"no trial {trial_id!r} under {logs} was in its motion within {timeout_s:g} s")
+
+
+def one_line_error(capsys, *args: str) -> str:
+    """Run the CLI with ``args``; it must exit 2 with one line on stderr and no traceback. Returns that line."""
+    from rtgrasp_robot.cli.main import main
+
+    rc = main(list(args))
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    return err

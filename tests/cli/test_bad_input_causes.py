@@ -16,17 +16,9 @@ from rtgrasp_robot.cli.numbers import Real, Whole
 from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.errors import UsageError
-from tests.conftest import HOUSEHOLD
+from tests.conftest import one_line_error, HOUSEHOLD
 
 BINARY = b"\xff\xfe\x00\x01\x89PNG binary"
-
-
-def one_line_error(capsys, *args: str) -> str:
-    rc = main(list(args))
-    err = capsys.readouterr().err
-    assert rc == 2, err
-    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-    return err
 
 
 @pytest.fixture

@@ -10,20 +10,11 @@ import numpy as np
 import pytest
 import yaml
 
-from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
-from tests.conftest import HOUSEHOLD
+from tests.conftest import one_line_error, HOUSEHOLD
 
 BINARY = b"\xff\xfe\x00\x01\x89PNG binary"
 REVIEWED = "# reviewed by hand\nimage_id,object_id,category\n0100,0,mug\n"
-
-
-def one_line_error(capsys, *args: str) -> str:
-    rc = main(list(args))
-    err = capsys.readouterr().err
-    assert rc == 2, err
-    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-    return err
 
 
 @pytest.fixture

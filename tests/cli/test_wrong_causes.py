@@ -15,17 +15,9 @@ import pytest
 
 from rtgrasp_robot.cli.main import main
 from tests.cli.test_run import only_session
-from tests.conftest import HANG_GUARD_S, REPO, python_cli, subprocess_env, write_objects
+from tests.conftest import one_line_error, HANG_GUARD_S, REPO, python_cli, subprocess_env, write_objects
 
 KINEMATIC = ["--world", "kinematic"]
-
-
-def one_line_error(capsys, *args: str) -> str:
-    rc = main(list(args))
-    err = capsys.readouterr().err
-    assert rc == 2, err
-    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
-    return err
 
 
 @pytest.fixture(scope="module")
