@@ -63,12 +63,20 @@ def guard_s(idle_s: float) -> float:
 HANG_GUARD_S = guard_s(240.0)
 
 
+REAL_TIME_TESTS = ("tests/sim/test_physics_world.py", "tests/sim/test_physics_recovery.py", "tests/drivers/bridge/")
+"""Tests that run franky-sim's 1 kHz loop and the bridge's watchdog in real time: on two cores,
+two of them at once starve each other's control loop (the bridge brakes a motion whose client
+was silent for 0.25 s), so they share one pytest-xdist group and run one after another."""
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Scale every test's pytest-timeout (its own ``timeout`` mark, or the configured default) by
-    :data:`TIME_FACTOR`."""
+    :data:`TIME_FACTOR`, and put the real-time tests in one xdist group."""
     option = config.getoption("timeout", None)
     default_s = float(option if option is not None else (config.getini("timeout") or 0))
     for item in items:
+        if Path(str(item.fspath)).resolve().relative_to(REPO).as_posix().startswith(REAL_TIME_TESTS):
+            item.add_marker(pytest.mark.xdist_group("real-time"))
         mark = item.get_closest_marker("timeout")
         base_s = float(mark.args[0] if mark and mark.args else (mark.kwargs.get("timeout", default_s) if mark else default_s))
         if base_s > 0:

@@ -271,7 +271,7 @@ def test_a_dead_child_aborts_the_trial_naming_the_child_its_signal_and_its_log(t
     process = _physics_run(tmp_path, 5)
     lines = _Lines(process.stderr)
     descendants = _wait_for_children(process.pid)
-    lines.wait_for("ok ", 1, 120)
+    lines.wait_for(("ok ", "-- "), 1, guard_s(120))  # the first trial is over, lifted or not
     wait_for_motion(tmp_path / "logs", "blue_cup-2")  # heartbeats in flight
     victim = next(c for c in _children(process.pid) if marker in " ".join(c.cmdline()))
     os.killpg(victim.pid, signal.SIGKILL)
