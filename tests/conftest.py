@@ -75,7 +75,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     option = config.getoption("timeout", None)
     default_s = float(option if option is not None else (config.getini("timeout") or 0))
     for item in items:
-        if Path(str(item.fspath)).resolve().relative_to(REPO).as_posix().startswith(REAL_TIME_TESTS):
+        path = getattr(item, "path", None)
+        if path is not None and Path(path).resolve().is_relative_to(REPO) and Path(path).resolve().relative_to(REPO).as_posix().startswith(REAL_TIME_TESTS):
             item.add_marker(pytest.mark.xdist_group("real-time"))
         mark = item.get_closest_marker("timeout")
         base_s = float(mark.args[0] if mark and mark.args else (mark.kwargs.get("timeout", default_s) if mark else default_s))
