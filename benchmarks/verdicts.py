@@ -16,6 +16,7 @@ from pathlib import Path
 
 from rtgrasp_robot.sim.hand_rules import SINK_BOUND_M, STROKE_M, STROKE_TOLERANCE_M
 from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.trials.report import compare
 
 
 def finished(path: Path) -> dict[str, dict]:
@@ -23,12 +24,12 @@ def finished(path: Path) -> dict[str, dict]:
     return SessionDir.open(path).journal.read().finished()
 
 
-def held_by_part(records: dict[str, dict]) -> tuple[int, int] | None:
-    """Successes held by the target part, of the trials whose object names one (``None``: no parts recorded)."""
-    named = [r for r in records.values() if r.get("target_part")]
-    if not any("held_parts" in r for r in named):
-        return None
-    return sum(r["status"] == "success" and r["target_part"] in (r.get("held_parts") or ()) for r in named), len(named)
+def held_by_part(path: Path) -> tuple[int, int] | None:
+    """Successes held by the target part, of the trials whose object names one, as ``report`` counts
+    them (``None``: the session recorded no parts)."""
+    comparison = compare([SessionDir.open(path)])
+    tally = comparison.by_named_part(comparison.columns[0])
+    return None if tally is None else (tally.successes, tally.trials)
 
 
 def dishonest(records: dict[str, dict]) -> list[str]:
@@ -49,9 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--markdown", action="store_true", help="the changed trials as a Markdown table")
     args = parser.parse_args(argv)
     before, after = finished(args.before), finished(args.after)
-    for name, records in (("before", before), ("after", after)):
+    for name, records, path in (("before", before, args.before), ("after", after, args.after)):
         wins = sum(r["status"] == "success" for r in records.values())
-        part = held_by_part(records)
+        part = held_by_part(path)
         part_text = "no parts recorded" if part is None else f"{part[0]}/{part[1]} held by the named part"
         print(f"{name}: {wins}/{len(records)} success; {part_text}")
     changed = [t for t in after if t in before and (before[t]["status"], before[t]["reason"]) != (after[t]["status"], after[t]["reason"])]
