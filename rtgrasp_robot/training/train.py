@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -151,6 +152,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         if path and not Path(path).is_file():
             raise ConfigError(path, key, f"no such config file; the shipped ones are in {CONFIGS_DIR}")
     torch.manual_seed(s.seed)
+    started_wall_s, started_cpu_s = time.monotonic(), time.process_time()
     vlm = load_vlm(Path(s.base), key="--base")
     processor, model = vlm.processor, vlm.model
     base_info = describe_base(model, processor)
@@ -264,6 +266,10 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         "final_validation_accuracy": curve[-1][1] if curve else None,
         "device": vlm.device,
         "processes": world_size,
+        # This process's own time: a resumed run counts from its resume; DDP's other ranks are not in it.
+        "cpu_seconds": round(time.process_time() - started_cpu_s, 1),
+        "wall_seconds": round(time.monotonic() - started_wall_s, 1),
+        "resumed_from_step": int(checkpoint.name.rsplit("-", 1)[-1]) if checkpoint else None,
     }
     (out / "run_card.json").write_text(json.dumps(card, indent=2))
     return card

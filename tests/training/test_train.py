@@ -187,6 +187,8 @@ def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path)
     assert read_variant_file(run) == read_variant_file(run / "adapter") == "rt"
     card = json.loads((run / "run_card.json").read_text())
     assert [r["step"] for r in card["validation"]] == [3, 6]
+    assert card["resumed_from_step"] == 3 and whole["resumed_from_step"] is None
+    assert card["cpu_seconds"] > 0 and whole["cpu_seconds"] > 0, "the run card records the CPU time spent"
     entries = training_entries(workspace / "data", "rt", "image-wise", 0)
     held = set(card["validation_images"])
     assert len(held) == card["validation_samples"] == 2
