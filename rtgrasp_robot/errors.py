@@ -426,14 +426,55 @@ class BridgeConnectionError(DriverError, ConnectionLostError):
     """
 
     peer = "the bridge"
-    on_its_own = "the bridge's watchdog brings the arm to rest on its own"
+    on_its_own = "the bridge's watchdog brakes the arm when it stops hearing from us, and the robot stops itself when the bridge falls silent"
 
     def __init__(self, endpoint: str, reason: str) -> None:
         self.endpoint = endpoint
         self.reason = reason
-        super().__init__(
-            f"lost the franka bridge at {endpoint}: {reason}; check that the bridge runs "
+        super().__init__(self._describe())
+
+    def _describe(self) -> str:
+        return (
+            f"lost the franka bridge at {self.endpoint}: {self.reason}; check that the bridge runs "
             "(python -m franka_bridge --robot-ip ...), the address and the CurveZMQ keys, then connect again"
+        )
+
+
+class BridgeReplyError(BridgeConnectionError):
+    """Something at the bridge's endpoint answered a message that is not a valid reply (not
+    msgpack, a missing or mistyped field, another request's id): no later reply can be trusted,
+    so the link counts as lost.
+
+    Attributes:
+        endpoint: The command endpoint.
+        reason: What was wrong with the message.
+    """
+
+    def _describe(self) -> str:
+        return (
+            f"the bridge at {self.endpoint} answered a message that is not a valid reply: {self.reason}; "
+            "check that a franka bridge of this release serves that address (python -m franka_bridge), then resume"
+        )
+
+
+class BridgeVersionError(BridgeReplyError):
+    """The bridge speaks another version of the wire protocol.
+
+    Attributes:
+        endpoint: The command endpoint.
+        bridge_version: The version the bridge's message carried (any value a peer sent).
+        client_version: The version this application speaks.
+    """
+
+    def __init__(self, endpoint: str, bridge_version: object, client_version: int) -> None:
+        self.bridge_version = bridge_version
+        self.client_version = client_version
+        super().__init__(endpoint, f"it speaks protocol {bridge_version!r}, this app needs {client_version}")
+
+    def _describe(self) -> str:
+        return (
+            f"the bridge at {self.endpoint} speaks protocol {self.bridge_version!r}, this app needs {self.client_version}: "
+            "update the bridge (install the same rtgrasp-robot release on the robot PC and restart python -m franka_bridge)"
         )
 
 

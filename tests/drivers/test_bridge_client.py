@@ -2,62 +2,29 @@
 
 from __future__ import annotations
 
-import threading
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-
 import pytest
 import zmq
-from franka_bridge.protocol import Command, ErrorCode, Reply, Request, decode_request, encode_reply
+from franka_bridge.protocol import Command, ErrorCode, Reply, Request
 
 from rtgrasp_robot.drivers.bridge.client import BridgeClient
 from rtgrasp_robot.errors import BridgeConnectionError
+from tests.drivers.fake_bridge import answering, hello_data
 
-
-@contextmanager
-def answering(answer: Callable[[Request], Reply | None]) -> Iterator[tuple[str, zmq.Context]]:
-    """A REP socket on a real loopback port that replies ``answer(request)`` to each request, and
-    goes silent for good at the first ``None``; yields its endpoint and its ZeroMQ context."""
-    context = zmq.Context()
-    rep = context.socket(zmq.REP)
-    rep.setsockopt(zmq.LINGER, 0)
-    rep.setsockopt(zmq.RCVTIMEO, 50)  # not Socket.poll, which a test replaces for the client
-    rep.bind("tcp://127.0.0.1:*")
-    stop = threading.Event()
-
-    def serve() -> None:
-        while not stop.is_set():
-            try:
-                request = decode_request(rep.recv())
-            except zmq.Again:
-                continue
-            reply = answer(request)
-            if reply is None:
-                return
-            rep.send(encode_reply(reply))
-
-    thread = threading.Thread(target=serve, daemon=True)
-    thread.start()
-    try:
-        yield rep.getsockopt_string(zmq.LAST_ENDPOINT), context
-    finally:
-        stop.set()
-        thread.join(timeout=2)
-        rep.close()
-        context.term()
+NO_MOTION = {"motion": None, "was_moving": False}
+"""A bridge at rest answers ``heartbeat`` and ``stop`` with this."""
 
 
 @pytest.fixture
 def bridge_stand_in():
-    """A stand-in that answers every request with an empty OK."""
-    with answering(lambda request: Reply(request.request_id, ErrorCode.OK, "", {"motion": None})) as (endpoint, _):
+    """A stand-in that answers every request as a bridge at rest answers ``heartbeat`` and ``stop``."""
+    with answering(lambda request: Reply(request.request_id, ErrorCode.OK, "", NO_MOTION)) as (endpoint, _):
         yield endpoint
 
 
 def test_a_request_interrupted_by_ctrl_c_leaves_a_socket_that_can_send_the_stop(bridge_stand_in, monkeypatch):
     client = BridgeClient(bridge_stand_in, timeout_s=1.0, retries=2)
     client.open()
-    assert client.call(Command.HEARTBEAT) == {"motion": None}
+    assert client.call(Command.HEARTBEAT) == NO_MOTION
     original_poll = zmq.Socket.poll
 
     def interrupted(self, *args, **kwargs):
@@ -67,7 +34,7 @@ def test_a_request_interrupted_by_ctrl_c_leaves_a_socket_that_can_send_the_stop(
     with pytest.raises(KeyboardInterrupt):
         client.call(Command.HEARTBEAT)
     monkeypatch.setattr(zmq.Socket, "poll", original_poll)
-    assert client.call(Command.STOP) == {"motion": None}, "the stop after Ctrl-C goes through"
+    assert client.call(Command.STOP) == NO_MOTION, "the stop after Ctrl-C goes through"
     assert client.rebuilds == 1
     client.close()
 
@@ -77,7 +44,7 @@ def test_a_request_that_cannot_even_be_sent_times_out_and_the_retry_gets_through
     client = BridgeClient(bridge_stand_in, timeout_s=0.2, retries=2)
     client.open()
     client._socket.disconnect(bridge_stand_in)
-    assert client.call(Command.HEARTBEAT) == {"motion": None}
+    assert client.call(Command.HEARTBEAT) == NO_MOTION
     assert client.rebuilds == 1, "the first attempt timed out unsent, and the reopened socket got the reply"
     client.close()
 
@@ -101,7 +68,7 @@ def bridge_that_stops_answering():
     def hello_only(request: Request) -> Reply | None:
         if request.command is not Command.HELLO:
             return None
-        return Reply(request.request_id, ErrorCode.OK, "", {"protocol_version": PROTOCOL_VERSION})
+        return Reply(request.request_id, ErrorCode.OK, "", hello_data(PROTOCOL_VERSION))
 
     with answering(hello_only) as (endpoint, context):
         silent = context.socket(zmq.PUB)

@@ -245,3 +245,31 @@ class State(Struct, frozen=True):
     read_only: bool
     pub_unix_s: float
     v: int = PROTOCOL_VERSION
+
+
+REPLY_BY_COMMAND: dict[Command, type[Struct]] = {
+    Command.HELLO: HelloReply,
+    Command.HEARTBEAT: HeartbeatReply,
+    Command.STATE: State,
+    Command.EXECUTE: ExecuteReply,
+    Command.RESULT: ResultReply,
+    Command.STOP: StopReply,
+    Command.RECOVER: RecoverReply,
+    Command.GRIPPER_HOMING: GripperReply,
+    Command.GRIPPER_MOVE: GripperReply,
+    Command.GRIPPER_GRASP: GripperReply,
+}
+"""The result each command's successful reply carries."""
+
+
+def check_reply_data(command: Command, data: Any) -> None:
+    """Check that a successful reply's ``data`` (a decoded map) is the result ``command`` returns.
+
+    Raises:
+        ProtocolError: ``MALFORMED``, naming the field and what it must be.
+    """
+    try:
+        msgspec.convert(data, REPLY_BY_COMMAND[command])
+    except msgspec.ValidationError as error:
+        raise ProtocolError(ErrorCode.MALFORMED, f"its {command.value} result does not fit the protocol: {error}") from None
+

@@ -91,6 +91,18 @@ class ProtocolError(Exception):
         self.code = code
 
 
+class VersionMismatch(ProtocolError):
+    """A message of another protocol version (``VERSION_MISMATCH``).
+
+    Attributes:
+        version: The version the message carried (``None`` when it had none; any value a peer sent).
+    """
+
+    def __init__(self, version: Any, message: str) -> None:
+        super().__init__(ErrorCode.VERSION_MISMATCH, message)
+        self.version = version
+
+
 RequestId = Annotated[str, Meta(min_length=1, max_length=MAX_ID_CHARS)]
 UnixTime = Annotated[float, Meta(ge=0.0, le=1e11)]
 """Wall-clock time [s since the epoch]; the bounds also refuse NaN and infinity."""
@@ -200,7 +212,7 @@ def _check_version(frame: bytes, max_bytes: int, what: str) -> None:
     except msgspec.DecodeError as error:  # ValidationError too: a message must be a map
         raise ProtocolError(ErrorCode.MALFORMED, f"not a msgpack map: {error}") from None
     if isinstance(version, bool) or version != PROTOCOL_VERSION:
-        raise ProtocolError(ErrorCode.VERSION_MISMATCH, what.format(version=version))
+        raise VersionMismatch(version, what.format(version=version))
 
 
 def encode_request(request: Request) -> bytes:

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import zmq
+from franka_bridge.messages import check_reply_data
 from franka_bridge.protocol import (
     PROTOCOL_VERSION,
     Command,
@@ -15,6 +16,7 @@ from franka_bridge.protocol import (
     ProtocolError,
     Reply,
     Request,
+    VersionMismatch,
     decode_reply,
     decode_state,
     encode_request,
@@ -22,7 +24,7 @@ from franka_bridge.protocol import (
 )
 
 from rtgrasp_robot.config.inputs import read_curve_key
-from rtgrasp_robot.errors import BridgeConnectionError, BridgeError
+from rtgrasp_robot.errors import BridgeConnectionError, BridgeError, BridgeReplyError, BridgeVersionError
 from rtgrasp_robot.net.zmq_request import request_reply
 
 log = logging.getLogger(__name__)
@@ -59,6 +61,11 @@ class BridgeClient:
     bridge never runs a motion twice). After ``retries`` timeouts the connection counts as lost and
     every later call raises :class:`BridgeConnectionError` until :meth:`open` is called again.
 
+    A reply that is not one (not msgpack, another protocol version, another request's id, a
+    result that does not fit the command) makes the link lost as well, at once: whatever sent it
+    cannot be trusted with the arm. It raises :class:`BridgeReplyError`, or
+    :class:`BridgeVersionError` for another version, and so does every later call.
+
     Args:
         endpoint: The bridge's command endpoint, e.g. ``"tcp://127.0.0.1:5555"``.
         timeout_s: How long one attempt waits for a reply [s].
@@ -79,6 +86,8 @@ class BridgeClient:
         self.context = context or zmq.Context.instance()
         self._socket: zmq.Socket | None = None
         self._lost_reason: str | None = None
+        self._bad_reply: BridgeReplyError | None = None
+        self._answered = False  # whether any valid reply came since this client was made
         self.rebuilds = 0
         """How often the REQ socket was closed and reopened after a timeout."""
         self._lock = threading.Lock()  # a REQ socket carries one request at a time
@@ -93,6 +102,7 @@ class BridgeClient:
         socket.connect(self.endpoint)
         self._socket = socket
         self._lost_reason = None
+        self._bad_reply = None
 
     def close(self) -> None:
         """Close the socket; queued requests are dropped."""
@@ -102,8 +112,8 @@ class BridgeClient:
 
     @property
     def lost(self) -> bool:
-        """Whether the last request ran out of retries."""
-        return self._lost_reason is not None
+        """Whether the last request ran out of retries or got a message that is not a valid reply."""
+        return self._lost_reason is not None or self._bad_reply is not None
 
     def call(self, command: Command, args: dict[str, Any] | None = None, *, timeout_s: float | None = None) -> dict[str, Any]:
         """Send one request and return its reply's data.
@@ -115,6 +125,7 @@ class BridgeClient:
 
         Raises:
             BridgeConnectionError: No reply after all retries, now or on an earlier call.
+            BridgeReplyError: A message that is not a valid reply, now or on an earlier call.
             BridgeError: The bridge answered with an error code.
         """
         attempt_s = self.timeout_s if timeout_s is None else timeout_s
@@ -127,6 +138,7 @@ class BridgeClient:
 
         Raises:
             BridgeConnectionError: No reply after all retries.
+            BridgeReplyError: A message that is not a valid reply.
             BridgeError: The bridge answered with an error code.
         """
         with self._lock:
@@ -137,7 +149,10 @@ class BridgeClient:
 
         Raises:
             BridgeConnectionError: An earlier request ran out of retries, or the client is not open.
+            BridgeReplyError: An earlier request got a message that is not a valid reply.
         """
+        if self._bad_reply is not None:
+            raise self._bad_reply
         if self._lost_reason is not None:
             raise BridgeConnectionError(self.endpoint, f"an earlier request got no reply ({self._lost_reason})")
         if self._socket is None:
@@ -156,28 +171,53 @@ class BridgeClient:
                 self.open()
                 raise
             if raw is not None:
-                try:
-                    reply = decode_reply(raw)
-                except ProtocolError as error:
-                    raise BridgeError(error.code.value, str(error)) from None
-                if reply.code is not ErrorCode.OK:
-                    raise BridgeError(reply.code.value, reply.message)
-                return reply
+                return self._reply_to(request, raw)
             log.warning("no reply to %s from %s within %.3g s (attempt %d of %d; the request may not even have gone out); reopening the socket", request.command.value, self.endpoint, attempt_s, attempt, self.retries)
             self.rebuilds += 1
             self.open()
-        self._lost_reason = f"{request.command.value} unanswered after {self.retries} attempts of {attempt_s:g} s"
+        unanswered = f"{request.command.value} unanswered after {self.retries} attempts of {attempt_s:g} s"
+        if self._answered:
+            self._lost_reason = f"it stopped answering within {self.retries * attempt_s:g} s ({unanswered}; its process stopped or killed, or the network down?)"
+        else:
+            self._lost_reason = f"{unanswered} (is it running at this address?)"
         raise BridgeConnectionError(self.endpoint, self._lost_reason)
+
+    def _reply_to(self, request: Request, raw: bytes) -> Reply:
+        """The successful reply ``raw`` carries for ``request``.
+
+        Raises:
+            BridgeReplyError: ``raw`` is not a valid reply to ``request`` (the link is lost from now on).
+            BridgeError: A valid reply with an error code.
+        """
+        try:
+            reply = decode_reply(raw)
+            if reply.request_id != request.request_id and not (reply.request_id == "" and reply.code is not ErrorCode.OK):
+                raise ProtocolError(ErrorCode.MALFORMED, f"it answered request {reply.request_id!r} to request {request.request_id!r}")
+            if reply.code is ErrorCode.OK:
+                check_reply_data(request.command, reply.data)
+        except VersionMismatch as error:
+            self._bad_reply = BridgeVersionError(self.endpoint, error.version, PROTOCOL_VERSION)
+        except ProtocolError as error:
+            self._bad_reply = BridgeReplyError(self.endpoint, f"{error} (the first bytes: {bytes(raw[:24])!r})")
+        if self._bad_reply is not None:
+            raise self._bad_reply
+        self._answered = True
+        if reply.code is not ErrorCode.OK:
+            raise BridgeError(reply.code.value, reply.message)
+        return reply
 
     def hello(self) -> dict[str, Any]:
         """The handshake: checks the protocol version and returns the bridge's description.
 
         Raises:
-            BridgeError: ``VERSION_MISMATCH`` with the bridge's message.
+            BridgeVersionError: The bridge speaks another protocol version.
+            BridgeReplyError: Its answer is not a valid reply.
+            BridgeConnectionError: It does not answer.
         """
         data = self.call(Command.HELLO, {"protocol_version": PROTOCOL_VERSION, "client": "rtgrasp-robot"})
         if data.get("protocol_version") != PROTOCOL_VERSION:
-            raise BridgeError(ErrorCode.VERSION_MISMATCH.value, f"the bridge speaks protocol {data.get('protocol_version')!r}, this client {PROTOCOL_VERSION}")
+            self._bad_reply = BridgeVersionError(self.endpoint, data.get("protocol_version"), PROTOCOL_VERSION)
+            raise self._bad_reply
         return data
 
 
