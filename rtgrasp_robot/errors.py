@@ -367,11 +367,13 @@ class MotionStoppedError(DriverError):
 
     Attributes:
         time_s: How far into the trajectory the robot came to rest [s].
+        reason: Who stopped it and why, when the driver knows (e.g. the bridge's watchdog); "" otherwise.
     """
 
-    def __init__(self, time_s: float) -> None:
+    def __init__(self, time_s: float, reason: str = "") -> None:
         self.time_s = time_s
-        super().__init__(f"motion stopped at t={time_s:.3f} s")
+        self.reason = reason
+        super().__init__(f"motion stopped at t={time_s:.3f} s" + (f": {reason}" if reason else ""))
 
 
 class ArmNotHomeError(DriverError):

@@ -217,7 +217,7 @@ class BridgeDriver(Driver):
         self.last_record = record
         self.last_missed_cycles = int(result["missed_cycles"])
         if phase == MotionPhase.STOPPED.value:
-            raise MotionStoppedError(float(t[-1] - t[0]) if len(t) else 0.0)
+            raise MotionStoppedError(float(t[-1] - t[0]) if len(t) else 0.0, f"the bridge braked '{trajectory.name}' ({result['motion']['reason']})")
         if phase == MotionPhase.FAILED.value:
             raise DriverError(f"the robot failed '{trajectory.name}': {result['motion']['reason']}")
         return record

@@ -247,13 +247,18 @@ class StateSubscriber:
 
         Raises:
             BridgeConnectionError: No state within the timeout.
+            BridgeVersionError: A state message of another protocol version.
+            BridgeReplyError: A message that is not a state message.
         """
         if not self._socket.poll(int(timeout_s * 1000), zmq.POLLIN):
-            raise BridgeConnectionError(self.endpoint, f"no state message within {timeout_s:g} s")
+            raise BridgeConnectionError(self.endpoint, f"no state message within {timeout_s:g} s (its process stopped or killed, or the network down?)")
+        frame = self._socket.recv()
         try:
-            return decode_state(self._socket.recv())
+            return decode_state(frame)
+        except VersionMismatch as error:
+            raise BridgeVersionError(self.endpoint, error.version, PROTOCOL_VERSION) from None
         except ProtocolError as error:
-            raise BridgeError(error.code.value, str(error)) from None
+            raise BridgeReplyError(self.endpoint, f"its state stream sent {error} (the first bytes: {frame[:24]!r})") from None
 
     def close(self) -> None:
         """Close the socket."""
