@@ -455,7 +455,7 @@ class BridgeReplyError(BridgeConnectionError):
     def _describe(self) -> str:
         return (
             f"the bridge at {self.endpoint} answered a message that is not a valid reply: {self.reason}; "
-            "check that a franka bridge of this release serves that address (python -m franka_bridge), then resume"
+            "check that a franka bridge of this release serves that address (python -m franka_bridge)"
         )
 
 

@@ -94,6 +94,13 @@ def wrong_result(frame: bytes) -> bytes:
     return encode_reply(Reply(request.request_id, ErrorCode.OK, "", {"nonsense": True}))
 
 
+FAULTY_STATES: dict[str, bytes] = {
+    "garbage": garbage(b""),
+    "old-version": encode({"v": OLD_VERSION, "time_s": 0.0}),
+    "wrong-result": encode({"v": PROTOCOL_VERSION, "nonsense": True}),
+}
+"""What each faulty bridge's state stream sends."""
+
 FAULTY_ANSWERS: dict[str, Answer] = {"garbage": garbage, "old-version": old_version, "wrong-result": wrong_result}
 """Each faulty answer, by name."""
 
@@ -103,3 +110,28 @@ EXPECTED_MESSAGE = {
     "wrong-result": "answered a message that is not a valid reply: its {command} result does not fit the protocol",
 }
 """What the application's message says for each faulty answer (``{command}``: the request's)."""
+
+
+@contextmanager
+def publishing(frame: bytes, bind: str) -> Iterator[str]:
+    """A PUB socket bound to ``bind`` that sends ``frame`` every 10 ms, as a bridge's state stream
+    would its states; yields its endpoint."""
+    context = zmq.Context()
+    pub = context.socket(zmq.PUB)
+    pub.setsockopt(zmq.LINGER, 0)
+    pub.bind(bind)
+    stop = threading.Event()
+
+    def publish() -> None:
+        while not stop.wait(0.01):  # the stream's own period
+            pub.send(frame)
+
+    thread = threading.Thread(target=publish, daemon=True)
+    thread.start()
+    try:
+        yield pub.getsockopt_string(zmq.LAST_ENDPOINT)
+    finally:
+        stop.set()
+        thread.join(timeout=2)
+        pub.close()
+        context.term()

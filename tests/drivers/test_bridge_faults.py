@@ -9,9 +9,9 @@ import pytest
 from franka_bridge.protocol import PROTOCOL_VERSION, Command, ErrorCode, Reply, decode_request, encode_reply
 
 from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
-from rtgrasp_robot.drivers.bridge.client import BridgeClient
+from rtgrasp_robot.drivers.bridge.client import BridgeClient, StateSubscriber
 from rtgrasp_robot.errors import BridgeConnectionError, BridgeReplyError, BridgeVersionError, ConnectionLostError
-from tests.drivers.fake_bridge import EXPECTED_MESSAGE, FAULTY_ANSWERS, answering_frames, hello_data
+from tests.drivers.fake_bridge import EXPECTED_MESSAGE, FAULTY_ANSWERS, FAULTY_STATES, answering_frames, hello_data, publishing
 
 NO_MOTION = {"motion": None, "was_moving": False}
 
@@ -98,3 +98,16 @@ def test_a_bridge_that_stops_answering_is_named_as_stopped_and_one_never_heard_a
         with pytest.raises(BridgeConnectionError, match=r"hello unanswered after 1 attempts of 0.2 s \(is it running at this address\?\)"):
             never.hello()
         never.close()
+
+
+@pytest.mark.parametrize("fault", sorted(FAULTY_STATES))
+def test_a_faulty_state_stream_is_named(fault):
+    with publishing(FAULTY_STATES[fault], "tcp://127.0.0.1:*") as endpoint:
+        subscriber = StateSubscriber(endpoint)
+        try:
+            with pytest.raises(BridgeReplyError) as caught:
+                subscriber.latest(timeout_s=10.0)  # a hang guard: the stream sends every 10 ms
+        finally:
+            subscriber.close()
+    expected = "a state message that does not fit the protocol" if fault == "wrong-result" else EXPECTED_MESSAGE[fault]
+    assert expected in str(caught.value) and endpoint in str(caught.value), str(caught.value)

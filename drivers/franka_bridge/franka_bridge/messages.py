@@ -273,3 +273,15 @@ def check_reply_data(command: Command, data: Any) -> None:
     except msgspec.ValidationError as error:
         raise ProtocolError(ErrorCode.MALFORMED, f"its {command.value} result does not fit the protocol: {error}") from None
 
+
+def check_state_data(data: Any) -> None:
+    """Check that a decoded state message (a map) holds every field of :class:`State`.
+
+    Raises:
+        ProtocolError: ``MALFORMED``, naming the field and what it must be.
+    """
+    try:
+        msgspec.convert(data, State)
+    except msgspec.ValidationError as error:
+        raise ProtocolError(ErrorCode.MALFORMED, f"a state message that does not fit the protocol: {error}") from None
+

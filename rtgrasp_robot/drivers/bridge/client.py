@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import zmq
-from franka_bridge.messages import check_reply_data
+from franka_bridge.messages import check_reply_data, check_state_data
 from franka_bridge.protocol import (
     PROTOCOL_VERSION,
     Command,
@@ -254,11 +254,13 @@ class StateSubscriber:
             raise BridgeConnectionError(self.endpoint, f"no state message within {timeout_s:g} s (its process stopped or killed, or the network down?)")
         frame = self._socket.recv()
         try:
-            return decode_state(frame)
+            state = decode_state(frame)
+            check_state_data(state)
+            return state
         except VersionMismatch as error:
             raise BridgeVersionError(self.endpoint, error.version, PROTOCOL_VERSION) from None
         except ProtocolError as error:
-            raise BridgeReplyError(self.endpoint, f"its state stream sent {error} (the first bytes: {frame[:24]!r})") from None
+            raise BridgeReplyError(self.endpoint, f"{error} (on its state stream; the first bytes: {frame[:24]!r})") from None
 
     def close(self) -> None:
         """Close the socket."""
