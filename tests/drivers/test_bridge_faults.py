@@ -111,3 +111,23 @@ def test_a_faulty_state_stream_is_named(fault):
             subscriber.close()
     expected = "a state message that does not fit the protocol" if fault == "wrong-result" else EXPECTED_MESSAGE[fault]
     assert expected in str(caught.value) and endpoint in str(caught.value), str(caught.value)
+
+
+def test_the_delay_proxy_forwards_every_message_whole_and_in_order():
+    import zmq
+
+    from tests.drivers.delay_proxy import DelayProxy
+
+    payloads = [bytes([k]) * size for k, size in enumerate((1, 1000, 1 << 20, 3))]
+    with answering_frames(lambda frame: frame[::-1]) as (endpoint, context), DelayProxy(endpoint, 0.01) as proxy:
+        req = context.socket(zmq.REQ)
+        req.setsockopt(zmq.LINGER, 0)
+        req.connect(proxy.endpoint)
+        try:
+            for payload in payloads:
+                req.send(payload + b"!")
+                assert req.poll(10_000), "a hang guard"
+                assert req.recv() == b"!" + payload[::-1]
+        finally:
+            req.close()
+        assert proxy.chunks >= 2 * len(payloads)

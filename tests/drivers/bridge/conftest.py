@@ -167,3 +167,20 @@ def driver_for(bridge: Bridge, **kwargs):
     driver.connect()
     return driver
 
+
+
+REST_DRIFT_RAD = 0.002
+"""The most any joint may move within :data:`REST_WINDOW_S` of an arm at rest [rad]."""
+REST_WINDOW_S = 0.2
+"""The robot-clock window over which rest is judged [s]."""
+
+
+def arm_still(driver) -> bool:
+    """Whether no joint moves more than :data:`REST_DRIFT_RAD` within :data:`REST_WINDOW_S` of
+    the robot's clock. Rest is judged on positions: franky-sim's measured velocity of joint 7
+    carries an offset of several hundredths of a rad/s while the joint stands still."""
+    import numpy as np
+
+    before = np.array(driver.state()["q_rad"])
+    watch_robot_time(driver, REST_WINDOW_S)
+    return float(np.abs(np.array(driver.state()["q_rad"]) - before).max()) < REST_DRIFT_RAD

@@ -15,15 +15,11 @@ from rtgrasp_robot.errors import BridgeConnectionError, MotionStoppedError
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
 from rtgrasp_robot.robot.limits import FR3_LIMITS
 from tests.conftest import guard_s
-from tests.drivers.bridge.conftest import Bridge, driver_for, start_bridge, wait_until, watch_robot_time
+from tests.drivers.bridge.conftest import Bridge, arm_still, driver_for, start_bridge, wait_until
 from tests.drivers.delay_proxy import DelayProxy
 
 pytestmark = pytest.mark.timeout(120)
 
-REST_SPEED_RAD_S = 0.02
-"""Every joint slower than this counts as at rest [rad/s]."""
-WATCH_AT_REST_S = 0.3
-"""How long, on the robot's clock, the arm must stay at rest [s]."""
 
 
 def _swing(driver, name: str, rad: float = 0.5, speed_scale: float = 0.15):
@@ -40,11 +36,9 @@ def _in_motion(subscriber: StateSubscriber, name: str, progress: float = 0.2) ->
 
 
 def _assert_at_rest(driver) -> None:
-    """The arm stays still for :data:`WATCH_AT_REST_S` of robot time."""
-    assert wait_until(lambda: np.abs(driver.state()["dq_rad_s"]).max() < REST_SPEED_RAD_S), "the arm came to rest"
-    until_s = driver.robot_time_s + WATCH_AT_REST_S
-    while (state := driver.state())["time_s"] < until_s:
-        assert np.abs(state["dq_rad_s"]).max() < REST_SPEED_RAD_S, state["dq_rad_s"]
+    """The arm comes to rest, and stays there for another window of robot time."""
+    assert wait_until(lambda: arm_still(driver)), "the arm came to rest"
+    assert arm_still(driver), "and stayed there"
 
 
 def _execute_in_thread(driver, trajectory) -> tuple[threading.Thread, dict]:
