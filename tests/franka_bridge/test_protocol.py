@@ -73,6 +73,7 @@ def test_another_version_is_named_in_replies_and_states():
     with pytest.raises(ProtocolError, match="protocol version 1; expected 2") as caught:
         decode_reply(other)
     assert caught.value.code is ErrorCode.VERSION_MISMATCH
+    assert caught.value.version == 1, "the client names the bridge's version"
     with pytest.raises(ProtocolError, match="state stream has protocol version 1"):
         decode_state(msgspec.msgpack.encode({"v": 1}))
     with pytest.raises(ProtocolError, match="bad reply") as caught:
@@ -96,3 +97,17 @@ def test_arrays_of_the_wrong_shape_are_refused():
 def test_what_the_wire_cannot_carry_is_named():
     with pytest.raises(TypeError, match="cannot encode object"):
         encode({"x": object()})
+
+
+def test_a_result_or_state_that_does_not_fit_its_struct_is_malformed():
+    from franka_bridge.messages import check_reply_data, check_state_data
+    from franka_bridge.protocol import Command
+
+    check_reply_data(Command.STOP, {"motion": None, "was_moving": False})
+    with pytest.raises(ProtocolError, match=r"its stop result does not fit the protocol: Object missing required field `was_moving`") as caught:
+        check_reply_data(Command.STOP, {"motion": None})
+    assert caught.value.code is ErrorCode.MALFORMED
+    with pytest.raises(ProtocolError, match="its heartbeat result does not fit the protocol"):
+        check_reply_data(Command.HEARTBEAT, {"motion": {"phase": "flying"}})
+    with pytest.raises(ProtocolError, match="a state message that does not fit the protocol"):
+        check_state_data({"v": PROTOCOL_VERSION, "q_rad": "seven"})
