@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from rtgrasp_robot.trials.session import NewSession, ResumedSession, SessionResult
 
 RECORDED = ("config", "driver", "world", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name",
-            "instruction_source", "sim_truth", "set")
+            "instruction_source", "sim_truth", "set", "attempts")
 """The options a resumed session takes from its record instead."""
 
 
@@ -49,6 +49,11 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         "--instruction-source", choices=("task", "object"), metavar="SOURCE",
         help="task (default): each trial's instruction is a training phrasing drawn for it, as in the paper's test; "
         "object: the object's instruction hint from the object file",
+    )
+    parser.add_argument(
+        "--attempts", type=COUNT, metavar="N",
+        help="grasps each trial may take (default 1): after a failed grasp the model is told what happened, in the same "
+        "conversation, and grasps again; needs a model (--model or --model-server)",
     )
     parser.add_argument("--limit", type=COUNT, metavar="N", help="plan the first N trials of the object file; with --resume, extend the plan to them")
     parser.add_argument("--logs", type=Path, default=Path("logs"), metavar="DIR", help="where session folders go (default: logs)")
@@ -90,6 +95,8 @@ def _request(args: argparse.Namespace) -> NewSession | ResumedSession:
 
     if args.limit is not None and args.limit < 1:
         raise UsageError(f"--limit must be at least 1, got {args.limit}")
+    if args.attempts is not None and args.attempts < 1:
+        raise UsageError(f"--attempts must be at least 1, got {args.attempts}")
     if args.interactive and not args.yes and not sys.stdin.isatty():
         raise UsageError("--interactive needs an operator at a terminal")
     if args.resume is not None:
@@ -103,7 +110,7 @@ def _request(args: argparse.Namespace) -> NewSession | ResumedSession:
         raise UsageError("run needs --objects FILE (e.g. --objects household.yaml), or --resume DIR")
     return NewSession(
         args.objects, _fresh_workcell(args), str(args.config) if args.config else BUILT_IN_SOURCE,
-        InstructionSource(args.instruction_source or InstructionSource.TASK.value), args.logs, args.limit,
+        InstructionSource(args.instruction_source or InstructionSource.TASK.value), args.logs, args.limit, args.attempts or 1,
     )
 
 

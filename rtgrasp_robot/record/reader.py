@@ -90,12 +90,30 @@ class TrialReadout:
         value = found[0]
         return value[0] if isinstance(value, list) and len(value) == 1 else value
 
+    def rows(self, entity: str, columns: tuple[str, ...]) -> list[dict[str, Any]]:
+        """Each row logged at ``entity`` with the ``columns`` it has, unwrapped from 1-element lists, in log order."""
+        out = []
+        for batch in self.batches.get(entity, []):
+            present = [c for c in columns if c in batch.schema.names]
+            for i in range(batch.num_rows):
+                row = {}
+                for name in present:
+                    cell = batch.column(name)[i]
+                    value = cell.as_py() if cell.is_valid else None
+                    value = value[0] if isinstance(value, list) and len(value) == 1 else value
+                    if value is not None:
+                        row[name] = value
+                if row:
+                    out.append(row)
+        return out
+
     def count(self, entity: str) -> int:
         """Number of rows at ``entity``."""
         return sum(batch.num_rows for batch in self.batches.get(entity, []))
 
     def summary(self) -> dict[str, Any]:
-        """Object, placement, predictor text and outcome of the trial (``None`` where absent)."""
+        """Object, placement, predictor text and outcome of the trial (``None`` where absent), and
+        each attempt's outcome (``run --attempts``; empty for a trial of one attempt)."""
         width = self.first(E.OUTCOME, "gripper_width_m")
         return {
             "trial": self.first(E.INFO, "trial_id"),
@@ -117,6 +135,7 @@ class TrialReadout:
             "target_part": self.first(E.OUTCOME, "target_part"),
             "held_parts": _parts(self.first(E.OUTCOME, "held_parts")),
             "events": [v[0] if isinstance(v, list) else v for v in self.values(E.EVENTS, "TextLog:text")],
+            "attempts": self.rows(E.ATTEMPTS, ("attempt", "status", "reason", "detail", "feedback")),
         }
 
 

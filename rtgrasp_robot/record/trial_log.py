@@ -143,6 +143,7 @@ class TrialLog:
         self.rec.send_recording_name(trial_id)
         self._t0 = time.monotonic()
         self._robot_t0: float | None = None
+        self._robot_end_s = 0.0
         self._arm: ArmModel | None = None
 
     def _trial_time(self) -> None:
@@ -153,6 +154,22 @@ class TrialLog:
         rr = _rr()
         self._trial_time()
         self.rec.log(E.EVENTS, rr.TextLog(f"{name}: {detail}" if detail else name, level=rr.TextLogLevel.INFO))
+        self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+
+    def attempt(self, index: int) -> None:
+        """Put what is logged from now on on the ``attempt`` timeline at ``index`` (from 1).
+
+        Rows sent as columns on ``robot_time`` (joints, gripper, lift) carry no attempt; a later
+        attempt's follow the earlier ones' on that timeline instead.
+        """
+        self.rec.set_time(E.ATTEMPT, sequence=index)
+
+    def attempt_outcome(self, index: int, status: str, reason: str, detail: str, feedback: str | None = None) -> None:
+        """Log how an attempt ended and, where another follows, the feedback the model got; flush."""
+        rr = _rr()
+        self._trial_time()
+        extra = {} if feedback is None else {"feedback": feedback}
+        self.rec.log(E.ATTEMPTS, rr.AnyValues(attempt=index, status=status, reason=reason, detail=detail, **extra))
         self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
 
     def info(self, *, trial_id: str, object_name: str, category: str, placement: int, x_m: float, y_m: float, yaw_rad: float, instruction: str, predictor: str, driver: str) -> None:
@@ -250,7 +267,7 @@ class TrialLog:
         self._trial_time()
         self.rec.log(E.PREGRASP, rr.Transform3D(translation=plan.base_T_pregrasp[:3, 3], mat3x3=plan.base_T_pregrasp[:3, :3]), rr.TransformAxes3D(0.03))
         times, qs, tcp = [], [], []
-        t = 0.0
+        t = self._robot_end_s  # a later attempt's plan starts where the motions logged so far end
         for trajectory in plan.trajectories:
             times.append(t + trajectory.times_s)
             qs.append(trajectory.q_rad)
@@ -273,16 +290,22 @@ class TrialLog:
         """Log the executed joint trajectories and the gripper width on the robot timeline."""
         rr = _rr()
         self._trial_time()
-        t0 = records[0].robot_time_s[0] if records else (gripper[0].start_time_s if gripper else 0.0)
+        if self._robot_t0 is not None:  # a later attempt's motions go on from the first's
+            t0 = self._robot_t0
+        else:
+            t0 = records[0].robot_time_s[0] if records else (gripper[0].start_time_s if gripper else 0.0)
         t = np.array([[g.start_time_s, g.end_time_s] for g in gripper]).ravel() - t0
         widths = []
         previous = None
         for g in gripper:
             widths.extend([g.width_m if previous is None else previous, g.width_m])
             previous = g.width_m
+        if len(t):
+            self._robot_end_s = max(self._robot_end_s, float(t.max()))
         if records:
             self._robot_t0 = float(t0)
             times = np.concatenate([r.robot_time_s for r in records]) - t0
+            self._robot_end_s = max(self._robot_end_s, float(times.max()))
             q_rad = np.concatenate([r.q_rad for r in records])
             self._send_q(E.EXECUTED_Q, times, q_rad)
             if self._arm is not None:

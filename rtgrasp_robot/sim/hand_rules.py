@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 from franka_bridge.facts import FRANKA_HAND
 
@@ -96,6 +97,33 @@ class HandContact:
             self.max_sink_m, self.sink_where = depth_m, where
 
 
+class HandRule(StrEnum):
+    """The rule of a real Franka Hand that a grasp broke (:func:`broken_rule`)."""
+
+    STROKE = "stroke"
+    """The fingers opened past the stroke: the object was pushed between them."""
+    SINK = "sink"
+    """A pad sank into the object: it came down on it, or squeezed a body wider than the opening."""
+    CLOSING = "closing"
+    """The fingers hardly closed: the object filled the opening."""
+
+
+def broken_rule(contact: HandContact, width_after_close_m: float) -> HandRule | None:
+    """The first rule the grasp broke, in the order :func:`impossible_grasp` tells them, or ``None``.
+
+    Args:
+        contact: The fingers' widest opening and deepest sink up to the end of the hold.
+        width_after_close_m: The finger width when the gripper stopped closing [m] (NaN: it never closed).
+    """
+    if not math.isnan(contact.max_width_m) and contact.max_width_m > STROKE_M + STROKE_TOLERANCE_M:
+        return HandRule.STROKE
+    if contact.max_sink_m > SINK_BOUND_M:
+        return HandRule.SINK
+    if not math.isnan(width_after_close_m) and width_after_close_m > STROKE_M - MIN_CLOSING_M:
+        return HandRule.CLOSING
+    return None
+
+
 def impossible_grasp(contact: HandContact, width_after_close_m: float) -> str | None:
     """Why the grasp was not one a real Franka Hand could make, or ``None`` if it was.
 
@@ -106,13 +134,14 @@ def impossible_grasp(contact: HandContact, width_after_close_m: float) -> str | 
     Returns:
         One sentence naming the measured width or depth and the bound, or ``None``.
     """
-    if not math.isnan(contact.max_width_m) and contact.max_width_m > STROKE_M + STROKE_TOLERANCE_M:
+    rule = broken_rule(contact, width_after_close_m)
+    if rule is HandRule.STROKE:
         return (f"the fingers opened to {contact.max_width_m * 1000:.1f} mm, past the hand's {STROKE_M * 1000:.0f} mm stroke: "
                 "the object was pushed between them")
-    if contact.max_sink_m > SINK_BOUND_M:
+    if rule is HandRule.SINK:
         return (f"a pad sank {contact.max_sink_m * 1000:.1f} mm into the object ({contact.sink_where}), "
                 f"deeper than the {SINK_BOUND_M * 1000:.0f} mm the contacts yield to any force the hand can exert")
-    if not math.isnan(width_after_close_m) and width_after_close_m > STROKE_M - MIN_CLOSING_M:
+    if rule is HandRule.CLOSING:
         return (f"the fingers closed only to {width_after_close_m * 1000:.1f} mm of the {STROKE_M * 1000:.0f} mm opening: "
                 "the object filled it, so the hand could not have come down around it")
     return None

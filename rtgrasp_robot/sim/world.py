@@ -159,6 +159,18 @@ class World(abc.ABC):
         """Forget what was seen of the previous trial."""
         self._evidence = LiftEvidence()
 
+    judges_attempts = True
+    """Whether :meth:`begin_attempt` can judge another grasp of the same placement afresh."""
+
+    def begin_attempt(self) -> None:
+        """Judge the next grasp of the placement afresh (``run --attempts``): the object stays
+        where the last grasp left it, its rest height is where it lies now, and what was seen of
+        the last grasp is forgotten."""
+        pose = self.object_pose()
+        if pose is not None:
+            self.rest_z_m = float(pose[2, 3])
+        self.start_evidence()
+
     def held_parts(self) -> tuple[str, ...] | None:
         """The object's parts a finger pad touches now, by name (``None``: this world cannot tell)."""
         return None

@@ -2,6 +2,16 @@
 
 For each object and placement: place the object, capture, predict, deproject, plan, execute,
 judge the outcome and log it, phase by phase, to the trial's ``.rrd``; then journal the trial.
+
+With ``run --attempts N`` a grasp that failed (:func:`~rtgrasp_robot.trials.outcome.failure_kind`:
+missed, slipped, impossible for a real hand, into the table, off the object, out of reach) is not
+the trial's end while attempts are left: in the same conversation the model is told what happened
+(:mod:`rtgrasp_robot.answer.feedback`) and asked to grasp again; the arm is readied
+(:mod:`rtgrasp_robot.trials.recovery`), the world judges the object afresh where it now lies, the
+camera captures again (the new depth is deprojected; the conversation keeps its first image), and
+the new answer is deprojected, planned, checked and executed like the first. Every attempt goes
+into the trial's journal record (``attempts``) and its ``.rrd`` (the ``attempt`` timeline and
+``trial/attempts``); the trial ends as its last attempt did.
 """
 
 from __future__ import annotations
@@ -42,11 +52,12 @@ from rtgrasp_robot.planning.check import plan_checker
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation, RefinablePredictor
 from rtgrasp_robot.record.trial_log import TrialLog
 from rtgrasp_robot.robot.model import load_robot
+from rtgrasp_robot.sim.hand_rules import broken_rule
 from rtgrasp_robot.sim.world import GraspSnapshot
 from rtgrasp_robot.trials.build_context import build_context
 from rtgrasp_robot.trials.recovery import Readiness, ready_arm
 from rtgrasp_robot.trials.workcell import Workcell
-from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, judge_simulated
+from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, failure_kind, feedback_for, judge_simulated
 from rtgrasp_robot.trials.journal import SessionDir, now_iso
 from rtgrasp_robot.trials.operator import ACCEPT, SKIP, BaseOperator
 from rtgrasp_robot.trials.signals import checkpoint, interrupt_name
@@ -157,7 +168,11 @@ class TrialState:
         target: The deprojected grasp.
         plan: The checked pick.
         evidence: What the executed pick showed.
-        turns: The review's conversation, as the journal holds it, in an interactive session.
+        turns: The conversation with the predictor, as the journal holds it, in an interactive
+            session or one of several attempts.
+        conversation: The predictor's own conversation, when it converses (review or attempts).
+        attempt: Which attempt the fields above belong to, from 1.
+        attempts: The journal records of the attempts before this one.
     """
 
     instruction: str
@@ -170,6 +185,25 @@ class TrialState:
     plan: PickPlan | None = None
     evidence: Evidence | None = None
     turns: list[dict[str, str]] | None = None
+    conversation: Any = None
+    attempt: int = 1
+    attempts: list[dict[str, Any]] = field(default_factory=list)
+
+    def attempt_record(self, outcome: TrialOutcome) -> dict[str, Any]:
+        """The current attempt as the journal's ``attempts`` holds it."""
+        plan = None if self.plan is None else {"motion_s": round(self.plan.motion_duration_s, 6), "steps": len(self.plan.steps)}
+        return {
+            "attempt": self.attempt, "status": outcome.status, "reason": outcome.reason, "detail": outcome.detail,
+            "failure_kind": failure_kind(outcome), "prediction": self.predicted(), "plan": plan, "grasp_base": self.grasp_base(),
+            "gripper_width_m": outcome.gripper_width_m,
+        } | _contact_fields(outcome)
+
+    def next_attempt(self, outcome: TrialOutcome, feedback: str) -> None:
+        """Close the current attempt with its outcome and the feedback it drew; clear what the next one makes."""
+        self.attempts.append(self.attempt_record(outcome) | {"feedback": feedback})
+        self.attempt += 1
+        self.records, self.gripper, self.executed_logged = [], [], False
+        self.prediction = self.target = self.plan = self.evidence = None
 
     def outcome(self, status: Status, reason: Reason, detail: str, width_m: float | None = None) -> TrialOutcome:
         """How the trial ended, with the predicted and the planned grasp when it got that far."""
@@ -217,16 +251,24 @@ class TrialRunner:
         session: The session folder.
         operator: Who places objects, confirms lifts on real hardware, gives each trial's
             instruction and, with ``interactive``, reviews each prediction.
+        attempts: Grasps a trial may take (``run --attempts``); more than one needs a predictor
+            that converses and a world that judges each grasp afresh.
+
+    Raises:
+        UsageError: ``attempts`` is below 1, or above 1 with a predictor or world that cannot take it.
     """
 
     def __init__(
-        self, cell: Workcell, session: SessionDir, operator: BaseOperator, *, interactive: bool = False, live_url: str | None = None
+        self, cell: Workcell, session: SessionDir, operator: BaseOperator, *, interactive: bool = False, live_url: str | None = None,
+        attempts: int = 1,
     ) -> None:
+        check_attempts(cell, attempts)
         self.cell = cell
         self.session = session
         self.operator = operator
         self.interactive = interactive
         self.live_url = live_url
+        self.attempts = attempts
 
     def run(self, trial: TrialSpec) -> TrialOutcome:
         """Run one trial and journal it.
@@ -250,6 +292,8 @@ class TrialRunner:
             predictor=cell.predictor.name, driver=cell.driver.name,
         )
         log.phase("started")
+        if self.attempts > 1:
+            log.attempt(1)
         watch = _Stopwatch()
         state = TrialState(instruction)
         try:
@@ -311,6 +355,8 @@ class TrialRunner:
         with watch.stage("log"):
             if (state.records or state.gripper) and not state.executed_logged:
                 log.executed(state.records, state.gripper)
+            if self.attempts > 1:
+                log.attempt_outcome(state.attempt, outcome.status, outcome.reason, outcome.detail)
             log.outcome(status=outcome.status, reason=outcome.reason, detail=outcome.detail, gripper_width_m=outcome.gripper_width_m,
                         held_parts=outcome.held_parts, target_part=trial.obj.target_part)
             log.phase("outcome", f"{outcome.status} ({outcome.reason})")
@@ -332,17 +378,72 @@ class TrialRunner:
                 "rrd": self.session.rrd_path(trial.trial_id).name,
                 "finished_at": now_iso(),
             } | ({"turns": state.turns} if state.turns is not None else {}) | _hand_fields(trial.obj, outcome)
+            | ({"attempts_allowed": self.attempts, "attempts": state.attempts + [state.attempt_record(outcome)]} if self.attempts > 1 else {})
         )
 
     def _run(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome:
-        phases = (self._prepare, self._capture, self._predict, self._deproject, self._plan, self._execute)
-        for phase in phases:
+        for phase in (self._prepare, self._capture, self._predict):
+            checkpoint()
+            failed = phase(trial, log, watch, state)
+            if failed is not None:
+                return failed
+        while True:
+            outcome = self._attempt(trial, log, watch, state)
+            feedback = feedback_for(outcome) if state.attempt < self.attempts and state.conversation is not None else None
+            if feedback is None:
+                return outcome
+            with watch.stage("log"):
+                log.attempt_outcome(state.attempt, outcome.status, outcome.reason, outcome.detail, feedback)
+            state.next_attempt(outcome, feedback)
+            checkpoint()
+            failed = self._again(trial, log, watch, state, feedback)
+            if failed is not None:
+                return failed
+
+    def _attempt(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome:
+        """Deproject, plan, execute and judge the current prediction."""
+        for phase in (self._deproject, self._plan, self._execute):
             checkpoint()
             failed = phase(trial, log, watch, state)
             if failed is not None:
                 return failed
         checkpoint()
         return self._judge(trial, state)
+
+    def _again(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState, feedback: str) -> TrialOutcome | None:
+        """Start the next attempt: log it, ready the arm, judge the object afresh, capture again,
+        tell the model what happened and take its new answer."""
+        cell = self.cell
+        log.attempt(state.attempt)
+        log.phase(f"attempt {state.attempt}", feedback)
+        with watch.stage("home"):
+            try:
+                readiness = self._ready_arm()
+            except ArmNotHomeError as err:
+                return state.outcome(Status.ABORTED, Reason.NOT_HOME, f"before attempt {state.attempt}: {err}")
+        with watch.stage("log"):
+            if readiness.records or readiness.gripper:
+                log.executed(readiness.records, readiness.gripper)
+        if cell.world is not None:
+            cell.world.begin_attempt()
+        checkpoint()
+        failed = self._capture(trial, log, watch, state)
+        if failed is not None:
+            return failed
+        checkpoint()
+        predictor = cell.predictor
+        with watch.stage("predict"):
+            self._turn(log, state, "user", feedback)
+            try:
+                prediction = predictor.refine(state.conversation, feedback)  # type: ignore[attr-defined]
+            except PredictionError as err:
+                failed = TrialOutcome(Status.FAILURE, Reason.of_prediction_error(err), err.reason)
+        if failed is not None:
+            with watch.stage("log"):
+                log.predictor_text(f"{failed.reason}: {failed.detail}")
+                log.phase("predicted", "no grasp")
+            return failed
+        return self._take(trial, log, watch, state, prediction)
 
     def _prepare(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome | None:
         """Ready the arm (release, retreat up, home) and place the object."""
@@ -367,8 +468,9 @@ class TrialRunner:
             except CaptureError as err:
                 return TrialOutcome(Status.FAILURE, Reason.CAPTURE_FAILED, str(err))
         with watch.stage("log"):
-            log.camera(cell.calibration, crop)
-            log.robot(cell.robot, cell.driver.q_rad, cell.driver.gripper_width_m)
+            if state.attempt == 1:
+                log.camera(cell.calibration, crop)
+                log.robot(cell.robot, cell.driver.q_rad, cell.driver.gripper_width_m)
             if cell.world is not None:
                 log.object_pose(cell.world.object_pose(), trial.obj.name)
             log.capture(crop)
@@ -380,11 +482,10 @@ class TrialRunner:
         predictor = self.cell.predictor
         crop = state.require_crop()
         observation = Observation(crop, state.instruction)
-        conversation = None
         with watch.stage("predict"):
             try:
-                if self.interactive and isinstance(predictor, RefinablePredictor):
-                    conversation, prediction = predictor.start(observation)
+                if (self.interactive or self.attempts > 1) and isinstance(predictor, RefinablePredictor):
+                    state.conversation, prediction = predictor.start(observation)
                 else:
                     prediction = predictor.predict(observation)
             except PredictionError as err:
@@ -396,16 +497,33 @@ class TrialRunner:
                 log.predictor_text(f"{failed.reason}: {failed.detail}")
                 log.phase("predicted", "no grasp")
             return failed
+        return self._take(trial, log, watch, state, prediction)
+
+    def _take(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState, prediction: GraspPrediction) -> TrialOutcome | None:
+        """Log a prediction, then let the operator review it (interactive) or record the answer's turn."""
+        crop = state.require_crop()
         state.prediction = prediction
         with watch.stage("log"):
             log.prediction(prediction, crop)
             log.phase("predicted")
         if self.interactive:
-            reviewed = self._review(trial, state, crop, prediction, conversation, log)
+            reviewed = self._review(trial, state, crop, prediction, state.conversation, log)
             if reviewed is None:
                 return state.outcome(Status.FAILURE, Reason.SKIPPED, "the operator skipped the trial")
             state.prediction = reviewed
+        elif state.conversation is not None:
+            if state.turns is None:
+                self._turn(log, state, "user", state.instruction)
+            self._turn(log, state, "assistant", prediction.text)
         return None
+
+    @staticmethod
+    def _turn(log: _StorageGuard, state: TrialState, role: str, text: str) -> None:
+        """Add a turn to the trial's conversation, in the journal's ``turns`` and the log."""
+        if state.turns is None:
+            state.turns = []
+        state.turns.append({"role": role, "text": text})
+        log.turn(len(state.turns) - 1, role, text)
 
     def _deproject(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome | None:
         cfg = self.cell.config
@@ -500,6 +618,8 @@ class TrialRunner:
             outcome = state.outcome(status, reason, detail, width)
             if snapshot is not None:
                 outcome.held_parts, outcome.hand = snapshot.held_parts, snapshot.hand
+                if reason == Reason.IMPOSSIBLE_GRASP:
+                    outcome.hand_rule = broken_rule(snapshot.hand, evidence.width_after_close_m)
             return outcome
         if width <= grasp.success_min_width_m:
             detail = f"gripper width after the lift is {width * 1000:.1f} mm: nothing between the fingers"
@@ -520,16 +640,14 @@ class TrialRunner:
 
     def _review(self, trial: TrialSpec, state: TrialState, crop: Any, prediction: Any, conversation: Any, log: _StorageGuard) -> Any:
         """Let the operator accept, refine or skip a prediction; every turn goes into the log and,
-        as ``turns``, into the trial's journal record."""
+        as ``turns``, into the trial's journal record (a later attempt's review goes on from the
+        turns before it)."""
         predictor = self.cell.predictor
         instruction = state.instruction
-        turns = state.turns = [{"role": "user", "text": instruction}]
-        index = 0
-        log.turn(index, "user", instruction)
+        if state.turns is None:
+            self._turn(log, state, "user", instruction)
         while True:
-            index += 1
-            log.turn(index, "assistant", prediction.text)
-            turns.append({"role": "assistant", "text": prediction.text})
+            self._turn(log, state, "assistant", prediction.text)
             hint = f"\n(the object's hint, to type as a refinement: {trial.hint})" if trial.hint and trial.hint != instruction else ""
             while True:
                 choice = self.operator.review(trial, f"--- {trial.trial_id}, {predictor.name}:\n{prediction.text}{hint}")
@@ -540,9 +658,7 @@ class TrialRunner:
                 if conversation is not None and isinstance(predictor, RefinablePredictor):
                     break
                 self.operator.say(f"the {predictor.name} predictor cannot take refinements; accept or skip")
-            index += 1
-            log.turn(index, "user", choice)
-            turns.append({"role": "user", "text": choice})
+            self._turn(log, state, "user", choice)
             try:
                 prediction = predictor.refine(conversation, choice)
             except PredictionError as err:
@@ -579,18 +695,47 @@ class TrialRunner:
         return evidence
 
 
-def _hand_fields(obj: ObjectSpec, outcome: TrialOutcome) -> dict[str, Any]:
-    """The journal's part and finger fields: the object's ``target_part``, the ``held_parts``
-    where the world's contacts tell them, and the fingers' widest opening and deepest sink."""
+def check_attempts(cell: Workcell, attempts: int) -> None:
+    """Refuse ``run --attempts`` that the workcell cannot honour.
+
+    A grasp is tried again only in the conversation it failed in, so more than one attempt needs a
+    predictor that converses (``rtgrasp``, ``rtgrasp_server``); the geometric and GR-ConvNet
+    predictors would only repeat their grasp. The world must judge each grasp afresh.
+
+    Raises:
+        UsageError: One line naming what cannot take the attempts, and what to do.
+    """
+    from rtgrasp_robot.errors import UsageError
+
+    if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 1:
+        raise UsageError(f"--attempts must be a whole number of at least 1, got {attempts!r}")
+    if attempts == 1:
+        return
+    if not isinstance(cell.predictor, RefinablePredictor):
+        raise UsageError(
+            f"--attempts {attempts}: the {cell.predictor.name} predictor cannot take feedback on a failed grasp (it would repeat it); "
+            "use a model (--model DIR, or --model-server) or leave --attempts out"
+        )
+    if cell.world is not None and not cell.world.judges_attempts:
+        raise UsageError(f"--attempts {attempts}: the {cell.world.name} world judges one grasp per placement; use --world mujoco or leave --attempts out")
+
+
+def _contact_fields(outcome: TrialOutcome) -> dict[str, Any]:
+    """The ``held_parts`` where the world's contacts tell them, and the fingers' widest opening
+    and deepest sink, as the journal holds them."""
     fields: dict[str, Any] = {}
-    if obj.target_part is not None:
-        fields["target_part"] = obj.target_part
     if outcome.held_parts is not None:
         fields["held_parts"] = list(outcome.held_parts)
     if outcome.hand is not None:
         width = outcome.hand.max_width_m
         fields["hand"] = {"max_width_m": None if math.isnan(width) else round(width, 6), "max_sink_m": round(outcome.hand.max_sink_m, 6)}
     return fields
+
+
+def _hand_fields(obj: ObjectSpec, outcome: TrialOutcome) -> dict[str, Any]:
+    """The journal's part and finger fields: the object's ``target_part``, the ``held_parts``
+    where the world's contacts tell them, and the fingers' widest opening and deepest sink."""
+    return ({"target_part": obj.target_part} if obj.target_part is not None else {}) | _contact_fields(outcome)
 
 
 def crash_detail(err: BaseException) -> str:

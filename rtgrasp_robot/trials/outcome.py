@@ -7,8 +7,9 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
+from rtgrasp_robot.answer.feedback import FailureKind, feedback_text
 from rtgrasp_robot.errors import PredictionError
-from rtgrasp_robot.sim.hand_rules import HandContact, impossible_grasp
+from rtgrasp_robot.sim.hand_rules import HandContact, HandRule, impossible_grasp
 
 
 class Status(StrEnum):
@@ -64,6 +65,7 @@ class TrialOutcome:
             world has contacts to tell (``None`` on hardware, or when the trial ended sooner).
         hand: The fingers' widest opening and deepest sink up to the end of the hold, in a
             simulated world.
+        hand_rule: The rule of a real hand the grasp broke, for an ``impossible_grasp``.
     """
 
     status: Status
@@ -75,6 +77,51 @@ class TrialOutcome:
     durations_s: dict[str, float] = field(default_factory=dict)
     held_parts: tuple[str, ...] | None = None
     hand: HandContact | None = None
+    hand_rule: HandRule | None = None
+
+
+_KIND_OF_REASON: dict[Reason, FailureKind] = {
+    Reason.MISSED: FailureKind.MISSED,
+    Reason.SLIPPED: FailureKind.SLIPPED,
+    Reason.COLLISION: FailureKind.HIT_TABLE,
+    Reason.IMPOSSIBLE_GRASP: FailureKind.TOO_WIDE,
+    Reason.NO_DEPTH: FailureKind.OFF_OBJECT,
+    Reason.UNREACHABLE: FailureKind.UNREACHABLE,
+    Reason.PLAN_REJECTED: FailureKind.UNREACHABLE,
+    Reason.OPERATOR_REJECTED: FailureKind.REJECTED,
+}
+"""The failures of a predicted grasp that the model can be told about; the others (a crash, a
+driver error, a skip, a stop) end the trial."""
+
+_KIND_OF_RULE: dict[HandRule, FailureKind] = {
+    HandRule.STROKE: FailureKind.TOO_WIDE,
+    HandRule.CLOSING: FailureKind.TOO_WIDE,
+    HandRule.SINK: FailureKind.LANDED_ON,
+}
+
+
+def failure_kind(outcome: TrialOutcome) -> FailureKind | None:
+    """What went wrong with the grasp of a failed outcome, as the feedback names it.
+
+    Returns:
+        The kind, or ``None`` where the outcome is no failure of the predicted grasp (a success,
+        an aborted trial, a crash, a driver error, a prediction that gave no grasp, a skip).
+    """
+    if outcome.status != Status.FAILURE:
+        return None
+    if outcome.reason == Reason.IMPOSSIBLE_GRASP and outcome.hand_rule is not None:
+        return _KIND_OF_RULE[outcome.hand_rule]
+    return _KIND_OF_REASON.get(outcome.reason)
+
+
+def feedback_for(outcome: TrialOutcome) -> str | None:
+    """The feedback turn that tells the model how its grasp failed (:mod:`rtgrasp_robot.answer.feedback`),
+    or ``None`` where :func:`failure_kind` is ``None``."""
+    kind = failure_kind(outcome)
+    if kind is None:
+        return None
+    parts = [p for p in outcome.held_parts or () if p]
+    return feedback_text(kind, parts[0] if parts else None)
 
 
 def judge_simulated(

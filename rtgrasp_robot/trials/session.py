@@ -53,6 +53,7 @@ class NewSession:
         instruction_source: Where each trial's instruction comes from.
         logs_dir: Where the session's folder goes.
         limit: Plan only the first N trials of the object file.
+        attempts: Grasps each trial may take (``run --attempts``; recorded, and kept on a resume).
     """
 
     objects_path: Path
@@ -61,6 +62,7 @@ class NewSession:
     instruction_source: InstructionSource = InstructionSource.TASK
     logs_dir: Path = Path("logs")
     limit: int | None = None
+    attempts: int = 1
 
 
 @dataclass(frozen=True)
@@ -115,6 +117,7 @@ class _Opened:
     trials: list[TrialSpec]
     plan: SessionPlan
     logs_dir: Path
+    attempts: int = 1
 
 
 def run_session(
@@ -187,6 +190,7 @@ def _start(
         cell = loop.build_workcell(config, opened.source, opened.objects.objects)
     except ValueError as error:  # a backend refusing this combination of settings
         raise UsageError(str(error)) from None
+    loop.check_attempts(cell, opened.attempts)
     checkpoint()
     fresh = opened.session is None
     if opened.session is None:
@@ -206,7 +210,8 @@ def _open(request: NewSession | ResumedSession, owned: contextlib.ExitStack, tel
         objects = load_objects(request.objects_path)
         trials = loop.all_trials(objects, request.instruction_source)
         plan = SessionPlan.choose([t.trial_id for t in trials], request.limit)
-        return _Opened(None, objects, request.workcell_raw, request.workcell_source, request.instruction_source, trials, plan, request.logs_dir)
+        return _Opened(None, objects, request.workcell_raw, request.workcell_source, request.instruction_source, trials, plan, request.logs_dir,
+                       request.attempts)
     session = SessionDir.open(request.session_dir)
     previous_owner = owned.enter_context(session.lock())
     if previous_owner is not None:
@@ -219,8 +224,11 @@ def _open(request: NewSession | ResumedSession, owned: contextlib.ExitStack, tel
         raise SessionError(f"{objects.path} has changed since the session started; resume with the same object file")
     trials = loop.all_trials(objects, instruction_source)
     plan = resumed_plan(session, [t.trial_id for t in trials], request.limit)
+    attempts = session.meta.get("attempts", 1)
+    if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 1:
+        raise SessionError(f"{session.path}/session.json: 'attempts' must be a whole number of at least 1; this file is written by 'run' and must not be edited")
     return _Opened(session, objects, session.meta["workcell"], f"{session.path}/session.json", instruction_source, trials, plan,
-                   session.path.parent)
+                   session.path.parent, attempts)
 
 
 def _create(logs_dir: Path, opened: _Opened, config: WorkcellConfig, owned: contextlib.ExitStack) -> SessionDir:
@@ -238,7 +246,7 @@ def _create(logs_dir: Path, opened: _Opened, config: WorkcellConfig, owned: cont
             "driver": config.driver.type,
             "camera": config.camera.type,
             "instruction_source": opened.instruction_source.value,
-        },
+        } | ({"attempts": opened.attempts} if opened.attempts > 1 else {}),
     )
     owned.enter_context(session.lock())
     return session
@@ -257,7 +265,7 @@ def _run_built(
         f"driver {config.driver.type}, camera {config.camera.type}, predictor {cell.predictor.name})"
     )
     live_url = live_viewer() if live_viewer is not None else None
-    runner = loop.TrialRunner(cell, session, operator, interactive=review, live_url=live_url)
+    runner = loop.TrialRunner(cell, session, operator, interactive=review, live_url=live_url, attempts=opened.attempts)
     devices = contextlib.ExitStack()
     try:
         devices.enter_context(cell.world or contextlib.nullcontext())

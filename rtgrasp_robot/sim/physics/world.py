@@ -241,5 +241,9 @@ class PhysicsWorld(World):
         reply = self._call("grasp")
         return GraspSnapshot(_hand(reply), tuple(reply["held_parts"]))
 
+    judges_attempts = False
+    """The simulator keeps one record of the fingers per placement, so a second grasp of it
+    would be judged with the first one's; ``run --attempts`` refuses this world."""
+
     def start_evidence(self) -> None:
         """Nothing to do: the simulator starts a trial's evidence when the object has settled."""
