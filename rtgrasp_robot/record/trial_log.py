@@ -169,7 +169,7 @@ class TrialLog:
         rr = _rr()
         self._trial_time()
         extra = {} if feedback is None else {"feedback": feedback}
-        self.rec.log(E.ATTEMPTS, rr.AnyValues(attempt=index, status=status, reason=reason, detail=detail, **extra))
+        self.rec.log(E.ATTEMPTS, rr.AnyValues(attempt_number=index, status=status, reason=reason, detail=detail, **extra))
         self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
 
     def info(self, *, trial_id: str, object_name: str, category: str, placement: int, x_m: float, y_m: float, yaw_rad: float, instruction: str, predictor: str, driver: str) -> None:
