@@ -49,6 +49,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     build.add_argument("--refinement-fraction", type=FRACTION, default=0.0, metavar="F",
                        help="share of samples (of categories with a named part, with a negative rectangle in the crop) that become "
                        "two-turn refinement dialogues: a wrong grasp, 'grasp the handle instead', a right one (default 0)")
+    build.add_argument("--correction-fraction", type=FRACTION, default=0.0, metavar="F",
+                       help="share of samples (with a negative rectangle in the crop, not drawn for a refinement) that become "
+                       "correction dialogues as run --attempts holds them: a failing grasp, 'The grasp failed. Grasp it again.', a right one (default 0)")
     build.set_defaults(handler=handle_build)
 
     sim = actions.add_parser("sim", help="render training data in the simulated workcell, in Cornell's layout", parents=[force_option("replace a previous `dataset sim` output in --out")])
@@ -138,15 +141,19 @@ def handle_build(args: argparse.Namespace) -> int:
         raise UsageError("--samples-per-image must be at least 1")
     if not 0.0 <= args.refinement_fraction <= 1.0:
         raise UsageError(f"--refinement-fraction must lie in [0, 1], got {args.refinement_fraction}")
+    if not 0.0 <= args.correction_fraction <= 1.0:
+        raise UsageError(f"--correction-fraction must lie in [0, 1], got {args.correction_fraction}")
     check_output_folder(args.out, force=None)
     variants = None if args.variants is None else tuple(v.strip() for v in args.variants.split(",") if v.strip())
     unknown = [v for v in variants or () if v not in ALL_VARIANTS]
     if unknown or variants == ():
         raise UsageError(f"--variants: choose from {', '.join(ALL_VARIANTS)}, got {args.variants!r}")
     settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, variants=variants,
-                             augment=_augment_settings(args), refinement_fraction=args.refinement_fraction, **({"workers": args.workers} if args.workers else {}))
+                             augment=_augment_settings(args), refinement_fraction=args.refinement_fraction,
+                             correction_fraction=args.correction_fraction, **({"workers": args.workers} if args.workers else {}))
     summary = build_dataset(args.cornell, args.out, args.objects, settings, progress=sys.stderr.isatty())
-    dialogues = f" ({summary['refinement_samples']} refinement dialogues)" if summary["refinement_samples"] else ""
+    counts = [f"{summary[f'{kind}_samples']} {kind} dialogues" for kind in ("refinement", "correction") if summary[f"{kind}_samples"]]
+    dialogues = f" ({', '.join(counts)})" if counts else ""
     print(f"wrote {summary['samples']} samples{dialogues} from {summary['images']} images to {args.out}, variants {', '.join(summary['variants'])} "
           f"(sha256 {summary['sha256'][:12]})")
     return 0

@@ -8,7 +8,8 @@ Output folder::
     samples.jsonl                                one line per sample: its rectangles, target, the
                                                  answers of every variant (of those without a
                                                  reasoning template where its category is unfilled);
-                                                 a refinement dialogue's first turn under ``refinement``
+                                                 a refinement dialogue's first turn under ``refinement``,
+                                                 a correction dialogue's under ``correction``
     originals.jsonl                              the same for the centre crops
     <variant>/<image-wise|object-wise>/fold<K>.json
                                                  the samples of fold K in LLaVA's conversation format,
@@ -39,6 +40,7 @@ import cv2
 import numpy as np
 
 from rtgrasp_robot.answer import Pose, instruction
+from rtgrasp_robot.answer.feedback import FailureKind, feedback_text
 from rtgrasp_robot.config.inputs import read_image
 from rtgrasp_robot.config.outputs import atomic_folder
 from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, affine, augment, transform_rects
@@ -72,6 +74,13 @@ class BuildSettings:
     """The share of augmented samples, of categories with a named part and with a negative rectangle
     in the crop, that become two-turn refinement dialogues (:mod:`~rtgrasp_robot.dataset.refinement`).
     They draw from a generator of their own, so at 0 the build is the one without them."""
+    correction_fraction: float = 0.0
+    """The share of augmented samples with a negative rectangle in the crop, and not drawn for a
+    refinement, that become correction dialogues, as ``run --attempts`` holds them: a first answer
+    that grasps a negative, the feedback the app gives after a failed grasp
+    (:mod:`rtgrasp_robot.answer.feedback`), and the right answer. The rectangles do not say why a
+    negative fails, so the feedback names no kind (:attr:`~rtgrasp_robot.answer.feedback.FailureKind.FAILED`:
+    "The grasp failed. Grasp it again."). Drawn from a generator of their own, as refinements are."""
 
 
 def _sample_seed(seed: int, image_id: str, k: int) -> int:
@@ -119,6 +128,20 @@ def _refinement(task: _Task, sample_id: str, negatives: list) -> dict[str, Any] 
     return {"instruction": text, "target": wrong.as_list(), "answers": _answers(entry, templates, pose, rng)}
 
 
+def _correction(task: _Task, sample_id: str, negatives: list) -> dict[str, Any] | None:
+    """A correction dialogue's first turn for a sample, or ``None`` (drawn per sample, on its own generator)."""
+    _image, entry, templates, settings, _out = task
+    if settings.correction_fraction <= 0.0 or not negatives:
+        return None
+    rng = random.Random(_sample_seed(settings.seed, f"{sample_id}/correction", 0))
+    if rng.random() >= settings.correction_fraction:
+        return None
+    wrong = rng.choice(negatives)
+    kind = FailureKind.FAILED
+    pose = Pose(wrong.x / CROP_PX, wrong.y / CROP_PX, wrong.theta_rad)
+    return {"instruction": feedback_text(kind), "failure_kind": kind.value, "target": wrong.as_list(), "answers": _answers(entry, templates, pose, rng)}
+
+
 def _write_png(path: Path, image: np.ndarray) -> None:
     """Write a PNG: encoded here and written by Python, so a full disk is an ``OSError`` (``cv2.imwrite``
     only returns ``False``)."""
@@ -131,7 +154,7 @@ def _write_png(path: Path, image: np.ndarray) -> None:
 def _write_sample(task: _Task, sample_id: str, crop: np.ndarray, m: np.ndarray, rects: list, depth: np.ndarray | None,
                   rng: random.Random, negatives: list | None = None) -> dict[str, Any]:
     """Write one sample's crop (and depth) and return its record; ``negatives`` (in the crop) may
-    make it a refinement dialogue."""
+    make it a refinement or a correction dialogue."""
     image, entry, templates, _settings, out = task
     name = f"images/{sample_id}.png"
     _write_png(Path(out) / name, crop)
@@ -147,7 +170,10 @@ def _write_sample(task: _Task, sample_id: str, crop: np.ndarray, m: np.ndarray, 
         "rectangles": [r.as_list() for r in rects], "answers": _answers(entry, templates, pose, rng),
     }
     refinement = _refinement(task, sample_id, negatives or [])
-    return record if refinement is None else record | {"refinement": refinement}
+    if refinement is not None:
+        return record | {"refinement": refinement}
+    correction = _correction(task, sample_id, negatives or [])
+    return record if correction is None else record | {"correction": correction}
 
 
 def _build_image(task: _Task) -> tuple[list[dict[str, Any]], dict[str, Any] | None]:
@@ -169,7 +195,8 @@ def _build_image(task: _Task) -> tuple[list[dict[str, Any]], dict[str, Any] | No
                 break
         else:
             continue
-        negatives = transform_rects(list(image.negatives), m) if settings.refinement_fraction > 0.0 else []
+        dialogues = settings.refinement_fraction > 0.0 or settings.correction_fraction > 0.0
+        negatives = transform_rects(list(image.negatives), m) if dialogues else []
         records.append(_write_sample(task, f"{image.image_id}_{k:03d}", crop, m, rects, depth, rng, negatives))
     m = centre_crop_map((source.shape[1], source.shape[0]))
     rects = transform_rects(list(image.positives), m)
@@ -184,13 +211,14 @@ def _build_image(task: _Task) -> tuple[list[dict[str, Any]], dict[str, Any] | No
 def llava_entry(record: dict[str, Any], variant: str) -> dict[str, Any]:
     """A sample in LLaVA's conversation format, with its (positive) rectangles kept alongside.
 
-    A refinement dialogue has four turns: the instruction, the wrong answer, the refinement and
-    the right answer; the rectangles are the last answer's.
+    A refinement or a correction dialogue has four turns: the instruction, the wrong answer, the
+    refinement (or the feedback on the failed grasp) and the right answer; the rectangles are the
+    last answer's.
     """
     turns = [{"from": "human", "value": "<image>\n" + record["instruction"]}]
-    refinement = record.get("refinement")
-    if refinement is not None:
-        turns += [{"from": "gpt", "value": refinement["answers"][variant]}, {"from": "human", "value": refinement["instruction"]}]
+    earlier = record.get("refinement") or record.get("correction")
+    if earlier is not None:
+        turns += [{"from": "gpt", "value": earlier["answers"][variant]}, {"from": "human", "value": earlier["instruction"]}]
     return {
         "id": record["id"],
         "image": record["image"],
@@ -322,6 +350,7 @@ def _write_dataset(images: list[CornellImage], report: Any, mapping: dict[str, O
         "images": len(images),
         "samples": len(records),
         "refinement_samples": sum("refinement" in r for r in records),
+        "correction_samples": sum("correction" in r for r in records),
         "originals": len(originals),
         "originals_without_rectangles": len(images) - len(originals),
         "sha256": digest.hexdigest(),

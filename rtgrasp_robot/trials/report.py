@@ -22,6 +22,7 @@ from rtgrasp_robot.trials.journal import SESSION_FILE, SessionDir
 from rtgrasp_robot.trials.outcome import Status
 
 WILSON_Z_95 = 1.959964
+ALL_SESSIONS = "all sessions"
 NOTE_LIST_MAX = 6
 ALL_OBJECTS = "all objects"  # the CSV's total row; object names have no spaces
 
@@ -63,6 +64,37 @@ class Tally:
     def interval(self) -> tuple[float, float] | None:
         """The 95% Wilson score interval of the rate, or ``None`` without trials."""
         return wilson_interval(self.successes, self.trials)
+
+
+@dataclass(frozen=True)
+class AttemptTallies:
+    """Success at the first attempt and within the attempts allowed (``run --attempts``).
+
+    Attributes:
+        first: Trials lifted at their first attempt, out of the finished trials.
+        within: Trials lifted at any attempt, out of the same trials.
+        allowed: The most attempts a trial was allowed.
+    """
+
+    first: Tally
+    within: Tally
+    allowed: int
+
+
+def first_attempt_succeeded(record: dict[str, Any]) -> bool:
+    """Whether a journal record's first attempt lifted the object (a record of one attempt: its status)."""
+    attempts = record.get("attempts")
+    if isinstance(attempts, list) and attempts and isinstance(attempts[0], dict):
+        return attempts[0].get("status") == Status.SUCCESS
+    return record["status"] == Status.SUCCESS
+
+
+def attempt_tallies(records: list[dict[str, Any]]) -> AttemptTallies:
+    """First-attempt and within-N success of finished trial records."""
+    allowed = max([r["attempts_allowed"] for r in records if isinstance(r.get("attempts_allowed"), int)] + [1])
+    first = sum(first_attempt_succeeded(r) for r in records)
+    within = sum(r["status"] == Status.SUCCESS for r in records)
+    return AttemptTallies(Tally(first, len(records)), Tally(within, len(records)), allowed)
 
 
 @dataclass
@@ -134,6 +166,19 @@ class Comparison:
         """The compared objects whose trials name a ``target_part``, in object-file order."""
         named = {r["object"] for c in self.columns for r in c.finished.values() if r.get("target_part")}
         return [name for name in self.object_names() if name in named]
+
+    def has_attempts(self) -> bool:
+        """Whether some compared session allowed a trial more than one attempt."""
+        return any(attempt_tallies(list(c.finished.values())).allowed > 1 for c in self.columns)
+
+    @staticmethod
+    def by_attempt(column: Column) -> AttemptTallies:
+        """A session's compared trials lifted at the first attempt and within its attempts."""
+        return attempt_tallies(list(column.finished.values()))
+
+    def by_attempt_overall(self) -> AttemptTallies:
+        """Every compared session's trials together."""
+        return attempt_tallies([r for c in self.columns for r in c.finished.values()])
 
     def failure_reasons(self) -> dict[str, list[int]]:
         """Failure counts by reason, one count per column, the most frequent reason first."""
@@ -427,6 +472,7 @@ def format_report(comparison: Comparison, offline: list[OfflineColumn] | None = 
                         [[o.label, _percent(o.lifted[ALL_OBJECTS]), _percent(o.failed), o.session] for o in offline])
         compared = {str(c.session.path.resolve()) for c in columns}
         lines += [f"  {o.label} ran on the crops of {o.session}, which is not among the compared sessions" for o in offline if o.session not in compared]
+    lines += _attempt_section(comparison)
     lines += _part_section(comparison)
     reasons = comparison.failure_reasons()
     lines.append("")
@@ -444,6 +490,19 @@ def format_report(comparison: Comparison, offline: list[OfflineColumn] | None = 
 
 def _cell(tally: Tally) -> str:
     return f"{tally.successes}/{tally.trials}" if tally.trials else "-"
+
+
+def _attempt_section(comparison: Comparison) -> list[str]:
+    """Success at the first attempt and within N, per session and overall, where some session allowed more than one."""
+    if not comparison.has_attempts():
+        return []
+    rows = [(c.label, comparison.by_attempt(c)) for c in comparison.columns]
+    if len(rows) > 1:
+        rows.append((ALL_SESSIONS, comparison.by_attempt_overall()))
+    lines = ["", "Attempts (run --attempts: after a failed grasp the model is told what happened and grasps again)"]
+    lines += _table(["Method", "Attempts", "First attempt", "95% CI (Wilson)", "Within the attempts", "95% CI (Wilson)"],
+                    [[label, str(t.allowed), _percent(t.first), _interval(t.first), _percent(t.within), _interval(t.within)] for label, t in rows])
+    return lines
 
 
 def _part_section(comparison: Comparison) -> list[str]:
