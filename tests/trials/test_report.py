@@ -220,3 +220,43 @@ def test_the_report_counts_the_successes_held_by_the_named_part_with_an_interval
     assert "n/a (no contacts recorded)" in text
     mug_row = next(line for line in text.splitlines() if line.startswith("red_mug (handle)"))
     assert f"3/5 [{100 * low:.1f}%, {100 * high:.1f}%]" in mug_row, "per object, with its interval too"
+
+
+def _attempts_session(logs: Path, objects_path: Path, predictor: str, trials: dict[str, list[str]]) -> SessionDir:
+    """A session of ``run --attempts 3`` whose records end as their last attempt: ``trial id -> [attempt statuses]``."""
+    session = make_session(logs, objects_path, predictor, {}, attempts=3)
+    for trial_id, statuses in trials.items():
+        attempts = [{"attempt": k, "status": s, "reason": "lifted" if s == "success" else "missed"} for k, s in enumerate(statuses, start=1)]
+        session.journal.append({
+            "trial": trial_id, "object": trial_id.rsplit("-", 1)[0], "placement": int(trial_id.rsplit("-", 1)[1]),
+            "status": statuses[-1], "reason": attempts[-1]["reason"], "attempts_allowed": 3, "attempts": attempts,
+        })
+    return session
+
+
+def test_the_report_gives_success_at_the_first_attempt_and_within_the_attempts(tmp_path: Path, two_objects: Path) -> None:
+    first = _attempts_session(tmp_path, two_objects, "rtgrasp", {
+        "screwdriver-1": ["success"], "screwdriver-2": ["failure", "success"], "screwdriver-3": ["failure", "failure", "success"],
+        "screwdriver-4": ["failure", "failure", "failure"], "screwdriver-5": ["success"],
+    })
+    second = _attempts_session(tmp_path, two_objects, "rtgrasp", {f"screwdriver-{k}": ["failure", "success"] for k in range(1, 6)})
+    once = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver") | {"screwdriver-2": "failure"})
+    comparison = compare([first, second, once])
+    tallies = [comparison.by_attempt(c) for c in comparison.columns]
+    assert [(t.first.successes, t.within.successes, t.within.trials, t.allowed) for t in tallies] == [(2, 4, 5, 3), (0, 5, 5, 3), (4, 4, 5, 1)]
+    overall = comparison.by_attempt_overall()
+    assert (overall.first.successes, overall.within.successes, overall.first.trials) == (6, 13, 15)
+    lines = format_report(comparison).splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("Attempts"))
+    rows = {line.split("  ")[0]: line.split() for line in lines[start + 2 : start + 6]}
+    label = comparison.columns[0].label
+    assert rows[label][-9:] == ["3", "40.00%", "(2/5)", "[11.8%,", "76.9%]", "80.00%", "(4/5)", "[37.6%,", "96.4%]"]
+    assert rows["all sessions"][-9:] == ["3", "40.00%", "(6/15)", "[19.8%,", "64.3%]", "86.67%", "(13/15)", "[62.1%,", "96.3%]"]
+    assert rows["geometric"][-9:] == ["1", "80.00%", "(4/5)", "[37.6%,", "96.4%]", "80.00%", "(4/5)", "[37.6%,", "96.4%]"]
+
+
+def test_sessions_of_one_attempt_get_no_attempts_table(tmp_path: Path, two_objects: Path) -> None:
+    session = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver"))
+    comparison = compare([session])
+    assert not comparison.has_attempts()
+    assert "Attempts" not in format_report(comparison)
