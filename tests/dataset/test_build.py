@@ -165,6 +165,39 @@ def test_refinement_dialogues_add_a_wrong_answer_and_the_named_part_and_change_n
     assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "z"), "--objects", str(object_map), "--refinement-fraction", "1.5"]) == 2
 
 
+def test_correction_dialogues_tell_a_failing_grasp_in_the_apps_words_then_answer_right_and_change_nothing_else(
+    cornell, object_map, built: Path, tmp_path: Path
+) -> None:
+    from rtgrasp_robot.answer.feedback import FailureKind, feedback_text
+    from rtgrasp_robot.training.data import GraspSamples
+
+    out = tmp_path / "correct"
+    summary = build_dataset(cornell[0], out, object_map, BuildSettings(samples_per_image=SAMPLES, seed=7, workers=1, correction_fraction=1.0), progress=False)
+    records = [json.loads(line) for line in (out / "samples.jsonl").read_text().splitlines()]
+    plain = [json.loads(line) for line in (built / "samples.jsonl").read_text().splitlines()]
+    assert [{k: v for k, v in r.items() if k != "correction"} for r in records] == plain, "the dialogues draw from a generator of their own"
+    dialogues = [r for r in records if "correction" in r]
+    assert summary["correction_samples"] == len(dialogues) > 0 and summary["refinement_samples"] == 0
+    by_image = {image.image_id: image for image in load_cornell(cornell[0])[0]}
+    entries = {e["id"]: e for k in range(FOLDS) for e in load_fold(out, "image-wise", k, "rt")}
+    for record in dialogues:
+        correction = record["correction"]
+        assert correction["failure_kind"] == FailureKind.FAILED, "Cornell rectangles do not say why a negative fails"
+        first, wrong, feedback, right = (t["value"] for t in entries[record["id"]]["conversations"])
+        assert first.endswith(record["instruction"]) and feedback == correction["instruction"] == feedback_text(FailureKind.FAILED)
+        pose = parse_pose(wrong)
+        assert (pose.x * 400, pose.y * 400) == pytest.approx(correction["target"][:2], abs=0.5), "the wrong answer grasps a negative"
+        assert by_image[record["source_image"]].negatives, "only an image with negatives gives a correction"
+        assert parse_pose(right) == parse_pose(record["answers"]["rt"])
+    sample = GraspSamples([entries[dialogues[0]["id"]]], out)[0]
+    assert [t.text for t in sample["history"]][1:] == [entries[dialogues[0]["id"]]["conversations"][1]["value"]]
+    assert sample["instruction"] == feedback_text(FailureKind.FAILED), "training supervises the right answer after the feedback"
+    both = build_dataset(cornell[0], tmp_path / "both", object_map,
+                         BuildSettings(samples_per_image=SAMPLES, seed=7, workers=1, correction_fraction=1.0, refinement_fraction=1.0), progress=False)
+    assert both["refinement_samples"] > 0 and both["correction_samples"] == summary["correction_samples"] - both["refinement_samples"]
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "z"), "--objects", str(object_map), "--correction-fraction", "1.5"]) == 2
+
+
 def test_bad_inputs_are_named(cornell, object_map, tmp_path: Path) -> None:
     lines = object_map.read_text().splitlines()
     partial = tmp_path / "partial.csv"
