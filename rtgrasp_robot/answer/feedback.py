@@ -23,7 +23,7 @@ class FailureKind(StrEnum):
     TOO_WIDE = "too_wide"
     """The object there is wider than the hand opens (it filled the opening or pushed the fingers apart)."""
     LANDED_ON = "landed_on"
-    """A finger came down on the object instead of beside it."""
+    """A finger or the palm came down on the object instead of around it."""
     HIT_TABLE = "hit_table"
     """The hand touched the table."""
     OFF_OBJECT = "off_object"
@@ -42,7 +42,7 @@ PHRASES: dict[FailureKind, str] = {
     FailureKind.MISSED: "The fingers missed the object.",
     FailureKind.SLIPPED: "The grasp slipped off the {part}.",
     FailureKind.TOO_WIDE: "The object is too wide for the gripper there.",
-    FailureKind.LANDED_ON: "A finger came down on the object instead of beside it.",
+    FailureKind.LANDED_ON: "The hand came down on the object instead of around it.",
     FailureKind.HIT_TABLE: "The hand hit the table.",
     FailureKind.OFF_OBJECT: "The grasp is off the object.",
     FailureKind.WRONG_PART: "That is the wrong part of the object.",

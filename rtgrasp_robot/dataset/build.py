@@ -46,6 +46,7 @@ from rtgrasp_robot.config.outputs import atomic_folder
 from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, affine, augment, transform_rects
 from rtgrasp_robot.dataset.cornell import CornellImage, load_cornell, read_depth
 from rtgrasp_robot.dataset.objects import UNKNOWN, ObjectEntry, read_object_map
+from rtgrasp_robot.dataset.rectangles import GraspRect
 from rtgrasp_robot.dataset.refinement import refinement_text
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS, fold_of_images
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, TEMPLATE_VARIANTS, VARIANTS, ReasoningTemplates, build_answer, load_templates
@@ -78,9 +79,11 @@ class BuildSettings:
     """The share of augmented samples with a negative rectangle in the crop, and not drawn for a
     refinement, that become correction dialogues, as ``run --attempts`` holds them: a first answer
     that grasps a negative, the feedback the app gives after a failed grasp
-    (:mod:`rtgrasp_robot.answer.feedback`), and the right answer. The rectangles do not say why a
-    negative fails, so the feedback names no kind (:attr:`~rtgrasp_robot.answer.feedback.FailureKind.FAILED`:
-    "The grasp failed. Grasp it again."). Drawn from a generator of their own, as refinements are."""
+    (:mod:`rtgrasp_robot.answer.feedback`), and the right answer. The feedback names why the
+    negative fails where the tree says (``dataset sim``'s ``pcdXXXXcneg_kinds.txt``,
+    :mod:`~rtgrasp_robot.dataset.negative_kinds`: off the object, too wide, the hand on the object,
+    the wrong part); Cornell's rectangles do not, and get "The grasp failed. Grasp it again.".
+    Drawn from a generator of their own, as refinements are."""
 
 
 def _sample_seed(seed: int, image_id: str, k: int) -> int:
@@ -123,7 +126,7 @@ def _refinement(task: _Task, sample_id: str, negatives: list) -> dict[str, Any] 
     text = refinement_text(entry.category, rng)
     if text is None:
         return None
-    wrong = rng.choice(negatives)
+    wrong, _kind = rng.choice(negatives)
     pose = Pose(wrong.x / CROP_PX, wrong.y / CROP_PX, wrong.theta_rad)
     return {"instruction": text, "target": wrong.as_list(), "answers": _answers(entry, templates, pose, rng)}
 
@@ -136,10 +139,16 @@ def _correction(task: _Task, sample_id: str, negatives: list) -> dict[str, Any] 
     rng = random.Random(_sample_seed(settings.seed, f"{sample_id}/correction", 0))
     if rng.random() >= settings.correction_fraction:
         return None
-    wrong = rng.choice(negatives)
-    kind = FailureKind.FAILED
+    wrong, kind = rng.choice(negatives)
     pose = Pose(wrong.x / CROP_PX, wrong.y / CROP_PX, wrong.theta_rad)
     return {"instruction": feedback_text(kind), "failure_kind": kind.value, "target": wrong.as_list(), "answers": _answers(entry, templates, pose, rng)}
+
+
+def _negatives_in(image: CornellImage, m: np.ndarray) -> list[tuple[GraspRect, FailureKind]]:
+    """The image's negatives moved by ``m`` that stay in the crop, each with why it fails
+    (:attr:`FailureKind.FAILED` where the tree does not say)."""
+    kinds = image.negative_kinds or (FailureKind.FAILED,) * len(image.negatives)
+    return [(moved, kind) for rect, kind in zip(image.negatives, kinds) for moved in transform_rects([rect], m)]
 
 
 def _write_png(path: Path, image: np.ndarray) -> None:
@@ -196,7 +205,7 @@ def _build_image(task: _Task) -> tuple[list[dict[str, Any]], dict[str, Any] | No
         else:
             continue
         dialogues = settings.refinement_fraction > 0.0 or settings.correction_fraction > 0.0
-        negatives = transform_rects(list(image.negatives), m) if dialogues else []
+        negatives = _negatives_in(image, m) if dialogues else []
         records.append(_write_sample(task, f"{image.image_id}_{k:03d}", crop, m, rects, depth, rng, negatives))
     m = centre_crop_map((source.shape[1], source.shape[0]))
     rects = transform_rects(list(image.positives), m)

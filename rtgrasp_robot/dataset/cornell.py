@@ -20,7 +20,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.config.inputs import read_number_table, read_text
+from rtgrasp_robot.dataset.negative_kinds import read_negative_kinds
 from rtgrasp_robot.dataset.rectangles import GraspRect
 from rtgrasp_robot.errors import ConfigError
 
@@ -45,6 +47,8 @@ class CornellImage:
         positives: Positive grasp rectangles.
         negatives: Negative grasp rectangles.
         pcd_path: The point-cloud file, if present.
+        negative_kinds: Why each negative fails, in their order, where the tree says
+            (:mod:`~rtgrasp_robot.dataset.negative_kinds`: ``dataset sim`` trees); ``None`` otherwise.
     """
 
     image_id: str
@@ -52,6 +56,7 @@ class CornellImage:
     positives: tuple[GraspRect, ...]
     negatives: tuple[GraspRect, ...]
     pcd_path: Path | None
+    negative_kinds: tuple[FailureKind, ...] | None = None
 
 
 @dataclass
@@ -144,7 +149,9 @@ def load_cornell(root: Path) -> tuple[list[CornellImage], CornellReport]:
             report.skipped_images[image_id] = "no valid positive rectangle"
             continue
         pcd = rgb.with_name(f"pcd{image_id}.txt")
-        images.append(CornellImage(image_id, rgb, tuple(positives), tuple(negatives), pcd if pcd.is_file() else None))
+        kinds = read_negative_kinds(neg_path, len(negatives) + nan_neg) if neg_path.is_file() else None
+        kinds = None if nan_neg else kinds  # the kinds of rectangles skipped for a NaN cannot be told apart
+        images.append(CornellImage(image_id, rgb, tuple(positives), tuple(negatives), pcd if pcd.is_file() else None, kinds))
         report.images += 1
         report.positives += len(positives)
         report.negatives += len(negatives)

@@ -5,6 +5,7 @@ Output folder::
     01/pcd0100r.png ...          640x480 colour images, centred on the workcell crop's centre
     01/pcd0100cpos.txt ...       positive rectangles (Cornell's four vertices each)
     01/pcd0100cneg.txt ...       negative rectangles
+    01/pcd0100cneg_kinds.txt ... why each negative fails, one kind a line (dataset/negative_kinds.py)
     01/pcd0100.txt ...           with depth: the measured depth as a point cloud (PCD ASCII,
                                  x y z in mm in the camera frame, one point per valid pixel)
     objects.csv                  the object map: image_id,object_id,category
@@ -30,6 +31,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.cameras.sim.config_sim import SimCameraConfig
 from rtgrasp_robot.cameras.sim.sim_camera import add_realism
 from rtgrasp_robot.config.calibration import Calibration, CropConfig
@@ -37,6 +39,7 @@ from rtgrasp_robot.config.loader import to_plain
 from rtgrasp_robot.config.objects import ObjectSpec, Placement
 from rtgrasp_robot.dataset.cornell import FIRST_IMAGE_ID, LAST_IMAGE_ID, prepare_tree_output, write_point_cloud
 from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+from rtgrasp_robot.dataset.negative_kinds import write_negative_kinds
 from rtgrasp_robot.dataset.rectangles import GraspRect
 from rtgrasp_robot.dataset.sim_grasps import ObjectGrasps, centre_depth_m, grasp_rect, object_grasps
 from rtgrasp_robot.dataset.sim_held_out import HELD_OUT_TOLERANCE_M, HeldOut
@@ -223,12 +226,13 @@ def render_object(job: tuple[ObjectTask, SimSettings, str]) -> dict[str, Any]:
             clean, base_T_object = renderer.render(placement)
             realism = draw_realism(rng, settings.realism)
             frame = add_realism(clean, realism, np.random.default_rng(realism.seed))
-            positives, negatives = image_rects(grasps, clean.depth_m, base_T_object, camera_T_base, inputs.window)
+            positives, negatives, kinds = image_rects_with_kinds(grasps, clean.depth_m, base_T_object, camera_T_base, inputs.window)
             folder = Path(out) / f"{int(image_id) // 100:02d}"
             folder.mkdir(exist_ok=True)
             cv2.imwrite(str(folder / f"pcd{image_id}r.png"), frame.color_rgb[:, :, ::-1])
             _write_rects(folder / f"pcd{image_id}cpos.txt", positives)
             _write_rects(folder / f"pcd{image_id}cneg.txt", negatives)
+            write_negative_kinds(folder / f"pcd{image_id}cneg.txt", kinds)
             if settings.depth:
                 write_point_cloud(folder / f"pcd{image_id}.txt", frame.depth_m, inputs.window.calibration.intrinsics)
             images.append({
@@ -249,8 +253,17 @@ def render_object(job: tuple[ObjectTask, SimSettings, str]) -> dict[str, Any]:
 def image_rects(grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.ndarray, camera_T_base: np.ndarray,
                  window: Window) -> tuple[list[GraspRect], list[GraspRect]]:
     """The rectangles of an image: inside it, and (positives) with their centre in view."""
+    positives, negatives, _ = image_rects_with_kinds(grasps, depth_m, base_T_object, camera_T_base, window)
+    return positives, negatives
+
+
+def image_rects_with_kinds(grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.ndarray, camera_T_base: np.ndarray,
+                           window: Window) -> tuple[list[GraspRect], list[GraspRect], list[FailureKind]]:
+    """:func:`image_rects`, and why each kept negative fails (:attr:`~rtgrasp_robot.dataset.sim_grasps.Grasp.failure`,
+    in the negatives' order)."""
     k = window.calibration.intrinsics
     out: tuple[list[GraspRect], list[GraspRect]] = ([], [])
+    kinds: list[FailureKind] = []
     for kept, kind in zip(out, (grasps.positives, grasps.negatives)):
         for g in kind:
             rect = grasp_rect(g, base_T_object, camera_T_base, k)
@@ -261,8 +274,10 @@ def image_rects(grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.nda
                 u_px, v_px = int(round(rect.x)), int(round(rect.y))
                 if abs(float(depth_m[v_px, u_px]) - centre_depth_m(g, base_T_object, camera_T_base)) > OCCLUDED_M:
                     continue
+            else:
+                kinds.append(g.failure or FailureKind.FAILED)
             kept.append(rect)
-    return out
+    return out[0], out[1], kinds
 
 
 def check_output(out: Path, force: bool) -> None:

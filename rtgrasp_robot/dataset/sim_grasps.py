@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.config.objects import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, SpherePart
 from rtgrasp_robot.config.workcell import GraspConfig
@@ -70,6 +71,9 @@ class Grasp:
         span_m: Width of the object between the pads [m] (0: nothing there).
         valid: The hand can come down and close on it.
         forbidden: On a part the rule never grasps.
+        failure: Why it is a negative, as ``run --attempts`` would tell the model: the first
+            check it failed, or for a valid grasp on a forbidden part the wrong part (``None``:
+            a valid grasp on an allowed part).
     """
 
     centre_xy_m: tuple[float, float]
@@ -79,6 +83,7 @@ class Grasp:
     span_m: float
     valid: bool
     forbidden: bool = False
+    failure: FailureKind | None = None
 
 
 def _top_z(part: PartSpec, x: float, y: float) -> float:
@@ -199,20 +204,28 @@ class GraspChecker:
         points, s = self._points(centre, closing_yaw_rad, np.linspace(-half, half, 81), np.linspace(-pad_half, pad_half, 5), pad_z)
         held = s[self._inside(points)]
         span = float(held.max() - held.min()) if held.size else 0.0
-        valid = bool(held.size) and held.min() < 0.0 < held.max() and span >= MIN_HELD_M
-        valid = valid and fits_between_fingers(float(np.abs(held).max()))
-        if valid:
+        failure = None
+        if not (held.size and held.min() < 0.0 < held.max()):
+            failure = FailureKind.OFF_OBJECT
+        elif span < MIN_HELD_M:
+            failure = FailureKind.MISSED
+        elif not fits_between_fingers(float(np.abs(held).max())):
+            failure = FailureKind.TOO_WIDE
+        if failure is None:
             column = np.arange(max(tcp - PAD_BELOW_TCP_M, 1e-4), self._height_m + 0.003, 0.003)
             outer = np.concatenate([np.linspace(-half - 2 * FINGER_HALF_M[1], -half + CLEARANCE_M, 6),
                                     np.linspace(half - CLEARANCE_M, half + 2 * FINGER_HALF_M[1], 6)])
             landing, _ = self._points(centre, closing_yaw_rad, outer, np.linspace(-pad_half, pad_half, 5), column)
-            valid = not self._inside(landing).any()
+            failure = FailureKind.LANDED_ON if self._inside(landing).any() else None
         palm_low = tcp + PALM_ABOVE_TCP_M + PALM_TOLERANCE_M
-        if valid and palm_low < self._height_m:
+        if failure is None and palm_low < self._height_m:
             palm, _ = self._points(centre, closing_yaw_rad, np.linspace(-PALM_HALF_M[1], PALM_HALF_M[1], 21),
                                    np.linspace(-PALM_HALF_M[0], PALM_HALF_M[0], 7), np.arange(palm_low, self._height_m + 0.003, 0.003))
-            valid = not self._inside(palm).any()
-        return Grasp((float(centre[0]), float(centre[1])), float(closing_yaw_rad), top, tcp, span, bool(valid), forbidden)
+            failure = FailureKind.LANDED_ON if self._inside(palm).any() else None
+        valid = failure is None
+        if valid and forbidden:
+            failure = FailureKind.WRONG_PART
+        return Grasp((float(centre[0]), float(centre[1])), float(closing_yaw_rad), top, tcp, span, valid, forbidden, failure)
 
 
 def site_grasps(site: GraspSite, checker: GraspChecker, rng: np.random.Generator) -> list[Grasp]:
