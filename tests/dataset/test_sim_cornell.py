@@ -88,6 +88,40 @@ def test_dataset_build_depth_reads_the_point_clouds(depth_tree: Path, tmp_path: 
     assert all(d.dtype == np.uint16 and 700 < np.median(d[d > 0]) < 1100 for d in depth)
 
 
+def test_each_negative_says_why_it_fails_and_correction_dialogues_tell_it_in_the_apps_words(tree: Path, tmp_path: Path) -> None:
+    from rtgrasp_robot.answer.feedback import FailureKind, feedback_text
+
+    images, _ = load_cornell(tree)
+    for image in images:
+        written = image.rgb_path.with_name(f"pcd{image.image_id}cneg_kinds.txt").read_text().split()
+        assert image.negative_kinds is not None and written == [k.value for k in image.negative_kinds]
+        assert len(image.negative_kinds) == len(image.negatives)
+    seen = {k for image in images for k in image.negative_kinds}
+    assert FailureKind.WRONG_PART in seen and len(seen) > 1 and FailureKind.FAILED not in seen, seen
+    out = tmp_path / "data"
+    summary = build_dataset(tree, out, tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, workers=1, correction_fraction=1.0), progress=False)
+    by_id = {image.image_id: image for image in images}
+    dialogues = [json.loads(line) for line in (out / "samples.jsonl").read_text().splitlines()]
+    dialogues = [r for r in dialogues if "correction" in r]
+    assert summary["correction_samples"] == len(dialogues) > 0
+    for record in dialogues:
+        kind = FailureKind(record["correction"]["failure_kind"])
+        assert record["correction"]["instruction"] == feedback_text(kind) and kind in by_id[record["source_image"]].negative_kinds
+    assert {r["correction"]["failure_kind"] for r in dialogues} != {FailureKind.FAILED.value}
+
+
+def test_a_kinds_file_that_does_not_match_its_rectangles_is_named(tree: Path, tmp_path: Path) -> None:
+    import shutil
+
+    copy = Path(shutil.copytree(tree, tmp_path / "tree"))
+    (copy / "01" / "pcd0100cneg_kinds.txt").write_text("too_wide\n" * 999)
+    with pytest.raises(ConfigError, match="kinds for the"):
+        load_cornell(copy)
+    (copy / "01" / "pcd0100cneg_kinds.txt").write_text("exploded\n" * len(load_cornell(tree)[0][0].negatives))
+    with pytest.raises(ConfigError, match="exploded"):
+        load_cornell(copy)
+
+
 def test_an_output_is_never_overwritten_without_force(tree: Path, tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="not empty"):
         check_output(tree, force=False)
@@ -107,7 +141,7 @@ def test_force_replaces_only_what_dataset_sim_wrote(inputs, tmp_path: Path) -> N
     write_sim_dataset(out, settings, inputs[0], progress=False)
     (out / "README.txt").write_text("kept")
     write_sim_dataset(out, SimSettings(families=("ball",), objects_per_family=1, images_per_object=1, seed=1), inputs[0], force=True, progress=False)
-    assert sorted(p.name for p in (out / "01").iterdir()) == ["pcd0100cneg.txt", "pcd0100cpos.txt", "pcd0100r.png"]
+    assert sorted(p.name for p in (out / "01").iterdir()) == ["pcd0100cneg.txt", "pcd0100cneg_kinds.txt", "pcd0100cpos.txt", "pcd0100r.png"]
     assert (out / "README.txt").read_text() == "kept"
 
 
@@ -125,7 +159,7 @@ def test_the_output_does_not_depend_on_the_workers(inputs, tmp_path: Path) -> No
                           inputs[0], progress=False)
         trees.append(out)
     files = sorted(p.relative_to(trees[0]) for p in trees[0].rglob("*") if p.is_file() and p.name != "manifest.json")
-    assert len(files) == 13
+    assert len(files) == 17
     for path in files:
         assert (trees[0] / path).read_bytes() == (trees[1] / path).read_bytes(), path
     manifests = [json.loads((t / "manifest.json").read_text()) for t in trees]

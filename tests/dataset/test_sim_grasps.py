@@ -129,3 +129,22 @@ def test_the_household_objects_that_the_hand_cannot_span_are_refused() -> None:
     can = GraspChecker(household["soda_can"])
     g = can.check((0.0, 0.0), 1.0)
     assert g.valid and g.top_z_m == pytest.approx(0.122) and g.tcp_z_m == pytest.approx(0.087)
+
+
+def test_every_negative_says_why_it_fails_as_the_app_would_tell_the_model() -> None:
+    from rtgrasp_robot.answer.feedback import FailureKind
+
+    for family in ("mug", "bowl", "screwdriver", "box"):
+        for k in range(3):
+            _, grasps = grasps_of(family, k)
+            assert all(g.failure is None for g in grasps.positives)
+            for g in grasps.negatives:
+                assert (g.failure is FailureKind.WRONG_PART) == g.valid, "a grasp the hand can make is a negative only on the wrong part"
+    household = {o.name: o for o in load_objects(HOUSEHOLD).objects}
+    mug, bowl = GraspChecker(household["red_mug"]), GraspChecker(household["small_bowl"])
+    assert mug.check((0.0, 0.0), math.pi / 2).failure is FailureKind.TOO_WIDE, "the 8 cm body"
+    assert mug.check((0.049, 0.0), 0.0).failure is FailureKind.TOO_WIDE, "along the handle the body reaches the finger: the first check that fails names it"
+    assert bowl.check((0.062, 0.0), math.pi / 2).failure is FailureKind.LANDED_ON, "along the rim a finger lands on the wall"
+    assert mug.check((0.3, 0.3), 0.0).failure is FailureKind.OFF_OBJECT
+    assert bowl.check((0.0, 0.0), 0.0).failure is FailureKind.TOO_WIDE
+    assert mug.check((0.049, 0.0), math.pi / 2, forbidden=True).failure is FailureKind.WRONG_PART
