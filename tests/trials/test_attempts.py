@@ -53,6 +53,12 @@ def _records(session: Path) -> list[dict]:
     return [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
 
 
+def _robot_times_ns(log, entity: str) -> list[int]:
+    import pyarrow as pa
+
+    return [t for batch in log.batches[entity] for t in batch.column(E.ROBOT_TIME).cast(pa.int64()).to_pylist()]
+
+
 @pytest.fixture
 def prompts(monkeypatch) -> list[str]:
     """Every chat prompt the model was given, in order."""
@@ -101,6 +107,9 @@ def test_a_failed_grasp_is_told_to_the_model_which_grasps_again_and_every_attemp
         assert [a.get("feedback") for a in summary["attempts"]] == [a.get("feedback") for a in attempts]
         assert summary["status"] == record["status"] and summary["events"].count("captured") == len(attempts)
         assert log.count(E.CROP_GRASP) == len(attempts), "each attempt's grasp is drawn on its crop"
+        motion_s = sum(a["plan"]["motion_s"] for a in attempts)
+        for entity in (E.EXECUTED_Q, E.PLANNED_Q):
+            assert max(_robot_times_ns(log, entity)) / 1e9 >= motion_s, f"a later attempt's {entity} follows the earlier ones' on robot_time"
     assert next(asked, None) is None
 
 
