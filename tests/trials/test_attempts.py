@@ -166,3 +166,23 @@ def test_attempts_below_one_and_attempts_on_a_resume_are_refused(tmp_path: Path,
     assert "--attempts" in one_line_error(capsys, "run", "--objects", str(cup), "--attempts", "0")
     err = one_line_error(capsys, "run", "--resume", str(tmp_path), "--attempts", "3")
     assert "--resume continues a session" in err and "--attempts" in err
+
+
+def test_the_physics_world_which_judges_one_grasp_per_placement_refuses_attempts(tiny_model: Path) -> None:
+    from types import SimpleNamespace
+
+    from rtgrasp_robot.errors import UsageError
+    from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
+    from rtgrasp_robot.sim.mujoco_world import MujocoWorld
+    from rtgrasp_robot.sim.physics.world import PhysicsWorld
+    from rtgrasp_robot.trials.loop import check_attempts
+
+    model = RtGraspPredictor(RtGraspPredictorConfig(model=str(tiny_model)), model_dir=tiny_model)
+    for world, refused in ((PhysicsWorld, True), (MujocoWorld, False)):
+        cell = SimpleNamespace(predictor=model, world=SimpleNamespace(name=world.name, judges_attempts=world.judges_attempts))
+        check_attempts(cell, 1)
+        if refused:
+            with pytest.raises(UsageError, match="judges one grasp per placement"):
+                check_attempts(cell, 2)
+        else:
+            check_attempts(cell, 2)
