@@ -74,11 +74,17 @@ class AttemptTallies:
         first: Trials lifted at their first attempt, out of the finished trials.
         within: Trials lifted at any attempt, out of the same trials.
         allowed: The most attempts a trial was allowed.
+        fewest: The fewest (below ``allowed`` where sessions of different ``--attempts`` are pooled).
     """
 
     first: Tally
     within: Tally
     allowed: int
+    fewest: int
+
+    def allowed_text(self) -> str:
+        """The attempts allowed, as the report shows them: ``3``, or ``1-3`` for pooled sessions that differ."""
+        return str(self.allowed) if self.fewest == self.allowed else f"{self.fewest}-{self.allowed}"
 
 
 def first_attempt_succeeded(record: dict[str, Any]) -> bool:
@@ -91,10 +97,10 @@ def first_attempt_succeeded(record: dict[str, Any]) -> bool:
 
 def attempt_tallies(records: list[dict[str, Any]]) -> AttemptTallies:
     """First-attempt and within-N success of finished trial records."""
-    allowed = max([r["attempts_allowed"] for r in records if isinstance(r.get("attempts_allowed"), int)] + [1])
+    allowed = [r["attempts_allowed"] if isinstance(r.get("attempts_allowed"), int) else 1 for r in records] or [1]
     first = sum(first_attempt_succeeded(r) for r in records)
     within = sum(r["status"] == Status.SUCCESS for r in records)
-    return AttemptTallies(Tally(first, len(records)), Tally(within, len(records)), allowed)
+    return AttemptTallies(Tally(first, len(records)), Tally(within, len(records)), max(allowed), min(allowed))
 
 
 @dataclass
@@ -501,7 +507,7 @@ def _attempt_section(comparison: Comparison) -> list[str]:
         rows.append((ALL_SESSIONS, comparison.by_attempt_overall()))
     lines = ["", "Attempts (run --attempts: after a failed grasp the model is told what happened and grasps again)"]
     lines += _table(["Method", "Attempts", "First attempt", "95% CI (Wilson)", "Within the attempts", "95% CI (Wilson)"],
-                    [[label, str(t.allowed), _percent(t.first), _interval(t.first), _percent(t.within), _interval(t.within)] for label, t in rows])
+                    [[label, t.allowed_text(), _percent(t.first), _interval(t.first), _percent(t.within), _interval(t.within)] for label, t in rows])
     return lines
 
 

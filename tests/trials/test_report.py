@@ -251,7 +251,7 @@ def test_the_report_gives_success_at_the_first_attempt_and_within_the_attempts(t
     rows = {line.split("  ")[0]: line.split() for line in lines[start + 2 : start + 6]}
     label = comparison.columns[0].label
     assert rows[label][-9:] == ["3", "40.00%", "(2/5)", "[11.8%,", "76.9%]", "80.00%", "(4/5)", "[37.6%,", "96.4%]"]
-    assert rows["all sessions"][-9:] == ["3", "40.00%", "(6/15)", "[19.8%,", "64.3%]", "86.67%", "(13/15)", "[62.1%,", "96.3%]"]
+    assert rows["all sessions"][-9:] == ["1-3", "40.00%", "(6/15)", "[19.8%,", "64.3%]", "86.67%", "(13/15)", "[62.1%,", "96.3%]"]
     assert rows["geometric"][-9:] == ["1", "80.00%", "(4/5)", "[37.6%,", "96.4%]", "80.00%", "(4/5)", "[37.6%,", "96.4%]"]
 
 
