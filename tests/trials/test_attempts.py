@@ -186,3 +186,20 @@ def test_the_physics_world_which_judges_one_grasp_per_placement_refuses_attempts
                 check_attempts(cell, 2)
         else:
             check_attempts(cell, 2)
+
+
+def test_a_reviewed_session_reviews_each_attempt_in_the_one_conversation(tmp_path: Path, cup: Path, tiny_model: Path) -> None:
+    reviews: list[str] = []
+
+    class Reviewer(Operator):
+        def review(self, trial, text):
+            reviews.append(text)
+            return super().review(trial, text)
+
+    result = run_session(NewSession(cup, _workcell(tiny_model), logs_dir=tmp_path, limit=1, attempts=2),
+                         lambda trials: Reviewer(assume_yes=True, say=lambda text: None), review=True, say=lambda text: None)
+    (record,) = _records(result.path)
+    first, second = record["attempts"]
+    assert [t["text"] for t in record["turns"]] == [record["turns"][0]["text"], first["prediction"]["text"], first["feedback"], second["prediction"]["text"]]
+    assert [t["role"] for t in record["turns"]] == ["user", "assistant", "user", "assistant"]
+    assert len(reviews) == 2 and second["prediction"]["text"] in reviews[1], "the operator reviews the new answer too"

@@ -2,8 +2,10 @@ import json
 
 import pytest
 
+from rtgrasp_robot.answer.feedback import FailureKind, feedback_text
 from rtgrasp_robot.errors import AnswerParseError, ModelServerError, NoGraspError, PredictionError
-from rtgrasp_robot.trials.outcome import Reason, Status, judge_simulated
+from rtgrasp_robot.sim.hand_rules import STROKE_M, HandContact, HandRule, broken_rule
+from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, failure_kind, feedback_for, judge_simulated
 
 
 def test_statuses_and_reasons_are_written_as_their_values():
@@ -40,11 +42,6 @@ def test_judge_simulated_gives_enums():
     )
     assert (status, reason) == (Status.SUCCESS, Reason.LIFTED)
     assert isinstance(status, Status) and isinstance(reason, Reason)
-
-
-from rtgrasp_robot.answer.feedback import FailureKind, feedback_text  # noqa: E402
-from rtgrasp_robot.sim.hand_rules import STROKE_M, HandContact, HandRule, broken_rule  # noqa: E402
-from rtgrasp_robot.trials.outcome import TrialOutcome, failure_kind, feedback_for  # noqa: E402
 
 
 @pytest.mark.parametrize(
