@@ -6,7 +6,8 @@ changed, or stayed on the robot's machine): the journal's record of each finishe
 ``base_T_camera`` and the instruction the predictor was given.
 
 The executed grasp is the journal's ``prediction`` (after any refinement: the grasp the arm went
-to), at crop pixel ``u = x * w``, ``v = y * h`` and closing angle ``theta``. Its rectangle follows
+to; of a trial of several attempts, ``run --attempts``, its last attempt's, with that attempt's
+crop, the last one logged), at crop pixel ``u = x * w``, ``v = y * h`` and closing angle ``theta``. Its rectangle follows
 ``dataset sim``'s rule (:mod:`rtgrasp_robot.dataset.sim_grasps`): a lifted grasp is as wide as what
 the fingers held after the lift (the journal's ``gripper_width_m``) plus
 :data:`~rtgrasp_robot.dataset.sim_grasps.RECT_MARGIN_M` each side, at most the hand's opening; a
@@ -130,23 +131,23 @@ def executed_rect(trial: LoggedTrial, depth_window_px: int | None = None) -> Gra
     return GraspRect(u_px, v_px, theta, width_m * along_px_per_m, PAD_WIDTH_M * across_px_per_m)
 
 
-def _cell(readout: Any, entity: str, column: str) -> Any:
-    """The first value of a column as an Arrow scalar (images stay as buffers)."""
-    for batch in readout.batches.get(entity, []):
-        if column in batch.schema.names and batch.num_rows:
-            return batch.column(column)[0]
-    return None
+def _cell(readout: Any, entity: str, column: str, last: bool = False) -> Any:
+    """The first value of a column as an Arrow scalar (images stay as buffers); with ``last``, the last."""
+    batches = [b for b in readout.batches.get(entity, []) if column in b.schema.names and b.num_rows]
+    if not batches:
+        return None
+    return batches[-1].column(column)[batches[-1].num_rows - 1] if last else batches[0].column(column)[0]
 
 
-def _buffer(readout: Any, entity: str, column: str) -> NDArray[np.uint8] | None:
-    cell = _cell(readout, entity, column)
+def _buffer(readout: Any, entity: str, column: str, last: bool = False) -> NDArray[np.uint8] | None:
+    cell = _cell(readout, entity, column, last)
     if cell is None or not cell.is_valid:
         return None
     return np.asarray(cell.values.flatten().to_numpy(zero_copy_only=False), dtype=np.uint8)
 
 
-def _crop(readout: Any, path: Path) -> tuple[CropView, NDArray[np.float64]]:
-    """The logged crop and ``base_T_camera``.
+def _crop(readout: Any, path: Path, last: bool = False) -> tuple[CropView, NDArray[np.float64]]:
+    """The logged crop (with ``last``, the last one logged: a later attempt's) and ``base_T_camera``.
 
     Raises:
         TrialLogError: The log holds no crop, or one of another shape than its pinhole says.
@@ -155,8 +156,8 @@ def _crop(readout: Any, path: Path) -> tuple[CropView, NDArray[np.float64]]:
     resolution = readout.first(E.CROP, "Pinhole:resolution")
     rotation = readout.first(E.CAMERA, "Transform3D:mat3x3")
     translation = readout.first(E.CAMERA, "Transform3D:translation")
-    rgb = _buffer(readout, E.CROP_RGB, "Image:buffer")
-    depth = _buffer(readout, E.CROP_DEPTH, "DepthImage:buffer")
+    rgb = _buffer(readout, E.CROP_RGB, "Image:buffer", last)
+    depth = _buffer(readout, E.CROP_DEPTH, "DepthImage:buffer", last)
     if pinhole is None or resolution is None or rotation is None or translation is None or rgb is None or depth is None:
         raise TrialLogError(f"'{path}' holds no whole crop (colour, depth, pinhole and camera pose); was the trial captured?")
     w, h = (int(v) for v in resolution)
@@ -182,7 +183,7 @@ def load_trial(session: SessionDir, record: dict[str, Any]) -> LoggedTrial:
 
     path = session.path / str(record.get("rrd") or f"{record['trial']}.rrd")
     readout = read_trial_log(path)
-    crop, base_T_camera = _crop(readout, path)
+    crop, base_T_camera = _crop(readout, path, last=len(record.get("attempts") or ()) > 1)
     instruction = readout.first(E.INFO, "instruction")
     return LoggedTrial(session.path, record, crop, base_T_camera, str(instruction or ""))
 

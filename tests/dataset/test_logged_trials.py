@@ -69,3 +69,25 @@ def test_a_trial_reads_back_as_it_was_logged(trial_sessions: tuple[Path, Path]) 
     assert logged.instruction and logged.label is GraspLabel.NEGATIVE
     rect = executed_rect(logged)
     assert math.isclose(rect.x, first["prediction"]["x"] * 400) and rect.w > rect.h > 5
+
+
+def test_a_trial_of_several_attempts_reads_back_with_its_last_attempts_crop(tmp_path: Path) -> None:
+    from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
+    from rtgrasp_robot.config.calibration import load_calibration
+    from rtgrasp_robot.record.trial_log import TrialLog
+
+    k = Intrinsics(width_px=400, height_px=400, fx_px=F_PX, fy_px=F_PX, cx_px=199.5, cy_px=199.5)
+    crops = [CropView(np.full((400, 400, 3), shade, np.uint8), np.full((400, 400), depth, np.float32), k, 0, 0)
+             for shade, depth in ((10, 1.0), (200, 1.1))]
+    session = SessionDir.create(tmp_path, "attempts", {})
+    log = TrialLog(session.rrd_path("cup-1"), "cup-1", session.name)
+    log.camera(load_calibration(builtin_file(BUILTIN_CALIBRATION)), crops[0])
+    for attempt, crop in enumerate(crops, start=1):
+        log.attempt(attempt)
+        log.capture(crop)
+    log.close()
+    rec = record("failure", "missed") | {"rrd": "cup-1.rrd", "attempts": [{"attempt": 1}, {"attempt": 2}]}
+    logged = load_trial(session, rec)
+    assert int(logged.crop.color_rgb[0, 0, 0]) == 200 and float(logged.crop.depth_m[0, 0]) == pytest.approx(1.1)
+    one = load_trial(session, {k: v for k, v in rec.items() if k != "attempts"})
+    assert int(one.crop.color_rgb[0, 0, 0]) == 10, "a trial of one attempt reads its only crop, as before"
