@@ -7,7 +7,18 @@ from pathlib import Path
 
 from rtgrasp_robot.cli.options import force_option
 
-REPORT_TXT, REPORT_CSV, CHART_PNG, CHART_SVG = "report.txt", "report.csv", "per_object.png", "per_object.svg"
+REPORT_TXT, REPORT_CSV = "report.txt", "report.csv"
+FIGURE_STEM, TABLE2_CSV, TABLE_TEX = "per_object", "table2.csv", "table2.tex"
+FIGURES = tuple(f"{FIGURE_STEM}.{fmt}" for fmt in ("png", "svg", "pdf"))
+
+
+def contact_sheet_names(session_names: list[str]) -> list[str]:
+    """The file names of the sessions' contact sheets in the report folder: by session name, and
+    numbered in the order given where two sessions share one."""
+    return [
+        f"contact_sheet_{name}.png" if session_names.count(name) == 1 else f"contact_sheet_{k}_{name}.png"
+        for k, name in enumerate(session_names, start=1)
+    ]
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
@@ -20,7 +31,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         parents=[force_option("overwrite a report already in --out")],
     )
     parser.add_argument("sessions", nargs="+", type=Path, metavar="SESSION_DIR", help="session folders under logs/")
-    parser.add_argument("--out", type=Path, metavar="DIR", help=f"also write {REPORT_TXT}, {REPORT_CSV}, {CHART_PNG} and {CHART_SVG} into DIR")
+    parser.add_argument("--out", type=Path, metavar="DIR", help=f"also write {REPORT_TXT}, {REPORT_CSV}, the figure ({', '.join(FIGURES)}), Table II ({TABLE2_CSV}, {TABLE_TEX}) "
+                        "and each session's contact sheet (contact_sheet_SESSION.png: every trial's crop with its grasp) into DIR")
     parser.add_argument("--reevaluation", action="append", default=[], type=Path, metavar="DIR",
                         help="add a `reevaluate` output as a column: its grasps' matches of the executed grasps that lifted (repeatable)")
     parser.set_defaults(handler=handle)
@@ -33,10 +45,12 @@ def handle(args: argparse.Namespace) -> int:
     from rtgrasp_robot.errors import OutputWriteError, UsageError
     from rtgrasp_robot.config.outputs import atomic_file, check_output_file, check_output_folder, write_text_atomic
     from rtgrasp_robot.trials.report import compare, format_report, open_sessions, read_reevaluation, write_csv
-    from rtgrasp_robot.trials.report_chart import plot_comparison
+    from rtgrasp_robot.figures.report_figure import require_matplotlib
 
-    names = (REPORT_TXT, REPORT_CSV, CHART_PNG, CHART_SVG)
+    sessions = open_sessions(args.sessions)
+    names = (REPORT_TXT, REPORT_CSV, *FIGURES, TABLE2_CSV, TABLE_TEX, *contact_sheet_names([s.name for s in sessions]))
     if args.out is not None:
+        require_matplotlib()
         check_output_folder(args.out, force=None)  # a report folder may hold other reports
         if args.out.is_dir():
             for name in names:
@@ -44,7 +58,7 @@ def handle(args: argparse.Namespace) -> int:
     offline = [read_reevaluation(path) for path in args.reevaluation]
     labels = [o.label for o in offline]
     offline = [replace(o, label=f"{o.label} ({path})") if labels.count(o.label) > 1 else o for o, path in zip(offline, args.reevaluation)]
-    comparison = compare(open_sessions(args.sessions))
+    comparison = compare(sessions)
     text = format_report(comparison, offline)
     print(text)
     if args.out is None:
@@ -54,11 +68,31 @@ def handle(args: argparse.Namespace) -> int:
         write_text_atomic(args.out / REPORT_TXT, text + "\n")
         with atomic_file(args.out / REPORT_CSV) as partial:
             write_csv(comparison, partial, offline)
-        with atomic_file(args.out / CHART_PNG) as png, atomic_file(args.out / CHART_SVG) as svg:
-            plot_comparison(comparison, png, svg)
+        _write_figures(comparison, args.out)
     except OutputWriteError as err:
         raise UsageError(f"cannot write the report into {args.out}: {err.reason}") from None
     except OSError as err:
         raise UsageError(f"cannot write the report into {args.out}: {err.strerror or err}") from None
     print(f"\nreport: {args.out}  ({', '.join(names)})")
     return 0
+
+
+def _write_figures(comparison, out: Path) -> None:
+    """Write the figure, Table II and the contact sheets into ``out``, each file whole or not at all."""
+    from contextlib import ExitStack
+
+    from rtgrasp_robot.config.outputs import atomic_file, write_text_atomic
+    from rtgrasp_robot.figures.contact_sheet import write_contact_sheet
+    from rtgrasp_robot.figures.report_figure import FORMATS, comparison_figure, write_figure
+    from rtgrasp_robot.figures.tables import latex_table, write_table2_csv
+
+    with ExitStack() as stack:
+        partials = {fmt: stack.enter_context(atomic_file(out / f"{FIGURE_STEM}.{fmt}")) for fmt in FORMATS}
+        write_figure(comparison_figure(comparison), partials)
+    with atomic_file(out / TABLE2_CSV) as partial:
+        write_table2_csv(comparison, partial)
+    write_text_atomic(out / TABLE_TEX, latex_table(comparison))
+    sheets = contact_sheet_names([c.session.name for c in comparison.columns])
+    for column, name in zip(comparison.columns, sheets):
+        with atomic_file(out / name) as partial:
+            write_contact_sheet(column.session, partial, column.label)

@@ -39,6 +39,8 @@ OBJECT_AXES_M = 0.04
 # past this [s] the flush raises, and the trial loop reports the log as unwritable.
 FLUSH_TIMEOUT_S = 60.0
 GRASP_COLOR = (255, 60, 200)
+OPENING_FALLBACK_PX = 40.0
+OPENING_DEPTH_WINDOW_PX = 5
 
 
 def _rr():
@@ -94,6 +96,22 @@ def gripper_outline_crop(x_px: float, y_px: float, theta_rad: float, opening_px:
         strips.append([(base - across * finger_px / 2).tolist(), (base + across * finger_px / 2).tolist()])
     strips.append([(centre - axis * opening_px / 2).tolist(), (centre + axis * opening_px / 2).tolist()])
     return strips
+
+
+def opening_on_crop_px(prediction: GraspPrediction, crop: CropView) -> float:
+    """The grasp's opening on the crop [px]: the predictor's own where it predicts one, else the
+    hand's full opening at the depth of the grasp centre (:data:`OPENING_FALLBACK_PX` without depth there)."""
+    from rtgrasp_robot.errors import NoDepthError
+    from rtgrasp_robot.geometry.deprojection import robust_depth_m
+
+    if prediction.width_px:
+        return float(prediction.width_px)
+    h, w = crop.depth_m.shape
+    try:
+        z_m = robust_depth_m(crop.depth_m, prediction.x * w, prediction.y * h, OPENING_DEPTH_WINDOW_PX)
+    except NoDepthError:
+        return OPENING_FALLBACK_PX
+    return FRANKA_HAND.max_width_m * crop.intrinsics.fx_px / z_m
 
 
 def replay_blueprint():
@@ -205,11 +223,13 @@ class TrialLog:
         depth_mm = np.clip(np.round(crop.depth_m * 1000.0), 0, 65535).astype(np.uint16)
         self.rec.log(E.CROP_DEPTH, rr.DepthImage(depth_mm, meter=1000.0))
 
-    def prediction(self, prediction: GraspPrediction, crop: CropView, opening_px: float = 40.0) -> None:
-        """Log the predictor's text and draw its grasp on the crop."""
+    def prediction(self, prediction: GraspPrediction, crop: CropView, opening_px: float | None = None) -> None:
+        """Log the predictor's text and draw its grasp on the crop, as wide as ``opening_px``
+        (default: :func:`opening_on_crop_px`)."""
         rr = _rr()
         self._trial_time()
         h, w = crop.depth_m.shape
+        opening_px = opening_on_crop_px(prediction, crop) if opening_px is None else opening_px
         strips = gripper_outline_crop(prediction.x * w, prediction.y * h, prediction.theta_rad, opening_px, opening_px / 3)
         self.rec.log(E.CROP_GRASP, rr.LineStrips2D(strips, colors=[GRASP_COLOR], radii=1.5))
         self.rec.log(E.PREDICTOR_TEXT, rr.TextDocument(prediction.text or "(no text)"))

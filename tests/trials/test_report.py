@@ -1,10 +1,9 @@
-"""Sessions side by side: shared trials, finished trials, Wilson intervals, the CSV and the chart."""
+"""Sessions side by side: shared trials, finished trials, Wilson intervals and the CSV (the figure: tests/figures)."""
 
 from __future__ import annotations
 
 import csv
 import json
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
@@ -14,7 +13,6 @@ from rtgrasp_robot.config.objects import load_objects
 from rtgrasp_robot.errors import SessionError
 from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
 from rtgrasp_robot.trials.report import ALL_OBJECTS, compare, format_report, open_sessions, wilson_interval, write_csv
-from rtgrasp_robot.trials.report_chart import PLOT_H_PX, Rect, layout, plot_comparison
 from tests.conftest import write_objects
 
 INTERVAL_ATOL = 5e-4  # the reference values below (Wilson 1927's formula, worked by hand) have 4 decimals
@@ -141,24 +139,13 @@ def test_only_trials_every_plan_holds_are_compared_and_torn_lines_are_said(tmp_p
     assert compare([short, alike]).notes[0] == "the sessions plan 5 of the 10 trials of their object file"
 
 
-def test_the_csv_holds_the_table_and_the_chart_its_bars(tmp_path: Path, two_objects: Path) -> None:
+def test_the_csv_holds_the_table(tmp_path: Path, two_objects: Path) -> None:
     first = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver") | {"red_mug-1": "success", "red_mug-2": "failure"})
     second = make_session(tmp_path, two_objects, "grconvnet", every_trial("failure", "screwdriver"))
     comparison = compare([first, second])
     rows = list(csv.reader(write_csv(comparison, tmp_path / "report.csv").open()))
     assert rows[0] == ["object", "geometric successes", "geometric trials", "grconvnet successes", "grconvnet trials"]
     assert rows[1:] == [["screwdriver", "5", "5", "0", "5"], ["red_mug", "1", "2", "0", "0"], [ALL_OBJECTS, "6", "7", "0", "5"]]
-    _, _, shapes = layout(comparison)
-    bars = sorted((r.x, r.h) for r in shapes if isinstance(r, Rect) and r.w < 12)
-    # screwdriver: 100% and a sliver for 0%; red_mug: 50%, and no bar where grconvnet never tried it
-    assert [h for _, h in bars] == [PLOT_H_PX, 2, PLOT_H_PX // 2]
-    png, svg = plot_comparison(comparison, tmp_path / "chart.png", tmp_path / "chart.svg")
-    import cv2
-
-    assert cv2.imread(str(png)).shape[0] > PLOT_H_PX
-    root = ET.parse(svg).getroot()
-    texts = [t.text for t in root.iter("{http://www.w3.org/2000/svg}text")]
-    assert "screwdriver" in texts and "grconvnet" in texts
 
 
 def test_bad_input_is_refused_with_what_to_pass(tmp_path: Path, two_objects: Path) -> None:
