@@ -80,16 +80,29 @@ def render_tiles(files: list[Path], folder: Path, width_px: int) -> None:
         draw_trial(view, style).save(folder / _tile_name(index), format="PNG")
 
 
-def _error_tile(trial: SheetTrial, why: str, width_px: int) -> Image.Image:
+@dataclass(frozen=True)
+class Tile:
+    """One trial's picture on the sheet.
+
+    Attributes:
+        image: The picture.
+        problem: Why its log could not be drawn (the picture says so), or ``None``.
+    """
+
+    image: Image.Image
+    problem: str | None = None
+
+
+def _error_tile(trial: SheetTrial, why: str, width_px: int) -> Tile:
     view = GraspView(trial.trial_id, trial.object_name, None, None, None, None, f"log unreadable: {why}")
-    return draw_trial(view, PictureStyle.for_width(width_px))
+    return Tile(draw_trial(view, PictureStyle.for_width(width_px)), why)
 
 
-def draw_tiles(trials: list[SheetTrial], width_px: int = TILE_PX) -> list[Image.Image]:
+def draw_tiles(trials: list[SheetTrial], width_px: int = TILE_PX) -> list[Tile]:
     """Each trial's picture, drawn in child processes (a file that kills one gets a tile saying so)."""
     from PIL import Image
 
-    tiles: list[Image.Image | None] = [None] * len(trials)
+    tiles: list[Tile | None] = [None] * len(trials)
     with tempfile.TemporaryDirectory(prefix="contact-sheet-") as tmp:
         folder = Path(tmp)
         start = 0
@@ -99,7 +112,7 @@ def draw_tiles(trials: list[SheetTrial], width_px: int = TILE_PX) -> list[Image.
             command = [sys.executable, "-m", __name__, str(folder), str(width_px), *(str(t.rrd) for t in batch)]
             try:
                 result = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s)
-                died = "" if result.returncode == 0 else f"Rerun's reader crashed on it (exit {result.returncode})"
+                died = "" if result.returncode == 0 else f"Rerun's reader crashed on it (exit {result.returncode}{_last_words(result.stderr)})"
             except subprocess.TimeoutExpired:
                 died = f"it could not be read within {timeout_s:.0f} s"
             done = 0
@@ -108,7 +121,7 @@ def draw_tiles(trials: list[SheetTrial], width_px: int = TILE_PX) -> list[Image.
                 error = png.with_suffix(ERROR_SUFFIX)
                 if png.is_file():
                     with Image.open(png) as image:
-                        tiles[start + offset] = image.convert("RGB")
+                        tiles[start + offset] = Tile(image.convert("RGB"))
                 elif error.is_file():
                     tiles[start + offset] = _error_tile(trial, error.read_text(encoding="utf-8"), width_px)
                 else:
@@ -123,6 +136,11 @@ def draw_tiles(trials: list[SheetTrial], width_px: int = TILE_PX) -> list[Image.
                 done += 1
             start += done
     return [t for t in tiles if t is not None]
+
+
+def _last_words(stderr: str) -> str:
+    lines = [line.strip() for line in stderr.splitlines() if line.strip()]
+    return f": {lines[-1][:120]}" if lines else ""
 
 
 def compose_sheet(title: str, trials: list[SheetTrial], tiles: list[Image.Image]) -> Image.Image:
@@ -172,7 +190,7 @@ def write_contact_sheet(session: SessionDir, path: Path, method: str = "", width
         OSError: The file cannot be written.
     """
     trials = session_trials(session)
-    tiles = draw_tiles(trials, width_px)
+    tiles = [tile.image for tile in draw_tiles(trials, width_px)]
     kinds = [OutcomeKind.of(r.get("status"), r.get("reason")) for r in {str(r["trial"]): r for r in session.journal.records()}.values()]
     lifted = sum(k is OutcomeKind.SUCCESS for k in kinds)
     title = f"{session.name}{' - ' + method if method else ''}: {len(trials)} trials, {lifted} lifted"
