@@ -42,7 +42,7 @@ def test_without_summary_it_opens_the_viewer_on_the_file_listening_on_this_machi
     capsys.readouterr()
     assert main(["replay", str(rrd)]) == 2
     err = capsys.readouterr().err
-    assert f"rtgrasp-robot replay {rrd} --summary" in err and len(err.strip().splitlines()) == 1
+    assert f"rtgrasp-robot replay {rrd} --web" in err and "--png OUT.png" in err and "--summary" in err and len(err.strip().splitlines()) == 1
     assert len(launched) == 2, "no viewer starts without a display"
 
 
