@@ -2,8 +2,8 @@
 error bars, drawn with matplotlib and written as PNG, SVG and PDF.
 
 One group per compared object and one for all objects; one bar per session, its height the
-success rate of its finished trials and its error bar the Wilson interval that the report prints
-(:attr:`rtgrasp_robot.trials.report.Tally.interval`). A session that never finished a trial of an
+success rate of its finished trials, its error bar the Wilson interval that the report prints
+(:attr:`rtgrasp_robot.trials.report.Tally.interval`) and its count (successes/trials) above it. A session that never finished a trial of an
 object has no bar there. The figure's width follows the number of bars.
 """
 
@@ -28,6 +28,9 @@ MIN_W_IN = 3.5
 HEIGHT_IN = 3.0
 PNG_DPI = 200
 FONT_PT = 8
+COUNT_PT = 6  # the successes/trials above each bar
+COUNT_GAP_PCT = 1.5
+Y_MAX_PCT = 112  # room above 100% for the counts
 ROTATE_LABELS_OVER = 4  # groups; more and the object names are set at an angle
 FORMATS = ("png", "svg", "pdf")
 CHAR_W_EM = 0.6  # a label's average glyph width [em], to lay the legend out
@@ -106,13 +109,17 @@ def success_figure(groups: list[str], series: list[BarSeries], title: str = "") 
         colour = PALETTE[k % len(PALETTE)]
         ax.bar(xs, heights, width=slot * 0.92, color=colour, label=s.label, zorder=2)
         ax.errorbar(xs, heights, yerr=[low, high], fmt="none", ecolor="#333333", elinewidth=0.8, capsize=2, zorder=3)
+        counts = [f"{t.successes}/{t.trials}" for t in s.tallies if t.rate is not None]
+        for x, top, count in zip(xs, (h + up for h, up in zip(heights, high)), counts):
+            ax.text(x, top + COUNT_GAP_PCT, count, ha="center", va="bottom", fontsize=COUNT_PT, color="#333333")
     ax.set_xticks(range(len(groups)), groups, fontsize=FONT_PT)
     if len(groups) > ROTATE_LABELS_OVER:
         ax.tick_params(axis="x", labelrotation=35)
         for label in ax.get_xticklabels():
             label.set_horizontalalignment("right")
     ax.set_xlim(-0.5, len(groups) - 0.5)
-    ax.set_ylim(0, 105)
+    ax.set_ylim(0, Y_MAX_PCT)
+    ax.set_yticks(range(0, 101, 20))
     ax.set_ylabel("grasp success [%] (95% Wilson CI)", fontsize=FONT_PT)
     ax.set_xlabel("object", fontsize=FONT_PT)
     ax.tick_params(axis="y", labelsize=FONT_PT)

@@ -42,6 +42,7 @@ def test_the_bars_are_each_method_s_success_per_object_with_wilson_error_bars(co
     blue, orange = PALETTE[0].upper(), PALETTE[1].upper()
     # screwdriver: 100% and 0%; red_mug: 50% and no bar (grconvnet never tried it); all: 6/7 and 0/5
     assert [(c, round(h, 6)) for c, _, h in drawn] == [(blue, 100.0), (orange, 0.0), (blue, 50.0), (blue, round(600 / 7, 6)), (orange, 0.0)]
+    assert sorted(t.get_text() for t in ax.texts) == sorted(["5/5", "0/5", "1/2", "6/7", "0/5"]), "each bar's count"
     legend = figure.legends[0]
     assert [t.get_text() for t in legend.get_texts()] == ["geometric", "grconvnet"]
     # the error bars span the Wilson intervals the report prints
