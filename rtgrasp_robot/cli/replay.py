@@ -14,10 +14,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+from rtgrasp_robot.cli.numbers import Whole
 from rtgrasp_robot.cli.options import force_option
 from rtgrasp_robot.cli.web_viewer import GRPC_PORT, WEB_PORT
 from rtgrasp_robot.errors import RtGraspError, TrialLogError
 from rtgrasp_robot.record.reader import summarize_isolated
+
+PORT = Whole(ge=1, le=65535)
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
@@ -30,8 +33,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--png", type=Path, metavar="OUT.png", help="draw the trial's crop with the predicted grasp rectangle, coloured by outcome, "
                         "and the start of the reasoning into OUT.png (no display needed)")
     parser.add_argument("--web", action="store_true", help="serve Rerun's web viewer on the file and print its URL (no display needed; Ctrl-C stops it)")
-    parser.add_argument("--web-port", type=int, default=WEB_PORT, metavar="PORT", help=f"with --web: the viewer page's HTTP port (default: {WEB_PORT})")
-    parser.add_argument("--grpc-port", type=int, default=GRPC_PORT, metavar="PORT", help=f"with --web: the port the page reads the recording from (default: {GRPC_PORT})")
+    parser.add_argument("--web-port", type=PORT, default=WEB_PORT, metavar="PORT", help=f"with --web: the viewer page's HTTP port (default: {WEB_PORT})")
+    parser.add_argument("--grpc-port", type=PORT, default=GRPC_PORT, metavar="PORT", help=f"with --web: the port the page reads the recording from (default: {GRPC_PORT})")
     parser.add_argument("--bind", default="127.0.0.1", metavar="ADDRESS", help="where the viewer's server listens (default: 127.0.0.1, this machine only)")
     parser.set_defaults(handler=handle)
 

@@ -42,13 +42,11 @@ def viewer_url(host: str, web_port: int, grpc_port: int) -> str:
 
 
 def _check_port(bind: str, port: int, option: str) -> None:
-    """Refuse a port out of range or in use on ``bind``.
+    """Refuse a port in use on ``bind``.
 
     Raises:
         UsageError: It is, naming the option that sets it.
     """
-    if not 1 <= port <= 65535:
-        raise UsageError(f"{option} {port} is not a port; pass one in 1..65535")
     family = socket.AF_INET6 if ":" in bind else socket.AF_INET
     with socket.socket(family, socket.SOCK_STREAM) as probe:
         try:

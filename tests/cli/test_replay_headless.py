@@ -74,7 +74,7 @@ def test_png_draws_the_trial_headless_and_keeps_an_existing_file(trial_sessions,
     [
         (["--png", "x.png", "--web"], "--png and --web do not go together"),
         (["--web-port", "9999"], "--web-port and --grpc-port are for --web"),
-        (["--web", "--web-port", "0"], "--web-port 0 is not a port"),
+        (["--web", "--web-port", "0"], "argument --web-port: must be a whole number, at least 1 and at most 65535, got '0'"),
         (["--web", "--web-port", "9999", "--grpc-port", "9999"], "give them different ports"),
     ],
 )
