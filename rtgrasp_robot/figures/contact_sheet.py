@@ -10,6 +10,7 @@ file; where it dies, that file gets a tile saying so and a new child goes on wit
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -77,7 +78,9 @@ def render_tiles(files: list[Path], folder: Path, width_px: int) -> None:
         except (TrialLogError, OSError) as err:
             (folder / _tile_name(index)).with_suffix(ERROR_SUFFIX).write_text(str(err), encoding="utf-8")
             continue
-        draw_trial(view, style).save(folder / _tile_name(index), format="PNG")
+        partial = folder / f"{_tile_name(index)}.part"  # a child killed mid-write leaves no half tile
+        draw_trial(view, style).save(partial, format="PNG")
+        os.replace(partial, folder / _tile_name(index))
 
 
 @dataclass(frozen=True)
@@ -98,44 +101,50 @@ def _error_tile(trial: SheetTrial, why: str, width_px: int) -> Tile:
     return Tile(draw_trial(view, PictureStyle.for_width(width_px)), why)
 
 
-def draw_tiles(trials: list[SheetTrial], width_px: int = TILE_PX) -> list[Tile]:
-    """Each trial's picture, drawn in child processes (a file that kills one gets a tile saying so)."""
+def _run_child(batch: list[SheetTrial], folder: Path, width_px: int) -> str:
+    """Draw a batch's tiles in one child process; returns why it died early, or ``""``."""
+    timeout_s = CHILD_BASE_TIMEOUT_S + CHILD_PER_FILE_TIMEOUT_S * len(batch)
+    command = [sys.executable, "-m", __name__, str(folder), str(width_px), *(str(t.rrd) for t in batch)]
+    try:
+        result = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        return f"the reader did not get through it within {timeout_s:.0f} s"
+    return "" if result.returncode == 0 else f"Rerun's reader crashed on it (exit {result.returncode}{_last_words(result.stderr)})"
+
+
+def _collect(batch: list[SheetTrial], folder: Path, width_px: int) -> list[Tile]:
+    """The tiles the child wrote for a batch, in order, up to the first file it did not finish."""
     from PIL import Image
 
-    tiles: list[Tile | None] = [None] * len(trials)
+    tiles = []
+    for offset, trial in enumerate(batch):
+        png = folder / _tile_name(offset)
+        error = png.with_suffix(ERROR_SUFFIX)
+        if png.is_file():
+            with Image.open(png) as image:
+                tiles.append(Tile(image.convert("RGB")))
+        elif error.is_file():
+            tiles.append(_error_tile(trial, error.read_text(encoding="utf-8"), width_px))
+        else:
+            break
+        png.unlink(missing_ok=True)
+        error.unlink(missing_ok=True)
+    return tiles
+
+
+def draw_tiles(trials: list[SheetTrial], width_px: int = TILE_PX) -> list[Tile]:
+    """Each trial's picture, drawn in child processes: where one dies on a file, that file gets a
+    tile saying why and a new child goes on with the next."""
+    tiles: list[Tile] = []
     with tempfile.TemporaryDirectory(prefix="contact-sheet-") as tmp:
-        folder = Path(tmp)
-        start = 0
-        while start < len(trials):
-            batch = trials[start:]
-            timeout_s = CHILD_BASE_TIMEOUT_S + CHILD_PER_FILE_TIMEOUT_S * len(batch)
-            command = [sys.executable, "-m", __name__, str(folder), str(width_px), *(str(t.rrd) for t in batch)]
-            try:
-                result = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s)
-                died = "" if result.returncode == 0 else f"Rerun's reader crashed on it (exit {result.returncode}{_last_words(result.stderr)})"
-            except subprocess.TimeoutExpired:
-                died = f"it could not be read within {timeout_s:.0f} s"
-            done = 0
-            for offset, trial in enumerate(batch):
-                png = folder / _tile_name(offset)
-                error = png.with_suffix(ERROR_SUFFIX)
-                if png.is_file():
-                    with Image.open(png) as image:
-                        tiles[start + offset] = Tile(image.convert("RGB"))
-                elif error.is_file():
-                    tiles[start + offset] = _error_tile(trial, error.read_text(encoding="utf-8"), width_px)
-                else:
-                    break
-                png.unlink(missing_ok=True)
-                error.unlink(missing_ok=True)
-                done += 1
-            if done < len(batch):
-                if not died:
-                    died = "the reader stopped before it"
-                tiles[start + done] = _error_tile(batch[done], died, width_px)
-                done += 1
-            start += done
-    return [t for t in tiles if t is not None]
+        while len(tiles) < len(trials):
+            batch = trials[len(tiles):]
+            died = _run_child(batch, Path(tmp), width_px)
+            done = _collect(batch, Path(tmp), width_px)
+            tiles.extend(done)
+            if len(done) < len(batch):
+                tiles.append(_error_tile(batch[len(done)], died or "the reader stopped before it", width_px))
+    return tiles
 
 
 def _last_words(stderr: str) -> str:
