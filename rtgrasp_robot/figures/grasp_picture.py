@@ -124,8 +124,21 @@ def _caption(view: GraspView, width_px: int, font) -> list[str]:
     return lines
 
 
+def _draw_jaws(draw, jaws, kind: OutcomeKind, style: PictureStyle, scale: float) -> None:
+    """The grasp rectangle: thick finger jaws, thin other sides and the centre [picture px]."""
+    f = style.frame_px
+    a0, a1, b1, b0 = [(f + u * scale, f + v * scale) for u, v in jaws.corners_px]
+    draw.line([a1, b1], fill=kind.rgb, width=style.side_px)
+    draw.line([b0, a0], fill=kind.rgb, width=style.side_px)
+    draw.line([a0, a1], fill=kind.rgb, width=style.jaw_px)
+    draw.line([b1, b0], fill=kind.rgb, width=style.jaw_px)
+    cu, cv = (f + c * scale for c in jaws.centre_px)
+    r = style.jaw_px / 2 + 1
+    draw.ellipse([cu - r, cv - r, cu + r, cv + r], fill=kind.rgb)
+
+
 def draw_trial(view: GraspView, style: PictureStyle | None = None) -> Image.Image:
-    """Draw one trial.
+    """Draw one trial: the crop in a frame of the outcome's colour, the grasp on it, the caption below.
 
     Args:
         view: What its log holds.
@@ -138,33 +151,24 @@ def draw_trial(view: GraspView, style: PictureStyle | None = None) -> Image.Imag
 
     style = style or PictureStyle()
     kind = OutcomeKind.of(view.status, view.reason)
-    crop = view.crop_rgb
-    src_h, src_w = crop.shape[:2] if crop is not None else (style.width_px, style.width_px)
-    scale = style.width_px / src_w
+    crop, f, w = view.crop_rgb, style.frame_px, style.width_px
+    src_h, src_w = crop.shape[:2] if crop is not None else (w, w)
+    scale = w / src_w
     crop_h = round(src_h * scale)
     font = _font(style.font_px)
     line_h = round(style.font_px * 1.3)
-    lines = _caption(view, style.width_px - 2 * style.frame_px, font)
-    f = style.frame_px
-    picture = Image.new("RGB", (style.width_px + 2 * f, crop_h + 2 * f + line_h * (CAPTION_LINES + 1) + f), BACKGROUND_RGB)
+    picture = Image.new("RGB", (w + 2 * f, crop_h + 2 * f + line_h * (CAPTION_LINES + 1) + f), BACKGROUND_RGB)
     draw = ImageDraw.Draw(picture)
     draw.rectangle([0, 0, picture.width - 1, crop_h + 2 * f - 1], fill=kind.rgb)
     if crop is not None:
-        picture.paste(Image.fromarray(np.ascontiguousarray(crop)).resize((style.width_px, crop_h), Image.Resampling.BILINEAR), (f, f))
+        picture.paste(Image.fromarray(np.ascontiguousarray(crop)).resize((w, crop_h), Image.Resampling.BILINEAR), (f, f))
     else:
-        draw.rectangle([f, f, f + style.width_px - 1, f + crop_h - 1], fill=NO_CROP_RGB)
-        draw.text((f + style.width_px / 2, f + crop_h / 2), "no crop logged", fill=TEXT_RGB, font=font, anchor="mm")
+        draw.rectangle([f, f, f + w - 1, f + crop_h - 1], fill=NO_CROP_RGB)
+        draw.text((f + w / 2, f + crop_h / 2), "no crop logged", fill=TEXT_RGB, font=font, anchor="mm")
     if view.jaws is not None:
-        corners = [(f + u * scale, f + v * scale) for u, v in view.jaws.corners_px]
-        draw.line([corners[1], corners[2]], fill=kind.rgb, width=style.side_px)
-        draw.line([corners[3], corners[0]], fill=kind.rgb, width=style.side_px)
-        draw.line([corners[0], corners[1]], fill=kind.rgb, width=style.jaw_px)
-        draw.line([corners[2], corners[3]], fill=kind.rgb, width=style.jaw_px)
-        cu, cv = view.jaws.centre_px
-        r = style.jaw_px / 2 + 1
-        draw.ellipse([f + cu * scale - r, f + cv * scale - r, f + cu * scale + r, f + cv * scale + r], fill=kind.rgb)
+        _draw_jaws(draw, view.jaws, kind, style, scale)
     top = crop_h + 2 * f + f // 2
-    for i, line in enumerate(lines):
+    for i, line in enumerate(_caption(view, w - 2 * f, font)):
         colour = tuple(int(c * CAPTION_SHADE) for c in kind.rgb) if i == 1 else TEXT_RGB
         draw.text((f, top + i * line_h), line, fill=colour, font=font)
     return picture
