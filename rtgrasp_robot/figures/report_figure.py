@@ -72,13 +72,25 @@ def comparison_series(comparison: Comparison) -> tuple[list[str], list[BarSeries
     return groups + [ALL_OBJECTS], series
 
 
-def success_figure(groups: list[str], series: list[BarSeries], title: str = "") -> Figure:
+def _draw_series(ax, series: BarSeries, offset: float, width: float, colour: str) -> None:
+    """One method's bars at ``offset`` from each group's centre, with Wilson error bars and counts [%]."""
+    drawn = [(g + offset, t) for g, t in enumerate(series.tallies) if t.rate is not None]
+    xs = [x for x, _ in drawn]
+    heights = [100 * t.rate for _, t in drawn]
+    low = [100 * (t.rate - t.interval[0]) for _, t in drawn]
+    high = [100 * (t.interval[1] - t.rate) for _, t in drawn]
+    ax.bar(xs, heights, width=width, color=colour, label=series.label, zorder=2)
+    ax.errorbar(xs, heights, yerr=[low, high], fmt="none", ecolor="#333333", elinewidth=0.8, capsize=2, zorder=3)
+    for x, top, (_, t) in zip(xs, (h + up for h, up in zip(heights, high)), drawn):
+        ax.text(x, top + COUNT_GAP_PCT, f"{t.successes}/{t.trials}", ha="center", va="bottom", fontsize=COUNT_PT, color="#333333")
+
+
+def success_figure(groups: list[str], series: list[BarSeries]) -> Figure:
     """Draw grouped success bars with Wilson error bars.
 
     Args:
         groups: The x axis' groups (objects).
         series: One per method, each with a tally per group.
-        title: Above the plot, or none.
 
     Returns:
         The figure (not attached to any window).
@@ -97,21 +109,7 @@ def success_figure(groups: list[str], series: list[BarSeries], title: str = "") 
     ax = figure.add_subplot()
     slot = 1.0 / (n + 1)
     for k, s in enumerate(series):
-        xs, heights, low, high = [], [], [], []
-        for g, tally in enumerate(s.tallies):
-            if tally.rate is None:
-                continue
-            lo, hi = tally.interval
-            xs.append(g + (k - (n - 1) / 2) * slot)
-            heights.append(100 * tally.rate)
-            low.append(100 * (tally.rate - lo))
-            high.append(100 * (hi - tally.rate))
-        colour = PALETTE[k % len(PALETTE)]
-        ax.bar(xs, heights, width=slot * 0.92, color=colour, label=s.label, zorder=2)
-        ax.errorbar(xs, heights, yerr=[low, high], fmt="none", ecolor="#333333", elinewidth=0.8, capsize=2, zorder=3)
-        counts = [f"{t.successes}/{t.trials}" for t in s.tallies if t.rate is not None]
-        for x, top, count in zip(xs, (h + up for h, up in zip(heights, high)), counts):
-            ax.text(x, top + COUNT_GAP_PCT, count, ha="center", va="bottom", fontsize=COUNT_PT, color="#333333")
+        _draw_series(ax, s, (k - (n - 1) / 2) * slot, slot * 0.92, PALETTE[k % len(PALETTE)])
     ax.set_xticks(range(len(groups)), groups, fontsize=FONT_PT)
     if len(groups) > ROTATE_LABELS_OVER:
         ax.tick_params(axis="x", labelrotation=35)
@@ -125,8 +123,6 @@ def success_figure(groups: list[str], series: list[BarSeries], title: str = "") 
     ax.tick_params(axis="y", labelsize=FONT_PT)
     ax.grid(axis="y", color="#dddddd", linewidth=0.6, zorder=0)
     ax.spines[["top", "right"]].set_visible(False)
-    if title:
-        ax.set_title(title, fontsize=FONT_PT + 1)
     if series:
         figure.legend(loc="outside upper center", ncols=legend_columns, fontsize=FONT_PT, frameon=False)
     return figure
