@@ -34,10 +34,16 @@ def center_text(html: str) -> str:
     return found.group(1).strip()
 
 
-def free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
+def free_ports(count: int) -> list[int]:
+    """Ports nothing listens on now, distinct (all held open while they are picked)."""
+    probes = [socket.socket() for _ in range(count)]
+    try:
+        for probe in probes:
+            probe.bind(("127.0.0.1", 0))
+        return [probe.getsockname()[1] for probe in probes]
+    finally:
+        for probe in probes:
+            probe.close()
 
 
 def listening(port: int) -> bool:
@@ -91,7 +97,7 @@ def test_a_taken_port_is_named(trial_sessions, capsys) -> None:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        assert main(["replay", str(scissors / "scissors-1.rrd"), "--web", "--web-port", str(port), "--grpc-port", str(free_port())]) == 2
+        assert main(["replay", str(scissors / "scissors-1.rrd"), "--web", "--web-port", str(port), "--grpc-port", str(free_ports(1)[0])]) == 2
     err = capsys.readouterr().err
     assert f"cannot listen on 127.0.0.1:{port}" in err and "pass another --web-port" in err
 
@@ -100,7 +106,7 @@ class WebViewer:
     """A running ``replay --web``."""
 
     def __init__(self, rrd: Path) -> None:
-        self.web_port, self.grpc_port = free_port(), free_port()
+        self.web_port, self.grpc_port = free_ports(2)
         env = subprocess_env()
         env.pop("DISPLAY", None)
         env.pop("WAYLAND_DISPLAY", None)
