@@ -49,6 +49,7 @@ def _check_port(bind: str, port: int, option: str) -> None:
     """
     family = socket.AF_INET6 if ":" in bind else socket.AF_INET
     with socket.socket(family, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # a port only in TIME_WAIT is free to listen on
         try:
             probe.bind((bind, port))
         except OSError as err:
