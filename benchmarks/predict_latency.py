@@ -6,6 +6,11 @@ constraints (the constraint's effect).
 
     .venv/bin/python benchmarks/predict_latency.py [--images 200] [--repeats 10]
     .venv/bin/python benchmarks/predict_latency.py --shipped [--repeats 10]   # the shipped models' time to pose
+    .venv/bin/python benchmarks/predict_latency.py --shipped --model models/rt-sim-tiny --threads auto   # one model, the CLI's thread policy
+
+``--threads`` takes a count, ``auto`` (the command line's policy, rtgrasp_robot/threads.py) or
+``torch`` (torch's own default, one thread per core it sees); the default is 1 with --shipped and
+2 without, as the earlier figures in BENCHMARKS.md were measured.
 """
 
 from __future__ import annotations
@@ -56,9 +61,26 @@ def time_to_pose(model_dir: Path, repeats: int) -> None:
         same += answers[0] == answers[1]
         tokens.append(len(predictor.tokenizer(answers[0], add_special_tokens=False)["input_ids"]))
     cache_s, fresh_s = statistics.median(times["cache"]), statistics.median(times["fresh"])
-    print(f"{model_dir.name} ({predictor.variant}), 1 thread, median of {repeats}: time to pose {1000 * cache_s:.0f} ms "
+    import torch
+
+    print(f"{model_dir.name} ({predictor.variant}), {torch.get_num_threads()} torch thread(s), median of {repeats}: time to pose {1000 * cache_s:.0f} ms "
           f"(fresh prefill for the pose: {1000 * fresh_s:.0f} ms), {statistics.median(tokens):.0f} answer tokens, "
           f"{statistics.median(tokens) / cache_s:.0f} tokens/s; same answer both ways {same}/{repeats}")
+
+
+def set_threads(threads: str | None, default: int) -> str:
+    """Set torch's intra-op threads as ``--threads`` says; how they were chosen, for the output."""
+    import torch
+
+    from rtgrasp_robot.threads import apply_threads
+
+    if threads == "torch":
+        return f"{torch.get_num_threads()} (torch's default)"
+    if threads == "auto":
+        return apply_threads(None).describe()
+    count = default if threads is None else int(threads)
+    torch.set_num_threads(count)
+    return str(count)
 
 
 def main() -> None:
@@ -66,16 +88,17 @@ def main() -> None:
     parser.add_argument("--images", type=int, default=200)
     parser.add_argument("--repeats", type=int, default=10)
     parser.add_argument("--reasoning-tokens", type=int, default=64)
-    parser.add_argument("--shipped", action="store_true", help="only the shipped models' time to pose, on one thread")
+    parser.add_argument("--shipped", action="store_true", help="only the shipped models' time to pose")
+    parser.add_argument("--model", type=Path, action="append", metavar="DIR", help="with --shipped: time this model folder only (repeatable)")
+    parser.add_argument("--threads", metavar="N|auto|torch", help="torch threads: a count, auto (the CLI's policy) or torch (its default)")
     args = parser.parse_args()
     import torch
 
+    print(f"torch threads: {set_threads(args.threads, 1 if args.shipped else 2)}")
     if args.shipped:
-        torch.set_num_threads(1)
-        for model_dir in SHIPPED:
+        for model_dir in args.model or SHIPPED:
             time_to_pose(model_dir, args.repeats)
         return
-    torch.set_num_threads(2)
     rng = np.random.default_rng(0)
     with tempfile.TemporaryDirectory() as tmp:
         model_dir = build_tiny_vlm(Path(tmp) / "tiny")

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from rtgrasp_robot.cli.numbers import COUNT, Whole
-from rtgrasp_robot.cli.options import force_option, model_options, predictor_overrides
+from rtgrasp_robot.cli.options import force_option, model_options, predictor_overrides, threads_option
 
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 
@@ -17,7 +17,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``eval`` verb."""
     parser = verbs.add_parser(
         "eval", help="score a predictor on a fold (or all folds) of the built dataset (default predictor: rtgrasp)",
-        parents=[model_options(implies=False), force_option("replace prediction files an earlier run wrote")],
+        parents=[model_options(implies=False), force_option("replace prediction files an earlier run wrote"), threads_option()],
     )
     parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
     parser.add_argument("--split", choices=SPLITS, required=True)

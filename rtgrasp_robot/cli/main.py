@@ -62,6 +62,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             parser = build_parser()
             args = parser.parse_args(argv)
+            if hasattr(args, "threads"):  # a verb that runs models (cli/options.py threads_option)
+                from rtgrasp_robot.threads import apply_threads
+
+                apply_threads(args.threads)
             if not getattr(args, "stops_at_checkpoints", False):
                 stops.restore()  # a verb without checkpoints: a signal raises (or ends it) where it lands
             return int(args.handler(args) or EXIT_OK)

@@ -52,6 +52,19 @@ def model_options(*, implies: bool = True) -> argparse.ArgumentParser:
     return parser
 
 
+def threads_option() -> argparse.ArgumentParser:
+    """``--threads N``: torch's intra-op threads, for the verbs that run models (:mod:`rtgrasp_robot.threads`)."""
+    from rtgrasp_robot.cli.numbers import COUNT
+
+    parser = _parent()
+    parser.add_argument(
+        "--threads", type=COUNT, metavar="N",
+        help="torch threads for the model (default: OMP_NUM_THREADS if set, else the CPUs this process may use that the "
+        "machine's load leaves free, at least 1)",
+    )
+    return parser
+
+
 def force_option(help_text: str = "replace what an earlier run wrote") -> argparse.ArgumentParser:
     """``--force``: allow replacing what an earlier run wrote (nothing is replaced without it).
 

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rtgrasp_robot.cli.options import force_option
+from rtgrasp_robot.cli.options import force_option, threads_option
 
 if TYPE_CHECKING:
     from rtgrasp_robot.predictors.predictor import GraspPredictor
@@ -25,7 +25,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         description="Predict every finished trial of a session again from its logged crop (colour and depth) and instruction, "
         "and report per object how often the new grasp matches the executed grasp that lifted the object, and how often one "
         "that failed on it (the rectangle metric of `eval`). No robot and no simulator are used.",
-        parents=[force_option("replace the outputs of an earlier reevaluation in --out")],
+        parents=[force_option("replace the outputs of an earlier reevaluation in --out"), threads_option()],
     )
     parser.add_argument("session", type=Path, metavar="SESSION_DIR", help="a session folder that `run` wrote")
     which = parser.add_mutually_exclusive_group(required=True)

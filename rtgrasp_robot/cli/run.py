@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from rtgrasp_robot.cli.numbers import COUNT
-from rtgrasp_robot.cli.options import model_options, predictor_overrides, sim_truth_overrides, workcell_options
+from rtgrasp_robot.cli.options import model_options, predictor_overrides, sim_truth_overrides, threads_option, workcell_options
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.objects import TrialSpec
@@ -34,7 +34,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         help="run a grasping session: every object of the object file in each of its placements",
         description="Run a grasping session. Without --config it runs the built-in simulated workcell "
         "(MuJoCo world, sim camera, mock driver, geometric predictor), which needs no hardware.",
-        parents=[workcell_options(), model_options()],
+        parents=[workcell_options(), model_options(), threads_option()],
     )
     parser.add_argument("--objects", type=Path, metavar="FILE", help="object file, e.g. household.yaml (required unless --resume)")
     parser.add_argument("--bridge", metavar="ENDPOINT", help="drive the arm through the franka bridge at ENDPOINT, e.g. tcp://10.0.0.2:5555 (implies --driver bridge)")

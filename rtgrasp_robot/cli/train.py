@@ -8,6 +8,7 @@ from pathlib import Path
 
 from rtgrasp_robot.cli.numbers import COUNT, POSITIVE, SEED, Whole
 from rtgrasp_robot.cli import train_grconvnet
+from rtgrasp_robot.cli.options import threads_option
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS
 from rtgrasp_robot.training.strategies import STRATEGIES
@@ -19,6 +20,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser = verbs.add_parser(
         "train", help="pre-train the projector or LoRA fine-tune on a fold of the dataset",
         description="Train on every fold but --fold (the paper's defaults: pretrain batch 32, lr 2e-3; lora r 64, alpha 32, batch 32, lr 5e-4).",
+        parents=[threads_option()],
     )
     parser.add_argument("--arch", choices=("llava", "grconvnet"), default="llava", help="llava: Reasoning Tuning of --base (default); grconvnet: the GR-ConvNet baseline, from scratch")
     parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
