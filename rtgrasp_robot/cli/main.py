@@ -31,7 +31,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every verb."""
-    from rtgrasp_robot.cli import calibrate, dataset, evaluate, experiment, init, model, reevaluate, replay, report, run, train
+    from rtgrasp_robot.cli import calibrate, config, dataset, evaluate, experiment, init, model, reevaluate, replay, report, run, train
 
     parser = _Parser(
         prog="rtgrasp-robot",
@@ -51,6 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_parser(verbs)
     reevaluate.add_parser(verbs)
     init.add_parser(verbs)
+    config.add_parser(verbs)
     return parser
 
 

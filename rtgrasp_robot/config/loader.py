@@ -212,14 +212,14 @@ def field_at(cls: type, data: Mapping[str, Any], dotted_key: str) -> dataclasses
         found = next((f for f in dataclasses.fields(cls) if f.name == name), None)
         if found is None:
             return None
-        cls = _without_none(typing.get_type_hints(cls)[name])
-        default = _default_of(found)
+        cls = optional_of(typing.get_type_hints(cls)[name])
+        default = default_value(found)
         section = section.get(name)
     return found
 
 
-def _without_none(tp: Any) -> Any:
-    """``X`` for ``X | None``; any other type unchanged."""
+def optional_of(tp: Any) -> Any:
+    """``X`` for ``X | None``; any other type unchanged (``tp`` itself, so ``optional_of(tp) is tp`` says it was not optional)."""
     if typing.get_origin(tp) in (Union, types.UnionType):
         non_none = [a for a in typing.get_args(tp) if a is not type(None)]
         if len(non_none) == 1:
@@ -452,7 +452,8 @@ def _convert_tuple(
     return tuple(out)
 
 
-def _default_of(f: dataclasses.Field) -> Any:
+def default_value(f: dataclasses.Field) -> Any:
+    """A field's default, built fresh where it has a factory; ``None`` for a required field."""
     if f.default is not _MISSING:
         return f.default
     if f.default_factory is not _MISSING:  # type: ignore[misc]
@@ -488,7 +489,7 @@ def _convert_dataclass(value: Any, cls: type, source: str, key: str) -> Any:
         if name in data:
             item = data[name]
             if isinstance(item, Mapping) and "type" not in item:
-                default = _default_of(f)
+                default = default_value(f)
                 if isinstance(default, Tagged):
                     item = {"type": default.type, **item}
             kwargs[name] = _convert(item, hints[name], source, _join(key, name), f.metadata)

@@ -173,7 +173,21 @@ def default_raw() -> dict[str, Any]:
     return to_plain(WorkcellConfig())
 
 
-def build_raw(config_path: Path | None, overrides: list[str], backends: dict[str, str | None]) -> dict[str, Any]:
+def read_workcell_file(config_path: Path) -> dict[str, Any]:
+    """A workcell file's own keys, read once (a pipe gives its data only once).
+
+    Raises:
+        ConfigError: The file is unreadable, not YAML, or not a mapping of sections.
+    """
+    doc = load_yaml_file(config_path)
+    if not isinstance(doc, dict):
+        raise ConfigError(str(config_path), "", "a workcell file must be a mapping of sections")
+    return doc
+
+
+def build_raw(
+    config_path: Path | None, overrides: list[str], backends: dict[str, str | None], *, doc: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """Merge a workcell file and command-line overrides into raw data.
 
     Args:
@@ -181,6 +195,7 @@ def build_raw(config_path: Path | None, overrides: list[str], backends: dict[str
         overrides: ``KEY=VALUE`` strings from ``--set``.
         backends: Section name to backend name from ``--driver``/``--camera``/``--predictor``
             (``None`` values are ignored).
+        doc: The file's keys, where :func:`read_workcell_file` has read them already (not read again).
 
     Returns:
         Raw data ready for :func:`load_workcell`: relative paths from the file resolve next to it
@@ -189,10 +204,7 @@ def build_raw(config_path: Path | None, overrides: list[str], backends: dict[str
     if config_path is None:
         raw: dict[str, Any] = {"base_dir": str(Path.cwd())}
     else:
-        doc = load_yaml_file(config_path)
-        if not isinstance(doc, dict):
-            raise ConfigError(str(config_path), "", "a workcell file must be a mapping of sections")
-        raw = copy.deepcopy(doc)
+        raw = copy.deepcopy(doc if doc is not None else read_workcell_file(config_path))
         raw.setdefault("base_dir", str(Path(config_path).resolve().parent))
     for section, name in backends.items():
         if name is not None:
