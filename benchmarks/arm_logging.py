@@ -26,7 +26,7 @@ def run_session(logs: Path, limit: int, with_arm: bool) -> tuple[list[float], li
     """The ``log`` stage's seconds and the ``.rrd`` bytes of each trial of one session."""
     patch = contextlib.nullcontext() if with_arm else mock.patch("rtgrasp_robot.record.trial_log.load_arm", return_value=None)
     with patch, contextlib.redirect_stdout(io.StringIO()):
-        code = cli(["run", "--objects", str(builtin_file(HOUSEHOLD_OBJECTS)), "--limit", str(limit), "--yes", "--logs", str(logs)])
+        code = cli(["run", "--objects", str(builtin_file(HOUSEHOLD_OBJECTS)), "--limit", str(limit), "--yes", "--out", str(logs)])
     if code != 0:
         raise SystemExit(f"run exited with {code}")
     (session,) = [p for p in logs.iterdir() if p.is_dir()]

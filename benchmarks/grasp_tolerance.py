@@ -68,7 +68,7 @@ def session_success(sets: list[str]) -> str:
     from rtgrasp_robot.cli.main import main
 
     with tempfile.TemporaryDirectory() as logs:
-        argv = ["run", "--objects", str(REPO / "household.yaml"), "--predictor", "noisy-geometric", "--yes", "--logs", logs]
+        argv = ["run", "--objects", str(REPO / "household.yaml"), "--predictor", "noisy-geometric", "--yes", "--out", logs]
         for item in sets:
             argv += ["--set", item]
         code = main(argv)

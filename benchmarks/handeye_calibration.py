@@ -61,7 +61,7 @@ def noisy(samples, board, K, seed: int, corner_px: float, pose_mm: float):
 def success(objects: Path, logs: Path, overrides: list[str]) -> str:
     from rtgrasp_robot.cli.main import main
 
-    assert main(["run", "--objects", str(objects), "--logs", str(logs), *sum((["--set", o] for o in overrides), [])]) == 0
+    assert main(["run", "--objects", str(objects), "--out", str(logs), *sum((["--set", o] for o in overrides), [])]) == 0
     (session,) = [p for p in logs.iterdir() if p.is_dir()]
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
     ok = sum(r["status"] == "success" for r in records)

@@ -294,7 +294,7 @@ def main() -> None:
         parser.error(str(err))
     logs = out / "sessions"
     logs.mkdir(parents=True, exist_ok=True)
-    command = [sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(args.objects), "--world", "physics", "--yes", "--logs", str(logs)]
+    command = [sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(args.objects), "--world", "physics", "--yes", "--out", str(logs)]
     command += ["--limit", str(args.limit)] if args.limit else []
 
     samples: list[Sample] = []

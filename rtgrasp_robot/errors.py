@@ -519,7 +519,7 @@ class SessionStorageError(SessionError):
             errno.EISDIR: "a file belongs there: move that directory away",
             errno.EACCES: f"the folder is not writable for this user; fix its permissions (ls -ld {path})",
             errno.EPERM: f"the folder is not writable for this user; fix its permissions (ls -ld {path})",
-            errno.EROFS: "the file system is read-only; put the logs on a writable one (run --logs DIR)",
+            errno.EROFS: "the file system is read-only; put the logs on a writable one (run --out DIR)",
             errno.ENAMETOOLONG: "a file name is longer than the file system allows; shorten the object names in the object file",
             errno.ELOOP: "remove the symbolic link loop",
         }

@@ -184,7 +184,7 @@ def trial_sessions(tmp_path_factory: pytest.TempPathFactory, household_doc: dict
     folders = []
     for name, world, limit in (("scissors", "mujoco", "3"), ("red_mug", "kinematic", "1")):
         objects = write_objects(root / f"{name}.yaml", household_doc, [name])
-        assert main(["run", "--objects", str(objects), "--world", world, "--limit", limit, "--yes", "--logs", str(root / name)]) == 0
+        assert main(["run", "--objects", str(objects), "--world", world, "--limit", limit, "--yes", "--out", str(root / name)]) == 0
         (folder,) = (root / name).iterdir()
         folders.append(folder)
     return folders[0], folders[1]
@@ -208,7 +208,7 @@ def wait_for_motion(logs: Path, trial_id: str = "*", timeout_s: float = HANG_GUA
     reader sees each as it happens).
 
     Args:
-        logs: The session's parent folder (``run --logs``).
+        logs: The session's parent folder (``run --out``).
         trial_id: Only this trial, e.g. ``"blue_cup-2"`` (any trial by default).
         timeout_s: A guard against a hung session, not a measure [s].
 

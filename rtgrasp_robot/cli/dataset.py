@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rtgrasp_robot.cli.numbers import COUNT, FRACTION, Real, SEED
-from rtgrasp_robot.cli.options import force_option
+from rtgrasp_robot.cli.options import RenamedOption, force_option
 from rtgrasp_robot.net.urls import server_url
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS
 
@@ -23,8 +23,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     actions.required = True
 
     objects = actions.add_parser("objects", help="propose an image -> object -> category map for a person to review", parents=[force_option("replace an existing map (a reviewed one loses its corrections)")])
-    objects.add_argument("cornell", type=Path, metavar="CORNELL_DIR")
-    objects.add_argument("--out", type=Path, required=True, metavar="MAP.csv")
+    objects.add_argument("cornell", type=Path, metavar="CORNELL_DIR", help="a Cornell grasping dataset folder (its pcdNNNNr.png and pcdNNNNcpos.txt files)")
+    objects.add_argument("--out", type=Path, required=True, metavar="MAP.csv", help="where the proposed image -> object -> category map goes (CSV)")
     objects.add_argument("--z-file", type=Path, metavar="FILE",
                          help="Cornell's z.txt (image id, object id, description); default: CORNELL_DIR/z.txt when it is there")
     objects.add_argument("--similarity", type=Real(ge=-1.0, le=1.0), default=0.8,
@@ -32,11 +32,12 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     objects.set_defaults(handler=handle_objects)
 
     build = actions.add_parser("build", help="augment Cornell into the dataset: the paper's 3 variants, image- and object-wise folds")
-    build.add_argument("cornell", type=Path, metavar="CORNELL_DIR")
-    build.add_argument("--out", type=Path, required=True, metavar="DIR")
-    build.add_argument("--objects", type=Path, required=True, metavar="MAP.csv", help="the reviewed object map")
+    build.add_argument("cornell", type=Path, metavar="CORNELL_DIR", help="a Cornell-layout folder (Cornell, or what `dataset sim` or `dataset from-trials` wrote)")
+    build.add_argument("--out", type=Path, required=True, metavar="DIR", help="the dataset folder to write (its variants' fold files and crops)")
+    build.add_argument("--object-map", "--objects", type=Path, required=True, metavar="MAP.csv", action=RenamedOption, dest="object_map",
+                       help="the reviewed image -> object -> category map (CSV) from `dataset objects`; --objects is its old name")
     build.add_argument("--samples-per-image", type=COUNT, default=86, help="augmented samples per Cornell image (86 gives about 76k)")
-    build.add_argument("--seed", type=SEED, default=0)
+    build.add_argument("--seed", type=SEED, default=0, help="seed of the augmentation and the folds (default 0)")
     build.add_argument("--workers", type=COUNT, default=None, help="processes (default: all cores)")
     build.add_argument("--depth", action="store_true", help="also write depth crops from the point-cloud files")
     build.add_argument("--max-rotation-deg", type=Real(ge=0.0, le=180.0), default=180.0, metavar="DEG",
@@ -52,10 +53,10 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     build.set_defaults(handler=handle_build)
 
     sim = actions.add_parser("sim", help="render training data in the simulated workcell, in Cornell's layout", parents=[force_option("replace a previous `dataset sim` output in --out")])
-    sim.add_argument("--out", type=Path, required=True, metavar="DIR")
+    sim.add_argument("--out", type=Path, required=True, metavar="DIR", help="the Cornell-layout folder to write (images, grasp rectangles, objects.csv, manifest.json)")
     sim.add_argument("--objects-per-category", type=COUNT, default=20, metavar="N", help="objects generated per category")
     sim.add_argument("--images-per-object", type=COUNT, default=6, metavar="K", help="placements rendered per object")
-    sim.add_argument("--seed", type=SEED, default=0)
+    sim.add_argument("--seed", type=SEED, default=0, help="seed of the generated objects and placements (default 0)")
     sim.add_argument("--categories", default="", metavar="A,B,...", help="comma-separated categories (default: all)")
     sim.add_argument("--workers", type=COUNT, default=None, help="processes (default: all cores)")
     sim.add_argument("--depth", action="store_true", help="also write the depth as point clouds (about 6.5 MB per image), for `dataset build --depth`")
@@ -64,7 +65,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
     trials = actions.add_parser("from-trials", help="turn sessions' logged crops and executed grasps into a Cornell-layout tree", parents=[force_option("replace a previous `dataset from-trials` output in --out")])
     trials.add_argument("sessions", nargs="+", type=Path, metavar="SESSION_DIR", help="session folders that `run` wrote")
-    trials.add_argument("--out", type=Path, required=True, metavar="CORNELL_DIR")
+    trials.add_argument("--out", type=Path, required=True, metavar="CORNELL_DIR", help="the Cornell-layout folder to write")
     trials.add_argument("--merge", type=Path, metavar="TREE", help="a Cornell-layout tree (Cornell, or `dataset sim`'s) to link in beside the trials")
     trials.add_argument("--merge-objects", type=Path, metavar="MAP.csv", help="the merged tree's object map (default: TREE/objects.csv)")
     trials.set_defaults(handler=handle_from_trials)
@@ -73,8 +74,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     templates.add_argument("--llm", required=True, type=server_url, metavar="URL", help="an OpenAI-compatible server")
     templates.add_argument("--model-name", default="default", help="the model name the server knows")
     templates.add_argument("--categories", required=True, help="comma-separated categories, e.g. mug,bottle")
-    templates.add_argument("--per-category", type=COUNT, default=6)
-    templates.add_argument("--out", type=Path, required=True, metavar="REVIEW.yaml")
+    templates.add_argument("--per-category", type=COUNT, default=6, metavar="N", help="templates drafted per category (default 6)")
+    templates.add_argument("--out", type=Path, required=True, metavar="REVIEW.yaml", help="the drafts, for a person to review (YAML)")
     templates.set_defaults(handler=handle_templates)
 
 
@@ -145,7 +146,7 @@ def handle_build(args: argparse.Namespace) -> int:
         raise UsageError(f"--variants: choose from {', '.join(ALL_VARIANTS)}, got {args.variants!r}")
     settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, variants=variants,
                              augment=_augment_settings(args), refinement_fraction=args.refinement_fraction, **({"workers": args.workers} if args.workers else {}))
-    summary = build_dataset(args.cornell, args.out, args.objects, settings, progress=sys.stderr.isatty())
+    summary = build_dataset(args.cornell, args.out, args.object_map, settings, progress=sys.stderr.isatty())
     dialogues = f" ({summary['refinement_samples']} refinement dialogues)" if summary["refinement_samples"] else ""
     print(f"wrote {summary['samples']} samples{dialogues} from {summary['images']} images to {args.out}, variants {', '.join(summary['variants'])} "
           f"(sha256 {summary['sha256'][:12]})")
@@ -212,5 +213,5 @@ def handle_from_trials(args: argparse.Namespace) -> int:
     report = write_trials_dataset(open_sessions(args.sessions), args.out, set(load_templates().by_category), merge=args.merge,
                                   merge_objects=args.merge_objects, force=args.force)
     print("\n".join(report.lines(args.out)))
-    print(f"build it with: rtgrasp-robot dataset build {args.out} --objects {args.out / 'objects.csv'} --out DATA [--depth]")
+    print(f"build it with: rtgrasp-robot dataset build {args.out} --object-map {args.out / 'objects.csv'} --out DATA [--depth]")
     return 0

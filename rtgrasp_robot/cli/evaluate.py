@@ -9,18 +9,23 @@ from pathlib import Path
 
 from rtgrasp_robot.cli.numbers import COUNT, Whole
 from rtgrasp_robot.cli.options import force_option, model_options, predictor_overrides, threads_option
+from rtgrasp_robot.config.workcell import DEFAULT_PREDICTOR
+from rtgrasp_robot.predictors.label import folder_label, method_label
 
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
+
+EVALUATIONS = "evaluations"
+"""The folder, in the current one, that ``eval``'s prediction files go under by default."""
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``eval`` verb."""
     parser = verbs.add_parser(
-        "eval", help="score a predictor on a fold (or all folds) of the built dataset (default predictor: rtgrasp)",
-        parents=[model_options(implies=False), force_option("replace prediction files an earlier run wrote"), threads_option()],
+        "eval", help=f"score a predictor on a fold (or all folds) of the built dataset (default predictor: {DEFAULT_PREDICTOR}; a model with --model)",
+        parents=[model_options(implies=False, workcell=False), force_option("replace prediction files an earlier run wrote"), threads_option()],
     )
     parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
-    parser.add_argument("--split", choices=SPLITS, required=True)
+    parser.add_argument("--split", choices=SPLITS, required=True, help=f"the folds to score: {' or '.join(SPLITS)}")
     folds = parser.add_mutually_exclusive_group(required=True)
     folds.add_argument("--fold", type=Whole(ge=0, le=FOLDS - 1), metavar="K", help=f"the fold to test, 0..{FOLDS - 1}")
     folds.add_argument("--all-folds", action="store_true", help="every fold, with mean and std")
@@ -30,7 +35,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--decodings", default="constrained,unconstrained", metavar="NAMES",
                         help="for a model predictor: constrained and/or unconstrained (an unparseable answer counts as wrong)")
     parser.add_argument("--limit", type=COUNT, metavar="N", help="only the first N samples of each fold")
-    parser.add_argument("--out", type=Path, metavar="DIR", help="where prediction files go (default: DIR/predictions)")
+    parser.add_argument("--out", type=Path, metavar="DIR",
+                        help=f"where prediction files go (default: {EVALUATIONS}/<predictor and model>/<dataset folder name>, in the current folder)")
     parser.set_defaults(handler=handle)
 
 
@@ -50,9 +56,9 @@ def handle(args: argparse.Namespace) -> int:
     wanted = _names(args.decodings, DECODINGS, "--decodings")
     if args.limit is not None and args.limit < 1:
         raise UsageError(f"--limit must be at least 1, got {args.limit}")
-    out_dir = check_output_folder(args.out or args.data / "predictions", force=None)
-    predictor_name, flags = predictor_overrides(args, default="rtgrasp")
+    predictor_name, flags = predictor_overrides(args, default=DEFAULT_PREDICTOR)
     config = load_workcell(build_raw(None, flags + args.set, {"predictor": predictor_name}), "<command line>")
+    out_dir = check_output_folder(args.out or Path(EVALUATIONS) / folder_label(method_label(config.predictor)) / args.data.resolve().name, force=None)
     context = build_context(config, load_calibration(config.resolve(config.camera.calibration)), load_robot(config.robot.model))
     predictor = config.predictor.make(context)
     # every variant's fold files hold the same images, instructions and rectangles: read the model's, or one that was built

@@ -15,6 +15,23 @@ def _parent() -> argparse.ArgumentParser:
     return argparse.ArgumentParser(add_help=False)
 
 
+class RenamedOption(argparse.Action):
+    """Stores the value like ``store``; given by its old spelling, it also prints a one-line note
+    on stderr naming the new one. The old spelling stays an alias for one release.
+
+    Use as ``add_argument("--out", "--logs", action=RenamedOption, ...)``: the first option string
+    is the name, the others its old names.
+    """
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values, option_string: str | None = None) -> None:
+        import sys
+
+        if option_string is not None and option_string != self.option_strings[0]:
+            print(f"note: {option_string} is now {self.option_strings[0]} (same meaning); {option_string} goes in the next release",
+                  file=sys.stderr)
+        setattr(namespace, self.dest, values)
+
+
 def workcell_options(set_example: str = "motion.speed_scale=0.3") -> argparse.ArgumentParser:
     """``--config``, ``--driver``, ``--camera``, ``--set``, ``--sim-truth`` and ``--yes``: the workcell a verb builds.
 
@@ -35,16 +52,20 @@ def workcell_options(set_example: str = "motion.speed_scale=0.3") -> argparse.Ar
     return parser
 
 
-def model_options(*, implies: bool = True) -> argparse.ArgumentParser:
+def model_options(*, implies: bool = True, workcell: bool = True) -> argparse.ArgumentParser:
     """``--predictor``, ``--model``, ``--adapter``, ``--model-server`` and ``--model-name``: which predictor runs.
 
     Args:
         implies: Say in the help that ``--model`` and ``--model-server`` choose their predictor.
+        workcell: The verb reads a workcell file, whose ``predictor.type`` ``--predictor`` overrides.
     """
+    from rtgrasp_robot.config.workcell import DEFAULT_PREDICTOR
+
     parser = _parent()
     local = " (implies --predictor rtgrasp)" if implies else ""
     served = " (implies --predictor rtgrasp-server)" if implies else ""
-    parser.add_argument("--predictor", metavar="NAME", help="predictor backend (overrides predictor.type)")
+    default = f"the workcell's predictor.type; built in: {DEFAULT_PREDICTOR}" if workcell else DEFAULT_PREDICTOR
+    parser.add_argument("--predictor", metavar="NAME", help=f"predictor backend (default: {default})")
     parser.add_argument("--model", metavar="DIR", help=f"model folder for the rtgrasp predictor{local}")
     parser.add_argument("--adapter", metavar="DIR", help="with --predictor rtgrasp: a LoRA adapter folder (sets predictor.adapter)")
     parser.add_argument("--model-server", type=server_url, metavar="URL", help=f"an OpenAI-compatible server running RT-Grasp{served}")

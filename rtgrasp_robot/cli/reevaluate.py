@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import copy
-import re
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rtgrasp_robot.cli.options import force_option, threads_option
+from rtgrasp_robot.config.workcell import DEFAULT_PREDICTOR
 
 if TYPE_CHECKING:
     from rtgrasp_robot.predictors.predictor import GraspPredictor
@@ -28,12 +28,13 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         parents=[force_option("replace the outputs of an earlier reevaluation in --out"), threads_option()],
     )
     parser.add_argument("session", type=Path, metavar="SESSION_DIR", help="a session folder that `run` wrote")
-    which = parser.add_mutually_exclusive_group(required=True)
-    which.add_argument("--predictor", metavar="NAME", help="a predictor backend, e.g. geometric or grconvnet")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--predictor", metavar="NAME", help=f"a predictor backend, e.g. geometric or grconvnet (default: {DEFAULT_PREDICTOR})")
     which.add_argument("--model", type=Path, metavar="DIR", help="a LLaVA-family model folder (the rtgrasp predictor)")
     parser.add_argument("--adapter", type=Path, metavar="DIR", help="a LoRA adapter for --model")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a predictor setting, e.g. --set predictor.min_quality=0")
-    parser.add_argument("--out", type=Path, metavar="DIR", help=f"where the outputs go (default: SESSION_DIR/{REEVALUATIONS}/<predictor>)")
+    parser.add_argument("--out", type=Path, metavar="DIR",
+                        help=f"where the outputs go (default: {REEVALUATIONS}/<session folder name>/<predictor and model>, in the current folder)")
     parser.set_defaults(handler=handle)
 
 
@@ -44,6 +45,7 @@ def handle(args: argparse.Namespace) -> int:
     from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.config.outputs import check_output_file, check_output_folder
     from rtgrasp_robot.evaluation.reevaluate import CSV_FILE, PREDICTIONS_FILE, TABLE_FILE, format_table, reevaluate, write_outputs
+    from rtgrasp_robot.predictors.label import folder_label
     from rtgrasp_robot.trials.journal import SessionDir
 
     if args.adapter is not None and args.model is None:
@@ -51,8 +53,8 @@ def handle(args: argparse.Namespace) -> int:
     if any(not item.startswith("predictor.") for item in args.set):
         raise UsageError("reevaluate --set overrides predictor settings only (predictor.KEY=VALUE); the session's workcell is as it recorded")
     session = SessionDir.open(args.session)
-    label = " ".join([args.predictor or f"rtgrasp {args.model.resolve().name}", *(item.removeprefix("predictor.") for item in args.set)])
-    out = args.out or session.path / REEVALUATIONS / re.sub(r"[^A-Za-z0-9_.-]+", "-", label)
+    label = " ".join([_predictor_name(args), *(item.removeprefix("predictor.") for item in args.set)])
+    out = args.out or Path(REEVALUATIONS) / session.path.resolve().name / folder_label(label)
     check_output_folder(out, force=None)
     if out.is_dir():
         for name in (CSV_FILE, TABLE_FILE, PREDICTIONS_FILE):
@@ -65,6 +67,15 @@ def handle(args: argparse.Namespace) -> int:
     written = write_outputs(result, out)
     print(f"\nwrote {', '.join(p.name for p in written)} to {out}")
     return 0
+
+
+def _predictor_name(args: argparse.Namespace) -> str:
+    """The command line's predictor: ``--predictor``, ``rtgrasp MODEL`` for ``--model``, else the default."""
+    from rtgrasp_robot.predictors.label import model_folder_name
+
+    if args.model is not None:
+        return f"rtgrasp {model_folder_name(args.model.resolve())}"
+    return args.predictor or DEFAULT_PREDICTOR
 
 
 def build_predictor(session: SessionDir, args: argparse.Namespace) -> GraspPredictor:
@@ -83,7 +94,7 @@ def build_predictor(session: SessionDir, args: argparse.Namespace) -> GraspPredi
     from rtgrasp_robot.trials.build_context import build_context
 
     raw = copy.deepcopy(session.meta["workcell"])
-    select_backend(raw, "predictor", args.predictor or "rtgrasp")
+    select_backend(raw, "predictor", args.predictor or ("rtgrasp" if args.model else DEFAULT_PREDICTOR))
     flags = [f"predictor.{k}={Path(v).resolve()}" for k, v in (("model", args.model), ("adapter", args.adapter)) if v]
     for assignment in flags + args.set:
         apply_override(raw, assignment)

@@ -15,7 +15,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser = verbs.add_parser(
         "report", help="compare sessions: success per object and per method, with 95%% Wilson intervals",
         description="Put sessions written by `run` side by side: one row per object, one column per session, each "
-        "method's success with a 95%% Wilson interval, and failures by reason. Only finished trials count, and only "
+        "method's success with a 95% Wilson interval, and failures by reason. Only finished trials count, and only "
         "the trials every session planned alike.",
         parents=[force_option("overwrite a report already in --out")],
     )

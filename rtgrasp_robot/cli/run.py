@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from rtgrasp_robot.cli.numbers import COUNT
-from rtgrasp_robot.cli.options import model_options, predictor_overrides, sim_truth_overrides, threads_option, workcell_options
+from rtgrasp_robot.cli.options import RenamedOption, model_options, predictor_overrides, sim_truth_overrides, threads_option, workcell_options
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.objects import TrialSpec
@@ -51,7 +51,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         "object: the object's instruction hint from the object file",
     )
     parser.add_argument("--limit", type=COUNT, metavar="N", help="plan the first N trials of the object file; with --resume, extend the plan to them")
-    parser.add_argument("--logs", type=Path, default=Path("logs"), metavar="DIR", help="where session folders go (default: logs)")
+    parser.add_argument("--out", "--logs", type=Path, default=Path("logs"), metavar="DIR", action=RenamedOption, dest="out",
+                        help="where session folders go (default: logs, in the current folder; --logs is its old name)")
     parser.add_argument("--resume", type=Path, metavar="DIR", help="run the unfinished trials of the plan of the session in DIR")
     parser.add_argument(
         "--interactive", action="store_true",
@@ -103,7 +104,7 @@ def _request(args: argparse.Namespace) -> NewSession | ResumedSession:
         raise UsageError("run needs --objects FILE (e.g. --objects household.yaml), or --resume DIR")
     return NewSession(
         args.objects, _fresh_workcell(args), str(args.config) if args.config else BUILT_IN_SOURCE,
-        InstructionSource(args.instruction_source or InstructionSource.TASK.value), args.logs, args.limit,
+        InstructionSource(args.instruction_source or InstructionSource.TASK.value), args.out, args.limit,
     )
 
 

@@ -27,6 +27,12 @@ from rtgrasp_robot.drivers.driver import DriverConfig
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.predictors.predictor import PredictorConfig
 
+DEFAULT_PREDICTOR = "geometric"
+"""The predictor ``run``, ``eval`` and ``reevaluate`` use where none is named (``--predictor``,
+``--model``, ``--model-server``, or ``predictor.type`` in a workcell file). It is the weight-free
+``geometric`` one because it lifts the most of the unseen household objects (``BENCHMARKS.md``,
+"The honest judge"); the shipped reasoning model takes its place here once it wins."""
+
 PANDA_HOME_Q_RAD = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)
 
 
@@ -115,7 +121,7 @@ class WorkcellConfig:
     robot: RobotConfig = field(default_factory=RobotConfig)
     camera: CameraConfig = field(default_factory=CameraConfig.default("sim"))
     driver: DriverConfig = field(default_factory=DriverConfig.default("mock"))
-    predictor: PredictorConfig = field(default_factory=PredictorConfig.default("geometric"))
+    predictor: PredictorConfig = field(default_factory=PredictorConfig.default(DEFAULT_PREDICTOR))
     table: TableConfig = field(default_factory=TableConfig)
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)

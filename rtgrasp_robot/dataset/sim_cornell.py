@@ -11,7 +11,7 @@ Output folder::
     manifest.json                settings, inputs' hashes, every object's spec and every image's
                                  placement and rendering options
 
-``dataset build DIR --objects DIR/objects.csv`` reads it as it reads Cornell. Every object, and
+``dataset build DIR --object-map DIR/objects.csv`` reads it as it reads Cornell. Every object, and
 every image of it, draws from its own generator seeded by the seed and its index, so the output
 does not depend on the number of workers.
 """

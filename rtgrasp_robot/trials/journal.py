@@ -413,7 +413,7 @@ class SessionDir:
             except OSError as err:
                 raise SessionError(f"cannot create a session under '{logs_dir}': {_folder_problem(logs_dir, err)}") from None
             if not logs_dir.is_dir():
-                raise SessionError(f"cannot create a session under '{logs_dir}': it is a file, not a folder; pass another --logs")
+                raise SessionError(f"cannot create a session under '{logs_dir}': it is a file, not a folder; pass another --out")
 
     @classmethod
     def open(cls, path: Path) -> SessionDir:
@@ -473,11 +473,11 @@ def _folder_problem(folder: Path, err: OSError) -> str:
         os.stat(folder)
     except OSError as stat_err:
         if stat_err.errno == errno.ELOOP:
-            return "it is a symbolic link loop; remove the link or pass another --logs"
+            return "it is a symbolic link loop; remove the link or pass another --out"
         if folder.is_symlink():
-            return f"it is a symbolic link to '{os.readlink(folder)}', which does not exist; fix the link or pass another --logs"
+            return f"it is a symbolic link to '{os.readlink(folder)}', which does not exist; fix the link or pass another --out"
     if folder.exists() and not folder.is_dir():
-        return "it is a file, not a folder; pass another --logs"
+        return "it is a file, not a folder; pass another --out"
     if err.errno in (errno.EACCES, errno.EPERM, errno.EROFS):
         return f"{err.filename or folder}: {err.strerror}; pass a folder this user can write (--logs DIR)"
     return f"{err.filename or folder}: {err.strerror or err}"

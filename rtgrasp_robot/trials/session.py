@@ -19,6 +19,7 @@ from rtgrasp_robot.config.loader import load_enum
 from rtgrasp_robot.config.objects import InstructionSource, LoadedObjects, TrialSpec, load_objects
 from rtgrasp_robot.config.workcell import WorkcellConfig, load_workcell
 from rtgrasp_robot.errors import SessionError, UsageError
+from rtgrasp_robot.predictors.label import method_label, run_card_line
 from rtgrasp_robot.trials import loop
 from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
 from rtgrasp_robot.trials.operator import BaseOperator
@@ -254,7 +255,7 @@ def _run_built(
     planned, pending = _pending(session, opened, tell)
     tell(
         f"session {session.path}  ({len(planned) - len(pending)}/{len(planned)} planned trials done; running {len(pending)}; "
-        f"driver {config.driver.type}, camera {config.camera.type}, predictor {cell.predictor.name})"
+        f"driver {config.driver.type}, camera {config.camera.type}, predictor {method_label(config.predictor)})"
     )
     live_url = live_viewer() if live_viewer is not None else None
     runner = loop.TrialRunner(cell, session, operator, interactive=review, live_url=live_url)
@@ -275,7 +276,9 @@ def _run_built(
         if not cell.driver.simulated and pending and not operator.confirm("The robot will move. Is the workspace clear?"):
             return SessionResult(session.path, SessionEnd.DECLINED, len(planned), len(pending), len(opened.trials))
         interrupt, lost = _run_trials(runner, len(planned), pending, stops)
-    summary, chart, finished = write_summary(session, cell.predictor.name, opened.objects)
+    summary, chart, finished = write_summary(
+        session, method_label(config.predictor), opened.objects, model=run_card_line(config.predictor, config.resolve),
+    )
     if interrupt is None and stops.received is not None:
         interrupt = stops.received
     end = SessionEnd.INTERRUPTED if interrupt is not None else SessionEnd.LOST if lost is not None else SessionEnd.DONE
@@ -351,8 +354,14 @@ def resumed_plan(session: SessionDir, all_ids: list[str], limit: int | None) -> 
     return plan
 
 
-def write_summary(session: SessionDir, method: str, objects: LoadedObjects) -> tuple[str, Path, dict]:
+def write_summary(session: SessionDir, method: str, objects: LoadedObjects, model: str | None = None) -> tuple[str, Path, dict]:
     """Write ``summary.txt`` and ``summary.png`` from the journal.
+
+    Args:
+        session: The session folder.
+        method: The predictor's label (:func:`~rtgrasp_robot.predictors.label.method_label`), e.g. ``rtgrasp rt-sim-tiny``.
+        objects: The object file, for the order of the rows.
+        model: A line naming the model's folder and run card, put under the table (``None``: no model).
 
     Returns:
         The success table, the chart's path, and the journal's finished records by trial id.
@@ -366,7 +375,7 @@ def write_summary(session: SessionDir, method: str, objects: LoadedObjects) -> t
 
     readout = session.journal.read()
     names = [o.name for o in objects.objects]
-    summary = format_summary(method, readout.records, names, placements=5)
+    summary = format_summary(method, readout.records, names, placements=5) + (f"\n\n{model}" if model else "")
     try:
         (session.path / "summary.txt").write_text(summary + "\n", encoding="utf-8")
         chart = plot_success(method, readout.records, names, session.path / "summary.png")

@@ -30,7 +30,7 @@ def cornell(tmp_path: Path) -> tuple[Path, Path]:
 
 
 def _build(root: Path, object_map: Path, out: Path, *flags: str) -> list[str]:
-    return ["dataset", "build", str(root), "--objects", str(object_map), "--out", str(out), "--samples-per-image", "1", *flags]
+    return ["dataset", "build", str(root), "--object-map", str(object_map), "--out", str(out), "--samples-per-image", "1", *flags]
 
 
 # --------------------------------------------------------------------------- a user's files
@@ -87,7 +87,7 @@ def test_a_fifo_without_a_writer_is_refused_at_once(capsys, tmp_path: Path, opti
     fifo = tmp_path / "pipe.yaml"
     os.mkfifo(fifo)
     args = {"--config": ["--objects", str(HOUSEHOLD), "--config", str(fifo)], "--objects": ["--objects", str(fifo)]}[option]
-    err = one_line_error(capsys, "run", *args, "--logs", str(tmp_path / "logs"))
+    err = one_line_error(capsys, "run", *args, "--out", str(tmp_path / "logs"))
     assert "a FIFO with no writer" in err, "refused at once, not a hang"
 
 
@@ -106,7 +106,7 @@ def test_a_fifo_without_a_writer_is_refused_at_once(capsys, tmp_path: Path, opti
 )
 def test_a_workcell_value_of_the_wrong_kind_is_one_line(capsys, tmp_path: Path, sets: list[str], words: str) -> None:
     flags = [f for s in sets for f in ("--set", s)]
-    err = one_line_error(capsys, "run", "--objects", str(HOUSEHOLD), *flags, "--logs", str(tmp_path / "logs"))
+    err = one_line_error(capsys, "run", "--objects", str(HOUSEHOLD), *flags, "--out", str(tmp_path / "logs"))
     assert words in err
     assert not (tmp_path / "logs").exists()
 
@@ -198,7 +198,7 @@ def test_init_writes_nothing_through_a_link_that_leads_outside(capsys, tmp_path:
 def test_a_wrong_option_value_is_one_line(capsys, tmp_path: Path, args: list[str], words: str) -> None:
     required = {"train": ["--data", str(tmp_path), "--base", str(tmp_path), "--out", str(tmp_path / "run")],
                 "experiment": ["--data", str(tmp_path), "--base", str(tmp_path), "--out", str(tmp_path / "t1")],
-                "model": ["--out", str(tmp_path / "m")], "dataset": ["--out", str(tmp_path / "d"), "--objects", str(tmp_path / "map.csv")]}
+                "model": ["--out", str(tmp_path / "m")], "dataset": ["--out", str(tmp_path / "d"), "--object-map", str(tmp_path / "map.csv")]}
     extra = required[args[0]] if args[:2] != ["dataset", "sim"] else ["--out", str(tmp_path / "d")]
     err = one_line_error(capsys, *[a.format(tmp=tmp_path) for a in args], *extra)
     assert words in err

@@ -168,9 +168,9 @@ def success_rate(logs: Path) -> tuple[int, int]:
 def test_end_to_end_run_with_the_written_calibration_does_no_worse(calibrated: Path, tmp_path: Path, household_doc: dict, capsys) -> None:
     objects = write_objects(tmp_path / "objects.yaml", household_doc, ["screwdriver", "soda_can", "toy_block"])
     cell = str(calibrated / "cell.yaml")
-    assert main(["run", "--config", cell, "--objects", str(objects), "--logs", str(tmp_path / "truth")]) == 0
+    assert main(["run", "--config", cell, "--objects", str(objects), "--out", str(tmp_path / "truth")]) == 0
     estimate = calibrated / "calibration" / "lab.yaml"
-    assert main(["run", "--config", cell, "--objects", str(objects), "--logs", str(tmp_path / "estimate"),
+    assert main(["run", "--config", cell, "--objects", str(objects), "--out", str(tmp_path / "estimate"),
                  "--set", f"camera.calibration={estimate}", "--sim-truth"]) == 0
     truth_ok, n = success_rate(tmp_path / "truth")
     estimate_ok, m = success_rate(tmp_path / "estimate")

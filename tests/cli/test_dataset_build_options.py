@@ -26,7 +26,7 @@ def cornell(tmp_path_factory):
 def test_no_rotation_zoom_or_shift_gives_the_centre_crop(cornell, tmp_path) -> None:
     root, object_map = cornell
     out = tmp_path / "data"
-    rc = main(["dataset", "build", str(root), "--out", str(out), "--objects", str(object_map), "--samples-per-image", "2",
+    rc = main(["dataset", "build", str(root), "--out", str(out), "--object-map", str(object_map), "--samples-per-image", "2",
                "--workers", "1", "--max-rotation-deg", "0", "--zoom", "1,1", "--max-shift-px", "0"])
     assert rc == 0
     augment = json.loads((out / "build.json").read_text())["settings"]["augment"]
@@ -43,7 +43,7 @@ def test_no_rotation_zoom_or_shift_gives_the_centre_crop(cornell, tmp_path) -> N
 def test_the_default_ranges_are_cornells(cornell, tmp_path) -> None:
     root, object_map = cornell
     out = tmp_path / "data"
-    assert main(["dataset", "build", str(root), "--out", str(out), "--objects", str(object_map), "--samples-per-image", "1", "--workers", "1"]) == 0
+    assert main(["dataset", "build", str(root), "--out", str(out), "--object-map", str(object_map), "--samples-per-image", "1", "--workers", "1"]) == 0
     augment = json.loads((out / "build.json").read_text())["settings"]["augment"]
     assert augment["max_rotation_rad"] == pytest.approx(math.pi) and augment["zoom_range"] == [0.8, 1.2]
 
@@ -57,6 +57,6 @@ def test_the_default_ranges_are_cornells(cornell, tmp_path) -> None:
 )
 def test_impossible_ranges_exit_2_with_one_line(cornell, tmp_path, capsys, flags, message) -> None:
     root, object_map = cornell
-    assert main(["dataset", "build", str(root), "--out", str(tmp_path / "d"), "--objects", str(object_map), *flags]) == 2
+    assert main(["dataset", "build", str(root), "--out", str(tmp_path / "d"), "--object-map", str(object_map), *flags]) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and "\n" not in err

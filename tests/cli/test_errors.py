@@ -23,7 +23,7 @@ def test_a_malformed_object_file_names_the_object_and_field(tmp_path: Path, hous
     doc["objects"][4]["placements"].pop()
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(doc))
-    result = subprocess.run(python_cli() + ["run", "--objects", str(bad), "--logs", str(tmp_path)], capture_output=True, text=True, env=subprocess_env())
+    result = subprocess.run(python_cli() + ["run", "--objects", str(bad), "--out", str(tmp_path)], capture_output=True, text=True, env=subprocess_env())
     assert result.returncode == 2
     assert "Traceback" not in result.stderr
     line = result.stderr.strip()
@@ -34,7 +34,7 @@ def test_a_malformed_object_file_names_the_object_and_field(tmp_path: Path, hous
 def test_a_malformed_config_names_the_key(tmp_path: Path, capsys) -> None:
     cell = tmp_path / "cell.yaml"
     cell.write_text("motion:\n  speed_scale: 3\n")
-    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--config", str(cell), "--logs", str(tmp_path))
+    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--config", str(cell), "--out", str(tmp_path))
     assert rc == 2
     assert f"{cell}: motion.speed_scale" in err and "<= 1" in err
     assert not list(tmp_path.glob("*-household")), "no session is created for a bad config"
@@ -43,7 +43,7 @@ def test_a_malformed_config_names_the_key(tmp_path: Path, capsys) -> None:
 def test_a_missing_calibration_says_how_to_make_one(tmp_path: Path, capsys) -> None:
     cell = tmp_path / "cell.yaml"
     cell.write_text("camera:\n  calibration: lab.yaml\n")
-    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--config", str(cell), "--logs", str(tmp_path))
+    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--config", str(cell), "--out", str(tmp_path))
     assert rc == 2
     assert str(tmp_path / "lab.yaml") in err and "calibration/README.md" in err
 
@@ -68,7 +68,7 @@ def test_usage_errors_are_one_line(capsys, args: list[str], words: str) -> None:
 
 
 def test_resume_refuses_a_different_workcell(tmp_path: Path, capsys, screwdriver_objects) -> None:
-    assert main(["run", "--objects", str(screwdriver_objects), "--limit", "1", "--logs", str(tmp_path)]) == 0
+    assert main(["run", "--objects", str(screwdriver_objects), "--limit", "1", "--out", str(tmp_path)]) == 0
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     rc, err = run_main(capsys, "run", "--resume", str(session), "--driver", "mock")
     assert rc == 2 and "drop --driver" in err
@@ -84,7 +84,7 @@ def test_resume_refuses_a_different_workcell(tmp_path: Path, capsys, screwdriver
     ],
 )
 def test_bad_bridge_flags_are_one_line_usage_errors(tmp_path: Path, capsys, flags, words) -> None:
-    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--logs", str(tmp_path), "--yes", *flags)
+    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--out", str(tmp_path), "--yes", *flags)
     assert rc == 2
     assert words in err and "Traceback" not in err
 
@@ -101,7 +101,7 @@ def test_bad_bridge_flags_are_one_line_usage_errors(tmp_path: Path, capsys, flag
     ],
 )
 def test_world_choices_that_cannot_work_exit_2(tmp_path: Path, capsys, flags: list[str], expected: str) -> None:
-    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--logs", str(tmp_path), *flags)
+    rc, err = run_main(capsys, "run", "--objects", str(HOUSEHOLD), "--out", str(tmp_path), *flags)
     assert rc == 2, err
     assert expected in err and "Traceback" not in err
     assert not list(tmp_path.glob("*-household")), "nothing starts for a world that cannot run"

@@ -39,7 +39,7 @@ def test_a_mock_run_with_recorded_frames_logs_every_trial(tmp_path, sim_cell, sc
     trial_ids = record_frames(sim_cell, screwdriver_objects, frames, 3)
     rc = main([
         "run", "--objects", str(screwdriver_objects), "--camera", "files", "--set", f"camera.folder={frames}",
-        "--limit", "3", "--logs", str(tmp_path / "logs"),
+        "--limit", "3", "--out", str(tmp_path / "logs"),
     ])
     assert rc == 0
     session = only_session(tmp_path / "logs")
@@ -81,7 +81,7 @@ def test_a_depth_hole_at_the_grasp_fails_that_trial_and_the_session_goes_on(tmp_
     objects = write_objects(tmp_path / "box.yaml", household_doc, ["toothpaste_box"])
     frames = tmp_path / "frames"
     first, second = record_frames(sim_cell, objects, frames, 2)
-    rc = main(["run", "--objects", str(objects), "--limit", "1", "--logs", str(tmp_path / "probe")])
+    rc = main(["run", "--objects", str(objects), "--limit", "1", "--out", str(tmp_path / "probe")])
     assert rc == 0
     prediction = journal(only_session(tmp_path / "probe"))[0]["prediction"]
     crop = sim_cell.config.camera.crop
@@ -93,7 +93,7 @@ def test_a_depth_hole_at_the_grasp_fails_that_trial_and_the_session_goes_on(tmp_
 
     rc = main([
         "run", "--objects", str(objects), "--camera", "files", "--set", f"camera.folder={frames}",
-        "--limit", "2", "--logs", str(tmp_path / "logs"),
+        "--limit", "2", "--out", str(tmp_path / "logs"),
     ])
     assert rc == 0
     records = journal(only_session(tmp_path / "logs"))
@@ -108,7 +108,7 @@ def test_the_default_run_covers_every_placement(tmp_path, household_doc) -> None
     from tests.conftest import write_objects
 
     objects = write_objects(tmp_path / "two.yaml", household_doc, ["soda_can", "small_bowl"])
-    assert main(["run", "--objects", str(objects), "--logs", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--objects", str(objects), "--out", str(tmp_path / "logs")]) == 0
     records = journal(only_session(tmp_path / "logs"))
     assert [r["trial"] for r in records] == [f"{n}-{k}" for n in ("soda_can", "small_bowl") for k in range(1, 6)]
     assert {r["reason"] for r in records if r["trial"].startswith("small_bowl")} == {"no_grasp"}
@@ -132,7 +132,7 @@ def start_run(tmp_path: Path, objects: Path, time_scale: float) -> subprocess.Po
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         return subprocess.Popen(
-            python_cli() + ["run", "--objects", str(objects), "--logs", str(tmp_path / "logs"), "--set", f"driver.time_scale={time_scale}"],
+            python_cli() + ["run", "--objects", str(objects), "--out", str(tmp_path / "logs"), "--set", f"driver.time_scale={time_scale}"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=subprocess_env(),
         )
     finally:
@@ -187,7 +187,7 @@ def test_ctrl_c_stops_the_robot_records_the_abort_and_says_how_to_resume(tmp_pat
 
 
 def test_the_fr3_runs_with_its_own_limits(tmp_path, screwdriver_objects) -> None:
-    assert main(["run", "--objects", str(screwdriver_objects), "--set", "robot.model=fr3", "--limit", "2", "--logs", str(tmp_path)]) == 0
+    assert main(["run", "--objects", str(screwdriver_objects), "--set", "robot.model=fr3", "--limit", "2", "--out", str(tmp_path)]) == 0
     session = only_session(tmp_path)
     assert json.loads((session / "session.json").read_text())["workcell"]["robot"]["model"] == "fr3"
     assert [r["status"] for r in journal(session)] == ["success", "success"]
@@ -210,6 +210,6 @@ def test_an_unattended_run_that_needs_an_operator_is_refused_before_the_workcell
 
     monkeypatch.setattr(loop, "build_workcell", build_workcell)
     monkeypatch.setattr("sys.stdin.isatty", lambda: False)
-    assert main(["run", "--objects", str(screwdriver_objects), "--logs", str(tmp_path / "logs"), *flags]) == EXIT_USAGE
+    assert main(["run", "--objects", str(screwdriver_objects), "--out", str(tmp_path / "logs"), *flags]) == EXIT_USAGE
     assert message in capsys.readouterr().err
     assert not (tmp_path / "logs").exists()

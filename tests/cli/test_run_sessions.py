@@ -30,7 +30,7 @@ def two_objects(tmp_path: Path, household_doc: dict) -> Path:
 
 @pytest.mark.slow
 def test_a_resume_runs_exactly_the_plans_unfinished_trials_and_limit_extends_the_plan(tmp_path, two_objects, capsys) -> None:
-    assert main(["run", "--objects", str(two_objects), "--limit", "4", "--logs", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--objects", str(two_objects), "--limit", "4", "--out", str(tmp_path / "logs")]) == 0
     session = only_session(tmp_path / "logs")
     assert json.loads((session / "session.json").read_text())["plan"] == {"trials": [f"screwdriver-{k}" for k in range(1, 5)], "limit": 4}
     lines = (session / "journal.jsonl").read_text().splitlines(keepends=True)
@@ -54,7 +54,7 @@ def test_a_resume_runs_exactly_the_plans_unfinished_trials_and_limit_extends_the
 
 
 def test_a_corrupt_journal_line_is_named_and_the_resume_reruns_only_that_trial(tmp_path, two_objects, capsys) -> None:
-    assert main(["run", "--objects", str(two_objects), "--limit", "3", "--logs", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--objects", str(two_objects), "--limit", "3", "--out", str(tmp_path / "logs")]) == 0
     session = only_session(tmp_path / "logs")
     lines = (session / "journal.jsonl").read_bytes().split(b"\n")
     lines[1] = lines[1][:40] + b"\x00garbage" + lines[1][48:]
@@ -70,7 +70,7 @@ def test_a_corrupt_journal_line_is_named_and_the_resume_reruns_only_that_trial(t
 
 
 def test_a_second_run_of_a_session_exits_2_naming_the_owner(tmp_path, two_objects, capsys) -> None:
-    assert main(["run", "--objects", str(two_objects), "--limit", "1", "--logs", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--objects", str(two_objects), "--limit", "1", "--out", str(tmp_path / "logs")]) == 0
     session = SessionDir.open(only_session(tmp_path / "logs"))
     capsys.readouterr()
     import os
@@ -95,7 +95,7 @@ def test_a_trial_whose_backend_raises_fails_with_the_reason_and_the_session_goes
         return predict(self, observation)
 
     monkeypatch.setattr(GeometricPredictor, "predict", crash_once)
-    assert main(["run", "--objects", str(two_objects), "--limit", "3", "--logs", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--objects", str(two_objects), "--limit", "3", "--out", str(tmp_path / "logs")]) == 0
     records = journal(only_session(tmp_path / "logs"))
     assert [(r["status"], r["reason"]) for r in records] == [("failure", "backend_error"), ("success", "lifted"), ("success", "lifted")]
     assert records[0]["detail"].startswith("ValueError at test_run_sessions.py:")
@@ -110,7 +110,7 @@ def test_a_session_whose_devices_do_not_start_leaves_no_folder(tmp_path, two_obj
         raise CaptureError("the camera is unplugged")
 
     monkeypatch.setattr(SimCamera, "connect", unplugged)
-    rc = main(["run", "--objects", str(two_objects), "--logs", str(tmp_path / "logs")])
+    rc = main(["run", "--objects", str(two_objects), "--out", str(tmp_path / "logs")])
     assert rc != 0
     assert not [p for p in (tmp_path / "logs").iterdir()], "no empty session folder is left behind"
 
@@ -129,7 +129,7 @@ def wait_for_journal(logs: Path, lines: int, timeout_s: float = 90.0) -> Path:
 @pytest.mark.parametrize(("signum", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
 def test_sigterm_and_sighup_stop_the_session_as_ctrl_c_does(tmp_path, two_objects, signum, code) -> None:
     process = subprocess.Popen(
-        python_cli() + ["run", "--objects", str(two_objects), "--limit", "6", "--logs", str(tmp_path / "logs"), "--set", "driver.time_scale=0.5"],
+        python_cli() + ["run", "--objects", str(two_objects), "--limit", "6", "--out", str(tmp_path / "logs"), "--set", "driver.time_scale=0.5"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=subprocess_env(),
     )
     session = wait_for_journal(tmp_path / "logs", 1)
@@ -158,7 +158,7 @@ def test_a_full_disk_stops_the_session_with_one_line_that_says_how_to_resume(tmp
         "resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000)); runpy.run_module('rtgrasp_robot', run_name='__main__')"
     )
     result = subprocess.run(
-        [sys.executable, "-c", small_files_cli, "run", "--objects", str(two_objects), "--limit", "2", "--logs", str(tmp_path / "logs")],
+        [sys.executable, "-c", small_files_cli, "run", "--objects", str(two_objects), "--limit", "2", "--out", str(tmp_path / "logs")],
         capture_output=True, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
     )
     assert result.returncode == 2, result.stderr[-2000:]
@@ -186,7 +186,7 @@ def test_objects_at_the_schemas_limits_run_without_crashing_the_simulator(tmp_pa
     ]}
     objects = tmp_path / "limits.yaml"
     objects.write_text(json.dumps(doc))
-    assert main(["run", "--objects", str(objects), "--limit", "6", "--logs", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--objects", str(objects), "--limit", "6", "--out", str(tmp_path / "logs")]) == 0
     records = journal(only_session(tmp_path / "logs"))
     assert len(records) == 6 and all(r["status"] in ("success", "failure") for r in records)
     assert not [r for r in records if r["reason"] == "backend_error"], [r["detail"] for r in records]

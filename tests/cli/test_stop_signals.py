@@ -35,7 +35,7 @@ class _Run:
         try:
             self.process = subprocess.Popen(
                 python_cli() + ["run", "--objects", str(objects), *predictor, "--world", "kinematic", "--limit", "2",
-                                "--logs", str(logs), "--set", "driver.time_scale=0.5"],
+                                "--out", str(logs), "--set", "driver.time_scale=0.5"],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=subprocess_env(),
             )
         finally:

@@ -122,7 +122,7 @@ def cornell(tmp_path: Path) -> tuple[Path, Path]:
 def test_a_full_disk_during_dataset_build_leaves_no_dataset(capsys, small_disk, cornell, workers: str) -> None:
     root, object_map = cornell
     disk = small_disk("64k")
-    full_disk_error(capsys, "dataset", "build", str(root), "--objects", str(object_map), "--out", str(disk / "data"),
+    full_disk_error(capsys, "dataset", "build", str(root), "--object-map", str(object_map), "--out", str(disk / "data"),
                     "--samples-per-image", "4", "--workers", workers)
     assert entries(disk) == []
 
@@ -156,7 +156,7 @@ def _wait_until(condition, what: str) -> None:
 def test_dataset_build_stopped_at_a_random_point_leaves_no_dataset_and_runs_again(cornell, tmp_path: Path, how: signal.Signals) -> None:
     root, object_map = cornell
     out = tmp_path / "data"
-    command = [*python_cli(), "dataset", "build", str(root), "--objects", str(object_map), "--out", str(out), "--samples-per-image", "40", "--workers", "1"]
+    command = [*python_cli(), "dataset", "build", str(root), "--object-map", str(object_map), "--out", str(out), "--samples-per-image", "40", "--workers", "1"]
     images_written = random.Random().randint(1, 120)  # of the 4 x 41 the build writes
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=subprocess_env(), text=True)
     try:

@@ -90,13 +90,13 @@ def test_rt_is_the_category_template_then_the_pose_and_rt_located_adds_the_locat
 
 def test_the_located_variant_is_written_when_asked_for(cornell, object_map, tmp_path: Path) -> None:
     out = tmp_path / "located"
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--objects", str(object_map), "--samples-per-image", "1",
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--object-map", str(object_map), "--samples-per-image", "1",
                  "--workers", "1", "--variants", "rt,rt-located"]) == 0
     entry = load_fold(out, "object-wise", 0, "rt-located")[0]
     assert "lies in" in entry["conversations"][1]["value"]
     with pytest.raises(ConfigError, match="no no-reasoning-a variant.*--variants"):
         load_fold(out, "object-wise", 0, "no-reasoning-a")
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "bad"), "--objects", str(object_map), "--variants", "rt,nope"]) == 2
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "bad"), "--object-map", str(object_map), "--variants", "rt,nope"]) == 2
 
 
 def test_the_answer_pose_is_one_of_the_samples_rectangles(built: Path) -> None:
@@ -162,7 +162,7 @@ def test_refinement_dialogues_add_a_wrong_answer_and_the_named_part_and_change_n
         assert (pose.x * 400, pose.y * 400) == pytest.approx(record["refinement"]["target"][:2], abs=0.5), "the wrong answer grasps a negative"
         assert parse_pose(right) == parse_pose(record["answers"]["rt"])
     assert all(len(e["conversations"]) == 2 for e in load_fold(out, "image-wise", 0, "rt", SampleSet.ORIGINAL)), "originals stay single-turn"
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "z"), "--objects", str(object_map), "--refinement-fraction", "1.5"]) == 2
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "z"), "--object-map", str(object_map), "--refinement-fraction", "1.5"]) == 2
 
 
 def test_bad_inputs_are_named(cornell, object_map, tmp_path: Path) -> None:
@@ -175,7 +175,7 @@ def test_bad_inputs_are_named(cornell, object_map, tmp_path: Path) -> None:
     unknown.write_text(object_map.read_text().replace(",mug", ",flux_capacitor"))
     with pytest.raises(ConfigError, match="flux_capacitor"):
         build_dataset(cornell[0], tmp_path / "y", unknown, BuildSettings(samples_per_image=1, workers=1), progress=False)
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "z"), "--objects", str(tmp_path / "none.csv")]) == 2
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "z"), "--object-map", str(tmp_path / "none.csv")]) == 2
 
 
 def unfilled_map(cornell, path: Path) -> Path:
@@ -190,7 +190,7 @@ def unfilled_map(cornell, path: Path) -> Path:
 def test_unfilled_categories_build_the_variants_that_need_none_and_say_what_was_skipped(cornell, tmp_path: Path, capsys) -> None:
     objects = unfilled_map(cornell, tmp_path / "objects.csv")
     out = tmp_path / "data"
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--objects", str(objects), "--samples-per-image", "1", "--workers", "1"]) == 0
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--object-map", str(objects), "--samples-per-image", "1", "--workers", "1"]) == 0
     said = capsys.readouterr().out
     assert "skipped the rt variant: 30 of 30 images have no category ('unknown' or empty)" in said
     assert "variants no-reasoning-a, no-reasoning-b" in said
@@ -207,7 +207,7 @@ def test_unfilled_categories_build_the_variants_that_need_none_and_say_what_was_
 
 def test_a_variant_asked_for_that_needs_categories_is_still_refused(cornell, tmp_path: Path, capsys) -> None:
     objects = unfilled_map(cornell, tmp_path / "objects.csv")
-    rc = main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "data"), "--objects", str(objects), "--variants", "rt,no-reasoning-a", "--workers", "1"])
+    rc = main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "data"), "--object-map", str(objects), "--variants", "rt,no-reasoning-a", "--workers", "1"])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "\n" not in err
     assert "--variants rt needs every image's category" in err and "'unknown' or empty" in err
@@ -245,7 +245,7 @@ def test_depth_crops_follow_the_colour_crops(cornell, object_map, tmp_path: Path
     import cv2
 
     out = tmp_path / "with-depth"
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--objects", str(object_map),
+    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--object-map", str(object_map),
                  "--samples-per-image", "1", "--workers", "1", "--depth"]) == 0
     for image_path in sorted((out / "images").glob("*.png"))[:5]:
         depth = cv2.imread(str(out / "depth" / image_path.name), cv2.IMREAD_UNCHANGED)

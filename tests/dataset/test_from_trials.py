@@ -59,7 +59,7 @@ def test_sessions_become_a_tree_that_dataset_build_and_train_take(trial_sessions
     assert {i.image_id for i in images} >= {"0201", "0202"}  # the lifted ones; the slipped one has no positive
 
     data = tmp_path / "data"
-    assert main(["dataset", "build", str(out), "--objects", str(out / "objects.csv"), "--out", str(data), "--depth",
+    assert main(["dataset", "build", str(out), "--object-map", str(out / "objects.csv"), "--out", str(data), "--depth",
                  "--samples-per-image", "2", "--workers", "1"]) == 0
     samples = [json.loads(line) for line in (data / "samples.jsonl").read_text().splitlines()]
     assert {s["object"] for s in samples} >= {"scissors"} and (data / "depth").is_dir()

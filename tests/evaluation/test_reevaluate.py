@@ -41,13 +41,15 @@ def test_the_predictor_that_ran_a_session_matches_its_own_grasps(trial_sessions,
     assert header[-2:] == ["geometric offline matches lifted", "geometric offline lifted"] and first[-2:] == ["2", "2"]
 
 
-def test_a_model_runs_on_the_logged_crops(trial_sessions, tmp_path: Path, capsys) -> None:
+def test_a_model_runs_on_the_logged_crops(trial_sessions, tmp_path: Path, capsys, monkeypatch) -> None:
     scissors, _ = trial_sessions
     model = build_tiny_vlm(tmp_path / "tiny")
+    monkeypatch.chdir(tmp_path)  # the outputs go under the current folder, never into the session (an input)
     assert main(["reevaluate", str(scissors), "--model", str(model), "--set", "predictor.max_reasoning_tokens=4",
                  "--set", "predictor.max_pose_tokens=8"]) == 0
     assert "rtgrasp tiny max_reasoning_tokens=4 max_pose_tokens=8 on the logged crops" in capsys.readouterr().out
-    predicted = rows(scissors / "reevaluations" / "rtgrasp-tiny-max_reasoning_tokens-4-max_pose_tokens-8" / "predictions.jsonl")
+    assert not (scissors / "reevaluations").exists()
+    predicted = rows(tmp_path / "reevaluations" / scissors.name / "rtgrasp-tiny-max_reasoning_tokens-4-max_pose_tokens-8" / "predictions.jsonl")
     assert len(predicted) == 3 and all(isinstance(r["matched"], bool) and "Grasp: [x=" in r["text"] for r in predicted)
     assert main(["reevaluate", str(scissors), "--model", str(model), "--set", "predictor.max_reasoning_tokens=4", "--set", "predictor.max_pose_tokens=8"]) == 2
     assert "exists; pass --force" in capsys.readouterr().err
@@ -59,7 +61,7 @@ def test_a_model_runs_on_the_logged_crops(trial_sessions, tmp_path: Path, capsys
         (["{tmp}", "--predictor", "geometric"], "is not a session folder (no session.json)"),
         (["{mug}", "--predictor", "geometric"], "finished no trial whose executed grasp can be judged"),
         (["{scissors}", "--predictor", "nope"], "unknown predictor 'nope'; choose one of"),
-        (["{scissors}"], "one of the arguments --predictor --model is required"),
+        (["{scissors}", "--predictor", "geometric", "--model", "{tmp}"], "argument --model: not allowed with argument --predictor"),
         (["{scissors}", "--predictor", "geometric", "--adapter", "{tmp}"], "--adapter is a LoRA adapter of --model"),
         (["{scissors}", "--predictor", "geometric", "--set", "motion.speed_scale=0.5"], "overrides predictor settings only"),
     ],

@@ -60,7 +60,7 @@ def test_a_damaged_copy_of_the_shipped_model_is_refused_by_name(tmp_path: Path) 
 def test_a_shipped_model_grasps_unseen_household_objects(tmp_path: Path, household_doc: dict, name: str) -> None:
     names = [o["name"] for o in household_doc["objects"]][::SUBSET_STEP]
     objects = write_objects(tmp_path / "subset.yaml", household_doc, names)
-    assert main(["run", "--objects", str(objects), "--model", str(MODELS / name), "--yes", "--logs", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--objects", str(objects), "--model", str(MODELS / name), "--yes", "--out", str(tmp_path / "logs")]) == 0
     session = next((tmp_path / "logs").iterdir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
     assert len(records) == 5 * len(names)
@@ -84,7 +84,7 @@ def test_a_refinement_moves_the_shipped_models_grasp_and_every_turn_is_logged(tm
     script = tmp_path / "operator.yaml"
     script.write_text("trials:\n  - object: red_mug\n    refinements: [grasp the handle instead]\n")
     assert main(["run", "--objects", str(objects), "--model", str(MODELS / "rt-sim-tiny"), "--limit", "2",
-                 "--operator-script", str(script), "--logs", str(tmp_path / "logs")]) == 0
+                 "--operator-script", str(script), "--out", str(tmp_path / "logs")]) == 0
     session = next((tmp_path / "logs").iterdir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
     fmt = answer_format("rt")

@@ -69,7 +69,7 @@ def test_a_damaged_or_incomplete_copy_is_refused_by_name(tmp_path: Path) -> None
 def test_the_shipped_weights_grasp_unseen_household_objects(tmp_path: Path, household_doc: dict) -> None:
     names = [o["name"] for o in household_doc["objects"]][::SUBSET_STEP]
     objects = write_objects(tmp_path / "subset.yaml", household_doc, names)
-    assert main(["run", "--objects", str(objects), "--predictor", "grconvnet", "--yes", "--logs", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--objects", str(objects), "--predictor", "grconvnet", "--yes", "--out", str(tmp_path / "logs")]) == 0
     session = next((tmp_path / "logs").iterdir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
     assert len(records) == 5 * len(names)

@@ -139,7 +139,7 @@ def test_run_with_a_model_server_in_the_sim(server: FixtureServer, tmp_path: Pat
 
     server.mode = "ok"
     rc = main(["run", "--objects", str(screwdriver_objects), "--model-server", server.url, "--model-name", "tiny",
-               "--limit", "1", "--logs", str(tmp_path)])
+               "--limit", "1", "--out", str(tmp_path)])
     assert rc == 0
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     record = json.loads((session / "journal.jsonl").read_text().splitlines()[0])

@@ -155,7 +155,7 @@ def test_run_uses_the_model_in_the_simulated_workcell(tiny_dir: Path, tmp_path: 
     from rtgrasp_robot.record.reader import read_trial_log
 
     rc = main(["run", "--objects", str(screwdriver_objects), "--model", str(tiny_dir), "--limit", "2",
-               "--set", "predictor.max_reasoning_tokens=16", "--logs", str(tmp_path)])
+               "--set", "predictor.max_reasoning_tokens=16", "--out", str(tmp_path)])
     assert rc == 0
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
@@ -238,7 +238,7 @@ def test_run_records_an_unparseable_answer_as_a_failed_trial_and_goes_on(tiny_di
 
     rc = main(["run", "--objects", str(screwdriver_objects), "--model", str(tiny_dir), "--limit", "2",
                "--set", "predictor.constrained=false", "--set", "predictor.max_reasoning_tokens=8",
-               "--set", "predictor.max_pose_tokens=8", "--logs", str(tmp_path)])
+               "--set", "predictor.max_pose_tokens=8", "--out", str(tmp_path)])
     assert rc == 0
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
@@ -249,7 +249,7 @@ def test_model_flags_are_checked(capsys, tmp_path: Path) -> None:
     from rtgrasp_robot.cli.main import main
     from tests.conftest import HOUSEHOLD
 
-    assert main(["run", "--objects", str(HOUSEHOLD), "--model", str(tmp_path / "none"), "--logs", str(tmp_path)]) == 2
+    assert main(["run", "--objects", str(HOUSEHOLD), "--model", str(tmp_path / "none"), "--out", str(tmp_path)]) == 2
     assert "no config.json" in capsys.readouterr().err
     assert main(["run", "--objects", str(HOUSEHOLD), "--model", "x", "--model-server", "http://h:1"]) == 2
     assert "not both" in capsys.readouterr().err

@@ -109,7 +109,7 @@ def test_the_shipped_learned_model_runs_the_red_mug_trials_that_used_to_stop_the
     mugs = write_objects(tmp_path / "mugs.yaml", household_doc, ["red_mug"])
     command = [
         sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(mugs), "--model", str(REPO / "models" / "no-reasoning-a-sim-tiny"),
-        "--world", "physics", "--limit", "3", "--yes", "--logs", str(tmp_path / "logs"),
+        "--world", "physics", "--limit", "3", "--yes", "--out", str(tmp_path / "logs"),
     ]
     done = subprocess.run(command, cwd=tmp_path, env=subprocess_env() | {"MUJOCO_GL": "egl"}, capture_output=True, text=True, timeout=360)
     assert done.returncode == 0, done.stderr[-3000:]

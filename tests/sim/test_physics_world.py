@@ -137,7 +137,7 @@ def test_the_simulation_keeps_stepping_while_a_frame_renders(household_doc, tmp_
 def _physics_run(tmp_path: Path, limit: int, *extra: str, objects: Path = HOUSEHOLD) -> subprocess.Popen:
     command = [
         sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(objects), "--world", "physics",
-        "--limit", str(limit), "--yes", "--logs", str(tmp_path / "logs"), *extra,
+        "--limit", str(limit), "--yes", "--out", str(tmp_path / "logs"), *extra,
     ]
     env = subprocess_env() | {"MUJOCO_GL": "egl"}
     # A shell's background job inherits SIGINT ignored, and an ignored signal stays ignored across

@@ -71,7 +71,7 @@ def test_eval_scores_it_and_reports_its_width(run: Path, data: Path, tmp_path: P
 def test_a_session_runs_with_its_weights(run: Path, tmp_path: Path, household_doc: dict) -> None:
     objects = write_objects(tmp_path / "screwdriver.yaml", household_doc, ["screwdriver"])
     assert main(["run", "--objects", str(objects), "--world", "kinematic", "--predictor", "grconvnet", "--set", f"predictor.weights={run}",
-                 "--set", "predictor.min_quality=0", "--limit", "2", "--yes", "--logs", str(tmp_path / "logs")]) == 0
+                 "--set", "predictor.min_quality=0", "--limit", "2", "--yes", "--out", str(tmp_path / "logs")]) == 0
     (session,) = (tmp_path / "logs").iterdir()
     assert json.loads((session / "session.json").read_text())["predictor"] == "grconvnet"
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]

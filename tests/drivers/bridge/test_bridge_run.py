@@ -30,7 +30,7 @@ def test_run_with_bridge_executes_a_trial_on_franky_sim(tmp_path, sim_cell, scre
         rc = main([
             "run", "--objects", str(screwdriver_objects), "--camera", "files", "--set", f"camera.folder={frames}",
             "--bridge", bridge.endpoint, "--set", f"driver.state_endpoint={bridge.state_endpoint}",
-            "--limit", "1", "--yes", "--logs", str(tmp_path / "logs"),
+            "--limit", "1", "--yes", "--out", str(tmp_path / "logs"),
         ])
     finally:
         bridge.child.terminate()
