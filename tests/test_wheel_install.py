@@ -98,3 +98,15 @@ def test_a_wheel_install_runs_a_session_from_a_folder_of_its_own(tmp_path: Path)
     (session,) = (work / "logs").iterdir()
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
     assert len(records) == 3 and len(list(session.glob("*.rrd"))) == 3
+
+    # the shipped models travel in the wheel as data files, and --model finds them by id from any folder
+    for model in ("rt-sim-tiny", "no-reasoning-a-sim-tiny"):
+        for name in ("config.json", "model.safetensors", "run_card.json", "checksums.sha256"):
+            assert f"rtgrasp_robot-0.1.0.data/data/share/rtgrasp-robot/models/{model}/{name}" in names
+    found = subprocess.run([bin_dir / "python", "-c", "from rtgrasp_robot.config.shipped_models import resolve_model; print(resolve_model('rt-sim-tiny'))"],
+                           cwd=work, env=env, check=True, capture_output=True, text=True).stdout.strip()
+    assert Path(found) == tmp_path / "venv" / "share" / "rtgrasp-robot" / "models" / "rt-sim-tiny"
+    one = subprocess.run([bin_dir / "rtgrasp-robot", "run", "--objects", "builtin:household.yaml", "--model", "rt-sim-tiny", "--limit", "1",
+                          "--yes", "--world", "kinematic", "--out", "model-logs"], cwd=work, env=env, capture_output=True, text=True, timeout=guard_s(300))
+    assert one.returncode == 0, one.stderr[-2000:]
+    assert f"model rt-sim-tiny: {found}; run card {found}/run_card.json" in one.stdout

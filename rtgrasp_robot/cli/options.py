@@ -66,7 +66,7 @@ def model_options(*, implies: bool = True, workcell: bool = True) -> argparse.Ar
     served = " (implies --predictor rtgrasp-server)" if implies else ""
     default = f"the workcell's predictor.type; built in: {DEFAULT_PREDICTOR}" if workcell else DEFAULT_PREDICTOR
     parser.add_argument("--predictor", metavar="NAME", help=f"predictor backend (default: {default})")
-    parser.add_argument("--model", metavar="DIR", help=f"model folder for the rtgrasp predictor{local}")
+    parser.add_argument("--model", metavar="DIR|ID", help=f"model folder for the rtgrasp predictor, or a shipped model's id, e.g. rt-sim-tiny{local}")
     parser.add_argument("--adapter", metavar="DIR", help="with --predictor rtgrasp: a LoRA adapter folder (sets predictor.adapter)")
     parser.add_argument("--model-server", type=server_url, metavar="URL", help=f"an OpenAI-compatible server running RT-Grasp{served}")
     parser.add_argument("--model-name", metavar="NAME", help="with --model-server: the served model's name")
@@ -118,7 +118,10 @@ def predictor_overrides(args: argparse.Namespace, default: str | None = None) ->
     if (args.model or args.adapter) and args.model_server:
         raise UsageError("choose a local model (--model) or a model server (--model-server), not both")
     implied = "rtgrasp" if args.model or args.adapter else "rtgrasp-server" if args.model_server or args.model_name else None
-    flags = [f"predictor.{name}={Path(value).resolve()}" for name, value in (("model", args.model), ("adapter", args.adapter)) if value]
+    from rtgrasp_robot.config.shipped_models import resolve_model
+
+    flags = [f"predictor.model={resolve_model(args.model)}"] if args.model else []
+    flags += [f"predictor.adapter={Path(args.adapter).resolve()}"] if args.adapter else []
     flags += [f"predictor.{name}={value}" for name, value in (("url", args.model_server), ("model_name", args.model_name)) if value]
     return args.predictor or implied or default, flags
 

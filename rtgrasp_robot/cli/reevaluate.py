@@ -30,7 +30,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("session", type=Path, metavar="SESSION_DIR", help="a session folder that `run` wrote")
     which = parser.add_mutually_exclusive_group()
     which.add_argument("--predictor", metavar="NAME", help=f"a predictor backend, e.g. geometric or grconvnet (default: {DEFAULT_PREDICTOR})")
-    which.add_argument("--model", type=Path, metavar="DIR", help="a LLaVA-family model folder (the rtgrasp predictor)")
+    which.add_argument("--model", type=_model, metavar="DIR|ID", help="a LLaVA-family model folder (the rtgrasp predictor), or a shipped model's id, e.g. rt-sim-tiny")
     parser.add_argument("--adapter", type=Path, metavar="DIR", help="a LoRA adapter for --model")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a predictor setting, e.g. --set predictor.min_quality=0")
     parser.add_argument("--out", type=Path, metavar="DIR",
@@ -67,6 +67,17 @@ def handle(args: argparse.Namespace) -> int:
     written = write_outputs(result, out)
     print(f"\nwrote {', '.join(p.name for p in written)} to {out}")
     return 0
+
+
+def _model(text: str) -> Path:
+    """``--model``: a folder, or a shipped model's id (an unknown one is refused as the option's error)."""
+    from rtgrasp_robot.config.shipped_models import resolve_model
+    from rtgrasp_robot.errors import UsageError
+
+    try:
+        return resolve_model(text)
+    except UsageError as error:
+        raise argparse.ArgumentTypeError(str(error).removeprefix(f"--model {text}: ")) from None
 
 
 def _predictor_name(args: argparse.Namespace) -> str:

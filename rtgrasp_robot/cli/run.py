@@ -15,12 +15,22 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from rtgrasp_robot.cli.numbers import COUNT
+from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS
 from rtgrasp_robot.cli.options import RenamedOption, model_options, predictor_overrides, sim_truth_overrides, threads_option, workcell_options
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.objects import TrialSpec
     from rtgrasp_robot.trials.operator import BaseOperator
     from rtgrasp_robot.trials.session import NewSession, ResumedSession, SessionResult
+
+BUILTIN_PREFIX = "builtin:"
+"""``--objects builtin:NAME`` names an object file shipped in the package (``rtgrasp_robot/data/``)."""
+BUILTIN_OBJECT_FILES = (HOUSEHOLD_OBJECTS,)
+"""The object files ``builtin:`` may name."""
+HOW_TO_GET_OBJECTS = (
+    f"make one here with `rtgrasp-robot init .` (it copies the example {HOUSEHOLD_OBJECTS} and a workcell file), "
+    f"or run the built-in example: --objects {BUILTIN_PREFIX}{HOUSEHOLD_OBJECTS}"
+)
 
 RECORDED = ("config", "driver", "world", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name",
             "instruction_source", "sim_truth", "set")
@@ -36,7 +46,10 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         "(MuJoCo world, sim camera, mock driver, geometric predictor), which needs no hardware.",
         parents=[workcell_options(), model_options(), threads_option()],
     )
-    parser.add_argument("--objects", type=Path, metavar="FILE", help="object file, e.g. household.yaml (required unless --resume)")
+    parser.add_argument(
+        "--objects", type=objects_file, metavar="FILE",
+        help=f"object file, e.g. household.yaml (required unless --resume); {BUILTIN_PREFIX}{HOUSEHOLD_OBJECTS} is the built-in example",
+    )
     parser.add_argument("--bridge", metavar="ENDPOINT", help="drive the arm through the franka bridge at ENDPOINT, e.g. tcp://10.0.0.2:5555 (implies --driver bridge)")
     parser.add_argument("--bridge-server-key", type=Path, metavar="FILE", help="with --bridge: the bridge's CurveZMQ public key file")
     parser.add_argument("--bridge-client-key", type=Path, metavar="FILE", help="with --bridge: this client's CurveZMQ secret key file")
@@ -64,6 +77,27 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         "and every yes/no prompt (reviews each prediction like --interactive, unattended; see trials/operator_script.py)",
     )
     parser.set_defaults(handler=handle, stops_at_checkpoints=True)
+
+
+def objects_file(text: str) -> Path:
+    """``--objects``: an object file that exists, or ``builtin:NAME`` for one shipped in the package.
+
+    Raises:
+        argparse.ArgumentTypeError: An unknown built-in name, or a file that does not exist (saying how to get one).
+    """
+    from rtgrasp_robot.config.builtin import builtin_file
+
+    if text.startswith(BUILTIN_PREFIX):
+        name = text.removeprefix(BUILTIN_PREFIX)
+        name = next((f for f in BUILTIN_OBJECT_FILES if name in (f, Path(f).stem)), None)
+        if name is None:
+            raise argparse.ArgumentTypeError(f"no built-in object file {text!r}; the built-in ones are {', '.join(BUILTIN_PREFIX + f for f in BUILTIN_OBJECT_FILES)}")
+        return builtin_file(name)
+    path = Path(text).expanduser()
+    if not path.exists() and not path.is_symlink():
+        where = " in the current folder" if not path.is_absolute() and len(path.parts) == 1 else ""
+        raise argparse.ArgumentTypeError(f"{text} does not exist{where}; {HOW_TO_GET_OBJECTS}")
+    return path
 
 
 def handle(args: argparse.Namespace) -> int:
@@ -101,7 +135,7 @@ def _request(args: argparse.Namespace) -> NewSession | ResumedSession:
             )
         return ResumedSession(args.resume, args.objects, args.limit)
     if args.objects is None:
-        raise UsageError("run needs --objects FILE (e.g. --objects household.yaml), or --resume DIR")
+        raise UsageError(f"run needs an object file: --objects FILE, or --resume DIR; {HOW_TO_GET_OBJECTS}")
     return NewSession(
         args.objects, _fresh_workcell(args), str(args.config) if args.config else BUILT_IN_SOURCE,
         InstructionSource(args.instruction_source or InstructionSource.TASK.value), args.out, args.limit,

@@ -27,7 +27,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--variant", choices=ALL_VARIANTS, default="rt", help="the answer variant to train on (rt-located: only if the dataset was built with it)")
     parser.add_argument("--split", choices=SPLITS, default="image-wise", help=f"which folds: {' or '.join(SPLITS)} (default image-wise)")
     parser.add_argument("--fold", type=Whole(ge=0, le=FOLDS - 1), default=0, metavar="K", help="the held-out fold")
-    parser.add_argument("--base", type=Path, metavar="MODEL_DIR", help="the LLaVA model to tune (required with --arch llava)")
+    parser.add_argument("--base", type=Path, metavar="MODEL_DIR", help="the LLaVA model to tune, or a shipped model's id, e.g. rt-sim-tiny (required with --arch llava)")
     parser.add_argument("--strategy", choices=STRATEGIES, default="lora", help="pretrain or lora: the paper's; full: every weight trains, for small models trained from scratch")
     parser.add_argument("--out", type=Path, required=True, metavar="RUN_DIR", help="the run folder: checkpoints, the run card, the adapter or model")
     parser.add_argument("--lr", type=POSITIVE, dest="learning_rate", help="learning rate (default: the paper's)")
@@ -75,6 +75,9 @@ def handle(args: argparse.Namespace) -> int:
         return train_grconvnet.handle(args)
     if args.base is None:
         raise UsageError("train needs --base MODEL_DIR, the LLaVA model to tune (or --arch grconvnet)")
+    from rtgrasp_robot.config.shipped_models import resolve_model
+
+    args.base = resolve_model(args.base, "--base") if not args.base.exists() else args.base
 
     fields = ("data", "variant", "split", "fold", "base", "strategy", "out", "learning_rate", "batch_size", "per_device_batch",
               "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "pose_weight", "report_to", "merge", "fsdp", "deepspeed")

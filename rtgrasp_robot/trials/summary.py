@@ -33,9 +33,10 @@ def format_summary(method: str, records: Iterable[dict[str, Any]], object_order:
     k = sum(1 for r in finished.values() if r["status"] == "success")
     pct = 100.0 * k / n if n else 0.0
     name_w = max([len("Object")] + [len(o) for o in object_order])
+    method_w = max(len("Method"), len(method))
     lines = [
-        f"{'Method':<{name_w}}  Success",
-        f"{method:<{name_w}}  {pct:.2f}% ({k}/{n})",
+        f"{'Method':<{method_w}}  Success",
+        f"{method:<{method_w}}  {pct:.2f}% ({k}/{n})",
         "",
         f"{'Object':<{name_w}}  " + " ".join(f"{i:>2}" for i in range(1, placements + 1)) + "  Success",
     ]
