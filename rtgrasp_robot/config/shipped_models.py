@@ -43,7 +43,8 @@ def shipped_models() -> dict[str, Path]:
 
 
 def resolve_model(text: str | Path, option: str = "--model") -> Path:
-    """A ``--model`` value as a folder: an existing path as it is, else a shipped model's id.
+    """A ``--model`` value as a folder: an existing path as it is, else a shipped model's id, else a
+    path (one with a folder in it, left for the model's loader to report as missing).
 
     Args:
         text: A model folder, or a shipped model's id (e.g. ``rt-sim-tiny``).
@@ -53,7 +54,7 @@ def resolve_model(text: str | Path, option: str = "--model") -> Path:
         The folder, absolute.
 
     Raises:
-        UsageError: Neither a folder nor a shipped model's id.
+        UsageError: A bare name that is neither a folder here nor a shipped model's id.
     """
     path = Path(text).expanduser()
     if path.exists():
@@ -61,5 +62,7 @@ def resolve_model(text: str | Path, option: str = "--model") -> Path:
     models = shipped_models()
     if str(text) in models:
         return models[str(text)]
+    if path.is_absolute() or len(path.parts) > 1:
+        return path.resolve()
     ids = ", ".join(models) or "none found"
     raise UsageError(f"{option} {text}: no such folder, and no shipped model has that id (shipped: {ids}); give a model folder or one of those ids")

@@ -51,7 +51,7 @@ def test_a_missing_calibration_says_how_to_make_one(tmp_path: Path, capsys) -> N
 @pytest.mark.parametrize(
     ("args", "words"),
     [
-        (["run"], "needs --objects"),
+        (["run"], "needs an object file: --objects FILE"),
         (["run", "--objects", str(HOUSEHOLD), "--limit", "0"], "--limit"),
         (["run", "--objects", str(HOUSEHOLD), "--driver", "franka"], "unknown driver 'franka'"),
         (["run", "--objects", str(HOUSEHOLD), "--bogus"], "unrecognized arguments"),

@@ -21,7 +21,7 @@ def _models(*argv: str) -> argparse.Namespace:
     [
         ((), None, None),
         ((), "rtgrasp", "rtgrasp"),
-        (("--model", "m"), None, "rtgrasp"),
+        (("--model", "models/m"), None, "rtgrasp"),
         (("--model-server", "http://127.0.0.1:1"), "rtgrasp", "rtgrasp-server"),
         (("--predictor", "geometric"), "rtgrasp", "geometric"),
     ],
@@ -31,9 +31,9 @@ def test_the_model_options_choose_the_predictor(argv, default, predictor) -> Non
 
 
 def test_the_model_options_become_predictor_overrides() -> None:
-    name, flags = predictor_overrides(_models("--model", "m", "--adapter", "a"))
+    name, flags = predictor_overrides(_models("--model", "models/m", "--adapter", "a"))
     assert name == "rtgrasp"
-    assert flags == [f"predictor.model={Path('m').resolve()}", f"predictor.adapter={Path('a').resolve()}"]
+    assert flags == [f"predictor.model={Path('models/m').resolve()}", f"predictor.adapter={Path('a').resolve()}"]
     assert predictor_overrides(_models("--model-server", "http://h:1", "--model-name", "rt"))[1] == [
         "predictor.url=http://h:1", "predictor.model_name=rt",
     ]

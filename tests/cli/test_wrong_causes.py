@@ -154,7 +154,7 @@ def test_an_object_file_from_a_pipe_is_read_once_and_resumes(tmp_path, household
 
 
 @pytest.mark.parametrize("url", ["http://127.0.0.1:99999", "http://[::1", "http://[::1]x:8000", "http://127.0.0.1:0", "http://:8000", "ftp://127.0.0.1:21"])
-@pytest.mark.parametrize("verb", [["run", "--objects", "household.yaml", "--model-server"], ["dataset", "templates", "--out", "review.yaml", "--llm"]])
+@pytest.mark.parametrize("verb", [["run", "--objects", "builtin:household.yaml", "--model-server"], ["dataset", "templates", "--out", "review.yaml", "--llm"]])
 def test_a_server_url_is_checked_as_the_option_is_read(tmp_path, monkeypatch, verb: list[str], url: str, capsys) -> None:
     monkeypatch.chdir(tmp_path)
     err = one_line_error(capsys, *verb, url)
