@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from rtgrasp_robot.config.loader import to_plain
-from rtgrasp_robot.config.workcell import WorkcellConfig, build_raw, load_workcell, read_workcell_file
+from rtgrasp_robot.config.workcell import BUILT_IN_SOURCE, WorkcellConfig, build_raw, load_workcell, read_workcell_file
 
 
 class ValueSource(enum.Enum):
@@ -72,7 +72,7 @@ def sourced_workcell(config_path: Path | None, overrides: Sequence[str], backend
     """
     from_file = read_workcell_file(config_path) if config_path is not None else {}
     raw = build_raw(config_path, list(overrides), dict(backends), doc=from_file)
-    config = load_workcell(raw, str(config_path) if config_path else "<command line>")
+    config = load_workcell(raw, str(config_path) if config_path else BUILT_IN_SOURCE)  # the source a run names
     line_keys = [o.partition("=")[0].strip() for o in overrides] + [f"{s}.type" for s, name in backends.items() if name is not None]
     values = tuple(
         SourcedValue(key, value, _source(key, raw, from_file, line_keys))

@@ -27,6 +27,9 @@ from rtgrasp_robot.drivers.driver import DriverConfig
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.predictors.predictor import PredictorConfig
 
+BUILT_IN_SOURCE = "<built-in workcell>"
+"""What errors name as the source of a workcell built without a file (defaults and the command line)."""
+
 DEFAULT_PREDICTOR = "geometric"
 """The predictor ``run``, ``eval`` and ``reevaluate`` use where none is named (``--predictor``,
 ``--model``, ``--model-server``, or ``predictor.type`` in a workcell file). It is the weight-free

@@ -17,7 +17,7 @@ from typing import Any
 
 from rtgrasp_robot.config.loader import load_enum
 from rtgrasp_robot.config.objects import InstructionSource, LoadedObjects, TrialSpec, load_objects
-from rtgrasp_robot.config.workcell import WorkcellConfig, load_workcell
+from rtgrasp_robot.config.workcell import BUILT_IN_SOURCE, WorkcellConfig, load_workcell
 from rtgrasp_robot.errors import SessionError, UsageError
 from rtgrasp_robot.predictors.label import method_label, run_card_line
 from rtgrasp_robot.trials import loop
@@ -25,9 +25,6 @@ from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
 from rtgrasp_robot.trials.operator import BaseOperator
 from rtgrasp_robot.trials.outcome import Reason, Status
 from rtgrasp_robot.trials.signals import StopSignals, active, checkpoint
-
-BUILT_IN_SOURCE = "<built-in workcell>"
-"""The ``workcell_source`` of a session run with the built-in simulated workcell."""
 
 
 class SessionEnd(StrEnum):

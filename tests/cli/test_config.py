@@ -127,3 +127,10 @@ def test_keys_with_a_prefix_lists_only_those(capsys) -> None:
     headers = [line for line in capsys.readouterr().out.splitlines() if not line.startswith("    ")]
     assert headers and all(h.startswith("grasp.") for h in headers)
     assert "no workcell key starts with 'gasp'" in one_line_error(capsys, "config", "keys", "gasp")
+
+
+def test_without_a_file_a_bad_value_is_word_for_word_the_error_run_gives(capsys, tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    shown = one_line_error(capsys, "config", "show", "--set", "grasp.force_n=500")
+    ran = one_line_error(capsys, "run", "--objects", "builtin:household.yaml", "--set", "grasp.force_n=500")
+    assert shown == ran and "grasp.force_n" in shown
