@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from rtgrasp_robot.cli.numbers import COUNT, POSITIVE, Whole
+from rtgrasp_robot.cli.options import threads_option
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS
 from rtgrasp_robot.training.launchers import Launcher
@@ -93,7 +94,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser = verbs.add_parser("experiment", help="reproduce the paper's experiments")
     actions = parser.add_subparsers(dest="action", metavar="ACTION")
     actions.required = True
-    table = actions.add_parser("table1", help="GR-ConvNet and both strategies x three variants, x two splits x five folds, each on original and augmented crops, decoded freely and constrained; resumable")
+    table = actions.add_parser("table1", help="GR-ConvNet and both strategies x three variants, x two splits x five folds, each on original and augmented crops, decoded freely and constrained; resumable", parents=[threads_option()])
     table.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
     table.add_argument("--base", type=Path, metavar="MODEL_DIR", help="the LLaVA base model (needed unless --archs grconvnet)")
     table.add_argument("--out", type=Path, required=True, metavar="DIR", help="the experiment folder: each cell's run and predictions, and the table (resumable)")
