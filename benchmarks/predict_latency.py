@@ -92,8 +92,6 @@ def main() -> None:
     parser.add_argument("--model", type=Path, action="append", metavar="DIR", help="with --shipped: time this model folder only (repeatable)")
     parser.add_argument("--threads", metavar="N|auto|torch", help="torch threads: a count, auto (the CLI's policy) or torch (its default)")
     args = parser.parse_args()
-    import torch
-
     print(f"torch threads: {set_threads(args.threads, 1 if args.shipped else 2)}")
     if args.shipped:
         for model_dir in args.model or SHIPPED:
