@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from rtgrasp_robot.cli.numbers import COUNT, POSITIVE, Whole
+from rtgrasp_robot.cli.options import threads_option
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS
 from rtgrasp_robot.training.launchers import Launcher
@@ -93,19 +94,19 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser = verbs.add_parser("experiment", help="reproduce the paper's experiments")
     actions = parser.add_subparsers(dest="action", metavar="ACTION")
     actions.required = True
-    table = actions.add_parser("table1", help="GR-ConvNet and both strategies x three variants, x two splits x five folds, each on original and augmented crops, decoded freely and constrained; resumable")
-    table.add_argument("--data", type=Path, required=True, metavar="DIR")
+    table = actions.add_parser("table1", help="GR-ConvNet and both strategies x three variants, x two splits x five folds, each on original and augmented crops, decoded freely and constrained; resumable", parents=[threads_option()])
+    table.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
     table.add_argument("--base", type=Path, metavar="MODEL_DIR", help="the LLaVA base model (needed unless --archs grconvnet)")
-    table.add_argument("--out", type=Path, required=True, metavar="DIR")
+    table.add_argument("--out", type=Path, required=True, metavar="DIR", help="the experiment folder: each cell's run and predictions, and the table (resumable)")
     table.add_argument("--archs", type=_names(ARCHS), default=ARCHS, help="the rows: GR-ConvNet and/or the LLaVA strategies x variants (default: both, as the paper's Table I)")
-    table.add_argument("--strategies", type=_names(PAPER_STRATEGIES), default=PAPER_STRATEGIES)
+    table.add_argument("--strategies", type=_names(PAPER_STRATEGIES), default=PAPER_STRATEGIES, help=f"the LLaVA strategies, comma-separated (default: {','.join(PAPER_STRATEGIES)})")
     table.add_argument("--variants", type=_names(ALL_VARIANTS), default=VARIANTS, help=f"default: the paper's {','.join(VARIANTS)}")
-    table.add_argument("--splits", type=_names(SPLITS), default=SPLITS)
-    table.add_argument("--folds", type=_folds, default=tuple(range(FOLDS)))
+    table.add_argument("--splits", type=_names(SPLITS), default=SPLITS, help=f"the splits, comma-separated (default: {','.join(SPLITS)})")
+    table.add_argument("--folds", type=_folds, default=tuple(range(FOLDS)), help=f"the held-out folds, comma-separated (default: all {FOLDS})")
     table.add_argument("--max-steps", type=COUNT, help="training steps per LLaVA cell (default: one epoch)")
-    table.add_argument("--epochs", type=POSITIVE)
-    table.add_argument("--batch-size", type=COUNT)
-    table.add_argument("--per-device-batch", type=COUNT)
+    table.add_argument("--epochs", type=POSITIVE, help="training epochs per LLaVA cell (default: train's)")
+    table.add_argument("--batch-size", type=COUNT, help="effective batch of each LLaVA cell (default: train's, 32)")
+    table.add_argument("--per-device-batch", type=COUNT, help="samples per device per step of each LLaVA cell (default: train's)")
     table.add_argument("--eval-limit", type=COUNT, help="evaluate only the first N samples of each fold")
     table.add_argument("--sets", type=_names(("augmented", "original")), default=("augmented", "original"),
                        help="score each fold's augmented crops and/or original images (default: both)")

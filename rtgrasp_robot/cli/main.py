@@ -31,7 +31,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every verb."""
-    from rtgrasp_robot.cli import calibrate, dataset, evaluate, experiment, init, model, reevaluate, replay, report, run, train
+    from rtgrasp_robot.cli import calibrate, config, dataset, evaluate, experiment, init, model, reevaluate, replay, report, run, train
 
     parser = _Parser(
         prog="rtgrasp-robot",
@@ -51,6 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_parser(verbs)
     reevaluate.add_parser(verbs)
     init.add_parser(verbs)
+    config.add_parser(verbs)
     return parser
 
 
@@ -62,6 +63,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             parser = build_parser()
             args = parser.parse_args(argv)
+            if hasattr(args, "threads"):  # a verb that runs models (cli/options.py threads_option)
+                from rtgrasp_robot.threads import apply_threads
+
+                apply_threads(args.threads)
             if not getattr(args, "stops_at_checkpoints", False):
                 stops.restore()  # a verb without checkpoints: a signal raises (or ends it) where it lands
             return int(args.handler(args) or EXIT_OK)

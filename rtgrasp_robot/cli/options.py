@@ -15,6 +15,23 @@ def _parent() -> argparse.ArgumentParser:
     return argparse.ArgumentParser(add_help=False)
 
 
+class RenamedOption(argparse.Action):
+    """Stores the value like ``store``; given by its old spelling, it also prints a one-line note
+    on stderr naming the new one. The old spelling stays an alias for one release.
+
+    Use as ``add_argument("--out", "--logs", action=RenamedOption, ...)``: the first option string
+    is the name, the others its old names.
+    """
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values, option_string: str | None = None) -> None:
+        import sys
+
+        if option_string is not None and option_string != self.option_strings[0]:
+            print(f"note: {option_string} is now {self.option_strings[0]} (same meaning); {option_string} goes in the next release",
+                  file=sys.stderr)
+        setattr(namespace, self.dest, values)
+
+
 def workcell_options(set_example: str = "motion.speed_scale=0.3") -> argparse.ArgumentParser:
     """``--config``, ``--driver``, ``--camera``, ``--set``, ``--sim-truth`` and ``--yes``: the workcell a verb builds.
 
@@ -35,20 +52,37 @@ def workcell_options(set_example: str = "motion.speed_scale=0.3") -> argparse.Ar
     return parser
 
 
-def model_options(*, implies: bool = True) -> argparse.ArgumentParser:
+def model_options(*, implies: bool = True, workcell: bool = True) -> argparse.ArgumentParser:
     """``--predictor``, ``--model``, ``--adapter``, ``--model-server`` and ``--model-name``: which predictor runs.
 
     Args:
         implies: Say in the help that ``--model`` and ``--model-server`` choose their predictor.
+        workcell: The verb reads a workcell file, whose ``predictor.type`` ``--predictor`` overrides.
     """
+    from rtgrasp_robot.config.workcell import DEFAULT_PREDICTOR
+
     parser = _parent()
     local = " (implies --predictor rtgrasp)" if implies else ""
     served = " (implies --predictor rtgrasp-server)" if implies else ""
-    parser.add_argument("--predictor", metavar="NAME", help="predictor backend (overrides predictor.type)")
-    parser.add_argument("--model", metavar="DIR", help=f"model folder for the rtgrasp predictor{local}")
+    default = f"the workcell's predictor.type; built in: {DEFAULT_PREDICTOR}" if workcell else DEFAULT_PREDICTOR
+    parser.add_argument("--predictor", metavar="NAME", help=f"predictor backend (default: {default})")
+    parser.add_argument("--model", metavar="DIR|ID", help=f"model folder for the rtgrasp predictor, or a shipped model's id, e.g. rt-sim-tiny{local}")
     parser.add_argument("--adapter", metavar="DIR", help="with --predictor rtgrasp: a LoRA adapter folder (sets predictor.adapter)")
     parser.add_argument("--model-server", type=server_url, metavar="URL", help=f"an OpenAI-compatible server running RT-Grasp{served}")
     parser.add_argument("--model-name", metavar="NAME", help="with --model-server: the served model's name")
+    return parser
+
+
+def threads_option() -> argparse.ArgumentParser:
+    """``--threads N``: torch's intra-op threads, for the verbs that run models (:mod:`rtgrasp_robot.threads`)."""
+    from rtgrasp_robot.cli.numbers import COUNT
+
+    parser = _parent()
+    parser.add_argument(
+        "--threads", type=COUNT, metavar="N",
+        help="torch threads for the model (default: OMP_NUM_THREADS if set, else the CPUs this process may use that the "
+        "machine's load leaves free, at least 1)",
+    )
     return parser
 
 
@@ -84,7 +118,10 @@ def predictor_overrides(args: argparse.Namespace, default: str | None = None) ->
     if (args.model or args.adapter) and args.model_server:
         raise UsageError("choose a local model (--model) or a model server (--model-server), not both")
     implied = "rtgrasp" if args.model or args.adapter else "rtgrasp-server" if args.model_server or args.model_name else None
-    flags = [f"predictor.{name}={Path(value).resolve()}" for name, value in (("model", args.model), ("adapter", args.adapter)) if value]
+    from rtgrasp_robot.config.shipped_models import resolve_model
+
+    flags = [f"predictor.model={resolve_model(args.model)}"] if args.model else []
+    flags += [f"predictor.adapter={Path(args.adapter).resolve()}"] if args.adapter else []
     flags += [f"predictor.{name}={value}" for name, value in (("url", args.model_server), ("model_name", args.model_name)) if value]
     return args.predictor or implied or default, flags
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from rtgrasp_robot.cli.numbers import COUNT, POSITIVE, SEED, Whole
 from rtgrasp_robot.cli import train_grconvnet
+from rtgrasp_robot.cli.options import threads_option
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS
 from rtgrasp_robot.training.strategies import STRATEGIES
@@ -19,26 +20,27 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser = verbs.add_parser(
         "train", help="pre-train the projector or LoRA fine-tune on a fold of the dataset",
         description="Train on every fold but --fold (the paper's defaults: pretrain batch 32, lr 2e-3; lora r 64, alpha 32, batch 32, lr 5e-4).",
+        parents=[threads_option()],
     )
     parser.add_argument("--arch", choices=("llava", "grconvnet"), default="llava", help="llava: Reasoning Tuning of --base (default); grconvnet: the GR-ConvNet baseline, from scratch")
     parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
     parser.add_argument("--variant", choices=ALL_VARIANTS, default="rt", help="the answer variant to train on (rt-located: only if the dataset was built with it)")
-    parser.add_argument("--split", choices=SPLITS, default="image-wise")
+    parser.add_argument("--split", choices=SPLITS, default="image-wise", help=f"which folds: {' or '.join(SPLITS)} (default image-wise)")
     parser.add_argument("--fold", type=Whole(ge=0, le=FOLDS - 1), default=0, metavar="K", help="the held-out fold")
-    parser.add_argument("--base", type=Path, metavar="MODEL_DIR", help="the LLaVA model to tune (required with --arch llava)")
+    parser.add_argument("--base", type=Path, metavar="MODEL_DIR", help="the LLaVA model to tune, or a shipped model's id, e.g. rt-sim-tiny (required with --arch llava)")
     parser.add_argument("--strategy", choices=STRATEGIES, default="lora", help="pretrain or lora: the paper's; full: every weight trains, for small models trained from scratch")
-    parser.add_argument("--out", type=Path, required=True, metavar="RUN_DIR")
+    parser.add_argument("--out", type=Path, required=True, metavar="RUN_DIR", help="the run folder: checkpoints, the run card, the adapter or model")
     parser.add_argument("--lr", type=POSITIVE, dest="learning_rate", help="learning rate (default: the paper's)")
     parser.add_argument("--batch-size", type=COUNT, help="effective batch (default 32), reached by gradient accumulation")
-    parser.add_argument("--per-device-batch", type=COUNT, default=4)
-    parser.add_argument("--epochs", type=POSITIVE, default=1.0)
+    parser.add_argument("--per-device-batch", type=COUNT, default=4, metavar="N", help="samples per device per step (default 4); --batch-size is reached by accumulation")
+    parser.add_argument("--epochs", type=POSITIVE, default=1.0, help="passes over the training folds (default 1)")
     parser.add_argument("--max-steps", type=COUNT, default=-1, help="stop after N optimiser steps (default: --epochs decides)")
-    parser.add_argument("--lora-r", type=COUNT)
-    parser.add_argument("--lora-alpha", type=COUNT)
-    parser.add_argument("--save-steps", type=COUNT, default=200)
+    parser.add_argument("--lora-r", type=COUNT, metavar="R", help="LoRA rank (default 64, the paper's)")
+    parser.add_argument("--lora-alpha", type=COUNT, metavar="ALPHA", help="LoRA alpha (default 32, the paper's)")
+    parser.add_argument("--save-steps", type=COUNT, default=200, metavar="N", help="steps between checkpoints (default 200)")
     parser.add_argument("--validate-every", type=Whole(ge=0), default=200, help="steps between validation-accuracy points")
-    parser.add_argument("--validation-samples", type=COUNT, default=64)
-    parser.add_argument("--seed", type=SEED, default=0)
+    parser.add_argument("--validation-samples", type=COUNT, default=64, metavar="N", help="held-out training images scored at each validation point (default 64)")
+    parser.add_argument("--seed", type=SEED, default=0, help="seed of the data order, the held-out images and the initialisation (default 0)")
     parser.add_argument("--pose-weight", type=POSITIVE, default=1.0, metavar="W",
                         help="loss weight of each pose token relative to a reasoning token, so the template text does not starve the pose (default 1)")
     parser.add_argument("--report-to", choices=("none", "tensorboard", "wandb"), default="none", help="none, tensorboard or wandb")
@@ -73,6 +75,9 @@ def handle(args: argparse.Namespace) -> int:
         return train_grconvnet.handle(args)
     if args.base is None:
         raise UsageError("train needs --base MODEL_DIR, the LLaVA model to tune (or --arch grconvnet)")
+    from rtgrasp_robot.config.shipped_models import resolve_model
+
+    args.base = resolve_model(args.base, "--base") if not args.base.exists() else args.base
 
     fields = ("data", "variant", "split", "fold", "base", "strategy", "out", "learning_rate", "batch_size", "per_device_batch",
               "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "pose_weight", "report_to", "merge", "fsdp", "deepspeed")

@@ -27,6 +27,15 @@ from rtgrasp_robot.drivers.driver import DriverConfig
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.predictors.predictor import PredictorConfig
 
+BUILT_IN_SOURCE = "<built-in workcell>"
+"""What errors name as the source of a workcell built without a file (defaults and the command line)."""
+
+DEFAULT_PREDICTOR = "geometric"
+"""The predictor ``run``, ``eval`` and ``reevaluate`` use where none is named (``--predictor``,
+``--model``, ``--model-server``, or ``predictor.type`` in a workcell file). It is the weight-free
+``geometric`` one because it lifts the most of the unseen household objects (``BENCHMARKS.md``,
+"The honest judge"); the shipped reasoning model takes its place here once it wins."""
+
 PANDA_HOME_Q_RAD = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)
 
 
@@ -115,7 +124,7 @@ class WorkcellConfig:
     robot: RobotConfig = field(default_factory=RobotConfig)
     camera: CameraConfig = field(default_factory=CameraConfig.default("sim"))
     driver: DriverConfig = field(default_factory=DriverConfig.default("mock"))
-    predictor: PredictorConfig = field(default_factory=PredictorConfig.default("geometric"))
+    predictor: PredictorConfig = field(default_factory=PredictorConfig.default(DEFAULT_PREDICTOR))
     table: TableConfig = field(default_factory=TableConfig)
     workspace: WorkspaceConfig = field(default_factory=WorkspaceConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
@@ -173,7 +182,21 @@ def default_raw() -> dict[str, Any]:
     return to_plain(WorkcellConfig())
 
 
-def build_raw(config_path: Path | None, overrides: list[str], backends: dict[str, str | None]) -> dict[str, Any]:
+def read_workcell_file(config_path: Path) -> dict[str, Any]:
+    """A workcell file's own keys, read once (a pipe gives its data only once).
+
+    Raises:
+        ConfigError: The file is unreadable, not YAML, or not a mapping of sections.
+    """
+    doc = load_yaml_file(config_path)
+    if not isinstance(doc, dict):
+        raise ConfigError(str(config_path), "", "a workcell file must be a mapping of sections")
+    return doc
+
+
+def build_raw(
+    config_path: Path | None, overrides: list[str], backends: dict[str, str | None], *, doc: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """Merge a workcell file and command-line overrides into raw data.
 
     Args:
@@ -181,6 +204,7 @@ def build_raw(config_path: Path | None, overrides: list[str], backends: dict[str
         overrides: ``KEY=VALUE`` strings from ``--set``.
         backends: Section name to backend name from ``--driver``/``--camera``/``--predictor``
             (``None`` values are ignored).
+        doc: The file's keys, where :func:`read_workcell_file` has read them already (not read again).
 
     Returns:
         Raw data ready for :func:`load_workcell`: relative paths from the file resolve next to it
@@ -189,10 +213,7 @@ def build_raw(config_path: Path | None, overrides: list[str], backends: dict[str
     if config_path is None:
         raw: dict[str, Any] = {"base_dir": str(Path.cwd())}
     else:
-        doc = load_yaml_file(config_path)
-        if not isinstance(doc, dict):
-            raise ConfigError(str(config_path), "", "a workcell file must be a mapping of sections")
-        raw = copy.deepcopy(doc)
+        raw = copy.deepcopy(doc if doc is not None else read_workcell_file(config_path))
         raw.setdefault("base_dir", str(Path(config_path).resolve().parent))
     for section, name in backends.items():
         if name is not None:
