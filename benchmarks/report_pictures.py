@@ -39,7 +39,7 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         logs = Path(tmp) / "logs"
-        quiet(["run", "--objects", str(builtin_file(HOUSEHOLD_OBJECTS)), "--world", "kinematic", "--limit", str(args.limit), "--yes", "--logs", str(logs)])
+        quiet(["run", "--objects", str(builtin_file(HOUSEHOLD_OBJECTS)), "--world", "kinematic", "--limit", str(args.limit), "--yes", "--out", str(logs)])
         (session,) = [p for p in logs.iterdir() if p.is_dir()]
         text_s, pictures_s = [], []
         for k in range(args.repeats):

@@ -157,7 +157,7 @@ def test_a_trial_stopped_in_its_second_attempt_is_journaled_as_aborted_and_runs_
 
 @pytest.mark.parametrize("predictor", ["geometric", "grconvnet"])
 def test_a_predictor_that_cannot_converse_refuses_attempts_in_one_line(tmp_path: Path, cup: Path, capsys, predictor: str) -> None:
-    err = one_line_error(capsys, "run", "--objects", str(cup), "--predictor", predictor, "--attempts", "2", "--logs", str(tmp_path / "logs"))
+    err = one_line_error(capsys, "run", "--objects", str(cup), "--predictor", predictor, "--attempts", "2", "--out", str(tmp_path / "logs"))
     assert f"the {predictor} predictor cannot take feedback" in err and "--model" in err
     assert not (tmp_path / "logs").exists() or not any((tmp_path / "logs").iterdir()), "nothing was recorded"
 

@@ -49,7 +49,7 @@ def _new_session(one_trial, logs: Path, endpoint: str, state_endpoint: str):
     objects, frames, _ = one_trial
     return _run([
         "--objects", str(objects), "--camera", "files", "--set", f"camera.folder={frames}", "--bridge", endpoint,
-        "--set", f"driver.state_endpoint={state_endpoint}", "--limit", "1", "--yes", "--logs", str(logs),
+        "--set", f"driver.state_endpoint={state_endpoint}", "--limit", "1", "--yes", "--out", str(logs),
     ])
 
 
