@@ -28,7 +28,7 @@ MAX_SHOWN = 3
 SHOWN_FIRST = ("text_config.hidden_size", "text_config.num_hidden_layers", "vision_config.hidden_size", "vision_config.num_hidden_layers")
 
 _TEXT_LAYER = re.compile(r"language_model\.(?:model\.)?layers\.(\d+)\.")
-_VISION_LAYER = re.compile(r"vision_tower\.(?:vision_model\.)?encoder\.layers\.(\d+)\.")
+_VISION_LAYER = re.compile(r"vision_tower\.(?:vision_model\.)?encoder\.layers?\.(\d+)\.")  # CLIP: layers, DPT: layer
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,8 @@ def weight_sizes(tensors: dict[str, tuple[str, tuple[int, ...], str]]) -> dict[s
     take("mlp.gate_proj.weight", "language_model", 2, {"text_config.intermediate_size": 0, "text_config.hidden_size": 1})
     take("patch_embedding.weight", "vision_tower", 4, {"vision_config.hidden_size": 0, "vision_config.num_channels": 1, "vision_config.patch_size": 2})
     take("mlp.fc1.weight", "vision_tower", 2, {"vision_config.intermediate_size": 0, "vision_config.hidden_size": 1})
+    # The conv-stem tower (DPT's hybrid ViT): its patches come from the BiT stem, so only the ViT's sizes show.
+    take("intermediate.dense.weight", "vision_tower", 2, {"vision_config.intermediate_size": 0, "vision_config.hidden_size": 1})
     for config_key, pattern in (("text_config.num_hidden_layers", _TEXT_LAYER), ("vision_config.num_hidden_layers", _VISION_LAYER)):
         layers = _layers(tensors, pattern)
         if layers is not None:

@@ -74,6 +74,7 @@ def test_the_summary_names_the_model_by_its_folder_and_run_card(tmp_path: Path, 
     out = capsys.readouterr().out
     folder = REPO / "models" / "rt-sim-tiny"
     assert next(line for line in out.splitlines() if line.startswith("rtgrasp")).split()[:2] == ["rtgrasp", "rt-sim-tiny"]
-    assert f"model rt-sim-tiny: {folder}; run card {folder / 'run_card.json'} (variant rt, strategy full, 400 steps" in out
+    steps = json.loads((folder / "run_card.json").read_text())["steps"]
+    assert f"model rt-sim-tiny: {folder}; run card {folder / 'run_card.json'} (variant rt, strategy full, {steps} steps" in out
     (session,) = (tmp_path / "logs").iterdir()
     assert "run card" in (session / "summary.txt").read_text()

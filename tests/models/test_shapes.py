@@ -15,10 +15,13 @@ from rtgrasp_robot.models.shapes import check_model_shapes, read_tensor_shapes
 from tests.conftest import REPO
 
 SHIPPED = REPO / "models" / "rt-sim-tiny"
+"""The conv-stem model (a DPT hybrid vision tower)."""
+SHIPPED_CLIP = REPO / "models" / "no-reasoning-a-sim-tiny"
+"""The CLIP-tower model."""
 
 
-def _copy(tmp_path: Path, config: dict | None = None) -> Path:
-    copy = Path(shutil.copytree(SHIPPED, tmp_path / "model"))
+def _copy(tmp_path: Path, config: dict | None = None, model: Path = SHIPPED) -> Path:
+    copy = Path(shutil.copytree(model, tmp_path / "model"))
     (copy / "checksums.sha256").unlink()  # the test changes files the list pins
     if config is not None:
         (copy / "config.json").write_text(json.dumps(config))
@@ -51,26 +54,30 @@ def test_a_bare_llava_config_beside_tiny_weights_is_refused_without_building_the
     assert "config.json" in message and str(copy) in message
 
 
-def _edited(part: str, name: str, value: int) -> dict:
-    config = json.loads((SHIPPED / "config.json").read_text())
+def _edited(part: str, name: str, value: int, model: Path = SHIPPED) -> dict:
+    config = json.loads((model / "config.json").read_text())
     config[part][name] = value
     return config
 
 
 @pytest.mark.parametrize(
-    ("part", "name", "value", "held"),
+    ("model", "part", "name", "value", "held"),
     [
-        ("text_config", "hidden_size", 256, 128),
-        ("text_config", "num_hidden_layers", 6, 4),
-        ("text_config", "vocab_size", 1200, 1000),
-        ("text_config", "intermediate_size", 512, 256),
-        ("vision_config", "hidden_size", 96, 64),
-        ("vision_config", "num_hidden_layers", 3, 2),
-        ("vision_config", "patch_size", 20, 10),
+        (SHIPPED, "text_config", "hidden_size", 256, 128),
+        (SHIPPED, "text_config", "num_hidden_layers", 6, 4),
+        (SHIPPED, "text_config", "vocab_size", 1200, 1000),
+        (SHIPPED, "text_config", "intermediate_size", 512, 256),
+        (SHIPPED, "vision_config", "hidden_size", 96, 64),
+        (SHIPPED, "vision_config", "num_hidden_layers", 3, 2),
+        (SHIPPED, "vision_config", "intermediate_size", 256, 128),
+        (SHIPPED_CLIP, "vision_config", "hidden_size", 96, 64),
+        (SHIPPED_CLIP, "vision_config", "num_hidden_layers", 3, 2),
+        (SHIPPED_CLIP, "vision_config", "patch_size", 20, 10),
     ],
+    ids=lambda v: v.name if isinstance(v, Path) else str(v),
 )
-def test_one_size_that_differs_from_the_weights_is_named_with_both_values(tmp_path, nothing_is_built, part, name, value, held) -> None:
-    copy = _copy(tmp_path, _edited(part, name, value))
+def test_one_size_that_differs_from_the_weights_is_named_with_both_values(tmp_path, nothing_is_built, model, part, name, value, held) -> None:
+    copy = _copy(tmp_path, _edited(part, name, value, model), model)
     with pytest.raises(ModelLoadError, match=rf"{part}\.{name}={value}\b.*holds {held}\b"):
         load_vlm(copy, device="cpu")
 
