@@ -115,33 +115,40 @@ def _answers(entry: ObjectEntry, templates: ReasoningTemplates, pose: Pose, rng:
     return {variant: build_answer(variant, pose, "") for variant in ALL_VARIANTS if variant not in TEMPLATE_VARIANTS}
 
 
+def _drawn(settings: BuildSettings, sample_id: str, kind: str, fraction: float, negatives: list) -> random.Random | None:
+    """The sample's own generator for a ``kind`` of dialogue when the draw makes it one, else ``None``."""
+    if fraction <= 0.0 or not negatives:
+        return None
+    rng = random.Random(_sample_seed(settings.seed, f"{sample_id}/{kind}", 0))
+    return rng if rng.random() < fraction else None
+
+
+def _wrong_turn(entry: ObjectEntry, templates: ReasoningTemplates, negatives: list, rng: random.Random) -> tuple[FailureKind, dict[str, Any]]:
+    """A negative drawn for a dialogue's first answer: its failure kind, and the turn's target and answers."""
+    wrong, kind = rng.choice(negatives)
+    pose = Pose(wrong.x / CROP_PX, wrong.y / CROP_PX, wrong.theta_rad)
+    return kind, {"target": wrong.as_list(), "answers": _answers(entry, templates, pose, rng)}
+
+
 def _refinement(task: _Task, sample_id: str, negatives: list) -> dict[str, Any] | None:
     """A refinement dialogue's first turn for a sample, or ``None`` (drawn per sample, on its own generator)."""
     _image, entry, templates, settings, _out = task
-    if settings.refinement_fraction <= 0.0 or not negatives:
-        return None
-    rng = random.Random(_sample_seed(settings.seed, f"{sample_id}/refinement", 0))
-    if rng.random() >= settings.refinement_fraction:
-        return None
-    text = refinement_text(entry.category, rng)
+    rng = _drawn(settings, sample_id, "refinement", settings.refinement_fraction, negatives)
+    text = refinement_text(entry.category, rng) if rng is not None else None
     if text is None:
         return None
-    wrong, _kind = rng.choice(negatives)
-    pose = Pose(wrong.x / CROP_PX, wrong.y / CROP_PX, wrong.theta_rad)
-    return {"instruction": text, "target": wrong.as_list(), "answers": _answers(entry, templates, pose, rng)}
+    _kind, turn = _wrong_turn(entry, templates, negatives, rng)
+    return {"instruction": text, **turn}
 
 
 def _correction(task: _Task, sample_id: str, negatives: list) -> dict[str, Any] | None:
     """A correction dialogue's first turn for a sample, or ``None`` (drawn per sample, on its own generator)."""
     _image, entry, templates, settings, _out = task
-    if settings.correction_fraction <= 0.0 or not negatives:
+    rng = _drawn(settings, sample_id, "correction", settings.correction_fraction, negatives)
+    if rng is None:
         return None
-    rng = random.Random(_sample_seed(settings.seed, f"{sample_id}/correction", 0))
-    if rng.random() >= settings.correction_fraction:
-        return None
-    wrong, kind = rng.choice(negatives)
-    pose = Pose(wrong.x / CROP_PX, wrong.y / CROP_PX, wrong.theta_rad)
-    return {"instruction": feedback_text(kind), "failure_kind": kind.value, "target": wrong.as_list(), "answers": _answers(entry, templates, pose, rng)}
+    kind, turn = _wrong_turn(entry, templates, negatives, rng)
+    return {"instruction": feedback_text(kind), "failure_kind": kind.value, **turn}
 
 
 def _negatives_in(image: CornellImage, m: np.ndarray) -> list[tuple[GraspRect, FailureKind]]:

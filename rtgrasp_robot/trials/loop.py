@@ -439,10 +439,7 @@ class TrialRunner:
             except PredictionError as err:
                 failed = TrialOutcome(Status.FAILURE, Reason.of_prediction_error(err), err.reason)
         if failed is not None:
-            with watch.stage("log"):
-                log.predictor_text(f"{failed.reason}: {failed.detail}")
-                log.phase("predicted", "no grasp")
-            return failed
+            return self._no_grasp(log, watch, failed)
         return self._take(trial, log, watch, state, prediction)
 
     def _prepare(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome | None:
@@ -493,11 +490,16 @@ class TrialRunner:
             else:
                 failed = None
         if failed is not None:
-            with watch.stage("log"):
-                log.predictor_text(f"{failed.reason}: {failed.detail}")
-                log.phase("predicted", "no grasp")
-            return failed
+            return self._no_grasp(log, watch, failed)
         return self._take(trial, log, watch, state, prediction)
+
+    @staticmethod
+    def _no_grasp(log: _StorageGuard, watch: _Stopwatch, failed: TrialOutcome) -> TrialOutcome:
+        """Log a prediction that gave no grasp, and end the attempt with its outcome."""
+        with watch.stage("log"):
+            log.predictor_text(f"{failed.reason}: {failed.detail}")
+            log.phase("predicted", "no grasp")
+        return failed
 
     def _take(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState, prediction: GraspPrediction) -> TrialOutcome | None:
         """Log a prediction, then let the operator review it (interactive) or record the answer's turn."""
