@@ -53,12 +53,13 @@ def workcell_options(set_example: str = "motion.speed_scale=0.3") -> argparse.Ar
 
 
 def model_options(*, implies: bool = True, workcell: bool = True) -> argparse.ArgumentParser:
-    """``--predictor``, ``--model``, ``--adapter``, ``--model-server`` and ``--model-name``: which predictor runs.
+    """``--predictor``, ``--model``, ``--adapter``, ``--model-server``, ``--model-name`` and ``--model-variant``: which predictor runs.
 
     Args:
         implies: Say in the help that ``--model`` and ``--model-server`` choose their predictor.
         workcell: The verb reads a workcell file, whose ``predictor.type`` ``--predictor`` overrides.
     """
+    from rtgrasp_robot.answer.variants import ANSWER_FORMATS
     from rtgrasp_robot.config.workcell import DEFAULT_PREDICTOR
 
     parser = _parent()
@@ -70,6 +71,9 @@ def model_options(*, implies: bool = True, workcell: bool = True) -> argparse.Ar
     parser.add_argument("--adapter", metavar="DIR", help="with --predictor rtgrasp: a LoRA adapter folder (sets predictor.adapter)")
     parser.add_argument("--model-server", type=server_url, metavar="URL", help=f"an OpenAI-compatible server running RT-Grasp{served}")
     parser.add_argument("--model-name", metavar="NAME", help="with --model-server: the served model's name")
+    parser.add_argument("--model-variant", choices=sorted(ANSWER_FORMATS), metavar="VARIANT",
+                        help=f"the answer variant the model writes ({', '.join(sorted(ANSWER_FORMATS))}; sets predictor.variant): "
+                        "a served model's, which the server cannot tell (default rt); a local model records its own")
     return parser
 
 
@@ -122,7 +126,8 @@ def predictor_overrides(args: argparse.Namespace, default: str | None = None) ->
 
     flags = [f"predictor.model={resolve_model(args.model)}"] if args.model else []
     flags += [f"predictor.adapter={Path(args.adapter).resolve()}"] if args.adapter else []
-    flags += [f"predictor.{name}={value}" for name, value in (("url", args.model_server), ("model_name", args.model_name)) if value]
+    named = (("url", args.model_server), ("model_name", args.model_name), ("variant", getattr(args, "model_variant", None)))
+    flags += [f"predictor.{name}={value}" for name, value in named if value]
     return args.predictor or implied or default, flags
 
 

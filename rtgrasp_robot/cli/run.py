@@ -32,7 +32,7 @@ HOW_TO_GET_OBJECTS = (
     f"or run the built-in example: --objects {BUILTIN_PREFIX}{HOUSEHOLD_OBJECTS}"
 )
 
-RECORDED = ("config", "driver", "world", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name",
+RECORDED = ("config", "driver", "world", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name", "model_variant",
             "instruction_source", "sim_truth", "set", "attempts")
 """The options a resumed session takes from its record instead."""
 

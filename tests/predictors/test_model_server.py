@@ -13,14 +13,19 @@ import cv2
 import numpy as np
 import pytest
 
+from rtgrasp_robot.answer import Pose
+from rtgrasp_robot.answer.variants import ANSWER_FORMATS, answer_format
 from rtgrasp_robot.errors import AnswerParseError, ModelServerError
 from rtgrasp_robot.models.tiny import build_tiny_vlm
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, Turn
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 from rtgrasp_robot.predictors.rtgrasp_server.config_server import ServerPredictorConfig
-from rtgrasp_robot.predictors.rtgrasp_server.server_predictor import ServerPredictor
+from rtgrasp_robot.predictors.rtgrasp_server.server_predictor import ServerPredictor, answer_regex
 from tests.predictors.test_rtgrasp import observation
+
+SERVED_POSE = Pose(0.25, 0.625, -0.5)
+"""The pose a served model of a fixed variant answers (exact in three decimals)."""
 
 
 class FixtureServer:
@@ -41,6 +46,11 @@ class FixtureServer:
                 fixture.requests.append(body)
                 if fixture.mode == "slow":
                     time.sleep(1.0)  # a slow server is the behaviour under test
+                if fixture.mode == "bad-request":
+                    self.send_response(400)
+                    self.end_headers()
+                    self.wfile.write(b"unknown field")
+                    return
                 if fixture.mode == "error":
                     self.send_response(500)
                     self.end_headers()
@@ -65,6 +75,9 @@ class FixtureServer:
     def answer(self, body: dict) -> str:
         if self.mode == "no-pose":
             return "I cannot see the object."
+        if self.mode in ANSWER_FORMATS:  # a served model of that variant, answering one fixed pose
+            reasoning = "The object is a mug: grasp it by the handle." if answer_format(self.mode).reasoning else ""
+            return answer_format(self.mode).format(SERVED_POSE, reasoning)
         messages = body["messages"]
         first = messages[0]["content"]
         data_url = next(part["image_url"]["url"] for part in first if part["type"] == "image_url")
@@ -144,3 +157,55 @@ def test_run_with_a_model_server_in_the_sim(server: FixtureServer, tmp_path: Pat
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     record = json.loads((session / "journal.jsonl").read_text().splitlines()[0])
     assert record["prediction"] is not None and "Grasp: [x=" in record["prediction"]["text"]
+
+
+@pytest.mark.parametrize("variant", sorted(ANSWER_FORMATS))
+def test_a_served_model_of_each_variant_is_parsed_as_that_variant_and_constrained_to_its_form(server: FixtureServer, variant: str) -> None:
+    import re
+
+    server.mode = variant
+    prediction = client(server, variant=variant).predict(observation(np.zeros((400, 400, 3), np.uint8)))
+    assert (prediction.x, prediction.y, prediction.theta_rad) == pytest.approx((SERVED_POSE.x, SERVED_POSE.y, SERVED_POSE.theta_rad))
+    regex = server.requests[-1]["structured_outputs"]["regex"]
+    assert regex == answer_regex(answer_format(variant)) and re.fullmatch(regex, prediction.text), "the request holds the answer to the variant's form"
+    server.mode = "ok"
+
+
+def test_a_bare_pose_is_no_answer_for_a_model_said_to_reason(server: FixtureServer) -> None:
+    server.mode = "no-reasoning-a"
+    with pytest.raises(AnswerParseError):
+        client(server).predict(observation(np.zeros((400, 400, 3), np.uint8)))
+    server.mode = "ok"
+
+
+@pytest.mark.parametrize(("constraint", "field"), [("guided-regex", "guided_regex"), ("regex", "regex"), ("none", None)])
+def test_the_constraint_goes_in_the_field_the_server_takes(server: FixtureServer, constraint: str, field: str | None) -> None:
+    server.mode = "rt"
+    client(server, constraint=constraint).predict(observation(np.zeros((400, 400, 3), np.uint8)))
+    sent = server.requests[-1]
+    fields = {"structured_outputs", "guided_regex", "regex"} & set(sent)
+    assert fields == ({field} if field else set())
+    if field:
+        assert sent[field] == answer_regex(answer_format("rt"))
+    server.mode = "ok"
+
+
+def test_a_server_that_refuses_the_constraint_field_is_told_how_to_change_it(server: FixtureServer) -> None:
+    server.mode = "bad-request"
+    with pytest.raises(ModelServerError, match=r"HTTP 400.*predictor\.constraint=structured-outputs.*or none") as caught:
+        client(server).predict(observation(np.zeros((400, 400, 3), np.uint8)))
+    assert str(caught.value).count("model server") == 1
+    server.mode = "ok"
+
+
+def test_run_with_a_served_no_reasoning_a_model(server: FixtureServer, tmp_path: Path, screwdriver_objects: Path) -> None:
+    from rtgrasp_robot.cli.main import main
+
+    server.mode = "no-reasoning-a"
+    rc = main(["run", "--objects", str(screwdriver_objects), "--model-server", server.url, "--model-name", "tiny",
+               "--model-variant", "no-reasoning-a", "--limit", "1", "--yes", "--out", str(tmp_path)])
+    server.mode = "ok"
+    assert rc == 0
+    session = next(p for p in tmp_path.iterdir() if p.is_dir())
+    record = json.loads((session / "journal.jsonl").read_text().splitlines()[0])
+    assert record["prediction"]["text"] == answer_format("no-reasoning-a").format(SERVED_POSE)

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
+from rtgrasp_robot.answer.variants import ANSWER_FORMATS
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.net.urls import is_server_url
 from rtgrasp_robot.predictors.predictor import PredictorConfig
@@ -27,7 +28,15 @@ class ServerPredictorConfig(PredictorConfig):
     backoff_s: float = setting(0.5, help="wait before the first retry, doubled each time [s]", ge=0.0, le=30.0)
     max_tokens: int = setting(256, help="answer token budget", ge=16, le=4096)
     temperature: float = setting(0.0, help="sampling temperature (0: greedy)", ge=0.0, le=5.0)
-    guided_regex: bool = setting(False, help="ask the server to constrain the answer (vLLM's guided_regex)")
+    variant: str = setting(
+        "rt", help="the answer variant the served model was trained on: how its answers are parsed and constrained",
+        pattern=lambda v: v in ANSWER_FORMATS, pattern_help=f"one of {', '.join(ANSWER_FORMATS)}",
+    )
+    constraint: Literal["structured-outputs", "guided-regex", "regex", "none"] = setting(
+        "structured-outputs",
+        help="how the request asks the server to hold the answer to the variant's form: structured-outputs (vLLM 0.12 and later), "
+             "guided-regex (older vLLM), regex (SGLang), none",
+    )
 
     def make(self, context: BuildContext) -> ServerPredictor:
         """Build the client (no request is sent until the first prediction)."""

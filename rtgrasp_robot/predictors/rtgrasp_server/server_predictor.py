@@ -1,5 +1,7 @@
 """RT-Grasp over HTTP: the crop (base64 PNG), the instruction and the history go to an
-OpenAI-compatible ``/v1/chat/completions``; the answer's pose is parsed like a local one's.
+OpenAI-compatible ``/v1/chat/completions``; the answer's pose is parsed like a local one's, by the
+answer variant the served model was trained on (``predictor.variant``), and the request asks the
+server to hold the answer to that variant's form (``predictor.constraint``; docs/serving.md).
 
 This lets a robot PC without a GPU use a GPU box. Requests go through :class:`ChatClient`
 (timeouts, bounded retries with back-off, clear errors).
@@ -9,18 +11,34 @@ from __future__ import annotations
 
 import base64
 import time
+from collections.abc import Callable
 from typing import Any
 
 import cv2
 import numpy as np
 
-from rtgrasp_robot.answer import POSE_REGEX, parse_pose
+from rtgrasp_robot.answer.variants import AnswerFormat, answer_format
+from rtgrasp_robot.errors import ModelServerError
 from rtgrasp_robot.net.chat import ChatClient
 from rtgrasp_robot.predictors.predictor import GraspPrediction
 from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, ConversationalPredictor
 from rtgrasp_robot.predictors.rtgrasp_server.config_server import ServerPredictorConfig
 
-ANSWER_REGEX = rf"[^\n]{{0,1500}}\n{POSE_REGEX}"
+REASONING_REGEX = r"[^\n]{0,1500}\n"
+"""What a variant with reasoning may write before its pose: one line of up to 1,500 characters."""
+
+CONSTRAINT_FIELDS: dict[str, Callable[[str], dict[str, Any]]] = {
+    "structured-outputs": lambda regex: {"structured_outputs": {"regex": regex}},
+    "guided-regex": lambda regex: {"guided_regex": regex},
+    "regex": lambda regex: {"regex": regex},
+    "none": lambda regex: {},
+}
+"""The request fields that carry the answer's regex, by ``predictor.constraint``."""
+
+
+def answer_regex(fmt: AnswerFormat) -> str:
+    """The regex a whole served answer of ``fmt`` follows (the reasoning line, where it has one, then its pose)."""
+    return (REASONING_REGEX if fmt.reasoning else "") + fmt.regex
 
 
 def encode_png_data_url(image_rgb: np.ndarray) -> str:
@@ -54,6 +72,7 @@ class ServerPredictor(ConversationalPredictor):
     def __init__(self, config: ServerPredictorConfig) -> None:
         self.config = config
         self.client = ChatClient(config.url, timeout_s=config.timeout_s, retries=config.retries, backoff_s=config.backoff_s)
+        self.format = answer_format(config.variant)
         self.last_timing_s: dict[str, float] = {}
 
     def answer(self, conversation: Conversation) -> GraspPrediction:
@@ -70,12 +89,18 @@ class ServerPredictor(ConversationalPredictor):
             "max_tokens": cfg.max_tokens,
             "temperature": cfg.temperature,
         }
-        if cfg.guided_regex:
-            payload["guided_regex"] = ANSWER_REGEX
+        payload.update(CONSTRAINT_FIELDS[cfg.constraint](answer_regex(self.format)))
         start = time.perf_counter()
-        text = self.client.complete(payload)
+        try:
+            text = self.client.complete(payload)
+        except ModelServerError as err:
+            if cfg.constraint != "none" and "HTTP 400" in str(err):
+                detail = str(err).removeprefix(f"model server {err.url}: ")
+                raise ModelServerError(err.url, f"{detail}; if the server does not take predictor.constraint={cfg.constraint}, "
+                                                "set another (structured-outputs, guided-regex, regex) or none") from None
+            raise
         elapsed = time.perf_counter() - start
         self.last_timing_s = {"request": elapsed}
         conversation.add("assistant", text.strip())
-        pose = parse_pose(text)
+        pose = self.format.parse(text)
         return GraspPrediction(x=pose.x, y=pose.y, theta_rad=pose.theta_rad, text=text.strip(), timings_s={"request": elapsed})
