@@ -43,6 +43,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=SEED, default=0, help="seed of the data order, the held-out images and the initialisation (default 0)")
     parser.add_argument("--pose-weight", type=POSITIVE, default=1.0, metavar="W",
                         help="loss weight of each pose token relative to a reasoning token, so the template text does not starve the pose (default 1)")
+    parser.add_argument("--category-weight", type=POSITIVE, default=1.0, metavar="W",
+                        help="loss weight of each reasoning token that names the object's category (where the answer's template "
+                             "parts from other categories' templates), relative to other reasoning tokens (default 1)")
     parser.add_argument("--report-to", choices=("none", "tensorboard", "wandb"), default="none", help="none, tensorboard or wandb")
     parser.add_argument("--merge", action="store_true", help="also export a merged full model to RUN_DIR/merged")
     parser.add_argument("--resume", action="store_true", help="continue from the last checkpoint in RUN_DIR")
@@ -67,8 +70,9 @@ def handle(args: argparse.Namespace) -> int:
     for option, value in (("--batch-size", args.batch_size), ("--per-device-batch", args.per_device_batch)):
         if value is not None and value < 1:
             raise UsageError(f"{option} must be at least 1, got {value}")
-    if not args.pose_weight > 0:
-        raise UsageError(f"--pose-weight must be a positive weight, got {args.pose_weight:g}")
+    for option, weight in (("--pose-weight", args.pose_weight), ("--category-weight", args.category_weight)):
+        if not weight > 0:
+            raise UsageError(f"{option} must be a positive weight, got {weight:g}")
     check_output_folder(args.out, force=None)  # an existing run folder is for --resume, which train checks
     train_grconvnet.check_options(args)
     if args.arch == "grconvnet":
@@ -80,7 +84,7 @@ def handle(args: argparse.Namespace) -> int:
     args.base = resolve_model(args.base, "--base") if not args.base.exists() else args.base
 
     fields = ("data", "variant", "split", "fold", "base", "strategy", "out", "learning_rate", "batch_size", "per_device_batch",
-              "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "pose_weight", "report_to", "merge", "fsdp", "deepspeed")
+              "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "pose_weight", "category_weight", "report_to", "merge", "fsdp", "deepspeed")
     values = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k in fields}
     try:
         card = train(TrainSettings(**values), resume=args.resume)

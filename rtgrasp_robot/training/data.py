@@ -100,17 +100,42 @@ class Collator:
 
     With ``pose_weight`` other than 1 the batch also carries per-token loss weights
     (:data:`~rtgrasp_robot.training.loss.LOSS_WEIGHTS`): each pose token weighs ``pose_weight``
-    times a reasoning token (:mod:`rtgrasp_robot.training.loss`).
+    times a reasoning token (:mod:`rtgrasp_robot.training.loss`). With ``category_weight``
+    other than 1, each token where the reasoning commits to the object's category (the tokens that
+    narrow the categories whose templates it can still follow,
+    :meth:`~rtgrasp_robot.predictors.rtgrasp.reasoning_trie.TemplateTrie.deciding_positions`)
+    weighs ``category_weight``.
 
     Args:
         processor: The model's processor (chat template, image processor, tokenizer).
         pose_weight: The loss weight of a pose token relative to a reasoning token.
+        category_weight: The loss weight of a token that names the category.
+        templates: The reasoning templates by category, for ``category_weight``.
     """
 
-    def __init__(self, processor: Any, pose_weight: float = 1.0) -> None:
+    def __init__(self, processor: Any, pose_weight: float = 1.0, category_weight: float = 1.0,
+                 templates: dict[str, tuple[str, ...]] | None = None) -> None:
         self.processor = processor
         self.tokenizer = processor.tokenizer
         self.pose_weight = pose_weight
+        self.category_weight = category_weight
+        self.templates = templates
+        self._tries: dict[str, Any] = {}
+
+    @property
+    def weighted(self) -> bool:
+        """Whether the batch carries per-token loss weights."""
+        return self.pose_weight != 1.0 or self.category_weight != 1.0
+
+    def _deciding(self, prompt: str, answer_ids: Any) -> list[int]:
+        from rtgrasp_robot.answer import answer_separator
+        from rtgrasp_robot.answer.templates import load_templates
+        from rtgrasp_robot.predictors.rtgrasp.reasoning_trie import TemplateTrie
+
+        key = answer_separator(prompt)
+        if key not in self._tries:
+            self._tries[key] = TemplateTrie.from_templates(self.tokenizer, prompt, self.templates or load_templates().by_category)
+        return self._tries[key].deciding_positions(answer_ids)
 
     def prompt(self, instruction: str, history: Sequence[Turn] = ()) -> str:
         """The generation prompt, exactly as the predictor builds it.
@@ -133,17 +158,24 @@ class Collator:
         self.tokenizer.padding_side = "right"
         full = self.processor(images=images, text=texts, return_tensors="pt", padding=True)
         labels = full["input_ids"].clone()
+        starts = []
         for i, prompt in enumerate(prompts):
             prompt_ids = self.processor(images=images[i], text=prompt, return_tensors="pt")["input_ids"][0]
             if not bool((full["input_ids"][i, : len(prompt_ids)] == prompt_ids).all()):
                 raise ValueError(f"the tokenizer merges the prompt's end with the answer's start in {texts[i][-80:]!r}; "
                                  "training and generation would see different tokens")
             labels[i, : len(prompt_ids)] = IGNORE
+            starts.append(len(prompt_ids))
         labels[full["attention_mask"] == 0] = IGNORE
         batch_out = dict(full) | {"labels": labels}
-        if self.pose_weight != 1.0:
+        if self.weighted:
             from rtgrasp_robot.training.loss import LOSS_WEIGHTS, pose_token_count, token_weights
 
             counts = [pose_token_count(self.tokenizer, t, b["answer"]) for t, b in zip(texts, batch)]
-            batch_out[LOSS_WEIGHTS] = token_weights(labels, full["attention_mask"], counts, self.pose_weight)
+            weights = token_weights(labels, full["attention_mask"], counts, self.pose_weight)
+            if self.category_weight != 1.0:
+                for i, (prompt, start) in enumerate(zip(prompts, starts)):
+                    for position in self._deciding(prompt, full["input_ids"][i, start:].tolist()):
+                        weights[i, start + position] = self.category_weight
+            batch_out[LOSS_WEIGHTS] = weights
         return batch_out

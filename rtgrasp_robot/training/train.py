@@ -54,6 +54,7 @@ class TrainSettings:
     validation_samples: int = 64
     seed: int = 0
     pose_weight: float = 1.0
+    category_weight: float = 1.0
     """Loss weight of a pose token relative to a reasoning token (:mod:`rtgrasp_robot.training.loss`)."""
     report_to: str = "none"
     merge: bool = False
@@ -109,6 +110,20 @@ def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]
     if was_training:
         model.train()
     return correct / total if total else 0.0
+
+
+def _write_answer_files(folder: Path, variant: str) -> None:
+    """Record beside a trained model what its answers are: the variant, and for a variant with
+    template reasoning the templates ``dataset build`` draws from, which the predictor can hold
+    the reasoning to (``predictor.reasoning=templates``)."""
+    import shutil
+
+    from rtgrasp_robot.answer.templates import TEMPLATES_FILE, TEMPLATES_PATH
+    from rtgrasp_robot.dataset.templates import TEMPLATE_VARIANTS
+
+    write_variant_file(folder, variant)
+    if variant in TEMPLATE_VARIANTS:
+        shutil.copyfile(TEMPLATES_PATH, Path(folder) / TEMPLATES_FILE)
 
 
 def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any] | None = None, label: str = "train") -> dict[str, Any]:
@@ -219,27 +234,28 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
                 writer.writerows(curve)
             _plot_curve(curve, out / "validation.png")
 
-    if s.pose_weight != 1.0:
+    collator = Collator(processor, pose_weight=s.pose_weight, category_weight=s.category_weight)
+    if collator.weighted:
         from rtgrasp_robot.training.loss import weighted_trainer_class
 
         Trainer = weighted_trainer_class()  # noqa: N806
     trainer = Trainer(
         model=model, args=args, train_dataset=GraspSamples(train_entries, data_dir),
-        data_collator=Collator(processor, pose_weight=s.pose_weight),
+        data_collator=collator,
         callbacks=[Validate(), console_callback(TrainingConsole(out / LOG_NAME, label=label)), mark_complete_callback(), *(callbacks or [])],
     )
     quiet_trainer(trainer)
     result = trainer.train(resume_from_checkpoint=str(checkpoint) if checkpoint else None)
     if not trainer.is_world_process_zero():
         return {}
-    write_variant_file(out, s.variant)
+    _write_answer_files(out, s.variant)
     if s.strategy == "lora":
         model.save_pretrained(out / "adapter")
-        write_variant_file(out / "adapter", s.variant)
+        _write_answer_files(out / "adapter", s.variant)
     elif s.strategy == "full":
         model.save_pretrained(out / "model")
         processor.save_pretrained(out / "model")
-        write_variant_file(out / "model", s.variant)
+        _write_answer_files(out / "model", s.variant)
     else:
         from safetensors.torch import save_file
 
@@ -249,7 +265,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         merged = model.merge_and_unload() if s.strategy == "lora" else model
         merged.save_pretrained(out / "merged")
         processor.save_pretrained(out / "merged")
-        write_variant_file(out / "merged", s.variant)
+        _write_answer_files(out / "merged", s.variant)
     card = {
         "format": "rtgrasp-run/1",
         "settings": asdict(s),

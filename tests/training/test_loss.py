@@ -1,5 +1,5 @@
-"""The pose-weighted loss: which tokens are the pose, the weights the collator gives them, the
-loss they make, and ``train --pose-weight``."""
+"""The weighted loss: which tokens are the pose and which name the category, the weights the
+collator gives them, the loss they make, and ``train --pose-weight`` and ``--category-weight``."""
 
 from __future__ import annotations
 
@@ -93,12 +93,12 @@ def workspace(tmp_path_factory) -> Path:
     return root
 
 
-def first_losses(workspace: Path, name: str, pose_weight: float) -> list[float]:
+def first_losses(workspace: Path, name: str, pose_weight: float, category_weight: float = 1.0) -> list[float]:
     settings = TrainSettings(data=str(workspace / "data"), base=str(workspace / "tiny"), out=str(workspace / name), strategy="full",
                              max_steps=2, batch_size=4, per_device_batch=2, save_steps=100, validate_every=0, validation_samples=1,
-                             learning_rate=1e-3, pose_weight=pose_weight)
+                             learning_rate=1e-3, pose_weight=pose_weight, category_weight=category_weight)
     card = train(settings)
-    assert card["settings"]["pose_weight"] == pose_weight
+    assert card["settings"]["pose_weight"] == pose_weight and card["settings"]["category_weight"] == category_weight
     return card["losses"]
 
 
@@ -107,10 +107,30 @@ def test_train_with_a_pose_weight_trains_on_the_weighted_loss(workspace: Path) -
     assert len(plain) == len(weighted) == 2 and all(np.isfinite(weighted))
     # the same model and the same first batch: only the weighting differs
     assert weighted[0] != pytest.approx(plain[0], rel=1e-3)
+    named = first_losses(workspace, "named", 1.0, category_weight=8.0)
+    assert all(np.isfinite(named)) and named[0] != pytest.approx(plain[0], rel=1e-6), "a random model's losses differ little from token to token"
 
 
+TEMPLATES = {"mug": ("This is a mug with a handle. Grasp the handle.",), "bowl": ("This is a bowl. Grasp the rim.",)}
+
+
+def test_the_tokens_that_name_the_category_weigh_the_category_weight(processor) -> None:
+    answers = [answer_format("rt").format(Pose(0.5, 0.5, 0.0), text) for text in (*TEMPLATES["mug"], *TEMPLATES["bowl"], REASONING)]
+    samples = [{"image": IMAGE, "instruction": INSTRUCTION, "answer": a} for a in answers]
+    batch = Collator(processor, pose_weight=4.0, category_weight=16.0, templates=TEMPLATES)(samples)
+    weights, ids = batch[LOSS_WEIGHTS], batch["input_ids"]
+    tokenizer = processor.tokenizer
+    named = [tokenizer.decode(ids[i][weights[i] == 16.0]).replace(" ", "") for i in range(3)]
+    assert named[0] and "mug".startswith(named[0]), named
+    assert named[1] and "bowl".startswith(named[1]), named
+    assert named[2] == "", "a reasoning that follows no template names nothing"
+    for i in range(3):
+        assert int((weights[i] == 4.0).sum()) == int((Collator(processor, pose_weight=4.0)(samples[i : i + 1])[LOSS_WEIGHTS][0] == 4.0).sum())
+
+
+@pytest.mark.parametrize("option", ["--pose-weight", "--category-weight"])
 @pytest.mark.parametrize("value", ["0", "-1"])
-def test_a_pose_weight_that_is_not_positive_exits_2_with_one_line(tmp_path: Path, capsys, value: str) -> None:
-    rc = main(["train", "--data", str(tmp_path), "--base", str(tmp_path), "--out", str(tmp_path / "run"), "--pose-weight", value])
+def test_a_weight_that_is_not_positive_exits_2_with_one_line(tmp_path: Path, capsys, value: str, option: str) -> None:
+    rc = main(["train", "--data", str(tmp_path), "--base", str(tmp_path), "--out", str(tmp_path / "run"), option, value])
     err = capsys.readouterr().err.strip()
-    assert rc == 2 and "--pose-weight" in err and "\n" not in err
+    assert rc == 2 and option in err and "\n" not in err

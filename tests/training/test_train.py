@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.answer import read_variant_file
+from rtgrasp_robot.answer.templates import TEMPLATES_FILE, TEMPLATES_PATH
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.dataset.build import BuildSettings, build_dataset, load_fold
 from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
@@ -185,6 +186,7 @@ def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path)
     run = workspace / "split"
     assert (run / "adapter" / "adapter_config.json").is_file() and (run / "validation.png").is_file()
     assert read_variant_file(run) == read_variant_file(run / "adapter") == "rt"
+    assert (run / "adapter" / TEMPLATES_FILE).read_text() == TEMPLATES_PATH.read_text(), "an rt model carries the templates it recites"
     card = json.loads((run / "run_card.json").read_text())
     assert [r["step"] for r in card["validation"]] == [3, 6]
     assert card["resumed_from_step"] == 3 and whole["resumed_from_step"] is None
@@ -293,6 +295,7 @@ def test_a_lora_run_reloads_through_the_predictor_as_its_merged_model(workspace:
                           variant="no-reasoning-b"))
     assert card["settings"]["lora_r"] == 32 and card["dataset_sha256"]
     assert read_variant_file(workspace / "lora-e2e" / "merged") == "no-reasoning-b"
+    assert not (workspace / "lora-e2e" / "merged" / TEMPLATES_FILE).exists(), "a variant without templates carries none"
     processor, _ = load_model(workspace)
     batch = a_batch(workspace, processor, n=1)
     config = RtGraspPredictorConfig(model=str(workspace / "tiny"), max_reasoning_tokens=0)

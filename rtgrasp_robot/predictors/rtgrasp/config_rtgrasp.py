@@ -29,6 +29,10 @@ class RtGraspPredictorConfig(PredictorConfig):
         pattern=lambda v: v == "auto" or v in ANSWER_FORMATS, pattern_help=f"auto or one of {', '.join(ANSWER_FORMATS)}",
     )
     constrained: bool = setting(True, help="constrain the pose so that every answer parses")
+    reasoning: Literal["free", "templates"] = setting(
+        "free", help="templates: the reasoning must be one of the templates the model was trained on, "
+        "chosen by the model token by token (rt models); free: any text within the token budget",
+    )
     max_reasoning_tokens: int = setting(96, help="token budget of the reasoning phase", ge=0, le=2048)
     reuse_cache: bool = setting(True, help="continue the pose from the reasoning's key-value cache instead of encoding the image and prompt again")
     max_pose_tokens: int = setting(48, help="token budget of the pose, without constraints", ge=8, le=256)

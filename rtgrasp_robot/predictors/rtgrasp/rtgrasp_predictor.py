@@ -11,11 +11,13 @@ from typing import Any
 import numpy as np
 
 from rtgrasp_robot.answer import AnswerFormat, answer_format, answer_separator, read_variant_file
-from rtgrasp_robot.errors import PredictionError
+from rtgrasp_robot.answer.templates import BARE_TEMPLATE_VARIANTS, TEMPLATES_FILE, TEMPLATES_PATH, load_templates
+from rtgrasp_robot.errors import ConfigError, PredictionError
 from rtgrasp_robot.models.loading import LoadedVLM, load_vlm
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.constrained import RegexLogitsProcessor, regex_index
+from rtgrasp_robot.predictors.rtgrasp.reasoning_trie import TemplateLogitsProcessor, TemplateTrie
 from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, ConversationalPredictor
 
 
@@ -60,6 +62,17 @@ def trained_variant(vlm: LoadedVLM) -> str | None:
     return None
 
 
+def model_templates(vlm: LoadedVLM) -> Path:
+    """The reasoning templates a model was trained on: the templates file in its adapter, run or
+    model folder (:data:`~rtgrasp_robot.answer.templates.TEMPLATES_FILE`), else the shipped
+    templates, which ``dataset build`` draws from."""
+    folders = [vlm.adapter, vlm.adapter.parent if vlm.adapter is not None else None, vlm.path]
+    for folder in folders:
+        if folder is not None and (Path(folder) / TEMPLATES_FILE).is_file():
+            return Path(folder) / TEMPLATES_FILE
+    return TEMPLATES_PATH
+
+
 class RtGraspPredictor(ConversationalPredictor):
     """Generates the answer of the variant the model was trained on, e.g. for ``rt``
     ``reasoning\\nGrasp: [x=..., y=..., theta=...]``, for a crop and an instruction.
@@ -88,6 +101,9 @@ class RtGraspPredictor(ConversationalPredictor):
         self.tokenizer = self.vlm.processor.tokenizer
         self.variant = config.variant if config.variant != "auto" else trained_variant(self.vlm) or "rt"
         self.answer_format: AnswerFormat = answer_format(self.variant)
+        if config.reasoning == "templates" and self.answer_format.reasoning and self.variant not in BARE_TEMPLATE_VARIANTS:
+            raise ConfigError("<workcell>", "predictor.reasoning", f"templates holds the reasoning to bare templates, but the {self.variant} "
+                              "variant's reasoning adds more; set predictor.reasoning=free")
         self._indexes: dict[str, Any] = {}
         self.last_timing_s: dict[str, float] = {}
         self.last_prompt = ""
@@ -130,6 +146,26 @@ class RtGraspPredictor(ConversationalPredictor):
         sequences = output.sequences
         text = self.tokenizer.decode(sequences[0, inputs["input_ids"].shape[1] :], skip_special_tokens=True)
         return text, output.past_key_values, sequences
+
+    def _template_trie(self, prompt: str) -> TemplateTrie:
+        """The model's templates as answers after prompts that end as ``prompt`` does, built once
+        per answer separator."""
+        key = f"templates:{answer_separator(prompt)!r}"
+        if key not in self._indexes:
+            templates = load_templates(model_templates(self.vlm)).by_category.values()
+            self._indexes[key] = TemplateTrie.build(self.tokenizer, prompt, (t for ts in templates for t in ts))
+        return self._indexes[key]
+
+    def _reasoning(self, inputs: Any, prompt: str) -> tuple[str, Any, Any]:
+        """The reasoning phase: its text, the key-value cache and every token id."""
+        fmt, cfg = self.answer_format, self.config
+        if cfg.reasoning != "templates":
+            generated, cache, sequences = self._generate_cached(inputs, cfg.max_reasoning_tokens, stopping_criteria=[self._stop_at(fmt.marker)])
+            return fmt.split(generated), cache, sequences
+        trie = self._template_trie(prompt)
+        guide = TemplateLogitsProcessor(trie, self.tokenizer.eos_token_id)
+        generated, cache, sequences = self._generate_cached(inputs, trie.depth + 1, logits_processor=[guide])
+        return guide.template or fmt.split(generated), cache, sequences
 
     def _stop_at(self, marker: str) -> Any:
         """The stopping criterion at ``marker``, built once (it scans the whole vocabulary)."""
@@ -205,8 +241,7 @@ class RtGraspPredictor(ConversationalPredictor):
             if fmt.reasoning:
                 start = time.perf_counter()
                 if cfg.max_reasoning_tokens:
-                    generated, cache, sequences = self._generate_cached(inputs, cfg.max_reasoning_tokens, stopping_criteria=[self._stop_at(fmt.marker)])
-                    reasoning = fmt.split(generated)
+                    reasoning, cache, sequences = self._reasoning(inputs, prompt)
                 timing["reasoning"] = time.perf_counter() - start
             start = time.perf_counter()
             continued, regex = pose_phase(fmt, prompt, reasoning)
