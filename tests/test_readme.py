@@ -245,24 +245,31 @@ def test_the_slugs_are_githubs() -> None:
     assert slug("The simulated session: 27 objects × 5 placements") == "the-simulated-session-27-objects--5-placements"
 
 
+def _prose(text: str) -> str:
+    """A page's text with its code blocks blanked, line for line."""
+    lines, in_code = [], False
+    for raw in text.splitlines():
+        fence = FENCE.match(raw)
+        lines.append("" if in_code or fence else raw)
+        in_code = in_code != bool(fence)
+    return "\n".join(lines)
+
+
 def broken_links(page: Path, root: Path = REPO) -> list[str]:
     """The relative links of a page whose file, or whose heading, does not exist."""
     broken = []
-    in_code = False
-    for number, raw in enumerate(page.read_text(encoding="utf-8").splitlines(), start=1):
-        if FENCE.match(raw):
-            in_code = not in_code
-        if in_code:
+    prose = _prose(page.read_text(encoding="utf-8"))
+    for link in LINK.finditer(prose):  # a link's text may run over a line break
+        target = link.group(1)
+        if re.match(r"^[a-z][a-z0-9+.-]*:", target):  # https:, mailto:
             continue
-        for target in LINK.findall(raw):
-            if re.match(r"^[a-z][a-z0-9+.-]*:", target):  # https:, mailto:
-                continue
-            path_part, _, anchor = target.partition("#")
-            resolved = (page.parent / path_part).resolve() if path_part else page
-            if not resolved.exists():
-                broken.append(f"{page.relative_to(root)}:{number}: {target} (no such file)")
-            elif anchor and resolved.suffix == ".md" and anchor not in anchors(resolved):
-                broken.append(f"{page.relative_to(root)}:{number}: {target} (no such heading)")
+        path_part, _, anchor = target.partition("#")
+        resolved = (page.parent / path_part).resolve() if path_part else page
+        where = f"{page.relative_to(root)}:{prose.count(chr(10), 0, link.start()) + 1}: {target}"
+        if not resolved.exists():
+            broken.append(f"{where} (no such file)")
+        elif anchor and resolved.suffix == ".md" and anchor not in anchors(resolved):
+            broken.append(f"{where} (no such heading)")
     return broken
 
 
@@ -271,7 +278,7 @@ def test_a_broken_link_or_anchor_is_found(tmp_path: Path) -> None:
     page = tmp_path / "page.md"
     page.write_text(
         "[ok](there.md) [ok](there.md#a-code-heading) [ok](#top) [web](https://example.org/x)\n"
-        "[gone](missing.md) [wrong](there.md#nowhere)\n\n# Top\n\n```\n[in code](ignored.md)\n```\n",
+        "[gone](missing.md) [wrong](there.md#nowhere) [over a\nline](there.md#here)\n\n# Top\n\n```\n[in code](ignored.md)\n```\n",
         encoding="utf-8",
     )
     assert broken_links(page, root=tmp_path) == ["page.md:2: missing.md (no such file)", "page.md:2: there.md#nowhere (no such heading)"]
