@@ -164,6 +164,10 @@ def test_an_option_or_verb_that_does_not_exist_is_found(tmp_path: Path) -> None:
     assert unknown_options(Command(tmp_path, 1, ("calibrate", "check", "--calibration", "F", "--limit", "3"))) == ["--limit"]
     with pytest.raises(AssertionError, match="no such verb"):
         resolve(build_parser(), ("fly", "--to", "moon"))
+    with pytest.raises(AssertionError, match="no action of config"):
+        resolve(build_parser(), ("config", "--config", "lab.yaml"))
+    assert resolve(build_parser(), ("calibrate", "--config", "lab.yaml", "--name", "lab"))[0] == ["calibrate"]
+    assert resolve(build_parser(), ("calibrate", "board", "--out", "b.pdf"))[0] == ["calibrate", "board"]
 
 
 def test_the_pages_name_at_least_the_commands_readme_shows() -> None:
@@ -203,14 +207,22 @@ def _make_targets() -> set[str]:
     return set(re.findall(r"^([A-Za-z0-9_.-]+)\s*:(?!=)", text, flags=re.MULTILINE))
 
 
-def test_every_make_target_the_pages_name_is_in_the_makefile() -> None:
+def make_targets_named(page: Path) -> list[tuple[int, str]]:
+    """The ``make`` targets a page's shell blocks name: (line, target)."""
     named = []
-    for page in COMMAND_PAGES:
-        for number, line in _fenced_shell_lines(page.read_text(encoding="utf-8")):
-            tokens = shlex.split(line, comments=True)
-            named += [(page, number, tokens[i + 1]) for i, t in enumerate(tokens[:-1]) if t == "make" and "=" not in tokens[i + 1]]
-    assert {target for _, _, target in named} >= {"run", "test"}, "README's two set-up commands"
-    missing = [f"{p.relative_to(REPO)}:{n}: make {t}" for p, n, t in named if t not in _make_targets()]
+    for number, line in _fenced_shell_lines(page.read_text(encoding="utf-8")):
+        tokens = shlex.split(line, comments=True)
+        named += [(number, after) for word, after in zip(tokens, tokens[1:]) if word == "make" and "=" not in after]
+    return named
+
+
+def test_readme_names_the_two_set_up_commands() -> None:
+    assert [target for _, target in make_targets_named(README)][:2] == ["run", "test"]
+
+
+@pytest.mark.parametrize("page", COMMAND_PAGES, ids=lambda p: str(p.relative_to(REPO)))
+def test_every_make_target_a_page_names_is_in_the_makefile(page: Path) -> None:
+    missing = [f"{page.relative_to(REPO)}:{n}: make {target}" for n, target in make_targets_named(page) if target not in _make_targets()]
     assert not missing, missing
 
 
