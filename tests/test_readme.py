@@ -299,3 +299,9 @@ def test_a_broken_link_or_anchor_is_found(tmp_path: Path) -> None:
 @pytest.mark.parametrize("page", LINK_PAGES, ids=lambda p: str(p.relative_to(REPO)))
 def test_every_relative_link_points_at_something_that_exists(page: Path) -> None:
     assert not broken_links(page), "\n".join(broken_links(page))
+
+
+def test_readme_stays_a_page_a_newcomer_reads() -> None:
+    """Reference material belongs in docs/ (issue 27: README at most about 200 lines)."""
+    lines = README.read_text(encoding="utf-8").splitlines()
+    assert len(lines) <= 210, f"README.md has {len(lines)} lines; move reference material to docs/"
