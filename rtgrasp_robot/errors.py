@@ -362,6 +362,22 @@ class DriverNotConnectedError(DriverError):
     """A driver method was called before ``connect()``."""
 
 
+class GripperCommandError(RtGraspError, ValueError):
+    """A gripper command with an argument outside what the hand can do; nothing was sent.
+
+    Attributes:
+        argument: The offending argument, e.g. ``"width_m"``.
+        value: Its value, in the argument's unit.
+        allowed: The values the hand takes, in words, e.g. ``"within [0, 0.08] m"``.
+    """
+
+    def __init__(self, argument: str, value: float, allowed: str) -> None:
+        self.argument = argument
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"gripper {argument} must be {allowed}, got {value:g}")
+
+
 class MotionStoppedError(DriverError):
     """A motion was stopped before it finished (e.g. by Ctrl-C).
 

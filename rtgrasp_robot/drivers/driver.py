@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from rtgrasp_robot.config.loader import BackendConfig
 from rtgrasp_robot.device import Device
-from rtgrasp_robot.errors import DriverError, DriverNotConnectedError
+from rtgrasp_robot.errors import DriverError, DriverNotConnectedError, GripperCommandError
 
 if TYPE_CHECKING:
     from rtgrasp_robot.planning.trajectory import JointTrajectory
@@ -162,11 +162,21 @@ class Driver(Device):
     def wait(self, duration_s: float) -> None:
         """Hold still for ``duration_s`` [s]."""
 
-    @abc.abstractmethod
     def gripper_move(self, width_m: float, speed_m_s: float = FRANKA_HAND.max_speed_m_s) -> GripperEvent:
-        """Move the fingers to ``width_m`` [m] at ``speed_m_s`` [m/s]."""
+        """Move the fingers to ``width_m`` [m] at ``speed_m_s`` [m/s].
 
-    @abc.abstractmethod
+        The arguments and the connection are checked here, for every backend, before
+        :meth:`_gripper_move` acts.
+
+        Raises:
+            GripperCommandError: ``width_m`` outside ``[0, max_width_m]`` or ``speed_m_s`` not positive.
+            DriverNotConnectedError: Before :meth:`connect`.
+        """
+        self._check_width(width_m)
+        self._check_positive("speed_m_s", speed_m_s, "m/s")
+        self._require_connected()
+        return self._gripper_move(width_m, speed_m_s)
+
     def gripper_grasp(
         self,
         width_m: float,
@@ -177,4 +187,39 @@ class Driver(Device):
         epsilon_outer_m: float = FRANKA_HAND.max_width_m,
     ) -> GripperEvent:
         """Close on an object with ``force_n`` [N]; succeeds when the final width lies within
-        ``[width - epsilon_inner, width + epsilon_outer]`` (libfranka's semantics)."""
+        ``[width - epsilon_inner, width + epsilon_outer]`` (libfranka's semantics).
+
+        The arguments and the connection are checked here, for every backend, before
+        :meth:`_gripper_grasp` acts.
+
+        Raises:
+            GripperCommandError: ``width_m`` outside ``[0, max_width_m]``, ``force_n`` or
+                ``speed_m_s`` not positive, or a negative tolerance.
+            DriverNotConnectedError: Before :meth:`connect`.
+        """
+        self._check_width(width_m)
+        self._check_positive("force_n", force_n, "N")
+        self._check_positive("speed_m_s", speed_m_s, "m/s")
+        for argument, value in (("epsilon_inner_m", epsilon_inner_m), ("epsilon_outer_m", epsilon_outer_m)):
+            if not value >= 0.0:  # also NaN
+                raise GripperCommandError(argument, value, "at least 0 m")
+        self._require_connected()
+        return self._gripper_grasp(width_m, force_n, speed_m_s, epsilon_inner_m, epsilon_outer_m)
+
+    def _check_width(self, width_m: float) -> None:
+        if not 0.0 <= width_m <= self.max_width_m:  # also NaN
+            raise GripperCommandError("width_m", width_m, f"within [0, {self.max_width_m:g}] m")
+
+    @staticmethod
+    def _check_positive(argument: str, value: float, unit: str) -> None:
+        if not value > 0.0:  # also NaN
+            raise GripperCommandError(argument, value, f"positive [{unit}]")
+
+    @abc.abstractmethod
+    def _gripper_move(self, width_m: float, speed_m_s: float) -> GripperEvent:
+        """The backend's move of the fingers to ``width_m`` [m] at ``speed_m_s`` [m/s]; the
+        arguments and the connection are already checked."""
+
+    @abc.abstractmethod
+    def _gripper_grasp(self, width_m: float, force_n: float, speed_m_s: float, epsilon_inner_m: float, epsilon_outer_m: float) -> GripperEvent:
+        """The backend's grasp (see :meth:`gripper_grasp`); the arguments and the connection are already checked."""

@@ -279,26 +279,12 @@ class BridgeDriver(Driver):
         """Calibrate the fingers (they open fully)."""
         return self._gripper(Command.GRIPPER_HOMING, {}, "homing", 5.0)
 
-    def gripper_move(self, width_m: float, speed_m_s: float = FRANKA_HAND.max_speed_m_s) -> GripperEvent:
-        """Move the fingers to ``width_m`` [m] at ``speed_m_s`` [m/s]."""
-        if not 0.0 <= width_m <= self.max_width_m:
-            raise ValueError(f"width must be within [0, {self.max_width_m}] m, got {width_m}")
-        if speed_m_s <= 0:
-            raise ValueError(f"speed must be positive, got {speed_m_s} m/s")
+    def _gripper_move(self, width_m: float, speed_m_s: float) -> GripperEvent:
+        """Send the move to the bridge."""
         return self._gripper(Command.GRIPPER_MOVE, {"width_m": width_m, "speed_m_s": speed_m_s}, "move", self.max_width_m / speed_m_s)
 
-    def gripper_grasp(
-        self,
-        width_m: float,
-        force_n: float,
-        *,
-        speed_m_s: float = FRANKA_HAND.max_speed_m_s,
-        epsilon_inner_m: float = 0.005,
-        epsilon_outer_m: float = FRANKA_HAND.max_width_m,
-    ) -> GripperEvent:
-        """Close on an object with ``force_n`` [N] (libfranka's grasp semantics)."""
-        if force_n <= 0:
-            raise ValueError(f"force must be positive, got {force_n} N")
+    def _gripper_grasp(self, width_m: float, force_n: float, speed_m_s: float, epsilon_inner_m: float, epsilon_outer_m: float) -> GripperEvent:
+        """Send the grasp to the bridge (libfranka's grasp semantics)."""
         args = {"width_m": width_m, "speed_m_s": speed_m_s, "force_n": force_n, "epsilon_inner_m": epsilon_inner_m, "epsilon_outer_m": epsilon_outer_m}
         return self._gripper(Command.GRIPPER_GRASP, args, "grasp", self.max_width_m / speed_m_s)
 

@@ -224,11 +224,8 @@ class MockDriver(Driver):
             self.world.wait(duration_s, self._time_s)
         self._advance(duration_s)
 
-    def gripper_move(self, width_m: float, speed_m_s: float = FRANKA_HAND.max_speed_m_s) -> GripperEvent:
+    def _gripper_move(self, width_m: float, speed_m_s: float) -> GripperEvent:
         """Move the fingers; releasing a held object lets it fall."""
-        self._require_connected()
-        if not 0.0 <= width_m <= self.max_width_m:
-            raise ValueError(f"width must be within [0, {self.max_width_m}] m, got {width_m}")
         start = self._time_s
         if self._released_by_opening and width_m > self.gripper_width_m:
             self._deflection_rad[:] = 0.0
@@ -240,19 +237,8 @@ class MockDriver(Driver):
             self._width_m = width_m
         return GripperEvent("move", start, self._time_s, self._width_m, True)
 
-    def gripper_grasp(
-        self,
-        width_m: float,
-        force_n: float,
-        *,
-        speed_m_s: float = FRANKA_HAND.max_speed_m_s,
-        epsilon_inner_m: float = 0.005,
-        epsilon_outer_m: float = FRANKA_HAND.max_width_m,
-    ) -> GripperEvent:
+    def _gripper_grasp(self, width_m: float, force_n: float, speed_m_s: float, epsilon_inner_m: float, epsilon_outer_m: float) -> GripperEvent:
         """Close the fingers with ``force_n`` on whatever the world puts between them."""
-        self._require_connected()
-        if force_n <= 0:
-            raise ValueError(f"force must be positive, got {force_n} N")
         start = self._time_s
         if self.world is not None:
             final, duration = self.world.close_fingers(force_n, speed_m_s, start)
