@@ -67,12 +67,10 @@ def on_named_part(obj: ObjectSpec, xy_m: np.ndarray) -> bool:
 
 def grasp_in_object(cell: Workcell, crop, prediction, base_T_object: np.ndarray) -> np.ndarray | None:
     """The grasp centre in the object's xy plane [m], or ``None`` without depth there."""
-    cfg = cell.config
     try:
         target = deproject_grasp(
             prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics, cell.calibration.base_T_camera,
-            depth_window_px=cfg.grasp.depth_window_px, depth_below_top_m=cfg.grasp.depth_below_top_m,
-            min_tcp_z_m=cfg.table.origin_m[2] + cfg.grasp.min_tcp_height_m, table_z_m=cfg.table.origin_m[2],
+            cell.deprojection_settings,
         )
     except NoDepthError:
         return None

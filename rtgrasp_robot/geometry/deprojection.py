@@ -95,6 +95,45 @@ def robust_depth_m(depth_m: NDArray, u_px: float, v_px: float, radius_px: int) -
     return float(np.median(valid))
 
 
+@dataclass(frozen=True, kw_only=True)
+class DeprojectionSettings:
+    """How the depth at a grasp is read and how low the TCP may close.
+
+    Attributes:
+        depth_window_px: Radius of the median window around the grasp centre [px], at least 1.
+        depth_below_top_m: The TCP closes this far below the measured surface [m], but never
+            below half the surface's height above the table (when ``table_z_m`` is given):
+            fingers closing below an object's middle squeeze a round object upwards out of
+            the hand.
+        min_tcp_z_m: Lowest allowed TCP height in the base frame [m].
+        table_z_m: Height of the table top in the base frame [m]; ``None``: no table to keep
+            half the height above.
+
+    Raises:
+        ValueError: A window under 1 px, or a negative ``depth_below_top_m``.
+    """
+
+    depth_window_px: int = 4
+    depth_below_top_m: float = 0.0
+    min_tcp_z_m: float = -math.inf
+    table_z_m: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.depth_window_px < 1:
+            raise ValueError(f"depth_window_px must be at least 1, got {self.depth_window_px}")
+        if not self.depth_below_top_m >= 0.0:  # also NaN
+            raise ValueError(f"depth_below_top_m must be at least 0 m, got {self.depth_below_top_m}")
+
+    def tcp_z_m(self, surface_z_m: float) -> float:
+        """The TCP height at which the fingers close on a surface at ``surface_z_m`` [m], base frame."""
+        half_height = -math.inf if self.table_z_m is None else (surface_z_m + self.table_z_m) / 2
+        return max(surface_z_m - self.depth_below_top_m, half_height, self.min_tcp_z_m)
+
+
+DEFAULT_DEPROJECTION = DeprojectionSettings()
+"""A 4 px window, the TCP at the measured surface, no lowest height and no table."""
+
+
 def deproject_grasp(
     x: float,
     y: float,
@@ -102,11 +141,7 @@ def deproject_grasp(
     depth_m: NDArray,
     intrinsics: Intrinsics,
     base_T_camera: NDArray,
-    *,
-    depth_window_px: int = 4,
-    depth_below_top_m: float = 0.0,
-    min_tcp_z_m: float = -math.inf,
-    table_z_m: float | None = None,
+    settings: DeprojectionSettings = DEFAULT_DEPROJECTION,
 ) -> GraspTarget:
     """Deproject a crop grasp into a top-down TCP pose.
 
@@ -117,13 +152,7 @@ def deproject_grasp(
         depth_m: The crop's depth image [m], 0 = invalid.
         intrinsics: The crop's intrinsics.
         base_T_camera: Camera pose in the base frame.
-        depth_window_px: Radius of the median window [px].
-        depth_below_top_m: The TCP closes this far below the measured surface [m], but
-            never below half the surface's height above the table (when ``table_z_m`` is
-            given): fingers closing below an object's middle squeeze a round object upwards
-            out of the hand.
-        min_tcp_z_m: Lowest allowed TCP height in the base frame [m].
-        table_z_m: Height of the table top in the base frame [m].
+        settings: The depth window and the lowest TCP height.
 
     Returns:
         The grasp target.
@@ -133,7 +162,7 @@ def deproject_grasp(
     """
     h, w = depth_m.shape
     u, v = x * w, y * h
-    depth = robust_depth_m(depth_m, u, v, depth_window_px)
+    depth = robust_depth_m(depth_m, u, v, settings.depth_window_px)
     base_T_camera = np.asarray(base_T_camera, dtype=float)
     surface = transform_points(base_T_camera, depth * pixel_ray_camera(intrinsics, u, v))
 
@@ -148,8 +177,7 @@ def deproject_grasp(
     yaw = math.atan2(axis_point[1] - surface[1], axis_point[0] - surface[0])
 
     tcp = surface.copy()
-    half_height = -math.inf if table_z_m is None else (surface[2] + table_z_m) / 2
-    tcp[2] = max(surface[2] - depth_below_top_m, half_height, min_tcp_z_m)
+    tcp[2] = settings.tcp_z_m(float(surface[2]))
     return GraspTarget(
         base_T_grasp=make_transform(top_down_rotation(yaw), tcp),
         surface_point_base_m=surface,

@@ -528,17 +528,12 @@ class TrialRunner:
         log.turn(len(state.turns) - 1, role, text)
 
     def _deproject(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome | None:
-        cfg = self.cell.config
         crop, prediction = state.require_crop(), state.require_prediction()
         with watch.stage("deproject"):
             try:
                 state.target = deproject_grasp(
                     prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics,
-                    self.cell.calibration.base_T_camera,
-                    depth_window_px=cfg.grasp.depth_window_px,
-                    depth_below_top_m=cfg.grasp.depth_below_top_m,
-                    min_tcp_z_m=cfg.table.origin_m[2] + cfg.grasp.min_tcp_height_m,
-                    table_z_m=cfg.table.origin_m[2],
+                    self.cell.calibration.base_T_camera, self.cell.deprojection_settings,
                 )
             except NoDepthError as err:
                 return state.outcome(Status.FAILURE, Reason.NO_DEPTH, str(err))

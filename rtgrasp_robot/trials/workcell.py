@@ -8,6 +8,7 @@ from rtgrasp_robot.cameras.camera import Camera
 from rtgrasp_robot.config.calibration import Calibration, CropConfig
 from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.drivers.driver import Driver
+from rtgrasp_robot.geometry.deprojection import DeprojectionSettings
 from rtgrasp_robot.planning.pick import PickSettings
 from rtgrasp_robot.planning.validation import SafetyEnvelope
 from rtgrasp_robot.predictors.predictor import GraspPredictor
@@ -41,4 +42,13 @@ class Workcell:
         return PickSettings(
             pregrasp_height_m=g.pregrasp_height_m, lift_height_m=g.lift_height_m,
             grasp_force_n=g.force_n, hold_s=g.hold_s, speed_scale=m.speed_scale,
+        )
+
+    @property
+    def deprojection_settings(self) -> DeprojectionSettings:
+        """The depth window and the lowest TCP height of a grasp, from the ``grasp`` and ``table`` sections."""
+        g, table_z_m = self.config.grasp, self.config.table.origin_m[2]
+        return DeprojectionSettings(
+            depth_window_px=g.depth_window_px, depth_below_top_m=g.depth_below_top_m,
+            min_tcp_z_m=table_z_m + g.min_tcp_height_m, table_z_m=table_z_m,
         )

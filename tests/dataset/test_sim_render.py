@@ -14,7 +14,7 @@ from rtgrasp_robot.dataset.augment import CROP_PX, affine
 from rtgrasp_robot.dataset.cornell import IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX
 from rtgrasp_robot.dataset.sim_grasps import GraspChecker, grasp_rect
 from rtgrasp_robot.dataset.sim_render import SceneRenderer, image_window, table_depth_m
-from rtgrasp_robot.geometry.deprojection import deproject_grasp
+from rtgrasp_robot.geometry.deprojection import DeprojectionSettings, deproject_grasp
 from rtgrasp_robot.geometry.transforms import invert, make_transform, wrap_half_pi
 from tests.conftest import HOUSEHOLD, place
 
@@ -84,7 +84,7 @@ def test_a_rectangle_deprojects_to_its_grasp_as_run_would(sim_cell, renderer, na
     k = window.calibration.intrinsics
     rect = grasp_rect(g, base_T_object, invert(window.calibration.base_T_camera), k)
     target = deproject_grasp(rect.x / k.width_px, rect.y / k.height_px, rect.theta_rad, frame.depth_m, k,
-                             window.calibration.base_T_camera, depth_below_top_m=0.035, min_tcp_z_m=0.012, table_z_m=0.0)
+                             window.calibration.base_T_camera, DeprojectionSettings(depth_below_top_m=0.035, min_tcp_z_m=0.012, table_z_m=0.0))
     expected = base_T_object @ np.array([*centre, g.top_z_m, 1.0])
     np.testing.assert_allclose(target.base_T_grasp[:2, 3], expected[:2], atol=0.003)
     assert target.base_T_grasp[2, 3] == pytest.approx(g.tcp_z_m, abs=0.003)

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.errors import NoDepthError
-from rtgrasp_robot.geometry.deprojection import deproject_grasp, project_to_crop, robust_depth_m
+from rtgrasp_robot.geometry.deprojection import DeprojectionSettings, deproject_grasp, project_to_crop, robust_depth_m
 from rtgrasp_robot.geometry.transforms import invert, transform_points, wrap_half_pi
 
 POSITION_ATOL_M = 0.001
@@ -70,10 +70,10 @@ def test_projected_grasps_deproject_back(x: float, y: float, z: float, yaw: floa
 
 
 def test_tcp_goes_below_the_surface_but_not_below_the_floor() -> None:
-    target = deproject_grasp(0.5, 0.5, 0.0, plane_depth(0.03), CROP, BASE_T_CAMERA, depth_below_top_m=0.02, min_tcp_z_m=0.015)
+    target = deproject_grasp(0.5, 0.5, 0.0, plane_depth(0.03), CROP, BASE_T_CAMERA, DeprojectionSettings(depth_below_top_m=0.02, min_tcp_z_m=0.015))
     assert target.surface_point_base_m[2] == pytest.approx(0.03, abs=1e-6)
     assert target.base_T_grasp[2, 3] == pytest.approx(0.015)
-    deeper = deproject_grasp(0.5, 0.5, 0.0, plane_depth(0.10), CROP, BASE_T_CAMERA, depth_below_top_m=0.02, min_tcp_z_m=0.015)
+    deeper = deproject_grasp(0.5, 0.5, 0.0, plane_depth(0.10), CROP, BASE_T_CAMERA, DeprojectionSettings(depth_below_top_m=0.02, min_tcp_z_m=0.015))
     assert deeper.base_T_grasp[2, 3] == pytest.approx(0.08, abs=1e-6)
 
 
@@ -88,5 +88,20 @@ def test_a_hole_at_the_grasp_centre_is_no_depth() -> None:
     depth = plane_depth(0.0)
     depth[190:211, 190:211] = 0.0
     with pytest.raises(NoDepthError) as info:
-        deproject_grasp(0.5, 0.5, 0.0, depth, CROP, BASE_T_CAMERA, depth_window_px=4)
+        deproject_grasp(0.5, 0.5, 0.0, depth, CROP, BASE_T_CAMERA, DeprojectionSettings(depth_window_px=4))
     assert info.value.radius_px == 4
+
+
+def test_the_tcp_never_closes_below_half_the_surfaces_height_above_the_table() -> None:
+    settings = DeprojectionSettings(depth_below_top_m=0.05, table_z_m=0.0)
+    low = deproject_grasp(0.5, 0.5, 0.0, plane_depth(0.06), CROP, BASE_T_CAMERA, settings)
+    assert low.base_T_grasp[2, 3] == pytest.approx(0.03, abs=1e-6), "half of 6 cm, not 6 - 5 cm"
+    tall = deproject_grasp(0.5, 0.5, 0.0, plane_depth(0.20), CROP, BASE_T_CAMERA, settings)
+    assert tall.base_T_grasp[2, 3] == pytest.approx(0.15, abs=1e-6)
+    assert settings.tcp_z_m(0.06) == pytest.approx(0.03)
+
+
+@pytest.mark.parametrize("bad, match", [({"depth_window_px": 0}, "depth_window_px"), ({"depth_below_top_m": -0.01}, "depth_below_top_m")])
+def test_settings_a_deprojection_cannot_use_are_refused(bad, match) -> None:
+    with pytest.raises(ValueError, match=match):
+        DeprojectionSettings(**bad)
