@@ -29,7 +29,7 @@ import numpy as np
 import rtgrasp_robot.backends  # noqa: F401 - fills the backend registries, as the command line does
 from rtgrasp_robot.calibration.board import board_pose
 from rtgrasp_robot.calibration.collect import collect_automatic
-from rtgrasp_robot.calibration.poses import generate_pose_set, rotation_about
+from rtgrasp_robot.calibration.poses import PoseSetRequest, generate_pose_set, rotation_about
 from rtgrasp_robot.calibration.record import write_result
 from rtgrasp_robot.calibration.solve import _opencv_solutions, refine, solve_hand_eye
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, HOUSEHOLD_OBJECTS, builtin_file
@@ -81,10 +81,8 @@ def main() -> None:
     truth = cell.calibration.base_T_camera
     rough = truth @ make_transform(rotation_about([1.0, 2.0, 3.0], math.radians(3.0)), [0.03, -0.02, 0.02])
     start = time.perf_counter()
-    poses = generate_pose_set(
-        cell.robot, mount="eye-to-hand", count=he.poses, fixed_T=rough, mount_T=he.tcp_T_mounted(), board=he.board,
-        camera_matrix=K, image_size_px=(1280, 720), envelope=cell.envelope, q_seed_rad=np.array(config.robot.home_q_rad),
-    )
+    request = PoseSetRequest.for_handeye(he, cell.calibration.intrinsics, base_T_fixed=rough, q_seed_rad=np.array(config.robot.home_q_rad))
+    poses = generate_pose_set(cell.robot, cell.envelope, request)
     generate_s = time.perf_counter() - start
     start = time.perf_counter()
     with cell.camera, cell.driver:

@@ -11,8 +11,11 @@ centimetres, a few degrees): they only aim the views, the solver does not use th
 
 from __future__ import annotations
 
+import enum
 import math
+from collections import Counter
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,7 +23,16 @@ from numpy.typing import NDArray
 from rtgrasp_robot.calibration.board import BoardConfig, project_points
 from rtgrasp_robot.errors import CalibrationError, DegeneratePoseSetError, UnreachableError
 from rtgrasp_robot.geometry.transforms import invert, make_transform
-from rtgrasp_robot.robot.limits import JointLimits
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.calibration.config import HandEyeConfig
+    from rtgrasp_robot.config.calibration import Intrinsics
+    from rtgrasp_robot.planning.validation import SafetyEnvelope
+    from rtgrasp_robot.robot.limits import JointLimits
+    from rtgrasp_robot.robot.model import RobotModel
+
+Mount = Literal["eye-to-hand", "eye-in-hand"]
+MOUNTS: tuple[Mount, ...] = ("eye-to-hand", "eye-in-hand")
 
 MIN_POSES = 15
 MIN_ROTATION_SPAN_DEG = 10.0
@@ -88,6 +100,77 @@ class CalibrationPose:
     camera_T_board: NDArray[np.float64]
 
 
+@dataclass(frozen=True, kw_only=True, eq=False)
+class PoseSetRequest:
+    """What an automatic pose set is generated for.
+
+    Attributes:
+        mount: ``eye-to-hand`` (the camera fixed, the board on the flange) or ``eye-in-hand``.
+        count: Number of poses, at least :data:`MIN_POSES`.
+        base_T_fixed: Rough pose of the fixed part [m]: ``base_T_camera`` eye-to-hand,
+            ``base_T_board`` eye-in-hand.
+        tcp_T_mounted: Rough pose of the part on the flange [m]: ``tcp_T_board`` eye-to-hand,
+            ``tcp_T_camera`` eye-in-hand.
+        board: The board.
+        intrinsics: The camera's full-image intrinsics (the board must stay inside that image).
+        q_seed_rad: Where IK starts, and where every pose must be reachable from: the home
+            configuration (7,) [rad].
+        distance_m: Range of camera-to-board distances (nearest, farthest) [m].
+        tilt_deg: Range of board tilts away from facing the camera (least, most) [deg].
+        max_candidates: Views tried before giving up.
+
+    Raises:
+        ValueError: ``count`` below :data:`MIN_POSES`, or an unknown mount.
+    """
+
+    mount: Mount
+    count: int
+    base_T_fixed: NDArray[np.float64]
+    tcp_T_mounted: NDArray[np.float64]
+    board: BoardConfig
+    intrinsics: Intrinsics
+    q_seed_rad: NDArray[np.float64]
+    distance_m: tuple[float, float] = (0.45, 0.75)
+    tilt_deg: tuple[float, float] = (15.0, 35.0)
+    max_candidates: int = 300
+
+    def __post_init__(self) -> None:
+        if self.count < MIN_POSES:
+            raise ValueError(f"the pose set needs at least {MIN_POSES} poses, got {self.count}")
+        if self.mount not in MOUNTS:
+            raise ValueError(f"unknown mount {self.mount!r}; choose one of {', '.join(MOUNTS)}")
+        object.__setattr__(self, "q_seed_rad", np.asarray(self.q_seed_rad, dtype=float))
+
+    @classmethod
+    def for_handeye(
+        cls, handeye: HandEyeConfig, intrinsics: Intrinsics, *, base_T_fixed: NDArray, q_seed_rad: NDArray, count: int | None = None,
+    ) -> PoseSetRequest:
+        """The request a workcell's ``handeye`` section describes: its mount, board, mounted part,
+        distances and tilts, and ``count`` poses (default: its ``poses``)."""
+        return cls(
+            mount=handeye.mount, count=handeye.poses if count is None else count, base_T_fixed=base_T_fixed,
+            tcp_T_mounted=handeye.tcp_T_mounted(), board=handeye.board, intrinsics=intrinsics, q_seed_rad=q_seed_rad,
+            distance_m=handeye.distance_m, tilt_deg=handeye.tilt_deg,
+        )
+
+    def base_T_tcp(self, camera_T_board: NDArray) -> NDArray[np.float64]:
+        """The TCP target at which the board appears at ``camera_T_board`` [m]."""
+        if self.mount == "eye-to-hand":
+            return self.base_T_fixed @ camera_T_board @ invert(self.tcp_T_mounted)
+        return self.base_T_fixed @ invert(camera_T_board) @ invert(self.tcp_T_mounted)
+
+
+class Skip(enum.Enum):
+    """Why a candidate view was skipped, in words (in the order the message lists them)."""
+
+    OUTSIDE = "outside the workspace"
+    UNREACHABLE = "unreachable"
+    OUT_OF_VIEW = "board leaves the image"
+    TOO_LOW = "too low"
+    CONTACT = "close to the table or itself"
+    NO_PATH = "no clear path from home"
+
+
 def _view(index: int, board: BoardConfig, distance_m: tuple[float, float], tilt_deg: tuple[float, float], spread: float) -> NDArray[np.float64]:
     """``camera_T_board`` of the ``index``-th view."""
     # Image direction on a sunflower spiral within +-spread of the optical axis (normalised coordinates).
@@ -108,115 +191,123 @@ def _view(index: int, board: BoardConfig, distance_m: tuple[float, float], tilt_
 
 
 def generate_pose_set(
-    robot,
-    *,
-    mount: str,
-    count: int,
-    fixed_T: NDArray,
-    mount_T: NDArray,
-    board: BoardConfig,
-    camera_matrix: NDArray,
-    image_size_px: tuple[int, int],
-    envelope,
-    q_seed_rad: NDArray,
-    distance_m: tuple[float, float] = (0.45, 0.75),
-    tilt_deg: tuple[float, float] = (15.0, 35.0),
-    max_candidates: int = 300,
-    limits: JointLimits | None = None,
+    robot: RobotModel, envelope: SafetyEnvelope, request: PoseSetRequest, *, limits: JointLimits | None = None,
 ) -> list[CalibrationPose]:
-    """Generate ``count`` reachable poses that show the board and vary rotation well.
+    """Generate ``request.count`` reachable poses that show the board and vary rotation well.
 
     Args:
-        robot: The arm (:class:`~rtgrasp_robot.robot.model.RobotModel`).
-        mount: ``eye-to-hand`` or ``eye-in-hand``.
-        count: Number of poses, at least :data:`MIN_POSES`.
-        fixed_T: Rough ``base_T_camera`` (eye-to-hand) or ``base_T_board`` (eye-in-hand) [m].
-        mount_T: Rough ``tcp_T_board`` (eye-to-hand) or ``tcp_T_camera`` (eye-in-hand) [m].
-        board: The board.
-        camera_matrix: 3x3 K [px].
-        image_size_px: (width, height) [px].
-        envelope: The workcell's :class:`~rtgrasp_robot.planning.validation.SafetyEnvelope`.
-        q_seed_rad: Where IK starts (the home configuration) [rad].
-        distance_m: Range of camera-to-board distances [m].
-        tilt_deg: Range of board tilts away from facing the camera [deg].
-        max_candidates: Views tried before giving up.
+        robot: The arm.
+        envelope: The workcell's workspace bounds and table.
+        request: The mount, the rough poses, the camera and the views wanted.
         limits: The limits motions will be planned with (default: the robot's); every pose must
-            be reachable from ``q_seed_rad`` by a motion that passes the plan check, so that the
-            collection can always go by way of home.
+            be reachable from ``request.q_seed_rad`` by a motion that passes the plan check, so
+            that the collection can always go by way of home.
 
     Returns:
         The poses, ordered to keep joint motions short.
 
     Raises:
-        ValueError: ``count`` below :data:`MIN_POSES` or an unknown mount.
-        CalibrationError: Fewer than ``count`` candidate views were reachable.
+        CalibrationError: Fewer than ``request.count`` candidate views were reachable.
+        DegeneratePoseSetError: The poses would not turn the board enough to solve.
     """
-    from rtgrasp_robot.planning.check import plan_checker
-    from rtgrasp_robot.planning.collision import CollisionChecker
-    from rtgrasp_robot.planning.ik import solve_ik
-    from rtgrasp_robot.planning.trajectory import plan_joint_motion
-
-    if count < MIN_POSES:
-        raise ValueError(f"the pose set needs at least {MIN_POSES} poses, got {count}")
-    if mount not in ("eye-to-hand", "eye-in-hand"):
-        raise ValueError(f"unknown mount {mount!r}")
-    width, height = image_size_px
-    spread = 0.55 * min(width / (2 * camera_matrix[0, 0]), height / (2 * camera_matrix[1, 1]))
-    corners = np.array([[0, 0, 0], [board.width_m, 0, 0], [0, board.height_m, 0], [board.width_m, board.height_m, 0]])
-    mount_inv = invert(mount_T)
-    floor = envelope.table_z_m + envelope.table_clearance_m
+    search = _PoseSearch(robot, envelope, request, limits or robot.limits)
     poses: list[CalibrationPose] = []
-    q_prev = np.asarray(q_seed_rad, dtype=float)
-    skipped = {"outside the workspace": 0, "unreachable": 0, "board leaves the image": 0, "too low": 0, "close to the table or itself": 0, "no clear path from home": 0}
-    collisions = CollisionChecker(robot, envelope.table, table_margin_m=POSE_TABLE_MARGIN_M)
-    for index in range(max_candidates):
-        if len(poses) == count:
+    for index in range(request.max_candidates):
+        if len(poses) == request.count:
             break
-        found = None
-        for flip in (0.0, math.pi / 2, -math.pi / 2, math.pi):
-            # the same view turned in the board plane: which turn the arm reaches depends on the mount
-            view = _view(index, board, distance_m, tilt_deg, spread)
-            turn = make_transform(rotation_about([0, 0, 1], flip), board.centre_board_m - rotation_about([0, 0, 1], flip) @ board.centre_board_m)
-            camera_T_board = view @ turn
-            uv = project_points(camera_T_board, corners, camera_matrix, (0, 0, 0, 0, 0))
-            if np.any(uv < IMAGE_MARGIN_PX) or np.any(uv[:, 0] > width - IMAGE_MARGIN_PX) or np.any(uv[:, 1] > height - IMAGE_MARGIN_PX):
-                skipped["board leaves the image"] += 1
-                continue
-            if mount == "eye-to-hand":
-                base_T_tcp = fixed_T @ camera_T_board @ mount_inv
-            else:
-                base_T_tcp = fixed_T @ invert(camera_T_board) @ mount_inv
-            p = base_T_tcp[:3, 3]
-            if not all(lo <= v <= hi for v, (lo, hi) in zip(p, (envelope.x_m, envelope.y_m, envelope.z_m))):
-                skipped["outside the workspace"] += 1
-                continue
-            try:
-                solution = solve_ik(robot, base_T_tcp, q_prev, target_name=f"calibration view {index}", extra_seeds=[np.asarray(q_seed_rad, dtype=float)])
-            except UnreachableError:
-                skipped["unreachable"] += 1
-                continue
-            found = solution
-            break
-        if found is None:
-            continue
-        solution = found
-        if min(pos[2] for pos in robot.frame_positions(solution.q_rad).values()) < floor:
-            skipped["too low"] += 1
-            continue
-        if collisions.contact(solution.q_rad) is not None:
-            skipped["close to the table or itself"] += 1
-            continue
-        from_home = plan_joint_motion(np.asarray(q_seed_rad, dtype=float), solution.q_rad, limits or robot.limits, name=f"home to calibration view {index}")
-        if not plan_checker(robot, envelope).check(from_home).ok:
-            skipped["no clear path from home"] += 1
-            continue
-        poses.append(CalibrationPose(base_T_tcp, solution.q_rad, camera_T_board))
-        q_prev = solution.q_rad
-    if len(poses) < count:
-        why = ", ".join(f"{n} {k}" for k, n in skipped.items() if n)
+        pose = search.pose(index)
+        if pose is not None:
+            poses.append(pose)
+    if len(poses) < request.count:
+        why = ", ".join(f"{search.skipped[k]} {k.value}" for k in Skip if search.skipped[k])
         raise CalibrationError(
-            f"only {len(poses)} of {count} calibration poses are reachable with the board in view ({why}); "
+            f"only {len(poses)} of {request.count} calibration poses are reachable with the board in view ({why}); "
             "check the rough camera pose (camera.calibration) and the board mount, widen the workspace, or use --manual"
         )
     check_rotation_diversity([p.base_T_tcp[:3, :3] for p in poses])
     return poses
+
+
+class _PoseSearch:
+    """Turns candidate views into checked poses, one at a time, counting why views are skipped.
+
+    Each pose's IK starts from the previous pose's solution, to keep the joint motions short.
+    """
+
+    def __init__(self, robot: RobotModel, envelope: SafetyEnvelope, request: PoseSetRequest, limits: JointLimits) -> None:
+        from rtgrasp_robot.planning.check import plan_checker
+        from rtgrasp_robot.planning.collision import CollisionChecker
+
+        self.robot, self.envelope, self.request, self.limits = robot, envelope, request, limits
+        k = request.intrinsics
+        self.spread = 0.55 * min(k.width_px / (2 * k.fx_px), k.height_px / (2 * k.fy_px))
+        board = request.board
+        self.corners = np.array([[0, 0, 0], [board.width_m, 0, 0], [0, board.height_m, 0], [board.width_m, board.height_m, 0]])
+        self.floor_z_m = envelope.table_z_m + envelope.table_clearance_m
+        self.collisions = CollisionChecker(robot, envelope.table, table_margin_m=POSE_TABLE_MARGIN_M)
+        self.checker = plan_checker(robot, envelope)
+        self.q_prev_rad = request.q_seed_rad
+        self.skipped: Counter[Skip] = Counter()
+
+    def pose(self, index: int) -> CalibrationPose | None:
+        """The ``index``-th view as a checked pose, or ``None`` (counted in :attr:`skipped`)."""
+        aimed = self._aim(index)
+        if aimed is None:
+            return None
+        base_T_tcp, q_rad, camera_T_board = aimed
+        problem = self._problem(index, q_rad)
+        if problem is not None:
+            self.skipped[problem] += 1
+            return None
+        self.q_prev_rad = q_rad
+        return CalibrationPose(base_T_tcp, q_rad, camera_T_board)
+
+    def _aim(self, index: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
+        """The first in-plane turn of the view that stays in the image and the workspace and that
+        IK reaches: ``(base_T_tcp, q_rad, camera_T_board)``."""
+        from rtgrasp_robot.planning.ik import solve_ik
+
+        request, board = self.request, self.request.board
+        view = _view(index, board, request.distance_m, request.tilt_deg, self.spread)
+        for flip in (0.0, math.pi / 2, -math.pi / 2, math.pi):
+            # the same view turned in the board plane: which turn the arm reaches depends on the mount
+            turn = make_transform(rotation_about([0, 0, 1], flip), board.centre_board_m - rotation_about([0, 0, 1], flip) @ board.centre_board_m)
+            camera_T_board = view @ turn
+            if not self._in_image(camera_T_board):
+                self.skipped[Skip.OUT_OF_VIEW] += 1
+                continue
+            base_T_tcp = request.base_T_tcp(camera_T_board)
+            if not self._in_workspace(base_T_tcp[:3, 3]):
+                self.skipped[Skip.OUTSIDE] += 1
+                continue
+            try:
+                solution = solve_ik(self.robot, base_T_tcp, self.q_prev_rad, target_name=f"calibration view {index}", extra_seeds=[request.q_seed_rad])
+            except UnreachableError:
+                self.skipped[Skip.UNREACHABLE] += 1
+                continue
+            return base_T_tcp, solution.q_rad, camera_T_board
+        return None
+
+    def _in_workspace(self, tcp_base_m: NDArray) -> bool:
+        """Whether a TCP position [m] lies within the envelope's x, y and z ranges."""
+        e = self.envelope
+        return all(lo <= v <= hi for v, (lo, hi) in zip(tcp_base_m, (e.x_m, e.y_m, e.z_m)))
+
+    def _in_image(self, camera_T_board: NDArray) -> bool:
+        """Whether the board's corners stay :data:`IMAGE_MARGIN_PX` inside the image."""
+        k = self.request.intrinsics
+        uv = project_points(camera_T_board, self.corners, k.matrix, (0, 0, 0, 0, 0))
+        return not (np.any(uv < IMAGE_MARGIN_PX) or np.any(uv[:, 0] > k.width_px - IMAGE_MARGIN_PX) or np.any(uv[:, 1] > k.height_px - IMAGE_MARGIN_PX))
+
+    def _problem(self, index: int, q_rad: NDArray) -> Skip | None:
+        """Why the arm cannot stand at ``q_rad`` for a calibration pose, or ``None``."""
+        from rtgrasp_robot.planning.trajectory import plan_joint_motion
+
+        if min(pos[2] for pos in self.robot.frame_positions(q_rad).values()) < self.floor_z_m:
+            return Skip.TOO_LOW
+        if self.collisions.contact(q_rad) is not None:
+            return Skip.CONTACT
+        from_home = plan_joint_motion(self.request.q_seed_rad, q_rad, self.limits, name=f"home to calibration view {index}")
+        if not self.checker.check(from_home).ok:
+            return Skip.NO_PATH
+        return None

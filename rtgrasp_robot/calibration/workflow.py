@@ -26,7 +26,7 @@ from rtgrasp_robot.calibration.collect import (
 )
 from rtgrasp_robot.calibration.config import HandEyeConfig
 from rtgrasp_robot.calibration.crop_preview import write_crop_preview
-from rtgrasp_robot.calibration.poses import CalibrationPose, generate_pose_set
+from rtgrasp_robot.calibration.poses import CalibrationPose, PoseSetRequest, generate_pose_set
 from rtgrasp_robot.calibration.record import write_result
 from rtgrasp_robot.calibration.scene import show_mounted_board, show_table_board
 from rtgrasp_robot.calibration.solve import HandEyeResult, solve_hand_eye
@@ -214,12 +214,8 @@ def automatic_pose_set(cell: loop.Workcell, he: HandEyeConfig, intrinsics: Intri
     """
     config = cell.config
     fixed = cell.calibration.base_T_camera if he.mount == "eye-to-hand" else he.base_T_board_still()
-    return generate_pose_set(
-        cell.robot, mount=he.mount, count=count, fixed_T=fixed, mount_T=he.tcp_T_mounted(), board=he.board,
-        camera_matrix=intrinsics.matrix, image_size_px=(intrinsics.width_px, intrinsics.height_px), envelope=cell.envelope,
-        q_seed_rad=np.array(config.robot.home_q_rad), distance_m=he.distance_m, tilt_deg=he.tilt_deg,
-        limits=cell.robot.limits.scaled(config.motion.speed_scale),
-    )
+    request = PoseSetRequest.for_handeye(he, intrinsics, base_T_fixed=fixed, q_seed_rad=np.array(config.robot.home_q_rad), count=count)
+    return generate_pose_set(cell.robot, cell.envelope, request, limits=cell.robot.limits.scaled(config.motion.speed_scale))
 
 
 def _visit(cell: loop.Workcell, poses: list[CalibrationPose], he: HandEyeConfig, K: NDArray, distortion: tuple[float, ...]) -> list[RawSample]:

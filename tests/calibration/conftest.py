@@ -7,7 +7,7 @@ import pytest
 
 from rtgrasp_robot.calibration.board import BoardConfig, board_pose, project_points
 from rtgrasp_robot.calibration.config import HandEyeConfig
-from rtgrasp_robot.calibration.poses import generate_pose_set
+from rtgrasp_robot.calibration.poses import PoseSetRequest, generate_pose_set
 from rtgrasp_robot.calibration.solve import Sample
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
 from rtgrasp_robot.config.calibration import load_calibration
@@ -48,10 +48,8 @@ def handeye() -> HandEyeConfig:
 
 @pytest.fixture(scope="session")
 def pose_set(robot, envelope, truth, handeye, workcell):
-    return generate_pose_set(
-        robot, mount="eye-to-hand", count=20, fixed_T=truth.base_T_camera, mount_T=handeye.tcp_T_mounted(), board=handeye.board,
-        camera_matrix=truth.intrinsics.matrix, image_size_px=(1280, 720), envelope=envelope, q_seed_rad=np.array(workcell.robot.home_q_rad),
-    )
+    request = PoseSetRequest.for_handeye(handeye, truth.intrinsics, base_T_fixed=truth.base_T_camera, q_seed_rad=np.array(workcell.robot.home_q_rad), count=20)
+    return generate_pose_set(robot, envelope, request)
 
 
 def synthetic_samples(

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 from rtgrasp_robot.calibration.board import project_points
-from rtgrasp_robot.calibration.poses import MIN_POSES, check_rotation_diversity, generate_pose_set, rotation_about
-from rtgrasp_robot.errors import DegeneratePoseSetError
+from rtgrasp_robot.calibration.config import HandEyeConfig
+from rtgrasp_robot.calibration.poses import MIN_POSES, PoseSetRequest, check_rotation_diversity, generate_pose_set, rotation_about
+from rtgrasp_robot.errors import CalibrationError, DegeneratePoseSetError
 from rtgrasp_robot.geometry.transforms import invert, top_down_rotation
 
 
@@ -29,12 +31,32 @@ def test_the_automatic_set_is_reachable_in_view_and_varies_rotation(pose_set, ro
     check_rotation_diversity([p.base_T_tcp[:3, :3] for p in pose_set])
 
 
-def test_fewer_than_fifteen_poses_are_refused(robot, truth, handeye, envelope, workcell) -> None:
+def test_fewer_than_fifteen_poses_are_refused(truth, handeye, workcell) -> None:
     with pytest.raises(ValueError, match=f"at least {MIN_POSES}"):
-        generate_pose_set(
-            robot, mount="eye-to-hand", count=10, fixed_T=truth.base_T_camera, mount_T=handeye.tcp_T_mounted(), board=handeye.board,
-            camera_matrix=truth.intrinsics.matrix, image_size_px=(1280, 720), envelope=envelope, q_seed_rad=np.array(workcell.robot.home_q_rad),
-        )
+        PoseSetRequest.for_handeye(handeye, truth.intrinsics, base_T_fixed=truth.base_T_camera, q_seed_rad=np.array(workcell.robot.home_q_rad), count=10)
+
+
+def test_an_unknown_mount_is_refused(truth, handeye, workcell) -> None:
+    request = PoseSetRequest.for_handeye(handeye, truth.intrinsics, base_T_fixed=truth.base_T_camera, q_seed_rad=np.array(workcell.robot.home_q_rad))
+    with pytest.raises(ValueError, match="unknown mount 'eye-on-table'"):
+        dataclasses.replace(request, mount="eye-on-table")
+
+
+def test_the_request_takes_the_handeye_sections_views(truth, workcell) -> None:
+    handeye = HandEyeConfig(poses=17, distance_m=(0.5, 0.6), tilt_deg=(10.0, 20.0), mount="eye-in-hand")
+    request = PoseSetRequest.for_handeye(handeye, truth.intrinsics, base_T_fixed=handeye.base_T_board_still(), q_seed_rad=workcell.robot.home_q_rad)
+    assert (request.count, request.distance_m, request.tilt_deg, request.mount) == (17, (0.5, 0.6), (10.0, 20.0), "eye-in-hand")
+    np.testing.assert_array_equal(request.tcp_T_mounted, handeye.tcp_T_mounted())
+    assert request.q_seed_rad.dtype == np.float64
+
+
+def test_too_few_reachable_views_say_why(robot, envelope, truth, handeye, workcell) -> None:
+    """A camera pose the arm cannot show the board to: every view is skipped, and the error counts why."""
+    far = truth.base_T_camera.copy()
+    far[:3, 3] += [3.0, 0.0, 0.0]
+    request = PoseSetRequest.for_handeye(handeye, truth.intrinsics, base_T_fixed=far, q_seed_rad=np.array(workcell.robot.home_q_rad))
+    with pytest.raises(CalibrationError, match=r"only 0 of 20 calibration poses are reachable .*outside the workspace"):
+        generate_pose_set(robot, envelope, dataclasses.replace(request, max_candidates=20))
 
 
 def test_rotations_about_one_axis_are_degenerate() -> None:

@@ -16,7 +16,7 @@ import pytest
 
 from rtgrasp_robot.calibration.board import board_pose
 from rtgrasp_robot.calibration.collect import collect_automatic
-from rtgrasp_robot.calibration.poses import generate_pose_set, rotation_about
+from rtgrasp_robot.calibration.poses import PoseSetRequest, generate_pose_set, rotation_about
 from rtgrasp_robot.calibration.solve import solve_hand_eye
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad
@@ -38,11 +38,8 @@ def collected():
     he = config.handeye
     truth = cell.calibration.base_T_camera
     rough = truth @ make_transform(rotation_about([1.0, 2.0, 3.0], math.radians(3.0)), [0.03, -0.02, 0.02])
-    poses = generate_pose_set(
-        cell.robot, mount="eye-to-hand", count=20, fixed_T=rough, mount_T=he.tcp_T_mounted(), board=he.board,
-        camera_matrix=cell.calibration.intrinsics.matrix, image_size_px=(1280, 720), envelope=cell.envelope,
-        q_seed_rad=np.array(config.robot.home_q_rad),
-    )
+    request = PoseSetRequest.for_handeye(he, cell.calibration.intrinsics, base_T_fixed=rough, q_seed_rad=np.array(config.robot.home_q_rad), count=20)
+    poses = generate_pose_set(cell.robot, cell.envelope, request)
     skipped: list[str] = []
     with cell.camera, cell.driver:
         cell.world.show_board(BoardPlacement(he.board, True, tuple(map(tuple, he.tcp_T_mounted()))), cell.robot.fk(cell.driver.q_rad))
