@@ -34,7 +34,7 @@ from rtgrasp_robot.config.calibration import CropConfig, Intrinsics, check_crop_
 from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.errors import ConfigError, UsageError
 from rtgrasp_robot.trials import loop
-from rtgrasp_robot.trials.operator import Operator
+from rtgrasp_robot.trials.operator import Operator, require_attended
 
 Say = Callable[[str], None]
 Box = tuple[int, int, int, int]
@@ -178,8 +178,7 @@ def collect_calibration(
     he = config.handeye
     if he.mount == "eye-in-hand" and config.driver.simulated:
         raise UsageError("the simulated camera is fixed: eye-in-hand needs a camera on the flange (real hardware)")
-    if not config.driver.simulated and not operator.can_answer():
-        raise UsageError("this driver moves a real robot and needs an operator at a terminal; pass --yes for an unattended run")
+    require_attended(config.driver, operator)
     cell = loop.build_workcell(config, source)
     path = calibration_output(config, cell, name, force)
     with cell.camera, cell.driver:
@@ -338,8 +337,7 @@ def check_calibration(config: WorkcellConfig, source: str, operator: Operator, *
             ``handeye.check_limit_mm``.
     """
     tell = say or _stderr
-    if not config.driver.simulated and not operator.can_answer():
-        raise UsageError("calibrate check moves a real robot and needs an operator at a terminal")
+    require_attended(config.driver, operator, mover="calibrate check", fix=None)
     he = config.handeye
     cell = loop.build_workcell(config, source)
     with cell.camera, cell.driver:

@@ -12,9 +12,14 @@ import abc
 import math
 import sys
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from rtgrasp_robot.config.objects import TrialSpec
+from rtgrasp_robot.errors import UsageError
 from rtgrasp_robot.stops import interruptible
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.drivers.driver import DriverConfig
 
 ACCEPT = ""
 """The review answer that accepts the prediction."""
@@ -67,6 +72,27 @@ class BaseOperator(abc.ABC):
             f"Place '{trial.obj.name}' at placement {trial.placement_index}: x={p.x:+.3f} m, "
             f"y={p.y:+.3f} m (table frame), yaw={math.degrees(p.yaw):+.0f} deg"
         )
+
+
+UNATTENDED_FIX = "pass --yes for an unattended run"
+"""How to run a command on a real robot with nobody at the terminal, when ``--yes`` answers all it asks."""
+
+
+def require_attended(driver: DriverConfig, operator: BaseOperator, *, mover: str = "this driver", fix: str | None = UNATTENDED_FIX) -> None:
+    """Refuse to move a real robot when nobody answers the operator's prompts.
+
+    Args:
+        driver: The workcell's driver; a simulated one needs nobody.
+        operator: Who would answer.
+        mover: What moves the robot, as the message names it (``"calibrate check"``).
+        fix: How to go on without an operator, or ``None`` where nothing can answer for one.
+
+    Raises:
+        UsageError: A real robot, and ``operator`` cannot answer.
+    """
+    if driver.simulated or operator.can_answer():
+        return
+    raise UsageError(f"{mover} moves a real robot and needs an operator at a terminal" + (f"; {fix}" if fix else ""))
 
 
 class Operator(BaseOperator):

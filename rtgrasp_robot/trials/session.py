@@ -22,7 +22,7 @@ from rtgrasp_robot.errors import SessionError, UsageError
 from rtgrasp_robot.predictors.label import method_label, run_card_line
 from rtgrasp_robot.trials import loop
 from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
-from rtgrasp_robot.trials.operator import BaseOperator
+from rtgrasp_robot.trials.operator import BaseOperator, require_attended
 from rtgrasp_robot.trials.outcome import Reason, Status
 from rtgrasp_robot.trials.signals import StopSignals, active, checkpoint
 
@@ -181,8 +181,7 @@ def _start(
     checkpoint()
     operator = operator_for(opened.trials)
     config = load_workcell(opened.raw, opened.source)
-    if not config.driver.simulated and not operator.can_answer():
-        raise UsageError("this driver moves a real robot and needs an operator at a terminal; pass --yes for an unattended run")
+    require_attended(config.driver, operator)
     checkpoint()
     try:
         cell = loop.build_workcell(config, opened.source, opened.objects.objects)
