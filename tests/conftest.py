@@ -12,6 +12,7 @@ import yaml
 from hypothesis import settings
 
 import rtgrasp_robot.backends  # noqa: F401 - fills the backend registries, as the command line does
+from rtgrasp_robot.config.workcell import PANDA_HOME_Q_RAD
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -24,6 +25,10 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.ge
 REPO = Path(__file__).resolve().parents[1]
 HOUSEHOLD = REPO / "household.yaml"
 TIME_FACTOR_ENV = "RTGRASP_TEST_TIME_FACTOR"
+HOME_Q_RAD = np.array(PANDA_HOME_Q_RAD)
+HOME_Q_RAD.setflags(write=False)
+"""The home joint configuration (7,) [rad] of every test: the workcell's default ``robot.home_q_rad``.
+Read-only, so that no test can move another's home; ``HOME_Q_RAD + dq`` and ``.copy()`` are new arrays."""
 
 
 def machine_time_factor() -> float:

@@ -23,10 +23,9 @@ from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
 from rtgrasp_robot.planning.validation import derivatives
 from rtgrasp_robot.robot.model import load_robot
 from rtgrasp_robot.sim.kinematic import KinematicWorld
-from tests.conftest import five_placements
+from tests.conftest import HOME_Q_RAD, five_placements
 
-HOME = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
-GOAL = HOME + np.array([0.5, 0.2, -0.3, 0.4, 0.3, -0.2, 0.6])
+GOAL = HOME_Q_RAD + np.array([0.5, 0.2, -0.3, 0.4, 0.3, -0.2, 0.6])
 
 
 @pytest.fixture
@@ -37,12 +36,12 @@ def robot():
 @pytest.fixture
 def driver(robot):
     world = KinematicWorld(make_transform(np.eye(3), [0.5, 0.0, 0.0]))
-    with MockDriver(robot, world, q_start_rad=HOME) as d:
+    with MockDriver(robot, world, q_start_rad=HOME_Q_RAD) as d:
         yield d
 
 
 def test_it_follows_a_checked_trajectory_exactly(driver, robot) -> None:
-    trajectory = plan_joint_motion(HOME, GOAL, robot.limits.scaled(0.5))
+    trajectory = plan_joint_motion(HOME_Q_RAD, GOAL, robot.limits.scaled(0.5))
     record = driver.execute(trajectory)
     np.testing.assert_allclose(driver.q_rad, GOAL)
     np.testing.assert_allclose(record.q_rad, trajectory.q_rad)
@@ -51,29 +50,29 @@ def test_it_follows_a_checked_trajectory_exactly(driver, robot) -> None:
 
 
 def test_it_refuses_a_trajectory_that_starts_elsewhere_and_does_not_move(driver, robot) -> None:
-    trajectory = plan_joint_motion(GOAL, HOME, robot.limits.scaled(0.5))
+    trajectory = plan_joint_motion(GOAL, HOME_Q_RAD, robot.limits.scaled(0.5))
     with pytest.raises(TrajectoryStartError):
         driver.execute(trajectory)
-    np.testing.assert_allclose(driver.q_rad, HOME)
+    np.testing.assert_allclose(driver.q_rad, HOME_Q_RAD)
 
 
 def test_it_refuses_a_trajectory_over_the_limits(driver, robot) -> None:
-    fast = plan_joint_motion(HOME, GOAL, robot.limits.scaled(1.0))
+    fast = plan_joint_motion(HOME_Q_RAD, GOAL, robot.limits.scaled(1.0))
     twice_as_fast = JointTrajectory("too fast", 0.001, fast.q_rad[::2], fast.dq_rad_s[::2], fast.ddq_rad_s2[::2])
     with pytest.raises(TrajectoryLimitError) as info:
         driver.execute(twice_as_fast)
     assert info.value.limit in ("velocity", "acceleration", "jerk")
-    np.testing.assert_allclose(driver.q_rad, HOME)
+    np.testing.assert_allclose(driver.q_rad, HOME_Q_RAD)
 
 
 def test_it_refuses_a_trajectory_not_sampled_at_1_khz(driver, robot) -> None:
-    slow = plan_joint_motion(HOME, GOAL, robot.limits.scaled(0.5), dt_s=0.002)
+    slow = plan_joint_motion(HOME_Q_RAD, GOAL, robot.limits.scaled(0.5), dt_s=0.002)
     with pytest.raises(TrajectoryRejectedError, match="1 kHz"):
         driver.execute(slow)
 
 
 def test_commands_before_connect_are_refused(robot) -> None:
-    driver = MockDriver(robot, None, q_start_rad=HOME)
+    driver = MockDriver(robot, None, q_start_rad=HOME_Q_RAD)
     with pytest.raises(DriverNotConnectedError, match="connect"):
         driver.gripper_move(0.04)
 
@@ -98,8 +97,8 @@ def test_time_scale_paces_execution(robot, monkeypatch) -> None:
 
     clock = FakeClock()
     monkeypatch.setattr(mock_driver, "time", clock)
-    trajectory = plan_joint_motion(HOME, GOAL, robot.limits.scaled(0.5))
-    with MockDriver(robot, None, q_start_rad=HOME, time_scale=0.2) as driver:
+    trajectory = plan_joint_motion(HOME_Q_RAD, GOAL, robot.limits.scaled(0.5))
+    with MockDriver(robot, None, q_start_rad=HOME_Q_RAD, time_scale=0.2) as driver:
         driver.execute(trajectory)
     assert sum(clock.sleeps_s) == pytest.approx(0.2 * trajectory.duration_s)
     assert len(clock.sleeps_s) >= trajectory.duration_s / mock_driver.PACE_CHUNK_S - 1, "paced through the motion, not in one wait"
@@ -107,8 +106,8 @@ def test_time_scale_paces_execution(robot, monkeypatch) -> None:
 
 
 def test_a_stop_brakes_to_rest_within_the_limits(robot) -> None:
-    trajectory = plan_joint_motion(HOME, GOAL, robot.limits.scaled(1.0))
-    with MockDriver(robot, None, q_start_rad=HOME, time_scale=1.0) as driver:
+    trajectory = plan_joint_motion(HOME_Q_RAD, GOAL, robot.limits.scaled(1.0))
+    with MockDriver(robot, None, q_start_rad=HOME_Q_RAD, time_scale=1.0) as driver:
         timer = threading.Timer(0.4 * trajectory.duration_s, driver.request_stop)
         timer.start()
         with pytest.raises(MotionStoppedError) as info:
@@ -137,15 +136,15 @@ def box(width_m: float) -> ObjectSpec:
 
 def move_to_grasp(driver: MockDriver, robot, yaw: float = 0.0) -> None:
     target = make_transform(top_down_rotation(yaw), [0.5, 0.0, 0.04])
-    pre = solve_ik(robot, target @ make_transform(np.eye(3), [0, 0, -0.1]), HOME)
+    pre = solve_ik(robot, target @ make_transform(np.eye(3), [0, 0, -0.1]), HOME_Q_RAD)
     q = solve_ik(robot, target, pre.q_rad).q_rad
-    driver.execute(plan_joint_motion(HOME, pre.q_rad, robot.limits.scaled(0.5)))
+    driver.execute(plan_joint_motion(HOME_Q_RAD, pre.q_rad, robot.limits.scaled(0.5)))
     driver.execute(plan_joint_motion(pre.q_rad, q, robot.limits.scaled(0.5)))
 
 
 @pytest.mark.parametrize(("width_m", "held"), [(0.05, True), (0.07, True), (0.09, False)])
 def test_the_fingers_close_on_the_scene_object(driver, robot, width_m: float, held: bool) -> None:
-    driver.world.place(box(width_m), box(width_m).placements[0], robot.fk(HOME), 0.08)
+    driver.world.place(box(width_m), box(width_m).placements[0], robot.fk(HOME_Q_RAD), 0.08)
     move_to_grasp(driver, robot, yaw=math.pi / 2)  # closing along base y, across the box's width
     event = driver.gripper_grasp(0.0, 20.0)
     if held:
@@ -171,11 +170,11 @@ def test_it_runs_the_plan_check_and_refuses_a_collision_without_moving(robot) ->
     from rtgrasp_robot.trials.build_context import safety_envelope
 
     checker = PlanChecker(robot, safety_envelope(WorkcellConfig()))
-    below = solve_ik(robot, make_transform(top_down_rotation(0.0), [0.5, 0.0, -0.02]), HOME).q_rad
-    with MockDriver(robot, None, q_start_rad=HOME, plan_checker=checker) as driver:
+    below = solve_ik(robot, make_transform(top_down_rotation(0.0), [0.5, 0.0, -0.02]), HOME_Q_RAD).q_rad
+    with MockDriver(robot, None, q_start_rad=HOME_Q_RAD, plan_checker=checker) as driver:
         with pytest.raises(CollisionError) as info:
-            driver.execute(plan_joint_motion(HOME, below, robot.limits.scaled(0.5), name="dive"))
-        np.testing.assert_allclose(driver.q_rad, HOME)
+            driver.execute(plan_joint_motion(HOME_Q_RAD, below, robot.limits.scaled(0.5), name="dive"))
+        np.testing.assert_allclose(driver.q_rad, HOME_Q_RAD)
         report = driver.last_report
     assert info.value.second == "table"
     assert [r.name for r in report.results] == ["start", "limits", "collision", "workspace"]

@@ -37,6 +37,8 @@ from typing import Any
 
 import numpy as np
 
+from tests.conftest import HOME_Q_RAD
+
 PANDA_PY_VERSION = "1.1.1"
 LIBRARY_SERVER_VERSION = 5
 """The robot server version libfranka 0.9.2 speaks."""
@@ -44,7 +46,6 @@ LIBRARY_GRIPPER_SERVER_VERSION = 3
 START_TOLERANCE_RAD = 1e-6
 MAX_CYCLES = 200_000
 """A motion longer than this [cycles] never got ``motion_finished``; the fake stops it."""
-HOME_RAD = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
 _LIBC_KEEPING_THE_GIL = ctypes.PyDLL(None)
 """libc through ctypes.PyDLL: its calls do not release the GIL."""
 
@@ -78,8 +79,8 @@ class FakeFranka:
     server_version: int = LIBRARY_SERVER_VERSION
     connect_error: str | None = None
     gripper_server_version: int = LIBRARY_GRIPPER_SERVER_VERSION
-    q_rad: np.ndarray = field(default_factory=lambda: np.array(HOME_RAD))
-    q_desired_rad: np.ndarray = field(default_factory=lambda: np.array(HOME_RAD))
+    q_rad: np.ndarray = field(default_factory=lambda: np.array(HOME_Q_RAD))
+    q_desired_rad: np.ndarray = field(default_factory=lambda: np.array(HOME_Q_RAD))
     dq_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(7))
     mode: str = "kIdle"
     time_ms: int = 0

@@ -11,8 +11,7 @@ from rtgrasp_robot.errors import TrajectoryRejectedError
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
 from rtgrasp_robot.planning.validation import check_limits
 from rtgrasp_robot.robot.limits import FR3_LIMITS, PANDA_LIMITS
-
-HOME = np.array([0.0, 0.0, 0.0, -1.57, 0.0, 1.57, 0.785])
+from tests.conftest import HOME_Q_RAD
 
 
 @pytest.mark.parametrize("model, app_limits", [("fr3", FR3_LIMITS), ("panda", PANDA_LIMITS)])
@@ -23,22 +22,22 @@ def test_bridge_limits_are_the_applications(model, app_limits):
 
 
 def _variants():
-    good = plan_joint_motion(HOME, HOME + np.array([0.3, -0.2, 0.1, 0.2, 0.0, 0.1, -0.3]), FR3_LIMITS.scaled(0.5))
+    good = plan_joint_motion(HOME_Q_RAD, HOME_Q_RAD + np.array([0.3, -0.2, 0.1, 0.2, 0.0, 0.1, -0.3]), FR3_LIMITS.scaled(0.5))
     q = good.q_rad
-    yield "good", q, HOME
+    yield "good", q, HOME_Q_RAD
     fast = q.copy()
     fast[len(q) // 2 :, 0] += 0.005
-    yield "velocity step", fast, HOME
+    yield "velocity step", fast, HOME_Q_RAD
     jerky = q.copy()
     jerky[len(q) // 2, 3] += 1e-4
-    yield "jerk spike", jerky, HOME
+    yield "jerk spike", jerky, HOME_Q_RAD
     beyond = q.copy()
     beyond[:, 5] += 3.0
     yield "position", beyond, beyond[0]
-    yield "start offset", q, HOME + np.array([0, 0.1, 0, 0, 0, 0, 0])
+    yield "start offset", q, HOME_Q_RAD + np.array([0, 0.1, 0, 0, 0, 0, 0])
     nan = q.copy()
     nan[10, 2] = np.nan
-    yield "non-finite", nan, HOME
+    yield "non-finite", nan, HOME_Q_RAD
 
 
 @pytest.mark.parametrize("label, q, measured", list(_variants()), ids=[v[0] for v in _variants()])
@@ -60,7 +59,7 @@ def test_bridge_and_application_checks_agree(label, q, measured):
 
 
 def test_start_offset_is_reported_as_such():
-    q = plan_joint_motion(HOME, HOME + 0.1, FR3_LIMITS.scaled(0.5)).q_rad
+    q = plan_joint_motion(HOME_Q_RAD, HOME_Q_RAD + 0.1, FR3_LIMITS.scaled(0.5)).q_rad
     with pytest.raises(CheckFailed, match="starts 0.1") as caught:
-        check_trajectory(q, 0.001, LIMITS_BY_MODEL["fr3"], HOME - np.array([0, 0, 0.1, 0, 0, 0, 0]))
+        check_trajectory(q, 0.001, LIMITS_BY_MODEL["fr3"], HOME_Q_RAD - np.array([0, 0, 0.1, 0, 0, 0, 0]))
     assert caught.value.code is ErrorCode.REJECTED_START

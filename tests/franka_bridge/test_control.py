@@ -8,9 +8,9 @@ from franka_bridge.backend import Sample
 from franka_bridge.checks import LIMITS_BY_MODEL
 from franka_bridge.control import CONTROL_PERIOD_S, Heartbeat, Motion, MotionControl
 from franka_bridge.protocol import MotionPhase
+from tests.conftest import HOME_Q_RAD
 
 LIMITS = LIMITS_BY_MODEL["fr3"]
-HOME_RAD = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 WATCHDOG_S = 0.25
 VELOCITY_RTOL = 1e-6
 REST_VELOCITY_RAD_S = 1e-3
@@ -28,7 +28,7 @@ class FakeClock:
 
 def ramp(samples: int, step_rad: float = 1e-4) -> np.ndarray:
     """Joint 1 moving at ``step_rad`` per cycle from home (samples, 7) [rad]."""
-    q = np.tile(HOME_RAD, (samples, 1))
+    q = np.tile(HOME_Q_RAD, (samples, 1))
     q[:, 0] += step_rad * np.arange(samples)
     return q
 

@@ -39,9 +39,9 @@ from franka_bridge.protocol import (
 )
 from franka_bridge.server import BridgeConfig, BridgeServer
 
-from tests.conftest import guard_s, subprocess_env
+from tests.conftest import HOME_Q_RAD, guard_s, subprocess_env
 from tests.franka_bridge import fake_panda_py
-from tests.franka_bridge.fake_panda_py import HOME_RAD, FakeFranka
+from tests.franka_bridge.fake_panda_py import FakeFranka
 
 ROBOT_IP = "172.16.0.2"
 DELTA_RAD = np.array([0.05, -0.04, 0.03, 0.05, -0.02, 0.04, -0.05])
@@ -50,9 +50,9 @@ _endpoint_ids = itertools.count()
 
 
 def quintic(duration_s: float, delta_rad: np.ndarray = DELTA_RAD) -> np.ndarray:
-    """A rest-to-rest joint motion from HOME_RAD by ``delta_rad`` [rad], sampled at 1 kHz (N, 7)."""
+    """A rest-to-rest joint motion from HOME_Q_RAD by ``delta_rad`` [rad], sampled at 1 kHz (N, 7)."""
     tau = np.linspace(0.0, 1.0, round(duration_s / 0.001) + 1)[:, None]
-    return np.array(HOME_RAD) + (10 * tau**3 - 15 * tau**4 + 6 * tau**5) * delta_rad
+    return np.array(HOME_Q_RAD) + (10 * tau**3 - 15 * tau**4 + 6 * tau**5) * delta_rad
 
 
 @pytest.fixture
@@ -143,7 +143,7 @@ def test_an_uploaded_trajectory_runs_sample_by_sample_inside_the_callback(world,
         len(q_rad) - 1
     ) + [True]
     measured = unpack_array(data["q_rad"], columns=7, max_rows=len(q_rad))
-    np.testing.assert_array_equal(measured[0], HOME_RAD)
+    np.testing.assert_array_equal(measured[0], HOME_Q_RAD)
     np.testing.assert_array_equal(
         measured[1:], q_rad[:-1]
     )  # each state follows the last write
@@ -251,7 +251,7 @@ def test_with_allow_recovery_the_client_may_ask_for_it(world, serve):
 
 def _pushed(server: BridgeServer, world: FakeFranka, offset_rad: np.ndarray) -> np.ndarray:
     """Push the fake arm off the command it holds, as contact does; returns where it is now."""
-    world.q_rad = np.array(HOME_RAD) + offset_rad
+    world.q_rad = np.array(HOME_Q_RAD) + offset_rad
     deadline = time.monotonic() + RESULT_TIMEOUT_S
     while not np.allclose(server.state().q_rad, world.q_rad):  # the control thread reads it
         assert time.monotonic() < deadline, "the bridge never read the pushed state"
@@ -271,12 +271,12 @@ def test_recover_moves_the_hold_of_a_pushed_arm_onto_where_it_is_and_a_motion_ma
     assert reply.data["joint"] == 6 and abs(reply.data["relaxed_rad"] - 0.17) < 1e-9, reply.data
     assert world.recoveries == 1
     commanded = np.array([q for q, _ in world.commands])
-    np.testing.assert_allclose(commanded[0], HOME_RAD, atol=1e-12)  # it starts at the hold, as libfranka demands
+    np.testing.assert_allclose(commanded[0], HOME_Q_RAD, atol=1e-12)  # it starts at the hold, as libfranka demands
     np.testing.assert_allclose(commanded[-1], pushed, atol=1e-12)  # and ends where the arm was pushed to
     steps = np.abs(np.diff(commanded, axis=0)).max(axis=0) / 0.001
     assert np.all(steps <= 0.1 * np.array(LIMITS_BY_MODEL["panda"].dq_max_rad_s) * (1 + 1e-6)), "within a tenth of the speed limits"
     np.testing.assert_allclose(world.q_desired_rad, pushed, atol=1e-12)
-    upload(server, quintic(0.3) - np.array(HOME_RAD) + pushed, seq=2)
+    upload(server, quintic(0.3) - np.array(HOME_Q_RAD) + pushed, seq=2)
     assert result(server, seq=2)["motion"]["phase"] == "done"
 
 

@@ -23,8 +23,8 @@ from franka_bridge.protocol import (
     pack_array,
 )
 from franka_bridge.server import BridgeConfig, BridgeServer
+from tests.conftest import HOME_Q_RAD
 
-HOME_RAD = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 _ids = itertools.count()
 
 
@@ -38,7 +38,7 @@ class StillArm(Backend):
         pass
 
     def read_once(self) -> Sample:
-        return Sample(0.0, HOME_RAD.copy(), np.zeros(7), HOME_RAD.copy(), tuple(np.eye(4).flatten()), "Idle")
+        return Sample(0.0, HOME_Q_RAD.copy(), np.zeros(7), HOME_Q_RAD.copy(), tuple(np.eye(4).flatten()), "Idle")
 
     def run_joint_position_control(self, cycle) -> None:
         finished = False
@@ -91,7 +91,7 @@ def ask(server: BridgeServer, command: Command, **args) -> Reply:
 
 VALID_ARGS = {
     Command.HELLO: {"protocol_version": PROTOCOL_VERSION},
-    Command.EXECUTE: {"session": "s", "seq": 1, "name": "hold", "dt_s": 0.001, "q_rad": pack_array(np.tile(HOME_RAD, (3, 1)))},
+    Command.EXECUTE: {"session": "s", "seq": 1, "name": "hold", "dt_s": 0.001, "q_rad": pack_array(np.tile(HOME_Q_RAD, (3, 1)))},
     Command.RESULT: {"seq": 1},
     Command.GRIPPER_MOVE: {"width_m": 0.04, "speed_m_s": 0.1},
     Command.GRIPPER_GRASP: {"width_m": 0.03, "speed_m_s": 0.1, "force_n": 20.0, "epsilon_inner_m": 0.005, "epsilon_outer_m": 0.005},

@@ -13,8 +13,8 @@ from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation,
 from rtgrasp_robot.planning.pick import GripperStep, PickSettings, StepRole, WaitStep, plan_pick
 from rtgrasp_robot.planning.validation import SafetyEnvelope, check_limits
 from rtgrasp_robot.robot.model import load_robot
+from tests.conftest import HOME_Q_RAD
 
-HOME = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
 ENVELOPE = SafetyEnvelope(x_m=(0.15, 0.85), y_m=(-0.5, 0.5), z_m=(0.0, 0.8), table_z_m=0.0, table_clearance_m=0.005)
 
 
@@ -28,7 +28,7 @@ def panda():
 
 
 def test_the_sequence_is_home_pregrasp_grasp_close_lift_hold_home_open(panda) -> None:
-    plan = plan_pick(panda, target_at(0.5, 0.1, 0.03, 0.4), HOME, HOME, ENVELOPE, PickSettings(hold_s=1.0))
+    plan = plan_pick(panda, target_at(0.5, 0.1, 0.03, 0.4), HOME_Q_RAD, HOME_Q_RAD, ENVELOPE, PickSettings(hold_s=1.0))
     kinds = [s.action if isinstance(s, GripperStep) else type(s).__name__ for s in plan.steps]
     assert kinds == ["MoveStep", "MoveStep", "grasp", "MoveStep", "WaitStep", "MoveStep", "open"]
     assert [s.role for s in plan.steps] == [
@@ -41,7 +41,7 @@ def test_the_sequence_is_home_pregrasp_grasp_close_lift_hold_home_open(panda) ->
         np.testing.assert_allclose(before.goal_rad, after.start_rad)
     for trajectory in plan.trajectories:
         check_limits(trajectory, panda.limits, trajectory.start_rad)
-    np.testing.assert_allclose(plan.trajectories[-1].goal_rad, HOME)
+    np.testing.assert_allclose(plan.trajectories[-1].goal_rad, HOME_Q_RAD)
     grasp_tcp = panda.fk(plan.waypoints_q_rad["grasp"])
     np.testing.assert_allclose(grasp_tcp[:3, 3], [0.5, 0.1, 0.03], atol=2e-4)
     assert panda.fk(plan.waypoints_q_rad["pregrasp"])[2, 3] == pytest.approx(0.13, abs=2e-4)
@@ -52,7 +52,7 @@ def test_the_sequence_is_home_pregrasp_grasp_close_lift_hold_home_open(panda) ->
 
 @pytest.mark.parametrize("yaw", [-3.0, -1.5, 0.0, 1.5, 3.0])
 def test_either_symmetric_yaw_is_used_and_the_wrist_stays_in_range(panda, yaw: float) -> None:
-    plan = plan_pick(panda, target_at(0.45, -0.1, 0.05, yaw), HOME, HOME, ENVELOPE, PickSettings())
+    plan = plan_pick(panda, target_at(0.45, -0.1, 0.05, yaw), HOME_Q_RAD, HOME_Q_RAD, ENVELOPE, PickSettings())
     assert abs(wrap_half_pi(plan.yaw_rad - yaw)) < 1e-9
     q7 = [plan.waypoints_q_rad[k][6] for k in ("pregrasp", "grasp", "lift")]
     assert max(abs(q) for q in q7) < panda.limits.q_max_rad[6] - 0.02
@@ -61,13 +61,13 @@ def test_either_symmetric_yaw_is_used_and_the_wrist_stays_in_range(panda, yaw: f
 
 def test_an_unreachable_grasp_is_a_typed_error(panda) -> None:
     with pytest.raises(UnreachableError):
-        plan_pick(panda, target_at(1.3, 0.0, 0.05, 0.0), HOME, HOME, ENVELOPE, PickSettings())
+        plan_pick(panda, target_at(1.3, 0.0, 0.05, 0.0), HOME_Q_RAD, HOME_Q_RAD, ENVELOPE, PickSettings())
 
 
 def test_a_grasp_outside_the_workspace_box_is_refused(panda) -> None:
     narrow = SafetyEnvelope(x_m=(0.15, 0.45), y_m=(-0.5, 0.5), z_m=(0.0, 0.8), table_z_m=0.0, table_clearance_m=0.005)
     with pytest.raises(WorkspaceError):
-        plan_pick(panda, target_at(0.6, 0.0, 0.05, 0.0), HOME, HOME, narrow, PickSettings())
+        plan_pick(panda, target_at(0.6, 0.0, 0.05, 0.0), HOME_Q_RAD, HOME_Q_RAD, narrow, PickSettings())
 
 
 # ---------------------------------------------------------------- straight, limit-exact, collision-free
@@ -94,8 +94,8 @@ def test_random_grasps_are_straight_within_the_scaled_limits_and_collision_free(
     scaled = robot.limits.scaled(settings.speed_scale)
     audit = CollisionChecker(robot, ENVELOPE.table, table_margin_m=0.0)
     for target in random_grasps(7, 20):
-        plan = plan_pick(robot, target, HOME, HOME, ENVELOPE, settings)
-        previous = HOME
+        plan = plan_pick(robot, target, HOME_Q_RAD, HOME_Q_RAD, ENVELOPE, settings)
+        previous = HOME_Q_RAD
         for trajectory in plan.trajectories:
             np.testing.assert_array_equal(trajectory.start_rad, previous)  # exactly the current state
             check_limits(trajectory, scaled, previous, start_tolerance_rad=0.0)
@@ -116,7 +116,7 @@ def test_a_grasp_below_the_table_is_refused_naming_the_pair_and_the_time(robot) 
     from rtgrasp_robot.errors import CollisionError
 
     with pytest.raises(CollisionError) as info:
-        plan_pick(robot, target_at(0.5, 0.0, -0.02, 0.3), HOME, HOME, ENVELOPE, PickSettings())
+        plan_pick(robot, target_at(0.5, 0.0, -0.02, 0.3), HOME_Q_RAD, HOME_Q_RAD, ENVELOPE, PickSettings())
     err = info.value
     assert err.trajectory == "pregrasp->grasp"
     assert err.first.endswith("finger") and err.second == "table"
@@ -125,8 +125,8 @@ def test_a_grasp_below_the_table_is_refused_naming_the_pair_and_the_time(robot) 
 
 @pytest.mark.parametrize("yaw", [math.pi, -math.pi, math.pi - 1e-9, -math.pi + 1e-9])
 def test_a_yaw_at_plus_or_minus_pi_plans_the_same_grasp(robot, yaw: float) -> None:
-    plan = plan_pick(robot, target_at(0.5, 0.1, 0.05, yaw), HOME, HOME, ENVELOPE, PickSettings())
-    reference = plan_pick(robot, target_at(0.5, 0.1, 0.05, math.pi), HOME, HOME, ENVELOPE, PickSettings())
+    plan = plan_pick(robot, target_at(0.5, 0.1, 0.05, yaw), HOME_Q_RAD, HOME_Q_RAD, ENVELOPE, PickSettings())
+    reference = plan_pick(robot, target_at(0.5, 0.1, 0.05, math.pi), HOME_Q_RAD, HOME_Q_RAD, ENVELOPE, PickSettings())
     np.testing.assert_allclose(robot.fk(plan.waypoints_q_rad["grasp"]), robot.fk(reference.waypoints_q_rad["grasp"]), atol=1e-3)
     np.testing.assert_allclose(plan.waypoints_q_rad["grasp"], reference.waypoints_q_rad["grasp"], atol=1e-3)
 
@@ -138,7 +138,7 @@ def test_joint_7_is_kept_away_from_its_limits_through_the_symmetric_yaw(robot) -
     rng = np.random.default_rng(11)
     for _ in range(12):
         yaw = rng.uniform(-math.pi, math.pi)
-        plan = plan_pick(robot, target_at(0.5, rng.uniform(-0.2, 0.2), 0.05, yaw), HOME, HOME, ENVELOPE, PickSettings())
+        plan = plan_pick(robot, target_at(0.5, rng.uniform(-0.2, 0.2), 0.05, yaw), HOME_Q_RAD, HOME_Q_RAD, ENVELOPE, PickSettings())
         for name in ("pregrasp", "grasp", "lift"):
             q7 = plan.waypoints_q_rad[name][6]
             assert low + WRIST_MARGIN_RAD - 0.05 < q7 < high - WRIST_MARGIN_RAD + 0.05, (yaw, name, q7)

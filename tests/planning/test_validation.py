@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -12,9 +10,9 @@ from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
 from rtgrasp_robot.planning.validation import SafetyEnvelope, check_limits, check_workspace, derivatives
 from rtgrasp_robot.robot import FR3_LIMITS, PANDA_LIMITS
 from rtgrasp_robot.robot.model import load_robot
+from tests.conftest import HOME_Q_RAD
 
-HOME = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
-GOAL = HOME + np.array([0.6, 0.3, -0.4, 0.5, 0.7, -0.4, 1.2])
+GOAL = HOME_Q_RAD + np.array([0.6, 0.3, -0.4, 0.5, 0.7, -0.4, 1.2])
 ENVELOPE = SafetyEnvelope(x_m=(0.15, 0.85), y_m=(-0.5, 0.5), z_m=(0.0, 0.8), table_z_m=0.0, table_clearance_m=0.005)
 
 
@@ -26,8 +24,8 @@ def trajectory_from(q: np.ndarray, dt_s: float = 0.001) -> JointTrajectory:
 @pytest.mark.parametrize("limits", [PANDA_LIMITS, FR3_LIMITS], ids=["panda", "fr3"])
 @pytest.mark.parametrize("scale", [0.2, 0.5, 1.0])
 def test_ruckig_plans_pass_at_every_speed(limits, scale) -> None:
-    trajectory = plan_joint_motion(HOME, GOAL, limits.scaled(scale))
-    check_limits(trajectory, limits, HOME)
+    trajectory = plan_joint_motion(HOME_Q_RAD, GOAL, limits.scaled(scale))
+    check_limits(trajectory, limits, HOME_Q_RAD)
     dq, ddq, dddq = derivatives(trajectory.q_rad, trajectory.dt_s)
     peak = np.max(np.abs(dq) / limits.dq_max_rad_s)
     assert peak == pytest.approx(scale, rel=0.02) or peak < scale
@@ -36,8 +34,8 @@ def test_ruckig_plans_pass_at_every_speed(limits, scale) -> None:
 
 
 def test_a_position_beyond_the_limit_is_caught() -> None:
-    q = np.tile(HOME, (3000, 1))
-    q[:, 3] = np.linspace(HOME[3], PANDA_LIMITS.q_max_rad[3] + 0.3, 3000)
+    q = np.tile(HOME_Q_RAD, (3000, 1))
+    q[:, 3] = np.linspace(HOME_Q_RAD[3], PANDA_LIMITS.q_max_rad[3] + 0.3, 3000)
     with pytest.raises(TrajectoryLimitError) as info:
         check_limits(trajectory_from(q), _rates_unlimited())
     err = info.value
@@ -59,12 +57,12 @@ def _rates_unlimited() -> object:
 def test_each_rate_limit_is_caught(limit: str, scale_index: int) -> None:
     from dataclasses import replace
 
-    trajectory = plan_joint_motion(HOME, GOAL, PANDA_LIMITS.scaled(1.0))
+    trajectory = plan_joint_motion(HOME_Q_RAD, GOAL, PANDA_LIMITS.scaled(1.0))
     tighter = [PANDA_LIMITS.dq_max_rad_s, PANDA_LIMITS.ddq_max_rad_s2, PANDA_LIMITS.dddq_max_rad_s3]
     tighter = [t * (0.5 if i == scale_index else 10.0) for i, t in enumerate(tighter)]
     limits = replace(PANDA_LIMITS, dq_max_rad_s=tighter[0], ddq_max_rad_s2=tighter[1], dddq_max_rad_s3=tighter[2])
     with pytest.raises(TrajectoryLimitError) as info:
-        check_limits(trajectory, limits, HOME)
+        check_limits(trajectory, limits, HOME_Q_RAD)
     err = info.value
     assert err.limit == limit
     assert 1 <= err.joint <= 7
@@ -74,23 +72,23 @@ def test_each_rate_limit_is_caught(limit: str, scale_index: int) -> None:
 
 
 def test_a_jump_at_the_start_is_a_velocity_violation() -> None:
-    q = np.tile(HOME, (100, 1))
+    q = np.tile(HOME_Q_RAD, (100, 1))
     q[1:, 0] += 0.01
     with pytest.raises(TrajectoryLimitError) as info:
-        check_limits(trajectory_from(q), PANDA_LIMITS, HOME)
+        check_limits(trajectory_from(q), PANDA_LIMITS, HOME_Q_RAD)
     assert (info.value.joint, info.value.limit) == (1, "velocity")
 
 
 def test_a_trajectory_that_stops_abruptly_is_refused() -> None:
-    full = plan_joint_motion(HOME, GOAL, PANDA_LIMITS.scaled(1.0))
+    full = plan_joint_motion(HOME_Q_RAD, GOAL, PANDA_LIMITS.scaled(1.0))
     cut = trajectory_from(full.q_rad[: len(full.q_rad) // 2])
     with pytest.raises(TrajectoryLimitError):
-        check_limits(cut, PANDA_LIMITS, HOME)
+        check_limits(cut, PANDA_LIMITS, HOME_Q_RAD)
 
 
 def test_it_must_start_at_the_current_state() -> None:
-    trajectory = plan_joint_motion(HOME, GOAL, PANDA_LIMITS.scaled(0.5))
-    elsewhere = HOME.copy()
+    trajectory = plan_joint_motion(HOME_Q_RAD, GOAL, PANDA_LIMITS.scaled(0.5))
+    elsewhere = HOME_Q_RAD.copy()
     elsewhere[5] += 0.01
     with pytest.raises(TrajectoryStartError) as info:
         check_limits(trajectory, PANDA_LIMITS, elsewhere)
@@ -98,7 +96,7 @@ def test_it_must_start_at_the_current_state() -> None:
 
 
 def test_non_finite_samples_are_refused() -> None:
-    q = np.tile(HOME, (10, 1))
+    q = np.tile(HOME_Q_RAD, (10, 1))
     q[5, 2] = np.nan
     with pytest.raises(ValueError, match="non-finite"):
         check_limits(trajectory_from(q), PANDA_LIMITS)
@@ -106,9 +104,9 @@ def test_non_finite_samples_are_refused() -> None:
 
 def test_workspace_refuses_a_dive_into_the_table() -> None:
     robot = load_robot("panda")
-    low = HOME + np.array([0.0, 1.7, 0.0, 0.5, 0.0, 0.2, 0.0])
+    low = HOME_Q_RAD + np.array([0.0, 1.7, 0.0, 0.5, 0.0, 0.2, 0.0])
     assert robot.fk(low)[2, 3] < 0.0
-    trajectory = plan_joint_motion(HOME, low, PANDA_LIMITS.scaled(0.5))
+    trajectory = plan_joint_motion(HOME_Q_RAD, low, PANDA_LIMITS.scaled(0.5))
     with pytest.raises(WorkspaceError) as info:
         check_workspace(trajectory, robot, ENVELOPE)
     assert info.value.position_m[2] < ENVELOPE.table_clearance_m
@@ -117,5 +115,5 @@ def test_workspace_refuses_a_dive_into_the_table() -> None:
 
 def test_workspace_accepts_a_motion_inside_the_box() -> None:
     robot = load_robot("panda")
-    trajectory = plan_joint_motion(HOME, HOME + np.array([0.3, 0.1, 0.0, 0.1, 0.0, 0.0, 0.5]), PANDA_LIMITS.scaled(0.5))
+    trajectory = plan_joint_motion(HOME_Q_RAD, HOME_Q_RAD + np.array([0.3, 0.1, 0.0, 0.1, 0.0, 0.0, 0.5]), PANDA_LIMITS.scaled(0.5))
     check_workspace(trajectory, robot, ENVELOPE)

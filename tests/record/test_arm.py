@@ -9,29 +9,28 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from rtgrasp_robot.config.workcell import PANDA_HOME_Q_RAD
 from rtgrasp_robot.drivers.driver import ExecutionRecord, GripperEvent
 from rtgrasp_robot.record import entities as E
 from rtgrasp_robot.record.arm import ARM_PERIOD_S, PLANNED_FRAME_PREFIX, finger_samples, load_arm, thin
 from rtgrasp_robot.record.reader import TrialReadout, read_trial_log
 from rtgrasp_robot.record.trial_log import TrialLog
 from rtgrasp_robot.robot.model import find_panda_urdf, load_robot
+from tests.conftest import HOME_Q_RAD
 
 POSITION_ATOL_M = 1e-5  # the log stores float32
 ROTATION_ATOL = 1e-5
 LINKS = [f"panda_link{k}" for k in range(8)] + ["panda_hand", "panda_leftfinger", "panda_rightfinger"]
-HOME = np.array(PANDA_HOME_Q_RAD)
 
 
 def moved_q(n: int) -> np.ndarray:
     """``n`` samples from home to a configuration 0.3 rad away in every joint [rad]."""
-    return HOME + np.linspace(0.0, 0.3, n)[:, None] * np.array([1, -1, 1, 1, -1, 1, 1])
+    return HOME_Q_RAD + np.linspace(0.0, 0.3, n)[:, None] * np.array([1, -1, 1, 1, -1, 1, 1])
 
 
 def write_trial(path: Path, robot, samples: int = 400) -> np.ndarray:
     """A trial that starts at home, moves for ``samples`` ms at 1 kHz and closes the gripper."""
     log = TrialLog(path, "thing-1", "test")
-    log.robot(robot, HOME, 0.08)
+    log.robot(robot, HOME_Q_RAD, 0.08)
     times = 100.0 + np.arange(samples) * 0.001
     record = ExecutionRecord("home->pregrasp", times, moved_q(samples), completed=True)
     close = GripperEvent("grasp", times[-1] + 0.05, times[-1] + 0.25, 0.03, success=True)
@@ -108,7 +107,7 @@ def test_the_link_transforms_have_one_row_per_thinned_sample(logged) -> None:
 def test_the_static_pose_and_the_last_sample_give_the_models_tcp(logged, panda) -> None:
     readout, _ = logged
     static = transform(readout, f"{E.ARM_EXECUTED}/tf_static")
-    np.testing.assert_allclose(base_T("panda_hand_tcp", static, "panda_link0"), panda.fk(HOME), atol=POSITION_ATOL_M)
+    np.testing.assert_allclose(base_T("panda_hand_tcp", static, "panda_link0"), panda.fk(HOME_Q_RAD), atol=POSITION_ATOL_M)
     moved = dict(static)
     for k in range(1, 8):
         moved.update(transform(readout, f"{E.ARM_EXECUTED}/joints/panda_joint{k}"))
@@ -143,7 +142,7 @@ def test_without_its_meshes_a_trial_logs_no_arm_and_warns_once(tmp_path: Path) -
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         log = TrialLog(tmp_path / "thing-1.rrd", "thing-1", "test")
-        log.robot(robot, HOME, 0.08)
+        log.robot(robot, HOME_Q_RAD, 0.08)
         log.close()
     assert not any(e.startswith("world/arm") for e in read_trial_log(tmp_path / "thing-1.rrd").entities)
 

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.robot import FR3_LIMITS, PANDA_LIMITS
 from rtgrasp_robot.robot.model import RobotModel, load_robot
+from tests.conftest import HOME_Q_RAD
 
 unit = st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7)
 
@@ -33,7 +34,7 @@ def test_panda_and_fr3_share_their_kinematics(fractions) -> None:
 
 def test_the_tcp_is_0_1034_m_past_the_flange_along_the_approach() -> None:
     robot = load_robot("panda")
-    q = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    q = HOME_Q_RAD
     tcp = robot.fk(q)
     hand = robot.frame_positions(q)["panda_hand"]
     np.testing.assert_allclose(tcp[:3, 3] - hand, 0.1034 * tcp[:3, 2], atol=1e-9)

@@ -19,7 +19,7 @@ import numpy as np
 import psutil
 import pytest
 
-from tests.conftest import HANG_GUARD_S, guard_s, HOUSEHOLD, REPO, subprocess_env, wait_for_motion, write_objects
+from tests.conftest import HANG_GUARD_S, HOME_Q_RAD, HOUSEHOLD, REPO, guard_s, subprocess_env, wait_for_motion, write_objects
 
 pytest.importorskip("franky_sim", reason="franky-sim is in the sim extra")
 pytest.importorskip("pylibfranka", reason="pylibfranka is in the sim extra")
@@ -79,7 +79,7 @@ def test_simulator_requests_that_are_malformed_get_error_replies(household_doc, 
 
     spec = {
         "objects": [], "calibration": str(REPO / "calibration" / "sim.yaml"), "base_T_table": np.eye(4).tolist(),
-        "home_q_rad": [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785], "hand_width_m": 0.08, "hostname_candidates": ["127.0.0.1"],
+        "home_q_rad": HOME_Q_RAD.tolist(), "hand_width_m": 0.08, "hostname_candidates": ["127.0.0.1"],
     }
     server = PhysicsServer(spec)
     for message in (b"\xc1", msgpack.packb([1, 2]), msgpack.packb({"v": 99, "op": "ping"}), P.request("fly")):
@@ -105,7 +105,7 @@ def test_the_simulation_keeps_stepping_while_a_frame_renders(household_doc, tmp_
     spec = {
         "objects": [to_plain(o) for o in objects], "calibration": str(REPO / "calibration" / "sim.yaml"),
         "base_T_table": [[1, 0, 0, 0.5], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
-        "home_q_rad": [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785], "hand_width_m": 0.08, "hostname_candidates": [host],
+        "home_q_rad": HOME_Q_RAD.tolist(), "hand_width_m": 0.08, "hostname_candidates": [host],
     }
     real_renderer = mujoco.Renderer
 

@@ -27,8 +27,9 @@ from rtgrasp_robot.robot.model import load_robot
 from rtgrasp_robot.trials.build_context import safety_envelope
 from rtgrasp_robot.trials.recovery import HOME_NAME, RETREAT_NAME, ArmReadier
 from tests.franka_bridge import fake_panda_py
-from tests.franka_bridge.fake_panda_py import HOME_RAD, FakeFranka
+from tests.franka_bridge.fake_panda_py import FakeFranka
 from tests.franka_bridge.test_pandapy_backend import in_thread_gripper
+from tests.conftest import HOME_Q_RAD
 
 
 @pytest.fixture
@@ -68,7 +69,7 @@ def driver(world):
 def test_a_reflex_on_the_retreat_is_recovered_through_the_bridge_and_the_arm_goes_home(world, driver):
     config = load_workcell({}, "<test>")
     robot = load_robot("panda")
-    home = np.array(HOME_RAD)
+    home = np.array(HOME_Q_RAD)
     q_low = solve_ik(robot, make_transform(top_down_rotation(0.0), [0.45, 0.0, 0.15]), home).q_rad
     driver.execute(plan_joint_motion(home, q_low, robot.limits.scaled(0.5), name="home->low"))
     driver.gripper_grasp(0.0, 20.0)
@@ -94,7 +95,7 @@ def test_a_reflex_on_the_retreat_is_recovered_through_the_bridge_and_the_arm_goe
 
 def test_a_robot_that_reflexes_on_every_motion_stops_the_readying_with_what_was_tried(world, driver):
     robot = load_robot("panda")
-    home = np.array(HOME_RAD)
+    home = np.array(HOME_Q_RAD)
     q_low = solve_ik(robot, make_transform(top_down_rotation(0.0), [0.45, 0.0, 0.15]), home).q_rad
     driver.execute(plan_joint_motion(home, q_low, robot.limits.scaled(0.5), name="home->low"))
     world.reflex_at_cycle = 40  # every motion: the robot keeps stopping
