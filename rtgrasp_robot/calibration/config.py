@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,6 +12,11 @@ from numpy.typing import NDArray
 from rtgrasp_robot.calibration.board import BoardConfig
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.geometry.transforms import make_transform, rot_x, rot_y, rot_z
+
+
+Mount = Literal["eye-to-hand", "eye-in-hand"]
+"""Where the camera is: fixed beside the robot with the board on the flange, or on the flange with the board still."""
+MOUNTS: tuple[Mount, ...] = get_args(Mount)
 
 
 def rpy_transform(xyz_m: tuple[float, float, float], rpy_deg: tuple[float, float, float]) -> NDArray[np.float64]:
@@ -30,7 +35,7 @@ class HandEyeConfig:
     the automatic poses are aimed with (a few cm and degrees off is fine).
     """
 
-    mount: Literal["eye-to-hand", "eye-in-hand"] = setting(
+    mount: Mount = setting(
         "eye-to-hand", help="eye-to-hand: camera fixed, board on the flange; eye-in-hand: camera on the flange, board still"
     )
     board: BoardConfig = field(default_factory=BoardConfig)

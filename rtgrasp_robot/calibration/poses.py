@@ -15,24 +15,21 @@ import enum
 import math
 from collections import Counter
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.calibration.board import BoardConfig, project_points
+from rtgrasp_robot.calibration.config import MOUNTS, HandEyeConfig, Mount
 from rtgrasp_robot.errors import CalibrationError, DegeneratePoseSetError, UnreachableError
 from rtgrasp_robot.geometry.transforms import invert, make_transform
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.calibration.config import HandEyeConfig
     from rtgrasp_robot.config.calibration import Intrinsics
     from rtgrasp_robot.planning.validation import SafetyEnvelope
     from rtgrasp_robot.robot.limits import JointLimits
     from rtgrasp_robot.robot.model import RobotModel
-
-Mount = Literal["eye-to-hand", "eye-in-hand"]
-MOUNTS: tuple[Mount, ...] = ("eye-to-hand", "eye-in-hand")
 
 MIN_POSES = 15
 MIN_ROTATION_SPAN_DEG = 10.0

@@ -213,7 +213,7 @@ class Driver(Device):
     @staticmethod
     def _check_positive(argument: str, value: float, unit: str) -> None:
         if not value > 0.0:  # also NaN
-            raise GripperCommandError(argument, value, f"positive [{unit}]")
+            raise GripperCommandError(argument, value, f"above 0 {unit}")
 
     @abc.abstractmethod
     def _gripper_move(self, width_m: float, speed_m_s: float) -> GripperEvent:
