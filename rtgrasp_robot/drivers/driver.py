@@ -97,6 +97,11 @@ class Driver(Device):
     Drivers run :class:`~rtgrasp_robot.planning.check.PlanChecker` on every trajectory before
     moving (measured start state, limits, collisions, workspace) and refuse it when a check
     fails, as libfranka would for the limits.
+
+    The gripper commands are template methods: :meth:`gripper_move` and :meth:`gripper_grasp`
+    check the arguments and the connection here, once for every backend, and only then call the
+    backend's :meth:`_gripper_move` and :meth:`_gripper_grasp`, which a backend implements (and
+    the public two, never).
     """
 
     name = "driver"
