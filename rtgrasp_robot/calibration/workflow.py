@@ -26,7 +26,7 @@ from rtgrasp_robot.calibration.collect import (
 )
 from rtgrasp_robot.calibration.config import HandEyeConfig
 from rtgrasp_robot.calibration.crop_preview import write_crop_preview
-from rtgrasp_robot.calibration.poses import CalibrationPose, generate_pose_set
+from rtgrasp_robot.calibration.poses import CalibrationPose, PoseSetRequest, generate_pose_set
 from rtgrasp_robot.calibration.record import write_result
 from rtgrasp_robot.calibration.scene import show_mounted_board, show_table_board
 from rtgrasp_robot.calibration.solve import HandEyeResult, solve_hand_eye
@@ -34,7 +34,7 @@ from rtgrasp_robot.config.calibration import CropConfig, Intrinsics, check_crop_
 from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.errors import ConfigError, UsageError
 from rtgrasp_robot.trials import loop
-from rtgrasp_robot.trials.operator import Operator
+from rtgrasp_robot.trials.operator import Operator, require_attended
 
 Say = Callable[[str], None]
 Box = tuple[int, int, int, int]
@@ -178,8 +178,7 @@ def collect_calibration(
     he = config.handeye
     if he.mount == "eye-in-hand" and config.driver.simulated:
         raise UsageError("the simulated camera is fixed: eye-in-hand needs a camera on the flange (real hardware)")
-    if not config.driver.simulated and not operator.can_answer():
-        raise UsageError("this driver moves a real robot and needs an operator at a terminal; pass --yes for an unattended run")
+    require_attended(config.driver, operator)
     cell = loop.build_workcell(config, source)
     path = calibration_output(config, cell, name, force)
     with cell.camera, cell.driver:
@@ -214,12 +213,8 @@ def automatic_pose_set(cell: loop.Workcell, he: HandEyeConfig, intrinsics: Intri
     """
     config = cell.config
     fixed = cell.calibration.base_T_camera if he.mount == "eye-to-hand" else he.base_T_board_still()
-    return generate_pose_set(
-        cell.robot, mount=he.mount, count=count, fixed_T=fixed, mount_T=he.tcp_T_mounted(), board=he.board,
-        camera_matrix=intrinsics.matrix, image_size_px=(intrinsics.width_px, intrinsics.height_px), envelope=cell.envelope,
-        q_seed_rad=np.array(config.robot.home_q_rad), distance_m=he.distance_m, tilt_deg=he.tilt_deg,
-        limits=cell.robot.limits.scaled(config.motion.speed_scale),
-    )
+    request = PoseSetRequest.for_handeye(he, intrinsics, base_T_fixed=fixed, q_seed_rad=np.array(config.robot.home_q_rad), count=count)
+    return generate_pose_set(cell.robot, cell.envelope, request, limits=cell.robot.limits.scaled(config.motion.speed_scale))
 
 
 def _visit(cell: loop.Workcell, poses: list[CalibrationPose], he: HandEyeConfig, K: NDArray, distortion: tuple[float, ...]) -> list[RawSample]:
@@ -342,8 +337,7 @@ def check_calibration(config: WorkcellConfig, source: str, operator: Operator, *
             ``handeye.check_limit_mm``.
     """
     tell = say or _stderr
-    if not config.driver.simulated and not operator.can_answer():
-        raise UsageError("calibrate check moves a real robot and needs an operator at a terminal")
+    require_attended(config.driver, operator, mover="calibrate check", fix=None)
     he = config.handeye
     cell = loop.build_workcell(config, source)
     with cell.camera, cell.driver:
