@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
-import json
 import statistics
 import tempfile
 from pathlib import Path
@@ -20,6 +19,7 @@ from unittest import mock
 
 from rtgrasp_robot.cli.main import main as cli
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
+from rtgrasp_robot.trials.journal import SessionDir
 
 
 def run_session(logs: Path, limit: int, with_arm: bool) -> tuple[list[float], list[int]]:
@@ -30,8 +30,8 @@ def run_session(logs: Path, limit: int, with_arm: bool) -> tuple[list[float], li
     if code != 0:
         raise SystemExit(f"run exited with {code}")
     (session,) = [p for p in logs.iterdir() if p.is_dir()]
-    records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
-    return [r["durations_s"]["log"] for r in records], [(session / r["rrd"]).stat().st_size for r in records]
+    records = SessionDir.open(session).journal.records()
+    return [r.durations_s["log"] for r in records], [(session / r.rrd_name).stat().st_size for r in records]
 
 
 def main() -> None:

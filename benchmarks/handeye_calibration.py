@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import statistics
 import tempfile
@@ -37,6 +36,7 @@ from rtgrasp_robot.config.calibration import write_calibration
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad
 from rtgrasp_robot.sim.mjcf import BoardPlacement
+from rtgrasp_robot.trials.journal import SessionDir
 from rtgrasp_robot.trials.loop import build_workcell, go_home
 
 TRUTH = builtin_file(BUILTIN_CALIBRATION)
@@ -63,8 +63,8 @@ def success(objects: Path, logs: Path, overrides: list[str]) -> str:
 
     assert main(["run", "--objects", str(objects), "--out", str(logs), *sum((["--set", o] for o in overrides), [])]) == 0
     (session,) = [p for p in logs.iterdir() if p.is_dir()]
-    records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
-    ok = sum(r["status"] == "success" for r in records)
+    records = SessionDir.open(session).journal.records()
+    ok = sum(r.succeeded for r in records)
     return f"{100 * ok / len(records):.2f}% ({ok}/{len(records)})"
 
 

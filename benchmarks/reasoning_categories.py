@@ -49,9 +49,9 @@ def score_sessions(paths: list[Path], templates: dict[str, list[str]]) -> None:
     from rtgrasp_robot.trials.journal import SessionDir
 
     for path in paths:
-        records = [r for r in SessionDir.open(path).journal.read().finished().values() if (r.get("prediction") or {}).get("text")]
-        judged = [r for r in records if r.get("category") in templates]
-        said = Counter((r["category"], reasoning_category(split_answer(r["prediction"]["text"])[0], templates)) for r in judged)
+        records = [r for r in SessionDir.open(path).journal.read().finished().values() if r.prediction is not None and r.prediction.text]
+        judged = [r for r in records if r.category in templates]
+        said = Counter((r.category, reasoning_category(split_answer(r.prediction.text)[0], templates)) for r in judged if r.prediction is not None)
         right = sum(n for (truth, named), n in said.items() if truth == named)
         share = f"{100 * right / len(judged):.1f}%" if judged else "n/a"
         print(f"{path}: the reasoning names the category in {right}/{len(judged)} answers ({share}); "

@@ -118,11 +118,11 @@ def main() -> None:
         for trial in trials:
             crop, base_T_object = scene(cell, trial)
             first, refined = (runner.run(trial) for runner in runners)
-            turns = runners[1].session.journal.read().finished()[trial.trial_id]["turns"]
+            turns = runners[1].session.journal.read().finished()[trial.trial_id].turns or ()
             row = rows[trial.obj.name]
             row[0] += 1
-            row[1] += hit(trial.obj, grasp_in_object(cell, crop, fmt.parse(turns[1]["text"]), base_T_object))
-            row[2] += hit(trial.obj, grasp_in_object(cell, crop, fmt.parse(turns[-1]["text"]), base_T_object))
+            row[1] += hit(trial.obj, grasp_in_object(cell, crop, fmt.parse(turns[1].text), base_T_object))
+            row[2] += hit(trial.obj, grasp_in_object(cell, crop, fmt.parse(turns[-1].text), base_T_object))
             row[3] += first.status == "success"
             row[4] += refined.status == "success"
     print(f"{args.model}: grasp on the named part and lifted, first answer -> after 'grasp the <part> instead'")

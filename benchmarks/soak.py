@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 
-from rtgrasp_robot.trials.outcome import Status
+from rtgrasp_robot.trials.trial_record import TrialRecord
 
 GROWTH_GOAL = 0.05
 """Largest accepted growth of a process's peak memory or descriptors, first session to last."""
@@ -81,16 +81,16 @@ class SessionRun:
     folder: Path | None
     exit_code: int
     wall_s: float
-    records: list[dict] = field(default_factory=list)
+    records: list[TrialRecord] = field(default_factory=list)
     left_running: list[str] = field(default_factory=list)
 
     def trial_times_s(self) -> list[float]:
         """Each recorded trial's time, the sum of its stages [s]."""
-        return [sum(r.get("durations_s", {}).values()) for r in self.records]
+        return [sum(r.durations_s.values()) for r in self.records]
 
-    def unusual(self) -> list[dict]:
+    def unusual(self) -> list[TrialRecord]:
         """The records whose status is neither success nor failure."""
-        return [r for r in self.records if r["status"] not in (Status.SUCCESS, Status.FAILURE)]
+        return [r for r in self.records if not r.finished]
 
 
 def role_of(cmdline: Sequence[str], name: str) -> str:
@@ -198,7 +198,7 @@ def format_summary(samples: Sequence[Sample], runs: Sequence[SessionRun]) -> str
         lines.append(f"{run.number:<8} {run.exit_code:>4} {len(run.records):>6} {run.wall_s:>8.1f} {median:>15} {p95:>6}  {run.folder or '-'}")
     unusual = [(run.number, r) for run in runs for r in run.unusual()]
     lines.append(f"\ntrials neither success nor failure: {len(unusual) or 'none'}")
-    lines += [f"  session {n} {r['trial']}: {r['status']} ({r['reason']}) {r.get('detail', '')}" for n, r in unusual]
+    lines += [f"  session {n} {r.trial}: {r.status} ({r.reason}) {r.detail}" for n, r in unusual]
     return "\n".join(lines)
 
 

@@ -17,9 +17,10 @@ from pathlib import Path
 from rtgrasp_robot.sim.hand_rules import SINK_BOUND_M, STROKE_M, STROKE_TOLERANCE_M
 from rtgrasp_robot.trials.journal import SessionDir
 from rtgrasp_robot.trials.report import compare
+from rtgrasp_robot.trials.trial_record import TrialRecord
 
 
-def finished(path: Path) -> dict[str, dict]:
+def finished(path: Path) -> dict[str, TrialRecord]:
     """The last finished record of each trial of a session."""
     return SessionDir.open(path).journal.read().finished()
 
@@ -32,13 +33,12 @@ def held_by_part(path: Path) -> tuple[int, int] | None:
     return None if tally is None else (tally.successes, tally.trials)
 
 
-def dishonest(records: dict[str, dict]) -> list[str]:
+def dishonest(records: dict[str, TrialRecord]) -> list[str]:
     """Successes whose fingers went past the stroke or sank deeper than the bound."""
     bad = []
     for trial, r in records.items():
-        hand = r.get("hand") or {}
-        width, sink = hand.get("max_width_m"), hand.get("max_sink_m")
-        if r["status"] == "success" and ((width is not None and width > STROKE_M + STROKE_TOLERANCE_M) or (sink or 0.0) > SINK_BOUND_M):
+        width, sink = (r.hand.max_width_m, r.hand.max_sink_m) if r.hand is not None else (None, None)
+        if r.succeeded and ((width is not None and width > STROKE_M + STROKE_TOLERANCE_M) or (sink or 0.0) > SINK_BOUND_M):
             bad.append(f"{trial}: width {width}, sink {sink}")
     return bad
 
@@ -51,20 +51,20 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     before, after = finished(args.before), finished(args.after)
     for name, records, path in (("before", before, args.before), ("after", after, args.after)):
-        wins = sum(r["status"] == "success" for r in records.values())
+        wins = sum(r.succeeded for r in records.values())
         part = held_by_part(path)
         part_text = "no parts recorded" if part is None else f"{part[0]}/{part[1]} held by the named part"
         print(f"{name}: {wins}/{len(records)} success; {part_text}")
-    changed = [t for t in after if t in before and (before[t]["status"], before[t]["reason"]) != (after[t]["status"], after[t]["reason"])]
+    changed = [t for t in after if t in before and (before[t].status, before[t].reason) != (after[t].status, after[t].reason)]
     print(f"{len(changed)} of {len(set(before) & set(after))} shared trials changed verdict")
     if args.markdown:
         print("\n| trial | before | after | after's detail |\n| --- | --- | --- | --- |")
     for t in changed:
         b, a = before[t], after[t]
         if args.markdown:
-            print(f"| {t} | {b['status']} ({b['reason']}) | {a['status']} ({a['reason']}) | {a.get('detail', '')[:150]} |")
+            print(f"| {t} | {b.status} ({b.reason}) | {a.status} ({a.reason}) | {a.detail[:150]} |")
         else:
-            print(f"  {t}: {b['status']}/{b['reason']} -> {a['status']}/{a['reason']}: {a.get('detail', '')[:150]}")
+            print(f"  {t}: {b.status}/{b.reason} -> {a.status}/{a.reason}: {a.detail[:150]}")
     bad = dishonest(after)
     print(f"successes past the stroke or the sink bound in 'after': {len(bad)}")
     for line in bad:

@@ -104,7 +104,7 @@ class TrialsReport:
 
 def trial_category(trial: LoggedTrial, template_keys: set[str]) -> tuple[str, CategorySource]:
     """The category an image of the trial gets, and where it came from (see the module's docstring)."""
-    recorded = str(trial.record.get("category") or "")
+    recorded = trial.record.category or ""
     if recorded in template_keys:
         return recorded, CategorySource.OBJECT_FILE
     if trial.object_name in template_keys:
@@ -208,7 +208,7 @@ def write_trials_dataset(
     check_output(out, force)
     finished = [(session, record) for session in sessions for record in finished_records(session)]
     if all(grasp_label(record) is GraspLabel.NONE for _, record in finished):
-        reasons = Counter(record["reason"] for _, record in finished)
+        reasons = Counter(record.reason for _, record in finished)
         raise ConfigError(", ".join(str(s.path) for s in sessions), "", f"no finished trial executed a grasp that gives a rectangle "
                           f"({', '.join(f'{r} {n}' for r, n in reasons.most_common())}); convert sessions with lifted or failed grasps")
     out.mkdir(parents=True, exist_ok=True)
@@ -222,7 +222,7 @@ def write_trials_dataset(
     image_id = report.first_trial_id
     for session, record in finished:
         if grasp_label(record) is GraspLabel.NONE:
-            report.unlabelled[record["reason"]] += 1
+            report.unlabelled[record.reason] += 1
             continue
         trial = load_trial(session, record)
         if image_id > LAST_IMAGE_ID:
@@ -230,17 +230,17 @@ def write_trials_dataset(
         try:
             rect = executed_rect(trial)
         except ValueError as err:
-            raise ConfigError(str(session.path), record["trial"], str(err)) from None
+            raise ConfigError(str(session.path), record.trial, str(err)) from None
         write_trial_image(out, image_id, trial, rect)
         category, source = trial_category(trial, template_keys)
         report.categories[source] += 1
         if source is CategorySource.UNKNOWN:
-            report.unknown_categories.setdefault(str(record.get("category")), set()).add(trial.object_name)
+            report.unknown_categories.setdefault(str(record.category), set()).add(trial.object_name)
         report.positives += trial.label is GraspLabel.POSITIVE
         report.negatives += trial.label is GraspLabel.NEGATIVE
         entries[f"{image_id:04d}"] = ObjectEntry(trial.object_name, category)
-        images.append({"image_id": f"{image_id:04d}", "session": str(session.path), "trial": trial.trial_id, "status": record["status"],
-                       "reason": record["reason"], "label": trial.label.value, "category_source": source.value, "rectangle": rect.as_list()})
+        images.append({"image_id": f"{image_id:04d}", "session": str(session.path), "trial": trial.trial_id, "status": record.status,
+                       "reason": record.reason, "label": trial.label.value, "category_source": source.value, "rectangle": rect.as_list()})
         image_id += 1
     write_object_map(out / OBJECT_MAP, entries, "# written by `rtgrasp-robot dataset from-trials`: each trial's object and its category (see manifest.json)\n")
     manifest = {

@@ -35,8 +35,9 @@ from rtgrasp_robot.dataset.sim_grasps import OPENING_M, PAD_WIDTH_M, RECT_MARGIN
 from rtgrasp_robot.errors import JournalContentError, NoDepthError, SessionError, TrialLogError
 from rtgrasp_robot.geometry.deprojection import robust_depth_m
 from rtgrasp_robot.record import entities as E
-from rtgrasp_robot.trials.outcome import Reason, Status
+from rtgrasp_robot.trials.outcome import Reason
 from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.trials.trial_record import TrialRecord
 
 NEGATIVE_REASONS = (Reason.MISSED, Reason.SLIPPED, Reason.IMPOSSIBLE_GRASP, Reason.OPERATOR_REJECTED)
 """Failures judged on the object after the grasp was executed: the grasp itself was bad. The
@@ -57,13 +58,13 @@ class GraspLabel(str, enum.Enum):
     """No grasp was executed, or its failure says nothing about it."""
 
 
-def grasp_label(record: dict[str, Any]) -> GraspLabel:
+def grasp_label(record: TrialRecord) -> GraspLabel:
     """The label a journal record gives its executed grasp."""
-    if not isinstance(record.get("prediction"), dict):
+    if record.prediction is None:
         return GraspLabel.NONE
-    if record["status"] == Status.SUCCESS:
+    if record.succeeded:
         return GraspLabel.POSITIVE
-    return GraspLabel.NEGATIVE if record["reason"] in NEGATIVE_REASONS else GraspLabel.NONE
+    return GraspLabel.NEGATIVE if record.reason in NEGATIVE_REASONS else GraspLabel.NONE
 
 
 @dataclass(frozen=True)
@@ -79,7 +80,7 @@ class LoggedTrial:
     """
 
     session: Path
-    record: dict[str, Any]
+    record: TrialRecord
     crop: CropView
     base_T_camera: NDArray[np.float64]
     instruction: str
@@ -87,12 +88,12 @@ class LoggedTrial:
     @property
     def trial_id(self) -> str:
         """``<object>-<placement>``."""
-        return str(self.record["trial"])
+        return self.record.trial
 
     @property
     def object_name(self) -> str:
         """The object's name in the object file."""
-        return str(self.record.get("object") or self.trial_id.rsplit("-", 1)[0])
+        return self.record.object_name
 
     @property
     def label(self) -> GraspLabel:
@@ -110,18 +111,18 @@ def executed_rect(trial: LoggedTrial, depth_window_px: int | None = None) -> Gra
     Raises:
         ValueError: The trial executed no grasp, or its crop has no depth at the grasp centre.
     """
-    if trial.label is GraspLabel.NONE:
-        raise ValueError(f"{trial.trial_id} executed no grasp that gives a rectangle ({trial.record['reason']})")
-    p = trial.record["prediction"]
+    p = trial.record.prediction
+    if trial.label is GraspLabel.NONE or p is None:
+        raise ValueError(f"{trial.trial_id} executed no grasp that gives a rectangle ({trial.record.reason})")
     h, w = trial.crop.depth_m.shape
-    u_px, v_px, theta = float(p["x"]) * w, float(p["y"]) * h, float(p["theta_rad"])
+    u_px, v_px, theta = p.x * w, p.y * h, p.theta_rad
     radius = GraspConfig().depth_window_px if depth_window_px is None else depth_window_px
     try:
         z_m = robust_depth_m(trial.crop.depth_m, u_px, v_px, radius)
     except NoDepthError as err:  # the logged crop disagrees with the journal
         raise ValueError(f"{trial.trial_id}: {err}") from None
     if trial.label is GraspLabel.POSITIVE:
-        width_m = min(float(trial.record.get("gripper_width_m") or 0.0) + 2 * RECT_MARGIN_M, OPENING_M)
+        width_m = min((trial.record.gripper_width_m or 0.0) + 2 * RECT_MARGIN_M, OPENING_M)
     else:
         width_m = OPENING_M
     k = trial.crop.intrinsics
@@ -173,7 +174,7 @@ def _crop(readout: Any, path: Path, last: bool = False) -> tuple[CropView, NDArr
     return CropView(rgb.reshape(h, w, RGB_CHANNELS).copy(), depth_m, intrinsics, 0, 0), base_T_camera
 
 
-def load_trial(session: SessionDir, record: dict[str, Any]) -> LoggedTrial:
+def load_trial(session: SessionDir, record: TrialRecord) -> LoggedTrial:
     """Read a finished trial's log.
 
     Raises:
@@ -181,54 +182,27 @@ def load_trial(session: SessionDir, record: dict[str, Any]) -> LoggedTrial:
     """
     from rtgrasp_robot.record.reader import read_trial_log
 
-    path = session.path / str(record.get("rrd") or f"{record['trial']}.rrd")
+    path = session.path / record.rrd_name
     readout = read_trial_log(path)
-    crop, base_T_camera = _crop(readout, path, last=len(record.get("attempts") or ()) > 1)
+    crop, base_T_camera = _crop(readout, path, last=len(record.attempts or ()) > 1)
     instruction = readout.first(E.INFO, "instruction")
     return LoggedTrial(session.path, record, crop, base_T_camera, str(instruction or ""))
 
 
-def finished_records(session: SessionDir) -> list[dict[str, Any]]:
+def finished_records(session: SessionDir) -> list[TrialRecord]:
     """The last finished record of each trial, in the order the journal first names them.
 
     Raises:
         SessionError: The session finished no trial.
+        JournalContentError: A line is intact, but a value in it is not what ``run`` writes (a
+            label made of it would be wrong), naming the trial and the key.
     """
-    finished = session.journal.finished()
+    readout = session.journal.read()
+    for skipped in readout.skipped:
+        if skipped.content is not None:
+            content = skipped.content
+            raise JournalContentError(str(session.journal.path), content.trial or f"of line {skipped.number}", content.key, content.problem)
+    finished = readout.finished()
     if not finished:
         raise SessionError(f"'{session.path}' holds no finished trial; run it first (rtgrasp-robot run --resume {session.path})")
-    for record in finished.values():
-        _check_record(session, record)
     return list(finished.values())
-
-
-def _check_record(session: SessionDir, record: dict[str, Any]) -> None:
-    """Refuse a finished record whose grasp fields are not what ``run`` writes.
-
-    The journal checks each line's checksum and text keys; this checks what a labelled grasp is
-    made of: the prediction's crop fractions ``x``, ``y`` in [0, 1] and its angle, and the
-    gripper's width, as finite numbers.
-
-    Raises:
-        JournalContentError: Naming the trial and the key.
-    """
-    where = (str(session.journal.path), str(record.get("trial")))
-    prediction = record.get("prediction")
-    if prediction is not None:
-        if not isinstance(prediction, dict):
-            raise JournalContentError(*where, "prediction", f"is {_kind(prediction)}, not a mapping of x, y and theta_rad")
-        for key, low, high in (("x", 0.0, 1.0), ("y", 0.0, 1.0), ("theta_rad", -4 * math.pi, 4 * math.pi)):
-            value = prediction.get(key)
-            if not _is_number(value) or not low <= value <= high:
-                raise JournalContentError(*where, f"prediction.{key}", f"is {_kind(value)}, not a number in [{low:g}, {high:g}]")
-    width = record.get("gripper_width_m")
-    if width is not None and (not _is_number(width) or width < 0.0):
-        raise JournalContentError(*where, "gripper_width_m", f"is {_kind(width)}, not a width of at least 0 m")
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _kind(value: Any) -> str:
-    return "missing" if value is None else f"{type(value).__name__} {str(value)[:40]!r}"

@@ -108,7 +108,7 @@ def logged_camera(session: SessionDir) -> tuple[NDArray[np.float64], CropView, P
         raise SessionError(f"'{session.path}' finished no trial whose executed grasp can be judged (none lifted, missed, slipped or was impossible); "
                            "nothing to compare a predictor with")
     trial = load_trial(session, records[0])
-    return trial.base_T_camera, trial.crop, trial.session / str(records[0].get("rrd"))
+    return trial.base_T_camera, trial.crop, trial.session / records[0].rrd_name
 
 
 def score_trial(predictor: GraspPredictor, trial: LoggedTrial) -> dict[str, Any]:
@@ -119,7 +119,7 @@ def score_trial(predictor: GraspPredictor, trial: LoggedTrial) -> dict[str, Any]
     """
     rect = executed_rect(trial)
     row: dict[str, Any] = {"trial": trial.trial_id, "object": trial.object_name, "label": trial.label.value,
-                           "reason": trial.record["reason"], "executed": rect.as_list()}
+                           "reason": trial.record.reason, "executed": rect.as_list()}
     try:
         p = predictor.predict(Observation(trial.crop, trial.instruction))
     except PredictionError as err:
@@ -148,7 +148,7 @@ def reevaluate(session: SessionDir, predictor: GraspPredictor, label: str, *, on
     camera: NDArray[np.float64] | None = None
     for record in finished_records(session):
         if grasp_label(record) is GraspLabel.NONE:
-            unjudged[record["reason"]] = unjudged.get(record["reason"], 0) + 1
+            unjudged[record.reason] = unjudged.get(record.reason, 0) + 1
             continue
         trial = load_trial(session, record)
         if camera is None:

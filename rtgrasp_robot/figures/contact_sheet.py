@@ -52,13 +52,7 @@ class SheetTrial:
 
 def session_trials(session: SessionDir) -> list[SheetTrial]:
     """The trials the journal names, each by its last record, in the order it first names them."""
-    last: dict[str, dict] = {}
-    for record in session.journal.records():
-        last[str(record["trial"])] = record
-    return [
-        SheetTrial(trial_id, str(r.get("object") or trial_id.rsplit("-", 1)[0]), session.path / str(r.get("rrd") or f"{trial_id}.rrd"))
-        for trial_id, r in last.items()
-    ]
+    return [SheetTrial(trial_id, r.object_name, session.path / r.rrd_name) for trial_id, r in session.journal.read().last().items()]
 
 
 def _tile_name(index: int) -> str:
@@ -200,7 +194,7 @@ def write_contact_sheet(session: SessionDir, path: Path, method: str = "", width
     """
     trials = session_trials(session)
     tiles = [tile.image for tile in draw_tiles(trials, width_px)]
-    kinds = [OutcomeKind.of(r.get("status"), r.get("reason")) for r in {str(r["trial"]): r for r in session.journal.records()}.values()]
+    kinds = [OutcomeKind.of(r.status, r.reason) for r in session.journal.read().last().values()]
     lifted = sum(k is OutcomeKind.SUCCESS for k in kinds)
     title = f"{session.name}{' - ' + method if method else ''}: {len(trials)} trials, {lifted} lifted"
     compose_sheet(title, trials, tiles).save(path, format="PNG", optimize=True)

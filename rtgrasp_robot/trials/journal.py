@@ -6,6 +6,10 @@ skip and :meth:`Journal.repair` cuts off before appending again. Every line carr
 of its record, so a line altered on disk is told apart from a record: a line that is not a
 whole, intact record is skipped with its line number, and every record after it still counts.
 
+A line is a :class:`~rtgrasp_robot.trials.trial_record.TrialRecord`: it is written from one and
+read back as one, and a line whose values do not fit it (intact, but not what ``run`` writes) is
+skipped like any other line that is not a record, with its key named.
+
 ``session.json`` holds the plan: the object file's hash, the trial ids in the order they run
 and the ``--limit`` that chose them. A session folder belongs to one process at a time: a
 resume takes :meth:`SessionDir.lock` for as long as it runs.
@@ -27,6 +31,7 @@ from typing import Any
 
 from rtgrasp_robot.errors import SessionError, SessionLockedError, SessionStorageError
 from rtgrasp_robot.trials.outcome import Status
+from rtgrasp_robot.trials.trial_record import RecordContentError, TrialRecord, record_from_mapping, record_to_mapping
 
 SESSION_FORMAT = "rtgrasp-session/2"
 MAX_STEM_CHARS = 64
@@ -34,7 +39,6 @@ MAX_STEM_CHARS = 64
 SESSION_FILE = "session.json"
 JOURNAL_FILE = "journal.jsonl"
 LOCK_FILE = "session.lock"
-FINISHED = (Status.SUCCESS, Status.FAILURE)
 STATUSES = tuple(Status)
 CHECKSUM_KEY = "crc32"
 REQUIRED_TEXT_KEYS = ("trial", "status", "reason")
@@ -68,20 +72,27 @@ def _checksum(record: dict[str, Any]) -> str:
     return f"{zlib.crc32(json.dumps(record, sort_keys=True).encode('utf-8')):08x}"
 
 
-def encode_record(record: dict[str, Any]) -> bytes:
+def encode_record(record: TrialRecord) -> bytes:
     """One journal line: the record with its checksum, newline-terminated."""
-    body = {k: v for k, v in record.items() if k != CHECKSUM_KEY}
+    return encode_line(record_to_mapping(record))
+
+
+def encode_line(body: dict[str, Any]) -> bytes:
+    """One journal line of a JSON object (without a ``crc32`` key), with its checksum, newline-terminated."""
+    body = {k: v for k, v in body.items() if k != CHECKSUM_KEY}
     return (json.dumps({**body, CHECKSUM_KEY: _checksum(body)}, sort_keys=True) + "\n").encode("utf-8")
 
 
-def decode_record(raw: bytes) -> dict[str, Any]:
+def decode_record(raw: bytes) -> TrialRecord:
     """Parse and check one journal line (without its newline).
 
     Returns:
-        The record, without its checksum.
+        The record.
 
     Raises:
         ValueError: The line is not a whole, intact trial record; the message says why.
+        RecordContentError: It is whole and intact, but a value in it is not what ``run``
+            writes (a :class:`ValueError` too), naming the key.
     """
     try:
         value = json.loads(raw.decode("utf-8"))
@@ -101,7 +112,7 @@ def decode_record(raw: bytes) -> dict[str, Any]:
             raise ValueError(f"'{key}' is {value.get(key)!r}, not text")
     if value["status"] not in STATUSES:
         raise ValueError(f"'status' is {value['status']!r}; expected one of {', '.join(STATUSES)}")
-    return value
+    return record_from_mapping(value)
 
 
 @dataclass(frozen=True)
@@ -111,10 +122,13 @@ class SkippedLine:
     Attributes:
         number: 1-based line number.
         problem: Why it was skipped.
+        content: Where the line is an intact JSON object whose values are not what ``run``
+            writes: which value (the trial and the key); ``None`` for other lines.
     """
 
     number: int
     problem: str
+    content: RecordContentError | None = None
 
     def __str__(self) -> str:
         return f"line {self.number}: {self.problem}"
@@ -129,12 +143,16 @@ class JournalReadout:
         skipped: The lines that were not intact records.
     """
 
-    records: list[dict[str, Any]] = field(default_factory=list)
+    records: list[TrialRecord] = field(default_factory=list)
     skipped: list[SkippedLine] = field(default_factory=list)
 
-    def finished(self) -> dict[str, dict[str, Any]]:
+    def finished(self) -> dict[str, TrialRecord]:
         """The last finished (success or failure) record of each trial, by trial id."""
-        return {r["trial"]: r for r in self.records if r["status"] in FINISHED}
+        return {r.trial: r for r in self.records if r.finished}
+
+    def last(self) -> dict[str, TrialRecord]:
+        """The last record of each trial, finished or not, in the order the journal first names them."""
+        return {r.trial: r for r in self.records}
 
 
 @dataclass
@@ -162,17 +180,19 @@ class Journal:
                 continue
             try:
                 readout.records.append(decode_record(raw))
+            except RecordContentError as err:
+                readout.skipped.append(SkippedLine(number, str(err), err))
             except ValueError as err:
                 torn = number == len(lines)
                 problem = "an unfinished last line (a write cut short by a crash)" if torn else str(err)
                 readout.skipped.append(SkippedLine(number, problem))
         return readout
 
-    def records(self) -> list[dict[str, Any]]:
+    def records(self) -> list[TrialRecord]:
         """Every intact record, in order (lines that are not are skipped; see :meth:`read`)."""
         return self.read().records
 
-    def finished(self) -> dict[str, dict[str, Any]]:
+    def finished(self) -> dict[str, TrialRecord]:
         """The last finished (success or failure) record of each trial, by trial id."""
         return self.read().finished()
 
@@ -194,6 +214,8 @@ class Journal:
         start = data.rfind(b"\n") + 1
         try:
             decode_record(data[start:])
+        except RecordContentError:
+            intact = True  # a whole line, its values aside: kept, and skipped by readers as before
         except ValueError:
             intact = False
         else:
@@ -210,7 +232,7 @@ class Journal:
         except OSError as err:
             raise SessionStorageError.of(self.path.parent, err, str(self.path)) from None
 
-    def append(self, record: dict[str, Any]) -> None:
+    def append(self, record: TrialRecord) -> None:
         """Append one record durably (one write, flush, fsync).
 
         Raises:

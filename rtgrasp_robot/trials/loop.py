@@ -59,6 +59,7 @@ from rtgrasp_robot.trials.recovery import Readiness, ready_arm
 from rtgrasp_robot.trials.workcell import Workcell
 from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, failure_kind, feedback_for, judge_simulated
 from rtgrasp_robot.trials.journal import SessionDir, now_iso
+from rtgrasp_robot.trials.trial_record import AttemptRecord, GraspPose, HandExtent, PlanExtent, PredictedGrasp, TrialRecord, Turn, TurnRole
 from rtgrasp_robot.trials.operator import ACCEPT, SKIP, BaseOperator
 from rtgrasp_robot.trials.signals import checkpoint, interrupt_name
 
@@ -168,11 +169,11 @@ class TrialState:
         target: The deprojected grasp.
         plan: The checked pick.
         evidence: What the executed pick showed.
-        turns: The conversation with the predictor, as the journal holds it, in an interactive
-            session or one of several attempts.
+        turns: The conversation with the predictor, in an interactive session or one of several
+            attempts.
         conversation: The predictor's own conversation, when it converses (review or attempts).
         attempt: Which attempt the fields above belong to, from 1.
-        attempts: The journal records of the attempts before this one.
+        attempts: The records of the attempts before this one.
     """
 
     instruction: str
@@ -184,23 +185,22 @@ class TrialState:
     target: GraspTarget | None = None
     plan: PickPlan | None = None
     evidence: Evidence | None = None
-    turns: list[dict[str, str]] | None = None
+    turns: list[Turn] | None = None
     conversation: Any = None
     attempt: int = 1
-    attempts: list[dict[str, Any]] = field(default_factory=list)
+    attempts: list[AttemptRecord] = field(default_factory=list)
 
-    def attempt_record(self, outcome: TrialOutcome) -> dict[str, Any]:
-        """The current attempt as the journal's ``attempts`` holds it."""
-        plan = None if self.plan is None else {"motion_s": round(self.plan.motion_duration_s, 6), "steps": len(self.plan.steps)}
-        return {
-            "attempt": self.attempt, "status": outcome.status, "reason": outcome.reason, "detail": outcome.detail,
-            "failure_kind": failure_kind(outcome), "prediction": self.predicted(), "plan": plan, "grasp_base": self.grasp_base(),
-            "gripper_width_m": outcome.gripper_width_m,
-        } | _contact_fields(outcome)
+    def attempt_record(self, outcome: TrialOutcome, feedback: str | None = None) -> AttemptRecord:
+        """The current attempt's record, with the feedback it drew (``None``: the trial's last)."""
+        plan = None if self.plan is None else PlanExtent(round(self.plan.motion_duration_s, 6), len(self.plan.steps))
+        return AttemptRecord(
+            self.attempt, outcome.status, outcome.reason, outcome.detail, failure_kind(outcome), self.predicted(), plan,
+            self.grasp_base(), outcome.gripper_width_m, _held_parts(outcome), _hand_extent(outcome), feedback,
+        )
 
     def next_attempt(self, outcome: TrialOutcome, feedback: str) -> None:
         """Close the current attempt with its outcome and the feedback it drew; clear what the next one makes."""
-        self.attempts.append(self.attempt_record(outcome) | {"feedback": feedback})
+        self.attempts.append(self.attempt_record(outcome, feedback))
         self.attempt += 1
         self.records, self.gripper, self.executed_logged = [], [], False
         self.prediction = self.target = self.plan = self.evidence = None
@@ -209,17 +209,17 @@ class TrialState:
         """How the trial ended, with the predicted and the planned grasp when it got that far."""
         return TrialOutcome(status, reason, detail, width_m, self.predicted(), self.grasp_base())
 
-    def predicted(self) -> dict[str, Any] | None:
-        """The prediction as the journal holds it."""
+    def predicted(self) -> PredictedGrasp | None:
+        """The prediction as the trial's record holds it."""
         p = self.prediction
-        return None if p is None else {"x": p.x, "y": p.y, "theta_rad": p.theta_rad, "text": p.text}
+        return None if p is None else PredictedGrasp(p.x, p.y, p.theta_rad, p.text)
 
-    def grasp_base(self) -> dict[str, float] | None:
-        """The planned grasp in the base frame as the journal holds it [m, rad]."""
+    def grasp_base(self) -> GraspPose | None:
+        """The planned grasp in the base frame as the trial's record holds it [m, rad]."""
         if self.plan is None:
             return None
         p = self.plan.base_T_grasp[:3, 3]
-        return {"x_m": float(p[0]), "y_m": float(p[1]), "z_m": float(p[2]), "yaw_rad": self.plan.yaw_rad}
+        return GraspPose(float(p[0]), float(p[1]), float(p[2]), self.plan.yaw_rad)
 
     def require_crop(self) -> CropView:
         return _present(self.crop, "crop")
@@ -362,23 +362,19 @@ class TrialRunner:
             log.phase("outcome", f"{outcome.status} ({outcome.reason})")
             log.close()
         outcome.durations_s = {k: round(v, 6) for k, v in watch.durations.items()}
-        self.session.journal.append(
-            {
-                "trial": trial.trial_id,
-                "object": trial.obj.name,
-                "category": trial.obj.category,
-                "placement": trial.placement_index,
-                "status": outcome.status,
-                "reason": outcome.reason,
-                "detail": outcome.detail,
-                "gripper_width_m": outcome.gripper_width_m,
-                "prediction": outcome.prediction,
-                "grasp_base": outcome.grasp_base,
-                "durations_s": outcome.durations_s,
-                "rrd": self.session.rrd_path(trial.trial_id).name,
-                "finished_at": now_iso(),
-            } | ({"turns": state.turns} if state.turns is not None else {}) | _hand_fields(trial.obj, outcome)
-            | ({"attempts_allowed": self.attempts, "attempts": state.attempts + [state.attempt_record(outcome)]} if self.attempts > 1 else {})
+        self.session.journal.append(self._record(trial, state, outcome))
+
+    def _record(self, trial: TrialSpec, state: TrialState, outcome: TrialOutcome) -> TrialRecord:
+        """The trial's journal record."""
+        several = self.attempts > 1
+        return TrialRecord(
+            trial=trial.trial_id, status=outcome.status, reason=outcome.reason, object=trial.obj.name, category=trial.obj.category,
+            placement=trial.placement_index, detail=outcome.detail, gripper_width_m=outcome.gripper_width_m,
+            prediction=outcome.prediction, grasp_base=outcome.grasp_base, durations_s=outcome.durations_s,
+            rrd=self.session.rrd_path(trial.trial_id).name, finished_at=now_iso(),
+            turns=tuple(state.turns) if state.turns is not None else None, target_part=trial.obj.target_part,
+            held_parts=_held_parts(outcome), hand=_hand_extent(outcome), attempts_allowed=self.attempts if several else None,
+            attempts=(*state.attempts, state.attempt_record(outcome)) if several else None,
         )
 
     def _run(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome:
@@ -433,7 +429,7 @@ class TrialRunner:
         checkpoint()
         predictor = cell.predictor
         with watch.stage("predict"):
-            self._turn(log, state, "user", feedback)
+            self._turn(log, state, TurnRole.USER, feedback)
             try:
                 prediction = predictor.refine(state.conversation, feedback)  # type: ignore[attr-defined]
             except PredictionError as err:
@@ -515,16 +511,16 @@ class TrialRunner:
             state.prediction = reviewed
         elif state.conversation is not None:
             if state.turns is None:
-                self._turn(log, state, "user", state.instruction)
-            self._turn(log, state, "assistant", prediction.text)
+                self._turn(log, state, TurnRole.USER, state.instruction)
+            self._turn(log, state, TurnRole.ASSISTANT, prediction.text)
         return None
 
     @staticmethod
-    def _turn(log: _StorageGuard, state: TrialState, role: str, text: str) -> None:
+    def _turn(log: _StorageGuard, state: TrialState, role: TurnRole, text: str) -> None:
         """Add a turn to the trial's conversation, in the journal's ``turns`` and the log."""
         if state.turns is None:
             state.turns = []
-        state.turns.append({"role": role, "text": text})
+        state.turns.append(Turn(role, text))
         log.turn(len(state.turns) - 1, role, text)
 
     def _deproject(self, trial: TrialSpec, log: _StorageGuard, watch: _Stopwatch, state: TrialState) -> TrialOutcome | None:
@@ -647,9 +643,9 @@ class TrialRunner:
         predictor = self.cell.predictor
         instruction = state.instruction
         if state.turns is None:
-            self._turn(log, state, "user", instruction)
+            self._turn(log, state, TurnRole.USER, instruction)
         while True:
-            self._turn(log, state, "assistant", prediction.text)
+            self._turn(log, state, TurnRole.ASSISTANT, prediction.text)
             hint = f"\n(the object's hint, to type as a refinement: {trial.hint})" if trial.hint and trial.hint != instruction else ""
             while True:
                 choice = self.operator.review(trial, f"--- {trial.trial_id}, {predictor.name}:\n{prediction.text}{hint}")
@@ -660,7 +656,7 @@ class TrialRunner:
                 if conversation is not None and isinstance(predictor, RefinablePredictor):
                     break
                 self.operator.say(f"the {predictor.name} predictor cannot take refinements; accept or skip")
-            self._turn(log, state, "user", choice)
+            self._turn(log, state, TurnRole.USER, choice)
             try:
                 prediction = predictor.refine(conversation, choice)
             except PredictionError as err:
@@ -722,22 +718,17 @@ def check_attempts(cell: Workcell, attempts: int) -> None:
         raise UsageError(f"--attempts {attempts}: the {cell.world.name} world judges one grasp per placement; use --world mujoco or leave --attempts out")
 
 
-def _contact_fields(outcome: TrialOutcome) -> dict[str, Any]:
-    """The ``held_parts`` where the world's contacts tell them, and the fingers' widest opening
-    and deepest sink, as the journal holds them."""
-    fields: dict[str, Any] = {}
-    if outcome.held_parts is not None:
-        fields["held_parts"] = list(outcome.held_parts)
-    if outcome.hand is not None:
-        width = outcome.hand.max_width_m
-        fields["hand"] = {"max_width_m": None if math.isnan(width) else round(width, 6), "max_sink_m": round(outcome.hand.max_sink_m, 6)}
-    return fields
+def _held_parts(outcome: TrialOutcome) -> tuple[str, ...] | None:
+    """The parts a pad touched at the end of the hold, where the world's contacts tell them."""
+    return None if outcome.held_parts is None else tuple(outcome.held_parts)
 
 
-def _hand_fields(obj: ObjectSpec, outcome: TrialOutcome) -> dict[str, Any]:
-    """The journal's part and finger fields: the object's ``target_part``, the ``held_parts``
-    where the world's contacts tell them, and the fingers' widest opening and deepest sink."""
-    return ({"target_part": obj.target_part} if obj.target_part is not None else {}) | _contact_fields(outcome)
+def _hand_extent(outcome: TrialOutcome) -> HandExtent | None:
+    """The fingers' widest opening and deepest sink, rounded to the micrometre, in a simulated world."""
+    if outcome.hand is None:
+        return None
+    width = outcome.hand.max_width_m
+    return HandExtent(None if math.isnan(width) else round(width, 6), round(outcome.hand.max_sink_m, 6))
 
 
 def crash_detail(err: BaseException) -> str:

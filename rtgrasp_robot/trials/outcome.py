@@ -5,11 +5,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any
+from typing import TYPE_CHECKING
 
 from rtgrasp_robot.answer.feedback import FailureKind, feedback_text
 from rtgrasp_robot.errors import PredictionError
 from rtgrasp_robot.sim.hand_rules import HandContact, HandRule, impossible_grasp
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.trials.trial_record import GraspPose, PredictedGrasp
 
 
 class Status(StrEnum):
@@ -58,8 +61,8 @@ class TrialOutcome:
         reason: Why.
         detail: Human-readable explanation.
         gripper_width_m: Finger width after the lift, when the trial got that far [m].
-        prediction: The predicted grasp (x, y, theta_rad, text), when there was one.
-        grasp_base: The executed grasp (x_m, y_m, z_m, yaw_rad), when one was planned.
+        prediction: The predicted grasp, when there was one.
+        grasp_base: The planned grasp in the base frame, when one was planned.
         durations_s: Time spent per stage [s].
         held_parts: The object's parts a pad touched at the end of the hold, by name, where the
             world has contacts to tell (``None`` on hardware, or when the trial ended sooner).
@@ -72,8 +75,8 @@ class TrialOutcome:
     reason: Reason
     detail: str = ""
     gripper_width_m: float | None = None
-    prediction: dict[str, Any] | None = None
-    grasp_base: dict[str, float] | None = None
+    prediction: PredictedGrasp | None = None
+    grasp_base: GraspPose | None = None
     durations_s: dict[str, float] = field(default_factory=dict)
     held_parts: tuple[str, ...] | None = None
     hand: HandContact | None = None

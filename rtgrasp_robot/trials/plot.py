@@ -4,18 +4,17 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from rtgrasp_robot.trials.journal import FINISHED
+from rtgrasp_robot.trials.trial_record import TrialRecord
 
 BAR_RGB = (66, 133, 244)
 GRID_RGB = (220, 220, 220)
 TEXT_RGB = (40, 40, 40)
 
 
-def plot_success(method: str, records: Iterable[dict[str, Any]], object_order: list[str], path: Path, placements: int = 5) -> Path:
+def plot_success(method: str, records: Iterable[TrialRecord], object_order: list[str], path: Path, placements: int = 5) -> Path:
     """Draw one bar per object: its successes out of its finished trials.
 
     Args:
@@ -33,12 +32,12 @@ def plot_success(method: str, records: Iterable[dict[str, Any]], object_order: l
     """
     import cv2
 
-    finished = {r["trial"]: r for r in records if r.get("status") in FINISHED}
+    finished = {r.trial: r for r in records if r.finished}
     rows = []
     for name in object_order:
         done = [finished[f"{name}-{i}"] for i in range(1, placements + 1) if f"{name}-{i}" in finished]
         if done:
-            rows.append((name, sum(r["status"] == "success" for r in done), len(done)))
+            rows.append((name, sum(r.succeeded for r in done), len(done)))
     bar_w, gap, left, top, plot_h, bottom = 26, 10, 60, 60, 260, 150
     width = max(480, left + len(rows) * (bar_w + gap) + 40)
     image = np.full((top + plot_h + bottom, width, 3), 255, np.uint8)

@@ -19,7 +19,8 @@ from typing import Any
 
 from rtgrasp_robot.errors import ConfigError, SessionError
 from rtgrasp_robot.trials.journal import SESSION_FILE, SessionDir
-from rtgrasp_robot.trials.outcome import Status
+from rtgrasp_robot.trials.outcome import Reason, Status
+from rtgrasp_robot.trials.trial_record import TrialRecord
 
 WILSON_Z_95 = 1.959964
 ALL_SESSIONS = "all sessions"
@@ -87,19 +88,11 @@ class AttemptTallies:
         return str(self.allowed) if self.fewest == self.allowed else f"{self.fewest}-{self.allowed}"
 
 
-def first_attempt_succeeded(record: dict[str, Any]) -> bool:
-    """Whether a journal record's first attempt lifted the object (a record of one attempt: its status)."""
-    attempts = record.get("attempts")
-    if isinstance(attempts, list) and attempts and isinstance(attempts[0], dict):
-        return attempts[0].get("status") == Status.SUCCESS
-    return record["status"] == Status.SUCCESS
-
-
-def attempt_tallies(records: list[dict[str, Any]]) -> AttemptTallies:
+def attempt_tallies(records: list[TrialRecord]) -> AttemptTallies:
     """First-attempt and within-N success of finished trial records."""
-    allowed = [r["attempts_allowed"] if isinstance(r.get("attempts_allowed"), int) else 1 for r in records] or [1]
-    first = sum(first_attempt_succeeded(r) for r in records)
-    within = sum(r["status"] == Status.SUCCESS for r in records)
+    allowed = [r.attempts_given for r in records] or [1]
+    first = sum(r.first_attempt_succeeded for r in records)
+    within = sum(r.succeeded for r in records)
     return AttemptTallies(Tally(first, len(records)), Tally(within, len(records)), max(allowed), min(allowed))
 
 
@@ -119,7 +112,7 @@ class Column:
     session: SessionDir
     label: str
     method: str
-    finished: dict[str, dict[str, Any]]
+    finished: dict[str, TrialRecord]
     aborted: int
     resumed: bool
 
@@ -146,12 +139,12 @@ class Comparison:
     def per_object(self, column: Column, object_name: str) -> Tally:
         """A session's finished trials of one object."""
         records = [column.finished[t.trial_id] for t in self.trials if t.object_name == object_name and t.trial_id in column.finished]
-        return Tally(sum(r["status"] == Status.SUCCESS for r in records), len(records))
+        return Tally(sum(r.succeeded for r in records), len(records))
 
     @staticmethod
     def overall(column: Column) -> Tally:
         """A session's compared finished trials."""
-        return Tally(sum(r["status"] == Status.SUCCESS for r in column.finished.values()), len(column.finished))
+        return Tally(sum(r.succeeded for r in column.finished.values()), len(column.finished))
 
     def by_named_part(self, column: Column, object_name: str | None = None) -> Tally | None:
         """A session's finished trials of the objects that name a ``target_part`` (of one object,
@@ -162,15 +155,14 @@ class Comparison:
             (hardware, or journals written before the parts were recorded); a trial that ended
             before its hold counts as not held.
         """
-        if not any("held_parts" in r for r in column.finished.values()):
+        if not any(r.held_parts is not None for r in column.finished.values()):
             return None
-        records = [r for r in column.finished.values() if r.get("target_part") and (object_name is None or r.get("object") == object_name)]
-        held = sum(r["status"] == Status.SUCCESS and r["target_part"] in (r.get("held_parts") or ()) for r in records)
-        return Tally(held, len(records))
+        records = [r for r in column.finished.values() if r.target_part and (object_name is None or r.object_name == object_name)]
+        return Tally(sum(r.held_by_target_part() for r in records), len(records))
 
     def part_objects(self) -> list[str]:
         """The compared objects whose trials name a ``target_part``, in object-file order."""
-        named = {r["object"] for c in self.columns for r in c.finished.values() if r.get("target_part")}
+        named = {r.object_name for c in self.columns for r in c.finished.values() if r.target_part}
         return [name for name in self.object_names() if name in named]
 
     def has_attempts(self) -> bool:
@@ -186,9 +178,9 @@ class Comparison:
         """Every compared session's trials together."""
         return attempt_tallies([r for c in self.columns for r in c.finished.values()])
 
-    def failure_reasons(self) -> dict[str, list[int]]:
+    def failure_reasons(self) -> dict[Reason, list[int]]:
         """Failure counts by reason, one count per column, the most frequent reason first."""
-        counts = [Counter(r["reason"] for r in c.finished.values() if r["status"] != Status.SUCCESS) for c in self.columns]
+        counts = [Counter(r.reason for r in c.finished.values() if not r.succeeded) for c in self.columns]
         total = sum(counts, Counter())
         return {reason: [c[reason] for c in counts] for reason, _ in total.most_common()}
 
@@ -312,7 +304,7 @@ def compare(sessions: list[SessionDir]) -> Comparison:
         readout = session.journal.read()
         records = readout.records
         finished = {k: r for k, r in readout.finished().items() if k in shared}
-        aborted_at = [i for i, r in enumerate(records) if r.get("status") == Status.ABORTED]
+        aborted_at = [i for i, r in enumerate(records) if r.status is Status.ABORTED]
         column = Column(session, label, _method(session), finished, len(aborted_at), bool(aborted_at) and aborted_at[-1] < len(records) - 1)
         columns.append(column)
         if readout.skipped:
@@ -366,7 +358,7 @@ def _journal_plan(sessions: list[SessionDir]) -> list[PlannedTrial]:
     seen: dict[str, PlannedTrial] = {}
     for session in sessions:
         for record in session.journal.records():
-            seen.setdefault(record["trial"], PlannedTrial(record["trial"], record.get("object", record["trial"].rsplit("-", 1)[0]), None))
+            seen.setdefault(record.trial, PlannedTrial(record.trial, record.object_name, None))
     return list(seen.values())
 
 
@@ -524,7 +516,7 @@ def _part_section(comparison: Comparison) -> list[str]:
                      for c, t in zip(columns, overall)])
     rows = []
     for name in objects:
-        target = next(r["target_part"] for c in columns for r in c.finished.values() if r.get("object") == name and r.get("target_part"))
+        target = next(r.target_part for c in columns for r in c.finished.values() if r.object_name == name and r.target_part)
         tallies = [comparison.by_named_part(c, name) for c in columns]
         rows.append([f"{name} ({target})"] + ["n/a" if t is None else f"{_cell(t)} {_interval(t)}" for t in tallies])
     lines += [""] + _table(["Object (part)"] + [c.label for c in columns], rows)

@@ -24,6 +24,7 @@ from rtgrasp_robot.trials import loop
 from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
 from rtgrasp_robot.trials.operator import BaseOperator
 from rtgrasp_robot.trials.outcome import Reason, Status
+from rtgrasp_robot.trials.trial_record import TrialRecord
 from rtgrasp_robot.trials.signals import StopSignals, active, checkpoint
 
 
@@ -359,7 +360,7 @@ def resumed_plan(session: SessionDir, all_ids: list[str], limit: int | None) -> 
     return plan
 
 
-def write_summary(session: SessionDir, method: str, objects: LoadedObjects, model: str | None = None) -> tuple[str, Path, dict]:
+def write_summary(session: SessionDir, method: str, objects: LoadedObjects, model: str | None = None) -> tuple[str, Path, dict[str, TrialRecord]]:
     """Write ``summary.txt`` and ``summary.png`` from the journal.
 
     Args:

@@ -5,9 +5,8 @@ from __future__ import annotations
 import sys
 from collections import Counter
 from collections.abc import Iterable
-from typing import Any
 
-from rtgrasp_robot.trials.journal import FINISHED
+from rtgrasp_robot.trials.trial_record import TrialRecord
 
 
 def _marks() -> tuple[str, str]:
@@ -15,7 +14,7 @@ def _marks() -> tuple[str, str]:
     return ("✓", "✗") if "utf" in encoding else ("o", "x")
 
 
-def format_summary(method: str, records: Iterable[dict[str, Any]], object_order: list[str], placements: int = 5) -> str:
+def format_summary(method: str, records: Iterable[TrialRecord], object_order: list[str], placements: int = 5) -> str:
     """Render the summary table.
 
     Args:
@@ -28,9 +27,9 @@ def format_summary(method: str, records: Iterable[dict[str, Any]], object_order:
         The table as text.
     """
     ok, bad = _marks()
-    finished = {r["trial"]: r for r in records if r.get("status") in FINISHED}
+    finished = {r.trial: r for r in records if r.finished}
     n = len(finished)
-    k = sum(1 for r in finished.values() if r["status"] == "success")
+    k = sum(1 for r in finished.values() if r.succeeded)
     pct = 100.0 * k / n if n else 0.0
     name_w = max([len("Object")] + [len(o) for o in object_order])
     method_w = max(len("Method"), len(method))
@@ -48,11 +47,11 @@ def format_summary(method: str, records: Iterable[dict[str, Any]], object_order:
                 cells.append(" .")
                 continue
             done += 1
-            won += record["status"] == "success"
-            cells.append(f" {ok if record['status'] == 'success' else bad}")
+            won += record.succeeded
+            cells.append(f" {ok if record.succeeded else bad}")
         if done:
             lines.append(f"{name:<{name_w}}  " + " ".join(cells) + f"  {won}/{done}")
-    reasons = Counter(r["reason"] for r in finished.values() if r["status"] != "success")
+    reasons = Counter(r.reason for r in finished.values() if not r.succeeded)
     if reasons:
         lines.append("")
         lines.append("Failures by reason: " + ", ".join(f"{reason} {count}" for reason, count in reasons.most_common()))

@@ -7,6 +7,8 @@ from pathlib import Path
 import pytest
 
 from benchmarks.soak import APP, Sample, SessionRun, drift, format_summary, growth, peaks, restarts, role_of
+from rtgrasp_robot.trials.outcome import Reason, Status
+from rtgrasp_robot.trials.trial_record import TrialRecord
 
 MB = 2**20
 
@@ -21,7 +23,7 @@ def samples_of(session: int, app_mb: float, sim_mb: float, sim_pids: tuple[int, 
     return out
 
 
-def run(number: int, records: list[dict] | None = None, left_running: list[str] | None = None) -> SessionRun:
+def run(number: int, records: list[TrialRecord] | None = None, left_running: list[str] | None = None) -> SessionRun:
     return SessionRun(number, Path(f"logs/s{number}"), 0, 700.0, records or [], left_running or [])
 
 
@@ -57,9 +59,9 @@ def test_helpers_of_one_role_that_start_together_are_not_restarts() -> None:
 
 def test_the_summary_flags_growth_over_the_goal_restarts_and_unusual_trials() -> None:
     samples = samples_of(1, 400, 300) + samples_of(2, 400, 300) + samples_of(3, 404, 330, sim_pids=(200, 250))
-    records = [{"trial": "soda_can-1", "status": "success", "reason": "lifted", "durations_s": {"plan": 1.0, "execute": 4.0}},
-               {"trial": "soda_can-2", "status": "aborted", "reason": "connection_lost", "detail": "the physics simulator was killed by SIGKILL",
-                "durations_s": {"plan": 1.0}}]
+    records = [TrialRecord("soda_can-1", Status.SUCCESS, Reason.LIFTED, durations_s={"plan": 1.0, "execute": 4.0}),
+               TrialRecord("soda_can-2", Status.ABORTED, Reason.CONNECTION_LOST, detail="the physics simulator was killed by SIGKILL",
+                           durations_s={"plan": 1.0})]
     text = format_summary(samples, [run(1), run(2), run(3, records, ["bridge (303)"])])
     app_line = next(line for line in text.splitlines() if line.startswith(APP))
     sim_line = next(line for line in text.splitlines() if line.startswith("simulator"))

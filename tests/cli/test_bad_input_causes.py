@@ -314,7 +314,7 @@ def _session_with(tmp_path: Path, source: Path, change) -> Path:
     import json
     import shutil
 
-    from rtgrasp_robot.trials.journal import encode_record
+    from rtgrasp_robot.trials.journal import encode_line
 
     session = Path(shutil.copytree(source, tmp_path / source.name))
     journal = next(p for p in session.iterdir() if p.suffix == ".jsonl")
@@ -324,7 +324,7 @@ def _session_with(tmp_path: Path, source: Path, change) -> Path:
         if isinstance(record.get("prediction"), dict) and record.get("status") in ("success", "failure"):
             record.pop("crc32", None)
             change(record)
-            lines[i] = encode_record({k: v for k, v in record.items() if k != "checksum"}).rstrip(b"\n")
+            lines[i] = encode_line(record).rstrip(b"\n")
             break
     else:
         raise AssertionError("the session has no finished trial with a prediction")

@@ -58,15 +58,15 @@ def test_png_draws_the_trial_headless_and_keeps_an_existing_file(trial_sessions,
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     scissors, _ = trial_sessions
-    record = next(r for r in SessionDir.open(scissors).journal.records() if r["trial"] == "scissors-2")
+    record = next(r for r in SessionDir.open(scissors).journal.records() if r.trial == "scissors-2")
     out = tmp_path / "scissors-2.png"
     assert main(["replay", str(scissors / "scissors-2.rrd"), "--png", str(out)]) == 0
     assert f"picture: {out}" in capsys.readouterr().out
     picture = np.asarray(Image.open(out).convert("RGB"))
     f = PictureStyle().frame_px
     assert picture.shape[1] == 400 + 2 * f
-    u, v = f + record["prediction"]["x"] * 400, f + record["prediction"]["y"] * 400
-    assert colour_count(around(picture, u, v, 12), OutcomeKind.of(record["status"], record["reason"]).rgb) >= 10
+    u, v = f + record.prediction.x * 400, f + record.prediction.y * 400
+    assert colour_count(around(picture, u, v, 12), OutcomeKind.of(record.status, record.reason).rgb) >= 10
     before = out.read_bytes()
     assert main(["replay", str(scissors / "scissors-3.rrd"), "--png", str(out)]) == 2
     err = capsys.readouterr().err

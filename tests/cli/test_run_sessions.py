@@ -65,7 +65,7 @@ def test_a_corrupt_journal_line_is_named_and_the_resume_reruns_only_that_trial(t
     out, err = capsys.readouterr()
     assert "journal.jsonl: line 2: " in err and "skipped, every other record counts" in err
     assert "(2/3 planned trials done; running 1" in err
-    assert [r["trial"] for r in Journal(session / "journal.jsonl").records()] == ["screwdriver-1", "screwdriver-3", "screwdriver-2"]
+    assert [r.trial for r in Journal(session / "journal.jsonl").records()] == ["screwdriver-1", "screwdriver-3", "screwdriver-2"]
     assert "100.00% (3/3)" in out
 
 

@@ -68,7 +68,7 @@ def test_a_trial_reads_back_as_it_was_logged(trial_sessions: tuple[Path, Path]) 
     assert np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6)
     assert logged.instruction and logged.label is GraspLabel.NEGATIVE
     rect = executed_rect(logged)
-    assert math.isclose(rect.x, first["prediction"]["x"] * 400) and rect.w > rect.h > 5
+    assert math.isclose(rect.x, first.prediction.x * 400) and rect.w > rect.h > 5
 
 
 def test_a_trial_of_several_attempts_reads_back_with_its_last_attempts_crop(tmp_path: Path) -> None:

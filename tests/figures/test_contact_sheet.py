@@ -18,7 +18,7 @@ from tests.record.test_reader import write_log
 def test_every_trial_is_a_tile_in_its_object_s_row_with_its_grasp_in_its_outcome_s_colour(trial_sessions, tmp_path: Path) -> None:
     scissors, _ = trial_sessions
     session = SessionDir.open(scissors)
-    records = {r["trial"]: r for r in session.journal.records()}
+    records = {r.trial: r for r in session.journal.records()}
     png = write_contact_sheet(session, tmp_path / "sheet.png", "geometric")
     sheet = np.asarray(Image.open(png).convert("RGB"))
     trials = session_trials(session)
@@ -28,10 +28,10 @@ def test_every_trial_is_a_tile_in_its_object_s_row_with_its_grasp_in_its_outcome
     assert sheet.shape[1] == GAP_PX + 3 * (tile_w + GAP_PX), "one row of three tiles"
     for column, trial in enumerate(trials):
         record = records[trial.trial_id]
-        kind = OutcomeKind.of(record["status"], record["reason"])
+        kind = OutcomeKind.of(record.status, record.reason)
         scale = TILE_PX / 400  # the crop is 400 px wide
-        u = GAP_PX + column * (tile_w + GAP_PX) + style.frame_px + record["prediction"]["x"] * 400 * scale
-        v = HEADER_PX + style.frame_px + record["prediction"]["y"] * 400 * scale
+        u = GAP_PX + column * (tile_w + GAP_PX) + style.frame_px + record.prediction.x * 400 * scale
+        v = HEADER_PX + style.frame_px + record.prediction.y * 400 * scale
         assert colour_count(around(sheet, u, v, 8), kind.rgb) >= 6, trial.trial_id
         # the tile's frame is the outcome's colour
         x0 = GAP_PX + column * (tile_w + GAP_PX)

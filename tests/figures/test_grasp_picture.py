@@ -27,11 +27,11 @@ def around(image: np.ndarray, u_px: float, v_px: float, half_px: int) -> np.ndar
 
 def test_the_rectangle_is_drawn_at_the_predicted_grasp_in_the_outcome_s_colour(trial_sessions, tmp_path: Path) -> None:
     scissors, _ = trial_sessions
-    records = {r["trial"]: r for r in SessionDir.open(scissors).journal.records()}
+    records = {r.trial: r for r in SessionDir.open(scissors).journal.records()}
     kinds = set()
     for trial_id, record in records.items():
         view = grasp_view(read_trial_log(scissors / f"{trial_id}.rrd"))
-        kind = OutcomeKind.of(record["status"], record["reason"])
+        kind = OutcomeKind.of(record.status, record.reason)
         kinds.add(kind)
         png = write_trial_png(view, tmp_path / f"{trial_id}.png")
         picture = np.asarray(Image.open(png).convert("RGB"))
@@ -39,7 +39,7 @@ def test_the_rectangle_is_drawn_at_the_predicted_grasp_in_the_outcome_s_colour(t
         h, w = view.crop_rgb.shape[:2]
         assert picture.shape[1] == style.width_px + 2 * style.frame_px and picture.shape[0] > h + 2 * style.frame_px
         # the grasp centre, from the journal, in the picture (the crop sits inside the frame, unscaled)
-        u, v = style.frame_px + record["prediction"]["x"] * w, style.frame_px + record["prediction"]["y"] * h
+        u, v = style.frame_px + record.prediction.x * w, style.frame_px + record.prediction.y * h
         drawn = colour_count(around(picture, u, v, WINDOW_PX), kind.rgb)
         before = colour_count(around(view.crop_rgb, u - style.frame_px, v - style.frame_px, WINDOW_PX), kind.rgb)
         assert drawn >= 10 and before == 0, (trial_id, drawn, before)

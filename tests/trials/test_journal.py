@@ -20,15 +20,23 @@ from rtgrasp_robot.trials.journal import (
     SessionDir,
     SessionPlan,
     decode_record,
+    encode_line,
     encode_record,
 )
+from rtgrasp_robot.trials.outcome import Reason, Status
+from rtgrasp_robot.trials.trial_record import TrialRecord
 from tests.conftest import guard_s, subprocess_env
 
 PLAN = tuple(f"cup-{k}" for k in range(1, 9))
 META = {"objects_path": "/x/objects.yaml", "objects_sha256": "abc", "workcell": {}, "plan": SessionPlan(PLAN, None).to_dict()}
 
 
-def record(trial: str, status: str = "success", **extra) -> dict:
+def record(trial: str, status: str = "success", **extra) -> TrialRecord:
+    return TrialRecord(trial, Status(status), Reason.LIFTED if status == "success" else Reason.MISSED, **extra)
+
+
+def line_of(trial: str, status: str = "success", **extra) -> dict:
+    """A journal line's JSON object, as :func:`record` would be written."""
     return {"trial": trial, "status": status, "reason": "lifted" if status == "success" else "missed", **extra}
 
 
@@ -39,12 +47,12 @@ def test_a_torn_last_line_is_skipped_and_repaired(tmp_path: Path) -> None:
     with open(journal.path, "ab") as handle:
         handle.write(b'{"trial": "a-3", "sta')
     readout = journal.read()
-    assert [r["trial"] for r in readout.records] == ["a-1", "a-2"]
+    assert [r.trial for r in readout.records] == ["a-1", "a-2"]
     assert [s.number for s in readout.skipped] == [3] and "unfinished last line" in readout.skipped[0].problem
     assert set(journal.finished()) == {"a-1"}
     journal.repair()
     journal.append(record("a-3", "failure"))
-    assert [r["trial"] for r in journal.records()] == ["a-1", "a-2", "a-3"]
+    assert [r.trial for r in journal.records()] == ["a-1", "a-2", "a-3"]
     assert journal.read().skipped == []
 
 
@@ -53,10 +61,10 @@ def test_an_intact_last_record_that_lost_its_line_break_is_kept(tmp_path: Path) 
     journal.append(record("a-1"))
     journal.append(record("a-2"))
     journal.path.write_bytes(journal.path.read_bytes()[:-1])
-    assert [r["trial"] for r in journal.records()] == ["a-1", "a-2"]
+    assert [r.trial for r in journal.records()] == ["a-1", "a-2"]
     journal.repair()
     journal.append(record("a-3"))
-    assert [r["trial"] for r in journal.records()] == ["a-1", "a-2", "a-3"]
+    assert [r.trial for r in journal.records()] == ["a-1", "a-2", "a-3"]
 
 
 def test_a_corrupt_middle_line_is_skipped_by_number_and_every_later_record_counts(tmp_path: Path) -> None:
@@ -67,7 +75,7 @@ def test_a_corrupt_middle_line_is_skipped_by_number_and_every_later_record_count
     lines[1] = lines[1].replace(b'"success"', b'"suc\xffess"')
     journal.path.write_bytes(b"\n".join(lines))
     readout = journal.read()
-    assert [r["trial"] for r in readout.records] == ["cup-1", "cup-3", "cup-4"]
+    assert [r.trial for r in readout.records] == ["cup-1", "cup-3", "cup-4"]
     assert [str(s) for s in readout.skipped] == ["line 2: not UTF-8 text"]
 
 
@@ -76,9 +84,9 @@ def test_a_corrupt_middle_line_is_skipped_by_number_and_every_later_record_count
     [
         (b"[1, 2]", "a JSON list, not a trial record"),
         (b'"success"', "a JSON str, not a trial record"),
-        (json.dumps(record("cup-1")).encode(), "no 'crc32' checksum"),
-        (encode_record({"status": "success", "reason": "lifted"}).strip(), "'trial' is None, not text"),
-        (encode_record({"trial": "cup-1", "status": "done", "reason": "lifted"}).strip(), "'status' is 'done'"),
+        (json.dumps(line_of("cup-1")).encode(), "no 'crc32' checksum"),
+        (encode_line({"status": "success", "reason": "lifted"}).strip(), "'trial' is None, not text"),
+        (encode_line({"trial": "cup-1", "status": "done", "reason": "lifted"}).strip(), "'status' is 'done'"),
         (encode_record(record("cup-1")).strip().replace(b"cup-1", b"cup-7"), "checksum does not match"),
         (b"{not json", "not JSON"),
     ],
@@ -87,13 +95,13 @@ def test_wrong_shaped_lines_are_reported_not_raised(tmp_path: Path, line: bytes,
     journal = Journal(tmp_path / "journal.jsonl")
     journal.path.write_bytes(encode_record(record("cup-2")) + line + b"\n" + encode_record(record("cup-3")))
     readout = journal.read()
-    assert [r["trial"] for r in readout.records] == ["cup-2", "cup-3"]
+    assert [r.trial for r in readout.records] == ["cup-2", "cup-3"]
     (skipped,) = readout.skipped
     assert skipped.number == 2 and problem in skipped.problem
 
 
 def test_a_record_round_trips_through_its_line() -> None:
-    original = record("cup-1", detail="ünïcode, 1e-300 and -0.0", gripper_width_m=-0.0, durations_s={"plan": 1e-300})
+    original = record("cup-1", detail="ünïcode, 1e-300 and -0.0", gripper_width_m=0.0, durations_s={"plan": 1e-300, "log": -0.0})
     assert decode_record(encode_record(original).rstrip(b"\n")) == original
 
 

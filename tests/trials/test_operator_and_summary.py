@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from rtgrasp_robot.config.objects import TrialSpec, load_objects
 from rtgrasp_robot.trials.operator import Operator
+from rtgrasp_robot.trials.outcome import Reason, Status
 from rtgrasp_robot.trials.summary import format_summary
+from rtgrasp_robot.trials.trial_record import TrialRecord
 from tests.conftest import HOUSEHOLD
 
 
@@ -28,11 +30,11 @@ def test_yes_answers_everything_and_placing_names_the_pose() -> None:
 
 def test_the_summary_is_in_the_papers_format() -> None:
     records = [
-        {"trial": "mug-1", "status": "success", "reason": "lifted"},
-        {"trial": "mug-2", "status": "failure", "reason": "no_grasp"},
-        {"trial": "mug-3", "status": "aborted", "reason": "interrupted"},
-        {"trial": "mug-3", "status": "success", "reason": "lifted"},
-        {"trial": "cup-1", "status": "failure", "reason": "empty_grasp"},
+        TrialRecord("mug-1", Status.SUCCESS, Reason.LIFTED),
+        TrialRecord("mug-2", Status.FAILURE, Reason.NO_GRASP),
+        TrialRecord("mug-3", Status.ABORTED, Reason.INTERRUPTED),
+        TrialRecord("mug-3", Status.SUCCESS, Reason.LIFTED),
+        TrialRecord("cup-1", Status.FAILURE, Reason.MISSED),
     ]
     text = format_summary("geometric", records, ["mug", "cup", "pen"])
     lines = text.splitlines()
@@ -40,7 +42,7 @@ def test_the_summary_is_in_the_papers_format() -> None:
     mug = next(line for line in lines if line.startswith("mug"))
     assert mug.endswith("2/3")
     assert not any(line.startswith("pen") for line in lines)
-    assert "no_grasp 1" in text and "empty_grasp 1" in text
+    assert "no_grasp 1" in text and "missed 1" in text
 
 
 def test_a_typed_answer_goes_through_the_operator_even_with_yes():

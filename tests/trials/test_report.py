@@ -12,6 +12,8 @@ import yaml
 from rtgrasp_robot.config.objects import load_objects
 from rtgrasp_robot.errors import SessionError
 from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
+from rtgrasp_robot.trials.outcome import Reason, Status
+from rtgrasp_robot.trials.trial_record import TrialRecord
 from rtgrasp_robot.trials.report import ALL_OBJECTS, compare, format_report, open_sessions, wilson_interval, write_csv
 from tests.conftest import write_objects
 
@@ -31,10 +33,10 @@ def make_session(logs: Path, objects_path: Path, predictor: str, outcomes: dict[
     for trial_id, outcome in outcomes.items():
         for attempt in outcome.split(","):
             status, _, reason = attempt.partition(":")
-            session.journal.append({
-                "trial": trial_id, "object": trial_id.rsplit("-", 1)[0], "placement": int(trial_id.rsplit("-", 1)[1]),
-                "status": status, "reason": reason or ("lifted" if status == "success" else "missed"),
-            })
+            session.journal.append(TrialRecord(
+                trial_id, Status(status), Reason(reason or ("lifted" if status == "success" else "missed")),
+                object=trial_id.rsplit("-", 1)[0], placement=int(trial_id.rsplit("-", 1)[1]),
+            ))
     return session
 
 
@@ -177,10 +179,11 @@ def _with_parts(logs: Path, objects_path: Path, predictor: str, outcomes: dict[s
     for trial_id, outcome in outcomes.items():
         status, _, reason = outcome.partition(":")
         name = trial_id.rsplit("-", 1)[0]
-        session.journal.append({
-            "trial": trial_id, "object": name, "placement": int(trial_id.rsplit("-", 1)[1]),
-            "status": status, "reason": reason or ("lifted" if status == "success" else "missed"),
-        } | ({"target_part": "handle"} if name == "red_mug" else {}) | ({"held_parts": held[trial_id]} if trial_id in held else {}))
+        session.journal.append(TrialRecord(
+            trial_id, Status(status), Reason(reason or ("lifted" if status == "success" else "missed")), object=name,
+            placement=int(trial_id.rsplit("-", 1)[1]), target_part="handle" if name == "red_mug" else None,
+            held_parts=tuple(held[trial_id]) if trial_id in held else None,
+        ))
     return session
 
 
