@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import msgspec
 import numpy as np
 import pytest
 
@@ -13,17 +14,21 @@ from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.dataset.logged_trials import GraspLabel, LoggedTrial, executed_rect, grasp_label, load_trial
 from rtgrasp_robot.dataset.sim_grasps import OPENING_M, PAD_WIDTH_M, RECT_MARGIN_M
 from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.trials.outcome import Reason, Status
+from rtgrasp_robot.trials.trial_record import AttemptRecord, TrialRecord, record_from_mapping
 
 F_PX = 600.0
 DEPTH_M = 1.2
 PREDICTION = {"x": 0.25, "y": 0.5, "theta_rad": 0.4, "text": ""}
 
 
-def record(status: str, reason: str, width_m: float | None = 0.03, prediction: dict | None = PREDICTION) -> dict:
-    return {"trial": "cup-1", "object": "cup", "category": "cup", "status": status, "reason": reason, "gripper_width_m": width_m, "prediction": prediction}
+def record(status: str, reason: str, width_m: float | None = 0.03, prediction: dict | None = PREDICTION) -> TrialRecord:
+    """A journal line's record, read through the journal's own decoder."""
+    return record_from_mapping({"trial": "cup-1", "object": "cup", "category": "cup", "status": status, "reason": reason,
+                                "gripper_width_m": width_m, "prediction": prediction})
 
 
-def trial(rec: dict) -> LoggedTrial:
+def trial(rec: TrialRecord) -> LoggedTrial:
     k = Intrinsics(width_px=400, height_px=400, fx_px=F_PX, fy_px=F_PX, cx_px=199.5, cy_px=199.5)
     crop = CropView(np.zeros((400, 400, 3), np.uint8), np.full((400, 400), DEPTH_M, np.float32), k, 0, 0)
     return LoggedTrial(Path("."), rec, crop, np.eye(4), "pick it up")
@@ -86,8 +91,9 @@ def test_a_trial_of_several_attempts_reads_back_with_its_last_attempts_crop(tmp_
         log.attempt(attempt)
         log.capture(crop)
     log.close()
-    rec = record("failure", "missed") | {"rrd": "cup-1.rrd", "attempts": [{"attempt": 1}, {"attempt": 2}]}
+    attempts = tuple(AttemptRecord(k, Status.FAILURE, Reason.MISSED) for k in (1, 2))
+    rec = msgspec.structs.replace(record("failure", "missed"), rrd="cup-1.rrd", attempts=attempts)
     logged = load_trial(session, rec)
     assert int(logged.crop.color_rgb[0, 0, 0]) == 200 and float(logged.crop.depth_m[0, 0]) == pytest.approx(1.1)
-    one = load_trial(session, {k: v for k, v in rec.items() if k != "attempts"})
+    one = load_trial(session, msgspec.structs.replace(rec, attempts=None))
     assert int(one.crop.color_rgb[0, 0, 0]) == 10, "a trial of one attempt reads its only crop, as before"
