@@ -1,18 +1,17 @@
-"""Trial outcomes and their reasons."""
+"""Trial outcomes, their reasons, and the grasps they carry (typed as the journal holds them)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import TYPE_CHECKING
+from typing import Annotated
+
+from msgspec import Meta, Struct
 
 from rtgrasp_robot.answer.feedback import FailureKind, feedback_text
 from rtgrasp_robot.errors import PredictionError
 from rtgrasp_robot.sim.hand_rules import HandContact, HandRule, impossible_grasp
-
-if TYPE_CHECKING:
-    from rtgrasp_robot.trials.trial_record import GraspPose, PredictedGrasp
 
 
 class Status(StrEnum):
@@ -50,6 +49,47 @@ class Reason(StrEnum):
     def of_prediction_error(cls, err: PredictionError) -> Reason:
         """The failure reason a predictor's error names with its ``code``."""
         return cls(err.code)
+
+
+THETA_BOUND_RAD = 4 * math.pi
+"""The largest closing angle a predictor's answer gives, either way [rad]."""
+
+CropFraction = Annotated[float, Meta(ge=0.0, le=1.0)]
+"""A position in the crop as a fraction of its width or height; the bounds also refuse NaN."""
+Angle = Annotated[float, Meta(ge=-THETA_BOUND_RAD, le=THETA_BOUND_RAD)]
+"""A closing angle in the image [rad]; the bounds also refuse NaN."""
+
+
+class PredictedGrasp(Struct, frozen=True):
+    """The grasp a predictor answered, in the crop.
+
+    Attributes:
+        x: Centre's column as a fraction of the crop's width.
+        y: Centre's row as a fraction of the crop's height.
+        theta_rad: Closing direction in the image [rad].
+        text: The answer as the predictor wrote it.
+    """
+
+    x: CropFraction
+    y: CropFraction
+    theta_rad: Angle
+    text: str = ""
+
+
+class GraspPose(Struct, frozen=True):
+    """The planned grasp in the robot's base frame.
+
+    Attributes:
+        x_m: Position [m].
+        y_m: Position [m].
+        z_m: Position [m].
+        yaw_rad: Rotation of the hand about the base's z axis [rad].
+    """
+
+    x_m: float
+    y_m: float
+    z_m: float
+    yaw_rad: float
 
 
 @dataclass

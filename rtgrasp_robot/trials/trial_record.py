@@ -14,7 +14,6 @@ default, for the lines written before it existed (no ``category``, no ``held_par
 
 from __future__ import annotations
 
-import math
 import re
 from enum import StrEnum
 from typing import Annotated, Any
@@ -23,16 +22,10 @@ import msgspec
 from msgspec import Meta, Struct
 
 from rtgrasp_robot.answer.feedback import FailureKind
-from rtgrasp_robot.trials.outcome import Status, Reason
+from rtgrasp_robot.trials.outcome import THETA_BOUND_RAD, GraspPose, PredictedGrasp, Reason, Status
 
 FINISHED = (Status.SUCCESS, Status.FAILURE)
 """The statuses of a trial that is done with: a resume does not run it again."""
-THETA_BOUND_RAD = 4 * math.pi
-"""The largest closing angle a predictor's answer gives, either way [rad]."""
-
-CropFraction = Annotated[float, Meta(ge=0.0, le=1.0)]
-"""A position in the crop as a fraction of its width or height; the bounds also refuse NaN."""
-Angle = Annotated[float, Meta(ge=-THETA_BOUND_RAD, le=THETA_BOUND_RAD)]
 Width = Annotated[float, Meta(ge=0.0)]
 """A finger opening [m]; the bound also refuses NaN."""
 
@@ -42,38 +35,6 @@ class TurnRole(StrEnum):
 
     USER = "user"
     ASSISTANT = "assistant"
-
-
-class PredictedGrasp(Struct, frozen=True):
-    """The grasp a predictor answered, in the crop.
-
-    Attributes:
-        x: Centre's column as a fraction of the crop's width.
-        y: Centre's row as a fraction of the crop's height.
-        theta_rad: Closing direction in the image [rad].
-        text: The answer as the predictor wrote it.
-    """
-
-    x: CropFraction
-    y: CropFraction
-    theta_rad: Angle
-    text: str = ""
-
-
-class GraspPose(Struct, frozen=True):
-    """The planned grasp in the robot's base frame.
-
-    Attributes:
-        x_m: Position [m].
-        y_m: Position [m].
-        z_m: Position [m].
-        yaw_rad: Rotation of the hand about the base's z axis [rad].
-    """
-
-    x_m: float
-    y_m: float
-    z_m: float
-    yaw_rad: float
 
 
 class HandExtent(Struct, frozen=True):
