@@ -4,8 +4,10 @@
 
 Prints each session's success count, the successes held by the object's ``target_part`` (where
 the session recorded ``held_parts``), every trial whose status or reason differs with both
-details, and, for the second session, whether any success has fingers past the stroke or a sink
-deeper than the bound (there should be none: the judge refuses them).
+details, how many shared trials have the same grasp (prediction and planned grasp) and the same
+whole record but its stage times and when it was written (a refactor that changes nothing keeps
+all of them), and, for the second session, whether any success has fingers past the stroke or a
+sink deeper than the bound (there should be none: the judge refuses them).
 """
 
 from __future__ import annotations
@@ -17,7 +19,10 @@ from pathlib import Path
 from rtgrasp_robot.sim.hand_rules import SINK_BOUND_M, STROKE_M, STROKE_TOLERANCE_M
 from rtgrasp_robot.trials.journal import SessionDir
 from rtgrasp_robot.trials.report import compare
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.trials.trial_record import TrialRecord, record_to_mapping
+
+TIMES = ("durations_s", "finished_at")
+"""The fields of a record that differ between two runs of the same trials however alike they are."""
 
 
 def finished(path: Path) -> dict[str, TrialRecord]:
@@ -43,6 +48,13 @@ def dishonest(records: dict[str, TrialRecord]) -> list[str]:
     return bad
 
 
+def alike(before: TrialRecord, after: TrialRecord) -> tuple[bool, bool]:
+    """Whether two records of a trial hold the same grasp, and the same record but its times."""
+    grasp = (before.prediction, before.grasp_base) == (after.prediction, after.grasp_base)
+    b, a = record_to_mapping(before), record_to_mapping(after)
+    return grasp, {k: v for k, v in b.items() if k not in TIMES} == {k: v for k, v in a.items() if k not in TIMES}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("before", type=Path, help="the first session folder")
@@ -56,7 +68,10 @@ def main(argv: list[str] | None = None) -> int:
         part_text = "no parts recorded" if part is None else f"{part[0]}/{part[1]} held by the named part"
         print(f"{name}: {wins}/{len(records)} success; {part_text}")
     changed = [t for t in after if t in before and (before[t].status, before[t].reason) != (after[t].status, after[t].reason)]
-    print(f"{len(changed)} of {len(set(before) & set(after))} shared trials changed verdict")
+    shared = [t for t in after if t in before]
+    print(f"{len(changed)} of {len(shared)} shared trials changed verdict")
+    same = [alike(before[t], after[t]) for t in shared]
+    print(f"the same grasp: {sum(g for g, _ in same)} of {len(shared)}; the same record but its times: {sum(r for _, r in same)} of {len(shared)}")
     if args.markdown:
         print("\n| trial | before | after | after's detail |\n| --- | --- | --- | --- |")
     for t in changed:
