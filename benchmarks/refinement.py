@@ -33,6 +33,7 @@ from rtgrasp_robot.geometry.deprojection import deproject_grasp
 from rtgrasp_robot.trials.journal import SessionDir
 from rtgrasp_robot.trials.loop import TrialRunner, Workcell, all_trials, build_workcell, go_home
 from rtgrasp_robot.trials.operator_script import OperatorScript, ScriptedOperator, ScriptedTrial
+from rtgrasp_robot.trials.outcome import Status
 from rtgrasp_robot.trials.report import wilson_interval
 
 ON_PART_M = 0.010
@@ -123,8 +124,8 @@ def main() -> None:
             row[0] += 1
             row[1] += hit(trial.obj, grasp_in_object(cell, crop, fmt.parse(turns[1].text), base_T_object))
             row[2] += hit(trial.obj, grasp_in_object(cell, crop, fmt.parse(turns[-1].text), base_T_object))
-            row[3] += first.status == "success"
-            row[4] += refined.status == "success"
+            row[3] += first.status is Status.SUCCESS
+            row[4] += refined.status is Status.SUCCESS
     print(f"{args.model}: grasp on the named part and lifted, first answer -> after 'grasp the <part> instead'")
     print(f"{'object':<16} {'on part':>15} {'lifted':>15}")
     for name, (n, *counts) in rows.items():

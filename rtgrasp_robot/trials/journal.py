@@ -73,7 +73,13 @@ def _checksum(record: dict[str, Any]) -> str:
 
 
 def encode_record(record: TrialRecord) -> bytes:
-    """One journal line: the record with its checksum, newline-terminated."""
+    """One journal line: the record with its checksum, newline-terminated.
+
+    Raises:
+        TypeError: ``record`` is not a :class:`TrialRecord` (a line is written only from one).
+    """
+    if not isinstance(record, TrialRecord):
+        raise TypeError(f"a journal line is written from a TrialRecord, not a {type(record).__name__}")
     return encode_line(record_to_mapping(record))
 
 

@@ -150,6 +150,8 @@ def test_a_record_is_written_with_the_keys_a_trial_reached_and_read_back_equal()
 
 
 def test_a_value_no_line_can_hold_is_refused_when_written() -> None:
+    with pytest.raises(TypeError, match="written from a TrialRecord, not a dict"):
+        Journal(Path("unused.jsonl")).append({"trial": "cup-1", "status": "success", "reason": "lifted"})  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="a trial record holds a object"):
         encode_record(TrialRecord("cup-1", Status.SUCCESS, Reason.LIFTED, durations_s={"plan": object()}))  # type: ignore[dict-item]
 
