@@ -569,6 +569,23 @@ class SessionStorageError(SessionError):
         return cls(path, reason, fixes.get(err.errno or 0))
 
 
+class RecordContentError(RtGraspError, ValueError):
+    """A journal line is a whole, intact JSON object, but a value in it is not what ``run`` writes
+    (the journal skips the line, as it skips any line that is not a record).
+
+    Attributes:
+        trial: The line's trial id, where it has one.
+        key: The value's key, dotted (``prediction.x``, ``attempts[1].reason``).
+        problem: What the value is, and what it must be.
+    """
+
+    def __init__(self, trial: str | None, key: str, problem: str) -> None:
+        self.trial = trial
+        self.key = key
+        self.problem = problem
+        super().__init__(f"{key} {problem}")
+
+
 class JournalContentError(SessionError):
     """A journal record is intact (its checksum holds) but a value in it is not what ``run`` writes.
 

@@ -29,9 +29,9 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from rtgrasp_robot.errors import SessionError, SessionLockedError, SessionStorageError
+from rtgrasp_robot.errors import RecordContentError, SessionError, SessionLockedError, SessionStorageError
 from rtgrasp_robot.trials.outcome import Status
-from rtgrasp_robot.trials.trial_record import RecordContentError, TrialRecord, record_from_mapping, record_to_mapping
+from rtgrasp_robot.trials.trial_record import TrialRecord, record_from_mapping, record_to_mapping
 
 SESSION_FORMAT = "rtgrasp-session/2"
 MAX_STEM_CHARS = 64

@@ -22,6 +22,7 @@ import msgspec
 from msgspec import Meta, Struct
 
 from rtgrasp_robot.answer.feedback import FailureKind
+from rtgrasp_robot.errors import RecordContentError
 from rtgrasp_robot.trials.outcome import THETA_BOUND_RAD, GraspPose, PredictedGrasp, Reason, Status
 
 FINISHED = (Status.SUCCESS, Status.FAILURE)
@@ -220,22 +221,6 @@ def _leave_out(body: dict[str, Any], keys: frozenset[str]) -> None:
             del body[key]
 
 
-class RecordContentError(ValueError):
-    """A journal line is a whole JSON object, but a value in it is not what ``run`` writes.
-
-    Attributes:
-        trial: The line's trial id, where it has one.
-        key: The value's key, dotted (``prediction.x``, ``attempts[1].reason``).
-        problem: What the value is, and what it must be.
-    """
-
-    def __init__(self, trial: str | None, key: str, problem: str) -> None:
-        super().__init__(f"{key} {problem}")
-        self.trial = trial
-        self.key = key
-        self.problem = problem
-
-
 _EXPECTED = {
     "prediction": "a mapping of x, y and theta_rad",
     "prediction.x": "a number in [0, 1]",
@@ -273,8 +258,9 @@ def _content_error(trial: str | None, value: dict[str, Any], message: str) -> Re
     key = path.lstrip(".")
     found = _lookup(value, key)
     general = re.sub(r"\[\d+\]", "", key).removeprefix("attempts.")
-    expected = _EXPECTED.get(general, what[0].lower() + what[1:] if what else "something else")
-    return RecordContentError(trial, key, f"is {_kind(found)}, not {expected}" if general in _EXPECTED else f"is {_kind(found)}: {expected}")
+    if general in _EXPECTED:
+        return RecordContentError(trial, key, f"is {_kind(found)}, not {_EXPECTED[general]}")
+    return RecordContentError(trial, key, f"is {_kind(found)}: {what[:1].lower()}{what[1:]}")
 
 
 _NOTHING = object()

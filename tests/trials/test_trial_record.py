@@ -20,13 +20,13 @@ import msgspec
 import pytest
 
 from rtgrasp_robot.answer.feedback import FailureKind
+from rtgrasp_robot.errors import RecordContentError
 from rtgrasp_robot.trials.journal import Journal, decode_record, encode_line, encode_record
 from rtgrasp_robot.trials.outcome import Reason, Status
 from rtgrasp_robot.trials.trial_record import (
     AttemptRecord,
     HandExtent,
     PredictedGrasp,
-    RecordContentError,
     TrialRecord,
     TurnRole,
     record_from_mapping,
