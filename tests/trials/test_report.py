@@ -12,7 +12,7 @@ from rtgrasp_robot.config.objects import load_objects
 from rtgrasp_robot.errors import SessionError
 from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
 from rtgrasp_robot.trials.outcome import Reason, Status
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.trials.trial_record import AttemptRecord, TrialRecord
 from rtgrasp_robot.trials.report import ALL_OBJECTS, compare, format_report, open_sessions, wilson_interval, write_csv
 from tests.conftest import write_objects
 
@@ -215,11 +215,11 @@ def _attempts_session(logs: Path, objects_path: Path, predictor: str, trials: di
     """A session of ``run --attempts 3`` whose records end as their last attempt: ``trial id -> [attempt statuses]``."""
     session = make_session(logs, objects_path, predictor, {}, attempts=3)
     for trial_id, statuses in trials.items():
-        attempts = [{"attempt": k, "status": s, "reason": "lifted" if s == "success" else "missed"} for k, s in enumerate(statuses, start=1)]
-        session.journal.append({
-            "trial": trial_id, "object": trial_id.rsplit("-", 1)[0], "placement": int(trial_id.rsplit("-", 1)[1]),
-            "status": statuses[-1], "reason": attempts[-1]["reason"], "attempts_allowed": 3, "attempts": attempts,
-        })
+        attempts = tuple(AttemptRecord(k, Status(s), Reason.LIFTED if s == "success" else Reason.MISSED) for k, s in enumerate(statuses, start=1))
+        session.journal.append(TrialRecord(
+            trial_id, attempts[-1].status, attempts[-1].reason, object=trial_id.rsplit("-", 1)[0],
+            placement=int(trial_id.rsplit("-", 1)[1]), attempts_allowed=3, attempts=attempts,
+        ))
     return session
 
 
