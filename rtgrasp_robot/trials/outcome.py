@@ -1,11 +1,13 @@
-"""Trial outcomes and their reasons."""
+"""Trial outcomes, their reasons, and the grasps they carry (typed as the journal holds them)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any
+from typing import Annotated
+
+from msgspec import Meta, Struct
 
 from rtgrasp_robot.answer.feedback import FailureKind, feedback_text
 from rtgrasp_robot.errors import PredictionError
@@ -49,6 +51,47 @@ class Reason(StrEnum):
         return cls(err.code)
 
 
+THETA_BOUND_RAD = 4 * math.pi
+"""The largest closing angle a predictor's answer gives, either way [rad]."""
+
+CropFraction = Annotated[float, Meta(ge=0.0, le=1.0)]
+"""A position in the crop as a fraction of its width or height; the bounds also refuse NaN."""
+Angle = Annotated[float, Meta(ge=-THETA_BOUND_RAD, le=THETA_BOUND_RAD)]
+"""A closing angle in the image [rad]; the bounds also refuse NaN."""
+
+
+class PredictedGrasp(Struct, frozen=True):
+    """The grasp a predictor answered, in the crop.
+
+    Attributes:
+        x: Centre's column as a fraction of the crop's width.
+        y: Centre's row as a fraction of the crop's height.
+        theta_rad: Closing direction in the image [rad].
+        text: The answer as the predictor wrote it.
+    """
+
+    x: CropFraction
+    y: CropFraction
+    theta_rad: Angle
+    text: str = ""
+
+
+class GraspPose(Struct, frozen=True):
+    """The planned grasp in the robot's base frame.
+
+    Attributes:
+        x_m: Position [m].
+        y_m: Position [m].
+        z_m: Position [m].
+        yaw_rad: Rotation of the hand about the base's z axis [rad].
+    """
+
+    x_m: float
+    y_m: float
+    z_m: float
+    yaw_rad: float
+
+
 @dataclass
 class TrialOutcome:
     """How a trial ended.
@@ -58,8 +101,8 @@ class TrialOutcome:
         reason: Why.
         detail: Human-readable explanation.
         gripper_width_m: Finger width after the lift, when the trial got that far [m].
-        prediction: The predicted grasp (x, y, theta_rad, text), when there was one.
-        grasp_base: The executed grasp (x_m, y_m, z_m, yaw_rad), when one was planned.
+        prediction: The predicted grasp, when there was one.
+        grasp_base: The planned grasp in the base frame, when one was planned.
         durations_s: Time spent per stage [s].
         held_parts: The object's parts a pad touched at the end of the hold, by name, where the
             world has contacts to tell (``None`` on hardware, or when the trial ended sooner).
@@ -72,8 +115,8 @@ class TrialOutcome:
     reason: Reason
     detail: str = ""
     gripper_width_m: float | None = None
-    prediction: dict[str, Any] | None = None
-    grasp_base: dict[str, float] | None = None
+    prediction: PredictedGrasp | None = None
+    grasp_base: GraspPose | None = None
     durations_s: dict[str, float] = field(default_factory=dict)
     held_parts: tuple[str, ...] | None = None
     hand: HandContact | None = None

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
 import pytest
@@ -12,6 +11,8 @@ import yaml
 from rtgrasp_robot.config.objects import load_objects
 from rtgrasp_robot.errors import SessionError
 from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
+from rtgrasp_robot.trials.outcome import Reason, Status
+from rtgrasp_robot.trials.trial_record import AttemptRecord, TrialRecord
 from rtgrasp_robot.trials.report import ALL_OBJECTS, compare, format_report, open_sessions, wilson_interval, write_csv
 from tests.conftest import write_objects
 
@@ -31,10 +32,10 @@ def make_session(logs: Path, objects_path: Path, predictor: str, outcomes: dict[
     for trial_id, outcome in outcomes.items():
         for attempt in outcome.split(","):
             status, _, reason = attempt.partition(":")
-            session.journal.append({
-                "trial": trial_id, "object": trial_id.rsplit("-", 1)[0], "placement": int(trial_id.rsplit("-", 1)[1]),
-                "status": status, "reason": reason or ("lifted" if status == "success" else "missed"),
-            })
+            session.journal.append(TrialRecord(
+                trial_id, Status(status), Reason(reason or ("lifted" if status == "success" else "missed")),
+                object=trial_id.rsplit("-", 1)[0], placement=int(trial_id.rsplit("-", 1)[1]),
+            ))
     return session
 
 
@@ -177,10 +178,11 @@ def _with_parts(logs: Path, objects_path: Path, predictor: str, outcomes: dict[s
     for trial_id, outcome in outcomes.items():
         status, _, reason = outcome.partition(":")
         name = trial_id.rsplit("-", 1)[0]
-        session.journal.append({
-            "trial": trial_id, "object": name, "placement": int(trial_id.rsplit("-", 1)[1]),
-            "status": status, "reason": reason or ("lifted" if status == "success" else "missed"),
-        } | ({"target_part": "handle"} if name == "red_mug" else {}) | ({"held_parts": held[trial_id]} if trial_id in held else {}))
+        session.journal.append(TrialRecord(
+            trial_id, Status(status), Reason(reason or ("lifted" if status == "success" else "missed")), object=name,
+            placement=int(trial_id.rsplit("-", 1)[1]), target_part="handle" if name == "red_mug" else None,
+            held_parts=tuple(held[trial_id]) if trial_id in held else None,
+        ))
     return session
 
 
@@ -213,11 +215,11 @@ def _attempts_session(logs: Path, objects_path: Path, predictor: str, trials: di
     """A session of ``run --attempts 3`` whose records end as their last attempt: ``trial id -> [attempt statuses]``."""
     session = make_session(logs, objects_path, predictor, {}, attempts=3)
     for trial_id, statuses in trials.items():
-        attempts = [{"attempt": k, "status": s, "reason": "lifted" if s == "success" else "missed"} for k, s in enumerate(statuses, start=1)]
-        session.journal.append({
-            "trial": trial_id, "object": trial_id.rsplit("-", 1)[0], "placement": int(trial_id.rsplit("-", 1)[1]),
-            "status": statuses[-1], "reason": attempts[-1]["reason"], "attempts_allowed": 3, "attempts": attempts,
-        })
+        attempts = tuple(AttemptRecord(k, Status(s), Reason.LIFTED if s == "success" else Reason.MISSED) for k, s in enumerate(statuses, start=1))
+        session.journal.append(TrialRecord(
+            trial_id, attempts[-1].status, attempts[-1].reason, object=trial_id.rsplit("-", 1)[0],
+            placement=int(trial_id.rsplit("-", 1)[1]), attempts_allowed=3, attempts=attempts,
+        ))
     return session
 
 
