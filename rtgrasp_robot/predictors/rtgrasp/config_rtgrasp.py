@@ -14,6 +14,12 @@ if TYPE_CHECKING:
     from rtgrasp_robot.config.context import BuildContext
 
 
+def _decoders() -> tuple[str, ...]:
+    from rtgrasp_robot.predictors.rtgrasp.decoding import DECODERS
+
+    return DECODERS
+
+
 @PredictorConfig.register("rtgrasp")
 @dataclass(frozen=True, kw_only=True)
 class RtGraspPredictorConfig(PredictorConfig):
@@ -32,6 +38,11 @@ class RtGraspPredictorConfig(PredictorConfig):
     max_reasoning_tokens: int = setting(96, help="token budget of the reasoning phase", ge=0, le=2048)
     reuse_cache: bool = setting(True, help="continue the pose from the reasoning's key-value cache instead of encoding the image and prompt again")
     max_pose_tokens: int = setting(48, help="token budget of the pose, without constraints", ge=8, le=256)
+    decoder: str = setting(
+        "auto", help="lean: greedy decoding in the predictor's own loop on the key-value cache; generate: transformers' generate(); "
+        "auto: lean, or generate to sample",
+        pattern=lambda v: v in _decoders(), pattern_help="auto, lean or generate",
+    )
     sample: bool = setting(False, help="sample instead of greedy decoding")
     temperature: float = setting(0.7, help="sampling temperature", gt=0.0, le=5.0)
     top_p: float = setting(0.9, help="nucleus sampling mass", gt=0.0, le=1.0)

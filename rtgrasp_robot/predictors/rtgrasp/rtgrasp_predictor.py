@@ -15,8 +15,9 @@ from rtgrasp_robot.errors import PredictionError
 from rtgrasp_robot.models.loading import LoadedVLM, load_vlm
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
-from rtgrasp_robot.predictors.rtgrasp.constrained import RegexLogitsProcessor, regex_index
+from rtgrasp_robot.predictors.rtgrasp.constrained import RegexConstraint, TokenConstraint, regex_index
 from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, ConversationalPredictor
+from rtgrasp_robot.predictors.rtgrasp.decoding import Decoder, make_decoder
 
 
 class BadObservationError(PredictionError):
@@ -89,6 +90,9 @@ class RtGraspPredictor(ConversationalPredictor):
         self.variant = config.variant if config.variant != "auto" else trained_variant(self.vlm) or "rt"
         self.answer_format: AnswerFormat = answer_format(self.variant)
         self._indexes: dict[str, Any] = {}
+        self.decoder: Decoder = make_decoder(self.vlm, config)
+        self.reasoning_constraint: TokenConstraint | None = None
+        """A constraint on the reasoning phase (e.g. the training templates' trie); none by default."""
         self.last_timing_s: dict[str, float] = {}
         self.last_prompt = ""
 
@@ -96,11 +100,13 @@ class RtGraspPredictor(ConversationalPredictor):
         """The same model (shared, not loaded again) and variant, decoding with or without constraints."""
         other = RtGraspPredictor(dataclasses.replace(self.config, constrained=constrained, variant=self.variant), vlm=self.vlm)
         other._indexes = self._indexes
+        other.reasoning_constraint = self.reasoning_constraint
         return other
 
-    def _index(self, regex: str) -> Any:
+    def _constraint(self, regex: str) -> RegexConstraint:
+        """The regex's constraint, compiled once per predictor (and the predictors that share its model)."""
         if regex not in self._indexes:
-            self._indexes[regex] = regex_index(self.tokenizer, regex)
+            self._indexes[regex] = RegexConstraint(regex_index(self.tokenizer, regex), self.tokenizer.eos_token_id, self.vlm.device)
         return self._indexes[regex]
 
     def prompt(self, conversation: Conversation) -> str:
@@ -112,46 +118,6 @@ class RtGraspPredictor(ConversationalPredictor):
 
         inputs = self.vlm.processor(images=image, text=text, return_tensors="pt")
         return {k: (v.to(self.vlm.device, self.vlm.dtype) if torch.is_floating_point(v) else v.to(self.vlm.device)) for k, v in inputs.items()}
-
-    def _generate(self, inputs: Any, max_new_tokens: int, **kwargs: Any) -> str:
-        return self._generate_cached(inputs, max_new_tokens, **kwargs)[0]
-
-    def _generate_cached(self, inputs: Any, max_new_tokens: int, **kwargs: Any) -> tuple[str, Any, Any]:
-        """Generate; returns the new text, the key-value cache and every token id (prompt and new)."""
-        import torch
-
-        cfg = self.config
-        if cfg.sample:
-            torch.manual_seed(cfg.seed)
-        sampling = {"do_sample": True, "temperature": cfg.temperature, "top_p": cfg.top_p} if cfg.sample else {"do_sample": False}
-        output = self.vlm.model.generate(
-            **inputs, max_new_tokens=max_new_tokens, pad_token_id=self.tokenizer.pad_token_id, return_dict_in_generate=True, **sampling, **kwargs
-        )
-        sequences = output.sequences
-        text = self.tokenizer.decode(sequences[0, inputs["input_ids"].shape[1] :], skip_special_tokens=True)
-        return text, output.past_key_values, sequences
-
-    def _stop_at(self, marker: str) -> Any:
-        """The stopping criterion at ``marker``, built once (it scans the whole vocabulary)."""
-        from transformers import StopStringCriteria
-
-        key = f"stop:{marker}"
-        if key not in self._indexes:
-            self._indexes[key] = StopStringCriteria(self.tokenizer, [marker])
-        return self._indexes[key]
-
-    def _continue_from(self, inputs: Any, cache: Any, sequences: Any) -> dict[str, Any]:
-        """The pose phase's inputs with the reasoning phase's cache: the tokens both phases share
-        (the prompt with its image, the reasoning as far as it tokenises the same) are not
-        computed again, so the image is not encoded again either."""
-        ids = inputs["input_ids"][0]
-        seen = sequences[0, : cache.get_seq_length()]
-        n = min(len(ids) - 1, len(seen))  # at least one new token for generate to start from
-        differs = (ids[:n] != seen[:n]).nonzero()
-        shared = int(differs[0, 0]) if len(differs) else n
-        if shared < cache.get_seq_length():
-            cache.crop(shared - cache.get_seq_length())  # a negative count: drop that many from the end
-        return {"input_ids": inputs["input_ids"], "attention_mask": inputs["attention_mask"], "cache": cache}
 
     def check(self, observation: Observation) -> None:
         """Refuse a crop that is not a square RGB uint8 image.
@@ -180,6 +146,25 @@ class RtGraspPredictor(ConversationalPredictor):
                 "set camera.crop to that size"
             )
 
+    def _constrained(self, image: np.ndarray, prompt: str, inputs: Any, timing: dict[str, float]) -> str:
+        """The reasoning phase (for a variant with one) up to the pose marker, then the pose
+        under the variant's regex; the phases' times go into ``timing``."""
+        cfg, fmt = self.config, self.answer_format
+        reasoning, earlier = "", None
+        if fmt.reasoning:
+            start = time.perf_counter()
+            if cfg.max_reasoning_tokens:
+                earlier = self.decoder.decode(inputs, cfg.max_reasoning_tokens, stop=fmt.marker, constraint=self.reasoning_constraint)
+                reasoning = fmt.split(earlier.text)
+            timing["reasoning"] = time.perf_counter() - start
+        start = time.perf_counter()
+        continued, regex = pose_phase(fmt, prompt, reasoning)
+        pose_inputs = self._inputs(image, continued) if reasoning else inputs
+        resume = earlier if reasoning and cfg.reuse_cache else None
+        pose_text = self.decoder.decode(pose_inputs, CONSTRAINED_TOKENS, constraint=self._constraint(regex), resume=resume).text.strip()
+        timing["pose"] = time.perf_counter() - start
+        return f"{reasoning}\n{pose_text}" if reasoning else pose_text
+
     def answer(self, conversation: Conversation) -> GraspPrediction:
         """Generate the next answer of a conversation and append it.
 
@@ -197,28 +182,10 @@ class RtGraspPredictor(ConversationalPredictor):
         timing["preprocess"] = time.perf_counter() - start
         if not cfg.constrained:
             start = time.perf_counter()
-            text = self._generate(inputs, cfg.max_reasoning_tokens + cfg.max_pose_tokens)
+            text = self.decoder.decode(inputs, cfg.max_reasoning_tokens + cfg.max_pose_tokens).text
             timing["decode"] = time.perf_counter() - start
         else:
-            reasoning = ""
-            cache = None
-            if fmt.reasoning:
-                start = time.perf_counter()
-                if cfg.max_reasoning_tokens:
-                    generated, cache, sequences = self._generate_cached(inputs, cfg.max_reasoning_tokens, stopping_criteria=[self._stop_at(fmt.marker)])
-                    reasoning = fmt.split(generated)
-                timing["reasoning"] = time.perf_counter() - start
-            start = time.perf_counter()
-            continued, regex = pose_phase(fmt, prompt, reasoning)
-            pose_inputs = inputs
-            if reasoning:
-                pose_inputs = self._inputs(image, continued)
-                if cfg.reuse_cache:
-                    pose_inputs = self._continue_from(pose_inputs, cache, sequences)
-            processor = RegexLogitsProcessor(self._index(regex), self.tokenizer.eos_token_id)
-            pose_text = self._generate(pose_inputs, CONSTRAINED_TOKENS, logits_processor=[processor]).strip()
-            timing["pose"] = time.perf_counter() - start
-            text = f"{reasoning}\n{pose_text}" if reasoning else pose_text
+            text = self._constrained(image, prompt, inputs, timing)
         self.last_timing_s = timing
         text = text.strip()
         conversation.add("assistant", text)
