@@ -149,9 +149,14 @@ class LlamaStepper(Stepper):
         self.length = 0
 
     @staticmethod
-    def _layer(layer: Any) -> tuple[Any, ...]:
+    def _linears(layer: Any) -> tuple[Any, ...]:
         attn, mlp = layer.self_attn, layer.mlp
-        linears = (attn.q_proj, attn.k_proj, attn.v_proj, attn.o_proj, mlp.gate_proj, mlp.up_proj, mlp.down_proj)
+        return (attn.q_proj, attn.k_proj, attn.v_proj, attn.o_proj, mlp.gate_proj, mlp.up_proj, mlp.down_proj)
+
+    @classmethod
+    def _layer(cls, layer: Any) -> tuple[Any, ...]:
+        linears = cls._linears(layer)
+        mlp = layer.mlp
         return (
             layer.input_layernorm.weight, layer.input_layernorm.variance_epsilon,
             *((m.weight, m.bias) for m in linears),
@@ -176,12 +181,14 @@ class LlamaStepper(Stepper):
         rope = (getattr(config, "rope_parameters", None) or {}).get("rope_type", "default")
         if rope not in _LLAMA_ROPES:
             return False
-        linears = [head] + [m for layer in language_model.layers for m in layer.modules() if isinstance(m, torch.nn.Linear)]
-        if any(type(m) is not torch.nn.Linear for m in linears):
-            return False
         layer_types = {type(layer).__name__ for layer in language_model.layers}
+        if layer_types != {"LlamaDecoderLayer"}:
+            return False
+        linears = [head] + [m for layer in language_model.layers for m in cls._linears(layer)]
+        if any(type(m) is not torch.nn.Linear for m in linears):  # a LoRA or quantised layer computes otherwise
+            return False
         act = {type(layer.mlp.act_fn).__name__ for layer in language_model.layers}
-        return layer_types == {"LlamaDecoderLayer"} and act <= {"SiLUActivation", "SiLU"}
+        return act <= {"SiLUActivation", "SiLU"}
 
     def start(self, cache: Any, length: int, capacity: int) -> None:
         """See :meth:`Stepper.start`; the cache's tensors are copied into buffers of ``capacity``
