@@ -1,6 +1,8 @@
 """Latency of the rtgrasp predictor on the tiny model, CPU, with and without pose constraints.
 
 Per prediction: preprocessing, prefill, reasoning decode and pose decode, and decode tokens/s.
+With ``--shipped``: each shipped model's time to pose and tokens/s with the lean decoder and
+with transformers' generate(), interleaved on the same crops.
 Then the parse rate on a randomly initialised tiny model over N random crops, with and without
 constraints (the constraint's effect).
 
@@ -42,30 +44,33 @@ SHIPPED = (Path(__file__).resolve().parents[1] / "models" / "rt-sim-tiny", Path(
 
 
 def time_to_pose(model_dir: Path, repeats: int) -> None:
-    """One shipped model on one thread: the time to a pose with the pose phase continuing from
-    the reasoning's cache (the default) and with a fresh prefill (the baseline), interleaved on
-    the same crops, and the answer's tokens per second."""
-    predictor = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir)), model_dir=model_dir)
-    fresh = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir), reuse_cache=False), vlm=predictor.vlm)
+    """One shipped model: the time to a pose with the lean decoder (the default) and with
+    transformers' generate() (the path before it), interleaved on the same crops, both continuing
+    the pose from the reasoning's cache; the answer's tokens per second, and whether both wrote
+    the same answer."""
+    lean = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir), decoder="lean"), model_dir=model_dir)
+    generate = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir), decoder="generate"), vlm=lean.vlm)
     rng = np.random.default_rng(1)
-    times: dict[str, list[float]] = {"cache": [], "fresh": []}
+    times: dict[str, list[float]] = {"lean": [], "generate": []}
     tokens, same = [], 0
-    predictor.predict(observation(rng.integers(0, 256, (400, 400, 3), dtype=np.uint8)))  # first call: lazy set-up
+    for p in (lean, generate):
+        p.predict(observation(rng.integers(0, 256, (400, 400, 3), dtype=np.uint8)))  # first call: lazy set-up
     for _ in range(repeats):
         image = rng.integers(0, 256, (400, 400, 3), dtype=np.uint8)
         answers = []
-        for name, p in (("cache", predictor), ("fresh", fresh)):
+        for name, p in (("generate", generate), ("lean", lean)):
             start = time.perf_counter()
             answers.append(p.predict(observation(image)).text)
             times[name].append(time.perf_counter() - start)
         same += answers[0] == answers[1]
-        tokens.append(len(predictor.tokenizer(answers[0], add_special_tokens=False)["input_ids"]))
-    cache_s, fresh_s = statistics.median(times["cache"]), statistics.median(times["fresh"])
+        tokens.append(len(lean.tokenizer(answers[1], add_special_tokens=False)["input_ids"]))
+    lean_s, generate_s = statistics.median(times["lean"]), statistics.median(times["generate"])
+    n = statistics.median(tokens)
     import torch
 
-    print(f"{model_dir.name} ({predictor.variant}), {torch.get_num_threads()} torch thread(s), median of {repeats}: time to pose {1000 * cache_s:.0f} ms "
-          f"(fresh prefill for the pose: {1000 * fresh_s:.0f} ms), {statistics.median(tokens):.0f} answer tokens, "
-          f"{statistics.median(tokens) / cache_s:.0f} tokens/s; same answer both ways {same}/{repeats}")
+    print(f"{model_dir.name} ({lean.variant}), {torch.get_num_threads()} torch thread(s), median of {repeats}, {n:.0f} answer tokens: "
+          f"time to pose {1000 * lean_s:.0f} ms lean ({n / lean_s:.0f} tokens/s, {type(lean.decoder.stepper).__name__}), "
+          f"{1000 * generate_s:.0f} ms generate ({n / generate_s:.0f} tokens/s); same answer both ways {same}/{repeats}")
 
 
 def set_threads(threads: str | None, default: int) -> str:

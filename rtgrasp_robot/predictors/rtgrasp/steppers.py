@@ -209,7 +209,10 @@ class LlamaStepper(Stepper):
                 buffers[index] = new
         positions = torch.arange(capacity, device=self.device).unsqueeze(0)
         cos, sin = self.rotary(self.embed[:1].unsqueeze(0), position_ids=positions)
-        self.cos, self.sin = cos[0], sin[0]  # (capacity, head_dim)
+        half = self.head_dim // 2
+        # rotate_half(x) * sin == roll(x, half) * sin with its first half negated: a sign moves
+        # between factors of a product without changing a bit, and a roll is one operation.
+        self.cos, self.sin = cos[0], torch.cat((-sin[0, :, :half], sin[0, :, half:]), dim=-1)  # (capacity, head_dim)
 
     def crop(self, length: int) -> None:
         """See :meth:`Stepper.crop`."""
@@ -218,14 +221,19 @@ class LlamaStepper(Stepper):
     @staticmethod
     def _norm(torch: Any, x: Any, weight: Any, eps: float) -> Any:
         dtype = x.dtype
-        x = x.to(torch.float32)
+        if dtype != torch.float32:
+            x = x.to(torch.float32)
         variance = x.pow(2).mean(-1, keepdim=True)
-        return weight * (x * torch.rsqrt(variance + eps)).to(dtype)
+        x = x * torch.rsqrt(variance + eps)
+        return weight * (x if dtype == torch.float32 else x.to(dtype))
 
     @staticmethod
-    def _rotate(torch: Any, x: Any, cos: Any, sin: Any) -> Any:
-        half = x.shape[-1] // 2
-        return (x * cos) + (torch.cat((-x[..., half:], x[..., :half]), dim=-1) * sin)
+    def _rotate(torch: Any, x: Any, cos: Any, signed_sin: Any) -> Any:
+        return (x * cos) + (torch.roll(x, x.shape[-1] // 2, dims=-1) * signed_sin)
+
+    def _heads(self, x: Any, n: int) -> Any:
+        """(1, n, heads * head_dim) as (1, heads, n, head_dim); one token needs no transpose."""
+        return x.view(1, n, -1, self.head_dim).transpose(1, 2) if n > 1 else x.view(1, -1, 1, self.head_dim)
 
     def forward(self, token_ids: Any) -> Any:
         """See :meth:`Stepper.forward`."""
@@ -248,9 +256,7 @@ class LlamaStepper(Stepper):
             (ln1, eps1, (qw, qb), (kw, kb), (vw, vb), (ow, ob), (gw, gb), (uw, ub), (dw, db), ln2, eps2, act) = layer
             residual = hidden
             x = self._norm(torch, hidden, ln1, eps1)
-            q = F.linear(x, qw, qb).view(1, n, -1, self.head_dim).transpose(1, 2)
-            k = F.linear(x, kw, kb).view(1, n, -1, self.head_dim).transpose(1, 2)
-            v = F.linear(x, vw, vb).view(1, n, -1, self.head_dim).transpose(1, 2)
+            q, k, v = self._heads(F.linear(x, qw, qb), n), self._heads(F.linear(x, kw, kb), n), self._heads(F.linear(x, vw, vb), n)
             q, k = self._rotate(torch, q, cos, sin), self._rotate(torch, k, cos, sin)
             self.keys[index][:, :, start:end] = k
             self.values[index][:, :, start:end] = v
@@ -259,7 +265,7 @@ class LlamaStepper(Stepper):
                 keys = keys.repeat_interleave(groups, dim=1)
                 values = values.repeat_interleave(groups, dim=1)
             attn = F.scaled_dot_product_attention(q, keys, values, attn_mask=mask, dropout_p=0.0, scale=self.scaling, is_causal=False, **gqa)
-            attn = attn.transpose(1, 2).contiguous().reshape(1, n, -1).contiguous()
+            attn = attn.transpose(1, 2).contiguous().reshape(1, n, -1) if n > 1 else attn.reshape(1, 1, -1)
             hidden = residual + F.linear(attn, ow, ob)
             residual = hidden
             x = self._norm(torch, hidden, ln2, eps2)
