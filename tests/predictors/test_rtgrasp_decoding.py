@@ -247,9 +247,15 @@ def test_the_model_is_set_up_once_per_predictor_not_per_call(tiny_dir: Path, mon
     assert model.decoder.stepper is stepper
 
 
-def test_sampling_needs_a_decoder_that_samples(tiny_dir: Path) -> None:
+def test_sampling_needs_a_decoder_that_samples(tiny_dir: Path, tmp_path: Path, capsys, monkeypatch) -> None:
+    from tests.conftest import HOUSEHOLD, one_line_error
+
+    monkeypatch.setattr(predictor_module, "load_vlm", lambda *a, **k: pytest.fail("the settings are checked before the model loads"))
     with pytest.raises(ConfigError, match="predictor.decoder.*greedy"):
         predictor(tiny_dir, decoder="lean", sample=True)
+    assert "predictor.decoder=generate" in one_line_error(capsys, "run", "--objects", str(HOUSEHOLD), "--model", str(tiny_dir), "--yes", "--out", str(tmp_path),
+                                                         "--set", "predictor.decoder=lean", "--set", "predictor.sample=true")
+    monkeypatch.undo()
     assert isinstance(predictor(tiny_dir, sample=True).decoder, GenerateDecoder), "auto samples through generate"
     from rtgrasp_robot.config.workcell import load_workcell
 

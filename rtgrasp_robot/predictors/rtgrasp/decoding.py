@@ -180,8 +180,8 @@ class LeanDecoder(Decoder):
     def __init__(self, vlm: LoadedVLM, config: RtGraspPredictorConfig) -> None:
         super().__init__(vlm, config)
         self.stepper: Stepper = make_stepper(vlm.model)
-        eos = vlm.model.generation_config.eos_token_id
-        self.eos_ids = {eos} if isinstance(eos, int) else set(eos or [self.tokenizer.eos_token_id])
+        eos = vlm.model.generation_config.eos_token_id  # what generate stops at: none where it names none
+        self.eos_ids = {eos} if isinstance(eos, int) else set(eos or ())
         self._texts: dict[int, str] | None = None
 
     def _stop(self, marker: str) -> StopMarker:
@@ -205,12 +205,10 @@ class LeanDecoder(Decoder):
         """See :meth:`Decoder.decode`.
 
         Raises:
-            ValueError: ``resume`` is not this decoder's last phase, or ``predictor.sample`` is set.
+            ValueError: ``resume`` is not this decoder's last phase.
         """
         import torch
 
-        if self.config.sample:
-            raise ValueError("the lean decoder is greedy; set predictor.decoder=generate (or auto) to sample")
         ids = inputs["input_ids"]
         with torch.inference_mode():
             if resume is not None:
@@ -249,8 +247,9 @@ DECODERS: tuple[str, ...] = ("auto", *Decoder.registry)
 """``predictor.decoder`` values: ``auto`` is ``lean`` for greedy decoding, ``generate`` to sample."""
 
 
-def make_decoder(vlm: LoadedVLM, config: RtGraspPredictorConfig) -> Decoder:
-    """The decoder ``config.decoder`` names (``auto``: lean, or generate to sample).
+def decoder_kind(config: RtGraspPredictorConfig) -> type[Decoder]:
+    """The decoder ``config.decoder`` names (``auto``: lean, or generate to sample); checked
+    before a model is loaded.
 
     Raises:
         ConfigError: A decoder that cannot sample, with ``predictor.sample`` set.
@@ -260,7 +259,7 @@ def make_decoder(vlm: LoadedVLM, config: RtGraspPredictorConfig) -> Decoder:
     name = config.decoder
     if name == "auto":
         name = "generate" if config.sample else "lean"
-    cls = Decoder.registry[name]
-    if config.sample and not cls.samples:
+    kind = Decoder.registry[name]
+    if config.sample and not kind.samples:
         raise ConfigError("<workcell>", "predictor.decoder", f"the {name} decoder is greedy: set predictor.decoder=generate (or auto) to sample")
-    return cls(vlm, config)
+    return kind

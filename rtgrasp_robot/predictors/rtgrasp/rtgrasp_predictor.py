@@ -17,7 +17,7 @@ from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.constrained import RegexConstraint, TokenConstraint, regex_index
 from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, ConversationalPredictor
-from rtgrasp_robot.predictors.rtgrasp.decoding import Decoder, make_decoder
+from rtgrasp_robot.predictors.rtgrasp.decoding import Decoder, decoder_kind
 
 
 class BadObservationError(PredictionError):
@@ -74,6 +74,12 @@ class RtGraspPredictor(ConversationalPredictor):
     training put between prompt and answer is part of what is decoded, so the model meets the
     same tokens as in training.
 
+    The phases run through ``predictor.decoder`` (:mod:`~rtgrasp_robot.predictors.rtgrasp.decoding`):
+    by default the lean greedy loop, whose answers are ``generate()``'s. A constraint on the
+    reasoning phase goes in :attr:`reasoning_constraint` (a
+    :class:`~rtgrasp_robot.predictors.rtgrasp.constrained.TokenConstraint`), which either
+    decoder honours.
+
     Args:
         config: Decoding settings.
         model_dir: The model folder.
@@ -85,12 +91,13 @@ class RtGraspPredictor(ConversationalPredictor):
 
     def __init__(self, config: RtGraspPredictorConfig, *, model_dir: Path | None = None, adapter_dir: Path | None = None, vlm: LoadedVLM | None = None) -> None:
         self.config = config
+        decoder = decoder_kind(config)
         self.vlm = vlm or load_vlm(model_dir, adapter_dir, device=config.device, dtype=config.dtype, quantization=config.quantization)
         self.tokenizer = self.vlm.processor.tokenizer
         self.variant = config.variant if config.variant != "auto" else trained_variant(self.vlm) or "rt"
         self.answer_format: AnswerFormat = answer_format(self.variant)
         self._indexes: dict[str, Any] = {}
-        self.decoder: Decoder = make_decoder(self.vlm, config)
+        self.decoder: Decoder = decoder(self.vlm, config)
         self.reasoning_constraint: TokenConstraint | None = None
         """A constraint on the reasoning phase (e.g. the training templates' trie); none by default."""
         self.last_timing_s: dict[str, float] = {}
