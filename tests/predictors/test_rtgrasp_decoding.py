@@ -261,3 +261,25 @@ def test_sampling_needs_a_decoder_that_samples(tiny_dir: Path, tmp_path: Path, c
 
     with pytest.raises(ConfigError, match="predictor.decoder"):
         load_workcell({"predictor": {"type": "rtgrasp", "model": str(tiny_dir), "decoder": "fast"}}, "<test>")
+
+
+def test_a_lora_adapted_model_decodes_through_its_own_modules_as_generate_does(tiny_dir: Path, tmp_path: Path) -> None:
+    from peft import LoraConfig, get_peft_model
+    from transformers import LlavaForConditionalGeneration
+
+    base = LlavaForConditionalGeneration.from_pretrained(tiny_dir, local_files_only=True)
+    lora = get_peft_model(base, LoraConfig(r=4, lora_alpha=8, target_modules=["q_proj", "v_proj"], init_lora_weights=False))
+    lora.save_pretrained(tmp_path / "adapter")
+    settings = RtGraspPredictorConfig(model=str(tiny_dir), adapter=str(tmp_path / "adapter"), max_reasoning_tokens=16)
+    adapted = RtGraspPredictor(settings, model_dir=tiny_dir, adapter_dir=tmp_path / "adapter")
+    assert isinstance(adapted.decoder.stepper, ModuleStepper)
+    reference = RtGraspPredictor(RtGraspPredictorConfig(model=str(tiny_dir), max_reasoning_tokens=16, decoder="generate"), vlm=adapted.vlm)
+    plain = predictor(tiny_dir, max_reasoning_tokens=16)
+    rng = np.random.default_rng(5)
+    differs = 0
+    for _ in range(3):
+        image = rng.integers(0, 256, (400, 400, 3), dtype=np.uint8)
+        answer = adapted.predict(observation(image)).text
+        assert answer == reference.predict(observation(image)).text
+        differs += answer != plain.predict(observation(image)).text
+    assert differs, "the adapter changes the answers, so its layers were run"
