@@ -283,3 +283,20 @@ def test_a_lora_adapted_model_decodes_through_its_own_modules_as_generate_does(t
         assert answer == reference.predict(observation(image)).text
         differs += answer != plain.predict(observation(image)).text
     assert differs, "the adapter changes the answers, so its layers were run"
+
+
+@pytest.mark.parametrize("model", ["shipped-rt", "llama-tokenizer"])
+def test_the_pose_phase_text_gets_the_processors_own_ids_without_the_image_again(model: str, tmp_path: Path) -> None:
+    folder = MODELS / "rt-sim-tiny" if model == "shipped-rt" else build_tiny_vlm(tmp_path / "m", TinySpec(tokenizer="llama"))
+    p = predictor(folder)
+    image = np.random.default_rng(2).integers(0, 256, (400, 400, 3), dtype=np.uint8)
+    from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, Turn
+
+    prompt = p.prompt(Conversation(image, [Turn("user", INSTRUCTION)]))
+    first = p._inputs(image, prompt)
+    for reasoning in ("A mug. Grasp the handle.", "Here  the <b>target</b> is a can;\tclose across it", "é ß 😀 x=0.5"):
+        continued = predictor_module.pose_phase(p.answer_format, prompt, reasoning)[0]
+        expected = p._inputs(image, continued)
+        got = p._text_inputs(continued, first)
+        assert got["input_ids"].tolist() == expected["input_ids"].tolist()
+        assert got["attention_mask"].tolist() == expected["attention_mask"].tolist()

@@ -126,6 +126,15 @@ class RtGraspPredictor(ConversationalPredictor):
         inputs = self.vlm.processor(images=image, text=text, return_tensors="pt")
         return {k: (v.to(self.vlm.device, self.vlm.dtype) if torch.is_floating_point(v) else v.to(self.vlm.device)) for k, v in inputs.items()}
 
+    def _text_inputs(self, text: str, like: dict[str, Any]) -> dict[str, Any]:
+        """The ids the processor gives ``text`` with the image of ``like`` (its placeholder
+        repeated as often as there), without preprocessing the image again."""
+        processor = self.vlm.processor
+        placeholder = processor.image_token
+        count = int((like["input_ids"] == processor.image_token_id).sum())
+        encoded = self.tokenizer(text.replace(placeholder, placeholder * count), return_tensors="pt")
+        return {"input_ids": encoded["input_ids"].to(self.vlm.device), "attention_mask": encoded["attention_mask"].to(self.vlm.device)}
+
     def check(self, observation: Observation) -> None:
         """Refuse a crop that is not a square RGB uint8 image.
 
@@ -166,8 +175,12 @@ class RtGraspPredictor(ConversationalPredictor):
             timing["reasoning"] = time.perf_counter() - start
         start = time.perf_counter()
         continued, regex = pose_phase(fmt, prompt, reasoning)
-        pose_inputs = self._inputs(image, continued) if reasoning else inputs
         resume = earlier if reasoning and cfg.reuse_cache else None
+        pose_inputs = inputs
+        if resume is not None:  # the cache holds the image: only the text's ids are needed
+            pose_inputs = self._text_inputs(continued, inputs)
+        elif reasoning:
+            pose_inputs = self._inputs(image, continued)
         pose_text = self.decoder.decode(pose_inputs, CONSTRAINED_TOKENS, constraint=self._constraint(regex), resume=resume).text.strip()
         timing["pose"] = time.perf_counter() - start
         return f"{reasoning}\n{pose_text}" if reasoning else pose_text
