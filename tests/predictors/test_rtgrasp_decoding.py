@@ -300,3 +300,23 @@ def test_the_pose_phase_text_gets_the_processors_own_ids_without_the_image_again
         got = p._text_inputs(continued, first)
         assert got["input_ids"].tolist() == expected["input_ids"].tolist()
         assert got["attention_mask"].tolist() == expected["attention_mask"].tolist()
+
+
+def test_answers_from_two_threads_are_those_of_one_at_a_time_and_a_stale_phase_is_refused(tiny_dir: Path) -> None:
+    import threading
+
+    model = predictor(tiny_dir, max_reasoning_tokens=12)
+    images = [np.random.default_rng(seed).integers(0, 256, (400, 400, 3), dtype=np.uint8) for seed in range(4)]
+    alone = [model.predict(observation(image)).text for image in images]
+    together: dict[int, str] = {}
+    threads = [threading.Thread(target=lambda i=i: together.__setitem__(i, model.predict(observation(images[i])).text)) for i in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert [together[i] for i in range(4)] == alone
+    inputs = model._inputs(images[0], model.last_prompt)
+    first = model.decoder.decode(inputs, 4)
+    model.decoder.decode(inputs, 4)  # another prefill: the first phase's cache is gone
+    with pytest.raises(ValueError, match="last prefill"):
+        model.decoder.decode(inputs, 4, resume=first)

@@ -38,12 +38,15 @@ class Decoded:
         sequence: Every token id, the prompt's and the new ones, (1, n) long.
         cache: What :meth:`Decoder.decode` continues from with ``resume=`` (the decoder's own).
         cached: Tokens of ``sequence`` that the cache holds (all but the last new one).
+        epoch: Which prefill of the decoder's cache this phase continued (a lean decoder's
+            cache is its own, so a phase can be resumed only until the next prefill).
     """
 
     text: str
     sequence: Any
     cache: Any
     cached: int
+    epoch: int = 0
 
 
 def shared_prefix(ids: Any, seen: Any) -> int:
@@ -183,6 +186,7 @@ class LeanDecoder(Decoder):
         eos = vlm.model.generation_config.eos_token_id  # what generate stops at: none where it names none
         self.eos_ids = {eos} if isinstance(eos, int) else set(eos or ())
         self._texts: dict[int, str] | None = None
+        self._epoch = 0
 
     def _stop(self, marker: str) -> StopMarker:
         if self._texts is None:  # built once: it decodes the whole vocabulary
@@ -193,6 +197,7 @@ class LeanDecoder(Decoder):
         out = self.vlm.model(**inputs, use_cache=True, logits_to_keep=1)
         length = inputs["input_ids"].shape[1]
         self.stepper.start(out.past_key_values, length, length + max_new_tokens)
+        self._epoch += 1
         return out.logits[:, -1, :].float()
 
     def _resume(self, ids: Any, resume: Decoded) -> Any:
@@ -205,22 +210,23 @@ class LeanDecoder(Decoder):
         """See :meth:`Decoder.decode`.
 
         Raises:
-            ValueError: ``resume`` is not this decoder's last phase.
+            ValueError: ``resume`` is not this decoder's last prefill (another decode started
+                since: one predictor answers one conversation at a time).
         """
         import torch
 
         ids = inputs["input_ids"]
         with torch.inference_mode():
             if resume is not None:
-                if resume.cache is not self.stepper:
-                    raise ValueError("a lean decoder resumes only its own last phase")
+                if resume.cache is not self.stepper or resume.epoch != self._epoch:
+                    raise ValueError("a lean decoder resumes only its own last prefill")
                 logits = self._resume(ids, resume)
             else:
                 logits = self._prefill(inputs, max_new_tokens)
             new = self._loop(logits, max_new_tokens, self._stop(stop) if stop is not None else None, constraint)
         sequence = torch.cat([ids, torch.tensor([new], dtype=ids.dtype, device=ids.device)], dim=1)
         text = self.tokenizer.decode(new, skip_special_tokens=True)
-        return Decoded(text, sequence, self.stepper, self.stepper.length)
+        return Decoded(text, sequence, self.stepper, self.stepper.length, self._epoch)
 
     def _loop(self, logits: Any, max_new_tokens: int, stop: StopMarker | None, constraint: TokenConstraint | None) -> list[int]:
         """Greedy tokens from the first logits on: the argmax of what the constraint allows,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -102,6 +103,7 @@ class RtGraspPredictor(ConversationalPredictor):
         """A constraint on the reasoning phase (e.g. the training templates' trie); none by default."""
         self.last_timing_s: dict[str, float] = {}
         self.last_prompt = ""
+        self._answering = threading.Lock()  # the decoder's cache carries one answer's phases
 
     def with_decoding(self, *, constrained: bool) -> RtGraspPredictor:
         """The same model (shared, not loaded again) and variant, decoding with or without constraints."""
@@ -191,6 +193,10 @@ class RtGraspPredictor(ConversationalPredictor):
         Raises:
             AnswerParseError: Without constraints, the answer holds no valid pose.
         """
+        with self._answering:
+            return self._answer(conversation)
+
+    def _answer(self, conversation: Conversation) -> GraspPrediction:
         cfg = self.config
         fmt = self.answer_format
         image = conversation.image
