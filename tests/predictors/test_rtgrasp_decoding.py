@@ -126,9 +126,12 @@ def test_a_stepper_gives_transformers_own_logits_step_by_step_in_chunks_and_past
         chunk = torch.tensor([[5, 17, 33, 91, 120]])
         expected = model(input_ids=chunk, cache=cache, use_cache=True, logits_to_keep=1).logits[:, -1].float()
         assert torch.equal(stepper.forward(chunk), expected)
-        assert stepper.length == 21
+        long_chunk = torch.randint(4, 300, (1, 40), generator=torch.Generator().manual_seed(2))
+        expected = model(input_ids=long_chunk, cache=cache, use_cache=True, logits_to_keep=1).logits[:, -1].float()
+        assert torch.equal(stepper.forward(long_chunk), expected)
+        assert stepper.length == 61
         exported = stepper.export()
-        assert exported.get_seq_length() == 21
+        assert exported.get_seq_length() == 61
         assert torch.equal(exported.layers[0].keys, cache.layers[0].keys)
 
 

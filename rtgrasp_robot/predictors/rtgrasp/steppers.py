@@ -271,7 +271,7 @@ class LlamaStepper(Stepper):
             x = self._norm(torch, hidden, ln2, eps2)
             hidden = residual + F.linear(act(F.linear(x, gw, gb)) * F.linear(x, uw, ub), dw, db)
         self.length = end
-        hidden = self._norm(torch, hidden[:, -1:, :], *self.final_norm)
+        hidden = self._norm(torch, hidden, *self.final_norm)[:, -1:, :]  # transformers norms every row, then keeps the last
         return F.linear(hidden, self.head_weight, self.head_bias)[:, -1, :].to(torch.float32)
 
     def export(self) -> Any:
