@@ -151,6 +151,8 @@ class GenerateDecoder(Decoder):
 class StopMarker:
     """Whether the text reaches a marker with the token just decoded: transformers'
     ``StopStringCriteria`` rule (the marker overlaps the last token), on the new token's text.
+    It starts from no text, where the criterion also sees the prompt's end: the same wherever the
+    prompt cannot end in a part of the marker (a chat prompt ends in ``ASSISTANT:`` or a newline).
 
     Args:
         marker: The text to stop at.
