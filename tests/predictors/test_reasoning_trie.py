@@ -15,7 +15,7 @@ from rtgrasp_robot.answer.templates import TEMPLATES_FILE, TEMPLATES_FORMAT, TEM
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
-from rtgrasp_robot.predictors.rtgrasp.reasoning_trie import TemplateLogitsProcessor, TemplateTrie
+from rtgrasp_robot.predictors.rtgrasp.reasoning_trie import TemplateConstraint, TemplateTrie
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor, model_templates
 from tests.predictors.test_rtgrasp import observation
 
@@ -36,17 +36,20 @@ def tokenizer(request, tmp_path_factory):
 
 
 def greedy_walk(trie: TemplateTrie, eos: int, vocabulary: int, seed: int) -> list[int]:
-    """Decode random scores under the processor, as generate would, until the end token."""
+    """Decode random scores under the constraint, as the lean decoder does, until the end token."""
     import torch
 
-    guide = TemplateLogitsProcessor(trie, eos)
-    ids = torch.zeros((1, 3), dtype=torch.long)
+    constraint = TemplateConstraint(trie, eos)
+    state, ids = constraint.start(), []
     generator = torch.Generator().manual_seed(seed)
     for _ in range(trie.depth + 1):
-        token = int(guide(ids, torch.randn((1, vocabulary), generator=generator)).argmax())
+        scores = torch.randn((vocabulary,), generator=generator)
+        allowed = constraint.allowed(state)
+        token = int(allowed[scores[allowed].argmax()])
         if token == eos:
-            return ids[0, 3:].tolist()
-        ids = torch.cat([ids, torch.tensor([[token]])], dim=1)
+            return ids
+        ids.append(token)
+        state = constraint.advance(state, token)
     raise AssertionError("the end token was never allowed within the trie's depth")
 
 
@@ -70,35 +73,31 @@ def test_decoding_under_the_processor_writes_one_whole_template(tokenizer) -> No
     assert len(written) > 1, "random scores choose among the templates"
 
 
-def test_the_processor_allows_only_template_tokens_and_the_end_only_at_a_template_end(tokenizer) -> None:
+def test_the_constraint_allows_only_template_tokens_and_the_end_only_at_a_template_end(tokenizer) -> None:
+    trie = TemplateTrie.from_templates(tokenizer, PROMPT, TEMPLATES)
+    eos = tokenizer.eos_token_id
+    constraint = TemplateConstraint(trie, eos)
+    state = constraint.start()
+    assert set(constraint.allowed(state).tolist()) == {seq[0] for seq in trie.sequences.values()}
+    sequence = trie.sequences[TEMPLATES["box"][0]]
+    for token in sequence:
+        assert eos not in constraint.allowed(state).tolist()
+        state = constraint.advance(state, token)
+    assert eos in constraint.allowed(state).tolist() and state.template == TEMPLATES["box"][0]
+    assert trie.template_of(sequence) == trie.template_of([*sequence, eos]) == TEMPLATES["box"][0]
+    assert trie.template_of(sequence[:-1]) is None
+    stray = next(t for t in range(len(tokenizer)) if t not in {seq[0] for seq in trie.sequences.values()} and t != eos)
+    with pytest.raises(ValueError, match="leaves the templates"):
+        constraint.advance(constraint.start(), stray)
+
+
+def test_as_a_logits_processor_the_constraint_masks_what_it_does_not_allow(tokenizer) -> None:
     import torch
 
     trie = TemplateTrie.from_templates(tokenizer, PROMPT, TEMPLATES)
-    eos = tokenizer.eos_token_id
-    guide = TemplateLogitsProcessor(trie, eos)
-    scores = guide(torch.zeros((1, 2), dtype=torch.long), torch.zeros((1, len(tokenizer))))
-    allowed = set(torch.isfinite(scores[0]).nonzero().flatten().tolist())
-    assert allowed == {seq[0] for seq in trie.sequences.values()} and eos not in allowed
-    sequence = trie.sequences[TEMPLATES["box"][0]]
-    ids = torch.zeros((1, 2), dtype=torch.long)
-    for token in sequence:
-        ids = torch.cat([ids, torch.tensor([[token]])], dim=1)
-        scores = guide(ids, torch.zeros((1, len(tokenizer))))
-    assert guide.template == TEMPLATES["box"][0]
-    assert bool(torch.isfinite(scores[0, eos]))
-    with pytest.raises(ValueError, match="leaves the templates"):
-        _step_off(trie, eos, tokenizer)
-
-
-def _step_off(trie: TemplateTrie, eos: int, tokenizer) -> None:
-    """Feed the processor a first token no template starts with."""
-    import torch
-
-    guide = TemplateLogitsProcessor(trie, eos)
-    guide(torch.zeros((1, 2), dtype=torch.long), torch.zeros((1, len(tokenizer))))
-    first = {seq[0] for seq in trie.sequences.values()}
-    stray = next(t for t in range(len(tokenizer)) if t not in first and t != eos)
-    guide(torch.tensor([[0, 0, stray]]), torch.zeros((1, len(tokenizer))))
+    processor = TemplateConstraint(trie, tokenizer.eos_token_id).logits_processor()
+    scores = processor(torch.zeros((1, 3), dtype=torch.long), torch.zeros((1, len(tokenizer))))
+    assert set(torch.isfinite(scores[0]).nonzero().flatten().tolist()) == {seq[0] for seq in trie.sequences.values()}
 
 
 def test_the_deciding_tokens_are_where_the_categories_part(tokenizer) -> None:
@@ -123,11 +122,12 @@ def tiny_rt(tmp_path_factory) -> Path:
     return model
 
 
-def test_a_random_model_held_to_the_templates_answers_with_one_of_them(tiny_rt: Path) -> None:
-    model = RtGraspPredictor(RtGraspPredictorConfig(model=str(tiny_rt), reasoning="templates"), model_dir=tiny_rt)
+@pytest.mark.parametrize("decoder", ["lean", "generate"])
+def test_a_random_model_held_to_the_templates_answers_with_one_of_them(tiny_rt: Path, decoder: str) -> None:
+    model = RtGraspPredictor(RtGraspPredictorConfig(model=str(tiny_rt), reasoning="templates", decoder=decoder), model_dir=tiny_rt)
     assert model_templates(model.vlm) == tiny_rt / TEMPLATES_FILE
     known = {t for ts in TEMPLATES.values() for t in ts}
-    free = RtGraspPredictor(RtGraspPredictorConfig(model=str(tiny_rt), max_reasoning_tokens=24), vlm=model.vlm)
+    free = RtGraspPredictor(RtGraspPredictorConfig(model=str(tiny_rt), max_reasoning_tokens=24, decoder=decoder), vlm=model.vlm)
     for seed in range(3):
         image = np.random.default_rng(seed).integers(0, 256, (400, 400, 3), dtype=np.uint8)
         held = model.predict(observation(image))

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from rtgrasp_robot.answer import POSE_MARKER, answer_separator
+from rtgrasp_robot.predictors.rtgrasp.constrained import TokenConstraint
 
 
 @dataclass
@@ -50,6 +51,16 @@ class TemplateTrie:
             for node in path if categories and template in categories else ():
                 node.categories.add(categories[template])
             self.depth = max(self.depth, len(ids))
+
+    def template_of(self, ids: Iterable[int]) -> str | None:
+        """The template whose tokens ``ids`` are (an end token after them is ignored), or
+        ``None`` if they are not a whole template's."""
+        node = self.root
+        for token in ids:
+            if token not in node.children:
+                return node.template
+            node = node.children[token]
+        return node.template
 
     def deciding_positions(self, ids: Iterable[int]) -> list[int]:
         """Where an answer's tokens narrow the categories its reasoning can still be [token
@@ -102,44 +113,42 @@ class TemplateTrie:
         return cls(sequences)
 
 
-class TemplateLogitsProcessor:
-    """A transformers logits processor that keeps the generated tokens on a path of a
-    :class:`TemplateTrie`, and allows only the end token once a template is complete.
-
-    After generation, :attr:`template` is the template written, or ``None`` if the token budget
-    ran out first.
+class TemplateConstraint(TokenConstraint):
+    """The reasoning phase's constraint: a state is a node of a :class:`TemplateTrie`; the
+    tokens allowed are its children's, and the end token where a template ends.
 
     Args:
         trie: The templates.
-        eos_token_id: The end token, allowed where a template ends.
+        eos_token_id: The end token.
+        device: Where the allowed-id tensors go (the model's device).
     """
 
-    def __init__(self, trie: TemplateTrie, eos_token_id: int) -> None:
-        self.node = trie.root
+    def __init__(self, trie: TemplateTrie, eos_token_id: int, device: Any = "cpu") -> None:
+        self.trie = trie
         self.eos_token_id = eos_token_id
-        self._length: int | None = None
+        self.device = device
+        self._allowed: dict[int, Any] = {}
 
-    @property
-    def template(self) -> str | None:
-        """The template the generated tokens complete."""
-        return self.node.template
+    def start(self) -> _Node:
+        """The trie's root."""
+        return self.trie.root
 
-    def __call__(self, input_ids: Any, scores: Any) -> Any:
+    def allowed(self, state: _Node) -> Any:
+        """The node's children's tokens, and the end token where a template ends (built once per node)."""
         import torch
 
-        if input_ids.shape[0] != 1:
-            raise ValueError("template-constrained decoding runs one sequence at a time")
-        if self._length is None:
-            self._length = input_ids.shape[1]
-        elif input_ids.shape[1] > self._length:
-            token = int(input_ids[0, -1])
-            if token not in self.node.children:
-                raise ValueError(f"token {token} leaves the templates: another logits processor allowed it")
-            self.node = self.node.children[token]
-            self._length = input_ids.shape[1]
-        allowed = list(self.node.children)
-        if self.node.template is not None:
-            allowed.append(self.eos_token_id)
-        mask = torch.full_like(scores, float("-inf"))
-        mask[:, allowed] = 0.0
-        return scores + mask
+        key = id(state)
+        if key not in self._allowed:
+            ids = [*state.children, *([self.eos_token_id] if state.template is not None else [])]
+            self._allowed[key] = torch.tensor(ids, dtype=torch.long, device=self.device)
+        return self._allowed[key]
+
+    def advance(self, state: _Node, token_id: int) -> _Node:
+        """The child the token leads to.
+
+        Raises:
+            ValueError: The token continues no template.
+        """
+        if token_id not in state.children:
+            raise ValueError(f"token {token_id} leaves the templates")
+        return state.children[token_id]

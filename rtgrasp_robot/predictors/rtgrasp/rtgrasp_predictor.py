@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -16,9 +17,10 @@ from rtgrasp_robot.errors import ConfigError, PredictionError
 from rtgrasp_robot.models.loading import LoadedVLM, load_vlm
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
-from rtgrasp_robot.predictors.rtgrasp.constrained import RegexLogitsProcessor, regex_index
-from rtgrasp_robot.predictors.rtgrasp.reasoning_trie import TemplateLogitsProcessor, TemplateTrie
+from rtgrasp_robot.predictors.rtgrasp.constrained import RegexConstraint, TokenConstraint, regex_index
 from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, ConversationalPredictor
+from rtgrasp_robot.predictors.rtgrasp.decoding import Decoder, decoder_kind
+from rtgrasp_robot.predictors.rtgrasp.reasoning_trie import TemplateConstraint, TemplateTrie
 
 
 class BadObservationError(PredictionError):
@@ -64,8 +66,8 @@ def trained_variant(vlm: LoadedVLM) -> str | None:
 
 def model_templates(vlm: LoadedVLM) -> Path:
     """The reasoning templates a model was trained on: the templates file in its adapter, run or
-    model folder (:data:`~rtgrasp_robot.answer.templates.TEMPLATES_FILE`), else the shipped
-    templates, which ``dataset build`` draws from."""
+    model folder (:data:`~rtgrasp_robot.answer.templates.TEMPLATES_FILE`, which ``train``
+    writes), else the shipped templates, which ``dataset build`` draws from."""
     folders = [vlm.adapter, vlm.adapter.parent if vlm.adapter is not None else None, vlm.path]
     for folder in folders:
         if folder is not None and (Path(folder) / TEMPLATES_FILE).is_file():
@@ -86,6 +88,12 @@ class RtGraspPredictor(ConversationalPredictor):
     training put between prompt and answer is part of what is decoded, so the model meets the
     same tokens as in training.
 
+    The phases run through ``predictor.decoder`` (:mod:`~rtgrasp_robot.predictors.rtgrasp.decoding`):
+    by default the lean greedy loop, whose answers are ``generate()``'s. A constraint on the
+    reasoning phase goes in :attr:`reasoning_constraint` (a
+    :class:`~rtgrasp_robot.predictors.rtgrasp.constrained.TokenConstraint`), which either
+    decoder honours.
+
     Args:
         config: Decoding settings.
         model_dir: The model folder.
@@ -97,6 +105,7 @@ class RtGraspPredictor(ConversationalPredictor):
 
     def __init__(self, config: RtGraspPredictorConfig, *, model_dir: Path | None = None, adapter_dir: Path | None = None, vlm: LoadedVLM | None = None) -> None:
         self.config = config
+        decoder = decoder_kind(config)
         self.vlm = vlm or load_vlm(model_dir, adapter_dir, device=config.device, dtype=config.dtype, quantization=config.quantization)
         self.tokenizer = self.vlm.processor.tokenizer
         self.variant = config.variant if config.variant != "auto" else trained_variant(self.vlm) or "rt"
@@ -105,19 +114,48 @@ class RtGraspPredictor(ConversationalPredictor):
             raise ConfigError("<workcell>", "predictor.reasoning", f"templates holds the reasoning to bare templates, but the {self.variant} "
                               "variant's reasoning adds more; set predictor.reasoning=free")
         self._indexes: dict[str, Any] = {}
+        self.decoder: Decoder = decoder(self.vlm, config)
+        self.reasoning_constraint: TokenConstraint | None = None
+        """A constraint on the reasoning phase (e.g. the training templates' trie); none by default."""
         self.last_timing_s: dict[str, float] = {}
         self.last_prompt = ""
+        self._answering = threading.Lock()  # the decoder's cache carries one answer's phases
 
     def with_decoding(self, *, constrained: bool) -> RtGraspPredictor:
         """The same model (shared, not loaded again) and variant, decoding with or without constraints."""
         other = RtGraspPredictor(dataclasses.replace(self.config, constrained=constrained, variant=self.variant), vlm=self.vlm)
         other._indexes = self._indexes
+        other.reasoning_constraint = self.reasoning_constraint
         return other
 
-    def _index(self, regex: str) -> Any:
+    def _constraint(self, regex: str) -> RegexConstraint:
+        """The regex's constraint, compiled once per predictor (and the predictors that share its model)."""
         if regex not in self._indexes:
-            self._indexes[regex] = regex_index(self.tokenizer, regex)
+            self._indexes[regex] = RegexConstraint(regex_index(self.tokenizer, regex), self.tokenizer.eos_token_id, self.vlm.device)
         return self._indexes[regex]
+
+    def _templates(self, prompt: str) -> TemplateConstraint:
+        """The model's templates as answers after prompts that end as ``prompt`` does, built once
+        per answer separator."""
+        key = f"templates:{answer_separator(prompt)!r}"
+        if key not in self._indexes:
+            templates = load_templates(model_templates(self.vlm)).by_category.values()
+            trie = TemplateTrie.build(self.tokenizer, prompt, (t for ts in templates for t in ts))
+            self._indexes[key] = TemplateConstraint(trie, self.tokenizer.eos_token_id, self.vlm.device)
+        return self._indexes[key]
+
+    def _reasoning(self, inputs: Any, prompt: str) -> tuple[str, Any]:
+        """The reasoning phase: its text and what the pose phase continues from. With
+        ``predictor.reasoning=templates`` it is one whole template, within the longest one's
+        tokens."""
+        cfg, fmt = self.config, self.answer_format
+        if cfg.reasoning != "templates":
+            decoded = self.decoder.decode(inputs, cfg.max_reasoning_tokens, stop=fmt.marker, constraint=self.reasoning_constraint)
+            return fmt.split(decoded.text), decoded
+        templates = self._templates(prompt)
+        decoded = self.decoder.decode(inputs, templates.trie.depth + 1, constraint=templates)
+        new = decoded.sequence[0, inputs["input_ids"].shape[1] :].tolist()
+        return templates.trie.template_of(new) or fmt.split(decoded.text), decoded
 
     def prompt(self, conversation: Conversation) -> str:
         """The chat prompt for a conversation, ending where the next answer starts."""
@@ -129,65 +167,14 @@ class RtGraspPredictor(ConversationalPredictor):
         inputs = self.vlm.processor(images=image, text=text, return_tensors="pt")
         return {k: (v.to(self.vlm.device, self.vlm.dtype) if torch.is_floating_point(v) else v.to(self.vlm.device)) for k, v in inputs.items()}
 
-    def _generate(self, inputs: Any, max_new_tokens: int, **kwargs: Any) -> str:
-        return self._generate_cached(inputs, max_new_tokens, **kwargs)[0]
-
-    def _generate_cached(self, inputs: Any, max_new_tokens: int, **kwargs: Any) -> tuple[str, Any, Any]:
-        """Generate; returns the new text, the key-value cache and every token id (prompt and new)."""
-        import torch
-
-        cfg = self.config
-        if cfg.sample:
-            torch.manual_seed(cfg.seed)
-        sampling = {"do_sample": True, "temperature": cfg.temperature, "top_p": cfg.top_p} if cfg.sample else {"do_sample": False}
-        output = self.vlm.model.generate(
-            **inputs, max_new_tokens=max_new_tokens, pad_token_id=self.tokenizer.pad_token_id, return_dict_in_generate=True, **sampling, **kwargs
-        )
-        sequences = output.sequences
-        text = self.tokenizer.decode(sequences[0, inputs["input_ids"].shape[1] :], skip_special_tokens=True)
-        return text, output.past_key_values, sequences
-
-    def _template_trie(self, prompt: str) -> TemplateTrie:
-        """The model's templates as answers after prompts that end as ``prompt`` does, built once
-        per answer separator."""
-        key = f"templates:{answer_separator(prompt)!r}"
-        if key not in self._indexes:
-            templates = load_templates(model_templates(self.vlm)).by_category.values()
-            self._indexes[key] = TemplateTrie.build(self.tokenizer, prompt, (t for ts in templates for t in ts))
-        return self._indexes[key]
-
-    def _reasoning(self, inputs: Any, prompt: str) -> tuple[str, Any, Any]:
-        """The reasoning phase: its text, the key-value cache and every token id."""
-        fmt, cfg = self.answer_format, self.config
-        if cfg.reasoning != "templates":
-            generated, cache, sequences = self._generate_cached(inputs, cfg.max_reasoning_tokens, stopping_criteria=[self._stop_at(fmt.marker)])
-            return fmt.split(generated), cache, sequences
-        trie = self._template_trie(prompt)
-        guide = TemplateLogitsProcessor(trie, self.tokenizer.eos_token_id)
-        generated, cache, sequences = self._generate_cached(inputs, trie.depth + 1, logits_processor=[guide])
-        return guide.template or fmt.split(generated), cache, sequences
-
-    def _stop_at(self, marker: str) -> Any:
-        """The stopping criterion at ``marker``, built once (it scans the whole vocabulary)."""
-        from transformers import StopStringCriteria
-
-        key = f"stop:{marker}"
-        if key not in self._indexes:
-            self._indexes[key] = StopStringCriteria(self.tokenizer, [marker])
-        return self._indexes[key]
-
-    def _continue_from(self, inputs: Any, cache: Any, sequences: Any) -> dict[str, Any]:
-        """The pose phase's inputs with the reasoning phase's cache: the tokens both phases share
-        (the prompt with its image, the reasoning as far as it tokenises the same) are not
-        computed again, so the image is not encoded again either."""
-        ids = inputs["input_ids"][0]
-        seen = sequences[0, : cache.get_seq_length()]
-        n = min(len(ids) - 1, len(seen))  # at least one new token for generate to start from
-        differs = (ids[:n] != seen[:n]).nonzero()
-        shared = int(differs[0, 0]) if len(differs) else n
-        if shared < cache.get_seq_length():
-            cache.crop(shared - cache.get_seq_length())  # a negative count: drop that many from the end
-        return {"input_ids": inputs["input_ids"], "attention_mask": inputs["attention_mask"], "cache": cache}
+    def _text_inputs(self, text: str, like: dict[str, Any]) -> dict[str, Any]:
+        """The ids the processor gives ``text`` with the image of ``like`` (its placeholder
+        repeated as often as there), without preprocessing the image again."""
+        processor = self.vlm.processor
+        placeholder = processor.image_token
+        count = int((like["input_ids"] == processor.image_token_id).sum())
+        encoded = self.tokenizer(text.replace(placeholder, placeholder * count), return_tensors="pt")
+        return {"input_ids": encoded["input_ids"].to(self.vlm.device), "attention_mask": encoded["attention_mask"].to(self.vlm.device)}
 
     def check(self, observation: Observation) -> None:
         """Refuse a crop that is not a square RGB uint8 image.
@@ -216,12 +203,38 @@ class RtGraspPredictor(ConversationalPredictor):
                 "set camera.crop to that size"
             )
 
+    def _constrained(self, image: np.ndarray, prompt: str, inputs: Any, timing: dict[str, float]) -> str:
+        """The reasoning phase (for a variant with one) up to the pose marker, then the pose
+        under the variant's regex; the phases' times go into ``timing``."""
+        cfg, fmt = self.config, self.answer_format
+        reasoning, earlier = "", None
+        if fmt.reasoning:
+            start = time.perf_counter()
+            if cfg.max_reasoning_tokens:
+                reasoning, earlier = self._reasoning(inputs, prompt)
+            timing["reasoning"] = time.perf_counter() - start
+        start = time.perf_counter()
+        continued, regex = pose_phase(fmt, prompt, reasoning)
+        resume = earlier if reasoning and cfg.reuse_cache else None
+        pose_inputs = inputs
+        if resume is not None:  # the cache holds the image: only the text's ids are needed
+            pose_inputs = self._text_inputs(continued, inputs)
+        elif reasoning:
+            pose_inputs = self._inputs(image, continued)
+        pose_text = self.decoder.decode(pose_inputs, CONSTRAINED_TOKENS, constraint=self._constraint(regex), resume=resume).text.strip()
+        timing["pose"] = time.perf_counter() - start
+        return f"{reasoning}\n{pose_text}" if reasoning else pose_text
+
     def answer(self, conversation: Conversation) -> GraspPrediction:
         """Generate the next answer of a conversation and append it.
 
         Raises:
             AnswerParseError: Without constraints, the answer holds no valid pose.
         """
+        with self._answering:
+            return self._answer(conversation)
+
+    def _answer(self, conversation: Conversation) -> GraspPrediction:
         cfg = self.config
         fmt = self.answer_format
         image = conversation.image
@@ -233,27 +246,10 @@ class RtGraspPredictor(ConversationalPredictor):
         timing["preprocess"] = time.perf_counter() - start
         if not cfg.constrained:
             start = time.perf_counter()
-            text = self._generate(inputs, cfg.max_reasoning_tokens + cfg.max_pose_tokens)
+            text = self.decoder.decode(inputs, cfg.max_reasoning_tokens + cfg.max_pose_tokens).text
             timing["decode"] = time.perf_counter() - start
         else:
-            reasoning = ""
-            cache = None
-            if fmt.reasoning:
-                start = time.perf_counter()
-                if cfg.max_reasoning_tokens:
-                    reasoning, cache, sequences = self._reasoning(inputs, prompt)
-                timing["reasoning"] = time.perf_counter() - start
-            start = time.perf_counter()
-            continued, regex = pose_phase(fmt, prompt, reasoning)
-            pose_inputs = inputs
-            if reasoning:
-                pose_inputs = self._inputs(image, continued)
-                if cfg.reuse_cache:
-                    pose_inputs = self._continue_from(pose_inputs, cache, sequences)
-            processor = RegexLogitsProcessor(self._index(regex), self.tokenizer.eos_token_id)
-            pose_text = self._generate(pose_inputs, CONSTRAINED_TOKENS, logits_processor=[processor]).strip()
-            timing["pose"] = time.perf_counter() - start
-            text = f"{reasoning}\n{pose_text}" if reasoning else pose_text
+            text = self._constrained(image, prompt, inputs, timing)
         self.last_timing_s = timing
         text = text.strip()
         conversation.add("assistant", text)
