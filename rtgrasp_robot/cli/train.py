@@ -11,6 +11,7 @@ from rtgrasp_robot.cli import train_grconvnet
 from rtgrasp_robot.cli.options import threads_option
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS
+from rtgrasp_robot.training.quantize import QUANTIZATIONS
 from rtgrasp_robot.training.strategies import STRATEGIES
 from rtgrasp_robot.training.train import CONFIGS_DIR
 
@@ -49,6 +50,11 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.add_argument("--report-to", choices=("none", "tensorboard", "wandb"), default="none", help="none, tensorboard or wandb")
     parser.add_argument("--merge", action="store_true", help="also export a merged full model to RUN_DIR/merged")
     parser.add_argument("--resume", action="store_true", help="continue from the last checkpoint in RUN_DIR")
+    parser.add_argument("--workers", type=Whole(ge=0), default=0, metavar="N",
+                        help="DataLoader worker processes that load and crop the samples (default 0: in the training process)")
+    parser.add_argument("--quantize", choices=QUANTIZATIONS, default="none",
+                        help="4bit: QLoRA, the frozen base in 4-bit NF4 under LoRA (one CUDA GPU; pip install 'rtgrasp-robot[gpu]'); "
+                             "none: the base as saved (default)")
     sharding = parser.add_mutually_exclusive_group()
     sharding.add_argument("--fsdp", nargs="?", const=str(CONFIGS_DIR / "fsdp.json"), metavar="CONFIG.json",
                           help="shard with FSDP2 under torchrun or accelerate launch (default config: the shipped fsdp.json)")
@@ -84,7 +90,7 @@ def handle(args: argparse.Namespace) -> int:
     args.base = resolve_model(args.base, "--base") if not args.base.exists() else args.base
 
     fields = ("data", "variant", "split", "fold", "base", "strategy", "out", "learning_rate", "batch_size", "per_device_batch",
-              "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "pose_weight", "category_weight", "report_to", "merge", "fsdp", "deepspeed")
+              "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "pose_weight", "category_weight", "report_to", "merge", "fsdp", "deepspeed", "workers", "quantize")
     values = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k in fields}
     try:
         card = train(TrainSettings(**values), resume=args.resume)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from rtgrasp_robot.cli.numbers import COUNT, Whole
 
-LLAVA_ONLY = ("base", "variant", "strategy", "per_device_batch", "lora_r", "lora_alpha", "save_steps", "report_to", "merge", "resume", "fsdp", "deepspeed")
+LLAVA_ONLY = ("base", "variant", "strategy", "per_device_batch", "lora_r", "lora_alpha", "save_steps", "report_to", "merge", "resume", "fsdp", "deepspeed", "workers", "quantize")
 """``train`` options that tune a LLaVA model and mean nothing to GR-ConvNet."""
 GRCONVNET_ONLY = ("input_px", "channels")
 

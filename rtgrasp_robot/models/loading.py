@@ -134,7 +134,7 @@ def load_vlm(
         adapter_dir: A PEFT adapter folder trained for this base.
         device: ``auto``, ``cpu`` or ``cuda[:N]``.
         dtype: ``auto``, ``float32``, ``bfloat16`` or ``float16``.
-        quantization: ``none``, ``8bit`` or ``4bit`` (CUDA with bitsandbytes only).
+        quantization: ``none``, ``8bit``, ``4bit`` or ``nf4`` (QLoRA's 4-bit NF4, double-quantized) (CUDA with bitsandbytes only).
         key: The configuration key that named ``model_dir``, for errors.
 
     Returns:
@@ -174,7 +174,11 @@ def load_vlm(
             import bitsandbytes  # noqa: F401
         except ImportError:
             raise MissingExtraError("bitsandbytes", "gpu") from None
-        kwargs["quantization_config"] = BitsAndBytesConfig(load_in_8bit=quantization == "8bit", load_in_4bit=quantization == "4bit")
+        kwargs["quantization_config"] = BitsAndBytesConfig(
+            load_in_8bit=quantization == "8bit", load_in_4bit=quantization in ("4bit", "nf4"),
+            # QLoRA's: NF4 with double quantization, computing in the model's dtype
+            **({"bnb_4bit_quant_type": "nf4", "bnb_4bit_use_double_quant": True, "bnb_4bit_compute_dtype": torch_dtype} if quantization == "nf4" else {}),
+        )
     _refuse_json_that_is_no_mapping(model_dir, key)
     checkpoint()
     try:

@@ -24,6 +24,7 @@ import numpy as np
 from rtgrasp_robot.answer import write_variant_file
 from rtgrasp_robot.config.builtin import package_file
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.training.quantize import Quantization
 from rtgrasp_robot.training.data import Collator, GraspSamples, hold_out_images, source_image, training_entries
 from rtgrasp_robot.training.strategies import PAPER_DEFAULTS, PROJECTOR, apply_strategy
 
@@ -60,6 +61,10 @@ class TrainSettings:
     merge: bool = False
     fsdp: str | None = None
     deepspeed: str | None = None
+    workers: int = 0
+    """DataLoader worker processes; 0 loads the samples in the training process."""
+    quantize: str = "none"
+    """``none``, or ``4bit``: the frozen base held in 4-bit NF4 (QLoRA; CUDA with bitsandbytes only)."""
 
     def resolved(self) -> TrainSettings:
         """With the paper's defaults filled in."""
@@ -145,7 +150,6 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     import torch
     from transformers import Trainer, TrainerCallback, TrainingArguments
 
-    from rtgrasp_robot.models.loading import load_vlm
     from rtgrasp_robot.training.checkpoints import mark_complete_callback, resume_checkpoint
     from rtgrasp_robot.models.projector import describe_base
     from rtgrasp_robot.training.progress import LOG_NAME, TrainingConsole, console_callback, quiet_trainer
@@ -166,12 +170,15 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     for key, path in (("--fsdp", s.fsdp), ("--deepspeed", s.deepspeed)):
         if path and not Path(path).is_file():
             raise ConfigError(path, key, f"no such config file; the shipped ones are in {CONFIGS_DIR}")
+    quantization = Quantization.named(s.quantize)
+    quantization.check(s.strategy, sharded=bool(s.fsdp or s.deepspeed))
     torch.manual_seed(s.seed)
     started_wall_s, started_cpu_s = time.monotonic(), time.process_time()
-    vlm = load_vlm(Path(s.base), key="--base")
+    vlm = quantization.load(Path(s.base))
     processor, model = vlm.processor, vlm.model
     base_info = describe_base(model, processor)
     torch.set_grad_enabled(True)
+    model = quantization.prepare(model)
     model = apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
     model.train()
     cuda = vlm.device.startswith("cuda")
@@ -205,7 +212,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         fsdp_config=s.fsdp,
         deepspeed=s.deepspeed,
         remove_unused_columns=False,
-        dataloader_num_workers=0,
+        dataloader_num_workers=s.workers,
         use_cpu=not cuda,
         disable_tqdm=True,
     )

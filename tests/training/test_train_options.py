@@ -1,0 +1,113 @@
+"""train's --workers and --quantize: the DataLoader gets the workers and the run card records
+them; 4-bit QLoRA is refused where it cannot run (4-bit training itself needs a GPU and has not
+run here)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from rtgrasp_robot.cli.main import build_parser, main
+from rtgrasp_robot.errors import MissingExtraError, UsageError
+from rtgrasp_robot.training.quantize import FourBit, Quantization
+from rtgrasp_robot.training.train import TrainSettings, train
+
+
+@pytest.fixture(scope="module")
+def workspace(tmp_path_factory) -> Path:
+    from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
+    from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+    from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
+    from rtgrasp_robot.models.tiny import build_tiny_vlm
+
+    root = tmp_path_factory.mktemp("train-options")
+    truth = write_synthetic_cornell(root / "cornell", objects=5, images_per_object=2)
+    write_object_map(root / "map.csv", {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
+    build_dataset(root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=2, workers=1), progress=False)
+    build_tiny_vlm(root / "tiny")
+    return root
+
+
+def test_a_two_step_run_loads_its_samples_in_one_worker_and_records_it(workspace: Path) -> None:
+    from transformers import TrainerCallback
+
+    seen: dict[str, int] = {}
+
+    class Loader(TrainerCallback):
+        def on_train_begin(self, args, state, control, train_dataloader=None, **kwargs):  # noqa: ANN001
+            seen["workers"] = train_dataloader.num_workers
+
+    settings = TrainSettings(data=str(workspace / "data"), base=str(workspace / "tiny"), out=str(workspace / "workers"), strategy="lora",
+                             max_steps=2, batch_size=2, per_device_batch=2, save_steps=100, validate_every=0, validation_samples=1,
+                             lora_r=4, lora_alpha=8, workers=1)
+    card = train(settings, callbacks=[Loader()])
+    assert seen["workers"] == 1, "the Trainer's DataLoader runs one worker process"
+    assert card["steps"] == 2 and len(card["losses"]) == 2
+    assert json.loads((workspace / "workers" / "run_card.json").read_text())["settings"]["workers"] == 1
+
+
+def test_workers_and_quantize_default_to_todays_behaviour_and_reach_the_settings() -> None:
+    args = build_parser().parse_args(["train", "--data", "d", "--base", "b", "--out", "o"])
+    assert (args.workers, args.quantize) == (0, "none")
+    args = build_parser().parse_args(["train", "--data", "d", "--base", "b", "--out", "o", "--workers", "3", "--quantize", "4bit"])
+    assert (args.workers, args.quantize) == (3, "4bit")
+    assert (TrainSettings(data="d", base="b", out="o").workers, TrainSettings(data="d", base="b", out="o").quantize) == (0, "none")
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--base", "b", "--workers", "-1"], "--workers"),
+    (["--base", "b", "--quantize", "8bit"], "invalid choice: '8bit'"),
+    (["--arch", "grconvnet", "--workers", "2"], "--workers does not apply to --arch grconvnet"),
+])
+def test_bad_workers_or_quantize_are_one_line_errors(tmp_path: Path, capsys, extra: list[str], message: str) -> None:
+    rc = main(["train", "--data", str(tmp_path), "--out", str(tmp_path / "run"), *extra])
+    err = capsys.readouterr().err
+    assert rc == 2 and message in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_qlora_on_a_cpu_is_refused_before_anything_loads(workspace: Path, capsys) -> None:
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("this machine has CUDA: the refusal is for CPU-only machines")
+    rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "qlora"), "--quantize", "4bit"])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1, err
+    assert "--quantize 4bit needs a CUDA GPU" in err and "train without --quantize" in err
+    assert not (workspace / "qlora" / "run_card.json").exists()
+
+
+@pytest.mark.parametrize(("strategy", "sharded", "message"), [
+    ("pretrain", False, "needs --strategy lora, not pretrain"),
+    ("full", False, "needs --strategy lora, not full"),
+    ("lora", True, "leave out --fsdp/--deepspeed"),
+])
+def test_qlora_is_lora_on_one_gpu(strategy: str, sharded: bool, message: str) -> None:
+    with pytest.raises(UsageError, match=message):
+        Quantization.named("4bit").check(strategy, sharded=sharded)
+
+
+def test_without_bitsandbytes_the_error_names_the_gpu_extra(monkeypatch) -> None:
+    import torch
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)  # past the CPU refusal, to the import
+    monkeypatch.setitem(sys.modules, "bitsandbytes", None)
+    with pytest.raises(MissingExtraError, match=r"'bitsandbytes' is not installed; install it with: pip install 'rtgrasp-robot\[gpu\]'"):
+        FourBit().check("lora", sharded=False)
+
+
+def test_the_gpu_extra_carries_bitsandbytes() -> None:
+    import tomllib
+
+    from tests.conftest import REPO
+
+    extras = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    assert any(req.startswith("bitsandbytes") for req in extras["gpu"])
+
+
+def test_the_full_precision_way_accepts_every_strategy() -> None:
+    for strategy in ("pretrain", "lora", "full"):
+        Quantization.named("none").check(strategy, sharded=True)
