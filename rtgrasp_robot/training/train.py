@@ -131,6 +131,70 @@ def _write_answer_files(folder: Path, variant: str) -> None:
         shutil.copyfile(TEMPLATES_PATH, Path(folder) / TEMPLATES_FILE)
 
 
+def _card_head(s: TrainSettings, data_dir: Path, base_info: dict[str, Any], train_entries: list[dict[str, Any]], validation: list[dict[str, Any]]) -> dict[str, Any]:
+    """The run card's fields that say what was trained on what."""
+    return {
+        "format": "rtgrasp-run/1",
+        "settings": asdict(s),
+        "base_model": str(Path(s.base).resolve()),
+        "base_model_info": base_info,
+        "dataset_sha256": json.loads((data_dir / "build.json").read_text()).get("sha256") if (data_dir / "build.json").exists() else None,
+        "train_samples": len(train_entries),
+        "validation_samples": len(validation),
+        "validation_images": sorted(source_image(e) for e in validation),
+    }
+
+
+def _save_trained(out: Path, s: TrainSettings, model: Any, processor: Any) -> None:
+    """Write the trained weights as the strategy keeps them, and the answer files beside them."""
+    _write_answer_files(out, s.variant)
+    if s.strategy == "lora":
+        model.save_pretrained(out / "adapter")
+        _write_answer_files(out / "adapter", s.variant)
+    elif s.strategy == "full":
+        model.save_pretrained(out / "model")
+        processor.save_pretrained(out / "model")
+        _write_answer_files(out / "model", s.variant)
+    else:
+        from safetensors.torch import save_file
+
+        projector = getattr(model.model, PROJECTOR)
+        save_file({k: v.detach().cpu().contiguous() for k, v in projector.state_dict().items()}, str(out / "projector.safetensors"))
+    if s.merge:
+        merged = model.merge_and_unload() if s.strategy == "lora" else model
+        merged.save_pretrained(out / "merged")
+        processor.save_pretrained(out / "merged")
+        _write_answer_files(out / "merged", s.variant)
+
+
+def _train_fsdp_on_cpus(s: TrainSettings, resume: bool, out: Path, data_dir: Path, train_entries: list[dict[str, Any]], validation: list[dict[str, Any]]) -> dict[str, Any]:
+    """``--fsdp`` where there is no GPU: :mod:`rtgrasp_robot.training.sharded_cpu`'s FSDP2 loop over gloo."""
+    from rtgrasp_robot.models.loading import load_vlm
+    from rtgrasp_robot.models.projector import describe_base
+    from rtgrasp_robot.training.sharded_cpu import check_cpu_fsdp, train_sharded_cpu
+
+    check_cpu_fsdp(s, resume)
+    loaded: dict[str, Any] = {}
+
+    def load() -> Any:
+        loaded["vlm"] = load_vlm(Path(s.base), device="cpu", key="--base")
+        return loaded["vlm"]
+
+    def apply(model: Any) -> Any:
+        return apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
+
+    def save(model: Any, processor: Any) -> None:
+        _save_trained(out, s, model, processor)
+
+    trained = train_sharded_cpu(s, train_entries=train_entries, data_dir=data_dir, load=load, apply=apply, save=save)
+    if not trained:
+        return {}
+    vlm = loaded["vlm"]
+    card = _card_head(s, data_dir, describe_base(vlm.model, vlm.processor), train_entries, validation) | trained
+    (out / "run_card.json").write_text(json.dumps(card, indent=2))
+    return card
+
+
 def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any] | None = None, label: str = "train") -> dict[str, Any]:
     """Run training; returns the run card (also written to ``run_card.json``), or ``{}`` in the
     processes other than the main one of a distributed run.
@@ -173,6 +237,8 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     quantization = Quantization.named(s.quantize)
     quantization.check(s.strategy, sharded=bool(s.fsdp or s.deepspeed))
     torch.manual_seed(s.seed)
+    if s.fsdp and not torch.cuda.is_available():
+        return _train_fsdp_on_cpus(s, resume, out, data_dir, train_entries, validation)
     started_wall_s, started_cpu_s = time.monotonic(), time.process_time()
     vlm = quantization.load(Path(s.base))
     processor, model = vlm.processor, vlm.model
@@ -182,9 +248,8 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     model = apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
     model.train()
     cuda = vlm.device.startswith("cuda")
-    for key, path in (("--fsdp", s.fsdp), ("--deepspeed", s.deepspeed)):
-        if path and not cuda:
-            raise ConfigError(path, key, "FSDP and DeepSpeed need GPUs (accelerate has no CPU FSDP); on CPU leave it out: torchrun and accelerate launch give DDP")
+    if s.deepspeed and not cuda:
+        raise ConfigError(s.deepspeed, "--deepspeed", "DeepSpeed needs GPUs here; on CPU leave it out, or shard with --fsdp (gloo) under torchrun")
     bf16 = cuda and torch.cuda.is_bf16_supported()
     world_size = int(os.environ.get("WORLD_SIZE", "1"))
     fsdp = bool(s.fsdp) or os.environ.get("ACCELERATE_USE_FSDP", "").lower() == "true"
@@ -255,33 +320,8 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     result = trainer.train(resume_from_checkpoint=str(checkpoint) if checkpoint else None)
     if not trainer.is_world_process_zero():
         return {}
-    _write_answer_files(out, s.variant)
-    if s.strategy == "lora":
-        model.save_pretrained(out / "adapter")
-        _write_answer_files(out / "adapter", s.variant)
-    elif s.strategy == "full":
-        model.save_pretrained(out / "model")
-        processor.save_pretrained(out / "model")
-        _write_answer_files(out / "model", s.variant)
-    else:
-        from safetensors.torch import save_file
-
-        projector = getattr(model.model, PROJECTOR)
-        save_file({k: v.detach().cpu().contiguous() for k, v in projector.state_dict().items()}, str(out / "projector.safetensors"))
-    if s.merge:
-        merged = model.merge_and_unload() if s.strategy == "lora" else model
-        merged.save_pretrained(out / "merged")
-        processor.save_pretrained(out / "merged")
-        _write_answer_files(out / "merged", s.variant)
-    card = {
-        "format": "rtgrasp-run/1",
-        "settings": asdict(s),
-        "base_model": str(Path(s.base).resolve()),
-        "base_model_info": base_info,
-        "dataset_sha256": json.loads((data_dir / "build.json").read_text()).get("sha256") if (data_dir / "build.json").exists() else None,
-        "train_samples": len(train_entries),
-        "validation_samples": len(validation),
-        "validation_images": sorted(source_image(e) for e in validation),
+    _save_trained(out, s, model, processor)
+    card = _card_head(s, data_dir, base_info, train_entries, validation) | {
         "steps": trainer.state.global_step,
         "final_train_loss": result.training_loss,
         "losses": [h["loss"] for h in trainer.state.log_history if "loss" in h],

@@ -50,7 +50,7 @@ def test_deepspeed_configs_leave_batch_and_precision_to_the_trainer(stage: int) 
     assert config["bf16"]["enabled"] == config["fp16"]["enabled"] == "auto"
 
 
-def test_fsdp_on_a_cpu_is_a_usage_error(tmp_path: Path, capsys) -> None:
+def test_fsdp_alone_and_deepspeed_on_a_cpu_are_usage_errors(tmp_path: Path, capsys, monkeypatch) -> None:
     from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
     from rtgrasp_robot.dataset.shapes import write_shapes_cornell
     from rtgrasp_robot.models.tiny import build_tiny_vlm
@@ -59,10 +59,13 @@ def test_fsdp_on_a_cpu_is_a_usage_error(tmp_path: Path, capsys) -> None:
     build_dataset(tmp_path / "cornell", tmp_path / "data", tmp_path / "objects.csv", BuildSettings(samples_per_image=1, workers=1), progress=False)
     build_tiny_vlm(tmp_path / "tiny")
     common = ["train", "--data", str(tmp_path / "data"), "--base", str(tmp_path / "tiny"), "--out", str(tmp_path / "run"), "--max-steps", "1"]
-    assert main([*common, "--fsdp"]) == 2
-    assert "need GPUs" in capsys.readouterr().err
+    monkeypatch.delenv("WORLD_SIZE", raising=False)
+    assert main([*common, "--fsdp"]) == 2  # one process: nothing to shard across (tests/training/test_fsdp_cpu.py runs two)
+    assert "run it under torchrun" in capsys.readouterr().err
     assert main([*common, "--deepspeed", str(tmp_path / "nope.json")]) == 2
     assert "no such config file" in capsys.readouterr().err
+    assert main([*common, "--deepspeed"]) == 2
+    assert "DeepSpeed needs GPUs here" in capsys.readouterr().err
 
 
 @pytest.mark.slow

@@ -1,0 +1,91 @@
+"""train --fsdp on CPUs: a real FSDP2 job, two torchrun processes over gloo, sharding the tiny
+model by the shipped fsdp.json; both ranks hold half the parameters and step, and the saved model
+loads."""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from rtgrasp_robot.cli.main import main
+from rtgrasp_robot.training.sharded_cpu import wrap_settings
+from rtgrasp_robot.training.train import CONFIGS_DIR
+
+
+@pytest.fixture(scope="module")
+def workspace(tmp_path_factory) -> Path:
+    from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
+    from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+    from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
+    from rtgrasp_robot.models.tiny import build_tiny_vlm
+
+    root = tmp_path_factory.mktemp("fsdp")
+    truth = write_synthetic_cornell(root / "cornell", objects=5, images_per_object=2)
+    write_object_map(root / "map.csv", {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
+    build_dataset(root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=2, workers=1), progress=False)
+    build_tiny_vlm(root / "tiny")
+    return root
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@pytest.mark.slow  # two torchrun processes load and shard the model (about a minute on a busy 2-core machine)
+def test_two_gloo_ranks_shard_the_model_and_the_saved_model_loads(workspace: Path) -> None:
+    import torch
+    from safetensors.torch import load_file
+    from transformers import LlavaForConditionalGeneration
+
+    from tests.conftest import HANG_GUARD_S, subprocess_env
+
+    out = workspace / "run"
+    torchrun = Path(sys.executable).parent / "torchrun"
+    result = subprocess.run(
+        [str(torchrun), "--nproc_per_node=2", f"--master_port={free_port()}", "--master_addr=127.0.0.1", "-m", "rtgrasp_robot", "train",
+         "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(out), "--strategy", "full", "--fsdp",
+         "--max-steps", "2", "--batch-size", "4", "--per-device-batch", "2", "--validate-every", "0", "--validation-samples", "1"],
+        capture_output=True, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
+    )
+    assert result.returncode == 0, result.stderr[-8000:]
+    assert "step 2/2" in result.stdout and "FSDP2 on 2 CPU processes" in result.stdout
+    card = json.loads((out / "run_card.json").read_text())
+    sharding = card["sharding"]
+    assert card["processes"] == 2 and card["steps"] == 2 and len(card["losses"]) == 2
+    assert [r["rank"] for r in sharding["ranks"]] == [0, 1] and all(r["steps"] == 2 for r in sharding["ranks"]), "both ranks stepped"
+    shares = [r["local_parameters"] for r in sharding["ranks"]]
+    assert sum(shares) == sharding["total_parameters"] and all(0 < n < sharding["total_parameters"] for n in shares), "each rank holds a part"
+    classes, _ = wrap_settings(CONFIGS_DIR / "fsdp.json")
+    tiny = LlavaForConditionalGeneration.from_pretrained(workspace / "tiny", local_files_only=True)
+    layers = sum(type(m).__name__ in classes for m in tiny.modules())
+    assert sharding["units"] == layers + 1, "one unit per decoder and encoder layer, and the whole model"
+    trained = LlavaForConditionalGeneration.from_pretrained(out / "model", local_files_only=True)
+    saved, base = load_file(str(out / "model" / "model.safetensors")), load_file(str(workspace / "tiny" / "model.safetensors"))
+    assert saved.keys() == base.keys() and all(saved[k].shape == base[k].shape for k in base), "the whole model, gathered from both shards"
+    assert any(not torch.equal(saved[k], base[k]) for k in base), "the trained weights were saved"
+    assert sum(p.numel() for p in trained.parameters()) == sum(p.numel() for p in tiny.parameters())
+
+
+def test_fsdp_on_a_cpu_without_torchrun_is_a_one_line_error(workspace: Path, capsys, monkeypatch) -> None:
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("CUDA here: --fsdp takes the Trainer's GPU path")
+    monkeypatch.delenv("WORLD_SIZE", raising=False)
+    rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "alone"), "--fsdp"])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "run it under torchrun --nproc_per_node=2" in err, err
+
+
+def test_the_wrap_settings_come_from_the_config(tmp_path: Path) -> None:
+    assert wrap_settings(CONFIGS_DIR / "fsdp.json") == (("LlamaDecoderLayer", "CLIPEncoderLayer"), True)
+    (tmp_path / "bad.json").write_text('{"version": 2}')
+    with pytest.raises(Exception, match="not an FSDP config with transformer_layer_cls_to_wrap"):
+        wrap_settings(tmp_path / "bad.json")
