@@ -61,6 +61,55 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     export.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a folder written by `train`")
     export.add_argument("--out", type=Path, required=True, metavar="DIR", help="the model folder to write, e.g. models/NAME")
     export.set_defaults(handler=handle_export)
+    _add_estimate(actions)
+
+
+def _add_estimate(actions: argparse._SubParsersAction) -> None:
+    """Register ``model estimate``."""
+    from rtgrasp_robot.cli.numbers import POSITIVE
+    from rtgrasp_robot.training import estimate as e
+
+    parser = actions.add_parser(
+        "estimate", help="estimate GPU memory and step time of each training strategy from a model's shapes (not measured)",
+        description="Print, for each training strategy (or --strategy), the parameters that train, the GPU memory of weights, "
+        "gradients with AdamW's states and activations, and the time of one optimiser step, computed from config.json's shapes "
+        "(no weights are read). They are estimates, not measurements: benchmarks/gpu_day.py measures them on a GPU.",
+    )
+    parser.add_argument("--base", type=Path, required=True, metavar="MODEL_DIR", help="a LLaVA model folder (only its config.json is read), or a shipped model's id")
+    parser.add_argument("--strategy", choices=("pretrain", "lora", "qlora", "full"), help="one strategy (default: all; qlora is lora with --quantize 4bit)")
+    parser.add_argument("--lora-r", type=COUNT, default=64, metavar="R", help="LoRA rank (default 64, the paper's)")
+    parser.add_argument("--per-device-batch", type=COUNT, default=e.PAPER_PER_DEVICE_BATCH, metavar="N", help=f"samples a forward-backward pass (default {e.PAPER_PER_DEVICE_BATCH}, train's)")
+    parser.add_argument("--batch-size", type=COUNT, default=e.PAPER_BATCH, metavar="N", help=f"samples an optimiser step (default {e.PAPER_BATCH}, the paper's)")
+    parser.add_argument("--prompt-tokens", type=COUNT, default=e.PROMPT_TOKENS, metavar="N", help=f"prompt tokens besides the image (default {e.PROMPT_TOKENS})")
+    parser.add_argument("--answer-tokens", type=COUNT, default=e.ANSWER_TOKENS, metavar="N", help=f"answer tokens, reasoning and pose (default {e.ANSWER_TOKENS})")
+    parser.add_argument("--tflops", type=POSITIVE, default=e.SUSTAINED_TFLOPS, metavar="T",
+                        help=f"the GPU's sustained bf16 TFLOP/s (default {e.SUSTAINED_TFLOPS:g}, about 30%% of an H100's dense peak)")
+    parser.set_defaults(handler=handle_estimate)
+
+
+def handle_estimate(args: argparse.Namespace) -> int:
+    """Run ``model estimate``."""
+    from transformers import AutoConfig
+
+    from rtgrasp_robot.errors import ModelLoadError
+    from rtgrasp_robot.training.estimate import Shapes, estimate, format_table
+
+    base = args.base
+    if not base.exists():
+        from rtgrasp_robot.config.shipped_models import resolve_model
+
+        base = resolve_model(base, "--base")
+    try:
+        config = AutoConfig.from_pretrained(base, local_files_only=True)
+        shapes = Shapes.from_config(config)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
+        raise ModelLoadError(str(base), "--base", f"has no LLaVA config.json the estimate can read ({type(err).__name__}: {str(err).splitlines()[0][:200]})") from None
+    chosen = [args.strategy] if args.strategy else ["pretrain", "lora", "qlora", "full"]
+    common = dict(lora_r=args.lora_r, per_device_batch=args.per_device_batch, batch=args.batch_size,
+                  prompt_tokens=args.prompt_tokens, answer_tokens=args.answer_tokens, sustained_tflops=args.tflops)
+    estimates = [estimate(shapes, "lora" if name == "qlora" else name, quantize="4bit" if name == "qlora" else "none", **common) for name in chosen]
+    print(format_table(estimates, str(base), per_device_batch=args.per_device_batch, batch=args.batch_size, sustained_tflops=args.tflops))
+    return 0
 
 
 def handle_tiny(args: argparse.Namespace) -> int:
