@@ -44,17 +44,8 @@ def test_two_gloo_ranks_shard_the_model_and_the_saved_model_loads(workspace: Pat
     from safetensors.torch import load_file
     from transformers import LlavaForConditionalGeneration
 
-    from tests.conftest import HANG_GUARD_S, subprocess_env
-
     out = workspace / "run"
-    torchrun = Path(sys.executable).parent / "torchrun"
-    result = subprocess.run(
-        [str(torchrun), "--nproc_per_node=2", f"--master_port={free_port()}", "--master_addr=127.0.0.1", "-m", "rtgrasp_robot", "train",
-         "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(out), "--strategy", "full", "--fsdp",
-         "--max-steps", "2", "--batch-size", "4", "--per-device-batch", "2", "--validate-every", "0", "--validation-samples", "1"],
-        capture_output=True, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
-    )
-    assert result.returncode == 0, result.stderr[-8000:]
+    result = run_sharded(workspace, out, "full")
     assert "step 2/2" in result.stdout and "FSDP2 on 2 CPU processes" in result.stdout
     card = json.loads((out / "run_card.json").read_text())
     sharding = card["sharding"]
@@ -71,6 +62,39 @@ def test_two_gloo_ranks_shard_the_model_and_the_saved_model_loads(workspace: Pat
     assert saved.keys() == base.keys() and all(saved[k].shape == base[k].shape for k in base), "the whole model, gathered from both shards"
     assert any(not torch.equal(saved[k], base[k]) for k in base), "the trained weights were saved"
     assert sum(p.numel() for p in trained.parameters()) == sum(p.numel() for p in tiny.parameters())
+
+
+def run_sharded(workspace: Path, out: Path, strategy: str, *extra: str) -> subprocess.CompletedProcess:
+    """``train --fsdp`` under torchrun with two CPU processes, 2 steps; asserts it succeeded."""
+    from tests.conftest import HANG_GUARD_S, subprocess_env
+
+    torchrun = Path(sys.executable).parent / "torchrun"
+    result = subprocess.run(
+        [str(torchrun), "--nproc_per_node=2", f"--master_port={free_port()}", "--master_addr=127.0.0.1", "-m", "rtgrasp_robot", "train",
+         "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(out), "--strategy", strategy, "--fsdp",
+         "--max-steps", "2", "--batch-size", "4", "--per-device-batch", "2", "--validate-every", "0", "--validation-samples", "1", *extra],
+        capture_output=True, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
+    )
+    assert result.returncode == 0, result.stderr[-8000:]
+    return result
+
+
+@pytest.mark.slow  # two torchrun processes, as above
+def test_a_sharded_lora_run_saves_its_trained_adapter_which_loads_with_its_base(workspace: Path) -> None:
+    from safetensors.torch import load_file
+
+    from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
+    from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
+
+    out = workspace / "lora"
+    run_sharded(workspace, out, "lora", "--lora-r", "4", "--lora-alpha", "8")
+    card = json.loads((out / "run_card.json").read_text())
+    assert [r["rank"] for r in card["sharding"]["ranks"]] == [0, 1]
+    adapter = load_file(str(out / "adapter" / "adapter_model.safetensors"))
+    assert any(adapter[k].abs().max() > 0 for k in adapter if "lora_B" in k), "the gathered adapter holds the trained (non-zero) B matrices"
+    config = RtGraspPredictorConfig(model=str(workspace / "tiny"), max_reasoning_tokens=2)
+    predictor = RtGraspPredictor(config, model_dir=workspace / "tiny", adapter_dir=out)
+    assert predictor.variant == "rt"
 
 
 def test_fsdp_on_a_cpu_without_torchrun_is_a_one_line_error(workspace: Path, capsys, monkeypatch) -> None:
