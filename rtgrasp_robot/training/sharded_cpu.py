@@ -6,11 +6,13 @@ CPU ``train --fsdp`` runs this loop instead: each process joins a gloo group, sh
 per decoder or encoder layer, then the whole model) and ``reshard_after_forward``, reads its part of
 every batch through a ``DistributedSampler``, and steps AdamW with the Trainer's cosine schedule.
 At the end every rank gathers the full state dict, and rank 0 loads it into an unsharded copy of
-the model and saves it as ``train`` does (``adapter/``, ``projector.safetensors`` or ``model/``).
+the model, saves it as ``train`` does (``adapter/``, ``projector.safetensors`` or ``model/``) and
+scores it once on the held-out validation images.
 
 It exists to run the shipped FSDP configuration end to end where no GPU is at hand, on small
-models; it keeps no intermediate checkpoints (so no ``--resume``), scores no validation images
-and takes no loss weights. The run card's ``sharding`` gives each rank's share of the parameters.
+models; it keeps no intermediate checkpoints (so no ``--resume``), writes each step's loss and
+learning rate to ``train_log.jsonl``, scores the validation images only at the end (not every ``--validate-every`` steps), takes no loss weights and reports to no
+tracker. The run card's ``sharding`` gives each rank's share of the parameters.
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ def check_cpu_fsdp(settings: Any, resume: bool) -> None:
 
     Raises:
         UsageError: Not under torchrun with two or more processes, ``--resume``, loss weights or
-            ``--workers``.
+            ``--report-to``.
     """
     if int(os.environ.get("WORLD_SIZE", "1")) < 2:
         raise UsageError("--fsdp on a CPU shards across processes: run it under torchrun --nproc_per_node=2 (or more) -m rtgrasp_robot train ...")
@@ -53,6 +55,8 @@ def check_cpu_fsdp(settings: Any, resume: bool) -> None:
         raise UsageError("--fsdp on a CPU keeps no checkpoints to --resume from; run it again without --resume into a new --out")
     if settings.pose_weight != 1.0 or settings.category_weight != 1.0:
         raise UsageError("--fsdp on a CPU takes no --pose-weight/--category-weight; leave them at 1, or train on GPUs")
+    if settings.report_to != "none":
+        raise UsageError(f"--fsdp on a CPU reports to no tracker: leave out --report-to {settings.report_to}; each step's loss is in train_log.jsonl")
 
 
 def shard(model: Any, classes: tuple[str, ...], reshard_after_forward: bool) -> int:
@@ -79,7 +83,8 @@ def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: 
         data_dir: Where their images are.
         load: ``() -> LoadedVLM``, the base model.
         apply: ``model -> model``, the strategy applied.
-        save: ``(model, processor) -> None``, writes the trained weights (rank 0 only).
+        save: ``(model, processor, steps) -> [(step, accuracy)]``, writes the trained weights and
+            scores them (rank 0 only).
 
     Returns:
         The card's training part (rank 0), or ``{}`` on the other ranks.
@@ -93,6 +98,7 @@ def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: 
     from transformers import get_cosine_schedule_with_warmup
 
     from rtgrasp_robot.training.data import Collator, GraspSamples
+    from rtgrasp_robot.training.progress import LOG_NAME
 
     # The model's output holds the loss as a view; nothing here changes it in place.
     warnings.filterwarnings("ignore", message="FSDP2-wrapped module .* returned a view tensor")
@@ -135,6 +141,8 @@ def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: 
         dist.all_reduce(summed)
         losses.append(float(summed) / world)
         if rank == 0:
+            with (Path(s.out) / LOG_NAME).open("a") as log:
+                log.write(json.dumps({"step": len(losses), "loss": losses[-1], "learning_rate": schedule.get_last_lr()[0]}) + "\n")
             print(f"train: step {len(losses)}/{total_steps}, loss {losses[-1]:.4f} (FSDP2 on {world} CPU processes)", flush=True)
     shares: list[Any] = [None] * world
     dist.all_gather_object(shares, {"rank": rank, "local_parameters": _local_parameters(model), "steps": len(losses)})
@@ -145,9 +153,10 @@ def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: 
     missing, unexpected = copy.load_state_dict(full, strict=False)
     if unexpected or [k for k in missing if k in dict(copy.named_parameters())]:
         raise RuntimeError(f"the gathered state does not fit the model: missing {missing[:3]}, unexpected {unexpected[:3]}")
-    save(copy, vlm.processor)
+    curve = save(copy, vlm.processor, len(losses))
     return {
-        "steps": len(losses), "final_train_loss": sum(losses) / len(losses), "losses": losses, "validation": [], "final_validation_accuracy": None,
+        "steps": len(losses), "final_train_loss": sum(losses) / len(losses), "losses": losses,
+        "validation": [{"step": k, "accuracy": a} for k, a in curve], "final_validation_accuracy": curve[-1][1],
         "device": "cpu", "processes": world,
         "sharding": {"kind": "fsdp2-gloo-cpu", "config": str(s.fsdp), "units": units, "total_parameters": total_parameters, "ranks": shares},
         "cpu_seconds": round(time.process_time() - started_cpu_s, 1), "wall_seconds": round(time.monotonic() - started_wall_s, 1),

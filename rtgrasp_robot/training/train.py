@@ -100,6 +100,15 @@ def _plot_curve(rows: list[tuple[int, float]], path: Path) -> None:
     cv2.imwrite(str(path), image)
 
 
+def _write_curve(out: Path, curve: list[tuple[int, float]]) -> None:
+    """``validation.csv`` and ``validation.png`` of the run folder, from (step, accuracy) points."""
+    with (out / "validation.csv").open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["step", "accuracy"])
+        writer.writerows(curve)
+    _plot_curve(curve, out / "validation.png")
+
+
 def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any, variant: str) -> float:
     """Rectangle-metric accuracy of the model, decoded as the predictor does for ``variant``, on ``entries``."""
     from rtgrasp_robot.evaluation.evaluate import evaluate_entries
@@ -183,8 +192,12 @@ def _train_fsdp_on_cpus(s: TrainSettings, resume: bool, out: Path, data_dir: Pat
     def apply(model: Any) -> Any:
         return apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
 
-    def save(model: Any, processor: Any) -> None:
+    def save(model: Any, processor: Any, steps: int) -> list[tuple[int, float]]:
         _save_trained(out, s, model, processor)
+        vlm = loaded["vlm"]
+        curve = [(steps, validation_accuracy(model, processor, validation, data_dir, "cpu", vlm.dtype, s.variant))]
+        _write_curve(out, curve)
+        return curve
 
     trained = train_sharded_cpu(s, train_entries=train_entries, data_dir=data_dir, load=load, apply=apply, save=save)
     if not trained:
@@ -300,11 +313,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
                 return
             accuracy = validation_accuracy(model, processor, validation, data_dir, vlm.device, vlm.dtype, s.variant)
             curve[:] = [r for r in curve if r[0] != step] + [(step, accuracy)]
-            with curve_path.open("w", newline="") as handle:
-                writer = csv.writer(handle)
-                writer.writerow(["step", "accuracy"])
-                writer.writerows(curve)
-            _plot_curve(curve, out / "validation.png")
+            _write_curve(out, curve)
 
     collator = Collator(processor, pose_weight=s.pose_weight, category_weight=s.category_weight)
     if collator.weighted:

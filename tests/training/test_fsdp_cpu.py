@@ -50,6 +50,9 @@ def test_two_gloo_ranks_shard_the_model_and_the_saved_model_loads(workspace: Pat
     card = json.loads((out / "run_card.json").read_text())
     sharding = card["sharding"]
     assert card["processes"] == 2 and card["steps"] == 2 and len(card["losses"]) == 2
+    logged = [json.loads(line) for line in (out / "train_log.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in logged] == [1, 2] and [r["loss"] for r in logged] == card["losses"]
+    assert card["validation"][0]["step"] == 2 and 0.0 <= card["final_validation_accuracy"] <= 1.0 and (out / "validation.png").is_file()
     assert [r["rank"] for r in sharding["ranks"]] == [0, 1] and all(r["steps"] == 2 for r in sharding["ranks"]), "both ranks stepped"
     shares = [r["local_parameters"] for r in sharding["ranks"]]
     assert sum(shares) == sharding["total_parameters"] and all(0 < n < sharding["total_parameters"] for n in shares), "each rank holds a part"
@@ -106,6 +109,21 @@ def test_fsdp_on_a_cpu_without_torchrun_is_a_one_line_error(workspace: Path, cap
     rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "alone"), "--fsdp"])
     err = capsys.readouterr().err
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "run it under torchrun --nproc_per_node=2" in err, err
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--report-to", "tensorboard"], "--fsdp on a CPU reports to no tracker"),
+    (["--pose-weight", "2"], "--fsdp on a CPU takes no --pose-weight/--category-weight"),
+])
+def test_what_the_cpu_loop_does_not_do_is_refused(workspace: Path, capsys, monkeypatch, extra: list[str], message: str) -> None:
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("CUDA here: --fsdp takes the Trainer's GPU path")
+    monkeypatch.setenv("WORLD_SIZE", "2")  # as torchrun sets it; the refusal comes before any process group
+    rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "refused"), "--fsdp", *extra])
+    err = capsys.readouterr().err
+    assert rc == 2 and message in err and len(err.strip().splitlines()) == 1, err
 
 
 def test_the_wrap_settings_come_from_the_config(tmp_path: Path) -> None:
