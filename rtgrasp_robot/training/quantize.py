@@ -44,12 +44,13 @@ class Quantization(abc.ABC):
         return cls.registry[name]()
 
     @abc.abstractmethod
-    def check(self, strategy: str, *, sharded: bool) -> None:
+    def check(self, strategy: str, *, sharded: bool, merge: bool = False) -> None:
         """Refuse, before anything loads, a run this way cannot do.
 
         Args:
             strategy: The training strategy (:mod:`rtgrasp_robot.training.strategies`).
             sharded: Whether FSDP or DeepSpeed was asked for.
+            merge: Whether a merged model was asked for (``--merge``).
 
         Raises:
             UsageError: Naming what to change.
@@ -69,8 +70,8 @@ class Quantization(abc.ABC):
 class FullPrecision(Quantization):
     """The base as it is saved, in the device's training dtype."""
 
-    def check(self, strategy: str, *, sharded: bool) -> None:
-        """Every strategy and sharding works."""
+    def check(self, strategy: str, *, sharded: bool, merge: bool = False) -> None:
+        """Every strategy, sharding and merge works."""
 
     def load(self, base: Path) -> Any:
         """Load the base for training."""
@@ -83,14 +84,17 @@ class FullPrecision(Quantization):
 class FourBit(Quantization):
     """QLoRA: the frozen base in 4-bit NF4 through bitsandbytes, LoRA adapters trained over it."""
 
-    def check(self, strategy: str, *, sharded: bool) -> None:
-        """Only LoRA on one CUDA GPU, with bitsandbytes installed."""
+    def check(self, strategy: str, *, sharded: bool, merge: bool = False) -> None:
+        """Only LoRA on one CUDA GPU, unmerged, with bitsandbytes installed."""
         import torch
 
         if strategy != "lora":
             raise UsageError(f"--quantize 4bit is QLoRA: it trains LoRA adapters over a frozen 4-bit base, so it needs --strategy lora, not {strategy}")
         if sharded:
             raise UsageError("--quantize 4bit runs on one GPU here: leave out --fsdp/--deepspeed, or train without --quantize")
+        if merge:
+            raise UsageError("--merge with --quantize 4bit would fold the adapter into rounded 4-bit weights: leave out --merge and use the "
+                             "base with --adapter RUN_DIR")
         if not torch.cuda.is_available():
             raise UsageError("--quantize 4bit needs a CUDA GPU (bitsandbytes' 4-bit kernels); on this machine train without --quantize")
         try:

@@ -248,7 +248,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         if path and not Path(path).is_file():
             raise ConfigError(path, key, f"no such config file; the shipped ones are in {CONFIGS_DIR}")
     quantization = Quantization.named(s.quantize)
-    quantization.check(s.strategy, sharded=bool(s.fsdp or s.deepspeed))
+    quantization.check(s.strategy, sharded=bool(s.fsdp or s.deepspeed), merge=s.merge)
     torch.manual_seed(s.seed)
     if s.fsdp and not torch.cuda.is_available():
         return _train_fsdp_on_cpus(s, resume, out, data_dir, train_entries, validation)

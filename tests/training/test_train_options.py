@@ -80,14 +80,15 @@ def test_qlora_on_a_cpu_is_refused_before_anything_loads(workspace: Path, capsys
     assert not (workspace / "qlora" / "run_card.json").exists()
 
 
-@pytest.mark.parametrize(("strategy", "sharded", "message"), [
-    ("pretrain", False, "needs --strategy lora, not pretrain"),
-    ("full", False, "needs --strategy lora, not full"),
-    ("lora", True, "leave out --fsdp/--deepspeed"),
+@pytest.mark.parametrize(("strategy", "sharded", "merge", "message"), [
+    ("pretrain", False, False, "needs --strategy lora, not pretrain"),
+    ("full", False, False, "needs --strategy lora, not full"),
+    ("lora", True, False, "leave out --fsdp/--deepspeed"),
+    ("lora", False, True, "leave out --merge and use the base with --adapter RUN_DIR"),
 ])
-def test_qlora_is_lora_on_one_gpu(strategy: str, sharded: bool, message: str) -> None:
+def test_qlora_is_unmerged_lora_on_one_gpu(strategy: str, sharded: bool, merge: bool, message: str) -> None:
     with pytest.raises(UsageError, match=message):
-        Quantization.named("4bit").check(strategy, sharded=sharded)
+        Quantization.named("4bit").check(strategy, sharded=sharded, merge=merge)
 
 
 def test_without_bitsandbytes_the_error_names_the_gpu_extra(monkeypatch) -> None:
@@ -110,4 +111,4 @@ def test_the_gpu_extra_carries_bitsandbytes() -> None:
 
 def test_the_full_precision_way_accepts_every_strategy() -> None:
     for strategy in ("pretrain", "lora", "full"):
-        Quantization.named("none").check(strategy, sharded=True)
+        Quantization.named("none").check(strategy, sharded=True, merge=True)
