@@ -57,7 +57,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
                              "none: the base as saved (default)")
     sharding = parser.add_mutually_exclusive_group()
     sharding.add_argument("--fsdp", nargs="?", const=str(CONFIGS_DIR / "fsdp.json"), metavar="CONFIG.json",
-                          help="shard with FSDP2 under torchrun or accelerate launch (default config: the shipped fsdp.json)")
+                          help="shard with FSDP2 under torchrun or accelerate launch (default config: the shipped fsdp.json); "
+                               "without a GPU, torchrun's processes shard over gloo (docs/training.md)")
     sharding.add_argument("--deepspeed", nargs="?", const=str(CONFIGS_DIR / "deepspeed_zero2.json"), metavar="CONFIG.json",
                           help="use DeepSpeed (pip install deepspeed; default config: the shipped ZeRO-2 one; deepspeed_zero3.json is next to it)")
     train_grconvnet.add_options(parser)
