@@ -17,6 +17,7 @@ tracker. The run card's ``sharding`` gives each rank's share of the parameters.
 
 from __future__ import annotations
 
+import datetime
 import json
 import math
 import os
@@ -24,7 +25,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from rtgrasp_robot.errors import ConfigError, UsageError
+from rtgrasp_robot.errors import ConfigError, ModelLoadError, UsageError
+
+COLLECTIVE_TIMEOUT_S = 600.0
+"""How long a rank waits in a collective (a step's all-gather, the loss's all-reduce) for the others [s]."""
 
 
 def wrap_settings(config_path: Path) -> tuple[tuple[str, ...], bool]:
@@ -74,6 +78,43 @@ def _local_parameters(model: Any) -> int:
     return sum(p.to_local().numel() if hasattr(p, "to_local") else p.numel() for p in model.parameters())
 
 
+def _run_steps(model: Any, loader: Any, sampler: Any, optimiser: Any, schedule: Any, *, accumulation: int, total_steps: int,
+               log_path: Path | None) -> list[float]:
+    """The optimiser steps; returns each step's loss, averaged over the ranks.
+
+    Args:
+        log_path: Where rank 0 appends each step's record (``None`` on the other ranks).
+    """
+    import torch
+    import torch.distributed as dist
+
+    world = dist.get_world_size()
+    losses: list[float] = []
+    epoch, batches = 0, iter(())
+    while len(losses) < total_steps:
+        summed = torch.zeros(())
+        for _ in range(accumulation):
+            batch = next(batches, None)
+            if batch is None:  # the next epoch, in a new order
+                sampler.set_epoch(epoch)
+                epoch += 1
+                batches = iter(loader)
+                batch = next(batches)
+            loss = model(**batch).loss / accumulation
+            loss.backward()
+            summed += loss.detach()
+        optimiser.step()
+        schedule.step()
+        optimiser.zero_grad(set_to_none=True)
+        dist.all_reduce(summed)
+        losses.append(float(summed) / world)
+        if log_path is not None:
+            with log_path.open("a") as log:
+                log.write(json.dumps({"step": len(losses), "loss": losses[-1], "learning_rate": schedule.get_last_lr()[0]}) + "\n")
+            print(f"train: step {len(losses)}/{total_steps}, loss {losses[-1]:.4f} (FSDP2 on {world} CPU processes)", flush=True)
+    return losses
+
+
 def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: Path, load: Any, apply: Any, save: Any) -> dict[str, Any]:
     """Train ``s`` (resolved :class:`~rtgrasp_robot.training.train.TrainSettings`) with FSDP2 on CPUs.
 
@@ -103,7 +144,7 @@ def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: 
     # The model's output holds the loss as a view; nothing here changes it in place.
     warnings.filterwarnings("ignore", message="FSDP2-wrapped module .* returned a view tensor")
     if not dist.is_initialized():
-        dist.init_process_group("gloo")
+        dist.init_process_group("gloo", timeout=datetime.timedelta(seconds=COLLECTIVE_TIMEOUT_S))
     rank, world = dist.get_rank(), dist.get_world_size()
     classes, reshard = wrap_settings(Path(s.fsdp))
     started_wall_s, started_cpu_s = time.monotonic(), time.process_time()
@@ -121,29 +162,8 @@ def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: 
     total_steps = s.max_steps if s.max_steps > 0 else max(1, math.ceil(s.epochs * per_epoch))
     optimiser = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad], lr=s.learning_rate)
     schedule = get_cosine_schedule_with_warmup(optimiser, math.ceil(0.03 * total_steps), total_steps)
-    losses: list[float] = []
-    epoch, batches = 0, iter(())
-    while len(losses) < total_steps:
-        summed = torch.zeros(())
-        for _ in range(accumulation):
-            batch = next(batches, None)
-            if batch is None:
-                sampler.set_epoch(epoch)
-                epoch += 1
-                batches = iter(loader)
-                batch = next(batches)
-            loss = model(**batch).loss / accumulation
-            loss.backward()
-            summed += loss.detach()
-        optimiser.step()
-        schedule.step()
-        optimiser.zero_grad(set_to_none=True)
-        dist.all_reduce(summed)
-        losses.append(float(summed) / world)
-        if rank == 0:
-            with (Path(s.out) / LOG_NAME).open("a") as log:
-                log.write(json.dumps({"step": len(losses), "loss": losses[-1], "learning_rate": schedule.get_last_lr()[0]}) + "\n")
-            print(f"train: step {len(losses)}/{total_steps}, loss {losses[-1]:.4f} (FSDP2 on {world} CPU processes)", flush=True)
+    log_path = Path(s.out) / LOG_NAME if rank == 0 else None
+    losses = _run_steps(model, loader, sampler, optimiser, schedule, accumulation=accumulation, total_steps=total_steps, log_path=log_path)
     shares: list[Any] = [None] * world
     dist.all_gather_object(shares, {"rank": rank, "local_parameters": _local_parameters(model), "steps": len(losses)})
     full = get_model_state_dict(model, options=StateDictOptions(full_state_dict=True, cpu_offload=True))
@@ -152,7 +172,7 @@ def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: 
     copy = apply(load().model)
     missing, unexpected = copy.load_state_dict(full, strict=False)
     if unexpected or [k for k in missing if k in dict(copy.named_parameters())]:
-        raise RuntimeError(f"the gathered state does not fit the model: missing {missing[:3]}, unexpected {unexpected[:3]}")
+        raise ModelLoadError(str(s.base), "--base", f"the state gathered from the shards does not fit the model (missing {missing[:3]}, unexpected {unexpected[:3]})")
     curve = save(copy, vlm.processor, len(losses))
     return {
         "steps": len(losses), "final_train_loss": sum(losses) / len(losses), "losses": losses,
