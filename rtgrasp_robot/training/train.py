@@ -24,6 +24,7 @@ import numpy as np
 from rtgrasp_robot.answer import write_variant_file
 from rtgrasp_robot.config.builtin import package_file
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.training.quantize import Quantization
 from rtgrasp_robot.training.data import Collator, GraspSamples, hold_out_images, source_image, training_entries
 from rtgrasp_robot.training.strategies import PAPER_DEFAULTS, PROJECTOR, apply_strategy
 
@@ -60,6 +61,10 @@ class TrainSettings:
     merge: bool = False
     fsdp: str | None = None
     deepspeed: str | None = None
+    workers: int = 0
+    """DataLoader worker processes; 0 loads the samples in the training process."""
+    quantize: str = "none"
+    """``none``, or ``4bit``: the frozen base held in 4-bit NF4 (QLoRA; CUDA with bitsandbytes only)."""
 
     def resolved(self) -> TrainSettings:
         """With the paper's defaults filled in."""
@@ -95,6 +100,15 @@ def _plot_curve(rows: list[tuple[int, float]], path: Path) -> None:
     cv2.imwrite(str(path), image)
 
 
+def _write_curve(out: Path, curve: list[tuple[int, float]]) -> None:
+    """``validation.csv`` and ``validation.png`` of the run folder, from (step, accuracy) points."""
+    with (out / "validation.csv").open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["step", "accuracy"])
+        writer.writerows(curve)
+    _plot_curve(curve, out / "validation.png")
+
+
 def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any, variant: str) -> float:
     """Rectangle-metric accuracy of the model, decoded as the predictor does for ``variant``, on ``entries``."""
     from rtgrasp_robot.evaluation.evaluate import evaluate_entries
@@ -126,6 +140,74 @@ def _write_answer_files(folder: Path, variant: str) -> None:
         shutil.copyfile(TEMPLATES_PATH, Path(folder) / TEMPLATES_FILE)
 
 
+def _card_head(s: TrainSettings, data_dir: Path, base_info: dict[str, Any], train_entries: list[dict[str, Any]], validation: list[dict[str, Any]]) -> dict[str, Any]:
+    """The run card's fields that say what was trained on what."""
+    return {
+        "format": "rtgrasp-run/1",
+        "settings": asdict(s),
+        "base_model": str(Path(s.base).resolve()),
+        "base_model_info": base_info,
+        "dataset_sha256": json.loads((data_dir / "build.json").read_text()).get("sha256") if (data_dir / "build.json").exists() else None,
+        "train_samples": len(train_entries),
+        "validation_samples": len(validation),
+        "validation_images": sorted(source_image(e) for e in validation),
+    }
+
+
+def _save_trained(out: Path, s: TrainSettings, model: Any, processor: Any) -> None:
+    """Write the trained weights as the strategy keeps them, and the answer files beside them."""
+    _write_answer_files(out, s.variant)
+    if s.strategy == "lora":
+        model.save_pretrained(out / "adapter")
+        _write_answer_files(out / "adapter", s.variant)
+    elif s.strategy == "full":
+        model.save_pretrained(out / "model")
+        processor.save_pretrained(out / "model")
+        _write_answer_files(out / "model", s.variant)
+    else:
+        from safetensors.torch import save_file
+
+        projector = getattr(model.model, PROJECTOR)
+        save_file({k: v.detach().cpu().contiguous() for k, v in projector.state_dict().items()}, str(out / "projector.safetensors"))
+    if s.merge:
+        merged = model.merge_and_unload() if s.strategy == "lora" else model
+        merged.save_pretrained(out / "merged")
+        processor.save_pretrained(out / "merged")
+        _write_answer_files(out / "merged", s.variant)
+
+
+def _train_fsdp_on_cpus(s: TrainSettings, resume: bool, out: Path, data_dir: Path, train_entries: list[dict[str, Any]], validation: list[dict[str, Any]]) -> dict[str, Any]:
+    """``--fsdp`` where there is no GPU: :mod:`rtgrasp_robot.training.sharded_cpu`'s FSDP2 loop over gloo."""
+    from rtgrasp_robot.models.loading import load_vlm
+    from rtgrasp_robot.models.projector import describe_base
+    from rtgrasp_robot.training.sharded_cpu import check_cpu_fsdp, train_sharded_cpu
+
+    check_cpu_fsdp(s, resume)
+    loaded: dict[str, Any] = {}
+
+    def load() -> Any:
+        loaded["vlm"] = load_vlm(Path(s.base), device="cpu", key="--base")
+        return loaded["vlm"]
+
+    def apply(model: Any) -> Any:
+        return apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
+
+    def save(model: Any, processor: Any, steps: int) -> list[tuple[int, float]]:
+        _save_trained(out, s, model, processor)
+        vlm = loaded["vlm"]
+        curve = [(steps, validation_accuracy(model, processor, validation, data_dir, "cpu", vlm.dtype, s.variant))]
+        _write_curve(out, curve)
+        return curve
+
+    trained = train_sharded_cpu(s, train_entries=train_entries, data_dir=data_dir, load=load, apply=apply, save=save)
+    if not trained:
+        return {}
+    vlm = loaded["vlm"]
+    card = _card_head(s, data_dir, describe_base(vlm.model, vlm.processor), train_entries, validation) | trained
+    (out / "run_card.json").write_text(json.dumps(card, indent=2))
+    return card
+
+
 def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any] | None = None, label: str = "train") -> dict[str, Any]:
     """Run training; returns the run card (also written to ``run_card.json``), or ``{}`` in the
     processes other than the main one of a distributed run.
@@ -145,7 +227,6 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     import torch
     from transformers import Trainer, TrainerCallback, TrainingArguments
 
-    from rtgrasp_robot.models.loading import load_vlm
     from rtgrasp_robot.training.checkpoints import mark_complete_callback, resume_checkpoint
     from rtgrasp_robot.models.projector import describe_base
     from rtgrasp_robot.training.progress import LOG_NAME, TrainingConsole, console_callback, quiet_trainer
@@ -166,18 +247,22 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     for key, path in (("--fsdp", s.fsdp), ("--deepspeed", s.deepspeed)):
         if path and not Path(path).is_file():
             raise ConfigError(path, key, f"no such config file; the shipped ones are in {CONFIGS_DIR}")
+    quantization = Quantization.named(s.quantize)
+    quantization.check(s.strategy, sharded=bool(s.fsdp or s.deepspeed), merge=s.merge)
     torch.manual_seed(s.seed)
+    if s.fsdp and not torch.cuda.is_available():
+        return _train_fsdp_on_cpus(s, resume, out, data_dir, train_entries, validation)
     started_wall_s, started_cpu_s = time.monotonic(), time.process_time()
-    vlm = load_vlm(Path(s.base), key="--base")
+    vlm = quantization.load(Path(s.base))
     processor, model = vlm.processor, vlm.model
     base_info = describe_base(model, processor)
     torch.set_grad_enabled(True)
+    model = quantization.prepare(model)
     model = apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
     model.train()
     cuda = vlm.device.startswith("cuda")
-    for key, path in (("--fsdp", s.fsdp), ("--deepspeed", s.deepspeed)):
-        if path and not cuda:
-            raise ConfigError(path, key, "FSDP and DeepSpeed need GPUs (accelerate has no CPU FSDP); on CPU leave it out: torchrun and accelerate launch give DDP")
+    if s.deepspeed and not cuda:
+        raise ConfigError(s.deepspeed, "--deepspeed", "DeepSpeed needs GPUs here; on CPU leave it out, or shard with --fsdp (gloo) under torchrun")
     bf16 = cuda and torch.cuda.is_bf16_supported()
     world_size = int(os.environ.get("WORLD_SIZE", "1"))
     fsdp = bool(s.fsdp) or os.environ.get("ACCELERATE_USE_FSDP", "").lower() == "true"
@@ -205,7 +290,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         fsdp_config=s.fsdp,
         deepspeed=s.deepspeed,
         remove_unused_columns=False,
-        dataloader_num_workers=0,
+        dataloader_num_workers=s.workers,
         use_cpu=not cuda,
         disable_tqdm=True,
     )
@@ -228,11 +313,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
                 return
             accuracy = validation_accuracy(model, processor, validation, data_dir, vlm.device, vlm.dtype, s.variant)
             curve[:] = [r for r in curve if r[0] != step] + [(step, accuracy)]
-            with curve_path.open("w", newline="") as handle:
-                writer = csv.writer(handle)
-                writer.writerow(["step", "accuracy"])
-                writer.writerows(curve)
-            _plot_curve(curve, out / "validation.png")
+            _write_curve(out, curve)
 
     collator = Collator(processor, pose_weight=s.pose_weight, category_weight=s.category_weight)
     if collator.weighted:
@@ -248,33 +329,8 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     result = trainer.train(resume_from_checkpoint=str(checkpoint) if checkpoint else None)
     if not trainer.is_world_process_zero():
         return {}
-    _write_answer_files(out, s.variant)
-    if s.strategy == "lora":
-        model.save_pretrained(out / "adapter")
-        _write_answer_files(out / "adapter", s.variant)
-    elif s.strategy == "full":
-        model.save_pretrained(out / "model")
-        processor.save_pretrained(out / "model")
-        _write_answer_files(out / "model", s.variant)
-    else:
-        from safetensors.torch import save_file
-
-        projector = getattr(model.model, PROJECTOR)
-        save_file({k: v.detach().cpu().contiguous() for k, v in projector.state_dict().items()}, str(out / "projector.safetensors"))
-    if s.merge:
-        merged = model.merge_and_unload() if s.strategy == "lora" else model
-        merged.save_pretrained(out / "merged")
-        processor.save_pretrained(out / "merged")
-        _write_answer_files(out / "merged", s.variant)
-    card = {
-        "format": "rtgrasp-run/1",
-        "settings": asdict(s),
-        "base_model": str(Path(s.base).resolve()),
-        "base_model_info": base_info,
-        "dataset_sha256": json.loads((data_dir / "build.json").read_text()).get("sha256") if (data_dir / "build.json").exists() else None,
-        "train_samples": len(train_entries),
-        "validation_samples": len(validation),
-        "validation_images": sorted(source_image(e) for e in validation),
+    _save_trained(out, s, model, processor)
+    card = _card_head(s, data_dir, base_info, train_entries, validation) | {
         "steps": trainer.state.global_step,
         "final_train_loss": result.training_loss,
         "losses": [h["loss"] for h in trainer.state.log_history if "loss" in h],
