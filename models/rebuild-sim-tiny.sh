@@ -5,7 +5,7 @@
 # Every step is seeded. Run from the repository root:
 #   bash models/rebuild-sim-tiny.sh [WORK_DIR]        (default WORK_DIR: ./work-sim-tiny)
 # On the 2-core development machine, shared with other jobs, the no-reasoning-a steps took about 2 hours and
-# the rt steps (7-9) about 1.6 hours (BENCHMARKS.md). Each `dataset build` prints the dataset's hash; the
+# the rt steps (7-10) about 2.5 hours (BENCHMARKS.md). Each `dataset build` prints the dataset's hash; the
 # run cards hold the hashes the shipped models were trained on.
 set -euo pipefail
 export MUJOCO_GL="${MUJOCO_GL:-egl}" OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
@@ -49,4 +49,10 @@ $R dataset build "$W/sim-cornell" --out "$W/data-dialogues" --object-map "$W/sim
 $R train --data "$W/data-dialogues" --split object-wise --fold 0 --strategy full --batch-size 16 --per-device-batch 16 \
   --save-steps 600 --validate-every 600 --validation-samples 16 --variant rt --base "$W/run-rt-conv/model" --lr 5e-4 \
   --max-steps 600 --pose-weight 4 --seed 1 --out "$W/run-rt-conv-dialogues"
-$R model export "$W/run-rt-conv-dialogues" --out models/rt-sim-tiny --force
+# 10. rt, stage 3: 2,400 steps at lr 5e-4 on the same build, each token that names the object's
+#     category (where its template parts from other categories') weighing 16 reasoning tokens;
+#     then the export (`train` writes the templates file beside the model).
+$R train --data "$W/data-dialogues" --split object-wise --fold 0 --strategy full --batch-size 16 --per-device-batch 16 \
+  --save-steps 400 --validate-every 800 --validation-samples 16 --variant rt --base "$W/run-rt-conv-dialogues/model" \
+  --lr 5e-4 --max-steps 2400 --pose-weight 4 --category-weight 16 --seed 2 --out "$W/run-rt-conv-named"
+$R model export "$W/run-rt-conv-named" --out models/rt-sim-tiny --force

@@ -26,8 +26,9 @@ SUBSET_STEP = 3
 """Every third object of household.yaml."""
 MEASURED_SUCCESSES = {"no-reasoning-a-sim-tiny": 32, "rt-sim-tiny": 40}
 """Successes of each shipped model on the subset's 45 trials under the honest judge (issue 25), at the
-first attempt: no-reasoning-a measured on 2026-12-23, rt-sim-tiny (the conv-stem model of issue 26) on
-2026-12-24 (BENCHMARKS.md, "RT-Grasp with a convolutional stem"; the CLIP rt model it replaced lifted 13)."""
+first attempt: no-reasoning-a measured on 2026-12-23, rt-sim-tiny (the conv-stem model of issue 26, after
+its --category-weight stage) on 2026-12-24: 40 of the 45, as the stage before it lifted (BENCHMARKS.md; the
+CLIP rt model before both lifted 13)."""
 MARGIN = 5
 """Trials the test allows below the measured count: decoding is greedy and the world
 deterministic, so the margin covers only float differences between machines."""
