@@ -10,13 +10,11 @@ import pytest
 
 from rtgrasp_robot.answer import Pose, answer_format
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
-from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
-from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.training.data import IGNORE, Collator
 from rtgrasp_robot.training.loss import LOSS_WEIGHTS, pose_start, token_weights, weighted_token_loss
 from rtgrasp_robot.training.train import TrainSettings, train
+from tests.training.workspaces import training_workspace
 
 IMAGE = np.zeros((400, 400, 3), np.uint8)
 INSTRUCTION = "Predict a grasp pose for the object in the image."
@@ -85,12 +83,8 @@ def test_the_loss_is_the_model_loss_at_weight_1_and_shifts_towards_the_pose_abov
 
 @pytest.fixture(scope="module")
 def workspace(tmp_path_factory) -> Path:
-    root = tmp_path_factory.mktemp("pose-weight")
-    truth = write_synthetic_cornell(root / "cornell", objects=10, images_per_object=2)
-    write_object_map(root / "map.csv", {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
-    build_dataset(root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=2, workers=1), progress=False)
-    build_tiny_vlm(root / "tiny", TinySpec(image_size_px=40, patch_size_px=10, text_hidden=32, text_layers=1))
-    return root
+    spec = TinySpec(image_size_px=40, patch_size_px=10, text_hidden=32, text_layers=1)
+    return training_workspace(tmp_path_factory.mktemp("pose-weight"), objects=10, spec=spec)
 
 
 def first_losses(workspace: Path, name: str, pose_weight: float, category_weight: float = 1.0) -> list[float]:

@@ -14,21 +14,12 @@ from rtgrasp_robot.cli.main import build_parser, main
 from rtgrasp_robot.errors import MissingExtraError, UsageError
 from rtgrasp_robot.training.quantize import FourBit, Quantization
 from rtgrasp_robot.training.train import TrainSettings, train
+from tests.training.workspaces import training_workspace
 
 
 @pytest.fixture(scope="module")
 def workspace(tmp_path_factory) -> Path:
-    from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
-    from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
-    from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
-    from rtgrasp_robot.models.tiny import build_tiny_vlm
-
-    root = tmp_path_factory.mktemp("train-options")
-    truth = write_synthetic_cornell(root / "cornell", objects=5, images_per_object=2)
-    write_object_map(root / "map.csv", {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
-    build_dataset(root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=2, workers=1), progress=False)
-    build_tiny_vlm(root / "tiny")
-    return root
+    return training_workspace(tmp_path_factory.mktemp("train-options"), objects=5)
 
 
 def test_a_two_step_run_loads_its_samples_in_one_worker_and_records_it(workspace: Path) -> None:
