@@ -54,12 +54,18 @@ def pose_phase(fmt: AnswerFormat, prompt: str, reasoning: str) -> tuple[str, str
     return prompt, re.escape(separator) + fmt.regex
 
 
+def _model_folders(vlm: LoadedVLM) -> list[Path]:
+    """Where a trained model's records lie, first found first: its adapter, the run folder above
+    the adapter, the model folder."""
+    folders = [vlm.adapter, vlm.adapter.parent if vlm.adapter is not None else None, vlm.path]
+    return [Path(f) for f in folders if f is not None]
+
+
 def trained_variant(vlm: LoadedVLM) -> str | None:
     """The answer variant recorded with a trained model: in its adapter or run folder, or in the
     model folder (a ``full`` run's ``model/``, a ``merged/`` export); ``None`` where none is."""
-    folders = [vlm.adapter, vlm.adapter.parent if vlm.adapter is not None else None, vlm.path]
-    for folder in folders:
-        if folder is not None and (variant := read_variant_file(folder)) is not None:
+    for folder in _model_folders(vlm):
+        if (variant := read_variant_file(folder)) is not None:
             return variant
     return None
 
@@ -68,9 +74,8 @@ def model_templates(vlm: LoadedVLM) -> Path:
     """The reasoning templates a model was trained on: the templates file in its adapter, run or
     model folder (:data:`~rtgrasp_robot.answer.templates.TEMPLATES_FILE`, which ``train``
     writes), else the shipped templates, which ``dataset build`` draws from."""
-    folders = [vlm.adapter, vlm.adapter.parent if vlm.adapter is not None else None, vlm.path]
-    for folder in folders:
-        if folder is not None and (Path(folder) / TEMPLATES_FILE).is_file():
+    for folder in _model_folders(vlm):
+        if (Path(folder) / TEMPLATES_FILE).is_file():
             return Path(folder) / TEMPLATES_FILE
     return TEMPLATES_PATH
 
