@@ -9,9 +9,12 @@ process's peak memory and descriptors per session and their growth from the firs
 last (the goal: under 5%), children restarted within a session (a PID that changes), the trial
 time per session, and every trial whose status is neither success nor failure (from the journals).
 
-    .venv/bin/python benchmarks/soak.py [--sessions 3] [--limit N] [--sample-s 60] [--objects household.yaml] [--out DIR [--force]]
+    .venv/bin/python benchmarks/soak.py [--sessions 3] [--limit N] [--sample-s 60] [--objects household.yaml]
+        [--model DIR | --predictor NAME] [--out DIR [--force]]
 
 ``--limit N`` runs the first N trials of the object file per session, for a short soak.
+``--model DIR`` (or ``--predictor NAME``) soaks a learned model (or another predictor) instead of
+the workcell's default predictor, so the app's memory is watched with the model loaded.
 """
 
 from __future__ import annotations
@@ -268,6 +271,27 @@ def _still_running(children: dict[int, str]) -> list[str]:
     return left
 
 
+def session_command(objects: Path, logs: Path, *, limit: int | None = None, model: Path | None = None,
+                    predictor: str | None = None) -> list[str]:
+    """The command line of one soak session.
+
+    Args:
+        objects: The object file.
+        logs: The folder the session folders go in.
+        limit: Run only the first N trials of the object file.
+        model: A model folder to run instead of the workcell's predictor.
+        predictor: A predictor, by name, to run instead of the workcell's.
+
+    Returns:
+        The argv of ``python -m rtgrasp_robot run`` in the physics world.
+    """
+    command = [sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(objects), "--world", "physics", "--yes", "--out", str(logs)]
+    command += ["--limit", str(limit)] if limit else []
+    command += ["--model", str(model)] if model else []
+    command += ["--predictor", predictor] if predictor else []
+    return command
+
+
 def main() -> None:
     from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
     from rtgrasp_robot.config.outputs import check_output_folder
@@ -278,6 +302,9 @@ def main() -> None:
     parser.add_argument("--limit", type=int, default=None, help="trials per session: the first N of the object file (default: all)")
     parser.add_argument("--sample-s", type=float, default=60.0, help="seconds between samples (default 60)")
     parser.add_argument("--objects", type=Path, default=builtin_file(HOUSEHOLD_OBJECTS), help="object file (default: the built-in household.yaml)")
+    chooser = parser.add_mutually_exclusive_group()
+    chooser.add_argument("--model", type=Path, default=None, help="a model folder each session runs (default: the workcell's predictor)")
+    chooser.add_argument("--predictor", default=None, help="a predictor each session runs, by name (default: the workcell's)")
     parser.add_argument("--out", type=Path, default=None, help="folder for samples.csv, summary.txt and the sessions (default: logs/soak-<time>)")
     parser.add_argument("--force", action="store_true", help="write into an --out that holds files")
     args = parser.parse_args()
@@ -294,8 +321,7 @@ def main() -> None:
         parser.error(str(err))
     logs = out / "sessions"
     logs.mkdir(parents=True, exist_ok=True)
-    command = [sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(args.objects), "--world", "physics", "--yes", "--out", str(logs)]
-    command += ["--limit", str(args.limit)] if args.limit else []
+    command = session_command(args.objects, logs, limit=args.limit, model=args.model, predictor=args.predictor)
 
     samples: list[Sample] = []
     runs: list[SessionRun] = []

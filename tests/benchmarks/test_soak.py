@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.soak import APP, Sample, SessionRun, drift, format_summary, growth, peaks, restarts, role_of
+from benchmarks.soak import APP, Sample, SessionRun, drift, format_summary, growth, peaks, restarts, role_of, session_command
 from rtgrasp_robot.trials.outcome import Reason, Status
 from rtgrasp_robot.trials.trial_record import TrialRecord
 
@@ -89,3 +89,12 @@ def test_a_soak_without_faults_says_so() -> None:
 )
 def test_a_child_is_named_by_its_command_line(cmdline: list[str], role: str) -> None:
     assert role_of(cmdline, cmdline[0]) == role
+
+
+def test_a_session_runs_the_physics_world_with_the_model_or_predictor_asked_for() -> None:
+    plain = session_command(Path("h.yaml"), Path("logs"))
+    assert plain[plain.index("--world") + 1] == "physics" and "--model" not in plain and "--predictor" not in plain
+    learned = session_command(Path("h.yaml"), Path("logs"), limit=6, model=Path("models/rt-sim-tiny"))
+    assert learned[learned.index("--model") + 1] == "models/rt-sim-tiny" and learned[learned.index("--limit") + 1] == "6"
+    named = session_command(Path("h.yaml"), Path("logs"), predictor="grconvnet")
+    assert named[named.index("--predictor") + 1] == "grconvnet"
