@@ -1,3 +1,3 @@
-from rtgrasp_robot.cli.main import main
+from rtgrasp_robot.cli.main import entry
 
-raise SystemExit(main())
+entry()

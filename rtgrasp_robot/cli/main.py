@@ -11,6 +11,7 @@ it comes; the other verbs get the previous handlers back once their options are 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -85,5 +86,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             return code
 
 
+def entry() -> None:
+    """The program's entry point (``rtgrasp-robot``, ``python -m rtgrasp_robot``): run :func:`main`
+    and exit with its code.
+
+    Where a trial log's Rerun stream stopped answering (a full disk), the Rerun SDK's own exit
+    handler would wait on it forever, so the process leaves through :func:`os._exit` once its
+    output is flushed: the journal is already on disk and the arm already at rest by then.
+    """
+    code = main()
+    trial_log = sys.modules.get("rtgrasp_robot.record.trial_log")
+    if trial_log is not None and trial_log.wedged_recordings():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    raise SystemExit(code)
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    entry()

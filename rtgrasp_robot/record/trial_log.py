@@ -37,7 +37,7 @@ FINGER_LENGTH_M = 0.05
 OBJECT_AXES_M = 0.04
 # Rerun's flush waits for its writer thread, and one that died on a failed write never answers:
 # past this [s] the flush raises, and the trial loop reports the log as unwritable.
-FLUSH_TIMEOUT_S = 60.0
+FLUSH_TIMEOUT_S = 30.0
 GRASP_COLOR = (255, 60, 200)
 OPENING_FALLBACK_PX = 40.0
 OPENING_DEPTH_WINDOW_PX = 5
@@ -50,6 +50,17 @@ def _rr():
 
 
 _BLUEPRINT_STREAM: list[Any] = []
+_WEDGED_STREAMS: list[Any] = []
+"""Streams whose flush failed. Rerun then blocks forever in anything that finishes such a stream
+(``disconnect()``, dropping it, the orphan sweep, its own flush at exit), so they are kept
+referenced here, never touched again, and the program leaves through :func:`os._exit`
+(``rtgrasp_robot.cli.main.entry``)."""
+
+
+def wedged_recordings() -> bool:
+    """Whether a trial log's stream stopped answering (a full disk): the process must then end with
+    :func:`os._exit`, since the Rerun SDK's exit handler would wait on it forever."""
+    return bool(_WEDGED_STREAMS)
 
 
 def _send_replay_blueprint(rec: Any) -> None:
@@ -163,6 +174,23 @@ class TrialLog:
         self._robot_t0: float | None = None
         self._robot_end_s = 0.0
         self._arm: ArmModel | None = None
+        self._flush_error: Exception | None = None
+
+    def _flush(self) -> None:
+        """Flush the file, within :data:`FLUSH_TIMEOUT_S`.
+
+        Raises:
+            Exception: Rerun's error, this time or (without waiting again) at an earlier flush:
+                the stream is then left as it is, see :data:`_WEDGED_STREAMS`.
+        """
+        if self._flush_error is not None:
+            raise self._flush_error
+        try:
+            self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        except Exception as err:
+            self._flush_error = err
+            _WEDGED_STREAMS.append(self.rec)
+            raise
 
     def _trial_time(self) -> None:
         self.rec.set_time(E.TRIAL_TIME, duration=time.monotonic() - self._t0)
@@ -172,7 +200,7 @@ class TrialLog:
         rr = _rr()
         self._trial_time()
         self.rec.log(E.EVENTS, rr.TextLog(f"{name}: {detail}" if detail else name, level=rr.TextLogLevel.INFO))
-        self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        self._flush()
 
     def attempt(self, index: int) -> None:
         """Put what is logged from now on on the ``attempt`` timeline at ``index`` (from 1).
@@ -188,7 +216,7 @@ class TrialLog:
         self._trial_time()
         extra = {} if feedback is None else {"feedback": feedback}
         self.rec.log(E.ATTEMPTS, rr.AnyValues(attempt_number=index, status=status, reason=reason, detail=detail, **extra))
-        self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        self._flush()
 
     def info(self, *, trial_id: str, object_name: str, category: str, placement: int, x_m: float, y_m: float, yaw_rad: float, instruction: str, predictor: str, driver: str) -> None:
         """Log what the trial is, statically."""
@@ -258,7 +286,7 @@ class TrialLog:
         rr = _rr()
         self._trial_time()
         self.rec.log(E.CONVERSATION, rr.TextLog(f"[{index}] {role}: {text}", level=rr.TextLogLevel.INFO))
-        self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        self._flush()
 
     def predictor_text(self, text: str) -> None:
         """Log the predictor's text when it produced no grasp."""
@@ -428,7 +456,9 @@ class TrialLog:
 
         The layout comes last so that a file cut short still reads from its first frames.
         """
+        if self._flush_error is not None:
+            return  # finishing a stream whose writer died would block forever
         _send_replay_blueprint(self.rec)
-        self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        self._flush()
         self.rec.disconnect()
         release_recordings()

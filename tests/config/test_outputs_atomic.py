@@ -4,8 +4,10 @@ half-written one that looks whole."""
 
 from __future__ import annotations
 
+import json
 import os
 import random
+import shutil
 import signal
 import subprocess
 import time
@@ -151,13 +153,8 @@ def _wait_until(condition, what: str) -> None:
         time.sleep(0.01)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGINT], ids=["kill", "ctrl-c"])
-def test_dataset_build_stopped_at_a_random_point_leaves_no_dataset_and_runs_again(cornell, tmp_path: Path, how: signal.Signals) -> None:
-    root, object_map = cornell
-    out = tmp_path / "data"
-    command = [*python_cli(), "dataset", "build", str(root), "--object-map", str(object_map), "--out", str(out), "--samples-per-image", "40", "--workers", "1"]
-    images_written = random.Random().randint(1, 120)  # of the 4 x 41 the build writes
+def _stop_build(command: list[str], tmp_path: Path, images_written: int, how: signal.Signals) -> tuple[subprocess.Popen, str]:
+    """Start a build, send it ``how`` once ``images_written`` images are in its partial folder."""
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=subprocess_env(), text=True)
     try:
         def far_enough() -> bool:
@@ -170,7 +167,34 @@ def test_dataset_build_stopped_at_a_random_point_leaves_no_dataset_and_runs_agai
     finally:
         if process.poll() is None:
             process.kill()
-    assert not out.exists(), f"stopped after {images_written} images, the build left a dataset that looks whole"
+    return process, err
+
+
+def _is_whole(out: Path) -> bool:
+    """Whether a dataset folder is a finished build: its report, and every sample it counts."""
+    report = out / "build.json"
+    if not report.is_file():
+        return False
+    samples = (out / "samples.jsonl").read_text().splitlines() if (out / "samples.jsonl").is_file() else []
+    return json.loads(report.read_text())["samples"] == len(samples)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGINT], ids=["kill", "ctrl-c"])
+def test_dataset_build_stopped_at_a_random_point_leaves_no_dataset_and_runs_again(cornell, tmp_path: Path, how: signal.Signals) -> None:
+    root, object_map = cornell
+    out = tmp_path / "data"
+    command = [*python_cli(), "dataset", "build", str(root), "--object-map", str(object_map), "--out", str(out), "--samples-per-image", "40", "--workers", "1"]
+    rng = random.Random()
+    for _ in range(3):  # on a loaded machine the build may finish between the count and the signal
+        images_written = rng.randint(1, 120)  # of the 4 x 41 the build writes
+        process, err = _stop_build(command, tmp_path, images_written, how)
+        if not out.exists():
+            break
+        assert _is_whole(out), f"stopped after {images_written} images, the build left a dataset that looks whole"
+        shutil.rmtree(out)
+    else:
+        pytest.fail("each of 3 builds finished before its stop arrived")
     leftovers = list(tmp_path.glob(".data.partial-*"))
     if how == signal.SIGINT:
         assert process.returncode == 130 and leftovers == [], err

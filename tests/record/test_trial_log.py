@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from rtgrasp_robot.record import entities as E
 from rtgrasp_robot.record.arm import thin
@@ -58,3 +59,66 @@ def test_a_session_of_trial_logs_keeps_no_finished_recording_alive(tmp_path: Pat
     printed = subprocess.run([str(Path(sys.executable).parent / "rerun"), "rrd", "print", "-v", str(tmp_path / "thing-11.rrd")],
                              capture_output=True, text=True, timeout=guard_s(120))
     assert printed.returncode == 0 and "Blueprint" in printed.stdout, "a later trial's file still carries the viewer's layout"
+
+
+class _DeadWriter:
+    """A recording stream whose file writer died, as Rerun's on a full disk: every flush fails, and
+    finishing it would block forever."""
+
+    def __init__(self, real) -> None:
+        self.real = real
+        self.flushes = 0
+
+    def flush(self, timeout_sec: float) -> None:
+        self.flushes += 1
+        raise RuntimeError("Flush timed out - not all log messages were sent")
+
+    def disconnect(self) -> None:
+        raise AssertionError("disconnect() blocks forever on a stream whose writer died")
+
+    def __getattr__(self, name: str):
+        return getattr(self.real, name)
+
+
+def test_a_log_whose_flush_failed_is_never_flushed_or_finished_again_and_the_program_must_leave_hard(tmp_path: Path, monkeypatch) -> None:
+    from rtgrasp_robot.record import trial_log
+
+    monkeypatch.setattr(trial_log, "_WEDGED_STREAMS", [])
+    log = TrialLog(tmp_path / "thing-1.rrd", "thing-1", "test")
+    real = log.rec
+    log.rec = dead = _DeadWriter(real)
+    assert not trial_log.wedged_recordings()
+    try:
+        for _ in range(2):
+            with pytest.raises(RuntimeError, match="timed out"):
+                log.phase("capture")
+        assert dead.flushes == 1, "the second phase does not wait on the dead writer again"
+        log.close()  # returns: no flush, no disconnect
+        assert dead.flushes == 1 and trial_log.wedged_recordings()
+    finally:
+        log.rec = real
+        real.disconnect()
+
+
+def test_the_entry_point_leaves_through_os_exit_only_when_a_log_is_wedged(monkeypatch) -> None:
+    import os
+
+    from rtgrasp_robot.cli import main as cli_main
+    from rtgrasp_robot.record import trial_log
+
+    class HardExit(Exception):
+        pass
+
+    def hard_exit(code: int) -> None:
+        raise HardExit(code)
+
+    monkeypatch.setattr(cli_main, "main", lambda argv=None: 2)
+    monkeypatch.setattr(os, "_exit", hard_exit)
+    monkeypatch.setattr(trial_log, "_WEDGED_STREAMS", [])
+    with pytest.raises(SystemExit) as done:
+        cli_main.entry()
+    assert done.value.code == 2
+    monkeypatch.setattr(trial_log, "_WEDGED_STREAMS", [object()])
+    with pytest.raises(HardExit) as hard:
+        cli_main.entry()
+    assert hard.value.args == (2,), "a wedged log ends the process with os._exit, keeping the exit code"
