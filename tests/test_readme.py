@@ -305,3 +305,9 @@ def test_readme_stays_a_page_a_newcomer_reads() -> None:
     """Reference material belongs in docs/ (issue 27: README at most about 200 lines)."""
     lines = README.read_text(encoding="utf-8").splitlines()
     assert len(lines) <= 210, f"README.md has {len(lines)} lines; move reference material to docs/"
+
+
+def test_readme_states_the_atomic_output_rule() -> None:
+    """Issue 28: a newcomer learns from README that a stopped write never leaves a half-written output."""
+    text = " ".join(README.read_text(encoding="utf-8").split())
+    assert "renamed when complete" in text and "never a half-written one" in text
