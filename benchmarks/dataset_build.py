@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
-from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.evaluation.metric import rotated_iou
 

@@ -18,7 +18,7 @@ def token_losses(model_dir: Path, data_dir: Path, split: str, fold: int, batch: 
     import torch
 
     from rtgrasp_robot.dataset.build import SampleSet, load_fold
-    from rtgrasp_robot.models.loading import load_vlm
+    from rtgrasp_robot.llava.loading import load_vlm
     from rtgrasp_robot.training.data import IGNORE, Collator, GraspSamples
     from rtgrasp_robot.training.loss import LOSS_WEIGHTS
 

@@ -139,7 +139,7 @@ def main() -> None:
     from rtgrasp_robot.dataset.build import BuildSettings, build_dataset, load_fold
     from rtgrasp_robot.dataset.shapes import SHAPE_CATEGORIES, write_shapes_cornell
     from rtgrasp_robot.dataset.templates import load_templates, position_sentence
-    from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+    from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
     from rtgrasp_robot.training.train import TrainSettings, train
 
     with tempfile.TemporaryDirectory() as tmp:

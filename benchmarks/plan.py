@@ -34,7 +34,7 @@ from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
 from rtgrasp_robot.planning.cartesian import path_deviation
 from rtgrasp_robot.planning.collision import CollisionChecker
 from rtgrasp_robot.planning.pick import PickSettings, plan_pick
-from rtgrasp_robot.planning.validation import check_limits
+from rtgrasp_robot.planning.trajectory_checks import check_limits
 from rtgrasp_robot.robot.model import load_robot
 from rtgrasp_robot.trials.build_context import safety_envelope
 

@@ -28,7 +28,7 @@ import numpy as np
 from rtgrasp_robot.cameras.camera import CropView
 from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError
-from rtgrasp_robot.models.tiny import build_tiny_vlm
+from rtgrasp_robot.llava.tiny import build_tiny_vlm
 from rtgrasp_robot.predictors.predictor import Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor

@@ -17,9 +17,9 @@ from pathlib import Path
 
 from rtgrasp_robot.cli.main import main as cli
 from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
-from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
-from rtgrasp_robot.models.tiny import build_tiny_vlm
+from rtgrasp_robot.llava.tiny import build_tiny_vlm
 
 ROWS = 1 + 2 * 3  # GR-ConvNet, and each strategy x variant
 SPLITS = 2

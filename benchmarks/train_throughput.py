@@ -12,9 +12,9 @@ import time
 from pathlib import Path
 
 from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
-from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
-from rtgrasp_robot.models.tiny import build_tiny_vlm
+from rtgrasp_robot.llava.tiny import build_tiny_vlm
 from rtgrasp_robot.training.train import TrainSettings, train
 
 

@@ -68,7 +68,7 @@ def move_to(cell: Workcell, q_goal_rad: NDArray, name: str) -> None:
     Raises:
         PlanningError: The motion could not be planned or failed a check; the robot did not move.
     """
-    from rtgrasp_robot.planning.check import plan_checker
+    from rtgrasp_robot.planning.plan_checker import plan_checker
     from rtgrasp_robot.planning.trajectory import plan_joint_motion
 
     q = cell.driver.q_rad

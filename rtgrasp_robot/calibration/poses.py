@@ -27,7 +27,7 @@ from rtgrasp_robot.geometry.transforms import invert, make_transform
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.calibration import Intrinsics
-    from rtgrasp_robot.planning.validation import SafetyEnvelope
+    from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
     from rtgrasp_robot.robot.limits import JointLimits
     from rtgrasp_robot.robot.model import RobotModel
 
@@ -232,7 +232,7 @@ class _PoseSearch:
     """
 
     def __init__(self, robot: RobotModel, envelope: SafetyEnvelope, request: PoseSetRequest, limits: JointLimits) -> None:
-        from rtgrasp_robot.planning.check import plan_checker
+        from rtgrasp_robot.planning.plan_checker import plan_checker
         from rtgrasp_robot.planning.collision import CollisionChecker
 
         self.robot, self.envelope, self.request, self.limits = robot, envelope, request, limits

@@ -1,7 +1,7 @@
 """Solve hand-eye calibration with every OpenCV method, judge each by its residuals, reject outliers.
 
 Frames: ``base`` (robot base), ``tcp`` (``panda_hand_tcp``, where the board or camera is
-mounted), ``camera`` (optical frame) and ``board`` (see :mod:`.board`). Each sample gives
+mounted), ``camera`` (optical frame) and ``board`` (see :mod:`rtgrasp_robot.calibration.board`). Each sample gives
 ``base_T_tcp`` (forward kinematics of the measured joints) and ``camera_T_board`` (PnP of the
 detected corners). The chain that must close is
 

@@ -28,7 +28,7 @@ from rtgrasp_robot.calibration.config import HandEyeConfig
 from rtgrasp_robot.calibration.crop_preview import write_crop_preview
 from rtgrasp_robot.calibration.poses import CalibrationPose, PoseSetRequest, generate_pose_set
 from rtgrasp_robot.calibration.record import write_result
-from rtgrasp_robot.calibration.scene import show_mounted_board, show_table_board
+from rtgrasp_robot.calibration.sim_board import show_mounted_board, show_table_board
 from rtgrasp_robot.calibration.solve import HandEyeResult, solve_hand_eye
 from rtgrasp_robot.config.calibration import CropConfig, Intrinsics, check_crop_fits, write_calibration
 from rtgrasp_robot.config.workcell import WorkcellConfig

@@ -86,7 +86,7 @@ def handle_objects(args: argparse.Namespace) -> int:
     """Run ``dataset objects``."""
     from rtgrasp_robot.config.outputs import check_output_file
     from rtgrasp_robot.dataset.cornell import load_cornell
-    from rtgrasp_robot.dataset.objects import PROPOSAL_NOTE, Z_FILE, objects_from_z, propose_objects, read_z_file, write_object_map
+    from rtgrasp_robot.dataset.cornell_objects import PROPOSAL_NOTE, Z_FILE, objects_from_z, propose_objects, read_z_file, write_object_map
     from rtgrasp_robot.dataset.templates import load_templates
 
     check_output_file(args.out, force=args.force)

@@ -22,8 +22,8 @@ _SIZES = (
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``model`` verb."""
-    from rtgrasp_robot.models.tiny import TinySpec
-    from rtgrasp_robot.models.vision_towers import VISION_TOWERS
+    from rtgrasp_robot.llava.tiny import TinySpec
+    from rtgrasp_robot.llava.vision_towers import VISION_TOWERS
 
     defaults = {f.name: f.default for f in fields(TinySpec)}
     parser = verbs.add_parser("model", help="model utilities")
@@ -116,8 +116,8 @@ def handle_tiny(args: argparse.Namespace) -> int:
     """Run ``model tiny``."""
     from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.config.outputs import atomic_folder, check_output_folder
-    from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
-    from rtgrasp_robot.models.vision_towers import vision_tower
+    from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
+    from rtgrasp_robot.llava.vision_towers import vision_tower
 
     values = {name: getattr(args, name) for name, _, _ in _SIZES}
     _check_sizes(values)
@@ -155,7 +155,7 @@ def _check_sizes(values: dict[str, int]) -> None:
         UsageError: Naming the option and the sizes that work.
     """
     from rtgrasp_robot.errors import UsageError
-    from rtgrasp_robot.models.tiny import TinySpec
+    from rtgrasp_robot.llava.tiny import TinySpec
 
     text_step = 2 * TinySpec().heads
     if values["vision_hidden"] % VISION_HEADS:
@@ -171,7 +171,7 @@ def _check_sizes(values: dict[str, int]) -> None:
 
 def handle_export(args: argparse.Namespace) -> int:
     """Run ``model export``."""
-    from rtgrasp_robot.models.export import export_run
+    from rtgrasp_robot.llava.export import export_run
 
     out = export_run(args.run_dir, args.out, force=args.force)
     print(f"wrote {out} (with run_card.json and checksums.sha256); run it: rtgrasp-robot run --objects household.yaml --model {out}")

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from rtgrasp_robot.config.calibration import Calibration
     from rtgrasp_robot.config.objects import ObjectSpec
-    from rtgrasp_robot.planning.validation import SafetyEnvelope
+    from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
     from rtgrasp_robot.robot.model import RobotModel
     from rtgrasp_robot.sim.world import World
 

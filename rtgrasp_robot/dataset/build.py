@@ -45,7 +45,7 @@ from rtgrasp_robot.config.inputs import read_image
 from rtgrasp_robot.config.outputs import atomic_folder
 from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, affine, augment, transform_rects
 from rtgrasp_robot.dataset.cornell import CornellImage, load_cornell, read_depth
-from rtgrasp_robot.dataset.objects import UNKNOWN, ObjectEntry, read_object_map
+from rtgrasp_robot.dataset.cornell_objects import UNKNOWN, ObjectEntry, read_object_map
 from rtgrasp_robot.dataset.rectangles import GraspRect
 from rtgrasp_robot.dataset.refinement import refinement_text
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS, fold_of_images

@@ -1,4 +1,4 @@
-"""The generators of ``dataset sim``'s training objects, one per family (see :mod:`.sim_objects`), and
+"""The generators of ``dataset sim``'s training objects, one per family (see :mod:`.sim_generators`), and
 the draw of an object from them (:func:`make_object`).
 
 Sizes are those of real household objects, in metres; tools and flat items lie with their long
@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from rtgrasp_robot.config.objects import CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec
-from rtgrasp_robot.dataset.sim_objects import (
+from rtgrasp_robot.dataset.sim_generators import (
     GENERATORS,
     MAX_FOOTPRINT_DRAWS,
     MAX_FOOTPRINT_M,

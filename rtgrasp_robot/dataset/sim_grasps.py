@@ -29,7 +29,7 @@ from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.config.objects import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, SpherePart
 from rtgrasp_robot.config.workcell import GraspConfig
 from rtgrasp_robot.dataset.rectangles import GraspRect
-from rtgrasp_robot.dataset.sim_objects import GraspSite, SimObject
+from rtgrasp_robot.dataset.sim_generators import GraspSite, SimObject
 from rtgrasp_robot.geometry.transforms import transform_points
 from rtgrasp_robot.sim.hand_rules import LABEL_CLEARANCE_M, STROKE_M, fits_between_fingers
 from rtgrasp_robot.sim.mjcf import FINGER_CENTRE_Z_M, FINGER_HALF_M, PALM_CENTRE_Z_M, PALM_HALF_M

@@ -94,7 +94,7 @@ class GripperEvent:
 class Driver(Device):
     """A Franka arm with its gripper. Use as a context manager, or call :meth:`connect` first.
 
-    Drivers run :class:`~rtgrasp_robot.planning.check.PlanChecker` on every trajectory before
+    Drivers run :class:`~rtgrasp_robot.planning.plan_checker.PlanChecker` on every trajectory before
     moving (measured start state, limits, collisions, workspace) and refuse it when a check
     fails, as libfranka would for the limits.
 

@@ -20,7 +20,7 @@ a straight TCP line cannot be handed to it as such. Instead:
 
    ``v``, ``a`` and ``j`` are the largest values that keep every joint within its (scaled)
    limits. The sampled trajectory is then checked with
-   :func:`~rtgrasp_robot.planning.validation.check_limits`; if rounding makes it fail, the bounds
+   :func:`~rtgrasp_robot.planning.trajectory_checks.check_limits`; if rounding makes it fail, the bounds
    shrink by 10 % and it is planned again.
 4. **Check.** Every 10 ms sample is mapped through FK, and the TCP's distance from the segment
    and its rotation from the segment's orientation must stay below 5 mm and 1 deg. Where the
@@ -41,7 +41,7 @@ from rtgrasp_robot.errors import PathDeviationError, TrajectoryGenerationError, 
 from rtgrasp_robot.planning.collision import sample_indices
 from rtgrasp_robot.planning.ik import IkSettings, solve_ik
 from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory
-from rtgrasp_robot.planning.validation import check_limits
+from rtgrasp_robot.planning.trajectory_checks import check_limits
 from rtgrasp_robot.robot.limits import JointLimits
 from rtgrasp_robot.robot.model import RobotModel, _pinocchio
 

@@ -3,7 +3,7 @@
 The moves to the pre-grasp and back home are joint-space Ruckig motions; the approach
 (pre-grasp -> grasp) and the lift are straight vertical TCP lines
 (:mod:`~rtgrasp_robot.planning.cartesian`). :func:`plan_pick` returns a :class:`PickPlan` whose
-every motion has already passed the plan check (:mod:`~rtgrasp_robot.planning.check`: start
+every motion has already passed the plan check (:mod:`~rtgrasp_robot.planning.plan_checker`: start
 state, limits, collisions, workspace), whose reports it keeps; executing it is the driver's job.
 """
 
@@ -21,10 +21,10 @@ from rtgrasp_robot.errors import PlanningError, UnreachableError
 from rtgrasp_robot.geometry.deprojection import GraspTarget
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
 from rtgrasp_robot.planning.cartesian import StraightPath, StraightSettings, plan_straight_motion
-from rtgrasp_robot.planning.check import PlanReport, plan_checker
+from rtgrasp_robot.planning.plan_checker import PlanReport, plan_checker
 from rtgrasp_robot.planning.ik import solve_ik
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
-from rtgrasp_robot.planning.validation import SafetyEnvelope
+from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 from rtgrasp_robot.robot.model import RobotModel
 
 WRIST_MARGIN_RAD = 0.3

@@ -59,7 +59,7 @@ class Quantization(abc.ABC):
 
     @abc.abstractmethod
     def load(self, base: Path) -> Any:
-        """The base model, loaded this way (a :class:`~rtgrasp_robot.models.loading.LoadedVLM`)."""
+        """The base model, loaded this way (a :class:`~rtgrasp_robot.llava.loading.LoadedVLM`)."""
 
     def prepare(self, model: Any) -> Any:
         """The loaded model made ready for the strategy to be applied (unchanged by default)."""
@@ -75,7 +75,7 @@ class FullPrecision(Quantization):
 
     def load(self, base: Path) -> Any:
         """Load the base for training."""
-        from rtgrasp_robot.models.loading import load_vlm
+        from rtgrasp_robot.llava.loading import load_vlm
 
         return load_vlm(base, key="--base")
 
@@ -104,7 +104,7 @@ class FourBit(Quantization):
 
     def load(self, base: Path) -> Any:
         """Load the base in NF4."""
-        from rtgrasp_robot.models.loading import load_vlm
+        from rtgrasp_robot.llava.loading import load_vlm
 
         return load_vlm(base, key="--base", quantization="nf4")
 

@@ -4,7 +4,7 @@
 - ``lora``: LoRA on every linear layer of the language model, plus the projector; the vision
   tower stays frozen.
 
-A v0-style linear projector (:mod:`rtgrasp_robot.models.projector`) trains its one linear layer;
+A v0-style linear projector (:mod:`rtgrasp_robot.llava.projector`) trains its one linear layer;
 its second layer stays the identity.
 
 ``full`` is not one of the paper's: every parameter trains. It is for small models trained from
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from rtgrasp_robot.models.projector import frozen_projector_parameters
+from rtgrasp_robot.llava.projector import frozen_projector_parameters
 
 PAPER_STRATEGIES = ("pretrain", "lora")
 STRATEGIES = (*PAPER_STRATEGIES, "full")

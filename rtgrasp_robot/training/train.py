@@ -112,7 +112,7 @@ def _write_curve(out: Path, curve: list[tuple[int, float]]) -> None:
 def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any, variant: str) -> float:
     """Rectangle-metric accuracy of the model, decoded as the predictor does for ``variant``, on ``entries``."""
     from rtgrasp_robot.evaluation.evaluate import evaluate_entries
-    from rtgrasp_robot.models.loading import LoadedVLM
+    from rtgrasp_robot.llava.loading import LoadedVLM
     from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
     from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 
@@ -178,8 +178,8 @@ def _save_trained(out: Path, s: TrainSettings, model: Any, processor: Any) -> No
 
 def _train_fsdp_on_cpus(s: TrainSettings, resume: bool, out: Path, data_dir: Path, train_entries: list[dict[str, Any]], validation: list[dict[str, Any]]) -> dict[str, Any]:
     """``--fsdp`` where there is no GPU: :mod:`rtgrasp_robot.training.sharded_cpu`'s FSDP2 loop over gloo."""
-    from rtgrasp_robot.models.loading import load_vlm
-    from rtgrasp_robot.models.projector import describe_base
+    from rtgrasp_robot.llava.loading import load_vlm
+    from rtgrasp_robot.llava.projector import describe_base
     from rtgrasp_robot.training.sharded_cpu import check_cpu_fsdp, train_sharded_cpu
 
     check_cpu_fsdp(s, resume)
@@ -228,7 +228,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
     from transformers import Trainer, TrainerCallback, TrainingArguments
 
     from rtgrasp_robot.training.checkpoints import mark_complete_callback, resume_checkpoint
-    from rtgrasp_robot.models.projector import describe_base
+    from rtgrasp_robot.llava.projector import describe_base
     from rtgrasp_robot.training.progress import LOG_NAME, TrainingConsole, console_callback, quiet_trainer
 
     s = settings.resolved()

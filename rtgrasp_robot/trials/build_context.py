@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from rtgrasp_robot.config.context import BuildContext
-from rtgrasp_robot.planning.validation import SafetyEnvelope
+from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.calibration import Calibration

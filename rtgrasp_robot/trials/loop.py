@@ -48,7 +48,7 @@ from rtgrasp_robot.errors import (
 from rtgrasp_robot.geometry.deprojection import GraspTarget, deproject_grasp
 from rtgrasp_robot.planning.pick import GripperAction, MoveStep, PickPlan, StepRole, WaitStep, plan_pick
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
-from rtgrasp_robot.planning.check import plan_checker
+from rtgrasp_robot.planning.plan_checker import plan_checker
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation, RefinablePredictor
 from rtgrasp_robot.record.trial_log import TrialLog
 from rtgrasp_robot.robot.model import load_robot

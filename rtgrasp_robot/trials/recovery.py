@@ -26,9 +26,9 @@ from numpy.typing import NDArray
 from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent
 from rtgrasp_robot.errors import ArmNotHomeError, ConnectionLostError, DriverError, PlanningError
 from rtgrasp_robot.planning.cartesian import plan_straight_motion
-from rtgrasp_robot.planning.check import plan_checker
+from rtgrasp_robot.planning.plan_checker import plan_checker
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
-from rtgrasp_robot.planning.validation import SafetyEnvelope
+from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 from rtgrasp_robot.robot.model import RobotModel
 
 if TYPE_CHECKING:

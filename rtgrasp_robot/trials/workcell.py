@@ -10,7 +10,7 @@ from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.drivers.driver import Driver
 from rtgrasp_robot.geometry.deprojection import DeprojectionSettings
 from rtgrasp_robot.planning.pick import PickSettings
-from rtgrasp_robot.planning.validation import SafetyEnvelope
+from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 from rtgrasp_robot.predictors.predictor import GraspPredictor
 from rtgrasp_robot.robot.model import RobotModel
 from rtgrasp_robot.sim import World

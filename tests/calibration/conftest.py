@@ -13,7 +13,7 @@ from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
 from rtgrasp_robot.config.calibration import load_calibration
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.geometry.transforms import invert
-from rtgrasp_robot.planning.validation import SafetyEnvelope
+from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 
 TRUTH = builtin_file(BUILTIN_CALIBRATION)
 

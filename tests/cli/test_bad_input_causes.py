@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from rtgrasp_robot.cli.main import build_parser, main
 from rtgrasp_robot.cli.numbers import Real, Whole
-from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.errors import UsageError
 from tests.conftest import one_line_error, HOUSEHOLD

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 
 

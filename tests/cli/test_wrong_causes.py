@@ -105,7 +105,7 @@ def test_a_malformed_adapter_config_is_named(tmp_path, garbage: str, capsys) -> 
     adapter.mkdir()
     (adapter / "adapter_config.json").write_bytes(garbage.encode("latin-1"))
     from rtgrasp_robot.errors import ModelLoadError
-    from rtgrasp_robot.models.loading import load_vlm
+    from rtgrasp_robot.llava.loading import load_vlm
 
     with pytest.raises(ModelLoadError) as caught:
         load_vlm(REPO / "models" / "rt-sim-tiny", adapter, device="cpu")

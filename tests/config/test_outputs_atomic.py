@@ -17,7 +17,7 @@ import pytest
 
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.config.outputs import atomic_file, atomic_folder, write_text_atomic
-from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.errors import OutputWriteError
 from tests.conftest import HANG_GUARD_S, python_cli, subprocess_env

@@ -13,7 +13,7 @@ from rtgrasp_robot.answer import POSE_LABELS, answer_format, parse_bare_pose, pa
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.dataset.build import BuildSettings, SampleSet, build_dataset, load_fold
 from rtgrasp_robot.dataset.cornell import load_cornell
-from rtgrasp_robot.dataset.objects import ObjectEntry, propose_objects, read_object_map, write_object_map
+from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, propose_objects, read_object_map, write_object_map
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.dataset.templates import VARIANTS, load_templates

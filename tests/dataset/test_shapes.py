@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.dataset.cornell import load_cornell
-from rtgrasp_robot.dataset.objects import read_object_map
+from rtgrasp_robot.dataset.cornell_objects import read_object_map
 from rtgrasp_robot.dataset.shapes import (
     SHAPE_CATEGORIES,
     make_shape,

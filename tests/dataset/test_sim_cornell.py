@@ -11,7 +11,7 @@ import pytest
 
 from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
 from rtgrasp_robot.dataset.cornell import load_cornell, read_depth
-from rtgrasp_robot.dataset.objects import read_object_map
+from rtgrasp_robot.dataset.cornell_objects import read_object_map
 from rtgrasp_robot.dataset.sim_cornell import MANIFEST_FORMAT, SimSettings, check_output, plan_objects, write_sim_dataset
 from rtgrasp_robot.dataset.sim_inputs import workcell_inputs
 from rtgrasp_robot.errors import ConfigError

@@ -20,7 +20,7 @@ from rtgrasp_robot.errors import (
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
 from rtgrasp_robot.planning.ik import solve_ik
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
-from rtgrasp_robot.planning.validation import derivatives
+from rtgrasp_robot.planning.trajectory_checks import derivatives
 from rtgrasp_robot.robot.model import load_robot
 from rtgrasp_robot.sim.kinematic import KinematicWorld
 from tests.conftest import HOME_Q_RAD, five_placements
@@ -166,7 +166,7 @@ def test_closing_on_air_ends_at_zero_width(driver, robot) -> None:
 def test_it_runs_the_plan_check_and_refuses_a_collision_without_moving(robot) -> None:
     from rtgrasp_robot.config.workcell import WorkcellConfig
     from rtgrasp_robot.errors import CollisionError
-    from rtgrasp_robot.planning.check import PlanChecker
+    from rtgrasp_robot.planning.plan_checker import PlanChecker
     from rtgrasp_robot.trials.build_context import safety_envelope
 
     checker = PlanChecker(robot, safety_envelope(WorkcellConfig()))

@@ -8,7 +8,7 @@ from pathlib import Path
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.dataset.build import SampleSet
 from rtgrasp_robot.evaluation.evaluate import FoldResult, table
-from rtgrasp_robot.models.tiny import build_tiny_vlm
+from rtgrasp_robot.llava.tiny import build_tiny_vlm
 from tests.dataset.test_build import built, cornell, object_map  # noqa: F401  (fixtures)
 
 

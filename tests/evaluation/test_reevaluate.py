@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.models.tiny import build_tiny_vlm
+from rtgrasp_robot.llava.tiny import build_tiny_vlm
 
 
 def rows(path: Path) -> list[dict]:

@@ -9,7 +9,7 @@ from franka_bridge.protocol import ErrorCode
 
 from rtgrasp_robot.errors import TrajectoryRejectedError
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
-from rtgrasp_robot.planning.validation import check_limits
+from rtgrasp_robot.planning.trajectory_checks import check_limits
 from rtgrasp_robot.robot.limits import FR3_LIMITS, PANDA_LIMITS
 from tests.conftest import HOME_Q_RAD
 

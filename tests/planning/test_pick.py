@@ -11,7 +11,7 @@ from rtgrasp_robot.errors import UnreachableError, WorkspaceError
 from rtgrasp_robot.geometry.deprojection import GraspTarget
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation, wrap_half_pi
 from rtgrasp_robot.planning.pick import GripperStep, PickSettings, StepRole, WaitStep, plan_pick
-from rtgrasp_robot.planning.validation import SafetyEnvelope, check_limits
+from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope, check_limits
 from rtgrasp_robot.robot.model import load_robot
 from tests.conftest import HOME_Q_RAD
 

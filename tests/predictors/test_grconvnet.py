@@ -13,7 +13,7 @@ from rtgrasp_robot.answer import parse_pose
 from rtgrasp_robot.cameras.camera import CropView
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.errors import ConfigError, ModelLoadError, NoGraspError
-from rtgrasp_robot.models.checksums import write_checksums
+from rtgrasp_robot.llava.checksums import write_checksums
 from rtgrasp_robot.evaluation.evaluate import NOMINAL_INTRINSICS
 from rtgrasp_robot.predictors.grconvnet.grconvnet_predictor import BadCropError
 from rtgrasp_robot.predictors.grconvnet.maps import WIDTH_SCALE_PX, crop_to_input_px, decode_peak, input_to_crop_px, network_input, target_maps

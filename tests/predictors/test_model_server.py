@@ -16,7 +16,7 @@ import pytest
 from rtgrasp_robot.answer import Pose
 from rtgrasp_robot.answer.variants import ANSWER_FORMATS, answer_format
 from rtgrasp_robot.errors import AnswerParseError, ModelServerError
-from rtgrasp_robot.models.tiny import build_tiny_vlm
+from rtgrasp_robot.llava.tiny import build_tiny_vlm
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, Turn
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor

@@ -13,7 +13,7 @@ import yaml
 from rtgrasp_robot.answer import POSE_MARKER, split_answer
 from rtgrasp_robot.answer.templates import TEMPLATES_FILE, TEMPLATES_FORMAT, TEMPLATES_PATH, load_templates
 from rtgrasp_robot.errors import ConfigError
-from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.reasoning_trie import TemplateConstraint, TemplateTrie
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor, model_templates

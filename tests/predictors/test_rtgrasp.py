@@ -16,7 +16,7 @@ from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format, format_ans
 from rtgrasp_robot.cameras.camera import CropView
 from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError, ModelLoadError
-from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.predictor import Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import BadObservationError, RtGraspPredictor

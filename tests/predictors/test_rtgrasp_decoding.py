@@ -14,7 +14,7 @@ from rtgrasp_robot.answer import POSE_MARKER, POSE_REGEX, answer_format
 from rtgrasp_robot.cameras.camera import CropView
 from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError, ConfigError
-from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.predictor import Observation
 from rtgrasp_robot.predictors.rtgrasp import rtgrasp_predictor as predictor_module
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig

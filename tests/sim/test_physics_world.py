@@ -36,7 +36,7 @@ def test_scene_parks_every_object_and_places_one_on_the_table(household_doc, tmp
     from rtgrasp_robot.config.calibration import load_calibration
     from rtgrasp_robot.config.objects import load_objects
     from rtgrasp_robot.geometry.transforms import make_transform, rot_z
-    from rtgrasp_robot.sim.physics.scene import ObjectSlots, extend_scene, park_position_m
+    from rtgrasp_robot.sim.physics.mujoco_scene import ObjectSlots, extend_scene, park_position_m
 
     objects = load_objects(write_objects(tmp_path / "o.yaml", household_doc, ["blue_cup", "banana"])).objects
     base_T_table = make_transform(np.eye(3), (0.5, 0.0, 0.0))
@@ -341,7 +341,7 @@ def test_the_physics_scene_stiffens_franky_sims_fingers_and_names_the_parts(hous
     from rtgrasp_robot.config.objects import load_objects
     from rtgrasp_robot.geometry.transforms import make_transform
     from rtgrasp_robot.sim.hand_rules import solref_attr
-    from rtgrasp_robot.sim.physics.scene import extend_scene, scene_part_of_geom
+    from rtgrasp_robot.sim.physics.mujoco_scene import extend_scene, scene_part_of_geom
 
     objects = load_objects(write_objects(tmp_path / "o.yaml", household_doc, ["red_mug", "small_bowl"])).objects
     sim = MujocoSimulator()

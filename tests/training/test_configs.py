@@ -17,7 +17,7 @@ def test_fsdp_config_becomes_an_fsdp2_plugin_that_wraps_our_layers(tmp_path: Pat
     from accelerate.utils import FullyShardedDataParallelPlugin
     from transformers import TrainingArguments
 
-    from rtgrasp_robot.models.tiny import build_tiny_vlm
+    from rtgrasp_robot.llava.tiny import build_tiny_vlm
 
     args = TrainingArguments(output_dir=str(tmp_path), fsdp=True, fsdp_config=str(CONFIGS_DIR / "fsdp.json"), use_cpu=True, report_to=[])
     plugin = FullyShardedDataParallelPlugin(**args.fsdp_plugin_args)
@@ -53,7 +53,7 @@ def test_deepspeed_configs_leave_batch_and_precision_to_the_trainer(stage: int) 
 def test_fsdp_alone_and_deepspeed_on_a_cpu_are_usage_errors(tmp_path: Path, capsys, monkeypatch) -> None:
     from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
     from rtgrasp_robot.dataset.shapes import write_shapes_cornell
-    from rtgrasp_robot.models.tiny import build_tiny_vlm
+    from rtgrasp_robot.llava.tiny import build_tiny_vlm
 
     write_shapes_cornell(tmp_path, objects_per_category=2, images_per_object=1)
     build_dataset(tmp_path / "cornell", tmp_path / "data", tmp_path / "objects.csv", BuildSettings(samples_per_image=1, workers=1), progress=False)
@@ -72,7 +72,7 @@ def test_fsdp_alone_and_deepspeed_on_a_cpu_are_usage_errors(tmp_path: Path, caps
 def test_table1_hands_a_cell_to_accelerate_launch_with_a_config(tmp_path: Path, monkeypatch) -> None:
     from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
     from rtgrasp_robot.dataset.shapes import write_shapes_cornell
-    from rtgrasp_robot.models.tiny import build_tiny_vlm
+    from rtgrasp_robot.llava.tiny import build_tiny_vlm
 
     write_shapes_cornell(tmp_path, objects_per_category=2, images_per_object=2)
     build_dataset(tmp_path / "cornell", tmp_path / "data", tmp_path / "objects.csv", BuildSettings(samples_per_image=1, workers=1), progress=False)

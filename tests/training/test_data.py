@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format
-from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.constrained import regex_index, token_texts
 from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, Turn

@@ -23,7 +23,7 @@ def llava7b_config():
 
 @pytest.fixture(scope="module", params=[False, True], ids=["mlp-projector", "linear-projector"])
 def tiny(request, tmp_path_factory) -> Path:
-    from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+    from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 
     folder = tmp_path_factory.mktemp("tiny")
     build_tiny_vlm(folder, TinySpec(linear_projector=request.param))

@@ -10,7 +10,7 @@ import pytest
 
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
-from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.predictors.grconvnet.model import WEIGHTS_FILE, load_weights
 from tests.conftest import write_objects

@@ -23,7 +23,7 @@ TINY_GRCONVNET = ["--archs", "grconvnet", "--grconvnet-input-px", "16", "--grcon
 @pytest.fixture(scope="module")
 def rgbd_data(tmp_path_factory) -> Path:
     from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
-    from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+    from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
     from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 
     root = tmp_path_factory.mktemp("rgbd")

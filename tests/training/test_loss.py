@@ -10,7 +10,7 @@ import pytest
 
 from rtgrasp_robot.answer import Pose, answer_format
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.training.data import IGNORE, Collator
 from rtgrasp_robot.training.loss import LOSS_WEIGHTS, pose_start, token_weights, weighted_token_loss
 from rtgrasp_robot.training.train import TrainSettings, train

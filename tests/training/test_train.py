@@ -11,10 +11,10 @@ from rtgrasp_robot.answer import read_variant_file
 from rtgrasp_robot.answer.templates import TEMPLATES_FILE, TEMPLATES_PATH
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.dataset.build import BuildSettings, build_dataset, load_fold
-from rtgrasp_robot.dataset.objects import ObjectEntry, write_object_map
+from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.evaluation.evaluate import evaluate_entries
-from rtgrasp_robot.models.tiny import build_tiny_vlm
+from rtgrasp_robot.llava.tiny import build_tiny_vlm
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 from rtgrasp_robot.training.data import IGNORE, Collator, GraspSamples, training_entries

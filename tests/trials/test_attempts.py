@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.answer.feedback import FailureKind, feedback_text
-from rtgrasp_robot.models.tiny import build_tiny_vlm
+from rtgrasp_robot.llava.tiny import build_tiny_vlm
 from rtgrasp_robot.predictors.rtgrasp.conversation import ConversationalPredictor
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 from rtgrasp_robot.record import entities as E

@@ -1,5 +1,5 @@
 """The plan check the bridge runs before any motion; the application's
-``rtgrasp_robot.planning.validation.check_limits`` runs the same :func:`first_limit_violation`.
+``rtgrasp_robot.planning.trajectory_checks.check_limits`` runs the same :func:`first_limit_violation`.
 
 Positions are differentiated at the 1 kHz control period with the robot at rest before the first
 and after the last sample, as the controller sees them, and compared with the robot's limits.

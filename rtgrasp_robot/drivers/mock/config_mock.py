@@ -36,7 +36,7 @@ class MockDriverConfig(DriverConfig):
     def make(self, context: BuildContext) -> MockDriver:
         """Build the driver, starting at the workcell's home configuration, checking plans against its workspace and table."""
         from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
-        from rtgrasp_robot.planning.check import plan_checker
+        from rtgrasp_robot.planning.plan_checker import plan_checker
 
         return MockDriver(
             context.robot,

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent, RecoveryResult
 from rtgrasp_robot.errors import DriverError, MotionStoppedError, TrajectoryRejectedError, TrajectoryStartError
-from rtgrasp_robot.planning.check import PlanChecker, PlanReport
+from rtgrasp_robot.planning.plan_checker import PlanChecker, PlanReport
 from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory
 from rtgrasp_robot.robot.model import RobotModel
 from rtgrasp_robot.sim import World

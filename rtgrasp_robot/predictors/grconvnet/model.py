@@ -20,7 +20,7 @@ import torch
 from torch import nn
 
 from rtgrasp_robot.errors import ConfigError, ModelLoadError
-from rtgrasp_robot.models.checksums import verify_checksums
+from rtgrasp_robot.llava.checksums import verify_checksums
 
 WEIGHTS_FILE = "grconvnet.safetensors"
 WEIGHTS_FORMAT = "rtgrasp-grconvnet/1"

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from rtgrasp_robot.errors import ModelLoadError
-from rtgrasp_robot.models.checksums import CHECKSUMS_FILE, verify_checksums
+from rtgrasp_robot.llava.checksums import CHECKSUMS_FILE, verify_checksums
 
 SHIPPED_FOLDER = "weights"
 """The folder of the shipped weights inside this package."""

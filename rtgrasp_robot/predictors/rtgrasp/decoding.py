@@ -25,7 +25,7 @@ from rtgrasp_robot.predictors.rtgrasp.constrained import TokenConstraint, mask_s
 from rtgrasp_robot.predictors.rtgrasp.steppers import Stepper, make_stepper
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.models.loading import LoadedVLM
+    from rtgrasp_robot.llava.loading import LoadedVLM
     from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 
 

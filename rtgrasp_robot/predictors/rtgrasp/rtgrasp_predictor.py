@@ -14,7 +14,7 @@ import numpy as np
 from rtgrasp_robot.answer import AnswerFormat, answer_format, answer_separator, read_variant_file
 from rtgrasp_robot.answer.templates import BARE_TEMPLATE_VARIANTS, TEMPLATES_FILE, TEMPLATES_PATH, load_templates
 from rtgrasp_robot.errors import ConfigError, PredictionError
-from rtgrasp_robot.models.loading import LoadedVLM, load_vlm
+from rtgrasp_robot.llava.loading import LoadedVLM, load_vlm
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.constrained import RegexConstraint, TokenConstraint, regex_index

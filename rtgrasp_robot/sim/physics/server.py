@@ -89,7 +89,7 @@ class PhysicsServer:
         import franky_sim
         from franky_sim.mujoco_simulator import MujocoSimulator
 
-        from rtgrasp_robot.sim.physics.scene import extend_scene
+        from rtgrasp_robot.sim.physics.mujoco_scene import extend_scene
 
         answer_grasps_as_the_hand_does()
         scene = P.SceneSpec.from_dict(spec)
@@ -118,7 +118,7 @@ class PhysicsServer:
         import mujoco
 
         from rtgrasp_robot.config.objects import part_label
-        from rtgrasp_robot.sim.physics.scene import FINGER_BODIES, TABLE_GEOM, ObjectSlots, scene_part_of_geom
+        from rtgrasp_robot.sim.physics.mujoco_scene import FINGER_BODIES, TABLE_GEOM, ObjectSlots, scene_part_of_geom
 
         self.server.init()
         m, d = self.sim.model, self.sim.data
@@ -285,7 +285,7 @@ class PhysicsServer:
     def _render_loop(self) -> None:
         """The render thread: owns the renderer (an EGL context belongs to one thread)."""
         from rtgrasp_robot.sim.mujoco_world import render_rgbd
-        from rtgrasp_robot.sim.physics.scene import CAMERA
+        from rtgrasp_robot.sim.physics.mujoco_scene import CAMERA
 
         mj = self._mj
         k = self.scene.calibration.intrinsics

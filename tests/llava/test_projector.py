@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rtgrasp_robot.models.projector import describe_base, frozen_projector_parameters, is_linear_projector, make_linear_projector
-from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+from rtgrasp_robot.llava.projector import describe_base, frozen_projector_parameters, is_linear_projector, make_linear_projector
+from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.training.strategies import apply_strategy
 
 
@@ -21,7 +21,7 @@ def linear_dir(tmp_path_factory) -> Path:
 def test_a_saved_linear_projector_loads_as_one_linear_map(linear_dir: Path) -> None:
     import torch
 
-    from rtgrasp_robot.models.loading import load_vlm
+    from rtgrasp_robot.llava.loading import load_vlm
 
     model = load_vlm(linear_dir).model
     assert is_linear_projector(model) and model.config.projector_hidden_act == "linear"

@@ -8,8 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from rtgrasp_robot.errors import MissingExtraError, ModelLoadError
-from rtgrasp_robot.models.checksums import verify_checksums
-from rtgrasp_robot.models.shapes import check_model_shapes
+from rtgrasp_robot.llava.checksums import verify_checksums
+from rtgrasp_robot.llava.shapes import check_model_shapes
 from rtgrasp_robot.stops import checkpoint
 
 LLAVA_MODEL_TYPES = ("llava", "llava_next", "llava_onevision", "vipllava")

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     from typing import Protocol
 
     class TinySpec(Protocol):
-        """The sizes of a tiny LLaVA that a tower reads (``rtgrasp_robot.models.tiny.TinySpec`` has them)."""
+        """The sizes of a tiny LLaVA that a tower reads (``rtgrasp_robot.llava.tiny.TinySpec`` has them)."""
 
         image_size_px: int
         patch_size_px: int

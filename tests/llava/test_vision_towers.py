@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
-from rtgrasp_robot.models.vision_towers import VISION_TOWERS, ConvStemTower, vision_tower
+from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
+from rtgrasp_robot.llava.vision_towers import VISION_TOWERS, ConvStemTower, vision_tower
 
 CONV = TinySpec(vision_tower="conv-stem", image_size_px=64, patch_size_px=16, vision_hidden=32, vision_layers=1,
                 text_hidden=32, text_layers=1, vocab_size=500, sincos_positions=True)
@@ -55,7 +55,7 @@ def test_the_prompt_has_one_image_token_per_16_px_and_the_tower_fills_them(conv_
 def test_a_saved_conv_stem_model_loads_with_the_same_outputs_and_answers(conv_folder: Path, tmp_path: Path) -> None:
     import torch
 
-    from rtgrasp_robot.models.loading import load_vlm
+    from rtgrasp_robot.llava.loading import load_vlm
     from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
     from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 

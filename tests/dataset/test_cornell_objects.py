@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.dataset.objects import propose_category, read_object_map, read_z_file
+from rtgrasp_robot.dataset.cornell_objects import propose_category, read_object_map, read_z_file
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.dataset.templates import load_templates
 from rtgrasp_robot.errors import ConfigError

@@ -3,7 +3,7 @@ model, a tokenizer trained here on the answer vocabulary (byte-level BPE, or a L
 SentencePiece-like one), and a processor.
 
 It is saved with ``save_pretrained`` and loaded through the same code path as real weights
-(:func:`rtgrasp_robot.models.loading.load_vlm`). Nothing is downloaded.
+(:func:`rtgrasp_robot.llava.loading.load_vlm`). Nothing is downloaded.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ class TinySpec:
     to the text, newlines stand alone, the BOS token starts every text)."""
     linear_projector: bool = False
     """A v0-style linear projector, as the paper's LLaVA-7B v0 had, instead of LLaVA-1.5's MLP
-    (see :mod:`rtgrasp_robot.models.projector`)."""
+    (see :mod:`rtgrasp_robot.llava.projector`)."""
     sincos_positions: bool = False
     """Start the vision tower's patch position embeddings at 2-D sine-cosine values (as MAE does)
     instead of random ones; a tower trained from scratch then knows where each patch lies."""
@@ -56,7 +56,7 @@ class TinySpec:
     4096-wide models; in a 128-wide one it leaves the answer tokens all but deaf to the image
     tokens, and training from scratch then learns the text and never the image."""
     vision_tower: str = "clip"
-    """The vision tower's kind, a name in :data:`rtgrasp_robot.models.vision_towers.VISION_TOWERS`:
+    """The vision tower's kind, a name in :data:`rtgrasp_robot.llava.vision_towers.VISION_TOWERS`:
     ``clip`` (a linear patch embedding) or ``conv-stem`` (convolutions before the ViT)."""
     seed: int = 0
 
@@ -157,7 +157,7 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
         PreTrainedTokenizerFast,
     )
 
-    from rtgrasp_robot.models.vision_towers import vision_tower
+    from rtgrasp_robot.llava.vision_towers import vision_tower
 
     spec = spec or TinySpec()
     tower = vision_tower(spec.vision_tower)
@@ -187,7 +187,7 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
     if spec.fan_in_init:
         _fan_in_init([model.model.language_model, model.model.multi_modal_projector, model.lm_head])
     if spec.linear_projector:
-        from rtgrasp_robot.models.projector import make_linear_projector
+        from rtgrasp_robot.llava.projector import make_linear_projector
 
         make_linear_projector(model)
     image_processor = CLIPImageProcessorPil(

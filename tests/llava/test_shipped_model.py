@@ -17,8 +17,8 @@ import pytest
 
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.errors import ModelLoadError
-from rtgrasp_robot.models.checksums import verify_checksums
-from rtgrasp_robot.models.loading import load_vlm
+from rtgrasp_robot.llava.checksums import verify_checksums
+from rtgrasp_robot.llava.loading import load_vlm
 from tests.conftest import REPO, write_objects
 
 MODELS = REPO / "models"

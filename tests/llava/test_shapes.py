@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.errors import ModelLoadError
-from rtgrasp_robot.models.loading import load_vlm
-from rtgrasp_robot.models.shapes import check_model_shapes, read_tensor_shapes
+from rtgrasp_robot.llava.loading import load_vlm
+from rtgrasp_robot.llava.shapes import check_model_shapes, read_tensor_shapes
 from tests.conftest import REPO
 
 SHIPPED = REPO / "models" / "rt-sim-tiny"

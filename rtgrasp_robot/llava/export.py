@@ -6,7 +6,7 @@ import shutil
 from pathlib import Path
 
 from rtgrasp_robot.errors import ConfigError
-from rtgrasp_robot.models.checksums import write_checksums
+from rtgrasp_robot.llava.checksums import write_checksums
 
 RUN_CARD = "run_card.json"
 WHOLE_MODEL_FOLDERS = ("model", "merged")

@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.errors import ModelLoadError
-from rtgrasp_robot.models.checksums import CHECKSUMS_FILE, verify_checksums, write_checksums
-from rtgrasp_robot.models.loading import load_vlm
-from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+from rtgrasp_robot.llava.checksums import CHECKSUMS_FILE, verify_checksums, write_checksums
+from rtgrasp_robot.llava.loading import load_vlm
+from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import pytest
 
 from rtgrasp_robot.errors import TrajectoryLimitError, TrajectoryStartError, WorkspaceError
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
-from rtgrasp_robot.planning.validation import SafetyEnvelope, check_limits, check_workspace, derivatives
+from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope, check_limits, check_workspace, derivatives
 from rtgrasp_robot.robot import FR3_LIMITS, PANDA_LIMITS
 from rtgrasp_robot.robot.model import load_robot
 from tests.conftest import HOME_Q_RAD

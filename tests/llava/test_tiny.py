@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from rtgrasp_robot.models.tiny import TinySpec, _sincos_positions, build_tiny_vlm
+from rtgrasp_robot.llava.tiny import TinySpec, _sincos_positions, build_tiny_vlm
 
 
 def test_tokenizer_writes_one_token_per_digit_and_round_trips(tmp_path) -> None:

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from rtgrasp_robot.errors import TrajectoryRejectedError, TrajectoryStartError
 from rtgrasp_robot.planning.collision import COLLISION_CHECK_PERIOD_S, CollisionChecker
 from rtgrasp_robot.planning.trajectory import JointTrajectory
-from rtgrasp_robot.planning.validation import START_TOLERANCE_RAD, SafetyEnvelope, check_limits, check_workspace
+from rtgrasp_robot.planning.trajectory_checks import START_TOLERANCE_RAD, SafetyEnvelope, check_limits, check_workspace
 from rtgrasp_robot.robot.model import RobotModel
 
 PASSED, FAILED, SKIPPED = "passed", "failed", "skipped"

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.errors import ModelLoadError
-from rtgrasp_robot.models.loading import PROJECTOR_FILE, load_vlm
-from rtgrasp_robot.models.tiny import TinySpec, build_tiny_vlm
+from rtgrasp_robot.llava.loading import PROJECTOR_FILE, load_vlm
+from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 
 
 @pytest.fixture(scope="module")
