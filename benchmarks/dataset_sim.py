@@ -24,7 +24,7 @@ import numpy as np
 
 import rtgrasp_robot.backends  # noqa: F401 - fills the registries, as the command line does
 from rtgrasp_robot.cameras.sim.sim_camera import add_realism
-from rtgrasp_robot.config.objects import Placement
+from rtgrasp_robot.objects.object_set import Placement
 from rtgrasp_robot.dataset.sim_cornell import (
     ObjectTask,
     RealismRanges,

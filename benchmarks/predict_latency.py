@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rtgrasp_robot.cameras.camera import CropView
-from rtgrasp_robot.config.calibration import Intrinsics
+from rtgrasp_robot.rgbd import CropView
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError
 from rtgrasp_robot.llava.tiny import build_tiny_vlm
 from rtgrasp_robot.predictors.predictor import Observation

@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 
 import rtgrasp_robot.backends  # noqa: F401 - fills the backend registries, as the command line does
-from rtgrasp_robot.cameras.camera import CropView, crop_frame
+from rtgrasp_robot.rgbd import CropView, crop_frame
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
-from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, PartSpec, TrialSpec, load_objects
+from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, ObjectSpec, PartSpec, TrialSpec, load_objects
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.dataset.refinement import GRASPED_PART, PHRASINGS
 from rtgrasp_robot.errors import NoDepthError

@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 
 import rtgrasp_robot.backends  # noqa: F401 - fills the backend registries, as the command line does
-from rtgrasp_robot.cameras.camera import crop_frame
+from rtgrasp_robot.rgbd import crop_frame
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
-from rtgrasp_robot.config.objects import load_objects
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.trials.journal import SessionDir
 from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell, go_home

@@ -114,7 +114,7 @@ def household_doc() -> dict:
 
 def five_placements(first):
     """Five distinct placements (as the object schema wants), the first one given."""
-    from rtgrasp_robot.config.objects import Placement
+    from rtgrasp_robot.objects.object_set import Placement
 
     return (first, *(Placement(x=first.x + 0.02 * k, y=first.y, yaw=first.yaw + 0.1 * k) for k in range(1, 5)))
 
@@ -162,7 +162,7 @@ def record_frames(cell, objects_path: Path, folder: Path, count: int) -> list[st
     """Render the first ``count`` trials of an object file with the cell's sim camera into a
     ``files``-camera folder. Returns the trial ids."""
     from rtgrasp_robot.cameras.files.files_camera import write_frame
-    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.trials.loop import all_trials
 
     trials = all_trials(load_objects(objects_path))[:count]

@@ -21,13 +21,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.calibration.board import BoardConfig, BoardDetection, board_pose, detect_board
+from rtgrasp_robot.geometry.board import BoardConfig, BoardDetection, board_pose, detect_board
 from rtgrasp_robot.calibration.solve import Sample
 from rtgrasp_robot.errors import BoardNotFoundError, ConfigError, PlanningError
 
 if TYPE_CHECKING:
     from rtgrasp_robot.calibration.poses import CalibrationPose
-    from rtgrasp_robot.config.calibration import Intrinsics
+    from rtgrasp_robot.geometry.calibration_file import Intrinsics
     from rtgrasp_robot.trials.workcell import Workcell
 
 SAMPLES_FORMAT = "rtgrasp-handeye-samples/1"
@@ -249,7 +249,7 @@ def load_samples(folder: Path, *, redetect: bool = False) -> SampleSet:
     import cv2
     import yaml
 
-    from rtgrasp_robot.config.calibration import Intrinsics
+    from rtgrasp_robot.geometry.calibration_file import Intrinsics
     from rtgrasp_robot.config.loader import load
 
     path = Path(folder) / SAMPLES_FILE

@@ -9,7 +9,7 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.calibration.board import BoardConfig
+from rtgrasp_robot.geometry.board import BoardConfig
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.geometry.transforms import make_transform, rot_x, rot_y, rot_z
 

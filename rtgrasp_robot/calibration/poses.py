@@ -20,13 +20,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.calibration.board import BoardConfig, project_points
+from rtgrasp_robot.geometry.board import BoardConfig, project_points
 from rtgrasp_robot.calibration.config import MOUNTS, HandEyeConfig, Mount
 from rtgrasp_robot.errors import CalibrationError, DegeneratePoseSetError, UnreachableError
 from rtgrasp_robot.geometry.transforms import invert, make_transform
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.config.calibration import Intrinsics
+    from rtgrasp_robot.geometry.calibration_file import Intrinsics
     from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
     from rtgrasp_robot.robot.limits import JointLimits
     from rtgrasp_robot.robot.model import RobotModel

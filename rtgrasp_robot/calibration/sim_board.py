@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 from rtgrasp_robot.geometry.transforms import make_transform, rot_x
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.calibration.board import BoardConfig
+    from rtgrasp_robot.geometry.board import BoardConfig
     from rtgrasp_robot.calibration.config import HandEyeConfig
     from rtgrasp_robot.sim import World
 

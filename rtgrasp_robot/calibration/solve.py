@@ -1,7 +1,7 @@
 """Solve hand-eye calibration with every OpenCV method, judge each by its residuals, reject outliers.
 
 Frames: ``base`` (robot base), ``tcp`` (``panda_hand_tcp``, where the board or camera is
-mounted), ``camera`` (optical frame) and ``board`` (see :mod:`rtgrasp_robot.calibration.board`). Each sample gives
+mounted), ``camera`` (optical frame) and ``board`` (see :mod:`rtgrasp_robot.geometry.board`). Each sample gives
 ``base_T_tcp`` (forward kinematics of the measured joints) and ``camera_T_board`` (PnP of the
 detected corners). The chain that must close is
 
@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.calibration.board import MAX_DETECTION_REPROJECTION_PX, MIN_CORNERS, BoardConfig, project_points
+from rtgrasp_robot.geometry.board import MAX_DETECTION_REPROJECTION_PX, MIN_CORNERS, BoardConfig, project_points
 from rtgrasp_robot.calibration.poses import check_rotation_diversity
 from rtgrasp_robot.errors import CalibrationError, TooFewSamplesError
 from rtgrasp_robot.geometry.transforms import invert, make_transform, rotation_angle_rad

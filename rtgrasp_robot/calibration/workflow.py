@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.calibration.board import BoardConfig, write_printable
+from rtgrasp_robot.geometry.board import BoardConfig, write_printable
 from rtgrasp_robot.calibration.check import CheckReport, run_check
 from rtgrasp_robot.calibration.collect import (
     RawSample, collect_automatic, collect_manual, load_samples, now_utc_iso, save_samples,
@@ -30,7 +30,7 @@ from rtgrasp_robot.calibration.poses import CalibrationPose, PoseSetRequest, gen
 from rtgrasp_robot.calibration.record import write_result
 from rtgrasp_robot.calibration.sim_board import show_mounted_board, show_table_board
 from rtgrasp_robot.calibration.solve import HandEyeResult, solve_hand_eye
-from rtgrasp_robot.config.calibration import CropConfig, Intrinsics, check_crop_fits, write_calibration
+from rtgrasp_robot.geometry.calibration_file import CropConfig, Intrinsics, check_crop_fits, write_calibration
 from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.errors import ConfigError, UsageError
 from rtgrasp_robot.trials import loop

@@ -3,6 +3,6 @@
 The backends register in :mod:`rtgrasp_robot.backends`.
 """
 
-from rtgrasp_robot.cameras.camera import Camera, CameraConfig, CropView, Frame, crop_frame
+from rtgrasp_robot.cameras.camera import Camera, CameraConfig
 
-__all__ = ["Camera", "CameraConfig", "CropView", "Frame", "crop_frame"]
+__all__ = ["Camera", "CameraConfig"]

@@ -43,7 +43,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 def handle(args: argparse.Namespace) -> int:
     """Run ``eval``."""
     from rtgrasp_robot.errors import UsageError
-    from rtgrasp_robot.config.calibration import load_calibration
+    from rtgrasp_robot.geometry.calibration_file import load_calibration
     from rtgrasp_robot.config.outputs import check_output_file, check_output_folder
     from rtgrasp_robot.config.workcell import build_raw, load_workcell
     from rtgrasp_robot.dataset.build import SampleSet

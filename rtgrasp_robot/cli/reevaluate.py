@@ -98,7 +98,7 @@ def build_predictor(session: SessionDir, args: argparse.Namespace) -> GraspPredi
     """
     import numpy as np
 
-    from rtgrasp_robot.config.calibration import Calibration
+    from rtgrasp_robot.geometry.calibration_file import Calibration
     from rtgrasp_robot.config.workcell import apply_override, load_workcell, select_backend
     from rtgrasp_robot.evaluation.reevaluate import logged_camera
     from rtgrasp_robot.robot.model import load_robot

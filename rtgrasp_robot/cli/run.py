@@ -19,7 +19,7 @@ from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS
 from rtgrasp_robot.cli.options import RenamedOption, model_options, predictor_overrides, sim_truth_overrides, threads_option, workcell_options
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.config.objects import TrialSpec
+    from rtgrasp_robot.objects.object_set import TrialSpec
     from rtgrasp_robot.trials.operator import BaseOperator
     from rtgrasp_robot.trials.session import NewSession, ResumedSession, SessionResult
 
@@ -124,7 +124,7 @@ def _request(args: argparse.Namespace) -> NewSession | ResumedSession:
     Raises:
         UsageError: Options that contradict each other, or a resume that would change the recorded workcell.
     """
-    from rtgrasp_robot.config.objects import InstructionSource
+    from rtgrasp_robot.objects.object_set import InstructionSource
     from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.trials.session import BUILT_IN_SOURCE, NewSession, ResumedSession
 

@@ -1,1 +1,2 @@
-"""Configuration: the workcell, the household objects and camera calibrations."""
+"""Reading configuration: the typed loader (``setting()``), input and output files, built-in and
+shipped files. It names no stage; the workcell's composition is :mod:`rtgrasp_robot.workcell`."""

@@ -8,8 +8,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.config.calibration import Calibration
-    from rtgrasp_robot.config.objects import ObjectSpec
+    from rtgrasp_robot.geometry.calibration_file import Calibration
+    from rtgrasp_robot.objects.object_set import ObjectSpec
     from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
     from rtgrasp_robot.robot.model import RobotModel
     from rtgrasp_robot.sim.world import World

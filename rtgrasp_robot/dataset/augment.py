@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.dataset.rectangles import GraspRect
+from rtgrasp_robot.geometry.rectangles import GraspRect
 
 CROP_PX = 400
 

@@ -3,7 +3,7 @@
 The root holds folders ``01`` to ``10``; each holds, per image ``XXXX``:
 ``pcdXXXXr.png`` (the RGB image, 640x480), ``pcdXXXXcpos.txt`` and ``pcdXXXXcneg.txt``
 (positive and negative grasp rectangles, four ``x y`` lines each, see
-:mod:`rtgrasp_robot.dataset.rectangles`) and ``pcdXXXX.txt`` (the point cloud, in PCD ASCII:
+:mod:`rtgrasp_robot.geometry.rectangles`) and ``pcdXXXX.txt`` (the point cloud, in PCD ASCII:
 a header, then ``x y z rgb index`` per point, ``index`` being ``row * 640 + col``).
 Rectangles with a NaN coordinate are skipped and counted.
 """
@@ -23,11 +23,11 @@ from numpy.typing import NDArray
 from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.config.inputs import read_number_table, read_text
 from rtgrasp_robot.dataset.negative_kinds import read_negative_kinds
-from rtgrasp_robot.dataset.rectangles import GraspRect
+from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.errors import ConfigError
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.config.calibration import Intrinsics
+    from rtgrasp_robot.geometry.calibration_file import Intrinsics
 
 IMAGE_WIDTH_PX = 640
 IMAGE_HEIGHT_PX = 480

@@ -27,10 +27,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.cameras.camera import CropView
-from rtgrasp_robot.config.calibration import Intrinsics
+from rtgrasp_robot.rgbd import CropView
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.config.workcell import GraspConfig
-from rtgrasp_robot.dataset.rectangles import GraspRect
+from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.dataset.sim_grasps import OPENING_M, PAD_WIDTH_M, RECT_MARGIN_M
 from rtgrasp_robot.errors import JournalContentError, NoDepthError, SessionError, TrialLogError
 from rtgrasp_robot.geometry.deprojection import robust_depth_m

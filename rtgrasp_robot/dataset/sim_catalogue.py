@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from rtgrasp_robot.config.objects import CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec
+from rtgrasp_robot.objects.object_set import CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec
 from rtgrasp_robot.dataset.sim_generators import (
     GENERATORS,
     MAX_FOOTPRINT_DRAWS,

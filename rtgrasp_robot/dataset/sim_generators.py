@@ -1,7 +1,7 @@
 """Training objects for ``dataset sim``: procedural shapes per category, with where their rule grasps.
 
 Each category has a generator (registered with :func:`generator`) that draws one object from a
-seeded ``numpy`` generator: an :class:`~rtgrasp_robot.config.objects.ObjectSpec` in the schema of
+seeded ``numpy`` generator: an :class:`~rtgrasp_robot.objects.object_set.ObjectSpec` in the schema of
 ``household.yaml`` (primitive parts in the object frame, lowest point at z = 0, long axis along
 x), and the grasp sites its category's rule names, as segments in the object frame along which the
 gripper may close (:class:`GraspSite`). Which of the sites' grasps the Franka Hand can really make
@@ -25,7 +25,7 @@ from typing import Literal
 
 import numpy as np
 
-from rtgrasp_robot.config.objects import BoxPart, CylinderPart, ObjectSpec, PartSpec, SpherePart
+from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, ObjectSpec, PartSpec, SpherePart
 
 MAX_FOOTPRINT_M = 0.25
 """Every object fits a square of this side at any yaw, as ``household.yaml``'s do [m]."""

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.cameras.camera import Frame
-from rtgrasp_robot.config.calibration import Calibration, CropConfig
-from rtgrasp_robot.config.objects import ObjectSpec, Placement
+from rtgrasp_robot.rgbd import Frame
+from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
+from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
 from rtgrasp_robot.dataset.cornell import IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.geometry.transforms import make_transform, rot_z

@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 
 from rtgrasp_robot.dataset.cornell import IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX
-from rtgrasp_robot.dataset.rectangles import GraspRect
+from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.geometry.transforms import wrap_half_pi
 
 CATEGORIES = ("mug", "screwdriver", "banana", "box", "bottle")

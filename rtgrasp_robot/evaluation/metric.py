@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.dataset.rectangles import rect_polygons
+from rtgrasp_robot.geometry.rectangles import rect_polygons
 
 IOU_THRESHOLD = 0.25
 ANGLE_THRESHOLD_RAD = math.radians(30.0)

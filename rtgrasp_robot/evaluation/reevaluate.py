@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.cameras.camera import CropView
+from rtgrasp_robot.rgbd import CropView
 from rtgrasp_robot.dataset.logged_trials import GraspLabel, LoggedTrial, executed_rect, finished_records, grasp_label, load_trial
 from rtgrasp_robot.errors import PredictionError, SessionError
 from rtgrasp_robot.evaluation.metric import grasp_correct

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 from rtgrasp_robot.config.loader import BackendConfig
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.cameras.camera import CropView
+    from rtgrasp_robot.rgbd import CropView
 
 _DEVICE = re.compile(r"auto|cpu|cuda(:\d+)?")
 DEVICE_HELP = "use auto, cpu, cuda or cuda:N"

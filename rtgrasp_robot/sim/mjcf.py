@@ -17,9 +17,9 @@ import numpy as np
 from franka_bridge.facts import FRANKA_HAND
 from numpy.typing import NDArray
 
-from rtgrasp_robot.calibration.board import BoardConfig, board_image
-from rtgrasp_robot.config.calibration import Calibration
-from rtgrasp_robot.config.objects import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, SpherePart
+from rtgrasp_robot.geometry.board import BoardConfig, board_image
+from rtgrasp_robot.geometry.calibration_file import Calibration
+from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, SpherePart
 from rtgrasp_robot.sim.hand_rules import FINGER_ARMATURE_KG, solimp_attr, solref_attr
 
 TABLE_HALF_M = (0.6, 0.8, 0.02)

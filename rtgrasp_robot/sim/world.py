@@ -15,9 +15,9 @@ from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.sim.hand_rules import HandContact
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.cameras.camera import Frame
-    from rtgrasp_robot.config.calibration import Calibration, CropConfig
-    from rtgrasp_robot.config.objects import ObjectSpec, Placement
+    from rtgrasp_robot.rgbd import Frame
+    from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
+    from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
     from rtgrasp_robot.sim.mjcf import BoardPlacement
 
 
@@ -129,7 +129,7 @@ class World(abc.ABC):
         """Colour and z-depth of only the pixels of ``crop``, a window of the calibrated image,
         as :meth:`render` gives them there; a world that can draw a window alone overrides this
         (here: the whole image, cut)."""
-        from rtgrasp_robot.cameras.camera import Frame
+        from rtgrasp_robot.rgbd import Frame
 
         frame = self.render(calibration)
         rows = slice(crop.v0_px, crop.v0_px + crop.height_px)

@@ -9,8 +9,8 @@ from rtgrasp_robot.config.context import BuildContext
 from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.config.calibration import Calibration
-    from rtgrasp_robot.config.objects import ObjectSpec
+    from rtgrasp_robot.geometry.calibration_file import Calibration
+    from rtgrasp_robot.objects.object_set import ObjectSpec
     from rtgrasp_robot.config.workcell import WorkcellConfig
     from rtgrasp_robot.robot.model import RobotModel
     from rtgrasp_robot.sim.world import World

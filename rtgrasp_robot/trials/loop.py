@@ -27,9 +27,9 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from rtgrasp_robot.cameras.camera import CropView
-from rtgrasp_robot.config.calibration import check_crop_fits, load_calibration
-from rtgrasp_robot.config.objects import InstructionSource, LoadedObjects, ObjectSpec, TrialSpec
+from rtgrasp_robot.rgbd import CropView
+from rtgrasp_robot.geometry.calibration_file import check_crop_fits, load_calibration
+from rtgrasp_robot.objects.object_set import InstructionSource, LoadedObjects, ObjectSpec, TrialSpec
 from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.drivers.driver import ExecutionRecord, GripperEvent
 from rtgrasp_robot.errors import (

@@ -335,7 +335,7 @@ def _labels(sessions: list[SessionDir]) -> list[str]:
 
 def _plan(session: SessionDir) -> list[PlannedTrial] | None:
     """The trials of a session's object file, if that file is still there as recorded."""
-    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.objects.object_set import load_objects
 
     path = session.meta.get("objects_path")
     if not path or not Path(path).is_file():

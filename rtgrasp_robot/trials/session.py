@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from rtgrasp_robot.config.loader import load_enum
-from rtgrasp_robot.config.objects import InstructionSource, LoadedObjects, TrialSpec, load_objects
+from rtgrasp_robot.objects.object_set import InstructionSource, LoadedObjects, TrialSpec, load_objects
 from rtgrasp_robot.config.workcell import BUILT_IN_SOURCE, WorkcellConfig, load_workcell
 from rtgrasp_robot.errors import SessionError, UsageError
 from rtgrasp_robot.predictors.label import method_label, run_card_line

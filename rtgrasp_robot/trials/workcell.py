@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rtgrasp_robot.cameras.camera import Camera
-from rtgrasp_robot.config.calibration import Calibration, CropConfig
+from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
 from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.drivers.driver import Driver
 from rtgrasp_robot.geometry.deprojection import DeprojectionSettings

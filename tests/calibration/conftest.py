@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rtgrasp_robot.calibration.board import BoardConfig, board_pose, project_points
+from rtgrasp_robot.geometry.board import BoardConfig, board_pose, project_points
 from rtgrasp_robot.calibration.config import HandEyeConfig
 from rtgrasp_robot.calibration.poses import PoseSetRequest, generate_pose_set
 from rtgrasp_robot.calibration.solve import Sample
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
-from rtgrasp_robot.config.calibration import load_calibration
+from rtgrasp_robot.geometry.calibration_file import load_calibration
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.geometry.transforms import invert
 from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope

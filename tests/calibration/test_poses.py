@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from rtgrasp_robot.calibration.board import project_points
+from rtgrasp_robot.geometry.board import project_points
 from rtgrasp_robot.calibration.config import HandEyeConfig
 from rtgrasp_robot.calibration.poses import MIN_POSES, PoseSetRequest, check_rotation_diversity, generate_pose_set, rotation_about
 from rtgrasp_robot.errors import CalibrationError, DegeneratePoseSetError

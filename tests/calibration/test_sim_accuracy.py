@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from rtgrasp_robot.calibration.board import board_pose
+from rtgrasp_robot.geometry.board import board_pose
 from rtgrasp_robot.calibration.collect import collect_automatic
 from rtgrasp_robot.calibration.poses import PoseSetRequest, generate_pose_set, rotation_about
 from rtgrasp_robot.calibration.solve import solve_hand_eye

@@ -109,7 +109,7 @@ def test_a_degenerate_pose_set_is_refused(robot, handeye, truth, workcell) -> No
 
 def test_an_eye_in_hand_result_is_written_at_the_capture_pose(robot, pose_set, handeye, truth, workcell, tmp_path) -> None:
     from rtgrasp_robot.calibration.record import write_result
-    from rtgrasp_robot.config.calibration import load_calibration
+    from rtgrasp_robot.geometry.calibration_file import load_calibration
 
     tcp_T_camera = make_transform(rotation_about([0, 1, 0], 0.2), [0.06, 0.0, -0.05])
     base_T_board = pose_set[0].base_T_tcp @ tcp_T_camera @ make_transform(np.eye(3), [-0.1, -0.07, 0.5])

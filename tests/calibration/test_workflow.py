@@ -11,7 +11,7 @@ from rtgrasp_robot.calibration.workflow import (
     CalibrationEnd, check_calibration, choose_crop, collect_calibration, parse_box, solve_saved_samples, write_board,
 )
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
-from rtgrasp_robot.config.calibration import load_calibration
+from rtgrasp_robot.geometry.calibration_file import load_calibration
 from rtgrasp_robot.config.workcell import WorkcellConfig, build_raw, load_workcell
 from rtgrasp_robot.errors import UsageError
 from rtgrasp_robot.trials.operator import Operator

@@ -82,7 +82,7 @@ def test_eval_keeps_an_earlier_predictions_file_and_a_truncated_fold_is_named(ca
 
 
 def _samples_doc() -> dict:
-    from rtgrasp_robot.calibration.board import BoardConfig
+    from rtgrasp_robot.geometry.board import BoardConfig
     from rtgrasp_robot.calibration.collect import SAMPLES_FORMAT
     from rtgrasp_robot.config.loader import to_plain
 

@@ -13,7 +13,7 @@ import yaml
 
 from rtgrasp_robot.cli.main import EXIT_FAILURE, EXIT_USAGE, main
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
-from rtgrasp_robot.config.calibration import DIRECTION, load_calibration, write_calibration
+from rtgrasp_robot.geometry.calibration_file import DIRECTION, load_calibration, write_calibration
 from rtgrasp_robot.geometry.transforms import invert, rotation_angle_rad
 from tests.conftest import write_objects
 

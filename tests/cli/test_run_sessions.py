@@ -172,7 +172,7 @@ def test_a_full_disk_stops_the_session_with_one_line_that_says_how_to_resume(tmp
 
 @pytest.mark.slow
 def test_objects_at_the_schemas_limits_run_without_crashing_the_simulator(tmp_path) -> None:
-    from rtgrasp_robot.config import objects as schema
+    from rtgrasp_robot.objects import object_set as schema
 
     edge = schema.MAX_PLACEMENT_XY_M
     placements = [{"x": edge * sx, "y": edge * sy, "yaw": yaw} for sx, sy, yaw in ((1, 1, 0.0), (-1, 1, 1.0), (1, -1, -1.0), (-1, -1, 2.0), (0, 0, schema.MAX_YAW_RAD))]

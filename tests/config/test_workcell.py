@@ -10,7 +10,7 @@ import pytest
 
 from rtgrasp_robot.cameras.files.config_files import FilesCameraConfig
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
-from rtgrasp_robot.config.calibration import load_calibration
+from rtgrasp_robot.geometry.calibration_file import load_calibration
 from rtgrasp_robot.config.loader import Tagged, to_plain
 from rtgrasp_robot.config.workcell import WorkcellConfig, build_raw, default_raw, load_workcell
 from rtgrasp_robot.errors import ConfigError, UnknownBackendError

@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 
 from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, affine, augment, transform_rects
-from rtgrasp_robot.dataset.rectangles import GraspRect
+from rtgrasp_robot.geometry.rectangles import GraspRect
 
 
 def test_four_quarter_turns_return_the_original_within_half_a_pixel() -> None:

@@ -11,7 +11,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from rtgrasp_robot.dataset.cornell import load_cornell, read_depth, read_rectangles
-from rtgrasp_robot.dataset.rectangles import GraspRect
+from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.errors import ConfigError
 

@@ -9,8 +9,8 @@ import msgspec
 import numpy as np
 import pytest
 
-from rtgrasp_robot.cameras.camera import CropView
-from rtgrasp_robot.config.calibration import Intrinsics
+from rtgrasp_robot.rgbd import CropView
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.dataset.logged_trials import GraspLabel, LoggedTrial, executed_rect, grasp_label, load_trial
 from rtgrasp_robot.dataset.sim_grasps import OPENING_M, PAD_WIDTH_M, RECT_MARGIN_M
 from rtgrasp_robot.trials.journal import SessionDir
@@ -78,7 +78,7 @@ def test_a_trial_reads_back_as_it_was_logged(trial_sessions: tuple[Path, Path]) 
 
 def test_a_trial_of_several_attempts_reads_back_with_its_last_attempts_crop(tmp_path: Path) -> None:
     from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
-    from rtgrasp_robot.config.calibration import load_calibration
+    from rtgrasp_robot.geometry.calibration_file import load_calibration
     from rtgrasp_robot.record.trial_log import TrialLog
 
     k = Intrinsics(width_px=400, height_px=400, fx_px=F_PX, fy_px=F_PX, cx_px=199.5, cy_px=199.5)

@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from rtgrasp_robot.cameras.camera import crop_frame
-from rtgrasp_robot.config.objects import load_objects
+from rtgrasp_robot.rgbd import crop_frame
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.dataset.augment import CROP_PX, affine
 from rtgrasp_robot.dataset.cornell import IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX
 from rtgrasp_robot.dataset.sim_grasps import GraspChecker, grasp_rect

@@ -19,7 +19,7 @@ import zmq
 from franka_bridge.protocol import Command, ErrorCode, Reply, Request
 
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
-from rtgrasp_robot.config.calibration import load_calibration
+from rtgrasp_robot.geometry.calibration_file import load_calibration
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.drivers.driver import Driver, DriverConfig
 from rtgrasp_robot.errors import DriverNotConnectedError, GripperCommandError

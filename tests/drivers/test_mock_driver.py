@@ -8,7 +8,7 @@ import threading
 import numpy as np
 import pytest
 
-from rtgrasp_robot.config.objects import BoxPart, ObjectSpec, Placement
+from rtgrasp_robot.objects.object_set import BoxPart, ObjectSpec, Placement
 from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
 from rtgrasp_robot.errors import (
     DriverNotConnectedError,

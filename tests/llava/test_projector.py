@@ -58,8 +58,8 @@ def test_training_keeps_the_second_layer_the_identity(linear_dir: Path, strategy
 
 
 def test_the_predictor_runs_a_linear_projector_model(linear_dir: Path) -> None:
-    from rtgrasp_robot.cameras.camera import CropView
-    from rtgrasp_robot.config.calibration import Intrinsics
+    from rtgrasp_robot.rgbd import CropView
+    from rtgrasp_robot.geometry.calibration_file import Intrinsics
     from rtgrasp_robot.predictors.predictor import Observation
     from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
     from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor

@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from rtgrasp_robot.answer import parse_pose
-from rtgrasp_robot.cameras.camera import CropView
+from rtgrasp_robot.rgbd import CropView
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.errors import ConfigError, ModelLoadError, NoGraspError
 from rtgrasp_robot.llava.checksums import write_checksums

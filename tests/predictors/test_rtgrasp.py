@@ -13,8 +13,8 @@ import pytest
 import re
 
 from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format, format_answer, parse_pose, write_variant_file
-from rtgrasp_robot.cameras.camera import CropView
-from rtgrasp_robot.config.calibration import Intrinsics
+from rtgrasp_robot.rgbd import CropView
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError, ModelLoadError
 from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.predictor import Observation
@@ -204,10 +204,10 @@ def test_a_square_crop_of_another_size_is_resized_by_the_processor_as_the_papers
 
 def test_interactive_trials_take_refinements_and_log_every_turn(tiny_dir: Path, tmp_path: Path, household_doc) -> None:
     from rtgrasp_robot.config.workcell import load_workcell
-    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.record import entities as E
     from rtgrasp_robot.record.reader import read_trial_log
-    from rtgrasp_robot.config.objects import TrialSpec
+    from rtgrasp_robot.objects.object_set import TrialSpec
     from rtgrasp_robot.trials.journal import SessionDir
     from rtgrasp_robot.trials.loop import TrialRunner, build_workcell, go_home
     from rtgrasp_robot.trials.operator import Operator

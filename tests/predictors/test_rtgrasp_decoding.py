@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.answer import POSE_MARKER, POSE_REGEX, answer_format
-from rtgrasp_robot.cameras.camera import CropView
-from rtgrasp_robot.config.calibration import Intrinsics
+from rtgrasp_robot.rgbd import CropView
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError, ConfigError
 from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.predictor import Observation
@@ -46,7 +46,7 @@ def twin(model: RtGraspPredictor, **settings) -> RtGraspPredictor:
 @pytest.fixture(scope="module")
 def rendered_crops(sim_cell) -> list[np.ndarray]:
     """Crops of household objects rendered by the MuJoCo world, as a trial captures them."""
-    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.objects.object_set import load_objects
     from tests.conftest import HOUSEHOLD, place
 
     objects = {o.name: o for o in load_objects(HOUSEHOLD).objects}

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from franka_bridge.facts import FRANKA_HAND
 
-from rtgrasp_robot.config.objects import load_objects
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.config.workcell import GraspConfig
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
 from rtgrasp_robot.sim import hand_rules as H

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rtgrasp_robot.config.objects import load_objects
+from rtgrasp_robot.objects.object_set import load_objects
 from tests.conftest import HOUSEHOLD, place
 
 

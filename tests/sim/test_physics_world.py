@@ -33,8 +33,8 @@ def test_scene_parks_every_object_and_places_one_on_the_table(household_doc, tmp
     import mujoco
     from franky_sim.mujoco_simulator import MujocoSimulator
 
-    from rtgrasp_robot.config.calibration import load_calibration
-    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.geometry.calibration_file import load_calibration
+    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.geometry.transforms import make_transform, rot_z
     from rtgrasp_robot.sim.physics.mujoco_scene import ObjectSlots, extend_scene, park_position_m
 
@@ -95,7 +95,7 @@ def test_the_simulation_keeps_stepping_while_a_frame_renders(household_doc, tmp_
     import mujoco
 
     from rtgrasp_robot.config.loader import to_plain
-    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.sim.physics import protocol as P
     from rtgrasp_robot.sim.physics.server import PhysicsServer
 
@@ -337,8 +337,8 @@ def test_a_grasp_outside_tolerance_is_unsuccessful_as_on_the_hand_not_a_failure(
 def test_the_physics_scene_stiffens_franky_sims_fingers_and_names_the_parts(household_doc, tmp_path):
     from franky_sim.mujoco_simulator import MujocoSimulator
 
-    from rtgrasp_robot.config.calibration import load_calibration
-    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.geometry.calibration_file import load_calibration
+    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.geometry.transforms import make_transform
     from rtgrasp_robot.sim.hand_rules import solref_attr
     from rtgrasp_robot.sim.physics.mujoco_scene import extend_scene, scene_part_of_geom

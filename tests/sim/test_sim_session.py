@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.config.objects import TrialSpec, load_objects
+from rtgrasp_robot.objects.object_set import TrialSpec, load_objects
 from rtgrasp_robot.geometry.deprojection import project_to_crop
 from rtgrasp_robot.geometry.transforms import invert
 from rtgrasp_robot.predictors.predictor import GraspPrediction

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rtgrasp_robot.config.objects import load_objects
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.errors import (
     AnswerParseError,

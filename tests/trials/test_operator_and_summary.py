@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from rtgrasp_robot.config.objects import TrialSpec, load_objects
+from rtgrasp_robot.objects.object_set import TrialSpec, load_objects
 from rtgrasp_robot.trials.operator import Operator
 from rtgrasp_robot.trials.outcome import Reason, Status
 from rtgrasp_robot.trials.summary import format_summary

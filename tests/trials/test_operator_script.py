@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.config.objects import load_objects
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.trials.loop import all_trials
 from rtgrasp_robot.trials.operator import ACCEPT, SKIP

@@ -6,7 +6,7 @@ import re
 
 import numpy as np
 
-from rtgrasp_robot.config.objects import load_objects
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
 from rtgrasp_robot.trials.outcome import Status
 from rtgrasp_robot.trials.journal import SessionDir

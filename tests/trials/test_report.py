@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from rtgrasp_robot.config.objects import load_objects
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.errors import SessionError
 from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
 from rtgrasp_robot.trials.outcome import Reason, Status

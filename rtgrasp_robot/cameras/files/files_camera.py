@@ -9,11 +9,13 @@ from typing import TYPE_CHECKING
 import cv2
 import numpy as np
 
-from rtgrasp_robot.cameras.camera import Camera, Frame
+from rtgrasp_robot.cameras.camera import Camera
+
+from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.errors import CaptureError, ConfigError
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.config.objects import TrialSpec
+    from rtgrasp_robot.objects.object_set import TrialSpec
 
 COLOR_NAME = "color.png"
 DEPTH_NAME = "depth.png"

@@ -12,9 +12,11 @@ from typing import Any
 
 import numpy as np
 
-from rtgrasp_robot.cameras.camera import Camera, Frame
+from rtgrasp_robot.cameras.camera import Camera
+
+from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.cameras.k4a.config_k4a import K4aCameraConfig
-from rtgrasp_robot.config.calibration import Intrinsics
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.errors import CaptureError, MissingExtraError
 
 WIDTH_PX, HEIGHT_PX = 1280, 720

@@ -21,7 +21,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.dataset.rectangles import rect_polygons
+from rtgrasp_robot.geometry.rectangles import rect_polygons
 from rtgrasp_robot.geometry.transforms import wrap_half_pi
 
 WIDTH_SCALE_PX = 150.0

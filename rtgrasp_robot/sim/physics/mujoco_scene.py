@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.config.calibration import Calibration
-from rtgrasp_robot.config.objects import ObjectSpec
+from rtgrasp_robot.geometry.calibration_file import Calibration
+from rtgrasp_robot.objects.object_set import ObjectSpec
 from rtgrasp_robot.sim.hand_rules import solimp_attr, solref_attr
 from rtgrasp_robot.sim.mjcf import TABLE_HALF_M, camera_element, part_geoms, part_of_geom, part_volume_m3
 

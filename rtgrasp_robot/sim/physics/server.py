@@ -117,7 +117,7 @@ class PhysicsServer:
         """Bind the libfranka servers and compile the scene."""
         import mujoco
 
-        from rtgrasp_robot.config.objects import part_label
+        from rtgrasp_robot.objects.object_set import part_label
         from rtgrasp_robot.sim.physics.mujoco_scene import FINGER_BODIES, TABLE_GEOM, ObjectSlots, scene_part_of_geom
 
         self.server.init()

@@ -27,7 +27,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.calibration.board import BoardConfig
+from rtgrasp_robot.geometry.board import BoardConfig
 from rtgrasp_robot.config.loader import load, load_yaml_file, setting
 from rtgrasp_robot.errors import ConfigError, MissingFileError
 

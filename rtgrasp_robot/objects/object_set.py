@@ -19,7 +19,7 @@ from typing import Literal
 from rtgrasp_robot.answer import instruction
 from rtgrasp_robot.config.loader import Tagged, load, parse_yaml, read_config_bytes, setting
 
-# The limits of the schema in household.yaml's header (tests/config/test_objects.py reads both):
+# The limits of the schema in household.yaml's header (tests/objects/test_object_set.py reads both):
 # within them MuJoCo builds and steps every object, and the gripper can reach every placement.
 PLACEMENTS_PER_OBJECT = 5
 MAX_PARTS = 12

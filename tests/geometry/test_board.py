@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from rtgrasp_robot.calibration.board import PRINT_PX_PER_MM, BoardConfig, board_image, detect_board, write_printable
+from rtgrasp_robot.geometry.board import PRINT_PX_PER_MM, BoardConfig, board_image, detect_board, write_printable
 from rtgrasp_robot.config.loader import load
 from rtgrasp_robot.errors import BoardNotFoundError, ConfigError
 
@@ -67,7 +67,7 @@ def test_no_board_in_view_says_what_to_do() -> None:
 def test_projection_with_distortion_matches_opencv() -> None:
     import cv2
 
-    from rtgrasp_robot.calibration.board import project_points
+    from rtgrasp_robot.geometry.board import project_points
     from rtgrasp_robot.geometry.transforms import make_transform
 
     rng = np.random.default_rng(3)
