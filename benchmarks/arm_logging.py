@@ -19,7 +19,7 @@ from unittest import mock
 
 from rtgrasp_robot.cli.main import main as cli
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
-from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.record.journal import SessionDir
 
 
 def run_session(logs: Path, limit: int, with_arm: bool) -> tuple[list[float], list[int]]:

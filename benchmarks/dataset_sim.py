@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-import rtgrasp_robot.backends  # noqa: F401 - fills the registries, as the command line does
+import rtgrasp_robot.workcell.backends  # noqa: F401 - fills the registries, as the command line does
 from rtgrasp_robot.cameras.sim.sim_camera import add_realism
 from rtgrasp_robot.objects.object_set import Placement
 from rtgrasp_robot.dataset.sim_cornell import (

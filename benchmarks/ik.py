@@ -32,7 +32,7 @@ from dataclasses import replace
 import numpy as np
 from franka_bridge.facts import FRANKA_HAND
 
-from rtgrasp_robot.config.workcell import PANDA_HOME_Q_RAD
+from rtgrasp_robot.workcell.schema import PANDA_HOME_Q_RAD
 from rtgrasp_robot.errors import UnreachableError
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad, top_down_rotation
 from rtgrasp_robot.planning.analytic_ik import franka_ik, within_limits

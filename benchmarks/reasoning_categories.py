@@ -46,7 +46,7 @@ def score_sessions(paths: list[Path], templates: dict[str, list[str]]) -> None:
     from collections import Counter
 
     from rtgrasp_robot.answer import split_answer
-    from rtgrasp_robot.trials.journal import SessionDir
+    from rtgrasp_robot.record.journal import SessionDir
 
     for path in paths:
         records = [r for r in SessionDir.open(path).journal.read().finished().values() if r.prediction is not None and r.prediction.text]

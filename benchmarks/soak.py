@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.record.trial_record import TrialRecord
 
 GROWTH_GOAL = 0.05
 """Largest accepted growth of a process's peak memory or descriptors, first session to last."""
@@ -232,7 +232,7 @@ def _folders(path: Path) -> set[Path]:
 
 def run_session(number: int, command: list[str], logs: Path, sample_s: float, record: Callable[[Sample], None]) -> SessionRun:
     """Run one session to its end, sampling its processes every ``sample_s`` seconds."""
-    from rtgrasp_robot.trials.journal import SessionDir
+    from rtgrasp_robot.record.journal import SessionDir
 
     before = _folders(logs)
     children: dict[int, str] = {}

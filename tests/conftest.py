@@ -11,8 +11,8 @@ import pytest
 import yaml
 from hypothesis import settings
 
-import rtgrasp_robot.backends  # noqa: F401 - fills the backend registries, as the command line does
-from rtgrasp_robot.config.workcell import PANDA_HOME_Q_RAD
+import rtgrasp_robot.workcell.backends  # noqa: F401 - fills the backend registries, as the command line does
+from rtgrasp_robot.workcell.schema import PANDA_HOME_Q_RAD
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -133,7 +133,7 @@ def screwdriver_objects(tmp_path: Path, household_doc: dict) -> Path:
 
 
 def build_cell(world: str):
-    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
     from rtgrasp_robot.trials.loop import build_workcell
 
     return build_workcell(load_workcell({"driver": {"world": {"type": world}}}, "<test>"), "<test>")

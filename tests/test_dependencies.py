@@ -20,7 +20,7 @@ from tests.conftest import REPO, subprocess_env
 ROOTS = (REPO, REPO / "drivers" / "franka_bridge")
 PACKAGES = ("rtgrasp_robot", "franka_bridge")
 WORKCELL_MODULES_MAX = 25
-"""``import rtgrasp_robot.config.workcell`` loads 22 project modules; before the registry moved to the top it
+"""``import rtgrasp_robot.workcell.schema`` loads 22 project modules; before the registry moved to the top it
 loaded 55 (45 when the issue was filed), every backend and the MJCF builder among them."""
 
 
@@ -170,15 +170,15 @@ def test_lazy_and_type_only_imports_are_edges() -> None:
         "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from rtgrasp_robot.trials import loop\n"
         "def f():\n    import rtgrasp_robot.cli.main\n    from . import sibling\n"
     )
-    names = set(_imported_names(tree, "rtgrasp_robot.config.workcell", False))
+    names = set(_imported_names(tree, "rtgrasp_robot.workcell.schema", False))
     assert {"rtgrasp_robot.trials.loop", "rtgrasp_robot.cli.main", "rtgrasp_robot.config.sibling"} <= names
 
 
 def backend_modules() -> set[str]:
-    """The modules :mod:`rtgrasp_robot.backends` imports to register the backends, and the rest of their folders."""
+    """The modules :mod:`rtgrasp_robot.workcell.backends` imports to register the backends, and the rest of their folders."""
     files = module_files()
-    path = files["rtgrasp_robot.backends"]
-    registering = {n for n in _imported_names(ast.parse(path.read_text(encoding="utf-8")), "rtgrasp_robot.backends", False) if n in files}
+    path = files["rtgrasp_robot.workcell.backends"]
+    registering = {n for n in _imported_names(ast.parse(path.read_text(encoding="utf-8")), "rtgrasp_robot.workcell.backends", False) if n in files}
     registering = {m for m in registering if not any(other.startswith(m + ".") for other in registering)}
     folders = {m.rpartition(".")[0] for m in registering if m.rpartition(".")[2].startswith("config_")}
     return {m for m in files if m in registering or any(m.startswith(f + ".") for f in folders)}
@@ -186,7 +186,7 @@ def backend_modules() -> set[str]:
 
 def test_the_workcell_config_loads_no_backend() -> None:
     probe = (
-        "import json, sys; import rtgrasp_robot.config.workcell; "
+        "import json, sys; import rtgrasp_robot.workcell.schema; "
         "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in ('rtgrasp_robot', 'franka_bridge'))))"
     )
     done = subprocess.run([sys.executable, "-c", probe], env=subprocess_env(), capture_output=True, text=True, check=True)

@@ -17,7 +17,7 @@ import typing
 
 import pytest
 
-import rtgrasp_robot.backends  # noqa: F401,E402 - registers the backends, with the errors their modules define
+import rtgrasp_robot.workcell.backends  # noqa: F401,E402 - registers the backends, with the errors their modules define
 import rtgrasp_robot.predictors.grconvnet.grconvnet_predictor  # noqa: F401,E402 - BadCropError
 import rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor  # noqa: F401,E402 - BadObservationError
 from rtgrasp_robot.training.launchers import CellsFailedError  # noqa: E402

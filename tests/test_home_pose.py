@@ -9,7 +9,7 @@ import operator
 import numpy as np
 import pytest
 
-from rtgrasp_robot.config.workcell import RobotConfig
+from rtgrasp_robot.workcell.schema import RobotConfig
 from tests.conftest import HOME_Q_RAD, REPO
 
 _OPERATORS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}

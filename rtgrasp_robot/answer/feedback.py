@@ -4,7 +4,7 @@ for the correction dialogues ``dataset build --correction-fraction`` writes.
 A feedback turn is the failure in words (:data:`PHRASES`, keyed by :class:`FailureKind`) and then
 the request to grasp again (:data:`RETRY_REQUEST`), e.g. "The fingers missed the object. Grasp it
 again." The trial loop derives the kind from the recorded outcome
-(:func:`rtgrasp_robot.trials.outcome.failure_kind`); the dataset builder from what its data knows
+(:func:`rtgrasp_robot.record.outcome.failure_kind`); the dataset builder from what its data knows
 of a negative grasp, else :attr:`FailureKind.FAILED`.
 """
 

@@ -29,7 +29,7 @@ from rtgrasp_robot.errors import CalibrationCheckError
 from rtgrasp_robot.geometry.transforms import invert, make_transform, top_down_rotation, transform_points
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.trials.workcell import Workcell
+    from rtgrasp_robot.workcell.cell import Workcell
 
 MAX_LEVEL_TILT_DEG = 3.0
 

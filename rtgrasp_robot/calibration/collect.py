@@ -28,7 +28,7 @@ from rtgrasp_robot.errors import BoardNotFoundError, ConfigError, PlanningError
 if TYPE_CHECKING:
     from rtgrasp_robot.calibration.poses import CalibrationPose
     from rtgrasp_robot.geometry.calibration_file import Intrinsics
-    from rtgrasp_robot.trials.workcell import Workcell
+    from rtgrasp_robot.workcell.cell import Workcell
 
 SAMPLES_FORMAT = "rtgrasp-handeye-samples/1"
 SAMPLES_FILE = "samples.yaml"

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.geometry.board import BoardConfig, project_points
-from rtgrasp_robot.calibration.config import MOUNTS, HandEyeConfig, Mount
+from rtgrasp_robot.workcell.hand_eye import MOUNTS, HandEyeConfig, Mount
 from rtgrasp_robot.errors import CalibrationError, DegeneratePoseSetError, UnreachableError
 from rtgrasp_robot.geometry.transforms import invert, make_transform
 

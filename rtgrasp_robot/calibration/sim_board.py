@@ -11,7 +11,7 @@ from rtgrasp_robot.geometry.transforms import make_transform, rot_x
 
 if TYPE_CHECKING:
     from rtgrasp_robot.geometry.board import BoardConfig
-    from rtgrasp_robot.calibration.config import HandEyeConfig
+    from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
     from rtgrasp_robot.sim import World
 
 BOARD_ABOVE_TABLE_M = 0.0005

@@ -21,7 +21,7 @@ from rtgrasp_robot.cli.options import force_option, sim_truth_file, sim_truth_ov
 if TYPE_CHECKING:
     from rtgrasp_robot.calibration.solve import HandEyeResult
     from rtgrasp_robot.calibration.workflow import WrittenCalibration
-    from rtgrasp_robot.config.workcell import WorkcellConfig
+    from rtgrasp_robot.workcell.schema import WorkcellConfig
 
 
 def _workcell_options() -> argparse.ArgumentParser:
@@ -72,7 +72,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def _config(args: argparse.Namespace, extra: list[str] | None = None) -> tuple[WorkcellConfig, str]:
     """The workcell the options describe, and where it came from; nothing is built yet."""
-    from rtgrasp_robot.config.workcell import build_raw, load_workcell
+    from rtgrasp_robot.workcell.schema import build_raw, load_workcell
 
     overrides = list(extra or [])
     if args.calibration:
@@ -164,7 +164,7 @@ def handle_board(args: argparse.Namespace) -> int:
     """Write the printable board."""
     from rtgrasp_robot.calibration.workflow import write_board
     from rtgrasp_robot.config.outputs import check_output_file
-    from rtgrasp_robot.config.workcell import build_raw, load_workcell
+    from rtgrasp_robot.workcell.schema import build_raw, load_workcell
 
     check_output_file(args.out, force=args.force, parents=True)
     raw = build_raw(args.config, args.set, {})

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from rtgrasp_robot.config.keys import KeyInfo
-    from rtgrasp_robot.config.sources import SourcedWorkcell
+    from rtgrasp_robot.workcell.sources import SourcedWorkcell
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
@@ -44,7 +44,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle_show(args: argparse.Namespace) -> int:
     """Run ``config show``."""
-    from rtgrasp_robot.config.sources import sourced_workcell
+    from rtgrasp_robot.workcell.sources import sourced_workcell
 
     backends = {"driver": args.driver, "camera": args.camera, "predictor": args.predictor}
     print(format_sourced(sourced_workcell(args.config, args.set, backends)))
@@ -54,7 +54,7 @@ def handle_show(args: argparse.Namespace) -> int:
 def handle_keys(args: argparse.Namespace) -> int:
     """Run ``config keys``."""
     from rtgrasp_robot.config.keys import config_keys
-    from rtgrasp_robot.config.workcell import WorkcellConfig
+    from rtgrasp_robot.workcell.schema import WorkcellConfig
     from rtgrasp_robot.errors import UsageError
 
     keys = [k for k in dict.fromkeys(config_keys(WorkcellConfig)) if k.key.startswith(args.prefix)]
@@ -73,7 +73,7 @@ def format_key(info: KeyInfo) -> str:
 
 def format_sourced(sourced: SourcedWorkcell) -> str:
     """The effective workcell as YAML, each value followed by a comment naming its source."""
-    from rtgrasp_robot.config.sources import ValueSource
+    from rtgrasp_robot.workcell.sources import ValueSource
 
     file_name = str(sourced.config_path) if sourced.config_path else None
     names = {ValueSource.DEFAULT: "default", ValueSource.FILE: f"file {file_name}", ValueSource.COMMAND_LINE: "command line"}

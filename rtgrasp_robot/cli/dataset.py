@@ -210,7 +210,7 @@ def handle_from_trials(args: argparse.Namespace) -> int:
     from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.dataset.from_trials import write_trials_dataset
     from rtgrasp_robot.dataset.templates import load_templates
-    from rtgrasp_robot.trials.report import open_sessions
+    from rtgrasp_robot.reports.comparison import open_sessions
 
     from rtgrasp_robot.config.outputs import check_output_folder
 

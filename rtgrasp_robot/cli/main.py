@@ -60,7 +60,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     with StopSignals() as stops:
         try:
-            import rtgrasp_robot.backends  # noqa: F401 - the composition root: fills the backend registries
+            import rtgrasp_robot.workcell.backends  # noqa: F401 - the composition root: fills the backend registries
 
             parser = build_parser()
             args = parser.parse_args(argv)

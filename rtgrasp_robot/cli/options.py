@@ -60,7 +60,7 @@ def model_options(*, implies: bool = True, workcell: bool = True) -> argparse.Ar
         workcell: The verb reads a workcell file, whose ``predictor.type`` ``--predictor`` overrides.
     """
     from rtgrasp_robot.answer.variants import ANSWER_FORMATS
-    from rtgrasp_robot.config.workcell import DEFAULT_PREDICTOR
+    from rtgrasp_robot.workcell.schema import DEFAULT_PREDICTOR
 
     parser = _parent()
     local = " (implies --predictor rtgrasp)" if implies else ""
@@ -145,7 +145,7 @@ def sim_truth_overrides(args: argparse.Namespace) -> list[str]:
 
 def sim_truth_file() -> Path:
     """The built-in simulated workcell's calibration: where its camera really is."""
-    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     defaults = load_workcell({}, "<built-in workcell>")
     return Path(defaults.resolve(defaults.camera.calibration)).resolve()

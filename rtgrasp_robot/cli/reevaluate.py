@@ -9,11 +9,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rtgrasp_robot.cli.options import force_option, threads_option
-from rtgrasp_robot.config.workcell import DEFAULT_PREDICTOR
+from rtgrasp_robot.workcell.schema import DEFAULT_PREDICTOR
 
 if TYPE_CHECKING:
     from rtgrasp_robot.predictors.predictor import GraspPredictor
-    from rtgrasp_robot.trials.journal import SessionDir
+    from rtgrasp_robot.record.journal import SessionDir
 
 REEVALUATIONS = "reevaluations"
 
@@ -46,7 +46,7 @@ def handle(args: argparse.Namespace) -> int:
     from rtgrasp_robot.config.outputs import check_output_file, check_output_folder
     from rtgrasp_robot.evaluation.reevaluate import CSV_FILE, PREDICTIONS_FILE, TABLE_FILE, format_table, reevaluate, write_outputs
     from rtgrasp_robot.predictors.label import folder_label
-    from rtgrasp_robot.trials.journal import SessionDir
+    from rtgrasp_robot.record.journal import SessionDir
 
     if args.adapter is not None and args.model is None:
         raise UsageError("--adapter is a LoRA adapter of --model; give --model DIR too")
@@ -99,10 +99,10 @@ def build_predictor(session: SessionDir, args: argparse.Namespace) -> GraspPredi
     import numpy as np
 
     from rtgrasp_robot.geometry.calibration_file import Calibration
-    from rtgrasp_robot.config.workcell import apply_override, load_workcell, select_backend
+    from rtgrasp_robot.workcell.schema import apply_override, load_workcell, select_backend
     from rtgrasp_robot.evaluation.reevaluate import logged_camera
     from rtgrasp_robot.robot.model import load_robot
-    from rtgrasp_robot.trials.build_context import build_context
+    from rtgrasp_robot.workcell.build_context import build_context
 
     raw = copy.deepcopy(session.meta["workcell"])
     select_backend(raw, "predictor", args.predictor or ("rtgrasp" if args.model else DEFAULT_PREDICTOR))

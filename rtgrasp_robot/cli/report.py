@@ -44,7 +44,7 @@ def handle(args: argparse.Namespace) -> int:
 
     from rtgrasp_robot.errors import OutputWriteError, UsageError
     from rtgrasp_robot.config.outputs import atomic_file, check_output_file, check_output_folder, write_text_atomic
-    from rtgrasp_robot.trials.report import compare, format_report, open_sessions, read_reevaluation, write_csv
+    from rtgrasp_robot.reports.comparison import compare, format_report, open_sessions, read_reevaluation, write_csv
     from rtgrasp_robot.figures.report_figure import require_matplotlib
 
     sessions = open_sessions(args.sessions)

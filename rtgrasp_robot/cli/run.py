@@ -214,7 +214,7 @@ def _fresh_workcell(args: argparse.Namespace) -> dict:
         UsageError: Flags that contradict each other.
     """
     from rtgrasp_robot.errors import UsageError
-    from rtgrasp_robot.config.workcell import build_raw
+    from rtgrasp_robot.workcell.schema import build_raw
 
     predictor_name, model_flags = predictor_overrides(args)
     if args.bridge and args.driver not in (None, "bridge"):

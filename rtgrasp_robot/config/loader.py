@@ -117,14 +117,14 @@ class Tagged:
         """A ``default_factory`` that builds the backend registered as ``name`` with its defaults.
 
         The name is looked up when the default is built, so a configuration can name a backend
-        without importing it; :mod:`rtgrasp_robot.backends` fills the registries before that.
+        without importing it; :mod:`rtgrasp_robot.workcell.backends` fills the registries before that.
         """
 
         def build() -> Tagged:
             if name not in cls._registry:
                 raise LookupError(
                     f"the default {cls.kind} '{name}' is not registered (registered: {', '.join(cls.choices()) or 'none'}); "
-                    "import rtgrasp_robot.backends first"
+                    "import rtgrasp_robot.workcell.backends first"
                 )
             return cls._registry[name]()
 

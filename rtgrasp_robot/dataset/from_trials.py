@@ -43,7 +43,7 @@ from rtgrasp_robot.dataset.logged_trials import GraspLabel, LoggedTrial, execute
 from rtgrasp_robot.dataset.cornell_objects import UNKNOWN, ObjectEntry, read_object_map, write_object_map
 from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.errors import ConfigError
-from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.record.journal import SessionDir
 
 MANIFEST_FORMAT = "rtgrasp-trials-cornell/1"
 MANIFEST = "manifest.json"

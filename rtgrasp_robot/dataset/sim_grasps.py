@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, SpherePart
-from rtgrasp_robot.config.workcell import GraspConfig
+from rtgrasp_robot.workcell.schema import GraspConfig
 from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.dataset.sim_generators import GraspSite, SimObject
 from rtgrasp_robot.geometry.transforms import transform_points

@@ -17,7 +17,7 @@ from rtgrasp_robot.errors import DriverError, DriverNotConnectedError, GripperCo
 if TYPE_CHECKING:
     from rtgrasp_robot.planning.trajectory import JointTrajectory
     from rtgrasp_robot.sim import World
-    from rtgrasp_robot.config.context import BuildContext
+    from rtgrasp_robot.backend_context import BuildContext
 
 
 @dataclass(frozen=True, kw_only=True)

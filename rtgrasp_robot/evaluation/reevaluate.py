@@ -31,7 +31,7 @@ from rtgrasp_robot.dataset.logged_trials import GraspLabel, LoggedTrial, execute
 from rtgrasp_robot.errors import PredictionError, SessionError
 from rtgrasp_robot.evaluation.metric import grasp_correct
 from rtgrasp_robot.predictors.predictor import GraspPredictor, Observation
-from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.record.journal import SessionDir
 
 ALL_OBJECTS = "all objects"
 CSV_FILE, TABLE_FILE, PREDICTIONS_FILE = "reevaluation.csv", "reevaluation.txt", "predictions.jsonl"

@@ -25,7 +25,7 @@ from rtgrasp_robot.record.grasp_view import GraspView
 if TYPE_CHECKING:
     from PIL import Image
 
-    from rtgrasp_robot.trials.journal import SessionDir
+    from rtgrasp_robot.record.journal import SessionDir
 
 TILE_PX = 200
 GAP_PX = 8

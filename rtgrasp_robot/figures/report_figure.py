@@ -3,7 +3,7 @@ error bars, drawn with matplotlib and written as PNG, SVG and PDF.
 
 One group per compared object and one for all objects; one bar per session, its height the
 success rate of its finished trials, its error bar the Wilson interval that the report prints
-(:attr:`rtgrasp_robot.trials.report.Tally.interval`) and its count (successes/trials) above it. A session that never finished a trial of an
+(:attr:`rtgrasp_robot.reports.comparison.Tally.interval`) and its count (successes/trials) above it. A session that never finished a trial of an
 object has no bar there. The figure's width follows the number of bars.
 """
 
@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from rtgrasp_robot.errors import MissingExtraError
-from rtgrasp_robot.trials.report import ALL_OBJECTS, Comparison, Tally
+from rtgrasp_robot.reports.comparison import ALL_OBJECTS, Comparison, Tally
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

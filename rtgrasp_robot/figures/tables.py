@@ -1,7 +1,7 @@
 """The report's tables for a paper: Table II (success per method, with its 95% Wilson interval) as
 CSV, and the per-object table with the same totals as a LaTeX ``tabular`` (booktabs rules).
 
-The counts and intervals are the report's own (:class:`rtgrasp_robot.trials.report.Tally`).
+The counts and intervals are the report's own (:class:`rtgrasp_robot.reports.comparison.Tally`).
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-from rtgrasp_robot.trials.report import Comparison, Tally
+from rtgrasp_robot.reports.comparison import Comparison, Tally
 
 TABLE2_COLUMNS = ("method", "successes", "trials", "success_pct", "wilson_low_pct", "wilson_high_pct")
 LATEX_SPECIALS = {

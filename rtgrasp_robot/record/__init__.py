@@ -1,1 +1,2 @@
-"""Rerun logs of trials: one ``.rrd`` per trial, written phase by phase and read back."""
+"""What a session records: the journal of trials (one typed line each, with its outcome's status
+and reason) and the Rerun log of each trial (one ``.rrd``, written phase by phase and read back)."""

@@ -22,7 +22,7 @@ from rtgrasp_robot.sim.world import HandWorld, WorldConfig
 if TYPE_CHECKING:
     from rtgrasp_robot.geometry.calibration_file import Calibration
     from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
-    from rtgrasp_robot.config.context import BuildContext
+    from rtgrasp_robot.backend_context import BuildContext
 
 EVIDENCE_PERIOD_S = 0.01
 

@@ -26,7 +26,7 @@ from rtgrasp_robot.sim.world import HandWorld, WorldConfig
 if TYPE_CHECKING:
     from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
     from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
-    from rtgrasp_robot.config.context import BuildContext
+    from rtgrasp_robot.backend_context import BuildContext
 
 EVIDENCE_PERIOD_S = 0.01
 SETTLED_SPEED_M_S = 0.002

@@ -3,7 +3,7 @@
 For each object and placement: place the object, capture, predict, deproject, plan, execute,
 judge the outcome and log it, phase by phase, to the trial's ``.rrd``; then journal the trial.
 
-With ``run --attempts N`` a grasp that failed (:func:`~rtgrasp_robot.trials.outcome.failure_kind`:
+With ``run --attempts N`` a grasp that failed (:func:`~rtgrasp_robot.record.outcome.failure_kind`:
 missed, slipped, impossible for a real hand, into the table, off the object, out of reach) is not
 the trial's end while attempts are left: in the same conversation the model is told what happened
 (:mod:`rtgrasp_robot.answer.feedback`) and asked to grasp again; the arm is readied
@@ -30,7 +30,7 @@ import numpy as np
 from rtgrasp_robot.rgbd import CropView
 from rtgrasp_robot.geometry.calibration_file import check_crop_fits, load_calibration
 from rtgrasp_robot.objects.object_set import InstructionSource, LoadedObjects, ObjectSpec, TrialSpec
-from rtgrasp_robot.config.workcell import WorkcellConfig
+from rtgrasp_robot.workcell.schema import WorkcellConfig
 from rtgrasp_robot.drivers.driver import ExecutionRecord, GripperEvent
 from rtgrasp_robot.errors import (
     ArmNotHomeError,
@@ -54,12 +54,12 @@ from rtgrasp_robot.record.trial_log import TrialLog
 from rtgrasp_robot.robot.model import load_robot
 from rtgrasp_robot.sim.hand_rules import broken_rule
 from rtgrasp_robot.sim.world import GraspSnapshot
-from rtgrasp_robot.trials.build_context import build_context
+from rtgrasp_robot.workcell.build_context import build_context
 from rtgrasp_robot.trials.recovery import Readiness, ready_arm
-from rtgrasp_robot.trials.workcell import Workcell
-from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, failure_kind, feedback_for, judge_simulated
-from rtgrasp_robot.trials.journal import SessionDir, now_iso
-from rtgrasp_robot.trials.trial_record import AttemptRecord, GraspPose, HandExtent, PlanExtent, PredictedGrasp, TrialRecord, Turn, TurnRole
+from rtgrasp_robot.workcell.cell import Workcell
+from rtgrasp_robot.record.outcome import Reason, Status, TrialOutcome, failure_kind, feedback_for, judge_simulated
+from rtgrasp_robot.record.journal import SessionDir, now_iso
+from rtgrasp_robot.record.trial_record import AttemptRecord, GraspPose, HandExtent, PlanExtent, PredictedGrasp, TrialRecord, Turn, TurnRole
 from rtgrasp_robot.trials.operator import ACCEPT, SKIP, BaseOperator
 from rtgrasp_robot.trials.signals import checkpoint, interrupt_name
 

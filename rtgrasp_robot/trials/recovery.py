@@ -32,7 +32,7 @@ from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 from rtgrasp_robot.robot.model import RobotModel
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.trials.workcell import Workcell
+    from rtgrasp_robot.workcell.cell import Workcell
 
 HOME_TOLERANCE_RAD = 1e-3
 """The held position counts as home within this, per joint [rad]."""

@@ -17,14 +17,14 @@ from typing import Any
 
 from rtgrasp_robot.config.loader import load_enum
 from rtgrasp_robot.objects.object_set import InstructionSource, LoadedObjects, TrialSpec, load_objects
-from rtgrasp_robot.config.workcell import BUILT_IN_SOURCE, WorkcellConfig, load_workcell
+from rtgrasp_robot.workcell.schema import BUILT_IN_SOURCE, WorkcellConfig, load_workcell
 from rtgrasp_robot.errors import SessionError, UsageError
 from rtgrasp_robot.predictors.label import method_label, run_card_line
 from rtgrasp_robot.trials import loop
-from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
+from rtgrasp_robot.record.journal import SessionDir, SessionPlan
 from rtgrasp_robot.trials.operator import BaseOperator, require_attended
-from rtgrasp_robot.trials.outcome import Reason, Status
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.record.outcome import Reason, Status
+from rtgrasp_robot.record.trial_record import TrialRecord
 from rtgrasp_robot.trials.signals import StopSignals, active, checkpoint
 
 
@@ -375,8 +375,8 @@ def write_summary(session: SessionDir, method: str, objects: LoadedObjects, mode
         SessionStorageError: The files cannot be written.
     """
     from rtgrasp_robot.errors import SessionStorageError
-    from rtgrasp_robot.trials.plot import plot_success
-    from rtgrasp_robot.trials.summary import format_summary
+    from rtgrasp_robot.reports.success_plot import plot_success
+    from rtgrasp_robot.reports.summary import format_summary
 
     readout = session.journal.read()
     names = [o.name for o in objects.objects]

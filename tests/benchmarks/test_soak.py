@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from benchmarks.soak import APP, Sample, SessionRun, drift, format_summary, growth, peaks, restarts, role_of, session_command
-from rtgrasp_robot.trials.outcome import Reason, Status
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.record.outcome import Reason, Status
+from rtgrasp_robot.record.trial_record import TrialRecord
 
 MB = 2**20
 

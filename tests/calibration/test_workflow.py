@@ -12,7 +12,7 @@ from rtgrasp_robot.calibration.workflow import (
 )
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
 from rtgrasp_robot.geometry.calibration_file import load_calibration
-from rtgrasp_robot.config.workcell import WorkcellConfig, build_raw, load_workcell
+from rtgrasp_robot.workcell.schema import WorkcellConfig, build_raw, load_workcell
 from rtgrasp_robot.errors import UsageError
 from rtgrasp_robot.trials.operator import Operator
 

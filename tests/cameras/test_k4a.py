@@ -194,7 +194,7 @@ def test_without_pyk4a_the_error_names_the_extra(monkeypatch) -> None:
 
 
 def test_the_workcell_selects_it_by_name(install) -> None:
-    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     cell = load_workcell({"camera": {"type": "k4a", "depth_mode": "WFOV_UNBINNED", "timeout_s": 1.0}}, "<test>")
     assert isinstance(cell.camera, K4aCameraConfig) and cell.camera.depth_mode == "WFOV_UNBINNED"

@@ -314,7 +314,7 @@ def _session_with(tmp_path: Path, source: Path, change) -> Path:
     import json
     import shutil
 
-    from rtgrasp_robot.trials.journal import encode_line
+    from rtgrasp_robot.record.journal import encode_line
 
     session = Path(shutil.copytree(source, tmp_path / source.name))
     journal = next(p for p in session.iterdir() if p.suffix == ".jsonl")

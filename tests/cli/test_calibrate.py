@@ -47,7 +47,7 @@ def test_sim_truth_is_the_built_in_calibration_and_an_explicit_set_wins(tmp_path
     import argparse
 
     from rtgrasp_robot.cli.options import sim_truth_overrides
-    from rtgrasp_robot.config.workcell import build_raw, load_workcell
+    from rtgrasp_robot.workcell.schema import build_raw, load_workcell
 
     assert sim_truth_overrides(argparse.Namespace(sim_truth=False)) == []
     overrides = sim_truth_overrides(argparse.Namespace(sim_truth=True))
@@ -143,7 +143,7 @@ def test_the_printable_board(tmp_path: Path, capsys) -> None:
 
 
 def test_the_crop_is_saved_with_the_calibration_and_run_uses_it(tmp_path: Path, capsys) -> None:
-    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
     from rtgrasp_robot.trials.loop import build_workcell
 
     cal = tmp_path / "lab.yaml"

@@ -13,7 +13,7 @@ import yaml
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.config.keys import config_keys
 from rtgrasp_robot.config.loader import to_plain
-from rtgrasp_robot.config.workcell import WorkcellConfig, build_raw, load_workcell
+from rtgrasp_robot.workcell.schema import WorkcellConfig, build_raw, load_workcell
 from rtgrasp_robot.errors import ConfigError
 from tests.conftest import one_line_error
 

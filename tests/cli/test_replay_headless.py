@@ -20,7 +20,7 @@ from PIL import Image
 
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.figures.grasp_picture import OutcomeKind, PictureStyle
-from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.record.journal import SessionDir
 from tests.conftest import HANG_GUARD_S, guard_s, python_cli, subprocess_env
 from tests.figures.test_grasp_picture import around, colour_count
 

@@ -11,7 +11,7 @@ import pytest
 from rtgrasp_robot.objects.object_set import Placement
 from rtgrasp_robot.dataset.sim_catalogue import make_object
 from rtgrasp_robot.dataset.sim_grasps import object_grasps
-from rtgrasp_robot.trials.outcome import Reason
+from rtgrasp_robot.record.outcome import Reason
 from tests.sim.test_hand_rules import grasp, judge
 
 FAMILIES = ("mug", "bowl", "box", "can", "screwdriver", "tape")

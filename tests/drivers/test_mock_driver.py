@@ -164,10 +164,10 @@ def test_closing_on_air_ends_at_zero_width(driver, robot) -> None:
 
 
 def test_it_runs_the_plan_check_and_refuses_a_collision_without_moving(robot) -> None:
-    from rtgrasp_robot.config.workcell import WorkcellConfig
+    from rtgrasp_robot.workcell.schema import WorkcellConfig
     from rtgrasp_robot.errors import CollisionError
     from rtgrasp_robot.planning.plan_checker import PlanChecker
-    from rtgrasp_robot.trials.build_context import safety_envelope
+    from rtgrasp_robot.workcell.build_context import safety_envelope
 
     checker = PlanChecker(robot, safety_envelope(WorkcellConfig()))
     below = solve_ik(robot, make_transform(top_down_rotation(0.0), [0.5, 0.0, -0.02]), HOME_Q_RAD).q_rad

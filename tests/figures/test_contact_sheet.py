@@ -10,7 +10,7 @@ from PIL import Image
 
 from rtgrasp_robot.figures.contact_sheet import GAP_PX, HEADER_PX, TILE_PX, draw_tiles, session_trials, write_contact_sheet
 from rtgrasp_robot.figures.grasp_picture import OutcomeKind, PictureStyle
-from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.record.journal import SessionDir
 from tests.figures.test_grasp_picture import around, colour_count
 from tests.record.test_reader import write_log
 

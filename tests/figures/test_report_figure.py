@@ -11,9 +11,9 @@ import pytest
 from PIL import Image
 
 from rtgrasp_robot.figures.report_figure import PALETTE, PNG_DPI, comparison_figure, write_figure
-from rtgrasp_robot.trials.report import ALL_OBJECTS, compare, wilson_interval
+from rtgrasp_robot.reports.comparison import ALL_OBJECTS, compare, wilson_interval
 from tests.conftest import write_objects
-from tests.trials.test_report import every_trial, make_session
+from tests.reports.test_comparison import every_trial, make_session
 
 
 @pytest.fixture

@@ -6,7 +6,7 @@ import csv
 from pathlib import Path
 
 from rtgrasp_robot.figures.tables import TABLE2_COLUMNS, latex_escape, latex_table, write_table2_csv
-from rtgrasp_robot.trials.report import wilson_interval
+from rtgrasp_robot.reports.comparison import wilson_interval
 from tests.figures.test_report_figure import comparison  # noqa: F401 - the fixture
 
 

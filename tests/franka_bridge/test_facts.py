@@ -9,7 +9,7 @@ import pytest
 from franka_bridge import checks
 from franka_bridge.facts import FACTS_BY_MODEL, FRANKA_HAND, LIMITS_BY_MODEL
 
-from rtgrasp_robot.config.workcell import GraspConfig
+from rtgrasp_robot.workcell.schema import GraspConfig
 from rtgrasp_robot.drivers.bridge.config_bridge import BridgeDriverConfig
 from rtgrasp_robot.drivers.driver import Driver
 from rtgrasp_robot.drivers.mock.config_mock import MockDriverConfig

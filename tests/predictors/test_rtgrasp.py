@@ -69,7 +69,7 @@ def test_the_predictor_reads_the_variant_a_trained_model_recorded(tiny_dir: Path
     write_variant_file(model, "no-reasoning-a")
     assert predictor(model).variant == "no-reasoning-a"
     assert predictor(model, variant="no-reasoning-b").variant == "no-reasoning-b", "a setting wins over the record"
-    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
     from rtgrasp_robot.errors import ConfigError
 
     with pytest.raises(ConfigError, match="predictor.variant"):
@@ -203,12 +203,12 @@ def test_a_square_crop_of_another_size_is_resized_by_the_processor_as_the_papers
 
 
 def test_interactive_trials_take_refinements_and_log_every_turn(tiny_dir: Path, tmp_path: Path, household_doc) -> None:
-    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
     from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.record import entities as E
     from rtgrasp_robot.record.reader import read_trial_log
     from rtgrasp_robot.objects.object_set import TrialSpec
-    from rtgrasp_robot.trials.journal import SessionDir
+    from rtgrasp_robot.record.journal import SessionDir
     from rtgrasp_robot.trials.loop import TrialRunner, build_workcell, go_home
     from rtgrasp_robot.trials.operator import Operator
     from tests.conftest import write_objects

@@ -260,7 +260,7 @@ def test_sampling_needs_a_decoder_that_samples(tiny_dir: Path, tmp_path: Path, c
                                                          "--set", "predictor.decoder=lean", "--set", "predictor.sample=true")
     monkeypatch.undo()
     assert isinstance(predictor(tiny_dir, sample=True).decoder, GenerateDecoder), "auto samples through generate"
-    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     with pytest.raises(ConfigError, match="predictor.decoder"):
         load_workcell({"predictor": {"type": "rtgrasp", "model": str(tiny_dir), "decoder": "fast"}}, "<test>")

@@ -15,8 +15,8 @@ from rtgrasp_robot.geometry.deprojection import robust_depth_m
 from rtgrasp_robot.record.grasp_view import grasp_view
 from rtgrasp_robot.record.reader import read_trial_log
 from rtgrasp_robot.record.trial_log import OPENING_DEPTH_WINDOW_PX, TrialLog
-from rtgrasp_robot.trials.journal import SessionDir
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.record.journal import SessionDir
+from rtgrasp_robot.record.trial_record import TrialRecord
 
 CENTRE_ATOL_PX = 0.01
 

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.objects.object_set import load_objects
-from rtgrasp_robot.config.workcell import load_workcell
+from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.errors import (
     AnswerParseError,
     CaptureError,
@@ -33,11 +33,11 @@ from rtgrasp_robot.errors import (
 )
 from rtgrasp_robot.predictors.predictor import GraspPrediction
 from rtgrasp_robot.record.reader import read_trial_log
-from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell
 from rtgrasp_robot.trials.operator import Operator
-from rtgrasp_robot.trials.outcome import Reason, Status
-from rtgrasp_robot.trials.workcell import Workcell
+from rtgrasp_robot.record.outcome import Reason, Status
+from rtgrasp_robot.workcell.cell import Workcell
 from tests.conftest import HOUSEHOLD
 
 PUSH_RAD = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.17, 0.0])

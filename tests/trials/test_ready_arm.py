@@ -8,14 +8,14 @@ import numpy as np
 
 from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
-from rtgrasp_robot.trials.outcome import Status
-from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.record.outcome import Status
+from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell
 from rtgrasp_robot.trials.operator import Operator
 
 
 def test_a_trial_after_one_that_stopped_at_the_object_starts_from_home_with_open_fingers(tmp_path, screwdriver_objects):
-    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     cell = build_workcell(load_workcell({}, "<test>"), "<test>")
     trial = all_trials(load_objects(screwdriver_objects))[0]
@@ -45,7 +45,7 @@ def test_a_trial_after_one_that_stopped_at_the_object_starts_from_home_with_open
 
 
 def test_a_lift_refused_because_contact_pushed_the_arm_fails_the_trial_and_the_next_starts_from_home(tmp_path, screwdriver_objects):
-    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     cell = build_workcell(load_workcell({}, "<test>"), "<test>")
     first, second = all_trials(load_objects(screwdriver_objects))[:2]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from rtgrasp_robot.config.workcell import load_workcell
+from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.geometry.deprojection import DeprojectionSettings
 from rtgrasp_robot.trials.loop import build_workcell
 

@@ -10,7 +10,7 @@ from rtgrasp_robot.config.loader import setting
 
 if TYPE_CHECKING:
     from rtgrasp_robot.cameras.k4a.k4a_camera import K4aCamera
-    from rtgrasp_robot.config.context import BuildContext
+    from rtgrasp_robot.backend_context import BuildContext
 
 
 @CameraConfig.register("k4a")

@@ -10,7 +10,7 @@ from rtgrasp_robot.config.loader import setting
 
 if TYPE_CHECKING:
     from rtgrasp_robot.cameras.sim.sim_camera import SimCamera
-    from rtgrasp_robot.config.context import BuildContext
+    from rtgrasp_robot.backend_context import BuildContext
 
 
 @CameraConfig.register("sim")

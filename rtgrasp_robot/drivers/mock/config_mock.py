@@ -14,7 +14,7 @@ from rtgrasp_robot.sim import HandWorld, WorldConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
-    from rtgrasp_robot.config.context import BuildContext
+    from rtgrasp_robot.backend_context import BuildContext
 
 
 @DriverConfig.register("mock")

@@ -12,7 +12,7 @@ from rtgrasp_robot.predictors.predictor import PredictorConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.predictors.geometric.geometric_predictor import GeometricPredictor
-    from rtgrasp_robot.config.context import BuildContext
+    from rtgrasp_robot.backend_context import BuildContext
 
 
 @PredictorConfig.register("geometric")

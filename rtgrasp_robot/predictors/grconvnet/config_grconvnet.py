@@ -13,7 +13,7 @@ _DEVICE = re.compile(r"^(auto|cpu|cuda(:\d+)?)$")
 
 if TYPE_CHECKING:
     from rtgrasp_robot.predictors.grconvnet.grconvnet_predictor import GrConvNetPredictor
-    from rtgrasp_robot.config.context import BuildContext
+    from rtgrasp_robot.backend_context import BuildContext
 
 
 @PredictorConfig.register("grconvnet")

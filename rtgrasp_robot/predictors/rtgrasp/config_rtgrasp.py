@@ -11,7 +11,7 @@ from rtgrasp_robot.predictors.predictor import DEVICE_HELP, PredictorConfig, is_
 
 if TYPE_CHECKING:
     from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
-    from rtgrasp_robot.config.context import BuildContext
+    from rtgrasp_robot.backend_context import BuildContext
 
 
 def _decoders() -> tuple[str, ...]:

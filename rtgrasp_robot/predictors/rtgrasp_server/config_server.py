@@ -12,7 +12,7 @@ from rtgrasp_robot.predictors.predictor import PredictorConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.predictors.rtgrasp_server.server_predictor import ServerPredictor
-    from rtgrasp_robot.config.context import BuildContext
+    from rtgrasp_robot.backend_context import BuildContext
 
 
 @PredictorConfig.register("rtgrasp-server")

@@ -13,7 +13,7 @@ from rtgrasp_robot.sim.world import WorldConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.sim.physics.world import PhysicsWorld
-    from rtgrasp_robot.config.context import BuildContext
+    from rtgrasp_robot.backend_context import BuildContext
 
 
 @WorldConfig.register("physics")

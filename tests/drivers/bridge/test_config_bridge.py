@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from types import SimpleNamespace
 
-from rtgrasp_robot.config.workcell import build_raw, load_workcell
+from rtgrasp_robot.workcell.schema import build_raw, load_workcell
 
 
 def test_key_files_in_a_workcell_file_resolve_next_to_it(tmp_path: Path, monkeypatch) -> None:

@@ -10,10 +10,10 @@ import yaml
 
 from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.errors import SessionError
-from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
-from rtgrasp_robot.trials.outcome import Reason, Status
-from rtgrasp_robot.trials.trial_record import AttemptRecord, TrialRecord
-from rtgrasp_robot.trials.report import ALL_OBJECTS, compare, format_report, open_sessions, wilson_interval, write_csv
+from rtgrasp_robot.record.journal import SessionDir, SessionPlan
+from rtgrasp_robot.record.outcome import Reason, Status
+from rtgrasp_robot.record.trial_record import AttemptRecord, TrialRecord
+from rtgrasp_robot.reports.comparison import ALL_OBJECTS, compare, format_report, open_sessions, wilson_interval, write_csv
 from tests.conftest import write_objects
 
 INTERVAL_ATOL = 5e-4  # the reference values below (Wilson 1927's formula, worked by hand) have 4 decimals

@@ -1,7 +1,7 @@
 """The journal line as a type: today's lines read back as records and are written back byte for byte;
 older shapes still read; a line whose values do not fit is skipped with its key named.
 
-The journals under ``tests/trials/data/`` were written by ``run`` on main, before the record had a
+The journals under ``tests/record/data/`` were written by ``run`` on main, before the record had a
 type (named by the commit that wrote them):
 
 - ``journal-25015a1-geometric.jsonl``: lines of ``run --objects household.yaml --predictor geometric
@@ -21,9 +21,9 @@ import pytest
 
 from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.errors import RecordContentError
-from rtgrasp_robot.trials.journal import Journal, decode_record, encode_line, encode_record
-from rtgrasp_robot.trials.outcome import Reason, Status
-from rtgrasp_robot.trials.trial_record import (
+from rtgrasp_robot.record.journal import Journal, decode_record, encode_line, encode_record
+from rtgrasp_robot.record.outcome import Reason, Status
+from rtgrasp_robot.record.trial_record import (
     AttemptRecord,
     HandExtent,
     PredictedGrasp,

@@ -1,6 +1,6 @@
 """A journal line as a type: :class:`TrialRecord`, with the attempts, grasps and turns it holds.
 
-The trial loop builds one record per finished or aborted trial; :mod:`rtgrasp_robot.trials.journal`
+The trial loop builds one record per finished or aborted trial; :mod:`rtgrasp_robot.record.journal`
 writes it as one JSON line and reads it back through :func:`record_from_mapping`, and every
 reader (resume, the summary, ``report``, ``reevaluate``, ``dataset from-trials``) takes the
 record's fields, never the line's keys. The line's keys are the fields' names, as every journal
@@ -23,7 +23,7 @@ from msgspec import Meta, Struct
 
 from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.errors import RecordContentError
-from rtgrasp_robot.trials.outcome import THETA_BOUND_RAD, GraspPose, PredictedGrasp, Reason, Status
+from rtgrasp_robot.record.outcome import THETA_BOUND_RAD, GraspPose, PredictedGrasp, Reason, Status
 
 FINISHED = (Status.SUCCESS, Status.FAILURE)
 """The statuses of a trial that is done with: a resume does not run it again."""

@@ -6,7 +6,7 @@ import sys
 from collections import Counter
 from collections.abc import Iterable
 
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.record.trial_record import TrialRecord
 
 
 def _marks() -> tuple[str, str]:

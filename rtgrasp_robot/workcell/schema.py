@@ -20,7 +20,7 @@ from typing import Any, Literal
 import yaml
 from franka_bridge.facts import FRANKA_HAND
 
-from rtgrasp_robot.calibration.config import HandEyeConfig
+from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
 from rtgrasp_robot.cameras.camera import CameraConfig
 from rtgrasp_robot.config.loader import field_at, load, load_yaml_file, setting, to_plain
 from rtgrasp_robot.drivers.driver import DriverConfig

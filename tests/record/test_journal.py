@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rtgrasp_robot.errors import SessionError, SessionLockedError
-from rtgrasp_robot.trials.journal import (
+from rtgrasp_robot.record.journal import (
     STATUSES,
     Journal,
     SessionDir,
@@ -23,8 +23,8 @@ from rtgrasp_robot.trials.journal import (
     encode_line,
     encode_record,
 )
-from rtgrasp_robot.trials.outcome import Reason, Status
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.record.outcome import Reason, Status
+from rtgrasp_robot.record.trial_record import TrialRecord
 from tests.conftest import guard_s, subprocess_env
 
 PLAN = tuple(f"cup-{k}" for k in range(1, 9))
@@ -217,7 +217,7 @@ def test_a_session_file_of_the_wrong_shape_is_a_session_error(tmp_path: Path, co
 
 def _hold_lock_in_a_child(session: Path) -> subprocess.Popen:
     code = (
-        "import sys; from pathlib import Path; from rtgrasp_robot.trials.journal import SessionDir\n"
+        "import sys; from pathlib import Path; from rtgrasp_robot.record.journal import SessionDir\n"
         "lock = SessionDir.open(Path(sys.argv[1])).lock(); lock.__enter__(); print('locked', flush=True); sys.stdin.read()\n"
     )
     child = subprocess.Popen([sys.executable, "-c", code, str(session)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=subprocess_env())

@@ -6,7 +6,7 @@ skip and :meth:`Journal.repair` cuts off before appending again. Every line carr
 of its record, so a line altered on disk is told apart from a record: a line that is not a
 whole, intact record is skipped with its line number, and every record after it still counts.
 
-A line is a :class:`~rtgrasp_robot.trials.trial_record.TrialRecord`: it is written from one and
+A line is a :class:`~rtgrasp_robot.record.trial_record.TrialRecord`: it is written from one and
 read back as one, and a line whose values do not fit it (intact, but not what ``run`` writes) is
 skipped like any other line that is not a record, with its key named.
 
@@ -30,8 +30,8 @@ from pathlib import Path
 from typing import Any
 
 from rtgrasp_robot.errors import RecordContentError, SessionError, SessionLockedError, SessionStorageError
-from rtgrasp_robot.trials.outcome import Status
-from rtgrasp_robot.trials.trial_record import TrialRecord, record_from_mapping, record_to_mapping
+from rtgrasp_robot.record.outcome import Status
+from rtgrasp_robot.record.trial_record import TrialRecord, record_from_mapping, record_to_mapping
 
 SESSION_FORMAT = "rtgrasp-session/2"
 MAX_STEM_CHARS = 64

@@ -12,7 +12,7 @@ from rtgrasp_robot.cameras.files.config_files import FilesCameraConfig
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
 from rtgrasp_robot.geometry.calibration_file import load_calibration
 from rtgrasp_robot.config.loader import Tagged, to_plain
-from rtgrasp_robot.config.workcell import WorkcellConfig, build_raw, default_raw, load_workcell
+from rtgrasp_robot.workcell.schema import WorkcellConfig, build_raw, default_raw, load_workcell
 from rtgrasp_robot.errors import ConfigError, UnknownBackendError
 
 
@@ -87,7 +87,7 @@ def test_a_default_backend_is_named_by_key_and_looked_up_when_built() -> None:
         kind = "toy"
 
     build = ToyConfig.default("wooden")
-    with pytest.raises(LookupError, match="toy 'wooden' is not registered .*import rtgrasp_robot.backends"):
+    with pytest.raises(LookupError, match="toy 'wooden' is not registered .*import rtgrasp_robot.workcell.backends"):
         build()
 
     @ToyConfig.register("wooden")

@@ -5,13 +5,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from rtgrasp_robot.config.context import BuildContext
+from rtgrasp_robot.backend_context import BuildContext
 from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 
 if TYPE_CHECKING:
     from rtgrasp_robot.geometry.calibration_file import Calibration
     from rtgrasp_robot.objects.object_set import ObjectSpec
-    from rtgrasp_robot.config.workcell import WorkcellConfig
+    from rtgrasp_robot.workcell.schema import WorkcellConfig
     from rtgrasp_robot.robot.model import RobotModel
     from rtgrasp_robot.sim.world import World
 

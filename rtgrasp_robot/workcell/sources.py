@@ -1,8 +1,8 @@
 """Where each value of an effective workcell came from: the built-in defaults, the workcell file, or
 the command line (``rtgrasp-robot config show``).
 
-The workcell is loaded by the one path every verb uses (:func:`~rtgrasp_robot.config.workcell.build_raw`
-then :func:`~rtgrasp_robot.config.workcell.load_workcell`), so what is shown is what a run gets; the
+The workcell is loaded by the one path every verb uses (:func:`~rtgrasp_robot.workcell.schema.build_raw`
+then :func:`~rtgrasp_robot.workcell.schema.load_workcell`), so what is shown is what a run gets; the
 sources are read off the raw data that path merged, never parsed a second time.
 """
 
@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from rtgrasp_robot.config.loader import to_plain
-from rtgrasp_robot.config.workcell import BUILT_IN_SOURCE, WorkcellConfig, build_raw, load_workcell, read_workcell_file
+from rtgrasp_robot.workcell.schema import BUILT_IN_SOURCE, WorkcellConfig, build_raw, load_workcell, read_workcell_file
 
 
 class ValueSource(enum.Enum):

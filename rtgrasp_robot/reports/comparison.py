@@ -18,9 +18,9 @@ from pathlib import Path, PurePath
 from typing import Any
 
 from rtgrasp_robot.errors import ConfigError, SessionError
-from rtgrasp_robot.trials.journal import SESSION_FILE, SessionDir
-from rtgrasp_robot.trials.outcome import Reason, Status
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.record.journal import SESSION_FILE, SessionDir
+from rtgrasp_robot.record.outcome import Reason, Status
+from rtgrasp_robot.record.trial_record import TrialRecord
 
 WILSON_Z_95 = 1.959964
 ALL_SESSIONS = "all sessions"

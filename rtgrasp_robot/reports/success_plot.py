@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.record.trial_record import TrialRecord
 
 BAR_RGB = (66, 133, 244)
 GRID_RGB = (220, 220, 220)
