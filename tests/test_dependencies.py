@@ -171,7 +171,7 @@ def test_lazy_and_type_only_imports_are_edges() -> None:
         "def f():\n    import rtgrasp_robot.cli.main\n    from . import sibling\n"
     )
     names = set(_imported_names(tree, "rtgrasp_robot.workcell.schema", False))
-    assert {"rtgrasp_robot.trials.loop", "rtgrasp_robot.cli.main", "rtgrasp_robot.config.sibling"} <= names
+    assert {"rtgrasp_robot.trials.loop", "rtgrasp_robot.cli.main", "rtgrasp_robot.workcell.sibling"} <= names
 
 
 def backend_modules() -> set[str]:
