@@ -17,12 +17,12 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO)]
 
-from rtgrasp_robot.rgbd import CropView
 from rtgrasp_robot.evaluation.evaluate import NOMINAL_INTRINSICS
 from rtgrasp_robot.predictors.grconvnet.config_grconvnet import GrConvNetPredictorConfig
 from rtgrasp_robot.predictors.grconvnet.grconvnet_predictor import GrConvNetPredictor
 from rtgrasp_robot.predictors.grconvnet.model import Architecture, GrConvNet, parameter_count
 from rtgrasp_robot.predictors.predictor import Observation
+from rtgrasp_robot.rgbd import CropView
 from rtgrasp_robot.training.grconvnet import map_loss
 
 

@@ -26,18 +26,18 @@ from pathlib import Path
 import numpy as np
 
 import rtgrasp_robot.workcell.backends  # noqa: F401 - fills the backend registries, as the command line does
-from rtgrasp_robot.geometry.board import board_pose
 from rtgrasp_robot.calibration.collect import collect_automatic
 from rtgrasp_robot.calibration.poses import PoseSetRequest, generate_pose_set, rotation_about
 from rtgrasp_robot.calibration.record import write_result
 from rtgrasp_robot.calibration.solve import _opencv_solutions, refine, solve_hand_eye
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, HOUSEHOLD_OBJECTS, builtin_file
+from rtgrasp_robot.geometry.board import board_pose
 from rtgrasp_robot.geometry.calibration_file import write_calibration
-from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad
-from rtgrasp_robot.sim.mjcf import BoardPlacement
 from rtgrasp_robot.record.journal import SessionDir
+from rtgrasp_robot.sim.mjcf import BoardPlacement
 from rtgrasp_robot.trials.loop import build_workcell, go_home
+from rtgrasp_robot.workcell.schema import load_workcell
 
 TRUTH = builtin_file(BUILTIN_CALIBRATION)
 

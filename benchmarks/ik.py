@@ -32,12 +32,12 @@ from dataclasses import replace
 import numpy as np
 from franka_bridge.facts import FRANKA_HAND
 
-from rtgrasp_robot.workcell.schema import PANDA_HOME_Q_RAD
 from rtgrasp_robot.errors import UnreachableError
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad, top_down_rotation
 from rtgrasp_robot.planning.analytic_ik import franka_ik, within_limits
 from rtgrasp_robot.planning.ik import IkSettings, solve_ik
 from rtgrasp_robot.robot.model import load_robot
+from rtgrasp_robot.workcell.schema import PANDA_HOME_Q_RAD
 
 POSITION_TOL_M = 1e-4
 ROTATION_TOL_RAD = 1e-3

@@ -27,7 +27,6 @@ import numpy as np
 from tqdm import tqdm
 
 import rtgrasp_robot.workcell.backends  # noqa: F401 - fills the backend registries, as the command line does
-from rtgrasp_robot.workcell.schema import PANDA_HOME_Q_RAD, WorkcellConfig
 from rtgrasp_robot.errors import PlanningError, TrajectoryLimitError
 from rtgrasp_robot.geometry.deprojection import GraspTarget
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
@@ -37,6 +36,7 @@ from rtgrasp_robot.planning.pick import PickSettings, plan_pick
 from rtgrasp_robot.planning.trajectory_checks import check_limits
 from rtgrasp_robot.robot.model import load_robot
 from rtgrasp_robot.workcell.build_context import safety_envelope
+from rtgrasp_robot.workcell.schema import PANDA_HOME_Q_RAD, WorkcellConfig
 
 
 def grasp(rng: np.random.Generator, z_min_m: float) -> GraspTarget:

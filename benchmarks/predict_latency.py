@@ -25,13 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
-from rtgrasp_robot.rgbd import CropView
-from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.llava.tiny import build_tiny_vlm
 from rtgrasp_robot.predictors.predictor import Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
+from rtgrasp_robot.rgbd import CropView
 
 K = Intrinsics(width_px=400, height_px=400, fx_px=600.0, fy_px=600.0, cx_px=200.0, cy_px=200.0)
 

@@ -23,18 +23,18 @@ from pathlib import Path
 import numpy as np
 
 import rtgrasp_robot.workcell.backends  # noqa: F401 - fills the backend registries, as the command line does
-from rtgrasp_robot.rgbd import CropView, crop_frame
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
-from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, ObjectSpec, PartSpec, TrialSpec, load_objects
-from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.dataset.refinement import GRASPED_PART, PHRASINGS
 from rtgrasp_robot.errors import NoDepthError
 from rtgrasp_robot.geometry.deprojection import deproject_grasp
+from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, ObjectSpec, PartSpec, TrialSpec, load_objects
 from rtgrasp_robot.record.journal import SessionDir
-from rtgrasp_robot.trials.loop import TrialRunner, Workcell, all_trials, build_workcell, go_home
-from rtgrasp_robot.trials.operator_script import OperatorScript, ScriptedOperator, ScriptedTrial
 from rtgrasp_robot.record.outcome import Status
 from rtgrasp_robot.reports.comparison import wilson_interval
+from rtgrasp_robot.rgbd import CropView, crop_frame
+from rtgrasp_robot.trials.loop import TrialRunner, Workcell, all_trials, build_workcell, go_home
+from rtgrasp_robot.trials.operator_script import OperatorScript, ScriptedOperator, ScriptedTrial
+from rtgrasp_robot.workcell.schema import load_workcell
 
 ON_PART_M = 0.010
 """How far outside a part's footprint a grasp centre may lie and still be on it [m]."""

@@ -16,10 +16,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from rtgrasp_robot.sim.hand_rules import SINK_BOUND_M, STROKE_M, STROKE_TOLERANCE_M
 from rtgrasp_robot.record.journal import SessionDir
-from rtgrasp_robot.reports.comparison import compare
 from rtgrasp_robot.record.trial_record import TrialRecord, record_to_mapping
+from rtgrasp_robot.reports.comparison import compare
+from rtgrasp_robot.sim.hand_rules import SINK_BOUND_M, STROKE_M, STROKE_TOLERANCE_M
 
 TIMES = ("durations_s", "finished_at")
 """The fields of a record that differ between two runs of the same trials however alike they are."""

@@ -133,8 +133,8 @@ def screwdriver_objects(tmp_path: Path, household_doc: dict) -> Path:
 
 
 def build_cell(world: str):
-    from rtgrasp_robot.workcell.schema import load_workcell
     from rtgrasp_robot.trials.loop import build_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     return build_workcell(load_workcell({"driver": {"world": {"type": world}}}, "<test>"), "<test>")
 

@@ -23,9 +23,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.geometry.board import BoardConfig, BoardDetection, detect_board
 from rtgrasp_robot.calibration.collect import move_to
 from rtgrasp_robot.errors import CalibrationCheckError
+from rtgrasp_robot.geometry.board import BoardConfig, BoardDetection, detect_board
 from rtgrasp_robot.geometry.transforms import invert, make_transform, top_down_rotation, transform_points
 
 if TYPE_CHECKING:

@@ -21,9 +21,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.geometry.board import BoardConfig, BoardDetection, board_pose, detect_board
 from rtgrasp_robot.calibration.solve import Sample
 from rtgrasp_robot.errors import BoardNotFoundError, ConfigError, PlanningError
+from rtgrasp_robot.geometry.board import BoardConfig, BoardDetection, board_pose, detect_board
 
 if TYPE_CHECKING:
     from rtgrasp_robot.calibration.poses import CalibrationPose
@@ -249,8 +249,8 @@ def load_samples(folder: Path, *, redetect: bool = False) -> SampleSet:
     import cv2
     import yaml
 
-    from rtgrasp_robot.geometry.calibration_file import Intrinsics
     from rtgrasp_robot.config.loader import load
+    from rtgrasp_robot.geometry.calibration_file import Intrinsics
 
     path = Path(folder) / SAMPLES_FILE
     if not path.is_file():

@@ -20,10 +20,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.geometry.board import BoardConfig, project_points
-from rtgrasp_robot.workcell.hand_eye import MOUNTS, HandEyeConfig, Mount
 from rtgrasp_robot.errors import CalibrationError, DegeneratePoseSetError, UnreachableError
+from rtgrasp_robot.geometry.board import BoardConfig, project_points
 from rtgrasp_robot.geometry.transforms import invert, make_transform
+from rtgrasp_robot.workcell.hand_eye import MOUNTS, HandEyeConfig, Mount
 
 if TYPE_CHECKING:
     from rtgrasp_robot.geometry.calibration_file import Intrinsics
@@ -232,8 +232,8 @@ class _PoseSearch:
     """
 
     def __init__(self, robot: RobotModel, envelope: SafetyEnvelope, request: PoseSetRequest, limits: JointLimits) -> None:
-        from rtgrasp_robot.planning.plan_checker import plan_checker
         from rtgrasp_robot.planning.collision import CollisionChecker
+        from rtgrasp_robot.planning.plan_checker import plan_checker
 
         self.robot, self.envelope, self.request, self.limits = robot, envelope, request, limits
         k = request.intrinsics

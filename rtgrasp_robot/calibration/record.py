@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.geometry.board import BoardConfig
 from rtgrasp_robot.calibration.solve import HandEyeResult, Solution
+from rtgrasp_robot.geometry.board import BoardConfig
 from rtgrasp_robot.geometry.calibration_file import (
     CropConfig,
     HandEyeRecord,

@@ -11,8 +11,8 @@ from rtgrasp_robot.geometry.transforms import make_transform, rot_x
 
 if TYPE_CHECKING:
     from rtgrasp_robot.geometry.board import BoardConfig
-    from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
     from rtgrasp_robot.sim import World
+    from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
 
 BOARD_ABOVE_TABLE_M = 0.0005
 """The table board's printed face sits this far above the table top, so the two do not z-fight [m]."""

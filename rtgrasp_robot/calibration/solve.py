@@ -32,9 +32,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.geometry.board import MAX_DETECTION_REPROJECTION_PX, MIN_CORNERS, BoardConfig, project_points
 from rtgrasp_robot.calibration.poses import check_rotation_diversity
 from rtgrasp_robot.errors import CalibrationError, TooFewSamplesError
+from rtgrasp_robot.geometry.board import MAX_DETECTION_REPROJECTION_PX, MIN_CORNERS, BoardConfig, project_points
 from rtgrasp_robot.geometry.transforms import invert, make_transform, rotation_angle_rad
 
 MOUNTS = ("eye-to-hand", "eye-in-hand")

@@ -7,10 +7,10 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
 
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
-from rtgrasp_robot.geometry.calibration_file import CropConfig
 from rtgrasp_robot.config.loader import BackendConfig, setting
 from rtgrasp_robot.device import Device
 from rtgrasp_robot.errors import CaptureError
+from rtgrasp_robot.geometry.calibration_file import CropConfig
 from rtgrasp_robot.rgbd import CropView, Frame, crop_frame
 
 if TYPE_CHECKING:

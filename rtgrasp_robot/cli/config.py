@@ -54,8 +54,8 @@ def handle_show(args: argparse.Namespace) -> int:
 def handle_keys(args: argparse.Namespace) -> int:
     """Run ``config keys``."""
     from rtgrasp_robot.config.keys import config_keys
-    from rtgrasp_robot.workcell.schema import WorkcellConfig
     from rtgrasp_robot.errors import UsageError
+    from rtgrasp_robot.workcell.schema import WorkcellConfig
 
     keys = [k for k in dict.fromkeys(config_keys(WorkcellConfig)) if k.key.startswith(args.prefix)]
     if not keys:

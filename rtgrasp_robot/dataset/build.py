@@ -46,11 +46,11 @@ from rtgrasp_robot.config.outputs import atomic_folder
 from rtgrasp_robot.dataset.augment import CROP_PX, AugmentSettings, affine, augment, transform_rects
 from rtgrasp_robot.dataset.cornell import CornellImage, load_cornell, read_depth
 from rtgrasp_robot.dataset.cornell_objects import UNKNOWN, ObjectEntry, read_object_map
-from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.dataset.refinement import refinement_text
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS, fold_of_images
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, TEMPLATE_VARIANTS, VARIANTS, ReasoningTemplates, build_answer, load_templates
 from rtgrasp_robot.errors import ConfigError, OutputWriteError
+from rtgrasp_robot.geometry.rectangles import GraspRect
 
 MAX_TRIES = 10
 DEPTH_UNIT_M = 0.001

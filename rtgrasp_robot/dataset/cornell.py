@@ -23,8 +23,8 @@ from numpy.typing import NDArray
 from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.config.inputs import read_number_table, read_text
 from rtgrasp_robot.dataset.negative_kinds import read_negative_kinds
-from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.geometry.rectangles import GraspRect
 
 if TYPE_CHECKING:
     from rtgrasp_robot.geometry.calibration_file import Intrinsics

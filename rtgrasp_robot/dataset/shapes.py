@@ -28,8 +28,8 @@ from numpy.typing import NDArray
 
 from rtgrasp_robot.dataset.cornell import IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX
 from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
-from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.dataset.synthetic import write_cornell_files
+from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.geometry.transforms import wrap_half_pi
 
 SHAPE_CATEGORIES = ("stick", "ball", "hammer", "mug")

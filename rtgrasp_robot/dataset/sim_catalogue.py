@@ -17,7 +17,6 @@ import math
 
 import numpy as np
 
-from rtgrasp_robot.objects.object_set import CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec
 from rtgrasp_robot.dataset.sim_generators import (
     GENERATORS,
     MAX_FOOTPRINT_DRAWS,
@@ -37,6 +36,7 @@ from rtgrasp_robot.dataset.sim_generators import (
     round_site,
     upright,
 )
+from rtgrasp_robot.objects.object_set import CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec
 from rtgrasp_robot.sim.mjcf import part_volume_m3
 
 

@@ -25,14 +25,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.answer.feedback import FailureKind
-from rtgrasp_robot.geometry.calibration_file import Intrinsics
-from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, SpherePart
-from rtgrasp_robot.workcell.schema import GraspConfig
-from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.dataset.sim_generators import GraspSite, SimObject
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
+from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.geometry.transforms import transform_points
+from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, SpherePart
 from rtgrasp_robot.sim.hand_rules import LABEL_CLEARANCE_M, STROKE_M, fits_between_fingers
 from rtgrasp_robot.sim.mjcf import FINGER_CENTRE_Z_M, FINGER_HALF_M, PALM_CENTRE_Z_M, PALM_HALF_M
+from rtgrasp_robot.workcell.schema import GraspConfig
 
 OPENING_M = STROKE_M
 """The hand's full opening, the Franka Hand's 8 cm [m]."""

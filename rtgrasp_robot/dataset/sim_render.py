@@ -16,12 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.rgbd import Frame
-from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
-from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
 from rtgrasp_robot.dataset.cornell import IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
 from rtgrasp_robot.geometry.transforms import make_transform, rot_z
+from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
+from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.sim.mjcf import FINGER_TRAVEL_M, build_mjcf
 from rtgrasp_robot.sim.mujoco_world import load_mujoco, render_rgbd
 

@@ -17,13 +17,13 @@ from typing import Any
 import cv2
 import numpy as np
 
-from rtgrasp_robot.rgbd import CropView
-from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.dataset.augment import CROP_PX
 from rtgrasp_robot.dataset.build import SampleSet, load_depth_m, load_fold
 from rtgrasp_robot.errors import AnswerParseError, ConfigError, PredictionError
 from rtgrasp_robot.evaluation.metric import grasp_correct
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.predictors.predictor import GraspPredictor, Observation
+from rtgrasp_robot.rgbd import CropView
 
 DECODINGS = ("constrained", "unconstrained")
 AS_CONFIGURED = "as configured"

@@ -26,12 +26,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.rgbd import CropView
 from rtgrasp_robot.dataset.logged_trials import GraspLabel, LoggedTrial, executed_rect, finished_records, grasp_label, load_trial
 from rtgrasp_robot.errors import PredictionError, SessionError
 from rtgrasp_robot.evaluation.metric import grasp_correct
 from rtgrasp_robot.predictors.predictor import GraspPredictor, Observation
 from rtgrasp_robot.record.journal import SessionDir
+from rtgrasp_robot.rgbd import CropView
 
 ALL_OBJECTS = "all objects"
 CSV_FILE, TABLE_FILE, PREDICTIONS_FILE = "reevaluation.csv", "reevaluation.txt", "predictions.jsonl"

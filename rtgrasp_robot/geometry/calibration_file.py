@@ -27,9 +27,9 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.geometry.board import BoardConfig
 from rtgrasp_robot.config.loader import load, load_yaml_file, setting
 from rtgrasp_robot.errors import ConfigError, MissingFileError
+from rtgrasp_robot.geometry.board import BoardConfig
 
 CALIBRATION_FORMAT = "rtgrasp-calibration/1"
 DIRECTION = "p_base = base_T_camera @ p_camera"

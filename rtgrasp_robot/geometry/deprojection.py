@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.errors import NoDepthError
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation, transform_points
 
 AXIS_PROBE_PX = 20.0

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, Placement, SpherePart
 from rtgrasp_robot.geometry.transforms import make_transform, rot_z, transform_points
+from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, Placement, SpherePart
 
 TABLE_RGB = np.array([0.74, 0.64, 0.50])
 NO_HIT = np.inf

@@ -21,8 +21,8 @@ from rtgrasp_robot.errors import PlanningError, UnreachableError
 from rtgrasp_robot.geometry.deprojection import GraspTarget
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
 from rtgrasp_robot.planning.cartesian import StraightPath, StraightSettings, plan_straight_motion
-from rtgrasp_robot.planning.plan_checker import PlanReport, plan_checker
 from rtgrasp_robot.planning.ik import solve_ik
+from rtgrasp_robot.planning.plan_checker import PlanReport, plan_checker
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
 from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 from rtgrasp_robot.robot.model import RobotModel

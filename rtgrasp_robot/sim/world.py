@@ -15,9 +15,9 @@ from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.sim.hand_rules import HandContact
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.rgbd import Frame
     from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
     from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
+    from rtgrasp_robot.rgbd import Frame
     from rtgrasp_robot.sim.mjcf import BoardPlacement
 
 

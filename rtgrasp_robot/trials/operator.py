@@ -14,8 +14,8 @@ import sys
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from rtgrasp_robot.objects.object_set import TrialSpec
 from rtgrasp_robot.errors import UsageError
+from rtgrasp_robot.objects.object_set import TrialSpec
 from rtgrasp_robot.stops import interruptible
 
 if TYPE_CHECKING:

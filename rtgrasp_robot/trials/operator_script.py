@@ -24,8 +24,8 @@ from pathlib import Path
 from typing import Literal
 
 from rtgrasp_robot.config.loader import load, load_yaml_file, setting
-from rtgrasp_robot.objects.object_set import TrialSpec
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.objects.object_set import TrialSpec
 from rtgrasp_robot.trials.operator import ACCEPT, SKIP, BaseOperator
 
 

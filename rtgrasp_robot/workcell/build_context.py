@@ -11,9 +11,9 @@ from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 if TYPE_CHECKING:
     from rtgrasp_robot.geometry.calibration_file import Calibration
     from rtgrasp_robot.objects.object_set import ObjectSpec
-    from rtgrasp_robot.workcell.schema import WorkcellConfig
     from rtgrasp_robot.robot.model import RobotModel
     from rtgrasp_robot.sim.world import World
+    from rtgrasp_robot.workcell.schema import WorkcellConfig
 
 
 def safety_envelope(config: WorkcellConfig) -> SafetyEnvelope:

@@ -5,9 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rtgrasp_robot.cameras.camera import Camera
-from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
-from rtgrasp_robot.workcell.schema import WorkcellConfig
 from rtgrasp_robot.drivers.driver import Driver
+from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
 from rtgrasp_robot.geometry.deprojection import DeprojectionSettings
 from rtgrasp_robot.planning.pick import PickSettings
 from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
@@ -15,6 +14,7 @@ from rtgrasp_robot.predictors.predictor import GraspPredictor
 from rtgrasp_robot.robot.model import RobotModel
 from rtgrasp_robot.sim import World
 from rtgrasp_robot.workcell.build_context import safety_envelope
+from rtgrasp_robot.workcell.schema import WorkcellConfig
 
 
 @dataclass

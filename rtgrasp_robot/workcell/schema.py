@@ -20,12 +20,12 @@ from typing import Any, Literal
 import yaml
 from franka_bridge.facts import FRANKA_HAND
 
-from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
 from rtgrasp_robot.cameras.camera import CameraConfig
 from rtgrasp_robot.config.loader import field_at, load, load_yaml_file, setting, to_plain
 from rtgrasp_robot.drivers.driver import DriverConfig
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.predictors.predictor import PredictorConfig
+from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
 
 BUILT_IN_SOURCE = "<built-in workcell>"
 """What errors name as the source of a workcell built without a file (defaults and the command line)."""

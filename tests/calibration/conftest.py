@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rtgrasp_robot.geometry.board import BoardConfig, board_pose, project_points
-from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
 from rtgrasp_robot.calibration.poses import PoseSetRequest, generate_pose_set
 from rtgrasp_robot.calibration.solve import Sample
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
+from rtgrasp_robot.geometry.board import BoardConfig, board_pose, project_points
 from rtgrasp_robot.geometry.calibration_file import load_calibration
-from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.geometry.transforms import invert
 from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
+from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
+from rtgrasp_robot.workcell.schema import load_workcell
 
 TRUTH = builtin_file(BUILTIN_CALIBRATION)
 

@@ -8,10 +8,10 @@ import pytest
 
 from rtgrasp_robot.calibration.collect import collect_automatic, collect_manual, load_samples, move_to, save_samples
 from rtgrasp_robot.calibration.poses import CalibrationPose
-from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.errors import ConfigError, PlanningError
 from rtgrasp_robot.sim.mjcf import BoardPlacement
 from rtgrasp_robot.trials.loop import build_workcell, go_home
+from rtgrasp_robot.workcell.schema import load_workcell
 
 
 @pytest.fixture(scope="module")

@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from rtgrasp_robot.geometry.board import project_points
-from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
 from rtgrasp_robot.calibration.poses import MIN_POSES, PoseSetRequest, check_rotation_diversity, generate_pose_set, rotation_about
 from rtgrasp_robot.errors import CalibrationError, DegeneratePoseSetError
+from rtgrasp_robot.geometry.board import project_points
 from rtgrasp_robot.geometry.transforms import invert, top_down_rotation
+from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
 
 
 def test_the_automatic_set_is_reachable_in_view_and_varies_rotation(pose_set, robot, truth, handeye, envelope) -> None:

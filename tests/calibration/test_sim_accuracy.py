@@ -14,14 +14,14 @@ import math
 import numpy as np
 import pytest
 
-from rtgrasp_robot.geometry.board import board_pose
 from rtgrasp_robot.calibration.collect import collect_automatic
 from rtgrasp_robot.calibration.poses import PoseSetRequest, generate_pose_set, rotation_about
 from rtgrasp_robot.calibration.solve import solve_hand_eye
-from rtgrasp_robot.workcell.schema import load_workcell
+from rtgrasp_robot.geometry.board import board_pose
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad
 from rtgrasp_robot.sim.mjcf import BoardPlacement
 from rtgrasp_robot.trials.loop import build_workcell, go_home
+from rtgrasp_robot.workcell.schema import load_workcell
 
 CLEAN_MM, CLEAN_DEG = 2.0, 0.2
 NOISY_MM, NOISY_DEG = 5.0, 0.5

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.cameras.sim.config_sim import SimCameraConfig
 from rtgrasp_robot.cameras.sim.sim_camera import add_realism
 from rtgrasp_robot.errors import CaptureError
+from rtgrasp_robot.rgbd import Frame
 
 
 def step_frame() -> Frame:
@@ -37,9 +37,9 @@ def test_the_crop_alone_is_the_full_frames_crop_with_and_without_realism(sim_cel
     before, so a seeded camera gives the same crop either way."""
     import dataclasses
 
-    from rtgrasp_robot.rgbd import crop_frame
     from rtgrasp_robot.cameras.sim.sim_camera import SimCamera
     from rtgrasp_robot.objects.object_set import load_objects
+    from rtgrasp_robot.rgbd import crop_frame
     from tests.conftest import HOUSEHOLD, place
 
     mug = next(o for o in load_objects(HOUSEHOLD).objects if o.name == "red_mug")

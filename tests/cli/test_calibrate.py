@@ -143,8 +143,8 @@ def test_the_printable_board(tmp_path: Path, capsys) -> None:
 
 
 def test_the_crop_is_saved_with_the_calibration_and_run_uses_it(tmp_path: Path, capsys) -> None:
-    from rtgrasp_robot.workcell.schema import load_workcell
     from rtgrasp_robot.trials.loop import build_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     cal = tmp_path / "lab.yaml"
     cal.write_text(TRUTH.read_text())

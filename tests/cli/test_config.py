@@ -13,8 +13,8 @@ import yaml
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.config.keys import config_keys
 from rtgrasp_robot.config.loader import to_plain
-from rtgrasp_robot.workcell.schema import WorkcellConfig, build_raw, load_workcell
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.workcell.schema import WorkcellConfig, build_raw, load_workcell
 from tests.conftest import one_line_error
 
 FILE = "motion:\n  speed_scale: 0.4\ncamera:\n  depth_noise_m: 0.001\ndriver:\n  type: mock\n  time_scale: 0.5\n"

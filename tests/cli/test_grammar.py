@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.cli.main import build_parser, main
-from rtgrasp_robot.workcell.schema import DEFAULT_PREDICTOR, WorkcellConfig
 from rtgrasp_robot.llava.tiny import build_tiny_vlm
+from rtgrasp_robot.workcell.schema import DEFAULT_PREDICTOR, WorkcellConfig
 from tests.conftest import one_line_error
 from tests.dataset.test_build import built, cornell, object_map  # noqa: F401  (fixtures)
 

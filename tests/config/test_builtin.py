@@ -10,10 +10,10 @@ import yaml
 
 import rtgrasp_robot
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, CALIBRATION_README, HOUSEHOLD_OBJECTS, WORKCELL_TEMPLATE, builtin_file
+from rtgrasp_robot.dataset.templates import TEMPLATES_PATH
 from rtgrasp_robot.geometry.calibration_file import load_calibration
 from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.workcell.schema import build_raw, load_workcell
-from rtgrasp_robot.dataset.templates import TEMPLATES_PATH
 
 PACKAGE = Path(rtgrasp_robot.__file__).parent
 PYPROJECT = PACKAGE.parent / "pyproject.toml"

@@ -12,9 +12,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from rtgrasp_robot.config.loader import Tagged, load_enum, to_plain
+from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.objects.object_set import InstructionSource
 from rtgrasp_robot.workcell.schema import WorkcellConfig, build_raw, default_raw, load_workcell
-from rtgrasp_robot.errors import ConfigError
 
 HUGE = 10**400
 

@@ -11,9 +11,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from rtgrasp_robot.dataset.cornell import load_cornell, read_depth, read_rectangles
-from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.geometry.rectangles import GraspRect
 
 
 def test_the_loader_returns_the_generated_rectangles_and_counts_nan(tmp_path: Path) -> None:

@@ -11,8 +11,8 @@ import pytest
 
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.dataset.cornell import load_cornell, read_depth
-from rtgrasp_robot.dataset.logged_trials import load_trial
 from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, read_object_map, write_object_map
+from rtgrasp_robot.dataset.logged_trials import load_trial
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.record.journal import SessionDir
 

@@ -9,13 +9,13 @@ import msgspec
 import numpy as np
 import pytest
 
-from rtgrasp_robot.rgbd import CropView
-from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.dataset.logged_trials import GraspLabel, LoggedTrial, executed_rect, grasp_label, load_trial
 from rtgrasp_robot.dataset.sim_grasps import OPENING_M, PAD_WIDTH_M, RECT_MARGIN_M
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.record.outcome import Reason, Status
 from rtgrasp_robot.record.trial_record import AttemptRecord, TrialRecord, record_from_mapping
+from rtgrasp_robot.rgbd import CropView
 
 F_PX = 600.0
 DEPTH_M = 1.2

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.config.loader import load, to_plain
-from rtgrasp_robot.objects.object_set import MAX_PARTS, HollowCylinderPart, ObjectSpec, load_objects
 from rtgrasp_robot.dataset.sim_catalogue import families, make_object
 from rtgrasp_robot.dataset.sim_generators import MAX_FOOTPRINT_M, MIN_PART_SIZE_M
 from rtgrasp_robot.dataset.templates import load_templates
+from rtgrasp_robot.objects.object_set import MAX_PARTS, HollowCylinderPart, ObjectSpec, load_objects
 from tests.conftest import HOUSEHOLD
 
 DRAWS = 15

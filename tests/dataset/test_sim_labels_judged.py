@@ -8,9 +8,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rtgrasp_robot.objects.object_set import Placement
 from rtgrasp_robot.dataset.sim_catalogue import make_object
 from rtgrasp_robot.dataset.sim_grasps import object_grasps
+from rtgrasp_robot.objects.object_set import Placement
 from rtgrasp_robot.record.outcome import Reason
 from tests.sim.test_hand_rules import grasp, judge
 

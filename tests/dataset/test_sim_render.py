@@ -8,14 +8,14 @@ import cv2
 import numpy as np
 import pytest
 
-from rtgrasp_robot.rgbd import crop_frame
-from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.dataset.augment import CROP_PX, affine
 from rtgrasp_robot.dataset.cornell import IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX
 from rtgrasp_robot.dataset.sim_grasps import GraspChecker, grasp_rect
 from rtgrasp_robot.dataset.sim_render import SceneRenderer, image_window, table_depth_m
 from rtgrasp_robot.geometry.deprojection import DeprojectionSettings, deproject_grasp
 from rtgrasp_robot.geometry.transforms import invert, make_transform, wrap_half_pi
+from rtgrasp_robot.objects.object_set import load_objects
+from rtgrasp_robot.rgbd import crop_frame
 from tests.conftest import HOUSEHOLD, place
 
 LEVELS = 12

@@ -19,12 +19,12 @@ import zmq
 from franka_bridge.protocol import Command, ErrorCode, Reply, Request
 
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
-from rtgrasp_robot.geometry.calibration_file import load_calibration
-from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.drivers.driver import Driver, DriverConfig
 from rtgrasp_robot.errors import DriverNotConnectedError, GripperCommandError
+from rtgrasp_robot.geometry.calibration_file import load_calibration
 from rtgrasp_robot.robot.model import load_robot
 from rtgrasp_robot.workcell.build_context import build_context
+from rtgrasp_robot.workcell.schema import load_workcell
 from tests.drivers.fake_bridge import answering, hello_data
 
 

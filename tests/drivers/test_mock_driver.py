@@ -8,7 +8,6 @@ import threading
 import numpy as np
 import pytest
 
-from rtgrasp_robot.objects.object_set import BoxPart, ObjectSpec, Placement
 from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
 from rtgrasp_robot.errors import (
     DriverNotConnectedError,
@@ -18,6 +17,7 @@ from rtgrasp_robot.errors import (
     TrajectoryStartError,
 )
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
+from rtgrasp_robot.objects.object_set import BoxPart, ObjectSpec, Placement
 from rtgrasp_robot.planning.ik import solve_ik
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
 from rtgrasp_robot.planning.trajectory_checks import derivatives
@@ -164,10 +164,10 @@ def test_closing_on_air_ends_at_zero_width(driver, robot) -> None:
 
 
 def test_it_runs_the_plan_check_and_refuses_a_collision_without_moving(robot) -> None:
-    from rtgrasp_robot.workcell.schema import WorkcellConfig
     from rtgrasp_robot.errors import CollisionError
     from rtgrasp_robot.planning.plan_checker import PlanChecker
     from rtgrasp_robot.workcell.build_context import safety_envelope
+    from rtgrasp_robot.workcell.schema import WorkcellConfig
 
     checker = PlanChecker(robot, safety_envelope(WorkcellConfig()))
     below = solve_ik(robot, make_transform(top_down_rotation(0.0), [0.5, 0.0, -0.02]), HOME_Q_RAD).q_rad

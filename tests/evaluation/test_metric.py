@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from rtgrasp_robot.geometry.rectangles import rect_polygons
 from rtgrasp_robot.evaluation.metric import angle_difference_rad, grasp_correct, rotated_iou
+from rtgrasp_robot.geometry.rectangles import rect_polygons
 
 GT = np.array([[200.0, 200.0, 0.3, 60.0, 20.0]])
 

@@ -10,8 +10,8 @@ from PIL import Image
 
 from rtgrasp_robot.figures.grasp_picture import OutcomeKind, PictureStyle, reasoning_words, write_trial_png
 from rtgrasp_robot.record.grasp_view import grasp_view
-from rtgrasp_robot.record.reader import read_trial_log
 from rtgrasp_robot.record.journal import SessionDir
+from rtgrasp_robot.record.reader import read_trial_log
 
 WINDOW_PX = 12  # around the grasp centre: inside the drawn rectangle's reach, whatever its size
 

@@ -9,7 +9,6 @@ import pytest
 from franka_bridge import checks
 from franka_bridge.facts import FACTS_BY_MODEL, FRANKA_HAND, LIMITS_BY_MODEL
 
-from rtgrasp_robot.workcell.schema import GraspConfig
 from rtgrasp_robot.drivers.bridge.config_bridge import BridgeDriverConfig
 from rtgrasp_robot.drivers.driver import Driver
 from rtgrasp_robot.drivers.mock.config_mock import MockDriverConfig
@@ -19,6 +18,7 @@ from rtgrasp_robot.predictors.geometric.config_geometric import GeometricPredict
 from rtgrasp_robot.robot.limits import limits_for
 from rtgrasp_robot.robot.model import FINGER_OPEN_M, load_robot
 from rtgrasp_robot.sim.mjcf import FINGER_TRAVEL_M
+from rtgrasp_robot.workcell.schema import GraspConfig
 
 
 @pytest.mark.parametrize("model", sorted(FACTS_BY_MODEL))

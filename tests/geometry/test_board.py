@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from rtgrasp_robot.geometry.board import PRINT_PX_PER_MM, BoardConfig, board_image, detect_board, write_printable
 from rtgrasp_robot.config.loader import load
 from rtgrasp_robot.errors import BoardNotFoundError, ConfigError
+from rtgrasp_robot.geometry.board import PRINT_PX_PER_MM, BoardConfig, board_image, detect_board, write_printable
 
 K = np.array([[600.0, 0, 640], [0, 600.0, 360], [0, 0, 1]])
 

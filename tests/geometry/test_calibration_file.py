@@ -9,8 +9,8 @@ import pytest
 import yaml
 
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
-from rtgrasp_robot.geometry.calibration_file import load_calibration
 from rtgrasp_robot.errors import ConfigError, MissingFileError
+from rtgrasp_robot.geometry.calibration_file import load_calibration
 
 MOCK = builtin_file(BUILTIN_CALIBRATION)
 

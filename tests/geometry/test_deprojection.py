@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.errors import NoDepthError
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.geometry.deprojection import DeprojectionSettings, deproject_grasp, project_to_crop, robust_depth_m
 from rtgrasp_robot.geometry.transforms import invert, transform_points, wrap_half_pi
 

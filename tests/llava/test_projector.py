@@ -58,11 +58,11 @@ def test_training_keeps_the_second_layer_the_identity(linear_dir: Path, strategy
 
 
 def test_the_predictor_runs_a_linear_projector_model(linear_dir: Path) -> None:
-    from rtgrasp_robot.rgbd import CropView
     from rtgrasp_robot.geometry.calibration_file import Intrinsics
     from rtgrasp_robot.predictors.predictor import Observation
     from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
     from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
+    from rtgrasp_robot.rgbd import CropView
 
     k = Intrinsics(width_px=400, height_px=400, fx_px=600.0, fy_px=600.0, cx_px=200.0, cy_px=200.0)
     image = np.zeros((400, 400, 3), np.uint8)

@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 import yaml
 
+from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.objects import object_set as schema
 from rtgrasp_robot.objects.object_set import PLACEMENTS_PER_OBJECT, load_objects
-from rtgrasp_robot.errors import ConfigError
 from tests.conftest import HOUSEHOLD
 
 

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, Placement, SpherePart
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
 from rtgrasp_robot.objects import TableScene
+from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, Placement, SpherePart
 from tests.conftest import five_placements
 
 

@@ -7,8 +7,8 @@ import pytest
 
 from rtgrasp_robot.errors import CollisionError, TrajectoryLimitError, TrajectoryStartError, WorkspaceError
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
-from rtgrasp_robot.planning.plan_checker import PlanChecker
 from rtgrasp_robot.planning.ik import solve_ik
+from rtgrasp_robot.planning.plan_checker import PlanChecker
 from rtgrasp_robot.planning.trajectory import JointTrajectory, plan_joint_motion
 from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 from rtgrasp_robot.robot.model import load_robot

@@ -16,12 +16,12 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.errors import ModelLoadError
 from rtgrasp_robot.llava.checksums import CHECKSUMS_FILE, verify_checksums
 from rtgrasp_robot.predictors.grconvnet.model import WEIGHTS_FILE, parameter_count
 from rtgrasp_robot.predictors.grconvnet.shipped import check_shipped, shipped_weights
 from rtgrasp_robot.workcell.build_context import build_context
+from rtgrasp_robot.workcell.schema import load_workcell
 from tests.conftest import write_objects
 
 SHIPPED_PARAMETERS = 478_964

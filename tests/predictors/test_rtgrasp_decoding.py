@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.answer import POSE_MARKER, POSE_REGEX, answer_format
-from rtgrasp_robot.rgbd import CropView
-from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError, ConfigError
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.predictor import Observation
 from rtgrasp_robot.predictors.rtgrasp import rtgrasp_predictor as predictor_module
@@ -22,6 +21,7 @@ from rtgrasp_robot.predictors.rtgrasp.constrained import RegexConstraint, TokenC
 from rtgrasp_robot.predictors.rtgrasp.decoding import GenerateDecoder, LeanDecoder, StopMarker
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 from rtgrasp_robot.predictors.rtgrasp.steppers import LlamaStepper, ModuleStepper, make_stepper
+from rtgrasp_robot.rgbd import CropView
 
 MODELS = Path(__file__).resolve().parents[2] / "models"
 SHIPPED = ("rt-sim-tiny", "no-reasoning-a-sim-tiny")

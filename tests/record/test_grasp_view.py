@@ -13,9 +13,9 @@ from rtgrasp_robot.dataset.logged_trials import _crop
 from rtgrasp_robot.errors import TrialLogError
 from rtgrasp_robot.geometry.deprojection import robust_depth_m
 from rtgrasp_robot.record.grasp_view import grasp_view
+from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.record.reader import read_trial_log
 from rtgrasp_robot.record.trial_log import OPENING_DEPTH_WINDOW_PX, TrialLog
-from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.record.trial_record import TrialRecord
 
 CENTRE_ATOL_PX = 0.01

@@ -4,8 +4,8 @@ import pytest
 
 from rtgrasp_robot.answer.feedback import FailureKind, feedback_text
 from rtgrasp_robot.errors import AnswerParseError, ModelServerError, NoGraspError, PredictionError
-from rtgrasp_robot.sim.hand_rules import STROKE_M, HandContact, HandRule, broken_rule
 from rtgrasp_robot.record.outcome import Reason, Status, TrialOutcome, failure_kind, feedback_for, judge_simulated
+from rtgrasp_robot.sim.hand_rules import STROKE_M, HandContact, HandRule, broken_rule
 
 
 def test_statuses_and_reasons_are_written_as_their_values():

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from franka_bridge.facts import FRANKA_HAND
 
-from rtgrasp_robot.objects.object_set import load_objects
-from rtgrasp_robot.workcell.schema import GraspConfig
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
-from rtgrasp_robot.sim import hand_rules as H
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.record.outcome import Reason, Status, judge_simulated
+from rtgrasp_robot.sim import hand_rules as H
+from rtgrasp_robot.workcell.schema import GraspConfig
 from tests.conftest import HOUSEHOLD, place
 
 STEP_S = 0.002

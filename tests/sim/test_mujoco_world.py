@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.record import outcome as O
 from tests.conftest import HOUSEHOLD, place
 

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 import yaml
 
-from rtgrasp_robot.objects.object_set import TrialSpec, load_objects
 from rtgrasp_robot.geometry.deprojection import project_to_crop
 from rtgrasp_robot.geometry.transforms import invert
+from rtgrasp_robot.objects.object_set import TrialSpec, load_objects
 from rtgrasp_robot.predictors.predictor import GraspPrediction
 from rtgrasp_robot.record.journal import SessionDir
-from rtgrasp_robot.trials.operator import Operator
 from rtgrasp_robot.record.outcome import Status
+from rtgrasp_robot.trials.operator import Operator
 from tests.conftest import REPO, subprocess_env, write_objects
 
 pytest.importorskip("franky_sim", reason="franky-sim is in the sim extra")
@@ -59,8 +59,8 @@ class _OnTop:
 
 @pytest.mark.slow
 def test_a_hand_pressed_on_a_wide_box_fails_its_trial_with_a_reason_and_the_next_trial_starts_from_home(tmp_path):
-    from rtgrasp_robot.workcell.schema import load_workcell
     from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     objects = load_objects(_wide_box(tmp_path / "wide.yaml"))
     config = load_workcell({"robot": {"model": "fr3"}, "driver": {"type": "bridge", "world": {"type": "physics"}}}, "<test>")

@@ -34,8 +34,8 @@ def test_scene_parks_every_object_and_places_one_on_the_table(household_doc, tmp
     from franky_sim.mujoco_simulator import MujocoSimulator
 
     from rtgrasp_robot.geometry.calibration_file import load_calibration
-    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.geometry.transforms import make_transform, rot_z
+    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.sim.physics.mujoco_scene import ObjectSlots, extend_scene, park_position_m
 
     objects = load_objects(write_objects(tmp_path / "o.yaml", household_doc, ["blue_cup", "banana"])).objects
@@ -338,8 +338,8 @@ def test_the_physics_scene_stiffens_franky_sims_fingers_and_names_the_parts(hous
     from franky_sim.mujoco_simulator import MujocoSimulator
 
     from rtgrasp_robot.geometry.calibration_file import load_calibration
-    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.geometry.transforms import make_transform
+    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.sim.hand_rules import solref_attr
     from rtgrasp_robot.sim.physics.mujoco_scene import extend_scene, scene_part_of_geom
 

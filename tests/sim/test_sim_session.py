@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.objects.object_set import TrialSpec, load_objects
 from rtgrasp_robot.geometry.deprojection import project_to_crop
 from rtgrasp_robot.geometry.transforms import invert
+from rtgrasp_robot.objects.object_set import TrialSpec, load_objects
 from rtgrasp_robot.predictors.predictor import GraspPrediction
 from rtgrasp_robot.record import entities as E
-from rtgrasp_robot.record.reader import read_trial_log
 from rtgrasp_robot.record.journal import SessionDir
+from rtgrasp_robot.record.reader import read_trial_log
 from rtgrasp_robot.trials.loop import TrialRunner, go_home
 from rtgrasp_robot.trials.operator import Operator
 from tests.conftest import HOUSEHOLD

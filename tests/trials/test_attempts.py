@@ -14,8 +14,8 @@ from rtgrasp_robot.predictors.rtgrasp.conversation import ConversationalPredicto
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 from rtgrasp_robot.record import entities as E
 from rtgrasp_robot.record.reader import read_trial_log
-from rtgrasp_robot.trials.operator import Operator
 from rtgrasp_robot.reports.comparison import compare, format_report, open_sessions
+from rtgrasp_robot.trials.operator import Operator
 from rtgrasp_robot.trials.session import NewSession, ResumedSession, SessionEnd, run_session
 from tests.conftest import one_line_error, write_objects
 

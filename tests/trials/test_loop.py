@@ -22,8 +22,6 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rtgrasp_robot.objects.object_set import load_objects
-from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.errors import (
     AnswerParseError,
     CaptureError,
@@ -31,13 +29,15 @@ from rtgrasp_robot.errors import (
     DriverError,
     ModelServerError,
 )
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.predictors.predictor import GraspPrediction
-from rtgrasp_robot.record.reader import read_trial_log
 from rtgrasp_robot.record.journal import SessionDir
+from rtgrasp_robot.record.outcome import Reason, Status
+from rtgrasp_robot.record.reader import read_trial_log
 from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell
 from rtgrasp_robot.trials.operator import Operator
-from rtgrasp_robot.record.outcome import Reason, Status
 from rtgrasp_robot.workcell.cell import Workcell
+from rtgrasp_robot.workcell.schema import load_workcell
 from tests.conftest import HOUSEHOLD
 
 PUSH_RAD = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.17, 0.0])

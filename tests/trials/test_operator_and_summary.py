@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from rtgrasp_robot.objects.object_set import TrialSpec, load_objects
-from rtgrasp_robot.trials.operator import Operator
 from rtgrasp_robot.record.outcome import Reason, Status
-from rtgrasp_robot.reports.summary import format_summary
 from rtgrasp_robot.record.trial_record import TrialRecord
+from rtgrasp_robot.reports.summary import format_summary
+from rtgrasp_robot.trials.operator import Operator
 from tests.conftest import HOUSEHOLD
 
 

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
 from rtgrasp_robot.errors import ArmNotHomeError, DriverError
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
 from rtgrasp_robot.planning.ik import solve_ik
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
 from rtgrasp_robot.robot.model import load_robot
-from rtgrasp_robot.workcell.build_context import safety_envelope
 from rtgrasp_robot.trials.recovery import HOME_NAME, RETREAT_NAME, ArmReadier
+from rtgrasp_robot.workcell.build_context import safety_envelope
+from rtgrasp_robot.workcell.schema import load_workcell
 
 PUSH_RAD = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.17, 0.0])
 """What the issue saw: the hand closed on a mug pushed joint 6 by 0.17 rad."""

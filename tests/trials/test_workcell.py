@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import math
 
-from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.geometry.deprojection import DeprojectionSettings
 from rtgrasp_robot.trials.loop import build_workcell
+from rtgrasp_robot.workcell.schema import load_workcell
 
 
 def test_deprojection_takes_the_grasp_and_table_sections() -> None:

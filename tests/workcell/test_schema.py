@@ -10,10 +10,10 @@ import pytest
 
 from rtgrasp_robot.cameras.files.config_files import FilesCameraConfig
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
-from rtgrasp_robot.geometry.calibration_file import load_calibration
 from rtgrasp_robot.config.loader import Tagged, to_plain
-from rtgrasp_robot.workcell.schema import WorkcellConfig, build_raw, default_raw, load_workcell
 from rtgrasp_robot.errors import ConfigError, UnknownBackendError
+from rtgrasp_robot.geometry.calibration_file import load_calibration
+from rtgrasp_robot.workcell.schema import WorkcellConfig, build_raw, default_raw, load_workcell
 
 
 def load_file(tmp_path: Path, text: str, overrides: list[str] | None = None, **backends) -> WorkcellConfig:

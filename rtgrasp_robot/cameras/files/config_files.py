@@ -9,8 +9,8 @@ from rtgrasp_robot.cameras.camera import CameraConfig
 from rtgrasp_robot.config.loader import setting
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.cameras.files.files_camera import FilesCamera
     from rtgrasp_robot.backend_context import BuildContext
+    from rtgrasp_robot.cameras.files.files_camera import FilesCamera
 
 
 @CameraConfig.register("files")

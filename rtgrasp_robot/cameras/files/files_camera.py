@@ -10,9 +10,8 @@ import cv2
 import numpy as np
 
 from rtgrasp_robot.cameras.camera import Camera
-
-from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.errors import CaptureError, ConfigError
+from rtgrasp_robot.rgbd import Frame
 
 if TYPE_CHECKING:
     from rtgrasp_robot.objects.object_set import TrialSpec

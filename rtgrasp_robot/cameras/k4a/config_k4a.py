@@ -9,8 +9,8 @@ from rtgrasp_robot.cameras.camera import CameraConfig
 from rtgrasp_robot.config.loader import setting
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.cameras.k4a.k4a_camera import K4aCamera
     from rtgrasp_robot.backend_context import BuildContext
+    from rtgrasp_robot.cameras.k4a.k4a_camera import K4aCamera
 
 
 @CameraConfig.register("k4a")

@@ -13,11 +13,10 @@ from typing import Any
 import numpy as np
 
 from rtgrasp_robot.cameras.camera import Camera
-
-from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.cameras.k4a.config_k4a import K4aCameraConfig
-from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.errors import CaptureError, MissingExtraError
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
+from rtgrasp_robot.rgbd import Frame
 
 WIDTH_PX, HEIGHT_PX = 1280, 720
 

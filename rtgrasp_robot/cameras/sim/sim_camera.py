@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from rtgrasp_robot.cameras.camera import Camera
-
-from rtgrasp_robot.rgbd import CropView, Frame, crop_frame
 from rtgrasp_robot.cameras.sim.config_sim import SimCameraConfig
 from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig, Intrinsics
+from rtgrasp_robot.rgbd import CropView, Frame, crop_frame
 from rtgrasp_robot.sim import World
 
 

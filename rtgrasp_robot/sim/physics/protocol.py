@@ -20,8 +20,8 @@ import msgpack
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.geometry.calibration_file import Calibration, load_calibration
 from rtgrasp_robot.config.loader import load, to_plain
+from rtgrasp_robot.geometry.calibration_file import Calibration, load_calibration
 from rtgrasp_robot.objects.object_set import ObjectSpec
 
 VERSION = 1
