@@ -1,4 +1,5 @@
-"""Hand-eye calibration: the ChArUco board, the pose set, the solvers, the samples on disk.
+"""Hand-eye calibration: the pose set, collection, the solvers, the check and the samples on disk; the
+ChArUco board itself is :mod:`rtgrasp_robot.geometry.board`, the ``handeye`` section :mod:`rtgrasp_robot.workcell.hand_eye`.
 
 Eye-to-hand (the default, as in the paper): the camera is fixed and the board is on the flange;
 the result is ``base_T_camera``. Eye-in-hand: the camera is on the flange and the board lies
