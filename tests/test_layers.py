@@ -172,7 +172,10 @@ def test_an_upward_import_is_found_at_module_level_in_a_function_and_for_types()
 
 def test_an_import_within_a_layer_is_refused_and_an_allowed_one_passes() -> None:
     layers = {"a": 0, "b": 1, "c": 1}
-    imports = [Import("rtgrasp_robot.b.x", "rtgrasp_robot.c.y", REPO / "x.py", 3), Import("rtgrasp_robot.b.x", "rtgrasp_robot.a", REPO / "x.py", 4)]
+    imports = [
+        Import("rtgrasp_robot.b.x", "rtgrasp_robot.c.y", REPO / "x.py", 3),
+        Import("rtgrasp_robot.b.x", "rtgrasp_robot.a", REPO / "x.py", 4),
+    ]
     (bad,) = violations(imports, layers, {})
     assert "on its own layer" in bad and bad.startswith("x.py:3")
     assert violations(imports, layers, {("rtgrasp_robot.b.x", "rtgrasp_robot.c.y"): "a reason"}) == []
