@@ -27,9 +27,9 @@ from collections import Counter
 from enum import StrEnum
 from pathlib import Path
 
-from rtgrasp_robot.trials.journal import SessionDir
-from rtgrasp_robot.trials.outcome import Reason
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.record.journal import SessionDir
+from rtgrasp_robot.record.outcome import Reason
+from rtgrasp_robot.record.trial_record import TrialRecord
 
 PREDICTION_TOLERANCE = 0.02
 """The largest move of the predicted centre, as a fraction of the crop, that is the same answer."""

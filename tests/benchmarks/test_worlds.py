@@ -7,8 +7,8 @@ import math
 import pytest
 
 from benchmarks.worlds import Cause, cause_of, differing
-from rtgrasp_robot.trials.outcome import GraspPose, PredictedGrasp, Reason, Status
-from rtgrasp_robot.trials.trial_record import TrialRecord
+from rtgrasp_robot.record.outcome import GraspPose, PredictedGrasp, Reason, Status
+from rtgrasp_robot.record.trial_record import TrialRecord
 
 GRASP = PredictedGrasp(0.5, 0.5, 0.3)
 POSE = GraspPose(0.5, 0.0, 0.02, 0.3)
