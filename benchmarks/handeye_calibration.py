@@ -37,7 +37,8 @@ from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad
 from rtgrasp_robot.sim.mjcf import BoardPlacement
 from rtgrasp_robot.trials.journal import SessionDir
-from rtgrasp_robot.trials.loop import build_workcell, go_home
+from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.trials.recovery import go_home
 
 TRUTH = builtin_file(BUILTIN_CALIBRATION)
 

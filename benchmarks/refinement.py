@@ -31,7 +31,11 @@ from rtgrasp_robot.dataset.refinement import GRASPED_PART, PHRASINGS
 from rtgrasp_robot.errors import NoDepthError
 from rtgrasp_robot.geometry.deprojection import deproject_grasp
 from rtgrasp_robot.trials.journal import SessionDir
-from rtgrasp_robot.trials.loop import TrialRunner, Workcell, all_trials, build_workcell, go_home
+from rtgrasp_robot.trials.loop import TrialRunner
+from rtgrasp_robot.trials.workcell import Workcell
+from rtgrasp_robot.trials.listing import all_trials
+from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.trials.recovery import go_home
 from rtgrasp_robot.trials.operator_script import OperatorScript, ScriptedOperator, ScriptedTrial
 from rtgrasp_robot.trials.outcome import Status
 from rtgrasp_robot.trials.report import wilson_interval

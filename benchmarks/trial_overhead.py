@@ -25,7 +25,10 @@ from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
 from rtgrasp_robot.config.objects import load_objects
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.trials.journal import SessionDir
-from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell, go_home
+from rtgrasp_robot.trials.loop import TrialRunner
+from rtgrasp_robot.trials.listing import all_trials
+from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.trials.recovery import go_home
 from rtgrasp_robot.trials.operator import Operator
 
 STAGES = ("capture", "predict", "deproject", "plan", "log")

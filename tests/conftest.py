@@ -134,7 +134,7 @@ def screwdriver_objects(tmp_path: Path, household_doc: dict) -> Path:
 
 def build_cell(world: str):
     from rtgrasp_robot.config.workcell import load_workcell
-    from rtgrasp_robot.trials.loop import build_workcell
+    from rtgrasp_robot.workcell.build import build_workcell
 
     return build_workcell(load_workcell({"driver": {"world": {"type": world}}}, "<test>"), "<test>")
 
@@ -163,7 +163,7 @@ def record_frames(cell, objects_path: Path, folder: Path, count: int) -> list[st
     ``files``-camera folder. Returns the trial ids."""
     from rtgrasp_robot.cameras.files.files_camera import write_frame
     from rtgrasp_robot.config.objects import load_objects
-    from rtgrasp_robot.trials.loop import all_trials
+    from rtgrasp_robot.trials.listing import all_trials
 
     trials = all_trials(load_objects(objects_path))[:count]
     with cell.camera as camera:

@@ -149,7 +149,7 @@ def run_check(
             error exceeds ``limit_mm``.
     """
     from rtgrasp_robot.planning.ik import solve_ik
-    from rtgrasp_robot.trials.loop import go_home
+    from rtgrasp_robot.trials.recovery import go_home
 
     table_z = cell.config.table.origin_m[2]
     detection = detect_board(cell.camera.capture().color_rgb, board, camera_matrix, distortion)

@@ -1,7 +1,7 @@
 """The ``calibrate`` actions as functions: collect and solve, solve saved samples, check, crop, board.
 
 ``rtgrasp-robot calibrate`` calls one of these once its options are checked; a script can call
-them too. Each builds the workcell it needs (:func:`rtgrasp_robot.trials.loop.build_workcell`),
+them too. Each builds the workcell it needs (:func:`rtgrasp_robot.workcell.build.build_workcell`),
 asks the operator through an :class:`~rtgrasp_robot.trials.operator.Operator`, reports progress
 through ``say`` and returns a result for the caller to print.
 """
@@ -33,8 +33,10 @@ from rtgrasp_robot.calibration.solve import HandEyeResult, solve_hand_eye
 from rtgrasp_robot.config.calibration import CropConfig, Intrinsics, check_crop_fits, write_calibration
 from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.errors import ConfigError, UsageError
-from rtgrasp_robot.trials import loop
 from rtgrasp_robot.trials.operator import Operator, require_attended
+from rtgrasp_robot.trials.recovery import go_home
+from rtgrasp_robot.trials.workcell import Workcell
+from rtgrasp_robot.workcell import build
 
 Say = Callable[[str], None]
 Box = tuple[int, int, int, int]
@@ -179,7 +181,7 @@ def collect_calibration(
     if he.mount == "eye-in-hand" and config.driver.simulated:
         raise UsageError("the simulated camera is fixed: eye-in-hand needs a camera on the flange (real hardware)")
     require_attended(config.driver, operator)
-    cell = loop.build_workcell(config, source)
+    cell = build.build_workcell(config, source)
     path = calibration_output(config, cell, name, force)
     with cell.camera, cell.driver:
         intrinsics, distortion = camera_intrinsics(cell)
@@ -204,7 +206,7 @@ def collect_calibration(
     return CollectResult(CalibrationEnd.DONE, samples_dir, len(samples), written)
 
 
-def automatic_pose_set(cell: loop.Workcell, he: HandEyeConfig, intrinsics: Intrinsics, count: int) -> list[CalibrationPose]:
+def automatic_pose_set(cell: Workcell, he: HandEyeConfig, intrinsics: Intrinsics, count: int) -> list[CalibrationPose]:
     """The planned and checked poses the robot visits, from home, for the workcell's mount.
 
     Raises:
@@ -217,17 +219,17 @@ def automatic_pose_set(cell: loop.Workcell, he: HandEyeConfig, intrinsics: Intri
     return generate_pose_set(cell.robot, cell.envelope, request, limits=cell.robot.limits.scaled(config.motion.speed_scale))
 
 
-def _visit(cell: loop.Workcell, poses: list[CalibrationPose], he: HandEyeConfig, K: NDArray, distortion: tuple[float, ...]) -> list[RawSample]:
+def _visit(cell: Workcell, poses: list[CalibrationPose], he: HandEyeConfig, K: NDArray, distortion: tuple[float, ...]) -> list[RawSample]:
     """Visit the poses from home with a progress bar, back home at the end (or on an error)."""
     from tqdm import tqdm
 
-    loop.go_home(cell)
+    go_home(cell)
     bar = tqdm(total=len(poses), unit="pose", desc="calibration poses", file=sys.stderr, dynamic_ncols=True)
     try:
         return collect_automatic(cell, poses, he.board, K, distortion, settle_s=he.settle_s, report=bar.write, progress=lambda: bar.update(1))
     finally:
         bar.close()
-        loop.go_home(cell)
+        go_home(cell)
 
 
 def solve_saved_samples(
@@ -251,7 +253,7 @@ def solve_saved_samples(
         ConfigError: The samples folder cannot be read.
         TooFewSamplesError: Too few samples show the board well enough to solve.
     """
-    cell = loop.build_workcell(config, source)
+    cell = build.build_workcell(config, source)
     path = calibration_output(config, cell, name, force)
     loaded = load_samples(samples_dir, redetect=redetect)
     result = solve_hand_eye(loaded.samples, loaded.board, loaded.intrinsics.matrix, loaded.distortion, mount=loaded.mount)
@@ -265,7 +267,7 @@ def with_missing(result: HandEyeResult, without_board: tuple[tuple[int, str], ..
     return dataclasses.replace(result, rejected=missing + result.rejected, total=total)
 
 
-def calibration_output(config: WorkcellConfig, cell: loop.Workcell, name: str, force: bool) -> Path:
+def calibration_output(config: WorkcellConfig, cell: Workcell, name: str, force: bool) -> Path:
     """``calibration/NAME.yaml``, refusing to overwrite a file by accident or the sim's ground truth.
 
     Raises:
@@ -282,7 +284,7 @@ def calibration_output(config: WorkcellConfig, cell: loop.Workcell, name: str, f
     return path
 
 
-def camera_intrinsics(cell: loop.Workcell) -> tuple[Intrinsics, tuple[float, ...]]:
+def camera_intrinsics(cell: Workcell) -> tuple[Intrinsics, tuple[float, ...]]:
     """The camera's own intrinsics and distortion if it reports them, else the calibration file's."""
     reported = cell.camera.factory_intrinsics()
     if reported is not None:
@@ -295,7 +297,7 @@ def _truth(config: WorkcellConfig) -> Path:
 
 
 def _write(
-    config: WorkcellConfig, cell: loop.Workcell, path: Path, result: HandEyeResult, board: BoardConfig, intrinsics: Intrinsics,
+    config: WorkcellConfig, cell: Workcell, path: Path, result: HandEyeResult, board: BoardConfig, intrinsics: Intrinsics,
     distortion: tuple[float, ...], samples_dir: Path, name: str,
 ) -> WrittenCalibration:
     """Write the calibration, with the samples folder relative to it where it can."""
@@ -339,10 +341,10 @@ def check_calibration(config: WorkcellConfig, source: str, operator: Operator, *
     tell = say or _stderr
     require_attended(config.driver, operator, mover="calibrate check", fix=None)
     he = config.handeye
-    cell = loop.build_workcell(config, source)
+    cell = build.build_workcell(config, source)
     with cell.camera, cell.driver:
         intrinsics, distortion = camera_intrinsics(cell)
-        loop.go_home(cell)
+        go_home(cell)
         if cell.world is not None:
             measure, measured_by = _scene_measure(cell, config), "scene"
         else:
@@ -357,7 +359,7 @@ def check_calibration(config: WorkcellConfig, source: str, operator: Operator, *
     return CheckResult(CalibrationEnd.DONE, cell.calibration.path, report, he.check_limit_mm)
 
 
-def _scene_measure(cell: loop.Workcell, config: WorkcellConfig) -> Callable[[int, NDArray], float]:
+def _scene_measure(cell: Workcell, config: WorkcellConfig) -> Callable[[int, NDArray], float]:
     """Put the board on the simulated table; the measure is the TCP's horizontal distance to the true corner [mm]."""
     board = config.handeye.board
     base_T_board = show_table_board(cell.world, board, config.table.origin_m, cell.robot.fk(cell.driver.q_rad))
@@ -421,7 +423,7 @@ def choose_crop(config: WorkcellConfig, source: str, operator: Operator, box: Bo
         UsageError: The crop leaves the image.
     """
     tell = say or _stderr
-    cell = loop.build_workcell(config, source)
+    cell = build.build_workcell(config, source)
     cal = cell.calibration
     with cell.camera:
         frame = cell.camera.capture()

@@ -12,6 +12,9 @@ the bridge, which then moves its hold onto the measured state); a step that fail
 more after a recovery. Only when the arm is still not home after that does :func:`ready_arm`
 raise :class:`~rtgrasp_robot.errors.ArmNotHomeError`, which names the joint, its offset and what
 was tried; the session then stops.
+
+Calibration goes home the same way but only the last step (:func:`go_home`): its fingers may hold
+the board, which a release would drop.
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ MIN_RETREAT_M = 0.005
 SETTLE_TIMEOUT_S = 2.0
 RETREAT_NAME = "recovery: retreat up"
 HOME_NAME = "recovery: current->home"
+GO_HOME_NAME = "current->home"
 
 
 @dataclass
@@ -154,13 +158,28 @@ class ArmReadier:
         done.records.append(self.driver.execute(trajectory))
         done.steps.append(f"retreated {rise_m * 1000:.0f} mm up")
 
+    def go_home(self) -> ExecutionRecord | None:
+        """Only the joint motion home from the held position, fingers as they are: for calibration,
+        whose fingers may hold the board. ``None`` when the arm is home already.
+
+        Raises:
+            PlanningError: The motion home fails the plan checks.
+            DriverError: The arm refused the motion.
+        """
+        if self._home_offset()[1] <= HOME_TOLERANCE_RAD:
+            return None
+        return self._move_home(self.driver.q_rad, GO_HOME_NAME)
+
     def _home(self, done: Readiness) -> None:
-        q_start = self._settled_hold()
-        limits = self.robot.limits.scaled(self.speed_scale)
-        trajectory = plan_joint_motion(q_start, np.array(self.home_q_rad), limits, name=HOME_NAME)
-        plan_checker(self.robot, self.envelope).check(trajectory, q_start).raise_for_failure()
-        done.records.append(self.driver.execute(trajectory))
+        done.records.append(self._move_home(self._settled_hold(), HOME_NAME))
         done.steps.append("went home")
+
+    def _move_home(self, q_start: NDArray[np.float64], name: str) -> ExecutionRecord:
+        """Plan the joint motion from ``q_start`` home, check it, and run it."""
+        limits = self.robot.limits.scaled(self.speed_scale)
+        trajectory = plan_joint_motion(q_start, np.array(self.home_q_rad), limits, name=name)
+        plan_checker(self.robot, self.envelope).check(trajectory, q_start).raise_for_failure()
+        return self.driver.execute(trajectory)
 
     # ------------------------------------------------------------------ helpers
     def _attempt(self, what: str, step: Callable[[Readiness], None], done: Readiness) -> bool:
@@ -221,5 +240,21 @@ class ArmReadier:
 
 
 def ready_arm(cell: Workcell) -> Readiness:
-    """Ready a workcell's arm: release, retreat up, home (:meth:`ArmReadier.ready`)."""
+    """Ready a workcell's arm: release, retreat up, home (:meth:`ArmReadier.ready`).
+
+    Raises:
+        ArmNotHomeError: The arm is not home after the recovery.
+        ConnectionLostError: The arm stopped answering.
+    """
     return ArmReadier.for_cell(cell).ready()
+
+
+def go_home(cell: Workcell) -> None:
+    """Move a workcell's arm home if it is not there, planned and checked, without releasing or
+    retreating first (:meth:`ArmReadier.go_home`): calibration's way home, with the board in the fingers.
+
+    Raises:
+        PlanningError: The motion home fails the plan checks.
+        DriverError: The arm refused the motion.
+    """
+    ArmReadier.for_cell(cell).go_home()

@@ -21,11 +21,14 @@ from rtgrasp_robot.config.workcell import BUILT_IN_SOURCE, WorkcellConfig, load_
 from rtgrasp_robot.errors import SessionError, UsageError
 from rtgrasp_robot.predictors.label import method_label, run_card_line
 from rtgrasp_robot.trials import loop
+from rtgrasp_robot.trials.listing import all_trials
 from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
 from rtgrasp_robot.trials.operator import BaseOperator, require_attended
 from rtgrasp_robot.trials.outcome import Reason, Status
 from rtgrasp_robot.trials.trial_record import TrialRecord
 from rtgrasp_robot.trials.signals import StopSignals, active, checkpoint
+from rtgrasp_robot.trials.workcell import Workcell
+from rtgrasp_robot.workcell import build
 
 
 class SessionEnd(StrEnum):
@@ -185,7 +188,7 @@ def _start(
     require_attended(config.driver, operator)
     checkpoint()
     try:
-        cell = loop.build_workcell(config, opened.source, opened.objects.objects)
+        cell = build.build_workcell(config, opened.source, opened.objects.objects)
     except ValueError as error:  # a backend refusing this combination of settings
         raise UsageError(str(error)) from None
     loop.check_attempts(cell, opened.attempts)
@@ -206,7 +209,7 @@ def _open(request: NewSession | ResumedSession, owned: contextlib.ExitStack, tel
     if isinstance(request, NewSession):
         SessionDir.check_parent(request.logs_dir)  # before the model loads, not after
         objects = load_objects(request.objects_path)
-        trials = loop.all_trials(objects, request.instruction_source)
+        trials = all_trials(objects, request.instruction_source)
         plan = SessionPlan.choose([t.trial_id for t in trials], request.limit)
         return _Opened(None, objects, request.workcell_raw, request.workcell_source, request.instruction_source, trials, plan, request.logs_dir,
                        request.attempts)
@@ -220,7 +223,7 @@ def _open(request: NewSession | ResumedSession, owned: contextlib.ExitStack, tel
     objects = load_objects(request.objects_path or Path(session.meta["objects_path"]))
     if objects.sha256 != session.meta["objects_sha256"]:
         raise SessionError(f"{objects.path} has changed since the session started; resume with the same object file")
-    trials = loop.all_trials(objects, instruction_source)
+    trials = all_trials(objects, instruction_source)
     plan = resumed_plan(session, [t.trial_id for t in trials], request.limit)
     attempts = session.meta.get("attempts", 1)
     if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 1:
@@ -251,7 +254,7 @@ def _create(logs_dir: Path, opened: _Opened, config: WorkcellConfig, owned: cont
 
 
 def _run_built(
-    session: SessionDir, fresh: bool, opened: _Opened, config: WorkcellConfig, cell: loop.Workcell, operator: BaseOperator,
+    session: SessionDir, fresh: bool, opened: _Opened, config: WorkcellConfig, cell: Workcell, operator: BaseOperator,
     stops: StopSignals, *, review: bool, live_viewer: Callable[[], str | None] | None, tell: Callable[[str], None],
 ) -> SessionResult:
     """Connect the built workcell, run the pending trials and write the summary."""

@@ -11,7 +11,8 @@ from rtgrasp_robot.calibration.poses import CalibrationPose
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.errors import ConfigError, PlanningError
 from rtgrasp_robot.sim.mjcf import BoardPlacement
-from rtgrasp_robot.trials.loop import build_workcell, go_home
+from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.trials.recovery import go_home
 
 
 @pytest.fixture(scope="module")

@@ -26,12 +26,12 @@ def cell_config(folder: Path, *overrides: str) -> WorkcellConfig:
 
 
 def never_built(monkeypatch) -> None:
-    import rtgrasp_robot.trials.loop as loop
+    import rtgrasp_robot.workcell.build as build
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the request was checked")
 
-    monkeypatch.setattr(loop, "build_workcell", build_workcell)
+    monkeypatch.setattr(build, "build_workcell", build_workcell)
 
 
 def scripted(*answers: str) -> tuple[Operator, list[str]]:

@@ -203,12 +203,12 @@ def test_the_fr3_runs_with_its_own_limits(tmp_path, screwdriver_objects) -> None
 def test_an_unattended_run_that_needs_an_operator_is_refused_before_the_workcell_is_built(
     tmp_path: Path, screwdriver_objects: Path, monkeypatch, capsys, flags: list[str], message: str
 ) -> None:
-    import rtgrasp_robot.trials.loop as loop
+    import rtgrasp_robot.workcell.build as build
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the options were checked")
 
-    monkeypatch.setattr(loop, "build_workcell", build_workcell)
+    monkeypatch.setattr(build, "build_workcell", build_workcell)
     monkeypatch.setattr("sys.stdin.isatty", lambda: False)
     assert main(["run", "--objects", str(screwdriver_objects), "--out", str(tmp_path / "logs"), *flags]) == EXIT_USAGE
     assert message in capsys.readouterr().err

@@ -6,7 +6,7 @@ import dataclasses
 
 from rtgrasp_robot.answer import INSTRUCTIONS
 from rtgrasp_robot.config.objects import InstructionSource, TrialSpec, load_objects
-from rtgrasp_robot.trials.loop import all_trials
+from rtgrasp_robot.trials.listing import all_trials
 from tests.conftest import HOUSEHOLD
 
 

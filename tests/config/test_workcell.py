@@ -176,7 +176,7 @@ def settings_of(cls: type, prefix: str = "") -> list[tuple[str, dataclasses.Fiel
 
 
 def test_every_setting_that_names_a_file_is_marked_as_a_path() -> None:
-    import rtgrasp_robot.trials.loop  # noqa: F401  (registers every backend)
+    import rtgrasp_robot.workcell.build  # noqa: F401  (registers every backend)
 
     leaves = settings_of(WorkcellConfig)
     unmarked = {key for key, f in leaves if ("file" in f.metadata["help"] or "folder" in f.metadata["help"]) and not f.metadata["path"]}

@@ -209,7 +209,9 @@ def test_interactive_trials_take_refinements_and_log_every_turn(tiny_dir: Path, 
     from rtgrasp_robot.record.reader import read_trial_log
     from rtgrasp_robot.config.objects import TrialSpec
     from rtgrasp_robot.trials.journal import SessionDir
-    from rtgrasp_robot.trials.loop import TrialRunner, build_workcell, go_home
+    from rtgrasp_robot.trials.loop import TrialRunner
+    from rtgrasp_robot.workcell.build import build_workcell
+    from rtgrasp_robot.trials.recovery import go_home
     from rtgrasp_robot.trials.operator import Operator
     from tests.conftest import write_objects
 

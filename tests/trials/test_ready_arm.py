@@ -10,7 +10,9 @@ from rtgrasp_robot.config.objects import load_objects
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
 from rtgrasp_robot.trials.outcome import Status
 from rtgrasp_robot.trials.journal import SessionDir
-from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell
+from rtgrasp_robot.trials.loop import TrialRunner
+from rtgrasp_robot.trials.listing import all_trials
+from rtgrasp_robot.workcell.build import build_workcell
 from rtgrasp_robot.trials.operator import Operator
 
 

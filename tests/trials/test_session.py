@@ -46,12 +46,12 @@ def test_a_resume_extends_the_plan_and_runs_only_the_new_trials(tmp_path: Path, 
 def test_a_real_robot_with_nobody_to_answer_is_refused_before_anything_is_built(
     tmp_path: Path, screwdriver_objects: Path, monkeypatch
 ) -> None:
-    import rtgrasp_robot.trials.loop as loop
+    import rtgrasp_robot.workcell.build as build
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the operator was checked")
 
-    monkeypatch.setattr(loop, "build_workcell", build_workcell)
+    monkeypatch.setattr(build, "build_workcell", build_workcell)
     monkeypatch.setattr("sys.stdin.isatty", lambda: False)
     nobody = lambda trials: Operator(assume_yes=False)  # noqa: E731
     with pytest.raises(UsageError, match="needs an operator at a terminal"):

@@ -6,7 +6,7 @@ import math
 
 from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.geometry.deprojection import DeprojectionSettings
-from rtgrasp_robot.trials.loop import build_workcell
+from rtgrasp_robot.workcell.build import build_workcell
 
 
 def test_deprojection_takes_the_grasp_and_table_sections() -> None:

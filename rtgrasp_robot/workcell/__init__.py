@@ -1,0 +1,1 @@
+"""The workcell's composition: its parts built from a workcell configuration."""

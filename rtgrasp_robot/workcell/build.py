@@ -1,0 +1,59 @@
+"""Building a workcell: its calibration, robot model, world, camera, driver and predictor, in that order."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from rtgrasp_robot.config.calibration import Calibration, CropConfig, check_crop_fits, load_calibration
+from rtgrasp_robot.config.objects import ObjectSpec
+from rtgrasp_robot.config.workcell import WorkcellConfig
+from rtgrasp_robot.robot.model import load_robot
+from rtgrasp_robot.trials.build_context import build_context
+from rtgrasp_robot.trials.signals import checkpoint
+from rtgrasp_robot.trials.workcell import Workcell
+
+
+def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[ObjectSpec] = ()) -> Workcell:
+    """Load the calibration and robot model, and build the world, camera, driver and predictor.
+
+    A stop request (:mod:`rtgrasp_robot.trials.signals`) is raised between the steps, so a slow
+    backend (a model loading) is not waited for.
+
+    Args:
+        config: The workcell.
+        source: Where it came from, for error messages.
+        objects: The objects the session will place.
+
+    Raises:
+        ConfigError: The calibration is missing or malformed, or the crop leaves the image.
+    """
+    calibration = load_calibration(config.resolve(config.camera.calibration), source)
+    checkpoint()
+    crop = _crop(config, calibration, source)
+    truth = config.camera.scene_calibration()
+    scene = load_calibration(config.resolve(truth), source, "camera.truth") if truth else None
+    robot = load_robot(config.robot.model)
+    checkpoint()
+    world = config.driver.make_world(build_context(config, calibration, robot, scene_calibration=scene, objects=objects))
+    checkpoint()
+    context = build_context(config, calibration, robot, world=world, scene_calibration=scene, objects=objects)
+    camera = config.camera.make(context)
+    checkpoint()
+    driver = config.driver.make(context)
+    checkpoint()
+    predictor = config.predictor.make(context)
+    checkpoint()
+    return Workcell(config=config, calibration=calibration, crop=crop, robot=robot, world=world, camera=camera, driver=driver, predictor=predictor)
+
+
+def _crop(config: WorkcellConfig, calibration: Calibration, source: str) -> CropConfig:
+    """The crop the camera captures: the calibration's when the workcell says so, else the workcell's.
+
+    Raises:
+        ConfigError: The crop leaves the image.
+    """
+    if config.camera.crop_source == "calibration" and calibration.crop is not None:
+        check_crop_fits(calibration.intrinsics, calibration.crop, str(calibration.path), "crop")
+        return calibration.crop
+    check_crop_fits(calibration.intrinsics, config.camera.crop, source)
+    return config.camera.crop
