@@ -12,7 +12,6 @@ peak on the held-out part, every ``validate_every`` steps) and ``run_card.json``
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import time
@@ -137,15 +136,11 @@ class _Validation:
         self.seconds = 0.0
 
     def record(self, step: int) -> None:
-        from rtgrasp_robot.training.train import _plot_curve
+        from rtgrasp_robot.training.curve import write_curve
 
         started = time.perf_counter()
         self.curve.append((step, validation_accuracy(self.network, self.entries, self.data_dir)))
-        with (self.out / "validation.csv").open("w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(["step", "accuracy"])
-            writer.writerows(self.curve)
-        _plot_curve(self.curve, self.out / "validation.png")
+        write_curve(self.out, self.curve)
         self.seconds += time.perf_counter() - started
 
 

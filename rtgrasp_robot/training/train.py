@@ -11,7 +11,6 @@ line a step; the console shows one progress bar instead), and ``run_card.json``.
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import time
@@ -19,13 +18,12 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from rtgrasp_robot.answer import write_variant_file
 from rtgrasp_robot.config.builtin import package_file
 from rtgrasp_robot.errors import ConfigError
-from rtgrasp_robot.training.quantize import Quantization
+from rtgrasp_robot.training.curve import read_curve, validation_accuracy, write_curve
 from rtgrasp_robot.training.data import Collator, GraspSamples, hold_out_images, source_image, training_entries
+from rtgrasp_robot.training.quantize import Quantization
 from rtgrasp_robot.training.strategies import PAPER_DEFAULTS, PROJECTOR, apply_strategy
 
 CONFIGS_DIR = package_file("rtgrasp_robot.training", "configs")
@@ -74,56 +72,6 @@ class TrainSettings:
             if values[key] is None and key in defaults:
                 values[key] = defaults[key]
         return TrainSettings(**values)
-
-
-def _plot_curve(rows: list[tuple[int, float]], path: Path) -> None:
-    import cv2
-
-    w, h, m = 640, 360, 50
-    image = np.full((h, w, 3), 255, np.uint8)
-    cv2.rectangle(image, (m, m // 2), (w - m // 2, h - m), (200, 200, 200), 1)
-    cv2.putText(image, "validation accuracy (rectangle metric)", (m, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (40, 40, 40), 1, cv2.LINE_AA)
-    if rows:
-        steps = np.array([r[0] for r in rows], float)
-        acc = np.array([r[1] for r in rows], float)
-        span = max(steps.max() - steps.min(), 1.0)
-        xs = m + (steps - steps.min()) / span * (w - 1.5 * m)
-        ys = (h - m) - acc * (h - 1.5 * m)
-        points = np.stack([xs, ys], 1).astype(np.int32)
-        cv2.polylines(image, [points], False, (244, 133, 66), 2, cv2.LINE_AA)
-        for (x, y), a in zip(points, acc):
-            cv2.circle(image, (int(x), int(y)), 3, (244, 133, 66), -1)
-        cv2.putText(image, f"step {int(steps[-1])}: {100 * acc[-1]:.1f}%", (w - 220, 40), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (40, 40, 40), 1, cv2.LINE_AA)
-    for frac in (0.0, 0.5, 1.0):
-        y = int((h - m) - frac * (h - 1.5 * m))
-        cv2.putText(image, f"{int(frac * 100)}%", (8, y + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (40, 40, 40), 1, cv2.LINE_AA)
-    cv2.imwrite(str(path), image)
-
-
-def _write_curve(out: Path, curve: list[tuple[int, float]]) -> None:
-    """``validation.csv`` and ``validation.png`` of the run folder, from (step, accuracy) points."""
-    with (out / "validation.csv").open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["step", "accuracy"])
-        writer.writerows(curve)
-    _plot_curve(curve, out / "validation.png")
-
-
-def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any, variant: str) -> float:
-    """Rectangle-metric accuracy of the model, decoded as the predictor does for ``variant``, on ``entries``."""
-    from rtgrasp_robot.evaluation.evaluate import evaluate_entries
-    from rtgrasp_robot.models.loading import LoadedVLM
-    from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
-    from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
-
-    was_training = model.training
-    model.eval()
-    vlm = LoadedVLM(processor=processor, model=model, device=device, dtype=dtype, path=Path("."), adapter=None)
-    predictor = RtGraspPredictor(RtGraspPredictorConfig(model="<in memory>", max_reasoning_tokens=96, variant=variant), vlm=vlm)
-    correct, total = evaluate_entries(predictor, entries, data_dir)
-    if was_training:
-        model.train()
-    return correct / total if total else 0.0
 
 
 def _write_answer_files(folder: Path, variant: str) -> None:
@@ -196,7 +144,7 @@ def _train_fsdp_on_cpus(s: TrainSettings, resume: bool, out: Path, data_dir: Pat
         _save_trained(out, s, model, processor)
         vlm = loaded["vlm"]
         curve = [(steps, validation_accuracy(model, processor, validation, data_dir, "cpu", vlm.dtype, s.variant))]
-        _write_curve(out, curve)
+        write_curve(out, curve)
         return curve
 
     trained = train_sharded_cpu(s, train_entries=train_entries, data_dir=data_dir, load=load, apply=apply, save=save)
@@ -222,55 +170,114 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         label: The progress bar's description.
 
     Raises:
-        ConfigError: Missing dataset or base model, or a run folder already in use without ``resume``.
+        ConfigError: Missing dataset or base model, a run folder already in use without ``resume``,
+            a missing ``--fsdp``/``--deepspeed`` config file, or DeepSpeed without a GPU.
+        UsageError: A quantization that cannot take the strategy, the sharding or the merge.
     """
     import torch
-    from transformers import Trainer, TrainerCallback, TrainingArguments
 
-    from rtgrasp_robot.training.checkpoints import mark_complete_callback, resume_checkpoint
-    from rtgrasp_robot.models.projector import describe_base
-    from rtgrasp_robot.training.progress import LOG_NAME, TrainingConsole, console_callback, quiet_trainer
+    from rtgrasp_robot.training.validation import ValidateCallback, ValidationCurve
 
     s = settings.resolved()
     out = Path(s.out)
+    checkpoint = _run_folder(out, resume)
+    data_dir = Path(s.data)
+    train_entries, validation = _samples(s, data_dir)
+    quantization = Quantization.named(s.quantize)
+    cuda = torch.cuda.is_available()
+    _check_sharding(s, quantization, cuda=cuda)
+    torch.manual_seed(s.seed)
+    if s.fsdp and not cuda:
+        return _train_fsdp_on_cpus(s, resume, out, data_dir, train_entries, validation)
+    started = _Clock.start()
+    vlm, model, base_info = _load_for_training(s, quantization)
+    curve = ValidationCurve(model, vlm.processor, validation, data_dir, vlm.device, vlm.dtype, s.variant, out, s.validate_every,
+                            read_curve(out) if resume else [])
+    every = [ValidateCallback(curve), *_console_callbacks(out, label), *(callbacks or [])]
+    trainer = _trainer(s, out, vlm.device, model, vlm.processor, train_entries, every)
+    result = trainer.train(resume_from_checkpoint=str(checkpoint) if checkpoint else None)
+    if not trainer.is_world_process_zero():
+        return {}
+    _save_trained(out, s, model, vlm.processor)
+    card = _card_head(s, data_dir, base_info, train_entries, validation) | _card_tail(trainer, result, curve.points, vlm.device, started, checkpoint)
+    (out / "run_card.json").write_text(json.dumps(card, indent=2))
+    return card
+
+
+def _run_folder(out: Path, resume: bool) -> Path | None:
+    """Make the run folder; the checkpoint a resumed run continues from (``None``: a new run).
+
+    Raises:
+        ConfigError: The folder has checkpoints and ``resume`` is off, or ``resume`` finds no complete one.
+    """
+    from rtgrasp_robot.training.checkpoints import resume_checkpoint
+
     if out.exists() and any(out.glob("checkpoint-*")) and not resume:
         raise ConfigError(str(out), "--out", "this run folder already has checkpoints; pass --resume to continue it, or choose a new folder")
     checkpoint = resume_checkpoint(out) if resume else None  # the last complete one; refuses a run with none
     out.mkdir(parents=True, exist_ok=True)
-    data_dir = Path(s.data)
+    return checkpoint
+
+
+def _samples(s: TrainSettings, data_dir: Path) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The split's training samples, and the held-out whole images validated on.
+
+    Raises:
+        ConfigError: The split and fold have no samples.
+    """
     entries = training_entries(data_dir, s.variant, s.split, s.fold)
     if not entries:
         raise ConfigError(str(data_dir), "--data", "no training samples for this split and fold")
     images = len({source_image(e) for e in entries})
-    train_entries, validation = hold_out_images(entries, min(s.validation_samples, max(1, images // 10)), s.seed)
+    return hold_out_images(entries, min(s.validation_samples, max(1, images // 10)), s.seed)
 
+
+def _check_sharding(s: TrainSettings, quantization: Quantization, *, cuda: bool) -> None:
+    """``--fsdp`` and ``--deepspeed``, checked once, before anything loads: the config file is there,
+    the quantization can be sharded, and DeepSpeed has GPUs (FSDP without one shards over gloo).
+
+    Raises:
+        ConfigError: A missing config file, or DeepSpeed without a GPU.
+        UsageError: The quantization cannot take the strategy, the sharding or the merge.
+    """
     for key, path in (("--fsdp", s.fsdp), ("--deepspeed", s.deepspeed)):
         if path and not Path(path).is_file():
             raise ConfigError(path, key, f"no such config file; the shipped ones are in {CONFIGS_DIR}")
-    quantization = Quantization.named(s.quantize)
     quantization.check(s.strategy, sharded=bool(s.fsdp or s.deepspeed), merge=s.merge)
-    torch.manual_seed(s.seed)
-    if s.fsdp and not torch.cuda.is_available():
-        return _train_fsdp_on_cpus(s, resume, out, data_dir, train_entries, validation)
-    started_wall_s, started_cpu_s = time.monotonic(), time.process_time()
-    vlm = quantization.load(Path(s.base))
-    processor, model = vlm.processor, vlm.model
-    base_info = describe_base(model, processor)
-    torch.set_grad_enabled(True)
-    model = quantization.prepare(model)
-    model = apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
-    model.train()
-    cuda = vlm.device.startswith("cuda")
     if s.deepspeed and not cuda:
         raise ConfigError(s.deepspeed, "--deepspeed", "DeepSpeed needs GPUs here; on CPU leave it out, or shard with --fsdp (gloo) under torchrun")
+
+
+def _load_for_training(s: TrainSettings, quantization: Quantization) -> tuple[Any, Any, dict[str, Any]]:
+    """The base loaded as the quantization says, with the strategy applied, in training mode;
+    returns the loaded VLM, the model to train and the base's description for the run card."""
+    import torch
+
+    from rtgrasp_robot.models.projector import describe_base
+
+    vlm = quantization.load(Path(s.base))
+    base_info = describe_base(vlm.model, vlm.processor)
+    torch.set_grad_enabled(True)
+    model = quantization.prepare(vlm.model)
+    model = apply_strategy(model, s.strategy, lora_r=s.lora_r or 64, lora_alpha=s.lora_alpha or 32)
+    model.train()
+    return vlm, model, base_info
+
+
+def _training_arguments(s: TrainSettings, out: Path, device: str) -> Any:
+    """The ``TrainingArguments`` of the run on ``device``: precision, sharding and accumulation follow from them."""
+    import torch
+    from transformers import TrainingArguments
+
+    if s.batch_size is None or s.learning_rate is None:
+        raise ValueError("the training arguments are made from resolved settings (TrainSettings.resolved)")
+    cuda = device.startswith("cuda")
     bf16 = cuda and torch.cuda.is_bf16_supported()
-    world_size = int(os.environ.get("WORLD_SIZE", "1"))
     fsdp = bool(s.fsdp) or os.environ.get("ACCELERATE_USE_FSDP", "").lower() == "true"
-    accumulation = max(1, s.batch_size // (s.per_device_batch * world_size))
-    args = TrainingArguments(
+    return TrainingArguments(
         output_dir=str(out),
         per_device_train_batch_size=s.per_device_batch,
-        gradient_accumulation_steps=accumulation,
+        gradient_accumulation_steps=max(1, s.batch_size // (s.per_device_batch * _world_size())),
         learning_rate=s.learning_rate,
         num_train_epochs=s.epochs,
         max_steps=s.max_steps,
@@ -286,7 +293,7 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         fp16=cuda and not bf16,
         # Under FSDP the shard units checkpoint themselves (the config's activation_checkpointing).
         activation_checkpointing=cuda and not fsdp,
-        fsdp=True if s.fsdp else None,
+        fsdp=True if s.fsdp else None,  # type: ignore[arg-type]  # documented as a bool, annotated as a str
         fsdp_config=s.fsdp,
         deepspeed=s.deepspeed,
         remove_unused_columns=False,
@@ -294,55 +301,63 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         use_cpu=not cuda,
         disable_tqdm=True,
     )
-    curve_path = out / "validation.csv"
-    curve: list[tuple[int, float]] = []
-    if resume and curve_path.exists():
-        curve = [(int(r["step"]), float(r["accuracy"])) for r in csv.DictReader(curve_path.open())]
 
-    class Validate(TrainerCallback):
-        def on_step_end(self, args_, state, control, **kwargs):  # noqa: ANN001
-            if s.validate_every and state.global_step % s.validate_every == 0:
-                self._record(state.global_step)
 
-        def on_train_end(self, args_, state, control, **kwargs):  # noqa: ANN001
-            if not curve or curve[-1][0] != state.global_step:
-                self._record(state.global_step)
+def _console_callbacks(out: Path, label: str) -> list[Any]:
+    """The callbacks every run has: the console's progress bar (and ``train_log.jsonl``), and the
+    mark that a checkpoint was written whole."""
+    from rtgrasp_robot.training.checkpoints import mark_complete_callback
+    from rtgrasp_robot.training.progress import LOG_NAME, TrainingConsole, console_callback
 
-        def _record(self, step: int) -> None:
-            if int(os.environ.get("RANK", "0")) != 0:
-                return
-            accuracy = validation_accuracy(model, processor, validation, data_dir, vlm.device, vlm.dtype, s.variant)
-            curve[:] = [r for r in curve if r[0] != step] + [(step, accuracy)]
-            _write_curve(out, curve)
+    return [console_callback(TrainingConsole(out / LOG_NAME, label=label)), mark_complete_callback()]
+
+
+def _trainer(s: TrainSettings, out: Path, device: str, model: Any, processor: Any, train_entries: list[dict[str, Any]], callbacks: list[Any]) -> Any:
+    """The ``Trainer`` of the run (the weighted loss's where a loss weight is not 1), quiet but for the console's bar."""
+    from transformers import Trainer
+
+    from rtgrasp_robot.training.loss import weighted_trainer_class
+    from rtgrasp_robot.training.progress import quiet_trainer
 
     collator = Collator(processor, pose_weight=s.pose_weight, category_weight=s.category_weight)
-    if collator.weighted:
-        from rtgrasp_robot.training.loss import weighted_trainer_class
-
-        Trainer = weighted_trainer_class()  # noqa: N806
-    trainer = Trainer(
-        model=model, args=args, train_dataset=GraspSamples(train_entries, data_dir),
-        data_collator=collator,
-        callbacks=[Validate(), console_callback(TrainingConsole(out / LOG_NAME, label=label)), mark_complete_callback(), *(callbacks or [])],
+    trainer_class: Any = weighted_trainer_class() if collator.weighted else Trainer
+    trainer = trainer_class(
+        model=model, args=_training_arguments(s, out, device), train_dataset=GraspSamples(train_entries, Path(s.data)),
+        data_collator=collator, callbacks=callbacks,
     )
     quiet_trainer(trainer)
-    result = trainer.train(resume_from_checkpoint=str(checkpoint) if checkpoint else None)
-    if not trainer.is_world_process_zero():
-        return {}
-    _save_trained(out, s, model, processor)
-    card = _card_head(s, data_dir, base_info, train_entries, validation) | {
+    return trainer
+
+
+def _card_tail(trainer: Any, result: Any, curve: list[tuple[int, float]], device: str, started: _Clock, checkpoint: Path | None) -> dict[str, Any]:
+    """The run card's fields that say how the training went."""
+    return {
         "steps": trainer.state.global_step,
         "final_train_loss": result.training_loss,
         "losses": [h["loss"] for h in trainer.state.log_history if "loss" in h],
         "validation": [{"step": k, "accuracy": a} for k, a in curve],
         "final_validation_accuracy": curve[-1][1] if curve else None,
-        "device": vlm.device,
-        "processes": world_size,
+        "device": device,
+        "processes": _world_size(),
         # This process's own time: a resumed run counts from its resume; DDP's other ranks are not in it.
-        "cpu_seconds": round(time.process_time() - started_cpu_s, 1),
-        "wall_seconds": round(time.monotonic() - started_wall_s, 1),
+        "cpu_seconds": round(time.process_time() - started.cpu_s, 1),
+        "wall_seconds": round(time.monotonic() - started.wall_s, 1),
         "resumed_from_step": int(checkpoint.name.rsplit("-", 1)[-1]) if checkpoint else None,
     }
-    (out / "run_card.json").write_text(json.dumps(card, indent=2))
-    return card
 
+
+@dataclass(frozen=True)
+class _Clock:
+    """When the training started: the monotonic clock and this process's CPU time [s]."""
+
+    wall_s: float
+    cpu_s: float
+
+    @classmethod
+    def start(cls) -> _Clock:
+        return cls(time.monotonic(), time.process_time())
+
+
+def _world_size() -> int:
+    """The processes of a distributed run (1 without one)."""
+    return int(os.environ.get("WORLD_SIZE", "1"))
