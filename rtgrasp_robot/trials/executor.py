@@ -57,12 +57,14 @@ class StepExecutor:
         """Run the plan's steps in order; returns the widths and lifts the outcome is judged on.
 
         Raises:
+            TypeError: A step no runner knows, before the arm gets any.
             DriverError: The arm refused a step.
             ConnectionLostError: The arm stopped answering.
         """
         evidence = Evidence()
-        for step in plan.steps:
-            _runner(step)(self, step, evidence)
+        runners = [_runner(step) for step in plan.steps]
+        for runner, step in zip(runners, plan.steps, strict=True):
+            runner(self, step, evidence)
         return evidence
 
     def _move(self, step: MoveStep, evidence: Evidence) -> None:

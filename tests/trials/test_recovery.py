@@ -133,3 +133,16 @@ def test_an_arm_at_home_and_open_is_left_alone(cell):
     done = readier.ready()
     assert done.steps == [] and done.records == [] and done.gripper == []
     assert done.summary() == "the arm was home and open"
+
+
+def test_calibrations_way_home_keeps_the_fingers_closed_on_what_they_hold(cell):
+    """go_home is only the last step of the readying: the fingers may hold the calibration board."""
+    driver, readier, robot, home = cell
+    closed_m = driver.gripper_width_m
+
+    record = readier.go_home()
+
+    assert record is not None and record.name == "current->home"
+    np.testing.assert_allclose(driver.q_rad, home, atol=1e-9)
+    assert driver.gripper_width_m == closed_m, "no release"
+    assert readier.go_home() is None, "at home it runs nothing"
