@@ -8,27 +8,15 @@ from pathlib import Path
 import numpy as np
 
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
-from rtgrasp_robot.config.calibration import Calibration, CropConfig, check_crop_fits, load_calibration
+from rtgrasp_robot.config.calibration import load_calibration
 from rtgrasp_robot.config.objects import load_objects
 from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.dataset.sim_cornell import SimInputs
 from rtgrasp_robot.dataset.sim_render import image_window
 from rtgrasp_robot.geometry.transforms import make_transform
+from rtgrasp_robot.workcell.build import workcell_crop
 
 HOUSEHOLD = builtin_file(HOUSEHOLD_OBJECTS)
-
-
-def workcell_crop(config: WorkcellConfig, calibration: Calibration) -> CropConfig:
-    """The crop ``run`` cuts: the calibration's, unless the workcell says to use its own.
-
-    Raises:
-        ConfigError: The crop leaves the image.
-    """
-    if config.camera.crop_source == "calibration" and calibration.crop is not None:
-        check_crop_fits(calibration.intrinsics, calibration.crop, str(calibration.path), "crop")
-        return calibration.crop
-    check_crop_fits(calibration.intrinsics, config.camera.crop, "<defaults>")
-    return config.camera.crop
 
 
 def workcell_inputs(held_out: Path | None = None, config: WorkcellConfig | None = None) -> tuple[SimInputs, dict[str, str]]:

@@ -29,7 +29,7 @@ def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[Object
     """
     calibration = load_calibration(config.resolve(config.camera.calibration), source)
     checkpoint()
-    crop = _crop(config, calibration, source)
+    crop = workcell_crop(config, calibration, source)
     truth = config.camera.scene_calibration()
     scene = load_calibration(config.resolve(truth), source, "camera.truth") if truth else None
     robot = load_robot(config.robot.model)
@@ -46,8 +46,14 @@ def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[Object
     return Workcell(config=config, calibration=calibration, crop=crop, robot=robot, world=world, camera=camera, driver=driver, predictor=predictor)
 
 
-def _crop(config: WorkcellConfig, calibration: Calibration, source: str) -> CropConfig:
-    """The crop the camera captures: the calibration's when the workcell says so, else the workcell's.
+def workcell_crop(config: WorkcellConfig, calibration: Calibration, source: str = "<defaults>") -> CropConfig:
+    """The crop ``run`` cuts: the calibration's, unless the workcell says to use its own
+    (``camera.crop_source``) or the calibration has none.
+
+    Args:
+        config: The workcell.
+        calibration: The camera calibration it names.
+        source: Where the workcell came from, for the error message.
 
     Raises:
         ConfigError: The crop leaves the image.
