@@ -7,6 +7,8 @@ the attempt. :class:`~rtgrasp_robot.trials.loop.TrialRunner` runs them in order.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from rtgrasp_robot.errors import (
@@ -92,19 +94,14 @@ class Phases:
         """Predict a grasp (starting a conversation where a review or later attempts need one)."""
         predictor, state = self.cell.predictor, run.state
         observation = Observation(state.require_crop(), state.instruction)
-        with run.watch.stage("predict"):
-            try:
-                if (self.interactive or self.attempts > 1) and isinstance(predictor, RefinablePredictor):
-                    state.conversation, prediction = predictor.start(observation)
-                else:
-                    prediction = predictor.predict(observation)
-            except PredictionError as err:
-                failed: TrialOutcome | None = _no_pose(err)
-            else:
-                failed = None
-        if failed is not None:
-            return _no_grasp(run, failed)
-        return self._take(run, prediction)
+
+        def ask() -> GraspPrediction:
+            if (self.interactive or self.attempts > 1) and isinstance(predictor, RefinablePredictor):
+                state.conversation, prediction = predictor.start(observation)
+                return prediction
+            return predictor.predict(observation)
+
+        return self._answer(run, ask)
 
     def again(self, run: TrialRun, feedback: str) -> TrialOutcome | None:
         """Start the next attempt: log it, ready the arm, judge the object afresh, capture again,
@@ -215,12 +212,20 @@ class Phases:
         predictor = self.cell.predictor
         if not isinstance(predictor, RefinablePredictor):  # check_attempts refused the session already
             raise TypeError(f"the {predictor.name} predictor cannot take feedback")
-        with run.watch.stage("predict"):
+
+        def ask() -> GraspPrediction:
             add_turn(run, TurnRole.USER, feedback)
+            return predictor.refine(run.state.conversation, feedback)
+
+        return self._answer(run, ask)
+
+    def _answer(self, run: TrialRun, ask: Callable[[], GraspPrediction]) -> TrialOutcome | None:
+        """Time the predictor's answer (``ask``); an answer with no grasp ends the attempt, a grasp is taken."""
+        with run.watch.stage("predict"):
             try:
-                prediction = predictor.refine(run.state.conversation, feedback)
+                prediction = ask()
             except PredictionError as err:
-                failed: TrialOutcome | None = _no_pose(err)
+                failed: TrialOutcome | None = TrialOutcome(Status.FAILURE, Reason.of_prediction_error(err), err.reason)
             else:
                 failed = None
         if failed is not None:
@@ -276,11 +281,6 @@ class Phases:
         if not self.operator.confirm(f"Was '{run.trial.obj.name}' lifted?"):
             return state.outcome(Status.FAILURE, Reason.OPERATOR_REJECTED, "the operator saw no lift", width)
         return state.outcome(Status.SUCCESS, Reason.LIFTED, f"held at {width * 1000:.1f} mm after the lift", width)
-
-
-def _no_pose(err: PredictionError) -> TrialOutcome:
-    """The outcome of a prediction that gave no grasp."""
-    return TrialOutcome(Status.FAILURE, Reason.of_prediction_error(err), err.reason)
 
 
 def _no_grasp(run: TrialRun, failed: TrialOutcome) -> TrialOutcome:
