@@ -8,15 +8,15 @@ from rtgrasp_robot.config.calibration import Calibration, CropConfig, check_crop
 from rtgrasp_robot.config.objects import ObjectSpec
 from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.robot.model import load_robot
+from rtgrasp_robot.stops import checkpoint
 from rtgrasp_robot.trials.build_context import build_context
-from rtgrasp_robot.trials.signals import checkpoint
 from rtgrasp_robot.trials.workcell import Workcell
 
 
 def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[ObjectSpec] = ()) -> Workcell:
     """Load the calibration and robot model, and build the world, camera, driver and predictor.
 
-    A stop request (:mod:`rtgrasp_robot.trials.signals`) is raised between the steps, so a slow
+    A stop request (:mod:`rtgrasp_robot.stops`) is raised between the steps, so a slow
     backend (a model loading) is not waited for.
 
     Args:
