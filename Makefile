@@ -10,8 +10,10 @@ TORCH_SPEC ?= torch==2.13.0
 # pytest-xdist workers: one per core by default (tests that must not overlap share an xdist_group).
 TEST_WORKERS ?= auto
 PYTEST := $(PY) -m pytest -n $(TEST_WORKERS) --dist loadgroup
+# What the linter and the formatter hold (their rules: pyproject.toml's [tool.ruff]); mypy's files are in [tool.mypy].
+LINT_PATHS := rtgrasp_robot drivers benchmarks tests docs
 
-.PHONY: run test test-fast install clean-logs
+.PHONY: run test test-fast lint install clean-logs
 
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
@@ -25,7 +27,12 @@ install: $(VENV)/.installed
 run: $(VENV)/.installed
 	$(VENV)/bin/rtgrasp-robot run --objects household.yaml
 
-test: $(VENV)/.installed
+lint: $(VENV)/.installed
+	$(VENV)/bin/ruff check $(LINT_PATHS)
+	$(VENV)/bin/ruff format --check $(LINT_PATHS)
+	$(VENV)/bin/mypy
+
+test: lint
 	$(PYTEST)
 
 test-fast: $(VENV)/.installed
