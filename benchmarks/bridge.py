@@ -20,12 +20,14 @@ from pathlib import Path
 import numpy as np
 import zmq
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(REPO), str(REPO / "drivers" / "franka_bridge")]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "drivers" / "franka_bridge"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from franka_bridge.protocol import Command, pack_array
 
 from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
+
+REPO = Path(__file__).resolve().parents[1]
 
 ECHO_SERVER = """
 import sys, zmq

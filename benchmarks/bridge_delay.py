@@ -22,8 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(REPO), str(REPO / "drivers" / "franka_bridge"), str(REPO / "benchmarks")]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "drivers" / "franka_bridge"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bridge import free_port, percentiles, spawn  # benchmarks/bridge.py
 from franka_bridge.protocol import Command
@@ -33,6 +34,8 @@ from rtgrasp_robot.errors import MotionStoppedError
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
 from rtgrasp_robot.robot.limits import FR3_LIMITS
 from tests.drivers.delay_proxy import DelayProxy
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def measure(endpoint: str, state_endpoint: str, delay_s: float, motions: int, trips: int) -> str:

@@ -28,8 +28,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from gpu_llava7b import build  # noqa: E402
-from gpu_train_llava7b import train_step  # noqa: E402
+from gpu_llava7b import build
+from gpu_train_llava7b import train_step
 
 IMAGE_PX, PATCH_PX, IMAGE_TOKEN = 336, 14, 32000
 
@@ -112,7 +112,7 @@ def measure_pose(args: argparse.Namespace, device: str, dtype) -> dict:
     new = args.reasoning + args.pose
     prefill, first, total = [], [], []
 
-    def timed(call) -> float:  # noqa: ANN001
+    def timed(call) -> float:
         sync(device)
         start = time.perf_counter()
         call()
@@ -127,7 +127,7 @@ def measure_pose(args: argparse.Namespace, device: str, dtype) -> dict:
             total.append(timed(lambda: model.generate(input_ids=ids, pixel_values=pixels, max_new_tokens=new, min_new_tokens=new, do_sample=False,
                                                       use_cache=True)))
     p, f, t = statistics.median(prefill), statistics.median(first), statistics.median(total)
-    del model
+    model = None  # frees the GPU memory before the next stage
     decode_s = t - f  # the new tokens after the first, each a step with the KV cache
     return {"prompt_tokens": int(ids.shape[1]), "new_tokens": new, "prefill_s": p, "time_to_pose_s": t,
             "decode_tokens_per_s": (new - 1) / decode_s if decode_s > 0 else None,

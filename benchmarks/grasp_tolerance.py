@@ -39,7 +39,7 @@ class NoisyGeometricConfig(GeometricPredictorConfig):
     theta_rad: float = setting(0.0, help="noise on the grasp angle [rad]", ge=0.0)
     noise_seed: int = setting(0, help="seed of the noise")
 
-    def make(self, context):  # noqa: ANN001, ANN201
+    def make(self, context):
         """The geometric predictor, wrapped."""
         return NoisyPredictor(super().make(context), self)
 

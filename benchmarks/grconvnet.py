@@ -14,8 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(REPO)]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rtgrasp_robot.cameras.camera import CropView
 from rtgrasp_robot.evaluation.evaluate import NOMINAL_INTRINSICS

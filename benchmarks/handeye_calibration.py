@@ -61,7 +61,7 @@ def noisy(samples, board, K, seed: int, corner_px: float, pose_mm: float):
 def success(objects: Path, logs: Path, overrides: list[str]) -> str:
     from rtgrasp_robot.cli.main import main
 
-    assert main(["run", "--objects", str(objects), "--out", str(logs), *sum((["--set", o] for o in overrides), [])]) == 0
+    assert main(["run", "--objects", str(objects), "--out", str(logs), *[arg for o in overrides for arg in ("--set", o)]]) == 0
     (session,) = [p for p in logs.iterdir() if p.is_dir()]
     records = SessionDir.open(session).journal.records()
     ok = sum(r.succeeded for r in records)

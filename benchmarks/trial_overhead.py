@@ -89,8 +89,8 @@ def main() -> None:
                 outcome = runner.run(trial)
                 if "execute" not in outcome.durations_s:
                     continue  # stopped before motion (no_grasp): not a full trial
-                for stage in durations:
-                    durations[stage].append(outcome.durations_s.get(stage, 0.0))
+                for stage, times_s in durations.items():
+                    times_s.append(outcome.durations_s.get(stage, 0.0))
     n = len(durations["plan"])
     print(f"trial time by stage, {n} full trials of {len(chosen)} ({args.objects.name}, every {step}th), "
           f"{args.world} world, mock driver at time_scale=0")

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import abc
-from typing import Any
 
 from rtgrasp_robot.errors import RtGraspError
+
+if TYPE_CHECKING:
+    from typing_extensions import Self  # typing.Self from Python 3.11
 
 
 class Device(abc.ABC):
@@ -37,9 +41,9 @@ class Device(abc.ABC):
         if not self._connected:
             raise self.not_connected_error(f"{type(self).__name__} is not connected; call .connect() first")
 
-    def __enter__(self) -> Device:
+    def __enter__(self) -> Self:
         self.connect()
         return self
 
-    def __exit__(self, *exc: Any) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.disconnect()

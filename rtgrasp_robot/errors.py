@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import errno
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import ClassVar
 
 
 class RtGraspError(Exception):
@@ -254,7 +255,7 @@ class TrajectoryLimitError(TrajectoryRejectedError):
         time_s: Time from the start of the trajectory [s].
     """
 
-    UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "jerk": "rad/s^3"}
+    UNITS: ClassVar[Mapping[str, str]] = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "jerk": "rad/s^3"}
 
     def __init__(self, joint: int, limit: str, value: float, bound: float, time_s: float) -> None:
         self.joint = joint

@@ -23,7 +23,10 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType, TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from typing_extensions import Self  # typing.Self from Python 3.11
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 POLL_S = 0.05
@@ -103,7 +106,7 @@ class StopSignals:
         self._previous.clear()
         self.check()
 
-    def __enter__(self) -> StopSignals:
+    def __enter__(self) -> Self:
         global _active
         if threading.current_thread() is threading.main_thread():  # only the main thread may set handlers
             for signum in self.signums:

@@ -1,4 +1,25 @@
-from rtgrasp_robot.errors import BridgeConnectionError, ConnectionLostError, DriverError, SimulatorProcessError
+import inspect
+import multiprocessing
+import pickle
+import typing
+
+import pytest
+
+import rtgrasp_robot.backends  # registers the backends, with the errors their modules define
+import rtgrasp_robot.predictors.grconvnet.grconvnet_predictor  # BadCropError
+import rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor  # noqa: F401 - BadObservationError
+from rtgrasp_robot.training.launchers import CellsFailedError
+import rtgrasp_robot.errors as errors_module
+from rtgrasp_robot.errors import (
+    BridgeConnectionError,
+    ConfigError,
+    ConnectionLostError,
+    DriverError,
+    RtGraspError,
+    SimulatorProcessError,
+    TooFewSamplesError,
+    TrajectoryLimitError,
+)
 
 
 def test_each_lost_link_is_a_connection_lost_error():
@@ -9,20 +30,6 @@ def test_each_lost_link_is_a_connection_lost_error():
     assert bridge.peer == "the bridge" and "watchdog" in bridge.on_its_own
     assert simulator.on_its_own == ""
 
-
-import inspect
-import multiprocessing
-import pickle
-import typing
-
-import pytest
-
-import rtgrasp_robot.backends  # noqa: F401,E402 - registers the backends, with the errors their modules define
-import rtgrasp_robot.predictors.grconvnet.grconvnet_predictor  # noqa: F401,E402 - BadCropError
-import rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor  # noqa: F401,E402 - BadObservationError
-from rtgrasp_robot.training.launchers import CellsFailedError  # noqa: E402
-import rtgrasp_robot.errors as errors_module
-from rtgrasp_robot.errors import ConfigError, RtGraspError, TooFewSamplesError, TrajectoryLimitError
 
 SAMPLE = {str: "x", int: 3, float: 0.25, object: "x", bool: True}
 
@@ -70,7 +77,6 @@ def _raise_config_error(path: str) -> None:
 
 
 def test_a_worker_processes_config_error_reaches_the_parent() -> None:
-    with multiprocessing.get_context("spawn").Pool(1) as pool:
-        with pytest.raises(ConfigError, match="img.png: cannot be decoded") as caught:
-            pool.apply_async(_raise_config_error, ("img.png",)).get(timeout=120)
+    with multiprocessing.get_context("spawn").Pool(1) as pool, pytest.raises(ConfigError, match="img.png: cannot be decoded") as caught:
+        pool.apply_async(_raise_config_error, ("img.png",)).get(timeout=120)
     assert caught.value.source == "img.png"

@@ -12,6 +12,7 @@ with commands of its day, so only its links are checked.
 from __future__ import annotations
 
 import argparse
+import itertools
 import re
 import shlex
 from dataclasses import dataclass
@@ -212,7 +213,7 @@ def make_targets_named(page: Path) -> list[tuple[int, str]]:
     named = []
     for number, line in _fenced_shell_lines(page.read_text(encoding="utf-8")):
         tokens = shlex.split(line, comments=True)
-        named += [(number, after) for word, after in zip(tokens, tokens[1:]) if word == "make" and "=" not in after]
+        named += [(number, after) for word, after in itertools.pairwise(tokens) if word == "make" and "=" not in after]
     return named
 
 

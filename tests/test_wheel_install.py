@@ -93,7 +93,7 @@ def test_a_wheel_install_runs_a_session_from_a_folder_of_its_own(tmp_path: Path)
     subprocess.run([bin_dir / "rtgrasp-robot", "init", "."], cwd=work, env=env, check=True, capture_output=True, timeout=guard_s(120))
     (work / "workcell.yaml").unlink()  # the built-in workcell: its calibration comes from the package
     done = subprocess.run([bin_dir / "rtgrasp-robot", "run", "--objects", "household.yaml", "--limit", "3", "--yes"],
-                          cwd=work, env=env, capture_output=True, text=True, timeout=guard_s(300))
+                          cwd=work, env=env, capture_output=True, check=False, text=True, timeout=guard_s(300))
     assert done.returncode == 0, done.stderr[-2000:]
     (session,) = (work / "logs").iterdir()
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
@@ -107,6 +107,6 @@ def test_a_wheel_install_runs_a_session_from_a_folder_of_its_own(tmp_path: Path)
                            cwd=work, env=env, check=True, capture_output=True, text=True).stdout.strip()
     assert Path(found) == tmp_path / "venv" / "share" / "rtgrasp-robot" / "models" / "rt-sim-tiny"
     one = subprocess.run([bin_dir / "rtgrasp-robot", "run", "--objects", "builtin:household.yaml", "--model", "rt-sim-tiny", "--limit", "1",
-                          "--yes", "--world", "kinematic", "--out", "model-logs"], cwd=work, env=env, capture_output=True, text=True, timeout=guard_s(300))
+                          "--yes", "--world", "kinematic", "--out", "model-logs"], cwd=work, env=env, capture_output=True, check=False, text=True, timeout=guard_s(300))
     assert one.returncode == 0, one.stderr[-2000:]
     assert f"model rt-sim-tiny: {found}; run card {found}/run_card.json" in one.stdout

@@ -110,7 +110,7 @@ class Camera(Device):
 
     not_connected_error = CaptureError
 
-    def prepare(self, trial: TrialSpec) -> None:  # noqa: B027 - optional hook
+    def prepare(self, trial: TrialSpec) -> None:
         """Hook called when a trial starts; file replays use it to pick the trial's frame."""
 
     def factory_intrinsics(self) -> tuple[Intrinsics, tuple[float, ...]] | None:

@@ -105,8 +105,8 @@ def handle_estimate(args: argparse.Namespace) -> int:
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
         raise ModelLoadError(str(base), "--base", f"has no LLaVA config.json the estimate can read ({type(err).__name__}: {str(err).splitlines()[0][:200]})") from None
     chosen = [args.strategy] if args.strategy else ["pretrain", "lora", "qlora", "full"]
-    common = dict(lora_r=args.lora_r, per_device_batch=args.per_device_batch, batch=args.batch_size,
-                  prompt_tokens=args.prompt_tokens, answer_tokens=args.answer_tokens, sustained_tflops=args.tflops)
+    common = {"lora_r": args.lora_r, "per_device_batch": args.per_device_batch, "batch": args.batch_size,
+                  "prompt_tokens": args.prompt_tokens, "answer_tokens": args.answer_tokens, "sustained_tflops": args.tflops}
     estimates = [estimate(shapes, "lora" if name == "qlora" else name, quantize="4bit" if name == "qlora" else "none", **common) for name in chosen]
     print(format_table(estimates, str(base), per_device_batch=args.per_device_batch, batch=args.batch_size, sustained_tflops=args.tflops))
     return 0

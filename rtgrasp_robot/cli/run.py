@@ -280,7 +280,7 @@ def live_viewer_url() -> str | None:
 
     try:
         rr.spawn(port=VIEWER_PORT, connect=False)
-    except Exception as err:  # the viewer is a convenience; the session goes on without it
+    except Exception as err:  # noqa: BLE001 - the viewer is a convenience; the session goes on without it
         print(f"could not start the Rerun viewer ({err}); predictions are shown as text", file=sys.stderr)
         return None
     return f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"

@@ -409,7 +409,7 @@ def _convert(value: Any, tp: Any, source: str, key: str, meta: Mapping[str, Any]
     raise TypeError(f"unsupported setting type {tp!r} at {key}")
 
 
-def _check_range(number: float | int, source: str, key: str, meta: Mapping[str, Any] | None) -> None:
+def _check_range(number: float, source: str, key: str, meta: Mapping[str, Any] | None) -> None:
     if not meta:
         return
     checks = (

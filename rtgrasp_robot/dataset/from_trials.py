@@ -87,8 +87,8 @@ class TrialsReport:
     def lines(self, out: Path) -> list[str]:
         """The summary for the terminal."""
         images = self.positives + self.negatives
-        lines = [f"wrote {images} trial images ({self.positives} lifted: positive, {self.negatives} failed on the object: negative) "
-                 f"to {out}, from id {self.first_trial_id:04d}"]
+        lines = [(f"wrote {images} trial images ({self.positives} lifted: positive, {self.negatives} failed on the object: negative) "
+                 f"to {out}, from id {self.first_trial_id:04d}")]
         if self.unlabelled:
             lines.append(f"no rectangle for {sum(self.unlabelled.values())} finished trials (no grasp was executed, or its failure says "
                          f"nothing about it): {', '.join(f'{r} {n}' for r, n in self.unlabelled.most_common())}")

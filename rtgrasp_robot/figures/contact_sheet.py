@@ -100,7 +100,7 @@ def _run_child(batch: list[SheetTrial], folder: Path, width_px: int) -> str:
     timeout_s = CHILD_BASE_TIMEOUT_S + CHILD_PER_FILE_TIMEOUT_S * len(batch)
     command = [sys.executable, "-m", __name__, str(folder), str(width_px), *(str(t.rrd) for t in batch)]
     try:
-        result = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s)
+        result = subprocess.run(command, capture_output=True, check=False, text=True, timeout=timeout_s)
     except subprocess.TimeoutExpired:
         return f"the reader did not get through it within {timeout_s:.0f} s"
     return "" if result.returncode == 0 else f"Rerun's reader crashed on it (exit {result.returncode}{_last_words(result.stderr)})"

@@ -256,7 +256,7 @@ def summarize_isolated(path: Path, timeout_s: float = CHILD_TIMEOUT_S) -> Isolat
     check_log_path(path)
     command = [sys.executable, "-m", "rtgrasp_robot.record.reader", str(path)]
     try:
-        result = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s)
+        result = subprocess.run(command, capture_output=True, check=False, text=True, timeout=timeout_s)
     except subprocess.TimeoutExpired:
         raise TrialLogError(f"'{path}' could not be read within {timeout_s:.0f} s; is it a trial log?") from None
     if result.returncode == 0:

@@ -89,8 +89,8 @@ def _hollow_geoms(part: HollowCylinderPart, index: int, mass_kg: float, rgba) ->
     floor_volume = math.pi * inner**2 * part.floor
     common = f'rgba="{_vec(rgba)}" friction="{_vec(OBJECT_FRICTION)}" solref="{solref_attr()}" solimp="{solimp_attr()}"'
     geoms = [
-        f'<geom name="{geom_name(index, 0)}" type="cylinder" size="{inner:.9g} {part.floor / 2:.9g}" '
-        f'pos="{_vec((x, y, bottom + part.floor / 2))}" mass="{mass_kg * floor_volume / volume:.9g}" {common}/>'
+        (f'<geom name="{geom_name(index, 0)}" type="cylinder" size="{inner:.9g} {part.floor / 2:.9g}" '
+        f'pos="{_vec((x, y, bottom + part.floor / 2))}" mass="{mass_kg * floor_volume / volume:.9g}" {common}/>')
     ]
     half_chord = part.radius * math.tan(math.pi / WALL_SEGMENTS)
     wall_mass = mass_kg * (1 - floor_volume / volume) / WALL_SEGMENTS

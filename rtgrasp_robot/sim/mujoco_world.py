@@ -34,7 +34,7 @@ FINGERS_STILL_M_S = 0.002
 HAND_GEOMS = ("palm", "pad_left", "pad_right")
 
 
-def load_mujoco():  # noqa: ANN201 - the mujoco module
+def load_mujoco():
     """Import MuJoCo, rendering headless through EGL unless MUJOCO_GL says otherwise.
 
     Raises:
@@ -188,7 +188,7 @@ class MujocoWorld(HandWorld):
         self.data.mocap_pos[0] = base_T_tcp[:3, 3]
         self.data.mocap_quat[0] = quat
 
-    def _pad_contacts(self):  # noqa: ANN202 - yields (pad name, part label, depth [m])
+    def _pad_contacts(self):
         """The contacts between a finger pad and the object now."""
         d = self.data
         for i in range(d.ncon):
@@ -372,7 +372,7 @@ class MujocoWorld(HandWorld):
             m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = saved
         return Frame(color_rgb=color, depth_m=depth, timestamp_s=self._time_s)
 
-    def _window_renderer(self, crop: CropConfig):  # noqa: ANN202 - a mujoco.Renderer
+    def _window_renderer(self, crop: CropConfig):
         """A renderer of the crop's size for the current model, made once per model and size."""
         key = (id(self.model), crop.width_px, crop.height_px)
         if self._window is None or self._window[0] != key:

@@ -15,6 +15,7 @@ from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.sim.hand_rules import HandContact
 
 if TYPE_CHECKING:
+    from typing_extensions import Self  # typing.Self from Python 3.11
     from rtgrasp_robot.cameras.camera import Frame
     from rtgrasp_robot.config.calibration import Calibration, CropConfig
     from rtgrasp_robot.config.objects import ObjectSpec, Placement
@@ -99,7 +100,7 @@ class World(abc.ABC):
         """Why the world stopped working (a process it started died), or ``None`` while it works."""
         return None
 
-    def __enter__(self) -> World:
+    def __enter__(self) -> Self:
         self.open()
         return self
 

@@ -70,7 +70,7 @@ def mark_complete_callback() -> Any:
     from transformers import TrainerCallback
 
     class MarkComplete(TrainerCallback):
-        def on_save(self, args, state, control, **kwargs):  # noqa: ANN001
+        def on_save(self, args, state, control, **kwargs):
             if state.is_world_process_zero:
                 folder = Path(args.output_dir) / f"checkpoint-{state.global_step}"
                 if folder.is_dir():

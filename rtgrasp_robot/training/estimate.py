@@ -176,9 +176,9 @@ def format_table(estimates: list[Estimate], source: str, *, per_device_batch: in
     gib = 2**30
     first = estimates[0]
     lines = [
-        f"ESTIMATES, not measurements (benchmarks/gpu_day.py measures them), from the shapes of {source}: "
+        (f"ESTIMATES, not measurements (benchmarks/gpu_day.py measures them), from the shapes of {source}: "
         f"{first.parameters / 1e9:.2f} B parameters; {first.tokens_per_sample} tokens a sample; {per_device_batch} samples a pass, "
-        f"{batch} a step; bf16, gradient checkpointing, AdamW; {sustained_tflops:g} TFLOP/s sustained; one GPU",
+        f"{batch} a step; bf16, gradient checkpointing, AdamW; {sustained_tflops:g} TFLOP/s sustained; one GPU"),
         f"{'strategy':<14}{'trainable':>12}{'weights':>11}{'grad+Adam':>11}{'activations':>13}{'total':>10}{'step':>9}",
     ]
     for e in estimates:

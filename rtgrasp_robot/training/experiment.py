@@ -21,7 +21,7 @@ from typing import Any
 
 from rtgrasp_robot.config.outputs import write_text_atomic
 from rtgrasp_robot.training.experiment_settings import ExperimentSettings
-from rtgrasp_robot.training.launchers import Launcher
+from rtgrasp_robot.training.launchers import ClusterSettings, Launcher
 from rtgrasp_robot.training.table1_rows import Row, figures, table_rows
 
 @dataclass(frozen=True)

@@ -133,20 +133,20 @@ def console_callback(console: TrainingConsole) -> Any:
     from transformers import TrainerCallback
 
     class Console(TrainerCallback):
-        def on_train_begin(self, args, state, control, **kwargs):  # noqa: ANN001
+        def on_train_begin(self, args, state, control, **kwargs):
             if state.is_world_process_zero:
                 samples = args.train_batch_size * args.gradient_accumulation_steps * args.world_size
                 console.begin(total_steps=state.max_steps, start_step=state.global_step, samples_per_step=samples)
 
-        def on_log(self, args, state, control, logs=None, **kwargs):  # noqa: ANN001
+        def on_log(self, args, state, control, logs=None, **kwargs):
             if state.is_world_process_zero and logs:
                 console.record(state.global_step, logs)
 
-        def on_step_end(self, args, state, control, **kwargs):  # noqa: ANN001
+        def on_step_end(self, args, state, control, **kwargs):
             if state.is_world_process_zero:
                 console.step(state.global_step)
 
-        def on_train_end(self, args, state, control, **kwargs):  # noqa: ANN001
+        def on_train_end(self, args, state, control, **kwargs):
             if state.is_world_process_zero:
                 console.close(state.global_step)
 

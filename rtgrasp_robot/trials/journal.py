@@ -107,7 +107,7 @@ def decode_record(raw: bytes) -> TrialRecord:
     except json.JSONDecodeError as err:
         raise ValueError(f"not JSON ({err.msg} at column {err.colno})") from None
     if not isinstance(value, dict):
-        raise ValueError(f"a JSON {type(value).__name__}, not a trial record")
+        raise ValueError(f"a JSON {type(value).__name__}, not a trial record")  # noqa: TRY004 - a bad line of the file, which readers catch as ValueError
     check = value.pop(CHECKSUM_KEY, None)
     if check is None:
         raise ValueError(f"no '{CHECKSUM_KEY}' checksum")
@@ -115,7 +115,7 @@ def decode_record(raw: bytes) -> TrialRecord:
         raise ValueError("its checksum does not match: the line was altered after it was written")
     for key in REQUIRED_TEXT_KEYS:
         if not isinstance(value.get(key), str):
-            raise ValueError(f"'{key}' is {value.get(key)!r}, not text")
+            raise ValueError(f"'{key}' is {value.get(key)!r}, not text")  # noqa: TRY004 - a bad line of the file, as above
     if value["status"] not in STATUSES:
         raise ValueError(f"'status' is {value['status']!r}; expected one of {', '.join(STATUSES)}")
     return record_from_mapping(value)

@@ -108,7 +108,7 @@ class ArmReadier:
                 self._raise_not_home(done)
             self._attempt("the way home", self._home, done)
             self.driver.settle(SETTLE_TIMEOUT_S)  # the arm trails its last command
-        joint, offset = self._home_offset()
+        _joint, offset = self._home_offset()
         if offset > HOME_TOLERANCE_RAD or self._pushed()[1] > PUSHED_RAD:
             self._raise_not_home(done)
         return done

@@ -26,7 +26,7 @@ def cell_config(folder: Path, *overrides: str) -> WorkcellConfig:
 
 
 def never_built(monkeypatch) -> None:
-    import rtgrasp_robot.trials.loop as loop
+    from rtgrasp_robot.trials import loop
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the request was checked")

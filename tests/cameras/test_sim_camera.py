@@ -54,6 +54,8 @@ def test_the_crop_alone_is_the_full_frames_crop_with_and_without_realism(sim_cel
         assert np.mean(got.depth_m == expected.depth_m) > 0.999
         assert np.mean(np.abs(got.color_rgb.astype(int) - expected.color_rgb).max(axis=2) <= 2) > 0.999
     wrong = dataclasses.replace(k, width_px=640, height_px=480)
-    with SimCamera(sim_cell.world, sim_cell.calibration, SimCameraConfig()) as camera:
-        with pytest.raises(CaptureError, match="frame is 1280x720 but the calibration is for 640x480"):
-            camera.capture_crop(sim_cell.crop, wrong)
+    with (
+        SimCamera(sim_cell.world, sim_cell.calibration, SimCameraConfig()) as camera,
+        pytest.raises(CaptureError, match="frame is 1280x720 but the calibration is for 640x480"),
+    ):
+        camera.capture_crop(sim_cell.crop, wrong)

@@ -187,7 +187,7 @@ def test_the_kinematic_world_and_eye_in_hand_in_the_sim_are_usage_errors(capsys)
 
 
 def test_eye_in_hand_in_the_sim_is_refused_before_the_workcell_is_built(monkeypatch, capsys) -> None:
-    import rtgrasp_robot.trials.loop as loop
+    from rtgrasp_robot.trials import loop
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the options were checked")
@@ -225,7 +225,7 @@ def test_the_crop_can_be_chosen_at_the_terminal(tmp_path: Path, monkeypatch, cap
     ],
 )
 def test_an_action_that_needs_an_operator_is_refused_before_the_workcell_is_built(monkeypatch, capsys, argv: list[str], message: str) -> None:
-    import rtgrasp_robot.trials.loop as loop
+    from rtgrasp_robot.trials import loop
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the options were checked")

@@ -36,7 +36,7 @@ def test_report_prints_the_table_and_writes_its_files(sessions: list[Path], tmp_
     assert next(line for line in text.splitlines() if line.startswith("screwdriver")).split()[1:] == ["3/3", "3/3"]
     assert text.count("100.00% (3/3)") == 2 and "[43.9%, 100.0%]" in text
     assert f"{cut.name} plans 3 (--limit 3)" in text and "only the 3 trials every one planned are compared" in text
-    sheets = ["contact_sheet_1_{}.png".format(whole.name), "contact_sheet_2_{}.png".format(cut.name)] if whole.name == cut.name else \
+    sheets = [f"contact_sheet_1_{whole.name}.png", f"contact_sheet_2_{cut.name}.png"] if whole.name == cut.name else \
         [f"contact_sheet_{whole.name}.png", f"contact_sheet_{cut.name}.png"]
     assert sorted(p.name for p in out.iterdir()) == sorted(
         ["per_object.png", "per_object.svg", "per_object.pdf", "report.csv", "report.txt", "table2.csv", "table2.tex", *sheets]
@@ -81,7 +81,7 @@ def test_the_latex_table_and_table_ii_hold_the_report_s_counts_and_each_session_
 
     from tests.figures.test_tables import tabular_rows
 
-    whole, cut = sessions
+    whole, _cut = sessions
     out = tmp_path / "report"
     assert main(["report", str(whole), "--out", str(out)]) == 0
     text = capsys.readouterr().out

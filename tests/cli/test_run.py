@@ -9,14 +9,13 @@ import subprocess
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from rtgrasp_robot.cameras.files.files_camera import DEPTH_NAME
 from rtgrasp_robot.cli.main import EXIT_USAGE, main
 from rtgrasp_robot.record import entities as E
 from rtgrasp_robot.record.reader import read_trial_log
-from tests.conftest import HANG_GUARD_S, HOUSEHOLD, python_cli, record_frames, subprocess_env, wait_for_motion
+from tests.conftest import HANG_GUARD_S, python_cli, record_frames, subprocess_env, wait_for_motion
 
 TRIAL_ENTITIES = {
     E.CAMERA, E.CROP, E.CROP_RGB, E.CROP_DEPTH, E.CROP_GRASP, E.PREDICTOR_TEXT, E.GRASP,
@@ -118,9 +117,8 @@ def wait_for_journal(session_parent: Path, lines: int, timeout_s: float = 90.0) 
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         sessions = [p for p in session_parent.glob("*") if p.is_dir()] if session_parent.exists() else []
-        if sessions and (sessions[0] / "journal.jsonl").exists():
-            if len((sessions[0] / "journal.jsonl").read_text().splitlines()) >= lines:
-                return sessions[0]
+        if sessions and (sessions[0] / "journal.jsonl").exists() and len((sessions[0] / "journal.jsonl").read_text().splitlines()) >= lines:
+            return sessions[0]
         time.sleep(0.05)
     raise AssertionError("the run never journaled a trial")
 
@@ -203,7 +201,7 @@ def test_the_fr3_runs_with_its_own_limits(tmp_path, screwdriver_objects) -> None
 def test_an_unattended_run_that_needs_an_operator_is_refused_before_the_workcell_is_built(
     tmp_path: Path, screwdriver_objects: Path, monkeypatch, capsys, flags: list[str], message: str
 ) -> None:
-    import rtgrasp_robot.trials.loop as loop
+    from rtgrasp_robot.trials import loop
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the options were checked")

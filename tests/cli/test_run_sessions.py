@@ -135,7 +135,7 @@ def test_sigterm_and_sighup_stop_the_session_as_ctrl_c_does(tmp_path, two_object
     session = wait_for_journal(tmp_path / "logs", 1)
     wait_for_motion(tmp_path / "logs")  # a trial is under way, not between trials
     process.send_signal(signum)
-    out, err = process.communicate(timeout=HANG_GUARD_S)
+    _out, err = process.communicate(timeout=HANG_GUARD_S)
     name = signal.Signals(signum).name
     assert process.returncode == code, err[-2000:]
     assert f"Interrupted by {name}" in err and f"rtgrasp-robot run --resume {session}" in err
@@ -159,7 +159,7 @@ def test_a_full_disk_stops_the_session_with_one_line_that_says_how_to_resume(tmp
     )
     result = subprocess.run(
         [sys.executable, "-c", small_files_cli, "run", "--objects", str(two_objects), "--limit", "2", "--out", str(tmp_path / "logs")],
-        capture_output=True, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
+        capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
     )
     assert result.returncode == 2, result.stderr[-2000:]
     assert "Traceback" not in result.stderr

@@ -51,14 +51,14 @@ def test_a_read_only_session_folder_is_named_as_such(tmp_path, session) -> None:
     copy = Path(shutil.copytree(session, tmp_path / session.name))
     command = python_cli() + ["run", "--resume", str(copy)]
     if os.geteuid() == 0:  # root writes anywhere: resume in a new user namespace, without root's override
-        if shutil.which("unshare") is None or subprocess.run(["unshare", "--user", "true"], capture_output=True).returncode != 0:
+        if shutil.which("unshare") is None or subprocess.run(["unshare", "--user", "true"], capture_output=True, check=False).returncode != 0:
             pytest.skip("running as root, and no user namespace to drop the right to write")
         command = ["unshare", "--user"] + command
     for path in copy.iterdir():
         path.chmod(0o444)
     copy.chmod(0o555)
     try:
-        result = subprocess.run(command, capture_output=True, text=True, env=subprocess_env(), timeout=HANG_GUARD_S)
+        result = subprocess.run(command, capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S)
     finally:
         copy.chmod(0o755)
     assert result.returncode == 2, result.stderr[-2000:]

@@ -32,19 +32,17 @@ def entries(folder: Path) -> list[str]:
 def test_a_file_that_fails_half_way_leaves_the_old_one(tmp_path: Path, failure: BaseException) -> None:
     target = tmp_path / "report.txt"
     target.write_text("the old report\n")
-    with pytest.raises(type(failure)):
-        with atomic_file(target) as partial:
-            partial.write_text("half of a new")
-            raise failure
+    with pytest.raises(type(failure)), atomic_file(target) as partial:
+        partial.write_text("half of a new")
+        raise failure
     assert target.read_text() == "the old report\n" and entries(tmp_path) == ["report.txt"]
 
 
 @pytest.mark.parametrize("failure", [RuntimeError("a bug"), KeyboardInterrupt()], ids=["error", "ctrl-c"])
 def test_a_folder_that_fails_half_way_leaves_none(tmp_path: Path, failure: BaseException) -> None:
-    with pytest.raises(type(failure)):
-        with atomic_folder(tmp_path / "model") as partial:
-            (partial / "weights.bin").write_bytes(b"half")
-            raise failure
+    with pytest.raises(type(failure)), atomic_folder(tmp_path / "model") as partial:
+        (partial / "weights.bin").write_bytes(b"half")
+        raise failure
     assert entries(tmp_path) == []
 
 
@@ -85,7 +83,7 @@ def small_disk(tmp_path: Path):
     def make(size: str) -> Path:
         folder = tmp_path / f"disk{len(mounted)}"
         folder.mkdir()
-        result = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)], capture_output=True, text=True)
+        result = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)], capture_output=True, check=False, text=True)
         if result.returncode:
             pytest.skip(f"cannot mount a tmpfs here: {result.stderr.strip()}")
         mounted.append(folder)
@@ -174,6 +172,6 @@ def test_dataset_build_stopped_at_a_random_point_leaves_no_dataset_and_runs_agai
     leftovers = list(tmp_path.glob(".data.partial-*"))
     if how == signal.SIGINT:
         assert process.returncode == 130 and leftovers == [], err
-    again = subprocess.run(command, capture_output=True, text=True, env=subprocess_env(), timeout=HANG_GUARD_S)
+    again = subprocess.run(command, capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S)
     assert again.returncode == 0, again.stderr
     assert (out / "build.json").is_file() and list(tmp_path.glob(".data.partial-*")) == [], "the next run removes a killed run's leftovers"

@@ -30,7 +30,7 @@ def cornell(tmp_path_factory) -> tuple[Path, list]:
 
 @pytest.fixture(scope="module")
 def object_map(cornell, tmp_path_factory) -> Path:
-    root, truth = cornell
+    _root, truth = cornell
     path = tmp_path_factory.mktemp("map") / "objects.csv"
     write_object_map(path, {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
     return path

@@ -26,6 +26,6 @@ def test_a_positive_label_is_a_grasp_the_judge_accepts(sim_cell, family: str) ->
     spec = dataclasses.replace(obj.spec, placements=(Placement(x=0.0, y=0.0, yaw=0.3),))
     g = positives[len(positives) // 2]
     width, snapshot, lift = grasp(sim_cell, spec, g.centre_xy_m, g.closing_yaw_rad, g.tcp_z_m, placement=spec.placements[0])
-    status, reason, detail = judge(width, snapshot, lift)
+    _status, reason, detail = judge(width, snapshot, lift)
     assert reason is not Reason.IMPOSSIBLE_GRASP, f"{family}: the label's grasp is refused: {detail}"
     assert reason is Reason.LIFTED, f"{family}: {reason} {detail}"

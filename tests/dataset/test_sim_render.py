@@ -48,7 +48,7 @@ def test_the_window_is_centred_on_the_workcell_crop(sim_cell, renderer) -> None:
 
 @pytest.mark.parametrize("name", ["red_mug", "screwdriver", "small_bowl", "water_bottle"])
 def test_the_unaugmented_centre_crop_is_the_crop_run_sees(sim_cell, renderer, name: str) -> None:
-    window, scene = renderer
+    _window, scene = renderer
     obj = next(o for o in load_objects(HOUSEHOLD).objects if o.name == name)
     placement = obj.placements[3]
     place(sim_cell, obj, placement)

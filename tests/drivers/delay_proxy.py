@@ -9,11 +9,16 @@ message arrives ``delay_s`` late, and the link's throughput stays what it was.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import queue
 import socket
 import threading
 import time
 from types import TracebackType
+
+if TYPE_CHECKING:
+    from typing_extensions import Self  # typing.Self from Python 3.11
 
 CHUNK_BYTES = 1 << 16
 ACCEPT_POLL_S = 0.05
@@ -84,7 +89,7 @@ class DelayProxy:
         for thread in list(self._threads):
             thread.join(timeout=2.0)
 
-    def __enter__(self) -> DelayProxy:
+    def __enter__(self) -> Self:
         return self.start()
 
     def __exit__(self, kind: type[BaseException] | None, value: BaseException | None, traceback: TracebackType | None) -> None:

@@ -41,19 +41,23 @@ def _clip(subject: np.ndarray, clipper: np.ndarray) -> np.ndarray:
     out = list(subject)
     for i in range(len(clipper)):
         a, b = clipper[i], clipper[(i + 1) % len(clipper)]
-        inside = lambda p: (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= 0  # noqa: E731
         current, out = out, []
         for j in range(len(current)):
             p, q = current[j], current[(j + 1) % len(current)]
-            if inside(q):
-                if not inside(p):
+            if _left_of(a, b, q):
+                if not _left_of(a, b, p):
                     out.append(_intersect(p, q, a, b))
                 out.append(q)
-            elif inside(p):
+            elif _left_of(a, b, p):
                 out.append(_intersect(p, q, a, b))
         if not out:
             return np.zeros((0, 2))
     return np.array(out)
+
+
+def _left_of(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> bool:
+    """Whether ``p`` is on the left of (or on) the directed edge a -> b."""
+    return bool((b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= 0)
 
 
 def _intersect(p, q, a, b):

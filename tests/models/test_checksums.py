@@ -60,7 +60,7 @@ def test_weights_that_lack_a_parameter_are_refused_without_checksums(tmp_path, m
     (copy / CHECKSUMS_FILE).unlink()
     weights = copy / "model.safetensors"
     tensors = load_file(str(weights))
-    dropped = sorted(tensors)[0]
+    dropped = min(tensors)
     del tensors[dropped]
     save_file(tensors, str(weights), metadata={"format": "pt"})
     with pytest.raises(ModelLoadError, match="start them at random"):

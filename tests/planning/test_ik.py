@@ -51,7 +51,7 @@ def test_the_solution_closest_to_the_seed_wins(panda) -> None:
 
 
 def test_a_nearer_branch_wins_over_the_one_the_descent_from_the_seed_reaches(panda) -> None:
-    import rtgrasp_robot.planning.ik as ik
+    from rtgrasp_robot.planning import ik
 
     target = panda.fk(np.array([-2.6275, 0.6883, -0.7036, -2.7172, 0.8979, 3.4078, -1.6381]))
     descent = solve_ik(panda, target, HOME_Q_RAD, settings=ik.IkSettings(joint7_samples=0))
@@ -66,7 +66,7 @@ def test_a_nearer_branch_wins_over_the_one_the_descent_from_the_seed_reaches(pan
 def test_the_closed_form_choice_is_near_the_closest_solution_there_is(panda, rng, closed_form: str) -> None:
     if closed_form == "frankik":
         pytest.importorskip("frankik")
-    import rtgrasp_robot.planning.ik as ik
+    from rtgrasp_robot.planning import ik
     from rtgrasp_robot.planning.analytic_ik import franka_ik, within_limits
 
     low, high = panda.limits.q_min_rad + 0.02, panda.limits.q_max_rad - 0.02
@@ -85,7 +85,7 @@ def test_the_closed_form_choice_is_near_the_closest_solution_there_is(panda, rng
 
 
 def test_when_the_current_seed_fails_the_closest_of_the_valid_solutions_wins(panda, monkeypatch) -> None:
-    import rtgrasp_robot.planning.ik as ik
+    from rtgrasp_robot.planning import ik
 
     far, near, middle = HOME_Q_RAD + 1.0, HOME_Q_RAD + 0.1, HOME_Q_RAD + 0.5
     outcomes = iter([None, far, near, middle, HOME_Q_RAD])  # the caller's seed fails, then three converge

@@ -26,7 +26,7 @@ def trajectory_from(q: np.ndarray, dt_s: float = 0.001) -> JointTrajectory:
 def test_ruckig_plans_pass_at_every_speed(limits, scale) -> None:
     trajectory = plan_joint_motion(HOME_Q_RAD, GOAL, limits.scaled(scale))
     check_limits(trajectory, limits, HOME_Q_RAD)
-    dq, ddq, dddq = derivatives(trajectory.q_rad, trajectory.dt_s)
+    dq, _ddq, dddq = derivatives(trajectory.q_rad, trajectory.dt_s)
     peak = np.max(np.abs(dq) / limits.dq_max_rad_s)
     assert peak == pytest.approx(scale, rel=0.02) or peak < scale
     assert np.max(np.abs(dddq) / limits.dddq_max_rad_s3) <= scale * (1 + 1e-6)

@@ -12,7 +12,7 @@ import pytest
 
 import re
 
-from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format, format_answer, parse_pose, write_variant_file
+from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format, parse_pose, write_variant_file
 from rtgrasp_robot.cameras.camera import CropView
 from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError, ModelLoadError

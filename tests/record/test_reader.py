@@ -48,7 +48,7 @@ def test_a_log_cut_anywhere_reads_up_to_its_last_whole_frame(tmp_path: Path) -> 
     write_log(path)
     data = path.read_bytes()
     rng = np.random.default_rng(7)
-    cuts = sorted(set(int(c) for c in rng.integers(FILE_HEADER_BYTES + 100, len(data), 12)))
+    cuts = sorted({int(c) for c in rng.integers(FILE_HEADER_BYTES + 100, len(data), 12)})
     for cut in cuts:
         broken = tmp_path / f"cut-{cut}.rrd"
         broken.write_bytes(data[:cut])

@@ -25,7 +25,7 @@ def test_a_link_one_centimetre_longer_is_refused_with_the_distance():
     import franky_sim
 
     # joint 4 sits 0.0825 m along x of link 3; make it 0.0925 m
-    longer, count = re.subn(r'(<joint name="joint4".*?<origin[^>]*xyz=")0\.0825', r"\g<1>0.0925", franky_sim.FR3_URDF, flags=re.S)
+    longer, count = re.subn(r'(<joint name="joint4".*?<origin[^>]*xyz=")0\.0825', r"\g<1>0.0925", franky_sim.FR3_URDF, flags=re.DOTALL)
     assert count == 1
     with pytest.raises(RobotModelMismatchError, match=r"up to \d+\.\d mm"):
         check_served_urdf(load_robot("fr3"), longer)

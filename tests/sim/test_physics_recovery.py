@@ -111,7 +111,7 @@ def test_the_shipped_learned_model_runs_the_red_mug_trials_that_used_to_stop_the
         sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(mugs), "--model", str(REPO / "models" / "no-reasoning-a-sim-tiny"),
         "--world", "physics", "--limit", "3", "--yes", "--out", str(tmp_path / "logs"),
     ]
-    done = subprocess.run(command, cwd=tmp_path, env=subprocess_env() | {"MUJOCO_GL": "egl"}, capture_output=True, text=True, timeout=360)
+    done = subprocess.run(command, cwd=tmp_path, env=subprocess_env() | {"MUJOCO_GL": "egl"}, capture_output=True, check=False, text=True, timeout=360)
     assert done.returncode == 0, done.stderr[-3000:]
     session = next(p for p in (tmp_path / "logs").iterdir() if p.is_dir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]

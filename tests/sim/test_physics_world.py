@@ -197,7 +197,7 @@ def _wait_for_children(pid: int, timeout_s: float = 60.0) -> list[psutil.Process
 
 
 def _assert_all_gone(processes: list[psutil.Process], timeout_s: float = 15.0) -> None:
-    gone, alive = psutil.wait_procs(processes, timeout=timeout_s)
+    _gone, alive = psutil.wait_procs(processes, timeout=timeout_s)
     assert not alive, f"orphans left behind: {[(p.pid, p.cmdline()) for p in alive]}"
 
 

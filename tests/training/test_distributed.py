@@ -33,7 +33,7 @@ def test_the_train_verb_leaves_the_group_when_training_fails(one_rank_group, tmp
     import rtgrasp_robot.training.train as train_module
     from rtgrasp_robot.cli.main import main
 
-    def failing_train(settings, resume=False):  # noqa: ANN001, ARG001 - the signature train is called with
+    def failing_train(settings, resume=False):
         raise RuntimeError("training failed on this rank")
 
     monkeypatch.setattr(train_module, "train", failing_train)

@@ -67,7 +67,7 @@ def run_sharded(workspace: Path, out: Path, strategy: str, *extra: str) -> subpr
         [str(torchrun), "--nproc_per_node=2", f"--master_port={free_port()}", "--master_addr=127.0.0.1", "-m", "rtgrasp_robot", "train",
          "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(out), "--strategy", strategy, "--fsdp",
          "--max-steps", "2", "--batch-size", "4", "--per-device-batch", "2", "--validate-every", "0", "--validation-samples", "1", *extra],
-        capture_output=True, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
+        capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
     )
     assert result.returncode == 0, result.stderr[-8000:]
     return result

@@ -130,8 +130,8 @@ def test_the_loss_covers_the_answer_tokens_only(workspace: Path) -> None:
 
 
 def settings(workspace: Path, out: str, **extra) -> TrainSettings:
-    values = dict(data=str(workspace / "data"), base=str(workspace / "tiny"), out=str(workspace / out), strategy="lora",
-                  max_steps=6, batch_size=4, per_device_batch=2, save_steps=3, validate_every=3, validation_samples=2, lora_r=4, lora_alpha=8)
+    values = {"data": str(workspace / "data"), "base": str(workspace / "tiny"), "out": str(workspace / out), "strategy": "lora",
+                  "max_steps": 6, "batch_size": 4, "per_device_batch": 2, "save_steps": 3, "validate_every": 3, "validation_samples": 2, "lora_r": 4, "lora_alpha": 8}
     return TrainSettings(**(values | extra))
 
 
@@ -397,7 +397,7 @@ def test_ddp_with_two_cpu_processes_matches_one_process_with_the_same_effective_
     result = subprocess.run(
         [str(torchrun), "--nproc_per_node=2", f"--master_port={port}", "--master_addr=127.0.0.1", "-m", "rtgrasp_robot", "train",
          "--out", str(workspace / "ddp"), "--per-device-batch", "2", *common],
-        capture_output=True, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
+        capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
     )
     assert result.returncode == 0, result.stderr[-8000:]  # the ranks' own lines come before torchrun's report
     assert main(["train", "--out", str(workspace / "one"), "--per-device-batch", "4", *common]) == 0

@@ -28,7 +28,7 @@ def test_a_two_step_run_loads_its_samples_in_one_worker_and_records_it(workspace
     seen: dict[str, int] = {}
 
     class Loader(TrainerCallback):
-        def on_train_begin(self, args, state, control, train_dataloader=None, **kwargs):  # noqa: ANN001
+        def on_train_begin(self, args, state, control, train_dataloader=None, **kwargs):
             seen["workers"] = train_dataloader.num_workers
 
     settings = TrainSettings(data=str(workspace / "data"), base=str(workspace / "tiny"), out=str(workspace / "workers"), strategy="lora",

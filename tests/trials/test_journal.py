@@ -229,9 +229,8 @@ def test_a_session_is_owned_by_one_process_and_a_dead_owners_lock_is_taken_over(
     session = SessionDir.create(tmp_path, "household", META)
     holder = _hold_lock_in_a_child(session.path)
     try:
-        with pytest.raises(SessionLockedError, match=f"in use by process {holder.pid}"):
-            with session.lock():
-                pass
+        with pytest.raises(SessionLockedError, match=f"in use by process {holder.pid}"), session.lock():
+            pass
     finally:
         holder.send_signal(signal.SIGKILL)
         holder.wait(timeout=guard_s(30))

@@ -74,7 +74,7 @@ def test_an_arm_still_pushed_after_the_release_is_recovered_and_retreats_from_wh
 
 
 def test_a_reflex_the_robot_reports_is_cleared_before_the_arm_moves(cell):
-    driver, readier, robot, home = cell
+    driver, readier, _robot, home = cell
     driver.deflect(np.zeros(7), fault="libfranka: Motion aborted by reflex! ['cartesian_reflex']")
 
     done = readier.ready()
@@ -86,7 +86,7 @@ def test_a_reflex_the_robot_reports_is_cleared_before_the_arm_moves(cell):
 
 
 def test_a_step_that_fails_is_retried_once_after_a_recovery(cell, monkeypatch):
-    driver, readier, robot, home = cell
+    driver, readier, _robot, home = cell
     execute, failures = driver.execute, []
 
     def reflex_once(trajectory):
@@ -106,7 +106,7 @@ def test_a_step_that_fails_is_retried_once_after_a_recovery(cell, monkeypatch):
 
 
 def test_an_arm_that_cannot_be_unpushed_stops_with_the_joint_the_offset_and_what_was_tried(cell, monkeypatch):
-    driver, readier, robot, home = cell
+    driver, readier, _robot, home = cell
     driver.deflect(PUSH_RAD)
 
     def refused():
@@ -128,7 +128,7 @@ def test_an_arm_that_cannot_be_unpushed_stops_with_the_joint_the_offset_and_what
 
 
 def test_an_arm_at_home_and_open_is_left_alone(cell):
-    driver, readier, robot, home = cell
+    _driver, readier, _robot, _home = cell
     readier.ready()
     done = readier.ready()
     assert done.steps == [] and done.records == [] and done.gripper == []

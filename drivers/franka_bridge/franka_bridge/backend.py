@@ -219,7 +219,7 @@ def _gripper_process(robot_ip: str, connection, sdk_module: str) -> None:
     try:
         gripper = importlib.import_module(sdk_module).Gripper(robot_ip)
         connection.send(("ok", int(gripper.server_version())))
-    except Exception as error:  # sent to the parent, which reports it
+    except Exception as error:  # noqa: BLE001 - sent to the parent, which reports it
         connection.send(("error", str(error)))
         return
     while True:
@@ -229,7 +229,7 @@ def _gripper_process(robot_ip: str, connection, sdk_module: str) -> None:
             return
         try:
             connection.send(("ok", _gripper_operation(gripper, operation, args)))
-        except Exception as error:  # the SDK's gripper exceptions, sent to the parent
+        except Exception as error:  # noqa: BLE001 - the SDK's gripper exceptions, sent to the parent
             connection.send(("error", f"{type(error).__name__}: {error}"))
 
 
@@ -371,7 +371,7 @@ class PylibfrankaBackend(LibfrankaDelegation, Backend):
         config = pylibfranka.RealtimeConfig.kEnforce if self.enforce_realtime else pylibfranka.RealtimeConfig.kIgnore
         try:
             self._robot = pylibfranka.Robot(self.robot_ip, config)
-        except Exception as error:  # pylibfranka's exceptions share no base we can name portably
+        except Exception as error:  # noqa: BLE001 - pylibfranka's exceptions share no base we can name portably
             raise BackendError(f"cannot connect to the robot at {self.robot_ip}: {error}. {COMPATIBILITY}") from None
         self._gripper = _GripperChild(self.robot_ip)
 

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from franka_bridge.facts import LIMITS_BY_MODEL, Limits
 from franka_bridge.protocol import ErrorCode
 
-__all__ = ["LIMITS_BY_MODEL", "CheckFailed", "Limits", "LimitViolation", "check_trajectory", "derivatives", "first_limit_violation"]
+__all__ = ["LIMITS_BY_MODEL", "CheckFailed", "LimitViolation", "Limits", "check_trajectory", "derivatives", "first_limit_violation"]
 
 LIMIT_RTOL = 1e-6
 START_TOLERANCE_RAD = 1e-3

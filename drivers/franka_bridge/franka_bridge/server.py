@@ -227,7 +227,7 @@ class BridgeServer:
             except queue.Empty:
                 try:
                     self._sample = self.backend.read_once()
-                except Exception as error:  # the SDK's exceptions have no common base
+                except Exception as error:  # noqa: BLE001 - the SDK's exceptions have no common base
                     self._last_error = f"read failed: {error}"
                     time.sleep(0.1)
                 continue
@@ -244,14 +244,14 @@ class BridgeServer:
         try:
             self.backend.run_joint_position_control(cycle)
             motion.phase = MotionPhase.STOPPED if control.braking else MotionPhase.DONE
-        except Exception as error:  # a reflex or network error from the SDK ends the motion
+        except Exception as error:  # noqa: BLE001 - a reflex or network error from the SDK ends the motion
             motion.phase = MotionPhase.FAILED
             motion.reason = f"{type(error).__name__}: {error}"
             self._last_error = motion.reason
             if self.config.allow_recovery:
                 try:
                     self.backend.recover()
-                except Exception as recovery_error:  # reported, not raised: the loop must go on
+                except Exception as recovery_error:  # noqa: BLE001 - reported, not raised: the loop must go on
                     self._last_error += f"; automatic recovery failed: {recovery_error}"
         finally:
             motion.finished.set()
@@ -268,13 +268,13 @@ class BridgeServer:
             if job is not None:
                 try:
                     future.set_result(job())
-                except Exception as error:  # handed to the waiting command thread
+                except Exception as error:  # noqa: BLE001 - handed to the waiting command thread
                     future.set_exception(error)
                 next_poll = time.monotonic() + GRIPPER_POLL_PERIOD_S
             if time.monotonic() >= next_poll:
                 try:
                     self._gripper_width_m = self.backend.gripper_width_m()
-                except Exception as error:  # reported in the state stream
+                except Exception as error:  # noqa: BLE001 - reported in the state stream
                     self._last_error = f"gripper read failed: {error}"
                 next_poll = time.monotonic() + GRIPPER_POLL_PERIOD_S
 
@@ -506,7 +506,7 @@ class BridgeServer:
             success, width_m = future.result(timeout=max(0.0, request.deadline_unix_s - time.time()))
         except concurrent.futures.TimeoutError:
             raise ProtocolError(ErrorCode.EXPIRED, f"{request.command.value} did not finish before its deadline") from None
-        except Exception as error:  # the SDK's gripper exceptions
+        except Exception as error:  # noqa: BLE001 - the SDK's gripper exceptions
             raise ProtocolError(ErrorCode.GRIPPER_ERROR, f"{request.command.value} failed: {error}") from None
         self._gripper_width_m = width_m
         return GripperReply(success=bool(success), width_m=width_m, duration_s=time.monotonic() - start)

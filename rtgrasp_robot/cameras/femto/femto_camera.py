@@ -8,6 +8,7 @@ timeout (``timeout_s``) when no frame comes. ``wait_for_frames`` always gets a t
 
 from __future__ import annotations
 
+import contextlib
 from typing import Any
 
 import numpy as np
@@ -81,10 +82,8 @@ class FemtoCamera(Camera):
     def disconnect(self) -> None:
         """Stop the pipeline."""
         if self._pipeline is not None:
-            try:
+            with contextlib.suppress(Exception):  # a vanished device must not mask the error that ended the session
                 self._pipeline.stop()
-            except Exception:  # noqa: BLE001 - a vanished device must not mask the error that ended the session
-                pass
         self._pipeline = None
         super().disconnect()
 

@@ -7,6 +7,7 @@ frame comes, and the end of a recording. No call waits without a timeout.
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 from typing import Any
 
@@ -88,13 +89,12 @@ class K4aCamera(Camera):
 
     def disconnect(self) -> None:
         """Stop the streams and release the device."""
-        try:
+        # Closing a device that already vanished must not mask the error that ended the session.
+        with contextlib.suppress(Exception):
             if self._device is not None:
                 self._device.stop()
             if self._playback is not None:
                 self._playback.close()
-        except Exception:  # noqa: BLE001 - closing a device that already vanished must not mask the error that ended the session
-            pass
         self._device = self._playback = None
         super().disconnect()
 

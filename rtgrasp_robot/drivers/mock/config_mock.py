@@ -56,7 +56,7 @@ class MockDriverConfig(DriverConfig):
         """
         world = self.world.make(context_without_world)
         if not isinstance(world, HandWorld):
-            raise ValueError(
+            raise ValueError(  # noqa: TRY004 - a workcell file's choice of world, reported as its ValueError (ConfigError)
                 f"the mock driver moves the hand of a mujoco or kinematic world; the {world.name} world moves a "
                 "simulated arm through the bridge: use run --world physics"
             )

@@ -160,7 +160,7 @@ def load_weights(path: Path, device: str = "cpu", key: str = "predictor.weights"
     try:
         with safe_open(str(file), framework="pt") as handle:
             metadata = handle.metadata() or {}
-            state = {name: handle.get_tensor(name) for name in handle.keys()}
+            state = {name: handle.get_tensor(name) for name in handle.keys()}  # noqa: SIM118 - safe_open is no mapping: not iterable
     except (SafetensorError, OSError, ValueError) as err:
         raise ModelLoadError(str(file), key, f"not a readable safetensors file ({err}); train it again or copy it whole") from None
     if metadata.get("format") != WEIGHTS_FORMAT:

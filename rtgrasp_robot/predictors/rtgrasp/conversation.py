@@ -67,7 +67,7 @@ class ConversationalPredictor(GraspPredictor):
     def answer(self, conversation: Conversation) -> GraspPrediction:
         """Generate the next answer of a conversation, append it, and return its pose."""
 
-    def check(self, observation: Observation) -> None:  # noqa: B027 - optional hook
+    def check(self, observation: Observation) -> None:
         """Refuse an observation the model cannot take (raise a ``PredictionError``)."""
 
     def start(self, observation: Observation) -> tuple[Conversation, GraspPrediction]:

@@ -167,7 +167,7 @@ class PhysicsServer:
         """Simulation time [s]."""
         return float(self.sim.data.time)
 
-    def _pad_contacts(self):  # noqa: ANN202 - yields (pad, part label, depth [m])
+    def _pad_contacts(self):
         """The contacts between a finger pad and the object on the table now."""
         if self._slots.active is None:
             return
@@ -249,7 +249,6 @@ class PhysicsServer:
         self._evidence = P.new_evidence()
         self._next_evidence_s = math.inf
         self._pending = {"op": "place", "until_s": self.time_s + float(request.get("settle_s", 0.4)), "min_s": self.time_s + 0.02}
-        return None
 
     def _advance_pending(self) -> dict[str, Any] | None:
         pending = self._pending
@@ -259,7 +258,7 @@ class PhysicsServer:
             self._pending = None
             try:
                 color, depth, time_s = pending["future"].result()
-            except Exception as error:  # reported to the application, which raises it
+            except Exception as error:  # noqa: BLE001 - reported to the application, which raises it
                 return P.error(f"render failed: {error}")
             return P.ok(color=P.pack_image(color), depth=P.pack_image(depth), time_s=time_s)
         settled = self.time_s >= pending["min_s"] and self._slots.speed_m_s() < SETTLED_SPEED_M_S
@@ -273,7 +272,6 @@ class PhysicsServer:
 
     def _on_render(self) -> None:
         self._pending = {"op": "render", "future": self._render_now()}
-        return None
 
     def _render_now(self) -> concurrent.futures.Future:
         """Copy the data as it is now and hand it to the render thread."""
@@ -298,7 +296,7 @@ class PhysicsServer:
                     self._renderer = mj.Renderer(self.sim.model, k.height_px, k.width_px)
                 color, depth = render_rgbd(self._renderer, self._snapshot, CAMERA)
                 future.set_result((color, depth, time_s))
-            except Exception as error:  # handed to the waiting request
+            except Exception as error:  # noqa: BLE001 - handed to the waiting request
                 future.set_exception(error)
         if self._renderer is not None:
             self._renderer.close()
