@@ -5,7 +5,7 @@ from __future__ import annotations
 import abc
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Self
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,7 +15,6 @@ from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.sim.hand_rules import HandContact
 
 if TYPE_CHECKING:
-    from typing_extensions import Self  # typing.Self from Python 3.11
     from rtgrasp_robot.cameras.camera import Frame
     from rtgrasp_robot.config.calibration import Calibration, CropConfig
     from rtgrasp_robot.config.objects import ObjectSpec, Placement

@@ -9,16 +9,13 @@ message arrives ``delay_s`` late, and the link's throughput stays what it was.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Self
 
 import queue
 import socket
 import threading
 import time
 from types import TracebackType
-
-if TYPE_CHECKING:
-    from typing_extensions import Self  # typing.Self from Python 3.11
 
 CHUNK_BYTES = 1 << 16
 ACCEPT_POLL_S = 0.05
