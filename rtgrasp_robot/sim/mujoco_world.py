@@ -8,8 +8,9 @@ and the object's with the table, are physical. Rendering is MuJoCo's, headless v
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from franka_bridge.facts import FRANKA_HAND
@@ -34,8 +35,11 @@ FINGERS_STILL_M_S = 0.002
 HAND_GEOMS = ("palm", "pad_left", "pad_right")
 
 
-def load_mujoco():
+def load_mujoco() -> Any:
     """Import MuJoCo, rendering headless through EGL unless MUJOCO_GL says otherwise.
+
+    Returns:
+        The ``mujoco`` module (untyped: MuJoCo ships no stubs).
 
     Raises:
         MissingExtraError: MuJoCo is not installed (the ``sim`` extra).
@@ -134,7 +138,7 @@ class MujocoWorld(HandWorld):
     """
 
     name = "mujoco"
-    _window: tuple[tuple[int, int, int], object] | None = None
+    _window: tuple[tuple[int, int, int], Any] | None = None
     """The crop renderer and what it was made for (model id, width, height)."""
 
     def __init__(self, base_T_table: NDArray[np.float64], calibration: Calibration, config: MujocoWorldConfig) -> None:
@@ -142,10 +146,11 @@ class MujocoWorld(HandWorld):
         self.calibration = calibration
         self.config = config
         self._mj = load_mujoco()
-        self._models: dict[ObjectSpec | None, object] = {}
-        self.model = None
-        self.data = None
-        self._renderer = None
+        # MuJoCo ships no types: its objects are Any here. model and data are set by _load below.
+        self._models: dict[tuple[ObjectSpec | None, BoardPlacement | None], Any] = {}
+        self.model: Any = None
+        self.data: Any = None
+        self._renderer: Any = None
         self.board: BoardPlacement | None = None
         self._time_s = 0.0
         self._next_evidence_s = 0.0
@@ -188,8 +193,8 @@ class MujocoWorld(HandWorld):
         self.data.mocap_pos[0] = base_T_tcp[:3, 3]
         self.data.mocap_quat[0] = quat
 
-    def _pad_contacts(self):
-        """The contacts between a finger pad and the object now."""
+    def _pad_contacts(self) -> Iterator[tuple[str, str, float]]:
+        """The contacts between a finger pad and the object now: (pad name, part label, depth [m])."""
         d = self.data
         for i in range(d.ncon):
             contact = d.contact[i]
@@ -223,10 +228,10 @@ class MujocoWorld(HandWorld):
                     name = self._mj.mj_id2name(self.model, self._mj.mjtObj.mjOBJ_GEOM, other)
                     self.evidence.collision = f"{name}/table at t={self._time_s:.3f} s"
                     break
-        if self._object_body >= 0 and self._time_s >= self._next_evidence_s:
+        if self._time_s >= self._next_evidence_s and (base_T_object := self.object_pose()) is not None:
             self.evidence.times_s.append(self._time_s)
             self.evidence.lift_m.append(float(self.data.xpos[self._object_body][2] - self.rest_z_m))
-            self.evidence.base_T_object.append(self.object_pose())
+            self.evidence.base_T_object.append(base_T_object)
             self._next_evidence_s = self._time_s + EVIDENCE_PERIOD_S
 
     # ------------------------------------------------------------------ calibration board
@@ -372,8 +377,8 @@ class MujocoWorld(HandWorld):
             m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = saved
         return Frame(color_rgb=color, depth_m=depth, timestamp_s=self._time_s)
 
-    def _window_renderer(self, crop: CropConfig):
-        """A renderer of the crop's size for the current model, made once per model and size."""
+    def _window_renderer(self, crop: CropConfig) -> Any:
+        """A ``mujoco.Renderer`` of the crop's size for the current model, made once per model and size."""
         key = (id(self.model), crop.width_px, crop.height_px)
         if self._window is None or self._window[0] != key:
             if self._window is not None:

@@ -184,8 +184,10 @@ class World(abc.ABC):
 class HandWorld(World):
     """A world with a free Franka-sized hand that the ``mock`` driver moves along TCP poses."""
 
-    sample_period_s = 0.01
-    """The spacing of the poses :meth:`follow` wants [s]."""
+    @property
+    def sample_period_s(self) -> float:
+        """The spacing of the poses :meth:`follow` wants [s]."""
+        return 0.01
 
     @abc.abstractmethod
     def follow(self, times_s: NDArray[np.float64], base_T_tcp: NDArray[np.float64]) -> None:

@@ -12,6 +12,7 @@ import signal
 import sys
 import threading
 from pathlib import Path
+from typing import Protocol
 
 import zmq
 
@@ -21,7 +22,14 @@ from franka_bridge.lifetime import die_with_parent
 from franka_bridge.panda_py_backend import PandaPyBackend
 from franka_bridge.server import BridgeConfig, BridgeServer
 
-BACKENDS: dict[str, type[Backend]] = {"pylibfranka": PylibfrankaBackend, "panda-py": PandaPyBackend}
+
+class BackendClass(Protocol):
+    """How ``main`` makes a backend."""
+
+    def __call__(self, robot_ip: str, *, enforce_realtime: bool) -> Backend: ...
+
+
+BACKENDS: dict[str, BackendClass] = {"pylibfranka": PylibfrankaBackend, "panda-py": PandaPyBackend}
 """The robot SDKs, by ``--sdk`` name; each class takes ``(robot_ip, *, enforce_realtime)``."""
 DEFAULT_SDK_BY_MODEL = {"fr3": "pylibfranka", "panda": "panda-py"}
 """The SDK when ``--sdk`` is not given: a Panda (system 4.x) speaks robot server version 5, which
@@ -74,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     # The control loop shares the interpreter with the other threads; switch often so it waits little.
     sys.setswitchinterval(0.0002)
 
-    context = zmq.Context.instance()
+    context: zmq.Context = zmq.Context.instance()
     security = None
     if args.curve_secret_key is not None:
         from franka_bridge.security import CurveSecurity

@@ -15,6 +15,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -311,8 +312,10 @@ class LibfrankaDelegation:
     """What both SDKs do alike: libfranka's error recovery on ``self._robot``, and the gripper
     calls through ``self._gripper`` (a :class:`_GripperChild` or :class:`GripperInThread`)."""
 
-    _robot = None
-    _gripper = None
+    _robot: Any = None
+    """The SDK's ``Robot`` once connected (pylibfranka's or panda-py's libfranka: two APIs, so Any)."""
+    _gripper: Any = None
+    """A :class:`_GripperChild` or :class:`GripperInThread` once connected."""
 
     def recover(self) -> None:
         self._robot.automatic_error_recovery()
@@ -356,9 +359,9 @@ class PylibfrankaBackend(LibfrankaDelegation, Backend):
     def __init__(self, robot_ip: str, *, enforce_realtime: bool) -> None:
         self.robot_ip = robot_ip
         self.enforce_realtime = enforce_realtime
-        self._robot = None
-        self._gripper = None
-        self._pylibfranka = None
+        self._robot: Any = None
+        self._gripper: Any = None
+        self._pylibfranka: Any = None  # the module, imported by connect()
 
     def connect(self) -> None:
         try:

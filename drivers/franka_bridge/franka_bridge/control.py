@@ -12,6 +12,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -124,7 +125,7 @@ class MotionControl:
         start = np.array(motion.q_rad[0])
         self._history = [start.copy(), start.copy(), start.copy()]  # the last three commands
         self._last_row = len(motion.q_rad) - 1
-        self._brake = None
+        self._brake: Any = None  # the braking profile (a ruckig trajectory) once a stop began
         self._brake_t_s = 0.0
         self._t_s = 0.0
 

@@ -75,8 +75,19 @@ class Limits:
         return {f.name: [float(v) for v in getattr(self, f.name)] for f in fields(self) if f.name in _LIMIT_ARRAYS}
 
 
-def _limits(*rows: list[float], source: str) -> Limits:
-    return Limits(*(np.array(row, dtype=float) for row in rows), source=source)
+def _limits(
+    q_min_rad: list[float],
+    q_max_rad: list[float],
+    dq_max_rad_s: list[float],
+    ddq_max_rad_s2: list[float],
+    dddq_max_rad_s3: list[float],
+    *,
+    source: str,
+) -> Limits:
+    def array(row: list[float]) -> NDArray[np.float64]:
+        return np.array(row, dtype=float)
+
+    return Limits(array(q_min_rad), array(q_max_rad), array(dq_max_rad_s), array(ddq_max_rad_s2), array(dddq_max_rad_s3), source=source)
 
 
 PANDA_LIMITS = _limits(

@@ -93,10 +93,10 @@ class PandaPyBackend(LibfrankaDelegation, Backend):
         self.robot_ip = robot_ip
         self.enforce_realtime = enforce_realtime
         self._gripper_factory = gripper_factory
-        self._panda_py = None
-        self._robot = None
-        self._robot_server_version = None
-        self._gripper: GripperClient | None = None
+        self._panda_py: Any = None  # the module, imported by connect()
+        self._robot: Any = None
+        self._robot_server_version: int | None = None
+        self._gripper: Any = None  # a GripperClient once connected
 
     def connect(self) -> None:
         """Connect to the arm, then the gripper; libfranka checks both server versions.

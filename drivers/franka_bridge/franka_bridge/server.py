@@ -73,8 +73,9 @@ from franka_bridge.protocol import (
     unpack_array,
 )
 
-Handler = Callable[[Request, Struct], Struct]
-"""A command's handler: the request (for its deadline) and its typed arguments, to its result."""
+Handler = Callable[[Request, Any], Struct]
+"""A command's handler: the request (for its deadline) and its typed arguments (the Struct its
+command's schema decodes, so Any here), to its result."""
 
 log = logging.getLogger("franka_bridge")
 
@@ -280,9 +281,19 @@ class BridgeServer:
 
     # ---------------------------------------------------------------- publisher thread
 
+    def _latest_sample(self) -> Sample:
+        """The latest robot state read.
+
+        Raises:
+            BackendError: :meth:`start` has not read the robot yet.
+        """
+        if self._sample is None:
+            raise BackendError("the bridge has not read the robot yet: call start() first")
+        return self._sample
+
     def state(self) -> State:
         """The latest state, as the state stream carries it."""
-        sample = self._sample
+        sample = self._latest_sample()
         return State(
             time_s=sample.time_s,
             q_rad=sample.q_rad.tolist(),
@@ -299,6 +310,8 @@ class BridgeServer:
 
     def _publish_loop(self) -> None:
         socket = self._state_socket  # bound in start(); used by this thread only from here on
+        if socket is None:
+            raise BackendError("the state socket is not bound: call start() first")
         period = 1.0 / self.config.state_rate_hz
         next_time = time.monotonic()
         try:
@@ -321,6 +334,8 @@ class BridgeServer:
     def serve(self, *, until: threading.Event | None = None) -> None:
         """Answer requests until ``until`` is set (forever by default); call after :meth:`start`."""
         socket = self._command_socket
+        if socket is None:
+            raise BackendError("the command socket is not bound: call start() first")
         poller = zmq.Poller()
         poller.register(socket, zmq.POLLIN)
         try:
@@ -394,13 +409,13 @@ class BridgeServer:
         last_seq = self._last_seq_by_session.get(args.session, 0)
         if args.seq <= last_seq:
             raise ProtocolError(ErrorCode.STALE_SEQUENCE, f"sequence number {args.seq} of session {args.session} is not after its last one, {last_seq}")
-        if self._busy():
+        if motion is not None and not motion.finished.is_set():
             raise ProtocolError(ErrorCode.BUSY, f"motion {motion.seq} ('{motion.name}') is still running")
         try:
             q_rad = unpack_array(args.q_rad, columns=DOF, max_rows=MAX_TRAJECTORY_SAMPLES)
         except ProtocolError as error:
             raise CheckFailed(error.code, str(error)) from None
-        sample = self._sample
+        sample = self._latest_sample()
         check_trajectory(
             q_rad, args.dt_s, self.config.limits, sample.q_rad, q_desired_rad=sample.q_desired_rad, start_tolerance_rad=self.config.start_tolerance_rad
         )
@@ -462,7 +477,7 @@ class BridgeServer:
         """
         from franka_bridge.profiles import rest_to_rest
 
-        sample = self._sample
+        sample = self._latest_sample()
         q_held = np.asarray(sample.q_desired_rad, dtype=float)
         q_measured = np.asarray(sample.q_rad, dtype=float)
         offset = np.abs(q_measured - q_held)

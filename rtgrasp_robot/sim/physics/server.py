@@ -34,11 +34,14 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from rtgrasp_robot.sim.physics import protocol as P
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.sim.physics.scene import ObjectSlots
 
 log = logging.getLogger("rtgrasp_robot.sim.physics")
 
@@ -70,7 +73,7 @@ def answer_grasps_as_the_hand_does() -> None:
         answers_as_the_hand = True
 
         @classmethod
-        def send_response(cls, client_socket, command_type, command_id, status, *args, **kwargs):  # type: ignore[no-untyped-def]
+        def send_response(cls, client_socket, command_type, command_id, status, *args, **kwargs):
             if command_type == GripperCommand.kGrasp and status == GripperCommandStatus.kFail:
                 status = GripperCommandStatus.kUnsuccessful
             return base.send_response(client_socket, command_type, command_id, status, *args, **kwargs)
@@ -102,7 +105,7 @@ class PhysicsServer:
         self._renderer = None
         self._render_jobs: queue.Queue = queue.Queue(maxsize=1)
         self._snapshot = None
-        self._slots = None
+        self._slots: ObjectSlots  # made by start(), once the scene is compiled
         self._pending: dict[str, Any] | None = None
         self._evidence = P.new_evidence()
         self._next_evidence_s = math.inf
@@ -224,9 +227,11 @@ class PhysicsServer:
             request = P.unpack_request(message)
             op = request["op"]
             if op == "place":
-                return self._on_place(request)
+                self._on_place(request)
+                return None
             if op == "render":
-                return self._on_render()
+                self._on_render()
+                return None
             if op == "pose":
                 pose = self._slots.pose()
                 return P.ok(pose=None if pose is None else pose.tolist(), rest_z_m=self.rest_z_m, time_s=self.time_s)
@@ -252,6 +257,8 @@ class PhysicsServer:
 
     def _advance_pending(self) -> dict[str, Any] | None:
         pending = self._pending
+        if pending is None:
+            return None
         if pending["op"] == "render":
             if not pending["future"].done():
                 return None
@@ -265,7 +272,8 @@ class PhysicsServer:
         if not settled and self.time_s < pending["until_s"]:
             return None
         self._pending = None
-        self.rest_z_m = float(self._slots.pose()[2, 3])
+        settled_pose = self._slots.pose()
+        self.rest_z_m = 0.0 if settled_pose is None else float(settled_pose[2, 3])
         self._evidence = P.new_evidence()
         self._next_evidence_s = self.time_s
         return P.ok(rest_z_m=self.rest_z_m, time_s=self.time_s)
