@@ -93,6 +93,8 @@ class Tagged:
 
     kind: ClassVar[str] = "section"
     _registry: ClassVar[dict[str, type]]
+    type_name: ClassVar[str]
+    """A registered type's name (set by :meth:`register`; a kind has none, so hasattr tells them apart)."""
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -152,7 +154,7 @@ class Tagged:
     @property
     def type(self) -> str:
         """The registered name of this section's backend."""
-        return type(self).type_name  # type: ignore[attr-defined]
+        return type(self).type_name
 
 
 class BackendConfig(Tagged):

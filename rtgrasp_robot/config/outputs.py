@@ -142,7 +142,8 @@ def _write_failure(path: Path, err: BaseException) -> OutputWriteError | None:
     if isinstance(err, OutputWriteError):  # a file inside a folder being written: name the folder
         return OutputWriteError(str(path), err.reason)
     if isinstance(err, OSError) and (err.errno in _WRITE_ERRNOS or err.errno is None):
-        return OutputWriteError(str(path), _REASONS.get(err.errno, err.strerror or str(err)))
+        reason = _REASONS.get(err.errno) if err.errno is not None else None
+        return OutputWriteError(str(path), reason or err.strerror or str(err))
     text = str(err)
     for words, reason in (("No space left", "no space left on the device"), ("Disk quota", "the disk quota is exceeded"),
                           ("Permission denied", "permission denied")):

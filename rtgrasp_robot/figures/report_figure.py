@@ -74,14 +74,14 @@ def comparison_series(comparison: Comparison) -> tuple[list[str], list[BarSeries
 
 def _draw_series(ax, series: BarSeries, offset: float, width: float, colour: str) -> None:
     """One method's bars at ``offset`` from each group's centre, with Wilson error bars and counts [%]."""
-    drawn = [(g + offset, t) for g, t in enumerate(series.tallies) if t.rate is not None]
-    xs = [x for x, _ in drawn]
-    heights = [100 * t.rate for _, t in drawn]
-    low = [100 * (t.rate - t.interval[0]) for _, t in drawn]
-    high = [100 * (t.interval[1] - t.rate) for _, t in drawn]
+    drawn = [(g + offset, t, rate, interval) for g, t in enumerate(series.tallies) if (rate := t.rate) is not None and (interval := t.interval) is not None]
+    xs = [x for x, _, _, _ in drawn]
+    heights = [100 * rate for _, _, rate, _ in drawn]
+    low = [100 * (rate - interval[0]) for _, _, rate, interval in drawn]
+    high = [100 * (interval[1] - rate) for _, _, rate, interval in drawn]
     ax.bar(xs, heights, width=width, color=colour, label=series.label, zorder=2)
     ax.errorbar(xs, heights, yerr=[low, high], fmt="none", ecolor="#333333", elinewidth=0.8, capsize=2, zorder=3)
-    for x, top, (_, t) in zip(xs, (h + up for h, up in zip(heights, high)), drawn):
+    for x, top, (_, t, _, _) in zip(xs, (h + up for h, up in zip(heights, high)), drawn):
         ax.text(x, top + COUNT_GAP_PCT, f"{t.successes}/{t.trials}", ha="center", va="bottom", fontsize=COUNT_PT, color="#333333")
 
 

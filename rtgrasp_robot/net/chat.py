@@ -88,7 +88,9 @@ class _DeadlineHTTPSHandler(urllib.request.HTTPSHandler):
         self._deadline = deadline
 
     def https_open(self, req: urllib.request.Request) -> http.client.HTTPResponse:
-        return self.do_open(functools.partial(_DeadlineHTTPSConnection, deadline=self._deadline), req, context=self._context)
+        # HTTPSHandler keeps its SSL context in the private _context, which typeshed does not declare.
+        context = getattr(self, "_context", None)
+        return self.do_open(functools.partial(_DeadlineHTTPSConnection, deadline=self._deadline), req, context=context)
 
 
 class ChatClient:

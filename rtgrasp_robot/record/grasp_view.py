@@ -116,7 +116,7 @@ def grasp_jaws(readout: Any) -> GraspJaws | None:
     strips = cell.as_py()
     if len(strips) != STRIPS_PER_GRASP or any(len(s) != 2 for s in strips):
         raise TrialLogError(f"'{readout.path}': the grasp drawn on the crop is not two finger bars and a closing axis")
-    (a0, a1), (b0, b1) = ((tuple(map(float, p)) for p in strip) for strip in strips[:2])
+    (a0, a1), (b0, b1) = (((float(p[0]), float(p[1])) for p in strip) for strip in strips[:2])
     return GraspJaws((a0, a1), (b0, b1))
 
 

@@ -50,12 +50,12 @@ def plot_success(method: str, records: Iterable[TrialRecord], object_order: list
         y = top + plot_h - int(plot_h * k / placements)
         cv2.line(image, (left - 5, y), (width - 20, y), GRID_RGB, 1)
         cv2.putText(image, str(k), (left - 25, y + 5), font, 0.45, TEXT_RGB, 1, cv2.LINE_AA)
-    for i, (name, won, done) in enumerate(rows):
+    for i, (name, won, finished_count) in enumerate(rows):
         x0 = left + gap + i * (bar_w + gap)
         h = int(plot_h * won / placements)
         if h:
             cv2.rectangle(image, (x0, top + plot_h - h), (x0 + bar_w, top + plot_h), BAR_RGB, -1)
-        cv2.putText(image, f"{won}/{done}", (x0, top + plot_h - h - 6), font, 0.35, TEXT_RGB, 1, cv2.LINE_AA)
+        cv2.putText(image, f"{won}/{finished_count}", (x0, top + plot_h - h - 6), font, 0.35, TEXT_RGB, 1, cv2.LINE_AA)
         label = np.full((bar_w, bottom - 10, 3), 255, np.uint8)
         cv2.putText(label, name[:18], (4, bar_w - 8), font, 0.45, TEXT_RGB, 1, cv2.LINE_AA)
         rotated = cv2.rotate(label, cv2.ROTATE_90_CLOCKWISE)

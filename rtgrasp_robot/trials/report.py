@@ -346,7 +346,7 @@ def _plan(session: SessionDir) -> list[PlannedTrial] | None:
         return None
     if objects.sha256 != session.meta.get("objects_sha256"):
         return None
-    plan = []
+    plan: list[PlannedTrial] = []
     for obj in objects.objects:
         spec = tuple(getattr(obj, f.name) for f in fields(obj) if f.name != "placements")
         plan.extend(PlannedTrial(f"{obj.name}-{k}", obj.name, spec + (p,)) for k, p in enumerate(obj.placements, start=1))

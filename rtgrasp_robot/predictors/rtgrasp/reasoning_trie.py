@@ -48,8 +48,9 @@ class TemplateTrie:
             for token in ids:
                 path.append(path[-1].children.setdefault(token, _Node()))
             path[-1].template = template
-            for node in path if categories and template in categories else ():
-                node.categories.add(categories[template])
+            if categories and template in categories:
+                for node in path:
+                    node.categories.add(categories[template])
             self.depth = max(self.depth, len(ids))
 
     def template_of(self, ids: Iterable[int]) -> str | None:

@@ -58,8 +58,11 @@ class ChildProcess:
         self._reader.start()
 
     def _read(self) -> None:
+        stdout = self.process.stdout if self.process is not None else None
+        if stdout is None:  # started without a pipe: nothing to read
+            return
         with open(self.log_path, "a", encoding="utf-8") as log:
-            for line in self.process.stdout:
+            for line in stdout:
                 self._lines.append(line)
                 log.write(line)
                 log.flush()
@@ -93,6 +96,9 @@ class ChildProcess:
         Raises:
             SimulatorProcessError: It exited or stayed silent for ``timeout_s`` [s].
         """
+        process = self.process
+        if process is None:
+            raise SimulatorProcessError(self.name, "was never started")
         expression = re.compile(pattern)
         deadline = time.monotonic() + timeout_s
         seen = 0
@@ -103,10 +109,10 @@ class ChildProcess:
                 if match:
                     return match
             seen = len(lines)
-            if self.process.poll() is not None:
+            if process.poll() is not None:
                 if self._reader is not None:
                     self._reader.join(timeout=READER_JOIN_S)  # its last lines
-                raise SimulatorProcessError(self.name, f"{how_it_ended(self.process.returncode)} while starting:\n{self.tail()}")
+                raise SimulatorProcessError(self.name, f"{how_it_ended(process.returncode)} while starting:\n{self.tail()}")
             time.sleep(0.05)
         raise SimulatorProcessError(self.name, f"was not ready after {timeout_s:.0f} s:\n{self.tail()}")
 
