@@ -146,7 +146,7 @@ def handle_collect(args: argparse.Namespace) -> int:
     result = collect_calibration(
         config, source, args.name, Operator(assume_yes=args.yes), force=args.force, poses=args.poses, manual=args.manual, say=_say,
     )
-    if result.end is CalibrationEnd.DECLINED:
+    if result.end is CalibrationEnd.DECLINED or result.written is None:  # a collection that ran wrote its file
         _say("stopped before moving the robot")
         return 1
     return _report_written(result.written)
@@ -181,9 +181,9 @@ def handle_check(args: argparse.Namespace) -> int:
 
     config, source = _config(args)
     result = check_calibration(config, source, Operator(assume_yes=args.yes), say=_say)
-    if result.end is CalibrationEnd.DECLINED:
-        return 1
     report = result.report
+    if result.end is CalibrationEnd.DECLINED or report is None:  # a check that ran has its report
+        return 1
     print(
         f"calibration check passed: {result.calibration}\n  board {report.level.height_error_mm:+.1f} mm from the table top, "
         f"tilt {report.level.tilt_deg:.2f} deg\n  pointing error (measured by {report.measured_by}): "

@@ -104,7 +104,7 @@ def _plural(name: str) -> str:
 
 
 def _default_text(f: dataclasses.Field) -> str:
-    if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:  # type: ignore[misc]
+    if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
         return "required"
     from rtgrasp_robot.config.loader import to_plain
 

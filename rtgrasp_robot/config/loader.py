@@ -30,6 +30,7 @@ import yaml
 from rtgrasp_robot.errors import ConfigError, UnknownBackendError
 
 T = TypeVar("T")
+TaggedT = TypeVar("TaggedT", bound="Tagged")
 
 _MISSING = dataclasses.MISSING
 
@@ -115,14 +116,14 @@ class Tagged:
         return decorate
 
     @classmethod
-    def default(cls, name: str) -> Callable[[], Tagged]:
+    def default(cls: type[TaggedT], name: str) -> Callable[[], TaggedT]:
         """A ``default_factory`` that builds the backend registered as ``name`` with its defaults.
 
         The name is looked up when the default is built, so a configuration can name a backend
         without importing it; :mod:`rtgrasp_robot.backends` fills the registries before that.
         """
 
-        def build() -> Tagged:
+        def build() -> TaggedT:
             if name not in cls._registry:
                 raise LookupError(
                     f"the default {cls.kind} '{name}' is not registered (registered: {', '.join(cls.choices()) or 'none'}); "
@@ -208,9 +209,10 @@ def field_at(cls: type, data: Mapping[str, Any], dotted_key: str) -> dataclasses
         section = section if isinstance(section, Mapping) else {}
         if issubclass(cls, Tagged) and not hasattr(cls, "type_name"):
             tag = section.get("type", getattr(default, "type", None))
-            cls = cls._registry.get(tag) if isinstance(tag, str) else None
-            if cls is None:
+            chosen = cls._registry.get(tag) if isinstance(tag, str) else None
+            if chosen is None:
                 return None
+            cls = chosen
         found = next((f for f in dataclasses.fields(cls) if f.name == name), None)
         if found is None:
             return None
@@ -458,8 +460,8 @@ def default_value(f: dataclasses.Field) -> Any:
     """A field's default, built fresh where it has a factory; ``None`` for a required field."""
     if f.default is not _MISSING:
         return f.default
-    if f.default_factory is not _MISSING:  # type: ignore[misc]
-        return f.default_factory()  # type: ignore[misc]
+    if f.default_factory is not _MISSING:
+        return f.default_factory()
     return None
 
 
@@ -495,7 +497,7 @@ def _convert_dataclass(value: Any, cls: type, source: str, key: str) -> Any:
                 if isinstance(default, Tagged):
                     item = {"type": default.type, **item}
             kwargs[name] = _convert(item, hints[name], source, _join(key, name), f.metadata)
-        elif f.default is _MISSING and f.default_factory is _MISSING:  # type: ignore[misc]
+        elif f.default is _MISSING and f.default_factory is _MISSING:
             raise ConfigError(source, _join(key, name), "is required but missing")
     try:
         return cls(**kwargs)

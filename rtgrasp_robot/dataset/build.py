@@ -135,7 +135,7 @@ def _refinement(task: _Task, sample_id: str, negatives: list) -> dict[str, Any] 
     _image, entry, templates, settings, _out = task
     rng = _drawn(settings, sample_id, "refinement", settings.refinement_fraction, negatives)
     text = refinement_text(entry.category, rng) if rng is not None else None
-    if text is None:
+    if text is None or rng is None:
         return None
     _kind, turn = _wrong_turn(entry, templates, negatives, rng)
     return {"instruction": text, **turn}
@@ -353,9 +353,9 @@ def _write_dataset(images: list[CornellImage], report: Any, mapping: dict[str, O
             folder = out / variant / split
             folder.mkdir(parents=True, exist_ok=True)
             for k in range(FOLDS):
-                for sample_set, chosen in ((SampleSet.AUGMENTED, records), (SampleSet.ORIGINAL, originals)):
+                for which_set, chosen in ((SampleSet.AUGMENTED, records), (SampleSet.ORIGINAL, originals)):
                     entries = [llava_entry(r, variant) for r in chosen if folds[split][r["source_image"]] == k]
-                    (folder / fold_file_name(k, sample_set)).write_text(json.dumps(entries, indent=1))
+                    (folder / fold_file_name(k, which_set)).write_text(json.dumps(entries, indent=1))
     summary = {
         "format": "rtgrasp-dataset/1",
         "cornell_dir": str(Path(cornell_dir).resolve()),

@@ -123,8 +123,8 @@ def propose_objects(images: list[CornellImage], *, similarity: float = 0.8) -> d
     object_index, previous, previous_id = -1, None, None
     for image in sorted(images, key=lambda i: i.image_id):
         hist = _histogram(image.rgb_path)
-        consecutive = previous_id is not None and int(image.image_id) == int(previous_id) + 1
-        if not (consecutive and cv2.compareHist(previous, hist, cv2.HISTCMP_CORREL) >= similarity):
+        consecutive = previous is not None and previous_id is not None and int(image.image_id) == int(previous_id) + 1
+        if not (consecutive and previous is not None and cv2.compareHist(previous, hist, cv2.HISTCMP_CORREL) >= similarity):
             object_index += 1
         out[image.image_id] = ObjectEntry(f"{object_index:03d}", UNKNOWN)
         previous, previous_id = hist, image.image_id

@@ -59,6 +59,11 @@ class Shape:
     grasp_part: int
 
 
+def _xy(point: NDArray[np.float64]) -> tuple[float, float]:
+    """A 2D point's coordinates [px]."""
+    return float(point[0]), float(point[1])
+
+
 def _box(cx: float, cy: float, length: float, width: float, axis_rad: float) -> NDArray[np.float64]:
     """Corners of a rectangle whose long side runs along ``axis_rad`` (counter-clockwise on screen)."""
     u = np.array([math.cos(axis_rad), -math.sin(axis_rad)])
@@ -105,19 +110,19 @@ def make_shape(category: str, cx: float, cy: float, axis_rad: float, rng: random
         head_length, head_width = rng.uniform(80, 110), rng.uniform(30, 40)
         handle = _box(cx, cy, length, width, axis_rad)
         head_c = np.array([cx, cy]) + (length / 2 + head_width / 2) * u
-        head = _box(*head_c, head_length, head_width, axis_rad + math.pi / 2)
+        head = _box(*_xy(head_c), head_length, head_width, axis_rad + math.pi / 2)
         below_head = [np.array([cx, cy]) + t * u for t in (0.22 * length, 0.30 * length, 0.38 * length)]
-        positives = [_across(*p, axis_rad, width, jaw_px) for p in below_head]
+        positives = [_across(*_xy(p), axis_rad, width, jaw_px) for p in below_head]
         far_end = np.array([cx, cy]) - 0.4 * length * u
-        negatives = [_across(*far_end, axis_rad, width, jaw_px), _along(*head_c, axis_rad + math.pi / 2, head_length, jaw_px)]
+        negatives = [_across(*_xy(far_end), axis_rad, width, jaw_px), _along(*_xy(head_c), axis_rad + math.pi / 2, head_length, jaw_px)]
         return Shape(category, (handle, head), tuple(positives), tuple(negatives), 0)
     if category == "mug":
         radius = rng.uniform(50, 62)
         handle_length, handle_width = rng.uniform(40, 55), rng.uniform(16, 22)
         body = _disc(cx, cy, radius)
         handle_c = np.array([cx, cy]) + (radius + handle_length / 2 - 4) * u
-        handle = _box(*handle_c, handle_length, handle_width, axis_rad)
-        positives = [_across(*(handle_c + t * u), axis_rad, handle_width, jaw_px) for t in (-6.0, 0.0, 6.0)]
+        handle = _box(*_xy(handle_c), handle_length, handle_width, axis_rad)
+        positives = [_across(*_xy(handle_c + t * u), axis_rad, handle_width, jaw_px) for t in (-6.0, 0.0, 6.0)]
         negatives = [GraspRect(cx, cy, wrap_half_pi(axis_rad + math.pi / 2), 2 * radius + 20, jaw_px)]
         return Shape(category, (body, handle), tuple(positives), tuple(negatives), 1)
     raise ValueError(f"unknown shape category {category!r}; choose one of: {', '.join(SHAPE_CATEGORIES)}")

@@ -31,11 +31,16 @@ if TYPE_CHECKING:
     class TinySpec(Protocol):
         """The sizes of a tiny LLaVA that a tower reads (``rtgrasp_robot.models.tiny.TinySpec`` has them)."""
 
-        image_size_px: int
-        patch_size_px: int
-        vision_hidden: int
-        vision_layers: int
-        sincos_positions: bool
+        @property
+        def image_size_px(self) -> int: ...
+        @property
+        def patch_size_px(self) -> int: ...
+        @property
+        def vision_hidden(self) -> int: ...
+        @property
+        def vision_layers(self) -> int: ...
+        @property
+        def sincos_positions(self) -> bool: ...
 
 
 class VisionTower(abc.ABC):

@@ -86,7 +86,7 @@ class KinematicWorld(HandWorld):
         """Close on whatever lies between the pads; an object wider than the opening is pushed aside."""
         span = self.scene.finger_span_m(self._tcp, self._width_m)
         half = self._width_m / 2
-        if span is None:
+        if span is None or self._base_T_object is None:
             final, self.last_grasp_note = 0.0, "the fingers closed on nothing"
         elif span[0] <= -half + 1e-6 or span[1] >= half - 1e-6:
             final, self.last_grasp_note = 0.0, "the object is wider than the open fingers; they pushed it aside"

@@ -101,12 +101,13 @@ class FilesCamera(Camera):
         color_path, depth_path = self._current / COLOR_NAME, self._current / DEPTH_NAME
         bgr = cv2.imread(str(color_path), cv2.IMREAD_COLOR)
         depth = cv2.imread(str(depth_path), cv2.IMREAD_UNCHANGED)
-        for path, image in ((color_path, bgr), (depth_path, depth)):
-            if image is None:
-                raise CaptureError(f"{path} is missing or not a readable image")
+        if bgr is None:
+            raise CaptureError(f"{color_path} is missing or not a readable image")
+        if depth is None:
+            raise CaptureError(f"{depth_path} is missing or not a readable image")
         if depth.dtype != np.uint16 or depth.ndim != 2:
             raise CaptureError(f"{depth_path} must be a 16-bit single-channel PNG")
         if depth.shape != bgr.shape[:2]:
             raise CaptureError(f"{depth_path} is {depth.shape[1]}x{depth.shape[0]} but {color_path} is {bgr.shape[1]}x{bgr.shape[0]}; depth must be aligned to colour")
-        color = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+        color = np.asarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), dtype=np.uint8)  # 8-bit already: no copy
         return Frame(color_rgb=color, depth_m=depth.astype(np.float32) / 1000.0)

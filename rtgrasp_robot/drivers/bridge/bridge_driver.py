@@ -119,8 +119,9 @@ class BridgeDriver(Driver):
             RobotModelMismatchError: The robot's served URDF disagrees with the planner's model.
         """
         keys = None
-        if self._key_files[0] is not None:
-            keys = CurveKeys(Path(self._key_files[0]), Path(self._key_files[1]))
+        server_public, client_secret = self._key_files
+        if server_public is not None and client_secret is not None:
+            keys = CurveKeys(Path(server_public), Path(client_secret))
         self._client = BridgeClient(self.endpoint, timeout_s=self.timeout_s, retries=self.retries, keys=keys)
         self._client.open()
         try:
@@ -148,6 +149,8 @@ class BridgeDriver(Driver):
     def client(self) -> BridgeClient:
         """The request/reply client (after :meth:`connect`)."""
         self._require_connected()
+        if self._client is None:
+            raise self.not_connected_error(f"{type(self).__name__} is not connected; call .connect() first")
         return self._client
 
     def _commander(self) -> BridgeClient:
@@ -160,6 +163,8 @@ class BridgeDriver(Driver):
     def state(self, timeout_s: float = 1.0) -> dict:
         """The latest message of the state stream (see ``drivers/franka_bridge/PROTOCOL.md``)."""
         self._require_connected()
+        if self._state is None:
+            raise self.not_connected_error(f"{type(self).__name__} is not connected; call .connect() first")
         return self._state.latest(timeout_s)
 
     @property

@@ -16,7 +16,7 @@ from rtgrasp_robot.errors import DriverError, MotionStoppedError, TrajectoryReje
 from rtgrasp_robot.planning.check import PlanChecker, PlanReport
 from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory
 from rtgrasp_robot.robot.model import RobotModel
-from rtgrasp_robot.sim import World
+from rtgrasp_robot.sim import HandWorld
 from rtgrasp_robot.stops import checkpoint
 
 PACE_CHUNK_S = 0.01
@@ -41,7 +41,7 @@ class MockDriver(Driver):
     def __init__(
         self,
         robot: RobotModel,
-        world: World | None,
+        world: HandWorld | None,
         *,
         q_start_rad: NDArray,
         time_scale: float = 0.0,

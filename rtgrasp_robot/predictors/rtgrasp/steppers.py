@@ -56,6 +56,10 @@ class Stepper(abc.ABC):
 
     length: int
 
+    @abc.abstractmethod
+    def __init__(self, model: Any) -> None:
+        """Bind to a model that :meth:`supports` accepts."""
+
     @classmethod
     @abc.abstractmethod
     def supports(cls, model: Any) -> bool:
@@ -145,7 +149,8 @@ class LlamaStepper(Stepper):
         self._torch = torch
         self.keys: list[Any] = []
         self.values: list[Any] = []
-        self.cos = self.sin = None
+        self.cos: Any = None  # torch tensors (capacity, head_dim), made by start()
+        self.sin: Any = None
         self.length = 0
 
     @staticmethod

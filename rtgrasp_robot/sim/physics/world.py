@@ -36,6 +36,8 @@ from rtgrasp_robot.sim.hand_rules import HandContact
 from rtgrasp_robot.sim.world import GraspSnapshot, LiftEvidence, World
 
 if TYPE_CHECKING:
+    import zmq
+
     from rtgrasp_robot.config.calibration import Calibration
     from rtgrasp_robot.config.objects import ObjectSpec, Placement
     from rtgrasp_robot.sim.physics.config_physics import PhysicsWorldConfig
@@ -92,7 +94,7 @@ class PhysicsWorld(World):
         self.simulator: ChildProcess | None = None
         self.bridge: ChildProcess | None = None
         self._socket = None
-        self._context = None
+        self._context: zmq.Context | None = None
         self._time_s = 0.0
         self._rpc_endpoint = ""
 
@@ -148,6 +150,8 @@ class PhysicsWorld(World):
 
         if self._socket is not None:
             self._socket.close(linger=0)
+        if self._context is None:
+            self._context = zmq.Context()
         self._socket = self._context.socket(zmq.REQ)
         self._socket.setsockopt(zmq.LINGER, 0)
         self._socket.connect(endpoint)
@@ -170,7 +174,7 @@ class PhysicsWorld(World):
         while both run (or before :meth:`open`)."""
         for child in (self.simulator, self.bridge):
             ending = child.ending() if child is not None else None
-            if ending is not None:
+            if child is not None and ending is not None:
                 return f"the {child.name} {ending}"
         return None
 
