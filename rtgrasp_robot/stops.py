@@ -52,8 +52,8 @@ class StopSignal(KeyboardInterrupt):
         return 128 + self.signum
 
 
-def interrupt_name(interrupt: BaseException) -> str:
-    """What stopped the run, in words: ``"Ctrl-C"``, ``"SIGTERM"`` or ``"SIGHUP"``."""
+def interrupt_name(interrupt: BaseException | None) -> str:
+    """What stopped the run, in words: ``"Ctrl-C"``, ``"SIGTERM"`` or ``"SIGHUP"`` (Ctrl-C when not known)."""
     if isinstance(interrupt, StopSignal) and interrupt.signum != signal.SIGINT:
         return interrupt.name
     return "Ctrl-C"

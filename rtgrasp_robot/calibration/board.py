@@ -222,8 +222,8 @@ def detect_board(
 
     import cv2
 
-    image = np.asarray(image_rgb)
-    gray = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) if image.ndim == 3 else image
+    image = np.asarray(image_rgb, dtype=np.uint8)  # 8-bit, as the signature says: no copy
+    gray = np.asarray(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY), dtype=np.uint8) if image.ndim == 3 else image
     corners, ids, markers = _charuco_corners(gray, board)
     if len(ids) < min_corners:
         hint = "Bring the whole board into view, closer and less oblique, with even light."

@@ -99,7 +99,7 @@ def collect_automatic(
     *,
     settle_s: float,
     report: Callable[[str], None] = lambda text: None,
-    progress: Callable[[], None] = lambda: None,
+    progress: Callable[[], object] = lambda: None,
 ) -> list[RawSample]:
     """Visit every pose through the driver and take a sample at each.
 
@@ -270,7 +270,7 @@ def load_samples(folder: Path, *, redetect: bool = False) -> SampleSet:
                 if bgr is None:
                     raise ValueError(f"image {e['image']} is missing")
                 try:
-                    d = detect_board(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), board, intrinsics.matrix, distortion)
+                    d = detect_board(np.asarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), dtype=np.uint8), board, intrinsics.matrix, distortion)
                 except BoardNotFoundError as err:
                     without.append((int(e["sample"]), str(err)))
                     continue

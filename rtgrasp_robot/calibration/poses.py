@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from rtgrasp_robot.calibration.board import BoardConfig, project_points
 from rtgrasp_robot.calibration.config import MOUNTS, HandEyeConfig, Mount
@@ -41,11 +41,11 @@ POSE_TABLE_MARGIN_M = 0.03
 that the joint motions between poses and home stay clear of it too."""
 
 
-def rotation_about(axis: NDArray, angle_rad: float) -> NDArray[np.float64]:
+def rotation_about(axis: ArrayLike, angle_rad: float) -> NDArray[np.float64]:
     """Rotation about a unit ``axis`` by ``angle_rad`` [rad] (Rodrigues)."""
-    axis = np.asarray(axis, dtype=float)
-    axis = axis / np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    unit = np.asarray(axis, dtype=float)
+    unit = unit / np.linalg.norm(unit)
+    k = np.array([[0, -unit[2], unit[1]], [unit[2], 0, -unit[0]], [-unit[1], unit[0], 0]])
     return np.eye(3) + math.sin(angle_rad) * k + (1 - math.cos(angle_rad)) * k @ k
 
 

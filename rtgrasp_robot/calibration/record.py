@@ -33,8 +33,13 @@ def _summary(solution: Solution) -> ResidualSummary:
     )
 
 
-def _matrix(T: NDArray) -> tuple[tuple[float, ...], ...]:
-    return tuple(tuple(float(f"{v:.9f}") for v in row) for row in np.asarray(T))
+def _matrix(T: NDArray) -> tuple[tuple[float, float, float, float], ...]:
+    """A 4x4 transform's rows, to the nanometre and nanoradian."""
+    return tuple((_nine(row[0]), _nine(row[1]), _nine(row[2]), _nine(row[3])) for row in np.asarray(T, dtype=float).reshape(4, 4))
+
+
+def _nine(value: float) -> float:
+    return float(f"{value:.9f}")
 
 
 def software_versions() -> SoftwareRecord:

@@ -163,7 +163,7 @@ class HandEyeResult:
 def _rotation(rotvec: NDArray) -> NDArray[np.float64]:
     import cv2
 
-    return cv2.Rodrigues(np.asarray(rotvec, dtype=float).reshape(3, 1))[0]
+    return np.asarray(cv2.Rodrigues(np.asarray(rotvec, dtype=float).reshape(3, 1))[0], dtype=np.float64)
 
 
 def average_transform(transforms: list[NDArray]) -> NDArray[np.float64]:

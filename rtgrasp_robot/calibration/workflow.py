@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,6 +35,9 @@ from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.errors import ConfigError, UsageError
 from rtgrasp_robot.trials import loop
 from rtgrasp_robot.trials.operator import Operator, require_attended
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.sim import World
 
 Say = Callable[[str], None]
 Box = tuple[int, int, int, int]
@@ -197,7 +200,7 @@ def collect_calibration(
     samples_dir = path.with_name(f"{name}-samples")
     save_samples(samples_dir, samples, he.board, intrinsics, distortion, he.mount)
     show(f"saved {len(samples)} samples to {samples_dir}")
-    usable = [s.as_sample() for s in samples if s.detection is not None]
+    usable = [sample for s in samples if (sample := s.as_sample()) is not None]
     result = solve_hand_eye(usable, he.board, intrinsics.matrix, distortion, mount=he.mount)
     result = with_missing(result, tuple((s.index, s.problem) for s in samples if s.detection is None), len(samples))
     written = _write(config, cell, path, result, he.board, intrinsics, distortion, samples_dir, name)
@@ -344,7 +347,7 @@ def check_calibration(config: WorkcellConfig, source: str, operator: Operator, *
         intrinsics, distortion = camera_intrinsics(cell)
         loop.go_home(cell)
         if cell.world is not None:
-            measure, measured_by = _scene_measure(cell, config), "scene"
+            measure, measured_by = _scene_measure(cell, cell.world, config), "scene"
         else:
             ready = "Lay the board flat on the table, printed side up, in the camera's view. The robot will point at its corners. Ready?"
             if not operator.confirm(ready):
@@ -357,10 +360,10 @@ def check_calibration(config: WorkcellConfig, source: str, operator: Operator, *
     return CheckResult(CalibrationEnd.DONE, cell.calibration.path, report, he.check_limit_mm)
 
 
-def _scene_measure(cell: loop.Workcell, config: WorkcellConfig) -> Callable[[int, NDArray], float]:
-    """Put the board on the simulated table; the measure is the TCP's horizontal distance to the true corner [mm]."""
+def _scene_measure(cell: loop.Workcell, world: World, config: WorkcellConfig) -> Callable[[int, NDArray], float]:
+    """Put the board on the simulated table (the cell's ``world``); the measure is the TCP's horizontal distance to the true corner [mm]."""
     board = config.handeye.board
-    base_T_board = show_table_board(cell.world, board, config.table.origin_m, cell.robot.fk(cell.driver.q_rad))
+    base_T_board = show_table_board(world, board, config.table.origin_m, cell.robot.fk(cell.driver.q_rad))
     corners = board.corners_board_m()
 
     def measure(corner_id: int, base_T_tcp: NDArray) -> float:

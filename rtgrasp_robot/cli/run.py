@@ -93,8 +93,8 @@ def objects_file(text: str) -> Path:
     from rtgrasp_robot.config.builtin import builtin_file
 
     if text.startswith(BUILTIN_PREFIX):
-        name = text.removeprefix(BUILTIN_PREFIX)
-        name = next((f for f in BUILTIN_OBJECT_FILES if name in (f, Path(f).stem)), None)
+        wanted = text.removeprefix(BUILTIN_PREFIX)
+        name = next((f for f in BUILTIN_OBJECT_FILES if wanted in (f, Path(f).stem)), None)
         if name is None:
             raise argparse.ArgumentTypeError(f"no built-in object file {text!r}; the built-in ones are {', '.join(BUILTIN_PREFIX + f for f in BUILTIN_OBJECT_FILES)}")
         return builtin_file(name)

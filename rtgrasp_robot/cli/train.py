@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from rtgrasp_robot.cli.numbers import COUNT, POSITIVE, SEED, Whole
 from rtgrasp_robot.cli import train_grconvnet
@@ -92,7 +93,7 @@ def handle(args: argparse.Namespace) -> int:
 
     fields = ("data", "variant", "split", "fold", "base", "strategy", "out", "learning_rate", "batch_size", "per_device_batch",
               "epochs", "max_steps", "lora_r", "lora_alpha", "save_steps", "validate_every", "validation_samples", "seed", "pose_weight", "category_weight", "report_to", "merge", "fsdp", "deepspeed", "workers", "quantize")
-    values = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k in fields}
+    values: dict[str, Any] = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k in fields}
     try:
         card = train(TrainSettings(**values), resume=args.resume)
     finally:

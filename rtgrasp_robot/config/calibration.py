@@ -292,7 +292,7 @@ def write_calibration(
     record = CalibrationFile(
         format=CALIBRATION_FORMAT,
         name=name,
-        base_T_camera=tuple(tuple(r) for r in _rows(base_T_camera)),
+        base_T_camera=tuple((r[0], r[1], r[2], r[3]) for r in _rows(np.asarray(base_T_camera, dtype=float).reshape(4, 4))),
         intrinsics=intrinsics,
         distortion=tuple(float(d) for d in distortion),
         direction=DIRECTION,

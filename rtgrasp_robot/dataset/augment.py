@@ -41,7 +41,7 @@ def affine(angle_rad: float, zoom: float, shift_px: tuple[float, float], source_
         crop_px: Output size [px].
     """
     w, h = source_size
-    m = cv2.getRotationMatrix2D((w / 2, h / 2), math.degrees(angle_rad), zoom)
+    m = np.asarray(cv2.getRotationMatrix2D((w / 2, h / 2), math.degrees(angle_rad), zoom), dtype=np.float64)
     m[0, 2] += crop_px / 2 - w / 2 - shift_px[0]
     m[1, 2] += crop_px / 2 - h / 2 - shift_px[1]
     return m

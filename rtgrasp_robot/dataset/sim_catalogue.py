@@ -269,7 +269,7 @@ def _scissors(rng: np.random.Generator) -> Draft:
     r_ring, t_ring = _u(rng, 0.012, 0.022), _u(rng, 0.008, 0.012)
     y_ring = r_ring + _u(rng, 0.0, 0.004)
     x_ring = -r_ring - _u(rng, 0.0, 0.01)
-    parts = (box((l_blade, w_blade, 0.006), (l_blade / 2, w_blade / 2)), box((l_blade, w_blade, 0.006), (l_blade / 2, -w_blade / 2)),
+    parts: tuple[PartSpec, ...] = (box((l_blade, w_blade, 0.006), (l_blade / 2, w_blade / 2)), box((l_blade, w_blade, 0.006), (l_blade / 2, -w_blade / 2)),
              upright(r_ring, t_ring, (x_ring, y_ring)), upright(r_ring, t_ring, (x_ring, -y_ring)))
     parts = _recentre(parts)
     shift = parts[0].pos[0] - l_blade / 2
@@ -405,7 +405,7 @@ def _toy(rng: np.random.Generator) -> Draft:
         r_wheel = _u(rng, 0.008, 0.013)
         axle = width + _u(rng, 0.004, 0.01)
         body_bottom = r_wheel * 0.6
-        parts = (box((length, width, h), bottom_z=body_bottom),
+        parts: tuple[PartSpec, ...] = (box((length, width, h), bottom_z=body_bottom),
                  box((length * _u(rng, 0.4, 0.6), width * _u(rng, 0.8, 0.95), _u(rng, 0.012, 0.022)), (-_u(rng, 0.0, 0.01), 0.0), body_bottom + h),
                  lying(r_wheel, axle, 0.32 * length, axis="y"), lying(r_wheel, axle, -0.32 * length, axis="y"))
         return Draft("toy_car", "toy_car", parts, colour(rng), 500.0, (along_x(-0.2 * length, 0.2 * length),), (across_x(0.0),))
@@ -477,7 +477,7 @@ def make_object(family: str, name: str, rng: np.random.Generator) -> SimObject:
         name=name,
         category=draft.category,
         mass_kg=float(np.clip(volume_m3 * draft.density_kg_m3, 0.005, 2.0)),
-        rgba=(*(round(c, 3) for c in draft.rgb), draft.alpha),
+        rgba=(round(draft.rgb[0], 3), round(draft.rgb[1], 3), round(draft.rgb[2], 3), draft.alpha),
         shape=draft.parts,
         placements=(),
     )

@@ -262,7 +262,8 @@ def object_grasps(obj: SimObject, rng: np.random.Generator, grasp: GraspConfig |
     can make is dropped unless it is forbidden (it is not a bad grasp, just not the rule's).
     """
     checker = GraspChecker(obj.spec, grasp)
-    positives, negatives = [], []
+    positives: list[Grasp] = []
+    negatives: list[Grasp] = []
     for site in obj.positives:
         for g in site_grasps(site, checker, rng):
             (positives if g.valid else negatives).append(g)

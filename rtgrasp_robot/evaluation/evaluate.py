@@ -87,7 +87,7 @@ def score_sample(predictor: GraspPredictor, sample: dict[str, Any], data_dir: Pa
     bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if bgr is None:
         raise ConfigError(str(path), "", "missing image; rebuild the dataset")
-    rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    rgb = np.asarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), dtype=np.uint8)  # 8-bit already: no copy
     depth_m = load_depth_m(data_dir, sample["id"])
     if depth_m is None:
         if getattr(predictor, "reads_depth_image", False):

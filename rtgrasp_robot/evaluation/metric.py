@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from rtgrasp_robot.dataset.rectangles import rect_polygons
 
@@ -45,14 +45,14 @@ def rotated_iou(rects_a: NDArray, rects_b: NDArray) -> NDArray[np.float64]:
     return np.where(union > 0, inter / np.maximum(union, 1e-12), 0.0)
 
 
-def prediction_rects(prediction_xyt: NDArray, ground_truth: NDArray) -> NDArray[np.float64]:
+def prediction_rects(prediction_xyt: ArrayLike, ground_truth: ArrayLike) -> NDArray[np.float64]:
     """The prediction as rectangles sized like each ground truth: (N, 5) from (3,) and (N, 5)."""
     gt = np.asarray(ground_truth, dtype=float).reshape(-1, 5)
     x, y, theta = np.asarray(prediction_xyt, dtype=float)
     return np.column_stack([np.full(len(gt), x), np.full(len(gt), y), np.full(len(gt), theta), gt[:, 3], gt[:, 4]])
 
 
-def grasp_correct(prediction_xyt: NDArray, ground_truth: NDArray) -> bool:
+def grasp_correct(prediction_xyt: ArrayLike, ground_truth: ArrayLike) -> bool:
     """Whether a predicted (x [px], y [px], theta [rad]) matches any ground-truth rectangle."""
     gt = np.asarray(ground_truth, dtype=float).reshape(-1, 5)
     if not len(gt):

@@ -129,7 +129,7 @@ def score_trial(predictor: GraspPredictor, trial: LoggedTrial) -> dict[str, Any]
     return row | {"matched": matched, "x": p.x, "y": p.y, "theta_rad": p.theta_rad, "text": p.text}
 
 
-def reevaluate(session: SessionDir, predictor: GraspPredictor, label: str, *, on_trial: Callable[[str], None] | None = None) -> Reevaluation:
+def reevaluate(session: SessionDir, predictor: GraspPredictor, label: str, *, on_trial: Callable[[str], object] | None = None) -> Reevaluation:
     """Run ``predictor`` on every labelled trial of a session.
 
     Args:

@@ -178,7 +178,7 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
         eos_token_id=tokenizer.eos_token_id,
     )
     config = LlavaConfig(
-        vision_config=vision, text_config=text, image_token_id=tokenizer.convert_tokens_to_ids(IMAGE_TOKEN),
+        vision_config=vision, text_config=text, image_token_index=tokenizer.convert_tokens_to_ids(IMAGE_TOKEN),
         vision_feature_select_strategy=tower.feature_strategy, vision_feature_layer=tower.feature_layer,
     )
     model = LlavaForConditionalGeneration(config)

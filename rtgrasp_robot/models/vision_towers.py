@@ -23,7 +23,7 @@ DPT encoder gives the convolutional stem without that.
 from __future__ import annotations
 
 import abc
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 if TYPE_CHECKING:
     from typing import Protocol
@@ -49,7 +49,7 @@ class VisionTower(abc.ABC):
     name: ClassVar[str]
     summary: ClassVar[str]
     """One line for ``--help``."""
-    feature_strategy: ClassVar[str] = "default"
+    feature_strategy: ClassVar[Literal["default", "full"]] = "default"
     """LLaVA's ``vision_feature_select_strategy``: ``default`` drops the class token."""
     feature_layer: ClassVar[int] = -2
     """LLaVA's ``vision_feature_layer``: which hidden state becomes the image tokens."""
@@ -118,7 +118,7 @@ class ConvStemTower(VisionTower):
         from transformers import BitConfig, DPTConfig
 
         channels = self.stem_channels(spec)
-        stem = BitConfig(
+        stem = BitConfig(  # type: ignore[call-arg]  # out_features: BitConfig's public setter, which its __init__ signature (private _out_features) does not name; _out_features would not set the out indices
             layer_type="bottleneck", embedding_size=channels[0] // 2, hidden_sizes=channels, depths=[1, 1, 1],
             out_features=["stage1", "stage2", "stage3"], num_groups=self.GROUPS, global_padding="same",
             embedding_dynamic_padding=True,

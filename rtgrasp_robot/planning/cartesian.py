@@ -92,7 +92,7 @@ class StraightPath:
 
     def q_at(self, s: NDArray | float, derivative: int = 0) -> NDArray[np.float64]:
         """``d^n q / ds^n`` at path parameters ``s`` (in [0, 1]): (len(s), 7) [rad]."""
-        coefficients = self.coefficients
+        coefficients: NDArray = self.coefficients
         for _ in range(derivative):
             coefficients = np.polynomial.polynomial.polyder(coefficients, axis=0)
         powers = np.power.outer(np.atleast_1d(np.asarray(s, dtype=float)), np.arange(len(coefficients)))

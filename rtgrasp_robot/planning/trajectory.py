@@ -36,7 +36,7 @@ class JointTrajectory:
     @property
     def times_s(self) -> NDArray[np.float64]:
         """Sample times from the start [s]."""
-        return np.arange(len(self.q_rad)) * self.dt_s
+        return np.arange(len(self.q_rad), dtype=np.float64) * self.dt_s
 
     @property
     def duration_s(self) -> float:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import random
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -13,12 +13,13 @@ import numpy as np
 from rtgrasp_robot.answer import answer_separator
 from rtgrasp_robot.dataset.build import load_fold
 from rtgrasp_robot.dataset.splits import FOLDS
+from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, Turn
 
 IGNORE = -100
 IMAGE_UNUSED = np.zeros((1, 1, 3), np.uint8)
 """The image a prompt's :class:`Conversation` carries: the template only marks where the image goes."""
-ROLES = {"human": "user", "gpt": "assistant"}
+ROLES: dict[str, Literal["user", "assistant"]] = {"human": "user", "gpt": "assistant"}
 """LLaVA's conversation roles, as chat-template roles."""
 
 
@@ -73,7 +74,10 @@ class GraspSamples:
 
     def __getitem__(self, index: int) -> dict[str, Any]:
         entry = self.entries[index]
-        bgr = cv2.imread(str(self.data_dir / entry["image"]), cv2.IMREAD_COLOR)
+        path = self.data_dir / entry["image"]
+        bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if bgr is None:
+            raise ConfigError(str(path), "", "missing image; rebuild the dataset")
         turns = [Turn(ROLES[t["from"]], t["value"].replace("<image>\n", "", 1)) for t in entry["conversations"]]
         return {
             "image": cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB),

@@ -18,7 +18,7 @@ import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import cv2
 import numpy as np
@@ -97,7 +97,7 @@ class MapSamples:
         depth_m = load_depth_m(self.data_dir, entry["id"])
         if depth_m is None:
             raise ConfigError(str(self.data_dir), "--data", "GR-ConvNet trains on RGB-D: build the dataset with `dataset build --depth`")
-        image = network_input(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), depth_m, self.input_px)
+        image = network_input(np.asarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), dtype=np.uint8), depth_m, self.input_px)
         maps = target_maps(np.array(entry["rectangles"], dtype=float), bgr.shape[1], self.input_px)
         return torch.from_numpy(image), torch.from_numpy(maps)
 
@@ -220,8 +220,10 @@ def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> di
     torch.set_grad_enabled(True)  # loading a model for inference in this process turns it off (load_vlm)
     torch.manual_seed(s.seed)
     network = GrConvNet(architecture).to(device).train()
-    loader = torch.utils.data.DataLoader(
-        MapSamples(train_entries, data_dir, s.input_px), batch_size=s.batch_size, shuffle=True,
+    # MapSamples is a map-style dataset by its __len__ and __getitem__ (no torch subclass: torch stays a lazy import).
+    samples = cast("torch.utils.data.Dataset[tuple[Any, Any]]", MapSamples(train_entries, data_dir, s.input_px))
+    loader: torch.utils.data.DataLoader[tuple[Any, Any]] = torch.utils.data.DataLoader(
+        samples, batch_size=s.batch_size, shuffle=True,
         generator=torch.Generator().manual_seed(s.seed), num_workers=0,
     )
     total = s.max_steps if s.max_steps > 0 else max(1, math.ceil(s.epochs * len(loader)))

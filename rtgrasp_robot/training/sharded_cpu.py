@@ -23,7 +23,7 @@ import math
 import os
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from rtgrasp_robot.errors import ConfigError, ModelLoadError, UsageError
 
@@ -135,7 +135,7 @@ def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: 
     import torch
     import torch.distributed as dist
     from torch.distributed.checkpoint.state_dict import StateDictOptions, get_model_state_dict
-    from torch.utils.data import DataLoader, DistributedSampler
+    from torch.utils.data import DataLoader, Dataset, DistributedSampler
     from transformers import get_cosine_schedule_with_warmup
 
     from rtgrasp_robot.training.data import Collator, GraspSamples
@@ -154,9 +154,10 @@ def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: 
     model.train()
     total_parameters = sum(p.numel() for p in model.parameters())
     units = shard(model, classes, reshard)
-    samples = GraspSamples(train_entries, data_dir)
-    sampler = DistributedSampler(samples, num_replicas=world, rank=rank, shuffle=True, seed=s.seed)
-    loader = DataLoader(samples, batch_size=s.per_device_batch, sampler=sampler, collate_fn=Collator(vlm.processor), num_workers=s.workers)
+    # A map-style dataset by its __len__ and __getitem__: no torch subclass, so torch stays a lazy import.
+    samples = cast("Dataset[dict[str, Any]]", GraspSamples(train_entries, data_dir))
+    sampler: DistributedSampler[dict[str, Any]] = DistributedSampler(samples, num_replicas=world, rank=rank, shuffle=True, seed=s.seed)
+    loader: DataLoader[dict[str, Any]] = DataLoader(samples, batch_size=s.per_device_batch, sampler=sampler, collate_fn=Collator(vlm.processor), num_workers=s.workers)
     accumulation = max(1, s.batch_size // (s.per_device_batch * world))
     per_epoch = max(1, len(loader) // accumulation)
     total_steps = s.max_steps if s.max_steps > 0 else max(1, math.ceil(s.epochs * per_epoch))

@@ -60,7 +60,7 @@ class OperatorScript:
     def __post_init__(self) -> None:
         seen: set[tuple[str, str]] = set()
         for entry in self.trials:
-            name = ("trial", entry.trial) if entry.trial is not None else ("object", entry.object)
+            name = ("trial", entry.trial) if entry.trial is not None else ("object", str(entry.object))
             if name in seen:
                 raise ValueError(f"trials: {name[0]} '{name[1]}' has two entries")
             seen.add(name)

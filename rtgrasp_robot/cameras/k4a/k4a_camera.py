@@ -138,8 +138,10 @@ class K4aCamera(Camera):
         if color.ndim == 1:  # MJPG recordings hold encoded colour
             import cv2
 
-            color = cv2.imdecode(color, cv2.IMREAD_COLOR)
-            rgb = cv2.cvtColor(color, cv2.COLOR_BGR2RGB)
+            decoded = cv2.imdecode(color, cv2.IMREAD_COLOR)
+            if decoded is None:
+                raise CaptureError("the Azure Kinect delivered a colour image that does not decode (MJPG)")
+            rgb = np.asarray(cv2.cvtColor(decoded, cv2.COLOR_BGR2RGB), dtype=np.uint8)
         else:
             rgb = np.ascontiguousarray(color[:, :, 2::-1])
         if rgb.shape[:2] != (HEIGHT_PX, WIDTH_PX):

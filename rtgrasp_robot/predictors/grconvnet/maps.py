@@ -64,7 +64,7 @@ def network_input(color_rgb: NDArray[np.uint8], depth_m: NDArray[np.float32], in
     depth = np.asarray(depth_m, dtype=np.float32)
     valid = np.isfinite(depth) & (depth > 0)
     depth = np.where(valid, depth, np.median(depth[valid]) if valid.any() else 0.0).astype(np.float32)
-    depth = cv2.resize(depth, (input_px, input_px), interpolation=cv2.INTER_AREA)
+    depth = np.asarray(cv2.resize(depth, (input_px, input_px), interpolation=cv2.INTER_AREA), dtype=np.float32)
     depth = np.clip(depth - depth.mean(), -1.0, 1.0)
     rgb = cv2.resize(color_rgb, (input_px, input_px), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
     rgb -= rgb.mean()
@@ -84,7 +84,7 @@ def target_maps(rects_crop_px: NDArray, crop_px: int, input_px: int) -> NDArray[
     rects = np.asarray(rects_crop_px, dtype=float).reshape(-1, 5)
     scale = input_px / crop_px
     for x, y, theta, w, h in rects:
-        centre = crop_to_input_px(np.array([x, y]), crop_px, input_px)
+        centre = np.asarray(crop_to_input_px(np.array([x, y]), crop_px, input_px))
         middle = np.array([[centre[0], centre[1], theta, w * scale / 3, h * scale]])
         mask = np.zeros((input_px, input_px), np.uint8)
         vertices = np.round(rect_polygons(middle)[0] * (1 << _SUBPIXEL_BITS)).astype(np.int32)
@@ -128,9 +128,9 @@ def decode_peak(maps: NDArray, crop_px: int) -> Peak:
     """
     quality, cos2, sin2, width = (np.asarray(m, dtype=np.float32) for m in maps)
     n = quality.shape[0]
-    quality = cv2.GaussianBlur(quality, (0, 0), QUALITY_SIGMA_PX)
+    quality = np.asarray(cv2.GaussianBlur(quality, (0, 0), QUALITY_SIGMA_PX), dtype=np.float32)
     row, col = np.unravel_index(int(np.argmax(quality)), quality.shape)
     cos_at, sin_at, width_at = (float(cv2.GaussianBlur(m, (0, 0), ANGLE_WIDTH_SIGMA_PX)[row, col]) for m in (cos2, sin2, width))
     theta = wrap_half_pi(0.5 * math.atan2(sin_at, cos_at))
-    u, v = (float(np.clip(input_to_crop_px(c, crop_px, n), 0.0, crop_px - 1)) for c in (col, row))
+    u, v = (float(np.clip(input_to_crop_px(float(c), crop_px, n), 0.0, crop_px - 1)) for c in (col, row))
     return Peak(u, v, theta, max(width_at, 0.0) * WIDTH_SCALE_PX * crop_px / n, float(quality[row, col]))

@@ -111,7 +111,11 @@ class RtGraspPredictor(ConversationalPredictor):
     def __init__(self, config: RtGraspPredictorConfig, *, model_dir: Path | None = None, adapter_dir: Path | None = None, vlm: LoadedVLM | None = None) -> None:
         self.config = config
         decoder = decoder_kind(config)
-        self.vlm = vlm or load_vlm(model_dir, adapter_dir, device=config.device, dtype=config.dtype, quantization=config.quantization)
+        if vlm is None:
+            if model_dir is None:
+                raise TypeError("RtGraspPredictor needs a model_dir to load or a loaded vlm")
+            vlm = load_vlm(model_dir, adapter_dir, device=config.device, dtype=config.dtype, quantization=config.quantization)
+        self.vlm = vlm
         self.tokenizer = self.vlm.processor.tokenizer
         self.variant = config.variant if config.variant != "auto" else trained_variant(self.vlm) or "rt"
         self.answer_format: AnswerFormat = answer_format(self.variant)

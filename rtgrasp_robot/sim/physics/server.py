@@ -207,6 +207,8 @@ class PhysicsServer:
             return
         self._next_evidence_s = self.time_s + EVIDENCE_PERIOD_S
         pose = self._slots.pose()
+        if pose is None:  # no object on the table: no lift to record
+            return
         self._evidence["times_s"].append(self.time_s)
         self._evidence["lift_m"].append(float(pose[2, 3] - self.rest_z_m))
         if self._evidence["collision"] is None:
