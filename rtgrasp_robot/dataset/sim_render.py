@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -92,7 +93,10 @@ class SceneRenderer:
         self.base_T_tcp = np.asarray(base_T_tcp, dtype=float)
         self.finger_width_m = finger_width_m
         self._mj = load_mujoco()
-        self._model = self._data = self._renderer = None
+        # MuJoCo's model, data and renderer (untyped), made by load()
+        self._model: Any = None
+        self._data: Any = None
+        self._renderer: Any = None
 
     def load(self, spec: ObjectSpec, table_rgba: tuple[float, float, float, float] = (0.74, 0.64, 0.50, 1.0)) -> None:
         """Build the scene for ``spec`` (once per object; its images reuse it)."""

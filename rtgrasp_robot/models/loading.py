@@ -185,6 +185,8 @@ def load_vlm(
         processor = AutoProcessor.from_pretrained(model_dir, local_files_only=True)
         checkpoint()
         # output_loading_info=True (in kwargs) makes from_pretrained return (model, info); its annotation does not say so
+        model: LlavaForConditionalGeneration
+        info: dict[str, Any]
         model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)  # type: ignore[misc]
     except (OSError, ValueError, KeyError, RuntimeError, TypeError) as err:  # TypeError: a processor_config.json of the wrong shape
         raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {str(err).splitlines()[0][:300] if str(err) else ''}") from None

@@ -177,8 +177,11 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
         max_position_embeddings=1024, pad_token_id=tokenizer.pad_token_id, bos_token_id=tokenizer.bos_token_id,
         eos_token_id=tokenizer.eos_token_id,
     )
+    image_token_id = tokenizer.convert_tokens_to_ids(IMAGE_TOKEN)
+    if not isinstance(image_token_id, int):
+        raise TypeError(f"{IMAGE_TOKEN!r} is not one token of the tiny tokenizer")
     config = LlavaConfig(
-        vision_config=vision, text_config=text, image_token_index=tokenizer.convert_tokens_to_ids(IMAGE_TOKEN),
+        vision_config=vision, text_config=text, image_token_index=image_token_id,
         vision_feature_select_strategy=tower.feature_strategy, vision_feature_layer=tower.feature_layer,
     )
     model = LlavaForConditionalGeneration(config)

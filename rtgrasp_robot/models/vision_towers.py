@@ -118,7 +118,9 @@ class ConvStemTower(VisionTower):
         from transformers import BitConfig, DPTConfig
 
         channels = self.stem_channels(spec)
-        stem = BitConfig(  # type: ignore[call-arg]  # out_features: BitConfig's public setter, which its __init__ signature (private _out_features) does not name; _out_features would not set the out indices
+        # out_features is BitConfig's public setter (it sets the out indices too); its __init__ signature names only the
+        # private _out_features, which would not.
+        stem = BitConfig(  # type: ignore[call-arg]
             layer_type="bottleneck", embedding_size=channels[0] // 2, hidden_sizes=channels, depths=[1, 1, 1],
             out_features=["stage1", "stage2", "stage3"], num_groups=self.GROUPS, global_padding="same",
             embedding_dynamic_padding=True,

@@ -38,9 +38,12 @@ class MockDriverConfig(DriverConfig):
         from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
         from rtgrasp_robot.planning.check import plan_checker
 
+        world = context.world
+        if world is not None and not isinstance(world, HandWorld):  # make_world gave the context its world
+            raise TypeError(f"the mock driver moves a HandWorld's hand, not a {type(world).__name__}")
         return MockDriver(
             context.robot,
-            context.world,
+            world,
             q_start_rad=np.array(context.home_q_rad),
             time_scale=self.time_scale,
             max_width_m=self.max_width_m,

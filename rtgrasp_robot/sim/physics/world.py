@@ -93,7 +93,7 @@ class PhysicsWorld(World):
         """The loopback address franky-sim's libfranka servers bound (after :meth:`open`)."""
         self.simulator: ChildProcess | None = None
         self.bridge: ChildProcess | None = None
-        self._socket = None
+        self._socket: zmq.Socket | None = None
         self._context: zmq.Context | None = None
         self._time_s = 0.0
         self._rpc_endpoint = ""
