@@ -185,7 +185,7 @@ def load_vlm(
         processor = AutoProcessor.from_pretrained(model_dir, local_files_only=True)
         checkpoint()
         # output_loading_info=True (in kwargs) makes from_pretrained return (model, info); its annotation does not say so
-        model: LlavaForConditionalGeneration
+        model: Any  # a LlavaForConditionalGeneration; below, maybe the PeftModel around it
         info: dict[str, Any]
         model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)  # type: ignore[misc]
     except (OSError, ValueError, KeyError, RuntimeError, TypeError) as err:  # TypeError: a processor_config.json of the wrong shape

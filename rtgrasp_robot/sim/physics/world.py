@@ -189,17 +189,18 @@ class PhysicsWorld(World):
         Raises:
             SimulatorProcessError: Not open, no reply in time, or the simulator died.
         """
-        if self._socket is None:
+        simulator = self.simulator
+        if self._socket is None or simulator is None:
             raise SimulatorProcessError("physics simulator", "is not running; use the world as a context manager (open() first)")
         timeout_s = timeout_s or self.config.request_timeout_s
         raw = request_reply(self._socket, P.request(op, **fields), timeout_s)
         if raw is None:
             endpoint = self._rpc_endpoint
             self._connect(endpoint)  # a REQ socket whose request went unanswered cannot send again
-            ending = self.simulator.ending()
+            ending = simulator.ending()
             if ending is not None:
-                raise SimulatorProcessError(self.simulator.name, ending)
-            raise SimulatorProcessError("physics simulator", f"did not answer '{op}' within {timeout_s:.0f} s:\n{self.simulator.tail()}")
+                raise SimulatorProcessError(simulator.name, ending)
+            raise SimulatorProcessError("physics simulator", f"did not answer '{op}' within {timeout_s:.0f} s:\n{simulator.tail()}")
         try:
             reply = P.unpack_reply(raw)
         except P.ProtocolError as error:
