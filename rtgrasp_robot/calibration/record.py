@@ -56,7 +56,7 @@ def hand_eye_record(result: HandEyeResult, board: BoardConfig, samples_dir: str,
     best = result.best
     eye_to_hand = result.mount == "eye-to-hand"
     return HandEyeRecord(
-        mount=result.mount,  # type: ignore[arg-type]
+        mount=result.mount,  # type: ignore[arg-type]  # the solver's mount is a str, one of the Mount literal's values
         method=best.method,
         date=date,
         samples_total=result.total,

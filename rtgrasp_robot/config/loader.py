@@ -110,7 +110,7 @@ class Tagged:
             if name in cls._registry:
                 raise ValueError(f"{cls.kind} '{name}' is registered twice")
             cls._registry[name] = sub
-            sub.type_name = name  # type: ignore[attr-defined]
+            sub.type_name = name  # type: ignore[attr-defined]  # any class can be registered: it gains its name here
             return sub
 
         return decorate

@@ -44,7 +44,7 @@ def require_matplotlib() -> None:
         MissingExtraError: It is not installed (the ``figures`` extra).
     """
     try:
-        import matplotlib  # noqa: F401
+        import matplotlib  # noqa: F401 - only checks that the figures extra is installed
     except ImportError:
         raise MissingExtraError("matplotlib", "figures") from None
 

@@ -99,7 +99,7 @@ class LoadedVLM:
 def _torch():
     try:
         import torch
-        import transformers  # noqa: F401
+        import transformers  # noqa: F401 - only checks that it is installed
     except ImportError:
         raise MissingExtraError("torch/transformers", "core") from None
     return torch
@@ -171,7 +171,7 @@ def load_vlm(
             raise ModelLoadError(str(model_dir), "predictor.quantization", f"{quantization} loading needs CUDA")
         try:
             from transformers import BitsAndBytesConfig
-            import bitsandbytes  # noqa: F401
+            import bitsandbytes  # noqa: F401 - only checks that the gpu extra is installed
         except ImportError:
             raise MissingExtraError("bitsandbytes", "gpu") from None
         kwargs["quantization_config"] = BitsAndBytesConfig(

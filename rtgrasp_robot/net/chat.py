@@ -61,8 +61,8 @@ class _DeadlineConnection:
         self._deadline = deadline
 
     def connect(self) -> None:
-        super().connect()  # type: ignore[misc]
-        self._deadline.watch(self.sock)  # type: ignore[attr-defined]
+        super().connect()  # type: ignore[misc]  # a mixin: connect() is the HTTP(S)Connection's it is mixed into
+        self._deadline.watch(self.sock)  # type: ignore[attr-defined]  # that connection's socket, as above
 
 
 class _DeadlineHTTPConnection(_DeadlineConnection, http.client.HTTPConnection):

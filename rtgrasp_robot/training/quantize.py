@@ -98,7 +98,7 @@ class FourBit(Quantization):
         if not torch.cuda.is_available():
             raise UsageError("--quantize 4bit needs a CUDA GPU (bitsandbytes' 4-bit kernels); on this machine train without --quantize")
         try:
-            import bitsandbytes  # noqa: F401
+            import bitsandbytes  # noqa: F401 - only checks that the gpu extra is installed
         except ImportError:
             raise MissingExtraError("bitsandbytes", "gpu") from None
 

@@ -91,7 +91,7 @@ def test_reevaluate_without_a_predictor_runs_the_default_one_into_the_current_fo
     assert not (scissors / "reevaluations").exists()
 
 
-def test_two_models_evaluated_on_one_dataset_write_apart_and_never_into_it(built: Path, tmp_path: Path, capsys, monkeypatch) -> None:  # noqa: F811
+def test_two_models_evaluated_on_one_dataset_write_apart_and_never_into_it(built: Path, tmp_path: Path, capsys, monkeypatch) -> None:  # noqa: F811 - the fixture imported above
     first = build_tiny_vlm(tmp_path / "models" / "tiny-a")
     second = tmp_path / "models" / "tiny-b"
     shutil.copytree(first, second)

@@ -12,7 +12,7 @@ from rtgrasp_robot.models.tiny import build_tiny_vlm
 from tests.dataset.test_build import built, cornell, object_map  # noqa: F401  (fixtures)
 
 
-def test_eval_scores_original_and_augmented_crops_with_both_decodings(built: Path, tmp_path: Path, capsys) -> None:  # noqa: F811
+def test_eval_scores_original_and_augmented_crops_with_both_decodings(built: Path, tmp_path: Path, capsys) -> None:  # noqa: F811 - the fixture imported above
     model = build_tiny_vlm(tmp_path / "tiny")
     rc = main(["eval", "--data", str(built), "--split", "object-wise", "--fold", "0", "--model", str(model),
                "--set", "predictor.max_reasoning_tokens=4", "--set", "predictor.max_pose_tokens=8", "--limit", "3", "--out", str(tmp_path / "pred")])
@@ -36,7 +36,7 @@ def rows(path: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines()]
 
 
-def test_the_decodings_share_one_loaded_model(built: Path, tmp_path: Path) -> None:  # noqa: F811
+def test_the_decodings_share_one_loaded_model(built: Path, tmp_path: Path) -> None:  # noqa: F811 - the fixture imported above
     from rtgrasp_robot.answer import write_variant_file
     from rtgrasp_robot.evaluation.evaluate import decodings
     from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
@@ -48,7 +48,7 @@ def test_the_decodings_share_one_loaded_model(built: Path, tmp_path: Path) -> No
     assert both["constrained"].vlm is both["unconstrained"].vlm
 
 
-def test_eval_refuses_a_depth_predictor(built: Path, capsys) -> None:  # noqa: F811
+def test_eval_refuses_a_depth_predictor(built: Path, capsys) -> None:  # noqa: F811 - the fixture imported above
     assert main(["eval", "--data", str(built), "--split", "image-wise", "--fold", "1", "--predictor", "geometric"]) == 2
     assert "needs depth" in capsys.readouterr().err
 

@@ -16,7 +16,7 @@ def tabular_rows(latex: str) -> list[list[str]]:
     return [[cell.strip() for cell in line.removesuffix(r"\\").split(" & ")] for line in body.splitlines() if line.endswith(r"\\")]
 
 
-def test_the_latex_table_s_rows_are_the_report_s_counts(comparison) -> None:  # noqa: F811
+def test_the_latex_table_s_rows_are_the_report_s_counts(comparison) -> None:  # noqa: F811 - the fixture imported above
     latex = latex_table(comparison)
     assert latex.count(r"\begin{tabular}{lrr}") == 1 and latex.rstrip().endswith(r"\end{table}")
     rows = tabular_rows(latex)
@@ -28,7 +28,7 @@ def test_the_latex_table_s_rows_are_the_report_s_counts(comparison) -> None:  # 
     assert rows[5][1] == f"[{100 * low:.1f}, {100 * high:.1f}]"
 
 
-def test_table_ii_holds_each_method_s_success_and_interval(tmp_path: Path, comparison) -> None:  # noqa: F811
+def test_table_ii_holds_each_method_s_success_and_interval(tmp_path: Path, comparison) -> None:  # noqa: F811 - the fixture imported above
     rows = list(csv.DictReader(write_table2_csv(comparison, tmp_path / "table2.csv").open()))
     assert tuple(rows[0]) == TABLE2_COLUMNS
     assert [(r["method"], r["successes"], r["trials"], r["success_pct"]) for r in rows] == [("geometric", "6", "7", "85.7"), ("grconvnet", "0", "5", "0.0")]

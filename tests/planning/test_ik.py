@@ -110,11 +110,11 @@ def test_a_target_out_of_reach_is_a_typed_error(panda) -> None:
 
 # ---------------------------------------------------------------- both robots, properties, typed errors
 
-from hypothesis import given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
+from hypothesis import given, settings  # noqa: E402 - this part of the file (both robots, properties) keeps its imports
+from hypothesis import strategies as st  # noqa: E402 - this part of the file (both robots, properties) keeps its imports
 
-from rtgrasp_robot.planning.collision import CollisionChecker, TableBox  # noqa: E402
-from rtgrasp_robot.robot.model import RobotModel  # noqa: E402
+from rtgrasp_robot.planning.collision import CollisionChecker, TableBox  # noqa: E402 - this part of the file (both robots, properties) keeps its imports
+from rtgrasp_robot.robot.model import RobotModel  # noqa: E402 - this part of the file (both robots, properties) keeps its imports
 
 unit7 = st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7)
 

@@ -37,7 +37,7 @@ def crop(size: tuple[int, int] = (CROP_PX, CROP_PX), seed: int = 0) -> CropView:
 
 def predictor_for(weights: Path | str, **settings: object):
     config = load_workcell({"predictor": {"type": "grconvnet", "weights": str(weights), **settings}}, "<test>")
-    return config.predictor.make(build_context(config, None, None))  # type: ignore[arg-type]
+    return config.predictor.make(build_context(config, None, None))  # type: ignore[arg-type]  # no robot or world: GR-ConvNet needs neither
 
 
 def test_the_network_maps_rgbd_to_four_maps_of_its_size_with_about_2m_parameters() -> None:

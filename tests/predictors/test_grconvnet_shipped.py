@@ -44,7 +44,7 @@ def test_the_shipped_weights_are_intact_and_their_run_card_matches() -> None:
 
 def test_the_predictor_loads_the_shipped_weights_unless_weights_are_given() -> None:
     config = load_workcell({"predictor": {"type": "grconvnet"}}, "<test>")
-    predictor = config.predictor.make(build_context(config, None, None))  # type: ignore[arg-type]
+    predictor = config.predictor.make(build_context(config, None, None))  # type: ignore[arg-type]  # no robot or world: GR-ConvNet needs neither
     assert parameter_count(predictor.network) == SHIPPED_PARAMETERS
     assert predictor.network.architecture.input_px == 96
 

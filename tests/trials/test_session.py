@@ -53,7 +53,7 @@ def test_a_real_robot_with_nobody_to_answer_is_refused_before_anything_is_built(
 
     monkeypatch.setattr(loop, "build_workcell", build_workcell)
     monkeypatch.setattr("sys.stdin.isatty", lambda: False)
-    nobody = lambda trials: Operator(assume_yes=False)  # noqa: E731
+    nobody = lambda trials: Operator(assume_yes=False)  # noqa: E731 - a one-line operator factory
     with pytest.raises(UsageError, match="needs an operator at a terminal"):
         run_session(NewSession(screwdriver_objects, {"driver": {"type": "bridge"}}, logs_dir=tmp_path / "logs"), nobody)
     assert not (tmp_path / "logs").exists()

@@ -94,8 +94,8 @@ def _line_with(key: str, value: object) -> bytes:
     *parents, last = key.split(".")
     node = body
     for part in parents:
-        node = node[part] if not part.isdigit() else node[int(part)]  # type: ignore[index]
-    node[last] = value  # type: ignore[index]
+        node = node[part] if not part.isdigit() else node[int(part)]  # type: ignore[index]  # dicts and lists, walked by the dotted key
+    node[last] = value  # type: ignore[index]  # as above
     return encode_line(body)
 
 
@@ -151,9 +151,9 @@ def test_a_record_is_written_with_the_keys_a_trial_reached_and_read_back_equal()
 
 def test_a_value_no_line_can_hold_is_refused_when_written() -> None:
     with pytest.raises(TypeError, match="written from a TrialRecord, not a dict"):
-        Journal(Path("unused.jsonl")).append({"trial": "cup-1", "status": "success", "reason": "lifted"})  # type: ignore[arg-type]
+        Journal(Path("unused.jsonl")).append({"trial": "cup-1", "status": "success", "reason": "lifted"})  # type: ignore[arg-type]  # the wrong type, on purpose
     with pytest.raises(TypeError, match="a trial record holds a object"):
-        encode_record(TrialRecord("cup-1", Status.SUCCESS, Reason.LIFTED, durations_s={"plan": object()}))  # type: ignore[dict-item]
+        encode_record(TrialRecord("cup-1", Status.SUCCESS, Reason.LIFTED, durations_s={"plan": object()}))  # type: ignore[dict-item]  # the wrong type, on purpose
 
 
 def test_the_content_error_names_the_trial_and_the_key() -> None:

@@ -69,7 +69,7 @@ def answer_grasps_as_the_hand_does() -> None:
     if getattr(base, "answers_as_the_hand", False):
         return
 
-    class HandCommand(base):  # type: ignore[misc, valid-type]
+    class HandCommand(base):  # type: ignore[misc, valid-type]  # franky-sim ships no types: its BaseCommand is a variable here
         answers_as_the_hand = True
 
         @classmethod
@@ -130,7 +130,7 @@ class PhysicsServer:
         self._table_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, TABLE_GEOM)
         robot_bodies = {b for b in range(m.nbody) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or "").startswith("robot0_")}
         self._robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in robot_bodies and (m.geom_contype[g] or m.geom_conaffinity[g])}
-        body_name = lambda g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or ""  # noqa: E731
+        body_name = lambda g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or ""  # noqa: E731 - a one-line helper over this model
         self._pads = {g: body_name(g).removeprefix("robot0_") for g in self._robot_geoms if body_name(g).endswith(FINGER_BODIES)}
         self._fingers = [int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"robot0_finger_joint{k}")]) for k in (1, 2)]
         self._part_of_geom: list[dict[int, str]] = []
