@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from typing import Self
+
 import abc
-from typing import Any
 
 from rtgrasp_robot.errors import RtGraspError
 
@@ -37,9 +38,9 @@ class Device(abc.ABC):
         if not self._connected:
             raise self.not_connected_error(f"{type(self).__name__} is not connected; call .connect() first")
 
-    def __enter__(self) -> Device:
+    def __enter__(self) -> Self:
         self.connect()
         return self
 
-    def __exit__(self, *exc: Any) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.disconnect()

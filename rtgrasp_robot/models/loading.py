@@ -99,7 +99,7 @@ class LoadedVLM:
 def _torch():
     try:
         import torch
-        import transformers  # noqa: F401
+        import transformers  # noqa: F401 - only checks that it is installed
     except ImportError:
         raise MissingExtraError("torch/transformers", "core") from None
     return torch
@@ -171,7 +171,7 @@ def load_vlm(
             raise ModelLoadError(str(model_dir), "predictor.quantization", f"{quantization} loading needs CUDA")
         try:
             from transformers import BitsAndBytesConfig
-            import bitsandbytes  # noqa: F401
+            import bitsandbytes  # noqa: F401 - only checks that the gpu extra is installed
         except ImportError:
             raise MissingExtraError("bitsandbytes", "gpu") from None
         kwargs["quantization_config"] = BitsAndBytesConfig(
@@ -184,7 +184,10 @@ def load_vlm(
     try:
         processor = AutoProcessor.from_pretrained(model_dir, local_files_only=True)
         checkpoint()
-        model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)
+        # output_loading_info=True (in kwargs) makes from_pretrained return (model, info); its annotation does not say so
+        model: Any  # a LlavaForConditionalGeneration; below, maybe the PeftModel around it
+        info: dict[str, Any]
+        model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)  # type: ignore[misc]
     except (OSError, ValueError, KeyError, RuntimeError, TypeError) as err:  # TypeError: a processor_config.json of the wrong shape
         raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {str(err).splitlines()[0][:300] if str(err) else ''}") from None
     except SafetensorError as err:

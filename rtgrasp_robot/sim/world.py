@@ -5,7 +5,7 @@ from __future__ import annotations
 import abc
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Self
 
 import numpy as np
 from numpy.typing import NDArray
@@ -99,7 +99,7 @@ class World(abc.ABC):
         """Why the world stopped working (a process it started died), or ``None`` while it works."""
         return None
 
-    def __enter__(self) -> World:
+    def __enter__(self) -> Self:
         self.open()
         return self
 
@@ -184,8 +184,10 @@ class World(abc.ABC):
 class HandWorld(World):
     """A world with a free Franka-sized hand that the ``mock`` driver moves along TCP poses."""
 
-    sample_period_s = 0.01
-    """The spacing of the poses :meth:`follow` wants [s]."""
+    @property
+    def sample_period_s(self) -> float:
+        """The spacing of the poses :meth:`follow` wants [s]."""
+        return 0.01
 
     @abc.abstractmethod
     def follow(self, times_s: NDArray[np.float64], base_T_tcp: NDArray[np.float64]) -> None:
