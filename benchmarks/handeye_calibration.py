@@ -36,8 +36,9 @@ from rtgrasp_robot.geometry.calibration_file import write_calibration
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad
 from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.sim.mjcf import BoardPlacement
-from rtgrasp_robot.trials.loop import build_workcell, go_home
-from rtgrasp_robot.workcell.schema import load_workcell
+from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.trials.recovery import go_home
 
 TRUTH = builtin_file(BUILTIN_CALIBRATION)
 
@@ -61,7 +62,7 @@ def noisy(samples, board, K, seed: int, corner_px: float, pose_mm: float):
 def success(objects: Path, logs: Path, overrides: list[str]) -> str:
     from rtgrasp_robot.cli.main import main
 
-    assert main(["run", "--objects", str(objects), "--out", str(logs), *sum((["--set", o] for o in overrides), [])]) == 0
+    assert main(["run", "--objects", str(objects), "--out", str(logs), *[arg for o in overrides for arg in ("--set", o)]]) == 0
     (session,) = [p for p in logs.iterdir() if p.is_dir()]
     records = SessionDir.open(session).journal.records()
     ok = sum(r.succeeded for r in records)

@@ -21,10 +21,13 @@ import numpy as np
 
 import rtgrasp_robot.workcell.backends  # noqa: F401 - fills the backend registries, as the command line does
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
-from rtgrasp_robot.objects.object_set import load_objects
-from rtgrasp_robot.record.journal import SessionDir
-from rtgrasp_robot.rgbd import crop_frame
-from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell, go_home
+from rtgrasp_robot.config.objects import load_objects
+from rtgrasp_robot.config.workcell import load_workcell
+from rtgrasp_robot.trials.journal import SessionDir
+from rtgrasp_robot.trials.loop import TrialRunner
+from rtgrasp_robot.trials.listing import all_trials
+from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.trials.recovery import go_home
 from rtgrasp_robot.trials.operator import Operator
 from rtgrasp_robot.workcell.schema import load_workcell
 
@@ -89,8 +92,8 @@ def main() -> None:
                 outcome = runner.run(trial)
                 if "execute" not in outcome.durations_s:
                     continue  # stopped before motion (no_grasp): not a full trial
-                for stage in durations:
-                    durations[stage].append(outcome.durations_s.get(stage, 0.0))
+                for stage, times_s in durations.items():
+                    times_s.append(outcome.durations_s.get(stage, 0.0))
     n = len(durations["plan"])
     print(f"trial time by stage, {n} full trials of {len(chosen)} ({args.objects.name}, every {step}th), "
           f"{args.world} world, mock driver at time_scale=0")

@@ -23,7 +23,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType, TracebackType
-from typing import Any
+from typing import Any, Self
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 POLL_S = 0.05
@@ -52,8 +52,8 @@ class StopSignal(KeyboardInterrupt):
         return 128 + self.signum
 
 
-def interrupt_name(interrupt: BaseException) -> str:
-    """What stopped the run, in words: ``"Ctrl-C"``, ``"SIGTERM"`` or ``"SIGHUP"``."""
+def interrupt_name(interrupt: BaseException | None) -> str:
+    """What stopped the run, in words: ``"Ctrl-C"``, ``"SIGTERM"`` or ``"SIGHUP"`` (Ctrl-C when not known)."""
     if isinstance(interrupt, StopSignal) and interrupt.signum != signal.SIGINT:
         return interrupt.name
     return "Ctrl-C"
@@ -103,7 +103,7 @@ class StopSignals:
         self._previous.clear()
         self.check()
 
-    def __enter__(self) -> StopSignals:
+    def __enter__(self) -> Self:
         global _active
         if threading.current_thread() is threading.main_thread():  # only the main thread may set handlers
             for signum in self.signums:

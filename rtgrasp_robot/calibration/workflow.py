@@ -1,7 +1,7 @@
 """The ``calibrate`` actions as functions: collect and solve, solve saved samples, check, crop, board.
 
 ``rtgrasp-robot calibrate`` calls one of these once its options are checked; a script can call
-them too. Each builds the workcell it needs (:func:`rtgrasp_robot.trials.loop.build_workcell`),
+them too. Each builds the workcell it needs (:func:`rtgrasp_robot.workcell.build.build_workcell`),
 asks the operator through an :class:`~rtgrasp_robot.trials.operator.Operator`, reports progress
 through ``say`` and returns a result for the caller to print.
 """
@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,8 +33,13 @@ from rtgrasp_robot.calibration.solve import HandEyeResult, solve_hand_eye
 from rtgrasp_robot.geometry.calibration_file import CropConfig, Intrinsics, check_crop_fits, write_calibration
 from rtgrasp_robot.workcell.schema import WorkcellConfig
 from rtgrasp_robot.errors import ConfigError, UsageError
-from rtgrasp_robot.trials import loop
 from rtgrasp_robot.trials.operator import Operator, require_attended
+from rtgrasp_robot.trials.recovery import go_home
+from rtgrasp_robot.trials.workcell import Workcell
+from rtgrasp_robot.workcell import build
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.sim import World
 
 Say = Callable[[str], None]
 Box = tuple[int, int, int, int]
@@ -179,7 +184,7 @@ def collect_calibration(
     if he.mount == "eye-in-hand" and config.driver.simulated:
         raise UsageError("the simulated camera is fixed: eye-in-hand needs a camera on the flange (real hardware)")
     require_attended(config.driver, operator)
-    cell = loop.build_workcell(config, source)
+    cell = build.build_workcell(config, source)
     path = calibration_output(config, cell, name, force)
     with cell.camera, cell.driver:
         intrinsics, distortion = camera_intrinsics(cell)
@@ -197,14 +202,14 @@ def collect_calibration(
     samples_dir = path.with_name(f"{name}-samples")
     save_samples(samples_dir, samples, he.board, intrinsics, distortion, he.mount)
     show(f"saved {len(samples)} samples to {samples_dir}")
-    usable = [s.as_sample() for s in samples if s.detection is not None]
+    usable = [sample for s in samples if (sample := s.as_sample()) is not None]
     result = solve_hand_eye(usable, he.board, intrinsics.matrix, distortion, mount=he.mount)
     result = with_missing(result, tuple((s.index, s.problem) for s in samples if s.detection is None), len(samples))
     written = _write(config, cell, path, result, he.board, intrinsics, distortion, samples_dir, name)
     return CollectResult(CalibrationEnd.DONE, samples_dir, len(samples), written)
 
 
-def automatic_pose_set(cell: loop.Workcell, he: HandEyeConfig, intrinsics: Intrinsics, count: int) -> list[CalibrationPose]:
+def automatic_pose_set(cell: Workcell, he: HandEyeConfig, intrinsics: Intrinsics, count: int) -> list[CalibrationPose]:
     """The planned and checked poses the robot visits, from home, for the workcell's mount.
 
     Raises:
@@ -217,17 +222,17 @@ def automatic_pose_set(cell: loop.Workcell, he: HandEyeConfig, intrinsics: Intri
     return generate_pose_set(cell.robot, cell.envelope, request, limits=cell.robot.limits.scaled(config.motion.speed_scale))
 
 
-def _visit(cell: loop.Workcell, poses: list[CalibrationPose], he: HandEyeConfig, K: NDArray, distortion: tuple[float, ...]) -> list[RawSample]:
+def _visit(cell: Workcell, poses: list[CalibrationPose], he: HandEyeConfig, K: NDArray, distortion: tuple[float, ...]) -> list[RawSample]:
     """Visit the poses from home with a progress bar, back home at the end (or on an error)."""
     from tqdm import tqdm
 
-    loop.go_home(cell)
+    go_home(cell)
     bar = tqdm(total=len(poses), unit="pose", desc="calibration poses", file=sys.stderr, dynamic_ncols=True)
     try:
         return collect_automatic(cell, poses, he.board, K, distortion, settle_s=he.settle_s, report=bar.write, progress=lambda: bar.update(1))
     finally:
         bar.close()
-        loop.go_home(cell)
+        go_home(cell)
 
 
 def solve_saved_samples(
@@ -251,7 +256,7 @@ def solve_saved_samples(
         ConfigError: The samples folder cannot be read.
         TooFewSamplesError: Too few samples show the board well enough to solve.
     """
-    cell = loop.build_workcell(config, source)
+    cell = build.build_workcell(config, source)
     path = calibration_output(config, cell, name, force)
     loaded = load_samples(samples_dir, redetect=redetect)
     result = solve_hand_eye(loaded.samples, loaded.board, loaded.intrinsics.matrix, loaded.distortion, mount=loaded.mount)
@@ -265,7 +270,7 @@ def with_missing(result: HandEyeResult, without_board: tuple[tuple[int, str], ..
     return dataclasses.replace(result, rejected=missing + result.rejected, total=total)
 
 
-def calibration_output(config: WorkcellConfig, cell: loop.Workcell, name: str, force: bool) -> Path:
+def calibration_output(config: WorkcellConfig, cell: Workcell, name: str, force: bool) -> Path:
     """``calibration/NAME.yaml``, refusing to overwrite a file by accident or the sim's ground truth.
 
     Raises:
@@ -282,7 +287,7 @@ def calibration_output(config: WorkcellConfig, cell: loop.Workcell, name: str, f
     return path
 
 
-def camera_intrinsics(cell: loop.Workcell) -> tuple[Intrinsics, tuple[float, ...]]:
+def camera_intrinsics(cell: Workcell) -> tuple[Intrinsics, tuple[float, ...]]:
     """The camera's own intrinsics and distortion if it reports them, else the calibration file's."""
     reported = cell.camera.factory_intrinsics()
     if reported is not None:
@@ -295,7 +300,7 @@ def _truth(config: WorkcellConfig) -> Path:
 
 
 def _write(
-    config: WorkcellConfig, cell: loop.Workcell, path: Path, result: HandEyeResult, board: BoardConfig, intrinsics: Intrinsics,
+    config: WorkcellConfig, cell: Workcell, path: Path, result: HandEyeResult, board: BoardConfig, intrinsics: Intrinsics,
     distortion: tuple[float, ...], samples_dir: Path, name: str,
 ) -> WrittenCalibration:
     """Write the calibration, with the samples folder relative to it where it can."""
@@ -339,12 +344,12 @@ def check_calibration(config: WorkcellConfig, source: str, operator: Operator, *
     tell = say or _stderr
     require_attended(config.driver, operator, mover="calibrate check", fix=None)
     he = config.handeye
-    cell = loop.build_workcell(config, source)
+    cell = build.build_workcell(config, source)
     with cell.camera, cell.driver:
         intrinsics, distortion = camera_intrinsics(cell)
-        loop.go_home(cell)
+        go_home(cell)
         if cell.world is not None:
-            measure, measured_by = _scene_measure(cell, config), "scene"
+            measure, measured_by = _scene_measure(cell, cell.world, config), "scene"
         else:
             ready = "Lay the board flat on the table, printed side up, in the camera's view. The robot will point at its corners. Ready?"
             if not operator.confirm(ready):
@@ -357,10 +362,10 @@ def check_calibration(config: WorkcellConfig, source: str, operator: Operator, *
     return CheckResult(CalibrationEnd.DONE, cell.calibration.path, report, he.check_limit_mm)
 
 
-def _scene_measure(cell: loop.Workcell, config: WorkcellConfig) -> Callable[[int, NDArray], float]:
-    """Put the board on the simulated table; the measure is the TCP's horizontal distance to the true corner [mm]."""
+def _scene_measure(cell: Workcell, world: World, config: WorkcellConfig) -> Callable[[int, NDArray], float]:
+    """Put the board on the simulated table (the cell's ``world``); the measure is the TCP's horizontal distance to the true corner [mm]."""
     board = config.handeye.board
-    base_T_board = show_table_board(cell.world, board, config.table.origin_m, cell.robot.fk(cell.driver.q_rad))
+    base_T_board = show_table_board(world, board, config.table.origin_m, cell.robot.fk(cell.driver.q_rad))
     corners = board.corners_board_m()
 
     def measure(corner_id: int, base_T_tcp: NDArray) -> float:
@@ -421,7 +426,7 @@ def choose_crop(config: WorkcellConfig, source: str, operator: Operator, box: Bo
         UsageError: The crop leaves the image.
     """
     tell = say or _stderr
-    cell = loop.build_workcell(config, source)
+    cell = build.build_workcell(config, source)
     cal = cell.calibration
     with cell.camera:
         frame = cell.camera.capture()

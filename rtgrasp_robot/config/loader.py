@@ -30,6 +30,7 @@ import yaml
 from rtgrasp_robot.errors import ConfigError, UnknownBackendError
 
 T = TypeVar("T")
+TaggedT = TypeVar("TaggedT", bound="Tagged")
 
 _MISSING = dataclasses.MISSING
 
@@ -93,6 +94,8 @@ class Tagged:
 
     kind: ClassVar[str] = "section"
     _registry: ClassVar[dict[str, type]]
+    type_name: ClassVar[str]
+    """A registered type's name (set by :meth:`register`; a kind has none, so hasattr tells them apart)."""
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -107,20 +110,20 @@ class Tagged:
             if name in cls._registry:
                 raise ValueError(f"{cls.kind} '{name}' is registered twice")
             cls._registry[name] = sub
-            sub.type_name = name  # type: ignore[attr-defined]
+            sub.type_name = name  # type: ignore[attr-defined]  # any class can be registered: it gains its name here
             return sub
 
         return decorate
 
     @classmethod
-    def default(cls, name: str) -> Callable[[], Tagged]:
+    def default(cls: type[TaggedT], name: str) -> Callable[[], TaggedT]:
         """A ``default_factory`` that builds the backend registered as ``name`` with its defaults.
 
         The name is looked up when the default is built, so a configuration can name a backend
         without importing it; :mod:`rtgrasp_robot.workcell.backends` fills the registries before that.
         """
 
-        def build() -> Tagged:
+        def build() -> TaggedT:
             if name not in cls._registry:
                 raise LookupError(
                     f"the default {cls.kind} '{name}' is not registered (registered: {', '.join(cls.choices()) or 'none'}); "
@@ -152,7 +155,7 @@ class Tagged:
     @property
     def type(self) -> str:
         """The registered name of this section's backend."""
-        return type(self).type_name  # type: ignore[attr-defined]
+        return type(self).type_name
 
 
 class BackendConfig(Tagged):
@@ -206,9 +209,10 @@ def field_at(cls: type, data: Mapping[str, Any], dotted_key: str) -> dataclasses
         section = section if isinstance(section, Mapping) else {}
         if issubclass(cls, Tagged) and not hasattr(cls, "type_name"):
             tag = section.get("type", getattr(default, "type", None))
-            cls = cls._registry.get(tag) if isinstance(tag, str) else None
-            if cls is None:
+            chosen = cls._registry.get(tag) if isinstance(tag, str) else None
+            if chosen is None:
                 return None
+            cls = chosen
         found = next((f for f in dataclasses.fields(cls) if f.name == name), None)
         if found is None:
             return None
@@ -409,7 +413,7 @@ def _convert(value: Any, tp: Any, source: str, key: str, meta: Mapping[str, Any]
     raise TypeError(f"unsupported setting type {tp!r} at {key}")
 
 
-def _check_range(number: float | int, source: str, key: str, meta: Mapping[str, Any] | None) -> None:
+def _check_range(number: float, source: str, key: str, meta: Mapping[str, Any] | None) -> None:
     if not meta:
         return
     checks = (
@@ -456,8 +460,8 @@ def default_value(f: dataclasses.Field) -> Any:
     """A field's default, built fresh where it has a factory; ``None`` for a required field."""
     if f.default is not _MISSING:
         return f.default
-    if f.default_factory is not _MISSING:  # type: ignore[misc]
-        return f.default_factory()  # type: ignore[misc]
+    if f.default_factory is not _MISSING:
+        return f.default_factory()
     return None
 
 
@@ -493,7 +497,7 @@ def _convert_dataclass(value: Any, cls: type, source: str, key: str) -> Any:
                 if isinstance(default, Tagged):
                     item = {"type": default.type, **item}
             kwargs[name] = _convert(item, hints[name], source, _join(key, name), f.metadata)
-        elif f.default is _MISSING and f.default_factory is _MISSING:  # type: ignore[misc]
+        elif f.default is _MISSING and f.default_factory is _MISSING:
             raise ConfigError(source, _join(key, name), "is required but missing")
     try:
         return cls(**kwargs)

@@ -23,7 +23,7 @@ DPT encoder gives the convolutional stem without that.
 from __future__ import annotations
 
 import abc
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 if TYPE_CHECKING:
     from typing import Protocol
@@ -31,11 +31,16 @@ if TYPE_CHECKING:
     class TinySpec(Protocol):
         """The sizes of a tiny LLaVA that a tower reads (``rtgrasp_robot.llava.tiny.TinySpec`` has them)."""
 
-        image_size_px: int
-        patch_size_px: int
-        vision_hidden: int
-        vision_layers: int
-        sincos_positions: bool
+        @property
+        def image_size_px(self) -> int: ...
+        @property
+        def patch_size_px(self) -> int: ...
+        @property
+        def vision_hidden(self) -> int: ...
+        @property
+        def vision_layers(self) -> int: ...
+        @property
+        def sincos_positions(self) -> bool: ...
 
 
 class VisionTower(abc.ABC):
@@ -44,7 +49,7 @@ class VisionTower(abc.ABC):
     name: ClassVar[str]
     summary: ClassVar[str]
     """One line for ``--help``."""
-    feature_strategy: ClassVar[str] = "default"
+    feature_strategy: ClassVar[Literal["default", "full"]] = "default"
     """LLaVA's ``vision_feature_select_strategy``: ``default`` drops the class token."""
     feature_layer: ClassVar[int] = -2
     """LLaVA's ``vision_feature_layer``: which hidden state becomes the image tokens."""
@@ -113,7 +118,9 @@ class ConvStemTower(VisionTower):
         from transformers import BitConfig, DPTConfig
 
         channels = self.stem_channels(spec)
-        stem = BitConfig(
+        # out_features is BitConfig's public setter (it sets the out indices too); its __init__ signature names only the
+        # private _out_features, which would not.
+        stem = BitConfig(  # type: ignore[call-arg]
             layer_type="bottleneck", embedding_size=channels[0] // 2, hidden_sizes=channels, depths=[1, 1, 1],
             out_features=["stage1", "stage2", "stage3"], num_groups=self.GROUPS, global_padding="same",
             embedding_dynamic_padding=True,

@@ -61,8 +61,8 @@ class _DeadlineConnection:
         self._deadline = deadline
 
     def connect(self) -> None:
-        super().connect()  # type: ignore[misc]
-        self._deadline.watch(self.sock)  # type: ignore[attr-defined]
+        super().connect()  # type: ignore[misc]  # a mixin: connect() is the HTTP(S)Connection's it is mixed into
+        self._deadline.watch(self.sock)  # type: ignore[attr-defined]  # that connection's socket, as above
 
 
 class _DeadlineHTTPConnection(_DeadlineConnection, http.client.HTTPConnection):
@@ -88,7 +88,9 @@ class _DeadlineHTTPSHandler(urllib.request.HTTPSHandler):
         self._deadline = deadline
 
     def https_open(self, req: urllib.request.Request) -> http.client.HTTPResponse:
-        return self.do_open(functools.partial(_DeadlineHTTPSConnection, deadline=self._deadline), req, context=self._context)
+        # HTTPSHandler keeps its SSL context in the private _context, which typeshed does not declare.
+        context = getattr(self, "_context", None)
+        return self.do_open(functools.partial(_DeadlineHTTPSConnection, deadline=self._deadline), req, context=context)
 
 
 class ChatClient:

@@ -9,6 +9,8 @@ message arrives ``delay_s`` late, and the link's throughput stays what it was.
 
 from __future__ import annotations
 
+from typing import Self
+
 import queue
 import socket
 import threading
@@ -84,7 +86,7 @@ class DelayProxy:
         for thread in list(self._threads):
             thread.join(timeout=2.0)
 
-    def __enter__(self) -> DelayProxy:
+    def __enter__(self) -> Self:
         return self.start()
 
     def __exit__(self, kind: type[BaseException] | None, value: BaseException | None, traceback: TracebackType | None) -> None:

@@ -12,9 +12,9 @@ import pytest
 
 import re
 
-from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format, format_answer, parse_pose, write_variant_file
-from rtgrasp_robot.rgbd import CropView
-from rtgrasp_robot.geometry.calibration_file import Intrinsics
+from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format, parse_pose, write_variant_file
+from rtgrasp_robot.cameras.camera import CropView
+from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError, ModelLoadError
 from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.predictor import Observation
@@ -207,9 +207,11 @@ def test_interactive_trials_take_refinements_and_log_every_turn(tiny_dir: Path, 
     from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.record import entities as E
     from rtgrasp_robot.record.reader import read_trial_log
-    from rtgrasp_robot.objects.object_set import TrialSpec
-    from rtgrasp_robot.record.journal import SessionDir
-    from rtgrasp_robot.trials.loop import TrialRunner, build_workcell, go_home
+    from rtgrasp_robot.config.objects import TrialSpec
+    from rtgrasp_robot.trials.journal import SessionDir
+    from rtgrasp_robot.trials.loop import TrialRunner
+    from rtgrasp_robot.workcell.build import build_workcell
+    from rtgrasp_robot.trials.recovery import go_home
     from rtgrasp_robot.trials.operator import Operator
     from tests.conftest import write_objects
 

@@ -59,8 +59,10 @@ class _OnTop:
 
 @pytest.mark.slow
 def test_a_hand_pressed_on_a_wide_box_fails_its_trial_with_a_reason_and_the_next_trial_starts_from_home(tmp_path):
-    from rtgrasp_robot.trials.loop import TrialRunner, all_trials, build_workcell
-    from rtgrasp_robot.workcell.schema import load_workcell
+    from rtgrasp_robot.config.workcell import load_workcell
+    from rtgrasp_robot.trials.loop import TrialRunner
+    from rtgrasp_robot.trials.listing import all_trials
+    from rtgrasp_robot.workcell.build import build_workcell
 
     objects = load_objects(_wide_box(tmp_path / "wide.yaml"))
     config = load_workcell({"robot": {"model": "fr3"}, "driver": {"type": "bridge", "world": {"type": "physics"}}}, "<test>")
@@ -111,7 +113,7 @@ def test_the_shipped_learned_model_runs_the_red_mug_trials_that_used_to_stop_the
         sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(mugs), "--model", str(REPO / "models" / "no-reasoning-a-sim-tiny"),
         "--world", "physics", "--limit", "3", "--yes", "--out", str(tmp_path / "logs"),
     ]
-    done = subprocess.run(command, cwd=tmp_path, env=subprocess_env() | {"MUJOCO_GL": "egl"}, capture_output=True, text=True, timeout=360)
+    done = subprocess.run(command, cwd=tmp_path, env=subprocess_env() | {"MUJOCO_GL": "egl"}, capture_output=True, check=False, text=True, timeout=360)
     assert done.returncode == 0, done.stderr[-3000:]
     session = next(p for p in (tmp_path / "logs").iterdir() if p.is_dir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]

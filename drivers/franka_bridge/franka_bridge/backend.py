@@ -15,6 +15,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -219,7 +220,7 @@ def _gripper_process(robot_ip: str, connection, sdk_module: str) -> None:
     try:
         gripper = importlib.import_module(sdk_module).Gripper(robot_ip)
         connection.send(("ok", int(gripper.server_version())))
-    except Exception as error:  # sent to the parent, which reports it
+    except Exception as error:  # noqa: BLE001 - sent to the parent, which reports it
         connection.send(("error", str(error)))
         return
     while True:
@@ -229,7 +230,7 @@ def _gripper_process(robot_ip: str, connection, sdk_module: str) -> None:
             return
         try:
             connection.send(("ok", _gripper_operation(gripper, operation, args)))
-        except Exception as error:  # the SDK's gripper exceptions, sent to the parent
+        except Exception as error:  # noqa: BLE001 - the SDK's gripper exceptions, sent to the parent
             connection.send(("error", f"{type(error).__name__}: {error}"))
 
 
@@ -311,8 +312,10 @@ class LibfrankaDelegation:
     """What both SDKs do alike: libfranka's error recovery on ``self._robot``, and the gripper
     calls through ``self._gripper`` (a :class:`_GripperChild` or :class:`GripperInThread`)."""
 
-    _robot = None
-    _gripper = None
+    _robot: Any = None
+    """The SDK's ``Robot`` once connected (pylibfranka's or panda-py's libfranka: two APIs, so Any)."""
+    _gripper: Any = None
+    """A :class:`_GripperChild` or :class:`GripperInThread` once connected."""
 
     def recover(self) -> None:
         self._robot.automatic_error_recovery()
@@ -356,9 +359,9 @@ class PylibfrankaBackend(LibfrankaDelegation, Backend):
     def __init__(self, robot_ip: str, *, enforce_realtime: bool) -> None:
         self.robot_ip = robot_ip
         self.enforce_realtime = enforce_realtime
-        self._robot = None
-        self._gripper = None
-        self._pylibfranka = None
+        self._robot: Any = None
+        self._gripper: Any = None
+        self._pylibfranka: Any = None  # the module, imported by connect()
 
     def connect(self) -> None:
         try:
@@ -371,7 +374,7 @@ class PylibfrankaBackend(LibfrankaDelegation, Backend):
         config = pylibfranka.RealtimeConfig.kEnforce if self.enforce_realtime else pylibfranka.RealtimeConfig.kIgnore
         try:
             self._robot = pylibfranka.Robot(self.robot_ip, config)
-        except Exception as error:  # pylibfranka's exceptions share no base we can name portably
+        except Exception as error:  # noqa: BLE001 - pylibfranka's exceptions share no base we can name portably
             raise BackendError(f"cannot connect to the robot at {self.robot_ip}: {error}. {COMPATIBILITY}") from None
         self._gripper = _GripperChild(self.robot_ip)
 

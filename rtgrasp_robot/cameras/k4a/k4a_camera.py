@@ -7,6 +7,7 @@ frame comes, and the end of a recording. No call waits without a timeout.
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 from typing import Any
 
@@ -89,13 +90,12 @@ class K4aCamera(Camera):
 
     def disconnect(self) -> None:
         """Stop the streams and release the device."""
-        try:
+        # Closing a device that already vanished must not mask the error that ended the session.
+        with contextlib.suppress(Exception):
             if self._device is not None:
                 self._device.stop()
             if self._playback is not None:
                 self._playback.close()
-        except Exception:  # noqa: BLE001 - closing a device that already vanished must not mask the error that ended the session
-            pass
         self._device = self._playback = None
         super().disconnect()
 
@@ -139,8 +139,10 @@ class K4aCamera(Camera):
         if color.ndim == 1:  # MJPG recordings hold encoded colour
             import cv2
 
-            color = cv2.imdecode(color, cv2.IMREAD_COLOR)
-            rgb = cv2.cvtColor(color, cv2.COLOR_BGR2RGB)
+            decoded = cv2.imdecode(color, cv2.IMREAD_COLOR)
+            if decoded is None:
+                raise CaptureError("the Azure Kinect delivered a colour image that does not decode (MJPG)")
+            rgb = np.asarray(cv2.cvtColor(decoded, cv2.COLOR_BGR2RGB), dtype=np.uint8)
         else:
             rgb = np.ascontiguousarray(color[:, :, 2::-1])
         if rgb.shape[:2] != (HEIGHT_PX, WIDTH_PX):

@@ -34,11 +34,14 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from rtgrasp_robot.sim.physics import protocol as P
+
+if TYPE_CHECKING:
+    from rtgrasp_robot.sim.physics.scene import ObjectSlots
 
 log = logging.getLogger("rtgrasp_robot.sim.physics")
 
@@ -66,11 +69,11 @@ def answer_grasps_as_the_hand_does() -> None:
     if getattr(base, "answers_as_the_hand", False):
         return
 
-    class HandCommand(base):  # type: ignore[misc, valid-type]
+    class HandCommand(base):  # type: ignore[misc, valid-type]  # franky-sim ships no types: its BaseCommand is a variable here
         answers_as_the_hand = True
 
         @classmethod
-        def send_response(cls, client_socket, command_type, command_id, status, *args, **kwargs):  # type: ignore[no-untyped-def]
+        def send_response(cls, client_socket, command_type, command_id, status, *args, **kwargs):
             if command_type == GripperCommand.kGrasp and status == GripperCommandStatus.kFail:
                 status = GripperCommandStatus.kUnsuccessful
             return base.send_response(client_socket, command_type, command_id, status, *args, **kwargs)
@@ -102,7 +105,7 @@ class PhysicsServer:
         self._renderer = None
         self._render_jobs: queue.Queue = queue.Queue(maxsize=1)
         self._snapshot = None
-        self._slots = None
+        self._slots: ObjectSlots  # made by start(), once the scene is compiled
         self._pending: dict[str, Any] | None = None
         self._evidence = P.new_evidence()
         self._next_evidence_s = math.inf
@@ -127,7 +130,7 @@ class PhysicsServer:
         self._table_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, TABLE_GEOM)
         robot_bodies = {b for b in range(m.nbody) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or "").startswith("robot0_")}
         self._robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in robot_bodies and (m.geom_contype[g] or m.geom_conaffinity[g])}
-        body_name = lambda g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or ""  # noqa: E731
+        body_name = lambda g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or ""  # noqa: E731 - a one-line helper over this model
         self._pads = {g: body_name(g).removeprefix("robot0_") for g in self._robot_geoms if body_name(g).endswith(FINGER_BODIES)}
         self._fingers = [int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"robot0_finger_joint{k}")]) for k in (1, 2)]
         self._part_of_geom: list[dict[int, str]] = []
@@ -167,7 +170,7 @@ class PhysicsServer:
         """Simulation time [s]."""
         return float(self.sim.data.time)
 
-    def _pad_contacts(self):  # noqa: ANN202 - yields (pad, part label, depth [m])
+    def _pad_contacts(self):
         """The contacts between a finger pad and the object on the table now."""
         if self._slots.active is None:
             return
@@ -204,6 +207,8 @@ class PhysicsServer:
             return
         self._next_evidence_s = self.time_s + EVIDENCE_PERIOD_S
         pose = self._slots.pose()
+        if pose is None:  # no object on the table: no lift to record
+            return
         self._evidence["times_s"].append(self.time_s)
         self._evidence["lift_m"].append(float(pose[2, 3] - self.rest_z_m))
         if self._evidence["collision"] is None:
@@ -224,9 +229,11 @@ class PhysicsServer:
             request = P.unpack_request(message)
             op = request["op"]
             if op == "place":
-                return self._on_place(request)
+                self._on_place(request)
+                return None
             if op == "render":
-                return self._on_render()
+                self._on_render()
+                return None
             if op == "pose":
                 pose = self._slots.pose()
                 return P.ok(pose=None if pose is None else pose.tolist(), rest_z_m=self.rest_z_m, time_s=self.time_s)
@@ -249,31 +256,32 @@ class PhysicsServer:
         self._evidence = P.new_evidence()
         self._next_evidence_s = math.inf
         self._pending = {"op": "place", "until_s": self.time_s + float(request.get("settle_s", 0.4)), "min_s": self.time_s + 0.02}
-        return None
 
     def _advance_pending(self) -> dict[str, Any] | None:
         pending = self._pending
+        if pending is None:
+            return None
         if pending["op"] == "render":
             if not pending["future"].done():
                 return None
             self._pending = None
             try:
                 color, depth, time_s = pending["future"].result()
-            except Exception as error:  # reported to the application, which raises it
+            except Exception as error:  # noqa: BLE001 - reported to the application, which raises it
                 return P.error(f"render failed: {error}")
             return P.ok(color=P.pack_image(color), depth=P.pack_image(depth), time_s=time_s)
         settled = self.time_s >= pending["min_s"] and self._slots.speed_m_s() < SETTLED_SPEED_M_S
         if not settled and self.time_s < pending["until_s"]:
             return None
         self._pending = None
-        self.rest_z_m = float(self._slots.pose()[2, 3])
+        settled_pose = self._slots.pose()
+        self.rest_z_m = 0.0 if settled_pose is None else float(settled_pose[2, 3])
         self._evidence = P.new_evidence()
         self._next_evidence_s = self.time_s
         return P.ok(rest_z_m=self.rest_z_m, time_s=self.time_s)
 
     def _on_render(self) -> None:
         self._pending = {"op": "render", "future": self._render_now()}
-        return None
 
     def _render_now(self) -> concurrent.futures.Future:
         """Copy the data as it is now and hand it to the render thread."""
@@ -298,7 +306,7 @@ class PhysicsServer:
                     self._renderer = mj.Renderer(self.sim.model, k.height_px, k.width_px)
                 color, depth = render_rgbd(self._renderer, self._snapshot, CAMERA)
                 future.set_result((color, depth, time_s))
-            except Exception as error:  # handed to the waiting request
+            except Exception as error:  # noqa: BLE001 - handed to the waiting request
                 future.set_exception(error)
         if self._renderer is not None:
             self._renderer.close()

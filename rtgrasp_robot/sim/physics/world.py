@@ -36,8 +36,10 @@ from rtgrasp_robot.sim.hand_rules import HandContact
 from rtgrasp_robot.sim.world import GraspSnapshot, LiftEvidence, World
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.geometry.calibration_file import Calibration
-    from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
+    import zmq
+
+    from rtgrasp_robot.config.calibration import Calibration
+    from rtgrasp_robot.config.objects import ObjectSpec, Placement
     from rtgrasp_robot.sim.physics.config_physics import PhysicsWorldConfig
 
 HAND_OPEN_WIDTH_M = FRANKA_HAND.max_width_m
@@ -91,8 +93,8 @@ class PhysicsWorld(World):
         """The loopback address franky-sim's libfranka servers bound (after :meth:`open`)."""
         self.simulator: ChildProcess | None = None
         self.bridge: ChildProcess | None = None
-        self._socket = None
-        self._context = None
+        self._socket: zmq.Socket | None = None
+        self._context: zmq.Context | None = None
         self._time_s = 0.0
         self._rpc_endpoint = ""
 
@@ -148,6 +150,8 @@ class PhysicsWorld(World):
 
         if self._socket is not None:
             self._socket.close(linger=0)
+        if self._context is None:
+            self._context = zmq.Context()
         self._socket = self._context.socket(zmq.REQ)
         self._socket.setsockopt(zmq.LINGER, 0)
         self._socket.connect(endpoint)
@@ -170,7 +174,7 @@ class PhysicsWorld(World):
         while both run (or before :meth:`open`)."""
         for child in (self.simulator, self.bridge):
             ending = child.ending() if child is not None else None
-            if ending is not None:
+            if child is not None and ending is not None:
                 return f"the {child.name} {ending}"
         return None
 
@@ -185,17 +189,18 @@ class PhysicsWorld(World):
         Raises:
             SimulatorProcessError: Not open, no reply in time, or the simulator died.
         """
-        if self._socket is None:
+        simulator = self.simulator
+        if self._socket is None or simulator is None:
             raise SimulatorProcessError("physics simulator", "is not running; use the world as a context manager (open() first)")
         timeout_s = timeout_s or self.config.request_timeout_s
         raw = request_reply(self._socket, P.request(op, **fields), timeout_s)
         if raw is None:
             endpoint = self._rpc_endpoint
             self._connect(endpoint)  # a REQ socket whose request went unanswered cannot send again
-            ending = self.simulator.ending()
+            ending = simulator.ending()
             if ending is not None:
-                raise SimulatorProcessError(self.simulator.name, ending)
-            raise SimulatorProcessError("physics simulator", f"did not answer '{op}' within {timeout_s:.0f} s:\n{self.simulator.tail()}")
+                raise SimulatorProcessError(simulator.name, ending)
+            raise SimulatorProcessError("physics simulator", f"did not answer '{op}' within {timeout_s:.0f} s:\n{simulator.tail()}")
         try:
             reply = P.unpack_reply(raw)
         except P.ProtocolError as error:
