@@ -24,23 +24,23 @@ import numpy as np
 
 import rtgrasp_robot.workcell.backends  # noqa: F401 - fills the registries, as the command line does
 from rtgrasp_robot.cameras.sim.sim_camera import add_realism
-from rtgrasp_robot.objects.object_set import Placement
+from rtgrasp_robot.dataset.sim_catalogue import families, make_object
 from rtgrasp_robot.dataset.sim_cornell import (
     ObjectTask,
     RealismRanges,
     SimSettings,
+    draw_object,
     draw_realism,
     image_rects,
-    draw_object,
     write_point_cloud,
     write_sim_dataset,
 )
 from rtgrasp_robot.dataset.sim_grasps import Grasp, object_grasps
 from rtgrasp_robot.dataset.sim_held_out import HeldOut
 from rtgrasp_robot.dataset.sim_inputs import workcell_inputs
-from rtgrasp_robot.dataset.sim_catalogue import families, make_object
 from rtgrasp_robot.dataset.sim_render import SceneRenderer
 from rtgrasp_robot.geometry.transforms import invert, make_transform, top_down_rotation
+from rtgrasp_robot.objects.object_set import Placement
 from rtgrasp_robot.sim.hand_rules import impossible_grasp
 
 LIFT_M = 0.05

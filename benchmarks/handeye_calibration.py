@@ -36,9 +36,9 @@ from rtgrasp_robot.geometry.calibration_file import write_calibration
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad
 from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.sim.mjcf import BoardPlacement
-from rtgrasp_robot.trials.journal import SessionDir
-from rtgrasp_robot.workcell.build import build_workcell
 from rtgrasp_robot.trials.recovery import go_home
+from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.workcell.schema import load_workcell
 
 TRUTH = builtin_file(BUILTIN_CALIBRATION)
 

@@ -27,13 +27,17 @@ from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
 from rtgrasp_robot.dataset.refinement import GRASPED_PART, PHRASINGS
 from rtgrasp_robot.errors import NoDepthError
 from rtgrasp_robot.geometry.deprojection import deproject_grasp
-from rtgrasp_robot.trials.journal import SessionDir
-from rtgrasp_robot.trials.loop import TrialRunner
-from rtgrasp_robot.trials.workcell import Workcell
+from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, ObjectSpec, PartSpec, TrialSpec, load_objects
+from rtgrasp_robot.record.journal import SessionDir
+from rtgrasp_robot.record.outcome import Status
+from rtgrasp_robot.reports.comparison import wilson_interval
+from rtgrasp_robot.rgbd import CropView, crop_frame
 from rtgrasp_robot.trials.listing import all_trials
-from rtgrasp_robot.workcell.build import build_workcell
-from rtgrasp_robot.trials.recovery import go_home
+from rtgrasp_robot.trials.loop import TrialRunner
 from rtgrasp_robot.trials.operator_script import OperatorScript, ScriptedOperator, ScriptedTrial
+from rtgrasp_robot.trials.recovery import go_home
+from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.workcell.cell import Workcell
 from rtgrasp_robot.workcell.schema import load_workcell
 
 ON_PART_M = 0.010

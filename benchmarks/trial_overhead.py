@@ -21,14 +21,14 @@ import numpy as np
 
 import rtgrasp_robot.workcell.backends  # noqa: F401 - fills the backend registries, as the command line does
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
-from rtgrasp_robot.config.objects import load_objects
-from rtgrasp_robot.config.workcell import load_workcell
-from rtgrasp_robot.trials.journal import SessionDir
-from rtgrasp_robot.trials.loop import TrialRunner
+from rtgrasp_robot.objects.object_set import load_objects
+from rtgrasp_robot.record.journal import SessionDir
+from rtgrasp_robot.rgbd import crop_frame
 from rtgrasp_robot.trials.listing import all_trials
-from rtgrasp_robot.workcell.build import build_workcell
-from rtgrasp_robot.trials.recovery import go_home
+from rtgrasp_robot.trials.loop import TrialRunner
 from rtgrasp_robot.trials.operator import Operator
+from rtgrasp_robot.trials.recovery import go_home
+from rtgrasp_robot.workcell.build import build_workcell
 from rtgrasp_robot.workcell.schema import load_workcell
 
 STAGES = ("capture", "predict", "deproject", "plan", "log")

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Self
-
 import abc
+from typing import Self
 
 from rtgrasp_robot.errors import RtGraspError
 

@@ -133,8 +133,8 @@ def screwdriver_objects(tmp_path: Path, household_doc: dict) -> Path:
 
 
 def build_cell(world: str):
-    from rtgrasp_robot.config.workcell import load_workcell
     from rtgrasp_robot.workcell.build import build_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     return build_workcell(load_workcell({"driver": {"world": {"type": world}}}, "<test>"), "<test>")
 
@@ -162,7 +162,7 @@ def record_frames(cell, objects_path: Path, folder: Path, count: int) -> list[st
     """Render the first ``count`` trials of an object file with the cell's sim camera into a
     ``files``-camera folder. Returns the trial ids."""
     from rtgrasp_robot.cameras.files.files_camera import write_frame
-    from rtgrasp_robot.config.objects import load_objects
+    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.trials.listing import all_trials
 
     trials = all_trials(load_objects(objects_path))[:count]

@@ -5,10 +5,6 @@ import typing
 
 import pytest
 
-import rtgrasp_robot.backends  # registers the backends, with the errors their modules define
-import rtgrasp_robot.predictors.grconvnet.grconvnet_predictor  # BadCropError
-import rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor  # noqa: F401 - BadObservationError
-from rtgrasp_robot.training.launchers import CellsFailedError
 import rtgrasp_robot.errors as errors_module
 from rtgrasp_robot.errors import (
     BridgeConnectionError,
@@ -20,6 +16,7 @@ from rtgrasp_robot.errors import (
     TooFewSamplesError,
     TrajectoryLimitError,
 )
+from rtgrasp_robot.training.launchers import CellsFailedError
 
 
 def test_each_lost_link_is_a_connection_lost_error():

@@ -19,24 +19,29 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.geometry.board import BoardConfig, write_printable
 from rtgrasp_robot.calibration.check import CheckReport, run_check
 from rtgrasp_robot.calibration.collect import (
-    RawSample, collect_automatic, collect_manual, load_samples, now_utc_iso, save_samples,
+    RawSample,
+    collect_automatic,
+    collect_manual,
+    load_samples,
+    now_utc_iso,
+    save_samples,
 )
-from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
 from rtgrasp_robot.calibration.crop_preview import write_crop_preview
 from rtgrasp_robot.calibration.poses import CalibrationPose, PoseSetRequest, generate_pose_set
 from rtgrasp_robot.calibration.record import write_result
 from rtgrasp_robot.calibration.sim_board import show_mounted_board, show_table_board
 from rtgrasp_robot.calibration.solve import HandEyeResult, solve_hand_eye
-from rtgrasp_robot.geometry.calibration_file import CropConfig, Intrinsics, check_crop_fits, write_calibration
-from rtgrasp_robot.workcell.schema import WorkcellConfig
 from rtgrasp_robot.errors import ConfigError, UsageError
+from rtgrasp_robot.geometry.board import BoardConfig, write_printable
+from rtgrasp_robot.geometry.calibration_file import CropConfig, Intrinsics, check_crop_fits, write_calibration
 from rtgrasp_robot.trials.operator import Operator, require_attended
 from rtgrasp_robot.trials.recovery import go_home
-from rtgrasp_robot.trials.workcell import Workcell
 from rtgrasp_robot.workcell import build
+from rtgrasp_robot.workcell.cell import Workcell
+from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
+from rtgrasp_robot.workcell.schema import WorkcellConfig
 
 if TYPE_CHECKING:
     from rtgrasp_robot.sim import World

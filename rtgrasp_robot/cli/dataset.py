@@ -7,10 +7,10 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rtgrasp_robot.cli.numbers import COUNT, FRACTION, Real, SEED
+from rtgrasp_robot.cli.numbers import COUNT, FRACTION, SEED, Real
 from rtgrasp_robot.cli.options import RenamedOption, force_option
-from rtgrasp_robot.net.urls import server_url
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, VARIANTS
+from rtgrasp_robot.net.urls import server_url
 
 if TYPE_CHECKING:
     from rtgrasp_robot.dataset.augment import AugmentSettings
@@ -116,8 +116,8 @@ def _augment_settings(args: argparse.Namespace) -> AugmentSettings:
     """The augmentation ranges of ``dataset build``'s options."""
     import math
 
-    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.dataset.augment import AugmentSettings
+    from rtgrasp_robot.errors import UsageError
 
     try:
         low, high = (float(v) for v in args.zoom.split(","))
@@ -134,9 +134,9 @@ def _augment_settings(args: argparse.Namespace) -> AugmentSettings:
 
 def handle_build(args: argparse.Namespace) -> int:
     """Run ``dataset build``."""
-    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.config.outputs import check_output_folder
     from rtgrasp_robot.dataset.build import BuildSettings, build_dataset
+    from rtgrasp_robot.errors import UsageError
 
     if args.samples_per_image < 1:
         raise UsageError("--samples-per-image must be at least 1")
@@ -163,7 +163,6 @@ def handle_build(args: argparse.Namespace) -> int:
 def handle_templates(args: argparse.Namespace) -> int:
     """Run ``dataset templates``."""
     from rtgrasp_robot.dataset.llm_templates import draft_templates
-
     from rtgrasp_robot.errors import UsageError
 
     categories = [c.strip() for c in args.categories.split(",") if c.strip()]
@@ -178,11 +177,11 @@ def handle_templates(args: argparse.Namespace) -> int:
 
 def handle_sim(args: argparse.Namespace) -> int:
     """Run ``dataset sim``."""
-    from rtgrasp_robot.errors import UsageError
+    from rtgrasp_robot.config.outputs import check_output_folder
+    from rtgrasp_robot.dataset.sim_catalogue import families
     from rtgrasp_robot.dataset.sim_cornell import SimSettings, default_workers, write_sim_dataset
     from rtgrasp_robot.dataset.sim_inputs import workcell_inputs
-    from rtgrasp_robot.dataset.sim_catalogue import families
-    from rtgrasp_robot.config.outputs import check_output_folder
+    from rtgrasp_robot.errors import UsageError
 
     check_output_folder(args.out, force=None)  # a previous output is replaced only with --force, which write_sim_dataset checks
     for flag, value in (("--objects-per-category", args.objects_per_category), ("--images-per-object", args.images_per_object)):
@@ -207,12 +206,11 @@ def handle_sim(args: argparse.Namespace) -> int:
 
 def handle_from_trials(args: argparse.Namespace) -> int:
     """Run ``dataset from-trials``."""
-    from rtgrasp_robot.errors import UsageError
+    from rtgrasp_robot.config.outputs import check_output_folder
     from rtgrasp_robot.dataset.from_trials import write_trials_dataset
     from rtgrasp_robot.dataset.templates import load_templates
+    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.reports.comparison import open_sessions
-
-    from rtgrasp_robot.config.outputs import check_output_folder
 
     if args.merge_objects is not None and args.merge is None:
         raise UsageError("--merge-objects names the object map of the --merge tree; give --merge TREE too")

@@ -9,10 +9,9 @@ from pathlib import Path
 
 from rtgrasp_robot.cli.numbers import COUNT, Whole
 from rtgrasp_robot.cli.options import force_option, model_options, predictor_overrides, threads_option
-from rtgrasp_robot.workcell.schema import DEFAULT_PREDICTOR
-from rtgrasp_robot.predictors.label import folder_label, method_label
-
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
+from rtgrasp_robot.predictors.label import folder_label, method_label
+from rtgrasp_robot.workcell.schema import DEFAULT_PREDICTOR
 
 EVALUATIONS = "evaluations"
 """The folder, in the current one, that ``eval``'s prediction files go under by default."""
@@ -42,15 +41,15 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Run ``eval``."""
-    from rtgrasp_robot.errors import UsageError
-    from rtgrasp_robot.geometry.calibration_file import load_calibration
     from rtgrasp_robot.config.outputs import check_output_file, check_output_folder
-    from rtgrasp_robot.workcell.schema import build_raw, load_workcell
     from rtgrasp_robot.dataset.build import SampleSet
     from rtgrasp_robot.dataset.templates import ALL_VARIANTS
+    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.evaluation.evaluate import DECODINGS, PAPER_FIGURE, decodings, evaluate_fold, figure_name, table
+    from rtgrasp_robot.geometry.calibration_file import load_calibration
     from rtgrasp_robot.robot.model import load_robot
     from rtgrasp_robot.workcell.build_context import build_context
+    from rtgrasp_robot.workcell.schema import build_raw, load_workcell
 
     sets = _names(args.sets, tuple(s.value for s in SampleSet), "--sets")
     wanted = _names(args.decodings, DECODINGS, "--decodings")

@@ -128,9 +128,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Run ``experiment table1``."""
-    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.config.outputs import check_output_folder
     from rtgrasp_robot.dataset.build import SampleSet
+    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.training.experiment import run_table1
     from rtgrasp_robot.training.experiment_settings import ExperimentSettings
     from rtgrasp_robot.training.launchers import ClusterSettings, SubmititLauncher

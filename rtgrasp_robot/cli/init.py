@@ -11,7 +11,6 @@ import argparse
 from pathlib import Path
 
 from rtgrasp_robot.cli.options import force_option
-
 from rtgrasp_robot.config.builtin import CALIBRATION_README, HOUSEHOLD_OBJECTS, WORKCELL_TEMPLATE
 
 COPIES = {
@@ -36,9 +35,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Run ``init``."""
-    from rtgrasp_robot.errors import OutputWriteError, UsageError
     from rtgrasp_robot.config.builtin import builtin_file
     from rtgrasp_robot.config.outputs import check_output_folder, write_bytes_atomic
+    from rtgrasp_robot.errors import OutputWriteError, UsageError
 
     check_output_folder(args.dir, option="DIR", force=None)  # a folder with other files in it is fine
     targets = {args.dir / inside: name for inside, name in COPIES.items()}

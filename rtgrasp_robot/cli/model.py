@@ -114,8 +114,8 @@ def handle_estimate(args: argparse.Namespace) -> int:
 
 def handle_tiny(args: argparse.Namespace) -> int:
     """Run ``model tiny``."""
-    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.config.outputs import atomic_folder, check_output_folder
+    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
     from rtgrasp_robot.llava.vision_towers import vision_tower
 

@@ -42,8 +42,8 @@ def handle(args: argparse.Namespace) -> int:
     """Run ``reevaluate``."""
     from tqdm import tqdm
 
-    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.config.outputs import check_output_file, check_output_folder
+    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.evaluation.reevaluate import CSV_FILE, PREDICTIONS_FILE, TABLE_FILE, format_table, reevaluate, write_outputs
     from rtgrasp_robot.predictors.label import folder_label
     from rtgrasp_robot.record.journal import SessionDir
@@ -98,11 +98,11 @@ def build_predictor(session: SessionDir, args: argparse.Namespace) -> GraspPredi
     """
     import numpy as np
 
-    from rtgrasp_robot.geometry.calibration_file import Calibration
-    from rtgrasp_robot.workcell.schema import apply_override, load_workcell, select_backend
     from rtgrasp_robot.evaluation.reevaluate import logged_camera
+    from rtgrasp_robot.geometry.calibration_file import Calibration
     from rtgrasp_robot.robot.model import load_robot
     from rtgrasp_robot.workcell.build_context import build_context
+    from rtgrasp_robot.workcell.schema import apply_override, load_workcell, select_backend
 
     raw = copy.deepcopy(session.meta["workcell"])
     select_backend(raw, "predictor", args.predictor or ("rtgrasp" if args.model else DEFAULT_PREDICTOR))

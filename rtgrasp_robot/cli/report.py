@@ -42,10 +42,10 @@ def handle(args: argparse.Namespace) -> int:
     """Run ``report``."""
     from dataclasses import replace
 
-    from rtgrasp_robot.errors import OutputWriteError, UsageError
     from rtgrasp_robot.config.outputs import atomic_file, check_output_file, check_output_folder, write_text_atomic
-    from rtgrasp_robot.reports.comparison import compare, format_report, open_sessions, read_reevaluation, write_csv
+    from rtgrasp_robot.errors import OutputWriteError, UsageError
     from rtgrasp_robot.figures.report_figure import require_matplotlib
+    from rtgrasp_robot.reports.comparison import compare, format_report, open_sessions, read_reevaluation, write_csv
 
     sessions = open_sessions(args.sessions)
     names = (REPORT_TXT, REPORT_CSV, *FIGURES, TABLE2_CSV, TABLE_TEX, *contact_sheet_names([s.name for s in sessions]))

@@ -15,8 +15,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from rtgrasp_robot.cli.numbers import COUNT
+from rtgrasp_robot.cli.options import (
+    RenamedOption,
+    model_options,
+    predictor_overrides,
+    sim_truth_overrides,
+    threads_option,
+    workcell_options,
+)
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS
-from rtgrasp_robot.cli.options import RenamedOption, model_options, predictor_overrides, sim_truth_overrides, threads_option, workcell_options
 
 if TYPE_CHECKING:
     from rtgrasp_robot.objects.object_set import TrialSpec
@@ -124,8 +131,8 @@ def _request(args: argparse.Namespace) -> NewSession | ResumedSession:
     Raises:
         UsageError: Options that contradict each other, or a resume that would change the recorded workcell.
     """
-    from rtgrasp_robot.objects.object_set import InstructionSource
     from rtgrasp_robot.errors import UsageError
+    from rtgrasp_robot.objects.object_set import InstructionSource
     from rtgrasp_robot.trials.session import BUILT_IN_SOURCE, NewSession, ResumedSession
 
     if args.limit is not None and args.limit < 1:

@@ -7,8 +7,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from rtgrasp_robot.cli.numbers import COUNT, POSITIVE, SEED, Whole
 from rtgrasp_robot.cli import train_grconvnet
+from rtgrasp_robot.cli.numbers import COUNT, POSITIVE, SEED, Whole
 from rtgrasp_robot.cli.options import threads_option
 from rtgrasp_robot.dataset.splits import FOLDS, SPLITS
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS
@@ -68,8 +68,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Run ``train``."""
-    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.config.outputs import check_output_folder
+    from rtgrasp_robot.errors import UsageError
     from rtgrasp_robot.training.distributed import leave_process_group
     from rtgrasp_robot.training.train import TrainSettings, train
 

@@ -38,11 +38,19 @@ from typing import Any
 
 import cv2
 
-from rtgrasp_robot.dataset.cornell import FIRST_IMAGE_ID, IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX, LAST_IMAGE_ID, load_cornell, prepare_tree_output, write_point_cloud
-from rtgrasp_robot.dataset.logged_trials import GraspLabel, LoggedTrial, executed_rect, finished_records, grasp_label, load_trial
+from rtgrasp_robot.dataset.cornell import (
+    FIRST_IMAGE_ID,
+    IMAGE_HEIGHT_PX,
+    IMAGE_WIDTH_PX,
+    LAST_IMAGE_ID,
+    load_cornell,
+    prepare_tree_output,
+    write_point_cloud,
+)
 from rtgrasp_robot.dataset.cornell_objects import UNKNOWN, ObjectEntry, read_object_map, write_object_map
-from rtgrasp_robot.geometry.rectangles import GraspRect
+from rtgrasp_robot.dataset.logged_trials import GraspLabel, LoggedTrial, executed_rect, finished_records, grasp_label, load_trial
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.record.journal import SessionDir
 
 MANIFEST_FORMAT = "rtgrasp-trials-cornell/1"

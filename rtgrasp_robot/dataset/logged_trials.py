@@ -27,17 +27,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.rgbd import CropView
-from rtgrasp_robot.geometry.calibration_file import Intrinsics
-from rtgrasp_robot.workcell.schema import GraspConfig
-from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.dataset.sim_grasps import OPENING_M, PAD_WIDTH_M, RECT_MARGIN_M
 from rtgrasp_robot.errors import JournalContentError, NoDepthError, SessionError, TrialLogError
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.geometry.deprojection import robust_depth_m
+from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.record import entities as E
-from rtgrasp_robot.record.outcome import Reason
 from rtgrasp_robot.record.journal import SessionDir
+from rtgrasp_robot.record.outcome import Reason
 from rtgrasp_robot.record.trial_record import TrialRecord
+from rtgrasp_robot.rgbd import CropView
+from rtgrasp_robot.workcell.schema import GraspConfig
 
 NEGATIVE_REASONS = (Reason.MISSED, Reason.SLIPPED, Reason.IMPOSSIBLE_GRASP, Reason.OPERATOR_REJECTED)
 """Failures judged on the object after the grasp was executed: the grasp itself was bad. The

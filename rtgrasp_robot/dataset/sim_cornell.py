@@ -34,20 +34,20 @@ import numpy as np
 from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.cameras.sim.config_sim import SimCameraConfig
 from rtgrasp_robot.cameras.sim.sim_camera import add_realism
-from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
 from rtgrasp_robot.config.loader import to_plain
-from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
 from rtgrasp_robot.dataset.cornell import FIRST_IMAGE_ID, LAST_IMAGE_ID, prepare_tree_output, write_point_cloud
 from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.negative_kinds import write_negative_kinds
-from rtgrasp_robot.geometry.rectangles import GraspRect
-from rtgrasp_robot.dataset.sim_grasps import ObjectGrasps, centre_depth_m, grasp_rect, object_grasps
-from rtgrasp_robot.dataset.sim_held_out import HELD_OUT_TOLERANCE_M, HeldOut
 from rtgrasp_robot.dataset.sim_catalogue import make_object
 from rtgrasp_robot.dataset.sim_generators import SimObject
+from rtgrasp_robot.dataset.sim_grasps import ObjectGrasps, centre_depth_m, grasp_rect, object_grasps
+from rtgrasp_robot.dataset.sim_held_out import HELD_OUT_TOLERANCE_M, HeldOut
 from rtgrasp_robot.dataset.sim_render import SceneRenderer, Window, table_depth_m
 from rtgrasp_robot.errors import ConfigError, RtGraspError
+from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
+from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.geometry.transforms import invert
+from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
 
 MANIFEST_FORMAT = "rtgrasp-sim-cornell/1"
 MAX_DRAWS = 200

@@ -8,14 +8,13 @@ from pathlib import Path
 import numpy as np
 
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
-from rtgrasp_robot.config.calibration import load_calibration
-from rtgrasp_robot.config.objects import load_objects
-from rtgrasp_robot.config.workcell import WorkcellConfig
 from rtgrasp_robot.dataset.sim_cornell import SimInputs
 from rtgrasp_robot.dataset.sim_render import image_window
-from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig, check_crop_fits, load_calibration
+from rtgrasp_robot.geometry.calibration_file import load_calibration
 from rtgrasp_robot.geometry.transforms import make_transform
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.workcell.build import workcell_crop
+from rtgrasp_robot.workcell.schema import WorkcellConfig
 
 HOUSEHOLD = builtin_file(HOUSEHOLD_OBJECTS)
 

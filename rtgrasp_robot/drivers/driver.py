@@ -15,9 +15,9 @@ from rtgrasp_robot.device import Device
 from rtgrasp_robot.errors import DriverError, DriverNotConnectedError, GripperCommandError
 
 if TYPE_CHECKING:
+    from rtgrasp_robot.backend_context import BuildContext
     from rtgrasp_robot.planning.trajectory import JointTrajectory
     from rtgrasp_robot.sim import World
-    from rtgrasp_robot.backend_context import BuildContext
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -170,8 +170,8 @@ def load_vlm(
         if not device.startswith("cuda"):
             raise ModelLoadError(str(model_dir), "predictor.quantization", f"{quantization} loading needs CUDA")
         try:
-            from transformers import BitsAndBytesConfig
             import bitsandbytes  # noqa: F401 - only checks that the gpu extra is installed
+            from transformers import BitsAndBytesConfig
         except ImportError:
             raise MissingExtraError("bitsandbytes", "gpu") from None
         kwargs["quantization_config"] = BitsAndBytesConfig(

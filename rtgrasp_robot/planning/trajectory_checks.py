@@ -11,6 +11,7 @@ the workspace box and the hand, fingers and wrist links above the table, every 1
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 from franka_bridge.checks import derivatives, first_limit_violation
 from numpy.typing import NDArray

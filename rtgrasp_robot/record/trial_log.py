@@ -22,12 +22,12 @@ from rtgrasp_robot.record.arm import ArmModel, finger_samples, load_arm, thin
 from rtgrasp_robot.robot.model import FINGER_OPEN_M
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.rgbd import CropView
-    from rtgrasp_robot.geometry.calibration_file import Calibration
     from rtgrasp_robot.drivers.driver import ExecutionRecord, GripperEvent
+    from rtgrasp_robot.geometry.calibration_file import Calibration
     from rtgrasp_robot.geometry.deprojection import GraspTarget
     from rtgrasp_robot.planning.pick import PickPlan
     from rtgrasp_robot.predictors.predictor import GraspPrediction
+    from rtgrasp_robot.rgbd import CropView
     from rtgrasp_robot.robot.model import RobotModel
     from rtgrasp_robot.sim.world import LiftEvidence
 

@@ -13,16 +13,16 @@ import numpy as np
 from franka_bridge.facts import FRANKA_HAND
 from numpy.typing import NDArray
 
-from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.geometry.transforms import invert, make_transform, transform_points
 from rtgrasp_robot.objects import TableScene
+from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.sim.world import HandWorld, WorldConfig
 
 if TYPE_CHECKING:
+    from rtgrasp_robot.backend_context import BuildContext
     from rtgrasp_robot.geometry.calibration_file import Calibration
     from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
-    from rtgrasp_robot.backend_context import BuildContext
 
 EVIDENCE_PERIOD_S = 0.01
 

@@ -16,18 +16,18 @@ import numpy as np
 from franka_bridge.facts import FRANKA_HAND
 from numpy.typing import NDArray
 
-from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.errors import MissingExtraError
 from rtgrasp_robot.geometry.transforms import make_transform, rot_z
 from rtgrasp_robot.objects.object_set import part_label
+from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.sim.mjcf import BOARD_TEXTURE, FINGER_TRAVEL_M, BoardPlacement, board_texture_png, build_mjcf, part_of_geom
 from rtgrasp_robot.sim.world import HandWorld, WorldConfig
 
 if TYPE_CHECKING:
+    from rtgrasp_robot.backend_context import BuildContext
     from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
     from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
-    from rtgrasp_robot.backend_context import BuildContext
 
 EVIDENCE_PERIOD_S = 0.01
 SETTLED_SPEED_M_S = 0.002

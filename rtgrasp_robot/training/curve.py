@@ -58,7 +58,7 @@ def read_curve(out: Path) -> list[tuple[int, float]]:
 def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any, variant: str) -> float:
     """Rectangle-metric accuracy of the model, decoded as the predictor does for ``variant``, on ``entries``."""
     from rtgrasp_robot.evaluation.evaluate import evaluate_entries
-    from rtgrasp_robot.models.loading import LoadedVLM
+    from rtgrasp_robot.llava.loading import LoadedVLM
     from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
     from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 

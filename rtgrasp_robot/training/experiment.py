@@ -24,6 +24,7 @@ from rtgrasp_robot.training.experiment_settings import ExperimentSettings
 from rtgrasp_robot.training.launchers import ClusterSettings, Launcher
 from rtgrasp_robot.training.table1_rows import Row, figures, table_rows
 
+
 @dataclass(frozen=True)
 class Cell:
     """One row trained and scored on one split's fold."""

@@ -253,7 +253,7 @@ def _load_for_training(s: TrainSettings, quantization: Quantization) -> tuple[An
     returns the loaded VLM, the model to train and the base's description for the run card."""
     import torch
 
-    from rtgrasp_robot.models.projector import describe_base
+    from rtgrasp_robot.llava.projector import describe_base
 
     vlm = quantization.load(Path(s.base))
     base_info = describe_base(vlm.model, vlm.processor)

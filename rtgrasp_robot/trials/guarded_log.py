@@ -16,8 +16,8 @@ from pathlib import Path
 from typing import Concatenate, ParamSpec, TypeVar
 
 from rtgrasp_robot.errors import SessionStorageError
+from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.record.trial_log import TrialLog
-from rtgrasp_robot.trials.journal import SessionDir
 
 _P = ParamSpec("_P")
 _R = TypeVar("_R")

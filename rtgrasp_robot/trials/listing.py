@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from rtgrasp_robot.config.objects import InstructionSource, LoadedObjects, TrialSpec
+from rtgrasp_robot.objects.object_set import InstructionSource, LoadedObjects, TrialSpec
 
 
 def all_trials(objects: LoadedObjects, instruction_source: InstructionSource = InstructionSource.TASK) -> list[TrialSpec]:

@@ -23,19 +23,19 @@ from __future__ import annotations
 import traceback
 from pathlib import Path
 
-from rtgrasp_robot.config.objects import TrialSpec
 from rtgrasp_robot.errors import ConnectionLostError, DriverError, SessionError, UsageError
+from rtgrasp_robot.objects.object_set import TrialSpec
 from rtgrasp_robot.predictors.predictor import RefinablePredictor
+from rtgrasp_robot.record.journal import SessionDir, now_iso
+from rtgrasp_robot.record.outcome import Reason, Status, TrialOutcome, feedback_for
+from rtgrasp_robot.record.trial_record import TrialRecord
 from rtgrasp_robot.trials.guarded_log import GuardedTrialLog
-from rtgrasp_robot.trials.journal import SessionDir, now_iso
 from rtgrasp_robot.trials.operator import BaseOperator
-from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, feedback_for
 from rtgrasp_robot.trials.phases import Phases, connection_lost_detail
 from rtgrasp_robot.trials.signals import checkpoint, interrupt_name
 from rtgrasp_robot.trials.state import TrialRun, TrialState, hand_extent, held_parts
 from rtgrasp_robot.trials.stopwatch import Stopwatch
-from rtgrasp_robot.trials.trial_record import TrialRecord
-from rtgrasp_robot.trials.workcell import Workcell
+from rtgrasp_robot.workcell.cell import Workcell
 
 CRASH_MESSAGE_CHARS = 200
 

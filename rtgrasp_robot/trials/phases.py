@@ -1,7 +1,7 @@
 """The phases of a trial: ready and place, capture, predict, deproject, plan, execute, judge.
 
 Each phase reads what the ones before it left in the trial's :class:`~rtgrasp_robot.trials.state.TrialState`
-and returns ``None`` to go on, or the :class:`~rtgrasp_robot.trials.outcome.TrialOutcome` that ends
+and returns ``None`` to go on, or the :class:`~rtgrasp_robot.record.outcome.TrialOutcome` that ends
 the attempt. :class:`~rtgrasp_robot.trials.loop.TrialRunner` runs them in order.
 """
 
@@ -25,17 +25,17 @@ from rtgrasp_robot.errors import (
 from rtgrasp_robot.geometry.deprojection import deproject_grasp
 from rtgrasp_robot.planning.pick import plan_pick
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation, RefinablePredictor
+from rtgrasp_robot.record.outcome import Reason, Status, TrialOutcome, judge_simulated
+from rtgrasp_robot.record.trial_record import TurnRole
 from rtgrasp_robot.sim.hand_rules import broken_rule
 from rtgrasp_robot.sim.world import World
 from rtgrasp_robot.trials.executor import StepExecutor
 from rtgrasp_robot.trials.operator import BaseOperator
-from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, judge_simulated
 from rtgrasp_robot.trials.recovery import ready_arm
 from rtgrasp_robot.trials.review import add_turn, review
 from rtgrasp_robot.trials.signals import checkpoint
 from rtgrasp_robot.trials.state import TrialRun
-from rtgrasp_robot.trials.trial_record import TurnRole
-from rtgrasp_robot.trials.workcell import Workcell
+from rtgrasp_robot.workcell.cell import Workcell
 
 GRIPPER_GAP_S = 0.4
 """The time the plan's log leaves for each gripper action between motions [s]."""

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from rtgrasp_robot.cameras.camera import CropView
 from rtgrasp_robot.errors import PredictionError
 from rtgrasp_robot.predictors.predictor import GraspPrediction, GraspPredictor, RefinablePredictor
+from rtgrasp_robot.record.trial_record import Turn, TurnRole
+from rtgrasp_robot.rgbd import CropView
 from rtgrasp_robot.trials.operator import ACCEPT, SKIP, BaseOperator
 from rtgrasp_robot.trials.state import TrialRun
-from rtgrasp_robot.trials.trial_record import Turn, TurnRole
 
 
 def add_turn(run: TrialRun, role: TurnRole, text: str) -> None:

@@ -16,19 +16,19 @@ from pathlib import Path
 from typing import Any
 
 from rtgrasp_robot.config.loader import load_enum
-from rtgrasp_robot.objects.object_set import InstructionSource, LoadedObjects, TrialSpec, load_objects
-from rtgrasp_robot.workcell.schema import BUILT_IN_SOURCE, WorkcellConfig, load_workcell
 from rtgrasp_robot.errors import SessionError, UsageError
+from rtgrasp_robot.objects.object_set import InstructionSource, LoadedObjects, TrialSpec, load_objects
 from rtgrasp_robot.predictors.label import method_label, run_card_line
-from rtgrasp_robot.trials import loop
-from rtgrasp_robot.trials.listing import all_trials
-from rtgrasp_robot.trials.journal import SessionDir, SessionPlan
-from rtgrasp_robot.trials.operator import BaseOperator, require_attended
+from rtgrasp_robot.record.journal import SessionDir, SessionPlan
 from rtgrasp_robot.record.outcome import Reason, Status
 from rtgrasp_robot.record.trial_record import TrialRecord
+from rtgrasp_robot.trials import loop
+from rtgrasp_robot.trials.listing import all_trials
+from rtgrasp_robot.trials.operator import BaseOperator, require_attended
 from rtgrasp_robot.trials.signals import StopSignals, active, checkpoint
-from rtgrasp_robot.trials.workcell import Workcell
 from rtgrasp_robot.workcell import build
+from rtgrasp_robot.workcell.cell import Workcell
+from rtgrasp_robot.workcell.schema import BUILT_IN_SOURCE, WorkcellConfig, load_workcell
 
 
 class SessionEnd(StrEnum):

@@ -6,17 +6,17 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
-from rtgrasp_robot.cameras.camera import CropView
-from rtgrasp_robot.config.objects import TrialSpec
 from rtgrasp_robot.drivers.driver import ExecutionRecord, GripperEvent
 from rtgrasp_robot.geometry.deprojection import GraspTarget
+from rtgrasp_robot.objects.object_set import TrialSpec
 from rtgrasp_robot.planning.pick import PickPlan
 from rtgrasp_robot.predictors.predictor import GraspPrediction
+from rtgrasp_robot.record.outcome import Reason, Status, TrialOutcome, failure_kind
+from rtgrasp_robot.record.trial_record import AttemptRecord, GraspPose, HandExtent, PlanExtent, PredictedGrasp, Turn
+from rtgrasp_robot.rgbd import CropView
 from rtgrasp_robot.trials.executor import Evidence
 from rtgrasp_robot.trials.guarded_log import GuardedTrialLog
-from rtgrasp_robot.trials.outcome import Reason, Status, TrialOutcome, failure_kind
 from rtgrasp_robot.trials.stopwatch import Stopwatch
-from rtgrasp_robot.trials.trial_record import AttemptRecord, GraspPose, HandExtent, PlanExtent, PredictedGrasp, Turn
 
 _T = TypeVar("_T")
 

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from rtgrasp_robot.config.calibration import Calibration, CropConfig, check_crop_fits, load_calibration
-from rtgrasp_robot.config.objects import ObjectSpec
-from rtgrasp_robot.config.workcell import WorkcellConfig
+from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig, check_crop_fits, load_calibration
+from rtgrasp_robot.objects.object_set import ObjectSpec
 from rtgrasp_robot.robot.model import load_robot
 from rtgrasp_robot.stops import checkpoint
-from rtgrasp_robot.trials.build_context import build_context
-from rtgrasp_robot.trials.workcell import Workcell
+from rtgrasp_robot.workcell.build_context import build_context
+from rtgrasp_robot.workcell.cell import Workcell
+from rtgrasp_robot.workcell.schema import WorkcellConfig
 
 
 def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[ObjectSpec] = ()) -> Workcell:

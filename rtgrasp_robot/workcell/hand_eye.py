@@ -9,10 +9,9 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.geometry.board import BoardConfig
 from rtgrasp_robot.config.loader import setting
+from rtgrasp_robot.geometry.board import BoardConfig
 from rtgrasp_robot.geometry.transforms import make_transform, rot_x, rot_y, rot_z
-
 
 Mount = Literal["eye-to-hand", "eye-in-hand"]
 """Where the camera is: fixed beside the robot with the board on the flange, or on the flange with the board still."""

@@ -10,8 +10,9 @@ from rtgrasp_robot.calibration.collect import collect_automatic, collect_manual,
 from rtgrasp_robot.calibration.poses import CalibrationPose
 from rtgrasp_robot.errors import ConfigError, PlanningError
 from rtgrasp_robot.sim.mjcf import BoardPlacement
-from rtgrasp_robot.workcell.build import build_workcell
 from rtgrasp_robot.trials.recovery import go_home
+from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.workcell.schema import load_workcell
 
 
 @pytest.fixture(scope="module")

@@ -20,8 +20,9 @@ from rtgrasp_robot.calibration.solve import solve_hand_eye
 from rtgrasp_robot.geometry.board import board_pose
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad
 from rtgrasp_robot.sim.mjcf import BoardPlacement
-from rtgrasp_robot.workcell.build import build_workcell
 from rtgrasp_robot.trials.recovery import go_home
+from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.workcell.schema import load_workcell
 
 CLEAN_MM, CLEAN_DEG = 2.0, 0.2
 NOISY_MM, NOISY_DEG = 5.0, 0.5

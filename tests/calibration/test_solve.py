@@ -12,7 +12,6 @@ from rtgrasp_robot.calibration.poses import rotation_about
 from rtgrasp_robot.calibration.solve import HAND_EYE_METHODS, MIN_SAMPLES, REFINED, ROBOT_WORLD_METHODS, solve_hand_eye
 from rtgrasp_robot.errors import DegeneratePoseSetError, TooFewSamplesError
 from rtgrasp_robot.geometry.transforms import make_transform, rotation_angle_rad
-
 from tests.calibration.conftest import synthetic_samples
 
 

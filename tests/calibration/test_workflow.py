@@ -8,13 +8,19 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.calibration.workflow import (
-    CalibrationEnd, check_calibration, choose_crop, collect_calibration, parse_box, solve_saved_samples, write_board,
+    CalibrationEnd,
+    check_calibration,
+    choose_crop,
+    collect_calibration,
+    parse_box,
+    solve_saved_samples,
+    write_board,
 )
 from rtgrasp_robot.config.builtin import BUILTIN_CALIBRATION, builtin_file
-from rtgrasp_robot.geometry.calibration_file import load_calibration
-from rtgrasp_robot.workcell.schema import WorkcellConfig, build_raw, load_workcell
 from rtgrasp_robot.errors import UsageError
+from rtgrasp_robot.geometry.calibration_file import load_calibration
 from rtgrasp_robot.trials.operator import Operator
+from rtgrasp_robot.workcell.schema import WorkcellConfig, build_raw, load_workcell
 
 TRUTH = builtin_file(BUILTIN_CALIBRATION)
 
@@ -26,7 +32,7 @@ def cell_config(folder: Path, *overrides: str) -> WorkcellConfig:
 
 
 def never_built(monkeypatch) -> None:
-    import rtgrasp_robot.workcell.build as build
+    from rtgrasp_robot.workcell import build
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the request was checked")

@@ -7,15 +7,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rtgrasp_robot.rgbd import Frame, crop_frame
 from rtgrasp_robot.cameras.files.files_camera import COLOR_NAME, DEPTH_NAME, FilesCamera, check_frame_folder, write_frame
 from rtgrasp_robot.cameras.sim.config_sim import SimCameraConfig
 from rtgrasp_robot.cameras.sim.sim_camera import SimCamera
-from rtgrasp_robot.objects.object_set import BoxPart, ObjectSpec, Placement, SpherePart, TrialSpec, load_objects
 from rtgrasp_robot.errors import CaptureError, ConfigError
 from rtgrasp_robot.geometry.deprojection import pixel_ray_camera, project_to_crop
 from rtgrasp_robot.geometry.transforms import invert, transform_points
-from tests.conftest import HOUSEHOLD, place, five_placements
+from rtgrasp_robot.objects.object_set import BoxPart, ObjectSpec, Placement, SpherePart, TrialSpec, load_objects
+from rtgrasp_robot.rgbd import Frame, crop_frame
+from tests.conftest import HOUSEHOLD, five_placements, place
 
 PIXEL_ATOL = 2.0
 DEPTH_ATOL_M = 0.002

@@ -16,7 +16,7 @@ from rtgrasp_robot.cli.numbers import Real, Whole
 from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.errors import UsageError
-from tests.conftest import one_line_error, HOUSEHOLD
+from tests.conftest import HOUSEHOLD, one_line_error
 
 BINARY = b"\xff\xfe\x00\x01\x89PNG binary"
 

@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
-from tests.conftest import one_line_error, HOUSEHOLD
+from tests.conftest import HOUSEHOLD, one_line_error
 
 BINARY = b"\xff\xfe\x00\x01\x89PNG binary"
 REVIEWED = "# reviewed by hand\nimage_id,object_id,category\n0100,0,mug\n"
@@ -82,9 +82,9 @@ def test_eval_keeps_an_earlier_predictions_file_and_a_truncated_fold_is_named(ca
 
 
 def _samples_doc() -> dict:
-    from rtgrasp_robot.geometry.board import BoardConfig
     from rtgrasp_robot.calibration.collect import SAMPLES_FORMAT
     from rtgrasp_robot.config.loader import to_plain
+    from rtgrasp_robot.geometry.board import BoardConfig
 
     sample = {"sample": 0, "image": "sample_00.png", "q_rad": [0.0] * 7, "base_T_tcp": np.eye(4).tolist(),
               "corner_ids": list(range(8)), "corners_px": [[1.0, 2.0, 3.0]] * 8}  # corners of the wrong shape

@@ -143,8 +143,8 @@ def test_the_printable_board(tmp_path: Path, capsys) -> None:
 
 
 def test_the_crop_is_saved_with_the_calibration_and_run_uses_it(tmp_path: Path, capsys) -> None:
-    from rtgrasp_robot.config.workcell import load_workcell
     from rtgrasp_robot.workcell.build import build_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     cal = tmp_path / "lab.yaml"
     cal.write_text(TRUTH.read_text())
@@ -187,7 +187,7 @@ def test_the_kinematic_world_and_eye_in_hand_in_the_sim_are_usage_errors(capsys)
 
 
 def test_eye_in_hand_in_the_sim_is_refused_before_the_workcell_is_built(monkeypatch, capsys) -> None:
-    import rtgrasp_robot.workcell.build as build
+    from rtgrasp_robot.workcell import build
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the options were checked")
@@ -225,7 +225,7 @@ def test_the_crop_can_be_chosen_at_the_terminal(tmp_path: Path, monkeypatch, cap
     ],
 )
 def test_an_action_that_needs_an_operator_is_refused_before_the_workcell_is_built(monkeypatch, capsys, argv: list[str], message: str) -> None:
-    import rtgrasp_robot.workcell.build as build
+    from rtgrasp_robot.workcell import build
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the options were checked")

@@ -201,7 +201,7 @@ def test_the_fr3_runs_with_its_own_limits(tmp_path, screwdriver_objects) -> None
 def test_an_unattended_run_that_needs_an_operator_is_refused_before_the_workcell_is_built(
     tmp_path: Path, screwdriver_objects: Path, monkeypatch, capsys, flags: list[str], message: str
 ) -> None:
-    import rtgrasp_robot.workcell.build as build
+    from rtgrasp_robot.workcell import build
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the options were checked")

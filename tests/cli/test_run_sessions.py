@@ -15,8 +15,8 @@ import pytest
 
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.record.journal import Journal, SessionDir
-from tests.conftest import HANG_GUARD_S, python_cli, subprocess_env, wait_for_motion, write_objects
 from tests.cli.test_run import journal, only_session
+from tests.conftest import HANG_GUARD_S, python_cli, subprocess_env, wait_for_motion, write_objects
 
 
 def finished(session: Path) -> list[str]:

@@ -15,7 +15,7 @@ import pytest
 
 from rtgrasp_robot.cli.main import main
 from tests.cli.test_run import only_session
-from tests.conftest import one_line_error, HANG_GUARD_S, REPO, python_cli, subprocess_env, write_objects
+from tests.conftest import HANG_GUARD_S, REPO, one_line_error, python_cli, subprocess_env, write_objects
 
 KINEMATIC = ["--world", "kinematic"]
 

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from rtgrasp_robot.dataset.sim_catalogue import make_object
+from rtgrasp_robot.dataset.sim_grasps import CLEARANCE_M, OPENING_M, GraspChecker, object_grasps, tcp_height_m
 from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.workcell.schema import GraspConfig
-from rtgrasp_robot.dataset.sim_grasps import CLEARANCE_M, OPENING_M, GraspChecker, object_grasps, tcp_height_m
-from rtgrasp_robot.dataset.sim_catalogue import make_object
 from tests.conftest import HOUSEHOLD
 
 DRAWS = 12

@@ -7,10 +7,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, ObjectSpec, SpherePart, load_objects
+from rtgrasp_robot.dataset.sim_catalogue import families
 from rtgrasp_robot.dataset.sim_cornell import ObjectTask, draw_object
 from rtgrasp_robot.dataset.sim_held_out import HELD_OUT_TOLERANCE_M, SAMPLE_STEP_M, HeldOut, shape_distance_m
-from rtgrasp_robot.dataset.sim_catalogue import families
+from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, ObjectSpec, SpherePart, load_objects
 from tests.conftest import HOUSEHOLD
 
 SEEDS = (0, 1, 2)

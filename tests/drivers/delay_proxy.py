@@ -9,13 +9,12 @@ message arrives ``delay_s`` late, and the link's throughput stays what it was.
 
 from __future__ import annotations
 
-from typing import Self
-
 import queue
 import socket
 import threading
 import time
 from types import TracebackType
+from typing import Self
 
 CHUNK_BYTES = 1 << 16
 ACCEPT_POLL_S = 0.05

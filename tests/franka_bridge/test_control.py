@@ -8,6 +8,7 @@ from franka_bridge.backend import Sample
 from franka_bridge.checks import LIMITS_BY_MODEL
 from franka_bridge.control import CONTROL_PERIOD_S, Heartbeat, Motion, MotionControl
 from franka_bridge.protocol import MotionPhase
+
 from tests.conftest import HOME_Q_RAD
 
 LIMITS = LIMITS_BY_MODEL["fr3"]

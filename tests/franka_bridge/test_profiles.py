@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from franka_bridge.facts import FR3_LIMITS
 from franka_bridge.profiles import rest_to_rest, to_rest
+
 from tests.conftest import HOME_Q_RAD
 
 DT_S = 0.001

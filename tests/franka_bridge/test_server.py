@@ -23,6 +23,7 @@ from franka_bridge.protocol import (
     pack_array,
 )
 from franka_bridge.server import BridgeConfig, BridgeServer
+
 from tests.conftest import HOME_Q_RAD
 
 _ids = itertools.count()

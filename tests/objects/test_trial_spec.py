@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from rtgrasp_robot.answer import INSTRUCTIONS
-from rtgrasp_robot.config.objects import InstructionSource, TrialSpec, load_objects
+from rtgrasp_robot.objects.object_set import InstructionSource, TrialSpec, load_objects
 from rtgrasp_robot.trials.listing import all_trials
 from tests.conftest import HOUSEHOLD
 

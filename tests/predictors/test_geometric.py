@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from rtgrasp_robot.rgbd import crop_frame
-from rtgrasp_robot.objects.object_set import BoxPart, ObjectSpec, Placement
 from rtgrasp_robot.errors import NoGraspError
 from rtgrasp_robot.geometry.deprojection import deproject_grasp
 from rtgrasp_robot.geometry.transforms import wrap_half_pi
+from rtgrasp_robot.objects.object_set import BoxPart, ObjectSpec, Placement
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
-from tests.conftest import place, five_placements
+from rtgrasp_robot.rgbd import crop_frame
+from tests.conftest import five_placements, place
 
 
 def box(size: tuple[float, float, float], yaw: float, x: float = 0.03, y: float = -0.05) -> tuple[ObjectSpec, Placement]:
@@ -86,9 +86,9 @@ def test_predictions_are_validated() -> None:
 
 @pytest.mark.parametrize("name", ["toothpaste_box", "screwdriver", "marker", "glasses_case", "remote_control"])
 def test_on_mujoco_renders_it_grasps_inside_the_silhouette_across_the_narrow_axis(sim_cell, name: str) -> None:
-    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.geometry.deprojection import crop_points_camera
     from rtgrasp_robot.geometry.transforms import transform_points
+    from rtgrasp_robot.objects.object_set import load_objects
     from tests.conftest import HOUSEHOLD
 
     obj = next(o for o in load_objects(HOUSEHOLD).objects if o.name == name)

@@ -10,16 +10,23 @@ import pytest
 import torch
 
 from rtgrasp_robot.answer import parse_pose
-from rtgrasp_robot.rgbd import CropView
-from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.errors import ConfigError, ModelLoadError, NoGraspError
-from rtgrasp_robot.llava.checksums import write_checksums
 from rtgrasp_robot.evaluation.evaluate import NOMINAL_INTRINSICS
+from rtgrasp_robot.llava.checksums import write_checksums
 from rtgrasp_robot.predictors.grconvnet.grconvnet_predictor import BadCropError
-from rtgrasp_robot.predictors.grconvnet.maps import WIDTH_SCALE_PX, crop_to_input_px, decode_peak, input_to_crop_px, network_input, target_maps
+from rtgrasp_robot.predictors.grconvnet.maps import (
+    WIDTH_SCALE_PX,
+    crop_to_input_px,
+    decode_peak,
+    input_to_crop_px,
+    network_input,
+    target_maps,
+)
 from rtgrasp_robot.predictors.grconvnet.model import WEIGHTS_FILE, Architecture, GrConvNet, load_weights, parameter_count, save_weights
 from rtgrasp_robot.predictors.predictor import Observation
+from rtgrasp_robot.rgbd import CropView
 from rtgrasp_robot.workcell.build_context import build_context
+from rtgrasp_robot.workcell.schema import load_workcell
 
 CROP_PX, INPUT_PX = 400, 224
 CENTRE_TOL_PX = 2.0  # crop pixels: one input pixel is 400 / 224 = 1.8 crop pixels

@@ -4,22 +4,21 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-import re
-
 from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format, parse_pose, write_variant_file
-from rtgrasp_robot.cameras.camera import CropView
-from rtgrasp_robot.config.calibration import Intrinsics
 from rtgrasp_robot.errors import AnswerParseError, ModelLoadError
+from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.predictor import Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import BadObservationError, RtGraspPredictor
+from rtgrasp_robot.rgbd import CropView
 
 CROP_K = Intrinsics(width_px=400, height_px=400, fx_px=600.0, fy_px=600.0, cx_px=200.0, cy_px=200.0)
 INSTRUCTION = "Predict a grasp pose for the object in the image."
@@ -69,8 +68,8 @@ def test_the_predictor_reads_the_variant_a_trained_model_recorded(tiny_dir: Path
     write_variant_file(model, "no-reasoning-a")
     assert predictor(model).variant == "no-reasoning-a"
     assert predictor(model, variant="no-reasoning-b").variant == "no-reasoning-b", "a setting wins over the record"
-    from rtgrasp_robot.workcell.schema import load_workcell
     from rtgrasp_robot.errors import ConfigError
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     with pytest.raises(ConfigError, match="predictor.variant"):
         load_workcell({"predictor": {"type": "rtgrasp", "model": str(model), "variant": "located"}}, "<test>")
@@ -203,16 +202,15 @@ def test_a_square_crop_of_another_size_is_resized_by_the_processor_as_the_papers
 
 
 def test_interactive_trials_take_refinements_and_log_every_turn(tiny_dir: Path, tmp_path: Path, household_doc) -> None:
-    from rtgrasp_robot.workcell.schema import load_workcell
-    from rtgrasp_robot.objects.object_set import load_objects
+    from rtgrasp_robot.objects.object_set import TrialSpec, load_objects
     from rtgrasp_robot.record import entities as E
+    from rtgrasp_robot.record.journal import SessionDir
     from rtgrasp_robot.record.reader import read_trial_log
-    from rtgrasp_robot.config.objects import TrialSpec
-    from rtgrasp_robot.trials.journal import SessionDir
     from rtgrasp_robot.trials.loop import TrialRunner
-    from rtgrasp_robot.workcell.build import build_workcell
-    from rtgrasp_robot.trials.recovery import go_home
     from rtgrasp_robot.trials.operator import Operator
+    from rtgrasp_robot.trials.recovery import go_home
+    from rtgrasp_robot.workcell.build import build_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
     from tests.conftest import write_objects
 
     config = load_workcell({"predictor": {"type": "rtgrasp", "model": str(tiny_dir), "max_reasoning_tokens": 8}}, "<test>")

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.errors import SessionError
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.record.journal import SessionDir, SessionPlan
 from rtgrasp_robot.record.outcome import Reason, Status
 from rtgrasp_robot.record.trial_record import AttemptRecord, TrialRecord

@@ -59,10 +59,10 @@ class _OnTop:
 
 @pytest.mark.slow
 def test_a_hand_pressed_on_a_wide_box_fails_its_trial_with_a_reason_and_the_next_trial_starts_from_home(tmp_path):
-    from rtgrasp_robot.config.workcell import load_workcell
-    from rtgrasp_robot.trials.loop import TrialRunner
     from rtgrasp_robot.trials.listing import all_trials
+    from rtgrasp_robot.trials.loop import TrialRunner
     from rtgrasp_robot.workcell.build import build_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
 
     objects = load_objects(_wide_box(tmp_path / "wide.yaml"))
     config = load_workcell({"robot": {"model": "fr3"}, "driver": {"type": "bridge", "world": {"type": "physics"}}}, "<test>")

@@ -17,10 +17,9 @@ from rtgrasp_robot.predictors.predictor import GraspPrediction
 from rtgrasp_robot.record import entities as E
 from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.record.reader import read_trial_log
-from rtgrasp_robot.trials.journal import SessionDir
 from rtgrasp_robot.trials.loop import TrialRunner
-from rtgrasp_robot.trials.recovery import go_home
 from rtgrasp_robot.trials.operator import Operator
+from rtgrasp_robot.trials.recovery import go_home
 from tests.conftest import HOUSEHOLD
 
 

@@ -9,8 +9,7 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.cli.main import main
-from rtgrasp_robot.training.estimate import (BF16_BYTES, NF4_BYTES, TRAINABLE_BYTES, Shapes, estimate, lora_parameters,
-                                             parameter_counts)
+from rtgrasp_robot.training.estimate import BF16_BYTES, NF4_BYTES, TRAINABLE_BYTES, Shapes, estimate, lora_parameters, parameter_counts
 
 
 def llava7b_config():

@@ -7,9 +7,9 @@ import inspect
 import pytest
 
 from rtgrasp_robot.errors import SessionStorageError
+from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.record.trial_log import TrialLog
 from rtgrasp_robot.trials.guarded_log import GuardedTrialLog
-from rtgrasp_robot.trials.journal import SessionDir
 
 
 def _public_methods(cls: type) -> set[str]:

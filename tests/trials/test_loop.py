@@ -34,11 +34,10 @@ from rtgrasp_robot.predictors.predictor import GraspPrediction
 from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.record.outcome import Reason, Status
 from rtgrasp_robot.record.reader import read_trial_log
-from rtgrasp_robot.trials.journal import SessionDir
-from rtgrasp_robot.trials.loop import TrialRunner
 from rtgrasp_robot.trials.listing import all_trials
-from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.trials.loop import TrialRunner
 from rtgrasp_robot.trials.operator import Operator
+from rtgrasp_robot.workcell.build import build_workcell
 from rtgrasp_robot.workcell.cell import Workcell
 from rtgrasp_robot.workcell.schema import load_workcell
 from tests.conftest import HOUSEHOLD

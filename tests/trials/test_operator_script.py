@@ -8,6 +8,7 @@ import pytest
 
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.trials.listing import all_trials
 from rtgrasp_robot.trials.operator import ACCEPT, SKIP
 from rtgrasp_robot.trials.operator_script import ScriptedOperator, load_operator_script

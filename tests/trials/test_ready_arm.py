@@ -8,12 +8,12 @@ import numpy as np
 
 from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
-from rtgrasp_robot.trials.outcome import Status
-from rtgrasp_robot.trials.journal import SessionDir
-from rtgrasp_robot.trials.loop import TrialRunner
+from rtgrasp_robot.record.journal import SessionDir
+from rtgrasp_robot.record.outcome import Status
 from rtgrasp_robot.trials.listing import all_trials
-from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.trials.loop import TrialRunner
 from rtgrasp_robot.trials.operator import Operator
+from rtgrasp_robot.workcell.build import build_workcell
 
 
 def test_a_trial_after_one_that_stopped_at_the_object_starts_from_home_with_open_fingers(tmp_path, screwdriver_objects):

@@ -17,19 +17,19 @@ from franka_bridge.checks import LIMITS_BY_MODEL
 from franka_bridge.panda_py_backend import PandaPyBackend
 from franka_bridge.server import BridgeConfig, BridgeServer
 
-from rtgrasp_robot.workcell.schema import load_workcell
 from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
 from rtgrasp_robot.errors import DriverError
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation
 from rtgrasp_robot.planning.ik import solve_ik
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
 from rtgrasp_robot.robot.model import load_robot
-from rtgrasp_robot.workcell.build_context import safety_envelope
 from rtgrasp_robot.trials.recovery import HOME_NAME, RETREAT_NAME, ArmReadier
+from rtgrasp_robot.workcell.build_context import safety_envelope
+from rtgrasp_robot.workcell.schema import load_workcell
+from tests.conftest import HOME_Q_RAD
 from tests.franka_bridge import fake_panda_py
 from tests.franka_bridge.fake_panda_py import FakeFranka
 from tests.franka_bridge.test_pandapy_backend import in_thread_gripper
-from tests.conftest import HOME_Q_RAD
 
 
 @pytest.fixture

@@ -46,7 +46,7 @@ def test_a_resume_extends_the_plan_and_runs_only_the_new_trials(tmp_path: Path, 
 def test_a_real_robot_with_nobody_to_answer_is_refused_before_anything_is_built(
     tmp_path: Path, screwdriver_objects: Path, monkeypatch
 ) -> None:
-    import rtgrasp_robot.workcell.build as build
+    from rtgrasp_robot.workcell import build
 
     def build_workcell(*args, **kwargs):
         raise AssertionError("the workcell was built before the operator was checked")

@@ -6,6 +6,7 @@ import math
 
 from rtgrasp_robot.geometry.deprojection import DeprojectionSettings
 from rtgrasp_robot.workcell.build import build_workcell
+from rtgrasp_robot.workcell.schema import load_workcell
 
 
 def test_deprojection_takes_the_grasp_and_table_sections() -> None:

@@ -6,10 +6,10 @@ import dataclasses
 
 import pytest
 
-from rtgrasp_robot.config.calibration import CropConfig, load_calibration
-from rtgrasp_robot.config.workcell import load_workcell
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.geometry.calibration_file import CropConfig, load_calibration
 from rtgrasp_robot.workcell.build import build_workcell, workcell_crop
+from rtgrasp_robot.workcell.schema import load_workcell
 
 OWN_CROP = CropConfig(u0_px=100, v0_px=120, width_px=300, height_px=280)
 

@@ -24,16 +24,15 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, Protocol
 
-
 from franka_bridge.backend import (
     COMPATIBILITY,
     Backend,
     BackendError,
     Cycle,
     LibfrankaDelegation,
-    libfranka_sample,
     Sample,
     _GripperChild,
+    libfranka_sample,
 )
 
 SDK_MODULE = "panda_py.libfranka"

@@ -12,9 +12,9 @@ from rtgrasp_robot.drivers.driver import DriverConfig
 from rtgrasp_robot.sim import WorldConfig
 
 if TYPE_CHECKING:
+    from rtgrasp_robot.backend_context import BuildContext
     from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
     from rtgrasp_robot.sim import World
-    from rtgrasp_robot.backend_context import BuildContext
 
 
 def _is_endpoint(value: str) -> bool:

@@ -13,8 +13,8 @@ from rtgrasp_robot.drivers.driver import DriverConfig
 from rtgrasp_robot.sim import HandWorld, WorldConfig
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
     from rtgrasp_robot.backend_context import BuildContext
+    from rtgrasp_robot.drivers.mock.mock_driver import MockDriver
 
 
 @DriverConfig.register("mock")

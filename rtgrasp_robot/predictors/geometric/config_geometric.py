@@ -11,8 +11,8 @@ from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.predictors.predictor import PredictorConfig
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.predictors.geometric.geometric_predictor import GeometricPredictor
     from rtgrasp_robot.backend_context import BuildContext
+    from rtgrasp_robot.predictors.geometric.geometric_predictor import GeometricPredictor
 
 
 @PredictorConfig.register("geometric")

@@ -12,8 +12,8 @@ from rtgrasp_robot.predictors.predictor import PredictorConfig
 _DEVICE = re.compile(r"^(auto|cpu|cuda(:\d+)?)$")
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.predictors.grconvnet.grconvnet_predictor import GrConvNetPredictor
     from rtgrasp_robot.backend_context import BuildContext
+    from rtgrasp_robot.predictors.grconvnet.grconvnet_predictor import GrConvNetPredictor
 
 
 @PredictorConfig.register("grconvnet")

@@ -10,8 +10,8 @@ from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.predictors.predictor import DEVICE_HELP, PredictorConfig, is_device_name
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
     from rtgrasp_robot.backend_context import BuildContext
+    from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
 
 
 def _decoders() -> tuple[str, ...]:

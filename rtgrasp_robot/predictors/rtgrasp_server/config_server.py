@@ -11,8 +11,8 @@ from rtgrasp_robot.net.urls import is_server_url
 from rtgrasp_robot.predictors.predictor import PredictorConfig
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.predictors.rtgrasp_server.server_predictor import ServerPredictor
     from rtgrasp_robot.backend_context import BuildContext
+    from rtgrasp_robot.predictors.rtgrasp_server.server_predictor import ServerPredictor
 
 
 @PredictorConfig.register("rtgrasp-server")

@@ -12,8 +12,8 @@ from rtgrasp_robot.geometry.transforms import make_transform
 from rtgrasp_robot.sim.world import WorldConfig
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.sim.physics.world import PhysicsWorld
     from rtgrasp_robot.backend_context import BuildContext
+    from rtgrasp_robot.sim.physics.world import PhysicsWorld
 
 
 @WorldConfig.register("physics")

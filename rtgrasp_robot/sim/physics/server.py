@@ -41,7 +41,7 @@ import numpy as np
 from rtgrasp_robot.sim.physics import protocol as P
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.sim.physics.scene import ObjectSlots
+    from rtgrasp_robot.sim.physics.mujoco_scene import ObjectSlots
 
 log = logging.getLogger("rtgrasp_robot.sim.physics")
 
@@ -324,7 +324,6 @@ class PhysicsServer:
 def main(argv: list[str] | None = None) -> int:
     """Run the simulator process from a scene spec file."""
     import zmq
-
     from franka_bridge.lifetime import die_with_parent
 
     parser = argparse.ArgumentParser(prog="python -m rtgrasp_robot.sim.physics.server", description=main.__doc__)

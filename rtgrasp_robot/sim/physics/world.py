@@ -26,20 +26,20 @@ import numpy as np
 from franka_bridge.facts import FRANKA_HAND
 from numpy.typing import NDArray
 
-from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.errors import SimulatorProcessError
 from rtgrasp_robot.geometry.transforms import make_transform, rot_z
 from rtgrasp_robot.net.zmq_request import request_reply
+from rtgrasp_robot.rgbd import Frame
+from rtgrasp_robot.sim.hand_rules import HandContact
 from rtgrasp_robot.sim.physics import protocol as P
 from rtgrasp_robot.sim.physics.processes import ChildProcess
-from rtgrasp_robot.sim.hand_rules import HandContact
 from rtgrasp_robot.sim.world import GraspSnapshot, LiftEvidence, World
 
 if TYPE_CHECKING:
     import zmq
 
-    from rtgrasp_robot.config.calibration import Calibration
-    from rtgrasp_robot.config.objects import ObjectSpec, Placement
+    from rtgrasp_robot.geometry.calibration_file import Calibration
+    from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
     from rtgrasp_robot.sim.physics.config_physics import PhysicsWorldConfig
 
 HAND_OPEN_WIDTH_M = FRANKA_HAND.max_width_m
