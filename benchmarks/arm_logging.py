@@ -48,10 +48,14 @@ def main() -> None:
                 results[with_arm][1].extend(sizes)
     (log0, size0), (log1, size1) = results[False], results[True]
     print(f"{len(log0)} trials each (run --limit {args.limit}, {args.repeats} sessions each, alternating)")
-    print(f"log stage per trial [ms]:  without arm {1000 * statistics.median(log0):7.1f}   with arm {1000 * statistics.median(log1):7.1f}"
-          f"   added {1000 * (statistics.median(log1) - statistics.median(log0)):+7.1f}")
-    print(f".rrd per trial [kB]:       without arm {statistics.median(size0) / 1000:7.0f}   with arm {statistics.median(size1) / 1000:7.0f}"
-          f"   added {(statistics.median(size1) - statistics.median(size0)) / 1000:+7.0f} ({statistics.median(size1) / statistics.median(size0) - 1:+.0%})")
+    print(
+        f"log stage per trial [ms]:  without arm {1000 * statistics.median(log0):7.1f}   with arm {1000 * statistics.median(log1):7.1f}"
+        f"   added {1000 * (statistics.median(log1) - statistics.median(log0)):+7.1f}"
+    )
+    print(
+        f".rrd per trial [kB]:       without arm {statistics.median(size0) / 1000:7.0f}   with arm {statistics.median(size1) / 1000:7.0f}"
+        f"   added {(statistics.median(size1) - statistics.median(size0)) / 1000:+7.0f} ({statistics.median(size1) / statistics.median(size0) - 1:+.0%})"
+    )
 
 
 if __name__ == "__main__":

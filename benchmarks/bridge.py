@@ -74,10 +74,28 @@ def main() -> None:
     try:
         echo_endpoint = f"tcp://127.0.0.1:{free_port()}"
         children.append(spawn([sys.executable, "-c", ECHO_SERVER, echo_endpoint], "ready", env))
-        children.append(spawn([sys.executable, "-m", "franky_sim.run_server", "-s", "mujoco", "--hostname", host], "Connect to the server", env))
+        children.append(
+            spawn([sys.executable, "-m", "franky_sim.run_server", "-s", "mujoco", "--hostname", host], "Connect to the server", env)
+        )
         endpoint, state_endpoint = f"tcp://127.0.0.1:{free_port()}", f"tcp://127.0.0.1:{free_port()}"
         children.append(
-            spawn([sys.executable, "-m", "franka_bridge", "--robot-ip", host, "--bind", endpoint, "--state-bind", state_endpoint, "--realtime", "ignore"], "franka-bridge ready", env)
+            spawn(
+                [
+                    sys.executable,
+                    "-m",
+                    "franka_bridge",
+                    "--robot-ip",
+                    host,
+                    "--bind",
+                    endpoint,
+                    "--state-bind",
+                    state_endpoint,
+                    "--realtime",
+                    "ignore",
+                ],
+                "franka-bridge ready",
+                env,
+            )
         )
 
         request = zmq.Context.instance().socket(zmq.REQ)
@@ -121,7 +139,9 @@ def main() -> None:
         start = time.perf_counter()
         driver.client.call(Command.EXECUTE, upload, timeout_s=10.0)
         upload_s = time.perf_counter() - start
-        print(f"upload of a {args.trajectory_s:g} s trajectory ({q.nbytes / 1e6:.2f} MB, validated by the bridge): {upload_s * 1000:.1f} ms")
+        print(
+            f"upload of a {args.trajectory_s:g} s trajectory ({q.nbytes / 1e6:.2f} MB, validated by the bridge): {upload_s * 1000:.1f} ms"
+        )
         wall_start = time.monotonic()
         while driver.client.call(Command.HEARTBEAT)["motion"]["phase"] in ("running", "braking"):
             time.sleep(0.05)

@@ -77,12 +77,29 @@ def main() -> None:
     host = f"127.{random.randint(100, 250)}.{random.randint(1, 250)}.{random.randint(1, 250)}"
     children = []
     try:
-        children.append(spawn([sys.executable, "-m", "franky_sim.run_server", "-s", "mujoco", "--hostname", host], "Connect to the server", env))
+        children.append(
+            spawn([sys.executable, "-m", "franky_sim.run_server", "-s", "mujoco", "--hostname", host], "Connect to the server", env)
+        )
         endpoint, state_endpoint = f"tcp://127.0.0.1:{free_port()}", f"tcp://127.0.0.1:{free_port()}"
-        children.append(spawn(
-            [sys.executable, "-m", "franka_bridge", "--robot-ip", host, "--bind", endpoint, "--state-bind", state_endpoint, "--realtime", "ignore"],
-            "franka-bridge ready", env,
-        ))
+        children.append(
+            spawn(
+                [
+                    sys.executable,
+                    "-m",
+                    "franka_bridge",
+                    "--robot-ip",
+                    host,
+                    "--bind",
+                    endpoint,
+                    "--state-bind",
+                    state_endpoint,
+                    "--realtime",
+                    "ignore",
+                ],
+                "franka-bridge ready",
+                env,
+            )
+        )
         print("| one-way delay | heartbeat round trip | motions done | braked by the watchdog |")
         print("| --- | --- | --- | --- |")
         print(measure(endpoint, state_endpoint, 0.0, args.motions, args.round_trips).replace("|     0 ms |", "| direct (baseline) |", 1))

@@ -36,18 +36,30 @@ def main() -> None:
         object_map = Path(tmp) / "objects.csv"
         write_object_map(object_map, {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
         start = time.perf_counter()
-        summary = build_dataset(root, Path(tmp) / "out", object_map, BuildSettings(samples_per_image=args.samples_per_image, workers=args.workers), progress=False)
+        summary = build_dataset(
+            root,
+            Path(tmp) / "out",
+            object_map,
+            BuildSettings(samples_per_image=args.samples_per_image, workers=args.workers),
+            progress=False,
+        )
         elapsed = time.perf_counter() - start
     rate = summary["samples"] / elapsed
     full = FULL_IMAGES * FULL_SAMPLES_PER_IMAGE
-    print(f"dataset build: {summary['samples']} samples from {summary['images']} images in {elapsed:.1f} s "
-          f"with {args.workers} workers: {rate:.0f} samples/s")
+    print(
+        f"dataset build: {summary['samples']} samples from {summary['images']} images in {elapsed:.1f} s "
+        f"with {args.workers} workers: {rate:.0f} samples/s"
+    )
     print(f"projected for the full dataset ({FULL_IMAGES} images x {FULL_SAMPLES_PER_IMAGE} = {full} samples): {full / rate / 60:.1f} min")
 
     rng = np.random.default_rng(0)
     n = args.pairs
-    a = np.column_stack([rng.uniform(150, 250, n), rng.uniform(150, 250, n), rng.uniform(-1.6, 1.6, n), rng.uniform(10, 90, n), rng.uniform(5, 40, n)])
-    b = np.column_stack([rng.uniform(150, 250, n), rng.uniform(150, 250, n), rng.uniform(-1.6, 1.6, n), rng.uniform(10, 90, n), rng.uniform(5, 40, n)])
+    a = np.column_stack(
+        [rng.uniform(150, 250, n), rng.uniform(150, 250, n), rng.uniform(-1.6, 1.6, n), rng.uniform(10, 90, n), rng.uniform(5, 40, n)]
+    )
+    b = np.column_stack(
+        [rng.uniform(150, 250, n), rng.uniform(150, 250, n), rng.uniform(-1.6, 1.6, n), rng.uniform(10, 90, n), rng.uniform(5, 40, n)]
+    )
     start = time.perf_counter()
     rotated_iou(a, b)
     elapsed = time.perf_counter() - start

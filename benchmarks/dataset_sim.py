@@ -65,7 +65,9 @@ def stage_split(inputs, images_per_object: int, depth: bool) -> dict[str, list[f
             times["draw + held-out + grasp check (per object)"].append((t1 - t0) / images_per_object)
             times["build the MuJoCo model (per object)"].append((t2 - t1) / images_per_object)
             for k in range(images_per_object):
-                placement = Placement(x=float(rng.uniform(-0.12, 0.12)), y=float(rng.uniform(-0.12, 0.12)), yaw=float(rng.uniform(-math.pi, math.pi)))
+                placement = Placement(
+                    x=float(rng.uniform(-0.12, 0.12)), y=float(rng.uniform(-0.12, 0.12)), yaw=float(rng.uniform(-math.pi, math.pi))
+                )
                 t0 = time.perf_counter()
                 clean, base_T_object = renderer.render(placement)
                 t1 = time.perf_counter()
@@ -140,15 +142,22 @@ def main() -> None:
     parser.add_argument("--physics", type=int, default=0, metavar="N", help="also check N objects per family in MuJoCo")
     args = parser.parse_args()
     inputs, _ = workcell_inputs()
-    settings = SimSettings(families=tuple(families()), objects_per_family=args.objects_per_category,
-                           images_per_object=args.images_per_object, workers=args.workers, depth=args.depth)
+    settings = SimSettings(
+        families=tuple(families()),
+        objects_per_family=args.objects_per_category,
+        images_per_object=args.images_per_object,
+        workers=args.workers,
+        depth=args.depth,
+    )
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         manifest = write_sim_dataset(Path(tmp) / "sim", settings, inputs, progress=False)
         elapsed = time.perf_counter() - start
     images = manifest["images"]
-    print(f"dataset sim: {images} images of {len(manifest['objects'])} objects ({len(families())} categories) in {elapsed:.1f} s "
-          f"with {args.workers} worker(s): {images / elapsed:.2f} images/s")
+    print(
+        f"dataset sim: {images} images of {len(manifest['objects'])} objects ({len(families())} categories) in {elapsed:.1f} s "
+        f"with {args.workers} worker(s): {images / elapsed:.2f} images/s"
+    )
     for stage, seconds in stage_split(inputs, args.images_per_object, args.depth).items():
         print(f"  {stage:45s} {1000 * statistics.mean(seconds):6.1f} ms/image")
     extents = defaultdict(list)

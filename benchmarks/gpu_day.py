@@ -88,11 +88,20 @@ def measure_training(strategy: str, args: argparse.Namespace, device: str, dtype
         sync(device)
         times.append(time.perf_counter() - start)
     step_s = statistics.median(times)
-    guess = estimate(shapes, strategy, per_device_batch=args.micro_batch, batch=args.batch, prompt_tokens=args.prompt, answer_tokens=args.answer)
+    guess = estimate(
+        shapes, strategy, per_device_batch=args.micro_batch, batch=args.batch, prompt_tokens=args.prompt, answer_tokens=args.answer
+    )
     result = {
-        "strategy": strategy, "parameters": sum(p.numel() for p in model.parameters()), "trainable": sum(p.numel() for p in trainable),
-        "tokens_per_sample": length, "batch": args.batch, "micro_batch": args.micro_batch, "timed_steps": args.steps,
-        "step_s": step_s, "samples_per_s": args.batch / step_s, "train_tokens_per_s": args.batch * length / step_s,
+        "strategy": strategy,
+        "parameters": sum(p.numel() for p in model.parameters()),
+        "trainable": sum(p.numel() for p in trainable),
+        "tokens_per_sample": length,
+        "batch": args.batch,
+        "micro_batch": args.micro_batch,
+        "timed_steps": args.steps,
+        "step_s": step_s,
+        "samples_per_s": args.batch / step_s,
+        "train_tokens_per_s": args.batch * length / step_s,
         "peak_memory_gib": torch.cuda.max_memory_allocated() / 2**30 if device == "cuda" else None,
         "estimate": {"step_s": guess.step_s, "memory_gib": guess.total_bytes / 2**30},
     }
@@ -123,15 +132,27 @@ def measure_pose(args: argparse.Namespace, device: str, dtype) -> dict:
         model.generate(input_ids=ids, pixel_values=pixels, max_new_tokens=4, min_new_tokens=4, do_sample=False)  # warm-up
         for _ in range(args.repeats):
             prefill.append(timed(lambda: model(input_ids=ids, pixel_values=pixels, use_cache=True)))
-            first.append(timed(lambda: model.generate(input_ids=ids, pixel_values=pixels, max_new_tokens=1, do_sample=False, use_cache=True)))
-            total.append(timed(lambda: model.generate(input_ids=ids, pixel_values=pixels, max_new_tokens=new, min_new_tokens=new, do_sample=False,
-                                                      use_cache=True)))
+            first.append(
+                timed(lambda: model.generate(input_ids=ids, pixel_values=pixels, max_new_tokens=1, do_sample=False, use_cache=True))
+            )
+            total.append(
+                timed(
+                    lambda: model.generate(
+                        input_ids=ids, pixel_values=pixels, max_new_tokens=new, min_new_tokens=new, do_sample=False, use_cache=True
+                    )
+                )
+            )
     p, f, t = statistics.median(prefill), statistics.median(first), statistics.median(total)
     model = None  # frees the GPU memory before the next stage
     decode_s = t - f  # the new tokens after the first, each a step with the KV cache
-    return {"prompt_tokens": int(ids.shape[1]), "new_tokens": new, "prefill_s": p, "time_to_pose_s": t,
-            "decode_tokens_per_s": (new - 1) / decode_s if decode_s > 0 else None,
-            "repeats": args.repeats}
+    return {
+        "prompt_tokens": int(ids.shape[1]),
+        "new_tokens": new,
+        "prefill_s": p,
+        "time_to_pose_s": t,
+        "decode_tokens_per_s": (new - 1) / decode_s if decode_s > 0 else None,
+        "repeats": args.repeats,
+    }
 
 
 def report(results: dict) -> str:
@@ -140,13 +161,17 @@ def report(results: dict) -> str:
     lines = [f"device: {where}; torch {results['torch']}"]
     for r in results["training"]:
         memory = f"peak {r['peak_memory_gib']:.1f} GiB" if r["peak_memory_gib"] is not None else "peak memory not measured (no GPU)"
-        lines.append(f"[{r['strategy']}] {r['parameters'] / 1e9:.2f} B parameters, {r['trainable'] / 1e6:.1f} M trainable; {r['batch']} samples of "
-                     f"{r['tokens_per_sample']} tokens a step ({r['micro_batch']} a pass): {r['step_s']:.2f} s a step (median of {r['timed_steps']}), "
-                     f"{r['train_tokens_per_s']:.0f} tokens/s; {memory}; estimated {r['estimate']['step_s']:.1f} s and {r['estimate']['memory_gib']:.1f} GiB")
+        lines.append(
+            f"[{r['strategy']}] {r['parameters'] / 1e9:.2f} B parameters, {r['trainable'] / 1e6:.1f} M trainable; {r['batch']} samples of "
+            f"{r['tokens_per_sample']} tokens a step ({r['micro_batch']} a pass): {r['step_s']:.2f} s a step (median of {r['timed_steps']}), "
+            f"{r['train_tokens_per_s']:.0f} tokens/s; {memory}; estimated {r['estimate']['step_s']:.1f} s and {r['estimate']['memory_gib']:.1f} GiB"
+        )
     pose = results["pose"]
     rate = "n/a (too noisy to tell)" if pose["decode_tokens_per_s"] is None else f"{pose['decode_tokens_per_s']:.1f}"
-    lines.append(f"[pose] prompt {pose['prompt_tokens']} tokens: prefill {1000 * pose['prefill_s']:.0f} ms; time to pose ({pose['new_tokens']} tokens) "
-                 f"{1000 * pose['time_to_pose_s']:.0f} ms; decode {rate} tokens/s (median of {pose['repeats']})")
+    lines.append(
+        f"[pose] prompt {pose['prompt_tokens']} tokens: prefill {1000 * pose['prefill_s']:.0f} ms; time to pose ({pose['new_tokens']} tokens) "
+        f"{1000 * pose['time_to_pose_s']:.0f} ms; decode {rate} tokens/s (median of {pose['repeats']})"
+    )
     return "\n".join(lines)
 
 
@@ -155,7 +180,9 @@ def main() -> int:
     parser.add_argument("--tiny", action="store_true", help="shrunken shapes that run on a CPU (to check the script; no GPU figures)")
     parser.add_argument("--strategies", default="pretrain,lora", help="comma-separated: pretrain, lora (default both)")
     parser.add_argument("--batch", type=int, default=32, help="samples an optimiser step (default 32, the paper's)")
-    parser.add_argument("--micro-batch", type=int, default=4, help="samples a forward-backward pass (default 4, train's --per-device-batch)")
+    parser.add_argument(
+        "--micro-batch", type=int, default=4, help="samples a forward-backward pass (default 4, train's --per-device-batch)"
+    )
     parser.add_argument("--prompt", type=int, default=48, help="prompt tokens besides the image")
     parser.add_argument("--answer", type=int, default=124, help="answer tokens (reasoning and pose)")
     parser.add_argument("--steps", type=int, default=2, help="timed optimiser steps a strategy, after one warm-up step")
@@ -175,13 +202,23 @@ def main() -> int:
 
     gpu = torch.cuda.is_available()
     if not gpu and not args.tiny:
-        print("error: no CUDA device here, so no GPU figures: run this on a GPU machine, or add --tiny to check the script on a CPU", file=sys.stderr)
+        print(
+            "error: no CUDA device here, so no GPU figures: run this on a GPU machine, or add --tiny to check the script on a CPU",
+            file=sys.stderr,
+        )
         return 2
     device = "cuda" if gpu else "cpu"
     dtype = torch.bfloat16 if gpu else torch.float32
     started = time.perf_counter()
-    results = {"device": torch.cuda.get_device_name() if gpu else "CPU", "gpu": gpu, "tiny": args.tiny, "torch": torch.__version__,
-               "dtype": str(dtype), "training": [measure_training(s, args, device, dtype) for s in strategies], "pose": measure_pose(args, device, dtype)}
+    results = {
+        "device": torch.cuda.get_device_name() if gpu else "CPU",
+        "gpu": gpu,
+        "tiny": args.tiny,
+        "torch": torch.__version__,
+        "dtype": str(dtype),
+        "training": [measure_training(s, args, device, dtype) for s in strategies],
+        "pose": measure_pose(args, device, dtype),
+    }
     results["wall_s"] = time.perf_counter() - started
     print(report(results))
     print(f"measured in {results['wall_s']:.0f} s")

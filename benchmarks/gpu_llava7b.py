@@ -20,12 +20,34 @@ def build(tiny: bool, device: str, dtype):
     from transformers import CLIPVisionConfig, LlamaConfig, LlavaConfig, LlavaForConditionalGeneration
 
     if tiny:
-        vision = CLIPVisionConfig(hidden_size=64, intermediate_size=128, num_hidden_layers=2, num_attention_heads=2, image_size=336, patch_size=14)
-        text = LlamaConfig(vocab_size=32064, hidden_size=128, intermediate_size=256, num_hidden_layers=2, num_attention_heads=4, num_key_value_heads=4)
+        vision = CLIPVisionConfig(
+            hidden_size=64, intermediate_size=128, num_hidden_layers=2, num_attention_heads=2, image_size=336, patch_size=14
+        )
+        text = LlamaConfig(
+            vocab_size=32064, hidden_size=128, intermediate_size=256, num_hidden_layers=2, num_attention_heads=4, num_key_value_heads=4
+        )
     else:
-        vision = CLIPVisionConfig(hidden_size=1024, intermediate_size=4096, num_hidden_layers=24, num_attention_heads=16, image_size=336, patch_size=14, projection_dim=768)
-        text = LlamaConfig(vocab_size=32064, hidden_size=4096, intermediate_size=11008, num_hidden_layers=32, num_attention_heads=32, num_key_value_heads=32, max_position_embeddings=4096)
-    config = LlavaConfig(vision_config=vision, text_config=text, image_token_id=32000, vision_feature_select_strategy="default", vision_feature_layer=-2)
+        vision = CLIPVisionConfig(
+            hidden_size=1024,
+            intermediate_size=4096,
+            num_hidden_layers=24,
+            num_attention_heads=16,
+            image_size=336,
+            patch_size=14,
+            projection_dim=768,
+        )
+        text = LlamaConfig(
+            vocab_size=32064,
+            hidden_size=4096,
+            intermediate_size=11008,
+            num_hidden_layers=32,
+            num_attention_heads=32,
+            num_key_value_heads=32,
+            max_position_embeddings=4096,
+        )
+    config = LlavaConfig(
+        vision_config=vision, text_config=text, image_token_id=32000, vision_feature_select_strategy="default", vision_feature_layer=-2
+    )
     config._attn_implementation = "sdpa"
     import torch
 
@@ -72,13 +94,17 @@ def main() -> None:
             sync()
             prefill.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            model.generate(input_ids=ids, pixel_values=pixels, max_new_tokens=new_tokens, min_new_tokens=new_tokens, do_sample=False, use_cache=True)
+            model.generate(
+                input_ids=ids, pixel_values=pixels, max_new_tokens=new_tokens, min_new_tokens=new_tokens, do_sample=False, use_cache=True
+            )
             sync()
             total.append(time.perf_counter() - t0)
     p, t = statistics.median(prefill), statistics.median(total)
     name = torch.cuda.get_device_name() if device == "cuda" else "CPU"
     params = sum(x.numel() for x in model.parameters()) / 1e9
-    print(f"device: {name}; model: {params:.2f} B parameters ({'tiny stand-in' if args.tiny else 'LLaVA-7B-sized'}), {dtype}, SDPA, KV cache")
+    print(
+        f"device: {name}; model: {params:.2f} B parameters ({'tiny stand-in' if args.tiny else 'LLaVA-7B-sized'}), {dtype}, SDPA, KV cache"
+    )
     print(f"built in {build_s:.1f} s; prompt {ids.shape[1]} tokens ({image_tokens} image tokens)")
     print(f"prefill: {1000 * p:.1f} ms (median of {args.repeats})")
     print(f"time to pose ({args.reasoning} reasoning + {args.pose} pose tokens): {1000 * t:.0f} ms")

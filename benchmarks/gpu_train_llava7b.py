@@ -91,9 +91,13 @@ def main() -> None:
             times.append(time.perf_counter() - t0)
         t = statistics.median(times)
         total = sum(p.numel() for p in model.parameters()) / 1e9
-        print(f"[{strategy}] device: {name}; {total:.2f} B parameters, {sum(p.numel() for p in trainable) / 1e6:.2f} M trainable; "
-              f"{dtype}, gradient checkpointing; {args.batch} samples of {length} tokens per step ({args.micro_batch} per pass)")
-        print(f"[{strategy}] step: {t:.2f} s (median of {args.steps}) = {args.batch / t:.1f} samples/s, {args.batch * length / t:.0f} tokens/s")
+        print(
+            f"[{strategy}] device: {name}; {total:.2f} B parameters, {sum(p.numel() for p in trainable) / 1e6:.2f} M trainable; "
+            f"{dtype}, gradient checkpointing; {args.batch} samples of {length} tokens per step ({args.micro_batch} per pass)"
+        )
+        print(
+            f"[{strategy}] step: {t:.2f} s (median of {args.steps}) = {args.batch / t:.1f} samples/s, {args.batch * length / t:.0f} tokens/s"
+        )
         if device == "cuda":
             print(f"[{strategy}] peak GPU memory: {torch.cuda.max_memory_allocated() / 2**30:.1f} GiB")
         del model, optimiser, batch

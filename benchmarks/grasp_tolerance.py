@@ -86,14 +86,22 @@ def main() -> None:
     parser.add_argument("--one", nargs=2, type=float, metavar=("CENTRE_PX", "THETA_RAD"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
-        print(session_success([f"predictor.centre_px={args.one[0]}", f"predictor.theta_rad={args.one[1]}", f"predictor.noise_seed={args.seed}"]))
+        print(
+            session_success(
+                [f"predictor.centre_px={args.one[0]}", f"predictor.theta_rad={args.one[1]}", f"predictor.noise_seed={args.seed}"]
+            )
+        )
         return
     levels = [(c, 0.0) for c in args.centre_px] + [(0.0, t) for t in args.theta_rad]
     print(f"{'centre noise [px]':>18} {'angle noise [rad]':>18}  success")
     for centre, theta in levels:
         # one process per session: the sessions then share nothing (MuJoCo, the renderer, the rng)
-        out = subprocess.run([sys.executable, __file__, "--one", str(centre), str(theta), "--seed", str(args.seed)],
-                             capture_output=True, text=True, check=True)
+        out = subprocess.run(
+            [sys.executable, __file__, "--one", str(centre), str(theta), "--seed", str(args.seed)],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         print(f"{centre:>18.1f} {theta:>18.2f}  {out.stdout.strip().splitlines()[-1]}")
 
 

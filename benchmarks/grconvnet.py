@@ -39,7 +39,9 @@ def main() -> None:
     with torch.no_grad():
         network.heads.bias[0] += 2.0  # random weights: lift the quality map so that every crop gives a grasp
     rng = np.random.default_rng(0)
-    crop = CropView(rng.integers(0, 255, (400, 400, 3), dtype=np.uint8), rng.uniform(0.7, 0.8, (400, 400)).astype(np.float32), NOMINAL_INTRINSICS, 0, 0)
+    crop = CropView(
+        rng.integers(0, 255, (400, 400, 3), dtype=np.uint8), rng.uniform(0.7, 0.8, (400, 400)).astype(np.float32), NOMINAL_INTRINSICS, 0, 0
+    )
     predictor = GrConvNetPredictor(GrConvNetPredictorConfig(weights="<in memory>", min_quality=0.0), network=network.eval())
     predictor.predict(Observation(crop, ""))  # warm-up
     predict_s = []
@@ -60,7 +62,9 @@ def main() -> None:
         optimizer.step()
         step_s.append(time.perf_counter() - start)
     step = statistics.median(step_s[1:])
-    print(f"GR-ConvNet {args.input_px} px, {args.channels} channels: {parameter_count(network):,} parameters; torch threads {torch.get_num_threads()}")
+    print(
+        f"GR-ConvNet {args.input_px} px, {args.channels} channels: {parameter_count(network):,} parameters; torch threads {torch.get_num_threads()}"
+    )
     print(f"predict (400x400 crop to grasp): median {1000 * statistics.median(predict_s):.0f} ms over {args.repeats}")
     print(f"training step (batch {args.batch}): median {step:.2f} s, {args.batch / step:.1f} samples/s")
 

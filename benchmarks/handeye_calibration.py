@@ -93,8 +93,10 @@ def main() -> None:
         go_home(cell)
     collect_s = time.perf_counter() - start
     samples = [s.as_sample() for s in raw if s.detection is not None]
-    print(f"pose set: {len(poses)} poses in {generate_s:.2f} s; collection (motions, renders, detection): {collect_s:.1f} s; "
-          f"{len(samples)}/{len(raw)} samples with the board")
+    print(
+        f"pose set: {len(poses)} poses in {generate_s:.2f} s; collection (motions, renders, detection): {collect_s:.1f} s; "
+        f"{len(samples)}/{len(raw)} samples with the board"
+    )
 
     result = solve_hand_eye(samples, he.board, K, np.zeros(5))
     print("\nclean samples (image noise only): error of base_T_camera against calibration/sim.yaml")
@@ -108,13 +110,18 @@ def main() -> None:
         res = solve_hand_eye(noisy(samples, he.board, K, seed, 1.0, 1.0), he.board, K, np.zeros(5))
         errs.append((*error(res.best.result_T, truth), res.best.method, len(res.rejected)))
     t_mm, r_deg = [e[0] for e in errs], [e[1] for e in errs]
-    print(f"\n1 px corner + 1 mm pose noise, {args.seeds} seeds: error median {statistics.median(t_mm):.2f} mm / {statistics.median(r_deg):.3f} deg, "
-          f"max {max(t_mm):.2f} mm / {max(r_deg):.3f} deg; chosen: "
-          + ", ".join(sorted({e[2] for e in errs})) + f"; samples rejected: {sum(e[3] for e in errs)}")
+    print(
+        f"\n1 px corner + 1 mm pose noise, {args.seeds} seeds: error median {statistics.median(t_mm):.2f} mm / {statistics.median(r_deg):.3f} deg, "
+        f"max {max(t_mm):.2f} mm / {max(r_deg):.3f} deg; chosen: "
+        + ", ".join(sorted({e[2] for e in errs}))
+        + f"; samples rejected: {sum(e[3] for e in errs)}"
+    )
     for seed in range(min(args.seeds, 3)):
         res = solve_hand_eye(noisy(samples, he.board, K, seed, 1.0, 1.0), he.board, K, np.zeros(5))
         linear = min((c for c in res.candidates if c.method != "refined"), key=lambda c: error(c.result_T, truth)[0])
-        print(f"  seed {seed}: refined {error(res.best.result_T, truth)[0]:.2f} mm; best linear ({linear.method}) {error(linear.result_T, truth)[0]:.2f} mm")
+        print(
+            f"  seed {seed}: refined {error(res.best.result_T, truth)[0]:.2f} mm; best linear ({linear.method}) {error(linear.result_T, truth)[0]:.2f} mm"
+        )
 
     def timed(fn, repeats: int = 5) -> float:
         times = []
@@ -128,21 +135,41 @@ def main() -> None:
     best = result.best
     refine_ms = timed(lambda: refine("eye-to-hand", best.result_T, best.other_T, samples, he.board, K, np.zeros(5)))
     whole_ms = timed(lambda: solve_hand_eye(samples, he.board, K, np.zeros(5)))
-    print(f"\nsolve time ({len(samples)} samples, median of 5): 7 OpenCV solvers {linear_ms:.1f} ms; refinement {refine_ms:.1f} ms; "
-          f"solve_hand_eye (all + residuals + outlier test) {whole_ms:.1f} ms")
+    print(
+        f"\nsolve time ({len(samples)} samples, median of 5): 7 OpenCV solvers {linear_ms:.1f} ms; refinement {refine_ms:.1f} ms; "
+        f"solve_hand_eye (all + residuals + outlier test) {whole_ms:.1f} ms"
+    )
 
     if args.trials:
         objects = builtin_file(HOUSEHOLD_OBJECTS)
         with tempfile.TemporaryDirectory() as tmp:
             tmp = Path(tmp)
-            estimate = write_result(tmp / "estimate.yaml", name="estimate", result=result, board=he.board, intrinsics=cell.calibration.intrinsics,
-                                    distortion=(0.0,) * 5, crop=None, samples_dir="-", date="-")
-            shifted = write_calibration(tmp / "shifted.yaml", name="shifted", base_T_camera=make_transform(np.eye(3), [0.02, 0.0, 0.0]) @ truth,
-                                        intrinsics=cell.calibration.intrinsics, distortion=(0.0,) * 5)
+            estimate = write_result(
+                tmp / "estimate.yaml",
+                name="estimate",
+                result=result,
+                board=he.board,
+                intrinsics=cell.calibration.intrinsics,
+                distortion=(0.0,) * 5,
+                crop=None,
+                samples_dir="-",
+                date="-",
+            )
+            shifted = write_calibration(
+                tmp / "shifted.yaml",
+                name="shifted",
+                base_T_camera=make_transform(np.eye(3), [0.02, 0.0, 0.0]) @ truth,
+                intrinsics=cell.calibration.intrinsics,
+                distortion=(0.0,) * 5,
+            )
             print("\ngeometric baseline over household.yaml (MuJoCo world; the sim camera always at calibration/sim.yaml):")
             print(f"  ground-truth calibration:       {success(objects, tmp / 'a', [])}")
-            print(f"  calibration from the samples:   {success(objects, tmp / 'b', [f'camera.calibration={estimate}', f'camera.truth={TRUTH}'])}")
-            print(f"  ground truth shifted 2 cm in x: {success(objects, tmp / 'c', [f'camera.calibration={shifted}', f'camera.truth={TRUTH}'])}")
+            print(
+                f"  calibration from the samples:   {success(objects, tmp / 'b', [f'camera.calibration={estimate}', f'camera.truth={TRUTH}'])}"
+            )
+            print(
+                f"  ground truth shifted 2 cm in x: {success(objects, tmp / 'c', [f'camera.calibration={shifted}', f'camera.truth={TRUTH}'])}"
+            )
 
 
 if __name__ == "__main__":

@@ -34,7 +34,9 @@ def token_losses(model_dir: Path, data_dir: Path, split: str, fold: int, batch: 
             inputs = collator([samples[i] for i in range(start, min(start + batch, len(samples)))])
             weights, labels = inputs.pop(LOSS_WEIGHTS), inputs.pop("labels")
             logits = vlm.model(**inputs).logits
-            losses = torch.nn.functional.cross_entropy(logits[:, :-1].transpose(1, 2).float(), labels[:, 1:], ignore_index=IGNORE, reduction="none")
+            losses = torch.nn.functional.cross_entropy(
+                logits[:, :-1].transpose(1, 2).float(), labels[:, 1:], ignore_index=IGNORE, reduction="none"
+            )
             for kind in sums:
                 mask = weights[:, 1:] == kind
                 sums[kind] += float(losses[mask].sum())

@@ -50,7 +50,9 @@ FLANGE_T_TCP = FRANKA_HAND.flange_T_tcp()
 def top_down_targets(rng: np.random.Generator, n: int) -> list[np.ndarray]:
     """Top-down TCP poses over the table (table top at z = 0)."""
     return [
-        make_transform(top_down_rotation(rng.uniform(-math.pi, math.pi)), [rng.uniform(0.3, 0.7), rng.uniform(-0.3, 0.3), rng.uniform(0.02, 0.30)])
+        make_transform(
+            top_down_rotation(rng.uniform(-math.pi, math.pi)), [rng.uniform(0.3, 0.7), rng.uniform(-0.3, 0.3), rng.uniform(0.02, 0.30)]
+        )
         for _ in range(n)
     ]
 
@@ -116,8 +118,10 @@ def run_frankik(robot, targets: list[np.ndarray], home: np.ndarray) -> tuple[flo
 
 def describe(name: str, rate: float, times: np.ndarray) -> str:
     ms = times * 1000
-    return (f"  {name:<9} success {rate * 100:7.3f}%  median {np.median(ms):.3f} ms  p95 {np.percentile(ms, 95):.3f} ms  "
-            f"p99 {np.percentile(ms, 99):.3f} ms  max {ms.max():.2f} ms")
+    return (
+        f"  {name:<9} success {rate * 100:7.3f}%  median {np.median(ms):.3f} ms  p95 {np.percentile(ms, 95):.3f} ms  "
+        f"p99 {np.percentile(ms, 99):.3f} ms  max {ms.max():.2f} ms"
+    )
 
 
 def main() -> None:
@@ -126,7 +130,11 @@ def main() -> None:
     parser.add_argument("--robot", default="panda", choices=("panda", "fr3"))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-reference", action="store_true", help="skip frankik, both as the reference and as our closed-form core")
-    parser.add_argument("--baseline", action="store_true", help="also run the descent-only solver, and compare each solution's distance from home with the closest possible")
+    parser.add_argument(
+        "--baseline",
+        action="store_true",
+        help="also run the descent-only solver, and compare each solution's distance from home with the closest possible",
+    )
     args = parser.parse_args()
     robot = load_robot(args.robot)
     home = np.array(PANDA_HOME_Q_RAD)
@@ -135,7 +143,9 @@ def main() -> None:
         "top-down": top_down_targets(np.random.default_rng(args.seed), args.targets),
         "random": random_targets(robot, np.random.default_rng(args.seed + 1), args.targets, settings.limit_margin_rad),
     }
-    print(f"IK on {args.robot}, {args.targets} targets per set, seed {args.seed}; success = within {POSITION_TOL_M * 1000:g} mm and {ROTATION_TOL_RAD * 1000:g} mrad")
+    print(
+        f"IK on {args.robot}, {args.targets} targets per set, seed {args.seed}; success = within {POSITION_TOL_M * 1000:g} mm and {ROTATION_TOL_RAD * 1000:g} mrad"
+    )
     cores = ["numpy"] + ([] if args.no_reference else ["frankik"])
     for name, targets in sets.items():
         print(f"{name}:")
@@ -150,14 +160,21 @@ def main() -> None:
             print(describe("descent", *runs["descent"][:2]) + "  (descents only, the solver before the closed form)")
         for label, (_, _, d) in runs.items():
             excess = d - best
-            print(f"  {label:<9} distance from home: mean {np.nanmean(d):.3f} rad; within 0.05 rad of the closest on a "
-                  f"720-angle joint-7 grid: {np.nanmean(excess < 0.05) * 100:.2f}%, excess p99 {np.nanpercentile(excess, 99):.3f} rad")
+            print(
+                f"  {label:<9} distance from home: mean {np.nanmean(d):.3f} rad; within 0.05 rad of the closest on a "
+                f"720-angle joint-7 grid: {np.nanmean(excess < 0.05) * 100:.2f}%, excess p99 {np.nanpercentile(excess, 99):.3f} rad"
+            )
         if not args.no_reference:
             ref_rate, ref_times = run_frankik(robot, targets, home)
             print(describe("frankik", ref_rate, ref_times))
             times, fik_times = runs["ours"][1], runs["ours+fik"][1]
-            print(f"  ours / frankik: median x{np.median(times) / np.median(ref_times):.2f}, p99 x{np.percentile(times, 99) / np.percentile(ref_times, 99):.2f}")
-            print(f"  ours / ours+fik: median x{np.median(times) / np.median(fik_times):.2f}, p95 x{np.percentile(times, 95) / np.percentile(fik_times, 95):.2f}")
+            print(
+                f"  ours / frankik: median x{np.median(times) / np.median(ref_times):.2f}, p99 x{np.percentile(times, 99) / np.percentile(ref_times, 99):.2f}"
+            )
+            print(
+                f"  ours / ours+fik: median x{np.median(times) / np.median(fik_times):.2f}, p95 x{np.percentile(times, 95) / np.percentile(fik_times, 95):.2f}"
+            )
+
 
 if __name__ == "__main__":
     main()

@@ -115,7 +115,9 @@ def main() -> None:
     parser.add_argument("--images-per-object", type=int, default=4)
     parser.add_argument("--samples-per-image", type=int, default=6)
     parser.add_argument("--jaw-px", type=float, default=20.0, help="jaw size of every ground-truth rectangle, on the 640x480 image [px]")
-    parser.add_argument("--variants", nargs="+", default=["rt", "no-reasoning-a"], choices=["rt", "rt-located", "no-reasoning-a", "no-reasoning-b"])
+    parser.add_argument(
+        "--variants", nargs="+", default=["rt", "no-reasoning-a"], choices=["rt", "rt-located", "no-reasoning-a", "no-reasoning-b"]
+    )
     parser.add_argument("--split", default="image-wise")
     parser.add_argument("--fold", type=int, default=0)
     parser.add_argument("--test-samples", type=int, default=200)
@@ -123,14 +125,24 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=16, help="effective batch, for both variants")
     parser.add_argument("--text-hidden", type=int, default=128)
     parser.add_argument("--text-layers", type=int, default=4)
-    parser.add_argument("--image-size", type=int, default=100, help="the vision tower's input size [px]; the 400 px crops are resized to it")
+    parser.add_argument(
+        "--image-size", type=int, default=100, help="the vision tower's input size [px]; the 400 px crops are resized to it"
+    )
     parser.add_argument("--patch-size", type=int, default=10, help="the vision tower's patch size [px]")
     parser.add_argument("--vision-hidden", type=int, default=64)
     parser.add_argument("--vision-layers", type=int, default=2)
-    parser.add_argument("--sincos-positions", action=argparse.BooleanOptionalAction, default=True,
-                        help="start the vision tower's position embeddings at 2-D sine-cosine values")
-    parser.add_argument("--fan-in-init", action=argparse.BooleanOptionalAction, default=True,
-                        help="start the language model and projector at std 1/sqrt(fan-in) rather than transformers' 0.02")
+    parser.add_argument(
+        "--sincos-positions",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="start the vision tower's position embeddings at 2-D sine-cosine values",
+    )
+    parser.add_argument(
+        "--fan-in-init",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="start the language model and projector at std 1/sqrt(fan-in) rather than transformers' 0.02",
+    )
     parser.add_argument("--skip-untrained", action="store_true", help="do not evaluate the untrained model (a quicker look)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--keep", type=Path, help="keep the data, model and runs here instead of a temporary folder")
@@ -145,8 +157,13 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root = args.keep or Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
-        write_shapes_cornell(root, objects_per_category=args.objects_per_category, images_per_object=args.images_per_object,
-                             jaw_px=args.jaw_px, seed=args.seed)
+        write_shapes_cornell(
+            root,
+            objects_per_category=args.objects_per_category,
+            images_per_object=args.images_per_object,
+            jaw_px=args.jaw_px,
+            seed=args.seed,
+        )
         variants = tuple(dict.fromkeys(["rt", *args.variants]))  # the untrained model and the test set read rt's folds
         build = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, workers=2, variants=variants)
         summary = build_dataset(root / "cornell", root / "data", root / "objects.csv", build, progress=True)
@@ -156,13 +173,22 @@ def main() -> None:
         if "rt-located" in args.variants:
             corpus += [position_sentence(x, y) for x in (0.1, 0.5, 0.9) for y in (0.1, 0.5, 0.9)]
         spec = TinySpec(
-            text_hidden=args.text_hidden, text_layers=args.text_layers, vision_hidden=args.vision_hidden, vision_layers=args.vision_layers,
-            image_size_px=args.image_size, patch_size_px=args.patch_size, vocab_size=1000, sincos_positions=args.sincos_positions,
-            fan_in_init=args.fan_in_init, seed=args.seed,
+            text_hidden=args.text_hidden,
+            text_layers=args.text_layers,
+            vision_hidden=args.vision_hidden,
+            vision_layers=args.vision_layers,
+            image_size_px=args.image_size,
+            patch_size_px=args.patch_size,
+            vocab_size=1000,
+            sincos_positions=args.sincos_positions,
+            fan_in_init=args.fan_in_init,
+            seed=args.seed,
         )
         base = build_tiny_vlm(root / "tiny", spec, extra_corpus=corpus)
         test = load_fold(root / "data", args.split, args.fold)[: args.test_samples]
-        print(f"dataset: {summary['samples']} samples from {summary['images']} images; test: {len(test)} samples of {args.split} fold {args.fold}")
+        print(
+            f"dataset: {summary['samples']} samples from {summary['images']} images; test: {len(test)} samples of {args.split} fold {args.fold}"
+        )
 
         results: dict[str, dict] = {}
         best_theta = max(np.linspace(-math.pi / 2, math.pi / 2, 12, endpoint=False), key=lambda t: centre_baseline(test, t))
@@ -173,29 +199,56 @@ def main() -> None:
             accuracy, predictions = held_out_accuracy(base, root / "data", args.split, args.fold, "rt", args.test_samples)
             results["untrained model"] = {"accuracy": accuracy, **answer_figures(predictions, test, categories)}
         for variant in args.variants:
+
             def settings(out: str, max_steps: int, variant: str = variant) -> TrainSettings:
                 return TrainSettings(
-                    data=str(root / "data"), base=str(base), out=str(root / out), variant=variant, split=args.split, fold=args.fold,
-                    strategy="full", learning_rate=args.learning_rate, batch_size=args.batch, per_device_batch=args.batch, epochs=1000.0,
-                    max_steps=max_steps, save_steps=10**9, validate_every=0, validation_samples=16, seed=args.seed,
+                    data=str(root / "data"),
+                    base=str(base),
+                    out=str(root / out),
+                    variant=variant,
+                    split=args.split,
+                    fold=args.fold,
+                    strategy="full",
+                    learning_rate=args.learning_rate,
+                    batch_size=args.batch,
+                    per_device_batch=args.batch,
+                    epochs=1000.0,
+                    max_steps=max_steps,
+                    save_steps=10**9,
+                    validate_every=0,
+                    validation_samples=16,
+                    seed=args.seed,
                 )
 
             cpu = time.process_time()
             wall = time.perf_counter()
             card = train(settings(f"run-{variant}", args.steps))
             cpu_s, wall_s = time.process_time() - cpu, time.perf_counter() - wall
-            accuracy, predictions = held_out_accuracy(root / f"run-{variant}" / "model", root / "data", args.split, args.fold, variant, args.test_samples)
+            accuracy, predictions = held_out_accuracy(
+                root / f"run-{variant}" / "model", root / "data", args.split, args.fold, variant, args.test_samples
+            )
             results[f"trained {variant}"] = {
-                "accuracy": accuracy, **answer_figures(predictions, test, categories), "steps": card["steps"], "samples_seen": card["steps"] * args.batch,
-                "train_cpu_min": cpu_s / 60, "train_wall_min": wall_s / 60, "final_loss": card["losses"][-1] if card["losses"] else None,
+                "accuracy": accuracy,
+                **answer_figures(predictions, test, categories),
+                "steps": card["steps"],
+                "samples_seen": card["steps"] * args.batch,
+                "train_cpu_min": cpu_s / 60,
+                "train_wall_min": wall_s / 60,
+                "final_loss": card["losses"][-1] if card["losses"] else None,
             }
         print(f"\nheld-out rectangle-metric accuracy, {args.split} fold {args.fold}, {len(test)} samples")
         for name, r in results.items():
             extra = "" if "centre_error_px" not in r else f"  median centre error {r['centre_error_px']:.0f} px"
             extra += f", reasoning of the right category in {100 * r['category_named']:.0f}%" if r.get("category_named") else ""
             extra += ", correlation with the true x {:.2f}, y {:.2f}".format(*r["correlation_xy"]) if "correlation_xy" in r else ""
-            extra += "" if "steps" not in r else (f"  ({r['steps']} steps, {r['samples_seen']} samples, {r['train_cpu_min']:.1f} CPU min, "
-                                                 f"{r['train_wall_min']:.1f} wall min, last loss {r['final_loss']:.3f})")
+            extra += (
+                ""
+                if "steps" not in r
+                else (
+                    f"  ({r['steps']} steps, {r['samples_seen']} samples, {r['train_cpu_min']:.1f} CPU min, "
+                    f"{r['train_wall_min']:.1f} wall min, last loss {r['final_loss']:.3f})"
+                )
+            )
             print(f"  {name:<38} {100 * r['accuracy']:6.1f}%{extra}")
             if "correct_by_category" in r:
                 print(" " * 48 + "correct by category: " + ", ".join(f"{c} {n}" for c, n in r["correct_by_category"].items()))

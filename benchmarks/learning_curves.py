@@ -71,8 +71,10 @@ def main() -> None:
         line = loss_axis.plot(steps, smooth(losses, args.window), label=label, linewidth=1.2)[0]
         if points:
             accuracy_axis.plot([offset + s for s, _ in points], [100 * a for _, a in points], "o-", color=line.get_color(), label=label)
-        print(f"{label}: {len(losses)} steps, last {args.window}-step mean loss {smooth(losses, args.window)[-1]:.3f}; "
-              f"validation {', '.join(f'{s}: {100 * a:.1f}%' for s, a in points) or 'none'}")
+        print(
+            f"{label}: {len(losses)} steps, last {args.window}-step mean loss {smooth(losses, args.window)[-1]:.3f}; "
+            f"validation {', '.join(f'{s}: {100 * a:.1f}%' for s, a in points) or 'none'}"
+        )
         if args.chain:
             offset += len(losses)
     loss_axis.set(xlabel="step", ylabel=f"training loss ({args.window}-step mean)", yscale="log", title="training loss")

@@ -110,14 +110,20 @@ def main() -> None:
                 trajectory = next(t for t in plan.trajectories if t.name == name)
                 worst_deviation_m = max(worst_deviation_m, path_deviation(robot, trajectory, path, 0.001)[0])
     ms = np.array(times) * 1000
-    print(f"pick plans on {args.robot}: {args.plans} grasps, seed {args.seed}, TCP {args.z_min:g}-0.30 m above the table, speed scale {settings.speed_scale}")
+    print(
+        f"pick plans on {args.robot}: {args.plans} grasps, seed {args.seed}, TCP {args.z_min:g}-0.30 m above the table, speed scale {settings.speed_scale}"
+    )
     print(f"  outcomes: {dict(outcomes)}")
     for example in examples:
         print(f"    refused {example}")
-    print(f"  plan time: median {np.median(ms):.2f} ms, p95 {np.percentile(ms, 95):.2f} ms, p99 {np.percentile(ms, 99):.2f} ms, max {ms.max():.1f} ms")
+    print(
+        f"  plan time: median {np.median(ms):.2f} ms, p95 {np.percentile(ms, 95):.2f} ms, p99 {np.percentile(ms, 99):.2f} ms, max {ms.max():.1f} ms"
+    )
     if not args.no_audit:
-        print(f"  audit of {outcomes['planned']} plans at {args.audit_period_ms:g} ms: {sum(problems.values())} problems {dict(problems)}; "
-              f"worst straight-line deviation {worst_deviation_m * 1000:.4f} mm")
+        print(
+            f"  audit of {outcomes['planned']} plans at {args.audit_period_ms:g} ms: {sum(problems.values())} problems {dict(problems)}; "
+            f"worst straight-line deviation {worst_deviation_m * 1000:.4f} mm"
+        )
 
 
 if __name__ == "__main__":

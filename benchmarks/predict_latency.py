@@ -40,7 +40,10 @@ def observation(image: np.ndarray) -> Observation:
     return Observation(CropView(image, np.zeros(image.shape[:2], np.float32), K, 0, 0), "Predict a grasp pose for the object in the image.")
 
 
-SHIPPED = (Path(__file__).resolve().parents[1] / "models" / "rt-sim-tiny", Path(__file__).resolve().parents[1] / "models" / "no-reasoning-a-sim-tiny")
+SHIPPED = (
+    Path(__file__).resolve().parents[1] / "models" / "rt-sim-tiny",
+    Path(__file__).resolve().parents[1] / "models" / "no-reasoning-a-sim-tiny",
+)
 
 
 def time_to_pose(model_dir: Path, repeats: int) -> None:
@@ -68,9 +71,11 @@ def time_to_pose(model_dir: Path, repeats: int) -> None:
     n = statistics.median(tokens)
     import torch
 
-    print(f"{model_dir.name} ({lean.variant}), {torch.get_num_threads()} torch thread(s), median of {repeats}, {n:.0f} answer tokens: "
-          f"time to pose {1000 * lean_s:.0f} ms lean ({n / lean_s:.0f} tokens/s, {type(lean.decoder.stepper).__name__}), "
-          f"{1000 * generate_s:.0f} ms generate ({n / generate_s:.0f} tokens/s); same answer both ways {same}/{repeats}")
+    print(
+        f"{model_dir.name} ({lean.variant}), {torch.get_num_threads()} torch thread(s), median of {repeats}, {n:.0f} answer tokens: "
+        f"time to pose {1000 * lean_s:.0f} ms lean ({n / lean_s:.0f} tokens/s, {type(lean.decoder.stepper).__name__}), "
+        f"{1000 * generate_s:.0f} ms generate ({n / generate_s:.0f} tokens/s); same answer both ways {same}/{repeats}"
+    )
 
 
 def set_threads(threads: str | None, default: int) -> str:
@@ -94,7 +99,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=10)
     parser.add_argument("--reasoning-tokens", type=int, default=64)
     parser.add_argument("--shipped", action="store_true", help="only the shipped models' time to pose")
-    parser.add_argument("--model", type=Path, action="append", metavar="DIR", help="with --shipped: time this model folder only (repeatable)")
+    parser.add_argument(
+        "--model", type=Path, action="append", metavar="DIR", help="with --shipped: time this model folder only (repeatable)"
+    )
     parser.add_argument("--threads", metavar="N|auto|torch", help="torch threads: a count, auto (the CLI's policy) or torch (its default)")
     args = parser.parse_args()
     print(f"torch threads: {set_threads(args.threads, 1 if args.shipped else 2)}")
@@ -148,8 +155,10 @@ def main() -> None:
                     parsed += 1
                 except AnswerParseError:
                     pass
-            print(f"  parse rate over {args.images} random crops: {parsed}/{args.images} ({100 * parsed / args.images:.1f}%), "
-                  f"{(time.perf_counter() - start) / args.images * 1000:.0f} ms per prediction")
+            print(
+                f"  parse rate over {args.images} random crops: {parsed}/{args.images} ({100 * parsed / args.images:.1f}%), "
+                f"{(time.perf_counter() - start) / args.images * 1000:.0f} ms per prediction"
+            )
 
 
 if __name__ == "__main__":

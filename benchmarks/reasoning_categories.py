@@ -51,11 +51,15 @@ def score_sessions(paths: list[Path], templates: dict[str, list[str]]) -> None:
     for path in paths:
         records = [r for r in SessionDir.open(path).journal.read().finished().values() if r.prediction is not None and r.prediction.text]
         judged = [r for r in records if r.category in templates]
-        said = Counter((r.category, reasoning_category(split_answer(r.prediction.text)[0], templates)) for r in judged if r.prediction is not None)
+        said = Counter(
+            (r.category, reasoning_category(split_answer(r.prediction.text)[0], templates)) for r in judged if r.prediction is not None
+        )
         right = sum(n for (truth, named), n in said.items() if truth == named)
         share = f"{100 * right / len(judged):.1f}%" if judged else "n/a"
-        print(f"{path}: the reasoning names the category in {right}/{len(judged)} answers ({share}); "
-              f"{len(records) - len(judged)} answers of categories without templates not counted")
+        print(
+            f"{path}: the reasoning names the category in {right}/{len(judged)} answers ({share}); "
+            f"{len(records) - len(judged)} answers of categories without templates not counted"
+        )
         for (truth, named), n in sorted(said.items(), key=lambda item: -item[1])[:15]:
             print(f"  {truth:>12} -> {named}: {n}")
 
@@ -85,8 +89,10 @@ def main() -> None:
         print(path)
         for category, row in table.items():
             n = row["answers"]
-            print(f"  {category:>8}: correct {row['correct']}/{n} ({100 * row['correct'] / n:.1f}%), "
-                  f"reasoning names the category {row['named']}/{n} ({100 * row['named'] / n:.1f}%)")
+            print(
+                f"  {category:>8}: correct {row['correct']}/{n} ({100 * row['correct'] / n:.1f}%), "
+                f"reasoning names the category {row['named']}/{n} ({100 * row['named'] / n:.1f}%)"
+            )
 
 
 if __name__ == "__main__":

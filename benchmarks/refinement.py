@@ -44,8 +44,14 @@ ON_PART_M = 0.010
 """How far outside a part's footprint a grasp centre may lie and still be on it [m]."""
 RIM_M = (0.045, 0.075)
 """A bowl's rim: distances from its axis [m] (household's bowl is 65 mm in radius)."""
-NAMED_PARTS: dict[str, tuple[int, ...]] = {"red_mug": (1,), "screwdriver": (0,), "scissors": (2, 3), "spoon": (0,),
-                                           "wooden_spatula": (0,), "hairbrush": (0,)}
+NAMED_PARTS: dict[str, tuple[int, ...]] = {
+    "red_mug": (1,),
+    "screwdriver": (0,),
+    "scissors": (2, 3),
+    "spoon": (0,),
+    "wooden_spatula": (0,),
+    "hairbrush": (0,),
+}
 """Which of each object's parts (household.yaml's order) the refinement names."""
 
 
@@ -74,7 +80,12 @@ def grasp_in_object(cell: Workcell, crop, prediction, base_T_object: np.ndarray)
     """The grasp centre in the object's xy plane [m], or ``None`` without depth there."""
     try:
         target = deproject_grasp(
-            prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics, cell.calibration.base_T_camera,
+            prediction.x,
+            prediction.y,
+            prediction.theta_rad,
+            crop.depth_m,
+            crop.intrinsics,
+            cell.calibration.base_T_camera,
             cell.deprojection_settings,
         )
     except NoDepthError:
@@ -106,16 +117,21 @@ def main() -> None:
     objects = load_objects(args.objects)
     chosen = [o for o in objects.objects if o.name in NAMED_PARTS or o.category == "bowl"]
     trials = [t for t in all_trials(objects) if t.obj in chosen]
-    refine = OperatorScript(trials=tuple(
-        ScriptedTrial(object=o.name, refinements=(PHRASINGS[0].format(part=GRASPED_PART[o.category]),)) for o in chosen))
+    refine = OperatorScript(
+        trials=tuple(ScriptedTrial(object=o.name, refinements=(PHRASINGS[0].format(part=GRASPED_PART[o.category]),)) for o in chosen)
+    )
     quiet = {"say": lambda text: None}
     cell = build_workcell(config, "<benchmark>", chosen)
     rows: dict[str, list[int]] = {o.name: [0, 0, 0, 0, 0] for o in chosen}
     with tempfile.TemporaryDirectory() as tmp, cell.camera, cell.driver:
         logs = args.logs or Path(tmp)
-        runners = [TrialRunner(cell, SessionDir.create(logs, name, {}), operator, interactive=True)
-                   for name, operator in (("first-answer", ScriptedOperator(OperatorScript(), **quiet)),
-                                          ("refined", ScriptedOperator(refine, **quiet)))]
+        runners = [
+            TrialRunner(cell, SessionDir.create(logs, name, {}), operator, interactive=True)
+            for name, operator in (
+                ("first-answer", ScriptedOperator(OperatorScript(), **quiet)),
+                ("refined", ScriptedOperator(refine, **quiet)),
+            )
+        ]
         go_home(cell)
         fmt = cell.predictor.answer_format
         for trial in trials:
@@ -135,8 +151,10 @@ def main() -> None:
     n, *totals = (sum(row[i] for row in rows.values()) for i in range(5))
     for label, before, after in (("on the named part", totals[0], totals[1]), ("lifted", totals[2], totals[3])):
         (lo0, hi0), (lo1, hi1) = wilson_interval(before, n), wilson_interval(after, n)
-        print(f"{label}: {before}/{n} ({100 * before / n:.1f}%, 95% CI {100 * lo0:.1f}-{100 * hi0:.1f}%) -> "
-              f"{after}/{n} ({100 * after / n:.1f}%, 95% CI {100 * lo1:.1f}-{100 * hi1:.1f}%)")
+        print(
+            f"{label}: {before}/{n} ({100 * before / n:.1f}%, 95% CI {100 * lo0:.1f}-{100 * hi0:.1f}%) -> "
+            f"{after}/{n} ({100 * after / n:.1f}%, 95% CI {100 * lo1:.1f}-{100 * hi1:.1f}%)"
+        )
 
 
 if __name__ == "__main__":

@@ -39,7 +39,20 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         logs = Path(tmp) / "logs"
-        quiet(["run", "--objects", str(builtin_file(HOUSEHOLD_OBJECTS)), "--world", "kinematic", "--limit", str(args.limit), "--yes", "--out", str(logs)])
+        quiet(
+            [
+                "run",
+                "--objects",
+                str(builtin_file(HOUSEHOLD_OBJECTS)),
+                "--world",
+                "kinematic",
+                "--limit",
+                str(args.limit),
+                "--yes",
+                "--out",
+                str(logs),
+            ]
+        )
         (session,) = [p for p in logs.iterdir() if p.is_dir()]
         text_s, pictures_s = [], []
         for k in range(args.repeats):
@@ -48,8 +61,10 @@ def main() -> None:
         sheet = next((Path(tmp) / "report-0").glob("contact_sheet_*.png"))
         print(f"{args.limit} trials, {args.repeats} repeats each (medians):")
         print(f"  report (text only)           {statistics.median(text_s):6.2f} s")
-        print(f"  report --out (with pictures) {statistics.median(pictures_s):6.2f} s"
-              f"  (+{(statistics.median(pictures_s) - statistics.median(text_s)) / args.limit:.2f} s a trial)")
+        print(
+            f"  report --out (with pictures) {statistics.median(pictures_s):6.2f} s"
+            f"  (+{(statistics.median(pictures_s) - statistics.median(text_s)) / args.limit:.2f} s a trial)"
+        )
         print(f"  contact sheet: {sheet.stat().st_size / 1024:.0f} kB")
 
 

@@ -107,7 +107,9 @@ def role_of(cmdline: Sequence[str], name: str) -> str:
     if "-m" in cmdline[:-1]:
         return cmdline[cmdline.index("-m") + 1]
     code = cmdline[cmdline.index("-c") + 1] if "-c" in cmdline[:-1] else ""
-    imported = re.search(r"(?:from|import)\s+([\w.]+)", code)  # multiprocessing's helpers: python -c "from multiprocessing.spawn import ..."
+    imported = re.search(
+        r"(?:from|import)\s+([\w.]+)", code
+    )  # multiprocessing's helpers: python -c "from multiprocessing.spawn import ..."
     return imported.group(1) if imported else name
 
 
@@ -173,8 +175,11 @@ def format_summary(samples: Sequence[Sample], runs: Sequence[SessionRun]) -> str
     numbers = [r.number for r in runs]
     within = drift(samples)
     width = max([10, *map(len, by_role)])
-    lines.append(f"\n{'process':<{width}} " + " ".join(f"{'s' + str(n) + ' MB':>9} {'fds':>4}" for n in numbers)
-                 + f" {'growth MB':>10} {'fds':>7} {'in-session':>10}")
+    lines.append(
+        f"\n{'process':<{width}} "
+        + " ".join(f"{'s' + str(n) + ' MB':>9} {'fds':>4}" for n in numbers)
+        + f" {'growth MB':>10} {'fds':>7} {'in-session':>10}"
+    )
     for role in sorted(by_role, key=lambda r: (r != APP, r)):
         per = by_role[role]
         cells = " ".join(f"{per[n][0] / 2**20:>9.1f} {per[n][1]:>4d}" if n in per else f"{'-':>9} {'-':>4}" for n in numbers)
@@ -186,11 +191,19 @@ def format_summary(samples: Sequence[Sample], runs: Sequence[SessionRun]) -> str
         verdict = "" if max(rss, fds, inside) < GROWTH_GOAL else f"  over the {GROWTH_GOAL:.0%} goal"
         cells += f" {rss:>+10.1%} {fds:>+7.1%} {inside:>+10.1%}{verdict}"
         lines.append(f"{role:<{width}} {cells}")
-    lines.append("(peak resident memory and open descriptors per session; growth from the first session to the last; "
-                 "in-session: the largest growth of memory within a session, after start-up)")
+    lines.append(
+        "(peak resident memory and open descriptors per session; growth from the first session to the last; "
+        "in-session: the largest growth of memory within a session, after start-up)"
+    )
     restarted = restarts(samples)
-    lines.append("\nchild restarts: " + ("none" if not restarted else "; ".join(
-        f"session {n} {role}: PIDs {', '.join(map(str, found))}" for (n, role), found in sorted(restarted.items()))))
+    lines.append(
+        "\nchild restarts: "
+        + (
+            "none"
+            if not restarted
+            else "; ".join(f"session {n} {role}: PIDs {', '.join(map(str, found))}" for (n, role), found in sorted(restarted.items()))
+        )
+    )
     left = [f"session {run.number}: {', '.join(run.left_running)}" for run in runs if run.left_running]
     lines.append("children left running after their session: " + ("; ".join(left) if left else "none"))
     lines.append(f"\n{'session':<8} {'exit':>4} {'trials':>6} {'wall s':>8} {'trial s median':>15} {'p95':>6}  folder")
@@ -198,7 +211,9 @@ def format_summary(samples: Sequence[Sample], runs: Sequence[SessionRun]) -> str
         times = sorted(run.trial_times_s())
         median = f"{statistics.median(times):.2f}" if times else "-"
         p95 = f"{times[min(len(times) - 1, int(0.95 * len(times)))]:.2f}" if times else "-"
-        lines.append(f"{run.number:<8} {run.exit_code:>4} {len(run.records):>6} {run.wall_s:>8.1f} {median:>15} {p95:>6}  {run.folder or '-'}")
+        lines.append(
+            f"{run.number:<8} {run.exit_code:>4} {len(run.records):>6} {run.wall_s:>8.1f} {median:>15} {p95:>6}  {run.folder or '-'}"
+        )
     unusual = [(run.number, r) for run in runs for r in run.unusual()]
     lines.append(f"\ntrials neither success nor failure: {len(unusual) or 'none'}")
     lines += [f"  session {n} {r.trial}: {r.status} ({r.reason}) {r.detail}" for n, r in unusual]
@@ -220,7 +235,17 @@ def sample_tree(session: int, t_s: float, pid: int) -> list[Sample]:
             with process.oneshot():
                 cmdline = process.cmdline()
                 role = APP if process.pid == pid else role_of(cmdline, process.name())
-                out.append(Sample(session, round(t_s, 2), role, process.pid, process.memory_info().rss, process.num_fds(), " ".join(cmdline)[:COMMAND_CHARS]))
+                out.append(
+                    Sample(
+                        session,
+                        round(t_s, 2),
+                        role,
+                        process.pid,
+                        process.memory_info().rss,
+                        process.num_fds(),
+                        " ".join(cmdline)[:COMMAND_CHARS],
+                    )
+                )
         except psutil.Error:  # ended, or became a zombie, while sampled
             continue
     return out
@@ -271,8 +296,9 @@ def _still_running(children: dict[int, str]) -> list[str]:
     return left
 
 
-def session_command(objects: Path, logs: Path, *, limit: int | None = None, model: Path | None = None,
-                    predictor: str | None = None) -> list[str]:
+def session_command(
+    objects: Path, logs: Path, *, limit: int | None = None, model: Path | None = None, predictor: str | None = None
+) -> list[str]:
     """The command line of one soak session.
 
     Args:
@@ -301,11 +327,15 @@ def main() -> None:
     parser.add_argument("--sessions", type=int, default=3, help="sessions to run back to back (default 3)")
     parser.add_argument("--limit", type=int, default=None, help="trials per session: the first N of the object file (default: all)")
     parser.add_argument("--sample-s", type=float, default=60.0, help="seconds between samples (default 60)")
-    parser.add_argument("--objects", type=Path, default=builtin_file(HOUSEHOLD_OBJECTS), help="object file (default: the built-in household.yaml)")
+    parser.add_argument(
+        "--objects", type=Path, default=builtin_file(HOUSEHOLD_OBJECTS), help="object file (default: the built-in household.yaml)"
+    )
     chooser = parser.add_mutually_exclusive_group()
     chooser.add_argument("--model", type=Path, default=None, help="a model folder each session runs (default: the workcell's predictor)")
     chooser.add_argument("--predictor", default=None, help="a predictor each session runs, by name (default: the workcell's)")
-    parser.add_argument("--out", type=Path, default=None, help="folder for samples.csv, summary.txt and the sessions (default: logs/soak-<time>)")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="folder for samples.csv, summary.txt and the sessions (default: logs/soak-<time>)"
+    )
     parser.add_argument("--force", action="store_true", help="write into an --out that holds files")
     args = parser.parse_args()
     if args.sessions < 1 or (args.limit is not None and args.limit < 1) or args.sample_s <= 0:
@@ -337,7 +367,11 @@ def main() -> None:
         for number in range(1, args.sessions + 1):
             print(f"session {number}/{args.sessions}: {' '.join(command[2:])}", file=sys.stderr, flush=True)
             runs.append(run_session(number, command, logs, args.sample_s, record))
-            print(f"session {number}: exit {runs[-1].exit_code}, {len(runs[-1].records)} trials in {runs[-1].wall_s:.0f} s", file=sys.stderr, flush=True)
+            print(
+                f"session {number}: exit {runs[-1].exit_code}, {len(runs[-1].records)} trials in {runs[-1].wall_s:.0f} s",
+                file=sys.stderr,
+                flush=True,
+            )
     summary = format_summary(samples, runs)
     (out / "summary.txt").write_text(summary + "\n")
     print(summary)

@@ -24,15 +24,33 @@ from rtgrasp_robot.llava.tiny import build_tiny_vlm
 ROWS = 1 + 2 * 3  # GR-ConvNet, and each strategy x variant
 SPLITS = 2
 # The tiny budget of every cell: one step, one evaluated sample (the test's settings).
-TINY = ["--max-steps", "1", "--batch-size", "2", "--per-device-batch", "2", "--eval-limit", "1",
-        "--grconvnet-input-px", "16", "--grconvnet-channels", "2", "--grconvnet-max-steps", "1", "--grconvnet-batch-size", "2"]
+TINY = [
+    "--max-steps",
+    "1",
+    "--batch-size",
+    "2",
+    "--per-device-batch",
+    "2",
+    "--eval-limit",
+    "1",
+    "--grconvnet-input-px",
+    "16",
+    "--grconvnet-channels",
+    "2",
+    "--grconvnet-max-steps",
+    "1",
+    "--grconvnet-batch-size",
+    "2",
+]
 
 
 def prepare(root: Path) -> None:
     """The test's synthetic dataset (10 objects x 3 images, 4 samples each, with depth) and tiny model."""
     truth = write_synthetic_cornell(root / "cornell", objects=10, images_per_object=3)
     write_object_map(root / "map.csv", {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
-    build_dataset(root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=4, workers=1, depth=True), progress=False)
+    build_dataset(
+        root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=4, workers=1, depth=True), progress=False
+    )
     build_tiny_vlm(root / "tiny")
 
 
@@ -54,8 +72,19 @@ def main() -> None:
         root = args.keep or Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
         prepare(root)
-        command = ["experiment", "table1", "--data", str(root / "data"), "--base", str(root / "tiny"), "--out", str(root / "table1"),
-                   "--folds", args.folds, *TINY]
+        command = [
+            "experiment",
+            "table1",
+            "--data",
+            str(root / "data"),
+            "--base",
+            str(root / "tiny"),
+            "--out",
+            str(root / "table1"),
+            "--folds",
+            args.folds,
+            *TINY,
+        ]
         first_s = timed(command)
         cells = ROWS * SPLITS * len(args.folds.split(","))
         results = json.loads((root / "table1" / "table1.json").read_text())

@@ -1,6 +1,6 @@
 """Training throughput (samples/s) and peak memory of the tiny model on CPU, for both strategies.
 
-    .venv/bin/python benchmarks/train_throughput.py [--steps 30]
+.venv/bin/python benchmarks/train_throughput.py [--steps 30]
 """
 
 from __future__ import annotations
@@ -31,13 +31,26 @@ def main() -> None:
         build_tiny_vlm(root / "tiny")
         for strategy in ("pretrain", "lora"):
             start = time.perf_counter()
-            card = train(TrainSettings(data=str(root / "data"), base=str(root / "tiny"), out=str(root / strategy), strategy=strategy,
-                                       max_steps=args.steps, batch_size=args.batch, per_device_batch=args.batch, save_steps=10_000,
-                                       validate_every=0, validation_samples=2))
+            card = train(
+                TrainSettings(
+                    data=str(root / "data"),
+                    base=str(root / "tiny"),
+                    out=str(root / strategy),
+                    strategy=strategy,
+                    max_steps=args.steps,
+                    batch_size=args.batch,
+                    per_device_batch=args.batch,
+                    save_steps=10_000,
+                    validate_every=0,
+                    validation_samples=2,
+                )
+            )
             elapsed = time.perf_counter() - start
             peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-            print(f"{strategy}: {card['steps']} steps x {args.batch} samples in {elapsed:.1f} s = {card['steps'] * args.batch / elapsed:.1f} samples/s "
-                  f"(including model load and saving); peak resident memory so far {peak_mib:.0f} MiB")
+            print(
+                f"{strategy}: {card['steps']} steps x {args.batch} samples in {elapsed:.1f} s = {card['steps'] * args.batch / elapsed:.1f} samples/s "
+                f"(including model load and saving); peak resident memory so far {peak_mib:.0f} MiB"
+            )
 
 
 if __name__ == "__main__":

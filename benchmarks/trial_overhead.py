@@ -95,8 +95,10 @@ def main() -> None:
                 for stage, times_s in durations.items():
                     times_s.append(outcome.durations_s.get(stage, 0.0))
     n = len(durations["plan"])
-    print(f"trial time by stage, {n} full trials of {len(chosen)} ({args.objects.name}, every {step}th), "
-          f"{args.world} world, mock driver at time_scale=0")
+    print(
+        f"trial time by stage, {n} full trials of {len(chosen)} ({args.objects.name}, every {step}th), "
+        f"{args.world} world, mock driver at time_scale=0"
+    )
     print(f"{'stage':<10} {'median ms':>10} {'p95 ms':>8}")
     for stage in STAGES:
         print(f"{stage:<10} {ms(durations[stage]):>10.1f} {ms(durations[stage], 95):>8.1f}")
@@ -123,8 +125,10 @@ def main() -> None:
             camera.capture_crop(cell.crop, cell.calibration.intrinsics)
             alone.append(time.perf_counter() - start)
     c = cell.crop
-    print(f"capture of the {c.width_px}x{c.height_px} crop (median of 10, interleaved): the whole frame rendered and cut "
-          f"{ms(whole):.1f} ms, the crop alone (the trial's capture) {ms(alone):.1f} ms")
+    print(
+        f"capture of the {c.width_px}x{c.height_px} crop (median of 10, interleaved): the whole frame rendered and cut "
+        f"{ms(whole):.1f} ms, the crop alone (the trial's capture) {ms(alone):.1f} ms"
+    )
 
     kinematic = build_workcell(load_workcell({"driver": {"world": {"type": "kinematic"}}}, "<benchmark>"), "<benchmark>")
     kinematic.world.place(obj, placement, home_tcp, 0.08)
@@ -136,8 +140,10 @@ def main() -> None:
         start = time.perf_counter()
         kinematic.world.render(kinematic.calibration)
         windowed.append(time.perf_counter() - start)
-    print(f"kinematic render of '{obj.name}' (median of 5): ray-cast every pixel {ms(full):.1f} ms, "
-          f"cached table + object box {ms(windowed):.1f} ms")
+    print(
+        f"kinematic render of '{obj.name}' (median of 5): ray-cast every pixel {ms(full):.1f} ms, "
+        f"cached table + object box {ms(windowed):.1f} ms"
+    )
 
     from rtgrasp_robot.planning.trajectory import plan_joint_motion
 

@@ -71,7 +71,9 @@ def main(argv: list[str] | None = None) -> int:
     shared = [t for t in after if t in before]
     print(f"{len(changed)} of {len(shared)} shared trials changed verdict")
     same = [alike(before[t], after[t]) for t in shared]
-    print(f"the same grasp: {sum(g for g, _ in same)} of {len(shared)}; the same record but its times: {sum(r for _, r in same)} of {len(shared)}")
+    print(
+        f"the same grasp: {sum(g for g, _ in same)} of {len(shared)}; the same record but its times: {sum(r for _, r in same)} of {len(shared)}"
+    )
     if args.markdown:
         print("\n| trial | before | after | after's detail |\n| --- | --- | --- | --- |")
     for t in changed:

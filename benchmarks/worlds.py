@@ -59,8 +59,7 @@ def same_prediction(a: TrialRecord, b: TrialRecord) -> bool:
     if a.prediction is None or b.prediction is None:
         return a.prediction is None and b.prediction is None and a.reason == b.reason
     p, q = a.prediction, b.prediction
-    return (max(abs(p.x - q.x), abs(p.y - q.y)) <= PREDICTION_TOLERANCE
-            and _angle_apart_rad(p.theta_rad, q.theta_rad) <= ANGLE_TOLERANCE_RAD)
+    return max(abs(p.x - q.x), abs(p.y - q.y)) <= PREDICTION_TOLERANCE and _angle_apart_rad(p.theta_rad, q.theta_rad) <= ANGLE_TOLERANCE_RAD
 
 
 def same_placement(a: TrialRecord, b: TrialRecord) -> bool:
@@ -108,8 +107,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: {sum(r.succeeded for r in records.values())}/{len(records)} lifted")
     found = differing(mujoco, physics)
     lifted_in = Counter("MuJoCo only" if mujoco[t].succeeded else "physics only" for t, _ in found)
-    print(f"{len(found)} of {sum(t in mujoco for t in physics)} shared trials lifted in one world only: "
-          + ", ".join(f"{n} {where}" for where, n in sorted(lifted_in.items())))
+    print(
+        f"{len(found)} of {sum(t in mujoco for t in physics)} shared trials lifted in one world only: "
+        + ", ".join(f"{n} {where}" for where, n in sorted(lifted_in.items()))
+    )
     for cause, n in Counter(c for _, c in found).most_common():
         print(f"  {cause}: {n} ({', '.join(t for t, c in found if c == cause)})")
     if args.markdown:

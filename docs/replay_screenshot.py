@@ -30,8 +30,13 @@ import urllib.request
 from pathlib import Path
 
 CHROMIUM_FLAGS = (
-    "--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--hide-scrollbars",
-    "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+    "--headless=new",
+    "--no-sandbox",
+    "--disable-dev-shm-usage",
+    "--hide-scrollbars",
+    "--use-gl=angle",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
 )
 START_TIMEOUT_S = 30.0
 SETTLE_PERIOD_S = 5.0
@@ -140,13 +145,24 @@ def main(argv: list[str] | None = None) -> int:
     rrd_url = f"http://127.0.0.1:{files.server_address[1]}/{urllib.parse.quote(args.rrd.name)}"
     viewer = subprocess.Popen(
         [str(rerun_cli), "--web-viewer", "--bind", "127.0.0.1", "--web-viewer-port", str(web_port), rrd_url],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True, env={**os.environ, "BROWSER": "true"},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+        env={**os.environ, "BROWSER": "true"},
     )
     with tempfile.TemporaryDirectory() as profile:
         browser = subprocess.Popen(
-            [chromium, *CHROMIUM_FLAGS, f"--remote-debugging-port={debug_port}", f"--user-data-dir={profile}",
-             f"--window-size={width_px},{height_px}", "about:blank"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+            [
+                chromium,
+                *CHROMIUM_FLAGS,
+                f"--remote-debugging-port={debug_port}",
+                f"--user-data-dir={profile}",
+                f"--window-size={width_px},{height_px}",
+                "about:blank",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
         )
         try:
             wait_listening(web_port, START_TIMEOUT_S)

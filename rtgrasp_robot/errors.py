@@ -85,9 +85,7 @@ class UnknownBackendError(ConfigError):
         self.kind = kind
         self.name = name
         self.choices = tuple(choices)
-        super().__init__(
-            source, key, f"unknown {kind} '{name}'; choose one of: {', '.join(self.choices)}"
-        )
+        super().__init__(source, key, f"unknown {kind} '{name}'; choose one of: {', '.join(self.choices)}")
 
 
 class ModelLoadError(ConfigError):
@@ -114,7 +112,9 @@ class OutputWriteError(ConfigError):
     def __init__(self, path: str, reason: str) -> None:
         self.path = path
         self.reason = reason
-        super().__init__(path, "", f"could not be written ({reason}); nothing was left there. Make room (df -h) or choose another path, then run again")
+        super().__init__(
+            path, "", f"could not be written ({reason}); nothing was left there. Make room (df -h) or choose another path, then run again"
+        )
 
 
 class MissingExtraError(RtGraspError):
@@ -128,9 +128,7 @@ class MissingExtraError(RtGraspError):
     def __init__(self, module: str, extra: str) -> None:
         self.module = module
         self.extra = extra
-        super().__init__(
-            f"'{module}' is not installed; install it with: pip install 'rtgrasp-robot[{extra}]'"
-        )
+        super().__init__(f"'{module}' is not installed; install it with: pip install 'rtgrasp-robot[{extra}]'")
 
 
 # --------------------------------------------------------------------------- perception
@@ -153,9 +151,7 @@ class NoDepthError(RtGraspError):
         self.u_px = u_px
         self.v_px = v_px
         self.radius_px = radius_px
-        super().__init__(
-            f"no valid depth within {radius_px} px of the grasp centre ({u_px:.1f}, {v_px:.1f})"
-        )
+        super().__init__(f"no valid depth within {radius_px} px of the grasp centre ({u_px:.1f}, {v_px:.1f})")
 
 
 class PredictionError(RtGraspError):
@@ -204,7 +200,6 @@ class ModelServerError(PredictionError):
         super().__init__(f"model server {url}: {reason}")
 
 
-
 # --------------------------------------------------------------------------- planning
 
 
@@ -223,16 +218,13 @@ class UnreachableError(PlanningError):
         rotation_error_rad: Best residual rotation error reached [rad].
     """
 
-    def __init__(
-        self, target: str, why: str, position_error_m: float, rotation_error_rad: float
-    ) -> None:
+    def __init__(self, target: str, why: str, position_error_m: float, rotation_error_rad: float) -> None:
         self.target = target
         self.why = why
         self.position_error_m = position_error_m
         self.rotation_error_rad = rotation_error_rad
         super().__init__(
-            f"{target} is unreachable ({why}): best residual {position_error_m * 1000:.1f} mm, "
-            f"{math.degrees(rotation_error_rad):.2f} deg"
+            f"{target} is unreachable ({why}): best residual {position_error_m * 1000:.1f} mm, {math.degrees(rotation_error_rad):.2f} deg"
         )
 
 
@@ -265,8 +257,7 @@ class TrajectoryLimitError(TrajectoryRejectedError):
         self.time_s = time_s
         unit = self.UNITS[limit]
         super().__init__(
-            f"joint {joint} violates its {limit} limit at t={time_s:.3f} s: "
-            f"{value:.4g} {unit} beyond the bound {bound:.4g} {unit}"
+            f"joint {joint} violates its {limit} limit at t={time_s:.3f} s: {value:.4g} {unit} beyond the bound {bound:.4g} {unit}"
         )
 
 
@@ -299,18 +290,13 @@ class WorkspaceError(TrajectoryRejectedError):
         bound: Which bound was crossed, e.g. ``"z >= 0.005"``.
     """
 
-    def __init__(
-        self, frame: str, position_m: Sequence[float], time_s: float, bound: str
-    ) -> None:
+    def __init__(self, frame: str, position_m: Sequence[float], time_s: float, bound: str) -> None:
         self.frame = frame
         self.position_m = tuple(float(p) for p in position_m)
         self.time_s = time_s
         self.bound = bound
         x, y, z = self.position_m
-        super().__init__(
-            f"{frame} leaves the workspace at t={time_s:.3f} s: at ({x:.3f}, {y:.3f}, {z:.3f}) m, "
-            f"violating {bound}"
-        )
+        super().__init__(f"{frame} leaves the workspace at t={time_s:.3f} s: at ({x:.3f}, {y:.3f}, {z:.3f}) m, violating {bound}")
 
 
 class CollisionError(TrajectoryRejectedError):
@@ -407,7 +393,9 @@ class ArmNotHomeError(DriverError):
         self.offset_rad = offset_rad
         self.tried = tuple(tried)
         steps = "; ".join(self.tried) or "nothing"
-        super().__init__(f"the arm cannot be brought home: joint {joint} is {offset_rad:.4g} rad from home after the recovery (tried: {steps})")
+        super().__init__(
+            f"the arm cannot be brought home: joint {joint} is {offset_rad:.4g} rad from home after the recovery (tried: {steps})"
+        )
 
 
 class BridgeError(DriverError):
@@ -445,7 +433,9 @@ class BridgeConnectionError(DriverError, ConnectionLostError):
     """
 
     peer = "the bridge"
-    on_its_own = "the bridge's watchdog brakes the arm when it stops hearing from us, and the robot stops itself when the bridge falls silent"
+    on_its_own = (
+        "the bridge's watchdog brakes the arm when it stops hearing from us, and the robot stops itself when the bridge falls silent"
+    )
 
     def __init__(self, endpoint: str, reason: str) -> None:
         self.endpoint = endpoint
@@ -562,7 +552,9 @@ class SessionStorageError(SessionError):
         self.path = path
         self.reason = reason
         self.fix = fix or f"make room (df -h {path})"
-        super().__init__(f"cannot write to the session folder {path}: {reason}; {self.fix}, then resume with: rtgrasp-robot run --resume {path}")
+        super().__init__(
+            f"cannot write to the session folder {path}: {reason}; {self.fix}, then resume with: rtgrasp-robot run --resume {path}"
+        )
 
     @classmethod
     def of(cls, path: object, err: OSError, what: str | None = None) -> SessionStorageError:
@@ -618,7 +610,9 @@ class JournalContentError(SessionError):
         self.trial = trial
         self.key = key
         self.problem = problem
-        super().__init__(f"{path}: trial {trial}: {key} {problem}; the line was not written by `run` (restore the journal, or leave that session out)")
+        super().__init__(
+            f"{path}: trial {trial}: {key} {problem}; the line was not written by `run` (restore the journal, or leave that session out)"
+        )
 
 
 class TrialLogError(RtGraspError):
@@ -669,8 +663,7 @@ class TooFewSamplesError(CalibrationError):
         why = "".join(f"\n  sample {i}: {reason}" for i, reason in self.rejected)
         super().__init__(
             f"only {usable} usable samples, at least {needed} are needed: collect more "
-            f"(rtgrasp-robot calibrate --poses {max(15, needed + 5)}) with the board fully in view"
-            + (f"; rejected:{why}" if why else "")
+            f"(rtgrasp-robot calibrate --poses {max(15, needed + 5)}) with the board fully in view" + (f"; rejected:{why}" if why else "")
         )
 
 

@@ -30,9 +30,7 @@ class Frame:
         if self.color_rgb.ndim != 3 or self.color_rgb.shape[2] != 3:
             raise ValueError(f"color_rgb must be (H, W, 3), got {self.color_rgb.shape}")
         if self.depth_m.shape != self.color_rgb.shape[:2]:
-            raise ValueError(
-                f"depth_m {self.depth_m.shape} is not aligned to color {self.color_rgb.shape[:2]}"
-            )
+            raise ValueError(f"depth_m {self.depth_m.shape} is not aligned to color {self.color_rgb.shape[:2]}")
 
 
 @dataclass(frozen=True)
@@ -53,6 +51,7 @@ class CropView:
     u0_px: int
     v0_px: int
 
+
 def crop_frame(frame: Frame, crop: CropConfig, intrinsics: Intrinsics) -> CropView:
     """Cut the workcell's crop out of a frame.
 
@@ -61,10 +60,7 @@ def crop_frame(frame: Frame, crop: CropConfig, intrinsics: Intrinsics) -> CropVi
     """
     h, w = frame.depth_m.shape
     if (w, h) != (intrinsics.width_px, intrinsics.height_px):
-        raise CaptureError(
-            f"frame is {w}x{h} but the calibration is for "
-            f"{intrinsics.width_px}x{intrinsics.height_px}"
-        )
+        raise CaptureError(f"frame is {w}x{h} but the calibration is for {intrinsics.width_px}x{intrinsics.height_px}")
     rows = slice(crop.v0_px, crop.v0_px + crop.height_px)
     cols = slice(crop.u0_px, crop.u0_px + crop.width_px)
     return CropView(

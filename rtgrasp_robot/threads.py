@@ -101,7 +101,9 @@ def choose_threads(requested: int | None, environ: Mapping[str, str] | None = No
     text = (os.environ if environ is None else environ).get(OMP_VARIABLE, "").strip()
     if text:
         if not text.isdigit() or int(text) < 1:
-            raise UsageError(f"{OMP_VARIABLE}={text[:40]!r} is not a thread count; set it to a whole number of at least 1, unset it, or give --threads N")
+            raise UsageError(
+                f"{OMP_VARIABLE}={text[:40]!r} is not a thread count; set it to a whole number of at least 1, unset it, or give --threads N"
+            )
         return ThreadChoice(int(text), ThreadSource.ENVIRONMENT)
     return ThreadChoice(free_cpus(usable_cpus(), os.getloadavg()[0], os.cpu_count() or 1), ThreadSource.MACHINE)
 

@@ -81,13 +81,19 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     default_s = float(option if option is not None else (config.getini("timeout") or 0))
     for item in items:
         path = getattr(item, "path", None)
-        if path is not None and Path(path).resolve().is_relative_to(REPO) and Path(path).resolve().relative_to(REPO).as_posix().startswith(REAL_TIME_TESTS):
+        if (
+            path is not None
+            and Path(path).resolve().is_relative_to(REPO)
+            and Path(path).resolve().relative_to(REPO).as_posix().startswith(REAL_TIME_TESTS)
+        ):
             item.add_marker(pytest.mark.xdist_group("real-time"))
         mark = item.get_closest_marker("timeout")
         base_s = float(mark.args[0] if mark and mark.args else (mark.kwargs.get("timeout", default_s) if mark else default_s))
         if base_s > 0:
             kept = {k: v for k, v in (mark.kwargs if mark else {}).items() if k != "timeout"}  # e.g. method
             item.add_marker(pytest.mark.timeout(guard_s(base_s), **kept), append=False)
+
+
 BRIDGE_PACKAGE_ROOT = REPO / "drivers" / "franka_bridge"
 if str(BRIDGE_PACKAGE_ROOT) not in sys.path:
     sys.path.append(str(BRIDGE_PACKAGE_ROOT))  # franka_bridge, when the checkout is not pip-installed

@@ -178,7 +178,9 @@ def backend_modules() -> set[str]:
     """The modules :mod:`rtgrasp_robot.workcell.backends` imports to register the backends, and the rest of their folders."""
     files = module_files()
     path = files["rtgrasp_robot.workcell.backends"]
-    registering = {n for n in _imported_names(ast.parse(path.read_text(encoding="utf-8")), "rtgrasp_robot.workcell.backends", False) if n in files}
+    registering = {
+        n for n in _imported_names(ast.parse(path.read_text(encoding="utf-8")), "rtgrasp_robot.workcell.backends", False) if n in files
+    }
     registering = {m for m in registering if not any(other.startswith(m + ".") for other in registering)}
     folders = {m.rpartition(".")[0] for m in registering if m.rpartition(".")[2].startswith("config_")}
     return {m for m in files if m in registering or any(m.startswith(f + ".") for f in folders)}

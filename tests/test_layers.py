@@ -114,8 +114,10 @@ def violations(imports: list[Import], layers: dict[str, int], allowed: dict[tupl
             continue
         if layers[target] >= layers[source]:
             relation = "its own layer" if layers[target] == layers[source] else "a higher layer"
-            bad.append(f"{imp.where()}: {imp.module} imports {imp.target}: {source} (layer {layers[source]}) "
-                       f"may not import {target}, on {relation} (layer {layers[target]})")
+            bad.append(
+                f"{imp.where()}: {imp.module} imports {imp.target}: {source} (layer {layers[source]}) "
+                f"may not import {target}, on {relation} (layer {layers[target]})"
+            )
     return sorted(set(bad))
 
 
@@ -124,8 +126,7 @@ def test_every_unit_has_a_layer() -> None:
     listed = [unit for layer in LAYERS for unit in layer]
     assert len(listed) == len(set(listed)), "a unit is listed twice in LAYERS"
     assert units == set(listed), (
-        f"not in LAYERS (give each new package its layer): {sorted(units - set(listed))}; "
-        f"in LAYERS but gone: {sorted(set(listed) - units)}"
+        f"not in LAYERS (give each new package its layer): {sorted(units - set(listed))}; in LAYERS but gone: {sorted(set(listed) - units)}"
     )
 
 
@@ -144,8 +145,15 @@ def test_every_allowed_exception_is_still_needed() -> None:
 
 
 def _imports_of(source: str, module: str = "rtgrasp_robot.geometry.transforms", filename: str = "transforms.py") -> list[Import]:
-    modules = {"rtgrasp_robot.geometry.transforms", "rtgrasp_robot.geometry.board", "rtgrasp_robot.errors",
-               "rtgrasp_robot.sim", "rtgrasp_robot.sim.world", "rtgrasp_robot.trials.loop", "rtgrasp_robot.cli.main"}
+    modules = {
+        "rtgrasp_robot.geometry.transforms",
+        "rtgrasp_robot.geometry.board",
+        "rtgrasp_robot.errors",
+        "rtgrasp_robot.sim",
+        "rtgrasp_robot.sim.world",
+        "rtgrasp_robot.trials.loop",
+        "rtgrasp_robot.cli.main",
+    }
     return list(project_imports(module, REPO / filename, ast.parse(source), modules))
 
 

@@ -82,8 +82,16 @@ def test_before_torch_loads_the_count_reaches_it_through_the_environment() -> No
     assert out.stdout.strip() == "1"
 
 
-@pytest.mark.parametrize("verb", [["run"], ["eval", "--data", "d", "--split", "image-wise", "--fold", "0"], ["reevaluate", "s"], ["train", "--data", "d", "--out", "o"],
-                                  ["experiment", "table1", "--data", "d", "--out", "o"]])
+@pytest.mark.parametrize(
+    "verb",
+    [
+        ["run"],
+        ["eval", "--data", "d", "--split", "image-wise", "--fold", "0"],
+        ["reevaluate", "s"],
+        ["train", "--data", "d", "--out", "o"],
+        ["experiment", "table1", "--data", "d", "--out", "o"],
+    ],
+)
 def test_every_verb_that_runs_models_takes_threads(capsys, verb: list[str]) -> None:
     assert "argument --threads: must be a whole number, at least 1, got '0'" in one_line_error(capsys, *verb, "--threads", "0")
 

@@ -38,8 +38,20 @@ def build_wheel(tmp_path: Path) -> Path:
     (source / "logs" / "20260101-000000-household").mkdir(parents=True, exist_ok=True)
     (source / "logs" / "20260101-000000-household" / "journal.jsonl").write_text("{}\n")
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation", "--wheel-dir", str(tmp_path / "dist"), str(source)],
-        check=True, timeout=guard_s(300),
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--quiet",
+            "--no-deps",
+            "--no-build-isolation",
+            "--wheel-dir",
+            str(tmp_path / "dist"),
+            str(source),
+        ],
+        check=True,
+        timeout=guard_s(300),
     )
     (wheel,) = (tmp_path / "dist").glob("rtgrasp_robot-*.whl")
     return wheel
@@ -67,10 +79,15 @@ def fresh_venv(tmp_path: Path, wheel: Path) -> Path:
     root = tmp_path / "venv"
     venv.EnvBuilder(with_pip=False).create(root)
     python = root / "bin" / "python"
-    purelib = subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                             check=True, capture_output=True, text=True).stdout.strip()
+    purelib = subprocess.run(
+        [python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], check=True, capture_output=True, text=True
+    ).stdout.strip()
     (Path(purelib) / "zz_ci_third_party.pth").write_text(third_party_pth())
-    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps", str(wheel)], check=True, timeout=guard_s(300))
+    subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(python), "install", "--quiet", "--no-deps", str(wheel)],
+        check=True,
+        timeout=guard_s(300),
+    )
     return root / "bin"
 
 
@@ -78,22 +95,41 @@ def test_a_wheel_install_runs_a_session_from_a_folder_of_its_own(tmp_path: Path)
     wheel = build_wheel(tmp_path)
     names = zipfile.ZipFile(wheel).namelist()
     assert not [n for n in names if n.startswith(("tests/", "logs/", "models/", "benchmarks/"))]
-    for shipped in ("rtgrasp_robot/data/calibration/sim.yaml", "rtgrasp_robot/data/calibration/README.md", "rtgrasp_robot/data/household.yaml",
-                    "rtgrasp_robot/data/workcell.yaml", "rtgrasp_robot/dataset/reasoning_templates.yaml", "franka_bridge/__init__.py"):
+    for shipped in (
+        "rtgrasp_robot/data/calibration/sim.yaml",
+        "rtgrasp_robot/data/calibration/README.md",
+        "rtgrasp_robot/data/household.yaml",
+        "rtgrasp_robot/data/workcell.yaml",
+        "rtgrasp_robot/dataset/reasoning_templates.yaml",
+        "franka_bridge/__init__.py",
+    ):
         assert shipped in names
 
     bin_dir = fresh_venv(tmp_path, wheel)
     work = tmp_path / "work"
     work.mkdir()
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")} | {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-    where = subprocess.run([bin_dir / "python", "-c", "import rtgrasp_robot, franka_bridge; print(rtgrasp_robot.__file__); print(franka_bridge.__file__)"],
-                           cwd=work, env=env, check=True, capture_output=True, text=True).stdout.split()
+    where = subprocess.run(
+        [bin_dir / "python", "-c", "import rtgrasp_robot, franka_bridge; print(rtgrasp_robot.__file__); print(franka_bridge.__file__)"],
+        cwd=work,
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.split()
     assert all(Path(path).is_relative_to(tmp_path / "venv") for path in where), where
 
     subprocess.run([bin_dir / "rtgrasp-robot", "init", "."], cwd=work, env=env, check=True, capture_output=True, timeout=guard_s(120))
     (work / "workcell.yaml").unlink()  # the built-in workcell: its calibration comes from the package
-    done = subprocess.run([bin_dir / "rtgrasp-robot", "run", "--objects", "household.yaml", "--limit", "3", "--yes"],
-                          cwd=work, env=env, capture_output=True, check=False, text=True, timeout=guard_s(300))
+    done = subprocess.run(
+        [bin_dir / "rtgrasp-robot", "run", "--objects", "household.yaml", "--limit", "3", "--yes"],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        check=False,
+        text=True,
+        timeout=guard_s(300),
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     (session,) = (work / "logs").iterdir()
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
@@ -103,10 +139,37 @@ def test_a_wheel_install_runs_a_session_from_a_folder_of_its_own(tmp_path: Path)
     for model in ("rt-sim-tiny", "no-reasoning-a-sim-tiny"):
         for name in ("config.json", "model.safetensors", "run_card.json", "checksums.sha256"):
             assert f"rtgrasp_robot-0.1.0.data/data/share/rtgrasp-robot/models/{model}/{name}" in names
-    found = subprocess.run([bin_dir / "python", "-c", "from rtgrasp_robot.config.shipped_models import resolve_model; print(resolve_model('rt-sim-tiny'))"],
-                           cwd=work, env=env, check=True, capture_output=True, text=True).stdout.strip()
+    found = subprocess.run(
+        [bin_dir / "python", "-c", "from rtgrasp_robot.config.shipped_models import resolve_model; print(resolve_model('rt-sim-tiny'))"],
+        cwd=work,
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
     assert Path(found) == tmp_path / "venv" / "share" / "rtgrasp-robot" / "models" / "rt-sim-tiny"
-    one = subprocess.run([bin_dir / "rtgrasp-robot", "run", "--objects", "builtin:household.yaml", "--model", "rt-sim-tiny", "--limit", "1",
-                          "--yes", "--world", "kinematic", "--out", "model-logs"], cwd=work, env=env, capture_output=True, check=False, text=True, timeout=guard_s(300))
+    one = subprocess.run(
+        [
+            bin_dir / "rtgrasp-robot",
+            "run",
+            "--objects",
+            "builtin:household.yaml",
+            "--model",
+            "rt-sim-tiny",
+            "--limit",
+            "1",
+            "--yes",
+            "--world",
+            "kinematic",
+            "--out",
+            "model-logs",
+        ],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        check=False,
+        text=True,
+        timeout=guard_s(300),
+    )
     assert one.returncode == 0, one.stderr[-2000:]
     assert f"model rt-sim-tiny: {found}; run card {found}/run_card.json" in one.stdout

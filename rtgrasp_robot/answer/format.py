@@ -55,9 +55,7 @@ _PARSE = re.compile(
     re.IGNORECASE,
 )
 
-_PARSE_BARE = re.compile(
-    rf"[\[\(\{{]\s*(?P<x>{_NUMBER})\s*[,;]\s*(?P<y>{_NUMBER})\s*[,;]\s*(?P<theta>{_NUMBER})\s*(?:rad)?\s*[\]\)\}}]"
-)
+_PARSE_BARE = re.compile(rf"[\[\(\{{]\s*(?P<x>{_NUMBER})\s*[,;]\s*(?P<y>{_NUMBER})\s*[,;]\s*(?P<theta>{_NUMBER})\s*(?:rad)?\s*[\]\)\}}]")
 
 _UNIT = r"(?:0\.[0-9]{3}|1\.000)"
 _THETA = r"-?(?:0\.[0-9]{3}|1\.(?:[0-4][0-9]{2}|5[0-6][0-9]|570))"

@@ -161,7 +161,9 @@ def run_check(
         for n, k in enumerate(outer_corner_ids(detection, board)):
             corner = level.corners_base_m[k]
             target = make_transform(top_down_rotation(0.0), [corner[0], corner[1], table_z + height_m])
-            solution = solve_ik(cell.robot, target, cell.driver.q_rad, target_name=f"above corner {int(detection.ids[k])}", extra_seeds=[home])
+            solution = solve_ik(
+                cell.robot, target, cell.driver.q_rad, target_name=f"above corner {int(detection.ids[k])}", extra_seeds=[home]
+            )
             move_to(cell, solution.q_rad, f"check corner {n}")
             error = float(measure(int(detection.ids[k]), cell.robot.fk(cell.driver.q_rad)))
             report(f"corner {int(detection.ids[k])}: {error:.1f} mm")
@@ -171,7 +173,8 @@ def run_check(
     result = CheckReport(level, tuple(errors), measured_by)
     if result.max_error_mm > limit_mm:
         raise CalibrationCheckError(
-            result.max_error_mm, limit_mm,
+            result.max_error_mm,
+            limit_mm,
             "The TCP misses the board corners: calibrate again (rtgrasp-robot calibrate), with the board rigidly mounted",
         )
     return result

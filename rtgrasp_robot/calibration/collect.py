@@ -77,7 +77,9 @@ def move_to(cell: Workcell, q_goal_rad: NDArray, name: str) -> None:
     cell.driver.execute(trajectory)
 
 
-def capture_sample(cell: Workcell, index: int, board: BoardConfig, camera_matrix: NDArray, distortion: tuple[float, ...], settle_s: float) -> RawSample:
+def capture_sample(
+    cell: Workcell, index: int, board: BoardConfig, camera_matrix: NDArray, distortion: tuple[float, ...], settle_s: float
+) -> RawSample:
     """Let the arm settle, capture and look for the board."""
     cell.driver.wait(settle_s)
     q = cell.driver.q_rad
@@ -162,7 +164,9 @@ def collect_manual(
     """
     samples: list[RawSample] = []
     while len(samples) < count:
-        answer = ask(f"sample {len(samples) + 1}/{count}: move the arm to a new pose (turn the board differently), then press Enter, or type done: ")
+        answer = ask(
+            f"sample {len(samples) + 1}/{count}: move the arm to a new pose (turn the board differently), then press Enter, or type done: "
+        )
         if answer.strip().lower() == "done":
             break
         sample = capture_sample(cell, len(samples), board, camera_matrix, distortion, settle_s)
@@ -295,4 +299,3 @@ def load_samples(folder: Path, *, redetect: bool = False) -> SampleSet:
 def now_utc_iso() -> str:
     """The current time, ISO 8601 UTC, to the second."""
     return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-

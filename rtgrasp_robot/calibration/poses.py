@@ -140,14 +140,26 @@ class PoseSetRequest:
 
     @classmethod
     def for_handeye(
-        cls, handeye: HandEyeConfig, intrinsics: Intrinsics, *, base_T_fixed: NDArray, q_seed_rad: NDArray, count: int | None = None,
+        cls,
+        handeye: HandEyeConfig,
+        intrinsics: Intrinsics,
+        *,
+        base_T_fixed: NDArray,
+        q_seed_rad: NDArray,
+        count: int | None = None,
     ) -> PoseSetRequest:
         """The request a workcell's ``handeye`` section describes: its mount, board, mounted part,
         distances and tilts, and ``count`` poses (default: its ``poses``)."""
         return cls(
-            mount=handeye.mount, count=handeye.poses if count is None else count, base_T_fixed=base_T_fixed,
-            tcp_T_mounted=handeye.tcp_T_mounted(), board=handeye.board, intrinsics=intrinsics, q_seed_rad=q_seed_rad,
-            distance_m=handeye.distance_m, tilt_deg=handeye.tilt_deg,
+            mount=handeye.mount,
+            count=handeye.poses if count is None else count,
+            base_T_fixed=base_T_fixed,
+            tcp_T_mounted=handeye.tcp_T_mounted(),
+            board=handeye.board,
+            intrinsics=intrinsics,
+            q_seed_rad=q_seed_rad,
+            distance_m=handeye.distance_m,
+            tilt_deg=handeye.tilt_deg,
         )
 
     def base_T_tcp(self, camera_T_board: NDArray) -> NDArray[np.float64]:
@@ -168,7 +180,9 @@ class Skip(enum.Enum):
     NO_PATH = "no clear path from home"
 
 
-def _view(index: int, board: BoardConfig, distance_m: tuple[float, float], tilt_deg: tuple[float, float], spread: float) -> NDArray[np.float64]:
+def _view(
+    index: int, board: BoardConfig, distance_m: tuple[float, float], tilt_deg: tuple[float, float], spread: float
+) -> NDArray[np.float64]:
     """``camera_T_board`` of the ``index``-th view."""
     # Image direction on a sunflower spiral within +-spread of the optical axis (normalised coordinates).
     radius = spread * math.sqrt((index % 13 + 0.5) / 13)
@@ -188,7 +202,11 @@ def _view(index: int, board: BoardConfig, distance_m: tuple[float, float], tilt_
 
 
 def generate_pose_set(
-    robot: RobotModel, envelope: SafetyEnvelope, request: PoseSetRequest, *, limits: JointLimits | None = None,
+    robot: RobotModel,
+    envelope: SafetyEnvelope,
+    request: PoseSetRequest,
+    *,
+    limits: JointLimits | None = None,
 ) -> list[CalibrationPose]:
     """Generate ``request.count`` reachable poses that show the board and vary rotation well.
 
@@ -268,7 +286,9 @@ class _PoseSearch:
         view = _view(index, board, request.distance_m, request.tilt_deg, self.spread)
         for flip in (0.0, math.pi / 2, -math.pi / 2, math.pi):
             # the same view turned in the board plane: which turn the arm reaches depends on the mount
-            turn = make_transform(rotation_about([0, 0, 1], flip), board.centre_board_m - rotation_about([0, 0, 1], flip) @ board.centre_board_m)
+            turn = make_transform(
+                rotation_about([0, 0, 1], flip), board.centre_board_m - rotation_about([0, 0, 1], flip) @ board.centre_board_m
+            )
             camera_T_board = view @ turn
             if not self._in_image(camera_T_board):
                 self.skipped[Skip.OUT_OF_VIEW] += 1
@@ -278,7 +298,9 @@ class _PoseSearch:
                 self.skipped[Skip.OUTSIDE] += 1
                 continue
             try:
-                solution = solve_ik(self.robot, base_T_tcp, self.q_prev_rad, target_name=f"calibration view {index}", extra_seeds=[request.q_seed_rad])
+                solution = solve_ik(
+                    self.robot, base_T_tcp, self.q_prev_rad, target_name=f"calibration view {index}", extra_seeds=[request.q_seed_rad]
+                )
             except UnreachableError:
                 self.skipped[Skip.UNREACHABLE] += 1
                 continue
@@ -294,7 +316,11 @@ class _PoseSearch:
         """Whether the board's corners stay :data:`IMAGE_MARGIN_PX` inside the image."""
         k = self.request.intrinsics
         uv = project_points(camera_T_board, self.corners, k.matrix, (0, 0, 0, 0, 0))
-        return not (np.any(uv < IMAGE_MARGIN_PX) or np.any(uv[:, 0] > k.width_px - IMAGE_MARGIN_PX) or np.any(uv[:, 1] > k.height_px - IMAGE_MARGIN_PX))
+        return not (
+            np.any(uv < IMAGE_MARGIN_PX)
+            or np.any(uv[:, 0] > k.width_px - IMAGE_MARGIN_PX)
+            or np.any(uv[:, 1] > k.height_px - IMAGE_MARGIN_PX)
+        )
 
     def _problem(self, index: int, q_rad: NDArray) -> Skip | None:
         """Why the arm cannot stand at ``q_rad`` for a calibration pose, or ``None``."""

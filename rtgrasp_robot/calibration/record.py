@@ -51,7 +51,9 @@ def software_versions() -> SoftwareRecord:
     return SoftwareRecord(rtgrasp_robot=__version__, opencv=cv2.__version__, numpy=np.__version__, python=platform.python_version())
 
 
-def hand_eye_record(result: HandEyeResult, board: BoardConfig, samples_dir: str, date: str, capture_q_rad: NDArray | None = None) -> HandEyeRecord:
+def hand_eye_record(
+    result: HandEyeResult, board: BoardConfig, samples_dir: str, date: str, capture_q_rad: NDArray | None = None
+) -> HandEyeRecord:
     """The ``hand_eye`` section of a calibration file."""
     best = result.best
     eye_to_hand = result.mount == "eye-to-hand"

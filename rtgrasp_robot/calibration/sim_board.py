@@ -31,7 +31,9 @@ def show_mounted_board(world: World, handeye: HandEyeConfig, base_T_tcp: NDArray
     world.show_board(BoardPlacement(handeye.board, True, tuple(map(tuple, handeye.tcp_T_mounted()))), base_T_tcp)
 
 
-def show_table_board(world: World, board: BoardConfig, table_origin_m: tuple[float, float, float], base_T_tcp: NDArray[np.float64]) -> NDArray[np.float64]:
+def show_table_board(
+    world: World, board: BoardConfig, table_origin_m: tuple[float, float, float], base_T_tcp: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """Lay the board face up at the table's centre; returns where it lies, ``base_T_board`` [m].
 
     Args:

@@ -199,7 +199,9 @@ def sample_residuals(
         robot_side, camera_side = board_in_base(mount, s.base_T_tcp, result_T, other_T, s.camera_T_board)
         translation_mm = float(np.linalg.norm((robot_side @ centre - camera_side @ centre)[:3]) * 1000)
         rotation_deg = math.degrees(rotation_angle_rad(robot_side[:3, :3], camera_side[:3, :3]))
-        predicted = project_points(predicted_camera_T_board(mount, s.base_T_tcp, result_T, other_T), corners[s.ids], camera_matrix, distortion)
+        predicted = project_points(
+            predicted_camera_T_board(mount, s.base_T_tcp, result_T, other_T), corners[s.ids], camera_matrix, distortion
+        )
         reprojection_px = float(np.sqrt(np.mean(np.sum((predicted - s.corners_px) ** 2, axis=1))))
         out.append(SampleResidual(s.index, translation_mm, rotation_deg, reprojection_px))
     return tuple(out)
@@ -246,7 +248,11 @@ def _opencv_solutions(mount: str, samples: list[Sample]) -> tuple[list[tuple[str
         flag = getattr(cv2, f"CALIB_ROBOT_WORLD_HAND_EYE_{name.upper()}")
         try:
             R_w, t_w, R_g, t_g = cv2.calibrateRobotWorldHandEye(
-                [c[:3, :3] for c in C], [c[:3, 3].reshape(3, 1) for c in C], [m[:3, :3] for m in moving], [m[:3, 3].reshape(3, 1) for m in moving], method=flag
+                [c[:3, :3] for c in C],
+                [c[:3, 3].reshape(3, 1) for c in C],
+                [m[:3, :3] for m in moving],
+                [m[:3, 3].reshape(3, 1) for m in moving],
+                method=flag,
             )
         except cv2.error as err:
             failed.append((name, str(err).strip().splitlines()[-1]))
@@ -265,8 +271,15 @@ def _right_perturb(T: NDArray, delta: NDArray) -> NDArray[np.float64]:
 
 
 def refine(
-    mount: str, result_T: NDArray, other_T: NDArray, samples: list[Sample], board: BoardConfig, camera_matrix: NDArray, distortion: NDArray,
-    *, iterations: int = 30,
+    mount: str,
+    result_T: NDArray,
+    other_T: NDArray,
+    samples: list[Sample],
+    board: BoardConfig,
+    camera_matrix: NDArray,
+    distortion: NDArray,
+    *,
+    iterations: int = 30,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Levenberg-Marquardt on both unknowns, minimising the corner reprojection error [px].
 
@@ -343,14 +356,21 @@ def _outlier(residuals: tuple[SampleResidual, ...]) -> tuple[int, str] | None:
     )
 
 
-def screen_samples(samples: list[Sample], *, max_reprojection_px: float = MAX_DETECTION_REPROJECTION_PX, min_corners: int = MIN_CORNERS) -> tuple[list[Sample], list[tuple[int, str]]]:
+def screen_samples(
+    samples: list[Sample], *, max_reprojection_px: float = MAX_DETECTION_REPROJECTION_PX, min_corners: int = MIN_CORNERS
+) -> tuple[list[Sample], list[tuple[int, str]]]:
     """Drop samples whose board detection is too poor to use, with the reason."""
     kept, rejected = [], []
     for s in samples:
         if len(s.ids) < min_corners:
             rejected.append((s.index, f"only {len(s.ids)} board corners detected (at least {min_corners})"))
         elif s.reprojection_px > max_reprojection_px:
-            rejected.append((s.index, f"poor board detection: PnP reprojection {s.reprojection_px:.2f} px > {max_reprojection_px:.2f} px (blur, glare or a bent board)"))
+            rejected.append(
+                (
+                    s.index,
+                    f"poor board detection: PnP reprojection {s.reprojection_px:.2f} px > {max_reprojection_px:.2f} px (blur, glare or a bent board)",
+                )
+            )
         else:
             kept.append(s)
     return kept, rejected

@@ -197,7 +197,9 @@ def collect_calibration(
             show_mounted_board(cell.world, he, cell.robot.fk(cell.driver.q_rad))
         count = poses or he.poses
         if manual:
-            samples = collect_manual(cell, he.board, intrinsics.matrix, distortion, ask=operator.ask, report=tell, count=count, settle_s=he.settle_s)
+            samples = collect_manual(
+                cell, he.board, intrinsics.matrix, distortion, ask=operator.ask, report=tell, count=count, settle_s=he.settle_s
+            )
         else:
             pose_set = automatic_pose_set(cell, he, intrinsics, count)
             question = f"The robot will visit {len(pose_set)} calibration poses. Is the workspace clear and the board mounted?"
@@ -234,14 +236,22 @@ def _visit(cell: Workcell, poses: list[CalibrationPose], he: HandEyeConfig, K: N
     go_home(cell)
     bar = tqdm(total=len(poses), unit="pose", desc="calibration poses", file=sys.stderr, dynamic_ncols=True)
     try:
-        return collect_automatic(cell, poses, he.board, K, distortion, settle_s=he.settle_s, report=bar.write, progress=lambda: bar.update(1))
+        return collect_automatic(
+            cell, poses, he.board, K, distortion, settle_s=he.settle_s, report=bar.write, progress=lambda: bar.update(1)
+        )
     finally:
         bar.close()
         go_home(cell)
 
 
 def solve_saved_samples(
-    config: WorkcellConfig, source: str, samples_dir: Path, name: str, *, force: bool = False, redetect: bool = False,
+    config: WorkcellConfig,
+    source: str,
+    samples_dir: Path,
+    name: str,
+    *,
+    force: bool = False,
+    redetect: bool = False,
 ) -> WrittenCalibration:
     """Solve a samples folder written by :func:`collect_calibration` again and write ``calibration/NAME.yaml``.
 
@@ -305,8 +315,15 @@ def _truth(config: WorkcellConfig) -> Path:
 
 
 def _write(
-    config: WorkcellConfig, cell: Workcell, path: Path, result: HandEyeResult, board: BoardConfig, intrinsics: Intrinsics,
-    distortion: tuple[float, ...], samples_dir: Path, name: str,
+    config: WorkcellConfig,
+    cell: Workcell,
+    path: Path,
+    result: HandEyeResult,
+    board: BoardConfig,
+    intrinsics: Intrinsics,
+    distortion: tuple[float, ...],
+    samples_dir: Path,
+    name: str,
 ) -> WrittenCalibration:
     """Write the calibration, with the samples folder relative to it where it can."""
     home = np.array(config.robot.home_q_rad)
@@ -315,9 +332,17 @@ def _write(
     except ValueError:
         samples_ref = str(samples_dir)
     write_result(
-        path, name=name, result=result, board=board, intrinsics=intrinsics, distortion=distortion,
-        crop=cell.calibration.crop, samples_dir=samples_ref, date=now_utc_iso(),
-        base_T_tcp_capture=cell.robot.fk(home), capture_q_rad=home,
+        path,
+        name=name,
+        result=result,
+        board=board,
+        intrinsics=intrinsics,
+        distortion=distortion,
+        crop=cell.calibration.crop,
+        samples_dir=samples_ref,
+        date=now_utc_iso(),
+        base_T_tcp_capture=cell.robot.fk(home),
+        capture_q_rad=home,
     )
     return WrittenCalibration(path, result, cell.world is not None, _truth(config))
 
@@ -361,8 +386,15 @@ def check_calibration(config: WorkcellConfig, source: str, operator: Operator, *
                 return CheckResult(CalibrationEnd.DECLINED, cell.calibration.path, None, he.check_limit_mm)
             measure, measured_by = _operator_measure(operator, he.check_height_m, tell), "operator"
         report = run_check(
-            cell, he.board, intrinsics.matrix, distortion, height_m=he.check_height_m, limit_mm=he.check_limit_mm,
-            measure=measure, measured_by=measured_by, report=tell,
+            cell,
+            he.board,
+            intrinsics.matrix,
+            distortion,
+            height_m=he.check_height_m,
+            limit_mm=he.check_limit_mm,
+            measure=measure,
+            measured_by=measured_by,
+            report=tell,
         )
     return CheckResult(CalibrationEnd.DONE, cell.calibration.path, report, he.check_limit_mm)
 
@@ -385,7 +417,9 @@ def _operator_measure(operator: Operator, height_m: float, tell: Say) -> Callabl
 
     def measure(corner_id: int, base_T_tcp: Any) -> float:
         while True:
-            text = operator.ask(f"TCP is {height_m * 100:.0f} cm above corner {corner_id}: horizontal distance from the finger tips' centre to the corner, in mm: ")
+            text = operator.ask(
+                f"TCP is {height_m * 100:.0f} cm above corner {corner_id}: horizontal distance from the finger tips' centre to the corner, in mm: "
+            )
             try:
                 return abs(float(text))
             except ValueError:
@@ -445,8 +479,15 @@ def choose_crop(config: WorkcellConfig, source: str, operator: Operator, box: Bo
     except ConfigError as err:
         raise UsageError(str(err)) from None
     write_crop_preview(frame.color_rgb, box, preview)
-    write_calibration(cal.path, name=cal.name, base_T_camera=cal.base_T_camera, intrinsics=cal.intrinsics,
-                      distortion=cal.distortion, crop=crop, hand_eye=cal.hand_eye)
+    write_calibration(
+        cal.path,
+        name=cal.name,
+        base_T_camera=cal.base_T_camera,
+        intrinsics=cal.intrinsics,
+        distortion=cal.distortion,
+        crop=crop,
+        hand_eye=cal.hand_eye,
+    )
     return CropResult(box, cal.path, preview)
 
 
@@ -454,8 +495,10 @@ def _ask_box(box: Box, operator: Operator, preview: Path, color_rgb: NDArray, te
     """Show ``box`` on the preview until the operator keeps one (Enter)."""
     while True:
         write_crop_preview(color_rgb, box, preview)
-        text = operator.ask(f"crop {box[2]}x{box[3]} at ({box[0]}, {box[1]}), drawn in red on {preview} (grid every 100 px). "
-                            "Enter to keep it, or type U0,V0[,W,H]: ")
+        text = operator.ask(
+            f"crop {box[2]}x{box[3]} at ({box[0]}, {box[1]}), drawn in red on {preview} (grid every 100 px). "
+            "Enter to keep it, or type U0,V0[,W,H]: "
+        )
         if not text:
             return box
         try:

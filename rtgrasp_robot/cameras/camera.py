@@ -30,7 +30,8 @@ class CameraConfig(BackendConfig):
     )
     crop: CropConfig = field(default_factory=CropConfig)
     crop_source: Literal["calibration", "workcell"] = setting(
-        "calibration", help="calibration: the crop saved in the calibration file (`calibrate crop`), else camera.crop; workcell: always camera.crop"
+        "calibration",
+        help="calibration: the crop saved in the calibration file (`calibrate crop`), else camera.crop; workcell: always camera.crop",
     )
 
     def scene_calibration(self) -> str | None:

@@ -49,20 +49,30 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=handle_collect)
     actions = parser.add_subparsers(dest="action", metavar="ACTION", parser_class=type(parser))
 
-    board = actions.add_parser("board", help="write the printable board (PDF or PNG) at its exact size", parents=[common, force_option("replace an existing board file")])
+    board = actions.add_parser(
+        "board",
+        help="write the printable board (PDF or PNG) at its exact size",
+        parents=[common, force_option("replace an existing board file")],
+    )
     board.add_argument("--out", type=Path, required=True, metavar="FILE", help="board.pdf or board.png")
     board.set_defaults(handler=handle_board)
 
-    solve = actions.add_parser("solve", help="solve again from saved samples", parents=[common, force_option("overwrite an existing calibration/NAME.yaml")])
+    solve = actions.add_parser(
+        "solve", help="solve again from saved samples", parents=[common, force_option("overwrite an existing calibration/NAME.yaml")]
+    )
     solve.add_argument("--samples", type=Path, required=True, metavar="DIR", help="a samples folder written by calibrate")
     solve.add_argument("--name", required=True, metavar="NAME", help="write calibration/NAME.yaml")
     solve.add_argument("--redetect", action="store_true", help="detect the board again in the saved images")
     solve.set_defaults(handler=handle_solve)
 
-    check = actions.add_parser("check", help="point the TCP at the corners of a board lying on the table and report the error in mm", parents=[common])
+    check = actions.add_parser(
+        "check", help="point the TCP at the corners of a board lying on the table and report the error in mm", parents=[common]
+    )
     check.set_defaults(handler=handle_check)
 
-    crop = actions.add_parser("crop", help="choose the workspace crop on a captured frame and save it with the calibration", parents=[common])
+    crop = actions.add_parser(
+        "crop", help="choose the workspace crop on a captured frame and save it with the calibration", parents=[common]
+    )
     crop.add_argument("--box", metavar="U0,V0[,W,H]", help="the crop's top-left pixel (and size, default 400x400), without asking")
     crop.set_defaults(handler=handle_crop)
 
@@ -98,7 +108,9 @@ def _print_result(result: HandEyeResult) -> None:
     print(f"{'method':<11} {'rms mm':>8} {'max mm':>8} {'rms deg':>8} {'rms px':>8}")
     for c in result.candidates:
         mark = "*" if c is best else " "
-        print(f"{mark}{c.method:<10} {c.translation_rms_mm:8.2f} {c.translation_max_mm:8.2f} {c.rotation_rms_deg:8.3f} {c.reprojection_rms_px:8.2f}")
+        print(
+            f"{mark}{c.method:<10} {c.translation_rms_mm:8.2f} {c.translation_max_mm:8.2f} {c.rotation_rms_deg:8.3f} {c.reprojection_rms_px:8.2f}"
+        )
     for method, reason in result.failed:
         print(f" {method:<10} failed: {reason}")
     print(f"\nper sample ({best.method}):  sample  mm  deg  px")
@@ -106,7 +118,9 @@ def _print_result(result: HandEyeResult) -> None:
         print(f"  {r.index:3d}  {r.translation_mm:6.2f}  {r.rotation_deg:6.3f}  {r.reprojection_px:6.2f}")
     for index, reason in result.rejected:
         print(f"  rejected sample {index}: {reason}")
-    print(f"\n{len(result.used)} of {result.total} samples used; best: {best.method}, RMS {best.translation_rms_mm:.2f} mm / {best.rotation_rms_deg:.3f} deg")
+    print(
+        f"\n{len(result.used)} of {result.total} samples used; best: {best.method}, RMS {best.translation_rms_mm:.2f} mm / {best.rotation_rms_deg:.3f} deg"
+    )
     if best.translation_rms_mm > WARN_RESIDUAL_MM:
         bar = "!" * 78
         _say(f"{bar}\nWARNING: {result.warnings[0]}\n{bar}")
@@ -144,7 +158,14 @@ def handle_collect(args: argparse.Namespace) -> int:
         raise UsageError("--manual needs an operator at a terminal to hand-guide the arm and press Enter; drop --yes")
     config, source = _config(args, ["handeye.mount=eye-in-hand"] if args.eye_in_hand else [])
     result = collect_calibration(
-        config, source, args.name, Operator(assume_yes=args.yes), force=args.force, poses=args.poses, manual=args.manual, say=_say,
+        config,
+        source,
+        args.name,
+        Operator(assume_yes=args.yes),
+        force=args.force,
+        poses=args.poses,
+        manual=args.manual,
+        say=_say,
     )
     if result.end is CalibrationEnd.DECLINED or result.written is None:  # a collection that ran wrote its file
         _say("stopped before moving the robot")
@@ -187,7 +208,8 @@ def handle_check(args: argparse.Namespace) -> int:
     print(
         f"calibration check passed: {result.calibration}\n  board {report.level.height_error_mm:+.1f} mm from the table top, "
         f"tilt {report.level.tilt_deg:.2f} deg\n  pointing error (measured by {report.measured_by}): "
-        + ", ".join(f"{e:.1f}" for e in report.point_errors_mm) + f" mm; max {report.max_error_mm:.1f} mm <= {result.limit_mm:.1f} mm"
+        + ", ".join(f"{e:.1f}" for e in report.point_errors_mm)
+        + f" mm; max {report.max_error_mm:.1f} mm <= {result.limit_mm:.1f} mm"
     )
     return 0
 

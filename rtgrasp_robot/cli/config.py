@@ -16,14 +16,16 @@ if TYPE_CHECKING:
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``config`` verb and its actions."""
     parser = verbs.add_parser(
-        "config", help="print the effective workcell (where each value came from) or every key a workcell file takes",
+        "config",
+        help="print the effective workcell (where each value came from) or every key a workcell file takes",
         description="Inspect the workcell configuration: `config show` loads it as `run` does and marks each value's source; "
         "`config keys` lists every key with its type, default and help.",
     )
     actions = parser.add_subparsers(dest="action", metavar="ACTION", parser_class=type(parser))
     actions.required = True
     show = actions.add_parser(
-        "show", help="print the effective workcell as YAML, each value marked default, file or command line",
+        "show",
+        help="print the effective workcell as YAML, each value marked default, file or command line",
         description="Print the workcell a run with these options would use, as a workcell file (YAML), each value followed by "
         "where it came from: the built-in defaults, the --config file, or the command line.",
     )
@@ -31,14 +33,23 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     show.add_argument("--driver", metavar="NAME", help="driver backend (overrides driver.type)")
     show.add_argument("--camera", metavar="NAME", help="camera backend (overrides camera.type)")
     show.add_argument("--predictor", metavar="NAME", help="predictor backend (overrides predictor.type)")
-    show.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override one workcell value, e.g. --set motion.speed_scale=0.3 (repeatable)")
+    show.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one workcell value, e.g. --set motion.speed_scale=0.3 (repeatable)",
+    )
     show.set_defaults(handler=handle_show)
     keys = actions.add_parser(
-        "keys", help="list every workcell key with its type, default and help",
+        "keys",
+        help="list every workcell key with its type, default and help",
         description="List every key a workcell file (or --set) takes, with its type, default and meaning; a backend's keys "
         "are marked with the backend, e.g. (camera: sim).",
     )
-    keys.add_argument("prefix", nargs="?", default="", metavar="PREFIX", help="only the keys that start with PREFIX, e.g. grasp or predictor.")
+    keys.add_argument(
+        "prefix", nargs="?", default="", metavar="PREFIX", help="only the keys that start with PREFIX, e.g. grasp or predictor."
+    )
     keys.set_defaults(handler=handle_keys)
 
 

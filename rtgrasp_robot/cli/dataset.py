@@ -22,58 +22,137 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     actions = parser.add_subparsers(dest="action", metavar="ACTION")
     actions.required = True
 
-    objects = actions.add_parser("objects", help="propose an image -> object -> category map for a person to review", parents=[force_option("replace an existing map (a reviewed one loses its corrections)")])
-    objects.add_argument("cornell", type=Path, metavar="CORNELL_DIR", help="a Cornell grasping dataset folder (its pcdNNNNr.png and pcdNNNNcpos.txt files)")
-    objects.add_argument("--out", type=Path, required=True, metavar="MAP.csv", help="where the proposed image -> object -> category map goes (CSV)")
-    objects.add_argument("--z-file", type=Path, metavar="FILE",
-                         help="Cornell's z.txt (image id, object id, description); default: CORNELL_DIR/z.txt when it is there")
-    objects.add_argument("--similarity", type=Real(ge=-1.0, le=1.0), default=0.8,
-                         help="without z.txt: histogram correlation that keeps consecutive images together")
+    objects = actions.add_parser(
+        "objects",
+        help="propose an image -> object -> category map for a person to review",
+        parents=[force_option("replace an existing map (a reviewed one loses its corrections)")],
+    )
+    objects.add_argument(
+        "cornell", type=Path, metavar="CORNELL_DIR", help="a Cornell grasping dataset folder (its pcdNNNNr.png and pcdNNNNcpos.txt files)"
+    )
+    objects.add_argument(
+        "--out", type=Path, required=True, metavar="MAP.csv", help="where the proposed image -> object -> category map goes (CSV)"
+    )
+    objects.add_argument(
+        "--z-file",
+        type=Path,
+        metavar="FILE",
+        help="Cornell's z.txt (image id, object id, description); default: CORNELL_DIR/z.txt when it is there",
+    )
+    objects.add_argument(
+        "--similarity",
+        type=Real(ge=-1.0, le=1.0),
+        default=0.8,
+        help="without z.txt: histogram correlation that keeps consecutive images together",
+    )
     objects.set_defaults(handler=handle_objects)
 
     build = actions.add_parser("build", help="augment Cornell into the dataset: the paper's 3 variants, image- and object-wise folds")
-    build.add_argument("cornell", type=Path, metavar="CORNELL_DIR", help="a Cornell-layout folder (Cornell, or what `dataset sim` or `dataset from-trials` wrote)")
-    build.add_argument("--out", type=Path, required=True, metavar="DIR", help="the dataset folder to write (its variants' fold files and crops)")
-    build.add_argument("--object-map", "--objects", type=Path, required=True, metavar="MAP.csv", action=RenamedOption, dest="object_map",
-                       help="the reviewed image -> object -> category map (CSV) from `dataset objects`; --objects is its old name")
+    build.add_argument(
+        "cornell",
+        type=Path,
+        metavar="CORNELL_DIR",
+        help="a Cornell-layout folder (Cornell, or what `dataset sim` or `dataset from-trials` wrote)",
+    )
+    build.add_argument(
+        "--out", type=Path, required=True, metavar="DIR", help="the dataset folder to write (its variants' fold files and crops)"
+    )
+    build.add_argument(
+        "--object-map",
+        "--objects",
+        type=Path,
+        required=True,
+        metavar="MAP.csv",
+        action=RenamedOption,
+        dest="object_map",
+        help="the reviewed image -> object -> category map (CSV) from `dataset objects`; --objects is its old name",
+    )
     build.add_argument("--samples-per-image", type=COUNT, default=86, help="augmented samples per Cornell image (86 gives about 76k)")
     build.add_argument("--seed", type=SEED, default=0, help="seed of the augmentation and the folds (default 0)")
     build.add_argument("--workers", type=COUNT, default=None, help="processes (default: all cores)")
     build.add_argument("--depth", action="store_true", help="also write depth crops from the point-cloud files")
-    build.add_argument("--max-rotation-deg", type=Real(ge=0.0, le=180.0), default=180.0, metavar="DEG",
-                       help="largest random rotation of a sample (default 180, as for Cornell; a fixed camera's data may want less)")
+    build.add_argument(
+        "--max-rotation-deg",
+        type=Real(ge=0.0, le=180.0),
+        default=180.0,
+        metavar="DEG",
+        help="largest random rotation of a sample (default 180, as for Cornell; a fixed camera's data may want less)",
+    )
     build.add_argument("--zoom", default="0.8,1.2", metavar="MIN,MAX", help="range of the random zoom (default 0.8,1.2)")
-    build.add_argument("--max-shift-px", type=Real(ge=0.0), default=50.0, metavar="PX", help="largest random shift of the crop window (default 50)")
-    build.add_argument("--variants", metavar="NAMES",
-                       help=f"answer variants to write folds for, comma-separated, from {', '.join(ALL_VARIANTS)} (default: the paper's {', '.join(VARIANTS)}, "
-                       "less rt where the object map has unfilled categories)")
-    build.add_argument("--refinement-fraction", type=FRACTION, default=0.0, metavar="F",
-                       help="share of samples (of categories with a named part, with a negative rectangle in the crop) that become "
-                       "two-turn refinement dialogues: a wrong grasp, 'grasp the handle instead', a right one (default 0)")
-    build.add_argument("--correction-fraction", type=FRACTION, default=0.0, metavar="F",
-                       help="share of samples (with a negative rectangle in the crop, not drawn for a refinement) that become "
-                       "correction dialogues as run --attempts holds them: a failing grasp, 'The grasp failed. Grasp it again.', a right one (default 0)")
+    build.add_argument(
+        "--max-shift-px", type=Real(ge=0.0), default=50.0, metavar="PX", help="largest random shift of the crop window (default 50)"
+    )
+    build.add_argument(
+        "--variants",
+        metavar="NAMES",
+        help=f"answer variants to write folds for, comma-separated, from {', '.join(ALL_VARIANTS)} (default: the paper's {', '.join(VARIANTS)}, "
+        "less rt where the object map has unfilled categories)",
+    )
+    build.add_argument(
+        "--refinement-fraction",
+        type=FRACTION,
+        default=0.0,
+        metavar="F",
+        help="share of samples (of categories with a named part, with a negative rectangle in the crop) that become "
+        "two-turn refinement dialogues: a wrong grasp, 'grasp the handle instead', a right one (default 0)",
+    )
+    build.add_argument(
+        "--correction-fraction",
+        type=FRACTION,
+        default=0.0,
+        metavar="F",
+        help="share of samples (with a negative rectangle in the crop, not drawn for a refinement) that become "
+        "correction dialogues as run --attempts holds them: a failing grasp, 'The grasp failed. Grasp it again.', a right one (default 0)",
+    )
     build.set_defaults(handler=handle_build)
 
-    sim = actions.add_parser("sim", help="render training data in the simulated workcell, in Cornell's layout", parents=[force_option("replace a previous `dataset sim` output in --out")])
-    sim.add_argument("--out", type=Path, required=True, metavar="DIR", help="the Cornell-layout folder to write (images, grasp rectangles, objects.csv, manifest.json)")
+    sim = actions.add_parser(
+        "sim",
+        help="render training data in the simulated workcell, in Cornell's layout",
+        parents=[force_option("replace a previous `dataset sim` output in --out")],
+    )
+    sim.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="the Cornell-layout folder to write (images, grasp rectangles, objects.csv, manifest.json)",
+    )
     sim.add_argument("--objects-per-category", type=COUNT, default=20, metavar="N", help="objects generated per category")
     sim.add_argument("--images-per-object", type=COUNT, default=6, metavar="K", help="placements rendered per object")
     sim.add_argument("--seed", type=SEED, default=0, help="seed of the generated objects and placements (default 0)")
     sim.add_argument("--categories", default="", metavar="A,B,...", help="comma-separated categories (default: all)")
     sim.add_argument("--workers", type=COUNT, default=None, help="processes (default: all cores)")
-    sim.add_argument("--depth", action="store_true", help="also write the depth as point clouds (about 6.5 MB per image), for `dataset build --depth`")
-    sim.add_argument("--held-out", type=Path, default=None, metavar="OBJECTS.yaml", help="objects kept out of the data by shape (default: household.yaml)")
+    sim.add_argument(
+        "--depth", action="store_true", help="also write the depth as point clouds (about 6.5 MB per image), for `dataset build --depth`"
+    )
+    sim.add_argument(
+        "--held-out",
+        type=Path,
+        default=None,
+        metavar="OBJECTS.yaml",
+        help="objects kept out of the data by shape (default: household.yaml)",
+    )
     sim.set_defaults(handler=handle_sim)
 
-    trials = actions.add_parser("from-trials", help="turn sessions' logged crops and executed grasps into a Cornell-layout tree", parents=[force_option("replace a previous `dataset from-trials` output in --out")])
+    trials = actions.add_parser(
+        "from-trials",
+        help="turn sessions' logged crops and executed grasps into a Cornell-layout tree",
+        parents=[force_option("replace a previous `dataset from-trials` output in --out")],
+    )
     trials.add_argument("sessions", nargs="+", type=Path, metavar="SESSION_DIR", help="session folders that `run` wrote")
     trials.add_argument("--out", type=Path, required=True, metavar="CORNELL_DIR", help="the Cornell-layout folder to write")
-    trials.add_argument("--merge", type=Path, metavar="TREE", help="a Cornell-layout tree (Cornell, or `dataset sim`'s) to link in beside the trials")
+    trials.add_argument(
+        "--merge", type=Path, metavar="TREE", help="a Cornell-layout tree (Cornell, or `dataset sim`'s) to link in beside the trials"
+    )
     trials.add_argument("--merge-objects", type=Path, metavar="MAP.csv", help="the merged tree's object map (default: TREE/objects.csv)")
     trials.set_defaults(handler=handle_from_trials)
 
-    templates = actions.add_parser("templates", help="draft reasoning templates with an LLM (OpenAI-compatible) for review", parents=[force_option("replace an existing review file (one a person may have reviewed)")])
+    templates = actions.add_parser(
+        "templates",
+        help="draft reasoning templates with an LLM (OpenAI-compatible) for review",
+        parents=[force_option("replace an existing review file (one a person may have reviewed)")],
+    )
     templates.add_argument("--llm", required=True, type=server_url, metavar="URL", help="an OpenAI-compatible server")
     templates.add_argument("--model-name", default="default", help="the model name the server knows")
     templates.add_argument("--categories", required=True, help="comma-separated categories, e.g. mug,bottle")
@@ -93,7 +172,11 @@ def handle_objects(args: argparse.Namespace) -> int:
     images, report = load_cornell(args.cornell)
     z_path = args.z_file or (args.cornell / Z_FILE if (args.cornell / Z_FILE).is_file() else None)
     if z_path is None:
-        proposal, note, how = propose_objects(images, similarity=args.similarity), PROPOSAL_NOTE, "consecutive ids and colour similarity (no z.txt)"
+        proposal, note, how = (
+            propose_objects(images, similarity=args.similarity),
+            PROPOSAL_NOTE,
+            "consecutive ids and colour similarity (no z.txt)",
+        )
     else:
         from_z = objects_from_z(images, read_z_file(z_path), load_templates().by_category, similarity=args.similarity)
         proposal, note, how = from_z.entries, from_z.note(), f"{z_path}"
@@ -149,14 +232,23 @@ def handle_build(args: argparse.Namespace) -> int:
     unknown = [v for v in variants or () if v not in ALL_VARIANTS]
     if unknown or variants == ():
         raise UsageError(f"--variants: choose from {', '.join(ALL_VARIANTS)}, got {args.variants!r}")
-    settings = BuildSettings(samples_per_image=args.samples_per_image, seed=args.seed, depth=args.depth, variants=variants,
-                             augment=_augment_settings(args), refinement_fraction=args.refinement_fraction,
-                             correction_fraction=args.correction_fraction, **({"workers": args.workers} if args.workers else {}))
+    settings = BuildSettings(
+        samples_per_image=args.samples_per_image,
+        seed=args.seed,
+        depth=args.depth,
+        variants=variants,
+        augment=_augment_settings(args),
+        refinement_fraction=args.refinement_fraction,
+        correction_fraction=args.correction_fraction,
+        **({"workers": args.workers} if args.workers else {}),
+    )
     summary = build_dataset(args.cornell, args.out, args.object_map, settings, progress=sys.stderr.isatty())
     counts = [f"{summary[f'{kind}_samples']} {kind} dialogues" for kind in ("refinement", "correction") if summary[f"{kind}_samples"]]
     dialogues = f" ({', '.join(counts)})" if counts else ""
-    print(f"wrote {summary['samples']} samples{dialogues} from {summary['images']} images to {args.out}, variants {', '.join(summary['variants'])} "
-          f"(sha256 {summary['sha256'][:12]})")
+    print(
+        f"wrote {summary['samples']} samples{dialogues} from {summary['images']} images to {args.out}, variants {', '.join(summary['variants'])} "
+        f"(sha256 {summary['sha256'][:12]})"
+    )
     return 0
 
 
@@ -194,13 +286,20 @@ def handle_sim(args: argparse.Namespace) -> int:
     unknown = [c for c in chosen if c not in known]
     if unknown:
         raise UsageError(f"--categories: unknown {', '.join(unknown)}; known: {', '.join(known)}")
-    settings = SimSettings(families=tuple(dict.fromkeys(chosen)), objects_per_family=args.objects_per_category,
-                           images_per_object=args.images_per_object, seed=args.seed, depth=args.depth,
-                           workers=args.workers or default_workers())
+    settings = SimSettings(
+        families=tuple(dict.fromkeys(chosen)),
+        objects_per_family=args.objects_per_category,
+        images_per_object=args.images_per_object,
+        seed=args.seed,
+        depth=args.depth,
+        workers=args.workers or default_workers(),
+    )
     inputs, sources = workcell_inputs(args.held_out)
     manifest = write_sim_dataset(args.out, settings, inputs, force=args.force, progress=sys.stderr.isatty(), sources=sources)
-    print(f"wrote {manifest['images']} images of {len(manifest['objects'])} objects to {args.out} "
-          f"(objects.csv, manifest.json; objects sha256 {manifest['objects_sha256'][:12]})")
+    print(
+        f"wrote {manifest['images']} images of {len(manifest['objects'])} objects to {args.out} "
+        f"(objects.csv, manifest.json; objects sha256 {manifest['objects_sha256'][:12]})"
+    )
     return 0
 
 
@@ -215,8 +314,14 @@ def handle_from_trials(args: argparse.Namespace) -> int:
     if args.merge_objects is not None and args.merge is None:
         raise UsageError("--merge-objects names the object map of the --merge tree; give --merge TREE too")
     check_output_folder(args.out, force=None)  # a previous output is replaced only with --force, which write_trials_dataset checks
-    report = write_trials_dataset(open_sessions(args.sessions), args.out, set(load_templates().by_category), merge=args.merge,
-                                  merge_objects=args.merge_objects, force=args.force)
+    report = write_trials_dataset(
+        open_sessions(args.sessions),
+        args.out,
+        set(load_templates().by_category),
+        merge=args.merge,
+        merge_objects=args.merge_objects,
+        force=args.force,
+    )
     print("\n".join(report.lines(args.out)))
     print(f"build it with: rtgrasp-robot dataset build {args.out} --object-map {args.out / 'objects.csv'} --out DATA [--depth]")
     return 0

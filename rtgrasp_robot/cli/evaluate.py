@@ -20,22 +20,45 @@ EVALUATIONS = "evaluations"
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``eval`` verb."""
     parser = verbs.add_parser(
-        "eval", help=f"score a predictor on a fold (or all folds) of the built dataset (default predictor: {DEFAULT_PREDICTOR}; a model with --model)",
-        parents=[model_options(implies=False, workcell=False), force_option("replace prediction files an earlier run wrote"), threads_option()],
+        "eval",
+        help=f"score a predictor on a fold (or all folds) of the built dataset (default predictor: {DEFAULT_PREDICTOR}; a model with --model)",
+        parents=[
+            model_options(implies=False, workcell=False),
+            force_option("replace prediction files an earlier run wrote"),
+            threads_option(),
+        ],
     )
     parser.add_argument("--data", type=Path, required=True, metavar="DIR", help="a folder written by `dataset build`")
     parser.add_argument("--split", choices=SPLITS, required=True, help=f"the folds to score: {' or '.join(SPLITS)}")
     folds = parser.add_mutually_exclusive_group(required=True)
     folds.add_argument("--fold", type=Whole(ge=0, le=FOLDS - 1), metavar="K", help=f"the fold to test, 0..{FOLDS - 1}")
     folds.add_argument("--all-folds", action="store_true", help="every fold, with mean and std")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a predictor setting, e.g. --set predictor.max_reasoning_tokens=64")
-    parser.add_argument("--sets", default="original,augmented", metavar="NAMES",
-                        help="which crops of the fold's images to score: original (one centre crop per image) and/or augmented")
-    parser.add_argument("--decodings", default="constrained,unconstrained", metavar="NAMES",
-                        help="for a model predictor: constrained and/or unconstrained (an unparseable answer counts as wrong)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a predictor setting, e.g. --set predictor.max_reasoning_tokens=64",
+    )
+    parser.add_argument(
+        "--sets",
+        default="original,augmented",
+        metavar="NAMES",
+        help="which crops of the fold's images to score: original (one centre crop per image) and/or augmented",
+    )
+    parser.add_argument(
+        "--decodings",
+        default="constrained,unconstrained",
+        metavar="NAMES",
+        help="for a model predictor: constrained and/or unconstrained (an unparseable answer counts as wrong)",
+    )
     parser.add_argument("--limit", type=COUNT, metavar="N", help="only the first N samples of each fold")
-    parser.add_argument("--out", type=Path, metavar="DIR",
-                        help=f"where prediction files go (default: {EVALUATIONS}/<predictor and model>/<dataset folder name>, in the current folder)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help=f"where prediction files go (default: {EVALUATIONS}/<predictor and model>/<dataset folder name>, in the current folder)",
+    )
     parser.set_defaults(handler=handle)
 
 
@@ -57,7 +80,9 @@ def handle(args: argparse.Namespace) -> int:
         raise UsageError(f"--limit must be at least 1, got {args.limit}")
     predictor_name, flags = predictor_overrides(args, default=DEFAULT_PREDICTOR)
     config = load_workcell(build_raw(None, flags + args.set, {"predictor": predictor_name}), "<command line>")
-    out_dir = check_output_folder(args.out or Path(EVALUATIONS) / folder_label(method_label(config.predictor)) / args.data.resolve().name, force=None)
+    out_dir = check_output_folder(
+        args.out or Path(EVALUATIONS) / folder_label(method_label(config.predictor)) / args.data.resolve().name, force=None
+    )
     context = build_context(config, load_calibration(config.resolve(config.camera.calibration)), load_robot(config.robot.model))
     predictor = config.predictor.make(context)
     # every variant's fold files hold the same images, instructions and rectangles: read the model's, or one that was built
@@ -65,14 +90,24 @@ def handle(args: argparse.Namespace) -> int:
     decoded_predictors = decodings(predictor, wanted)
     folds = range(FOLDS) if args.all_folds else [args.fold]
     runs = [(sample_set, decoding, decoded, k) for sample_set in sets for decoding, decoded in decoded_predictors.items() for k in folds]
-    paths = {run[:2] + run[3:]: out_dir / f"{predictor.name}-{args.split}-fold{run[3]}-{run[0]}-{run[1].replace(' ', '-')}.jsonl" for run in runs}
+    paths = {
+        run[:2] + run[3:]: out_dir / f"{predictor.name}-{args.split}-fold{run[3]}-{run[0]}-{run[1].replace(' ', '-')}.jsonl" for run in runs
+    }
     for path in paths.values():
         if path.exists():
             check_output_file(path, force=args.force)
     results = [
         evaluate_fold(
-            decoded, args.data, args.split, k, paths[(sample_set, decoding, k)],
-            limit=args.limit, progress=sys.stderr.isatty(), variant=variant, sample_set=SampleSet(sample_set), decoding=decoding,
+            decoded,
+            args.data,
+            args.split,
+            k,
+            paths[(sample_set, decoding, k)],
+            limit=args.limit,
+            progress=sys.stderr.isatty(),
+            variant=variant,
+            sample_set=SampleSet(sample_set),
+            decoding=decoding,
         )
         for sample_set, decoding, decoded, k in runs
     ]

@@ -24,7 +24,8 @@ COPIES = {
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``init`` verb."""
     parser = verbs.add_parser(
-        "init", help="copy the example object set, a workcell template and the calibration README into DIR",
+        "init",
+        help="copy the example object set, a workcell template and the calibration README into DIR",
         description="Copy the example files out of the package for editing: household.yaml (the 27 test objects), "
         "workcell.yaml (a commented workcell template) and calibration/README.md (the calibration format).",
         parents=[force_option("replace files of the same names already in DIR")],
@@ -50,7 +51,9 @@ def handle(args: argparse.Namespace) -> int:
     root = args.dir.resolve()
     outside = [path for path in targets if not path.resolve().is_relative_to(root)]
     if outside:
-        raise UsageError(f"init: '{outside[0]}' leads outside {args.dir} (a symbolic link to {outside[0].resolve()}); remove the link or choose another DIR")
+        raise UsageError(
+            f"init: '{outside[0]}' leads outside {args.dir} (a symbolic link to {outside[0].resolve()}); remove the link or choose another DIR"
+        )
     existing = [str(path) for path in targets if path.exists() or path.is_symlink()]
     if existing and not args.force:
         raise UsageError(f"init: {', '.join(existing)} already exist; pass --force to replace them, or choose another DIR")

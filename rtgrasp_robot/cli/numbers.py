@@ -16,8 +16,11 @@ def _number(value: float) -> str:
 
 
 def _bounds(ge: float | None, gt: float | None, le: float | None) -> str:
-    parts = [f"at least {_number(ge)}" if ge is not None else "", f"above {_number(gt)}" if gt is not None else "",
-             f"at most {_number(le)}" if le is not None else ""]
+    parts = [
+        f"at least {_number(ge)}" if ge is not None else "",
+        f"above {_number(gt)}" if gt is not None else "",
+        f"at most {_number(le)}" if le is not None else "",
+    ]
     return " and ".join(p for p in parts if p)
 
 
@@ -71,7 +74,12 @@ class Real:
             value = float(text.strip())
         except ValueError:
             raise argparse.ArgumentTypeError(f"must be {wanted}, got {text[:40]!r}") from None
-        ok = math.isfinite(value) and (self.ge is None or value >= self.ge) and (self.gt is None or value > self.gt) and (self.le is None or value <= self.le)
+        ok = (
+            math.isfinite(value)
+            and (self.ge is None or value >= self.ge)
+            and (self.gt is None or value > self.gt)
+            and (self.le is None or value <= self.le)
+        )
         if not ok:
             raise argparse.ArgumentTypeError(f"must be {wanted}, got {text[:40]!r}")
         return value

@@ -27,8 +27,10 @@ class RenamedOption(argparse.Action):
         import sys
 
         if option_string is not None and option_string != self.option_strings[0]:
-            print(f"note: {option_string} is now {self.option_strings[0]} (same meaning); {option_string} goes in the next release",
-                  file=sys.stderr)
+            print(
+                f"note: {option_string} is now {self.option_strings[0]} (same meaning); {option_string} goes in the next release",
+                file=sys.stderr,
+            )
         setattr(namespace, self.dest, values)
 
 
@@ -42,9 +44,16 @@ def workcell_options(set_example: str = "motion.speed_scale=0.3") -> argparse.Ar
     parser.add_argument("--config", type=Path, metavar="FILE", help="workcell YAML (default: the built-in simulated workcell)")
     parser.add_argument("--driver", metavar="NAME", help="driver backend (overrides driver.type)")
     parser.add_argument("--camera", metavar="NAME", help="camera backend (overrides camera.type)")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=f"override one workcell value, e.g. --set {set_example} (repeatable)")
     parser.add_argument(
-        "--sim-truth", action="store_true",
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help=f"override one workcell value, e.g. --set {set_example} (repeatable)",
+    )
+    parser.add_argument(
+        "--sim-truth",
+        action="store_true",
         help="in the simulator, keep the camera where the built-in workcell's calibration puts it (its ground truth), so a calibration "
         "written there is tried against it; the same as --set camera.truth=<that file>, which an explicit --set overrides",
     )
@@ -67,13 +76,19 @@ def model_options(*, implies: bool = True, workcell: bool = True) -> argparse.Ar
     served = " (implies --predictor rtgrasp-server)" if implies else ""
     default = f"the workcell's predictor.type; built in: {DEFAULT_PREDICTOR}" if workcell else DEFAULT_PREDICTOR
     parser.add_argument("--predictor", metavar="NAME", help=f"predictor backend (default: {default})")
-    parser.add_argument("--model", metavar="DIR|ID", help=f"model folder for the rtgrasp predictor, or a shipped model's id, e.g. rt-sim-tiny{local}")
+    parser.add_argument(
+        "--model", metavar="DIR|ID", help=f"model folder for the rtgrasp predictor, or a shipped model's id, e.g. rt-sim-tiny{local}"
+    )
     parser.add_argument("--adapter", metavar="DIR", help="with --predictor rtgrasp: a LoRA adapter folder (sets predictor.adapter)")
     parser.add_argument("--model-server", type=server_url, metavar="URL", help=f"an OpenAI-compatible server running RT-Grasp{served}")
     parser.add_argument("--model-name", metavar="NAME", help="with --model-server: the served model's name")
-    parser.add_argument("--model-variant", choices=sorted(ANSWER_FORMATS), metavar="VARIANT",
-                        help=f"the answer variant the model writes ({', '.join(sorted(ANSWER_FORMATS))}; sets predictor.variant): "
-                        "a served model's, which the server cannot tell (default rt); a local model records its own")
+    parser.add_argument(
+        "--model-variant",
+        choices=sorted(ANSWER_FORMATS),
+        metavar="VARIANT",
+        help=f"the answer variant the model writes ({', '.join(sorted(ANSWER_FORMATS))}; sets predictor.variant): "
+        "a served model's, which the server cannot tell (default rt); a local model records its own",
+    )
     return parser
 
 
@@ -83,7 +98,9 @@ def threads_option() -> argparse.ArgumentParser:
 
     parser = _parent()
     parser.add_argument(
-        "--threads", type=COUNT, metavar="N",
+        "--threads",
+        type=COUNT,
+        metavar="N",
         help="torch threads for the model (default: OMP_NUM_THREADS if set, else the CPUs this process may use that the "
         "machine's load leaves free, at least 1)",
     )

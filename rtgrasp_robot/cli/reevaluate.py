@@ -21,7 +21,8 @@ REEVALUATIONS = "reevaluations"
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``reevaluate`` verb."""
     parser = verbs.add_parser(
-        "reevaluate", help="run another predictor on a session's logged crops and compare with the grasps the arm executed",
+        "reevaluate",
+        help="run another predictor on a session's logged crops and compare with the grasps the arm executed",
         description="Predict every finished trial of a session again from its logged crop (colour and depth) and instruction, "
         "and report per object how often the new grasp matches the executed grasp that lifted the object, and how often one "
         "that failed on it (the rectangle metric of `eval`). No robot and no simulator are used.",
@@ -29,12 +30,25 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("session", type=Path, metavar="SESSION_DIR", help="a session folder that `run` wrote")
     which = parser.add_mutually_exclusive_group()
-    which.add_argument("--predictor", metavar="NAME", help=f"a predictor backend, e.g. geometric or grconvnet (default: {DEFAULT_PREDICTOR})")
-    which.add_argument("--model", type=_model, metavar="DIR|ID", help="a LLaVA-family model folder (the rtgrasp predictor), or a shipped model's id, e.g. rt-sim-tiny")
+    which.add_argument(
+        "--predictor", metavar="NAME", help=f"a predictor backend, e.g. geometric or grconvnet (default: {DEFAULT_PREDICTOR})"
+    )
+    which.add_argument(
+        "--model",
+        type=_model,
+        metavar="DIR|ID",
+        help="a LLaVA-family model folder (the rtgrasp predictor), or a shipped model's id, e.g. rt-sim-tiny",
+    )
     parser.add_argument("--adapter", type=Path, metavar="DIR", help="a LoRA adapter for --model")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a predictor setting, e.g. --set predictor.min_quality=0")
-    parser.add_argument("--out", type=Path, metavar="DIR",
-                        help=f"where the outputs go (default: {REEVALUATIONS}/<session folder name>/<predictor and model>, in the current folder)")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a predictor setting, e.g. --set predictor.min_quality=0"
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help=f"where the outputs go (default: {REEVALUATIONS}/<session folder name>/<predictor and model>, in the current folder)",
+    )
     parser.set_defaults(handler=handle)
 
 
@@ -51,7 +65,9 @@ def handle(args: argparse.Namespace) -> int:
     if args.adapter is not None and args.model is None:
         raise UsageError("--adapter is a LoRA adapter of --model; give --model DIR too")
     if any(not item.startswith("predictor.") for item in args.set):
-        raise UsageError("reevaluate --set overrides predictor settings only (predictor.KEY=VALUE); the session's workcell is as it recorded")
+        raise UsageError(
+            "reevaluate --set overrides predictor settings only (predictor.KEY=VALUE); the session's workcell is as it recorded"
+        )
     session = SessionDir.open(args.session)
     label = " ".join([_predictor_name(args), *(item.removeprefix("predictor.") for item in args.set)])
     out = args.out or Path(REEVALUATIONS) / session.path.resolve().name / folder_label(label)

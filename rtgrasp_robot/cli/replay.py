@@ -25,17 +25,39 @@ PORT = Whole(ge=1, le=65535)
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``replay`` verb."""
-    parser = verbs.add_parser("replay", help="open a trial's .rrd log in the Rerun viewer, serve it to a browser, draw it as a PNG, or summarise it",
-                              parents=[force_option("with --png: overwrite OUT.png")])
+    parser = verbs.add_parser(
+        "replay",
+        help="open a trial's .rrd log in the Rerun viewer, serve it to a browser, draw it as a PNG, or summarise it",
+        parents=[force_option("with --png: overwrite OUT.png")],
+    )
     parser.add_argument("file", type=Path, metavar="FILE.rrd", help="a trial log written by 'run'")
-    parser.add_argument("--summary", action="store_true", help="print the trial's object, pose, text and outcome instead of opening the viewer")
+    parser.add_argument(
+        "--summary", action="store_true", help="print the trial's object, pose, text and outcome instead of opening the viewer"
+    )
     parser.add_argument("--json", action="store_true", help="with --summary: print JSON")
-    parser.add_argument("--png", type=Path, metavar="OUT.png", help="draw the trial's crop with the predicted grasp rectangle, coloured by outcome, "
-                        "and the start of the reasoning into OUT.png (no display needed)")
-    parser.add_argument("--web", action="store_true", help="serve Rerun's web viewer on the file and print its URL (no display needed; Ctrl-C stops it)")
-    parser.add_argument("--web-port", type=PORT, default=WEB_PORT, metavar="PORT", help=f"with --web: the viewer page's HTTP port (default: {WEB_PORT})")
-    parser.add_argument("--grpc-port", type=PORT, default=GRPC_PORT, metavar="PORT", help=f"with --web: the port the page reads the recording from (default: {GRPC_PORT})")
-    parser.add_argument("--bind", default="127.0.0.1", metavar="ADDRESS", help="where the viewer's server listens (default: 127.0.0.1, this machine only)")
+    parser.add_argument(
+        "--png",
+        type=Path,
+        metavar="OUT.png",
+        help="draw the trial's crop with the predicted grasp rectangle, coloured by outcome, "
+        "and the start of the reasoning into OUT.png (no display needed)",
+    )
+    parser.add_argument(
+        "--web", action="store_true", help="serve Rerun's web viewer on the file and print its URL (no display needed; Ctrl-C stops it)"
+    )
+    parser.add_argument(
+        "--web-port", type=PORT, default=WEB_PORT, metavar="PORT", help=f"with --web: the viewer page's HTTP port (default: {WEB_PORT})"
+    )
+    parser.add_argument(
+        "--grpc-port",
+        type=PORT,
+        default=GRPC_PORT,
+        metavar="PORT",
+        help=f"with --web: the port the page reads the recording from (default: {GRPC_PORT})",
+    )
+    parser.add_argument(
+        "--bind", default="127.0.0.1", metavar="ADDRESS", help="where the viewer's server listens (default: 127.0.0.1, this machine only)"
+    )
     parser.set_defaults(handler=handle)
 
 

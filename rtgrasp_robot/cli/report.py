@@ -24,17 +24,29 @@ def contact_sheet_names(session_names: list[str]) -> list[str]:
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register the ``report`` verb."""
     parser = verbs.add_parser(
-        "report", help="compare sessions: success per object and per method, with 95%% Wilson intervals",
+        "report",
+        help="compare sessions: success per object and per method, with 95%% Wilson intervals",
         description="Put sessions written by `run` side by side: one row per object, one column per session, each "
         "method's success with a 95% Wilson interval, and failures by reason. Only finished trials count, and only "
         "the trials every session planned alike.",
         parents=[force_option("overwrite a report already in --out")],
     )
     parser.add_argument("sessions", nargs="+", type=Path, metavar="SESSION_DIR", help="session folders under logs/")
-    parser.add_argument("--out", type=Path, metavar="DIR", help=f"also write {REPORT_TXT}, {REPORT_CSV}, the figure ({', '.join(FIGURES)}), Table II ({TABLE2_CSV}, {TABLE_TEX}) "
-                        "and each session's contact sheet (contact_sheet_SESSION.png: every trial's crop with its grasp) into DIR")
-    parser.add_argument("--reevaluation", action="append", default=[], type=Path, metavar="DIR",
-                        help="add a `reevaluate` output as a column: its grasps' matches of the executed grasps that lifted (repeatable)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help=f"also write {REPORT_TXT}, {REPORT_CSV}, the figure ({', '.join(FIGURES)}), Table II ({TABLE2_CSV}, {TABLE_TEX}) "
+        "and each session's contact sheet (contact_sheet_SESSION.png: every trial's crop with its grasp) into DIR",
+    )
+    parser.add_argument(
+        "--reevaluation",
+        action="append",
+        default=[],
+        type=Path,
+        metavar="DIR",
+        help="add a `reevaluate` output as a column: its grasps' matches of the executed grasps that lifted (repeatable)",
+    )
     parser.set_defaults(handler=handle)
 
 

@@ -39,8 +39,23 @@ HOW_TO_GET_OBJECTS = (
     f"or run the built-in example: --objects {BUILTIN_PREFIX}{HOUSEHOLD_OBJECTS}"
 )
 
-RECORDED = ("config", "driver", "world", "bridge", "camera", "predictor", "model", "adapter", "model_server", "model_name", "model_variant",
-            "instruction_source", "sim_truth", "set", "attempts")
+RECORDED = (
+    "config",
+    "driver",
+    "world",
+    "bridge",
+    "camera",
+    "predictor",
+    "model",
+    "adapter",
+    "model_server",
+    "model_name",
+    "model_variant",
+    "instruction_source",
+    "sim_truth",
+    "set",
+    "attempts",
+)
 """The options a resumed session takes from its record instead."""
 
 
@@ -54,37 +69,61 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         parents=[workcell_options(), model_options(), threads_option()],
     )
     parser.add_argument(
-        "--objects", type=objects_file, metavar="FILE",
+        "--objects",
+        type=objects_file,
+        metavar="FILE",
         help=f"object file, e.g. household.yaml (required unless --resume); {BUILTIN_PREFIX}{HOUSEHOLD_OBJECTS} is the built-in example",
     )
-    parser.add_argument("--bridge", metavar="ENDPOINT", help="drive the arm through the franka bridge at ENDPOINT, e.g. tcp://10.0.0.2:5555 (implies --driver bridge)")
+    parser.add_argument(
+        "--bridge",
+        metavar="ENDPOINT",
+        help="drive the arm through the franka bridge at ENDPOINT, e.g. tcp://10.0.0.2:5555 (implies --driver bridge)",
+    )
     parser.add_argument("--bridge-server-key", type=Path, metavar="FILE", help="with --bridge: the bridge's CurveZMQ public key file")
     parser.add_argument("--bridge-client-key", type=Path, metavar="FILE", help="with --bridge: this client's CurveZMQ secret key file")
     parser.add_argument(
-        "--world", metavar="NAME",
+        "--world",
+        metavar="NAME",
         help="the simulated world: mujoco or kinematic (the mock driver moves a hand in it), or physics (franky-sim's "
         "FR3 behind the real bridge and pylibfranka, started as child processes; implies --driver bridge and robot.model=fr3)",
     )
     parser.add_argument(
-        "--instruction-source", choices=("task", "object"), metavar="SOURCE",
+        "--instruction-source",
+        choices=("task", "object"),
+        metavar="SOURCE",
         help="task (default): each trial's instruction is a training phrasing drawn for it, as in the paper's test; "
         "object: the object's instruction hint from the object file",
     )
     parser.add_argument(
-        "--attempts", type=COUNT, metavar="N",
+        "--attempts",
+        type=COUNT,
+        metavar="N",
         help="grasps each trial may take (default 1): after a failed grasp the model is told what happened, in the same "
         "conversation, and grasps again; needs a model (--model or --model-server)",
     )
-    parser.add_argument("--limit", type=COUNT, metavar="N", help="plan the first N trials of the object file; with --resume, extend the plan to them")
-    parser.add_argument("--out", "--logs", type=Path, default=Path("logs"), metavar="DIR", action=RenamedOption, dest="out",
-                        help="where session folders go (default: logs, in the current folder; --logs is its old name)")
+    parser.add_argument(
+        "--limit", type=COUNT, metavar="N", help="plan the first N trials of the object file; with --resume, extend the plan to them"
+    )
+    parser.add_argument(
+        "--out",
+        "--logs",
+        type=Path,
+        default=Path("logs"),
+        metavar="DIR",
+        action=RenamedOption,
+        dest="out",
+        help="where session folders go (default: logs, in the current folder; --logs is its old name)",
+    )
     parser.add_argument("--resume", type=Path, metavar="DIR", help="run the unfinished trials of the plan of the session in DIR")
     parser.add_argument(
-        "--interactive", action="store_true",
+        "--interactive",
+        action="store_true",
         help="show each prediction (text, and the grasp in the live Rerun viewer) to accept, refine in words, or skip",
     )
     parser.add_argument(
-        "--operator-script", type=Path, metavar="FILE",
+        "--operator-script",
+        type=Path,
+        metavar="FILE",
         help="answer as the operator from a YAML file: per trial or object the instruction, the refinements and accept/skip, "
         "and every yes/no prompt (reviews each prediction like --interactive, unattended; see trials/operator_script.py)",
     )
@@ -103,7 +142,9 @@ def objects_file(text: str) -> Path:
         wanted = text.removeprefix(BUILTIN_PREFIX)
         name = next((f for f in BUILTIN_OBJECT_FILES if wanted in (f, Path(f).stem)), None)
         if name is None:
-            raise argparse.ArgumentTypeError(f"no built-in object file {text!r}; the built-in ones are {', '.join(BUILTIN_PREFIX + f for f in BUILTIN_OBJECT_FILES)}")
+            raise argparse.ArgumentTypeError(
+                f"no built-in object file {text!r}; the built-in ones are {', '.join(BUILTIN_PREFIX + f for f in BUILTIN_OBJECT_FILES)}"
+            )
         return builtin_file(name)
     path = Path(text).expanduser()
     if not path.exists() and not path.is_symlink():
@@ -119,7 +160,9 @@ def handle(args: argparse.Namespace) -> int:
     request = _request(args)
     operator_for = _operator_factory(args)
     result = run_session(
-        request, operator_for, review=args.interactive or args.operator_script is not None,
+        request,
+        operator_for,
+        review=args.interactive or args.operator_script is not None,
         live_viewer=live_viewer_url if args.interactive else None,
     )
     return _report_end(result)
@@ -151,8 +194,13 @@ def _request(args: argparse.Namespace) -> NewSession | ResumedSession:
     if args.objects is None:
         raise UsageError(f"run needs an object file: --objects FILE, or --resume DIR; {HOW_TO_GET_OBJECTS}")
     return NewSession(
-        args.objects, _fresh_workcell(args), str(args.config) if args.config else BUILT_IN_SOURCE,
-        InstructionSource(args.instruction_source or InstructionSource.TASK.value), args.out, args.limit, args.attempts or 1,
+        args.objects,
+        _fresh_workcell(args),
+        str(args.config) if args.config else BUILT_IN_SOURCE,
+        InstructionSource(args.instruction_source or InstructionSource.TASK.value),
+        args.out,
+        args.limit,
+        args.attempts or 1,
     )
 
 
@@ -231,7 +279,11 @@ def _fresh_workcell(args: argparse.Namespace) -> dict:
     if (args.bridge_server_key is None) != (args.bridge_client_key is None):
         raise UsageError("CurveZMQ needs both --bridge-server-key and --bridge-client-key")
     world_flags, world_driver = _world_flags(args)
-    backends = {"driver": args.driver or world_driver or ("bridge" if args.bridge else None), "camera": args.camera, "predictor": predictor_name}
+    backends = {
+        "driver": args.driver or world_driver or ("bridge" if args.bridge else None),
+        "camera": args.camera,
+        "predictor": predictor_name,
+    }
     if args.bridge:
         model_flags.append(f"driver.endpoint={args.bridge}")
         if args.bridge_server_key:

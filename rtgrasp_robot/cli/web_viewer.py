@@ -121,7 +121,9 @@ def serve(rrd: Path, bind: str, web_port: int, grpc_port: int) -> int:
                 if child.poll() is not None:
                     raise RtGraspError(f"the Rerun web viewer exited with code {child.returncode} before it listened: {_last_line(log)}")
                 if time.monotonic() > deadline:
-                    raise RtGraspError(f"the Rerun web viewer did not listen on {host}:{web_port} within {START_TIMEOUT_S:.0f} s: {_last_line(log)}")
+                    raise RtGraspError(
+                        f"the Rerun web viewer did not listen on {host}:{web_port} within {START_TIMEOUT_S:.0f} s: {_last_line(log)}"
+                    )
                 pause(POLL_S)
             print(f"web viewer: {viewer_url(host, web_port, grpc_port)}", flush=True)
             print(f"serving {rrd} on {bind} (ports {web_port} and {grpc_port}); Ctrl-C stops it", flush=True)

@@ -73,7 +73,9 @@ def _read_pipe(path: Path, what: str, key: str, timeout_s: float) -> bytes:
             except BlockingIOError:  # a writer that has not written yet
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
-                    raise ConfigError(str(path), key, f"the {what} is a pipe that gave no end of data within {timeout_s:.0f} s; save it to a file first") from None
+                    raise ConfigError(
+                        str(path), key, f"the {what} is a pipe that gave no end of data within {timeout_s:.0f} s; save it to a file first"
+                    ) from None
                 select.select([fd], [], [], remaining)
                 continue
             if not chunk:
@@ -84,7 +86,13 @@ def _read_pipe(path: Path, what: str, key: str, timeout_s: float) -> bytes:
 
 
 def read_bytes(
-    path: Path | str, what: str = "file", *, key: str = "", allow_empty: bool = True, pipes: bool = False, pipe_timeout_s: float = PIPE_TIMEOUT_S
+    path: Path | str,
+    what: str = "file",
+    *,
+    key: str = "",
+    allow_empty: bool = True,
+    pipes: bool = False,
+    pipe_timeout_s: float = PIPE_TIMEOUT_S,
 ) -> bytes:
     """The bytes of a regular file (or, with ``pipes``, of a pipe such as ``<(cat file)``, read
     once, non-blocking and against a deadline: a FIFO with no writer reads as empty at once).
@@ -123,7 +131,9 @@ def read_text(path: Path | str, what: str = "file", *, key: str = "") -> str:
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as err:
-        raise ConfigError(str(path), key, f"is not UTF-8 text (byte {data[err.start]:#04x} at offset {err.start}); is it the {what}?") from None
+        raise ConfigError(
+            str(path), key, f"is not UTF-8 text (byte {data[err.start]:#04x} at offset {err.start}); is it the {what}?"
+        ) from None
 
 
 def read_image(path: Path | str, flags: int | None = None, what: str = "image", *, key: str = "") -> np.ndarray:
@@ -146,7 +156,9 @@ def read_image(path: Path | str, flags: int | None = None, what: str = "image", 
     except cv2.error:
         image = None
     if image is None or image.size == 0:
-        raise ConfigError(str(path), key, f"the {what} cannot be decoded ({len(data)} bytes that are no PNG, JPEG or other image); replace it")
+        raise ConfigError(
+            str(path), key, f"the {what} cannot be decoded ({len(data)} bytes that are no PNG, JPEG or other image); replace it"
+        )
     return image
 
 

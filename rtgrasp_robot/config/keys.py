@@ -100,7 +100,13 @@ def type_name(tp: Any, metadata: typing.Mapping[str, Any] | None = None) -> str:
 
 
 def _plural(name: str) -> str:
-    return {"whole number": "whole numbers", "number": "numbers", "text": "texts", "path": "paths", "true or false": "true/false values"}.get(name, name)
+    return {
+        "whole number": "whole numbers",
+        "number": "numbers",
+        "text": "texts",
+        "path": "paths",
+        "true or false": "true/false values",
+    }.get(name, name)
 
 
 def _default_text(f: dataclasses.Field) -> str:

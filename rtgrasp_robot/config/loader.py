@@ -146,7 +146,9 @@ class Tagged:
             UnknownBackendError: ``name`` is not registered.
         """
         if not isinstance(name, str):
-            raise ConfigError(source, key, f"expected the name of a {cls.kind} (text), got {_describe(name)}; choose one of: {', '.join(cls.choices())}")
+            raise ConfigError(
+                source, key, f"expected the name of a {cls.kind} (text), got {_describe(name)}; choose one of: {', '.join(cls.choices())}"
+            )
         try:
             return cls._registry[name]
         except KeyError:
@@ -274,7 +276,9 @@ def parse_yaml(data: bytes, path: Path | str) -> Any:
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as err:
-        raise ConfigError(str(path), "", f"is not UTF-8 text (byte {err.object[err.start]:#04x} at offset {err.start}); is it the right file?") from None
+        raise ConfigError(
+            str(path), "", f"is not UTF-8 text (byte {err.object[err.start]:#04x} at offset {err.start}); is it the right file?"
+        ) from None
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as err:
@@ -372,9 +376,7 @@ def _convert(value: Any, tp: Any, source: str, key: str, meta: Mapping[str, Any]
     if origin is Literal:
         choices = typing.get_args(tp)
         if value not in choices:
-            raise ConfigError(
-                source, key, f"got {_describe(value)}; choose one of: {', '.join(map(str, choices))}"
-            )
+            raise ConfigError(source, key, f"got {_describe(value)}; choose one of: {', '.join(map(str, choices))}")
         return value
     if origin is tuple:
         return _convert_tuple(value, tp, source, key, meta)
@@ -428,9 +430,7 @@ def _check_range(number: float, source: str, key: str, meta: Mapping[str, Any] |
             raise ConfigError(source, key, f"{_show(number)} is out of range: it must be {symbol} {bound:g}")
 
 
-def _convert_tuple(
-    value: Any, tp: Any, source: str, key: str, meta: Mapping[str, Any] | None
-) -> tuple:
+def _convert_tuple(value: Any, tp: Any, source: str, key: str, meta: Mapping[str, Any] | None) -> tuple:
     if not isinstance(value, (list, tuple)):
         raise ConfigError(source, key, f"expected a list, got {_describe(value)}")
     args = typing.get_args(tp)
@@ -441,9 +441,7 @@ def _convert_tuple(
         item_types = list(args)
         expected = len(args)
     if expected is not None and len(value) != expected:
-        raise ConfigError(
-            source, key, f"expected exactly {expected} values, got {len(value)}"
-        )
+        raise ConfigError(source, key, f"expected exactly {expected} values, got {len(value)}")
     longest = meta.get("max_length") if meta else None
     if longest is not None and len(value) > longest:
         raise ConfigError(source, key, f"give at most {longest} values, not {len(value)}")
@@ -471,9 +469,7 @@ def _convert_dataclass(value: Any, cls: type, source: str, key: str) -> Any:
     data = dict(value)
     if issubclass(cls, Tagged) and not hasattr(cls, "type_name"):
         if "type" not in data:
-            raise ConfigError(
-                source, _join(key, "type"), f"is required; choose one of: {', '.join(cls.choices())}"
-            )
+            raise ConfigError(source, _join(key, "type"), f"is required; choose one of: {', '.join(cls.choices())}")
         cls = cls.lookup(data.pop("type"), source, _join(key, "type"))
     elif issubclass(cls, Tagged):
         tag = data.pop("type", cls.type_name)

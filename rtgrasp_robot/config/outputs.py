@@ -114,7 +114,7 @@ def _remove_stale_partials(path: Path) -> None:
         return
     prefix = f".{path.stem}{_PARTIAL}"
     for stale in parent.glob(f"{glob.escape(prefix)}*{glob.escape(path.suffix)}"):
-        pid = stale.name[len(prefix):len(stale.name) - len(path.suffix)]
+        pid = stale.name[len(prefix) : len(stale.name) - len(path.suffix)]
         if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)) and stale == _partial_name(path, int(pid)):
             if stale.is_dir() and not stale.is_symlink():
                 shutil.rmtree(stale, ignore_errors=True)
@@ -145,8 +145,11 @@ def _write_failure(path: Path, err: BaseException) -> OutputWriteError | None:
         reason = _REASONS.get(err.errno) if err.errno is not None else None
         return OutputWriteError(str(path), reason or err.strerror or str(err))
     text = str(err)
-    for words, reason in (("No space left", "no space left on the device"), ("Disk quota", "the disk quota is exceeded"),
-                          ("Permission denied", "permission denied")):
+    for words, reason in (
+        ("No space left", "no space left on the device"),
+        ("Disk quota", "the disk quota is exceeded"),
+        ("Permission denied", "permission denied"),
+    ):
         if words in text:
             return OutputWriteError(str(path), reason)
     return None

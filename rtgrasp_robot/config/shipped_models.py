@@ -65,4 +65,6 @@ def resolve_model(text: str | Path, option: str = "--model") -> Path:
     if path.is_absolute() or len(path.parts) > 1:
         return path.resolve()
     ids = ", ".join(models) or "none found"
-    raise UsageError(f"{option} {text}: no such folder, and no shipped model has that id (shipped: {ids}); give a model folder or one of those ids")
+    raise UsageError(
+        f"{option} {text}: no such folder, and no shipped model has that id (shipped: {ids}); give a model folder or one of those ids"
+    )

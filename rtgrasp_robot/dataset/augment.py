@@ -30,7 +30,9 @@ class AugmentSettings:
     max_shift_px: float = 50.0
 
 
-def affine(angle_rad: float, zoom: float, shift_px: tuple[float, float], source_size: tuple[int, int], crop_px: int = CROP_PX) -> NDArray[np.float64]:
+def affine(
+    angle_rad: float, zoom: float, shift_px: tuple[float, float], source_size: tuple[int, int], crop_px: int = CROP_PX
+) -> NDArray[np.float64]:
     """The 2x3 map from source pixels to crop pixels.
 
     Args:
@@ -57,7 +59,9 @@ def transform_rects(rects: list[GraspRect], m: NDArray, crop_px: int = CROP_PX) 
     return out
 
 
-def augment(image: NDArray, rects: list[GraspRect], rng: random.Random, settings: AugmentSettings) -> tuple[NDArray, list[GraspRect], NDArray]:
+def augment(
+    image: NDArray, rects: list[GraspRect], rng: random.Random, settings: AugmentSettings
+) -> tuple[NDArray, list[GraspRect], NDArray]:
     """One random augmentation of an image and its rectangles.
 
     Returns:

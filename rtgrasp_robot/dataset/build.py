@@ -123,7 +123,9 @@ def _drawn(settings: BuildSettings, sample_id: str, kind: str, fraction: float, 
     return rng if rng.random() < fraction else None
 
 
-def _wrong_turn(entry: ObjectEntry, templates: ReasoningTemplates, negatives: list, rng: random.Random) -> tuple[FailureKind, dict[str, Any]]:
+def _wrong_turn(
+    entry: ObjectEntry, templates: ReasoningTemplates, negatives: list, rng: random.Random
+) -> tuple[FailureKind, dict[str, Any]]:
     """A negative drawn for a dialogue's first answer: its failure kind, and the turn's target and answers."""
     wrong, kind = rng.choice(negatives)
     pose = Pose(wrong.x / CROP_PX, wrong.y / CROP_PX, wrong.theta_rad)
@@ -167,8 +169,16 @@ def _write_png(path: Path, image: np.ndarray) -> None:
     path.write_bytes(data.tobytes())
 
 
-def _write_sample(task: _Task, sample_id: str, crop: np.ndarray, m: np.ndarray, rects: list, depth: np.ndarray | None,
-                  rng: random.Random, negatives: list | None = None) -> dict[str, Any]:
+def _write_sample(
+    task: _Task,
+    sample_id: str,
+    crop: np.ndarray,
+    m: np.ndarray,
+    rects: list,
+    depth: np.ndarray | None,
+    rng: random.Random,
+    negatives: list | None = None,
+) -> dict[str, Any]:
     """Write one sample's crop (and depth) and return its record; ``negatives`` (in the crop) may
     make it a refinement or a correction dialogue."""
     image, entry, templates, _settings, out = task
@@ -181,9 +191,15 @@ def _write_sample(task: _Task, sample_id: str, crop: np.ndarray, m: np.ndarray, 
     pose = Pose(target.x / CROP_PX, target.y / CROP_PX, target.theta_rad)
     text = instruction(rng)
     record = {
-        "id": sample_id, "image": name, "source_image": image.image_id, "object": entry.object_id,
-        "category": entry.category, "instruction": text, "target": target.as_list(),
-        "rectangles": [r.as_list() for r in rects], "answers": _answers(entry, templates, pose, rng),
+        "id": sample_id,
+        "image": name,
+        "source_image": image.image_id,
+        "object": entry.object_id,
+        "category": entry.category,
+        "instruction": text,
+        "target": target.as_list(),
+        "rectangles": [r.as_list() for r in rects],
+        "answers": _answers(entry, templates, pose, rng),
     }
     refinement = _refinement(task, sample_id, negatives or [])
     if refinement is not None:
@@ -271,13 +287,21 @@ def choose_variants(
     unfilled = [image for image, category in categories if category in UNFILLED]
     misspelt = sorted({category for _, category in categories if category not in UNFILLED} - set(templates.by_category))
     if misspelt:
-        raise ConfigError(object_map, "category", f"no reasoning templates for: {', '.join(misspelt)} (correct them, see reasoning_templates.yaml, "
-                          f"or build only --variants no-reasoning-a,no-reasoning-b)")
+        raise ConfigError(
+            object_map,
+            "category",
+            f"no reasoning templates for: {', '.join(misspelt)} (correct them, see reasoning_templates.yaml, "
+            f"or build only --variants no-reasoning-a,no-reasoning-b)",
+        )
     if not unfilled:
         return tuple(wanted), {}
     why = f"{len(unfilled)} of {len(categories)} images have no category ('{UNKNOWN}' or empty), e.g. {', '.join(unfilled[:3])}"
     if requested is not None:
-        raise ConfigError(object_map, "category", f"--variants {','.join(needing)} needs every image's category: {why}; fill them in, or leave {','.join(needing)} out")
+        raise ConfigError(
+            object_map,
+            "category",
+            f"--variants {','.join(needing)} needs every image's category: {why}; fill them in, or leave {','.join(needing)} out",
+        )
     return tuple(v for v in wanted if v not in needing), {v: f"{why}; fill them in and build again to get it" for v in needing}
 
 
@@ -308,19 +332,34 @@ def build_dataset(cornell_dir: Path, out_dir: Path, object_map: Path, settings: 
     missing = [i.image_id for i in images if i.image_id not in mapping]
     if missing:
         raise ConfigError(str(object_map), "", f"{len(missing)} images are not mapped, e.g. {', '.join(missing[:5])}")
-    variants, skipped = choose_variants(settings.variants, [(i.image_id, mapping[i.image_id].category) for i in images], templates, str(object_map))
+    variants, skipped = choose_variants(
+        settings.variants, [(i.image_id, mapping[i.image_id].category) for i in images], templates, str(object_map)
+    )
     for variant, reason in skipped.items():
         print(f"skipped the {variant} variant: {reason}")
     out = Path(out_dir)
     if out.exists() and any(out.iterdir()):
         raise ConfigError(str(out), "", "the output folder is not empty; choose a new one")
     with atomic_folder(out) as partial:  # a Ctrl-C, an error or a full disk leaves no half-built dataset
-        summary = _write_dataset(images, report, mapping, templates, variants, skipped, settings, partial, cornell_dir, object_map, progress)
+        summary = _write_dataset(
+            images, report, mapping, templates, variants, skipped, settings, partial, cornell_dir, object_map, progress
+        )
     return summary
 
 
-def _write_dataset(images: list[CornellImage], report: Any, mapping: dict[str, ObjectEntry], templates: ReasoningTemplates, variants: tuple[str, ...],
-                   skipped: dict[str, str], settings: BuildSettings, out: Path, cornell_dir: Path, object_map: Path, progress: bool) -> dict[str, Any]:
+def _write_dataset(
+    images: list[CornellImage],
+    report: Any,
+    mapping: dict[str, ObjectEntry],
+    templates: ReasoningTemplates,
+    variants: tuple[str, ...],
+    skipped: dict[str, str],
+    settings: BuildSettings,
+    out: Path,
+    cornell_dir: Path,
+    object_map: Path,
+    progress: bool,
+) -> dict[str, Any]:
     """Write the samples, folds and ``build.json`` of a checked build into ``out``; returns the report."""
     from tqdm import tqdm
 
@@ -334,7 +373,7 @@ def _write_dataset(images: list[CornellImage], report: Any, mapping: dict[str, O
     originals: list[dict[str, Any]] = []
     bar = tqdm(total=len(tasks), unit="image", desc="building", disable=not progress)
     with Pool(settings.workers) if settings.workers > 1 else contextlib.nullcontext() as pool:
-        for batch, original in (pool.imap(_build_image, tasks, chunksize=1) if pool else map(_build_image, tasks)):
+        for batch, original in pool.imap(_build_image, tasks, chunksize=1) if pool else map(_build_image, tasks):
             records.extend(batch)
             originals.extend([original] if original else [])
             bar.update(1)
@@ -360,7 +399,10 @@ def _write_dataset(images: list[CornellImage], report: Any, mapping: dict[str, O
         "format": "rtgrasp-dataset/1",
         "cornell_dir": str(Path(cornell_dir).resolve()),
         "object_map": str(Path(object_map).resolve()),
-        "settings": {**asdict(settings), "augment": {**asdict(settings.augment), "max_rotation_deg": math.degrees(settings.augment.max_rotation_rad)}},
+        "settings": {
+            **asdict(settings),
+            "augment": {**asdict(settings.augment), "max_rotation_deg": math.degrees(settings.augment.max_rotation_rad)},
+        },
         "variants": list(variants),
         "skipped_variants": skipped,
         "images": len(images),
@@ -382,7 +424,9 @@ def fold_file_name(fold: int, sample_set: SampleSet = SampleSet.AUGMENTED) -> st
     return f"fold{fold}.json" if sample_set is SampleSet.AUGMENTED else f"fold{fold}-{sample_set.value}.json"
 
 
-def load_fold(data_dir: Path, split: str, fold: int, variant: str = "rt", sample_set: SampleSet = SampleSet.AUGMENTED) -> list[dict[str, Any]]:
+def load_fold(
+    data_dir: Path, split: str, fold: int, variant: str = "rt", sample_set: SampleSet = SampleSet.AUGMENTED
+) -> list[dict[str, Any]]:
     """The samples of one fold (the test set of fold ``fold``), augmented or original.
 
     Raises:
@@ -392,15 +436,21 @@ def load_fold(data_dir: Path, split: str, fold: int, variant: str = "rt", sample
     if not path.is_file() and sample_set is SampleSet.ORIGINAL and (Path(data_dir) / variant / split / fold_file_name(fold)).is_file():
         raise ConfigError(str(path), "", "this dataset has no original-image set (it was built before they were written); rebuild it")
     if not path.is_file() and (Path(data_dir) / "build.json").is_file() and not (Path(data_dir) / variant).is_dir():
-        raise ConfigError(str(data_dir), "", f"the dataset has no {variant} variant; build it with `dataset build ... --variants` naming it")
+        raise ConfigError(
+            str(data_dir), "", f"the dataset has no {variant} variant; build it with `dataset build ... --variants` naming it"
+        )
     if not path.is_file():
         raise ConfigError(str(path), "", "no such fold; build the dataset with `rtgrasp-robot dataset build` first")
     try:
         samples = json.loads(path.read_bytes().decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ConfigError(str(path), "", f"is not a readable fold ({err}); build the dataset again with `rtgrasp-robot dataset build`") from None
+        raise ConfigError(
+            str(path), "", f"is not a readable fold ({err}); build the dataset again with `rtgrasp-robot dataset build`"
+        ) from None
     if not isinstance(samples, list):
-        raise ConfigError(str(path), "", "is not a fold (a JSON list of samples); build the dataset again with `rtgrasp-robot dataset build`")
+        raise ConfigError(
+            str(path), "", "is not a fold (a JSON list of samples); build the dataset again with `rtgrasp-robot dataset build`"
+        )
     for index, sample in enumerate(samples):
         problem = _sample_problem(sample)
         if problem:
@@ -416,7 +466,11 @@ def _sample_problem(sample: Any) -> str:
         if not isinstance(sample.get(key), str):
             return f"'{key}' is {sample.get(key)!r}, not text"
     turns = sample.get("conversations")
-    if not (isinstance(turns, list) and turns and all(isinstance(t, dict) and isinstance(t.get("value"), str) and t.get("from") in ("human", "gpt") for t in turns)):
+    if not (
+        isinstance(turns, list)
+        and turns
+        and all(isinstance(t, dict) and isinstance(t.get("value"), str) and t.get("from") in ("human", "gpt") for t in turns)
+    ):
         return "'conversations' is not a list of {from: human|gpt, value: text} turns"
     rects = sample.get("rectangles")
     if not (isinstance(rects, list) and rects and all(isinstance(r, list) and len(r) == 5 and all(_finite(v) for v in r) for r in rects)):

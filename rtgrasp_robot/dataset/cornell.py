@@ -175,7 +175,9 @@ def read_depth(pcd_path: Path) -> NDArray[np.float32]:
     except StopIteration:
         raise ConfigError(str(pcd_path), "", "not a PCD file: no DATA line") from None
     if lines[start - 1].split()[1:2] not in ([], ["ascii"]):
-        raise ConfigError(str(pcd_path), f"line {start}", f"only ASCII point clouds are read, not {lines[start - 1].strip()!r}; save it as 'DATA ascii'")
+        raise ConfigError(
+            str(pcd_path), f"line {start}", f"only ASCII point clouds are read, not {lines[start - 1].strip()!r}; save it as 'DATA ascii'"
+        )
     data = read_number_table("\n".join(lines[start:]), str(pcd_path), min_columns=5, first_line=start + 1, what="point cloud")
     if len(data):
         index = data[:, 4].astype(int)
@@ -191,8 +193,17 @@ def write_point_cloud(path: Path, depth_m: np.ndarray, k: Intrinsics) -> None:
     z_mm = depth_m[v, u].astype(np.float64) * 1000.0
     x_mm, y_mm = (u - k.cx_px) / k.fx_px * z_mm, (v - k.cy_px) / k.fy_px * z_mm
     rows = np.round(np.column_stack([x_mm, y_mm, z_mm, v * IMAGE_WIDTH_PX + u])).astype(np.int64).tolist()
-    header = ["# .PCD v.7 - Point Cloud Data file format", "FIELDS x y z rgb index", "SIZE 4 4 4 4 4", "TYPE F F F F U",
-              "COUNT 1 1 1 1 1", f"WIDTH {len(u)}", "HEIGHT 1", f"POINTS {len(u)}", "DATA ascii"]
+    header = [
+        "# .PCD v.7 - Point Cloud Data file format",
+        "FIELDS x y z rgb index",
+        "SIZE 4 4 4 4 4",
+        "TYPE F F F F U",
+        "COUNT 1 1 1 1 1",
+        f"WIDTH {len(u)}",
+        "HEIGHT 1",
+        f"POINTS {len(u)}",
+        "DATA ascii",
+    ]
     with open(path, "w", encoding="ascii") as handle:
         handle.write("\n".join(header) + "\n")
         handle.write("".join(f"{x} {y} {z} 0 {index}\n" for x, y, z, index in rows))

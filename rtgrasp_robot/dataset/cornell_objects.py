@@ -80,7 +80,8 @@ def read_object_map(path: Path) -> dict[str, ObjectEntry]:
         image_id = image_id.zfill(4)
         if image_id in first_line:
             raise ConfigError(
-                str(path), f"line {number}",
+                str(path),
+                f"line {number}",
                 f"image {image_id} is mapped twice, on lines {first_line[image_id]} and {number}; keep one line per image",
             )
         first_line[image_id] = number
@@ -102,7 +103,9 @@ def _histogram(path: Path) -> np.ndarray:
     """Hue-saturation histogram of the foreground: pixels far from the border's median colour
     (the table), so that the background, which fills most of a Cornell image, does not decide."""
     image = read_image(path, cv2.IMREAD_COLOR, "Cornell image")
-    border = np.concatenate([image[:8].reshape(-1, 3), image[-8:].reshape(-1, 3), image[:, :8].reshape(-1, 3), image[:, -8:].reshape(-1, 3)])
+    border = np.concatenate(
+        [image[:8].reshape(-1, 3), image[-8:].reshape(-1, 3), image[:, :8].reshape(-1, 3), image[:, -8:].reshape(-1, 3)]
+    )
     distance = np.linalg.norm(image.astype(np.float32) - np.median(border, axis=0), axis=2)
     mask = (distance > 40).astype(np.uint8)
     if mask.sum() < 50:
@@ -220,7 +223,9 @@ def propose_category(description: str, categories: Iterable[str]) -> str | None:
     return None
 
 
-def objects_from_z(images: list[CornellImage], z: dict[str, tuple[str, str]], categories: Iterable[str], *, similarity: float = 0.8) -> ZProposal:
+def objects_from_z(
+    images: list[CornellImage], z: dict[str, tuple[str, str]], categories: Iterable[str], *, similarity: float = 0.8
+) -> ZProposal:
     """Propose the map from ``z.txt``: Cornell's object ids, categories from its descriptions.
 
     Images ``z.txt`` does not list are grouped by :func:`propose_objects` (object ids ``x000``...).

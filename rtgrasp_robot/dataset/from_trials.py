@@ -95,14 +95,27 @@ class TrialsReport:
     def lines(self, out: Path) -> list[str]:
         """The summary for the terminal."""
         images = self.positives + self.negatives
-        lines = [(f"wrote {images} trial images ({self.positives} lifted: positive, {self.negatives} failed on the object: negative) "
-                 f"to {out}, from id {self.first_trial_id:04d}")]
+        lines = [
+            (
+                f"wrote {images} trial images ({self.positives} lifted: positive, {self.negatives} failed on the object: negative) "
+                f"to {out}, from id {self.first_trial_id:04d}"
+            )
+        ]
         if self.unlabelled:
-            lines.append(f"no rectangle for {sum(self.unlabelled.values())} finished trials (no grasp was executed, or its failure says "
-                         f"nothing about it): {', '.join(f'{r} {n}' for r, n in self.unlabelled.most_common())}")
-        lines.append("categories: " + ", ".join(f"{n} from the {s.value}" if s is not CategorySource.UNKNOWN else f"{n} {s.value}" for s, n in self.categories.items()))
+            lines.append(
+                f"no rectangle for {sum(self.unlabelled.values())} finished trials (no grasp was executed, or its failure says "
+                f"nothing about it): {', '.join(f'{r} {n}' for r, n in self.unlabelled.most_common())}"
+            )
+        lines.append(
+            "categories: "
+            + ", ".join(
+                f"{n} from the {s.value}" if s is not CategorySource.UNKNOWN else f"{n} {s.value}" for s, n in self.categories.items()
+            )
+        )
         for category, names in sorted(self.unknown_categories.items()):
-            lines.append(f"  '{category}' ({', '.join(sorted(names))}) has no reasoning templates: those images are '{UNKNOWN}'; edit {OBJECT_MAP} to set them")
+            lines.append(
+                f"  '{category}' ({', '.join(sorted(names))}) has no reasoning templates: those images are '{UNKNOWN}'; edit {OBJECT_MAP} to set them"
+            )
         if self.negatives:
             lines.append(f"  `dataset build` skips the {self.negatives} images with only a negative rectangle, as it skips Cornell's")
         if self.merged:
@@ -144,12 +157,16 @@ def write_trial_image(out: Path, image_id: int, trial: LoggedTrial, rect: GraspR
     h, w = crop.depth_m.shape
     left, top = (IMAGE_WIDTH_PX - w) // 2, (IMAGE_HEIGHT_PX - h) // 2
     if left < 0 or top < 0:
-        raise ConfigError(str(trial.session), trial.trial_id, f"the logged crop is {w}x{h}, larger than Cornell's {IMAGE_WIDTH_PX}x{IMAGE_HEIGHT_PX}")
+        raise ConfigError(
+            str(trial.session), trial.trial_id, f"the logged crop is {w}x{h}, larger than Cornell's {IMAGE_WIDTH_PX}x{IMAGE_HEIGHT_PX}"
+        )
     right, bottom = IMAGE_WIDTH_PX - w - left, IMAGE_HEIGHT_PX - h - top
     bgr = cv2.copyMakeBorder(crop.color_rgb[:, :, ::-1], top, bottom, left, right, cv2.BORDER_REPLICATE)
     depth_m = cv2.copyMakeBorder(crop.depth_m, top, bottom, left, right, cv2.BORDER_CONSTANT, value=0.0)
     k = crop.intrinsics
-    intrinsics = type(k)(width_px=IMAGE_WIDTH_PX, height_px=IMAGE_HEIGHT_PX, fx_px=k.fx_px, fy_px=k.fy_px, cx_px=k.cx_px + left, cy_px=k.cy_px + top)
+    intrinsics = type(k)(
+        width_px=IMAGE_WIDTH_PX, height_px=IMAGE_HEIGHT_PX, fx_px=k.fx_px, fy_px=k.fy_px, cx_px=k.cx_px + left, cy_px=k.cy_px + top
+    )
     moved = GraspRect(rect.x + left, rect.y + top, rect.theta_rad, rect.w, rect.h)
     path = _image_path(out, image_id, "r.png")
     path.parent.mkdir(exist_ok=True)
@@ -177,7 +194,9 @@ def merge_tree(tree: Path, object_map: Path | None, out: Path) -> tuple[dict[str
     images, _ = load_cornell(tree)
     map_path = object_map or tree / OBJECT_MAP
     if not map_path.is_file():
-        raise ConfigError(str(map_path), "--merge-objects", "the merged tree's object map does not exist; pass its map with --merge-objects")
+        raise ConfigError(
+            str(map_path), "--merge-objects", "the merged tree's object map does not exist; pass its map with --merge-objects"
+        )
     mapping = read_object_map(map_path)
     missing = [i.image_id for i in images if i.image_id not in mapping]
     if missing:
@@ -193,7 +212,13 @@ def merge_tree(tree: Path, object_map: Path | None, out: Path) -> tuple[dict[str
 
 
 def write_trials_dataset(
-    sessions: list[SessionDir], out: Path, template_keys: set[str], *, merge: Path | None = None, merge_objects: Path | None = None, force: bool = False
+    sessions: list[SessionDir],
+    out: Path,
+    template_keys: set[str],
+    *,
+    merge: Path | None = None,
+    merge_objects: Path | None = None,
+    force: bool = False,
 ) -> TrialsReport:
     """Write the sessions' labelled trials (and a merged tree) as a Cornell-layout tree.
 
@@ -217,8 +242,12 @@ def write_trials_dataset(
     finished = [(session, record) for session in sessions for record in finished_records(session)]
     if all(grasp_label(record) is GraspLabel.NONE for _, record in finished):
         reasons = Counter(record.reason for _, record in finished)
-        raise ConfigError(", ".join(str(s.path) for s in sessions), "", f"no finished trial executed a grasp that gives a rectangle "
-                          f"({', '.join(f'{r} {n}' for r, n in reasons.most_common())}); convert sessions with lifted or failed grasps")
+        raise ConfigError(
+            ", ".join(str(s.path) for s in sessions),
+            "",
+            f"no finished trial executed a grasp that gives a rectangle "
+            f"({', '.join(f'{r} {n}' for r, n in reasons.most_common())}); convert sessions with lifted or failed grasps",
+        )
     out.mkdir(parents=True, exist_ok=True)
     report = TrialsReport()
     entries: dict[str, ObjectEntry] = {}
@@ -234,7 +263,9 @@ def write_trials_dataset(
             continue
         trial = load_trial(session, record)
         if image_id > LAST_IMAGE_ID:
-            raise ConfigError(str(out), "", f"more images than Cornell's four-digit ids hold (at most {LAST_IMAGE_ID}); convert fewer sessions")
+            raise ConfigError(
+                str(out), "", f"more images than Cornell's four-digit ids hold (at most {LAST_IMAGE_ID}); convert fewer sessions"
+            )
         try:
             rect = executed_rect(trial)
         except ValueError as err:
@@ -247,13 +278,30 @@ def write_trials_dataset(
         report.positives += trial.label is GraspLabel.POSITIVE
         report.negatives += trial.label is GraspLabel.NEGATIVE
         entries[f"{image_id:04d}"] = ObjectEntry(trial.object_name, category)
-        images.append({"image_id": f"{image_id:04d}", "session": str(session.path), "trial": trial.trial_id, "status": record.status,
-                       "reason": record.reason, "label": trial.label.value, "category_source": source.value, "rectangle": rect.as_list()})
+        images.append(
+            {
+                "image_id": f"{image_id:04d}",
+                "session": str(session.path),
+                "trial": trial.trial_id,
+                "status": record.status,
+                "reason": record.reason,
+                "label": trial.label.value,
+                "category_source": source.value,
+                "rectangle": rect.as_list(),
+            }
+        )
         image_id += 1
-    write_object_map(out / OBJECT_MAP, entries, "# written by `rtgrasp-robot dataset from-trials`: each trial's object and its category (see manifest.json)\n")
+    write_object_map(
+        out / OBJECT_MAP,
+        entries,
+        "# written by `rtgrasp-robot dataset from-trials`: each trial's object and its category (see manifest.json)\n",
+    )
     manifest = {
         "format": MANIFEST_FORMAT,
-        "sessions": [{"path": str(s.path.resolve()), "predictor": s.meta.get("predictor"), "objects_sha256": s.meta.get("objects_sha256")} for s in sessions],
+        "sessions": [
+            {"path": str(s.path.resolve()), "predictor": s.meta.get("predictor"), "objects_sha256": s.meta.get("objects_sha256")}
+            for s in sessions
+        ],
         "merged": None if merge is None else {"path": str(merge.resolve()), "images": report.merged, "linked": True},
         "unlabelled": dict(report.unlabelled),
         "images": images,

@@ -64,8 +64,16 @@ def draft_templates(
         "categories": {},
     }
     for category in categories:
-        drafts = client.complete({"model": model_name, "messages": [{"role": "user", "content": DRAFT_PROMPT.format(n=per_category, category=category)}], "temperature": 0.7})
-        refined = client.complete({"model": model_name, "messages": [{"role": "user", "content": REFINE_PROMPT.format(drafts=drafts)}], "temperature": 0.0})
+        drafts = client.complete(
+            {
+                "model": model_name,
+                "messages": [{"role": "user", "content": DRAFT_PROMPT.format(n=per_category, category=category)}],
+                "temperature": 0.7,
+            }
+        )
+        refined = client.complete(
+            {"model": model_name, "messages": [{"role": "user", "content": REFINE_PROMPT.format(drafts=drafts)}], "temperature": 0.0}
+        )
         review["categories"][category] = [{"text": t, "accepted": False} for t in _lines(refined)]
     out = Path(out)
     write_text_atomic(out, yaml.safe_dump(review, sort_keys=False, allow_unicode=True, width=120))

@@ -42,8 +42,12 @@ def read_negative_kinds(negatives_path: Path, count: int) -> tuple[FailureKind, 
     except (OSError, UnicodeDecodeError) as err:
         raise ConfigError(str(path), "", f"cannot be read ({getattr(err, 'strerror', None) or err})") from None
     if len(lines) != count:
-        raise ConfigError(str(path), "", f"holds {len(lines)} kinds for the {count} rectangles of {Path(negatives_path).name}; "
-                          "write the tree again with `dataset sim`, or delete the file")
+        raise ConfigError(
+            str(path),
+            "",
+            f"holds {len(lines)} kinds for the {count} rectangles of {Path(negatives_path).name}; "
+            "write the tree again with `dataset sim`, or delete the file",
+        )
     try:
         return tuple(FailureKind(line) for line in lines)
     except ValueError as err:

@@ -98,11 +98,16 @@ def make_shape(category: str, cx: float, cy: float, axis_rad: float, rng: random
     if category == "stick":
         length, width = rng.uniform(150, 220), rng.uniform(24, 40)
         positives = [_across(cx + t * u[0], cy + t * u[1], axis_rad, width, jaw_px) for t in np.linspace(-length / 8, length / 8, 3)]
-        negatives = [_along(cx, cy, axis_rad, length, jaw_px), _across(cx + 0.45 * length * u[0], cy + 0.45 * length * u[1], axis_rad + 0.9, width, jaw_px)]
+        negatives = [
+            _along(cx, cy, axis_rad, length, jaw_px),
+            _across(cx + 0.45 * length * u[0], cy + 0.45 * length * u[1], axis_rad + 0.9, width, jaw_px),
+        ]
         return Shape(category, (_box(cx, cy, length, width, axis_rad),), tuple(positives), tuple(negatives), 0)
     if category == "ball":
         radius = rng.uniform(24, 34)
-        positives = [GraspRect(cx, cy, wrap_half_pi(a), 2 * radius + 30.0, jaw_px) for a in np.arange(-math.pi / 2, math.pi / 2, math.pi / 6)]
+        positives = [
+            GraspRect(cx, cy, wrap_half_pi(a), 2 * radius + 30.0, jaw_px) for a in np.arange(-math.pi / 2, math.pi / 2, math.pi / 6)
+        ]
         negatives = [GraspRect(cx + 2.2 * radius, cy, 0.0, 2 * radius, jaw_px)]
         return Shape(category, (_disc(cx, cy, radius),), tuple(positives), tuple(negatives), 0)
     if category == "hammer":

@@ -77,7 +77,9 @@ def _cup(rng: np.random.Generator) -> Draft:
     parts = [upright(r_base + (r_top - r_base) * (k + 1) / sections, h / sections, bottom_z=k * h / sections) for k in range(sections)]
     paper = rng.random() < 0.3
     rgb = colour(rng, saturation=(0.0, 0.12), value=(0.85, 0.98)) if paper else colour(rng)
-    return Draft("cup", "cup", tuple(parts), rgb, 120.0, (round_site(),), (_edge(r_top),), alpha=1.0 if paper or rng.random() < 0.7 else 0.75)
+    return Draft(
+        "cup", "cup", tuple(parts), rgb, 120.0, (round_site(),), (_edge(r_top),), alpha=1.0 if paper or rng.random() < 0.7 else 0.75
+    )
 
 
 def _bottle_sections(rng: np.random.Generator) -> list[tuple[float, float]]:
@@ -122,8 +124,10 @@ def _can(rng: np.random.Generator) -> Draft:
         parts = (upright(r, h), upright(r_lid, h_lid, bottom_z=h))
         return Draft("can", "can", parts, rgb, 1000.0, (round_site(),), (_edge(r),))
     x0 = -(h + h_lid) / 2
-    parts = (CylinderPart(pos=(x0 + h / 2, 0.0, r), radius=r, height=h, axis="x"),
-             CylinderPart(pos=(x0 + h + h_lid / 2, 0.0, r), radius=r_lid, height=h_lid, axis="x"))
+    parts = (
+        CylinderPart(pos=(x0 + h / 2, 0.0, r), radius=r, height=h, axis="x"),
+        CylinderPart(pos=(x0 + h + h_lid / 2, 0.0, r), radius=r_lid, height=h_lid, axis="x"),
+    )
     return Draft("lying_can", "can", parts, rgb, 1000.0, (along_x(x0 + 0.25 * h, x0 + 0.75 * h),), (across_x(x0 + h / 2),))
 
 
@@ -155,8 +159,15 @@ def _bowl(rng: np.random.Generator) -> Draft:
 
 
 # ---------------------------------------------------------------------- tools with a handle
-def _handle_tool(handle: tuple[float, float, float], head: tuple[float, float, float], rng: np.random.Generator,
-                 kind: str, category: str, rgb: tuple[float, float, float], density: float) -> Draft:
+def _handle_tool(
+    handle: tuple[float, float, float],
+    head: tuple[float, float, float],
+    rng: np.random.Generator,
+    kind: str,
+    category: str,
+    rgb: tuple[float, float, float],
+    density: float,
+) -> Draft:
     """A flat tool: a handle box along -x and a head box along +x, both lying on the table.
 
     Args:
@@ -186,8 +197,10 @@ def _screwdriver(rng: np.random.Generator) -> Draft:
     shaft_x0 = x0 + l_handle + l_ferrule
     parts.append(lying(r_shaft, l_shaft, shaft_x0 + l_shaft / 2))
     positives = (along_x(x0 + 0.2 * l_handle, x0 + 0.8 * l_handle),)
-    negatives = (GraspSite((shaft_x0 + 0.5 * l_shaft, 0.0), (shaft_x0 + 0.9 * l_shaft, 0.0), math.pi / 2, forbidden=True),
-                 across_x(x0 + l_handle / 2))
+    negatives = (
+        GraspSite((shaft_x0 + 0.5 * l_shaft, 0.0), (shaft_x0 + 0.9 * l_shaft, 0.0), math.pi / 2, forbidden=True),
+        across_x(x0 + l_handle / 2),
+    )
     return Draft("screwdriver", "screwdriver", tuple(parts), colour(rng), 900.0, positives, negatives)
 
 
@@ -207,13 +220,26 @@ def _fork(rng: np.random.Generator) -> Draft:
     prong_width, prong_length = 0.0055, _u(rng, 0.03, 0.045)
     x_head_end = draft.parts[1].pos[0] + head[0] / 2
     spread = head[1] - prong_width
-    extra = tuple(box((prong_length, prong_width, 0.006), (x_head_end + prong_length / 2, -spread / 2 + spread * k / (prongs - 1)))
-                  for k in range(prongs))
+    extra = tuple(
+        box((prong_length, prong_width, 0.006), (x_head_end + prong_length / 2, -spread / 2 + spread * k / (prongs - 1)))
+        for k in range(prongs)
+    )
     parts = _recentre(draft.parts + extra)
     shift = parts[0].pos[0] - draft.parts[0].pos[0]
-    return Draft("fork", "fork", parts, draft.rgb, draft.density_kg_m3,
-                 _shift_sites(draft.positives, shift), _shift_sites(draft.negatives, shift) + (
-                     GraspSite((x_head_end + prong_length / 2 + shift, 0.0), (x_head_end + prong_length / 2 + shift, 0.0), math.pi / 2, forbidden=True),))
+    return Draft(
+        "fork",
+        "fork",
+        parts,
+        draft.rgb,
+        draft.density_kg_m3,
+        _shift_sites(draft.positives, shift),
+        _shift_sites(draft.negatives, shift)
+        + (
+            GraspSite(
+                (x_head_end + prong_length / 2 + shift, 0.0), (x_head_end + prong_length / 2 + shift, 0.0), math.pi / 2, forbidden=True
+            ),
+        ),
+    )
 
 
 @generator("spoon")
@@ -224,10 +250,16 @@ def _spoon(rng: np.random.Generator) -> Draft:
     x0 = -(l_handle + 2 * r_bowl + stretch) / 2
     x_bowl = x0 + l_handle + r_bowl
     t_handle = _u(rng, 0.006, 0.009)
-    parts = (box((l_handle, w_handle, t_handle), (x0 + l_handle / 2, 0.0)),
-             upright(r_bowl, t_bowl, (x_bowl, 0.0)), upright(r_bowl, t_bowl, (x_bowl + stretch, 0.0)))
+    parts = (
+        box((l_handle, w_handle, t_handle), (x0 + l_handle / 2, 0.0)),
+        upright(r_bowl, t_bowl, (x_bowl, 0.0)),
+        upright(r_bowl, t_bowl, (x_bowl + stretch, 0.0)),
+    )
     positives = (along_x(x0 + 0.35 * l_handle, x0 + 0.9 * l_handle),)
-    negatives = (GraspSite((x_bowl + stretch / 2, 0.0), (x_bowl + stretch / 2, 0.0), math.pi / 2, forbidden=True), across_x(x0 + l_handle / 2))
+    negatives = (
+        GraspSite((x_bowl + stretch / 2, 0.0), (x_bowl + stretch / 2, 0.0), math.pi / 2, forbidden=True),
+        across_x(x0 + l_handle / 2),
+    )
     return Draft("spoon", "spoon", parts, grey(rng) if rng.random() < 0.6 else colour(rng), 2500.0, positives, negatives)
 
 
@@ -246,8 +278,9 @@ def _brush(rng: np.random.Generator) -> Draft:
     head = (_u(rng, 0.07, 0.1), _u(rng, 0.045, 0.075), _u(rng, 0.012, 0.018))
     draft = _handle_tool(handle, head, rng, "brush", "brush", colour(rng), 500.0)
     head_part = draft.parts[1]
-    bristles = box((head[0] - _u(rng, 0.005, 0.015), head[1] - _u(rng, 0.004, 0.01), _u(rng, 0.008, 0.016)),
-                   (head_part.pos[0], 0.0), head[2])
+    bristles = box(
+        (head[0] - _u(rng, 0.005, 0.015), head[1] - _u(rng, 0.004, 0.01), _u(rng, 0.008, 0.016)), (head_part.pos[0], 0.0), head[2]
+    )
     return Draft("brush", "brush", draft.parts + (bristles,), draft.rgb, draft.density_kg_m3, draft.positives, draft.negatives)
 
 
@@ -269,12 +302,19 @@ def _scissors(rng: np.random.Generator) -> Draft:
     r_ring, t_ring = _u(rng, 0.012, 0.022), _u(rng, 0.008, 0.012)
     y_ring = r_ring + _u(rng, 0.0, 0.004)
     x_ring = -r_ring - _u(rng, 0.0, 0.01)
-    parts: tuple[PartSpec, ...] = (box((l_blade, w_blade, 0.006), (l_blade / 2, w_blade / 2)), box((l_blade, w_blade, 0.006), (l_blade / 2, -w_blade / 2)),
-             upright(r_ring, t_ring, (x_ring, y_ring)), upright(r_ring, t_ring, (x_ring, -y_ring)))
+    parts: tuple[PartSpec, ...] = (
+        box((l_blade, w_blade, 0.006), (l_blade / 2, w_blade / 2)),
+        box((l_blade, w_blade, 0.006), (l_blade / 2, -w_blade / 2)),
+        upright(r_ring, t_ring, (x_ring, y_ring)),
+        upright(r_ring, t_ring, (x_ring, -y_ring)),
+    )
     parts = _recentre(parts)
     shift = parts[0].pos[0] - l_blade / 2
-    positives = (round_site(x_ring + shift, y_ring), round_site(x_ring + shift, -y_ring),
-                 GraspSite((x_ring + shift, 0.0), (x_ring + shift, 0.0), math.pi / 2))
+    positives = (
+        round_site(x_ring + shift, y_ring),
+        round_site(x_ring + shift, -y_ring),
+        GraspSite((x_ring + shift, 0.0), (x_ring + shift, 0.0), math.pi / 2),
+    )
     negatives = (GraspSite((0.6 * l_blade + shift, 0.0), (0.9 * l_blade + shift, 0.0), math.pi / 2, forbidden=True),)
     return Draft("scissors", "scissors", parts, colour(rng), 2000.0, positives, negatives)
 
@@ -285,9 +325,19 @@ def _marker(rng: np.random.Generator) -> Draft:
     r, length = _u(rng, 0.0075, 0.012), _u(rng, 0.09, 0.13)
     r_cap, l_cap = r + _u(rng, 0.0005, 0.002), _u(rng, 0.03, 0.05)
     x0 = -(length + l_cap) / 2
-    parts = (CylinderPart(pos=(x0 + length / 2, 0.0, r_cap), radius=r, height=length, axis="x"), lying(r_cap, l_cap, x0 + length + l_cap / 2))
-    return Draft("marker", "marker", parts, colour(rng, value=(0.05, 0.9)), 700.0,
-                 (along_x(x0 + 0.2 * length, x0 + 0.9 * length),), (across_x(x0 + length / 2),))
+    parts = (
+        CylinderPart(pos=(x0 + length / 2, 0.0, r_cap), radius=r, height=length, axis="x"),
+        lying(r_cap, l_cap, x0 + length + l_cap / 2),
+    )
+    return Draft(
+        "marker",
+        "marker",
+        parts,
+        colour(rng, value=(0.05, 0.9)),
+        700.0,
+        (along_x(x0 + 0.2 * length, x0 + 0.9 * length),),
+        (across_x(x0 + length / 2),),
+    )
 
 
 @generator("pen")
@@ -305,8 +355,15 @@ def _remote(rng: np.random.Generator) -> Draft:
     parts: list[PartSpec] = [box((length, width, thick))]
     for _ in range(int(rng.integers(1, 4))):
         parts.append(box((_u(rng, 0.01, 0.04), _u(rng, 0.01, width - 0.01), 0.006), (_u(rng, -0.3, 0.3) * length, 0.0), thick))
-    return Draft("remote", "remote", tuple(parts), colour(rng, saturation=(0.0, 0.3), value=(0.1, 0.5)), 800.0,
-                 (along_x(-0.3 * length, 0.3 * length),), (across_x(0.0),))
+    return Draft(
+        "remote",
+        "remote",
+        tuple(parts),
+        colour(rng, saturation=(0.0, 0.3), value=(0.1, 0.5)),
+        800.0,
+        (along_x(-0.3 * length, 0.3 * length),),
+        (across_x(0.0),),
+    )
 
 
 # ---------------------------------------------------------------------- boxes and blocks
@@ -319,8 +376,15 @@ def _box(rng: np.random.Generator) -> Draft:
         size = (_u(rng, 0.05, 0.07), _u(rng, 0.03, 0.05), _u(rng, 0.08, 0.15))
     else:
         size = (_u(rng, 0.09, 0.15), _u(rng, 0.045, 0.07), _u(rng, 0.015, 0.035))
-    return Draft(f"{kind}_box", "box", (box(size),), colour(rng, saturation=(0.1, 0.8)), 400.0,
-                 (along_x(-0.3 * size[0] + 0.01, 0.3 * size[0] - 0.01),), (across_x(0.0),))
+    return Draft(
+        f"{kind}_box",
+        "box",
+        (box(size),),
+        colour(rng, saturation=(0.1, 0.8)),
+        400.0,
+        (along_x(-0.3 * size[0] + 0.01, 0.3 * size[0] - 0.01),),
+        (across_x(0.0),),
+    )
 
 
 @generator("case")
@@ -329,8 +393,9 @@ def _case(rng: np.random.Generator) -> Draft:
     length, width, h = _u(rng, 0.13, 0.17), _u(rng, 0.045, 0.07), _u(rng, 0.018, 0.03)
     lid = (length - _u(rng, 0.005, 0.015), width - _u(rng, 0.004, 0.01), _u(rng, 0.01, 0.02))
     parts = (box((length, width, h)), box(lid, bottom_z=h))
-    return Draft("glasses_case", "box", parts, colour(rng, value=(0.15, 0.7)), 300.0,
-                 (along_x(-0.3 * length, 0.3 * length),), (across_x(0.0),))
+    return Draft(
+        "glasses_case", "box", parts, colour(rng, value=(0.15, 0.7)), 300.0, (along_x(-0.3 * length, 0.3 * length),), (across_x(0.0),)
+    )
 
 
 @generator("sponge")
@@ -339,8 +404,15 @@ def _sponge(rng: np.random.Generator) -> Draft:
     parts: tuple[PartSpec, ...] = (box((length, width, h)),)
     if rng.random() < 0.6:
         parts += (box((length, width, _u(rng, 0.006, 0.01)), bottom_z=h),)
-    return Draft("sponge", "sponge", parts, colour(rng, saturation=(0.5, 0.9), value=(0.6, 0.95)), 60.0,
-                 (along_x(-0.25 * length, 0.25 * length),), (across_x(0.0),))
+    return Draft(
+        "sponge",
+        "sponge",
+        parts,
+        colour(rng, saturation=(0.5, 0.9), value=(0.6, 0.95)),
+        60.0,
+        (along_x(-0.25 * length, 0.25 * length),),
+        (across_x(0.0),),
+    )
 
 
 @generator("block")
@@ -355,7 +427,9 @@ def _block(rng: np.random.Generator) -> Draft:
 @generator("tape")
 def _tape(rng: np.random.Generator) -> Draft:
     r, h = _u(rng, 0.024, 0.037), _u(rng, 0.012, 0.05)
-    return Draft("tape", "tape", (upright(r, h),), colour(rng, saturation=(0.1, 0.7), value=(0.5, 0.95)), 700.0, (round_site(),), (_edge(r),))
+    return Draft(
+        "tape", "tape", (upright(r, h),), colour(rng, saturation=(0.1, 0.7), value=(0.5, 0.95)), 700.0, (round_site(),), (_edge(r),)
+    )
 
 
 @generator("ball")
@@ -379,22 +453,51 @@ def _fruit(rng: np.random.Generator) -> Draft:
     if kind == "lemon":
         r, d = _u(rng, 0.022, 0.03), _u(rng, 0.004, 0.012)
         tip = _u(rng, 0.0055, 0.008)
-        parts = (ball(r, (-d, 0.0)), ball(r, (d, 0.0)), ball(tip, (-d - r + tip / 2, 0.0), r - tip), ball(tip, (d + r - tip / 2, 0.0), r - tip))
-        return Draft("lemon", "lemon", parts, colour(rng, hue=(0.13, 0.17), saturation=(0.7, 1.0), value=(0.8, 1.0)), 900.0,
-                     (GraspSite((-d / 2, 0.0), (d / 2, 0.0), math.pi / 2),), (across_x(0.0),))
+        parts = (
+            ball(r, (-d, 0.0)),
+            ball(r, (d, 0.0)),
+            ball(tip, (-d - r + tip / 2, 0.0), r - tip),
+            ball(tip, (d + r - tip / 2, 0.0), r - tip),
+        )
+        return Draft(
+            "lemon",
+            "lemon",
+            parts,
+            colour(rng, hue=(0.13, 0.17), saturation=(0.7, 1.0), value=(0.8, 1.0)),
+            900.0,
+            (GraspSite((-d / 2, 0.0), (d / 2, 0.0), math.pi / 2),),
+            (across_x(0.0),),
+        )
     if kind == "banana":
         r, segment, bend = _u(rng, 0.015, 0.02), _u(rng, 0.04, 0.05), _u(rng, 0.01, 0.025)
         xs = [(k - 1.5) * 0.85 * segment for k in range(4)]
         ys = [bend * (x / xs[-1]) ** 2 - bend / 2 for x in xs]
         parts = tuple(lying(r, segment, x, y) for x, y in zip(xs, ys))
         parts += (CylinderPart(pos=(xs[-1] + segment / 2 + 0.01, ys[-1] + 0.003, r), radius=stem, height=0.02, axis="x"),)
-        return Draft("banana", "banana", parts, colour(rng, hue=(0.12, 0.15), saturation=(0.6, 0.9), value=(0.75, 0.98)), 900.0,
-                     (GraspSite((xs[1], ys[1]), (xs[2], ys[2]), math.pi / 2),), (across_x(0.0, ys[1]),))
+        return Draft(
+            "banana",
+            "banana",
+            parts,
+            colour(rng, hue=(0.12, 0.15), saturation=(0.6, 0.9), value=(0.75, 0.98)),
+            900.0,
+            (GraspSite((xs[1], ys[1]), (xs[2], ys[2]), math.pi / 2),),
+            (across_x(0.0, ys[1]),),
+        )
     r_body, r_top = _u(rng, 0.027, 0.036), _u(rng, 0.017, 0.023)
-    parts = (ball(r_body), ball(r_top, (_u(rng, -0.004, 0.004), 0.0), 2 * r_body - r_top * 1.2),
-             upright(stem, _u(rng, 0.008, 0.015), bottom_z=2 * r_body + r_top * 0.7))
-    return Draft("pear", "pear", parts, colour(rng, hue=(0.15, 0.25), saturation=(0.5, 0.9), value=(0.6, 0.9)), 900.0,
-                 (round_site(),), (_edge(r_body),))
+    parts = (
+        ball(r_body),
+        ball(r_top, (_u(rng, -0.004, 0.004), 0.0), 2 * r_body - r_top * 1.2),
+        upright(stem, _u(rng, 0.008, 0.015), bottom_z=2 * r_body + r_top * 0.7),
+    )
+    return Draft(
+        "pear",
+        "pear",
+        parts,
+        colour(rng, hue=(0.15, 0.25), saturation=(0.5, 0.9), value=(0.6, 0.9)),
+        900.0,
+        (round_site(),),
+        (_edge(r_body),),
+    )
 
 
 @generator("toy")
@@ -405,25 +508,44 @@ def _toy(rng: np.random.Generator) -> Draft:
         r_wheel = _u(rng, 0.008, 0.013)
         axle = width + _u(rng, 0.004, 0.01)
         body_bottom = r_wheel * 0.6
-        parts: tuple[PartSpec, ...] = (box((length, width, h), bottom_z=body_bottom),
-                 box((length * _u(rng, 0.4, 0.6), width * _u(rng, 0.8, 0.95), _u(rng, 0.012, 0.022)), (-_u(rng, 0.0, 0.01), 0.0), body_bottom + h),
-                 lying(r_wheel, axle, 0.32 * length, axis="y"), lying(r_wheel, axle, -0.32 * length, axis="y"))
+        parts: tuple[PartSpec, ...] = (
+            box((length, width, h), bottom_z=body_bottom),
+            box(
+                (length * _u(rng, 0.4, 0.6), width * _u(rng, 0.8, 0.95), _u(rng, 0.012, 0.022)), (-_u(rng, 0.0, 0.01), 0.0), body_bottom + h
+            ),
+            lying(r_wheel, axle, 0.32 * length, axis="y"),
+            lying(r_wheel, axle, -0.32 * length, axis="y"),
+        )
         return Draft("toy_car", "toy_car", parts, colour(rng), 500.0, (along_x(-0.2 * length, 0.2 * length),), (across_x(0.0),))
     if kind == "duck":
         r_body, r_head = _u(rng, 0.024, 0.034), _u(rng, 0.015, 0.022)
         x_head = _u(rng, 0.012, 0.022)
-        parts = (ball(r_body), ball(r_head, (x_head, 0.0), 2 * r_body - r_head * 0.9),
-                 box((_u(rng, 0.012, 0.018), _u(rng, 0.01, 0.014), 0.007), (x_head + r_head, 0.0), 2 * r_body - r_head * 0.9 + r_head - 0.004))
+        parts = (
+            ball(r_body),
+            ball(r_head, (x_head, 0.0), 2 * r_body - r_head * 0.9),
+            box((_u(rng, 0.012, 0.018), _u(rng, 0.01, 0.014), 0.007), (x_head + r_head, 0.0), 2 * r_body - r_head * 0.9 + r_head - 0.004),
+        )
         return Draft("duck", "toy", parts, colour(rng, saturation=(0.6, 1.0), value=(0.6, 1.0)), 300.0, (round_site(),), (_edge(r_body),))
     torso = (_u(rng, 0.04, 0.06), _u(rng, 0.025, 0.035), _u(rng, 0.015, 0.025))
     head = _u(rng, 0.018, 0.026)
     legs = (_u(rng, 0.04, 0.06), _u(rng, 0.009, 0.012), torso[2] * 0.8)
-    parts = (box(torso), box((head, head, head), (torso[0] / 2 + head / 2, 0.0)),
-             box(legs, (-torso[0] / 2 - legs[0] / 2, legs[1])), box(legs, (-torso[0] / 2 - legs[0] / 2, -legs[1])))
+    parts = (
+        box(torso),
+        box((head, head, head), (torso[0] / 2 + head / 2, 0.0)),
+        box(legs, (-torso[0] / 2 - legs[0] / 2, legs[1])),
+        box(legs, (-torso[0] / 2 - legs[0] / 2, -legs[1])),
+    )
     parts = _recentre(parts)
     x_torso = parts[0].pos[0]
-    return Draft("figure", "action_figure", parts, colour(rng), 600.0,
-                 (along_x(x_torso - 0.2 * torso[0], x_torso + 0.2 * torso[0]),), (across_x(x_torso),))
+    return Draft(
+        "figure",
+        "action_figure",
+        parts,
+        colour(rng),
+        600.0,
+        (along_x(x_torso - 0.2 * torso[0], x_torso + 0.2 * torso[0]),),
+        (across_x(x_torso),),
+    )
 
 
 # ---------------------------------------------------------------------- helpers
@@ -444,8 +566,10 @@ def _recentre(parts: tuple[PartSpec, ...]) -> tuple[PartSpec, ...]:
 
 
 def _shift_sites(sites: tuple[GraspSite, ...], dx: float) -> tuple[GraspSite, ...]:
-    return tuple(GraspSite((s.start_xy_m[0] + dx, s.start_xy_m[1]), (s.end_xy_m[0] + dx, s.end_xy_m[1]), s.closing_yaw_rad, s.any_yaw, s.forbidden)
-                 for s in sites)
+    return tuple(
+        GraspSite((s.start_xy_m[0] + dx, s.start_xy_m[1]), (s.end_xy_m[0] + dx, s.end_xy_m[1]), s.closing_yaw_rad, s.any_yaw, s.forbidden)
+        for s in sites
+    )
 
 
 def families() -> list[str]:

@@ -134,8 +134,12 @@ def plan_objects(settings: SimSettings) -> list[ObjectTask]:
             tasks.append(ObjectTask(index, family, f"{family}_{k:03d}", FIRST_IMAGE_ID + index * settings.images_per_object))
     images = len(tasks) * settings.images_per_object
     if FIRST_IMAGE_ID + images - 1 > LAST_IMAGE_ID:
-        raise ConfigError("<command line>", "--objects-per-category", f"{images} images do not fit Cornell's four-digit ids "
-                          f"(at most {LAST_IMAGE_ID - FIRST_IMAGE_ID + 1}); ask for fewer objects or images")
+        raise ConfigError(
+            "<command line>",
+            "--objects-per-category",
+            f"{images} images do not fit Cornell's four-digit ids "
+            f"(at most {LAST_IMAGE_ID - FIRST_IMAGE_ID + 1}); ask for fewer objects or images",
+        )
     return tasks
 
 
@@ -221,9 +225,11 @@ def render_object(job: tuple[ObjectTask, SimSettings, str]) -> dict[str, Any]:
     try:
         for k in range(settings.images_per_object):
             image_id = f"{task.first_image + k:04d}"
-            placement = Placement(x=round(float(rng.uniform(-PLACEMENT_HALF_M, PLACEMENT_HALF_M)), 4),
-                                  y=round(float(rng.uniform(-PLACEMENT_HALF_M, PLACEMENT_HALF_M)), 4),
-                                  yaw=round(float(rng.uniform(-math.pi, math.pi)), 4))
+            placement = Placement(
+                x=round(float(rng.uniform(-PLACEMENT_HALF_M, PLACEMENT_HALF_M)), 4),
+                y=round(float(rng.uniform(-PLACEMENT_HALF_M, PLACEMENT_HALF_M)), 4),
+                yaw=round(float(rng.uniform(-math.pi, math.pi)), 4),
+            )
             clean, base_T_object = renderer.render(placement)
             realism = draw_realism(rng, settings.realism)
             frame = add_realism(clean, realism, np.random.default_rng(realism.seed))
@@ -236,30 +242,42 @@ def render_object(job: tuple[ObjectTask, SimSettings, str]) -> dict[str, Any]:
             write_negative_kinds(folder / f"pcd{image_id}cneg.txt", kinds)
             if settings.depth:
                 write_point_cloud(folder / f"pcd{image_id}.txt", frame.depth_m, inputs.window.calibration.intrinsics)
-            images.append({
-                "image_id": image_id, "placement": asdict(placement), "positives": len(positives), "negatives": len(negatives),
-                "extent_px": _extent_px(clean.depth_m, table_m, crop_origin, inputs.crop),
-                "realism": {key: value for key, value in to_plain(realism).items() if key not in ("type", "truth")},
-            })
+            images.append(
+                {
+                    "image_id": image_id,
+                    "placement": asdict(placement),
+                    "positives": len(positives),
+                    "negatives": len(negatives),
+                    "extent_px": _extent_px(clean.depth_m, table_m, crop_origin, inputs.crop),
+                    "realism": {key: value for key, value in to_plain(realism).items() if key not in ("type", "truth")},
+                }
+            )
     finally:
         renderer.close()
     return {
-        "object_id": task.object_id, "family": task.family, "kind": obj.kind, "category": obj.spec.category,
-        "draws": draws, "nearest_held_out": {"name": nearest[0], "distance_m": round(nearest[1], 4)},
-        "table_rgba": table_rgba, "spec": {key: value for key, value in to_plain(obj.spec).items() if key != "placements"},
+        "object_id": task.object_id,
+        "family": task.family,
+        "kind": obj.kind,
+        "category": obj.spec.category,
+        "draws": draws,
+        "nearest_held_out": {"name": nearest[0], "distance_m": round(nearest[1], 4)},
+        "table_rgba": table_rgba,
+        "spec": {key: value for key, value in to_plain(obj.spec).items() if key != "placements"},
         "images": images,
     }
 
 
-def image_rects(grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.ndarray, camera_T_base: np.ndarray,
-                 window: Window) -> tuple[list[GraspRect], list[GraspRect]]:
+def image_rects(
+    grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.ndarray, camera_T_base: np.ndarray, window: Window
+) -> tuple[list[GraspRect], list[GraspRect]]:
     """The rectangles of an image: inside it, and (positives) with their centre in view."""
     positives, negatives, _ = image_rects_with_kinds(grasps, depth_m, base_T_object, camera_T_base, window)
     return positives, negatives
 
 
-def image_rects_with_kinds(grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.ndarray, camera_T_base: np.ndarray,
-                           window: Window) -> tuple[list[GraspRect], list[GraspRect], list[FailureKind]]:
+def image_rects_with_kinds(
+    grasps: ObjectGrasps, depth_m: np.ndarray, base_T_object: np.ndarray, camera_T_base: np.ndarray, window: Window
+) -> tuple[list[GraspRect], list[GraspRect], list[FailureKind]]:
     """:func:`image_rects`, and why each kept negative fails (:attr:`~rtgrasp_robot.dataset.sim_grasps.Grasp.failure`,
     in the negatives' order)."""
     k = window.calibration.intrinsics
@@ -291,8 +309,15 @@ def check_output(out: Path, force: bool) -> None:
     prepare_tree_output(out, force, manifest_format=MANIFEST_FORMAT, verb="dataset sim")
 
 
-def write_sim_dataset(out: Path, settings: SimSettings, inputs: SimInputs, *, force: bool = False, progress: bool = True,
-                      sources: dict[str, str] | None = None) -> dict[str, Any]:
+def write_sim_dataset(
+    out: Path,
+    settings: SimSettings,
+    inputs: SimInputs,
+    *,
+    force: bool = False,
+    progress: bool = True,
+    sources: dict[str, str] | None = None,
+) -> dict[str, Any]:
     """Generate, render and write the tree.
 
     Args:
@@ -327,14 +352,18 @@ def write_sim_dataset(out: Path, settings: SimSettings, inputs: SimInputs, *, fo
             objects.append(render_object(job))
             bar.update(settings.images_per_object)
     bar.close()
-    write_object_map(out / "objects.csv", {
-        image["image_id"]: ObjectEntry(entry["object_id"], entry["category"]) for entry in objects for image in entry["images"]
-    }, "# written by `rtgrasp-robot dataset sim`: every image's generated object and its category (see manifest.json)\n")
+    write_object_map(
+        out / "objects.csv",
+        {image["image_id"]: ObjectEntry(entry["object_id"], entry["category"]) for entry in objects for image in entry["images"]},
+        "# written by `rtgrasp-robot dataset sim`: every image's generated object and its category (see manifest.json)\n",
+    )
     specs = json.dumps([entry["spec"] for entry in objects], sort_keys=True).encode()
     manifest = {
         "format": MANIFEST_FORMAT,
         "settings": asdict(settings),
-        "sources": {name: {"path": path, "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest()} for name, path in (sources or {}).items()},
+        "sources": {
+            name: {"path": path, "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest()} for name, path in (sources or {}).items()
+        },
         "window": {"u0_px": inputs.window.u0_px, "v0_px": inputs.window.v0_px, "crop": asdict(inputs.crop)},
         "held_out_tolerance_m": HELD_OUT_TOLERANCE_M,
         "objects_sha256": hashlib.sha256(specs).hexdigest(),

@@ -108,8 +108,12 @@ def generator(family: str) -> Callable[[Generator], Generator]:
 
 def footprint_radius_m(parts: tuple[PartSpec, ...]) -> float:
     """The farthest any part's footprint corner is from the object origin [m]."""
-    return max(math.hypot(p.pos[0] + sx * p.half_extents_m()[0], p.pos[1] + sy * p.half_extents_m()[1])
-               for p in parts for sx in (-1, 1) for sy in (-1, 1))
+    return max(
+        math.hypot(p.pos[0] + sx * p.half_extents_m()[0], p.pos[1] + sy * p.half_extents_m()[1])
+        for p in parts
+        for sx in (-1, 1)
+        for sy in (-1, 1)
+    )
 
 
 # ---------------------------------------------------------------------- helpers for the generators
@@ -148,8 +152,12 @@ def round_site(x: float = 0.0, y: float = 0.0) -> GraspSite:
     return GraspSite((x, y), (x, y), 0.0, any_yaw=True)
 
 
-def colour(rng: np.random.Generator, hue: tuple[float, float] = (0.0, 1.0), saturation: tuple[float, float] = (0.4, 0.9),
-           value: tuple[float, float] = (0.35, 0.95)) -> tuple[float, float, float]:
+def colour(
+    rng: np.random.Generator,
+    hue: tuple[float, float] = (0.0, 1.0),
+    saturation: tuple[float, float] = (0.4, 0.9),
+    value: tuple[float, float] = (0.35, 0.95),
+) -> tuple[float, float, float]:
     """A colour drawn in HSV ranges (hue in turns)."""
     h = float(rng.uniform(*hue)) % 1.0
     r, g, b = colorsys.hsv_to_rgb(h, float(rng.uniform(*saturation)), float(rng.uniform(*value)))

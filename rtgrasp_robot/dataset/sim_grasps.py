@@ -145,8 +145,11 @@ class GraspChecker:
         self._cylinders = {}
         for axis in range(3):
             parts = [p for p in spec.shape if isinstance(p, CylinderPart) and "xyz".index(p.axis) == axis]
-            self._cylinders[axis] = (np.array([p.pos for p in parts]).reshape(-1, 3), np.array([p.radius**2 for p in parts]),
-                                     np.array([p.height / 2 for p in parts]))
+            self._cylinders[axis] = (
+                np.array([p.pos for p in parts]).reshape(-1, 3),
+                np.array([p.radius**2 for p in parts]),
+                np.array([p.height / 2 for p in parts]),
+            )
         self._hollow = [p for p in spec.shape if isinstance(p, HollowCylinderPart)]
         low = np.min([np.asarray(p.pos) - p.half_extents_m() for p in spec.shape], axis=0)
         high = np.max([np.asarray(p.pos) + p.half_extents_m() for p in spec.shape], axis=0)
@@ -213,14 +216,23 @@ class GraspChecker:
             failure = FailureKind.TOO_WIDE
         if failure is None:
             column = np.arange(max(tcp - PAD_BELOW_TCP_M, 1e-4), self._height_m + 0.003, 0.003)
-            outer = np.concatenate([np.linspace(-half - 2 * FINGER_HALF_M[1], -half + CLEARANCE_M, 6),
-                                    np.linspace(half - CLEARANCE_M, half + 2 * FINGER_HALF_M[1], 6)])
+            outer = np.concatenate(
+                [
+                    np.linspace(-half - 2 * FINGER_HALF_M[1], -half + CLEARANCE_M, 6),
+                    np.linspace(half - CLEARANCE_M, half + 2 * FINGER_HALF_M[1], 6),
+                ]
+            )
             landing, _ = self._points(centre, closing_yaw_rad, outer, np.linspace(-pad_half, pad_half, 5), column)
             failure = FailureKind.LANDED_ON if self._inside(landing).any() else None
         palm_low = tcp + PALM_ABOVE_TCP_M + PALM_TOLERANCE_M
         if failure is None and palm_low < self._height_m:
-            palm, _ = self._points(centre, closing_yaw_rad, np.linspace(-PALM_HALF_M[1], PALM_HALF_M[1], 21),
-                                   np.linspace(-PALM_HALF_M[0], PALM_HALF_M[0], 7), np.arange(palm_low, self._height_m + 0.003, 0.003))
+            palm, _ = self._points(
+                centre,
+                closing_yaw_rad,
+                np.linspace(-PALM_HALF_M[1], PALM_HALF_M[1], 21),
+                np.linspace(-PALM_HALF_M[0], PALM_HALF_M[0], 7),
+                np.arange(palm_low, self._height_m + 0.003, 0.003),
+            )
             failure = FailureKind.LANDED_ON if self._inside(palm).any() else None
         valid = failure is None
         if valid and forbidden:

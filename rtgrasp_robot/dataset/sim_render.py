@@ -57,7 +57,8 @@ def image_window(calibration: Calibration, crop: CropConfig) -> Window:
     v0 = crop.v0_px + crop.height_px // 2 - IMAGE_HEIGHT_PX // 2
     if u0 < 0 or v0 < 0 or u0 + IMAGE_WIDTH_PX > k.width_px or v0 + IMAGE_HEIGHT_PX > k.height_px:
         raise ConfigError(
-            str(calibration.path), "crop",
+            str(calibration.path),
+            "crop",
             f"a {IMAGE_WIDTH_PX}x{IMAGE_HEIGHT_PX} image centred on the crop would start at ({u0}, {v0}) and leave the "
             f"{k.width_px}x{k.height_px} frame; move the crop towards the frame's centre",
         )
@@ -86,8 +87,13 @@ class SceneRenderer:
         finger_width_m: How far its fingers are open [m].
     """
 
-    def __init__(self, calibration: Calibration, base_T_table: NDArray[np.float64], base_T_tcp: NDArray[np.float64],
-                 finger_width_m: float = 2 * FINGER_TRAVEL_M) -> None:
+    def __init__(
+        self,
+        calibration: Calibration,
+        base_T_table: NDArray[np.float64],
+        base_T_tcp: NDArray[np.float64],
+        finger_width_m: float = 2 * FINGER_TRAVEL_M,
+    ) -> None:
         self.calibration = calibration
         self.base_T_table = np.asarray(base_T_table, dtype=float)
         self.base_T_tcp = np.asarray(base_T_tcp, dtype=float)

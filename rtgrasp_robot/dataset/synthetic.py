@@ -87,8 +87,16 @@ def write_synthetic_cornell(root: Path, *, objects: int = 6, images_per_object: 
     return written
 
 
-def write_cornell_files(folder: Path, image_id: str, image: np.ndarray, positives: list[GraspRect], negatives: list[GraspRect],
-                        mask: np.ndarray, *, nan_rectangles: int = 0) -> None:
+def write_cornell_files(
+    folder: Path,
+    image_id: str,
+    image: np.ndarray,
+    positives: list[GraspRect],
+    negatives: list[GraspRect],
+    mask: np.ndarray,
+    *,
+    nan_rectangles: int = 0,
+) -> None:
     """Write one Cornell image: ``pcdNNNNr.png``, ``cpos``/``cneg`` rectangles and a point cloud.
 
     Args:
@@ -106,7 +114,16 @@ def write_cornell_files(folder: Path, image_id: str, image: np.ndarray, positive
     _write_rects(folder / f"pcd{image_id}cneg.txt", negatives, 0)
     rows, cols = np.nonzero(mask[::8, ::8])
     rows, cols = rows * 8, cols * 8
-    lines = ["# .PCD v.7 - Point Cloud Data file format", "FIELDS x y z rgb index", "SIZE 4 4 4 4 4", "TYPE F F F F U",
-             "COUNT 1 1 1 1 1", f"WIDTH {len(rows)}", "HEIGHT 1", f"POINTS {len(rows)}", "DATA ascii"]
+    lines = [
+        "# .PCD v.7 - Point Cloud Data file format",
+        "FIELDS x y z rgb index",
+        "SIZE 4 4 4 4 4",
+        "TYPE F F F F U",
+        "COUNT 1 1 1 1 1",
+        f"WIDTH {len(rows)}",
+        "HEIGHT 1",
+        f"POINTS {len(rows)}",
+        "DATA ascii",
+    ]
     lines += [f"{c * 0.5:.3f} {r * 0.5:.3f} {1200.0 - 40.0:.1f} 4.2108e+06 {r * IMAGE_WIDTH_PX + c}" for r, c in zip(rows, cols)]
     (folder / f"pcd{image_id}.txt").write_text("\n".join(lines) + "\n")

@@ -67,5 +67,16 @@ def build_answer(variant: str, pose: Pose, template: str) -> str:
     return answer_format(variant).format(pose, _REASONING[variant](template, pose))
 
 
-__all__ = ["ALL_VARIANTS", "EXTRA_VARIANTS", "TEMPLATES_FORMAT", "TEMPLATES_PATH", "TEMPLATE_VARIANTS", "VARIANTS", "ReasoningTemplates",
-           "build_answer", "load_templates", "position_sentence", "reasoning_category"]
+__all__ = [
+    "ALL_VARIANTS",
+    "EXTRA_VARIANTS",
+    "TEMPLATES_FORMAT",
+    "TEMPLATES_PATH",
+    "TEMPLATE_VARIANTS",
+    "VARIANTS",
+    "ReasoningTemplates",
+    "build_answer",
+    "load_templates",
+    "position_sentence",
+    "reasoning_category",
+]

@@ -226,5 +226,7 @@ class Driver(Device):
         arguments and the connection are already checked."""
 
     @abc.abstractmethod
-    def _gripper_grasp(self, width_m: float, force_n: float, speed_m_s: float, epsilon_inner_m: float, epsilon_outer_m: float) -> GripperEvent:
+    def _gripper_grasp(
+        self, width_m: float, force_n: float, speed_m_s: float, epsilon_inner_m: float, epsilon_outer_m: float
+    ) -> GripperEvent:
         """The backend's grasp (see :meth:`gripper_grasp`); the arguments and the connection are already checked."""

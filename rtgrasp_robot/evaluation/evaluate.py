@@ -91,7 +91,9 @@ def score_sample(predictor: GraspPredictor, sample: dict[str, Any], data_dir: Pa
     depth_m = load_depth_m(data_dir, sample["id"])
     if depth_m is None:
         if getattr(predictor, "reads_depth_image", False):
-            raise ConfigError(str(data_dir), "--data", f"the {predictor.name} predictor reads depth: build the dataset with `dataset build --depth`")
+            raise ConfigError(
+                str(data_dir), "--data", f"the {predictor.name} predictor reads depth: build the dataset with `dataset build --depth`"
+            )
         depth_m = np.zeros(rgb.shape[:2], np.float32)
     text = sample["conversations"][0]["value"].replace("<image>\n", "", 1)
     observation = Observation(CropView(rgb, depth_m, NOMINAL_INTRINSICS, 0, 0), text)
@@ -142,7 +144,9 @@ def evaluate_fold(
     from rtgrasp_robot.config.outputs import atomic_file
 
     if getattr(predictor, "needs_depth", False):
-        raise ConfigError("<eval>", "--predictor", f"the {predictor.name} predictor needs depth and a calibrated camera; evaluate a model predictor")
+        raise ConfigError(
+            "<eval>", "--predictor", f"the {predictor.name} predictor needs depth and a calibrated camera; evaluate a model predictor"
+        )
     samples = load_fold(data_dir, split, fold, variant, sample_set)[:limit]
     predictions_path.parent.mkdir(parents=True, exist_ok=True)
     correct = unparseable = 0
@@ -179,7 +183,9 @@ def table(method: str, results: list[FoldResult]) -> str:
     columns = [s for s in ("image-wise", "object-wise") if any(r.split == s for r in results)]
     rows = list(dict.fromkeys((r.sample_set, r.decoding) for r in results))
     name_width = max(len(f"{method} ({figure_name(*row)})") for row in rows) + 2
-    header = f"{'Method':<{name_width}}" + "".join(f"{('Image-Wise (IW)' if c == 'image-wise' else 'Object-Wise (OW)'):>22}" for c in columns)
+    header = f"{'Method':<{name_width}}" + "".join(
+        f"{('Image-Wise (IW)' if c == 'image-wise' else 'Object-Wise (OW)'):>22}" for c in columns
+    )
     lines = [header + f"{'unparseable':>14}"]
     for row in rows:
         chosen = [r for r in results if (r.sample_set, r.decoding) == row]
@@ -187,7 +193,9 @@ def table(method: str, results: list[FoldResult]) -> str:
         for c in columns:
             values = [100 * r.accuracy for r in chosen if r.split == c]
             std = statistics.stdev(values) if len(values) > 1 else 0.0
-            cells.append("" if not values else f"{statistics.mean(values):>14.2f} ± {std:5.2f}" if len(values) > 1 else f"{values[0]:>22.2f}")
+            cells.append(
+                "" if not values else f"{statistics.mean(values):>14.2f} ± {std:5.2f}" if len(values) > 1 else f"{values[0]:>22.2f}"
+            )
         total = sum(r.total for r in chosen)
         rate = f"{100 * sum(r.unparseable for r in chosen) / total:.1f}%" if total else "n/a"
         lines.append(f"{f'{method} ({figure_name(*row)})':<{name_width}}" + "".join(f"{cell:>22}" for cell in cells) + f"{rate:>14}")

@@ -105,8 +105,10 @@ def logged_camera(session: SessionDir) -> tuple[NDArray[np.float64], CropView, P
     """
     records = [r for r in finished_records(session) if grasp_label(r) is not GraspLabel.NONE]
     if not records:
-        raise SessionError(f"'{session.path}' finished no trial whose executed grasp can be judged (none lifted, missed, slipped or was impossible); "
-                           "nothing to compare a predictor with")
+        raise SessionError(
+            f"'{session.path}' finished no trial whose executed grasp can be judged (none lifted, missed, slipped or was impossible); "
+            "nothing to compare a predictor with"
+        )
     trial = load_trial(session, records[0])
     return trial.base_T_camera, trial.crop, trial.session / records[0].rrd_name
 
@@ -118,8 +120,13 @@ def score_trial(predictor: GraspPredictor, trial: LoggedTrial) -> dict[str, Any]
         ValueError: The trial executed no grasp, or its crop has no depth at the grasp centre.
     """
     rect = executed_rect(trial)
-    row: dict[str, Any] = {"trial": trial.trial_id, "object": trial.object_name, "label": trial.label.value,
-                           "reason": trial.record.reason, "executed": rect.as_list()}
+    row: dict[str, Any] = {
+        "trial": trial.trial_id,
+        "object": trial.object_name,
+        "label": trial.label.value,
+        "reason": trial.record.reason,
+        "executed": rect.as_list(),
+    }
     try:
         p = predictor.predict(Observation(trial.crop, trial.instruction))
     except PredictionError as err:
@@ -129,7 +136,9 @@ def score_trial(predictor: GraspPredictor, trial: LoggedTrial) -> dict[str, Any]
     return row | {"matched": matched, "x": p.x, "y": p.y, "theta_rad": p.theta_rad, "text": p.text}
 
 
-def reevaluate(session: SessionDir, predictor: GraspPredictor, label: str, *, on_trial: Callable[[str], object] | None = None) -> Reevaluation:
+def reevaluate(
+    session: SessionDir, predictor: GraspPredictor, label: str, *, on_trial: Callable[[str], object] | None = None
+) -> Reevaluation:
     """Run ``predictor`` on every labelled trial of a session.
 
     Args:
@@ -154,8 +163,10 @@ def reevaluate(session: SessionDir, predictor: GraspPredictor, label: str, *, on
         if camera is None:
             camera = trial.base_T_camera
         elif not np.allclose(trial.base_T_camera, camera, atol=CAMERA_TOLERANCE):
-            raise SessionError(f"{session.path}: {trial.trial_id} logged another camera pose than the session's first trials; "
-                               "a session runs with one calibration, so its log was not written by one `run`")
+            raise SessionError(
+                f"{session.path}: {trial.trial_id} logged another camera pose than the session's first trials; "
+                "a session runs with one calibration, so its log was not written by one `run`"
+            )
         row = score_trial(predictor, trial)
         result.rows.append(row)
         result.objects.setdefault(trial.object_name, ObjectTally()).add(trial.label, row["matched"], "error" in row)
@@ -172,15 +183,19 @@ def _rate(matched: int, total: int) -> str:
 def format_table(result: Reevaluation) -> str:
     """Per object and overall: how often the new grasp matches a lifted and a failed executed grasp."""
     header = ["Object", "matches lifted", "matches failed", "no grasp"]
-    rows = [[name, _rate(t.lifted_matched, t.lifted), _rate(t.failed_matched, t.failed), str(t.no_grasp)] for name, t in result.objects.items()]
+    rows = [
+        [name, _rate(t.lifted_matched, t.lifted), _rate(t.failed_matched, t.failed), str(t.no_grasp)] for name, t in result.objects.items()
+    ]
     total = result.overall()
     rows.append([ALL_OBJECTS, _rate(total.lifted_matched, total.lifted), _rate(total.failed_matched, total.failed), str(total.no_grasp)])
     widths = [max(len(r[i]) for r in [header] + rows) for i in range(len(header))]
     lines = [f"{result.predictor} on the logged crops of {result.session}"]
     lines += ["  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths))) for r in [header] + rows]
     lines.append("")
-    lines.append("A match is the rectangle metric of `eval` (IoU > 25%, angle < 30 degrees) against the executed grasp; "
-                 "matching a lifted grasp is good, a failed one bad; a grasp that matches neither may be another good one.")
+    lines.append(
+        "A match is the rectangle metric of `eval` (IoU > 25%, angle < 30 degrees) against the executed grasp; "
+        "matching a lifted grasp is good, a failed one bad; a grasp that matches neither may be another good one."
+    )
     if result.unjudged:
         listed = ", ".join(f"{reason} {n}" for reason, n in sorted(result.unjudged.items(), key=lambda item: -item[1]))
         lines.append(f"Not compared: {sum(result.unjudged.values())} finished trials executed no grasp that can be judged ({listed}).")

@@ -132,7 +132,7 @@ def draw_tiles(trials: list[SheetTrial], width_px: int = TILE_PX) -> list[Tile]:
     tiles: list[Tile] = []
     with tempfile.TemporaryDirectory(prefix="contact-sheet-") as tmp:
         while len(tiles) < len(trials):
-            batch = trials[len(tiles):]
+            batch = trials[len(tiles) :]
             died = _run_child(batch, Path(tmp), width_px)
             done = _collect(batch, Path(tmp), width_px)
             tiles.extend(done)

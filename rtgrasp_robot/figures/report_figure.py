@@ -74,7 +74,11 @@ def comparison_series(comparison: Comparison) -> tuple[list[str], list[BarSeries
 
 def _draw_series(ax, series: BarSeries, offset: float, width: float, colour: str) -> None:
     """One method's bars at ``offset`` from each group's centre, with Wilson error bars and counts [%]."""
-    drawn = [(g + offset, t, rate, interval) for g, t in enumerate(series.tallies) if (rate := t.rate) is not None and (interval := t.interval) is not None]
+    drawn = [
+        (g + offset, t, rate, interval)
+        for g, t in enumerate(series.tallies)
+        if (rate := t.rate) is not None and (interval := t.interval) is not None
+    ]
     xs = [x for x, _, _, _ in drawn]
     heights = [100 * rate for _, _, rate, _ in drawn]
     low = [100 * (rate - interval[0]) for _, _, rate, interval in drawn]

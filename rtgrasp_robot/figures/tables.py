@@ -13,8 +13,16 @@ from rtgrasp_robot.reports.comparison import Comparison, Tally
 
 TABLE2_COLUMNS = ("method", "successes", "trials", "success_pct", "wilson_low_pct", "wilson_high_pct")
 LATEX_SPECIALS = {
-    "\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
-    "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
 }
 NO_TRIALS = "--"
 

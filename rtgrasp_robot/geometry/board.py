@@ -23,9 +23,7 @@ from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.errors import BoardNotFoundError
 from rtgrasp_robot.geometry.transforms import make_transform
 
-DICTIONARY_SIZES = {
-    f"DICT_{bits}X{bits}_{n}": n for bits in (4, 5, 6, 7) for n in (50, 100, 250, 1000)
-} | {"DICT_ARUCO_ORIGINAL": 1024}
+DICTIONARY_SIZES = {f"DICT_{bits}X{bits}_{n}": n for bits in (4, 5, 6, 7) for n in (50, 100, 250, 1000)} | {"DICT_ARUCO_ORIGINAL": 1024}
 MIN_CORNERS = 6
 MAX_DETECTION_REPROJECTION_PX = 3.0
 LARGEST_PAGE_MM = (1189.0, 841.0)
@@ -49,9 +47,7 @@ class BoardConfig:
         pattern=lambda name: name in DICTIONARY_SIZES,
         pattern_help=f"choose one of: {', '.join(sorted(DICTIONARY_SIZES))}",
     )
-    legacy_pattern: bool = setting(
-        False, help="the pre-4.6 OpenCV layout (boards from old OpenCV or calib.io with an even row count)"
-    )
+    legacy_pattern: bool = setting(False, help="the pre-4.6 OpenCV layout (boards from old OpenCV or calib.io with an even row count)")
 
     def __post_init__(self) -> None:
         if self.marker_m >= self.square_m:
@@ -60,7 +56,9 @@ class BoardConfig:
             raise ValueError(f"unknown dictionary {self.dictionary!r}; choose one of: {', '.join(sorted(DICTIONARY_SIZES))}")
         needed = self.squares_x * self.squares_y // 2
         if needed > DICTIONARY_SIZES[self.dictionary]:
-            raise ValueError(f"a {self.squares_x}x{self.squares_y} board needs {needed} markers; {self.dictionary} has {DICTIONARY_SIZES[self.dictionary]}")
+            raise ValueError(
+                f"a {self.squares_x}x{self.squares_y} board needs {needed} markers; {self.dictionary} has {DICTIONARY_SIZES[self.dictionary]}"
+            )
 
     @property
     def width_m(self) -> float:
@@ -314,11 +312,18 @@ def write_printable(board: BoardConfig, out: Path) -> Path:
     font = ImageFont.load_default(size=int(3.2 * s))
     ty = y0 + pattern.height + int(3 * s)
     draw.text((x0, ty), board.describe(), fill=0, font=font)
-    draw.text((x0, ty + int(4.5 * s)), "Print at 100 % / actual size (no fit to page). The bar below must measure 100.0 mm; measure a square and set square_m to what you measure.", fill=0, font=font)
+    draw.text(
+        (x0, ty + int(4.5 * s)),
+        "Print at 100 % / actual size (no fit to page). The bar below must measure 100.0 mm; measure a square and set square_m to what you measure.",
+        fill=0,
+        font=font,
+    )
     bar_y = ty + int(10 * s)
     draw.rectangle([x0, bar_y, x0 + 100 * s - 1, bar_y + int(1.5 * s)], fill=0)
     for mm in range(0, 101, 10):
-        draw.line([x0 + mm * s - (1 if mm == 100 else 0), bar_y - int(1.5 * s), x0 + mm * s - (1 if mm == 100 else 0), bar_y], fill=0, width=2)
+        draw.line(
+            [x0 + mm * s - (1 if mm == 100 else 0), bar_y - int(1.5 * s), x0 + mm * s - (1 if mm == 100 else 0), bar_y], fill=0, width=2
+        )
     dpi = s * MM_PER_INCH
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_file(out) as partial:

@@ -69,9 +69,7 @@ class Intrinsics:
     @property
     def matrix(self) -> NDArray[np.float64]:
         """The 3x3 camera matrix K."""
-        return np.array(
-            [[self.fx_px, 0.0, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]]
-        )
+        return np.array([[self.fx_px, 0.0, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]])
 
     def cropped(self, u0_px: int, v0_px: int, width_px: int, height_px: int) -> Intrinsics:
         """Intrinsics of a crop of this image: the principal point shifts by the crop origin."""
@@ -152,7 +150,9 @@ class HandEyeRecord:
     warnings: tuple[str, ...] = setting((), help="what to be careful about")
     tcp_T_board: Matrix4 | None = setting(None, help="eye-to-hand: where the board sits on the flange [m]", length=4)
     tcp_T_camera: Matrix4 | None = setting(None, help="eye-in-hand: where the camera sits on the flange [m]", length=4)
-    capture_q_rad: tuple[float, ...] | None = setting(None, help="eye-in-hand: the joint configuration base_T_camera holds at [rad]", length=7)
+    capture_q_rad: tuple[float, ...] | None = setting(
+        None, help="eye-in-hand: the joint configuration base_T_camera holds at [rad]", length=7
+    )
     software: SoftwareRecord | None = setting(None)
 
 
@@ -250,8 +250,7 @@ def check_crop_fits(intrinsics: Intrinsics, crop: CropConfig, source: str, key: 
         raise ConfigError(
             source,
             key,
-            f"the {w}x{h} crop at ({u0}, {v0}) leaves the "
-            f"{intrinsics.width_px}x{intrinsics.height_px} image",
+            f"the {w}x{h} crop at ({u0}, {v0}) leaves the {intrinsics.width_px}x{intrinsics.height_px} image",
         )
 
 

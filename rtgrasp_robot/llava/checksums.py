@@ -65,8 +65,14 @@ def verify_checksums(folder: Path, key: str = "predictor.model") -> int:
             raise ModelLoadError(str(listing), key, f"line {number} is not '<sha256>  <file>'")
         path = folder / name
         if not path.is_file():
-            raise ModelLoadError(str(path), key, f"this file of the model is missing (listed in {CHECKSUMS_FILE}); restore it, e.g. with git checkout")
+            raise ModelLoadError(
+                str(path), key, f"this file of the model is missing (listed in {CHECKSUMS_FILE}); restore it, e.g. with git checkout"
+            )
         if file_sha256(path) != digest:
-            raise ModelLoadError(str(path), key, f"this file's SHA-256 differs from {CHECKSUMS_FILE}: it is damaged or was replaced; restore it, e.g. with git checkout")
+            raise ModelLoadError(
+                str(path),
+                key,
+                f"this file's SHA-256 differs from {CHECKSUMS_FILE}: it is damaged or was replaced; restore it, e.g. with git checkout",
+            )
         checked += 1
     return checked

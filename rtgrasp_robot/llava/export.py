@@ -33,7 +33,9 @@ def export_run(run_dir: Path, out_dir: Path, *, force: bool = False) -> Path:
         raise ConfigError(str(run_dir), "RUN_DIR", f"no {RUN_CARD}: not a finished `train` run")
     source = next((run_dir / name for name in WHOLE_MODEL_FOLDERS if (run_dir / name / "config.json").is_file()), None)
     if source is None:
-        raise ConfigError(str(run_dir), "RUN_DIR", "the run holds no whole model (model/ or merged/); train with --strategy full, or LoRA with --merge")
+        raise ConfigError(
+            str(run_dir), "RUN_DIR", "the run holds no whole model (model/ or merged/); train with --strategy full, or LoRA with --merge"
+        )
     if out_dir.exists() and not out_dir.is_dir():
         raise ConfigError(str(out_dir), "--out", "is a file; choose a folder")
     if out_dir.is_dir() and any(out_dir.iterdir()):

@@ -25,11 +25,15 @@ def _load_projector(model: Any, path: Path) -> None:
     try:
         state = load_file(str(path))
     except (SafetensorError, OSError) as err:
-        raise ModelLoadError(str(path), "predictor.adapter", f"the projector's weights file is damaged ({str(err)[:160]}); restore it or train again") from None
+        raise ModelLoadError(
+            str(path), "predictor.adapter", f"the projector's weights file is damaged ({str(err)[:160]}); restore it or train again"
+        ) from None
     try:
         projector.load_state_dict(state)
     except RuntimeError as err:
-        raise ModelLoadError(str(path), "predictor.adapter", f"the projector does not fit the base model ({str(err).splitlines()[0][:160]})") from None
+        raise ModelLoadError(
+            str(path), "predictor.adapter", f"the projector does not fit the base model ({str(err).splitlines()[0][:160]})"
+        ) from None
 
 
 _SETTINGS_SECTIONS = ("image_processor", "video_processor", "feature_extractor", "vision_config", "text_config")
@@ -57,8 +61,10 @@ def _refuse_missing_weights(model_dir: Path, key: str, info: dict[str, Any]) -> 
     if missing:
         weights = ", ".join(sorted(p.name for p in model_dir.glob("*.safetensors"))) or "no *.safetensors file"
         raise ModelLoadError(
-            str(model_dir), key, f"the weights ({weights}) lack {len(missing)} parameters, e.g. {missing[0]}; "
-            "the model would start them at random: restore the weights file"
+            str(model_dir),
+            key,
+            f"the weights ({weights}) lack {len(missing)} parameters, e.g. {missing[0]}; "
+            "the model would start them at random: restore the weights file",
         )
 
 
@@ -70,9 +76,13 @@ def _check_adapter_config(path: Path) -> None:
     except OSError as err:
         raise ModelLoadError(str(path), "predictor.adapter", f"cannot be read ({err.strerror or err})") from None
     except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ModelLoadError(str(path), "predictor.adapter", f"is not valid JSON ({err}); restore the adapter folder or train it again") from None
+        raise ModelLoadError(
+            str(path), "predictor.adapter", f"is not valid JSON ({err}); restore the adapter folder or train it again"
+        ) from None
     if not isinstance(doc, dict):
-        raise ModelLoadError(str(path), "predictor.adapter", f"holds a JSON {type(doc).__name__}, not an adapter's settings; restore the adapter folder")
+        raise ModelLoadError(
+            str(path), "predictor.adapter", f"holds a JSON {type(doc).__name__}, not an adapter's settings; restore the adapter folder"
+        )
 
 
 @dataclass
@@ -161,7 +171,9 @@ def load_vlm(
     except json.JSONDecodeError as err:
         raise ModelLoadError(str(model_dir), key, f"config.json is not valid JSON ({err})") from None
     if model_type not in LLAVA_MODEL_TYPES:
-        raise ModelLoadError(str(model_dir), key, f"model_type is {model_type!r}; expected a LLaVA-family model ({', '.join(LLAVA_MODEL_TYPES)})")
+        raise ModelLoadError(
+            str(model_dir), key, f"model_type is {model_type!r}; expected a LLaVA-family model ({', '.join(LLAVA_MODEL_TYPES)})"
+        )
     verify_checksums(model_dir, key)
     check_model_shapes(model_dir, key)  # before anything is built: a partial config must not mean a 7B default
     device, torch_dtype = choose_device_dtype(device, dtype)
@@ -175,9 +187,14 @@ def load_vlm(
         except ImportError:
             raise MissingExtraError("bitsandbytes", "gpu") from None
         kwargs["quantization_config"] = BitsAndBytesConfig(
-            load_in_8bit=quantization == "8bit", load_in_4bit=quantization in ("4bit", "nf4"),
+            load_in_8bit=quantization == "8bit",
+            load_in_4bit=quantization in ("4bit", "nf4"),
             # QLoRA's: NF4 with double quantization, computing in the model's dtype
-            **({"bnb_4bit_quant_type": "nf4", "bnb_4bit_use_double_quant": True, "bnb_4bit_compute_dtype": torch_dtype} if quantization == "nf4" else {}),
+            **(
+                {"bnb_4bit_quant_type": "nf4", "bnb_4bit_use_double_quant": True, "bnb_4bit_compute_dtype": torch_dtype}
+                if quantization == "nf4"
+                else {}
+            ),
         )
     _refuse_json_that_is_no_mapping(model_dir, key)
     checkpoint()
@@ -203,7 +220,11 @@ def load_vlm(
         if (adapter / "adapter" / "adapter_config.json").is_file():
             adapter = adapter / "adapter"
         if not (adapter / "adapter_config.json").is_file():
-            raise ModelLoadError(str(adapter), "predictor.adapter", f"no adapter_config.json or {PROJECTOR_FILE} there; pass a PEFT adapter or a training run folder")
+            raise ModelLoadError(
+                str(adapter),
+                "predictor.adapter",
+                f"no adapter_config.json or {PROJECTOR_FILE} there; pass a PEFT adapter or a training run folder",
+            )
         _check_adapter_config(adapter / "adapter_config.json")
         try:
             from peft import PeftModel
@@ -212,7 +233,9 @@ def load_vlm(
         try:
             model = PeftModel.from_pretrained(model, adapter, is_trainable=False)
         except (RuntimeError, ValueError, KeyError) as err:
-            raise ModelLoadError(str(adapter), "predictor.adapter", f"the adapter does not fit the base model ({str(err).splitlines()[0][:200]})") from None
+            raise ModelLoadError(
+                str(adapter), "predictor.adapter", f"the adapter does not fit the base model ({str(err).splitlines()[0][:200]})"
+            ) from None
     checkpoint()
     if quantization == "none":
         model = model.to(device)

@@ -14,9 +14,7 @@ from typing import Any
 
 LINEAR_ACT = "linear"
 """``projector_hidden_act`` of a v0-style linear projector."""
-PAPER_BASE_MODEL = (
-    "LLaVA-7B v0 (LLaMA-7B; CLIP ViT-L/14 at 224 px; a linear projector; the v0 conversation template)"
-)
+PAPER_BASE_MODEL = "LLaVA-7B v0 (LLaMA-7B; CLIP ViT-L/14 at 224 px; a linear projector; the v0 conversation template)"
 """The base model of the paper's experiments."""
 
 
@@ -47,8 +45,10 @@ def make_linear_projector(model: Any, weight: Any = None, bias: Any = None) -> A
     with torch.no_grad():
         if weight is not None:
             if tuple(weight.shape) != tuple(first.weight.shape) or (bias is not None and tuple(bias.shape) != (first.out_features,)):
-                raise ValueError(f"a linear projector for this model is {tuple(first.weight.shape)} with a ({first.out_features},) bias; "
-                                 f"got {tuple(weight.shape)} and {None if bias is None else tuple(bias.shape)}")
+                raise ValueError(
+                    f"a linear projector for this model is {tuple(first.weight.shape)} with a ({first.out_features},) bias; "
+                    f"got {tuple(weight.shape)} and {None if bias is None else tuple(bias.shape)}"
+                )
             first.weight.copy_(weight)
             if bias is not None and first.bias is not None:
                 first.bias.copy_(bias)
@@ -74,7 +74,8 @@ def describe_base(model: Any, processor: Any) -> dict[str, Any]:
     text, vision = config.text_config, config.vision_config
     projector = (
         "linear (v0-style: one linear layer; projector_hidden_act linear, second layer the identity)"
-        if is_linear_projector(model) else f"MLP (two linear layers, {config.projector_hidden_act}), as LLaVA-1.5"
+        if is_linear_projector(model)
+        else f"MLP (two linear layers, {config.projector_hidden_act}), as LLaVA-1.5"
     )
     return {
         "architecture": type(model).__name__,
@@ -82,6 +83,8 @@ def describe_base(model: Any, processor: Any) -> dict[str, Any]:
         "language_model": f"{text.model_type}, {text.num_hidden_layers} layers, hidden size {text.hidden_size}",
         "vision_tower": f"{vision.model_type}, {vision.image_size} px input, {vision.patch_size} px patches, feature layer {config.vision_feature_layer}",
         "projector": projector,
-        "chat_template": "the processor's own (chat_template of the base model folder)" if getattr(processor, "chat_template", None) else "none",
+        "chat_template": "the processor's own (chat_template of the base model folder)"
+        if getattr(processor, "chat_template", None)
+        else "none",
         "paper_base_model": PAPER_BASE_MODEL,
     }

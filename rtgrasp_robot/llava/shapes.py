@@ -76,7 +76,9 @@ def _header(path: Path, key: str) -> dict[str, tuple[str, tuple[int, ...]]]:
         raise ModelLoadError(str(path), key, f"is damaged: not a safetensors weights file ({err}); restore it") from None
 
 
-def _first(tensors: dict[str, tuple[str, tuple[int, ...], str]], suffix: str, part: str, ndim: int) -> tuple[str, tuple[int, ...], str] | None:
+def _first(
+    tensors: dict[str, tuple[str, tuple[int, ...], str]], suffix: str, part: str, ndim: int
+) -> tuple[str, tuple[int, ...], str] | None:
     for name, (dtype, shape, _file) in tensors.items():
         if name.endswith(suffix) and part in name and len(shape) == ndim and dtype not in PACKED_DTYPES:
             return name, shape, tensors[name][2]
@@ -104,7 +106,12 @@ def weight_sizes(tensors: dict[str, tuple[str, tuple[int, ...], str]]) -> dict[s
 
     take("embed_tokens.weight", "language_model", 2, {"text_config.vocab_size": 0, "text_config.hidden_size": 1})
     take("mlp.gate_proj.weight", "language_model", 2, {"text_config.intermediate_size": 0, "text_config.hidden_size": 1})
-    take("patch_embedding.weight", "vision_tower", 4, {"vision_config.hidden_size": 0, "vision_config.num_channels": 1, "vision_config.patch_size": 2})
+    take(
+        "patch_embedding.weight",
+        "vision_tower",
+        4,
+        {"vision_config.hidden_size": 0, "vision_config.num_channels": 1, "vision_config.patch_size": 2},
+    )
     take("mlp.fc1.weight", "vision_tower", 2, {"vision_config.intermediate_size": 0, "vision_config.hidden_size": 1})
     # The conv-stem tower (DPT's hybrid ViT): its patches come from the BiT stem, so only the ViT's sizes show.
     take("intermediate.dense.weight", "vision_tower", 2, {"vision_config.intermediate_size": 0, "vision_config.hidden_size": 1})
@@ -144,21 +151,26 @@ def check_model_shapes(model_dir: Path, key: str = "predictor.model") -> None:
     try:
         config = AutoConfig.from_pretrained(model_dir, local_files_only=True)
     except (OSError, ValueError, KeyError, TypeError) as err:
-        raise ModelLoadError(str(model_dir / "config.json"), key, f"is not a usable model config ({type(err).__name__}: {str(err).splitlines()[0][:200]})") from None
+        raise ModelLoadError(
+            str(model_dir / "config.json"), key, f"is not a usable model config ({type(err).__name__}: {str(err).splitlines()[0][:200]})"
+        ) from None
     tensors = read_tensor_shapes(model_dir, key)
     if not tensors:
         return  # no weights to compare with; the loader says what is missing
     expected = config_sizes(config)
     found = weight_sizes(tensors)
     order = {name: k for k, name in enumerate(SHOWN_FIRST)}
-    wrong = sorted(((name, expected[name], found[name]) for name in found if name in expected and expected[name] != found[name].value),
-                   key=lambda item: order.get(item[0], len(order)))
+    wrong = sorted(
+        ((name, expected[name], found[name]) for name in found if name in expected and expected[name] != found[name].value),
+        key=lambda item: order.get(item[0], len(order)),
+    )
     if wrong:
         shown = wrong[:MAX_SHOWN]
         more = f" (and {len(wrong) - len(shown)} more)" if len(wrong) > len(shown) else ""
         files = ", ".join(sorted({t[2] for t in tensors.values()}))
         raise ModelLoadError(
-            str(model_dir), key,
+            str(model_dir),
+            key,
             f"config.json means {', '.join(f'{name}={value}' for name, value, _ in shown)}{more} (transformers' defaults fill in "
             f"what it leaves out), but {files} holds {', '.join(str(f.value) for _, _, f in shown)} (e.g. {shown[0][2].evidence}); "
             "write the sizes the weights were saved with into config.json, or restore the folder",

@@ -90,9 +90,13 @@ def _train_tokenizer(spec: TinySpec, corpus: Sequence[str]) -> Any:
         raw.decoder = decoders.ByteLevel()
         alphabet = pre_tokenizers.ByteLevel.alphabet()
     else:
-        raw.pre_tokenizer = pre_tokenizers.Sequence([
-            pre_tokenizers.Split("\n", behavior="isolated"), digits, pre_tokenizers.Metaspace(replacement="▁", prepend_scheme="first"),
-        ])
+        raw.pre_tokenizer = pre_tokenizers.Sequence(
+            [
+                pre_tokenizers.Split("\n", behavior="isolated"),
+                digits,
+                pre_tokenizers.Metaspace(replacement="▁", prepend_scheme="first"),
+            ]
+        )
         raw.decoder = decoders.Metaspace(replacement="▁", prepend_scheme="first")
         raw.post_processor = processors.TemplateProcessing(single="<s> $A", pair="<s> $A <s> $B", special_tokens=[("<s>", 1)])
         special.append("<unk>")
@@ -167,22 +171,35 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
     torch.manual_seed(spec.seed)
     raw = _train_tokenizer(spec, [*tokenizer_corpus(spec.seed), *extra_corpus])
     tokenizer = PreTrainedTokenizerFast(
-        tokenizer_object=raw, bos_token="<s>", eos_token="</s>", pad_token="<pad>", **({"unk_token": "<unk>"} if spec.tokenizer == "llama" else {}),
+        tokenizer_object=raw,
+        bos_token="<s>",
+        eos_token="</s>",
+        pad_token="<pad>",
+        **({"unk_token": "<unk>"} if spec.tokenizer == "llama" else {}),
         extra_special_tokens={"image_token": IMAGE_TOKEN},
     )
     vision = tower.config(spec)
     text = LlamaConfig(
-        vocab_size=len(tokenizer), hidden_size=spec.text_hidden, intermediate_size=2 * spec.text_hidden,
-        num_hidden_layers=spec.text_layers, num_attention_heads=spec.heads, num_key_value_heads=spec.heads,
-        max_position_embeddings=1024, pad_token_id=tokenizer.pad_token_id, bos_token_id=tokenizer.bos_token_id,
+        vocab_size=len(tokenizer),
+        hidden_size=spec.text_hidden,
+        intermediate_size=2 * spec.text_hidden,
+        num_hidden_layers=spec.text_layers,
+        num_attention_heads=spec.heads,
+        num_key_value_heads=spec.heads,
+        max_position_embeddings=1024,
+        pad_token_id=tokenizer.pad_token_id,
+        bos_token_id=tokenizer.bos_token_id,
         eos_token_id=tokenizer.eos_token_id,
     )
     image_token_id = tokenizer.convert_tokens_to_ids(IMAGE_TOKEN)
     if not isinstance(image_token_id, int):
         raise TypeError(f"{IMAGE_TOKEN!r} is not one token of the tiny tokenizer")
     config = LlavaConfig(
-        vision_config=vision, text_config=text, image_token_index=image_token_id,
-        vision_feature_select_strategy=tower.feature_strategy, vision_feature_layer=tower.feature_layer,
+        vision_config=vision,
+        text_config=text,
+        image_token_index=image_token_id,
+        vision_feature_select_strategy=tower.feature_strategy,
+        vision_feature_layer=tower.feature_layer,
     )
     model = LlavaForConditionalGeneration(config)
     if spec.sincos_positions:
@@ -194,13 +211,18 @@ def build_tiny_vlm(out: Path, spec: TinySpec | None = None, *, extra_corpus: Seq
 
         make_linear_projector(model)
     image_processor = CLIPImageProcessorPil(
-        size={"shortest_edge": spec.image_size_px}, crop_size={"height": spec.image_size_px, "width": spec.image_size_px},
+        size={"shortest_edge": spec.image_size_px},
+        crop_size={"height": spec.image_size_px, "width": spec.image_size_px},
     )
     # Every tower prepends a class token that the "default" feature strategy drops again:
     # the prompt gets one <image> token per patch.
     processor = LlavaProcessor(
-        image_processor=image_processor, tokenizer=tokenizer, patch_size=spec.patch_size_px,
-        vision_feature_select_strategy=tower.feature_strategy, num_additional_image_tokens=1, chat_template=CHAT_TEMPLATE,
+        image_processor=image_processor,
+        tokenizer=tokenizer,
+        patch_size=spec.patch_size_px,
+        vision_feature_select_strategy=tower.feature_strategy,
+        num_additional_image_tokens=1,
+        chat_template=CHAT_TEMPLATE,
     )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

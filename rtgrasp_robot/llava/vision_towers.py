@@ -83,8 +83,13 @@ class ClipTower(VisionTower):
         from transformers import CLIPVisionConfig
 
         return CLIPVisionConfig(
-            hidden_size=spec.vision_hidden, intermediate_size=2 * spec.vision_hidden, num_hidden_layers=spec.vision_layers,
-            num_attention_heads=2, image_size=spec.image_size_px, patch_size=spec.patch_size_px, projection_dim=spec.vision_hidden,
+            hidden_size=spec.vision_hidden,
+            intermediate_size=2 * spec.vision_hidden,
+            num_hidden_layers=spec.vision_layers,
+            num_attention_heads=2,
+            image_size=spec.image_size_px,
+            patch_size=spec.patch_size_px,
+            projection_dim=spec.vision_hidden,
         )
 
     def position_table(self, tower: Any) -> Any:
@@ -121,15 +126,26 @@ class ConvStemTower(VisionTower):
         # out_features is BitConfig's public setter (it sets the out indices too); its __init__ signature names only the
         # private _out_features, which would not.
         stem = BitConfig(  # type: ignore[call-arg]
-            layer_type="bottleneck", embedding_size=channels[0] // 2, hidden_sizes=channels, depths=[1, 1, 1],
-            out_features=["stage1", "stage2", "stage3"], num_groups=self.GROUPS, global_padding="same",
+            layer_type="bottleneck",
+            embedding_size=channels[0] // 2,
+            hidden_sizes=channels,
+            depths=[1, 1, 1],
+            out_features=["stage1", "stage2", "stage3"],
+            num_groups=self.GROUPS,
+            global_padding="same",
             embedding_dynamic_padding=True,
         )
         side = spec.image_size_px // self.STRIDE_PX
         return DPTConfig(
-            is_hybrid=True, backbone_config=stem, backbone_featmap_shape=[1, channels[-1], side, side],
-            image_size=spec.image_size_px, patch_size=self.STRIDE_PX, hidden_size=spec.vision_hidden,
-            num_hidden_layers=spec.vision_layers, num_attention_heads=2, intermediate_size=2 * spec.vision_hidden,
+            is_hybrid=True,
+            backbone_config=stem,
+            backbone_featmap_shape=[1, channels[-1], side, side],
+            image_size=spec.image_size_px,
+            patch_size=self.STRIDE_PX,
+            hidden_size=spec.vision_hidden,
+            num_hidden_layers=spec.vision_layers,
+            num_attention_heads=2,
+            intermediate_size=2 * spec.vision_hidden,
         )
 
     def position_table(self, tower: Any) -> Any:

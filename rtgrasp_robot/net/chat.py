@@ -143,7 +143,11 @@ class ChatClient:
                 raise ModelServerError(self.url, f"{last}: {_read_some(err)!r}") from None
             except (urllib.error.URLError, OSError, http.client.HTTPException) as err:
                 reason = getattr(err, "reason", err)
-                if deadline.expired or isinstance(reason, (TimeoutError, socket.timeout)) or isinstance(err, (TimeoutError, socket.timeout)):
+                if (
+                    deadline.expired
+                    or isinstance(reason, (TimeoutError, socket.timeout))
+                    or isinstance(err, (TimeoutError, socket.timeout))
+                ):
                     last = timed_out
                 elif isinstance(err, http.client.HTTPException):
                     last = f"a broken HTTP answer ({type(err).__name__})"

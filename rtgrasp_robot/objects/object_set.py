@@ -55,8 +55,10 @@ class PartSpec(Tagged):
     kind = "shape part"
     pos: tuple[float, float, float] = setting(help="centre of the part in the object frame [m]")
     name: str | None = setting(
-        None, help="what the part is (handle, body, rim, lid, blade, ...): the trial records the named parts the fingers held",
-        pattern=_is_name, pattern_help="use lowercase letters, digits and _",
+        None,
+        help="what the part is (handle, body, rim, lid, blade, ...): the trial records the named parts the fingers held",
+        pattern=_is_name,
+        pattern_help="use lowercase letters, digits and _",
     )
 
     def lowest_z_m(self) -> float:  # pragma: no cover - abstract
@@ -130,9 +132,13 @@ class HollowCylinderPart(PartSpec):
 
     def __post_init__(self) -> None:
         if self.radius - self.wall < MIN_PART_SIZE_M:
-            raise ValueError(f"wall: {self.wall} m leaves a hollow under {MIN_PART_SIZE_M} m across; make it thinner than the radius less {MIN_PART_SIZE_M} m")
+            raise ValueError(
+                f"wall: {self.wall} m leaves a hollow under {MIN_PART_SIZE_M} m across; make it thinner than the radius less {MIN_PART_SIZE_M} m"
+            )
         if self.height - self.floor < MIN_PART_SIZE_M:
-            raise ValueError(f"floor: {self.floor} m leaves a hollow under {MIN_PART_SIZE_M} m deep; make it thinner than the height less {MIN_PART_SIZE_M} m")
+            raise ValueError(
+                f"floor: {self.floor} m leaves a hollow under {MIN_PART_SIZE_M} m deep; make it thinner than the height less {MIN_PART_SIZE_M} m"
+            )
 
     @property
     def inner_radius_m(self) -> float:
@@ -165,17 +171,23 @@ class Placement:
 class ObjectSpec:
     """One test object."""
 
-    name: str = setting(help=f"unique name, at most {MAX_OBJECT_NAME_CHARS} characters", pattern=_is_object_name,
-                        pattern_help=f"use lowercase letters, digits and _, at most {MAX_OBJECT_NAME_CHARS} characters")
+    name: str = setting(
+        help=f"unique name, at most {MAX_OBJECT_NAME_CHARS} characters",
+        pattern=_is_object_name,
+        pattern_help=f"use lowercase letters, digits and _, at most {MAX_OBJECT_NAME_CHARS} characters",
+    )
     category: str = setting(help="household category", pattern=_is_name, pattern_help="use lowercase letters, digits and _")
     instruction: str | None = setting(None, help="instruction given to the predictor")
     mass_kg: float = setting(help="mass [kg]", ge=MIN_MASS_KG, le=MAX_MASS_KG)
     rgba: tuple[float, float, float, float] = setting(help="colour, each channel in [0, 1]", ge=0.0, le=1.0)
-    shape: tuple[PartSpec, ...] = setting(help=f"1 to {MAX_PARTS} primitive parts in the object frame (objects built in code may have more)",
-                                          max_length=MAX_PARTS)
+    shape: tuple[PartSpec, ...] = setting(
+        help=f"1 to {MAX_PARTS} primitive parts in the object frame (objects built in code may have more)", max_length=MAX_PARTS
+    )
     target_part: str | None = setting(
-        None, help="the named part the object is held by (a mug's handle, a bowl's rim); report counts the trials held by it",
-        pattern=_is_name, pattern_help="use lowercase letters, digits and _",
+        None,
+        help="the named part the object is held by (a mug's handle, a bowl's rim); report counts the trials held by it",
+        pattern=_is_name,
+        pattern_help="use lowercase letters, digits and _",
     )
     placements: tuple[Placement, ...] = setting(help="exactly 5 placements", length=PLACEMENTS_PER_OBJECT)
 

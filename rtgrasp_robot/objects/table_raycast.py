@@ -45,14 +45,10 @@ class PlacedPart:
         if isinstance(part, CylinderPart):
             axis = "xyz".index(part.axis)
             radial = np.delete(local, axis, axis=-1)
-            return (np.linalg.norm(radial, axis=-1) <= part.radius) & (
-                np.abs(local[..., axis]) <= part.height / 2
-            )
+            return (np.linalg.norm(radial, axis=-1) <= part.radius) & (np.abs(local[..., axis]) <= part.height / 2)
         raise TypeError(f"unsupported part {type(part).__name__}")
 
-    def raycast(
-        self, origin_base: NDArray[np.float64], dirs_base: NDArray[np.float64]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def raycast(self, origin_base: NDArray[np.float64], dirs_base: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Intersect rays with the part.
 
         Args:
@@ -215,10 +211,7 @@ class TableScene:
         table_T_object = make_transform(rot_z(placement.yaw), [placement.x, placement.y, 0.0])
         base_T_object = self.base_T_table @ table_T_object
         rgb = np.array(obj.rgba[:3])
-        self.parts = [
-            PlacedPart(part, base_T_object @ make_transform(np.eye(3), part.pos), rgb)
-            for part in obj.shape
-        ]
+        self.parts = [PlacedPart(part, base_T_object @ make_transform(np.eye(3), part.pos), rgb) for part in obj.shape]
         self.object = obj
         self.held = False
 
@@ -271,9 +264,7 @@ class TableScene:
         shade = 0.35 + 0.65 * np.clip(normal @ self.light_dir_base, 0.0, 1.0)
         return t_best, np.clip(albedo * shade[:, None], 0.0, 1.0)
 
-    def finger_span_m(
-        self, base_T_tcp: NDArray[np.float64], max_width_m: float, pad_half_m: float = 0.009
-    ) -> tuple[float, float] | None:
+    def finger_span_m(self, base_T_tcp: NDArray[np.float64], max_width_m: float, pad_half_m: float = 0.009) -> tuple[float, float] | None:
         """Where closing fingers meet the object, along the TCP's closing (y) axis.
 
         The finger pads are sampled as a grid around the TCP (along the approach axis and across

@@ -135,8 +135,11 @@ def straight_path(
     # Each waypoint continues from its neighbour by descent alone: the closed form's nearest branch
     # sample could still sit a grid step away along the self-motion, and a path must not jump.
     ik = IkSettings(
-        position_tolerance_m=cfg.waypoint_tolerance_m, rotation_tolerance_rad=cfg.waypoint_tolerance_m,
-        random_seeds=0, max_iterations=30, joint7_samples=0,
+        position_tolerance_m=cfg.waypoint_tolerance_m,
+        rotation_tolerance_rad=cfg.waypoint_tolerance_m,
+        random_seeds=0,
+        max_iterations=30,
+        joint7_samples=0,
     )
     waypoints = [q_start]
     for index in range(1, count):
@@ -232,7 +235,9 @@ def _sample(path: StraightPath, v: float, a: float, j: float, dt_s: float) -> Jo
     return JointTrajectory(name=path.name, dt_s=dt_s, q_rad=q, dq_rad_s=dq, ddq_rad_s2=ddq)
 
 
-def path_deviation(robot: RobotModel, trajectory: JointTrajectory, path: StraightPath, period_s: float = 0.01) -> tuple[float, float, float]:
+def path_deviation(
+    robot: RobotModel, trajectory: JointTrajectory, path: StraightPath, period_s: float = 0.01
+) -> tuple[float, float, float]:
     """Largest TCP distance from the straight segment and rotation from its orientation.
 
     Returns:

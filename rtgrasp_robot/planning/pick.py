@@ -214,8 +214,12 @@ def _plan_sequence(robot, checker, yaw, rotation, grasp_p, q_current, q_pregrasp
         "grasp": make_transform(rotation, grasp_p),
         "lift": make_transform(rotation, grasp_p + settings.lift_height_m * up),
     }
-    approach, approach_path = plan_straight_motion(robot, poses["grasp"], q_pregrasp, limits, name="pregrasp->grasp", settings=settings.straight)
-    lift, lift_path = plan_straight_motion(robot, poses["lift"], approach_path.goal_rad, limits, name="grasp->lift", settings=settings.straight)
+    approach, approach_path = plan_straight_motion(
+        robot, poses["grasp"], q_pregrasp, limits, name="pregrasp->grasp", settings=settings.straight
+    )
+    lift, lift_path = plan_straight_motion(
+        robot, poses["lift"], approach_path.goal_rad, limits, name="grasp->lift", settings=settings.straight
+    )
     motions = [
         plan_joint_motion(q_current, q_pregrasp, limits, name="start->pregrasp"),
         approach,

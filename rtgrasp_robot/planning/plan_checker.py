@@ -127,16 +127,23 @@ class PlanChecker:
             self._run("limits", lambda: check_limits(trajectory, self.robot.limits), self._limits_detail()),
         ]
         what = "self-collision" + (" and the table" if self.collisions.table is not None else "")
-        results.append(self._run(
-            "collision", lambda: self.collisions.check_trajectory(trajectory),
-            f"{what}, {self.collisions.pair_count} pairs, every {COLLISION_CHECK_PERIOD_S * 1000:g} ms",
-        ))
+        results.append(
+            self._run(
+                "collision",
+                lambda: self.collisions.check_trajectory(trajectory),
+                f"{what}, {self.collisions.pair_count} pairs, every {COLLISION_CHECK_PERIOD_S * 1000:g} ms",
+            )
+        )
         if self.envelope is None:
             results.append(CheckResult("workspace", SKIPPED, "no workspace envelope given"))
         else:
-            results.append(self._run(
-                "workspace", lambda: check_workspace(trajectory, self.robot, self.envelope), "TCP in the box, wrist and hand frames above the table, every 10 ms"
-            ))
+            results.append(
+                self._run(
+                    "workspace",
+                    lambda: check_workspace(trajectory, self.robot, self.envelope),
+                    "TCP in the box, wrist and hand frames above the table, every 10 ms",
+                )
+            )
         return PlanReport(trajectory.name, trajectory.duration_s, tuple(results))
 
     def _limits_detail(self) -> str:

@@ -29,6 +29,7 @@ class PredictorConfig(BackendConfig):
 
     kind = "predictor"
 
+
 @dataclass(frozen=True)
 class Observation:
     """What a predictor sees.

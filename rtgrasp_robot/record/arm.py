@@ -92,7 +92,7 @@ def _linear(srgb: float) -> float:
 
 def _mesh_file(uri: str, urdf_path: Path, package_dirs: list[str]) -> Path:
     if uri.startswith(PACKAGE_SCHEME):
-        relative = uri[len(PACKAGE_SCHEME):]
+        relative = uri[len(PACKAGE_SCHEME) :]
         candidates = [Path(d) / relative for d in package_dirs]
     else:
         path = Path(uri.removeprefix("file://"))
@@ -145,7 +145,9 @@ class ArmModel:
         self.model = pin.buildModelFromUrdf(str(urdf_path))
         self.data = self.model.createData()
         self.joints = [
-            _Joint(j.name, j.parent_link, j.child_link, self.model.getFrameId(j.parent_link), self.model.getFrameId(j.child_link), j.joint_type)
+            _Joint(
+                j.name, j.parent_link, j.child_link, self.model.getFrameId(j.parent_link), self.model.getFrameId(j.child_link), j.joint_type
+            )
             for j in tree.joints()
         ]
         self._q_index = {j.name: self.model.joints[self.model.getJointId(j.name)].idx_q for j in self.joints if j.kind != "fixed"}
@@ -269,6 +271,9 @@ def finger_samples(event_times_s: NDArray, widths_m: NDArray, period_s: float = 
     ``widths_m`` hold both, in order) and still in between, so the fingers are sampled every
     ``period_s`` inside the events only.
     """
-    inside = [start + period_s * np.arange(math.ceil((end - start) / period_s - 1e-6)) for start, end in zip(event_times_s[::2], event_times_s[1::2])]
+    inside = [
+        start + period_s * np.arange(math.ceil((end - start) / period_s - 1e-6))
+        for start, end in zip(event_times_s[::2], event_times_s[1::2])
+    ]
     times_s = np.unique(np.concatenate([np.asarray(event_times_s, dtype=float), *inside]))
     return times_s, np.interp(times_s, event_times_s, widths_m)

@@ -467,7 +467,9 @@ class SessionDir:
             )
         for key, kind in _REQUIRED_META.items():
             if not isinstance(meta.get(key), kind):
-                raise SessionError(f"{meta_path}: '{key}' is missing or not a {kind.__name__}; this file is written by 'run' and must not be edited")
+                raise SessionError(
+                    f"{meta_path}: '{key}' is missing or not a {kind.__name__}; this file is written by 'run' and must not be edited"
+                )
         session = cls(Path(path), meta)
         _plan_from(meta, meta_path)
         return session

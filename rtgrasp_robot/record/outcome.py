@@ -200,6 +200,7 @@ def judge_simulated(
     Returns:
         ``(status, reason, detail)``.
     """
+
     def cm(value: float) -> str:
         return "n/a" if math.isnan(value) else f"{value * 100:.1f} cm"
 
@@ -210,10 +211,18 @@ def judge_simulated(
         return Status.FAILURE, Reason.IMPOSSIBLE_GRASP, f"{violation}; lift {cm(lift_after_hold_m)}"
     lifted = lift_at_end_m >= min_lift_m and lift_after_hold_m >= min_lift_m
     if lifted:
-        return Status.SUCCESS, Reason.LIFTED, f"lifted {cm(lift_at_end_m)}, {cm(lift_after_hold_m)} after the hold; fingers at {width_after_close_m * 1000:.1f} mm"
+        return (
+            Status.SUCCESS,
+            Reason.LIFTED,
+            f"lifted {cm(lift_at_end_m)}, {cm(lift_after_hold_m)} after the hold; fingers at {width_after_close_m * 1000:.1f} mm",
+        )
     if not width_after_close_m > min_width_m:
         return Status.FAILURE, Reason.MISSED, f"the fingers closed on nothing ({width_after_close_m * 1000:.1f} mm)"
-    return Status.FAILURE, Reason.SLIPPED, (
-        f"the fingers closed at {width_after_close_m * 1000:.1f} mm but the object was {cm(lift_at_end_m)} up after the "
-        f"lift and {cm(lift_after_hold_m)} after the hold (needs {cm(min_lift_m)})"
+    return (
+        Status.FAILURE,
+        Reason.SLIPPED,
+        (
+            f"the fingers closed at {width_after_close_m * 1000:.1f} mm but the object was {cm(lift_at_end_m)} up after the "
+            f"lift and {cm(lift_after_hold_m)} after the hold (needs {cm(min_lift_m)})"
+        ),
     )

@@ -135,8 +135,10 @@ class TrialReadout:
             "target_part": self.first(E.OUTCOME, "target_part"),
             "held_parts": _parts(self.first(E.OUTCOME, "held_parts")),
             "events": [v[0] if isinstance(v, list) else v for v in self.values(E.EVENTS, "TextLog:text")],
-            "attempts": [{"attempt": row.pop("attempt_number", None)} | row
-                         for row in self.rows(E.ATTEMPTS, ("attempt_number", "status", "reason", "detail", "feedback"))],
+            "attempts": [
+                {"attempt": row.pop("attempt_number", None)} | row
+                for row in self.rows(E.ATTEMPTS, ("attempt_number", "status", "reason", "detail", "feedback"))
+            ],
         }
 
 

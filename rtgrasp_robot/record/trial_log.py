@@ -218,15 +218,35 @@ class TrialLog:
         self.rec.log(E.ATTEMPTS, rr.AnyValues(attempt_number=index, status=status, reason=reason, detail=detail, **extra))
         self._flush()
 
-    def info(self, *, trial_id: str, object_name: str, category: str, placement: int, x_m: float, y_m: float, yaw_rad: float, instruction: str, predictor: str, driver: str) -> None:
+    def info(
+        self,
+        *,
+        trial_id: str,
+        object_name: str,
+        category: str,
+        placement: int,
+        x_m: float,
+        y_m: float,
+        yaw_rad: float,
+        instruction: str,
+        predictor: str,
+        driver: str,
+    ) -> None:
         """Log what the trial is, statically."""
         rr = _rr()
         self.rec.log(
             E.INFO,
             rr.AnyValues(
-                trial_id=trial_id, object=object_name, category=category, placement=placement,
-                placement_x_m=x_m, placement_y_m=y_m, placement_yaw_rad=yaw_rad,
-                instruction=instruction, predictor=predictor, driver=driver,
+                trial_id=trial_id,
+                object=object_name,
+                category=category,
+                placement=placement,
+                placement_x_m=x_m,
+                placement_y_m=y_m,
+                placement_yaw_rad=yaw_rad,
+                instruction=instruction,
+                predictor=predictor,
+                driver=driver,
             ),
             static=True,
         )
@@ -245,8 +265,11 @@ class TrialLog:
         self.rec.log(
             E.CROP,
             rr.Pinhole(
-                focal_length=[k.fx_px, k.fy_px], principal_point=[k.cx_px, k.cy_px],
-                resolution=[k.width_px, k.height_px], camera_xyz=rr.ViewCoordinates.RDF, image_plane_distance=0.1,
+                focal_length=[k.fx_px, k.fy_px],
+                principal_point=[k.cx_px, k.cy_px],
+                resolution=[k.width_px, k.height_px],
+                camera_xyz=rr.ViewCoordinates.RDF,
+                image_plane_distance=0.1,
             ),
             static=True,
         )
@@ -313,8 +336,14 @@ class TrialLog:
         """Log the planned joint trajectories on the robot timeline, and the TCP path in 3D."""
         rr = _rr()
         self._trial_time()
-        self.rec.log(E.PREGRASP, rr.Transform3D(translation=plan.base_T_pregrasp[:3, 3], mat3x3=plan.base_T_pregrasp[:3, :3]), rr.TransformAxes3D(0.03))
-        times, qs, tcp = [], [], []
+        self.rec.log(
+            E.PREGRASP,
+            rr.Transform3D(translation=plan.base_T_pregrasp[:3, 3], mat3x3=plan.base_T_pregrasp[:3, :3]),
+            rr.TransformAxes3D(0.03),
+        )
+        times: list[np.ndarray] = []
+        qs: list[np.ndarray] = []
+        tcp: list[np.ndarray] = []
         t = self._robot_end_s  # a later attempt's plan starts where the motions logged so far end
         for trajectory in plan.trajectories:
             times.append(t + trajectory.times_s)

@@ -216,12 +216,22 @@ def read_reevaluation(path: Path) -> OfflineColumn:
     try:
         rows = list(csv.DictReader(path.read_text(encoding="utf-8").splitlines()))
     except (OSError, UnicodeDecodeError) as err:
-        raise ConfigError(str(path), "--reevaluation", f"cannot be read ({getattr(err, 'strerror', None) or err}); pass a folder that `reevaluate` wrote") from None
+        raise ConfigError(
+            str(path), "--reevaluation", f"cannot be read ({getattr(err, 'strerror', None) or err}); pass a folder that `reevaluate` wrote"
+        ) from None
     if not rows or any(key not in rows[0] for key in REEVALUATION_COLUMNS) or rows[-1]["object"] != ALL_OBJECTS:
-        raise ConfigError(str(path), "--reevaluation", f"is not a reevaluation (columns {', '.join(REEVALUATION_COLUMNS)}); pass a folder that `reevaluate` wrote")
+        raise ConfigError(
+            str(path),
+            "--reevaluation",
+            f"is not a reevaluation (columns {', '.join(REEVALUATION_COLUMNS)}); pass a folder that `reevaluate` wrote",
+        )
     short = next((number for number, row in enumerate(rows, start=2) if None in row.values() or None in row), None)
     if short is not None:
-        raise ConfigError(str(path), "--reevaluation", f"line {short} does not hold the {sum(k is not None for k in rows[0])} columns of its header; pass a folder that `reevaluate` wrote")
+        raise ConfigError(
+            str(path),
+            "--reevaluation",
+            f"line {short} does not hold the {sum(k is not None for k in rows[0])} columns of its header; pass a folder that `reevaluate` wrote",
+        )
     try:
         lifted = {row["object"]: Tally(int(row["lifted_matched"]), int(row["lifted"])) for row in rows}
         failed = Tally(int(rows[-1]["failed_matched"]), int(rows[-1]["failed"]))
@@ -229,7 +239,11 @@ def read_reevaluation(path: Path) -> OfflineColumn:
         raise ConfigError(str(path), "--reevaluation", f"holds a count that is missing or not a whole number ({err})") from None
     for name, tally in [*lifted.items(), (f"{ALL_OBJECTS} (failed)", failed)]:
         if not 0 <= tally.successes <= tally.trials:
-            raise ConfigError(str(path), "--reevaluation", f"{name}: {tally.successes} matches of {tally.trials} trials is not a count; pass a folder that `reevaluate` wrote")
+            raise ConfigError(
+                str(path),
+                "--reevaluation",
+                f"{name}: {tally.successes} matches of {tally.trials} trials is not a count; pass a folder that `reevaluate` wrote",
+            )
     return OfflineColumn(f"{rows[0]['predictor']} offline", rows[0]["session"], lifted, failed)
 
 
@@ -298,7 +312,9 @@ def compare(sessions: list[SessionDir]) -> Comparison:
     shared = {t.trial_id for t in trials}
     sources = {str(s.meta.get("instruction_source", "task")) for s in sessions}
     if len(sources) > 1:
-        notes.append(f"the sessions gave the predictor instructions from different sources ({', '.join(sorted(sources))}; see run --instruction-source)")
+        notes.append(
+            f"the sessions gave the predictor instructions from different sources ({', '.join(sorted(sources))}; see run --instruction-source)"
+        )
     columns = []
     for session, label in zip(sessions, _labels(sessions)):
         readout = session.journal.read()
@@ -382,13 +398,19 @@ def _shared_trials(sessions: list[SessionDir], notes: list[str]) -> list[Planned
     others = [{t.trial_id: t.signature for t in plan} for plan in plans[1:]]
     every = [t for plan in plans for t in plan]
     shared = [
-        t for t in plans[0]
-        if all(t.trial_id in other and (t.signature is None or other[t.trial_id] is None or other[t.trial_id] == t.signature) for other in others)
+        t
+        for t in plans[0]
+        if all(
+            t.trial_id in other and (t.signature is None or other[t.trial_id] is None or other[t.trial_id] == t.signature)
+            for other in others
+        )
     ]
     kept = {t.trial_id for t in shared}
     left_out = list(dict.fromkeys(t.trial_id for t in every if t.trial_id not in kept))
     if left_out:
-        listed = ", ".join(left_out[:NOTE_LIST_MAX]) + (f" and {len(left_out) - NOTE_LIST_MAX} more" if len(left_out) > NOTE_LIST_MAX else "")
+        listed = ", ".join(left_out[:NOTE_LIST_MAX]) + (
+            f" and {len(left_out) - NOTE_LIST_MAX} more" if len(left_out) > NOTE_LIST_MAX else ""
+        )
         notes.append(
             f"the sessions' object files differ: only the {len(shared)} trials they share (same object in the same placement) "
             f"are compared; left out: {listed}"
@@ -418,7 +440,9 @@ def _session_notes(column: Column, planned: int) -> list[str]:
     notes = []
     if column.resumed:
         times = "once" if column.aborted == 1 else f"{column.aborted} times"
-        notes.append(f"{column.label} was interrupted {times} and resumed: aborted attempts are not counted, a trial run again counts by its finished run")
+        notes.append(
+            f"{column.label} was interrupted {times} and resumed: aborted attempts are not counted, a trial run again counts by its finished run"
+        )
     if len(column.finished) < planned:
         notes.append(f"{column.label} is unfinished: {len(column.finished)} of {planned} trials finished, and its figures count those")
     return notes
@@ -436,7 +460,10 @@ def _interval(tally: Tally) -> str:
 def _table(header: list[str], rows: list[list[str]], left: int = 1) -> list[str]:
     """Columns padded to their widest cell: the first ``left`` aligned left, the others right."""
     widths = [max(len(row[i]) for row in [header] + rows) for i in range(len(header))]
-    return ["  ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in enumerate(zip(row, widths))).rstrip() for row in [header] + rows]
+    return [
+        "  ".join(cell.ljust(w) if i < left else cell.rjust(w) for i, (cell, w) in enumerate(zip(row, widths))).rstrip()
+        for row in [header] + rows
+    ]
 
 
 def format_report(comparison: Comparison, offline: list[OfflineColumn] | None = None) -> str:
@@ -453,30 +480,54 @@ def format_report(comparison: Comparison, offline: list[OfflineColumn] | None = 
     lines = ["Sessions"]
     lines += _table(
         ["Method", "Folder", "Driver", "Camera", "Finished"],
-        [[c.label, str(c.session.path), str(c.session.meta.get("driver")), str(c.session.meta.get("camera")), f"{len(c.finished)}/{len(comparison.trials)}"] for c in columns],
+        [
+            [
+                c.label,
+                str(c.session.path),
+                str(c.session.meta.get("driver")),
+                str(c.session.meta.get("camera")),
+                f"{len(c.finished)}/{len(comparison.trials)}",
+            ]
+            for c in columns
+        ],
         left=4,
     )
     lines.append("")
     offline = offline or []
-    per_object = [[name] + [_cell(comparison.per_object(c, name)) for c in columns] + [_cell(o.lifted.get(name, Tally(0, 0))) for o in offline]
-                  for name in comparison.object_names()]
+    per_object = [
+        [name] + [_cell(comparison.per_object(c, name)) for c in columns] + [_cell(o.lifted.get(name, Tally(0, 0))) for o in offline]
+        for name in comparison.object_names()
+    ]
     lines += _table(["Object"] + [c.label for c in columns] + [o.label for o in offline], per_object)
     lines.append("")
-    lines += _table(["Method", "Success", "95% CI (Wilson)"], [[c.label, _percent(comparison.overall(c)), _interval(comparison.overall(c))] for c in columns])
+    lines += _table(
+        ["Method", "Success", "95% CI (Wilson)"],
+        [[c.label, _percent(comparison.overall(c)), _interval(comparison.overall(c))] for c in columns],
+    )
     if offline:
         lines.append("")
-        lines.append("Offline, on a session's logged crops (reevaluate): new grasps that match the executed grasps that lifted, and that failed")
-        lines += _table(["Method", "Matches lifted", "Matches failed", "Session"],
-                        [[o.label, _percent(o.lifted[ALL_OBJECTS]), _percent(o.failed), o.session] for o in offline])
+        lines.append(
+            "Offline, on a session's logged crops (reevaluate): new grasps that match the executed grasps that lifted, and that failed"
+        )
+        lines += _table(
+            ["Method", "Matches lifted", "Matches failed", "Session"],
+            [[o.label, _percent(o.lifted[ALL_OBJECTS]), _percent(o.failed), o.session] for o in offline],
+        )
         compared = {str(c.session.path.resolve()) for c in columns}
-        lines += [f"  {o.label} ran on the crops of {o.session}, which is not among the compared sessions" for o in offline if o.session not in compared]
+        lines += [
+            f"  {o.label} ran on the crops of {o.session}, which is not among the compared sessions"
+            for o in offline
+            if o.session not in compared
+        ]
     lines += _attempt_section(comparison)
     lines += _part_section(comparison)
     reasons = comparison.failure_reasons()
     lines.append("")
     if reasons:
         lines.append("Failures by reason")
-        lines += _table(["Reason"] + [c.label for c in columns], [[reason] + [str(n) for n in counts] for reason, counts in reasons.items()])
+        lines += _table(
+            ["Reason"] + [c.label for c in columns], [[reason] + [str(n) for n in counts] for reason, counts in reasons.items()]
+        )
     else:
         lines.append("Failures by reason: none")
     if comparison.notes:
@@ -498,8 +549,10 @@ def _attempt_section(comparison: Comparison) -> list[str]:
     if len(rows) > 1:
         rows.append((ALL_SESSIONS, comparison.by_attempt_overall()))
     lines = ["", "Attempts (run --attempts: after a failed grasp the model is told what happened and grasps again)"]
-    lines += _table(["Method", "Attempts", "First attempt", "95% CI (Wilson)", "Within the attempts", "95% CI (Wilson)"],
-                    [[label, t.allowed_text(), _percent(t.first), _interval(t.first), _percent(t.within), _interval(t.within)] for label, t in rows])
+    lines += _table(
+        ["Method", "Attempts", "First attempt", "95% CI (Wilson)", "Within the attempts", "95% CI (Wilson)"],
+        [[label, t.allowed_text(), _percent(t.first), _interval(t.first), _percent(t.within), _interval(t.within)] for label, t in rows],
+    )
     return lines
 
 
@@ -511,9 +564,13 @@ def _part_section(comparison: Comparison) -> list[str]:
     columns = comparison.columns
     lines = ["", "Held by the named part (successes whose fingers held the object's target_part at the end of the hold)"]
     overall = [comparison.by_named_part(c) for c in columns]
-    lines += _table(["Method", "By the named part", "95% CI (Wilson)"],
-                    [[c.label, "n/a (no contacts recorded)" if t is None else _percent(t), "n/a" if t is None else _interval(t)]
-                     for c, t in zip(columns, overall)])
+    lines += _table(
+        ["Method", "By the named part", "95% CI (Wilson)"],
+        [
+            [c.label, "n/a (no contacts recorded)" if t is None else _percent(t), "n/a" if t is None else _interval(t)]
+            for c, t in zip(columns, overall)
+        ],
+    )
     rows = []
     for name in objects:
         target = next(r.target_part for c in columns for r in c.finished.values() if r.object_name == name and r.target_part)

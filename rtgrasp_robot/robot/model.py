@@ -92,11 +92,11 @@ class RobotDescription:
 
 
 DESCRIPTIONS: dict[str, RobotDescription] = {
-    "panda": RobotDescription(
-        "panda_", find_panda_urdf, lambda: [str(find_panda_urdf().parents[4])], panda_srdf_text
-    ),
+    "panda": RobotDescription("panda_", find_panda_urdf, lambda: [str(find_panda_urdf().parents[4])], panda_srdf_text),
     "fr3": RobotDescription(
-        "fr3_", find_fr3_urdf, lambda: [str(find_fr3_urdf().parent)],
+        "fr3_",
+        find_fr3_urdf,
+        lambda: [str(find_fr3_urdf().parent)],
         lambda: panda_srdf_text().replace('"panda_', '"fr3_'),
     ),
 }

@@ -136,14 +136,20 @@ def impossible_grasp(contact: HandContact, width_after_close_m: float) -> str | 
     """
     rule = broken_rule(contact, width_after_close_m)
     if rule is HandRule.STROKE:
-        return (f"the fingers opened to {contact.max_width_m * 1000:.1f} mm, past the hand's {STROKE_M * 1000:.0f} mm stroke: "
-                "the object was pushed between them")
+        return (
+            f"the fingers opened to {contact.max_width_m * 1000:.1f} mm, past the hand's {STROKE_M * 1000:.0f} mm stroke: "
+            "the object was pushed between them"
+        )
     if rule is HandRule.SINK:
-        return (f"a pad sank {contact.max_sink_m * 1000:.1f} mm into the object ({contact.sink_where}), "
-                f"deeper than the {SINK_BOUND_M * 1000:.0f} mm the contacts yield to any force the hand can exert")
+        return (
+            f"a pad sank {contact.max_sink_m * 1000:.1f} mm into the object ({contact.sink_where}), "
+            f"deeper than the {SINK_BOUND_M * 1000:.0f} mm the contacts yield to any force the hand can exert"
+        )
     if rule is HandRule.CLOSING:
-        return (f"the fingers closed only to {width_after_close_m * 1000:.1f} mm of the {STROKE_M * 1000:.0f} mm opening: "
-                "the object filled it, so the hand could not have come down around it")
+        return (
+            f"the fingers closed only to {width_after_close_m * 1000:.1f} mm of the {STROKE_M * 1000:.0f} mm opening: "
+            "the object filled it, so the hand could not have come down around it"
+        )
     return None
 
 

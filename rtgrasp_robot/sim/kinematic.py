@@ -75,7 +75,9 @@ class KinematicWorld(HandWorld):
         if not len(times_s):
             return
         if self._tcp_T_object is not None:
-            stride = max(1, int(round(EVIDENCE_PERIOD_S / max(np.median(np.diff(times_s)) if len(times_s) > 1 else EVIDENCE_PERIOD_S, 1e-6))))
+            stride = max(
+                1, int(round(EVIDENCE_PERIOD_S / max(np.median(np.diff(times_s)) if len(times_s) > 1 else EVIDENCE_PERIOD_S, 1e-6)))
+            )
             for t, pose in zip(times_s[::stride], base_T_tcp[::stride]):
                 self.evidence.times_s.append(float(t))
                 self.evidence.lift_m.append(float((pose @ self._tcp_T_object)[2, 3] - self.rest_z_m))

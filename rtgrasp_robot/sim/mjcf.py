@@ -89,8 +89,10 @@ def _hollow_geoms(part: HollowCylinderPart, index: int, mass_kg: float, rgba) ->
     floor_volume = math.pi * inner**2 * part.floor
     common = f'rgba="{_vec(rgba)}" friction="{_vec(OBJECT_FRICTION)}" solref="{solref_attr()}" solimp="{solimp_attr()}"'
     geoms = [
-        (f'<geom name="{geom_name(index, 0)}" type="cylinder" size="{inner:.9g} {part.floor / 2:.9g}" '
-        f'pos="{_vec((x, y, bottom + part.floor / 2))}" mass="{mass_kg * floor_volume / volume:.9g}" {common}/>')
+        (
+            f'<geom name="{geom_name(index, 0)}" type="cylinder" size="{inner:.9g} {part.floor / 2:.9g}" '
+            f'pos="{_vec((x, y, bottom + part.floor / 2))}" mass="{mass_kg * floor_volume / volume:.9g}" {common}/>'
+        )
     ]
     half_chord = part.radius * math.tan(math.pi / WALL_SEGMENTS)
     wall_mass = mass_kg * (1 - floor_volume / volume) / WALL_SEGMENTS
@@ -111,8 +113,10 @@ def part_geoms(part: PartSpec, index: int, mass_kg: float, rgba) -> list[str]:
     of :mod:`rtgrasp_robot.sim.hand_rules`."""
     if isinstance(part, HollowCylinderPart):
         return _hollow_geoms(part, index, mass_kg, rgba)
-    common = (f'name="{geom_name(index)}" pos="{_vec(part.pos)}" mass="{mass_kg:.9g}" rgba="{_vec(rgba)}" '
-              f'friction="{_vec(OBJECT_FRICTION)}" solref="{solref_attr()}" solimp="{solimp_attr()}"')
+    common = (
+        f'name="{geom_name(index)}" pos="{_vec(part.pos)}" mass="{mass_kg:.9g}" rgba="{_vec(rgba)}" '
+        f'friction="{_vec(OBJECT_FRICTION)}" solref="{solref_attr()}" solimp="{solimp_attr()}"'
+    )
     if isinstance(part, BoxPart):
         return [f'<geom type="box" size="{_vec(np.array(part.size) / 2)}" {common}/>']
     if isinstance(part, SpherePart):
@@ -240,7 +244,7 @@ def build_mjcf(
       {geoms}
     </body>"""
     fx, fy, fz = FINGER_HALF_M
-    return f"""<mujoco model={quoteattr('rtgrasp-sim-' + (obj.name if obj else 'empty'))}>
+    return f"""<mujoco model={quoteattr("rtgrasp-sim-" + (obj.name if obj else "empty"))}>
   <compiler angle="degree"/>
   <option timestep="{timestep_s:.9g}" integrator="implicitfast" cone="elliptic" impratio="10"/>
   <visual>

@@ -79,9 +79,7 @@ def render_rgbd(renderer, data, camera: str) -> tuple[NDArray[np.uint8], NDArray
     return color, np.round(depth * 1000.0).astype(np.float32) / 1000.0
 
 
-def window_camera(
-    crop: CropConfig, resolution_px: NDArray, sensorsize: NDArray, intrinsic: NDArray
-) -> tuple[NDArray, NDArray, NDArray]:
+def window_camera(crop: CropConfig, resolution_px: NDArray, sensorsize: NDArray, intrinsic: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     """The MuJoCo camera parameters that image only ``crop`` of a camera's image.
 
     MuJoCo builds a camera's frustum from its sensor size and its intrinsics in length units

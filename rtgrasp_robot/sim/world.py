@@ -27,6 +27,7 @@ class WorldConfig(BackendConfig):
 
     kind = "world"
 
+
 @dataclass
 class LiftEvidence:
     """What the world saw of the object during a trial.
@@ -147,9 +148,7 @@ class World(abc.ABC):
         Raises:
             ConfigError: This world cannot draw a board.
         """
-        raise ConfigError(
-            "<workcell>", "driver.world.type", f"the {self.name} world cannot show a calibration board; use the mujoco world"
-        )
+        raise ConfigError("<workcell>", "driver.world.type", f"the {self.name} world cannot show a calibration board; use the mujoco world")
 
     def board_in_base(self) -> NDArray[np.float64] | None:
         """Where the shown board is, ``base_T_board`` [m], if there is one."""

@@ -56,7 +56,11 @@ def resume_checkpoint(run_dir: Path) -> Path:
     complete = [(step, path) for step, path in found if is_complete(path)]
     if not complete:
         what = f"only incomplete checkpoints ({', '.join(p.name for _, p in found)})" if found else "no checkpoint"
-        raise ConfigError(str(run_dir), "--resume", f"the run folder holds {what}, so there is nothing to resume; start it again without --resume in a new --out")
+        raise ConfigError(
+            str(run_dir),
+            "--resume",
+            f"the run folder holds {what}, so there is nothing to resume; start it again without --resume in a new --out",
+        )
     last_step, last = complete[-1]
     for step, path in found:
         if step > last_step:

@@ -30,7 +30,16 @@ def plot_curve(rows: list[tuple[int, float]], path: Path) -> None:
         cv2.polylines(image, [points], False, (244, 133, 66), 2, cv2.LINE_AA)
         for x, y in points:
             cv2.circle(image, (int(x), int(y)), 3, (244, 133, 66), -1)
-        cv2.putText(image, f"step {int(steps[-1])}: {100 * acc[-1]:.1f}%", (w - 220, 40), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (40, 40, 40), 1, cv2.LINE_AA)
+        cv2.putText(
+            image,
+            f"step {int(steps[-1])}: {100 * acc[-1]:.1f}%",
+            (w - 220, 40),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.5,
+            (40, 40, 40),
+            1,
+            cv2.LINE_AA,
+        )
     for frac in (0.0, 0.5, 1.0):
         y = int((h - m) - frac * (h - 1.5 * m))
         cv2.putText(image, f"{int(frac * 100)}%", (8, y + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (40, 40, 40), 1, cv2.LINE_AA)
@@ -55,7 +64,9 @@ def read_curve(out: Path) -> list[tuple[int, float]]:
         return [(int(r["step"]), float(r["accuracy"])) for r in csv.DictReader(handle)]
 
 
-def validation_accuracy(model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any, variant: str) -> float:
+def validation_accuracy(
+    model: Any, processor: Any, entries: list[dict[str, Any]], data_dir: Path, device: str, dtype: Any, variant: str
+) -> float:
     """Rectangle-metric accuracy of the model, decoded as the predictor does for ``variant``, on ``entries``."""
     from rtgrasp_robot.evaluation.evaluate import evaluate_entries
     from rtgrasp_robot.llava.loading import LoadedVLM

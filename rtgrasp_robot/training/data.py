@@ -117,8 +117,9 @@ class Collator:
         templates: The reasoning templates by category, for ``category_weight``.
     """
 
-    def __init__(self, processor: Any, pose_weight: float = 1.0, category_weight: float = 1.0,
-                 templates: dict[str, tuple[str, ...]] | None = None) -> None:
+    def __init__(
+        self, processor: Any, pose_weight: float = 1.0, category_weight: float = 1.0, templates: dict[str, tuple[str, ...]] | None = None
+    ) -> None:
         self.processor = processor
         self.tokenizer = processor.tokenizer
         self.pose_weight = pose_weight
@@ -166,8 +167,10 @@ class Collator:
         for i, prompt in enumerate(prompts):
             prompt_ids = self.processor(images=images[i], text=prompt, return_tensors="pt")["input_ids"][0]
             if not bool((full["input_ids"][i, : len(prompt_ids)] == prompt_ids).all()):
-                raise ValueError(f"the tokenizer merges the prompt's end with the answer's start in {texts[i][-80:]!r}; "
-                                 "training and generation would see different tokens")
+                raise ValueError(
+                    f"the tokenizer merges the prompt's end with the answer's start in {texts[i][-80:]!r}; "
+                    "training and generation would see different tokens"
+                )
             labels[i, : len(prompt_ids)] = IGNORE
             starts.append(len(prompt_ids))
         labels[full["attention_mask"] == 0] = IGNORE

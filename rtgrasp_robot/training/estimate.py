@@ -72,13 +72,23 @@ class Shapes:
         """
         text, vision = config.text_config, config.vision_config
         if text.model_type != "llama" or vision.model_type != "clip_vision_model":
-            raise ValueError(f"the estimate knows a Llama language model with a CLIP vision tower; this config has {text.model_type} and {vision.model_type}")
+            raise ValueError(
+                f"the estimate knows a Llama language model with a CLIP vision tower; this config has {text.model_type} and {vision.model_type}"
+            )
         return cls(
-            vocab=text.vocab_size, hidden=text.hidden_size, intermediate=text.intermediate_size, layers=text.num_hidden_layers,
-            heads=text.num_attention_heads, kv_heads=text.num_key_value_heads or text.num_attention_heads,
+            vocab=text.vocab_size,
+            hidden=text.hidden_size,
+            intermediate=text.intermediate_size,
+            layers=text.num_hidden_layers,
+            heads=text.num_attention_heads,
+            kv_heads=text.num_key_value_heads or text.num_attention_heads,
             tied_embeddings=bool(getattr(text, "tie_word_embeddings", False) or getattr(config, "tie_word_embeddings", False)),
-            vision_hidden=vision.hidden_size, vision_intermediate=vision.intermediate_size, vision_layers=vision.num_hidden_layers,
-            image_px=vision.image_size, patch_px=vision.patch_size, channels=vision.num_channels,
+            vision_hidden=vision.hidden_size,
+            vision_intermediate=vision.intermediate_size,
+            vision_layers=vision.num_hidden_layers,
+            image_px=vision.image_size,
+            patch_px=vision.patch_size,
+            channels=vision.num_channels,
             linear_projector=getattr(config, "projector_hidden_act", None) == "linear",
         )
 
@@ -98,8 +108,13 @@ def parameter_counts(s: Shapes) -> dict[str, int]:
     vision_layer = 4 * (vh * vh + vh) + (vh * vi + vi) + (vi * vh + vh) + 4 * vh
     vision = s.channels * s.patch_px**2 * vh + vh + (s.image_tokens + 1) * vh + 2 * vh + s.vision_layers * vision_layer + 2 * vh
     first, second = vh * h + h, h * h + h
-    return {"text_linear": text_linear, "text_other": text_other, "vision": vision, "projector": first + second,
-            "projector_trained": first if s.linear_projector else first + second}
+    return {
+        "text_linear": text_linear,
+        "text_other": text_other,
+        "vision": vision,
+        "projector": first + second,
+        "projector_trained": first if s.linear_projector else first + second,
+    }
 
 
 def lora_parameters(s: Shapes, r: int) -> int:
@@ -130,9 +145,18 @@ class Estimate:
         return self.weights_bytes + self.trainable_bytes + self.activations_bytes
 
 
-def estimate(s: Shapes, strategy: str, *, quantize: str = "none", lora_r: int = 64, per_device_batch: int = PAPER_PER_DEVICE_BATCH,
-             batch: int = PAPER_BATCH, prompt_tokens: int = PROMPT_TOKENS, answer_tokens: int = ANSWER_TOKENS,
-             sustained_tflops: float = SUSTAINED_TFLOPS) -> Estimate:
+def estimate(
+    s: Shapes,
+    strategy: str,
+    *,
+    quantize: str = "none",
+    lora_r: int = 64,
+    per_device_batch: int = PAPER_PER_DEVICE_BATCH,
+    batch: int = PAPER_BATCH,
+    prompt_tokens: int = PROMPT_TOKENS,
+    answer_tokens: int = ANSWER_TOKENS,
+    sustained_tflops: float = SUSTAINED_TFLOPS,
+) -> Estimate:
     """Estimate one optimiser step of ``strategy`` (``pretrain``, ``lora`` or ``full``) on one GPU.
 
     Args:
@@ -155,7 +179,11 @@ def estimate(s: Shapes, strategy: str, *, quantize: str = "none", lora_r: int = 
         raise ValueError("4-bit weights go with LoRA only (QLoRA)")
     counts = parameter_counts(s)
     parameters = counts["text_linear"] + counts["text_other"] + counts["vision"] + counts["projector"]
-    trainable = {"pretrain": counts["projector_trained"], "lora": counts["projector_trained"] + lora_parameters(s, lora_r), "full": parameters}[strategy]
+    trainable = {
+        "pretrain": counts["projector_trained"],
+        "lora": counts["projector_trained"] + lora_parameters(s, lora_r),
+        "full": parameters,
+    }[strategy]
     # LoRA's matrices, and peft's trained copy of the projector, are weights besides the base's
     extra = lora_parameters(s, lora_r) + counts["projector"] if strategy == "lora" else 0
     linear_bytes = NF4_BYTES if quantize == "4bit" else BF16_BYTES
@@ -166,9 +194,18 @@ def estimate(s: Shapes, strategy: str, *, quantize: str = "none", lora_r: int = 
     text = counts["text_linear"] + counts["text_other"]
     flops_per_token = 2 * parameters + 2 * text + 2 * text + 2 * trainable  # forward, recompute, activation and weight gradients
     step_flops = flops_per_token * tokens * batch
-    return Estimate(strategy=strategy, quantize=quantize, parameters=parameters + extra, trainable=trainable, weights_bytes=weights,
-                    trainable_bytes=trainable * TRAINABLE_BYTES, activations_bytes=activations, step_flops=step_flops,
-                    step_s=step_flops / (sustained_tflops * 1e12), tokens_per_sample=tokens)
+    return Estimate(
+        strategy=strategy,
+        quantize=quantize,
+        parameters=parameters + extra,
+        trainable=trainable,
+        weights_bytes=weights,
+        trainable_bytes=trainable * TRAINABLE_BYTES,
+        activations_bytes=activations,
+        step_flops=step_flops,
+        step_s=step_flops / (sustained_tflops * 1e12),
+        tokens_per_sample=tokens,
+    )
 
 
 def format_table(estimates: list[Estimate], source: str, *, per_device_batch: int, batch: int, sustained_tflops: float) -> str:
@@ -176,13 +213,17 @@ def format_table(estimates: list[Estimate], source: str, *, per_device_batch: in
     gib = 2**30
     first = estimates[0]
     lines = [
-        (f"ESTIMATES, not measurements (benchmarks/gpu_day.py measures them), from the shapes of {source}: "
-        f"{first.parameters / 1e9:.2f} B parameters; {first.tokens_per_sample} tokens a sample; {per_device_batch} samples a pass, "
-        f"{batch} a step; bf16, gradient checkpointing, AdamW; {sustained_tflops:g} TFLOP/s sustained; one GPU"),
+        (
+            f"ESTIMATES, not measurements (benchmarks/gpu_day.py measures them), from the shapes of {source}: "
+            f"{first.parameters / 1e9:.2f} B parameters; {first.tokens_per_sample} tokens a sample; {per_device_batch} samples a pass, "
+            f"{batch} a step; bf16, gradient checkpointing, AdamW; {sustained_tflops:g} TFLOP/s sustained; one GPU"
+        ),
         f"{'strategy':<14}{'trainable':>12}{'weights':>11}{'grad+Adam':>11}{'activations':>13}{'total':>10}{'step':>9}",
     ]
     for e in estimates:
         name = "qlora (4bit)" if e.quantize == "4bit" else e.strategy
-        lines.append(f"{name:<14}{e.trainable / 1e6:>10.1f} M{e.weights_bytes / gib:>7.1f} GiB{e.trainable_bytes / gib:>7.1f} GiB"
-                     f"{e.activations_bytes / gib:>9.1f} GiB{e.total_bytes / gib:>6.1f} GiB{e.step_s:>7.1f} s")
+        lines.append(
+            f"{name:<14}{e.trainable / 1e6:>10.1f} M{e.weights_bytes / gib:>7.1f} GiB{e.trainable_bytes / gib:>7.1f} GiB"
+            f"{e.activations_bytes / gib:>9.1f} GiB{e.total_bytes / gib:>6.1f} GiB{e.step_s:>7.1f} s"
+        )
     return "\n".join(lines)

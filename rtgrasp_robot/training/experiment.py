@@ -62,7 +62,12 @@ def format_table(results: dict[str, dict[str, Any]], s: ExperimentSettings) -> s
     for figure in figures(s):
         name = figure_name(*figure)
         title = f"{name}" + ("  (the figure that matches the paper's Table I)" if figure == PAPER_FIGURE else "")
-        lines = [title, f"{'Method':<34}" + "".join(f"{('Image-Wise (IW)' if sp == 'image-wise' else 'Object-Wise (OW)'):>20}" for sp in s.splits) + f"{'unparseable':>14}"]
+        lines = [
+            title,
+            f"{'Method':<34}"
+            + "".join(f"{('Image-Wise (IW)' if sp == 'image-wise' else 'Object-Wise (OW)'):>20}" for sp in s.splits)
+            + f"{'unparseable':>14}",
+        ]
         for row in rows:
             cells = []
             cell_figures = [results[f"{row.key}/{split}/fold{k}"]["figures"][name] for split in s.splits for k in s.folds]

@@ -218,8 +218,11 @@ def train_grconvnet(settings: GrConvNetSettings, *, progress: bool = True) -> di
     # MapSamples is a map-style dataset by its __len__ and __getitem__ (no torch subclass: torch stays a lazy import).
     samples = cast("torch.utils.data.Dataset[tuple[Any, Any]]", MapSamples(train_entries, data_dir, s.input_px))
     loader: torch.utils.data.DataLoader[tuple[Any, Any]] = torch.utils.data.DataLoader(
-        samples, batch_size=s.batch_size, shuffle=True,
-        generator=torch.Generator().manual_seed(s.seed), num_workers=0,
+        samples,
+        batch_size=s.batch_size,
+        shuffle=True,
+        generator=torch.Generator().manual_seed(s.seed),
+        num_workers=0,
     )
     total = s.max_steps if s.max_steps > 0 else max(1, math.ceil(s.epochs * len(loader)))
     validation = _Validation(network, validation_entries, data_dir, out)

@@ -32,7 +32,9 @@ class CellsFailedError(RtGraspError):
     def __init__(self, failures: Sequence[tuple[str, str]], total: int) -> None:
         self.failures = tuple(failures)
         listed = "; ".join(f"{key} (log: {log})" for key, log in self.failures)
-        super().__init__(f"{len(self.failures)} of {total} cells failed: {listed}; fix the cause and run the same command again (finished cells are skipped)")
+        super().__init__(
+            f"{len(self.failures)} of {total} cells failed: {listed}; fix the cause and run the same command again (finished cells are skipped)"
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -163,13 +165,25 @@ class SlurmLauncher(SubmititLauncher):
         import shutil
 
         if shutil.which("srun") is None:
-            raise ConfigError("<command line>", "--launcher", "slurm needs SLURM's srun and sbatch on PATH: run this on the cluster's login node, or try the sweep here with --launcher submitit-local")
+            raise ConfigError(
+                "<command line>",
+                "--launcher",
+                "slurm needs SLURM's srun and sbatch on PATH: run this on the cluster's login node, or try the sweep here with --launcher submitit-local",
+            )
         c = self.cluster
         executor = submitit.SlurmExecutor(folder=c.log_dir, max_num_timeout=0)
-        optional = {"partition": c.partition, "cpus_per_task": c.cpus_per_cell, "account": c.account,
-                    "mem": f"{c.mem_gb_per_cell}GB" if c.mem_gb_per_cell else None}
+        optional = {
+            "partition": c.partition,
+            "cpus_per_task": c.cpus_per_cell,
+            "account": c.account,
+            "mem": f"{c.mem_gb_per_cell}GB" if c.mem_gb_per_cell else None,
+        }
         executor.update_parameters(
-            job_name="rtgrasp-table1", time=c.time_limit_min, gpus_per_node=c.gpus_per_cell or None, ntasks_per_node=1, setup=list(c.setup),
+            job_name="rtgrasp-table1",
+            time=c.time_limit_min,
+            gpus_per_node=c.gpus_per_cell or None,
+            ntasks_per_node=1,
+            setup=list(c.setup),
             **{k: v for k, v in optional.items() if v is not None},
         )
         return executor

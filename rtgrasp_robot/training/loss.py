@@ -53,7 +53,7 @@ def token_weights(labels: Any, attention_mask: Any, pose_counts: list[int], pose
     weights = torch.ones(labels.shape, dtype=torch.float32)
     lengths = attention_mask.sum(1).tolist()
     for i, (length, count) in enumerate(zip(lengths, pose_counts)):
-        weights[i, max(int(length) - count, 0): int(length)] = pose_weight
+        weights[i, max(int(length) - count, 0) : int(length)] = pose_weight
     weights[labels == -100] = 0.0
     return weights
 
@@ -71,7 +71,10 @@ def weighted_token_loss(logits: Any, labels: Any, weights: Any) -> Any:
     targets = labels[:, 1:].to(logits.device)
     scale = weights[:, 1:].to(logits.device, torch.float32)
     losses = torch.nn.functional.cross_entropy(
-        logits[:, :-1].float().reshape(-1, logits.shape[-1]), targets.reshape(-1), ignore_index=-100, reduction="none",
+        logits[:, :-1].float().reshape(-1, logits.shape[-1]),
+        targets.reshape(-1),
+        ignore_index=-100,
+        reduction="none",
     )
     return (losses * scale.reshape(-1)).sum() / scale.sum().clamp_min(1e-8)
 

@@ -66,7 +66,9 @@ class TrainingConsole:
         if self.interactive:
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total_steps, initial=start_step, unit="step", desc=self.label, file=self.stream, dynamic_ncols=True, leave=False)
+            self._bar = tqdm(
+                total=total_steps, initial=start_step, unit="step", desc=self.label, file=self.stream, dynamic_ncols=True, leave=False
+            )
 
     def record(self, step: int, logs: dict[str, Any]) -> None:
         """Append one Trainer record to the log and keep its loss and learning rate for the bar."""

@@ -89,12 +89,16 @@ class FourBit(Quantization):
         import torch
 
         if strategy != "lora":
-            raise UsageError(f"--quantize 4bit is QLoRA: it trains LoRA adapters over a frozen 4-bit base, so it needs --strategy lora, not {strategy}")
+            raise UsageError(
+                f"--quantize 4bit is QLoRA: it trains LoRA adapters over a frozen 4-bit base, so it needs --strategy lora, not {strategy}"
+            )
         if sharded:
             raise UsageError("--quantize 4bit runs on one GPU here: leave out --fsdp/--deepspeed, or train without --quantize")
         if merge:
-            raise UsageError("--merge with --quantize 4bit would fold the adapter into rounded 4-bit weights: leave out --merge and use the "
-                             "base with --adapter RUN_DIR")
+            raise UsageError(
+                "--merge with --quantize 4bit would fold the adapter into rounded 4-bit weights: leave out --merge and use the "
+                "base with --adapter RUN_DIR"
+            )
         if not torch.cuda.is_available():
             raise UsageError("--quantize 4bit needs a CUDA GPU (bitsandbytes' 4-bit kernels); on this machine train without --quantize")
         try:

@@ -41,7 +41,9 @@ def wrap_settings(config_path: Path) -> tuple[tuple[str, ...], bool]:
         config = json.loads(Path(config_path).read_text())
         classes = config["transformer_layer_cls_to_wrap"]
     except (OSError, json.JSONDecodeError, KeyError, TypeError) as err:
-        raise ConfigError(str(config_path), "--fsdp", f"not an FSDP config with transformer_layer_cls_to_wrap ({type(err).__name__}: {err})") from None
+        raise ConfigError(
+            str(config_path), "--fsdp", f"not an FSDP config with transformer_layer_cls_to_wrap ({type(err).__name__}: {err})"
+        ) from None
     classes = [classes] if isinstance(classes, str) else list(classes)
     return tuple(classes), bool(config.get("reshard_after_forward", True))
 
@@ -54,13 +56,17 @@ def check_cpu_fsdp(settings: Any, resume: bool) -> None:
             ``--report-to``.
     """
     if int(os.environ.get("WORLD_SIZE", "1")) < 2:
-        raise UsageError("--fsdp on a CPU shards across processes: run it under torchrun --nproc_per_node=2 (or more) -m rtgrasp_robot train ...")
+        raise UsageError(
+            "--fsdp on a CPU shards across processes: run it under torchrun --nproc_per_node=2 (or more) -m rtgrasp_robot train ..."
+        )
     if resume:
         raise UsageError("--fsdp on a CPU keeps no checkpoints to --resume from; run it again without --resume into a new --out")
     if settings.pose_weight != 1.0 or settings.category_weight != 1.0:
         raise UsageError("--fsdp on a CPU takes no --pose-weight/--category-weight; leave them at 1, or train on GPUs")
     if settings.report_to != "none":
-        raise UsageError(f"--fsdp on a CPU reports to no tracker: leave out --report-to {settings.report_to}; each step's loss is in train_log.jsonl")
+        raise UsageError(
+            f"--fsdp on a CPU reports to no tracker: leave out --report-to {settings.report_to}; each step's loss is in train_log.jsonl"
+        )
 
 
 def shard(model: Any, classes: tuple[str, ...], reshard_after_forward: bool) -> int:
@@ -78,8 +84,9 @@ def _local_parameters(model: Any) -> int:
     return sum(p.to_local().numel() if hasattr(p, "to_local") else p.numel() for p in model.parameters())
 
 
-def _run_steps(model: Any, loader: Any, sampler: Any, optimiser: Any, schedule: Any, *, accumulation: int, total_steps: int,
-               log_path: Path | None) -> list[float]:
+def _run_steps(
+    model: Any, loader: Any, sampler: Any, optimiser: Any, schedule: Any, *, accumulation: int, total_steps: int, log_path: Path | None
+) -> list[float]:
     """The optimiser steps; returns each step's loss, averaged over the ranks.
 
     Args:
@@ -157,7 +164,9 @@ def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: 
     # A map-style dataset by its __len__ and __getitem__: no torch subclass, so torch stays a lazy import.
     samples = cast("Dataset[dict[str, Any]]", GraspSamples(train_entries, data_dir))
     sampler: DistributedSampler[dict[str, Any]] = DistributedSampler(samples, num_replicas=world, rank=rank, shuffle=True, seed=s.seed)
-    loader: DataLoader[dict[str, Any]] = DataLoader(samples, batch_size=s.per_device_batch, sampler=sampler, collate_fn=Collator(vlm.processor), num_workers=s.workers)
+    loader: DataLoader[dict[str, Any]] = DataLoader(
+        samples, batch_size=s.per_device_batch, sampler=sampler, collate_fn=Collator(vlm.processor), num_workers=s.workers
+    )
     accumulation = max(1, s.batch_size // (s.per_device_batch * world))
     per_epoch = max(1, len(loader) // accumulation)
     total_steps = s.max_steps if s.max_steps > 0 else max(1, math.ceil(s.epochs * per_epoch))
@@ -173,13 +182,28 @@ def train_sharded_cpu(s: Any, *, train_entries: list[dict[str, Any]], data_dir: 
     copy = apply(load().model)
     missing, unexpected = copy.load_state_dict(full, strict=False)
     if unexpected or [k for k in missing if k in dict(copy.named_parameters())]:
-        raise ModelLoadError(str(s.base), "--base", f"the state gathered from the shards does not fit the model (missing {missing[:3]}, unexpected {unexpected[:3]})")
+        raise ModelLoadError(
+            str(s.base),
+            "--base",
+            f"the state gathered from the shards does not fit the model (missing {missing[:3]}, unexpected {unexpected[:3]})",
+        )
     curve = save(copy, vlm.processor, len(losses))
     return {
-        "steps": len(losses), "final_train_loss": sum(losses) / len(losses), "losses": losses,
-        "validation": [{"step": k, "accuracy": a} for k, a in curve], "final_validation_accuracy": curve[-1][1],
-        "device": "cpu", "processes": world,
-        "sharding": {"kind": "fsdp2-gloo-cpu", "config": str(s.fsdp), "units": units, "total_parameters": total_parameters, "ranks": shares},
-        "cpu_seconds": round(time.process_time() - started_cpu_s, 1), "wall_seconds": round(time.monotonic() - started_wall_s, 1),
+        "steps": len(losses),
+        "final_train_loss": sum(losses) / len(losses),
+        "losses": losses,
+        "validation": [{"step": k, "accuracy": a} for k, a in curve],
+        "final_validation_accuracy": curve[-1][1],
+        "device": "cpu",
+        "processes": world,
+        "sharding": {
+            "kind": "fsdp2-gloo-cpu",
+            "config": str(s.fsdp),
+            "units": units,
+            "total_parameters": total_parameters,
+            "ranks": shares,
+        },
+        "cpu_seconds": round(time.process_time() - started_cpu_s, 1),
+        "wall_seconds": round(time.monotonic() - started_wall_s, 1),
         "resumed_from_step": None,
     }

@@ -60,7 +60,9 @@ def apply_strategy(model: Any, strategy: str, *, lora_r: int = 64, lora_alpha: i
     from peft import LoraConfig, get_peft_model
 
     config = LoraConfig(
-        r=lora_r, lora_alpha=lora_alpha, lora_dropout=lora_dropout,
+        r=lora_r,
+        lora_alpha=lora_alpha,
+        lora_dropout=lora_dropout,
         target_modules=r".*language_model.*\.(" + "|".join(language_linear_modules(model)) + r")$",
         modules_to_save=[PROJECTOR],
     )

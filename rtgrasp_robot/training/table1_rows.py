@@ -89,8 +89,29 @@ class LlavaRow(Row):
         resume = any(run_dir.glob("checkpoint-*"))
         if s.launcher == "accelerate":
             config = ["--config_file", s.accelerate_config] if s.accelerate_config else []
-            command = [sys.executable, "-m", "accelerate.commands.launch", *config, "-m", "rtgrasp_robot", "train", "--data", s.data, "--base", s.base,
-                       "--out", str(run_dir), "--strategy", self.strategy, "--variant", self.variant, "--split", split, "--fold", str(fold)]
+            command = [
+                sys.executable,
+                "-m",
+                "accelerate.commands.launch",
+                *config,
+                "-m",
+                "rtgrasp_robot",
+                "train",
+                "--data",
+                s.data,
+                "--base",
+                s.base,
+                "--out",
+                str(run_dir),
+                "--strategy",
+                self.strategy,
+                "--variant",
+                self.variant,
+                "--split",
+                split,
+                "--fold",
+                str(fold),
+            ]
             for key, value in s.train.items():
                 command += [f"--{key.replace('_', '-')}", str(value)]
             if resume:
@@ -99,8 +120,13 @@ class LlavaRow(Row):
             return
         from rtgrasp_robot.training.train import TrainSettings, train
 
-        train(TrainSettings(data=s.data, base=s.base, out=str(run_dir), strategy=self.strategy, variant=self.variant, split=split, fold=fold, **s.train),
-              resume=resume, label=f"{self.key}/{split}/fold{fold}")
+        train(
+            TrainSettings(
+                data=s.data, base=s.base, out=str(run_dir), strategy=self.strategy, variant=self.variant, split=split, fold=fold, **s.train
+            ),
+            resume=resume,
+            label=f"{self.key}/{split}/fold{fold}",
+        )
 
     def evaluate(self, s: ExperimentSettings, run_dir: Path, split: str, fold: int) -> dict[str, Any]:
         from rtgrasp_robot.evaluation.evaluate import decodings, figure_name, score_entries
@@ -143,7 +169,11 @@ class GrConvNetRow(Row):
         from rtgrasp_robot.training.grconvnet import GrConvNetSettings
 
         if not any((Path(s.data) / "depth").glob("*.png")):
-            raise ConfigError(s.data, "--data", "the GR-ConvNet row trains on RGB-D: build the dataset with `dataset build --depth`, or leave the row out with --archs llava")
+            raise ConfigError(
+                s.data,
+                "--data",
+                "the GR-ConvNet row trains on RGB-D: build the dataset with `dataset build --depth`, or leave the row out with --archs llava",
+            )
         settings = GrConvNetSettings(data=s.data, out=s.out, **s.grconvnet)
         settings.check()
         try:
@@ -154,7 +184,9 @@ class GrConvNetRow(Row):
     def train(self, s: ExperimentSettings, run_dir: Path, split: str, fold: int) -> None:
         from rtgrasp_robot.training.grconvnet import GrConvNetSettings, train_grconvnet
 
-        train_grconvnet(GrConvNetSettings(data=s.data, split=split, fold=fold, out=str(run_dir), validate_every=0, **s.grconvnet), progress=False)
+        train_grconvnet(
+            GrConvNetSettings(data=s.data, split=split, fold=fold, out=str(run_dir), validate_every=0, **s.grconvnet), progress=False
+        )
 
     def evaluate(self, s: ExperimentSettings, run_dir: Path, split: str, fold: int) -> dict[str, Any]:
         from rtgrasp_robot.evaluation.evaluate import figure_name, score_entries

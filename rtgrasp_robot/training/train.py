@@ -88,7 +88,9 @@ def _write_answer_files(folder: Path, variant: str) -> None:
         shutil.copyfile(TEMPLATES_PATH, Path(folder) / TEMPLATES_FILE)
 
 
-def _card_head(s: TrainSettings, data_dir: Path, base_info: dict[str, Any], train_entries: list[dict[str, Any]], validation: list[dict[str, Any]]) -> dict[str, Any]:
+def _card_head(
+    s: TrainSettings, data_dir: Path, base_info: dict[str, Any], train_entries: list[dict[str, Any]], validation: list[dict[str, Any]]
+) -> dict[str, Any]:
     """The run card's fields that say what was trained on what."""
     return {
         "format": "rtgrasp-run/1",
@@ -124,7 +126,9 @@ def _save_trained(out: Path, s: TrainSettings, model: Any, processor: Any) -> No
         _write_answer_files(out / "merged", s.variant)
 
 
-def _train_fsdp_on_cpus(s: TrainSettings, resume: bool, out: Path, data_dir: Path, train_entries: list[dict[str, Any]], validation: list[dict[str, Any]]) -> dict[str, Any]:
+def _train_fsdp_on_cpus(
+    s: TrainSettings, resume: bool, out: Path, data_dir: Path, train_entries: list[dict[str, Any]], validation: list[dict[str, Any]]
+) -> dict[str, Any]:
     """``--fsdp`` where there is no GPU: :mod:`rtgrasp_robot.training.sharded_cpu`'s FSDP2 loop over gloo."""
     from rtgrasp_robot.llava.loading import load_vlm
     from rtgrasp_robot.llava.projector import describe_base
@@ -191,15 +195,27 @@ def train(settings: TrainSettings, *, resume: bool = False, callbacks: list[Any]
         return _train_fsdp_on_cpus(s, resume, out, data_dir, train_entries, validation)
     started = _Clock.start()
     vlm, model, base_info = _load_for_training(s, quantization)
-    curve = ValidationCurve(model, vlm.processor, validation, data_dir, vlm.device, vlm.dtype, s.variant, out, s.validate_every,
-                            read_curve(out) if resume else [])
+    curve = ValidationCurve(
+        model,
+        vlm.processor,
+        validation,
+        data_dir,
+        vlm.device,
+        vlm.dtype,
+        s.variant,
+        out,
+        s.validate_every,
+        read_curve(out) if resume else [],
+    )
     every = [ValidateCallback(curve), *_console_callbacks(out, label), *(callbacks or [])]
     trainer = _trainer(s, out, vlm.device, model, vlm.processor, train_entries, every)
     result = trainer.train(resume_from_checkpoint=str(checkpoint) if checkpoint else None)
     if not trainer.is_world_process_zero():
         return {}
     _save_trained(out, s, model, vlm.processor)
-    card = _card_head(s, data_dir, base_info, train_entries, validation) | _card_tail(trainer, result, curve.points, vlm.device, started, checkpoint)
+    card = _card_head(s, data_dir, base_info, train_entries, validation) | _card_tail(
+        trainer, result, curve.points, vlm.device, started, checkpoint
+    )
     (out / "run_card.json").write_text(json.dumps(card, indent=2))
     return card
 
@@ -213,7 +229,9 @@ def _run_folder(out: Path, resume: bool) -> Path | None:
     from rtgrasp_robot.training.checkpoints import resume_checkpoint
 
     if out.exists() and any(out.glob("checkpoint-*")) and not resume:
-        raise ConfigError(str(out), "--out", "this run folder already has checkpoints; pass --resume to continue it, or choose a new folder")
+        raise ConfigError(
+            str(out), "--out", "this run folder already has checkpoints; pass --resume to continue it, or choose a new folder"
+        )
     checkpoint = resume_checkpoint(out) if resume else None  # the last complete one; refuses a run with none
     out.mkdir(parents=True, exist_ok=True)
     return checkpoint
@@ -245,7 +263,9 @@ def _check_sharding(s: TrainSettings, quantization: Quantization, *, cuda: bool)
             raise ConfigError(path, key, f"no such config file; the shipped ones are in {CONFIGS_DIR}")
     quantization.check(s.strategy, sharded=bool(s.fsdp or s.deepspeed), merge=s.merge)
     if s.deepspeed and not cuda:
-        raise ConfigError(s.deepspeed, "--deepspeed", "DeepSpeed needs GPUs here; on CPU leave it out, or shard with --fsdp (gloo) under torchrun")
+        raise ConfigError(
+            s.deepspeed, "--deepspeed", "DeepSpeed needs GPUs here; on CPU leave it out, or shard with --fsdp (gloo) under torchrun"
+        )
 
 
 def _load_for_training(s: TrainSettings, quantization: Quantization) -> tuple[Any, Any, dict[str, Any]]:
@@ -312,7 +332,9 @@ def _console_callbacks(out: Path, label: str) -> list[Any]:
     return [console_callback(TrainingConsole(out / LOG_NAME, label=label)), mark_complete_callback()]
 
 
-def _trainer(s: TrainSettings, out: Path, device: str, model: Any, processor: Any, train_entries: list[dict[str, Any]], callbacks: list[Any]) -> Any:
+def _trainer(
+    s: TrainSettings, out: Path, device: str, model: Any, processor: Any, train_entries: list[dict[str, Any]], callbacks: list[Any]
+) -> Any:
     """The ``Trainer`` of the run (the weighted loss's where a loss weight is not 1), quiet but for the console's bar."""
     from transformers import Trainer
 
@@ -322,14 +344,19 @@ def _trainer(s: TrainSettings, out: Path, device: str, model: Any, processor: An
     collator = Collator(processor, pose_weight=s.pose_weight, category_weight=s.category_weight)
     trainer_class: Any = weighted_trainer_class() if collator.weighted else Trainer
     trainer = trainer_class(
-        model=model, args=_training_arguments(s, out, device), train_dataset=GraspSamples(train_entries, Path(s.data)),
-        data_collator=collator, callbacks=callbacks,
+        model=model,
+        args=_training_arguments(s, out, device),
+        train_dataset=GraspSamples(train_entries, Path(s.data)),
+        data_collator=collator,
+        callbacks=callbacks,
     )
     quiet_trainer(trainer)
     return trainer
 
 
-def _card_tail(trainer: Any, result: Any, curve: list[tuple[int, float]], device: str, started: _Clock, checkpoint: Path | None) -> dict[str, Any]:
+def _card_tail(
+    trainer: Any, result: Any, curve: list[tuple[int, float]], device: str, started: _Clock, checkpoint: Path | None
+) -> dict[str, Any]:
     """The run card's fields that say how the training went."""
     return {
         "steps": trainer.state.global_step,

@@ -58,7 +58,13 @@ class TrialRunner:
     """
 
     def __init__(
-        self, cell: Workcell, session: SessionDir, operator: BaseOperator, *, interactive: bool = False, live_url: str | None = None,
+        self,
+        cell: Workcell,
+        session: SessionDir,
+        operator: BaseOperator,
+        *,
+        interactive: bool = False,
+        live_url: str | None = None,
         attempts: int = 1,
     ) -> None:
         check_attempts(cell, attempts)
@@ -93,7 +99,7 @@ class TrialRunner:
             outcome = TrialOutcome(Status.ABORTED, Reason.CONNECTION_LOST, connection_lost_detail(self.cell, err))
         except SessionError:
             raise
-        except Exception as err:  # a backend's bug or a value it cannot handle: this trial fails, the session goes on
+        except Exception as err:  # noqa: BLE001 - a backend's bug or a value it cannot handle: this trial fails, the session goes on
             outcome = self._crashed(run, err)
         outcome = self._world_fault(outcome)
         self._finish(run, outcome)
@@ -128,9 +134,16 @@ class TrialRunner:
         p = trial.placement
         instruction = self.operator.instruction(trial)
         log.info(
-            trial_id=trial.trial_id, object_name=trial.obj.name, category=trial.obj.category,
-            placement=trial.placement_index, x_m=p.x, y_m=p.y, yaw_rad=p.yaw, instruction=instruction,
-            predictor=cell.predictor.name, driver=cell.driver.name,
+            trial_id=trial.trial_id,
+            object_name=trial.obj.name,
+            category=trial.obj.category,
+            placement=trial.placement_index,
+            x_m=p.x,
+            y_m=p.y,
+            yaw_rad=p.yaw,
+            instruction=instruction,
+            predictor=cell.predictor.name,
+            driver=cell.driver.name,
         )
         log.phase("started")
         if self.attempts > 1:
@@ -195,8 +208,14 @@ class TrialRunner:
                 log.executed(state.records, state.gripper)
             if self.attempts > 1:
                 log.attempt_outcome(state.attempt, outcome.status, outcome.reason, outcome.detail)
-            log.outcome(status=outcome.status, reason=outcome.reason, detail=outcome.detail, gripper_width_m=outcome.gripper_width_m,
-                        held_parts=outcome.held_parts, target_part=trial.obj.target_part)
+            log.outcome(
+                status=outcome.status,
+                reason=outcome.reason,
+                detail=outcome.detail,
+                gripper_width_m=outcome.gripper_width_m,
+                held_parts=outcome.held_parts,
+                target_part=trial.obj.target_part,
+            )
             log.phase("outcome", f"{outcome.status} ({outcome.reason})")
             log.close()
         outcome.durations_s = {k: round(v, 6) for k, v in run.watch.durations.items()}
@@ -206,12 +225,24 @@ class TrialRunner:
         """The trial's journal record."""
         several = self.attempts > 1
         return TrialRecord(
-            trial=trial.trial_id, status=outcome.status, reason=outcome.reason, object=trial.obj.name, category=trial.obj.category,
-            placement=trial.placement_index, detail=outcome.detail, gripper_width_m=outcome.gripper_width_m,
-            prediction=outcome.prediction, grasp_base=outcome.grasp_base, durations_s=outcome.durations_s,
-            rrd=self.session.rrd_path(trial.trial_id).name, finished_at=now_iso(),
-            turns=tuple(state.turns) if state.turns is not None else None, target_part=trial.obj.target_part,
-            held_parts=held_parts(outcome), hand=hand_extent(outcome), attempts_allowed=self.attempts if several else None,
+            trial=trial.trial_id,
+            status=outcome.status,
+            reason=outcome.reason,
+            object=trial.obj.name,
+            category=trial.obj.category,
+            placement=trial.placement_index,
+            detail=outcome.detail,
+            gripper_width_m=outcome.gripper_width_m,
+            prediction=outcome.prediction,
+            grasp_base=outcome.grasp_base,
+            durations_s=outcome.durations_s,
+            rrd=self.session.rrd_path(trial.trial_id).name,
+            finished_at=now_iso(),
+            turns=tuple(state.turns) if state.turns is not None else None,
+            target_part=trial.obj.target_part,
+            held_parts=held_parts(outcome),
+            hand=hand_extent(outcome),
+            attempts_allowed=self.attempts if several else None,
             attempts=(*state.attempts, state.attempt_record(outcome)) if several else None,
         )
 
@@ -236,7 +267,9 @@ def check_attempts(cell: Workcell, attempts: int) -> None:
             "use a model (--model DIR, or --model-server) or leave --attempts out"
         )
     if cell.world is not None and not cell.world.judges_attempts:
-        raise UsageError(f"--attempts {attempts}: the {cell.world.name} world judges one grasp per placement; use --world mujoco or leave --attempts out")
+        raise UsageError(
+            f"--attempts {attempts}: the {cell.world.name} world judges one grasp per placement; use --world mujoco or leave --attempts out"
+        )
 
 
 def crash_detail(err: BaseException) -> str:

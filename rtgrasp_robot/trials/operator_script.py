@@ -39,10 +39,12 @@ class ScriptedTrial:
 
     trial: str | None = setting(None, help="a trial id, <object>-<placement>, e.g. red_mug-3")
     object: str | None = setting(None, help="an object name: the entry holds for all its placements")
-    instruction: str | None = setting(None, help="the instruction the predictor gets (default: the trial's own)",
-                                      pattern=_non_empty, pattern_help="a non-empty text")
-    refinements: tuple[str, ...] = setting((), help="typed after each answer, in order, e.g. 'grasp the handle instead'",
-                                           pattern=_non_empty, pattern_help="a non-empty text")
+    instruction: str | None = setting(
+        None, help="the instruction the predictor gets (default: the trial's own)", pattern=_non_empty, pattern_help="a non-empty text"
+    )
+    refinements: tuple[str, ...] = setting(
+        (), help="typed after each answer, in order, e.g. 'grasp the handle instead'", pattern=_non_empty, pattern_help="a non-empty text"
+    )
     then: Literal["accept", "skip"] = setting("accept", help="after the refinements: accept the last answer, or skip the trial")
 
     def __post_init__(self) -> None:
@@ -88,11 +90,16 @@ def load_operator_script(path: Path, trials: Sequence[TrialSpec]) -> OperatorScr
     objects = {t.obj.name for t in trials}
     for index, entry in enumerate(script.trials):
         if entry.trial is not None and entry.trial not in trial_ids:
-            raise ConfigError(str(path), f"trials[{index}].trial", f"no trial '{entry.trial}' in the object file; "
-                              f"trial ids are <object>-<placement>, e.g. {next(iter(sorted(trial_ids)), 'red_mug-1')}")
+            raise ConfigError(
+                str(path),
+                f"trials[{index}].trial",
+                f"no trial '{entry.trial}' in the object file; "
+                f"trial ids are <object>-<placement>, e.g. {next(iter(sorted(trial_ids)), 'red_mug-1')}",
+            )
         if entry.object is not None and entry.object not in objects:
-            raise ConfigError(str(path), f"trials[{index}].object", f"no object '{entry.object}' in the object file; "
-                              f"it has: {', '.join(sorted(objects))}")
+            raise ConfigError(
+                str(path), f"trials[{index}].object", f"no object '{entry.object}' in the object file; it has: {', '.join(sorted(objects))}"
+            )
     return script
 
 

@@ -133,8 +133,13 @@ class Phases:
         with run.watch.stage("deproject"):
             try:
                 state.target = deproject_grasp(
-                    prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics,
-                    cell.calibration.base_T_camera, cell.deprojection_settings,
+                    prediction.x,
+                    prediction.y,
+                    prediction.theta_rad,
+                    crop.depth_m,
+                    crop.intrinsics,
+                    cell.calibration.base_T_camera,
+                    cell.deprojection_settings,
                 )
             except NoDepthError as err:
                 return state.outcome(Status.FAILURE, Reason.NO_DEPTH, str(err))
@@ -146,7 +151,9 @@ class Phases:
         target = state.require_target()
         with run.watch.stage("plan"):
             try:
-                plan = plan_pick(cell.robot, target, cell.driver.q_rad, np.array(cell.config.robot.home_q_rad), cell.envelope, cell.pick_settings)
+                plan = plan_pick(
+                    cell.robot, target, cell.driver.q_rad, np.array(cell.config.robot.home_q_rad), cell.envelope, cell.pick_settings
+                )
             except UnreachableError as err:
                 return state.outcome(Status.FAILURE, Reason.UNREACHABLE, str(err))
             except (TrajectoryRejectedError, PlanningError) as err:

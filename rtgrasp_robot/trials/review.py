@@ -19,7 +19,9 @@ def add_turn(run: TrialRun, role: TurnRole, text: str) -> None:
     run.log.turn(len(state.turns) - 1, role, text)
 
 
-def review(predictor: GraspPredictor, operator: BaseOperator, run: TrialRun, crop: CropView, prediction: GraspPrediction) -> GraspPrediction | None:
+def review(
+    predictor: GraspPredictor, operator: BaseOperator, run: TrialRun, crop: CropView, prediction: GraspPrediction
+) -> GraspPrediction | None:
     """Let the operator accept, refine or skip a prediction.
 
     Every turn goes into the log and, as ``turns``, into the trial's journal record (a later
@@ -55,7 +57,9 @@ def review(predictor: GraspPredictor, operator: BaseOperator, run: TrialRun, cro
         run.log.prediction(prediction, crop)
 
 
-def _choice(predictor: GraspPredictor, operator: BaseOperator, run: TrialRun, prediction: GraspPrediction, *, can_refine: bool) -> str | None:
+def _choice(
+    predictor: GraspPredictor, operator: BaseOperator, run: TrialRun, prediction: GraspPrediction, *, can_refine: bool
+) -> str | None:
     """What the operator makes of a prediction: :data:`ACCEPT`, a refinement to send, or ``None`` (skip).
 
     A refinement is taken only when ``can_refine``; otherwise the operator is told so and asked again.

@@ -174,8 +174,15 @@ def _stop_signals() -> Iterator[StopSignals]:
 
 
 def _start(
-    request: NewSession | ResumedSession, operator_for: Callable[[Sequence[TrialSpec]], BaseOperator], owned: contextlib.ExitStack,
-    stops: StopSignals, made: list[SessionDir], *, review: bool, live_viewer: Callable[[], str | None] | None, tell: Callable[[str], None],
+    request: NewSession | ResumedSession,
+    operator_for: Callable[[Sequence[TrialSpec]], BaseOperator],
+    owned: contextlib.ExitStack,
+    stops: StopSignals,
+    made: list[SessionDir],
+    *,
+    review: bool,
+    live_viewer: Callable[[], str | None] | None,
+    tell: Callable[[str], None],
 ) -> SessionResult:
     """Check and build everything, then run the trials; a stop request is raised between the steps."""
     checkpoint()
@@ -211,15 +218,28 @@ def _open(request: NewSession | ResumedSession, owned: contextlib.ExitStack, tel
         objects = load_objects(request.objects_path)
         trials = all_trials(objects, request.instruction_source)
         plan = SessionPlan.choose([t.trial_id for t in trials], request.limit)
-        return _Opened(None, objects, request.workcell_raw, request.workcell_source, request.instruction_source, trials, plan, request.logs_dir,
-                       request.attempts)
+        return _Opened(
+            None,
+            objects,
+            request.workcell_raw,
+            request.workcell_source,
+            request.instruction_source,
+            trials,
+            plan,
+            request.logs_dir,
+            request.attempts,
+        )
     session = SessionDir.open(request.session_dir)
     previous_owner = owned.enter_context(session.lock())
     if previous_owner is not None:
         tell(f"note: process {previous_owner} ended without releasing {session.path}; taking the session over")
     # sessions recorded before the source was a choice gave the predictor the objects' hints
-    instruction_source = load_enum(InstructionSource, session.meta.get("instruction_source", InstructionSource.OBJECT.value),
-                                   f"{session.path}/session.json", "instruction_source")
+    instruction_source = load_enum(
+        InstructionSource,
+        session.meta.get("instruction_source", InstructionSource.OBJECT.value),
+        f"{session.path}/session.json",
+        "instruction_source",
+    )
     objects = load_objects(request.objects_path or Path(session.meta["objects_path"]))
     if objects.sha256 != session.meta["objects_sha256"]:
         raise SessionError(f"{objects.path} has changed since the session started; resume with the same object file")
@@ -227,9 +247,20 @@ def _open(request: NewSession | ResumedSession, owned: contextlib.ExitStack, tel
     plan = resumed_plan(session, [t.trial_id for t in trials], request.limit)
     attempts = session.meta.get("attempts", 1)
     if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 1:
-        raise SessionError(f"{session.path}/session.json: 'attempts' must be a whole number of at least 1; this file is written by 'run' and must not be edited")
-    return _Opened(session, objects, session.meta["workcell"], f"{session.path}/session.json", instruction_source, trials, plan,
-                   session.path.parent, attempts)
+        raise SessionError(
+            f"{session.path}/session.json: 'attempts' must be a whole number of at least 1; this file is written by 'run' and must not be edited"
+        )
+    return _Opened(
+        session,
+        objects,
+        session.meta["workcell"],
+        f"{session.path}/session.json",
+        instruction_source,
+        trials,
+        plan,
+        session.path.parent,
+        attempts,
+    )
 
 
 def _create(logs_dir: Path, opened: _Opened, config: WorkcellConfig, owned: contextlib.ExitStack) -> SessionDir:
@@ -247,15 +278,25 @@ def _create(logs_dir: Path, opened: _Opened, config: WorkcellConfig, owned: cont
             "driver": config.driver.type,
             "camera": config.camera.type,
             "instruction_source": opened.instruction_source.value,
-        } | ({"attempts": opened.attempts} if opened.attempts > 1 else {}),
+        }
+        | ({"attempts": opened.attempts} if opened.attempts > 1 else {}),
     )
     owned.enter_context(session.lock())
     return session
 
 
 def _run_built(
-    session: SessionDir, fresh: bool, opened: _Opened, config: WorkcellConfig, cell: Workcell, operator: BaseOperator,
-    stops: StopSignals, *, review: bool, live_viewer: Callable[[], str | None] | None, tell: Callable[[str], None],
+    session: SessionDir,
+    fresh: bool,
+    opened: _Opened,
+    config: WorkcellConfig,
+    cell: Workcell,
+    operator: BaseOperator,
+    stops: StopSignals,
+    *,
+    review: bool,
+    live_viewer: Callable[[], str | None] | None,
+    tell: Callable[[str], None],
 ) -> SessionResult:
     """Connect the built workcell, run the pending trials and write the summary."""
     if cell.world is not None:
@@ -285,7 +326,10 @@ def _run_built(
             return SessionResult(session.path, SessionEnd.DECLINED, len(planned), len(pending), len(opened.trials))
         interrupt, lost = _run_trials(runner, len(planned), pending, stops)
     summary, chart, finished = write_summary(
-        session, method_label(config.predictor), opened.objects, model=run_card_line(config.predictor, config.resolve),
+        session,
+        method_label(config.predictor),
+        opened.objects,
+        model=run_card_line(config.predictor, config.resolve),
     )
     if interrupt is None and stops.received is not None:
         interrupt = stops.received
@@ -362,7 +406,9 @@ def resumed_plan(session: SessionDir, all_ids: list[str], limit: int | None) -> 
     return plan
 
 
-def write_summary(session: SessionDir, method: str, objects: LoadedObjects, model: str | None = None) -> tuple[str, Path, dict[str, TrialRecord]]:
+def write_summary(
+    session: SessionDir, method: str, objects: LoadedObjects, model: str | None = None
+) -> tuple[str, Path, dict[str, TrialRecord]]:
     """Write ``summary.txt`` and ``summary.png`` from the journal.
 
     Args:

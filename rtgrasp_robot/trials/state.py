@@ -61,8 +61,18 @@ class TrialState:
         """The current attempt's record, with the feedback it drew (``None``: the trial's last)."""
         plan = None if self.plan is None else PlanExtent(round(self.plan.motion_duration_s, 6), len(self.plan.steps))
         return AttemptRecord(
-            self.attempt, outcome.status, outcome.reason, outcome.detail, failure_kind(outcome), self.predicted(), plan,
-            self.grasp_base(), outcome.gripper_width_m, held_parts(outcome), hand_extent(outcome), feedback,
+            self.attempt,
+            outcome.status,
+            outcome.reason,
+            outcome.detail,
+            failure_kind(outcome),
+            self.predicted(),
+            plan,
+            self.grasp_base(),
+            outcome.gripper_width_m,
+            held_parts(outcome),
+            hand_extent(outcome),
+            feedback,
         )
 
     def next_attempt(self, outcome: TrialOutcome, feedback: str) -> None:

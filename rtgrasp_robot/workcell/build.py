@@ -43,7 +43,9 @@ def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[Object
     checkpoint()
     predictor = config.predictor.make(context)
     checkpoint()
-    return Workcell(config=config, calibration=calibration, crop=crop, robot=robot, world=world, camera=camera, driver=driver, predictor=predictor)
+    return Workcell(
+        config=config, calibration=calibration, crop=crop, robot=robot, world=world, camera=camera, driver=driver, predictor=predictor
+    )
 
 
 def workcell_crop(config: WorkcellConfig, calibration: Calibration, source: str = "<defaults>") -> CropConfig:

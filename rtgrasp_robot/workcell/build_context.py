@@ -20,9 +20,13 @@ def safety_envelope(config: WorkcellConfig) -> SafetyEnvelope:
     """The envelope a workcell's ``workspace`` and ``table`` sections describe."""
     ws, table = config.workspace, config.table
     return SafetyEnvelope(
-        x_m=(ws.x_m[0], ws.x_m[1]), y_m=(ws.y_m[0], ws.y_m[1]), z_m=(ws.z_m[0], ws.z_m[1]),
-        table_z_m=table.origin_m[2], table_clearance_m=ws.table_clearance_m,
-        table_center_xy_m=(table.origin_m[0], table.origin_m[1]), table_size_xy_m=(table.size_m[0], table.size_m[1]),
+        x_m=(ws.x_m[0], ws.x_m[1]),
+        y_m=(ws.y_m[0], ws.y_m[1]),
+        z_m=(ws.z_m[0], ws.z_m[1]),
+        table_z_m=table.origin_m[2],
+        table_clearance_m=ws.table_clearance_m,
+        table_center_xy_m=(table.origin_m[0], table.origin_m[1]),
+        table_size_xy_m=(table.size_m[0], table.size_m[1]),
         collision_margin_m=ws.collision_margin_m,
     )
 
@@ -47,7 +51,13 @@ def build_context(
         objects: The objects the session will place.
     """
     return BuildContext(
-        resolve=config.resolve, robot=robot, home_q_rad=tuple(config.robot.home_q_rad),
-        table_origin_m=(config.table.origin_m[0], config.table.origin_m[1], config.table.origin_m[2]), envelope=safety_envelope(config), calibration=calibration,
-        world=world, scene_calibration=scene_calibration, objects=tuple(objects),
+        resolve=config.resolve,
+        robot=robot,
+        home_q_rad=tuple(config.robot.home_q_rad),
+        table_origin_m=(config.table.origin_m[0], config.table.origin_m[1], config.table.origin_m[2]),
+        envelope=safety_envelope(config),
+        calibration=calibration,
+        world=world,
+        scene_calibration=scene_calibration,
+        objects=tuple(objects),
     )

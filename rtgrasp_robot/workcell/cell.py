@@ -40,8 +40,11 @@ class Workcell:
         """Heights, force and speed of the pick."""
         g, m = self.config.grasp, self.config.motion
         return PickSettings(
-            pregrasp_height_m=g.pregrasp_height_m, lift_height_m=g.lift_height_m,
-            grasp_force_n=g.force_n, hold_s=g.hold_s, speed_scale=m.speed_scale,
+            pregrasp_height_m=g.pregrasp_height_m,
+            lift_height_m=g.lift_height_m,
+            grasp_force_n=g.force_n,
+            hold_s=g.hold_s,
+            speed_scale=m.speed_scale,
         )
 
     @property
@@ -49,6 +52,8 @@ class Workcell:
         """The depth window and the lowest TCP height of a grasp, from the ``grasp`` and ``table`` sections."""
         g, table_z_m = self.config.grasp, self.config.table.origin_m[2]
         return DeprojectionSettings(
-            depth_window_px=g.depth_window_px, depth_below_top_m=g.depth_below_top_m,
-            min_tcp_z_m=table_z_m + g.min_tcp_height_m, table_z_m=table_z_m,
+            depth_window_px=g.depth_window_px,
+            depth_below_top_m=g.depth_below_top_m,
+            min_tcp_z_m=table_z_m + g.min_tcp_height_m,
+            table_z_m=table_z_m,
         )

@@ -42,7 +42,8 @@ class HandEyeConfig:
         (0.0, 0.0, 0.09), help="rough position, in the TCP frame, of the board centre (eye-to-hand) or the camera (eye-in-hand) [m]"
     )
     mounted_rpy_deg: tuple[float, float, float] = setting(
-        (-90.0, 0.0, 0.0), help="rough orientation of the board frame (eye-to-hand) or the camera's optical frame (eye-in-hand) in the TCP frame, roll-pitch-yaw [deg]"
+        (-90.0, 0.0, 0.0),
+        help="rough orientation of the board frame (eye-to-hand) or the camera's optical frame (eye-in-hand) in the TCP frame, roll-pitch-yaw [deg]",
     )
     board_xyz_m: tuple[float, float, float] = setting(
         (0.5, 0.0, 0.0), help="eye-in-hand: rough position of the still board's centre in the base frame [m]"

@@ -44,9 +44,7 @@ class RobotConfig:
     """Which arm, and where it rests between trials."""
 
     model: Literal["panda", "fr3"] = setting("panda", help="robot model")
-    home_q_rad: tuple[float, ...] = setting(
-        PANDA_HOME_Q_RAD, help="home joint configuration [rad]", length=7
-    )
+    home_q_rad: tuple[float, ...] = setting(PANDA_HOME_Q_RAD, help="home joint configuration [rad]", length=7)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -68,9 +66,7 @@ class WorkspaceConfig:
     x_m: tuple[float, float] = setting((0.15, 0.85), help="TCP x range [m]")
     y_m: tuple[float, float] = setting((-0.5, 0.5), help="TCP y range [m]")
     z_m: tuple[float, float] = setting((0.0, 0.8), help="TCP z range [m]")
-    table_clearance_m: float = setting(
-        0.005, help="how far every hand and finger frame stays above the table [m]", ge=0.0, le=0.1
-    )
+    table_clearance_m: float = setting(0.005, help="how far every hand and finger frame stays above the table [m]", ge=0.0, le=0.1)
     collision_margin_m: float = setting(
         0.002, help="how close the arm's, hand's and fingers' collision geometry may come to the table [m]", ge=0.0, le=0.1
     )
@@ -86,9 +82,7 @@ class WorkspaceConfig:
 class MotionConfig:
     """How fast the arm may move."""
 
-    speed_scale: float = setting(
-        0.5, help="fraction of the robot's velocity, acceleration and jerk limits", gt=0.0, le=1.0
-    )
+    speed_scale: float = setting(0.5, help="fraction of the robot's velocity, acceleration and jerk limits", gt=0.0, le=1.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -103,9 +97,7 @@ class GraspConfig:
     min_tcp_height_m: float = setting(
         0.012, help="lowest TCP height above the table [m]; the Franka finger pads reach 9.5 mm below the TCP", ge=0.0, le=0.1
     )
-    depth_window_px: int = setting(
-        4, help="radius of the window for the median grasp depth [px]", ge=1, le=50
-    )
+    depth_window_px: int = setting(4, help="radius of the window for the median grasp depth [px]", ge=1, le=50)
     force_n: float = setting(20.0, help="grasp force [N], at most the hand's continuous force", gt=0.0, le=FRANKA_HAND.continuous_force_n)
     success_min_width_m: float = setting(
         0.003, help="finger width after the lift above which the object is held [m]", ge=0.0, le=FRANKA_HAND.max_width_m
@@ -195,7 +187,11 @@ def read_workcell_file(config_path: Path) -> dict[str, Any]:
 
 
 def build_raw(
-    config_path: Path | None, overrides: list[str], backends: dict[str, str | None], *, doc: dict[str, Any] | None = None,
+    config_path: Path | None,
+    overrides: list[str],
+    backends: dict[str, str | None],
+    *,
+    doc: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Merge a workcell file and command-line overrides into raw data.
 

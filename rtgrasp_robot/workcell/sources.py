@@ -74,10 +74,7 @@ def sourced_workcell(config_path: Path | None, overrides: Sequence[str], backend
     raw = build_raw(config_path, list(overrides), dict(backends), doc=from_file)
     config = load_workcell(raw, str(config_path) if config_path else BUILT_IN_SOURCE)  # the source a run names
     line_keys = [o.partition("=")[0].strip() for o in overrides] + [f"{s}.type" for s, name in backends.items() if name is not None]
-    values = tuple(
-        SourcedValue(key, value, _source(key, raw, from_file, line_keys))
-        for key, value in _leaves(to_plain(config), "")
-    )
+    values = tuple(SourcedValue(key, value, _source(key, raw, from_file, line_keys)) for key, value in _leaves(to_plain(config), ""))
     return SourcedWorkcell(config, values, config_path)
 
 

@@ -71,13 +71,16 @@ def test_each_variant_has_its_own_regex_and_parser() -> None:
 
 
 @pytest.mark.parametrize(
-    "text", ["[0.5, 0.25, 0.3]", "(0.5,0.25,0.3)", "The pose: [0.5; 0.25; 0.3 rad]", "[0.1, 0.1, 0.1] then [0.5, 0.25, 0.3]", "{.5, 2.5e-1, 0.3}"]
+    "text",
+    ["[0.5, 0.25, 0.3]", "(0.5,0.25,0.3)", "The pose: [0.5; 0.25; 0.3 rad]", "[0.1, 0.1, 0.1] then [0.5, 0.25, 0.3]", "{.5, 2.5e-1, 0.3}"],
 )
 def test_reasonable_bare_variations_parse(text: str) -> None:
     assert parse_bare_pose(text) == Pose(0.5, 0.25, 0.3)
 
 
-@pytest.mark.parametrize(("text", "words"), [("[1.5, 0.2, 0.1]", "x=1.5 lies outside"), ("[0.5, 0.2]", "no '[x, y, theta]'"), ("0.5, 0.2, 0.1", "no '[x")])
+@pytest.mark.parametrize(
+    ("text", "words"), [("[1.5, 0.2, 0.1]", "x=1.5 lies outside"), ("[0.5, 0.2]", "no '[x, y, theta]'"), ("0.5, 0.2, 0.1", "no '[x")]
+)
 def test_malformed_bare_poses_raise_the_typed_error(text: str, words: str) -> None:
     with pytest.raises(AnswerParseError, match=re.escape(words)):
         parse_bare_pose(text)

@@ -24,9 +24,32 @@ def cuda() -> bool:
 @pytest.mark.slow  # builds and trains the stand-in twice, then generates
 def test_the_tiny_run_measures_both_strategies_and_the_pose_and_says_it_is_no_gpu(tmp_path: Path) -> None:
     out = tmp_path / "tiny.json"
-    result = subprocess.run([sys.executable, str(SCRIPT), "--tiny", "--batch", "2", "--micro-batch", "1", "--steps", "1", "--repeats", "1",
-                             "--reasoning", "3", "--pose", "3", "--out", str(out)],
-                            capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S)
+    result = subprocess.run(
+        [
+            sys.executable,
+            str(SCRIPT),
+            "--tiny",
+            "--batch",
+            "2",
+            "--micro-batch",
+            "1",
+            "--steps",
+            "1",
+            "--repeats",
+            "1",
+            "--reasoning",
+            "3",
+            "--pose",
+            "3",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        check=False,
+        text=True,
+        env=subprocess_env(),
+        timeout=HANG_GUARD_S,
+    )
     assert result.returncode == 0, result.stderr[-4000:]
     figures = json.loads(out.read_text())
     assert [r["strategy"] for r in figures["training"]] == ["pretrain", "lora"]
@@ -43,12 +66,20 @@ def test_the_tiny_run_measures_both_strategies_and_the_pose_and_says_it_is_no_gp
 def test_without_a_gpu_the_7b_run_is_refused_in_one_line() -> None:
     if cuda():
         pytest.skip("this machine has CUDA")
-    result = subprocess.run([sys.executable, str(SCRIPT)], capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S)
+    result = subprocess.run(
+        [sys.executable, str(SCRIPT)], capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S
+    )
     assert result.returncode == 2 and "no CUDA device here, so no GPU figures" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1 and not result.stdout
 
 
 def test_a_batch_that_the_micro_batch_does_not_divide_is_refused() -> None:
-    result = subprocess.run([sys.executable, str(SCRIPT), "--tiny", "--batch", "5", "--micro-batch", "2"], capture_output=True, check=False, text=True,
-                            env=subprocess_env(), timeout=HANG_GUARD_S)
+    result = subprocess.run(
+        [sys.executable, str(SCRIPT), "--tiny", "--batch", "5", "--micro-batch", "2"],
+        capture_output=True,
+        check=False,
+        text=True,
+        env=subprocess_env(),
+        timeout=HANG_GUARD_S,
+    )
     assert result.returncode == 2 and "--batch must be a multiple of --micro-batch" in result.stderr

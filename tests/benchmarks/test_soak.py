@@ -17,9 +17,11 @@ def samples_of(session: int, app_mb: float, sim_mb: float, sim_pids: tuple[int, 
     """Three samples of a session: the app alone at its start, then the app with its children."""
     out = [Sample(session, 0.0, APP, 100 + session, int(app_mb * MB / 2), 10)]
     for k, sim_pid in enumerate(sim_pids, start=1):
-        out += [Sample(session, 60.0 * k, APP, 100 + session, int(app_mb * MB), fds),
-                Sample(session, 60.0 * k, "simulator", sim_pid + session, int(sim_mb * MB), fds // 2),
-                Sample(session, 60.0 * k, "bridge", 300 + session, 50 * MB, 12)]
+        out += [
+            Sample(session, 60.0 * k, APP, 100 + session, int(app_mb * MB), fds),
+            Sample(session, 60.0 * k, "simulator", sim_pid + session, int(sim_mb * MB), fds // 2),
+            Sample(session, 60.0 * k, "bridge", 300 + session, 50 * MB, 12),
+        ]
     return out
 
 
@@ -59,9 +61,16 @@ def test_helpers_of_one_role_that_start_together_are_not_restarts() -> None:
 
 def test_the_summary_flags_growth_over_the_goal_restarts_and_unusual_trials() -> None:
     samples = samples_of(1, 400, 300) + samples_of(2, 400, 300) + samples_of(3, 404, 330, sim_pids=(200, 250))
-    records = [TrialRecord("soda_can-1", Status.SUCCESS, Reason.LIFTED, durations_s={"plan": 1.0, "execute": 4.0}),
-               TrialRecord("soda_can-2", Status.ABORTED, Reason.CONNECTION_LOST, detail="the physics simulator was killed by SIGKILL",
-                           durations_s={"plan": 1.0})]
+    records = [
+        TrialRecord("soda_can-1", Status.SUCCESS, Reason.LIFTED, durations_s={"plan": 1.0, "execute": 4.0}),
+        TrialRecord(
+            "soda_can-2",
+            Status.ABORTED,
+            Reason.CONNECTION_LOST,
+            detail="the physics simulator was killed by SIGKILL",
+            durations_s={"plan": 1.0},
+        ),
+    ]
     text = format_summary(samples, [run(1), run(2), run(3, records, ["bridge (303)"])])
     app_line = next(line for line in text.splitlines() if line.startswith(APP))
     sim_line = next(line for line in text.splitlines() if line.startswith("simulator"))
@@ -82,10 +91,13 @@ def test_a_soak_without_faults_says_so() -> None:
 
 @pytest.mark.parametrize(
     ("cmdline", "role"),
-    [(["python", "-m", "rtgrasp_robot.sim.physics.server", "spec.json"], "simulator"),
-     (["python", "-m", "franka_bridge", "--robot-ip", "127.0.0.1"], "bridge"), (["python", "-m", "helper.main", "-x"], "helper.main"),
-     (["python", "-B", "-c", "from multiprocessing.resource_tracker import main;main(16)"], "multiprocessing.resource_tracker"),
-     (["rerun"], "rerun")],
+    [
+        (["python", "-m", "rtgrasp_robot.sim.physics.server", "spec.json"], "simulator"),
+        (["python", "-m", "franka_bridge", "--robot-ip", "127.0.0.1"], "bridge"),
+        (["python", "-m", "helper.main", "-x"], "helper.main"),
+        (["python", "-B", "-c", "from multiprocessing.resource_tracker import main;main(16)"], "multiprocessing.resource_tracker"),
+        (["rerun"], "rerun"),
+    ],
 )
 def test_a_child_is_named_by_its_command_line(cmdline: list[str], role: str) -> None:
     assert role_of(cmdline, cmdline[0]) == role

@@ -48,13 +48,26 @@ def handeye() -> HandEyeConfig:
 
 @pytest.fixture(scope="session")
 def pose_set(robot, envelope, truth, handeye, workcell):
-    request = PoseSetRequest.for_handeye(handeye, truth.intrinsics, base_T_fixed=truth.base_T_camera, q_seed_rad=np.array(workcell.robot.home_q_rad), count=20)
+    request = PoseSetRequest.for_handeye(
+        handeye, truth.intrinsics, base_T_fixed=truth.base_T_camera, q_seed_rad=np.array(workcell.robot.home_q_rad), count=20
+    )
     return generate_pose_set(robot, envelope, request)
 
 
 def synthetic_samples(
-    robot, poses, board: BoardConfig, camera_matrix, *, base_T_camera, tcp_T_board, mount: str = "eye-to-hand",
-    base_T_board=None, tcp_T_camera=None, corner_noise_px: float = 0.0, pose_noise_mm: float = 0.0, seed: int = 0,
+    robot,
+    poses,
+    board: BoardConfig,
+    camera_matrix,
+    *,
+    base_T_camera,
+    tcp_T_board,
+    mount: str = "eye-to-hand",
+    base_T_board=None,
+    tcp_T_camera=None,
+    corner_noise_px: float = 0.0,
+    pose_noise_mm: float = 0.0,
+    seed: int = 0,
 ) -> list[Sample]:
     """Samples made by projecting the board's corners through the true chain, with optional noise:
     ``corner_noise_px`` is the standard deviation per image coordinate, ``pose_noise_mm`` the RMS

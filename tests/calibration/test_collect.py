@@ -41,7 +41,9 @@ def test_manual_mode_takes_a_sample_per_enter(cell, pose_set) -> None:
     with cell.camera, cell.driver:
         show_board(cell)
         go_home(cell)
-        samples = collect_manual(cell, he.board, cell.calibration.intrinsics.matrix, (0.0,) * 5, ask=operator, report=lines.append, count=10)
+        samples = collect_manual(
+            cell, he.board, cell.calibration.intrinsics.matrix, (0.0,) * 5, ask=operator, report=lines.append, count=10
+        )
         go_home(cell)
     assert len(samples) == 3 and all(s.detection is not None for s in samples)
     np.testing.assert_allclose(samples[1].q_rad, pose_set[1].q_rad, atol=1e-9)
@@ -54,7 +56,9 @@ def test_a_pose_without_the_board_is_reported_and_kept_out(cell, pose_set, tmp_p
     with cell.camera, cell.driver:
         cell.world.show_board(None, cell.robot.fk(cell.driver.q_rad))  # the board fell off
         go_home(cell)
-        samples = collect_automatic(cell, pose_set[:2], he.board, cell.calibration.intrinsics.matrix, (0.0,) * 5, settle_s=0.0, report=lines.append)
+        samples = collect_automatic(
+            cell, pose_set[:2], he.board, cell.calibration.intrinsics.matrix, (0.0,) * 5, settle_s=0.0, report=lines.append
+        )
         go_home(cell)
     assert len(samples) == 2 and all(s.detection is None for s in samples)
     assert "not visible" in lines[0] and "No board markers" in lines[0]
@@ -85,5 +89,7 @@ def test_unreachable_poses_are_skipped_with_the_reason(cell) -> None:
     with cell.camera, cell.driver:
         show_board(cell)
         go_home(cell)
-        samples = collect_automatic(cell, [far], he.board, cell.calibration.intrinsics.matrix, (0.0,) * 5, settle_s=0.0, report=lines.append)
+        samples = collect_automatic(
+            cell, [far], he.board, cell.calibration.intrinsics.matrix, (0.0,) * 5, settle_s=0.0, report=lines.append
+        )
     assert samples == [] and "failed its checks" in lines[0]

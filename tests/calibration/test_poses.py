@@ -33,18 +33,24 @@ def test_the_automatic_set_is_reachable_in_view_and_varies_rotation(pose_set, ro
 
 def test_fewer_than_fifteen_poses_are_refused(truth, handeye, workcell) -> None:
     with pytest.raises(ValueError, match=f"at least {MIN_POSES}"):
-        PoseSetRequest.for_handeye(handeye, truth.intrinsics, base_T_fixed=truth.base_T_camera, q_seed_rad=np.array(workcell.robot.home_q_rad), count=10)
+        PoseSetRequest.for_handeye(
+            handeye, truth.intrinsics, base_T_fixed=truth.base_T_camera, q_seed_rad=np.array(workcell.robot.home_q_rad), count=10
+        )
 
 
 def test_an_unknown_mount_is_refused(truth, handeye, workcell) -> None:
-    request = PoseSetRequest.for_handeye(handeye, truth.intrinsics, base_T_fixed=truth.base_T_camera, q_seed_rad=np.array(workcell.robot.home_q_rad))
+    request = PoseSetRequest.for_handeye(
+        handeye, truth.intrinsics, base_T_fixed=truth.base_T_camera, q_seed_rad=np.array(workcell.robot.home_q_rad)
+    )
     with pytest.raises(ValueError, match="unknown mount 'eye-on-table'"):
         dataclasses.replace(request, mount="eye-on-table")
 
 
 def test_the_request_takes_the_handeye_sections_views(truth, workcell) -> None:
     handeye = HandEyeConfig(poses=17, distance_m=(0.5, 0.6), tilt_deg=(10.0, 20.0), mount="eye-in-hand")
-    request = PoseSetRequest.for_handeye(handeye, truth.intrinsics, base_T_fixed=handeye.base_T_board_still(), q_seed_rad=workcell.robot.home_q_rad)
+    request = PoseSetRequest.for_handeye(
+        handeye, truth.intrinsics, base_T_fixed=handeye.base_T_board_still(), q_seed_rad=workcell.robot.home_q_rad
+    )
     assert (request.count, request.distance_m, request.tilt_deg, request.mount) == (17, (0.5, 0.6), (10.0, 20.0), "eye-in-hand")
     np.testing.assert_array_equal(request.tcp_T_mounted, handeye.tcp_T_mounted())
     assert request.q_seed_rad.dtype == np.float64

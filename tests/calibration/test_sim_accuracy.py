@@ -39,13 +39,17 @@ def collected():
     he = config.handeye
     truth = cell.calibration.base_T_camera
     rough = truth @ make_transform(rotation_about([1.0, 2.0, 3.0], math.radians(3.0)), [0.03, -0.02, 0.02])
-    request = PoseSetRequest.for_handeye(he, cell.calibration.intrinsics, base_T_fixed=rough, q_seed_rad=np.array(config.robot.home_q_rad), count=20)
+    request = PoseSetRequest.for_handeye(
+        he, cell.calibration.intrinsics, base_T_fixed=rough, q_seed_rad=np.array(config.robot.home_q_rad), count=20
+    )
     poses = generate_pose_set(cell.robot, cell.envelope, request)
     skipped: list[str] = []
     with cell.camera, cell.driver:
         cell.world.show_board(BoardPlacement(he.board, True, tuple(map(tuple, he.tcp_T_mounted()))), cell.robot.fk(cell.driver.q_rad))
         go_home(cell)
-        samples = collect_automatic(cell, poses, he.board, cell.calibration.intrinsics.matrix, (0.0,) * 5, settle_s=0.05, report=skipped.append)
+        samples = collect_automatic(
+            cell, poses, he.board, cell.calibration.intrinsics.matrix, (0.0,) * 5, settle_s=0.05, report=skipped.append
+        )
     return cell, samples, skipped
 
 

@@ -20,7 +20,9 @@ def errors(T, truth_T) -> tuple[float, float]:
 
 
 def test_every_method_recovers_an_exact_eye_to_hand_chain(robot, pose_set, handeye, truth) -> None:
-    samples = synthetic_samples(robot, pose_set, handeye.board, truth.intrinsics.matrix, base_T_camera=truth.base_T_camera, tcp_T_board=handeye.tcp_T_mounted())
+    samples = synthetic_samples(
+        robot, pose_set, handeye.board, truth.intrinsics.matrix, base_T_camera=truth.base_T_camera, tcp_T_board=handeye.tcp_T_mounted()
+    )
     result = solve_hand_eye(samples, handeye.board, truth.intrinsics.matrix, np.zeros(5))
     methods = {c.method for c in result.candidates}
     assert methods == set(HAND_EYE_METHODS) | set(ROBOT_WORLD_METHODS) | {REFINED}, result.failed
@@ -36,8 +38,15 @@ def test_every_method_recovers_an_exact_eye_in_hand_chain(robot, pose_set, hande
     tcp_T_camera = make_transform(rotation_about([0, 0, 1], 0.3) @ rotation_about([1, 0, 0], 0.2), [0.05, -0.03, -0.06])
     base_T_board = pose_set[0].base_T_tcp @ tcp_T_camera @ make_transform(np.eye(3), [-0.1, -0.07, 0.5])
     samples = synthetic_samples(
-        robot, pose_set, handeye.board, truth.intrinsics.matrix, base_T_camera=None, tcp_T_board=None, mount="eye-in-hand",
-        base_T_board=base_T_board, tcp_T_camera=tcp_T_camera,
+        robot,
+        pose_set,
+        handeye.board,
+        truth.intrinsics.matrix,
+        base_T_camera=None,
+        tcp_T_board=None,
+        mount="eye-in-hand",
+        base_T_board=base_T_board,
+        tcp_T_camera=tcp_T_camera,
     )
     result = solve_hand_eye(samples, handeye.board, truth.intrinsics.matrix, np.zeros(5), mount="eye-in-hand")
     assert len(result.candidates) == 8, result.failed
@@ -48,8 +57,14 @@ def test_every_method_recovers_an_exact_eye_in_hand_chain(robot, pose_set, hande
 
 def test_one_corrupted_sample_is_rejected_with_its_reason(robot, pose_set, handeye, truth) -> None:
     samples = synthetic_samples(
-        robot, pose_set, handeye.board, truth.intrinsics.matrix, base_T_camera=truth.base_T_camera, tcp_T_board=handeye.tcp_T_mounted(),
-        corner_noise_px=0.3, pose_noise_mm=0.3,
+        robot,
+        pose_set,
+        handeye.board,
+        truth.intrinsics.matrix,
+        base_T_camera=truth.base_T_camera,
+        tcp_T_board=handeye.tcp_T_mounted(),
+        corner_noise_px=0.3,
+        pose_noise_mm=0.3,
     )
     bad = samples[7]
     moved = bad.base_T_tcp @ make_transform(rotation_about([1, 1, 0], math.radians(3.0)), [0.02, -0.01, 0.0])
@@ -65,7 +80,12 @@ def test_one_corrupted_sample_is_rejected_with_its_reason(robot, pose_set, hande
 
 def test_a_large_residual_warns_loudly(robot, pose_set, handeye, truth) -> None:
     samples = synthetic_samples(
-        robot, pose_set, handeye.board, truth.intrinsics.matrix, base_T_camera=truth.base_T_camera, tcp_T_board=handeye.tcp_T_mounted(),
+        robot,
+        pose_set,
+        handeye.board,
+        truth.intrinsics.matrix,
+        base_T_camera=truth.base_T_camera,
+        tcp_T_board=handeye.tcp_T_mounted(),
         pose_noise_mm=12.0,
     )
     result = solve_hand_eye(samples, handeye.board, truth.intrinsics.matrix, np.zeros(5), reject_outliers=False)
@@ -73,14 +93,23 @@ def test_a_large_residual_warns_loudly(robot, pose_set, handeye, truth) -> None:
 
 
 def test_too_few_samples_say_what_to_do(robot, pose_set, handeye, truth) -> None:
-    samples = synthetic_samples(robot, pose_set[: MIN_SAMPLES - 2], handeye.board, truth.intrinsics.matrix, base_T_camera=truth.base_T_camera, tcp_T_board=handeye.tcp_T_mounted())
+    samples = synthetic_samples(
+        robot,
+        pose_set[: MIN_SAMPLES - 2],
+        handeye.board,
+        truth.intrinsics.matrix,
+        base_T_camera=truth.base_T_camera,
+        tcp_T_board=handeye.tcp_T_mounted(),
+    )
     with pytest.raises(TooFewSamplesError, match="collect more") as info:
         solve_hand_eye(samples, handeye.board, truth.intrinsics.matrix, np.zeros(5))
     assert info.value.usable == MIN_SAMPLES - 2 and info.value.needed == MIN_SAMPLES
 
 
 def test_poor_detections_are_rejected_before_solving(robot, pose_set, handeye, truth) -> None:
-    samples = synthetic_samples(robot, pose_set, handeye.board, truth.intrinsics.matrix, base_T_camera=truth.base_T_camera, tcp_T_board=handeye.tcp_T_mounted())
+    samples = synthetic_samples(
+        robot, pose_set, handeye.board, truth.intrinsics.matrix, base_T_camera=truth.base_T_camera, tcp_T_board=handeye.tcp_T_mounted()
+    )
     samples[3] = dataclasses.replace(samples[3], reprojection_px=4.2)
     samples[5] = dataclasses.replace(samples[5], ids=samples[5].ids[:4], corners_px=samples[5].corners_px[:4])
     result = solve_hand_eye(samples, handeye.board, truth.intrinsics.matrix, np.zeros(5))
@@ -112,13 +141,32 @@ def test_an_eye_in_hand_result_is_written_at_the_capture_pose(robot, pose_set, h
 
     tcp_T_camera = make_transform(rotation_about([0, 1, 0], 0.2), [0.06, 0.0, -0.05])
     base_T_board = pose_set[0].base_T_tcp @ tcp_T_camera @ make_transform(np.eye(3), [-0.1, -0.07, 0.5])
-    samples = synthetic_samples(robot, pose_set, handeye.board, truth.intrinsics.matrix, base_T_camera=None, tcp_T_board=None,
-                                mount="eye-in-hand", base_T_board=base_T_board, tcp_T_camera=tcp_T_camera)
+    samples = synthetic_samples(
+        robot,
+        pose_set,
+        handeye.board,
+        truth.intrinsics.matrix,
+        base_T_camera=None,
+        tcp_T_board=None,
+        mount="eye-in-hand",
+        base_T_board=base_T_board,
+        tcp_T_camera=tcp_T_camera,
+    )
     result = solve_hand_eye(samples, handeye.board, truth.intrinsics.matrix, np.zeros(5), mount="eye-in-hand")
     home = np.array(workcell.robot.home_q_rad)
-    path = write_result(tmp_path / "arm.yaml", name="arm", result=result, board=handeye.board, intrinsics=truth.intrinsics,
-                        distortion=(0.0,) * 5, crop=None, samples_dir="arm-samples", date="2026-12-12T00:00:00Z",
-                        base_T_tcp_capture=robot.fk(home), capture_q_rad=home)
+    path = write_result(
+        tmp_path / "arm.yaml",
+        name="arm",
+        result=result,
+        board=handeye.board,
+        intrinsics=truth.intrinsics,
+        distortion=(0.0,) * 5,
+        crop=None,
+        samples_dir="arm-samples",
+        date="2026-12-12T00:00:00Z",
+        base_T_tcp_capture=robot.fk(home),
+        capture_q_rad=home,
+    )
     cal = load_calibration(path)
     np.testing.assert_allclose(cal.base_T_camera, robot.fk(home) @ tcp_T_camera, atol=1e-4)
     assert cal.hand_eye.mount == "eye-in-hand" and cal.hand_eye.tcp_T_board is None

@@ -29,8 +29,14 @@ def soda_can():
 def marker(x: float, y: float) -> tuple[ObjectSpec, Placement]:
     """A small red sphere on the table: its top is a world point we know exactly."""
     placement = Placement(x=x, y=y, yaw=0.0)
-    obj = ObjectSpec(name="marker", category="toy", mass_kg=0.05, rgba=(1.0, 0.0, 0.0, 1.0),
-                     shape=(SpherePart(pos=(0.0, 0.0, 0.015), radius=0.015),), placements=five_placements(placement))
+    obj = ObjectSpec(
+        name="marker",
+        category="toy",
+        mass_kg=0.05,
+        rgba=(1.0, 0.0, 0.0, 1.0),
+        shape=(SpherePart(pos=(0.0, 0.0, 0.015), radius=0.015),),
+        placements=five_placements(placement),
+    )
     return obj, placement
 
 
@@ -199,8 +205,14 @@ def test_an_unreadable_recorded_frame_fails_its_capture_naming_the_file(tmp_path
 
 def test_a_box_the_same_size_renders_the_same_in_both_worlds(sim_cell, kinematic_cell) -> None:
     placement = Placement(x=0.03, y=-0.02, yaw=0.4)
-    box = ObjectSpec(name="box", category="box", mass_kg=0.1, rgba=(0.2, 0.4, 0.9, 1.0),
-                     shape=(BoxPart(pos=(0.0, 0.0, 0.03), size=(0.1, 0.05, 0.06)),), placements=five_placements(placement))
+    box = ObjectSpec(
+        name="box",
+        category="box",
+        mass_kg=0.1,
+        rgba=(0.2, 0.4, 0.9, 1.0),
+        shape=(BoxPart(pos=(0.0, 0.0, 0.03), size=(0.1, 0.05, 0.06)),),
+        placements=five_placements(placement),
+    )
     masks = []
     for cell in (sim_cell, kinematic_cell):
         place(cell, box, placement)

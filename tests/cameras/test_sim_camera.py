@@ -45,7 +45,10 @@ def test_the_crop_alone_is_the_full_frames_crop_with_and_without_realism(sim_cel
     mug = next(o for o in load_objects(HOUSEHOLD).objects if o.name == "red_mug")
     place(sim_cell, mug, mug.placements[2])
     k = sim_cell.calibration.intrinsics
-    for config in (SimCameraConfig(), SimCameraConfig(depth_noise_m=0.002, edge_holes=True, light_variation=0.1, texture_variation=3.0, seed=5)):
+    for config in (
+        SimCameraConfig(),
+        SimCameraConfig(depth_noise_m=0.002, edge_holes=True, light_variation=0.1, texture_variation=3.0, seed=5),
+    ):
         whole, alone = (SimCamera(sim_cell.world, sim_cell.calibration, config) for _ in range(2))
         with whole, alone:
             expected = crop_frame(whole.capture(), sim_cell.crop, k)

@@ -47,17 +47,32 @@ PCD = "01/pcd0101.txt"
         (PNG, b"", ("--workers", "1"), "the Cornell image is empty"),
         (PNG, BINARY, ("--workers", "2"), "the Cornell image cannot be decoded"),
         (PCD, None, ("--workers", "2", "--depth"), "--depth needs pcd0101.txt next to the image"),
-        (PCD, b"VERSION .7\nDATA ascii\n1 2 x 0 5\n", ("--workers", "2", "--depth"), "line 3: the point cloud holds text where numbers belong"),
+        (
+            PCD,
+            b"VERSION .7\nDATA ascii\n1 2 x 0 5\n",
+            ("--workers", "2", "--depth"),
+            "line 3: the point cloud holds text where numbers belong",
+        ),
         (PCD, b"DATA ascii\n1 2 3\n", ("--depth",), "the point cloud needs at least 5 numbers a line, got 3"),
         (PCD, BINARY, ("--workers", "2", "--depth"), "is not UTF-8 text"),
         (PCD, b"DATA binary\n" + b"\x00" * 20, ("--depth",), "only ASCII point clouds are read"),
         ("01/pcd0101cpos.txt", BINARY, (), "is not UTF-8 text"),
     ],
-    ids=["empty-png-2-workers", "empty-png-1-worker", "garbage-png", "missing-pcd", "text-pcd", "3-column-pcd", "binary-pcd",
-         "binary-data-pcd", "binary-cpos"],
+    ids=[
+        "empty-png-2-workers",
+        "empty-png-1-worker",
+        "garbage-png",
+        "missing-pcd",
+        "text-pcd",
+        "3-column-pcd",
+        "binary-pcd",
+        "binary-data-pcd",
+        "binary-cpos",
+    ],
 )
-def test_a_bad_cornell_file_is_one_line_and_leaves_no_dataset(capsys, cornell, tmp_path: Path, file: str, content: bytes | None,
-                                                              flags: tuple[str, ...], words: str) -> None:
+def test_a_bad_cornell_file_is_one_line_and_leaves_no_dataset(
+    capsys, cornell, tmp_path: Path, file: str, content: bytes | None, flags: tuple[str, ...], words: str
+) -> None:
     root, object_map = cornell
     if content is None:
         (root / file).unlink()
@@ -70,8 +85,12 @@ def test_a_bad_cornell_file_is_one_line_and_leaves_no_dataset(capsys, cornell, t
 
 @pytest.mark.parametrize(
     ("file", "content", "words"),
-    [("z.txt", BINARY, "z.txt: is not UTF-8 text"), (PNG, b"", "the Cornell image is empty"), (PNG, BINARY, "cannot be decoded"),
-     ("01/pcd0100cpos.txt", BINARY, "is not UTF-8 text")],
+    [
+        ("z.txt", BINARY, "z.txt: is not UTF-8 text"),
+        (PNG, b"", "the Cornell image is empty"),
+        (PNG, BINARY, "cannot be decoded"),
+        ("01/pcd0100cpos.txt", BINARY, "is not UTF-8 text"),
+    ],
     ids=["binary-z", "empty-png", "garbage-png", "binary-cpos"],
 )
 def test_dataset_objects_on_a_bad_file_is_one_line(capsys, cornell, tmp_path: Path, file: str, content: bytes, words: str) -> None:
@@ -124,8 +143,19 @@ def test_calibrate_board_replaces_an_existing_file_only_with_force(capsys, tmp_p
 
 
 def test_calibrate_board_refuses_a_board_no_printer_takes(capsys, tmp_path: Path) -> None:
-    err = one_line_error(capsys, "calibrate", "board", "--out", str(tmp_path / "board.png"), "--set", "handeye.board.squares_x=14",
-                         "--set", "handeye.board.squares_y=14", "--set", "handeye.board.square_m=0.3")
+    err = one_line_error(
+        capsys,
+        "calibrate",
+        "board",
+        "--out",
+        str(tmp_path / "board.png"),
+        "--set",
+        "handeye.board.squares_x=14",
+        "--set",
+        "handeye.board.squares_y=14",
+        "--set",
+        "handeye.board.square_m=0.3",
+    )
     assert "larger than A0" in err and not list(tmp_path.iterdir())
 
 
@@ -196,9 +226,12 @@ def test_init_writes_nothing_through_a_link_that_leads_outside(capsys, tmp_path:
     ],
 )
 def test_a_wrong_option_value_is_one_line(capsys, tmp_path: Path, args: list[str], words: str) -> None:
-    required = {"train": ["--data", str(tmp_path), "--base", str(tmp_path), "--out", str(tmp_path / "run")],
-                "experiment": ["--data", str(tmp_path), "--base", str(tmp_path), "--out", str(tmp_path / "t1")],
-                "model": ["--out", str(tmp_path / "m")], "dataset": ["--out", str(tmp_path / "d"), "--object-map", str(tmp_path / "map.csv")]}
+    required = {
+        "train": ["--data", str(tmp_path), "--base", str(tmp_path), "--out", str(tmp_path / "run")],
+        "experiment": ["--data", str(tmp_path), "--base", str(tmp_path), "--out", str(tmp_path / "t1")],
+        "model": ["--out", str(tmp_path / "m")],
+        "dataset": ["--out", str(tmp_path / "d"), "--object-map", str(tmp_path / "map.csv")],
+    }
     extra = required[args[0]] if args[:2] != ["dataset", "sim"] else ["--out", str(tmp_path / "d")]
     err = one_line_error(capsys, *[a.format(tmp=tmp_path) for a in args], *extra)
     assert words in err
@@ -247,11 +280,15 @@ def test_every_numeric_option_declares_its_range() -> None:
 
 def _wrong_values(kind: Whole | Real) -> st.SearchStrategy[str]:
     low = kind.ge if kind.ge is not None else getattr(kind, "gt", None)
-    below = [] if low is None else [st.floats(max_value=low, exclude_max=kind.ge is not None, allow_nan=False, allow_infinity=False).map(repr)]
+    below = (
+        [] if low is None else [st.floats(max_value=low, exclude_max=kind.ge is not None, allow_nan=False, allow_infinity=False).map(repr)]
+    )
     above = [] if kind.le is None else [st.floats(min_value=kind.le, exclude_min=True, allow_nan=False, allow_infinity=False).map(repr)]
     text = st.text(alphabet="abcxyz ,;:[]{}", min_size=1, max_size=8)
     specials = st.sampled_from(["nan", "inf", "-inf", "1e999", "", "0x10"])
-    fractional = [st.floats(allow_nan=False, allow_infinity=False).filter(lambda v: v != int(v)).map(repr)] if isinstance(kind, Whole) else []
+    fractional = (
+        [st.floats(allow_nan=False, allow_infinity=False).filter(lambda v: v != int(v)).map(repr)] if isinstance(kind, Whole) else []
+    )
     return st.one_of(text, specials, *below, *above, *fractional)
 
 
@@ -275,7 +312,10 @@ def test_any_wrong_value_of_any_numeric_option_is_refused_naming_it(data) -> Non
         ([["0100_000", "images/0100_000.png"]], "sample 0: is a JSON list, not a sample"),
         ([{"id": "0100_000"}], "sample 0: 'image' is None, not text"),
         ([{"id": "0100_000", "image": "images/0100_000.png", "conversations": "hi"}], "'conversations' is not a list"),
-        ([{"id": "a", "image": "b", "conversations": [{"from": "human", "value": "x"}], "rectangles": [[1, 2, "3", 4, 5]]}], "'rectangles' is not a list"),
+        (
+            [{"id": "a", "image": "b", "conversations": [{"from": "human", "value": "x"}], "rectangles": [[1, 2, "3", 4, 5]]}],
+            "'rectangles' is not a list",
+        ),
     ],
 )
 def test_eval_on_a_fold_of_the_wrong_shape_is_one_line(capsys, tmp_path: Path, fold: list, words: str) -> None:
@@ -284,8 +324,22 @@ def test_eval_on_a_fold_of_the_wrong_shape_is_one_line(capsys, tmp_path: Path, f
     path = tmp_path / "data" / "rt" / "image-wise" / "fold0.json"
     path.parent.mkdir(parents=True)
     path.write_text(json.dumps(fold))
-    err = one_line_error(capsys, "eval", "--data", str(tmp_path / "data"), "--split", "image-wise", "--fold", "0", "--sets", "augmented",
-                         "--model-server", "http://127.0.0.1:9", "--out", str(tmp_path / "pred"))
+    err = one_line_error(
+        capsys,
+        "eval",
+        "--data",
+        str(tmp_path / "data"),
+        "--split",
+        "image-wise",
+        "--fold",
+        "0",
+        "--sets",
+        "augmented",
+        "--model-server",
+        "http://127.0.0.1:9",
+        "--out",
+        str(tmp_path / "pred"),
+    )
     assert words in err
 
 
@@ -342,6 +396,7 @@ def _set(path: str, value):
             node.pop(last)
         else:
             node[last] = value
+
     return change
 
 
@@ -357,11 +412,15 @@ JOURNAL_CASES = [
 
 @pytest.mark.parametrize(("key", "value", "words"), JOURNAL_CASES, ids=[c[0] + "-" + str(c[1]) for c in JOURNAL_CASES])
 @pytest.mark.parametrize("verb", ["reevaluate", "from-trials"])
-def test_a_journal_line_of_the_right_json_but_wrong_content_is_one_line(capsys, trial_sessions, tmp_path: Path, verb: str, key: str,
-                                                                         value, words: str) -> None:
+def test_a_journal_line_of_the_right_json_but_wrong_content_is_one_line(
+    capsys, trial_sessions, tmp_path: Path, verb: str, key: str, value, words: str
+) -> None:
     session = _session_with(tmp_path, trial_sessions[0], _set(key, value))
-    args = (["reevaluate", str(session), "--predictor", "geometric", "--out", str(tmp_path / "out")] if verb == "reevaluate"
-            else ["dataset", "from-trials", str(session), "--out", str(tmp_path / "out")])
+    args = (
+        ["reevaluate", str(session), "--predictor", "geometric", "--out", str(tmp_path / "out")]
+        if verb == "reevaluate"
+        else ["dataset", "from-trials", str(session), "--out", str(tmp_path / "out")]
+    )
     err = one_line_error(capsys, *args)
     assert words in err and "trial " in err
     assert not (tmp_path / "out").exists()

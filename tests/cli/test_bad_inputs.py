@@ -26,7 +26,15 @@ def paths(tmp_path: Path) -> dict[str, Path]:
     (tmp_path / "map.csv").write_text(REVIEWED)
     (tmp_path / "twice.csv").write_text(REVIEWED + "100,1,cup\n")
     write_synthetic_cornell(tmp_path / "cornell", objects=1, images_per_object=1)
-    return {"binary": tmp_path / "binary.yaml", "a_file": tmp_path / "a_file", "full": tmp_path / "full", "map": tmp_path / "map.csv", "twice": tmp_path / "twice.csv", "cornell": tmp_path / "cornell", "tmp": tmp_path}
+    return {
+        "binary": tmp_path / "binary.yaml",
+        "a_file": tmp_path / "a_file",
+        "full": tmp_path / "full",
+        "map": tmp_path / "map.csv",
+        "twice": tmp_path / "twice.csv",
+        "cornell": tmp_path / "cornell",
+        "tmp": tmp_path,
+    }
 
 
 @pytest.mark.parametrize(
@@ -34,10 +42,14 @@ def paths(tmp_path: Path) -> dict[str, Path]:
     [
         (["run", "--objects", "{binary}"], "is not UTF-8 text (byte 0xff at offset 0)"),
         (["run", "--objects", str(HOUSEHOLD), "--config", "{binary}"], "is not UTF-8 text"),
-        (["run", "--objects", str(HOUSEHOLD), "--camera", "files", "--set", "camera.folder={tmp}/none", "--out", "{tmp}/logs"],
-         "camera.folder: the folder"),
-        (["run", "--objects", str(HOUSEHOLD), "--camera", "files", "--set", "camera.folder={full}", "--out", "{tmp}/logs"],
-         "holds no recorded frame"),
+        (
+            ["run", "--objects", str(HOUSEHOLD), "--camera", "files", "--set", "camera.folder={tmp}/none", "--out", "{tmp}/logs"],
+            "camera.folder: the folder",
+        ),
+        (
+            ["run", "--objects", str(HOUSEHOLD), "--camera", "files", "--set", "camera.folder={full}", "--out", "{tmp}/logs"],
+            "holds no recorded frame",
+        ),
         (["dataset", "build", "{cornell}", "--object-map", "{binary}", "--out", "{tmp}/data"], "is not UTF-8 text"),
         (["model", "tiny", "--out", "{a_file}"], "is a file, not a folder"),
         (["model", "tiny", "--out", "{full}"], "is not empty; pass --force"),
@@ -46,15 +58,48 @@ def paths(tmp_path: Path) -> dict[str, Path]:
         (["dataset", "objects", "{tmp}", "--out", "{full}"], "is a folder; give the path of a file"),
         (["dataset", "objects", "{tmp}", "--out", "{tmp}/no/such/map.csv"], "does not exist; create it first"),
         (["dataset", "build", "{tmp}", "--object-map", "{map}", "--out", "{a_file}"], "is a file, not a folder"),
-        (["dataset", "build", "{cornell}", "--object-map", "{twice}", "--out", "{tmp}/data"], "image 0100 is mapped twice, on lines 3 and 4"),
-        (["dataset", "templates", "--llm", "http://127.0.0.1:9", "--categories", "mug", "--out", "{tmp}/no/review.yaml"], "does not exist; create it first"),
+        (
+            ["dataset", "build", "{cornell}", "--object-map", "{twice}", "--out", "{tmp}/data"],
+            "image 0100 is mapped twice, on lines 3 and 4",
+        ),
+        (
+            ["dataset", "templates", "--llm", "http://127.0.0.1:9", "--categories", "mug", "--out", "{tmp}/no/review.yaml"],
+            "does not exist; create it first",
+        ),
         (["dataset", "templates", "--llm", "http://127.0.0.1:9", "--categories", "mug", "--out", "{full}"], "is a folder"),
-        (["dataset", "templates", "--llm", "ftp://x", "--categories", "mug", "--out", "{tmp}/review.yaml"], "--llm: use an http:// or https:// URL"),
-        (["eval", "--data", "{tmp}", "--split", "image-wise", "--fold", "0", "--model-server", "http://127.0.0.1:9", "--out", "{a_file}"], "is a file, not a folder"),
-        (["eval", "--data", "{tmp}", "--split", "image-wise", "--fold", "0", "--model-server", "http://127.0.0.1:9", "--limit", "0"], "argument --limit: must be a whole number, at least 1, got '0'"),
+        (
+            ["dataset", "templates", "--llm", "ftp://x", "--categories", "mug", "--out", "{tmp}/review.yaml"],
+            "--llm: use an http:// or https:// URL",
+        ),
+        (
+            [
+                "eval",
+                "--data",
+                "{tmp}",
+                "--split",
+                "image-wise",
+                "--fold",
+                "0",
+                "--model-server",
+                "http://127.0.0.1:9",
+                "--out",
+                "{a_file}",
+            ],
+            "is a file, not a folder",
+        ),
+        (
+            ["eval", "--data", "{tmp}", "--split", "image-wise", "--fold", "0", "--model-server", "http://127.0.0.1:9", "--limit", "0"],
+            "argument --limit: must be a whole number, at least 1, got '0'",
+        ),
         (["train", "--data", "{tmp}", "--base", "{tmp}", "--out", "{a_file}"], "is a file, not a folder"),
-        (["train", "--data", "{tmp}", "--base", "{tmp}", "--out", "{tmp}/run", "--lr", "-1"], "argument --lr: must be a finite number, above 0, got '-1'"),
-        (["train", "--data", "{tmp}", "--base", "{tmp}", "--out", "{tmp}/run", "--batch-size", "0"], "argument --batch-size: must be a whole number, at least 1"),
+        (
+            ["train", "--data", "{tmp}", "--base", "{tmp}", "--out", "{tmp}/run", "--lr", "-1"],
+            "argument --lr: must be a finite number, above 0, got '-1'",
+        ),
+        (
+            ["train", "--data", "{tmp}", "--base", "{tmp}", "--out", "{tmp}/run", "--batch-size", "0"],
+            "argument --batch-size: must be a whole number, at least 1",
+        ),
         (["experiment", "table1", "--data", "{tmp}", "--base", "{tmp}", "--out", "{a_file}"], "is a file, not a folder"),
     ],
 )
@@ -72,8 +117,19 @@ def test_eval_keeps_an_earlier_predictions_file_and_a_truncated_fold_is_named(ca
     earlier = tmp_path / "pred" / "rtgrasp-server-image-wise-fold0-augmented-as-configured.jsonl"
     earlier.parent.mkdir()
     earlier.write_text('{"id": "0100_000", "success": true}\n')
-    command = ["eval", "--data", str(tmp_path / "data"), "--split", "image-wise", "--fold", "0", "--model-server", "http://127.0.0.1:9",
-               "--sets", "augmented"]
+    command = [
+        "eval",
+        "--data",
+        str(tmp_path / "data"),
+        "--split",
+        "image-wise",
+        "--fold",
+        "0",
+        "--model-server",
+        "http://127.0.0.1:9",
+        "--sets",
+        "augmented",
+    ]
     err = one_line_error(capsys, *command, "--out", str(tmp_path / "pred"))
     assert f"'{earlier}' exists; pass --force" in err
     err = one_line_error(capsys, *command, "--out", str(tmp_path / "pred"), "--force")
@@ -86,11 +142,23 @@ def _samples_doc() -> dict:
     from rtgrasp_robot.config.loader import to_plain
     from rtgrasp_robot.geometry.board import BoardConfig
 
-    sample = {"sample": 0, "image": "sample_00.png", "q_rad": [0.0] * 7, "base_T_tcp": np.eye(4).tolist(),
-              "corner_ids": list(range(8)), "corners_px": [[1.0, 2.0, 3.0]] * 8}  # corners of the wrong shape
+    sample = {
+        "sample": 0,
+        "image": "sample_00.png",
+        "q_rad": [0.0] * 7,
+        "base_T_tcp": np.eye(4).tolist(),
+        "corner_ids": list(range(8)),
+        "corners_px": [[1.0, 2.0, 3.0]] * 8,
+    }  # corners of the wrong shape
     intrinsics = {"width_px": 1280, "height_px": 720, "fx_px": 600.0, "fy_px": 600.0, "cx_px": 640.0, "cy_px": 360.0}
-    return {"format": SAMPLES_FORMAT, "mount": "eye-to-hand", "board": to_plain(BoardConfig()), "intrinsics": intrinsics,
-            "distortion": [0.0] * 5, "samples": [sample]}
+    return {
+        "format": SAMPLES_FORMAT,
+        "mount": "eye-to-hand",
+        "board": to_plain(BoardConfig()),
+        "intrinsics": intrinsics,
+        "distortion": [0.0] * 5,
+        "samples": [sample],
+    }
 
 
 @pytest.mark.parametrize(

@@ -58,8 +58,6 @@ def test_sim_truth_is_the_built_in_calibration_and_an_explicit_set_wins(tmp_path
     assert explicit.camera.scene_calibration() == str(other)
 
 
-
-
 def test_calibrate_writes_a_calibration_run_can_read(calibrated: Path) -> None:
     path = calibrated / "calibration" / "lab.yaml"
     cal = load_calibration(path)
@@ -87,7 +85,19 @@ def test_an_existing_calibration_is_not_overwritten(calibrated: Path, capsys) ->
 
 
 def test_saved_samples_solve_again(calibrated: Path, capsys) -> None:
-    rc = main(["calibrate", "solve", "--config", str(calibrated / "cell.yaml"), "--samples", str(calibrated / "calibration" / "lab-samples"), "--name", "again", "--redetect"])
+    rc = main(
+        [
+            "calibrate",
+            "solve",
+            "--config",
+            str(calibrated / "cell.yaml"),
+            "--samples",
+            str(calibrated / "calibration" / "lab-samples"),
+            "--name",
+            "again",
+            "--redetect",
+        ]
+    )
     assert rc == 0
     a = load_calibration(calibrated / "calibration" / "lab.yaml").base_T_camera
     b = load_calibration(calibrated / "calibration" / "again.yaml").base_T_camera
@@ -96,7 +106,17 @@ def test_saved_samples_solve_again(calibrated: Path, capsys) -> None:
 
 
 def test_check_passes_for_the_calibration_and_measures_against_the_scene(calibrated: Path, capsys) -> None:
-    rc = main(["calibrate", "check", "--config", str(calibrated / "cell.yaml"), "--calibration", str(calibrated / "calibration" / "lab.yaml"), "--sim-truth"])
+    rc = main(
+        [
+            "calibrate",
+            "check",
+            "--config",
+            str(calibrated / "cell.yaml"),
+            "--calibration",
+            str(calibrated / "calibration" / "lab.yaml"),
+            "--sim-truth",
+        ]
+    )
     out = capsys.readouterr().out
     assert rc == 0, out
     assert "measured by scene" in out
@@ -106,8 +126,16 @@ def test_check_passes_for_the_calibration_and_measures_against_the_scene(calibra
 
 def test_an_inverted_calibration_fails_the_check_loudly(calibrated: Path, tmp_path: Path, capsys) -> None:
     good = load_calibration(calibrated / "calibration" / "lab.yaml")
-    inverted = write_calibration(tmp_path / "inverted.yaml", name="inverted", base_T_camera=invert(good.base_T_camera), intrinsics=good.intrinsics, distortion=good.distortion)
-    rc = main(["calibrate", "check", "--config", str(calibrated / "cell.yaml"), "--calibration", str(inverted), "--set", f"camera.truth={TRUTH}"])
+    inverted = write_calibration(
+        tmp_path / "inverted.yaml",
+        name="inverted",
+        base_T_camera=invert(good.base_T_camera),
+        intrinsics=good.intrinsics,
+        distortion=good.distortion,
+    )
+    rc = main(
+        ["calibrate", "check", "--config", str(calibrated / "cell.yaml"), "--calibration", str(inverted), "--set", f"camera.truth={TRUTH}"]
+    )
     err = capsys.readouterr().err
     assert rc == EXIT_FAILURE
     assert "calibration check FAILED" in err and "camera_T_base, not base_T_camera" in err and "did not move" in err
@@ -136,7 +164,23 @@ def test_too_few_poses_and_a_missing_name_are_usage_errors(capsys) -> None:
 
 
 def test_the_printable_board(tmp_path: Path, capsys) -> None:
-    assert main(["calibrate", "board", "--out", str(tmp_path / "board.pdf"), "--set", "handeye.board.squares_x=9", "--set", "handeye.board.square_m=0.025", "--set", "handeye.board.marker_m=0.018"]) == 0
+    assert (
+        main(
+            [
+                "calibrate",
+                "board",
+                "--out",
+                str(tmp_path / "board.pdf"),
+                "--set",
+                "handeye.board.squares_x=9",
+                "--set",
+                "handeye.board.square_m=0.025",
+                "--set",
+                "handeye.board.marker_m=0.018",
+            ]
+        )
+        == 0
+    )
     assert (tmp_path / "board.pdf").read_bytes().startswith(b"%PDF")
     assert "9x5 squares of 25.0 mm" in capsys.readouterr().out
     assert main(["calibrate", "board", "--out", str(tmp_path / "board.svg")]) == EXIT_USAGE
@@ -170,8 +214,23 @@ def test_end_to_end_run_with_the_written_calibration_does_no_worse(calibrated: P
     cell = str(calibrated / "cell.yaml")
     assert main(["run", "--config", cell, "--objects", str(objects), "--out", str(tmp_path / "truth")]) == 0
     estimate = calibrated / "calibration" / "lab.yaml"
-    assert main(["run", "--config", cell, "--objects", str(objects), "--out", str(tmp_path / "estimate"),
-                 "--set", f"camera.calibration={estimate}", "--sim-truth"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--config",
+                cell,
+                "--objects",
+                str(objects),
+                "--out",
+                str(tmp_path / "estimate"),
+                "--set",
+                f"camera.calibration={estimate}",
+                "--sim-truth",
+            ]
+        )
+        == 0
+    )
     truth_ok, n = success_rate(tmp_path / "truth")
     estimate_ok, m = success_rate(tmp_path / "estimate")
     print(f"success with the ground-truth calibration {truth_ok}/{n}, with the calibrated one {estimate_ok}/{m}")
@@ -224,7 +283,9 @@ def test_the_crop_can_be_chosen_at_the_terminal(tmp_path: Path, monkeypatch, cap
         (["calibrate", "--name", "lab", "--driver", "bridge"], "this driver moves a real robot and needs an operator at a terminal"),
     ],
 )
-def test_an_action_that_needs_an_operator_is_refused_before_the_workcell_is_built(monkeypatch, capsys, argv: list[str], message: str) -> None:
+def test_an_action_that_needs_an_operator_is_refused_before_the_workcell_is_built(
+    monkeypatch, capsys, argv: list[str], message: str
+) -> None:
     from rtgrasp_robot.workcell import build
 
     def build_workcell(*args, **kwargs):

@@ -51,8 +51,17 @@ def test_show_prints_the_workcell_a_run_loads(capsys, workcell_file: Path) -> No
 
 
 def test_show_marks_each_value_default_file_or_command_line(capsys, workcell_file: Path) -> None:
-    _, sources = show(capsys, "--config", str(workcell_file), "--set", "grasp.force_n=15", "--set", "motion.speed_scale=0.3",
-                      "--set", "driver.world={type: kinematic}")
+    _, sources = show(
+        capsys,
+        "--config",
+        str(workcell_file),
+        "--set",
+        "grasp.force_n=15",
+        "--set",
+        "motion.speed_scale=0.3",
+        "--set",
+        "driver.world={type: kinematic}",
+    )
     assert sources["motion.speed_scale"] == "command line"  # the command line beats the file
     assert sources["grasp.force_n"] == "command line"
     assert sources["driver.world.type"] == "command line"  # given in a section written whole
@@ -92,8 +101,8 @@ def test_keys_lists_every_key_with_its_type_default_and_help(capsys) -> None:
     assert main(["config", "keys"]) == 0
     out = capsys.readouterr().out
     assert "motion.speed_scale: number, default 0.5\n    fraction of the robot's velocity, acceleration and jerk limits\n" in out
-    assert "robot.model: one of: panda, fr3, default \"panda\"\n" in out
-    assert "predictor.type: one of: geometric, grconvnet, rtgrasp, rtgrasp-server, default \"geometric\"\n" in out
+    assert 'robot.model: one of: panda, fr3, default "panda"\n' in out
+    assert 'predictor.type: one of: geometric, grconvnet, rtgrasp, rtgrasp-server, default "geometric"\n' in out
     assert "predictor.adapter (predictor: rtgrasp): path or null, default null\n" in out
     assert "robot.home_q_rad: list of 7 numbers, default [0.0, " in out
     headers = [line for line in out.splitlines() if not line.startswith("    ")]

@@ -26,8 +26,27 @@ def cornell(tmp_path_factory):
 def test_no_rotation_zoom_or_shift_gives_the_centre_crop(cornell, tmp_path) -> None:
     root, object_map = cornell
     out = tmp_path / "data"
-    rc = main(["dataset", "build", str(root), "--out", str(out), "--object-map", str(object_map), "--samples-per-image", "2",
-               "--workers", "1", "--max-rotation-deg", "0", "--zoom", "1,1", "--max-shift-px", "0"])
+    rc = main(
+        [
+            "dataset",
+            "build",
+            str(root),
+            "--out",
+            str(out),
+            "--object-map",
+            str(object_map),
+            "--samples-per-image",
+            "2",
+            "--workers",
+            "1",
+            "--max-rotation-deg",
+            "0",
+            "--zoom",
+            "1,1",
+            "--max-shift-px",
+            "0",
+        ]
+    )
     assert rc == 0
     augment = json.loads((out / "build.json").read_text())["settings"]["augment"]
     assert augment["max_rotation_rad"] == 0.0 and augment["zoom_range"] == [1.0, 1.0] and augment["max_shift_px"] == 0.0
@@ -43,17 +62,41 @@ def test_no_rotation_zoom_or_shift_gives_the_centre_crop(cornell, tmp_path) -> N
 def test_the_default_ranges_are_cornells(cornell, tmp_path) -> None:
     root, object_map = cornell
     out = tmp_path / "data"
-    assert main(["dataset", "build", str(root), "--out", str(out), "--object-map", str(object_map), "--samples-per-image", "1", "--workers", "1"]) == 0
+    assert (
+        main(
+            [
+                "dataset",
+                "build",
+                str(root),
+                "--out",
+                str(out),
+                "--object-map",
+                str(object_map),
+                "--samples-per-image",
+                "1",
+                "--workers",
+                "1",
+            ]
+        )
+        == 0
+    )
     augment = json.loads((out / "build.json").read_text())["settings"]["augment"]
     assert augment["max_rotation_rad"] == pytest.approx(math.pi) and augment["zoom_range"] == [0.8, 1.2]
 
 
 @pytest.mark.parametrize(
     ("flags", "message"),
-    [(["--zoom", "1.2"], "MIN,MAX"), (["--zoom", "1.2,0.9"], "MIN <= MAX"), (["--max-rotation-deg", "200"], "at least 0 and at most 180"),
-     (["--max-shift-px", "-1"], "--max-shift-px: must be a finite number, at least 0"), (["--zoom", "0.9,inf"], "finite 0 < MIN <= MAX"),
-     (["--max-shift-px", "nan"], "got 'nan'"), (["--workers", "0"], "--workers: must be a whole number, at least 1"),
-     (["--workers", "-1"], "got '-1'"), (["--seed", "-1"], "--seed: must be a whole number, at least 0")],
+    [
+        (["--zoom", "1.2"], "MIN,MAX"),
+        (["--zoom", "1.2,0.9"], "MIN <= MAX"),
+        (["--max-rotation-deg", "200"], "at least 0 and at most 180"),
+        (["--max-shift-px", "-1"], "--max-shift-px: must be a finite number, at least 0"),
+        (["--zoom", "0.9,inf"], "finite 0 < MIN <= MAX"),
+        (["--max-shift-px", "nan"], "got 'nan'"),
+        (["--workers", "0"], "--workers: must be a whole number, at least 1"),
+        (["--workers", "-1"], "got '-1'"),
+        (["--seed", "-1"], "--seed: must be a whole number, at least 0"),
+    ],
 )
 def test_impossible_ranges_exit_2_with_one_line(cornell, tmp_path, capsys, flags, message) -> None:
     root, object_map = cornell

@@ -48,10 +48,34 @@ def test_a_missing_held_out_file_is_named(capsys, tmp_path: Path) -> None:
 
 def test_a_small_run_writes_the_tree_and_says_so(capsys, tmp_path: Path) -> None:
     out = tmp_path / "out"
-    assert main(["dataset", "sim", "--out", str(out), "--categories", "cup", "--objects-per-category", "1",
-                 "--images-per-object", "2", "--workers", "1"]) == 0
+    assert (
+        main(
+            [
+                "dataset",
+                "sim",
+                "--out",
+                str(out),
+                "--categories",
+                "cup",
+                "--objects-per-category",
+                "1",
+                "--images-per-object",
+                "2",
+                "--workers",
+                "1",
+            ]
+        )
+        == 0
+    )
     assert "wrote 2 images of 1 objects" in capsys.readouterr().out
     assert sorted(p.name for p in (out / "01").iterdir()) == [
-        "pcd0100cneg.txt", "pcd0100cneg_kinds.txt", "pcd0100cpos.txt", "pcd0100r.png",
-        "pcd0101cneg.txt", "pcd0101cneg_kinds.txt", "pcd0101cpos.txt", "pcd0101r.png"]
+        "pcd0100cneg.txt",
+        "pcd0100cneg_kinds.txt",
+        "pcd0100cpos.txt",
+        "pcd0100r.png",
+        "pcd0101cneg.txt",
+        "pcd0101cneg_kinds.txt",
+        "pcd0101cpos.txt",
+        "pcd0101r.png",
+    ]
     assert (out / "objects.csv").read_text().splitlines()[-1] == "0101,cup_000,cup"

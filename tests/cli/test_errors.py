@@ -23,7 +23,13 @@ def test_a_malformed_object_file_names_the_object_and_field(tmp_path: Path, hous
     doc["objects"][4]["placements"].pop()
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(doc))
-    result = subprocess.run(python_cli() + ["run", "--objects", str(bad), "--out", str(tmp_path)], capture_output=True, check=False, text=True, env=subprocess_env())
+    result = subprocess.run(
+        python_cli() + ["run", "--objects", str(bad), "--out", str(tmp_path)],
+        capture_output=True,
+        check=False,
+        text=True,
+        env=subprocess_env(),
+    )
     assert result.returncode == 2
     assert "Traceback" not in result.stderr
     line = result.stderr.strip()
@@ -108,6 +114,11 @@ def test_world_choices_that_cannot_work_exit_2(tmp_path: Path, capsys, flags: li
 
 
 def test_the_cli_module_run_as_a_script_exits_2_on_a_usage_error() -> None:
-    result = subprocess.run([sys.executable, "-m", "rtgrasp_robot.cli.main", "run", "--objects", str(HOUSEHOLD), "--limit", "0"],
-                            capture_output=True, check=False, text=True, env=subprocess_env())
+    result = subprocess.run(
+        [sys.executable, "-m", "rtgrasp_robot.cli.main", "run", "--objects", str(HOUSEHOLD), "--limit", "0"],
+        capture_output=True,
+        check=False,
+        text=True,
+        env=subprocess_env(),
+    )
     assert result.returncode == 2 and "--limit: must be a whole number, at least 1" in result.stderr, result.stderr

@@ -69,8 +69,25 @@ def test_every_shipped_model_travels_in_the_wheel() -> None:
 
 
 def test_the_summary_names_the_model_by_its_folder_and_run_card(tmp_path: Path, screwdriver_objects: Path, capsys) -> None:
-    assert main(["run", "--objects", str(screwdriver_objects), "--model", "rt-sim-tiny", "--limit", "1", "--world", "kinematic",
-                 "--yes", "--out", str(tmp_path / "logs")]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--objects",
+                str(screwdriver_objects),
+                "--model",
+                "rt-sim-tiny",
+                "--limit",
+                "1",
+                "--world",
+                "kinematic",
+                "--yes",
+                "--out",
+                str(tmp_path / "logs"),
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     folder = REPO / "models" / "rt-sim-tiny"
     assert next(line for line in out.splitlines() if line.startswith("rtgrasp")).split()[:2] == ["rtgrasp", "rt-sim-tiny"]

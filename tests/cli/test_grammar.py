@@ -18,7 +18,9 @@ from tests.conftest import one_line_error
 from tests.dataset.test_build import built, cornell, object_map  # noqa: F401  (fixtures)
 
 
-def parsers(parser: argparse.ArgumentParser, path: tuple[str, ...] = ("rtgrasp-robot",)) -> Iterator[tuple[str, argparse.ArgumentParser, argparse.Action | None]]:
+def parsers(
+    parser: argparse.ArgumentParser, path: tuple[str, ...] = ("rtgrasp-robot",)
+) -> Iterator[tuple[str, argparse.ArgumentParser, argparse.Action | None]]:
     """Every parser of the tree, with the subparsers' action that holds it (for its help line)."""
     yield " ".join(path), parser, None
     for action in parser._actions:
@@ -82,7 +84,9 @@ def test_one_default_predictor_for_run_eval_and_reevaluate(capsys) -> None:
         assert f"default: {DEFAULT_PREDICTOR}" in " ".join(capsys.readouterr().out.split())
 
 
-def test_reevaluate_without_a_predictor_runs_the_default_one_into_the_current_folder(trial_sessions, tmp_path: Path, capsys, monkeypatch) -> None:
+def test_reevaluate_without_a_predictor_runs_the_default_one_into_the_current_folder(
+    trial_sessions, tmp_path: Path, capsys, monkeypatch
+) -> None:
     scissors, _ = trial_sessions
     monkeypatch.chdir(tmp_path)
     assert main(["reevaluate", str(scissors)]) == 0
@@ -98,8 +102,30 @@ def test_two_models_evaluated_on_one_dataset_write_apart_and_never_into_it(built
     monkeypatch.chdir(tmp_path)
     before = sorted(p.relative_to(built) for p in built.rglob("*"))
     for model in (first, second):
-        assert main(["eval", "--data", str(built), "--split", "object-wise", "--fold", "0", "--model", str(model), "--limit", "1",
-                     "--sets", "original", "--decodings", "constrained", "--set", "predictor.max_reasoning_tokens=2"]) == 0, capsys.readouterr().err
+        assert (
+            main(
+                [
+                    "eval",
+                    "--data",
+                    str(built),
+                    "--split",
+                    "object-wise",
+                    "--fold",
+                    "0",
+                    "--model",
+                    str(model),
+                    "--limit",
+                    "1",
+                    "--sets",
+                    "original",
+                    "--decodings",
+                    "constrained",
+                    "--set",
+                    "predictor.max_reasoning_tokens=2",
+                ]
+            )
+            == 0
+        ), capsys.readouterr().err
     for name in ("tiny-a", "tiny-b"):
         written = tmp_path / "evaluations" / f"rtgrasp-{name}" / built.name / "rtgrasp-object-wise-fold0-original-constrained.jsonl"
         assert written.is_file(), sorted(tmp_path.rglob("*.jsonl"))

@@ -54,8 +54,20 @@ def test_a_session_runs_from_any_folder_with_paths_resolved_where_they_were_give
     shutil.copy(tmp_path / "cells" / "household.yaml", here / "household.yaml")
     shutil.copy(builtin_file(BUILTIN_CALIBRATION), here / "cal.yaml")
     monkeypatch.chdir(here)
-    rc = main(["run", "--objects", "household.yaml", "--config", "../cells/workcell.yaml", "--set", "camera.calibration=cal.yaml",
-               "--limit", "1", "--yes"])
+    rc = main(
+        [
+            "run",
+            "--objects",
+            "household.yaml",
+            "--config",
+            "../cells/workcell.yaml",
+            "--set",
+            "camera.calibration=cal.yaml",
+            "--limit",
+            "1",
+            "--yes",
+        ]
+    )
     assert rc == 0
     (session,) = (here / "logs").iterdir()
     meta = json.loads((session / "session.json").read_text())

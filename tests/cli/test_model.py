@@ -11,8 +11,27 @@ from rtgrasp_robot.cli.main import main
 
 def test_model_tiny_builds_the_sizes_it_is_given(tmp_path) -> None:
     out = tmp_path / "m"
-    rc = main(["model", "tiny", "--out", str(out), "--image-size", "60", "--patch-size", "10", "--text-hidden", "32",
-               "--text-layers", "1", "--vision-hidden", "16", "--fan-in-init", "--sincos-positions", "--templates-corpus"])
+    rc = main(
+        [
+            "model",
+            "tiny",
+            "--out",
+            str(out),
+            "--image-size",
+            "60",
+            "--patch-size",
+            "10",
+            "--text-hidden",
+            "32",
+            "--text-layers",
+            "1",
+            "--vision-hidden",
+            "16",
+            "--fan-in-init",
+            "--sincos-positions",
+            "--templates-corpus",
+        ]
+    )
     assert rc == 0
     config = json.loads((out / "config.json").read_text())
     assert config["vision_config"]["image_size"] == 60 and config["vision_config"]["patch_size"] == 10

@@ -35,7 +35,8 @@ def test_the_model_options_become_predictor_overrides() -> None:
     assert name == "rtgrasp"
     assert flags == [f"predictor.model={Path('models/m').resolve()}", f"predictor.adapter={Path('a').resolve()}"]
     assert predictor_overrides(_models("--model-server", "http://h:1", "--model-name", "rt"))[1] == [
-        "predictor.url=http://h:1", "predictor.model_name=rt",
+        "predictor.url=http://h:1",
+        "predictor.model_name=rt",
     ]
     with pytest.raises(UsageError, match="not both"):
         predictor_overrides(_models("--model", "m", "--model-server", "http://h:1"))
@@ -50,18 +51,30 @@ def test_every_verb_that_builds_a_workcell_takes_the_same_workcell_options(verb:
         [*verb, "--config", "w.yaml", "--driver", "mock", "--camera", "sim", "--set", "a=1", "--set", "b=2", "--sim-truth", "--yes"]
     )
     assert (args.config, args.driver, args.camera, args.set, args.sim_truth, args.yes) == (
-        Path("w.yaml"), "mock", "sim", ["a=1", "b=2"], True, True,
+        Path("w.yaml"),
+        "mock",
+        "sim",
+        ["a=1", "b=2"],
+        True,
+        True,
     )
 
 
 @pytest.mark.parametrize(
     "verb",
     [
-        ["calibrate"], ["calibrate", "solve", "--samples", "s", "--name", "n"], ["dataset", "objects", "c", "--out", "m.csv"],
-        ["dataset", "sim", "--out", "o"], ["dataset", "from-trials", "s", "--out", "o"],
+        ["calibrate"],
+        ["calibrate", "solve", "--samples", "s", "--name", "n"],
+        ["dataset", "objects", "c", "--out", "m.csv"],
+        ["dataset", "sim", "--out", "o"],
+        ["dataset", "from-trials", "s", "--out", "o"],
         ["dataset", "templates", "--llm", "http://127.0.0.1:9", "--categories", "mug", "--out", "r.yaml"],
-        ["model", "tiny", "--out", "o"], ["model", "export", "r", "--out", "o"], ["report", "s"], ["init", "d"],
-        ["eval", "--data", "d", "--split", "image-wise", "--fold", "0"], ["reevaluate", "s", "--predictor", "geometric"],
+        ["model", "tiny", "--out", "o"],
+        ["model", "export", "r", "--out", "o"],
+        ["report", "s"],
+        ["init", "d"],
+        ["eval", "--data", "d", "--split", "image-wise", "--fold", "0"],
+        ["reevaluate", "s", "--predictor", "geometric"],
     ],
 )
 def test_every_verb_that_replaces_outputs_takes_force_and_defaults_to_keeping_them(verb: list[str]) -> None:

@@ -25,7 +25,9 @@ def test_summary_prints_object_pose_text_and_outcome(tmp_path: Path, screwdriver
     assert json.loads(capsys.readouterr().out)["reason"] == "lifted"
 
 
-def test_without_summary_it_opens_the_viewer_on_the_file_listening_on_this_machine(tmp_path: Path, screwdriver_objects, monkeypatch, capsys) -> None:
+def test_without_summary_it_opens_the_viewer_on_the_file_listening_on_this_machine(
+    tmp_path: Path, screwdriver_objects, monkeypatch, capsys
+) -> None:
     assert main(["run", "--objects", str(screwdriver_objects), "--limit", "1", "--out", str(tmp_path)]) == 0
     rrd = next(tmp_path.glob("*/screwdriver-1.rrd"))
     launched: list[list[str]] = []
@@ -42,7 +44,9 @@ def test_without_summary_it_opens_the_viewer_on_the_file_listening_on_this_machi
     capsys.readouterr()
     assert main(["replay", str(rrd)]) == 2
     err = capsys.readouterr().err
-    assert f"rtgrasp-robot replay {rrd} --web" in err and "--png OUT.png" in err and "--summary" in err and len(err.strip().splitlines()) == 1
+    assert (
+        f"rtgrasp-robot replay {rrd} --web" in err and "--png OUT.png" in err and "--summary" in err and len(err.strip().splitlines()) == 1
+    )
     assert len(launched) == 2, "no viewer starts without a display"
 
 

@@ -97,7 +97,9 @@ def test_a_taken_port_is_named(trial_sessions, capsys) -> None:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        assert main(["replay", str(scissors / "scissors-1.rrd"), "--web", "--web-port", str(port), "--grpc-port", str(free_ports(1)[0])]) == 2
+        assert (
+            main(["replay", str(scissors / "scissors-1.rrd"), "--web", "--web-port", str(port), "--grpc-port", str(free_ports(1)[0])]) == 2
+        )
     err = capsys.readouterr().err
     assert f"cannot listen on 127.0.0.1:{port}" in err and "pass another --web-port" in err
 
@@ -136,7 +138,9 @@ def web_viewer(trial_sessions) -> Iterator[WebViewer]:
 def test_web_serves_the_viewer_on_this_machine_and_prints_its_url(web_viewer: WebViewer) -> None:
     import psutil
 
-    assert web_viewer.url.startswith(f"http://127.0.0.1:{web_viewer.web_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{web_viewer.grpc_port}%2Fproxy")
+    assert web_viewer.url.startswith(
+        f"http://127.0.0.1:{web_viewer.web_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{web_viewer.grpc_port}%2Fproxy"
+    )
     with urllib.request.urlopen(web_viewer.url, timeout=guard_s(10.0)) as page:
         assert page.status == 200 and b"Rerun" in page.read()
     wasm = f"http://127.0.0.1:{web_viewer.web_port}/re_viewer_bg.wasm"
@@ -155,7 +159,9 @@ def test_a_headless_browser_runs_the_viewer_page(web_viewer: WebViewer, tmp_path
         served = page.read().decode()
     headless = [] if browser.endswith("headless-shell") else ["--headless"]
     command = [browser, *headless, "--no-sandbox", "--disable-gpu", f"--user-data-dir={tmp_path / 'profile'}", "--dump-dom", web_viewer.url]
-    browser_run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL, text=True, start_new_session=True)
+    browser_run = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL, text=True, start_new_session=True
+    )
     try:
         dom, _ = browser_run.communicate(timeout=HANG_GUARD_S)
     finally:

@@ -36,8 +36,11 @@ def test_report_prints_the_table_and_writes_its_files(sessions: list[Path], tmp_
     assert next(line for line in text.splitlines() if line.startswith("screwdriver")).split()[1:] == ["3/3", "3/3"]
     assert text.count("100.00% (3/3)") == 2 and "[43.9%, 100.0%]" in text
     assert f"{cut.name} plans 3 (--limit 3)" in text and "only the 3 trials every one planned are compared" in text
-    sheets = [f"contact_sheet_1_{whole.name}.png", f"contact_sheet_2_{cut.name}.png"] if whole.name == cut.name else \
-        [f"contact_sheet_{whole.name}.png", f"contact_sheet_{cut.name}.png"]
+    sheets = (
+        [f"contact_sheet_1_{whole.name}.png", f"contact_sheet_2_{cut.name}.png"]
+        if whole.name == cut.name
+        else [f"contact_sheet_{whole.name}.png", f"contact_sheet_{cut.name}.png"]
+    )
     assert sorted(p.name for p in out.iterdir()) == sorted(
         ["per_object.png", "per_object.svg", "per_object.pdf", "report.csv", "report.txt", "table2.csv", "table2.tex", *sheets]
     )
@@ -76,7 +79,9 @@ def test_bad_input_exits_2_with_one_line(sessions: list[Path], tmp_path: Path, c
     assert captured.err.count("\n") == 1 and words in captured.err and "Traceback" not in captured.err
 
 
-def test_the_latex_table_and_table_ii_hold_the_report_s_counts_and_each_session_has_a_contact_sheet(sessions: list[Path], tmp_path: Path, capsys) -> None:
+def test_the_latex_table_and_table_ii_hold_the_report_s_counts_and_each_session_has_a_contact_sheet(
+    sessions: list[Path], tmp_path: Path, capsys
+) -> None:
     from PIL import Image
 
     from tests.figures.test_tables import tabular_rows
@@ -94,7 +99,9 @@ def test_the_latex_table_and_table_ii_hold_the_report_s_counts_and_each_session_
         assert sheet.width > 5 * 200, "five screwdriver trials in a row"
 
 
-def test_without_matplotlib_report_out_names_the_extra_and_writes_nothing(sessions: list[Path], tmp_path: Path, capsys, monkeypatch) -> None:
+def test_without_matplotlib_report_out_names_the_extra_and_writes_nothing(
+    sessions: list[Path], tmp_path: Path, capsys, monkeypatch
+) -> None:
     import sys
 
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # importing it raises ImportError

@@ -18,8 +18,19 @@ from rtgrasp_robot.record.reader import read_trial_log
 from tests.conftest import HANG_GUARD_S, python_cli, record_frames, subprocess_env, wait_for_motion
 
 TRIAL_ENTITIES = {
-    E.CAMERA, E.CROP, E.CROP_RGB, E.CROP_DEPTH, E.CROP_GRASP, E.PREDICTOR_TEXT, E.GRASP,
-    E.PLANNED_Q, E.EXECUTED_Q, E.GRIPPER_WIDTH, E.OUTCOME, E.EVENTS, E.INFO,
+    E.CAMERA,
+    E.CROP,
+    E.CROP_RGB,
+    E.CROP_DEPTH,
+    E.CROP_GRASP,
+    E.PREDICTOR_TEXT,
+    E.GRASP,
+    E.PLANNED_Q,
+    E.EXECUTED_Q,
+    E.GRIPPER_WIDTH,
+    E.OUTCOME,
+    E.EVENTS,
+    E.INFO,
 }
 
 
@@ -36,10 +47,21 @@ def journal(session: Path) -> list[dict]:
 def test_a_mock_run_with_recorded_frames_logs_every_trial(tmp_path, sim_cell, screwdriver_objects, capsys) -> None:
     frames = tmp_path / "frames"
     trial_ids = record_frames(sim_cell, screwdriver_objects, frames, 3)
-    rc = main([
-        "run", "--objects", str(screwdriver_objects), "--camera", "files", "--set", f"camera.folder={frames}",
-        "--limit", "3", "--out", str(tmp_path / "logs"),
-    ])
+    rc = main(
+        [
+            "run",
+            "--objects",
+            str(screwdriver_objects),
+            "--camera",
+            "files",
+            "--set",
+            f"camera.folder={frames}",
+            "--limit",
+            "3",
+            "--out",
+            str(tmp_path / "logs"),
+        ]
+    )
     assert rc == 0
     session = only_session(tmp_path / "logs")
     assert sorted(p.stem for p in session.glob("*.rrd")) == sorted(trial_ids)
@@ -90,15 +112,24 @@ def test_a_depth_hole_at_the_grasp_fails_that_trial_and_the_session_goes_on(tmp_
     cv2.circle(depth, (u, v), 7, 0, thickness=-1)
     cv2.imwrite(str(frames / first / DEPTH_NAME), depth)
 
-    rc = main([
-        "run", "--objects", str(objects), "--camera", "files", "--set", f"camera.folder={frames}",
-        "--limit", "2", "--out", str(tmp_path / "logs"),
-    ])
+    rc = main(
+        [
+            "run",
+            "--objects",
+            str(objects),
+            "--camera",
+            "files",
+            "--set",
+            f"camera.folder={frames}",
+            "--limit",
+            "2",
+            "--out",
+            str(tmp_path / "logs"),
+        ]
+    )
     assert rc == 0
     records = journal(only_session(tmp_path / "logs"))
-    assert [(r["trial"], r["status"], r["reason"]) for r in records] == [
-        (first, "failure", "no_depth"), (second, "success", "lifted")
-    ]
+    assert [(r["trial"], r["status"], r["reason"]) for r in records] == [(first, "failure", "no_depth"), (second, "success", "lifted")]
     readout = read_trial_log(only_session(tmp_path / "logs") / f"{first}.rrd")
     assert readout.summary()["reason"] == "no_depth"
 
@@ -131,7 +162,10 @@ def start_run(tmp_path: Path, objects: Path, time_scale: float) -> subprocess.Po
     try:
         return subprocess.Popen(
             python_cli() + ["run", "--objects", str(objects), "--out", str(tmp_path / "logs"), "--set", f"driver.time_scale={time_scale}"],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=subprocess_env(),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=subprocess_env(),
         )
     finally:
         signal.signal(signal.SIGINT, previous)

@@ -129,8 +129,12 @@ def wait_for_journal(logs: Path, lines: int, timeout_s: float = 90.0) -> Path:
 @pytest.mark.parametrize(("signum", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
 def test_sigterm_and_sighup_stop_the_session_as_ctrl_c_does(tmp_path, two_objects, signum, code) -> None:
     process = subprocess.Popen(
-        python_cli() + ["run", "--objects", str(two_objects), "--limit", "6", "--out", str(tmp_path / "logs"), "--set", "driver.time_scale=0.5"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=subprocess_env(),
+        python_cli()
+        + ["run", "--objects", str(two_objects), "--limit", "6", "--out", str(tmp_path / "logs"), "--set", "driver.time_scale=0.5"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=subprocess_env(),
     )
     session = wait_for_journal(tmp_path / "logs", 1)
     wait_for_motion(tmp_path / "logs")  # a trial is under way, not between trials
@@ -159,7 +163,11 @@ def test_a_full_disk_stops_the_session_with_one_line_that_says_how_to_resume(tmp
     )
     result = subprocess.run(
         [sys.executable, "-c", small_files_cli, "run", "--objects", str(two_objects), "--limit", "2", "--out", str(tmp_path / "logs")],
-        capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
+        capture_output=True,
+        check=False,
+        text=True,
+        env=subprocess_env(),
+        timeout=HANG_GUARD_S,
     )
     assert result.returncode == 2, result.stderr[-2000:]
     assert "Traceback" not in result.stderr
@@ -175,15 +183,32 @@ def test_objects_at_the_schemas_limits_run_without_crashing_the_simulator(tmp_pa
     from rtgrasp_robot.objects import object_set as schema
 
     edge = schema.MAX_PLACEMENT_XY_M
-    placements = [{"x": edge * sx, "y": edge * sy, "yaw": yaw} for sx, sy, yaw in ((1, 1, 0.0), (-1, 1, 1.0), (1, -1, -1.0), (-1, -1, 2.0), (0, 0, schema.MAX_YAW_RAD))]
+    placements = [
+        {"x": edge * sx, "y": edge * sy, "yaw": yaw}
+        for sx, sy, yaw in ((1, 1, 0.0), (-1, 1, 1.0), (1, -1, -1.0), (-1, -1, 2.0), (0, 0, schema.MAX_YAW_RAD))
+    ]
     radius = schema.MIN_PART_SIZE_M * 1.02
     side = schema.MAX_FOOTPRINT_M
-    doc = {"objects": [
-        {"name": "bead", "category": "ball", "mass_kg": schema.MIN_MASS_KG, "rgba": [1, 0, 0, 1],
-         "shape": [{"type": "sphere", "radius": radius, "pos": [0, 0, radius]}], "placements": placements},
-        {"name": "slab", "category": "box", "mass_kg": schema.MAX_MASS_KG, "rgba": [0, 0, 1, 1],
-         "shape": [{"type": "box", "size": [side, side, schema.MAX_HEIGHT_M], "pos": [0, 0, schema.MAX_HEIGHT_M / 2]}], "placements": placements},
-    ]}
+    doc = {
+        "objects": [
+            {
+                "name": "bead",
+                "category": "ball",
+                "mass_kg": schema.MIN_MASS_KG,
+                "rgba": [1, 0, 0, 1],
+                "shape": [{"type": "sphere", "radius": radius, "pos": [0, 0, radius]}],
+                "placements": placements,
+            },
+            {
+                "name": "slab",
+                "category": "box",
+                "mass_kg": schema.MAX_MASS_KG,
+                "rgba": [0, 0, 1, 1],
+                "shape": [{"type": "box", "size": [side, side, schema.MAX_HEIGHT_M], "pos": [0, 0, schema.MAX_HEIGHT_M / 2]}],
+                "placements": placements,
+            },
+        ]
+    }
     objects = tmp_path / "limits.yaml"
     objects.write_text(json.dumps(doc))
     assert main(["run", "--objects", str(objects), "--limit", "6", "--out", str(tmp_path / "logs")]) == 0

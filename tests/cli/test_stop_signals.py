@@ -34,9 +34,24 @@ class _Run:
         previous = signal.signal(signal.SIGINT, signal.default_int_handler)
         try:
             self.process = subprocess.Popen(
-                python_cli() + ["run", "--objects", str(objects), *predictor, "--world", "kinematic", "--limit", "2",
-                                "--out", str(logs), "--set", "driver.time_scale=0.5"],
-                stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=subprocess_env(),
+                python_cli()
+                + [
+                    "run",
+                    "--objects",
+                    str(objects),
+                    *predictor,
+                    "--world",
+                    "kinematic",
+                    "--limit",
+                    "2",
+                    "--out",
+                    str(logs),
+                    "--set",
+                    "driver.time_scale=0.5",
+                ],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                env=subprocess_env(),
             )
         finally:
             signal.signal(signal.SIGINT, previous)

@@ -51,7 +51,10 @@ def test_a_read_only_session_folder_is_named_as_such(tmp_path, session) -> None:
     copy = Path(shutil.copytree(session, tmp_path / session.name))
     command = python_cli() + ["run", "--resume", str(copy)]
     if os.geteuid() == 0:  # root writes anywhere: resume in a new user namespace, without root's override
-        if shutil.which("unshare") is None or subprocess.run(["unshare", "--user", "true"], capture_output=True, check=False).returncode != 0:
+        if (
+            shutil.which("unshare") is None
+            or subprocess.run(["unshare", "--user", "true"], capture_output=True, check=False).returncode != 0
+        ):
             pytest.skip("running as root, and no user namespace to drop the right to write")
         command = ["unshare", "--user"] + command
     for path in copy.iterdir():
@@ -119,17 +122,24 @@ def test_init_where_calibration_is_a_file_names_it(tmp_path, capsys) -> None:
     assert f"'{tmp_path / 'calibration'}' is a file where init puts a folder" in err and "File exists" not in err
 
 
-@pytest.mark.parametrize(("make", "words"), [
-    (lambda p: p.symlink_to(p), "a symbolic link loop"),
-    (lambda p: p.symlink_to(p.parent / "nowhere"), "which does not exist"),
-    (lambda p: p.write_text("a file\n"), "it is a file, not a folder"),
-])
-def test_a_logs_path_that_cannot_be_a_folder_says_why_before_the_model_loads(tmp_path, household_doc_module, make, words: str, capsys) -> None:
+@pytest.mark.parametrize(
+    ("make", "words"),
+    [
+        (lambda p: p.symlink_to(p), "a symbolic link loop"),
+        (lambda p: p.symlink_to(p.parent / "nowhere"), "which does not exist"),
+        (lambda p: p.write_text("a file\n"), "it is a file, not a folder"),
+    ],
+)
+def test_a_logs_path_that_cannot_be_a_folder_says_why_before_the_model_loads(
+    tmp_path, household_doc_module, make, words: str, capsys
+) -> None:
     objects = write_objects(tmp_path / "one.yaml", household_doc_module, ["screwdriver"])
     logs = tmp_path / "logs"
     make(logs)
     unloadable = tmp_path / "no-model"  # the model would fail if it were loaded first
-    err = one_line_error(capsys, "run", "--objects", str(objects), "--limit", "1", "--out", str(logs), "--model", str(unloadable), *KINEMATIC)
+    err = one_line_error(
+        capsys, "run", "--objects", str(objects), "--limit", "1", "--out", str(logs), "--model", str(unloadable), *KINEMATIC
+    )
     assert f"'{logs}'" in err and words in err and "File exists" not in err, err
 
 
@@ -153,8 +163,12 @@ def test_an_object_file_from_a_pipe_is_read_once_and_resumes(tmp_path, household
     assert main(["run", "--resume", str(session), "--objects", _piped(data), "--limit", "2"]) == 0
 
 
-@pytest.mark.parametrize("url", ["http://127.0.0.1:99999", "http://[::1", "http://[::1]x:8000", "http://127.0.0.1:0", "http://:8000", "ftp://127.0.0.1:21"])
-@pytest.mark.parametrize("verb", [["run", "--objects", "builtin:household.yaml", "--model-server"], ["dataset", "templates", "--out", "review.yaml", "--llm"]])
+@pytest.mark.parametrize(
+    "url", ["http://127.0.0.1:99999", "http://[::1", "http://[::1]x:8000", "http://127.0.0.1:0", "http://:8000", "ftp://127.0.0.1:21"]
+)
+@pytest.mark.parametrize(
+    "verb", [["run", "--objects", "builtin:household.yaml", "--model-server"], ["dataset", "templates", "--out", "review.yaml", "--llm"]]
+)
 def test_a_server_url_is_checked_as_the_option_is_read(tmp_path, monkeypatch, verb: list[str], url: str, capsys) -> None:
     monkeypatch.chdir(tmp_path)
     err = one_line_error(capsys, *verb, url)

@@ -45,10 +45,13 @@ def test_a_fifo_is_refused_without_being_opened(fifo: Path) -> None:
     assert "is a FIFO (named pipe)" in err.problem and err.source == str(fifo)
 
 
-@pytest.mark.parametrize(("make", "words"), [
-    (lambda p: None, "does not exist"),
-    (lambda p: p.mkdir(), "is a folder"),
-])
+@pytest.mark.parametrize(
+    ("make", "words"),
+    [
+        (lambda p: None, "does not exist"),
+        (lambda p: p.mkdir(), "is a folder"),
+    ],
+)
 def test_a_missing_file_or_a_folder_is_named(tmp_path: Path, make, words: str) -> None:
     path = tmp_path / "thing"
     make(path)
@@ -62,11 +65,14 @@ def test_binary_bytes_are_not_text(tmp_path: Path) -> None:
         read_text(tmp_path / "z.txt", "z.txt")
 
 
-@pytest.mark.parametrize(("content", "words"), [
-    (b"", "is empty (0 bytes)"),
-    (b"not an image at all", "cannot be decoded (19 bytes"),
-    (b"\x89PNG\r\n\x1a\n" + b"\x00" * 40, "cannot be decoded"),
-])
+@pytest.mark.parametrize(
+    ("content", "words"),
+    [
+        (b"", "is empty (0 bytes)"),
+        (b"not an image at all", "cannot be decoded (19 bytes"),
+        (b"\x89PNG\r\n\x1a\n" + b"\x00" * 40, "cannot be decoded"),
+    ],
+)
 def test_a_bad_image_is_a_config_error(tmp_path: Path, content: bytes, words: str) -> None:
     path = tmp_path / "pcd0100r.png"
     path.write_bytes(content)
@@ -80,11 +86,14 @@ def test_a_good_image_reads_as_cv2_would(tmp_path: Path) -> None:
     assert np.array_equal(read_image(tmp_path / "a.png"), image)
 
 
-@pytest.mark.parametrize(("text", "key", "words"), [
-    ("1 2 3 4 5\n1 2 x 4 5\n", "line 2", "holds text where numbers belong"),
-    ("1 2 3\n", "line 1", "needs at least 5 numbers a line, got 3"),
-    ("1 2 3 4 5\n1 2 3 4 5 6\n", "line 2", "needs 5 numbers a line, got 6"),
-])
+@pytest.mark.parametrize(
+    ("text", "key", "words"),
+    [
+        ("1 2 3 4 5\n1 2 x 4 5\n", "line 2", "holds text where numbers belong"),
+        ("1 2 3\n", "line 1", "needs at least 5 numbers a line, got 3"),
+        ("1 2 3 4 5\n1 2 3 4 5 6\n", "line 2", "needs 5 numbers a line, got 6"),
+    ],
+)
 def test_a_table_of_numbers_names_the_bad_line(text: str, key: str, words: str) -> None:
     with pytest.raises(ConfigError, match=words) as caught:
         read_number_table(text, "pcd0100.txt", min_columns=5)
@@ -111,12 +120,15 @@ def test_a_key_pair_reads(key_pair) -> None:
     assert len(public_key) == len(secret_key) == 40
 
 
-@pytest.mark.parametrize(("content", "words"), [
-    (b"garbage\n", "is not a CurveZMQ key file"),
-    (b"\xff\xfe\x00\x01", "is not UTF-8 text"),
-    (b"", "is not a CurveZMQ key file"),
-    (b'metadata\ncurve\n    public-key = "abc"\n', "its public key is not 40 Z85 characters"),
-])
+@pytest.mark.parametrize(
+    ("content", "words"),
+    [
+        (b"garbage\n", "is not a CurveZMQ key file"),
+        (b"\xff\xfe\x00\x01", "is not UTF-8 text"),
+        (b"", "is not a CurveZMQ key file"),
+        (b'metadata\ncurve\n    public-key = "abc"\n', "its public key is not 40 Z85 characters"),
+    ],
+)
 def test_a_bad_key_file_is_a_config_error(tmp_path: Path, content: bytes, words: str) -> None:
     (tmp_path / "bridge.key").write_bytes(content)
     with pytest.raises(ConfigError, match=words):

@@ -85,7 +85,9 @@ def small_disk(tmp_path: Path):
     def make(size: str) -> Path:
         folder = tmp_path / f"disk{len(mounted)}"
         folder.mkdir()
-        result = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)], capture_output=True, check=False, text=True)
+        result = subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)], capture_output=True, check=False, text=True
+        )
         if result.returncode:
             pytest.skip(f"cannot mount a tmpfs here: {result.stderr.strip()}")
         mounted.append(folder)
@@ -122,8 +124,20 @@ def cornell(tmp_path: Path) -> tuple[Path, Path]:
 def test_a_full_disk_during_dataset_build_leaves_no_dataset(capsys, small_disk, cornell, workers: str) -> None:
     root, object_map = cornell
     disk = small_disk("64k")
-    full_disk_error(capsys, "dataset", "build", str(root), "--object-map", str(object_map), "--out", str(disk / "data"),
-                    "--samples-per-image", "4", "--workers", workers)
+    full_disk_error(
+        capsys,
+        "dataset",
+        "build",
+        str(root),
+        "--object-map",
+        str(object_map),
+        "--out",
+        str(disk / "data"),
+        "--samples-per-image",
+        "4",
+        "--workers",
+        workers,
+    )
     assert entries(disk) == []
 
 
@@ -155,6 +169,7 @@ def _stop_build(command: list[str], tmp_path: Path, images_written: int, how: si
     """Start a build, send it ``how`` once ``images_written`` images are in its partial folder."""
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=subprocess_env(), text=True)
     try:
+
         def far_enough() -> bool:
             assert process.poll() is None, f"the build ended before {images_written} images: {process.communicate()}"
             return sum(len(list(p.glob("images/*.png"))) for p in tmp_path.glob(".data.partial-*")) >= images_written
@@ -182,7 +197,20 @@ def _is_whole(out: Path) -> bool:
 def test_dataset_build_stopped_at_a_random_point_leaves_no_dataset_and_runs_again(cornell, tmp_path: Path, how: signal.Signals) -> None:
     root, object_map = cornell
     out = tmp_path / "data"
-    command = [*python_cli(), "dataset", "build", str(root), "--object-map", str(object_map), "--out", str(out), "--samples-per-image", "40", "--workers", "1"]
+    command = [
+        *python_cli(),
+        "dataset",
+        "build",
+        str(root),
+        "--object-map",
+        str(object_map),
+        "--out",
+        str(out),
+        "--samples-per-image",
+        "40",
+        "--workers",
+        "1",
+    ]
     rng = random.Random()
     for _ in range(3):  # on a loaded machine the build may finish between the count and the signal
         images_written = rng.randint(1, 120)  # of the 4 x 41 the build writes

@@ -90,13 +90,36 @@ def test_rt_is_the_category_template_then_the_pose_and_rt_located_adds_the_locat
 
 def test_the_located_variant_is_written_when_asked_for(cornell, object_map, tmp_path: Path) -> None:
     out = tmp_path / "located"
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--object-map", str(object_map), "--samples-per-image", "1",
-                 "--workers", "1", "--variants", "rt,rt-located"]) == 0
+    assert (
+        main(
+            [
+                "dataset",
+                "build",
+                str(cornell[0]),
+                "--out",
+                str(out),
+                "--object-map",
+                str(object_map),
+                "--samples-per-image",
+                "1",
+                "--workers",
+                "1",
+                "--variants",
+                "rt,rt-located",
+            ]
+        )
+        == 0
+    )
     entry = load_fold(out, "object-wise", 0, "rt-located")[0]
     assert "lies in" in entry["conversations"][1]["value"]
     with pytest.raises(ConfigError, match="no no-reasoning-a variant.*--variants"):
         load_fold(out, "object-wise", 0, "no-reasoning-a")
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "bad"), "--object-map", str(object_map), "--variants", "rt,nope"]) == 2
+    assert (
+        main(
+            ["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "bad"), "--object-map", str(object_map), "--variants", "rt,nope"]
+        )
+        == 2
+    )
 
 
 def test_the_answer_pose_is_one_of_the_samples_rectangles(built: Path) -> None:
@@ -115,11 +138,17 @@ def test_each_image_has_its_un_augmented_centre_crop_with_its_rectangles_moved(c
     root, truth = cornell
     images = {i.image_id: i for i in load_cornell(root)[0]}
     originals = [json.loads(line) for line in (built / "originals.jsonl").read_text().splitlines()]
-    assert len(originals) == json.loads((built / "build.json").read_text())["originals"] == len(truth), "every synthetic grasp lies inside the centre crop"
+    assert len(originals) == json.loads((built / "build.json").read_text())["originals"] == len(truth), (
+        "every synthetic grasp lies inside the centre crop"
+    )
     for record in originals[:6]:
         source = cv2.imread(str(images[record["source_image"]].rgb_path))
         assert np.array_equal(cv2.imread(str(built / record["image"])), source[40:440, 120:520]), "640x480 -> the centre 400x400, unchanged"
-        inside = [r for r in images[record["source_image"]].positives if np.all((r.vertices() - [120, 40] >= 0) & (r.vertices() - [120, 40] <= 399))]
+        inside = [
+            r
+            for r in images[record["source_image"]].positives
+            if np.all((r.vertices() - [120, 40] >= 0) & (r.vertices() - [120, 40] <= 399))
+        ]
         assert np.allclose(np.array(record["rectangles"])[:, :2], [[r.x - 120, r.y - 40] for r in inside], atol=1e-6)
     for split in SPLITS:
         for k in range(FOLDS):
@@ -143,11 +172,15 @@ def test_the_build_is_deterministic_for_a_seed(cornell, object_map, built: Path,
     assert summary["sha256"] == json.loads((built / "build.json").read_text())["sha256"]
 
 
-def test_refinement_dialogues_add_a_wrong_answer_and_the_named_part_and_change_nothing_else(cornell, object_map, built: Path, tmp_path: Path) -> None:
+def test_refinement_dialogues_add_a_wrong_answer_and_the_named_part_and_change_nothing_else(
+    cornell, object_map, built: Path, tmp_path: Path
+) -> None:
     from rtgrasp_robot.dataset.refinement import GRASPED_PART
 
     out = tmp_path / "refine"
-    summary = build_dataset(cornell[0], out, object_map, BuildSettings(samples_per_image=SAMPLES, seed=7, workers=1, refinement_fraction=1.0), progress=False)
+    summary = build_dataset(
+        cornell[0], out, object_map, BuildSettings(samples_per_image=SAMPLES, seed=7, workers=1, refinement_fraction=1.0), progress=False
+    )
     records = [json.loads(line) for line in (out / "samples.jsonl").read_text().splitlines()]
     plain = [json.loads(line) for line in (built / "samples.jsonl").read_text().splitlines()]
     assert [{k: v for k, v in r.items() if k != "refinement"} for r in records] == plain, "the dialogues draw from a generator of their own"
@@ -159,10 +192,29 @@ def test_refinement_dialogues_add_a_wrong_answer_and_the_named_part_and_change_n
         first, wrong, refinement, right = (t["value"] for t in entries[record["id"]]["conversations"])
         assert first.endswith(record["instruction"]) and GRASPED_PART[record["category"]] in refinement
         pose = parse_pose(wrong)
-        assert (pose.x * 400, pose.y * 400) == pytest.approx(record["refinement"]["target"][:2], abs=0.5), "the wrong answer grasps a negative"
+        assert (pose.x * 400, pose.y * 400) == pytest.approx(record["refinement"]["target"][:2], abs=0.5), (
+            "the wrong answer grasps a negative"
+        )
         assert parse_pose(right) == parse_pose(record["answers"]["rt"])
-    assert all(len(e["conversations"]) == 2 for e in load_fold(out, "image-wise", 0, "rt", SampleSet.ORIGINAL)), "originals stay single-turn"
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "z"), "--object-map", str(object_map), "--refinement-fraction", "1.5"]) == 2
+    assert all(len(e["conversations"]) == 2 for e in load_fold(out, "image-wise", 0, "rt", SampleSet.ORIGINAL)), (
+        "originals stay single-turn"
+    )
+    assert (
+        main(
+            [
+                "dataset",
+                "build",
+                str(cornell[0]),
+                "--out",
+                str(tmp_path / "z"),
+                "--object-map",
+                str(object_map),
+                "--refinement-fraction",
+                "1.5",
+            ]
+        )
+        == 2
+    )
 
 
 def test_correction_dialogues_tell_a_failing_grasp_in_the_apps_words_then_answer_right_and_change_nothing_else(
@@ -172,7 +224,9 @@ def test_correction_dialogues_tell_a_failing_grasp_in_the_apps_words_then_answer
     from rtgrasp_robot.training.data import GraspSamples
 
     out = tmp_path / "correct"
-    summary = build_dataset(cornell[0], out, object_map, BuildSettings(samples_per_image=SAMPLES, seed=7, workers=1, correction_fraction=1.0), progress=False)
+    summary = build_dataset(
+        cornell[0], out, object_map, BuildSettings(samples_per_image=SAMPLES, seed=7, workers=1, correction_fraction=1.0), progress=False
+    )
     records = [json.loads(line) for line in (out / "samples.jsonl").read_text().splitlines()]
     plain = [json.loads(line) for line in (built / "samples.jsonl").read_text().splitlines()]
     assert [{k: v for k, v in r.items() if k != "correction"} for r in records] == plain, "the dialogues draw from a generator of their own"
@@ -192,10 +246,30 @@ def test_correction_dialogues_tell_a_failing_grasp_in_the_apps_words_then_answer
     sample = GraspSamples([entries[dialogues[0]["id"]]], out)[0]
     assert [t.text for t in sample["history"]][1:] == [entries[dialogues[0]["id"]]["conversations"][1]["value"]]
     assert sample["instruction"] == feedback_text(FailureKind.FAILED), "training supervises the right answer after the feedback"
-    both = build_dataset(cornell[0], tmp_path / "both", object_map,
-                         BuildSettings(samples_per_image=SAMPLES, seed=7, workers=1, correction_fraction=1.0, refinement_fraction=1.0), progress=False)
+    both = build_dataset(
+        cornell[0],
+        tmp_path / "both",
+        object_map,
+        BuildSettings(samples_per_image=SAMPLES, seed=7, workers=1, correction_fraction=1.0, refinement_fraction=1.0),
+        progress=False,
+    )
     assert both["refinement_samples"] > 0 and both["correction_samples"] == summary["correction_samples"] - both["refinement_samples"]
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "z"), "--objects", str(object_map), "--correction-fraction", "1.5"]) == 2
+    assert (
+        main(
+            [
+                "dataset",
+                "build",
+                str(cornell[0]),
+                "--out",
+                str(tmp_path / "z"),
+                "--objects",
+                str(object_map),
+                "--correction-fraction",
+                "1.5",
+            ]
+        )
+        == 2
+    )
 
 
 def test_bad_inputs_are_named(cornell, object_map, tmp_path: Path) -> None:
@@ -223,7 +297,24 @@ def unfilled_map(cornell, path: Path) -> Path:
 def test_unfilled_categories_build_the_variants_that_need_none_and_say_what_was_skipped(cornell, tmp_path: Path, capsys) -> None:
     objects = unfilled_map(cornell, tmp_path / "objects.csv")
     out = tmp_path / "data"
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--object-map", str(objects), "--samples-per-image", "1", "--workers", "1"]) == 0
+    assert (
+        main(
+            [
+                "dataset",
+                "build",
+                str(cornell[0]),
+                "--out",
+                str(out),
+                "--object-map",
+                str(objects),
+                "--samples-per-image",
+                "1",
+                "--workers",
+                "1",
+            ]
+        )
+        == 0
+    )
     said = capsys.readouterr().out
     assert "skipped the rt variant: 30 of 30 images have no category ('unknown' or empty)" in said
     assert "variants no-reasoning-a, no-reasoning-b" in said
@@ -240,7 +331,21 @@ def test_unfilled_categories_build_the_variants_that_need_none_and_say_what_was_
 
 def test_a_variant_asked_for_that_needs_categories_is_still_refused(cornell, tmp_path: Path, capsys) -> None:
     objects = unfilled_map(cornell, tmp_path / "objects.csv")
-    rc = main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "data"), "--object-map", str(objects), "--variants", "rt,no-reasoning-a", "--workers", "1"])
+    rc = main(
+        [
+            "dataset",
+            "build",
+            str(cornell[0]),
+            "--out",
+            str(tmp_path / "data"),
+            "--object-map",
+            str(objects),
+            "--variants",
+            "rt,no-reasoning-a",
+            "--workers",
+            "1",
+        ]
+    )
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "\n" not in err
     assert "--variants rt needs every image's category" in err and "'unknown' or empty" in err
@@ -250,7 +355,9 @@ def test_a_variant_asked_for_that_needs_categories_is_still_refused(cornell, tmp
 def test_variants_without_reasoning_need_no_templates(cornell, object_map, tmp_path: Path) -> None:
     misspelt = tmp_path / "misspelt.csv"
     misspelt.write_text(object_map.read_text().replace(",mug", ",mugg"))
-    summary = build_dataset(cornell[0], tmp_path / "data", misspelt, BuildSettings(samples_per_image=1, workers=1, variants=("no-reasoning-b",)), progress=False)
+    summary = build_dataset(
+        cornell[0], tmp_path / "data", misspelt, BuildSettings(samples_per_image=1, workers=1, variants=("no-reasoning-b",)), progress=False
+    )
     assert summary["variants"] == ["no-reasoning-b"] and summary["skipped_variants"] == {}
     with pytest.raises(ConfigError, match="mugg"):
         build_dataset(cornell[0], tmp_path / "all", misspelt, BuildSettings(samples_per_image=1, workers=1), progress=False)
@@ -278,8 +385,25 @@ def test_depth_crops_follow_the_colour_crops(cornell, object_map, tmp_path: Path
     import cv2
 
     out = tmp_path / "with-depth"
-    assert main(["dataset", "build", str(cornell[0]), "--out", str(out), "--object-map", str(object_map),
-                 "--samples-per-image", "1", "--workers", "1", "--depth"]) == 0
+    assert (
+        main(
+            [
+                "dataset",
+                "build",
+                str(cornell[0]),
+                "--out",
+                str(out),
+                "--object-map",
+                str(object_map),
+                "--samples-per-image",
+                "1",
+                "--workers",
+                "1",
+                "--depth",
+            ]
+        )
+        == 0
+    )
     for image_path in sorted((out / "images").glob("*.png"))[:5]:
         depth = cv2.imread(str(out / "depth" / image_path.name), cv2.IMREAD_UNCHANGED)
         colour = cv2.imread(str(image_path))

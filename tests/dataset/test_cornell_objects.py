@@ -69,8 +69,15 @@ def test_without_z_txt_the_colour_heuristic_proposes(cornell, tmp_path: Path, ca
 
 @pytest.mark.parametrize(
     ("description", "category"),
-    [("plastic cup", "cup"), ("spray bottle", "spray_bottle"), ("toy cars", "toy_car"), ("kitchen knives", "knife"),
-     ("sock_(dark)", None), ("Light-Bulb", "light_bulb"), ("brushes", "brush")],
+    [
+        ("plastic cup", "cup"),
+        ("spray bottle", "spray_bottle"),
+        ("toy cars", "toy_car"),
+        ("kitchen knives", "knife"),
+        ("sock_(dark)", None),
+        ("Light-Bulb", "light_bulb"),
+        ("brushes", "brush"),
+    ],
 )
 def test_descriptions_map_to_template_keys(description: str, category: str | None) -> None:
     assert propose_category(description, load_templates().by_category) == category

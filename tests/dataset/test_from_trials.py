@@ -43,7 +43,11 @@ def test_sessions_become_a_tree_that_dataset_build_and_train_take(trial_sessions
     assert all(e.object_id.startswith("synth:") for i, e in mapping.items() if i not in trial_ids)
     assert (out / "01" / "pcd0100r.png").is_symlink()
     manifest = json.loads((out / "manifest.json").read_text())
-    assert [(m["trial"], m["label"]) for m in manifest["images"]] == [("scissors-1", "negative"), ("scissors-2", "positive"), ("scissors-3", "positive")]
+    assert [(m["trial"], m["label"]) for m in manifest["images"]] == [
+        ("scissors-1", "negative"),
+        ("scissors-2", "positive"),
+        ("scissors-3", "positive"),
+    ]
     assert (out / "02" / "pcd0200cpos.txt").read_text() == "" and (out / "02" / "pcd0200cneg.txt").read_text().count("\n") == 4
 
     # the image's centre crop is the logged crop, and its point cloud the logged depth
@@ -59,13 +63,53 @@ def test_sessions_become_a_tree_that_dataset_build_and_train_take(trial_sessions
     assert {i.image_id for i in images} >= {"0201", "0202"}  # the lifted ones; the slipped one has no positive
 
     data = tmp_path / "data"
-    assert main(["dataset", "build", str(out), "--object-map", str(out / "objects.csv"), "--out", str(data), "--depth",
-                 "--samples-per-image", "2", "--workers", "1"]) == 0
+    assert (
+        main(
+            [
+                "dataset",
+                "build",
+                str(out),
+                "--object-map",
+                str(out / "objects.csv"),
+                "--out",
+                str(data),
+                "--depth",
+                "--samples-per-image",
+                "2",
+                "--workers",
+                "1",
+            ]
+        )
+        == 0
+    )
     samples = [json.loads(line) for line in (data / "samples.jsonl").read_text().splitlines()]
     assert {s["object"] for s in samples} >= {"scissors"} and (data / "depth").is_dir()
     run = tmp_path / "run"
-    assert main(["train", "--arch", "grconvnet", "--data", str(data), "--fold", "0", "--out", str(run), *TINY_GRCONVNET,
-                 "--max-steps", "2", "--batch-size", "2", "--validate-every", "0", "--validation-samples", "1"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "--arch",
+                "grconvnet",
+                "--data",
+                str(data),
+                "--fold",
+                "0",
+                "--out",
+                str(run),
+                *TINY_GRCONVNET,
+                "--max-steps",
+                "2",
+                "--batch-size",
+                "2",
+                "--validate-every",
+                "0",
+                "--validation-samples",
+                "1",
+            ]
+        )
+        == 0
+    )
     assert json.loads((run / "run_card.json").read_text())["steps"] == 2
 
 

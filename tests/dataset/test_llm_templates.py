@@ -52,7 +52,10 @@ def test_drafts_then_refinements_land_in_a_review_file(tmp_path: Path, llm) -> N
     assert rc == 0
     review = yaml.safe_load((tmp_path / "review.yaml").read_text())
     assert set(review["categories"]) == {"mug", "bottle"}
-    assert review["categories"]["mug"][0] == {"text": "A mug is a cylinder with a handle; grasp the handle across its width.", "accepted": False}
+    assert review["categories"]["mug"][0] == {
+        "text": "A mug is a cylinder with a handle; grasp the handle across its width.",
+        "accepted": False,
+    }
     assert "DRAFTS" in review["note"]
     assert len(seen) == 4 and "draft one" in seen[1], "the refinement request carries the drafts"
 
@@ -84,7 +87,13 @@ def test_force_replaces_a_review_file(tmp_path: Path, llm) -> None:
     assert len(seen) == 2 and set(yaml.safe_load((tmp_path / "review.yaml").read_text())["categories"]) == {"mug"}
 
 
-@pytest.mark.parametrize(("flags", "words"), [(["--categories", " , "], "--categories names no category"), (["--categories", "mug", "--per-category", "0"], "--per-category: must be a whole number, at least 1")])
+@pytest.mark.parametrize(
+    ("flags", "words"),
+    [
+        (["--categories", " , "], "--categories names no category"),
+        (["--categories", "mug", "--per-category", "0"], "--per-category: must be a whole number, at least 1"),
+    ],
+)
 def test_no_categories_or_templates_to_draft_is_a_usage_error(tmp_path: Path, capsys, llm, flags: list[str], words: str) -> None:
     url, seen = llm
     assert main(["dataset", "templates", "--llm", url, *flags, "--out", str(tmp_path / "review.yaml")]) == 2

@@ -24,8 +24,17 @@ PREDICTION = {"x": 0.25, "y": 0.5, "theta_rad": 0.4, "text": ""}
 
 def record(status: str, reason: str, width_m: float | None = 0.03, prediction: dict | None = PREDICTION) -> TrialRecord:
     """A journal line's record, read through the journal's own decoder."""
-    return record_from_mapping({"trial": "cup-1", "object": "cup", "category": "cup", "status": status, "reason": reason,
-                                "gripper_width_m": width_m, "prediction": prediction})
+    return record_from_mapping(
+        {
+            "trial": "cup-1",
+            "object": "cup",
+            "category": "cup",
+            "status": status,
+            "reason": reason,
+            "gripper_width_m": width_m,
+            "prediction": prediction,
+        }
+    )
 
 
 def trial(rec: TrialRecord) -> LoggedTrial:
@@ -82,8 +91,10 @@ def test_a_trial_of_several_attempts_reads_back_with_its_last_attempts_crop(tmp_
     from rtgrasp_robot.record.trial_log import TrialLog
 
     k = Intrinsics(width_px=400, height_px=400, fx_px=F_PX, fy_px=F_PX, cx_px=199.5, cy_px=199.5)
-    crops = [CropView(np.full((400, 400, 3), shade, np.uint8), np.full((400, 400), depth, np.float32), k, 0, 0)
-             for shade, depth in ((10, 1.0), (200, 1.1))]
+    crops = [
+        CropView(np.full((400, 400, 3), shade, np.uint8), np.full((400, 400), depth, np.float32), k, 0, 0)
+        for shade, depth in ((10, 1.0), (200, 1.1))
+    ]
     session = SessionDir.create(tmp_path, "attempts", {})
     log = TrialLog(session.rrd_path("cup-1"), "cup-1", session.name)
     log.camera(load_calibration(builtin_file(BUILTIN_CALIBRATION)), crops[0])

@@ -35,7 +35,9 @@ def tree(inputs, tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def depth_tree(inputs, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("sim") / "depth"
-    write_sim_dataset(out, SimSettings(families=("can",), objects_per_family=1, images_per_object=1, seed=2, depth=True), inputs[0], progress=False)
+    write_sim_dataset(
+        out, SimSettings(families=("can",), objects_per_family=1, images_per_object=1, seed=2, depth=True), inputs[0], progress=False
+    )
     return out
 
 
@@ -71,7 +73,9 @@ def test_the_point_cloud_is_the_measured_depth_in_mm(depth_tree: Path) -> None:
 
 
 def test_dataset_build_reads_it_unchanged_and_keeps_each_object_in_one_fold(tree: Path, tmp_path: Path) -> None:
-    summary = build_dataset(tree, tmp_path / "data", tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, workers=1), progress=False)
+    summary = build_dataset(
+        tree, tmp_path / "data", tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, workers=1), progress=False
+    )
     assert summary["images"] == 6 and summary["samples"] == 12
     mapping = read_object_map(tree / "objects.csv")
     folds: dict[str, set[int]] = {}
@@ -82,7 +86,9 @@ def test_dataset_build_reads_it_unchanged_and_keeps_each_object_in_one_fold(tree
 
 def test_dataset_build_depth_reads_the_point_clouds(depth_tree: Path, tmp_path: Path) -> None:
     out = tmp_path / "data"
-    build_dataset(depth_tree, out, depth_tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, depth=True, workers=1), progress=False)
+    build_dataset(
+        depth_tree, out, depth_tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, depth=True, workers=1), progress=False
+    )
     depth = [cv2.imread(str(path), cv2.IMREAD_UNCHANGED) for path in sorted((out / "depth").iterdir())]
     assert len(depth) == 3, "two augmented samples and the image's original centre crop"
     assert all(d.dtype == np.uint16 and 700 < np.median(d[d > 0]) < 1100 for d in depth)
@@ -99,7 +105,9 @@ def test_each_negative_says_why_it_fails_and_correction_dialogues_tell_it_in_the
     seen = {k for image in images for k in image.negative_kinds}
     assert FailureKind.WRONG_PART in seen and len(seen) > 1 and FailureKind.FAILED not in seen, seen
     out = tmp_path / "data"
-    summary = build_dataset(tree, out, tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, workers=1, correction_fraction=1.0), progress=False)
+    summary = build_dataset(
+        tree, out, tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, workers=1, correction_fraction=1.0), progress=False
+    )
     by_id = {image.image_id: image for image in images}
     dialogues = [json.loads(line) for line in (out / "samples.jsonl").read_text().splitlines()]
     dialogues = [r for r in dialogues if "correction" in r]
@@ -140,7 +148,9 @@ def test_force_replaces_only_what_dataset_sim_wrote(inputs, tmp_path: Path) -> N
     settings = SimSettings(families=("ball",), objects_per_family=1, images_per_object=2, seed=0)
     write_sim_dataset(out, settings, inputs[0], progress=False)
     (out / "README.txt").write_text("kept")
-    write_sim_dataset(out, SimSettings(families=("ball",), objects_per_family=1, images_per_object=1, seed=1), inputs[0], force=True, progress=False)
+    write_sim_dataset(
+        out, SimSettings(families=("ball",), objects_per_family=1, images_per_object=1, seed=1), inputs[0], force=True, progress=False
+    )
     assert sorted(p.name for p in (out / "01").iterdir()) == ["pcd0100cneg.txt", "pcd0100cneg_kinds.txt", "pcd0100cpos.txt", "pcd0100r.png"]
     assert (out / "README.txt").read_text() == "kept"
 
@@ -155,8 +165,12 @@ def test_the_output_does_not_depend_on_the_workers(inputs, tmp_path: Path) -> No
     trees = []
     for workers in (1, 2):
         out = tmp_path / f"w{workers}"
-        write_sim_dataset(out, SimSettings(families=("can", "spoon"), objects_per_family=1, images_per_object=2, seed=3, workers=workers),
-                          inputs[0], progress=False)
+        write_sim_dataset(
+            out,
+            SimSettings(families=("can", "spoon"), objects_per_family=1, images_per_object=2, seed=3, workers=workers),
+            inputs[0],
+            progress=False,
+        )
         trees.append(out)
     files = sorted(p.relative_to(trees[0]) for p in trees[0].rglob("*") if p.is_file() and p.name != "manifest.json")
     assert len(files) == 17

@@ -34,8 +34,12 @@ def test_objects_follow_the_household_schema_and_have_templates(family: str) -> 
         assert obj.spec.category in templates.by_category, obj.kind
         assert min(p.lowest_z_m() for p in obj.spec.shape) == pytest.approx(0.0, abs=0.002)
         assert all(size > MIN_PART_SIZE_M for p in obj.spec.shape for size in sizes_m(p)), obj.kind
-        corners = [np.hypot(p.pos[0] + sx * p.half_extents_m()[0], p.pos[1] + sy * p.half_extents_m()[1])
-                   for p in obj.spec.shape for sx in (-1, 1) for sy in (-1, 1)]
+        corners = [
+            np.hypot(p.pos[0] + sx * p.half_extents_m()[0], p.pos[1] + sy * p.half_extents_m()[1])
+            for p in obj.spec.shape
+            for sx in (-1, 1)
+            for sy in (-1, 1)
+        ]
         assert max(corners) <= MAX_FOOTPRINT_M / 2, f"{obj.kind} does not fit a {MAX_FOOTPRINT_M} m square at every yaw"
         assert max(p.pos[2] + p.half_extents_m()[2] for p in obj.spec.shape) <= 0.3
         assert 0.0 < obj.spec.mass_kg <= 2.0 and obj.positives
@@ -43,7 +47,9 @@ def test_objects_follow_the_household_schema_and_have_templates(family: str) -> 
             assert family == "bowl", f"only a bowl (a wall of posts) has more parts than an object file's {MAX_PARTS}"
             continue
         plain = to_plain(obj.spec) | {"placements": [{"x": 0.02 * k, "y": 0.0, "yaw": 0.1 * k} for k in range(5)]}
-        assert load(ObjectSpec, plain, "<test>") == ObjectSpec(**{**obj.spec.__dict__, "placements": load(ObjectSpec, plain, "<test>").placements})
+        assert load(ObjectSpec, plain, "<test>") == ObjectSpec(
+            **{**obj.spec.__dict__, "placements": load(ObjectSpec, plain, "<test>").placements}
+        )
 
 
 def test_draws_vary_and_repeat_with_the_seed() -> None:

@@ -143,7 +143,9 @@ def test_every_negative_says_why_it_fails_as_the_app_would_tell_the_model() -> N
     household = {o.name: o for o in load_objects(HOUSEHOLD).objects}
     mug, bowl = GraspChecker(household["red_mug"]), GraspChecker(household["small_bowl"])
     assert mug.check((0.0, 0.0), math.pi / 2).failure is FailureKind.TOO_WIDE, "the 8 cm body"
-    assert mug.check((0.049, 0.0), 0.0).failure is FailureKind.TOO_WIDE, "along the handle the body reaches the finger: the first check that fails names it"
+    assert mug.check((0.049, 0.0), 0.0).failure is FailureKind.TOO_WIDE, (
+        "along the handle the body reaches the finger: the first check that fails names it"
+    )
     assert bowl.check((0.062, 0.0), math.pi / 2).failure is FailureKind.LANDED_ON, "along the rim a finger lands on the wall"
     assert mug.check((0.3, 0.3), 0.0).failure is FailureKind.OFF_OBJECT
     assert bowl.check((0.0, 0.0), 0.0).failure is FailureKind.TOO_WIDE

@@ -41,7 +41,9 @@ def test_the_window_is_centred_on_the_workcell_crop(sim_cell, renderer) -> None:
     window, _ = renderer
     crop = sim_cell.crop
     assert (window.u0_px + IMAGE_WIDTH_PX // 2, window.v0_px + IMAGE_HEIGHT_PX // 2) == (
-        crop.u0_px + crop.width_px // 2, crop.v0_px + crop.height_px // 2)
+        crop.u0_px + crop.width_px // 2,
+        crop.v0_px + crop.height_px // 2,
+    )
     k, full = window.calibration.intrinsics, sim_cell.calibration.intrinsics
     assert (k.width_px, k.height_px, k.fx_px) == (IMAGE_WIDTH_PX, IMAGE_HEIGHT_PX, full.fx_px)
 
@@ -72,8 +74,10 @@ def test_the_table_depth_is_the_rendered_empty_table(sim_cell, renderer) -> None
     np.testing.assert_allclose(frame.depth_m[far_corner], table[far_corner], atol=0.0006)
 
 
-@pytest.mark.parametrize("name, centre, yaw", [("red_mug", (0.049, 0.0), math.pi / 2), ("soda_can", (0.0, 0.0), 0.7),
-                                               ("wooden_spatula", (-0.06, 0.0), math.pi / 2)])
+@pytest.mark.parametrize(
+    "name, centre, yaw",
+    [("red_mug", (0.049, 0.0), math.pi / 2), ("soda_can", (0.0, 0.0), 0.7), ("wooden_spatula", (-0.06, 0.0), math.pi / 2)],
+)
 def test_a_rectangle_deprojects_to_its_grasp_as_run_would(sim_cell, renderer, name, centre, yaw) -> None:
     window, scene = renderer
     obj = next(o for o in load_objects(HOUSEHOLD).objects if o.name == name)
@@ -83,8 +87,15 @@ def test_a_rectangle_deprojects_to_its_grasp_as_run_would(sim_cell, renderer, na
     frame, base_T_object = scene.render(obj.placements[1])
     k = window.calibration.intrinsics
     rect = grasp_rect(g, base_T_object, invert(window.calibration.base_T_camera), k)
-    target = deproject_grasp(rect.x / k.width_px, rect.y / k.height_px, rect.theta_rad, frame.depth_m, k,
-                             window.calibration.base_T_camera, DeprojectionSettings(depth_below_top_m=0.035, min_tcp_z_m=0.012, table_z_m=0.0))
+    target = deproject_grasp(
+        rect.x / k.width_px,
+        rect.y / k.height_px,
+        rect.theta_rad,
+        frame.depth_m,
+        k,
+        window.calibration.base_T_camera,
+        DeprojectionSettings(depth_below_top_m=0.035, min_tcp_z_m=0.012, table_z_m=0.0),
+    )
     expected = base_T_object @ np.array([*centre, g.top_z_m, 1.0])
     np.testing.assert_allclose(target.base_T_grasp[:2, 3], expected[:2], atol=0.003)
     assert target.base_T_grasp[2, 3] == pytest.approx(g.tcp_z_m, abs=0.003)

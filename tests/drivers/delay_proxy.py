@@ -29,7 +29,7 @@ def _host_port(endpoint: str) -> tuple[str, int]:
     """
     if not endpoint.startswith("tcp://"):
         raise ValueError(f"the delay proxy forwards TCP only, not {endpoint!r}")
-    host, _, port = endpoint[len("tcp://"):].rpartition(":")
+    host, _, port = endpoint[len("tcp://") :].rpartition(":")
     if not port.isdigit():
         raise ValueError(f"{endpoint!r} has no numeric port")
     return host, int(port)

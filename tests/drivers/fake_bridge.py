@@ -65,8 +65,15 @@ def answering(answer: Callable[[Request], Reply | None], bind: str = "tcp://127.
 def hello_data(version: int = PROTOCOL_VERSION) -> dict:
     """A ``hello`` result as a bridge serving an FR3 without a URDF gives it."""
     reply = HelloReply(
-        protocol_version=version, robot_model="fr3", limits=LIMITS_BY_MODEL["fr3"].as_dict(),
-        urdf=None, urdf_note="a stand-in", versions={"sdk": "none"}, read_only=False, watchdog_s=0.25, start_tolerance_rad=1e-3,
+        protocol_version=version,
+        robot_model="fr3",
+        limits=LIMITS_BY_MODEL["fr3"].as_dict(),
+        urdf=None,
+        urdf_note="a stand-in",
+        versions={"sdk": "none"},
+        read_only=False,
+        watchdog_s=0.25,
+        start_tolerance_rad=1e-3,
         state_endpoint="",
     )
     return msgspec.to_builtins(reply)
@@ -84,8 +91,15 @@ def garbage(frame: bytes) -> bytes:
 def old_version(frame: bytes) -> bytes:
     """What a bridge of the previous release answers any request of this one: a refusal in its
     own, older envelope."""
-    return encode({"v": OLD_VERSION, "id": "", "code": ErrorCode.VERSION_MISMATCH.value,
-                   "message": f"protocol version {PROTOCOL_VERSION} is not supported; this bridge speaks version {OLD_VERSION}", "data": {}})
+    return encode(
+        {
+            "v": OLD_VERSION,
+            "id": "",
+            "code": ErrorCode.VERSION_MISMATCH.value,
+            "message": f"protocol version {PROTOCOL_VERSION} is not supported; this bridge speaks version {OLD_VERSION}",
+            "data": {},
+        }
+    )
 
 
 def wrong_result(frame: bytes) -> bytes:

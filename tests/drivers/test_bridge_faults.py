@@ -91,7 +91,10 @@ def test_a_bridge_that_stops_answering_is_named_as_stopped_and_one_never_heard_a
         with pytest.raises(BridgeConnectionError) as caught:
             client.call(Command.HEARTBEAT)
         assert not isinstance(caught.value, BridgeReplyError)
-        assert f"lost the franka bridge at {endpoint}: it stopped answering within 0.4 s (heartbeat unanswered after 2 attempts of 0.2 s; its process stopped or killed" in str(caught.value)
+        assert (
+            f"lost the franka bridge at {endpoint}: it stopped answering within 0.4 s (heartbeat unanswered after 2 attempts of 0.2 s; its process stopped or killed"
+            in str(caught.value)
+        )
         client.close()
         never = BridgeClient(endpoint, timeout_s=0.2, retries=1)
         never.open()

@@ -67,8 +67,8 @@ def _bridge() -> Iterator[Connected]:
     with answering(answer) as (endpoint, context):
         state = context.socket(zmq.PUB)  # a state stream that publishes nothing: the commands never read it
         state.setsockopt(zmq.LINGER, 0)
-        state.bind(f"tcp://127.0.0.1:{int(endpoint.rpartition(':')[2]) + 1}")
-        try:
+        try:  # a failed bind must close the socket too, or the context's term() waits forever
+            state.bind(f"tcp://127.0.0.1:{int(endpoint.rpartition(':')[2]) + 1}")
             with _built("bridge", {"endpoint": endpoint, "timeout_s": 0.5, "retries": 1}) as driver:
                 yield Connected(driver, lambda: any(c is not Command.HELLO for c in asked))
         finally:

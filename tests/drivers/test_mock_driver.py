@@ -128,7 +128,10 @@ def test_a_stop_brakes_to_rest_within_the_limits(robot) -> None:
 
 def box(width_m: float) -> ObjectSpec:
     return ObjectSpec(
-        name="box", category="box", mass_kg=0.1, rgba=(1, 0, 0, 1),
+        name="box",
+        category="box",
+        mass_kg=0.1,
+        rgba=(1, 0, 0, 1),
         shape=(BoxPart(pos=(0.0, 0.0, 0.03), size=(0.1, width_m, 0.06)),),
         placements=five_placements(Placement(x=0.0, y=0.0, yaw=0.0)),
     )

@@ -14,8 +14,27 @@ from tests.dataset.test_build import built, cornell, object_map  # noqa: F401  (
 
 def test_eval_scores_original_and_augmented_crops_with_both_decodings(built: Path, tmp_path: Path, capsys) -> None:  # noqa: F811 - the fixture imported above
     model = build_tiny_vlm(tmp_path / "tiny")
-    rc = main(["eval", "--data", str(built), "--split", "object-wise", "--fold", "0", "--model", str(model),
-               "--set", "predictor.max_reasoning_tokens=4", "--set", "predictor.max_pose_tokens=8", "--limit", "3", "--out", str(tmp_path / "pred")])
+    rc = main(
+        [
+            "eval",
+            "--data",
+            str(built),
+            "--split",
+            "object-wise",
+            "--fold",
+            "0",
+            "--model",
+            str(model),
+            "--set",
+            "predictor.max_reasoning_tokens=4",
+            "--set",
+            "predictor.max_pose_tokens=8",
+            "--limit",
+            "3",
+            "--out",
+            str(tmp_path / "pred"),
+        ]
+    )
     assert rc == 0
     out = capsys.readouterr().out
     assert "Object-Wise (OW)" in out and "unparseable" in out and "Table I matches (augmented, unconstrained)" in out
@@ -44,7 +63,10 @@ def test_the_decodings_share_one_loaded_model(built: Path, tmp_path: Path) -> No
 
     model = write_variant_file(build_tiny_vlm(tmp_path / "tiny"), "no-reasoning-a").parent
     both = decodings(RtGraspPredictor(RtGraspPredictorConfig(model=str(model)), model_dir=model))
-    assert [(n, p.config.constrained, p.variant) for n, p in both.items()] == [("constrained", True, "no-reasoning-a"), ("unconstrained", False, "no-reasoning-a")]
+    assert [(n, p.config.constrained, p.variant) for n, p in both.items()] == [
+        ("constrained", True, "no-reasoning-a"),
+        ("unconstrained", False, "no-reasoning-a"),
+    ]
     assert both["constrained"].vlm is both["unconstrained"].vlm
 
 

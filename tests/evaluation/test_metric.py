@@ -82,8 +82,12 @@ def _ccw(poly: np.ndarray) -> np.ndarray:
 def test_iou_agrees_with_an_independent_polygon_clipper_on_10000_pairs() -> None:
     rng = np.random.default_rng(0)
     n = 10_000
-    a = np.column_stack([rng.uniform(150, 250, n), rng.uniform(150, 250, n), rng.uniform(-1.6, 1.6, n), rng.uniform(10, 90, n), rng.uniform(5, 40, n)])
-    b = np.column_stack([rng.uniform(150, 250, n), rng.uniform(150, 250, n), rng.uniform(-1.6, 1.6, n), rng.uniform(10, 90, n), rng.uniform(5, 40, n)])
+    a = np.column_stack(
+        [rng.uniform(150, 250, n), rng.uniform(150, 250, n), rng.uniform(-1.6, 1.6, n), rng.uniform(10, 90, n), rng.uniform(5, 40, n)]
+    )
+    b = np.column_stack(
+        [rng.uniform(150, 250, n), rng.uniform(150, 250, n), rng.uniform(-1.6, 1.6, n), rng.uniform(10, 90, n), rng.uniform(5, 40, n)]
+    )
     ours = rotated_iou(a, b)
     pa, pb = rect_polygons(a), rect_polygons(b)
     reference = np.empty(n)

@@ -25,12 +25,15 @@ def test_the_predictor_that_ran_a_session_matches_its_own_grasps(trial_sessions,
     assert line.split()[1:] == ["100.0%", "(2/2)", "100.0%", "(1/1)", "0"]
     table = list(csv.DictReader((out / "reevaluation.csv").open()))
     assert [(r["object"], r["lifted"], r["lifted_matched"], r["failed"], r["failed_matched"]) for r in table] == [
-        ("scissors", "2", "2", "1", "1"), ("all objects", "2", "2", "1", "1")
+        ("scissors", "2", "2", "1", "1"),
+        ("all objects", "2", "2", "1", "1"),
     ]
     assert table[0]["session"] == str(scissors.resolve()) and table[0]["predictor"] == "geometric"
     predicted = rows(out / "predictions.jsonl")
     assert [(r["trial"], r["label"], r["matched"]) for r in predicted] == [
-        ("scissors-1", "negative", True), ("scissors-2", "positive", True), ("scissors-3", "positive", True)
+        ("scissors-1", "negative", True),
+        ("scissors-2", "positive", True),
+        ("scissors-3", "positive", True),
     ]
 
     assert main(["report", str(scissors), "--reevaluation", str(out), "--out", str(tmp_path / "report")]) == 0
@@ -45,13 +48,42 @@ def test_a_model_runs_on_the_logged_crops(trial_sessions, tmp_path: Path, capsys
     scissors, _ = trial_sessions
     model = build_tiny_vlm(tmp_path / "tiny")
     monkeypatch.chdir(tmp_path)  # the outputs go under the current folder, never into the session (an input)
-    assert main(["reevaluate", str(scissors), "--model", str(model), "--set", "predictor.max_reasoning_tokens=4",
-                 "--set", "predictor.max_pose_tokens=8"]) == 0
+    assert (
+        main(
+            [
+                "reevaluate",
+                str(scissors),
+                "--model",
+                str(model),
+                "--set",
+                "predictor.max_reasoning_tokens=4",
+                "--set",
+                "predictor.max_pose_tokens=8",
+            ]
+        )
+        == 0
+    )
     assert "rtgrasp tiny max_reasoning_tokens=4 max_pose_tokens=8 on the logged crops" in capsys.readouterr().out
     assert not (scissors / "reevaluations").exists()
-    predicted = rows(tmp_path / "reevaluations" / scissors.name / "rtgrasp-tiny-max_reasoning_tokens-4-max_pose_tokens-8" / "predictions.jsonl")
+    predicted = rows(
+        tmp_path / "reevaluations" / scissors.name / "rtgrasp-tiny-max_reasoning_tokens-4-max_pose_tokens-8" / "predictions.jsonl"
+    )
     assert len(predicted) == 3 and all(isinstance(r["matched"], bool) and "Grasp: [x=" in r["text"] for r in predicted)
-    assert main(["reevaluate", str(scissors), "--model", str(model), "--set", "predictor.max_reasoning_tokens=4", "--set", "predictor.max_pose_tokens=8"]) == 2
+    assert (
+        main(
+            [
+                "reevaluate",
+                str(scissors),
+                "--model",
+                str(model),
+                "--set",
+                "predictor.max_reasoning_tokens=4",
+                "--set",
+                "predictor.max_pose_tokens=8",
+            ]
+        )
+        == 2
+    )
     assert "exists; pass --force" in capsys.readouterr().err
 
 

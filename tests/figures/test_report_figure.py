@@ -20,7 +20,9 @@ from tests.reports.test_comparison import every_trial, make_session
 def comparison(tmp_path: Path, household_doc: dict):
     """geometric: screwdriver 5/5, red_mug 1/2; grconvnet: screwdriver 0/5, no red_mug trial."""
     objects = write_objects(tmp_path / "pair.yaml", household_doc, ["screwdriver", "red_mug"])
-    first = make_session(tmp_path, objects, "geometric", every_trial("success", "screwdriver") | {"red_mug-1": "success", "red_mug-2": "failure"})
+    first = make_session(
+        tmp_path, objects, "geometric", every_trial("success", "screwdriver") | {"red_mug-1": "success", "red_mug-2": "failure"}
+    )
     second = make_session(tmp_path, objects, "grconvnet", every_trial("failure", "screwdriver"))
     return compare([first, second])
 
@@ -30,7 +32,9 @@ def bars(figure) -> list[tuple[str, float, float]]:
     from matplotlib.colors import to_hex
 
     (ax,) = figure.axes
-    return sorted(((to_hex(p.get_facecolor()).upper(), p.get_x() + p.get_width() / 2, p.get_height()) for p in ax.patches), key=lambda b: b[1])
+    return sorted(
+        ((to_hex(p.get_facecolor()).upper(), p.get_x() + p.get_width() / 2, p.get_height()) for p in ax.patches), key=lambda b: b[1]
+    )
 
 
 def test_the_bars_are_each_method_s_success_per_object_with_wilson_error_bars(comparison) -> None:
@@ -48,11 +52,14 @@ def test_the_bars_are_each_method_s_success_per_object_with_wilson_error_bars(co
     # the error bars span the Wilson intervals the report prints
     spans = sorted(
         (round(float(seg[0][0]), 6), round(float(seg[0][1]), 4), round(float(seg[1][1]), 4))
-        for collection in ax.collections for seg in collection.get_segments()
+        for collection in ax.collections
+        for seg in collection.get_segments()
     )
     expected = sorted(
         (round(x, 6), round(100 * lo, 4), round(100 * hi, 4))
-        for (_, x, _), (lo, hi) in zip(drawn, [wilson_interval(5, 5), wilson_interval(0, 5), wilson_interval(1, 2), wilson_interval(6, 7), wilson_interval(0, 5)])
+        for (_, x, _), (lo, hi) in zip(
+            drawn, [wilson_interval(5, 5), wilson_interval(0, 5), wilson_interval(1, 2), wilson_interval(6, 7), wilson_interval(0, 5)]
+        )
     )
     assert spans == expected
 

@@ -31,7 +31,10 @@ def test_the_latex_table_s_rows_are_the_report_s_counts(comparison) -> None:  # 
 def test_table_ii_holds_each_method_s_success_and_interval(tmp_path: Path, comparison) -> None:  # noqa: F811 - the fixture imported above
     rows = list(csv.DictReader(write_table2_csv(comparison, tmp_path / "table2.csv").open()))
     assert tuple(rows[0]) == TABLE2_COLUMNS
-    assert [(r["method"], r["successes"], r["trials"], r["success_pct"]) for r in rows] == [("geometric", "6", "7", "85.7"), ("grconvnet", "0", "5", "0.0")]
+    assert [(r["method"], r["successes"], r["trials"], r["success_pct"]) for r in rows] == [
+        ("geometric", "6", "7", "85.7"),
+        ("grconvnet", "0", "5", "0.0"),
+    ]
     low, high = wilson_interval(0, 5)
     assert (rows[1]["wilson_low_pct"], rows[1]["wilson_high_pct"]) == (f"{100 * low:.1f}", f"{100 * high:.1f}")
 

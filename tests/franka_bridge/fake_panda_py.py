@@ -164,9 +164,7 @@ def modules(world: FakeFranka) -> tuple[types.ModuleType, types.ModuleType]:
             if world.connect_error is not None:
                 raise RuntimeError(world.connect_error)
             if world.server_version != LIBRARY_SERVER_VERSION:
-                raise IncompatibleVersionError(
-                    world.server_version, LIBRARY_SERVER_VERSION
-                )
+                raise IncompatibleVersionError(world.server_version, LIBRARY_SERVER_VERSION)
             self.franka_address = franka_address
             self.realtime_config = realtime_config
 
@@ -204,9 +202,7 @@ def modules(world: FakeFranka) -> tuple[types.ModuleType, types.ModuleType]:
                     world.dq_rad_s = np.zeros(7)  # a reflex stops the arm
                     if world.reflex_once:
                         world.reflex_at_cycle = None
-                    raise RuntimeError(
-                        "libfranka: Motion aborted by reflex! ['joint_reflex']"
-                    )
+                    raise RuntimeError("libfranka: Motion aborted by reflex! ['joint_reflex']")
                 if world.cycle_sleep_s:
                     time.sleep(world.cycle_sleep_s)
                 if world.gil_held_wait_s:
@@ -215,15 +211,9 @@ def modules(world: FakeFranka) -> tuple[types.ModuleType, types.ModuleType]:
                 if not isinstance(command, JointPositions):
                     raise TypeError("the motion generator must return JointPositions")
                 q = np.array(command.q)
-                if (
-                    cycle == 0
-                    and np.max(np.abs(q - world.q_desired_rad)) > START_TOLERANCE_RAD
-                ):
+                if cycle == 0 and np.max(np.abs(q - world.q_desired_rad)) > START_TOLERANCE_RAD:
                     world.mode = "kReflex"
-                    raise RuntimeError(
-                        "libfranka: Motion aborted by reflex! "
-                        "['joint_position_motion_generator_start_pose_invalid']"
-                    )
+                    raise RuntimeError("libfranka: Motion aborted by reflex! ['joint_position_motion_generator_start_pose_invalid']")
                 world.commands.append((command.q, command.motion_finished))
                 world.dq_rad_s = (q - world.q_rad) / max(period_ms, 1) * 1000.0
                 world.q_rad = q
@@ -242,9 +232,7 @@ def modules(world: FakeFranka) -> tuple[types.ModuleType, types.ModuleType]:
     class Gripper:
         def __init__(self, franka_address: str) -> None:
             if world.gripper_server_version != LIBRARY_GRIPPER_SERVER_VERSION:
-                raise IncompatibleVersionError(
-                    world.gripper_server_version, LIBRARY_GRIPPER_SERVER_VERSION
-                )
+                raise IncompatibleVersionError(world.gripper_server_version, LIBRARY_GRIPPER_SERVER_VERSION)
             self.franka_address = franka_address
 
         def server_version(self) -> int:
@@ -272,14 +260,10 @@ def modules(world: FakeFranka) -> tuple[types.ModuleType, types.ModuleType]:
             epsilon_outer: float = 0.005,
         ) -> bool:
             """Close until the object stops the fingers; success within the tolerances."""
-            world.gripper_calls.append(
-                ("grasp", width, speed, force, epsilon_inner, epsilon_outer)
-            )
+            world.gripper_calls.append(("grasp", width, speed, force, epsilon_inner, epsilon_outer))
             blocked = world.object_width_m is not None and world.object_width_m > width
             world.gripper_width_m = world.object_width_m if blocked else width
-            return (
-                width - epsilon_inner <= world.gripper_width_m <= width + epsilon_outer
-            )
+            return width - epsilon_inner <= world.gripper_width_m <= width + epsilon_outer
 
     libfranka = types.ModuleType("panda_py.libfranka")
     for value in (

@@ -44,7 +44,5 @@ def test_the_default_loop_reads_calls_the_cycle_and_writes_until_finished(monkey
     backend.run_joint_position_control(cycle)
 
     assert session.reads == 5
-    assert seen == [
-        (pytest.approx(k * 0.001), 0.0 if k == 1 else 0.001) for k in range(1, 6)
-    ]
+    assert seen == [(pytest.approx(k * 0.001), 0.0 if k == 1 else 0.001) for k in range(1, 6)]
     assert session.writes == [([k + 0.5] * 7, k == 5) for k in range(1, 6)]

@@ -62,7 +62,9 @@ def test_each_cycle_commands_the_next_sample_and_the_last_one_finishes(clock):
     q_rad = ramp(50)
     motion = Motion("s", 1, "ramp", q_rad)
     heartbeat = Heartbeat(clock)
-    commands = run(MotionControl(motion, LIMITS, heartbeat, watchdog_s=WATCHDOG_S), [0.0] + [CONTROL_PERIOD_S] * 100, clock, lambda k: heartbeat.beat())
+    commands = run(
+        MotionControl(motion, LIMITS, heartbeat, watchdog_s=WATCHDOG_S), [0.0] + [CONTROL_PERIOD_S] * 100, clock, lambda k: heartbeat.beat()
+    )
 
     np.testing.assert_array_equal([q for q, _ in commands], q_rad)
     assert [finished for _, finished in commands] == [False] * 49 + [True]

@@ -61,9 +61,7 @@ def _same_default(real: str, fake: object) -> bool:
 
 @pytest.mark.parametrize("class_name, method", METHODS)
 def test_the_fake_has_the_real_signature(class_name, method):
-    libfranka = pytest.importorskip(
-        "panda_py.libfranka", reason="compares with panda-python"
-    )
+    libfranka = pytest.importorskip("panda_py.libfranka", reason="compares with panda-python")
     _, fake = fake_panda_py.modules(fake_panda_py.FakeFranka())
     real = _pybind_parameters(getattr(getattr(libfranka, class_name), method).__doc__)
     signature = inspect.signature(getattr(getattr(fake, class_name), method))

@@ -63,7 +63,13 @@ def test_a_child_dies_when_its_parent_is_killed():
 
 def test_a_child_whose_parent_died_before_it_asked_kills_itself():
     not_the_parent = os.getpid() + 1  # its parent is this process
-    child = subprocess.run([sys.executable, "-c", CHILD, str(not_the_parent)], capture_output=True, check=False, text=True, env=subprocess_env(), timeout=guard_s(60))
+    child = subprocess.run(
+        [sys.executable, "-c", CHILD, str(not_the_parent)],
+        capture_output=True,
+        check=False,
+        text=True,
+        env=subprocess_env(),
+        timeout=guard_s(60),
+    )
     assert child.returncode == -signal.SIGKILL, child.stderr
     assert child.stdout == ""
-

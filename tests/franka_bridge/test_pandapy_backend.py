@@ -79,9 +79,7 @@ def make_server(**config) -> tuple[BridgeServer, zmq.Context]:
         limits=LIMITS_BY_MODEL["panda"],
         **{"watchdog_s": 5.0, **config},
     )
-    backend = PandaPyBackend(
-        ROBOT_IP, enforce_realtime=False, gripper_factory=in_thread_gripper
-    )
+    backend = PandaPyBackend(ROBOT_IP, enforce_realtime=False, gripper_factory=in_thread_gripper)
     context = zmq.Context()
     return BridgeServer(bridge_config, backend, context=context), context
 
@@ -139,14 +137,10 @@ def test_an_uploaded_trajectory_runs_sample_by_sample_inside_the_callback(world,
     assert data["motion"]["phase"] == "done", data["motion"]
     commanded = np.array([q for q, _ in world.commands])
     np.testing.assert_array_equal(commanded, q_rad)  # every sample once, in order
-    assert [finished for _, finished in world.commands] == [False] * (
-        len(q_rad) - 1
-    ) + [True]
+    assert [finished for _, finished in world.commands] == [False] * (len(q_rad) - 1) + [True]
     measured = unpack_array(data["q_rad"], columns=7, max_rows=len(q_rad))
     np.testing.assert_array_equal(measured[0], HOME_Q_RAD)
-    np.testing.assert_array_equal(
-        measured[1:], q_rad[:-1]
-    )  # each state follows the last write
+    np.testing.assert_array_equal(measured[1:], q_rad[:-1])  # each state follows the last write
     np.testing.assert_array_equal(server.backend.read_once().q_rad, q_rad[-1])
     assert data["missed_cycles"] == 0
     libfranka = sys.modules["panda_py.libfranka"]
@@ -289,9 +283,7 @@ def test_recover_on_an_arm_at_its_hold_moves_nothing(world, serve):
 
 def test_the_handshake_names_panda_py_and_the_server_versions(world, serve):
     server = serve()
-    versions = ask(
-        server, Command.HELLO, protocol_version=PROTOCOL_VERSION, client="test"
-    ).data["versions"]
+    versions = ask(server, Command.HELLO, protocol_version=PROTOCOL_VERSION, client="test").data["versions"]
     assert versions == {
         "sdk": "panda-py",
         "sdk_version": "1.1.1",
@@ -308,9 +300,7 @@ def test_the_handshake_names_panda_py_and_the_server_versions(world, serve):
         ("gripper_server_version", "cannot connect to the gripper"),
     ],
 )
-def test_a_server_version_mismatch_stops_the_start_with_the_matrix(
-    world, attribute, words
-):
+def test_a_server_version_mismatch_stops_the_start_with_the_matrix(world, attribute, words):
     setattr(world, attribute, 10)
     server, context = make_server()
     try:
@@ -341,12 +331,8 @@ def test_an_unreadable_connect_reply_stops_the_start_with_the_matrix(world):
 
 
 def test_a_panda_python_without_joint_position_control_is_refused(world, monkeypatch):
-    monkeypatch.delattr(
-        sys.modules["panda_py.libfranka"].Robot, "control_joint_position"
-    )
-    with pytest.raises(
-        BackendError, match=r"no joint-position control.*pip install panda-python"
-    ):
+    monkeypatch.delattr(sys.modules["panda_py.libfranka"].Robot, "control_joint_position")
+    with pytest.raises(BackendError, match=r"no joint-position control.*pip install panda-python"):
         PandaPyBackend(ROBOT_IP, enforce_realtime=False).connect()
 
 
@@ -393,12 +379,8 @@ def test_gripper_move_and_homing_return_the_settled_width(world, serve):
 
 
 def test_a_missing_panda_py_gives_the_install_hint(monkeypatch):
-    monkeypatch.setitem(
-        sys.modules, "panda_py", None
-    )  # import panda_py raises ImportError
-    with pytest.raises(
-        BackendError, match=r"panda-py is not installed .*pip install panda-python"
-    ):
+    monkeypatch.setitem(sys.modules, "panda_py", None)  # import panda_py raises ImportError
+    with pytest.raises(BackendError, match=r"panda-py is not installed .*pip install panda-python"):
         PandaPyBackend(ROBOT_IP, enforce_realtime=True).connect()
 
 
@@ -424,9 +406,7 @@ def test_the_sdk_option_chooses_the_backend(monkeypatch, argv, expected):
 
     monkeypatch.setattr(bridge_main, "BridgeServer", RefusingServer)
     monkeypatch.setattr(sys, "setswitchinterval", lambda interval: None)
-    assert (
-        bridge_main.main(["--robot-ip", ROBOT_IP, "--realtime", "ignore", *argv]) == 3
-    )
+    assert bridge_main.main(["--robot-ip", ROBOT_IP, "--realtime", "ignore", *argv]) == 3
     [backend] = built
     assert type(backend) is expected
     assert (backend.robot_ip, backend.enforce_realtime) == (ROBOT_IP, False)

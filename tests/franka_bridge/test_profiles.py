@@ -28,4 +28,3 @@ def test_to_rest_brakes_a_state_a_hair_beyond_the_velocity_bound():
     _, dq, _ = profile.at_time(profile.duration)
     np.testing.assert_allclose(dq, 0.0, atol=1e-9)
     assert profile.duration > 0.0
-

@@ -104,7 +104,9 @@ def test_a_result_or_state_that_does_not_fit_its_struct_is_malformed():
     from franka_bridge.protocol import Command
 
     check_reply_data(Command.STOP, {"motion": None, "was_moving": False})
-    with pytest.raises(ProtocolError, match=r"its stop result does not fit the protocol: Object missing required field `was_moving`") as caught:
+    with pytest.raises(
+        ProtocolError, match=r"its stop result does not fit the protocol: Object missing required field `was_moving`"
+    ) as caught:
         check_reply_data(Command.STOP, {"motion": None})
     assert caught.value.code is ErrorCode.MALFORMED
     with pytest.raises(ProtocolError, match="its heartbeat result does not fit the protocol"):

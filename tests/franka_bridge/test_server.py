@@ -76,8 +76,12 @@ def bridge():
     context = zmq.Context()
     backend = StillArm()
     config = BridgeConfig(
-        command_endpoint=f"inproc://server-commands-{n}", state_endpoint=f"inproc://server-state-{n}",
-        robot_model="fr3", limits=LIMITS_BY_MODEL["fr3"], watchdog_s=5.0, allow_recovery=True,
+        command_endpoint=f"inproc://server-commands-{n}",
+        state_endpoint=f"inproc://server-state-{n}",
+        robot_model="fr3",
+        limits=LIMITS_BY_MODEL["fr3"],
+        watchdog_s=5.0,
+        allow_recovery=True,
     )
     server = BridgeServer(config, backend, context=context)
     server.start()
@@ -143,7 +147,11 @@ def test_a_missing_argument_is_named():
 
 def test_the_gripper_gets_the_typed_arguments(bridge):
     server, backend = bridge
-    assert ask(server, Command.GRIPPER_GRASP, **VALID_ARGS[Command.GRIPPER_GRASP]).data == {"success": True, "width_m": 0.03, "duration_s": pytest.approx(0.0, abs=5.0)}
+    assert ask(server, Command.GRIPPER_GRASP, **VALID_ARGS[Command.GRIPPER_GRASP]).data == {
+        "success": True,
+        "width_m": 0.03,
+        "duration_s": pytest.approx(0.0, abs=5.0),
+    }
     assert backend.gripper_calls == [("grasp", 0.03, 0.1, 20.0, 0.005, 0.005)]
 
 

@@ -70,10 +70,14 @@ def test_projected_grasps_deproject_back(x: float, y: float, z: float, yaw: floa
 
 
 def test_tcp_goes_below_the_surface_but_not_below_the_floor() -> None:
-    target = deproject_grasp(0.5, 0.5, 0.0, plane_depth(0.03), CROP, BASE_T_CAMERA, DeprojectionSettings(depth_below_top_m=0.02, min_tcp_z_m=0.015))
+    target = deproject_grasp(
+        0.5, 0.5, 0.0, plane_depth(0.03), CROP, BASE_T_CAMERA, DeprojectionSettings(depth_below_top_m=0.02, min_tcp_z_m=0.015)
+    )
     assert target.surface_point_base_m[2] == pytest.approx(0.03, abs=1e-6)
     assert target.base_T_grasp[2, 3] == pytest.approx(0.015)
-    deeper = deproject_grasp(0.5, 0.5, 0.0, plane_depth(0.10), CROP, BASE_T_CAMERA, DeprojectionSettings(depth_below_top_m=0.02, min_tcp_z_m=0.015))
+    deeper = deproject_grasp(
+        0.5, 0.5, 0.0, plane_depth(0.10), CROP, BASE_T_CAMERA, DeprojectionSettings(depth_below_top_m=0.02, min_tcp_z_m=0.015)
+    )
     assert deeper.base_T_grasp[2, 3] == pytest.approx(0.08, abs=1e-6)
 
 

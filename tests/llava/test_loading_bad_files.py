@@ -40,7 +40,9 @@ def test_a_processor_config_of_the_wrong_shape_is_a_model_load_error(copy: Path,
     assert caught.value.key == "predictor.model"
 
 
-@pytest.mark.parametrize("content", [b"", b"\xff" * 64, b"\x10\x00\x00\x00\x00\x00\x00\x00{not json}xxxxxx"], ids=["empty", "garbage", "bad-header"])
+@pytest.mark.parametrize(
+    "content", [b"", b"\xff" * 64, b"\x10\x00\x00\x00\x00\x00\x00\x00{not json}xxxxxx"], ids=["empty", "garbage", "bad-header"]
+)
 def test_a_damaged_projector_file_is_a_model_load_error(tiny: Path, tmp_path: Path, content: bytes) -> None:
     run = tmp_path / "run"
     run.mkdir()

@@ -76,7 +76,9 @@ def _edited(part: str, name: str, value: int, model: Path = SHIPPED) -> dict:
     ],
     ids=lambda v: v.name if isinstance(v, Path) else str(v),
 )
-def test_one_size_that_differs_from_the_weights_is_named_with_both_values(tmp_path, nothing_is_built, model, part, name, value, held) -> None:
+def test_one_size_that_differs_from_the_weights_is_named_with_both_values(
+    tmp_path, nothing_is_built, model, part, name, value, held
+) -> None:
     copy = _copy(tmp_path, _edited(part, name, value, model), model)
     with pytest.raises(ModelLoadError, match=rf"{part}\.{name}={value}\b.*holds {held}\b"):
         load_vlm(copy, device="cpu")

@@ -85,8 +85,24 @@ def test_a_refinement_moves_the_shipped_models_grasp_and_every_turn_is_logged(tm
     objects = write_objects(tmp_path / "mug.yaml", household_doc, ["red_mug"])
     script = tmp_path / "operator.yaml"
     script.write_text("trials:\n  - object: red_mug\n    refinements: [grasp the handle instead]\n")
-    assert main(["run", "--objects", str(objects), "--model", str(MODELS / "rt-sim-tiny"), "--limit", "2",
-                 "--operator-script", str(script), "--out", str(tmp_path / "logs")]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--objects",
+                str(objects),
+                "--model",
+                str(MODELS / "rt-sim-tiny"),
+                "--limit",
+                "2",
+                "--operator-script",
+                str(script),
+                "--out",
+                str(tmp_path / "logs"),
+            ]
+        )
+        == 0
+    )
     session = next((tmp_path / "logs").iterdir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
     fmt = answer_format("rt")

@@ -13,8 +13,17 @@ from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.llava.vision_towers import VISION_TOWERS, ConvStemTower, vision_tower
 
-CONV = TinySpec(vision_tower="conv-stem", image_size_px=64, patch_size_px=16, vision_hidden=32, vision_layers=1,
-                text_hidden=32, text_layers=1, vocab_size=500, sincos_positions=True)
+CONV = TinySpec(
+    vision_tower="conv-stem",
+    image_size_px=64,
+    patch_size_px=16,
+    vision_hidden=32,
+    vision_layers=1,
+    text_hidden=32,
+    text_layers=1,
+    vocab_size=500,
+    sincos_positions=True,
+)
 
 
 @pytest.fixture(scope="module")
@@ -33,8 +42,9 @@ def test_the_conv_stem_tower_is_a_hybrid_vit_behind_convolutions(conv_folder: Pa
     convolutions = [m for m in model.model.vision_tower.modules() if isinstance(m, torch.nn.Conv2d)]
     assert len(convolutions) >= 5, "a stem of several convolutions, not one patch projection"
     assert any(c.kernel_size[0] > 1 and c.kernel_size[0] < c.stride[0] * 4 for c in convolutions)
-    assert not any(isinstance(m, torch.nn.modules.batchnorm._BatchNorm) for m in model.model.vision_tower.modules()), \
+    assert not any(isinstance(m, torch.nn.modules.batchnorm._BatchNorm) for m in model.model.vision_tower.modules()), (
         "no batch statistics: training and inference compute the same function"
+    )
 
 
 def test_the_prompt_has_one_image_token_per_16_px_and_the_tower_fills_them(conv_folder: Path) -> None:
@@ -46,8 +56,11 @@ def test_the_prompt_has_one_image_token_per_16_px_and_the_tower_fills_them(conv_
     batch = processor(images=np.zeros((400, 400, 3), np.uint8), text="USER: <image>\nGrasp it. ASSISTANT:", return_tensors="pt")
     assert int((batch["input_ids"] == model.config.image_token_id).sum()) == (64 // 16) ** 2
     with torch.no_grad():
-        features = model.model.get_image_features(pixel_values=batch["pixel_values"], vision_feature_layer=model.config.vision_feature_layer,
-                                                  vision_feature_select_strategy=model.config.vision_feature_select_strategy).pooler_output
+        features = model.model.get_image_features(
+            pixel_values=batch["pixel_values"],
+            vision_feature_layer=model.config.vision_feature_layer,
+            vision_feature_select_strategy=model.config.vision_feature_select_strategy,
+        ).pooler_output
         assert tuple(features[0].shape) == (16, 32)
         model(**batch)  # the image features fill the image tokens exactly
 
@@ -68,7 +81,9 @@ def test_a_saved_conv_stem_model_loads_with_the_same_outputs_and_answers(conv_fo
         assert torch.equal(vlm.model(**batch).logits, again.model(**batch).logits)
     from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, Turn
 
-    predictor = RtGraspPredictor(RtGraspPredictorConfig(model=str(conv_folder), max_reasoning_tokens=4, variant="no-reasoning-a"), vlm=again)
+    predictor = RtGraspPredictor(
+        RtGraspPredictorConfig(model=str(conv_folder), max_reasoning_tokens=4, variant="no-reasoning-a"), vlm=again
+    )
     prediction = predictor.answer(Conversation(np.full((400, 400, 3), 90, np.uint8), [Turn("user", "Grasp it.")]))
     assert 0.0 <= prediction.x <= 1.0 and 0.0 <= prediction.y <= 1.0, "constrained decoding gives a pose"
 
@@ -93,15 +108,20 @@ def test_the_image_differs_in_a_thin_detail_and_so_do_the_image_features(conv_fo
     handle[180:220, 150:160] = 20  # a 10 px bar, inside one token's 100 px of the crop
     pixels = processor.image_processor([plain, handle], return_tensors="pt")["pixel_values"]
     with torch.no_grad():
-        a, b = model.model.get_image_features(pixel_values=pixels, vision_feature_layer=-1, vision_feature_select_strategy="default").pooler_output
+        a, b = model.model.get_image_features(
+            pixel_values=pixels, vision_feature_layer=-1, vision_feature_select_strategy="default"
+        ).pooler_output
     assert not torch.allclose(a, b)
 
 
-@pytest.mark.parametrize(("changes", "message"), [
-    ({"patch_size_px": 10, "image_size_px": 60}, "--patch-size 16"),
-    ({"vision_hidden": 48}, "divisible by 32"),
-    ({"image_size_px": 72}, "not a multiple"),
-])
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"patch_size_px": 10, "image_size_px": 60}, "--patch-size 16"),
+        ({"vision_hidden": 48}, "divisible by 32"),
+        ({"image_size_px": 72}, "not a multiple"),
+    ],
+)
 def test_sizes_the_conv_stem_cannot_build_are_refused(changes: dict, message: str, tmp_path: Path) -> None:
     from dataclasses import replace
 
@@ -120,14 +140,40 @@ def test_an_unknown_tower_names_the_known_ones() -> None:
 
 def test_model_tiny_builds_a_conv_stem_model_from_the_command_line(tmp_path: Path) -> None:
     out = tmp_path / "m"
-    assert main(["model", "tiny", "--out", str(out), "--vision-tower", "conv-stem", "--image-size", "32", "--patch-size", "16",
-                 "--vision-hidden", "32", "--text-hidden", "32", "--text-layers", "1", "--vocab-size", "500"]) == 0
+    assert (
+        main(
+            [
+                "model",
+                "tiny",
+                "--out",
+                str(out),
+                "--vision-tower",
+                "conv-stem",
+                "--image-size",
+                "32",
+                "--patch-size",
+                "16",
+                "--vision-hidden",
+                "32",
+                "--text-hidden",
+                "32",
+                "--text-layers",
+                "1",
+                "--vocab-size",
+                "500",
+            ]
+        )
+        == 0
+    )
     config = json.loads((out / "config.json").read_text())
     assert config["vision_config"]["model_type"] == "dpt" and config["vision_feature_layer"] == -1
 
 
 def test_model_tiny_refuses_a_conv_stem_patch_size_with_one_line(tmp_path: Path, capsys) -> None:
-    assert main(["model", "tiny", "--out", str(tmp_path / "m"), "--vision-tower", "conv-stem", "--image-size", "60", "--patch-size", "10"]) == 2
+    assert (
+        main(["model", "tiny", "--out", str(tmp_path / "m"), "--vision-tower", "conv-stem", "--image-size", "60", "--patch-size", "10"])
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert "--patch-size 16" in err and "\n" not in err
     assert not (tmp_path / "m").exists()

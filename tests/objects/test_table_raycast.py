@@ -14,8 +14,14 @@ from tests.conftest import five_placements
 
 
 def thing(*parts) -> ObjectSpec:
-    return ObjectSpec(name="thing", category="toy", mass_kg=0.1, rgba=(0.5, 0.5, 0.5, 1), shape=parts,
-                      placements=five_placements(Placement(x=0.0, y=0.0, yaw=0.0)))
+    return ObjectSpec(
+        name="thing",
+        category="toy",
+        mass_kg=0.1,
+        rgba=(0.5, 0.5, 0.5, 1),
+        shape=parts,
+        placements=five_placements(Placement(x=0.0, y=0.0, yaw=0.0)),
+    )
 
 
 PARTS = [
@@ -59,6 +65,7 @@ def test_a_hollow_cylinder_is_seen_into_and_the_fingers_close_on_its_wall() -> N
     bowl = HollowCylinderPart(pos=(0.0, 0.0, 0.03), radius=0.065, height=0.06, wall=0.006, floor=0.006)
     scene = TableScene(make_transform(np.eye(3), [0.5, 0.0, 0.0]))
     scene.place(thing(bowl), Placement(x=0.0, y=0.0, yaw=0.0))
+
     def height_below(x_m: float) -> float:
         t, _ = scene.render(np.array([0.5 + x_m, 0.0, 0.8]), np.array([[0.0, 0.0, -1.0]]))
         return float(0.8 - t[0])

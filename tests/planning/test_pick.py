@@ -32,7 +32,13 @@ def test_the_sequence_is_home_pregrasp_grasp_close_lift_hold_home_open(panda) ->
     kinds = [s.action if isinstance(s, GripperStep) else type(s).__name__ for s in plan.steps]
     assert kinds == ["MoveStep", "MoveStep", "grasp", "MoveStep", "WaitStep", "MoveStep", "open"]
     assert [s.role for s in plan.steps] == [
-        StepRole.APPROACH, StepRole.APPROACH, StepRole.GRASP, StepRole.LIFT, StepRole.LIFT, StepRole.HOME, StepRole.HOME,
+        StepRole.APPROACH,
+        StepRole.APPROACH,
+        StepRole.GRASP,
+        StepRole.LIFT,
+        StepRole.LIFT,
+        StepRole.HOME,
+        StepRole.HOME,
     ]
     assert next(s for s in plan.steps if isinstance(s, WaitStep)).duration_s == 1.0
     names = [t.name for t in plan.trajectories]

@@ -19,8 +19,12 @@ from tests.conftest import five_placements, place
 def box(size: tuple[float, float, float], yaw: float, x: float = 0.03, y: float = -0.05) -> tuple[ObjectSpec, Placement]:
     placement = Placement(x=x, y=y, yaw=yaw)
     obj = ObjectSpec(
-        name="box", category="box", mass_kg=0.1, rgba=(0.2, 0.4, 0.9, 1.0),
-        shape=(BoxPart(pos=(0.0, 0.0, size[2] / 2), size=size),), placements=five_placements(placement),
+        name="box",
+        category="box",
+        mass_kg=0.1,
+        rgba=(0.2, 0.4, 0.9, 1.0),
+        shape=(BoxPart(pos=(0.0, 0.0, size[2] / 2), size=size),),
+        placements=five_placements(placement),
     )
     return obj, placement
 
@@ -36,7 +40,9 @@ def predict(cell, obj, placement) -> tuple[GraspPrediction, object]:
 def test_it_closes_across_the_narrow_axis_at_the_centre(kinematic_cell, yaw: float) -> None:
     obj, placement = box((0.16, 0.04, 0.05), yaw)
     prediction, crop = predict(kinematic_cell, obj, placement)
-    target = deproject_grasp(prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics, kinematic_cell.calibration.base_T_camera)
+    target = deproject_grasp(
+        prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics, kinematic_cell.calibration.base_T_camera
+    )
     centre = np.array(kinematic_cell.config.table.origin_m[:2]) + [placement.x, placement.y]
     np.testing.assert_allclose(target.surface_point_base_m[:2], centre, atol=0.006)
     assert target.surface_point_base_m[2] == pytest.approx(0.05, abs=0.003)
@@ -50,7 +56,10 @@ def test_when_the_narrow_axis_is_too_wide_it_tries_the_other(kinematic_cell) -> 
     # variance, so y stays the minor principal axis, yet its extent is 8.5 cm; along x, 7.2 cm.
     placement = Placement(x=0.02, y=0.0, yaw=0.3)
     obj = ObjectSpec(
-        name="t_piece", category="toy", mass_kg=0.1, rgba=(0.2, 0.8, 0.2, 1.0),
+        name="t_piece",
+        category="toy",
+        mass_kg=0.1,
+        rgba=(0.2, 0.8, 0.2, 1.0),
         shape=(
             BoxPart(pos=(0.0, 0.0, 0.02), size=(0.072, 0.03, 0.04)),
             BoxPart(pos=(0.0, 0.0, 0.02), size=(0.006, 0.085, 0.04)),
@@ -58,7 +67,9 @@ def test_when_the_narrow_axis_is_too_wide_it_tries_the_other(kinematic_cell) -> 
         placements=five_placements(placement),
     )
     prediction, crop = predict(kinematic_cell, obj, placement)
-    target = deproject_grasp(prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics, kinematic_cell.calibration.base_T_camera)
+    target = deproject_grasp(
+        prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics, kinematic_cell.calibration.base_T_camera
+    )
     assert abs(math.degrees(wrap_half_pi(target.yaw_rad - 0.3))) < 5.0
     assert "long" in prediction.text
 
@@ -98,6 +109,8 @@ def test_on_mujoco_renders_it_grasps_inside_the_silhouette_across_the_narrow_axi
         silhouette = (crop.depth_m > 0) & (height > 0.005)
         h, w = crop.depth_m.shape
         assert silhouette[int(prediction.y * h), int(prediction.x * w)], f"{name} {placement}"
-        target = deproject_grasp(prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics, sim_cell.calibration.base_T_camera)
+        target = deproject_grasp(
+            prediction.x, prediction.y, prediction.theta_rad, crop.depth_m, crop.intrinsics, sim_cell.calibration.base_T_camera
+        )
         across = placement.yaw + math.pi / 2
         assert abs(math.degrees(wrap_half_pi(target.yaw_rad - across))) < 10.0, f"{name} {placement}"

@@ -94,7 +94,9 @@ def test_a_known_peak_decodes_to_its_grasp(theta: float) -> None:
     rows, cols = np.mgrid[:INPUT_PX, :INPUT_PX]
     quality = np.exp(-((rows - row) ** 2 + (cols - col) ** 2) / (2 * 6.0**2))
     width = 0.3
-    maps = np.stack([quality, np.full_like(quality, math.cos(2 * theta)), np.full_like(quality, math.sin(2 * theta)), np.full_like(quality, width)])
+    maps = np.stack(
+        [quality, np.full_like(quality, math.cos(2 * theta)), np.full_like(quality, math.sin(2 * theta)), np.full_like(quality, width)]
+    )
     peak = decode_peak(maps, CROP_PX)
     assert (peak.u_px, peak.v_px) == pytest.approx(tuple(input_to_crop_px(np.array([col, row]), CROP_PX, INPUT_PX)), abs=1e-9)
     assert peak.theta_rad == pytest.approx(theta, abs=ANGLE_TOL_RAD)

@@ -24,9 +24,13 @@ def test_the_label_names_the_backend_and_the_model_folder() -> None:
 def test_the_run_card_line_reads_the_card_next_to_the_model_or_its_run(tmp_path: Path) -> None:
     run = tmp_path / "run-7"
     (run / "model").mkdir(parents=True)
-    (run / "run_card.json").write_text(json.dumps({"settings": {"variant": "no-reasoning-a", "strategy": "full"}, "steps": 12,
-                                                   "final_validation_accuracy": 0.5}))
+    (run / "run_card.json").write_text(
+        json.dumps({"settings": {"variant": "no-reasoning-a", "strategy": "full"}, "steps": 12, "final_validation_accuracy": 0.5})
+    )
     line = run_card_line(RtGraspPredictorConfig(model=str(run / "model")))
-    assert line == f"model run-7: {run / 'model'}; run card {run / 'run_card.json'} (variant no-reasoning-a, strategy full, 12 steps, validation accuracy 50.0%)"
+    assert (
+        line
+        == f"model run-7: {run / 'model'}; run card {run / 'run_card.json'} (variant no-reasoning-a, strategy full, 12 steps, validation accuracy 50.0%)"
+    )
     assert run_card_line(RtGraspPredictorConfig(model=str(tmp_path / "bare"))) == f"model bare: {tmp_path / 'bare'}; no run card"
     assert run_card_line(GeometricPredictorConfig()) is None

@@ -151,8 +151,21 @@ def test_run_with_a_model_server_in_the_sim(server: FixtureServer, tmp_path: Pat
     from rtgrasp_robot.cli.main import main
 
     server.mode = "ok"
-    rc = main(["run", "--objects", str(screwdriver_objects), "--model-server", server.url, "--model-name", "tiny",
-               "--limit", "1", "--out", str(tmp_path)])
+    rc = main(
+        [
+            "run",
+            "--objects",
+            str(screwdriver_objects),
+            "--model-server",
+            server.url,
+            "--model-name",
+            "tiny",
+            "--limit",
+            "1",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert rc == 0
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     record = json.loads((session / "journal.jsonl").read_text().splitlines()[0])
@@ -167,7 +180,9 @@ def test_a_served_model_of_each_variant_is_parsed_as_that_variant_and_constraine
     prediction = client(server, variant=variant).predict(observation(np.zeros((400, 400, 3), np.uint8)))
     assert (prediction.x, prediction.y, prediction.theta_rad) == pytest.approx((SERVED_POSE.x, SERVED_POSE.y, SERVED_POSE.theta_rad))
     regex = server.requests[-1]["structured_outputs"]["regex"]
-    assert regex == answer_regex(answer_format(variant)) and re.fullmatch(regex, prediction.text), "the request holds the answer to the variant's form"
+    assert regex == answer_regex(answer_format(variant)) and re.fullmatch(regex, prediction.text), (
+        "the request holds the answer to the variant's form"
+    )
     server.mode = "ok"
 
 
@@ -202,8 +217,24 @@ def test_run_with_a_served_no_reasoning_a_model(server: FixtureServer, tmp_path:
     from rtgrasp_robot.cli.main import main
 
     server.mode = "no-reasoning-a"
-    rc = main(["run", "--objects", str(screwdriver_objects), "--model-server", server.url, "--model-name", "tiny",
-               "--model-variant", "no-reasoning-a", "--limit", "1", "--yes", "--out", str(tmp_path)])
+    rc = main(
+        [
+            "run",
+            "--objects",
+            str(screwdriver_objects),
+            "--model-server",
+            server.url,
+            "--model-name",
+            "tiny",
+            "--model-variant",
+            "no-reasoning-a",
+            "--limit",
+            "1",
+            "--yes",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     server.mode = "ok"
     assert rc == 0
     session = next(p for p in tmp_path.iterdir() if p.is_dir())

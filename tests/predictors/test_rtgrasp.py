@@ -105,8 +105,16 @@ def train_on_one_answer(model_dir: Path, image: np.ndarray, answer: str, steps: 
     model.save_pretrained(model_dir)
 
 
-@pytest.mark.parametrize(("variant", "tokenizer"), [("rt", "byte-level"), ("no-reasoning-a", "byte-level"), ("no-reasoning-b", "byte-level"),
-                                                    ("rt", "llama"), ("no-reasoning-a", "llama")])
+@pytest.mark.parametrize(
+    ("variant", "tokenizer"),
+    [
+        ("rt", "byte-level"),
+        ("no-reasoning-a", "byte-level"),
+        ("no-reasoning-b", "byte-level"),
+        ("rt", "llama"),
+        ("no-reasoning-a", "llama"),
+    ],
+)
 @pytest.mark.slow
 def test_a_trained_tiny_model_reproduces_its_answer_through_the_predictor(tmp_path: Path, variant: str, tokenizer: str) -> None:
     trained = build_tiny_vlm(tmp_path / "trained", TinySpec(tokenizer=tokenizer))
@@ -153,8 +161,21 @@ def test_run_uses_the_model_in_the_simulated_workcell(tiny_dir: Path, tmp_path: 
     from rtgrasp_robot.record import entities as E
     from rtgrasp_robot.record.reader import read_trial_log
 
-    rc = main(["run", "--objects", str(screwdriver_objects), "--model", str(tiny_dir), "--limit", "2",
-               "--set", "predictor.max_reasoning_tokens=16", "--out", str(tmp_path)])
+    rc = main(
+        [
+            "run",
+            "--objects",
+            str(screwdriver_objects),
+            "--model",
+            str(tiny_dir),
+            "--limit",
+            "2",
+            "--set",
+            "predictor.max_reasoning_tokens=16",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert rc == 0
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
@@ -236,9 +257,25 @@ def test_interactive_trials_take_refinements_and_log_every_turn(tiny_dir: Path, 
 def test_run_records_an_unparseable_answer_as_a_failed_trial_and_goes_on(tiny_dir: Path, tmp_path: Path, screwdriver_objects: Path) -> None:
     from rtgrasp_robot.cli.main import main
 
-    rc = main(["run", "--objects", str(screwdriver_objects), "--model", str(tiny_dir), "--limit", "2",
-               "--set", "predictor.constrained=false", "--set", "predictor.max_reasoning_tokens=8",
-               "--set", "predictor.max_pose_tokens=8", "--out", str(tmp_path)])
+    rc = main(
+        [
+            "run",
+            "--objects",
+            str(screwdriver_objects),
+            "--model",
+            str(tiny_dir),
+            "--limit",
+            "2",
+            "--set",
+            "predictor.constrained=false",
+            "--set",
+            "predictor.max_reasoning_tokens=8",
+            "--set",
+            "predictor.max_pose_tokens=8",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert rc == 0
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]

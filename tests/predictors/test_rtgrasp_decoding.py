@@ -105,7 +105,9 @@ def random_llava(tiny_dir: Path, kv_heads: int):
 
 
 @pytest.mark.parametrize(("kind", "kv_heads"), [("llama", 4), ("llama", 2), ("modules", 2)])
-def test_a_stepper_gives_transformers_own_logits_step_by_step_in_chunks_and_past_its_capacity(tiny_dir: Path, kind: str, kv_heads: int) -> None:
+def test_a_stepper_gives_transformers_own_logits_step_by_step_in_chunks_and_past_its_capacity(
+    tiny_dir: Path, kind: str, kv_heads: int
+) -> None:
     import torch
 
     model = random_llava(tiny_dir, kv_heads)
@@ -256,8 +258,21 @@ def test_sampling_needs_a_decoder_that_samples(tiny_dir: Path, tmp_path: Path, c
     monkeypatch.setattr(predictor_module, "load_vlm", lambda *a, **k: pytest.fail("the settings are checked before the model loads"))
     with pytest.raises(ConfigError, match="predictor.decoder.*greedy"):
         predictor(tiny_dir, decoder="lean", sample=True)
-    assert "predictor.decoder=generate" in one_line_error(capsys, "run", "--objects", str(HOUSEHOLD), "--model", str(tiny_dir), "--yes", "--out", str(tmp_path),
-                                                         "--set", "predictor.decoder=lean", "--set", "predictor.sample=true")
+    assert "predictor.decoder=generate" in one_line_error(
+        capsys,
+        "run",
+        "--objects",
+        str(HOUSEHOLD),
+        "--model",
+        str(tiny_dir),
+        "--yes",
+        "--out",
+        str(tmp_path),
+        "--set",
+        "predictor.decoder=lean",
+        "--set",
+        "predictor.sample=true",
+    )
     monkeypatch.undo()
     assert isinstance(predictor(tiny_dir, sample=True).decoder, GenerateDecoder), "auto samples through generate"
     from rtgrasp_robot.workcell.schema import load_workcell

@@ -55,11 +55,13 @@ def transform(readout: TrialReadout, entity: str, row: int = -1) -> dict[str, tu
 
 
 def quaternion_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def base_T(frame: str, tree: dict[str, tuple[str, np.ndarray]], root: str) -> np.ndarray:
@@ -90,7 +92,10 @@ def test_both_arms_hold_every_link_of_the_urdf(logged) -> None:
         for link in LINKS:
             entity = f"{arm}/panda/visual_geometries/{link}/visual_0"
             assert readout.count(entity) >= 1, entity
-    colours = {arm: readout.first(f"{arm}/panda/visual_geometries/panda_link3/visual_0", "Asset3D:albedo_factor") for arm in (E.ARM_EXECUTED, E.ARM_PLANNED)}
+    colours = {
+        arm: readout.first(f"{arm}/panda/visual_geometries/panda_link3/visual_0", "Asset3D:albedo_factor")
+        for arm in (E.ARM_EXECUTED, E.ARM_PLANNED)
+    }
     assert colours[E.ARM_EXECUTED] & 0xFF == 0xFF and colours[E.ARM_PLANNED] & 0xFF < 0xFF  # the ghost is translucent
 
 

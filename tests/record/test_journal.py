@@ -113,10 +113,10 @@ def _apply(data: bytes, ops: list[tuple[int, str, bytes]]) -> tuple[bytes, list[
             data = data[:offset] + payload + data[offset:]
             spans.append((offset, offset + 1, kind))
         elif kind == "delete":
-            data = data[:offset] + data[offset + len(payload):]
+            data = data[:offset] + data[offset + len(payload) :]
             spans.append((offset, offset + len(payload), kind))
         else:
-            data = data[:offset] + payload + data[offset + len(payload):]
+            data = data[:offset] + payload + data[offset + len(payload) :]
             spans.append((offset, offset + len(payload), kind))
     return data, spans
 
@@ -204,7 +204,10 @@ def test_a_plan_grows_with_limit_and_never_shrinks(tmp_path: Path) -> None:
         (b"\xff\xfe\x00binary", "cannot read"),
         (b"[1, 2]", "a JSON list"),
         (json.dumps({**META, "format": "rtgrasp-session/1"}).encode(), "this version resumes 'rtgrasp-session/2'"),
-        (json.dumps({k: v for k, v in {**META, "format": "rtgrasp-session/2"}.items() if k != "workcell"}).encode(), "'workcell' is missing"),
+        (
+            json.dumps({k: v for k, v in {**META, "format": "rtgrasp-session/2"}.items() if k != "workcell"}).encode(),
+            "'workcell' is missing",
+        ),
         (json.dumps({**META, "format": "rtgrasp-session/2", "plan": {"trials": "cup-1"}}).encode(), "'plan.trials' must be"),
         (json.dumps({**META, "format": "rtgrasp-session/2", "plan": {"trials": ["cup-1"], "limit": 0}}).encode(), "'plan.limit'"),
     ],
@@ -220,7 +223,9 @@ def _hold_lock_in_a_child(session: Path) -> subprocess.Popen:
         "import sys; from pathlib import Path; from rtgrasp_robot.record.journal import SessionDir\n"
         "lock = SessionDir.open(Path(sys.argv[1])).lock(); lock.__enter__(); print('locked', flush=True); sys.stdin.read()\n"
     )
-    child = subprocess.Popen([sys.executable, "-c", code, str(session)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=subprocess_env())
+    child = subprocess.Popen(
+        [sys.executable, "-c", code, str(session)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=subprocess_env()
+    )
     assert child.stdout.readline().strip() == "locked"
     return child
 

@@ -81,7 +81,10 @@ def test_what_is_no_failure_of_the_grasp_gets_no_feedback(outcome) -> None:
 
 
 def test_the_feedback_names_the_part_a_slipping_grasp_held() -> None:
-    assert feedback_for(TrialOutcome(Status.FAILURE, Reason.SLIPPED, held_parts=("body",))) == "The grasp slipped off the body. Grasp it again."
+    assert (
+        feedback_for(TrialOutcome(Status.FAILURE, Reason.SLIPPED, held_parts=("body",)))
+        == "The grasp slipped off the body. Grasp it again."
+    )
     assert feedback_for(TrialOutcome(Status.FAILURE, Reason.SLIPPED, held_parts=())) == "The grasp slipped off the object. Grasp it again."
 
 

@@ -19,8 +19,18 @@ against a hang on a loaded machine (twice this stays under pytest's 300 s timeou
 
 def write_log(path: Path, samples: int = 500) -> None:
     log = TrialLog(path, "thing-1", "test")
-    log.info(trial_id="thing-1", object_name="thing", category="toy", placement=1, x_m=0.0, y_m=0.01, yaw_rad=0.2,
-             instruction="grab", predictor="geometric", driver="mock")
+    log.info(
+        trial_id="thing-1",
+        object_name="thing",
+        category="toy",
+        placement=1,
+        x_m=0.0,
+        y_m=0.01,
+        yaw_rad=0.2,
+        instruction="grab",
+        predictor="geometric",
+        driver="mock",
+    )
     log.phase("captured")
     log.predictor_text("a text")
     log.phase("predicted")
@@ -90,8 +100,12 @@ def test_a_live_sink_streams_the_trial_to_a_viewer_while_the_file_is_written(tmp
         port = probe.getsockname()[1]
     received = tmp_path / "received.rrd"
     rerun_cli = Path(sys.executable).parent / "rerun"
-    server = subprocess.Popen([str(rerun_cli), "--bind", "127.0.0.1", "--port", str(port), "--save", str(received)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    server = subprocess.Popen(
+        [str(rerun_cli), "--bind", "127.0.0.1", "--port", str(port), "--save", str(received)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     try:
         deadline = time.monotonic() + VIEWER_GUARD_S
         while time.monotonic() < deadline:
@@ -100,8 +114,18 @@ def test_a_live_sink_streams_the_trial_to_a_viewer_while_the_file_is_written(tmp
                     break
             time.sleep(0.1)
         log = TrialLog(tmp_path / "thing-1.rrd", "thing-1", "test", live_url=f"rerun+http://127.0.0.1:{port}/proxy")
-        log.info(trial_id="thing-1", object_name="thing", category="toy", placement=1, x_m=0.0, y_m=0.0, yaw_rad=0.0,
-                 instruction="grab", predictor="p", driver="d")
+        log.info(
+            trial_id="thing-1",
+            object_name="thing",
+            category="toy",
+            placement=1,
+            x_m=0.0,
+            y_m=0.0,
+            yaw_rad=0.0,
+            instruction="grab",
+            predictor="p",
+            driver="d",
+        )
         log.turn(0, "user", "grab it by the handle")
         log.phase("started")
         log.close()

@@ -56,8 +56,13 @@ def test_a_session_of_trial_logs_keeps_no_finished_recording_alive(tmp_path: Pat
         one_trial(k)
     assert _recording_threads() <= settled, "every finished trial's recording stream is freed, with its threads and data"
     assert read_trial_log(tmp_path / "thing-11.rrd").count(E.CROP) == 1
-    printed = subprocess.run([str(Path(sys.executable).parent / "rerun"), "rrd", "print", "-v", str(tmp_path / "thing-11.rrd")],
-                             capture_output=True, check=False, text=True, timeout=guard_s(120))
+    printed = subprocess.run(
+        [str(Path(sys.executable).parent / "rerun"), "rrd", "print", "-v", str(tmp_path / "thing-11.rrd")],
+        capture_output=True,
+        check=False,
+        text=True,
+        timeout=guard_s(120),
+    )
     assert printed.returncode == 0 and "Blueprint" in printed.stdout, "a later trial's file still carries the viewer's layout"
 
 

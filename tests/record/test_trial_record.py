@@ -71,12 +71,37 @@ def test_todays_lines_hold_what_the_readers_take(tmp_path: Path) -> None:
 
 
 OLDER = [
-    ({"trial": "cup-1", "status": "success", "reason": "lifted"}, "the fewest keys a line ever had (report's and resume's tests write them)"),
-    ({"trial": "cup-1", "object": "cup", "placement": 1, "status": "failure", "reason": "missed", "detail": "", "gripper_width_m": 0.0,
-      "prediction": {"x": 0.5, "y": 0.5, "theta_rad": 0.1}, "grasp_base": None, "durations_s": {}, "rrd": "cup-1.rrd"},
-     "no category, no finished_at, a prediction without its text"),
-    ({"trial": "cup-2", "status": "success", "reason": "lifted", "hand": {"max_width_m": None, "max_sink_m": 0.0}, "held_parts": [],
-      "a key of a later version": [1, 2]}, "an unmeasured width, and a key this version does not know"),
+    (
+        {"trial": "cup-1", "status": "success", "reason": "lifted"},
+        "the fewest keys a line ever had (report's and resume's tests write them)",
+    ),
+    (
+        {
+            "trial": "cup-1",
+            "object": "cup",
+            "placement": 1,
+            "status": "failure",
+            "reason": "missed",
+            "detail": "",
+            "gripper_width_m": 0.0,
+            "prediction": {"x": 0.5, "y": 0.5, "theta_rad": 0.1},
+            "grasp_base": None,
+            "durations_s": {},
+            "rrd": "cup-1.rrd",
+        },
+        "no category, no finished_at, a prediction without its text",
+    ),
+    (
+        {
+            "trial": "cup-2",
+            "status": "success",
+            "reason": "lifted",
+            "hand": {"max_width_m": None, "max_sink_m": 0.0},
+            "held_parts": [],
+            "a key of a later version": [1, 2],
+        },
+        "an unmeasured width, and a key this version does not know",
+    ),
 ]
 
 
@@ -89,8 +114,14 @@ def test_older_shapes_still_read(value: dict, why: str) -> None:
 
 
 def _line_with(key: str, value: object) -> bytes:
-    body = {"trial": "cup-1", "status": "failure", "reason": "slipped", "prediction": {"x": 0.5, "y": 0.5, "theta_rad": 0.0, "text": ""},
-            "attempts_allowed": 2, "attempts": [{"attempt": 1, "status": "failure", "reason": "missed"}, {"attempt": 2, "status": "failure", "reason": "slipped"}]}
+    body = {
+        "trial": "cup-1",
+        "status": "failure",
+        "reason": "slipped",
+        "prediction": {"x": 0.5, "y": 0.5, "theta_rad": 0.0, "text": ""},
+        "attempts_allowed": 2,
+        "attempts": [{"attempt": 1, "status": "failure", "reason": "missed"}, {"attempt": 2, "status": "failure", "reason": "slipped"}],
+    }
     *parents, last = key.split(".")
     node = body
     for part in parents:
@@ -144,7 +175,16 @@ def test_a_record_is_written_with_the_keys_a_trial_reached_and_read_back_equal()
     attempt = AttemptRecord(1, Status.FAILURE, Reason.MISSED, failure_kind=FailureKind.MISSED)
     full = msgspec.structs.replace(bare, attempts_allowed=2, attempts=(attempt,), held_parts=("handle",), target_part="handle")
     assert set(json.loads(encode_record(full))["attempts"][0]) == {
-        "attempt", "status", "reason", "detail", "failure_kind", "prediction", "plan", "grasp_base", "gripper_width_m"}
+        "attempt",
+        "status",
+        "reason",
+        "detail",
+        "failure_kind",
+        "prediction",
+        "plan",
+        "grasp_base",
+        "gripper_width_m",
+    }
     assert decode_record(encode_record(full).rstrip(b"\n")) == full
     assert not full.held_by_target_part() and msgspec.structs.replace(full, status=Status.SUCCESS).held_by_target_part()
 

@@ -19,23 +19,39 @@ from tests.conftest import write_objects
 INTERVAL_ATOL = 5e-4  # the reference values below (Wilson 1927's formula, worked by hand) have 4 decimals
 
 
-def make_session(logs: Path, objects_path: Path, predictor: str, outcomes: dict[str, str], limit: int | None = None, **meta: str) -> SessionDir:
+def make_session(
+    logs: Path, objects_path: Path, predictor: str, outcomes: dict[str, str], limit: int | None = None, **meta: str
+) -> SessionDir:
     """A session of ``objects_path`` (planning its first ``limit`` trials) whose journal holds
     ``trial id -> status[:reason]`` lines, in order."""
     objects = load_objects(objects_path)
     trial_ids = [f"{o.name}-{k}" for o in objects.objects for k in range(1, len(o.placements) + 1)]
-    session = SessionDir.create(logs, objects_path.stem, {
-        "objects_path": str(objects_path.resolve()), "objects_sha256": objects.sha256,
-        "plan": SessionPlan.choose(trial_ids, limit).to_dict(),
-        "predictor": predictor, "driver": "mock", "camera": "sim", "workcell": {}, **meta,
-    })
+    session = SessionDir.create(
+        logs,
+        objects_path.stem,
+        {
+            "objects_path": str(objects_path.resolve()),
+            "objects_sha256": objects.sha256,
+            "plan": SessionPlan.choose(trial_ids, limit).to_dict(),
+            "predictor": predictor,
+            "driver": "mock",
+            "camera": "sim",
+            "workcell": {},
+            **meta,
+        },
+    )
     for trial_id, outcome in outcomes.items():
         for attempt in outcome.split(","):
             status, _, reason = attempt.partition(":")
-            session.journal.append(TrialRecord(
-                trial_id, Status(status), Reason(reason or ("lifted" if status == "success" else "missed")),
-                object=trial_id.rsplit("-", 1)[0], placement=int(trial_id.rsplit("-", 1)[1]),
-            ))
+            session.journal.append(
+                TrialRecord(
+                    trial_id,
+                    Status(status),
+                    Reason(reason or ("lifted" if status == "success" else "missed")),
+                    object=trial_id.rsplit("-", 1)[0],
+                    placement=int(trial_id.rsplit("-", 1)[1]),
+                )
+            )
     return session
 
 
@@ -64,8 +80,12 @@ def test_the_wilson_interval_needs_trials_and_sane_counts() -> None:
 
 
 def test_sessions_of_one_object_file_compare_per_object_and_overall(tmp_path: Path, two_objects: Path) -> None:
-    first = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver") | every_trial("failure:no_grasp", "red_mug"))
-    second = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver", "red_mug") | {"red_mug-2": "failure:slipped"})
+    first = make_session(
+        tmp_path, two_objects, "geometric", every_trial("success", "screwdriver") | every_trial("failure:no_grasp", "red_mug")
+    )
+    second = make_session(
+        tmp_path, two_objects, "geometric", every_trial("success", "screwdriver", "red_mug") | {"red_mug-2": "failure:slipped"}
+    )
     third = make_session(tmp_path, two_objects, "grconvnet", every_trial("failure:missed", "screwdriver", "red_mug"))
     comparison = compare([first, second, third])
     assert [c.label for c in comparison.columns] == [f"geometric ({first.name})", f"geometric ({second.name})", "grconvnet"]
@@ -141,7 +161,9 @@ def test_only_trials_every_plan_holds_are_compared_and_torn_lines_are_said(tmp_p
 
 
 def test_the_csv_holds_the_table(tmp_path: Path, two_objects: Path) -> None:
-    first = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver") | {"red_mug-1": "success", "red_mug-2": "failure"})
+    first = make_session(
+        tmp_path, two_objects, "geometric", every_trial("success", "screwdriver") | {"red_mug-1": "success", "red_mug-2": "failure"}
+    )
     second = make_session(tmp_path, two_objects, "grconvnet", every_trial("failure", "screwdriver"))
     comparison = compare([first, second])
     rows = list(csv.reader(write_csv(comparison, tmp_path / "report.csv").open()))
@@ -164,8 +186,10 @@ def test_bad_input_is_refused_with_what_to_pass(tmp_path: Path, two_objects: Pat
 def test_a_model_session_is_named_by_the_model_it_loaded(tmp_path: Path, two_objects: Path) -> None:
     shipped = {"predictor": {"type": "rtgrasp", "model": "/repo/models/rt-sim-tiny"}}
     trained = {"predictor": {"type": "rtgrasp", "model": "/runs/run-no-reasoning-a-s0/model"}}
-    sessions = [make_session(tmp_path / name, two_objects, "rtgrasp", every_trial("success", "screwdriver"), workcell=workcell)
-                for name, workcell in (("a", shipped), ("b", trained))]
+    sessions = [
+        make_session(tmp_path / name, two_objects, "rtgrasp", every_trial("success", "screwdriver"), workcell=workcell)
+        for name, workcell in (("a", shipped), ("b", trained))
+    ]
     comparison = compare(sessions)
     assert [c.label for c in comparison.columns] == ["rtgrasp rt-sim-tiny", "rtgrasp run-no-reasoning-a-s0"]
 
@@ -178,11 +202,17 @@ def _with_parts(logs: Path, objects_path: Path, predictor: str, outcomes: dict[s
     for trial_id, outcome in outcomes.items():
         status, _, reason = outcome.partition(":")
         name = trial_id.rsplit("-", 1)[0]
-        session.journal.append(TrialRecord(
-            trial_id, Status(status), Reason(reason or ("lifted" if status == "success" else "missed")), object=name,
-            placement=int(trial_id.rsplit("-", 1)[1]), target_part="handle" if name == "red_mug" else None,
-            held_parts=tuple(held[trial_id]) if trial_id in held else None,
-        ))
+        session.journal.append(
+            TrialRecord(
+                trial_id,
+                Status(status),
+                Reason(reason or ("lifted" if status == "success" else "missed")),
+                object=name,
+                placement=int(trial_id.rsplit("-", 1)[1]),
+                target_part="handle" if name == "red_mug" else None,
+                held_parts=tuple(held[trial_id]) if trial_id in held else None,
+            )
+        )
     return session
 
 
@@ -197,8 +227,13 @@ def test_the_report_counts_the_successes_held_by_the_named_part_with_an_interval
     assert (tally.successes, tally.trials) == (3, 5), "a slipped grasp on the handle and a lift by the body do not count"
     assert comparison.by_named_part(hw_column) is None, "without recorded contacts the figure is absent, not guessed"
     assert comparison.part_objects() == ["red_mug"]
-    no_hold = _with_parts(tmp_path / "nohold", two_objects, "geometric", outcomes | every_trial("failure:no_grasp", "red_mug"),
-                          {f"screwdriver-{k}": ["handle"] for k in range(1, 6)})
+    no_hold = _with_parts(
+        tmp_path / "nohold",
+        two_objects,
+        "geometric",
+        outcomes | every_trial("failure:no_grasp", "red_mug"),
+        {f"screwdriver-{k}": ["handle"] for k in range(1, 6)},
+    )
     tally = compare([no_hold]).by_named_part(compare([no_hold]).columns[0], "red_mug")
     assert (tally.successes, tally.trials) == (0, 5), "trials that never reached the hold count, as not held"
     text = format_report(comparison)
@@ -215,24 +250,45 @@ def _attempts_session(logs: Path, objects_path: Path, predictor: str, trials: di
     """A session of ``run --attempts 3`` whose records end as their last attempt: ``trial id -> [attempt statuses]``."""
     session = make_session(logs, objects_path, predictor, {}, attempts=3)
     for trial_id, statuses in trials.items():
-        attempts = tuple(AttemptRecord(k, Status(s), Reason.LIFTED if s == "success" else Reason.MISSED) for k, s in enumerate(statuses, start=1))
-        session.journal.append(TrialRecord(
-            trial_id, attempts[-1].status, attempts[-1].reason, object=trial_id.rsplit("-", 1)[0],
-            placement=int(trial_id.rsplit("-", 1)[1]), attempts_allowed=3, attempts=attempts,
-        ))
+        attempts = tuple(
+            AttemptRecord(k, Status(s), Reason.LIFTED if s == "success" else Reason.MISSED) for k, s in enumerate(statuses, start=1)
+        )
+        session.journal.append(
+            TrialRecord(
+                trial_id,
+                attempts[-1].status,
+                attempts[-1].reason,
+                object=trial_id.rsplit("-", 1)[0],
+                placement=int(trial_id.rsplit("-", 1)[1]),
+                attempts_allowed=3,
+                attempts=attempts,
+            )
+        )
     return session
 
 
 def test_the_report_gives_success_at_the_first_attempt_and_within_the_attempts(tmp_path: Path, two_objects: Path) -> None:
-    first = _attempts_session(tmp_path, two_objects, "rtgrasp", {
-        "screwdriver-1": ["success"], "screwdriver-2": ["failure", "success"], "screwdriver-3": ["failure", "failure", "success"],
-        "screwdriver-4": ["failure", "failure", "failure"], "screwdriver-5": ["success"],
-    })
+    first = _attempts_session(
+        tmp_path,
+        two_objects,
+        "rtgrasp",
+        {
+            "screwdriver-1": ["success"],
+            "screwdriver-2": ["failure", "success"],
+            "screwdriver-3": ["failure", "failure", "success"],
+            "screwdriver-4": ["failure", "failure", "failure"],
+            "screwdriver-5": ["success"],
+        },
+    )
     second = _attempts_session(tmp_path, two_objects, "rtgrasp", {f"screwdriver-{k}": ["failure", "success"] for k in range(1, 6)})
     once = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver") | {"screwdriver-2": "failure"})
     comparison = compare([first, second, once])
     tallies = [comparison.by_attempt(c) for c in comparison.columns]
-    assert [(t.first.successes, t.within.successes, t.within.trials, t.allowed) for t in tallies] == [(2, 4, 5, 3), (0, 5, 5, 3), (4, 4, 5, 1)]
+    assert [(t.first.successes, t.within.successes, t.within.trials, t.allowed) for t in tallies] == [
+        (2, 4, 5, 3),
+        (0, 5, 5, 3),
+        (4, 4, 5, 1),
+    ]
     overall = comparison.by_attempt_overall()
     assert (overall.first.successes, overall.within.successes, overall.first.trials) == (6, 13, 15)
     lines = format_report(comparison).splitlines()

@@ -49,8 +49,13 @@ def grasp(cell, obj, local_xy, closing_yaw_rad, tcp_z_m, force_n=20.0, placement
 
 def judge(width, snapshot, lift):
     return judge_simulated(
-        lift_at_end_m=lift, lift_after_hold_m=lift, width_after_close_m=width, collision=None,
-        min_lift_m=GraspConfig().min_lift_m, min_width_m=GraspConfig().success_min_width_m, hand=snapshot.hand,
+        lift_at_end_m=lift,
+        lift_after_hold_m=lift,
+        width_after_close_m=width,
+        collision=None,
+        min_lift_m=GraspConfig().min_lift_m,
+        min_width_m=GraspConfig().success_min_width_m,
+        hand=snapshot.hand,
     )
 
 
@@ -81,7 +86,13 @@ def test_a_body_pushed_between_the_pads_cannot_drive_a_finger_past_its_travel(si
 def test_a_finger_past_its_travel_is_refused_naming_the_width() -> None:
     hand = H.HandContact(max_width_m=H.STROKE_M + 0.0012, max_sink_m=0.0002)
     status, reason, detail = judge_simulated(
-        lift_at_end_m=0.15, lift_after_hold_m=0.15, width_after_close_m=0.05, collision=None, min_lift_m=0.05, min_width_m=0.003, hand=hand,
+        lift_at_end_m=0.15,
+        lift_after_hold_m=0.15,
+        width_after_close_m=0.05,
+        collision=None,
+        min_lift_m=0.05,
+        min_width_m=0.003,
+        hand=hand,
     )
     assert (status, reason) == (Status.FAILURE, Reason.IMPOSSIBLE_GRASP) and "81.2 mm" in detail
 
@@ -89,7 +100,13 @@ def test_a_finger_past_its_travel_is_refused_naming_the_width() -> None:
 def test_a_pad_sunk_into_the_object_is_refused_naming_the_depth_and_where() -> None:
     hand = H.HandContact(max_width_m=0.079, max_sink_m=0.0031, sink_where="pad_left on the body at t=1.000 s")
     status, reason, detail = judge_simulated(
-        lift_at_end_m=0.15, lift_after_hold_m=0.15, width_after_close_m=0.07, collision=None, min_lift_m=0.05, min_width_m=0.003, hand=hand,
+        lift_at_end_m=0.15,
+        lift_after_hold_m=0.15,
+        width_after_close_m=0.07,
+        collision=None,
+        min_lift_m=0.05,
+        min_width_m=0.003,
+        hand=hand,
     )
     assert (status, reason) == (Status.FAILURE, Reason.IMPOSSIBLE_GRASP)
     assert "3.1 mm" in detail and "pad_left on the body" in detail

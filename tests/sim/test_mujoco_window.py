@@ -24,7 +24,11 @@ def agreement(window, full, crop) -> tuple[float, float]:
 def test_a_window_renders_the_pixels_of_the_whole_frame_there(sim_cell, window) -> None:
     banana = next(o for o in load_objects(HOUSEHOLD).objects if o.name == "banana")
     place(sim_cell, banana, banana.placements[1])
-    crop = sim_cell.crop if window is None else dataclasses.replace(sim_cell.crop, u0_px=window[0], v0_px=window[1], width_px=window[2], height_px=window[3])
+    crop = (
+        sim_cell.crop
+        if window is None
+        else dataclasses.replace(sim_cell.crop, u0_px=window[0], v0_px=window[1], width_px=window[2], height_px=window[3])
+    )
     world = sim_cell.world
     full = world.render(sim_cell.calibration)
     part = world.render_window(sim_cell.calibration, crop)

@@ -82,7 +82,11 @@ def test_the_same_scene_renders_and_behaves_the_same_twice(sim_cell, soda_can) -
         ({"lift_at_end_m": 0.15, "lift_after_hold_m": 0.149, "width_after_close_m": 0.03, "collision": None}, "success", "lifted"),
         ({"lift_at_end_m": 0.15, "lift_after_hold_m": 0.0, "width_after_close_m": 0.03, "collision": None}, "failure", "slipped"),
         ({"lift_at_end_m": 0.0, "lift_after_hold_m": 0.0, "width_after_close_m": 0.001, "collision": None}, "failure", "missed"),
-        ({"lift_at_end_m": 0.0, "lift_after_hold_m": 0.0, "width_after_close_m": 0.03, "collision": "pad_left/table at t=1 s"}, "failure", "collision"),
+        (
+            {"lift_at_end_m": 0.0, "lift_after_hold_m": 0.0, "width_after_close_m": 0.03, "collision": "pad_left/table at t=1 s"},
+            "failure",
+            "collision",
+        ),
         ({"lift_at_end_m": 0.04, "lift_after_hold_m": 0.04, "width_after_close_m": 0.03, "collision": None}, "failure", "slipped"),
     ],
 )

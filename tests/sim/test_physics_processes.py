@@ -20,7 +20,9 @@ from tests.conftest import guard_s
     ],
 )
 def test_a_dead_child_is_described_by_its_signal_or_code_and_its_last_lines(tmp_path: Path, code: str, ending: str) -> None:
-    child = ChildProcess("physics simulator", [sys.executable, "-u", "-c", f"print('line one'); print('line two'); {code}"], tmp_path / "simulator.log")
+    child = ChildProcess(
+        "physics simulator", [sys.executable, "-u", "-c", f"print('line one'); print('line two'); {code}"], tmp_path / "simulator.log"
+    )
     child.start()
     assert child.process.wait(timeout=guard_s(30)) is not None
     text = child.ending()

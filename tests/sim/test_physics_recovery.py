@@ -30,11 +30,19 @@ WIDE_BOX_M = (0.14, 0.14, 0.05)
 
 def _wide_box(path):
     x, y, z = WIDE_BOX_M
-    doc = {"objects": [{
-        "name": "wide_box", "category": "box", "instruction": "Lift the wide box.", "mass_kg": 0.3, "rgba": [0.8, 0.7, 0.3, 1.0],
-        "shape": [{"type": "box", "size": [x, y, z], "pos": [0.0, 0.0, z / 2]}],
-        "placements": [{"x": 0.02 * k, "y": -0.02 * k, "yaw": 0.3 * k} for k in range(5)],
-    }]}
+    doc = {
+        "objects": [
+            {
+                "name": "wide_box",
+                "category": "box",
+                "instruction": "Lift the wide box.",
+                "mass_kg": 0.3,
+                "rgba": [0.8, 0.7, 0.3, 1.0],
+                "shape": [{"type": "box", "size": [x, y, z], "pos": [0.0, 0.0, z / 2]}],
+                "placements": [{"x": 0.02 * k, "y": -0.02 * k, "yaw": 0.3 * k} for k in range(5)],
+            }
+        ]
+    }
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
 
@@ -110,10 +118,25 @@ def test_the_shipped_learned_model_runs_the_red_mug_trials_that_used_to_stop_the
     session used to stop at red_mug-3 (issue 31)."""
     mugs = write_objects(tmp_path / "mugs.yaml", household_doc, ["red_mug"])
     command = [
-        sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(mugs), "--model", str(REPO / "models" / "no-reasoning-a-sim-tiny"),
-        "--world", "physics", "--limit", "3", "--yes", "--out", str(tmp_path / "logs"),
+        sys.executable,
+        "-m",
+        "rtgrasp_robot",
+        "run",
+        "--objects",
+        str(mugs),
+        "--model",
+        str(REPO / "models" / "no-reasoning-a-sim-tiny"),
+        "--world",
+        "physics",
+        "--limit",
+        "3",
+        "--yes",
+        "--out",
+        str(tmp_path / "logs"),
     ]
-    done = subprocess.run(command, cwd=tmp_path, env=subprocess_env() | {"MUJOCO_GL": "egl"}, capture_output=True, check=False, text=True, timeout=360)
+    done = subprocess.run(
+        command, cwd=tmp_path, env=subprocess_env() | {"MUJOCO_GL": "egl"}, capture_output=True, check=False, text=True, timeout=360
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     session = next(p for p in (tmp_path / "logs").iterdir() if p.is_dir())
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]

@@ -78,8 +78,12 @@ def test_simulator_requests_that_are_malformed_get_error_replies(household_doc, 
     from rtgrasp_robot.sim.physics.server import PhysicsServer
 
     spec = {
-        "objects": [], "calibration": str(REPO / "calibration" / "sim.yaml"), "base_T_table": np.eye(4).tolist(),
-        "home_q_rad": HOME_Q_RAD.tolist(), "hand_width_m": 0.08, "hostname_candidates": ["127.0.0.1"],
+        "objects": [],
+        "calibration": str(REPO / "calibration" / "sim.yaml"),
+        "base_T_table": np.eye(4).tolist(),
+        "home_q_rad": HOME_Q_RAD.tolist(),
+        "hand_width_m": 0.08,
+        "hostname_candidates": ["127.0.0.1"],
     }
     server = PhysicsServer(spec)
     for message in (b"\xc1", msgpack.packb([1, 2]), msgpack.packb({"v": 99, "op": "ping"}), P.request("fly")):
@@ -103,9 +107,12 @@ def test_the_simulation_keeps_stepping_while_a_frame_renders(household_doc, tmp_
     rng = random.Random(os.getpid())  # seeded, and another address in each concurrent run
     host = f"127.{rng.randint(2, 99)}.{rng.randint(1, 250)}.{rng.randint(1, 250)}"
     spec = {
-        "objects": [to_plain(o) for o in objects], "calibration": str(REPO / "calibration" / "sim.yaml"),
+        "objects": [to_plain(o) for o in objects],
+        "calibration": str(REPO / "calibration" / "sim.yaml"),
         "base_T_table": [[1, 0, 0, 0.5], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
-        "home_q_rad": HOME_Q_RAD.tolist(), "hand_width_m": 0.08, "hostname_candidates": [host],
+        "home_q_rad": HOME_Q_RAD.tolist(),
+        "hand_width_m": 0.08,
+        "hostname_candidates": [host],
     }
     real_renderer = mujoco.Renderer
 
@@ -136,8 +143,20 @@ def test_the_simulation_keeps_stepping_while_a_frame_renders(household_doc, tmp_
 # ---------------------------------------------------------------------------- the chain, as children
 def _physics_run(tmp_path: Path, limit: int, *extra: str, objects: Path = HOUSEHOLD) -> subprocess.Popen:
     command = [
-        sys.executable, "-m", "rtgrasp_robot", "run", "--objects", str(objects), "--world", "physics",
-        "--limit", str(limit), "--yes", "--out", str(tmp_path / "logs"), *extra,
+        sys.executable,
+        "-m",
+        "rtgrasp_robot",
+        "run",
+        "--objects",
+        str(objects),
+        "--world",
+        "physics",
+        "--limit",
+        str(limit),
+        "--yes",
+        "--out",
+        str(tmp_path / "logs"),
+        *extra,
     ]
     env = subprocess_env() | {"MUJOCO_GL": "egl"}
     # A shell's background job inherits SIGINT ignored, and an ignored signal stays ignored across
@@ -266,7 +285,9 @@ def test_a_crashed_application_leaves_no_orphans(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("marker", "child"), [("franka_bridge", "franka bridge"), ("rtgrasp_robot.sim.physics.server", "physics simulator")])
+@pytest.mark.parametrize(
+    ("marker", "child"), [("franka_bridge", "franka bridge"), ("rtgrasp_robot.sim.physics.server", "physics simulator")]
+)
 def test_a_dead_child_aborts_the_trial_naming_the_child_its_signal_and_its_log(tmp_path, marker, child):
     process = _physics_run(tmp_path, 5)
     lines = _Lines(process.stderr)
@@ -347,10 +368,18 @@ def test_the_physics_scene_stiffens_franky_sims_fingers_and_names_the_parts(hous
     sim = MujocoSimulator()
     sim.init()
     sim.add_robot()
-    extend_scene(sim.scene, sim.worldbody, objects, make_transform(np.eye(3), (0.5, 0.0, 0.0)), load_calibration(REPO / "calibration" / "sim.yaml"))
+    extend_scene(
+        sim.scene, sim.worldbody, objects, make_transform(np.eye(3), (0.5, 0.0, 0.0)), load_calibration(REPO / "calibration" / "sim.yaml")
+    )
     joints = [j for j in sim.worldbody.iter("joint") if "finger_joint" in (j.get("name") or "")]
     assert len(joints) == 2 and all(j.get("solreflimit") == solref_attr() for j in joints)
-    pads = [g for b in sim.worldbody.iter("body") if (b.get("name") or "").endswith("finger") for g in b.findall("geom") if g.get("class") != "visual"]
+    pads = [
+        g
+        for b in sim.worldbody.iter("body")
+        if (b.get("name") or "").endswith("finger")
+        for g in b.findall("geom")
+        if g.get("class") != "visual"
+    ]
     assert pads and all(g.get("solref") == solref_attr() for g in pads)
     names = [g.get("name") for b in sim.worldbody.iter("body") if b.get("name") == "object1" for g in b.findall("geom")]
     assert len(names) == 2 + 24, "the bowl's foot, its floor and 24 wall pieces"

@@ -29,7 +29,9 @@ def test_fsdp_config_becomes_an_fsdp2_plugin_that_wraps_our_layers(tmp_path: Pat
     assert set(plugin.transformer_cls_names_to_wrap) <= classes
 
 
-@pytest.mark.parametrize(("name", "kind"), [("accelerate_ddp", "MULTI_GPU"), ("accelerate_fsdp", "FSDP"), ("accelerate_deepspeed", "DEEPSPEED")])
+@pytest.mark.parametrize(
+    ("name", "kind"), [("accelerate_ddp", "MULTI_GPU"), ("accelerate_fsdp", "FSDP"), ("accelerate_deepspeed", "DEEPSPEED")]
+)
 def test_accelerate_configs_load(name: str, kind: str) -> None:
     from accelerate.commands.config.config_args import load_config_from_file
 
@@ -56,9 +58,21 @@ def test_fsdp_alone_and_deepspeed_on_a_cpu_are_usage_errors(tmp_path: Path, caps
     from rtgrasp_robot.llava.tiny import build_tiny_vlm
 
     write_shapes_cornell(tmp_path, objects_per_category=2, images_per_object=1)
-    build_dataset(tmp_path / "cornell", tmp_path / "data", tmp_path / "objects.csv", BuildSettings(samples_per_image=1, workers=1), progress=False)
+    build_dataset(
+        tmp_path / "cornell", tmp_path / "data", tmp_path / "objects.csv", BuildSettings(samples_per_image=1, workers=1), progress=False
+    )
     build_tiny_vlm(tmp_path / "tiny")
-    common = ["train", "--data", str(tmp_path / "data"), "--base", str(tmp_path / "tiny"), "--out", str(tmp_path / "run"), "--max-steps", "1"]
+    common = [
+        "train",
+        "--data",
+        str(tmp_path / "data"),
+        "--base",
+        str(tmp_path / "tiny"),
+        "--out",
+        str(tmp_path / "run"),
+        "--max-steps",
+        "1",
+    ]
     monkeypatch.delenv("WORLD_SIZE", raising=False)
     assert main([*common, "--fsdp"]) == 2  # one process: nothing to shard across (tests/training/test_fsdp_cpu.py runs two)
     assert "run it under torchrun" in capsys.readouterr().err
@@ -75,14 +89,43 @@ def test_table1_hands_a_cell_to_accelerate_launch_with_a_config(tmp_path: Path, 
     from rtgrasp_robot.llava.tiny import build_tiny_vlm
 
     write_shapes_cornell(tmp_path, objects_per_category=2, images_per_object=2)
-    build_dataset(tmp_path / "cornell", tmp_path / "data", tmp_path / "objects.csv", BuildSettings(samples_per_image=1, workers=1), progress=False)
+    build_dataset(
+        tmp_path / "cornell", tmp_path / "data", tmp_path / "objects.csv", BuildSettings(samples_per_image=1, workers=1), progress=False
+    )
     build_tiny_vlm(tmp_path / "tiny")
     config = tmp_path / "cpu.yaml"
-    config.write_text("compute_environment: LOCAL_MACHINE\ndistributed_type: 'NO'\nnum_processes: 1\nnum_machines: 1\nmachine_rank: 0\nuse_cpu: true\nmixed_precision: 'no'\n")
+    config.write_text(
+        "compute_environment: LOCAL_MACHINE\ndistributed_type: 'NO'\nnum_processes: 1\nnum_machines: 1\nmachine_rank: 0\nuse_cpu: true\nmixed_precision: 'no'\n"
+    )
     monkeypatch.setenv("PYTHONPATH", str(REPO))
-    args = ["experiment", "table1", "--data", str(tmp_path / "data"), "--base", str(tmp_path / "tiny"), "--out", str(tmp_path / "t1"),
-            "--archs", "llava", "--strategies", "lora", "--variants", "no-reasoning-a", "--splits", "image-wise", "--folds", "0",
-            "--max-steps", "1", "--batch-size", "2", "--per-device-batch", "2", "--eval-limit", "1"]
+    args = [
+        "experiment",
+        "table1",
+        "--data",
+        str(tmp_path / "data"),
+        "--base",
+        str(tmp_path / "tiny"),
+        "--out",
+        str(tmp_path / "t1"),
+        "--archs",
+        "llava",
+        "--strategies",
+        "lora",
+        "--variants",
+        "no-reasoning-a",
+        "--splits",
+        "image-wise",
+        "--folds",
+        "0",
+        "--max-steps",
+        "1",
+        "--batch-size",
+        "2",
+        "--per-device-batch",
+        "2",
+        "--eval-limit",
+        "1",
+    ]
     assert main([*args, "--accelerate-config", str(tmp_path / "missing.yaml")]) == 2
     assert main([*args, "--accelerate-config", str(config)]) == 0
     card = json.loads((tmp_path / "t1" / "lora" / "no-reasoning-a" / "image-wise" / "fold0" / "run_card.json").read_text())

@@ -15,9 +15,15 @@ from rtgrasp_robot.training.estimate import BF16_BYTES, NF4_BYTES, TRAINABLE_BYT
 def llava7b_config():
     from transformers import CLIPVisionConfig, LlamaConfig, LlavaConfig
 
-    vision = CLIPVisionConfig(hidden_size=1024, intermediate_size=4096, num_hidden_layers=24, num_attention_heads=16, image_size=336, patch_size=14)
-    text = LlamaConfig(vocab_size=32064, hidden_size=4096, intermediate_size=11008, num_hidden_layers=32, num_attention_heads=32, num_key_value_heads=32)
-    return LlavaConfig(vision_config=vision, text_config=text, image_token_id=32000, vision_feature_select_strategy="default", vision_feature_layer=-2)
+    vision = CLIPVisionConfig(
+        hidden_size=1024, intermediate_size=4096, num_hidden_layers=24, num_attention_heads=16, image_size=336, patch_size=14
+    )
+    text = LlamaConfig(
+        vocab_size=32064, hidden_size=4096, intermediate_size=11008, num_hidden_layers=32, num_attention_heads=32, num_key_value_heads=32
+    )
+    return LlavaConfig(
+        vision_config=vision, text_config=text, image_token_id=32000, vision_feature_select_strategy="default", vision_feature_layer=-2
+    )
 
 
 @pytest.fixture(scope="module", params=[False, True], ids=["mlp-projector", "linear-projector"])

@@ -46,7 +46,9 @@ def test_two_gloo_ranks_shard_the_model_and_the_saved_model_loads(workspace: Pat
     assert card["validation"][0]["step"] == 2 and 0.0 <= card["final_validation_accuracy"] <= 1.0 and (out / "validation.png").is_file()
     assert [r["rank"] for r in sharding["ranks"]] == [0, 1] and all(r["steps"] == 2 for r in sharding["ranks"]), "both ranks stepped"
     shares = [r["local_parameters"] for r in sharding["ranks"]]
-    assert sum(shares) == sharding["total_parameters"] and all(0 < n < sharding["total_parameters"] for n in shares), "each rank holds a part"
+    assert sum(shares) == sharding["total_parameters"] and all(0 < n < sharding["total_parameters"] for n in shares), (
+        "each rank holds a part"
+    )
     classes, _ = wrap_settings(CONFIGS_DIR / "fsdp.json")
     tiny = LlavaForConditionalGeneration.from_pretrained(workspace / "tiny", local_files_only=True)
     layers = sum(type(m).__name__ in classes for m in tiny.modules())
@@ -64,10 +66,40 @@ def run_sharded(workspace: Path, out: Path, strategy: str, *extra: str) -> subpr
 
     torchrun = Path(sys.executable).parent / "torchrun"
     result = subprocess.run(
-        [str(torchrun), "--nproc_per_node=2", f"--master_port={free_port()}", "--master_addr=127.0.0.1", "-m", "rtgrasp_robot", "train",
-         "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(out), "--strategy", strategy, "--fsdp",
-         "--max-steps", "2", "--batch-size", "4", "--per-device-batch", "2", "--validate-every", "0", "--validation-samples", "1", *extra],
-        capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
+        [
+            str(torchrun),
+            "--nproc_per_node=2",
+            f"--master_port={free_port()}",
+            "--master_addr=127.0.0.1",
+            "-m",
+            "rtgrasp_robot",
+            "train",
+            "--data",
+            str(workspace / "data"),
+            "--base",
+            str(workspace / "tiny"),
+            "--out",
+            str(out),
+            "--strategy",
+            strategy,
+            "--fsdp",
+            "--max-steps",
+            "2",
+            "--batch-size",
+            "4",
+            "--per-device-batch",
+            "2",
+            "--validate-every",
+            "0",
+            "--validation-samples",
+            "1",
+            *extra,
+        ],
+        capture_output=True,
+        check=False,
+        text=True,
+        env=subprocess_env(),
+        timeout=HANG_GUARD_S,
     )
     assert result.returncode == 0, result.stderr[-8000:]
     return result
@@ -102,17 +134,32 @@ def test_fsdp_on_a_cpu_without_torchrun_is_a_one_line_error(workspace: Path, cap
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "run it under torchrun --nproc_per_node=2" in err, err
 
 
-@pytest.mark.parametrize(("extra", "message"), [
-    (["--report-to", "tensorboard"], "--fsdp on a CPU reports to no tracker"),
-    (["--pose-weight", "2"], "--fsdp on a CPU takes no --pose-weight/--category-weight"),
-])
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--report-to", "tensorboard"], "--fsdp on a CPU reports to no tracker"),
+        (["--pose-weight", "2"], "--fsdp on a CPU takes no --pose-weight/--category-weight"),
+    ],
+)
 def test_what_the_cpu_loop_does_not_do_is_refused(workspace: Path, capsys, monkeypatch, extra: list[str], message: str) -> None:
     import torch
 
     if torch.cuda.is_available():
         pytest.skip("CUDA here: --fsdp takes the Trainer's GPU path")
     monkeypatch.setenv("WORLD_SIZE", "2")  # as torchrun sets it; the refusal comes before any process group
-    rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "refused"), "--fsdp", *extra])
+    rc = main(
+        [
+            "train",
+            "--data",
+            str(workspace / "data"),
+            "--base",
+            str(workspace / "tiny"),
+            "--out",
+            str(workspace / "refused"),
+            "--fsdp",
+            *extra,
+        ]
+    )
     err = capsys.readouterr().err
     assert rc == 2 and message in err and len(err.strip().splitlines()) == 1, err
 

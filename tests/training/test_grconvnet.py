@@ -21,7 +21,13 @@ TINY = ["--input-px", "32", "--channels", "4"]
 def build(root: Path, depth: bool) -> Path:
     truth = write_synthetic_cornell(root / "cornell", objects=6, images_per_object=2, seed=3)
     write_object_map(root / "objects.csv", {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
-    build_dataset(root / "cornell", root / "data", root / "objects.csv", BuildSettings(samples_per_image=3, seed=1, depth=depth, workers=1), progress=False)
+    build_dataset(
+        root / "cornell",
+        root / "data",
+        root / "objects.csv",
+        BuildSettings(samples_per_image=3, seed=1, depth=depth, workers=1),
+        progress=False,
+    )
     return root / "data"
 
 
@@ -34,8 +40,31 @@ def data(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def run(data: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A 4-step run of a tiny GR-ConvNet, validated every 2 steps."""
     out = tmp_path_factory.mktemp("runs") / "grconvnet-iw-0"
-    assert main(["train", "--arch", "grconvnet", "--data", str(data), "--fold", "0", "--out", str(out), *TINY,
-                 "--max-steps", "4", "--batch-size", "4", "--validate-every", "2", "--validation-samples", "4"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "--arch",
+                "grconvnet",
+                "--data",
+                str(data),
+                "--fold",
+                "0",
+                "--out",
+                str(out),
+                *TINY,
+                "--max-steps",
+                "4",
+                "--batch-size",
+                "4",
+                "--validate-every",
+                "2",
+                "--validation-samples",
+                "4",
+            ]
+        )
+        == 0
+    )
     return out
 
 
@@ -54,15 +83,60 @@ def test_training_writes_weights_curve_and_run_card(run: Path, data: Path) -> No
 
 @pytest.mark.slow
 def test_the_loss_falls_when_it_trains_longer(data: Path, tmp_path: Path) -> None:
-    assert main(["train", "--arch", "grconvnet", "--data", str(data), "--out", str(tmp_path / "run"), *TINY,
-                 "--max-steps", "40", "--validate-every", "0", "--validation-samples", "2", "--lr", "3e-3"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "--arch",
+                "grconvnet",
+                "--data",
+                str(data),
+                "--out",
+                str(tmp_path / "run"),
+                *TINY,
+                "--max-steps",
+                "40",
+                "--validate-every",
+                "0",
+                "--validation-samples",
+                "2",
+                "--lr",
+                "3e-3",
+            ]
+        )
+        == 0
+    )
     losses = json.loads((tmp_path / "run" / "run_card.json").read_text())["losses"]
     assert sum(losses[-5:]) / 5 < 0.5 * sum(losses[:5]) / 5
 
 
 def test_eval_scores_it_and_reports_its_width(run: Path, data: Path, tmp_path: Path, capsys) -> None:
-    assert main(["eval", "--data", str(data), "--split", "image-wise", "--fold", "0", "--predictor", "grconvnet",
-                 "--set", f"predictor.weights={run}", "--set", "predictor.min_quality=0", "--sets", "augmented", "--limit", "3", "--out", str(tmp_path)]) == 0
+    assert (
+        main(
+            [
+                "eval",
+                "--data",
+                str(data),
+                "--split",
+                "image-wise",
+                "--fold",
+                "0",
+                "--predictor",
+                "grconvnet",
+                "--set",
+                f"predictor.weights={run}",
+                "--set",
+                "predictor.min_quality=0",
+                "--sets",
+                "augmented",
+                "--limit",
+                "3",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     assert "grconvnet" in capsys.readouterr().out
     rows = [json.loads(line) for line in (tmp_path / "grconvnet-image-wise-fold0-augmented-as-configured.jsonl").read_text().splitlines()]
     assert len(rows) == 3 and all(row["width_px"] >= 0 and "GR-ConvNet" in row["text"] for row in rows)
@@ -70,8 +144,29 @@ def test_eval_scores_it_and_reports_its_width(run: Path, data: Path, tmp_path: P
 
 def test_a_session_runs_with_its_weights(run: Path, tmp_path: Path, household_doc: dict) -> None:
     objects = write_objects(tmp_path / "screwdriver.yaml", household_doc, ["screwdriver"])
-    assert main(["run", "--objects", str(objects), "--world", "kinematic", "--predictor", "grconvnet", "--set", f"predictor.weights={run}",
-                 "--set", "predictor.min_quality=0", "--limit", "2", "--yes", "--out", str(tmp_path / "logs")]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--objects",
+                str(objects),
+                "--world",
+                "kinematic",
+                "--predictor",
+                "grconvnet",
+                "--set",
+                f"predictor.weights={run}",
+                "--set",
+                "predictor.min_quality=0",
+                "--limit",
+                "2",
+                "--yes",
+                "--out",
+                str(tmp_path / "logs"),
+            ]
+        )
+        == 0
+    )
     (session,) = (tmp_path / "logs").iterdir()
     assert json.loads((session / "session.json").read_text())["predictor"] == "grconvnet"
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
@@ -87,7 +182,10 @@ def test_refusals_exit_2_with_one_line(run: Path, data: Path, tmp_path: Path, ca
         (["--data", str(data), "--out", str(tmp_path / "b"), "--strategy", "pretrain"], "--strategy does not apply to --arch grconvnet"),
         (["--data", str(data), "--out", str(tmp_path / "c"), "--input-px", "30"], "multiple of 4"),
         (["--data", str(data), "--out", str(tmp_path / "c"), "--batch-size", "0"], "--batch-size: must be a whole number, at least 1"),
-        (["--data", str(data), "--out", str(tmp_path / "c"), "--validate-every", "-1"], "--validate-every: must be a whole number, at least 0"),
+        (
+            ["--data", str(data), "--out", str(tmp_path / "c"), "--validate-every", "-1"],
+            "--validate-every: must be a whole number, at least 0",
+        ),
     ]
     for args, words in cases:
         assert main(["train", "--arch", "grconvnet", *TINY[2:], *args, "--max-steps", "1"]) == 2, args
@@ -106,11 +204,62 @@ def test_it_learns_the_synthetic_grasps(tmp_path: Path, capsys) -> None:
     truth = write_synthetic_cornell(tmp_path / "cornell", objects=10, images_per_object=3, seed=1)
     write_object_map(tmp_path / "objects.csv", {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
     data = tmp_path / "data"
-    build_dataset(tmp_path / "cornell", data, tmp_path / "objects.csv", BuildSettings(samples_per_image=4, seed=0, depth=True, workers=1), progress=False)
+    build_dataset(
+        tmp_path / "cornell",
+        data,
+        tmp_path / "objects.csv",
+        BuildSettings(samples_per_image=4, seed=0, depth=True, workers=1),
+        progress=False,
+    )
     out = tmp_path / "run"
-    assert main(["train", "--arch", "grconvnet", "--data", str(data), "--fold", "0", "--out", str(out), "--input-px", "64", "--channels", "8",
-                 "--max-steps", "300", "--validate-every", "0"]) == 0
-    assert main(["eval", "--data", str(data), "--split", "image-wise", "--fold", "0", "--predictor", "grconvnet",
-                 "--set", f"predictor.weights={out}", "--sets", "augmented", "--out", str(tmp_path / "predictions")]) == 0
-    rows = [json.loads(line) for line in (tmp_path / "predictions" / "grconvnet-image-wise-fold0-augmented-as-configured.jsonl").read_text().splitlines()]
+    assert (
+        main(
+            [
+                "train",
+                "--arch",
+                "grconvnet",
+                "--data",
+                str(data),
+                "--fold",
+                "0",
+                "--out",
+                str(out),
+                "--input-px",
+                "64",
+                "--channels",
+                "8",
+                "--max-steps",
+                "300",
+                "--validate-every",
+                "0",
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(
+            [
+                "eval",
+                "--data",
+                str(data),
+                "--split",
+                "image-wise",
+                "--fold",
+                "0",
+                "--predictor",
+                "grconvnet",
+                "--set",
+                f"predictor.weights={out}",
+                "--sets",
+                "augmented",
+                "--out",
+                str(tmp_path / "predictions"),
+            ]
+        )
+        == 0
+    )
+    rows = [
+        json.loads(line)
+        for line in (tmp_path / "predictions" / "grconvnet-image-wise-fold0-augmented-as-configured.jsonl").read_text().splitlines()
+    ]
     assert sum(r["correct"] for r in rows) >= 0.5 * len(rows), capsys.readouterr().out

@@ -16,8 +16,24 @@ from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.training.launchers import CellsFailedError, ClusterSettings, Launcher, SlurmLauncher, SubmititLocalLauncher
 from tests.conftest import REPO
 
-TINY_GRCONVNET = ["--archs", "grconvnet", "--grconvnet-input-px", "16", "--grconvnet-channels", "2", "--grconvnet-max-steps", "1",
-                  "--grconvnet-batch-size", "2", "--eval-limit", "1", "--sets", "original", "--decodings", "unconstrained"]
+TINY_GRCONVNET = [
+    "--archs",
+    "grconvnet",
+    "--grconvnet-input-px",
+    "16",
+    "--grconvnet-channels",
+    "2",
+    "--grconvnet-max-steps",
+    "1",
+    "--grconvnet-batch-size",
+    "2",
+    "--eval-limit",
+    "1",
+    "--sets",
+    "original",
+    "--decodings",
+    "unconstrained",
+]
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +45,9 @@ def rgbd_data(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("rgbd")
     truth = write_synthetic_cornell(root / "cornell", objects=5, images_per_object=2)
     write_object_map(root / "map.csv", {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
-    build_dataset(root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=1, workers=1, depth=True), progress=False)
+    build_dataset(
+        root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=1, workers=1, depth=True), progress=False
+    )
     return root / "data"
 
 
@@ -37,8 +55,23 @@ def rgbd_data(tmp_path_factory) -> Path:
 def test_submitit_local_runs_each_cell_as_a_job_and_a_rerun_submits_none(rgbd_data: Path, tmp_path: Path, monkeypatch, capsys) -> None:
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
     out = tmp_path / "t1"
-    args = ["experiment", "table1", "--data", str(rgbd_data), "--out", str(out), *TINY_GRCONVNET, "--splits", "image-wise", "--folds", "0",
-            "--launcher", "submitit-local", "--time-limit", "0:10"]
+    args = [
+        "experiment",
+        "table1",
+        "--data",
+        str(rgbd_data),
+        "--out",
+        str(out),
+        *TINY_GRCONVNET,
+        "--splits",
+        "image-wise",
+        "--folds",
+        "0",
+        "--launcher",
+        "submitit-local",
+        "--time-limit",
+        "0:10",
+    ]
     assert main(args) == 0
     printed = capsys.readouterr().out
     assert "GR-ConvNet" in printed and "Image-Wise (IW)" in printed
@@ -71,7 +104,7 @@ def test_a_failed_job_names_its_cell_and_log_and_the_others_finish(tmp_path: Pat
     launcher = SubmititLocalLauncher(ClusterSettings(log_dir=str(tmp_path / "jobs"), time_limit_min=5))
     with pytest.raises(CellsFailedError, match=r"1 of 2 cells failed: b \(log: .*_log.err\); fix the cause") as failed:
         launcher.run([FakeCell("a"), FakeCell("b")], fail_on_b, progress=False)
-    (key, log), = failed.value.failures
+    ((key, log),) = failed.value.failures
     assert key == "b" and "cell b cannot train" in Path(log).read_text()
     assert len(list((tmp_path / "jobs").glob("*_result.pkl"))) == 2, "cell a ran to the end beside it"
 
@@ -84,11 +117,26 @@ def test_the_slurm_job_asks_for_the_partition_gpus_time_and_setup(tmp_path: Path
     srun.write_text("#!/bin/sh\nexit 1\n")
     srun.chmod(srun.stat().st_mode | stat.S_IEXEC)
     monkeypatch.setenv("PATH", f"{srun.parent}{os.pathsep}{os.environ['PATH']}")
-    cluster = ClusterSettings(log_dir=str(tmp_path / "jobs"), partition="gpu-a100", gpus_per_cell=2, cpus_per_cell=8, mem_gb_per_cell=64,
-                              time_limit_min=90, account="robots", setup=("source /shared/venv/bin/activate",))
+    cluster = ClusterSettings(
+        log_dir=str(tmp_path / "jobs"),
+        partition="gpu-a100",
+        gpus_per_cell=2,
+        cpus_per_cell=8,
+        mem_gb_per_cell=64,
+        time_limit_min=90,
+        account="robots",
+        setup=("source /shared/venv/bin/activate",),
+    )
     script = SlurmLauncher(cluster).executor(submitit)._make_submission_file_text("python -m submitit.core._submit", "uid")
-    for line in ("#SBATCH --partition=gpu-a100", "#SBATCH --gpus-per-node=2", "#SBATCH --cpus-per-task=8", "#SBATCH --mem=64GB",
-                 "#SBATCH --time=90", "#SBATCH --account=robots", "source /shared/venv/bin/activate"):
+    for line in (
+        "#SBATCH --partition=gpu-a100",
+        "#SBATCH --gpus-per-node=2",
+        "#SBATCH --cpus-per-task=8",
+        "#SBATCH --mem=64GB",
+        "#SBATCH --time=90",
+        "#SBATCH --account=robots",
+        "source /shared/venv/bin/activate",
+    ):
         assert line in script
     monkeypatch.setenv("PATH", str(tmp_path / "empty"))
     with pytest.raises(ConfigError, match="slurm needs SLURM's srun and sbatch on PATH.*--launcher submitit-local"):
@@ -101,14 +149,20 @@ def test_the_launchers_are_registered_by_name() -> None:
         Launcher.named("pbs")
 
 
-@pytest.mark.parametrize(("extra", "message"), [
-    (["--archs", "grconvnet", "--partition", "gpu"], "--partition applies to --launcher slurm or submitit-local, not inline"),
-    (["--archs", "llava"], "--base MODEL_DIR is needed for the LLaVA rows"),
-    (["--archs", "grconvnet", "--launcher", "submitit-local", "--time-limit", "soon"], "--time-limit: minutes (e.g. 90) or H:MM[:SS]"),
-    (["--archs", "grconvnet", "--max-steps", "3"], "--max-steps applies to the llava rows, which --archs grconvnet leaves out"),
-    (["--archs", "llava", "--base", "m", "--grconvnet-channels", "4"], "--grconvnet-channels applies to the grconvnet rows"),
-    (["--archs", "llava", "--base", "m", "--launcher", "slurm", "--accelerate-config", "a.yaml"], "does not combine with --launcher slurm"),
-])
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--archs", "grconvnet", "--partition", "gpu"], "--partition applies to --launcher slurm or submitit-local, not inline"),
+        (["--archs", "llava"], "--base MODEL_DIR is needed for the LLaVA rows"),
+        (["--archs", "grconvnet", "--launcher", "submitit-local", "--time-limit", "soon"], "--time-limit: minutes (e.g. 90) or H:MM[:SS]"),
+        (["--archs", "grconvnet", "--max-steps", "3"], "--max-steps applies to the llava rows, which --archs grconvnet leaves out"),
+        (["--archs", "llava", "--base", "m", "--grconvnet-channels", "4"], "--grconvnet-channels applies to the grconvnet rows"),
+        (
+            ["--archs", "llava", "--base", "m", "--launcher", "slurm", "--accelerate-config", "a.yaml"],
+            "does not combine with --launcher slurm",
+        ),
+    ],
+)
 def test_bad_launcher_options_are_one_line_errors(tmp_path: Path, capsys, extra: list[str], message: str) -> None:
     assert main(["experiment", "table1", "--data", str(tmp_path), "--out", str(tmp_path / "t1"), *extra]) == 2
     assert message in capsys.readouterr().err

@@ -35,14 +35,16 @@ def rt_answer(x: float = 0.512) -> str:
 
 def test_the_pose_starts_at_its_marker_or_is_the_whole_answer() -> None:
     answer = rt_answer()
-    assert answer[pose_start(answer):].startswith("Grasp: [x=0.512")
+    assert answer[pose_start(answer) :].startswith("Grasp: [x=0.512")
     bare = answer_format("no-reasoning-a").format(Pose(0.5, 0.5, 0.0), "")
     assert pose_start(bare) == 0
 
 
 def test_pose_tokens_weigh_more_and_unsupervised_tokens_nothing(processor) -> None:
-    samples = [{"image": IMAGE, "instruction": INSTRUCTION, "answer": rt_answer()},
-               {"image": IMAGE, "instruction": INSTRUCTION, "answer": answer_format("rt").format(Pose(0.1, 0.2, 0.3), "A bowl.")}]
+    samples = [
+        {"image": IMAGE, "instruction": INSTRUCTION, "answer": rt_answer()},
+        {"image": IMAGE, "instruction": INSTRUCTION, "answer": answer_format("rt").format(Pose(0.1, 0.2, 0.3), "A bowl.")},
+    ]
     assert LOSS_WEIGHTS not in Collator(processor)(samples), "weight 1 leaves the batch as it was"
     batch = Collator(processor, pose_weight=4.0)(samples)
     weights, labels, ids = batch[LOSS_WEIGHTS], batch["labels"], batch["input_ids"]
@@ -53,7 +55,7 @@ def test_pose_tokens_weigh_more_and_unsupervised_tokens_nothing(processor) -> No
         pose = tokenizer.decode(ids[i][weights[i] == 4.0])
         reasoning = tokenizer.decode(ids[i][weights[i] == 1.0])
         answer = sample["answer"]
-        assert pose.replace(" ", "") == (answer[pose_start(answer):] + tokenizer.eos_token).replace(" ", "")
+        assert pose.replace(" ", "") == (answer[pose_start(answer) :] + tokenizer.eos_token).replace(" ", "")
         assert reasoning.strip() == answer[: pose_start(answer)].strip()
 
 
@@ -73,8 +75,9 @@ def test_the_loss_is_the_model_loss_at_weight_1_and_shifts_towards_the_pose_abov
         reference = model(**inputs, labels=plain["labels"]).loss
         ones = token_weights(plain["labels"], plain["attention_mask"], counts, 1.0)
         assert weighted_token_loss(logits, plain["labels"], ones).item() == pytest.approx(reference.item(), rel=1e-5)
-        losses = torch.nn.functional.cross_entropy(logits[:, :-1].reshape(-1, logits.shape[-1]), plain["labels"][:, 1:].reshape(-1),
-                                                   ignore_index=IGNORE, reduction="none")
+        losses = torch.nn.functional.cross_entropy(
+            logits[:, :-1].reshape(-1, logits.shape[-1]), plain["labels"][:, 1:].reshape(-1), ignore_index=IGNORE, reduction="none"
+        )
         w = heavy[LOSS_WEIGHTS][:, 1:].reshape(-1)
         got = weighted_token_loss(logits, heavy["labels"], heavy[LOSS_WEIGHTS])
         assert got.item() == pytest.approx(((losses * w).sum() / w.sum()).item(), rel=1e-5)
@@ -88,9 +91,21 @@ def workspace(tmp_path_factory) -> Path:
 
 
 def first_losses(workspace: Path, name: str, pose_weight: float, category_weight: float = 1.0) -> list[float]:
-    settings = TrainSettings(data=str(workspace / "data"), base=str(workspace / "tiny"), out=str(workspace / name), strategy="full",
-                             max_steps=2, batch_size=4, per_device_batch=2, save_steps=100, validate_every=0, validation_samples=1,
-                             learning_rate=1e-3, pose_weight=pose_weight, category_weight=category_weight)
+    settings = TrainSettings(
+        data=str(workspace / "data"),
+        base=str(workspace / "tiny"),
+        out=str(workspace / name),
+        strategy="full",
+        max_steps=2,
+        batch_size=4,
+        per_device_batch=2,
+        save_steps=100,
+        validate_every=0,
+        validation_samples=1,
+        learning_rate=1e-3,
+        pose_weight=pose_weight,
+        category_weight=category_weight,
+    )
     card = train(settings)
     assert card["settings"]["pose_weight"] == pose_weight and card["settings"]["category_weight"] == category_weight
     return card["losses"]
@@ -102,7 +117,9 @@ def test_train_with_a_pose_weight_trains_on_the_weighted_loss(workspace: Path) -
     # the same model and the same first batch: only the weighting differs
     assert weighted[0] != pytest.approx(plain[0], rel=1e-3)
     named = first_losses(workspace, "named", 1.0, category_weight=8.0)
-    assert all(np.isfinite(named)) and named[0] != pytest.approx(plain[0], rel=1e-6), "a random model's losses differ little from token to token"
+    assert all(np.isfinite(named)) and named[0] != pytest.approx(plain[0], rel=1e-6), (
+        "a random model's losses differ little from token to token"
+    )
 
 
 TEMPLATES = {"mug": ("This is a mug with a handle. Grasp the handle.",), "bowl": ("This is a bowl. Grasp the rim.",)}
@@ -119,7 +136,9 @@ def test_the_tokens_that_name_the_category_weigh_the_category_weight(processor) 
     assert named[1] and "bowl".startswith(named[1]), named
     assert named[2] == "", "a reasoning that follows no template names nothing"
     for i in range(3):
-        assert int((weights[i] == 4.0).sum()) == int((Collator(processor, pose_weight=4.0)(samples[i : i + 1])[LOSS_WEIGHTS][0] == 4.0).sum())
+        assert int((weights[i] == 4.0).sum()) == int(
+            (Collator(processor, pose_weight=4.0)(samples[i : i + 1])[LOSS_WEIGHTS][0] == 4.0).sum()
+        )
 
 
 @pytest.mark.parametrize("option", ["--pose-weight", "--category-weight"])

@@ -27,7 +27,9 @@ def workspace(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("training")
     truth = write_synthetic_cornell(root / "cornell", objects=10, images_per_object=3)
     write_object_map(root / "map.csv", {t.image_id: ObjectEntry(str(t.object_id), t.category) for t in truth})
-    build_dataset(root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=4, workers=1, depth=True), progress=False)
+    build_dataset(
+        root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=4, workers=1, depth=True), progress=False
+    )
     build_tiny_vlm(root / "tiny")
     return root
 
@@ -35,8 +37,10 @@ def workspace(tmp_path_factory) -> Path:
 def load_model(workspace: Path):
     from transformers import AutoProcessor, LlavaForConditionalGeneration
 
-    return (AutoProcessor.from_pretrained(workspace / "tiny", local_files_only=True),
-            LlavaForConditionalGeneration.from_pretrained(workspace / "tiny", local_files_only=True))
+    return (
+        AutoProcessor.from_pretrained(workspace / "tiny", local_files_only=True),
+        LlavaForConditionalGeneration.from_pretrained(workspace / "tiny", local_files_only=True),
+    )
 
 
 def a_batch(workspace: Path, processor, n: int = 2):
@@ -118,7 +122,10 @@ def test_the_loss_covers_the_answer_tokens_only(workspace: Path) -> None:
     answer = (labels != IGNORE).nonzero().flatten()
     assert (ids == model.config.image_token_id).sum() == 100 and torch.all(labels[ids == model.config.image_token_id] == IGNORE)
     assert torch.equal(labels[answer], ids[answer]) and answer.min() > (ids == model.config.image_token_id).nonzero().max()
-    assert processor.tokenizer.decode(ids[answer]).strip().endswith("]" + processor.tokenizer.eos_token) or ids[answer][-1] == processor.tokenizer.eos_token_id
+    assert (
+        processor.tokenizer.decode(ids[answer]).strip().endswith("]" + processor.tokenizer.eos_token)
+        or ids[answer][-1] == processor.tokenizer.eos_token_id
+    )
     with torch.no_grad():
         logits = model(**{k: v for k, v in batch.items() if k != "labels"}).logits[0]
         manual = torch.nn.functional.cross_entropy(logits[answer - 1], ids[answer])
@@ -130,16 +137,52 @@ def test_the_loss_covers_the_answer_tokens_only(workspace: Path) -> None:
 
 
 def settings(workspace: Path, out: str, **extra) -> TrainSettings:
-    values = {"data": str(workspace / "data"), "base": str(workspace / "tiny"), "out": str(workspace / out), "strategy": "lora",
-                  "max_steps": 6, "batch_size": 4, "per_device_batch": 2, "save_steps": 3, "validate_every": 3, "validation_samples": 2, "lora_r": 4, "lora_alpha": 8}
+    values = {
+        "data": str(workspace / "data"),
+        "base": str(workspace / "tiny"),
+        "out": str(workspace / out),
+        "strategy": "lora",
+        "max_steps": 6,
+        "batch_size": 4,
+        "per_device_batch": 2,
+        "save_steps": 3,
+        "validate_every": 3,
+        "validation_samples": 2,
+        "lora_r": 4,
+        "lora_alpha": 8,
+    }
     return TrainSettings(**(values | extra))
 
 
 @pytest.mark.slow
 def test_train_shows_one_bar_and_logs_every_step_to_the_run_folder(workspace: Path, capsys) -> None:
-    rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "quiet"),
-               "--max-steps", "4", "--batch-size", "2", "--per-device-batch", "2", "--lora-r", "4", "--lora-alpha", "8",
-               "--save-steps", "100", "--validate-every", "0", "--validation-samples", "2"])
+    rc = main(
+        [
+            "train",
+            "--data",
+            str(workspace / "data"),
+            "--base",
+            str(workspace / "tiny"),
+            "--out",
+            str(workspace / "quiet"),
+            "--max-steps",
+            "4",
+            "--batch-size",
+            "2",
+            "--per-device-batch",
+            "2",
+            "--lora-r",
+            "4",
+            "--lora-alpha",
+            "8",
+            "--save-steps",
+            "100",
+            "--validate-every",
+            "0",
+            "--validation-samples",
+            "2",
+        ]
+    )
     captured = capsys.readouterr()
     assert rc == 0
     console = captured.out + captured.err
@@ -157,9 +200,31 @@ def test_train_shows_one_bar_and_logs_every_step_to_the_run_folder(workspace: Pa
 
 @pytest.mark.slow
 def test_a_full_run_says_to_use_its_whole_model(workspace: Path, capsys) -> None:
-    rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "whole-model"),
-               "--strategy", "full", "--max-steps", "1", "--batch-size", "2", "--per-device-batch", "2", "--save-steps", "100",
-               "--validate-every", "0", "--validation-samples", "2"])
+    rc = main(
+        [
+            "train",
+            "--data",
+            str(workspace / "data"),
+            "--base",
+            str(workspace / "tiny"),
+            "--out",
+            str(workspace / "whole-model"),
+            "--strategy",
+            "full",
+            "--max-steps",
+            "1",
+            "--batch-size",
+            "2",
+            "--per-device-batch",
+            "2",
+            "--save-steps",
+            "100",
+            "--validate-every",
+            "0",
+            "--validation-samples",
+            "2",
+        ]
+    )
     assert rc == 0
     out = capsys.readouterr().out
     assert f"--model {workspace / 'whole-model' / 'model'}" in out and "--adapter" not in out and "model export" in out
@@ -228,7 +293,9 @@ def test_resume_skips_a_half_written_checkpoint_and_continues_from_the_last_comp
 
 
 def test_train_resume_with_no_checkpoint_is_one_line(workspace: Path, capsys) -> None:
-    rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "never-run"), "--resume"])
+    rc = main(
+        ["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "never-run"), "--resume"]
+    )
     err = capsys.readouterr().err
     assert rc == 2 and "holds no checkpoint, so there is nothing to resume" in err and len(err.strip().splitlines()) == 1, err
 
@@ -261,7 +328,9 @@ def centred_sticks(tmp_path_factory) -> Path:
         entries[f"{100 + k:04d}"] = ObjectEntry(f"stick-{k}", "stick")
     write_object_map(root / "map.csv", entries)
     still = AugmentSettings(max_rotation_rad=0.0, zoom_range=(1.0, 1.0), max_shift_px=0.0)
-    build_dataset(root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=2, workers=1, augment=still), progress=False)
+    build_dataset(
+        root / "cornell", root / "data", root / "map.csv", BuildSettings(samples_per_image=2, workers=1, augment=still), progress=False
+    )
     return root / "data"
 
 
@@ -271,9 +340,35 @@ def test_train_then_load_through_the_predictor_beats_the_untrained_model(workspa
     test_set = load_fold(data, "image-wise", 0, "no-reasoning-a")
     untrained = RtGraspPredictorConfig(model=str(workspace / "tiny"), variant="no-reasoning-a")
     before, total = evaluate_entries(RtGraspPredictor(untrained, model_dir=workspace / "tiny"), test_set, data)
-    rc = main(["train", "--data", str(data), "--variant", "no-reasoning-a", "--base", str(workspace / "tiny"), "--out", str(workspace / "e2e"),
-               "--strategy", "full", "--max-steps", "100", "--batch-size", "8", "--per-device-batch", "8", "--lr", "3e-3",
-               "--save-steps", "1000", "--validate-every", "0", "--validation-samples", "4"])
+    rc = main(
+        [
+            "train",
+            "--data",
+            str(data),
+            "--variant",
+            "no-reasoning-a",
+            "--base",
+            str(workspace / "tiny"),
+            "--out",
+            str(workspace / "e2e"),
+            "--strategy",
+            "full",
+            "--max-steps",
+            "100",
+            "--batch-size",
+            "8",
+            "--per-device-batch",
+            "8",
+            "--lr",
+            "3e-3",
+            "--save-steps",
+            "1000",
+            "--validate-every",
+            "0",
+            "--validation-samples",
+            "4",
+        ]
+    )
     assert rc == 0
     trained = workspace / "e2e" / "model"
     loaded = RtGraspPredictor(RtGraspPredictorConfig(model=str(trained)), model_dir=trained)
@@ -291,8 +386,20 @@ def test_train_then_load_through_the_predictor_beats_the_untrained_model(workspa
 def test_a_lora_run_reloads_through_the_predictor_as_its_merged_model(workspace: Path) -> None:
     import torch
 
-    card = train(settings(workspace, "lora-e2e", max_steps=4, lora_r=32, lora_alpha=64, learning_rate=2e-2, save_steps=100, validate_every=0, merge=True,
-                          variant="no-reasoning-b"))
+    card = train(
+        settings(
+            workspace,
+            "lora-e2e",
+            max_steps=4,
+            lora_r=32,
+            lora_alpha=64,
+            learning_rate=2e-2,
+            save_steps=100,
+            validate_every=0,
+            merge=True,
+            variant="no-reasoning-b",
+        )
+    )
     assert card["settings"]["lora_r"] == 32 and card["dataset_sha256"]
     assert read_variant_file(workspace / "lora-e2e" / "merged") == "no-reasoning-b"
     assert not (workspace / "lora-e2e" / "merged" / TEMPLATES_FILE).exists(), "a variant without templates carries none"
@@ -336,14 +443,41 @@ def cell_files(out: Path) -> dict[Path, int]:
 # The test's grid: every row on both splits, one fold (14 cells). The paper's full grid (5 folds,
 # 70 cells) is `benchmarks/table1_grid.py`.
 TEST_FOLD = 3
-TABLE1_TINY = ["--max-steps", "1", "--batch-size", "2", "--per-device-batch", "2", "--eval-limit", "1",
-               "--grconvnet-input-px", "16", "--grconvnet-channels", "2", "--grconvnet-max-steps", "1", "--grconvnet-batch-size", "2"]
+TABLE1_TINY = [
+    "--max-steps",
+    "1",
+    "--batch-size",
+    "2",
+    "--per-device-batch",
+    "2",
+    "--eval-limit",
+    "1",
+    "--grconvnet-input-px",
+    "16",
+    "--grconvnet-channels",
+    "2",
+    "--grconvnet-max-steps",
+    "1",
+    "--grconvnet-batch-size",
+    "2",
+]
 
 
 @pytest.mark.slow
 def test_table1_runs_every_cell_end_to_end_and_resumes(workspace: Path, capsys) -> None:
-    args = ["experiment", "table1", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "table1"),
-            "--folds", str(TEST_FOLD), *TABLE1_TINY]
+    args = [
+        "experiment",
+        "table1",
+        "--data",
+        str(workspace / "data"),
+        "--base",
+        str(workspace / "tiny"),
+        "--out",
+        str(workspace / "table1"),
+        "--folds",
+        str(TEST_FOLD),
+        *TABLE1_TINY,
+    ]
     assert main(args) == 0
     out = capsys.readouterr().out
     for row in ("GR-ConvNet", "RT-Grasp (Pre-training)", "RT-Grasp (LoRA)", "No reasoning A (LoRA)", "No reasoning B (Pre-training)"):
@@ -354,7 +488,10 @@ def test_table1_runs_every_cell_end_to_end_and_resumes(workspace: Path, capsys) 
     fold = f"fold{TEST_FOLD}"
     grconvnet = workspace / "table1" / "grconvnet" / "object-wise" / fold
     assert json.loads((grconvnet / "run_card.json").read_text())["settings"]["fold"] == TEST_FOLD
-    assert results[f"grconvnet/object-wise/{fold}"]["figures"]["original, constrained"] == results[f"grconvnet/object-wise/{fold}"]["figures"]["original, unconstrained"]
+    assert (
+        results[f"grconvnet/object-wise/{fold}"]["figures"]["original, constrained"]
+        == results[f"grconvnet/object-wise/{fold}"]["figures"]["original, unconstrained"]
+    )
     figures = ["augmented, unconstrained", "augmented, constrained", "original, unconstrained", "original, constrained"]
     assert all(list(r["figures"]) == figures and all(f["total"] == 1 for f in r["figures"].values()) for r in results.values())
     assert out.index("augmented, unconstrained  (the figure that matches the paper's Table I)") < out.index("original, constrained")
@@ -388,16 +525,52 @@ def test_ddp_with_two_cpu_processes_matches_one_process_with_the_same_effective_
 
     from tests.conftest import HANG_GUARD_S, subprocess_env
 
-    common = ["--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--strategy", "lora", "--lora-r", "4", "--lora-alpha", "8",
-              "--max-steps", "3", "--batch-size", "4", "--validate-every", "0", "--save-steps", "1000", "--validation-samples", "2"]
+    common = [
+        "--data",
+        str(workspace / "data"),
+        "--base",
+        str(workspace / "tiny"),
+        "--strategy",
+        "lora",
+        "--lora-r",
+        "4",
+        "--lora-alpha",
+        "8",
+        "--max-steps",
+        "3",
+        "--batch-size",
+        "4",
+        "--validate-every",
+        "0",
+        "--save-steps",
+        "1000",
+        "--validation-samples",
+        "2",
+    ]
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
     torchrun = Path(sys.executable).parent / "torchrun"
     result = subprocess.run(
-        [str(torchrun), "--nproc_per_node=2", f"--master_port={port}", "--master_addr=127.0.0.1", "-m", "rtgrasp_robot", "train",
-         "--out", str(workspace / "ddp"), "--per-device-batch", "2", *common],
-        capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S,
+        [
+            str(torchrun),
+            "--nproc_per_node=2",
+            f"--master_port={port}",
+            "--master_addr=127.0.0.1",
+            "-m",
+            "rtgrasp_robot",
+            "train",
+            "--out",
+            str(workspace / "ddp"),
+            "--per-device-batch",
+            "2",
+            *common,
+        ],
+        capture_output=True,
+        check=False,
+        text=True,
+        env=subprocess_env(),
+        timeout=HANG_GUARD_S,
     )
     assert result.returncode == 0, result.stderr[-8000:]  # the ranks' own lines come before torchrun's report
     assert main(["train", "--out", str(workspace / "one"), "--per-device-batch", "4", *common]) == 0

@@ -31,9 +31,21 @@ def test_a_two_step_run_loads_its_samples_in_one_worker_and_records_it(workspace
         def on_train_begin(self, args, state, control, train_dataloader=None, **kwargs):
             seen["workers"] = train_dataloader.num_workers
 
-    settings = TrainSettings(data=str(workspace / "data"), base=str(workspace / "tiny"), out=str(workspace / "workers"), strategy="lora",
-                             max_steps=2, batch_size=2, per_device_batch=2, save_steps=100, validate_every=0, validation_samples=1,
-                             lora_r=4, lora_alpha=8, workers=1)
+    settings = TrainSettings(
+        data=str(workspace / "data"),
+        base=str(workspace / "tiny"),
+        out=str(workspace / "workers"),
+        strategy="lora",
+        max_steps=2,
+        batch_size=2,
+        per_device_batch=2,
+        save_steps=100,
+        validate_every=0,
+        validation_samples=1,
+        lora_r=4,
+        lora_alpha=8,
+        workers=1,
+    )
     card = train(settings, callbacks=[Loader()])
     assert seen["workers"] == 1, "the Trainer's DataLoader runs one worker process"
     assert card["steps"] == 2 and len(card["losses"]) == 2
@@ -48,11 +60,14 @@ def test_workers_and_quantize_default_to_todays_behaviour_and_reach_the_settings
     assert (TrainSettings(data="d", base="b", out="o").workers, TrainSettings(data="d", base="b", out="o").quantize) == (0, "none")
 
 
-@pytest.mark.parametrize(("extra", "message"), [
-    (["--base", "b", "--workers", "-1"], "--workers"),
-    (["--base", "b", "--quantize", "8bit"], "invalid choice: '8bit'"),
-    (["--arch", "grconvnet", "--workers", "2"], "--workers does not apply to --arch grconvnet"),
-])
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--base", "b", "--workers", "-1"], "--workers"),
+        (["--base", "b", "--quantize", "8bit"], "invalid choice: '8bit'"),
+        (["--arch", "grconvnet", "--workers", "2"], "--workers does not apply to --arch grconvnet"),
+    ],
+)
 def test_bad_workers_or_quantize_are_one_line_errors(tmp_path: Path, capsys, extra: list[str], message: str) -> None:
     rc = main(["train", "--data", str(tmp_path), "--out", str(tmp_path / "run"), *extra])
     err = capsys.readouterr().err
@@ -64,19 +79,34 @@ def test_qlora_on_a_cpu_is_refused_before_anything_loads(workspace: Path, capsys
 
     if torch.cuda.is_available():
         pytest.skip("this machine has CUDA: the refusal is for CPU-only machines")
-    rc = main(["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "qlora"), "--quantize", "4bit"])
+    rc = main(
+        [
+            "train",
+            "--data",
+            str(workspace / "data"),
+            "--base",
+            str(workspace / "tiny"),
+            "--out",
+            str(workspace / "qlora"),
+            "--quantize",
+            "4bit",
+        ]
+    )
     err = capsys.readouterr().err
     assert rc == 2 and len(err.strip().splitlines()) == 1, err
     assert "--quantize 4bit needs a CUDA GPU" in err and "train without --quantize" in err
     assert not (workspace / "qlora" / "run_card.json").exists()
 
 
-@pytest.mark.parametrize(("strategy", "sharded", "merge", "message"), [
-    ("pretrain", False, False, "needs --strategy lora, not pretrain"),
-    ("full", False, False, "needs --strategy lora, not full"),
-    ("lora", True, False, "leave out --fsdp/--deepspeed"),
-    ("lora", False, True, "leave out --merge and use the base with --adapter RUN_DIR"),
-])
+@pytest.mark.parametrize(
+    ("strategy", "sharded", "merge", "message"),
+    [
+        ("pretrain", False, False, "needs --strategy lora, not pretrain"),
+        ("full", False, False, "needs --strategy lora, not full"),
+        ("lora", True, False, "leave out --fsdp/--deepspeed"),
+        ("lora", False, True, "leave out --merge and use the base with --adapter RUN_DIR"),
+    ],
+)
 def test_qlora_is_unmerged_lora_on_one_gpu(strategy: str, sharded: bool, merge: bool, message: str) -> None:
     with pytest.raises(UsageError, match=message):
         Quantization.named("4bit").check(strategy, sharded=sharded, merge=merge)

@@ -20,8 +20,22 @@ from rtgrasp_robot.trials.session import NewSession, ResumedSession, SessionEnd,
 from tests.conftest import one_line_error, write_objects
 
 ONE_ATTEMPT_KEYS = {
-    "trial", "object", "category", "placement", "status", "reason", "detail", "gripper_width_m", "prediction", "grasp_base",
-    "durations_s", "rrd", "finished_at", "held_parts", "hand", "crc32",
+    "trial",
+    "object",
+    "category",
+    "placement",
+    "status",
+    "reason",
+    "detail",
+    "gripper_width_m",
+    "prediction",
+    "grasp_base",
+    "durations_s",
+    "rrd",
+    "finished_at",
+    "held_parts",
+    "hand",
+    "crc32",
 }
 """The fields of a finished MuJoCo trial's record, as they were before ``--attempts``."""
 
@@ -88,7 +102,9 @@ def test_a_failed_grasp_is_told_to_the_model_which_grasps_again_and_every_attemp
         assert record["attempts_allowed"] == 3 and [a["attempt"] for a in attempts] == list(range(1, len(attempts) + 1))
         last = attempts[-1]
         assert (record["status"], record["reason"], record["prediction"]) == (last["status"], last["reason"], last["prediction"])
-        assert last["status"] == "success" or len(attempts) == 3 or last["failure_kind"] is None, "a failed grasp with attempts left is tried again"
+        assert last["status"] == "success" or len(attempts) == 3 or last["failure_kind"] is None, (
+            "a failed grasp with attempts left is tried again"
+        )
         turns = [{"role": "user", "text": record["turns"][0]["text"]}]
         for attempt in attempts:
             assert attempt["plan"]["steps"] > 0 and attempt["grasp_base"] is not None and "hand" in attempt and "held_parts" in attempt
@@ -103,13 +119,17 @@ def test_a_failed_grasp_is_told_to_the_model_which_grasps_again_and_every_attemp
         assert record["turns"] == turns
         log = read_trial_log(result.path / record["rrd"])
         summary = log.summary()
-        assert [(a["attempt"], a["status"], a["reason"]) for a in summary["attempts"]] == [(a["attempt"], a["status"], a["reason"]) for a in attempts]
+        assert [(a["attempt"], a["status"], a["reason"]) for a in summary["attempts"]] == [
+            (a["attempt"], a["status"], a["reason"]) for a in attempts
+        ]
         assert [a.get("feedback") for a in summary["attempts"]] == [a.get("feedback") for a in attempts]
         assert summary["status"] == record["status"] and summary["events"].count("captured") == len(attempts)
         assert log.count(E.CROP_GRASP) == len(attempts), "each attempt's grasp is drawn on its crop"
         motion_s = sum(a["plan"]["motion_s"] for a in attempts)
         for entity in (E.EXECUTED_Q, E.PLANNED_Q):
-            assert max(_robot_times_ns(log, entity)) / 1e9 >= motion_s, f"a later attempt's {entity} follows the earlier ones' on robot_time"
+            assert max(_robot_times_ns(log, entity)) / 1e9 >= motion_s, (
+                f"a later attempt's {entity} follows the earlier ones' on robot_time"
+            )
     assert next(asked, None) is None
 
 
@@ -196,10 +216,19 @@ def test_a_reviewed_session_reviews_each_attempt_in_the_one_conversation(tmp_pat
             reviews.append(text)
             return super().review(trial, text)
 
-    result = run_session(NewSession(cup, _workcell(tiny_model), logs_dir=tmp_path, limit=1, attempts=2),
-                         lambda trials: Reviewer(assume_yes=True, say=lambda text: None), review=True, say=lambda text: None)
+    result = run_session(
+        NewSession(cup, _workcell(tiny_model), logs_dir=tmp_path, limit=1, attempts=2),
+        lambda trials: Reviewer(assume_yes=True, say=lambda text: None),
+        review=True,
+        say=lambda text: None,
+    )
     (record,) = _records(result.path)
     first, second = record["attempts"]
-    assert [t["text"] for t in record["turns"]] == [record["turns"][0]["text"], first["prediction"]["text"], first["feedback"], second["prediction"]["text"]]
+    assert [t["text"] for t in record["turns"]] == [
+        record["turns"][0]["text"],
+        first["prediction"]["text"],
+        first["feedback"],
+        second["prediction"]["text"],
+    ]
     assert [t["role"] for t in record["turns"]] == ["user", "assistant", "user", "assistant"]
     assert len(reviews) == 2 and second["prediction"]["text"] in reviews[1], "the operator reviews the new answer too"

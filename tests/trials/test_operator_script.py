@@ -25,7 +25,9 @@ def script(tmp_path: Path, text: str) -> Path:
 
 
 def test_a_trial_entry_wins_over_its_objects_and_the_answers_come_in_order(tmp_path: Path) -> None:
-    path = script(tmp_path, """
+    path = script(
+        tmp_path,
+        """
 confirm: false
 trials:
   - object: red_mug
@@ -34,7 +36,8 @@ trials:
     instruction: Pick up the mug.
     refinements: [grasp the handle instead, rotate the grasp by 90 degrees]
     then: skip
-""")
+""",
+    )
     said: list[str] = []
     operator = ScriptedOperator(load_operator_script(path, TRIALS), say=said.append)
     first, second, other = BY_ID["red_mug-1"], BY_ID["red_mug-2"], BY_ID["blue_cup-1"]
@@ -50,16 +53,19 @@ trials:
     assert operator.review(first, "answer") == "grasp the handle instead", "a trial run again starts its refinements over"
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ("trials:\n  - trial: red_mug-9\n", r"operator.yaml: trials\[0\].trial: no trial 'red_mug-9'"),
-    ("trials:\n  - object: teapot\n", r"trials\[0\].object: no object 'teapot' in the object file; it has: .*red_mug"),
-    ("trials:\n  - trial: red_mug-1\n    object: red_mug\n", r"trials\[0\]: give exactly one of 'trial'"),
-    ("trials:\n  - object: red_mug\n    then: later\n", r"trials\[0\].then"),
-    ("trials:\n  - object: red_mug\n    refinements: ['  ']\n", r"trials\[0\].refinements\[0\]: .* a non-empty text"),
-    ("trials:\n  - object: red_mug\n  - object: red_mug\n", r"object 'red_mug' has two entries"),
-    ("confirm: true\nanswers: []\n", r"answers: unknown key; valid keys here are: confirm, trials"),
-    ("trials: [\n", r"is not valid YAML"),
-])
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("trials:\n  - trial: red_mug-9\n", r"operator.yaml: trials\[0\].trial: no trial 'red_mug-9'"),
+        ("trials:\n  - object: teapot\n", r"trials\[0\].object: no object 'teapot' in the object file; it has: .*red_mug"),
+        ("trials:\n  - trial: red_mug-1\n    object: red_mug\n", r"trials\[0\]: give exactly one of 'trial'"),
+        ("trials:\n  - object: red_mug\n    then: later\n", r"trials\[0\].then"),
+        ("trials:\n  - object: red_mug\n    refinements: ['  ']\n", r"trials\[0\].refinements\[0\]: .* a non-empty text"),
+        ("trials:\n  - object: red_mug\n  - object: red_mug\n", r"object 'red_mug' has two entries"),
+        ("confirm: true\nanswers: []\n", r"answers: unknown key; valid keys here are: confirm, trials"),
+        ("trials: [\n", r"is not valid YAML"),
+    ],
+)
 def test_a_bad_script_is_refused_naming_the_key(tmp_path: Path, text: str, message: str) -> None:
     with pytest.raises(ConfigError, match=message):
         load_operator_script(script(tmp_path, text), TRIALS)

@@ -41,7 +41,7 @@ def test_a_trial_after_one_that_stopped_at_the_object_starts_from_home_with_open
         finally:
             del cell.camera.capture_crop
         assert outcome.status == Status.SUCCESS, (outcome.reason, outcome.detail)
-        (q_rad, width_m), = at_capture
+        ((q_rad, width_m),) = at_capture
         assert np.abs(q_rad - home).max() < 1e-3, "the camera sees the table with the arm at home"
         assert width_m > cell.driver.max_width_m - 0.005, "and the fingers open"
 
@@ -82,7 +82,8 @@ def test_a_lift_refused_because_contact_pushed_the_arm_fails_the_trial_and_the_n
     assert refused == "trajectory does not start at the current state: joint 6 is off by 0.17 rad (tolerance 0.05 rad)"
     assert re.fullmatch(
         r"released \(fingers at 79\.\d mm\); the arm settled 0\.17 rad off its hold at joint 6; "
-        r"recovered: the hold moved 0\.17 rad at joint 6 onto where the arm was pushed; retreated 100 mm up; went home", recovery,
+        r"recovered: the hold moved 0\.17 rad at joint 6 onto where the arm was pushed; retreated 100 mm up; went home",
+        recovery,
     ), recovery
     assert driver.recoveries == 1
     assert next_one.status == Status.SUCCESS, (next_one.reason, next_one.detail)

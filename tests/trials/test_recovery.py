@@ -137,7 +137,7 @@ def test_an_arm_at_home_and_open_is_left_alone(cell):
 
 def test_calibrations_way_home_keeps_the_fingers_closed_on_what_they_hold(cell):
     """go_home is only the last step of the readying: the fingers may hold the calibration board."""
-    driver, readier, robot, home = cell
+    driver, readier, _robot, home = cell
     closed_m = driver.gripper_width_m
 
     record = readier.go_home()

@@ -46,8 +46,11 @@ def driver(world):
     """The bridge (``--allow-recovery``) on the fake Panda, serving on loopback, and a driver connected to it."""
     context = zmq.Context()
     config = BridgeConfig(
-        command_endpoint="tcp://127.0.0.1:*", state_endpoint="tcp://127.0.0.1:*", robot_model="panda",
-        limits=LIMITS_BY_MODEL["panda"], allow_recovery=True,
+        command_endpoint="tcp://127.0.0.1:*",
+        state_endpoint="tcp://127.0.0.1:*",
+        robot_model="panda",
+        limits=LIMITS_BY_MODEL["panda"],
+        allow_recovery=True,
     )
     server = BridgeServer(config, PandaPyBackend("172.16.0.2", enforce_realtime=False, gripper_factory=in_thread_gripper), context=context)
     server.start()

@@ -30,7 +30,9 @@ def deliver(signum: int) -> None:
     signal.sigtimedwait([], 0)  # give the interpreter a bytecode boundary to run the handler
 
 
-@pytest.mark.parametrize(("signum", "code", "name"), [(signal.SIGINT, 130, "Ctrl-C"), (signal.SIGTERM, 143, "SIGTERM"), (signal.SIGHUP, 129, "SIGHUP")])
+@pytest.mark.parametrize(
+    ("signum", "code", "name"), [(signal.SIGINT, 130, "Ctrl-C"), (signal.SIGTERM, 143, "SIGTERM"), (signal.SIGHUP, 129, "SIGHUP")]
+)
 def test_a_stop_signal_is_recorded_and_raised_at_the_next_checkpoint_with_the_shells_exit_code(signum: int, code: int, name: str) -> None:
     before = signal.getsignal(signum)
     with StopSignals() as stops:

@@ -113,7 +113,9 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     command_endpoint, state_endpoint = server.endpoints
-    logging.getLogger("franka_bridge").info("serving %s (commands) and %s (state)%s", command_endpoint, state_endpoint, " read-only" if args.read_only else "")
+    logging.getLogger("franka_bridge").info(
+        "serving %s (commands) and %s (state)%s", command_endpoint, state_endpoint, " read-only" if args.read_only else ""
+    )
     print(f"franka-bridge ready on {command_endpoint} state {state_endpoint}", flush=True)
     try:
         server.serve(until=stop)

@@ -162,7 +162,9 @@ class Backend(abc.ABC):
         """Move the fingers to ``width_m`` [m]; returns (success, settled width [m])."""
 
     @abc.abstractmethod
-    def gripper_grasp(self, width_m: float, speed_m_s: float, force_n: float, epsilon_inner_m: float, epsilon_outer_m: float) -> tuple[bool, float]:
+    def gripper_grasp(
+        self, width_m: float, speed_m_s: float, force_n: float, epsilon_inner_m: float, epsilon_outer_m: float
+    ) -> tuple[bool, float]:
         """Grasp; success when the final width is within the tolerances (libfranka's semantics), and the width [m]."""
 
     @property
@@ -246,7 +248,9 @@ class _GripperChild:
     def __init__(self, robot_ip: str, sdk_module: str = "pylibfranka") -> None:
         context = multiprocessing.get_context("spawn")
         self._connection, child_end = context.Pipe()
-        self._process = context.Process(target=_gripper_process, args=(robot_ip, child_end, sdk_module), name="franka-bridge-gripper", daemon=True)
+        self._process = context.Process(
+            target=_gripper_process, args=(robot_ip, child_end, sdk_module), name="franka-bridge-gripper", daemon=True
+        )
         self._process.start()
         self._lock = threading.Lock()
         if not self._connection.poll(30.0):
@@ -329,7 +333,9 @@ class LibfrankaDelegation:
     def gripper_move(self, width_m: float, speed_m_s: float) -> tuple[bool, float]:
         return self._gripper.call("move", width_m, speed_m_s)
 
-    def gripper_grasp(self, width_m: float, speed_m_s: float, force_n: float, epsilon_inner_m: float, epsilon_outer_m: float) -> tuple[bool, float]:
+    def gripper_grasp(
+        self, width_m: float, speed_m_s: float, force_n: float, epsilon_inner_m: float, epsilon_outer_m: float
+    ) -> tuple[bool, float]:
         return self._gripper.call("grasp", width_m, speed_m_s, force_n, epsilon_inner_m, epsilon_outer_m)
 
 

@@ -284,4 +284,3 @@ def check_state_data(data: Any) -> None:
         msgspec.convert(data, State)
     except msgspec.ValidationError as error:
         raise ProtocolError(ErrorCode.MALFORMED, f"a state message that does not fit the protocol: {error}") from None
-

@@ -38,10 +38,7 @@ from franka_bridge.backend import (
 SDK_MODULE = "panda_py.libfranka"
 NO_CUTOFF_HZ = 1000.0
 """libfranka's ``kMaxCutoffFrequency``: a cutoff at or above it turns the low-pass filter off."""
-INSTALL_HINT = (
-    "pip install panda-python (>= 1.1; or the bridge's extra: "
-    "pip install './drivers/franka_bridge[panda]')"
-)
+INSTALL_HINT = "pip install panda-python (>= 1.1; or the bridge's extra: pip install './drivers/franka_bridge[panda]')"
 
 
 class GripperClient(Protocol):
@@ -108,20 +105,14 @@ class PandaPyBackend(LibfrankaDelegation, Backend):
             import panda_py
             from panda_py import libfranka
         except ImportError as error:
-            raise BackendError(
-                f"panda-py is not installed ({error}); {INSTALL_HINT}"
-            ) from None
+            raise BackendError(f"panda-py is not installed ({error}); {INSTALL_HINT}") from None
         if not hasattr(libfranka.Robot, "control_joint_position"):
             raise BackendError(
                 f"panda-python {panda_py.__version__} has no joint-position control "
                 f"(Robot.control_joint_position, panda-python >= 1.0); {INSTALL_HINT}"
             )
         self._panda_py = panda_py
-        realtime = (
-            libfranka.RealtimeConfig.kEnforce
-            if self.enforce_realtime
-            else libfranka.RealtimeConfig.kIgnore
-        )
+        realtime = libfranka.RealtimeConfig.kEnforce if self.enforce_realtime else libfranka.RealtimeConfig.kIgnore
         where = f"the robot at {self.robot_ip} (panda-py {panda_py.__version__})"
         # panda-python >= 1.1 raises its own IncompatibleVersionError for libfranka's
         # IncompatibleVersionException; older wheels raise RuntimeError with libfranka's message.
@@ -129,15 +120,10 @@ class PandaPyBackend(LibfrankaDelegation, Backend):
         try:
             self._robot = libfranka.Robot(self.robot_ip, realtime_config=realtime)
         except incompatible as error:
-            raise BackendError(
-                f"incompatible robot server version {error.server_version} at {where}: "
-                f"{error}. {COMPATIBILITY}"
-            ) from None
+            raise BackendError(f"incompatible robot server version {error.server_version} at {where}: {error}. {COMPATIBILITY}") from None
         # libfranka's other exceptions (network, real-time) reach Python as RuntimeError.
         except RuntimeError as error:
-            raise BackendError(
-                f"cannot connect to {where}: {error}. {COMPATIBILITY}"
-            ) from None
+            raise BackendError(f"cannot connect to {where}: {error}. {COMPATIBILITY}") from None
         self._robot_server_version = int(self._robot.server_version())
         self._gripper = self._gripper_factory(self.robot_ip)
 
@@ -173,7 +159,6 @@ class PandaPyBackend(LibfrankaDelegation, Backend):
             limit_rate=False,
             cutoff_frequency=NO_CUTOFF_HZ,
         )
-
 
     @property
     def versions(self) -> dict[str, object]:

@@ -23,9 +23,7 @@ class ProfileFailed(Exception):
         self.result = result
 
 
-def rest_to_rest(
-    start: ArrayLike, goal: ArrayLike, max_velocity: ArrayLike, max_acceleration: ArrayLike, max_jerk: ArrayLike, dt_s: float
-):
+def rest_to_rest(start: ArrayLike, goal: ArrayLike, max_velocity: ArrayLike, max_acceleration: ArrayLike, max_jerk: ArrayLike, dt_s: float):
     """A time-optimal profile from rest at ``start`` to rest at ``goal``.
 
     Its duration is a whole number of ``dt_s`` cycles, so every sample falls on the control grid.
@@ -54,7 +52,9 @@ def rest_to_rest(
     return _calculate(inp, dt_s)
 
 
-def to_rest(q: ArrayLike, dq: ArrayLike, ddq: ArrayLike, max_velocity: ArrayLike, max_acceleration: ArrayLike, max_jerk: ArrayLike, dt_s: float):
+def to_rest(
+    q: ArrayLike, dq: ArrayLike, ddq: ArrayLike, max_velocity: ArrayLike, max_acceleration: ArrayLike, max_jerk: ArrayLike, dt_s: float
+):
     """A jerk-limited profile from a moving state to rest, wherever that is reached.
 
     Args:

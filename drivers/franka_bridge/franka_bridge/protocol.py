@@ -256,7 +256,7 @@ def decode_reply(frame: bytes) -> Reply:
     Raises:
         ProtocolError: Not a reply of this protocol version.
     """
-    _check_version(frame, MAX_REQUEST_BYTES * 2, "bridge replied with protocol version {version!r}; expected " f"{PROTOCOL_VERSION}")
+    _check_version(frame, MAX_REQUEST_BYTES * 2, f"bridge replied with protocol version {{version!r}}; expected {PROTOCOL_VERSION}")
     try:
         return _reply_decoder.decode(frame)
     except msgspec.DecodeError as error:
@@ -274,7 +274,7 @@ def decode_state(frame: bytes) -> dict[str, Any]:
     Raises:
         ProtocolError: Not a state message of this protocol version.
     """
-    _check_version(frame, MAX_STATE_BYTES, "state stream has protocol version {version!r}; expected " f"{PROTOCOL_VERSION}")
+    _check_version(frame, MAX_STATE_BYTES, f"state stream has protocol version {{version!r}}; expected {PROTOCOL_VERSION}")
     try:
         return _map_decoder.decode(frame)
     except msgspec.DecodeError as error:
@@ -297,7 +297,9 @@ def unpack_array(obj: PackedArray | dict[str, Any], *, columns: int, max_rows: i
         try:
             obj = msgspec.convert(obj, PackedArray)
         except msgspec.ValidationError as error:
-            raise ProtocolError(ErrorCode.REJECTED_SHAPE, f"an array must be a map with 'shape' (list of ints) and 'f8' (bytes): {error}") from None
+            raise ProtocolError(
+                ErrorCode.REJECTED_SHAPE, f"an array must be a map with 'shape' (list of ints) and 'f8' (bytes): {error}"
+            ) from None
     shape = obj.shape
     if len(shape) != 2:
         raise ProtocolError(ErrorCode.REJECTED_SHAPE, f"expected a 2-d shape, got {shape!r}")

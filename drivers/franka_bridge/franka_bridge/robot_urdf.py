@@ -63,7 +63,10 @@ def fetch_robot_urdf(robot_ip: str, *, timeout_s: float = 3.0, version: int = RO
         ``(urdf, "")`` on success, or ``(None, reason)``.
     """
     try:
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as states, socket.create_connection((robot_ip, COMMAND_PORT), timeout=timeout_s) as sock:
+        with (
+            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as states,
+            socket.create_connection((robot_ip, COMMAND_PORT), timeout=timeout_s) as sock,
+        ):
             states.bind((sock.getsockname()[0], 0))  # the robot streams its state here while we are connected
             udp_port = states.getsockname()[1]
             status, server_version = struct.unpack("<HH", _exchange(sock, CONNECT, 1, struct.pack("<HH", version, udp_port))[:4])

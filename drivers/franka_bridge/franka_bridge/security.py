@@ -66,7 +66,12 @@ class CurveSecurity:
             except zmq.ZMQError:
                 return
             if event["event"] in _FAILED_EVENTS:
-                log.warning("refused a client: %s (%s) from %s", _FAILED_EVENTS[event["event"]], event["value"], event["endpoint"].decode(errors="replace"))
+                log.warning(
+                    "refused a client: %s (%s) from %s",
+                    _FAILED_EVENTS[event["event"]],
+                    event["value"],
+                    event["endpoint"].decode(errors="replace"),
+                )
             elif event["event"] == zmq.EVENT_MONITOR_STOPPED:
                 return
 

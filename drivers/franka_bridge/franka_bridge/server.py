@@ -382,7 +382,9 @@ class BridgeServer:
 
     def _on_hello(self, request: Request, args: HelloArgs) -> HelloReply:
         if args.protocol_version != PROTOCOL_VERSION:
-            raise ProtocolError(ErrorCode.VERSION_MISMATCH, f"client speaks protocol {args.protocol_version}, the bridge speaks {PROTOCOL_VERSION}")
+            raise ProtocolError(
+                ErrorCode.VERSION_MISMATCH, f"client speaks protocol {args.protocol_version}, the bridge speaks {PROTOCOL_VERSION}"
+            )
         return HelloReply(
             protocol_version=PROTOCOL_VERSION,
             robot_model=self.config.robot_model,
@@ -408,7 +410,9 @@ class BridgeServer:
             return ExecuteReply(duplicate=True, motion=motion.status())
         last_seq = self._last_seq_by_session.get(args.session, 0)
         if args.seq <= last_seq:
-            raise ProtocolError(ErrorCode.STALE_SEQUENCE, f"sequence number {args.seq} of session {args.session} is not after its last one, {last_seq}")
+            raise ProtocolError(
+                ErrorCode.STALE_SEQUENCE, f"sequence number {args.seq} of session {args.session} is not after its last one, {last_seq}"
+            )
         if motion is not None and not motion.finished.is_set():
             raise ProtocolError(ErrorCode.BUSY, f"motion {motion.seq} ('{motion.name}') is still running")
         try:
@@ -417,7 +421,12 @@ class BridgeServer:
             raise CheckFailed(error.code, str(error)) from None
         sample = self._latest_sample()
         check_trajectory(
-            q_rad, args.dt_s, self.config.limits, sample.q_rad, q_desired_rad=sample.q_desired_rad, start_tolerance_rad=self.config.start_tolerance_rad
+            q_rad,
+            args.dt_s,
+            self.config.limits,
+            sample.q_rad,
+            q_desired_rad=sample.q_desired_rad,
+            start_tolerance_rad=self.config.start_tolerance_rad,
         )
         motion = Motion(args.session, args.seq, args.name, q_rad)
         self._last_seq_by_session[args.session] = args.seq
@@ -486,8 +495,12 @@ class BridgeServer:
             return RecoverReply(relaxed_rad=0.0, joint=0)
         limits, share = self.config.limits, RELAX_LIMIT_FRACTION
         profile = rest_to_rest(
-            q_held, q_measured, np.asarray(limits.dq_max_rad_s) * share, np.asarray(limits.ddq_max_rad_s2) * share,
-            np.asarray(limits.dddq_max_rad_s3) * share, CONTROL_PERIOD_S,
+            q_held,
+            q_measured,
+            np.asarray(limits.dq_max_rad_s) * share,
+            np.asarray(limits.ddq_max_rad_s2) * share,
+            np.asarray(limits.dddq_max_rad_s3) * share,
+            CONTROL_PERIOD_S,
         )
         cycles = int(round(profile.duration / CONTROL_PERIOD_S))
         q_rad = np.array([profile.at_time(k * CONTROL_PERIOD_S)[0] for k in range(cycles + 1)])
@@ -534,5 +547,6 @@ class BridgeServer:
 
     def _on_gripper_grasp(self, request: Request, args: GripperGraspArgs) -> GripperReply:
         return self._gripper(
-            request, lambda: self.backend.gripper_grasp(args.width_m, args.speed_m_s, args.force_n, args.epsilon_inner_m, args.epsilon_outer_m)
+            request,
+            lambda: self.backend.gripper_grasp(args.width_m, args.speed_m_s, args.force_n, args.epsilon_inner_m, args.epsilon_outer_m),
         )

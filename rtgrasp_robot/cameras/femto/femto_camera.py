@@ -51,7 +51,9 @@ class FemtoCamera(Camera):
         for i in range(devices.get_count()):
             if devices.get_device_serial_number_by_index(i) == self.config.serial:
                 return ob.Pipeline(devices.get_device_by_index(i))
-        raise CaptureError(f"no Orbbec camera with serial {self.config.serial!r} is connected ({devices.get_count()} found); check camera.serial")
+        raise CaptureError(
+            f"no Orbbec camera with serial {self.config.serial!r} is connected ({devices.get_count()} found); check camera.serial"
+        )
 
     def connect(self) -> None:
         """Open the camera and start RGB and depth, synchronised.
@@ -63,7 +65,9 @@ class FemtoCamera(Camera):
         ob = self._ob = _sdk()
         try:
             pipeline = self._open_pipeline(ob)
-            colour = pipeline.get_stream_profile_list(ob.OBSensorType.COLOR_SENSOR).get_video_stream_profile(WIDTH_PX, HEIGHT_PX, ob.OBFormat.RGB, self.config.fps)
+            colour = pipeline.get_stream_profile_list(ob.OBSensorType.COLOR_SENSOR).get_video_stream_profile(
+                WIDTH_PX, HEIGHT_PX, ob.OBFormat.RGB, self.config.fps
+            )
             depth = pipeline.get_stream_profile_list(ob.OBSensorType.DEPTH_SENSOR).get_default_video_stream_profile()
             config = ob.Config()
             config.enable_stream(colour)
@@ -95,7 +99,9 @@ class FemtoCamera(Camera):
         k, d = param.rgb_intrinsic, param.rgb_distortion
         if (int(k.width), int(k.height)) != (WIDTH_PX, HEIGHT_PX):
             raise CaptureError(f"the Orbbec camera reports intrinsics for {k.width}x{k.height}, not {WIDTH_PX}x{HEIGHT_PX}")
-        intrinsics = Intrinsics(width_px=WIDTH_PX, height_px=HEIGHT_PX, fx_px=float(k.fx), fy_px=float(k.fy), cx_px=float(k.cx), cy_px=float(k.cy))
+        intrinsics = Intrinsics(
+            width_px=WIDTH_PX, height_px=HEIGHT_PX, fx_px=float(k.fx), fy_px=float(k.fy), cx_px=float(k.cx), cy_px=float(k.cy)
+        )
         return intrinsics, (float(d.k1), float(d.k2), float(d.p1), float(d.p2), float(d.k3))
 
     def capture(self) -> Frame:
@@ -109,7 +115,9 @@ class FemtoCamera(Camera):
         try:
             frames = self._pipeline.wait_for_frames(int(self.config.timeout_s * 1000))
             if frames is None:
-                raise CaptureError(f"no frame from the Orbbec camera within {self.config.timeout_s:g} s (camera.timeout_s): is it still connected?")
+                raise CaptureError(
+                    f"no frame from the Orbbec camera within {self.config.timeout_s:g} s (camera.timeout_s): is it still connected?"
+                )
             aligned = self._align.process(frames)
             frameset = aligned.as_frame_set() if aligned is not None else None
         except ob.OBError as err:

@@ -41,12 +41,15 @@ def check_frame_folder(folder: Path, trial_ids: Sequence[str] = ()) -> None:
     try:
         frames = {p.name for p in folder.iterdir() if (p / COLOR_NAME).is_file() and (p / DEPTH_NAME).is_file()}
     except OSError as err:
-        raise ConfigError("<workcell>", KEY, f"the folder '{folder}' cannot be read ({err.strerror or err}); check its permissions") from None
+        raise ConfigError(
+            "<workcell>", KEY, f"the folder '{folder}' cannot be read ({err.strerror or err}); check its permissions"
+        ) from None
     if not frames:
         raise ConfigError("<workcell>", KEY, f"the folder '{folder}' holds no recorded frame; set camera.folder to {LAYOUT}")
     if trial_ids and DEFAULT_FOLDER not in frames and not frames.intersection(trial_ids):
         raise ConfigError(
-            "<workcell>", KEY,
+            "<workcell>",
+            KEY,
             f"the folder '{folder}' holds no frame for this session's trials (e.g. '{trial_ids[0]}/') and no '{DEFAULT_FOLDER}/'; "
             "record frames named like the trials, or point camera.folder at the right folder",
         )
@@ -62,9 +65,7 @@ def write_frame(folder: Path, frame: Frame) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     bgr = cv2.cvtColor(frame.color_rgb, cv2.COLOR_RGB2BGR)
     depth_mm = np.clip(np.round(frame.depth_m * 1000.0), 0, 65535).astype(np.uint16)
-    if not cv2.imwrite(str(folder / COLOR_NAME), bgr) or not cv2.imwrite(
-        str(folder / DEPTH_NAME), depth_mm
-    ):
+    if not cv2.imwrite(str(folder / COLOR_NAME), bgr) or not cv2.imwrite(str(folder / DEPTH_NAME), depth_mm):
         raise OSError(f"could not write frame images to {folder}")
 
 
@@ -109,6 +110,8 @@ class FilesCamera(Camera):
         if depth.dtype != np.uint16 or depth.ndim != 2:
             raise CaptureError(f"{depth_path} must be a 16-bit single-channel PNG")
         if depth.shape != bgr.shape[:2]:
-            raise CaptureError(f"{depth_path} is {depth.shape[1]}x{depth.shape[0]} but {color_path} is {bgr.shape[1]}x{bgr.shape[0]}; depth must be aligned to colour")
+            raise CaptureError(
+                f"{depth_path} is {depth.shape[1]}x{depth.shape[0]} but {color_path} is {bgr.shape[1]}x{bgr.shape[0]}; depth must be aligned to colour"
+            )
         color = np.asarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), dtype=np.uint8)  # 8-bit already: no copy
         return Frame(color_rgb=color, depth_m=depth.astype(np.float32) / 1000.0)

@@ -62,10 +62,14 @@ class K4aCamera(Camera):
                 playback.open()
                 resolution = playback.configuration["color_resolution"]
             except k4a.K4AException as err:
-                raise CaptureError(f"cannot open the Azure Kinect recording '{self.recording}': {err or 'not an MKV recording from k4arecorder'}") from None
+                raise CaptureError(
+                    f"cannot open the Azure Kinect recording '{self.recording}': {err or 'not an MKV recording from k4arecorder'}"
+                ) from None
             if resolution != k4a.ColorResolution.RES_720P:
                 playback.close()
-                raise CaptureError(f"'{self.recording}' was recorded at {getattr(resolution, 'name', resolution)}; record with --color-mode 720p")
+                raise CaptureError(
+                    f"'{self.recording}' was recorded at {getattr(resolution, 'name', resolution)}; record with --color-mode 720p"
+                )
             self._playback = playback
         else:
             device = k4a.PyK4A(
@@ -109,7 +113,9 @@ class K4aCamera(Camera):
         colour = self._sdk.CalibrationType.COLOR
         K = np.asarray(calibration.get_camera_matrix(colour), dtype=float)
         d = [float(v) for v in np.asarray(calibration.get_distortion_coefficients(colour)).ravel()]
-        intrinsics = Intrinsics(width_px=WIDTH_PX, height_px=HEIGHT_PX, fx_px=float(K[0, 0]), fy_px=float(K[1, 1]), cx_px=float(K[0, 2]), cy_px=float(K[1, 2]))
+        intrinsics = Intrinsics(
+            width_px=WIDTH_PX, height_px=HEIGHT_PX, fx_px=float(K[0, 0]), fy_px=float(K[1, 1]), cx_px=float(K[0, 2]), cy_px=float(K[1, 2])
+        )
         # pyk4a gives (k1, k2, p1, p2, k3, k4, k5, k6); the rational terms k4..k6 are not modelled
         return intrinsics, (d[0], d[1], d[2], d[3], d[4])
 
@@ -129,9 +135,13 @@ class K4aCamera(Camera):
         except EOFError:
             raise CaptureError(f"the recording '{self.recording}' has no more frames") from None
         except k4a.K4ATimeoutException:
-            raise CaptureError(f"no frame from the Azure Kinect within {self.config.timeout_s:g} s (camera.timeout_s): is it still connected?") from None
+            raise CaptureError(
+                f"no frame from the Azure Kinect within {self.config.timeout_s:g} s (camera.timeout_s): is it still connected?"
+            ) from None
         except k4a.K4AException as err:
-            raise CaptureError(f"the Azure Kinect failed ({err or 'device error'}): it may have been unplugged; reconnect it and start again") from None
+            raise CaptureError(
+                f"the Azure Kinect failed ({err or 'device error'}): it may have been unplugged; reconnect it and start again"
+            ) from None
         color, depth = capture.color, capture.transformed_depth
         if color is None or depth is None:
             raise CaptureError("the Azure Kinect delivered a frame without colour or depth; is the depth camera running?")

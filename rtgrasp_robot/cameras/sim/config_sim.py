@@ -30,7 +30,8 @@ class SimCameraConfig(CameraConfig):
     texture_variation: float = setting(0.0, help="per-pixel colour noise, std in 8-bit levels", ge=0.0, le=50.0)
     seed: int = setting(0, help="seed of the realism noise")
     truth: str = setting(
-        "", help="calibration file of where the simulated camera really is; empty: exactly where camera.calibration says (a perfect calibration)",
+        "",
+        help="calibration file of where the simulated camera really is; empty: exactly where camera.calibration says (a perfect calibration)",
         path=True,
     )
 

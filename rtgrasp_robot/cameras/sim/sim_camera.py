@@ -50,8 +50,13 @@ class SimCamera(Camera):
         if (k.width_px, k.height_px) != (intrinsics.width_px, intrinsics.height_px):
             return crop_frame(self.capture(), crop, intrinsics)  # crop_frame names the mismatch
         window = self.world.render_window(self.calibration, crop)
-        return CropView(window.color_rgb, window.depth_m, intrinsics.cropped(crop.u0_px, crop.v0_px, crop.width_px, crop.height_px),
-                        crop.u0_px, crop.v0_px)
+        return CropView(
+            window.color_rgb,
+            window.depth_m,
+            intrinsics.cropped(crop.u0_px, crop.v0_px, crop.width_px, crop.height_px),
+            crop.u0_px,
+            crop.v0_px,
+        )
 
 
 def realism_on(config: SimCameraConfig) -> bool:

@@ -199,7 +199,13 @@ class BridgeDriver(Driver):
         self._settle_at(trajectory.q_rad[0])
         seq = self._next_seq
         self._next_seq += 1
-        args = {"session": self._session, "seq": seq, "name": trajectory.name, "dt_s": float(trajectory.dt_s), "q_rad": pack_array(trajectory.q_rad)}
+        args = {
+            "session": self._session,
+            "seq": seq,
+            "name": trajectory.name,
+            "dt_s": float(trajectory.dt_s),
+            "q_rad": pack_array(trajectory.q_rad),
+        }
         try:
             client.call(Command.EXECUTE, args, timeout_s=max(self.timeout_s, UPLOAD_TIMEOUT_S))
         except BridgeError as error:
@@ -222,7 +228,9 @@ class BridgeDriver(Driver):
         self.last_record = record
         self.last_missed_cycles = int(result["missed_cycles"])
         if phase == MotionPhase.STOPPED.value:
-            raise MotionStoppedError(float(t[-1] - t[0]) if len(t) else 0.0, f"the bridge braked '{trajectory.name}' ({result['motion']['reason']})")
+            raise MotionStoppedError(
+                float(t[-1] - t[0]) if len(t) else 0.0, f"the bridge braked '{trajectory.name}' ({result['motion']['reason']})"
+            )
         if phase == MotionPhase.FAILED.value:
             raise DriverError(f"the robot failed '{trajectory.name}': {result['motion']['reason']}")
         return record
@@ -288,9 +296,17 @@ class BridgeDriver(Driver):
         """Send the move to the bridge."""
         return self._gripper(Command.GRIPPER_MOVE, {"width_m": width_m, "speed_m_s": speed_m_s}, "move", self.max_width_m / speed_m_s)
 
-    def _gripper_grasp(self, width_m: float, force_n: float, speed_m_s: float, epsilon_inner_m: float, epsilon_outer_m: float) -> GripperEvent:
+    def _gripper_grasp(
+        self, width_m: float, force_n: float, speed_m_s: float, epsilon_inner_m: float, epsilon_outer_m: float
+    ) -> GripperEvent:
         """Send the grasp to the bridge (libfranka's grasp semantics)."""
-        args = {"width_m": width_m, "speed_m_s": speed_m_s, "force_n": force_n, "epsilon_inner_m": epsilon_inner_m, "epsilon_outer_m": epsilon_outer_m}
+        args = {
+            "width_m": width_m,
+            "speed_m_s": speed_m_s,
+            "force_n": force_n,
+            "epsilon_inner_m": epsilon_inner_m,
+            "epsilon_outer_m": epsilon_outer_m,
+        }
         return self._gripper(Command.GRIPPER_GRASP, args, "grasp", self.max_width_m / speed_m_s)
 
 

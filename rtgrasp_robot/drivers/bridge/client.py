@@ -172,7 +172,14 @@ class BridgeClient:
                 raise
             if raw is not None:
                 return self._reply_to(request, raw)
-            log.warning("no reply to %s from %s within %.3g s (attempt %d of %d; the request may not even have gone out); reopening the socket", request.command.value, self.endpoint, attempt_s, attempt, self.retries)
+            log.warning(
+                "no reply to %s from %s within %.3g s (attempt %d of %d; the request may not even have gone out); reopening the socket",
+                request.command.value,
+                self.endpoint,
+                attempt_s,
+                attempt,
+                self.retries,
+            )
             self.rebuilds += 1
             self.open()
         unanswered = f"{request.command.value} unanswered after {self.retries} attempts of {attempt_s:g} s"
@@ -251,7 +258,9 @@ class StateSubscriber:
             BridgeReplyError: A message that is not a state message.
         """
         if not self._socket.poll(int(timeout_s * 1000), zmq.POLLIN):
-            raise BridgeConnectionError(self.endpoint, f"no state message within {timeout_s:g} s (its process stopped or killed, or the network down?)")
+            raise BridgeConnectionError(
+                self.endpoint, f"no state message within {timeout_s:g} s (its process stopped or killed, or the network down?)"
+            )
         frame = self._socket.recv()
         try:
             state = decode_state(frame)

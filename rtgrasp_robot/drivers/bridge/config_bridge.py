@@ -26,16 +26,24 @@ def _is_endpoint(value: str) -> bool:
 class BridgeDriverConfig(DriverConfig):
     """A Franka arm behind the franka bridge, over ZeroMQ; or franky-sim's, with a ``physics`` world."""
 
-    endpoint: str = setting("tcp://127.0.0.1:5555", help="the bridge's command endpoint", pattern=_is_endpoint, pattern_help="tcp://HOST:PORT")
+    endpoint: str = setting(
+        "tcp://127.0.0.1:5555", help="the bridge's command endpoint", pattern=_is_endpoint, pattern_help="tcp://HOST:PORT"
+    )
     state_endpoint: str = setting("", help="the bridge's state stream endpoint (empty: the command port + 1 on the same host)")
     timeout_s: float = setting(1.0, help="how long one request waits for a reply before the socket is rebuilt [s]", gt=0.0, le=60.0)
     retries: int = setting(3, help="attempts per request before the bridge counts as lost", ge=1, le=20)
-    heartbeat_period_s: float = setting(0.05, help="heartbeat period during a motion; the bridge brakes after 250 ms of silence [s]", gt=0.0, le=0.2)
+    heartbeat_period_s: float = setting(
+        0.05, help="heartbeat period during a motion; the bridge brakes after 250 ms of silence [s]", gt=0.0, le=0.2
+    )
     server_public_key: str = setting("", help="the bridge's zmq.auth public key file (enables CurveZMQ)", path=True)
     client_secret_key: str = setting("", help="this client's zmq.auth secret key file (with server_public_key)", path=True)
     max_width_m: float = setting(FRANKA_HAND.max_width_m, help="the gripper's full opening [m]", gt=0.0, le=0.2)
-    settle_timeout_s: float = setting(2.0, help="how long a motion waits for the arm to reach its start before uploading [s]", ge=0.0, le=10.0)
-    world: WorldConfig | None = setting(None, help="a simulated world that runs the bridge itself (physics: run --world physics); none on hardware")
+    settle_timeout_s: float = setting(
+        2.0, help="how long a motion waits for the arm to reach its start before uploading [s]", ge=0.0, le=10.0
+    )
+    world: WorldConfig | None = setting(
+        None, help="a simulated world that runs the bridge itself (physics: run --world physics); none on hardware"
+    )
 
     @property
     def simulated(self) -> bool:

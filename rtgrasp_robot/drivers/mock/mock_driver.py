@@ -202,7 +202,9 @@ class MockDriver(Driver):
             return None
         limits = self.robot.limits
         try:
-            brake = to_rest(self._q, self._dq, self._ddq, limits.dq_max_rad_s, limits.ddq_max_rad_s2, limits.dddq_max_rad_s3, CONTROL_PERIOD_S)
+            brake = to_rest(
+                self._q, self._dq, self._ddq, limits.dq_max_rad_s, limits.ddq_max_rad_s2, limits.dddq_max_rad_s3, CONTROL_PERIOD_S
+            )
         except ProfileFailed as err:
             raise DriverError(f"could not compute a braking trajectory: {err.result}") from None
         times = np.arange(0.0, brake.duration + 1e-9, CONTROL_PERIOD_S)
@@ -237,7 +239,9 @@ class MockDriver(Driver):
             self._width_m = width_m
         return GripperEvent("move", start, self._time_s, self._width_m, True)
 
-    def _gripper_grasp(self, width_m: float, force_n: float, speed_m_s: float, epsilon_inner_m: float, epsilon_outer_m: float) -> GripperEvent:
+    def _gripper_grasp(
+        self, width_m: float, force_n: float, speed_m_s: float, epsilon_inner_m: float, epsilon_outer_m: float
+    ) -> GripperEvent:
         """Close the fingers with ``force_n`` on whatever the world puts between them."""
         start = self._time_s
         if self.world is not None:

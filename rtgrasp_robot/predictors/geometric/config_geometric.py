@@ -30,6 +30,4 @@ class GeometricPredictorConfig(PredictorConfig):
         """Build the predictor; it uses the calibration and the table height."""
         from rtgrasp_robot.predictors.geometric.geometric_predictor import GeometricPredictor
 
-        return GeometricPredictor(
-            self, base_T_camera=context.calibration.base_T_camera, table_z_m=context.table_origin_m[2]
-        )
+        return GeometricPredictor(self, base_T_camera=context.calibration.base_T_camera, table_z_m=context.table_origin_m[2])

@@ -22,10 +22,14 @@ class GrConvNetPredictorConfig(PredictorConfig):
     """GR-ConvNet (Kumra et al. 2020) on the RGB-D crop: the shipped sim-trained weights, or a run folder's."""
 
     weights: str = setting(
-        "", help="a run folder of `train --arch grconvnet` (or its grconvnet.safetensors); empty: the shipped weights, trained on the workcell-rendered set", path=True,
+        "",
+        help="a run folder of `train --arch grconvnet` (or its grconvnet.safetensors); empty: the shipped weights, trained on the workcell-rendered set",
+        path=True,
     )
     device: str = setting(
-        "auto", help="auto (CUDA when there is one), cpu or cuda[:N]", pattern=lambda text: bool(_DEVICE.match(text)),
+        "auto",
+        help="auto (CUDA when there is one), cpu or cuda[:N]",
+        pattern=lambda text: bool(_DEVICE.match(text)),
         pattern_help="use auto, cpu, cuda or cuda:N",
     )
     min_quality: float = setting(0.2, help="the filtered quality map must peak at least this high, else no grasp", ge=0.0, le=1.0)

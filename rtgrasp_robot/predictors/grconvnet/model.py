@@ -59,8 +59,11 @@ class ResidualBlock(nn.Module):
     def __init__(self, channels: int) -> None:
         super().__init__()
         self.body = nn.Sequential(
-            nn.Conv2d(channels, channels, 3, padding=1), nn.BatchNorm2d(channels), nn.ReLU(inplace=True),
-            nn.Conv2d(channels, channels, 3, padding=1), nn.BatchNorm2d(channels),
+            nn.Conv2d(channels, channels, 3, padding=1),
+            nn.BatchNorm2d(channels),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(channels, channels, 3, padding=1),
+            nn.BatchNorm2d(channels),
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -156,7 +159,11 @@ def load_weights(path: Path, device: str = "cpu", key: str = "predictor.weights"
     if file.parent.is_dir():
         verify_checksums(file.parent, key)
     if not file.is_file():
-        raise ModelLoadError(str(file), key, "no such weights file; train one with `rtgrasp-robot train --arch grconvnet --data DIR --out RUN_DIR` and pass RUN_DIR")
+        raise ModelLoadError(
+            str(file),
+            key,
+            "no such weights file; train one with `rtgrasp-robot train --arch grconvnet --data DIR --out RUN_DIR` and pass RUN_DIR",
+        )
     try:
         with safe_open(str(file), framework="pt") as handle:
             metadata = handle.metadata() or {}
@@ -169,5 +176,7 @@ def load_weights(path: Path, device: str = "cpu", key: str = "predictor.weights"
         network = GrConvNet(Architecture(**json.loads(metadata["architecture"])))
         network.load_state_dict(state)
     except (KeyError, TypeError, ValueError, RuntimeError) as err:
-        raise ModelLoadError(str(file), key, f"the weights do not fit the GR-ConvNet architecture ({str(err).splitlines()[0][:160]})") from None
+        raise ModelLoadError(
+            str(file), key, f"the weights do not fit the GR-ConvNet architecture ({str(err).splitlines()[0][:160]})"
+        ) from None
     return network.to(device).eval()

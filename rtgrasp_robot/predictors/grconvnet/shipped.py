@@ -33,7 +33,11 @@ def shipped_weights(key: str = "predictor.weights") -> Path:
 
     folder = files(__package__).joinpath(SHIPPED_FOLDER)
     if not isinstance(folder, Path):
-        raise ModelLoadError(str(folder), key, "the shipped weights are not files on disk (a zipped install?); install rtgrasp-robot unpacked, or pass --set predictor.weights=RUN_DIR")
+        raise ModelLoadError(
+            str(folder),
+            key,
+            "the shipped weights are not files on disk (a zipped install?); install rtgrasp-robot unpacked, or pass --set predictor.weights=RUN_DIR",
+        )
     return check_shipped(folder, key)
 
 
@@ -52,7 +56,8 @@ def check_shipped(folder: Path, key: str = "predictor.weights") -> Path:
     """
     if not (folder / CHECKSUMS_FILE).is_file():
         raise ModelLoadError(
-            str(folder / CHECKSUMS_FILE), key,
+            str(folder / CHECKSUMS_FILE),
+            key,
             "the shipped weights' checksums file is missing; restore it (git checkout) or reinstall rtgrasp-robot, or pass --set predictor.weights=RUN_DIR",
         )
     verify_checksums(folder, key)

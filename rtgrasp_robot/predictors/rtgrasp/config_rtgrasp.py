@@ -31,21 +31,28 @@ class RtGraspPredictorConfig(PredictorConfig):
     dtype: Literal["auto", "float32", "bfloat16", "float16"] = setting("auto", help="weights dtype; auto: bf16/fp16 on CUDA, fp32 on CPU")
     quantization: Literal["none", "8bit", "4bit"] = setting("none", help="bitsandbytes loading on CUDA")
     variant: str = setting(
-        "auto", help="the answer variant the model was trained on; auto: the one its training run recorded (answer_variant.json), else rt",
-        pattern=lambda v: v == "auto" or v in ANSWER_FORMATS, pattern_help=f"auto or one of {', '.join(ANSWER_FORMATS)}",
+        "auto",
+        help="the answer variant the model was trained on; auto: the one its training run recorded (answer_variant.json), else rt",
+        pattern=lambda v: v == "auto" or v in ANSWER_FORMATS,
+        pattern_help=f"auto or one of {', '.join(ANSWER_FORMATS)}",
     )
     constrained: bool = setting(True, help="constrain the pose so that every answer parses")
     reasoning: Literal["free", "templates"] = setting(
-        "free", help="templates: the reasoning must be one of the templates the model was trained on, "
+        "free",
+        help="templates: the reasoning must be one of the templates the model was trained on, "
         "chosen by the model token by token (rt models); free: any text within the token budget",
     )
     max_reasoning_tokens: int = setting(96, help="token budget of the reasoning phase", ge=0, le=2048)
-    reuse_cache: bool = setting(True, help="continue the pose from the reasoning's key-value cache instead of encoding the image and prompt again")
+    reuse_cache: bool = setting(
+        True, help="continue the pose from the reasoning's key-value cache instead of encoding the image and prompt again"
+    )
     max_pose_tokens: int = setting(48, help="token budget of the pose, without constraints", ge=8, le=256)
     decoder: str = setting(
-        "auto", help="lean: greedy decoding in the predictor's own loop on the key-value cache; generate: transformers' generate(); "
+        "auto",
+        help="lean: greedy decoding in the predictor's own loop on the key-value cache; generate: transformers' generate(); "
         "auto: lean, or generate to sample",
-        pattern=lambda v: v in _decoders(), pattern_help="auto, lean or generate",
+        pattern=lambda v: v in _decoders(),
+        pattern_help="auto, lean or generate",
     )
     sample: bool = setting(False, help="sample instead of greedy decoding")
     temperature: float = setting(0.7, help="sampling temperature", gt=0.0, le=5.0)

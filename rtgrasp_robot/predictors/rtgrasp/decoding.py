@@ -81,8 +81,15 @@ class Decoder(abc.ABC):
         self.tokenizer = vlm.processor.tokenizer
 
     @abc.abstractmethod
-    def decode(self, inputs: dict[str, Any], max_new_tokens: int, *, stop: str | None = None,
-               constraint: TokenConstraint | None = None, resume: Decoded | None = None) -> Decoded:
+    def decode(
+        self,
+        inputs: dict[str, Any],
+        max_new_tokens: int,
+        *,
+        stop: str | None = None,
+        constraint: TokenConstraint | None = None,
+        resume: Decoded | None = None,
+    ) -> Decoded:
         """Decode up to ``max_new_tokens`` after ``inputs``, or end-of-sequence.
 
         Args:
@@ -113,8 +120,15 @@ class GenerateDecoder(Decoder):
             self._stops[marker] = StopStringCriteria(self.tokenizer, [marker])
         return self._stops[marker]
 
-    def decode(self, inputs: dict[str, Any], max_new_tokens: int, *, stop: str | None = None,
-               constraint: TokenConstraint | None = None, resume: Decoded | None = None) -> Decoded:
+    def decode(
+        self,
+        inputs: dict[str, Any],
+        max_new_tokens: int,
+        *,
+        stop: str | None = None,
+        constraint: TokenConstraint | None = None,
+        resume: Decoded | None = None,
+    ) -> Decoded:
         """See :meth:`Decoder.decode`."""
         import torch
 
@@ -131,7 +145,12 @@ class GenerateDecoder(Decoder):
         if resume is not None:
             inputs = self._continue_from(inputs, resume)
         output = self.vlm.model.generate(
-            **inputs, max_new_tokens=max_new_tokens, pad_token_id=self.tokenizer.pad_token_id, return_dict_in_generate=True, **sampling, **kwargs
+            **inputs,
+            max_new_tokens=max_new_tokens,
+            pad_token_id=self.tokenizer.pad_token_id,
+            return_dict_in_generate=True,
+            **sampling,
+            **kwargs,
         )
         sequences = output.sequences
         text = self.tokenizer.decode(sequences[0, start:], skip_special_tokens=True)
@@ -207,8 +226,15 @@ class LeanDecoder(Decoder):
         self.stepper.crop(shared)
         return self.stepper.forward(ids[:, shared:])
 
-    def decode(self, inputs: dict[str, Any], max_new_tokens: int, *, stop: str | None = None,
-               constraint: TokenConstraint | None = None, resume: Decoded | None = None) -> Decoded:
+    def decode(
+        self,
+        inputs: dict[str, Any],
+        max_new_tokens: int,
+        *,
+        stop: str | None = None,
+        constraint: TokenConstraint | None = None,
+        resume: Decoded | None = None,
+    ) -> Decoded:
         """See :meth:`Decoder.decode`.
 
         Raises:
@@ -269,5 +295,7 @@ def decoder_kind(config: RtGraspPredictorConfig) -> type[Decoder]:
         name = "generate" if config.sample else "lean"
     kind = Decoder.registry[name]
     if config.sample and not kind.samples:
-        raise ConfigError("<workcell>", "predictor.decoder", f"the {name} decoder is greedy: set predictor.decoder=generate (or auto) to sample")
+        raise ConfigError(
+            "<workcell>", "predictor.decoder", f"the {name} decoder is greedy: set predictor.decoder=generate (or auto) to sample"
+        )
     return kind

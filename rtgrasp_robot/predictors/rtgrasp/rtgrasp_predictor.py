@@ -108,7 +108,14 @@ class RtGraspPredictor(ConversationalPredictor):
 
     name = "rtgrasp"
 
-    def __init__(self, config: RtGraspPredictorConfig, *, model_dir: Path | None = None, adapter_dir: Path | None = None, vlm: LoadedVLM | None = None) -> None:
+    def __init__(
+        self,
+        config: RtGraspPredictorConfig,
+        *,
+        model_dir: Path | None = None,
+        adapter_dir: Path | None = None,
+        vlm: LoadedVLM | None = None,
+    ) -> None:
         self.config = config
         decoder = decoder_kind(config)
         if vlm is None:
@@ -120,8 +127,12 @@ class RtGraspPredictor(ConversationalPredictor):
         self.variant = config.variant if config.variant != "auto" else trained_variant(self.vlm) or "rt"
         self.answer_format: AnswerFormat = answer_format(self.variant)
         if config.reasoning == "templates" and self.answer_format.reasoning and self.variant not in BARE_TEMPLATE_VARIANTS:
-            raise ConfigError("<workcell>", "predictor.reasoning", f"templates holds the reasoning to bare templates, but the {self.variant} "
-                              "variant's reasoning adds more; set predictor.reasoning=free")
+            raise ConfigError(
+                "<workcell>",
+                "predictor.reasoning",
+                f"templates holds the reasoning to bare templates, but the {self.variant} "
+                "variant's reasoning adds more; set predictor.reasoning=free",
+            )
         self._indexes: dict[str, Any] = {}
         self.decoder: Decoder = decoder(self.vlm, config)
         self.reasoning_constraint: TokenConstraint | None = None
@@ -174,7 +185,9 @@ class RtGraspPredictor(ConversationalPredictor):
         import torch
 
         inputs = self.vlm.processor(images=image, text=text, return_tensors="pt")
-        return {k: (v.to(self.vlm.device, self.vlm.dtype) if torch.is_floating_point(v) else v.to(self.vlm.device)) for k, v in inputs.items()}
+        return {
+            k: (v.to(self.vlm.device, self.vlm.dtype) if torch.is_floating_point(v) else v.to(self.vlm.device)) for k, v in inputs.items()
+        }
 
     def _text_inputs(self, text: str, like: dict[str, Any]) -> dict[str, Any]:
         """The ids the processor gives ``text`` with the image of ``like`` (its placeholder

@@ -163,9 +163,11 @@ class LlamaStepper(Stepper):
         linears = cls._linears(layer)
         mlp = layer.mlp
         return (
-            layer.input_layernorm.weight, layer.input_layernorm.variance_epsilon,
+            layer.input_layernorm.weight,
+            layer.input_layernorm.variance_epsilon,
             *((m.weight, m.bias) for m in linears),
-            layer.post_attention_layernorm.weight, layer.post_attention_layernorm.variance_epsilon,
+            layer.post_attention_layernorm.weight,
+            layer.post_attention_layernorm.variance_epsilon,
             mlp.act_fn,
         )
 
@@ -269,7 +271,9 @@ class LlamaStepper(Stepper):
             if groups > 1 and mask is not None:
                 keys = keys.repeat_interleave(groups, dim=1)
                 values = values.repeat_interleave(groups, dim=1)
-            attn = F.scaled_dot_product_attention(q, keys, values, attn_mask=mask, dropout_p=0.0, scale=self.scaling, is_causal=False, **gqa)
+            attn = F.scaled_dot_product_attention(
+                q, keys, values, attn_mask=mask, dropout_p=0.0, scale=self.scaling, is_causal=False, **gqa
+            )
             attn = attn.transpose(1, 2).contiguous().reshape(1, n, -1) if n > 1 else attn.reshape(1, 1, -1)
             hidden = residual + F.linear(attn, ow, ob)
             residual = hidden

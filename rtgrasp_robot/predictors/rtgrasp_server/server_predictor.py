@@ -96,8 +96,11 @@ class ServerPredictor(ConversationalPredictor):
         except ModelServerError as err:
             if cfg.constraint != "none" and "HTTP 400" in str(err):
                 detail = str(err).removeprefix(f"model server {err.url}: ")
-                raise ModelServerError(err.url, f"{detail}; if the server does not take predictor.constraint={cfg.constraint}, "
-                                                "set another (structured-outputs, guided-regex, regex) or none") from None
+                raise ModelServerError(
+                    err.url,
+                    f"{detail}; if the server does not take predictor.constraint={cfg.constraint}, "
+                    "set another (structured-outputs, guided-regex, regex) or none",
+                ) from None
             raise
         elapsed = time.perf_counter() - start
         self.last_timing_s = {"request": elapsed}

@@ -108,8 +108,14 @@ def extend_scene(
             geom.set("pos", _vec((0.0, 0.0, table_top[2] - FLOOR_DEPTH_M)))
     table_pos = table_top - [0.0, 0.0, TABLE_HALF_M[2]]
     ET.SubElement(
-        worldbody, "geom", name=TABLE_GEOM, type="box", pos=_vec(table_pos), size=_vec(TABLE_HALF_M),
-        rgba="0.74 0.64 0.50 1", friction="0.8 0.005 0.0001",
+        worldbody,
+        "geom",
+        name=TABLE_GEOM,
+        type="box",
+        pos=_vec(table_pos),
+        size=_vec(TABLE_HALF_M),
+        rgba="0.74 0.64 0.50 1",
+        friction="0.8 0.005 0.0001",
     )
     worldbody.append(ET.fromstring(camera_element(calibration)))  # named CAMERA
     for index, obj in enumerate(objects):
@@ -155,10 +161,16 @@ class ObjectSlots:
             body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
             joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
             geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == body]
-            self.slots.append(_Slot(
-                body, int(model.jnt_qposadr[joint]), int(model.jnt_dofadr[joint]), geoms,
-                [int(model.geom_contype[g]) for g in geoms], [int(model.geom_conaffinity[g]) for g in geoms],
-            ))
+            self.slots.append(
+                _Slot(
+                    body,
+                    int(model.jnt_qposadr[joint]),
+                    int(model.jnt_dofadr[joint]),
+                    geoms,
+                    [int(model.geom_contype[g]) for g in geoms],
+                    [int(model.geom_conaffinity[g]) for g in geoms],
+                )
+            )
             self._park(index)
         self.active: int | None = None
 

@@ -51,8 +51,14 @@ class ChildProcess:
     def start(self) -> None:
         """Start it in its own session (its ``argv`` tells it to die with this process)."""
         self.process = subprocess.Popen(
-            self.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, text=True, bufsize=1,
-            start_new_session=True, env=self.env,
+            self.argv,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            text=True,
+            bufsize=1,
+            start_new_session=True,
+            env=self.env,
         )
         self._reader = threading.Thread(target=self._read, name=f"{self.name} output", daemon=True)
         self._reader.start()

@@ -115,7 +115,11 @@ class PhysicsWorld(World):
             logs = Path(self.log_dir) if self.log_dir is not None else folder
             logs.mkdir(parents=True, exist_ok=True)
             spec = P.SceneSpec(
-                self.objects, self.calibration, self.base_T_table, self.home_q_rad, HAND_OPEN_WIDTH_M,
+                self.objects,
+                self.calibration,
+                self.base_T_table,
+                self.home_q_rad,
+                HAND_OPEN_WIDTH_M,
                 _loopback_candidates(random.Random(os.getpid())),
             )
             spec_path = folder / "scene.json"
@@ -123,7 +127,8 @@ class PhysicsWorld(World):
             self.simulator = ChildProcess(
                 "physics simulator",
                 [sys.executable, "-m", "rtgrasp_robot.sim.physics.server", str(spec_path), "--parent-pid", str(os.getpid())],
-                logs / "simulator.log", env,
+                logs / "simulator.log",
+                env,
             )
             self.simulator.start()
             ready = self.simulator.wait_for(r"physics-sim ready robot_ip=(\S+) rpc=(\S+)", self.config.start_timeout_s)
@@ -133,11 +138,25 @@ class PhysicsWorld(World):
             self.bridge = ChildProcess(
                 "franka bridge",
                 [
-                    sys.executable, "-m", "franka_bridge", "--robot-ip", self.robot_ip, "--model", "fr3", "--realtime", "ignore",
-                    "--bind", self.bridge_endpoint, "--state-bind", self.bridge_state_endpoint, "--parent-pid", str(os.getpid()),
+                    sys.executable,
+                    "-m",
+                    "franka_bridge",
+                    "--robot-ip",
+                    self.robot_ip,
+                    "--model",
+                    "fr3",
+                    "--realtime",
+                    "ignore",
+                    "--bind",
+                    self.bridge_endpoint,
+                    "--state-bind",
+                    self.bridge_state_endpoint,
+                    "--parent-pid",
+                    str(os.getpid()),
                     "--allow-recovery",  # a failed trial's recovery clears errors and unpushes the arm (trials/recovery.py)
                 ],
-                logs / "bridge.log", env,
+                logs / "bridge.log",
+                env,
             )
             self.bridge.start()
             self.bridge.wait_for(r"franka-bridge ready", self.config.start_timeout_s)
@@ -219,8 +238,11 @@ class PhysicsWorld(World):
             raise ValueError(f"'{obj.name}' is not one of the objects this physics world was built with")
         base_T_object = self.base_T_table @ make_transform(rot_z(placement.yaw), [placement.x, placement.y, 0.0])
         reply = self._call(
-            "place", self.config.settle_s + self.config.request_timeout_s,
-            index=self._index[obj], base_T_object=base_T_object.tolist(), settle_s=self.config.settle_s,
+            "place",
+            self.config.settle_s + self.config.request_timeout_s,
+            index=self._index[obj],
+            base_T_object=base_T_object.tolist(),
+            settle_s=self.config.settle_s,
         )
         self.rest_z_m = float(reply["rest_z_m"])
 

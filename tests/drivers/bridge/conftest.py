@@ -168,7 +168,6 @@ def driver_for(bridge: Bridge, **kwargs):
     return driver
 
 
-
 REST_DRIFT_RAD = 0.002
 """The most any joint may move within :data:`REST_WINDOW_S` of an arm at rest [rad]."""
 REST_WINDOW_S = 0.2

@@ -187,7 +187,11 @@ def test_a_retried_motion_request_never_runs_twice(driver):
     trajectory = plan_joint_motion(q0, q0 + np.array([0, 0, 0, 0, 0, 0, 0.05]), FR3_LIMITS.scaled(0.1), name="once")
     seq = driver._next_seq
     driver._next_seq += 1
-    request = new_request(Command.EXECUTE, {"session": driver._session, "seq": seq, "name": "once", "dt_s": 0.001, "q_rad": pack_array(trajectory.q_rad)}, timeout_s=10)
+    request = new_request(
+        Command.EXECUTE,
+        {"session": driver._session, "seq": seq, "name": "once", "dt_s": 0.001, "q_rad": pack_array(trajectory.q_rad)},
+        timeout_s=10,
+    )
     first = driver.client.send(request, 5.0)
     second = driver.client.send(request, 5.0)
     assert first.data["duplicate"] is False
@@ -305,7 +309,10 @@ _envelopes = st.fixed_dictionaries(
         "id": st.text(max_size=80) | st.integers(-(2**63), 2**63 - 1),
         "cmd": st.sampled_from([c.value for c in Command] + ["launch", ""]) | st.text(max_size=10),
         "deadline": st.floats() | st.just(time.time() + 3600) | st.text(max_size=5),
-        "args": st.dictionaries(st.sampled_from(["seq", "name", "dt_s", "q_rad", "width_m", "speed_m_s", "protocol_version"]), _values, max_size=5) | _values,
+        "args": st.dictionaries(
+            st.sampled_from(["seq", "name", "dt_s", "q_rad", "width_m", "speed_m_s", "protocol_version"]), _values, max_size=5
+        )
+        | _values,
     },
 )
 

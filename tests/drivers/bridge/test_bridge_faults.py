@@ -21,7 +21,6 @@ from tests.drivers.delay_proxy import DelayProxy
 pytestmark = pytest.mark.timeout(120)
 
 
-
 def _swing(driver, name: str, rad: float = 0.5, speed_scale: float = 0.15):
     """A motion of joints 1 and 4 from where the arm holds, there and back within the limits."""
     q0 = driver.q_rad
@@ -111,7 +110,10 @@ def test_a_50_ms_delay_each_way_leaves_motions_whole_and_one_past_the_watchdog_i
                         assert record.completed and driver.client.rebuilds == 0
                         assert commands.chunks > 10, "the requests went through the proxy"
                     else:
-                        with pytest.raises(MotionStoppedError, match=r"the bridge braked 'delayed 200 ms' \(no request from the client for 250 ms \(watchdog\)\)"):
+                        with pytest.raises(
+                            MotionStoppedError,
+                            match=r"the bridge braked 'delayed 200 ms' \(no request from the client for 250 ms \(watchdog\)\)",
+                        ):
                             driver.execute(trajectory)
                     _assert_at_rest(driver)
                 finally:

@@ -27,11 +27,26 @@ def test_run_with_bridge_executes_a_trial_on_franky_sim(tmp_path, sim_cell, scre
     trial_ids = record_frames(sim_cell, screwdriver_objects, frames, 1)
     bridge = start_bridge(franky_sim)
     try:
-        rc = main([
-            "run", "--objects", str(screwdriver_objects), "--camera", "files", "--set", f"camera.folder={frames}",
-            "--bridge", bridge.endpoint, "--set", f"driver.state_endpoint={bridge.state_endpoint}",
-            "--limit", "1", "--yes", "--out", str(tmp_path / "logs"),
-        ])
+        rc = main(
+            [
+                "run",
+                "--objects",
+                str(screwdriver_objects),
+                "--camera",
+                "files",
+                "--set",
+                f"camera.folder={frames}",
+                "--bridge",
+                bridge.endpoint,
+                "--set",
+                f"driver.state_endpoint={bridge.state_endpoint}",
+                "--limit",
+                "1",
+                "--yes",
+                "--out",
+                str(tmp_path / "logs"),
+            ]
+        )
     finally:
         bridge.child.terminate()
     assert rc == 0, bridge.child.output[-2000:]

@@ -47,10 +47,25 @@ def _run(args: list[str]):
 
 def _new_session(one_trial, logs: Path, endpoint: str, state_endpoint: str):
     objects, frames, _ = one_trial
-    return _run([
-        "--objects", str(objects), "--camera", "files", "--set", f"camera.folder={frames}", "--bridge", endpoint,
-        "--set", f"driver.state_endpoint={state_endpoint}", "--limit", "1", "--yes", "--out", str(logs),
-    ])
+    return _run(
+        [
+            "--objects",
+            str(objects),
+            "--camera",
+            "files",
+            "--set",
+            f"camera.folder={frames}",
+            "--bridge",
+            endpoint,
+            "--set",
+            f"driver.state_endpoint={state_endpoint}",
+            "--limit",
+            "1",
+            "--yes",
+            "--out",
+            str(logs),
+        ]
+    )
 
 
 def _journal(logs: Path) -> tuple[Path, list[dict]]:
@@ -181,6 +196,8 @@ def test_a_faulty_bridge_at_the_start_is_one_line_and_leaves_no_session(one_tria
         run.process.wait(timeout=HANG_GUARD_S)
     assert run.process.returncode == 1, run.output
     errors = [line for line in run.output.splitlines() if line.startswith("error: ")]
-    assert len(errors) == 1 and errors[0].startswith(f"error: the bridge at {endpoint} ") and EXPECTED_MESSAGE[fault] in errors[0], run.output
+    assert len(errors) == 1 and errors[0].startswith(f"error: the bridge at {endpoint} ") and EXPECTED_MESSAGE[fault] in errors[0], (
+        run.output
+    )
     assert "Traceback" not in run.output and run.output.strip().splitlines()[-1] == errors[0]
     assert not logs.exists() or not any(logs.iterdir()), "nothing is recorded of a session whose arm never answered"
