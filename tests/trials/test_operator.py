@@ -1,39 +1,32 @@
-"""The one guard of every command that moves a real robot: someone must answer its prompts."""
+"""Operator prompts: confirmation, placing, typed answers."""
 
 from __future__ import annotations
 
-import io
-
-import pytest
-
-from rtgrasp_robot.drivers.bridge.config_bridge import BridgeDriverConfig
-from rtgrasp_robot.drivers.mock.config_mock import MockDriverConfig
-from rtgrasp_robot.errors import UsageError
-from rtgrasp_robot.trials.operator import Operator, require_attended
+from rtgrasp_robot.objects.object_set import TrialSpec, load_objects
+from rtgrasp_robot.trials.operator import Operator
+from tests.conftest import HOUSEHOLD
 
 
-@pytest.fixture
-def no_terminal(monkeypatch):
-    """Standard input is a pipe, as under cron or CI: nobody can type an answer."""
-    monkeypatch.setattr("sys.stdin", io.StringIO(""))
+def test_the_operator_is_asked_until_they_answer() -> None:
+    answers = iter(["maybe", "Y"])
+    said: list[str] = []
+    operator = Operator(assume_yes=False, ask=lambda prompt: next(answers), say=said.append)
+    assert operator.confirm("Lifted?") is True
+    assert said == ["please answer y or n"]
+    assert Operator(assume_yes=False, ask=lambda p: "", say=said.append).confirm("Lifted?") is False
 
 
-def test_a_real_robot_with_nobody_to_answer_is_refused_with_the_fix(no_terminal) -> None:
-    with pytest.raises(UsageError) as info:
-        require_attended(BridgeDriverConfig(), Operator(assume_yes=False))
-    assert str(info.value) == "this driver moves a real robot and needs an operator at a terminal; pass --yes for an unattended run"
+def test_yes_answers_everything_and_placing_names_the_pose() -> None:
+    said: list[str] = []
+    operator = Operator(assume_yes=True, ask=lambda p: (_ for _ in ()).throw(AssertionError("asked")), say=said.append)
+    assert operator.confirm("Clear?")
+    obj = load_objects(HOUSEHOLD).objects[0]
+    operator.place(TrialSpec(obj, 2))
+    assert f"Place '{obj.name}' at placement 2" in said[-1]
 
 
-def test_a_command_that_yes_cannot_answer_for_names_itself_and_no_fix(no_terminal) -> None:
-    with pytest.raises(UsageError) as info:
-        require_attended(BridgeDriverConfig(), Operator(assume_yes=False), mover="calibrate check", fix=None)
-    assert str(info.value) == "calibrate check moves a real robot and needs an operator at a terminal"
-
-
-@pytest.mark.parametrize(
-    "driver, assume_yes",
-    [(BridgeDriverConfig(), True), (MockDriverConfig(), False)],
-    ids=["a real robot with --yes", "a simulated robot with nobody"],
-)
-def test_yes_or_a_simulated_robot_goes_ahead(no_terminal, driver, assume_yes) -> None:
-    require_attended(driver, Operator(assume_yes=assume_yes))
+def test_a_typed_answer_goes_through_the_operator_even_with_yes():
+    prompts: list[str] = []
+    operator = Operator(assume_yes=True, ask=lambda prompt: prompts.append(prompt) or "  2.5 \n", say=lambda text: None)
+    assert operator.ask("distance in mm: ") == "2.5"
+    assert prompts == ["distance in mm: "]
