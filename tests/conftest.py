@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
 import sys
 from pathlib import Path
 
@@ -110,6 +112,21 @@ def subprocess_env() -> dict[str, str]:
     env["PYTHONUNBUFFERED"] = "1"
     env["PYTHONPATH"] = os.pathsep.join([str(REPO), str(BRIDGE_PACKAGE_ROOT), env.get("PYTHONPATH", "")])
     return env
+
+
+def popen_at_a_terminal(command: list[str], **kwargs) -> subprocess.Popen:
+    """Start a child with SIGINT at its default, as at a terminal, so a Ctrl-C the test sends stops it.
+
+    A shell's background job (``cmd &``, a CI runner's) inherits SIGINT ignored, and an ignored
+    signal stays ignored across exec (the app then leaves it ignored, by design): with a handler
+    installed here while the child starts, it starts with the default instead. No ``preexec_fn``,
+    which is unsafe in a parent with threads.
+    """
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        return subprocess.Popen(command, **kwargs)
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 @pytest.fixture(scope="session")

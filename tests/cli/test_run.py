@@ -15,7 +15,7 @@ from rtgrasp_robot.cameras.files.files_camera import DEPTH_NAME
 from rtgrasp_robot.cli.main import EXIT_USAGE, main
 from rtgrasp_robot.record import entities as E
 from rtgrasp_robot.record.reader import read_trial_log
-from tests.conftest import HANG_GUARD_S, python_cli, record_frames, subprocess_env, wait_for_motion
+from tests.conftest import HANG_GUARD_S, popen_at_a_terminal, python_cli, record_frames, subprocess_env, wait_for_motion
 
 TRIAL_ENTITIES = {
     E.CAMERA,
@@ -155,20 +155,13 @@ def wait_for_journal(session_parent: Path, lines: int, timeout_s: float = 90.0) 
 
 
 def start_run(tmp_path: Path, objects: Path, time_scale: float) -> subprocess.Popen:
-    # A shell's background job (`cmd &`) inherits SIGINT ignored, and an ignored signal stays
-    # ignored across exec: with a handler here instead, the run starts with the default, as at a
-    # terminal (no preexec_fn, which is unsafe in a parent with threads).
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        return subprocess.Popen(
-            python_cli() + ["run", "--objects", str(objects), "--out", str(tmp_path / "logs"), "--set", f"driver.time_scale={time_scale}"],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-            env=subprocess_env(),
-        )
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    return popen_at_a_terminal(
+        python_cli() + ["run", "--objects", str(objects), "--out", str(tmp_path / "logs"), "--set", f"driver.time_scale={time_scale}"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=subprocess_env(),
+    )
 
 
 @pytest.mark.slow

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from tests.cli.test_run import journal
-from tests.conftest import HANG_GUARD_S, REPO, python_cli, subprocess_env
+from tests.conftest import HANG_GUARD_S, REPO, popen_at_a_terminal, python_cli, subprocess_env
 
 TINY_MODEL = REPO / "models" / "rt-sim-tiny"
 HANDLERS_SET = "handlers set"
@@ -29,32 +29,26 @@ class _Run:
     def __init__(self, logs: Path, objects: Path, *, model: bool = True) -> None:
         self.logs = logs
         predictor = ["--model", str(TINY_MODEL)] if model else []  # without: the geometric predictor, which surely moves the arm
-        # a background job inherits SIGINT ignored, and the run leaves an ignored signal ignored:
-        # start it with the default, as at a terminal (no preexec_fn, unsafe in a parent with threads)
-        previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-        try:
-            self.process = subprocess.Popen(
-                python_cli()
-                + [
-                    "run",
-                    "--objects",
-                    str(objects),
-                    *predictor,
-                    "--world",
-                    "kinematic",
-                    "--limit",
-                    "2",
-                    "--out",
-                    str(logs),
-                    "--set",
-                    "driver.time_scale=0.5",
-                ],
-                stdout=subprocess.PIPE,
-                stderr=subprocess.PIPE,
-                env=subprocess_env(),
-            )
-        finally:
-            signal.signal(signal.SIGINT, previous)
+        self.process = popen_at_a_terminal(
+            python_cli()
+            + [
+                "run",
+                "--objects",
+                str(objects),
+                *predictor,
+                "--world",
+                "kinematic",
+                "--limit",
+                "2",
+                "--out",
+                str(logs),
+                "--set",
+                "driver.time_scale=0.5",
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            env=subprocess_env(),
+        )
         self.err = b""
         self.changed = threading.Condition()
         self._reader = threading.Thread(target=self._read, daemon=True)

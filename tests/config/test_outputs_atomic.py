@@ -20,7 +20,7 @@ from rtgrasp_robot.config.outputs import atomic_file, atomic_folder, write_text_
 from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.errors import OutputWriteError
-from tests.conftest import HANG_GUARD_S, python_cli, subprocess_env
+from tests.conftest import HANG_GUARD_S, popen_at_a_terminal, python_cli, subprocess_env
 
 
 def entries(folder: Path) -> list[str]:
@@ -167,7 +167,7 @@ def _wait_until(condition, what: str) -> None:
 
 def _stop_build(command: list[str], tmp_path: Path, images_written: int, how: signal.Signals) -> tuple[subprocess.Popen, str]:
     """Start a build, send it ``how`` once ``images_written`` images are in its partial folder."""
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=subprocess_env(), text=True)
+    process = popen_at_a_terminal(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=subprocess_env(), text=True)
     try:
 
         def far_enough() -> bool:

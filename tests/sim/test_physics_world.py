@@ -19,7 +19,17 @@ import numpy as np
 import psutil
 import pytest
 
-from tests.conftest import HANG_GUARD_S, HOME_Q_RAD, HOUSEHOLD, REPO, guard_s, subprocess_env, wait_for_motion, write_objects
+from tests.conftest import (
+    HANG_GUARD_S,
+    HOME_Q_RAD,
+    HOUSEHOLD,
+    REPO,
+    guard_s,
+    popen_at_a_terminal,
+    subprocess_env,
+    wait_for_motion,
+    write_objects,
+)
 
 pytest.importorskip("franky_sim", reason="franky-sim is in the sim extra")
 pytest.importorskip("pylibfranka", reason="pylibfranka is in the sim extra")
@@ -159,13 +169,7 @@ def _physics_run(tmp_path: Path, limit: int, *extra: str, objects: Path = HOUSEH
         *extra,
     ]
     env = subprocess_env() | {"MUJOCO_GL": "egl"}
-    # A shell's background job inherits SIGINT ignored, and an ignored signal stays ignored across
-    # exec: with a handler here instead, the run starts with the default, as at a terminal.
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        return subprocess.Popen(command, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    return popen_at_a_terminal(command, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
 
 class _Lines:
