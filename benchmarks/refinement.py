@@ -26,7 +26,6 @@ import rtgrasp_robot.workcell.backends  # noqa: F401 - fills the backend registr
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
 from rtgrasp_robot.dataset.refinement import GRASPED_PART, PHRASINGS
 from rtgrasp_robot.errors import NoDepthError
-from rtgrasp_robot.geometry.deprojection import deproject_grasp
 from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, ObjectSpec, PartSpec, TrialSpec, load_objects
 from rtgrasp_robot.record.journal import SessionDir
 from rtgrasp_robot.record.outcome import Status
@@ -79,15 +78,7 @@ def on_named_part(obj: ObjectSpec, xy_m: np.ndarray) -> bool:
 def grasp_in_object(cell: Workcell, crop, prediction, base_T_object: np.ndarray) -> np.ndarray | None:
     """The grasp centre in the object's xy plane [m], or ``None`` without depth there."""
     try:
-        target = deproject_grasp(
-            prediction.x,
-            prediction.y,
-            prediction.theta_rad,
-            crop.depth_m,
-            crop.intrinsics,
-            cell.calibration.base_T_camera,
-            cell.deprojection_settings,
-        )
+        target = cell.deproject(prediction, crop)
     except NoDepthError:
         return None
     point = np.linalg.inv(base_T_object) @ np.append(target.surface_point_base_m, 1.0)

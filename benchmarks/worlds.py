@@ -98,11 +98,12 @@ def _outcome(record: TrialRecord) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("mujoco", type=Path, help="the MuJoCo world's session folder")
-    parser.add_argument("physics", type=Path, help="the physics world's session folder, of the same trials")
+    parser.add_argument(
+        "sessions", type=Path, nargs=2, metavar=("MUJOCO", "PHYSICS"), help="the MuJoCo world's session folder, then the physics world's"
+    )
     parser.add_argument("--markdown", action="store_true", help="the differing trials as a Markdown table")
     args = parser.parse_args(argv)
-    mujoco, physics = finished(args.mujoco), finished(args.physics)
+    mujoco, physics = (finished(path) for path in args.sessions)
     for name, records in (("MuJoCo", mujoco), ("physics", physics)):
         print(f"{name}: {sum(r.succeeded for r in records.values())}/{len(records)} lifted")
     found = differing(mujoco, physics)

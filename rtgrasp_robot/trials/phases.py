@@ -22,7 +22,6 @@ from rtgrasp_robot.errors import (
     TrajectoryRejectedError,
     UnreachableError,
 )
-from rtgrasp_robot.geometry.deprojection import deproject_grasp
 from rtgrasp_robot.planning.pick import plan_pick
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation, RefinablePredictor
 from rtgrasp_robot.record.outcome import Reason, Status, TrialOutcome, judge_simulated
@@ -132,15 +131,7 @@ class Phases:
         crop, prediction = state.require_crop(), state.require_prediction()
         with run.watch.stage("deproject"):
             try:
-                state.target = deproject_grasp(
-                    prediction.x,
-                    prediction.y,
-                    prediction.theta_rad,
-                    crop.depth_m,
-                    crop.intrinsics,
-                    cell.calibration.base_T_camera,
-                    cell.deprojection_settings,
-                )
+                state.target = cell.deproject(prediction, crop)
             except NoDepthError as err:
                 return state.outcome(Status.FAILURE, Reason.NO_DEPTH, str(err))
         return None

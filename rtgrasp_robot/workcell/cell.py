@@ -7,10 +7,11 @@ from dataclasses import dataclass
 from rtgrasp_robot.cameras.camera import Camera
 from rtgrasp_robot.drivers.driver import Driver
 from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
-from rtgrasp_robot.geometry.deprojection import DeprojectionSettings
+from rtgrasp_robot.geometry.deprojection import DeprojectionSettings, GraspTarget, deproject_grasp
 from rtgrasp_robot.planning.pick import PickSettings
 from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
-from rtgrasp_robot.predictors.predictor import GraspPredictor
+from rtgrasp_robot.predictors.predictor import GraspPrediction, GraspPredictor
+from rtgrasp_robot.rgbd import CropView
 from rtgrasp_robot.robot.model import RobotModel
 from rtgrasp_robot.sim import World
 from rtgrasp_robot.workcell.build_context import safety_envelope
@@ -56,4 +57,27 @@ class Workcell:
             depth_below_top_m=g.depth_below_top_m,
             min_tcp_z_m=table_z_m + g.min_tcp_height_m,
             table_z_m=table_z_m,
+        )
+
+    def deproject(self, prediction: GraspPrediction, crop: CropView) -> GraspTarget:
+        """A predicted grasp in the robot's base frame, from the crop's depth and this cell's calibration.
+
+        Args:
+            prediction: The grasp in the crop (fractions of its width and height, the angle [rad]).
+            crop: The crop it was predicted on, with its depth [m] and intrinsics.
+
+        Returns:
+            The grasp target in the base frame.
+
+        Raises:
+            NoDepthError: No valid depth around the grasp centre.
+        """
+        return deproject_grasp(
+            prediction.x,
+            prediction.y,
+            prediction.theta_rad,
+            crop.depth_m,
+            crop.intrinsics,
+            self.calibration.base_T_camera,
+            self.deprojection_settings,
         )
