@@ -114,6 +114,13 @@ def subprocess_env() -> dict[str, str]:
     return env
 
 
+def run_child(command: list[str], **kwargs) -> subprocess.CompletedProcess[str]:
+    """Run a child program to its end, within the hang guard, with its output captured as text and
+    the repo importable (``env`` may be given instead); its exit code is the test's to check."""
+    kwargs.setdefault("env", subprocess_env())
+    return subprocess.run(command, capture_output=True, check=False, text=True, timeout=HANG_GUARD_S, **kwargs)
+
+
 def popen_at_a_terminal(command: list[str], **kwargs) -> subprocess.Popen:
     """Start a child with SIGINT at its default, as at a terminal, so a Ctrl-C the test sends stops it.
 

@@ -4,13 +4,12 @@ stand-in's, and refuses the 7B shapes without a GPU."""
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-from tests.conftest import HANG_GUARD_S, REPO, subprocess_env
+from tests.conftest import REPO, run_child
 
 SCRIPT = REPO / "benchmarks" / "gpu_day.py"
 
@@ -24,7 +23,7 @@ def cuda() -> bool:
 @pytest.mark.slow  # builds and trains the stand-in twice, then generates
 def test_the_tiny_run_measures_both_strategies_and_the_pose_and_says_it_is_no_gpu(tmp_path: Path) -> None:
     out = tmp_path / "tiny.json"
-    result = subprocess.run(
+    result = run_child(
         [
             sys.executable,
             str(SCRIPT),
@@ -44,11 +43,6 @@ def test_the_tiny_run_measures_both_strategies_and_the_pose_and_says_it_is_no_gp
             "--out",
             str(out),
         ],
-        capture_output=True,
-        check=False,
-        text=True,
-        env=subprocess_env(),
-        timeout=HANG_GUARD_S,
     )
     assert result.returncode == 0, result.stderr[-4000:]
     figures = json.loads(out.read_text())
@@ -66,20 +60,11 @@ def test_the_tiny_run_measures_both_strategies_and_the_pose_and_says_it_is_no_gp
 def test_without_a_gpu_the_7b_run_is_refused_in_one_line() -> None:
     if cuda():
         pytest.skip("this machine has CUDA")
-    result = subprocess.run(
-        [sys.executable, str(SCRIPT)], capture_output=True, check=False, text=True, env=subprocess_env(), timeout=HANG_GUARD_S
-    )
+    result = run_child([sys.executable, str(SCRIPT)])
     assert result.returncode == 2 and "no CUDA device here, so no GPU figures" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1 and not result.stdout
 
 
 def test_a_batch_that_the_micro_batch_does_not_divide_is_refused() -> None:
-    result = subprocess.run(
-        [sys.executable, str(SCRIPT), "--tiny", "--batch", "5", "--micro-batch", "2"],
-        capture_output=True,
-        check=False,
-        text=True,
-        env=subprocess_env(),
-        timeout=HANG_GUARD_S,
-    )
+    result = run_child([sys.executable, str(SCRIPT), "--tiny", "--batch", "5", "--micro-batch", "2"])
     assert result.returncode == 2 and "--batch must be a multiple of --micro-batch" in result.stderr

@@ -16,7 +16,7 @@ import pytest
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.record.journal import Journal, SessionDir
 from tests.cli.test_run import journal, only_session
-from tests.conftest import HANG_GUARD_S, python_cli, subprocess_env, wait_for_motion, write_objects
+from tests.conftest import HANG_GUARD_S, python_cli, run_child, subprocess_env, wait_for_motion, write_objects
 
 
 def finished(session: Path) -> list[str]:
@@ -161,13 +161,8 @@ def test_a_full_disk_stops_the_session_with_one_line_that_says_how_to_resume(tmp
         "import resource, runpy, signal; signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
         "resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000)); runpy.run_module('rtgrasp_robot', run_name='__main__')"
     )
-    result = subprocess.run(
+    result = run_child(
         [sys.executable, "-c", small_files_cli, "run", "--objects", str(two_objects), "--limit", "2", "--out", str(tmp_path / "logs")],
-        capture_output=True,
-        check=False,
-        text=True,
-        env=subprocess_env(),
-        timeout=HANG_GUARD_S,
     )
     assert result.returncode == 2, result.stderr[-2000:]
     assert "Traceback" not in result.stderr

@@ -62,10 +62,10 @@ def test_two_gloo_ranks_shard_the_model_and_the_saved_model_loads(workspace: Pat
 
 def run_sharded(workspace: Path, out: Path, strategy: str, *extra: str) -> subprocess.CompletedProcess:
     """``train --fsdp`` under torchrun with two CPU processes, 2 steps; asserts it succeeded."""
-    from tests.conftest import HANG_GUARD_S, subprocess_env
+    from tests.conftest import run_child
 
     torchrun = Path(sys.executable).parent / "torchrun"
-    result = subprocess.run(
+    result = run_child(
         [
             str(torchrun),
             "--nproc_per_node=2",
@@ -95,11 +95,6 @@ def run_sharded(workspace: Path, out: Path, strategy: str, *extra: str) -> subpr
             "1",
             *extra,
         ],
-        capture_output=True,
-        check=False,
-        text=True,
-        env=subprocess_env(),
-        timeout=HANG_GUARD_S,
     )
     assert result.returncode == 0, result.stderr[-8000:]
     return result
