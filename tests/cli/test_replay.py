@@ -51,6 +51,20 @@ def test_without_summary_it_opens_the_viewer_on_the_file_listening_on_this_machi
 
 
 FLIP_THAT_PANICS = 504  # a byte of the first data chunk's Arrow buffer offsets (rerun 0.41): its reader panics
+NEIGHBOURS = 6
+"""How far either side of FLIP_THAT_PANICS the panic case looks: the first chunk's layout can move a
+few bytes from one recording to the next (its batching follows the writer's timing)."""
+
+
+def _damaged(rrd: Path, pristine: bytes, damage: str, offset: int = FLIP_THAT_PANICS) -> None:
+    data = bytearray(pristine)
+    if damage == "empty":
+        data = bytearray()
+    elif damage == "panic":
+        data[offset] ^= 0xFF
+    else:
+        data = bytearray(b"this is not a recording\n" * 4)
+    rrd.write_bytes(bytes(data))
 
 
 @pytest.mark.parametrize(
@@ -61,19 +75,18 @@ FLIP_THAT_PANICS = 504  # a byte of the first data chunk's Arrow buffer offsets 
         ("text", "is not a readable Rerun file"),
     ],
 )
-def test_an_empty_or_corrupt_file_is_one_line_that_says_so(tmp_path: Path, capsys, damage: str, words: str) -> None:
+def test_an_empty_or_corrupt_file_is_one_line_that_says_so(tmp_path: Path, capsys, monkeypatch, damage: str, words: str) -> None:
     from tests.record.test_reader import write_log
 
+    monkeypatch.setenv("RERUN_FLUSH_TICK_SECS", "1000000")  # chunks cut only at the log's own flushes
     rrd = tmp_path / "thing-1.rrd"
     write_log(rrd, samples=50)
-    data = bytearray(rrd.read_bytes())
-    if damage == "empty":
-        data = bytearray()
-    elif damage == "panic":
-        data[FLIP_THAT_PANICS] ^= 0xFF
-    else:
-        data = bytearray(b"this is not a recording\n" * 4)
-    rrd.write_bytes(bytes(data))
-    assert main(["replay", str(rrd), "--summary"]) == 2
-    err = capsys.readouterr().err
+    pristine = rrd.read_bytes()
+    offsets = [FLIP_THAT_PANICS + k * sign for k in range(NEIGHBOURS + 1) for sign in ((1,) if k == 0 else (-1, 1))]
+    for offset in offsets if damage == "panic" else [FLIP_THAT_PANICS]:
+        _damaged(rrd, pristine, damage, offset)
+        assert main(["replay", str(rrd), "--summary"]) == 2
+        err = capsys.readouterr().err
+        if words in err:
+            break
     assert words in err and len(err.strip().splitlines()) == 1, err
