@@ -22,6 +22,7 @@ from rtgrasp_robot.geometry.transforms import make_transform, rot_z
 from rtgrasp_robot.objects.object_set import part_label
 from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.sim.mjcf import BOARD_TEXTURE, FINGER_TRAVEL_M, BoardPlacement, board_texture_png, build_mjcf, part_of_geom
+from rtgrasp_robot.sim.mujoco_render import RgbdRenderer
 from rtgrasp_robot.sim.world import HandWorld, WorldConfig
 
 if TYPE_CHECKING:
@@ -75,8 +76,17 @@ def render_rgbd(renderer, data, camera: str) -> tuple[NDArray[np.uint8], NDArray
     renderer.update_scene(data, camera=camera)
     depth = renderer.render().astype(np.float32)
     renderer.disable_depth_rendering()
-    depth[(depth <= 0) | (depth > MAX_DEPTH_M)] = 0.0
-    return color, np.round(depth * 1000.0).astype(np.float32) / 1000.0
+    return color, sensor_depth_m(depth)
+
+
+def sensor_depth_m(depth_m: NDArray[np.float32]) -> NDArray[np.float32]:
+    """A render's depth as a depth sensor reports it: to the millimetre, 0 beyond :data:`MAX_DEPTH_M`.
+
+    Args:
+        depth_m: Rendered z-depth (H, W) [m]; changed in place where invalid.
+    """
+    depth_m[(depth_m <= 0) | (depth_m > MAX_DEPTH_M)] = 0.0
+    return np.round(depth_m * 1000.0).astype(np.float32) / 1000.0
 
 
 def window_camera(crop: CropConfig, resolution_px: NDArray, sensorsize: NDArray, intrinsic: NDArray) -> tuple[NDArray, NDArray, NDArray]:
@@ -136,8 +146,6 @@ class MujocoWorld(HandWorld):
     """
 
     name = "mujoco"
-    _window: tuple[tuple[int, int, int], Any] | None = None
-    """The crop renderer and what it was made for (model id, width, height)."""
 
     def __init__(self, base_T_table: NDArray[np.float64], calibration: Calibration, config: MujocoWorldConfig) -> None:
         super().__init__(base_T_table)
@@ -148,7 +156,7 @@ class MujocoWorld(HandWorld):
         self._models: dict[tuple[ObjectSpec | None, BoardPlacement | None], Any] = {}
         self.model: Any = None
         self.data: Any = None
-        self._renderer: Any = None
+        self._renderer = RgbdRenderer(self._mj)
         self.board: BoardPlacement | None = None
         self._time_s = 0.0
         self._next_evidence_s = 0.0
@@ -164,11 +172,8 @@ class MujocoWorld(HandWorld):
             self._models[key] = mj.MjModel.from_xml_string(xml, assets)
         model = self._models[key]
         if model is not self.model:
-            if self._renderer is not None:
-                self._renderer.close()
             self.model = model
             self.data = mj.MjData(model)
-            self._renderer = None  # made on the first whole-frame render: a trial renders only its crop
         mj.mj_resetData(self.model, self.data)
         m = self.model
         self._geom = {name: mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, name) for name in HAND_GEOMS + ("table",)}
@@ -351,11 +356,9 @@ class MujocoWorld(HandWorld):
             raise ValueError("the MuJoCo world renders the calibration it was built with")
         if self.board is not None:
             self._mj.mj_kinematics(self.model, self.data)  # the board sits on the mocap target: draw it where it was last sent
-        if self._renderer is None:
-            k = self.calibration.intrinsics
-            self._renderer = self._mj.Renderer(self.model, k.height_px, k.width_px)
-        color, depth = render_rgbd(self._renderer, self.data, "kinect")
-        return Frame(color_rgb=color, depth_m=depth, timestamp_s=self._time_s)
+        k = self.calibration.intrinsics
+        color, depth = self._renderer.render(self.model, self.data, "kinect", k.width_px, k.height_px)
+        return Frame(color_rgb=color, depth_m=sensor_depth_m(depth), timestamp_s=self._time_s)
 
     def render_window(self, calibration: Calibration, crop: CropConfig) -> Frame:
         """Render only the crop's pixels: the camera's sensor cut down to the window (the same
@@ -370,16 +373,11 @@ class MujocoWorld(HandWorld):
         saved = (m.cam_resolution[camera].copy(), m.cam_sensorsize[camera].copy(), m.cam_intrinsic[camera].copy())
         m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = window_camera(crop, *saved)
         try:
-            color, depth = render_rgbd(self._window_renderer(crop), self.data, "kinect")
+            color, depth = self._renderer.render(m, self.data, "kinect", crop.width_px, crop.height_px)
         finally:
             m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = saved
-        return Frame(color_rgb=color, depth_m=depth, timestamp_s=self._time_s)
+        return Frame(color_rgb=color, depth_m=sensor_depth_m(depth), timestamp_s=self._time_s)
 
-    def _window_renderer(self, crop: CropConfig) -> Any:
-        """A ``mujoco.Renderer`` of the crop's size for the current model, made once per model and size."""
-        key = (id(self.model), crop.width_px, crop.height_px)
-        if self._window is None or self._window[0] != key:
-            if self._window is not None:
-                self._window[1].close()
-            self._window = (key, self._mj.Renderer(self.model, crop.height_px, crop.width_px))
-        return self._window[1]
+    def close(self) -> None:
+        """Free the GL resources of rendering (a later render makes them again)."""
+        self._renderer.close()
