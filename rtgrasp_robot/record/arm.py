@@ -4,8 +4,9 @@ Rerun's URDF loader turns the URDF into static entities, each link's geometry in
 named after the link. :class:`ArmModel` poses them: every joint's ``parent_link_T_child_link``
 with its two frame names, statically at the trial's start (``<arm>/tf_static``), and for the
 movable joints over ``robot_time``, sent column-wise, one ``send_columns`` per joint, at
-``<arm>/joints/<joint name>``. The transforms come from Pinocchio on the same URDF, the
-fingers from the gripper width.
+``<arm>/joints/<joint name>``. The static pose comes from Pinocchio on the same URDF; the
+motions' transforms from Rerun's own URDF maths, all of a joint's samples in one call (a Python
+loop of Pinocchio calls per sample was most of the log stage); the fingers from the gripper width.
 
 A file holds two arms: :data:`~rtgrasp_robot.record.entities.ARM_EXECUTED`, what the robot
 did, and :data:`~rtgrasp_robot.record.entities.ARM_PLANNED`, a translucent ghost that follows
@@ -134,6 +135,7 @@ class ArmModel:
 
         self.name = name
         self._chunks: dict[str, list[Any]] = {}
+        self._trees: dict[str, Any] = {}
         with tempfile.TemporaryDirectory() as tmp:
             for arm, rgba in ((E.ARM_EXECUTED, ARM_RGBA), (E.ARM_PLANNED, GHOST_RGBA)):
                 drawable = Path(tmp) / f"{arm.replace('/', '_')}.urdf"
@@ -141,6 +143,7 @@ class ArmModel:
                 tree = UrdfTree.from_file_path(drawable, frame_prefix=self.frame(arm, ""))
                 stream = tree.stream(include_joint_transforms=False)
                 self._chunks[arm] = [c.with_entity_path(f"/{arm}{c.entity_path}") for c in stream]
+                self._trees[arm] = tree
         self.root_link = tree.root_link().name
         self.model = pin.buildModelFromUrdf(str(urdf_path))
         self.data = self.model.createData()
@@ -212,13 +215,17 @@ class ArmModel:
         self._send(rec, arm, "prismatic", times_s, q_rad, np.asarray(width_m, dtype=float))
 
     def _send(self, rec: Any, arm: str, kind: str, times_s: NDArray, q_rad: NDArray, width_m: NDArray) -> None:
+        """One ``send_columns`` per joint of ``kind``, its transforms computed for all samples at
+        once by Rerun's URDF maths (they agree with Pinocchio's, ``tests/record/test_arm.py``)."""
         rr = _rr()
-        transforms = self.link_transforms(q_rad, width_m, kind)
+        tree = self._trees[arm]
+        arm_joints = [j for j in self.joints if j.kind == "revolute"]
         for j in (j for j in self.joints if j.kind == kind):
+            values = q_rad[:, arm_joints.index(j)] if kind == "revolute" else width_m / 2  # each finger moves half
             rec.send_columns(
                 f"{arm}/joints/{j.name}",
                 indexes=[rr.TimeColumn(E.ROBOT_TIME, duration=times_s)],
-                columns=self._columns(arm, [j], transforms),
+                columns=tree.get_joint_by_name(j.name).compute_transform_columns(values.tolist(), clamp=False),
             )
 
     def _columns(self, arm: str, joints: list[_Joint], transforms: dict[str, tuple[NDArray, NDArray]]) -> Any:
