@@ -6,14 +6,20 @@ Three sources of solutions, in this order:
    least-squares iteration on the SE(3) log error, with every step projected back inside the
    joint limits minus a margin; joints already pressed against a limit are taken out of the
    step (active set), so the others do the work.
-2. The closed-form Franka solver (:mod:`~rtgrasp_robot.planning.analytic_ik`, in numpy, or
-   frankik's C++ one where it is installed and offers every solution within the robot's
-   limits) gives every branch (shoulder, elbow, wrist) at a set of joint-7 angles: the seed's
-   and ``joint7_samples`` spread over joint 7's range, then finer grids around the closest
-   candidates of ``joint7_basins`` apart stretches of the branches, then around the winner;
-   joint 6 is also offered as q6 + 2 pi, since its range reaches past pi. The valid one
-   (inside the margin, within tolerance, collision-free) closest to the seed wins: the wrist
-   does not flip and the elbow does not swap sides when a nearer solution exists.
+2. The closed-form Franka solver gives every branch (shoulder, elbow, wrist) at any joint-7
+   angle, and a search over joint 7 looks for the valid one (inside the margin, within
+   tolerance, collision-free) closest to the seed: the wrist does not flip and the elbow does
+   not swap sides when a nearer solution exists. By default (``closed_form="compiled"``) that
+   search is :mod:`~rtgrasp_robot.planning.ik_closest`'s branch and bound, compiled: it
+   bounds how close each branch can come between the angles it has evaluated and halves the
+   most promising interval until none can beat the best by ``closest_tolerance_rad``, so it
+   also finds the closest solution inside the narrow joint-7 windows near a singularity, a
+   limit or the arm's reach. The other names of ``closed_form`` run the sampled search of
+   before with a per-angle core (:mod:`~rtgrasp_robot.planning.analytic_ik`'s numpy closed
+   form, or frankik's): the seed's angle and ``joint7_samples`` spread over joint 7's range,
+   then finer grids around the closest candidates of ``joint7_basins`` apart stretches of
+   the branches, then around the winner. Joint 6 is also offered as q6 + 2 pi, since its
+   range reaches past pi.
 3. Only if none is valid: more descents from the caller's extra seeds, then from random ones
    (alternately the caller's seed plus Gaussian noise and uniform in the limits). A seed that
    stalls is abandoned early: the failures of plain DLS are local minima against a joint
@@ -36,13 +42,19 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from rtgrasp_robot.errors import UnreachableError
+from rtgrasp_robot.errors import MissingExtraError, UnreachableError
 from rtgrasp_robot.planning.analytic_ik import CLOSED_FORMS, default_closed_form, within_limits
 from rtgrasp_robot.robot.model import RobotModel, _pinocchio
 
 if TYPE_CHECKING:
     from rtgrasp_robot.planning.collision import CollisionChecker
 
+COMPILED = "compiled"
+"""``IkSettings.closed_form`` of the compiled branch and bound over joint 7."""
+JOINT7_MIN_WIDTH_RAD = 1e-5
+"""The compiled search halves no joint-7 interval narrower than this [rad]."""
+JOINT7_MAX_SAMPLES = 400
+"""Most joint-7 angles the compiled search evaluates for one target [-]."""
 JOINT7_REFINE_SAMPLES = 9
 """Joint-7 angles of each finer closed-form pass around a candidate (odd: the candidate's own included) [-]."""
 CLOSED_FORM = -1
@@ -88,14 +100,18 @@ class IkSettings:
         local_seed_spread_rad: When positive, every other random seed is the caller's seed
             plus Gaussian noise of this spread, which finds solutions nearer to it [rad].
         joint7_samples: Joint-7 angles, spread over its range, at which the closed-form solver
-            offers every branch (0: descents only) [-].
-        joint7_basins: Candidates apart in joint space around which the closed-form search
-            refines joint 7 [-].
+            offers every branch first (0: descents only) [-].
+        joint7_basins: Candidates apart in joint space around which the sampled search (not the
+            compiled one) refines joint 7 [-].
+        closest_tolerance_rad: The compiled search stops when no joint-7 interval can hold a
+            solution this much closer to the seed than the best found [rad].
         closed_form_collision_checks: Most closed-form candidates checked for collisions before
             falling back to more descents [-].
-        closed_form: Which closed-form solver offers the branches, a key of
-            :data:`~rtgrasp_robot.planning.analytic_ik.CLOSED_FORMS`, or ``"auto"``: frankik
-            where it is installed and offers every solution within the robot's limits, else numpy.
+        closed_form: ``"compiled"``: the compiled branch and bound over joint 7
+            (:mod:`~rtgrasp_robot.planning.ik_closest`); else the sampled search with a per-angle
+            core, a key of :data:`~rtgrasp_robot.planning.analytic_ik.CLOSED_FORMS` or ``"auto"``
+            (frankik where it is installed and offers every solution within the robot's limits,
+            else numpy).
     """
 
     max_iterations: int = 60
@@ -109,8 +125,9 @@ class IkSettings:
     local_seed_spread_rad: float = 1.0
     joint7_samples: int = 16
     joint7_basins: int = 3
+    closest_tolerance_rad: float = 0.02
     closed_form_collision_checks: int = 8
-    closed_form: str = "auto"
+    closed_form: str = "compiled"
 
 
 def solve_ik(
@@ -159,7 +176,8 @@ def solve_ik(
     collided = 0
     best_pos, best_rot = np.inf, np.inf
     if cfg.joint7_samples > 0:
-        chosen, checked_collisions = _closest_closed_form(robot, target, target_matrix, first, low, high, cfg, collisions)
+        search = _compiled_closed_form if cfg.closed_form == COMPILED else _closest_closed_form
+        chosen, checked_collisions = search(robot, target, target_matrix, first, low, high, cfg, collisions)
         if chosen is not None:
             return chosen
         collided += checked_collisions
@@ -191,6 +209,61 @@ def solve_ik(
             why = "out_of_reach" if reach > PANDA_REACH_M else "joint_limits"
         raise UnreachableError(target_name, why, best_pos, best_rot)
     return min(solutions, key=lambda s: float(np.linalg.norm(s.q_rad - first)))
+
+
+def _compiled_closed_form(
+    robot: RobotModel,
+    target,
+    target_matrix: NDArray,
+    seed: NDArray,
+    low: NDArray,
+    high: NDArray,
+    cfg: IkSettings,
+    collisions: CollisionChecker | None,
+) -> tuple[IkSolution | None, int]:
+    """The valid closed-form solution closest to ``seed``, by the compiled branch and bound over joint 7.
+
+    The closest valid candidate is checked first; only if it fails the tolerance or collides
+    are the others checked, closest first.
+
+    Returns:
+        ``(solution or None, how many candidates collided)``.
+    """
+    search = _ik_closest().closest_solutions
+    base_T_flange = np.ascontiguousarray(target_matrix @ robot.tcp_T_flange)
+    grid, _ = _joint7_grid(float(low[6]), float(high[6]), cfg.joint7_samples)
+    q, valid, dist, _, best_sample, best_branch = search(
+        base_T_flange,
+        seed,
+        low,
+        high,
+        grid,
+        cfg.closest_tolerance_rad,
+        JOINT7_MIN_WIDTH_RAD,
+        JOINT7_MAX_SAMPLES,
+        _ik_closest().CHORD_FACTOR,
+        _ik_closest().END_DRIFT,
+    )
+    if best_sample < 0:
+        return None, 0
+    chosen = q[best_sample, best_branch]
+    pos_err, rot_err = _errors(robot, target, chosen)
+    if pos_err <= cfg.position_tolerance_m and rot_err <= cfg.rotation_tolerance_rad:
+        if collisions is None or collisions.contact(chosen) is None:
+            return IkSolution(chosen, pos_err, rot_err, 0, CLOSED_FORM), 0
+    return _closest_of(robot, target, q[valid], seed, cfg, collisions)
+
+
+@functools.cache
+def _ik_closest():
+    """The compiled search's module, imported on first use (numba takes about a second to import)."""
+    try:
+        from rtgrasp_robot.planning import ik_closest
+    except ModuleNotFoundError as error:
+        if error.name != "numba":
+            raise
+        raise MissingExtraError("numba", "core") from None
+    return ik_closest
 
 
 def _closest_closed_form(
