@@ -12,11 +12,20 @@ flange's z, turned -pi/4 about it, so ``base_T_flange = base_T_tcp @ inv(flange_
 joint-7 angle is searched over the full range (``FrankaKinematics.inverse`` with
 ``q7_sample_interval=360`` degrees, 60 samples, ``global_solution=True``).
 
-Our solver runs twice on the same targets, with each closed-form core behind the same
-``solve_ik`` contract (the closest valid solution wins, 0.02 rad inside the limits, within
-tolerance): ``ours`` with the numpy closed form (``planning/analytic_ik.py``) and ``ours+fik``
-with frankik's. Each solution's joint distance from home is compared with the closest in-margin
-solution on a 720-angle joint-7 grid over every branch of the numpy closed form.
+Solvers, interleaved target by target (so the machine's load falls alike on all):
+
+- ``ours``: ``solve_ik``'s default, the compiled branch and bound over joint 7
+  (``planning/ik_closest.py``), 0.02 rad inside the limits, within tolerance;
+- ``coarse``: the same with its first joint-7 grid only (``closest_tolerance_rad=inf``): the
+  difference of the two is the cost of the extra search;
+- ``sampled``: the sampled search before it (``closed_form="auto"``: frankik's core on the Panda,
+  numpy's on the FR3);
+- ``descent`` (``--baseline``): descents only, no closed form;
+- ``frankik``: frankik's own ``inverse``, the timing reference.
+
+Each solution's joint distance from home is compared with the closest in-margin solution on a
+720-angle joint-7 grid over every branch of the numpy closed form (the reference check): a
+solution within 0.05 rad of it counts as the closest.
 
     pip install -e ".[bench]"      # frankik, the reference and the second core
     .venv/bin/python benchmarks/ik.py [--targets 10000] [--robot panda|fr3] [--no-reference] [--baseline]
@@ -73,20 +82,34 @@ def accurate(robot, q: np.ndarray, target: np.ndarray) -> bool:
     )
 
 
-def run_ours(robot, targets: list[np.ndarray], home: np.ndarray, settings: IkSettings) -> tuple[float, np.ndarray, np.ndarray]:
-    """Success rate, solve times [s] and each solution's joint distance from ``home`` [rad] (nan: failed)."""
-    ok, times, distances = 0, [], []
+def solve_all(robot, targets: list[np.ndarray], home: np.ndarray, solvers: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each solver on each target, interleaved target by target so that the machine's load falls
+    alike on all of them.
+
+    Returns:
+        By solver name: (solve times [s], joint distance of each solution from ``home`` [rad], nan
+        where it failed: unreachable, or off the target or outside the limits).
+    """
+    times = {name: [] for name in solvers}
+    distances = {name: [] for name in solvers}
     for target in targets:
-        start = time.perf_counter()
+        for name, solve in solvers.items():
+            start = time.perf_counter()
+            q = solve(target)
+            times[name].append(time.perf_counter() - start)
+            good = q is not None and accurate(robot, np.asarray(q), target)
+            distances[name].append(float(np.linalg.norm(np.asarray(q) - home)) if good else math.nan)
+    return {name: (np.array(times[name]), np.array(distances[name])) for name in solvers}
+
+
+def ours(robot, home: np.ndarray, settings: IkSettings):
+    def solve(target: np.ndarray):
         try:
-            q = solve_ik(robot, target, home, settings=settings).q_rad
+            return solve_ik(robot, target, home, settings=settings).q_rad
         except UnreachableError:
-            q = None
-        times.append(time.perf_counter() - start)
-        good = q is not None and accurate(robot, q, target)
-        ok += good
-        distances.append(float(np.linalg.norm(q - home)) if good else math.nan)
-    return ok / len(targets), np.array(times), np.array(distances)
+            return None
+
+    return solve
 
 
 def closest_possible(robot, targets: list[np.ndarray], home: np.ndarray, margin_rad: float, samples: int = 720) -> np.ndarray:
@@ -101,27 +124,34 @@ def closest_possible(robot, targets: list[np.ndarray], home: np.ndarray, margin_
     return np.array(best)
 
 
-def run_frankik(robot, targets: list[np.ndarray], home: np.ndarray) -> tuple[float, np.ndarray]:
+def frankik_inverse(robot, home: np.ndarray):
     import frankik
 
     kinematics = frankik.FrankaKinematics(robot.name)
     tcp_T_flange = np.linalg.inv(FLANGE_T_TCP)
-    ok, times = 0, []
-    for target in targets:
-        flange = target @ tcp_T_flange
-        start = time.perf_counter()
-        q = kinematics.inverse(flange, q0=home, global_solution=True, q7_sample_interval=Q7_SPAN_DEG, q7_sample_size=Q7_SAMPLES)
-        times.append(time.perf_counter() - start)
-        ok += q is not None and accurate(robot, np.asarray(q), target)
-    return ok / len(targets), np.array(times)
+
+    def solve(target: np.ndarray):
+        return kinematics.inverse(
+            target @ tcp_T_flange, q0=home, global_solution=True, q7_sample_interval=Q7_SPAN_DEG, q7_sample_size=Q7_SAMPLES
+        )
+
+    return solve
 
 
-def describe(name: str, rate: float, times: np.ndarray) -> str:
+def describe(name: str, times: np.ndarray, distances: np.ndarray, best: np.ndarray | None) -> str:
     ms = times * 1000
-    return (
-        f"  {name:<9} success {rate * 100:7.3f}%  median {np.median(ms):.3f} ms  p95 {np.percentile(ms, 95):.3f} ms  "
-        f"p99 {np.percentile(ms, 99):.3f} ms  max {ms.max():.2f} ms"
+    line = (
+        f"  {name:<9} success {np.mean(np.isfinite(distances)) * 100:7.3f}%  median {np.median(ms):.3f} ms  "
+        f"p95 {np.percentile(ms, 95):.3f} ms  p99 {np.percentile(ms, 99):.3f} ms  max {ms.max():.2f} ms"
     )
+    if best is not None:
+        excess = distances - best
+        line += (
+            f"\n  {'':<9} distance from home: mean {np.nanmean(distances):.3f} rad; within 0.05 rad of the closest on a "
+            f"720-angle joint-7 grid: {np.mean(excess < 0.05) * 100:.2f}%, excess p99 {np.nanpercentile(excess, 99):.3f} rad, "
+            f"max {np.nanmax(excess):.3f} rad"
+        )
+    return line
 
 
 def main() -> None:
@@ -129,12 +159,8 @@ def main() -> None:
     parser.add_argument("--targets", type=int, default=10_000)
     parser.add_argument("--robot", default="panda", choices=("panda", "fr3"))
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--no-reference", action="store_true", help="skip frankik, both as the reference and as our closed-form core")
-    parser.add_argument(
-        "--baseline",
-        action="store_true",
-        help="also run the descent-only solver, and compare each solution's distance from home with the closest possible",
-    )
+    parser.add_argument("--no-reference", action="store_true", help="skip frankik (the timing reference and the sampled search's core on the Panda)")
+    parser.add_argument("--baseline", action="store_true", help="also run the descent-only solver (no closed form)")
     args = parser.parse_args()
     robot = load_robot(args.robot)
     home = np.array(PANDA_HOME_Q_RAD)
@@ -143,37 +169,42 @@ def main() -> None:
         "top-down": top_down_targets(np.random.default_rng(args.seed), args.targets),
         "random": random_targets(robot, np.random.default_rng(args.seed + 1), args.targets, settings.limit_margin_rad),
     }
+    sampled_core = "numpy" if args.no_reference else "auto"
+    solvers = {
+        "ours": ours(robot, home, settings),
+        "coarse": ours(robot, home, replace(settings, closest_tolerance_rad=math.inf)),
+        "sampled": ours(robot, home, replace(settings, closed_form=sampled_core)),
+    }
+    if args.baseline:
+        solvers["descent"] = ours(robot, home, replace(settings, joint7_samples=0))
+    if not args.no_reference:
+        solvers["frankik"] = frankik_inverse(robot, home)
+    notes = {
+        "ours": "(the default: compiled branch and bound over joint 7)",
+        "coarse": "(the same, its first grid only: no refinement)",
+        "sampled": f"(the sampled search before it, closed form {sampled_core})",
+        "descent": "(descents only, the solver before the closed form)",
+        "frankik": "(frankik's own inverse, 60 joint-7 samples over the full range)",
+    }
+    for solve in solvers.values():  # import and compile before timing
+        solve(sets["top-down"][0])
     print(
-        f"IK on {args.robot}, {args.targets} targets per set, seed {args.seed}; success = within {POSITION_TOL_M * 1000:g} mm and {ROTATION_TOL_RAD * 1000:g} mrad"
+        f"IK on {args.robot}, {args.targets} targets per set, seed {args.seed}; success = within {POSITION_TOL_M * 1000:g} mm and "
+        f"{ROTATION_TOL_RAD * 1000:g} mrad and inside the limits; solvers interleaved target by target"
     )
-    cores = ["numpy"] + ([] if args.no_reference else ["frankik"])
     for name, targets in sets.items():
         print(f"{name}:")
         best = closest_possible(robot, targets, home, settings.limit_margin_rad)
-        runs = {}
-        for core in cores:
-            label = "ours" if core == "numpy" else "ours+fik"
-            runs[label] = run_ours(robot, targets, home, replace(settings, closed_form=core))
-            print(describe(label, runs[label][0], runs[label][1]) + f"  (closed form: {core})")
-        if args.baseline:
-            runs["descent"] = run_ours(robot, targets, home, replace(settings, joint7_samples=0))
-            print(describe("descent", *runs["descent"][:2]) + "  (descents only, the solver before the closed form)")
-        for label, (_, _, d) in runs.items():
-            excess = d - best
-            print(
-                f"  {label:<9} distance from home: mean {np.nanmean(d):.3f} rad; within 0.05 rad of the closest on a "
-                f"720-angle joint-7 grid: {np.nanmean(excess < 0.05) * 100:.2f}%, excess p99 {np.nanpercentile(excess, 99):.3f} rad"
-            )
-        if not args.no_reference:
-            ref_rate, ref_times = run_frankik(robot, targets, home)
-            print(describe("frankik", ref_rate, ref_times))
-            times, fik_times = runs["ours"][1], runs["ours+fik"][1]
-            print(
-                f"  ours / frankik: median x{np.median(times) / np.median(ref_times):.2f}, p99 x{np.percentile(times, 99) / np.percentile(ref_times, 99):.2f}"
-            )
-            print(
-                f"  ours / ours+fik: median x{np.median(times) / np.median(fik_times):.2f}, p95 x{np.percentile(times, 95) / np.percentile(fik_times, 95):.2f}"
-            )
+        results = solve_all(robot, targets, home, solvers)
+        for label, (times, distances) in results.items():
+            print(describe(label, times, distances, None if label == "frankik" else best) + f"  {notes[label]}")
+        median = {label: float(np.median(times)) for label, (times, _) in results.items()}
+        print(
+            f"  the extra search (ours over coarse): median x{median['ours'] / median['coarse']:.2f}, "
+            f"+{(median['ours'] - median['coarse']) * 1000:.3f} ms"
+        )
+        if "frankik" in median:
+            print(f"  ours / frankik: median x{median['ours'] / median['frankik']:.2f}; sampled / frankik: x{median['sampled'] / median['frankik']:.2f}")
 
 
 if __name__ == "__main__":

@@ -51,9 +51,9 @@ if TYPE_CHECKING:
 
 COMPILED = "compiled"
 """``IkSettings.closed_form`` of the compiled branch and bound over joint 7."""
-JOINT7_MIN_WIDTH_RAD = 1e-5
+JOINT7_MIN_WIDTH_RAD = 1e-4
 """The compiled search halves no joint-7 interval narrower than this [rad]."""
-JOINT7_MAX_SAMPLES = 400
+JOINT7_MAX_SAMPLES = 150
 """Most joint-7 angles the compiled search evaluates for one target [-]."""
 JOINT7_REFINE_SAMPLES = 9
 """Joint-7 angles of each finer closed-form pass around a candidate (odd: the candidate's own included) [-]."""
@@ -125,7 +125,7 @@ class IkSettings:
     local_seed_spread_rad: float = 1.0
     joint7_samples: int = 16
     joint7_basins: int = 3
-    closest_tolerance_rad: float = 0.02
+    closest_tolerance_rad: float = 0.03
     closed_form_collision_checks: int = 8
     closed_form: str = "compiled"
 
@@ -359,12 +359,16 @@ def _closest_of(
 
 
 def _errors(robot: RobotModel, target, q: NDArray) -> tuple[float, float]:
-    """TCP position [m] and rotation [rad] errors of ``q`` from ``target``."""
+    """TCP position [m] and rotation [rad] errors of ``q`` from ``target``.
+
+    Only the joints and the TCP frame are placed (``framesForwardKinematics`` would place all of
+    the model's frames, about 40 us of a solve).
+    """
     pin = _pinocchio()
-    pin.framesForwardKinematics(robot.model, robot.data, q)
-    current = robot.data.oMf[robot.tcp_frame_id]
-    error = pin.log6(current.actInv(target)).vector
-    return float(np.linalg.norm(current.translation - target.translation)), float(np.linalg.norm(error[3:]))
+    pin.forwardKinematics(robot.model, robot.data, q)
+    current = pin.updateFramePlacement(robot.model, robot.data, robot.tcp_frame_id)
+    rotation_error = pin.log3(current.rotation.T @ target.rotation)
+    return float(np.linalg.norm(current.translation - target.translation)), float(np.linalg.norm(rotation_error))
 
 
 def _descend(robot: RobotModel, target, seed: NDArray, low: NDArray, high: NDArray, cfg: IkSettings):

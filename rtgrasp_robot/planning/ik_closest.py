@@ -34,7 +34,7 @@ from rtgrasp_robot.planning.analytic_ik import _K, _PHI, _R, A3_M, A6_M, D1_M, D
 
 BRANCHES = 8
 """Closed-form solutions per joint-7 angle: two elbow roots x two swivel roots x two shoulders [-]."""
-CHORD_FACTOR = 1.25
+CHORD_FACTOR = 1.1
 """A curve between two evaluated angles is taken to be at most this many times its chord long [-]."""
 END_DRIFT = 2.0
 """Where a branch ends between two angles, its path is allowed this many times their distance more length [-]."""
@@ -52,20 +52,18 @@ def _solve_at(T, q7, out, exists):
     for k in range(BRANCHES):
         exists[k] = False
     c7, s7 = math.cos(q7), math.sin(q7)
-    x6 = np.empty(3)
-    z6 = np.empty(3)
-    v = np.empty(3)
-    for i in range(3):
-        x6[i] = c7 * T[i, 0] - s7 * T[i, 1]
-        z6[i] = s7 * T[i, 0] + c7 * T[i, 1]
-        v[i] = T[i, 3] - FLANGE_M * T[i, 2] - A6_M * x6[i]
-    v[2] -= D1_M
-    d2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    # joint 6's frame, known once q7 is (y6 = -z7), and the wrist point from the shoulder
+    x6_0, x6_1, x6_2 = c7 * T[0, 0] - s7 * T[0, 1], c7 * T[1, 0] - s7 * T[1, 1], c7 * T[2, 0] - s7 * T[2, 1]
+    z6_0, z6_1, z6_2 = s7 * T[0, 0] + c7 * T[0, 1], s7 * T[1, 0] + c7 * T[1, 1], s7 * T[2, 0] + c7 * T[2, 1]
+    v0 = T[0, 3] - FLANGE_M * T[0, 2] - A6_M * x6_0
+    v1 = T[1, 3] - FLANGE_M * T[1, 2] - A6_M * x6_1
+    v2 = T[2, 3] - FLANGE_M * T[2, 2] - A6_M * x6_2 - D1_M
+    d2 = v0 * v0 + v1 * v1 + v2 * v2
     cos_q4_phi = (d2 - _K) / _R
     if abs(cos_q4_phi) > 1.0:
         return False
     d = math.sqrt(d2)
-    u0, u1, u2 = v[0] / d, v[1] / d, v[2] / d
+    u0, u1, u2 = v0 / d, v1 / d, v2 / d
     if abs(u2) < 0.9:
         n0, n1, n2 = u1, -u0, 0.0
     else:
@@ -73,9 +71,9 @@ def _solve_at(T, q7, out, exists):
     norm = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
     n0, n1, n2 = n0 / norm, n1 / norm, n2 / norm
     m0, m1, m2 = u1 * n2 - u2 * n1, u2 * n0 - u0 * n2, u0 * n1 - u1 * n0
-    m_z6 = m0 * z6[0] + m1 * z6[1] + m2 * z6[2]
-    n_z6 = n0 * z6[0] + n1 * z6[1] + n2 * z6[2]
-    u_z6 = u0 * z6[0] + u1 * z6[1] + u2 * z6[2]
+    m_z6 = m0 * z6_0 + m1 * z6_1 + m2 * z6_2
+    n_z6 = n0 * z6_0 + n1 * z6_1 + n2 * z6_2
+    u_z6 = u0 * z6_0 + u1 * z6_1 + u2 * z6_2
     elbow = math.acos(cos_q4_phi)
     q7_wrapped = _wrap(q7)
     for i4 in range(2):
@@ -96,11 +94,11 @@ def _solve_at(T, q7, out, exists):
             e0, e1, e2 = sp * n0 - cp * m0, sp * n1 - cp * m1, sp * n2 - cp * m2
             x4_0, x4_1, x4_2 = bx * u0 - by * e0, bx * u1 - by * e1, bx * u2 - by * e2
             y4_0, y4_1, y4_2 = bx * e0 + by * u0, bx * e1 + by * u1, bx * e2 + by * u2
-            q5 = math.atan2(z6[0] * x4_0 + z6[1] * x4_1 + z6[2] * x4_2, z6[0] * z4_0 + z6[1] * z4_1 + z6[2] * z4_2)
+            q5 = math.atan2(z6_0 * x4_0 + z6_1 * x4_1 + z6_2 * x4_2, z6_0 * z4_0 + z6_1 * z4_1 + z6_2 * z4_2)
             s5, c5 = math.sin(q5), math.cos(q5)
-            x6_x4 = x6[0] * x4_0 + x6[1] * x4_1 + x6[2] * x4_2
-            x6_z4 = x6[0] * z4_0 + x6[1] * z4_1 + x6[2] * z4_2
-            q6 = math.atan2(x6[0] * y4_0 + x6[1] * y4_1 + x6[2] * y4_2, c5 * x6_x4 - s5 * x6_z4)
+            x6_x4 = x6_0 * x4_0 + x6_1 * x4_1 + x6_2 * x4_2
+            x6_z4 = x6_0 * z4_0 + x6_1 * z4_1 + x6_2 * z4_2
+            q6 = math.atan2(x6_0 * y4_0 + x6_1 * y4_1 + x6_2 * y4_2, c5 * x6_x4 - s5 * x6_z4)
             x3_0, x3_1, x3_2 = c4 * x4_0 - s4 * y4_0, c4 * x4_1 - s4 * y4_1, c4 * x4_2 - s4 * y4_2
             z3_0, z3_1, z3_2 = s4 * x4_0 + c4 * y4_0, s4 * x4_1 + c4 * y4_1, s4 * x4_2 + c4 * y4_2
             h = math.hypot(z3_0, z3_1)
@@ -124,7 +122,11 @@ def _place(q, seed, low, high):
     outside = 0.0
     dist2 = 0.0
     for j in range(7):
-        angle = low[j] + (q[j] - low[j]) % _TWO_PI  # in [low, low + 2 pi)
+        angle = q[j]  # to [low, low + 2 pi)
+        while angle < low[j]:
+            angle += _TWO_PI
+        while angle >= low[j] + _TWO_PI:
+            angle -= _TWO_PI
         over = angle - high[j]
         if over > 0.0:
             under = low[j] + _TWO_PI - angle
@@ -138,12 +140,13 @@ def _place(q, seed, low, high):
 
 
 @njit(cache=True, nogil=True)
-def _chord(qa, qb):
-    total = 0.0
-    for j in range(7):
-        diff = _wrap(qa[j] - qb[j])
-        total += diff * diff
-    return math.sqrt(total)
+def _turn(diff: float) -> float:
+    """An angle difference of two placed joints (within 3 pi) wrapped to [-pi, pi] [rad]."""
+    if diff > math.pi:
+        return diff - _TWO_PI
+    if diff < -math.pi:
+        return diff + _TWO_PI
+    return diff
 
 
 @njit(cache=True, nogil=True)
@@ -157,7 +160,7 @@ def _segment_bound(qa, qb, seed, da, db, outside_a, outside_b, chord_factor, ext
     """
     chord2, along, seed_a2 = 0.0, 0.0, 0.0
     for j in range(7):
-        step = _wrap(qb[j] - qa[j])
+        step = _turn(qb[j] - qa[j])
         off = seed[j] - qa[j]
         chord2 += step * step
         along += step * off
@@ -205,6 +208,7 @@ def _evaluate(T, q7, m, seed, low, high, q7s, q, exists, reach, outside, dist):
     best, best_k = np.inf, -1
     for k in range(BRANCHES):
         if not exists[m, k]:
+            outside[m, k], dist[m, k] = np.inf, np.inf
             continue
         outside[m, k], dist[m, k] = _place(q[m, k], seed, low, high)
         if outside[m, k] == 0.0 and dist[m, k] < best:
@@ -261,11 +265,11 @@ def closest_solutions(T, seed, low, high, grid, tolerance_rad, min_width_rad, ma
     coarse = np.sort(np.minimum(np.maximum(coarse, low[6]), high[6]))
     size = max(max_samples, len(coarse))
     q7s = np.empty(size)
-    q = np.zeros((size, BRANCHES, 7))
-    exists = np.zeros((size, BRANCHES), dtype=np.bool_)
-    reach = np.zeros(size, dtype=np.bool_)
-    outside = np.zeros((size, BRANCHES))
-    dist = np.full((size, BRANCHES), np.inf)
+    q = np.empty((size, BRANCHES, 7))
+    exists = np.empty((size, BRANCHES), dtype=np.bool_)
+    reach = np.empty(size, dtype=np.bool_)
+    outside = np.empty((size, BRANCHES))
+    dist = np.empty((size, BRANCHES))
     best, best_m, best_k = np.inf, -1, -1
     for m in range(len(coarse)):
         d, k = _evaluate(T, coarse[m], m, seed, low, high, q7s, q, exists, reach, outside, dist)
@@ -302,5 +306,5 @@ def closest_solutions(T, seed, low, high, grid, tolerance_rad, min_width_rad, ma
         left[intervals], right[intervals] = m, b
         bounds[intervals] = _interval_bound(m, b, q7s, q, exists, reach, outside, dist, seed, chord_factor, drift)
         intervals += 1
-    valid = exists & (outside == 0.0)
-    return q[:samples], valid[:samples], dist[:samples], samples, best_m, best_k
+    valid = outside[:samples] == 0.0
+    return q[:samples], valid, dist[:samples], samples, best_m, best_k
