@@ -130,6 +130,9 @@ class IkSettings:
     closed_form: str = "compiled"
 
 
+_DEFAULT_SETTINGS = IkSettings()
+
+
 def solve_ik(
     robot: RobotModel,
     base_T_target: NDArray,
@@ -164,7 +167,7 @@ def solve_ik(
     if target_matrix.shape != (4, 4) or not np.all(np.isfinite(target_matrix)):
         raise ValueError(f"{target_name}: base_T_target must be a finite 4x4 transform, got shape {target_matrix.shape}")
     pin = _pinocchio()
-    cfg = settings or IkSettings()
+    cfg = settings or _DEFAULT_SETTINGS
     target = pin.SE3(target_matrix)
     low = robot.limits.q_min_rad + cfg.limit_margin_rad
     high = robot.limits.q_max_rad - cfg.limit_margin_rad

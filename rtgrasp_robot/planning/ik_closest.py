@@ -39,14 +39,20 @@ CHORD_FACTOR = 1.1
 END_DRIFT = 2.0
 """Where a branch ends between two angles, its path is allowed this many times their distance more length [-]."""
 _TWO_PI = 2.0 * math.pi
+_SIN_PHI, _COS_PHI = math.sin(_PHI), math.cos(_PHI)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _wrap(angle: float) -> float:
-    return (angle + math.pi) % _TWO_PI - math.pi
+    """``angle`` moved by whole turns into [-pi, pi) [rad]."""
+    while angle >= math.pi:
+        angle -= _TWO_PI
+    while angle < -math.pi:
+        angle += _TWO_PI
+    return angle
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _solve_at(T, q7, out, exists):
     """Every branch at joint-7 angle ``q7`` into ``out`` (8, 7), ``exists`` (8,); returns whether the wrist is in reach."""
     for k in range(BRANCHES):
@@ -74,39 +80,55 @@ def _solve_at(T, q7, out, exists):
     m_z6 = m0 * z6_0 + m1 * z6_1 + m2 * z6_2
     n_z6 = n0 * z6_0 + n1 * z6_1 + n2 * z6_2
     u_z6 = u0 * z6_0 + u1 * z6_1 + u2 * z6_2
+    # the sines and cosines of q4, the swivel angle, q5, q1 and q2 follow from the arguments of
+    # the acos and atan2 that give the angles, by the angle-sum rules: half the trigonometry
     elbow = math.acos(cos_q4_phi)
+    sin_elbow = math.sqrt(max(1.0 - cos_q4_phi * cos_q4_phi, 0.0))
     q7_wrapped = _wrap(q7)
     for i4 in range(2):
-        q4 = _wrap(-_PHI + (elbow if i4 == 0 else -elbow))
-        s4, c4 = math.sin(q4), math.cos(q4)
+        turn = 1.0 if i4 == 0 else -1.0
+        q4 = _wrap(-_PHI + turn * elbow)
+        s4 = -_SIN_PHI * cos_q4_phi + turn * _COS_PHI * sin_elbow
+        c4 = _COS_PHI * cos_q4_phi + turn * _SIN_PHI * sin_elbow
         big_x = D3_M * s4 + A3_M * c4 - A3_M
         big_y = D3_M * c4 - A3_M * s4 + D5_M
         a, b, c = -big_x * m_z6, big_x * n_z6, big_y * u_z6
         r = math.hypot(a, b)
         if r <= 1e-12 or abs(c) > r:
             continue
-        swivel_mid, swivel_half = math.atan2(b, a), math.acos(-c / r)
+        cos_mid, sin_mid = a / r, b / r  # of atan2(b, a)
+        cos_half = -c / r  # of acos(-c / r)
+        sin_half = math.sqrt(max(1.0 - cos_half * cos_half, 0.0))
         bx, by = big_x / d, big_y / d
         for i_sw in range(2):
-            psi = swivel_mid + (swivel_half if i_sw == 0 else -swivel_half)
-            cp, sp = math.cos(psi), math.sin(psi)
+            side = 1.0 if i_sw == 0 else -1.0
+            cp = cos_mid * cos_half - side * sin_mid * sin_half
+            sp = sin_mid * cos_half + side * cos_mid * sin_half
             z4_0, z4_1, z4_2 = cp * n0 + sp * m0, cp * n1 + sp * m1, cp * n2 + sp * m2
             e0, e1, e2 = sp * n0 - cp * m0, sp * n1 - cp * m1, sp * n2 - cp * m2
             x4_0, x4_1, x4_2 = bx * u0 - by * e0, bx * u1 - by * e1, bx * u2 - by * e2
             y4_0, y4_1, y4_2 = bx * e0 + by * u0, bx * e1 + by * u1, bx * e2 + by * u2
-            q5 = math.atan2(z6_0 * x4_0 + z6_1 * x4_1 + z6_2 * x4_2, z6_0 * z4_0 + z6_1 * z4_1 + z6_2 * z4_2)
-            s5, c5 = math.sin(q5), math.cos(q5)
+            sin5 = z6_0 * x4_0 + z6_1 * x4_1 + z6_2 * x4_2
+            cos5 = z6_0 * z4_0 + z6_1 * z4_1 + z6_2 * z4_2
+            q5 = math.atan2(sin5, cos5)
+            norm5 = math.hypot(sin5, cos5)
+            s5, c5 = (sin5 / norm5, cos5 / norm5) if norm5 > 0.0 else (0.0, 1.0)
             x6_x4 = x6_0 * x4_0 + x6_1 * x4_1 + x6_2 * x4_2
             x6_z4 = x6_0 * z4_0 + x6_1 * z4_1 + x6_2 * z4_2
             q6 = math.atan2(x6_0 * y4_0 + x6_1 * y4_1 + x6_2 * y4_2, c5 * x6_x4 - s5 * x6_z4)
             x3_0, x3_1, x3_2 = c4 * x4_0 - s4 * y4_0, c4 * x4_1 - s4 * y4_1, c4 * x4_2 - s4 * y4_2
             z3_0, z3_1, z3_2 = s4 * x4_0 + c4 * y4_0, s4 * x4_1 + c4 * y4_1, s4 * x4_2 + c4 * y4_2
             h = math.hypot(z3_0, z3_1)
+            norm2 = math.hypot(h, z3_2)
             for i_sh in range(2):
                 sign = 1.0 if i_sh == 0 else -1.0
                 q2 = math.atan2(sign * h, z3_2)
                 q1 = math.atan2(sign * z3_1, sign * z3_0)
-                s1, c1, s2, c2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
+                if h > 0.0:
+                    s1, c1 = sign * z3_1 / h, sign * z3_0 / h
+                else:
+                    s1, c1 = math.sin(q1), math.cos(q1)
+                s2, c2 = sign * h / norm2, z3_2 / norm2
                 q3 = math.atan2(-x3_0 * s1 + x3_1 * c1, (x3_0 * c1 + x3_1 * s1) * c2 - x3_2 * s2)
                 k = 4 * i4 + 2 * i_sw + i_sh
                 out[k, 0], out[k, 1], out[k, 2], out[k, 3] = q1, q2, q3, q4
@@ -115,7 +137,7 @@ def _solve_at(T, q7, out, exists):
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _place(q, seed, low, high):
     """Move each joint of ``q`` in place by 2 pi to its representative nearest the range; returns
     (how far outside the limits it is [rad], its distance from the seed [rad])."""
@@ -139,7 +161,7 @@ def _place(q, seed, low, high):
     return outside, math.sqrt(dist2)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _turn(diff: float) -> float:
     """An angle difference of two placed joints (within 3 pi) wrapped to [-pi, pi] [rad]."""
     if diff > math.pi:
@@ -149,7 +171,7 @@ def _turn(diff: float) -> float:
     return diff
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _segment_bound(qa, qb, seed, da, db, outside_a, outside_b, chord_factor, extra_rad):
     """The least distance from the seed [rad] of a point inside the limits on a curve from ``qa`` to ``qb``.
 
@@ -176,7 +198,7 @@ def _segment_bound(qa, qb, seed, da, db, outside_a, outside_b, chord_factor, ext
     return max(triangle, to_chord - half_width)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _interval_bound(a, b, q7s, q, exists, reach, outside, dist, seed, chord_factor, drift):
     """The least distance [rad] any branch may reach between samples ``a`` and ``b``.
 
@@ -200,7 +222,7 @@ def _interval_bound(a, b, q7s, q, exists, reach, outside, dist, seed, chord_fact
     return bound
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _evaluate(T, q7, m, seed, low, high, q7s, q, exists, reach, outside, dist):
     """Evaluate sample ``m`` at joint-7 angle ``q7``; returns ``(best distance, branch)`` among its valid solutions."""
     q7s[m] = q7
@@ -216,7 +238,7 @@ def _evaluate(T, q7, m, seed, low, high, q7s, q, exists, reach, outside, dist):
     return best, best_k
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _nearest_wrist_q7(T):
     """The joint-7 angle [rad] that brings the wrist point nearest the shoulder's far reach.
 
@@ -233,7 +255,7 @@ def _nearest_wrist_q7(T):
     return _wrap(-math.atan2(beta, alpha))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def closest_solutions(T, seed, low, high, grid, tolerance_rad, min_width_rad, max_samples, chord_factor, drift):
     """Branch and bound over joint 7 for the valid closed-form solution closest to ``seed``.
 
