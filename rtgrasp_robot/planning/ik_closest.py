@@ -36,6 +36,9 @@ BRANCHES = 8
 """Closed-form solutions per joint-7 angle: two elbow roots x two swivel roots x two shoulders [-]."""
 CHORD_FACTOR = 1.1
 """A curve between two evaluated angles is taken to be at most this many times its chord long [-]."""
+FAR_Q4_RAD = 0.6
+"""An elbow root this far outside joint 4's limits is not solved further: q4 moves at most
+about 1 rad per rad of joint 7 there, and the first grid's step is under 0.4 rad [rad]."""
 END_DRIFT = 2.0
 """Where a branch ends between two angles, its path is allowed this many times their distance more length [-]."""
 _TWO_PI = 2.0 * math.pi
@@ -53,10 +56,15 @@ def _wrap(angle: float) -> float:
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _solve_at(T, q7, out, exists):
-    """Every branch at joint-7 angle ``q7`` into ``out`` (8, 7), ``exists`` (8,); returns whether the wrist is in reach."""
+def _solve_at(T, q7, low4, high4, out, exists, far):
+    """Every branch at joint-7 angle ``q7`` into ``out`` (8, 7), ``exists`` (8,); returns whether the wrist is in reach.
+
+    A branch whose q4 lies more than :data:`FAR_Q4_RAD` outside ``[low4, high4]`` is only marked
+    ``far`` (its other joints are not solved): it cannot come inside the limits before the next angle.
+    """
     for k in range(BRANCHES):
         exists[k] = False
+        far[k] = False
     c7, s7 = math.cos(q7), math.sin(q7)
     # joint 6's frame, known once q7 is (y6 = -z7), and the wrist point from the shoulder
     x6_0, x6_1, x6_2 = c7 * T[0, 0] - s7 * T[0, 1], c7 * T[1, 0] - s7 * T[1, 1], c7 * T[2, 0] - s7 * T[2, 1]
@@ -88,6 +96,11 @@ def _solve_at(T, q7, out, exists):
     for i4 in range(2):
         turn = 1.0 if i4 == 0 else -1.0
         q4 = _wrap(-_PHI + turn * elbow)
+        if q4 < low4 - FAR_Q4_RAD or q4 > high4 + FAR_Q4_RAD:
+            for k in range(4 * i4, 4 * i4 + 4):
+                exists[k] = True
+                far[k] = True
+            continue
         s4 = -_SIN_PHI * cos_q4_phi + turn * _COS_PHI * sin_elbow
         c4 = _COS_PHI * cos_q4_phi + turn * _SIN_PHI * sin_elbow
         big_x = D3_M * s4 + A3_M * c4 - A3_M
@@ -180,6 +193,8 @@ def _segment_bound(qa, qb, seed, da, db, outside_a, outside_b, chord_factor, ext
     up to that length; the bound is the larger of the triangle bound and the distance from the
     seed to the chord less that ellipsoid's half-width.
     """
+    if outside_a == np.inf or outside_b == np.inf:
+        return np.inf
     chord2, along, seed_a2 = 0.0, 0.0, 0.0
     for j in range(7):
         step = _turn(qb[j] - qa[j])
@@ -213,23 +228,28 @@ def _interval_bound(a, b, q7s, q, exists, reach, outside, dist, seed, chord_fact
         elif exists[a, k] or exists[b, k]:
             s = a if exists[a, k] else b
             gone = b if s == a else a
-            pair = k ^ 4 if not reach[gone] else k ^ 2  # out of reach: the elbow roots met; else the swivel roots
-            if exists[s, pair]:
+            elbows_met = not reach[gone]  # out of reach: the elbow roots met; else the swivel roots
+            pair = k ^ 4 if elbows_met else k ^ 2
+            if not exists[s, pair]:
+                bound = min(bound, 0.0)
+            elif outside[s, k] == np.inf or outside[s, pair] == np.inf:
+                # an elbow root far outside joint 4's limits: its swivel roots stay far from them, but
+                # where the elbow roots meet q4 is -PHI, inside them
+                bound = min(bound, 0.0 if elbows_met else np.inf)
+            else:
                 extra = 2.0 * drift * (q7s[b] - q7s[a])
                 bound = min(bound, _segment_bound(q[s, k], q[s, pair], seed, dist[s, k], dist[s, pair], outside[s, k], outside[s, pair], chord_factor, extra))
-            else:
-                bound = min(bound, 0.0)
     return bound
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _evaluate(T, q7, m, seed, low, high, q7s, q, exists, reach, outside, dist):
+def _evaluate(T, q7, m, seed, low, high, q7s, q, exists, far, reach, outside, dist):
     """Evaluate sample ``m`` at joint-7 angle ``q7``; returns ``(best distance, branch)`` among its valid solutions."""
     q7s[m] = q7
-    reach[m] = _solve_at(T, q7, q[m], exists[m])
+    reach[m] = _solve_at(T, q7, low[3], high[3], q[m], exists[m], far[m])
     best, best_k = np.inf, -1
     for k in range(BRANCHES):
-        if not exists[m, k]:
+        if not exists[m, k] or far[m, k]:
             outside[m, k], dist[m, k] = np.inf, np.inf
             continue
         outside[m, k], dist[m, k] = _place(q[m, k], seed, low, high)
@@ -289,12 +309,13 @@ def closest_solutions(T, seed, low, high, grid, tolerance_rad, min_width_rad, ma
     q7s = np.empty(size)
     q = np.empty((size, BRANCHES, 7))
     exists = np.empty((size, BRANCHES), dtype=np.bool_)
+    far = np.empty((size, BRANCHES), dtype=np.bool_)
     reach = np.empty(size, dtype=np.bool_)
     outside = np.empty((size, BRANCHES))
     dist = np.empty((size, BRANCHES))
     best, best_m, best_k = np.inf, -1, -1
     for m in range(len(coarse)):
-        d, k = _evaluate(T, coarse[m], m, seed, low, high, q7s, q, exists, reach, outside, dist)
+        d, k = _evaluate(T, coarse[m], m, seed, low, high, q7s, q, exists, far, reach, outside, dist)
         if d < best:
             best, best_m, best_k = d, m, k
     samples = len(coarse)
@@ -320,7 +341,7 @@ def closest_solutions(T, seed, low, high, grid, tolerance_rad, min_width_rad, ma
             continue
         m = samples
         samples += 1
-        d, k = _evaluate(T, 0.5 * (q7s[a] + q7s[b]), m, seed, low, high, q7s, q, exists, reach, outside, dist)
+        d, k = _evaluate(T, 0.5 * (q7s[a] + q7s[b]), m, seed, low, high, q7s, q, exists, far, reach, outside, dist)
         if d < best:
             best, best_m, best_k = d, m, k
         left[pick], right[pick] = a, m
