@@ -164,7 +164,7 @@ def solve_ik(
         ValueError: ``base_T_target`` is not a finite 4x4 transform.
     """
     target_matrix = np.asarray(base_T_target, dtype=float)
-    if target_matrix.shape != (4, 4) or not np.all(np.isfinite(target_matrix)):
+    if target_matrix.shape != (4, 4) or not math.isfinite(float(target_matrix.sum())):
         raise ValueError(f"{target_name}: base_T_target must be a finite 4x4 transform, got shape {target_matrix.shape}")
     pin = _pinocchio()
     cfg = settings or _DEFAULT_SETTINGS
@@ -232,10 +232,10 @@ def _compiled_closed_form(
     Returns:
         ``(solution or None, how many candidates collided)``.
     """
-    search = _ik_closest().closest_solutions
+    kernel = _ik_closest()
     base_T_flange = np.ascontiguousarray(target_matrix @ robot.tcp_T_flange)
     grid, _ = _joint7_grid(float(low[6]), float(high[6]), cfg.joint7_samples)
-    q, valid, dist, _, best_sample, best_branch = search(
+    q, valid, dist, _, best_sample, best_branch = kernel.closest_solutions(
         base_T_flange,
         seed,
         low,
@@ -244,8 +244,8 @@ def _compiled_closed_form(
         cfg.closest_tolerance_rad,
         JOINT7_MIN_WIDTH_RAD,
         JOINT7_MAX_SAMPLES,
-        _ik_closest().CHORD_FACTOR,
-        _ik_closest().END_DRIFT,
+        kernel.CHORD_FACTOR,
+        kernel.END_DRIFT,
     )
     if best_sample < 0:
         return None, 0
@@ -371,7 +371,7 @@ def _errors(robot: RobotModel, target, q: NDArray) -> tuple[float, float]:
     pin.forwardKinematics(robot.model, robot.data, q)
     current = pin.updateFramePlacement(robot.model, robot.data, robot.tcp_frame_id)
     rotation_error = pin.log3(current.rotation.T @ target.rotation)
-    return float(np.linalg.norm(current.translation - target.translation)), float(np.linalg.norm(rotation_error))
+    return math.hypot(*(current.translation - target.translation)), math.hypot(*rotation_error)
 
 
 def _descend(robot: RobotModel, target, seed: NDArray, low: NDArray, high: NDArray, cfg: IkSettings):
