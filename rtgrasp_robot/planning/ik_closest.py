@@ -56,6 +56,12 @@ def _wrap(angle: float) -> float:
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _half_turn(angle: float) -> float:
+    """``angle`` + pi, in (-pi, pi] for ``angle`` in [-pi, pi] [rad]."""
+    return angle - math.pi if angle > 0.0 else angle + math.pi
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _solve_at(T, q7, low4, high4, out, exists, far):
     """Every branch at joint-7 angle ``q7`` into ``out`` (8, 7), ``exists`` (8,); returns whether the wrist is in reach.
 
@@ -106,7 +112,7 @@ def _solve_at(T, q7, low4, high4, out, exists, far):
         big_x = D3_M * s4 + A3_M * c4 - A3_M
         big_y = D3_M * c4 - A3_M * s4 + D5_M
         a, b, c = -big_x * m_z6, big_x * n_z6, big_y * u_z6
-        r = math.hypot(a, b)
+        r = math.sqrt(a * a + b * b)
         if r <= 1e-12 or abs(c) > r:
             continue
         cos_mid, sin_mid = a / r, b / r  # of atan2(b, a)
@@ -124,29 +130,31 @@ def _solve_at(T, q7, low4, high4, out, exists, far):
             sin5 = z6_0 * x4_0 + z6_1 * x4_1 + z6_2 * x4_2
             cos5 = z6_0 * z4_0 + z6_1 * z4_1 + z6_2 * z4_2
             q5 = math.atan2(sin5, cos5)
-            norm5 = math.hypot(sin5, cos5)
+            norm5 = math.sqrt(sin5 * sin5 + cos5 * cos5)
             s5, c5 = (sin5 / norm5, cos5 / norm5) if norm5 > 0.0 else (0.0, 1.0)
             x6_x4 = x6_0 * x4_0 + x6_1 * x4_1 + x6_2 * x4_2
             x6_z4 = x6_0 * z4_0 + x6_1 * z4_1 + x6_2 * z4_2
             q6 = math.atan2(x6_0 * y4_0 + x6_1 * y4_1 + x6_2 * y4_2, c5 * x6_x4 - s5 * x6_z4)
             x3_0, x3_1, x3_2 = c4 * x4_0 - s4 * y4_0, c4 * x4_1 - s4 * y4_1, c4 * x4_2 - s4 * y4_2
             z3_0, z3_1, z3_2 = s4 * x4_0 + c4 * y4_0, s4 * x4_1 + c4 * y4_1, s4 * x4_2 + c4 * y4_2
-            h = math.hypot(z3_0, z3_1)
-            norm2 = math.hypot(h, z3_2)
-            for i_sh in range(2):
-                sign = 1.0 if i_sh == 0 else -1.0
-                q2 = math.atan2(sign * h, z3_2)
-                q1 = math.atan2(sign * z3_1, sign * z3_0)
-                if h > 0.0:
-                    s1, c1 = sign * z3_1 / h, sign * z3_0 / h
-                else:
-                    s1, c1 = math.sin(q1), math.cos(q1)
-                s2, c2 = sign * h / norm2, z3_2 / norm2
-                q3 = math.atan2(-x3_0 * s1 + x3_1 * c1, (x3_0 * c1 + x3_1 * s1) * c2 - x3_2 * s2)
-                k = 4 * i4 + 2 * i_sw + i_sh
-                out[k, 0], out[k, 1], out[k, 2], out[k, 3] = q1, q2, q3, q4
-                out[k, 4], out[k, 5], out[k, 6] = q5, q6, q7_wrapped
-                exists[k] = True
+            h = math.sqrt(z3_0 * z3_0 + z3_1 * z3_1)
+            norm2 = math.sqrt(h * h + z3_2 * z3_2)
+            # the first shoulder; the second is (q1 + pi, -q2, q3 + pi)
+            q2 = math.atan2(h, z3_2)
+            q1 = math.atan2(z3_1, z3_0)
+            if h > 0.0:
+                s1, c1 = z3_1 / h, z3_0 / h
+            else:
+                s1, c1 = math.sin(q1), math.cos(q1)
+            s2, c2 = h / norm2, z3_2 / norm2
+            q3 = math.atan2(-x3_0 * s1 + x3_1 * c1, (x3_0 * c1 + x3_1 * s1) * c2 - x3_2 * s2)
+            k = 4 * i4 + 2 * i_sw
+            out[k, 0], out[k, 1], out[k, 2], out[k, 3] = q1, q2, q3, q4
+            out[k, 4], out[k, 5], out[k, 6] = q5, q6, q7_wrapped
+            out[k + 1, 0], out[k + 1, 1], out[k + 1, 2], out[k + 1, 3] = _half_turn(q1), -q2, _half_turn(q3), q4
+            out[k + 1, 4], out[k + 1, 5], out[k + 1, 6] = q5, q6, q7_wrapped
+            exists[k] = True
+            exists[k + 1] = True
     return True
 
 
