@@ -205,6 +205,13 @@ def main() -> None:
         )
         if "frankik" in median:
             print(f"  ours / frankik: median x{median['ours'] / median['frankik']:.2f}; sampled / frankik: x{median['sampled'] / median['frankik']:.2f}")
+            times, distances = results["frankik"]
+            solved = np.isfinite(distances)
+            if not solved.all():
+                print(
+                    f"  on the {solved.sum()} targets frankik solved: ours median {np.median(results['ours'][0][solved]) * 1000:.3f} ms, "
+                    f"frankik's {np.median(times[solved]) * 1000:.3f} ms"
+                )
 
 
 if __name__ == "__main__":
