@@ -159,7 +159,9 @@ def main() -> None:
     parser.add_argument("--targets", type=int, default=10_000)
     parser.add_argument("--robot", default="panda", choices=("panda", "fr3"))
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--no-reference", action="store_true", help="skip frankik (the timing reference and the sampled search's core on the Panda)")
+    parser.add_argument(
+        "--no-reference", action="store_true", help="skip frankik (the timing reference and the sampled search's core on the Panda)"
+    )
     parser.add_argument("--baseline", action="store_true", help="also run the descent-only solver (no closed form)")
     args = parser.parse_args()
     robot = load_robot(args.robot)
@@ -204,7 +206,9 @@ def main() -> None:
             f"+{(median['ours'] - median['coarse']) * 1000:.3f} ms"
         )
         if "frankik" in median:
-            print(f"  ours / frankik: median x{median['ours'] / median['frankik']:.2f}; sampled / frankik: x{median['sampled'] / median['frankik']:.2f}")
+            print(
+                f"  ours / frankik: median x{median['ours'] / median['frankik']:.2f}; sampled / frankik: x{median['sampled'] / median['frankik']:.2f}"
+            )
             times, distances = results["frankik"]
             solved = np.isfinite(distances)
             if not solved.all():

@@ -235,7 +235,7 @@ def _compiled_closed_form(
     kernel = _ik_closest()
     base_T_flange = np.ascontiguousarray(target_matrix @ robot.tcp_T_flange)
     grid, _ = _joint7_grid(float(low[6]), float(high[6]), cfg.joint7_samples)
-    q, valid, dist, _, best_sample, best_branch = kernel.closest_solutions(
+    q, valid, _, _, best_sample, best_branch = kernel.closest_solutions(
         base_T_flange,
         seed,
         low,
@@ -251,9 +251,9 @@ def _compiled_closed_form(
         return None, 0
     chosen = q[best_sample, best_branch]
     pos_err, rot_err = _errors(robot, target, chosen)
-    if pos_err <= cfg.position_tolerance_m and rot_err <= cfg.rotation_tolerance_rad:
-        if collisions is None or collisions.contact(chosen) is None:
-            return IkSolution(chosen, pos_err, rot_err, 0, CLOSED_FORM), 0
+    within = pos_err <= cfg.position_tolerance_m and rot_err <= cfg.rotation_tolerance_rad
+    if within and (collisions is None or collisions.contact(chosen) is None):
+        return IkSolution(chosen, pos_err, rot_err, 0, CLOSED_FORM), 0
     return _closest_of(robot, target, q[valid], seed, cfg, collisions)
 
 

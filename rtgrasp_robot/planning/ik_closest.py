@@ -232,7 +232,9 @@ def _interval_bound(a, b, q7s, q, exists, reach, outside, dist, seed, chord_fact
     bound = np.inf
     for k in range(BRANCHES):
         if exists[a, k] and exists[b, k]:
-            bound = min(bound, _segment_bound(q[a, k], q[b, k], seed, dist[a, k], dist[b, k], outside[a, k], outside[b, k], chord_factor, 0.0))
+            bound = min(
+                bound, _segment_bound(q[a, k], q[b, k], seed, dist[a, k], dist[b, k], outside[a, k], outside[b, k], chord_factor, 0.0)
+            )
         elif exists[a, k] or exists[b, k]:
             s = a if exists[a, k] else b
             gone = b if s == a else a
@@ -246,7 +248,12 @@ def _interval_bound(a, b, q7s, q, exists, reach, outside, dist, seed, chord_fact
                 bound = min(bound, 0.0 if elbows_met else np.inf)
             else:
                 extra = 2.0 * drift * (q7s[b] - q7s[a])
-                bound = min(bound, _segment_bound(q[s, k], q[s, pair], seed, dist[s, k], dist[s, pair], outside[s, k], outside[s, pair], chord_factor, extra))
+                bound = min(
+                    bound,
+                    _segment_bound(
+                        q[s, k], q[s, pair], seed, dist[s, k], dist[s, pair], outside[s, k], outside[s, pair], chord_factor, extra
+                    ),
+                )
     return bound
 
 
