@@ -17,6 +17,7 @@ from rtgrasp_robot.errors import (
     TrajectoryLimitError,
 )
 from rtgrasp_robot.training.launchers import CellsFailedError
+from tests.conftest import guard_s
 
 
 def test_each_lost_link_is_a_connection_lost_error():
@@ -75,5 +76,5 @@ def _raise_config_error(path: str) -> None:
 
 def test_a_worker_processes_config_error_reaches_the_parent() -> None:
     with multiprocessing.get_context("spawn").Pool(1) as pool, pytest.raises(ConfigError, match="img.png: cannot be decoded") as caught:
-        pool.apply_async(_raise_config_error, ("img.png",)).get(timeout=120)
+        pool.apply_async(_raise_config_error, ("img.png",)).get(timeout=guard_s(120.0))
     assert caught.value.source == "img.png"

@@ -15,7 +15,7 @@ from rtgrasp_robot.cameras.files.files_camera import DEPTH_NAME
 from rtgrasp_robot.cli.main import EXIT_USAGE, main
 from rtgrasp_robot.record import entities as E
 from rtgrasp_robot.record.reader import read_trial_log
-from tests.conftest import HANG_GUARD_S, popen_at_a_terminal, python_cli, record_frames, subprocess_env, wait_for_motion
+from tests.conftest import HANG_GUARD_S, guard_s, popen_at_a_terminal, python_cli, record_frames, subprocess_env, wait_for_motion
 
 TRIAL_ENTITIES = {
     E.CAMERA,
@@ -144,7 +144,7 @@ def test_the_default_run_covers_every_placement(tmp_path, household_doc) -> None
     assert {r["reason"] for r in records if r["trial"].startswith("small_bowl")} == {"no_grasp"}
 
 
-def wait_for_journal(session_parent: Path, lines: int, timeout_s: float = 90.0) -> Path:
+def wait_for_journal(session_parent: Path, lines: int, timeout_s: float = guard_s(90.0)) -> Path:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         sessions = [p for p in session_parent.glob("*") if p.is_dir()] if session_parent.exists() else []

@@ -16,7 +16,7 @@ import pytest
 from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.record.journal import Journal, SessionDir
 from tests.cli.test_run import journal, only_session
-from tests.conftest import HANG_GUARD_S, python_cli, run_child, subprocess_env, wait_for_motion, write_objects
+from tests.conftest import HANG_GUARD_S, guard_s, python_cli, run_child, subprocess_env, wait_for_motion, write_objects
 
 
 def finished(session: Path) -> list[str]:
@@ -115,7 +115,7 @@ def test_a_session_whose_devices_do_not_start_leaves_no_folder(tmp_path, two_obj
     assert not [p for p in (tmp_path / "logs").iterdir()], "no empty session folder is left behind"
 
 
-def wait_for_journal(logs: Path, lines: int, timeout_s: float = 90.0) -> Path:
+def wait_for_journal(logs: Path, lines: int, timeout_s: float = guard_s(90.0)) -> Path:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         for session in logs.glob("*/journal.jsonl"):

@@ -13,6 +13,7 @@ import pytest
 
 from rtgrasp_robot.config.inputs import read_curve_key, read_image, read_number_table, read_text, regular_file
 from rtgrasp_robot.errors import ConfigError
+from tests.conftest import guard_s
 
 
 @pytest.fixture
@@ -35,7 +36,7 @@ def refused_without_blocking(call, *args, **kwargs) -> ConfigError:
         done.set()
 
     threading.Thread(target=run, daemon=True).start()
-    assert done.wait(60), "the call blocked"
+    assert done.wait(guard_s(60.0)), "the call blocked"
     assert caught and isinstance(caught[0], ConfigError), caught
     return caught[0]
 

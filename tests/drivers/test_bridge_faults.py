@@ -11,6 +11,7 @@ from franka_bridge.protocol import PROTOCOL_VERSION, Command, ErrorCode, Reply, 
 from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
 from rtgrasp_robot.drivers.bridge.client import BridgeClient, StateSubscriber
 from rtgrasp_robot.errors import BridgeConnectionError, BridgeReplyError, BridgeVersionError, ConnectionLostError
+from tests.conftest import guard_s
 from tests.drivers.fake_bridge import EXPECTED_MESSAGE, FAULTY_ANSWERS, FAULTY_STATES, answering_frames, hello_data, publishing
 
 NO_MOTION = {"motion": None, "was_moving": False}
@@ -109,7 +110,7 @@ def test_a_faulty_state_stream_is_named(fault):
         subscriber = StateSubscriber(endpoint)
         try:
             with pytest.raises(BridgeReplyError) as caught:
-                subscriber.latest(timeout_s=10.0)  # a hang guard: the stream sends every 10 ms
+                subscriber.latest(timeout_s=guard_s(10.0))  # a hang guard: the stream sends every 10 ms
         finally:
             subscriber.close()
     expected = "a state message that does not fit the protocol" if fault == "wrong-result" else EXPECTED_MESSAGE[fault]
@@ -129,7 +130,7 @@ def test_the_delay_proxy_forwards_every_message_whole_and_in_order():
         try:
             for payload in payloads:
                 req.send(payload + b"!")
-                assert req.poll(10_000), "a hang guard"
+                assert req.poll(int(guard_s(10.0) * 1000)), "a hang guard"
                 assert req.recv() == b"!" + payload[::-1]
         finally:
             req.close()

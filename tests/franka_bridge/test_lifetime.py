@@ -14,7 +14,7 @@ from tests.conftest import guard_s, subprocess_env
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "pidfd_open"), reason="PR_SET_PDEATHSIG and pidfd are Linux's")
 
-DEATH_DEADLINE_S = 30.0
+DEATH_DEADLINE_S = guard_s(30.0)
 
 CHILD = """
 import os, signal, sys

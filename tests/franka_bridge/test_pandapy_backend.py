@@ -45,7 +45,7 @@ from tests.franka_bridge.fake_panda_py import FakeFranka
 
 ROBOT_IP = "172.16.0.2"
 DELTA_RAD = np.array([0.05, -0.04, 0.03, 0.05, -0.02, 0.04, -0.05])
-RESULT_TIMEOUT_S = 30.0
+RESULT_TIMEOUT_S = guard_s(30.0)
 _endpoint_ids = itertools.count()
 
 

@@ -24,7 +24,7 @@ from franka_bridge.protocol import (
 )
 from franka_bridge.server import BridgeConfig, BridgeServer
 
-from tests.conftest import HOME_Q_RAD
+from tests.conftest import HOME_Q_RAD, guard_s
 
 _ids = itertools.count()
 
@@ -173,12 +173,12 @@ def test_ports_the_system_picks_are_reported_as_bound():
         client = context.socket(zmq.REQ)
         client.setsockopt(zmq.LINGER, 0)
         client.connect(command_endpoint)
-        client.send(encode_request(new_request(Command.HEARTBEAT, timeout_s=10.0)))
-        assert client.poll(10_000), "the bridge answers on the port it reported"
+        client.send(encode_request(new_request(Command.HEARTBEAT, timeout_s=guard_s(10.0))))
+        assert client.poll(int(guard_s(10.0) * 1000)), "the bridge answers on the port it reported"
         assert decode_reply(client.recv()).ok
         client.close()
         stop.set()
-        serving.join(timeout=10)
+        serving.join(timeout=guard_s(10.0))
     finally:
         server.close()
         context.destroy(linger=0)

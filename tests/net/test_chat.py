@@ -11,6 +11,7 @@ import pytest
 
 from rtgrasp_robot.errors import ModelServerError
 from rtgrasp_robot.net.chat import ChatClient
+from tests.conftest import guard_s
 
 DRIP_PERIOD_S = 0.05
 DRIP_FOR_S = 60.0  # far beyond the test's own timeout: only the client's deadline ends a request
@@ -76,7 +77,7 @@ def test_a_server_that_drips_its_answer_times_out_as_a_whole_request(head: bytes
         with pytest.raises(ModelServerError, match=r"timed out after 0.5 s, after 2 attempts"):
             client.complete({"messages": []})
         assert server.connections == 2
-        assert server.hung_up.wait(5.0), "the client closed the dripping connection"
+        assert server.hung_up.wait(guard_s(5.0)), "the client closed the dripping connection"
     finally:
         server.close()
 
@@ -84,7 +85,7 @@ def test_a_server_that_drips_its_answer_times_out_as_a_whole_request(head: bytes
 def test_a_whole_answer_within_the_deadline_is_read() -> None:
     server = DripServer(headers(len(ANSWER)) + ANSWER, b"")
     try:
-        assert ChatClient(server.url, timeout_s=5.0, retries=0).complete({"messages": []}).startswith("Grasp:")
+        assert ChatClient(server.url, timeout_s=guard_s(5.0), retries=0).complete({"messages": []}).startswith("Grasp:")
     finally:
         server.close()
 
@@ -94,7 +95,7 @@ def test_a_broken_answer_is_a_server_error_not_a_traceback(answer: bytes) -> Non
     server = DripServer(answer, b"")
     try:
         with pytest.raises(ModelServerError, match="model server"):
-            ChatClient(server.url, timeout_s=2.0, retries=0).complete({"messages": []})
+            ChatClient(server.url, timeout_s=guard_s(2.0), retries=0).complete({"messages": []})
     finally:
         server.close()
 

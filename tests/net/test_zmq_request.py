@@ -9,6 +9,7 @@ import pytest
 import zmq
 
 from rtgrasp_robot.net.zmq_request import request_reply
+from tests.conftest import guard_s
 
 
 @pytest.fixture
@@ -38,15 +39,15 @@ def test_a_reply_comes_back(context) -> None:
     answered = threading.Event()
 
     def echo() -> None:
-        if rep.poll(10_000):
+        if rep.poll(int(guard_s(10.0) * 1000)):
             rep.send(b"re: " + rep.recv())
             answered.set()
 
     thread = threading.Thread(target=echo, daemon=True)
     thread.start()
-    assert request_reply(_req(context, endpoint), b"hello", 10.0) == b"re: hello"
-    assert answered.wait(10)
-    thread.join(10)
+    assert request_reply(_req(context, endpoint), b"hello", guard_s(10.0)) == b"re: hello"
+    assert answered.wait(guard_s(10.0))
+    thread.join(guard_s(10.0))
 
 
 def test_a_request_with_no_peer_to_go_to_gives_up_instead_of_blocking(context) -> None:
@@ -58,5 +59,5 @@ def test_a_request_with_no_peer_to_go_to_gives_up_instead_of_blocking(context) -
 def test_a_peer_that_never_answers_gives_none(context) -> None:
     rep, endpoint = _rep(context)
     assert request_reply(_req(context, endpoint), b"hello", 0.05) is None
-    assert rep.poll(10_000), "the request went out; only the reply was missing"
+    assert rep.poll(int(guard_s(10.0) * 1000)), "the request went out; only the reply was missing"
     assert rep.recv() == b"hello"

@@ -26,7 +26,7 @@ from rtgrasp_robot.robot.model import load_robot
 from rtgrasp_robot.trials.recovery import HOME_NAME, RETREAT_NAME, ArmReadier
 from rtgrasp_robot.workcell.build_context import safety_envelope
 from rtgrasp_robot.workcell.schema import load_workcell
-from tests.conftest import HOME_Q_RAD
+from tests.conftest import HOME_Q_RAD, guard_s
 from tests.franka_bridge import fake_panda_py
 from tests.franka_bridge.fake_panda_py import FakeFranka
 from tests.franka_bridge.test_pandapy_backend import in_thread_gripper
@@ -64,7 +64,7 @@ def driver(world):
             yield bridge_driver
     finally:
         done.set()
-        thread.join(timeout=10)
+        thread.join(timeout=guard_s(10.0))
         server.close()
         context.destroy(linger=0)
 

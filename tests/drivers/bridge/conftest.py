@@ -65,10 +65,10 @@ class Child:
             except ProcessLookupError:
                 pass
         try:
-            self.process.wait(timeout=10)
+            self.process.wait(timeout=guard_s(10.0))
         except subprocess.TimeoutExpired:
             os.killpg(self.process.pid, signal.SIGKILL)
-            self.process.wait(timeout=10)
+            self.process.wait(timeout=guard_s(10.0))
 
     def terminate(self) -> None:
         """SIGTERM, then SIGKILL after 5 s."""

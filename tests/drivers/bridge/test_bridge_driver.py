@@ -28,6 +28,7 @@ from rtgrasp_robot.drivers.bridge.client import StateSubscriber
 from rtgrasp_robot.errors import MotionStoppedError, TrajectoryRejectedError
 from rtgrasp_robot.planning.trajectory import plan_joint_motion
 from rtgrasp_robot.robot.limits import FR3_LIMITS
+from tests.conftest import guard_s
 from tests.drivers.bridge.conftest import driver_for, spawn, wait_until, watch_robot_time
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]  # franky-sim and a bridge, as children
@@ -161,14 +162,14 @@ def test_stop_brakes_a_running_motion_within_the_limits(driver):
 
     mover = threading.Thread(target=run)
     mover.start()
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + guard_s(30.0)
     while time.monotonic() < deadline:
         motion = driver.state()["motion"]
         if motion and motion["name"] == "to-stop" and motion["progress"] > 0.3:
             break
         time.sleep(0.01)
     driver.stop()
-    mover.join(timeout=30)
+    mover.join(timeout=guard_s(30.0))
     assert "stopped" in outcome, "execute raised MotionStoppedError"
     record = driver.last_record
     assert not record.completed
@@ -220,7 +221,7 @@ def test_killing_the_client_mid_motion_brakes_to_rest(driver, bridge):
     subscriber = StateSubscriber(bridge.state_endpoint)
     client = spawn([sys.executable, "-c", KILLED_CLIENT, bridge.endpoint, bridge.state_endpoint])
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + guard_s(60.0)
         while time.monotonic() < deadline:
             state = subscriber.latest(2.0)
             motion = state["motion"]
@@ -233,7 +234,7 @@ def test_killing_the_client_mid_motion_brakes_to_rest(driver, bridge):
         # slows the simulated robot and this test alike, and wall time would count both.
         killed_at_s = state["time_s"]
         states = []
-        hang_guard = time.monotonic() + 60
+        hang_guard = time.monotonic() + guard_s(60.0)
         while not states or states[-1]["time_s"] - killed_at_s < WATCH_AFTER_KILL_S:
             assert time.monotonic() < hang_guard, "the state stream stopped"
             states.append(subscriber.latest(1.0))

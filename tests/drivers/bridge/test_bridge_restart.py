@@ -39,7 +39,7 @@ def test_a_bridge_killed_mid_request_is_a_clear_error_and_a_restarted_one_serves
         # the client holds its REQ socket from the send to the reply, and the gripper moves for over a second
         assert wait_until(driver.client._lock.locked), "the gripper request is sent"
         bridge.child.kill(signal.SIGKILL)
-        mover.join(timeout=30)
+        mover.join(timeout=guard_s(30.0))
         error = outcome.get("error")
         assert isinstance(error, BridgeConnectionError), outcome
         assert "unanswered after 2 attempts" in str(error) and bridge.endpoint in str(error)
