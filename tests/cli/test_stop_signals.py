@@ -135,11 +135,30 @@ def _check_stopped(run: _Run, signum: int, name: str, code: int, err: str) -> No
 
 
 POINTS = [HANDLERS_SET, "+0.5", "+1.5", "Loading weights", "session ", IN_MOTION]
+SIGINT, SIGTERM = SIGNALS
+STOPS = [
+    (HANDLERS_SET, *SIGINT),
+    (HANDLERS_SET, *SIGTERM),
+    ("+0.5", *SIGTERM),
+    ("+1.5", *SIGINT),
+    ("Loading weights", *SIGINT),
+    ("session ", *SIGTERM),
+    (IN_MOTION, *SIGTERM),
+]
+"""Every point once and each signal at the earliest, with the signals taking turns: one handler
+takes all of them over at once (:mod:`rtgrasp_robot.stops`), so past that point the signal changes
+only its name and exit code. With the two cases below, the model's loading and the first delay
+take both; a trial in motion takes Ctrl-C in tests/cli/test_run.py and SIGTERM and SIGHUP in
+tests/cli/test_run_sessions.py."""
+
+
+def test_the_stops_cover_every_point_and_both_signals() -> None:
+    assert {point for point, _, _ in STOPS} == set(POINTS)
+    assert {(signum, name) for point, signum, name in STOPS if point == HANDLERS_SET} == set(SIGNALS)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("point", POINTS)
-@pytest.mark.parametrize(("signum", "name"), SIGNALS, ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize(("point", "signum", "name"), STOPS, ids=[f"{p.strip()}-{n}" for p, _, n in STOPS])
 def test_a_stop_signal_at_any_point_of_start_up_stops_the_run(tmp_path, point, signum, name, screwdriver_objects) -> None:
     run = _Run(tmp_path / "logs", screwdriver_objects, model=point != IN_MOTION)
     _reach(run, point)
