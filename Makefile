@@ -1,6 +1,6 @@
 # Two commands on a fresh machine:
 #   make run    a whole grasping session in the simulated workcell (no hardware, no weights)
-#   make test   the test suite (make test-fast: all but the `slow` ones, in a few minutes)
+#   make test   the test suite, the lint included (make test-fast: all but the `slow` ones, in a few minutes)
 # Both create the virtual environment in .venv on first use.
 
 VENV ?= .venv
@@ -15,11 +15,15 @@ LINT_PATHS := rtgrasp_robot drivers benchmarks tests docs
 
 .PHONY: run test test-fast lint install clean-logs
 
+# pip byte-compiles what it installs file by file on one core; compileall does the same on every core
+# (-j 0): torch's install took 183 s so, against 392 s, on the loaded 2-core machine. A file that does
+# not compile (torch ships some in Python 3.12's syntax) stays source, as pip leaves it.
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet "$(TORCH_SPEC)"
-	$(PY) -m pip install --quiet -e ".[sim,dev]"
+	$(PY) -m pip install --quiet --no-compile "$(TORCH_SPEC)"
+	$(PY) -m pip install --quiet --no-compile -e ".[sim,dev]"
+	$(PY) -m compileall -qq -j 0 $(VENV)/lib || true
 	touch $@
 
 install: $(VENV)/.installed
@@ -32,7 +36,8 @@ lint: $(VENV)/.installed
 	$(VENV)/bin/ruff format --check $(LINT_PATHS)
 	$(VENV)/bin/mypy
 
-test: lint
+# The suite holds the lint too (tests/test_lint.py: ruff, the formatter, mypy), run beside the other tests.
+test: $(VENV)/.installed
 	$(PYTEST)
 
 test-fast: $(VENV)/.installed

@@ -1,6 +1,7 @@
-"""The tools that hold the style: ruff's rules and its formatter pass on the tree, with the settings
-in pyproject.toml, so a lint break fails the suite as it fails ``make lint`` (mypy runs there only:
-it takes minutes)."""
+"""The tools that hold the style: ruff's rules and its formatter pass on the tree, and mypy on the
+package and the bridge, with the settings in pyproject.toml, so a lint break fails the suite as it
+fails ``make lint``. The suite is CI's lint: mypy's minute of one core runs there beside the other
+tests (pytest-xdist) instead of before them."""
 
 from __future__ import annotations
 
@@ -71,11 +72,26 @@ def test_the_formatter_holds_the_configured_line_length(tmp_path: Path) -> None:
     assert len(lines) > 1 and max(len(line) for line in lines) <= length
 
 
-def test_make_lint_runs_ruff_the_formatter_and_mypy_before_the_tests() -> None:
+@pytest.mark.slow  # mypy in a subprocess: about a minute of one core on a fresh checkout
+@pytest.mark.timeout(600)
+def test_mypy_finds_nothing_in_the_package_and_the_bridge() -> None:
+    """The ``make lint`` type check ([tool.mypy]'s files and settings), with its cache in the
+    checkout's .mypy_cache as ``make lint`` keeps it."""
+    done = subprocess.run([sys.executable, "-m", "mypy"], cwd=REPO, capture_output=True, check=False, text=True, timeout=guard_s(540))
+    assert done.returncode == 0, f"mypy (make lint) finds:\n{done.stdout[-6000:]}{done.stderr[-2000:]}"
+
+
+def test_make_lint_runs_ruff_the_formatter_and_mypy_and_the_suite_holds_all_three() -> None:
     makefile = (REPO / "Makefile").read_text(encoding="utf-8")
     (lint,) = re.findall(r"^lint:.*\n((?:\t.*\n)+)", makefile, flags=re.MULTILINE)
     assert "ruff check $(LINT_PATHS)" in lint and "ruff format --check $(LINT_PATHS)" in lint and "mypy" in lint
-    assert re.search(r"^test: .*\blint\b", makefile, flags=re.MULTILINE), "make test must depend on lint"
-    assert re.search(r"^make lint test$", (REPO / ".ci" / "run").read_text(encoding="utf-8"), flags=re.MULTILINE), "CI must lint"
+    here = Path(__file__).read_text(encoding="utf-8")
+    for test in (
+        "test_ruff_finds_nothing_in_the_tree",
+        "test_the_tree_is_as_the_formatter_writes_it",
+        "test_mypy_finds_nothing_in_the_package",
+    ):
+        assert f"def {test}" in here, f"the suite, CI's lint, lost {test}"
+    assert re.search(r"^make test$", (REPO / ".ci" / "run").read_text(encoding="utf-8"), flags=re.MULTILINE), "CI runs the suite"
     dev = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))["project"]["optional-dependencies"]["dev"]
     assert {re.split(r"[<>=]", spec)[0] for spec in dev} >= {"ruff", "mypy"}, "CI installs .[sim,dev]: the dev extra must bring the linters"
