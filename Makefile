@@ -15,15 +15,11 @@ LINT_PATHS := rtgrasp_robot drivers benchmarks tests docs
 
 .PHONY: run test test-fast lint install clean-logs
 
-# pip byte-compiles what it installs file by file on one core; compileall does the same on every core
-# (-j 0): torch's install took 183 s so, against 392 s, on the loaded 2-core machine. A file that does
-# not compile (torch ships some in Python 3.12's syntax) stays source, as pip leaves it.
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet --no-compile "$(TORCH_SPEC)"
-	$(PY) -m pip install --quiet --no-compile -e ".[sim,dev]"
-	$(PY) -m compileall -qq -j 0 $(VENV)/lib || true
+	$(PY) -m pip install --quiet "$(TORCH_SPEC)"
+	$(PY) -m pip install --quiet -e ".[sim,dev]"
 	touch $@
 
 install: $(VENV)/.installed
