@@ -230,11 +230,23 @@ def test_a_full_run_says_to_use_its_whole_model(workspace: Path, capsys) -> None
     assert f"--model {workspace / 'whole-model' / 'model'}" in out and "--adapter" not in out and "model export" in out
 
 
+@pytest.fixture(scope="module")
+def uninterrupted(workspace: Path) -> dict:
+    """The run card of a whole 6-step run of :func:`settings`, the two resume tests' reference
+    (they only read it: each resumes a run of its own)."""
+    return train(settings(workspace, "whole"))
+
+
+UNINTERRUPTED_GROUP = pytest.mark.xdist_group("uninterrupted-run")
+"""The tests that share :func:`uninterrupted`, on one pytest-xdist worker so it is trained once."""
+
+
 @pytest.mark.slow
-def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path) -> None:
+@UNINTERRUPTED_GROUP
+def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path, uninterrupted: dict) -> None:
     from transformers import TrainerCallback
 
-    whole = train(settings(workspace, "whole"))
+    whole = uninterrupted
 
     class StopAtThree(TrainerCallback):
         def on_step_end(self, args, state, control, **kwargs):
@@ -263,7 +275,10 @@ def test_resuming_gives_the_same_losses_as_an_uninterrupted_run(workspace: Path)
 
 
 @pytest.mark.slow
-def test_resume_skips_a_half_written_checkpoint_and_continues_from_the_last_complete_one(workspace: Path, capsys) -> None:
+@UNINTERRUPTED_GROUP
+def test_resume_skips_a_half_written_checkpoint_and_continues_from_the_last_complete_one(
+    workspace: Path, uninterrupted: dict, capsys
+) -> None:
     import shutil
 
     from transformers import TrainerCallback
@@ -276,7 +291,7 @@ def test_resume_skips_a_half_written_checkpoint_and_continues_from_the_last_comp
                 control.should_training_stop = True
                 control.should_save = True
 
-    whole = train(settings(workspace, "whole-for-torn"))
+    whole = uninterrupted
     run = workspace / "torn"
     train(settings(workspace, "torn"), callbacks=[StopAtThree()])
     assert is_complete(run / "checkpoint-3")
