@@ -179,8 +179,8 @@ def test_a_session_through_a_50_ms_delay_each_way_completes(franky_sim, one_tria
                 run.process.wait(timeout=HANG_GUARD_S)
             finally:
                 run.kill()
+            assert run.process.returncode == 0, run.output[-3000:]  # first: a failed session says why
             assert commands.chunks > 100 and states.chunks > 100, "the session went through the proxies"
-        assert run.process.returncode == 0, run.output[-3000:]
         _, (record,) = _journal(tmp_path / "logs")
         assert record["status"] in FINISHED and record["reason"] != "driver_error", record
         assert "watchdog" not in record["detail"], run.output[-3000:]
