@@ -455,9 +455,12 @@ def cell_files(out: Path) -> dict[Path, int]:
     return {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file() and p not in table}
 
 
-# The test's grid: every row on both splits, one fold (14 cells). The paper's full grid (5 folds,
-# 70 cells) is `benchmarks/table1_grid.py`.
+# The test's grid: GR-ConvNet and both strategies x two variants, on both splits, one fold (10
+# cells). The experiment runs every variant alike; the third, no-reasoning-b, trains and answers
+# end to end in test_a_lora_run_reloads_through_the_predictor_as_its_merged_model. The paper's full
+# grid (3 variants, 5 folds: 70 cells) is `benchmarks/table1_grid.py`.
 TEST_FOLD = 3
+TEST_VARIANTS = "rt,no-reasoning-a"
 TABLE1_TINY = [
     "--max-steps",
     "1",
@@ -491,15 +494,18 @@ def test_table1_runs_every_cell_end_to_end_and_resumes(workspace: Path, capsys) 
         str(workspace / "table1"),
         "--folds",
         str(TEST_FOLD),
+        "--variants",
+        TEST_VARIANTS,
         *TABLE1_TINY,
     ]
     assert main(args) == 0
     out = capsys.readouterr().out
-    for row in ("GR-ConvNet", "RT-Grasp (Pre-training)", "RT-Grasp (LoRA)", "No reasoning A (LoRA)", "No reasoning B (Pre-training)"):
+    for row in ("GR-ConvNet", "RT-Grasp (Pre-training)", "RT-Grasp (LoRA)", "No reasoning A (LoRA)", "No reasoning A (Pre-training)"):
         assert row in out
+    assert "No reasoning B" not in out, "only the variants asked for"
     assert "Image-Wise (IW)" in out and "Object-Wise (OW)" in out
     results = json.loads((workspace / "table1" / "table1.json").read_text())
-    assert len(results) == (1 + 2 * 3) * 2, "GR-ConvNet and each strategy x variant, on both splits"
+    assert len(results) == (1 + 2 * 2) * 2, "GR-ConvNet and each strategy x variant, on both splits"
     fold = f"fold{TEST_FOLD}"
     grconvnet = workspace / "table1" / "grconvnet" / "object-wise" / fold
     assert json.loads((grconvnet / "run_card.json").read_text())["settings"]["fold"] == TEST_FOLD
@@ -511,7 +517,7 @@ def test_table1_runs_every_cell_end_to_end_and_resumes(workspace: Path, capsys) 
     assert all(list(r["figures"]) == figures and all(f["total"] == 1 for f in r["figures"].values()) for r in results.values())
     assert out.index("augmented, unconstrained  (the figure that matches the paper's Table I)") < out.index("original, constrained")
     assert all(r["figures"]["augmented, constrained"]["unparseable"] == 0 for r in results.values()), "constrained answers always parse"
-    for variant in ("rt", "no-reasoning-a", "no-reasoning-b"):
+    for variant in TEST_VARIANTS.split(","):
         assert read_variant_file(workspace / "table1" / "lora" / variant / "image-wise" / fold / "adapter") == variant
     assert (workspace / "table1" / "lora" / "rt" / "object-wise" / fold / "adapter" / "adapter_config.json").is_file()
     assert (workspace / "table1" / "pretrain" / "no-reasoning-a" / "image-wise" / fold / "projector.safetensors").is_file()
@@ -527,6 +533,7 @@ def test_table1_grid_is_the_papers_five_folds_of_both_splits_by_default() -> Non
 
     args = build_parser().parse_args(["experiment", "table1", "--data", "d", "--out", "o"])
     assert (tuple(args.splits), tuple(args.folds)) == (("image-wise", "object-wise"), (0, 1, 2, 3, 4))
+    assert tuple(args.variants) == ("rt", "no-reasoning-a", "no-reasoning-b") and tuple(args.strategies) == ("pretrain", "lora")
 
 
 @pytest.mark.slow
