@@ -1,7 +1,7 @@
 """The paper's whole Table I grid (GR-ConvNet and 2 strategies x 3 variants, on both splits' 5
 folds: 70 cells) end to end on the tiny model, with one training step per cell; then the same
 command again, which must resume every cell without retraining. The test suite runs one fold of
-it (14 cells, tests/training/test_train.py); this is the full grid's check and its time.
+it with two of the variants (10 cells, tests/training/test_train.py); this is the full grid's check and its time.
 
     .venv/bin/python benchmarks/table1_grid.py [--folds 0,1,2,3,4] [--keep DIR]
 """
