@@ -207,13 +207,13 @@ def test_dataset_build_stopped_at_a_random_point_leaves_no_dataset_and_runs_agai
         "--out",
         str(out),
         "--samples-per-image",
-        "40",
+        "20",
         "--workers",
         "1",
     ]
     rng = random.Random()
     for _ in range(3):  # on a loaded machine the build may finish between the count and the signal
-        images_written = rng.randint(1, 120)  # of the 4 x 41 the build writes
+        images_written = rng.randint(1, 60)  # of the 4 x 21 the build writes
         process, err = _stop_build(command, tmp_path, images_written, how)
         if not out.exists():
             break
