@@ -1,6 +1,6 @@
 # Two commands on a fresh machine:
 #   make run    a whole grasping session in the simulated workcell (no hardware, no weights)
-#   make test   the test suite (make test-fast: all but the `slow` ones, in a few minutes)
+#   make test   the test suite, the lint included (make test-fast: all but the `slow` ones, in a few minutes)
 # Both create the virtual environment in .venv on first use.
 
 VENV ?= .venv
@@ -32,7 +32,8 @@ lint: $(VENV)/.installed
 	$(VENV)/bin/ruff format --check $(LINT_PATHS)
 	$(VENV)/bin/mypy
 
-test: lint
+# The suite holds the lint too (tests/test_lint.py: ruff, the formatter, mypy), run beside the other tests.
+test: $(VENV)/.installed
 	$(PYTEST)
 
 test-fast: $(VENV)/.installed
