@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -104,6 +105,15 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         help="share of samples (with a negative rectangle in the crop, not drawn for a refinement) that become "
         "correction dialogues as run --attempts holds them: a failing grasp, 'The grasp failed. Grasp it again.', a right one (default 0)",
     )
+    build.add_argument(
+        "--object-window",
+        type=float,
+        default=0.0,
+        metavar="PX",
+        help="make each crop the object's square window of at least PX crop pixels (centred on its rectangles, grown to "
+        "hold them), resampled to 400x400: a model trained on it sees the object enlarged, and its predictor cuts the same "
+        "window around the segmented object (default 0: the whole crop)",
+    )
     build.set_defaults(handler=handle_build)
 
     sim = actions.add_parser(
@@ -197,7 +207,6 @@ def handle_objects(args: argparse.Namespace) -> int:
 
 def _augment_settings(args: argparse.Namespace) -> AugmentSettings:
     """The augmentation ranges of ``dataset build``'s options."""
-    import math
 
     from rtgrasp_robot.dataset.augment import AugmentSettings
     from rtgrasp_robot.errors import UsageError
@@ -227,6 +236,8 @@ def handle_build(args: argparse.Namespace) -> int:
         raise UsageError(f"--refinement-fraction must lie in [0, 1], got {args.refinement_fraction}")
     if not 0.0 <= args.correction_fraction <= 1.0:
         raise UsageError(f"--correction-fraction must lie in [0, 1], got {args.correction_fraction}")
+    if not 0.0 <= args.object_window <= 400.0 or not math.isfinite(args.object_window):
+        raise UsageError(f"--object-window takes a side in crop pixels in [0, 400] (0: off), e.g. 200; got {args.object_window}")
     check_output_folder(args.out, force=None)
     variants = None if args.variants is None else tuple(v.strip() for v in args.variants.split(",") if v.strip())
     unknown = [v for v in variants or () if v not in ALL_VARIANTS]
@@ -240,6 +251,7 @@ def handle_build(args: argparse.Namespace) -> int:
         augment=_augment_settings(args),
         refinement_fraction=args.refinement_fraction,
         correction_fraction=args.correction_fraction,
+        object_window_px=args.object_window,
         **({"workers": args.workers} if args.workers else {}),
     )
     summary = build_dataset(args.cornell, args.out, args.object_map, settings, progress=sys.stderr.isatty())

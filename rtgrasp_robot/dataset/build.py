@@ -51,6 +51,7 @@ from rtgrasp_robot.dataset.splits import FOLDS, SPLITS, fold_of_images
 from rtgrasp_robot.dataset.templates import ALL_VARIANTS, TEMPLATE_VARIANTS, VARIANTS, ReasoningTemplates, build_answer, load_templates
 from rtgrasp_robot.errors import ConfigError, OutputWriteError
 from rtgrasp_robot.geometry.rectangles import GraspRect
+from rtgrasp_robot.geometry.windows import box_centre_extent, window_around
 
 MAX_TRIES = 10
 DEPTH_UNIT_M = 0.001
@@ -84,6 +85,13 @@ class BuildSettings:
     :mod:`~rtgrasp_robot.dataset.negative_kinds`: off the object, too wide, the hand on the object,
     the wrong part); Cornell's rectangles do not, and get "The grasp failed. Grasp it again.".
     Drawn from a generator of their own, as refinements are."""
+    object_window_px: float = 0.0
+    """Where positive, each crop is the object's window (:mod:`rtgrasp_robot.geometry.windows`) of at
+    least this many crop pixels, resampled to 400x400, as the predictor of a model trained on it
+    cuts it; 0: the whole crop."""
+    window_jitter: float = 0.15
+    """An augmented sample's window centre moves by up to this share of ``object_window_px`` each
+    way, since the predictor centres it on the segmented object and the build on the rectangles."""
 
 
 def _sample_seed(seed: int, image_id: str, k: int) -> int:
@@ -105,6 +113,32 @@ def centre_crop_map(source_size: tuple[int, int]) -> np.ndarray:
 
 
 _Task = tuple[CornellImage, ObjectEntry, ReasoningTemplates, BuildSettings, str]
+
+
+def _windowed(m: np.ndarray, image: CornellImage, settings: BuildSettings, rng: random.Random | None) -> np.ndarray:
+    """``m`` (source to crop pixels) followed by the object window's map to a 400 px image, moved
+    at random by ``rng`` (none for an original).
+
+    The window is centred on the object's box where the tree has one (``dataset sim`` writes it
+    from the rendered depth, as the predictor segments the object in depth), else on the box of
+    the rectangles, positive and negative, that ``m`` keeps in the crop: both kinds, since the
+    positives alone may lie on one part (a mug's handle). Without either it is ``m``.
+    """
+    if image.object_box_px is not None:
+        u_min, v_min, u_max, v_max = image.object_box_px
+        corners = np.array([[u_min, v_min], [u_max, v_min], [u_min, v_max], [u_max, v_max]])
+        points = corners @ m[:, :2].T + m[:, 2]
+    else:
+        kept = transform_rects([*image.positives, *image.negatives], m)
+        if not kept:
+            return m
+        points = np.concatenate([r.vertices() for r in kept])
+    (u_px, v_px), extent_px = box_centre_extent(points)
+    if rng is not None:
+        reach = settings.window_jitter * settings.object_window_px
+        u_px, v_px = u_px + rng.uniform(-reach, reach), v_px + rng.uniform(-reach, reach)
+    window = window_around((u_px, v_px), extent_px, (CROP_PX, CROP_PX), settings.object_window_px)
+    return window.window_from_crop(CROP_PX) @ np.vstack([m, [0.0, 0.0, 1.0]])
 
 
 def _answers(entry: ObjectEntry, templates: ReasoningTemplates, pose: Pose, rng: random.Random) -> dict[str, str]:
@@ -223,6 +257,10 @@ def _build_image(task: _Task) -> tuple[list[dict[str, Any]], dict[str, Any] | No
         rng = random.Random(_sample_seed(settings.seed, image.image_id, k))
         for _ in range(MAX_TRIES):
             crop, rects, m = augment(source, list(image.positives), rng, settings.augment)
+            if rects and settings.object_window_px > 0:
+                m = _windowed(m, image, settings, rng)
+                crop = cv2.warpAffine(source, m, (CROP_PX, CROP_PX), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+                rects = transform_rects(list(image.positives), m)
             if rects:
                 break
         else:
@@ -231,6 +269,8 @@ def _build_image(task: _Task) -> tuple[list[dict[str, Any]], dict[str, Any] | No
         negatives = _negatives_in(image, m) if dialogues else []
         records.append(_write_sample(task, f"{image.image_id}_{k:03d}", crop, m, rects, depth, rng, negatives))
     m = centre_crop_map((source.shape[1], source.shape[0]))
+    if settings.object_window_px > 0:
+        m = _windowed(m, image, settings, None)
     rects = transform_rects(list(image.positives), m)
     original = None
     if rects:

@@ -11,6 +11,7 @@ Rectangles with a NaN coordinate are skipped and counted.
 from __future__ import annotations
 
 import json
+import math
 import re
 import shutil
 from dataclasses import dataclass, field
@@ -49,6 +50,9 @@ class CornellImage:
         pcd_path: The point-cloud file, if present.
         negative_kinds: Why each negative fails, in their order, where the tree says
             (:mod:`~rtgrasp_robot.dataset.negative_kinds`: ``dataset sim`` trees); ``None`` otherwise.
+        object_box_px: The object's pixel box ``(u_min, v_min, u_max, v_max)`` where the tree
+            says (``pcdXXXXbox.txt``, which ``dataset sim`` writes from the rendered depth); ``None``
+            otherwise [px].
     """
 
     image_id: str
@@ -57,6 +61,33 @@ class CornellImage:
     negatives: tuple[GraspRect, ...]
     pcd_path: Path | None
     negative_kinds: tuple[FailureKind, ...] | None = None
+    object_box_px: tuple[float, float, float, float] | None = None
+
+
+BOX_SUFFIX = "box.txt"
+"""``pcdXXXXbox.txt``: one line ``u_min v_min u_max v_max``, the object's pixel box [px]."""
+
+
+def write_object_box(path: Path, box_px: tuple[float, float, float, float]) -> None:
+    """Write an image's object box (``pcdXXXXbox.txt``) [px]."""
+    path.write_text(" ".join(f"{value:.1f}" for value in box_px) + "\n")
+
+
+def read_object_box(path: Path) -> tuple[float, float, float, float] | None:
+    """An image's object box, or ``None`` where the file is absent [px].
+
+    Raises:
+        ConfigError: The file is not four finite numbers with min <= max.
+    """
+    if not path.is_file():
+        return None
+    try:
+        values = tuple(float(v) for v in path.read_text().split())
+    except ValueError:
+        values = ()
+    if len(values) != 4 or not all(math.isfinite(v) for v in values) or values[0] > values[2] or values[1] > values[3]:
+        raise ConfigError(str(path), "", "expected one line 'u_min v_min u_max v_max' in pixels; rewrite it with `dataset sim` or delete it")
+    return values[0], values[1], values[2], values[3]
 
 
 @dataclass
@@ -151,7 +182,8 @@ def load_cornell(root: Path) -> tuple[list[CornellImage], CornellReport]:
         pcd = rgb.with_name(f"pcd{image_id}.txt")
         kinds = read_negative_kinds(neg_path, len(negatives) + nan_neg) if neg_path.is_file() else None
         kinds = None if nan_neg else kinds  # the kinds of rectangles skipped for a NaN cannot be told apart
-        images.append(CornellImage(image_id, rgb, tuple(positives), tuple(negatives), pcd if pcd.is_file() else None, kinds))
+        box = read_object_box(rgb.with_name(f"pcd{image_id}{BOX_SUFFIX}"))
+        images.append(CornellImage(image_id, rgb, tuple(positives), tuple(negatives), pcd if pcd.is_file() else None, kinds, box))
         report.images += 1
         report.positives += len(positives)
         report.negatives += len(negatives)

@@ -35,7 +35,7 @@ from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.cameras.sim.config_sim import SimCameraConfig
 from rtgrasp_robot.cameras.sim.sim_camera import add_realism
 from rtgrasp_robot.config.loader import to_plain
-from rtgrasp_robot.dataset.cornell import FIRST_IMAGE_ID, LAST_IMAGE_ID, prepare_tree_output, write_point_cloud
+from rtgrasp_robot.dataset.cornell import BOX_SUFFIX, FIRST_IMAGE_ID, LAST_IMAGE_ID, prepare_tree_output, write_object_box, write_point_cloud
 from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.negative_kinds import write_negative_kinds
 from rtgrasp_robot.dataset.sim_catalogue import make_object
@@ -181,6 +181,15 @@ def _write_rects(path: Path, rects: list[GraspRect]) -> None:
     path.write_text("".join(f"{x:.3f} {y:.3f}\n" for rect in rects for x, y in rect.vertices()))
 
 
+def _object_box_px(depth_m: np.ndarray, table_m: np.ndarray) -> tuple[float, float, float, float] | None:
+    """The box of the pixels that stand above the table in a clean render [px]; ``None``: none does."""
+    mask = (depth_m > 0) & (depth_m < table_m - OBJECT_ABOVE_TABLE_M)
+    if not mask.any():
+        return None
+    v, u = np.nonzero(mask)
+    return float(u.min()), float(v.min()), float(u.max()), float(v.max())
+
+
 def _extent_px(depth_m: np.ndarray, table_m: np.ndarray, crop_origin: tuple[int, int], crop: CropConfig) -> int:
     """The object's larger bounding-box side within the workcell crop [px] (0: not in it)."""
     u0, v0 = crop_origin
@@ -240,6 +249,8 @@ def render_object(job: tuple[ObjectTask, SimSettings, str]) -> dict[str, Any]:
             _write_rects(folder / f"pcd{image_id}cpos.txt", positives)
             _write_rects(folder / f"pcd{image_id}cneg.txt", negatives)
             write_negative_kinds(folder / f"pcd{image_id}cneg.txt", kinds)
+            if (box := _object_box_px(clean.depth_m, table_m)) is not None:
+                write_object_box(folder / f"pcd{image_id}{BOX_SUFFIX}", box)
             if settings.depth:
                 write_point_cloud(folder / f"pcd{image_id}.txt", frame.depth_m, inputs.window.calibration.intrinsics)
             images.append(

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from rtgrasp_robot.answer import write_variant_file
+from rtgrasp_robot.geometry.windows import write_window_file
 from rtgrasp_robot.config.builtin import package_file
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.training.curve import read_curve, validation_accuracy, write_curve
@@ -74,18 +75,29 @@ class TrainSettings:
         return TrainSettings(**values)
 
 
-def _write_answer_files(folder: Path, variant: str) -> None:
-    """Record beside a trained model what its answers are: the variant, and for a variant with
-    template reasoning the templates ``dataset build`` draws from, which the predictor can hold
-    the reasoning to (``predictor.reasoning=templates``)."""
+def _write_answer_files(folder: Path, s: TrainSettings) -> None:
+    """Record beside a trained model what its answers are and what it saw: the variant; for a
+    variant with template reasoning the templates ``dataset build`` draws from, which the
+    predictor can hold the reasoning to (``predictor.reasoning=templates``); and for data built
+    with ``--object-window`` the window, which the predictor then cuts the same way."""
     import shutil
 
     from rtgrasp_robot.answer.templates import TEMPLATES_FILE, TEMPLATES_PATH
     from rtgrasp_robot.dataset.templates import TEMPLATE_VARIANTS
 
-    write_variant_file(folder, variant)
-    if variant in TEMPLATE_VARIANTS:
+    write_variant_file(folder, s.variant)
+    if s.variant in TEMPLATE_VARIANTS:
         shutil.copyfile(TEMPLATES_PATH, Path(folder) / TEMPLATES_FILE)
+    if (side_px := dataset_window_px(Path(s.data))) > 0:
+        write_window_file(folder, side_px)
+
+
+def dataset_window_px(data_dir: Path) -> float:
+    """The object window a dataset was built with (``dataset build --object-window``) [px]; 0 for none."""
+    build = data_dir / "build.json"
+    if not build.is_file():
+        return 0.0
+    return float(json.loads(build.read_text()).get("settings", {}).get("object_window_px", 0.0) or 0.0)
 
 
 def _card_head(
@@ -106,14 +118,14 @@ def _card_head(
 
 def _save_trained(out: Path, s: TrainSettings, model: Any, processor: Any) -> None:
     """Write the trained weights as the strategy keeps them, and the answer files beside them."""
-    _write_answer_files(out, s.variant)
+    _write_answer_files(out, s)
     if s.strategy == "lora":
         model.save_pretrained(out / "adapter")
-        _write_answer_files(out / "adapter", s.variant)
+        _write_answer_files(out / "adapter", s)
     elif s.strategy == "full":
         model.save_pretrained(out / "model")
         processor.save_pretrained(out / "model")
-        _write_answer_files(out / "model", s.variant)
+        _write_answer_files(out / "model", s)
     else:
         from safetensors.torch import save_file
 
@@ -123,7 +135,7 @@ def _save_trained(out: Path, s: TrainSettings, model: Any, processor: Any) -> No
         merged = model.merge_and_unload() if s.strategy == "lora" else model
         merged.save_pretrained(out / "merged")
         processor.save_pretrained(out / "merged")
-        _write_answer_files(out / "merged", s.variant)
+        _write_answer_files(out / "merged", s)
 
 
 def _train_fsdp_on_cpus(

@@ -9,6 +9,7 @@ from franka_bridge.facts import FRANKA_HAND
 
 from rtgrasp_robot.config.loader import setting
 from rtgrasp_robot.predictors.predictor import PredictorConfig
+from rtgrasp_robot.predictors.segmentation import MIN_HEIGHT_M, MIN_PIXELS
 
 if TYPE_CHECKING:
     from rtgrasp_robot.backend_context import BuildContext
@@ -20,11 +21,11 @@ if TYPE_CHECKING:
 class GeometricPredictorConfig(PredictorConfig):
     """Segment what stands above the table and close across its narrow axis."""
 
-    min_height_m: float = setting(0.006, help="pixels this far above the table belong to objects [m]", gt=0.0, le=0.05)
+    min_height_m: float = setting(MIN_HEIGHT_M, help="pixels this far above the table belong to objects [m]", gt=0.0, le=0.05)
     top_band_m: float = setting(0.03, help="depth of the top surface below the highest point [m]", gt=0.0, le=0.3)
     gripper_opening_m: float = setting(FRANKA_HAND.max_width_m, help="largest width the gripper can close on [m]", gt=0.0, le=0.2)
     clearance_m: float = setting(0.004, help="free space wanted beside the object at full opening [m]", ge=0.0, le=0.05)
-    min_pixels: int = setting(30, help="smallest object blob that counts [px]", ge=1)
+    min_pixels: int = setting(MIN_PIXELS, help="smallest object blob that counts [px]", ge=1)
 
     def make(self, context: BuildContext) -> GeometricPredictor:
         """Build the predictor; it uses the calibration and the table height."""

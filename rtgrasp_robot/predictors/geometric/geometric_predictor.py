@@ -9,16 +9,16 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.answer import Pose, format_answer
 from rtgrasp_robot.errors import NoGraspError
-from rtgrasp_robot.geometry.deprojection import crop_points_camera, project_to_crop
-from rtgrasp_robot.geometry.transforms import invert, transform_points, wrap_half_pi
+from rtgrasp_robot.geometry.deprojection import project_to_crop
+from rtgrasp_robot.geometry.transforms import invert, wrap_half_pi
 from rtgrasp_robot.predictors.geometric.config_geometric import GeometricPredictorConfig
 from rtgrasp_robot.predictors.predictor import GraspPrediction, GraspPredictor, Observation
+from rtgrasp_robot.predictors.segmentation import largest_blob
 
 
 class GeometricPredictor(GraspPredictor):
@@ -47,18 +47,10 @@ class GeometricPredictor(GraspPredictor):
         """
         cfg = self.config
         crop = observation.crop
-        points_base = transform_points(self.base_T_camera, crop_points_camera(crop.depth_m, crop.intrinsics))
-        height = points_base[..., 2] - self.table_z_m
-        mask = (crop.depth_m > 0) & (height > cfg.min_height_m)
-        count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
-        if count <= 1:
-            raise NoGraspError("nothing stands above the table in the crop")
-        largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-        if stats[largest, cv2.CC_STAT_AREA] < cfg.min_pixels:
-            raise NoGraspError(f"the largest blob above the table has only {stats[largest, cv2.CC_STAT_AREA]} px")
-        blob = labels == largest
-        top_h = float(height[blob].max())
-        top = blob & (height >= top_h - cfg.top_band_m)
+        found = largest_blob(crop, self.base_T_camera, self.table_z_m, min_height_m=cfg.min_height_m, min_pixels=cfg.min_pixels)
+        points_base, height = found.points_base, found.height_m
+        top_h = float(height[found.mask].max())
+        top = found.mask & (height >= top_h - cfg.top_band_m)
         xy = points_base[top][:, :2]
         centre_xy = xy.mean(axis=0)
         _, eigvecs = np.linalg.eigh(np.cov((xy - centre_xy).T))

@@ -54,6 +54,11 @@ class RtGraspPredictorConfig(PredictorConfig):
         pattern=lambda v: v in _decoders(),
         pattern_help="auto, lean or generate",
     )
+    object_window: Literal["auto", "off"] = setting(
+        "auto",
+        help="auto: a model trained on object windows (dataset build --object-window; its object_window.json) sees the "
+        "same window of the crop around the object segmented in depth; off: the whole crop",
+    )
     sample: bool = setting(False, help="sample instead of greedy decoding")
     temperature: float = setting(0.7, help="sampling temperature", gt=0.0, le=5.0)
     top_p: float = setting(0.9, help="nucleus sampling mass", gt=0.0, le=1.0)
@@ -62,7 +67,7 @@ class RtGraspPredictorConfig(PredictorConfig):
     def make(self, context: BuildContext) -> RtGraspPredictor:
         """Load the model (this takes a while for a 7B model)."""
         from rtgrasp_robot.errors import ConfigError
-        from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor
+        from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor, TableView
 
         if not self.model:
             raise ConfigError("<workcell>", "predictor.model", "the rtgrasp predictor needs a model folder: pass --model DIR")
@@ -70,4 +75,5 @@ class RtGraspPredictorConfig(PredictorConfig):
             self,
             model_dir=context.resolve(self.model),
             adapter_dir=context.resolve(self.adapter) if self.adapter else None,
+            table=TableView(context.calibration.base_T_camera, context.table_origin_m[2]),
         )

@@ -11,6 +11,7 @@ import numpy as np
 from rtgrasp_robot.predictors.predictor import GraspPredictor
 
 if TYPE_CHECKING:
+    from rtgrasp_robot.geometry.windows import ObjectWindow
     from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
 
 
@@ -32,12 +33,17 @@ class Conversation:
     """The image and the turns so far; the first user turn carries the image.
 
     Attributes:
-        image: The crop, (H, W, 3) uint8 RGB.
+        image: What the model sees, (H, W, 3) uint8 RGB: the crop, or the object's window of it.
         turns: The messages, oldest first.
+        window: The window of the crop that ``image`` shows, where it shows one; the answers'
+            x and y are then the window's, and the predictions map them to the crop's.
+        crop_size_px: The crop's ``(width, height)`` where ``window`` is set [px].
     """
 
     image: np.ndarray
     turns: list[Turn] = field(default_factory=list)
+    window: ObjectWindow | None = None
+    crop_size_px: tuple[int, int] = (0, 0)
 
     def add(self, role: Literal["user", "assistant"], text: str) -> None:
         """Append a turn.
@@ -73,8 +79,12 @@ class ConversationalPredictor(GraspPredictor):
     def start(self, observation: Observation) -> tuple[Conversation, GraspPrediction]:
         """Begin a conversation about an observation and answer it."""
         self.check(observation)
-        conversation = Conversation(observation.crop.color_rgb, [Turn("user", observation.instruction)])
+        conversation = self.conversation(observation)
         return conversation, self.answer(conversation)
+
+    def conversation(self, observation: Observation) -> Conversation:
+        """The conversation an observation begins: its crop and its instruction."""
+        return Conversation(observation.crop.color_rgb, [Turn("user", observation.instruction)])
 
     def predict(self, observation: Observation) -> GraspPrediction:
         """Answer one observation (a conversation of one turn)."""

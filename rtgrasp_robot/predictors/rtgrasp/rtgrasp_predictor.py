@@ -13,14 +13,17 @@ import numpy as np
 
 from rtgrasp_robot.answer import AnswerFormat, answer_format, answer_separator, read_variant_file
 from rtgrasp_robot.answer.templates import BARE_TEMPLATE_VARIANTS, TEMPLATES_FILE, TEMPLATES_PATH, load_templates
-from rtgrasp_robot.errors import ConfigError, PredictionError
+from rtgrasp_robot.errors import ConfigError, NoGraspError, PredictionError
+from rtgrasp_robot.geometry.windows import WINDOW_IMAGE_PX, ObjectWindow, box_centre_extent, read_window_file, window_around
 from rtgrasp_robot.llava.loading import LoadedVLM, load_vlm
 from rtgrasp_robot.predictors.predictor import GraspPrediction, Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.constrained import RegexConstraint, TokenConstraint, regex_index
-from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, ConversationalPredictor
+from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, ConversationalPredictor, Turn
 from rtgrasp_robot.predictors.rtgrasp.decoding import Decoder, decoder_kind
 from rtgrasp_robot.predictors.rtgrasp.reasoning_trie import TemplateConstraint, TemplateTrie
+from rtgrasp_robot.predictors.segmentation import largest_blob
+from rtgrasp_robot.rgbd import CropView
 
 
 class BadObservationError(PredictionError):
@@ -61,6 +64,28 @@ def _model_folders(vlm: LoadedVLM) -> list[Path]:
     return [Path(f) for f in folders if f is not None]
 
 
+@dataclasses.dataclass(frozen=True)
+class TableView:
+    """Where the camera looks at the table from, for segmenting the object in a depth crop.
+
+    Attributes:
+        base_T_camera: Camera pose in the base frame.
+        table_z_m: Height of the table top in the base frame [m].
+    """
+
+    base_T_camera: np.ndarray
+    table_z_m: float
+
+
+def model_window_px(vlm: LoadedVLM) -> float | None:
+    """The smallest object window side a model was trained on (its ``object_window.json``) [px];
+    ``None`` for a model trained on whole crops."""
+    for folder in _model_folders(vlm):
+        if (side_px := read_window_file(folder)) is not None:
+            return side_px
+    return None
+
+
 def trained_variant(vlm: LoadedVLM) -> str | None:
     """The answer variant recorded with a trained model: in its adapter or run folder, or in the
     model folder (a ``full`` run's ``model/``, a ``merged/`` export); ``None`` where none is."""
@@ -99,11 +124,18 @@ class RtGraspPredictor(ConversationalPredictor):
     :class:`~rtgrasp_robot.predictors.rtgrasp.constrained.TokenConstraint`), which either
     decoder honours.
 
+    A model trained on object windows (``dataset build --object-window``) sees the window of
+    a crop with depth around the object segmented there (:meth:`conversation`), and its x and
+    y are mapped back to the crop's; a crop without depth (a dataset's, cut already) it sees as
+    it is.
+
     Args:
         config: Decoding settings.
         model_dir: The model folder.
         adapter_dir: An optional LoRA adapter, or a training run's folder.
         vlm: An already loaded model, instead of the folders (training uses this to validate).
+        table: The camera's view of the table, which a model trained on windows needs to
+            segment the object.
     """
 
     name = "rtgrasp"
@@ -115,8 +147,10 @@ class RtGraspPredictor(ConversationalPredictor):
         model_dir: Path | None = None,
         adapter_dir: Path | None = None,
         vlm: LoadedVLM | None = None,
+        table: TableView | None = None,
     ) -> None:
         self.config = config
+        self.table = table
         decoder = decoder_kind(config)
         if vlm is None:
             if model_dir is None:
@@ -140,10 +174,14 @@ class RtGraspPredictor(ConversationalPredictor):
         self.last_timing_s: dict[str, float] = {}
         self.last_prompt = ""
         self._answering = threading.Lock()  # the decoder's cache carries one answer's phases
+        self.window_side_px = model_window_px(self.vlm) if config.object_window == "auto" else None
+        """The smallest side of the object window the model sees [px]; ``None``: the whole crop."""
 
     def with_decoding(self, *, constrained: bool) -> RtGraspPredictor:
         """The same model (shared, not loaded again) and variant, decoding with or without constraints."""
-        other = RtGraspPredictor(dataclasses.replace(self.config, constrained=constrained, variant=self.variant), vlm=self.vlm)
+        other = RtGraspPredictor(
+            dataclasses.replace(self.config, constrained=constrained, variant=self.variant), vlm=self.vlm, table=self.table
+        )
         other._indexes = self._indexes
         other.reasoning_constraint = self.reasoning_constraint
         return other
@@ -225,6 +263,37 @@ class RtGraspPredictor(ConversationalPredictor):
                 "set camera.crop to that size"
             )
 
+    def conversation(self, observation: Observation) -> Conversation:
+        """The conversation an observation begins; for a model trained on object windows, a crop
+        with depth is cut to the object's window, enlarged to the size the windows were built at."""
+        crop = observation.crop
+        if self.window_side_px is None or not np.any(crop.depth_m > 0):
+            return super().conversation(observation)
+        window = self.object_window(crop)
+        height_px, width_px = crop.color_rgb.shape[:2]
+        image = window.cut(crop.color_rgb, WINDOW_IMAGE_PX)
+        return Conversation(image, [Turn("user", observation.instruction)], window=window, crop_size_px=(width_px, height_px))
+
+    def object_window(self, crop: CropView) -> ObjectWindow:
+        """The window around the largest blob above the table in ``crop``; the crop's centre where
+        nothing stands above the table.
+
+        Raises:
+            BadObservationError: The predictor was built without the camera's view of the table.
+        """
+        if self.table is None or self.window_side_px is None:
+            raise BadObservationError(
+                "this model sees the object's window, which needs the camera's calibration and the table height: "
+                "build the predictor from a workcell, or set predictor.object_window=off"
+            )
+        height_px, width_px = crop.depth_m.shape
+        try:
+            blob = largest_blob(crop, self.table.base_T_camera, self.table.table_z_m)
+            centre, extent = box_centre_extent(blob.pixels_uv())
+        except NoGraspError:
+            centre, extent = (width_px / 2, height_px / 2), 0.0
+        return window_around(centre, extent, (width_px, height_px), self.window_side_px)
+
     def _constrained(self, image: np.ndarray, prompt: str, inputs: Any, timing: dict[str, float]) -> str:
         """The reasoning phase (for a variant with one) up to the pose marker, then the pose
         under the variant's regex; the phases' times go into ``timing``."""
@@ -276,4 +345,7 @@ class RtGraspPredictor(ConversationalPredictor):
         text = text.strip()
         conversation.add("assistant", text)
         pose = fmt.parse(text)
-        return GraspPrediction(x=pose.x, y=pose.y, theta_rad=pose.theta_rad, text=text, timings_s=dict(timing))
+        x, y = pose.x, pose.y
+        if conversation.window is not None:
+            x, y = conversation.window.to_crop(x, y, conversation.crop_size_px)
+        return GraspPrediction(x=x, y=y, theta_rad=pose.theta_rad, text=text, timings_s=dict(timing))
