@@ -86,7 +86,9 @@ def read_object_box(path: Path) -> tuple[float, float, float, float] | None:
     except ValueError:
         values = ()
     if len(values) != 4 or not all(math.isfinite(v) for v in values) or values[0] > values[2] or values[1] > values[3]:
-        raise ConfigError(str(path), "", "expected one line 'u_min v_min u_max v_max' in pixels; rewrite it with `dataset sim` or delete it")
+        raise ConfigError(
+            str(path), "", "expected one line 'u_min v_min u_max v_max' in pixels; rewrite it with `dataset sim` or delete it"
+        )
     return values[0], values[1], values[2], values[3]
 
 

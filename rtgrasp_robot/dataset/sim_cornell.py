@@ -35,7 +35,14 @@ from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.cameras.sim.config_sim import SimCameraConfig
 from rtgrasp_robot.cameras.sim.sim_camera import add_realism
 from rtgrasp_robot.config.loader import to_plain
-from rtgrasp_robot.dataset.cornell import BOX_SUFFIX, FIRST_IMAGE_ID, LAST_IMAGE_ID, prepare_tree_output, write_object_box, write_point_cloud
+from rtgrasp_robot.dataset.cornell import (
+    BOX_SUFFIX,
+    FIRST_IMAGE_ID,
+    LAST_IMAGE_ID,
+    prepare_tree_output,
+    write_object_box,
+    write_point_cloud,
+)
 from rtgrasp_robot.dataset.cornell_objects import ObjectEntry, write_object_map
 from rtgrasp_robot.dataset.negative_kinds import write_negative_kinds
 from rtgrasp_robot.dataset.sim_catalogue import make_object

@@ -61,7 +61,9 @@ class ObjectWindow:
 
     def cut(self, image: NDArray, out_px: int) -> NDArray:
         """The window of ``image`` (a crop) resampled to ``out_px`` x ``out_px``."""
-        return cv2.warpAffine(image, self.window_from_crop(out_px), (out_px, out_px), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        return cv2.warpAffine(
+            image, self.window_from_crop(out_px), (out_px, out_px), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+        )
 
     def to_crop(self, x: float, y: float, crop_size_px: tuple[int, int]) -> tuple[float, float]:
         """A point normalised by the window's size, normalised by the crop's ``(width, height)``."""
@@ -126,5 +128,7 @@ def read_window_file(folder: Path) -> float | None:
     if not isinstance(side, (int, float)) or not math.isfinite(side) or not 0 < side <= 4096:
         raise ConfigError(str(path), "side_px", f"must be a positive number of crop pixels, got {side!r}")
     if doc.get("margin", WINDOW_MARGIN) != WINDOW_MARGIN:
-        raise ConfigError(str(path), "margin", f"this version cuts windows with margin {WINDOW_MARGIN}, the model was trained with {doc.get('margin')!r}")
+        raise ConfigError(
+            str(path), "margin", f"this version cuts windows with margin {WINDOW_MARGIN}, the model was trained with {doc.get('margin')!r}"
+        )
     return float(side)

@@ -19,9 +19,9 @@ from pathlib import Path
 from typing import Any
 
 from rtgrasp_robot.answer import write_variant_file
-from rtgrasp_robot.geometry.windows import write_window_file
 from rtgrasp_robot.config.builtin import package_file
 from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.geometry.windows import write_window_file
 from rtgrasp_robot.training.curve import read_curve, validation_accuracy, write_curve
 from rtgrasp_robot.training.data import Collator, GraspSamples, hold_out_images, source_image, training_entries
 from rtgrasp_robot.training.quantize import Quantization

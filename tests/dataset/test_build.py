@@ -285,6 +285,33 @@ def test_bad_inputs_are_named(cornell, object_map, tmp_path: Path) -> None:
     assert main(["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "z"), "--object-map", str(tmp_path / "none.csv")]) == 2
 
 
+@pytest.mark.parametrize("side", ["-5", "401", "nan"])
+def test_an_object_window_outside_the_crop_is_one_line(cornell, object_map, tmp_path: Path, side: str, capsys) -> None:
+    args = ["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "w"), "--object-map", str(object_map), "--object-window", side]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--object-window" in err and "e.g. 200" in err and len(err.splitlines()) == 1 and not (tmp_path / "w").exists()
+
+
+def test_without_boxes_the_window_is_centred_on_the_rectangles_and_enlarges_them(cornell, object_map, built: Path, tmp_path: Path) -> None:
+    out = tmp_path / "windowed"
+    build_dataset(
+        cornell[0], out, object_map, BuildSettings(samples_per_image=SAMPLES, seed=7, workers=1, object_window_px=150), progress=False
+    )
+
+    def originals(folder: Path) -> dict[str, np.ndarray]:
+        lines = (folder / "originals.jsonl").read_text().splitlines()
+        return {r["source_image"]: np.array(r["rectangles"]) for r in map(json.loads, lines)}
+
+    whole, windowed = originals(built), originals(out)
+    assert windowed.keys() == whole.keys()
+    ratios = [np.median(rects[:, 3]) / np.median(whole[image_id][:, 3]) for image_id, rects in windowed.items()]
+    assert max(ratios) <= 400 / 150 * 1.01, "a window is at least 150 px"
+    assert min(ratios) >= 1.0 and np.median(ratios) > 1.5, "the object is seen enlarged; a large one's window grows to hold it"
+    for rects in windowed.values():
+        assert np.all(np.abs(rects[:, :2].mean(axis=0) - 200) < 120), "the window is centred on the object's rectangles"
+
+
 def unfilled_map(cornell, path: Path) -> Path:
     """The object map with every category unfilled: ``unknown``, and one empty."""
     entries = {t.image_id: ObjectEntry(str(t.object_id), "unknown") for t in cornell[1]}

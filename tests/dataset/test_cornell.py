@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from rtgrasp_robot.dataset.cornell import load_cornell, read_depth, read_rectangles
+from rtgrasp_robot.dataset.cornell import BOX_SUFFIX, load_cornell, read_depth, read_object_box, read_rectangles, write_object_box
 from rtgrasp_robot.dataset.synthetic import write_synthetic_cornell
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.geometry.rectangles import GraspRect
@@ -71,3 +71,17 @@ def test_bad_trees_are_clear_errors(tmp_path: Path) -> None:
     (tmp_path / "bad.txt").write_text("1 2\n3 4\n5 6\n")
     with pytest.raises(ConfigError, match="multiple of 4"):
         read_rectangles(tmp_path / "bad.txt")
+
+
+def test_an_object_box_reads_back_and_a_bad_one_is_named(tmp_path: Path) -> None:
+    write_synthetic_cornell(tmp_path, objects=1, images_per_object=2, seed=2)
+    first = min((tmp_path / "01").glob("pcd*r.png"))
+    box_path = first.with_name(first.name.replace("r.png", BOX_SUFFIX))
+    write_object_box(box_path, (10.0, 20.0, 110.0, 90.5))
+    images = load_cornell(tmp_path)[0]
+    assert images[0].object_box_px == (10.0, 20.0, 110.0, 90.5) and images[1].object_box_px is None
+    assert read_object_box(tmp_path / "absent.txt") is None
+    for text in ("1 2 3\n", "1 2 x 4\n", "50 0 10 10\n", "nan 0 1 1\n"):
+        box_path.write_text(text)
+        with pytest.raises(ConfigError, match="u_min v_min u_max v_max"):
+            load_cornell(tmp_path)

@@ -151,7 +151,13 @@ def test_force_replaces_only_what_dataset_sim_wrote(inputs, tmp_path: Path) -> N
     write_sim_dataset(
         out, SimSettings(families=("ball",), objects_per_family=1, images_per_object=1, seed=1), inputs[0], force=True, progress=False
     )
-    assert sorted(p.name for p in (out / "01").iterdir()) == ["pcd0100cneg.txt", "pcd0100cneg_kinds.txt", "pcd0100cpos.txt", "pcd0100r.png"]
+    assert sorted(p.name for p in (out / "01").iterdir()) == [
+        "pcd0100box.txt",
+        "pcd0100cneg.txt",
+        "pcd0100cneg_kinds.txt",
+        "pcd0100cpos.txt",
+        "pcd0100r.png",
+    ]
     assert (out / "README.txt").read_text() == "kept"
 
 
@@ -180,3 +186,49 @@ def test_the_output_does_not_depend_on_the_workers(inputs, tmp_path: Path) -> No
     for manifest in manifests:
         manifest["settings"].pop("workers")
     assert manifests[0] == manifests[1]
+
+
+def test_each_image_has_its_object_box_around_its_grasps(tree: Path) -> None:
+    images = load_cornell(tree)[0]
+    assert images and all(image.object_box_px is not None for image in images)
+    for image in images:
+        u_min, v_min, u_max, v_max = image.object_box_px
+        centres = np.array([[r.x, r.y] for r in image.positives])
+        assert np.all((centres >= [u_min - 3, v_min - 3]) & (centres <= [u_max + 3, v_max + 3])), image.image_id
+
+
+def test_dataset_build_object_window_centres_each_original_on_the_object_box_enlarged(tree: Path, tmp_path: Path) -> None:
+    from rtgrasp_robot.geometry.windows import window_around
+
+    whole = build_dataset(
+        tree, tmp_path / "whole", tree / "objects.csv", BuildSettings(samples_per_image=2, seed=1, workers=1), progress=False
+    )
+    windowed = build_dataset(
+        tree,
+        tmp_path / "win",
+        tree / "objects.csv",
+        BuildSettings(samples_per_image=2, seed=1, workers=1, object_window_px=200),
+        progress=False,
+    )
+    assert windowed["settings"]["object_window_px"] == 200 and whole["settings"]["object_window_px"] == 0
+    boxes = {image.image_id: image.object_box_px for image in load_cornell(tree)[0]}
+
+    def originals(folder: str) -> dict[str, list]:
+        lines = (tmp_path / folder / "originals.jsonl").read_text().splitlines()
+        return {r["source_image"]: r["rectangles"] for r in map(json.loads, lines)}
+
+    before, after = originals("whole"), originals("win")
+    for image_id, rects in after.items():
+        u_min, v_min, u_max, v_max = boxes[image_id]
+        # the original is the centre 400x400 of the 640x480 image: 120 px in, 40 px down
+        centre = ((u_min + u_max) / 2 - 120, (v_min + v_max) / 2 - 40)
+        window = window_around(centre, max(u_max - u_min, v_max - v_min), (400, 400), 200)
+        expected = (np.array(before[image_id])[:, :2] - [window.u0_px, window.v0_px]) * (400 / window.side_px)
+        for centre_px in np.array(rects)[:, :2]:
+            assert np.min(np.linalg.norm(expected - centre_px, axis=1)) < 0.5, (
+                "each rectangle is one of the whole crop's, moved by the window"
+            )
+    scale = np.median([np.median(np.array(r)[:, 3]) for r in after.values()]) / np.median(
+        [np.median(np.array(r)[:, 3]) for r in before.values()]
+    )
+    assert scale > 1.5, "the object is seen enlarged"

@@ -14,10 +14,11 @@ import pytest
 from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format, parse_pose, write_variant_file
 from rtgrasp_robot.errors import AnswerParseError, ModelLoadError
 from rtgrasp_robot.geometry.calibration_file import Intrinsics
+from rtgrasp_robot.geometry.windows import ObjectWindow, write_window_file
 from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.predictor import Observation
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
-from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import BadObservationError, RtGraspPredictor
+from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import BadObservationError, RtGraspPredictor, TableView
 from rtgrasp_robot.rgbd import CropView
 
 CROP_K = Intrinsics(width_px=400, height_px=400, fx_px=600.0, fy_px=600.0, cx_px=200.0, cy_px=200.0)
@@ -315,3 +316,65 @@ def test_the_pose_continues_from_the_reasonings_cache_with_the_same_answer() -> 
             assert len(encoded) == 2
     finally:
         hook.remove()
+
+
+def table_view_and_depth() -> tuple[TableView, np.ndarray]:
+    """A camera 0.9 m straight above the table (its z axis down), and a depth crop of the table
+    with a 40x20 px block 5 cm tall whose box spans u 250..289, v 60..79."""
+    base_T_camera = np.diag([1.0, -1.0, -1.0, 1.0])
+    base_T_camera[2, 3] = 0.9
+    depth_m = np.full((400, 400), 0.9, np.float32)
+    depth_m[60:80, 250:290] = 0.85
+    return TableView(base_T_camera, 0.0), depth_m
+
+
+def windowed_model(tiny_dir: Path, tmp_path: Path) -> Path:
+    model_dir = tmp_path / "windowed"
+    shutil.copytree(tiny_dir, model_dir)
+    write_window_file(model_dir, 200)
+    return model_dir
+
+
+def test_a_model_trained_on_windows_sees_the_objects_window_and_its_pose_maps_back_to_the_crop(tiny_dir: Path, tmp_path: Path) -> None:
+    table, depth_m = table_view_and_depth()
+    model_dir = windowed_model(tiny_dir, tmp_path)
+    model = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir), variant="rt"), model_dir=model_dir, table=table)
+    assert model.window_side_px == 200
+    image = np.random.default_rng(3).integers(0, 256, (400, 400, 3), dtype=np.uint8)
+    seen = Observation(CropView(image, depth_m, CROP_K, 0, 0), INSTRUCTION)
+    conversation = model.conversation(seen)
+    window = conversation.window
+    assert window is not None and (window.u0_px, window.v0_px, window.side_px) == (169.5, 0.0, 200.0), "centred on the block, slid in"
+    assert np.array_equal(conversation.image, window.cut(image, 400))
+    prediction = model.predict(seen)
+    pose = parse_pose(prediction.text)
+    assert (prediction.x, prediction.y) == pytest.approx(window.to_crop(pose.x, pose.y, (400, 400)))
+    assert 169.5 / 400 <= prediction.x <= 369.5 / 400 and 0.0 <= prediction.y <= 0.5
+
+
+def test_a_crop_without_depth_or_with_windows_off_is_seen_whole(tiny_dir: Path, tmp_path: Path) -> None:
+    table, depth_m = table_view_and_depth()
+    model_dir = windowed_model(tiny_dir, tmp_path)
+    image = np.random.default_rng(4).integers(0, 256, (400, 400, 3), dtype=np.uint8)
+    windowed = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir)), model_dir=model_dir, table=table)
+    assert windowed.conversation(observation(image)).window is None, "a dataset's crop has no depth and is cut already"
+    off = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir), object_window="off"), model_dir=model_dir, table=table)
+    whole = off.conversation(Observation(CropView(image, depth_m, CROP_K, 0, 0), INSTRUCTION))
+    assert whole.window is None and whole.image is image
+    assert predictor(tiny_dir).window_side_px is None, "a model trained on whole crops has no window"
+
+
+def test_a_windowed_model_without_the_cameras_view_of_the_table_says_how_to_fix_it(tiny_dir: Path, tmp_path: Path) -> None:
+    _table, depth_m = table_view_and_depth()
+    model = predictor(windowed_model(tiny_dir, tmp_path))
+    image = np.zeros((400, 400, 3), np.uint8)
+    with pytest.raises(BadObservationError, match="object_window=off"):
+        model.predict(Observation(CropView(image, depth_m, CROP_K, 0, 0), INSTRUCTION))
+
+
+def test_with_nothing_above_the_table_the_window_is_the_crops_centre(tiny_dir: Path, tmp_path: Path) -> None:
+    table, _depth_m = table_view_and_depth()
+    model_dir = windowed_model(tiny_dir, tmp_path)
+    model = RtGraspPredictor(RtGraspPredictorConfig(model=str(model_dir)), model_dir=model_dir, table=table)
+    flat = CropView(np.zeros((400, 400, 3), np.uint8), np.full((400, 400), 0.9, np.float32), CROP_K, 0, 0)
+    assert model.object_window(flat) == ObjectWindow(100.0, 100.0, 200.0)

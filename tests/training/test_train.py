@@ -112,6 +112,28 @@ def test_a_full_run_saves_a_whole_model(workspace: Path) -> None:
     RtGraspPredictor(config, model_dir=workspace / "full" / "model")
 
 
+def test_a_model_trained_on_object_windows_records_the_window_its_predictor_cuts(workspace: Path) -> None:
+    from rtgrasp_robot.geometry.windows import read_window_file
+
+    build_dataset(
+        workspace / "cornell",
+        workspace / "data-window",
+        workspace / "map.csv",
+        BuildSettings(samples_per_image=1, workers=1, object_window_px=180),
+        progress=False,
+    )
+    train(
+        settings(workspace, "windowed", data=str(workspace / "data-window"), strategy="full", max_steps=1, save_steps=100, validate_every=0)
+    )
+    assert read_window_file(workspace / "windowed" / "model") == read_window_file(workspace / "windowed") == 180.0
+    model = RtGraspPredictor(
+        RtGraspPredictorConfig(model=str(workspace / "windowed" / "model")), model_dir=workspace / "windowed" / "model"
+    )
+    assert model.window_side_px == 180.0
+    train(settings(workspace, "whole-crops", strategy="full", max_steps=1, save_steps=100, validate_every=0))
+    assert read_window_file(workspace / "whole-crops" / "model") is None
+
+
 def test_the_loss_covers_the_answer_tokens_only(workspace: Path) -> None:
     import torch
 
