@@ -55,4 +55,15 @@ $R train --data "$W/data-dialogues" --split object-wise --fold 0 --strategy full
 $R train --data "$W/data-dialogues" --split object-wise --fold 0 --strategy full --batch-size 16 --per-device-batch 16 \
   --save-steps 400 --validate-every 800 --validation-samples 16 --variant rt --base "$W/run-rt-conv-dialogues/model" \
   --lr 5e-4 --max-steps 2400 --pose-weight 4 --category-weight 16 --seed 2 --out "$W/run-rt-conv-named"
-$R model export "$W/run-rt-conv-named" --out models/rt-sim-tiny --force
+# 11. rt, stage 4: the object's window. The same images, each crop cut to a square of at least
+#     200 crop px around the object (its box from step 1's depth), enlarged to 400 px, so the model
+#     sees the object at twice the scale (`--object-window 200`); 3,000 steps at lr 5e-4 from stage
+#     3, then the export (`train` writes object_window.json beside the model, and the predictor cuts
+#     the same window around the object it segments in depth).
+$R dataset build "$W/sim-cornell" --out "$W/data-window" --object-map "$W/sim-cornell/objects.csv" --samples-per-image 4 \
+  --variants rt,no-reasoning-a --max-rotation-deg 15 --zoom 0.95,1.05 --max-shift-px 40 --seed 0 --workers 2 \
+  --refinement-fraction 0.3 --correction-fraction 0.3 --object-window 200
+$R train --data "$W/data-window" --split object-wise --fold 0 --strategy full --batch-size 16 --per-device-batch 16 \
+  --save-steps 500 --validate-every 1000 --validation-samples 16 --variant rt --base "$W/run-rt-conv-named/model" \
+  --lr 5e-4 --max-steps 3000 --pose-weight 4 --category-weight 16 --seed 3 --out "$W/run-rt-window"
+$R model export "$W/run-rt-window" --out models/rt-sim-tiny --force
