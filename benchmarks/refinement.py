@@ -124,15 +124,16 @@ def main() -> None:
             )
         ]
         go_home(cell)
-        fmt = cell.predictor.answer_format
         for trial in trials:
             crop, base_T_object = scene(cell, trial)
             first, refined = (runner.run(trial) for runner in runners)
-            turns = runners[1].session.journal.read().finished()[trial.trial_id].turns or ()
+            # the journals' predictions are in the crop; an answer's text is in what the model saw,
+            # which for a model trained on object windows is the window
+            answered = [runner.session.journal.read().finished()[trial.trial_id].prediction for runner in runners]
             row = rows[trial.obj.name]
             row[0] += 1
-            row[1] += hit(trial.obj, grasp_in_object(cell, crop, fmt.parse(turns[1].text), base_T_object))
-            row[2] += hit(trial.obj, grasp_in_object(cell, crop, fmt.parse(turns[-1].text), base_T_object))
+            row[1] += hit(trial.obj, answered[0] and grasp_in_object(cell, crop, answered[0], base_T_object))
+            row[2] += hit(trial.obj, answered[1] and grasp_in_object(cell, crop, answered[1], base_T_object))
             row[3] += first.status is Status.SUCCESS
             row[4] += refined.status is Status.SUCCESS
     print(f"{args.model}: grasp on the named part and lifted, first answer -> after 'grasp the <part> instead'")
