@@ -107,7 +107,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     )
     build.add_argument(
         "--object-window",
-        type=float,
+        type=Real(ge=0.0, le=400.0),
         default=0.0,
         metavar="PX",
         help="make each crop the object's square window of at least PX crop pixels (centred on its rectangles, grown to "
@@ -236,8 +236,6 @@ def handle_build(args: argparse.Namespace) -> int:
         raise UsageError(f"--refinement-fraction must lie in [0, 1], got {args.refinement_fraction}")
     if not 0.0 <= args.correction_fraction <= 1.0:
         raise UsageError(f"--correction-fraction must lie in [0, 1], got {args.correction_fraction}")
-    if not 0.0 <= args.object_window <= 400.0 or not math.isfinite(args.object_window):
-        raise UsageError(f"--object-window takes a side in crop pixels in [0, 400] (0: off), e.g. 200; got {args.object_window}")
     check_output_folder(args.out, force=None)
     variants = None if args.variants is None else tuple(v.strip() for v in args.variants.split(",") if v.strip())
     unknown = [v for v in variants or () if v not in ALL_VARIANTS]

@@ -69,10 +69,12 @@ def test_a_small_run_writes_the_tree_and_says_so(capsys, tmp_path: Path) -> None
     )
     assert "wrote 2 images of 1 objects" in capsys.readouterr().out
     assert sorted(p.name for p in (out / "01").iterdir()) == [
+        "pcd0100box.txt",
         "pcd0100cneg.txt",
         "pcd0100cneg_kinds.txt",
         "pcd0100cpos.txt",
         "pcd0100r.png",
+        "pcd0101box.txt",
         "pcd0101cneg.txt",
         "pcd0101cneg_kinds.txt",
         "pcd0101cpos.txt",

@@ -290,7 +290,7 @@ def test_an_object_window_outside_the_crop_is_one_line(cornell, object_map, tmp_
     args = ["dataset", "build", str(cornell[0]), "--out", str(tmp_path / "w"), "--object-map", str(object_map), "--object-window", side]
     assert main(args) == 2
     err = capsys.readouterr().err.strip()
-    assert "--object-window" in err and "e.g. 200" in err and len(err.splitlines()) == 1 and not (tmp_path / "w").exists()
+    assert "--object-window" in err and "400" in err and len(err.splitlines()) == 1 and not (tmp_path / "w").exists()
 
 
 def test_without_boxes_the_window_is_centred_on_the_rectangles_and_enlarges_them(cornell, object_map, built: Path, tmp_path: Path) -> None:

@@ -179,7 +179,7 @@ def test_the_output_does_not_depend_on_the_workers(inputs, tmp_path: Path) -> No
         )
         trees.append(out)
     files = sorted(p.relative_to(trees[0]) for p in trees[0].rglob("*") if p.is_file() and p.name != "manifest.json")
-    assert len(files) == 17
+    assert len(files) == 21, "4 images of 5 files each (colour, positives, negatives, their kinds, the object's box), and objects.csv"
     for path in files:
         assert (trees[0] / path).read_bytes() == (trees[1] / path).read_bytes(), path
     manifests = [json.loads((t / "manifest.json").read_text()) for t in trees]
