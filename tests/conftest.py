@@ -76,19 +76,9 @@ two of them at once starve each other's control loop (the bridge brakes a motion
 was silent for 0.25 s), so they share one pytest-xdist group and run one after another."""
 
 
-def slow_files_first(items: list[pytest.Item]) -> None:
-    """Reorder ``items`` in place: the files that hold a ``slow`` test first, every file's tests
-    kept together and in their order, so that pytest-xdist hands out its longest work first and no
-    worker is left alone with one long test at the end of a run (longest first: the short tests
-    fill the gaps). pytest-xdist's own reorder still puts an xdist group before single tests."""
-    slow = {getattr(item, "path", None) for item in items if item.get_closest_marker("slow")}
-    items.sort(key=lambda item: getattr(item, "path", None) not in slow)  # stable: True (no slow test) after False
-
-
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Scale every test's pytest-timeout (its own ``timeout`` mark, or the configured default) by
-    :data:`TIME_FACTOR`, put the real-time tests in one xdist group, and the files with slow tests
-    first (:func:`slow_files_first`)."""
+    :data:`TIME_FACTOR`, and put the real-time tests in one xdist group."""
     option = config.getoption("timeout", None)
     default_s = float(option if option is not None else (config.getini("timeout") or 0))
     for item in items:
@@ -104,7 +94,6 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if base_s > 0:
             kept = {k: v for k, v in (mark.kwargs if mark else {}).items() if k != "timeout"}  # e.g. method
             item.add_marker(pytest.mark.timeout(guard_s(base_s), **kept), append=False)
-    slow_files_first(items)
 
 
 BRIDGE_PACKAGE_ROOT = REPO / "drivers" / "franka_bridge"
