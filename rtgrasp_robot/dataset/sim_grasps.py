@@ -2,9 +2,10 @@
 can make, and their rectangles in the image.
 
 A grasp is a top-down closing of the hand at a point of the object, along a direction. Its TCP
-height is the one ``run`` would choose from the depth the camera measures there (the top of the
-object at that point, less ``grasp.depth_below_top_m``, but not below half that height or
-``grasp.min_tcp_height_m``, :func:`~rtgrasp_robot.geometry.deprojection.deproject_grasp`). At that
+height is the one ``run`` would choose from the depth the camera measures (the highest top of the
+object along the closing axis between the open pads, less ``grasp.depth_below_top_m``, but not
+below half that height or ``grasp.min_tcp_height_m``,
+:func:`~rtgrasp_robot.geometry.deprojection.deproject_grasp`). At that
 height the hand, opened to its full opening, must come down with its finger pads and palm clear
 of the object, and close on something between the pads that is narrower than the opening less a
 clearance; then it is ``valid``. The pads and palm are those of the simulated hand
@@ -57,6 +58,8 @@ SITE_STEP_M = 0.012
 """Spacing of grasp centres along a site [m]."""
 ROUND_YAWS = 4
 """Closing directions drawn through the centre of a round part."""
+CLOSING_SAMPLES = 41
+"""Points along the closing axis at which the highest surface between the pads is found (2 mm apart)."""
 
 
 @dataclass(frozen=True)
@@ -114,6 +117,18 @@ def _top_z(part: PartSpec, x: float, y: float) -> float:
 def top_z_m(spec: ObjectSpec, x: float, y: float) -> float:
     """Height of the object's top above (x, y) in its frame, 0 where only the table is [m]."""
     return max(0.0, max(_top_z(p, x, y) for p in spec.shape))
+
+
+def closing_top_z_m(spec: ObjectSpec, centre_xy_m: NDArray, closing_yaw_rad: float) -> float:
+    """Height of the highest surface between the open pads, along the closing axis [m].
+
+    It is what ``run`` reads the grasp's height from
+    (:func:`~rtgrasp_robot.geometry.deprojection.deproject_grasp`, over the hand's full opening):
+    a grasp just inside a bowl's rim closes at the rim's height, not the floor's.
+    """
+    c, s = math.cos(closing_yaw_rad), math.sin(closing_yaw_rad)
+    offsets = np.linspace(-OPENING_M / 2, OPENING_M / 2, CLOSING_SAMPLES)
+    return max(top_z_m(spec, float(centre_xy_m[0] + k * c), float(centre_xy_m[1] + k * s)) for k in offsets)
 
 
 def object_height_m(spec: ObjectSpec) -> float:
@@ -200,7 +215,7 @@ class GraspChecker:
         """
         centre = np.asarray(centre_xy_m, dtype=float)
         top = top_z_m(self.spec, *centre)
-        tcp = tcp_height_m(top, self.grasp)
+        tcp = tcp_height_m(closing_top_z_m(self.spec, centre, closing_yaw_rad), self.grasp)
         half = OPENING_M / 2
         pad_half = FINGER_HALF_M[0]
         pad_z = np.linspace(max(tcp - PAD_BELOW_TCP_M, 1e-4), tcp + PAD_ABOVE_TCP_M, 10)

@@ -7,6 +7,10 @@ crop's +u axis, counter-clockwise on screen (towards -v).
 The chain is: (x, y) -> crop pixel -> robust depth -> camera point (intrinsics) -> base point
 (``base_T_camera``); theta -> a second pixel along the closing axis -> its ray meets the
 horizontal plane through the grasp point -> the closing axis' yaw in the base frame.
+
+The TCP's height comes from the highest surface the camera sees between the open fingers, along
+the closing axis, not from the grasp point alone: a grasp just inside a bowl's rim points at the
+bowl's floor, but the hand must close on the rim.
 """
 
 from __future__ import annotations
@@ -22,6 +26,8 @@ from rtgrasp_robot.geometry.calibration_file import Intrinsics
 from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation, transform_points
 
 AXIS_PROBE_PX = 20.0
+CLOSING_SAMPLES = 41
+"""Points along the closing axis at which the surface between the fingers is read."""
 
 
 @dataclass(frozen=True)
@@ -36,6 +42,8 @@ class GraspTarget:
         depth_m: The robust depth at the grasp centre [m].
         u_px: Grasp centre column in the crop [px].
         v_px: Grasp centre row in the crop [px].
+        closing_top_z_m: Height of the highest surface seen between the open fingers along the
+            closing axis, base frame [m]; the TCP's height follows from it. ``None``: not read.
     """
 
     base_T_grasp: NDArray[np.float64]
@@ -44,6 +52,7 @@ class GraspTarget:
     depth_m: float
     u_px: float
     v_px: float
+    closing_top_z_m: float | None = None
 
 
 def pixel_ray_camera(intrinsics: Intrinsics, u_px: float, v_px: float) -> NDArray[np.float64]:
@@ -73,6 +82,22 @@ def project_to_crop(camera_T_base: NDArray, intrinsics: Intrinsics, point_base_m
     if z <= 0:
         raise ValueError(f"point {point_base_m} is behind the camera")
     return intrinsics.fx_px * x / z + intrinsics.cx_px, intrinsics.fy_px * y / z + intrinsics.cy_px
+
+
+def robust_depths_m(depth_m: NDArray, u_px: NDArray, v_px: NDArray, radius_px: int) -> NDArray[np.float64]:
+    """Median of the valid depths within ``radius_px`` of each (u, v), NaN where there is none [m]."""
+    h, w = depth_m.shape
+    du, dv = np.meshgrid(np.arange(-radius_px, radius_px + 1), np.arange(-radius_px, radius_px + 1))
+    disc = du**2 + dv**2 <= radius_px**2
+    uu = np.rint(np.asarray(u_px, dtype=float))[:, None] + du[disc]
+    vv = np.rint(np.asarray(v_px, dtype=float))[:, None] + dv[disc]
+    inside = (uu >= 0) & (uu < w) & (vv >= 0) & (vv < h)
+    values = depth_m[np.clip(vv, 0, h - 1).astype(int), np.clip(uu, 0, w - 1).astype(int)].astype(float)
+    values[~(inside & np.isfinite(values) & (values > 0))] = np.nan
+    medians = np.full(len(values), np.nan)
+    seen = ~np.all(np.isnan(values), axis=1)
+    medians[seen] = np.nanmedian(values[seen], axis=1)
+    return medians
 
 
 def robust_depth_m(depth_m: NDArray, u_px: float, v_px: float, radius_px: int) -> float:
@@ -108,21 +133,27 @@ class DeprojectionSettings:
         min_tcp_z_m: Lowest allowed TCP height in the base frame [m].
         table_z_m: Height of the table top in the base frame [m]; ``None``: no table to keep
             half the height above.
+        closing_span_m: Length of the closing axis, centred on the grasp, whose highest seen
+            surface sets the TCP's height [m]: the hand's full opening. 0: the grasp point's
+            surface alone.
 
     Raises:
-        ValueError: A window under 1 px, or a negative ``depth_below_top_m``.
+        ValueError: A window under 1 px, or a negative ``depth_below_top_m`` or ``closing_span_m``.
     """
 
     depth_window_px: int = 4
     depth_below_top_m: float = 0.0
     min_tcp_z_m: float = -math.inf
     table_z_m: float | None = None
+    closing_span_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.depth_window_px < 1:
             raise ValueError(f"depth_window_px must be at least 1, got {self.depth_window_px}")
         if not self.depth_below_top_m >= 0.0:  # also NaN
             raise ValueError(f"depth_below_top_m must be at least 0 m, got {self.depth_below_top_m}")
+        if not self.closing_span_m >= 0.0:
+            raise ValueError(f"closing_span_m must be at least 0 m, got {self.closing_span_m}")
 
     def tcp_z_m(self, surface_z_m: float) -> float:
         """The TCP height at which the fingers close on a surface at ``surface_z_m`` [m], base frame."""
@@ -131,7 +162,45 @@ class DeprojectionSettings:
 
 
 DEFAULT_DEPROJECTION = DeprojectionSettings()
-"""A 4 px window, the TCP at the measured surface, no lowest height and no table."""
+"""A 4 px window, the TCP at the measured surface at the grasp point, no lowest height and no table."""
+
+
+def closing_top_z_m(
+    depth_m: NDArray,
+    intrinsics: Intrinsics,
+    base_T_camera: NDArray,
+    surface_base_m: NDArray,
+    yaw_rad: float,
+    settings: DeprojectionSettings,
+) -> float:
+    """Height of the highest surface seen along the closing axis between the open fingers [m].
+
+    The axis is sampled at :data:`CLOSING_SAMPLES` points over ``settings.closing_span_m``, in
+    the horizontal plane of the grasp point; each point's pixel gives a robust depth, and that
+    depth a point in the base frame. Points outside the crop or without depth are skipped.
+
+    Returns:
+        The highest of those points' heights and the grasp point's own, base frame [m].
+    """
+    if settings.closing_span_m == 0.0:
+        return float(surface_base_m[2])
+    offsets = np.linspace(-settings.closing_span_m / 2, settings.closing_span_m / 2, CLOSING_SAMPLES)
+    axis = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
+    along_base = np.asarray(surface_base_m, dtype=float) + offsets[:, None] * axis
+    along_camera = transform_points(np.linalg.inv(base_T_camera), along_base)
+    along_camera = along_camera[along_camera[:, 2] > 0]
+    z = along_camera[:, 2]
+    u = intrinsics.fx_px * along_camera[:, 0] / z + intrinsics.cx_px
+    v = intrinsics.fy_px * along_camera[:, 1] / z + intrinsics.cy_px
+    depths = robust_depths_m(depth_m, u, v, settings.depth_window_px)
+    seen = np.isfinite(depths)
+    if not seen.any():
+        return float(surface_base_m[2])
+    rays = np.column_stack(
+        [(u[seen] - intrinsics.cx_px) / intrinsics.fx_px, (v[seen] - intrinsics.cy_px) / intrinsics.fy_px, np.ones(seen.sum())]
+    )
+    points = transform_points(base_T_camera, depths[seen, None] * rays)
+    return max(float(surface_base_m[2]), float(points[:, 2].max()))
 
 
 def deproject_grasp(
@@ -176,8 +245,9 @@ def deproject_grasp(
     axis_point = origin + along * ray2
     yaw = math.atan2(axis_point[1] - surface[1], axis_point[0] - surface[0])
 
+    top_z_m = closing_top_z_m(depth_m, intrinsics, base_T_camera, surface, yaw, settings)
     tcp = surface.copy()
-    tcp[2] = settings.tcp_z_m(float(surface[2]))
+    tcp[2] = settings.tcp_z_m(top_z_m)
     return GraspTarget(
         base_T_grasp=make_transform(top_down_rotation(yaw), tcp),
         surface_point_base_m=surface,
@@ -185,4 +255,5 @@ def deproject_grasp(
         depth_m=depth,
         u_px=u,
         v_px=v,
+        closing_top_z_m=top_z_m,
     )

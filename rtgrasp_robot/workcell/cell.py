@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from franka_bridge.facts import FRANKA_HAND
+
 from rtgrasp_robot.cameras.camera import Camera
 from rtgrasp_robot.drivers.driver import Driver
 from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
@@ -50,13 +52,15 @@ class Workcell:
 
     @property
     def deprojection_settings(self) -> DeprojectionSettings:
-        """The depth window and the lowest TCP height of a grasp, from the ``grasp`` and ``table`` sections."""
+        """The depth window, the lowest TCP height and the span of the closing axis whose highest surface
+        sets the TCP height (the hand's full opening), from the ``grasp`` and ``table`` sections."""
         g, table_z_m = self.config.grasp, self.config.table.origin_m[2]
         return DeprojectionSettings(
             depth_window_px=g.depth_window_px,
             depth_below_top_m=g.depth_below_top_m,
             min_tcp_z_m=table_z_m + g.min_tcp_height_m,
             table_z_m=table_z_m,
+            closing_span_m=FRANKA_HAND.max_width_m,
         )
 
     def deproject(self, prediction: GraspPrediction, crop: CropView) -> GraspTarget:

@@ -92,7 +92,10 @@ class GraspConfig:
     pregrasp_height_m: float = setting(0.10, help="pre-grasp height above the grasp [m]", gt=0.0, le=0.3)
     lift_height_m: float = setting(0.15, help="lift height after closing [m]", gt=0.0, le=0.4)
     depth_below_top_m: float = setting(
-        0.035, help="how far below the measured top surface the TCP closes, at most half the object's height [m]", ge=0.0, le=0.1
+        0.035,
+        help="how far below the highest surface seen between the open fingers the TCP closes, at most half that surface's height [m]",
+        ge=0.0,
+        le=0.1,
     )
     min_tcp_height_m: float = setting(
         0.012, help="lowest TCP height above the table [m]; the Franka finger pads reach 9.5 mm below the TCP", ge=0.0, le=0.1

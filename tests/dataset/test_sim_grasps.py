@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.dataset.sim_catalogue import make_object
-from rtgrasp_robot.dataset.sim_grasps import CLEARANCE_M, OPENING_M, GraspChecker, object_grasps, tcp_height_m
-from rtgrasp_robot.objects.object_set import load_objects
+from rtgrasp_robot.dataset.sim_grasps import CLEARANCE_M, OPENING_M, GraspChecker, closing_top_z_m, object_grasps, tcp_height_m
+from rtgrasp_robot.objects.object_set import BoxPart, ObjectSpec, load_objects
 from rtgrasp_robot.workcell.schema import GraspConfig
 from tests.conftest import HOUSEHOLD
 
@@ -150,3 +150,16 @@ def test_every_negative_says_why_it_fails_as_the_app_would_tell_the_model() -> N
     assert mug.check((0.3, 0.3), 0.0).failure is FailureKind.OFF_OBJECT
     assert bowl.check((0.0, 0.0), 0.0).failure is FailureKind.TOO_WIDE
     assert mug.check((0.049, 0.0), math.pi / 2, forbidden=True).failure is FailureKind.WRONG_PART
+
+
+def test_the_tcp_height_comes_from_the_highest_part_between_the_open_pads() -> None:
+    low = BoxPart(pos=(-0.02, 0.0, 0.01), size=(0.04, 0.04, 0.02))
+    wall = BoxPart(pos=(0.01, 0.0, 0.04), size=(0.02, 0.04, 0.08))
+    spec = ObjectSpec(name="step", category="box", mass_kg=0.1, rgba=(0.5, 0.5, 0.5, 1.0), shape=(low, wall), placements=())
+    checker = GraspChecker(spec)
+    towards_the_wall = checker.check((-0.02, 0.0), 0.0)
+    assert towards_the_wall.top_z_m == pytest.approx(0.02), "the grasp point is on the low box"
+    assert closing_top_z_m(spec, np.array([-0.02, 0.0]), 0.0) == pytest.approx(0.08)
+    assert towards_the_wall.tcp_z_m == pytest.approx(0.08 - GraspConfig().depth_below_top_m), "the fingers close at the wall's height"
+    along_the_low_box = checker.check((-0.02, 0.0), math.pi / 2)
+    assert along_the_low_box.tcp_z_m == pytest.approx(tcp_height_m(0.02, GraspConfig())), "no taller part lies along this axis"

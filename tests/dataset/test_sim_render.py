@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import cv2
@@ -10,7 +11,8 @@ import pytest
 
 from rtgrasp_robot.dataset.augment import CROP_PX, affine
 from rtgrasp_robot.dataset.cornell import IMAGE_HEIGHT_PX, IMAGE_WIDTH_PX
-from rtgrasp_robot.dataset.sim_grasps import GraspChecker, grasp_rect
+from rtgrasp_robot.dataset.sim_catalogue import make_object
+from rtgrasp_robot.dataset.sim_grasps import OPENING_M, GraspChecker, grasp_rect
 from rtgrasp_robot.dataset.sim_render import SceneRenderer, image_window, table_depth_m
 from rtgrasp_robot.geometry.deprojection import DeprojectionSettings, deproject_grasp
 from rtgrasp_robot.geometry.transforms import invert, make_transform, wrap_half_pi
@@ -74,17 +76,10 @@ def test_the_table_depth_is_the_rendered_empty_table(sim_cell, renderer) -> None
     np.testing.assert_allclose(frame.depth_m[far_corner], table[far_corner], atol=0.0006)
 
 
-@pytest.mark.parametrize(
-    "name, centre, yaw",
-    [("red_mug", (0.049, 0.0), math.pi / 2), ("soda_can", (0.0, 0.0), 0.7), ("wooden_spatula", (-0.06, 0.0), math.pi / 2)],
-)
-def test_a_rectangle_deprojects_to_its_grasp_as_run_would(sim_cell, renderer, name, centre, yaw) -> None:
-    window, scene = renderer
-    obj = next(o for o in load_objects(HOUSEHOLD).objects if o.name == name)
-    g = GraspChecker(obj).check(centre, yaw)
-    assert g.valid
+def deprojected(window, scene, obj, g, placement):
+    """Render ``obj`` at ``placement``, draw ``g``'s rectangle and deproject it as ``run`` would."""
     scene.load(obj)
-    frame, base_T_object = scene.render(obj.placements[1])
+    frame, base_T_object = scene.render(placement)
     k = window.calibration.intrinsics
     rect = grasp_rect(g, base_T_object, invert(window.calibration.base_T_camera), k)
     target = deproject_grasp(
@@ -94,8 +89,21 @@ def test_a_rectangle_deprojects_to_its_grasp_as_run_would(sim_cell, renderer, na
         frame.depth_m,
         k,
         window.calibration.base_T_camera,
-        DeprojectionSettings(depth_below_top_m=0.035, min_tcp_z_m=0.012, table_z_m=0.0),
+        DeprojectionSettings(depth_below_top_m=0.035, min_tcp_z_m=0.012, table_z_m=0.0, closing_span_m=OPENING_M),
     )
+    return target, base_T_object, rect
+
+
+@pytest.mark.parametrize(
+    "name, centre, yaw",
+    [("red_mug", (0.049, 0.0), math.pi / 2), ("soda_can", (0.0, 0.0), 0.7), ("wooden_spatula", (-0.06, 0.0), math.pi / 2)],
+)
+def test_a_rectangle_deprojects_to_its_grasp_as_run_would(sim_cell, renderer, name, centre, yaw) -> None:
+    window, scene = renderer
+    obj = next(o for o in load_objects(HOUSEHOLD).objects if o.name == name)
+    g = GraspChecker(obj).check(centre, yaw)
+    assert g.valid
+    target, base_T_object, rect = deprojected(window, scene, obj, g, obj.placements[1])
     expected = base_T_object @ np.array([*centre, g.top_z_m, 1.0])
     np.testing.assert_allclose(target.base_T_grasp[:2, 3], expected[:2], atol=0.003)
     assert target.base_T_grasp[2, 3] == pytest.approx(g.tcp_z_m, abs=0.003)
@@ -103,3 +111,17 @@ def test_a_rectangle_deprojects_to_its_grasp_as_run_would(sim_cell, renderer, na
     assert abs(wrap_half_pi(target.yaw_rad - yaw_base)) < math.radians(2)
     pad_px = rect.h
     assert 10.0 < pad_px < 16.0, "an 18 mm pad is 12-13 px on the table"
+
+
+def test_a_grasp_at_a_bowls_inner_rim_closes_on_the_rim_in_the_labels_and_in_run(sim_cell, renderer) -> None:
+    window, scene = renderer
+    bowl = make_object("bowl", "bowl_test", np.random.default_rng(5)).spec
+    bowl = dataclasses.replace(bowl, placements=load_objects(HOUSEHOLD).objects[0].placements)
+    rim = bowl.shape[0]
+    rim_top_m = rim.pos[2] + rim.height / 2
+    g = GraspChecker(bowl).check((rim.inner_radius_m + 0.001, 0.0), 0.0)
+    assert g.valid, "one pad inside the wall, one outside, at the rim's height"
+    assert g.tcp_z_m == pytest.approx(max(rim_top_m - 0.035, rim_top_m / 2))
+    target, _, _ = deprojected(window, scene, bowl, g, bowl.placements[1])
+    assert target.closing_top_z_m == pytest.approx(rim_top_m, abs=0.003)
+    assert target.base_T_grasp[2, 3] == pytest.approx(g.tcp_z_m, abs=0.003)

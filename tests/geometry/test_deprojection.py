@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from rtgrasp_robot.errors import NoDepthError
 from rtgrasp_robot.geometry.calibration_file import Intrinsics
-from rtgrasp_robot.geometry.deprojection import DeprojectionSettings, deproject_grasp, project_to_crop, robust_depth_m
+from rtgrasp_robot.geometry.deprojection import DeprojectionSettings, deproject_grasp, project_to_crop, robust_depth_m, robust_depths_m
 from rtgrasp_robot.geometry.transforms import invert, transform_points, wrap_half_pi
 
 POSITION_ATOL_M = 0.001
@@ -105,7 +105,52 @@ def test_the_tcp_never_closes_below_half_the_surfaces_height_above_the_table() -
     assert settings.tcp_z_m(0.06) == pytest.approx(0.03)
 
 
-@pytest.mark.parametrize("bad, match", [({"depth_window_px": 0}, "depth_window_px"), ({"depth_below_top_m": -0.01}, "depth_below_top_m")])
+def rim_and_floor_depth(rim_z_m: float, floor_z_m: float, step_u_px: int) -> np.ndarray:
+    """A rim's top at ``rim_z_m`` left of column ``step_u_px``, and a bowl's floor at ``floor_z_m`` right of it."""
+    depth = plane_depth(floor_z_m)
+    depth[:, :step_u_px] = plane_depth(rim_z_m)[:, :step_u_px]
+    return depth
+
+
+def test_the_tcp_height_comes_from_the_highest_surface_between_the_open_fingers() -> None:
+    depth = rim_and_floor_depth(0.06, 0.016, 190)
+    inside = DeprojectionSettings(depth_below_top_m=0.035, table_z_m=0.0, closing_span_m=0.08)
+    across_the_rim = deproject_grasp(0.5, 0.5, 0.0, depth, CROP, BASE_T_CAMERA, inside)
+    assert across_the_rim.surface_point_base_m[2] == pytest.approx(0.016, abs=1e-6), "the grasp point is on the floor"
+    assert across_the_rim.closing_top_z_m == pytest.approx(0.06, abs=5e-4)
+    assert across_the_rim.base_T_grasp[2, 3] == pytest.approx(0.03, abs=5e-4), "half the rim's 6 cm, not the floor's"
+    along_the_rim = deproject_grasp(0.5, 0.5, math.pi / 2, depth, CROP, BASE_T_CAMERA, inside)
+    assert along_the_rim.base_T_grasp[2, 3] == pytest.approx(0.016 / 2, abs=5e-4), "nothing higher lies along this closing axis"
+    point_only = deproject_grasp(0.5, 0.5, 0.0, depth, CROP, BASE_T_CAMERA, DeprojectionSettings(depth_below_top_m=0.035, table_z_m=0.0))
+    assert point_only.base_T_grasp[2, 3] == pytest.approx(0.008, abs=1e-6)
+
+
+def test_the_closing_axis_reads_only_what_the_crop_sees() -> None:
+    depth = rim_and_floor_depth(0.06, 0.016, 10)
+    depth[:, :10] = 0.0
+    settings = DeprojectionSettings(table_z_m=0.0, closing_span_m=0.08)
+    target = deproject_grasp(0.02, 0.5, 0.0, depth, CROP, BASE_T_CAMERA, settings)
+    assert target.closing_top_z_m == pytest.approx(0.016, abs=5e-4), "pixels without depth and beyond the crop are skipped"
+
+
+def test_robust_depths_are_the_medians_of_valid_pixels_and_nan_without_any() -> None:
+    depth = np.full((50, 50), 0.8)
+    depth[0:12, 0:12] = 0.0
+    depth[40, 40] = 5.0
+    medians = robust_depths_m(depth, np.array([40.0, 3.0, -30.0]), np.array([40.0, 3.0, 3.0]), 3)
+    assert medians[0] == pytest.approx(0.8)
+    assert np.isnan(medians[1]) and np.isnan(medians[2])
+    assert medians[0] == robust_depth_m(depth, 40.0, 40.0, 3)
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ({"depth_window_px": 0}, "depth_window_px"),
+        ({"depth_below_top_m": -0.01}, "depth_below_top_m"),
+        ({"closing_span_m": -0.01}, "closing_span_m"),
+    ],
+)
 def test_settings_a_deprojection_cannot_use_are_refused(bad, match) -> None:
     with pytest.raises(ValueError, match=match):
         DeprojectionSettings(**bad)
