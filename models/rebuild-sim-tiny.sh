@@ -6,7 +6,10 @@
 #   bash models/rebuild-sim-tiny.sh [WORK_DIR]        (default WORK_DIR: ./work-sim-tiny)
 # On the 2-core development machine, shared with other jobs, the no-reasoning-a steps took about 2 hours and
 # the rt steps (7-10) about 2.5 hours (BENCHMARKS.md). Each `dataset build` prints the dataset's hash; the
-# run cards hold the hashes the shipped models were trained on.
+# run cards hold the hashes the shipped models were trained on. Since the labeller reads a grasp's height
+# from the highest surface between the open pads (as `run` does, 2026-12-24, after the shipped models were
+# trained), step 1 labels one of its 700 objects differently (toy_010: one grasp's rectangle is 75 mm wide,
+# not 74, in its 4 images), so the hashes printed now differ from the cards'.
 set -euo pipefail
 export MUJOCO_GL="${MUJOCO_GL:-egl}" OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
 W="${1:-work-sim-tiny}"
