@@ -10,7 +10,8 @@ horizontal plane through the grasp point -> the closing axis' yaw in the base fr
 
 The TCP's height comes from the highest surface the camera sees between the open fingers, along
 the closing axis, not from the grasp point alone: a grasp just inside a bowl's rim points at the
-bowl's floor, but the hand must close on the rim.
+bowl's floor, but the hand must close on the rim. Anything else the axis crosses within the
+opening (a neighbouring object) raises the TCP as well, as it would stop the hand coming down.
 """
 
 from __future__ import annotations
