@@ -18,8 +18,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-MAX_GEOMS = 10_000
-"""Geoms a scene can hold (``mujoco.Renderer``'s default)."""
+MIN_SCENE_GEOMS = 1_000
+"""Geoms a scene holds at the least. ``mujoco.Renderer`` allocates 10,000, which took about 21 ms
+of every model change (a new object); a scene that fills up is made again twice as large and
+drawn again (:meth:`RgbdRenderer._update`), so no geom is ever left out."""
 
 
 def metric_depth_m(model: Any, ndc_depth: NDArray[np.float32], orthographic: bool) -> NDArray[np.float32]:
@@ -49,6 +51,11 @@ def metric_depth_m(model: Any, ndc_depth: NDArray[np.float32], orthographic: boo
     c_reversed = np.float32(-0.5) * c - np.float32(0.5)
     d_reversed = np.float32(-0.5) * d
     return (d_reversed / (z + c_reversed)).astype(np.float32)
+
+
+def scene_capacity(model: Any) -> int:
+    """Geoms a new scene of ``model`` is made for: four per model geom, :data:`MIN_SCENE_GEOMS` at the least."""
+    return max(MIN_SCENE_GEOMS, 4 * int(model.ngeom))
 
 
 class RgbdRenderer:
@@ -123,7 +130,7 @@ class RgbdRenderer:
         mj = self._mj
         self._free_contexts()
         self._model = model
-        self._scene = mj.MjvScene(model=model, maxgeom=MAX_GEOMS)
+        self._scene = mj.MjvScene(model=model, maxgeom=scene_capacity(model))
         self._option = mj.MjvOption()
 
     def _context(self, width_px: int, height_px: int) -> Any:
@@ -144,8 +151,8 @@ class RgbdRenderer:
 
     def _draw(self, data: Any, view: Any, rect: Any, context: Any, *, segmented: bool) -> None:
         """Update the scene from ``data`` and draw it; segmented (flat ids) for the depth pass."""
-        mj, scene = self._mj, self._scene
-        mj.mjv_updateScene(self._model, data, self._option, None, view, mj.mjtCatBit.mjCAT_ALL.value, scene)
+        mj = self._mj
+        scene = self._update(data, view)
         flags = scene.flags.copy()
         if segmented:
             scene.flags[mj.mjtRndFlag.mjRND_SEGMENT] = True
@@ -156,6 +163,20 @@ class RgbdRenderer:
             mj.mjr_render(rect, scene, context)
         finally:
             np.copyto(scene.flags, flags)
+
+    def _update(self, data: Any, view: Any) -> Any:
+        """The scene updated from ``data``, made again twice as large while it is full.
+
+        MuJoCo drops the geoms past a scene's capacity: a full scene may have lost some, so it is
+        never drawn.
+        """
+        mj = self._mj
+        while True:
+            scene = self._scene
+            mj.mjv_updateScene(self._model, data, self._option, None, view, mj.mjtCatBit.mjCAT_ALL.value, scene)
+            if scene.ngeom < scene.maxgeom:
+                return scene
+            self._scene = mj.MjvScene(model=self._model, maxgeom=2 * scene.maxgeom)
 
     def _free_contexts(self) -> None:
         for context in self._contexts.values():

@@ -10,7 +10,7 @@ import pytest
 
 from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.sim.mujoco_render import RgbdRenderer
-from rtgrasp_robot.sim.mujoco_world import render_rgbd, window_camera
+from rtgrasp_robot.sim.mujoco_world import render_rgbd, sensor_depth_m, window_camera
 from tests.conftest import HOUSEHOLD, place
 
 
@@ -82,3 +82,21 @@ def test_a_size_past_the_offscreen_buffer_or_an_unknown_camera_is_refused(sim_ce
             renderer.render(world.model, world.data, "nowhere", 10, 10)
     finally:
         renderer.close()
+
+
+def test_a_scene_too_small_for_the_model_is_made_again_larger(sim_cell, monkeypatch) -> None:
+    from rtgrasp_robot.sim import mujoco_render
+
+    world = sim_cell.world
+    mug = next(o for o in load_objects(HOUSEHOLD).objects if o.name == "red_mug")
+    place(sim_cell, mug, mug.placements[0])
+    monkeypatch.setattr(mujoco_render, "scene_capacity", lambda model: 2)  # fewer than the table, the hand and the mug
+    renderer = RgbdRenderer(world._mj)
+    try:
+        color, depth = renderer.render(world.model, world.data, "kinect", 320, 240)
+        assert renderer._scene.maxgeom > world.model.ngeom
+    finally:
+        renderer.close()
+    with world._mj.Renderer(world.model, 240, 320) as reference:
+        expected_color, expected_depth = render_rgbd(reference, world.data, "kinect")
+    assert np.array_equal(color, expected_color) and np.array_equal(sensor_depth_m(depth), expected_depth)
