@@ -5,8 +5,9 @@ named after the link. :class:`ArmModel` poses them: every joint's ``parent_link_
 with its two frame names, statically at the trial's start (``<arm>/tf_static``), and for the
 movable joints over ``robot_time``, sent column-wise, one ``send_columns`` per joint, at
 ``<arm>/joints/<joint name>``. The static pose comes from Pinocchio on the same URDF; the
-motions' transforms from Rerun's own URDF maths, all of a joint's samples in one call (a Python
-loop of Pinocchio calls per sample was most of the log stage); the fingers from the gripper width.
+motions' transforms from each joint's URDF origin and axis, all of a joint's samples in one numpy
+expression (a Python loop of Pinocchio calls per sample was most of the log stage; Rerun's own URDF
+maths took about 1 ms a joint, mostly turning its lists into arrays); the fingers from the gripper width.
 
 A file holds two arms: :data:`~rtgrasp_robot.record.entities.ARM_EXECUTED`, what the robot
 did, and :data:`~rtgrasp_robot.record.entities.ARM_PLANNED`, a translucent ghost that follows
@@ -42,6 +43,8 @@ if TYPE_CHECKING:
 
 ARM_PERIOD_S = 0.02
 """Spacing of the logged arm poses [s] (50 Hz)."""
+STATIC_POSES_KEPT = 8
+"""How many start poses' static columns an :class:`ArmModel` keeps (two arms each)."""
 PLANNED_FRAME_PREFIX = "planned/"
 GHOST_RGBA = (80, 160, 255, 70)
 ARM_RGBA = (200, 200, 205, 255)
@@ -117,6 +120,83 @@ class _Joint:
     """``"fixed"``, ``"revolute"`` (an arm joint) or ``"prismatic"`` (a finger)."""
 
 
+@dataclass(frozen=True)
+class JointAxis:
+    """A moving URDF joint's fixed part: ``parent_link_T_joint`` and the axis it turns about or slides along.
+
+    Attributes:
+        origin_m: The joint origin's translation in the parent link (3,) [m].
+        origin_xyzw: Its rotation as a quaternion ``xyzw`` (4,).
+        origin_rotation: The same rotation as a matrix (3, 3).
+        axis: The unit axis in the joint frame (3,).
+        prismatic: Whether it slides (else it turns).
+    """
+
+    origin_m: NDArray[np.float64]
+    origin_xyzw: NDArray[np.float64]
+    origin_rotation: NDArray[np.float64]
+    axis: NDArray[np.float64]
+    prismatic: bool
+
+    @classmethod
+    def of(cls, joint: Any) -> JointAxis:
+        """The fixed part of a ``rerun.urdf.UrdfJoint``."""
+        roll, pitch, yaw = joint.origin_rpy
+        xyzw = quaternion_product(
+            _axis_quaternion(np.array([0.0, 0.0, 1.0]), np.array([yaw])),
+            quaternion_product(
+                _axis_quaternion(np.array([0.0, 1.0, 0.0]), np.array([pitch])),
+                _axis_quaternion(np.array([1.0, 0.0, 0.0]), np.array([roll])),
+            ),
+        )[0]
+        axis = np.asarray(joint.axis, dtype=float)
+        return cls(
+            np.asarray(joint.origin_xyz, dtype=float), xyzw, _rotation_matrix(xyzw), axis / np.linalg.norm(axis), joint.joint_type == "prismatic"
+        )
+
+    def transforms(self, values: NDArray) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``parent_link_T_child_link`` at each joint value (N,) [rad, or m when prismatic]:
+        translations (N, 3) [m] and quaternions ``xyzw`` (N, 4)."""
+        values = np.asarray(values, dtype=float)
+        n = len(values)
+        if self.prismatic:
+            translation = self.origin_m + np.outer(values, self.origin_rotation @ self.axis)
+            return translation, np.tile(self.origin_xyzw, (n, 1))
+        return np.tile(self.origin_m, (n, 1)), quaternion_product(self.origin_xyzw[None], _axis_quaternion(self.axis, values))
+
+
+def quaternion_product(a: NDArray, b: NDArray) -> NDArray[np.float64]:
+    """Hamilton products ``a b`` of quaternions ``xyzw`` (N, 4) or (1, 4), row by row."""
+    ax, ay, az, aw = np.moveaxis(np.asarray(a, dtype=float), -1, 0)
+    bx, by, bz, bw = np.moveaxis(np.asarray(b, dtype=float), -1, 0)
+    return np.stack(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ],
+        axis=-1,
+    )
+
+
+def _axis_quaternion(axis: NDArray, angles_rad: NDArray) -> NDArray[np.float64]:
+    """Quaternions ``xyzw`` (N, 4) of turns by ``angles_rad`` (N,) about a unit ``axis`` (3,)."""
+    half = np.asarray(angles_rad, dtype=float)[:, None] / 2
+    return np.hstack([np.sin(half) * axis, np.cos(half)])
+
+
+def _rotation_matrix(xyzw: NDArray) -> NDArray[np.float64]:
+    x, y, z, w = xyzw
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
 class ArmModel:
     """The arm's geometry for Rerun and its link transforms from Pinocchio.
 
@@ -135,7 +215,7 @@ class ArmModel:
 
         self.name = name
         self._chunks: dict[str, list[Any]] = {}
-        self._trees: dict[str, Any] = {}
+        self._static: dict[tuple[str, tuple[float, ...], float], Any] = {}
         with tempfile.TemporaryDirectory() as tmp:
             for arm, rgba in ((E.ARM_EXECUTED, ARM_RGBA), (E.ARM_PLANNED, GHOST_RGBA)):
                 drawable = Path(tmp) / f"{arm.replace('/', '_')}.urdf"
@@ -143,7 +223,6 @@ class ArmModel:
                 tree = UrdfTree.from_file_path(drawable, frame_prefix=self.frame(arm, ""))
                 stream = tree.stream(include_joint_transforms=False)
                 self._chunks[arm] = [c.with_entity_path(f"/{arm}{c.entity_path}") for c in stream]
-                self._trees[arm] = tree
         self.root_link = tree.root_link().name
         self.model = pin.buildModelFromUrdf(str(urdf_path))
         self.data = self.model.createData()
@@ -154,6 +233,7 @@ class ArmModel:
             for j in tree.joints()
         ]
         self._q_index = {j.name: self.model.joints[self.model.getJointId(j.name)].idx_q for j in self.joints if j.kind != "fixed"}
+        self._axes = {j.name: JointAxis.of(j) for j in tree.joints() if j.joint_type in ("revolute", "continuous", "prismatic")}
 
     def frame(self, arm: str, link: str) -> str:
         """The Rerun frame name of ``link`` in ``arm``."""
@@ -168,11 +248,23 @@ class ArmModel:
             gripper_width_m: Gripper opening they show there [m].
         """
         rr = _rr()
-        transforms = self.link_transforms(np.asarray(q_rad, dtype=float)[None], np.array([gripper_width_m]))
         for arm, chunks in self._chunks.items():
             rec.send_chunks(chunks)
             rec.log(f"{arm}/mount", rr.Transform3D(parent_frame=WORLD_FRAME, child_frame=self.frame(arm, self.root_link)), static=True)
-            rec.send_columns(f"{arm}/tf_static", indexes=[], columns=self._columns(arm, self.joints, transforms))
+            rec.send_columns(f"{arm}/tf_static", indexes=[], columns=self._static_columns(arm, q_rad, gripper_width_m))
+
+    def _static_columns(self, arm: str, q_rad: NDArray, gripper_width_m: float) -> Any:
+        """Every joint's transform at one pose, as ``Transform3D`` columns; the columns of the last
+        :data:`STATIC_POSES_KEPT` poses are kept (each trial starts at home)."""
+        key = (arm, tuple(np.asarray(q_rad, dtype=float).tolist()), float(gripper_width_m))
+        columns = self._static.pop(key, None)
+        if columns is None:
+            transforms = self.link_transforms(np.asarray(q_rad, dtype=float)[None], np.array([gripper_width_m]))
+            columns = self._columns(arm, self.joints, transforms)
+        self._static[key] = columns  # last, as the most recently used
+        while len(self._static) > STATIC_POSES_KEPT:
+            del self._static[next(iter(self._static))]
+        return columns
 
     def link_transforms(self, q_rad: NDArray, gripper_width_m: NDArray, kind: str | None = None) -> dict[str, tuple[NDArray, NDArray]]:
         """``parent_link_T_child_link`` of the URDF's joints at each sample, by Pinocchio.
@@ -216,16 +308,24 @@ class ArmModel:
 
     def _send(self, rec: Any, arm: str, kind: str, times_s: NDArray, q_rad: NDArray, width_m: NDArray) -> None:
         """One ``send_columns`` per joint of ``kind``, its transforms computed for all samples at
-        once by Rerun's URDF maths (they agree with Pinocchio's, ``tests/record/test_arm.py``)."""
+        once from the joint's URDF origin and axis (they agree with Rerun's URDF maths and
+        Pinocchio's, ``tests/record/test_arm.py``)."""
         rr = _rr()
-        tree = self._trees[arm]
         arm_joints = [j for j in self.joints if j.kind == "revolute"]
+        time_column = rr.TimeColumn(E.ROBOT_TIME, duration=times_s)
         for j in (j for j in self.joints if j.kind == kind):
             values = q_rad[:, arm_joints.index(j)] if kind == "revolute" else width_m / 2  # each finger moves half
+            translation, quaternion = self._axes[j.name].transforms(values)
+            frames = (self.frame(arm, j.parent_link), self.frame(arm, j.child_link))
             rec.send_columns(
                 f"{arm}/joints/{j.name}",
-                indexes=[rr.TimeColumn(E.ROBOT_TIME, duration=times_s)],
-                columns=tree.get_joint_by_name(j.name).compute_transform_columns(values.tolist(), clamp=False),
+                indexes=[time_column],
+                columns=rr.Transform3D.columns(
+                    translation=translation,
+                    quaternion=quaternion,
+                    parent_frame=[frames[0]] * len(values),
+                    child_frame=[frames[1]] * len(values),
+                ),
             )
 
     def _columns(self, arm: str, joints: list[_Joint], transforms: dict[str, tuple[NDArray, NDArray]]) -> Any:

@@ -162,3 +162,32 @@ def test_the_fingers_follow_each_gripper_event_linearly() -> None:
     times, widths = finger_samples(np.array([1.0, 1.1, 2.0, 2.0]), np.array([0.08, 0.02, 0.02, 0.06]))
     assert list(times) == pytest.approx([1.0, 1.02, 1.04, 1.06, 1.08, 1.1, 2.0])
     assert widths[2] == pytest.approx(0.08 - 0.06 * 0.4)
+
+
+def test_the_logged_motion_transforms_agree_with_rerun_s_urdf_maths_at_every_sample(panda) -> None:
+    from rerun.urdf import UrdfTree
+
+    from rtgrasp_robot.record.arm import JointAxis
+
+    tree = UrdfTree.from_file_path(find_panda_urdf())
+    moving = [j for j in tree.joints() if j.joint_type != "fixed"]
+    assert {j.joint_type for j in moving} == {"revolute", "prismatic"}
+    for joint in moving:
+        values = np.linspace(-2.5, 2.5, 9) if joint.joint_type == "revolute" else np.linspace(0.0, 0.04, 5)
+        translation, quaternion = JointAxis.of(joint).transforms(values)
+        for i, value in enumerate(values):
+            theirs = joint.compute_transform(float(value), clamp=False)
+            np.testing.assert_allclose(translation[i], theirs.translation.pa_array.to_pylist()[0], atol=POSITION_ATOL_M)
+            expected = np.asarray(theirs.quaternion.pa_array.to_pylist()[0])
+            assert abs(np.dot(quaternion[i], expected)) == pytest.approx(1.0, abs=ROTATION_ATOL), (joint.name, value)
+
+
+def test_each_file_holds_its_own_static_pose_when_the_poses_repeat(tmp_path: Path, panda) -> None:
+    poses = [HOME_Q_RAD, HOME_Q_RAD, moved_q(2)[-1], HOME_Q_RAD]  # the second and the last reuse the first's columns
+    for i, q in enumerate(poses):
+        log = TrialLog(tmp_path / f"thing-{i}.rrd", f"thing-{i}", "test")
+        log.robot(panda, q, 0.08)
+        log.close()
+    for i, q in enumerate(poses):
+        static = transform(read_trial_log(tmp_path / f"thing-{i}.rrd"), f"{E.ARM_EXECUTED}/tf_static")
+        np.testing.assert_allclose(base_T("panda_hand_tcp", static, "panda_link0"), panda.fk(q), atol=POSITION_ATOL_M)
