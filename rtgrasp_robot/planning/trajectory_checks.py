@@ -104,26 +104,43 @@ def check_workspace(trajectory: JointTrajectory, robot: RobotModel, envelope: Sa
         WorkspaceError: The first frame and time that violates the envelope.
     """
     indices = sample_indices(len(trajectory.q_rad), trajectory.dt_s, WORKSPACE_CHECK_PERIOD_S)
-    pin = _pinocchio()
     floor = envelope.table_z_m + envelope.table_clearance_m
     names = list(robot.frame_ids)
-    ids = [robot.frame_ids[n] for n in names]
     tcp_index = names.index(robot.tcp_frame)
     low = np.array([envelope.x_m[0], envelope.y_m[0], envelope.z_m[0]])
     high = np.array([envelope.x_m[1], envelope.y_m[1], envelope.z_m[1]])
-    data = robot.model.createData()
-    model, update = robot.model, pin.updateFramePlacement
-    for k in indices:
-        pin.forwardKinematics(model, data, trajectory.q_rad[k])
-        positions = np.array([update(model, data, i).translation for i in ids])
-        tcp = positions[tcp_index]
-        outside = (tcp < low) | (tcp > high)
-        below = positions[:, 2] < floor
-        if not outside.any() and not below.any():
-            continue
-        t = k * trajectory.dt_s
-        if outside.any():
-            axis = int(np.argmax(outside))
-            raise WorkspaceError(robot.tcp_frame, tcp, t, f"{low[axis]:g} <= {'xyz'[axis]} <= {high[axis]:g} m")
-        index = int(np.argmax(below))
-        raise WorkspaceError(names[index], positions[index], t, f"z >= {floor:g} m (table + clearance)")
+    positions = frame_positions_m(robot, trajectory.q_rad[indices])  # (samples, frames, 3)
+    tcp = positions[:, tcp_index]
+    outside = (tcp < low) | (tcp > high)
+    below = positions[:, :, 2] < floor
+    bad = np.flatnonzero(outside.any(axis=1) | below.any(axis=1))
+    if len(bad) == 0:
+        return
+    first = int(bad[0])  # the first sample in time
+    t = indices[first] * trajectory.dt_s
+    if outside[first].any():
+        axis = int(np.argmax(outside[first]))
+        raise WorkspaceError(robot.tcp_frame, tcp[first], t, f"{low[axis]:g} <= {'xyz'[axis]} <= {high[axis]:g} m")
+    index = int(np.argmax(below[first]))
+    raise WorkspaceError(names[index], positions[first, index], t, f"z >= {floor:g} m (table + clearance)")
+
+
+def frame_positions_m(robot: RobotModel, q_rad: NDArray) -> NDArray[np.float64]:
+    """Base-frame positions of the robot's :attr:`~RobotModel.frame_ids` frames at each configuration.
+
+    Args:
+        robot: The arm.
+        q_rad: Configurations (N, 7) [rad].
+
+    Returns:
+        Positions (N, frames, 3) [m], the frames in the order of ``robot.frame_ids``.
+    """
+    pin = _pinocchio()
+    model, data, update = robot.model, robot.model.createData(), pin.updateFramePlacement
+    ids = list(robot.frame_ids.values())
+    out = np.empty((len(q_rad), len(ids), 3))
+    for k, q in enumerate(q_rad):
+        pin.forwardKinematics(model, data, q)
+        for f, frame_id in enumerate(ids):
+            out[k, f] = update(model, data, frame_id).translation
+    return out

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -117,3 +119,31 @@ def test_workspace_accepts_a_motion_inside_the_box() -> None:
     robot = load_robot("panda")
     trajectory = plan_joint_motion(HOME_Q_RAD, HOME_Q_RAD + np.array([0.3, 0.1, 0.0, 0.1, 0.0, 0.0, 0.5]), PANDA_LIMITS.scaled(0.5))
     check_workspace(trajectory, robot, ENVELOPE)
+
+
+def test_workspace_names_the_first_sample_in_time_that_breaks_the_envelope() -> None:
+    robot = load_robot("panda")
+    low = HOME_Q_RAD + np.array([0.0, 1.7, 0.0, 0.5, 0.0, 0.2, 0.0])
+    trajectory = plan_joint_motion(HOME_Q_RAD, low, PANDA_LIMITS.scaled(0.5))
+    floor = ENVELOPE.table_z_m + ENVELOPE.table_clearance_m
+    first = next(
+        k for k in range(0, len(trajectory.q_rad), 10) if min(p[2] for p in robot.frame_positions(trajectory.q_rad[k]).values()) < floor
+    )
+    with pytest.raises(WorkspaceError) as info:
+        check_workspace(trajectory, robot, ENVELOPE)
+    assert info.value.time_s == pytest.approx(first * trajectory.dt_s)
+    below = [name for name, p in robot.frame_positions(trajectory.q_rad[first]).items() if p[2] < floor]
+    assert info.value.frame == below[0]  # the first of the checked frames, in their order
+
+
+def test_workspace_refuses_a_tcp_outside_the_box_at_the_last_sample_only() -> None:
+    robot = load_robot("panda")
+    goal = HOME_Q_RAD + np.array([0.4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    trajectory = plan_joint_motion(HOME_Q_RAD, goal, PANDA_LIMITS.scaled(0.5))
+    y_end = robot.fk(goal)[1, 3]
+    y_before = max(robot.fk(q)[1, 3] for q in trajectory.q_rad[:-1])
+    assert y_end > y_before  # the TCP goes furthest in +y at the end
+    box = dataclasses.replace(ENVELOPE, y_m=(ENVELOPE.y_m[0], (y_end + y_before) / 2))
+    with pytest.raises(WorkspaceError) as info:
+        check_workspace(trajectory, robot, box)
+    assert info.value.frame == robot.tcp_frame and info.value.time_s == pytest.approx(trajectory.duration_s)
