@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 from rtgrasp_robot.errors import PathDeviationError, TrajectoryGenerationError, TrajectoryLimitError, UnreachableError
 from rtgrasp_robot.planning.collision import sample_indices
 from rtgrasp_robot.planning.ik import IkSettings, solve_ik
-from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory
+from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory, sample_profile
 from rtgrasp_robot.planning.trajectory_checks import check_limits
 from rtgrasp_robot.robot.limits import JointLimits
 from rtgrasp_robot.robot.model import RobotModel, _pinocchio
@@ -223,8 +223,7 @@ def _sample(path: StraightPath, v: float, a: float, j: float, dt_s: float) -> Jo
     except ProfileFailed as err:
         raise TrajectoryGenerationError(f"Ruckig could not plan '{path.name}': {err.result}") from None
     steps = int(np.ceil(profile.duration / dt_s - 1e-9))
-    at_time = profile.at_time
-    states = np.array([at_time(k * dt_s) for k in range(steps)] + [at_time(profile.duration)])[:, :, 0]
+    states = sample_profile(profile, np.append(np.arange(steps) * dt_s, profile.duration))[:, :, 0]
     s, sd, sdd = np.clip(states[:, 0], 0.0, 1.0), states[:, 1], states[:, 2]
     d1 = path.q_at(s, 1)
     q = path.q_at(s)

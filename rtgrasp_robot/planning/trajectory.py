@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from franka_bridge.profiles import ProfileFailed, rest_to_rest
@@ -82,9 +83,47 @@ def plan_joint_motion(
     except ProfileFailed as err:
         raise TrajectoryGenerationError(f"Ruckig could not plan '{name}': {err.result}") from None
     steps = int(np.ceil(trajectory.duration / dt_s - 1e-9))
-    at_time = trajectory.at_time
-    states = np.array([at_time(k * dt_s) for k in range(steps)] + [at_time(trajectory.duration)])
+    states = sample_profile(trajectory, np.append(np.arange(steps) * dt_s, trajectory.duration))
     q, dq, ddq = states[:, 0].copy(), states[:, 1].copy(), states[:, 2].copy()
     q[0] = np.asarray(q_start_rad, dtype=float)
     q[-1], dq[-1], ddq[-1] = np.asarray(q_goal_rad, dtype=float), 0.0, 0.0
     return JointTrajectory(name=name, dt_s=dt_s, q_rad=q, dq_rad_s=dq, ddq_rad_s2=ddq)
+
+
+def sample_profile(trajectory: Any, times_s: NDArray) -> NDArray[np.float64]:
+    """Ruckig's ``at_time`` at many times at once: the same numbers, as one array.
+
+    A one-section trajectory without a braking prelude (every rest-to-rest plan) is evaluated
+    in numpy with Ruckig's own formulas in Ruckig's order of operations (the phase where each
+    time falls, then ``p + t (v + t (a/2 + t j/6))``, ``v + t (a + t j/2)``, ``a + t j``), so the
+    samples are bit for bit ``at_time``'s (``tests/planning/test_trajectory.py``); any other
+    trajectory is sampled with ``at_time`` itself.
+
+    Args:
+        trajectory: A calculated ``ruckig.Trajectory``.
+        times_s: Times from its start (N,) [s].
+
+    Returns:
+        ``(N, 3, dof)``: position, velocity and acceleration of each degree of freedom at each time.
+    """
+    times = np.asarray(times_s, dtype=float)
+    sections = trajectory.profiles
+    if len(sections) != 1 or any(p.brake.duration > 0 for p in sections[0]):
+        return np.array([trajectory.at_time(float(t))[:3] for t in times])
+    out = np.empty((len(times), 3, len(sections[0])))
+    end = times >= trajectory.duration
+    for dof, profile in enumerate(sections[0]):
+        t_sum = np.cumsum(profile.t)  # Ruckig's running sum, in the same order
+        p, v, a, j = (np.asarray(x, dtype=float) for x in (profile.p, profile.v, profile.a, profile.j))
+        # past the end of this degree's phases (or of the whole trajectory): its last state, constant acceleration
+        after = end | (times >= t_sum[-1])
+        phase = np.minimum(np.searchsorted(t_sum, times, side="right"), len(j) - 1)
+        dt = times - np.where(phase > 0, t_sum[np.maximum(phase - 1, 0)], 0.0)
+        p0, v0, a0, jerk = p[phase], v[phase], a[phase], j[phase]
+        dt = np.where(after, times - t_sum[-1], dt)
+        p0, v0, a0 = (np.where(after, x[-1], x0) for x, x0 in ((p, p0), (v, v0), (a, a0)))
+        jerk = np.where(after, 0.0, jerk)
+        out[:, 0, dof] = p0 + dt * (v0 + dt * (a0 / 2 + dt * jerk / 6))
+        out[:, 1, dof] = v0 + dt * (a0 + dt * jerk / 2)
+        out[:, 2, dof] = a0 + dt * jerk
+    return out
