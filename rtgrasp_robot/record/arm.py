@@ -130,6 +130,8 @@ class JointAxis:
         origin_rotation: The same rotation as a matrix (3, 3).
         axis: The unit axis in the joint frame (3,).
         prismatic: Whether it slides (else it turns).
+        turn_xyzw: ``origin_xyzw`` times the pure quaternion of ``axis`` (4,): a turn by ``a``
+            is then ``sin(a/2) turn_xyzw + cos(a/2) origin_xyzw``.
     """
 
     origin_m: NDArray[np.float64]
@@ -137,6 +139,7 @@ class JointAxis:
     origin_rotation: NDArray[np.float64]
     axis: NDArray[np.float64]
     prismatic: bool
+    turn_xyzw: NDArray[np.float64]
 
     @classmethod
     def of(cls, joint: Any) -> JointAxis:
@@ -150,9 +153,9 @@ class JointAxis:
             ),
         )[0]
         axis = np.asarray(joint.axis, dtype=float)
-        return cls(
-            np.asarray(joint.origin_xyz, dtype=float), xyzw, _rotation_matrix(xyzw), axis / np.linalg.norm(axis), joint.joint_type == "prismatic"
-        )
+        axis = axis / np.linalg.norm(axis)
+        turn = quaternion_product(xyzw[None], np.append(axis, 0.0)[None])[0]
+        return cls(np.asarray(joint.origin_xyz, dtype=float), xyzw, _rotation_matrix(xyzw), axis, joint.joint_type == "prismatic", turn)
 
     def transforms(self, values: NDArray) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``parent_link_T_child_link`` at each joint value (N,) [rad, or m when prismatic]:
@@ -162,7 +165,8 @@ class JointAxis:
         if self.prismatic:
             translation = self.origin_m + np.outer(values, self.origin_rotation @ self.axis)
             return translation, np.tile(self.origin_xyzw, (n, 1))
-        return np.tile(self.origin_m, (n, 1)), quaternion_product(self.origin_xyzw[None], _axis_quaternion(self.axis, values))
+        half = values / 2
+        return np.tile(self.origin_m, (n, 1)), np.outer(np.sin(half), self.turn_xyzw) + np.outer(np.cos(half), self.origin_xyzw)
 
 
 def quaternion_product(a: NDArray, b: NDArray) -> NDArray[np.float64]:

@@ -66,15 +66,17 @@ def wedged_recordings() -> bool:
 def _send_replay_blueprint(rec: Any) -> None:
     """Send the default layout to ``rec``, through one blueprint stream per process: Rerun builds
     each ``send_blueprint`` in a stream of its own, which it never frees, and which keeps the
-    recording it was sent to alive with all its data."""
+    recording it was sent to alive with all its data. The stream's memory sink is made once
+    (making one was about a third of this call): sending its storage drains it, so each call
+    logs the layout into it afresh."""
     import rerun as rr
     from rerun import bindings
 
     if not _BLUEPRINT_STREAM:
         native = bindings.new_blueprint(application_id=APPLICATION_ID, make_default=False, make_thread_default=False, default_enabled=True)
-        _BLUEPRINT_STREAM.append(rr.RecordingStream._from_native(native))
-    stream = _BLUEPRINT_STREAM[0]
-    memory = stream.memory_recording()
+        stream = rr.RecordingStream._from_native(native)
+        _BLUEPRINT_STREAM.extend([stream, stream.memory_recording()])
+    stream, memory = _BLUEPRINT_STREAM
     stream.set_time("blueprint", sequence=0)
     replay_blueprint()._log_to_stream(stream)
     bindings.send_blueprint(memory.storage, True, True, recording=rec.to_native())

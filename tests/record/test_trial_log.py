@@ -127,3 +127,25 @@ def test_the_entry_point_leaves_through_os_exit_only_when_a_log_is_wedged(monkey
     with pytest.raises(HardExit) as hard:
         cli_main.entry()
     assert hard.value.args == (2,), "a wedged log ends the process with os._exit, keeping the exit code"
+
+
+def _blueprint_entities(path: Path) -> list[str]:
+    """The entity paths of the file's layout, each view's and container's id replaced by ``ID``."""
+    import re
+
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(path)
+    (store,) = reader.blueprints()
+    paths = {chunk.entity_path for chunk in reader.stream(store=store).collect().stream()}
+    return sorted(re.sub(r"[0-9a-f]{8}(-[0-9a-f]{4}){3}-[0-9a-f]{12}", "ID", p) for p in paths)
+
+
+def test_every_trial_log_holds_the_whole_default_layout(tmp_path: Path) -> None:
+    for i in range(3):  # the layout goes through one blueprint stream, whose sink each send drains
+        log = TrialLog(tmp_path / f"thing-{i}.rrd", f"thing-{i}", "test")
+        log.phase("started")
+        log.close()
+    layouts = [_blueprint_entities(tmp_path / f"thing-{i}.rrd") for i in range(3)]
+    assert layouts[0].count("/view/ID") == 6 and "/container/ID" in layouts[0], layouts[0]  # the six views of replay_blueprint
+    assert layouts[1] == layouts[0] and layouts[2] == layouts[0]
