@@ -41,7 +41,7 @@ from rtgrasp_robot.errors import PathDeviationError, TrajectoryGenerationError, 
 from rtgrasp_robot.planning.collision import sample_indices
 from rtgrasp_robot.planning.ik import IkSettings, solve_ik
 from rtgrasp_robot.planning.trajectory import CONTROL_PERIOD_S, JointTrajectory, sample_profile
-from rtgrasp_robot.planning.trajectory_checks import check_limits
+from rtgrasp_robot.planning.trajectory_checks import check_limits, tcp_poses
 from rtgrasp_robot.robot.limits import JointLimits
 from rtgrasp_robot.robot.model import RobotModel, _pinocchio
 
@@ -248,7 +248,7 @@ def path_deviation(
     axis = b - a
     length2 = float(axis @ axis)
     indices = sample_indices(len(trajectory.q_rad), trajectory.dt_s, period_s)
-    poses = np.array([robot.fk(trajectory.q_rad[k]) for k in indices])
+    poses = tcp_poses(robot, trajectory.q_rad[indices])
     p = poses[:, :3, 3]
     u = np.clip((p - a) @ axis / length2, 0.0, 1.0) if length2 > 0 else np.zeros(len(p))
     position = np.linalg.norm(p - (a + u[:, None] * axis), axis=1)

@@ -144,3 +144,23 @@ def frame_positions_m(robot: RobotModel, q_rad: NDArray) -> NDArray[np.float64]:
         for f, frame_id in enumerate(ids):
             out[k, f] = update(model, data, frame_id).translation
     return out
+
+
+def tcp_poses(robot: RobotModel, q_rad: NDArray) -> NDArray[np.float64]:
+    """``base_T_tcp`` at each configuration, the same numbers as :meth:`RobotModel.fk`, placing
+    only the joints and the TCP frame (``fk`` places all of the model's frames).
+
+    Args:
+        robot: The arm.
+        q_rad: Configurations (N, 7) [rad].
+
+    Returns:
+        Poses (N, 4, 4) [m].
+    """
+    pin = _pinocchio()
+    model, data, frame = robot.model, robot.model.createData(), robot.tcp_frame_id
+    out = np.empty((len(q_rad), 4, 4))
+    for k, q in enumerate(q_rad):
+        pin.forwardKinematics(model, data, q)
+        out[k] = pin.updateFramePlacement(model, data, frame).homogeneous
+    return out

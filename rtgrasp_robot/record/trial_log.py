@@ -336,6 +336,8 @@ class TrialLog:
 
     def plan(self, plan: PickPlan, robot: RobotModel, gripper_gap_s: float) -> None:
         """Log the planned joint trajectories on the robot timeline, and the TCP path in 3D."""
+        from rtgrasp_robot.planning.trajectory_checks import tcp_poses
+
         rr = _rr()
         self._trial_time()
         self.rec.log(
@@ -351,7 +353,7 @@ class TrialLog:
             times.append(t + trajectory.times_s)
             qs.append(trajectory.q_rad)
             stride = max(1, len(trajectory.q_rad) // 50)
-            tcp.extend(robot.fk(q)[:3, 3] for q in trajectory.q_rad[::stride])
+            tcp.extend(tcp_poses(robot, trajectory.q_rad[::stride])[:, :3, 3])
             t += trajectory.duration_s + gripper_gap_s
         times_s, q_rad = np.concatenate(times), np.concatenate(qs)
         self._send_q(E.PLANNED_Q, times_s, q_rad)

@@ -147,3 +147,14 @@ def test_workspace_refuses_a_tcp_outside_the_box_at_the_last_sample_only() -> No
     with pytest.raises(WorkspaceError) as info:
         check_workspace(trajectory, robot, box)
     assert info.value.frame == robot.tcp_frame and info.value.time_s == pytest.approx(trajectory.duration_s)
+
+
+def test_tcp_poses_and_frame_positions_are_the_models_own_numbers() -> None:
+    from rtgrasp_robot.planning.trajectory_checks import frame_positions_m, tcp_poses
+
+    robot = load_robot("panda")
+    trajectory = plan_joint_motion(HOME_Q_RAD, GOAL, PANDA_LIMITS.scaled(0.5))
+    q = trajectory.q_rad[::97]
+    assert np.array_equal(tcp_poses(robot, q), np.array([robot.fk(x) for x in q]))
+    expected = np.array([list(robot.frame_positions(x).values()) for x in q])
+    assert np.array_equal(frame_positions_m(robot, q), expected)
