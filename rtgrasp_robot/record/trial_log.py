@@ -63,22 +63,39 @@ def wedged_recordings() -> bool:
     return bool(_WEDGED_STREAMS)
 
 
+class _LayoutCalls:
+    """Stands in for a stream while the layout is turned into archetypes, keeping its ``log``
+    calls: building them was about half of sending the layout, and the same archetypes can be
+    logged again into every file's layout."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[tuple[Any, ...], dict[str, Any]]] = []
+
+    def log(self, *args: Any, **kwargs: Any) -> None:
+        self.calls.append((args, kwargs))
+
+
 def _send_replay_blueprint(rec: Any) -> None:
     """Send the default layout to ``rec``, through one blueprint stream per process: Rerun builds
     each ``send_blueprint`` in a stream of its own, which it never frees, and which keeps the
-    recording it was sent to alive with all its data. The stream's memory sink is made once
-    (making one was about a third of this call): sending its storage drains it, so each call
-    logs the layout into it afresh."""
+    recording it was sent to alive with all its data.
+
+    The stream, its memory sink and the layout's archetypes are made once per process; sending
+    the sink's storage drains it, so each call logs the archetypes into it again.
+    """
     import rerun as rr
     from rerun import bindings
 
     if not _BLUEPRINT_STREAM:
         native = bindings.new_blueprint(application_id=APPLICATION_ID, make_default=False, make_thread_default=False, default_enabled=True)
         stream = rr.RecordingStream._from_native(native)
-        _BLUEPRINT_STREAM.extend([stream, stream.memory_recording()])
-    stream, memory = _BLUEPRINT_STREAM
+        layout = _LayoutCalls()
+        replay_blueprint()._log_to_stream(layout)
+        _BLUEPRINT_STREAM.extend([stream, stream.memory_recording(), layout.calls])
+    stream, memory, calls = _BLUEPRINT_STREAM
     stream.set_time("blueprint", sequence=0)
-    replay_blueprint()._log_to_stream(stream)
+    for args, kwargs in calls:
+        stream.log(*args, **kwargs)
     bindings.send_blueprint(memory.storage, True, True, recording=rec.to_native())
 
 
@@ -447,7 +464,7 @@ class TrialLog:
         self.rec.send_columns(
             entity,
             indexes=[rr.TimeColumn(E.ROBOT_TIME, duration=times_s)],
-            columns=rr.Scalars.columns(scalars=q_rad.reshape(-1)).partition([dof] * n),
+            columns=rr.Scalars.columns(scalars=q_rad.reshape(-1)).partition(np.full(n, dof)),
         )
 
     def outcome(
