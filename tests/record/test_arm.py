@@ -191,3 +191,23 @@ def test_each_file_holds_its_own_static_pose_when_the_poses_repeat(tmp_path: Pat
     for i, q in enumerate(poses):
         static = transform(read_trial_log(tmp_path / f"thing-{i}.rrd"), f"{E.ARM_EXECUTED}/tf_static")
         np.testing.assert_allclose(base_T("panda_hand_tcp", static, "panda_link0"), panda.fk(q), atol=POSITION_ATOL_M)
+
+
+def test_the_arm_s_transform_columns_are_rerun_s_own() -> None:
+    import rerun as rr
+
+    from rtgrasp_robot.record.arm import transform_columns
+
+    rng = np.random.default_rng(0)
+    translation, quaternion = rng.normal(size=(5, 3)), rng.normal(size=(5, 4))
+    ours = {str(c.descriptor.component): c for c in transform_columns(translation, quaternion, "panda_link3", "panda_link4")}
+    theirs = {
+        str(c.descriptor.component): c
+        for c in rr.Transform3D.columns(translation=translation, quaternion=quaternion, parent_frame=["panda_link3"] * 5, child_frame=["panda_link4"] * 5)
+    }
+    assert ours.keys() == theirs.keys()
+    for name, column in theirs.items():
+        mine, expected = ours[name].as_arrow_array(), column.as_arrow_array()
+        described = [(d.archetype, d.component, d.component_type) for d in (ours[name].descriptor, column.descriptor)]
+        assert described[0] == described[1] and mine.type == expected.type, name
+        assert mine.to_pylist() == expected.to_pylist(), name
