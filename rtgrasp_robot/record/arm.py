@@ -321,7 +321,7 @@ class ArmModel:
             values = q_rad[:, arm_joints.index(j)] if kind == "revolute" else width_m / 2  # each finger moves half
             translation, quaternion = self._axes[j.name].transforms(values)
             frames = (self.frame(arm, j.parent_link), self.frame(arm, j.child_link))
-            rec.send_columns(f"{arm}/joints/{j.name}", indexes=[time_column], columns=transform_columns(translation, quaternion, *frames))
+            rec.send_columns(f"{arm}/joints/{j.name}", indexes=[time_column], columns=transform_columns(translation, quaternion_xyzw=quaternion, parent_frame=frames[0], child_frame=frames[1]))
 
     def _columns(self, arm: str, joints: list[_Joint], transforms: dict[str, tuple[NDArray, NDArray]]) -> Any:
         """``Transform3D`` columns of ``joints``, one joint after another, with their frame names."""
@@ -352,20 +352,30 @@ class _ArrowBatch:
 def _transform_layout() -> dict[str, tuple[Any, Any]]:
     """Each ``Transform3D`` column's descriptor and Arrow type, as ``Transform3D.columns`` makes them."""
     rr = _rr()
-    reference = rr.Transform3D.columns(translation=np.zeros((1, 3)), quaternion=np.zeros((1, 4)), parent_frame=["a"], child_frame=["b"])
+    reference = rr.Transform3D.columns(
+        translation=np.zeros((1, 3)), quaternion=np.zeros((1, 4)), mat3x3=np.eye(3)[None], parent_frame=["a"], child_frame=["b"]
+    )
     return {str(c.descriptor.component): (c.descriptor, c.component_batch.as_arrow_array().type) for c in reference}
 
 
-def transform_columns(translation: NDArray, quaternion_xyzw: NDArray, parent_frame: str, child_frame: str) -> Any:
-    """``Transform3D`` columns of one row per transform, between two fixed frames: the columns
-    ``rr.Transform3D.columns`` makes from the same values (``tests/record/test_arm.py``), built
-    straight as Arrow arrays (its generic conversion was most of the cost of logging the arm).
+def transform_columns(
+    translation: NDArray,
+    *,
+    quaternion_xyzw: NDArray | None = None,
+    rotation: NDArray | None = None,
+    parent_frame: str | None = None,
+    child_frame: str | None = None,
+) -> Any:
+    """``Transform3D`` columns of one row per transform: the columns ``rr.Transform3D.columns``
+    makes from the same values (``tests/record/test_arm.py``), built straight as Arrow arrays
+    (its generic conversion was most of the cost of logging the arm).
 
     Args:
         translation: Translations (N, 3) [m].
-        quaternion_xyzw: Rotations (N, 4).
-        parent_frame: The frame every row transforms into.
-        child_frame: The frame every row transforms from.
+        quaternion_xyzw: Rotations as quaternions (N, 4), or
+        rotation: as matrices (N, 3, 3).
+        parent_frame: The frame every row transforms into (``None``: the entity's own).
+        child_frame: The frame every row transforms from (``None``: the entity's own).
     """
     import pyarrow as pa
 
@@ -373,14 +383,20 @@ def transform_columns(translation: NDArray, quaternion_xyzw: NDArray, parent_fra
     layout = _transform_layout()
     n = len(translation)
     offsets = np.arange(n + 1, dtype=np.int32)
+    fixed = [("Transform3D:translation", np.asarray(translation))]
+    if quaternion_xyzw is not None:
+        fixed.append(("Transform3D:quaternion", np.asarray(quaternion_xyzw)))
+    if rotation is not None:
+        fixed.append(("Transform3D:mat3x3", np.swapaxes(np.asarray(rotation), 1, 2)))  # Rerun stores matrices column by column
     columns = []
-    for name, values in (("Transform3D:translation", translation), ("Transform3D:quaternion", quaternion_xyzw)):
+    for name, values in fixed:
         descriptor, kind = layout[name]
         flat = pa.array(np.ascontiguousarray(values, dtype=np.float32).reshape(-1), type=kind.value_type)
         columns.append(rr.ComponentColumn(descriptor, _ArrowBatch(descriptor, pa.FixedSizeListArray.from_arrays(flat, type=kind)), offsets=offsets))
     for name, frame in (("Transform3D:child_frame", child_frame), ("Transform3D:parent_frame", parent_frame)):
-        descriptor, kind = layout[name]
-        columns.append(rr.ComponentColumn(descriptor, _ArrowBatch(descriptor, pa.array([frame] * n, type=kind)), offsets=offsets))
+        if frame is not None:
+            descriptor, kind = layout[name]
+            columns.append(rr.ComponentColumn(descriptor, _ArrowBatch(descriptor, pa.array([frame] * n, type=kind)), offsets=offsets))
     return rr.ComponentColumnList(columns)
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from franka_bridge.facts import FRANKA_HAND
 
 from rtgrasp_robot.record import entities as E
-from rtgrasp_robot.record.arm import ArmModel, finger_samples, load_arm, thin
+from rtgrasp_robot.record.arm import ArmModel, finger_samples, load_arm, thin, transform_columns
 from rtgrasp_robot.robot.model import FINGER_OPEN_M
 
 if TYPE_CHECKING:
@@ -453,7 +453,7 @@ class TrialLog:
             E.OBJECT,
             indexes=[rr.TimeColumn(E.ROBOT_TIME, duration=times_s[keep])],
             columns=[
-                *rr.Transform3D.columns(translation=base_T_object[keep, :3, 3], mat3x3=base_T_object[keep, :3, :3]),
+                *transform_columns(base_T_object[keep, :3, 3], rotation=base_T_object[keep, :3, :3]),
                 *rr.TransformAxes3D.columns(axis_length=np.full(len(keep), OBJECT_AXES_M)),
             ],
         )

@@ -193,18 +193,24 @@ def test_each_file_holds_its_own_static_pose_when_the_poses_repeat(tmp_path: Pat
         np.testing.assert_allclose(base_T("panda_hand_tcp", static, "panda_link0"), panda.fk(q), atol=POSITION_ATOL_M)
 
 
-def test_the_arm_s_transform_columns_are_rerun_s_own() -> None:
+@pytest.mark.parametrize("rotation", ["quaternion", "mat3x3"])
+def test_the_logged_transform_columns_are_rerun_s_own(rotation: str) -> None:
     import rerun as rr
 
     from rtgrasp_robot.record.arm import transform_columns
 
     rng = np.random.default_rng(0)
-    translation, quaternion = rng.normal(size=(5, 3)), rng.normal(size=(5, 4))
-    ours = {str(c.descriptor.component): c for c in transform_columns(translation, quaternion, "panda_link3", "panda_link4")}
-    theirs = {
-        str(c.descriptor.component): c
-        for c in rr.Transform3D.columns(translation=translation, quaternion=quaternion, parent_frame=["panda_link3"] * 5, child_frame=["panda_link4"] * 5)
-    }
+    translation, quaternion, matrices = rng.normal(size=(5, 3)), rng.normal(size=(5, 4)), rng.normal(size=(5, 3, 3))
+    if rotation == "quaternion":
+        ours_list = transform_columns(translation, quaternion_xyzw=quaternion, parent_frame="panda_link3", child_frame="panda_link4")
+        theirs_list = rr.Transform3D.columns(
+            translation=translation, quaternion=quaternion, parent_frame=["panda_link3"] * 5, child_frame=["panda_link4"] * 5
+        )
+    else:
+        ours_list = transform_columns(translation, rotation=matrices)
+        theirs_list = rr.Transform3D.columns(translation=translation, mat3x3=matrices)
+    ours = {str(c.descriptor.component): c for c in ours_list}
+    theirs = {str(c.descriptor.component): c for c in theirs_list}
     assert ours.keys() == theirs.keys()
     for name, column in theirs.items():
         mine, expected = ours[name].as_arrow_array(), column.as_arrow_array()
