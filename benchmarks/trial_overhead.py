@@ -12,6 +12,7 @@ render, and logging a joint trajectory with per-sample ``log`` calls against ``s
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import tempfile
 import time
@@ -69,6 +70,11 @@ def time_logging_styles(q_rad: np.ndarray, repeats: int) -> tuple[float, float]:
     return statistics.median(per_sample), statistics.median(columnar)
 
 
+def _load() -> str:
+    """The 1, 5 and 15 minute load averages, as uptime prints them (the machine may be shared)."""
+    return ", ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=40)
@@ -81,6 +87,7 @@ def main() -> None:
     trials = all_trials(load_objects(args.objects))
     step = max(1, len(trials) // args.trials)
     chosen = trials[::step][: args.trials]
+    start_load = _load()
     durations: dict[str, list[float]] = {s: [] for s in STAGES + ("execute",)}
     with tempfile.TemporaryDirectory() as tmp:
         session = SessionDir.create(Path(tmp), "bench", {})
@@ -95,6 +102,7 @@ def main() -> None:
                 for stage, times_s in durations.items():
                     times_s.append(outcome.durations_s.get(stage, 0.0))
     n = len(durations["plan"])
+    print(f"load average at the start {start_load}, after the trials {_load()}")
     print(
         f"trial time by stage, {n} full trials of {len(chosen)} ({args.objects.name}, every {step}th), "
         f"{args.world} world, mock driver at time_scale=0"
