@@ -321,7 +321,11 @@ class ArmModel:
             values = q_rad[:, arm_joints.index(j)] if kind == "revolute" else width_m / 2  # each finger moves half
             translation, quaternion = self._axes[j.name].transforms(values)
             frames = (self.frame(arm, j.parent_link), self.frame(arm, j.child_link))
-            rec.send_columns(f"{arm}/joints/{j.name}", indexes=[time_column], columns=transform_columns(translation, quaternion_xyzw=quaternion, parent_frame=frames[0], child_frame=frames[1]))
+            rec.send_columns(
+                f"{arm}/joints/{j.name}",
+                indexes=[time_column],
+                columns=transform_columns(translation, quaternion_xyzw=quaternion, parent_frame=frames[0], child_frame=frames[1]),
+            )
 
     def _columns(self, arm: str, joints: list[_Joint], transforms: dict[str, tuple[NDArray, NDArray]]) -> Any:
         """``Transform3D`` columns of ``joints``, one joint after another, with their frame names."""
@@ -392,7 +396,9 @@ def transform_columns(
     for name, values in fixed:
         descriptor, kind = layout[name]
         flat = pa.array(np.ascontiguousarray(values, dtype=np.float32).reshape(-1), type=kind.value_type)
-        columns.append(rr.ComponentColumn(descriptor, _ArrowBatch(descriptor, pa.FixedSizeListArray.from_arrays(flat, type=kind)), offsets=offsets))
+        columns.append(
+            rr.ComponentColumn(descriptor, _ArrowBatch(descriptor, pa.FixedSizeListArray.from_arrays(flat, type=kind)), offsets=offsets)
+        )
     for name, frame in (("Transform3D:child_frame", child_frame), ("Transform3D:parent_frame", parent_frame)):
         if frame is not None:
             descriptor, kind = layout[name]

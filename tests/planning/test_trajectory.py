@@ -41,7 +41,9 @@ def test_a_one_degree_path_profile_is_ruckigs_bit_for_bit() -> None:
 def test_a_profile_from_motion_to_rest_is_ruckigs_bit_for_bit() -> None:
     limits = PANDA_LIMITS
     moving = np.full(7, 0.3)
-    trajectory = to_rest(HOME_Q_RAD, moving, np.zeros(7), limits.dq_max_rad_s, limits.ddq_max_rad_s2, limits.dddq_max_rad_s3, CONTROL_PERIOD_S)
+    trajectory = to_rest(
+        HOME_Q_RAD, moving, np.zeros(7), limits.dq_max_rad_s, limits.ddq_max_rad_s2, limits.dddq_max_rad_s3, CONTROL_PERIOD_S
+    )
     times = control_times(trajectory)
     assert np.array_equal(sample_profile(trajectory, times), at_times(trajectory, times))
 
