@@ -54,3 +54,17 @@ def test_a_joint_motion_starts_and_ends_exactly_at_rest() -> None:
     assert np.array_equal(trajectory.q_rad[0], HOME_Q_RAD) and np.array_equal(trajectory.q_rad[-1], goal)
     assert not trajectory.dq_rad_s[-1].any() and not trajectory.ddq_rad_s2[-1].any()
     assert len(trajectory.q_rad) == int(np.ceil(trajectory.duration_s / CONTROL_PERIOD_S - 1e-9)) + 1
+
+
+def test_a_plan_that_starts_past_the_velocity_limit_brakes_first_and_is_still_ruckigs() -> None:
+    import ruckig
+
+    inp = ruckig.InputParameter(2)
+    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0, 0.0], [3.0, 0.0], [0.0, 0.0]
+    inp.target_position, inp.target_velocity, inp.target_acceleration = [1.0, 0.5], [0.0, 0.0], [0.0, 0.0]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [1.0, 1.0], [5.0, 5.0], [50.0, 50.0]
+    trajectory = ruckig.Trajectory(2)
+    ruckig.Ruckig(2, CONTROL_PERIOD_S).calculate(inp, trajectory)
+    assert trajectory.profiles[0][0].brake.duration > 0  # the braking prelude sample_profile leaves to at_time
+    times = control_times(trajectory)
+    assert np.array_equal(sample_profile(trajectory, times), at_times(trajectory, times))
