@@ -11,6 +11,7 @@ the workspace box and the hand, fingers and wrist links above the table, every 1
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from franka_bridge.checks import derivatives, first_limit_violation
@@ -128,6 +129,12 @@ def check_workspace(trajectory: JointTrajectory, robot: RobotModel, envelope: Sa
 def frame_positions_m(robot: RobotModel, q_rad: NDArray) -> NDArray[np.float64]:
     """Base-frame positions of the robot's :attr:`~RobotModel.frame_ids` frames at each configuration.
 
+    An arm whose joints all turn about their z axes (the Panda, the FR3) is posed for all
+    configurations at once in numpy, joint by joint down the chain, from Pinocchio's joint and
+    frame placements; this agrees with Pinocchio's forward kinematics to rounding (about 1e-15 m,
+    ``tests/planning/test_trajectory_checks.py``). Any other arm is posed by Pinocchio, one
+    configuration at a time.
+
     Args:
         robot: The arm.
         q_rad: Configurations (N, 7) [rad].
@@ -135,6 +142,43 @@ def frame_positions_m(robot: RobotModel, q_rad: NDArray) -> NDArray[np.float64]:
     Returns:
         Positions (N, frames, 3) [m], the frames in the order of ``robot.frame_ids``.
     """
+    q = np.asarray(q_rad, dtype=float)
+    chain = _z_chain(robot)
+    if chain is None:
+        return _pinocchio_frame_positions(robot, q)
+    joint_placements, frame_parents, frame_placements = chain
+    n = len(q)
+    turn = np.zeros((n, 4, 4))
+    turn[:, 2, 2] = turn[:, 3, 3] = 1.0
+    base_T_joint = [np.broadcast_to(np.eye(4), (n, 4, 4))]
+    for j, parent_T_joint in enumerate(joint_placements):
+        c, s = np.cos(q[:, j]), np.sin(q[:, j])
+        turn[:, 0, 0], turn[:, 0, 1], turn[:, 1, 0], turn[:, 1, 1] = c, -s, s, c
+        base_T_joint.append(base_T_joint[-1] @ parent_T_joint @ turn)
+    return np.stack(
+        [
+            base_T_joint[parent][:, :3, :3] @ placement[:3, 3] + base_T_joint[parent][:, :3, 3]
+            for parent, placement in zip(frame_parents, frame_placements)
+        ],
+        axis=1,
+    )
+
+
+@lru_cache(maxsize=8)
+def _z_chain(robot: RobotModel) -> tuple[list[NDArray], list[int], list[NDArray]] | None:
+    """The arm's joint placements, and each checked frame's joint and placement in it, when every
+    joint is a serial turn about its z axis (``None`` otherwise)."""
+    model = robot.model
+    if [model.joints[j].shortname() for j in range(1, model.njoints)] != ["JointModelRZ"] * (model.njoints - 1):
+        return None
+    if any(model.parents[j] != j - 1 for j in range(1, model.njoints)):
+        return None
+    joints = [model.jointPlacements[j].homogeneous.copy() for j in range(1, model.njoints)]
+    frames = [model.frames[f] for f in robot.frame_ids.values()]
+    return joints, [int(f.parentJoint) for f in frames], [f.placement.homogeneous.copy() for f in frames]
+
+
+def _pinocchio_frame_positions(robot: RobotModel, q_rad: NDArray) -> NDArray[np.float64]:
     pin = _pinocchio()
     model, data, update = robot.model, robot.model.createData(), pin.updateFramePlacement
     ids = list(robot.frame_ids.values())

@@ -149,12 +149,15 @@ def test_workspace_refuses_a_tcp_outside_the_box_at_the_last_sample_only() -> No
     assert info.value.frame == robot.tcp_frame and info.value.time_s == pytest.approx(trajectory.duration_s)
 
 
-def test_tcp_poses_and_frame_positions_are_the_models_own_numbers() -> None:
-    from rtgrasp_robot.planning.trajectory_checks import frame_positions_m, tcp_poses
+@pytest.mark.parametrize("name", ["panda", "fr3"])
+def test_tcp_poses_and_frame_positions_are_the_models_own_numbers(name: str) -> None:
+    from rtgrasp_robot.planning.trajectory_checks import _pinocchio_frame_positions, _z_chain, frame_positions_m, tcp_poses
 
-    robot = load_robot("panda")
-    trajectory = plan_joint_motion(HOME_Q_RAD, GOAL, PANDA_LIMITS.scaled(0.5))
-    q = trajectory.q_rad[::97]
+    robot = load_robot(name)
+    rng = np.random.default_rng(1)
+    q = rng.uniform(robot.limits.q_min_rad, robot.limits.q_max_rad, (40, 7))
     assert np.array_equal(tcp_poses(robot, q), np.array([robot.fk(x) for x in q]))
     expected = np.array([list(robot.frame_positions(x).values()) for x in q])
-    assert np.array_equal(frame_positions_m(robot, q), expected)
+    assert _z_chain(robot) is not None  # posed in numpy, down the chain
+    np.testing.assert_allclose(frame_positions_m(robot, q), expected, rtol=0, atol=1e-12)
+    assert np.array_equal(_pinocchio_frame_positions(robot, q), expected)
