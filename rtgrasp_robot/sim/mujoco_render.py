@@ -3,9 +3,12 @@
 ``mujoco.Renderer`` makes a GL context of its own each time it is built, and the first frame
 drawn in a new context compiles its shaders: with Mesa's llvmpipe that was about 290 ms of a
 new object's first capture, for a 400×400 crop that then renders in about 60 ms. Here the GL
-context is made once; each model gets its rendering context (its meshes and textures), one per
-image size, with an offscreen buffer of exactly that size so that a small window does not clear
-and resolve the whole frame's buffer. The pixels are ``mujoco.Renderer``'s: the same scene
+context is made once; rendering contexts (a model's meshes and textures, and the settings MuJoCo
+takes from its visual options and extent) are made one per image size, with an offscreen buffer
+of exactly that size so that a small window does not clear and resolve the whole frame's buffer.
+Models without meshes, textures, height fields, skins or flexes whose visual options and extent
+are the same (every object of a session) hold nothing of their own in a rendering context, so
+they share one (:func:`context_key`): a new object's first capture then makes none. The pixels are ``mujoco.Renderer``'s: the same scene
 options and camera, the colour pass as it draws, the depth pass with segmentation flags, and
 the depth buffer turned into metres the same way (``tests/sim/test_mujoco_render.py`` compares
 them exactly).
@@ -58,6 +61,30 @@ def scene_capacity(model: Any) -> int:
     return max(MIN_SCENE_GEOMS, 4 * int(model.ngeom))
 
 
+OWN_CONTEXT = "own"
+
+
+def context_key(model: Any) -> tuple[Any, ...]:
+    """What a rendering context of ``model`` holds: models with equal keys can share one.
+
+    A model with meshes, textures, height fields, skins or flexes uploads them into its
+    contexts, which are its own (``("own", id(model))``, freed when another model is drawn).
+    Any other model's context holds only what MuJoCo takes from the model's visual options
+    (``vis``: quality, offscreen samples, shadow size, fog, line width...) and its extent, which
+    make the key.
+    """
+    if model.nmesh or model.ntex or model.nhfield or model.nskin or model.nflex:
+        return (OWN_CONTEXT, id(model))
+    parts: list[Any] = ["shared", float(model.stat.extent), tuple(np.asarray(model.stat.center).tolist())]
+    for group in ("global_", "quality", "headlight", "map", "scale", "rgba"):
+        options = getattr(model.vis, group)
+        for name in sorted(n for n in dir(options) if not n.startswith("_")):
+            value = getattr(options, name)
+            if not callable(value):
+                parts.append((group, name, np.asarray(value).tolist().__repr__()))
+    return tuple(parts)
+
+
 class RgbdRenderer:
     """Draws a model's fixed camera in colour and depth at any size up to the model's offscreen limit.
 
@@ -70,7 +97,7 @@ class RgbdRenderer:
         self._mj = mj
         self._gl: Any = None
         self._model: Any = None
-        self._contexts: dict[tuple[int, int], Any] = {}
+        self._contexts: dict[tuple[Any, int, int], Any] = {}
         self._scene: Any = None
         self._option: Any = None
 
@@ -126,17 +153,18 @@ class RgbdRenderer:
 
     # ------------------------------------------------------------------ parts
     def _use(self, model: Any) -> None:
-        """Draw ``model`` from now on: the last model's contexts go, a scene of this one is made."""
+        """Draw ``model`` from now on: the last model's own contexts go (shared ones stay), a scene of this one is made."""
         mj = self._mj
-        self._free_contexts()
+        for key in [k for k in self._contexts if k[0][0] == OWN_CONTEXT]:
+            self._contexts.pop(key).free()
         self._model = model
         self._scene = mj.MjvScene(model=model, maxgeom=scene_capacity(model))
         self._option = mj.MjvOption()
 
     def _context(self, width_px: int, height_px: int) -> Any:
-        """The current model's rendering context with an offscreen buffer of exactly this size."""
+        """A rendering context for the current model (its own or a shared one, :func:`context_key`) with an offscreen buffer of exactly this size."""
         mj, model = self._mj, self._model
-        key = (width_px, height_px)
+        key = (context_key(model), width_px, height_px)
         if key not in self._contexts:
             limits = model.vis.global_.offwidth, model.vis.global_.offheight
             model.vis.global_.offwidth, model.vis.global_.offheight = width_px, height_px

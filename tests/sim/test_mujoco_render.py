@@ -100,3 +100,35 @@ def test_a_scene_too_small_for_the_model_is_made_again_larger(sim_cell, monkeypa
     with world._mj.Renderer(world.model, 240, 320) as reference:
         expected_color, expected_depth = render_rgbd(reference, world.data, "kinect")
     assert np.array_equal(color, expected_color) and np.array_equal(sensor_depth_m(depth), expected_depth)
+
+
+def test_objects_share_one_rendering_context_and_a_textured_board_gets_its_own(sim_cell) -> None:
+    from rtgrasp_robot.sim.mjcf import BoardPlacement
+    from rtgrasp_robot.sim.mujoco_render import OWN_CONTEXT, context_key
+
+    world, crop = sim_cell.world, sim_cell.crop
+    objects = {o.name: o for o in load_objects(HOUSEHOLD).objects}
+    renderer = world._renderer
+    keys = []
+    for name in ("banana", "red_mug", "soda_can"):  # no meshes or textures, the same visual options: one context
+        place(sim_cell, objects[name], objects[name].placements[1])
+        window = world.render_window(sim_cell.calibration, crop)
+        color, depth = reference_window(world, crop)
+        assert np.array_equal(window.color_rgb, color) and np.array_equal(window.depth_m, depth), name
+        keys.append(context_key(world.model))
+    assert keys[0] == keys[1] == keys[2] and keys[0][0] != OWN_CONTEXT
+    assert {k[0] for k in renderer._contexts} == {keys[0]}  # one per image size drawn
+    he = sim_cell.config.handeye
+    home_tcp = sim_cell.robot.fk(np.array(sim_cell.config.robot.home_q_rad))
+    world.show_board(BoardPlacement(he.board, True, tuple(map(tuple, he.tcp_T_mounted()))), home_tcp)
+    try:
+        assert world.model.ntex > 0 and context_key(world.model)[0] == OWN_CONTEXT
+        world.render_window(sim_cell.calibration, crop)
+        assert {k[0][0] for k in renderer._contexts} == {OWN_CONTEXT, "shared"}
+    finally:
+        world.show_board(None, home_tcp)
+    place(sim_cell, objects["banana"], objects["banana"].placements[1])
+    window = world.render_window(sim_cell.calibration, crop)  # the board's own context is freed, the shared one used again
+    assert {k[0] for k in renderer._contexts} == {keys[0]}
+    color, depth = reference_window(world, crop)
+    assert np.array_equal(window.color_rgb, color) and np.array_equal(window.depth_m, depth)
