@@ -8,10 +8,10 @@ takes from its visual options and extent) are made one per image size, with an o
 of exactly that size so that a small window does not clear and resolve the whole frame's buffer.
 Models without meshes, textures, height fields, skins or flexes whose visual options and extent
 are the same (every object of a session) hold nothing of their own in a rendering context, so
-they share one (:func:`context_key`): a new object's first capture then makes none. The pixels are ``mujoco.Renderer``'s: the same scene
-options and camera, the colour pass as it draws, the depth pass with segmentation flags, and
-the depth buffer turned into metres the same way (``tests/sim/test_mujoco_render.py`` compares
-them exactly).
+they share one (:func:`context_key`), and a scene: a new object's first capture then makes neither.
+The pixels are ``mujoco.Renderer``'s: the same scene options and camera, the colour pass as it
+draws, the depth pass with segmentation flags, and the depth buffer turned into metres the same
+way (``tests/sim/test_mujoco_render.py`` compares them exactly).
 """
 
 from __future__ import annotations
@@ -98,6 +98,8 @@ class RgbdRenderer:
         self._gl: Any = None
         self._model: Any = None
         self._contexts: dict[tuple[Any, int, int], Any] = {}
+        self._key: tuple[Any, ...] = ()
+        self._shared_scenes: dict[tuple[Any, ...], Any] = {}
         self._scene: Any = None
         self._option: Any = None
 
@@ -150,21 +152,28 @@ class RgbdRenderer:
             self._free_contexts()
             self._gl.free()
         self._gl = self._model = self._scene = None
+        self._shared_scenes.clear()
 
     # ------------------------------------------------------------------ parts
     def _use(self, model: Any) -> None:
-        """Draw ``model`` from now on: the last model's own contexts go (shared ones stay), a scene of this one is made."""
+        """Draw ``model`` from now on: the last model's own contexts go (shared ones stay); its
+        scene is the one of its context key's models, if they hold nothing of their own, else a new one."""
         mj = self._mj
         for key in [k for k in self._contexts if k[0][0] == OWN_CONTEXT]:
             self._contexts.pop(key).free()
-        self._model = model
-        self._scene = mj.MjvScene(model=model, maxgeom=scene_capacity(model))
+        self._model, self._key = model, context_key(model)
+        scene = self._shared_scenes.get(self._key)
+        if scene is None or scene.maxgeom < scene_capacity(model):
+            scene = mj.MjvScene(model=model, maxgeom=scene_capacity(model))
+            if self._key[0] != OWN_CONTEXT:
+                self._shared_scenes[self._key] = scene
+        self._scene = scene
         self._option = mj.MjvOption()
 
     def _context(self, width_px: int, height_px: int) -> Any:
         """A rendering context for the current model (its own or a shared one, :func:`context_key`) with an offscreen buffer of exactly this size."""
         mj, model = self._mj, self._model
-        key = (context_key(model), width_px, height_px)
+        key = (self._key, width_px, height_px)
         if key not in self._contexts:
             limits = model.vis.global_.offwidth, model.vis.global_.offheight
             model.vis.global_.offwidth, model.vis.global_.offheight = width_px, height_px
@@ -205,6 +214,8 @@ class RgbdRenderer:
             if scene.ngeom < scene.maxgeom:
                 return scene
             self._scene = mj.MjvScene(model=self._model, maxgeom=2 * scene.maxgeom)
+            if self._key[0] != OWN_CONTEXT:
+                self._shared_scenes[self._key] = self._scene
 
     def _free_contexts(self) -> None:
         for context in self._contexts.values():

@@ -109,14 +109,16 @@ def test_objects_share_one_rendering_context_and_a_textured_board_gets_its_own(s
     world, crop = sim_cell.world, sim_cell.crop
     objects = {o.name: o for o in load_objects(HOUSEHOLD).objects}
     renderer = world._renderer
-    keys = []
+    keys, scenes = [], []
     for name in ("banana", "red_mug", "soda_can"):  # no meshes or textures, the same visual options: one context
         place(sim_cell, objects[name], objects[name].placements[1])
         window = world.render_window(sim_cell.calibration, crop)
         color, depth = reference_window(world, crop)
         assert np.array_equal(window.color_rgb, color) and np.array_equal(window.depth_m, depth), name
         keys.append(context_key(world.model))
+        scenes.append(renderer._scene)
     assert keys[0] == keys[1] == keys[2] and keys[0][0] != OWN_CONTEXT
+    assert scenes[0] is scenes[1] is scenes[2]
     assert {k[0] for k in renderer._contexts} == {keys[0]}  # one per image size drawn
     he = sim_cell.config.handeye
     home_tcp = sim_cell.robot.fk(np.array(sim_cell.config.robot.home_q_rad))
