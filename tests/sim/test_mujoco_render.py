@@ -84,8 +84,10 @@ def test_a_size_past_the_offscreen_buffer_or_an_unknown_camera_is_refused(sim_ce
         renderer.close()
 
 
-def test_a_scene_too_small_for_the_model_is_made_again_larger(sim_cell, monkeypatch) -> None:
+def test_a_scene_too_small_for_the_model_is_made_again_larger(sim_cell, monkeypatch, tmp_path) -> None:
     from rtgrasp_robot.sim import mujoco_render
+
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning about the full scene to MUJOCO_LOG.TXT here
 
     world = sim_cell.world
     mug = next(o for o in load_objects(HOUSEHOLD).objects if o.name == "red_mug")
