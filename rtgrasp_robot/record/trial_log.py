@@ -18,7 +18,7 @@ import numpy as np
 from franka_bridge.facts import FRANKA_HAND
 
 from rtgrasp_robot.record import entities as E
-from rtgrasp_robot.record.arm import ArmModel, finger_samples, load_arm, thin
+from rtgrasp_robot.record.arm import ArmModel, finger_samples, load_arm, thin, transform_columns
 from rtgrasp_robot.robot.model import FINGER_OPEN_M
 
 if TYPE_CHECKING:
@@ -63,20 +63,39 @@ def wedged_recordings() -> bool:
     return bool(_WEDGED_STREAMS)
 
 
+class _LayoutCalls:
+    """Stands in for a stream while the layout is turned into archetypes, keeping its ``log``
+    calls: building them was about half of sending the layout, and the same archetypes can be
+    logged again into every file's layout."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[tuple[Any, ...], dict[str, Any]]] = []
+
+    def log(self, *args: Any, **kwargs: Any) -> None:
+        self.calls.append((args, kwargs))
+
+
 def _send_replay_blueprint(rec: Any) -> None:
     """Send the default layout to ``rec``, through one blueprint stream per process: Rerun builds
     each ``send_blueprint`` in a stream of its own, which it never frees, and which keeps the
-    recording it was sent to alive with all its data."""
+    recording it was sent to alive with all its data.
+
+    The stream, its memory sink and the layout's archetypes are made once per process; sending
+    the sink's storage drains it, so each call logs the archetypes into it again.
+    """
     import rerun as rr
     from rerun import bindings
 
     if not _BLUEPRINT_STREAM:
         native = bindings.new_blueprint(application_id=APPLICATION_ID, make_default=False, make_thread_default=False, default_enabled=True)
-        _BLUEPRINT_STREAM.append(rr.RecordingStream._from_native(native))
-    stream = _BLUEPRINT_STREAM[0]
-    memory = stream.memory_recording()
+        stream = rr.RecordingStream._from_native(native)
+        layout = _LayoutCalls()
+        replay_blueprint()._log_to_stream(layout)
+        _BLUEPRINT_STREAM.extend([stream, stream.memory_recording(), layout.calls])
+    stream, memory, calls = _BLUEPRINT_STREAM
     stream.set_time("blueprint", sequence=0)
-    replay_blueprint()._log_to_stream(stream)
+    for args, kwargs in calls:
+        stream.log(*args, **kwargs)
     bindings.send_blueprint(memory.storage, True, True, recording=rec.to_native())
 
 
@@ -334,6 +353,8 @@ class TrialLog:
 
     def plan(self, plan: PickPlan, robot: RobotModel, gripper_gap_s: float) -> None:
         """Log the planned joint trajectories on the robot timeline, and the TCP path in 3D."""
+        from rtgrasp_robot.planning.trajectory_checks import tcp_poses
+
         rr = _rr()
         self._trial_time()
         self.rec.log(
@@ -349,7 +370,7 @@ class TrialLog:
             times.append(t + trajectory.times_s)
             qs.append(trajectory.q_rad)
             stride = max(1, len(trajectory.q_rad) // 50)
-            tcp.extend(robot.fk(q)[:3, 3] for q in trajectory.q_rad[::stride])
+            tcp.extend(tcp_poses(robot, trajectory.q_rad[::stride])[:, :3, 3])
             t += trajectory.duration_s + gripper_gap_s
         times_s, q_rad = np.concatenate(times), np.concatenate(qs)
         self._send_q(E.PLANNED_Q, times_s, q_rad)
@@ -432,7 +453,7 @@ class TrialLog:
             E.OBJECT,
             indexes=[rr.TimeColumn(E.ROBOT_TIME, duration=times_s[keep])],
             columns=[
-                *rr.Transform3D.columns(translation=base_T_object[keep, :3, 3], mat3x3=base_T_object[keep, :3, :3]),
+                *transform_columns(base_T_object[keep, :3, 3], rotation=base_T_object[keep, :3, :3]),
                 *rr.TransformAxes3D.columns(axis_length=np.full(len(keep), OBJECT_AXES_M)),
             ],
         )
@@ -443,7 +464,7 @@ class TrialLog:
         self.rec.send_columns(
             entity,
             indexes=[rr.TimeColumn(E.ROBOT_TIME, duration=times_s)],
-            columns=rr.Scalars.columns(scalars=q_rad.reshape(-1)).partition([dof] * n),
+            columns=rr.Scalars.columns(scalars=q_rad.reshape(-1)).partition(np.full(n, dof)),
         )
 
     def outcome(

@@ -162,3 +162,58 @@ def test_the_fingers_follow_each_gripper_event_linearly() -> None:
     times, widths = finger_samples(np.array([1.0, 1.1, 2.0, 2.0]), np.array([0.08, 0.02, 0.02, 0.06]))
     assert list(times) == pytest.approx([1.0, 1.02, 1.04, 1.06, 1.08, 1.1, 2.0])
     assert widths[2] == pytest.approx(0.08 - 0.06 * 0.4)
+
+
+def test_the_logged_motion_transforms_agree_with_rerun_s_urdf_maths_at_every_sample(panda) -> None:
+    from rerun.urdf import UrdfTree
+
+    from rtgrasp_robot.record.arm import JointAxis
+
+    tree = UrdfTree.from_file_path(find_panda_urdf())
+    moving = [j for j in tree.joints() if j.joint_type != "fixed"]
+    assert {j.joint_type for j in moving} == {"revolute", "prismatic"}
+    for joint in moving:
+        values = np.linspace(-2.5, 2.5, 9) if joint.joint_type == "revolute" else np.linspace(0.0, 0.04, 5)
+        translation, quaternion = JointAxis.of(joint).transforms(values)
+        for i, value in enumerate(values):
+            theirs = joint.compute_transform(float(value), clamp=False)
+            np.testing.assert_allclose(translation[i], theirs.translation.pa_array.to_pylist()[0], atol=POSITION_ATOL_M)
+            expected = np.asarray(theirs.quaternion.pa_array.to_pylist()[0])
+            assert abs(np.dot(quaternion[i], expected)) == pytest.approx(1.0, abs=ROTATION_ATOL), (joint.name, value)
+
+
+def test_each_file_holds_its_own_static_pose_when_the_poses_repeat(tmp_path: Path, panda) -> None:
+    poses = [HOME_Q_RAD, HOME_Q_RAD, moved_q(2)[-1], HOME_Q_RAD]  # the second and the last reuse the first's columns
+    for i, q in enumerate(poses):
+        log = TrialLog(tmp_path / f"thing-{i}.rrd", f"thing-{i}", "test")
+        log.robot(panda, q, 0.08)
+        log.close()
+    for i, q in enumerate(poses):
+        static = transform(read_trial_log(tmp_path / f"thing-{i}.rrd"), f"{E.ARM_EXECUTED}/tf_static")
+        np.testing.assert_allclose(base_T("panda_hand_tcp", static, "panda_link0"), panda.fk(q), atol=POSITION_ATOL_M)
+
+
+@pytest.mark.parametrize("rotation", ["quaternion", "mat3x3"])
+def test_the_logged_transform_columns_are_rerun_s_own(rotation: str) -> None:
+    import rerun as rr
+
+    from rtgrasp_robot.record.arm import transform_columns
+
+    rng = np.random.default_rng(0)
+    translation, quaternion, matrices = rng.normal(size=(5, 3)), rng.normal(size=(5, 4)), rng.normal(size=(5, 3, 3))
+    if rotation == "quaternion":
+        ours_list = transform_columns(translation, quaternion_xyzw=quaternion, parent_frame="panda_link3", child_frame="panda_link4")
+        theirs_list = rr.Transform3D.columns(
+            translation=translation, quaternion=quaternion, parent_frame=["panda_link3"] * 5, child_frame=["panda_link4"] * 5
+        )
+    else:
+        ours_list = transform_columns(translation, rotation=matrices)
+        theirs_list = rr.Transform3D.columns(translation=translation, mat3x3=matrices)
+    ours = {str(c.descriptor.component): c for c in ours_list}
+    theirs = {str(c.descriptor.component): c for c in theirs_list}
+    assert ours.keys() == theirs.keys()
+    for name, column in theirs.items():
+        mine, expected = ours[name].as_arrow_array(), column.as_arrow_array()
+        described = [(d.archetype, d.component, d.component_type) for d in (ours[name].descriptor, column.descriptor)]
+        assert described[0] == described[1] and mine.type == expected.type, name
+        assert mine.to_pylist() == expected.to_pylist(), name

@@ -10,7 +10,7 @@ import pytest
 
 from rtgrasp_robot.objects.object_set import load_objects
 from rtgrasp_robot.sim.mujoco_render import RgbdRenderer
-from rtgrasp_robot.sim.mujoco_world import render_rgbd, window_camera
+from rtgrasp_robot.sim.mujoco_world import render_rgbd, sensor_depth_m, window_camera
 from tests.conftest import HOUSEHOLD, place
 
 
@@ -82,3 +82,57 @@ def test_a_size_past_the_offscreen_buffer_or_an_unknown_camera_is_refused(sim_ce
             renderer.render(world.model, world.data, "nowhere", 10, 10)
     finally:
         renderer.close()
+
+
+def test_a_scene_too_small_for_the_model_is_made_again_larger(sim_cell, monkeypatch, tmp_path) -> None:
+    from rtgrasp_robot.sim import mujoco_render
+
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning about the full scene to MUJOCO_LOG.TXT here
+
+    world = sim_cell.world
+    mug = next(o for o in load_objects(HOUSEHOLD).objects if o.name == "red_mug")
+    place(sim_cell, mug, mug.placements[0])
+    monkeypatch.setattr(mujoco_render, "scene_capacity", lambda model: 2)  # fewer than the table, the hand and the mug
+    renderer = RgbdRenderer(world._mj)
+    try:
+        color, depth = renderer.render(world.model, world.data, "kinect", 320, 240)
+        assert renderer._scene.maxgeom > world.model.ngeom
+    finally:
+        renderer.close()
+    with world._mj.Renderer(world.model, 240, 320) as reference:
+        expected_color, expected_depth = render_rgbd(reference, world.data, "kinect")
+    assert np.array_equal(color, expected_color) and np.array_equal(sensor_depth_m(depth), expected_depth)
+
+
+def test_objects_share_one_rendering_context_and_a_textured_board_gets_its_own(sim_cell) -> None:
+    from rtgrasp_robot.sim.mjcf import BoardPlacement
+    from rtgrasp_robot.sim.mujoco_render import OWN_CONTEXT, context_key
+
+    world, crop = sim_cell.world, sim_cell.crop
+    objects = {o.name: o for o in load_objects(HOUSEHOLD).objects}
+    renderer = world._renderer
+    keys, scenes = [], []
+    for name in ("banana", "red_mug", "soda_can"):  # no meshes or textures, the same visual options: one context
+        place(sim_cell, objects[name], objects[name].placements[1])
+        window = world.render_window(sim_cell.calibration, crop)
+        color, depth = reference_window(world, crop)
+        assert np.array_equal(window.color_rgb, color) and np.array_equal(window.depth_m, depth), name
+        keys.append(context_key(world.model))
+        scenes.append(renderer._scene)
+    assert keys[0] == keys[1] == keys[2] and keys[0][0] != OWN_CONTEXT
+    assert scenes[0] is scenes[1] is scenes[2]
+    assert {k[0] for k in renderer._contexts} == {keys[0]}  # one per image size drawn
+    he = sim_cell.config.handeye
+    home_tcp = sim_cell.robot.fk(np.array(sim_cell.config.robot.home_q_rad))
+    world.show_board(BoardPlacement(he.board, True, tuple(map(tuple, he.tcp_T_mounted()))), home_tcp)
+    try:
+        assert world.model.ntex > 0 and context_key(world.model)[0] == OWN_CONTEXT
+        world.render_window(sim_cell.calibration, crop)
+        assert {k[0][0] for k in renderer._contexts} == {OWN_CONTEXT, "shared"}
+    finally:
+        world.show_board(None, home_tcp)
+    place(sim_cell, objects["banana"], objects["banana"].placements[1])
+    window = world.render_window(sim_cell.calibration, crop)  # the board's own context is freed, the shared one used again
+    assert {k[0] for k in renderer._contexts} == {keys[0]}
+    color, depth = reference_window(world, crop)
+    assert np.array_equal(window.color_rgb, color) and np.array_equal(window.depth_m, depth)
