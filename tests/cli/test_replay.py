@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 from rtgrasp_robot.cli import replay
 from rtgrasp_robot.cli.main import main
+from tests.conftest import HANG_GUARD_S
 
 
 def test_summary_prints_object_pose_text_and_outcome(tmp_path: Path, screwdriver_objects, capsys) -> None:
@@ -51,9 +54,29 @@ def test_without_summary_it_opens_the_viewer_on_the_file_listening_on_this_machi
 
 
 FLIP_THAT_PANICS = 504  # a byte of the first data chunk's Arrow buffer offsets (rerun 0.41): its reader panics
-NEIGHBOURS = 6
-"""How far either side of FLIP_THAT_PANICS the panic case looks: the first chunk's layout can move a
-few bytes from one recording to the next (its batching follows the writer's timing)."""
+SEARCH_PX = 96
+"""How far either side of FLIP_THAT_PANICS the search for a byte that panics the reader looks: the first
+chunk's layout moves from one recording to the next (its batching follows the writer's timing, and a
+process's later files reuse its first file's layout ids)."""
+
+
+def panicking_flip(pristine: bytes, folder: Path) -> int:
+    """The offset nearest FLIP_THAT_PANICS whose flipped byte makes Rerun's reader die by a signal."""
+    probe = folder / "probe.rrd"
+    for k in range(SEARCH_PX + 1):
+        for offset in (FLIP_THAT_PANICS,) if k == 0 else (FLIP_THAT_PANICS - k, FLIP_THAT_PANICS + k):
+            data = bytearray(pristine)
+            data[offset] ^= 0xFF
+            probe.write_bytes(bytes(data))
+            child = subprocess.run(
+                [sys.executable, "-m", "rtgrasp_robot.record.reader", str(probe)], check=False, capture_output=True, timeout=HANG_GUARD_S
+            )
+            if child.returncode < 0:
+                probe.unlink()
+                return offset
+    raise AssertionError(
+        f"no byte within {SEARCH_PX} of {FLIP_THAT_PANICS} panics Rerun's reader any more; find the first data chunk's offsets again"
+    )
 
 
 def _damaged(rrd: Path, pristine: bytes, damage: str, offset: int = FLIP_THAT_PANICS) -> None:
@@ -82,11 +105,7 @@ def test_an_empty_or_corrupt_file_is_one_line_that_says_so(tmp_path: Path, capsy
     rrd = tmp_path / "thing-1.rrd"
     write_log(rrd, samples=50)
     pristine = rrd.read_bytes()
-    offsets = [FLIP_THAT_PANICS + k * sign for k in range(NEIGHBOURS + 1) for sign in ((1,) if k == 0 else (-1, 1))]
-    for offset in offsets if damage == "panic" else [FLIP_THAT_PANICS]:
-        _damaged(rrd, pristine, damage, offset)
-        assert main(["replay", str(rrd), "--summary"]) == 2
-        err = capsys.readouterr().err
-        if words in err:
-            break
+    _damaged(rrd, pristine, damage, panicking_flip(pristine, tmp_path) if damage == "panic" else FLIP_THAT_PANICS)
+    assert main(["replay", str(rrd), "--summary"]) == 2
+    err = capsys.readouterr().err
     assert words in err and len(err.strip().splitlines()) == 1, err

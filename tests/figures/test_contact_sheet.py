@@ -39,7 +39,7 @@ def test_every_trial_is_a_tile_in_its_object_s_row_with_its_grasp_in_its_outcome
 
 
 def test_a_file_that_kills_the_reader_gets_a_tile_saying_so_and_the_others_are_drawn(trial_sessions, tmp_path: Path) -> None:
-    from tests.cli.test_replay import FLIP_THAT_PANICS
+    from tests.cli.test_replay import panicking_flip
 
     scissors, _ = trial_sessions
     session = tmp_path / scissors.name
@@ -47,7 +47,7 @@ def test_a_file_that_kills_the_reader_gets_a_tile_saying_so_and_the_others_are_d
     broken = session / "scissors-2.rrd"
     write_log(broken, samples=50)
     data = bytearray(broken.read_bytes())
-    data[FLIP_THAT_PANICS] ^= 0xFF
+    data[panicking_flip(bytes(data), tmp_path)] ^= 0xFF
     broken.write_bytes(bytes(data))
     (session / "scissors-3.rrd").write_text("this is not a recording\n")
     trials = session_trials(SessionDir.open(session))
