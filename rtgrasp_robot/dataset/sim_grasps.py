@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.dataset.sim_generators import GraspSite, SimObject
 from rtgrasp_robot.geometry.calibration_file import Intrinsics
+from rtgrasp_robot.geometry.deprojection import CLOSING_SAMPLES
 from rtgrasp_robot.geometry.rectangles import GraspRect
 from rtgrasp_robot.geometry.transforms import transform_points
 from rtgrasp_robot.objects.object_set import BoxPart, CylinderPart, HollowCylinderPart, ObjectSpec, PartSpec, SpherePart
@@ -58,8 +59,6 @@ SITE_STEP_M = 0.012
 """Spacing of grasp centres along a site [m]."""
 ROUND_YAWS = 4
 """Closing directions drawn through the centre of a round part."""
-CLOSING_SAMPLES = 41
-"""Points along the closing axis at which the highest surface between the pads is found (2 mm apart)."""
 
 
 @dataclass(frozen=True)

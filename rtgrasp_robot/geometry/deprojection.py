@@ -28,7 +28,8 @@ from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation,
 
 AXIS_PROBE_PX = 20.0
 CLOSING_SAMPLES = 41
-"""Points along the closing axis at which the surface between the fingers is read."""
+"""Points along the closing axis at which the surface between the fingers is read (2 mm apart over
+the hand's 80 mm opening); ``dataset sim``'s labeller samples the same points."""
 
 
 @dataclass(frozen=True)
