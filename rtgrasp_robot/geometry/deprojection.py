@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from rtgrasp_robot.errors import NoDepthError
 from rtgrasp_robot.geometry.calibration_file import Intrinsics
-from rtgrasp_robot.geometry.transforms import make_transform, top_down_rotation, transform_points
+from rtgrasp_robot.geometry.transforms import invert, make_transform, top_down_rotation, transform_points
 
 AXIS_PROBE_PX = 20.0
 CLOSING_SAMPLES = 41
@@ -189,7 +189,7 @@ def closing_top_z_m(
     offsets = np.linspace(-settings.closing_span_m / 2, settings.closing_span_m / 2, CLOSING_SAMPLES)
     axis = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
     along_base = np.asarray(surface_base_m, dtype=float) + offsets[:, None] * axis
-    along_camera = transform_points(np.linalg.inv(base_T_camera), along_base)
+    along_camera = transform_points(invert(base_T_camera), along_base)
     along_camera = along_camera[along_camera[:, 2] > 0]
     z = along_camera[:, 2]
     u = intrinsics.fx_px * along_camera[:, 0] / z + intrinsics.cx_px
