@@ -12,6 +12,12 @@ The TCP's height comes from the highest surface the camera sees between the open
 the closing axis, not from the grasp point alone: a grasp just inside a bowl's rim points at the
 bowl's floor, but the hand must close on the rim. Anything else the axis crosses within the
 opening (a neighbouring object) raises the TCP as well, as it would stop the hand coming down.
+
+Where the settings allow it, the grasp centre then slides along the closing axis to the middle of
+what the open fingers would close on: a cup 74 mm wide, grasped 6 mm off its centre, would put
+a finger on its rim. It slides only when that section is seen whole, fits between the open
+fingers with their clearance, lies within the allowed shift, and nothing else would then come
+between the fingers; otherwise the grasp stays where it was predicted.
 """
 
 from __future__ import annotations
@@ -30,6 +36,12 @@ AXIS_PROBE_PX = 20.0
 CLOSING_SAMPLES = 41
 """Points along the closing axis at which the surface between the fingers is read (2 mm apart over
 the hand's 80 mm opening); ``dataset sim``'s labeller samples the same points."""
+OBJECT_MIN_HEIGHT_M = 0.006
+"""Points this far above the table belong to objects [m]."""
+CENTRING_STEP_M = 0.001
+"""Spacing of the closing axis's points read to centre the grasp [m]."""
+CENTRING_WINDOW_PX = 1
+"""Radius of the median window of each of those points [px]: small, so a thin part keeps its edges."""
 
 
 @dataclass(frozen=True)
@@ -42,10 +54,12 @@ class GraspTarget:
         yaw_rad: Yaw of the closing axis in the base frame [rad]; the gripper is symmetric
             under yaw + pi, and the planner picks whichever suits the arm.
         depth_m: The robust depth at the grasp centre [m].
-        u_px: Grasp centre column in the crop [px].
-        v_px: Grasp centre row in the crop [px].
+        u_px: The predicted grasp centre's column in the crop [px], before any centring.
+        v_px: Its row in the crop [px].
         closing_top_z_m: Height of the highest surface seen between the open fingers along the
             closing axis, base frame [m]; the TCP's height follows from it. ``None``: not read.
+        centring_shift_m: How far the TCP slid along the closing axis (towards ``yaw_rad``) from
+            the predicted grasp point, to centre the fingers on what they close on [m].
     """
 
     base_T_grasp: NDArray[np.float64]
@@ -55,6 +69,7 @@ class GraspTarget:
     u_px: float
     v_px: float
     closing_top_z_m: float | None = None
+    centring_shift_m: float = 0.0
 
 
 def pixel_ray_camera(intrinsics: Intrinsics, u_px: float, v_px: float) -> NDArray[np.float64]:
@@ -138,9 +153,15 @@ class DeprojectionSettings:
         closing_span_m: Length of the closing axis, centred on the grasp, whose highest seen
             surface sets the TCP's height [m]: the hand's full opening. 0: the grasp point's
             surface alone.
+        centring_max_shift_m: Farthest the grasp centre may slide along the closing axis to
+            centre the fingers on the section between them [m]. 0: it does not slide. Needs
+            ``table_z_m`` and ``closing_span_m``.
+        centring_clearance_m: Free space wanted beside a centred section, both sides together,
+            at full opening [m].
 
     Raises:
-        ValueError: A window under 1 px, or a negative ``depth_below_top_m`` or ``closing_span_m``.
+        ValueError: A window under 1 px, or a negative ``depth_below_top_m``, ``closing_span_m``,
+            ``centring_max_shift_m`` or ``centring_clearance_m``.
     """
 
     depth_window_px: int = 4
@@ -148,14 +169,17 @@ class DeprojectionSettings:
     min_tcp_z_m: float = -math.inf
     table_z_m: float | None = None
     closing_span_m: float = 0.0
+    centring_max_shift_m: float = 0.0
+    centring_clearance_m: float = 0.004
 
     def __post_init__(self) -> None:
         if self.depth_window_px < 1:
             raise ValueError(f"depth_window_px must be at least 1, got {self.depth_window_px}")
         if not self.depth_below_top_m >= 0.0:  # also NaN
             raise ValueError(f"depth_below_top_m must be at least 0 m, got {self.depth_below_top_m}")
-        if not self.closing_span_m >= 0.0:
-            raise ValueError(f"closing_span_m must be at least 0 m, got {self.closing_span_m}")
+        for name in ("closing_span_m", "centring_max_shift_m", "centring_clearance_m"):
+            if not getattr(self, name) >= 0.0:  # also NaN
+                raise ValueError(f"{name} must be at least 0 m, got {getattr(self, name)}")
 
     def tcp_z_m(self, surface_z_m: float) -> float:
         """The TCP height at which the fingers close on a surface at ``surface_z_m`` [m], base frame."""
@@ -165,6 +189,46 @@ class DeprojectionSettings:
 
 DEFAULT_DEPROJECTION = DeprojectionSettings()
 """A 4 px window, the TCP at the measured surface at the grasp point, no lowest height and no table."""
+
+
+def axis_points_base_m(
+    depth_m: NDArray,
+    intrinsics: Intrinsics,
+    base_T_camera: NDArray,
+    centre_base_m: NDArray,
+    yaw_rad: float,
+    offsets_m: NDArray,
+    window_px: int,
+) -> NDArray[np.float64]:
+    """The surface the camera sees at points along a horizontal axis, in the base frame [m].
+
+    Args:
+        depth_m: The crop's depth image [m], 0 = invalid.
+        intrinsics: The crop's intrinsics.
+        base_T_camera: Camera pose in the base frame.
+        centre_base_m: The axis's centre, base frame [m].
+        yaw_rad: The axis's direction in the base frame [rad].
+        offsets_m: (n,) signed distances of the points from the centre along the axis [m].
+        window_px: Radius of each point's median depth window [px].
+
+    Returns:
+        (n, 3) the seen surface point at each point's pixel [m]; NaN rows where the pixel is
+        outside the crop, behind the camera, or has no depth.
+    """
+    axis = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
+    along_base = np.asarray(centre_base_m, dtype=float) + np.asarray(offsets_m, dtype=float)[:, None] * axis
+    along_camera = transform_points(invert(base_T_camera), along_base)
+    points = np.full((len(along_base), 3), np.nan)
+    front = along_camera[:, 2] > 0
+    z = along_camera[front, 2]
+    u = intrinsics.fx_px * along_camera[front, 0] / z + intrinsics.cx_px
+    v = intrinsics.fy_px * along_camera[front, 1] / z + intrinsics.cy_px
+    depths = robust_depths_m(depth_m, u, v, window_px)
+    rays = np.column_stack([(u - intrinsics.cx_px) / intrinsics.fx_px, (v - intrinsics.cy_px) / intrinsics.fy_px, np.ones(len(u))])
+    seen = np.isfinite(depths)
+    rows = np.flatnonzero(front)[seen]
+    points[rows] = transform_points(base_T_camera, depths[seen, None] * rays[seen])
+    return points
 
 
 def closing_top_z_m(
@@ -187,22 +251,65 @@ def closing_top_z_m(
     if settings.closing_span_m == 0.0:
         return float(surface_base_m[2])
     offsets = np.linspace(-settings.closing_span_m / 2, settings.closing_span_m / 2, CLOSING_SAMPLES)
-    axis = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
-    along_base = np.asarray(surface_base_m, dtype=float) + offsets[:, None] * axis
-    along_camera = transform_points(invert(base_T_camera), along_base)
-    along_camera = along_camera[along_camera[:, 2] > 0]
-    z = along_camera[:, 2]
-    u = intrinsics.fx_px * along_camera[:, 0] / z + intrinsics.cx_px
-    v = intrinsics.fy_px * along_camera[:, 1] / z + intrinsics.cy_px
-    depths = robust_depths_m(depth_m, u, v, settings.depth_window_px)
-    seen = np.isfinite(depths)
-    if not seen.any():
-        return float(surface_base_m[2])
-    rays = np.column_stack(
-        [(u[seen] - intrinsics.cx_px) / intrinsics.fx_px, (v[seen] - intrinsics.cy_px) / intrinsics.fy_px, np.ones(seen.sum())]
-    )
-    points = transform_points(base_T_camera, depths[seen, None] * rays)
-    return max(float(surface_base_m[2]), float(points[:, 2].max()))
+    points = axis_points_base_m(depth_m, intrinsics, base_T_camera, surface_base_m, yaw_rad, offsets, settings.depth_window_px)
+    seen_z = points[np.isfinite(points[:, 2]), 2]
+    return max(float(surface_base_m[2]), float(seen_z.max())) if seen_z.size else float(surface_base_m[2])
+
+
+def _section_bounds(above: NDArray[np.bool_], free: NDArray[np.bool_], inside: NDArray[np.bool_]) -> tuple[int, int] | None:
+    """First and last index of the runs of ``above`` that reach into ``inside``, grown to their
+    whole lengths; ``None`` where none reaches in, or a run is not closed by a ``free`` point."""
+    hits = np.flatnonzero(above & inside)
+    if hits.size == 0:
+        return None
+    lo, hi = int(hits[0]), int(hits[-1])
+    while lo > 0 and above[lo - 1]:
+        lo -= 1
+    while hi < len(above) - 1 and above[hi + 1]:
+        hi += 1
+    if lo == 0 or hi == len(above) - 1 or not (free[lo - 1] and free[hi + 1]):
+        return None
+    return lo, hi
+
+
+def centring_shift_m(
+    depth_m: NDArray,
+    intrinsics: Intrinsics,
+    base_T_camera: NDArray,
+    surface_base_m: NDArray,
+    yaw_rad: float,
+    settings: DeprojectionSettings,
+) -> float:
+    """How far to slide the grasp along the closing axis to centre the open fingers on the
+    section they would close on [m], towards ``yaw_rad``; 0 where it should not slide.
+
+    The axis is read every :data:`CENTRING_STEP_M` over the opening plus the allowed shift on each
+    side. Points over :data:`OBJECT_MIN_HEIGHT_M` above the table are the object's; the section is
+    every run of them that reaches between the open fingers, whole. The grasp slides to the
+    section's middle when the section is closed on both sides by seen free points, is at most the
+    opening less ``settings.centring_clearance_m`` wide, lies within
+    ``settings.centring_max_shift_m`` of the grasp, and no other object point would then lie
+    between the fingers.
+    """
+    span_m, max_shift_m, table_z_m = settings.closing_span_m, settings.centring_max_shift_m, settings.table_z_m
+    if max_shift_m == 0.0 or span_m == 0.0 or table_z_m is None:
+        return 0.0
+    reach_m = span_m / 2 + max_shift_m + CENTRING_STEP_M
+    offsets = np.arange(-round(reach_m / CENTRING_STEP_M), round(reach_m / CENTRING_STEP_M) + 1) * CENTRING_STEP_M
+    heights = axis_points_base_m(depth_m, intrinsics, base_T_camera, surface_base_m, yaw_rad, offsets, CENTRING_WINDOW_PX)[:, 2]
+    seen = np.isfinite(heights)
+    above = seen & (np.where(seen, heights, -np.inf) - table_z_m > OBJECT_MIN_HEIGHT_M)
+    bounds = _section_bounds(above, seen & ~above, np.abs(offsets) <= span_m / 2)
+    if bounds is None:
+        return 0.0
+    lo, hi = bounds
+    width_m = offsets[hi] - offsets[lo] + CENTRING_STEP_M
+    shift_m = float(offsets[lo] + offsets[hi]) / 2
+    if width_m > span_m - settings.centring_clearance_m or abs(shift_m) > max_shift_m:
+        return 0.0
+    between = np.abs(offsets - shift_m) <= span_m / 2
+    between[lo : hi + 1] = False
+    return 0.0 if above[between].any() else shift_m
 
 
 def deproject_grasp(
@@ -223,7 +330,8 @@ def deproject_grasp(
         depth_m: The crop's depth image [m], 0 = invalid.
         intrinsics: The crop's intrinsics.
         base_T_camera: Camera pose in the base frame.
-        settings: The depth window and the lowest TCP height.
+        settings: The depth window, the lowest TCP height, the closing axis's span and how far
+            the grasp may slide along it to centre the fingers.
 
     Returns:
         The grasp target.
@@ -247,8 +355,10 @@ def deproject_grasp(
     axis_point = origin + along * ray2
     yaw = math.atan2(axis_point[1] - surface[1], axis_point[0] - surface[0])
 
-    top_z_m = closing_top_z_m(depth_m, intrinsics, base_T_camera, surface, yaw, settings)
-    tcp = surface.copy()
+    shift_m = centring_shift_m(depth_m, intrinsics, base_T_camera, surface, yaw, settings)
+    centre = surface + shift_m * np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    top_z_m = closing_top_z_m(depth_m, intrinsics, base_T_camera, centre, yaw, settings)
+    tcp = centre.copy()
     tcp[2] = settings.tcp_z_m(top_z_m)
     return GraspTarget(
         base_T_grasp=make_transform(top_down_rotation(yaw), tcp),
@@ -258,4 +368,5 @@ def deproject_grasp(
         u_px=u,
         v_px=v,
         closing_top_z_m=top_z_m,
+        centring_shift_m=shift_m,
     )

@@ -8,11 +8,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rtgrasp_robot.errors import NoGraspError
-from rtgrasp_robot.geometry.deprojection import crop_points_camera
+from rtgrasp_robot.geometry.deprojection import OBJECT_MIN_HEIGHT_M, crop_points_camera
 from rtgrasp_robot.geometry.transforms import transform_points
 from rtgrasp_robot.rgbd import CropView
 
-MIN_HEIGHT_M = 0.006
+MIN_HEIGHT_M = OBJECT_MIN_HEIGHT_M
 """Pixels this far above the table belong to objects [m]."""
 MIN_PIXELS = 30
 """The smallest object blob that counts [px]."""

@@ -52,8 +52,9 @@ class Workcell:
 
     @property
     def deprojection_settings(self) -> DeprojectionSettings:
-        """The depth window, the lowest TCP height and the span of the closing axis whose highest surface
-        sets the TCP height (the hand's full opening), from the ``grasp`` and ``table`` sections."""
+        """The depth window, the lowest TCP height, the span of the closing axis whose highest surface
+        sets the TCP height (the hand's full opening) and how far the grasp may slide along it to
+        centre the fingers, from the ``grasp`` and ``table`` sections."""
         g, table_z_m = self.config.grasp, self.config.table.origin_m[2]
         return DeprojectionSettings(
             depth_window_px=g.depth_window_px,
@@ -61,6 +62,7 @@ class Workcell:
             min_tcp_z_m=table_z_m + g.min_tcp_height_m,
             table_z_m=table_z_m,
             closing_span_m=FRANKA_HAND.max_width_m,
+            centring_max_shift_m=g.centring_max_shift_m,
         )
 
     def deproject(self, prediction: GraspPrediction, crop: CropView) -> GraspTarget:

@@ -101,6 +101,12 @@ class GraspConfig:
         0.012, help="lowest TCP height above the table [m]; the Franka finger pads reach 9.5 mm below the TCP", ge=0.0, le=0.1
     )
     depth_window_px: int = setting(4, help="radius of the window for the median grasp depth [px]", ge=1, le=50)
+    centring_max_shift_m: float = setting(
+        0.02,
+        help="farthest the grasp may slide along the closing axis to centre the open fingers on what they close on [m]; 0: never",
+        ge=0.0,
+        le=0.05,
+    )
     force_n: float = setting(20.0, help="grasp force [N], at most the hand's continuous force", gt=0.0, le=FRANKA_HAND.continuous_force_n)
     success_min_width_m: float = setting(
         0.003, help="finger width after the lift above which the object is held [m]", ge=0.0, le=FRANKA_HAND.max_width_m
