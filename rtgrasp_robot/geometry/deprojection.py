@@ -22,6 +22,7 @@ between the fingers; otherwise the grasp stays where it was predicted.
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
@@ -40,8 +41,13 @@ OBJECT_MIN_HEIGHT_M = 0.006
 """Points this far above the table belong to objects [m]."""
 CENTRING_STEP_M = 0.001
 """Spacing of the closing axis's points read to centre the grasp [m]."""
-CENTRING_WINDOW_PX = 1
-"""Radius of the median window of each of those points [px]: small, so a thin part keeps its edges."""
+CENTRING_MARGIN_M = 0.03
+"""How far past the opening and the allowed shift the axis is read [m], to find the free table
+beyond the table a tall object hides."""
+CENTRING_BAND_M = 0.005
+"""Half-width of the band around the closing axis whose points are read to centre the grasp [m]."""
+CENTRING_MIN_POINTS = 2
+"""Points above the table that make a stretch of the axis an object's (one may be a stray pixel)."""
 
 
 @dataclass(frozen=True)
@@ -256,20 +262,73 @@ def closing_top_z_m(
     return max(float(surface_base_m[2]), float(seen_z.max())) if seen_z.size else float(surface_base_m[2])
 
 
-def _section_bounds(above: NDArray[np.bool_], free: NDArray[np.bool_], inside: NDArray[np.bool_]) -> tuple[int, int] | None:
-    """First and last index of the runs of ``above`` that reach into ``inside``, grown to their
-    whole lengths; ``None`` where none reaches in, or a run is not closed by a ``free`` point."""
-    hits = np.flatnonzero(above & inside)
-    if hits.size == 0:
+class _Bin(enum.IntEnum):
+    """What a stretch of the closing axis holds, as the camera sees it from above."""
+
+    UNSEEN = 0
+    FREE = 1
+    OBJECT = 2
+
+
+def axis_bins(
+    depth_m: NDArray,
+    intrinsics: Intrinsics,
+    base_T_camera: NDArray,
+    centre_base_m: NDArray,
+    yaw_rad: float,
+    reach_m: float,
+    table_z_m: float,
+) -> NDArray[np.int_]:
+    """Every :data:`CENTRING_STEP_M` of the closing axis within ``reach_m`` of the centre, from the
+    crop's points within :data:`CENTRING_BAND_M` of the axis, seen from above (values of ``_Bin``).
+
+    A stretch holds an object where at least :data:`CENTRING_MIN_POINTS` points stand over
+    :data:`OBJECT_MIN_HEIGHT_M` above the table there; it is free where the camera sees only the
+    table there; and unseen where it sees nothing (a tall object hides the table behind it).
+    Points are placed where they are, so a wall the camera sees stays at the wall.
+    """
+    h, w = depth_m.shape
+    axis = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
+    side = np.array([-axis[1], axis[0], 0.0])
+    corners = [np.asarray(centre_base_m, dtype=float) + a * reach_m * axis + b * CENTRING_BAND_M * side for a in (-1, 1) for b in (-1, 1)]
+    ends = transform_points(invert(base_T_camera), np.array([c + dz * np.array([0.0, 0.0, 1.0]) for c in corners for dz in (-0.5, 0.0)]))
+    ends = ends[ends[:, 2] > 0]
+    u_px = intrinsics.fx_px * ends[:, 0] / ends[:, 2] + intrinsics.cx_px
+    v_px = intrinsics.fy_px * ends[:, 1] / ends[:, 2] + intrinsics.cy_px
+    u_lo, u_hi = max(0, math.floor(u_px.min()) - 1), min(w, math.ceil(u_px.max()) + 2)
+    v_lo, v_hi = max(0, math.floor(v_px.min()) - 1), min(h, math.ceil(v_px.max()) + 2)
+    bins = np.full(2 * round(reach_m / CENTRING_STEP_M) + 1, _Bin.UNSEEN, dtype=int)
+    if u_lo >= u_hi or v_lo >= v_hi:
+        return bins
+    window = depth_m[v_lo:v_hi, u_lo:u_hi].astype(float)
+    uu, vv = np.meshgrid(np.arange(u_lo, u_hi, dtype=float), np.arange(v_lo, v_hi, dtype=float))
+    valid = np.isfinite(window) & (window > 0)
+    z = window[valid]
+    points_camera = np.column_stack([(uu[valid] - intrinsics.cx_px) / intrinsics.fx_px * z, (vv[valid] - intrinsics.cy_px) / intrinsics.fy_px * z, z])
+    relative = transform_points(base_T_camera, points_camera) - np.asarray(centre_base_m, dtype=float)
+    index = np.rint((relative @ axis) / CENTRING_STEP_M).astype(int) + len(bins) // 2
+    near = (np.abs(relative @ side) <= CENTRING_BAND_M) & (index >= 0) & (index < len(bins))
+    is_object = relative[:, 2] + float(centre_base_m[2]) - table_z_m > OBJECT_MIN_HEIGHT_M
+    objects = np.bincount(index[near & is_object], minlength=len(bins))
+    seen = np.bincount(index[near], minlength=len(bins))
+    bins[seen > 0] = _Bin.FREE
+    bins[(seen > 0) & (objects > 0) & (objects < CENTRING_MIN_POINTS)] = _Bin.UNSEEN
+    bins[objects >= CENTRING_MIN_POINTS] = _Bin.OBJECT
+    return bins
+
+
+def _section(bins: NDArray[np.int_], opening: NDArray[np.bool_]) -> NDArray[np.bool_] | None:
+    """The object stretches of every stretch between free ones that holds an object within
+    ``opening``; ``None`` where there is none, or one reaches the end of what was read."""
+    free = bins == _Bin.FREE
+    stretch = np.cumsum(free)
+    reaching = np.unique(stretch[(bins == _Bin.OBJECT) & opening])
+    if reaching.size == 0:
         return None
-    lo, hi = int(hits[0]), int(hits[-1])
-    while lo > 0 and above[lo - 1]:
-        lo -= 1
-    while hi < len(above) - 1 and above[hi + 1]:
-        hi += 1
-    if lo == 0 or hi == len(above) - 1 or not (free[lo - 1] and free[hi + 1]):
+    chosen = np.isin(stretch, reaching) & ~free
+    if chosen[0] or chosen[-1]:
         return None
-    return lo, hi
+    return chosen & (bins == _Bin.OBJECT)
 
 
 def centring_shift_m(
@@ -283,33 +342,27 @@ def centring_shift_m(
     """How far to slide the grasp along the closing axis to centre the open fingers on the
     section they would close on [m], towards ``yaw_rad``; 0 where it should not slide.
 
-    The axis is read every :data:`CENTRING_STEP_M` over the opening plus the allowed shift on each
-    side. Points over :data:`OBJECT_MIN_HEIGHT_M` above the table are the object's; the section is
-    every run of them that reaches between the open fingers, whole. The grasp slides to the
-    section's middle when the section is closed on both sides by seen free points, is at most the
-    opening less ``settings.centring_clearance_m`` wide, lies within
-    ``settings.centring_max_shift_m`` of the grasp, and no other object point would then lie
-    between the fingers.
+    The axis is read by :func:`axis_bins` over the opening plus the allowed shift and
+    :data:`CENTRING_MARGIN_M` on each side. The section is every stretch of objects, between free
+    stretches, that reaches between the open fingers. The grasp slides to the section's middle when
+    the section is closed on both sides by free stretches, is at most the opening less
+    ``settings.centring_clearance_m`` wide, lies within ``settings.centring_max_shift_m`` of the
+    grasp, and no other object would then lie between the fingers.
     """
     span_m, max_shift_m, table_z_m = settings.closing_span_m, settings.centring_max_shift_m, settings.table_z_m
     if max_shift_m == 0.0 or span_m == 0.0 or table_z_m is None:
         return 0.0
-    reach_m = span_m / 2 + max_shift_m + CENTRING_STEP_M
-    offsets = np.arange(-round(reach_m / CENTRING_STEP_M), round(reach_m / CENTRING_STEP_M) + 1) * CENTRING_STEP_M
-    heights = axis_points_base_m(depth_m, intrinsics, base_T_camera, surface_base_m, yaw_rad, offsets, CENTRING_WINDOW_PX)[:, 2]
-    seen = np.isfinite(heights)
-    above = seen & (np.where(seen, heights, -np.inf) - table_z_m > OBJECT_MIN_HEIGHT_M)
-    bounds = _section_bounds(above, seen & ~above, np.abs(offsets) <= span_m / 2)
-    if bounds is None:
+    bins = axis_bins(depth_m, intrinsics, base_T_camera, surface_base_m, yaw_rad, span_m / 2 + max_shift_m + CENTRING_MARGIN_M, table_z_m)
+    along_m = (np.arange(len(bins)) - len(bins) // 2) * CENTRING_STEP_M
+    section = _section(bins, np.abs(along_m) <= span_m / 2)
+    if section is None:
         return 0.0
-    lo, hi = bounds
-    width_m = offsets[hi] - offsets[lo] + CENTRING_STEP_M
-    shift_m = float(offsets[lo] + offsets[hi]) / 2
-    if width_m > span_m - settings.centring_clearance_m or abs(shift_m) > max_shift_m:
+    lo_m, hi_m = float(along_m[section].min()), float(along_m[section].max())
+    shift_m = (lo_m + hi_m) / 2
+    if hi_m - lo_m + CENTRING_STEP_M > span_m - settings.centring_clearance_m or abs(shift_m) > max_shift_m:
         return 0.0
-    between = np.abs(offsets - shift_m) <= span_m / 2
-    between[lo : hi + 1] = False
-    return 0.0 if above[between].any() else shift_m
+    others = (bins == _Bin.OBJECT) & ~section & (np.abs(along_m - shift_m) <= span_m / 2)
+    return 0.0 if others.any() else shift_m
 
 
 def deproject_grasp(

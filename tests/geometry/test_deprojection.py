@@ -11,7 +11,13 @@ from hypothesis import strategies as st
 
 from rtgrasp_robot.errors import NoDepthError
 from rtgrasp_robot.geometry.calibration_file import Intrinsics
-from rtgrasp_robot.geometry.deprojection import DeprojectionSettings, deproject_grasp, project_to_crop, robust_depth_m, robust_depths_m
+from rtgrasp_robot.geometry.deprojection import (
+    DeprojectionSettings,
+    deproject_grasp,
+    project_to_crop,
+    robust_depth_m,
+    robust_depths_m,
+)
 from rtgrasp_robot.geometry.transforms import invert, transform_points, wrap_half_pi
 
 POSITION_ATOL_M = 0.001
@@ -143,12 +149,100 @@ def test_robust_depths_are_the_medians_of_valid_pixels_and_nan_without_any() -> 
     assert medians[0] == robust_depth_m(depth, 40.0, 40.0, 3)
 
 
+def boxes_depth(boxes: list[tuple[float, float, float, float, float]]) -> np.ndarray:
+    """z-depth image of boxes standing on the table z = 0, walls included.
+
+    Args:
+        boxes: Each ``(x_lo, x_hi, y_lo, y_hi, height)`` in the base frame [m].
+    """
+    u, v = np.meshgrid(np.arange(400.0), np.arange(400.0))
+    rays_c = np.stack([(u - CROP.cx_px) / CROP.fx_px, (v - CROP.cy_px) / CROP.fy_px, np.ones_like(u)], axis=-1)
+    rays_b, origin = rays_c @ BASE_T_CAMERA[:3, :3].T, BASE_T_CAMERA[:3, 3]
+    depth = plane_depth(0.0)
+    for x_lo, x_hi, y_lo, y_hi, height in boxes:
+        # the slab method: where each ray enters the box, if it does
+        lo = np.stack([(b - origin[i]) / rays_b[..., i] for i, b in enumerate((x_lo, y_lo, 0.0))], axis=-1)
+        hi = np.stack([(b - origin[i]) / rays_b[..., i] for i, b in enumerate((x_hi, y_hi, height))], axis=-1)
+        enter, leave = np.minimum(lo, hi).max(axis=-1), np.maximum(lo, hi).min(axis=-1)
+        depth = np.where((enter <= leave) & (enter > 0) & (enter < depth), enter, depth)
+    return depth
+
+
+def crop_grasp(point_base_m: list[float], yaw_rad: float) -> tuple[float, float, float]:
+    """The crop grasp (x, y, theta) whose centre is ``point_base_m`` and closing axis has base yaw ``yaw_rad``."""
+    camera_T_base, point = invert(BASE_T_CAMERA), np.asarray(point_base_m, dtype=float)
+    u0, v0 = project_to_crop(camera_T_base, CROP, point)
+    u1, v1 = project_to_crop(camera_T_base, CROP, point + 0.02 * np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0]))
+    return u0 / 400, v0 / 400, wrap_half_pi(math.atan2(-(v1 - v0), u1 - u0))
+
+
+CENTRING = DeprojectionSettings(table_z_m=0.0, closing_span_m=0.08, centring_max_shift_m=0.02, depth_below_top_m=0.035)
+CUP = (0.465, 0.535, -0.02, 0.02, 0.05)
+"""A 70 mm block across base x, 50 mm tall, centred on (0.5, 0)."""
+
+
+@pytest.mark.parametrize("offset_m", [-0.012, -0.006, 0.006, 0.015])
+def test_the_grasp_slides_to_the_middle_of_what_the_fingers_close_on(offset_m: float) -> None:
+    x, y, theta = crop_grasp([0.5 + offset_m, 0.0, 0.05], 0.0)
+    target = deproject_grasp(x, y, theta, boxes_depth([CUP]), CROP, BASE_T_CAMERA, CENTRING)
+    assert target.base_T_grasp[:2, 3] == pytest.approx([0.5, 0.0], abs=0.0015), "both fingers clear the block's walls"
+    assert abs(target.centring_shift_m) == pytest.approx(abs(offset_m), abs=0.0015)
+    assert target.surface_point_base_m[0] == pytest.approx(0.5 + offset_m, abs=0.001), "the predicted point is kept"
+    unmoved = deproject_grasp(x, y, theta, boxes_depth([CUP]), CROP, BASE_T_CAMERA, DeprojectionSettings(table_z_m=0.0, closing_span_m=0.08))
+    assert unmoved.base_T_grasp[0, 3] == pytest.approx(0.5 + offset_m, abs=0.001) and unmoved.centring_shift_m == 0.0
+
+
+def test_a_hollow_section_is_centred_on_its_outer_walls() -> None:
+    walls = [(0.465, 0.471, -0.03, 0.03, 0.06), (0.529, 0.535, -0.03, 0.03, 0.06), (0.465, 0.535, -0.03, 0.03, 0.004)]
+    x, y, theta = crop_grasp([0.51, 0.0, 0.004], 0.0)
+    target = deproject_grasp(x, y, theta, boxes_depth(walls), CROP, BASE_T_CAMERA, CENTRING)
+    assert target.base_T_grasp[0, 3] == pytest.approx(0.5, abs=0.0015), "the grasp point is on the floor, below the object threshold"
+
+
+@pytest.mark.parametrize(
+    "boxes, centre_x_m, why",
+    [
+        ([(0.461, 0.539, -0.02, 0.02, 0.05)], 0.506, "78 mm does not fit 80 mm less the clearance"),
+        ([(0.49, 0.52, -0.02, 0.02, 0.05)], 0.53, "the block's middle is 25 mm from the grasp on the table, past the 20 mm allowed"),
+        ([CUP, (0.455, 0.545, 0.021, 0.05, 0.05)], 0.506, "the grasp slides: what stands beside the closing axis does not count"),
+    ],
+)
+def test_the_grasp_stays_where_centring_cannot_help(boxes, centre_x_m: float, why: str) -> None:
+    x, y, theta = crop_grasp([centre_x_m, 0.0, 0.0 if "on the table" in why else 0.05], 0.0)
+    target = deproject_grasp(x, y, theta, boxes_depth(boxes), CROP, BASE_T_CAMERA, CENTRING)
+    assert target.surface_point_base_m[0] == pytest.approx(centre_x_m, abs=0.001)
+    if why.startswith("the grasp slides"):
+        assert target.base_T_grasp[0, 3] == pytest.approx(0.5, abs=0.0015), why
+    else:
+        assert target.centring_shift_m == 0.0, why
+
+
+def test_the_grasp_does_not_slide_to_bring_a_neighbour_between_the_fingers() -> None:
+    block = (0.48, 0.52, -0.025, 0.025, 0.05)
+    x, y, theta = crop_grasp([0.5, 0.015, 0.05], math.pi / 2)
+    alone = deproject_grasp(x, y, theta, boxes_depth([block]), CROP, BASE_T_CAMERA, CENTRING)
+    assert alone.base_T_grasp[1, 3] == pytest.approx(0.0, abs=0.0015), "alone, the block is centred"
+    beside = deproject_grasp(x, y, theta, boxes_depth([block, (0.48, 0.52, -0.039, -0.032, 0.02)]), CROP, BASE_T_CAMERA, CENTRING)
+    assert beside.centring_shift_m == 0.0, "centred, the fingers would open over the neighbour 7 mm away"
+
+
+def test_a_section_the_crop_does_not_show_whole_is_not_centred() -> None:
+    x, y, theta = crop_grasp([0.506, 0.0, 0.05], 0.0)
+    depth = boxes_depth([CUP])
+    _, v_edge = project_to_crop(invert(BASE_T_CAMERA), CROP, [0.48, 0.0, 0.05])
+    depth[math.ceil(v_edge) :, :] = 0.0  # the crop's rows run towards -x in the base frame
+    depth_cut = deproject_grasp(x, y, theta, depth, CROP, BASE_T_CAMERA, CENTRING)
+    assert depth_cut.centring_shift_m == 0.0, "one wall is unseen, so the section's middle is unknown"
+
+
 @pytest.mark.parametrize(
     "bad, match",
     [
         ({"depth_window_px": 0}, "depth_window_px"),
         ({"depth_below_top_m": -0.01}, "depth_below_top_m"),
         ({"closing_span_m": -0.01}, "closing_span_m"),
+        ({"centring_max_shift_m": -0.01}, "centring_max_shift_m"),
+        ({"centring_clearance_m": float("nan")}, "centring_clearance_m"),
     ],
 )
 def test_settings_a_deprojection_cannot_use_are_refused(bad, match) -> None:
