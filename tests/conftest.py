@@ -166,7 +166,7 @@ def build_cell(world: str):
     from rtgrasp_robot.workcell.build import build_workcell
     from rtgrasp_robot.workcell.schema import load_workcell
 
-    return build_workcell(load_workcell({"driver": {"world": {"type": world}}}, "<test>"), "<test>")
+    return build_workcell(load_workcell({"driver": {"world": {"type": world}}, "predictor": {"type": "geometric"}}, "<test>"), "<test>")
 
 
 @pytest.fixture(scope="session")

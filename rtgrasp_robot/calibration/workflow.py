@@ -189,7 +189,7 @@ def collect_calibration(
     if he.mount == "eye-in-hand" and config.driver.simulated:
         raise UsageError("the simulated camera is fixed: eye-in-hand needs a camera on the flange (real hardware)")
     require_attended(config.driver, operator)
-    cell = build.build_workcell(config, source)
+    cell = build.build_workcell(config, source, with_predictor=False)
     path = calibration_output(config, cell, name, force)
     with cell.camera, cell.driver:
         intrinsics, distortion = camera_intrinsics(cell)
@@ -271,7 +271,7 @@ def solve_saved_samples(
         ConfigError: The samples folder cannot be read.
         TooFewSamplesError: Too few samples show the board well enough to solve.
     """
-    cell = build.build_workcell(config, source)
+    cell = build.build_workcell(config, source, with_predictor=False)
     path = calibration_output(config, cell, name, force)
     loaded = load_samples(samples_dir, redetect=redetect)
     result = solve_hand_eye(loaded.samples, loaded.board, loaded.intrinsics.matrix, loaded.distortion, mount=loaded.mount)
@@ -374,7 +374,7 @@ def check_calibration(config: WorkcellConfig, source: str, operator: Operator, *
     tell = say or _stderr
     require_attended(config.driver, operator, mover="calibrate check", fix=None)
     he = config.handeye
-    cell = build.build_workcell(config, source)
+    cell = build.build_workcell(config, source, with_predictor=False)
     with cell.camera, cell.driver:
         intrinsics, distortion = camera_intrinsics(cell)
         go_home(cell)
@@ -465,7 +465,7 @@ def choose_crop(config: WorkcellConfig, source: str, operator: Operator, box: Bo
         UsageError: The crop leaves the image.
     """
     tell = say or _stderr
-    cell = build.build_workcell(config, source)
+    cell = build.build_workcell(config, source, with_predictor=False)
     cal = cell.calibration
     with cell.camera:
         frame = cell.camera.capture()

@@ -65,7 +65,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         "run",
         help="run a grasping session: every object of the object file in each of its placements",
         description="Run a grasping session. Without --config it runs the built-in simulated workcell "
-        "(MuJoCo world, sim camera, mock driver, geometric predictor), which needs no hardware.",
+        "(MuJoCo world, sim camera, mock driver, RT-Grasp with the shipped reasoning model), which needs no hardware "
+        "and no download; --predictor geometric runs the weight-free baseline.",
         parents=[workcell_options(), model_options(), threads_option()],
     )
     parser.add_argument(

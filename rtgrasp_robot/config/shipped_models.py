@@ -8,12 +8,15 @@ carries them as data files, installed under ``<prefix>/share/rtgrasp-robot/model
 from __future__ import annotations
 
 import sysconfig
+from collections.abc import Callable
 from pathlib import Path
 
 from rtgrasp_robot.errors import UsageError
 
 MODELS_DATA_DIR = Path("share") / "rtgrasp-robot" / "models"
 """Where a wheel installs the shipped models, under the installation's data prefix."""
+DEFAULT_MODEL_ID = "rt-sim-tiny"
+"""The shipped reasoning model, which the ``rtgrasp`` predictor loads where no model is named."""
 
 
 def shipped_model_dirs() -> list[Path]:
@@ -68,3 +71,16 @@ def resolve_model(text: str | Path, option: str = "--model") -> Path:
     raise UsageError(
         f"{option} {text}: no such folder, and no shipped model has that id (shipped: {ids}); give a model folder or one of those ids"
     )
+
+
+def workcell_model_folder(text: str, resolve: Callable[[str], Path]) -> Path:
+    """A workcell's ``predictor.model`` as a folder: the path it names, where the workcell resolves
+    it, if that exists; else the shipped model of that id, if there is one; else that path (for the
+    model's loader to report as missing).
+
+    Args:
+        text: The value, e.g. ``models/mine`` or ``rt-sim-tiny``.
+        resolve: The workcell's path resolver (relative paths against its file's folder).
+    """
+    path = resolve(text)
+    return path if path.exists() else shipped_models().get(text, path)

@@ -2,7 +2,7 @@
 #   rtgrasp-robot run --objects household.yaml --config workcell.yaml
 #
 # It lists only what differs from the built-in simulated workcell (MuJoCo world, sim camera, mock
-# driver, geometric predictor, the built-in camera calibration); a key left out keeps its default.
+# driver, RT-Grasp with the shipped reasoning model, the built-in camera calibration); a key left out keeps its default.
 # A relative path in this file resolves next to this file; one on the command line
 # (--set camera.calibration=FILE) against the current folder. Uncomment and edit what differs.
 name: my-workcell
@@ -18,7 +18,7 @@ motion:
 #   type: bridge                  # mock (the default, simulated) or bridge (a Franka behind the franka bridge)
 #   endpoint: tcp://10.0.0.2:5555
 # predictor:
-#   type: grconvnet               # geometric (the default), grconvnet, rtgrasp or rtgrasp-server
+#   type: grconvnet               # rtgrasp (the default, with the shipped model rt-sim-tiny), geometric, grconvnet or rtgrasp-server
 #   weights: runs/grconvnet-iw-0  # a run folder of: rtgrasp-robot train --arch grconvnet
 # workspace:
 #   x_m: [0.2, 0.8]               # TCP bounds in the base frame [m]

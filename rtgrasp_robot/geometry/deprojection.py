@@ -304,7 +304,9 @@ def axis_bins(
     uu, vv = np.meshgrid(np.arange(u_lo, u_hi, dtype=float), np.arange(v_lo, v_hi, dtype=float))
     valid = np.isfinite(window) & (window > 0)
     z = window[valid]
-    points_camera = np.column_stack([(uu[valid] - intrinsics.cx_px) / intrinsics.fx_px * z, (vv[valid] - intrinsics.cy_px) / intrinsics.fy_px * z, z])
+    points_camera = np.column_stack(
+        [(uu[valid] - intrinsics.cx_px) / intrinsics.fx_px * z, (vv[valid] - intrinsics.cy_px) / intrinsics.fy_px * z, z]
+    )
     relative = transform_points(base_T_camera, points_camera) - np.asarray(centre_base_m, dtype=float)
     index = np.rint((relative @ axis) / CENTRING_STEP_M).astype(int) + len(bins) // 2
     near = (np.abs(relative @ side) <= CENTRING_BAND_M) & (index >= 0) & (index < len(bins))

@@ -142,7 +142,7 @@ class TrialRunner:
             y_m=p.y,
             yaw_rad=p.yaw,
             instruction=instruction,
-            predictor=cell.predictor.name,
+            predictor=cell.require_predictor().name,
             driver=cell.driver.name,
         )
         log.phase("started")
@@ -261,9 +261,10 @@ def check_attempts(cell: Workcell, attempts: int) -> None:
         raise UsageError(f"--attempts must be a whole number of at least 1, got {attempts!r}")
     if attempts == 1:
         return
-    if not isinstance(cell.predictor, RefinablePredictor):
+    predictor = cell.require_predictor()
+    if not isinstance(predictor, RefinablePredictor):
         raise UsageError(
-            f"--attempts {attempts}: the {cell.predictor.name} predictor cannot take feedback on a failed grasp (it would repeat it); "
+            f"--attempts {attempts}: the {predictor.name} predictor cannot take feedback on a failed grasp (it would repeat it); "
             "use a model (--model DIR, or --model-server) or leave --attempts out"
         )
     if cell.world is not None and not cell.world.judges_attempts:

@@ -91,7 +91,7 @@ class Phases:
 
     def predict(self, run: TrialRun) -> TrialOutcome | None:
         """Predict a grasp (starting a conversation where a review or later attempts need one)."""
-        predictor, state = self.cell.predictor, run.state
+        predictor, state = self.cell.require_predictor(), run.state
         observation = Observation(state.require_crop(), state.instruction)
 
         def ask() -> GraspPrediction:
@@ -195,7 +195,7 @@ class Phases:
             run.log.prediction(prediction, crop)
             run.log.phase("predicted")
         if self.interactive:
-            reviewed = review(self.cell.predictor, self.operator, run, crop, prediction)
+            reviewed = review(self.cell.require_predictor(), self.operator, run, crop, prediction)
             if reviewed is None:
                 return state.outcome(Status.FAILURE, Reason.SKIPPED, "the operator skipped the trial")
             state.prediction = reviewed
@@ -207,7 +207,7 @@ class Phases:
 
     def _refine(self, run: TrialRun, feedback: str) -> TrialOutcome | None:
         """Tell the model how the attempt went, and take its new answer."""
-        predictor = self.cell.predictor
+        predictor = self.cell.require_predictor()
         if not isinstance(predictor, RefinablePredictor):  # check_attempts refused the session already
             raise TypeError(f"the {predictor.name} predictor cannot take feedback")
 

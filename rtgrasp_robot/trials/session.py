@@ -15,7 +15,8 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
-from rtgrasp_robot.config.loader import load_enum
+from rtgrasp_robot.config.loader import load_enum, to_plain
+from rtgrasp_robot.config.shipped_models import workcell_model_folder
 from rtgrasp_robot.errors import SessionError, UsageError
 from rtgrasp_robot.objects.object_set import InstructionSource, LoadedObjects, TrialSpec, load_objects
 from rtgrasp_robot.predictors.label import method_label, run_card_line
@@ -253,7 +254,7 @@ def _open(request: NewSession | ResumedSession, owned: contextlib.ExitStack, tel
     return _Opened(
         session,
         objects,
-        session.meta["workcell"],
+        _recorded_workcell(session.meta),
         f"{session.path}/session.json",
         instruction_source,
         trials,
@@ -261,6 +262,15 @@ def _open(request: NewSession | ResumedSession, owned: contextlib.ExitStack, tel
         session.path.parent,
         attempts,
     )
+
+
+def _recorded_workcell(meta: dict[str, Any]) -> dict[str, Any]:
+    """A session's recorded workcell; one recorded before its predictor section was (which ran
+    the default of its day) gets the predictor type the session names."""
+    raw = dict(meta["workcell"])
+    if "predictor" not in raw and isinstance(meta.get("predictor"), str):
+        raw["predictor"] = {"type": meta["predictor"]}
+    return raw
 
 
 def _create(logs_dir: Path, opened: _Opened, config: WorkcellConfig, owned: contextlib.ExitStack) -> SessionDir:
@@ -272,7 +282,8 @@ def _create(logs_dir: Path, opened: _Opened, config: WorkcellConfig, owned: cont
             "objects_path": str(opened.objects.path.resolve()),
             "objects_sha256": opened.objects.sha256,
             "plan": opened.plan.to_dict(),
-            "workcell": opened.raw | {"base_dir": config.base_dir},
+            # the predictor's whole section, so a resume runs the same one whatever the defaults become
+            "workcell": opened.raw | {"base_dir": config.base_dir, "predictor": to_plain(config.predictor)},
             "workcell_source": opened.source,
             "predictor": config.predictor.type,
             "driver": config.driver.type,
@@ -329,7 +340,7 @@ def _run_built(
         session,
         method_label(config.predictor),
         opened.objects,
-        model=run_card_line(config.predictor, config.resolve),
+        model=run_card_line(config.predictor, lambda text: workcell_model_folder(text, config.resolve)),
     )
     if interrupt is None and stops.received is not None:
         interrupt = stops.received

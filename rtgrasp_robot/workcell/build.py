@@ -13,7 +13,7 @@ from rtgrasp_robot.workcell.cell import Workcell
 from rtgrasp_robot.workcell.schema import WorkcellConfig
 
 
-def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[ObjectSpec] = ()) -> Workcell:
+def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[ObjectSpec] = (), *, with_predictor: bool = True) -> Workcell:
     """Load the calibration and robot model, and build the world, camera, driver and predictor.
 
     A stop request (:mod:`rtgrasp_robot.stops`) is raised between the steps, so a slow
@@ -23,6 +23,7 @@ def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[Object
         config: The workcell.
         source: Where it came from, for error messages.
         objects: The objects the session will place.
+        with_predictor: Build the predictor too (a model loads); calibration needs none.
 
     Raises:
         ConfigError: The calibration is missing or malformed, or the crop leaves the image.
@@ -41,7 +42,7 @@ def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[Object
     checkpoint()
     driver = config.driver.make(context)
     checkpoint()
-    predictor = config.predictor.make(context)
+    predictor = config.predictor.make(context) if with_predictor else None
     checkpoint()
     return Workcell(
         config=config, calibration=calibration, crop=crop, robot=robot, world=world, camera=camera, driver=driver, predictor=predictor

@@ -8,6 +8,7 @@ from franka_bridge.facts import FRANKA_HAND
 
 from rtgrasp_robot.cameras.camera import Camera
 from rtgrasp_robot.drivers.driver import Driver
+from rtgrasp_robot.errors import PredictionError
 from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
 from rtgrasp_robot.geometry.deprojection import DeprojectionSettings, GraspTarget, deproject_grasp
 from rtgrasp_robot.planning.pick import PickSettings
@@ -22,7 +23,12 @@ from rtgrasp_robot.workcell.schema import WorkcellConfig
 
 @dataclass
 class Workcell:
-    """The built parts of a workcell."""
+    """The built parts of a workcell.
+
+    Attributes:
+        predictor: The grasp predictor; ``None`` in a workcell built without one (calibration,
+            which must not wait for a model to load).
+    """
 
     config: WorkcellConfig
     calibration: Calibration
@@ -31,7 +37,17 @@ class Workcell:
     world: World | None
     camera: Camera
     driver: Driver
-    predictor: GraspPredictor
+    predictor: GraspPredictor | None
+
+    def require_predictor(self) -> GraspPredictor:
+        """The predictor, for the trials.
+
+        Raises:
+            PredictionError: The workcell was built without one.
+        """
+        if self.predictor is None:
+            raise PredictionError("this workcell was built without its predictor (build_workcell(..., with_predictor=True) builds it)")
+        return self.predictor
 
     @property
     def envelope(self) -> SafetyEnvelope:

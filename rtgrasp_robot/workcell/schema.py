@@ -30,11 +30,12 @@ from rtgrasp_robot.workcell.hand_eye import HandEyeConfig
 BUILT_IN_SOURCE = "<built-in workcell>"
 """What errors name as the source of a workcell built without a file (defaults and the command line)."""
 
-DEFAULT_PREDICTOR = "geometric"
+DEFAULT_PREDICTOR = "rtgrasp"
 """The predictor ``run``, ``eval`` and ``reevaluate`` use where none is named (``--predictor``,
-``--model``, ``--model-server``, or ``predictor.type`` in a workcell file). It is the weight-free
-``geometric`` one because it lifts the most of the unseen household objects (``BENCHMARKS.md``,
-"The honest judge"); the shipped reasoning model takes its place here once it wins."""
+``--model``, ``--model-server``, or ``predictor.type`` in a workcell file): RT-Grasp, with the shipped
+reasoning model (``rtgrasp``'s default ``model``), because it lifts more of the unseen household
+objects than the weight-free ``geometric`` baseline in the same session (``BENCHMARKS.md``, "The
+shipped reasoning model wins"). ``--predictor geometric`` selects the baseline."""
 
 PANDA_HOME_Q_RAD = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)
 

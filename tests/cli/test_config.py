@@ -102,7 +102,7 @@ def test_keys_lists_every_key_with_its_type_default_and_help(capsys) -> None:
     out = capsys.readouterr().out
     assert "motion.speed_scale: number, default 0.5\n    fraction of the robot's velocity, acceleration and jerk limits\n" in out
     assert 'robot.model: one of: panda, fr3, default "panda"\n' in out
-    assert 'predictor.type: one of: geometric, grconvnet, rtgrasp, rtgrasp-server, default "geometric"\n' in out
+    assert 'predictor.type: one of: geometric, grconvnet, rtgrasp, rtgrasp-server, default "rtgrasp"\n' in out
     assert "predictor.adapter (predictor: rtgrasp): path or null, default null\n" in out
     assert "robot.home_q_rad: list of 7 numbers, default [0.0, " in out
     headers = [line for line in out.splitlines() if not line.startswith("    ")]

@@ -58,6 +58,8 @@ def test_a_mock_run_with_recorded_frames_logs_every_trial(tmp_path, sim_cell, sc
             f"camera.folder={frames}",
             "--limit",
             "3",
+            "--predictor",
+            "geometric",
             "--out",
             str(tmp_path / "logs"),
         ]
@@ -134,14 +136,18 @@ def test_a_depth_hole_at_the_grasp_fails_that_trial_and_the_session_goes_on(tmp_
     assert readout.summary()["reason"] == "no_depth"
 
 
-def test_the_default_run_covers_every_placement(tmp_path, household_doc) -> None:
+def test_the_default_run_covers_every_placement_with_the_shipped_reasoning_model(tmp_path, household_doc) -> None:
     from tests.conftest import write_objects
 
     objects = write_objects(tmp_path / "two.yaml", household_doc, ["soda_can", "small_bowl"])
     assert main(["run", "--objects", str(objects), "--out", str(tmp_path / "logs")]) == 0
-    records = journal(only_session(tmp_path / "logs"))
+    session = only_session(tmp_path / "logs")
+    records = journal(session)
     assert [r["trial"] for r in records] == [f"{n}-{k}" for n in ("soda_can", "small_bowl") for k in range(1, 6)]
-    assert {r["reason"] for r in records if r["trial"].startswith("small_bowl")} == {"no_grasp"}
+    assert json.loads((session / "session.json").read_text())["workcell"]["predictor"]["type"] == "rtgrasp"
+    assert all(r["prediction"]["text"].count("Grasp:") == 1 for r in records), "every answer is the model's, reasoning then pose"
+    by_rim = [r for r in records if r["trial"].startswith("small_bowl") and r["status"] == "success" and "rim" in r["held_parts"]]
+    assert len(by_rim) >= 4, "RT-Grasp lifts the bowl by its rim (5 of 5 measured; the weight-free baseline declines it)"
 
 
 def wait_for_journal(session_parent: Path, lines: int, timeout_s: float = guard_s(90.0)) -> Path:

@@ -95,7 +95,7 @@ def test_a_trial_whose_backend_raises_fails_with_the_reason_and_the_session_goes
         return predict(self, observation)
 
     monkeypatch.setattr(GeometricPredictor, "predict", crash_once)
-    assert main(["run", "--objects", str(two_objects), "--limit", "3", "--out", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--objects", str(two_objects), "--limit", "3", "--predictor", "geometric", "--out", str(tmp_path / "logs")]) == 0
     records = journal(only_session(tmp_path / "logs"))
     assert [(r["status"], r["reason"]) for r in records] == [("failure", "backend_error"), ("success", "lifted"), ("success", "lifted")]
     assert records[0]["detail"].startswith("ValueError at test_run_sessions.py:")

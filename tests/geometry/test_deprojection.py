@@ -188,7 +188,9 @@ def test_the_grasp_slides_to_the_middle_of_what_the_fingers_close_on(offset_m: f
     assert target.base_T_grasp[:2, 3] == pytest.approx([0.5, 0.0], abs=0.0015), "both fingers clear the block's walls"
     assert abs(target.centring_shift_m) == pytest.approx(abs(offset_m), abs=0.0015)
     assert target.surface_point_base_m[0] == pytest.approx(0.5 + offset_m, abs=0.001), "the predicted point is kept"
-    unmoved = deproject_grasp(x, y, theta, boxes_depth([CUP]), CROP, BASE_T_CAMERA, DeprojectionSettings(table_z_m=0.0, closing_span_m=0.08))
+    unmoved = deproject_grasp(
+        x, y, theta, boxes_depth([CUP]), CROP, BASE_T_CAMERA, DeprojectionSettings(table_z_m=0.0, closing_span_m=0.08)
+    )
     assert unmoved.base_T_grasp[0, 3] == pytest.approx(0.5 + offset_m, abs=0.001) and unmoved.centring_shift_m == 0.0
 
 

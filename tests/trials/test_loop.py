@@ -393,7 +393,8 @@ def _operator(row: Row, cell: Workcell) -> Operator:
 def test_each_way_a_trial_ends_is_journaled_with_its_status_reason_and_detail(
     row: Row, trials: dict[str, Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    cell = build_workcell(load_workcell({"driver": {"world": {"type": row.world}}, **row.workcell}, "<test>"), "<test>")
+    raw = {"driver": {"world": {"type": row.world}}, "predictor": {"type": "geometric"}, **row.workcell}
+    cell = build_workcell(load_workcell(raw, "<test>"), "<test>")
     session = SessionDir.create(tmp_path, "loop", {"workcell": {}})
     trial = trials[row.trial]
     with cell.camera, cell.driver:

@@ -6,7 +6,8 @@ import dataclasses
 
 import pytest
 
-from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.config.shipped_models import DEFAULT_MODEL_ID, resolve_model, workcell_model_folder
+from rtgrasp_robot.errors import ConfigError, ModelLoadError, PredictionError
 from rtgrasp_robot.geometry.calibration_file import CropConfig, load_calibration
 from rtgrasp_robot.workcell.build import build_workcell, workcell_crop
 from rtgrasp_robot.workcell.schema import load_workcell
@@ -43,4 +44,22 @@ def test_the_built_workcell_cuts_the_chosen_crop_and_builds_what_its_configurati
     config = load_workcell({"driver": {"world": {"type": "kinematic"}}, "camera": {"crop_source": "workcell"}}, "<test>")
     cell = build_workcell(config, "<test>")
     assert cell.crop == config.camera.crop
-    assert (cell.driver.name, cell.predictor.name, cell.world.name) == ("mock", "geometric", "kinematic")
+    assert (cell.driver.name, cell.require_predictor().name, cell.world.name) == ("mock", "rtgrasp", "kinematic")
+    assert cell.require_predictor().vlm.path == resolve_model(DEFAULT_MODEL_ID), "the built-in predictor is the shipped reasoning model"
+
+
+def test_a_workcell_built_without_its_predictor_loads_no_model() -> None:
+    config = load_workcell({"driver": {"world": {"type": "kinematic"}}, "predictor": {"model": "/no/such/model"}}, "<test>")
+    cell = build_workcell(config, "<test>", with_predictor=False)
+    assert cell.predictor is None and cell.camera is not None
+    with pytest.raises(PredictionError, match="without its predictor"):
+        cell.require_predictor()
+    with pytest.raises(ModelLoadError, match="/no/such/model"):
+        build_workcell(config, "<test>")
+
+
+def test_a_workcell_model_is_a_folder_where_one_exists_else_a_shipped_models_id(tmp_path) -> None:
+    (tmp_path / DEFAULT_MODEL_ID).mkdir()
+    assert workcell_model_folder(DEFAULT_MODEL_ID, lambda text: tmp_path / text) == tmp_path / DEFAULT_MODEL_ID
+    assert workcell_model_folder(DEFAULT_MODEL_ID, lambda text: tmp_path / "elsewhere" / text) == resolve_model(DEFAULT_MODEL_ID)
+    assert workcell_model_folder("mine", lambda text: tmp_path / text) == tmp_path / "mine", "left for the loader to report"

@@ -24,7 +24,7 @@ def load_file(tmp_path: Path, text: str, overrides: list[str] | None = None, **b
 
 def test_defaults_describe_the_simulated_workcell() -> None:
     cell = load_workcell({}, "<built-in>")
-    assert (cell.robot.model, cell.driver.type, cell.camera.type, cell.predictor.type) == ("panda", "mock", "sim", "geometric")
+    assert (cell.robot.model, cell.driver.type, cell.camera.type, cell.predictor.type) == ("panda", "mock", "sim", "rtgrasp")
     assert cell.driver.world.type == "mujoco"
     assert (cell.camera.crop.width_px, cell.camera.crop.height_px) == (400, 400)
     assert cell.resolve(cell.camera.calibration) == builtin_file(BUILTIN_CALIBRATION)

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Literal
 
 from rtgrasp_robot.answer import ANSWER_FORMATS
 from rtgrasp_robot.config.loader import setting
+from rtgrasp_robot.config.shipped_models import DEFAULT_MODEL_ID
 from rtgrasp_robot.predictors.predictor import DEVICE_HELP, PredictorConfig, is_device_name
 
 if TYPE_CHECKING:
@@ -25,7 +26,11 @@ def _decoders() -> tuple[str, ...]:
 class RtGraspPredictorConfig(PredictorConfig):
     """A LLaVA-family model from a local folder, optionally with a LoRA adapter."""
 
-    model: str = setting("", help="folder of the model (save_pretrained format); required", path=True)
+    model: str = setting(
+        DEFAULT_MODEL_ID,
+        help=f"folder of the model (save_pretrained format), or a shipped model's id; default: the shipped {DEFAULT_MODEL_ID}",
+        path=True,
+    )
     adapter: str | None = setting(None, help="folder of a PEFT LoRA adapter for that model", path=True)
     device: str = setting("auto", help="auto, cpu or cuda[:N]", pattern=is_device_name, pattern_help=DEVICE_HELP)
     dtype: Literal["auto", "float32", "bfloat16", "float16"] = setting("auto", help="weights dtype; auto: bf16/fp16 on CUDA, fp32 on CPU")
@@ -66,6 +71,7 @@ class RtGraspPredictorConfig(PredictorConfig):
 
     def make(self, context: BuildContext) -> RtGraspPredictor:
         """Load the model (this takes a while for a 7B model)."""
+        from rtgrasp_robot.config.shipped_models import workcell_model_folder
         from rtgrasp_robot.errors import ConfigError
         from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor, TableView
 
@@ -73,7 +79,7 @@ class RtGraspPredictorConfig(PredictorConfig):
             raise ConfigError("<workcell>", "predictor.model", "the rtgrasp predictor needs a model folder: pass --model DIR")
         return RtGraspPredictor(
             self,
-            model_dir=context.resolve(self.model),
+            model_dir=workcell_model_folder(self.model, context.resolve),
             adapter_dir=context.resolve(self.adapter) if self.adapter else None,
             table=TableView(context.calibration.base_T_camera, context.table_origin_m[2]),
         )
