@@ -24,11 +24,11 @@ from tests.conftest import REPO, write_objects
 MODELS = REPO / "models"
 SUBSET_STEP = 3
 """Every third object of household.yaml."""
-MEASURED_SUCCESSES = {"no-reasoning-a-sim-tiny": 32, "rt-sim-tiny": 43}
+MEASURED_SUCCESSES = {"no-reasoning-a-sim-tiny": 36, "rt-sim-tiny": 44}
 """Successes of each shipped model on the subset's 45 trials under the honest judge (issue 25), at the
-first attempt: no-reasoning-a measured on 2026-12-23, rt-sim-tiny (the conv-stem model of issue 26, its
-fourth stage, which sees the object's window) on 2026-12-24: 43 of the 45 (BENCHMARKS.md; the two stages
-before it lifted 40, the CLIP rt model before them 13)."""
+first attempt, measured on 2026-12-24 once the grasp slides along its closing axis to centre the fingers
+(``grasp.centring_max_shift_m``): rt-sim-tiny (the conv-stem model of issue 26, its fourth stage, which
+sees the object's window) 44 of the 45, no-reasoning-a 36 (before the centring: 42 and 32; BENCHMARKS.md)."""
 MARGIN = 5
 """Trials the test allows below the measured count: decoding is greedy and the world
 deterministic, so the margin covers only float differences between machines."""
