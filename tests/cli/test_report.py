@@ -18,7 +18,12 @@ def sessions(tmp_path_factory: pytest.TempPathFactory, household_doc: dict) -> l
     objects = write_objects(root / "screwdriver.yaml", household_doc, ["screwdriver"])
     folders = []
     for logs, limit in ((root / "whole", []), (root / "cut", ["--limit", "3"])):
-        assert main(["run", "--objects", str(objects), "--world", "kinematic", "--predictor", "geometric", "--out", str(logs), "--yes", *limit]) == 0
+        assert (
+            main(
+                ["run", "--objects", str(objects), "--world", "kinematic", "--predictor", "geometric", "--out", str(logs), "--yes", *limit]
+            )
+            == 0
+        )
         (folder,) = logs.iterdir()
         folders.append(folder)
     return folders

@@ -28,7 +28,9 @@ def test_a_session_records_its_predictors_whole_section(tmp_path: Path, screwdri
     assert recorded["min_pixels"] == 30, "the defaults of the day are recorded too"
 
 
-def test_a_session_recorded_before_its_predictor_section_resumes_with_the_predictor_it_names(tmp_path: Path, screwdriver_objects: Path) -> None:
+def test_a_session_recorded_before_its_predictor_section_resumes_with_the_predictor_it_names(
+    tmp_path: Path, screwdriver_objects: Path
+) -> None:
     first = run_session(NewSession(screwdriver_objects, GEOMETRIC, logs_dir=tmp_path, limit=1), _yes, say=lambda text: None)
     meta_path = first.path / "session.json"
     meta = json.loads(meta_path.read_text())
