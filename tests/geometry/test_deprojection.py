@@ -194,6 +194,17 @@ def test_the_grasp_slides_to_the_middle_of_what_the_fingers_close_on(offset_m: f
     assert unmoved.base_T_grasp[0, 3] == pytest.approx(0.5 + offset_m, abs=0.001) and unmoved.centring_shift_m == 0.0
 
 
+@pytest.mark.parametrize("seed", range(5))
+def test_centring_holds_under_a_depth_cameras_noise(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    depth = boxes_depth([CUP])
+    noisy = depth + rng.normal(0.0, 0.0015, depth.shape)  # about an Azure Kinect's at this range
+    noisy[rng.random(depth.shape) < 0.01] = 0.0  # and pixels without depth
+    x, y, theta = crop_grasp([0.509, 0.0, 0.05], 0.0)
+    target = deproject_grasp(x, y, theta, noisy, CROP, BASE_T_CAMERA, CENTRING)
+    assert target.base_T_grasp[0, 3] == pytest.approx(0.5, abs=0.002)
+
+
 def test_a_hollow_section_is_centred_on_its_outer_walls() -> None:
     walls = [(0.465, 0.471, -0.03, 0.03, 0.06), (0.529, 0.535, -0.03, 0.03, 0.06), (0.465, 0.535, -0.03, 0.03, 0.004)]
     x, y, theta = crop_grasp([0.51, 0.0, 0.004], 0.0)
