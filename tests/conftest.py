@@ -219,7 +219,25 @@ def trial_sessions(tmp_path_factory: pytest.TempPathFactory, household_doc: dict
     folders = []
     for name, world, limit in (("scissors", "mujoco", "3"), ("red_mug", "kinematic", "1")):
         objects = write_objects(root / f"{name}.yaml", household_doc, [name])
-        assert main(["run", "--objects", str(objects), "--world", world, "--limit", limit, "--yes", "--out", str(root / name)]) == 0
+        assert (
+            main(
+                [
+                    "run",
+                    "--objects",
+                    str(objects),
+                    "--world",
+                    world,
+                    "--limit",
+                    limit,
+                    "--predictor",
+                    "geometric",
+                    "--yes",
+                    "--out",
+                    str(root / name),
+                ]
+            )
+            == 0
+        )
         (folder,) = (root / name).iterdir()
         folders.append(folder)
     return folders[0], folders[1]

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -130,27 +128,6 @@ def choose_device_dtype(device: str = "auto", dtype: str = "auto") -> tuple[str,
     return device, getattr(torch, dtype)
 
 
-SMALL_WEIGHTS_BYTES = 256 * 2**20
-"""Weights below this size load without transformers' progress bar [bytes]: a bar for a moment's
-load is noise on a session's terminal, and would split an error's one line."""
-
-
-@contextlib.contextmanager
-def _loading_bar(model_dir: Path) -> Iterator[None]:
-    """Transformers' weight-loading bar only for weights of :data:`SMALL_WEIGHTS_BYTES` or more."""
-    from transformers.utils import logging as transformers_logging
-
-    small = sum(path.stat().st_size for path in model_dir.glob("*.safetensors")) < SMALL_WEIGHTS_BYTES
-    shown = transformers_logging.is_progress_bar_enabled()
-    if small and shown:
-        transformers_logging.disable_progress_bar()
-    try:
-        yield
-    finally:
-        if small and shown:
-            transformers_logging.enable_progress_bar()
-
-
 def load_vlm(
     model_dir: Path,
     adapter_dir: Path | None = None,
@@ -227,8 +204,7 @@ def load_vlm(
         # output_loading_info=True (in kwargs) makes from_pretrained return (model, info); its annotation does not say so
         model: Any  # a LlavaForConditionalGeneration; below, maybe the PeftModel around it
         info: dict[str, Any]
-        with _loading_bar(model_dir):
-            model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)  # type: ignore[misc]
+        model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)  # type: ignore[misc]
     except (OSError, ValueError, KeyError, RuntimeError, TypeError) as err:  # TypeError: a processor_config.json of the wrong shape
         raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {str(err).splitlines()[0][:300] if str(err) else ''}") from None
     except SafetensorError as err:

@@ -261,10 +261,10 @@ def check_attempts(cell: Workcell, attempts: int) -> None:
         raise UsageError(f"--attempts must be a whole number of at least 1, got {attempts!r}")
     if attempts == 1:
         return
-    predictor = cell.require_predictor()
+    predictor = cell.predictor
     if not isinstance(predictor, RefinablePredictor):
         raise UsageError(
-            f"--attempts {attempts}: the {predictor.name} predictor cannot take feedback on a failed grasp (it would repeat it); "
+            f"--attempts {attempts}: the {'missing' if predictor is None else predictor.name} predictor cannot take feedback on a failed grasp (it would repeat it); "
             "use a model (--model DIR, or --model-server) or leave --attempts out"
         )
     if cell.world is not None and not cell.world.judges_attempts:

@@ -163,6 +163,8 @@ def _physics_run(tmp_path: Path, limit: int, *extra: str, objects: Path = HOUSEH
         "physics",
         "--limit",
         str(limit),
+        "--predictor",
+        "geometric",
         "--yes",
         "--out",
         str(tmp_path / "logs"),
