@@ -230,9 +230,11 @@ def _journal(tmp_path: Path) -> list[dict]:
 
 
 @pytest.mark.slow
-def test_ten_trial_physics_session_grasps_boxes_physically_with_one_log_per_trial(tmp_path, household_doc):
-    boxes = write_objects(tmp_path / "boxes.yaml", household_doc, ["toothpaste_box", "juice_box"])
-    process = _physics_run(tmp_path, 10, objects=boxes)
+def test_a_five_trial_physics_session_grasps_a_box_physically_with_one_log_per_trial(tmp_path, household_doc):
+    """The toothpaste box's five placements (a second box added five trials of the same grasp:
+    the chain's other sessions are the part-held, recovery and interruption tests below)."""
+    box = write_objects(tmp_path / "box.yaml", household_doc, ["toothpaste_box"])
+    process = _physics_run(tmp_path, 5, objects=box)
     lines = _Lines(process.stderr)
     descendants = _wait_for_children(process.pid)
     try:
@@ -243,13 +245,12 @@ def test_ten_trial_physics_session_grasps_boxes_physically_with_one_log_per_tria
     assert process.returncode == 0, lines.text[-3000:]
     _assert_all_gone(descendants, 5.0)
     records = _journal(tmp_path)
-    assert len(records) == 10 and all(r["status"] in ("success", "failure") for r in records), lines.text[-2000:]
+    assert len(records) == 5 and all(r["status"] in ("success", "failure") for r in records), lines.text[-2000:]
     session = next(p for p in (tmp_path / "logs").iterdir() if p.is_dir())
     assert sorted(p.stem for p in session.glob("*.rrd")) == sorted(r["trial"] for r in records)
     successes = [r for r in records if r["status"] == "success"]
-    # two boxes, 5 placements each: the FR3's fingers in MuJoCo hold them by friction alone, and the
-    # width the gripper reports is the box's
-    assert len(successes) >= 8, [(r["trial"], r["reason"], r["detail"]) for r in records]
+    # the FR3's fingers in MuJoCo hold the box by friction alone, and the width the gripper reports is the box's
+    assert len(successes) >= 4, [(r["trial"], r["reason"], r["detail"]) for r in records]
     assert all(r["reason"] == "lifted" and abs(r["gripper_width_m"] - 0.040) < 0.003 for r in successes), successes
 
     from rtgrasp_robot.record import entities as E
