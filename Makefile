@@ -1,6 +1,7 @@
 # Two commands on a fresh machine:
 #   make run    a whole grasping session in the simulated workcell (no hardware, no weights)
-#   make test   the test suite, the lint included (make test-fast: all but the `slow` ones, in a few minutes)
+#   make test   the test suite, the lint included, as CI runs it (make test-fast: all but the `slow` ones, in a few
+#               minutes; make test-all: also the `covered_by` ones, further cases of what a test in CI proves)
 # Both create the virtual environment in .venv on first use.
 
 VENV ?= .venv
@@ -13,7 +14,7 @@ PYTEST := $(PY) -m pytest -n $(TEST_WORKERS) --dist loadgroup
 # What the linter and the formatter hold (their rules: pyproject.toml's [tool.ruff]); mypy's files are in [tool.mypy].
 LINT_PATHS := rtgrasp_robot drivers benchmarks tests docs
 
-.PHONY: run test test-fast lint install clean-logs
+.PHONY: run test test-fast test-all lint install clean-logs
 
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
@@ -33,11 +34,15 @@ lint: $(VENV)/.installed
 	$(VENV)/bin/mypy
 
 # The suite holds the lint too (tests/test_lint.py: ruff, the formatter, mypy), run beside the other tests.
+# A test marked covered_by names the test in this run that proves its behaviour (tests/conftest.py checks it).
 test: $(VENV)/.installed
-	$(PYTEST)
+	$(PYTEST) -m "not covered_by"
 
 test-fast: $(VENV)/.installed
-	$(PYTEST) -m "not slow"
+	$(PYTEST) -m "not slow and not covered_by"
+
+test-all: $(VENV)/.installed
+	$(PYTEST)
 
 clean-logs:
 	find logs -mindepth 1 -not -name .gitkeep -delete

@@ -76,9 +76,51 @@ two of them at once starve each other's control loop (the bridge brakes a motion
 was silent for 0.25 s), so they share one pytest-xdist group and run one after another."""
 
 
+COVERED_BY = "covered_by"
+"""The marker of a test left out of CI (``make test``; ``make test-all`` runs it) because another
+test that CI runs proves the same behaviour: ``@pytest.mark.covered_by("tests/x.py::test_y[id]",
+reason="...")`` names that test and says why."""
+
+
+def covered_test_problem(test_id: str) -> str | None:
+    """Why ``test_id`` (``tests/file.py::test_name``, with or without ``[params]``) names no test of
+    this checkout, or ``None`` when it names one.
+
+    Args:
+        test_id: A test's id relative to the repository root, as pytest prints it.
+    """
+    path, sep, name = test_id.partition("::")
+    function = name.split("[", 1)[0]
+    if not sep or not function.startswith("test_"):
+        return f"{test_id!r} is not a test id (tests/file.py::test_name[params])"
+    file = REPO / path
+    if not file.is_file():
+        return f"{path} does not exist"
+    if f"def {function}(" not in file.read_text(encoding="utf-8"):
+        return f"{path} defines no {function}"
+    return None
+
+
+def _check_covered_by(items: list[pytest.Item]) -> None:
+    """Each ``covered_by`` mark names, with a reason, a test of this checkout that has no such
+    mark itself (a chain would leave the behaviour out of CI)."""
+    covered = {item.nodeid for item in items if item.get_closest_marker(COVERED_BY)}
+    for item in items:
+        mark = item.get_closest_marker(COVERED_BY)
+        if mark is None:
+            continue
+        if len(mark.args) != 1 or not mark.kwargs.get("reason"):
+            raise pytest.UsageError(f'{item.nodeid}: write covered_by("tests/file.py::test_name", reason="why that test proves this one")')
+        problem = covered_test_problem(mark.args[0]) or (f"{mark.args[0]} is left out of CI too" if mark.args[0] in covered else None)
+        if problem:
+            raise pytest.UsageError(f"{item.nodeid}: covered_by names no test that CI runs: {problem}; name the test that proves it")
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Scale every test's pytest-timeout (its own ``timeout`` mark, or the configured default) by
-    :data:`TIME_FACTOR`, and put the real-time tests in one xdist group."""
+    :data:`TIME_FACTOR`, put the real-time tests in one xdist group, and check every ``covered_by``
+    mark (:func:`_check_covered_by`)."""
+    _check_covered_by(items)
     option = config.getoption("timeout", None)
     default_s = float(option if option is not None else (config.getini("timeout") or 0))
     for item in items:

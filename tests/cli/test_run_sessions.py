@@ -126,7 +126,22 @@ def wait_for_journal(logs: Path, lines: int, timeout_s: float = guard_s(90.0)) -
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("signum", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+@pytest.mark.parametrize(
+    ("signum", "code"),
+    [
+        pytest.param(
+            signal.SIGTERM,
+            143,
+            id="15-143",
+            marks=pytest.mark.covered_by(
+                "tests/cli/test_run_sessions.py::test_sigterm_and_sighup_stop_the_session_as_ctrl_c_does[1-129]",
+                reason="one handler takes every stop signal (rtgrasp_robot/stops.py), so SIGHUP's case is this one with another name "
+                "and code; tests/cli/test_stop_signals.py checks SIGTERM's in a trial's motion",
+            ),
+        ),
+        pytest.param(signal.SIGHUP, 129, id="1-129"),
+    ],
+)
 def test_sigterm_and_sighup_stop_the_session_as_ctrl_c_does(tmp_path, two_objects, signum, code) -> None:
     process = subprocess.Popen(
         python_cli()

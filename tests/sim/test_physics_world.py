@@ -261,7 +261,22 @@ def test_a_five_trial_physics_session_grasps_a_box_physically_with_one_log_per_t
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("signum", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["ctrl-c", "sigterm"])
+@pytest.mark.parametrize(
+    ("signum", "code"),
+    [
+        pytest.param(signal.SIGINT, 130, id="ctrl-c"),
+        pytest.param(
+            signal.SIGTERM,
+            143,
+            id="sigterm",
+            marks=pytest.mark.covered_by(
+                "tests/sim/test_physics_world.py::test_ctrl_c_and_sigterm_brake_record_the_trial_as_aborted_and_stop_both_children[ctrl-c]",
+                reason="one handler takes both signals (rtgrasp_robot/stops.py): past it the signal changes only its name and exit code, "
+                "which tests/cli/test_stop_signals.py's SIGTERM in a trial's motion checks",
+            ),
+        ),
+    ],
+)
 def test_ctrl_c_and_sigterm_brake_record_the_trial_as_aborted_and_stop_both_children(tmp_path, signum, code):
     process = _physics_run(tmp_path, 5)
     lines = _Lines(process.stderr)

@@ -128,7 +128,25 @@ CAUSES = {
 """What the trial's record and the user's message say of each fault."""
 
 
-@pytest.mark.parametrize("fault", list(CAUSES))
+FAULTS = [
+    pytest.param(
+        fault,
+        id=fault,
+        marks=[
+            pytest.mark.covered_by(
+                "tests/drivers/bridge/test_session_faults.py::test_a_fault_mid_motion_aborts_the_trial_naming_it_and_the_resume_finishes_the_plan[sigstop]",
+                reason="a killed bridge and a stopped one stop answering alike, with the same cause and message; "
+                "tests/sim/test_physics_world.py's dead-child test kills the bridge with SIGKILL mid-motion",
+            )
+        ]
+        if fault == "sigkill"
+        else [],
+    )
+    for fault in CAUSES
+]
+
+
+@pytest.mark.parametrize("fault", FAULTS)
 def test_a_fault_mid_motion_aborts_the_trial_naming_it_and_the_resume_finishes_the_plan(franky_sim, one_trial, sim_cell, tmp_path, fault):
     logs = tmp_path / "logs"
     bridge = start_bridge(franky_sim, "--allow-recovery")
