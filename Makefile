@@ -16,11 +16,18 @@ LINT_PATHS := rtgrasp_robot drivers benchmarks tests docs
 
 .PHONY: run test test-fast test-all lint install clean-logs
 
+# pip byte-compiles every file it installs (15,553 here), on one core; Python compiles the few it
+# imports (3,835 for the suite's libraries) on first use instead. Measured on the shared 2-core
+# machine (fresh venvs in turn, load about 3): torch plus .[sim,dev] installed in 152 s compiled,
+# 53 s with --no-compile; the first import of the suite's libraries then took 16 s longer, once.
+# Where PYTHONDONTWRITEBYTECODE is set, nothing would keep what an import compiles: pip compiles.
+PIP_COMPILE := $(if $(PYTHONDONTWRITEBYTECODE),,--no-compile)
+
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet "$(TORCH_SPEC)"
-	$(PY) -m pip install --quiet -e ".[sim,dev]"
+	$(PY) -m pip install --quiet $(PIP_COMPILE) "$(TORCH_SPEC)"
+	$(PY) -m pip install --quiet $(PIP_COMPILE) -e ".[sim,dev]"
 	touch $@
 
 install: $(VENV)/.installed
