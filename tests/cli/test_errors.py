@@ -24,7 +24,7 @@ def test_a_malformed_object_file_names_the_object_and_field(tmp_path: Path, hous
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(doc))
     result = subprocess.run(
-        python_cli() + ["run", "--objects", str(bad), "--out", str(tmp_path)],
+        python_cli() + ["run", "--predictor", "geometric", "--objects", str(bad), "--out", str(tmp_path)],
         capture_output=True,
         check=False,
         text=True,
@@ -58,9 +58,9 @@ def test_a_missing_calibration_says_how_to_make_one(tmp_path: Path, capsys) -> N
     ("args", "words"),
     [
         (["run"], "needs an object file: --objects FILE"),
-        (["run", "--objects", str(HOUSEHOLD), "--limit", "0"], "--limit"),
-        (["run", "--objects", str(HOUSEHOLD), "--driver", "franka"], "unknown driver 'franka'"),
-        (["run", "--objects", str(HOUSEHOLD), "--bogus"], "unrecognized arguments"),
+        (["run", "--predictor", "geometric", "--objects", str(HOUSEHOLD), "--limit", "0"], "--limit"),
+        (["run", "--predictor", "geometric", "--objects", str(HOUSEHOLD), "--driver", "franka"], "unknown driver 'franka'"),
+        (["run", "--predictor", "geometric", "--objects", str(HOUSEHOLD), "--bogus"], "unrecognized arguments"),
         (["fly"], "invalid choice"),
         (["run", "--resume", "/nonexistent/session"], "not a session folder"),
         (["replay", "/nonexistent/trial.rrd", "--summary"], "does not exist"),
@@ -74,7 +74,7 @@ def test_usage_errors_are_one_line(capsys, args: list[str], words: str) -> None:
 
 
 def test_resume_refuses_a_different_workcell(tmp_path: Path, capsys, screwdriver_objects) -> None:
-    assert main(["run", "--objects", str(screwdriver_objects), "--limit", "1", "--out", str(tmp_path)]) == 0
+    assert main(["run", "--predictor", "geometric", "--objects", str(screwdriver_objects), "--limit", "1", "--out", str(tmp_path)]) == 0
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     rc, err = run_main(capsys, "run", "--resume", str(session), "--driver", "mock")
     assert rc == 2 and "drop --driver" in err

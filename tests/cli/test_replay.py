@@ -15,7 +15,7 @@ from tests.conftest import HANG_GUARD_S
 
 
 def test_summary_prints_object_pose_text_and_outcome(tmp_path: Path, screwdriver_objects, capsys) -> None:
-    assert main(["run", "--objects", str(screwdriver_objects), "--limit", "1", "--out", str(tmp_path)]) == 0
+    assert main(["run", "--predictor", "geometric", "--objects", str(screwdriver_objects), "--limit", "1", "--out", str(tmp_path)]) == 0
     rrd = next(tmp_path.glob("*/screwdriver-1.rrd"))
     capsys.readouterr()
     assert main(["replay", str(rrd), "--summary"]) == 0
@@ -31,7 +31,7 @@ def test_summary_prints_object_pose_text_and_outcome(tmp_path: Path, screwdriver
 def test_without_summary_it_opens_the_viewer_on_the_file_listening_on_this_machine(
     tmp_path: Path, screwdriver_objects, monkeypatch, capsys
 ) -> None:
-    assert main(["run", "--objects", str(screwdriver_objects), "--limit", "1", "--out", str(tmp_path)]) == 0
+    assert main(["run", "--predictor", "geometric", "--objects", str(screwdriver_objects), "--limit", "1", "--out", str(tmp_path)]) == 0
     rrd = next(tmp_path.glob("*/screwdriver-1.rrd"))
     launched: list[list[str]] = []
     monkeypatch.setattr(replay.subprocess, "call", lambda command: launched.append(command) or 0)

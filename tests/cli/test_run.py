@@ -104,7 +104,7 @@ def test_a_depth_hole_at_the_grasp_fails_that_trial_and_the_session_goes_on(tmp_
     objects = write_objects(tmp_path / "box.yaml", household_doc, ["toothpaste_box"])
     frames = tmp_path / "frames"
     first, second = record_frames(sim_cell, objects, frames, 2)
-    rc = main(["run", "--objects", str(objects), "--limit", "1", "--out", str(tmp_path / "probe")])
+    rc = main(["run", "--predictor", "geometric", "--objects", str(objects), "--limit", "1", "--out", str(tmp_path / "probe")])
     assert rc == 0
     prediction = journal(only_session(tmp_path / "probe"))[0]["prediction"]
     crop = sim_cell.config.camera.crop
@@ -125,6 +125,8 @@ def test_a_depth_hole_at_the_grasp_fails_that_trial_and_the_session_goes_on(tmp_
             f"camera.folder={frames}",
             "--limit",
             "2",
+            "--predictor",
+            "geometric",
             "--out",
             str(tmp_path / "logs"),
         ]
@@ -162,7 +164,18 @@ def wait_for_journal(session_parent: Path, lines: int, timeout_s: float = guard_
 
 def start_run(tmp_path: Path, objects: Path, time_scale: float) -> subprocess.Popen:
     return popen_at_a_terminal(
-        python_cli() + ["run", "--objects", str(objects), "--out", str(tmp_path / "logs"), "--set", f"driver.time_scale={time_scale}"],
+        python_cli()
+        + [
+            "run",
+            "--predictor",
+            "geometric",
+            "--objects",
+            str(objects),
+            "--out",
+            str(tmp_path / "logs"),
+            "--set",
+            f"driver.time_scale={time_scale}",
+        ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -218,7 +231,24 @@ def test_ctrl_c_stops_the_robot_records_the_abort_and_says_how_to_resume(tmp_pat
 
 
 def test_the_fr3_runs_with_its_own_limits(tmp_path, screwdriver_objects) -> None:
-    assert main(["run", "--objects", str(screwdriver_objects), "--set", "robot.model=fr3", "--limit", "2", "--out", str(tmp_path)]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--predictor",
+                "geometric",
+                "--objects",
+                str(screwdriver_objects),
+                "--set",
+                "robot.model=fr3",
+                "--limit",
+                "2",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     session = only_session(tmp_path)
     assert json.loads((session / "session.json").read_text())["workcell"]["robot"]["model"] == "fr3"
     assert [r["status"] for r in journal(session)] == ["success", "success"]
@@ -241,6 +271,9 @@ def test_an_unattended_run_that_needs_an_operator_is_refused_before_the_workcell
 
     monkeypatch.setattr(build, "build_workcell", build_workcell)
     monkeypatch.setattr("sys.stdin.isatty", lambda: False)
-    assert main(["run", "--objects", str(screwdriver_objects), "--out", str(tmp_path / "logs"), *flags]) == EXIT_USAGE
+    assert (
+        main(["run", "--predictor", "geometric", "--objects", str(screwdriver_objects), "--out", str(tmp_path / "logs"), *flags])
+        == EXIT_USAGE
+    )
     assert message in capsys.readouterr().err
     assert not (tmp_path / "logs").exists()

@@ -16,7 +16,22 @@ from rtgrasp_robot.record.reader import read_trial_log
 @pytest.mark.parametrize("source", [None, "object"])
 def test_the_session_records_its_instruction_source(tmp_path: Path, screwdriver_objects: Path, source: str | None) -> None:
     flags = ["--instruction-source", source] if source else []
-    rc = main(["run", "--objects", str(screwdriver_objects), "--world", "kinematic", "--limit", "1", "--out", str(tmp_path), *flags])
+    rc = main(
+        [
+            "run",
+            "--predictor",
+            "geometric",
+            "--objects",
+            str(screwdriver_objects),
+            "--world",
+            "kinematic",
+            "--limit",
+            "1",
+            "--out",
+            str(tmp_path),
+            *flags,
+        ]
+    )
     assert rc == 0
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     assert json.loads((session / "session.json").read_text())["instruction_source"] == (source or "task")

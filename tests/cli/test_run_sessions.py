@@ -30,7 +30,7 @@ def two_objects(tmp_path: Path, household_doc: dict) -> Path:
 
 @pytest.mark.slow
 def test_a_resume_runs_exactly_the_plans_unfinished_trials_and_limit_extends_the_plan(tmp_path, two_objects, capsys) -> None:
-    assert main(["run", "--objects", str(two_objects), "--limit", "4", "--out", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--predictor", "geometric", "--objects", str(two_objects), "--limit", "4", "--out", str(tmp_path / "logs")]) == 0
     session = only_session(tmp_path / "logs")
     assert json.loads((session / "session.json").read_text())["plan"] == {"trials": [f"screwdriver-{k}" for k in range(1, 5)], "limit": 4}
     lines = (session / "journal.jsonl").read_text().splitlines(keepends=True)
@@ -54,7 +54,7 @@ def test_a_resume_runs_exactly_the_plans_unfinished_trials_and_limit_extends_the
 
 
 def test_a_corrupt_journal_line_is_named_and_the_resume_reruns_only_that_trial(tmp_path, two_objects, capsys) -> None:
-    assert main(["run", "--objects", str(two_objects), "--limit", "3", "--out", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--predictor", "geometric", "--objects", str(two_objects), "--limit", "3", "--out", str(tmp_path / "logs")]) == 0
     session = only_session(tmp_path / "logs")
     lines = (session / "journal.jsonl").read_bytes().split(b"\n")
     lines[1] = lines[1][:40] + b"\x00garbage" + lines[1][48:]
@@ -70,7 +70,7 @@ def test_a_corrupt_journal_line_is_named_and_the_resume_reruns_only_that_trial(t
 
 
 def test_a_second_run_of_a_session_exits_2_naming_the_owner(tmp_path, two_objects, capsys) -> None:
-    assert main(["run", "--objects", str(two_objects), "--limit", "1", "--out", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--predictor", "geometric", "--objects", str(two_objects), "--limit", "1", "--out", str(tmp_path / "logs")]) == 0
     session = SessionDir.open(only_session(tmp_path / "logs"))
     capsys.readouterr()
     import os
@@ -110,7 +110,7 @@ def test_a_session_whose_devices_do_not_start_leaves_no_folder(tmp_path, two_obj
         raise CaptureError("the camera is unplugged")
 
     monkeypatch.setattr(SimCamera, "connect", unplugged)
-    rc = main(["run", "--objects", str(two_objects), "--out", str(tmp_path / "logs")])
+    rc = main(["run", "--predictor", "geometric", "--objects", str(two_objects), "--out", str(tmp_path / "logs")])
     assert rc != 0
     assert not [p for p in (tmp_path / "logs").iterdir()], "no empty session folder is left behind"
 
@@ -145,7 +145,19 @@ def wait_for_journal(logs: Path, lines: int, timeout_s: float = guard_s(90.0)) -
 def test_sigterm_and_sighup_stop_the_session_as_ctrl_c_does(tmp_path, two_objects, signum, code) -> None:
     process = subprocess.Popen(
         python_cli()
-        + ["run", "--objects", str(two_objects), "--limit", "6", "--out", str(tmp_path / "logs"), "--set", "driver.time_scale=0.5"],
+        + [
+            "run",
+            "--predictor",
+            "geometric",
+            "--objects",
+            str(two_objects),
+            "--limit",
+            "6",
+            "--out",
+            str(tmp_path / "logs"),
+            "--set",
+            "driver.time_scale=0.5",
+        ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -221,7 +233,7 @@ def test_objects_at_the_schemas_limits_run_without_crashing_the_simulator(tmp_pa
     }
     objects = tmp_path / "limits.yaml"
     objects.write_text(json.dumps(doc))
-    assert main(["run", "--objects", str(objects), "--limit", "6", "--out", str(tmp_path / "logs")]) == 0
+    assert main(["run", "--predictor", "geometric", "--objects", str(objects), "--limit", "6", "--out", str(tmp_path / "logs")]) == 0
     records = journal(only_session(tmp_path / "logs"))
     assert len(records) == 6 and all(r["status"] in ("success", "failure") for r in records)
     assert not [r for r in records if r["reason"] == "backend_error"], [r["detail"] for r in records]

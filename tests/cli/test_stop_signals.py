@@ -28,7 +28,7 @@ class _Run:
 
     def __init__(self, logs: Path, objects: Path, *, model: bool = True) -> None:
         self.logs = logs
-        predictor = ["--model", str(TINY_MODEL)] if model else []  # without: the geometric predictor, which surely moves the arm
+        predictor = ["--model", str(TINY_MODEL)] if model else ["--predictor", "geometric"]  # which surely moves the arm
         self.process = popen_at_a_terminal(
             python_cli()
             + [

@@ -25,7 +25,9 @@ def session(tmp_path_factory, household_doc_module) -> Path:
     """A finished one-trial session (the kinematic world, fast)."""
     root = tmp_path_factory.mktemp("session")
     objects = write_objects(root / "screwdriver.yaml", household_doc_module, ["screwdriver"])
-    assert main(["run", "--objects", str(objects), "--limit", "1", "--out", str(root / "logs"), *KINEMATIC]) == 0
+    assert (
+        main(["run", "--predictor", "geometric", "--objects", str(objects), "--limit", "1", "--out", str(root / "logs"), *KINEMATIC]) == 0
+    )
     return only_session(root / "logs")
 
 
@@ -80,7 +82,10 @@ def test_an_object_name_too_long_for_a_file_name_is_refused_by_the_schema(tmp_pa
 def test_a_name_of_the_longest_length_in_a_file_of_the_longest_name_runs(tmp_path, household_doc_module) -> None:
     objects = write_objects(tmp_path / ("o" * 250 + ".yaml"), household_doc_module, ["screwdriver"])
     objects.write_text(objects.read_text().replace("name: screwdriver", "name: " + "s" * 64))
-    assert main(["run", "--objects", str(objects), "--limit", "1", "--out", str(tmp_path / "logs"), *KINEMATIC]) == 0
+    assert (
+        main(["run", "--predictor", "geometric", "--objects", str(objects), "--limit", "1", "--out", str(tmp_path / "logs"), *KINEMATIC])
+        == 0
+    )
     assert (only_session(tmp_path / "logs") / f"{'s' * 64}-1.rrd").is_file()
 
 
@@ -157,7 +162,10 @@ def _piped(data: bytes) -> str:
 
 def test_an_object_file_from_a_pipe_is_read_once_and_resumes(tmp_path, household_doc_module) -> None:
     data = write_objects(tmp_path / "one.yaml", household_doc_module, ["screwdriver"]).read_bytes()
-    assert main(["run", "--objects", _piped(data), "--limit", "1", "--out", str(tmp_path / "logs"), *KINEMATIC]) == 0
+    assert (
+        main(["run", "--predictor", "geometric", "--objects", _piped(data), "--limit", "1", "--out", str(tmp_path / "logs"), *KINEMATIC])
+        == 0
+    )
     session = only_session(tmp_path / "logs")
     assert json.loads((session / "session.json").read_text())["objects_sha256"] == hashlib.sha256(data).hexdigest()
     assert main(["run", "--resume", str(session), "--objects", _piped(data), "--limit", "2"]) == 0

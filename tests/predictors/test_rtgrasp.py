@@ -82,9 +82,14 @@ def test_without_constraints_a_random_model_fails_with_a_typed_error(tiny_dir: P
         model.predict(observation(np.zeros((400, 400, 3), np.uint8)))
 
 
+FITTED_LOSS = 0.02
+"""The answer-token loss at which the fit stops early: every token then has most of its token's
+probability, so greedy decoding writes the answer (the fit must end below 0.05 in any case)."""
+
+
 def train_on_one_answer(model_dir: Path, image: np.ndarray, answer: str, steps: int) -> None:
     """Fit the tiny model to one (image, instruction, answer) through the training collator,
-    loss on the answer tokens only."""
+    loss on the answer tokens only, for at most ``steps`` steps (fewer once it is fitted)."""
     import torch
     from transformers import AutoProcessor, LlavaForConditionalGeneration
 
@@ -99,6 +104,8 @@ def train_on_one_answer(model_dir: Path, image: np.ndarray, answer: str, steps: 
     with torch.enable_grad():
         for _ in range(steps):
             loss = model(**batch).loss
+            if loss.item() < FITTED_LOSS:
+                break
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()

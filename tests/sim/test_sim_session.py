@@ -29,7 +29,7 @@ def journal(session: Path) -> list[dict]:
 
 @pytest.mark.slow
 def test_the_readme_command_runs_three_physical_trials(tmp_path: Path, capsys) -> None:
-    assert main(["run", "--objects", str(HOUSEHOLD), "--limit", "3", "--yes", "--out", str(tmp_path)]) == 0
+    assert main(["run", "--predictor", "geometric", "--objects", str(HOUSEHOLD), "--limit", "3", "--yes", "--out", str(tmp_path)]) == 0
     session = next(p for p in tmp_path.iterdir() if p.is_dir())
     records = journal(session)
     assert [r["trial"] for r in records] == ["blue_cup-1", "blue_cup-2", "blue_cup-3"]
@@ -91,7 +91,7 @@ def test_the_same_seed_gives_the_same_outcomes(tmp_path: Path) -> None:
     objects.write_text(yaml.safe_dump({"objects": [o for o in doc["objects"] if o["name"] in ("apple", "banana")]}))
     runs = []
     for name in ("a", "b"):
-        assert main(["run", "--objects", str(objects), "--out", str(tmp_path / name), "--limit", "4"]) == 0
+        assert main(["run", "--predictor", "geometric", "--objects", str(objects), "--out", str(tmp_path / name), "--limit", "4"]) == 0
         session = next(p for p in (tmp_path / name).iterdir() if p.is_dir())
         runs.append([(r["trial"], r["status"], r["reason"], r["gripper_width_m"], r["prediction"]["x"]) for r in journal(session)])
     assert runs[0] == runs[1]

@@ -74,9 +74,12 @@ def test_a_bad_script_is_refused_naming_the_key(tmp_path: Path, text: str, messa
 def test_run_refuses_a_bad_script_with_one_line_before_any_session(tmp_path: Path, capsys) -> None:
     path = script(tmp_path, "trials:\n  - trial: teapot-1\n")
     logs = tmp_path / "logs"
-    assert main(["run", "--objects", str(HOUSEHOLD), "--operator-script", str(path), "--out", str(logs)]) == 2
+    assert main(["run", "--predictor", "geometric", "--objects", str(HOUSEHOLD), "--operator-script", str(path), "--out", str(logs)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "trials[0].trial: no trial 'teapot-1'" in err[0]
     assert not logs.exists() or not any(logs.iterdir())
-    assert main(["run", "--objects", str(HOUSEHOLD), "--operator-script", str(path), "--yes", "--out", str(logs)]) == 2
+    assert (
+        main(["run", "--predictor", "geometric", "--objects", str(HOUSEHOLD), "--operator-script", str(path), "--yes", "--out", str(logs)])
+        == 2
+    )
     assert "leave out --yes and --interactive" in capsys.readouterr().err

@@ -11,7 +11,7 @@ from rtgrasp_robot.errors import SessionError, UsageError
 from rtgrasp_robot.trials.operator import Operator
 from rtgrasp_robot.trials.session import NewSession, ResumedSession, SessionEnd, run_session
 
-KINEMATIC = {"driver": {"world": {"type": "kinematic"}}}
+KINEMATIC = {"driver": {"world": {"type": "kinematic"}}, "predictor": {"type": "geometric"}}
 
 
 def _yes(trials):
