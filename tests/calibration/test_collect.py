@@ -17,7 +17,7 @@ from rtgrasp_robot.workcell.schema import load_workcell
 
 @pytest.fixture(scope="module")
 def cell():
-    return build_workcell(load_workcell({}, "<test>"), "<test>")
+    return build_workcell(load_workcell({}, "<test>"), "<test>", with_predictor=False)
 
 
 def show_board(cell) -> None:

@@ -35,7 +35,7 @@ def error(T, truth_T) -> tuple[float, float]:
 @pytest.fixture(scope="module")
 def collected():
     config = load_workcell({"camera": {"type": "sim", "texture_variation": 4.0, "seed": 7}}, "<test>")
-    cell = build_workcell(config, "<test>")
+    cell = build_workcell(config, "<test>", with_predictor=False)
     he = config.handeye
     truth = cell.calibration.base_T_camera
     rough = truth @ make_transform(rotation_about([1.0, 2.0, 3.0], math.radians(3.0)), [0.03, -0.02, 0.02])

@@ -196,7 +196,7 @@ def test_the_crop_is_saved_with_the_calibration_and_run_uses_it(tmp_path: Path, 
     saved = load_calibration(cal)
     assert (saved.crop.u0_px, saved.crop.v0_px, saved.crop.width_px, saved.crop.height_px) == (400, 150, 400, 400)
     assert (tmp_path / "lab-crop.png").is_file()
-    cell = build_workcell(load_workcell({"camera": {"calibration": str(cal)}}, "<test>"), "<test>")
+    cell = build_workcell(load_workcell({"camera": {"calibration": str(cal)}}, "<test>"), "<test>", with_predictor=False)
     assert (cell.crop.u0_px, cell.crop.v0_px) == (400, 150)
     assert main(["calibrate", "crop", "--calibration", str(cal), "--box", "1000,500"]) == EXIT_USAGE
     assert "leaves the" in capsys.readouterr().err

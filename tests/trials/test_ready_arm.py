@@ -19,7 +19,7 @@ from rtgrasp_robot.workcell.build import build_workcell
 def test_a_trial_after_one_that_stopped_at_the_object_starts_from_home_with_open_fingers(tmp_path, screwdriver_objects):
     from rtgrasp_robot.workcell.schema import load_workcell
 
-    cell = build_workcell(load_workcell({}, "<test>"), "<test>")
+    cell = build_workcell(load_workcell({"predictor": {"type": "geometric"}}, "<test>"), "<test>")
     trial = all_trials(load_objects(screwdriver_objects))[0]
     home = np.array(cell.config.robot.home_q_rad)
     with cell.camera, cell.driver:
@@ -49,7 +49,7 @@ def test_a_trial_after_one_that_stopped_at_the_object_starts_from_home_with_open
 def test_a_lift_refused_because_contact_pushed_the_arm_fails_the_trial_and_the_next_starts_from_home(tmp_path, screwdriver_objects):
     from rtgrasp_robot.workcell.schema import load_workcell
 
-    cell = build_workcell(load_workcell({}, "<test>"), "<test>")
+    cell = build_workcell(load_workcell({"predictor": {"type": "geometric"}}, "<test>"), "<test>")
     first, second = all_trials(load_objects(screwdriver_objects))[:2]
     home = np.array(cell.config.robot.home_q_rad)
     driver = cell.driver

@@ -17,7 +17,7 @@ def test_deprojection_takes_the_grasp_and_table_sections() -> None:
         "grasp": {"depth_window_px": 7, "depth_below_top_m": 0.03, "min_tcp_height_m": 0.015, "centring_max_shift_m": 0.013},
         "table": {"origin_m": [0.5, 0.0, 0.02]},
     }
-    cell = build_workcell(load_workcell(raw, "<test>"), "<test>")
+    cell = build_workcell(load_workcell(raw, "<test>"), "<test>", with_predictor=False)
     settings = cell.deprojection_settings
     assert settings == DeprojectionSettings(
         depth_window_px=7,
