@@ -49,7 +49,7 @@ def _run(objects: Path, logs: Path, workcell: dict, attempts: int = 1, limit: in
 
 def test_each_trial_plans_its_pick_once(tmp_path: Path, household_doc: dict, plans: list[str]) -> None:
     objects = write_objects(tmp_path / "cups.yaml", household_doc, ["blue_cup", "soda_can"])
-    _, records = _run(objects, tmp_path / "logs", {}, limit=4)
+    _, records = _run(objects, tmp_path / "logs", {"predictor": {"type": "geometric"}}, limit=4)
     planned = [r for r in records if "plan" in r["durations_s"]]
     assert len(planned) == 4, "every trial of these objects reaches planning"
     assert len(plans) == len(planned), f"{len(plans)} plans for {len(planned)} trials"

@@ -75,7 +75,9 @@ def test_a_simulated_trial_records_the_parts_held_and_hardware_like_worlds_leave
     from tests.conftest import write_objects
 
     block = write_objects(tmp_path / "block.yaml", household_doc, ["toy_block"])
-    result = run_session(NewSession(block, {}, logs_dir=tmp_path / "mujoco", limit=1), _yes, say=lambda text: None)
+    result = run_session(
+        NewSession(block, {"predictor": {"type": "geometric"}}, logs_dir=tmp_path / "mujoco", limit=1), _yes, say=lambda text: None
+    )
     (record,) = _records(result.path)
     assert (record["status"], record["held_parts"]) == ("success", ["body"]), record
     assert "target_part" not in record

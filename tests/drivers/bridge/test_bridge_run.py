@@ -30,6 +30,8 @@ def test_run_with_bridge_executes_a_trial_on_franky_sim(tmp_path, sim_cell, scre
         rc = main(
             [
                 "run",
+                "--predictor",
+                "geometric",
                 "--objects",
                 str(screwdriver_objects),
                 "--camera",

@@ -42,7 +42,7 @@ def one_trial(tmp_path_factory, household_doc, sim_cell) -> tuple[Path, Path, st
 
 
 def _run(args: list[str]):
-    return spawn([*python_cli(), "run", *args])
+    return spawn([*python_cli(), "run", *args] + ([] if "--resume" in args else ["--predictor", "geometric"]))
 
 
 def _new_session(one_trial, logs: Path, endpoint: str, state_endpoint: str):
