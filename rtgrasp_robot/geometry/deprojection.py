@@ -197,6 +197,12 @@ DEFAULT_DEPROJECTION = DeprojectionSettings()
 """A 4 px window, the TCP at the measured surface at the grasp point, no lowest height and no table."""
 
 
+def _pixels_px(intrinsics: Intrinsics, points_camera: NDArray) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The pixel columns and rows of (n, 3) camera-frame points in front of the camera [px]."""
+    z = points_camera[:, 2]
+    return intrinsics.fx_px * points_camera[:, 0] / z + intrinsics.cx_px, intrinsics.fy_px * points_camera[:, 1] / z + intrinsics.cy_px
+
+
 def axis_points_base_m(
     depth_m: NDArray,
     intrinsics: Intrinsics,
@@ -226,9 +232,7 @@ def axis_points_base_m(
     along_camera = transform_points(invert(base_T_camera), along_base)
     points = np.full((len(along_base), 3), np.nan)
     front = along_camera[:, 2] > 0
-    z = along_camera[front, 2]
-    u = intrinsics.fx_px * along_camera[front, 0] / z + intrinsics.cx_px
-    v = intrinsics.fy_px * along_camera[front, 1] / z + intrinsics.cy_px
+    u, v = _pixels_px(intrinsics, along_camera[front])
     depths = robust_depths_m(depth_m, u, v, window_px)
     rays = np.column_stack([(u - intrinsics.cx_px) / intrinsics.fx_px, (v - intrinsics.cy_px) / intrinsics.fy_px, np.ones(len(u))])
     seen = np.isfinite(depths)
@@ -292,21 +296,15 @@ def axis_bins(
     side = np.array([-axis[1], axis[0], 0.0])
     corners = [np.asarray(centre_base_m, dtype=float) + a * reach_m * axis + b * CENTRING_BAND_M * side for a in (-1, 1) for b in (-1, 1)]
     ends = transform_points(invert(base_T_camera), np.array([c + dz * np.array([0.0, 0.0, 1.0]) for c in corners for dz in (-0.5, 0.0)]))
-    ends = ends[ends[:, 2] > 0]
-    u_px = intrinsics.fx_px * ends[:, 0] / ends[:, 2] + intrinsics.cx_px
-    v_px = intrinsics.fy_px * ends[:, 1] / ends[:, 2] + intrinsics.cy_px
+    u_px, v_px = _pixels_px(intrinsics, ends[ends[:, 2] > 0])
     u_lo, u_hi = max(0, math.floor(u_px.min()) - 1), min(w, math.ceil(u_px.max()) + 2)
     v_lo, v_hi = max(0, math.floor(v_px.min()) - 1), min(h, math.ceil(v_px.max()) + 2)
     bins = np.full(2 * round(reach_m / CENTRING_STEP_M) + 1, _Bin.UNSEEN, dtype=int)
     if u_lo >= u_hi or v_lo >= v_hi:
         return bins
-    window = depth_m[v_lo:v_hi, u_lo:u_hi].astype(float)
-    uu, vv = np.meshgrid(np.arange(u_lo, u_hi, dtype=float), np.arange(v_lo, v_hi, dtype=float))
+    window = depth_m[v_lo:v_hi, u_lo:u_hi]
     valid = np.isfinite(window) & (window > 0)
-    z = window[valid]
-    points_camera = np.column_stack(
-        [(uu[valid] - intrinsics.cx_px) / intrinsics.fx_px * z, (vv[valid] - intrinsics.cy_px) / intrinsics.fy_px * z, z]
-    )
+    points_camera = crop_points_camera(window, intrinsics.cropped(u_lo, v_lo, u_hi - u_lo, v_hi - v_lo))[valid]
     relative = transform_points(base_T_camera, points_camera) - np.asarray(centre_base_m, dtype=float)
     index = np.rint((relative @ axis) / CENTRING_STEP_M).astype(int) + len(bins) // 2
     near = (np.abs(relative @ side) <= CENTRING_BAND_M) & (index >= 0) & (index < len(bins))
