@@ -6,7 +6,7 @@ import argparse
 import copy
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from rtgrasp_robot.cli.options import force_option, threads_option
 from rtgrasp_robot.workcell.schema import DEFAULT_PREDICTOR
@@ -14,6 +14,7 @@ from rtgrasp_robot.workcell.schema import DEFAULT_PREDICTOR
 if TYPE_CHECKING:
     from rtgrasp_robot.predictors.predictor import GraspPredictor
     from rtgrasp_robot.record.journal import SessionDir
+    from rtgrasp_robot.workcell.schema import WorkcellConfig
 
 REEVALUATIONS = "reevaluations"
 
@@ -69,13 +70,14 @@ def handle(args: argparse.Namespace) -> int:
             "reevaluate --set overrides predictor settings only (predictor.KEY=VALUE); the session's workcell is as it recorded"
         )
     session = SessionDir.open(args.session)
-    label = " ".join([_predictor_name(args), *(item.removeprefix("predictor.") for item in args.set)])
+    config = predictor_workcell(session, args)
+    label = predictor_label(config.predictor, args.set)
     out = args.out or Path(REEVALUATIONS) / session.path.resolve().name / folder_label(label)
     check_output_folder(out, force=None)
     if out.is_dir():
         for name in (CSV_FILE, TABLE_FILE, PREDICTIONS_FILE):
             check_output_file(out / name, force=args.force)
-    predictor = build_predictor(session, args)
+    predictor = build_predictor(session, config)
     bar = tqdm(unit="trial", desc="reevaluating", disable=not sys.stderr.isatty())
     result = reevaluate(session, predictor, label, on_trial=lambda _trial: bar.update(1))
     bar.close()
@@ -96,28 +98,21 @@ def _model(text: str) -> Path:
         raise argparse.ArgumentTypeError(str(error).removeprefix(f"--model {text}: ")) from None
 
 
-def _predictor_name(args: argparse.Namespace) -> str:
-    """The command line's predictor: ``--predictor``, ``rtgrasp MODEL`` for ``--model``, else the default."""
-    from rtgrasp_robot.predictors.label import model_folder_name
+def predictor_label(predictor: Any, assignments: list[str]) -> str:
+    """What the outputs call the predictor: its backend and model (``rtgrasp rt-sim-tiny``, the
+    default model included), then every other ``--set`` as ``KEY=VALUE``."""
+    from rtgrasp_robot.predictors.label import method_label
 
-    if args.model is not None:
-        return f"rtgrasp {model_folder_name(args.model.resolve())}"
-    return args.predictor or DEFAULT_PREDICTOR
+    named = ("predictor.model=", "predictor.adapter=")
+    return " ".join([method_label(predictor), *(a.removeprefix("predictor.") for a in assignments if not a.startswith(named))])
 
 
-def build_predictor(session: SessionDir, args: argparse.Namespace) -> GraspPredictor:
-    """The predictor of the command line, in the session's recorded workcell, with the camera
-    pose its trials logged (not the calibration file's, which may have changed or stayed behind).
+def predictor_workcell(session: SessionDir, args: argparse.Namespace) -> WorkcellConfig:
+    """The session's recorded workcell with the command line's predictor and ``--set`` overrides.
 
     Raises:
-        ConfigError: The predictor or a setting is unknown, or the trials logged different poses.
+        ConfigError: The predictor or a setting is unknown.
     """
-    import numpy as np
-
-    from rtgrasp_robot.evaluation.reevaluate import logged_camera
-    from rtgrasp_robot.geometry.calibration_file import Calibration
-    from rtgrasp_robot.robot.model import load_robot
-    from rtgrasp_robot.workcell.build_context import build_context
     from rtgrasp_robot.workcell.schema import apply_override, load_workcell, select_backend
 
     raw = copy.deepcopy(session.meta["workcell"])
@@ -125,7 +120,23 @@ def build_predictor(session: SessionDir, args: argparse.Namespace) -> GraspPredi
     flags = [f"predictor.{k}={Path(v).resolve()}" for k, v in (("model", args.model), ("adapter", args.adapter)) if v]
     for assignment in flags + args.set:
         apply_override(raw, assignment)
-    config = load_workcell(raw, f"{session.path}/session.json with the command line's predictor")
+    return load_workcell(raw, f"{session.path}/session.json with the command line's predictor")
+
+
+def build_predictor(session: SessionDir, config: WorkcellConfig) -> GraspPredictor:
+    """The workcell's predictor, with the camera pose the session's trials logged (not the
+    calibration file's, which may have changed or stayed behind).
+
+    Raises:
+        ConfigError: A backend refuses its settings, or the trials logged different poses.
+    """
+    import numpy as np
+
+    from rtgrasp_robot.evaluation.reevaluate import logged_camera
+    from rtgrasp_robot.geometry.calibration_file import Calibration
+    from rtgrasp_robot.robot.model import load_robot
+    from rtgrasp_robot.workcell.build_context import build_context
+
     base_T_camera, crop, path = logged_camera(session)
     # predictors read only the camera pose from the calibration; the crop's own intrinsics come with each crop
     calibration = Calibration("logged", np.asarray(base_T_camera), crop.intrinsics, (0.0,) * 5, path)

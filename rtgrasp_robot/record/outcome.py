@@ -84,12 +84,16 @@ class GraspPose(Struct, frozen=True):
         y_m: Position [m].
         z_m: Position [m].
         yaw_rad: Rotation of the hand about the base's z axis [rad].
+        centring_shift_m: How far the deprojection slid the grasp along its closing axis, onto
+            the middle of what the fingers close on [m] (0: it did not slide; ``None`` in lines
+            written before the slide was recorded).
     """
 
     x_m: float
     y_m: float
     z_m: float
     yaw_rad: float
+    centring_shift_m: float | None = None
 
 
 @dataclass

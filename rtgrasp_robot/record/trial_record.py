@@ -189,6 +189,7 @@ class TrialRecord(Struct, frozen=True):
 _LEFT_OUT_WHEN_NONE = {
     TrialRecord: frozenset({"turns", "target_part", "held_parts", "hand", "attempts_allowed", "attempts"}),
     AttemptRecord: frozenset({"held_parts", "hand", "feedback"}),
+    GraspPose: frozenset({"centring_shift_m"}),
 }
 """The keys a line holds only where the trial reached them (every journal has left them out so)."""
 
@@ -199,6 +200,9 @@ def record_to_mapping(record: TrialRecord) -> dict[str, Any]:
     _leave_out(body, _LEFT_OUT_WHEN_NONE[TrialRecord])
     for attempt in body.get("attempts") or ():
         _leave_out(attempt, _LEFT_OUT_WHEN_NONE[AttemptRecord])
+    for part in (body, *(body.get("attempts") or ())):
+        if part.get("grasp_base"):
+            _leave_out(part["grasp_base"], _LEFT_OUT_WHEN_NONE[GraspPose])
     return body
 
 

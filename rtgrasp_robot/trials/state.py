@@ -96,7 +96,8 @@ class TrialState:
         if self.plan is None:
             return None
         p = self.plan.base_T_grasp[:3, 3]
-        return GraspPose(float(p[0]), float(p[1]), float(p[2]), self.plan.yaw_rad)
+        shift_m = None if self.target is None else float(self.target.centring_shift_m)
+        return GraspPose(float(p[0]), float(p[1]), float(p[2]), self.plan.yaw_rad, shift_m)
 
     def require_crop(self) -> CropView:
         """The captured crop (a phase after the capture reads it)."""

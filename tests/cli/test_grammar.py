@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from rtgrasp_robot.cli.main import build_parser, main
+from rtgrasp_robot.config.shipped_models import DEFAULT_MODEL_ID
 from rtgrasp_robot.llava.tiny import build_tiny_vlm
 from rtgrasp_robot.workcell.schema import DEFAULT_PREDICTOR, WorkcellConfig
 from tests.conftest import one_line_error
@@ -90,8 +91,8 @@ def test_reevaluate_without_a_predictor_runs_the_default_one_into_the_current_fo
     scissors, _ = trial_sessions
     monkeypatch.chdir(tmp_path)
     assert main(["reevaluate", str(scissors)]) == 0
-    assert f"{DEFAULT_PREDICTOR} on the logged crops" in capsys.readouterr().out
-    assert (tmp_path / "reevaluations" / scissors.name / DEFAULT_PREDICTOR / "reevaluation.csv").is_file()
+    assert f"{DEFAULT_PREDICTOR} {DEFAULT_MODEL_ID} on the logged crops" in capsys.readouterr().out, "the label names the default model"
+    assert (tmp_path / "reevaluations" / scissors.name / f"{DEFAULT_PREDICTOR}-{DEFAULT_MODEL_ID}" / "reevaluation.csv").is_file()
     assert not (scissors / "reevaluations").exists()
 
 

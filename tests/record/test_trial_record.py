@@ -22,7 +22,7 @@ import pytest
 from rtgrasp_robot.answer.feedback import FailureKind
 from rtgrasp_robot.errors import RecordContentError
 from rtgrasp_robot.record.journal import Journal, decode_record, encode_line, encode_record
-from rtgrasp_robot.record.outcome import Reason, Status
+from rtgrasp_robot.record.outcome import GraspPose, Reason, Status
 from rtgrasp_robot.record.trial_record import (
     AttemptRecord,
     HandExtent,
@@ -187,6 +187,18 @@ def test_a_record_is_written_with_the_keys_a_trial_reached_and_read_back_equal()
     }
     assert decode_record(encode_record(full).rstrip(b"\n")) == full
     assert not full.held_by_target_part() and msgspec.structs.replace(full, status=Status.SUCCESS).held_by_target_part()
+
+
+def test_the_centring_shift_is_written_where_it_was_measured_and_left_out_of_older_grasps() -> None:
+    slid = GraspPose(0.5, 0.0, 0.07, 0.3, centring_shift_m=-0.012)
+    attempt = AttemptRecord(1, Status.FAILURE, Reason.MISSED, grasp_base=slid)
+    record = TrialRecord("cup-1", Status.SUCCESS, Reason.LIFTED, grasp_base=slid, attempts_allowed=2, attempts=(attempt,))
+    written = json.loads(encode_record(record))
+    assert written["grasp_base"]["centring_shift_m"] == -0.012 == written["attempts"][0]["grasp_base"]["centring_shift_m"]
+    assert decode_record(encode_record(record).rstrip(b"\n")) == record
+    older = msgspec.structs.replace(record, grasp_base=GraspPose(0.5, 0.0, 0.07, 0.3), attempts=None, attempts_allowed=None)
+    assert set(json.loads(encode_record(older))["grasp_base"]) == {"x_m", "y_m", "z_m", "yaw_rad"}
+    assert decode_record(encode_record(older).rstrip(b"\n")).grasp_base.centring_shift_m is None
 
 
 def test_a_value_no_line_can_hold_is_refused_when_written() -> None:

@@ -108,6 +108,8 @@ def test_a_failed_grasp_is_told_to_the_model_which_grasps_again_and_every_attemp
         turns = [{"role": "user", "text": record["turns"][0]["text"]}]
         for attempt in attempts:
             assert attempt["plan"]["steps"] > 0 and attempt["grasp_base"] is not None and "hand" in attempt and "held_parts" in attempt
+            shift_m = attempt["grasp_base"]["centring_shift_m"]
+            assert isinstance(shift_m, float) and abs(shift_m) <= 0.02 + 1e-9, "each grasp records how far it slid to centre"
             prompt = next(asked)
             for turn in turns:
                 assert turn["text"] in prompt, "the model sees the whole conversation: the image's instruction, its answers, the feedback"
