@@ -96,8 +96,13 @@ class World(abc.ABC):
     def close(self) -> None:
         """Stop what :meth:`open` started."""
 
-    def fault(self) -> str | None:
-        """Why the world stopped working (a process it started died), or ``None`` while it works."""
+    def fault(self, wait_s: float = 0.0) -> str | None:
+        """Why the world stopped working (a process it started died), or ``None`` while it works.
+
+        Args:
+            wait_s: How long to wait for a dying process to be seen dead [s] (a world that starts
+                none answers at once).
+        """
         return None
 
     def __enter__(self) -> Self:

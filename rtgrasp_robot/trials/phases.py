@@ -38,6 +38,9 @@ from rtgrasp_robot.workcell.cell import Workcell
 
 GRIPPER_GAP_S = 0.4
 """The time the plan's log leaves for each gripper action between motions [s]."""
+DEATH_SEEN_S = 3.0
+"""How long a lost connection waits for the world to see one of its processes dead before it
+blames the connection [s]: a killed simulator can fall silent before it can be reaped."""
 
 
 class Phases:
@@ -290,8 +293,9 @@ def _no_grasp(run: TrialRun, failed: TrialOutcome) -> TrialOutcome:
 
 
 def connection_lost_detail(cell: Workcell, err: ConnectionLostError) -> str:
-    """Why the arm is out of reach: the world's dead child when there is one, else the error."""
-    fault = cell.world.fault() if cell.world is not None else None
+    """Why the arm is out of reach: the world's dead child when there is one (waiting up to
+    :data:`DEATH_SEEN_S` for it to be seen dead), else the error."""
+    fault = cell.world.fault(DEATH_SEEN_S) if cell.world is not None else None
     if fault is not None:
         return fault
     return f"{err}; {err.on_its_own}" if err.on_its_own else str(err)

@@ -22,6 +22,8 @@ from rtgrasp_robot.errors import SimulatorProcessError
 TAIL_LINES = 30
 DEATH_TAIL_LINES = 5
 READER_JOIN_S = 2.0
+ENDING_POLL_S = 0.02
+"""How often :func:`first_ending` looks at the children again while it waits [s]."""
 
 
 def how_it_ended(returncode: int) -> str:
@@ -148,3 +150,21 @@ class ChildProcess:
         self.process.wait()
         if self._reader is not None:
             self._reader.join(timeout=2.0)
+
+
+def first_ending(children: list[ChildProcess | None], timeout_s: float = 0.0) -> str | None:
+    """The first child seen ended, as ``the <name> (pid N) was killed by ...``, waiting up to
+    ``timeout_s`` [s] for one to end; ``None`` while all run (children never started are skipped).
+
+    A child killed with a large address space is reaped only once the kernel has torn it down,
+    which can take a while on a loaded machine after its sockets fell silent.
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        for child in children:
+            ending = child.ending() if child is not None else None
+            if child is not None and ending is not None:
+                return f"the {child.name} {ending}"
+        if time.monotonic() >= deadline:
+            return None
+        time.sleep(ENDING_POLL_S)

@@ -32,7 +32,7 @@ from rtgrasp_robot.net.zmq_request import request_reply
 from rtgrasp_robot.rgbd import Frame
 from rtgrasp_robot.sim.hand_rules import HandContact
 from rtgrasp_robot.sim.physics import protocol as P
-from rtgrasp_robot.sim.physics.processes import ChildProcess
+from rtgrasp_robot.sim.physics.processes import ChildProcess, first_ending
 from rtgrasp_robot.sim.world import GraspSnapshot, LiftEvidence, World
 
 if TYPE_CHECKING:
@@ -188,14 +188,10 @@ class PhysicsWorld(World):
             self._context = None
         shutil.rmtree(self._folder, ignore_errors=True)
 
-    def fault(self) -> str | None:
-        """Which child died, how (its signal or exit code) and its log's last lines; ``None``
-        while both run (or before :meth:`open`)."""
-        for child in (self.simulator, self.bridge):
-            ending = child.ending() if child is not None else None
-            if child is not None and ending is not None:
-                return f"the {child.name} {ending}"
-        return None
+    def fault(self, wait_s: float = 0.0) -> str | None:
+        """Which child died, how (its signal or exit code) and its log's last lines, waiting up to
+        ``wait_s`` [s] for one to be seen dead; ``None`` while both run (or before :meth:`open`)."""
+        return first_ending([self.simulator, self.bridge], wait_s)
 
     @property
     def child_pids(self) -> list[int]:
