@@ -18,7 +18,6 @@ learning curves, the mean over the seeds with their range, to ``DIR/ablation.png
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import subprocess
 import sys
@@ -30,6 +29,10 @@ import numpy as np
 
 from rtgrasp_robot.record.journal import Journal
 from rtgrasp_robot.reports.comparison import wilson_interval
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a script: the repository root, for benchmarks/
+
+from benchmarks.learning_curves import read_run, smooth
 
 VARIANTS = ("rt", "no-reasoning-a")
 """The two answer formats compared: reasoning then the pose, and the pose alone."""
@@ -167,23 +170,6 @@ def _pool(counts: list[tuple[int, int]]) -> tuple[int, int]:
     return sum(c[0] for c in counts), sum(c[1] for c in counts)
 
 
-def read_curves(folder: Path) -> tuple[np.ndarray, list[tuple[int, float]]]:
-    """A run's per-step training losses and its (step, accuracy) validation points."""
-    rows = [json.loads(line) for line in (folder / "train_log.jsonl").read_text().splitlines() if line.strip()]
-    losses = np.array([r["loss"] for r in rows if "loss" in r], float)
-    with (folder / "validation.csv").open() as f:
-        points = [(int(r["step"]), float(r["accuracy"])) for r in csv.DictReader(f)]
-    return losses, points
-
-
-def smoothed(losses: np.ndarray, window: int) -> np.ndarray:
-    """The running mean over the last ``window`` losses (fewer at the start)."""
-    sums = np.cumsum(np.insert(losses, 0, 0.0))
-    ends = np.arange(1, len(losses) + 1)
-    starts = np.maximum(ends - window, 0)
-    return (sums[ends] - sums[starts]) / (ends - starts)
-
-
 def plot(all_runs: list[Run], out: Path, window: int = 50) -> None:
     """Both variants' learning curves: the smoothed training loss and the validation accuracy, each
     the mean over the seeds with a band from the lowest to the highest seed."""
@@ -194,11 +180,11 @@ def plot(all_runs: list[Run], out: Path, window: int = 50) -> None:
 
     fig, (ax_loss, ax_val) = plt.subplots(1, 2, figsize=(11, 4.2))
     for colour, variant in zip(("tab:blue", "tab:orange"), VARIANTS):
-        curves = [read_curves(r.folder) for r in all_runs if r.variant == variant]
+        curves = [read_run(r.folder) for r in all_runs if r.variant == variant]
         if not curves:
             continue
         steps = min(len(c[0]) for c in curves)
-        loss = np.stack([smoothed(c[0][:steps], window) for c in curves])
+        loss = np.stack([smooth(c[0][:steps], window) for c in curves])
         x = np.arange(1, steps + 1)
         ax_loss.plot(x, loss.mean(0), color=colour, label=f"{variant} ({len(curves)} seeds)")
         ax_loss.fill_between(x, loss.min(0), loss.max(0), color=colour, alpha=0.2)

@@ -197,10 +197,8 @@ _LEFT_OUT_WHEN_NONE = {
 def record_to_mapping(record: TrialRecord) -> dict[str, Any]:
     """The record as its journal line's JSON object (before the checksum)."""
     body = msgspec.to_builtins(record, enc_hook=_plain_number)
-    _leave_out(body, _LEFT_OUT_WHEN_NONE[TrialRecord])
-    for attempt in body.get("attempts") or ():
-        _leave_out(attempt, _LEFT_OUT_WHEN_NONE[AttemptRecord])
-    for part in (body, *(body.get("attempts") or ())):
+    for part, kind in ((body, TrialRecord), *((a, AttemptRecord) for a in body.get("attempts") or ())):
+        _leave_out(part, _LEFT_OUT_WHEN_NONE[kind])
         if part.get("grasp_base"):
             _leave_out(part["grasp_base"], _LEFT_OUT_WHEN_NONE[GraspPose])
     return body

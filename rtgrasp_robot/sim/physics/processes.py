@@ -161,9 +161,8 @@ def first_ending(children: list[ChildProcess | None], timeout_s: float = 0.0) ->
     """
     deadline = time.monotonic() + timeout_s
     while True:
-        for child in children:
-            ending = child.ending() if child is not None else None
-            if child is not None and ending is not None:
+        for child in filter(None, children):
+            if (ending := child.ending()) is not None:
                 return f"the {child.name} {ending}"
         if time.monotonic() >= deadline:
             return None
