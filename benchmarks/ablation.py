@@ -122,13 +122,18 @@ def closed_loop(sessions: Path) -> tuple[tuple[int, int], tuple[int, int]]:
     return (sum(r.succeeded for r in records), len(records)), (sum(r.held_by_target_part() for r in named), len(named))
 
 
+def execute(command: list[str], log: Path) -> int:
+    """Run one step's command with its output in ``log``; its exit code."""
+    with log.open("w") as out:
+        return subprocess.run(command, stdout=out, stderr=subprocess.STDOUT, check=False).returncode
+
+
 def _step(label: str, done: bool, command: list[str], log: Path) -> None:
     if done:
         print(f"  {label}: already there, kept", flush=True)
         return
     print(f"  {label}: running (log {log})", flush=True)
-    with log.open("w") as out:
-        code = subprocess.run(command, stdout=out, stderr=subprocess.STDOUT, check=False).returncode
+    code = execute(command, log)
     if code:
         raise SystemExit(f"{label} failed with exit code {code}; see {log}")
 

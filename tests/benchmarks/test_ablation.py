@@ -79,7 +79,7 @@ def test_a_resumed_ablation_redoes_nothing_and_draws_both_variants(tmp_path, mon
     def no_subprocess(*args, **kwargs):
         raise AssertionError(f"ran {args[0]} although its output was there")
 
-    monkeypatch.setattr(ablation.subprocess, "run", no_subprocess)
+    monkeypatch.setattr(ablation, "execute", no_subprocess)
     assert main(["--data", str(data), "--base", str(base), "--work", str(work), "--seeds", "0,1", "--jobs", "2"]) == 0
     text = (work / "ablation.md").read_text()
     assert "| **`rt`, pooled** | 2 seeds | 75.0% (6/8)" in text
@@ -92,14 +92,11 @@ def test_a_missing_step_runs_its_command_and_a_failure_names_its_log(tmp_path, m
     run = Run("rt", 0, tmp_path / "run-rt-s0")
     called: list[list[str]] = []
 
-    class Done:
-        returncode = 1
-
-    def fake(command, **kwargs):
+    def fake(command, log):
         called.append(command)
-        return Done()
+        return 1
 
-    monkeypatch.setattr(ablation.subprocess, "run", fake)
+    monkeypatch.setattr(ablation, "execute", fake)
     args = ablation.argparse.Namespace(
         data=tmp_path, base=tmp_path, fold=0, validate_every=250, lr=1e-3, steps=10, objects="household.yaml"
     )

@@ -127,9 +127,9 @@ EXPECTED_MESSAGE = {
 
 
 @contextmanager
-def publishing(frame: bytes, bind: str) -> Iterator[str]:
-    """A PUB socket bound to ``bind`` that sends ``frame`` every 10 ms, as a bridge's state stream
-    would its states; yields its endpoint."""
+def publishing(frame: bytes | Callable[[], bytes], bind: str) -> Iterator[str]:
+    """A PUB socket bound to ``bind`` that sends ``frame`` (or what ``frame()`` makes then) every
+    10 ms, as a bridge's state stream would its states; yields its endpoint."""
     context = zmq.Context()
     pub = context.socket(zmq.PUB)
     pub.setsockopt(zmq.LINGER, 0)
@@ -138,7 +138,7 @@ def publishing(frame: bytes, bind: str) -> Iterator[str]:
 
     def publish() -> None:
         while not stop.wait(0.01):  # the stream's own period
-            pub.send(frame)
+            pub.send(frame() if callable(frame) else frame)
 
     thread = threading.Thread(target=publish, daemon=True)
     thread.start()

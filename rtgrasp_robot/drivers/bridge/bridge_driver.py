@@ -12,6 +12,7 @@ from franka_bridge.protocol import Command, MotionPhase, pack_array, unpack_arra
 from numpy.typing import NDArray
 
 from rtgrasp_robot.drivers.bridge.client import BridgeClient, CurveKeys, StateSubscriber
+from rtgrasp_robot.drivers.bridge.stillness import StillnessWindow
 from rtgrasp_robot.drivers.driver import Driver, ExecutionRecord, GripperEvent, RecoveryResult
 from rtgrasp_robot.errors import (
     BridgeError,
@@ -30,10 +31,10 @@ SETTLE_TOLERANCE_RAD = 0.01
 REJECTION_CODES = frozenset({"REJECTED_LIMIT", "REJECTED_START", "REJECTED_SHAPE"})
 RECOVER_TIMEOUT_S = 10.0
 """How long ``recover`` may take: libfranka's recovery and the bridge's relaxing motion [s]."""
-SETTLED_SPEED_RAD_S = 1e-3
-"""A joint slower than this counts as still [rad/s]."""
-SETTLED_READS = 5
-"""Successive state messages with every joint still that count as settled."""
+WAIT_POLL_S = 0.005
+"""How often a hold reads the robot's clock [s]."""
+WAIT_SLOWDOWN = 10.0
+"""How many times slower than real time a simulated robot's clock may run during a hold."""
 FAULT_MODES = frozenset({"Reflex", "UserStopped"})
 FINISHED_PHASES = frozenset({MotionPhase.DONE.value, MotionPhase.STOPPED.value, MotionPhase.FAILED.value})
 
@@ -251,14 +252,14 @@ class BridgeDriver(Driver):
         return f"the robot is in {state['robot_mode']} mode" if state["robot_mode"] in FAULT_MODES else None
 
     def settle(self, timeout_s: float = 2.0) -> NDArray[np.float64]:
-        """Wait until :data:`SETTLED_READS` successive state messages show every joint slower than
-        :data:`SETTLED_SPEED_RAD_S`, for at most ``timeout_s`` [s]; returns the measured q (7,) [rad]."""
+        """Wait until the state messages show the arm still (:class:`StillnessWindow`: every joint's
+        measured q within a small range over a span of robot time), for at most ``timeout_s`` [s];
+        returns the measured q (7,) [rad]."""
         deadline = time.monotonic() + timeout_s
-        still = 0
+        window = StillnessWindow()
         state = self.state()
-        while still < SETTLED_READS and time.monotonic() < deadline:
+        while not window.add(float(state["time_s"]), np.array(state["q_rad"])) and time.monotonic() < deadline:
             state = self.state()  # each read waits for the stream's next message
-            still = still + 1 if np.abs(state["dq_rad_s"]).max() < SETTLED_SPEED_RAD_S else 0
         return np.array(state["q_rad"])
 
     def recover(self) -> RecoveryResult:
@@ -278,9 +279,24 @@ class BridgeDriver(Driver):
         return None
 
     def wait(self, duration_s: float) -> None:
-        """Hold still for ``duration_s`` [s]; the bridge holds the arm."""
+        """Hold still for ``duration_s`` [s] of the robot's clock; the bridge holds the arm.
+
+        The robot's clock is the wall clock on a real arm; a simulator's may run faster or slower.
+
+        Raises:
+            DriverError: The robot's clock did not advance by ``duration_s`` within
+                :data:`WAIT_SLOWDOWN` times that much wall-clock time, plus a second.
+            BridgeConnectionError: The state stream stopped.
+        """
         self._require_connected()
-        pause(duration_s)
+        end_s = self.robot_time_s + duration_s
+        deadline = time.monotonic() + WAIT_SLOWDOWN * duration_s + 1.0
+        while (left_s := end_s - self.robot_time_s) > 0.0:
+            if time.monotonic() > deadline:
+                raise DriverError(
+                    f"the robot's clock advanced {duration_s - left_s:.3f} s of a {duration_s:.3f} s hold in {WAIT_SLOWDOWN:g} times as long"
+                )
+            pause(min(left_s, WAIT_POLL_S))
 
     def _gripper(self, command: Command, args: dict, action: str, expected_s: float) -> GripperEvent:
         client = self._commander()

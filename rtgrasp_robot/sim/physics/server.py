@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rtgrasp_robot.sim.physics import protocol as P
+from rtgrasp_robot.sim.physics.pacing import MAX_LAG_S, Pacer
 
 if TYPE_CHECKING:
     from rtgrasp_robot.sim.physics.mujoco_scene import ObjectSlots
@@ -50,6 +51,8 @@ SETTLED_SPEED_M_S = 0.002
 EVIDENCE_PERIOD_S = 0.01
 PLACE_CLEARANCE_M = 0.0005
 RENDER_WARMUP_TIMEOUT_S = 120.0
+STEP_S = 0.001
+"""franky-sim's physics step, one libfranka control cycle [s]."""
 
 
 def answer_grasps_as_the_hand_does() -> None:
@@ -147,13 +150,15 @@ class PhysicsServer:
         self._render_now().result(timeout=RENDER_WARMUP_TIMEOUT_S)  # the EGL context's slow first frame
 
     # ------------------------------------------------------------------ the loop
-    def serve(self, socket, should_stop) -> None:
-        """Step in real time, answering requests between steps, until ``should_stop()``."""
+    def serve(self, socket, should_stop, speed: float = 1.0) -> Pacer:
+        """Step at ``speed`` times real time, answering requests between steps, until
+        ``should_stop()``; returns the pacer, which tells how fast it ran."""
         import zmq
 
+        pacer = Pacer(STEP_S, speed)
         step = 0
         while not should_stop():
-            self.server.run_once(realtime=True)
+            self.server.run_once(realtime=False)
             self._observe()
             step += 1
             if self._pending is not None:
@@ -164,6 +169,8 @@ class PhysicsServer:
                 reply = self.handle(socket.recv())
                 if reply is not None:
                     socket.send(P.pack(reply))
+            pacer.wait()
+        return pacer
 
     @property
     def time_s(self) -> float:
@@ -329,6 +336,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m rtgrasp_robot.sim.physics.server", description=main.__doc__)
     parser.add_argument("spec", type=Path, help="the scene spec (JSON) the physics world wrote")
     parser.add_argument("--parent-pid", type=int, default=None, help="die with this process, the launcher's (Linux)")
+    parser.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall-clock second (default: 1, real time)")
     args = parser.parse_args(argv)
     die_with_parent(args.parent_pid)
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -351,8 +359,15 @@ def main(argv: list[str] | None = None) -> int:
         server.start()
         print(f"physics-sim ready robot_ip={server.robot_ip} rpc={endpoint}", flush=True)
         started = time.monotonic()
-        server.serve(socket, lambda: stop["now"])
-        log.info("stopped after %.1f s", time.monotonic() - started)
+        pacer = server.serve(socket, lambda: stop["now"], args.speed)
+        log.warning(
+            "stopped after %.1f s: %.3f simulated s per s (asked %.3f), %d stalls over %.0f ms",
+            time.monotonic() - started,
+            pacer.achieved_speed(STEP_S),
+            args.speed,
+            pacer.lags,
+            1000 * MAX_LAG_S,
+        )
     finally:
         server.close()
         socket.close()

@@ -126,7 +126,16 @@ class PhysicsWorld(World):
             spec_path.write_text(json.dumps(spec.to_dict()), encoding="utf-8")
             self.simulator = ChildProcess(
                 "physics simulator",
-                [sys.executable, "-m", "rtgrasp_robot.sim.physics.server", str(spec_path), "--parent-pid", str(os.getpid())],
+                [
+                    sys.executable,
+                    "-m",
+                    "rtgrasp_robot.sim.physics.server",
+                    str(spec_path),
+                    "--parent-pid",
+                    str(os.getpid()),
+                    "--speed",
+                    repr(self.config.speed),
+                ],
                 logs / "simulator.log",
                 env,
             )
