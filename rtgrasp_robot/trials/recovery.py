@@ -41,7 +41,7 @@ HOME_TOLERANCE_RAD = 1e-3
 """The held position counts as home within this, per joint [rad]."""
 PUSHED_RAD = 0.01
 """A measured q further than this from the held one, per joint, is pushed off its hold [rad]."""
-OPEN_TOLERANCE_M = 0.002
+OPEN_TOLERANCE_M = 0.001
 """Fingers within this of the full opening count as open [m]: fingers that closed on something
 nearly as wide as the hand (a mug's body) must still open first."""
 MIN_RETREAT_M = 0.005

@@ -150,6 +150,50 @@ def test_the_simulation_keeps_stepping_while_a_frame_renders(household_doc, tmp_
         server.close()
 
 
+def test_a_window_rendered_alone_is_the_full_frame_there_and_a_bad_window_is_refused(household_doc, tmp_path):
+    from rtgrasp_robot.config.loader import to_plain
+    from rtgrasp_robot.objects.object_set import load_objects
+    from rtgrasp_robot.sim.physics import protocol as P
+    from rtgrasp_robot.sim.physics.server import PhysicsServer
+
+    objects = load_objects(write_objects(tmp_path / "o.yaml", household_doc, ["juice_box"])).objects
+    spec = {
+        "objects": [to_plain(o) for o in objects],
+        "calibration": str(REPO / "calibration" / "sim.yaml"),
+        "base_T_table": [[1, 0, 0, 0.5], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
+        "home_q_rad": HOME_Q_RAD.tolist(),
+        "hand_width_m": 0.08,
+        "hostname_candidates": [f"127.{os.getpid() % 200 + 2}.7.{os.getpid() % 250 + 1}"],
+    }
+    server = PhysicsServer(spec)
+    server.start()
+    try:
+        server._slots.place(0, np.array([[1, 0, 0, 0.5], [0, 1, 0, 0], [0, 0, 1, 0.05], [0, 0, 0, 1]], dtype=float))
+
+        def render(**fields):
+            assert server.handle(P.request("render", **fields)) is None
+            reply = None
+            while reply is None:
+                reply = server._advance_pending()
+            assert reply["ok"], reply
+            return P.unpack_image(reply["color"]), P.unpack_image(reply["depth"])
+
+        full_color, full_depth = render()
+        for u0, v0, width, height in ((440, 165, 400, 400), (0, 0, 64, 48), (1000, 600, 280, 120)):
+            color, depth = render(window=[u0, v0, width, height])
+            np.testing.assert_array_equal(depth, full_depth[v0 : v0 + height, u0 : u0 + width])
+            # the rasteriser's rounding in a framebuffer of another size: a few edge pixels of each window differ
+            off = np.abs(color.astype(int) - full_color[v0 : v0 + height, u0 : u0 + width]).max(axis=2)
+            assert (off > 0).mean() < 1e-3, f"{(off > 0).sum()} of {off.size} pixels differ, by up to {off.max()}"
+        assert (full_depth[165:565, 440:840] > 0).any() and full_color[165:565, 440:840].std() > 5, "the window holds the scene"
+        assert render()[0].tobytes() == full_color.tobytes(), "the camera is put back after a window"
+        for window, message in (([1200, 0, 100, 100], "leaves the 1280x720 image"), ([0, 0, 10], "whole pixels")):
+            reply = server.handle(P.request("render", window=window))
+            assert reply["ok"] is False and message in reply["error"], reply
+    finally:
+        server.close()
+
+
 # ---------------------------------------------------------------------------- the chain, as children
 def _physics_run(tmp_path: Path, limit: int, *extra: str, objects: Path = HOUSEHOLD) -> subprocess.Popen:
     command = [

@@ -1,7 +1,9 @@
-"""``python -m rtgrasp_robot.sim.physics.server SPEC.json [--parent-pid PID]``: the physics workcell's simulator process.
+"""``python -m rtgrasp_robot.sim.physics.server SPEC.json [--parent-pid PID] [--speed X]``: the physics workcell's simulator process.
 
-It runs franky-sim (the libfranka robot and gripper servers over MuJoCo, in real time at 1 kHz)
-with the workcell added to its scene, and answers the application on a ZeroMQ REP socket:
+It runs franky-sim (the libfranka robot and gripper servers over MuJoCo, one 1 ms step per
+control cycle, held to real time by a :class:`~rtgrasp_robot.sim.physics.pacing.Pacer`, or to
+``--speed`` times it) with the workcell added to its scene, and answers the application on a
+ZeroMQ REP socket:
 ``place`` an object, ``render`` the camera, report the object's ``pose`` and the trial's
 ``evidence``. Requests are read between two physics steps of the simulation thread, which owns
 the MuJoCo data. The 1 kHz loop must not stall: libfranka drops a robot that sends no state
@@ -11,8 +13,8 @@ ready) and draws a copy of the data while the simulation goes on; its reply is s
 image is done.
 
 It prints ``physics-sim ready robot_ip=<address> rpc=<endpoint>`` once both servers listen, and
-exits on SIGTERM or SIGINT; with ``--parent-pid`` it also dies with its parent
-(:func:`franka_bridge.lifetime.die_with_parent`).
+exits on SIGTERM or SIGINT, logging the pace it kept (simulated seconds per wall-clock second);
+with ``--parent-pid`` it also dies with its parent (:func:`franka_bridge.lifetime.die_with_parent`).
 
 A grasp whose fingers settle outside ``[width - epsilon_inner, width + epsilon_outer]`` is
 answered as a Franka Hand answers it, ``kUnsuccessful`` (libfranka's ``grasp()`` returns
@@ -42,6 +44,7 @@ from rtgrasp_robot.sim.physics import protocol as P
 from rtgrasp_robot.sim.physics.pacing import MAX_LAG_S, Pacer
 
 if TYPE_CHECKING:
+    from rtgrasp_robot.geometry.calibration_file import CropConfig, Intrinsics
     from rtgrasp_robot.sim.physics.mujoco_scene import ObjectSlots
 
 log = logging.getLogger("rtgrasp_robot.sim.physics")
@@ -53,6 +56,24 @@ PLACE_CLEARANCE_M = 0.0005
 RENDER_WARMUP_TIMEOUT_S = 120.0
 STEP_S = 0.001
 """franky-sim's physics step, one libfranka control cycle [s]."""
+
+
+def _window(window: Any, k: Intrinsics) -> CropConfig | None:
+    """A render request's ``window`` (``[u0, v0, width, height]`` [px], or absent) as a crop.
+
+    Raises:
+        ValueError: Not four whole numbers, or a window that leaves the image.
+    """
+    from rtgrasp_robot.geometry.calibration_file import CropConfig
+
+    if window is None:
+        return None
+    if not (isinstance(window, list) and len(window) == 4 and all(isinstance(v, int) and not isinstance(v, bool) for v in window)):
+        raise ValueError(f"a render's window is [u0, v0, width, height] in whole pixels, got {window!r}")
+    u0, v0, width, height = window
+    if u0 < 0 or v0 < 0 or width <= 0 or height <= 0 or u0 + width > k.width_px or v0 + height > k.height_px:
+        raise ValueError(f"the window {window} leaves the {k.width_px}x{k.height_px} image")
+    return CropConfig(u0_px=u0, v0_px=v0, width_px=width, height_px=height)
 
 
 def answer_grasps_as_the_hand_does() -> None:
@@ -105,7 +126,7 @@ class PhysicsServer:
         self.robot = self.sim.add_robot(initial_q=scene.home_q_rad, initial_hand_width=scene.hand_width_m)
         extend_scene(self.sim.scene, self.sim.worldbody, scene.objects, scene.base_T_table, scene.calibration)
         self.server = franky_sim.SimulationServer(self.sim, hostname_candidates=scene.hostname_candidates)
-        self._renderer = None
+        self._renderers: dict[tuple[int, int], Any] = {}
         self._render_jobs: queue.Queue = queue.Queue(maxsize=1)
         self._snapshot = None
         self._slots: ObjectSlots  # made by start(), once the scene is compiled
@@ -158,7 +179,7 @@ class PhysicsServer:
         pacer = Pacer(STEP_S, speed)
         step = 0
         while not should_stop():
-            self.server.run_once(realtime=False)
+            self.step()
             self._observe()
             step += 1
             if self._pending is not None:
@@ -171,6 +192,15 @@ class PhysicsServer:
                     socket.send(P.pack(reply))
             pacer.wait()
         return pacer
+
+    def step(self) -> None:
+        """One control cycle: franky-sim's ``SimulationServer.run_once`` (commands in, one physics
+        step, states out) without its sleep, which yielded the core once a step; the pacer sleeps."""
+        for robot_server in self.server.robot_servers:
+            robot_server.process_commands()
+        self.sim.step()
+        for robot_server in self.server.robot_servers:
+            robot_server.send_state()
 
     @property
     def time_s(self) -> float:
@@ -239,7 +269,7 @@ class PhysicsServer:
                 self._on_place(request)
                 return None
             if op == "render":
-                self._on_render()
+                self._on_render(_window(request.get("window"), self.scene.calibration.intrinsics))
                 return None
             if op == "pose":
                 pose = self._slots.pose()
@@ -287,41 +317,54 @@ class PhysicsServer:
         self._next_evidence_s = self.time_s
         return P.ok(rest_z_m=self.rest_z_m, time_s=self.time_s)
 
-    def _on_render(self) -> None:
-        self._pending = {"op": "render", "future": self._render_now()}
+    def _on_render(self, window: CropConfig | None) -> None:
+        self._pending = {"op": "render", "future": self._render_now(window)}
 
-    def _render_now(self) -> concurrent.futures.Future:
-        """Copy the data as it is now and hand it to the render thread."""
+    def _render_now(self, window: CropConfig | None = None) -> concurrent.futures.Future:
+        """Copy the data as it is now and hand it to the render thread, with the window of the
+        image to draw (``None``: the whole image)."""
         self._mj.mj_copyData(self._snapshot, self.sim.model, self.sim.data)
         future: concurrent.futures.Future = concurrent.futures.Future()
-        self._render_jobs.put((future, self.time_s))
+        self._render_jobs.put((future, self.time_s, window))
         return future
 
     def _render_loop(self) -> None:
-        """The render thread: owns the renderer (an EGL context belongs to one thread)."""
-        from rtgrasp_robot.sim.mujoco_world import render_rgbd
+        """The render thread: owns the renderers, one per image size (an EGL context belongs to one
+        thread). A window is drawn by a camera cut down to it (:func:`window_camera`); the camera's
+        intrinsics are put back after, and the physics never reads them."""
+        from rtgrasp_robot.geometry.calibration_file import CropConfig
+        from rtgrasp_robot.sim.mujoco_world import render_rgbd, window_camera
         from rtgrasp_robot.sim.physics.mujoco_scene import CAMERA
 
-        mj = self._mj
+        mj, m = self._mj, self.sim.model
         k = self.scene.calibration.intrinsics
+        camera = mj.mj_name2id(m, mj.mjtObj.mjOBJ_CAMERA, CAMERA)
+        full = CropConfig(u0_px=0, v0_px=0, width_px=k.width_px, height_px=k.height_px)
         while True:
-            future, time_s = self._render_jobs.get()
+            future, time_s, window = self._render_jobs.get()
             if future is None:
                 break
+            window = window or full
+            saved = (m.cam_resolution[camera].copy(), m.cam_sensorsize[camera].copy(), m.cam_intrinsic[camera].copy())
             try:
-                if self._renderer is None:
-                    self._renderer = mj.Renderer(self.sim.model, k.height_px, k.width_px)
-                color, depth = render_rgbd(self._renderer, self._snapshot, CAMERA)
+                size = (window.height_px, window.width_px)
+                if size not in self._renderers:
+                    self._renderers[size] = mj.Renderer(m, *size)
+                if window != full:
+                    m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = window_camera(window, *saved)
+                color, depth = render_rgbd(self._renderers[size], self._snapshot, CAMERA)
                 future.set_result((color, depth, time_s))
             except Exception as error:  # noqa: BLE001 - handed to the waiting request
                 future.set_exception(error)
-        if self._renderer is not None:
-            self._renderer.close()
+            finally:
+                m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = saved
+        for renderer in self._renderers.values():
+            renderer.close()
 
     def close(self) -> None:
         """Stop the libfranka servers and the render thread."""
         try:
-            self._render_jobs.put((None, 0.0), timeout=2.0)
+            self._render_jobs.put((None, 0.0, None), timeout=2.0)
         except queue.Full:
             pass
         self.server.cleanup()

@@ -38,7 +38,7 @@ from rtgrasp_robot.sim.world import GraspSnapshot, LiftEvidence, World
 if TYPE_CHECKING:
     import zmq
 
-    from rtgrasp_robot.geometry.calibration_file import Calibration
+    from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
     from rtgrasp_robot.objects.object_set import ObjectSpec, Placement
     from rtgrasp_robot.sim.physics.config_physics import PhysicsWorldConfig
 
@@ -253,7 +253,15 @@ class PhysicsWorld(World):
 
     def render(self, calibration: Calibration) -> Frame:
         """Colour and z-depth from the simulated Kinect, rendered in the simulator process."""
-        reply = self._call("render")
+        return self._frame(self._call("render"))
+
+    def render_window(self, calibration: Calibration, crop: CropConfig) -> Frame:
+        """Only the crop's pixels, drawn alone in the simulator process (a camera cut down to the
+        window), as :meth:`render` gives them there."""
+        return self._frame(self._call("render", window=[crop.u0_px, crop.v0_px, crop.width_px, crop.height_px]))
+
+    @staticmethod
+    def _frame(reply: dict) -> Frame:
         return Frame(color_rgb=P.unpack_image(reply["color"]), depth_m=P.unpack_image(reply["depth"]), timestamp_s=float(reply["time_s"]))
 
     def object_pose(self) -> NDArray[np.float64] | None:
