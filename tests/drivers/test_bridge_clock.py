@@ -12,6 +12,7 @@ from franka_bridge.protocol import Command, ErrorCode, Reply, encode_state
 
 from rtgrasp_robot.drivers.bridge.bridge_driver import BridgeDriver
 from rtgrasp_robot.errors import DriverError
+from tests.conftest import HOME_Q_RAD
 from tests.drivers.fake_bridge import answering, hello_data, publishing
 
 HOLD_S = 0.2
@@ -26,7 +27,7 @@ class RobotClock:
 
     def state_frame(self) -> bytes:
         time_s = 5.0 + self.rate * (time.monotonic() - self.start_s)
-        q = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+        q = [float(v) for v in HOME_Q_RAD]
         state = State(time_s, q, [0.0] * 7, q, np.eye(4).ravel().tolist(), 0.08, "Idle", None, "", False, time.time())
         return encode_state(state)
 

@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.drivers.bridge.stillness import STILL_WINDOW_S, StillnessWindow
+from tests.conftest import HOME_Q_RAD
 
 READ_PERIOD_S = 0.005
 """The state stream's period (200 Hz); a first still read is expected within one of the span."""
-HOME = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+HOME = np.array(HOME_Q_RAD)
 
 
 def _reads(q_of_t, count: int, start_s: float = 10.0):
