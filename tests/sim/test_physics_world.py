@@ -101,22 +101,13 @@ def test_simulator_requests_that_are_malformed_get_error_replies(household_doc, 
         assert reply["ok"] is False and reply["error"], message
 
 
-def test_the_simulation_keeps_stepping_while_a_frame_renders(household_doc, tmp_path, monkeypatch):
-    """libfranka drops a robot that sends no state for about a second, so a slow render (the
-    first frame of an EGL context on a loaded machine) must not hold the 1 kHz loop."""
-    import random
-
-    import mujoco
-
+def _juice_box_scene(tmp_path: Path, household_doc, host: str) -> dict:
+    """A simulator's scene spec holding the juice box, its libfranka servers on ``host``."""
     from rtgrasp_robot.config.loader import to_plain
     from rtgrasp_robot.objects.object_set import load_objects
-    from rtgrasp_robot.sim.physics import protocol as P
-    from rtgrasp_robot.sim.physics.server import PhysicsServer
 
     objects = load_objects(write_objects(tmp_path / "o.yaml", household_doc, ["juice_box"])).objects
-    rng = random.Random(os.getpid())  # seeded, and another address in each concurrent run
-    host = f"127.{rng.randint(2, 99)}.{rng.randint(1, 250)}.{rng.randint(1, 250)}"
-    spec = {
+    return {
         "objects": [to_plain(o) for o in objects],
         "calibration": str(REPO / "calibration" / "sim.yaml"),
         "base_T_table": [[1, 0, 0, 0.5], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
@@ -124,6 +115,20 @@ def test_the_simulation_keeps_stepping_while_a_frame_renders(household_doc, tmp_
         "hand_width_m": 0.08,
         "hostname_candidates": [host],
     }
+
+
+def test_the_simulation_keeps_stepping_while_a_frame_renders(household_doc, tmp_path, monkeypatch):
+    """libfranka drops a robot that sends no state for about a second, so a slow render (the
+    first frame of an EGL context on a loaded machine) must not hold the 1 kHz loop."""
+    import random
+
+    import mujoco
+
+    from rtgrasp_robot.sim.physics import protocol as P
+    from rtgrasp_robot.sim.physics.server import PhysicsServer
+
+    rng = random.Random(os.getpid())  # seeded, and another address in each concurrent run
+    spec = _juice_box_scene(tmp_path, household_doc, f"127.{rng.randint(2, 99)}.{rng.randint(1, 250)}.{rng.randint(1, 250)}")
     real_renderer = mujoco.Renderer
 
     class SlowRenderer(real_renderer):
@@ -151,20 +156,10 @@ def test_the_simulation_keeps_stepping_while_a_frame_renders(household_doc, tmp_
 
 
 def test_a_window_rendered_alone_is_the_full_frame_there_and_a_bad_window_is_refused(household_doc, tmp_path):
-    from rtgrasp_robot.config.loader import to_plain
-    from rtgrasp_robot.objects.object_set import load_objects
     from rtgrasp_robot.sim.physics import protocol as P
     from rtgrasp_robot.sim.physics.server import PhysicsServer
 
-    objects = load_objects(write_objects(tmp_path / "o.yaml", household_doc, ["juice_box"])).objects
-    spec = {
-        "objects": [to_plain(o) for o in objects],
-        "calibration": str(REPO / "calibration" / "sim.yaml"),
-        "base_T_table": [[1, 0, 0, 0.5], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
-        "home_q_rad": HOME_Q_RAD.tolist(),
-        "hand_width_m": 0.08,
-        "hostname_candidates": [f"127.{os.getpid() % 200 + 2}.7.{os.getpid() % 250 + 1}"],
-    }
+    spec = _juice_box_scene(tmp_path, household_doc, f"127.{os.getpid() % 200 + 2}.7.{os.getpid() % 250 + 1}")
     server = PhysicsServer(spec)
     server.start()
     try:
