@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -119,6 +120,20 @@ def window_camera(crop: CropConfig, resolution_px: NDArray, sensorsize: NDArray,
         np.array([crop.width_px * pitch_x, crop.height_px * pitch_y]),
         np.array([intrinsic[0], intrinsic[1], intrinsic[2] + right_px * pitch_x, intrinsic[3] + down_px * pitch_y]),
     )
+
+
+@contextmanager
+def windowed_camera(model: Any, camera: int, crop: CropConfig | None) -> Iterator[None]:
+    """Cut camera ``camera`` of ``model`` down to ``crop`` (:func:`window_camera`) for the block,
+    then put its resolution, sensor and intrinsics back; ``None`` leaves the camera whole. Only
+    rendering reads these fields, so a simulation may step the model meanwhile."""
+    saved = (model.cam_resolution[camera].copy(), model.cam_sensorsize[camera].copy(), model.cam_intrinsic[camera].copy())
+    if crop is not None:
+        model.cam_resolution[camera], model.cam_sensorsize[camera], model.cam_intrinsic[camera] = window_camera(crop, *saved)
+    try:
+        yield
+    finally:
+        model.cam_resolution[camera], model.cam_sensorsize[camera], model.cam_intrinsic[camera] = saved
 
 
 @WorldConfig.register("mujoco")
@@ -368,14 +383,9 @@ class MujocoWorld(HandWorld):
             raise ValueError("the MuJoCo world renders the calibration it was built with")
         if self.board is not None:
             self._mj.mj_kinematics(self.model, self.data)
-        m = self.model
-        camera = self._mj.mj_name2id(m, self._mj.mjtObj.mjOBJ_CAMERA, "kinect")
-        saved = (m.cam_resolution[camera].copy(), m.cam_sensorsize[camera].copy(), m.cam_intrinsic[camera].copy())
-        m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = window_camera(crop, *saved)
-        try:
-            color, depth = self._renderer.render(m, self.data, "kinect", crop.width_px, crop.height_px)
-        finally:
-            m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = saved
+        camera = self._mj.mj_name2id(self.model, self._mj.mjtObj.mjOBJ_CAMERA, "kinect")
+        with windowed_camera(self.model, camera, crop):
+            color, depth = self._renderer.render(self.model, self.data, "kinect", crop.width_px, crop.height_px)
         return Frame(color_rgb=color, depth_m=sensor_depth_m(depth), timestamp_s=self._time_s)
 
     def close(self) -> None:

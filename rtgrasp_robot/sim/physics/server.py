@@ -330,34 +330,26 @@ class PhysicsServer:
 
     def _render_loop(self) -> None:
         """The render thread: owns the renderers, one per image size (an EGL context belongs to one
-        thread). A window is drawn by a camera cut down to it (:func:`window_camera`); the camera's
-        intrinsics are put back after, and the physics never reads them."""
-        from rtgrasp_robot.geometry.calibration_file import CropConfig
-        from rtgrasp_robot.sim.mujoco_world import render_rgbd, window_camera
+        thread). A window is drawn by a camera cut down to it (:func:`windowed_camera`)."""
+        from rtgrasp_robot.sim.mujoco_world import render_rgbd, windowed_camera
         from rtgrasp_robot.sim.physics.mujoco_scene import CAMERA
 
         mj, m = self._mj, self.sim.model
         k = self.scene.calibration.intrinsics
         camera = mj.mj_name2id(m, mj.mjtObj.mjOBJ_CAMERA, CAMERA)
-        full = CropConfig(u0_px=0, v0_px=0, width_px=k.width_px, height_px=k.height_px)
         while True:
             future, time_s, window = self._render_jobs.get()
             if future is None:
                 break
-            window = window or full
-            saved = (m.cam_resolution[camera].copy(), m.cam_sensorsize[camera].copy(), m.cam_intrinsic[camera].copy())
             try:
-                size = (window.height_px, window.width_px)
+                size = (k.height_px, k.width_px) if window is None else (window.height_px, window.width_px)
                 if size not in self._renderers:
                     self._renderers[size] = mj.Renderer(m, *size)
-                if window != full:
-                    m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = window_camera(window, *saved)
-                color, depth = render_rgbd(self._renderers[size], self._snapshot, CAMERA)
+                with windowed_camera(m, camera, window):
+                    color, depth = render_rgbd(self._renderers[size], self._snapshot, CAMERA)
                 future.set_result((color, depth, time_s))
             except Exception as error:  # noqa: BLE001 - handed to the waiting request
                 future.set_exception(error)
-            finally:
-                m.cam_resolution[camera], m.cam_sensorsize[camera], m.cam_intrinsic[camera] = saved
         for renderer in self._renderers.values():
             renderer.close()
 
