@@ -204,7 +204,7 @@ def load_vlm(
         # output_loading_info=True (in kwargs) makes from_pretrained return (model, info); its annotation does not say so
         model: Any  # a LlavaForConditionalGeneration; below, maybe the PeftModel around it
         info: dict[str, Any]
-        model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)  # type: ignore[misc]
+        model, info = LlavaForConditionalGeneration.from_pretrained(model_dir, **kwargs)
     except (OSError, ValueError, KeyError, RuntimeError, TypeError) as err:  # TypeError: a processor_config.json of the wrong shape
         raise ModelLoadError(str(model_dir), key, f"{type(err).__name__}: {str(err).splitlines()[0][:300] if str(err) else ''}") from None
     except SafetensorError as err:

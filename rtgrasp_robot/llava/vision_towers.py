@@ -123,9 +123,9 @@ class ConvStemTower(VisionTower):
         from transformers import BitConfig, DPTConfig
 
         channels = self.stem_channels(spec)
-        # out_features is BitConfig's public setter (it sets the out indices too); its __init__ signature names only the
-        # private _out_features, which would not.
-        stem = BitConfig(  # type: ignore[call-arg]
+        # out_features is BitConfig's public setter (it sets the out indices too), though its __init__ signature
+        # names only the private _out_features, which would not.
+        stem = BitConfig(
             layer_type="bottleneck",
             embedding_size=channels[0] // 2,
             hidden_sizes=channels,

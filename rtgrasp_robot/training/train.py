@@ -325,7 +325,7 @@ def _training_arguments(s: TrainSettings, out: Path, device: str) -> Any:
         fp16=cuda and not bf16,
         # Under FSDP the shard units checkpoint themselves (the config's activation_checkpointing).
         activation_checkpointing=cuda and not fsdp,
-        fsdp=True if s.fsdp else None,  # type: ignore[arg-type]  # documented as a bool, annotated as a str
+        fsdp=True if s.fsdp else None,  # documented as a bool, annotated as a str
         fsdp_config=s.fsdp,
         deepspeed=s.deepspeed,
         remove_unused_columns=False,
