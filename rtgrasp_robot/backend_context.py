@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.geometry.calibration_file import Calibration
+    from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
     from rtgrasp_robot.objects.object_set import ObjectSpec
     from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
     from rtgrasp_robot.robot.model import RobotModel
@@ -32,6 +32,7 @@ class BuildContext:
             that differs from ``calibration``.
         objects: The objects the session will place (a world that compiles its scene once
             needs them all up front).
+        crop: The workspace crop each trial captures, in full-image pixels, when there is one.
     """
 
     resolve: Callable[[str], Path]
@@ -43,3 +44,4 @@ class BuildContext:
     world: World | None = None
     scene_calibration: Calibration | None = None
     objects: tuple[ObjectSpec, ...] = ()
+    crop: CropConfig | None = None

@@ -35,9 +35,9 @@ def build_workcell(config: WorkcellConfig, source: str, objects: Sequence[Object
     scene = load_calibration(config.resolve(truth), source, "camera.truth") if truth else None
     robot = load_robot(config.robot.model)
     checkpoint()
-    world = config.driver.make_world(build_context(config, calibration, robot, scene_calibration=scene, objects=objects))
+    world = config.driver.make_world(build_context(config, calibration, robot, scene_calibration=scene, objects=objects, crop=crop))
     checkpoint()
-    context = build_context(config, calibration, robot, world=world, scene_calibration=scene, objects=objects)
+    context = build_context(config, calibration, robot, world=world, scene_calibration=scene, objects=objects, crop=crop)
     camera = config.camera.make(context)
     checkpoint()
     driver = config.driver.make(context)

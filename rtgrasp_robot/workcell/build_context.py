@@ -9,7 +9,7 @@ from rtgrasp_robot.backend_context import BuildContext
 from rtgrasp_robot.planning.trajectory_checks import SafetyEnvelope
 
 if TYPE_CHECKING:
-    from rtgrasp_robot.geometry.calibration_file import Calibration
+    from rtgrasp_robot.geometry.calibration_file import Calibration, CropConfig
     from rtgrasp_robot.objects.object_set import ObjectSpec
     from rtgrasp_robot.robot.model import RobotModel
     from rtgrasp_robot.sim.world import World
@@ -39,6 +39,7 @@ def build_context(
     world: World | None = None,
     scene_calibration: Calibration | None = None,
     objects: Sequence[ObjectSpec] = (),
+    crop: CropConfig | None = None,
 ) -> BuildContext:
     """The context the workcell's backends are built from.
 
@@ -49,6 +50,7 @@ def build_context(
         world: The simulated world, once built; ``None`` on hardware or before it exists.
         scene_calibration: Where a simulated camera really is, when that differs from ``calibration``.
         objects: The objects the session will place.
+        crop: The workspace crop each trial captures, when there is one.
     """
     return BuildContext(
         resolve=config.resolve,
@@ -60,4 +62,5 @@ def build_context(
         world=world,
         scene_calibration=scene_calibration,
         objects=tuple(objects),
+        crop=crop,
     )

@@ -189,6 +189,52 @@ def test_a_window_rendered_alone_is_the_full_frame_there_and_a_bad_window_is_ref
         server.close()
 
 
+def test_the_crops_renderer_is_made_before_the_loop_serves_and_a_capture_makes_none(household_doc, tmp_path, monkeypatch):
+    """Making a renderer holds the GIL while it uploads the scene (0.3 s idle, more under load), which
+    stopped the 1 kHz loop at the first capture: the bridge, blocked in its read, fell silent."""
+    import mujoco
+
+    from rtgrasp_robot.sim.physics import protocol as P
+    from rtgrasp_robot.sim.physics.server import PhysicsServer
+
+    made: list[tuple[int, int]] = []
+    real_renderer = mujoco.Renderer
+
+    class CountedRenderer(real_renderer):
+        def __init__(self, model, height, width, *args, **kwargs):
+            made.append((width, height))
+            super().__init__(model, height, width, *args, **kwargs)
+
+    monkeypatch.setattr(mujoco, "Renderer", CountedRenderer)
+    spec = _juice_box_scene(tmp_path, household_doc, f"127.{os.getpid() % 200 + 2}.9.{os.getpid() % 250 + 1}")
+    spec["window_sizes_px"] = [[400, 400]]
+    assert P.SceneSpec.from_dict(spec).to_dict()["window_sizes_px"] == [[400, 400]]
+    server = PhysicsServer(spec)
+    server.start()
+    try:
+        assert made == [(1280, 720), (400, 400)], "the full frame's and the crop's renderers, before serving"
+        assert server.handle(P.request("render", window=[440, 165, 400, 400])) is None
+        reply = None
+        while reply is None:
+            reply = server._advance_pending()
+        assert reply["ok"] and P.unpack_image(reply["color"]).shape == (400, 400, 3), reply.get("error")
+        assert made == [(1280, 720), (400, 400)], "a capture of the crop makes no renderer"
+    finally:
+        server.close()
+
+
+def test_a_physics_workcell_asks_its_simulator_for_the_crops_renderer():
+    from rtgrasp_robot.workcell.build import build_workcell
+    from rtgrasp_robot.workcell.schema import load_workcell
+
+    config = load_workcell(
+        {"robot": {"model": "fr3"}, "driver": {"type": "bridge", "world": {"type": "physics"}}, "predictor": {"type": "geometric"}},
+        "<test>",
+    )
+    cell = build_workcell(config, "<test>", (), with_predictor=False)
+    assert cell.world.window_sizes_px == [(cell.crop.width_px, cell.crop.height_px)] == [(400, 400)]
+
+
 # ---------------------------------------------------------------------------- the chain, as children
 def _physics_run(tmp_path: Path, limit: int, *extra: str, objects: Path = HOUSEHOLD) -> subprocess.Popen:
     command = [

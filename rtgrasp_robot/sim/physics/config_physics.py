@@ -25,7 +25,7 @@ class PhysicsWorldConfig(WorldConfig):
     start_timeout_s: float = setting(90.0, help="how long the simulator and the bridge may take to start [s]", gt=0.0, le=600.0)
     request_timeout_s: float = setting(10.0, help="how long a request to the simulator process may take [s]", gt=0.0, le=120.0)
     speed: float = setting(
-        1.0,
+        2.0,
         help="simulated seconds per wall-clock second (1: real time); the simulator runs as fast as it can up to this",
         gt=0.0,
         le=4.0,
@@ -43,4 +43,5 @@ class PhysicsWorldConfig(WorldConfig):
             list(context.objects),
             self,
             home_q_rad=tuple(context.home_q_rad),
+            window_sizes_px=[] if context.crop is None else [(context.crop.width_px, context.crop.height_px)],
         )

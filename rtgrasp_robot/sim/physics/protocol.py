@@ -12,7 +12,7 @@ Operations: ``ping``; ``place`` (``index``, ``base_T_object`` as 4x4 rows [m], `
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +43,8 @@ class SceneSpec:
         home_q_rad: Where the arm starts (7,) [rad].
         hand_width_m: Initial finger opening [m].
         hostname_candidates: Loopback addresses franky-sim may bind the libfranka ports on.
+        window_sizes_px: The (width, height) of each window the session will render alone (its
+            crop) [px]: the simulator makes their renderers before it serves.
     """
 
     objects: list[ObjectSpec]
@@ -51,6 +53,7 @@ class SceneSpec:
     home_q_rad: tuple[float, ...]
     hand_width_m: float
     hostname_candidates: list[str]
+    window_sizes_px: list[tuple[int, int]] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data for the spec file."""
@@ -61,6 +64,7 @@ class SceneSpec:
             "home_q_rad": list(self.home_q_rad),
             "hand_width_m": self.hand_width_m,
             "hostname_candidates": list(self.hostname_candidates),
+            "window_sizes_px": [list(size) for size in self.window_sizes_px],
         }
 
     @classmethod
@@ -73,6 +77,7 @@ class SceneSpec:
             home_q_rad=tuple(data["home_q_rad"]),
             hand_width_m=float(data["hand_width_m"]),
             hostname_candidates=list(data["hostname_candidates"]),
+            window_sizes_px=[(int(w), int(h)) for w, h in data.get("window_sizes_px", [])],
         )
 
 

@@ -169,6 +169,24 @@ class PhysicsServer:
         self._snapshot = mujoco.MjData(m)
         threading.Thread(target=self._render_loop, name="physics-render", daemon=True).start()
         self._render_now().result(timeout=RENDER_WARMUP_TIMEOUT_S)  # the EGL context's slow first frame
+        self._prepare_windows()
+
+    def _prepare_windows(self) -> None:
+        """Make the renderer of each window size the session will ask for, and draw its first frame,
+        before the loop serves.
+
+        Making a renderer uploads the scene's meshes with the GIL held: 0.3 s on an idle machine
+        and 0.6 s beside three busy processes for the household scene. Made at the first capture,
+        that stopped the loop, so franky-sim sent no state, the bridge's blocked read held its own
+        GIL, and its state stream fell silent past the application's 1 s deadline.
+        """
+        from rtgrasp_robot.geometry.calibration_file import CropConfig
+
+        k = self.scene.calibration.intrinsics
+        for width_px, height_px in self.scene.window_sizes_px:
+            if width_px <= k.width_px and height_px <= k.height_px:
+                window = CropConfig(u0_px=0, v0_px=0, width_px=width_px, height_px=height_px)
+                self._render_now(window).result(timeout=RENDER_WARMUP_TIMEOUT_S)
 
     # ------------------------------------------------------------------ the loop
     def serve(self, socket, should_stop, speed: float = 1.0) -> Pacer:

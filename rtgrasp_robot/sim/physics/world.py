@@ -64,6 +64,8 @@ class PhysicsWorld(World):
         objects: Every object the session may place.
         config: Timeouts and settling.
         home_q_rad: Where the arm starts (7,) [rad].
+        window_sizes_px: The (width, height) of each window the session renders alone (its
+            crop) [px], whose renderers the simulator makes before it serves.
     """
 
     name = "physics"
@@ -76,8 +78,10 @@ class PhysicsWorld(World):
         config: PhysicsWorldConfig,
         *,
         home_q_rad: tuple[float, ...],
+        window_sizes_px: list[tuple[int, int]] | None = None,
     ) -> None:
         super().__init__(base_T_table)
+        self.window_sizes_px = list(window_sizes_px or [])
         self.calibration = calibration
         self.objects = list(objects)
         self._index = {obj: i for i, obj in enumerate(self.objects)}
@@ -121,6 +125,7 @@ class PhysicsWorld(World):
                 self.home_q_rad,
                 HAND_OPEN_WIDTH_M,
                 _loopback_candidates(random.Random(os.getpid())),
+                self.window_sizes_px,
             )
             spec_path = folder / "scene.json"
             spec_path.write_text(json.dumps(spec.to_dict()), encoding="utf-8")
