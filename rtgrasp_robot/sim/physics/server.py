@@ -182,11 +182,9 @@ class PhysicsServer:
         """
         from rtgrasp_robot.geometry.calibration_file import CropConfig
 
-        k = self.scene.calibration.intrinsics
-        for width_px, height_px in self.scene.window_sizes_px:
-            if width_px <= k.width_px and height_px <= k.height_px:
-                window = CropConfig(u0_px=0, v0_px=0, width_px=width_px, height_px=height_px)
-                self._render_now(window).result(timeout=RENDER_WARMUP_TIMEOUT_S)
+        for width_px, height_px in self.scene.window_sizes_px:  # the workcell's crop, checked to fit the image
+            window = CropConfig(u0_px=0, v0_px=0, width_px=width_px, height_px=height_px)
+            self._render_now(window).result(timeout=RENDER_WARMUP_TIMEOUT_S)
 
     # ------------------------------------------------------------------ the loop
     def serve(self, socket, should_stop, speed: float = 1.0) -> Pacer:
