@@ -116,11 +116,52 @@ def _check_covered_by(items: list[pytest.Item]) -> None:
             raise pytest.UsageError(f"{item.nodeid}: covered_by names no test that CI runs: {problem}; name the test that proves it")
 
 
+IK_WARMUP = (
+    "from rtgrasp_robot.planning.ik import solve_ik; from rtgrasp_robot.robot.model import load_robot; "
+    "from rtgrasp_robot.workcell.schema import PANDA_HOME_Q_RAD; import numpy as np; "
+    "arm = load_robot('panda'); q = np.array(PANDA_HOME_Q_RAD); solve_ik(arm, arm.fk(q), q)"
+)
+"""One IK solve: numba compiles the closest-solution search (about 8 s of one core) and caches it on disk."""
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """On a fresh checkout, compile the IK search once in the background while the xdist workers
+    collect; otherwise each test process that plans before the cache exists compiles it too, at
+    the same time. A run of a single process, or one whose cache is warm, starts nothing."""
+    config = session.config
+    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
+        return
+    cache = Path(os.environ.get("NUMBA_CACHE_DIR") or REPO / "rtgrasp_robot" / "planning" / "__pycache__")
+    if any(cache.rglob("ik_closest.closest_solutions-*.nbi")):
+        return
+    env = os.environ | {"OMP_NUM_THREADS": "1"}
+    config.stash[_IK_WARMUP_KEY] = subprocess.Popen([sys.executable, "-c", IK_WARMUP], cwd=REPO, env=env, stdout=subprocess.DEVNULL)
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    warmup = session.config.stash.get(_IK_WARMUP_KEY, None)
+    if warmup is not None and warmup.poll() is None:
+        warmup.kill()
+        warmup.wait()
+
+
+_IK_WARMUP_KEY = pytest.StashKey[subprocess.Popen]()
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Scale every test's pytest-timeout (its own ``timeout`` mark, or the configured default) by
-    :data:`TIME_FACTOR`, put the real-time tests in one xdist group, and check every ``covered_by``
-    mark (:func:`_check_covered_by`)."""
+    :data:`TIME_FACTOR`, put the real-time tests in one xdist group, check every ``covered_by``
+    mark (:func:`_check_covered_by`), and run the ``slow`` tests first.
+
+    pytest-xdist hands out tests in this order (the real-time group, its largest unit, first), one
+    at a time as a worker frees up. In file order the slow tests (training, the wheel, mypy) came
+    last, and one worker finished 17-19 s after the other. So the files that hold a slow test go
+    first, each kept whole (its module-scoped fixtures are built once a worker), and the quick
+    files even out the end.
+    """
     _check_covered_by(items)
+    slow_files = {item.path for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: item.path not in slow_files)  # stable: file order within each
     option = config.getoption("timeout", None)
     default_s = float(option if option is not None else (config.getini("timeout") or 0))
     for item in items:

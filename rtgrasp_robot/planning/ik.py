@@ -235,12 +235,14 @@ def _compiled_closed_form(
     kernel = _ik_closest()
     base_T_flange = np.ascontiguousarray(target_matrix @ robot.tcp_T_flange)
     grid, _ = _joint7_grid(float(low[6]), float(high[6]), cfg.joint7_samples)
+    # Writable float64 copies: numba compiles one specialisation per array type, and a read-only
+    # seed (a driver's state) would make every process compile the search twice (about 4 s each).
     q, valid, _, _, best_sample, best_branch = kernel.closest_solutions(
         base_T_flange,
-        seed,
-        low,
-        high,
-        grid,
+        np.array(seed, dtype=np.float64),
+        np.array(low, dtype=np.float64),
+        np.array(high, dtype=np.float64),
+        np.array(grid, dtype=np.float64),
         cfg.closest_tolerance_rad,
         JOINT7_MIN_WIDTH_RAD,
         JOINT7_MAX_SAMPLES,

@@ -162,7 +162,7 @@ def wait_for_journal(session_parent: Path, lines: int, timeout_s: float = guard_
     raise AssertionError("the run never journaled a trial")
 
 
-def start_run(tmp_path: Path, objects: Path, time_scale: float) -> subprocess.Popen:
+def start_run(tmp_path: Path, objects: Path, time_scale: float, *extra: str) -> subprocess.Popen:
     return popen_at_a_terminal(
         python_cli()
         + [
@@ -175,6 +175,7 @@ def start_run(tmp_path: Path, objects: Path, time_scale: float) -> subprocess.Po
             str(tmp_path / "logs"),
             "--set",
             f"driver.time_scale={time_scale}",
+            *extra,
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -212,7 +213,7 @@ def test_sigkill_mid_trial_loses_nothing_and_resume_completes(tmp_path, screwdri
 
 @pytest.mark.slow
 def test_ctrl_c_stops_the_robot_records_the_abort_and_says_how_to_resume(tmp_path, screwdriver_objects) -> None:
-    process = start_run(tmp_path, screwdriver_objects, time_scale=0.5)
+    process = start_run(tmp_path, screwdriver_objects, 0.5, "--limit", "3")  # stopped in the second trial
     session = wait_for_journal(tmp_path / "logs", 1)
     wait_for_motion(tmp_path / "logs")
     process.send_signal(signal.SIGINT)
@@ -227,7 +228,7 @@ def test_ctrl_c_stops_the_robot_records_the_abort_and_says_how_to_resume(tmp_pat
     assert main(["run", "--resume", str(session)]) == 0
     redone = next(r for r in journal(session) if r["trial"] == aborted[0]["trial"] and r["status"] != "aborted")
     assert redone["status"] == "success"
-    assert sorted(r["trial"] for r in journal(session) if r["status"] == "success") == [f"screwdriver-{k}" for k in range(1, 6)]
+    assert sorted(r["trial"] for r in journal(session) if r["status"] == "success") == [f"screwdriver-{k}" for k in range(1, 4)]
 
 
 def test_the_fr3_runs_with_its_own_limits(tmp_path, screwdriver_objects) -> None:

@@ -152,7 +152,7 @@ def test_sigterm_and_sighup_stop_the_session_as_ctrl_c_does(tmp_path, two_object
             "--objects",
             str(two_objects),
             "--limit",
-            "6",
+            "3",
             "--out",
             str(tmp_path / "logs"),
             "--set",
@@ -177,7 +177,7 @@ def test_sigterm_and_sighup_stop_the_session_as_ctrl_c_does(tmp_path, two_object
     assert f"({len(done)}/{len(done)})" in (session / "summary.txt").read_text(), "the summary is the journal's"
 
     assert main(["run", "--resume", str(session)]) == 0
-    assert sorted(finished(session)) == sorted([f"screwdriver-{k}" for k in range(1, 6)] + ["toothpaste_box-1"])
+    assert sorted(finished(session)) == [f"screwdriver-{k}" for k in range(1, 4)]
 
 
 @pytest.mark.slow

@@ -339,6 +339,9 @@ def test_a_five_trial_physics_session_grasps_a_box_physically_with_one_log_per_t
     # the FR3's fingers in MuJoCo hold the box by friction alone, and the width the gripper reports is the box's
     assert len(successes) >= 4, [(r["trial"], r["reason"], r["detail"]) for r in records]
     assert all(r["reason"] == "lifted" and abs(r["gripper_width_m"] - 0.040) < 0.003 for r in successes), successes
+    for record in records:  # each trial records the parts the fingers touched and how the hand held it
+        assert "held_parts" in record and record["hand"]["max_width_m"] is not None, record
+    assert all(r["held_parts"] == ["body"] and r["hand"]["max_width_m"] <= 0.0805 and r["hand"]["max_sink_m"] <= 0.002 for r in successes)
 
     from rtgrasp_robot.record import entities as E
     from rtgrasp_robot.record.reader import read_trial_log
@@ -494,6 +497,11 @@ def test_the_physics_scene_stiffens_franky_sims_fingers_and_names_the_parts(hous
 
 
 @pytest.mark.slow
+@pytest.mark.covered_by(
+    "tests/sim/test_physics_world.py::test_a_five_trial_physics_session_grasps_a_box_physically_with_one_log_per_trial",
+    reason="that session's journal is held to the same: every trial records the parts held and the hand's widest opening "
+    "and sink, and each lift holds the body within the stroke; this block is another one-part box",
+)
 def test_a_physics_session_records_the_part_held_and_judges_the_fingers(tmp_path, household_doc):
     block = write_objects(tmp_path / "block.yaml", household_doc, ["toy_block"])
     process = _physics_run(tmp_path, 3, objects=block)

@@ -32,6 +32,9 @@ from tests.franka_bridge.fake_panda_py import FakeFranka
 from tests.franka_bridge.test_pandapy_backend import in_thread_gripper
 
 
+pytestmark = pytest.mark.slow  # a bridge server and the arm's motions at the fake robot's real-time pace
+
+
 @pytest.fixture
 def world(monkeypatch) -> FakeFranka:
     world = FakeFranka()
