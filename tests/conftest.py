@@ -160,8 +160,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     files even out the end.
     """
     _check_covered_by(items)
-    slow_files = {item.path for item in items if item.get_closest_marker("slow")}
-    items.sort(key=lambda item: item.path not in slow_files)  # stable: file order within each
+    slow_files = {getattr(item, "path", None) for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: getattr(item, "path", None) not in slow_files)  # stable: file order within each
     option = config.getoption("timeout", None)
     default_s = float(option if option is not None else (config.getini("timeout") or 0))
     for item in items:

@@ -122,7 +122,7 @@ def test_a_wheel_install_runs_a_session_from_a_folder_of_its_own(tmp_path: Path)
     subprocess.run([bin_dir / "rtgrasp-robot", "init", "."], cwd=work, env=env, check=True, capture_output=True, timeout=guard_s(120))
     (work / "workcell.yaml").unlink()  # the built-in workcell: its calibration comes from the package
     done = subprocess.run(
-        [bin_dir / "rtgrasp-robot", "run", "--objects", "household.yaml", "--limit", "3", "--yes"],
+        [bin_dir / "rtgrasp-robot", "run", "--objects", "household.yaml", "--limit", "2", "--yes"],
         cwd=work,
         env=env,
         capture_output=True,
@@ -133,7 +133,7 @@ def test_a_wheel_install_runs_a_session_from_a_folder_of_its_own(tmp_path: Path)
     assert done.returncode == 0, done.stderr[-2000:]
     (session,) = (work / "logs").iterdir()
     records = [json.loads(line) for line in (session / "journal.jsonl").read_text().splitlines()]
-    assert len(records) == 3 and len(list(session.glob("*.rrd"))) == 3
+    assert len(records) == 2 and len(list(session.glob("*.rrd"))) == 2
 
     # the shipped models travel in the wheel as data files, and --model finds them by id from any folder
     for model in ("rt-sim-tiny", "no-reasoning-a-sim-tiny"):

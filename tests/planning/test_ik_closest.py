@@ -64,6 +64,11 @@ def robot(request):
     return load_robot(request.param)
 
 
+SEED_RAD = HOME_Q_RAD.copy()
+"""Home, writable: the kernel is called with the array types :func:`~rtgrasp_robot.planning.ik.solve_ik`
+passes it, so numba compiles (and caches) one specialisation, not two (``HOME_Q_RAD`` is read-only) [rad]."""
+
+
 def in_margin(robot) -> tuple[np.ndarray, np.ndarray]:
     return robot.limits.q_min_rad + MARGIN_RAD, robot.limits.q_max_rad - MARGIN_RAD
 
@@ -141,7 +146,7 @@ def test_a_target_at_the_edge_of_reach_is_solved_inside_its_narrow_joint7_window
     grid = np.linspace(low[6], high[6], 16)
     in_reach = [len(within_limits(franka_ik(flange, np.array([q7])), low, high)) for q7 in grid]
     assert not any(in_reach), "the target should be out of reach at every angle of the first grid"
-    q, valid, _, _, best_sample, _ = closest_solutions(flange, HOME_Q_RAD, low, high, grid, 0.03, 1e-4, 150, 1.1, 2.0)
+    q, valid, _, _, best_sample, _ = closest_solutions(flange, SEED_RAD, low, high, grid, 0.03, 1e-4, 150, 1.1, 2.0)
     assert best_sample >= 0
     for solution in q[valid]:
         assert_valid(robot, solution, target)
@@ -157,9 +162,7 @@ def test_every_solution_the_search_offers_reaches_the_target_inside_the_limits(r
     for _ in range(5):
         target = robot.fk(rng.uniform(low, high))
         flange = np.ascontiguousarray(target @ robot.tcp_T_flange)
-        q, valid, dist, samples, best_sample, best_branch = closest_solutions(
-            flange, HOME_Q_RAD, low, high, grid, 0.03, 1e-4, 150, 1.1, 2.0
-        )
+        q, valid, dist, samples, best_sample, best_branch = closest_solutions(flange, SEED_RAD, low, high, grid, 0.03, 1e-4, 150, 1.1, 2.0)
         offered = q[valid]
         assert len(offered) > 0 and samples <= 150
         for solution in offered:

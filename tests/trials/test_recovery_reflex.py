@@ -31,7 +31,6 @@ from tests.franka_bridge import fake_panda_py
 from tests.franka_bridge.fake_panda_py import FakeFranka
 from tests.franka_bridge.test_pandapy_backend import in_thread_gripper
 
-
 pytestmark = pytest.mark.slow  # a bridge server and the arm's motions at the fake robot's real-time pace
 
 
