@@ -62,7 +62,7 @@ def test_a_client_whose_requests_never_go_out_loses_the_connection(bridge_stand_
 @pytest.fixture
 def bridge_that_stops_answering():
     """A stand-in that answers the handshake and nothing after it, like a bridge killed right
-    after ``hello``, and a state endpoint that publishes nothing; yields the command endpoint."""
+    after ``hello``, and a state endpoint that publishes nothing; yields both endpoints."""
     from franka_bridge.protocol import PROTOCOL_VERSION
 
     def hello_only(request: Request) -> Reply | None:
@@ -73,9 +73,9 @@ def bridge_that_stops_answering():
     with answering(hello_only) as (endpoint, context):
         silent = context.socket(zmq.PUB)
         silent.setsockopt(zmq.LINGER, 0)
-        silent.bind(f"tcp://127.0.0.1:{int(endpoint.rpartition(':')[2]) + 1}")
+        state_endpoint = f"tcp://127.0.0.1:{silent.bind_to_random_port('tcp://127.0.0.1')}"  # not port + 1: that may be taken
         try:
-            yield endpoint
+            yield endpoint, state_endpoint
         finally:
             silent.close()
 
@@ -89,7 +89,8 @@ def test_a_driver_whose_bridge_went_silent_names_the_lost_request_not_a_state_re
     from rtgrasp_robot.planning.trajectory import plan_joint_motion
     from rtgrasp_robot.robot.limits import FR3_LIMITS
 
-    driver = BridgeDriver(bridge_that_stops_answering, timeout_s=0.1, retries=1)
+    endpoint, state_endpoint = bridge_that_stops_answering
+    driver = BridgeDriver(endpoint, state_endpoint=state_endpoint, timeout_s=0.1, retries=1)
     driver.connect()
     try:
         with pytest.raises(BridgeConnectionError, match="unanswered after 1 attempts"):

@@ -68,8 +68,10 @@ def _bridge() -> Iterator[Connected]:
         state = context.socket(zmq.PUB)  # a state stream that publishes nothing: the commands never read it
         state.setsockopt(zmq.LINGER, 0)
         try:  # a failed bind must close the socket too, or the context's term() waits forever
-            state.bind(f"tcp://127.0.0.1:{int(endpoint.rpartition(':')[2]) + 1}")
-            with _built("bridge", {"endpoint": endpoint, "timeout_s": 0.5, "retries": 1}) as driver:
+            # a free port of its own: the command port + 1 may be another process's (it was, once, in CI)
+            state_endpoint = f"tcp://127.0.0.1:{state.bind_to_random_port('tcp://127.0.0.1')}"
+            settings = {"endpoint": endpoint, "state_endpoint": state_endpoint, "timeout_s": 0.5, "retries": 1}
+            with _built("bridge", settings) as driver:
                 yield Connected(driver, lambda: any(c is not Command.HELLO for c in asked))
         finally:
             state.close()
