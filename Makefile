@@ -20,14 +20,19 @@ LINT_PATHS := rtgrasp_robot drivers benchmarks tests docs
 # imports (3,835 for the suite's libraries) on first use instead. Measured on the shared 2-core
 # machine (fresh venvs in turn, load about 3): torch plus .[sim,dev] installed in 152 s compiled,
 # 53 s with --no-compile; the first import of the suite's libraries then took 16 s longer, once.
-# Where PYTHONDONTWRITEBYTECODE is set, nothing would keep what an import compiles: pip compiles.
-PIP_COMPILE := $(if $(PYTHONDONTWRITEBYTECODE),,--no-compile)
+# Where PYTHONDONTWRITEBYTECODE is set, nothing would keep what an import compiles, so the install
+# compiles: the venv's packages, as pip would but on every core (a fresh install, page cache dropped:
+# 97 s with pip compiling, 73 s so), and the checkout's own files, which pip never compiles (each
+# test process compiled what it imported of them). pip skips the few third-party files written in a
+# newer Python than 3.11 (torch's py312 test helpers); so does this, hence the `|| true`.
+BYTECODE := $(if $(PYTHONDONTWRITEBYTECODE),$(PY) -m compileall -qq -j 0 $(VENV)/lib $(LINT_PATHS) || true,true)
 
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet $(PIP_COMPILE) "$(TORCH_SPEC)"
-	$(PY) -m pip install --quiet $(PIP_COMPILE) -e ".[sim,dev]"
+	$(PY) -m pip install --quiet --no-compile "$(TORCH_SPEC)"
+	$(PY) -m pip install --quiet --no-compile -e ".[sim,dev]"
+	$(BYTECODE)
 	touch $@
 
 install: $(VENV)/.installed
