@@ -128,13 +128,16 @@ CAUSES = {
 """What the trial's record and the user's message say of each fault."""
 
 
+RESUMED_AFTER = "sigstop"
+"""The fault after which the test also resumes the session (see the test's docstring)."""
+
 FAULTS = [
     pytest.param(
         fault,
         id=fault,
         marks=[
             pytest.mark.covered_by(
-                "tests/drivers/bridge/test_session_faults.py::test_a_fault_mid_motion_aborts_the_trial_naming_it_and_the_resume_finishes_the_plan[sigstop]",
+                "tests/drivers/bridge/test_session_faults.py::test_a_fault_mid_motion_aborts_the_trial_naming_it[sigstop]",
                 reason="a killed bridge and a stopped one stop answering alike, with the same cause and message; "
                 "tests/sim/test_physics_world.py's dead-child test kills the bridge with SIGKILL mid-motion",
             )
@@ -147,7 +150,10 @@ FAULTS = [
 
 
 @pytest.mark.parametrize("fault", FAULTS)
-def test_a_fault_mid_motion_aborts_the_trial_naming_it_and_the_resume_finishes_the_plan(franky_sim, one_trial, sim_cell, tmp_path, fault):
+def test_a_fault_mid_motion_aborts_the_trial_naming_it(franky_sim, one_trial, sim_cell, tmp_path, fault):
+    """After the stopped bridge, a resume against a healthy one finishes the plan. The other faults
+    are not resumed too: a resume reads only the journal and talks to a new bridge, and every
+    fault leaves the journal alike (one record, aborted for the lost connection, checked in each)."""
     logs = tmp_path / "logs"
     bridge = start_bridge(franky_sim, "--allow-recovery")
     healthy = None
@@ -173,7 +179,9 @@ def test_a_fault_mid_motion_aborts_the_trial_naming_it_and_the_resume_finishes_t
         assert "Traceback" not in run.output
 
         healthy = _healthy_bridge(franky_sim, bridge)
-        _at_rest_then_home(healthy, sim_cell.config.robot.home_q_rad)
+        _at_rest_then_home(healthy, sim_cell.config.robot.home_q_rad)  # the next test's arm starts there too
+        if fault != RESUMED_AFTER:
+            return
         resumed = _run(["--resume", str(session), "--yes"])
         resumed.process.wait(timeout=HANG_GUARD_S)
         assert resumed.process.returncode == 0, resumed.output[-3000:]
