@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import sys
+
 import pytest
 import zmq
 from franka_bridge.protocol import Command, ErrorCode, Reply, Request
 
 from rtgrasp_robot.drivers.bridge.client import BridgeClient
 from rtgrasp_robot.errors import BridgeConnectionError
+from tests.conftest import REPO, run_child
 from tests.drivers.fake_bridge import answering, hello_data
 
 NO_MOTION = {"motion": None, "was_moving": False}
@@ -102,3 +105,45 @@ def test_a_driver_whose_bridge_went_silent_names_the_lost_request_not_a_state_re
             driver.execute(plan_joint_motion(q0, q0 + 0.05, FR3_LIMITS.scaled(0.2)))
     finally:
         driver.disconnect()
+
+
+STATE_READERS = """
+import threading
+
+import numpy as np
+from franka_bridge.messages import State
+from franka_bridge.protocol import encode_state
+
+from rtgrasp_robot.drivers.bridge.client import StateSubscriber
+from tests.drivers.fake_bridge import publishing
+
+q = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+frame = encode_state(State(5.0, q, [0.0] * 7, q, np.eye(4).ravel().tolist(), 0.08, "Idle", None, "", False, 0.0))
+with publishing(frame, "tcp://127.0.0.1:*") as endpoint:
+    subscriber = StateSubscriber(endpoint)
+    errors = []
+
+    def read() -> None:
+        try:
+            for _ in range(40):
+                subscriber.latest(5.0)
+        except Exception as error:
+            errors.append(error)
+
+    readers = [threading.Thread(target=read) for _ in range(4)]
+    for reader in readers:
+        reader.start()
+    for reader in readers:
+        reader.join()
+    subscriber.close()
+    print(errors or "ok")
+"""
+
+
+def test_the_state_stream_may_be_read_from_several_threads_at_once() -> None:
+    """A motion's settle reads the state on the executing thread while another thread (a test, the
+    trial's logger) reads it too; one ZeroMQ socket polled from two threads at once aborted the
+    process (``Fatal Python error: Aborted`` in a CI run), so the reads take turns. In a child
+    process, which such an abort would end."""
+    result = run_child([sys.executable, "-c", STATE_READERS], cwd=REPO)
+    assert result.returncode == 0 and result.stdout.strip() == "ok", (result.returncode, result.stdout, result.stderr[-2000:])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -231,6 +232,10 @@ class BridgeClient:
 class StateSubscriber:
     """The bridge's state stream; keeps only the latest message (ZMQ_CONFLATE).
 
+    Safe to read from several threads: a ZeroMQ socket is not, and two threads polling it at once
+    abort the process (libzmq's ``Bad address (src/fq.cpp:56)``), so reads take turns on a lock.
+    The lock is reentrant, for a signal handler that reads the state while its thread waits in a read.
+
     Args:
         endpoint: The bridge's state endpoint.
         keys: CurveZMQ keys, or ``None``.
@@ -248,20 +253,28 @@ class StateSubscriber:
         socket.setsockopt(zmq.SUBSCRIBE, b"")
         socket.connect(endpoint)
         self._socket = socket
+        self._lock = threading.RLock()
 
     def latest(self, timeout_s: float = 1.0) -> dict[str, Any]:
-        """The newest state, waiting up to ``timeout_s`` [s] for one.
+        """The newest state, waiting up to ``timeout_s`` [s] for one (another thread's read first).
 
         Raises:
             BridgeConnectionError: No state within the timeout.
             BridgeVersionError: A state message of another protocol version.
             BridgeReplyError: A message that is not a state message.
         """
-        if not self._socket.poll(int(timeout_s * 1000), zmq.POLLIN):
-            raise BridgeConnectionError(
-                self.endpoint, f"no state message within {timeout_s:g} s (its process stopped or killed, or the network down?)"
-            )
-        frame = self._socket.recv()
+        deadline_s = time.monotonic() + timeout_s
+        silent = BridgeConnectionError(
+            self.endpoint, f"no state message within {timeout_s:g} s (its process stopped or killed, or the network down?)"
+        )
+        if not self._lock.acquire(timeout=timeout_s):  # another thread has waited as long for one
+            raise silent
+        try:
+            if not self._socket.poll(max(0, int((deadline_s - time.monotonic()) * 1000)), zmq.POLLIN):
+                raise silent
+            frame = self._socket.recv()
+        finally:
+            self._lock.release()
         try:
             state = decode_state(frame)
             check_state_data(state)
@@ -272,5 +285,6 @@ class StateSubscriber:
             raise BridgeReplyError(self.endpoint, f"{error} (on its state stream; the first bytes: {frame[:24]!r})") from None
 
     def close(self) -> None:
-        """Close the socket."""
-        self._socket.close(linger=0)
+        """Close the socket (after a read in progress)."""
+        with self._lock:
+            self._socket.close(linger=0)
