@@ -150,18 +150,9 @@ _IK_WARMUP_KEY = pytest.StashKey[subprocess.Popen]()
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Scale every test's pytest-timeout (its own ``timeout`` mark, or the configured default) by
-    :data:`TIME_FACTOR`, put the real-time tests in one xdist group, check every ``covered_by``
-    mark (:func:`_check_covered_by`), and run the ``slow`` tests first.
-
-    pytest-xdist hands out tests in this order (the real-time group, its largest unit, first), one
-    at a time as a worker frees up. In file order the slow tests (training, the wheel, mypy) came
-    last, and one worker finished 17-19 s after the other. So the files that hold a slow test go
-    first, each kept whole (its module-scoped fixtures are built once a worker), and the quick
-    files even out the end.
-    """
+    :data:`TIME_FACTOR`, put the real-time tests in one xdist group, and check every ``covered_by``
+    mark (:func:`_check_covered_by`)."""
     _check_covered_by(items)
-    slow_files = {getattr(item, "path", None) for item in items if item.get_closest_marker("slow")}
-    items.sort(key=lambda item: getattr(item, "path", None) not in slow_files)  # stable: file order within each
     option = config.getoption("timeout", None)
     default_s = float(option if option is not None else (config.getini("timeout") or 0))
     for item in items:

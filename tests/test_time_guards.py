@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import pytest
 
@@ -38,10 +37,8 @@ class _Config:
 
 
 class _Item:
-    def __init__(self, *marks, path: Path | None = None) -> None:
+    def __init__(self, *marks) -> None:
         self.marks = list(marks)
-        if path is not None:
-            self.path = path
 
     def get_closest_marker(self, name):
         return next((m for m in self.marks if m.name == name), None)
@@ -57,12 +54,3 @@ def test_every_tests_pytest_timeout_scales_with_the_factor(monkeypatch) -> None:
     assert own.get_closest_marker("timeout").args == (75.0,) and own.get_closest_marker("timeout").kwargs == {"method": "thread"}
     assert default.get_closest_marker("timeout").args == (750.0,)
     assert conftest.guard_s(240.0) == 600.0
-
-
-def test_the_files_that_hold_a_slow_test_run_first_each_kept_whole_in_file_order(tmp_path) -> None:
-    quick_a, quick_c = _Item(path=tmp_path / "test_a.py"), _Item(path=tmp_path / "test_c.py")
-    slow_b, quick_b = _Item(pytest.mark.slow.mark, path=tmp_path / "test_b.py"), _Item(path=tmp_path / "test_b.py")
-    slow_d = _Item(pytest.mark.slow.mark, path=tmp_path / "test_d.py")
-    items = [quick_a, slow_b, quick_b, quick_c, slow_d]
-    conftest.pytest_collection_modifyitems(_Config(), items)
-    assert items == [slow_b, quick_b, slow_d, quick_a, quick_c]
