@@ -264,14 +264,11 @@ class StateSubscriber:
             BridgeReplyError: A message that is not a state message.
         """
         deadline_s = time.monotonic() + timeout_s
-        silent = BridgeConnectionError(
-            self.endpoint, f"no state message within {timeout_s:g} s (its process stopped or killed, or the network down?)"
-        )
         if not self._lock.acquire(timeout=timeout_s):  # another thread has waited as long for one
-            raise silent
+            raise self._silent(timeout_s)
         try:
             if not self._socket.poll(max(0, int((deadline_s - time.monotonic()) * 1000)), zmq.POLLIN):
-                raise silent
+                raise self._silent(timeout_s)
             frame = self._socket.recv()
         finally:
             self._lock.release()
@@ -283,6 +280,11 @@ class StateSubscriber:
             raise BridgeVersionError(self.endpoint, error.version, PROTOCOL_VERSION) from None
         except ProtocolError as error:
             raise BridgeReplyError(self.endpoint, f"{error} (on its state stream; the first bytes: {frame[:24]!r})") from None
+
+    def _silent(self, timeout_s: float) -> BridgeConnectionError:
+        return BridgeConnectionError(
+            self.endpoint, f"no state message within {timeout_s:g} s (its process stopped or killed, or the network down?)"
+        )
 
     def close(self) -> None:
         """Close the socket (after a read in progress)."""
