@@ -95,6 +95,14 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
         help="loss weight of each reasoning token that names the object's category (where the answer's template "
         "parts from other categories' templates), relative to other reasoning tokens (default 1)",
     )
+    parser.add_argument(
+        "--repeat-category",
+        type=category_repeat,
+        action="append",
+        default=[],
+        metavar="CATEGORY=N",
+        help="show each training sample of CATEGORY N times per pass, e.g. mug=4 for a grasp on a small part; repeatable (default: each once)",
+    )
     parser.add_argument("--report-to", choices=("none", "tensorboard", "wandb"), default="none", help="none, tensorboard or wandb")
     parser.add_argument("--merge", action="store_true", help="also export a merged full model to RUN_DIR/merged")
     parser.add_argument("--resume", action="store_true", help="continue from the last checkpoint in RUN_DIR")
@@ -130,6 +138,17 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     )
     train_grconvnet.add_options(parser)
     parser.set_defaults(handler=handle)
+
+
+def category_repeat(text: str) -> tuple[str, int]:
+    """An argparse ``type``: ``CATEGORY=N``, N a whole number from 1 to 100."""
+    category, sep, times = text.partition("=")
+    if not sep or not category.strip():
+        raise argparse.ArgumentTypeError(f"must be CATEGORY=N, e.g. mug=4, got {text[:40]!r}")
+    try:
+        return category.strip(), Whole(ge=1, le=100)(times)
+    except argparse.ArgumentTypeError as error:
+        raise argparse.ArgumentTypeError(f"{category.strip()}: {error}") from None
 
 
 def handle(args: argparse.Namespace) -> int:
@@ -186,6 +205,8 @@ def handle(args: argparse.Namespace) -> int:
         "quantize",
     )
     values: dict[str, Any] = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k in fields}
+    if args.repeat_category:
+        values["category_repeats"] = dict(args.repeat_category)
     try:
         card = train(TrainSettings(**values), resume=args.resume)
     finally:

@@ -57,6 +57,29 @@ def hold_out_images(entries: list[dict[str, Any]], count: int, seed: int) -> tup
     return [e for e in entries if source_image(e) not in held], validation
 
 
+def repeat_categories(entries: list[dict[str, Any]], repeats: dict[str, int]) -> list[dict[str, Any]]:
+    """The training entries with each sample of a category in ``repeats`` there that many times.
+
+    A pass over the data then shows those categories' samples more often, for a category whose
+    grasp lies on a small part (a mug's handle) that one sample in 25 does not teach.
+
+    Args:
+        entries: The training entries, each with its ``category``.
+        repeats: Times each sample of a category appears (1: once, as without it).
+
+    Raises:
+        ConfigError: A category in ``repeats`` that no training sample has.
+    """
+    present = {e.get("category") for e in entries}
+    if missing := sorted(set(repeats) - present):
+        known = ", ".join(sorted(c for c in present if c))
+        raise ConfigError(missing[0], "--repeat-category", f"no training sample has this category; the data's categories: {known}")
+    out = []
+    for entry in entries:
+        out.extend([entry] * repeats.get(entry.get("category", ""), 1))
+    return out
+
+
 class GraspSamples:
     """A map-style dataset of LLaVA conversation entries (a torch ``Dataset`` by duck typing).
 

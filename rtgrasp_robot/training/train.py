@@ -23,7 +23,7 @@ from rtgrasp_robot.config.builtin import package_file
 from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.geometry.windows import write_window_file
 from rtgrasp_robot.training.curve import read_curve, validation_accuracy, write_curve
-from rtgrasp_robot.training.data import Collator, GraspSamples, hold_out_images, source_image, training_entries
+from rtgrasp_robot.training.data import Collator, GraspSamples, hold_out_images, repeat_categories, source_image, training_entries
 from rtgrasp_robot.training.quantize import Quantization
 from rtgrasp_robot.training.strategies import PAPER_DEFAULTS, PROJECTOR, apply_strategy
 
@@ -56,6 +56,8 @@ class TrainSettings:
     pose_weight: float = 1.0
     category_weight: float = 1.0
     """Loss weight of a pose token relative to a reasoning token (:mod:`rtgrasp_robot.training.loss`)."""
+    category_repeats: dict[str, int] | None = None
+    """Times each training sample of a category appears (``--repeat-category``); others once."""
     report_to: str = "none"
     merge: bool = False
     fsdp: str | None = None
@@ -253,13 +255,14 @@ def _samples(s: TrainSettings, data_dir: Path) -> tuple[list[dict[str, Any]], li
     """The split's training samples, and the held-out whole images validated on.
 
     Raises:
-        ConfigError: The split and fold have no samples.
+        ConfigError: The split and fold have no samples, or ``category_repeats`` names a category they lack.
     """
     entries = training_entries(data_dir, s.variant, s.split, s.fold)
     if not entries:
         raise ConfigError(str(data_dir), "--data", "no training samples for this split and fold")
     images = len({source_image(e) for e in entries})
-    return hold_out_images(entries, min(s.validation_samples, max(1, images // 10)), s.seed)
+    train_entries, validation = hold_out_images(entries, min(s.validation_samples, max(1, images // 10)), s.seed)
+    return repeat_categories(train_entries, s.category_repeats or {}), validation
 
 
 def _check_sharding(s: TrainSettings, quantization: Quantization, *, cuda: bool) -> None:

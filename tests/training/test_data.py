@@ -10,12 +10,13 @@ import numpy as np
 import pytest
 
 from rtgrasp_robot.answer import ANSWER_FORMATS, Pose, answer_format
+from rtgrasp_robot.errors import ConfigError
 from rtgrasp_robot.llava.tiny import TinySpec, build_tiny_vlm
 from rtgrasp_robot.predictors.rtgrasp.config_rtgrasp import RtGraspPredictorConfig
 from rtgrasp_robot.predictors.rtgrasp.constrained import regex_index, token_texts
 from rtgrasp_robot.predictors.rtgrasp.conversation import Conversation, Turn
 from rtgrasp_robot.predictors.rtgrasp.rtgrasp_predictor import RtGraspPredictor, pose_phase
-from rtgrasp_robot.training.data import IGNORE, Collator, GraspSamples, hold_out_images, source_image
+from rtgrasp_robot.training.data import IGNORE, Collator, GraspSamples, hold_out_images, repeat_categories, source_image
 
 INSTRUCTION = "Predict a grasp pose for the object in the image."
 REASONING = "The object is a mug. Grasp it by the handle, never the rim."
@@ -123,3 +124,15 @@ def test_validation_holds_out_whole_source_images() -> None:
     assert train == [e for e in entries if source_image(e) not in held]
     assert hold_out_images(entries, 4, seed=3) == (train, validation)
     assert source_image({"id": "0123_004"}) == "0123", "datasets built before source_image was recorded"
+
+
+def test_a_repeated_category_appears_that_many_times_and_the_others_once() -> None:
+    entries = [{"id": f"{i:04d}_000", "category": category} for i, category in enumerate(["mug", "box", "mug", "ball"])]
+    repeated = repeat_categories(entries, {"mug": 3, "ball": 1})
+    assert [e["id"] for e in repeated] == ["0000_000"] * 3 + ["0001_000"] + ["0002_000"] * 3 + ["0003_000"]
+    assert repeat_categories(entries, {}) == entries
+
+
+def test_repeating_a_category_the_data_lacks_names_the_categories_it_has() -> None:
+    with pytest.raises(ConfigError, match="--repeat-category.*ball, box, mug"):
+        repeat_categories([{"category": c} for c in ("mug", "box", "ball")], {"mugs": 4})

@@ -66,6 +66,8 @@ def test_workers_and_quantize_default_to_todays_behaviour_and_reach_the_settings
         (["--base", "b", "--workers", "-1"], "--workers"),
         (["--base", "b", "--quantize", "8bit"], "invalid choice: '8bit'"),
         (["--arch", "grconvnet", "--workers", "2"], "--workers does not apply to --arch grconvnet"),
+        (["--base", "b", "--repeat-category", "mug"], "must be CATEGORY=N"),
+        (["--base", "b", "--repeat-category", "mug=0"], "mug: must be a whole number, at least 1"),
     ],
 )
 def test_bad_workers_or_quantize_are_one_line_errors(tmp_path: Path, capsys, extra: list[str], message: str) -> None:
@@ -133,3 +135,43 @@ def test_the_gpu_extra_carries_bitsandbytes() -> None:
 def test_the_full_precision_way_accepts_every_strategy() -> None:
     for strategy in ("pretrain", "lora", "full"):
         Quantization.named("none").check(strategy, sharded=True, merge=True)
+
+
+def test_repeat_category_reaches_the_settings_as_a_map() -> None:
+    args = build_parser().parse_args(["train", "--data", "d", "--base", "b", "--out", "o"])
+    assert args.repeat_category == [] and TrainSettings(data="d", base="b", out="o").category_repeats is None
+    args = build_parser().parse_args(
+        ["train", "--data", "d", "--base", "b", "--out", "o", "--repeat-category", "mug=4", "--repeat-category", "cup=2"]
+    )
+    assert dict(args.repeat_category) == {"mug": 4, "cup": 2}
+
+
+def test_a_repeated_category_is_trained_on_more_often_and_the_card_says_so(workspace: Path) -> None:
+    from rtgrasp_robot.training.data import training_entries
+
+    def run(name: str, repeats: dict[str, int] | None) -> dict:
+        return train(
+            TrainSettings(
+                data=str(workspace / "data"),
+                base=str(workspace / "tiny"),
+                out=str(workspace / name),
+                strategy="lora",
+                max_steps=1,
+                batch_size=2,
+                per_device_batch=2,
+                save_steps=100,
+                validate_every=0,
+                validation_samples=1,
+                lora_r=4,
+                lora_alpha=8,
+                category_repeats=repeats,
+            )
+        )
+
+    plain = run("plain", None)
+    category = training_entries(workspace / "data", "rt", "image-wise", 0)[0]["category"]
+    repeated = run("repeated", {category: 3})
+    held_out = set(plain["validation_images"])
+    entries = [e for e in training_entries(workspace / "data", "rt", "image-wise", 0) if e["source_image"] not in held_out]
+    assert repeated["train_samples"] == plain["train_samples"] + 2 * sum(e["category"] == category for e in entries)
+    assert repeated["settings"]["category_repeats"] == {category: 3}
