@@ -143,26 +143,15 @@ def wait_for_journal(logs: Path, lines: int, timeout_s: float = guard_s(90.0)) -
     ],
 )
 def test_sigterm_and_sighup_stop_the_session_as_ctrl_c_does(tmp_path, two_objects, signum, code) -> None:
-    process = subprocess.Popen(
-        python_cli()
-        + [
-            "run",
-            "--predictor",
-            "geometric",
-            "--objects",
-            str(two_objects),
-            "--limit",
-            "3",
-            "--out",
-            str(tmp_path / "logs"),
-            "--set",
-            "driver.time_scale=0.5",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=subprocess_env(),
-    )
+    command = python_cli() + ["run", "--predictor", "geometric", "--objects", str(two_objects), "--limit", "3"]
+    command += ["--out", str(tmp_path / "logs"), "--set", "driver.time_scale=0.5"]
+    # As from a terminal: under nohup the child would inherit an ignored SIGHUP, which `run` keeps
+    # ignored (tests/trials/test_signals.py).
+    hangup = signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    try:
+        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=subprocess_env())
+    finally:
+        signal.signal(signal.SIGHUP, hangup)
     session = wait_for_journal(tmp_path / "logs", 1)
     wait_for_motion(tmp_path / "logs")  # a trial is under way, not between trials
     process.send_signal(signum)
