@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -22,6 +23,13 @@ def workspace(tmp_path_factory) -> Path:
     return training_workspace(tmp_path_factory.mktemp("train-options"), objects=5)
 
 
+def tiny_run(workspace: Path, name: str, **settings: Any) -> TrainSettings:
+    """A LoRA run of the workspace's tiny model, in batches of 2, without validation."""
+    common: dict[str, Any] = {"strategy": "lora", "batch_size": 2, "per_device_batch": 2, "save_steps": 100, "validate_every": 0}
+    common |= {"validation_samples": 1, "lora_r": 4, "lora_alpha": 8}
+    return TrainSettings(data=str(workspace / "data"), base=str(workspace / "tiny"), out=str(workspace / name), **common | settings)
+
+
 def test_a_two_step_run_loads_its_samples_in_one_worker_and_records_it(workspace: Path) -> None:
     from transformers import TrainerCallback
 
@@ -31,22 +39,7 @@ def test_a_two_step_run_loads_its_samples_in_one_worker_and_records_it(workspace
         def on_train_begin(self, args, state, control, train_dataloader=None, **kwargs):
             seen["workers"] = train_dataloader.num_workers
 
-    settings = TrainSettings(
-        data=str(workspace / "data"),
-        base=str(workspace / "tiny"),
-        out=str(workspace / "workers"),
-        strategy="lora",
-        max_steps=2,
-        batch_size=2,
-        per_device_batch=2,
-        save_steps=100,
-        validate_every=0,
-        validation_samples=1,
-        lora_r=4,
-        lora_alpha=8,
-        workers=1,
-    )
-    card = train(settings, callbacks=[Loader()])
+    card = train(tiny_run(workspace, "workers", max_steps=2, workers=1), callbacks=[Loader()])
     assert seen["workers"] == 1, "the Trainer's DataLoader runs one worker process"
     assert card["steps"] == 2 and len(card["losses"]) == 2
     assert json.loads((workspace / "workers" / "run_card.json").read_text())["settings"]["workers"] == 1
@@ -149,28 +142,9 @@ def test_repeat_category_reaches_the_settings_as_a_map() -> None:
 def test_a_repeated_category_is_trained_on_more_often_and_the_card_says_so(workspace: Path) -> None:
     from rtgrasp_robot.training.data import training_entries
 
-    def run(name: str, repeats: dict[str, int] | None) -> dict:
-        return train(
-            TrainSettings(
-                data=str(workspace / "data"),
-                base=str(workspace / "tiny"),
-                out=str(workspace / name),
-                strategy="lora",
-                max_steps=1,
-                batch_size=2,
-                per_device_batch=2,
-                save_steps=100,
-                validate_every=0,
-                validation_samples=1,
-                lora_r=4,
-                lora_alpha=8,
-                category_repeats=repeats,
-            )
-        )
-
-    plain = run("plain", None)
+    plain = train(tiny_run(workspace, "plain", max_steps=1))
     category = training_entries(workspace / "data", "rt", "image-wise", 0)[0]["category"]
-    repeated = run("repeated", {category: 3})
+    repeated = train(tiny_run(workspace, "repeated", max_steps=1, category_repeats={category: 3}))
     held_out = set(plain["validation_images"])
     entries = [e for e in training_entries(workspace / "data", "rt", "image-wise", 0) if e["source_image"] not in held_out]
     assert repeated["train_samples"] == plain["train_samples"] + 2 * sum(e["category"] == category for e in entries)
