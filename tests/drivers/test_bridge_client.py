@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import threading
 
 import pytest
 import zmq
@@ -60,6 +61,36 @@ def test_a_client_whose_requests_never_go_out_loses_the_connection(bridge_stand_
         client.call(Command.HEARTBEAT)
     assert client.lost
     client.close()
+
+
+def test_closing_the_client_waits_for_the_request_in_flight_on_another_thread():
+    """Closing a ZeroMQ socket under a thread that polls it can abort the process, so close()
+    takes the request's turn: it returns once the request has ended, here by its deadline."""
+    received = threading.Event()
+
+    def silent(request: Request) -> Reply | None:
+        received.set()
+        return None
+
+    outcome: list[BridgeConnectionError] = []
+
+    def heartbeat() -> None:
+        try:
+            client.call(Command.HEARTBEAT)
+        except BridgeConnectionError as error:  # the deadline ends the request; anything else fails the thread
+            outcome.append(error)
+
+    with answering(silent) as (endpoint, _):
+        client = BridgeClient(endpoint, timeout_s=1.0, retries=1)
+        client.open()
+        caller = threading.Thread(target=heartbeat)
+        caller.start()
+        assert received.wait(10.0), "the request reached the stand-in"
+        client.close()
+        assert not caller.is_alive(), "close() returned while the request was still in flight"
+        caller.join()
+    assert len(outcome) == 1, "the request ended by its deadline, as a lost connection"
+    assert client._socket is None
 
 
 @pytest.fixture

@@ -91,25 +91,34 @@ class BridgeClient:
         self._answered = False  # whether any valid reply came since this client was made
         self.rebuilds = 0
         """How often the REQ socket was closed and reopened after a timeout."""
-        self._lock = threading.Lock()  # a REQ socket carries one request at a time
+        self._lock = threading.RLock()  # a REQ socket carries one request at a time; reentrant for the reopen inside a send
+        self._in_flight = False
 
     def open(self) -> None:
         """Open the REQ socket (it connects lazily; the first request tells whether anyone answers)."""
-        self.close()
-        socket = self.context.socket(zmq.REQ)
-        socket.setsockopt(zmq.LINGER, 0)
-        if self.keys is not None:
-            self.keys.apply(socket)
-        socket.connect(self.endpoint)
-        self._socket = socket
-        self._lost_reason = None
-        self._bad_reply = None
+        with self._lock:
+            self.close()
+            socket = self.context.socket(zmq.REQ)
+            socket.setsockopt(zmq.LINGER, 0)
+            if self.keys is not None:
+                self.keys.apply(socket)
+            socket.connect(self.endpoint)
+            self._socket = socket
+            self._lost_reason = None
+            self._bad_reply = None
 
     def close(self) -> None:
-        """Close the socket; queued requests are dropped."""
-        if self._socket is not None:
-            self._socket.close(linger=0)
-            self._socket = None
+        """Close the socket; queued requests are dropped. A request in flight on another thread
+        ends first (within its deadline): a ZeroMQ socket must not be closed under a thread using it."""
+        with self._lock:
+            if self._socket is not None:
+                self._socket.close(linger=0)
+                self._socket = None
+
+    @property
+    def in_flight(self) -> bool:
+        """Whether a request is being sent or waits for its reply (on any thread)."""
+        return self._in_flight
 
     @property
     def lost(self) -> bool:
@@ -143,7 +152,11 @@ class BridgeClient:
             BridgeError: The bridge answered with an error code.
         """
         with self._lock:
-            return self._send(request, attempt_s)
+            self._in_flight = True
+            try:
+                return self._send(request, attempt_s)
+            finally:
+                self._in_flight = False
 
     def ensure_usable(self) -> None:
         """Check that a request could go out now, before any work that precedes it.

@@ -37,7 +37,7 @@ def test_a_bridge_killed_mid_request_is_a_clear_error_and_a_restarted_one_serves
         mover = threading.Thread(target=move)
         mover.start()
         # the client holds its REQ socket from the send to the reply, and the gripper moves for over a second
-        assert wait_until(driver.client._lock.locked), "the gripper request is sent"
+        assert wait_until(lambda: driver.client.in_flight), "the gripper request is sent"
         bridge.child.kill(signal.SIGKILL)
         mover.join(timeout=guard_s(30.0))
         error = outcome.get("error")
