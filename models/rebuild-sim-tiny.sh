@@ -16,7 +16,7 @@
 set -euo pipefail
 export MUJOCO_GL="${MUJOCO_GL:-egl}" OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
 W="${1:-work-sim-tiny}"
-R="${RTGRASP_ROBOT:-.venv/bin/rtgrasp-robot}"
+R="${RTGRASP_ROBOT:-.venv/bin/rtgrasp-robot}"  # the command the steps call (tests/test_rebuild_script.py records it instead)
 
 # unless_done MARKER OUT COMMAND...: run COMMAND unless OUT/MARKER, the file it writes last, exists
 # (`dataset build` and `model tiny` write their folder whole or not at all).
