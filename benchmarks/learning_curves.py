@@ -24,7 +24,9 @@ def read_run(path: Path) -> tuple[list[float], list[tuple[int, float]]]:
     card = path / "run_card.json"
     log = path / "train_log.jsonl"
     if log.exists():
-        losses = [row["loss"] for row in map(json.loads, log.read_text().splitlines()) if "loss" in row]
+        # A run resumed from a checkpoint logs again the steps it had trained past it: the last record of a step is the one kept.
+        by_step = {int(row["step"]): row["loss"] for row in map(json.loads, log.read_text().splitlines()) if "loss" in row}
+        losses = [by_step[step] for step in sorted(by_step)]
     elif card.exists():
         losses = json.loads(card.read_text())["losses"]
     else:

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from rtgrasp_robot.config.outputs import write_text_atomic
-from rtgrasp_robot.errors import ConfigError
+from rtgrasp_robot.errors import ConfigError, ModelLoadError
 
 COMPLETE_MARK = "checkpoint-complete.json"
 TRAINER_STATE = "trainer_state.json"
@@ -81,3 +81,48 @@ def mark_complete_callback() -> Any:
                     write_text_atomic(folder / COMPLETE_MARK, json.dumps({"global_step": state.global_step}))
 
     return MarkComplete()
+
+
+def load_whole_model(model: Any, checkpoint: Path) -> None:
+    """Load a whole-model checkpoint's weights into ``model``, in place, every one of them.
+
+    The trainer saves a whole model as ``save_pretrained`` does, under the checkpoint names
+    transformers keeps for LLaVA (``language_model.model.*``), but its own resume loads that file
+    into the model's names (``model.language_model.*``) without strictness, so nothing would load
+    and the run would go on from the base's weights. This loads through ``from_pretrained``, which
+    maps the names, and then copies every tensor.
+
+    Args:
+        model: The model being trained (not a PEFT model: its adapters resume on their own).
+        checkpoint: The ``checkpoint-N`` folder.
+
+    Raises:
+        ModelLoadError: The checkpoint's weights are not the model's (a different architecture).
+    """
+    import torch
+
+    saved = type(model).from_pretrained(str(checkpoint), dtype=model.dtype, device_map="cpu")
+    try:
+        with torch.no_grad():
+            model.load_state_dict(saved.state_dict(), strict=True)
+    except RuntimeError as error:
+        first = str(error).strip().splitlines()[0]
+        raise ModelLoadError(
+            str(checkpoint), "--resume", f"the checkpoint's weights do not fit the model being trained ({first})"
+        ) from None
+
+
+def whole_model_resuming(trainer_class: type) -> type:
+    """``trainer_class`` with a resume that loads a whole-model checkpoint by :func:`load_whole_model`."""
+    from peft import PeftModel
+
+    class WholeModelResuming(trainer_class):
+        def _load_from_checkpoint(self, resume_from_checkpoint: str, model: Any = None) -> None:
+            model = self.model if model is None else model
+            if isinstance(model, PeftModel) or not (Path(resume_from_checkpoint) / "model.safetensors").is_file():
+                super()._load_from_checkpoint(resume_from_checkpoint, model)
+                return
+            load_whole_model(model, Path(resume_from_checkpoint))
+
+    WholeModelResuming.__name__ = trainer_class.__name__
+    return WholeModelResuming

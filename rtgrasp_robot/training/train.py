@@ -353,11 +353,12 @@ def _trainer(
     """The ``Trainer`` of the run (the weighted loss's where a loss weight is not 1), quiet but for the console's bar."""
     from transformers import Trainer
 
+    from rtgrasp_robot.training.checkpoints import whole_model_resuming
     from rtgrasp_robot.training.loss import weighted_trainer_class
     from rtgrasp_robot.training.progress import quiet_trainer
 
     collator = Collator(processor, pose_weight=s.pose_weight, category_weight=s.category_weight)
-    trainer_class: Any = weighted_trainer_class() if collator.weighted else Trainer
+    trainer_class: Any = whole_model_resuming(weighted_trainer_class() if collator.weighted else Trainer)
     trainer = trainer_class(
         model=model,
         args=_training_arguments(s, out, device),

@@ -329,6 +329,28 @@ def test_resume_skips_a_half_written_checkpoint_and_continues_from_the_last_comp
     assert is_complete(run / "checkpoint-6"), "the step-6 checkpoint was written again, whole"
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("strategy", ["full", "pretrain"])
+def test_a_whole_model_run_resumes_from_its_checkpoints_weights(workspace: Path, strategy: str) -> None:
+    """The trainer's own resume loads a whole-model checkpoint under names the model does not use,
+    so, unchecked, a resumed run would go on from the base's weights: its losses would part from
+    the uninterrupted run's after the checkpoint."""
+    from transformers import TrainerCallback
+
+    class StopAtThree(TrainerCallback):
+        def on_step_end(self, args, state, control, **kwargs):
+            if state.global_step == 3:
+                control.should_training_stop = True
+                control.should_save = True
+
+    whole = train(settings(workspace, f"whole-{strategy}", strategy=strategy, learning_rate=1e-2))
+    split = settings(workspace, f"split-{strategy}", strategy=strategy, learning_rate=1e-2)
+    train(split, callbacks=[StopAtThree()])
+    resumed = train(split, resume=True)
+    assert resumed["resumed_from_step"] == 3 and resumed["steps"] == whole["steps"] == 6
+    assert resumed["losses"][3:] == pytest.approx(whole["losses"][3:], rel=1e-5)
+
+
 def test_train_resume_with_no_checkpoint_is_one_line(workspace: Path, capsys) -> None:
     rc = main(
         ["train", "--data", str(workspace / "data"), "--base", str(workspace / "tiny"), "--out", str(workspace / "never-run"), "--resume"]
