@@ -24,11 +24,13 @@ from tests.conftest import REPO, write_objects
 MODELS = REPO / "models"
 SUBSET_STEP = 3
 """Every third object of household.yaml."""
-MEASURED_SUCCESSES = {"no-reasoning-a-sim-tiny": 36, "rt-sim-tiny": 44}
+MEASURED_SUCCESSES = {"no-reasoning-a-sim-tiny": 38, "rt-sim-tiny": 44}
 """Successes of each shipped model on the subset's 45 trials under the honest judge (issue 25), at the
-first attempt, measured on 2026-12-24 once the grasp slides along its closing axis to centre the fingers
+first attempt, with the grasp slid along its closing axis to centre the fingers
 (``grasp.centring_max_shift_m``): rt-sim-tiny (the conv-stem model of issue 26, its fourth stage, which
-sees the object's window) 44 of the 45, no-reasoning-a 36 (before the centring: 42 and 32; BENCHMARKS.md)."""
+sees the object's window) 44 of the 45, measured on 2026-12-24; no-reasoning-a 38, measured on
+2026-12-25 for the model `models/rebuild-sim-tiny.sh` retrained on today's code (the one before it: 36;
+BENCHMARKS.md)."""
 MARGIN = 5
 """Trials the test allows below the measured count: decoding is greedy and the world
 deterministic, so the margin covers only float differences between machines."""

@@ -114,8 +114,10 @@ def test_a_hand_pressed_on_a_wide_box_fails_its_trial_with_a_reason_and_the_next
 
 @pytest.mark.slow
 def test_the_shipped_learned_model_runs_the_red_mug_trials_that_used_to_stop_the_session_to_the_end(tmp_path, household_doc):
-    """red_mug-2 closed the fingers on the mug's body and the arm was pushed off its plan; the
-    session used to stop at red_mug-3 (issue 31)."""
+    """The learned model closes the fingers on the mug's body and the arm is pushed off its plan;
+    the session used to stop at red_mug-3 (issue 31, seen with no-reasoning-a's red_mug-2). The
+    shipped rt model presses so in each of the first three trials (2026-12-25); no-reasoning-a,
+    retrained on today's code, in none of them."""
     mugs = write_objects(tmp_path / "mugs.yaml", household_doc, ["red_mug"])
     command = [
         sys.executable,
@@ -125,7 +127,7 @@ def test_the_shipped_learned_model_runs_the_red_mug_trials_that_used_to_stop_the
         "--objects",
         str(mugs),
         "--model",
-        str(REPO / "models" / "no-reasoning-a-sim-tiny"),
+        str(REPO / "models" / "rt-sim-tiny"),
         "--world",
         "physics",
         "--limit",
