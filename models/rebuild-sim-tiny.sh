@@ -6,10 +6,12 @@
 #   bash models/rebuild-sim-tiny.sh [WORK_DIR]        (default WORK_DIR: ./work-sim-tiny)
 # On the 2-core development machine, shared with other jobs, the no-reasoning-a steps took about 2 hours and
 # the rt steps (7-10) about 2.5 hours (BENCHMARKS.md). Each `dataset build` prints the dataset's hash; the
-# run cards hold the hashes the shipped models were trained on. Since the labeller reads a grasp's height
-# from the highest surface between the open pads (as `run` does, 2026-12-24, after the shipped models were
-# trained), step 1 labels one of its 700 objects differently (toy_010: one grasp's rectangle is 75 mm wide,
-# not 74, in its 4 images), so the hashes printed now differ from the cards'.
+# run cards hold the hashes the shipped models were trained on. no-reasoning-a was retrained by this script
+# on 2026-12-25 (its card holds step 2's hash, f5014544c5f3). The shipped rt model was trained before the
+# labeller read a grasp's height from the highest surface between the open pads (as `run` does,
+# 2026-12-24), so step 1 labels one of its 700 objects differently (toy_010: one grasp's rectangle is 75 mm
+# wide, not 74, in its 4 images), and steps 2, 9 and 11 print hashes that differ from its card's. The rt
+# model this script trained on 2026-12-25 lifted fewer household trials (124/135 against 127/135; models/README.md).
 # The script can be stopped (Ctrl-C) and run again with the same WORK_DIR, in another sitting: a
 # step whose output is complete is skipped, a training step with checkpoints continues from the
 # last one (`train --resume`, the same data order), and an output left half-written is replaced.
