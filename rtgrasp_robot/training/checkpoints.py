@@ -99,12 +99,9 @@ def load_whole_model(model: Any, checkpoint: Path) -> None:
     Raises:
         ModelLoadError: The checkpoint's weights are not the model's (a different architecture).
     """
-    import torch
-
     saved = type(model).from_pretrained(str(checkpoint), dtype=model.dtype, device_map="cpu")
     try:
-        with torch.no_grad():
-            model.load_state_dict(saved.state_dict(), strict=True)
+        model.load_state_dict(saved.state_dict(), strict=True)
     except RuntimeError as error:
         first = str(error).strip().splitlines()[0]
         raise ModelLoadError(
