@@ -19,6 +19,7 @@ from typing import Any
 
 from rtgrasp_robot.errors import ConfigError, SessionError
 from rtgrasp_robot.record.journal import SESSION_FILE, SessionDir
+from rtgrasp_robot.record.machine import MACHINE_KEY, describe, differences
 from rtgrasp_robot.record.outcome import Reason, Status
 from rtgrasp_robot.record.trial_record import TrialRecord
 
@@ -315,8 +316,10 @@ def compare(sessions: list[SessionDir]) -> Comparison:
         notes.append(
             f"the sessions gave the predictor instructions from different sources ({', '.join(sorted(sources))}; see run --instruction-source)"
         )
+    labels = _labels(sessions)
+    notes.extend(_machine_notes(sessions, labels))
     columns = []
-    for session, label in zip(sessions, _labels(sessions)):
+    for session, label in zip(sessions, labels):
         readout = session.journal.read()
         records = readout.records
         finished = {k: r for k, r in readout.finished().items() if k in shared}
@@ -434,6 +437,22 @@ def _planned_everywhere(sessions: list[SessionDir], trials: list[PlannedTrial], 
     elif len(kept) < len(trials):
         notes.append(f"the sessions plan {len(kept)} of the {len(trials)} trials of their object file")
     return kept
+
+
+def _machine_notes(sessions: list[SessionDir], labels: list[str]) -> list[str]:
+    """A note for each session that ran on another machine or software than the first that
+    recorded one (sessions recorded before ``session.json`` held its machine say nothing)."""
+    recorded = [(label, s.meta[MACHINE_KEY]) for s, label in zip(sessions, labels) if isinstance(s.meta.get(MACHINE_KEY), dict)]
+    if not recorded:
+        return []
+    (first_label, first), notes = recorded[0], []
+    for label, machine in recorded[1:]:
+        if changed := differences(first, machine):
+            notes.append(
+                f"{label} ran on another machine or software than {first_label} ({', '.join(changed)} differ: {describe(machine)} against "
+                f"{describe(first)}): a learned model's greedy answers can flip on other floats, so its figures may move by a trial or two"
+            )
+    return notes
 
 
 def _session_notes(column: Column, planned: int) -> list[str]:

@@ -21,6 +21,7 @@ from rtgrasp_robot.errors import SessionError, UsageError
 from rtgrasp_robot.objects.object_set import InstructionSource, LoadedObjects, TrialSpec, load_objects
 from rtgrasp_robot.predictors.label import method_label, run_card_line
 from rtgrasp_robot.record.journal import SessionDir, SessionPlan
+from rtgrasp_robot.record.machine import MACHINE_KEY, machine_record
 from rtgrasp_robot.record.outcome import Reason, Status
 from rtgrasp_robot.record.trial_record import TrialRecord
 from rtgrasp_robot.trials import loop
@@ -289,6 +290,7 @@ def _create(logs_dir: Path, opened: _Opened, config: WorkcellConfig, owned: cont
             "driver": config.driver.type,
             "camera": config.camera.type,
             "instruction_source": opened.instruction_source.value,
+            MACHINE_KEY: machine_record(),
         }
         | ({"attempts": opened.attempts} if opened.attempts > 1 else {}),
     )

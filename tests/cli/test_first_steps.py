@@ -13,6 +13,7 @@ from rtgrasp_robot.cli.main import main
 from rtgrasp_robot.config.builtin import HOUSEHOLD_OBJECTS, builtin_file
 from rtgrasp_robot.config.shipped_models import MODELS_DATA_DIR, resolve_model, shipped_models
 from rtgrasp_robot.errors import UsageError
+from rtgrasp_robot.record.machine import machine_record
 from tests.conftest import REPO, one_line_error
 
 HINT = ("`rtgrasp-robot init .`", "--objects builtin:household.yaml")
@@ -36,7 +37,9 @@ def test_run_without_an_object_file_says_how_to_get_one(capsys, empty_folder: Pa
 def test_the_built_in_example_runs_by_name_from_an_empty_folder(capsys, empty_folder: Path) -> None:
     assert main(["run", "--objects", "builtin:household", "--limit", "1", "--world", "kinematic", "--yes"]) == 0
     (session,) = (empty_folder / "logs").iterdir()
-    assert json.loads((session / "session.json").read_text())["objects_path"] == str(builtin_file(HOUSEHOLD_OBJECTS).resolve())
+    meta = json.loads((session / "session.json").read_text())
+    assert meta["objects_path"] == str(builtin_file(HOUSEHOLD_OBJECTS).resolve())
+    assert meta["machine"] == machine_record(), "the session records the machine it ran on"
     capsys.readouterr()
     assert "no built-in object file 'builtin:kitchen'" in one_line_error(capsys, "run", "--objects", "builtin:kitchen")
 

@@ -305,3 +305,18 @@ def test_sessions_of_one_attempt_get_no_attempts_table(tmp_path: Path, two_objec
     comparison = compare([session])
     assert not comparison.has_attempts()
     assert "Attempts" not in format_report(comparison)
+
+
+def test_sessions_run_on_other_machines_or_software_are_said_apart_from_the_host_name(tmp_path: Path, two_objects: Path) -> None:
+    here = {"host": "lab-1", "cpu": "AMD EPYC", "logical_cpus": 2, "packages": {"torch": "2.13.0"}, "omp_num_threads": "1"}
+    first = make_session(tmp_path, two_objects, "geometric", every_trial("success", "screwdriver"), machine=here)
+    renamed = make_session(tmp_path, two_objects, "grconvnet", every_trial("success", "screwdriver"), machine=here | {"host": "lab-2"})
+    old = make_session(tmp_path, two_objects, "rtgrasp", every_trial("success", "screwdriver"))  # recorded before session.json held it
+    assert not [note for note in compare([first, renamed, old]).notes if "another machine" in note]
+    other = make_session(
+        tmp_path, two_objects, "grconvnet", every_trial("success", "screwdriver"), machine=here | {"packages": {"torch": "2.12.0"}}
+    )
+    (note,) = [note for note in compare([first, old, other]).notes if "another machine" in note]
+    assert note.startswith("grconvnet ran on another machine or software than geometric (packages.torch differ: ")
+    assert "torch 2.12.0 against AMD EPYC, 2 logical CPUs, OMP_NUM_THREADS=1; torch 2.13.0" in note
+    assert "another machine" in format_report(compare([first, other]))
