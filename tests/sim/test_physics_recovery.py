@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from rtgrasp_robot.geometry.deprojection import project_to_crop
-from rtgrasp_robot.geometry.transforms import invert
+from rtgrasp_robot.geometry.transforms import invert, wrap_half_pi
 from rtgrasp_robot.objects.object_set import TrialSpec, load_objects
 from rtgrasp_robot.predictors.predictor import GraspPrediction
 from rtgrasp_robot.record.journal import SessionDir
@@ -69,8 +69,7 @@ class _Scripted:
         u, v = project_to_crop(camera_T_base, crop.intrinsics, centre)
         u_x, v_x = project_to_crop(camera_T_base, crop.intrinsics, centre + np.array([0.01, 0.0, 0.0]))
         h, w = crop.depth_m.shape
-        theta_rad = math.atan2(-(v_x - v), u_x - u)  # the crop's closing-axis angle (geometry.deprojection)
-        theta_rad = (theta_rad + math.pi / 2) % math.pi - math.pi / 2
+        theta_rad = wrap_half_pi(math.atan2(-(v_x - v), u_x - u))  # the crop's closing-axis angle (geometry.rectangles)
         return GraspPrediction(x=u / w, y=v / h, theta_rad=theta_rad, text="scripted")
 
 
